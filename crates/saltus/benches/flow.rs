@@ -1,0 +1,83 @@
+//! Time per forcing period of the exact flow (events located, Jacobian accumulated) in the four
+//! regimes of the paper at gamma = 0.1, Omega = 0.9, and of a full `simulate` run with exact
+//! per-period statistics.
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use saltus::model::{Params, State};
+use saltus::propagate::Propagator;
+use saltus::simulate::{RunConfig, simulate};
+use std::hint::black_box;
+
+const REGIMES: [(&str, f64); 4] = [("bobbing", 0.2), ("P1", 1.0), ("P2", 1.8), ("chaos", 2.5)];
+const PERIODS: u64 = 1000;
+
+fn flow(c: &mut Criterion) {
+    let mut group = c.benchmark_group("flow_per_period");
+    group.throughput(Throughput::Elements(PERIODS));
+    for (name, eta) in REGIMES {
+        let params = Params::new(0.1, 0.9, eta).unwrap();
+        // Start on the attractor.
+        let mut warm = Propagator::new(params, State::at_rest(0.0));
+        warm.advance(200.0 * params.period(), &mut ());
+        let start = warm.state();
+        group.bench_with_input(BenchmarkId::from_parameter(name), &start, |b, &start| {
+            b.iter(|| {
+                let mut prop = Propagator::new(params, start);
+                let t = params.period();
+                let mut det = 1.0;
+                for n in 1..=PERIODS {
+                    let adv = prop.advance(start.tau + n as f64 * t, &mut ());
+                    det *= adv.jacobian[0][0];
+                }
+                black_box((prop.state(), det))
+            })
+        });
+    }
+    group.finish();
+}
+
+fn run_with_stats(c: &mut Criterion) {
+    let mut group = c.benchmark_group("simulate_per_period");
+    let config = RunConfig {
+        transient: 0,
+        periods: PERIODS,
+        samples_per_period: 0,
+        ..RunConfig::default()
+    };
+    group.throughput(Throughput::Elements(PERIODS));
+    for (name, eta) in REGIMES {
+        let params = Params::new(0.1, 0.9, eta).unwrap();
+        let mut warm = Propagator::new(params, State::at_rest(0.0));
+        warm.advance(200.0 * params.period(), &mut ());
+        let start = warm.state();
+        group.bench_with_input(BenchmarkId::from_parameter(name), &start, |b, &start| {
+            b.iter(|| black_box(simulate(params, start, &config).unwrap().summary))
+        });
+    }
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    targets = flow, run_with_stats, evaluation
+}
+criterion_main!(benches);
+
+fn evaluation(c: &mut Criterion) {
+    use saltus::flow::{Coefficients, PhaseFlow};
+    use saltus::model::Phase;
+    let params = Params::new(0.1, 0.9, 1.0).unwrap();
+    let coef = Coefficients::new(params);
+    let mut group = c.benchmark_group("closed_form_evaluation");
+    for phase in [Phase::Contact, Phase::Flight] {
+        let flow = PhaseFlow::new(&coef, phase, 100.0, -0.5, 0.3);
+        group.bench_function(format!("{phase:?}"), |b| {
+            let mut t = 100.0;
+            b.iter(|| {
+                t += 1e-3;
+                black_box(flow.point(black_box(t)))
+            })
+        });
+    }
+    group.finish();
+}

@@ -1,0 +1,61 @@
+//! Typed errors of the library. Every error carries the values that caused it.
+
+use thiserror::Error;
+
+/// Everything that can go wrong at the library boundary.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// A model or run parameter is outside its domain (NaN, infinite, negative, zero...).
+    #[error("invalid {name} = {value}: {requirement}")]
+    InvalidParameter {
+        /// The parameter's name as the paper and the CLI spell it (gamma, omega, eta, ...).
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What the value must satisfy.
+        requirement: &'static str,
+    },
+    /// A requested size would exhaust memory (or is otherwise beyond the supported range).
+    #[error("{what} = {requested} is too large (limit {limit})")]
+    TooLarge {
+        /// What was requested (periods, samples, ...).
+        what: &'static str,
+        /// The requested amount.
+        requested: u64,
+        /// The largest supported amount.
+        limit: u64,
+    },
+    /// A count that must be positive is zero.
+    #[error("{what} must be at least 1")]
+    Zero {
+        /// What was zero.
+        what: &'static str,
+    },
+}
+
+/// Result alias of the library.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that `value` is finite and satisfies `ok`, else returns [`Error::InvalidParameter`].
+pub(crate) fn check(
+    name: &'static str,
+    value: f64,
+    ok: impl FnOnce(f64) -> bool,
+    requirement: &'static str,
+) -> Result<f64> {
+    if !value.is_finite() {
+        return Err(Error::InvalidParameter {
+            name,
+            value,
+            requirement: "must be a finite number",
+        });
+    }
+    if !ok(value) {
+        return Err(Error::InvalidParameter {
+            name,
+            value,
+            requirement,
+        });
+    }
+    Ok(value)
+}

@@ -1,0 +1,369 @@
+//! Event location that never misses a crossing: take-off and touch-down.
+//!
+//! Take-off is `h = 2 gamma z' + z` crossing 0 upwards in contact; touch-down is `h` crossing 0
+//! downwards in flight. Both are the first upward zero of a function `g` (`g = h` in contact,
+//! `g = -h` in flight) that is `<= 0` now.
+//!
+//! # The argument
+//! The closed form ([`crate::flow`]) gives `g(t)` and `g'(t)` exactly at any `t`, and a rigorous
+//! bound `K >= |g''|` on the rest of the interval. From a point `t` with `g(t) <= 0`:
+//!
+//! 1. **Exclusion.** Taylor's theorem gives `g(t + s) <= g + g' s + K s^2 / 2 =: U(s)`. The first
+//!    positive root `s*` of `U` is a step over which `g < 0` is *proved*, so no root is skipped.
+//!    Far from a root the step is large (`~ sqrt(2 |g| / K)`).
+//! 2. **Monotone window.** If `g' > 0`, then `g' > 0` on `[t, t + g'/K)`, so `g` has at most one
+//!    zero there. When this window reaches beyond `s*`, `g` is evaluated at its end: a positive
+//!    value brackets the unique first root, which is polished by safeguarded Newton to within an
+//!    ulp or two of `tau`; a non-positive value proves the whole window root-free.
+//! 3. **Tangency.** Near a graze (`g = g' = 0`) both steps shrink. A step is never shorter than
+//!    `s_min = max(1e-10, 8 ulp(tau))`. Such a forced step is only taken where `g' < K s_min` and
+//!    `|g| < 1.5 K s_min^2`, so any excursion above zero it could step over has height below
+//!    `1.5 K s_min^2` (about 1e-18 for `K ~ 100`): orders of magnitude below the rounding error of
+//!    `h` itself. A sign change at the end of a forced step is still caught and bisected. So a
+//!    tangency neither chatters (progress is at least `s_min`) nor hides a resolvable crossing.
+//!
+//! After an event the search in the new phase starts on the surface; if the motion leaves it
+//! tangentially (`g' >= 0` there, which only happens at a graze), the unresolvable neighbourhood
+//! `[t, t + s_min]` is stepped over, which prevents chattering.
+
+use crate::flow::PhaseFlow;
+use crate::model::Phase;
+use serde::{Deserialize, Serialize};
+
+/// The kind of a switching event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EventKind {
+    /// `h` crosses 0 upwards: contact -> flight.
+    TakeOff,
+    /// `h` crosses 0 downwards: flight -> contact.
+    TouchDown,
+}
+
+impl EventKind {
+    /// The event that ends a phase.
+    pub fn ending(phase: Phase) -> EventKind {
+        match phase {
+            Phase::Contact => EventKind::TakeOff,
+            Phase::Flight => EventKind::TouchDown,
+        }
+    }
+
+    /// Name used in CSV output.
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::TakeOff => "take-off",
+            EventKind::TouchDown => "touch-down",
+        }
+    }
+}
+
+/// A located event.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Take-off or touch-down.
+    pub kind: EventKind,
+    /// Time of the event.
+    pub tau: f64,
+    /// `z` at the event.
+    pub z: f64,
+    /// `z'` at the event.
+    pub zdot: f64,
+}
+
+/// Smallest step of the search, in `tau` (see the module docs, point 3).
+pub const S_MIN: f64 = 1e-10;
+
+fn s_min(t: f64) -> f64 {
+    S_MIN.max(8.0 * f64::EPSILON * t.abs())
+}
+
+/// A value of the function searched, its first two derivatives, and a bound on its third
+/// derivative from `t` to the end of the search.
+#[derive(Debug, Clone, Copy)]
+pub struct Probe {
+    /// `g(t)`.
+    pub g: f64,
+    /// `g'(t)`.
+    pub g1: f64,
+    /// `g''(t)`.
+    pub g2: f64,
+    /// `K3 >= |g'''|` on `[t, t_end]`.
+    pub k3: f64,
+}
+
+impl Probe {
+    fn flipped(self, sign: f64) -> Probe {
+        Probe {
+            g: sign * self.g,
+            g1: sign * self.g1,
+            g2: sign * self.g2,
+            k3: self.k3,
+        }
+    }
+}
+
+/// The first upward zero of `g` in `(ta, tb]`, for `g(ta) <= 0`, by the algorithm of the module
+/// docs. `probe(t)` returns `g`, `g'`, `g''` and a bound on `|g'''|` over `[t, tb]`. With
+/// `on_surface`, `ta` is a point where `g` is zero by construction (just after an event): a small
+/// positive `g(ta)` is rounding and counts as 0.
+pub fn first_up_crossing(
+    mut probe: impl FnMut(f64) -> Probe,
+    ta: f64,
+    tb: f64,
+    on_surface: bool,
+) -> Option<f64> {
+    if tb <= ta || tb.is_nan() {
+        return None;
+    }
+    let mut t = ta;
+    let mut p = probe(t);
+    if on_surface {
+        p.g = p.g.min(0.0);
+        if p.g1 >= 0.0 {
+            // Leaving the surface tangentially: step over the unresolvable neighbourhood.
+            t += s_min(t);
+            if t >= tb {
+                return None;
+            }
+            p = probe(t);
+            if p.g > 0.0 {
+                return Some(bisect(&mut probe, ta, t));
+            }
+        }
+    } else if p.g > 0.0 {
+        return Some(ta);
+    }
+    loop {
+        let neg = -p.g;
+        let rest = tb - t;
+        let k3 = p.k3.max(0.0);
+        // Exclusion: g'' <= g2 + k3 S on [t, t + S], so g < 0 on [t, t + min(S, s(S))), where
+        // s(S) is the first root of -neg + g1 s + (g2 + k3 S) s^2 / 2. Two rounds of choosing S.
+        let mut step = 0.0f64;
+        let mut big_s = exclusion_step(neg, p.g1, p.g2.max(0.0)).min(rest);
+        for _ in 0..2 {
+            let s = exclusion_step(neg, p.g1, p.g2 + k3 * big_s);
+            step = step.max(s.min(big_s));
+            big_s = s.min(rest);
+        }
+        let sm = s_min(t);
+        if p.g1 > 0.0 {
+            // Monotone window: g' >= g1 + g2 u - k3 u^2 / 2 > 0 on [t, t + window), so g has at
+            // most one zero there.
+            let window = monotone_window(p.g1, p.g2, k3);
+            if window >= sm && window >= step {
+                // Probe just beyond the root of the quadratic model g + g1 s + g2 s^2 / 2, whose
+                // error is at most k3 s^3 / (6 g'); else at the end of the window.
+                let model = exclusion_step(neg, p.g1, p.g2);
+                let reach = if model < window {
+                    // The model's value at its root is off by at most k3 s^3 / 6, and g' there is
+                    // at least g1 + g2 s - k3 s^2 / 2; where that shift is small, step just past it
+                    // to bracket the root, else step to the model root itself.
+                    let slope = p.g1 + p.g2 * model - 0.5 * k3 * model * model;
+                    let err = k3 * model * model * model / (6.0 * slope);
+                    if slope > 0.0 && err < 0.1 * model {
+                        (model + 2.0 * err + 4.0 * f64::EPSILON * t.abs()).min(window)
+                    } else {
+                        model
+                    }
+                } else {
+                    window
+                };
+                let tp = if reach >= rest { tb } else { t + reach.max(sm) };
+                let q = probe(tp);
+                if q.g > 0.0 {
+                    return Some(polish_monotone(&mut probe, t + step.min(reach), tp, q));
+                }
+                if tp >= tb {
+                    return None;
+                }
+                t = tp;
+                p = q;
+                continue;
+            }
+        }
+        if step >= rest {
+            return None;
+        }
+        let forced = step < sm;
+        let tn = (t + step.max(sm)).min(tb);
+        let q = probe(tn);
+        if q.g > 0.0 {
+            return Some(bisect(&mut probe, t, tn));
+        }
+        if forced && tn >= tb {
+            return None;
+        }
+        t = tn;
+        p = q;
+    }
+}
+
+/// The first positive root of `-neg + g1 s + c s^2 / 2` (`neg >= 0`, any sign of `c`), computed
+/// without cancellation; `+inf` where there is none.
+fn exclusion_step(neg: f64, g1: f64, c: f64) -> f64 {
+    let disc = g1 * g1 + 2.0 * c * neg;
+    if c > 0.0 {
+        let r = disc.sqrt();
+        if g1 > 0.0 {
+            2.0 * neg / (g1 + r)
+        } else {
+            (r - g1) / c
+        }
+    } else if g1 > 0.0 && disc >= 0.0 {
+        2.0 * neg / (g1 + disc.sqrt())
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The first positive root of `g1 + g2 u - k3 u^2 / 2` for `g1 > 0`, `k3 >= 0`.
+fn monotone_window(g1: f64, g2: f64, k3: f64) -> f64 {
+    if k3 > 0.0 {
+        let r = (g2 * g2 + 2.0 * k3 * g1).sqrt();
+        if g2 > 0.0 {
+            (g2 + r) / k3
+        } else {
+            2.0 * g1 / (r - g2)
+        }
+    } else if g2 < 0.0 {
+        g1 / -g2
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Halley's method, safeguarded by bisection, on `[a, b]` where `g` is increasing and
+/// `g(a) <= 0 < g(b) = pb.g`, starting from `b`. It stops when the Newton error bound
+/// `(|g''| / 2 g') dx^2` of the last step is below an ulp of the root, so that last step is taken
+/// without another evaluation.
+fn polish_monotone(probe: &mut impl FnMut(f64) -> Probe, mut a: f64, mut b: f64, pb: Probe) -> f64 {
+    let mut x = b;
+    let mut p = pb;
+    for _ in 0..200 {
+        if p.g == 0.0 {
+            return x;
+        }
+        if p.g > 0.0 {
+            b = x;
+        } else {
+            a = x;
+        }
+        if b - a <= 2.0 * f64::EPSILON * b.abs().max(a.abs()) {
+            return x;
+        }
+        let denom = 2.0 * p.g1 * p.g1 - p.g * p.g2;
+        let dx = if denom > 0.0 {
+            -2.0 * p.g * p.g1 / denom
+        } else if p.g1 > 0.0 {
+            -p.g / p.g1
+        } else {
+            f64::NAN
+        };
+        let xn = x + dx;
+        let m2 = p.g2.abs() + p.k3 * dx.abs();
+        let m1 = p.g1 - m2 * dx.abs();
+        if m1 > 0.0 && m2 * dx * dx <= m1 * f64::EPSILON * x.abs() {
+            // Converged: the error after this step is below an ulp.
+            return xn.clamp(a, b);
+        }
+        x = if xn > a && xn < b { xn } else { 0.5 * (a + b) };
+        p = probe(x);
+    }
+    0.5 * (a + b)
+}
+
+/// Bisection on `[a, b]` with `g(a) <= 0 < g(b)`, to the last bit.
+fn bisect(probe: &mut impl FnMut(f64) -> Probe, mut a: f64, mut b: f64) -> f64 {
+    loop {
+        let m = 0.5 * (a + b);
+        if !(m > a && m < b) {
+            return b;
+        }
+        if probe(m).g > 0.0 {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+}
+
+/// The coefficient vector `l` of `h = l . x`: `(1, 2 gamma)`.
+pub fn h_functional(gamma: f64) -> [f64; 2] {
+    [1.0, 2.0 * gamma]
+}
+
+/// The event that ends the phase of `flow` in `(tau_a, tau_b]`, if any, and the number of
+/// evaluations of the closed form that the search took.
+/// `on_surface`: `tau_a` is the time of the previous event (the state is on `h = 0`).
+pub fn next_event(
+    flow: &PhaseFlow,
+    tau_a: f64,
+    tau_b: f64,
+    on_surface: bool,
+) -> (Option<Event>, u32) {
+    let mut evaluations = 0;
+    let gamma = flow.coefficients().params.gamma;
+    let l = h_functional(gamma);
+    let sign = match flow.phase() {
+        Phase::Contact => 1.0,
+        Phase::Flight => -1.0,
+    };
+    let bound = flow.derivative_bound(l, 3);
+    let probe = |t: f64| {
+        evaluations += 1;
+        let p = flow.point(t);
+        let k = p.kin;
+        Probe {
+            g: sign * (k.z + 2.0 * gamma * k.zdot),
+            g1: sign * (k.zdot + 2.0 * gamma * k.zddot),
+            g2: sign * (k.zddot + 2.0 * gamma * k.zdddot),
+            k3: bound.at(&p, tau_b - t),
+        }
+    };
+    let Some(tau) = first_up_crossing(probe, tau_a, tau_b, on_surface) else {
+        return (None, evaluations);
+    };
+    let [z, zdot] = flow.state(tau);
+    let event = Event {
+        kind: EventKind::ending(flow.phase()),
+        tau,
+        z,
+        zdot,
+    };
+    (Some(event), evaluations + 1)
+}
+
+/// The times in `(tau_a, tau_b)` where the scalar `q(t)` given by `probe` changes sign, in order, each located as in
+/// [`first_up_crossing`]. `probe` returns `q`, `q'`, `q''` and a bound on `|q'''|`. Used for exact extrema
+/// (zeros of `z'` or of `h'`).
+pub fn sign_changes(
+    mut probe: impl FnMut(f64) -> Probe,
+    tau_a: f64,
+    tau_b: f64,
+    mut visit: impl FnMut(f64),
+) {
+    let mut t = tau_a;
+    let mut on_surface = false;
+    let mut sign = {
+        let p = probe(t);
+        if p.g > 0.0 || (p.g == 0.0 && p.g1 > 0.0) {
+            -1.0
+        } else {
+            1.0
+        }
+    };
+    while t < tau_b {
+        let flipped = |t: f64| probe(t).flipped(sign);
+        match first_up_crossing(flipped, t, tau_b, on_surface) {
+            Some(r) if r < tau_b => {
+                visit(r);
+                t = r;
+                on_surface = true;
+                sign = -sign;
+            }
+            _ => break,
+        }
+    }
+}

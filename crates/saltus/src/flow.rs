@@ -1,0 +1,517 @@
+//! The exact flow of each phase, in closed form, with its state-transition matrix.
+//!
+//! Both phases are linear with harmonic forcing, so each has a closed-form solution and there is
+//! no time-step error anywhere. With `A = eta Omega^2`, `theta = Omega tau`, `x = (z, z')`:
+//!
+//! **Contact** `z'' + 2 gamma z' + z = -1 + A cos(theta)`, i.e. `x' = M x + (0, -1 + A cos theta)`
+//! with `M = [[0, 1], [-1, -2 gamma]]`. With `d = 1 - gamma^2`,
+//!
+//! ```text
+//! C(t) = cos(sqrt(d) t),  S(t) = sin(sqrt(d) t) / sqrt(d)      (d > 0)
+//! C(t) = cosh(sqrt(-d) t), S(t) = sinh(sqrt(-d) t) / sqrt(-d)  (d < 0)
+//! E = exp(-gamma t) C,  F = exp(-gamma t) S
+//! Phi(t) = exp(M t) = [[E + gamma F, F], [-F, E - gamma F]],   det Phi = exp(-2 gamma t)
+//! ```
+//!
+//! `C` and `S` are the same entire functions of `d t^2` on both sides of critical damping
+//! (`C = sum (-d t^2)^k / (2k)!`, `S = t sum (-d t^2)^k / (2k+1)!`); where `|d| t^2 < 1/2` they
+//! are summed as those series, so the flow is continuous in `gamma` through `gamma = 1` with no
+//! seam. The forced response is the particular solution
+//! `z_p = -1 + a cos theta + b sin theta` with `a = A (1 - Omega^2) / D`,
+//! `b = 2 gamma Omega A / D`, `D = (1 - Omega^2)^2 + (2 gamma Omega)^2`, and
+//! `x(tau0 + t) = Phi(t) (x0 - x_p(tau0)) + x_p(tau0 + t)`.
+//! For `gamma = 0` the solution is written with `sinc((1 - Omega) t / 2)`, which stays exact at and
+//! near the resonance `Omega = 1`, where it becomes the secular term `t sin t / 2`.
+//!
+//! **Flight** `z'' = -1 + A cos theta`: the body `u1 = z + u0` is a parabola,
+//! `u1(tau0 + t) = u1(tau0) + u1'(tau0) t - t^2 / 2`, and `z = u1 - eta cos theta`;
+//! `Phi(t) = [[1, t], [0, 1]]`.
+//!
+//! Each phase also supplies rigorous bounds on the derivatives of linear functionals of the state
+//! (`|d^k/dtau^k (l . x)|`), which [`crate::events`] uses to exclude intervals that cannot hold a
+//! root. The bounds rest on two facts: the homogeneous contact flow does not increase the
+//! Euclidean norm (`d/dt |y|^2 = -4 gamma y_2^2 <= 0`), and the forcing is a bounded sinusoid.
+
+use crate::model::{Params, Phase};
+
+/// A 2x2 matrix in row-major order: `m[row][col]`.
+pub type Mat2 = [[f64; 2]; 2];
+
+/// The 2x2 identity.
+pub const IDENTITY: Mat2 = [[1.0, 0.0], [0.0, 1.0]];
+
+/// Matrix product `a b`.
+pub fn mat_mul(a: &Mat2, b: &Mat2) -> Mat2 {
+    [
+        [
+            a[0][0] * b[0][0] + a[0][1] * b[1][0],
+            a[0][0] * b[0][1] + a[0][1] * b[1][1],
+        ],
+        [
+            a[1][0] * b[0][0] + a[1][1] * b[1][0],
+            a[1][0] * b[0][1] + a[1][1] * b[1][1],
+        ],
+    ]
+}
+
+/// Determinant of a 2x2 matrix.
+pub fn det(m: &Mat2) -> f64 {
+    m[0][0] * m[1][1] - m[0][1] * m[1][0]
+}
+
+/// Below this value of `|d| t^2` the functions `C`, `S` are summed as power series.
+const SERIES_LIMIT: f64 = 0.5;
+
+/// `(E, F) = (exp(-gamma t) C(t), exp(-gamma t) S(t))` with `d = 1 - gamma^2` (see the module
+/// docs). Continuous and accurate to a few ulps for every `gamma >= 0` and `t >= 0`, including
+/// `gamma = 1` (critical damping), where `E = (1 + 0) exp(-t)`, `F = t exp(-t)`.
+pub fn damped_pair(gamma: f64, t: f64) -> (f64, f64) {
+    let d = (1.0 - gamma) * (1.0 + gamma);
+    let x = d * t * t;
+    if x.abs() < SERIES_LIMIT {
+        // C = sum_k (-x)^k / (2k)!,  S = t sum_k (-x)^k / (2k+1)!  (Horner, 12 terms: the
+        // truncation error is below 0.5^12 / 24! ~ 4e-28).
+        let y = -x;
+        let mut c = 1.0;
+        let mut s = 1.0;
+        for k in (1..=12).rev() {
+            let k = k as f64;
+            c = 1.0 + y / ((2.0 * k - 1.0) * (2.0 * k)) * c;
+            s = 1.0 + y / ((2.0 * k) * (2.0 * k + 1.0)) * s;
+        }
+        let e = (-gamma * t).exp();
+        (e * c, e * s * t)
+    } else if d > 0.0 {
+        let w = d.sqrt();
+        let (sn, cs) = (w * t).sin_cos();
+        let e = (-gamma * t).exp();
+        (e * cs, e * sn / w)
+    } else {
+        // Over-damped: eigenvalues -(gamma -+ s); gamma - s = 1 / (gamma + s) without cancellation.
+        let s = (-d).sqrt();
+        let slow = (-t / (gamma + s)).exp();
+        let fast = (-(gamma + s) * t).exp();
+        (0.5 * (slow + fast), 0.5 * (slow - fast) / s)
+    }
+}
+
+/// The state-transition matrix `Phi(t) = exp(M t)` of the contact phase.
+pub fn contact_stm(gamma: f64, t: f64) -> Mat2 {
+    let (e, f) = damped_pair(gamma, t);
+    [[e + gamma * f, f], [-f, e - gamma * f]]
+}
+
+/// The state-transition matrix of the flight phase, `[[1, t], [0, 1]]`.
+pub fn flight_stm(t: f64) -> Mat2 {
+    [[1.0, t], [0.0, 1.0]]
+}
+
+/// `sin(x) / x`, accurate near 0.
+fn sinc(x: f64) -> f64 {
+    if x.abs() < 1e-3 {
+        let x2 = x * x;
+        1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0))
+    } else {
+        x.sin() / x
+    }
+}
+
+/// Constants of the closed form that depend only on the parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients {
+    /// The parameters.
+    pub params: Params,
+    /// `A = eta Omega^2`.
+    pub a_amp: f64,
+    /// `D = (1 - Omega^2)^2 + (2 gamma Omega)^2`, the resonance denominator.
+    pub denom: f64,
+    /// Particular solution coefficient `a = A (1 - Omega^2) / D` (0 where `D = 0`).
+    pub pa: f64,
+    /// Particular solution coefficient `b = 2 gamma Omega A / D` (0 where `D = 0`).
+    pub pb: f64,
+}
+
+impl Coefficients {
+    /// Precomputes the constants of `params`.
+    pub fn new(params: Params) -> Self {
+        let Params { gamma, omega, .. } = params;
+        let a_amp = params.forcing_amplitude();
+        let detune = (1.0 - omega) * (1.0 + omega);
+        let damp = 2.0 * gamma * omega;
+        let denom = detune * detune + damp * damp;
+        let (pa, pb) = if denom > 0.0 {
+            (a_amp * detune / denom, a_amp * damp / denom)
+        } else {
+            (0.0, 0.0)
+        };
+        Coefficients {
+            params,
+            a_amp,
+            denom,
+            pa,
+            pb,
+        }
+    }
+
+    /// The steady (particular) contact solution `x_p(tau) = (z_p, z_p')`: the bobbing response,
+    /// `z_p = -1 + a cos(Omega tau) + b sin(Omega tau)`. `None` where it does not exist
+    /// (`gamma = 0`, `Omega = 1`).
+    pub fn particular(&self, tau: f64) -> Option<[f64; 2]> {
+        if self.denom > 0.0 {
+            Some(self.particular_unchecked(tau))
+        } else {
+            None
+        }
+    }
+
+    fn particular_unchecked(&self, tau: f64) -> [f64; 2] {
+        let (s, c) = (self.params.omega * tau).sin_cos();
+        self.particular_trig(s, c)
+    }
+
+    fn particular_trig(&self, s: f64, c: f64) -> [f64; 2] {
+        let w = self.params.omega;
+        [
+            -1.0 + self.pa * c + self.pb * s,
+            w * (-self.pa * s + self.pb * c),
+        ]
+    }
+
+    /// Amplitude `sqrt(a^2 + b^2) = A / sqrt(D)` of the oscillating part of `z_p`.
+    pub fn particular_amplitude(&self) -> f64 {
+        if self.denom > 0.0 {
+            self.a_amp / self.denom.sqrt()
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// Position, velocity, acceleration and jerk of the relative motion at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    /// `z`.
+    pub z: f64,
+    /// `z'`.
+    pub zdot: f64,
+    /// `z''`.
+    pub zddot: f64,
+    /// `z'''`.
+    pub zdddot: f64,
+    /// `z''''`.
+    pub zddddot: f64,
+}
+
+/// One phase's exact solution from an initial point `(tau0, z0, z0')`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseFlow {
+    coef: Coefficients,
+    phase: Phase,
+    tau0: f64,
+    x0: [f64; 2],
+    /// Contact, gamma > 0: `x0 - x_p(tau0)`. Contact, gamma = 0: `(z0 + 1, z0')` and
+    /// `(cos, sin)(Omega tau0)` in `trig0`. Flight: `(u1(tau0), u1'(tau0))`.
+    y0: [f64; 2],
+    trig0: [f64; 2],
+}
+
+impl PhaseFlow {
+    /// The solution of `phase` through `(tau0, z0, z0')`.
+    pub fn new(coef: &Coefficients, phase: Phase, tau0: f64, z0: f64, zdot0: f64) -> Self {
+        let p = coef.params;
+        let (s0, c0) = (p.omega * tau0).sin_cos();
+        let y0 = match phase {
+            Phase::Flight => [z0 + p.eta * c0, zdot0 - p.eta * p.omega * s0],
+            Phase::Contact if p.gamma == 0.0 => [z0 + 1.0, zdot0],
+            Phase::Contact => {
+                let xp = coef.particular_unchecked(tau0);
+                [z0 - xp[0], zdot0 - xp[1]]
+            }
+        };
+        PhaseFlow {
+            coef: *coef,
+            phase,
+            tau0,
+            x0: [z0, zdot0],
+            y0,
+            trig0: [c0, s0],
+        }
+    }
+
+    /// The phase this flow solves.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The initial time `tau0`.
+    pub fn tau0(&self) -> f64 {
+        self.tau0
+    }
+
+    /// The initial state `(z0, z0')`.
+    pub fn x0(&self) -> [f64; 2] {
+        self.x0
+    }
+
+    /// The parameters' constants.
+    pub fn coefficients(&self) -> &Coefficients {
+        &self.coef
+    }
+
+    /// The state `(z, z')` at time `tau` (any `tau`, also before `tau0`; exact at `tau0`).
+    pub fn state(&self, tau: f64) -> [f64; 2] {
+        let (s, c) = (self.coef.params.omega * tau).sin_cos();
+        self.state_trig(tau, s, c)
+    }
+
+    /// [`PhaseFlow::state`] given `(sin, cos)(Omega tau)`.
+    fn state_trig(&self, tau: f64, s: f64, c: f64) -> [f64; 2] {
+        if tau == self.tau0 {
+            return self.x0;
+        }
+        let p = &self.coef.params;
+        let t = tau - self.tau0;
+        match self.phase {
+            Phase::Flight => {
+                let u1 = self.y0[0] + t * (self.y0[1] - 0.5 * t);
+                let u1d = self.y0[1] - t;
+                [u1 - p.eta * c, u1d + p.eta * p.omega * s]
+            }
+            Phase::Contact if p.gamma == 0.0 => self.undamped_contact(t),
+            Phase::Contact => {
+                let g = p.gamma;
+                let (e, f) = damped_pair(g, t);
+                let [y1, y2] = self.y0;
+                let xp = self.coef.particular_trig(s, c);
+                [
+                    (e + g * f) * y1 + f * y2 + xp[0],
+                    -f * y1 + (e - g * f) * y2 + xp[1],
+                ]
+            }
+        }
+    }
+
+    /// Undamped contact, written to stay exact at and near resonance:
+    /// `w = z + 1`, `w'' + w = A cos(Omega (tau0 + t))`,
+    /// `w = w0 cos t + w0' sin t + A (cos(theta0) P(t) - sin(theta0) Q(t))` with
+    /// `P = (cos Omega t - cos t) / (1 - Omega^2)`, `Q = (sin Omega t - Omega sin t) / (1 - Omega^2)`,
+    /// both evaluated through `sinc((1 - Omega) t / 2)`.
+    fn undamped_contact(&self, t: f64) -> [f64; 2] {
+        let w = self.coef.params.omega;
+        let a = self.coef.a_amp;
+        let [w0, v0] = self.y0;
+        let [c0, s0] = self.trig0;
+        let (st, ct) = t.sin_cos();
+        let (sh, ch) = (0.5 * (1.0 + w) * t).sin_cos();
+        let sc = t * sinc(0.5 * (1.0 - w) * t);
+        let p = sh * sc / (1.0 + w);
+        let q = (st - ch * sc) / (1.0 + w);
+        let pd = (st + w * ch * sc) / (1.0 + w);
+        let qd = w * p;
+        [
+            -1.0 + w0 * ct + v0 * st + a * (c0 * p - s0 * q),
+            -w0 * st + v0 * ct + a * (c0 * pd - s0 * qd),
+        ]
+    }
+
+    /// State and its next two derivatives at `tau`.
+    pub fn kinematics(&self, tau: f64) -> Kinematics {
+        self.point(tau).kin
+    }
+
+    /// One evaluation of the closed form at `tau`: the kinematics and the norms that the
+    /// derivative bounds need.
+    pub fn point(&self, tau: f64) -> Point {
+        let p = &self.coef.params;
+        let (s, c) = if tau == self.tau0 {
+            (self.trig0[1], self.trig0[0])
+        } else {
+            (p.omega * tau).sin_cos()
+        };
+        let [z, zdot] = self.state_trig(tau, s, c);
+        let a = self.coef.a_amp;
+        let forcing = -1.0 + a * c;
+        let forcing_dot = -a * p.omega * s;
+        let forcing_ddot = -a * p.omega * p.omega * c;
+        match self.phase {
+            Phase::Flight => Point {
+                kin: Kinematics {
+                    z,
+                    zdot,
+                    zddot: forcing,
+                    zdddot: forcing_dot,
+                    zddddot: forcing_ddot,
+                },
+                homogeneous_norm: 0.0,
+                offset_norm: 0.0,
+            },
+            Phase::Contact => {
+                let h = z + 2.0 * p.gamma * zdot;
+                let zddot = forcing - h;
+                let hdot = zdot + 2.0 * p.gamma * zddot;
+                let zdddot = forcing_dot - hdot;
+                let hddot = zddot + 2.0 * p.gamma * zdddot;
+                let homogeneous_norm = if self.coef.denom > 0.0 {
+                    let xp = self.coef.particular_trig(s, c);
+                    norm(z - xp[0], zdot - xp[1])
+                } else {
+                    f64::INFINITY
+                };
+                Point {
+                    kin: Kinematics {
+                        z,
+                        zdot,
+                        zddot,
+                        zdddot,
+                        zddddot: forcing_ddot - hddot,
+                    },
+                    homogeneous_norm,
+                    offset_norm: norm(z + 1.0, zdot),
+                }
+            }
+        }
+    }
+
+    /// The state-transition matrix `d x(tau) / d x(tau0)` of this phase.
+    pub fn stm(&self, tau: f64) -> Mat2 {
+        let t = tau - self.tau0;
+        match self.phase {
+            Phase::Contact => contact_stm(self.coef.params.gamma, t),
+            Phase::Flight => flight_stm(t),
+        }
+    }
+
+    /// The constants of a rigorous bound on `|d^k/dtau^k (l . x)|` along this phase
+    /// (`1 <= k <= 6` in contact, `k >= 2` in flight); see [`DerivativeBound`].
+    pub fn derivative_bound(&self, l: [f64; 2], k: u32) -> DerivativeBound {
+        let p = &self.coef.params;
+        let a = self.coef.a_amp;
+        let w = p.omega;
+        match self.phase {
+            Phase::Flight => {
+                debug_assert!(k >= 2);
+                let bz = |k: u32| {
+                    if k <= 2 {
+                        1.0 + a
+                    } else {
+                        a * w.powi(k as i32 - 2)
+                    }
+                };
+                DerivativeBound {
+                    homogeneous: 0.0,
+                    particular: l[0].abs() * bz(k) + l[1].abs() * bz(k + 1),
+                    // No growth bound in flight: the particular term is the whole bound.
+                    forcing: f64::INFINITY,
+                    drift: 0.0,
+                    has_particular: true,
+                }
+            }
+            Phase::Contact => {
+                debug_assert!((1..=6).contains(&k));
+                let k = k as usize;
+                // |(M^j)^T l| for j = 0..=k, with M^T (l0, l1) = (-l1, l0 - 2 gamma l1).
+                let mut norms = [0.0f64; 7];
+                let mut v = l;
+                norms[0] = norm(v[0], v[1]);
+                for n in norms.iter_mut().take(k + 1).skip(1) {
+                    v = [-v[1], v[0] - 2.0 * p.gamma * v[1]];
+                    *n = norm(v[0], v[1]);
+                }
+                let forcing: f64 = (0..k).map(|j| norms[k - 1 - j] * w.powi(j as i32)).sum();
+                let has_particular = self.coef.denom > 0.0;
+                DerivativeBound {
+                    homogeneous: norms[k],
+                    particular: if has_particular {
+                        self.coef.particular_amplitude() * w.powi(k as i32) * norm(l[0], l[1] * w)
+                    } else {
+                        f64::INFINITY
+                    },
+                    forcing: a * forcing,
+                    drift: norms[k] * a,
+                    has_particular,
+                }
+            }
+        }
+    }
+}
+
+fn norm(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
+}
+
+/// An evaluation of a phase flow at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    /// `z` and its derivatives.
+    pub kin: Kinematics,
+    /// Contact: `|x - x_p|`, the norm of the homogeneous part (infinite where `x_p` does not
+    /// exist). Flight: 0.
+    pub homogeneous_norm: f64,
+    /// Contact: `|(z + 1, z')|`. Flight: 0.
+    pub offset_norm: f64,
+}
+
+impl Point {
+    /// The state `(z, z')`.
+    pub fn x(&self) -> [f64; 2] {
+        [self.kin.z, self.kin.zdot]
+    }
+}
+
+/// A rigorous bound on `|d^k/dtau^k (l . x)|` from a point onwards.
+///
+/// Contact: with `y_h = x - x_p`, `(l . x)^(k) = l . M^k y_h + (l . x_p)^(k)`, and `|y_h|` does not
+/// increase (`d/dt |y_h|^2 = -4 gamma y_h2^2`), so from a point the bound
+/// `|(M^k)^T l| |y_h| + Omega^k sqrt(l0^2 + l1^2 Omega^2) A / sqrt(D)` holds for all later times.
+/// Near resonance that is large, so the bound
+/// `|(M^k)^T l| (|y| + A dt) + A sum_j |(M^(k-1-j))^T l| Omega^j`, from `y = (z + 1, z')` and
+/// `|y|' <= A`, is also formed over the horizon `dt`, and the smaller one used.
+///
+/// Flight: `z'' = -1 + A cos theta`, `z^(k) = A Omega^(k-2) (cos|sin)` for `k >= 3`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DerivativeBound {
+    homogeneous: f64,
+    particular: f64,
+    forcing: f64,
+    drift: f64,
+    has_particular: bool,
+}
+
+impl DerivativeBound {
+    /// The bound over `[tau, tau + dt]` from the point `p` at `tau`.
+    pub fn at(&self, p: &Point, dt: f64) -> f64 {
+        let growth = self.homogeneous * p.offset_norm + self.drift * dt.max(0.0) + self.forcing;
+        if self.has_particular {
+            (self.homogeneous * p.homogeneous_norm + self.particular).min(growth)
+        } else {
+            growth
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn undamped_closed_form_matches_direct_formula_off_resonance() {
+        // Direct (non-sinc) formula for gamma = 0, Omega = 0.5: w = w0 cos t + v0 sin t
+        // + A [cos(W tau) - cos(W tau0) cos t + W sin(W tau0) sin t] / (1 - W^2).
+        let p = Params::new(0.0, 0.5, 1.3).unwrap();
+        let coef = Coefficients::new(p);
+        let (tau0, z0, v0) = (0.7, -0.4, 0.3);
+        let fl = PhaseFlow::new(&coef, Phase::Contact, tau0, z0, v0);
+        let a = coef.a_amp;
+        for &t in &[0.1, 1.0, 3.0, 10.0] {
+            let tau = tau0 + t;
+            let w = 0.5f64;
+            let direct = -1.0
+                + (z0 + 1.0) * t.cos()
+                + v0 * t.sin()
+                + a * ((w * tau).cos() - (w * tau0).cos() * t.cos()
+                    + w * (w * tau0).sin() * t.sin())
+                    / (1.0 - w * w);
+            assert!((fl.state(tau)[0] - direct).abs() < 1e-13);
+        }
+    }
+}

@@ -1,0 +1,50 @@
+//! # saltus
+//!
+//! Exact simulation and analysis of a person jumping on a vibrating structure: the model of
+//! N.A. Alexander, J.H.G. Macdonald and A.R. Champneys (2017), "Numerical investigation of a
+//! simple model of human jumping on an oscillating structure", Procedia Engineering 199.
+//!
+//! The person is a mass-spring-damper on a floor moving as `u0 = eta cos(Omega tau)`. In relative
+//! coordinates `z = u1 - u0`, with `h = 2 gamma z' + z` and `f = min(0, h)`:
+//!
+//! ```text
+//! contact (h <= 0):  z'' + 2 gamma z' + z = -1 + eta Omega^2 cos(Omega tau)
+//! flight  (h >  0):  z''                  = -1 + eta Omega^2 cos(Omega tau)
+//! ```
+//!
+//! Each phase is solved in closed form ([`flow`]), events are located by a rigorous exclusion
+//! argument that never misses a crossing ([`events`]), and the two are strung together by the
+//! [`propagate::Propagator`], which also carries the exact Jacobian of the flow.
+//!
+//! | concept | module |
+//! |---|---|
+//! | parameters, equations, switching function | [`model`] |
+//! | closed-form phase flows, state-transition matrices | [`flow`] |
+//! | take-off / touch-down location | [`events`] |
+//! | hybrid propagation, observers | [`propagate`] |
+//! | stroboscopic map, periodicity | [`poincare`] |
+//! | runs: statistics, dense samples | [`simulate`] |
+//! | bobbing steady state, grazing amplitude | [`bobbing`] |
+//! | seconds, metres, newtons | [`units`] |
+//! | adversarial near-grazing trajectories | [`adversarial`] |
+//!
+//! ```
+//! use saltus::{model::{Params, State}, simulate::{simulate, RunConfig}};
+//! let params = Params::new(0.1, 0.9, 1.0)?;
+//! let run = simulate(params, State::at_rest(0.0), &RunConfig::default())?;
+//! assert_eq!(run.summary.period, 1); // period-1 jumping
+//! # Ok::<(), saltus::Error>(())
+//! ```
+
+pub mod adversarial;
+pub mod bobbing;
+pub mod error;
+pub mod events;
+pub mod flow;
+pub mod model;
+pub mod poincare;
+pub mod propagate;
+pub mod simulate;
+pub mod units;
+
+pub use error::{Error, Result};

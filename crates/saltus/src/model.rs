@@ -1,0 +1,214 @@
+//! The model of Alexander, Macdonald & Champneys (2017), non-dimensional form.
+//!
+//! A person (mass-spring-damper) stands on a floor that moves as
+//! `u0(tau) = eta cos(Omega tau)`. In relative coordinates `z = u1 - u0` (so `z = -1` at rest):
+//!
+//! ```text
+//! h  = 2 gamma z' + z                       (switching function: leg force if in contact)
+//! f  = min(0, h)                            (contact force / body weight, compression < 0)
+//! u1'' = -1 - f
+//! contact (h <= 0):  z'' + 2 gamma z' + z = -1 + eta Omega^2 cos(Omega tau)
+//! flight  (h >  0):  z''                  = -1 + eta Omega^2 cos(Omega tau)
+//! ```
+//!
+//! Take-off is `h` crossing 0 upwards, touch-down is `h` crossing 0 downwards. The vector field is
+//! continuous across `h = 0` (only its Jacobian jumps), so the saltation matrix is the identity.
+//!
+//! This module holds only the parameters and the equations; the exact propagator lives in
+//! [`crate::flow`] and the event location in [`crate::events`], so that a coupled structure or a
+//! crowd is a new model, not a rewrite.
+
+use crate::error::{Result, check};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// The three parameters of the non-dimensional model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Params {
+    /// Damping ratio `gamma` of the person, `2 gamma omega = c / m`. Any `gamma >= 0`.
+    pub gamma: f64,
+    /// Frequency ratio `Omega = omega_f / omega` (floor forcing over person natural frequency).
+    pub omega: f64,
+    /// Floor amplitude `eta`, in units of the static deflection `y_s = g / omega^2`.
+    pub eta: f64,
+}
+
+impl Params {
+    /// Validated parameters: `gamma >= 0`, `Omega > 0`, `eta >= 0`, all finite.
+    pub fn new(gamma: f64, omega: f64, eta: f64) -> Result<Self> {
+        check("gamma", gamma, |g| g >= 0.0, "damping ratio must be >= 0")?;
+        check("omega", omega, |w| w > 0.0, "frequency ratio must be > 0")?;
+        check("eta", eta, |e| e >= 0.0, "floor amplitude must be >= 0")?;
+        // Keep the forcing period representable and the forcing amplitude finite.
+        check(
+            "omega",
+            omega,
+            |w| (1e-6..=1e6).contains(&w),
+            "frequency ratio must lie in [1e-6, 1e6]",
+        )?;
+        check("eta", eta, |e| e <= 1e6, "floor amplitude must be <= 1e6")?;
+        check("gamma", gamma, |g| g <= 1e6, "damping ratio must be <= 1e6")?;
+        Ok(Params { gamma, omega, eta })
+    }
+
+    /// Re-validates parameters built as a struct literal.
+    pub fn validated(self) -> Result<Self> {
+        Params::new(self.gamma, self.omega, self.eta)
+    }
+
+    /// Forcing period `T = 2 pi / Omega` (in units of `tau`).
+    pub fn period(&self) -> f64 {
+        2.0 * PI / self.omega
+    }
+
+    /// Amplitude of the floor acceleration, `A = eta Omega^2`: the relative forcing term
+    /// `-u0'' = eta Omega^2 cos(Omega tau)`.
+    pub fn forcing_amplitude(&self) -> f64 {
+        self.eta * self.omega * self.omega
+    }
+
+    /// Floor displacement `u0(tau) = eta cos(Omega tau)`.
+    pub fn u0(&self, tau: f64) -> f64 {
+        self.eta * (self.omega * tau).cos()
+    }
+
+    /// Floor velocity `u0'(tau) = -eta Omega sin(Omega tau)`.
+    pub fn u0_dot(&self, tau: f64) -> f64 {
+        -self.eta * self.omega * (self.omega * tau).sin()
+    }
+
+    /// Switching function `h = 2 gamma z' + z`.
+    pub fn h(&self, z: f64, zdot: f64) -> f64 {
+        2.0 * self.gamma * zdot + z
+    }
+
+    /// Contact force over body weight, `f = min(0, h)`.
+    pub fn f(&self, z: f64, zdot: f64) -> f64 {
+        self.h(z, zdot).min(0.0)
+    }
+
+    /// The relative acceleration `z''` of the phase `phase` (the vector field of that phase).
+    pub fn zddot(&self, phase: Phase, tau: f64, z: f64, zdot: f64) -> f64 {
+        let forcing = -1.0 + self.forcing_amplitude() * (self.omega * tau).cos();
+        match phase {
+            Phase::Contact => forcing - self.h(z, zdot),
+            Phase::Flight => forcing,
+        }
+    }
+
+    /// The phase a state belongs to: contact if `h < 0`, flight if `h > 0`; on `h = 0` the phase
+    /// the motion enters, decided by the sign of `h'` and then `h''` (both phases share them
+    /// there because the vector field is continuous). A state at rest on the surface with
+    /// `h = h' = h'' = 0` is taken as contact.
+    pub fn phase_of(&self, tau: f64, z: f64, zdot: f64) -> Phase {
+        let h = self.h(z, zdot);
+        if h != 0.0 {
+            return if h < 0.0 {
+                Phase::Contact
+            } else {
+                Phase::Flight
+            };
+        }
+        // On the surface: h' = z' + 2 gamma z'' (same in both phases where h = 0).
+        let zdd = self.zddot(Phase::Flight, tau, z, zdot);
+        let hd = zdot + 2.0 * self.gamma * zdd;
+        if hd != 0.0 {
+            return if hd < 0.0 {
+                Phase::Contact
+            } else {
+                Phase::Flight
+            };
+        }
+        // h'' = z'' + 2 gamma z''' with z''' = -A Omega sin(Omega tau) in both phases here.
+        let a = self.forcing_amplitude();
+        let zddd = -a * self.omega * (self.omega * tau).sin();
+        if zdd + 2.0 * self.gamma * zddd > 0.0 {
+            Phase::Flight
+        } else {
+            Phase::Contact
+        }
+    }
+}
+
+/// The two phases of the piecewise-linear model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Phase {
+    /// Feet on the floor: `h <= 0`, `f = h`.
+    Contact,
+    /// In the air: `h > 0`, `f = 0`.
+    Flight,
+}
+
+impl Phase {
+    /// The other phase.
+    pub fn other(self) -> Phase {
+        match self {
+            Phase::Contact => Phase::Flight,
+            Phase::Flight => Phase::Contact,
+        }
+    }
+}
+
+/// A point of the (non-autonomous) phase space: time `tau` and relative state `(z, z')`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Non-dimensional time `tau = omega t`.
+    pub tau: f64,
+    /// Relative displacement `z = u1 - u0`.
+    pub z: f64,
+    /// Relative velocity `z'`.
+    pub zdot: f64,
+}
+
+impl State {
+    /// At rest on the floor at time `tau`: `z = -1`, `z' = 0` (the static deflection).
+    pub fn at_rest(tau: f64) -> State {
+        State {
+            tau,
+            z: -1.0,
+            zdot: 0.0,
+        }
+    }
+
+    /// Validated state: all components finite.
+    pub fn new(tau: f64, z: f64, zdot: f64) -> Result<State> {
+        check("tau0", tau, |_| true, "")?;
+        check("z0", z, |_| true, "")?;
+        check("zdot0", zdot, |_| true, "")?;
+        Ok(State { tau, z, zdot })
+    }
+}
+
+/// Limits of physical admissibility (diagnostics, not constraints on the ODE).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Admissibility {
+    /// Smallest admissible contact force `f` (compression is negative); the paper uses -5
+    /// (about 5 m g without knee locking, Blickhan 1989).
+    pub f_min: f64,
+    /// Smallest admissible leg compression `z = u1 - u0`; the paper states about -12.8.
+    pub z_min: f64,
+}
+
+impl Default for Admissibility {
+    fn default() -> Self {
+        Admissibility {
+            f_min: -5.0,
+            z_min: -12.8,
+        }
+    }
+}
+
+impl Admissibility {
+    /// Validated limits (finite and negative).
+    pub fn new(f_min: f64, z_min: f64) -> Result<Self> {
+        check("f-limit", f_min, |v| v < 0.0, "force limit must be < 0")?;
+        check(
+            "z-limit",
+            z_min,
+            |v| v < 0.0,
+            "compression limit must be < 0",
+        )?;
+        Ok(Admissibility { f_min, z_min })
+    }
+}
