@@ -79,18 +79,21 @@ impl NearGrazingCase {
 /// Excursion heights of the set.
 pub const EPSILONS: [f64; 5] = [1e-6, 1e-8, 1e-9, 1e-10, 1e-12];
 
+/// Phases of the extremum per height and damping.
+pub const PHASES: usize = 24;
+
 /// Grid steps per forcing period of the fixed-step comparison.
 pub const GRID_STEPS_PER_PERIOD: f64 = 200.0;
 
 /// The adversarial set: rises in contact and dips in flight at `Omega = 0.9` for three dampings,
-/// twelve phases and five heights, plus steady bobbing just above grazing.
+/// 24 phases and five heights, plus steady bobbing just above grazing.
 pub fn near_grazing_set() -> Vec<NearGrazingCase> {
     let omega = 0.9;
     let mut cases = Vec::new();
     for &gamma in &[0.05, 0.1, 0.3] {
         for &epsilon in &EPSILONS {
-            for j in 0..12 {
-                let theta = 2.0 * PI * (j as f64 + 0.25) / 12.0;
+            for j in 0..PHASES {
+                let theta = 2.0 * PI * (j as f64 + 0.25) / PHASES as f64;
                 let tau_star = 20.0 * 2.0 * PI / omega + theta / omega;
                 let rise = Params::new(gamma, omega, 0.3).expect("valid");
                 cases.extend(constructed(

@@ -143,7 +143,7 @@ pub fn first_up_crossing(
         let mut step = 0.0f64;
         let mut big_s = exclusion_step(neg, p.g1, p.g2.max(0.0)).min(rest);
         for _ in 0..2 {
-            let s = exclusion_step(neg, p.g1, p.g2 + k3 * big_s);
+            let s = exclusion_step(neg, p.g1, (p.g2 + k3 * big_s).max(0.0));
             step = step.max(s.min(big_s));
             big_s = s.min(rest);
         }
@@ -155,7 +155,7 @@ pub fn first_up_crossing(
             if window >= sm && window >= step {
                 // Probe just beyond the root of the quadratic model g + g1 s + g2 s^2 / 2, whose
                 // error is at most k3 s^3 / (6 g'); else at the end of the window.
-                let model = exclusion_step(neg, p.g1, p.g2);
+                let model = model_root(neg, p.g1, p.g2);
                 let reach = if model < window {
                     // The model's value at its root is off by at most k3 s^3 / 6, and g' there is
                     // at least g1 + g2 s - k3 s^2 / 2; where that shift is small, step just past it
@@ -200,16 +200,38 @@ pub fn first_up_crossing(
     }
 }
 
-/// The first positive root of `-neg + g1 s + c s^2 / 2` (`neg >= 0`, any sign of `c`), computed
-/// without cancellation; `+inf` where there is none.
+/// The first positive root of `-neg + g1 s + c s^2 / 2` for `neg >= 0`, `c >= 0`; `+inf` where
+/// there is none. The formulas add only terms of one sign, so the result carries a few ulps of
+/// rounding at most, and it is shrunk by 8 ulps to stay on the safe side. (A negative `c` would
+/// need `g1^2 - 2 |c| neg`, whose cancellation near a double root can overshoot the true root; the
+/// exclusion step never uses one.)
 fn exclusion_step(neg: f64, g1: f64, c: f64) -> f64 {
-    let disc = g1 * g1 + 2.0 * c * neg;
+    let shrink = 1.0 - 8.0 * f64::EPSILON;
     if c > 0.0 {
+        let r = (g1 * g1 + 2.0 * c * neg).sqrt();
+        shrink
+            * if g1 > 0.0 {
+                2.0 * neg / (g1 + r)
+            } else {
+                (r - g1) / c
+            }
+    } else if g1 > 0.0 {
+        shrink * neg / g1
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The first positive root of the quadratic model `-neg + g1 s + g2 s^2 / 2` (any sign of `g2`),
+/// or `+inf`: where to look for the root, not a bound.
+fn model_root(neg: f64, g1: f64, g2: f64) -> f64 {
+    let disc = g1 * g1 + 2.0 * g2 * neg;
+    if g2 > 0.0 {
         let r = disc.sqrt();
         if g1 > 0.0 {
             2.0 * neg / (g1 + r)
         } else {
-            (r - g1) / c
+            (r - g1) / g2
         }
     } else if g1 > 0.0 && disc >= 0.0 {
         2.0 * neg / (g1 + disc.sqrt())
@@ -365,5 +387,91 @@ pub fn sign_changes(
             }
             _ => break,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A probe of an analytic function given as `[g, g', g'']`, with a bound `k3` on its third
+    /// derivative.
+    fn analytic(g: impl Fn(f64) -> [f64; 3], k3: f64) -> impl FnMut(f64) -> Probe {
+        move |t| {
+            let [g0, g1, g2] = g(t);
+            Probe { g: g0, g1, g2, k3 }
+        }
+    }
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        (a - b).abs() / (f64::EPSILON * b.abs())
+    }
+
+    #[test]
+    fn finds_a_transversal_root_to_an_ulp() {
+        // g = sin t - 0.5 on [0, 3]: first root pi/6.
+        let g = analytic(|t| [t.sin() - 0.5, t.cos(), -t.sin()], 1.0);
+        let r = first_up_crossing(g, 0.0, 3.0, false).unwrap();
+        assert!(ulps(r, std::f64::consts::FRAC_PI_6) <= 2.0, "{r}");
+    }
+
+    #[test]
+    fn finds_the_first_of_several_roots() {
+        // g = sin(5 t) - 0.99: the first root is asin(0.99) / 5, the next one 0.06 later.
+        let g = analytic(
+            |t| {
+                let (s, c) = (5.0 * t).sin_cos();
+                [s - 0.99, 5.0 * c, -25.0 * s]
+            },
+            125.0,
+        );
+        let r = first_up_crossing(g, 0.0, 10.0, false).unwrap();
+        assert!(ulps(r, 0.99f64.asin() / 5.0) <= 4.0, "{r}");
+    }
+
+    #[test]
+    fn finds_a_tiny_excursion_and_passes_a_near_miss() {
+        // g = eps - (t - 1)^2 is above zero on (1 - sqrt eps, 1 + sqrt eps) only.
+        for eps in [1e-6, 1e-9, 1e-12, 1e-16] {
+            let g = analytic(
+                move |t| [eps - (t - 1.0).powi(2), -2.0 * (t - 1.0), -2.0],
+                0.0,
+            );
+            let r = first_up_crossing(g, 0.0, 2.0, false).unwrap();
+            let want = 1.0 - eps.sqrt();
+            assert!(
+                (r - want).abs() <= 4.0 * f64::EPSILON,
+                "eps {eps}: {r} vs {want}"
+            );
+        }
+        // Below zero by 1e-9 at best: no root.
+        let g = analytic(|t| [-1e-9 - (t - 1.0).powi(2), -2.0 * (t - 1.0), -2.0], 0.0);
+        assert!(first_up_crossing(g, 0.0, 2.0, false).is_none());
+    }
+
+    #[test]
+    fn an_exact_tangency_neither_chatters_nor_hangs() {
+        // g = -(t - 1)^2 touches zero at t = 1 and is negative elsewhere.
+        let mut calls = 0;
+        let probe = |t: f64| {
+            calls += 1;
+            Probe {
+                g: -(t - 1.0).powi(2),
+                g1: -2.0 * (t - 1.0),
+                g2: -2.0,
+                k3: 0.0,
+            }
+        };
+        let r = first_up_crossing(probe, 0.0, 2.0, false);
+        assert!(r.is_none() || (r.unwrap() - 1.0).abs() < 1e-9);
+        assert!(calls < 10_000, "{calls} evaluations");
+    }
+
+    #[test]
+    fn leaving_the_surface_is_not_an_event() {
+        // Just after an event g = 0 and g' < 0: the next root is the later one, at t = 2.
+        let g = analytic(|t| [t * (t - 2.0), 2.0 * t - 2.0, 2.0], 0.0);
+        let r = first_up_crossing(g, 0.0, 3.0, true).unwrap();
+        assert!(ulps(r, 2.0) <= 2.0, "{r}");
     }
 }

@@ -1,0 +1,74 @@
+//! The Jacobian of the stroboscopic map: its determinant against exp(-2 gamma t_contact), and
+//! its entries against central finite differences.
+
+use saltus::model::{Params, State};
+use saltus::poincare::map_n;
+use saltus::simulate::{RunConfig, simulate};
+
+const REGIMES: [(&str, f64); 4] = [("bobbing", 0.2), ("P1", 1.0), ("P2", 1.8), ("chaos", 2.5)];
+
+#[test]
+fn det_of_each_period_jacobian_is_exp_of_contact_time() {
+    for (name, eta) in REGIMES {
+        let params = Params::new(0.1, 0.9, eta).unwrap();
+        let config = RunConfig {
+            transient: 20,
+            periods: 200,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        };
+        let run = simulate(params, State::at_rest(0.0), &config).unwrap();
+        for p in &run.periods {
+            let want = (-2.0 * params.gamma * p.contact_time).exp();
+            let got = p.det_jacobian();
+            assert!(
+                ((got - want) / want).abs() < 1e-12,
+                "{name} period {}: {got} vs {want}",
+                p.index
+            );
+            assert!((p.contact_time + p.flight_time - params.period()).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn jacobian_matches_central_finite_differences() {
+    for (name, eta) in REGIMES {
+        let params = Params::new(0.1, 0.9, eta).unwrap();
+        let t = params.period();
+        // A point on the attractor.
+        let warm = simulate(
+            params,
+            State::at_rest(0.0),
+            &RunConfig {
+                transient: 100,
+                periods: 7,
+                samples_per_period: 0,
+                ..RunConfig::default()
+            },
+        )
+        .unwrap();
+        for p in &warm.poincare {
+            let tau0 = p.tau;
+            let x = p.xy();
+            let image = map_n(params, tau0, x, 1);
+            let d = 1e-6;
+            for j in 0..2 {
+                let mut xp = x;
+                let mut xm = x;
+                xp[j] += d;
+                xm[j] -= d;
+                let fp = map_n(params, tau0, xp, 1).point;
+                let fm = map_n(params, tau0, xm, 1).point;
+                for i in 0..2 {
+                    let fd = (fp[i] - fm[i]) / (2.0 * d);
+                    let exact = image.jacobian[i][j];
+                    assert!(
+                        (fd - exact).abs() < 1e-6 * exact.abs().max(1.0),
+                        "{name} at tau {tau0} (T = {t}): J[{i}][{j}] = {exact}, FD {fd}"
+                    );
+                }
+            }
+        }
+    }
+}

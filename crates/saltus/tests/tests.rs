@@ -1,0 +1,10 @@
+//! Integration tests of the saltus library, each against an independent oracle.
+
+mod support;
+
+mod adversarial_events;
+mod bobbing_and_grazing;
+mod flow_closed_form;
+mod jacobian;
+mod rk4_agreement;
+mod validation;
