@@ -1,0 +1,123 @@
+//! Raw flags. They are validated into library types in `commands`.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "saltus",
+    version,
+    about = "Exact simulation of a person jumping on a vibrating structure",
+    long_about = "Exact simulation of a person jumping on a vibrating structure.\n\n\
+        The model of Alexander, Macdonald & Champneys (2017): a mass-spring-damper person on a \
+        floor moving as eta cos(Omega tau), with contact and flight phases. Each phase is solved \
+        in closed form and every take-off and touch-down is located exactly.",
+    after_help = "Examples:\n  \
+        saltus simulate --gamma 0.1 --omega 0.9 --eta 1.0 --json\n  \
+        saltus simulate --eta 2.2 --periods 300 --out run.csv --events events.csv\n  \
+        saltus simulate --eta 1.8 --si\n  \
+        saltus grazing --omega 0.9 --gamma 0.1",
+    allow_negative_numbers = true
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate one run: events, Poincare points, per-period statistics, dense samples.
+    #[command(
+        after_help = "Examples:\n  \
+            saltus simulate --gamma 0.1 --omega 0.9 --eta 1.0            period-1 jumping\n  \
+            saltus simulate --eta 1.8 --json                             period-2 jumping, JSON summary\n  \
+            saltus simulate --eta 2.2 --out run.csv --events ev.csv      chaotic jumping, samples and events\n  \
+            saltus simulate --eta 0.2 --z0 -0.5 --zdot0 0.1 --si         bobbing from a given state, SI units\n\n\
+            Outputs are written to a temporary file and renamed, so a failed run leaves none.",
+        allow_negative_numbers = true
+    )]
+    Simulate(SimulateArgs),
+    /// The closed-form grazing amplitude eta_g(Omega, gamma) below which bobbing never leaves the floor.
+    #[command(
+        after_help = "Example:\n  saltus grazing --omega 0.9 --gamma 0.1 --json",
+        allow_negative_numbers = true
+    )]
+    Grazing(GrazingArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ModelArgs {
+    /// Damping ratio gamma of the person (>= 0).
+    #[arg(long, default_value_t = 0.1)]
+    pub gamma: f64,
+    /// Frequency ratio Omega = forcing frequency / person's natural frequency (> 0).
+    #[arg(long, default_value_t = 0.9)]
+    pub omega: f64,
+    /// Floor amplitude eta, in units of the static deflection y_s = g / omega^2 (>= 0).
+    #[arg(long)]
+    pub eta: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Forcing periods simulated and discarded before the kept ones.
+    #[arg(long, default_value_t = 200)]
+    pub transient: u64,
+    /// Forcing periods kept.
+    #[arg(long, default_value_t = 100)]
+    pub periods: u64,
+    /// Dense samples per kept period, from the closed form.
+    #[arg(long, default_value_t = 64)]
+    pub samples: u32,
+    /// Initial relative displacement z at tau = 0 (default: at rest, -1).
+    #[arg(long, requires = "zdot0")]
+    pub z0: Option<f64>,
+    /// Initial relative velocity z' at tau = 0 (default: 0).
+    #[arg(long, requires = "z0")]
+    pub zdot0: Option<f64>,
+    /// Write the run (dense samples; with .json everything) to run.csv or run.json.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Write the event log (kind, tau, z, z') as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub events: Option<PathBuf>,
+    /// Print a JSON summary on stdout instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Also report in SI units (jump height in cm, structure amplitude in mm, acceleration).
+    #[arg(long)]
+    pub si: bool,
+    /// Person's natural frequency in Hz (units layer).
+    #[arg(long, default_value_t = 3.0)]
+    pub person_hz: f64,
+    /// Person's mass in kg (units layer).
+    #[arg(long, default_value_t = 80.0)]
+    pub mass: f64,
+    /// Gravitational acceleration in m/s^2 (units layer).
+    #[arg(long, default_value_t = saltus::units::STANDARD_GRAVITY)]
+    pub g: f64,
+    /// Admissibility: smallest contact force f (compression is negative).
+    #[arg(long, default_value_t = -5.0)]
+    pub f_limit: f64,
+    /// Admissibility: smallest leg compression z.
+    #[arg(long, default_value_t = -12.8)]
+    pub z_limit: f64,
+    /// Tolerance of the periodicity test on the Poincare points.
+    #[arg(long, default_value_t = 1e-6)]
+    pub tolerance: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct GrazingArgs {
+    /// Frequency ratio Omega (> 0).
+    #[arg(long)]
+    pub omega: f64,
+    /// Damping ratio gamma (>= 0).
+    #[arg(long, default_value_t = 0.1)]
+    pub gamma: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}

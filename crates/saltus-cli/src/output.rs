@@ -1,0 +1,80 @@
+//! Output files: written to a temporary file beside the target and renamed into place, so a
+//! failure never leaves a partial file.
+
+use anyhow::{Context, Result, bail};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Output formats, chosen by file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Csv,
+    Json,
+}
+
+/// Checks before any work that `path` can be written: a known extension (if `allowed` is not
+/// empty), an existing parent directory.
+pub fn check_target(path: &Path, allowed: &[Format]) -> Result<Format> {
+    let format = match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("csv") => Format::Csv,
+        Some(e) if e.eq_ignore_ascii_case("json") => Format::Json,
+        _ => bail!(
+            "cannot write {}: unknown extension (use {})",
+            path.display(),
+            allowed
+                .iter()
+                .map(|f| match f {
+                    Format::Csv => ".csv",
+                    Format::Json => ".json",
+                })
+                .collect::<Vec<_>>()
+                .join(" or ")
+        ),
+    };
+    if !allowed.contains(&format) {
+        bail!("cannot write {}: this output must be CSV", path.display());
+    }
+    let dir = parent_dir(path);
+    if !dir.is_dir() {
+        bail!(
+            "cannot write {}: directory {} does not exist",
+            path.display(),
+            dir.display()
+        );
+    }
+    if path.is_dir() {
+        bail!("cannot write {}: it is a directory", path.display());
+    }
+    Ok(format)
+}
+
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Writes `path` atomically: `fill` writes into a temporary file in the same directory, which is
+/// renamed over `path` only if everything succeeded.
+pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    let dir = parent_dir(path);
+    let tmp = tempfile::Builder::new()
+        .prefix(".saltus-")
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    {
+        let mut w = BufWriter::new(tmp.as_file());
+        fill(&mut w).with_context(|| format!("cannot write {}", path.display()))?;
+        w.flush()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    tmp.as_file()
+        .sync_all()
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.persist(path)
+        .map_err(|e| e.error)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}

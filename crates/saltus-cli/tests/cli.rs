@@ -1,0 +1,264 @@
+//! End-to-end tests of the `saltus` binary.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn saltus() -> Command {
+    Command::cargo_bin("saltus").unwrap()
+}
+
+fn json_of(args: &[&str]) -> Value {
+    let out = saltus().args(args).arg("--json").assert().success();
+    serde_json::from_slice(&out.get_output().stdout).unwrap()
+}
+
+#[test]
+fn simulate_json_has_the_documented_structure() {
+    let v = json_of(&[
+        "simulate",
+        "--gamma",
+        "0.1",
+        "--omega",
+        "0.9",
+        "--eta",
+        "1.0",
+        "--periods",
+        "50",
+    ]);
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    keys.sort_unstable();
+    let mut want = vec![
+        "admissible",
+        "events_per_period",
+        "f_max",
+        "f_min",
+        "flight_fraction",
+        "grazing_eta",
+        "initial",
+        "jump_height",
+        "params",
+        "period",
+        "periods",
+        "poincare",
+        "transient",
+        "z_max",
+        "z_min",
+    ];
+    want.sort_unstable();
+    assert_eq!(keys, want);
+    assert_eq!(v["params"]["gamma"], 0.1);
+    assert_eq!(v["params"]["omega"], 0.9);
+    assert_eq!(v["params"]["eta"], 1.0);
+    let poincare = v["poincare"].as_array().unwrap();
+    assert_eq!(poincare.len(), 50);
+    assert!(poincare.iter().all(|p| p.as_array().unwrap().len() == 2));
+    // The paper: period-1 jumping at eta = 1 (between grazing 0.318 and doubling near 1.58).
+    assert_eq!(v["period"], 1);
+    assert_eq!(v["events_per_period"], 2.0);
+    assert_eq!(v["jump_height"], v["z_max"]);
+    assert_eq!(v["admissible"]["ok"], true);
+    assert_eq!(v["f_max"], 0.0);
+    assert!(v.get("si").is_none());
+}
+
+#[test]
+fn si_units_are_reported_on_request() {
+    let v = json_of(&["simulate", "--eta", "1.0", "--periods", "5", "--si"]);
+    let si = &v["si"];
+    // y_s = g / (2 pi 3 Hz)^2 = 2.76 cm; jump height in cm = 100 y_s max z.
+    let y_s = 9.80665 / (2.0 * std::f64::consts::PI * 3.0f64).powi(2);
+    assert!((si["y_s_m"].as_f64().unwrap() - y_s).abs() < 1e-15);
+    let jump = v["jump_height"].as_f64().unwrap();
+    assert!((si["jump_height_cm"].as_f64().unwrap() - 100.0 * y_s * jump).abs() < 1e-12);
+    assert!((si["structure_amplitude_mm"].as_f64().unwrap() - 1000.0 * y_s).abs() < 1e-12);
+    assert!((si["structure_acceleration_g"].as_f64().unwrap() - 0.81).abs() < 1e-15);
+}
+
+#[test]
+fn outputs_are_written_and_the_same_input_gives_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str| {
+        let out = dir.path().join(format!("{name}.csv"));
+        let ev = dir.path().join(format!("{name}-events.csv"));
+        saltus()
+            .args([
+                "simulate",
+                "--eta",
+                "2.2",
+                "--periods",
+                "20",
+                "--samples",
+                "16",
+            ])
+            .arg("--out")
+            .arg(&out)
+            .arg("--events")
+            .arg(&ev)
+            .assert()
+            .success();
+        (std::fs::read(out).unwrap(), std::fs::read(ev).unwrap())
+    };
+    let (a, ea) = run("a");
+    let (b, eb) = run("b");
+    assert_eq!(a, b);
+    assert_eq!(ea, eb);
+    let text = String::from_utf8(a).unwrap();
+    assert!(text.starts_with("tau,cycles,z,zdot,u0,u1,f,phase\n"));
+    assert_eq!(text.lines().count(), 1 + 20 * 16);
+    assert!(
+        String::from_utf8(ea)
+            .unwrap()
+            .starts_with("kind,tau,cycles,z,zdot\n")
+    );
+    // No temporary file is left behind.
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 4, "{names:?}");
+    let json = dir.path().join("run.json");
+    saltus()
+        .args(["simulate", "--eta", "1.0", "--periods", "3"])
+        .arg("--out")
+        .arg(&json)
+        .assert()
+        .success();
+    let v: Value = serde_json::from_slice(&std::fs::read(json).unwrap()).unwrap();
+    assert_eq!(v["events"].as_array().unwrap().len(), 6);
+    assert_eq!(v["samples"].as_array().unwrap().len(), 3 * 64);
+}
+
+/// Each bad input: the arguments, the exact one-line message, the exit code.
+const BAD_INPUT: &[(&[&str], &str, i32)] = &[
+    (
+        &["simulate", "--gamma", "-0.1", "--eta", "1"],
+        "saltus: invalid gamma = -0.1: damping ratio must be >= 0\n",
+        1,
+    ),
+    (
+        &["simulate", "--omega", "0", "--eta", "1"],
+        "saltus: invalid omega = 0: frequency ratio must be > 0\n",
+        1,
+    ),
+    (
+        &["simulate", "--omega", "NaN", "--eta", "1"],
+        "saltus: invalid omega = NaN: must be a finite number\n",
+        1,
+    ),
+    (
+        &["simulate", "--eta", "-1"],
+        "saltus: invalid eta = -1: floor amplitude must be >= 0\n",
+        1,
+    ),
+    (
+        &["simulate", "--eta", "inf"],
+        "saltus: invalid eta = inf: must be a finite number\n",
+        1,
+    ),
+    (
+        &["simulate", "--eta", "1", "--periods", "0"],
+        "saltus: periods must be at least 1\n",
+        1,
+    ),
+    (
+        &[
+            "simulate",
+            "--eta",
+            "1",
+            "--periods",
+            "10000000",
+            "--samples",
+            "64",
+        ],
+        "saltus: samples (periods x samples per period) = 640000000 is too large (limit 20000000)\n",
+        1,
+    ),
+    (
+        &["simulate", "--eta", "abc"],
+        "saltus: invalid value 'abc' for '--eta <ETA>': invalid float literal\n",
+        2,
+    ),
+    (
+        &[
+            "simulate",
+            "--eta",
+            "1",
+            "--out",
+            "/nonexistent-dir/run.csv",
+        ],
+        "saltus: cannot write /nonexistent-dir/run.csv: directory /nonexistent-dir does not exist\n",
+        1,
+    ),
+    (
+        &["simulate", "--eta", "1", "--out", "run.txt"],
+        "saltus: cannot write run.txt: unknown extension (use .csv or .json)\n",
+        1,
+    ),
+    (
+        &["simulate", "--eta", "1", "--events", "ev.json"],
+        "saltus: cannot write ev.json: this output must be CSV\n",
+        1,
+    ),
+    (
+        &["simulate", "--eta", "1", "--f-limit", "2"],
+        "saltus: invalid f-limit = 2: force limit must be < 0\n",
+        1,
+    ),
+    (
+        &["grazing", "--omega", "-2"],
+        "saltus: invalid omega = -2: frequency ratio must be > 0\n",
+        1,
+    ),
+];
+
+#[test]
+fn bad_input_gets_one_line_and_a_nonzero_exit() {
+    for (args, message, code) in BAD_INPUT {
+        let out = saltus().args(*args).assert().failure().code(*code);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+        assert!(out.get_output().stdout.is_empty());
+    }
+}
+
+#[test]
+fn a_failed_run_leaves_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run.csv");
+    saltus()
+        .args([
+            "simulate",
+            "--eta",
+            "1",
+            "--events",
+            "/nonexistent-dir/ev.csv",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .failure();
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn help_carries_examples() {
+    for args in [&["--help"][..], &["simulate", "--help"][..]] {
+        let out = saltus().args(args).assert().success();
+        let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+        assert!(text.contains("Examples:"), "{args:?}");
+        assert!(text.contains("saltus simulate --gamma 0.1 --omega 0.9 --eta 1.0"));
+    }
+}
+
+#[test]
+fn grazing_reports_the_closed_form() {
+    let out = saltus()
+        .args(["grazing", "--omega", "0.9", "--gamma", "0.1", "--json"])
+        .assert()
+        .success();
+    let v: Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    // sqrt((1 - 0.81)^2 + 0.18^2) / (0.81 sqrt(1 + 0.0324)), computed by hand here.
+    let want = (0.19f64 * 0.19 + 0.18 * 0.18).sqrt() / (0.81 * 1.0324f64.sqrt());
+    assert!((v["eta"].as_f64().unwrap() - want).abs() < 1e-15);
+}
