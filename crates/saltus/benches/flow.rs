@@ -72,10 +72,11 @@ fn evaluation(c: &mut Criterion) {
     for phase in [Phase::Contact, Phase::Flight] {
         let flow = PhaseFlow::new(&coef, phase, 100.0, -0.5, 0.3);
         group.bench_function(format!("{phase:?}"), |b| {
-            let mut t = 100.0;
+            // Times within one forcing period of the start, as the event search uses them.
+            let mut t = 0.0;
             b.iter(|| {
-                t += 1e-3;
-                black_box(flow.point(black_box(t)))
+                t = if t > 7.0 { 1e-3 } else { t + 1.234e-3 };
+                black_box(flow.point(black_box(100.0 + t)))
             })
         });
     }

@@ -138,15 +138,8 @@ pub fn first_up_crossing(
         let neg = -p.g;
         let rest = tb - t;
         let k3 = p.k3.max(0.0);
-        // Exclusion: g'' <= g2 + k3 S on [t, t + S], so g < 0 on [t, t + min(S, s(S))), where
-        // s(S) is the first root of -neg + g1 s + (g2 + k3 S) s^2 / 2. Two rounds of choosing S.
-        let mut step = 0.0f64;
-        let mut big_s = exclusion_step(neg, p.g1, p.g2.max(0.0)).min(rest);
-        for _ in 0..2 {
-            let s = exclusion_step(neg, p.g1, (p.g2 + k3 * big_s).max(0.0));
-            step = step.max(s.min(big_s));
-            big_s = s.min(rest);
-        }
+        // Exclusion: g(t + s) <= g + g1 s + g2 s^2 / 2 + k3 s^3 / 6 (Taylor) < 0 for s < step.
+        let step = exclusion(neg, p.g1, p.g2, k3, rest);
         let sm = s_min(t);
         if p.g1 > 0.0 {
             // Monotone window: g' >= g1 + g2 u - k3 u^2 / 2 > 0 on [t, t + window), so g has at
@@ -198,6 +191,42 @@ pub fn first_up_crossing(
         t = tn;
         p = q;
     }
+}
+
+/// A step `s <= cap` over which the Taylor bound
+/// `P(s) = -neg + g1 s + g2 s^2 / 2 + k3 s^3 / 6 >= g(t + s)` (`neg >= 0`, `k3 >= 0`) stays
+/// negative, so that `g < 0` is proved there. Two closed forms, both valid, the larger taken:
+///
+/// - `P(s) <= s Q(s)` with `Q(s) = g1 + g2 s / 2 + k3 s^2 / 6`; where `g1 < 0`, `Q < 0` up to its
+///   positive root (moving away from the surface, the case just after an event);
+/// - `g'' <= g2 + k3 S` on `[0, S]`, so `P(s) <= -neg + g1 s + (g2 + k3 S)^+ s^2 / 2` for `s <= S`,
+///   whose first root (taking `S` from the previous round) is a valid step; two rounds.
+fn exclusion(neg: f64, g1: f64, g2: f64, k3: f64, cap: f64) -> f64 {
+    let mut step = 0.0f64;
+    if g1 < 0.0 {
+        let (b, c) = (0.5 * g2, k3 * (1.0 / 6.0));
+        // Positive root of c s^2 + b s + g1 (g1 < 0: exactly one), without cancellation.
+        let r = (b * b - 4.0 * c * g1).sqrt();
+        let s = if b >= 0.0 {
+            -2.0 * g1 / (b + r)
+        } else if c > 0.0 {
+            (r - b) / (2.0 * c)
+        } else {
+            f64::INFINITY
+        };
+        step = s * (1.0 - 8.0 * f64::EPSILON);
+        if neg <= -g1 * step {
+            // The first form dominates when the start is near the surface.
+            return step.min(cap);
+        }
+    }
+    let mut big_s = exclusion_step(neg, g1, g2.max(0.0)).min(cap);
+    for _ in 0..2 {
+        let s = exclusion_step(neg, g1, (g2 + k3 * big_s).max(0.0));
+        step = step.max(s.min(big_s));
+        big_s = s.min(cap);
+    }
+    step.min(cap)
 }
 
 /// The first positive root of `-neg + g1 s + c s^2 / 2` for `neg >= 0`, `c >= 0`; `+inf` where
@@ -257,9 +286,9 @@ fn monotone_window(g1: f64, g2: f64, k3: f64) -> f64 {
 }
 
 /// Halley's method, safeguarded by bisection, on `[a, b]` where `g` is increasing and
-/// `g(a) <= 0 < g(b) = pb.g`, starting from `b`. It stops when the Newton error bound
-/// `(|g''| / 2 g') dx^2` of the last step is below an ulp of the root, so that last step is taken
-/// without another evaluation.
+/// `g(a) <= 0 < g(b) = pb.g`, starting from `b`. It stops when Halley's error estimate for the
+/// last step is below half an ulp of the root, so that last step is taken without another
+/// evaluation.
 fn polish_monotone(probe: &mut impl FnMut(f64) -> Probe, mut a: f64, mut b: f64, pb: Probe) -> f64 {
     let mut x = b;
     let mut p = pb;
@@ -286,8 +315,12 @@ fn polish_monotone(probe: &mut impl FnMut(f64) -> Probe, mut a: f64, mut b: f64,
         let xn = x + dx;
         let m2 = p.g2.abs() + p.k3 * dx.abs();
         let m1 = p.g1 - m2 * dx.abs();
-        if m1 > 0.0 && m2 * dx * dx <= m1 * f64::EPSILON * x.abs() {
-            // Converged: the error after this step is below an ulp.
+        // Halley's error after this step is about (g'''/(6 g') + (g''/(2 g'))^2) dx^3; with a
+        // safety factor 4, stop when that is below half an ulp of the root.
+        let r = m2 / (2.0 * m1);
+        let c3 = p.k3 / (6.0 * m1) + r * r;
+        let adx = dx.abs();
+        if m1 > 0.0 && 4.0 * c3 * adx * adx * adx <= 0.5 * f64::EPSILON * x.abs() {
             return xn.clamp(a, b);
         }
         x = if xn > a && xn < b { xn } else { 0.5 * (a + b) };
@@ -325,6 +358,27 @@ pub fn next_event(
     tau_b: f64,
     on_surface: bool,
 ) -> (Option<Event>, u32) {
+    let (tau, evaluations) = next_event_time(flow, tau_a, tau_b, on_surface);
+    let event = tau.map(|tau| {
+        let [z, zdot] = flow.state(tau);
+        Event {
+            kind: EventKind::ending(flow.phase()),
+            tau,
+            z,
+            zdot,
+        }
+    });
+    (event, evaluations)
+}
+
+/// The time of the event that ends the phase of `flow` in `(tau_a, tau_b]`, if any, and the
+/// number of evaluations of the closed form that the search took.
+pub fn next_event_time(
+    flow: &PhaseFlow,
+    tau_a: f64,
+    tau_b: f64,
+    on_surface: bool,
+) -> (Option<f64>, u32) {
     let mut evaluations = 0;
     let gamma = flow.coefficients().params.gamma;
     let l = h_functional(gamma);
@@ -344,17 +398,8 @@ pub fn next_event(
             k3: bound.at(&p, tau_b - t),
         }
     };
-    let Some(tau) = first_up_crossing(probe, tau_a, tau_b, on_surface) else {
-        return (None, evaluations);
-    };
-    let [z, zdot] = flow.state(tau);
-    let event = Event {
-        kind: EventKind::ending(flow.phase()),
-        tau,
-        z,
-        zdot,
-    };
-    (Some(event), evaluations + 1)
+    let tau = first_up_crossing(probe, tau_a, tau_b, on_surface);
+    (tau, evaluations)
 }
 
 /// The times in `(tau_a, tau_b)` where the scalar `q(t)` given by `probe` changes sign, in order, each located as in

@@ -33,6 +33,7 @@
 //! Euclidean norm (`d/dt |y|^2 = -4 gamma y_2^2 <= 0`), and the forcing is a bounded sinusoid.
 
 use crate::model::{Params, Phase};
+use crate::trig::sin_cos;
 
 /// A 2x2 matrix in row-major order: `m[row][col]`.
 pub type Mat2 = [[f64; 2]; 2];
@@ -62,43 +63,122 @@ pub fn det(m: &Mat2) -> f64 {
 /// Below this value of `|d| t^2` the functions `C`, `S` are summed as power series.
 const SERIES_LIMIT: f64 = 0.5;
 
+/// The homogeneous contact solution's constants for one `gamma`, precomputed so that
+/// [`Damping::pair`] costs one `exp` and one `sin_cos` (or two `exp`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Damping {
+    gamma: f64,
+    /// `d = 1 - gamma^2`.
+    d: f64,
+    /// `sqrt(|d|)` and its reciprocal.
+    w: f64,
+    inv_w: f64,
+    /// Over-damped rates `1 / (gamma + s)` and `gamma + s`, `s = sqrt(-d)`.
+    slow: f64,
+    fast: f64,
+}
+
+impl Damping {
+    /// The constants for damping ratio `gamma`.
+    pub fn new(gamma: f64) -> Self {
+        let d = (1.0 - gamma) * (1.0 + gamma);
+        let w = d.abs().sqrt();
+        Damping {
+            gamma,
+            d,
+            w,
+            inv_w: if w > 0.0 { 1.0 / w } else { 0.0 },
+            slow: 1.0 / (gamma + w),
+            fast: gamma + w,
+        }
+    }
+
+    /// `(E, F)` of [`damped_pair`].
+    #[inline]
+    pub fn pair(&self, t: f64) -> (f64, f64) {
+        let x = self.d * t * t;
+        if x.abs() < SERIES_LIMIT {
+            let (c, s) = series_cs(x);
+            let e = (-self.gamma * t).exp();
+            (e * c, e * s * t)
+        } else if self.d > 0.0 {
+            let (sn, cs) = sin_cos(self.w * t);
+            let e = (-self.gamma * t).exp();
+            (e * cs, e * sn * self.inv_w)
+        } else {
+            // Over-damped: eigenvalues -(gamma -+ s); gamma - s = 1 / (gamma + s) without
+            // cancellation.
+            let slow = (-t * self.slow).exp();
+            let fast = (-self.fast * t).exp();
+            (0.5 * (slow + fast), 0.5 * (slow - fast) * self.inv_w)
+        }
+    }
+
+    /// The state-transition matrix `exp(M t)`.
+    #[inline]
+    pub fn stm(&self, t: f64) -> Mat2 {
+        let (e, f) = self.pair(t);
+        let g = self.gamma;
+        [[e + g * f, f], [-f, e - g * f]]
+    }
+}
+
+/// `C = sum_k (-x)^k / (2k)!` and `S / t = sum_k (-x)^k / (2k+1)!` for `|x| < 1/2` (Horner on
+/// tabulated reciprocal factorials, 12 terms: the truncation error is below 0.5^12 / 24!, about
+/// 4e-28).
+#[inline]
+fn series_cs(x: f64) -> (f64, f64) {
+    // 1 / (2k)! and 1 / (2k+1)! for k = 0..=12.
+    const C: [f64; 13] = [
+        1.0,
+        1.0 / 2.0,
+        1.0 / 24.0,
+        1.0 / 720.0,
+        1.0 / 40320.0,
+        1.0 / 3628800.0,
+        1.0 / 479001600.0,
+        1.0 / 87178291200.0,
+        1.0 / 20922789888000.0,
+        1.0 / 6402373705728000.0,
+        1.0 / 2432902008176640000.0,
+        1.0 / 1.1240007277776077e21,
+        1.0 / 6.204484017332394e23,
+    ];
+    const S: [f64; 13] = [
+        1.0,
+        1.0 / 6.0,
+        1.0 / 120.0,
+        1.0 / 5040.0,
+        1.0 / 362880.0,
+        1.0 / 39916800.0,
+        1.0 / 6227020800.0,
+        1.0 / 1307674368000.0,
+        1.0 / 355687428096000.0,
+        1.0 / 121645100408832000.0,
+        1.0 / 51090942171709440000.0,
+        1.0 / 2.585201673888498e22,
+        1.0 / 1.5511210043330986e25,
+    ];
+    let y = -x;
+    let mut c = C[12];
+    let mut s = S[12];
+    for k in (0..12).rev() {
+        c = C[k] + y * c;
+        s = S[k] + y * s;
+    }
+    (c, s)
+}
+
 /// `(E, F) = (exp(-gamma t) C(t), exp(-gamma t) S(t))` with `d = 1 - gamma^2` (see the module
 /// docs). Continuous and accurate to a few ulps for every `gamma >= 0` and `t >= 0`, including
-/// `gamma = 1` (critical damping), where `E = (1 + 0) exp(-t)`, `F = t exp(-t)`.
+/// `gamma = 1` (critical damping), where `E = exp(-t)`, `F = t exp(-t)`.
 pub fn damped_pair(gamma: f64, t: f64) -> (f64, f64) {
-    let d = (1.0 - gamma) * (1.0 + gamma);
-    let x = d * t * t;
-    if x.abs() < SERIES_LIMIT {
-        // C = sum_k (-x)^k / (2k)!,  S = t sum_k (-x)^k / (2k+1)!  (Horner, 12 terms: the
-        // truncation error is below 0.5^12 / 24! ~ 4e-28).
-        let y = -x;
-        let mut c = 1.0;
-        let mut s = 1.0;
-        for k in (1..=12).rev() {
-            let k = k as f64;
-            c = 1.0 + y / ((2.0 * k - 1.0) * (2.0 * k)) * c;
-            s = 1.0 + y / ((2.0 * k) * (2.0 * k + 1.0)) * s;
-        }
-        let e = (-gamma * t).exp();
-        (e * c, e * s * t)
-    } else if d > 0.0 {
-        let w = d.sqrt();
-        let (sn, cs) = (w * t).sin_cos();
-        let e = (-gamma * t).exp();
-        (e * cs, e * sn / w)
-    } else {
-        // Over-damped: eigenvalues -(gamma -+ s); gamma - s = 1 / (gamma + s) without cancellation.
-        let s = (-d).sqrt();
-        let slow = (-t / (gamma + s)).exp();
-        let fast = (-(gamma + s) * t).exp();
-        (0.5 * (slow + fast), 0.5 * (slow - fast) / s)
-    }
+    Damping::new(gamma).pair(t)
 }
 
 /// The state-transition matrix `Phi(t) = exp(M t)` of the contact phase.
 pub fn contact_stm(gamma: f64, t: f64) -> Mat2 {
-    let (e, f) = damped_pair(gamma, t);
-    [[e + gamma * f, f], [-f, e - gamma * f]]
+    Damping::new(gamma).stm(t)
 }
 
 /// The state-transition matrix of the flight phase, `[[1, t], [0, 1]]`.
@@ -129,6 +209,8 @@ pub struct Coefficients {
     pub pa: f64,
     /// Particular solution coefficient `b = 2 gamma Omega A / D` (0 where `D = 0`).
     pub pb: f64,
+    /// Constants of the homogeneous contact solution.
+    pub damping: Damping,
 }
 
 impl Coefficients {
@@ -150,6 +232,7 @@ impl Coefficients {
             denom,
             pa,
             pb,
+            damping: Damping::new(gamma),
         }
     }
 
@@ -165,7 +248,7 @@ impl Coefficients {
     }
 
     fn particular_unchecked(&self, tau: f64) -> [f64; 2] {
-        let (s, c) = (self.params.omega * tau).sin_cos();
+        let (s, c) = sin_cos(self.params.omega * tau);
         self.particular_trig(s, c)
     }
 
@@ -218,13 +301,26 @@ pub struct PhaseFlow {
 impl PhaseFlow {
     /// The solution of `phase` through `(tau0, z0, z0')`.
     pub fn new(coef: &Coefficients, phase: Phase, tau0: f64, z0: f64, zdot0: f64) -> Self {
+        let (s0, c0) = sin_cos(coef.params.omega * tau0);
+        Self::with_trig(coef, phase, tau0, [z0, zdot0], s0, c0)
+    }
+
+    /// [`PhaseFlow::new`] given `(sin, cos)(Omega tau0)`.
+    fn with_trig(
+        coef: &Coefficients,
+        phase: Phase,
+        tau0: f64,
+        x0: [f64; 2],
+        s0: f64,
+        c0: f64,
+    ) -> Self {
         let p = coef.params;
-        let (s0, c0) = (p.omega * tau0).sin_cos();
+        let [z0, zdot0] = x0;
         let y0 = match phase {
             Phase::Flight => [z0 + p.eta * c0, zdot0 - p.eta * p.omega * s0],
             Phase::Contact if p.gamma == 0.0 => [z0 + 1.0, zdot0],
             Phase::Contact => {
-                let xp = coef.particular_unchecked(tau0);
+                let xp = coef.particular_trig(s0, c0);
                 [z0 - xp[0], zdot0 - xp[1]]
             }
         };
@@ -260,34 +356,85 @@ impl PhaseFlow {
 
     /// The state `(z, z')` at time `tau` (any `tau`, also before `tau0`; exact at `tau0`).
     pub fn state(&self, tau: f64) -> [f64; 2] {
-        let (s, c) = (self.coef.params.omega * tau).sin_cos();
+        let (s, c) = sin_cos(self.coef.params.omega * tau);
         self.state_trig(tau, s, c)
     }
 
     /// [`PhaseFlow::state`] given `(sin, cos)(Omega tau)`.
     fn state_trig(&self, tau: f64, s: f64, c: f64) -> [f64; 2] {
-        if tau == self.tau0 {
-            return self.x0;
-        }
+        self.state_parts(tau, s, c).0
+    }
+
+    /// The state at `tau` and, in contact, the norm of its homogeneous part `|x - x_p|`
+    /// (infinite where `x_p` does not exist; 0 in flight).
+    #[inline]
+    fn state_parts(&self, tau: f64, s: f64, c: f64) -> ([f64; 2], f64) {
         let p = &self.coef.params;
+        if tau == self.tau0 {
+            let yh = match self.phase {
+                Phase::Contact if p.gamma > 0.0 => norm(self.y0[0], self.y0[1]),
+                _ => 0.0,
+            };
+            return (self.x0, yh);
+        }
         let t = tau - self.tau0;
         match self.phase {
             Phase::Flight => {
                 let u1 = self.y0[0] + t * (self.y0[1] - 0.5 * t);
                 let u1d = self.y0[1] - t;
-                [u1 - p.eta * c, u1d + p.eta * p.omega * s]
+                ([u1 - p.eta * c, u1d + p.eta * p.omega * s], 0.0)
             }
-            Phase::Contact if p.gamma == 0.0 => self.undamped_contact(t),
+            Phase::Contact if p.gamma == 0.0 => {
+                let x = self.undamped_contact(t);
+                let yh = if self.coef.denom > 0.0 {
+                    let xp = self.coef.particular_trig(s, c);
+                    norm(x[0] - xp[0], x[1] - xp[1])
+                } else {
+                    f64::INFINITY
+                };
+                (x, yh)
+            }
             Phase::Contact => {
-                let g = p.gamma;
-                let (e, f) = damped_pair(g, t);
+                let phi = self.coef.damping.stm(t);
+                let [y1, y2] = self.y0;
+                let h1 = phi[0][0] * y1 + phi[0][1] * y2;
+                let h2 = phi[1][0] * y1 + phi[1][1] * y2;
+                let xp = self.coef.particular_trig(s, c);
+                ([h1 + xp[0], h2 + xp[1]], norm(h1, h2))
+            }
+        }
+    }
+
+    /// The state at `tau` with the state-transition matrix from `tau0` to `tau`, from one
+    /// evaluation of the closed form.
+    pub fn state_and_stm(&self, tau: f64) -> ([f64; 2], Mat2) {
+        let (x, phi, _) = self.state_stm_trig(tau);
+        (x, phi)
+    }
+
+    /// The solution of `phase` that starts where this one is at `tau` (for a switch of phase at an
+    /// event), with this phase's state-transition matrix from `tau0` to `tau`.
+    pub fn switched(&self, phase: Phase, tau: f64) -> (PhaseFlow, Mat2) {
+        let (x, phi, [s, c]) = self.state_stm_trig(tau);
+        (Self::with_trig(&self.coef, phase, tau, x, s, c), phi)
+    }
+
+    fn state_stm_trig(&self, tau: f64) -> ([f64; 2], Mat2, [f64; 2]) {
+        let t = tau - self.tau0;
+        let p = &self.coef.params;
+        let (s, c) = sin_cos(p.omega * tau);
+        match self.phase {
+            Phase::Contact if p.gamma > 0.0 && tau != self.tau0 => {
+                let phi = self.coef.damping.stm(t);
                 let [y1, y2] = self.y0;
                 let xp = self.coef.particular_trig(s, c);
-                [
-                    (e + g * f) * y1 + f * y2 + xp[0],
-                    -f * y1 + (e - g * f) * y2 + xp[1],
-                ]
+                let x = [
+                    phi[0][0] * y1 + phi[0][1] * y2 + xp[0],
+                    phi[1][0] * y1 + phi[1][1] * y2 + xp[1],
+                ];
+                (x, phi, [s, c])
             }
+            _ => (self.state_trig(tau, s, c), self.stm(tau), [s, c]),
         }
     }
 
@@ -301,8 +448,8 @@ impl PhaseFlow {
         let a = self.coef.a_amp;
         let [w0, v0] = self.y0;
         let [c0, s0] = self.trig0;
-        let (st, ct) = t.sin_cos();
-        let (sh, ch) = (0.5 * (1.0 + w) * t).sin_cos();
+        let (st, ct) = sin_cos(t);
+        let (sh, ch) = sin_cos(0.5 * (1.0 + w) * t);
         let sc = t * sinc(0.5 * (1.0 - w) * t);
         let p = sh * sc / (1.0 + w);
         let q = (st - ch * sc) / (1.0 + w);
@@ -326,9 +473,9 @@ impl PhaseFlow {
         let (s, c) = if tau == self.tau0 {
             (self.trig0[1], self.trig0[0])
         } else {
-            (p.omega * tau).sin_cos()
+            sin_cos(p.omega * tau)
         };
-        let [z, zdot] = self.state_trig(tau, s, c);
+        let ([z, zdot], homogeneous_norm) = self.state_parts(tau, s, c);
         let a = self.coef.a_amp;
         let forcing = -1.0 + a * c;
         let forcing_dot = -a * p.omega * s;
@@ -343,7 +490,6 @@ impl PhaseFlow {
                     zddddot: forcing_ddot,
                 },
                 homogeneous_norm: 0.0,
-                offset_norm: 0.0,
             },
             Phase::Contact => {
                 let h = z + 2.0 * p.gamma * zdot;
@@ -351,12 +497,6 @@ impl PhaseFlow {
                 let hdot = zdot + 2.0 * p.gamma * zddot;
                 let zdddot = forcing_dot - hdot;
                 let hddot = zddot + 2.0 * p.gamma * zdddot;
-                let homogeneous_norm = if self.coef.denom > 0.0 {
-                    let xp = self.coef.particular_trig(s, c);
-                    norm(z - xp[0], zdot - xp[1])
-                } else {
-                    f64::INFINITY
-                };
                 Point {
                     kin: Kinematics {
                         z,
@@ -366,7 +506,6 @@ impl PhaseFlow {
                         zddddot: forcing_ddot - hddot,
                     },
                     homogeneous_norm,
-                    offset_norm: norm(z + 1.0, zdot),
                 }
             }
         }
@@ -376,7 +515,7 @@ impl PhaseFlow {
     pub fn stm(&self, tau: f64) -> Mat2 {
         let t = tau - self.tau0;
         match self.phase {
-            Phase::Contact => contact_stm(self.coef.params.gamma, t),
+            Phase::Contact => self.coef.damping.stm(t),
             Phase::Flight => flight_stm(t),
         }
     }
@@ -447,8 +586,6 @@ pub struct Point {
     /// Contact: `|x - x_p|`, the norm of the homogeneous part (infinite where `x_p` does not
     /// exist). Flight: 0.
     pub homogeneous_norm: f64,
-    /// Contact: `|(z + 1, z')|`. Flight: 0.
-    pub offset_norm: f64,
 }
 
 impl Point {
@@ -479,12 +616,21 @@ pub struct DerivativeBound {
 
 impl DerivativeBound {
     /// The bound over `[tau, tau + dt]` from the point `p` at `tau`.
+    #[inline]
     pub fn at(&self, p: &Point, dt: f64) -> f64 {
-        let growth = self.homogeneous * p.offset_norm + self.drift * dt.max(0.0) + self.forcing;
-        if self.has_particular {
-            (self.homogeneous * p.homogeneous_norm + self.particular).min(growth)
+        let growth = || {
+            let offset = norm(p.kin.z + 1.0, p.kin.zdot);
+            self.homogeneous * offset + self.drift * dt.max(0.0) + self.forcing
+        };
+        if !self.has_particular {
+            return growth();
+        }
+        let bound = self.homogeneous * p.homogeneous_norm + self.particular;
+        // The growth bound only wins near resonance, where the particular solution is large.
+        if self.particular > self.forcing {
+            bound.min(growth())
         } else {
-            growth
+            bound
         }
     }
 }

@@ -45,6 +45,7 @@ pub mod model;
 pub mod poincare;
 pub mod propagate;
 pub mod simulate;
+mod trig;
 pub mod units;
 
 pub use error::{Error, Result};

@@ -6,8 +6,8 @@
 //! over any interval is the product of the phase state-transition matrices, and
 //! `det = exp(-2 gamma * time in contact)`.
 
-use crate::events::{Event, next_event};
-use crate::flow::{Coefficients, IDENTITY, Mat2, PhaseFlow, mat_mul};
+use crate::events::{Event, EventKind, next_event_time};
+use crate::flow::{Coefficients, IDENTITY, Mat2, PhaseFlow, det, mat_mul};
 use crate::model::{Params, Phase, State};
 
 /// Receives what a propagation passes through, in time order.
@@ -41,15 +41,32 @@ pub struct Advance {
     pub contact_time: f64,
     /// Number of events.
     pub events: u32,
-    /// Evaluations of the closed form spent on locating events (a solver statistic).
+    /// Evaluations of the closed form, for locating events and at segment ends (a solver
+    /// statistic).
     pub evaluations: u32,
 }
 
 /// The exact propagator of the jumping model.
+///
+/// It keeps the closed-form solution of the current phase from the last event on, and the time
+/// up to which that phase is known to hold (`searched`), so that a search for the next event runs
+/// on across the ends of [`Propagator::advance`] calls (the forcing periods) instead of starting
+/// again at each.
 #[derive(Debug, Clone)]
 pub struct Propagator {
     coef: Coefficients,
+    /// The current phase's solution, from the last event (or the start).
     flow: PhaseFlow,
+    /// Now, and the state now.
+    tau: f64,
+    x: [f64; 2],
+    /// `Phi(tau - flow.tau0)`, to split the Jacobian at `tau`.
+    stm_since_start: Mat2,
+    /// No event ends the current phase in `(flow.tau0, searched]`.
+    searched: f64,
+    /// The event that ends it, once found.
+    next: Option<f64>,
+    /// `flow.tau0` is an event (the state there is on `h = 0`).
     on_surface: bool,
 }
 
@@ -67,6 +84,11 @@ impl Propagator {
         Propagator {
             coef,
             flow,
+            tau: state.tau,
+            x: [state.z, state.zdot],
+            stm_since_start: IDENTITY,
+            searched: state.tau,
+            next: None,
             on_surface: false,
         }
     }
@@ -78,11 +100,10 @@ impl Propagator {
 
     /// The current state.
     pub fn state(&self) -> State {
-        let [z, zdot] = self.flow.x0();
         State {
-            tau: self.flow.tau0(),
-            z,
-            zdot,
+            tau: self.tau,
+            z: self.x[0],
+            zdot: self.x[1],
         }
     }
 
@@ -98,29 +119,55 @@ impl Propagator {
         let mut contact_time = 0.0;
         let mut events = 0;
         let mut evaluations = 0;
-        while self.flow.tau0() < tau_end {
-            let start = self.flow.tau0();
-            let (ev, n) = next_event(&self.flow, start, tau_end, self.on_surface);
-            evaluations += n;
-            let end = ev.map_or(tau_end, |e| e.tau);
-            obs.segment(&self.flow, start, end);
-            jac = mat_mul(&self.flow.stm(end), &jac);
-            if self.flow.phase() == Phase::Contact {
-                contact_time += end - start;
+        while self.tau < tau_end {
+            if self.next.is_none() && self.searched < tau_end {
+                // Search on to one period past tau_end: the next call needs it.
+                let horizon = tau_end + self.coef.params.period();
+                let on_surface = self.on_surface && self.searched == self.flow.tau0();
+                let (ev, n) = next_event_time(&self.flow, self.searched, horizon, on_surface);
+                evaluations += n;
+                match ev {
+                    Some(e) => self.next = Some(e),
+                    None => self.searched = horizon,
+                }
             }
-            match ev {
-                Some(e) => {
-                    obs.event(&e);
-                    events += 1;
-                    self.flow =
-                        PhaseFlow::new(&self.coef, self.flow.phase().other(), e.tau, e.z, e.zdot);
-                    self.on_surface = true;
+            let (end, is_event) = match self.next {
+                Some(e) if e <= tau_end => (e, true),
+                _ => (tau_end, false),
+            };
+            obs.segment(&self.flow, self.tau, end);
+            let (switched, (x_end, phi_end)) = if is_event {
+                let (flow, phi) = self.flow.switched(self.flow.phase().other(), end);
+                (Some(flow), (flow.x0(), phi))
+            } else {
+                (None, self.flow.state_and_stm(end))
+            };
+            evaluations += 1;
+            // Jacobian of this piece: Phi(end - tau) = Phi(end - tau0) Phi(tau - tau0)^-1.
+            let piece = mat_mul(&phi_end, &inverse(&self.stm_since_start));
+            jac = mat_mul(&piece, &jac);
+            if self.flow.phase() == Phase::Contact {
+                contact_time += end - self.tau;
+            }
+            self.tau = end;
+            self.x = x_end;
+            if is_event {
+                obs.event(&Event {
+                    kind: EventKind::ending(self.flow.phase()),
+                    tau: end,
+                    z: x_end[0],
+                    zdot: x_end[1],
+                });
+                events += 1;
+                if let Some(flow) = switched {
+                    self.flow = flow;
                 }
-                None => {
-                    let [z, zdot] = self.flow.state(tau_end);
-                    self.flow = PhaseFlow::new(&self.coef, self.flow.phase(), tau_end, z, zdot);
-                    self.on_surface = false;
-                }
+                self.stm_since_start = IDENTITY;
+                self.searched = end;
+                self.next = None;
+                self.on_surface = true;
+            } else {
+                self.stm_since_start = phi_end;
             }
         }
         Advance {
@@ -130,4 +177,10 @@ impl Propagator {
             evaluations,
         }
     }
+}
+
+/// Inverse of a 2x2 matrix.
+fn inverse(m: &Mat2) -> Mat2 {
+    let d = det(m);
+    [[m[1][1] / d, -m[0][1] / d], [-m[1][0] / d, m[0][0] / d]]
 }
