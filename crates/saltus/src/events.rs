@@ -138,16 +138,17 @@ pub fn first_up_crossing(
         let neg = -p.g;
         let rest = tb - t;
         let k3 = p.k3.max(0.0);
-        // Exclusion: g(t + s) <= g + g1 s + g2 s^2 / 2 + k3 s^3 / 6 (Taylor) < 0 for s < step.
-        let step = exclusion(neg, p.g1, p.g2, k3, rest);
         let sm = s_min(t);
+        // The exclusion step (below) is only formed where it is used.
+        let mut step = f64::NAN;
         if p.g1 > 0.0 {
             // Monotone window: g' >= g1 + g2 u - k3 u^2 / 2 > 0 on [t, t + window), so g has at
             // most one zero there.
             let window = monotone_window(p.g1, p.g2, k3);
-            if window >= sm && window >= step {
+            if window >= sm {
                 // Probe just beyond the root of the quadratic model g + g1 s + g2 s^2 / 2, whose
-                // error is at most k3 s^3 / (6 g'); else at the end of the window.
+                // error is at most k3 s^3 / (6 g'); else at the end of the window, unless the
+                // exclusion step reaches further.
                 let model = model_root(neg, p.g1, p.g2);
                 let reach = if model < window {
                     // The model's value at its root is off by at most k3 s^3 / 6, and g' there is
@@ -161,20 +162,27 @@ pub fn first_up_crossing(
                         model
                     }
                 } else {
+                    step = exclusion(neg, p.g1, p.g2, k3, rest);
                     window
                 };
-                let tp = if reach >= rest { tb } else { t + reach.max(sm) };
-                let q = probe(tp);
-                if q.g > 0.0 {
-                    return Some(polish_monotone(&mut probe, t + step.min(reach), tp, q));
+                if step.is_nan() || step <= reach {
+                    let tp = if reach >= rest { tb } else { t + reach.max(sm) };
+                    let q = probe(tp);
+                    if q.g > 0.0 {
+                        return Some(polish_monotone(&mut probe, t, tp, q));
+                    }
+                    if tp >= tb {
+                        return None;
+                    }
+                    t = tp;
+                    p = q;
+                    continue;
                 }
-                if tp >= tb {
-                    return None;
-                }
-                t = tp;
-                p = q;
-                continue;
             }
+        }
+        if step.is_nan() {
+            // Exclusion: g(t + s) <= g + g1 s + g2 s^2 / 2 + k3 s^3 / 6 (Taylor) < 0 for s < step.
+            step = exclusion(neg, p.g1, p.g2, k3, rest);
         }
         if step >= rest {
             return None;
@@ -200,7 +208,7 @@ pub fn first_up_crossing(
 /// - `P(s) <= s Q(s)` with `Q(s) = g1 + g2 s / 2 + k3 s^2 / 6`; where `g1 < 0`, `Q < 0` up to its
 ///   positive root (moving away from the surface, the case just after an event);
 /// - `g'' <= g2 + k3 S` on `[0, S]`, so `P(s) <= -neg + g1 s + (g2 + k3 S)^+ s^2 / 2` for `s <= S`,
-///   whose first root (taking `S` from the previous round) is a valid step; two rounds.
+///   whose first root `s(S)`, capped at `S`, is a valid step.
 fn exclusion(neg: f64, g1: f64, g2: f64, k3: f64, cap: f64) -> f64 {
     let mut step = 0.0f64;
     if g1 < 0.0 {
@@ -220,13 +228,11 @@ fn exclusion(neg: f64, g1: f64, g2: f64, k3: f64, cap: f64) -> f64 {
             return step.min(cap);
         }
     }
-    let mut big_s = exclusion_step(neg, g1, g2.max(0.0)).min(cap);
-    for _ in 0..2 {
-        let s = exclusion_step(neg, g1, (g2 + k3 * big_s).max(0.0));
-        step = step.max(s.min(big_s));
-        big_s = s.min(cap);
-    }
-    step.min(cap)
+    // S from the curvature at t alone bounds the fixed point S = s(S) from above, so s(S) is a
+    // valid step (a second round would give back the same one).
+    let big_s = exclusion_step(neg, g1, g2.max(0.0)).min(cap);
+    let s = exclusion_step(neg, g1, (g2 + k3 * big_s).max(0.0));
+    step.max(s.min(big_s)).min(cap)
 }
 
 /// The first positive root of `-neg + g1 s + c s^2 / 2` for `neg >= 0`, `c >= 0`; `+inf` where

@@ -626,8 +626,9 @@ impl DerivativeBound {
             return growth();
         }
         let bound = self.homogeneous * p.homogeneous_norm + self.particular;
-        // The growth bound only wins near resonance, where the particular solution is large.
-        if self.particular > self.forcing {
+        // The growth bound can only win near resonance, where the particular solution is large
+        // against the forcing; elsewhere it is not formed (either bound is rigorous).
+        if self.particular > 8.0 * self.forcing {
             bound.min(growth())
         } else {
             bound
