@@ -5,22 +5,32 @@
 //! `g = -h` in flight) that is `<= 0` now.
 //!
 //! # The argument
-//! The closed form ([`crate::flow`]) gives `g(t)` and `g'(t)` exactly at any `t`, and a rigorous
-//! bound `K >= |g''|` on the rest of the interval. From a point `t` with `g(t) <= 0`:
+//! The closed form ([`crate::flow`]) gives `g`, `g'` and `g''` exactly at any `t`, and a rigorous
+//! bound `K >= |g'''|` on the rest of the interval ([`crate::flow::DerivativeBound`]). From a
+//! point `t` with `g(t) <= 0`:
 //!
-//! 1. **Exclusion.** Taylor's theorem gives `g(t + s) <= g + g' s + K s^2 / 2 =: U(s)`. The first
-//!    positive root `s*` of `U` is a step over which `g < 0` is *proved*, so no root is skipped.
-//!    Far from a root the step is large (`~ sqrt(2 |g| / K)`).
-//! 2. **Monotone window.** If `g' > 0`, then `g' > 0` on `[t, t + g'/K)`, so `g` has at most one
-//!    zero there. When this window reaches beyond `s*`, `g` is evaluated at its end: a positive
-//!    value brackets the unique first root, which is polished by safeguarded Newton to within an
-//!    ulp or two of `tau`; a non-positive value proves the whole window root-free.
-//! 3. **Tangency.** Near a graze (`g = g' = 0`) both steps shrink. A step is never shorter than
-//!    `s_min = max(1e-10, 8 ulp(tau))`. Such a forced step is only taken where `g' < K s_min` and
-//!    `|g| < 1.5 K s_min^2`, so any excursion above zero it could step over has height below
-//!    `1.5 K s_min^2` (about 1e-18 for `K ~ 100`): orders of magnitude below the rounding error of
-//!    `h` itself. A sign change at the end of a forced step is still caught and bisected. So a
-//!    tangency neither chatters (progress is at least `s_min`) nor hides a resolvable crossing.
+//! 1. **Exclusion.** Taylor's theorem gives `g(t + s) <= P(s) = g + g' s + g'' s^2 / 2 + K s^3 / 6`.
+//!    A step over which `P < 0` is one over which `g < 0` is *proved*, so no root is skipped.
+//!    Two closed forms give such steps (the private `exclusion`): the root of `P(s) / s` when moving away
+//!    from the surface, and the root of a quadratic with the curvature bounded over the step.
+//!    Far from a root the steps are long.
+//! 2. **Monotone window.** If `g' > 0`, then `g' >= g' + g'' u - K u^2 / 2 > 0` on a window
+//!    `[t, t + w)`, so `g` has at most one zero there. The root of the quadratic Taylor model is
+//!    then probed, a little past it by the model's error bound: a positive value brackets the
+//!    unique first root, which is polished by safeguarded Halley iteration to within an ulp or two
+//!    of `tau`; a non-positive value proves the stretch up to the probe root-free.
+//! 3. **Tangency.** Near a graze (`g = g' = 0`) the steps shrink. A step is never shorter than
+//!    `s_min = max(1e-10, 8 ulp(tau))`. Such a forced step is only taken where both proved steps
+//!    are shorter, which by their formulas needs `|g'| <~ (|g''| + K s_min) s_min` and
+//!    `|g| <~ (|g''| + K s_min) s_min^2`; any excursion above zero it could step over is lower than
+//!    about `(|g''| + K s_min) s_min^2`, some 1e-19 here: orders of magnitude below the rounding
+//!    error of `h` itself. A sign change at the end of a forced step is still caught and bisected.
+//!    So a tangency neither chatters (progress is at least `s_min`) nor hides a resolvable
+//!    crossing.
+//!
+//! Rounding: the bounds are evaluated in floating point, and an excursion of `h` smaller than the
+//! rounding error of `h` (about 1e-16 times the size of its terms) is below resolution; the
+//! exclusion formulas add terms of one sign only and are shrunk by a few ulps.
 //!
 //! After an event the search in the new phase starts on the surface; if the motion leaves it
 //! tangentially (`g' >= 0` there, which only happens at a graze), the unresolvable neighbourhood
