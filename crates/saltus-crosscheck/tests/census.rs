@@ -1,0 +1,58 @@
+//! The missed-event census on the adversarial near-grazing set: saltus must find every event;
+//! diffsol and a fixed-step sign check are counted and tabulated.
+
+use saltus::adversarial::{NearGrazingCase, near_grazing_set};
+use saltus::events::{Event, EventKind};
+use saltus::model::Phase;
+use saltus::propagate::{Observer, Propagator};
+use saltus_crosscheck::Model;
+use saltus_crosscheck::census::{Case, census, count_in_windows, markdown};
+
+#[derive(Default)]
+struct Log(Vec<Event>);
+
+impl Observer for Log {
+    fn event(&mut self, e: &Event) {
+        self.0.push(*e);
+    }
+}
+
+pub fn plain(c: &NearGrazingCase) -> Case {
+    Case {
+        model: Model {
+            gamma: c.params.gamma,
+            omega: c.params.omega,
+            eta: c.params.eta,
+        },
+        start: [c.start.tau, c.start.z, c.start.zdot],
+        contact: c.phase == Phase::Contact,
+        first_is_take_off: c.first_event() == EventKind::TakeOff,
+        windows: [c.first_window(), c.second_window()],
+        tau_end: c.tau_end,
+        epsilon: c.epsilon,
+    }
+}
+
+fn found_by_saltus(c: &NearGrazingCase) -> usize {
+    let mut prop = Propagator::with_phase(c.params, c.start, c.phase);
+    let mut log = Log::default();
+    prop.advance(c.tau_end, &mut log);
+    let events = log.0.iter().map(|e| (e.kind == EventKind::TakeOff, e.tau));
+    count_in_windows(&plain(c), events)
+}
+
+#[test]
+fn census_of_missed_events() {
+    let set = near_grazing_set();
+    let cases: Vec<Case> = set.iter().map(plain).collect();
+    let saltus: Vec<usize> = set.iter().map(found_by_saltus).collect();
+    let rows = census(&cases, &saltus).unwrap();
+    println!("{}", markdown(&rows));
+    let total = &rows[0];
+    assert_eq!(total.method, "saltus (exact)");
+    assert_eq!(total.found, total.events, "saltus missed events");
+    // Write the table for BENCHMARKS.md when asked to.
+    if let Ok(path) = std::env::var("SALTUS_CENSUS_OUT") {
+        std::fs::write(path, markdown(&rows)).unwrap();
+    }
+}
