@@ -24,6 +24,7 @@
 //! | hybrid propagation, observers | [`propagate`] |
 //! | stroboscopic map, periodicity | [`poincare`] |
 //! | runs: statistics, dense samples | [`simulate`] |
+//! | bifurcation sweeps with continued initial conditions | [`sweep`] |
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
 //! | seconds, metres, newtons | [`units`] |
 //! | adversarial near-grazing trajectories | [`adversarial`] |
@@ -45,6 +46,7 @@ pub mod model;
 pub mod poincare;
 pub mod propagate;
 pub mod simulate;
+pub mod sweep;
 mod trig;
 pub mod units;
 

@@ -289,6 +289,94 @@ fn summarize(
     }
 }
 
+/// Exact extremes of `z` and of `f` over a stretch of one phase.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Extremes {
+    /// `min z`.
+    pub z_min: f64,
+    /// `max z`.
+    pub z_max: f64,
+    /// `min f` (0 in flight).
+    pub f_min: f64,
+    /// `max f` (0 in flight).
+    pub f_max: f64,
+}
+
+impl Extremes {
+    /// Nothing seen yet.
+    pub const EMPTY: Extremes = Extremes {
+        z_min: f64::INFINITY,
+        z_max: f64::NEG_INFINITY,
+        f_min: f64::INFINITY,
+        f_max: f64::NEG_INFINITY,
+    };
+
+    /// The extremes of both.
+    pub fn merge(self, o: Extremes) -> Extremes {
+        Extremes {
+            z_min: self.z_min.min(o.z_min),
+            z_max: self.z_max.max(o.z_max),
+            f_min: self.f_min.min(o.f_min),
+            f_max: self.f_max.max(o.f_max),
+        }
+    }
+}
+
+/// The exact extremes of `z` and `f` over `[a, b]` on `flow`: the ends and every zero of `z'`
+/// (for `z`) and of `h'` (for `f = h` in contact), each located by the event search of
+/// [`crate::events`].
+pub fn segment_extremes(flow: &PhaseFlow, a: f64, b: f64) -> Extremes {
+    let gamma = flow.coefficients().params.gamma;
+    let mut e = Extremes::EMPTY;
+    let xa = flow.state(a);
+    let xb = flow.state(b);
+    e.z_min = xa[0].min(xb[0]);
+    e.z_max = xa[0].max(xb[0]);
+    let zdot_bound = flow.derivative_bound([0.0, 1.0], 3);
+    let zdot_probe = |t: f64| {
+        let p = flow.point(t);
+        Probe {
+            g: p.kin.zdot,
+            g1: p.kin.zddot,
+            g2: p.kin.zdddot,
+            k3: zdot_bound.at(&p, b - t),
+        }
+    };
+    sign_changes(zdot_probe, a, b, |t| {
+        let z = flow.state(t)[0];
+        e.z_min = e.z_min.min(z);
+        e.z_max = e.z_max.max(z);
+    });
+    match flow.phase() {
+        Phase::Flight => {
+            e.f_min = 0.0;
+            e.f_max = 0.0;
+        }
+        Phase::Contact => {
+            let f = |x: [f64; 2]| (x[0] + 2.0 * gamma * x[1]).min(0.0);
+            e.f_min = f(xa).min(f(xb));
+            e.f_max = f(xa).max(f(xb));
+            let hdot_bound = flow.derivative_bound(h_functional(gamma), 4);
+            let hdot_probe = |t: f64| {
+                let p = flow.point(t);
+                let k = p.kin;
+                Probe {
+                    g: k.zdot + 2.0 * gamma * k.zddot,
+                    g1: k.zddot + 2.0 * gamma * k.zdddot,
+                    g2: k.zdddot + 2.0 * gamma * k.zddddot,
+                    k3: hdot_bound.at(&p, b - t),
+                }
+            };
+            sign_changes(hdot_probe, a, b, |t| {
+                let v = f(flow.state(t));
+                e.f_min = e.f_min.min(v);
+                e.f_max = e.f_max.max(v);
+            });
+        }
+    }
+    e
+}
+
 /// Accumulates one period's statistics from its segments and events.
 #[derive(Debug, Clone, Copy)]
 struct PeriodAcc {
@@ -383,43 +471,12 @@ impl Observer for Recorder {
             Phase::Contact => acc.contact_time += b - a,
             Phase::Flight => acc.flight_time += b - a,
         }
-        // Exact extremes: the ends and every zero of z' (for z) and of h' (for f in contact).
-        let xa = flow.state(a);
-        let xb = flow.state(b);
-        acc.z(xa[0]);
-        acc.z(xb[0]);
+        let e = segment_extremes(flow, a, b);
+        acc.z(e.z_min);
+        acc.z(e.z_max);
+        acc.f(e.f_min);
+        acc.f(e.f_max);
         let gamma = self.gamma;
-        let zdot_bound = flow.derivative_bound([0.0, 1.0], 3);
-        let zdot_probe = |t: f64| {
-            let p = flow.point(t);
-            Probe {
-                g: p.kin.zdot,
-                g1: p.kin.zddot,
-                g2: p.kin.zdddot,
-                k3: zdot_bound.at(&p, b - t),
-            }
-        };
-        sign_changes(zdot_probe, a, b, |t| acc.z(flow.state(t)[0]));
-        match phase {
-            Phase::Flight => acc.f(0.0),
-            Phase::Contact => {
-                let h = |x: [f64; 2]| x[0] + 2.0 * gamma * x[1];
-                acc.f(h(xa).min(0.0));
-                acc.f(h(xb).min(0.0));
-                let hdot_bound = flow.derivative_bound(h_functional(gamma), 4);
-                let hdot_probe = |t: f64| {
-                    let p = flow.point(t);
-                    let k = p.kin;
-                    Probe {
-                        g: k.zdot + 2.0 * gamma * k.zddot,
-                        g1: k.zddot + 2.0 * gamma * k.zdddot,
-                        g2: k.zdddot + 2.0 * gamma * k.zddddot,
-                        k3: hdot_bound.at(&p, b - t),
-                    }
-                };
-                sign_changes(hdot_probe, a, b, |t| acc.f(h(flow.state(t)).min(0.0)));
-            }
-        }
         // Dense samples in [a, b).
         if self.samples_per_period > 0 {
             loop {
