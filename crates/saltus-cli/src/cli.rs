@@ -37,6 +37,18 @@ pub enum Command {
         allow_negative_numbers = true
     )]
     Simulate(SimulateArgs),
+    /// Sweep one parameter with continued initial conditions: a bifurcation diagram.
+    #[command(
+        after_help = "Examples:\n  \
+            saltus sweep --param eta --from 0 --to 3 --steps 3001 --plot fig6.png\n  \
+            saltus sweep --param eta --from 2.3 --to 2.5 --steps 201 --direction both --json\n  \
+            saltus sweep --param omega --from 0.8 --to 1.2 --steps 401 --eta 1.5 --out sweep.csv",
+        allow_negative_numbers = true
+    )]
+    Sweep(SweepArgs),
+    /// Regenerate the paper's figures and tabulate its numbers against saltus's.
+    #[command(after_help = "Example:\n  saltus reproduce --out saltus-reproduce")]
+    Reproduce(ReproduceArgs),
     /// The closed-form grazing amplitude eta_g(Omega, gamma) below which bobbing never leaves the floor.
     #[command(
         after_help = "Example:\n  saltus grazing --omega 0.9 --gamma 0.1 --json",
@@ -107,6 +119,79 @@ pub struct SimulateArgs {
     /// Tolerance of the periodicity test on the Poincare points.
     #[arg(long, default_value_t = 1e-6)]
     pub tolerance: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ParamArg {
+    Eta,
+    Omega,
+    Gamma,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DirectionArg {
+    Up,
+    Down,
+    Both,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The swept parameter.
+    #[arg(long, value_enum)]
+    pub param: ParamArg,
+    /// First value.
+    #[arg(long)]
+    pub from: f64,
+    /// Last value.
+    #[arg(long)]
+    pub to: f64,
+    /// Number of values, both ends included.
+    #[arg(long)]
+    pub steps: usize,
+    /// Sweep up, down, or both (independently, in parallel).
+    #[arg(long, value_enum, default_value = "up")]
+    pub direction: DirectionArg,
+    /// Periods discarded at each value.
+    #[arg(long, default_value_t = 200)]
+    pub transient: u64,
+    /// Periods kept at each value.
+    #[arg(long, default_value_t = 100)]
+    pub keep: u64,
+    /// Damping ratio gamma (unless swept).
+    #[arg(long, default_value_t = 0.1)]
+    pub gamma: f64,
+    /// Frequency ratio Omega (unless swept).
+    #[arg(long, default_value_t = 0.9)]
+    pub omega: f64,
+    /// Floor amplitude eta (unless swept).
+    #[arg(long, default_value_t = 1.0)]
+    pub eta: f64,
+    /// Write every Poincare point with its value's statistics as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Draw the bifurcation diagram (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Print a JSON summary (points and transitions) on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Admissibility: smallest contact force f.
+    #[arg(long, default_value_t = -5.0)]
+    pub f_limit: f64,
+    /// Admissibility: smallest leg compression z.
+    #[arg(long, default_value_t = -12.8)]
+    pub z_limit: f64,
+    /// Tolerance of the periodicity test.
+    #[arg(long, default_value_t = 1e-6)]
+    pub tolerance: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Directory for the figures and report.md.
+    #[arg(long, default_value = "saltus-reproduce")]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Args)]

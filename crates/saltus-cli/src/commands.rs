@@ -1,6 +1,8 @@
 //! The commands: validate raw flags into library types, run, report.
 
-use crate::cli::{Cli, Command, GrazingArgs, SimulateArgs};
+use crate::cli::{
+    Cli, Command, DirectionArg, GrazingArgs, ParamArg, ReproduceArgs, SimulateArgs, SweepArgs,
+};
 use crate::output::{Format, check_target, write_atomic};
 use anyhow::Result;
 use saltus::bobbing::grazing_eta;
@@ -14,6 +16,8 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd(&args),
         Command::Grazing(args) => grazing_cmd(&args),
+        Command::Sweep(args) => sweep_cmd(&args),
+        Command::Reproduce(args) => reproduce_cmd(&args),
     }
 }
 
@@ -287,6 +291,223 @@ fn grazing_cmd(args: &GrazingArgs) -> Result<()> {
             "eta_g(Omega = {}, gamma = {}) = {eta:.15}",
             args.omega, args.gamma
         )?;
+    }
+    Ok(())
+}
+
+fn sweep_cmd(args: &SweepArgs) -> Result<()> {
+    use saltus::sweep::{Direction, SweepConfig, SweepParam, sweep};
+    let config = SweepConfig {
+        param: match args.param {
+            ParamArg::Eta => SweepParam::Eta,
+            ParamArg::Omega => SweepParam::Omega,
+            ParamArg::Gamma => SweepParam::Gamma,
+        },
+        from: args.from,
+        to: args.to,
+        steps: args.steps,
+        direction: match args.direction {
+            DirectionArg::Up => Direction::Up,
+            DirectionArg::Down => Direction::Down,
+            DirectionArg::Both => Direction::Both,
+        },
+        base: Params {
+            gamma: args.gamma,
+            omega: args.omega,
+            eta: args.eta,
+        },
+        transient: args.transient,
+        keep: args.keep,
+        admissibility: Admissibility::new(args.f_limit, args.z_limit)?,
+        tolerance: args.tolerance,
+    };
+    // The swept parameter may make the base invalid (say eta = 0 when sweeping omega): check the
+    // others through the range ends.
+    config.validate()?;
+    if let Some(p) = &args.out {
+        check_target(p, &[Format::Csv])?;
+    }
+    if let Some(p) = &args.plot {
+        crate::output::check_plot_target(p)?;
+    }
+    let total = config.steps as u64
+        * if config.direction == Direction::Both {
+            2
+        } else {
+            1
+        };
+    let bar = crate::output::progress(total, "sweep");
+    let result = sweep(&config, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    if let Some(path) = &args.out {
+        write_atomic(path, |w| write_sweep_csv(w, &result))?;
+    }
+    if let Some(path) = &args.plot {
+        let title = format!(
+            "{} sweep, gamma = {}, Omega = {}, eta = {}",
+            config.param.name(),
+            if config.param == SweepParam::Gamma {
+                "swept".into()
+            } else {
+                args.gamma.to_string()
+            },
+            if config.param == SweepParam::Omega {
+                "swept".into()
+            } else {
+                args.omega.to_string()
+            },
+            if config.param == SweepParam::Eta {
+                "swept".into()
+            } else {
+                args.eta.to_string()
+            },
+        );
+        crate::output::plot_atomic(path, |p| saltus::plot::bifurcation(&result, &title, p))?;
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        #[derive(Serialize)]
+        struct Point<'a> {
+            direction: &'static str,
+            value: f64,
+            period: usize,
+            regime: String,
+            poincare: &'a [[f64; 2]],
+            f_min: f64,
+            f_max: f64,
+            z_max: f64,
+            jump_height: f64,
+            admissible: &'a saltus::simulate::AdmissibilityReport,
+        }
+        #[derive(Serialize)]
+        struct Summary<'a> {
+            param: &'static str,
+            from: f64,
+            to: f64,
+            steps: usize,
+            points: Vec<Point<'a>>,
+            transitions: &'a [saltus::sweep::Transition],
+        }
+        let points = result
+            .up
+            .iter()
+            .map(|p| ("up", p))
+            .chain(result.down.iter().map(|p| ("down", p)))
+            .map(|(direction, p)| Point {
+                direction,
+                value: p.value,
+                period: p.period,
+                regime: p.regime.label(),
+                poincare: &p.poincare,
+                f_min: p.f_min,
+                f_max: p.f_max,
+                z_max: p.z_max,
+                jump_height: p.z_max,
+                admissible: &p.admissible,
+            })
+            .collect();
+        serde_json::to_writer(
+            &mut out,
+            &Summary {
+                param: config.param.name(),
+                from: config.from,
+                to: config.to,
+                steps: config.steps,
+                points,
+                transitions: &result.transitions,
+            },
+        )?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "{} from {} to {} in {} values: {} label changes",
+            config.param.name(),
+            config.from,
+            config.to,
+            config.steps,
+            result.transitions.len()
+        )?;
+        for t in &result.transitions {
+            writeln!(
+                out,
+                "  {:>4}: {:>8} -> {:<8} between {} and {}",
+                match t.direction {
+                    Direction::Down => "down",
+                    _ => "up",
+                },
+                t.from,
+                t.to,
+                t.between[0],
+                t.between[1]
+            )?;
+        }
+    }
+    out.flush()?;
+    Ok(())
+}
+
+fn write_sweep_csv(w: &mut dyn Write, s: &saltus::sweep::Sweep) -> Result<()> {
+    let mut csv = csv::Writer::from_writer(w);
+    csv.write_record([
+        "direction",
+        "value",
+        "k",
+        "z",
+        "zdot",
+        "period",
+        "regime",
+        "f_min",
+        "f_max",
+        "z_max",
+        "force_ok",
+        "compression_ok",
+    ])?;
+    for (direction, points) in [("up", &s.up), ("down", &s.down)] {
+        for p in points {
+            for (k, q) in p.poincare.iter().enumerate() {
+                csv.write_record([
+                    direction.to_string(),
+                    p.value.to_string(),
+                    k.to_string(),
+                    q[0].to_string(),
+                    q[1].to_string(),
+                    p.period.to_string(),
+                    p.regime.label(),
+                    p.f_min.to_string(),
+                    p.f_max.to_string(),
+                    p.z_max.to_string(),
+                    p.admissible.force_ok.to_string(),
+                    p.admissible.compression_ok.to_string(),
+                ])?;
+            }
+        }
+    }
+    csv.flush()?;
+    Ok(())
+}
+
+fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
+    let start = std::time::Instant::now();
+    eprintln!(
+        "saltus: reproducing the paper into {} ...",
+        args.out.display()
+    );
+    let report = saltus::reproduce::reproduce(&args.out, &Default::default())?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    writeln!(
+        out,
+        "wrote {} files to {} in {:.1} s; the report is {}",
+        report.files.len(),
+        args.out.display(),
+        start.elapsed().as_secs_f64(),
+        args.out.join("report.md").display()
+    )?;
+    writeln!(out, "\n{:<48} {:>16} {:>26}", "quantity", "paper", "saltus")?;
+    for c in &report.comparisons {
+        writeln!(out, "{:<48} {:>16} {:>26}", c.quantity, c.paper, c.saltus)?;
     }
     Ok(())
 }

@@ -78,3 +78,63 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
         .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
+
+/// Checks before any work that a plot can be written to `path`: `.png` or `.svg`, existing
+/// directory.
+pub fn check_plot_target(path: &Path) -> Result<()> {
+    let ok = matches!(
+        path.extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref(),
+        Some("png") | Some("svg")
+    );
+    if !ok {
+        bail!(
+            "cannot write {}: unknown extension (use .png or .svg)",
+            path.display()
+        );
+    }
+    let dir = parent_dir(path);
+    if !dir.is_dir() {
+        bail!(
+            "cannot write {}: directory {} does not exist",
+            path.display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// Draws a figure into a temporary file beside `path` (same extension) and renames it into place.
+pub fn plot_atomic(path: &Path, draw: impl FnOnce(&Path) -> saltus::Result<()>) -> Result<()> {
+    let dir = parent_dir(path);
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("png");
+    let tmp = tempfile::Builder::new()
+        .prefix(".saltus-")
+        .suffix(&format!(".{ext}"))
+        .tempfile_in(&dir)
+        .with_context(|| format!("cannot write {}", path.display()))?
+        .into_temp_path();
+    draw(&tmp)?;
+    tmp.persist(path)
+        .map_err(|e| e.error)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+/// A progress bar on stderr, hidden when stderr is not a terminal.
+pub fn progress(total: u64, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} values ({eta})",
+    ) {
+        bar.set_style(style);
+    }
+    bar.set_message(what.to_string());
+    bar
+}

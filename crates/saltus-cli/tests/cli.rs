@@ -262,3 +262,58 @@ fn grazing_reports_the_closed_form() {
     let want = (0.19f64 * 0.19 + 0.18 * 0.18).sqrt() / (0.81 * 1.0324f64.sqrt());
     assert!((v["eta"].as_f64().unwrap() - want).abs() < 1e-15);
 }
+
+#[test]
+fn sweep_json_has_points_and_transitions() {
+    let dir = tempfile::tempdir().unwrap();
+    let plot = dir.path().join("sweep.png");
+    let csv = dir.path().join("sweep.csv");
+    let out = saltus()
+        .args([
+            "sweep",
+            "--param",
+            "eta",
+            "--from",
+            "0.3",
+            "--to",
+            "0.34",
+            "--steps",
+            "5",
+            "--direction",
+            "both",
+            "--keep",
+            "10",
+            "--json",
+        ])
+        .arg("--plot")
+        .arg(&plot)
+        .arg("--out")
+        .arg(&csv)
+        .assert()
+        .success();
+    let v: Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    let points = v["points"].as_array().unwrap();
+    assert_eq!(points.len(), 10);
+    for key in [
+        "direction",
+        "value",
+        "period",
+        "regime",
+        "poincare",
+        "f_min",
+        "f_max",
+        "z_max",
+    ] {
+        assert!(points[0].get(key).is_some(), "{key}");
+    }
+    assert_eq!(points[0]["poincare"].as_array().unwrap().len(), 10);
+    let t = v["transitions"].as_array().unwrap();
+    assert!(
+        t.iter()
+            .any(|t| t["from"] == "bobbing" && t["direction"] == "up")
+    );
+    let img = image::open(&plot).unwrap();
+    assert_eq!((img.width(), img.height()), (1200, 900));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 1 + 10 * 10);
+}

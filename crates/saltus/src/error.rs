@@ -25,6 +25,22 @@ pub enum Error {
         /// The largest supported amount.
         limit: u64,
     },
+    /// Newton's method did not converge.
+    #[error("Newton did not converge in {iterations} iterations (residual {residual:e})")]
+    NoConvergence {
+        /// Iterations made.
+        iterations: u32,
+        /// Residual at the end.
+        residual: f64,
+    },
+    /// A figure could not be drawn or written.
+    #[error("cannot draw {path}: {message}")]
+    Plot {
+        /// The figure's file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
     /// A count that must be positive is zero.
     #[error("{what} must be at least 1")]
     Zero {

@@ -23,8 +23,10 @@
 //! | take-off / touch-down location | [`events`] |
 //! | hybrid propagation, observers | [`propagate`] |
 //! | stroboscopic map, periodicity | [`poincare`] |
+//! | periodic orbits, Floquet multipliers, period doublings | [`orbit`] |
 //! | runs: statistics, dense samples | [`simulate`] |
 //! | bifurcation sweeps with continued initial conditions | [`sweep`] |
+//! | figures (PNG, SVG) | [`plot`] |
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
 //! | seconds, metres, newtons | [`units`] |
 //! | adversarial near-grazing trajectories | [`adversarial`] |
@@ -43,8 +45,11 @@ pub mod error;
 pub mod events;
 pub mod flow;
 pub mod model;
+pub mod orbit;
+pub mod plot;
 pub mod poincare;
 pub mod propagate;
+pub mod reproduce;
 pub mod simulate;
 pub mod sweep;
 mod trig;

@@ -7,4 +7,5 @@ mod bobbing_and_grazing;
 mod flow_closed_form;
 mod jacobian;
 mod rk4_agreement;
+mod sweeps_and_plots;
 mod validation;

@@ -1,0 +1,202 @@
+//! Periodic orbits of the stroboscopic map by Newton shooting, and their Floquet multipliers.
+//!
+//! A period-`n` orbit is a fixed point of `P^n`. Newton's method on `F(x) = P^n(x) - x` uses the
+//! exact Jacobian `DP^n` (the product of the phases' state-transition matrices, [`map_n`]), so it
+//! converges quadratically wherever `P^n` is smooth (away from grazing). The Floquet multipliers
+//! are the eigenvalues of `DP^n` at the orbit; their product is `exp(-2 gamma t_contact)`.
+
+use crate::error::{Error, Result};
+use crate::flow::{Mat2, det};
+use crate::model::Params;
+use crate::poincare::map_n;
+use serde::{Deserialize, Serialize};
+
+/// A periodic orbit of the stroboscopic map.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Orbit {
+    /// Parameters.
+    pub params: Params,
+    /// Period in forcing cycles.
+    pub period: u32,
+    /// The point `(z, z')` at `tau = 0`.
+    pub x: [f64; 2],
+    /// `DP^n` at the orbit.
+    pub jacobian: Mat2,
+    /// Floquet multipliers `[re, im]`, largest modulus first.
+    pub multipliers: [[f64; 2]; 2],
+    /// Time in contact over the `n` periods.
+    pub contact_time: f64,
+    /// Newton iterations used.
+    pub iterations: u32,
+    /// Final residual `|P^n(x) - x|`.
+    pub residual: f64,
+}
+
+impl Orbit {
+    /// Stable: both multipliers inside the unit circle.
+    pub fn stable(&self) -> bool {
+        self.multipliers.iter().all(|m| m[0].hypot(m[1]) < 1.0)
+    }
+}
+
+/// The eigenvalues of a 2x2 matrix as `[re, im]`, largest modulus first.
+pub fn eigenvalues(m: &Mat2) -> [[f64; 2]; 2] {
+    let tr = m[0][0] + m[1][1];
+    let d = det(m);
+    let disc = 0.25 * tr * tr - d;
+    let mut e = if disc >= 0.0 {
+        let r = disc.sqrt();
+        // Stable form: the larger root from tr/2 +- r, the other from the product.
+        let big = 0.5 * tr + if tr >= 0.0 { r } else { -r };
+        let small = if big != 0.0 { d / big } else { 0.0 };
+        [[big, 0.0], [small, 0.0]]
+    } else {
+        let i = (-disc).sqrt();
+        [[0.5 * tr, i], [0.5 * tr, -i]]
+    };
+    if e[1][0].hypot(e[1][1]) > e[0][0].hypot(e[0][1]) {
+        e.swap(0, 1);
+    }
+    e
+}
+
+/// Newton shooting for a period-`n` orbit from `guess`, to `|P^n(x) - x| <= tol` in at most
+/// `max_iter` iterations.
+pub fn find(params: Params, n: u32, guess: [f64; 2], tol: f64, max_iter: u32) -> Result<Orbit> {
+    let params = params.validated()?;
+    if n == 0 {
+        return Err(Error::Zero { what: "period" });
+    }
+    let mut x = guess;
+    let mut residual = f64::INFINITY;
+    for it in 0..=max_iter {
+        let img = map_n(params, 0.0, x, n);
+        let f = [img.point[0] - x[0], img.point[1] - x[1]];
+        residual = f[0].hypot(f[1]);
+        if residual <= tol {
+            return Ok(Orbit {
+                params,
+                period: n,
+                x,
+                jacobian: img.jacobian,
+                multipliers: eigenvalues(&img.jacobian),
+                contact_time: img.contact_time,
+                iterations: it,
+                residual,
+            });
+        }
+        if !residual.is_finite() {
+            break;
+        }
+        // Solve (DP - I) dx = -f.
+        let a = [
+            [img.jacobian[0][0] - 1.0, img.jacobian[0][1]],
+            [img.jacobian[1][0], img.jacobian[1][1] - 1.0],
+        ];
+        let d = det(&a);
+        if d == 0.0 || !d.is_finite() {
+            break;
+        }
+        let dx = [
+            -(a[1][1] * f[0] - a[0][1] * f[1]) / d,
+            -(-a[1][0] * f[0] + a[0][0] * f[1]) / d,
+        ];
+        x = [x[0] + dx[0], x[1] + dx[1]];
+    }
+    Err(Error::NoConvergence {
+        iterations: max_iter,
+        residual,
+    })
+}
+
+/// Distance of the most negative real multiplier from -1: positive before a period doubling.
+fn doubling_margin(o: &Orbit) -> f64 {
+    o.multipliers
+        .iter()
+        .map(|m| if m[1] == 0.0 { m[0] + 1.0 } else { 1.0 })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Whether `o` is a genuine period-`n` orbit, not a fixed point of a lower iterate `P^(n/2)`.
+fn genuine(o: &Orbit) -> bool {
+    if o.period % 2 != 0 {
+        return true;
+    }
+    let half = map_n(o.params, 0.0, o.x, o.period / 2).point;
+    (half[0] - o.x[0]).hypot(half[1] - o.x[1]) > 1e-6
+}
+
+/// The parameter value in `[lo, hi]` where the most negative real multiplier of the period-`n`
+/// orbit crosses -1 (a period doubling). The orbit is followed from `guess` at `lo` by Newton in
+/// steps of at most `step` (halved where Newton fails or lands on another orbit), and the crossing
+/// is then bisected to `tol`. `set` puts the value into the parameters.
+#[allow(clippy::too_many_arguments)]
+pub fn period_doubling(
+    base: Params,
+    set: impl Fn(Params, f64) -> Result<Params>,
+    n: u32,
+    guess: [f64; 2],
+    lo: f64,
+    hi: f64,
+    step: f64,
+    tol: f64,
+) -> Result<(f64, Orbit)> {
+    let follow = |v: f64, x: [f64; 2]| -> Option<Orbit> {
+        let o = find(set(base, v).ok()?, n, x, 1e-12, 30).ok()?;
+        genuine(&o).then_some(o)
+    };
+    let mut orbit = follow(lo, guess).ok_or(Error::NoConvergence {
+        iterations: 30,
+        residual: f64::NAN,
+    })?;
+    if doubling_margin(&orbit) <= 0.0 {
+        return Err(Error::InvalidParameter {
+            name: "from",
+            value: lo,
+            requirement: "the orbit must not have doubled yet at the lower end",
+        });
+    }
+    let (mut v, mut h) = (lo, step);
+    loop {
+        if v >= hi {
+            return Err(Error::InvalidParameter {
+                name: "to",
+                value: hi,
+                requirement: "no period doubling of the orbit below this value",
+            });
+        }
+        let next = (v + h).min(hi);
+        match follow(next, orbit.x) {
+            Some(o) if doubling_margin(&o) > 0.0 => {
+                v = next;
+                orbit = o;
+                h = (2.0 * h).min(step);
+            }
+            Some(_) => {
+                // Crossed between v and next: bisect, following the orbit from the lower side.
+                let (mut a, mut b) = (v, next);
+                while b - a > tol * a.abs().max(1.0) {
+                    let mid = 0.5 * (a + b);
+                    match follow(mid, orbit.x) {
+                        Some(o) if doubling_margin(&o) > 0.0 => {
+                            a = mid;
+                            orbit = o;
+                        }
+                        Some(_) => b = mid,
+                        None => break,
+                    }
+                }
+                return Ok((0.5 * (a + b), orbit));
+            }
+            None => {
+                h *= 0.5;
+                if h < 1e-9 {
+                    return Err(Error::NoConvergence {
+                        iterations: 30,
+                        residual: f64::NAN,
+                    });
+                }
+            }
+        }
+    }
+}

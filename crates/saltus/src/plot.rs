@@ -1,0 +1,440 @@
+//! Plots: bifurcation diagrams, time series, phase portraits and Poincare sections, as PNG or
+//! SVG (by the file's extension), drawn with plotters and a bundled DejaVu Sans font, so no
+//! system font is needed.
+
+use crate::error::{Error, Result};
+use crate::model::Phase;
+use crate::simulate::Run;
+use crate::sweep::Sweep;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+/// Pixel size of every figure.
+pub const SIZE: (u32, u32) = (1200, 900);
+
+static FONT: Once = Once::new();
+
+fn register_font() {
+    FONT.call_once(|| {
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        )
+        .unwrap_or_else(|_| panic!("the bundled font is a valid TTF"));
+    });
+}
+
+type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+
+/// Draws `draw` to `path`, PNG or SVG by extension.
+fn render(
+    path: &Path,
+    draw: impl Fn(DrawingArea<BitMapBackend, Shift>) -> DrawResult,
+    draw_svg: impl Fn(DrawingArea<SVGBackend, Shift>) -> DrawResult,
+) -> Result<()> {
+    register_font();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let fail = |message: String| Error::Plot {
+        path: path.display().to_string(),
+        message,
+    };
+    match ext.as_deref() {
+        Some("png") => draw(BitMapBackend::new(path, SIZE).into_drawing_area()),
+        Some("svg") => draw_svg(SVGBackend::new(path, SIZE).into_drawing_area()),
+        _ => return Err(fail("unknown extension (use .png or .svg)".into())),
+    }
+    .map_err(|e| fail(e.to_string()))
+}
+
+/// Tick labels without `-0.0`.
+fn tick(v: &f64) -> String {
+    let v = if v.abs() < 1e-12 { 0.0 } else { *v };
+    let a = v.abs();
+    if a >= 100.0 {
+        format!("{v:.0}")
+    } else if a >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+/// `[lo, hi]` of the values, padded by 5%.
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = 0.05 * (hi - lo).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
+const UP: RGBColor = RGBColor(31, 119, 180);
+const DOWN: RGBColor = RGBColor(214, 39, 40);
+const BODY: RGBColor = RGBColor(31, 119, 180);
+const FLOOR: RGBColor = RGBColor(90, 90, 90);
+const FORCE: RGBColor = RGBColor(214, 39, 40);
+const FLIGHT_SHADE: RGBColor = RGBColor(222, 235, 247);
+
+/// The bifurcation diagram of a sweep (the layout of the paper's Fig. 6): Poincare `z` against
+/// the parameter, and below it the min and max contact force with the admissibility line.
+pub fn bifurcation(sweep: &Sweep, title: &str, path: &Path) -> Result<()> {
+    render(
+        path,
+        |root| draw_bifurcation(root, sweep, title),
+        |root| draw_bifurcation(root, sweep, title),
+    )
+}
+
+fn draw_bifurcation<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    sweep: &Sweep,
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let name = sweep.config.param.name();
+    let (x0, x1) = (sweep.config.from, sweep.config.to);
+    let all = sweep.up.iter().chain(&sweep.down);
+    let (z0, z1) = range(all.clone().flat_map(|p| p.poincare.iter().map(|q| q[0])));
+    let (f0, f1) = range(
+        all.clone()
+            .flat_map(|p| [p.f_min, p.f_max])
+            .chain([sweep.config.admissibility.f_min, 0.0]),
+    );
+    let (upper, lower) = root.split_vertically(560);
+    let mut top = ChartBuilder::on(&upper)
+        .caption(title, ("sans-serif", 28))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, z0..z1)?;
+    top.configure_mesh()
+        .x_desc(name)
+        .y_desc("z at tau = nT (Poincare section)")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    for (points, colour, label) in [
+        (&sweep.up, UP, "sweep up"),
+        (&sweep.down, DOWN, "sweep down"),
+    ] {
+        if points.is_empty() {
+            continue;
+        }
+        top.draw_series(points.iter().flat_map(|p| {
+            p.poincare
+                .iter()
+                .map(move |q| Pixel::new((p.value, q[0]), colour))
+        }))?
+        .label(label)
+        .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
+    }
+    top.configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    let mut bottom = ChartBuilder::on(&lower)
+        .margin(12)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, f0..f1)?;
+    bottom
+        .configure_mesh()
+        .x_desc(name)
+        .y_desc("contact force f = F / mg")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    for (points, colour) in [(&sweep.up, UP), (&sweep.down, DOWN)] {
+        bottom.draw_series(LineSeries::new(
+            points.iter().map(|p| (p.value, p.f_min)),
+            colour.stroke_width(2),
+        ))?;
+        bottom.draw_series(LineSeries::new(
+            points.iter().map(|p| (p.value, p.f_max)),
+            colour.mix(0.5).stroke_width(2),
+        ))?;
+    }
+    let limit = sweep.config.admissibility.f_min;
+    bottom
+        .draw_series(LineSeries::new(
+            [(x0, limit), (x1, limit)],
+            BLACK.stroke_width(2),
+        ))?
+        .label(format!("admissibility limit f = {limit}"))
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    bottom
+        .draw_series(std::iter::once(PathElement::new(
+            [(x0, f1), (x0, f1)],
+            UP.stroke_width(2),
+        )))?
+        .label("min f (dark) and max f (light)")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], UP.stroke_width(2)));
+    bottom
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Time series of a run with dense samples: the floor `u0` and the body `u1` against `tau / T`,
+/// and below them the contact force `f`, with flight shaded.
+pub fn time_series(run: &Run, title: &str, path: &Path) -> Result<()> {
+    render(
+        path,
+        |root| draw_time_series(root, run, title),
+        |root| draw_time_series(root, run, title),
+    )
+}
+
+fn flight_spans(run: &Run) -> Vec<(f64, f64)> {
+    let mut spans = Vec::new();
+    let mut open: Option<f64> = None;
+    for s in &run.samples {
+        match (s.phase, open) {
+            (Phase::Flight, None) => open = Some(s.cycles),
+            (Phase::Contact, Some(a)) => {
+                spans.push((a, s.cycles));
+                open = None;
+            }
+            _ => {}
+        }
+    }
+    if let (Some(a), Some(last)) = (open, run.samples.last()) {
+        spans.push((a, last.cycles));
+    }
+    spans
+}
+
+fn draw_time_series<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    run: &Run,
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let s = &run.samples;
+    let (x0, x1) = range(s.iter().map(|p| p.cycles));
+    let (y0, y1) = range(s.iter().flat_map(|p| [p.u0, p.u1]));
+    let (f0, f1) = range(s.iter().map(|p| p.f).chain([0.0]));
+    let spans = flight_spans(run);
+    let (upper, lower) = root.split_vertically(560);
+    let mut top = ChartBuilder::on(&upper)
+        .caption(title, ("sans-serif", 28))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    top.configure_mesh()
+        .x_desc("tau / T (forcing cycles)")
+        .y_desc("displacement / y_s")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    top.draw_series(
+        spans
+            .iter()
+            .map(|&(a, b)| Rectangle::new([(a, y0), (b, y1)], FLIGHT_SHADE.filled())),
+    )?
+    .label("flight")
+    .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], FLIGHT_SHADE.filled()));
+    top.draw_series(LineSeries::new(
+        s.iter().map(|p| (p.cycles, p.u0)),
+        FLOOR.stroke_width(2),
+    ))?
+    .label("floor u0 = eta cos(Omega tau)")
+    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], FLOOR.stroke_width(2)));
+    top.draw_series(LineSeries::new(
+        s.iter().map(|p| (p.cycles, p.u1)),
+        BODY.stroke_width(2),
+    ))?
+    .label("body u1 = z + u0")
+    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BODY.stroke_width(2)));
+    top.configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    let mut bottom = ChartBuilder::on(&lower)
+        .margin(12)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, f0..f1)?;
+    bottom
+        .configure_mesh()
+        .x_desc("tau / T (forcing cycles)")
+        .y_desc("contact force f = F / mg")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    bottom.draw_series(
+        spans
+            .iter()
+            .map(|&(a, b)| Rectangle::new([(a, f0), (b, f1)], FLIGHT_SHADE.filled())),
+    )?;
+    bottom.draw_series(LineSeries::new(
+        s.iter().map(|p| (p.cycles, p.f)),
+        FORCE.stroke_width(2),
+    ))?;
+    root.present()?;
+    Ok(())
+}
+
+/// The phase portrait `(z, z')` of a run's dense samples, with its Poincare points marked.
+pub fn phase_portrait(run: &Run, title: &str, path: &Path) -> Result<()> {
+    render(
+        path,
+        |root| draw_phase_portrait(root, run, title),
+        |root| draw_phase_portrait(root, run, title),
+    )
+}
+
+fn draw_phase_portrait<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    run: &Run,
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let s = &run.samples;
+    let (x0, x1) = range(
+        s.iter()
+            .map(|p| p.z)
+            .chain(run.poincare.iter().map(|p| p.z)),
+    );
+    let (y0, y1) = range(
+        s.iter()
+            .map(|p| p.zdot)
+            .chain(run.poincare.iter().map(|p| p.zdot)),
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 28))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("z = u1 - u0")
+        .y_desc("z'")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    chart
+        .draw_series(LineSeries::new(
+            s.iter().map(|p| (p.z, p.zdot)),
+            BODY.mix(0.6).stroke_width(1),
+        ))?
+        .label("trajectory")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BODY.stroke_width(2)));
+    chart
+        .draw_series(
+            run.poincare
+                .iter()
+                .map(|p| Circle::new((p.z, p.zdot), 5, FORCE.filled())),
+        )?
+        .label("Poincare points (tau = nT)")
+        .legend(|(x, y)| Circle::new((x, y), 5, FORCE.filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// A Poincare section: many points `(z, z')` at `tau = nT`, for chaotic attractors (the paper's
+/// Fig. 7). `sets` are drawn in different colours with their labels.
+pub fn poincare_section(sets: &[(&str, &[[f64; 2]])], title: &str, path: &Path) -> Result<()> {
+    render(
+        path,
+        |root| draw_section(root, sets, title),
+        |root| draw_section(root, sets, title),
+    )
+}
+
+fn draw_section<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    sets: &[(&str, &[[f64; 2]])],
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    const COLOURS: [RGBColor; 4] = [UP, DOWN, RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+    root.fill(&WHITE)?;
+    let (x0, x1) = range(sets.iter().flat_map(|(_, p)| p.iter().map(|q| q[0])));
+    let (y0, y1) = range(sets.iter().flat_map(|(_, p)| p.iter().map(|q| q[1])));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 28))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("z at tau = nT")
+        .y_desc("z' at tau = nT")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    for (i, (label, points)) in sets.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        chart
+            .draw_series(
+                points
+                    .iter()
+                    .map(|q| Circle::new((q[0], q[1]), 1, colour.filled())),
+            )?
+            .label(*label)
+            .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

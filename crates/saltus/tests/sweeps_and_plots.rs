@@ -1,0 +1,176 @@
+//! Sweeps, plots and the reproduce report.
+
+use saltus::bobbing::grazing_eta;
+use saltus::model::{Admissibility, Params};
+use saltus::plot;
+use saltus::reproduce::{ReproduceConfig, reproduce};
+use saltus::simulate::{RunConfig, simulate};
+use saltus::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
+
+fn eta_sweep(from: f64, to: f64, steps: usize, direction: Direction) -> SweepConfig {
+    SweepConfig {
+        param: SweepParam::Eta,
+        from,
+        to,
+        steps,
+        direction,
+        base: Params::new(0.1, 0.9, 1.0).unwrap(),
+        transient: 200,
+        keep: 100,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    }
+}
+
+#[test]
+fn the_bobbing_to_jumping_transition_brackets_the_exact_grazing_value() {
+    let s = sweep(&eta_sweep(0.30, 0.34, 41, Direction::Up), &|| {}).unwrap();
+    let t = s
+        .transitions
+        .iter()
+        .find(|t| t.from == "bobbing")
+        .expect("a transition out of bobbing");
+    let g = grazing_eta(0.9, 0.1).unwrap();
+    assert!(t.between[0] <= g && g <= t.between[1], "{t:?} vs {g}");
+    assert!(t.between[1] - t.between[0] <= 0.001 + 1e-12);
+}
+
+#[test]
+fn period_labels_in_the_p2_and_p4_windows() {
+    // Between the doublings at 1.583 and 1.942 (exact, from the multipliers) the motion is P2;
+    // between 1.942 and 1.989 it is P4, and again in the window around 2.3.
+    for (from, to, n) in [(1.65, 1.85, 2), (1.955, 1.975, 4), (2.29, 2.31, 4)] {
+        let s = sweep(&eta_sweep(from, to, 11, Direction::Up), &|| {}).unwrap();
+        for p in &s.up {
+            assert_eq!(p.regime, Regime::Periodic(n), "eta {}", p.value);
+        }
+    }
+}
+
+#[test]
+fn both_directions_give_the_same_bytes_at_any_thread_count() {
+    let config = eta_sweep(2.3, 2.5, 21, Direction::Both);
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let a = one.install(|| sweep(&config, &|| {}).unwrap());
+    let b = sweep(&config, &|| {}).unwrap();
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    assert_eq!(a.up.len(), 21);
+    assert_eq!(a.down.len(), 21);
+    assert!(a.down.windows(2).all(|w| w[0].value > w[1].value));
+}
+
+#[test]
+fn bad_sweep_ranges_are_rejected() {
+    for (from, to, steps) in [
+        (1.0, 0.5, 10),
+        (0.0, 1.0, 0),
+        (0.0, 1.0, 1),
+        (f64::NAN, 1.0, 10),
+        (0.0, f64::INFINITY, 10),
+        (-1.0, 1.0, 10),
+    ] {
+        assert!(
+            sweep(&eta_sweep(from, to, steps, Direction::Up), &|| {}).is_err(),
+            "{from} {to} {steps}"
+        );
+    }
+}
+
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let img = image::open(path).expect("the PNG decodes");
+    (img.width(), img.height())
+}
+
+#[test]
+fn plots_render_as_png_and_svg() {
+    let dir = tempfile_dir();
+    let run = simulate(
+        Params::new(0.1, 0.9, 1.8).unwrap(),
+        saltus::model::State::at_rest(0.0),
+        &RunConfig {
+            transient: 50,
+            periods: 4,
+            samples_per_period: 64,
+            ..RunConfig::default()
+        },
+    )
+    .unwrap();
+    let s = sweep(&eta_sweep(1.5, 2.0, 11, Direction::Both), &|| {}).unwrap();
+    let pts: Vec<[f64; 2]> = run.poincare.iter().map(|p| p.xy()).collect();
+    for ext in ["png", "svg"] {
+        let f = |name: &str| dir.join(format!("{name}.{ext}"));
+        plot::bifurcation(&s, "test", &f("bif")).unwrap();
+        plot::time_series(&run, "test", &f("ts")).unwrap();
+        plot::phase_portrait(&run, "test", &f("phase")).unwrap();
+        plot::poincare_section(&[("p", &pts)], "test", &f("section")).unwrap();
+        for name in ["bif", "ts", "phase", "section"] {
+            let path = f(name);
+            let bytes = std::fs::read(&path).unwrap();
+            assert!(bytes.len() > 1000, "{path:?} is too small");
+            if ext == "png" {
+                assert_eq!(png_size(&path), plot::SIZE);
+            } else {
+                assert!(String::from_utf8_lossy(&bytes).contains("<svg"));
+            }
+        }
+    }
+    assert!(plot::bifurcation(&s, "test", &dir.join("bif.jpg")).is_err());
+}
+
+fn tempfile_dir() -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "saltus-test-{}-{}",
+        std::process::id(),
+        rand_suffix()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn rand_suffix() -> u64 {
+    use std::time::{SystemTime, UNIX_EPOCH};
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64
+}
+
+#[test]
+fn the_report_holds_every_number_of_the_paper() {
+    let dir = tempfile_dir();
+    let config = ReproduceConfig {
+        sweep_steps: 301,
+        transient: 200,
+        keep: 50,
+        section_points: 300,
+    };
+    let report = reproduce(&dir, &config).unwrap();
+    let text = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert_eq!(text, report.markdown);
+    for number in [
+        "0.325",
+        "1.58",
+        "2.02",
+        "2.18",
+        "2.3",
+        "2.41",
+        "10.8 (30.2 cm)",
+    ] {
+        assert!(
+            text.contains(&format!("| {number}")),
+            "the report lacks the paper's {number}"
+        );
+    }
+    // saltus's exact values: the closed-form grazing amplitude, and a first doubling within the
+    // paper's two decimals.
+    assert!(text.contains(&format!("{:.6}", grazing_eta(0.9, 0.1).unwrap())));
+    let pd = &report.comparisons[1].saltus;
+    assert!(pd.starts_with("1.58"), "{pd}");
+    for f in &report.files {
+        assert!(f.exists(), "{f:?}");
+    }
+    assert!(report.files.len() >= 13);
+}
