@@ -85,6 +85,7 @@ const BODY: RGBColor = RGBColor(31, 119, 180);
 const FLOOR: RGBColor = RGBColor(90, 90, 90);
 const FORCE: RGBColor = RGBColor(214, 39, 40);
 const FLIGHT_SHADE: RGBColor = RGBColor(222, 235, 247);
+const CONTACT_SHADE: RGBColor = RGBColor(253, 240, 222);
 
 /// The bifurcation diagram of a sweep (the layout of the paper's Fig. 6): Poincare `z` against
 /// the parameter, and below it the min and max contact force with the admissibility line.
@@ -201,7 +202,7 @@ where
 }
 
 /// Time series of a run with dense samples: the floor `u0` and the body `u1` against `tau / T`,
-/// and below them the contact force `f`, with flight shaded.
+/// and below them the contact force `f`, with contact and flight shaded.
 pub fn time_series(run: &Run, title: &str, path: &Path) -> Result<()> {
     render(
         path,
@@ -258,6 +259,12 @@ where
         .label_style(("sans-serif", 18))
         .axis_desc_style(("sans-serif", 20))
         .draw()?;
+    top.draw_series(std::iter::once(Rectangle::new(
+        [(x0, y0), (x1, y1)],
+        CONTACT_SHADE.filled(),
+    )))?
+    .label("contact")
+    .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], CONTACT_SHADE.filled()));
     top.draw_series(
         spans
             .iter()
@@ -297,6 +304,10 @@ where
         .label_style(("sans-serif", 18))
         .axis_desc_style(("sans-serif", 20))
         .draw()?;
+    bottom.draw_series(std::iter::once(Rectangle::new(
+        [(x0, f0), (x1, f1)],
+        CONTACT_SHADE.filled(),
+    )))?;
     bottom.draw_series(
         spans
             .iter()
