@@ -46,6 +46,23 @@ pub enum Command {
         allow_negative_numbers = true
     )]
     Sweep(SweepArgs),
+    /// Find a periodic orbit by Newton shooting: its Floquet multipliers and stability.
+    #[command(
+        after_help = "Examples:\n  \
+            saltus orbit --eta 1.0 --period 1 --json\n  \
+            saltus orbit --eta 1.8 --period 2 --guess -1.5,3.0",
+        allow_negative_numbers = true
+    )]
+    Orbit(OrbitArgs),
+    /// Continue a periodic orbit in a parameter: folds, period doublings, grazings, branch switching.
+    #[command(
+        name = "continue",
+        after_help = "Examples:\n  \
+            saltus continue --param eta --from 0.1 --to 2.1 --json\n  \
+            saltus continue --param eta --from 0.1 --to 2.1 --plot branches.png --out branches.csv",
+        allow_negative_numbers = true
+    )]
+    Continue(ContinueArgs),
     /// Regenerate the paper's figures and tabulate its numbers against saltus's.
     #[command(after_help = "Example:\n  saltus reproduce --out saltus-reproduce")]
     Reproduce(ReproduceArgs),
@@ -185,6 +202,79 @@ pub struct SweepArgs {
     /// Tolerance of the periodicity test.
     #[arg(long, default_value_t = 1e-6)]
     pub tolerance: f64,
+}
+
+fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    let (a, b) = s
+        .split_once(',')
+        .ok_or_else(|| format!("'{s}' is not of the form z,zdot"))?;
+    let a: f64 = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{a}' is not a number"))?;
+    let b: f64 = b
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{b}' is not a number"))?;
+    Ok([a, b])
+}
+
+#[derive(Debug, Args)]
+pub struct OrbitArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Period in forcing cycles.
+    #[arg(long, default_value_t = 1)]
+    pub period: u32,
+    /// Initial guess z,zdot at tau = 0 (default: a point of the simulated attractor).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    pub guess: Option<[f64; 2]>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ContinueArgs {
+    /// The continuation parameter.
+    #[arg(long, value_enum)]
+    pub param: ParamArg,
+    /// Start of the range (the branch starts here).
+    #[arg(long)]
+    pub from: f64,
+    /// End of the range.
+    #[arg(long)]
+    pub to: f64,
+    /// Period of the starting orbit.
+    #[arg(long, default_value_t = 1)]
+    pub period: u32,
+    /// Starting orbit guess z,zdot at tau = 0 (default: a point of the simulated attractor).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    pub start: Option<[f64; 2]>,
+    /// Damping ratio gamma (unless continued).
+    #[arg(long, default_value_t = 0.1)]
+    pub gamma: f64,
+    /// Frequency ratio Omega (unless continued).
+    #[arg(long, default_value_t = 0.9)]
+    pub omega: f64,
+    /// Floor amplitude eta (unless continued).
+    #[arg(long, default_value_t = 1.0)]
+    pub eta: f64,
+    /// Largest arclength step.
+    #[arg(long, default_value_t = 0.05)]
+    pub max_step: f64,
+    /// Period doublings to follow onto the doubled branches, recursively.
+    #[arg(long, default_value_t = 3)]
+    pub switch_depth: u32,
+    /// Write the branches as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Draw the branches over a brute-force sweep (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

@@ -1,7 +1,8 @@
 //! The commands: validate raw flags into library types, run, report.
 
 use crate::cli::{
-    Cli, Command, DirectionArg, GrazingArgs, ParamArg, ReproduceArgs, SimulateArgs, SweepArgs,
+    Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, OrbitArgs, ParamArg, ReproduceArgs,
+    SimulateArgs, SweepArgs,
 };
 use crate::output::{Format, check_target, write_atomic};
 use anyhow::Result;
@@ -18,6 +19,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Grazing(args) => grazing_cmd(&args),
         Command::Sweep(args) => sweep_cmd(&args),
         Command::Reproduce(args) => reproduce_cmd(&args),
+        Command::Orbit(args) => orbit_cmd(&args),
+        Command::Continue(args) => continue_cmd(&args),
     }
 }
 
@@ -508,6 +511,290 @@ fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
     writeln!(out, "\n{:<48} {:>16} {:>26}", "quantity", "paper", "saltus")?;
     for c in &report.comparisons {
         writeln!(out, "{:<48} {:>16} {:>26}", c.quantity, c.paper, c.saltus)?;
+    }
+    Ok(())
+}
+
+fn param_of(p: ParamArg) -> saltus::sweep::SweepParam {
+    use saltus::sweep::SweepParam;
+    match p {
+        ParamArg::Eta => SweepParam::Eta,
+        ParamArg::Omega => SweepParam::Omega,
+        ParamArg::Gamma => SweepParam::Gamma,
+    }
+}
+
+/// A point of the attractor reached from rest after a long transient, at `tau = 0 mod nT`.
+fn attractor_point(params: Params, n: u32) -> Result<[f64; 2]> {
+    let run = simulate(
+        params,
+        State::at_rest(0.0),
+        &RunConfig {
+            transient: 2000,
+            periods: u64::from(n),
+            samples_per_period: 0,
+            ..RunConfig::default()
+        },
+    )?;
+    Ok(run.poincare.last().map_or([-1.0, 0.0], |p| p.xy()))
+}
+
+fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
+    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta)?;
+    if args.period == 0 {
+        anyhow::bail!("period must be at least 1");
+    }
+    let guess = match args.guess {
+        Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
+        None => attractor_point(params, args.period)?,
+    };
+    let mut residuals = Vec::new();
+    let orbit = saltus::orbit::find_traced(params, args.period, guess, 1e-12, 50, &mut residuals)?;
+    let seq = saltus::orbit::sequence(params, orbit.x, args.period);
+    let e = saltus::orbit::extremes(params, orbit.x, args.period);
+    let det = saltus::flow::det(&orbit.jacobian);
+    #[derive(Serialize)]
+    struct Out<'a> {
+        params: Params,
+        period: u32,
+        z: f64,
+        zdot: f64,
+        multipliers: [[f64; 2]; 2],
+        stable: bool,
+        sequence: &'a [String],
+        contact_time: f64,
+        f_min: f64,
+        jump_height: f64,
+        det: f64,
+        det_expected: f64,
+        iterations: u32,
+        residuals: &'a [f64],
+    }
+    let out_v = Out {
+        params,
+        period: args.period,
+        z: orbit.x[0],
+        zdot: orbit.x[1],
+        multipliers: orbit.multipliers,
+        stable: orbit.stable(),
+        sequence: &seq,
+        contact_time: orbit.contact_time,
+        f_min: e.f_min,
+        jump_height: e.z_max,
+        det,
+        det_expected: (-2.0 * params.gamma * orbit.contact_time).exp(),
+        iterations: orbit.iterations,
+        residuals: &residuals,
+    };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        serde_json::to_writer(&mut out, &out_v)?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "period-{} orbit at z = {:.15}, z' = {:.15}",
+            args.period, orbit.x[0], orbit.x[1]
+        )?;
+        for (i, m) in orbit.multipliers.iter().enumerate() {
+            writeln!(
+                out,
+                "multiplier {}: {:+.12} {:+.12}i (|mu| = {:.12})",
+                i + 1,
+                m[0],
+                m[1],
+                m[0].hypot(m[1])
+            )?;
+        }
+        writeln!(
+            out,
+            "stable:          {}",
+            if orbit.stable() { "yes" } else { "no" }
+        )?;
+        writeln!(out, "sequence:        {}", seq.join(" | "))?;
+        writeln!(out, "contact time:    {:.12}", orbit.contact_time)?;
+        writeln!(out, "f_min:           {:.12}", e.f_min)?;
+        writeln!(out, "jump height:     {:.12}", e.z_max)?;
+        writeln!(
+            out,
+            "det DP:          {det:.15e} (exp(-2 gamma t_contact) = {:.15e})",
+            out_v.det_expected
+        )?;
+        writeln!(
+            out,
+            "Newton residuals: {}",
+            residuals
+                .iter()
+                .map(|r| format!("{r:.1e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )?;
+    }
+    Ok(())
+}
+
+fn continue_cmd(args: &ContinueArgs) -> Result<()> {
+    use saltus::continuation::{ContinuationConfig, continue_orbit};
+    let param = param_of(args.param);
+    let base = Params {
+        gamma: args.gamma,
+        omega: args.omega,
+        eta: args.eta,
+    };
+    let cfg = ContinuationConfig {
+        param,
+        from: args.from,
+        to: args.to,
+        base,
+        period: args.period,
+        max_step: args.max_step,
+        max_points: 5000,
+        switch_depth: args.switch_depth,
+        reverse: false,
+    };
+    if args.to <= args.from {
+        anyhow::bail!("invalid to = {}: must be greater than --from", args.to);
+    }
+    if args.max_step <= 0.0 || !args.max_step.is_finite() {
+        anyhow::bail!("invalid max-step = {}: must be > 0", args.max_step);
+    }
+    let start_params = param.apply(base, args.from)?;
+    param.apply(base, args.to)?;
+    if let Some(p) = &args.out {
+        check_target(p, &[Format::Csv])?;
+    }
+    if let Some(p) = &args.plot {
+        crate::output::check_plot_target(p)?;
+    }
+    let guess = match args.start {
+        Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
+        None => attractor_point(start_params, args.period)?,
+    };
+    let cont = continue_orbit(&cfg, guess)?;
+    if let Some(path) = &args.out {
+        write_atomic(path, |w| {
+            let mut csv = csv::Writer::from_writer(w);
+            csv.write_record([
+                "branch", "period", "value", "z", "zdot", "stable", "mu1_re", "mu1_im", "mu2_re",
+                "mu2_im", "sequence",
+            ])?;
+            for (i, b) in cont.branches.iter().enumerate() {
+                for p in &b.points {
+                    csv.write_record([
+                        i.to_string(),
+                        b.period.to_string(),
+                        p.value.to_string(),
+                        p.x[0].to_string(),
+                        p.x[1].to_string(),
+                        p.stable.to_string(),
+                        p.multipliers[0][0].to_string(),
+                        p.multipliers[0][1].to_string(),
+                        p.multipliers[1][0].to_string(),
+                        p.multipliers[1][1].to_string(),
+                        p.sequence.join(" "),
+                    ])?;
+                }
+            }
+            csv.flush()?;
+            Ok(())
+        })?;
+    }
+    if let Some(path) = &args.plot {
+        use saltus::sweep::{Direction, SweepConfig, sweep};
+        let s = sweep(
+            &SweepConfig {
+                param,
+                from: args.from,
+                to: args.to,
+                steps: 301,
+                direction: Direction::Both,
+                base,
+                transient: 200,
+                keep: 50,
+                admissibility: Admissibility::default(),
+                tolerance: 1e-6,
+            },
+            &|| {},
+        )?;
+        let title = format!("period-{} branch in {}", args.period, param.name());
+        crate::output::plot_atomic(path, |p| {
+            saltus::plot::branches(&cont, Some(&s), param.name(), &title, p)
+        })?;
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        #[derive(Serialize)]
+        struct Bif<'a> {
+            kind: &'a saltus::continuation::BifurcationKind,
+            value: f64,
+            period: u32,
+            multipliers: [[f64; 2]; 2],
+            z: f64,
+            zdot: f64,
+        }
+        #[derive(Serialize)]
+        struct Out<'a> {
+            param: &'static str,
+            bifurcations: Vec<Bif<'a>>,
+            branches: &'a [saltus::continuation::Branch],
+        }
+        let bifurcations = cont
+            .bifurcations
+            .iter()
+            .map(|b| Bif {
+                kind: &b.kind,
+                value: b.value,
+                period: b.period,
+                multipliers: b.multipliers,
+                z: b.x[0],
+                zdot: b.x[1],
+            })
+            .collect();
+        serde_json::to_writer(
+            &mut out,
+            &Out {
+                param: param.name(),
+                bifurcations,
+                branches: &cont.branches,
+            },
+        )?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "{:<16} {:>20} {:>7}  multipliers",
+            "bifurcation",
+            param.name(),
+            "period"
+        )?;
+        for b in &cont.bifurcations {
+            let kind = match b.kind {
+                saltus::continuation::BifurcationKind::Fold => "fold",
+                saltus::continuation::BifurcationKind::PeriodDoubling => "period-doubling",
+                saltus::continuation::BifurcationKind::NeimarkSacker => "neimark-sacker",
+                saltus::continuation::BifurcationKind::Grazing => "grazing",
+            };
+            writeln!(
+                out,
+                "{kind:<16} {:>20.12} {:>7}  {:+.6}{:+.6}i, {:+.6}{:+.6}i",
+                b.value,
+                b.period,
+                b.multipliers[0][0],
+                b.multipliers[0][1],
+                b.multipliers[1][0],
+                b.multipliers[1][1]
+            )?;
+        }
+        for b in &cont.branches {
+            writeln!(
+                out,
+                "branch of period {}: {} points",
+                b.period,
+                b.points.len()
+            )?;
+        }
     }
     Ok(())
 }

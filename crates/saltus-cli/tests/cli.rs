@@ -317,3 +317,57 @@ fn sweep_json_has_points_and_transitions() {
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 1 + 10 * 10);
 }
+
+#[test]
+fn orbit_json_has_multipliers_and_the_determinant_check() {
+    let v = json_of(&["orbit", "--eta", "1.0", "--period", "1"]);
+    for key in [
+        "z",
+        "zdot",
+        "multipliers",
+        "stable",
+        "sequence",
+        "contact_time",
+        "f_min",
+        "jump_height",
+    ] {
+        assert!(v.get(key).is_some(), "{key}");
+    }
+    assert_eq!(v["stable"], true);
+    assert_eq!(v["multipliers"].as_array().unwrap().len(), 2);
+    let det = v["det"].as_f64().unwrap();
+    let want = (-0.2 * v["contact_time"].as_f64().unwrap()).exp();
+    assert!((det - want).abs() < 1e-12);
+    assert_eq!(v["sequence"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn continue_json_lists_the_bifurcations() {
+    let v = json_of(&[
+        "continue",
+        "--param",
+        "eta",
+        "--from",
+        "0.1",
+        "--to",
+        "1.7",
+        "--switch-depth",
+        "0",
+    ]);
+    let bifs = v["bifurcations"].as_array().unwrap();
+    let kinds: Vec<&str> = bifs.iter().map(|b| b["kind"].as_str().unwrap()).collect();
+    assert!(
+        kinds.contains(&"grazing") && kinds.contains(&"fold") && kinds.contains(&"period-doubling"),
+        "{kinds:?}"
+    );
+    for b in bifs {
+        for key in ["kind", "value", "period", "multipliers"] {
+            assert!(b.get(key).is_some(), "{key}");
+        }
+    }
+    let pd = bifs
+        .iter()
+        .find(|b| b["kind"] == "period-doubling")
+        .unwrap();
+    assert!((pd["value"].as_f64().unwrap() - 1.58267).abs() < 1e-5);
+}

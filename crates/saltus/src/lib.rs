@@ -24,6 +24,7 @@
 //! | hybrid propagation, observers | [`propagate`] |
 //! | stroboscopic map, periodicity | [`poincare`] |
 //! | periodic orbits, Floquet multipliers, period doublings | [`orbit`] |
+//! | pseudo-arclength continuation, bifurcation location | [`continuation`] |
 //! | runs: statistics, dense samples | [`simulate`] |
 //! | bifurcation sweeps with continued initial conditions | [`sweep`] |
 //! | figures (PNG, SVG) | [`plot`] |
@@ -41,6 +42,7 @@
 
 pub mod adversarial;
 pub mod bobbing;
+pub mod continuation;
 pub mod error;
 pub mod events;
 pub mod flow;

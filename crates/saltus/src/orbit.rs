@@ -63,6 +63,18 @@ pub fn eigenvalues(m: &Mat2) -> [[f64; 2]; 2] {
 /// Newton shooting for a period-`n` orbit from `guess`, to `|P^n(x) - x| <= tol` in at most
 /// `max_iter` iterations.
 pub fn find(params: Params, n: u32, guess: [f64; 2], tol: f64, max_iter: u32) -> Result<Orbit> {
+    find_traced(params, n, guess, tol, max_iter, &mut Vec::new())
+}
+
+/// [`find`], recording the residual `|P^n(x) - x|` of every iterate in `trace`.
+pub fn find_traced(
+    params: Params,
+    n: u32,
+    guess: [f64; 2],
+    tol: f64,
+    max_iter: u32,
+    trace: &mut Vec<f64>,
+) -> Result<Orbit> {
     let params = params.validated()?;
     if n == 0 {
         return Err(Error::Zero { what: "period" });
@@ -73,6 +85,7 @@ pub fn find(params: Params, n: u32, guess: [f64; 2], tol: f64, max_iter: u32) ->
         let img = map_n(params, 0.0, x, n);
         let f = [img.point[0] - x[0], img.point[1] - x[1]];
         residual = f[0].hypot(f[1]);
+        trace.push(residual);
         if residual <= tol {
             return Ok(Orbit {
                 params,
@@ -199,4 +212,55 @@ pub fn period_doubling(
             }
         }
     }
+}
+
+/// The contact/flight sequence of each forcing period of the orbit through `x` (at `tau = 0`):
+/// `C` for a stretch of contact, `F` for one of flight, in order, e.g. `CFC`.
+pub fn sequence(params: Params, x: [f64; 2], n: u32) -> Vec<String> {
+    use crate::propagate::{Observer, Propagator};
+    struct Phases(String);
+    impl Observer for Phases {
+        fn segment(&mut self, flow: &crate::flow::PhaseFlow, a: f64, b: f64) {
+            if b <= a {
+                return;
+            }
+            let c = match flow.phase() {
+                crate::model::Phase::Contact => 'C',
+                crate::model::Phase::Flight => 'F',
+            };
+            if !self.0.ends_with(c) {
+                self.0.push(c);
+            }
+        }
+    }
+    let mut prop = Propagator::new(
+        params,
+        crate::model::State::new(0.0, x[0], x[1]).unwrap_or(crate::model::State::at_rest(0.0)),
+    );
+    (1..=n)
+        .map(|k| {
+            let mut phases = Phases(String::new());
+            prop.advance(f64::from(k) * params.period(), &mut phases);
+            phases.0
+        })
+        .collect()
+}
+
+/// Exact extremes of `z` and `f` along the orbit through `x` over `n` periods.
+pub fn extremes(params: Params, x: [f64; 2], n: u32) -> crate::simulate::Extremes {
+    use crate::propagate::{Observer, Propagator};
+    use crate::simulate::{Extremes, segment_extremes};
+    struct Ext(Extremes);
+    impl Observer for Ext {
+        fn segment(&mut self, flow: &crate::flow::PhaseFlow, a: f64, b: f64) {
+            self.0 = self.0.merge(segment_extremes(flow, a, b));
+        }
+    }
+    let mut prop = Propagator::new(
+        params,
+        crate::model::State::new(0.0, x[0], x[1]).unwrap_or(crate::model::State::at_rest(0.0)),
+    );
+    let mut e = Ext(Extremes::EMPTY);
+    prop.advance(f64::from(n) * params.period(), &mut e);
+    e.0
 }

@@ -449,3 +449,150 @@ where
     root.present()?;
     Ok(())
 }
+
+/// Continued branches of periodic orbits (`z` of the orbit at `tau = 0` against the parameter,
+/// every point of a period-`n` orbit), stable solid and unstable dashed, over the Poincare
+/// points of a brute-force sweep if given, with the located bifurcations marked.
+pub fn branches(
+    cont: &crate::continuation::Continuation,
+    sweep: Option<&Sweep>,
+    name: &str,
+    title: &str,
+    path: &Path,
+) -> Result<()> {
+    render(
+        path,
+        |root| draw_branches(root, cont, sweep, name, title),
+        |root| draw_branches(root, cont, sweep, name, title),
+    )
+}
+
+fn draw_branches<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    cont: &crate::continuation::Continuation,
+    sweep: Option<&Sweep>,
+    name: &str,
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    use crate::poincare::map_n;
+    root.fill(&WHITE)?;
+    // Every point of each orbit: iterate the map through its period.
+    let mut curves: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
+    for b in &cont.branches {
+        for k in 0..b.period {
+            let mut run: Vec<(f64, f64)> = Vec::new();
+            let mut stable = None;
+            for p in &b.points {
+                let Ok(params) = cont_params(cont, p.value) else {
+                    continue;
+                };
+                let z = if k == 0 {
+                    p.x[0]
+                } else {
+                    map_n(params, 0.0, p.x, k).point[0]
+                };
+                if stable.is_some_and(|s| s != p.stable) {
+                    if let Some(&last) = run.last() {
+                        curves.push((stable.unwrap_or(true), std::mem::take(&mut run)));
+                        run.push(last);
+                    }
+                }
+                stable = Some(p.stable);
+                run.push((p.value, z));
+            }
+            if !run.is_empty() {
+                curves.push((stable.unwrap_or(true), run));
+            }
+        }
+    }
+    let xs = curves.iter().flat_map(|(_, c)| c.iter().map(|p| p.0));
+    let ys = curves.iter().flat_map(|(_, c)| c.iter().map(|p| p.1));
+    let (x0, x1) = match sweep {
+        Some(s) => (s.config.from, s.config.to),
+        None => range(xs),
+    };
+    let sweep_z = sweep
+        .into_iter()
+        .flat_map(|s| s.up.iter().chain(&s.down))
+        .flat_map(|p| p.poincare.iter().map(|q| q[0]));
+    let (y0, y1) = range(ys.chain(sweep_z));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 28))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(name)
+        .y_desc("z at tau = nT")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    if let Some(s) = sweep {
+        chart
+            .draw_series(s.up.iter().chain(&s.down).flat_map(|p| {
+                p.poincare
+                    .iter()
+                    .map(move |q| Pixel::new((p.value, q[0]), RGBColor(170, 170, 170)))
+            }))?
+            .label("brute-force sweep")
+            .legend(|(x, y)| Circle::new((x, y), 4, RGBColor(170, 170, 170).filled()));
+    }
+    let mut labelled = [false, false];
+    for (stable, c) in &curves {
+        let style = if *stable {
+            UP.stroke_width(2)
+        } else {
+            DOWN.stroke_width(2)
+        };
+        let series = if *stable {
+            chart.draw_series(LineSeries::new(c.iter().copied(), style))?
+        } else {
+            chart.draw_series(DashedLineSeries::new(c.iter().copied(), 8, 6, style))?
+        };
+        let i = usize::from(!*stable);
+        if !labelled[i] {
+            labelled[i] = true;
+            let colour = if *stable { UP } else { DOWN };
+            series
+                .label(if *stable {
+                    "stable orbits"
+                } else {
+                    "unstable orbits (dashed)"
+                })
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+    }
+    chart
+        .draw_series(
+            cont.bifurcations
+                .iter()
+                .map(|b| Cross::new((b.value, b.x[0]), 7, BLACK.stroke_width(2))),
+        )?
+        .label("bifurcations")
+        .legend(|(x, y)| Cross::new((x, y), 6, BLACK.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn cont_params(
+    cont: &crate::continuation::Continuation,
+    value: f64,
+) -> Result<crate::model::Params> {
+    cont.config.param.apply(cont.config.base, value)
+}

@@ -4,7 +4,6 @@
 use crate::bobbing::grazing_eta;
 use crate::error::{Error, Result};
 use crate::model::{Admissibility, Params, State};
-use crate::orbit::period_doubling;
 use crate::plot;
 use crate::simulate::{Run, RunConfig, simulate};
 use crate::sweep::{Direction, Regime, Sweep, SweepConfig, SweepParam, SweepPoint, sweep};
@@ -171,42 +170,57 @@ fn inadmissible_from(s: &Sweep) -> Option<f64> {
         .map(|p| p.value)
 }
 
-/// Period-doubling points of the cascade at `omega`, from the orbits' multipliers.
-fn cascade(omega: f64, levels: usize) -> Vec<f64> {
-    let base = match Params::new(GAMMA, omega, 1.0) {
-        Ok(p) => p,
-        Err(_) => return Vec::new(),
+/// What continuation finds at one frequency: the grazing, folds and the cascade.
+#[derive(Debug, Clone, Default)]
+struct Cascade {
+    continuation: Option<crate::continuation::Continuation>,
+    grazing: Option<f64>,
+    folds: Vec<f64>,
+    doublings: Vec<(u32, f64)>,
+}
+
+/// Continues the bobbing orbit from eta = 0.1 to 2.2 at `omega` (the cascades end below), switching
+/// three doublings deep.
+fn cascade(omega: f64) -> Cascade {
+    use crate::continuation::{BifurcationKind, ContinuationConfig, continue_orbit};
+    let Ok(base) = Params::new(GAMMA, omega, 0.1) else {
+        return Cascade::default();
     };
-    let set = |p: Params, v: f64| Params::new(p.gamma, p.omega, v);
-    let mut points: Vec<f64> = Vec::new();
-    let mut lo = 0.5;
-    let mut n = 1u32;
-    for _ in 0..levels {
-        let Ok(params) = set(base, lo) else { break };
-        let Ok(run) = simulate(
-            params,
-            State::at_rest(0.0),
-            &RunConfig {
-                transient: 20_000,
-                periods: u64::from(n),
-                samples_per_period: 0,
-                ..RunConfig::default()
-            },
-        ) else {
-            break;
-        };
-        let guess = run.poincare.last().map(|p| p.xy()).unwrap_or([-1.0, 0.0]);
-        match period_doubling(base, set, n, guess, lo, 3.0, 0.01, 1e-12) {
-            Ok((eta, _)) => {
-                let gap = points.last().map_or(1.0, |&p| eta - p);
-                points.push(eta);
-                lo = eta + 0.1 * gap;
-                n *= 2;
-            }
-            Err(_) => break,
-        }
-    }
-    points
+    let Some(start) = crate::bobbing::steady_state(&base, 0.0) else {
+        return Cascade::default();
+    };
+    let cfg = ContinuationConfig {
+        param: SweepParam::Eta,
+        from: 0.1,
+        to: 2.2,
+        base,
+        period: 1,
+        max_step: 0.05,
+        max_points: 1000,
+        switch_depth: 3,
+        reverse: false,
+    };
+    let Ok(c) = continue_orbit(&cfg, start) else {
+        return Cascade::default();
+    };
+    let mut out = Cascade {
+        continuation: None,
+        grazing: c
+            .bifurcations
+            .iter()
+            .find(|b| b.kind == BifurcationKind::Grazing && b.period == 1)
+            .map(|b| b.value),
+        folds: c
+            .bifurcations
+            .iter()
+            .filter(|b| b.kind == BifurcationKind::Fold && b.period == 1)
+            .map(|b| b.value)
+            .collect(),
+        doublings: Vec::new(),
+    };
+    out.doublings = c.cascade().iter().map(|b| (b.period, b.value)).collect();
+    out.continuation = Some(c);
+    out
 }
 
 fn fmt_bracket(b: Option<[f64; 2]>) -> String {
@@ -238,10 +252,7 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         },
         || {
             use rayon::prelude::*;
-            omegas
-                .par_iter()
-                .map(|&w| cascade(w, 4))
-                .collect::<Vec<_>>()
+            omegas.par_iter().map(|&w| cascade(w)).collect::<Vec<_>>()
         },
     );
     let sweeps = sweeps?;
@@ -337,25 +348,65 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     );
     let _ = writeln!(
         md,
-        "| Omega | grazing eta_g | period doublings (exact, from the multipliers) | first f < -5 (sweep up) |\n|---|---|---|---|"
+        "Below, the exact values from numerical continuation of the period-1 orbit from bobbing \
+         (pseudo-arclength, exact Jacobian of the flow; each point located to 1e-10 in eta), with \
+         branch switching down the cascade.\n\n\
+         | Omega | grazing (continuation) | grazing (closed form) | folds of the P1 branch | period doublings P1->P2, P2->P4, P4->P8, P8->P16 | Feigenbaum ratios (4.669) | first f < -5 (sweep up) |\n|---|---|---|---|---|---|---|"
     );
-    for ((w, s), (name, pds)) in omegas.iter().zip(&sweeps).zip(names.iter().zip(&cascades)) {
+    for ((w, s), (name, c)) in omegas.iter().zip(&sweeps).zip(names.iter().zip(&cascades)) {
         let path = dir.join(name);
         figure(&path, |p| {
             plot::bifurcation(s, &format!("Omega = {w}, gamma = {GAMMA}"), p)
         })?;
         files.push(path);
-        let pd: Vec<String> = pds.iter().map(|v| format!("{v:.6}")).collect();
+        let pd: Vec<f64> = c.doublings.iter().map(|d| d.1).collect();
+        let ratios: Vec<String> = pd
+            .windows(3)
+            .map(|v| format!("{:.3}", (v[1] - v[0]) / (v[2] - v[1])))
+            .collect();
+        let list = |v: &[f64]| {
+            if v.is_empty() {
+                "none".to_string()
+            } else {
+                v.iter()
+                    .map(|x| format!("{x:.10}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        };
         let _ = writeln!(
             md,
-            "| {w} | {:.6} | {} | {} |",
+            "| {w} | {} | {:.10} | {} | {} | {} | {} |",
+            c.grazing.map_or("not found".into(), |g| format!("{g:.10}")),
             grazing_eta(*w, GAMMA)?,
-            if pd.is_empty() {
-                "none below 3".into()
+            list(&c.folds),
+            list(&pd),
+            if ratios.is_empty() {
+                "too few doublings below 3".into()
             } else {
-                pd.join(", ")
+                ratios.join(", ")
             },
             inadmissible_from(s).map_or("none".into(), |v| format!("{v:.3}"))
+        );
+    }
+    if let Some(c) = &cascades[0].continuation {
+        let path = dir.join("continuation-omega-0.9.png");
+        figure(&path, |p| {
+            plot::branches(
+                c,
+                Some(&sweeps[0]),
+                "eta",
+                "Periodic orbits by continuation over the sweep, Omega = 0.9",
+                p,
+            )
+        })?;
+        files.push(path);
+        let _ = writeln!(
+            md,
+            "\n![continuation](continuation-omega-0.9.png)\n\nThe branches of period 1, 2, 4 and 8 \
+             (stable solid, unstable dashed) over the brute-force sweep (grey); crosses mark the \
+             located bifurcations. Between the two folds near eta = 0.31 and 0.33 three period-1 \
+             orbits coexist: the sweep's flicker of labels there is this hysteresis."
         );
     }
     let _ = writeln!(md);
@@ -438,7 +489,8 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
 
     // The paper's numbers.
     let eta_g = grazing_eta(0.9, GAMMA)?;
-    let pds = &cascades[0];
+    let pds: Vec<f64> = cascades[0].doublings.iter().map(|d| d.1).collect();
+    let pds = &pds;
     let step = 3.0 / (cfg.sweep_steps - 1) as f64;
     let graze_bracket = first_change(
         s09,
@@ -490,7 +542,7 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             paper: "1.58",
             saltus: pds.first().map_or("not found".into(), |v| format!("{v:.6}")),
             how: format!(
-                "Newton on P(x) = x with the exact Jacobian, bisection on the multiplier crossing -1 (to 1e-12); the sweep changes label {}",
+                "continuation of the period-1 orbit (Newton with the exact Jacobian), the multiplier crossing -1 located to 1e-10; the sweep changes label {}",
                 fmt_bracket(pd_bracket)
             ),
             why: "agrees to the paper's two decimals; the sweep labels P2 early because near the doubling the orbit converges too slowly for a 200-period transient".into(),

@@ -6,6 +6,7 @@ mod adversarial_events;
 mod bobbing_and_grazing;
 mod flow_closed_form;
 mod jacobian;
+mod orbits;
 mod rk4_agreement;
 mod sweeps_and_plots;
 mod validation;

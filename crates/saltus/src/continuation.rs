@@ -1,0 +1,569 @@
+//! Pseudo-arclength continuation of periodic orbits, with detection and location of folds,
+//! period doublings, Neimark-Sacker points and grazings, and branch switching at period
+//! doublings.
+//!
+//! A branch is the curve `F(x, lambda) = P^n(x; lambda) - x = 0` in `(z, z', lambda)`. Its
+//! Jacobian `[DP^n - I | dP^n/dlambda]` takes the exact `DP^n` of the flow and the parameter
+//! derivative by central differences. The tangent is the cross product of the two rows (the null
+//! vector of a 2x3 matrix); the predictor steps along it, and Newton corrects on the hyperplane
+//! orthogonal to it. The step adapts to the corrector's convergence.
+//!
+//! Test functions between consecutive points:
+//! - fold: the `lambda` component of the tangent changes sign (a multiplier passes +1);
+//! - period doubling: `det(DP + I) = (mu1 + 1)(mu2 + 1)` changes sign;
+//! - Neimark-Sacker: a complex pair with `|mu|^2 = det DP` passing 1. Since
+//!   `det DP = exp(-2 gamma t_contact) < 1` for `gamma > 0`, it cannot occur with damping; the test
+//!   is kept for `gamma = 0`, where `det DP = 1` on every orbit (the map preserves area);
+//! - grazing: the contact/flight sequence of the orbit changes (a phase is born or dies where `h`
+//!   touches zero tangentially). The Poincare map stays continuous there, so the corrector carries
+//!   on across it.
+//!
+//! Each detected point is located by bisection (on `lambda` at fixed `x`-Newton for period
+//! doublings and grazings, on the arclength for folds) to 1e-10 in the parameter.
+
+use crate::error::{Error, Result};
+use crate::flow::{Mat2, det};
+use crate::model::Params;
+use crate::orbit::{eigenvalues, find, sequence};
+use crate::poincare::map_n;
+use crate::sweep::SweepParam;
+use serde::{Deserialize, Serialize};
+
+/// A bifurcation kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BifurcationKind {
+    /// A multiplier passes +1; the branch turns back in the parameter.
+    Fold,
+    /// A multiplier passes -1; a branch of twice the period is born.
+    PeriodDoubling,
+    /// A complex pair of multipliers crosses the unit circle.
+    NeimarkSacker,
+    /// The orbit's `h` touches zero tangentially; a contact or flight phase is born or dies.
+    Grazing,
+}
+
+/// A located bifurcation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Bifurcation {
+    /// Kind.
+    pub kind: BifurcationKind,
+    /// Index of the branch (in [`Continuation::branches`]) it lies on.
+    pub branch: usize,
+    /// Parameter value.
+    pub value: f64,
+    /// Period of the orbit.
+    pub period: u32,
+    /// The orbit's point `(z, z')` there.
+    pub x: [f64; 2],
+    /// Multipliers `[re, im]` there.
+    pub multipliers: [[f64; 2]; 2],
+}
+
+/// One point of a branch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BranchPoint {
+    /// Parameter value.
+    pub value: f64,
+    /// Orbit point `(z, z')` at `tau = 0`.
+    pub x: [f64; 2],
+    /// Multipliers `[re, im]`.
+    pub multipliers: [[f64; 2]; 2],
+    /// Both multipliers inside the unit circle.
+    pub stable: bool,
+    /// Contact/flight sequence per forcing period.
+    pub sequence: Vec<String>,
+}
+
+/// A continued branch of period-`period` orbits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Branch {
+    /// Period in forcing cycles.
+    pub period: u32,
+    /// The bifurcation (index in [`Continuation::bifurcations`]) this branch was switched onto
+    /// from, if any.
+    pub parent: Option<usize>,
+    /// Points in the order of continuation.
+    pub points: Vec<BranchPoint>,
+}
+
+/// What to continue.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContinuationConfig {
+    /// The parameter.
+    pub param: SweepParam,
+    /// Range of the parameter (the branch stops when it leaves it).
+    pub from: f64,
+    /// Upper end.
+    pub to: f64,
+    /// The other parameters.
+    pub base: Params,
+    /// Period of the starting orbit.
+    pub period: u32,
+    /// Largest arclength step.
+    pub max_step: f64,
+    /// Most points per branch.
+    pub max_points: usize,
+    /// How many period doublings deep to switch branches (0: none).
+    pub switch_depth: u32,
+    /// Start at `to` and continue towards decreasing values (else at `from`, increasing).
+    pub reverse: bool,
+}
+
+/// Everything a continuation found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Continuation {
+    /// The configuration.
+    pub config: ContinuationConfig,
+    /// Branches, the first from the start, then those switched onto.
+    pub branches: Vec<Branch>,
+    /// Located bifurcations, in the order found.
+    pub bifurcations: Vec<Bifurcation>,
+}
+
+struct Ctx {
+    cfg: ContinuationConfig,
+}
+
+impl Ctx {
+    fn params(&self, v: f64) -> Result<Params> {
+        self.cfg.param.apply(self.cfg.base, v)
+    }
+
+    /// `F` and its 2x3 Jacobian at `(x, v)` for period `n`.
+    fn eval(&self, n: u32, x: [f64; 2], v: f64) -> Result<([f64; 2], [[f64; 3]; 2], Mat2)> {
+        let img = map_n(self.params(v)?, 0.0, x, n);
+        let f = [img.point[0] - x[0], img.point[1] - x[1]];
+        let h = 1e-6 * v.abs().max(1.0);
+        let plus = map_n(self.params(v + h)?, 0.0, x, n).point;
+        let minus = map_n(self.params(v - h)?, 0.0, x, n).point;
+        let dl = [
+            (plus[0] - minus[0]) / (2.0 * h),
+            (plus[1] - minus[1]) / (2.0 * h),
+        ];
+        let j = img.jacobian;
+        Ok((
+            f,
+            [
+                [j[0][0] - 1.0, j[0][1], dl[0]],
+                [j[1][0], j[1][1] - 1.0, dl[1]],
+            ],
+            j,
+        ))
+    }
+
+    /// The unit tangent at a point, oriented along `prev` (or towards increasing parameter).
+    fn tangent(jac: &[[f64; 3]; 2], prev: Option<[f64; 3]>) -> [f64; 3] {
+        let (a, b) = (jac[0], jac[1]);
+        let mut t = [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ];
+        let norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        for c in &mut t {
+            *c /= norm;
+        }
+        let dot = match prev {
+            Some(p) => p[0] * t[0] + p[1] * t[1] + p[2] * t[2],
+            None => t[2],
+        };
+        if dot < 0.0 {
+            for c in &mut t {
+                *c = -*c;
+            }
+        }
+        t
+    }
+
+    /// Newton on `F = 0`, `t . (y - y_pred) = 0`.
+    fn correct(&self, n: u32, pred: [f64; 3], t: [f64; 3]) -> Option<[f64; 3]> {
+        let mut y = pred;
+        for _ in 0..12 {
+            let (f, j, _) = self.eval(n, [y[0], y[1]], y[2]).ok()?;
+            let g = t[0] * (y[0] - pred[0]) + t[1] * (y[1] - pred[1]) + t[2] * (y[2] - pred[2]);
+            let r = [f[0], f[1], g];
+            let m = [j[0], j[1], t];
+            let d = solve3(&m, &r)?;
+            for k in 0..3 {
+                y[k] -= d[k];
+            }
+            let step = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if step < 1e-12 * (1.0 + y[2].abs()) && f[0].hypot(f[1]) < 1e-9 {
+                return Some(y);
+            }
+        }
+        let (f, _, _) = self.eval(n, [y[0], y[1]], y[2]).ok()?;
+        (f[0].hypot(f[1]) < 1e-11).then_some(y)
+    }
+
+    fn point(&self, n: u32, y: [f64; 3], jac: &Mat2) -> Result<BranchPoint> {
+        let multipliers = eigenvalues(jac);
+        Ok(BranchPoint {
+            value: y[2],
+            x: [y[0], y[1]],
+            multipliers,
+            stable: multipliers.iter().all(|m| m[0].hypot(m[1]) < 1.0),
+            sequence: sequence(self.params(y[2])?, [y[0], y[1]], n),
+        })
+    }
+}
+
+fn solve3(m: &[[f64; 3]; 3], r: &[f64; 3]) -> Option<[f64; 3]> {
+    let d = det3(m);
+    if d == 0.0 || !d.is_finite() {
+        return None;
+    }
+    let mut out = [0.0; 3];
+    for (k, o) in out.iter_mut().enumerate() {
+        let mut mk = *m;
+        for i in 0..3 {
+            mk[i][k] = r[i];
+        }
+        *o = det3(&mk) / d;
+    }
+    Some(out)
+}
+
+fn det3(m: &[[f64; 3]; 3]) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// `det(DP + I)`: changes sign where a real multiplier passes -1.
+fn pd_test(j: &Mat2) -> f64 {
+    (j[0][0] + 1.0) * (j[1][1] + 1.0) - j[0][1] * j[1][0]
+}
+
+/// `det DP - 1` where the multipliers are a complex pair, else `NaN`.
+fn ns_test(j: &Mat2) -> f64 {
+    let e = eigenvalues(j);
+    if e[0][1] != 0.0 {
+        det(j) - 1.0
+    } else {
+        f64::NAN
+    }
+}
+
+fn events_signature(seq: &[String]) -> Vec<usize> {
+    seq.iter().map(|s| s.len()).collect()
+}
+
+/// Continues the period-`cfg.period` orbit found by Newton from `guess` at `cfg.from` (or at
+/// `cfg.to` with `reverse`) over `[from, to]`, switching onto period-doubled branches
+/// `switch_depth` levels deep.
+pub fn continue_orbit(cfg: &ContinuationConfig, guess: [f64; 2]) -> Result<Continuation> {
+    if cfg.to <= cfg.from || !cfg.from.is_finite() || !cfg.to.is_finite() {
+        return Err(Error::InvalidParameter {
+            name: "to",
+            value: cfg.to,
+            requirement: "must be a finite number greater than --from",
+        });
+    }
+    let ctx = Ctx { cfg: *cfg };
+    let (v0, dir) = if cfg.reverse {
+        (cfg.to, [0.0, 0.0, -1.0])
+    } else {
+        (cfg.from, [0.0, 0.0, 1.0])
+    };
+    let start = find(ctx.params(v0)?, cfg.period, guess, 1e-12, 50)?;
+    let mut out = Continuation {
+        config: *cfg,
+        branches: Vec::new(),
+        bifurcations: Vec::new(),
+    };
+    let mut queue = vec![(
+        cfg.period,
+        [start.x[0], start.x[1], v0],
+        Some(dir),
+        0u32,
+        None,
+    )];
+    while let Some((n, y0, t0, depth, parent)) = queue.pop() {
+        let (mut branch, mut bifs) = trace(&ctx, n, y0, t0)?;
+        branch.parent = parent;
+        let index = out.branches.len();
+        for (k, b) in bifs.iter_mut().enumerate() {
+            b.branch = index;
+            if b.kind == BifurcationKind::PeriodDoubling && depth < cfg.switch_depth {
+                if let Some((y, t)) = switch_branch(&ctx, b) {
+                    let id = out.bifurcations.len() + k;
+                    queue.push((2 * n, y, Some(t), depth + 1, Some(id)));
+                }
+            }
+        }
+        out.branches.push(branch);
+        out.bifurcations.extend(bifs);
+    }
+    Ok(out)
+}
+
+impl Continuation {
+    /// The period-doubling cascade from the first branch: its first doubling, the first doubling
+    /// on the branch switched onto there, and so on.
+    pub fn cascade(&self) -> Vec<&Bifurcation> {
+        let mut out: Vec<&Bifurcation> = Vec::new();
+        let mut branch = 0;
+        let mut after = f64::NEG_INFINITY;
+        while let Some((id, pd)) = self
+            .bifurcations
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| {
+                b.branch == branch && b.kind == BifurcationKind::PeriodDoubling && b.value > after
+            })
+            .min_by(|a, b| a.1.value.total_cmp(&b.1.value))
+        {
+            out.push(pd);
+            after = pd.value;
+            match self.branches.iter().position(|b| b.parent == Some(id)) {
+                Some(child) => branch = child,
+                None => break,
+            }
+        }
+        out
+    }
+}
+
+/// Follows one branch from `y0` until it leaves the range or `max_points` are taken.
+fn trace(
+    ctx: &Ctx,
+    n: u32,
+    y0: [f64; 3],
+    t0: Option<[f64; 3]>,
+) -> Result<(Branch, Vec<Bifurcation>)> {
+    let cfg = ctx.cfg;
+    let (_, jac3, jac) = ctx.eval(n, [y0[0], y0[1]], y0[2])?;
+    let mut t = Ctx::tangent(&jac3, t0);
+    let mut y = y0;
+    let mut points = vec![ctx.point(n, y, &jac)?];
+    let mut bifs = Vec::new();
+    let mut ds = 0.1 * cfg.max_step;
+    let mut j_prev = jac;
+    while points.len() < cfg.max_points {
+        let pred = [y[0] + ds * t[0], y[1] + ds * t[1], y[2] + ds * t[2]];
+        // Accept a corrected point only near the prediction (else the corrector may have jumped
+        // to another branch).
+        let near = |yn: &[f64; 3]| {
+            let d = [yn[0] - pred[0], yn[1] - pred[1], yn[2] - pred[2]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= ds.abs()
+        };
+        let Some(yn) = ctx.correct(n, pred, t).filter(near) else {
+            ds *= 0.5;
+            if ds < 1e-9 * cfg.max_step {
+                break;
+            }
+            continue;
+        };
+        let (_, jac3n, jn) = ctx.eval(n, [yn[0], yn[1]], yn[2])?;
+        let tn = Ctx::tangent(&jac3n, Some(t));
+        let pn = ctx.point(n, yn, &jn)?;
+        let prev = points.last().expect("a first point").clone();
+        // Fold: the parameter component of the tangent changes sign.
+        if t[2] * tn[2] < 0.0 {
+            if let Some(b) = locate_fold(ctx, n, y, t, ds) {
+                bifs.push(b);
+            }
+        }
+        // Period doubling.
+        if pd_test(&j_prev) * pd_test(&jn) < 0.0 {
+            if let Some(b) = locate_on_lambda(
+                ctx,
+                n,
+                &prev,
+                &pn,
+                BifurcationKind::PeriodDoubling,
+                |j, _| pd_test(j),
+            ) {
+                bifs.push(b);
+            }
+        }
+        // Neimark-Sacker (only possible without damping).
+        let (a, b) = (ns_test(&j_prev), ns_test(&jn));
+        if a.is_finite() && b.is_finite() && a * b < 0.0 {
+            if let Some(bf) = locate_on_lambda(
+                ctx,
+                n,
+                &prev,
+                &pn,
+                BifurcationKind::NeimarkSacker,
+                |j, _| ns_test(j),
+            ) {
+                bifs.push(bf);
+            }
+        }
+        // Grazing: the contact/flight sequence changes.
+        if events_signature(&prev.sequence) != events_signature(&pn.sequence) {
+            let sig = events_signature(&prev.sequence);
+            if let Some(b) = locate_on_lambda(
+                ctx,
+                n,
+                &prev,
+                &pn,
+                BifurcationKind::Grazing,
+                move |_, seq| {
+                    if events_signature(seq) == sig {
+                        1.0
+                    } else {
+                        -1.0
+                    }
+                },
+            ) {
+                bifs.push(b);
+            }
+        }
+        let leaving = yn[2] < cfg.from || yn[2] > cfg.to;
+        points.push(pn);
+        y = yn;
+        t = tn;
+        j_prev = jn;
+        if leaving {
+            break;
+        }
+        ds = (ds * 1.5).min(cfg.max_step);
+    }
+    Ok((
+        Branch {
+            period: n,
+            parent: None,
+            points,
+        },
+        bifs,
+    ))
+}
+
+/// Bisection on the parameter between two branch points for a sign change of `test`, with the
+/// orbit followed by Newton at fixed parameter; to 1e-10 in the parameter.
+fn locate_on_lambda(
+    ctx: &Ctx,
+    n: u32,
+    a: &BranchPoint,
+    b: &BranchPoint,
+    kind: BifurcationKind,
+    test: impl Fn(&Mat2, &[String]) -> f64,
+) -> Option<Bifurcation> {
+    let eval = |v: f64, x: [f64; 2]| -> Option<(f64, [f64; 2], Mat2)> {
+        let p = ctx.params(v).ok()?;
+        let o = find(p, n, x, 1e-12, 30).ok()?;
+        let seq = sequence(p, o.x, n);
+        Some((test(&o.jacobian, &seq), o.x, o.jacobian))
+    };
+    let (mut lo, mut xlo) = (a.value, a.x);
+    let (mut hi, mut xhi) = (b.value, b.x);
+    let (mut flo, _, _) = eval(lo, xlo)?;
+    let mut last = None;
+    for _ in 0..80 {
+        if (hi - lo).abs() <= 1e-10 * lo.abs().max(1.0) {
+            break;
+        }
+        let mid = 0.5 * (lo + hi);
+        let Some((fm, xm, jm)) = eval(
+            mid,
+            if (mid - lo).abs() < (mid - hi).abs() {
+                xlo
+            } else {
+                xhi
+            },
+        ) else {
+            break;
+        };
+        last = Some((xm, jm));
+        if fm * flo > 0.0 {
+            lo = mid;
+            xlo = xm;
+            flo = fm;
+        } else {
+            hi = mid;
+            xhi = xm;
+        }
+    }
+    let (x, j) = match last {
+        Some(found) => found,
+        None => {
+            let o = find(ctx.params(lo).ok()?, n, xlo, 1e-12, 30).ok()?;
+            (o.x, o.jacobian)
+        }
+    };
+    Some(Bifurcation {
+        kind,
+        branch: 0,
+        value: 0.5 * (lo + hi),
+        period: n,
+        x,
+        multipliers: eigenvalues(&j),
+    })
+}
+
+/// Bisection on the arclength step from `y` along `t` for the sign change of the tangent's
+/// parameter component (a fold), to 1e-10 in the parameter.
+fn locate_fold(ctx: &Ctx, n: u32, y: [f64; 3], t: [f64; 3], ds: f64) -> Option<Bifurcation> {
+    let at = |s: f64| -> Option<([f64; 3], f64, Mat2)> {
+        let pred = [y[0] + s * t[0], y[1] + s * t[1], y[2] + s * t[2]];
+        let yc = ctx.correct(n, pred, t)?;
+        let (_, j3, j) = ctx.eval(n, [yc[0], yc[1]], yc[2]).ok()?;
+        Some((yc, Ctx::tangent(&j3, Some(t))[2], j))
+    };
+    let (mut lo, mut hi) = (0.0, ds);
+    let mut best = None;
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        let (yc, tl, j) = at(mid)?;
+        best = Some((yc, j));
+        if tl * t[2] > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo < 1e-10 * ds.abs().max(1e-3) {
+            break;
+        }
+    }
+    let (yc, j) = best?;
+    Some(Bifurcation {
+        kind: BifurcationKind::Fold,
+        branch: 0,
+        value: yc[2],
+        period: n,
+        x: [yc[0], yc[1]],
+        multipliers: eigenvalues(&j),
+    })
+}
+
+/// A start on the period-doubled branch: the period-`2n` orbit a little past the doubling,
+/// found by Newton from the doubling point displaced along the eigenvector of the multiplier -1.
+fn switch_branch(ctx: &Ctx, b: &Bifurcation) -> Option<([f64; 3], [f64; 3])> {
+    let n = b.period;
+    let p = ctx.params(b.value).ok()?;
+    let j = map_n(p, 0.0, b.x, n).jacobian;
+    // Eigenvector of -1: (J + I) v = 0.
+    let v = {
+        let (a, c) = (j[0][0] + 1.0, j[0][1]);
+        let w = if a.abs() + c.abs() > 0.0 {
+            [-c, a]
+        } else {
+            [1.0, 0.0]
+        };
+        let s = w[0].hypot(w[1]);
+        [w[0] / s, w[1] / s]
+    };
+    for side in [1.0, -1.0] {
+        for eps in [1e-3, 1e-4] {
+            let value = b.value + side * eps * b.value.abs().max(1.0);
+            let Ok(params) = ctx.params(value) else {
+                continue;
+            };
+            for amp in [0.05, 0.01, 0.2] {
+                let guess = [b.x[0] + amp * v[0], b.x[1] + amp * v[1]];
+                if let Ok(o) = find(params, 2 * n, guess, 1e-12, 40) {
+                    let half = map_n(params, 0.0, o.x, n).point;
+                    if (half[0] - o.x[0]).hypot(half[1] - o.x[1]) > 1e-6 {
+                        let dir = [0.0, 0.0, side];
+                        return Some(([o.x[0], o.x[1], value], dir));
+                    }
+                }
+            }
+        }
+    }
+    None
+}

@@ -1,0 +1,258 @@
+//! Periodic orbits and continuation: Newton, multipliers, period doublings, folds and grazing.
+
+use saltus::bobbing::{grazing_eta, steady_state};
+use saltus::continuation::{BifurcationKind, ContinuationConfig, continue_orbit};
+use saltus::model::{Admissibility, Params, State};
+use saltus::orbit::{find, find_traced};
+use saltus::poincare::map_n;
+use saltus::simulate::{RunConfig, simulate};
+use saltus::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
+
+fn attractor(params: Params, n: u64) -> [f64; 2] {
+    let run = simulate(
+        params,
+        State::at_rest(0.0),
+        &RunConfig {
+            transient: 2000,
+            periods: n,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        },
+    )
+    .unwrap();
+    run.poincare.last().unwrap().xy()
+}
+
+#[test]
+fn newton_residuals_fall_quadratically() {
+    for (eta, n) in [(1.0, 1), (1.8, 2), (2.3, 4)] {
+        let p = Params::new(0.1, 0.9, eta).unwrap();
+        let x = attractor(p, n);
+        let mut trace = Vec::new();
+        find_traced(
+            p,
+            n as u32,
+            [x[0] + 0.05, x[1] - 0.05],
+            1e-13,
+            30,
+            &mut trace,
+        )
+        .unwrap();
+        // Each residual above the rounding floor is at most C times the square of the previous.
+        let pairs: Vec<_> = trace.windows(2).filter(|w| w[1] > 1e-12).collect();
+        assert!(!pairs.is_empty(), "eta {eta}: {trace:?}");
+        for w in pairs {
+            assert!(w[1] <= 50.0 * w[0] * w[0], "eta {eta}: {trace:?}");
+        }
+        assert!(*trace.last().unwrap() <= 1e-13);
+    }
+}
+
+/// Eigenvalues of a 2x2 matrix from the quadratic formula in complex arithmetic (written here,
+/// separately from the library's).
+fn eig(m: [[f64; 2]; 2]) -> [(f64, f64); 2] {
+    let tr = m[0][0] + m[1][1];
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let disc = tr * tr / 4.0 - det;
+    if disc >= 0.0 {
+        [(tr / 2.0 + disc.sqrt(), 0.0), (tr / 2.0 - disc.sqrt(), 0.0)]
+    } else {
+        [(tr / 2.0, (-disc).sqrt()), (tr / 2.0, -(-disc).sqrt())]
+    }
+}
+
+#[test]
+fn multipliers_match_the_eigenvalues_of_a_finite_difference_jacobian() {
+    for (eta, n) in [(1.0, 1u32), (1.8, 2), (1.97, 4)] {
+        let p = Params::new(0.1, 0.9, eta).unwrap();
+        let o = find(p, n, attractor(p, u64::from(n)), 1e-13, 30).unwrap();
+        let d = 1e-6;
+        let mut j = [[0.0; 2]; 2];
+        for c in 0..2 {
+            let mut xp = o.x;
+            let mut xm = o.x;
+            xp[c] += d;
+            xm[c] -= d;
+            let (fp, fm) = (map_n(p, 0.0, xp, n).point, map_n(p, 0.0, xm, n).point);
+            for r in 0..2 {
+                j[r][c] = (fp[r] - fm[r]) / (2.0 * d);
+            }
+        }
+        let mut fd: Vec<(f64, f64)> = eig(j).to_vec();
+        let mut exact: Vec<(f64, f64)> = o.multipliers.iter().map(|m| (m[0], m[1])).collect();
+        let key = |a: &(f64, f64)| (a.0, a.1);
+        fd.sort_by(|a, b| key(a).partial_cmp(&key(b)).unwrap());
+        exact.sort_by(|a, b| key(a).partial_cmp(&key(b)).unwrap());
+        for (a, b) in fd.iter().zip(&exact) {
+            assert!(
+                (a.0 - b.0).abs() < 1e-6 && (a.1 - b.1).abs() < 1e-6,
+                "eta {eta}: {fd:?} vs {exact:?}"
+            );
+        }
+        // Their product is det DP = exp(-2 gamma t_contact).
+        let prod =
+            o.multipliers[0][0] * o.multipliers[1][0] - o.multipliers[0][1] * o.multipliers[1][1];
+        assert!((prod - (-0.2 * o.contact_time).exp()).abs() < 1e-12);
+    }
+}
+
+fn continuation(from: f64, to: f64, reverse: bool, depth: u32) -> ContinuationConfig {
+    ContinuationConfig {
+        param: SweepParam::Eta,
+        from,
+        to,
+        base: Params::new(0.1, 0.9, 1.0).unwrap(),
+        period: 1,
+        max_step: 0.05,
+        max_points: 5000,
+        switch_depth: depth,
+        reverse,
+    }
+}
+
+#[test]
+fn grazing_is_located_at_the_closed_form_value() {
+    for omega in [0.9, 1.0, 1.1] {
+        let mut cfg = continuation(0.1, 0.6, false, 0);
+        cfg.base.omega = omega;
+        let p0 = Params::new(0.1, omega, 0.1).unwrap();
+        let c = continue_orbit(&cfg, steady_state(&p0, 0.0).unwrap()).unwrap();
+        let g = c
+            .bifurcations
+            .iter()
+            .find(|b| b.kind == BifurcationKind::Grazing)
+            .expect("a grazing");
+        let want = grazing_eta(omega, 0.1).unwrap();
+        assert!(
+            (g.value - want).abs() < 1e-10,
+            "Omega {omega}: {} vs {want}",
+            g.value
+        );
+    }
+}
+
+#[test]
+fn period_doublings_lie_within_one_sweep_step_of_the_sweep_transition() {
+    let p0 = Params::new(0.1, 0.9, 0.1).unwrap();
+    let c = continue_orbit(
+        &continuation(0.1, 2.0, false, 1),
+        steady_state(&p0, 0.0).unwrap(),
+    )
+    .unwrap();
+    let pd: Vec<f64> = c
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+        .map(|b| b.value)
+        .collect();
+    assert!(pd.len() >= 2, "{pd:?}");
+    // A brute-force sweep with a transient long enough for the slow convergence near a doubling.
+    for (&v, n) in pd.iter().zip([1usize, 2]) {
+        let step = 0.001;
+        let s = sweep(
+            &SweepConfig {
+                param: SweepParam::Eta,
+                from: (v / step).round() * step - 0.01,
+                to: (v / step).round() * step + 0.01,
+                steps: 21,
+                direction: Direction::Up,
+                base: Params::new(0.1, 0.9, 1.0).unwrap(),
+                transient: 20_000,
+                keep: 32,
+                admissibility: Admissibility::default(),
+                tolerance: 1e-6,
+            },
+            &|| {},
+        )
+        .unwrap();
+        let t = s
+            .transitions
+            .iter()
+            .find(|t| t.from == format!("P{n}"))
+            .unwrap_or_else(|| panic!("no transition out of P{n} near {v}"));
+        assert!(
+            t.between[0] - step <= v && v <= t.between[1] + step,
+            "P{n} doubling at {v}, sweep {t:?}"
+        );
+        assert!(s.up.iter().any(|p| p.regime == Regime::Periodic(2 * n)));
+    }
+}
+
+#[test]
+fn continuation_round_trips_across_the_folds() {
+    let p0 = Params::new(0.1, 0.9, 0.1).unwrap();
+    let start = steady_state(&p0, 0.0).unwrap();
+    let fwd = continue_orbit(&continuation(0.1, 0.45, false, 0), start).unwrap();
+    let folds = |c: &saltus::continuation::Continuation| -> Vec<f64> {
+        let mut v: Vec<f64> = c
+            .bifurcations
+            .iter()
+            .filter(|b| b.kind == BifurcationKind::Fold)
+            .map(|b| b.value)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let f1 = folds(&fwd);
+    assert_eq!(f1.len(), 2, "{:?}", fwd.bifurcations);
+    // Between the folds three period-1 orbits coexist, the middle one unstable (mu > 1).
+    let branch = &fwd.branches[0];
+    let mid = 0.5 * (f1[0] + f1[1]);
+    let crossings: Vec<_> = branch
+        .points
+        .windows(2)
+        .filter(|w| (w[0].value - mid) * (w[1].value - mid) < 0.0)
+        .collect();
+    assert_eq!(crossings.len(), 3);
+    assert!(
+        crossings
+            .iter()
+            .any(|w| !w[0].stable && w[0].multipliers[0][0] > 1.0)
+    );
+    // Back from the end: the same folds, and the same orbit at the start.
+    let end = branch
+        .points
+        .iter()
+        .rev()
+        .find(|p| p.value <= 0.45)
+        .unwrap();
+    let back = continue_orbit(&continuation(0.1, end.value, true, 0), end.x).unwrap();
+    let f2 = folds(&back);
+    assert_eq!(f2.len(), 2);
+    for (a, b) in f1.iter().zip(&f2) {
+        assert!((a - b).abs() < 1e-8, "{f1:?} vs {f2:?}");
+    }
+    let last = back.branches[0]
+        .points
+        .iter()
+        .rev()
+        .find(|p| p.value >= 0.1)
+        .unwrap();
+    let o = find(
+        Params::new(0.1, 0.9, last.value).unwrap(),
+        1,
+        last.x,
+        1e-13,
+        20,
+    )
+    .unwrap();
+    let s = steady_state(&Params::new(0.1, 0.9, last.value).unwrap(), 0.0).unwrap();
+    assert!((o.x[0] - s[0]).abs() < 1e-8 && (o.x[1] - s[1]).abs() < 1e-8);
+}
+
+#[test]
+fn newton_failure_and_bad_ranges_are_errors() {
+    let p = Params::new(0.1, 0.9, 2.5).unwrap();
+    match find(p, 1, [50.0, -40.0], 1e-12, 3) {
+        Err(saltus::Error::NoConvergence {
+            iterations,
+            residual,
+        }) => {
+            assert_eq!(iterations, 3);
+            assert!(residual > 1e-12);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(find(p, 0, [0.0, 0.0], 1e-12, 3).is_err());
+    assert!(continue_orbit(&continuation(1.0, 0.5, false, 0), [-1.0, 0.0]).is_err());
+}
