@@ -26,6 +26,7 @@
 //! | periodic orbits, Floquet multipliers, period doublings | [`orbit`] |
 //! | pseudo-arclength continuation, bifurcation location | [`continuation`] |
 //! | runs: statistics, dense samples | [`simulate`] |
+//! | Lyapunov exponents, regime classification | [`lyapunov`] |
 //! | bifurcation sweeps with continued initial conditions | [`sweep`] |
 //! | figures (PNG, SVG) | [`plot`] |
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
@@ -46,6 +47,7 @@ pub mod continuation;
 pub mod error;
 pub mod events;
 pub mod flow;
+pub mod lyapunov;
 pub mod model;
 pub mod orbit;
 pub mod plot;

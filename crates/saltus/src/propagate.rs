@@ -7,7 +7,7 @@
 //! `det = exp(-2 gamma * time in contact)`.
 
 use crate::events::{Event, EventKind, next_event_time};
-use crate::flow::{Coefficients, IDENTITY, Mat2, PhaseFlow, det, mat_mul};
+use crate::flow::{Coefficients, IDENTITY, Mat2, PhaseFlow, mat_mul};
 use crate::model::{Params, Phase, State};
 
 /// Receives what a propagation passes through, in time order.
@@ -60,8 +60,6 @@ pub struct Propagator {
     /// Now, and the state now.
     tau: f64,
     x: [f64; 2],
-    /// `Phi(tau - flow.tau0)`, to split the Jacobian at `tau`.
-    stm_since_start: Mat2,
     /// No event ends the current phase in `(flow.tau0, searched]`.
     searched: f64,
     /// The event that ends it, once found.
@@ -86,7 +84,6 @@ impl Propagator {
             flow,
             tau: state.tau,
             x: [state.z, state.zdot],
-            stm_since_start: IDENTITY,
             searched: state.tau,
             next: None,
             on_surface: false,
@@ -124,6 +121,7 @@ impl Propagator {
                 // Search on to one period past tau_end: the next call needs it.
                 let horizon = tau_end + self.coef.params.period();
                 let on_surface = self.on_surface && self.searched == self.flow.tau0();
+                debug_assert!(self.searched >= self.flow.tau0());
                 let (ev, n) = next_event_time(&self.flow, self.searched, horizon, on_surface);
                 evaluations += n;
                 match ev {
@@ -136,21 +134,22 @@ impl Propagator {
                 _ => (tau_end, false),
             };
             obs.segment(&self.flow, self.tau, end);
-            let (switched, (x_end, phi_end)) = if is_event {
-                let (flow, phi) = self.flow.switched(self.flow.phase().other(), end);
-                (Some(flow), (flow.x0(), phi))
+            // The solution is restarted at the end of every piece: in the other phase at an
+            // event, in the same one at a period end (so that the state-transition matrix of a
+            // piece is computed over that piece alone, and never underflows on a long stretch of
+            // contact). The search state (`searched`, `next`) carries over.
+            let phase = if is_event {
+                self.flow.phase().other()
             } else {
-                (None, self.flow.state_and_stm(end))
+                self.flow.phase()
             };
+            let (flow, phi) = self.flow.switched(phase, end);
             evaluations += 1;
-            // Jacobian of this piece: Phi(end - tau) = Phi(end - tau0) Phi(tau - tau0)^-1.
-            let piece = mat_mul(&phi_end, &inverse(&self.stm_since_start));
-            jac = mat_mul(&piece, &jac);
+            jac = mat_mul(&phi, &jac);
             if self.flow.phase() == Phase::Contact {
                 contact_time += end - self.tau;
             }
-            self.tau = end;
-            self.x = x_end;
+            let x_end = flow.x0();
             if is_event {
                 obs.event(&Event {
                     kind: EventKind::ending(self.flow.phase()),
@@ -159,16 +158,15 @@ impl Propagator {
                     zdot: x_end[1],
                 });
                 events += 1;
-                if let Some(flow) = switched {
-                    self.flow = flow;
-                }
-                self.stm_since_start = IDENTITY;
                 self.searched = end;
                 self.next = None;
                 self.on_surface = true;
             } else {
-                self.stm_since_start = phi_end;
+                self.on_surface = false;
             }
+            self.flow = flow;
+            self.tau = end;
+            self.x = x_end;
         }
         Advance {
             jacobian: jac,
@@ -177,10 +175,4 @@ impl Propagator {
             evaluations,
         }
     }
-}
-
-/// Inverse of a 2x2 matrix.
-fn inverse(m: &Mat2) -> Mat2 {
-    let d = det(m);
-    [[m[1][1] / d, -m[0][1] / d], [-m[1][0] / d, m[0][0] / d]]
 }

@@ -52,7 +52,10 @@ fn jacobian_matches_central_finite_differences() {
             let tau0 = p.tau;
             let x = p.xy();
             let image = map_n(params, tau0, x, 1);
-            let d = 1e-6;
+            // The map carries rounding noise of about 1e-12 at tau ~ 700 (an ulp of the phase
+            // Omega tau), so the step balances that noise (1e-12 / d) against the truncation
+            // error (d^2 |P'''|): d = 1e-4 leaves both near 1e-8.
+            let d = 1e-4;
             for j in 0..2 {
                 let mut xp = x;
                 let mut xm = x;
@@ -70,5 +73,22 @@ fn jacobian_matches_central_finite_differences() {
                 }
             }
         }
+    }
+}
+
+/// Regression: a phase that lasts thousands of periods (steady bobbing) once made the per-period
+/// Jacobian NaN, because it was split out of a state-transition matrix that had underflowed.
+#[test]
+fn the_jacobian_stays_exact_through_a_contact_lasting_thousands_of_periods() {
+    use saltus::propagate::Propagator;
+    let params = Params::new(0.1, 0.9, 0.2).unwrap();
+    let t = params.period();
+    let mut prop = Propagator::new(params, State::at_rest(0.0));
+    for n in 1..=3000 {
+        let adv = prop.advance(n as f64 * t, &mut ());
+        assert_eq!(adv.events, 0);
+        let want = (-2.0 * params.gamma * t).exp();
+        let got = saltus::flow::det(&adv.jacobian);
+        assert!(((got - want) / want).abs() < 1e-12, "period {n}: det {got}");
     }
 }

@@ -1,0 +1,196 @@
+//! Lyapunov exponents of the stroboscopic map and the regime classification built on them.
+//!
+//! The tangent map of each forcing period is the exact Jacobian `DP` of the flow (the product of
+//! the phases' state-transition matrices). With `Q_0 = I` and `DP_k Q_{k-1} = Q_k R_k` (QR, the
+//! columns re-orthonormalised every period), `lambda_i = (1/N) sum log |R_k,ii|` per period, and
+//! per unit `tau` divided by `T`. Because `det DP_k = exp(-2 gamma t_contact,k)`, the exponents
+//! obey the sum rule `lambda1 + lambda2 = -2 gamma x (mean fraction of time in contact)` per unit
+//! `tau`; the computed sum is checked against the contact time measured along the run.
+
+use crate::error::Result;
+use crate::flow::Mat2;
+use crate::model::{Params, State};
+use crate::poincare::{PoincarePoint, periodicity};
+use crate::propagate::Propagator;
+use crate::simulate::RunConfig;
+use serde::{Deserialize, Serialize};
+
+/// Above this largest exponent (per forcing period) motion counts as chaotic.
+pub const CHAOS_THRESHOLD: f64 = 0.01;
+
+/// Lyapunov exponents of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Exponents {
+    /// Parameters.
+    pub params: Params,
+    /// Periods averaged over (after the transient).
+    pub periods: u64,
+    /// `[lambda1, lambda2]` per unit `tau`, largest first.
+    pub exponents: [f64; 2],
+    /// `[lambda1, lambda2]` per forcing period.
+    pub exponents_per_period: [f64; 2],
+    /// Standard error of `lambda1` per period, from the spread of 10 block averages.
+    pub lambda1_stderr_per_period: f64,
+    /// Mean fraction of time in contact.
+    pub contact_fraction: f64,
+    /// `(lambda1 + lambda2) - (-2 gamma contact_fraction)`, per unit `tau`.
+    pub sum_rule_error: f64,
+    /// The kept Poincare points.
+    pub poincare: Vec<[f64; 2]>,
+    /// Events per kept period.
+    pub events_per_period: f64,
+}
+
+/// The regime of a motion, from its periodicity and largest Lyapunov exponent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(tag = "kind", content = "period", rename_all = "kebab-case")]
+pub enum Classified {
+    /// No flight.
+    Bobbing,
+    /// Period-`n` jumping (`lambda1 < 0`).
+    Periodic(usize),
+    /// `lambda1` above [`CHAOS_THRESHOLD`] per period.
+    Chaotic,
+    /// No period up to 64 and `lambda1` not above the threshold: long-period or quasi-periodic
+    /// (or not yet converged).
+    LongPeriod,
+}
+
+impl Classified {
+    /// A short label.
+    pub fn label(&self) -> String {
+        match self {
+            Classified::Bobbing => "bobbing".into(),
+            Classified::Periodic(n) => format!("P{n}"),
+            Classified::Chaotic => "chaotic".into(),
+            Classified::LongPeriod => "long-period".into(),
+        }
+    }
+
+    /// A small integer code for maps: 0 bobbing, n for P-n, 100 chaotic, 101 long-period.
+    pub fn code(&self) -> u32 {
+        match self {
+            Classified::Bobbing => 0,
+            Classified::Periodic(n) => *n as u32,
+            Classified::Chaotic => 100,
+            Classified::LongPeriod => 101,
+        }
+    }
+}
+
+impl Exponents {
+    /// The regime: bobbing if no events, else chaotic if `lambda1` is above the threshold, else
+    /// periodic if the Poincare sequence repeats within `tol`, else long-period.
+    pub fn classify(&self, tol: f64) -> Classified {
+        if self.events_per_period == 0.0 {
+            return Classified::Bobbing;
+        }
+        if self.exponents_per_period[0] > CHAOS_THRESHOLD {
+            return Classified::Chaotic;
+        }
+        let pts: Vec<PoincarePoint> = self
+            .poincare
+            .iter()
+            .map(|p| PoincarePoint {
+                tau: 0.0,
+                z: p[0],
+                zdot: p[1],
+            })
+            .collect();
+        match periodicity(&pts, tol) {
+            0 => Classified::LongPeriod,
+            n => Classified::Periodic(n),
+        }
+    }
+}
+
+/// QR of `m q` for orthonormal `q`: returns the new `Q` and the diagonal of `R`.
+fn qr_step(m: &Mat2, q: &Mat2) -> (Mat2, [f64; 2]) {
+    // Columns of a = m q.
+    let a0 = [
+        m[0][0] * q[0][0] + m[0][1] * q[1][0],
+        m[1][0] * q[0][0] + m[1][1] * q[1][0],
+    ];
+    let a1 = [
+        m[0][0] * q[0][1] + m[0][1] * q[1][1],
+        m[1][0] * q[0][1] + m[1][1] * q[1][1],
+    ];
+    let r00 = a0[0].hypot(a0[1]);
+    let e0 = [a0[0] / r00, a0[1] / r00];
+    let r01 = e0[0] * a1[0] + e0[1] * a1[1];
+    let b = [a1[0] - r01 * e0[0], a1[1] - r01 * e0[1]];
+    // The second column: orthogonal to e0 with the orientation of b; R11 signed by the
+    // determinant so that log |R00 R11| = log |det m|.
+    let e1 = [-e0[1], e0[0]];
+    let r11 = e1[0] * b[0] + e1[1] * b[1];
+    ([[e0[0], e1[0]], [e0[1], e1[1]]], [r00, r11])
+}
+
+/// The two Lyapunov exponents after `config.transient` periods, averaged over `config.periods`.
+pub fn exponents(params: Params, initial: State, config: &RunConfig) -> Result<Exponents> {
+    let params = params.validated()?;
+    config.validate()?;
+    let t = params.period();
+    let tau0 = initial.tau;
+    let mut prop = Propagator::new(params, initial);
+    for n in 1..=config.transient {
+        prop.advance(tau0 + n as f64 * t, &mut ());
+    }
+    let mut q: Mat2 = [[1.0, 0.0], [0.0, 1.0]];
+    let (mut s1, mut s2, mut contact, mut events) = (0.0, 0.0, 0.0, 0u64);
+    let blocks = 10u64.min(config.periods);
+    let per_block = config.periods / blocks;
+    let mut block_sums = vec![0.0; blocks as usize];
+    let mut poincare = Vec::with_capacity(config.periods as usize);
+    for k in 0..config.periods {
+        let n = config.transient + k + 1;
+        let adv = prop.advance(tau0 + n as f64 * t, &mut ());
+        let (qn, r) = qr_step(&adv.jacobian, &q);
+        q = qn;
+        let (l1, l2) = (r[0].abs().ln(), r[1].abs().ln());
+        s1 += l1;
+        s2 += l2;
+        let b = ((k / per_block.max(1)) as usize).min(block_sums.len() - 1);
+        block_sums[b] += l1;
+        contact += adv.contact_time;
+        events += u64::from(adv.events);
+        let s = prop.state();
+        poincare.push([s.z, s.zdot]);
+    }
+    let n = config.periods as f64;
+    let (l1, l2) = (s1 / n, s2 / n);
+    // Blocks: the last one takes the remainder.
+    let means: Vec<f64> = block_sums
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let len = if i as u64 == blocks - 1 {
+                config.periods - per_block * (blocks - 1)
+            } else {
+                per_block
+            };
+            s / len as f64
+        })
+        .collect();
+    let stderr = if means.len() > 1 {
+        let mean = means.iter().sum::<f64>() / means.len() as f64;
+        let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (means.len() - 1) as f64;
+        (var / means.len() as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    let contact_fraction = contact / (n * t);
+    let (a, b) = if l1 >= l2 { (l1, l2) } else { (l2, l1) };
+    let sum_rule_error = (a + b) / t + 2.0 * params.gamma * contact_fraction;
+    Ok(Exponents {
+        params,
+        periods: config.periods,
+        exponents: [a / t, b / t],
+        exponents_per_period: [a, b],
+        lambda1_stderr_per_period: stderr,
+        contact_fraction,
+        sum_rule_error,
+        poincare,
+        events_per_period: events as f64 / n,
+    })
+}
