@@ -63,6 +63,29 @@ pub enum Command {
         allow_negative_numbers = true
     )]
     Continue(ContinueArgs),
+    /// Both Lyapunov exponents of the stroboscopic map, with the sum rule checked.
+    #[command(
+        after_help = "Example:\n  saltus lyapunov --eta 2.2 --periods 20000 --json",
+        allow_negative_numbers = true
+    )]
+    Lyapunov(LyapunovArgs),
+    /// A two-parameter regime map (in parallel, continued along rows), whole or as a shard.
+    #[command(
+        after_help = "Examples:\n  \
+            saltus map --x omega:0.5:1.5:400 --y eta:0:3:400 --out map.csv --plot map.png\n  \
+            saltus map --x omega:0.5:1.5:100 --y eta:0:3:100 --shard 1/4 --out part1.csv\n  \
+            saltus merge part1.csv part2.csv part3.csv part4.csv --out map.csv",
+        allow_negative_numbers = true
+    )]
+    Map(MapArgs),
+    /// Join the shards of a map into the file a single run writes.
+    Merge(MergeArgs),
+    /// Basins of attraction: which attractor each initial condition goes to.
+    #[command(
+        after_help = "Example:\n  saltus basins --eta 2.41 --z -6:6:101 --zdot -6:6:101 --plot basins.png",
+        allow_negative_numbers = true
+    )]
+    Basins(BasinsArgs),
     /// Regenerate the paper's figures and tabulate its numbers against saltus's.
     #[command(after_help = "Example:\n  saltus reproduce --out saltus-reproduce")]
     Reproduce(ReproduceArgs),
@@ -273,6 +296,128 @@ pub struct ContinueArgs {
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
     /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `param:from:to:n`
+fn parse_axis(s: &str) -> Result<(String, f64, f64, usize), String> {
+    let f: Vec<&str> = s.split(':').collect();
+    if f.len() != 4 {
+        return Err(format!("'{s}' is not of the form param:from:to:n"));
+    }
+    let num = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("'{v}' is not a number"))
+    };
+    let n = f[3]
+        .trim()
+        .parse::<usize>()
+        .map_err(|_| format!("'{}' is not a count", f[3]))?;
+    Ok((f[0].to_string(), num(f[1])?, num(f[2])?, n))
+}
+
+/// `from:to:n`
+fn parse_range(s: &str) -> Result<(f64, f64, usize), String> {
+    let f: Vec<&str> = s.split(':').collect();
+    if f.len() != 3 {
+        return Err(format!("'{s}' is not of the form from:to:n"));
+    }
+    let num = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("'{v}' is not a number"))
+    };
+    let n = f[2]
+        .trim()
+        .parse::<usize>()
+        .map_err(|_| format!("'{}' is not a count", f[2]))?;
+    Ok((num(f[0])?, num(f[1])?, n))
+}
+
+#[derive(Debug, Args)]
+pub struct LyapunovArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Periods discarded first.
+    #[arg(long, default_value_t = 1000)]
+    pub transient: u64,
+    /// Periods averaged over.
+    #[arg(long, default_value_t = 10000)]
+    pub periods: u64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct MapArgs {
+    /// Horizontal axis, param:from:to:n (continued along it).
+    #[arg(long, value_parser = parse_axis, allow_hyphen_values = true)]
+    pub x: (String, f64, f64, usize),
+    /// Vertical axis, param:from:to:n (one row per value).
+    #[arg(long, value_parser = parse_axis, allow_hyphen_values = true)]
+    pub y: (String, f64, f64, usize),
+    /// Damping ratio gamma (unless an axis).
+    #[arg(long, default_value_t = 0.1)]
+    pub gamma: f64,
+    /// Frequency ratio Omega (unless an axis).
+    #[arg(long, default_value_t = 0.9)]
+    pub omega: f64,
+    /// Floor amplitude eta (unless an axis).
+    #[arg(long, default_value_t = 1.0)]
+    pub eta: f64,
+    /// Periods discarded at each point.
+    #[arg(long, default_value_t = 200)]
+    pub transient: u64,
+    /// Periods kept at each point.
+    #[arg(long, default_value_t = 100)]
+    pub keep: u64,
+    /// Start every point from rest instead of continuing along the row.
+    #[arg(long)]
+    pub fresh: bool,
+    /// Compute shard K of N (contiguous blocks of rows).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Write the map (or shard) as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Draw the map (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shards' files.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// The merged map.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct BasinsArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Initial z range, from:to:n.
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
+    pub z: (f64, f64, usize),
+    /// Initial z' range, from:to:n.
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
+    pub zdot: (f64, f64, usize),
+    /// Periods discarded.
+    #[arg(long, default_value_t = 300)]
+    pub transient: u64,
+    /// Periods kept to identify the attractor.
+    #[arg(long, default_value_t = 200)]
+    pub keep: u64,
+    /// Draw the basins (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Print JSON (attractors and the grid of ids).
     #[arg(long)]
     pub json: bool,
 }

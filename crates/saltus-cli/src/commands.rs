@@ -1,8 +1,8 @@
 //! The commands: validate raw flags into library types, run, report.
 
 use crate::cli::{
-    Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, OrbitArgs, ParamArg, ReproduceArgs,
-    SimulateArgs, SweepArgs,
+    BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
+    MergeArgs, OrbitArgs, ParamArg, ReproduceArgs, SimulateArgs, SweepArgs,
 };
 use crate::output::{Format, check_target, write_atomic};
 use anyhow::Result;
@@ -21,6 +21,10 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Reproduce(args) => reproduce_cmd(&args),
         Command::Orbit(args) => orbit_cmd(&args),
         Command::Continue(args) => continue_cmd(&args),
+        Command::Lyapunov(args) => lyapunov_cmd(&args),
+        Command::Map(args) => map_cmd(&args),
+        Command::Merge(args) => merge_cmd(&args),
+        Command::Basins(args) => basins_cmd(&args),
     }
 }
 
@@ -793,6 +797,250 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                 "branch of period {}: {} points",
                 b.period,
                 b.points.len()
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
+    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta)?;
+    let config = RunConfig {
+        transient: args.transient,
+        periods: args.periods,
+        samples_per_period: 0,
+        ..RunConfig::default()
+    };
+    let e = saltus::lyapunov::exponents(params, State::at_rest(0.0), &config)?;
+    let regime = e.classify(1e-6);
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        #[derive(Serialize)]
+        struct Out {
+            params: Params,
+            transient: u64,
+            periods: u64,
+            exponents: [f64; 2],
+            exponents_per_period: [f64; 2],
+            lambda1_stderr_per_period: f64,
+            contact_fraction: f64,
+            sum_rule_error: f64,
+            regime: String,
+            chaos_threshold_per_period: f64,
+        }
+        serde_json::to_writer(
+            &mut out,
+            &Out {
+                params,
+                transient: args.transient,
+                periods: args.periods,
+                exponents: e.exponents,
+                exponents_per_period: e.exponents_per_period,
+                lambda1_stderr_per_period: e.lambda1_stderr_per_period,
+                contact_fraction: e.contact_fraction,
+                sum_rule_error: e.sum_rule_error,
+                regime: regime.label(),
+                chaos_threshold_per_period: saltus::lyapunov::CHAOS_THRESHOLD,
+            },
+        )?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "lambda1 = {:+.8} per tau ({:+.8} +- {:.1e} per period)",
+            e.exponents[0], e.exponents_per_period[0], e.lambda1_stderr_per_period
+        )?;
+        writeln!(
+            out,
+            "lambda2 = {:+.8} per tau ({:+.8} per period)",
+            e.exponents[1], e.exponents_per_period[1]
+        )?;
+        writeln!(
+            out,
+            "sum rule: lambda1 + lambda2 = {:+.12}, -2 gamma x contact fraction = {:+.12} (error {:.1e})",
+            e.exponents[0] + e.exponents[1],
+            -2.0 * params.gamma * e.contact_fraction,
+            e.sum_rule_error
+        )?;
+        writeln!(
+            out,
+            "regime: {} (chaotic above lambda1 = {} per period)",
+            regime.label(),
+            saltus::lyapunov::CHAOS_THRESHOLD
+        )?;
+    }
+    Ok(())
+}
+
+fn param_named(name: &str) -> Result<saltus::sweep::SweepParam> {
+    use saltus::sweep::SweepParam;
+    match name {
+        "eta" => Ok(SweepParam::Eta),
+        "omega" => Ok(SweepParam::Omega),
+        "gamma" => Ok(SweepParam::Gamma),
+        other => anyhow::bail!("unknown parameter '{other}' (use eta, omega or gamma)"),
+    }
+}
+
+fn map_cmd(args: &MapArgs) -> Result<()> {
+    use saltus::regime::{Axis, MapConfig, compute_rows, shard_rows, to_text};
+    let axis = |a: &(String, f64, f64, usize)| -> Result<Axis> {
+        Ok(Axis {
+            param: param_named(&a.0)?,
+            from: a.1,
+            to: a.2,
+            n: a.3,
+        })
+    };
+    let cfg = MapConfig {
+        x: axis(&args.x)?,
+        y: axis(&args.y)?,
+        base: Params {
+            gamma: args.gamma,
+            omega: args.omega,
+            eta: args.eta,
+        },
+        transient: args.transient,
+        keep: args.keep,
+        fresh: args.fresh,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    cfg.validate()?;
+    let rows = match &args.shard {
+        Some(s) => {
+            let (k, n) = s
+                .split_once('/')
+                .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)))
+                .ok_or_else(|| anyhow::anyhow!("invalid shard '{s}': use K/N"))?;
+            shard_rows(&cfg, k, n)?
+        }
+        None => 0..cfg.y.n,
+    };
+    if let Some(p) = &args.out {
+        check_target(p, &[Format::Csv])?;
+    }
+    if let Some(p) = &args.plot {
+        crate::output::check_plot_target(p)?;
+    }
+    let bar = crate::output::progress((rows.len() * cfg.x.n) as u64, "map");
+    let cells = compute_rows(&cfg, rows.clone(), &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let text = to_text(&cfg, &cells);
+    match &args.out {
+        Some(path) => write_atomic(path, |w| Ok(w.write_all(text.as_bytes())?))?,
+        None if args.plot.is_none() => {
+            let stdout = std::io::stdout();
+            let mut out = stdout.lock();
+            out.write_all(text.as_bytes())?;
+            out.flush()?;
+        }
+        None => {}
+    }
+    if let Some(path) = &args.plot {
+        let title = format!(
+            "Regimes, gamma = {}, {} x {} points",
+            args.gamma,
+            cfg.x.n,
+            rows.len()
+        );
+        crate::output::plot_atomic(path, |p| saltus::plot::regime_map(&cfg, &cells, &title, p))?;
+    }
+    Ok(())
+}
+
+fn merge_cmd(args: &MergeArgs) -> Result<()> {
+    use anyhow::Context;
+    check_target(&args.out, &[Format::Csv])?;
+    let texts = args
+        .shards
+        .iter()
+        .map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display())))
+        .collect::<Result<Vec<_>>>()?;
+    let merged = saltus::regime::merge(&texts)?;
+    write_atomic(&args.out, |w| Ok(w.write_all(merged.as_bytes())?))?;
+    Ok(())
+}
+
+fn basins_cmd(args: &BasinsArgs) -> Result<()> {
+    use saltus::regime::{BasinConfig, basins};
+    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta)?;
+    if let Some(p) = &args.plot {
+        crate::output::check_plot_target(p)?;
+    }
+    let cfg = BasinConfig {
+        params,
+        z: args.z,
+        zdot: args.zdot,
+        transient: args.transient,
+        keep: args.keep,
+    };
+    let bar = crate::output::progress((args.z.2 * args.zdot.2) as u64, "basins");
+    let b = basins(&cfg, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    if let Some(path) = &args.plot {
+        let title = format!(
+            "Basins of attraction, Omega = {}, eta = {}",
+            params.omega, params.eta
+        );
+        crate::output::plot_atomic(path, |p| saltus::plot::basin_map(&b, &title, p))?;
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        #[derive(Serialize)]
+        struct A {
+            id: usize,
+            regime: String,
+            count: usize,
+            bounds: [f64; 4],
+            mean: [f64; 2],
+        }
+        #[derive(Serialize)]
+        struct Out<'a> {
+            params: Params,
+            attractors: Vec<A>,
+            ids: &'a [usize],
+        }
+        let attractors = b
+            .attractors
+            .iter()
+            .map(|a| A {
+                id: a.id,
+                regime: a.regime.label(),
+                count: a.count,
+                bounds: a.bounds,
+                mean: a.mean,
+            })
+            .collect();
+        serde_json::to_writer(
+            &mut out,
+            &Out {
+                params,
+                attractors,
+                ids: &b.ids,
+            },
+        )?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "{} attractors on {} initial conditions:",
+            b.attractors.len(),
+            b.ids.len()
+        )?;
+        for a in &b.attractors {
+            writeln!(
+                out,
+                "  {}: {:<12} {:>6} points, z in [{:.3}, {:.3}], z' in [{:.3}, {:.3}]",
+                a.id + 1,
+                a.regime.label(),
+                a.count,
+                a.bounds[0],
+                a.bounds[1],
+                a.bounds[2],
+                a.bounds[3]
             )?;
         }
     }

@@ -371,3 +371,93 @@ fn continue_json_lists_the_bifurcations() {
         .unwrap();
     assert!((pd["value"].as_f64().unwrap() - 1.58267).abs() < 1e-5);
 }
+
+#[test]
+fn lyapunov_json_reports_the_exponents_and_the_sum_rule() {
+    let v = json_of(&["lyapunov", "--eta", "2.2", "--periods", "4000"]);
+    let ex = v["exponents"].as_array().unwrap();
+    assert_eq!(ex.len(), 2);
+    assert!(ex[0].as_f64().unwrap() > 0.0 && ex[1].as_f64().unwrap() < 0.0);
+    assert!(v["exponents_per_period"].as_array().unwrap().len() == 2);
+    assert!(v["sum_rule_error"].as_f64().unwrap().abs() < 1e-12);
+    assert_eq!(v["regime"], "chaotic");
+}
+
+#[test]
+fn map_shards_merge_into_the_single_run_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let grid = [
+        "--x",
+        "omega:0.8:1.1:5",
+        "--y",
+        "eta:0.2:2.2:6",
+        "--transient",
+        "100",
+        "--keep",
+        "40",
+    ];
+    let whole = dir.path().join("whole.csv");
+    saltus()
+        .arg("map")
+        .args(grid)
+        .arg("--out")
+        .arg(&whole)
+        .assert()
+        .success();
+    let mut parts = Vec::new();
+    for k in 1..=3 {
+        let p = dir.path().join(format!("part{k}.csv"));
+        saltus()
+            .arg("map")
+            .args(grid)
+            .args(["--shard", &format!("{k}/3")])
+            .arg("--out")
+            .arg(&p)
+            .assert()
+            .success();
+        parts.push(p);
+    }
+    let merged = dir.path().join("merged.csv");
+    saltus()
+        .arg("merge")
+        .args(parts.iter().rev())
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+    // An incomplete set is refused with one line.
+    let out = saltus()
+        .arg("merge")
+        .args(&parts[..2])
+        .arg("--out")
+        .arg(dir.path().join("x.csv"))
+        .assert()
+        .failure()
+        .code(1);
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("do not cover every cell"));
+}
+
+#[test]
+fn basins_json_lists_the_attractors() {
+    let v = json_of(&[
+        "basins",
+        "--eta",
+        "1.0",
+        "--z",
+        "-3:1:5",
+        "--zdot",
+        "-2:2:5",
+        "--transient",
+        "300",
+        "--keep",
+        "50",
+    ]);
+    assert_eq!(v["attractors"].as_array().unwrap().len(), 1);
+    assert_eq!(v["ids"].as_array().unwrap().len(), 25);
+}

@@ -27,6 +27,7 @@
 //! | pseudo-arclength continuation, bifurcation location | [`continuation`] |
 //! | runs: statistics, dense samples | [`simulate`] |
 //! | Lyapunov exponents, regime classification | [`lyapunov`] |
+//! | parameter-plane regime maps, shards, basins of attraction | [`regime`] |
 //! | bifurcation sweeps with continued initial conditions | [`sweep`] |
 //! | figures (PNG, SVG) | [`plot`] |
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
@@ -53,6 +54,7 @@ pub mod orbit;
 pub mod plot;
 pub mod poincare;
 pub mod propagate;
+pub mod regime;
 pub mod reproduce;
 pub mod simulate;
 pub mod sweep;

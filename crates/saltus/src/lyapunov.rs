@@ -39,6 +39,8 @@ pub struct Exponents {
     pub poincare: Vec<[f64; 2]>,
     /// Events per kept period.
     pub events_per_period: f64,
+    /// Exact extremes of `z` and `f` over the kept periods (with [`exponents_with_extremes`]).
+    pub extremes: Option<crate::simulate::Extremes>,
 }
 
 /// The regime of a motion, from its periodicity and largest Lyapunov exponent.
@@ -128,6 +130,27 @@ fn qr_step(m: &Mat2, q: &Mat2) -> (Mat2, [f64; 2]) {
 
 /// The two Lyapunov exponents after `config.transient` periods, averaged over `config.periods`.
 pub fn exponents(params: Params, initial: State, config: &RunConfig) -> Result<Exponents> {
+    run(params, initial, config, false)
+}
+
+/// [`exponents`], also locating the exact extremes of `z` and `f` over the kept periods.
+pub fn exponents_with_extremes(
+    params: Params,
+    initial: State,
+    config: &RunConfig,
+) -> Result<Exponents> {
+    run(params, initial, config, true)
+}
+
+struct ExtremesLog(crate::simulate::Extremes);
+
+impl crate::propagate::Observer for ExtremesLog {
+    fn segment(&mut self, flow: &crate::flow::PhaseFlow, a: f64, b: f64) {
+        self.0 = self.0.merge(crate::simulate::segment_extremes(flow, a, b));
+    }
+}
+
+fn run(params: Params, initial: State, config: &RunConfig, extremes: bool) -> Result<Exponents> {
     let params = params.validated()?;
     config.validate()?;
     let t = params.period();
@@ -142,9 +165,14 @@ pub fn exponents(params: Params, initial: State, config: &RunConfig) -> Result<E
     let per_block = config.periods / blocks;
     let mut block_sums = vec![0.0; blocks as usize];
     let mut poincare = Vec::with_capacity(config.periods as usize);
+    let mut log = ExtremesLog(crate::simulate::Extremes::EMPTY);
     for k in 0..config.periods {
         let n = config.transient + k + 1;
-        let adv = prop.advance(tau0 + n as f64 * t, &mut ());
+        let adv = if extremes {
+            prop.advance(tau0 + n as f64 * t, &mut log)
+        } else {
+            prop.advance(tau0 + n as f64 * t, &mut ())
+        };
         let (qn, r) = qr_step(&adv.jacobian, &q);
         q = qn;
         let (l1, l2) = (r[0].abs().ln(), r[1].abs().ln());
@@ -192,5 +220,6 @@ pub fn exponents(params: Params, initial: State, config: &RunConfig) -> Result<E
         sum_rule_error,
         poincare,
         events_per_period: events as f64 / n,
+        extremes: extremes.then_some(log.0),
     })
 }

@@ -596,3 +596,227 @@ fn cont_params(
 ) -> Result<crate::model::Params> {
     cont.config.param.apply(cont.config.base, value)
 }
+
+fn regime_colour(r: &crate::lyapunov::Classified) -> (RGBColor, String) {
+    use crate::lyapunov::Classified;
+    match r {
+        Classified::Bobbing => (RGBColor(190, 190, 190), "bobbing".into()),
+        Classified::Periodic(1) => (RGBColor(31, 119, 180), "P1 jumping".into()),
+        Classified::Periodic(2) => (RGBColor(44, 160, 44), "P2 jumping".into()),
+        Classified::Periodic(4) => (RGBColor(255, 127, 14), "P4 jumping".into()),
+        Classified::Periodic(3) => (RGBColor(23, 190, 207), "P3 jumping".into()),
+        Classified::Periodic(_) => (RGBColor(148, 103, 189), "other P-n jumping".into()),
+        Classified::Chaotic => (RGBColor(214, 39, 40), "chaotic".into()),
+        Classified::LongPeriod => (RGBColor(247, 182, 210), "long-period".into()),
+    }
+}
+
+/// A regime map: each grid point coloured by its regime, the closed-form grazing curve where one
+/// axis is `eta`, and black dots on the admissibility boundary (`f >= f_limit` on one side).
+pub fn regime_map(
+    cfg: &crate::regime::MapConfig,
+    rows: &[Vec<crate::regime::Cell>],
+    title: &str,
+    path: &Path,
+) -> Result<()> {
+    render(
+        path,
+        |root| draw_regime_map(root, cfg, rows, title),
+        |root| draw_regime_map(root, cfg, rows, title),
+    )
+}
+
+fn draw_regime_map<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    cfg: &crate::regime::MapConfig,
+    rows: &[Vec<crate::regime::Cell>],
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    use crate::sweep::SweepParam;
+    root.fill(&WHITE)?;
+    let (x0, x1, y0, y1) = (cfg.x.from, cfg.x.to, cfg.y.from, cfg.y.to);
+    let (dx, dy) = (
+        (x1 - x0) / (cfg.x.n - 1) as f64,
+        (y1 - y0) / (cfg.y.n - 1) as f64,
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 28))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0 - dx / 2.0..x1 + dx / 2.0, y0 - dy / 2.0..y1 + dy / 2.0)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(cfg.x.param.name())
+        .y_desc(cfg.y.param.name())
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    let mut seen: Vec<String> = Vec::new();
+    for c in rows.iter().flatten() {
+        let (colour, _) = regime_colour(&c.regime);
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [
+                (c.x - dx / 2.0, c.y - dy / 2.0),
+                (c.x + dx / 2.0, c.y + dy / 2.0),
+            ],
+            colour.filled(),
+        )))?;
+    }
+    // Legend: one entry per regime present.
+    for c in rows.iter().flatten() {
+        let (colour, label) = regime_colour(&c.regime);
+        if !seen.contains(&label) {
+            seen.push(label.clone());
+            chart
+                .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
+                .label(label)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 16, y + 6)], colour.filled())
+                });
+        }
+    }
+    // Admissibility boundary.
+    let grid: std::collections::HashMap<(usize, usize), &crate::regime::Cell> =
+        rows.iter().flatten().map(|c| ((c.ix, c.iy), c)).collect();
+    let edge = rows.iter().flatten().filter(|c| {
+        [(c.ix + 1, c.iy), (c.ix, c.iy + 1)]
+            .iter()
+            .any(|k| grid.get(k).is_some_and(|o| o.admissible != c.admissible))
+    });
+    chart
+        .draw_series(edge.map(|c| Circle::new((c.x, c.y), 1, BLACK.filled())))?
+        .label("admissibility boundary (f = limit)")
+        .legend(|(x, y)| Circle::new((x + 8, y), 3, BLACK.filled()));
+    // Closed-form grazing curve eta_g, where one axis is eta.
+    let curve: Vec<(f64, f64)> = match (cfg.x.param, cfg.y.param) {
+        (other, SweepParam::Eta) | (SweepParam::Eta, other) => (0..=400)
+            .filter_map(|i| {
+                let (ax, is_x) = if cfg.y.param == SweepParam::Eta {
+                    (cfg.x, true)
+                } else {
+                    (cfg.y, false)
+                };
+                let v = ax.from + (ax.to - ax.from) * i as f64 / 400.0;
+                let (omega, gamma) = match other {
+                    SweepParam::Omega => (v, cfg.base.gamma),
+                    SweepParam::Gamma => (cfg.base.omega, v),
+                    SweepParam::Eta => return None,
+                };
+                let g = crate::bobbing::grazing_eta(omega, gamma).ok()?;
+                let (lo, hi) = if is_x { (y0, y1) } else { (x0, x1) };
+                (g >= lo && g <= hi).then_some(if is_x { (v, g) } else { (g, v) })
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
+    if !curve.is_empty() {
+        chart.draw_series(LineSeries::new(
+            curve.iter().copied(),
+            WHITE.stroke_width(5),
+        ))?;
+        chart
+            .draw_series(LineSeries::new(curve, BLACK.stroke_width(2)))?
+            .label("grazing eta_g (closed form)")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// A basin plot: each initial condition `(z, z')` coloured by the attractor it goes to.
+pub fn basin_map(b: &crate::regime::Basins, title: &str, path: &Path) -> Result<()> {
+    render(
+        path,
+        |root| draw_basins(root, b, title),
+        |root| draw_basins(root, b, title),
+    )
+}
+
+fn draw_basins<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    b: &crate::regime::Basins,
+    title: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    const PALETTE: [RGBColor; 8] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(255, 127, 14),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+    ];
+    root.fill(&WHITE)?;
+    let c = &b.config;
+    let (nz, nv) = (c.z.2, c.zdot.2);
+    let (dz, dv) = (
+        (c.z.1 - c.z.0) / (nz - 1) as f64,
+        (c.zdot.1 - c.zdot.0) / (nv - 1) as f64,
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 28))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(
+            c.z.0 - dz / 2.0..c.z.1 + dz / 2.0,
+            c.zdot.0 - dv / 2.0..c.zdot.1 + dv / 2.0,
+        )?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("z at tau = 0")
+        .y_desc("z' at tau = 0")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    for (k, id) in b.ids.iter().enumerate() {
+        let (iz, iv) = (k % nz, k / nz);
+        let (z, v) = (c.z.0 + dz * iz as f64, c.zdot.0 + dv * iv as f64);
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(z - dz / 2.0, v - dv / 2.0), (z + dz / 2.0, v + dv / 2.0)],
+            PALETTE[id % PALETTE.len()].filled(),
+        )))?;
+    }
+    for a in &b.attractors {
+        let colour = PALETTE[a.id % PALETTE.len()];
+        chart
+            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
+            .label(format!(
+                "attractor {}: {} ({} points)",
+                a.id + 1,
+                a.regime.label(),
+                a.count
+            ))
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

@@ -23,6 +23,12 @@ pub struct ReproduceConfig {
     pub keep: u64,
     /// Poincare points drawn for each high-amplitude attractor.
     pub section_points: u64,
+    /// Grid points per side of the basin plots.
+    pub basin_points: usize,
+    /// Periods discarded in the basin runs (a tenth of it is kept).
+    pub basin_transient: u64,
+    /// Grid points per side of the regime map.
+    pub map_points: usize,
 }
 
 impl Default for ReproduceConfig {
@@ -32,6 +38,9 @@ impl Default for ReproduceConfig {
             transient: 200,
             keep: 100,
             section_points: 5000,
+            basin_points: 21,
+            basin_transient: 20_000,
+            map_points: 100,
         }
     }
 }
@@ -485,6 +494,103 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
          {} Poincare points of each attractor.\n\n![sections](fig7-poincare-sections.png)\n\n\
          ![sections](fig7-poincare-sections-high.png)\n",
         cfg.section_points
+    );
+
+    // Coexisting attractors near the explosion (the paper suspected them, Fig 7), and a regime
+    // map of the (Omega, eta) plane.
+    let _ = writeln!(
+        md,
+        "## Coexisting attractors near eta = 2.41 and the (Omega, eta) plane\n\n\
+         Basins of attraction at Omega = 0.9 on a {n} x {n} grid of initial conditions \
+         (z, z') in [-6, 6]^2 at tau = 0, {t} periods discarded, {k} kept; attractors are told \
+         apart by their Poincare sets.\n\n| eta | attractors found (regime: share of the grid, z range) |\n|---|---|",
+        n = cfg.basin_points,
+        t = cfg.basin_transient,
+        k = cfg.basin_transient / 10
+    );
+    for (i, eta) in [2.405, 2.41, 2.415].into_iter().enumerate() {
+        let b = crate::regime::basins(
+            &crate::regime::BasinConfig {
+                params: Params::new(GAMMA, 0.9, eta)?,
+                z: (-6.0, 6.0, cfg.basin_points),
+                zdot: (-6.0, 6.0, cfg.basin_points),
+                transient: cfg.basin_transient,
+                keep: (cfg.basin_transient / 10).max(10),
+            },
+            &|| {},
+        )?;
+        let total = b.ids.len() as f64;
+        let list: Vec<String> = b
+            .attractors
+            .iter()
+            .map(|a| {
+                format!(
+                    "{}: {:.0}%, z in [{:.2}, {:.2}]",
+                    a.regime.label(),
+                    100.0 * a.count as f64 / total,
+                    a.bounds[0],
+                    a.bounds[1]
+                )
+            })
+            .collect();
+        let _ = writeln!(md, "| {eta} | {} |", list.join("; "));
+        if i == 1 {
+            let path = dir.join("basins-eta-2.41.png");
+            figure(&path, |p| {
+                plot::basin_map(&b, "Basins of attraction, Omega = 0.9, eta = 2.41", p)
+            })?;
+            files.push(path);
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\nAt eta = 2.41, right at the explosion, two attractors coexist after the long transient: \
+         a small-amplitude one (z below about 3) and one of the exploded size (z up to about 22), \
+         so the paper's suspicion holds there, and which one a jumper ends on depends on the \
+         initial condition. Just past it (2.415) one chaotic attractor is left; with short runs it \
+         looks like many, because it lingers for long stretches near the former small attractor \
+         (crisis-induced intermittency), which is why the transient here is long.\n\n\
+         ![basins](basins-eta-2.41.png)\n"
+    );
+    let map_cfg = crate::regime::MapConfig {
+        x: crate::regime::Axis {
+            param: SweepParam::Omega,
+            from: 0.5,
+            to: 1.5,
+            n: cfg.map_points,
+        },
+        y: crate::regime::Axis {
+            param: SweepParam::Eta,
+            from: 0.0,
+            to: 3.0,
+            n: cfg.map_points,
+        },
+        base: Params::new(GAMMA, 0.9, 1.0)?,
+        transient: 200,
+        keep: 100,
+        fresh: false,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    let rows = crate::regime::compute_rows(&map_cfg, 0..map_cfg.y.n, &|| {})?;
+    let path = dir.join("regime-map.png");
+    figure(&path, |p| {
+        plot::regime_map(
+            &map_cfg,
+            &rows,
+            "Regimes of the (Omega, eta) plane, gamma = 0.1",
+            p,
+        )
+    })?;
+    files.push(path);
+    let _ = writeln!(
+        md,
+        "The (Omega, eta) plane at {n} x {n} points (regime from the periodicity and the largest \
+         Lyapunov exponent; chaotic above lambda1 = {} per period), with the closed-form grazing \
+         curve and the admissibility boundary f = -5. Near resonance at high amplitude there is no \
+         stable period-1 jumping, as the paper concludes.\n\n![map](regime-map.png)\n",
+        crate::lyapunov::CHAOS_THRESHOLD,
+        n = cfg.map_points
     );
 
     // The paper's numbers.

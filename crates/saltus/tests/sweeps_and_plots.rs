@@ -146,6 +146,9 @@ fn the_report_holds_every_number_of_the_paper() {
         transient: 200,
         keep: 50,
         section_points: 300,
+        basin_points: 7,
+        basin_transient: 300,
+        map_points: 6,
     };
     let report = reproduce(&dir, &config).unwrap();
     let text = std::fs::read_to_string(dir.join("report.md")).unwrap();
