@@ -51,7 +51,7 @@ pub enum Classified {
     Bobbing,
     /// Period-`n` jumping (`lambda1 < 0`).
     Periodic(usize),
-    /// `lambda1` above [`CHAOS_THRESHOLD`] per period.
+    /// `lambda1` above [`CHAOS_THRESHOLD`] per period (and three standard errors).
     Chaotic,
     /// No period up to 64 and `lambda1` not above the threshold: long-period or quasi-periodic
     /// (or not yet converged).
@@ -84,12 +84,6 @@ impl Exponents {
     /// The regime: bobbing if no events, else chaotic if `lambda1` is above the threshold, else
     /// periodic if the Poincare sequence repeats within `tol`, else long-period.
     pub fn classify(&self, tol: f64) -> Classified {
-        if self.events_per_period == 0.0 {
-            return Classified::Bobbing;
-        }
-        if self.exponents_per_period[0] > CHAOS_THRESHOLD {
-            return Classified::Chaotic;
-        }
         let pts: Vec<PoincarePoint> = self
             .poincare
             .iter()
@@ -99,10 +93,100 @@ impl Exponents {
                 zdot: p[1],
             })
             .collect();
-        match periodicity(&pts, tol) {
-            0 => Classified::LongPeriod,
-            n => Classified::Periodic(n),
+        classify(
+            self.events_per_period,
+            self.exponents_per_period[0],
+            self.lambda1_stderr_per_period,
+            periodicity(&pts, tol),
+        )
+    }
+}
+
+/// The regime from the events per period, the largest exponent per period with its standard
+/// error, and the periodicity of the Poincare sequence (0 for none): bobbing without events,
+/// else chaotic if `lambda1` exceeds both [`CHAOS_THRESHOLD`] and three standard errors, else
+/// P-n, else long-period.
+pub fn classify(
+    events_per_period: f64,
+    lambda1_per_period: f64,
+    stderr: f64,
+    period: usize,
+) -> Classified {
+    let bar = if stderr.is_finite() {
+        CHAOS_THRESHOLD.max(3.0 * stderr)
+    } else {
+        CHAOS_THRESHOLD
+    };
+    if events_per_period == 0.0 {
+        Classified::Bobbing
+    } else if lambda1_per_period > bar {
+        Classified::Chaotic
+    } else if period > 0 {
+        Classified::Periodic(period)
+    } else {
+        Classified::LongPeriod
+    }
+}
+
+/// Accumulates the largest Lyapunov exponent from successive tangent maps, with a standard
+/// error from the spread of the per-period terms in blocks of `block` periods.
+#[derive(Debug, Clone)]
+pub struct Lambda1 {
+    q: Mat2,
+    sum: f64,
+    n: u64,
+    block: u64,
+    current: f64,
+    blocks: Vec<f64>,
+}
+
+impl Lambda1 {
+    /// A new accumulator with blocks of `block` periods.
+    pub fn new(block: u64) -> Self {
+        Lambda1 {
+            q: [[1.0, 0.0], [0.0, 1.0]],
+            sum: 0.0,
+            n: 0,
+            block: block.max(1),
+            current: 0.0,
+            blocks: Vec::new(),
         }
+    }
+
+    /// Takes one period's tangent map `DP`.
+    pub fn push(&mut self, jacobian: &Mat2) {
+        let (q, r) = qr_step(jacobian, &self.q);
+        self.q = q;
+        let l = r[0].abs().ln();
+        self.sum += l;
+        self.current += l;
+        self.n += 1;
+        if self.n % self.block == 0 {
+            self.blocks.push(self.current / self.block as f64);
+            self.current = 0.0;
+        }
+    }
+
+    /// The estimate per period so far.
+    pub fn per_period(&self) -> f64 {
+        self.sum / self.n as f64
+    }
+
+    /// The standard error of [`Lambda1::per_period`] from the complete blocks (NaN with fewer
+    /// than two).
+    pub fn stderr(&self) -> f64 {
+        let m = self.blocks.len();
+        if m < 2 {
+            return f64::NAN;
+        }
+        let mean = self.blocks.iter().sum::<f64>() / m as f64;
+        let var = self
+            .blocks
+            .iter()
+            .map(|b| (b - mean) * (b - mean))
+            .sum::<f64>()
+            / (m - 1) as f64;
+        (var / m as f64).sqrt()
     }
 }
 

@@ -614,8 +614,8 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     let chaos_bracket = first_change(
         s09,
         last_pd,
-        |r| matches!(r, Regime::Periodic(_)),
-        |r| *r == Regime::ChaoticOrLong,
+        |r| *r != Regime::Chaotic,
+        |r| *r == Regime::Chaotic,
     );
     let accumulation = if pds.len() >= 2 {
         let n = pds.len();
@@ -658,7 +658,7 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             paper: "2.02",
             saltus: accumulation.map_or("not found".into(), |v| format!("{v:.4}")),
             how: format!(
-                "period doublings at {} (exact); accumulation extrapolated with Feigenbaum's 4.669; measured ratios {}; the sweep first labels chaos {}",
+                "period doublings at {} (exact); accumulation extrapolated with Feigenbaum's 4.669; measured ratios {}; the sweep (largest Lyapunov exponent over the 100 kept periods) first labels chaos {}",
                 pds.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", "),
                 if ratios.is_empty() { "none".into() } else { ratios.join(", ") },
                 fmt_bracket(chaos_bracket)

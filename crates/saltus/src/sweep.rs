@@ -64,28 +64,9 @@ pub enum Direction {
     Both,
 }
 
-/// The regime of one parameter value.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(tag = "kind", content = "period", rename_all = "kebab-case")]
-pub enum Regime {
-    /// No flight in the kept periods.
-    Bobbing,
-    /// Jumping whose Poincare sequence repeats after `n` periods.
-    Periodic(usize),
-    /// Jumping with no period up to 64 within the tolerance: chaotic or long-period.
-    ChaoticOrLong,
-}
-
-impl Regime {
-    /// A short label: `bobbing`, `P2`, `chaotic`.
-    pub fn label(&self) -> String {
-        match self {
-            Regime::Bobbing => "bobbing".into(),
-            Regime::Periodic(n) => format!("P{n}"),
-            Regime::ChaoticOrLong => "chaotic".into(),
-        }
-    }
-}
+/// The regime of one parameter value: the classification of [`crate::lyapunov`] (bobbing,
+/// P-n jumping, chaotic when the largest Lyapunov exponent exceeds the threshold, long-period).
+pub type Regime = crate::lyapunov::Classified;
 
 /// What a sweep computes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -189,6 +170,8 @@ pub struct SweepPoint {
     pub z_min: f64,
     /// Events per kept period.
     pub events_per_period: f64,
+    /// Largest Lyapunov exponent per forcing period over the kept periods.
+    pub lambda1: f64,
     /// Admissibility.
     pub admissible: AdmissibilityReport,
 }
@@ -265,8 +248,10 @@ pub fn sweep_values(
             }
             let mut log = KeptLog::default();
             let mut poincare = Vec::with_capacity(config.keep as usize);
+            let mut lambda = crate::lyapunov::Lambda1::new((config.keep / 10).max(1));
             for n in config.transient + 1..=config.transient + config.keep {
-                prop.advance(n as f64 * period, &mut log);
+                let adv = prop.advance(n as f64 * period, &mut log);
+                lambda.push(&adv.jacobian);
                 let s = prop.state();
                 poincare.push(PoincarePoint {
                     tau: s.tau,
@@ -288,7 +273,7 @@ pub fn sweep_values(
                 });
                 *slot.lock().expect("no panics while holding it") = e;
             });
-            partial.push((poincare, log.events));
+            partial.push((poincare, log.events, lambda.per_period(), lambda.stderr()));
             tick();
         }
     });
@@ -296,16 +281,11 @@ pub fn sweep_values(
         .iter()
         .zip(partial)
         .zip(extremes)
-        .map(|((&value, (poincare, events)), e)| {
+        .map(|((&value, (poincare, events, lambda1, stderr)), e)| {
             let e = e.into_inner().expect("no panics while holding it");
             let period = periodicity(&poincare, config.tolerance);
-            let regime = if events == 0 {
-                Regime::Bobbing
-            } else if period > 0 {
-                Regime::Periodic(period)
-            } else {
-                Regime::ChaoticOrLong
-            };
+            let events_per_period = events as f64 / config.keep as f64;
+            let regime = crate::lyapunov::classify(events_per_period, lambda1, stderr, period);
             SweepPoint {
                 value,
                 poincare: poincare.iter().map(|p| p.xy()).collect(),
@@ -315,7 +295,8 @@ pub fn sweep_values(
                 f_max: e.f_max,
                 z_max: e.z_max,
                 z_min: e.z_min,
-                events_per_period: events as f64 / config.keep as f64,
+                events_per_period,
+                lambda1,
                 admissible: AdmissibilityReport::judge(config.admissibility, e.f_min, e.z_min),
             }
         })

@@ -177,3 +177,23 @@ fn the_report_holds_every_number_of_the_paper() {
     }
     assert!(report.files.len() >= 13);
 }
+
+#[test]
+fn sweeps_use_the_lyapunov_classification() {
+    // In the chaotic bands (where a 20 000-period run finds a positive exponent, see
+    // chaos_and_maps) a sweep with enough kept periods labels the values chaotic.
+    for (from, to) in [(2.2, 2.201), (2.9, 2.901)] {
+        let mut config = eta_sweep(from, to, 2, Direction::Up);
+        config.keep = 2000;
+        let s = sweep(&config, &|| {}).unwrap();
+        for p in &s.up {
+            assert!(p.lambda1 > 0.0, "eta {}: {}", p.value, p.lambda1);
+            assert_eq!(p.regime, Regime::Chaotic, "eta {}", p.value);
+        }
+    }
+    let s = sweep(&eta_sweep(1.7, 1.8, 3, Direction::Up), &|| {}).unwrap();
+    assert!(
+        s.up.iter()
+            .all(|p| p.lambda1 < 0.0 && p.regime == Regime::Periodic(2))
+    );
+}
