@@ -110,6 +110,31 @@ pub struct ModelArgs {
     pub eta: f64,
 }
 
+/// The parameters that a sweep, a continuation or a map does not vary.
+#[derive(Debug, Args)]
+pub struct BaseArgs {
+    /// Damping ratio gamma (unless varied).
+    #[arg(long, default_value_t = 0.1)]
+    pub gamma: f64,
+    /// Frequency ratio Omega (unless varied).
+    #[arg(long, default_value_t = 0.9)]
+    pub omega: f64,
+    /// Floor amplitude eta (unless varied).
+    #[arg(long, default_value_t = 1.0)]
+    pub eta: f64,
+}
+
+impl BaseArgs {
+    /// As parameters, unvalidated (the varied one is overwritten before use).
+    pub fn params(&self) -> saltus::model::Params {
+        saltus::model::Params {
+            gamma: self.gamma,
+            omega: self.omega,
+            eta: self.eta,
+        }
+    }
+}
+
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     #[command(flatten)]
@@ -198,15 +223,8 @@ pub struct SweepArgs {
     /// Periods kept at each value.
     #[arg(long, default_value_t = 100)]
     pub keep: u64,
-    /// Damping ratio gamma (unless swept).
-    #[arg(long, default_value_t = 0.1)]
-    pub gamma: f64,
-    /// Frequency ratio Omega (unless swept).
-    #[arg(long, default_value_t = 0.9)]
-    pub omega: f64,
-    /// Floor amplitude eta (unless swept).
-    #[arg(long, default_value_t = 1.0)]
-    pub eta: f64,
+    #[command(flatten)]
+    pub base: BaseArgs,
     /// Write every Poincare point with its value's statistics as CSV.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -274,15 +292,8 @@ pub struct ContinueArgs {
     /// Starting orbit guess z,zdot at tau = 0 (default: a point of the simulated attractor).
     #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
     pub start: Option<[f64; 2]>,
-    /// Damping ratio gamma (unless continued).
-    #[arg(long, default_value_t = 0.1)]
-    pub gamma: f64,
-    /// Frequency ratio Omega (unless continued).
-    #[arg(long, default_value_t = 0.9)]
-    pub omega: f64,
-    /// Floor amplitude eta (unless continued).
-    #[arg(long, default_value_t = 1.0)]
-    pub eta: f64,
+    #[command(flatten)]
+    pub base: BaseArgs,
     /// Largest arclength step.
     #[arg(long, default_value_t = 0.05)]
     pub max_step: f64,
@@ -359,15 +370,8 @@ pub struct MapArgs {
     /// Vertical axis, param:from:to:n (one row per value).
     #[arg(long, value_parser = parse_axis, allow_hyphen_values = true)]
     pub y: (String, f64, f64, usize),
-    /// Damping ratio gamma (unless an axis).
-    #[arg(long, default_value_t = 0.1)]
-    pub gamma: f64,
-    /// Frequency ratio Omega (unless an axis).
-    #[arg(long, default_value_t = 0.9)]
-    pub omega: f64,
-    /// Floor amplitude eta (unless an axis).
-    #[arg(long, default_value_t = 1.0)]
-    pub eta: f64,
+    #[command(flatten)]
+    pub base: BaseArgs,
     /// Periods discarded at each point.
     #[arg(long, default_value_t = 200)]
     pub transient: u64,

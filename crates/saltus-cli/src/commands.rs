@@ -318,11 +318,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             DirectionArg::Down => Direction::Down,
             DirectionArg::Both => Direction::Both,
         },
-        base: Params {
-            gamma: args.gamma,
-            omega: args.omega,
-            eta: args.eta,
-        },
+        base: args.base.params(),
         transient: args.transient,
         keep: args.keep,
         admissibility: Admissibility::new(args.f_limit, args.z_limit)?,
@@ -356,17 +352,17 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             if config.param == SweepParam::Gamma {
                 "swept".into()
             } else {
-                args.gamma.to_string()
+                args.base.gamma.to_string()
             },
             if config.param == SweepParam::Omega {
                 "swept".into()
             } else {
-                args.omega.to_string()
+                args.base.omega.to_string()
             },
             if config.param == SweepParam::Eta {
                 "swept".into()
             } else {
-                args.eta.to_string()
+                args.base.eta.to_string()
             },
         );
         crate::output::plot_atomic(path, |p| saltus::plot::bifurcation(&result, &title, p))?;
@@ -641,11 +637,7 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
 fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     use saltus::continuation::{ContinuationConfig, continue_orbit};
     let param = param_of(args.param);
-    let base = Params {
-        gamma: args.gamma,
-        omega: args.omega,
-        eta: args.eta,
-    };
+    let base = args.base.params();
     let cfg = ContinuationConfig {
         param,
         from: args.from,
@@ -896,11 +888,7 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
     let cfg = MapConfig {
         x: axis(&args.x)?,
         y: axis(&args.y)?,
-        base: Params {
-            gamma: args.gamma,
-            omega: args.omega,
-            eta: args.eta,
-        },
+        base: args.base.params(),
         transient: args.transient,
         keep: args.keep,
         fresh: args.fresh,
@@ -941,7 +929,7 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
     if let Some(path) = &args.plot {
         let title = format!(
             "Regimes, gamma = {}, {} x {} points",
-            args.gamma,
+            args.base.gamma,
             cfg.x.n,
             rows.len()
         );

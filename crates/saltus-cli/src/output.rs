@@ -34,6 +34,12 @@ pub fn check_target(path: &Path, allowed: &[Format]) -> Result<Format> {
     if !allowed.contains(&format) {
         bail!("cannot write {}: this output must be CSV", path.display());
     }
+    check_dir(path)?;
+    Ok(format)
+}
+
+/// The target's directory must exist and the target must not be a directory.
+fn check_dir(path: &Path) -> Result<()> {
     let dir = parent_dir(path);
     if !dir.is_dir() {
         bail!(
@@ -45,7 +51,7 @@ pub fn check_target(path: &Path, allowed: &[Format]) -> Result<Format> {
     if path.is_dir() {
         bail!("cannot write {}: it is a directory", path.display());
     }
-    Ok(format)
+    Ok(())
 }
 
 fn parent_dir(path: &Path) -> PathBuf {
@@ -95,15 +101,7 @@ pub fn check_plot_target(path: &Path) -> Result<()> {
             path.display()
         );
     }
-    let dir = parent_dir(path);
-    if !dir.is_dir() {
-        bail!(
-            "cannot write {}: directory {} does not exist",
-            path.display(),
-            dir.display()
-        );
-    }
-    Ok(())
+    check_dir(path)
 }
 
 /// Draws a figure into a temporary file beside `path` (same extension) and renames it into place.

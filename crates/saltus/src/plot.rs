@@ -7,6 +7,7 @@ use crate::model::Phase;
 use crate::simulate::Run;
 use crate::sweep::Sweep;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -63,6 +64,50 @@ fn tick(v: &f64) -> String {
     } else {
         format!("{v:.2}")
     }
+}
+
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Axis descriptions, tick labels without `-0.0`, and the fonts shared by every figure.
+fn mesh<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    x: &str,
+    y: &str,
+    grid: bool,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let mut m = chart.configure_mesh();
+    if !grid {
+        m.disable_mesh();
+    }
+    m.x_desc(x)
+        .y_desc(y)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    Ok(())
+}
+
+/// The legend box shared by every figure.
+fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    position: SeriesLabelPosition,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
 }
 
 /// `[lo, hi]` of the values, padded by 5%.
@@ -122,14 +167,7 @@ where
         .x_label_area_size(40)
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, z0..z1)?;
-    top.configure_mesh()
-        .x_desc(name)
-        .y_desc("z at tau = nT (Poincare section)")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    mesh(&mut top, name, "z at tau = nT (Poincare section)", true)?;
     for (points, colour, label) in [
         (&sweep.up, UP, "sweep up"),
         (&sweep.down, DOWN, "sweep down"),
@@ -145,26 +183,13 @@ where
         .label(label)
         .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
     }
-    top.configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut top, SeriesLabelPosition::UpperLeft)?;
     let mut bottom = ChartBuilder::on(&lower)
         .margin(12)
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, f0..f1)?;
-    bottom
-        .configure_mesh()
-        .x_desc(name)
-        .y_desc("contact force f = F / mg")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    mesh(&mut bottom, name, "contact force f = F / mg", true)?;
     for (points, colour) in [(&sweep.up, UP), (&sweep.down, DOWN)] {
         bottom.draw_series(LineSeries::new(
             points.iter().map(|p| (p.value, p.f_min)),
@@ -190,13 +215,7 @@ where
         )))?
         .label("min f (dark) and max f (light)")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], UP.stroke_width(2)));
-    bottom
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut bottom, SeriesLabelPosition::LowerLeft)?;
     root.present()?;
     Ok(())
 }
@@ -251,14 +270,12 @@ where
         .x_label_area_size(40)
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    top.configure_mesh()
-        .x_desc("tau / T (forcing cycles)")
-        .y_desc("displacement / y_s")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    mesh(
+        &mut top,
+        "tau / T (forcing cycles)",
+        "displacement / y_s",
+        true,
+    )?;
     top.draw_series(std::iter::once(Rectangle::new(
         [(x0, y0), (x1, y1)],
         CONTACT_SHADE.filled(),
@@ -284,26 +301,18 @@ where
     ))?
     .label("body u1 = z + u0")
     .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BODY.stroke_width(2)));
-    top.configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut top, SeriesLabelPosition::UpperRight)?;
     let mut bottom = ChartBuilder::on(&lower)
         .margin(12)
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, f0..f1)?;
-    bottom
-        .configure_mesh()
-        .x_desc("tau / T (forcing cycles)")
-        .y_desc("contact force f = F / mg")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    mesh(
+        &mut bottom,
+        "tau / T (forcing cycles)",
+        "contact force f = F / mg",
+        true,
+    )?;
     bottom.draw_series(std::iter::once(Rectangle::new(
         [(x0, f0), (x1, f1)],
         CONTACT_SHADE.filled(),
@@ -356,15 +365,7 @@ where
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("z = u1 - u0")
-        .y_desc("z'")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    mesh(&mut chart, "z = u1 - u0", "z'", true)?;
     chart
         .draw_series(LineSeries::new(
             s.iter().map(|p| (p.z, p.zdot)),
@@ -380,13 +381,7 @@ where
         )?
         .label("Poincare points (tau = nT)")
         .legend(|(x, y)| Circle::new((x, y), 5, FORCE.filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
     Ok(())
 }
@@ -419,15 +414,7 @@ where
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("z at tau = nT")
-        .y_desc("z' at tau = nT")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    mesh(&mut chart, "z at tau = nT", "z' at tau = nT", true)?;
     for (i, (label, points)) in sets.iter().enumerate() {
         let colour = COLOURS[i % COLOURS.len()];
         chart
@@ -439,13 +426,7 @@ where
             .label(*label)
             .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
     Ok(())
 }
@@ -525,15 +506,7 @@ where
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc(name)
-        .y_desc("z at tau = nT")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    mesh(&mut chart, name, "z at tau = nT", true)?;
     if let Some(s) = sweep {
         chart
             .draw_series(s.up.iter().chain(&s.down).flat_map(|p| {
@@ -579,13 +552,7 @@ where
         )?
         .label("bifurcations")
         .legend(|(x, y)| Cross::new((x, y), 6, BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
     Ok(())
 }
@@ -648,16 +615,7 @@ where
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(x0 - dx / 2.0..x1 + dx / 2.0, y0 - dy / 2.0..y1 + dy / 2.0)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(cfg.x.param.name())
-        .y_desc(cfg.y.param.name())
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    mesh(&mut chart, cfg.x.param.name(), cfg.y.param.name(), false)?;
     let mut seen: Vec<String> = Vec::new();
     for c in rows.iter().flatten() {
         let (colour, _) = regime_colour(&c.regime);
@@ -726,13 +684,7 @@ where
             .label("grazing eta_g (closed form)")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present()?;
     Ok(())
 }
@@ -780,16 +732,7 @@ where
             c.z.0 - dz / 2.0..c.z.1 + dz / 2.0,
             c.zdot.0 - dv / 2.0..c.zdot.1 + dv / 2.0,
         )?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("z at tau = 0")
-        .y_desc("z' at tau = 0")
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    mesh(&mut chart, "z at tau = 0", "z' at tau = 0", false)?;
     for (k, id) in b.ids.iter().enumerate() {
         let (iz, iv) = (k % nz, k / nz);
         let (z, v) = (c.z.0 + dz * iz as f64, c.zdot.0 + dv * iv as f64);
@@ -810,13 +753,7 @@ where
             ))
             .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], colour.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
     Ok(())
 }
