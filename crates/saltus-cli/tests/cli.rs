@@ -369,7 +369,12 @@ fn continue_json_lists_the_bifurcations() {
         .iter()
         .find(|b| b["kind"] == "period-doubling")
         .unwrap();
-    assert!((pd["value"].as_f64().unwrap() - 1.58267).abs() < 1e-5);
+    // The paper reads the first period doubling as 1.58 (two decimals) off its sweep; the library
+    // tests check the exact value against brute-force sweeps with long transients.
+    assert!((pd["value"].as_f64().unwrap() - 1.58).abs() < 0.005);
+    // Its multiplier is -1 there.
+    let m = &pd["multipliers"][0];
+    assert!((m[0].as_f64().unwrap() + 1.0).abs() < 1e-6 && m[1].as_f64().unwrap() == 0.0);
 }
 
 #[test]
