@@ -270,6 +270,9 @@ pub struct OrbitArgs {
     /// Initial guess z,zdot at tau = 0 (default: a point of the simulated attractor).
     #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
     pub guess: Option<[f64; 2]>,
+    /// Most Newton iterations.
+    #[arg(long, default_value_t = 50)]
+    pub max_iter: u32,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,

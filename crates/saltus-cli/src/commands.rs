@@ -549,7 +549,14 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         None => attractor_point(params, args.period)?,
     };
     let mut residuals = Vec::new();
-    let orbit = saltus::orbit::find_traced(params, args.period, guess, 1e-12, 50, &mut residuals)?;
+    let orbit = saltus::orbit::find_traced(
+        params,
+        args.period,
+        guess,
+        1e-12,
+        args.max_iter,
+        &mut residuals,
+    )?;
     let seq = saltus::orbit::sequence(params, orbit.x, args.period);
     let e = saltus::orbit::extremes(params, orbit.x, args.period);
     let det = saltus::flow::det(&orbit.jacobian);

@@ -466,3 +466,157 @@ fn basins_json_lists_the_attractors() {
     assert_eq!(v["attractors"].as_array().unwrap().len(), 1);
     assert_eq!(v["ids"].as_array().unwrap().len(), 25);
 }
+
+/// Bad input of the analysis commands: the arguments, the exact one-line message, the exit code.
+const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
+    (
+        &[
+            "sweep", "--param", "eta", "--from", "2", "--to", "1", "--steps", "10",
+        ],
+        "saltus: invalid to = 1: must be greater than --from\n",
+        1,
+    ),
+    (
+        &[
+            "sweep", "--param", "eta", "--from", "0", "--to", "1", "--steps", "0",
+        ],
+        "saltus: invalid steps = 0: must be at least 2 (both ends are included)\n",
+        1,
+    ),
+    (
+        &[
+            "sweep", "--param", "eta", "--from", "NaN", "--to", "1", "--steps", "5",
+        ],
+        "saltus: invalid from = NaN: must be a finite number\n",
+        1,
+    ),
+    (
+        &[
+            "sweep", "--param", "omega", "--from", "0", "--to", "1", "--steps", "5",
+        ],
+        "saltus: invalid omega = 0: frequency ratio must be > 0\n",
+        1,
+    ),
+    (
+        &[
+            "sweep", "--param", "eta", "--from", "0", "--to", "1", "--steps", "5", "--plot",
+            "a.jpg",
+        ],
+        "saltus: cannot write a.jpg: unknown extension (use .png or .svg)\n",
+        1,
+    ),
+    (
+        &[
+            "sweep", "--param", "mass", "--from", "0", "--to", "1", "--steps", "5",
+        ],
+        "saltus: invalid value 'mass' for '--param <PARAM>'\n",
+        2,
+    ),
+    (
+        &["orbit", "--eta", "1", "--period", "0"],
+        "saltus: period must be at least 1\n",
+        1,
+    ),
+    (
+        &["orbit", "--eta", "1", "--guess", "1;2"],
+        "saltus: invalid value '1;2' for '--guess <GUESS>': '1;2' is not of the form z,zdot\n",
+        2,
+    ),
+    (
+        &["continue", "--param", "eta", "--from", "2", "--to", "1"],
+        "saltus: invalid to = 1: must be greater than --from\n",
+        1,
+    ),
+    (
+        &["continue", "--param", "gamma", "--from", "-1", "--to", "1"],
+        "saltus: invalid gamma = -1: damping ratio must be >= 0\n",
+        1,
+    ),
+    (
+        &["map", "--x", "omega:1.5:0.5:10", "--y", "eta:0:3:10"],
+        "saltus: invalid x = 0.5: the end of the range must be greater than its start\n",
+        1,
+    ),
+    (
+        &["map", "--x", "omega:0.5:1.5:1", "--y", "eta:0:3:10"],
+        "saltus: invalid x = 1: the range needs at least 2 points\n",
+        1,
+    ),
+    (
+        &["map", "--x", "omega:0.5:1.5:10", "--y", "omega:0:3:10"],
+        "saltus: invalid y = 0: the two axes must be different parameters\n",
+        1,
+    ),
+    (
+        &["map", "--x", "mass:0.5:1.5:10", "--y", "eta:0:3:10"],
+        "saltus: unknown parameter 'mass' (use eta, omega or gamma)\n",
+        1,
+    ),
+    (
+        &["map", "--x", "omega:0.5:1.5", "--y", "eta:0:3:10"],
+        "saltus: invalid value 'omega:0.5:1.5' for '--x <X>': 'omega:0.5:1.5' is not of the form param:from:to:n\n",
+        2,
+    ),
+    (
+        &[
+            "map",
+            "--x",
+            "omega:0.5:1.5:10",
+            "--y",
+            "eta:0:3:10",
+            "--shard",
+            "5/4",
+        ],
+        "saltus: invalid shard = 5: must be K/N with 1 <= K <= N <= the number of rows\n",
+        1,
+    ),
+    (
+        &["map", "--x", "omega:0.5:1.5:3000", "--y", "eta:0:3:3000"],
+        "saltus: grid points = 9000000 is too large (limit 4000000)\n",
+        1,
+    ),
+    (
+        &["basins", "--eta", "1", "--z", "2:1:10", "--zdot", "-1:1:10"],
+        "saltus: invalid z = 1: the end of the range must be greater than its start\n",
+        1,
+    ),
+    (
+        &["lyapunov", "--eta", "1", "--periods", "0"],
+        "saltus: periods must be at least 1\n",
+        1,
+    ),
+];
+
+#[test]
+fn bad_analysis_input_gets_one_line_and_a_nonzero_exit() {
+    for (args, message, code) in BAD_ANALYSIS_INPUT {
+        let out = saltus().args(*args).assert().failure().code(*code);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+        assert!(out.get_output().stdout.is_empty(), "args {args:?}");
+    }
+}
+
+#[test]
+fn newton_failure_is_one_line_with_iterations_and_residual() {
+    // A guess that Newton cannot bring home in 2 iterations.
+    let out = saltus()
+        .args([
+            "orbit",
+            "--eta",
+            "2.5",
+            "--guess",
+            "500,-400",
+            "--max-iter",
+            "2",
+        ])
+        .assert()
+        .failure()
+        .code(1);
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("saltus: Newton did not converge in 2 iterations (residual "),
+        "{err}"
+    );
+}

@@ -80,12 +80,17 @@ pub fn find_traced(
         return Err(Error::Zero { what: "period" });
     }
     let mut x = guess;
-    let mut residual = f64::INFINITY;
+    // The last finite residual and the iterations made, for the error.
+    let (mut last, mut made) = (f64::INFINITY, 0);
     for it in 0..=max_iter {
         let img = map_n(params, 0.0, x, n);
         let f = [img.point[0] - x[0], img.point[1] - x[1]];
-        residual = f[0].hypot(f[1]);
+        let residual = f[0].hypot(f[1]);
         trace.push(residual);
+        made = it;
+        if residual.is_finite() {
+            last = residual;
+        }
         if residual <= tol {
             return Ok(Orbit {
                 params,
@@ -117,8 +122,8 @@ pub fn find_traced(
         x = [x[0] + dx[0], x[1] + dx[1]];
     }
     Err(Error::NoConvergence {
-        iterations: max_iter,
-        residual,
+        iterations: made,
+        residual: last,
     })
 }
 
