@@ -365,28 +365,6 @@ pub fn h_functional(gamma: f64) -> [f64; 2] {
     [1.0, 2.0 * gamma]
 }
 
-/// The event that ends the phase of `flow` in `(tau_a, tau_b]`, if any, and the number of
-/// evaluations of the closed form that the search took.
-/// `on_surface`: `tau_a` is the time of the previous event (the state is on `h = 0`).
-pub fn next_event(
-    flow: &PhaseFlow,
-    tau_a: f64,
-    tau_b: f64,
-    on_surface: bool,
-) -> (Option<Event>, u32) {
-    let (tau, evaluations) = next_event_time(flow, tau_a, tau_b, on_surface);
-    let event = tau.map(|tau| {
-        let [z, zdot] = flow.state(tau);
-        Event {
-            kind: EventKind::ending(flow.phase()),
-            tau,
-            z,
-            zdot,
-        }
-    });
-    (event, evaluations)
-}
-
 /// The time of the event that ends the phase of `flow` in `(tau_a, tau_b]`, if any, and the
 /// number of evaluations of the closed form that the search took.
 pub fn next_event_time(

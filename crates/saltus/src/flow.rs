@@ -93,7 +93,8 @@ impl Damping {
         }
     }
 
-    /// `(E, F)` of [`damped_pair`].
+    /// `(E, F) = (exp(-gamma t) C(t), exp(-gamma t) S(t))` (see the module docs): continuous and
+    /// accurate to a few ulps for every `gamma >= 0` and `t >= 0`, critical damping included.
     #[inline]
     pub fn pair(&self, t: f64) -> (f64, f64) {
         let x = self.d * t * t;
@@ -167,18 +168,6 @@ fn series_cs(x: f64) -> (f64, f64) {
         s = S[k] + y * s;
     }
     (c, s)
-}
-
-/// `(E, F) = (exp(-gamma t) C(t), exp(-gamma t) S(t))` with `d = 1 - gamma^2` (see the module
-/// docs). Continuous and accurate to a few ulps for every `gamma >= 0` and `t >= 0`, including
-/// `gamma = 1` (critical damping), where `E = exp(-t)`, `F = t exp(-t)`.
-pub fn damped_pair(gamma: f64, t: f64) -> (f64, f64) {
-    Damping::new(gamma).pair(t)
-}
-
-/// The state-transition matrix `Phi(t) = exp(M t)` of the contact phase.
-pub fn contact_stm(gamma: f64, t: f64) -> Mat2 {
-    Damping::new(gamma).stm(t)
 }
 
 /// The state-transition matrix of the flight phase, `[[1, t], [0, 1]]`.
@@ -459,11 +448,6 @@ impl PhaseFlow {
             -1.0 + w0 * ct + v0 * st + a * (c0 * p - s0 * q),
             -w0 * st + v0 * ct + a * (c0 * pd - s0 * qd),
         ]
-    }
-
-    /// State and its next two derivatives at `tau`.
-    pub fn kinematics(&self, tau: f64) -> Kinematics {
-        self.point(tau).kin
     }
 
     /// One evaluation of the closed form at `tau`: the kinematics and the norms that the

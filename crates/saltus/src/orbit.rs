@@ -4,6 +4,8 @@
 //! exact Jacobian `DP^n` (the product of the phases' state-transition matrices, [`map_n`]), so it
 //! converges quadratically wherever `P^n` is smooth (away from grazing). The Floquet multipliers
 //! are the eigenvalues of `DP^n` at the orbit; their product is `exp(-2 gamma t_contact)`.
+//! Following orbits in a parameter, and locating their bifurcations, is
+//! [`crate::continuation`].
 
 use crate::error::{Error, Result};
 use crate::flow::{Mat2, det};
@@ -125,98 +127,6 @@ pub fn find_traced(
         iterations: made,
         residual: last,
     })
-}
-
-/// Distance of the most negative real multiplier from -1: positive before a period doubling.
-fn doubling_margin(o: &Orbit) -> f64 {
-    o.multipliers
-        .iter()
-        .map(|m| if m[1] == 0.0 { m[0] + 1.0 } else { 1.0 })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// Whether `o` is a genuine period-`n` orbit, not a fixed point of a lower iterate `P^(n/2)`.
-fn genuine(o: &Orbit) -> bool {
-    if o.period % 2 != 0 {
-        return true;
-    }
-    let half = map_n(o.params, 0.0, o.x, o.period / 2).point;
-    (half[0] - o.x[0]).hypot(half[1] - o.x[1]) > 1e-6
-}
-
-/// The parameter value in `[lo, hi]` where the most negative real multiplier of the period-`n`
-/// orbit crosses -1 (a period doubling). The orbit is followed from `guess` at `lo` by Newton in
-/// steps of at most `step` (halved where Newton fails or lands on another orbit), and the crossing
-/// is then bisected to `tol`. `set` puts the value into the parameters.
-#[allow(clippy::too_many_arguments)]
-pub fn period_doubling(
-    base: Params,
-    set: impl Fn(Params, f64) -> Result<Params>,
-    n: u32,
-    guess: [f64; 2],
-    lo: f64,
-    hi: f64,
-    step: f64,
-    tol: f64,
-) -> Result<(f64, Orbit)> {
-    let follow = |v: f64, x: [f64; 2]| -> Option<Orbit> {
-        let o = find(set(base, v).ok()?, n, x, 1e-12, 30).ok()?;
-        genuine(&o).then_some(o)
-    };
-    let mut orbit = follow(lo, guess).ok_or(Error::NoConvergence {
-        iterations: 30,
-        residual: f64::NAN,
-    })?;
-    if doubling_margin(&orbit) <= 0.0 {
-        return Err(Error::InvalidParameter {
-            name: "from",
-            value: lo,
-            requirement: "the orbit must not have doubled yet at the lower end",
-        });
-    }
-    let (mut v, mut h) = (lo, step);
-    loop {
-        if v >= hi {
-            return Err(Error::InvalidParameter {
-                name: "to",
-                value: hi,
-                requirement: "no period doubling of the orbit below this value",
-            });
-        }
-        let next = (v + h).min(hi);
-        match follow(next, orbit.x) {
-            Some(o) if doubling_margin(&o) > 0.0 => {
-                v = next;
-                orbit = o;
-                h = (2.0 * h).min(step);
-            }
-            Some(_) => {
-                // Crossed between v and next: bisect, following the orbit from the lower side.
-                let (mut a, mut b) = (v, next);
-                while b - a > tol * a.abs().max(1.0) {
-                    let mid = 0.5 * (a + b);
-                    match follow(mid, orbit.x) {
-                        Some(o) if doubling_margin(&o) > 0.0 => {
-                            a = mid;
-                            orbit = o;
-                        }
-                        Some(_) => b = mid,
-                        None => break,
-                    }
-                }
-                return Ok((0.5 * (a + b), orbit));
-            }
-            None => {
-                h *= 0.5;
-                if h < 1e-9 {
-                    return Err(Error::NoConvergence {
-                        iterations: 30,
-                        residual: f64::NAN,
-                    });
-                }
-            }
-        }
-    }
 }
 
 /// The contact/flight sequence of each forcing period of the orbit through `x` (at `tau = 0`):
