@@ -375,12 +375,11 @@ pub fn next_event_time(
 ) -> (Option<f64>, u32) {
     let mut evaluations = 0;
     let gamma = flow.coefficients().params.gamma;
-    let l = h_functional(gamma);
     let sign = match flow.phase() {
         Phase::Contact => 1.0,
         Phase::Flight => -1.0,
     };
-    let bound = flow.derivative_bound(l, 3);
+    let bound = flow.event_bound();
     let probe = |t: f64| {
         evaluations += 1;
         let p = flow.point(t);

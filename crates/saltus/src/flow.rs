@@ -200,6 +200,8 @@ pub struct Coefficients {
     pub pb: f64,
     /// Constants of the homogeneous contact solution.
     pub damping: Damping,
+    /// The event search's bounds on the third derivative of `h`, in contact and in flight.
+    pub event_bounds: [DerivativeBound; 2],
 }
 
 impl Coefficients {
@@ -215,14 +217,28 @@ impl Coefficients {
         } else {
             (0.0, 0.0)
         };
-        Coefficients {
+        let placeholder = DerivativeBound {
+            homogeneous: 0.0,
+            particular: 0.0,
+            forcing: 0.0,
+            drift: 0.0,
+            has_particular: false,
+        };
+        let mut c = Coefficients {
             params,
             a_amp,
             denom,
             pa,
             pb,
             damping: Damping::new(gamma),
-        }
+            event_bounds: [placeholder; 2],
+        };
+        let h = crate::events::h_functional(gamma);
+        c.event_bounds = [
+            DerivativeBound::new(&c, Phase::Contact, h, 3),
+            DerivativeBound::new(&c, Phase::Flight, h, 3),
+        ];
+        c
     }
 
     /// The steady (particular) contact solution `x_p(tau) = (z_p, z_p')`: the bobbing response,
@@ -507,53 +523,15 @@ impl PhaseFlow {
     /// The constants of a rigorous bound on `|d^k/dtau^k (l . x)|` along this phase
     /// (`1 <= k <= 6` in contact, `k >= 2` in flight); see [`DerivativeBound`].
     pub fn derivative_bound(&self, l: [f64; 2], k: u32) -> DerivativeBound {
-        let p = &self.coef.params;
-        let a = self.coef.a_amp;
-        let w = p.omega;
+        DerivativeBound::new(&self.coef, self.phase, l, k)
+    }
+
+    /// The bound on the third derivative of `h` that the event search of this phase uses
+    /// (computed once per parameter set, in [`Coefficients`]).
+    pub fn event_bound(&self) -> DerivativeBound {
         match self.phase {
-            Phase::Flight => {
-                debug_assert!(k >= 2);
-                let bz = |k: u32| {
-                    if k <= 2 {
-                        1.0 + a
-                    } else {
-                        a * w.powi(k as i32 - 2)
-                    }
-                };
-                DerivativeBound {
-                    homogeneous: 0.0,
-                    particular: l[0].abs() * bz(k) + l[1].abs() * bz(k + 1),
-                    // No growth bound in flight: the particular term is the whole bound.
-                    forcing: f64::INFINITY,
-                    drift: 0.0,
-                    has_particular: true,
-                }
-            }
-            Phase::Contact => {
-                debug_assert!((1..=6).contains(&k));
-                let k = k as usize;
-                // |(M^j)^T l| for j = 0..=k, with M^T (l0, l1) = (-l1, l0 - 2 gamma l1).
-                let mut norms = [0.0f64; 7];
-                let mut v = l;
-                norms[0] = norm(v[0], v[1]);
-                for n in norms.iter_mut().take(k + 1).skip(1) {
-                    v = [-v[1], v[0] - 2.0 * p.gamma * v[1]];
-                    *n = norm(v[0], v[1]);
-                }
-                let forcing: f64 = (0..k).map(|j| norms[k - 1 - j] * w.powi(j as i32)).sum();
-                let has_particular = self.coef.denom > 0.0;
-                DerivativeBound {
-                    homogeneous: norms[k],
-                    particular: if has_particular {
-                        self.coef.particular_amplitude() * w.powi(k as i32) * norm(l[0], l[1] * w)
-                    } else {
-                        f64::INFINITY
-                    },
-                    forcing: a * forcing,
-                    drift: norms[k] * a,
-                    has_particular,
-                }
-            }
+            Phase::Contact => self.coef.event_bounds[0],
+            Phase::Flight => self.coef.event_bounds[1],
         }
     }
 }
@@ -599,6 +577,58 @@ pub struct DerivativeBound {
 }
 
 impl DerivativeBound {
+    /// The bound for `l . x` and order `k` in `phase` under the parameters of `coef`.
+    pub fn new(coef: &Coefficients, phase: Phase, l: [f64; 2], k: u32) -> Self {
+        let p = &coef.params;
+        let a = coef.a_amp;
+        let w = p.omega;
+        match phase {
+            Phase::Flight => {
+                debug_assert!(k >= 2);
+                let bz = |k: u32| {
+                    if k <= 2 {
+                        1.0 + a
+                    } else {
+                        a * w.powi(k as i32 - 2)
+                    }
+                };
+                DerivativeBound {
+                    homogeneous: 0.0,
+                    particular: l[0].abs() * bz(k) + l[1].abs() * bz(k + 1),
+                    // No growth bound in flight: the particular term is the whole bound.
+                    forcing: f64::INFINITY,
+                    drift: 0.0,
+                    has_particular: true,
+                }
+            }
+            Phase::Contact => {
+                debug_assert!((1..=6).contains(&k));
+                let k = k as usize;
+                // |(M^j)^T l| for j = 0..=k, with M^T (l0, l1) = (-l1, l0 - 2 gamma l1).
+                let mut norms = [0.0f64; 7];
+                let mut v = l;
+                norms[0] = norm(v[0], v[1]);
+                for n in norms.iter_mut().take(k + 1).skip(1) {
+                    v = [-v[1], v[0] - 2.0 * p.gamma * v[1]];
+                    *n = norm(v[0], v[1]);
+                }
+                let forcing: f64 = (0..k).map(|j| norms[k - 1 - j] * w.powi(j as i32)).sum();
+                let has_particular = coef.denom > 0.0;
+                DerivativeBound {
+                    homogeneous: norms[k],
+                    particular: if has_particular {
+                        coef.particular_amplitude() * w.powi(k as i32) * norm(l[0], l[1] * w)
+                    } else {
+                        f64::INFINITY
+                    },
+                    forcing: a * forcing,
+                    drift: norms[k] * a,
+                    has_particular,
+                }
+            }
+        }
+    }
+
     /// The bound over `[tau, tau + dt]` from the point `p` at `tau`.
     #[inline]
     pub fn at(&self, p: &Point, dt: f64) -> f64 {
