@@ -39,32 +39,42 @@ pub struct Axis {
 impl Axis {
     /// The `i`-th value.
     pub fn value(&self, i: usize) -> f64 {
-        if i + 1 == self.n {
-            self.to
-        } else {
-            self.from + (self.to - self.from) * i as f64 / (self.n - 1) as f64
-        }
+        grid_value((self.from, self.to, self.n), i)
     }
 
     fn validate(&self, name: &'static str) -> Result<()> {
-        check(name, self.from, |_| true, "")?;
-        check(name, self.to, |_| true, "")?;
-        if self.to <= self.from {
-            return Err(Error::InvalidParameter {
-                name,
-                value: self.to,
-                requirement: "the end of the range must be greater than its start",
-            });
-        }
-        if self.n < 2 {
-            return Err(Error::InvalidParameter {
-                name,
-                value: self.n as f64,
-                requirement: "the range needs at least 2 points",
-            });
-        }
-        Ok(())
+        check_range(name, (self.from, self.to, self.n))
     }
+}
+
+/// The `i`-th of `n` values from `from` to `to`, both ends included (the last one exactly).
+pub(crate) fn grid_value((from, to, n): (f64, f64, usize), i: usize) -> f64 {
+    if i + 1 == n {
+        to
+    } else {
+        from + (to - from) * i as f64 / (n - 1) as f64
+    }
+}
+
+/// A range `from:to:n` of a grid: finite ends, `to > from`, `n >= 2`.
+pub(crate) fn check_range(name: &'static str, (from, to, n): (f64, f64, usize)) -> Result<()> {
+    check(name, from, |_| true, "")?;
+    check(name, to, |_| true, "")?;
+    if to <= from {
+        return Err(Error::InvalidParameter {
+            name,
+            value: to,
+            requirement: "the end of the range must be greater than its start",
+        });
+    }
+    if n < 2 {
+        return Err(Error::InvalidParameter {
+            name,
+            value: n as f64,
+            requirement: "the range needs at least 2 points",
+        });
+    }
+    Ok(())
 }
 
 /// A regime map's configuration.
@@ -125,13 +135,12 @@ impl MapConfig {
     }
 
     fn run_config(&self) -> RunConfig {
-        RunConfig {
-            transient: self.transient,
-            periods: self.keep,
-            samples_per_period: 0,
-            admissibility: self.admissibility,
-            tolerance: self.tolerance,
-        }
+        RunConfig::poincare_only(
+            self.transient,
+            self.keep,
+            self.admissibility,
+            self.tolerance,
+        )
     }
 
     /// The first line of a map's text, which names the whole grid (shards of one map share it).
@@ -455,15 +464,8 @@ fn same(a: &Signature, b: &Attractor) -> bool {
 /// Computes the basins (in parallel over rows; attractors numbered in row-major order).
 pub fn basins(cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
     let params = cfg.params.validated()?;
-    for (name, (a, b, n)) in [("z", cfg.z), ("zdot", cfg.zdot)] {
-        Axis {
-            param: SweepParam::Eta,
-            from: a,
-            to: b,
-            n,
-        }
-        .validate(name)?;
-    }
+    check_range("z", cfg.z)?;
+    check_range("zdot", cfg.zdot)?;
     let cells = cfg.z.2.saturating_mul(cfg.zdot.2);
     if cells > MAX_CELLS {
         return Err(Error::TooLarge {
@@ -479,19 +481,12 @@ pub fn basins(cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
         ..RunConfig::default()
     };
     run.validate()?;
-    let axis = |r: (f64, f64, usize)| Axis {
-        param: SweepParam::Eta,
-        from: r.0,
-        to: r.1,
-        n: r.2,
-    };
-    let (za, va) = (axis(cfg.z), axis(cfg.zdot));
     let sigs: Vec<Signature> = (0..cfg.zdot.2)
         .into_par_iter()
         .map(|iv| {
             (0..cfg.z.2)
                 .map(|iz| {
-                    let s = State::new(0.0, za.value(iz), va.value(iv))?;
+                    let s = State::new(0.0, grid_value(cfg.z, iz), grid_value(cfg.zdot, iv))?;
                     let e = crate::lyapunov::exponents(params, s, &run)?;
                     tick();
                     Ok(signature(e.classify(1e-6), &e.poincare))

@@ -46,6 +46,22 @@ impl Default for RunConfig {
 }
 
 impl RunConfig {
+    /// A run that keeps no dense samples (sweeps, maps).
+    pub fn poincare_only(
+        transient: u64,
+        periods: u64,
+        admissibility: Admissibility,
+        tolerance: f64,
+    ) -> Self {
+        RunConfig {
+            transient,
+            periods,
+            samples_per_period: 0,
+            admissibility,
+            tolerance,
+        }
+    }
+
     /// Checks sizes and tolerances.
     pub fn validate(&self) -> Result<()> {
         if self.periods == 0 {

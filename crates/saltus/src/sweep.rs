@@ -126,26 +126,18 @@ impl SweepConfig {
 
     /// The parameter values, in increasing order: `from + k (to - from) / (steps - 1)`.
     pub fn values(&self) -> Vec<f64> {
-        let n = self.steps - 1;
-        (0..=n)
-            .map(|k| {
-                if k == n {
-                    self.to
-                } else {
-                    self.from + (self.to - self.from) * k as f64 / n as f64
-                }
-            })
+        (0..self.steps)
+            .map(|k| crate::regime::grid_value((self.from, self.to, self.steps), k))
             .collect()
     }
 
     fn run_config(&self) -> RunConfig {
-        RunConfig {
-            transient: self.transient,
-            periods: self.keep,
-            samples_per_period: 0,
-            admissibility: self.admissibility,
-            tolerance: self.tolerance,
-        }
+        RunConfig::poincare_only(
+            self.transient,
+            self.keep,
+            self.admissibility,
+            self.tolerance,
+        )
     }
 }
 

@@ -115,7 +115,7 @@ fn a_merge_of_shards_equals_the_single_run_byte_for_byte() {
         &compute_rows(&other, shard_rows(&other, 1, 3).unwrap(), &|| {}).unwrap(),
     );
     assert!(merge(&[shards[0].clone(), shards[1].clone(), foreign]).is_err());
-    // The bottom rows bob; the map holds the closed-form grazing on each column.
+    // The bottom row (eta = 0.1, below grazing at every Omega of the grid) bobs.
     assert!(whole.lines().nth(2).unwrap().contains(",bobbing,"));
 }
 
