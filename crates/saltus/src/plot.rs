@@ -68,6 +68,27 @@ fn tick(v: &f64) -> String {
 
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
+/// A chart on `area` with the margins and label areas shared by every figure.
+fn panel<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: Option<&str>,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+) -> std::result::Result<Chart<'a, DB>, Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let mut builder = ChartBuilder::on(area);
+    if let Some(title) = title {
+        builder.caption(title, ("sans-serif", 28));
+    }
+    Ok(builder
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x, y)?)
+}
+
 /// Axis descriptions, tick labels without `-0.0`, and the fonts shared by every figure.
 fn mesh<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
@@ -161,12 +182,7 @@ where
             .chain([sweep.config.admissibility.f_min, 0.0]),
     );
     let (upper, lower) = root.split_vertically(560);
-    let mut top = ChartBuilder::on(&upper)
-        .caption(title, ("sans-serif", 28))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, z0..z1)?;
+    let mut top = panel(&upper, Some(title), x0..x1, z0..z1)?;
     mesh(&mut top, name, "z at tau = nT (Poincare section)", true)?;
     for (points, colour, label) in [
         (&sweep.up, UP, "sweep up"),
@@ -184,11 +200,7 @@ where
         .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
     }
     legend(&mut top, SeriesLabelPosition::UpperLeft)?;
-    let mut bottom = ChartBuilder::on(&lower)
-        .margin(12)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, f0..f1)?;
+    let mut bottom = panel(&lower, None, x0..x1, f0..f1)?;
     mesh(&mut bottom, name, "contact force f = F / mg", true)?;
     for (points, colour) in [(&sweep.up, UP), (&sweep.down, DOWN)] {
         bottom.draw_series(LineSeries::new(
@@ -264,12 +276,7 @@ where
     let (f0, f1) = range(s.iter().map(|p| p.f).chain([0.0]));
     let spans = flight_spans(run);
     let (upper, lower) = root.split_vertically(560);
-    let mut top = ChartBuilder::on(&upper)
-        .caption(title, ("sans-serif", 28))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let mut top = panel(&upper, Some(title), x0..x1, y0..y1)?;
     mesh(
         &mut top,
         "tau / T (forcing cycles)",
@@ -302,11 +309,7 @@ where
     .label("body u1 = z + u0")
     .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BODY.stroke_width(2)));
     legend(&mut top, SeriesLabelPosition::UpperRight)?;
-    let mut bottom = ChartBuilder::on(&lower)
-        .margin(12)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, f0..f1)?;
+    let mut bottom = panel(&lower, None, x0..x1, f0..f1)?;
     mesh(
         &mut bottom,
         "tau / T (forcing cycles)",
@@ -359,12 +362,7 @@ where
             .map(|p| p.zdot)
             .chain(run.poincare.iter().map(|p| p.zdot)),
     );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 28))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let mut chart = panel(&root, Some(title), x0..x1, y0..y1)?;
     mesh(&mut chart, "z = u1 - u0", "z'", true)?;
     chart
         .draw_series(LineSeries::new(
@@ -408,12 +406,7 @@ where
     root.fill(&WHITE)?;
     let (x0, x1) = range(sets.iter().flat_map(|(_, p)| p.iter().map(|q| q[0])));
     let (y0, y1) = range(sets.iter().flat_map(|(_, p)| p.iter().map(|q| q[1])));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 28))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let mut chart = panel(&root, Some(title), x0..x1, y0..y1)?;
     mesh(&mut chart, "z at tau = nT", "z' at tau = nT", true)?;
     for (i, (label, points)) in sets.iter().enumerate() {
         let colour = COLOURS[i % COLOURS.len()];
@@ -500,12 +493,7 @@ where
         .flat_map(|s| s.up.iter().chain(&s.down))
         .flat_map(|p| p.poincare.iter().map(|q| q[0]));
     let (y0, y1) = range(ys.chain(sweep_z));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 28))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let mut chart = panel(&root, Some(title), x0..x1, y0..y1)?;
     mesh(&mut chart, name, "z at tau = nT", true)?;
     if let Some(s) = sweep {
         chart
@@ -609,12 +597,12 @@ where
         (x1 - x0) / (cfg.x.n - 1) as f64,
         (y1 - y0) / (cfg.y.n - 1) as f64,
     );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 28))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0 - dx / 2.0..x1 + dx / 2.0, y0 - dy / 2.0..y1 + dy / 2.0)?;
+    let mut chart = panel(
+        &root,
+        Some(title),
+        x0 - dx / 2.0..x1 + dx / 2.0,
+        y0 - dy / 2.0..y1 + dy / 2.0,
+    )?;
     mesh(&mut chart, cfg.x.param.name(), cfg.y.param.name(), false)?;
     let mut seen: Vec<String> = Vec::new();
     for c in rows.iter().flatten() {
@@ -723,15 +711,12 @@ where
         (c.z.1 - c.z.0) / (nz - 1) as f64,
         (c.zdot.1 - c.zdot.0) / (nv - 1) as f64,
     );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 28))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(
-            c.z.0 - dz / 2.0..c.z.1 + dz / 2.0,
-            c.zdot.0 - dv / 2.0..c.zdot.1 + dv / 2.0,
-        )?;
+    let mut chart = panel(
+        &root,
+        Some(title),
+        c.z.0 - dz / 2.0..c.z.1 + dz / 2.0,
+        c.zdot.0 - dv / 2.0..c.zdot.1 + dv / 2.0,
+    )?;
     mesh(&mut chart, "z at tau = 0", "z' at tau = 0", false)?;
     for (k, id) in b.ids.iter().enumerate() {
         let (iz, iv) = (k % nz, k / nz);
