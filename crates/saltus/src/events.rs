@@ -103,6 +103,36 @@ pub struct Probe {
 }
 
 impl Probe {
+    /// The same probe multiplied by a power of two (exactly) so that its largest component lies
+    /// within `[2^-256, 2^256]`, where nothing the search forms from it (products of two
+    /// components at most) underflows or overflows. Every decision of the search is invariant
+    /// under a positive scaling of one probe, so this changes no result; without it a motion
+    /// almost at rest (`z' ~ 1e-158`) or a huge state made the steps collapse to `s_min`.
+    #[inline]
+    fn scaled(self) -> Probe {
+        const LO: f64 = 1.157920892373162e-77; // 2^-256
+        const HI: f64 = 1.157920892373162e77; // 2^256
+        let m = self
+            .g
+            .abs()
+            .max(self.g1.abs())
+            .max(self.g2.abs())
+            .max(self.k3);
+        if (LO..=HI).contains(&m) || m == 0.0 || !m.is_finite() {
+            return self;
+        }
+        // -e with 2^e <= m < 2^(e+1); applied in two halves so that neither factor overflows.
+        let e = -(m.log2().floor() as i32);
+        let half = e / 2;
+        let (f1, f2) = (2f64.powi(half), 2f64.powi(e - half));
+        Probe {
+            g: self.g * f1 * f2,
+            g1: self.g1 * f1 * f2,
+            g2: self.g2 * f1 * f2,
+            k3: self.k3 * f1 * f2,
+        }
+    }
+
     fn flipped(self, sign: f64) -> Probe {
         Probe {
             g: sign * self.g,
@@ -118,7 +148,7 @@ impl Probe {
 /// `on_surface`, `ta` is a point where `g` is zero by construction (just after an event): a small
 /// positive `g(ta)` is rounding and counts as 0.
 pub fn first_up_crossing(
-    mut probe: impl FnMut(f64) -> Probe,
+    mut raw: impl FnMut(f64) -> Probe,
     ta: f64,
     tb: f64,
     on_surface: bool,
@@ -126,6 +156,7 @@ pub fn first_up_crossing(
     if tb <= ta || tb.is_nan() {
         return None;
     }
+    let mut probe = |t: f64| raw(t).scaled();
     let mut t = ta;
     let mut p = probe(t);
     if on_surface {
@@ -241,8 +272,31 @@ fn exclusion(neg: f64, g1: f64, g2: f64, k3: f64, cap: f64) -> f64 {
     // S from the curvature at t alone bounds the fixed point S = s(S) from above, so s(S) is a
     // valid step (a second round would give back the same one).
     let big_s = exclusion_step(neg, g1, g2.max(0.0)).min(cap);
-    let s = exclusion_step(neg, g1, (g2 + k3 * big_s).max(0.0));
-    step.max(s.min(big_s)).min(cap)
+    let mut s = exclusion_step(neg, g1, (g2 + k3 * big_s).max(0.0)).min(big_s);
+    if s < 1e-4 * big_s {
+        // The curvature bound over the whole of [0, S] is far too coarse where k3 is large and
+        // decays fast (the fast mode of a stiff leg just after a restart): bound each term of
+        // P instead.
+        s = s.max(thirds_step(neg, g1, g2, k3));
+    }
+    step.max(s).min(cap)
+}
+
+/// A step over which `P(s) = -neg + g1 s + g2 s^2 / 2 + k3 s^3 / 6 < 0`, from making each of
+/// its three terms of `s` at most a third of `neg` (terms of negative sign need no bound).
+fn thirds_step(neg: f64, g1: f64, g2: f64, k3: f64) -> f64 {
+    let third = neg * (1.0 / 3.0) * (1.0 - 16.0 * f64::EPSILON);
+    let mut s = f64::INFINITY;
+    if g1 > 0.0 {
+        s = s.min(third / g1);
+    }
+    if g2 > 0.0 {
+        s = s.min((2.0 * third / g2).sqrt());
+    }
+    if k3 > 0.0 {
+        s = s.min((6.0 * third / k3).cbrt());
+    }
+    s * (1.0 - 8.0 * f64::EPSILON)
 }
 
 /// The first positive root of `-neg + g1 s + c s^2 / 2` for `neg >= 0`, `c >= 0`; `+inf` where
@@ -374,7 +428,6 @@ pub fn next_event_time(
     on_surface: bool,
 ) -> (Option<f64>, u32) {
     let mut evaluations = 0;
-    let gamma = flow.coefficients().params.gamma;
     let sign = match flow.phase() {
         Phase::Contact => 1.0,
         Phase::Flight => -1.0,
@@ -383,11 +436,10 @@ pub fn next_event_time(
     let probe = |t: f64| {
         evaluations += 1;
         let p = flow.point(t);
-        let k = p.kin;
         Probe {
-            g: sign * (k.z + 2.0 * gamma * k.zdot),
-            g1: sign * (k.zdot + 2.0 * gamma * k.zddot),
-            g2: sign * (k.zddot + 2.0 * gamma * k.zdddot),
+            g: sign * p.h[0],
+            g1: sign * p.h[1],
+            g2: sign * p.h[2],
             k3: bound.at(&p, tau_b - t),
         }
     };

@@ -115,12 +115,59 @@ impl Damping {
         }
     }
 
+    /// Over-damped (`gamma > 1`): the contact flow has two real decay rates.
+    pub fn is_overdamped(&self) -> bool {
+        self.d < 0.0
+    }
+
+    /// The contact eigenvalues `lambda_1 = -(gamma - s)` (slow) and `lambda_2 = -(gamma + s)`
+    /// (fast), `s = sqrt(gamma^2 - 1)`, of an over-damped person (`gamma > 1`); their eigenvectors
+    /// are `(1, lambda_i)`.
+    pub fn overdamped_rates(&self) -> [f64; 2] {
+        [-self.slow, -self.fast]
+    }
+
+    /// The modal coordinates `(alpha_1, alpha_2)` of a homogeneous contact state
+    /// `y = alpha_1 (1, lambda_1) + alpha_2 (1, lambda_2)` of an over-damped person, and bounds on
+    /// their magnitudes enlarged by their rounding error: `|alpha_i| <=` the second result.
+    fn modal_coordinates(&self, y: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+        let [l1, l2] = self.overdamped_rates();
+        let gap = l1 - l2; // 2 s > 0
+        let a1 = (y[1] - l2 * y[0]) / gap;
+        let a2 = (l1 * y[0] - y[1]) / gap;
+        let err = 8.0 * f64::EPSILON * ((l1 * y[0]).abs() + (l2 * y[0]).abs() + y[1].abs()) / gap;
+        ([a1, a2], [a1.abs() + err, a2.abs() + err])
+    }
+
     /// The state-transition matrix `exp(M t)`.
+    ///
+    /// Over-damped, outside the series range, it is formed from the two modes directly,
+    /// `exp(M t) = [[k_f e_s - k_s e_f, e_s - e_f], [e_f - e_s, k_f e_f - k_s e_s]] / (k_f - k_s)`
+    /// with the rates `k_s = gamma - s`, `k_f = gamma + s` and `e_{s,f} = exp(-k_{s,f} t)`: the
+    /// form `E - gamma F` cancels about `log10(4 gamma^2)` digits of the slow mode (4 of them at
+    /// `gamma = 100`).
     #[inline]
     pub fn stm(&self, t: f64) -> Mat2 {
+        if self.d < 0.0 && self.d * t * t <= -SERIES_LIMIT {
+            let (ks, kf) = (self.slow, self.fast);
+            let es = (-t * ks).exp();
+            let ef = (-t * kf).exp();
+            let inv = 1.0 / (kf - ks);
+            let off = (es - ef) * inv;
+            return [
+                [(kf * es - ks * ef) * inv, off],
+                [-off, (kf * ef - ks * es) * inv],
+            ];
+        }
         let (e, f) = self.pair(t);
         let g = self.gamma;
         [[e + g * f, f], [-f, e - g * f]]
+    }
+
+    /// Whether the over-damped modal form is used for the kinematics of contact
+    /// ([`PhaseFlow::point`]): from `gamma = 2`, where the eigenvectors are far from parallel.
+    fn modal_form(&self) -> bool {
+        self.gamma >= 2.0
     }
 }
 
@@ -223,6 +270,7 @@ impl Coefficients {
             forcing: 0.0,
             drift: 0.0,
             has_particular: false,
+            modal: None,
         };
         let mut c = Coefficients {
             params,
@@ -301,6 +349,10 @@ pub struct PhaseFlow {
     /// `(cos, sin)(Omega tau0)` in `trig0`. Flight: `(u1(tau0), u1'(tau0))`.
     y0: [f64; 2],
     trig0: [f64; 2],
+    /// Contact, over-damped: the modal coordinates `alpha_i` of `y0`, and bounds on their
+    /// magnitudes ([`Damping::modal_coordinates`]); zero otherwise.
+    alpha0: [f64; 2],
+    modal0: [f64; 2],
 }
 
 impl PhaseFlow {
@@ -329,6 +381,11 @@ impl PhaseFlow {
                 [z0 - xp[0], zdot0 - xp[1]]
             }
         };
+        let (alpha0, modal0) = if phase == Phase::Contact && coef.damping.modal_form() {
+            coef.damping.modal_coordinates(y0)
+        } else {
+            ([0.0; 2], [0.0; 2])
+        };
         PhaseFlow {
             coef: *coef,
             phase,
@@ -336,6 +393,8 @@ impl PhaseFlow {
             x0: [z0, zdot0],
             y0,
             trig0: [c0, s0],
+            alpha0,
+            modal0,
         }
     }
 
@@ -480,6 +539,7 @@ impl PhaseFlow {
         let forcing = -1.0 + a * c;
         let forcing_dot = -a * p.omega * s;
         let forcing_ddot = -a * p.omega * p.omega * c;
+        let g2 = 2.0 * p.gamma;
         match self.phase {
             Phase::Flight => Point {
                 kin: Kinematics {
@@ -489,25 +549,91 @@ impl PhaseFlow {
                     zdddot: forcing_dot,
                     zddddot: forcing_ddot,
                 },
+                h: [
+                    z + g2 * zdot,
+                    zdot + g2 * forcing,
+                    forcing + g2 * forcing_dot,
+                    forcing_dot + g2 * forcing_ddot,
+                ],
                 homogeneous_norm: 0.0,
+                modal: [0.0; 2],
             },
+            Phase::Contact if self.coef.damping.modal_form() => {
+                self.overdamped_point(tau, s, c, [z, zdot], homogeneous_norm)
+            }
             Phase::Contact => {
                 let h = z + 2.0 * p.gamma * zdot;
                 let zddot = forcing - h;
                 let hdot = zdot + 2.0 * p.gamma * zddot;
                 let zdddot = forcing_dot - hdot;
                 let hddot = zddot + 2.0 * p.gamma * zdddot;
+                let zddddot = forcing_ddot - hddot;
                 Point {
                     kin: Kinematics {
                         z,
                         zdot,
                         zddot,
                         zdddot,
-                        zddddot: forcing_ddot - hddot,
+                        zddddot,
                     },
+                    h: [h, hdot, hddot, zdddot + g2 * zddddot],
                     homogeneous_norm,
+                    modal: [0.0; 2],
                 }
             }
+        }
+    }
+
+    /// [`PhaseFlow::point`] of an over-damped contact phase, from the modal form
+    /// `x - x_p = sum_i alpha_i(tau) (1, lambda_i)`, `alpha_i(tau) = alpha_i(tau0) exp(lambda_i t)`:
+    /// `z^(j) = sum_i alpha_i lambda_i^j + z_p^(j)` and, since `1 + 2 gamma lambda_i =
+    /// -(gamma -+ s)^2 = -lambda_i^2`, `h^(j) = -sum_i alpha_i lambda_i^(j+2) + h_p^(j)`. Forming `h`
+    /// as `z + 2 gamma z'` instead cancels about `log10(4 gamma^2)` digits in the slow mode, and
+    /// the derivatives from the equation of motion amplify that by `2 gamma` per order: for a
+    /// stiff leg the search then chased rounding noise.
+    fn overdamped_point(&self, tau: f64, s: f64, c: f64, x: [f64; 2], norm: f64) -> Point {
+        let p = &self.coef.params;
+        let [l1, l2] = self.coef.damping.overdamped_rates();
+        let t = tau - self.tau0;
+        let (e1, e2) = ((l1 * t).exp(), (l2 * t).exp());
+        let (a1, a2) = (self.alpha0[0] * e1, self.alpha0[1] * e2);
+        // Modal sums sum_i alpha_i lambda_i^j for j = 0..=6.
+        let mut m = [0.0f64; 7];
+        let (mut p1, mut p2) = (a1, a2);
+        for mj in m.iter_mut() {
+            *mj = p1 + p2;
+            p1 *= l1;
+            p2 *= l2;
+        }
+        // Particular solution z_p = -1 + pa cos + pb sin and its derivatives.
+        let w = p.omega;
+        let (pa, pb) = (self.coef.pa, self.coef.pb);
+        let cs = pa * c + pb * s;
+        let sn = pb * c - pa * s;
+        let zp = [
+            -1.0 + cs,
+            w * sn,
+            -w * w * cs,
+            -w * w * w * sn,
+            w * w * w * w * cs,
+        ];
+        let zp5 = w.powi(5) * sn;
+        let g2 = 2.0 * p.gamma;
+        let hp = |j: usize| {
+            let next = if j + 1 < 5 { zp[j + 1] } else { zp5 };
+            zp[j] + g2 * next
+        };
+        Point {
+            kin: Kinematics {
+                z: x[0],
+                zdot: x[1],
+                zddot: m[2] + zp[2],
+                zdddot: m[3] + zp[3],
+                zddddot: m[4] + zp[4],
+            },
+            h: [-m[2] + hp(0), -m[3] + hp(1), -m[4] + hp(2), -m[5] + hp(3)],
+            homogeneous_norm: norm,
+            modal: [self.modal0[0] * e1, self.modal0[1] * e2],
         }
     }
 
@@ -545,9 +671,15 @@ fn norm(x: f64, y: f64) -> f64 {
 pub struct Point {
     /// `z` and its derivatives.
     pub kin: Kinematics,
+    /// The switching function `h = z + 2 gamma z'` and its first three derivatives.
+    pub h: [f64; 4],
     /// Contact: `|x - x_p|`, the norm of the homogeneous part (infinite where `x_p` does not
     /// exist). Flight: 0.
     pub homogeneous_norm: f64,
+    /// Contact, `gamma >= 2` (the modal form): bounds on the magnitudes of the modal coordinates
+    /// `alpha_i` of `x - x_p` in the eigenbasis `(1, lambda_i)` (see [`Damping::overdamped_rates`]);
+    /// zero otherwise.
+    pub modal: [f64; 2],
 }
 
 impl Point {
@@ -566,6 +698,15 @@ impl Point {
 /// `|(M^k)^T l| (|y| + A dt) + A sum_j |(M^(k-1-j))^T l| Omega^j`, from `y = (z + 1, z')` and
 /// `|y|' <= A`, is also formed over the horizon `dt`, and the smaller one used.
 ///
+/// Over-damped contact (`gamma > 1`): the norm bound grows like `(2 gamma)^k` even when only
+/// the slow mode is left, which makes a stiff contact phase crawl. In the eigenbasis,
+/// `y_h(tau) = sum_i alpha_i(tau) (1, lambda_i)` with `alpha_i(tau) = alpha_i(tau0)
+/// exp(lambda_i (tau - tau0))` decaying for both (real, negative) `lambda_i`, so
+/// `|(l . y_h)^(k)| <= sum_i |alpha_i| |lambda_i|^k |l0 + l1 lambda_i|` from a point onwards;
+/// the smaller of the two bounds is used. The fast mode's share decays at rate `gamma + s`, so
+/// after a touch-down the search's steps grow geometrically and the phase costs a few dozen
+/// evaluations whatever `gamma` is.
+///
 /// Flight: `z'' = -1 + A cos theta`, `z^(k) = A Omega^(k-2) (cos|sin)` for `k >= 3`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DerivativeBound {
@@ -574,6 +715,9 @@ pub struct DerivativeBound {
     forcing: f64,
     drift: f64,
     has_particular: bool,
+    /// Over-damped contact: `|lambda_i|^k |l0 + l1 lambda_i|`, enlarged by its rounding error;
+    /// `None` otherwise.
+    modal: Option<[f64; 2]>,
 }
 
 impl DerivativeBound {
@@ -599,6 +743,7 @@ impl DerivativeBound {
                     forcing: f64::INFINITY,
                     drift: 0.0,
                     has_particular: true,
+                    modal: None,
                 }
             }
             Phase::Contact => {
@@ -614,6 +759,14 @@ impl DerivativeBound {
                 }
                 let forcing: f64 = (0..k).map(|j| norms[k - 1 - j] * w.powi(j as i32)).sum();
                 let has_particular = coef.denom > 0.0;
+                // Only where `point` fills `Point::modal` (the modal form).
+                let modal = coef.damping.modal_form().then(|| {
+                    coef.damping.overdamped_rates().map(|lam| {
+                        let dot = (l[0] + l[1] * lam).abs()
+                            + 4.0 * f64::EPSILON * (l[0].abs() + (l[1] * lam).abs());
+                        dot * lam.abs().powi(k as i32) * (1.0 + 16.0 * f64::EPSILON)
+                    })
+                });
                 DerivativeBound {
                     homogeneous: norms[k],
                     particular: if has_particular {
@@ -624,6 +777,7 @@ impl DerivativeBound {
                     forcing: a * forcing,
                     drift: norms[k] * a,
                     has_particular,
+                    modal,
                 }
             }
         }
@@ -639,7 +793,10 @@ impl DerivativeBound {
         if !self.has_particular {
             return growth();
         }
-        let bound = self.homogeneous * p.homogeneous_norm + self.particular;
+        let mut bound = self.homogeneous * p.homogeneous_norm + self.particular;
+        if let Some([w1, w2]) = self.modal {
+            bound = bound.min(w1 * p.modal[0] + w2 * p.modal[1] + self.particular);
+        }
         // The growth bound can only win near resonance, where the particular solution is large
         // against the forcing; elsewhere it is not formed (either bound is rigorous).
         if self.particular > 8.0 * self.forcing {

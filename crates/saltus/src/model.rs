@@ -22,6 +22,11 @@ use crate::error::{Result, check};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
+/// Smallest accepted frequency ratio `Omega`.
+pub const OMEGA_MIN: f64 = 1e-3;
+/// Largest accepted frequency ratio `Omega`.
+pub const OMEGA_MAX: f64 = 1e3;
+
 /// The three parameters of the non-dimensional model.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Params {
@@ -34,17 +39,21 @@ pub struct Params {
 }
 
 impl Params {
-    /// Validated parameters: `gamma >= 0`, `Omega > 0`, `eta >= 0`, all finite.
+    /// Validated parameters: `0 <= gamma <= 1e6`, `1e-3 <= Omega <= 1e3`, `0 <= eta <= 1e6`, all
+    /// finite.
+    ///
+    /// The range of `Omega` keeps the cost of a forcing period bounded: a period holds about
+    /// `1 / Omega` natural periods of the person, each of which the event search may have to
+    /// resolve, so below `1e-3` one period could cost millions of evaluations.
     pub fn new(gamma: f64, omega: f64, eta: f64) -> Result<Self> {
         check("gamma", gamma, |g| g >= 0.0, "damping ratio must be >= 0")?;
         check("omega", omega, |w| w > 0.0, "frequency ratio must be > 0")?;
         check("eta", eta, |e| e >= 0.0, "floor amplitude must be >= 0")?;
-        // Keep the forcing period representable and the forcing amplitude finite.
         check(
             "omega",
             omega,
-            |w| (1e-6..=1e6).contains(&w),
-            "frequency ratio must lie in [1e-6, 1e6]",
+            |w| (OMEGA_MIN..=OMEGA_MAX).contains(&w),
+            "frequency ratio must lie in [1e-3, 1e3]",
         )?;
         check("eta", eta, |e| e <= 1e6, "floor amplitude must be <= 1e6")?;
         check("gamma", gamma, |g| g <= 1e6, "damping ratio must be <= 1e6")?;
@@ -171,12 +180,40 @@ impl State {
         }
     }
 
-    /// Validated state: all components finite.
+    /// Validated state: `|tau| <= MAX_TAU0`, `|z|, |z'| <= MAX_STATE`, all finite.
     pub fn new(tau: f64, z: f64, zdot: f64) -> Result<State> {
-        check("tau0", tau, |_| true, "")?;
-        check("z0", z, |_| true, "")?;
-        check("zdot0", zdot, |_| true, "")?;
+        check(
+            "tau0",
+            tau,
+            |t| t.abs() <= MAX_TAU0,
+            "start time must lie in [-1e9, 1e9]",
+        )?;
+        check_state(z, zdot)?;
         Ok(State { tau, z, zdot })
+    }
+}
+
+/// Largest accepted `|z|` and `|z'|` of a given state. Beyond it the squares that the flow and
+/// the event bounds form would approach overflow; no physical motion comes near it (a state is in
+/// units of the static deflection, about 3 cm).
+pub const MAX_STATE: f64 = 1e100;
+
+/// Largest accepted `|tau0|` of a start time: later starts lose the resolution of `tau` that the
+/// event search needs (an ulp of 1e9 is 1.2e-7).
+pub const MAX_TAU0: f64 = 1e9;
+
+/// Checks a state `(z, z')` given as input: finite, `|z|, |z'| <= MAX_STATE`.
+pub fn check_state(z: f64, zdot: f64) -> Result<()> {
+    const WITHIN: &str = "state components must lie in [-1e100, 1e100]";
+    check("z0", z, |v| v.abs() <= MAX_STATE, WITHIN)?;
+    check("zdot0", zdot, |v| v.abs() <= MAX_STATE, WITHIN)?;
+    Ok(())
+}
+
+impl State {
+    /// The state as the vector `(z, z')`.
+    pub fn x(&self) -> [f64; 2] {
+        [self.z, self.zdot]
     }
 }
 

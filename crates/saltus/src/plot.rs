@@ -78,6 +78,7 @@ fn panel<'a, DB: DrawingBackend + 'a>(
 where
     DB::ErrorType: 'static,
 {
+    let (x, y) = (drawable(x)?, drawable(y)?);
     let mut builder = ChartBuilder::on(area);
     if let Some(title) = title {
         builder.caption(title, ("sans-serif", 28));
@@ -87,6 +88,31 @@ where
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(x, y)?)
+}
+
+/// Largest axis coordinate a figure draws: past it the tick arithmetic of plotters overflows
+/// (and once looped for ever on a range reaching 1.7e308).
+const MAX_COORDINATE: f64 = 1e150;
+
+/// An axis range that plotters can lay out: finite, within `MAX_COORDINATE`, and at least a
+/// relative `1e-9` wide (a narrower one is widened about its centre), else an error.
+fn drawable(
+    r: std::ops::Range<f64>,
+) -> std::result::Result<std::ops::Range<f64>, Box<dyn std::error::Error>> {
+    let (a, b) = (r.start, r.end);
+    if !(a.is_finite() && b.is_finite()) || a.abs().max(b.abs()) > MAX_COORDINATE || a > b {
+        return Err(format!(
+            "axis range [{a:e}, {b:e}] cannot be drawn (coordinates must be finite, ordered and \
+             within 1e150 in magnitude)"
+        )
+        .into());
+    }
+    let min_width = 1e-9 * a.abs().max(b.abs()).max(1.0);
+    if b - a >= min_width {
+        return Ok(r);
+    }
+    let mid = 0.5 * (a + b);
+    Ok(mid - 0.5 * min_width..mid + 0.5 * min_width)
 }
 
 /// Axis descriptions, tick labels without `-0.0`, and the fonts shared by every figure.
@@ -141,7 +167,8 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (-1.0, 1.0);
     }
-    let pad = 0.05 * (hi - lo).max(1e-9);
+    // Halves first, so that the span of values near the largest double does not overflow.
+    let pad = 0.1 * (0.5 * hi - 0.5 * lo).max(1e-9);
     (lo - pad, hi + pad)
 }
 

@@ -375,11 +375,10 @@ pub fn segment_extremes(flow: &PhaseFlow, a: f64, b: f64) -> Extremes {
             let hdot_bound = flow.derivative_bound(h_functional(gamma), 4);
             let hdot_probe = |t: f64| {
                 let p = flow.point(t);
-                let k = p.kin;
                 Probe {
-                    g: k.zdot + 2.0 * gamma * k.zddot,
-                    g1: k.zddot + 2.0 * gamma * k.zdddot,
-                    g2: k.zdddot + 2.0 * gamma * k.zddddot,
+                    g: p.h[1],
+                    g1: p.h[2],
+                    g2: p.h[3],
                     k3: hdot_bound.at(&p, b - t),
                 }
             };

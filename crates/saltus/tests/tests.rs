@@ -9,5 +9,6 @@ mod flow_closed_form;
 mod jacobian;
 mod orbits;
 mod rk4_agreement;
+mod robustness;
 mod sweeps_and_plots;
 mod validation;
