@@ -121,6 +121,13 @@ impl Probe {
         if (LO..=HI).contains(&m) || m == 0.0 || !m.is_finite() {
             return self;
         }
+        self.rescaled(m)
+    }
+
+    /// The scaling of [`Probe::scaled`], off the common path.
+    #[cold]
+    #[inline(never)]
+    fn rescaled(self, m: f64) -> Probe {
         // -e with 2^e <= m < 2^(e+1); applied in two halves so that neither factor overflows.
         let e = -(m.log2().floor() as i32);
         let half = e / 2;

@@ -149,19 +149,25 @@ impl Damping {
     #[inline]
     pub fn stm(&self, t: f64) -> Mat2 {
         if self.d < 0.0 && self.d * t * t <= -SERIES_LIMIT {
-            let (ks, kf) = (self.slow, self.fast);
-            let es = (-t * ks).exp();
-            let ef = (-t * kf).exp();
-            let inv = 1.0 / (kf - ks);
-            let off = (es - ef) * inv;
-            return [
-                [(kf * es - ks * ef) * inv, off],
-                [-off, (kf * ef - ks * es) * inv],
-            ];
+            return self.overdamped_stm(t);
         }
         let (e, f) = self.pair(t);
         let g = self.gamma;
         [[e + g * f, f], [-f, e - g * f]]
+    }
+
+    /// [`Damping::stm`] of an over-damped person outside the series range, from the two modes.
+    #[inline(never)]
+    fn overdamped_stm(&self, t: f64) -> Mat2 {
+        let (ks, kf) = (self.slow, self.fast);
+        let es = (-t * ks).exp();
+        let ef = (-t * kf).exp();
+        let inv = 1.0 / (kf - ks);
+        let off = (es - ef) * inv;
+        [
+            [(kf * es - ks * ef) * inv, off],
+            [-off, (kf * ef - ks * es) * inv],
+        ]
     }
 
     /// Whether the over-damped modal form is used for the kinematics of contact
@@ -527,6 +533,7 @@ impl PhaseFlow {
 
     /// One evaluation of the closed form at `tau`: the kinematics and the norms that the
     /// derivative bounds need.
+    #[inline(always)]
     pub fn point(&self, tau: f64) -> Point {
         let p = &self.coef.params;
         let (s, c) = if tau == self.tau0 {
@@ -591,6 +598,7 @@ impl PhaseFlow {
     /// as `z + 2 gamma z'` instead cancels about `log10(4 gamma^2)` digits in the slow mode, and
     /// the derivatives from the equation of motion amplify that by `2 gamma` per order: for a
     /// stiff leg the search then chased rounding noise.
+    #[inline(never)]
     fn overdamped_point(&self, tau: f64, s: f64, c: f64, x: [f64; 2], norm: f64) -> Point {
         let p = &self.coef.params;
         let [l1, l2] = self.coef.damping.overdamped_rates();
