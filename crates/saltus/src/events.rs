@@ -28,6 +28,14 @@
 //!    So a tangency neither chatters (progress is at least `s_min`) nor hides a resolvable
 //!    crossing.
 //!
+//! 4. **Scale.** Every decision above is invariant under multiplying one probe (`g`, `g'`,
+//!    `g''`, `K`) by a positive number, so each probe is scaled by a power of two (exactly) into
+//!    `[2^-256, 2^256]` when it lies outside: a motion almost at rest (`g ~ 1e-158`) or a huge
+//!    state no longer underflows or overflows the products the steps are formed from.
+//! 5. **Fast-decaying bounds.** Where `K` is large but only over a short stretch (the fast mode
+//!    of a stiff leg, [`crate::flow::DerivativeBound`]), the curvature bound over a whole step
+//!    is far too coarse; a third proved step makes each term of `P(s) + neg` at most `neg / 3`.
+//!
 //! Rounding: the bounds are evaluated in floating point, and an excursion of `h` smaller than the
 //! rounding error of `h` (about 1e-16 times the size of its terms) is below resolution; the
 //! exclusion formulas add terms of one sign only and are shrunk by a few ulps.
