@@ -6,7 +6,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum Error {
     /// A model or run parameter is outside its domain (NaN, infinite, negative, zero...).
-    #[error("invalid {name} = {value}: {requirement}")]
+    #[error("invalid {name} = {}: {requirement}", Shown(*value))]
     InvalidParameter {
         /// The parameter's name as the paper and the CLI spell it (gamma, omega, eta, ...).
         name: &'static str,
@@ -47,6 +47,21 @@ pub enum Error {
         /// What was zero.
         what: &'static str,
     },
+}
+
+/// A value as a person reads it: plain where that is short, in exponent form where it would
+/// run to many digits (`1e200`, `-1e-300`).
+struct Shown(f64);
+
+impl std::fmt::Display for Shown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v != 0.0 && !(1e-4..1e15).contains(&v.abs()) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
 }
 
 /// Result alias of the library.
