@@ -83,6 +83,9 @@ struct SimulateSummary<'a> {
     periods: u64,
     poincare: Vec<[f64; 2]>,
     period: usize,
+    regime: String,
+    #[serde(skip)]
+    regime_description: String,
     events_per_period: f64,
     f_min: f64,
     f_max: f64,
@@ -98,6 +101,7 @@ struct SimulateSummary<'a> {
 
 fn summary_of<'a>(run: &'a Run, units: Option<&Units>) -> Result<SimulateSummary<'a>> {
     let s = &run.summary;
+    let regime = saltus::lyapunov::classify_run(run);
     Ok(SimulateSummary {
         params: run.params,
         initial: run.initial,
@@ -105,6 +109,8 @@ fn summary_of<'a>(run: &'a Run, units: Option<&Units>) -> Result<SimulateSummary
         periods: run.config.periods,
         poincare: run.poincare.iter().map(|p| p.xy()).collect(),
         period: s.period,
+        regime: regime.label(),
+        regime_description: regime.description(),
         events_per_period: s.events_per_period,
         f_min: s.f_min,
         f_max: s.f_max,
@@ -143,16 +149,6 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-fn regime(summary: &SimulateSummary) -> String {
-    if summary.events_per_period == 0.0 {
-        "bobbing (no flight)".into()
-    } else if summary.period > 0 {
-        format!("period-{} jumping", summary.period)
-    } else {
-        "chaotic or long-period jumping".into()
-    }
-}
-
 fn write_text_summary(w: &mut dyn Write, s: &SimulateSummary) -> Result<()> {
     let p = &s.params;
     writeln!(
@@ -165,7 +161,7 @@ fn write_text_summary(w: &mut dyn Write, s: &SimulateSummary) -> Result<()> {
         "{} periods kept after a transient of {}",
         s.periods, s.transient
     )?;
-    writeln!(w, "regime:          {}", regime(s))?;
+    writeln!(w, "regime:          {}", s.regime_description)?;
     writeln!(w, "events/period:   {:.3}", s.events_per_period)?;
     writeln!(w, "flight fraction: {:.4}", s.flight_fraction)?;
     writeln!(w, "z range:         [{:.6}, {:.6}]", s.z_min, s.z_max)?;

@@ -40,6 +40,7 @@ fn simulate_json_has_the_documented_structure() {
         "period",
         "periods",
         "poincare",
+        "regime",
         "transient",
         "z_max",
         "z_min",
@@ -54,6 +55,7 @@ fn simulate_json_has_the_documented_structure() {
     assert!(poincare.iter().all(|p| p.as_array().unwrap().len() == 2));
     // The paper: period-1 jumping at eta = 1 (between grazing 0.318 and doubling near 1.58).
     assert_eq!(v["period"], 1);
+    assert_eq!(v["regime"], "P1");
     assert_eq!(v["events_per_period"], 2.0);
     assert_eq!(v["jump_height"], v["z_max"]);
     assert_eq!(v["admissible"]["ok"], true);
@@ -618,5 +620,53 @@ fn newton_failure_is_one_line_with_iterations_and_residual() {
     assert!(
         err.starts_with("saltus: Newton did not converge in 2 iterations (residual "),
         "{err}"
+    );
+}
+
+/// Regression: a person in the air the whole time was labelled `bobbing (no flight)` beside
+/// `flight fraction: 1.0000`, and a sweep value without contact `bobbing` with a jump height of
+/// 6182.
+#[test]
+fn a_run_without_contact_is_labelled_airborne_not_bobbing() {
+    let args = [
+        "simulate",
+        "--eta",
+        "1",
+        "--z0",
+        "0",
+        "--zdot0",
+        "100",
+        "--transient",
+        "0",
+        "--periods",
+        "5",
+    ];
+    let out = saltus().args(args).assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(
+        text.contains("regime:          airborne (no contact)\n"),
+        "{text}"
+    );
+    assert!(text.contains("flight fraction: 1.0000\n"), "{text}");
+    let v = json_of(&args);
+    assert_eq!(v["regime"], "airborne");
+    assert_eq!(v["events_per_period"], 0.0);
+    // Below grazing the person bobs: in contact throughout.
+    let v = json_of(&["simulate", "--eta", "0.2"]);
+    assert_eq!(v["regime"], "bobbing");
+    assert_eq!(v["flight_fraction"], 0.0);
+    let v = json_of(&[
+        "sweep", "--param", "eta", "--from", "50", "--to", "100", "--steps", "3", "--keep", "10",
+    ]);
+    let first = &v["points"][0];
+    assert_eq!(first["value"], 50.0);
+    assert_eq!(first["f_min"], 0.0);
+    assert_eq!(first["regime"], "airborne");
+    assert!(
+        v["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| p["regime"] != "bobbing")
     );
 }

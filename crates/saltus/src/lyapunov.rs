@@ -25,11 +25,13 @@ pub struct Exponents {
     pub params: Params,
     /// Periods averaged over (after the transient).
     pub periods: u64,
-    /// `[lambda1, lambda2]` per unit `tau`, largest first.
+    /// `[lambda1, lambda2]` per unit `tau`: the estimates of the first and second columns of the
+    /// QR iteration ([`Lambda1`]).
     pub exponents: [f64; 2],
     /// `[lambda1, lambda2]` per forcing period.
     pub exponents_per_period: [f64; 2],
-    /// Standard error of `lambda1` per period, from the spread of 10 block averages.
+    /// Standard error of `lambda1` per period, from the spread of its block means
+    /// ([`Lambda1::for_periods`]).
     pub lambda1_stderr_per_period: f64,
     /// Mean fraction of time in contact.
     pub contact_fraction: f64,
@@ -39,6 +41,8 @@ pub struct Exponents {
     pub poincare: Vec<[f64; 2]>,
     /// Events per kept period.
     pub events_per_period: f64,
+    /// Contact/flight history of the kept periods.
+    pub history: History,
     /// Exact extremes of `z` and `f` over the kept periods (with [`exponents_with_extremes`]).
     pub extremes: Option<crate::simulate::Extremes>,
 }
@@ -47,8 +51,10 @@ pub struct Exponents {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(tag = "kind", content = "period", rename_all = "kebab-case")]
 pub enum Classified {
-    /// No flight.
+    /// In contact the whole time: no flight.
     Bobbing,
+    /// In flight the whole time: no contact (and so no events).
+    Airborne,
     /// Period-`n` jumping (`lambda1 < 0`).
     Periodic(usize),
     /// `lambda1` above [`CHAOS_THRESHOLD`] per period (and three standard errors).
@@ -63,16 +69,31 @@ impl Classified {
     pub fn label(&self) -> String {
         match self {
             Classified::Bobbing => "bobbing".into(),
+            Classified::Airborne => "airborne".into(),
             Classified::Periodic(n) => format!("P{n}"),
             Classified::Chaotic => "chaotic".into(),
             Classified::LongPeriod => "long-period".into(),
         }
     }
 
-    /// A small integer code for maps: 0 bobbing, n for P-n, 100 chaotic, 101 long-period.
+    /// A sentence-like description: `bobbing (no flight)`, `airborne (no contact)`,
+    /// `period-n jumping`, `chaotic jumping`, `long-period jumping`.
+    pub fn description(&self) -> String {
+        match self {
+            Classified::Bobbing => "bobbing (no flight)".into(),
+            Classified::Airborne => "airborne (no contact)".into(),
+            Classified::Periodic(n) => format!("period-{n} jumping"),
+            Classified::Chaotic => "chaotic jumping".into(),
+            Classified::LongPeriod => "long-period jumping".into(),
+        }
+    }
+
+    /// A small integer code for maps: 0 bobbing, n for P-n, 100 chaotic, 101 long-period,
+    /// 102 airborne.
     pub fn code(&self) -> u32 {
         match self {
             Classified::Bobbing => 0,
+            Classified::Airborne => 102,
             Classified::Periodic(n) => *n as u32,
             Classified::Chaotic => 100,
             Classified::LongPeriod => 101,
@@ -81,8 +102,8 @@ impl Classified {
 }
 
 impl Exponents {
-    /// The regime: bobbing if no events, else chaotic if `lambda1` is above the threshold, else
-    /// periodic if the Poincare sequence repeats within `tol`, else long-period.
+    /// The regime from the run's contact/flight history, its periodicity within `tol` and its
+    /// largest exponent (see [`classify`]).
     pub fn classify(&self, tol: f64) -> Classified {
         let pts: Vec<PoincarePoint> = self
             .poincare
@@ -94,7 +115,7 @@ impl Exponents {
             })
             .collect();
         classify(
-            self.events_per_period,
+            &self.history,
             self.exponents_per_period[0],
             self.lambda1_stderr_per_period,
             periodicity(&pts, tol),
@@ -102,12 +123,60 @@ impl Exponents {
     }
 }
 
-/// The regime from the events per period, the largest exponent per period with its standard
-/// error, and the periodicity of the Poincare sequence (0 for none): bobbing without events,
-/// else chaotic if `lambda1` exceeds both [`CHAOS_THRESHOLD`] and three standard errors, else
-/// P-n, else long-period.
+/// The contact/flight history of the kept periods of a run: what its regime label rests on.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct History {
+    /// Periods observed.
+    pub periods: u64,
+    /// Take-offs and touch-downs.
+    pub events: u64,
+    /// Time in contact.
+    pub contact_time: f64,
+    /// Time in flight.
+    pub flight_time: f64,
+}
+
+impl History {
+    /// Events per observed period.
+    pub fn events_per_period(&self) -> f64 {
+        self.events as f64 / self.periods as f64
+    }
+
+    /// Adds a stretch `[a, b]` of one phase.
+    pub fn segment(&mut self, phase: crate::model::Phase, a: f64, b: f64) {
+        let dt = (b - a).max(0.0);
+        match phase {
+            crate::model::Phase::Contact => self.contact_time += dt,
+            crate::model::Phase::Flight => self.flight_time += dt,
+        }
+    }
+
+    /// The history of the kept periods of a [`crate::simulate::Run`].
+    pub fn of_run(run: &crate::simulate::Run) -> History {
+        run.periods.iter().fold(
+            History {
+                periods: run.periods.len() as u64,
+                ..History::default()
+            },
+            |h, s| History {
+                events: h.events + u64::from(s.take_offs) + u64::from(s.touch_downs),
+                contact_time: h.contact_time + s.contact_time,
+                flight_time: h.flight_time + s.flight_time,
+                ..h
+            },
+        )
+    }
+}
+
+/// The one place a regime label is decided, from the contact/flight history of the kept
+/// periods, the largest exponent per period with its standard error, and the periodicity of the
+/// Poincare sequence (0 for none):
+/// - bobbing: in contact the whole time (no flight at all);
+/// - airborne: in flight the whole time (no contact at all);
+/// - otherwise jumping (both contact and flight): chaotic if `lambda1` exceeds both
+///   [`CHAOS_THRESHOLD`] and three standard errors, else P-n, else long-period.
 pub fn classify(
-    events_per_period: f64,
+    history: &History,
     lambda1_per_period: f64,
     stderr: f64,
     period: usize,
@@ -117,8 +186,10 @@ pub fn classify(
     } else {
         CHAOS_THRESHOLD
     };
-    if events_per_period == 0.0 {
+    if history.flight_time == 0.0 {
         Classified::Bobbing
+    } else if history.contact_time == 0.0 {
+        Classified::Airborne
     } else if lambda1_per_period > bar {
         Classified::Chaotic
     } else if period > 0 {
@@ -128,12 +199,29 @@ pub fn classify(
     }
 }
 
-/// Accumulates the largest Lyapunov exponent from successive tangent maps, with a standard
-/// error from the spread of the per-period terms in blocks of `block` periods.
+/// The regime of a [`crate::simulate::Run`]'s kept periods, by [`classify`], with the largest
+/// exponent accumulated from the periods' exact Jacobians.
+pub fn classify_run(run: &crate::simulate::Run) -> Classified {
+    let mut lambda = Lambda1::for_periods(run.periods.len() as u64);
+    for s in &run.periods {
+        lambda.push(&s.jacobian);
+    }
+    classify(
+        &History::of_run(run),
+        lambda.per_period(),
+        lambda.stderr(),
+        run.summary.period,
+    )
+}
+
+/// Accumulates the Lyapunov exponents from successive tangent maps: the largest with a standard
+/// error from the spread of its means over blocks of `block` periods (the only implementation of
+/// that error: runs, sweeps, maps and basins all use it), and the second.
 #[derive(Debug, Clone)]
 pub struct Lambda1 {
     q: Mat2,
     sum: f64,
+    sum2: f64,
     n: u64,
     block: u64,
     current: f64,
@@ -146,6 +234,7 @@ impl Lambda1 {
         Lambda1 {
             q: [[1.0, 0.0], [0.0, 1.0]],
             sum: 0.0,
+            sum2: 0.0,
             n: 0,
             block: block.max(1),
             current: 0.0,
@@ -153,11 +242,18 @@ impl Lambda1 {
         }
     }
 
+    /// A new accumulator for a run of `periods` periods: blocks of `periods / 10` periods (at
+    /// least 1), so at least 10 complete blocks when `periods >= 10`.
+    pub fn for_periods(periods: u64) -> Self {
+        Lambda1::new((periods / 10).max(1))
+    }
+
     /// Takes one period's tangent map `DP`.
     pub fn push(&mut self, jacobian: &Mat2) {
         let (q, r) = qr_step(jacobian, &self.q);
         self.q = q;
         let l = r[0].abs().ln();
+        self.sum2 += r[1].abs().ln();
         self.sum += l;
         self.current += l;
         self.n += 1;
@@ -170,6 +266,11 @@ impl Lambda1 {
     /// The estimate per period so far.
     pub fn per_period(&self) -> f64 {
         self.sum / self.n as f64
+    }
+
+    /// The second exponent per period so far.
+    pub fn second_per_period(&self) -> f64 {
+        self.sum2 / self.n as f64
     }
 
     /// The standard error of [`Lambda1::per_period`] from the complete blocks (NaN with fewer
@@ -226,11 +327,21 @@ pub fn exponents_with_extremes(
     run(params, initial, config, true)
 }
 
-struct ExtremesLog(crate::simulate::Extremes);
+/// Records the contact/flight history of the kept periods and, if asked, their exact extremes.
+struct KeptLog {
+    history: History,
+    extremes: Option<crate::simulate::Extremes>,
+}
 
-impl crate::propagate::Observer for ExtremesLog {
+impl crate::propagate::Observer for KeptLog {
     fn segment(&mut self, flow: &crate::flow::PhaseFlow, a: f64, b: f64) {
-        self.0 = self.0.merge(crate::simulate::segment_extremes(flow, a, b));
+        self.history.segment(flow.phase(), a, b);
+        if let Some(e) = &mut self.extremes {
+            *e = e.merge(crate::simulate::segment_extremes(flow, a, b));
+        }
+    }
+    fn event(&mut self, _event: &crate::events::Event) {
+        self.history.events += 1;
     }
 }
 
@@ -243,56 +354,30 @@ fn run(params: Params, initial: State, config: &RunConfig, extremes: bool) -> Re
     for n in 1..=config.transient {
         prop.advance(tau0 + n as f64 * t, &mut ());
     }
-    let mut q: Mat2 = [[1.0, 0.0], [0.0, 1.0]];
-    let (mut s1, mut s2, mut contact, mut events) = (0.0, 0.0, 0.0, 0u64);
-    let blocks = 10u64.min(config.periods);
-    let per_block = config.periods / blocks;
-    let mut block_sums = vec![0.0; blocks as usize];
+    let mut lambda = Lambda1::for_periods(config.periods);
     let mut poincare = Vec::with_capacity(config.periods as usize);
-    let mut log = ExtremesLog(crate::simulate::Extremes::EMPTY);
+    let mut log = KeptLog {
+        history: History {
+            periods: config.periods,
+            ..History::default()
+        },
+        extremes: extremes.then_some(crate::simulate::Extremes::EMPTY),
+    };
     for k in 0..config.periods {
         let n = config.transient + k + 1;
-        let adv = if extremes {
-            prop.advance(tau0 + n as f64 * t, &mut log)
-        } else {
-            prop.advance(tau0 + n as f64 * t, &mut ())
-        };
-        let (qn, r) = qr_step(&adv.jacobian, &q);
-        q = qn;
-        let (l1, l2) = (r[0].abs().ln(), r[1].abs().ln());
-        s1 += l1;
-        s2 += l2;
-        let b = ((k / per_block.max(1)) as usize).min(block_sums.len() - 1);
-        block_sums[b] += l1;
-        contact += adv.contact_time;
-        events += u64::from(adv.events);
+        let adv = prop.advance(tau0 + n as f64 * t, &mut log);
+        lambda.push(&adv.jacobian);
         let s = prop.state();
         poincare.push([s.z, s.zdot]);
     }
     let n = config.periods as f64;
-    let (l1, l2) = (s1 / n, s2 / n);
-    // Blocks: the last one takes the remainder.
-    let means: Vec<f64> = block_sums
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let len = if i as u64 == blocks - 1 {
-                config.periods - per_block * (blocks - 1)
-            } else {
-                per_block
-            };
-            s / len as f64
-        })
-        .collect();
-    let stderr = if means.len() > 1 {
-        let mean = means.iter().sum::<f64>() / means.len() as f64;
-        let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (means.len() - 1) as f64;
-        (var / means.len() as f64).sqrt()
-    } else {
-        f64::NAN
-    };
+    let (l1, l2) = (lambda.per_period(), lambda.second_per_period());
+    let stderr = lambda.stderr();
+    let contact = log.history.contact_time;
     let contact_fraction = contact / (n * t);
-    let (a, b) = if l1 >= l2 { (l1, l2) } else { (l2, l1) };
+    // lambda1 is the first column's estimate, as in sweeps (no reordering: for a complex pair of
+    // multipliers both columns estimate log |mu| and a finite run may give either the larger).
+    let (a, b) = (l1, l2);
     let sum_rule_error = (a + b) / t + 2.0 * params.gamma * contact_fraction;
     Ok(Exponents {
         params,
@@ -303,7 +388,8 @@ fn run(params: Params, initial: State, config: &RunConfig, extremes: bool) -> Re
         contact_fraction,
         sum_rule_error,
         poincare,
-        events_per_period: events as f64 / n,
-        extremes: extremes.then_some(log.0),
+        events_per_period: log.history.events_per_period(),
+        history: log.history,
+        extremes: log.extremes,
     })
 }

@@ -556,6 +556,7 @@ fn regime_colour(r: &crate::lyapunov::Classified) -> (RGBColor, String) {
     use crate::lyapunov::Classified;
     match r {
         Classified::Bobbing => (RGBColor(190, 190, 190), "bobbing".into()),
+        Classified::Airborne => (RGBColor(188, 189, 34), "airborne (no contact)".into()),
         Classified::Periodic(1) => (RGBColor(31, 119, 180), "P1 jumping".into()),
         Classified::Periodic(2) => (RGBColor(44, 160, 44), "P2 jumping".into()),
         Classified::Periodic(4) => (RGBColor(255, 127, 14), "P4 jumping".into()),

@@ -64,8 +64,9 @@ pub enum Direction {
     Both,
 }
 
-/// The regime of one parameter value: the classification of [`crate::lyapunov`] (bobbing,
-/// P-n jumping, chaotic when the largest Lyapunov exponent exceeds the threshold, long-period).
+/// The regime of one parameter value: the classification of [`crate::lyapunov::classify`]
+/// (bobbing, airborne, P-n jumping, chaotic when the largest Lyapunov exponent exceeds the
+/// threshold, long-period).
 pub type Regime = crate::lyapunov::Classified;
 
 /// What a sweep computes.
@@ -198,15 +199,16 @@ pub struct Sweep {
 #[derive(Default)]
 struct KeptLog {
     segments: Vec<(PhaseFlow, f64, f64)>,
-    events: usize,
+    history: crate::lyapunov::History,
 }
 
 impl Observer for KeptLog {
     fn segment(&mut self, flow: &PhaseFlow, a: f64, b: f64) {
         self.segments.push((*flow, a, b));
+        self.history.segment(flow.phase(), a, b);
     }
     fn event(&mut self, _event: &Event) {
-        self.events += 1;
+        self.history.events += 1;
     }
 }
 
@@ -239,8 +241,9 @@ pub fn sweep_values(
                 prop.advance(n as f64 * period, &mut ());
             }
             let mut log = KeptLog::default();
+            log.history.periods = config.keep;
             let mut poincare = Vec::with_capacity(config.keep as usize);
-            let mut lambda = crate::lyapunov::Lambda1::new((config.keep / 10).max(1));
+            let mut lambda = crate::lyapunov::Lambda1::for_periods(config.keep);
             for n in config.transient + 1..=config.transient + config.keep {
                 let adv = prop.advance(n as f64 * period, &mut log);
                 lambda.push(&adv.jacobian);
@@ -265,7 +268,7 @@ pub fn sweep_values(
                 });
                 *slot.lock().expect("no panics while holding it") = e;
             });
-            partial.push((poincare, log.events, lambda.per_period(), lambda.stderr()));
+            partial.push((poincare, log.history, lambda.per_period(), lambda.stderr()));
             tick();
         }
     });
@@ -273,11 +276,11 @@ pub fn sweep_values(
         .iter()
         .zip(partial)
         .zip(extremes)
-        .map(|((&value, (poincare, events, lambda1, stderr)), e)| {
+        .map(|((&value, (poincare, history, lambda1, stderr)), e)| {
             let e = e.into_inner().expect("no panics while holding it");
             let period = periodicity(&poincare, config.tolerance);
-            let events_per_period = events as f64 / config.keep as f64;
-            let regime = crate::lyapunov::classify(events_per_period, lambda1, stderr, period);
+            let events_per_period = history.events_per_period();
+            let regime = crate::lyapunov::classify(&history, lambda1, stderr, period);
             SweepPoint {
                 value,
                 poincare: poincare.iter().map(|p| p.xy()).collect(),

@@ -7,6 +7,7 @@ mod bobbing_and_grazing;
 mod chaos_and_maps;
 mod flow_closed_form;
 mod jacobian;
+mod labels;
 mod orbits;
 mod rk4_agreement;
 mod sweeps_and_plots;
