@@ -520,19 +520,39 @@ fn param_of(p: ParamArg) -> saltus::sweep::SweepParam {
     }
 }
 
-/// A point of the attractor reached from rest after a long transient, at `tau = 0 mod nT`.
-fn attractor_point(params: Params, n: u32) -> Result<[f64; 2]> {
+/// A point of the attractor reached from rest after a long transient, at `tau = 0 mod nT`, and a
+/// warning when that attractor is not periodic with a period dividing `n` (Newton then starts
+/// from a point that is not on a period-`n` orbit).
+fn attractor_point(params: Params, n: u32) -> Result<([f64; 2], Option<String>)> {
+    const TRANSIENT: u64 = 2000;
+    // Enough points to find the attractor's own period (up to MAX_PERIOD) and to test
+    // P^n(x) = x.
+    let periods = u64::from(n).max(saltus::poincare::MAX_PERIOD as u64) + 1;
     let run = simulate(
         params,
         State::at_rest(0.0),
         &RunConfig {
-            transient: 2000,
-            periods: u64::from(n),
+            transient: TRANSIENT,
+            periods,
             samples_per_period: 0,
             ..RunConfig::default()
         },
     )?;
-    Ok(run.poincare.last().map_or([-1.0, 0.0], |p| p.xy()))
+    let x = run.poincare[n as usize - 1].xy();
+    let p = run.summary.period;
+    let warning = (p == 0 || n as usize % p != 0).then(|| {
+        format!(
+            "the attractor reached from rest after {TRANSIENT} periods is {} (not of period {n}); Newton starts from its point z = {}, z' = {}",
+            if p == 0 {
+                format!("not periodic up to period {}", saltus::poincare::MAX_PERIOD)
+            } else {
+                format!("of period {p}")
+            },
+            x[0],
+            x[1]
+        )
+    });
+    Ok((x, warning))
 }
 
 fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
@@ -540,8 +560,8 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
     if args.period == 0 {
         anyhow::bail!("period must be at least 1");
     }
-    let guess = match args.guess {
-        Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
+    let (guess, warning) = match args.guess {
+        Some(g) => (State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?, None),
         None => attractor_point(params, args.period)?,
     };
     let mut residuals = Vec::new();
@@ -552,7 +572,12 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         1e-12,
         args.max_iter,
         &mut residuals,
-    )?;
+    )
+    .map_err(|e| match &warning {
+        // The guess was a fallback: say so beside the failure it may explain.
+        Some(w) => anyhow::anyhow!("{e}; warning: {w}"),
+        None => e.into(),
+    })?;
     let seq = saltus::orbit::sequence(params, orbit.x, args.period);
     let e = saltus::orbit::extremes(params, orbit.x, args.period);
     let det = saltus::flow::det(&orbit.jacobian);
@@ -560,6 +585,7 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
     struct Out<'a> {
         params: Params,
         period: u32,
+        minimal_period: u32,
         z: f64,
         zdot: f64,
         multipliers: [[f64; 2]; 2],
@@ -572,10 +598,12 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         det_expected: f64,
         iterations: u32,
         residuals: &'a [f64],
+        warnings: Vec<String>,
     }
     let out_v = Out {
         params,
         period: args.period,
+        minimal_period: orbit.minimal_period,
         z: orbit.x[0],
         zdot: orbit.x[1],
         multipliers: orbit.multipliers,
@@ -588,6 +616,7 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         det_expected: (-2.0 * params.gamma * orbit.contact_time).exp(),
         iterations: orbit.iterations,
         residuals: &residuals,
+        warnings: warning.into_iter().collect(),
     };
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -598,8 +627,18 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         writeln!(
             out,
             "period-{} orbit at z = {:.15}, z' = {:.15}",
-            args.period, orbit.x[0], orbit.x[1]
+            orbit.minimal_period, orbit.x[0], orbit.x[1]
         )?;
+        for w in &out_v.warnings {
+            writeln!(out, "warning: {w}")?;
+        }
+        if orbit.minimal_period != args.period {
+            writeln!(
+                out,
+                "note: the period-{} request found a period-{} orbit (P^{}(x) = x)",
+                args.period, orbit.minimal_period, orbit.minimal_period
+            )?;
+        }
         for (i, m) in orbit.multipliers.iter().enumerate() {
             writeln!(
                 out,
@@ -668,7 +707,13 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     }
     let guess = match args.start {
         Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
-        None => attractor_point(start_params, args.period)?,
+        None => {
+            let (x, warning) = attractor_point(start_params, args.period)?;
+            if let Some(w) = warning {
+                eprintln!("saltus: warning: {w}");
+            }
+            x
+        }
     };
     let cont = continue_orbit(&cfg, guess)?;
     if let Some(path) = &args.out {

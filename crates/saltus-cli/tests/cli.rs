@@ -670,3 +670,65 @@ fn a_run_without_contact_is_labelled_airborne_not_bobbing() {
             .all(|p| p["regime"] != "bobbing")
     );
 }
+
+/// Regression: `orbit --eta 1 --period 3` returned the period-1 orbit labelled as period 3.
+#[test]
+fn orbit_reports_the_minimal_period_of_what_it_found() {
+    let v = json_of(&["orbit", "--eta", "1", "--period", "3"]);
+    assert_eq!(v["period"], 3);
+    assert_eq!(v["minimal_period"], 1);
+    let out = saltus()
+        .args(["orbit", "--eta", "1", "--period", "3"])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(text.starts_with("period-1 orbit at "), "{text}");
+    assert!(
+        text.contains("note: the period-3 request found a period-1 orbit"),
+        "{text}"
+    );
+    let v = json_of(&["orbit", "--eta", "1.8", "--period", "2"]);
+    assert_eq!(v["minimal_period"], 2);
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0);
+}
+
+/// Regression: `orbit --eta 1e3` said "Newton did not converge in 0 iterations"; the first
+/// Newton step is singular (a period spent wholly in flight has DP - I singular).
+#[test]
+fn a_singular_newton_step_is_named_as_such() {
+    let out = saltus()
+        .args(["orbit", "--eta", "1e3"])
+        .assert()
+        .failure()
+        .code(1);
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("saltus: Newton step 0 is singular"),
+        "{err}"
+    );
+}
+
+/// Regression: without --guess, Newton silently started from the attractor reached from rest
+/// even when that attractor was not of the requested period.
+#[test]
+fn orbit_says_when_its_starting_guess_is_not_of_the_requested_period() {
+    // At eta = 1 the attractor is period 1: a period-2 request starts from it without warning.
+    let v = json_of(&["orbit", "--eta", "1", "--period", "2"]);
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0);
+    // At eta = 1.8 it is period 2: a period-1 request starts from a point that is not a fixed
+    // point, and says so (whether or not Newton then converges).
+    let out = saltus()
+        .args(["orbit", "--eta", "1.8", "--period", "1"])
+        .assert();
+    let o = out.get_output();
+    let all = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        all.contains("warning: the attractor reached from rest after 2000 periods is of period 2 (not of period 1)"),
+        "{all}"
+    );
+}

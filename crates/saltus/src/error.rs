@@ -33,6 +33,19 @@ pub enum Error {
         /// Residual at the end.
         residual: f64,
     },
+    /// A Newton step could not be taken: `DP^n - I` is singular (or not finite) at the iterate,
+    /// or the step it gives is not finite.
+    #[error(
+        "Newton step {iteration} is singular: det(DP^n - I) = {det:e}, step not finite or undefined (residual {residual:e})"
+    )]
+    SingularNewton {
+        /// The iteration at which the step failed (0 for the first).
+        iteration: u32,
+        /// `det(DP^n - I)` there.
+        det: f64,
+        /// The residual `|P^n(x) - x|` there.
+        residual: f64,
+    },
     /// A figure could not be drawn or written.
     #[error("cannot draw {path}: {message}")]
     Plot {

@@ -7,7 +7,7 @@
 //! Following orbits in a parameter, and locating their bifurcations, is
 //! [`crate::continuation`].
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check};
 use crate::flow::{Mat2, det};
 use crate::model::Params;
 use crate::poincare::map_n;
@@ -18,8 +18,11 @@ use serde::{Deserialize, Serialize};
 pub struct Orbit {
     /// Parameters.
     pub params: Params,
-    /// Period in forcing cycles.
+    /// Period in forcing cycles, as requested (the orbit is a fixed point of `P^period`).
     pub period: u32,
+    /// The smallest `k` dividing `period` with `P^k(x) = x` (to [`MINIMAL_PERIOD_TOL`]): a
+    /// period-3 request may converge onto a period-1 orbit.
+    pub minimal_period: u32,
     /// The point `(z, z')` at `tau = 0`.
     pub x: [f64; 2],
     /// `DP^n` at the orbit.
@@ -39,6 +42,22 @@ impl Orbit {
     pub fn stable(&self) -> bool {
         self.multipliers.iter().all(|m| m[0].hypot(m[1]) < 1.0)
     }
+}
+
+/// Relative tolerance of [`minimal_period`]: `|P^k(x) - x| <= MINIMAL_PERIOD_TOL (1 + |x|)`.
+pub const MINIMAL_PERIOD_TOL: f64 = 1e-6;
+
+/// The smallest divisor `k` of `n` with `|P^k(x) - x| <= MINIMAL_PERIOD_TOL (1 + |x|)`, for a
+/// point `x` (at `tau = 0`) of a period-`n` orbit (`n` itself if no smaller divisor fits).
+pub fn minimal_period(params: Params, x: [f64; 2], n: u32) -> u32 {
+    let tol = MINIMAL_PERIOD_TOL * (1.0 + x[0].hypot(x[1]));
+    (1..n)
+        .filter(|k| n % k == 0)
+        .find(|&k| {
+            let p = map_n(params, 0.0, x, k).point;
+            (p[0] - x[0]).hypot(p[1] - x[1]) <= tol
+        })
+        .unwrap_or(n)
 }
 
 /// The eigenvalues of a 2x2 matrix as `[re, im]`, largest modulus first.
@@ -63,7 +82,8 @@ pub fn eigenvalues(m: &Mat2) -> [[f64; 2]; 2] {
 }
 
 /// Newton shooting for a period-`n` orbit from `guess`, to `|P^n(x) - x| <= tol` in at most
-/// `max_iter` iterations.
+/// `max_iter` iterations. Fails with [`Error::SingularNewton`] where `DP^n - I` is singular or
+/// the step is not finite, and [`Error::NoConvergence`] where the iterations run out.
 pub fn find(params: Params, n: u32, guess: [f64; 2], tol: f64, max_iter: u32) -> Result<Orbit> {
     find_traced(params, n, guess, tol, max_iter, &mut Vec::new())
 }
@@ -81,6 +101,10 @@ pub fn find_traced(
     if n == 0 {
         return Err(Error::Zero { what: "period" });
     }
+    check_newton(tol, max_iter)?;
+    for (name, v) in [("guess z", guess[0]), ("guess zdot", guess[1])] {
+        check(name, v, |_| true, "")?;
+    }
     let mut x = guess;
     // The last finite residual and the iterations made, for the error.
     let (mut last, mut made) = (f64::INFINITY, 0);
@@ -97,6 +121,7 @@ pub fn find_traced(
             return Ok(Orbit {
                 params,
                 period: n,
+                minimal_period: minimal_period(params, x, n),
                 x,
                 jacobian: img.jacobian,
                 multipliers: eigenvalues(&img.jacobian),
@@ -114,13 +139,17 @@ pub fn find_traced(
             [img.jacobian[1][0], img.jacobian[1][1] - 1.0],
         ];
         let d = det(&a);
-        if d == 0.0 || !d.is_finite() {
-            break;
-        }
         let dx = [
             -(a[1][1] * f[0] - a[0][1] * f[1]) / d,
             -(-a[1][0] * f[0] + a[0][0] * f[1]) / d,
         ];
+        if d == 0.0 || !d.is_finite() || !dx[0].is_finite() || !dx[1].is_finite() {
+            return Err(Error::SingularNewton {
+                iteration: it,
+                det: d,
+                residual,
+            });
+        }
         x = [x[0] + dx[0], x[1] + dx[1]];
     }
     Err(Error::NoConvergence {
@@ -128,6 +157,22 @@ pub fn find_traced(
         residual: last,
     })
 }
+
+/// Validates Newton's settings: `tol` finite and > 0, `max_iter` at most [`MAX_NEWTON_ITER`].
+pub fn check_newton(tol: f64, max_iter: u32) -> Result<()> {
+    check("tol", tol, |t| t > 0.0, "must be > 0")?;
+    if max_iter > MAX_NEWTON_ITER {
+        return Err(Error::TooLarge {
+            what: "max-iter",
+            requested: u64::from(max_iter),
+            limit: u64::from(MAX_NEWTON_ITER),
+        });
+    }
+    Ok(())
+}
+
+/// Most Newton iterations of one orbit search.
+pub const MAX_NEWTON_ITER: u32 = 10_000;
 
 /// The contact/flight sequence of each forcing period of the orbit through `x` (at `tau = 0`):
 /// `C` for a stretch of contact, `F` for one of flight, in order, e.g. `CFC`.

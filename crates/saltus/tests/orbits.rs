@@ -256,3 +256,51 @@ fn newton_failure_and_bad_ranges_are_errors() {
     assert!(find(p, 0, [0.0, 0.0], 1e-12, 3).is_err());
     assert!(continue_orbit(&continuation(1.0, 0.5, false, 0), [-1.0, 0.0]).is_err());
 }
+
+/// Regression: `orbit --eta 1 --period 3` returned the period-1 orbit labelled as period 3.
+#[test]
+fn a_period_3_request_that_finds_the_period_1_orbit_reports_minimal_period_1() {
+    let p = Params::new(0.1, 0.9, 1.0).unwrap();
+    let x = attractor(p, 1);
+    let one = find(p, 1, x, 1e-12, 50).unwrap();
+    assert_eq!(one.minimal_period, 1);
+    let three = find(p, 3, x, 1e-12, 50).unwrap();
+    assert_eq!(three.period, 3);
+    assert_eq!(three.minimal_period, 1);
+    // Oracle: it is the period-1 fixed point itself, P(x) = x.
+    assert!((three.x[0] - one.x[0]).hypot(three.x[1] - one.x[1]) < 1e-9);
+    let img = map_n(p, 0.0, three.x, 1).point;
+    assert!((img[0] - three.x[0]).hypot(img[1] - three.x[1]) < 1e-9);
+    // A genuine period-2 orbit (eta = 1.8, between the first two doublings) keeps period 2,
+    // also when asked for as period 4; its two points are distinct.
+    let p = Params::new(0.1, 0.9, 1.8).unwrap();
+    let x = attractor(p, 2);
+    let two = find(p, 2, x, 1e-12, 50).unwrap();
+    assert_eq!(two.minimal_period, 2);
+    let half = map_n(p, 0.0, two.x, 1).point;
+    assert!((half[0] - two.x[0]).hypot(half[1] - two.x[1]) > 1e-2);
+    assert_eq!(find(p, 4, x, 1e-12, 50).unwrap().minimal_period, 2);
+}
+
+/// Regression: `orbit --eta 1e3` said "Newton did not converge in 0 iterations" when the first
+/// Newton step was singular.
+#[test]
+fn a_singular_newton_step_is_reported_as_singular_not_as_no_convergence() {
+    // Oracle: launched at z' = 100 the person is in flight for the whole first period (z' stays
+    // above 100 - T - eta Omega > 0 and z > 0), where DP = [[1, T], [0, 1]] exactly, so
+    // det(DP - I) = 0.
+    let p = Params::new(0.1, 0.9, 1.0).unwrap();
+    let err = find(p, 1, [0.0, 100.0], 1e-12, 50).unwrap_err();
+    match err {
+        saltus::Error::SingularNewton {
+            iteration,
+            det,
+            residual,
+        } => {
+            assert_eq!(iteration, 0);
+            assert_eq!(det, 0.0);
+            assert!(residual > 1.0);
+        }
+        other => panic!("{other:?}"),
+    }
+}
