@@ -834,9 +834,10 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         for b in &cont.branches {
             writeln!(
                 out,
-                "branch of period {}: {} points",
+                "branch of period {}: {} points, {}",
                 b.period,
-                b.points.len()
+                b.points.len(),
+                b.end.describe(param)
             )?;
         }
     }

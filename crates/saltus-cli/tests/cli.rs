@@ -732,3 +732,42 @@ fn orbit_says_when_its_starting_guess_is_not_of_the_requested_period() {
         "{all}"
     );
 }
+
+/// Regression: `continue --param gamma --from 0 --to 0.1 --eta 0.2` failed with
+/// `invalid gamma = -0.000001`, a value the user never gave.
+#[test]
+fn continuation_from_the_gamma_0_boundary_stays_in_the_domain() {
+    let args = [
+        "continue", "--param", "gamma", "--from", "0", "--to", "0.1", "--eta", "0.2",
+    ];
+    let v = json_of(&args);
+    let branches = v["branches"].as_array().unwrap();
+    assert!(!branches.is_empty());
+    for b in branches {
+        let reason = b["end"]["reason"].as_str().unwrap();
+        assert!(
+            [
+                "left-range",
+                "domain-boundary",
+                "max-points",
+                "step-too-small"
+            ]
+            .contains(&reason),
+            "{reason}"
+        );
+        for p in b["points"].as_array().unwrap() {
+            assert!(p["value"].as_f64().unwrap() >= 0.0);
+        }
+        if reason == "domain-boundary" {
+            assert_eq!(b["end"]["value"], 0.0);
+            assert_eq!(
+                b["points"].as_array().unwrap().last().unwrap()["value"],
+                0.0
+            );
+        }
+    }
+    let out = saltus().args(args).assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(text.contains("branch of period 1: "), "{text}");
+    assert!(!text.contains("-0.000001"), "{text}");
+}

@@ -85,6 +85,40 @@ pub struct Branch {
     pub parent: Option<usize>,
     /// Points in the order of continuation.
     pub points: Vec<BranchPoint>,
+    /// Why the branch ends.
+    pub end: BranchEnd,
+}
+
+/// Why a branch ends.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "reason", rename_all = "kebab-case")]
+pub enum BranchEnd {
+    /// It left the requested range `[from, to]` (its last point is the first one outside).
+    LeftRange,
+    /// It reached the boundary of the parameter's domain (say `gamma = 0`); its last point lies
+    /// on the boundary.
+    DomainBoundary {
+        /// The boundary value.
+        value: f64,
+    },
+    /// It holds `max_points` points.
+    MaxPoints,
+    /// The corrector failed down to the smallest step.
+    StepTooSmall,
+}
+
+impl BranchEnd {
+    /// A short description, e.g. `reached the domain boundary gamma = 0`.
+    pub fn describe(&self, param: SweepParam) -> String {
+        match self {
+            BranchEnd::LeftRange => "left the range".into(),
+            BranchEnd::DomainBoundary { value } => {
+                format!("reached the domain boundary {} = {value}", param.name())
+            }
+            BranchEnd::MaxPoints => "reached the most points per branch".into(),
+            BranchEnd::StepTooSmall => "the corrector failed down to the smallest step".into(),
+        }
+    }
 }
 
 /// What to continue.
@@ -134,13 +168,24 @@ impl Ctx {
     fn eval(&self, n: u32, x: [f64; 2], v: f64) -> Result<([f64; 2], [[f64; 3]; 2], Mat2)> {
         let img = map_n(self.params(v)?, 0.0, x, n);
         let f = [img.point[0] - x[0], img.point[1] - x[1]];
+        // Central differences inside the domain, one-sided within h of its boundary (never
+        // evaluating the map at a parameter the model does not admit).
         let h = 1e-6 * v.abs().max(1.0);
-        let plus = map_n(self.params(v + h)?, 0.0, x, n).point;
-        let minus = map_n(self.params(v - h)?, 0.0, x, n).point;
-        let dl = [
-            (plus[0] - minus[0]) / (2.0 * h),
-            (plus[1] - minus[1]) / (2.0 * h),
-        ];
+        let (lo, hi) = self.cfg.param.domain();
+        let (a, b, width) = match (v - h >= lo, v + h <= hi) {
+            (true, true) => (v - h, v + h, 2.0 * h),
+            (false, _) => (v, v + h, h),
+            (true, false) => (v - h, v, h),
+        };
+        let at = |w: f64| -> Result<[f64; 2]> {
+            if w == v {
+                Ok(img.point)
+            } else {
+                Ok(map_n(self.params(w)?, 0.0, x, n).point)
+            }
+        };
+        let (plus, minus) = (at(b)?, at(a)?);
+        let dl = [(plus[0] - minus[0]) / width, (plus[1] - minus[1]) / width];
         let j = img.jacobian;
         Ok((
             f,
@@ -246,8 +291,31 @@ fn ns_test(j: &Mat2) -> f64 {
     }
 }
 
-fn events_signature(seq: &[String]) -> Vec<usize> {
-    seq.iter().map(|s| s.len()).collect()
+/// The contact/flight structure of an orbit from its per-period sequences: its phases in order
+/// over the whole orbit, joined across period ends and closed cyclically (the last phase runs
+/// on into the first), starting with contact where there is any. An event moving across the
+/// section `tau = 0` leaves it unchanged (`CFC | C` and `FC | CF` are both `[C, F]`); a phase
+/// born or dying at a grazing changes it.
+pub fn phase_structure(seq: &[String]) -> Vec<crate::model::Phase> {
+    use crate::model::Phase;
+    let mut v: Vec<Phase> = Vec::new();
+    for c in seq.iter().flat_map(|s| s.chars()) {
+        let p = if c == 'F' {
+            Phase::Flight
+        } else {
+            Phase::Contact
+        };
+        if v.last() != Some(&p) {
+            v.push(p);
+        }
+    }
+    if v.len() > 1 && v.first() == v.last() {
+        v.pop();
+    }
+    if let Some(k) = v.iter().position(|p| *p == Phase::Contact) {
+        v.rotate_left(k);
+    }
+    v
 }
 
 /// Continues the period-`cfg.period` orbit found by Newton from `guess` at `cfg.from` (or at
@@ -341,17 +409,49 @@ fn trace(
     let mut bifs = Vec::new();
     let mut ds = 0.1 * cfg.max_step;
     let mut j_prev = jac;
+    let (lo, hi) = cfg.param.domain();
+    let mut end = BranchEnd::MaxPoints;
     while points.len() < cfg.max_points {
-        let pred = [y[0] + ds * t[0], y[1] + ds * t[1], y[2] + ds * t[2]];
+        // A step that would leave the parameter's domain is clipped to end on its boundary,
+        // where the orbit is found by Newton at the boundary value.
+        let wanted = y[2] + ds * t[2];
+        let bound = if wanted < lo {
+            Some(lo)
+        } else if wanted > hi {
+            Some(hi)
+        } else {
+            None
+        };
+        let step = match bound {
+            Some(b) if y[2] == b || t[2] == 0.0 => {
+                end = BranchEnd::DomainBoundary { value: b };
+                break;
+            }
+            Some(b) => (b - y[2]) / t[2],
+            None => ds,
+        };
+        let mut pred = [y[0] + step * t[0], y[1] + step * t[1], y[2] + step * t[2]];
+        if let Some(b) = bound {
+            pred[2] = b;
+        }
         // Accept a corrected point only near the prediction (else the corrector may have jumped
         // to another branch).
         let near = |yn: &[f64; 3]| {
             let d = [yn[0] - pred[0], yn[1] - pred[1], yn[2] - pred[2]];
-            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= ds.abs()
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= step.abs()
         };
-        let Some(yn) = ctx.correct(n, pred, t).filter(near) else {
-            ds *= 0.5;
-            if ds < 1e-9 * cfg.max_step {
+        let corrected = match bound {
+            Some(b) => ctx
+                .params(b)
+                .ok()
+                .and_then(|p| find(p, n, [pred[0], pred[1]], 1e-12, 30).ok())
+                .map(|o| [o.x[0], o.x[1], b]),
+            None => ctx.correct(n, pred, t),
+        };
+        let Some(yn) = corrected.filter(near) else {
+            ds = 0.5 * step;
+            if ds.abs() < 1e-9 * cfg.max_step {
+                end = BranchEnd::StepTooSmall;
                 break;
             }
             continue;
@@ -362,7 +462,7 @@ fn trace(
         let prev = points.last().expect("a first point").clone();
         // Fold: the parameter component of the tangent changes sign.
         if t[2] * tn[2] < 0.0 {
-            if let Some(b) = locate_fold(ctx, n, y, t, ds) {
+            if let Some(b) = locate_fold(ctx, n, y, t, step) {
                 bifs.push(b);
             }
         }
@@ -394,8 +494,8 @@ fn trace(
             }
         }
         // Grazing: the contact/flight sequence changes.
-        if events_signature(&prev.sequence) != events_signature(&pn.sequence) {
-            let sig = events_signature(&prev.sequence);
+        if phase_structure(&prev.sequence) != phase_structure(&pn.sequence) {
+            let sig = phase_structure(&prev.sequence);
             if let Some(b) = locate_on_lambda(
                 ctx,
                 n,
@@ -403,7 +503,7 @@ fn trace(
                 &pn,
                 BifurcationKind::Grazing,
                 move |_, seq| {
-                    if events_signature(seq) == sig {
+                    if phase_structure(seq) == sig {
                         1.0
                     } else {
                         -1.0
@@ -419,15 +519,21 @@ fn trace(
         t = tn;
         j_prev = jn;
         if leaving {
+            end = BranchEnd::LeftRange;
             break;
         }
-        ds = (ds * 1.5).min(cfg.max_step);
+        if let Some(b) = bound {
+            end = BranchEnd::DomainBoundary { value: b };
+            break;
+        }
+        ds = (step * 1.5).min(cfg.max_step);
     }
     Ok((
         Branch {
             period: n,
             parent: None,
             points,
+            end,
         },
         bifs,
     ))

@@ -40,6 +40,16 @@ impl SweepParam {
         }
     }
 
+    /// The closed domain `[lo, hi]` of the parameter ([`Params::new`]): `gamma` in `[0, 1e6]`,
+    /// `Omega` in `[1e-6, 1e6]`, `eta` in `[0, 1e6]`.
+    pub fn domain(self) -> (f64, f64) {
+        match self {
+            SweepParam::Gamma => (0.0, 1e6),
+            SweepParam::Omega => (1e-6, 1e6),
+            SweepParam::Eta => (0.0, 1e6),
+        }
+    }
+
     /// `base` with this parameter set to `value` (validated).
     pub fn apply(self, base: Params, value: f64) -> Result<Params> {
         let mut p = base;

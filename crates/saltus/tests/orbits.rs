@@ -304,3 +304,127 @@ fn a_singular_newton_step_is_reported_as_singular_not_as_no_convergence() {
         other => panic!("{other:?}"),
     }
 }
+
+/// Take-offs of the period-`n` orbit through `x` over its `n` periods, from simulate's event log.
+fn take_offs(p: Params, x: [f64; 2], n: u64) -> usize {
+    let run = simulate(
+        p,
+        State::new(0.0, x[0], x[1]).unwrap(),
+        &RunConfig {
+            transient: 0,
+            periods: n,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        },
+    )
+    .unwrap();
+    run.events
+        .iter()
+        .filter(|e| e.kind == saltus::events::EventKind::TakeOff)
+        .count()
+}
+
+/// Regression: grazing was detected by comparing the lengths of the per-period sequence strings,
+/// so a take-off or touch-down merely moving across the section `tau = 0` (`CFC | C` becoming
+/// `FC | CF`) was reported as a grazing (the period-2 branch at eta = 2.132).
+#[test]
+fn grazing_is_detected_from_the_phase_structure_not_the_sequence_lengths() {
+    use saltus::continuation::phase_structure;
+    use saltus::model::Phase::{Contact as C, Flight as F};
+    let s = |v: &[&str]| phase_structure(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    assert_eq!(s(&["CFC", "C"]), vec![C, F]);
+    assert_eq!(s(&["FC", "CF"]), vec![C, F]);
+    assert_eq!(s(&["FCF"]), s(&["CFC"]));
+    assert_eq!(s(&["CFC", "CFC"]), vec![C, F, C, F]);
+    assert_eq!(s(&["C"]), vec![C]);
+    assert_eq!(s(&["F", "F"]), vec![F]);
+    // The known grazing: bobbing leaves the floor at the closed-form eta_g(0.9, 0.1).
+    let want = grazing_eta(0.9, 0.1).unwrap();
+    assert!((want - 0.3180066991).abs() < 1e-10);
+    let p0 = Params::new(0.1, 0.9, 0.1).unwrap();
+    let c = continue_orbit(
+        &continuation(0.1, 0.5, false, 0),
+        steady_state(&p0, 0.0).unwrap(),
+    )
+    .unwrap();
+    let g: Vec<f64> = c
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::Grazing)
+        .map(|b| b.value)
+        .collect();
+    assert_eq!(g.len(), 1, "{g:?}");
+    assert!((g[0] - want).abs() < 1e-10, "{g:?}");
+    // The period-2 branch from eta = 1.8 to 2.2. Oracle: the number of take-offs of the orbit
+    // over its two periods, counted by simulate, changes across a grazing and only there.
+    let p = Params::new(0.1, 0.9, 1.8).unwrap();
+    let mut cfg = continuation(1.8, 2.2, false, 0);
+    cfg.period = 2;
+    let c = continue_orbit(&cfg, attractor(p, 2)).unwrap();
+    let branch = &c.branches[0];
+    let orbit_at = |eta: f64| {
+        let q = Params::new(0.1, 0.9, eta).unwrap();
+        let near = branch
+            .points
+            .iter()
+            .min_by(|a, b| (a.value - eta).abs().total_cmp(&(b.value - eta).abs()))
+            .unwrap();
+        take_offs(q, find(q, 2, near.x, 1e-12, 30).unwrap().x, 2)
+    };
+    let grazings: Vec<f64> = c
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::Grazing)
+        .map(|b| b.value)
+        .collect();
+    // A flight dies near 2.054 (two take-offs become one); near 2.132 the remaining flight only
+    // moves across the section.
+    assert_eq!((orbit_at(2.03), orbit_at(2.08)), (2, 1));
+    assert_eq!((orbit_at(2.10), orbit_at(2.16)), (1, 1));
+    assert_eq!(grazings.len(), 1, "{grazings:?}");
+    assert!(grazings[0] > 2.03 && grazings[0] < 2.08, "{grazings:?}");
+}
+
+/// Regression: `continue --param gamma --from 0 --to 0.1 --eta 0.2` failed with
+/// `invalid gamma = -0.000001` (a central difference across the boundary gamma = 0).
+#[test]
+fn continuation_at_the_gamma_0_boundary_stays_in_the_domain_and_ends_there() {
+    use saltus::continuation::BranchEnd;
+    // Oracle: eta = 0.2 is below grazing for every gamma in [0, 0.1] (eta_g = 0.2346 at
+    // gamma = 0, rising to 0.318 at 0.1), so the branch is steady bobbing, in closed form.
+    assert!(grazing_eta(0.9, 0.0).unwrap() > 0.2);
+    let bobbing = |gamma: f64| steady_state(&Params::new(gamma, 0.9, 0.2).unwrap(), 0.0).unwrap();
+    let cfg = |reverse| ContinuationConfig {
+        param: SweepParam::Gamma,
+        from: 0.0,
+        to: 0.1,
+        base: Params::new(0.0, 0.9, 0.2).unwrap(),
+        period: 1,
+        max_step: 0.05,
+        max_points: 5000,
+        switch_depth: 0,
+        reverse,
+    };
+    let up = continue_orbit(&cfg(false), bobbing(0.0)).unwrap();
+    let b = &up.branches[0];
+    assert_eq!(b.points[0].value, 0.0);
+    assert_eq!(b.end, BranchEnd::LeftRange);
+    for p in &b.points {
+        assert!(p.value >= 0.0);
+        let want = bobbing(p.value);
+        assert!(
+            (p.x[0] - want[0]).hypot(p.x[1] - want[1]) < 1e-8,
+            "{}",
+            p.value
+        );
+    }
+    // Downwards from 0.1 the branch reaches gamma = 0 and stops there, on the boundary.
+    let down = continue_orbit(&cfg(true), bobbing(0.1)).unwrap();
+    let b = &down.branches[0];
+    assert_eq!(b.end, BranchEnd::DomainBoundary { value: 0.0 });
+    let last = b.points.last().unwrap();
+    assert_eq!(last.value, 0.0);
+    assert!(b.points.iter().all(|p| p.value >= 0.0));
+    let want = bobbing(0.0);
+    assert!((last.x[0] - want[0]).hypot(last.x[1] - want[1]) < 1e-8);
+}
