@@ -691,14 +691,8 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         switch_depth: args.switch_depth,
         reverse: false,
     };
-    if args.to <= args.from {
-        anyhow::bail!("invalid to = {}: must be greater than --from", args.to);
-    }
-    if args.max_step <= 0.0 || !args.max_step.is_finite() {
-        anyhow::bail!("invalid max-step = {}: must be > 0", args.max_step);
-    }
+    cfg.validate()?;
     let start_params = param.apply(base, args.from)?;
-    param.apply(base, args.to)?;
     if let Some(p) = &args.out {
         check_target(p, &[Format::Csv])?;
     }
@@ -1013,6 +1007,7 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
         transient: args.transient,
         keep: args.keep,
     };
+    cfg.validate()?;
     let bar = crate::output::progress((args.z.2 * args.zdot.2) as u64, "basins");
     let b = basins(&cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();

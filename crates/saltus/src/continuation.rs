@@ -21,7 +21,7 @@
 //! Each detected point is located by bisection (on `lambda` at fixed `x`-Newton for period
 //! doublings and grazings, on the arclength for folds) to 1e-10 in the parameter.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check};
 use crate::flow::{Mat2, det};
 use crate::model::Params;
 use crate::orbit::{eigenvalues, find, sequence};
@@ -142,6 +142,61 @@ pub struct ContinuationConfig {
     pub switch_depth: u32,
     /// Start at `to` and continue towards decreasing values (else at `from`, increasing).
     pub reverse: bool,
+}
+
+/// Most points per branch.
+pub const MAX_POINTS: usize = 10_000_000;
+/// Largest period (start period times `2^switch_depth`) a continuation may switch onto.
+pub const MAX_CONTINUED_PERIOD: u64 = 1 << 16;
+
+impl ContinuationConfig {
+    /// Checks the range (finite ends, `to > from`, both in the parameter's domain), the step
+    /// (finite, > 0), the sizes and the depth of branch switching, naming the field at fault.
+    pub fn validate(&self) -> Result<()> {
+        check("from", self.from, |_| true, "")?;
+        check("to", self.to, |_| true, "")?;
+        if self.to <= self.from {
+            return Err(Error::InvalidParameter {
+                name: "to",
+                value: self.to,
+                requirement: "must be greater than --from",
+            });
+        }
+        self.param.apply(self.base, self.from)?;
+        self.param.apply(self.base, self.to)?;
+        check("max-step", self.max_step, |h| h > 0.0, "must be > 0")?;
+        if self.period == 0 {
+            return Err(Error::Zero { what: "period" });
+        }
+        if self.max_points < 2 {
+            return Err(Error::InvalidParameter {
+                name: "max-points",
+                value: self.max_points as f64,
+                requirement: "must be at least 2 (the start and one step)",
+            });
+        }
+        if self.max_points > MAX_POINTS {
+            return Err(Error::TooLarge {
+                what: "max-points",
+                requested: self.max_points as u64,
+                limit: MAX_POINTS as u64,
+            });
+        }
+        let deepest = u64::from(self.period)
+            .checked_shl(self.switch_depth)
+            .filter(|&p| self.switch_depth < 32 && p <= MAX_CONTINUED_PERIOD);
+        if deepest.is_none() {
+            return Err(Error::TooLarge {
+                what: "period x 2^switch-depth",
+                requested: u64::from(self.period).saturating_mul(
+                    1u64.checked_shl(self.switch_depth.min(63))
+                        .unwrap_or(u64::MAX),
+                ),
+                limit: MAX_CONTINUED_PERIOD,
+            });
+        }
+        Ok(())
+    }
 }
 
 /// Everything a continuation found.
@@ -322,13 +377,7 @@ pub fn phase_structure(seq: &[String]) -> Vec<crate::model::Phase> {
 /// `cfg.to` with `reverse`) over `[from, to]`, switching onto period-doubled branches
 /// `switch_depth` levels deep.
 pub fn continue_orbit(cfg: &ContinuationConfig, guess: [f64; 2]) -> Result<Continuation> {
-    if cfg.to <= cfg.from || !cfg.from.is_finite() || !cfg.to.is_finite() {
-        return Err(Error::InvalidParameter {
-            name: "to",
-            value: cfg.to,
-            requirement: "must be a finite number greater than --from",
-        });
-    }
+    cfg.validate()?;
     let ctx = Ctx { cfg: *cfg };
     let (v0, dir) = if cfg.reverse {
         (cfg.to, [0.0, 0.0, -1.0])

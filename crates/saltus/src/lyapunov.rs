@@ -347,6 +347,7 @@ impl crate::propagate::Observer for KeptLog {
 
 fn run(params: Params, initial: State, config: &RunConfig, extremes: bool) -> Result<Exponents> {
     let params = params.validated()?;
+    let initial = State::new(initial.tau, initial.z, initial.zdot)?;
     config.validate()?;
     let t = params.period();
     let tau0 = initial.tau;

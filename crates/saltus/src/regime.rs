@@ -368,6 +368,33 @@ pub struct BasinConfig {
     pub keep: u64,
 }
 
+impl BasinConfig {
+    /// Checks the parameters, both ranges, the grid size and the run lengths.
+    pub fn validate(&self) -> Result<()> {
+        self.params.validated()?;
+        check_range("z", self.z)?;
+        check_range("zdot", self.zdot)?;
+        let cells = self.z.2.saturating_mul(self.zdot.2);
+        if cells > MAX_CELLS {
+            return Err(Error::TooLarge {
+                what: "grid points",
+                requested: cells as u64,
+                limit: MAX_CELLS as u64,
+            });
+        }
+        self.run_config().validate()
+    }
+
+    fn run_config(&self) -> RunConfig {
+        RunConfig {
+            transient: self.transient,
+            periods: self.keep,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        }
+    }
+}
+
 /// An attractor found in a basin computation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Attractor {
@@ -463,24 +490,9 @@ fn same(a: &Signature, b: &Attractor) -> bool {
 
 /// Computes the basins (in parallel over rows; attractors numbered in row-major order).
 pub fn basins(cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
+    cfg.validate()?;
     let params = cfg.params.validated()?;
-    check_range("z", cfg.z)?;
-    check_range("zdot", cfg.zdot)?;
-    let cells = cfg.z.2.saturating_mul(cfg.zdot.2);
-    if cells > MAX_CELLS {
-        return Err(Error::TooLarge {
-            what: "grid points",
-            requested: cells as u64,
-            limit: MAX_CELLS as u64,
-        });
-    }
-    let run = RunConfig {
-        transient: cfg.transient,
-        periods: cfg.keep,
-        samples_per_period: 0,
-        ..RunConfig::default()
-    };
-    run.validate()?;
+    let run = cfg.run_config();
     let sigs: Vec<Signature> = (0..cfg.zdot.2)
         .into_par_iter()
         .map(|iv| {

@@ -45,6 +45,75 @@ impl Default for ReproduceConfig {
     }
 }
 
+impl ReproduceConfig {
+    /// Checks every size: at least 2 sweep values and grid points per side, at least 1 kept
+    /// period, section point and basin period, within the limits of sweeps, runs and grids.
+    pub fn validate(&self) -> Result<()> {
+        let at_least = |name: &'static str, v: u64, min: u64, requirement: &'static str| {
+            if v < min {
+                Err(Error::InvalidParameter {
+                    name,
+                    value: v as f64,
+                    requirement,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        at_least(
+            "sweep_steps",
+            self.sweep_steps as u64,
+            2,
+            "must be at least 2",
+        )?;
+        at_least(
+            "basin_points",
+            self.basin_points as u64,
+            2,
+            "must be at least 2",
+        )?;
+        at_least(
+            "map_points",
+            self.map_points as u64,
+            2,
+            "must be at least 2",
+        )?;
+        RunConfig::poincare_only(
+            self.basin_transient,
+            (self.basin_transient / 10).max(10),
+            Admissibility::default(),
+            1e-6,
+        )
+        .validate()?;
+        RunConfig::poincare_only(self.transient, self.keep, Admissibility::default(), 1e-6)
+            .validate()?;
+        RunConfig::poincare_only(0, self.section_points, Admissibility::default(), 1e-6)
+            .validate()?;
+        let limit = |what: &'static str, v: usize, max: usize| {
+            if v > max {
+                Err(Error::TooLarge {
+                    what,
+                    requested: v as u64,
+                    limit: max as u64,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        limit("sweep_steps", self.sweep_steps, crate::sweep::MAX_STEPS)?;
+        limit(
+            "basin grid points",
+            self.basin_points.saturating_mul(self.basin_points),
+            crate::regime::MAX_CELLS,
+        )?;
+        limit(
+            "map grid points",
+            self.map_points.saturating_mul(self.map_points),
+            crate::regime::MAX_CELLS,
+        )
+    }
+}
+
 /// One of the paper's reported numbers beside saltus's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Comparison {
@@ -240,6 +309,7 @@ fn fmt_bracket(b: Option<[f64; 2]>) -> String {
 
 /// Runs everything and writes the figures and `report.md` into `dir` (created if needed).
 pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
+    cfg.validate()?;
     std::fs::create_dir_all(dir).map_err(|e| Error::Plot {
         path: dir.display().to_string(),
         message: e.to_string(),

@@ -61,3 +61,157 @@ fn bad_run_sizes_are_rejected() {
     };
     assert!(simulate(bad_params, s, &RunConfig::default()).is_err());
 }
+
+/// The field an error names: the parameter of `InvalidParameter`, the `what` of the others.
+fn field(e: &Error) -> &'static str {
+    match e {
+        Error::InvalidParameter { name, .. } => name,
+        Error::TooLarge { what, .. } | Error::Zero { what } => what,
+        other => panic!("not a validation error: {other:?}"),
+    }
+}
+
+/// A field a case should be refused for, and how the case spoils a valid configuration.
+type Spoil<C> = (&'static str, fn(&mut C));
+
+fn continuation() -> saltus::continuation::ContinuationConfig {
+    saltus::continuation::ContinuationConfig {
+        param: saltus::sweep::SweepParam::Eta,
+        from: 0.1,
+        to: 1.0,
+        base: Params::new(0.1, 0.9, 0.1).unwrap(),
+        period: 1,
+        max_step: 0.05,
+        max_points: 100,
+        switch_depth: 0,
+        reverse: false,
+    }
+}
+
+/// Regression: a `ContinuationConfig` with `max_step = NaN` made the library loop forever (only
+/// the CLI guarded it).
+#[test]
+fn a_continuation_with_a_nan_max_step_is_refused_before_any_work() {
+    let mut cfg = continuation();
+    cfg.max_step = f64::NAN;
+    let err = saltus::continuation::continue_orbit(&cfg, [-1.0, 0.0]).unwrap_err();
+    assert_eq!(field(&err), "max-step");
+    assert_eq!(
+        err.to_string(),
+        "invalid max-step = NaN: must be a finite number"
+    );
+}
+
+#[test]
+fn configuration_structs_validate_themselves_naming_the_field() {
+    use saltus::continuation::ContinuationConfig;
+    assert!(continuation().validate().is_ok());
+    let bad: [Spoil<ContinuationConfig>; 11] = [
+        ("max-step", |c| c.max_step = 0.0),
+        ("max-step", |c| c.max_step = -0.1),
+        ("max-step", |c| c.max_step = f64::INFINITY),
+        ("from", |c| c.from = f64::NAN),
+        ("to", |c| c.to = f64::INFINITY),
+        ("to", |c| c.to = 0.05),
+        ("eta", |c| c.from = -1.0),
+        ("period", |c| c.period = 0),
+        ("max-points", |c| c.max_points = 1),
+        ("period x 2^switch-depth", |c| c.switch_depth = 40),
+        ("period x 2^switch-depth", |c| {
+            c.period = 1 << 10;
+            c.switch_depth = 7
+        }),
+    ];
+    for (name, spoil) in bad {
+        let mut c = continuation();
+        spoil(&mut c);
+        let e = c.validate().unwrap_err();
+        assert_eq!(field(&e), name, "{c:?}");
+        assert!(!e.to_string().contains('\n'));
+        // The entry point refuses it too, before any work.
+        assert_eq!(
+            saltus::continuation::continue_orbit(&c, [-1.0, 0.0])
+                .unwrap_err()
+                .to_string(),
+            e.to_string()
+        );
+    }
+
+    // Basins.
+    use saltus::regime::{BasinConfig, basins};
+    let basin = BasinConfig {
+        params: Params::new(0.1, 0.9, 1.0).unwrap(),
+        z: (-1.0, 1.0, 3),
+        zdot: (-1.0, 1.0, 3),
+        transient: 10,
+        keep: 10,
+    };
+    assert!(basin.validate().is_ok());
+    let bad: [Spoil<BasinConfig>; 5] = [
+        ("z", |b| b.z = (1.0, -1.0, 3)),
+        ("zdot", |b| b.zdot = (f64::NAN, 1.0, 3)),
+        ("zdot", |b| b.zdot.2 = 1),
+        ("periods", |b| b.keep = 0),
+        ("grid points", |b| {
+            b.z.2 = 3000;
+            b.zdot.2 = 3000
+        }),
+    ];
+    for (name, spoil) in bad {
+        let mut b = basin;
+        spoil(&mut b);
+        let e = b.validate().unwrap_err();
+        assert_eq!(field(&e), name, "{b:?}");
+        assert_eq!(basins(&b, &|| {}).unwrap_err().to_string(), e.to_string());
+    }
+
+    // Newton's settings.
+    let p = Params::new(0.1, 0.9, 1.0).unwrap();
+    for tol in [0.0, -1e-12, f64::NAN, f64::INFINITY] {
+        let e = saltus::orbit::find(p, 1, [-1.0, 0.0], tol, 10).unwrap_err();
+        assert_eq!(field(&e), "tol", "{tol}");
+    }
+    let e = saltus::orbit::find(p, 1, [-1.0, 0.0], 1e-12, u32::MAX).unwrap_err();
+    assert_eq!(field(&e), "max-iter");
+    let e = saltus::orbit::find(p, 1, [f64::NAN, 0.0], 1e-12, 10).unwrap_err();
+    assert_eq!(field(&e), "guess z");
+
+    // Lyapunov exponents from a state that is not finite.
+    let nan = State {
+        tau: 0.0,
+        z: f64::NAN,
+        zdot: 0.0,
+    };
+    let run = RunConfig {
+        samples_per_period: 0,
+        ..RunConfig::default()
+    };
+    let e = saltus::lyapunov::exponents(p, nan, &run).unwrap_err();
+    assert_eq!(field(&e), "z0");
+
+    // Reproduce checks its sizes before computing anything (a bad one used to surface only
+    // after the sweeps).
+    use saltus::reproduce::ReproduceConfig;
+    assert!(ReproduceConfig::default().validate().is_ok());
+    let bad: [Spoil<ReproduceConfig>; 5] = [
+        ("sweep_steps", |c| c.sweep_steps = 1),
+        ("periods", |c| c.keep = 0),
+        ("periods", |c| c.section_points = 0),
+        ("basin_points", |c| c.basin_points = 1),
+        ("map grid points", |c| c.map_points = 10_000),
+    ];
+    for (name, spoil) in bad {
+        let mut c = ReproduceConfig::default();
+        spoil(&mut c);
+        let e = c.validate().unwrap_err();
+        assert_eq!(field(&e), name, "{c:?}");
+        let dir = std::env::temp_dir().join(format!("saltus-validate-{}", std::process::id()));
+        assert_eq!(
+            saltus::reproduce::reproduce(&dir, &c)
+                .unwrap_err()
+                .to_string(),
+            e.to_string()
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
