@@ -138,6 +138,8 @@ pub struct Report {
     pub comparisons: Vec<Comparison>,
     /// Files written (figures and the report).
     pub files: Vec<PathBuf>,
+    /// Steps that failed and what was used instead (also in the report, under "Notes").
+    pub notes: Vec<String>,
 }
 
 const GAMMA: f64 = 0.1;
@@ -255,17 +257,24 @@ struct Cascade {
     grazing: Option<f64>,
     folds: Vec<f64>,
     doublings: Vec<(u32, f64)>,
+    /// Why the continuation could not be run, if it could not.
+    failure: Option<String>,
 }
 
 /// Continues the bobbing orbit from eta = 0.1 to 2.2 at `omega` (the cascades end below), switching
 /// three doublings deep.
 fn cascade(omega: f64) -> Cascade {
     use crate::continuation::{BifurcationKind, ContinuationConfig, continue_orbit};
-    let Ok(base) = Params::new(GAMMA, omega, 0.1) else {
-        return Cascade::default();
+    let failed = |why: String| Cascade {
+        failure: Some(why),
+        ..Cascade::default()
+    };
+    let base = match Params::new(GAMMA, omega, 0.1) {
+        Ok(p) => p,
+        Err(e) => return failed(e.to_string()),
     };
     let Some(start) = crate::bobbing::steady_state(&base, 0.0) else {
-        return Cascade::default();
+        return failed("no steady bobbing state to start from".into());
     };
     let cfg = ContinuationConfig {
         param: SweepParam::Eta,
@@ -278,8 +287,9 @@ fn cascade(omega: f64) -> Cascade {
         switch_depth: 3,
         reverse: false,
     };
-    let Ok(c) = continue_orbit(&cfg, start) else {
-        return Cascade::default();
+    let c = match continue_orbit(&cfg, start) {
+        Ok(c) => c,
+        Err(e) => return failed(format!("the continuation failed: {e}")),
     };
     let mut out = Cascade {
         continuation: None,
@@ -295,10 +305,27 @@ fn cascade(omega: f64) -> Cascade {
             .map(|b| b.value)
             .collect(),
         doublings: Vec::new(),
+        failure: None,
     };
     out.doublings = c.cascade().iter().map(|b| (b.period, b.value)).collect();
     out.continuation = Some(c);
     out
+}
+
+/// The notes on the cascades that could not be computed: their columns of the table are empty
+/// because of the failure, not because the bifurcations are absent.
+fn cascade_notes(omegas: &[f64], cascades: &[Cascade]) -> Vec<String> {
+    omegas
+        .iter()
+        .zip(cascades)
+        .filter_map(|(w, c)| {
+            c.failure.as_ref().map(|why| {
+                format!(
+                    "Omega = {w}: no continuation ({why}); its grazing, folds and doublings above are missing for that reason."
+                )
+            })
+        })
+        .collect()
 }
 
 fn fmt_bracket(b: Option<[f64; 2]>) -> String {
@@ -501,7 +528,7 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             .iter()
             .min_by(|a, b| (a.value - 2.42).abs().total_cmp(&(b.value - 2.42).abs()))
         {
-            let x = p.poincare.last().copied().unwrap_or([-1.0, 0.0]);
+            let x = *p.poincare.last().ok_or(Error::Zero { what: "periods" })?;
             let run = simulate(
                 Params::new(GAMMA, 0.9, p.value)?,
                 State::new(0.0, x[0], x[1])?,
@@ -680,7 +707,18 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         |r| *r == Regime::Periodic(1),
         |r| *r != Regime::Periodic(1),
     );
-    let last_pd = pds.last().copied().unwrap_or(2.0);
+    let mut notes = cascade_notes(&omegas, &cascades);
+    let last_pd = match pds.last() {
+        Some(&v) => v,
+        None => {
+            notes.push(
+                "No period doubling was found by continuation at Omega = 0.9, so the sweep's first \
+                 chaos label was looked for from eta = 2.0 instead of from the last doubling."
+                    .into(),
+            );
+            2.0
+        }
+    };
     let chaos_bracket = first_change(
         s09,
         last_pd,
@@ -780,6 +818,12 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             c.quantity, c.paper, c.saltus, c.how, c.why
         );
     }
+    if !notes.is_empty() {
+        let _ = writeln!(md, "\n## Notes\n");
+        for n in &notes {
+            let _ = writeln!(md, "- {n}");
+        }
+    }
     let _ = writeln!(md, "\nRun time: {:.1} s.", started.elapsed().as_secs_f64());
     let report_path = dir.join("report.md");
     let tmp = dir.join(format!(".report.md.tmp-{}", std::process::id()));
@@ -794,5 +838,29 @@ pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         markdown: md,
         comparisons,
         files,
+        notes,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: a cascade whose continuation could not run was silently left empty, so the
+    /// report said "not found" / "none" as if continuation had looked and found nothing.
+    #[test]
+    fn a_failed_cascade_is_noted_not_silently_empty() {
+        // Omega = 0 is outside the model's domain: the continuation cannot start.
+        let bad = cascade(0.0);
+        assert!(bad.continuation.is_none());
+        let why = bad.failure.clone().expect("a reason");
+        assert!(why.contains("omega"), "{why}");
+        let notes = cascade_notes(&[0.9, 0.0], &[Cascade::default(), bad]);
+        assert_eq!(notes.len(), 1);
+        assert!(
+            notes[0].starts_with("Omega = 0: no continuation ("),
+            "{}",
+            notes[0]
+        );
+    }
 }
