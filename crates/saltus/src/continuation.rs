@@ -14,9 +14,14 @@
 //! - Neimark-Sacker: a complex pair with `|mu|^2 = det DP` passing 1. Since
 //!   `det DP = exp(-2 gamma t_contact) < 1` for `gamma > 0`, it cannot occur with damping; the test
 //!   is kept for `gamma = 0`, where `det DP = 1` on every orbit (the map preserves area);
-//! - grazing: the contact/flight sequence of the orbit changes (a phase is born or dies where `h`
-//!   touches zero tangentially). The Poincare map stays continuous there, so the corrector carries
+//! - grazing: the orbit's cyclic contact/flight phase structure ([`phase_structure`]) changes (a
+//!   phase is born or dies where `h` touches zero tangentially; an event merely crossing the
+//!   section `tau = 0` does not count). The Poincare map stays continuous there, so the corrector carries
 //!   on across it.
+//!
+//! The parameter derivative is one-sided within its step of the domain's boundary (say
+//! `gamma = 0`), and a step that would leave the domain is clipped onto the boundary, where the
+//! branch ends ([`BranchEnd::DomainBoundary`]).
 //!
 //! Each detected point is located by bisection (on `lambda` at fixed `x`-Newton for period
 //! doublings and grazings, on the arclength for folds) to 1e-10 in the parameter.

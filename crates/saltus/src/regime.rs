@@ -1,7 +1,7 @@
 //! Parameter-plane regime maps and basins of attraction.
 //!
-//! A map classifies every point of a grid in two parameters ([`crate::lyapunov::Classified`]:
-//! bobbing, P-n jumping, chaotic, long-period) with its largest Lyapunov exponent, force extreme
+//! A map classifies every point of a grid in two parameters ([`crate::lyapunov::classify`]:
+//! bobbing, airborne, P-n jumping, chaotic, long-period) with its largest Lyapunov exponent, force extreme
 //! and admissibility. Rows (fixed `y`) are independent and run in parallel; along a row the
 //! initial condition is continued from the previous point, as in a sweep (unless `fresh`). A map
 //! can be cut into shards of whole rows, which [`merge`] joins into exactly the text a single run
