@@ -40,6 +40,7 @@ fn simulate_json_has_the_documented_structure() {
         "period",
         "periods",
         "poincare",
+        "regime",
         "transient",
         "z_max",
         "z_min",
@@ -54,6 +55,7 @@ fn simulate_json_has_the_documented_structure() {
     assert!(poincare.iter().all(|p| p.as_array().unwrap().len() == 2));
     // The paper: period-1 jumping at eta = 1 (between grazing 0.318 and doubling near 1.58).
     assert_eq!(v["period"], 1);
+    assert_eq!(v["regime"], "P1");
     assert_eq!(v["events_per_period"], 2.0);
     assert_eq!(v["jump_height"], v["z_max"]);
     assert_eq!(v["admissible"]["ok"], true);
@@ -528,6 +530,36 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
         1,
     ),
     (
+        &[
+            "continue",
+            "--param",
+            "eta",
+            "--from",
+            "0.1",
+            "--to",
+            "1",
+            "--max-step",
+            "NaN",
+        ],
+        "saltus: invalid max-step = NaN: must be a finite number\n",
+        1,
+    ),
+    (
+        &[
+            "continue",
+            "--param",
+            "eta",
+            "--from",
+            "0.1",
+            "--to",
+            "1",
+            "--max-step",
+            "0",
+        ],
+        "saltus: invalid max-step = 0: must be > 0\n",
+        1,
+    ),
+    (
         &["continue", "--param", "gamma", "--from", "-1", "--to", "1"],
         "saltus: invalid gamma = -1: damping ratio must be >= 0\n",
         1,
@@ -619,4 +651,153 @@ fn newton_failure_is_one_line_with_iterations_and_residual() {
         err.starts_with("saltus: Newton did not converge in 2 iterations (residual "),
         "{err}"
     );
+}
+
+/// Regression: a person in the air the whole time was labelled `bobbing (no flight)` beside
+/// `flight fraction: 1.0000`, and a sweep value without contact `bobbing` with a jump height of
+/// 6182.
+#[test]
+fn a_run_without_contact_is_labelled_airborne_not_bobbing() {
+    let args = [
+        "simulate",
+        "--eta",
+        "1",
+        "--z0",
+        "0",
+        "--zdot0",
+        "100",
+        "--transient",
+        "0",
+        "--periods",
+        "5",
+    ];
+    let out = saltus().args(args).assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(
+        text.contains("regime:          airborne (no contact)\n"),
+        "{text}"
+    );
+    assert!(text.contains("flight fraction: 1.0000\n"), "{text}");
+    let v = json_of(&args);
+    assert_eq!(v["regime"], "airborne");
+    assert_eq!(v["events_per_period"], 0.0);
+    // Below grazing the person bobs: in contact throughout.
+    let v = json_of(&["simulate", "--eta", "0.2"]);
+    assert_eq!(v["regime"], "bobbing");
+    assert_eq!(v["flight_fraction"], 0.0);
+    let v = json_of(&[
+        "sweep", "--param", "eta", "--from", "50", "--to", "100", "--steps", "3", "--keep", "10",
+    ]);
+    let first = &v["points"][0];
+    assert_eq!(first["value"], 50.0);
+    assert_eq!(first["f_min"], 0.0);
+    assert_eq!(first["regime"], "airborne");
+    assert!(
+        v["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| p["regime"] != "bobbing")
+    );
+}
+
+/// Regression: `orbit --eta 1 --period 3` returned the period-1 orbit labelled as period 3.
+#[test]
+fn orbit_reports_the_minimal_period_of_what_it_found() {
+    let v = json_of(&["orbit", "--eta", "1", "--period", "3"]);
+    assert_eq!(v["period"], 3);
+    assert_eq!(v["minimal_period"], 1);
+    let out = saltus()
+        .args(["orbit", "--eta", "1", "--period", "3"])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(text.starts_with("period-1 orbit at "), "{text}");
+    assert!(
+        text.contains("note: the period-3 request found a period-1 orbit"),
+        "{text}"
+    );
+    let v = json_of(&["orbit", "--eta", "1.8", "--period", "2"]);
+    assert_eq!(v["minimal_period"], 2);
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0);
+}
+
+/// Regression: `orbit --eta 1e3` said "Newton did not converge in 0 iterations"; the first
+/// Newton step is singular (a period spent wholly in flight has DP - I singular).
+#[test]
+fn a_singular_newton_step_is_named_as_such() {
+    let out = saltus()
+        .args(["orbit", "--eta", "1e3"])
+        .assert()
+        .failure()
+        .code(1);
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("saltus: Newton step 0 is singular"),
+        "{err}"
+    );
+}
+
+/// Regression: without --guess, Newton silently started from the attractor reached from rest
+/// even when that attractor was not of the requested period.
+#[test]
+fn orbit_says_when_its_starting_guess_is_not_of_the_requested_period() {
+    // At eta = 1 the attractor is period 1: a period-2 request starts from it without warning.
+    let v = json_of(&["orbit", "--eta", "1", "--period", "2"]);
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0);
+    // At eta = 1.8 it is period 2: a period-1 request starts from a point that is not a fixed
+    // point, and says so (whether or not Newton then converges).
+    let out = saltus()
+        .args(["orbit", "--eta", "1.8", "--period", "1"])
+        .assert();
+    let o = out.get_output();
+    let all = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        all.contains("warning: the attractor reached from rest after 2000 periods is of period 2 (not of period 1)"),
+        "{all}"
+    );
+}
+
+/// Regression: `continue --param gamma --from 0 --to 0.1 --eta 0.2` failed with
+/// `invalid gamma = -0.000001`, a value the user never gave.
+#[test]
+fn continuation_from_the_gamma_0_boundary_stays_in_the_domain() {
+    let args = [
+        "continue", "--param", "gamma", "--from", "0", "--to", "0.1", "--eta", "0.2",
+    ];
+    let v = json_of(&args);
+    let branches = v["branches"].as_array().unwrap();
+    assert!(!branches.is_empty());
+    for b in branches {
+        let reason = b["end"]["reason"].as_str().unwrap();
+        assert!(
+            [
+                "left-range",
+                "domain-boundary",
+                "max-points",
+                "step-too-small"
+            ]
+            .contains(&reason),
+            "{reason}"
+        );
+        for p in b["points"].as_array().unwrap() {
+            assert!(p["value"].as_f64().unwrap() >= 0.0);
+        }
+        if reason == "domain-boundary" {
+            assert_eq!(b["end"]["value"], 0.0);
+            assert_eq!(
+                b["points"].as_array().unwrap().last().unwrap()["value"],
+                0.0
+            );
+        }
+    }
+    let out = saltus().args(args).assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(text.contains("branch of period 1: "), "{text}");
+    assert!(!text.contains("-0.000001"), "{text}");
 }

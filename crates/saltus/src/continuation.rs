@@ -14,14 +14,19 @@
 //! - Neimark-Sacker: a complex pair with `|mu|^2 = det DP` passing 1. Since
 //!   `det DP = exp(-2 gamma t_contact) < 1` for `gamma > 0`, it cannot occur with damping; the test
 //!   is kept for `gamma = 0`, where `det DP = 1` on every orbit (the map preserves area);
-//! - grazing: the contact/flight sequence of the orbit changes (a phase is born or dies where `h`
-//!   touches zero tangentially). The Poincare map stays continuous there, so the corrector carries
+//! - grazing: the orbit's cyclic contact/flight phase structure ([`phase_structure`]) changes (a
+//!   phase is born or dies where `h` touches zero tangentially; an event merely crossing the
+//!   section `tau = 0` does not count). The Poincare map stays continuous there, so the corrector carries
 //!   on across it.
+//!
+//! The parameter derivative is one-sided within its step of the domain's boundary (say
+//! `gamma = 0`), and a step that would leave the domain is clipped onto the boundary, where the
+//! branch ends ([`BranchEnd::DomainBoundary`]).
 //!
 //! Each detected point is located by bisection (on `lambda` at fixed `x`-Newton for period
 //! doublings and grazings, on the arclength for folds) to 1e-10 in the parameter.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check};
 use crate::flow::{Mat2, det};
 use crate::model::Params;
 use crate::orbit::{eigenvalues, find, sequence};
@@ -85,6 +90,40 @@ pub struct Branch {
     pub parent: Option<usize>,
     /// Points in the order of continuation.
     pub points: Vec<BranchPoint>,
+    /// Why the branch ends.
+    pub end: BranchEnd,
+}
+
+/// Why a branch ends.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "reason", rename_all = "kebab-case")]
+pub enum BranchEnd {
+    /// It left the requested range `[from, to]` (its last point is the first one outside).
+    LeftRange,
+    /// It reached the boundary of the parameter's domain (say `gamma = 0`); its last point lies
+    /// on the boundary.
+    DomainBoundary {
+        /// The boundary value.
+        value: f64,
+    },
+    /// It holds `max_points` points.
+    MaxPoints,
+    /// The corrector failed down to the smallest step.
+    StepTooSmall,
+}
+
+impl BranchEnd {
+    /// A short description, e.g. `reached the domain boundary gamma = 0`.
+    pub fn describe(&self, param: SweepParam) -> String {
+        match self {
+            BranchEnd::LeftRange => "left the range".into(),
+            BranchEnd::DomainBoundary { value } => {
+                format!("reached the domain boundary {} = {value}", param.name())
+            }
+            BranchEnd::MaxPoints => "reached the most points per branch".into(),
+            BranchEnd::StepTooSmall => "the corrector failed down to the smallest step".into(),
+        }
+    }
 }
 
 /// What to continue.
@@ -108,6 +147,61 @@ pub struct ContinuationConfig {
     pub switch_depth: u32,
     /// Start at `to` and continue towards decreasing values (else at `from`, increasing).
     pub reverse: bool,
+}
+
+/// Most points per branch.
+pub const MAX_POINTS: usize = 10_000_000;
+/// Largest period (start period times `2^switch_depth`) a continuation may switch onto.
+pub const MAX_CONTINUED_PERIOD: u64 = 1 << 16;
+
+impl ContinuationConfig {
+    /// Checks the range (finite ends, `to > from`, both in the parameter's domain), the step
+    /// (finite, > 0), the sizes and the depth of branch switching, naming the field at fault.
+    pub fn validate(&self) -> Result<()> {
+        check("from", self.from, |_| true, "")?;
+        check("to", self.to, |_| true, "")?;
+        if self.to <= self.from {
+            return Err(Error::InvalidParameter {
+                name: "to",
+                value: self.to,
+                requirement: "must be greater than --from",
+            });
+        }
+        self.param.apply(self.base, self.from)?;
+        self.param.apply(self.base, self.to)?;
+        check("max-step", self.max_step, |h| h > 0.0, "must be > 0")?;
+        if self.period == 0 {
+            return Err(Error::Zero { what: "period" });
+        }
+        if self.max_points < 2 {
+            return Err(Error::InvalidParameter {
+                name: "max-points",
+                value: self.max_points as f64,
+                requirement: "must be at least 2 (the start and one step)",
+            });
+        }
+        if self.max_points > MAX_POINTS {
+            return Err(Error::TooLarge {
+                what: "max-points",
+                requested: self.max_points as u64,
+                limit: MAX_POINTS as u64,
+            });
+        }
+        let deepest = u64::from(self.period)
+            .checked_shl(self.switch_depth)
+            .filter(|&p| self.switch_depth < 32 && p <= MAX_CONTINUED_PERIOD);
+        if deepest.is_none() {
+            return Err(Error::TooLarge {
+                what: "period x 2^switch-depth",
+                requested: u64::from(self.period).saturating_mul(
+                    1u64.checked_shl(self.switch_depth.min(63))
+                        .unwrap_or(u64::MAX),
+                ),
+                limit: MAX_CONTINUED_PERIOD,
+            });
+        }
+        Ok(())
+    }
 }
 
 /// Everything a continuation found.
@@ -134,13 +228,24 @@ impl Ctx {
     fn eval(&self, n: u32, x: [f64; 2], v: f64) -> Result<([f64; 2], [[f64; 3]; 2], Mat2)> {
         let img = map_n(self.params(v)?, 0.0, x, n);
         let f = [img.point[0] - x[0], img.point[1] - x[1]];
+        // Central differences inside the domain, one-sided within h of its boundary (never
+        // evaluating the map at a parameter the model does not admit).
         let h = 1e-6 * v.abs().max(1.0);
-        let plus = map_n(self.params(v + h)?, 0.0, x, n).point;
-        let minus = map_n(self.params(v - h)?, 0.0, x, n).point;
-        let dl = [
-            (plus[0] - minus[0]) / (2.0 * h),
-            (plus[1] - minus[1]) / (2.0 * h),
-        ];
+        let (lo, hi) = self.cfg.param.domain();
+        let (a, b, width) = match (v - h >= lo, v + h <= hi) {
+            (true, true) => (v - h, v + h, 2.0 * h),
+            (false, _) => (v, v + h, h),
+            (true, false) => (v - h, v, h),
+        };
+        let at = |w: f64| -> Result<[f64; 2]> {
+            if w == v {
+                Ok(img.point)
+            } else {
+                Ok(map_n(self.params(w)?, 0.0, x, n).point)
+            }
+        };
+        let (plus, minus) = (at(b)?, at(a)?);
+        let dl = [(plus[0] - minus[0]) / width, (plus[1] - minus[1]) / width];
         let j = img.jacobian;
         Ok((
             f,
@@ -246,21 +351,38 @@ fn ns_test(j: &Mat2) -> f64 {
     }
 }
 
-fn events_signature(seq: &[String]) -> Vec<usize> {
-    seq.iter().map(|s| s.len()).collect()
+/// The contact/flight structure of an orbit from its per-period sequences: its phases in order
+/// over the whole orbit, joined across period ends and closed cyclically (the last phase runs
+/// on into the first), starting with contact where there is any. An event moving across the
+/// section `tau = 0` leaves it unchanged (`CFC | C` and `FC | CF` are both `[C, F]`); a phase
+/// born or dying at a grazing changes it.
+pub fn phase_structure(seq: &[String]) -> Vec<crate::model::Phase> {
+    use crate::model::Phase;
+    let mut v: Vec<Phase> = Vec::new();
+    for c in seq.iter().flat_map(|s| s.chars()) {
+        let p = if c == 'F' {
+            Phase::Flight
+        } else {
+            Phase::Contact
+        };
+        if v.last() != Some(&p) {
+            v.push(p);
+        }
+    }
+    if v.len() > 1 && v.first() == v.last() {
+        v.pop();
+    }
+    if let Some(k) = v.iter().position(|p| *p == Phase::Contact) {
+        v.rotate_left(k);
+    }
+    v
 }
 
 /// Continues the period-`cfg.period` orbit found by Newton from `guess` at `cfg.from` (or at
 /// `cfg.to` with `reverse`) over `[from, to]`, switching onto period-doubled branches
 /// `switch_depth` levels deep.
 pub fn continue_orbit(cfg: &ContinuationConfig, guess: [f64; 2]) -> Result<Continuation> {
-    if cfg.to <= cfg.from || !cfg.from.is_finite() || !cfg.to.is_finite() {
-        return Err(Error::InvalidParameter {
-            name: "to",
-            value: cfg.to,
-            requirement: "must be a finite number greater than --from",
-        });
-    }
+    cfg.validate()?;
     let ctx = Ctx { cfg: *cfg };
     let (v0, dir) = if cfg.reverse {
         (cfg.to, [0.0, 0.0, -1.0])
@@ -341,17 +463,49 @@ fn trace(
     let mut bifs = Vec::new();
     let mut ds = 0.1 * cfg.max_step;
     let mut j_prev = jac;
+    let (lo, hi) = cfg.param.domain();
+    let mut end = BranchEnd::MaxPoints;
     while points.len() < cfg.max_points {
-        let pred = [y[0] + ds * t[0], y[1] + ds * t[1], y[2] + ds * t[2]];
+        // A step that would leave the parameter's domain is clipped to end on its boundary,
+        // where the orbit is found by Newton at the boundary value.
+        let wanted = y[2] + ds * t[2];
+        let bound = if wanted < lo {
+            Some(lo)
+        } else if wanted > hi {
+            Some(hi)
+        } else {
+            None
+        };
+        let step = match bound {
+            Some(b) if y[2] == b || t[2] == 0.0 => {
+                end = BranchEnd::DomainBoundary { value: b };
+                break;
+            }
+            Some(b) => (b - y[2]) / t[2],
+            None => ds,
+        };
+        let mut pred = [y[0] + step * t[0], y[1] + step * t[1], y[2] + step * t[2]];
+        if let Some(b) = bound {
+            pred[2] = b;
+        }
         // Accept a corrected point only near the prediction (else the corrector may have jumped
         // to another branch).
         let near = |yn: &[f64; 3]| {
             let d = [yn[0] - pred[0], yn[1] - pred[1], yn[2] - pred[2]];
-            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= ds.abs()
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= step.abs()
         };
-        let Some(yn) = ctx.correct(n, pred, t).filter(near) else {
-            ds *= 0.5;
-            if ds < 1e-9 * cfg.max_step {
+        let corrected = match bound {
+            Some(b) => ctx
+                .params(b)
+                .ok()
+                .and_then(|p| find(p, n, [pred[0], pred[1]], 1e-12, 30).ok())
+                .map(|o| [o.x[0], o.x[1], b]),
+            None => ctx.correct(n, pred, t),
+        };
+        let Some(yn) = corrected.filter(near) else {
+            ds = 0.5 * step;
+            if ds.abs() < 1e-9 * cfg.max_step {
+                end = BranchEnd::StepTooSmall;
                 break;
             }
             continue;
@@ -362,7 +516,7 @@ fn trace(
         let prev = points.last().expect("a first point").clone();
         // Fold: the parameter component of the tangent changes sign.
         if t[2] * tn[2] < 0.0 {
-            if let Some(b) = locate_fold(ctx, n, y, t, ds) {
+            if let Some(b) = locate_fold(ctx, n, y, t, step) {
                 bifs.push(b);
             }
         }
@@ -394,8 +548,8 @@ fn trace(
             }
         }
         // Grazing: the contact/flight sequence changes.
-        if events_signature(&prev.sequence) != events_signature(&pn.sequence) {
-            let sig = events_signature(&prev.sequence);
+        if phase_structure(&prev.sequence) != phase_structure(&pn.sequence) {
+            let sig = phase_structure(&prev.sequence);
             if let Some(b) = locate_on_lambda(
                 ctx,
                 n,
@@ -403,7 +557,7 @@ fn trace(
                 &pn,
                 BifurcationKind::Grazing,
                 move |_, seq| {
-                    if events_signature(seq) == sig {
+                    if phase_structure(seq) == sig {
                         1.0
                     } else {
                         -1.0
@@ -419,15 +573,21 @@ fn trace(
         t = tn;
         j_prev = jn;
         if leaving {
+            end = BranchEnd::LeftRange;
             break;
         }
-        ds = (ds * 1.5).min(cfg.max_step);
+        if let Some(b) = bound {
+            end = BranchEnd::DomainBoundary { value: b };
+            break;
+        }
+        ds = (step * 1.5).min(cfg.max_step);
     }
     Ok((
         Branch {
             period: n,
             parent: None,
             points,
+            end,
         },
         bifs,
     ))

@@ -1,7 +1,7 @@
 //! Parameter-plane regime maps and basins of attraction.
 //!
-//! A map classifies every point of a grid in two parameters ([`crate::lyapunov::Classified`]:
-//! bobbing, P-n jumping, chaotic, long-period) with its largest Lyapunov exponent, force extreme
+//! A map classifies every point of a grid in two parameters ([`crate::lyapunov::classify`]:
+//! bobbing, airborne, P-n jumping, chaotic, long-period) with its largest Lyapunov exponent, force extreme
 //! and admissibility. Rows (fixed `y`) are independent and run in parallel; along a row the
 //! initial condition is continued from the previous point, as in a sweep (unless `fresh`). A map
 //! can be cut into shards of whole rows, which [`merge`] joins into exactly the text a single run
@@ -368,6 +368,33 @@ pub struct BasinConfig {
     pub keep: u64,
 }
 
+impl BasinConfig {
+    /// Checks the parameters, both ranges, the grid size and the run lengths.
+    pub fn validate(&self) -> Result<()> {
+        self.params.validated()?;
+        check_range("z", self.z)?;
+        check_range("zdot", self.zdot)?;
+        let cells = self.z.2.saturating_mul(self.zdot.2);
+        if cells > MAX_CELLS {
+            return Err(Error::TooLarge {
+                what: "grid points",
+                requested: cells as u64,
+                limit: MAX_CELLS as u64,
+            });
+        }
+        self.run_config().validate()
+    }
+
+    fn run_config(&self) -> RunConfig {
+        RunConfig {
+            transient: self.transient,
+            periods: self.keep,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        }
+    }
+}
+
 /// An attractor found in a basin computation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Attractor {
@@ -463,24 +490,9 @@ fn same(a: &Signature, b: &Attractor) -> bool {
 
 /// Computes the basins (in parallel over rows; attractors numbered in row-major order).
 pub fn basins(cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
+    cfg.validate()?;
     let params = cfg.params.validated()?;
-    check_range("z", cfg.z)?;
-    check_range("zdot", cfg.zdot)?;
-    let cells = cfg.z.2.saturating_mul(cfg.zdot.2);
-    if cells > MAX_CELLS {
-        return Err(Error::TooLarge {
-            what: "grid points",
-            requested: cells as u64,
-            limit: MAX_CELLS as u64,
-        });
-    }
-    let run = RunConfig {
-        transient: cfg.transient,
-        periods: cfg.keep,
-        samples_per_period: 0,
-        ..RunConfig::default()
-    };
-    run.validate()?;
+    let run = cfg.run_config();
     let sigs: Vec<Signature> = (0..cfg.zdot.2)
         .into_par_iter()
         .map(|iv| {

@@ -256,3 +256,175 @@ fn newton_failure_and_bad_ranges_are_errors() {
     assert!(find(p, 0, [0.0, 0.0], 1e-12, 3).is_err());
     assert!(continue_orbit(&continuation(1.0, 0.5, false, 0), [-1.0, 0.0]).is_err());
 }
+
+/// Regression: `orbit --eta 1 --period 3` returned the period-1 orbit labelled as period 3.
+#[test]
+fn a_period_3_request_that_finds_the_period_1_orbit_reports_minimal_period_1() {
+    let p = Params::new(0.1, 0.9, 1.0).unwrap();
+    let x = attractor(p, 1);
+    let one = find(p, 1, x, 1e-12, 50).unwrap();
+    assert_eq!(one.minimal_period, 1);
+    let three = find(p, 3, x, 1e-12, 50).unwrap();
+    assert_eq!(three.period, 3);
+    assert_eq!(three.minimal_period, 1);
+    // Oracle: it is the period-1 fixed point itself, P(x) = x.
+    assert!((three.x[0] - one.x[0]).hypot(three.x[1] - one.x[1]) < 1e-9);
+    let img = map_n(p, 0.0, three.x, 1).point;
+    assert!((img[0] - three.x[0]).hypot(img[1] - three.x[1]) < 1e-9);
+    // A genuine period-2 orbit (eta = 1.8, between the first two doublings) keeps period 2,
+    // also when asked for as period 4; its two points are distinct.
+    let p = Params::new(0.1, 0.9, 1.8).unwrap();
+    let x = attractor(p, 2);
+    let two = find(p, 2, x, 1e-12, 50).unwrap();
+    assert_eq!(two.minimal_period, 2);
+    let half = map_n(p, 0.0, two.x, 1).point;
+    assert!((half[0] - two.x[0]).hypot(half[1] - two.x[1]) > 1e-2);
+    assert_eq!(find(p, 4, x, 1e-12, 50).unwrap().minimal_period, 2);
+}
+
+/// Regression: `orbit --eta 1e3` said "Newton did not converge in 0 iterations" when the first
+/// Newton step was singular.
+#[test]
+fn a_singular_newton_step_is_reported_as_singular_not_as_no_convergence() {
+    // Oracle: launched at z' = 100 the person is in flight for the whole first period (z' stays
+    // above 100 - T - eta Omega > 0 and z > 0), where DP = [[1, T], [0, 1]] exactly, so
+    // det(DP - I) = 0.
+    let p = Params::new(0.1, 0.9, 1.0).unwrap();
+    let err = find(p, 1, [0.0, 100.0], 1e-12, 50).unwrap_err();
+    match err {
+        saltus::Error::SingularNewton {
+            iteration,
+            det,
+            residual,
+        } => {
+            assert_eq!(iteration, 0);
+            assert_eq!(det, 0.0);
+            assert!(residual > 1.0);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Take-offs of the period-`n` orbit through `x` over its `n` periods, from simulate's event log.
+fn take_offs(p: Params, x: [f64; 2], n: u64) -> usize {
+    let run = simulate(
+        p,
+        State::new(0.0, x[0], x[1]).unwrap(),
+        &RunConfig {
+            transient: 0,
+            periods: n,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        },
+    )
+    .unwrap();
+    run.events
+        .iter()
+        .filter(|e| e.kind == saltus::events::EventKind::TakeOff)
+        .count()
+}
+
+/// Regression: grazing was detected by comparing the lengths of the per-period sequence strings,
+/// so a take-off or touch-down merely moving across the section `tau = 0` (`CFC | C` becoming
+/// `FC | CF`) was reported as a grazing (the period-2 branch at eta = 2.132).
+#[test]
+fn grazing_is_detected_from_the_phase_structure_not_the_sequence_lengths() {
+    use saltus::continuation::phase_structure;
+    use saltus::model::Phase::{Contact as C, Flight as F};
+    let s = |v: &[&str]| phase_structure(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    assert_eq!(s(&["CFC", "C"]), vec![C, F]);
+    assert_eq!(s(&["FC", "CF"]), vec![C, F]);
+    assert_eq!(s(&["FCF"]), s(&["CFC"]));
+    assert_eq!(s(&["CFC", "CFC"]), vec![C, F, C, F]);
+    assert_eq!(s(&["C"]), vec![C]);
+    assert_eq!(s(&["F", "F"]), vec![F]);
+    // The known grazing: bobbing leaves the floor at the closed-form eta_g(0.9, 0.1).
+    let want = grazing_eta(0.9, 0.1).unwrap();
+    assert!((want - 0.3180066991).abs() < 1e-10);
+    let p0 = Params::new(0.1, 0.9, 0.1).unwrap();
+    let c = continue_orbit(
+        &continuation(0.1, 0.5, false, 0),
+        steady_state(&p0, 0.0).unwrap(),
+    )
+    .unwrap();
+    let g: Vec<f64> = c
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::Grazing)
+        .map(|b| b.value)
+        .collect();
+    assert_eq!(g.len(), 1, "{g:?}");
+    assert!((g[0] - want).abs() < 1e-10, "{g:?}");
+    // The period-2 branch from eta = 1.8 to 2.2. Oracle: the number of take-offs of the orbit
+    // over its two periods, counted by simulate, changes across a grazing and only there.
+    let p = Params::new(0.1, 0.9, 1.8).unwrap();
+    let mut cfg = continuation(1.8, 2.2, false, 0);
+    cfg.period = 2;
+    let c = continue_orbit(&cfg, attractor(p, 2)).unwrap();
+    let branch = &c.branches[0];
+    let orbit_at = |eta: f64| {
+        let q = Params::new(0.1, 0.9, eta).unwrap();
+        let near = branch
+            .points
+            .iter()
+            .min_by(|a, b| (a.value - eta).abs().total_cmp(&(b.value - eta).abs()))
+            .unwrap();
+        take_offs(q, find(q, 2, near.x, 1e-12, 30).unwrap().x, 2)
+    };
+    let grazings: Vec<f64> = c
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::Grazing)
+        .map(|b| b.value)
+        .collect();
+    // A flight dies near 2.054 (two take-offs become one); near 2.132 the remaining flight only
+    // moves across the section.
+    assert_eq!((orbit_at(2.03), orbit_at(2.08)), (2, 1));
+    assert_eq!((orbit_at(2.10), orbit_at(2.16)), (1, 1));
+    assert_eq!(grazings.len(), 1, "{grazings:?}");
+    assert!(grazings[0] > 2.03 && grazings[0] < 2.08, "{grazings:?}");
+}
+
+/// Regression: `continue --param gamma --from 0 --to 0.1 --eta 0.2` failed with
+/// `invalid gamma = -0.000001` (a central difference across the boundary gamma = 0).
+#[test]
+fn continuation_at_the_gamma_0_boundary_stays_in_the_domain_and_ends_there() {
+    use saltus::continuation::BranchEnd;
+    // Oracle: eta = 0.2 is below grazing for every gamma in [0, 0.1] (eta_g = 0.2346 at
+    // gamma = 0, rising to 0.318 at 0.1), so the branch is steady bobbing, in closed form.
+    assert!(grazing_eta(0.9, 0.0).unwrap() > 0.2);
+    let bobbing = |gamma: f64| steady_state(&Params::new(gamma, 0.9, 0.2).unwrap(), 0.0).unwrap();
+    let cfg = |reverse| ContinuationConfig {
+        param: SweepParam::Gamma,
+        from: 0.0,
+        to: 0.1,
+        base: Params::new(0.0, 0.9, 0.2).unwrap(),
+        period: 1,
+        max_step: 0.05,
+        max_points: 5000,
+        switch_depth: 0,
+        reverse,
+    };
+    let up = continue_orbit(&cfg(false), bobbing(0.0)).unwrap();
+    let b = &up.branches[0];
+    assert_eq!(b.points[0].value, 0.0);
+    assert_eq!(b.end, BranchEnd::LeftRange);
+    for p in &b.points {
+        assert!(p.value >= 0.0);
+        let want = bobbing(p.value);
+        assert!(
+            (p.x[0] - want[0]).hypot(p.x[1] - want[1]) < 1e-8,
+            "{}",
+            p.value
+        );
+    }
+    // Downwards from 0.1 the branch reaches gamma = 0 and stops there, on the boundary.
+    let down = continue_orbit(&cfg(true), bobbing(0.1)).unwrap();
+    let b = &down.branches[0];
+    assert_eq!(b.end, BranchEnd::DomainBoundary { value: 0.0 });
+    let last = b.points.last().unwrap();
+    assert_eq!(last.value, 0.0);
+    assert!(b.points.iter().all(|p| p.value >= 0.0));
+    let want = bobbing(0.0);
+    assert!((last.x[0] - want[0]).hypot(last.x[1] - want[1]) < 1e-8);
+}
