@@ -690,6 +690,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         max_points: 5000,
         switch_depth: args.switch_depth,
         reverse: false,
+        children_to_first_doubling: false,
     };
     cfg.validate()?;
     let start_params = param.apply(base, args.from)?;

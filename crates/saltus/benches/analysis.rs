@@ -36,6 +36,7 @@ fn analysis(c: &mut Criterion) {
         max_points: 5000,
         switch_depth: 3,
         reverse: false,
+        children_to_first_doubling: false,
     };
     let start = steady_state(&base, 0.0).unwrap();
     group.bench_function("continuation_eta_0.1_to_2.1_cascade", |b| {

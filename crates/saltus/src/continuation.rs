@@ -63,7 +63,21 @@ pub struct Bifurcation {
     pub x: [f64; 2],
     /// Multipliers `[re, im]` there.
     pub multipliers: [[f64; 2]; 2],
+    /// The verification ([`VERIFY_TOL`]): the distance of the nearest multiplier to its
+    /// critical value (`|mu + 1|` at a doubling, `|mu - 1|` at a fold, `||mu| - 1|` at a
+    /// Neimark-Sacker point) from an independent solve at the located parameter; `NaN` for a
+    /// grazing, which is verified by construction (the phase structures on its two sides differ).
+    pub check: f64,
 }
+
+/// Largest distance of the critical multiplier from `-1` (doubling), `+1` (fold) or the unit
+/// circle (Neimark-Sacker) at a located bifurcation, from an independent Newton solve at its
+/// parameter (at a fold, where Newton at fixed parameter is singular, the located orbit's own
+/// residual and `DP`). Doublings located to 1e-10 in the parameter meet it by orders of
+/// magnitude, even at period 64 where the multiplier moves fastest; a sign change of the test
+/// function across a grazing, where `DP` jumps, gives a multiplier far from `-1` (0.6 away in the
+/// case that exposed it) and is reported in [`Continuation::unconfirmed`] instead.
+pub const VERIFY_TOL: f64 = 1e-3;
 
 /// One point of a branch.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -110,6 +124,12 @@ pub enum BranchEnd {
     MaxPoints,
     /// The corrector failed down to the smallest step.
     StepTooSmall,
+    /// It came back to a point it had passed (a closed loop or an isola): going on would trace
+    /// it again.
+    Closed,
+    /// A branch switched onto at a doubling, followed only to its own first doubling
+    /// ([`ContinuationConfig::children_to_first_doubling`]).
+    FirstDoubling,
 }
 
 impl BranchEnd {
@@ -122,6 +142,8 @@ impl BranchEnd {
             }
             BranchEnd::MaxPoints => "reached the most points per branch".into(),
             BranchEnd::StepTooSmall => "the corrector failed down to the smallest step".into(),
+            BranchEnd::Closed => "closed on itself (a loop)".into(),
+            BranchEnd::FirstDoubling => "stopped at its first doubling".into(),
         }
     }
 }
@@ -147,6 +169,10 @@ pub struct ContinuationConfig {
     pub switch_depth: u32,
     /// Start at `to` and continue towards decreasing values (else at `from`, increasing).
     pub reverse: bool,
+    /// Follow a branch switched onto at a doubling only to its own first doubling (enough for
+    /// the cascade; deep branches, period 32 and 64, are slow to follow once strongly unstable).
+    #[serde(default)]
+    pub children_to_first_doubling: bool,
 }
 
 /// Most points per branch.
@@ -211,8 +237,10 @@ pub struct Continuation {
     pub config: ContinuationConfig,
     /// Branches, the first from the start, then those switched onto.
     pub branches: Vec<Branch>,
-    /// Located bifurcations, in the order found.
+    /// Located and verified bifurcations, in the order found along each branch, each once.
     pub bifurcations: Vec<Bifurcation>,
+    /// Candidates that a test function flagged but the verification rejected.
+    pub unconfirmed: Vec<Bifurcation>,
 }
 
 struct Ctx {
@@ -284,6 +312,7 @@ impl Ctx {
     /// Newton on `F = 0`, `t . (y - y_pred) = 0`.
     fn correct(&self, n: u32, pred: [f64; 3], t: [f64; 3]) -> Option<[f64; 3]> {
         let mut y = pred;
+        let mut last_step = f64::INFINITY;
         for _ in 0..12 {
             let (f, j, _) = self.eval(n, [y[0], y[1]], y[2]).ok()?;
             let g = t[0] * (y[0] - pred[0]) + t[1] * (y[1] - pred[1]) + t[2] * (y[2] - pred[2]);
@@ -297,9 +326,15 @@ impl Ctx {
             if step < 1e-12 * (1.0 + y[2].abs()) && f[0].hypot(f[1]) < 1e-9 {
                 return Some(y);
             }
+            last_step = step;
         }
         let (f, _, _) = self.eval(n, [y[0], y[1]], y[2]).ok()?;
-        (f[0].hypot(f[1]) < 1e-11).then_some(y)
+        // For long orbits (period 32, 64) the residual stalls at the rounding floor of the map,
+        // a few 1e-12 and more where the orbit is unstable, and the steps are noise: converged
+        // where the last one was below 1e-11.
+        let scale = 1.0 + y[0].hypot(y[1]) + y[2].abs();
+        let residual = f[0].hypot(f[1]);
+        (residual < 1e-11 || (residual < 1e-9 && last_step < 1e-11 * scale)).then_some(y)
     }
 
     fn point(&self, n: u32, y: [f64; 3], jac: &Mat2) -> Result<BranchPoint> {
@@ -394,6 +429,7 @@ pub fn continue_orbit(cfg: &ContinuationConfig, guess: [f64; 2]) -> Result<Conti
         config: *cfg,
         branches: Vec::new(),
         bifurcations: Vec::new(),
+        unconfirmed: Vec::new(),
     };
     let mut queue = vec![(
         cfg.period,
@@ -403,48 +439,201 @@ pub fn continue_orbit(cfg: &ContinuationConfig, guess: [f64; 2]) -> Result<Conti
         None,
     )];
     while let Some((n, y0, t0, depth, parent)) = queue.pop() {
-        let (mut branch, mut bifs) = trace(&ctx, n, y0, t0)?;
+        let stop_at_doubling = parent.is_some() && cfg.children_to_first_doubling;
+        let (mut branch, bifs, rejected) = trace(&ctx, n, y0, t0, stop_at_doubling)?;
         branch.parent = parent;
         let index = out.branches.len();
-        for (k, b) in bifs.iter_mut().enumerate() {
+        for mut b in bifs {
+            // A branch that meets another (a loop, or two switchings onto one family) finds
+            // the same point again: it is reported once, and switched at once.
+            if out.bifurcations.iter().any(|o| same_bifurcation(o, &b)) {
+                continue;
+            }
             b.branch = index;
             if b.kind == BifurcationKind::PeriodDoubling && depth < cfg.switch_depth {
-                if let Some((y, t)) = switch_branch(&ctx, b) {
-                    let id = out.bifurcations.len() + k;
-                    queue.push((2 * n, y, Some(t), depth + 1, Some(id)));
+                if let Some((y, t)) = switch_branch(&ctx, &b) {
+                    queue.push((2 * n, y, Some(t), depth + 1, Some(out.bifurcations.len())));
                 }
             }
+            out.bifurcations.push(b);
+        }
+        for mut b in rejected {
+            b.branch = index;
+            out.unconfirmed.push(b);
         }
         out.branches.push(branch);
-        out.bifurcations.extend(bifs);
     }
     Ok(out)
 }
 
+/// The same bifurcation found twice: same kind and period, the same parameter to 1e-8.
+fn same_bifurcation(a: &Bifurcation, b: &Bifurcation) -> bool {
+    a.kind == b.kind
+        && a.period == b.period
+        && (a.value - b.value).abs() <= 1e-8 * a.value.abs().max(1.0)
+}
+
+/// Verifies a located bifurcation (see [`VERIFY_TOL`]): sets its `check`, its orbit point and
+/// multipliers from the independent solve, and says whether it passed.
+fn verify(ctx: &Ctx, b: &mut Bifurcation) -> bool {
+    let Ok(p) = ctx.params(b.value) else {
+        return false;
+    };
+    let n = b.period;
+    let solved = match b.kind {
+        BifurcationKind::Grazing => {
+            b.check = f64::NAN;
+            return true;
+        }
+        BifurcationKind::Fold => {
+            let img = map_n(p, 0.0, b.x, n);
+            let residual = (img.point[0] - b.x[0]).hypot(img.point[1] - b.x[1]);
+            (residual <= 1e-9 * (1.0 + b.x[0].hypot(b.x[1]))).then_some((b.x, img.jacobian))
+        }
+        _ => find(p, n, b.x, 1e-12, 50).ok().map(|o| (o.x, o.jacobian)),
+    };
+    let Some((x, jac)) = solved else {
+        b.check = f64::INFINITY;
+        return false;
+    };
+    let mu = eigenvalues(&jac);
+    let real = |m: &[f64; 2], target: f64| {
+        if m[1] == 0.0 {
+            (m[0] - target).abs()
+        } else {
+            f64::INFINITY
+        }
+    };
+    b.check = match b.kind {
+        BifurcationKind::PeriodDoubling => real(&mu[0], -1.0).min(real(&mu[1], -1.0)),
+        BifurcationKind::Fold => real(&mu[0], 1.0).min(real(&mu[1], 1.0)),
+        _ => mu
+            .iter()
+            .map(|m| (m[0].hypot(m[1]) - 1.0).abs())
+            .fold(f64::INFINITY, f64::min),
+    };
+    b.x = x;
+    b.multipliers = mu;
+    b.check <= VERIFY_TOL
+}
+
+/// A period-doubling cascade read off a [`Continuation`] ([`Continuation::cascade`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cascade {
+    /// The doublings, level by level: on the first branch its first doubling, then on each
+    /// branch born at a doubling the first doubling reached along its arc from the switching
+    /// point.
+    pub doublings: Vec<Bifurcation>,
+    /// Why the cascade stops where it does.
+    pub end: CascadeEnd,
+    /// The other doublings found: of other families (reached through folds, or born at a
+    /// doubling that is not a level of the cascade), each with the branch it lies on.
+    pub others: Vec<Bifurcation>,
+}
+
+/// Why a cascade stops.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "reason", rename_all = "kebab-case")]
+pub enum CascadeEnd {
+    /// The first branch does not double in the range.
+    NoDoubling,
+    /// The last doubling was not switched at (the switch depth was reached, or no doubled orbit
+    /// was found there).
+    NotSwitched,
+    /// The branch born at the last doubling folds back at `value` before it doubles: the
+    /// cascade is incomplete, and what lies beyond the fold is another family.
+    Fold {
+        /// Period of the branch.
+        period: u32,
+        /// The fold's parameter value.
+        value: f64,
+    },
+    /// The branch born at the last doubling ends without doubling.
+    BranchEnds {
+        /// Period of the branch.
+        period: u32,
+        /// How it ends.
+        end: BranchEnd,
+    },
+}
+
+impl Cascade {
+    /// The ratios `(eta_k - eta_{k-1}) / (eta_{k+1} - eta_k)` of successive doubling intervals,
+    /// which tend to Feigenbaum's 4.669... in a smooth cascade.
+    pub fn ratios(&self) -> Vec<f64> {
+        self.doublings
+            .windows(3)
+            .map(|w| (w[1].value - w[0].value) / (w[2].value - w[1].value))
+            .collect()
+    }
+
+    /// The accumulation point extrapolated geometrically from the last two intervals,
+    /// `eta_N + (eta_N - eta_{N-1}) / (delta - 1)` with `delta` the last ratio; `None` with fewer
+    /// than three doublings or a last ratio not above 1.
+    pub fn accumulation(&self) -> Option<f64> {
+        let r = *self.ratios().last()?;
+        let n = self.doublings.len();
+        let (a, b) = (self.doublings[n - 2].value, self.doublings[n - 1].value);
+        (r > 1.0).then(|| b + (b - a) / (r - 1.0))
+    }
+}
+
 impl Continuation {
-    /// The period-doubling cascade from the first branch: its first doubling, the first doubling
-    /// on the branch switched onto there, and so on.
-    pub fn cascade(&self) -> Vec<&Bifurcation> {
-        let mut out: Vec<&Bifurcation> = Vec::new();
+    /// The period-doubling cascade from the first branch (see [`Cascade`]). Folds of the first
+    /// branch (its S-shape near grazing) belong to its family; on a branch born at a doubling,
+    /// a fold reached before its first doubling ends the cascade.
+    pub fn cascade(&self) -> Cascade {
+        let mut doublings = Vec::new();
+        let mut chain = Vec::new();
         let mut branch = 0;
-        let mut after = f64::NEG_INFINITY;
-        while let Some((id, pd)) = self
+        let end = loop {
+            let on: Vec<(usize, &Bifurcation)> = self
+                .bifurcations
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| b.branch == branch)
+                .collect();
+            let first = on.iter().find(|(_, b)| {
+                b.kind == BifurcationKind::PeriodDoubling
+                    || (branch != 0 && b.kind == BifurcationKind::Fold)
+            });
+            let period = self.branches.get(branch).map_or(0, |b| b.period);
+            match first {
+                None if branch == 0 => break CascadeEnd::NoDoubling,
+                None => {
+                    break CascadeEnd::BranchEnds {
+                        period,
+                        end: self.branches[branch].end,
+                    };
+                }
+                Some((_, b)) if b.kind == BifurcationKind::Fold => {
+                    break CascadeEnd::Fold {
+                        period,
+                        value: b.value,
+                    };
+                }
+                Some(&(id, pd)) => {
+                    doublings.push(pd.clone());
+                    chain.push(id);
+                    match self.branches.iter().position(|b| b.parent == Some(id)) {
+                        Some(child) => branch = child,
+                        None => break CascadeEnd::NotSwitched,
+                    }
+                }
+            }
+        };
+        let others = self
             .bifurcations
             .iter()
             .enumerate()
-            .filter(|(_, b)| {
-                b.branch == branch && b.kind == BifurcationKind::PeriodDoubling && b.value > after
-            })
-            .min_by(|a, b| a.1.value.total_cmp(&b.1.value))
-        {
-            out.push(pd);
-            after = pd.value;
-            match self.branches.iter().position(|b| b.parent == Some(id)) {
-                Some(child) => branch = child,
-                None => break,
-            }
+            .filter(|(id, b)| b.kind == BifurcationKind::PeriodDoubling && !chain.contains(id))
+            .map(|(_, b)| b.clone())
+            .collect();
+        Cascade {
+            doublings,
+            end,
+            others,
         }
-        out
     }
 }
 
@@ -454,7 +643,8 @@ fn trace(
     n: u32,
     y0: [f64; 3],
     t0: Option<[f64; 3]>,
-) -> Result<(Branch, Vec<Bifurcation>)> {
+    stop_at_doubling: bool,
+) -> Result<(Branch, Vec<Bifurcation>, Vec<Bifurcation>)> {
     let cfg = ctx.cfg;
     let (_, jac3, jac) = ctx.eval(n, [y0[0], y0[1]], y0[2])?;
     let mut t = Ctx::tangent(&jac3, t0);
@@ -465,6 +655,9 @@ fn trace(
     let mut j_prev = jac;
     let (lo, hi) = cfg.param.domain();
     let mut end = BranchEnd::MaxPoints;
+    // Arclength of each point, to tell a return to a passed point from the next step.
+    let mut arc = vec![0.0f64];
+    let mut rejected = Vec::new();
     while points.len() < cfg.max_points {
         // A step that would leave the parameter's domain is clipped to end on its boundary,
         // where the orbit is found by Newton at the boundary value.
@@ -514,6 +707,7 @@ fn trace(
         let tn = Ctx::tangent(&jac3n, Some(t));
         let pn = ctx.point(n, yn, &jn)?;
         let prev = points.last().expect("a first point").clone();
+        let found_before = bifs.len();
         // Fold: the parameter component of the tangent changes sign.
         if t[2] * tn[2] < 0.0 {
             if let Some(b) = locate_fold(ctx, n, y, t, step) {
@@ -567,13 +761,40 @@ fn trace(
                 bifs.push(b);
             }
         }
+        // Each candidate is verified before it is reported.
+        for mut b in bifs.split_off(found_before) {
+            if verify(ctx, &mut b) {
+                bifs.push(b);
+            } else {
+                rejected.push(b);
+            }
+        }
         let leaving = yn[2] < cfg.from || yn[2] > cfg.to;
+        let travelled = arc.last().copied().unwrap_or(0.0) + distance(&y, &yn);
+        // Back at a point passed more than a few steps of arclength ago: a closed branch.
+        let closed = points.iter().zip(&arc).any(|(q, &s)| {
+            travelled - s > 4.0 * cfg.max_step
+                && distance(&[q.x[0], q.x[1], q.value], &yn) < step.abs().max(1e-9)
+        });
+        arc.push(travelled);
         points.push(pn);
         y = yn;
         t = tn;
         j_prev = jn;
         if leaving {
             end = BranchEnd::LeftRange;
+            break;
+        }
+        if closed {
+            end = BranchEnd::Closed;
+            break;
+        }
+        if stop_at_doubling
+            && bifs[found_before..]
+                .iter()
+                .any(|b| b.kind == BifurcationKind::PeriodDoubling)
+        {
+            end = BranchEnd::FirstDoubling;
             break;
         }
         if let Some(b) = bound {
@@ -590,7 +811,13 @@ fn trace(
             end,
         },
         bifs,
+        rejected,
     ))
+}
+
+/// Euclidean distance in `(z, z', lambda)`.
+fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
 /// Bisection on the parameter between two branch points for a sign change of `test`, with the
@@ -652,6 +879,7 @@ fn locate_on_lambda(
         period: n,
         x,
         multipliers: eigenvalues(&j),
+        check: f64::NAN,
     })
 }
 
@@ -687,6 +915,7 @@ fn locate_fold(ctx: &Ctx, n: u32, y: [f64; 3], t: [f64; 3], ds: f64) -> Option<B
         period: n,
         x: [yc[0], yc[1]],
         multipliers: eigenvalues(&j),
+        check: f64::NAN,
     })
 }
 
@@ -707,13 +936,17 @@ fn switch_branch(ctx: &Ctx, b: &Bifurcation) -> Option<([f64; 3], [f64; 3])> {
         let s = w[0].hypot(w[1]);
         [w[0] / s, w[1] / s]
     };
+    // The offset from the doubling starts small: the next doubling of a deep level comes a
+    // few 1e-5 later (the intervals shrink by about 4.67 a level), and a start past it would
+    // miss it. The doubled orbit's distance from the old one grows like the square root of the
+    // offset, and so do the amplitudes tried.
     for side in [1.0, -1.0] {
-        for eps in [1e-3, 1e-4] {
+        for eps in [1e-6, 1e-5, 1e-4, 1e-3] {
             let value = b.value + side * eps * b.value.abs().max(1.0);
             let Ok(params) = ctx.params(value) else {
                 continue;
             };
-            for amp in [0.05, 0.01, 0.2] {
+            for amp in [1.0, 0.3, 3.0, 0.1].map(|k| k * eps.sqrt()) {
                 let guess = [b.x[0] + amp * v[0], b.x[1] + amp * v[1]];
                 if let Ok(o) = find(params, 2 * n, guess, 1e-12, 40) {
                     let half = map_n(params, 0.0, o.x, n).point;

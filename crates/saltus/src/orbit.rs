@@ -82,7 +82,10 @@ pub fn eigenvalues(m: &Mat2) -> [[f64; 2]; 2] {
 }
 
 /// Newton shooting for a period-`n` orbit from `guess`, to `|P^n(x) - x| <= tol` in at most
-/// `max_iter` iterations. Fails with [`Error::SingularNewton`] where `DP^n - I` is singular or
+/// `max_iter` iterations, or to the rounding floor of `P^n` where that lies above `tol`: an
+/// iterate reached by a step below `1e-11 (1 + |x|)` with a residual below `1e-9` is converged
+/// (the residual of a long orbit, period 32 or 64, stalls at a few 1e-12 from the rounding of
+/// the map itself, and Newton's further steps are noise). Fails with [`Error::SingularNewton`] where `DP^n - I` is singular or
 /// the step is not finite, and [`Error::NoConvergence`] where the iterations run out.
 pub fn find(params: Params, n: u32, guess: [f64; 2], tol: f64, max_iter: u32) -> Result<Orbit> {
     find_traced(params, n, guess, tol, max_iter, &mut Vec::new())
@@ -108,6 +111,7 @@ pub fn find_traced(
     let mut x = guess;
     // The last finite residual and the iterations made, for the error.
     let (mut last, mut made) = (f64::INFINITY, 0);
+    let mut last_step = f64::INFINITY;
     for it in 0..=max_iter {
         let img = map_n(params, 0.0, x, n);
         let f = [img.point[0] - x[0], img.point[1] - x[1]];
@@ -117,7 +121,8 @@ pub fn find_traced(
         if residual.is_finite() {
             last = residual;
         }
-        if residual <= tol {
+        let at_floor = residual <= 1e-9 && last_step <= 1e-11 * (1.0 + x[0].hypot(x[1]));
+        if residual <= tol || at_floor {
             return Ok(Orbit {
                 params,
                 period: n,
@@ -151,6 +156,7 @@ pub fn find_traced(
             });
         }
         x = [x[0] + dx[0], x[1] + dx[1]];
+        last_step = dx[0].hypot(dx[1]);
     }
     Err(Error::NoConvergence {
         iterations: made,

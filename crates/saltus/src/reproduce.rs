@@ -286,6 +286,7 @@ fn cascade(omega: f64) -> Cascade {
         max_points: 1000,
         switch_depth: 3,
         reverse: false,
+        children_to_first_doubling: false,
     };
     let c = match continue_orbit(&cfg, start) {
         Ok(c) => c,
@@ -307,7 +308,12 @@ fn cascade(omega: f64) -> Cascade {
         doublings: Vec::new(),
         failure: None,
     };
-    out.doublings = c.cascade().iter().map(|b| (b.period, b.value)).collect();
+    out.doublings = c
+        .cascade()
+        .doublings
+        .iter()
+        .map(|b| (b.period, b.value))
+        .collect();
     out.continuation = Some(c);
     out
 }

@@ -107,6 +107,7 @@ fn continuation(from: f64, to: f64, reverse: bool, depth: u32) -> ContinuationCo
         max_points: 5000,
         switch_depth: depth,
         reverse,
+        children_to_first_doubling: false,
     }
 }
 
@@ -404,6 +405,7 @@ fn continuation_at_the_gamma_0_boundary_stays_in_the_domain_and_ends_there() {
         max_points: 5000,
         switch_depth: 0,
         reverse,
+        children_to_first_doubling: false,
     };
     let up = continue_orbit(&cfg(false), bobbing(0.0)).unwrap();
     let b = &up.branches[0];

@@ -85,6 +85,7 @@ fn continuation() -> saltus::continuation::ContinuationConfig {
         max_points: 100,
         switch_depth: 0,
         reverse: false,
+        children_to_first_doubling: false,
     }
 }
 
