@@ -763,6 +763,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
+    let cascade = cont.cascade();
     if args.json {
         #[derive(Serialize)]
         struct Bif<'a> {
@@ -772,30 +773,48 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             multipliers: [[f64; 2]; 2],
             z: f64,
             zdot: f64,
+            check: f64,
+        }
+        #[derive(Serialize)]
+        struct CascadeOut<'a> {
+            doublings: Vec<f64>,
+            ratios: Vec<f64>,
+            accumulation: Option<f64>,
+            end: &'a saltus::continuation::CascadeEnd,
+            other_doublings: Vec<Bif<'a>>,
         }
         #[derive(Serialize)]
         struct Out<'a> {
             param: &'static str,
             bifurcations: Vec<Bif<'a>>,
+            unconfirmed: Vec<Bif<'a>>,
+            cascade: CascadeOut<'a>,
             branches: &'a [saltus::continuation::Branch],
         }
-        let bifurcations = cont
-            .bifurcations
-            .iter()
-            .map(|b| Bif {
+        fn bif(b: &saltus::continuation::Bifurcation) -> Bif<'_> {
+            Bif {
                 kind: &b.kind,
                 value: b.value,
                 period: b.period,
                 multipliers: b.multipliers,
                 z: b.x[0],
                 zdot: b.x[1],
-            })
-            .collect();
+                check: b.check,
+            }
+        }
         serde_json::to_writer(
             &mut out,
             &Out {
                 param: param.name(),
-                bifurcations,
+                bifurcations: cont.bifurcations.iter().map(bif).collect(),
+                unconfirmed: cont.unconfirmed.iter().map(bif).collect(),
+                cascade: CascadeOut {
+                    doublings: cascade.doublings.iter().map(|b| b.value).collect(),
+                    ratios: cascade.ratios(),
+                    accumulation: cascade.accumulation(),
+                    end: &cascade.end,
+                    other_doublings: cascade.others.iter().map(bif).collect(),
+                },
                 branches: &cont.branches,
             },
         )?;
@@ -833,6 +852,35 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                 b.period,
                 b.points.len(),
                 b.end.describe(param)
+            )?;
+        }
+        for b in &cont.unconfirmed {
+            writeln!(
+                out,
+                "unconfirmed {:?} candidate at {} = {:.10} (period {}): an independent solve puts \
+                 the critical multiplier {:.3e} away, beyond the tolerance {:e}",
+                b.kind,
+                param.name(),
+                b.value,
+                b.period,
+                b.check,
+                saltus::continuation::VERIFY_TOL
+            )?;
+        }
+        if !cascade.doublings.is_empty() {
+            let list = |v: Vec<String>| v.join(", ");
+            writeln!(
+                out,
+                "cascade: doublings at {}; ratios {}; {}",
+                list(
+                    cascade
+                        .doublings
+                        .iter()
+                        .map(|b| format!("{:.10}", b.value))
+                        .collect()
+                ),
+                list(cascade.ratios().iter().map(|r| format!("{r:.3}")).collect()),
+                cascade.end.describe(param)
             )?;
         }
     }

@@ -106,6 +106,11 @@ pub struct Branch {
     pub points: Vec<BranchPoint>,
     /// Why the branch ends.
     pub end: BranchEnd,
+    /// The bifurcations met along it, in the order of its arc, as indices into
+    /// [`Continuation::bifurcations`] (one found first on another branch, as where two switchings
+    /// lead onto one loop, is listed there once and referred to from both).
+    #[serde(default)]
+    pub bifurcations: Vec<usize>,
 }
 
 /// Why a branch ends.
@@ -446,9 +451,15 @@ pub fn continue_orbit(cfg: &ContinuationConfig, guess: [f64; 2]) -> Result<Conti
         for mut b in bifs {
             // A branch that meets another (a loop, or two switchings onto one family) finds
             // the same point again: it is reported once, and switched at once.
-            if out.bifurcations.iter().any(|o| same_bifurcation(o, &b)) {
+            if let Some(k) = out
+                .bifurcations
+                .iter()
+                .position(|o| same_bifurcation(o, &b))
+            {
+                branch.bifurcations.push(k);
                 continue;
             }
+            branch.bifurcations.push(out.bifurcations.len());
             b.branch = index;
             if b.kind == BifurcationKind::PeriodDoubling && depth < cfg.switch_depth {
                 if let Some((y, t)) = switch_branch(&ctx, &b) {
@@ -557,6 +568,26 @@ pub enum CascadeEnd {
     },
 }
 
+impl CascadeEnd {
+    /// A short description, e.g. `the period-4 branch folds back at eta = 1.6132 before it doubles`.
+    pub fn describe(&self, param: SweepParam) -> String {
+        let name = param.name();
+        match self {
+            CascadeEnd::NoDoubling => "the first branch does not double in the range".into(),
+            CascadeEnd::NotSwitched => {
+                "the last doubling was not switched at (switch depth reached, or no doubled orbit found)".into()
+            }
+            CascadeEnd::Fold { period, value } => format!(
+                "incomplete: the period-{period} branch born at the last doubling folds back at {name} = {value:.10} before it doubles"
+            ),
+            CascadeEnd::BranchEnds { period, end } => format!(
+                "incomplete: the period-{period} branch born at the last doubling {} without doubling",
+                end.describe(param)
+            ),
+        }
+    }
+}
+
 impl Cascade {
     /// The ratios `(eta_k - eta_{k-1}) / (eta_{k+1} - eta_k)` of successive doubling intervals,
     /// which tend to Feigenbaum's 4.669... in a smooth cascade.
@@ -587,11 +618,10 @@ impl Continuation {
         let mut chain = Vec::new();
         let mut branch = 0;
         let end = loop {
-            let on: Vec<(usize, &Bifurcation)> = self
+            let on: Vec<(usize, &Bifurcation)> = self.branches[branch]
                 .bifurcations
                 .iter()
-                .enumerate()
-                .filter(|(_, b)| b.branch == branch)
+                .map(|&k| (k, &self.bifurcations[k]))
                 .collect();
             let first = on.iter().find(|(_, b)| {
                 b.kind == BifurcationKind::PeriodDoubling
@@ -809,6 +839,7 @@ fn trace(
             parent: None,
             points,
             end,
+            bifurcations: Vec::new(),
         },
         bifs,
         rejected,
