@@ -953,7 +953,17 @@ fn merge_cmd(args: &MergeArgs) -> Result<()> {
         .iter()
         .map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display())))
         .collect::<Result<Vec<_>>>()?;
-    let merged = saltus::regime::merge(&texts)?;
+    let names: Vec<String> = args
+        .shards
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    let shards: Vec<(&str, &str)> = names
+        .iter()
+        .zip(&texts)
+        .map(|(n, t)| (n.as_str(), t.as_str()))
+        .collect();
+    let merged = saltus::regime::merge_named(&shards)?;
     write_atomic(&args.out, |w| Ok(w.write_all(merged.as_bytes())?))?;
     Ok(())
 }

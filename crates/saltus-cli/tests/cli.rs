@@ -620,3 +620,185 @@ fn newton_failure_is_one_line_with_iterations_and_residual() {
         "{err}"
     );
 }
+
+/// The shards `k/n` of a small map, written into `dir` as `part-k-of-n.csv`.
+fn small_map_shards(dir: &std::path::Path, shards: &[(usize, usize)]) -> Vec<std::path::PathBuf> {
+    shards
+        .iter()
+        .map(|&(k, n)| {
+            let p = dir.join(format!("part-{k}-of-{n}.csv"));
+            saltus()
+                .args([
+                    "map",
+                    "--x",
+                    "omega:0.8:1.1:3",
+                    "--y",
+                    "eta:0.2:2.2:4",
+                    "--transient",
+                    "20",
+                    "--keep",
+                    "10",
+                    "--shard",
+                    &format!("{k}/{n}"),
+                ])
+                .arg("--out")
+                .arg(&p)
+                .assert()
+                .success();
+            p
+        })
+        .collect()
+}
+
+/// `merge` used to accept corrupt shards and copy the corruption into the map. Each case: how the
+/// second of three shards is corrupted, and the problem the one-line error must report at which
+/// line of that shard.
+#[test]
+fn merge_refuses_corrupt_shards_naming_file_and_line() {
+    type Corrupt = fn(&str) -> String;
+    let cases: &[(&str, Corrupt, usize, &str)] = &[
+        (
+            "truncated last line",
+            |t| t[..t.len() - 3].to_string(),
+            // 2/3 of 4 rows is row 1 alone: lines 3 to 5.
+            5,
+            "the last line is truncated (the text does not end with a newline)",
+        ),
+        (
+            "a field replaced by text",
+            |t| {
+                let mut lines: Vec<String> = t.lines().map(String::from).collect();
+                let mut f: Vec<&str> = lines[2].split(',').collect();
+                f[6] = "abc";
+                lines[2] = f.join(",");
+                lines.join("\n") + "\n"
+            },
+            3,
+            "lambda1 = 'abc' is not a number",
+        ),
+        (
+            "a header with zero rows",
+            |t| t.replacen("eta:0.2:2.2:4", "eta:0.2:2.2:0", 1),
+            1,
+            "the header names no valid map: invalid y = 0: the range needs at least 2 points",
+        ),
+        (
+            "a row count whose product overflows",
+            |t| {
+                t.replacen("omega:0.8:1.1:3", "omega:0.8:1.1:4294967296", 1)
+                    .replacen("eta:0.2:2.2:4", "eta:0.2:2.2:4294967296", 1)
+            },
+            1,
+            "a grid of 4294967296 x 4294967296 points is too large (limit 4000000)",
+        ),
+        (
+            "no cells",
+            |t| t.lines().take(2).collect::<Vec<_>>().join("\n") + "\n",
+            3,
+            "the shard has no cells (every shard holds at least one row)",
+        ),
+        (
+            "a row index outside the grid",
+            |t| {
+                let mut lines: Vec<String> = t.lines().map(String::from).collect();
+                let mut f: Vec<&str> = lines[2].split(',').collect();
+                f[1] = "7";
+                lines[2] = f.join(",");
+                lines.join("\n") + "\n"
+            },
+            3,
+            "iy = 7 is outside the grid's 4 rows",
+        ),
+        (
+            "a line dropped from the middle",
+            |t| {
+                let mut lines: Vec<&str> = t.lines().collect();
+                lines.remove(3);
+                lines.join("\n") + "\n"
+            },
+            4,
+            "expected the cell ix = 1, iy = 1 here, found ix = 2, iy = 1",
+        ),
+        (
+            "an x value off the grid",
+            |t| {
+                let mut lines: Vec<String> = t.lines().map(String::from).collect();
+                let mut f: Vec<&str> = lines[2].split(',').collect();
+                f[2] = "0.9";
+                lines[2] = f.join(",");
+                lines.join("\n") + "\n"
+            },
+            3,
+            "x = 0.9 is not the grid's value 0.8 at ix = 0",
+        ),
+        (
+            "a regime code that is not the regime's",
+            |t| {
+                let mut lines: Vec<String> = t.lines().map(String::from).collect();
+                let mut f: Vec<&str> = lines[2].split(',').collect();
+                f[5] = "100";
+                lines[2] = f.join(",");
+                lines.join("\n") + "\n"
+            },
+            3,
+            "is not the code",
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let parts = small_map_shards(dir.path(), &[(1, 3), (2, 3), (3, 3)]);
+    let good = std::fs::read_to_string(&parts[1]).unwrap();
+    let merged = dir.path().join("merged.csv");
+    for (what, corrupt, line, problem) in cases {
+        std::fs::write(&parts[1], corrupt(&good)).unwrap();
+        let out = saltus()
+            .arg("merge")
+            .args(&parts)
+            .arg("--out")
+            .arg(&merged)
+            .assert()
+            .failure()
+            .code(1);
+        let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        let prefix = format!("saltus: {}:{line}: ", parts[1].display());
+        assert!(err.starts_with(&prefix), "{what}: {err}");
+        assert!(err.contains(problem), "{what}: {err}");
+        assert_eq!(err.lines().count(), 1, "{what}: {err}");
+        assert!(!merged.exists(), "{what}: merge wrote its output");
+    }
+    // The uncorrupted shards still merge.
+    std::fs::write(&parts[1], &good).unwrap();
+    saltus()
+        .arg("merge")
+        .args(&parts)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+}
+
+/// Shards of two splittings of one map that overlap: row 1 is in both `1/2` and `2/4`.
+#[test]
+fn merge_refuses_a_row_that_two_shards_hold() {
+    let dir = tempfile::tempdir().unwrap();
+    let parts = small_map_shards(dir.path(), &[(1, 2), (2, 4), (2, 2)]);
+    let merged = dir.path().join("merged.csv");
+    let out = saltus()
+        .arg("merge")
+        .args(&parts)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .failure()
+        .code(1);
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    // Row 1 is the second row of 1/2 (line 3 + 3 cells) and the first of 2/4.
+    assert_eq!(
+        err,
+        format!(
+            "saltus: {}:3: row iy = 1 is also in {}, line 6\n",
+            parts[1].display(),
+            parts[0].display()
+        )
+    );
+    assert!(!merged.exists());
+}

@@ -41,6 +41,28 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// A map shard given to `merge` is malformed or does not fit the other shards.
+    #[error("{file}:{line}: {problem}")]
+    Shard {
+        /// The shard's name (its file, as the caller named it).
+        file: String,
+        /// The 1-based line at fault.
+        line: usize,
+        /// What is wrong there.
+        problem: String,
+    },
+    /// The shards given to `merge` are each sound but together miss part of the map.
+    #[error(
+        "the shards do not cover every cell of the map exactly once: {missing} of {rows} rows are missing, the first is iy = {first}"
+    )]
+    ShardsIncomplete {
+        /// Rows no shard holds.
+        missing: usize,
+        /// Rows of the map.
+        rows: usize,
+        /// The first missing row.
+        first: usize,
+    },
     /// A count that must be positive is zero.
     #[error("{what} must be at least 1")]
     Zero {

@@ -289,68 +289,339 @@ pub fn to_text(cfg: &MapConfig, rows: &[Vec<Cell>]) -> String {
 }
 
 /// Joins the texts of the shards of one map into the text of the whole map, checking that they
-/// share a header and cover every cell exactly once.
+/// share a header and cover every cell exactly once. The shards are named "shard 1", "shard 2",
+/// ... in errors; [`merge_named`] takes their names.
 pub fn merge(texts: &[String]) -> Result<String> {
-    let bad = |requirement: &'static str| Error::InvalidParameter {
-        name: "shards",
-        value: texts.len() as f64,
-        requirement,
-    };
-    let mut header: Option<&str> = None;
-    let mut lines: Vec<(usize, usize, &str)> = Vec::new();
-    for t in texts {
-        let mut it = t.lines();
-        let h = it.next().ok_or(bad("a shard is empty"))?;
-        if !h.starts_with("# saltus map ") {
-            return Err(bad("a file is not a saltus map shard"));
+    let names: Vec<String> = (1..=texts.len()).map(|k| format!("shard {k}")).collect();
+    let shards: Vec<(&str, &str)> = names
+        .iter()
+        .zip(texts)
+        .map(|(n, t)| (n.as_str(), t.as_str()))
+        .collect();
+    merge_named(&shards)
+}
+
+/// [`merge`] of `(name, text)` pairs. Every shard is checked in full before anything is joined:
+/// the header names a valid grid, the columns are the map's, every line has every field in the
+/// form [`to_text`] writes it, the cells are whole consecutive rows of that grid in row-major
+/// order with the grid's `x` and `y` values, the text ends with a newline, and no row is in two
+/// shards or in none. An error names the shard and the line at fault.
+pub fn merge_named(shards: &[(&str, &str)]) -> Result<String> {
+    let (first_name, first_text) = *shards.first().ok_or(Error::Zero { what: "shards" })?;
+    let first_header = first_text.split('\n').next().unwrap_or("");
+    let cfg = parse_shard_header(first_name, first_header)?;
+    // The owner (shard, line) of each row, and each shard's rows.
+    let mut owner: Vec<Option<(usize, usize)>> = vec![None; cfg.y.n];
+    let mut parts: Vec<(usize, &str)> = Vec::with_capacity(shards.len());
+    for (k, (name, text)) in shards.iter().enumerate() {
+        let (rows, body) = check_shard(&cfg, first_header, first_name, name, text)?;
+        for iy in rows.clone() {
+            let line = 3 + (iy - rows.start) * cfg.x.n;
+            if let Some((other, other_line)) = owner[iy] {
+                return Err(shard_error(
+                    name,
+                    line,
+                    format!(
+                        "row iy = {iy} is also in {}, line {other_line}",
+                        shards[other].0
+                    ),
+                ));
+            }
+            owner[iy] = Some((k, line));
         }
-        if header.is_some_and(|x| x != h) {
-            return Err(bad("the shards come from different maps"));
-        }
-        header = Some(h);
-        if it.next() != Some(COLUMNS) {
-            return Err(bad("a shard has unexpected columns"));
-        }
-        for line in it {
-            let mut f = line.splitn(3, ',');
-            let ix = f
-                .next()
-                .and_then(|v| v.parse().ok())
-                .ok_or(bad("a line has no column index"))?;
-            let iy = f
-                .next()
-                .and_then(|v| v.parse().ok())
-                .ok_or(bad("a line has no row index"))?;
-            lines.push((iy, ix, line));
-        }
+        parts.push((rows.start, body));
     }
-    let header = header.ok_or(bad("no shards"))?;
-    let n = |key: &str| -> Option<usize> {
-        let field = header.split(' ').find(|f| f.starts_with(key))?;
-        field.rsplit(':').next()?.parse().ok()
-    };
-    let (nx, ny) = (
-        n("x=").ok_or(bad("bad header"))?,
-        n("y=").ok_or(bad("bad header"))?,
-    );
-    lines.sort_by_key(|l| (l.0, l.1));
-    let complete = lines.len() == nx * ny
-        && lines
-            .iter()
-            .enumerate()
-            .all(|(k, l)| l.0 == k / nx && l.1 == k % nx);
-    if !complete {
-        return Err(bad(
-            "the shards do not cover every cell of the map exactly once",
-        ));
+    let missing = owner.iter().filter(|o| o.is_none()).count();
+    if let Some(first) = owner.iter().position(Option::is_none) {
+        return Err(Error::ShardsIncomplete {
+            missing,
+            rows: cfg.y.n,
+            first,
+        });
     }
-    let mut s = String::with_capacity(texts.iter().map(String::len).sum());
-    let _ = writeln!(s, "{header}");
+    parts.sort_by_key(|p| p.0);
+    let mut s = String::with_capacity(shards.iter().map(|(_, t)| t.len()).sum());
+    let _ = writeln!(s, "{first_header}");
     let _ = writeln!(s, "{COLUMNS}");
-    for l in lines {
-        let _ = writeln!(s, "{}", l.2);
+    for (_, body) in parts {
+        s.push_str(body);
     }
     Ok(s)
+}
+
+fn shard_error(file: &str, line: usize, problem: impl Into<String>) -> Error {
+    Error::Shard {
+        file: file.to_string(),
+        line,
+        problem: problem.into(),
+    }
+}
+
+/// The configuration a shard's header line names, checked: every field present, in order, of its
+/// type, a valid grid, and written exactly as [`MapConfig::header`] writes it.
+fn parse_shard_header(file: &str, header: &str) -> Result<MapConfig> {
+    let bad = |problem: String| shard_error(file, 1, problem);
+    let rest = header
+        .strip_prefix("# saltus map ")
+        .ok_or_else(|| bad("not a saltus map shard (no '# saltus map' header)".into()))?;
+    let keys = [
+        "x",
+        "y",
+        "gamma",
+        "omega",
+        "eta",
+        "transient",
+        "keep",
+        "fresh",
+        "f_limit",
+        "z_limit",
+        "tolerance",
+    ];
+    let fields: Vec<&str> = rest.split(' ').collect();
+    if fields.len() != keys.len() {
+        return Err(bad(format!(
+            "the header has {} fields, a map's has {}",
+            fields.len(),
+            keys.len()
+        )));
+    }
+    let mut values = Vec::with_capacity(keys.len());
+    for (key, field) in keys.iter().zip(&fields) {
+        let value = field
+            .strip_prefix(key)
+            .and_then(|v| v.strip_prefix('='))
+            .ok_or_else(|| bad(format!("expected the field {key}=..., found '{field}'")))?;
+        values.push(value);
+    }
+    let num = |key: &str, v: &str| -> Result<f64> {
+        v.parse::<f64>()
+            .map_err(|_| bad(format!("{key} = '{v}' is not a number")))
+    };
+    let count = |key: &str, v: &str| -> Result<u64> {
+        v.parse::<u64>()
+            .map_err(|_| bad(format!("{key} = '{v}' is not a count")))
+    };
+    let axis = |key: &str, v: &str| -> Result<Axis> {
+        let f: Vec<&str> = v.split(':').collect();
+        if f.len() != 4 {
+            return Err(bad(format!(
+                "{key} = '{v}' is not of the form param:from:to:n"
+            )));
+        }
+        let param = match f[0] {
+            "eta" => SweepParam::Eta,
+            "omega" => SweepParam::Omega,
+            "gamma" => SweepParam::Gamma,
+            p => return Err(bad(format!("{key} = '{v}': unknown parameter '{p}'"))),
+        };
+        let n = f[3]
+            .parse::<usize>()
+            .map_err(|_| bad(format!("{key} = '{v}': '{}' is not a count", f[3])))?;
+        Ok(Axis {
+            param,
+            from: num(key, f[1])?,
+            to: num(key, f[2])?,
+            n,
+        })
+    };
+    let (x, y) = (axis("x", values[0])?, axis("y", values[1])?);
+    let cells = x.n.checked_mul(y.n).filter(|&c| c <= MAX_CELLS);
+    if cells.is_none() {
+        return Err(bad(format!(
+            "a grid of {} x {} points is too large (limit {MAX_CELLS})",
+            x.n, y.n
+        )));
+    }
+    let cfg = MapConfig {
+        x,
+        y,
+        base: Params {
+            gamma: num("gamma", values[2])?,
+            omega: num("omega", values[3])?,
+            eta: num("eta", values[4])?,
+        },
+        transient: count("transient", values[5])?,
+        keep: count("keep", values[6])?,
+        fresh: values[7]
+            .parse::<bool>()
+            .map_err(|_| bad(format!("fresh = '{}' is not true or false", values[7])))?,
+        admissibility: Admissibility {
+            f_min: num("f_limit", values[8])?,
+            z_min: num("z_limit", values[9])?,
+        },
+        tolerance: num("tolerance", values[10])?,
+    };
+    cfg.validate()
+        .map_err(|e| bad(format!("the header names no valid map: {e}")))?;
+    if cfg.header() != header {
+        return Err(bad("the header is not written as saltus writes it".into()));
+    }
+    Ok(cfg)
+}
+
+/// Checks one shard against the map `cfg` (whose header line is `header`, from shard `first`):
+/// returns its rows and its cell lines (each ending with a newline).
+fn check_shard<'t>(
+    cfg: &MapConfig,
+    header: &str,
+    first: &str,
+    file: &str,
+    text: &'t str,
+) -> Result<(std::ops::Range<usize>, &'t str)> {
+    let mut lines = text.split('\n');
+    let h = lines.next().unwrap_or("");
+    if h != header {
+        // Say what is wrong with it if it is malformed, else that it is another map's.
+        parse_shard_header(file, h)?;
+        return Err(shard_error(
+            file,
+            1,
+            format!("the header differs from {first}'s: the shards come from different maps"),
+        ));
+    }
+    match lines.next() {
+        Some(COLUMNS) => {}
+        Some(c) => {
+            return Err(shard_error(
+                file,
+                2,
+                format!("expected the columns {COLUMNS}, found '{c}'"),
+            ));
+        }
+        None => return Err(shard_error(file, 2, "the column names are missing")),
+    }
+    let Some(body_start) = text
+        .match_indices('\n')
+        .nth(1)
+        .map(|(i, _)| i + 1)
+        .filter(|&i| i < text.len())
+    else {
+        return Err(shard_error(
+            file,
+            3,
+            "the shard has no cells (every shard holds at least one row)",
+        ));
+    };
+    let body = &text[body_start..];
+    let Some(body) = body.strip_suffix('\n') else {
+        let line = 2 + body.split('\n').count();
+        return Err(shard_error(
+            file,
+            line,
+            "the last line is truncated (the text does not end with a newline)",
+        ));
+    };
+    let nx = cfg.x.n;
+    let mut start_row = 0;
+    let mut count = 0;
+    for (k, l) in body.split('\n').enumerate() {
+        let line = 3 + k;
+        let (ix, iy) = check_cell(cfg, l).map_err(|p| shard_error(file, line, p))?;
+        if k == 0 {
+            if ix != 0 {
+                return Err(shard_error(
+                    file,
+                    line,
+                    format!("the shard starts at ix = {ix}, not at the start of a row"),
+                ));
+            }
+            start_row = iy;
+        }
+        let want = (k % nx, start_row + k / nx);
+        if (ix, iy) != want {
+            return Err(shard_error(
+                file,
+                line,
+                format!(
+                    "expected the cell ix = {}, iy = {} here, found ix = {ix}, iy = {iy}",
+                    want.0, want.1
+                ),
+            ));
+        }
+        count = k + 1;
+    }
+    if count % nx != 0 {
+        return Err(shard_error(
+            file,
+            2 + count,
+            format!(
+                "the last row is incomplete: {} of its {nx} cells",
+                count % nx
+            ),
+        ));
+    }
+    Ok((start_row..start_row + count / nx, &text[body_start..]))
+}
+
+/// Checks one cell line against the grid: ten fields, each of its column's type and written as
+/// [`to_text`] writes it, `x` and `y` the grid's values at `ix` and `iy`, the code the regime's.
+/// Returns `(ix, iy)`.
+fn check_cell(cfg: &MapConfig, line: &str) -> std::result::Result<(usize, usize), String> {
+    let f: Vec<&str> = line.split(',').collect();
+    let names: Vec<&str> = COLUMNS.split(',').collect();
+    if f.len() != names.len() {
+        return Err(format!("{} fields, a cell has {}", f.len(), names.len()));
+    }
+    fn canonical<T: std::str::FromStr + ToString>(
+        name: &str,
+        v: &str,
+        what: &str,
+    ) -> std::result::Result<T, String> {
+        match v.parse::<T>() {
+            Ok(x) if x.to_string() == v => Ok(x),
+            _ => Err(format!("{name} = '{v}' is not {what}")),
+        }
+    }
+    let ix: usize = canonical("ix", f[0], "a column index")?;
+    let iy: usize = canonical("iy", f[1], "a row index")?;
+    if ix >= cfg.x.n {
+        return Err(format!(
+            "ix = {ix} is outside the grid's {} columns",
+            cfg.x.n
+        ));
+    }
+    if iy >= cfg.y.n {
+        return Err(format!("iy = {iy} is outside the grid's {} rows", cfg.y.n));
+    }
+    let x: f64 = canonical("x", f[2], "a number")?;
+    let y: f64 = canonical("y", f[3], "a number")?;
+    if x.to_bits() != cfg.x.value(ix).to_bits() {
+        return Err(format!(
+            "x = {x} is not the grid's value {} at ix = {ix}",
+            cfg.x.value(ix)
+        ));
+    }
+    if y.to_bits() != cfg.y.value(iy).to_bits() {
+        return Err(format!(
+            "y = {y} is not the grid's value {} at iy = {iy}",
+            cfg.y.value(iy)
+        ));
+    }
+    let regime = match f[4] {
+        "bobbing" => Classified::Bobbing,
+        "chaotic" => Classified::Chaotic,
+        "long-period" => Classified::LongPeriod,
+        p => match p
+            .strip_prefix('P')
+            .map(|n| canonical::<usize>("regime", n, ""))
+        {
+            Some(Ok(n)) if (1..100).contains(&n) => Classified::Periodic(n),
+            _ => return Err(format!("regime = '{p}' is not a regime")),
+        },
+    };
+    let code: u32 = canonical("code", f[5], "a regime code")?;
+    if code != regime.code() {
+        return Err(format!(
+            "code = {code} is not the code {} of regime {}",
+            regime.code(),
+            f[4]
+        ));
+    }
+    for (name, v) in [("lambda1", f[6]), ("f_min", f[7]), ("z_max", f[8])] {
+        canonical::<f64>(name, v, "a number")?;
+    }
+    canonical::<bool>("admissible", f[9], "true or false")?;
+    Ok((ix, iy))
 }
 
 /// A basin grid's configuration: initial conditions `(z, z')` at `tau = 0`.
