@@ -812,6 +812,10 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
     };
     let e = saltus::lyapunov::exponents(params, State::at_rest(0.0), &config)?;
     let regime = e.classify(1e-6);
+    // The library's standard error is the spread of block averages of lambda1 (10 blocks, fewer
+    // with fewer periods): NaN with fewer than two blocks, that is fewer than two periods.
+    const STDERR_MIN_PERIODS: u64 = 2;
+    let stderr = Some(e.lambda1_stderr_per_period).filter(|s| s.is_finite());
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     if args.json {
@@ -822,7 +826,8 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
             periods: u64,
             exponents: [f64; 2],
             exponents_per_period: [f64; 2],
-            lambda1_stderr_per_period: f64,
+            lambda1_stderr_per_period: Option<f64>,
+            lambda1_stderr_min_periods: u64,
             contact_fraction: f64,
             sum_rule_error: f64,
             regime: String,
@@ -836,7 +841,8 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
                 periods: args.periods,
                 exponents: e.exponents,
                 exponents_per_period: e.exponents_per_period,
-                lambda1_stderr_per_period: e.lambda1_stderr_per_period,
+                lambda1_stderr_per_period: stderr,
+                lambda1_stderr_min_periods: STDERR_MIN_PERIODS,
                 contact_fraction: e.contact_fraction,
                 sum_rule_error: e.sum_rule_error,
                 regime: regime.label(),
@@ -845,10 +851,17 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
         )?;
         writeln!(out)?;
     } else {
+        let per_period = match stderr {
+            Some(s) => format!("{:+.8} +- {s:.1e} per period", e.exponents_per_period[0]),
+            None => format!(
+                "{:+.8} per period, error: no estimate (needs at least {STDERR_MIN_PERIODS} periods)",
+                e.exponents_per_period[0]
+            ),
+        };
         writeln!(
             out,
-            "lambda1 = {:+.8} per tau ({:+.8} +- {:.1e} per period)",
-            e.exponents[0], e.exponents_per_period[0], e.lambda1_stderr_per_period
+            "lambda1 = {:+.8} per tau ({per_period})",
+            e.exponents[0]
         )?;
         writeln!(
             out,

@@ -802,3 +802,40 @@ fn merge_refuses_a_row_that_two_shards_hold() {
     );
     assert!(!merged.exists());
 }
+
+/// `lyapunov --periods 1` used to print `+- NaN per period`.
+#[test]
+fn lyapunov_with_too_few_periods_says_there_is_no_error_estimate() {
+    let args = ["lyapunov", "--eta", "2.2", "--transient", "10"];
+    let out = saltus()
+        .args(args)
+        .args(["--periods", "1"])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .ends_with("per period, error: no estimate (needs at least 2 periods))"),
+        "{text}"
+    );
+    assert!(!text.contains("NaN"), "{text}");
+    let mut json = args.to_vec();
+    json.extend(["--periods", "1"]);
+    let v = json_of(&json);
+    assert!(v["lambda1_stderr_per_period"].is_null());
+    assert_eq!(v["lambda1_stderr_min_periods"], 2);
+    // With the periods it needs there is an estimate.
+    json.truncate(args.len());
+    json.extend(["--periods", "2"]);
+    let v = json_of(&json);
+    assert!(v["lambda1_stderr_per_period"].as_f64().unwrap().is_finite());
+    let out = saltus()
+        .args(args)
+        .args(["--periods", "2"])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(text.lines().next().unwrap().contains(" +- "), "{text}");
+}
