@@ -5,12 +5,13 @@ mod cli;
 mod commands;
 mod output;
 
-use clap::Parser;
+use clap::{CommandFactory, Parser};
+use std::ffi::OsString;
 use std::io::Write;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let args = match cli::Cli::try_parse() {
+    let args = match cli::Cli::try_parse_from(join_hyphen_values(std::env::args_os().collect())) {
         Ok(args) => args,
         Err(e) => {
             use clap::error::ErrorKind;
@@ -21,6 +22,18 @@ fn main() -> ExitCode {
             if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
                 let _ = e.print();
                 return ExitCode::from(2);
+            }
+            if e.kind() == ErrorKind::MissingRequiredArgument {
+                if let Some(clap::error::ContextValue::Strings(missing)) =
+                    e.get(clap::error::ContextKind::InvalidArg)
+                {
+                    eprintln!(
+                        "saltus: missing required argument{}: {}",
+                        if missing.len() == 1 { "" } else { "s" },
+                        missing.join(", ")
+                    );
+                    return ExitCode::from(2);
+                }
             }
             // One line: clap's first line ("error: ...") without the usage block.
             let rendered = e.render().to_string();
@@ -55,4 +68,58 @@ fn is_broken_pipe(err: &anyhow::Error) -> bool {
                 .downcast_ref::<serde_json::Error>()
                 .is_some_and(|e| e.io_error_kind() == Some(BrokenPipe))
     })
+}
+
+/// Joins a flag that takes a value and a following number-like token starting with '-' (`-inf`,
+/// `-nan`, `-1/2`, `-1e300,0`) into `--flag=value`: clap would otherwise read the token as a flag
+/// (clap's negative numbers are only decimal ones), so `--eta -inf` would fail with "unexpected
+/// argument '-i'" instead of the value's own error.
+fn join_hyphen_values(args: Vec<OsString>) -> Vec<OsString> {
+    let cli = cli::Cli::command();
+    let mut sub: Option<&clap::Command> = None;
+    let mut out: Vec<OsString> = Vec::with_capacity(args.len());
+    let mut takes_value = false;
+    let mut it = args.into_iter();
+    out.extend(it.next());
+    while let Some(arg) = it.next() {
+        let text = arg.to_str();
+        if std::mem::take(&mut takes_value) {
+            if let Some(value) = text.filter(|t| is_number_like(t)) {
+                let flag = out.pop().unwrap_or_default();
+                let mut joined = flag;
+                joined.push("=");
+                joined.push(value);
+                out.push(joined);
+                continue;
+            }
+        }
+        match text {
+            Some("--") => {
+                out.push(arg);
+                out.extend(it);
+                break;
+            }
+            Some(t) if t.starts_with("--") && !t.contains('=') => {
+                takes_value = sub.is_some_and(|c| {
+                    c.get_arguments()
+                        .any(|a| a.get_long() == Some(&t[2..]) && a.get_action().takes_values())
+                });
+            }
+            Some(t) if sub.is_none() && !t.starts_with('-') => sub = cli.find_subcommand(t),
+            _ => {}
+        }
+        out.push(arg);
+    }
+    out
+}
+
+/// `-` followed by a digit, a point or `inf`/`nan` (any case).
+fn is_number_like(t: &str) -> bool {
+    let Some(rest) = t.strip_prefix('-') else {
+        return false;
+    };
+    let lower = rest.to_ascii_lowercase();
+    rest.starts_with(|c: char| c.is_ascii_digit() || c == '.')
+        || lower.starts_with("inf")
+        || lower.starts_with("nan")
 }

@@ -803,6 +803,115 @@ fn merge_refuses_a_row_that_two_shards_hold() {
     assert!(!merged.exists());
 }
 
+/// Clap's errors, one line each: missing flags used to be reported without their names, and
+/// negative values clap does not take for numbers (`-inf`, `-1/2`) as unknown flags.
+const ARGUMENT_ERRORS: &[(&[&str], &str)] = &[
+    (
+        &["simulate"],
+        "saltus: missing required argument: --eta <ETA>\n",
+    ),
+    (
+        &["sweep", "--param", "eta"],
+        "saltus: missing required arguments: --from <FROM>, --to <TO>, --steps <STEPS>\n",
+    ),
+    (
+        &["continue"],
+        "saltus: missing required arguments: --param <PARAM>, --from <FROM>, --to <TO>\n",
+    ),
+    (
+        &["map", "--x", "omega:0.5:1.5:4"],
+        "saltus: missing required argument: --y <Y>\n",
+    ),
+    (
+        &["merge"],
+        "saltus: missing required arguments: --out <FILE>, <SHARDS>...\n",
+    ),
+    (
+        &["basins", "--eta", "1"],
+        "saltus: missing required arguments: --z <Z>, --zdot <ZDOT>\n",
+    ),
+    (
+        &["grazing"],
+        "saltus: missing required argument: --omega <OMEGA>\n",
+    ),
+    (
+        &["orbit"],
+        "saltus: missing required argument: --eta <ETA>\n",
+    ),
+    (
+        &["lyapunov"],
+        "saltus: missing required argument: --eta <ETA>\n",
+    ),
+    (
+        &["simulate", "--eta", "--json"],
+        "saltus: a value is required for '--eta <ETA>' but none was supplied\n",
+    ),
+];
+
+/// Negative values of every spelling reach the validation and get its message.
+const NEGATIVE_VALUES: &[(&[&str], &str)] = &[
+    (
+        &["simulate", "--eta", "-inf"],
+        "saltus: invalid eta = -inf: must be a finite number\n",
+    ),
+    (
+        &["simulate", "--eta", "-nan"],
+        "saltus: invalid eta = NaN: must be a finite number\n",
+    ),
+    (
+        &["simulate", "--eta", "-Infinity"],
+        "saltus: invalid eta = -inf: must be a finite number\n",
+    ),
+    (
+        &["simulate", "--eta", "1", "--z0", "-inf", "--zdot0", "0"],
+        "saltus: invalid z0 = -inf: must be a finite number\n",
+    ),
+    (
+        &[
+            "sweep", "--param", "eta", "--from", "-inf", "--to", "1", "--steps", "3",
+        ],
+        "saltus: invalid from = -inf: must be a finite number\n",
+    ),
+    (
+        &["grazing", "--omega", "-.5"],
+        "saltus: invalid omega = -0.5: frequency ratio must be > 0\n",
+    ),
+    (
+        &["orbit", "--eta", "1", "--guess", "-inf,0"],
+        "saltus: invalid z0 = -inf: must be a finite number\n",
+    ),
+    (
+        &["basins", "--eta", "1", "--z", "-inf:1:3", "--zdot", "0:1:3"],
+        "saltus: invalid z = -inf: must be a finite number\n",
+    ),
+    (
+        &[
+            "map",
+            "--x",
+            "omega:0.5:1.5:4",
+            "--y",
+            "eta:0:1:4",
+            "--shard",
+            "-1/2",
+        ],
+        "saltus: invalid shard '-1/2': use K/N\n",
+    ),
+];
+
+#[test]
+fn argument_errors_name_the_flags_and_negative_values_reach_validation() {
+    for (args, message) in ARGUMENT_ERRORS {
+        let out = saltus().args(*args).assert().failure().code(2);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+    }
+    for (args, message) in NEGATIVE_VALUES {
+        let out = saltus().args(*args).assert().failure().code(1);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+    }
+}
+
 /// `lyapunov --periods 1` used to print `+- NaN per period`.
 #[test]
 fn lyapunov_with_too_few_periods_says_there_is_no_error_estimate() {
