@@ -4,7 +4,7 @@ use crate::cli::{
     BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
     MergeArgs, OrbitArgs, ParamArg, ReproduceArgs, SimulateArgs, SweepArgs,
 };
-use crate::output::{Format, check_target, write_atomic};
+use crate::output::{Format, check_distinct, check_target, write_atomic};
 use anyhow::Result;
 use saltus::bobbing::grazing_eta;
 use saltus::model::{Admissibility, Params, State};
@@ -62,6 +62,10 @@ impl SimulateJob {
         if let Some(p) = &a.events {
             check_target(p, &[Format::Csv])?;
         }
+        check_distinct(&[
+            ("--out", a.out.as_deref()),
+            ("--events", a.events.as_deref()),
+        ])?;
         Ok(SimulateJob {
             params,
             initial,
@@ -333,6 +337,10 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
+    check_distinct(&[
+        ("--out", args.out.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ])?;
     let total = config.steps as u64
         * if config.direction == Direction::Both {
             2
@@ -670,6 +678,10 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
+    check_distinct(&[
+        ("--out", args.out.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ])?;
     let guess = match args.start {
         Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
         None => attractor_point(start_params, args.period)?,
@@ -932,6 +944,10 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
+    check_distinct(&[
+        ("--out", args.out.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ])?;
     let bar = crate::output::progress((rows.len() * cfg.x.n) as u64, "map");
     let cells = compute_rows(&cfg, rows.clone(), &|| bar.inc(1))?;
     bar.finish_and_clear();

@@ -61,6 +61,31 @@ fn parent_dir(path: &Path) -> PathBuf {
     }
 }
 
+/// Two outputs must not name one file (as `run.csv` and `./run.csv` do): the second write would
+/// replace the first. `outputs` are (flag, path) pairs; two paths are one file if their
+/// directories are (after resolving links) and their names are the same.
+pub fn check_distinct(outputs: &[(&str, Option<&Path>)]) -> Result<()> {
+    let key = |p: &Path| {
+        let dir = parent_dir(p);
+        let dir = dir.canonicalize().unwrap_or(dir);
+        dir.join(p.file_name().unwrap_or(p.as_os_str()))
+    };
+    let given: Vec<(&str, &Path, PathBuf)> = outputs
+        .iter()
+        .filter_map(|&(flag, p)| p.map(|p| (flag, p, key(p))))
+        .collect();
+    for (i, (flag_a, a, key_a)) in given.iter().enumerate() {
+        if let Some((flag_b, b, _)) = given[i + 1..].iter().find(|(_, _, k)| k == key_a) {
+            bail!(
+                "{flag_a} {} and {flag_b} {} name the same file: give each output its own",
+                a.display(),
+                b.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Writes `path` atomically: `fill` writes into a temporary file in the same directory, which is
 /// renamed over `path` only if everything succeeded.
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {

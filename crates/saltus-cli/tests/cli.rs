@@ -803,6 +803,65 @@ fn merge_refuses_a_row_that_two_shards_hold() {
     assert!(!merged.exists());
 }
 
+/// `simulate --out same.csv --events same.csv` used to succeed with only the events in the file.
+/// Two outputs naming one file, however spelt, are refused before any work.
+#[test]
+fn two_outputs_naming_one_file_are_refused() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "simulate", "--eta", "1", "--out", "same.csv", "--events", "same.csv",
+            ],
+            "saltus: --out same.csv and --events same.csv name the same file: give each output its own\n",
+        ),
+        (
+            &[
+                "simulate",
+                "--eta",
+                "1",
+                "--out",
+                "same.csv",
+                "--events",
+                "./same.csv",
+            ],
+            "saltus: --out same.csv and --events ./same.csv name the same file: give each output its own\n",
+        ),
+        (
+            &[
+                "simulate",
+                "--eta",
+                "1",
+                "--out",
+                "sub/../same.csv",
+                "--events",
+                "same.csv",
+            ],
+            "saltus: --out sub/../same.csv and --events same.csv name the same file: give each output its own\n",
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("sub")).unwrap();
+    for (args, message) in cases {
+        let out = saltus()
+            .current_dir(dir.path())
+            .args(*args)
+            .assert()
+            .failure()
+            .code(1);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+        assert!(out.get_output().stdout.is_empty());
+        assert!(!dir.path().join("same.csv").exists(), "args {args:?}");
+    }
+    // Two different files in one directory are fine.
+    saltus()
+        .current_dir(dir.path())
+        .args(["simulate", "--eta", "1", "--periods", "2"])
+        .args(["--out", "same.csv", "--events", "./other.csv"])
+        .assert()
+        .success();
+}
+
 /// Clap's errors, one line each: missing flags used to be reported without their names, and
 /// negative values clap does not take for numbers (`-inf`, `-1/2`) as unknown flags.
 const ARGUMENT_ERRORS: &[(&[&str], &str)] = &[
