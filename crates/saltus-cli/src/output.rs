@@ -86,13 +86,22 @@ pub fn check_distinct(outputs: &[(&str, Option<&Path>)]) -> Result<()> {
     Ok(())
 }
 
+/// Temporary files: hidden, `.saltus-*`, created with mode 0666 less the umask (tempfile's
+/// default, 0600, would make every output private).
+fn temp_builder(suffix: &str) -> tempfile::Builder<'static, '_> {
+    use std::os::unix::fs::PermissionsExt;
+    let mut b = tempfile::Builder::new();
+    b.prefix(".saltus-")
+        .suffix(suffix)
+        .permissions(std::fs::Permissions::from_mode(0o666));
+    b
+}
+
 /// Writes `path` atomically: `fill` writes into a temporary file in the same directory, which is
 /// renamed over `path` only if everything succeeded.
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
     let dir = parent_dir(path);
-    let tmp = tempfile::Builder::new()
-        .prefix(".saltus-")
-        .suffix(".tmp")
+    let tmp = temp_builder(".tmp")
         .tempfile_in(&dir)
         .with_context(|| format!("cannot write {}", path.display()))?;
     {
@@ -133,9 +142,8 @@ pub fn check_plot_target(path: &Path) -> Result<()> {
 pub fn plot_atomic(path: &Path, draw: impl FnOnce(&Path) -> saltus::Result<()>) -> Result<()> {
     let dir = parent_dir(path);
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("png");
-    let tmp = tempfile::Builder::new()
-        .prefix(".saltus-")
-        .suffix(&format!(".{ext}"))
+    let suffix = format!(".{ext}");
+    let tmp = temp_builder(&suffix)
         .tempfile_in(&dir)
         .with_context(|| format!("cannot write {}", path.display()))?
         .into_temp_path();

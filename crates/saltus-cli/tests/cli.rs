@@ -862,6 +862,36 @@ fn two_outputs_naming_one_file_are_refused() {
         .success();
 }
 
+/// Outputs used to be created with mode 0600 whatever the umask (tempfile's default).
+#[test]
+fn outputs_get_the_mode_the_umask_gives() {
+    let bin = assert_cmd::cargo::cargo_bin("saltus");
+    for (umask, mode) in [("022", 0o644), ("077", 0o600), ("002", 0o664)] {
+        let dir = tempfile::tempdir().unwrap();
+        let status = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "umask {umask} && \"$0\" simulate --eta 1 --periods 2 --out run.csv --events ev.csv \
+                 && \"$0\" sweep --param eta --from 0.3 --to 0.4 --steps 2 --keep 5 --plot sweep.svg"
+            ))
+            .arg(&bin)
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success());
+        use std::os::unix::fs::PermissionsExt;
+        for name in ["run.csv", "ev.csv", "sweep.svg"] {
+            let got = std::fs::metadata(dir.path().join(name))
+                .unwrap()
+                .permissions()
+                .mode()
+                & 0o777;
+            assert_eq!(got, mode, "umask {umask}, {name}: {got:o}");
+        }
+    }
+}
+
 /// Clap's errors, one line each: missing flags used to be reported without their names, and
 /// negative values clap does not take for numbers (`-inf`, `-1/2`) as unknown flags.
 const ARGUMENT_ERRORS: &[(&[&str], &str)] = &[
