@@ -500,6 +500,7 @@ fn write_sweep_csv(w: &mut dyn Write, s: &saltus::sweep::Sweep) -> Result<()> {
 }
 
 fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
+    crate::output::check_dir_target(&args.out)?;
     let start = std::time::Instant::now();
     eprintln!(
         "saltus: reproducing the paper into {} ...",

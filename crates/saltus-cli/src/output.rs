@@ -13,7 +13,7 @@ pub enum Format {
 }
 
 /// Checks before any work that `path` can be written: a known extension (if `allowed` is not
-/// empty), an existing parent directory.
+/// empty), an existing parent directory in which a file can be created.
 pub fn check_target(path: &Path, allowed: &[Format]) -> Result<Format> {
     let format = match path.extension().and_then(|e| e.to_str()) {
         Some(e) if e.eq_ignore_ascii_case("csv") => Format::Csv,
@@ -38,12 +38,20 @@ pub fn check_target(path: &Path, allowed: &[Format]) -> Result<Format> {
     Ok(format)
 }
 
-/// The target's directory must exist and the target must not be a directory.
+/// The target's directory must exist and take a new file (found by creating and removing one),
+/// and the target must not be a directory.
 fn check_dir(path: &Path) -> Result<()> {
     let dir = parent_dir(path);
-    if !dir.is_dir() {
+    if !dir.exists() {
         bail!(
             "cannot write {}: directory {} does not exist",
+            path.display(),
+            dir.display()
+        );
+    }
+    if !dir.is_dir() {
+        bail!(
+            "cannot write {}: {} is not a directory",
             path.display(),
             dir.display()
         );
@@ -51,7 +59,42 @@ fn check_dir(path: &Path) -> Result<()> {
     if path.is_dir() {
         bail!("cannot write {}: it is a directory", path.display());
     }
+    probe_dir(&dir).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Creates (and removes) a file in `dir`: whether outputs can be created there, whatever the
+/// reason they could not (permissions, a read-only file system, a pseudo-file system).
+pub fn probe_dir(dir: &Path) -> Result<()> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let path = dir.join(format!(".saltus-probe-{}.tmp", std::process::id()));
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .mode(0o666)
+        .open(&path)
+        .with_context(|| format!("cannot create a file in {}", dir.display()))?;
+    let _ = std::fs::remove_file(&path);
     Ok(())
+}
+
+/// Checks before any work that the directory `dir` can be written, existing or not: it is a
+/// directory if it exists, and its nearest existing ancestor is a directory that takes a new file.
+pub fn check_dir_target(dir: &Path) -> Result<()> {
+    let fail = |why: String| anyhow::anyhow!("cannot create directory {}: {why}", dir.display());
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(fail("it is not a directory".into()));
+        }
+        return probe_dir(dir).map_err(|e| fail(format!("{:#}", e)));
+    }
+    let mut ancestor = parent_dir(dir);
+    while !ancestor.exists() {
+        ancestor = parent_dir(&ancestor);
+    }
+    if !ancestor.is_dir() {
+        return Err(fail(format!("{} is not a directory", ancestor.display())));
+    }
+    probe_dir(&ancestor).map_err(|e| fail(format!("{:#}", e)))
 }
 
 fn parent_dir(path: &Path) -> PathBuf {

@@ -892,6 +892,88 @@ fn outputs_get_the_mode_the_umask_gives() {
     }
 }
 
+/// An output directory that takes no file used to be found only after the computation. The
+/// cases fail for root too: a parent that is a regular file, and /proc, where no file can be
+/// created. The runs asked for are long, so a check made after the work would show as a slow test.
+#[test]
+fn an_unwritable_output_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("file");
+    std::fs::write(&file, "").unwrap();
+    let f = file.display();
+    let slow_simulate = [
+        "simulate",
+        "--eta",
+        "2.2",
+        "--periods",
+        "300000",
+        "--samples",
+        "0",
+    ];
+    let slow_sweep = [
+        "sweep", "--param", "eta", "--from", "0", "--to", "3", "--steps", "30001",
+    ];
+    let cases: Vec<(Vec<String>, String)> = vec![
+        (
+            [&slow_simulate[..], &["--out", &format!("{f}/run.csv")]].concat(),
+            format!("saltus: cannot write {f}/run.csv: {f} is not a directory\n"),
+        ),
+        (
+            [&slow_simulate[..], &["--events", "/proc/ev.csv"]].concat(),
+            "saltus: cannot write /proc/ev.csv: cannot create a file in /proc: No such file or directory (os error 2)\n".into(),
+        ),
+        (
+            [&slow_sweep[..], &["--plot", "/proc/sweep.png"]].concat(),
+            "saltus: cannot write /proc/sweep.png: cannot create a file in /proc: No such file or directory (os error 2)\n".into(),
+        ),
+        (
+            [&slow_sweep[..], &["--out", &format!("{f}/sweep.csv")]].concat(),
+            format!("saltus: cannot write {f}/sweep.csv: {f} is not a directory\n"),
+        ),
+    ]
+    .into_iter()
+    .map(|(args, m)| (args.iter().map(|a| a.to_string()).collect(), m))
+    .collect();
+    for (args, message) in &cases {
+        let out = saltus().args(args).assert().failure().code(1);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+    }
+}
+
+/// `reproduce` into a directory it cannot create used to print a progress line and an error about
+/// a figure.
+#[test]
+fn reproduce_into_an_impossible_directory_is_one_line_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("file");
+    std::fs::write(&file, "").unwrap();
+    let f = file.display();
+    for (out, message) in [
+        (
+            format!("{f}/sub"),
+            format!("saltus: cannot create directory {f}/sub: {f} is not a directory\n"),
+        ),
+        (
+            f.to_string(),
+            format!("saltus: cannot create directory {f}: it is not a directory\n"),
+        ),
+        (
+            "/proc/saltus-reproduce".into(),
+            "saltus: cannot create directory /proc/saltus-reproduce: cannot create a file in /proc: No such file or directory (os error 2)\n".into(),
+        ),
+    ] {
+        let run = saltus()
+            .args(["reproduce", "--out", &out])
+            .assert()
+            .failure()
+            .code(1);
+        let stderr = String::from_utf8(run.get_output().stderr.clone()).unwrap();
+        assert_eq!(stderr, message);
+        assert!(run.get_output().stdout.is_empty());
+    }
+}
+
 /// Clap's errors, one line each: missing flags used to be reported without their names, and
 /// negative values clap does not take for numbers (`-inf`, `-1/2`) as unknown flags.
 const ARGUMENT_ERRORS: &[(&[&str], &str)] = &[
