@@ -506,7 +506,10 @@ fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
         "saltus: reproducing the paper into {} ...",
         args.out.display()
     );
+    // Written into a staging directory and moved into place at the end; an interrupt removes it.
+    let staged = crate::output::Staged::register(saltus::reproduce::staging_dir(&args.out));
     let report = saltus::reproduce::reproduce(&args.out, &Default::default())?;
+    staged.finish(|| Ok(()))?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     writeln!(

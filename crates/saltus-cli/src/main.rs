@@ -45,6 +45,10 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if let Err(err) = output::install_interrupt_handler() {
+        eprintln!("saltus: {err:#}");
+        return ExitCode::FAILURE;
+    }
     match commands::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {

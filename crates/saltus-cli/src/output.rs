@@ -1,9 +1,99 @@
 //! Output files: written to a temporary file beside the target and renamed into place, so a
-//! failure never leaves a partial file.
+//! failure never leaves a partial file. Temporary files and directories are registered while
+//! they live, so that an interrupt (SIGINT, SIGTERM, SIGHUP) removes them before the program
+//! exits; outputs get the permissions the umask gives, as any other new file.
 
 use anyhow::{Context, Result, bail};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+/// Exit status after an interrupt, as a shell reports a SIGINT (128 + 2).
+pub const INTERRUPTED: i32 = 130;
+
+/// The temporary files and directories alive now. The interrupt handler takes the lock, removes
+/// them and exits while holding it, so a path is either removed by it or renamed into place
+/// (under the lock) by the writer, never both and never neither.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Installs the interrupt handler that removes the live temporary paths and exits with
+/// [`INTERRUPTED`].
+pub fn install_interrupt_handler() -> Result<()> {
+    ctrlc::set_handler(|| {
+        let paths = live();
+        for p in paths.iter() {
+            remove_path(p);
+        }
+        std::process::exit(INTERRUPTED);
+    })
+    .context("cannot install the interrupt handler")
+}
+
+/// Removes a temporary file, or a temporary directory with its contents (retrying, as another
+/// thread may be writing into it at the moment of an interrupt).
+fn remove_path(p: &Path) {
+    if p.is_dir() {
+        for _ in 0..5 {
+            if std::fs::remove_dir_all(p).is_ok() || !p.exists() {
+                break;
+            }
+        }
+    } else {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+/// A registered temporary path: removed when dropped unless [`Staged::finish`] put it in place.
+pub struct Staged {
+    path: PathBuf,
+    done: bool,
+}
+
+impl Staged {
+    /// Runs `create`, which creates a temporary path and returns it, and registers the path, both
+    /// under the registry's lock, so that an interrupt cannot come between them.
+    pub fn create<T>(create: impl FnOnce() -> Result<(PathBuf, T)>) -> Result<(Self, T)> {
+        let mut paths = live();
+        let (path, value) = create()?;
+        paths.push(path.clone());
+        Ok((Staged { path, done: false }, value))
+    }
+
+    /// Registers `path`, which the caller is about to create.
+    pub fn register(path: PathBuf) -> Self {
+        live().push(path.clone());
+        Staged { path, done: false }
+    }
+
+    /// Runs `commit` (which moves the temporary path into place) under the registry's lock and,
+    /// if it succeeded, unregisters the path; if it failed, the path is removed.
+    pub fn finish<T>(mut self, commit: impl FnOnce() -> Result<T>) -> Result<T> {
+        let result = {
+            let mut paths = live();
+            let result = commit();
+            if result.is_ok() {
+                paths.retain(|p| p != &self.path);
+            }
+            result
+        };
+        self.done = result.is_ok();
+        result
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.done {
+            let mut paths = live();
+            remove_path(&self.path);
+            paths.retain(|p| p != &self.path);
+        }
+    }
+}
 
 /// Output formats, chosen by file extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -67,13 +157,15 @@ fn check_dir(path: &Path) -> Result<()> {
 pub fn probe_dir(dir: &Path) -> Result<()> {
     use std::os::unix::fs::OpenOptionsExt;
     let path = dir.join(format!(".saltus-probe-{}.tmp", std::process::id()));
-    std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .mode(0o666)
-        .open(&path)
-        .with_context(|| format!("cannot create a file in {}", dir.display()))?;
-    let _ = std::fs::remove_file(&path);
+    let (_probe, _) = Staged::create(|| {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .mode(0o666)
+            .open(&path)
+            .with_context(|| format!("cannot create a file in {}", dir.display()))?;
+        Ok((path.clone(), file))
+    })?;
     Ok(())
 }
 
@@ -95,13 +187,6 @@ pub fn check_dir_target(dir: &Path) -> Result<()> {
         return Err(fail(format!("{} is not a directory", ancestor.display())));
     }
     probe_dir(&ancestor).map_err(|e| fail(format!("{:#}", e)))
-}
-
-fn parent_dir(path: &Path) -> PathBuf {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
 }
 
 /// Two outputs must not name one file (as `run.csv` and `./run.csv` do): the second write would
@@ -140,13 +225,23 @@ fn temp_builder(suffix: &str) -> tempfile::Builder<'static, '_> {
     b
 }
 
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
 /// Writes `path` atomically: `fill` writes into a temporary file in the same directory, which is
 /// renamed over `path` only if everything succeeded.
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
     let dir = parent_dir(path);
-    let tmp = temp_builder(".tmp")
-        .tempfile_in(&dir)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    let (staged, tmp) = Staged::create(|| {
+        let tmp = temp_builder(".tmp")
+            .tempfile_in(&dir)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok((tmp.path().to_path_buf(), tmp))
+    })?;
     {
         let mut w = BufWriter::new(tmp.as_file());
         fill(&mut w).with_context(|| format!("cannot write {}", path.display()))?;
@@ -156,9 +251,11 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
     tmp.as_file()
         .sync_all()
         .with_context(|| format!("cannot write {}", path.display()))?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    staged.finish(|| {
+        tmp.persist(path)
+            .map_err(|e| e.error)
+            .with_context(|| format!("cannot write {}", path.display()))
+    })?;
     Ok(())
 }
 
@@ -186,14 +283,19 @@ pub fn plot_atomic(path: &Path, draw: impl FnOnce(&Path) -> saltus::Result<()>) 
     let dir = parent_dir(path);
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("png");
     let suffix = format!(".{ext}");
-    let tmp = temp_builder(&suffix)
-        .tempfile_in(&dir)
-        .with_context(|| format!("cannot write {}", path.display()))?
-        .into_temp_path();
+    let (staged, tmp) = Staged::create(|| {
+        let tmp = temp_builder(&suffix)
+            .tempfile_in(&dir)
+            .with_context(|| format!("cannot write {}", path.display()))?
+            .into_temp_path();
+        Ok((tmp.to_path_buf(), tmp))
+    })?;
     draw(&tmp)?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    staged.finish(|| {
+        tmp.persist(path)
+            .map_err(|e| e.error)
+            .with_context(|| format!("cannot write {}", path.display()))
+    })?;
     Ok(())
 }
 

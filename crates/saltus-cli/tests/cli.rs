@@ -892,6 +892,84 @@ fn outputs_get_the_mode_the_umask_gives() {
     }
 }
 
+/// The entries of `dir` whose names start with `.saltus-` (temporary files and directories).
+fn saltus_temporaries(dir: &std::path::Path) -> Vec<std::ffi::OsString> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().starts_with(".saltus-"))
+        .collect()
+}
+
+/// Starts `args` in `dir`, waits until a `.saltus-*` temporary appears there, sends SIGTERM and
+/// returns the exit status.
+fn terminate_once_writing(dir: &std::path::Path, args: &[&str]) -> std::process::ExitStatus {
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("saltus"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while saltus_temporaries(dir).is_empty() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "{args:?} ended before writing was seen"
+        );
+        assert!(started.elapsed().as_secs() < 120, "{args:?}: no temporary");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    let killed = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    child.wait().unwrap()
+}
+
+/// A killed write used to leave its hidden temporary file behind.
+#[test]
+fn sigterm_during_a_write_leaves_no_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // About 2.6 million samples: the CSV takes a while to write.
+    let status = terminate_once_writing(
+        dir.path(),
+        &[
+            "simulate",
+            "--eta",
+            "2.2",
+            "--transient",
+            "0",
+            "--periods",
+            "40000",
+            "--samples",
+            "64",
+            "--out",
+            "big.csv",
+        ],
+    );
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert_eq!(
+        saltus_temporaries(dir.path()),
+        Vec::<std::ffi::OsString>::new()
+    );
+    assert!(!dir.path().join("big.csv").exists());
+}
+
+/// A killed `reproduce` used to leave a directory of figures that looked like a result.
+#[test]
+fn sigterm_during_reproduce_leaves_no_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let status = terminate_once_writing(dir.path(), &["reproduce", "--out", "rep"]);
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert_eq!(
+        saltus_temporaries(dir.path()),
+        Vec::<std::ffi::OsString>::new()
+    );
+    assert!(!dir.path().join("rep").exists());
+}
+
 /// An output directory that takes no file used to be found only after the computation. The
 /// cases fail for root too: a parent that is a regular file, and /proc, where no file can be
 /// created. The runs asked for are long, so a check made after the work would show as a slow test.

@@ -63,6 +63,14 @@ pub enum Error {
         /// The first missing row.
         first: usize,
     },
+    /// A directory of outputs could not be created or put in place.
+    #[error("cannot create directory {path}: {message}")]
+    Directory {
+        /// The directory.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
     /// A count that must be positive is zero.
     #[error("{what} must be at least 1")]
     Zero {

@@ -238,12 +238,69 @@ fn fmt_bracket(b: Option<[f64; 2]>) -> String {
     })
 }
 
-/// Runs everything and writes the figures and `report.md` into `dir` (created if needed).
+/// The hidden directory beside `dir` (`.saltus-<name>-<pid>.tmp`) into which [`reproduce`] writes
+/// before putting the files in place. A caller that can be interrupted may remove it then.
+pub fn staging_dir(dir: &Path) -> PathBuf {
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = dir
+        .file_name()
+        .map_or_else(|| "reproduce".into(), |n| n.to_string_lossy());
+    parent.join(format!(".saltus-{name}-{}.tmp", std::process::id()))
+}
+
+/// Runs everything and writes the figures and `report.md` into `dir` (created if needed, with
+/// its parents). Everything is written into [`staging_dir`] first and moved to `dir` at the end:
+/// the staging directory is renamed to `dir` if `dir` does not exist (or is empty), else its
+/// files are moved into `dir` one by one, `report.md` last. A failed run removes the staging
+/// directory and leaves `dir` as it was.
 pub fn reproduce(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::Plot {
+    let dir_error = |e: std::io::Error| Error::Directory {
         path: dir.display().to_string(),
         message: e.to_string(),
-    })?;
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(dir_error(std::io::Error::from(
+            std::io::ErrorKind::NotADirectory,
+        )));
+    }
+    let staging = staging_dir(dir);
+    if let Some(parent) = staging.parent() {
+        std::fs::create_dir_all(parent).map_err(dir_error)?;
+    }
+    std::fs::create_dir(&staging).map_err(dir_error)?;
+    let result = write_report(&staging, cfg).and_then(|report| {
+        put_in_place(&staging, dir, &report.files).map_err(dir_error)?;
+        let files = report
+            .files
+            .iter()
+            .map(|f| dir.join(f.file_name().unwrap_or_default()))
+            .collect();
+        Ok(Report { files, ..report })
+    });
+    if result.is_err() && staging.exists() {
+        let _ = std::fs::remove_dir_all(&staging);
+    }
+    result
+}
+
+/// Moves the `files` of `staging` to `dir`: a rename of the whole directory where `dir` does not
+/// exist or is empty, else file by file in order (the report is the last of `files`).
+fn put_in_place(staging: &Path, dir: &Path, files: &[PathBuf]) -> std::io::Result<()> {
+    if std::fs::rename(staging, dir).is_ok() {
+        return Ok(());
+    }
+    for f in files {
+        let name = f.file_name().unwrap_or_default();
+        std::fs::rename(staging.join(name), dir.join(name))?;
+    }
+    std::fs::remove_dir(staging)
+}
+
+/// Runs everything and writes the figures and `report.md` into the existing directory `dir`.
+fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     let started = std::time::Instant::now();
     let mut files = Vec::new();
     let units = Units::default();

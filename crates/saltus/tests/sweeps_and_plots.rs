@@ -197,3 +197,64 @@ fn sweeps_use_the_lyapunov_classification() {
             .all(|p| p.lambda1 < 0.0 && p.regime == Regime::Periodic(2))
     );
 }
+
+/// `reproduce` writes into a hidden staging directory and puts the files in place at the end, so
+/// an interrupted run never leaves a directory that looks complete. Into a new (nested)
+/// directory the staging directory is renamed; into one that holds other files the files are
+/// moved in; a directory that cannot be created is reported as such.
+#[test]
+fn reproduce_puts_its_files_in_place_only_at_the_end() {
+    let config = ReproduceConfig {
+        sweep_steps: 31,
+        transient: 20,
+        keep: 10,
+        section_points: 20,
+        basin_points: 3,
+        basin_transient: 20,
+        map_points: 3,
+    };
+    let root = tempfile_dir();
+    let staged = |parent: &std::path::Path| {
+        std::fs::read_dir(parent)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with(".saltus-"))
+            .collect::<Vec<_>>()
+    };
+    let new = root.join("a").join("new");
+    let report = reproduce(&new, &config).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(new.join("report.md")).unwrap(),
+        report.markdown
+    );
+    assert!(
+        report
+            .files
+            .iter()
+            .all(|f| f.starts_with(&new) && f.exists())
+    );
+    assert_eq!(staged(&root.join("a")), Vec::<String>::new());
+    let old = root.join("old");
+    std::fs::create_dir(&old).unwrap();
+    std::fs::write(old.join("mine.txt"), "kept").unwrap();
+    let report = reproduce(&old, &config).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(old.join("mine.txt")).unwrap(),
+        "kept"
+    );
+    assert!(
+        report
+            .files
+            .iter()
+            .all(|f| f.starts_with(&old) && f.exists())
+    );
+    assert_eq!(staged(&root), Vec::<String>::new());
+    let file = root.join("file");
+    std::fs::write(&file, "").unwrap();
+    let err = reproduce(&file.join("sub"), &config).unwrap_err();
+    assert!(
+        matches!(&err, saltus::Error::Directory { path, .. } if path == &file.join("sub").display().to_string()),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
