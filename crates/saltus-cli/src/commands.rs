@@ -4,7 +4,7 @@ use crate::cli::{
     BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
     MergeArgs, OrbitArgs, ParamArg, ReproduceArgs, SimulateArgs, SweepArgs,
 };
-use crate::output::{Format, check_target, write_atomic};
+use crate::output::{Format, check_distinct, check_target, write_atomic};
 use anyhow::Result;
 use saltus::bobbing::grazing_eta;
 use saltus::model::{Admissibility, Params, State};
@@ -62,6 +62,10 @@ impl SimulateJob {
         if let Some(p) = &a.events {
             check_target(p, &[Format::Csv])?;
         }
+        check_distinct(&[
+            ("--out", a.out.as_deref()),
+            ("--events", a.events.as_deref()),
+        ])?;
         Ok(SimulateJob {
             params,
             initial,
@@ -329,6 +333,10 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
+    check_distinct(&[
+        ("--out", args.out.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ])?;
     let total = config.steps as u64
         * if config.direction == Direction::Both {
             2
@@ -488,12 +496,16 @@ fn write_sweep_csv(w: &mut dyn Write, s: &saltus::sweep::Sweep) -> Result<()> {
 }
 
 fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
+    crate::output::check_dir_target(&args.out)?;
     let start = std::time::Instant::now();
     eprintln!(
         "saltus: reproducing the paper into {} ...",
         args.out.display()
     );
+    // Written into a staging directory and moved into place at the end; an interrupt removes it.
+    let staged = crate::output::Staged::register(saltus::reproduce::staging_dir(&args.out));
     let report = saltus::reproduce::reproduce(&args.out, &Default::default())?;
+    staged.finish(|| Ok(()))?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     writeln!(
@@ -700,6 +712,10 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
+    check_distinct(&[
+        ("--out", args.out.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ])?;
     let guess = match args.start {
         Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
         None => {
@@ -897,6 +913,10 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
     };
     let e = saltus::lyapunov::exponents(params, State::at_rest(0.0), &config)?;
     let regime = e.classify(1e-6);
+    // The library's standard error is the spread of block averages of lambda1 (10 blocks, fewer
+    // with fewer periods): NaN with fewer than two blocks, that is fewer than two periods.
+    const STDERR_MIN_PERIODS: u64 = 2;
+    let stderr = Some(e.lambda1_stderr_per_period).filter(|s| s.is_finite());
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     if args.json {
@@ -907,7 +927,8 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
             periods: u64,
             exponents: [f64; 2],
             exponents_per_period: [f64; 2],
-            lambda1_stderr_per_period: f64,
+            lambda1_stderr_per_period: Option<f64>,
+            lambda1_stderr_min_periods: u64,
             contact_fraction: f64,
             sum_rule_error: f64,
             regime: String,
@@ -921,7 +942,8 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
                 periods: args.periods,
                 exponents: e.exponents,
                 exponents_per_period: e.exponents_per_period,
-                lambda1_stderr_per_period: e.lambda1_stderr_per_period,
+                lambda1_stderr_per_period: stderr,
+                lambda1_stderr_min_periods: STDERR_MIN_PERIODS,
                 contact_fraction: e.contact_fraction,
                 sum_rule_error: e.sum_rule_error,
                 regime: regime.label(),
@@ -930,10 +952,17 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
         )?;
         writeln!(out)?;
     } else {
+        let per_period = match stderr {
+            Some(s) => format!("{:+.8} +- {s:.1e} per period", e.exponents_per_period[0]),
+            None => format!(
+                "{:+.8} per period, error: no estimate (needs at least {STDERR_MIN_PERIODS} periods)",
+                e.exponents_per_period[0]
+            ),
+        };
         writeln!(
             out,
-            "lambda1 = {:+.8} per tau ({:+.8} +- {:.1e} per period)",
-            e.exponents[0], e.exponents_per_period[0], e.lambda1_stderr_per_period
+            "lambda1 = {:+.8} per tau ({per_period})",
+            e.exponents[0]
         )?;
         writeln!(
             out,
@@ -1004,6 +1033,10 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
+    check_distinct(&[
+        ("--out", args.out.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ])?;
     let bar = crate::output::progress((rows.len() * cfg.x.n) as u64, "map");
     let cells = compute_rows(&cfg, rows.clone(), &|| bar.inc(1))?;
     bar.finish_and_clear();
@@ -1038,7 +1071,17 @@ fn merge_cmd(args: &MergeArgs) -> Result<()> {
         .iter()
         .map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display())))
         .collect::<Result<Vec<_>>>()?;
-    let merged = saltus::regime::merge(&texts)?;
+    let names: Vec<String> = args
+        .shards
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    let shards: Vec<(&str, &str)> = names
+        .iter()
+        .zip(&texts)
+        .map(|(n, t)| (n.as_str(), t.as_str()))
+        .collect();
+    let merged = saltus::regime::merge_named(&shards)?;
     write_atomic(&args.out, |w| Ok(w.write_all(merged.as_bytes())?))?;
     Ok(())
 }

@@ -1,9 +1,99 @@
 //! Output files: written to a temporary file beside the target and renamed into place, so a
-//! failure never leaves a partial file.
+//! failure never leaves a partial file. Temporary files and directories are registered while
+//! they live, so that an interrupt (SIGINT, SIGTERM, SIGHUP) removes them before the program
+//! exits; outputs get the permissions the umask gives, as any other new file.
 
 use anyhow::{Context, Result, bail};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+/// Exit status after an interrupt, as a shell reports a SIGINT (128 + 2).
+pub const INTERRUPTED: i32 = 130;
+
+/// The temporary files and directories alive now. The interrupt handler takes the lock, removes
+/// them and exits while holding it, so a path is either removed by it or renamed into place
+/// (under the lock) by the writer, never both and never neither.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Installs the interrupt handler that removes the live temporary paths and exits with
+/// [`INTERRUPTED`].
+pub fn install_interrupt_handler() -> Result<()> {
+    ctrlc::set_handler(|| {
+        let paths = live();
+        for p in paths.iter() {
+            remove_path(p);
+        }
+        std::process::exit(INTERRUPTED);
+    })
+    .context("cannot install the interrupt handler")
+}
+
+/// Removes a temporary file, or a temporary directory with its contents (retrying, as another
+/// thread may be writing into it at the moment of an interrupt).
+fn remove_path(p: &Path) {
+    if p.is_dir() {
+        for _ in 0..5 {
+            if std::fs::remove_dir_all(p).is_ok() || !p.exists() {
+                break;
+            }
+        }
+    } else {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+/// A registered temporary path: removed when dropped unless [`Staged::finish`] put it in place.
+pub struct Staged {
+    path: PathBuf,
+    done: bool,
+}
+
+impl Staged {
+    /// Runs `create`, which creates a temporary path and returns it, and registers the path, both
+    /// under the registry's lock, so that an interrupt cannot come between them.
+    pub fn create<T>(create: impl FnOnce() -> Result<(PathBuf, T)>) -> Result<(Self, T)> {
+        let mut paths = live();
+        let (path, value) = create()?;
+        paths.push(path.clone());
+        Ok((Staged { path, done: false }, value))
+    }
+
+    /// Registers `path`, which the caller is about to create.
+    pub fn register(path: PathBuf) -> Self {
+        live().push(path.clone());
+        Staged { path, done: false }
+    }
+
+    /// Runs `commit` (which moves the temporary path into place) under the registry's lock and,
+    /// if it succeeded, unregisters the path; if it failed, the path is removed.
+    pub fn finish<T>(mut self, commit: impl FnOnce() -> Result<T>) -> Result<T> {
+        let result = {
+            let mut paths = live();
+            let result = commit();
+            if result.is_ok() {
+                paths.retain(|p| p != &self.path);
+            }
+            result
+        };
+        self.done = result.is_ok();
+        result
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.done {
+            let mut paths = live();
+            remove_path(&self.path);
+            paths.retain(|p| p != &self.path);
+        }
+    }
+}
 
 /// Output formats, chosen by file extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -13,7 +103,7 @@ pub enum Format {
 }
 
 /// Checks before any work that `path` can be written: a known extension (if `allowed` is not
-/// empty), an existing parent directory.
+/// empty), an existing parent directory in which a file can be created.
 pub fn check_target(path: &Path, allowed: &[Format]) -> Result<Format> {
     let format = match path.extension().and_then(|e| e.to_str()) {
         Some(e) if e.eq_ignore_ascii_case("csv") => Format::Csv,
@@ -38,12 +128,20 @@ pub fn check_target(path: &Path, allowed: &[Format]) -> Result<Format> {
     Ok(format)
 }
 
-/// The target's directory must exist and the target must not be a directory.
+/// The target's directory must exist and take a new file (found by creating and removing one),
+/// and the target must not be a directory.
 fn check_dir(path: &Path) -> Result<()> {
     let dir = parent_dir(path);
-    if !dir.is_dir() {
+    if !dir.exists() {
         bail!(
             "cannot write {}: directory {} does not exist",
+            path.display(),
+            dir.display()
+        );
+    }
+    if !dir.is_dir() {
+        bail!(
+            "cannot write {}: {} is not a directory",
             path.display(),
             dir.display()
         );
@@ -51,7 +149,80 @@ fn check_dir(path: &Path) -> Result<()> {
     if path.is_dir() {
         bail!("cannot write {}: it is a directory", path.display());
     }
+    probe_dir(&dir).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Creates (and removes) a file in `dir`: whether outputs can be created there, whatever the
+/// reason they could not (permissions, a read-only file system, a pseudo-file system).
+pub fn probe_dir(dir: &Path) -> Result<()> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let path = dir.join(format!(".saltus-probe-{}.tmp", std::process::id()));
+    let (_probe, _) = Staged::create(|| {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .mode(0o666)
+            .open(&path)
+            .with_context(|| format!("cannot create a file in {}", dir.display()))?;
+        Ok((path.clone(), file))
+    })?;
     Ok(())
+}
+
+/// Checks before any work that the directory `dir` can be written, existing or not: it is a
+/// directory if it exists, and its nearest existing ancestor is a directory that takes a new file.
+pub fn check_dir_target(dir: &Path) -> Result<()> {
+    let fail = |why: String| anyhow::anyhow!("cannot create directory {}: {why}", dir.display());
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(fail("it is not a directory".into()));
+        }
+        return probe_dir(dir).map_err(|e| fail(format!("{:#}", e)));
+    }
+    let mut ancestor = parent_dir(dir);
+    while !ancestor.exists() {
+        ancestor = parent_dir(&ancestor);
+    }
+    if !ancestor.is_dir() {
+        return Err(fail(format!("{} is not a directory", ancestor.display())));
+    }
+    probe_dir(&ancestor).map_err(|e| fail(format!("{:#}", e)))
+}
+
+/// Two outputs must not name one file (as `run.csv` and `./run.csv` do): the second write would
+/// replace the first. `outputs` are (flag, path) pairs; two paths are one file if their
+/// directories are (after resolving links) and their names are the same.
+pub fn check_distinct(outputs: &[(&str, Option<&Path>)]) -> Result<()> {
+    let key = |p: &Path| {
+        let dir = parent_dir(p);
+        let dir = dir.canonicalize().unwrap_or(dir);
+        dir.join(p.file_name().unwrap_or(p.as_os_str()))
+    };
+    let given: Vec<(&str, &Path, PathBuf)> = outputs
+        .iter()
+        .filter_map(|&(flag, p)| p.map(|p| (flag, p, key(p))))
+        .collect();
+    for (i, (flag_a, a, key_a)) in given.iter().enumerate() {
+        if let Some((flag_b, b, _)) = given[i + 1..].iter().find(|(_, _, k)| k == key_a) {
+            bail!(
+                "{flag_a} {} and {flag_b} {} name the same file: give each output its own",
+                a.display(),
+                b.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Temporary files: hidden, `.saltus-*`, created with mode 0666 less the umask (tempfile's
+/// default, 0600, would make every output private).
+fn temp_builder(suffix: &str) -> tempfile::Builder<'static, '_> {
+    use std::os::unix::fs::PermissionsExt;
+    let mut b = tempfile::Builder::new();
+    b.prefix(".saltus-")
+        .suffix(suffix)
+        .permissions(std::fs::Permissions::from_mode(0o666));
+    b
 }
 
 fn parent_dir(path: &Path) -> PathBuf {
@@ -65,11 +236,12 @@ fn parent_dir(path: &Path) -> PathBuf {
 /// renamed over `path` only if everything succeeded.
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
     let dir = parent_dir(path);
-    let tmp = tempfile::Builder::new()
-        .prefix(".saltus-")
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    let (staged, tmp) = Staged::create(|| {
+        let tmp = temp_builder(".tmp")
+            .tempfile_in(&dir)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok((tmp.path().to_path_buf(), tmp))
+    })?;
     {
         let mut w = BufWriter::new(tmp.as_file());
         fill(&mut w).with_context(|| format!("cannot write {}", path.display()))?;
@@ -79,9 +251,11 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
     tmp.as_file()
         .sync_all()
         .with_context(|| format!("cannot write {}", path.display()))?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    staged.finish(|| {
+        tmp.persist(path)
+            .map_err(|e| e.error)
+            .with_context(|| format!("cannot write {}", path.display()))
+    })?;
     Ok(())
 }
 
@@ -108,16 +282,20 @@ pub fn check_plot_target(path: &Path) -> Result<()> {
 pub fn plot_atomic(path: &Path, draw: impl FnOnce(&Path) -> saltus::Result<()>) -> Result<()> {
     let dir = parent_dir(path);
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("png");
-    let tmp = tempfile::Builder::new()
-        .prefix(".saltus-")
-        .suffix(&format!(".{ext}"))
-        .tempfile_in(&dir)
-        .with_context(|| format!("cannot write {}", path.display()))?
-        .into_temp_path();
+    let suffix = format!(".{ext}");
+    let (staged, tmp) = Staged::create(|| {
+        let tmp = temp_builder(&suffix)
+            .tempfile_in(&dir)
+            .with_context(|| format!("cannot write {}", path.display()))?
+            .into_temp_path();
+        Ok((tmp.to_path_buf(), tmp))
+    })?;
     draw(&tmp)?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    staged.finish(|| {
+        tmp.persist(path)
+            .map_err(|e| e.error)
+            .with_context(|| format!("cannot write {}", path.display()))
+    })?;
     Ok(())
 }
 

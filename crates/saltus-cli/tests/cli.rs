@@ -801,3 +801,580 @@ fn continuation_from_the_gamma_0_boundary_stays_in_the_domain() {
     assert!(text.contains("branch of period 1: "), "{text}");
     assert!(!text.contains("-0.000001"), "{text}");
 }
+
+/// The shards `k/n` of a small map, written into `dir` as `part-k-of-n.csv`.
+fn small_map_shards(dir: &std::path::Path, shards: &[(usize, usize)]) -> Vec<std::path::PathBuf> {
+    shards
+        .iter()
+        .map(|&(k, n)| {
+            let p = dir.join(format!("part-{k}-of-{n}.csv"));
+            saltus()
+                .args([
+                    "map",
+                    "--x",
+                    "omega:0.8:1.1:3",
+                    "--y",
+                    "eta:0.2:2.2:4",
+                    "--transient",
+                    "20",
+                    "--keep",
+                    "10",
+                    "--shard",
+                    &format!("{k}/{n}"),
+                ])
+                .arg("--out")
+                .arg(&p)
+                .assert()
+                .success();
+            p
+        })
+        .collect()
+}
+
+/// `merge` used to accept corrupt shards and copy the corruption into the map. Each case: how the
+/// second of three shards is corrupted, and the problem the one-line error must report at which
+/// line of that shard.
+#[test]
+fn merge_refuses_corrupt_shards_naming_file_and_line() {
+    type Corrupt = fn(&str) -> String;
+    let cases: &[(&str, Corrupt, usize, &str)] = &[
+        (
+            "truncated last line",
+            |t| t[..t.len() - 3].to_string(),
+            // 2/3 of 4 rows is row 1 alone: lines 3 to 5.
+            5,
+            "the last line is truncated (the text does not end with a newline)",
+        ),
+        (
+            "a field replaced by text",
+            |t| {
+                let mut lines: Vec<String> = t.lines().map(String::from).collect();
+                let mut f: Vec<&str> = lines[2].split(',').collect();
+                f[6] = "abc";
+                lines[2] = f.join(",");
+                lines.join("\n") + "\n"
+            },
+            3,
+            "lambda1 = 'abc' is not a number",
+        ),
+        (
+            "a header with zero rows",
+            |t| t.replacen("eta:0.2:2.2:4", "eta:0.2:2.2:0", 1),
+            1,
+            "the header names no valid map: invalid y = 0: the range needs at least 2 points",
+        ),
+        (
+            "a row count whose product overflows",
+            |t| {
+                t.replacen("omega:0.8:1.1:3", "omega:0.8:1.1:4294967296", 1)
+                    .replacen("eta:0.2:2.2:4", "eta:0.2:2.2:4294967296", 1)
+            },
+            1,
+            "a grid of 4294967296 x 4294967296 points is too large (limit 4000000)",
+        ),
+        (
+            "no cells",
+            |t| t.lines().take(2).collect::<Vec<_>>().join("\n") + "\n",
+            3,
+            "the shard has no cells (every shard holds at least one row)",
+        ),
+        (
+            "a row index outside the grid",
+            |t| {
+                let mut lines: Vec<String> = t.lines().map(String::from).collect();
+                let mut f: Vec<&str> = lines[2].split(',').collect();
+                f[1] = "7";
+                lines[2] = f.join(",");
+                lines.join("\n") + "\n"
+            },
+            3,
+            "iy = 7 is outside the grid's 4 rows",
+        ),
+        (
+            "a line dropped from the middle",
+            |t| {
+                let mut lines: Vec<&str> = t.lines().collect();
+                lines.remove(3);
+                lines.join("\n") + "\n"
+            },
+            4,
+            "expected the cell ix = 1, iy = 1 here, found ix = 2, iy = 1",
+        ),
+        (
+            "an x value off the grid",
+            |t| {
+                let mut lines: Vec<String> = t.lines().map(String::from).collect();
+                let mut f: Vec<&str> = lines[2].split(',').collect();
+                f[2] = "0.9";
+                lines[2] = f.join(",");
+                lines.join("\n") + "\n"
+            },
+            3,
+            "x = 0.9 is not the grid's value 0.8 at ix = 0",
+        ),
+        (
+            "a regime code that is not the regime's",
+            |t| {
+                let mut lines: Vec<String> = t.lines().map(String::from).collect();
+                let mut f: Vec<&str> = lines[2].split(',').collect();
+                f[5] = "100";
+                lines[2] = f.join(",");
+                lines.join("\n") + "\n"
+            },
+            3,
+            "is not the code",
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let parts = small_map_shards(dir.path(), &[(1, 3), (2, 3), (3, 3)]);
+    let good = std::fs::read_to_string(&parts[1]).unwrap();
+    let merged = dir.path().join("merged.csv");
+    for (what, corrupt, line, problem) in cases {
+        std::fs::write(&parts[1], corrupt(&good)).unwrap();
+        let out = saltus()
+            .arg("merge")
+            .args(&parts)
+            .arg("--out")
+            .arg(&merged)
+            .assert()
+            .failure()
+            .code(1);
+        let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        let prefix = format!("saltus: {}:{line}: ", parts[1].display());
+        assert!(err.starts_with(&prefix), "{what}: {err}");
+        assert!(err.contains(problem), "{what}: {err}");
+        assert_eq!(err.lines().count(), 1, "{what}: {err}");
+        assert!(!merged.exists(), "{what}: merge wrote its output");
+    }
+    // The uncorrupted shards still merge.
+    std::fs::write(&parts[1], &good).unwrap();
+    saltus()
+        .arg("merge")
+        .args(&parts)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+}
+
+/// Shards of two splittings of one map that overlap: row 1 is in both `1/2` and `2/4`.
+#[test]
+fn merge_refuses_a_row_that_two_shards_hold() {
+    let dir = tempfile::tempdir().unwrap();
+    let parts = small_map_shards(dir.path(), &[(1, 2), (2, 4), (2, 2)]);
+    let merged = dir.path().join("merged.csv");
+    let out = saltus()
+        .arg("merge")
+        .args(&parts)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .failure()
+        .code(1);
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    // Row 1 is the second row of 1/2 (line 3 + 3 cells) and the first of 2/4.
+    assert_eq!(
+        err,
+        format!(
+            "saltus: {}:3: row iy = 1 is also in {}, line 6\n",
+            parts[1].display(),
+            parts[0].display()
+        )
+    );
+    assert!(!merged.exists());
+}
+
+/// `simulate --out same.csv --events same.csv` used to succeed with only the events in the file.
+/// Two outputs naming one file, however spelt, are refused before any work.
+#[test]
+fn two_outputs_naming_one_file_are_refused() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "simulate", "--eta", "1", "--out", "same.csv", "--events", "same.csv",
+            ],
+            "saltus: --out same.csv and --events same.csv name the same file: give each output its own\n",
+        ),
+        (
+            &[
+                "simulate",
+                "--eta",
+                "1",
+                "--out",
+                "same.csv",
+                "--events",
+                "./same.csv",
+            ],
+            "saltus: --out same.csv and --events ./same.csv name the same file: give each output its own\n",
+        ),
+        (
+            &[
+                "simulate",
+                "--eta",
+                "1",
+                "--out",
+                "sub/../same.csv",
+                "--events",
+                "same.csv",
+            ],
+            "saltus: --out sub/../same.csv and --events same.csv name the same file: give each output its own\n",
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("sub")).unwrap();
+    for (args, message) in cases {
+        let out = saltus()
+            .current_dir(dir.path())
+            .args(*args)
+            .assert()
+            .failure()
+            .code(1);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+        assert!(out.get_output().stdout.is_empty());
+        assert!(!dir.path().join("same.csv").exists(), "args {args:?}");
+    }
+    // Two different files in one directory are fine.
+    saltus()
+        .current_dir(dir.path())
+        .args(["simulate", "--eta", "1", "--periods", "2"])
+        .args(["--out", "same.csv", "--events", "./other.csv"])
+        .assert()
+        .success();
+}
+
+/// Outputs used to be created with mode 0600 whatever the umask (tempfile's default).
+#[test]
+fn outputs_get_the_mode_the_umask_gives() {
+    let bin = assert_cmd::cargo::cargo_bin("saltus");
+    for (umask, mode) in [("022", 0o644), ("077", 0o600), ("002", 0o664)] {
+        let dir = tempfile::tempdir().unwrap();
+        let status = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "umask {umask} && \"$0\" simulate --eta 1 --periods 2 --out run.csv --events ev.csv \
+                 && \"$0\" sweep --param eta --from 0.3 --to 0.4 --steps 2 --keep 5 --plot sweep.svg"
+            ))
+            .arg(&bin)
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success());
+        use std::os::unix::fs::PermissionsExt;
+        for name in ["run.csv", "ev.csv", "sweep.svg"] {
+            let got = std::fs::metadata(dir.path().join(name))
+                .unwrap()
+                .permissions()
+                .mode()
+                & 0o777;
+            assert_eq!(got, mode, "umask {umask}, {name}: {got:o}");
+        }
+    }
+}
+
+/// The entries of `dir` whose names start with `.saltus-` (temporary files and directories).
+fn saltus_temporaries(dir: &std::path::Path) -> Vec<std::ffi::OsString> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().starts_with(".saltus-"))
+        .collect()
+}
+
+/// Starts `args` in `dir`, waits until a `.saltus-*` temporary appears there, sends SIGTERM and
+/// returns the exit status.
+fn terminate_once_writing(dir: &std::path::Path, args: &[&str]) -> std::process::ExitStatus {
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("saltus"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while saltus_temporaries(dir).is_empty() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "{args:?} ended before writing was seen"
+        );
+        assert!(started.elapsed().as_secs() < 120, "{args:?}: no temporary");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    let killed = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    child.wait().unwrap()
+}
+
+/// A killed write used to leave its hidden temporary file behind.
+#[test]
+fn sigterm_during_a_write_leaves_no_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // About 2.6 million samples: the CSV takes a while to write.
+    let status = terminate_once_writing(
+        dir.path(),
+        &[
+            "simulate",
+            "--eta",
+            "2.2",
+            "--transient",
+            "0",
+            "--periods",
+            "40000",
+            "--samples",
+            "64",
+            "--out",
+            "big.csv",
+        ],
+    );
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert_eq!(
+        saltus_temporaries(dir.path()),
+        Vec::<std::ffi::OsString>::new()
+    );
+    assert!(!dir.path().join("big.csv").exists());
+}
+
+/// A killed `reproduce` used to leave a directory of figures that looked like a result.
+#[test]
+fn sigterm_during_reproduce_leaves_no_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let status = terminate_once_writing(dir.path(), &["reproduce", "--out", "rep"]);
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert_eq!(
+        saltus_temporaries(dir.path()),
+        Vec::<std::ffi::OsString>::new()
+    );
+    assert!(!dir.path().join("rep").exists());
+}
+
+/// An output directory that takes no file used to be found only after the computation. The
+/// cases fail for root too: a parent that is a regular file, and /proc, where no file can be
+/// created. The runs asked for are long, so a check made after the work would show as a slow test.
+#[test]
+fn an_unwritable_output_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("file");
+    std::fs::write(&file, "").unwrap();
+    let f = file.display();
+    let slow_simulate = [
+        "simulate",
+        "--eta",
+        "2.2",
+        "--periods",
+        "300000",
+        "--samples",
+        "0",
+    ];
+    let slow_sweep = [
+        "sweep", "--param", "eta", "--from", "0", "--to", "3", "--steps", "30001",
+    ];
+    let cases: Vec<(Vec<String>, String)> = vec![
+        (
+            [&slow_simulate[..], &["--out", &format!("{f}/run.csv")]].concat(),
+            format!("saltus: cannot write {f}/run.csv: {f} is not a directory\n"),
+        ),
+        (
+            [&slow_simulate[..], &["--events", "/proc/ev.csv"]].concat(),
+            "saltus: cannot write /proc/ev.csv: cannot create a file in /proc: No such file or directory (os error 2)\n".into(),
+        ),
+        (
+            [&slow_sweep[..], &["--plot", "/proc/sweep.png"]].concat(),
+            "saltus: cannot write /proc/sweep.png: cannot create a file in /proc: No such file or directory (os error 2)\n".into(),
+        ),
+        (
+            [&slow_sweep[..], &["--out", &format!("{f}/sweep.csv")]].concat(),
+            format!("saltus: cannot write {f}/sweep.csv: {f} is not a directory\n"),
+        ),
+    ]
+    .into_iter()
+    .map(|(args, m)| (args.iter().map(|a| a.to_string()).collect(), m))
+    .collect();
+    for (args, message) in &cases {
+        let out = saltus().args(args).assert().failure().code(1);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+    }
+}
+
+/// `reproduce` into a directory it cannot create used to print a progress line and an error about
+/// a figure.
+#[test]
+fn reproduce_into_an_impossible_directory_is_one_line_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("file");
+    std::fs::write(&file, "").unwrap();
+    let f = file.display();
+    for (out, message) in [
+        (
+            format!("{f}/sub"),
+            format!("saltus: cannot create directory {f}/sub: {f} is not a directory\n"),
+        ),
+        (
+            f.to_string(),
+            format!("saltus: cannot create directory {f}: it is not a directory\n"),
+        ),
+        (
+            "/proc/saltus-reproduce".into(),
+            "saltus: cannot create directory /proc/saltus-reproduce: cannot create a file in /proc: No such file or directory (os error 2)\n".into(),
+        ),
+    ] {
+        let run = saltus()
+            .args(["reproduce", "--out", &out])
+            .assert()
+            .failure()
+            .code(1);
+        let stderr = String::from_utf8(run.get_output().stderr.clone()).unwrap();
+        assert_eq!(stderr, message);
+        assert!(run.get_output().stdout.is_empty());
+    }
+}
+
+/// Clap's errors, one line each: missing flags used to be reported without their names, and
+/// negative values clap does not take for numbers (`-inf`, `-1/2`) as unknown flags.
+const ARGUMENT_ERRORS: &[(&[&str], &str)] = &[
+    (
+        &["simulate"],
+        "saltus: missing required argument: --eta <ETA>\n",
+    ),
+    (
+        &["sweep", "--param", "eta"],
+        "saltus: missing required arguments: --from <FROM>, --to <TO>, --steps <STEPS>\n",
+    ),
+    (
+        &["continue"],
+        "saltus: missing required arguments: --param <PARAM>, --from <FROM>, --to <TO>\n",
+    ),
+    (
+        &["map", "--x", "omega:0.5:1.5:4"],
+        "saltus: missing required argument: --y <Y>\n",
+    ),
+    (
+        &["merge"],
+        "saltus: missing required arguments: --out <FILE>, <SHARDS>...\n",
+    ),
+    (
+        &["basins", "--eta", "1"],
+        "saltus: missing required arguments: --z <Z>, --zdot <ZDOT>\n",
+    ),
+    (
+        &["grazing"],
+        "saltus: missing required argument: --omega <OMEGA>\n",
+    ),
+    (
+        &["orbit"],
+        "saltus: missing required argument: --eta <ETA>\n",
+    ),
+    (
+        &["lyapunov"],
+        "saltus: missing required argument: --eta <ETA>\n",
+    ),
+    (
+        &["simulate", "--eta", "--json"],
+        "saltus: a value is required for '--eta <ETA>' but none was supplied\n",
+    ),
+];
+
+/// Negative values of every spelling reach the validation and get its message.
+const NEGATIVE_VALUES: &[(&[&str], &str)] = &[
+    (
+        &["simulate", "--eta", "-inf"],
+        "saltus: invalid eta = -inf: must be a finite number\n",
+    ),
+    (
+        &["simulate", "--eta", "-nan"],
+        "saltus: invalid eta = NaN: must be a finite number\n",
+    ),
+    (
+        &["simulate", "--eta", "-Infinity"],
+        "saltus: invalid eta = -inf: must be a finite number\n",
+    ),
+    (
+        &["simulate", "--eta", "1", "--z0", "-inf", "--zdot0", "0"],
+        "saltus: invalid z0 = -inf: must be a finite number\n",
+    ),
+    (
+        &[
+            "sweep", "--param", "eta", "--from", "-inf", "--to", "1", "--steps", "3",
+        ],
+        "saltus: invalid from = -inf: must be a finite number\n",
+    ),
+    (
+        &["grazing", "--omega", "-.5"],
+        "saltus: invalid omega = -0.5: frequency ratio must be > 0\n",
+    ),
+    (
+        &["orbit", "--eta", "1", "--guess", "-inf,0"],
+        "saltus: invalid z0 = -inf: must be a finite number\n",
+    ),
+    (
+        &["basins", "--eta", "1", "--z", "-inf:1:3", "--zdot", "0:1:3"],
+        "saltus: invalid z = -inf: must be a finite number\n",
+    ),
+    (
+        &[
+            "map",
+            "--x",
+            "omega:0.5:1.5:4",
+            "--y",
+            "eta:0:1:4",
+            "--shard",
+            "-1/2",
+        ],
+        "saltus: invalid shard '-1/2': use K/N\n",
+    ),
+];
+
+#[test]
+fn argument_errors_name_the_flags_and_negative_values_reach_validation() {
+    for (args, message) in ARGUMENT_ERRORS {
+        let out = saltus().args(*args).assert().failure().code(2);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+    }
+    for (args, message) in NEGATIVE_VALUES {
+        let out = saltus().args(*args).assert().failure().code(1);
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert_eq!(&stderr, message, "args {args:?}");
+    }
+}
+
+/// `lyapunov --periods 1` used to print `+- NaN per period`.
+#[test]
+fn lyapunov_with_too_few_periods_says_there_is_no_error_estimate() {
+    let args = ["lyapunov", "--eta", "2.2", "--transient", "10"];
+    let out = saltus()
+        .args(args)
+        .args(["--periods", "1"])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .ends_with("per period, error: no estimate (needs at least 2 periods))"),
+        "{text}"
+    );
+    assert!(!text.contains("NaN"), "{text}");
+    let mut json = args.to_vec();
+    json.extend(["--periods", "1"]);
+    let v = json_of(&json);
+    assert!(v["lambda1_stderr_per_period"].is_null());
+    assert_eq!(v["lambda1_stderr_min_periods"], 2);
+    // With the periods it needs there is an estimate.
+    json.truncate(args.len());
+    json.extend(["--periods", "2"]);
+    let v = json_of(&json);
+    assert!(v["lambda1_stderr_per_period"].as_f64().unwrap().is_finite());
+    let out = saltus()
+        .args(args)
+        .args(["--periods", "2"])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(text.lines().next().unwrap().contains(" +- "), "{text}");
+}
