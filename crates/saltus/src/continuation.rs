@@ -484,8 +484,13 @@ fn same_bifurcation(a: &Bifurcation, b: &Bifurcation) -> bool {
         && (a.value - b.value).abs() <= 1e-8 * a.value.abs().max(1.0)
 }
 
-/// Verifies a located bifurcation (see [`VERIFY_TOL`]): sets its `check`, its orbit point and
-/// multipliers from the independent solve, and says whether it passed.
+/// Verifies a candidate bifurcation of a continuation with configuration `cfg` (see
+/// [`VERIFY_TOL`]): sets its `check`, and its orbit point and multipliers from the independent
+/// solve, and says whether it passed. Every bifurcation that [`continue_orbit`] lists has passed.
+pub fn verify_bifurcation(cfg: &ContinuationConfig, b: &mut Bifurcation) -> bool {
+    verify(&Ctx { cfg: *cfg }, b)
+}
+
 fn verify(ctx: &Ctx, b: &mut Bifurcation) -> bool {
     let Ok(p) = ctx.params(b.value) else {
         return false;

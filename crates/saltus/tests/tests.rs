@@ -4,6 +4,7 @@ mod support;
 
 mod adversarial_events;
 mod bobbing_and_grazing;
+mod cascade;
 mod chaos_and_maps;
 mod flow_closed_form;
 mod jacobian;
