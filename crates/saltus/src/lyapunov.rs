@@ -394,3 +394,22 @@ fn run(params: Params, initial: State, config: &RunConfig, extremes: bool) -> Re
         extremes: log.extremes,
     })
 }
+
+/// The exponents at each of `params`, each from `initial` with `config`, in parallel. Every value
+/// is computed on its own, so the result does not depend on the number of threads.
+pub fn exponents_at(params: &[Params], initial: State, config: &RunConfig) -> Result<Vec<Exponents>> {
+    use rayon::prelude::*;
+    params
+        .par_iter()
+        .map(|p| exponents(*p, initial, config))
+        .collect()
+}
+
+/// The first of `runs` (in the order given) whose largest exponent is positive beyond its
+/// statistical error: `lambda1 > 3` standard errors (per period) and above zero.
+pub fn first_positive(runs: &[Exponents]) -> Option<&Exponents> {
+    runs.iter().find(|e| {
+        let (l, s) = (e.exponents_per_period[0], e.lambda1_stderr_per_period);
+        l > 0.0 && s.is_finite() && l > 3.0 * s
+    })
+}

@@ -29,6 +29,13 @@ pub struct ReproduceConfig {
     pub basin_transient: u64,
     /// Grid points per side of the regime map.
     pub map_points: usize,
+    /// Periods of the long runs: the Lyapunov scan for the onset of chaos after the cascade (a
+    /// tenth of it is discarded first), and the runs that judge each attractor of the examples'
+    /// basin scans.
+    pub long_periods: u64,
+    /// Grid points per side of the basin scan at each example amplitude (coexisting
+    /// attractors).
+    pub census_points: usize,
 }
 
 impl Default for ReproduceConfig {
@@ -41,6 +48,8 @@ impl Default for ReproduceConfig {
             basin_points: 21,
             basin_transient: 20_000,
             map_points: 100,
+            long_periods: 100_000,
+            census_points: 15,
         }
     }
 }
@@ -89,6 +98,20 @@ impl ReproduceConfig {
             .validate()?;
         RunConfig::poincare_only(0, self.section_points, Admissibility::default(), 1e-6)
             .validate()?;
+        at_least(
+            "census_points",
+            self.census_points as u64,
+            2,
+            "must be at least 2",
+        )?;
+        at_least("long_periods", self.long_periods, 20, "must be at least 20")?;
+        RunConfig::poincare_only(
+            self.long_periods / 10,
+            self.long_periods,
+            Admissibility::default(),
+            1e-6,
+        )
+        .validate()?;
         let limit = |what: &'static str, v: usize, max: usize| {
             if v > max {
                 Err(Error::TooLarge {
@@ -256,13 +279,16 @@ struct Cascade {
     continuation: Option<crate::continuation::Continuation>,
     grazing: Option<f64>,
     folds: Vec<f64>,
-    doublings: Vec<(u32, f64)>,
+    /// The cascade as continuation assembles it: level by level on the branch born at the
+    /// previous doubling, why it stops, and the doublings of other families.
+    cascade: Option<crate::continuation::Cascade>,
     /// Why the continuation could not be run, if it could not.
     failure: Option<String>,
 }
 
 /// Continues the bobbing orbit from eta = 0.1 to 2.2 at `omega` (the cascades end below), switching
-/// three doublings deep.
+/// five doublings deep (to the period-32 branch, whose doubling is the sixth level); each branch
+/// born at a doubling is followed to its own first doubling.
 fn cascade(omega: f64) -> Cascade {
     use crate::continuation::{BifurcationKind, ContinuationConfig, continue_orbit};
     let failed = |why: String| Cascade {
@@ -284,9 +310,9 @@ fn cascade(omega: f64) -> Cascade {
         period: 1,
         max_step: 0.05,
         max_points: 1000,
-        switch_depth: 3,
+        switch_depth: 5,
         reverse: false,
-        children_to_first_doubling: false,
+        children_to_first_doubling: true,
     };
     let c = match continue_orbit(&cfg, start) {
         Ok(c) => c,
@@ -305,15 +331,10 @@ fn cascade(omega: f64) -> Cascade {
             .filter(|b| b.kind == BifurcationKind::Fold && b.period == 1)
             .map(|b| b.value)
             .collect(),
-        doublings: Vec::new(),
+        cascade: None,
         failure: None,
     };
-    out.doublings = c
-        .cascade()
-        .doublings
-        .iter()
-        .map(|b| (b.period, b.value))
-        .collect();
+    out.cascade = Some(c.cascade());
     out.continuation = Some(c);
     out
 }
@@ -332,6 +353,119 @@ fn cascade_notes(omegas: &[f64], cascades: &[Cascade]) -> Vec<String> {
             })
         })
         .collect()
+}
+
+/// One attractor of a basin scan, judged by a long run from one of its points.
+#[derive(Debug, Clone, PartialEq)]
+struct Found {
+    label: String,
+    share: f64,
+    f_min: f64,
+    z_max: f64,
+    admissible: bool,
+}
+
+/// The attractors a basin scan finds at `eta` (Omega = 0.9): a `points x points` grid of
+/// initial conditions `z` in [-4, 4], `z'` in [-8, 8] at `tau = 0`, each run 2000 periods and
+/// identified by its Poincare set; each attractor then judged over `periods` periods from one of
+/// its points (its extremes and admissibility).
+fn census(eta: f64, points: usize, periods: u64) -> Result<Vec<Found>> {
+    let params = Params::new(GAMMA, 0.9, eta)?;
+    let b = crate::regime::basins(
+        &crate::regime::BasinConfig {
+            params,
+            z: (-4.0, 4.0, points),
+            zdot: (-8.0, 8.0, points),
+            transient: 2000,
+            keep: 200,
+        },
+        &|| {},
+    )?;
+    let total = b.ids.len() as f64;
+    let judged: Vec<Found> = b
+        .attractors
+        .iter()
+        .map(|a| {
+            let x = a.points.first().copied().unwrap_or(a.mean);
+            let run = simulate(
+                params,
+                State::new(0.0, x[0], x[1])?,
+                &RunConfig::poincare_only(0, periods, Admissibility::default(), 1e-6),
+            )?;
+            let s = run.summary;
+            Ok(Found {
+                label: a.regime.label(),
+                share: a.count as f64 / total,
+                f_min: s.f_min,
+                z_max: s.z_max,
+                admissible: s.admissible.ok,
+            })
+        })
+        .collect::<Result<_>>()?;
+    // The basin scan tells chaotic sets apart by their first 200 periods' Poincare points, which
+    // can split one attractor; the long runs from each show which are one (the same label and
+    // extremes to 1e-3).
+    let mut merged: Vec<Found> = Vec::new();
+    for f in judged {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * a.abs().max(1.0);
+        match merged
+            .iter_mut()
+            .find(|m| m.label == f.label && close(m.f_min, f.f_min) && close(m.z_max, f.z_max))
+        {
+            Some(m) => m.share += f.share,
+            None => merged.push(f),
+        }
+    }
+    Ok(merged)
+}
+
+fn describe_found(found: &[Found]) -> String {
+    found
+        .iter()
+        .map(|f| {
+            format!(
+                "{} ({:.0}% of the grid; min f {:.2}, max z {:.2}; {})",
+                f.label,
+                100.0 * f.share,
+                f.f_min,
+                f.z_max,
+                if f.admissible { "admissible" } else { "not admissible" }
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The onset of chaos after the cascade: long Lyapunov runs (`periods` kept after a tenth of it
+/// discarded) at 41 amplitudes from `acc - 5e-4` in steps of `1e-4`, each from the attractor at
+/// the first; the first with `lambda1` positive beyond three standard errors, with the scan's
+/// step.
+fn onset_scan(acc: f64, periods: u64) -> Result<Option<(f64, f64, f64, f64)>> {
+    const STEP: f64 = 1e-4;
+    let values: Vec<f64> = (0..=40).map(|k| acc - 5e-4 + STEP * f64::from(k)).collect();
+    let params: Vec<Params> = values
+        .iter()
+        .map(|&e| Params::new(GAMMA, 0.9, e))
+        .collect::<Result<_>>()?;
+    let settle = simulate(
+        params[0],
+        State::at_rest(0.0),
+        &RunConfig::poincare_only(2000, 1, Admissibility::default(), 1e-6),
+    )?;
+    let start = settle.poincare[0];
+    let runs = crate::lyapunov::exponents_at(
+        &params,
+        State::new(0.0, start.z, start.zdot)?,
+        &RunConfig::poincare_only(periods / 10, periods, Admissibility::default(), 1e-6),
+    )?;
+    Ok(crate::lyapunov::first_positive(&runs).map(|e| {
+        (
+            e.params.eta,
+            e.exponents_per_period[0],
+            e.lambda1_stderr_per_period,
+            STEP,
+        )
+    }))
 }
 
 fn fmt_bracket(b: Option<[f64; 2]>) -> String {
@@ -441,7 +575,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     );
     let _ = writeln!(
         md,
-        "| regime | eta | why this eta | saltus period | events / period | max z (jump height) | min f | admissible |\n|---|---|---|---|---|---|---|---|"
+        "| regime | eta | why this eta | saltus period | events / period | max z (jump height) | min f | admissible | attractors a basin scan finds |\n|---|---|---|---|---|---|---|---|---|"
     );
     let mut chaos_run: Option<Run> = None;
     for (i, (name, eta, why)) in EXAMPLES.iter().enumerate() {
@@ -468,9 +602,10 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             },
         )?;
         let s = &long.summary;
+        let found = census(*eta, cfg.census_points, cfg.long_periods / 10)?;
         let _ = writeln!(
             md,
-            "| {name} | {eta} | {why} | {} | {:.2} | {:.3} ({:.1} cm) | {:.3} | {} |",
+            "| {name} | {eta} | {why} | {} | {:.2} | {:.3} ({:.1} cm) | {:.3} | {} | {} |",
             if s.period == 0 {
                 "none (chaotic)".to_string()
             } else {
@@ -480,7 +615,8 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             s.z_max,
             cm(s.z_max),
             s.f_min,
-            if s.admissible.ok { "yes" } else { "no" }
+            if s.admissible.ok { "yes" } else { "no" },
+            describe_found(&found)
         );
         let ts = dir.join(format!("fig{}-time-series.png", i + 2));
         let pp = dir.join(format!("fig{}-phase-portrait.png", i + 2));
@@ -493,6 +629,19 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             chaos_run = Some(long);
         }
     }
+    let found21 = census(2.1, cfg.census_points, cfg.long_periods / 10)?;
+    let _ = writeln!(
+        md,
+        "\nEach example is what a person starting at rest does; the last column lists every \
+         attractor that a {n} x {n} grid of initial conditions reaches ((z, z') at tau = 0 in \
+         [-4, 4] x [-8, 8], 2000 periods each, attractors told apart by their Poincare sets), each \
+         judged over {p} periods from one of its points. \"The\" regime of an amplitude is the \
+         one reached from rest only where it is the only one listed. At eta = 2.1, inside the \
+         chaotic band: {}.",
+        describe_found(&found21),
+        n = cfg.census_points,
+        p = cfg.long_periods / 10
+    );
     let _ = writeln!(md);
     for i in 2..=5 {
         let _ = writeln!(
@@ -519,8 +668,13 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         md,
         "Below, the exact values from numerical continuation of the period-1 orbit from bobbing \
          (pseudo-arclength, exact Jacobian of the flow; each point located to 1e-10 in eta), with \
-         branch switching down the cascade.\n\n\
-         | Omega | grazing (continuation) | grazing (closed form) | folds of the P1 branch | period doublings P1->P2, P2->P4, P4->P8, P8->P16 | Feigenbaum ratios (4.669) | first f < -5 (sweep up) |\n|---|---|---|---|---|---|---|"
+         branch switching down the cascade. Each level of the cascade is the first doubling reached \
+         along the branch born at the previous one, and every doubling is verified by an \
+         independent Newton solve at its eta (a multiplier within 1e-3 of -1; the located ones are \
+         within 1e-6). Where the branch born at a doubling folds back before it doubles, the \
+         cascade is incomplete there, and the doublings found beyond (other families, joined \
+         through folds) are listed apart.\n\n\
+         | Omega | grazing (continuation) | grazing (closed form) | folds of the P1 branch | period doublings along the cascade (period: eta) | ratios (Feigenbaum: 4.669) | the cascade ends | other doublings (period: eta) | first f < -5 (sweep up) |\n|---|---|---|---|---|---|---|---|---|"
     );
     for ((w, s), (name, c)) in omegas.iter().zip(&sweeps).zip(names.iter().zip(&cascades)) {
         let path = dir.join(name);
@@ -528,11 +682,26 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             plot::bifurcation(s, &format!("Omega = {w}, gamma = {GAMMA}"), p)
         })?;
         files.push(path);
-        let pd: Vec<f64> = c.doublings.iter().map(|d| d.1).collect();
-        let ratios: Vec<String> = pd
-            .windows(3)
-            .map(|v| format!("{:.3}", (v[1] - v[0]) / (v[2] - v[1])))
-            .collect();
+        let levels = |v: &[crate::continuation::Bifurcation]| {
+            if v.is_empty() {
+                "none".to_string()
+            } else {
+                v.iter()
+                    .map(|b| format!("P{}: {:.10}", b.period, b.value))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        };
+        let (doublings, ratios, end, others) = match &c.cascade {
+            Some(k) => (
+                levels(&k.doublings),
+                k.ratios(),
+                k.end.describe(SweepParam::Eta),
+                levels(&k.others),
+            ),
+            None => ("none".into(), Vec::new(), "no continuation".into(), "none".into()),
+        };
+        let ratios: Vec<String> = ratios.iter().map(|r| format!("{r:.3}")).collect();
         let list = |v: &[f64]| {
             if v.is_empty() {
                 "none".to_string()
@@ -545,13 +714,12 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         };
         let _ = writeln!(
             md,
-            "| {w} | {} | {:.10} | {} | {} | {} | {} |",
+            "| {w} | {} | {:.10} | {} | {doublings} | {} | {end} | {others} | {} |",
             c.grazing.map_or("not found".into(), |g| format!("{g:.10}")),
             grazing_eta(*w, GAMMA)?,
             list(&c.folds),
-            list(&pd),
             if ratios.is_empty() {
-                "too few doublings below 3".into()
+                "too few doublings (needs 3)".into()
             } else {
                 ratios.join(", ")
             },
@@ -572,7 +740,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         files.push(path);
         let _ = writeln!(
             md,
-            "\n![continuation](continuation-omega-0.9.png)\n\nThe branches of period 1, 2, 4 and 8 \
+            "\n![continuation](continuation-omega-0.9.png)\n\nThe branches of period 1, 2, 4, 8, 16 and 32 \
              (stable solid, unstable dashed) over the brute-force sweep (grey); crosses mark the \
              located bifurcations. Between the two folds near eta = 0.31 and 0.33 three period-1 \
              orbits coexist: the sweep's flicker of labels there is this hysteresis."
@@ -755,7 +923,11 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
 
     // The paper's numbers.
     let eta_g = grazing_eta(0.9, GAMMA)?;
-    let pds: Vec<f64> = cascades[0].doublings.iter().map(|d| d.1).collect();
+    let cascade09 = cascades[0].cascade.clone();
+    let pds: Vec<f64> = cascade09
+        .iter()
+        .flat_map(|k| k.doublings.iter().map(|b| b.value))
+        .collect();
     let pds = &pds;
     let step = 3.0 / (cfg.sweep_steps - 1) as f64;
     let graze_bracket = first_change(
@@ -788,11 +960,12 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         |r| *r != Regime::Chaotic,
         |r| *r == Regime::Chaotic,
     );
-    let accumulation = if pds.len() >= 2 {
-        let n = pds.len();
-        Some(pds[n - 1] + (pds[n - 1] - pds[n - 2]) / (4.669_201_609 - 1.0))
-    } else {
-        None
+    // The accumulation point from the last two intervals (with their own ratio), and beside it
+    // the first amplitude with a positive largest exponent from long runs.
+    let accumulation = cascade09.as_ref().and_then(|k| k.accumulation());
+    let onset = match accumulation {
+        Some(acc) => onset_scan(acc, cfg.long_periods)?,
+        None => None,
     };
     let p6 = window(s09, 6, 2.1, 2.25);
     let p4 = window(s09, 4, 2.25, 2.4);
@@ -827,14 +1000,29 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         Comparison {
             quantity: "onset of chaos after the cascade (eta)",
             paper: "2.02",
-            saltus: accumulation.map_or("not found".into(), |v| format!("{v:.4}")),
+            saltus: format!(
+                "accumulation {}; first lambda1 > 0 {}",
+                accumulation.map_or("not found".into(), |v| format!("{v:.5}")),
+                onset.map_or("not found in the scan".into(), |o| format!("{:.5}", o.0))
+            ),
             how: format!(
-                "period doublings at {} (exact); accumulation extrapolated with Feigenbaum's 4.669; measured ratios {}; the sweep (largest Lyapunov exponent over the 100 kept periods) first labels chaos {}",
-                pds.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", "),
+                "two numbers, two methods. (1) The accumulation point of the cascade: the six \
+                 period doublings {} (exact, each verified), their ratios {} closing in on \
+                 Feigenbaum's 4.669, extrapolated geometrically from the last two intervals with \
+                 the last ratio. (2) The first eta with a positive largest Lyapunov exponent: long \
+                 runs ({} periods after {} discarded) at 41 amplitudes from the accumulation point \
+                 minus 5e-4 in steps of 1e-4; {}. The sweep (100 kept periods) first labels chaos {}",
+                pds.iter().map(|v| format!("{v:.7}")).collect::<Vec<_>>().join(", "),
                 if ratios.is_empty() { "none".into() } else { ratios.join(", ") },
+                cfg.long_periods,
+                cfg.long_periods / 10,
+                onset.map_or("none of them had lambda1 above three standard errors".into(), |(e, l, se, step)| format!(
+                    "the first with lambda1 above three standard errors is eta = {e:.5} (lambda1 = {l:.4} +- {se:.4} per period), so chaos is resolved between {:.5} and {e:.5} at this step",
+                    e - step
+                )),
                 fmt_bracket(chaos_bracket)
             ),
-            why: "the paper read the end of the cascade off its plot; the ratios of this piecewise-smooth cascade are not yet Feigenbaum's at these levels, so the extrapolation is an estimate".into(),
+            why: "the paper read the end of the cascade off its plot (2.02). Chaos starts at the accumulation point, but the exponent just above it is too small to resolve from finite runs, so the first resolved positive exponent lies a little above it".into(),
         },
         Comparison {
             quantity: "period-6 window (eta)",

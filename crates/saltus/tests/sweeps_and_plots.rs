@@ -149,6 +149,8 @@ fn the_report_holds_every_number_of_the_paper() {
         basin_points: 7,
         basin_transient: 300,
         map_points: 6,
+        long_periods: 2000,
+        census_points: 4,
     };
     let report = reproduce(&dir, &config).unwrap();
     let text = std::fs::read_to_string(dir.join("report.md")).unwrap();
@@ -212,6 +214,8 @@ fn reproduce_puts_its_files_in_place_only_at_the_end() {
         basin_points: 3,
         basin_transient: 20,
         map_points: 3,
+        long_periods: 200,
+        census_points: 2,
     };
     let root = tempfile_dir();
     let staged = |parent: &std::path::Path| {
