@@ -29,6 +29,7 @@
 //! | Lyapunov exponents, regime classification | [`lyapunov`] |
 //! | parameter-plane regime maps, shards, basins of attraction | [`regime`] |
 //! | bifurcation sweeps with continued initial conditions | [`sweep`] |
+//! | boundary crises from escape-time statistics, hysteresis | [`crisis`] |
 //! | figures (PNG, SVG) | [`plot`] |
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
 //! | seconds, metres, newtons | [`units`] |
@@ -45,6 +46,7 @@
 pub mod adversarial;
 pub mod bobbing;
 pub mod continuation;
+pub mod crisis;
 pub mod error;
 pub mod events;
 pub mod flow;

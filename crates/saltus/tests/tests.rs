@@ -5,6 +5,7 @@ mod support;
 mod adversarial_events;
 mod bobbing_and_grazing;
 mod chaos_and_maps;
+mod crisis;
 mod flow_closed_form;
 mod jacobian;
 mod orbits;
