@@ -57,9 +57,15 @@ fn main() -> Result<(), saltus::Error> {
             g.p_c, g.kappa, g.kappa_se, g.c, g.c_se, g.chi2, g.dof
         );
     }
-    for s in &r.sweep {
+    println!(
+        "downward sweep: {} values from {} by {}; shown: the values where the first start fell",
+        r.sweep.len(),
+        config.eta_large,
+        config.sweep_step
+    );
+    for s in r.sweep.iter().filter(|s| s.small || s.tried > 1) {
         println!(
-            "sweep eta {:.5} apex_max {:.4} small {} tried {}",
+            "  eta {:.5} apex_max {:.4} small {} tried {}",
             s.eta, s.apex_max, s.small, s.tried
         );
     }

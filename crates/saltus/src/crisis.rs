@@ -23,6 +23,16 @@
 //!   the power-law fit for `eta_c`, and a downward sweep on the large attractor for the lower end
 //!   of its existence (the hysteresis interval).
 //!
+//! Measured with [`CrisisConfig::standard`] (`cargo run --release -p saltus --example crisis`,
+//! about 40 s on 2 shared cores): escapes from the small attractor start at
+//! `eta_c = 2.410456 +- 0.000002` (bisection: no escape of 40 starts in 5e4 periods at
+//! 2.4104550, escapes at 2.4104575); the mean escape time rises from about 200 periods at
+//! 2.4115 to 3.3e4 at 2.41046, but not monotonically (2.7e3 at 2.41049, 5.2e3 at 2.4106; a
+//! period-180 window at 2.41048 captures most trajectories), so the power law fits only with
+//! `chi2/dof ~ 100` (`eta_c = 2.410457 +- 0.000006`, `kappa = 0.64 +- 0.23`). Continued down from
+//! 2.45, the large attractor (periodic windows P12, P24, P42 below the crisis) lasts down to
+//! `eta` in `[2.4066, 2.4068]`.
+//!
 //! Everything is deterministic: starts are given (or taken from a deterministic orbit), the
 //! parallel loops collect their results in input order, and no sum depends on the thread count.
 
@@ -587,7 +597,8 @@ pub struct CrisisConfig {
 }
 
 impl CrisisConfig {
-    /// The default configuration (about a minute on 2 cores).
+    /// The default configuration (about 40 s on 2 shared cores). Its escape values avoid 2.41048,
+    /// where a period-180 window captures most trajectories before they escape.
     pub fn standard() -> CrisisConfig {
         CrisisConfig {
             eta_rest: 2.40,
@@ -600,14 +611,14 @@ impl CrisisConfig {
             starts: 200,
             stride: 50,
             escape_etas: vec![
-                2.4105, 2.4106, 2.4107, 2.4108, 2.4110, 2.4112, 2.4115, 2.4120, 2.4130,
+                2.41046, 2.41047, 2.41049, 2.4105, 2.4106, 2.4107, 2.4108, 2.4110, 2.4112,
             ],
             cap: 100_000,
             min_escaped_fraction: 0.9,
             sweep_step: 2e-4,
             sweep_window: 3_000,
             sweep_floor: 2.30,
-            sweep_candidates: 4,
+            sweep_candidates: 16,
             sweep_patience: 30,
             onset_bisections: 6,
             onset_starts: 40,
