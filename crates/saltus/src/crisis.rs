@@ -1165,6 +1165,55 @@ mod tests {
     }
 
     #[test]
+    fn crisis_fixed_critical_fit_recovers_an_exact_power_law() {
+        // Noise-free tau = 2 (p - 0.5)^(-1.5) with p_c given: kappa and C to rounding, and the
+        // stated kappa error equals the textbook sqrt(S / Delta) of a weighted straight line.
+        let ps = [0.51, 0.52, 0.55, 0.6, 0.7];
+        let points: Vec<ScalingPoint> = ps
+            .iter()
+            .map(|&p| ScalingPoint {
+                p,
+                ln_tau: (2.0f64 * (p - 0.5f64).powf(-1.5)).ln(),
+                sigma: 0.1,
+            })
+            .collect();
+        let fit = fit_power_law_at(&points, 0.5).unwrap();
+        assert!(
+            (fit.kappa - 1.5).abs() < 1e-12 && (fit.c - 2.0).abs() < 1e-11,
+            "{fit:?}"
+        );
+        let x: Vec<f64> = ps.iter().map(|p| (p - 0.5f64).ln()).collect();
+        let mean = x.iter().sum::<f64>() / x.len() as f64;
+        let sxx_centred: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
+        // Var(slope) = sigma^2 / sum (x - mean)^2, with the scale s = 1 (chi2 = 0).
+        assert!(
+            (fit.kappa_se - 0.1 / sxx_centred.sqrt()).abs() < 1e-12,
+            "{fit:?}"
+        );
+        assert!(fit_power_law_at(&points, 0.52).is_err());
+    }
+
+    #[test]
+    fn crisis_escape_statistics_do_not_depend_on_the_thread_count() {
+        let starts: Vec<f64> = (1..=64).map(|k| k as f64 / 65.0).collect();
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    escape_times(
+                        starts.clone(),
+                        |x: &mut f64| *x *= 4.001 * (1.0 - *x),
+                        |x: &f64| !(0.0..=1.0).contains(x),
+                        10_000,
+                    )
+                })
+        };
+        assert_eq!(run(1), run(3));
+    }
+
+    #[test]
     fn crisis_censored_stats_by_hand() {
         // Times 1, 2, 3 observed, two censored at 10: E = 26, d = 3.
         let s = EscapeStats::from_outcomes(&[Some(1), None, Some(2), Some(3), None], 10.0);
