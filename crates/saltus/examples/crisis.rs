@@ -58,17 +58,25 @@ fn main() -> Result<(), saltus::Error> {
         );
     }
     println!(
-        "downward sweep: {} values from {} by {}; shown: the values where the first start fell",
+        "downward sweep: {} values from {} by {}; shown: falls, retries, changes of period",
         r.sweep.len(),
         config.eta_large,
         config.sweep_step
     );
-    for s in r.sweep.iter().filter(|s| s.small || s.tried > 1) {
-        println!(
-            "  eta {:.5} apex_max {:.4} small {} tried {}",
-            s.eta, s.apex_max, s.small, s.tried
-        );
+    let mut last_period = usize::MAX;
+    for s in &r.sweep {
+        if s.small || s.tried > 1 || s.period != last_period {
+            println!(
+                "  eta {:.5} apex_max {:.4} small {} tried {} period {}",
+                s.eta, s.apex_max, s.small, s.tried, s.period
+            );
+        }
+        last_period = s.period;
     }
+    println!(
+        "interruptions (every start fell, large again below): {:?}",
+        r.interruptions
+    );
     println!("lower end of the large attractor: {:?}", r.lower_end);
     println!("wall time {wall:.1} s (std::time::Instant, --release)");
     Ok(())

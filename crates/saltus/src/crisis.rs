@@ -30,8 +30,10 @@
 //! 2.4115 to 3.3e4 at 2.41046, but not monotonically (2.7e3 at 2.41049, 5.2e3 at 2.4106; a
 //! period-180 window at 2.41048 captures most trajectories), so the power law fits only with
 //! `chi2/dof ~ 100` (`eta_c = 2.410457 +- 0.000006`, `kappa = 0.64 +- 0.23`). Continued down from
-//! 2.45, the large attractor (periodic windows P12, P24, P42 below the crisis) lasts down to
-//! `eta` in `[2.4066, 2.4068]`.
+//! 2.45, the large attractor lasts down to `eta` in `[2.4066, 2.4068]`: below the crisis it is a
+//! period-doubling cascade of a large P6 orbit (P6 from 2.4084 down, P12 at 2.4094, P24 at
+//! 2.4096, P42 at 2.4100, aperiodic at 2.4102), which ends before the crisis (at 2.4104 every
+//! start falls onto the small attractor).
 //!
 //! Everything is deterministic: starts are given (or taken from a deterministic orbit), the
 //! parallel loops collect their results in input order, and no sum depends on the thread count.
@@ -39,6 +41,7 @@
 use crate::error::{Error, Result, check};
 use crate::flow::PhaseFlow;
 use crate::model::{Params, Phase, State};
+use crate::poincare::{PoincarePoint, periodicity};
 use crate::propagate::{Observer, Propagator};
 use crate::simulate::segment_extremes;
 use rayon::prelude::*;
@@ -545,6 +548,9 @@ impl PeriodWalker {
     }
 }
 
+/// Tolerance of the periodicity test of the downward sweep's windows.
+pub const PERIOD_TOLERANCE: f64 = 1e-6;
+
 /// What [`locate_explosion`] computes. All lengths are in forcing periods.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CrisisConfig {
@@ -736,6 +742,10 @@ pub struct SweepStep {
     pub small: bool,
     /// Candidate starts tried (the large attractor's points of the previous value).
     pub tried: usize,
+    /// Periodicity of the section points of the second half of the window of the start that
+    /// stayed large ([`periodicity`] with tolerance [`PERIOD_TOLERANCE`]; 0 for none up to 64,
+    /// and on a fall).
+    pub period: usize,
 }
 
 /// What [`locate_explosion`] found.
@@ -768,6 +778,9 @@ pub struct CrisisReport {
     /// The lower end of the large attractor: `[first eta on the small attractor, last eta on
     /// the large one]` of the sweep (`None` if it did not fall before `sweep_floor`).
     pub lower_end: Option<[f64; 2]>,
+    /// Values of the sweep above `lower_end` where every start fell (windows of the small
+    /// region, or gaps in the large attractor's existence), in the sweep's order.
+    pub interruptions: Vec<f64>,
 }
 
 /// The largest jump apex over `periods` periods of `walker` (advanced in place).
@@ -894,6 +907,14 @@ pub fn locate_explosion(base: Params, config: &CrisisConfig) -> Result<CrisisRep
         .reduce(f64::max)
         .map(|below| [below, lowest_fitted]);
     let lower_end = lower_end_of(&sweep);
+    let interruptions = match sweep.iter().rposition(|s| !s.small) {
+        Some(last) => sweep[..last]
+            .iter()
+            .filter(|s| s.small)
+            .map(|s| s.eta)
+            .collect(),
+        None => Vec::new(),
+    };
     let crisis = bisect_onset(
         base,
         config,
@@ -918,6 +939,7 @@ pub fn locate_explosion(base: Params, config: &CrisisConfig) -> Result<CrisisRep
         fixed_fit,
         sweep,
         lower_end,
+        interruptions,
     })
 }
 
@@ -999,27 +1021,36 @@ fn sweep_down(base: Params, config: &CrisisConfig, start: State, threshold: f64)
             let mut w = PeriodWalker::new(p, c);
             orbit_apex(&mut w, first, |_| {});
             let mut next = Vec::new();
+            let mut section = Vec::with_capacity(half as usize);
             let mut n = 0u64;
             let apex = orbit_apex(&mut w, half, |w| {
                 n += 1;
                 if n % (half / k_cand).max(1) == 0 && (next.len() as u64) < k_cand {
                     next.push(w.section_point());
                 }
+                let s = w.state();
+                section.push(PoincarePoint {
+                    tau: s.tau,
+                    z: s.z,
+                    zdot: s.zdot,
+                });
             });
             if apex > threshold {
                 next.reverse(); // the latest point first
-                found = Some((apex, i + 1, next));
+                let period = periodicity(&section, PERIOD_TOLERANCE);
+                found = Some((apex, i + 1, next, period));
                 break;
             }
             lowest = lowest.min(apex);
         }
         match found {
-            Some((apex_max, tried, next)) => {
+            Some((apex_max, tried, next, period)) => {
                 out.push(SweepStep {
                     eta,
                     apex_max,
                     small: false,
                     tried,
+                    period,
                 });
                 candidates = next;
                 falls = 0;
@@ -1030,6 +1061,7 @@ fn sweep_down(base: Params, config: &CrisisConfig, start: State, threshold: f64)
                     apex_max: lowest,
                     small: true,
                     tried: candidates.len(),
+                    period: 0,
                 });
                 falls += 1;
                 if falls > config.sweep_patience {
