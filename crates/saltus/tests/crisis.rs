@@ -19,8 +19,9 @@ fn escapes_at(eta: f64, starts: &[saltus::model::State], threshold: f64, cap: u6
 
 #[test]
 fn crisis_small_attractor_holds_below_and_leaks_above() {
-    // Starts on the small attractor (at 2.4103). Below the crisis (2.409) none of them may
-    // jump above the threshold within 5000 periods; well above it (2.412, where the mean
+    // Starts on the small attractor (at 2.4103). Just below the crisis (2.4104, 5.6e-5 below
+    // the bisected onset 2.410456, where 200 starts made no escape in 1e5 periods at 2.41045)
+    // none of them may jump above the threshold within 5000 periods; well above it (2.412, where the mean
     // escape time is a few hundred periods, so P(T > 5000) < e^-10) every one must.
     let config = CrisisConfig {
         starts: 30,
@@ -31,7 +32,7 @@ fn crisis_small_attractor_holds_below_and_leaks_above() {
     // The small attractor jumps to about 12.7 (a large one to about 27).
     assert!((10.0..14.0).contains(&z_small), "{z_small}");
     let threshold = 16.0;
-    let below = escapes_at(2.409, &starts, threshold, 5_000);
+    let below = escapes_at(2.4104, &starts, threshold, 5_000);
     assert_eq!(below.escapes, 0, "{below:?}");
     let above = escapes_at(2.412, &starts, threshold, 5_000);
     assert_eq!(above.censored, 0, "{above:?}");
@@ -40,7 +41,7 @@ fn crisis_small_attractor_holds_below_and_leaks_above() {
 #[test]
 fn crisis_fitted_value_lies_between_holding_and_leaking() {
     // The fit of the quick configuration must put eta_c where the escape experiment of the
-    // previous test says the crisis is: above 2.409 (no escape) and below its lowest fitted
+    // previous test says the crisis is: above 2.4104 (no escape) and below its lowest fitted
     // value (escapes seen); its exponent must be positive and the large attractor must be
     // found to jump higher than the small one.
     let config = CrisisConfig::quick();
@@ -55,7 +56,7 @@ fn crisis_fitted_value_lies_between_holding_and_leaking() {
     let fit = r
         .fit
         .expect("the quick configuration's fit has an interior minimum");
-    assert!(fit.p_c > 2.409 && fit.p_c < lowest, "{fit:?}");
+    assert!(fit.p_c > 2.4104 && fit.p_c < lowest, "{fit:?}");
     assert!(fit.kappa > 0.0, "{fit:?}");
     // The bisected onset lies between the sampled small attractor (holds) and the lowest
     // fitted value (leaks).
