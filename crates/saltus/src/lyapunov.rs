@@ -397,7 +397,11 @@ fn run(params: Params, initial: State, config: &RunConfig, extremes: bool) -> Re
 
 /// The exponents at each of `params`, each from `initial` with `config`, in parallel. Every value
 /// is computed on its own, so the result does not depend on the number of threads.
-pub fn exponents_at(params: &[Params], initial: State, config: &RunConfig) -> Result<Vec<Exponents>> {
+pub fn exponents_at(
+    params: &[Params],
+    initial: State,
+    config: &RunConfig,
+) -> Result<Vec<Exponents>> {
     use rayon::prelude::*;
     params
         .par_iter()

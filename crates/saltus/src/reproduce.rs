@@ -36,6 +36,9 @@ pub struct ReproduceConfig {
     /// Grid points per side of the basin scan at each example amplitude (coexisting
     /// attractors).
     pub census_points: usize,
+    /// Locate the boundary crisis with [`crate::crisis::CrisisConfig::quick`] instead of
+    /// [`crate::crisis::CrisisConfig::standard`] (for tests: seconds instead of about 25 s).
+    pub quick_crisis: bool,
 }
 
 impl Default for ReproduceConfig {
@@ -50,6 +53,7 @@ impl Default for ReproduceConfig {
             map_points: 100,
             long_periods: 100_000,
             census_points: 15,
+            quick_crisis: false,
         }
     }
 }
@@ -429,7 +433,11 @@ fn describe_found(found: &[Found]) -> String {
                 100.0 * f.share,
                 f.f_min,
                 f.z_max,
-                if f.admissible { "admissible" } else { "not admissible" }
+                if f.admissible {
+                    "admissible"
+                } else {
+                    "not admissible"
+                }
             )
         })
         .collect::<Vec<_>>()
@@ -466,6 +474,84 @@ fn onset_scan(acc: f64, periods: u64) -> Result<Option<(f64, f64, f64, f64)>> {
             STEP,
         )
     }))
+}
+
+/// The report's section on the explosion at Omega = 0.9, from [`crate::crisis::locate_explosion`].
+fn crisis_section(c: &crate::crisis::CrisisReport) -> String {
+    let k = &c.config;
+    let table: String = c
+        .escapes
+        .iter()
+        .map(|e| {
+            format!(
+                "| {:.5} | {:.0} +- {:.0} | {} of {} |\n",
+                e.eta, e.stats.mean, e.stats.stderr, e.stats.censored, e.stats.trajectories
+            )
+        })
+        .collect();
+    let fit = c.fit.as_ref().map_or("the fit failed".into(), |f| {
+        format!(
+            "eta_c = {:.6} +- {:.6}, kappa = {:.2} +- {:.2}, chi^2 = {:.0} with {} degrees of freedom",
+            f.p_c, f.p_c_se, f.kappa, f.kappa_se, f.chi2, f.dof
+        )
+    });
+    let crisis = c.crisis.map_or("not located".into(), |[a, b]| {
+        format!(
+            "{:.7} +- {:.7} (between {a:.7}, which holds, and {b:.7}, which leaks)",
+            0.5 * (a + b),
+            0.5 * (b - a)
+        )
+    });
+    let lower = c
+        .lower_end
+        .map_or("not found above the sweep's floor".into(), |[a, b]| {
+            format!("between {a:.4} and {b:.4}")
+        });
+    format!(
+        "## The explosion at Omega = 0.9 is a boundary crisis\n\n\
+         The small chaotic attractor is reached from rest at eta = {er} and continued up to {es}; \
+         {n} points of it are started at each amplitude above, and the periods until the jump \
+         apex first exceeds {th:.2} are counted (a quarter of the way from the small attractor's \
+         largest apex, {zs:.2}, to the large one's, {zl:.2} at eta = {el}), capped at {cap} \
+         periods. The mean escape time is the censored maximum-likelihood estimate (all the \
+         time observed over the number of escapes), its error mean / sqrt(escapes).\n\n\
+         | eta | mean escape time (periods) | censored |\n|---|---|---|\n{table}\n\
+         The mean escape time grows towards the crisis, but not monotonically (periodic windows \
+         just above it capture trajectories), so the usual power law tau = C (eta - eta_c)^-kappa \
+         fits it badly: {fit}. The crisis is located instead by bisecting where escapes start \
+         (no escape of {nh} starts within {ch} periods at the lower end): **eta_c = {crisis}**.\n\n\
+         The large attractor, continued down from eta = {el} in steps of {ss} ({sw} periods a \
+         value, up to {sc} restarts from the previous value's points before a value counts as \
+         fallen), exists below the crisis: it falls onto the small attractor for good {lower}. \
+         So the two coexist (hysteresis) from the lower end up to eta_c, and the sweep's bracket \
+         of the explosion comes from its short windows, not from the dynamics.{gaps}\n",
+        er = k.eta_rest,
+        es = k.eta_small,
+        n = k.starts,
+        th = c.threshold,
+        zs = c.z_small,
+        zl = c.z_large,
+        el = k.eta_large,
+        cap = k.cap,
+        nh = k.onset_starts,
+        ch = k.onset_cap,
+        ss = k.sweep_step,
+        sw = k.sweep_window,
+        sc = k.sweep_candidates,
+        gaps = if c.interruptions.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " On the way down every start fell at eta = {} (windows of the small region or \
+                 gaps in the large attractor's existence), and the sweep went on past them.",
+                c.interruptions
+                    .iter()
+                    .map(|v| format!("{v:.4}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }
+    )
 }
 
 fn fmt_bracket(b: Option<[f64; 2]>) -> String {
@@ -699,7 +785,12 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 k.end.describe(SweepParam::Eta),
                 levels(&k.others),
             ),
-            None => ("none".into(), Vec::new(), "no continuation".into(), "none".into()),
+            None => (
+                "none".into(),
+                Vec::new(),
+                "no continuation".into(),
+                "none".into(),
+            ),
         };
         let ratios: Vec<String> = ratios.iter().map(|r| format!("{r:.3}")).collect();
         let list = |v: &[f64]| {
@@ -880,6 +971,16 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
          (crisis-induced intermittency), which is why the transient here is long.\n\n\
          ![basins](basins-eta-2.41.png)\n"
     );
+
+    // The explosion as a boundary crisis: escape times of the small attractor, and the lower
+    // end of the large one by sweeping down from it.
+    let crisis_cfg = if cfg.quick_crisis {
+        crate::crisis::CrisisConfig::quick()
+    } else {
+        crate::crisis::CrisisConfig::standard()
+    };
+    let crisis = crate::crisis::locate_explosion(Params::new(GAMMA, 0.9, 2.41)?, &crisis_cfg)?;
+    let _ = writeln!(md, "{}", crisis_section(&crisis));
     let map_cfg = crate::regime::MapConfig {
         x: crate::regime::Axis {
             param: SweepParam::Omega,
@@ -1041,9 +1142,20 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         Comparison {
             quantity: "sudden explosion of the chaotic attractor (eta)",
             paper: "2.41",
-            saltus: fmt_bracket(boom),
-            how: format!("sweep up, step {step:.4}: first value where the largest Poincare z grows by more than half"),
-            why: "a crisis: its exact location needs the attractor's collision with an unstable orbit (later work)".into(),
+            saltus: crisis
+                .crisis
+                .map_or("not located".into(), |[a, b]| format!("{:.6} +- {:.6}", 0.5 * (a + b), 0.5 * (b - a))),
+            how: format!(
+                "a boundary crisis, located from the escape times of the small attractor (see \
+                 the section on the explosion): escapes start between {}; the sweep up (step \
+                 {step:.4}, {} + {} periods a value) sees it {} because near the crisis the mean \
+                 escape time is 1e3 to 1e5 periods",
+                crisis.crisis.map_or("(not located)".into(), |[a, b]| format!("{a:.7} and {b:.7}")),
+                cfg.transient,
+                cfg.keep,
+                fmt_bracket(boom)
+            ),
+            why: "the paper read it off its sweep; the large attractor exists below the crisis too (hysteresis)".into(),
         },
         Comparison {
             quantity: "maximum jump in the chaotic example, max(z)",

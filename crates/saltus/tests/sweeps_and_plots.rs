@@ -151,6 +151,7 @@ fn the_report_holds_every_number_of_the_paper() {
         map_points: 6,
         long_periods: 2000,
         census_points: 4,
+        quick_crisis: true,
     };
     let report = reproduce(&dir, &config).unwrap();
     let text = std::fs::read_to_string(dir.join("report.md")).unwrap();
@@ -216,6 +217,7 @@ fn reproduce_puts_its_files_in_place_only_at_the_end() {
         map_points: 3,
         long_periods: 200,
         census_points: 2,
+        quick_crisis: true,
     };
     let root = tempfile_dir();
     let staged = |parent: &std::path::Path| {
