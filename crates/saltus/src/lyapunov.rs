@@ -263,6 +263,17 @@ impl Lambda1 {
         }
     }
 
+    /// Starts a new estimate from here: the sums, the count and the blocks restart (the block
+    /// length is kept), while the orthonormal frame carries on, so the new estimate is that of
+    /// the periods pushed from now on and needs no re-alignment of its first column.
+    pub fn restart(&mut self) {
+        self.sum = 0.0;
+        self.sum2 = 0.0;
+        self.n = 0;
+        self.current = 0.0;
+        self.blocks.clear();
+    }
+
     /// The estimate per period so far.
     pub fn per_period(&self) -> f64 {
         self.sum / self.n as f64
