@@ -4,14 +4,20 @@
 //! `transient` periods and keeps `keep`. Sweeping up and then down (`Direction::Both`) exposes
 //! hysteresis and coexisting attractors. The two directions are independent and run in parallel;
 //! each is sequential, so results do not depend on the number of threads.
+//!
+//! A fixed transient can stop short of the attractor where the convergence to it is slow (a
+//! period-1 orbit whose multiplier is near -1 still alternates after 200 periods and is labelled
+//! P2). [`sweep_with`] can instead extend each value's transient until the motion has settled,
+//! up to a cap ([`AutoTransient`]).
 
 use crate::error::{Error, Result, check};
 use crate::events::Event;
 use crate::flow::PhaseFlow;
+use crate::lyapunov::{Classified, History, Lambda1, classify};
 use crate::model::{Admissibility, Params, State};
 use crate::poincare::{PoincarePoint, periodicity};
 use crate::propagate::{Observer, Propagator};
-use crate::simulate::{AdmissibilityReport, Extremes, RunConfig, segment_extremes};
+use crate::simulate::{AdmissibilityReport, Extremes, MAX_TRANSIENT, RunConfig, segment_extremes};
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
@@ -79,6 +85,89 @@ pub enum Direction {
 /// threshold, long-period).
 pub type Regime = crate::lyapunov::Classified;
 
+/// The default cap of an automatic transient, in periods.
+pub const DEFAULT_AUTO_CAP: u64 = 20_000;
+
+/// An automatic transient: each value runs on after its fixed [`SweepConfig::transient`]
+/// periods until its motion has settled, or the cap is reached.
+///
+/// After the fixed transient the flow runs on in windows of [`SweepConfig::keep`] periods. The
+/// window before the first is the last `keep` periods of the fixed transient (when it has that
+/// many; otherwise the first window only serves as the previous one of the second). At the end
+/// of each window, with `tol` = [`SweepConfig::tolerance`], the transient ends if either
+/// - (periodic) the window's Poincare points are periodic to `tol`
+///   ([`crate::poincare::periodicity`] gives `n > 0`) and have converged: each lies within `tol`
+///   of the point `L = n floor(keep / n)` periods earlier (in this window or the previous one),
+///   so the orbit changed by less than `tol` over about `keep` periods, not merely over `n`; or
+/// - (Lyapunov) both this window and the previous one are chaotic by
+///   [`crate::lyapunov::classify`] (jumping, and the window's largest-exponent estimate above
+///   [`crate::lyapunov::CHAOS_THRESHOLD`] and three of its standard errors) and their estimates
+///   agree within their combined standard error, `|l_1 - l_0| <= sqrt(s_0^2 + s_1^2)`. The
+///   estimates carry the orthonormal frame over from window to window ([`Lambda1::restart`]).
+///
+/// Otherwise, when a further window would take the transient past `cap` periods in all, the
+/// transient ends unsettled ([`TransientEnd::Cap`]). The `keep` periods recorded then follow,
+/// exactly as after a fixed transient of [`SweepPoint::transient_used`] periods. So a value costs
+/// at most `cap + keep` periods.
+///
+/// Comparing points `L` periods apart rather than `n` is what separates a slowly converging
+/// period-1 orbit from a period-2 one: with a multiplier `mu` near -1 the points alternate by
+/// `2A` about the orbit, `A` shrinking by `|mu|` per period, so they repeat every 2 periods to
+/// `tol` long before `2A < tol`, while over `L` periods they move by `A (|mu|^-L - 1)`. Within
+/// `1 - |mu| < ~1 / keep` of a doubling the test can still pass while `2A` is a few `tol` (a larger
+/// `keep` sharpens it). Chaos that is only transient, periods over 64 and quasi-periodic motion do
+/// not settle and run to the cap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct AutoTransient {
+    /// Most transient periods in all, the fixed ones included: at least
+    /// [`SweepConfig::transient`], at most [`MAX_TRANSIENT`].
+    pub cap: u64,
+}
+
+impl Default for AutoTransient {
+    fn default() -> Self {
+        AutoTransient {
+            cap: DEFAULT_AUTO_CAP,
+        }
+    }
+}
+
+impl AutoTransient {
+    /// Checks the cap against `config`: `config.transient <= cap <= MAX_TRANSIENT`.
+    pub fn validate(&self, config: &SweepConfig) -> Result<()> {
+        if self.cap < config.transient {
+            return Err(Error::InvalidParameter {
+                name: "transient cap",
+                value: self.cap as f64,
+                requirement: "must be at least the fixed transient",
+            });
+        }
+        if self.cap > MAX_TRANSIENT {
+            return Err(Error::TooLarge {
+                what: "transient cap",
+                requested: self.cap,
+                limit: MAX_TRANSIENT,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// How the transient of one value ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TransientEnd {
+    /// After the fixed [`SweepConfig::transient`] periods (no automatic transient; nothing was
+    /// checked).
+    Fixed,
+    /// Automatic: the Poincare sequence converged onto a periodic one.
+    Periodic,
+    /// Automatic: the largest-Lyapunov estimate of a chaotic motion settled.
+    Lyapunov,
+    /// Automatic: the cap was reached before either.
+    Cap,
+}
+
 /// What a sweep computes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SweepConfig {
@@ -135,6 +224,13 @@ impl SweepConfig {
         self.run_config().validate()
     }
 
+    /// [`SweepConfig::validate`], and the automatic transient's cap if there is one
+    /// ([`AutoTransient::validate`]).
+    pub fn validate_with(&self, auto: Option<AutoTransient>) -> Result<()> {
+        self.validate()?;
+        auto.map_or(Ok(()), |a| a.validate(self))
+    }
+
     /// The parameter values, in increasing order: `from + k (to - from) / (steps - 1)`.
     pub fn values(&self) -> Vec<f64> {
         (0..self.steps)
@@ -177,6 +273,25 @@ pub struct SweepPoint {
     pub lambda1: f64,
     /// Admissibility.
     pub admissible: AdmissibilityReport,
+    /// Periods discarded before the kept ones: [`SweepConfig::transient`], or with an
+    /// [`AutoTransient`] the periods it ran to (at most its cap).
+    #[serde(default)]
+    pub transient_used: u64,
+    /// False only where an automatic transient reached its cap unsettled (the label may then be
+    /// that of a transient). True after a fixed transient, which is not checked.
+    #[serde(default = "settled_default")]
+    pub settled: bool,
+    /// How the transient ended.
+    #[serde(default = "transient_end_default")]
+    pub transient_end: TransientEnd,
+}
+
+fn settled_default() -> bool {
+    true
+}
+
+fn transient_end_default() -> TransientEnd {
+    TransientEnd::Fixed
 }
 
 /// A change of regime label between two neighbouring values.
@@ -197,6 +312,9 @@ pub struct Transition {
 pub struct Sweep {
     /// Configuration.
     pub config: SweepConfig,
+    /// The automatic transient, if one was used ([`sweep_with`]).
+    #[serde(default)]
+    pub auto_transient: Option<AutoTransient>,
     /// The upward sweep, in increasing order of the value (if run).
     pub up: Vec<SweepPoint>,
     /// The downward sweep, in decreasing order of the value (if run).
@@ -222,19 +340,170 @@ impl Observer for KeptLog {
     }
 }
 
-/// Runs one direction over `values` (in the order given), continuing initial conditions.
-/// `tick` is called after each value (for progress bars).
-///
-/// The flow of each value (its transient and kept periods) must follow the previous one, but
-/// the exact extremes of its kept periods need only the recorded segments: they are computed by
-/// tasks on the other threads while the flow moves on, and put in place by index, so the result
-/// does not depend on the number of threads.
+/// Records the contact/flight history of a window of an automatic transient.
+#[derive(Default)]
+struct WindowLog {
+    history: History,
+}
+
+impl Observer for WindowLog {
+    fn segment(&mut self, flow: &PhaseFlow, a: f64, b: f64) {
+        self.history.segment(flow.phase(), a, b);
+    }
+    fn event(&mut self, _event: &Event) {
+        self.history.events += 1;
+    }
+}
+
+/// One window of an automatic transient.
+struct Window {
+    points: Vec<PoincarePoint>,
+    period: usize,
+    lambda1: f64,
+    stderr: f64,
+    regime: Classified,
+}
+
+/// Runs the periods `first + 1 ..= first + keep` as a window.
+fn run_window(
+    prop: &mut Propagator,
+    period: f64,
+    first: u64,
+    keep: u64,
+    tol: f64,
+    lambda: &mut Lambda1,
+) -> Window {
+    let mut log = WindowLog::default();
+    log.history.periods = keep;
+    lambda.restart();
+    let mut points = Vec::with_capacity(keep as usize);
+    for n in first + 1..=first + keep {
+        let adv = prop.advance(n as f64 * period, &mut log);
+        lambda.push(&adv.jacobian);
+        let s = prop.state();
+        points.push(PoincarePoint {
+            tau: s.tau,
+            z: s.z,
+            zdot: s.zdot,
+        });
+    }
+    let n = periodicity(&points, tol);
+    let (lambda1, stderr) = (lambda.per_period(), lambda.stderr());
+    Window {
+        regime: classify(&log.history, lambda1, stderr, n),
+        points,
+        period: n,
+        lambda1,
+        stderr,
+    }
+}
+
+/// Whether `cur` has converged onto a periodic sequence: periodic to `tol` with period `n`, and
+/// each point within `tol` of the one `n floor(keep / n)` periods earlier (in `prev` or `cur`).
+fn converged(prev: &Window, cur: &Window, tol: f64) -> bool {
+    let keep = cur.points.len();
+    let n = cur.period;
+    if n == 0 || prev.points.len() != keep {
+        return false;
+    }
+    let lag = n * (keep / n);
+    let at = |i: usize| {
+        if i < keep {
+            &prev.points[i]
+        } else {
+            &cur.points[i - keep]
+        }
+    };
+    (keep..2 * keep).all(|i| {
+        let (a, b) = (at(i), at(i - lag));
+        (a.z - b.z).hypot(a.zdot - b.zdot) < tol
+    })
+}
+
+/// Whether two successive chaotic windows' largest-exponent estimates agree within their
+/// combined standard error.
+fn lyapunov_settled(prev: &Window, cur: &Window) -> bool {
+    prev.regime == Classified::Chaotic
+        && cur.regime == Classified::Chaotic
+        && (cur.lambda1 - prev.lambda1).abs() <= prev.stderr.hypot(cur.stderr)
+}
+
+/// Runs the transient of one value from the start of `prop` (see [`AutoTransient`]): the
+/// periods discarded and how it ended.
+fn run_transient(
+    prop: &mut Propagator,
+    period: f64,
+    config: &SweepConfig,
+    auto: Option<AutoTransient>,
+) -> (u64, TransientEnd) {
+    let Some(auto) = auto else {
+        for n in 1..=config.transient {
+            prop.advance(n as f64 * period, &mut ());
+        }
+        return (config.transient, TransientEnd::Fixed);
+    };
+    let (keep, tol) = (config.keep, config.tolerance);
+    let mut lambda = Lambda1::for_periods(keep);
+    // The last `keep` periods of the fixed transient are the window before the first.
+    let quiet = config.transient.saturating_sub(keep);
+    for n in 1..=quiet {
+        prop.advance(n as f64 * period, &mut ());
+    }
+    let mut used = quiet;
+    let mut prev = None;
+    if config.transient >= keep {
+        prev = Some(run_window(prop, period, used, keep, tol, &mut lambda));
+        used += keep;
+    } else {
+        for n in used + 1..=config.transient {
+            prop.advance(n as f64 * period, &mut ());
+        }
+        used = config.transient;
+    }
+    while used + keep <= auto.cap {
+        let cur = run_window(prop, period, used, keep, tol, &mut lambda);
+        used += keep;
+        if let Some(p) = &prev {
+            if converged(p, &cur, tol) {
+                return (used, TransientEnd::Periodic);
+            }
+            if lyapunov_settled(p, &cur) {
+                return (used, TransientEnd::Lyapunov);
+            }
+        }
+        prev = Some(cur);
+    }
+    (used, TransientEnd::Cap)
+}
+
+/// Runs one direction over `values` (in the order given), continuing initial conditions, with
+/// the fixed transient. `tick` is called after each value (for progress bars).
 pub fn sweep_values(
     config: &SweepConfig,
     values: &[f64],
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<SweepPoint>> {
+    sweep_values_with(config, None, values, tick)
+}
+
+/// Runs one direction over `values` (in the order given), continuing initial conditions, with
+/// the fixed transient or, given `auto`, an automatic one ([`AutoTransient`]). `tick` is called
+/// after each value (for progress bars).
+///
+/// The flow of each value (its transient and kept periods) must follow the previous one, but
+/// the exact extremes of its kept periods need only the recorded segments: they are computed by
+/// tasks on the other threads while the flow moves on, and put in place by index, so the result
+/// does not depend on the number of threads.
+pub fn sweep_values_with(
+    config: &SweepConfig,
+    auto: Option<AutoTransient>,
+    values: &[f64],
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<SweepPoint>> {
     config.run_config().validate()?;
+    if let Some(a) = auto {
+        a.validate(config)?;
+    }
     let params: Vec<Params> = values
         .iter()
         .map(|&v| config.param.apply(config.base, v))
@@ -247,14 +516,12 @@ pub fn sweep_values(
         for (k, p) in params.iter().enumerate() {
             let period = p.period();
             let mut prop = Propagator::new(*p, start);
-            for n in 1..=config.transient {
-                prop.advance(n as f64 * period, &mut ());
-            }
+            let (used, end) = run_transient(&mut prop, period, config, auto);
             let mut log = KeptLog::default();
             log.history.periods = config.keep;
             let mut poincare = Vec::with_capacity(config.keep as usize);
-            let mut lambda = crate::lyapunov::Lambda1::for_periods(config.keep);
-            for n in config.transient + 1..=config.transient + config.keep {
+            let mut lambda = Lambda1::for_periods(config.keep);
+            for n in used + 1..=used + config.keep {
                 let adv = prop.advance(n as f64 * period, &mut log);
                 lambda.push(&adv.jacobian);
                 let s = prop.state();
@@ -278,7 +545,14 @@ pub fn sweep_values(
                 });
                 *slot.lock().expect("no panics while holding it") = e;
             });
-            partial.push((poincare, log.history, lambda.per_period(), lambda.stderr()));
+            partial.push((
+                poincare,
+                log.history,
+                lambda.per_period(),
+                lambda.stderr(),
+                used,
+                end,
+            ));
             tick();
         }
     });
@@ -286,42 +560,61 @@ pub fn sweep_values(
         .iter()
         .zip(partial)
         .zip(extremes)
-        .map(|((&value, (poincare, history, lambda1, stderr)), e)| {
-            let e = e.into_inner().expect("no panics while holding it");
-            let period = periodicity(&poincare, config.tolerance);
-            let events_per_period = history.events_per_period();
-            let regime = crate::lyapunov::classify(&history, lambda1, stderr, period);
-            SweepPoint {
-                value,
-                poincare: poincare.iter().map(|p| p.xy()).collect(),
-                period,
-                regime,
-                f_min: e.f_min,
-                f_max: e.f_max,
-                z_max: e.z_max,
-                z_min: e.z_min,
-                events_per_period,
-                lambda1,
-                admissible: AdmissibilityReport::judge(config.admissibility, e.f_min, e.z_min),
-            }
-        })
+        .map(
+            |((&value, (poincare, history, lambda1, stderr, used, end)), e)| {
+                let e = e.into_inner().expect("no panics while holding it");
+                let period = periodicity(&poincare, config.tolerance);
+                let events_per_period = history.events_per_period();
+                let regime = classify(&history, lambda1, stderr, period);
+                SweepPoint {
+                    value,
+                    poincare: poincare.iter().map(|p| p.xy()).collect(),
+                    period,
+                    regime,
+                    f_min: e.f_min,
+                    f_max: e.f_max,
+                    z_max: e.z_max,
+                    z_min: e.z_min,
+                    events_per_period,
+                    lambda1,
+                    admissible: AdmissibilityReport::judge(config.admissibility, e.f_min, e.z_min),
+                    transient_used: used,
+                    settled: end != TransientEnd::Cap,
+                    transient_end: end,
+                }
+            },
+        )
         .collect();
     Ok(points)
 }
 
-/// Runs a sweep. The up and down directions of [`Direction::Both`] run in parallel.
+/// Runs a sweep with the fixed transient. The up and down directions of [`Direction::Both`] run
+/// in parallel.
 pub fn sweep(config: &SweepConfig, tick: &(dyn Fn() + Sync)) -> Result<Sweep> {
-    config.validate()?;
+    sweep_with(config, None, tick)
+}
+
+/// Runs a sweep with the fixed transient or, given `auto`, an automatic one
+/// ([`AutoTransient`]). The up and down directions of [`Direction::Both`] run in parallel.
+pub fn sweep_with(
+    config: &SweepConfig,
+    auto: Option<AutoTransient>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Sweep> {
+    config.validate_with(auto)?;
     let values = config.values();
     let mut reversed = values.clone();
     reversed.reverse();
     let (up, down) = match config.direction {
-        Direction::Up => (sweep_values(config, &values, tick)?, Vec::new()),
-        Direction::Down => (Vec::new(), sweep_values(config, &reversed, tick)?),
+        Direction::Up => (sweep_values_with(config, auto, &values, tick)?, Vec::new()),
+        Direction::Down => (
+            Vec::new(),
+            sweep_values_with(config, auto, &reversed, tick)?,
+        ),
         Direction::Both => {
             let (u, d) = rayon::join(
-                || sweep_values(config, &values, tick),
-                || sweep_values(config, &reversed, tick),
+                || sweep_values_with(config, auto, &values, tick),
+                || sweep_values_with(config, auto, &reversed, tick),
             );
             (u?, d?)
         }
@@ -330,6 +623,7 @@ pub fn sweep(config: &SweepConfig, tick: &(dyn Fn() + Sync)) -> Result<Sweep> {
     transitions.extend(transitions_of(Direction::Down, &down));
     Ok(Sweep {
         config: *config,
+        auto_transient: auto,
         up,
         down,
         transitions,

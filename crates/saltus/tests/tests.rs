@@ -12,4 +12,5 @@ mod orbits;
 mod rk4_agreement;
 mod robustness;
 mod sweeps_and_plots;
+mod sweeps_auto_transient;
 mod validation;
