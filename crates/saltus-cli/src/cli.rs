@@ -200,6 +200,29 @@ pub enum DirectionArg {
     Both,
 }
 
+/// The fixed transient of a sweep, the paper's: also the fixed part of `--transient auto`.
+pub const SWEEP_TRANSIENT: u64 = 200;
+
+/// A sweep's transient: a number of periods, or `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TransientArg {
+    /// That many periods.
+    Fixed(u64),
+    /// [`SWEEP_TRANSIENT`] periods, then on until the motion has settled, up to a cap.
+    Auto,
+}
+
+fn parse_transient(s: &str) -> Result<TransientArg, String> {
+    let t = s.trim();
+    if t.eq_ignore_ascii_case("auto") {
+        Ok(TransientArg::Auto)
+    } else {
+        t.parse::<u64>()
+            .map(TransientArg::Fixed)
+            .map_err(|_| format!("'{s}' is neither a number of periods nor 'auto'"))
+    }
+}
+
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     /// The swept parameter.
@@ -217,9 +240,14 @@ pub struct SweepArgs {
     /// Sweep up, down, or both (independently, in parallel).
     #[arg(long, value_enum, default_value = "up")]
     pub direction: DirectionArg,
-    /// Periods discarded at each value.
-    #[arg(long, default_value_t = 200)]
-    pub transient: u64,
+    /// Periods discarded at each value (the paper's 200), or `auto`: 200, then on in windows of
+    /// --keep periods until the Poincare points have converged onto a periodic sequence or the
+    /// largest Lyapunov estimate of a chaotic motion has settled, up to --transient-cap.
+    #[arg(long, default_value = "200", value_parser = parse_transient, value_name = "N|auto")]
+    pub transient: TransientArg,
+    /// With --transient auto: most transient periods per value [default: 20000].
+    #[arg(long, value_name = "N")]
+    pub transient_cap: Option<u64>,
     /// Periods kept at each value.
     #[arg(long, default_value_t = 100)]
     pub keep: u64,

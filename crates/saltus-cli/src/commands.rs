@@ -2,7 +2,7 @@
 
 use crate::cli::{
     BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
-    MergeArgs, OrbitArgs, ParamArg, ReproduceArgs, SimulateArgs, SweepArgs,
+    MergeArgs, OrbitArgs, ParamArg, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
 };
 use crate::output::{Format, check_distinct, check_target, write_atomic};
 use anyhow::Result;
@@ -303,7 +303,24 @@ fn grazing_cmd(args: &GrazingArgs) -> Result<()> {
 }
 
 fn sweep_cmd(args: &SweepArgs) -> Result<()> {
-    use saltus::sweep::{Direction, SweepConfig, SweepParam, sweep};
+    use saltus::sweep::{AutoTransient, DEFAULT_AUTO_CAP, Direction, SweepConfig, SweepParam};
+    let (transient, auto) = match (args.transient, args.transient_cap) {
+        (TransientArg::Fixed(n), None) => (n, None),
+        (TransientArg::Fixed(_), Some(_)) => {
+            anyhow::bail!("--transient-cap needs --transient auto")
+        }
+        (TransientArg::Auto, cap) => {
+            let cap = cap.unwrap_or(DEFAULT_AUTO_CAP);
+            let fixed = crate::cli::SWEEP_TRANSIENT;
+            if cap < fixed {
+                anyhow::bail!(
+                    "invalid --transient-cap = {cap}: must be at least {fixed}, the fixed part of \
+                     --transient auto"
+                );
+            }
+            (fixed, Some(AutoTransient { cap }))
+        }
+    };
     let config = SweepConfig {
         param: match args.param {
             ParamArg::Eta => SweepParam::Eta,
@@ -319,14 +336,14 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             DirectionArg::Both => Direction::Both,
         },
         base: args.base.params(),
-        transient: args.transient,
+        transient,
         keep: args.keep,
         admissibility: Admissibility::new(args.f_limit, args.z_limit)?,
         tolerance: args.tolerance,
     };
     // The swept parameter may make the base invalid (say eta = 0 when sweeping omega): check the
     // others through the range ends.
-    config.validate()?;
+    config.validate_with(auto)?;
     if let Some(p) = &args.out {
         check_target(p, &[Format::Csv])?;
     }
@@ -344,7 +361,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             1
         };
     let bar = crate::output::progress(total, "sweep");
-    let result = sweep(&config, &|| bar.inc(1))?;
+    let result = saltus::sweep::sweep_with(&config, auto, &|| bar.inc(1))?;
     bar.finish_and_clear();
     if let Some(path) = &args.out {
         write_atomic(path, |w| write_sweep_csv(w, &result))?;
@@ -386,6 +403,9 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             z_max: f64,
             jump_height: f64,
             admissible: &'a saltus::simulate::AdmissibilityReport,
+            transient_used: u64,
+            settled: bool,
+            transient_end: saltus::sweep::TransientEnd,
         }
         #[derive(Serialize)]
         struct Summary<'a> {
@@ -393,6 +413,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             from: f64,
             to: f64,
             steps: usize,
+            auto_transient: Option<AutoTransient>,
             points: Vec<Point<'a>>,
             transitions: &'a [saltus::sweep::Transition],
         }
@@ -412,6 +433,9 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
                 z_max: p.z_max,
                 jump_height: p.z_max,
                 admissible: &p.admissible,
+                transient_used: p.transient_used,
+                settled: p.settled,
+                transient_end: p.transient_end,
             })
             .collect();
         serde_json::to_writer(
@@ -421,6 +445,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
                 from: config.from,
                 to: config.to,
                 steps: config.steps,
+                auto_transient: auto,
                 points,
                 transitions: &result.transitions,
             },
@@ -436,6 +461,20 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             config.steps,
             result.transitions.len()
         )?;
+        if let Some(a) = auto {
+            let points = || result.up.iter().chain(&result.down);
+            let used = |f: fn(u64, u64) -> u64| points().map(|p| p.transient_used).reduce(f);
+            writeln!(
+                out,
+                "  automatic transient: {} to {} periods; {} of {} values reached the cap of {} \
+                 unsettled",
+                used(u64::min).unwrap_or(0),
+                used(u64::max).unwrap_or(0),
+                points().filter(|p| !p.settled).count(),
+                points().count(),
+                a.cap
+            )?;
+        }
         for t in &result.transitions {
             writeln!(
                 out,
@@ -455,6 +494,16 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
+fn transient_end_name(end: saltus::sweep::TransientEnd) -> &'static str {
+    use saltus::sweep::TransientEnd;
+    match end {
+        TransientEnd::Fixed => "fixed",
+        TransientEnd::Periodic => "periodic",
+        TransientEnd::Lyapunov => "lyapunov",
+        TransientEnd::Cap => "cap",
+    }
+}
+
 fn write_sweep_csv(w: &mut dyn Write, s: &saltus::sweep::Sweep) -> Result<()> {
     let mut csv = csv::Writer::from_writer(w);
     csv.write_record([
@@ -470,6 +519,9 @@ fn write_sweep_csv(w: &mut dyn Write, s: &saltus::sweep::Sweep) -> Result<()> {
         "z_max",
         "force_ok",
         "compression_ok",
+        "transient_used",
+        "settled",
+        "transient_end",
     ])?;
     for (direction, points) in [("up", &s.up), ("down", &s.down)] {
         for p in points {
@@ -487,6 +539,9 @@ fn write_sweep_csv(w: &mut dyn Write, s: &saltus::sweep::Sweep) -> Result<()> {
                     p.z_max.to_string(),
                     p.admissible.force_ok.to_string(),
                     p.admissible.compression_ok.to_string(),
+                    p.transient_used.to_string(),
+                    p.settled.to_string(),
+                    transient_end_name(p.transient_end).to_string(),
                 ])?;
             }
         }

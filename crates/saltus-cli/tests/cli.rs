@@ -320,6 +320,92 @@ fn sweep_json_has_points_and_transitions() {
     assert_eq!(text.lines().count(), 1 + 10 * 10);
 }
 
+/// Down from the period-2 branch into the period-1 range (the first doubling is at
+/// eta = 1.5826698052, by continuation): 200 periods leave eta = 1.567 alternating, labelled P2;
+/// `--transient auto` runs on until the points have converged and labels every value on the right
+/// side of the doubling, saying how many periods it took.
+#[test]
+fn sweep_transient_auto_labels_the_slowly_converging_p1_orbit_p1() {
+    let args = [
+        "sweep",
+        "--param",
+        "eta",
+        "--from",
+        "1.567",
+        "--to",
+        "1.667",
+        "--steps",
+        "11",
+        "--direction",
+        "down",
+    ];
+    let at_1567 = |v: &Value| {
+        v["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["value"] == 1.567)
+            .unwrap()
+            .clone()
+    };
+    let fixed = json_of(&args);
+    let p = at_1567(&fixed);
+    assert_eq!(p["regime"], "P2");
+    assert_eq!(p["transient_used"], 200);
+    assert_eq!(p["settled"], true);
+    assert_eq!(p["transient_end"], "fixed");
+    assert!(fixed["auto_transient"].is_null());
+
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sweep.csv");
+    let out = saltus()
+        .args(args)
+        .args(["--transient", "auto", "--json", "--out"])
+        .arg(&csv)
+        .assert()
+        .success();
+    let auto: Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(auto["auto_transient"]["cap"], 20_000);
+    let p = at_1567(&auto);
+    assert_eq!(p["regime"], "P1");
+    assert_eq!(p["transient_end"], "periodic");
+    let used = p["transient_used"].as_u64().unwrap();
+    assert!(used > 200 && used < 20_000, "{used}");
+    for p in auto["points"].as_array().unwrap() {
+        let want = if p["value"].as_f64().unwrap() < 1.582_669_805_2 {
+            "P1"
+        } else {
+            "P2"
+        };
+        assert_eq!(p["regime"], want, "{p}");
+        assert_eq!(p["settled"], true);
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        header[header.len() - 3..],
+        ["transient_used", "settled", "transient_end"]
+    );
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("down,1.567,0,"))
+        .unwrap();
+    assert!(row.ends_with(&format!(",{used},true,periodic")), "{row}");
+
+    // A cap reached says so, in the text summary too.
+    let out = saltus()
+        .args(args)
+        .args(["--transient", "auto", "--transient-cap", "300"])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(
+        text.contains("automatic transient: 300 to 300 periods;"),
+        "{text}"
+    );
+    assert!(!text.contains(" 0 of 11 values reached the cap"), "{text}");
+}
+
 #[test]
 fn orbit_json_has_multipliers_and_the_determinant_check() {
     let v = json_of(&["orbit", "--eta", "1.0", "--period", "1"]);
@@ -513,6 +599,80 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
         ],
         "saltus: invalid value 'mass' for '--param <PARAM>'\n",
         2,
+    ),
+    (
+        &[
+            "sweep",
+            "--param",
+            "eta",
+            "--from",
+            "1",
+            "--to",
+            "2",
+            "--steps",
+            "3",
+            "--transient",
+            "often",
+        ],
+        "saltus: invalid value 'often' for '--transient <N|auto>': 'often' is neither a number \
+         of periods nor 'auto'\n",
+        2,
+    ),
+    (
+        &[
+            "sweep",
+            "--param",
+            "eta",
+            "--from",
+            "1",
+            "--to",
+            "2",
+            "--steps",
+            "3",
+            "--transient-cap",
+            "5000",
+        ],
+        "saltus: --transient-cap needs --transient auto\n",
+        1,
+    ),
+    (
+        &[
+            "sweep",
+            "--param",
+            "eta",
+            "--from",
+            "1",
+            "--to",
+            "2",
+            "--steps",
+            "3",
+            "--transient",
+            "auto",
+            "--transient-cap",
+            "199",
+        ],
+        "saltus: invalid --transient-cap = 199: must be at least 200, the fixed part of \
+         --transient auto\n",
+        1,
+    ),
+    (
+        &[
+            "sweep",
+            "--param",
+            "eta",
+            "--from",
+            "1",
+            "--to",
+            "2",
+            "--steps",
+            "3",
+            "--transient",
+            "auto",
+            "--transient-cap",
+            "2000000000",
+        ],
+        "saltus: transient cap = 2000000000 is too large (limit 1000000000)\n",
+        1,
     ),
     (
         &["orbit", "--eta", "1", "--period", "0"],
