@@ -98,7 +98,11 @@ pub const DEFAULT_AUTO_CAP: u64 = 20_000;
 /// - (periodic) the window's Poincare points are periodic to `tol`
 ///   ([`crate::poincare::periodicity`] gives `n > 0`) and have converged: each lies within `tol`
 ///   of the point `L = n floor(keep / n)` periods earlier (in this window or the previous one),
-///   so the orbit changed by less than `tol` over about `keep` periods, not merely over `n`; or
+///   so the orbit changed by less than `tol` over about `keep` periods, not merely over `n`; and
+///   the period will not change as they converge on: with `delta` the largest of those changes
+///   and `q = exp(lambda1 L) < 1` the contraction over `L` periods by the window's
+///   largest-exponent estimate `lambda1`, the points are within `r = delta q / (1 - q)` of their
+///   limit, and they have period `n` to `tol - 2 r` and to `tol + 2 r` alike; or
 /// - (Lyapunov) both this window and the previous one are chaotic by
 ///   [`crate::lyapunov::classify`] (jumping, and the window's largest-exponent estimate above
 ///   [`crate::lyapunov::CHAOS_THRESHOLD`] and three of its standard errors) and their estimates
@@ -110,13 +114,14 @@ pub const DEFAULT_AUTO_CAP: u64 = 20_000;
 /// exactly as after a fixed transient of [`SweepPoint::transient_used`] periods. So a value costs
 /// at most `cap + keep` periods.
 ///
-/// Comparing points `L` periods apart rather than `n` is what separates a slowly converging
-/// period-1 orbit from a period-2 one: with a multiplier `mu` near -1 the points alternate by
-/// `2A` about the orbit, `A` shrinking by `|mu|` per period, so they repeat every 2 periods to
-/// `tol` long before `2A < tol`, while over `L` periods they move by `A (|mu|^-L - 1)`. Within
-/// `1 - |mu| < ~1 / keep` of a doubling the test can still pass while `2A` is a few `tol` (a larger
-/// `keep` sharpens it). Chaos that is only transient, periods over 64 and quasi-periodic motion do
-/// not settle and run to the cap.
+/// This is what separates a slowly converging period-1 orbit from a period-2 one: with a
+/// multiplier `mu` near -1 the points alternate by `2A` about the orbit, `A` shrinking by `|mu|`
+/// per period, so they repeat every 2 periods to `tol` long before `2A < tol`. Over `L` periods
+/// they move by `delta = A (|mu|^-L - 1)`, which can be below `tol` close to the doubling, but
+/// with `q = |mu|^L` the bound `r` is then `A`, and to `tol + 2 r > 2A` they are period 1: the
+/// transient goes on until `A < tol / 4` and the label is P1. Close enough to a doubling the cap
+/// is reached first, and the point says so. Chaos that is only transient, periods over 64 and
+/// quasi-periodic motion do not settle either and run to the cap.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct AutoTransient {
     /// Most transient periods in all, the fixed ones included: at least
@@ -398,8 +403,12 @@ fn run_window(
     }
 }
 
-/// Whether `cur` has converged onto a periodic sequence: periodic to `tol` with period `n`, and
-/// each point within `tol` of the one `n floor(keep / n)` periods earlier (in `prev` or `cur`).
+/// Whether `cur` has converged onto a periodic sequence whose period its label will keep (see
+/// [`AutoTransient`]): periodic to `tol` with period `n`; each point within `tol` of the one
+/// `L = n floor(keep / n)` periods earlier (in `prev` or `cur`), the largest such change being
+/// `delta`; contracting, `q = exp(lambda1 L) < 1`; and of the same period `n` to `tol - 2 r` and
+/// to `tol + 2 r`, where `r = delta q / (1 - q)` bounds the distance of the points from their
+/// limit (the sum of the changes still to come, each `q` times the one before).
 fn converged(prev: &Window, cur: &Window, tol: f64) -> bool {
     let keep = cur.points.len();
     let n = cur.period;
@@ -414,10 +423,18 @@ fn converged(prev: &Window, cur: &Window, tol: f64) -> bool {
             &cur.points[i - keep]
         }
     };
-    (keep..2 * keep).all(|i| {
-        let (a, b) = (at(i), at(i - lag));
-        (a.z - b.z).hypot(a.zdot - b.zdot) < tol
-    })
+    let delta = (keep..2 * keep)
+        .map(|i| {
+            let (a, b) = (at(i), at(i - lag));
+            (a.z - b.z).hypot(a.zdot - b.zdot)
+        })
+        .fold(0.0, f64::max);
+    let q = (cur.lambda1 * lag as f64).exp();
+    if !(delta < tol && q < 1.0) {
+        return false;
+    }
+    let r = delta * q / (1.0 - q);
+    periodicity(&cur.points, tol - 2.0 * r) == n && periodicity(&cur.points, tol + 2.0 * r) == n
 }
 
 /// Whether two successive chaotic windows' largest-exponent estimates agree within their

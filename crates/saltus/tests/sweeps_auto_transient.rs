@@ -205,3 +205,74 @@ fn sweeps_with_an_automatic_transient_give_the_same_bytes_at_any_thread_count() 
     let b = sweep_with(&config, AUTO, &|| {}).unwrap();
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
 }
+
+/// The second period doubling, where the period-2 orbit's multiplier crosses -1: bisection on
+/// the multipliers of the exact orbit from Newton shooting.
+fn second_doubling() -> f64 {
+    let s = sweep(&eta_sweep(1.8, 1.81, 2, Direction::Up), &|| {}).unwrap();
+    let mut x = s.up[0].poincare[0];
+    let below = |eta: f64, x: &mut [f64; 2]| {
+        let o = orbit::find(params(eta), 2, *x, 1e-12, 50).unwrap();
+        assert_eq!(o.minimal_period, 2);
+        *x = o.x;
+        let m = o.multipliers[0];
+        // A real multiplier beyond -1 once it has doubled.
+        !(m[1] == 0.0 && m[0] < -1.0)
+    };
+    let (mut lo, mut hi) = (1.8, 1.98);
+    assert!(below(lo, &mut x));
+    let mut y = x;
+    assert!(!below(hi, &mut y));
+    while hi - lo > 1e-9 {
+        let mid = 0.5 * (lo + hi);
+        let mut y = x;
+        if below(mid, &mut y) {
+            lo = mid;
+            x = y;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// On the paper's grid (steps of 0.001) the labels of an automatic transient change exactly once
+/// each way across the first two doublings, between the grid values that bracket them, while the
+/// fixed 200 periods put the change 0.015 and 0.009 early (and add spurious long-period values).
+#[test]
+fn sweeps_with_the_automatic_transient_bracket_the_exact_doublings() {
+    let second = second_doubling();
+    assert!((second - 1.942).abs() < 5e-4, "{second}");
+    for (from, to, steps, exact, before, after) in [
+        (1.55, 1.65, 101, FIRST_DOUBLING, "P1", "P2"),
+        (1.92, 1.96, 41, second, "P2", "P4"),
+    ] {
+        let config = eta_sweep(from, to, steps, Direction::Both);
+        let fixed = sweep(&config, &|| {}).unwrap();
+        let early = &fixed.transitions[0];
+        assert_eq!((early.from.as_str(), early.to.as_str()), (before, after));
+        assert!(early.between[1] < exact - 0.005, "{early:?}");
+
+        let s = sweep_with(&config, AUTO, &|| {}).unwrap();
+        assert!(s.up.iter().chain(&s.down).all(|p| p.settled));
+        let changes: Vec<(Direction, &str, &str)> = s
+            .transitions
+            .iter()
+            .map(|t| (t.direction, t.from.as_str(), t.to.as_str()))
+            .collect();
+        assert_eq!(
+            changes,
+            [
+                (Direction::Up, before, after),
+                (Direction::Down, after, before)
+            ]
+        );
+        for t in &s.transitions {
+            assert!(
+                t.between[0] <= exact && exact <= t.between[1],
+                "{t:?} vs {exact}"
+            );
+            assert!(t.between[1] - t.between[0] < 0.001 + 1e-12);
+        }
+    }
+}
