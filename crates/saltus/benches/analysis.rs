@@ -42,6 +42,25 @@ fn analysis(c: &mut Criterion) {
     group.bench_function("continuation_eta_0.1_to_2.1_cascade", |b| {
         b.iter(|| black_box(continue_orbit(&cfg, start).unwrap().bifurcations.len()))
     });
+    // The cascade six levels down (issue #11): doublings to P32 -> P64 at Omega = 0.9, each
+    // branch born at a doubling followed to its own first doubling, each doubling verified.
+    let deep = ContinuationConfig {
+        to: 2.2,
+        switch_depth: 5,
+        children_to_first_doubling: true,
+        ..cfg
+    };
+    group.bench_function("continuation_cascade_six_levels", |b| {
+        b.iter(|| {
+            black_box(
+                continue_orbit(&deep, start)
+                    .unwrap()
+                    .cascade()
+                    .doublings
+                    .len(),
+            )
+        })
+    });
     // Lyapunov exponents: 10 000 periods in chaos.
     let chaos = Params::new(0.1, 0.9, 2.2).unwrap();
     let run = RunConfig {
@@ -63,5 +82,18 @@ fn analysis(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, analysis);
+/// Locating the boundary crisis near eta = 2.41 with the quick configuration (the standard one
+/// that `reproduce` uses takes about 25 s and is timed, not benchmarked).
+fn crisis(c: &mut Criterion) {
+    let mut group = c.benchmark_group("crisis");
+    group.sample_size(10);
+    let base = Params::new(0.1, 0.9, 2.41).unwrap();
+    let cfg = saltus::crisis::CrisisConfig::quick();
+    group.bench_function("locate_explosion_quick", |b| {
+        b.iter(|| black_box(saltus::crisis::locate_explosion(base, &cfg).unwrap().crisis))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, analysis, crisis);
 criterion_main!(benches);

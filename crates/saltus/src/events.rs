@@ -28,10 +28,11 @@
 //!    So a tangency neither chatters (progress is at least `s_min`) nor hides a resolvable
 //!    crossing.
 //!
-//! 4. **Scale.** Every decision above is invariant under multiplying one probe (`g`, `g'`,
-//!    `g''`, `K`) by a positive number, so each probe is scaled by a power of two (exactly) into
-//!    `[2^-256, 2^256]` when it lies outside: a motion almost at rest (`g ~ 1e-158`) or a huge
-//!    state no longer underflows or overflows the products the steps are formed from.
+//! 4. **Scale.** Every decision above is invariant under multiplying the probes (`g`, `g'`,
+//!    `g''`, `K`) by a positive number, so where the first probe of a search lies outside
+//!    `[2^-256, 2^256]` all of them are multiplied by the power of two (exactly) that brings it
+//!    inside: a motion almost at rest (`g ~ 1e-158`) or a huge state no longer underflows or
+//!    overflows the products the steps are formed from.
 //! 5. **Fast-decaying bounds.** Where `K` is large but only over a short stretch (the fast mode
 //!    of a stiff leg, [`crate::flow::DerivativeBound`]), the curvature bound over a whole step
 //!    is far too coarse; a third proved step makes each term of `P(s) + neg` at most `neg / 3`.
@@ -111,13 +112,13 @@ pub struct Probe {
 }
 
 impl Probe {
-    /// The same probe multiplied by a power of two (exactly) so that its largest component lies
-    /// within `[2^-256, 2^256]`, where nothing the search forms from it (products of two
-    /// components at most) underflows or overflows. Every decision of the search is invariant
-    /// under a positive scaling of one probe, so this changes no result; without it a motion
-    /// almost at rest (`z' ~ 1e-158`) or a huge state made the steps collapse to `s_min`.
-    #[inline]
-    fn scaled(self) -> Probe {
+    /// The power of two (exact to multiply by) that brings the largest component of this probe
+    /// into `[2^-256, 2^256]`, where nothing the search forms from a probe (products of two
+    /// components at most) underflows or overflows; 1 where it lies there already (or is zero or
+    /// not finite). Every decision of the search is invariant under a positive scaling of the
+    /// probes, so this changes no result; without it a motion almost at rest (`z' ~ 1e-158`) or
+    /// a huge state made the steps collapse to `s_min`.
+    fn scale_factor(self) -> f64 {
         const LO: f64 = 1.157920892373162e-77; // 2^-256
         const HI: f64 = 1.157920892373162e77; // 2^256
         let m = self
@@ -127,24 +128,22 @@ impl Probe {
             .max(self.g2.abs())
             .max(self.k3);
         if (LO..=HI).contains(&m) || m == 0.0 || !m.is_finite() {
-            return self;
+            return 1.0;
         }
-        self.rescaled(m)
+        // 2^-e with 2^e <= m < 2^(e+1), in range of a double for every finite m > 0 but for
+        // the smallest subnormals, where it is capped (still bringing them near 1).
+        let e = (m.log2().floor() as i32).clamp(-1022, 1023);
+        2f64.powi(-e)
     }
 
-    /// The scaling of [`Probe::scaled`], off the common path.
-    #[cold]
-    #[inline(never)]
-    fn rescaled(self, m: f64) -> Probe {
-        // -e with 2^e <= m < 2^(e+1); applied in two halves so that neither factor overflows.
-        let e = -(m.log2().floor() as i32);
-        let half = e / 2;
-        let (f1, f2) = (2f64.powi(half), 2f64.powi(e - half));
+    /// The probe multiplied by `f > 0`.
+    #[inline]
+    fn times(self, f: f64) -> Probe {
         Probe {
-            g: self.g * f1 * f2,
-            g1: self.g1 * f1 * f2,
-            g2: self.g2 * f1 * f2,
-            k3: self.k3 * f1 * f2,
+            g: self.g * f,
+            g1: self.g1 * f,
+            g2: self.g2 * f,
+            k3: self.k3 * f,
         }
     }
 
@@ -171,9 +170,47 @@ pub fn first_up_crossing(
     if tb <= ta || tb.is_nan() {
         return None;
     }
-    let mut probe = |t: f64| raw(t).scaled();
+    // The scale is chosen once, from the first probe (point 4 of the module docs): over one
+    // search (two forcing periods at most) the probes stay within the factor 2^256 of it.
+    // The common case, a first probe already in range, takes no wrapper at all.
+    let first = raw(ta);
+    let factor = first.scale_factor();
+    if factor == 1.0 {
+        search(raw, first, ta, tb, on_surface)
+    } else {
+        search_scaled(raw, first, factor, ta, tb, on_surface)
+    }
+}
+
+/// [`search`] with every probe multiplied by `factor`, off the common path.
+#[inline(never)]
+fn search_scaled(
+    mut raw: impl FnMut(f64) -> Probe,
+    first: Probe,
+    factor: f64,
+    ta: f64,
+    tb: f64,
+    on_surface: bool,
+) -> Option<f64> {
+    search(
+        |t| raw(t).times(factor),
+        first.times(factor),
+        ta,
+        tb,
+        on_surface,
+    )
+}
+
+/// [`first_up_crossing`] from its first probe `p = probe(ta)`.
+#[inline]
+fn search(
+    mut probe: impl FnMut(f64) -> Probe,
+    mut p: Probe,
+    ta: f64,
+    tb: f64,
+    on_surface: bool,
+) -> Option<f64> {
     let mut t = ta;
-    let mut p = probe(t);
     if on_surface {
         p.g = p.g.min(0.0);
         if p.g1 >= 0.0 {
@@ -190,7 +227,17 @@ pub fn first_up_crossing(
     } else if p.g > 0.0 {
         return Some(ta);
     }
+    // Set after a step of at most `s_min`: the probes may have drifted out of the scaled range
+    // since the first one (a motion that starts from rest with a tiny state and grows), and
+    // the next one is scaled again before it is used (point 4 of the module docs).
+    let mut crawling = false;
     loop {
+        if crawling {
+            let f = p.scale_factor();
+            if f != 1.0 {
+                p = p.times(f);
+            }
+        }
         let neg = -p.g;
         let rest = tb - t;
         let k3 = p.k3.max(0.0);
@@ -230,6 +277,7 @@ pub fn first_up_crossing(
                     if tp >= tb {
                         return None;
                     }
+                    crawling = tp - t <= sm;
                     t = tp;
                     p = q;
                     continue;
@@ -252,6 +300,7 @@ pub fn first_up_crossing(
         if forced && tn >= tb {
             return None;
         }
+        crawling = step.is_nan() || step < sm;
         t = tn;
         p = q;
     }
@@ -447,15 +496,46 @@ pub fn next_event_time(
         Phase::Contact => 1.0,
         Phase::Flight => -1.0,
     };
+    if flow.uses_modal_form() {
+        return next_event_time_modal(flow, sign, tau_a, tau_b, on_surface);
+    }
+    let gamma = flow.coefficients().params.gamma;
     let bound = flow.event_bound();
     let probe = |t: f64| {
         evaluations += 1;
         let p = flow.point(t);
+        let k = p.kin;
+        Probe {
+            g: sign * (k.z + 2.0 * gamma * k.zdot),
+            g1: sign * (k.zdot + 2.0 * gamma * k.zddot),
+            g2: sign * (k.zddot + 2.0 * gamma * k.zdddot),
+            k3: bound.at(&p, tau_b - t),
+        }
+    };
+    let tau = first_up_crossing(probe, tau_a, tau_b, on_surface);
+    (tau, evaluations)
+}
+
+/// [`next_event_time`] for a stiff leg (over-damped contact, `gamma >= 2`): `h` and its bound
+/// from the modes ([`PhaseFlow::modal_point`]).
+#[inline(never)]
+fn next_event_time_modal(
+    flow: &PhaseFlow,
+    sign: f64,
+    tau_a: f64,
+    tau_b: f64,
+    on_surface: bool,
+) -> (Option<f64>, u32) {
+    let mut evaluations = 0;
+    let bound = flow.event_bound();
+    let probe = |t: f64| {
+        evaluations += 1;
+        let p = flow.modal_point(t);
         Probe {
             g: sign * p.h[0],
             g1: sign * p.h[1],
             g2: sign * p.h[2],
-            k3: bound.at(&p, tau_b - t),
+            k3: bound.at_modal(&p, tau_b - t),
         }
     };
     let tau = first_up_crossing(probe, tau_a, tau_b, on_surface);

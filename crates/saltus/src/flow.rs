@@ -146,7 +146,7 @@ impl Damping {
     /// with the rates `k_s = gamma - s`, `k_f = gamma + s` and `e_{s,f} = exp(-k_{s,f} t)`: the
     /// form `E - gamma F` cancels about `log10(4 gamma^2)` digits of the slow mode (4 of them at
     /// `gamma = 100`).
-    #[inline]
+    #[inline(always)]
     pub fn stm(&self, t: f64) -> Mat2 {
         if self.d < 0.0 && self.d * t * t <= -SERIES_LIMIT {
             return self.overdamped_stm(t);
@@ -533,7 +533,7 @@ impl PhaseFlow {
 
     /// One evaluation of the closed form at `tau`: the kinematics and the norms that the
     /// derivative bounds need.
-    #[inline(always)]
+    #[inline]
     pub fn point(&self, tau: f64) -> Point {
         let p = &self.coef.params;
         let (s, c) = if tau == self.tau0 {
@@ -546,7 +546,6 @@ impl PhaseFlow {
         let forcing = -1.0 + a * c;
         let forcing_dot = -a * p.omega * s;
         let forcing_ddot = -a * p.omega * p.omega * c;
-        let g2 = 2.0 * p.gamma;
         match self.phase {
             Phase::Flight => Point {
                 kin: Kinematics {
@@ -556,17 +555,11 @@ impl PhaseFlow {
                     zdddot: forcing_dot,
                     zddddot: forcing_ddot,
                 },
-                h: [
-                    z + g2 * zdot,
-                    zdot + g2 * forcing,
-                    forcing + g2 * forcing_dot,
-                    forcing_dot + g2 * forcing_ddot,
-                ],
                 homogeneous_norm: 0.0,
-                modal: [0.0; 2],
             },
             Phase::Contact if self.coef.damping.modal_form() => {
                 self.overdamped_point(tau, s, c, [z, zdot], homogeneous_norm)
+                    .point
             }
             Phase::Contact => {
                 let h = z + 2.0 * p.gamma * zdot;
@@ -574,21 +567,57 @@ impl PhaseFlow {
                 let hdot = zdot + 2.0 * p.gamma * zddot;
                 let zdddot = forcing_dot - hdot;
                 let hddot = zddot + 2.0 * p.gamma * zdddot;
-                let zddddot = forcing_ddot - hddot;
                 Point {
                     kin: Kinematics {
                         z,
                         zdot,
                         zddot,
                         zdddot,
-                        zddddot,
+                        zddddot: forcing_ddot - hddot,
                     },
-                    h: [h, hdot, hddot, zdddot + g2 * zddddot],
                     homogeneous_norm,
-                    modal: [0.0; 2],
                 }
             }
         }
+    }
+
+    /// Whether this phase is evaluated in the over-damped modal form
+    /// ([`PhaseFlow::modal_point`]): contact with `gamma >= 2`.
+    #[inline]
+    pub fn uses_modal_form(&self) -> bool {
+        self.phase == Phase::Contact && self.coef.damping.modal_form()
+    }
+
+    /// One evaluation with the switching function: the point, `h = z + 2 gamma z'` and its
+    /// first three derivatives, and the bounds on the modal coordinates that
+    /// [`DerivativeBound::at_modal`] uses. In the over-damped modal form
+    /// ([`PhaseFlow::uses_modal_form`]) everything comes from the modes, without the
+    /// cancellation of `z + 2 gamma z'`; elsewhere `h` is formed from the kinematics and the
+    /// modal bounds are zero.
+    pub fn modal_point(&self, tau: f64) -> ModalPoint {
+        if !self.uses_modal_form() {
+            let point = self.point(tau);
+            let k = point.kin;
+            let g2 = 2.0 * self.coef.params.gamma;
+            return ModalPoint {
+                point,
+                h: [
+                    k.z + g2 * k.zdot,
+                    k.zdot + g2 * k.zddot,
+                    k.zddot + g2 * k.zdddot,
+                    k.zdddot + g2 * k.zddddot,
+                ],
+                modal: [0.0; 2],
+            };
+        }
+        let p = &self.coef.params;
+        let (s, c) = if tau == self.tau0 {
+            (self.trig0[1], self.trig0[0])
+        } else {
+            sin_cos(p.omega * tau)
+        };
+        let (x, norm) = self.state_parts(tau, s, c);
+        self.overdamped_point(tau, s, c, x, norm)
     }
 
     /// [`PhaseFlow::point`] of an over-damped contact phase, from the modal form
@@ -599,7 +628,7 @@ impl PhaseFlow {
     /// the derivatives from the equation of motion amplify that by `2 gamma` per order: for a
     /// stiff leg the search then chased rounding noise.
     #[inline(never)]
-    fn overdamped_point(&self, tau: f64, s: f64, c: f64, x: [f64; 2], norm: f64) -> Point {
+    fn overdamped_point(&self, tau: f64, s: f64, c: f64, x: [f64; 2], norm: f64) -> ModalPoint {
         let p = &self.coef.params;
         let [l1, l2] = self.coef.damping.overdamped_rates();
         let t = tau - self.tau0;
@@ -631,16 +660,18 @@ impl PhaseFlow {
             let next = if j + 1 < 5 { zp[j + 1] } else { zp5 };
             zp[j] + g2 * next
         };
-        Point {
-            kin: Kinematics {
-                z: x[0],
-                zdot: x[1],
-                zddot: m[2] + zp[2],
-                zdddot: m[3] + zp[3],
-                zddddot: m[4] + zp[4],
+        ModalPoint {
+            point: Point {
+                kin: Kinematics {
+                    z: x[0],
+                    zdot: x[1],
+                    zddot: m[2] + zp[2],
+                    zdddot: m[3] + zp[3],
+                    zddddot: m[4] + zp[4],
+                },
+                homogeneous_norm: norm,
             },
             h: [-m[2] + hp(0), -m[3] + hp(1), -m[4] + hp(2), -m[5] + hp(3)],
-            homogeneous_norm: norm,
             modal: [self.modal0[0] * e1, self.modal0[1] * e2],
         }
     }
@@ -679,14 +710,21 @@ fn norm(x: f64, y: f64) -> f64 {
 pub struct Point {
     /// `z` and its derivatives.
     pub kin: Kinematics,
-    /// The switching function `h = z + 2 gamma z'` and its first three derivatives.
-    pub h: [f64; 4],
     /// Contact: `|x - x_p|`, the norm of the homogeneous part (infinite where `x_p` does not
     /// exist). Flight: 0.
     pub homogeneous_norm: f64,
-    /// Contact, `gamma >= 2` (the modal form): bounds on the magnitudes of the modal coordinates
-    /// `alpha_i` of `x - x_p` in the eigenbasis `(1, lambda_i)` (see [`Damping::overdamped_rates`]);
-    /// zero otherwise.
+}
+
+/// An evaluation with the switching function ([`PhaseFlow::modal_point`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModalPoint {
+    /// The kinematics and the homogeneous norm.
+    pub point: Point,
+    /// The switching function `h = z + 2 gamma z'` and its first three derivatives.
+    pub h: [f64; 4],
+    /// Bounds on the magnitudes of the modal coordinates `alpha_i` of `x - x_p` in the
+    /// eigenbasis `(1, lambda_i)` (see [`Damping::overdamped_rates`]); zero outside the modal
+    /// form.
     pub modal: [f64; 2],
 }
 
@@ -791,6 +829,17 @@ impl DerivativeBound {
         }
     }
 
+    /// [`DerivativeBound::at`] from a [`ModalPoint`], with the modal bound where it is smaller
+    /// (over-damped contact, `gamma >= 2`).
+    #[inline]
+    pub fn at_modal(&self, p: &ModalPoint, dt: f64) -> f64 {
+        let bound = self.at(&p.point, dt);
+        match self.modal {
+            Some([w1, w2]) => bound.min(w1 * p.modal[0] + w2 * p.modal[1] + self.particular),
+            None => bound,
+        }
+    }
+
     /// The bound over `[tau, tau + dt]` from the point `p` at `tau`.
     #[inline]
     pub fn at(&self, p: &Point, dt: f64) -> f64 {
@@ -801,10 +850,7 @@ impl DerivativeBound {
         if !self.has_particular {
             return growth();
         }
-        let mut bound = self.homogeneous * p.homogeneous_norm + self.particular;
-        if let Some([w1, w2]) = self.modal {
-            bound = bound.min(w1 * p.modal[0] + w2 * p.modal[1] + self.particular);
-        }
+        let bound = self.homogeneous * p.homogeneous_norm + self.particular;
         // The growth bound can only win near resonance, where the particular solution is large
         // against the forcing; elsewhere it is not formed (either bound is rigorous).
         if self.particular > 8.0 * self.forcing {

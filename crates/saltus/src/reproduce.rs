@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::model::{Admissibility, Params, State};
 use crate::plot;
 use crate::simulate::{Run, RunConfig, simulate};
-use crate::sweep::{Direction, Regime, Sweep, SweepConfig, SweepParam, SweepPoint, sweep};
+use crate::sweep::{Direction, Regime, Sweep, SweepConfig, SweepParam, SweepPoint};
 use crate::units::Units;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -216,20 +216,31 @@ fn figure(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     result
 }
 
-fn amplitude_sweep(omega: f64, cfg: &ReproduceConfig) -> Result<Sweep> {
-    sweep(
+/// The amplitude sweep at `omega`: the paper's experiment (both directions, the fixed transient)
+/// or, with `auto`, up only with an automatic transient ([`crate::sweep::AutoTransient`]).
+fn amplitude_sweep(
+    omega: f64,
+    cfg: &ReproduceConfig,
+    auto: Option<crate::sweep::AutoTransient>,
+) -> Result<Sweep> {
+    crate::sweep::sweep_with(
         &SweepConfig {
             param: SweepParam::Eta,
             from: 0.0,
             to: 3.0,
             steps: cfg.sweep_steps,
-            direction: Direction::Both,
+            direction: if auto.is_some() {
+                Direction::Up
+            } else {
+                Direction::Both
+            },
             base: Params::new(GAMMA, omega, 0.0)?,
             transient: cfg.transient,
             keep: cfg.keep,
             admissibility: Admissibility::default(),
             tolerance: 1e-6,
         },
+        auto,
         &|| {},
     )
 }
@@ -631,13 +642,20 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
 
     // Sweeps (the longest part) at the three frequencies, in parallel, and the cascades.
     let omegas = [0.9, 1.0, 1.1];
-    let (sweeps, cascades) = rayon::join(
+    // Beside the paper's experiment, the sweep at Omega = 0.9 once more with an automatic
+    // transient, for label changes that are not artefacts of slow convergence.
+    let ((sweeps, auto09), cascades) = rayon::join(
         || {
             use rayon::prelude::*;
-            omegas
-                .par_iter()
-                .map(|&w| amplitude_sweep(w, cfg))
-                .collect::<Result<Vec<_>>>()
+            rayon::join(
+                || {
+                    omegas
+                        .par_iter()
+                        .map(|&w| amplitude_sweep(w, cfg, None))
+                        .collect::<Result<Vec<_>>>()
+                },
+                || amplitude_sweep(0.9, cfg, Some(crate::sweep::AutoTransient::default())),
+            )
         },
         || {
             use rayon::prelude::*;
@@ -645,6 +663,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         },
     );
     let sweeps = sweeps?;
+    let auto09 = auto09?;
 
     let mut md = String::new();
     let _ = writeln!(
@@ -1043,6 +1062,12 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         |r| *r == Regime::Periodic(1),
         |r| *r != Regime::Periodic(1),
     );
+    let pd_bracket_auto = first_change(
+        &auto09,
+        0.5,
+        |r| *r == Regime::Periodic(1),
+        |r| *r != Regime::Periodic(1),
+    );
     let mut notes = cascade_notes(&omegas, &cascades);
     let last_pd = match pds.last() {
         Some(&v) => v,
@@ -1093,10 +1118,12 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             paper: "1.58",
             saltus: pds.first().map_or("not found".into(), |v| format!("{v:.6}")),
             how: format!(
-                "continuation of the period-1 orbit (Newton with the exact Jacobian), the multiplier crossing -1 located to 1e-10; the sweep changes label {}",
-                fmt_bracket(pd_bracket)
+                "continuation of the period-1 orbit (Newton with the exact Jacobian), the multiplier crossing -1 located to 1e-10; the sweep changes label {} with the paper's 200-period transient, and {} with an automatic one (run on until the Poincare points have converged or the largest exponent has settled, up to {} periods)",
+                fmt_bracket(pd_bracket),
+                fmt_bracket(pd_bracket_auto),
+                crate::sweep::DEFAULT_AUTO_CAP
             ),
-            why: "agrees to the paper's two decimals; the sweep labels P2 early because near the doubling the orbit converges too slowly for a 200-period transient".into(),
+            why: "agrees to the paper's two decimals; with the fixed transient the sweep labels P2 early because near the doubling the orbit converges too slowly (its multiplier is near -1)".into(),
         },
         Comparison {
             quantity: "onset of chaos after the cascade (eta)",

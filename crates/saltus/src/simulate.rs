@@ -349,13 +349,21 @@ pub fn segment_extremes(flow: &PhaseFlow, a: f64, b: f64) -> Extremes {
     e.z_min = xa[0].min(xb[0]);
     e.z_max = xa[0].max(xb[0]);
     let zdot_bound = flow.derivative_bound([0.0, 1.0], 3);
+    // A stiff leg takes the modal bound too (see `DerivativeBound::at_modal`).
+    let modal = flow.uses_modal_form();
     let zdot_probe = |t: f64| {
-        let p = flow.point(t);
+        let (p, k3) = if modal {
+            let m = flow.modal_point(t);
+            (m.point, zdot_bound.at_modal(&m, b - t))
+        } else {
+            let p = flow.point(t);
+            (p, zdot_bound.at(&p, b - t))
+        };
         Probe {
             g: p.kin.zdot,
             g1: p.kin.zddot,
             g2: p.kin.zdddot,
-            k3: zdot_bound.at(&p, b - t),
+            k3,
         }
     };
     sign_changes(zdot_probe, a, b, |t| {
@@ -374,12 +382,12 @@ pub fn segment_extremes(flow: &PhaseFlow, a: f64, b: f64) -> Extremes {
             e.f_max = f(xa).max(f(xb));
             let hdot_bound = flow.derivative_bound(h_functional(gamma), 4);
             let hdot_probe = |t: f64| {
-                let p = flow.point(t);
+                let p = flow.modal_point(t);
                 Probe {
                     g: p.h[1],
                     g1: p.h[2],
                     g2: p.h[3],
-                    k3: hdot_bound.at(&p, b - t),
+                    k3: hdot_bound.at_modal(&p, b - t),
                 }
             };
             sign_changes(hdot_probe, a, b, |t| {
