@@ -204,20 +204,13 @@ impl ContinuationConfig {
         if self.period == 0 {
             return Err(Error::Zero { what: "period" });
         }
-        if self.max_points < 2 {
-            return Err(Error::InvalidParameter {
-                name: "max-points",
-                value: self.max_points as f64,
-                requirement: "must be at least 2 (the start and one step)",
-            });
-        }
-        if self.max_points > MAX_POINTS {
-            return Err(Error::TooLarge {
-                what: "max-points",
-                requested: self.max_points as u64,
-                limit: MAX_POINTS as u64,
-            });
-        }
+        crate::error::check_count(
+            "max-points",
+            self.max_points as u64,
+            2,
+            "must be at least 2 (the start and one step)",
+            MAX_POINTS as u64,
+        )?;
         let deepest = u64::from(self.period)
             .checked_shl(self.switch_depth)
             .filter(|&p| self.switch_depth < 32 && p <= MAX_CONTINUED_PERIOD);

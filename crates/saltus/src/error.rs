@@ -110,6 +110,32 @@ impl std::fmt::Display for Shown {
 /// Result alias of the library.
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// Checks a count: at least `min` (else [`Error::InvalidParameter`] with `requirement`) and at
+/// most `limit` (else [`Error::TooLarge`]).
+pub(crate) fn check_count(
+    name: &'static str,
+    value: u64,
+    min: u64,
+    requirement: &'static str,
+    limit: u64,
+) -> Result<()> {
+    if value < min {
+        return Err(Error::InvalidParameter {
+            name,
+            value: value as f64,
+            requirement,
+        });
+    }
+    if value > limit {
+        return Err(Error::TooLarge {
+            what: name,
+            requested: value,
+            limit,
+        });
+    }
+    Ok(())
+}
+
 /// Checks that `value` is finite and satisfies `ok`, else returns [`Error::InvalidParameter`].
 pub(crate) fn check(
     name: &'static str,

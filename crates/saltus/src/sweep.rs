@@ -140,21 +140,13 @@ impl Default for AutoTransient {
 impl AutoTransient {
     /// Checks the cap against `config`: `config.transient <= cap <= MAX_TRANSIENT`.
     pub fn validate(&self, config: &SweepConfig) -> Result<()> {
-        if self.cap < config.transient {
-            return Err(Error::InvalidParameter {
-                name: "transient cap",
-                value: self.cap as f64,
-                requirement: "must be at least the fixed transient",
-            });
-        }
-        if self.cap > MAX_TRANSIENT {
-            return Err(Error::TooLarge {
-                what: "transient cap",
-                requested: self.cap,
-                limit: MAX_TRANSIENT,
-            });
-        }
-        Ok(())
+        crate::error::check_count(
+            "transient cap",
+            self.cap,
+            config.transient,
+            "must be at least the fixed transient",
+            MAX_TRANSIENT,
+        )
     }
 }
 
@@ -210,20 +202,13 @@ impl SweepConfig {
                 requirement: "must be greater than --from",
             });
         }
-        if self.steps < 2 {
-            return Err(Error::InvalidParameter {
-                name: "steps",
-                value: self.steps as f64,
-                requirement: "must be at least 2 (both ends are included)",
-            });
-        }
-        if self.steps > MAX_STEPS {
-            return Err(Error::TooLarge {
-                what: "steps",
-                requested: self.steps as u64,
-                limit: MAX_STEPS as u64,
-            });
-        }
+        crate::error::check_count(
+            "steps",
+            self.steps as u64,
+            2,
+            "must be at least 2 (both ends are included)",
+            MAX_STEPS as u64,
+        )?;
         self.param.apply(self.base, self.from)?;
         self.param.apply(self.base, self.to)?;
         self.run_config().validate()
