@@ -76,6 +76,28 @@ impl Classified {
         }
     }
 
+    /// The regime of a [`Classified::label`]: its inverse (`P<n>` for `1 <= n <= 64`).
+    pub fn from_label(label: &str) -> Option<Classified> {
+        Some(match label {
+            "bobbing" => Classified::Bobbing,
+            "airborne" => Classified::Airborne,
+            "chaotic" => Classified::Chaotic,
+            "long-period" => Classified::LongPeriod,
+            p => {
+                let n = p.strip_prefix('P')?;
+                // The canonical spelling only: no sign, no leading zeros.
+                if n.starts_with('0') || !n.bytes().all(|b| b.is_ascii_digit()) {
+                    return None;
+                }
+                let n: usize = n.parse().ok()?;
+                if !(1..=crate::poincare::MAX_PERIOD).contains(&n) {
+                    return None;
+                }
+                Classified::Periodic(n)
+            }
+        })
+    }
+
     /// A sentence-like description: `bobbing (no flight)`, `airborne (no contact)`,
     /// `period-n jumping`, `chaotic jumping`, `long-period jumping`.
     pub fn description(&self) -> String {

@@ -597,17 +597,8 @@ fn check_cell(cfg: &MapConfig, line: &str) -> std::result::Result<(usize, usize)
             cfg.y.value(iy)
         ));
     }
-    let regime = match f[4] {
-        "bobbing" => Classified::Bobbing,
-        "chaotic" => Classified::Chaotic,
-        "long-period" => Classified::LongPeriod,
-        p => match p
-            .strip_prefix('P')
-            .map(|n| canonical::<usize>("regime", n, ""))
-        {
-            Some(Ok(n)) if (1..100).contains(&n) => Classified::Periodic(n),
-            _ => return Err(format!("regime = '{p}' is not a regime")),
-        },
+    let Some(regime) = Classified::from_label(f[4]) else {
+        return Err(format!("regime = '{}' is not a regime", f[4]));
     };
     let code: u32 = canonical("code", f[5], "a regime code")?;
     if code != regime.code() {

@@ -161,3 +161,55 @@ fn bad_grids_and_ranges_are_rejected() {
     };
     assert!(basins(&bad, &|| {}).is_err());
 }
+
+/// Regression: the merge's shard check knew every map label but `airborne`, so a map with a
+/// cell in the air the whole time could not be merged.
+#[test]
+fn shards_with_airborne_cells_merge() {
+    let cfg = MapConfig {
+        x: Axis {
+            param: SweepParam::Omega,
+            from: 0.9,
+            to: 1.0,
+            n: 2,
+        },
+        y: Axis {
+            param: SweepParam::Eta,
+            from: 50.0,
+            to: 60.0,
+            n: 2,
+        },
+        keep: 10,
+        transient: 200,
+        ..small_map()
+    };
+    let whole = to_text(&cfg, &compute_rows(&cfg, 0..cfg.y.n, &|| {}).unwrap());
+    assert!(whole.contains(",airborne,"), "{whole}");
+    let shards: Vec<String> = (1..=2)
+        .map(|k| {
+            to_text(
+                &cfg,
+                &compute_rows(&cfg, shard_rows(&cfg, k, 2).unwrap(), &|| {}).unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(merge(&shards).unwrap(), whole);
+}
+
+#[test]
+fn every_regime_label_reads_back_as_its_regime() {
+    let all = [
+        Classified::Bobbing,
+        Classified::Airborne,
+        Classified::Chaotic,
+        Classified::LongPeriod,
+        Classified::Periodic(1),
+        Classified::Periodic(64),
+    ];
+    for r in all {
+        assert_eq!(Classified::from_label(&r.label()), Some(r));
+    }
+    for bad in ["P0", "P65", "P01", "P+1", "p1", "Bobbing", ""] {
+        assert_eq!(Classified::from_label(bad), None, "{bad}");
+    }
+}
