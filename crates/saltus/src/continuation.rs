@@ -516,10 +516,9 @@ fn verify(ctx: &Ctx, b: &mut Bifurcation) -> bool {
     b.check = match b.kind {
         BifurcationKind::PeriodDoubling => real(&mu[0], -1.0).min(real(&mu[1], -1.0)),
         BifurcationKind::Fold => real(&mu[0], 1.0).min(real(&mu[1], 1.0)),
-        _ => mu
-            .iter()
-            .map(|m| (m[0].hypot(m[1]) - 1.0).abs())
-            .fold(f64::INFINITY, f64::min),
+        // Neimark-Sacker: a complex pair on the unit circle.
+        _ if mu[0][1] != 0.0 => (mu[0][0].hypot(mu[0][1]) - 1.0).abs(),
+        _ => f64::INFINITY,
     };
     b.x = x;
     b.multipliers = mu;

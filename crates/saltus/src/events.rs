@@ -240,7 +240,9 @@ fn search(
         }
         let neg = -p.g;
         let rest = tb - t;
-        let k3 = p.k3.max(0.0);
+        // A bound that is not a number proves nothing: take it as infinite (the steps then fall
+        // back to s_min with a sign check).
+        let k3 = if p.k3 >= 0.0 { p.k3 } else { f64::INFINITY };
         let sm = s_min(t);
         // The exclusion step (below) is only formed where it is used.
         let mut step = f64::NAN;
@@ -343,7 +345,10 @@ fn exclusion(neg: f64, g1: f64, g2: f64, k3: f64, cap: f64) -> f64 {
         // P instead.
         s = s.max(thirds_step(neg, g1, g2, k3));
     }
-    step.max(s).min(cap)
+    // A step formed from a product that overflowed (inf / inf) proves nothing: none then, so the
+    // search takes s_min with a sign check (f64::max and min would pass over the NaN).
+    let best = step.max(s);
+    if best.is_nan() { 0.0 } else { best.min(cap) }
 }
 
 /// A step over which `P(s) = -neg + g1 s + g2 s^2 / 2 + k3 s^3 / 6 < 0`, from making each of

@@ -115,11 +115,6 @@ impl Damping {
         }
     }
 
-    /// Over-damped (`gamma > 1`): the contact flow has two real decay rates.
-    pub fn is_overdamped(&self) -> bool {
-        self.d < 0.0
-    }
-
     /// The contact eigenvalues `lambda_1 = -(gamma - s)` (slow) and `lambda_2 = -(gamma + s)`
     /// (fast), `s = sqrt(gamma^2 - 1)`, of an over-damped person (`gamma > 1`); their eigenvectors
     /// are `(1, lambda_i)`.
@@ -162,7 +157,8 @@ impl Damping {
         let (ks, kf) = (self.slow, self.fast);
         let es = (-t * ks).exp();
         let ef = (-t * kf).exp();
-        let inv = 1.0 / (kf - ks);
+        // kf - ks = 2 s, without the cancellation of forming it for gamma near 1.
+        let inv = 0.5 * self.inv_w;
         let off = (es - ef) * inv;
         [
             [(kf * es - ks * ef) * inv, off],
@@ -749,9 +745,10 @@ impl Point {
 /// `y_h(tau) = sum_i alpha_i(tau) (1, lambda_i)` with `alpha_i(tau) = alpha_i(tau0)
 /// exp(lambda_i (tau - tau0))` decaying for both (real, negative) `lambda_i`, so
 /// `|(l . y_h)^(k)| <= sum_i |alpha_i| |lambda_i|^k |l0 + l1 lambda_i|` from a point onwards;
-/// the smaller of the two bounds is used. The fast mode's share decays at rate `gamma + s`, so
-/// after a touch-down the search's steps grow geometrically and the phase costs a few dozen
-/// evaluations whatever `gamma` is.
+/// the smaller of the two bounds is used ([`DerivativeBound::at_modal`], from `gamma = 2`). The
+/// fast mode's share decays at rate `gamma + s`, so after a touch-down the search's steps grow
+/// geometrically instead of crawling at the fast time scale (the costs measured over the accepted
+/// range are in the README).
 ///
 /// Flight: `z'' = -1 + A cos theta`, `z^(k) = A Omega^(k-2) (cos|sin)` for `k >= 3`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -805,7 +802,8 @@ impl DerivativeBound {
                 }
                 let forcing: f64 = (0..k).map(|j| norms[k - 1 - j] * w.powi(j as i32)).sum();
                 let has_particular = coef.denom > 0.0;
-                // Only where `point` fills `Point::modal` (the modal form).
+                // Only in the modal form, where `PhaseFlow::modal_point` gives the modal
+                // coordinates.
                 let modal = coef.damping.modal_form().then(|| {
                     coef.damping.overdamped_rates().map(|lam| {
                         let dot = (l[0] + l[1] * lam).abs()
