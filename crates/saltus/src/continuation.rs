@@ -332,7 +332,8 @@ impl Ctx {
         // where the last one was below 1e-11.
         let scale = 1.0 + y[0].hypot(y[1]) + y[2].abs();
         let residual = f[0].hypot(f[1]);
-        (residual < 1e-11 || (residual < 1e-9 && last_step < 1e-11 * scale)).then_some(y)
+        (residual < 1e-11 || crate::orbit::at_rounding_floor(residual, last_step, scale))
+            .then_some(y)
     }
 
     fn point(&self, n: u32, y: [f64; 3], jac: &Mat2) -> Result<BranchPoint> {

@@ -121,7 +121,7 @@ pub fn find_traced(
         if residual.is_finite() {
             last = residual;
         }
-        let at_floor = residual <= 1e-9 && last_step <= 1e-11 * (1.0 + x[0].hypot(x[1]));
+        let at_floor = at_rounding_floor(residual, last_step, 1.0 + x[0].hypot(x[1]));
         if residual <= tol || at_floor {
             return Ok(Orbit {
                 params,
@@ -162,6 +162,14 @@ pub fn find_traced(
         iterations: made,
         residual: last,
     })
+}
+
+/// Newton has reached the rounding floor of `P^n`: its last step was below `1e-11 scale` and the
+/// residual is below `1e-9` (long orbits, period 32 or 64, stall at a few 1e-12 and more where
+/// they are unstable; further steps are noise). Shared by [`find`] and the continuation's
+/// corrector.
+pub(crate) fn at_rounding_floor(residual: f64, last_step: f64, scale: f64) -> bool {
+    residual <= 1e-9 && last_step <= 1e-11 * scale
 }
 
 /// Validates Newton's settings: `tol` finite and > 0, `max_iter` at most [`MAX_NEWTON_ITER`].
