@@ -24,9 +24,9 @@
 //!   of its existence (the hysteresis interval).
 //!
 //! Measured with [`CrisisConfig::standard`] (`cargo run --release -p saltus --example crisis`,
-//! about 40 s on 2 shared cores): escapes from the small attractor start at
-//! `eta_c = 2.410456 +- 0.000002` (bisection: no escape of 40 starts in 5e4 periods at
-//! 2.4104550, escapes at 2.4104575); the mean escape time rises from about 200 periods at
+//! 22 s on the idle machine, timed): escapes from the small attractor start between 2.4104550
+//! (no escape of 40 starts in 5e4 periods: where escapes become detectable at that budget, the
+//! crisis being at or below the upper end) and 2.4104575 (escapes); the mean escape time rises from about 200 periods at
 //! 2.4115 to 3.3e4 at 2.41046, but not monotonically (2.7e3 at 2.41049, 5.2e3 at 2.4106; a
 //! period-180 window at 2.41048 captures most trajectories), so the power law fits only with
 //! `chi2/dof ~ 100` (`eta_c = 2.410457 +- 0.000006`, `kappa = 0.64 +- 0.23`). Continued down from
@@ -603,7 +603,7 @@ pub struct CrisisConfig {
 }
 
 impl CrisisConfig {
-    /// The default configuration (about 40 s on 2 shared cores). Its escape values avoid 2.41048,
+    /// The default configuration (22.4 s on the idle 2-core machine, timed once). Its escape values avoid 2.41048,
     /// where a period-180 window captures most trajectories before they escape.
     pub fn standard() -> CrisisConfig {
         CrisisConfig {
@@ -915,14 +915,19 @@ pub fn locate_explosion(base: Params, config: &CrisisConfig) -> Result<CrisisRep
             .collect(),
         None => Vec::new(),
     };
-    let crisis = bisect_onset(
-        base,
-        config,
-        &starts,
-        threshold,
-        config.eta_small,
-        lowest_fitted,
-    );
+    // Without a fitted value (no amplitude leaked enough) there is nothing to bisect towards.
+    let crisis = if lowest_fitted.is_finite() {
+        bisect_onset(
+            base,
+            config,
+            &starts,
+            threshold,
+            config.eta_small,
+            lowest_fitted,
+        )
+    } else {
+        None
+    };
     let fixed_fit = match crisis {
         Some([lo, hi]) => fit_power_law_at(&points, 0.5 * (lo + hi)).ok(),
         None => None,

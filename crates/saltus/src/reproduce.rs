@@ -37,7 +37,7 @@ pub struct ReproduceConfig {
     /// attractors).
     pub census_points: usize,
     /// Locate the boundary crisis with [`crate::crisis::CrisisConfig::quick`] instead of
-    /// [`crate::crisis::CrisisConfig::standard`] (for tests: seconds instead of about 25 s).
+    /// [`crate::crisis::CrisisConfig::standard`] (for tests: under a second instead of about 22 s).
     pub quick_crisis: bool,
 }
 
@@ -408,8 +408,10 @@ fn census(eta: f64, points: usize, periods: u64) -> Result<Vec<Found>> {
                 &RunConfig::poincare_only(0, periods, Admissibility::default(), 1e-6),
             )?;
             let s = run.summary;
+            // Labelled by the long run: a set that looked chaotic for the basin scan's 200
+            // periods may settle onto an orbit.
             Ok(Found {
-                label: a.regime.label(),
+                label: crate::lyapunov::classify_run(&run).label(),
                 share: a.count as f64 / total,
                 f_min: s.f_min,
                 z_max: s.z_max,
@@ -508,9 +510,13 @@ fn crisis_section(c: &crate::crisis::CrisisReport) -> String {
     });
     let crisis = c.crisis.map_or("not located".into(), |[a, b]| {
         format!(
-            "{:.7} +- {:.7} (between {a:.7}, which holds, and {b:.7}, which leaks)",
-            0.5 * (a + b),
-            0.5 * (b - a)
+            "between {a:.7} and {b:.7}: at {a:.7} none of {} starts escapes within {} periods (so \
+             the mean escape time there exceeds about {:.0} periods), at {b:.7} they do. This \
+             is where escapes become detectable at that budget; the crisis itself is at or \
+             below the upper end",
+            k.onset_starts,
+            k.onset_cap,
+            k.onset_starts as f64 * k.onset_cap as f64 / 3.0
         )
     });
     let lower = c
@@ -518,24 +524,47 @@ fn crisis_section(c: &crate::crisis::CrisisReport) -> String {
         .map_or("not found above the sweep's floor".into(), |[a, b]| {
             format!("between {a:.4} and {b:.4}")
         });
+    // What the numbers say, not what they were expected to say.
+    let badly = c
+        .fit
+        .as_ref()
+        .is_none_or(|f| f.dof == 0 || f.chi2 / f.dof as f64 > 3.0);
+    let fit_verdict = if badly {
+        "fits it badly"
+    } else {
+        "fits it within its errors"
+    };
+    let coexist = match (c.lower_end, c.crisis) {
+        (Some([_, last_large]), Some([holds, _])) if last_large < holds => {
+            "exists below the crisis: it falls onto the small attractor for good"
+        }
+        _ => "does not clearly reach below the crisis: it falls onto the small attractor for good",
+    };
+    let hysteresis = match (c.lower_end, c.crisis) {
+        (Some([_, last_large]), Some([holds, _])) if last_large < holds => {
+            " So the two coexist (hysteresis) from the lower end up to where escapes start, and \
+             the sweep's bracket of the explosion comes from its short windows, not from the \
+             dynamics."
+        }
+        _ => "",
+    };
+    let fraction = k.threshold_fraction;
     format!(
         "## The explosion at Omega = 0.9 is a boundary crisis\n\n\
          The small chaotic attractor is reached from rest at eta = {er} and continued up to {es}; \
          {n} points of it are started at each amplitude above, and the periods until the jump \
-         apex first exceeds {th:.2} are counted (a quarter of the way from the small attractor's \
+         apex first exceeds {th:.2} are counted ({fraction} of the way from the small attractor's \
          largest apex, {zs:.2}, to the large one's, {zl:.2} at eta = {el}), capped at {cap} \
          periods. The mean escape time is the censored maximum-likelihood estimate (all the \
          time observed over the number of escapes), its error mean / sqrt(escapes).\n\n\
          | eta | mean escape time (periods) | censored |\n|---|---|---|\n{table}\n\
          The mean escape time grows towards the crisis, but not monotonically (periodic windows \
-         just above it capture trajectories), so the usual power law tau = C (eta - eta_c)^-kappa \
-         fits it badly: {fit}. The crisis is located instead by bisecting where escapes start \
-         (no escape of {nh} starts within {ch} periods at the lower end): **eta_c = {crisis}**.\n\n\
+         just above it capture trajectories), and the usual power law tau = C (eta - eta_c)^-kappa \
+         {fit_verdict}: {fit}. The crisis is located by bisecting where escapes start \
+         and checking where they stop: **escapes start {crisis}**.\n\n\
          The large attractor, continued down from eta = {el} in steps of {ss} ({sw} periods a \
          value, up to {sc} restarts from the previous value's points before a value counts as \
-         fallen), exists below the crisis: it falls onto the small attractor for good {lower}. \
-         So the two coexist (hysteresis) from the lower end up to eta_c, and the sweep's bracket \
-         of the explosion comes from its short windows, not from the dynamics.{gaps}\n",
+         fallen), {coexist} {lower}.{hysteresis}{gaps}\n",
         er = k.eta_rest,
         es = k.eta_small,
         n = k.starts,
@@ -544,8 +573,6 @@ fn crisis_section(c: &crate::crisis::CrisisReport) -> String {
         zl = c.z_large,
         el = k.eta_large,
         cap = k.cap,
-        nh = k.onset_starts,
-        ch = k.onset_cap,
         ss = k.sweep_step,
         sw = k.sweep_window,
         sc = k.sweep_candidates,
@@ -998,8 +1025,22 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     } else {
         crate::crisis::CrisisConfig::standard()
     };
-    let crisis = crate::crisis::locate_explosion(Params::new(GAMMA, 0.9, 2.41)?, &crisis_cfg)?;
-    let _ = writeln!(md, "{}", crisis_section(&crisis));
+    // An analysis that fails becomes a note of the report, not the end of the run.
+    let mut late_notes: Vec<String> = Vec::new();
+    let crisis = match crate::crisis::locate_explosion(Params::new(GAMMA, 0.9, 2.41)?, &crisis_cfg)
+    {
+        Ok(c) => {
+            let _ = writeln!(md, "{}", crisis_section(&c));
+            Some(c)
+        }
+        Err(e) => {
+            late_notes.push(format!(
+                "The crisis near eta = 2.41 could not be located: {e}."
+            ));
+            None
+        }
+    };
+    let crisis_bracket = crisis.as_ref().and_then(|c| c.crisis);
     let map_cfg = crate::regime::MapConfig {
         x: crate::regime::Axis {
             param: SweepParam::Omega,
@@ -1089,8 +1130,29 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     // The accumulation point from the last two intervals (with their own ratio), and beside it
     // the first amplitude with a positive largest exponent from long runs.
     let accumulation = cascade09.as_ref().and_then(|k| k.accumulation());
+    // The scan runs only where the extrapolation is meaningful: past the last doubling and
+    // short of one more interval (a last ratio above 2).
+    let plausible = |acc: f64| match pds.as_slice() {
+        [.., a, b] => acc > *b && acc < b + (b - a),
+        _ => false,
+    };
     let onset = match accumulation {
-        Some(acc) => onset_scan(acc, cfg.long_periods)?,
+        Some(acc) if plausible(acc) => match onset_scan(acc, cfg.long_periods) {
+            Ok(o) => o,
+            Err(e) => {
+                late_notes.push(format!(
+                    "The Lyapunov scan for the onset of chaos failed: {e}."
+                ));
+                None
+            }
+        },
+        Some(acc) => {
+            late_notes.push(format!(
+                "The accumulation point {acc:.5} extrapolated from the last ratio lies outside \
+                 one doubling interval past the last doubling, so no Lyapunov scan was run there."
+            ));
+            None
+        }
         None => None,
     };
     let p6 = window(s09, 6, 2.1, 2.25);
@@ -1169,15 +1231,15 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         Comparison {
             quantity: "sudden explosion of the chaotic attractor (eta)",
             paper: "2.41",
-            saltus: crisis
-                .crisis
-                .map_or("not located".into(), |[a, b]| format!("{:.6} +- {:.6}", 0.5 * (a + b), 0.5 * (b - a))),
+            saltus: crisis_bracket.map_or("not located".into(), |[a, b]| {
+                format!("{:.6} (escapes start between {a:.7} and {b:.7})", 0.5 * (a + b))
+            }),
             how: format!(
                 "a boundary crisis, located from the escape times of the small attractor (see \
                  the section on the explosion): escapes start between {}; the sweep up (step \
                  {step:.4}, {} + {} periods a value) sees it {} because near the crisis the mean \
                  escape time is 1e3 to 1e5 periods",
-                crisis.crisis.map_or("(not located)".into(), |[a, b]| format!("{a:.7} and {b:.7}")),
+                crisis_bracket.map_or("(not located)".into(), |[a, b]| format!("{a:.7} and {b:.7}")),
                 cfg.transient,
                 cfg.keep,
                 fmt_bracket(boom)
@@ -1208,6 +1270,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             c.quantity, c.paper, c.saltus, c.how, c.why
         );
     }
+    notes.append(&mut late_notes);
     if !notes.is_empty() {
         let _ = writeln!(md, "\n## Notes\n");
         for n in &notes {

@@ -47,11 +47,11 @@ impl SweepParam {
     }
 
     /// The closed domain `[lo, hi]` of the parameter ([`Params::new`]): `gamma` in `[0, 1e6]`,
-    /// `Omega` in `[1e-6, 1e6]`, `eta` in `[0, 1e6]`.
+    /// `Omega` in `[OMEGA_MIN, OMEGA_MAX] = [1e-3, 1e3]`, `eta` in `[0, 1e6]`.
     pub fn domain(self) -> (f64, f64) {
         match self {
             SweepParam::Gamma => (0.0, 1e6),
-            SweepParam::Omega => (1e-6, 1e6),
+            SweepParam::Omega => (crate::model::OMEGA_MIN, crate::model::OMEGA_MAX),
             SweepParam::Eta => (0.0, 1e6),
         }
     }
@@ -120,8 +120,11 @@ pub const DEFAULT_AUTO_CAP: u64 = 20_000;
 /// they move by `delta = A (|mu|^-L - 1)`, which can be below `tol` close to the doubling, but
 /// with `q = |mu|^L` the bound `r` is then `A`, and to `tol + 2 r > 2A` they are period 1: the
 /// transient goes on until `A < tol / 4` and the label is P1. Close enough to a doubling the cap
-/// is reached first, and the point says so. Chaos that is only transient, periods over 64 and
-/// quasi-periodic motion do not settle either and run to the cap.
+/// is reached first, and the point says so. Periods over 64 and quasi-periodic motion do not
+/// settle and run to the cap. Chaos that is only transient (near a crisis, where escapes take
+/// 1e3 to 1e5 periods) can look settled over two windows and stop after one more: there the
+/// automatic transient is no better than the fixed one, and the crisis needs the escape-time
+/// statistics of [`crate::crisis`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct AutoTransient {
     /// Most transient periods in all, the fixed ones included: at least

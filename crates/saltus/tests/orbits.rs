@@ -430,3 +430,35 @@ fn continuation_at_the_gamma_0_boundary_stays_in_the_domain_and_ends_there() {
     let want = bobbing(0.0);
     assert!((last.x[0] - want[0]).hypot(last.x[1] - want[1]) < 1e-8);
 }
+
+/// Regression: `SweepParam::domain` still said Omega >= 1e-6 after the accepted range became
+/// [1e-3, 1e3], so a continuation in Omega down to 1e-3 took its central difference at 0.000999,
+/// a value the model refuses.
+#[test]
+fn continuation_at_the_omega_boundary_stays_in_the_domain() {
+    use saltus::continuation::BranchEnd;
+    use saltus::model::OMEGA_MIN;
+    assert_eq!(SweepParam::Omega.domain().0, OMEGA_MIN);
+    let base = Params::new(0.1, 0.01, 0.05).unwrap();
+    let cfg = ContinuationConfig {
+        param: SweepParam::Omega,
+        from: OMEGA_MIN,
+        to: 0.01,
+        base,
+        period: 1,
+        max_step: 0.005,
+        max_points: 5000,
+        switch_depth: 0,
+        reverse: true,
+        children_to_first_doubling: false,
+    };
+    // Bobbing far below resonance (eta = 0.05 is below grazing here): the steady state.
+    let c = continue_orbit(&cfg, steady_state(&base, 0.0).unwrap()).unwrap();
+    let b = &c.branches[0];
+    assert!(b.points.iter().all(|p| p.value >= OMEGA_MIN), "{:?}", b.end);
+    assert!(matches!(
+        b.end,
+        BranchEnd::DomainBoundary { .. } | BranchEnd::LeftRange
+    ));
+    assert_eq!(b.points.last().unwrap().value, OMEGA_MIN);
+}
