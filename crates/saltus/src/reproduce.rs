@@ -598,9 +598,15 @@ fn fmt_bracket(b: Option<[f64; 2]>) -> String {
     })
 }
 
-/// The hidden directory beside `dir` (`.saltus-<name>-<pid>.tmp`) into which [`reproduce`] writes
+/// The hidden directory into which [`reproduce`] writes (inside `dir` if it exists, else beside it)
 /// before putting the files in place. A caller that can be interrupted may remove it then.
 pub fn staging_dir(dir: &Path) -> PathBuf {
+    // An existing target is staged inside itself, on its own file system: a target that is a
+    // mount point (a container's volume) or a link to another disk could not take a rename
+    // from beside it, and the run's results would be lost at the very end.
+    if dir.is_dir() {
+        return dir.join(format!(".saltus-staging-{}.tmp", std::process::id()));
+    }
     let parent = match dir.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
