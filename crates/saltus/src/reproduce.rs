@@ -436,6 +436,17 @@ fn census(eta: f64, points: usize, periods: u64) -> Result<Vec<Found>> {
     Ok(merged)
 }
 
+/// The basin scan at `eta` described, or, where it fails, a note and "not scanned".
+fn scan_or_note(eta: f64, cfg: &ReproduceConfig, notes: &mut Vec<String>) -> String {
+    match census(eta, cfg.census_points, cfg.long_periods / 10) {
+        Ok(found) => describe_found(&found),
+        Err(e) => {
+            notes.push(format!("The basin scan at eta = {eta} failed: {e}."));
+            "not scanned (see the notes)".into()
+        }
+    }
+}
+
 fn describe_found(found: &[Found]) -> String {
     found
         .iter()
@@ -677,6 +688,8 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     let omegas = [0.9, 1.0, 1.1];
     // Beside the paper's experiment, the sweep at Omega = 0.9 once more with an automatic
     // transient, for label changes that are not artefacts of slow convergence.
+    // An analysis that fails becomes a note of the report, not the end of the run.
+    let mut late_notes: Vec<String> = Vec::new();
     let ((sweeps, auto09), cascades) = rayon::join(
         || {
             use rayon::prelude::*;
@@ -740,7 +753,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             },
         )?;
         let s = &long.summary;
-        let found = census(*eta, cfg.census_points, cfg.long_periods / 10)?;
+        let found = scan_or_note(*eta, cfg, &mut late_notes);
         let _ = writeln!(
             md,
             "| {name} | {eta} | {why} | {} | {:.2} | {:.3} ({:.1} cm) | {:.3} | {} | {} |",
@@ -754,7 +767,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             cm(s.z_max),
             s.f_min,
             if s.admissible.ok { "yes" } else { "no" },
-            describe_found(&found)
+            found
         );
         let ts = dir.join(format!("fig{}-time-series.png", i + 2));
         let pp = dir.join(format!("fig{}-phase-portrait.png", i + 2));
@@ -767,7 +780,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             chaos_run = Some(long);
         }
     }
-    let found21 = census(2.1, cfg.census_points, cfg.long_periods / 10)?;
+    let found21 = scan_or_note(2.1, cfg, &mut late_notes);
     let _ = writeln!(
         md,
         "\nEach example is what a person starting at rest does; the last column lists every \
@@ -776,7 +789,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
          judged over {p} periods from one of its points. \"The\" regime of an amplitude is the \
          one reached from rest only where it is the only one listed. At eta = 2.1, inside the \
          chaotic band: {}.",
-        describe_found(&found21),
+        found21,
         n = cfg.census_points,
         p = cfg.long_periods / 10
     );
@@ -1031,8 +1044,6 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     } else {
         crate::crisis::CrisisConfig::standard()
     };
-    // An analysis that fails becomes a note of the report, not the end of the run.
-    let mut late_notes: Vec<String> = Vec::new();
     let crisis = match crate::crisis::locate_explosion(Params::new(GAMMA, 0.9, 2.41)?, &crisis_cfg)
     {
         Ok(c) => {
