@@ -508,7 +508,7 @@ pub fn next_event_time(
     let bound = flow.event_bound();
     let probe = |t: f64| {
         evaluations += 1;
-        let p = flow.point(t);
+        let p = flow.classic_point(t);
         let k = p.kin;
         Probe {
             g: sign * (k.z + 2.0 * gamma * k.zdot),

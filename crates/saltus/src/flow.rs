@@ -531,6 +531,16 @@ impl PhaseFlow {
     /// derivative bounds need.
     #[inline]
     pub fn point(&self, tau: f64) -> Point {
+        if self.uses_modal_form() {
+            return self.modal_point(tau).point;
+        }
+        self.classic_point(tau)
+    }
+
+    /// [`PhaseFlow::point`] outside the over-damped modal form (flight, or contact with
+    /// `gamma < 2`), for the hot path that has checked [`PhaseFlow::uses_modal_form`] once.
+    #[inline(always)]
+    pub(crate) fn classic_point(&self, tau: f64) -> Point {
         let p = &self.coef.params;
         let (s, c) = if tau == self.tau0 {
             (self.trig0[1], self.trig0[0])
@@ -553,10 +563,6 @@ impl PhaseFlow {
                 },
                 homogeneous_norm: 0.0,
             },
-            Phase::Contact if self.coef.damping.modal_form() => {
-                self.overdamped_point(tau, s, c, [z, zdot], homogeneous_norm)
-                    .point
-            }
             Phase::Contact => {
                 let h = z + 2.0 * p.gamma * zdot;
                 let zddot = forcing - h;
@@ -592,7 +598,7 @@ impl PhaseFlow {
     /// modal bounds are zero.
     pub fn modal_point(&self, tau: f64) -> ModalPoint {
         if !self.uses_modal_form() {
-            let point = self.point(tau);
+            let point = self.classic_point(tau);
             let k = point.kin;
             let g2 = 2.0 * self.coef.params.gamma;
             return ModalPoint {
