@@ -189,15 +189,7 @@ impl ContinuationConfig {
     /// Checks the range (finite ends, `to > from`, both in the parameter's domain), the step
     /// (finite, > 0), the sizes and the depth of branch switching, naming the field at fault.
     pub fn validate(&self) -> Result<()> {
-        check("from", self.from, |_| true, "")?;
-        check("to", self.to, |_| true, "")?;
-        if self.to <= self.from {
-            return Err(Error::InvalidParameter {
-                name: "to",
-                value: self.to,
-                requirement: "must be greater than --from",
-            });
-        }
+        crate::error::check_range(self.from, self.to)?;
         self.param.apply(self.base, self.from)?;
         self.param.apply(self.base, self.to)?;
         check("max-step", self.max_step, |h| h > 0.0, "must be > 0")?;

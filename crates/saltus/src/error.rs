@@ -110,6 +110,20 @@ impl std::fmt::Display for Shown {
 /// Result alias of the library.
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// Checks a parameter range `[from, to]`: both finite and `to > from`.
+pub(crate) fn check_range(from: f64, to: f64) -> Result<()> {
+    check("from", from, |_| true, "")?;
+    check("to", to, |_| true, "")?;
+    if to <= from {
+        return Err(Error::InvalidParameter {
+            name: "to",
+            value: to,
+            requirement: "must be greater than --from",
+        });
+    }
+    Ok(())
+}
+
 /// Checks a count: at least `min` (else [`Error::InvalidParameter`] with `requirement`) and at
 /// most `limit` (else [`Error::TooLarge`]).
 pub(crate) fn check_count(

@@ -10,7 +10,7 @@
 //! P2). [`sweep_with`] can instead extend each value's transient until the motion has settled,
 //! up to a cap ([`AutoTransient`]).
 
-use crate::error::{Error, Result, check};
+use crate::error::Result;
 use crate::events::Event;
 use crate::flow::PhaseFlow;
 use crate::lyapunov::{Classified, History, Lambda1, classify};
@@ -196,15 +196,7 @@ pub struct SweepConfig {
 impl SweepConfig {
     /// Checks the range and sizes.
     pub fn validate(&self) -> Result<()> {
-        check("from", self.from, |_| true, "")?;
-        check("to", self.to, |_| true, "")?;
-        if self.to <= self.from {
-            return Err(Error::InvalidParameter {
-                name: "to",
-                value: self.to,
-                requirement: "must be greater than --from",
-            });
-        }
+        crate::error::check_range(self.from, self.to)?;
         crate::error::check_count(
             "steps",
             self.steps as u64,
@@ -357,6 +349,30 @@ struct Window {
     regime: Classified,
 }
 
+/// Runs the periods `first + 1 ..= first + count`, reporting them to `obs` and their tangent
+/// maps to `lambda`, and returns their Poincare points.
+fn advance_periods(
+    prop: &mut Propagator,
+    period: f64,
+    first: u64,
+    count: u64,
+    obs: &mut impl Observer,
+    lambda: &mut Lambda1,
+) -> Vec<PoincarePoint> {
+    let mut points = Vec::with_capacity(count as usize);
+    for n in first + 1..=first + count {
+        let adv = prop.advance(n as f64 * period, obs);
+        lambda.push(&adv.jacobian);
+        let s = prop.state();
+        points.push(PoincarePoint {
+            tau: s.tau,
+            z: s.z,
+            zdot: s.zdot,
+        });
+    }
+    points
+}
+
 /// Runs the periods `first + 1 ..= first + keep` as a window.
 fn run_window(
     prop: &mut Propagator,
@@ -369,17 +385,7 @@ fn run_window(
     let mut log = WindowLog::default();
     log.history.periods = keep;
     lambda.restart();
-    let mut points = Vec::with_capacity(keep as usize);
-    for n in first + 1..=first + keep {
-        let adv = prop.advance(n as f64 * period, &mut log);
-        lambda.push(&adv.jacobian);
-        let s = prop.state();
-        points.push(PoincarePoint {
-            tau: s.tau,
-            z: s.z,
-            zdot: s.zdot,
-        });
-    }
+    let points = advance_periods(prop, period, first, keep, &mut log, lambda);
     let n = periodicity(&points, tol);
     let (lambda1, stderr) = (lambda.per_period(), lambda.stderr());
     Window {
@@ -524,18 +530,9 @@ pub fn sweep_values_with(
             let (used, end) = run_transient(&mut prop, period, config, auto);
             let mut log = KeptLog::default();
             log.history.periods = config.keep;
-            let mut poincare = Vec::with_capacity(config.keep as usize);
             let mut lambda = Lambda1::for_periods(config.keep);
-            for n in used + 1..=used + config.keep {
-                let adv = prop.advance(n as f64 * period, &mut log);
-                lambda.push(&adv.jacobian);
-                let s = prop.state();
-                poincare.push(PoincarePoint {
-                    tau: s.tau,
-                    z: s.z,
-                    zdot: s.zdot,
-                });
-            }
+            let poincare =
+                advance_periods(&mut prop, period, used, config.keep, &mut log, &mut lambda);
             let last = prop.state();
             start = State {
                 tau: 0.0,
