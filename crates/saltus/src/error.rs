@@ -84,6 +84,52 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// A parameter of a model with several parts (a group, a harmonic) is outside its domain.
+    #[error("invalid {key} = {}: {requirement}", Shown(*value))]
+    InvalidKey {
+        /// The parameter's full name, as a scenario file spells it (`groups[1].mu`).
+        key: String,
+        /// The offending value.
+        value: f64,
+        /// What the value must satisfy.
+        requirement: String,
+    },
+    /// A parameter asked for by name that the model does not have.
+    #[error("the {model} model has no parameter {name:?} (it has: {known})")]
+    UnknownParameter {
+        /// The model.
+        model: &'static str,
+        /// The name asked for.
+        name: String,
+        /// The names it has, comma-separated.
+        known: String,
+    },
+    /// A mode of a piecewise-linear model that the exact engine cannot solve (a zero
+    /// eigenvalue that is not a free chain, forcing at an undamped resonance, a mode too close
+    /// to defective for its eigenbasis).
+    #[error("cannot solve mode {mode:#b} of the {model} model exactly: {reason}")]
+    UnsolvableMode {
+        /// The model.
+        model: &'static str,
+        /// The mode (bit k set: group k in contact).
+        mode: u64,
+        /// Why.
+        reason: String,
+    },
+    /// An analysis that needs a stroboscopic period was asked of a model without one.
+    #[error("{analysis} needs a common period of all forcing, and this scenario has none")]
+    NoCommonPeriod {
+        /// The analysis.
+        analysis: &'static str,
+    },
+    /// A scenario file is malformed.
+    #[error("{file}: {message}")]
+    Scenario {
+        /// The file.
+        file: String,
+        /// What is wrong, with the key and line.
+        message: String,
+    },
     /// A count that must be positive is zero.
     #[error("{what} must be at least 1")]
     Zero {

@@ -52,6 +52,7 @@ pub mod events;
 pub mod flow;
 pub mod lyapunov;
 pub mod model;
+pub mod models;
 pub mod orbit;
 pub mod plot;
 pub mod poincare;
@@ -60,6 +61,7 @@ pub mod regime;
 pub mod reproduce;
 pub mod simulate;
 pub mod sweep;
+pub mod system;
 mod trig;
 pub mod units;
 
