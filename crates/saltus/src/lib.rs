@@ -50,6 +50,8 @@ pub mod crisis;
 pub mod error;
 pub mod events;
 pub mod flow;
+pub mod hybrid;
+pub mod linear;
 pub mod lyapunov;
 pub mod model;
 pub mod models;

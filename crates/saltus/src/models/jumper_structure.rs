@@ -196,3 +196,371 @@ impl CoupledParams {
         2 * self.groups.len() + 2
     }
 }
+
+use crate::linear::{LinearFlow, LinearMode, ModeSpec, Surface};
+use crate::system::{Hybrid, Mode, unknown_parameter};
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+use std::sync::{Arc, OnceLock};
+
+type Solved = std::result::Result<Arc<LinearMode>, String>;
+
+/// The coupled model: groups of jumpers on a structural mode, solved by the exact n-D engine
+/// ([`crate::linear`]) with each mode solved once and cached.
+#[derive(Debug, Clone)]
+pub struct JumperStructure {
+    params: CoupledParams,
+    surfaces: Arc<Vec<Surface>>,
+    cache: Arc<Vec<OnceLock<Solved>>>,
+}
+
+impl PartialEq for JumperStructure {
+    fn eq(&self, other: &Self) -> bool {
+        self.params == other.params
+    }
+}
+
+/// `Re(c e^{i n Omega tau})` of a harmonic: `amplitude cos(n Omega tau + phase)`.
+fn phasor(h: &Harmonic) -> Complex64 {
+    Complex64::from_polar(h.amplitude, h.phase)
+}
+
+fn add_harmonic(
+    list: &mut Vec<(u32, DVector<Complex64>)>,
+    n: u32,
+    dim: usize,
+    i: usize,
+    v: Complex64,
+) {
+    if let Some((_, g)) = list.iter_mut().find(|(m, _)| *m == n) {
+        g[i] += v;
+    } else {
+        let mut g = DVector::<Complex64>::zeros(dim);
+        g[i] = v;
+        list.push((n, g));
+    }
+}
+
+impl JumperStructure {
+    /// The model with validated parameters.
+    pub fn new(params: CoupledParams) -> Result<Self> {
+        params.validate()?;
+        let dim = params.dim();
+        let surfaces = params
+            .groups
+            .iter()
+            .enumerate()
+            .map(|(k, g)| {
+                let mut c = DVector::<f64>::zeros(dim);
+                c[2 * k] = g.r * g.r;
+                c[2 * k + 1] = 2.0 * g.gamma * g.r;
+                Surface {
+                    c,
+                    constant: 0.0,
+                    harmonics: g.actuator.iter().map(|h| (h.n, phasor(h))).collect(),
+                }
+            })
+            .collect();
+        let modes = 1usize << params.groups.len();
+        let cache = (0..modes).map(|_| OnceLock::new()).collect();
+        Ok(JumperStructure {
+            params,
+            surfaces: Arc::new(surfaces),
+            cache: Arc::new(cache),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &CoupledParams {
+        &self.params
+    }
+
+    /// The linear system of `mode`: `x' = A x + b + sum Re(G e^{i n Omega tau})`.
+    pub fn mode_spec(&self, mode: Mode) -> ModeSpec {
+        let p = &self.params;
+        let kk = p.groups.len();
+        let dim = p.dim();
+        let (iw, iv) = (2 * kk, 2 * kk + 1);
+        let mut a = DMatrix::<f64>::zeros(dim, dim);
+        let mut b = DVector::<f64>::zeros(dim);
+        let mut harmonics: Vec<(u32, DVector<Complex64>)> = Vec::new();
+        // w'' row.
+        let (beta, zeta) = (p.structure.beta, p.structure.zeta);
+        a[(iw, iv)] = 1.0;
+        a[(iv, iw)] = -beta * beta;
+        a[(iv, iv)] = -2.0 * zeta * beta;
+        for h in &p.shaker {
+            add_harmonic(&mut harmonics, h.n, dim, iv, phasor(h));
+        }
+        for (k, g) in p.groups.iter().enumerate() {
+            if mode & (1 << k) != 0 {
+                let s = g.mu * g.phi;
+                a[(iv, 2 * k)] += s * g.r * g.r;
+                a[(iv, 2 * k + 1)] += s * 2.0 * g.gamma * g.r;
+                for h in &g.actuator {
+                    add_harmonic(&mut harmonics, h.n, dim, iv, phasor(h) * s);
+                }
+            }
+        }
+        // z_k'' = -1 - f_k - phi_k w''.
+        let wrow = a.row(iv).into_owned();
+        for (k, g) in p.groups.iter().enumerate() {
+            let (iz, izd) = (2 * k, 2 * k + 1);
+            a[(iz, izd)] = 1.0;
+            let mut row = -&wrow * g.phi;
+            if mode & (1 << k) != 0 {
+                row[iz] -= g.r * g.r;
+                row[izd] -= 2.0 * g.gamma * g.r;
+                for h in &g.actuator {
+                    add_harmonic(&mut harmonics, h.n, dim, izd, -phasor(h));
+                }
+            }
+            a.set_row(izd, &row);
+            b[izd] = -1.0 - g.phi * b[iv];
+            let wv: Vec<(u32, Complex64)> = harmonics.iter().map(|(n, v)| (*n, v[iv])).collect();
+            for (n, v) in wv {
+                add_harmonic(&mut harmonics, n, dim, izd, -v * g.phi);
+            }
+        }
+        ModeSpec {
+            mode,
+            a,
+            b,
+            harmonics,
+            omega: p.omega,
+        }
+    }
+
+    /// The solved mode (cached).
+    pub fn solved(&self, mode: Mode) -> Result<Arc<LinearMode>> {
+        let slot = &self.cache[mode as usize];
+        slot.get_or_init(|| LinearMode::new(&self.mode_spec(mode), &self.surfaces).map(Arc::new))
+            .clone()
+            .map_err(|reason| crate::Error::UnsolvableMode {
+                model: "jumper-structure",
+                mode,
+                reason,
+            })
+    }
+
+    /// `a_k(tau)`, the actuator of group `k`.
+    pub fn actuator(&self, k: usize, tau: f64) -> f64 {
+        harmonic_sum(&self.params.groups[k].actuator, self.params.omega, tau)
+    }
+
+    /// `p(tau)`, the shaker.
+    pub fn shaker(&self, tau: f64) -> f64 {
+        harmonic_sum(&self.params.shaker, self.params.omega, tau)
+    }
+
+    /// `w''` at `(tau, x)` in `mode`: `-2 zeta beta w' - beta^2 w + sum mu_k phi_k f_k + p`.
+    pub fn w_accel(&self, mode: Mode, tau: f64, x: &[f64]) -> f64 {
+        let p = &self.params;
+        let kk = p.groups.len();
+        let (w, wd) = (x[2 * kk], x[2 * kk + 1]);
+        let beta = p.structure.beta;
+        let mut acc = -2.0 * p.structure.zeta * beta * wd - beta * beta * w + self.shaker(tau);
+        for (k, g) in p.groups.iter().enumerate() {
+            if mode & (1 << k) != 0 {
+                acc += g.mu * g.phi * self.h(k, tau, x);
+            }
+        }
+        acc
+    }
+
+    /// The total force of the crowd on the structure, in units of `M g`: `sum mu_k phi_k f_k`.
+    pub fn crowd_force(&self, tau: f64, x: &[f64]) -> f64 {
+        self.params
+            .groups
+            .iter()
+            .enumerate()
+            .map(|(k, g)| g.mu * g.phi * self.force(k, tau, x))
+            .sum()
+    }
+}
+
+fn harmonic_sum(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
+    hs.iter()
+        .map(|h| h.amplitude * (h.n as f64 * omega * tau + h.phase).cos())
+        .sum()
+}
+
+/// Which group a by-name parameter refers to: `name` (every group) or `groups[k].name`.
+fn split_name(name: &str) -> (Option<usize>, &str) {
+    if let Some(rest) = name.strip_prefix("groups[")
+        && let Some((idx, field)) = rest.split_once("].")
+        && let Ok(k) = idx.parse::<usize>()
+    {
+        return (Some(k), field);
+    }
+    (None, name)
+}
+
+const GROUP_FIELDS: [&str; 4] = ["mu", "r", "gamma", "phi"];
+
+impl Hybrid for JumperStructure {
+    type Flow = LinearFlow;
+
+    fn name(&self) -> &'static str {
+        "jumper-structure"
+    }
+
+    fn dim(&self) -> usize {
+        self.params.dim()
+    }
+
+    fn surfaces(&self) -> usize {
+        self.params.groups.len()
+    }
+
+    fn period(&self) -> Option<f64> {
+        Some(self.params.period())
+    }
+
+    fn h(&self, k: usize, tau: f64, x: &[f64]) -> f64 {
+        let g = &self.params.groups[k];
+        g.r * g.r * x[2 * k] + 2.0 * g.gamma * g.r * x[2 * k + 1] + self.actuator(k, tau)
+    }
+
+    fn flow(&self, mode: Mode, tau0: f64, x0: &[f64]) -> Result<LinearFlow> {
+        Ok(LinearFlow::new(self.solved(mode)?, tau0, x0))
+    }
+
+    fn field(&self, mode: Mode, tau: f64, x: &[f64], out: &mut [f64]) {
+        let kk = self.params.groups.len();
+        let wdd = self.w_accel(mode, tau, x);
+        for (k, g) in self.params.groups.iter().enumerate() {
+            let f = if mode & (1 << k) != 0 {
+                self.h(k, tau, x)
+            } else {
+                0.0
+            };
+            out[2 * k] = x[2 * k + 1];
+            out[2 * k + 1] = -1.0 - f - g.phi * wdd;
+        }
+        out[2 * kk] = x[2 * kk + 1];
+        out[2 * kk + 1] = wdd;
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        let kk = self.params.groups.len();
+        let mut v = Vec::new();
+        for k in 1..=kk {
+            if kk == 1 {
+                v.push("z".to_string());
+                v.push("zdot".to_string());
+            } else {
+                v.push(format!("z{k}"));
+                v.push(format!("z{k}dot"));
+            }
+        }
+        v.push("w".into());
+        v.push("wdot".into());
+        v
+    }
+
+    fn rest_state(&self) -> Vec<f64> {
+        let p = &self.params;
+        let mut x = vec![0.0; p.dim()];
+        for (k, g) in p.groups.iter().enumerate() {
+            x[2 * k] = -1.0 / (g.r * g.r);
+        }
+        let kk = p.groups.len();
+        x[2 * kk] = -p.groups.iter().map(|g| g.mu * g.phi).sum::<f64>()
+            / (p.structure.beta * p.structure.beta);
+        x
+    }
+
+    fn param_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = ["omega", "beta", "zeta", "mu", "r", "gamma", "phi"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        for k in 0..self.params.groups.len() {
+            for f in GROUP_FIELDS {
+                v.push(format!("groups[{k}].{f}"));
+            }
+        }
+        v
+    }
+
+    fn get(&self, name: &str) -> Result<f64> {
+        let p = &self.params;
+        let unknown = || unknown_parameter(self.name(), name, &self.param_names());
+        match split_name(name) {
+            (None, "omega") => Ok(p.omega),
+            (None, "beta") => Ok(p.structure.beta),
+            (None, "zeta") => Ok(p.structure.zeta),
+            (None, "mu") => Ok(p.groups.iter().map(|g| g.mu).sum()),
+            (None, f) if GROUP_FIELDS.contains(&f) => {
+                let v = group_field(&p.groups[0], f);
+                if p.groups.iter().all(|g| group_field(g, f) == v) {
+                    Ok(v)
+                } else {
+                    Err(crate::Error::InvalidKey {
+                        key: name.to_string(),
+                        value: v,
+                        requirement: format!("differs between groups: name one, groups[k].{f}"),
+                    })
+                }
+            }
+            (Some(k), f) if k < p.groups.len() && GROUP_FIELDS.contains(&f) => {
+                Ok(group_field(&p.groups[k], f))
+            }
+            _ => Err(unknown()),
+        }
+    }
+
+    fn with(&self, name: &str, value: f64) -> Result<Self> {
+        let mut p = self.params.clone();
+        let unknown = || unknown_parameter(self.name(), name, &self.param_names());
+        match split_name(name) {
+            (None, "omega") => p.omega = value,
+            (None, "beta") => p.structure.beta = value,
+            (None, "zeta") => p.structure.zeta = value,
+            (None, "mu") => {
+                // The total mass ratio, shared in the groups' present proportions.
+                let total: f64 = p.groups.iter().map(|g| g.mu).sum();
+                let n = p.groups.len() as f64;
+                for g in &mut p.groups {
+                    g.mu = if total > 0.0 {
+                        value * g.mu / total
+                    } else {
+                        value / n
+                    };
+                }
+                if !value.is_finite() {
+                    p.groups[0].mu = value;
+                }
+            }
+            (None, f) if GROUP_FIELDS.contains(&f) => {
+                for g in &mut p.groups {
+                    set_group_field(g, f, value);
+                }
+            }
+            (Some(k), f) if k < p.groups.len() && GROUP_FIELDS.contains(&f) => {
+                set_group_field(&mut p.groups[k], f, value)
+            }
+            _ => return Err(unknown()),
+        }
+        JumperStructure::new(p)
+    }
+}
+
+fn group_field(g: &Group, f: &str) -> f64 {
+    match f {
+        "mu" => g.mu,
+        "r" => g.r,
+        "gamma" => g.gamma,
+        _ => g.phi,
+    }
+}
+
+fn set_group_field(g: &mut Group, f: &str, v: f64) {
+    match f {
+        "mu" => g.mu = v,
+        "r" => g.r = v,
+        "gamma" => g.gamma = v,
+        _ => g.phi = v,
+    }
+}

@@ -1,0 +1,713 @@
+//! The exact flow of one mode of a piecewise-linear model, in any dimension.
+//!
+//! In a mode the system is linear with constant and harmonic forcing,
+//!
+//! ```text
+//! x' = A x + b + sum_j Re(G_j e^{i n_j Omega tau}),
+//! ```
+//!
+//! and each switching function is `h_k = c_k . x + alpha_k0 + sum_j Re(alpha_kj e^{i n_j Omega tau})`.
+//!
+//! # The decomposition
+//! `A` is split once per mode into invariant subspaces, `A W = W J` with `J` block diagonal
+//! ([`LinearMode::new`]):
+//!
+//! - a **free block**: the generalised null space of `A` (the coordinates of people in flight,
+//!   `u'' = -1`), where `J = N` is nilpotent, so `exp(N s)` is a finite sum and the constant
+//!   forcing integrates to a polynomial, both exactly;
+//! - **clusters**: each an orthonormal basis (from the SVD) of the invariant subspace of one
+//!   eigenvalue, of a complex-conjugate pair, or of two close real eigenvalues, on which
+//!   `J_i = sigma I + N_i` with `N_i^2 = delta^2 I`. Then
+//!
+//!   ```text
+//!   exp(J_i s) = e^{sigma s} (C(s) I + S(s) N_i),
+//!   C = cosh(delta s), S = sinh(delta s) / delta      (delta^2 > 0: two real eigenvalues)
+//!   C = cos(w s),      S = sin(w s) / w              (delta^2 = -w^2 < 0: a complex pair)
+//!   C = 1,             S = s                          (delta = 0: a defective or repeated one)
+//!   ```
+//!
+//!   which is exact and well conditioned across critical damping (the pair of a critically
+//!   damped leg is one cluster, `delta^2` passing through 0) and for repeated semisimple
+//!   eigenvalues (identical groups give the same pair several times: one cluster).
+//!
+//! The particular solution of each harmonic is `((i nu - sigma) I + N) g / ((i nu - sigma)^2 -
+//! delta^2)` on a cluster and `sum_d N^d g / (i nu)^(d+1)` on the free block; that of the
+//! constant forcing is `(sigma I - N) beta / (delta^2 - sigma^2)` on a cluster. A mode this cannot
+//! solve exactly is refused with the reason ([`crate::Error::UnsolvableMode`]): a zero
+//! eigenvalue whose subspace is not nilpotent, forcing exactly at an undamped natural frequency,
+//! three or more eigenvalues too close to separate.
+//!
+//! # Probes in O(number of clusters)
+//! On a cluster the contribution of the homogeneous solution to `h_k` is
+//! `phi(s) = e^{sigma s} (C(s) p + S(s) q)` with two numbers per cluster and surface fixed when the
+//! flow is built (`p = c_i . y_i`, `q = c_i . N_i y_i`). Since `C' = delta^2 S` and `S' = C`,
+//! `phi'` has the same form with `(sigma p + q, delta^2 p + sigma q)`, and by the addition
+//! theorems `phi(s + u) = e^{sigma u} (C(u) phi(s) + S(u) psi(s))` with
+//! `psi(s) = e^{sigma s} (delta^2 S(s) p + C(s) q)`. So `|phi'''|` on `[s, s + L]` is bounded in
+//! closed form ([`ModeFlow::probe`]): by `max(1, e^{sigma L}) hypot(phi''', psi''' / w)` for a complex
+//! pair, and by `max(1, e^{(sigma + delta) L}) (|phi'''| + |psi'''| min(L, 1 / (kappa e)))` with
+//! `kappa = -(sigma + delta)` (or `L` when `kappa <= 0`) for real ones. The harmonic parts add
+//! `|H_j| nu_j^3`, the free block's polynomial (degree at most 3) its leading term. These are the
+//! rigorous bounds the event search of [`crate::events`] needs; no crossing is skipped.
+
+use crate::events::Probe;
+use crate::system::{Mode, ModeFlow};
+use nalgebra::{DMatrix, DVector, SVD, Schur};
+use num_complex::Complex64;
+use std::sync::Arc;
+
+/// A switching function `h = c . x + constant + sum Re(alpha e^{i n Omega tau})`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Surface {
+    /// The linear part `c`.
+    pub c: DVector<f64>,
+    /// The constant part.
+    pub constant: f64,
+    /// Harmonics `(n, alpha)`: `Re(alpha e^{i n Omega tau})`.
+    pub harmonics: Vec<(u32, Complex64)>,
+}
+
+/// One mode: `x' = A x + b + sum Re(G e^{i n Omega tau})`, and the switching functions.
+#[derive(Debug, Clone)]
+pub struct ModeSpec {
+    /// The mode (bit `k`: surface `k` in contact).
+    pub mode: Mode,
+    /// `A`.
+    pub a: DMatrix<f64>,
+    /// `b`.
+    pub b: DVector<f64>,
+    /// Harmonic forcing `(n, G)`.
+    pub harmonics: Vec<(u32, DVector<Complex64>)>,
+    /// The base frequency `Omega`.
+    pub omega: f64,
+}
+
+/// Largest accepted condition number of the eigenbasis `W`.
+const MAX_COND: f64 = 1e10;
+
+#[derive(Debug, Clone)]
+struct Cluster {
+    start: usize,
+    size: usize,
+    sigma: f64,
+    delta2: f64,
+    /// `N_i` (`size x size`).
+    n: DMatrix<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct Free {
+    size: usize,
+    /// `N^d` for `d = 0 .. index` (`N^index = 0`).
+    powers: Vec<DMatrix<f64>>,
+}
+
+/// The solved mode: eigen-decomposition, particular solutions and surface data.
+#[derive(Debug, Clone)]
+pub struct LinearMode {
+    mode: Mode,
+    dim: usize,
+    omega: f64,
+    trace: f64,
+    w: DMatrix<f64>,
+    w_inv: DMatrix<f64>,
+    free: Option<Free>,
+    clusters: Vec<Cluster>,
+    /// Constant forcing on the free block (block coordinates).
+    beta_free: DVector<f64>,
+    /// Constant particular solution (block coordinates; zero on the free block).
+    y_c: DVector<f64>,
+    /// Harmonic particular solutions (block coordinates).
+    y_h: Vec<(u32, DVector<Complex64>)>,
+    /// The same in state coordinates.
+    x_c: DVector<f64>,
+    x_h: Vec<(u32, DVector<Complex64>)>,
+    /// `W^T c_k` per surface.
+    chat: Vec<DVector<f64>>,
+    /// Constant and harmonic parts of `h_k` along the particular solution.
+    h_const: Vec<f64>,
+    h_harm: Vec<Vec<(f64, Complex64)>>,
+    /// Whether surface `k` is in contact (`g = h`) or not (`g = -h`).
+    sign: Vec<f64>,
+}
+
+fn frob(m: &DMatrix<f64>) -> f64 {
+    m.norm()
+}
+
+/// An orthonormal basis of the `m`-dimensional null space of `p` (its `m` smallest right singular
+/// vectors), if the `m` smallest singular values are negligible against the largest.
+fn null_space(p: &DMatrix<f64>, m: usize, rel: f64) -> Option<DMatrix<f64>> {
+    let n = p.nrows();
+    let svd = SVD::try_new(p.clone(), false, true, f64::EPSILON, 10_000)?;
+    let vt = svd.v_t?;
+    let s = &svd.singular_values;
+    let top = s[0].max(f64::MIN_POSITIVE);
+    if s[n - m] > rel * top {
+        return None;
+    }
+    Some(vt.rows(n - m, m).transpose())
+}
+
+impl LinearMode {
+    /// Solves a mode: the decomposition of `A`, the particular solutions, and the data of each
+    /// surface. `Err` gives the reason a mode cannot be solved exactly.
+    pub fn new(spec: &ModeSpec, surfaces: &[Surface]) -> std::result::Result<Self, String> {
+        let a = &spec.a;
+        let n = a.nrows();
+        let anorm = frob(a).max(1e-300);
+        let schur = Schur::try_new(a.clone(), f64::EPSILON, 100_000)
+            .ok_or_else(|| "the eigenvalues of A did not converge".to_string())?;
+        let eig = schur.complex_eigenvalues();
+        let zero_tol = 1e-6 * anorm.max(1.0);
+        let mut zeros = 0;
+        let mut others: Vec<Complex64> = Vec::new();
+        for l in eig.iter() {
+            if l.norm() <= zero_tol {
+                zeros += 1;
+            } else {
+                others.push(*l);
+            }
+        }
+        // Clusters by union-find: conjugates, repeated values, close reals.
+        let m = others.len();
+        let mut parent: Vec<usize> = (0..m).collect();
+        fn root(p: &mut [usize], i: usize) -> usize {
+            let mut i = i;
+            while p[i] != i {
+                p[i] = p[p[i]];
+                i = p[i];
+            }
+            i
+        }
+        let same = |x: Complex64, y: Complex64| (x - y).norm() <= 1e-6 * x.norm().max(y.norm());
+        for i in 0..m {
+            for j in i + 1..m {
+                let (x, y) = (others[i], others[j]);
+                let real = x.im == 0.0 && y.im == 0.0;
+                let link = same(x, y)
+                    || (x.im != 0.0 && same(x, y.conj()))
+                    || (real && (x.re - y.re).abs() <= 0.25 * x.re.abs().max(y.re.abs()));
+                if link {
+                    let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+                    parent[ri] = rj;
+                }
+            }
+        }
+        let mut groups: Vec<Vec<Complex64>> = Vec::new();
+        let mut index_of: Vec<Option<usize>> = vec![None; m];
+        for i in 0..m {
+            let r = root(&mut parent, i);
+            let g = match index_of[r] {
+                Some(g) => g,
+                None => {
+                    groups.push(Vec::new());
+                    index_of[r] = Some(groups.len() - 1);
+                    groups.len() - 1
+                }
+            };
+            groups[g].push(others[i]);
+        }
+        groups.sort_by(|x, y| {
+            let kx = (x[0].norm(), x[0].re);
+            let ky = (y[0].norm(), y[0].re);
+            kx.partial_cmp(&ky).unwrap_or(std::cmp::Ordering::Equal)
+        });
+
+        let id = DMatrix::<f64>::identity(n, n);
+        let mut bases: Vec<DMatrix<f64>> = Vec::new();
+        // The free block.
+        let mut free = None;
+        if zeros > 0 {
+            let mut found = None;
+            let mut ap = a.clone();
+            for p in 1..=3usize {
+                if let Some(v) = null_space(&ap, zeros, 1e-9) {
+                    let nn = v.transpose() * a * &v;
+                    let mut powers = vec![DMatrix::<f64>::identity(zeros, zeros)];
+                    for d in 1..=p {
+                        let next = &powers[d - 1] * &nn;
+                        powers.push(next);
+                    }
+                    let last = powers.pop().expect("p >= 1");
+                    if frob(&last) <= 1e-9 * frob(&nn).max(1.0).powi(p as i32) {
+                        found = Some((v, powers));
+                        break;
+                    }
+                }
+                ap = &ap * a;
+            }
+            let (v, powers) = found.ok_or_else(|| {
+                format!("A has {zeros} eigenvalue(s) near 0 whose subspace is not a free chain")
+            })?;
+            bases.push(v);
+            free = Some(Free {
+                size: zeros,
+                powers,
+            });
+        }
+        let mut clusters = Vec::new();
+        let mut start = zeros;
+        for g in &groups {
+            let size = g.len();
+            let mut distinct: Vec<Complex64> = Vec::new();
+            for &l in g {
+                if !distinct.iter().any(|&d| same(d, l)) {
+                    distinct.push(l);
+                }
+            }
+            let p = match distinct.len() {
+                1 => {
+                    let l = distinct[0].re;
+                    let q = a - &id * l;
+                    if size >= 2 { &q * &q } else { q }
+                }
+                2 => {
+                    let s = (distinct[0] + distinct[1]).re;
+                    let pr = (distinct[0] * distinct[1]).re;
+                    a * a - a * s + &id * pr
+                }
+                k => {
+                    return Err(format!(
+                        "{k} eigenvalues near {:.6} are too close to separate",
+                        distinct[0]
+                    ));
+                }
+            };
+            let v = null_space(&p, size, 1e-8).ok_or_else(|| {
+                format!(
+                    "the invariant subspace of the eigenvalue(s) near {:.6} was not found",
+                    distinct[0]
+                )
+            })?;
+            let b = v.transpose() * a * &v;
+            let sigma = b.trace() / size as f64;
+            let nmat = &b - DMatrix::<f64>::identity(size, size) * sigma;
+            let n2 = &nmat * &nmat;
+            let delta2 = if size == 1 {
+                0.0
+            } else {
+                n2.trace() / size as f64
+            };
+            let scale = frob(&nmat).powi(2).max(1e-300);
+            if frob(&(n2 - DMatrix::<f64>::identity(size, size) * delta2)) > 1e-7 * scale {
+                return Err(format!(
+                    "the eigenvalue(s) near {:.6} are defective beyond a pair",
+                    distinct[0]
+                ));
+            }
+            clusters.push(Cluster {
+                start,
+                size,
+                sigma,
+                delta2,
+                n: nmat,
+            });
+            bases.push(v);
+            start += size;
+        }
+        let mut w = DMatrix::<f64>::zeros(n, n);
+        let mut col = 0;
+        for v in &bases {
+            w.columns_mut(col, v.ncols()).copy_from(v);
+            col += v.ncols();
+        }
+        let w_inv = w
+            .clone()
+            .try_inverse()
+            .ok_or_else(|| "the eigenbasis is singular".to_string())?;
+        let cond = frob(&w) * frob(&w_inv);
+        if !(cond <= MAX_COND) {
+            return Err(format!(
+                "the eigenbasis is too ill-conditioned (condition {cond:.1e}): eigenvalues too close"
+            ));
+        }
+        // The block-diagonal J and the residual of A W = W J.
+        let mut j = DMatrix::<f64>::zeros(n, n);
+        if let Some(f) = &free
+            && f.powers.len() > 1
+        {
+            j.view_mut((0, 0), (f.size, f.size)).copy_from(&f.powers[1]);
+        }
+        for c in &clusters {
+            let blk = &c.n + DMatrix::<f64>::identity(c.size, c.size) * c.sigma;
+            j.view_mut((c.start, c.start), (c.size, c.size))
+                .copy_from(&blk);
+        }
+        let resid = frob(&(a * &w - &w * &j));
+        if resid > 1e-9 * anorm * frob(&w) {
+            return Err(format!(
+                "the invariant subspaces are inaccurate (residual {resid:.1e})"
+            ));
+        }
+
+        // Particular solutions.
+        let beta = &w_inv * &spec.b;
+        let mut y_c = DVector::<f64>::zeros(n);
+        let mut beta_free = DVector::<f64>::zeros(0);
+        if let Some(f) = &free {
+            beta_free = beta.rows(0, f.size).into_owned();
+        }
+        for c in &clusters {
+            let bi = beta.rows(c.start, c.size);
+            let den = c.delta2 - c.sigma * c.sigma; // = -(lambda_a lambda_b)
+            let yi = (bi * c.sigma - &c.n * bi) / den;
+            y_c.rows_mut(c.start, c.size).copy_from(&yi);
+        }
+        let w_c: DMatrix<Complex64> = w.map(|v| Complex64::new(v, 0.0));
+        let w_inv_c: DMatrix<Complex64> = w_inv.map(|v| Complex64::new(v, 0.0));
+        let mut y_h = Vec::new();
+        let mut x_h = Vec::new();
+        for (nh, g) in &spec.harmonics {
+            let nu = *nh as f64 * spec.omega;
+            let iv = Complex64::new(0.0, nu);
+            let gb = &w_inv_c * g;
+            let mut y = DVector::<Complex64>::zeros(n);
+            if let Some(f) = &free {
+                let gf = gb.rows(0, f.size).into_owned();
+                let mut acc = DVector::<Complex64>::zeros(f.size);
+                let mut ivp = iv;
+                for pw in &f.powers {
+                    let pc = pw.map(|v| Complex64::new(v, 0.0));
+                    acc += (pc * &gf) / ivp;
+                    ivp *= iv;
+                }
+                y.rows_mut(0, f.size).copy_from(&acc);
+            }
+            for c in &clusters {
+                let gi = gb.rows(c.start, c.size).into_owned();
+                let d = iv - c.sigma;
+                let den = d * d - c.delta2;
+                let lam = (c.sigma.abs() + c.delta2.abs().sqrt()).max(nu);
+                if den.norm() <= 1e-12 * lam * lam {
+                    return Err(format!(
+                        "harmonic {nh} (frequency {nu:.6}) forces an undamped natural frequency"
+                    ));
+                }
+                let nc = c.n.map(|v| Complex64::new(v, 0.0));
+                let yi = (nc * &gi + &gi * d) / den;
+                y.rows_mut(c.start, c.size).copy_from(&yi);
+            }
+            x_h.push((*nh, &w_c * &y));
+            y_h.push((*nh, y));
+        }
+        let x_c = &w * &y_c;
+        let mut chat = Vec::new();
+        let mut h_const = Vec::new();
+        let mut h_harm = Vec::new();
+        let mut sign = Vec::new();
+        for (k, s) in surfaces.iter().enumerate() {
+            let ch = w.transpose() * &s.c;
+            h_const.push(ch.dot(&y_c) + s.constant);
+            let mut hh: Vec<(f64, Complex64)> = Vec::new();
+            let mut add = |nh: u32, v: Complex64| {
+                let nu = nh as f64 * spec.omega;
+                if let Some(e) = hh.iter_mut().find(|e| e.0 == nu) {
+                    e.1 += v;
+                } else {
+                    hh.push((nu, v));
+                }
+            };
+            for (nh, y) in &y_h {
+                let v: Complex64 = y.iter().zip(ch.iter()).map(|(yi, ci)| yi * *ci).sum();
+                add(*nh, v);
+            }
+            for (nh, al) in &s.harmonics {
+                add(*nh, *al);
+            }
+            h_harm.push(hh);
+            chat.push(ch);
+            sign.push(if spec.mode & (1 << k) != 0 { 1.0 } else { -1.0 });
+        }
+        Ok(LinearMode {
+            mode: spec.mode,
+            dim: n,
+            omega: spec.omega,
+            trace: a.trace(),
+            w,
+            w_inv,
+            free,
+            clusters,
+            beta_free,
+            y_c,
+            y_h,
+            x_c,
+            x_h,
+            chat,
+            h_const,
+            h_harm,
+            sign,
+        })
+    }
+
+    /// The eigenvalues of the mode's clusters, `sigma +- sqrt(delta^2)`, each with its
+    /// multiplicity as a pair (for reports of the occupied structure).
+    pub fn cluster_eigenvalues(&self) -> Vec<(Complex64, usize)> {
+        self.clusters
+            .iter()
+            .map(|c| {
+                let d = Complex64::new(c.delta2, 0.0).sqrt();
+                (Complex64::new(c.sigma, 0.0) + d, c.size)
+            })
+            .collect()
+    }
+
+    /// The dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The condition number of the eigenbasis (Frobenius norms): rounding errors of the flow are
+    /// about this times those of its inputs.
+    pub fn condition(&self) -> f64 {
+        frob(&self.w) * frob(&self.w_inv)
+    }
+}
+
+/// `(e^{sigma s}, C(s), S(s))` of a cluster.
+#[inline(always)]
+fn ecs(sigma: f64, delta2: f64, s: f64) -> (f64, f64, f64) {
+    let e = (sigma * s).exp();
+    if delta2 > 0.0 {
+        let d = delta2.sqrt();
+        let (sh, ch) = ((d * s).sinh(), (d * s).cosh());
+        (e, ch, sh / d)
+    } else if delta2 < 0.0 {
+        let w = (-delta2).sqrt();
+        let (sn, cs) = (w * s).sin_cos();
+        (e, cs, sn / w)
+    } else {
+        (e, 1.0, s)
+    }
+}
+
+/// The exact solution of a [`LinearMode`] from `(tau0, x0)`.
+#[derive(Debug, Clone)]
+pub struct LinearFlow {
+    mode: Arc<LinearMode>,
+    tau0: f64,
+    /// Homogeneous part at `tau0`, block coordinates.
+    yh: DVector<f64>,
+    /// `N_i yh_i` on the clusters.
+    ny: DVector<f64>,
+    /// `N^d yh_F` and `N^d beta_F` on the free block.
+    fy: Vec<DVector<f64>>,
+    fb: Vec<DVector<f64>>,
+    /// Per surface and cluster, `(c_i . y_i, c_i . N_i y_i)`.
+    pq: Vec<[f64; 2]>,
+    /// Per surface, the free block's polynomial in `s = tau - tau0` (degree <= 3).
+    poly: Vec<[f64; 4]>,
+}
+
+impl LinearFlow {
+    /// The flow of `mode` from `(tau0, x0)`.
+    pub fn new(mode: Arc<LinearMode>, tau0: f64, x0: &[f64]) -> LinearFlow {
+        let md = &*mode;
+        let n = md.dim;
+        let x = DVector::from_column_slice(x0);
+        let mut yh = &md.w_inv * x - &md.y_c;
+        let th = md.omega * tau0;
+        for (nh, y) in &md.y_h {
+            let (s, c) = (*nh as f64 * th).sin_cos();
+            let e = Complex64::new(c, s);
+            for i in 0..n {
+                yh[i] -= (y[i] * e).re;
+            }
+        }
+        let mut ny = DVector::<f64>::zeros(n);
+        for c in &md.clusters {
+            let v = &c.n * yh.rows(c.start, c.size);
+            ny.rows_mut(c.start, c.size).copy_from(&v);
+        }
+        let mut fy = Vec::new();
+        let mut fb = Vec::new();
+        if let Some(f) = &md.free {
+            let y0 = yh.rows(0, f.size).into_owned();
+            for p in &f.powers {
+                fy.push(p * &y0);
+                fb.push(p * &md.beta_free);
+            }
+        }
+        let ns = md.chat.len();
+        let mut pq = Vec::with_capacity(ns * md.clusters.len());
+        let mut poly = Vec::with_capacity(ns);
+        for ch in &md.chat {
+            for c in &md.clusters {
+                let ci = ch.rows(c.start, c.size);
+                pq.push([
+                    ci.dot(&yh.rows(c.start, c.size)),
+                    ci.dot(&ny.rows(c.start, c.size)),
+                ]);
+            }
+            let mut pc = [0.0; 4];
+            if let Some(f) = &md.free {
+                let cf = ch.rows(0, f.size);
+                let mut fact = 1.0;
+                for d in 0..fy.len() {
+                    if d > 0 {
+                        fact *= d as f64;
+                    }
+                    // y term: s^d / d!, beta term: s^(d+1) / (d+1)!
+                    pc[d] += cf.dot(&fy[d]) / fact;
+                    pc[d + 1] += cf.dot(&fb[d]) / (fact * (d + 1) as f64);
+                }
+            }
+            poly.push(pc);
+        }
+        LinearFlow {
+            mode,
+            tau0,
+            yh,
+            ny,
+            fy,
+            fb,
+            pq,
+            poly,
+        }
+    }
+
+    /// The solved mode.
+    pub fn linear_mode(&self) -> &Arc<LinearMode> {
+        &self.mode
+    }
+
+    /// The state in block coordinates at `s = tau - tau0`, homogeneous and free parts only.
+    fn block_state(&self, s: f64) -> DVector<f64> {
+        let md = &*self.mode;
+        let mut y = DVector::<f64>::zeros(md.dim);
+        if let Some(f) = &md.free {
+            let mut sp = 1.0;
+            let mut fact = 1.0;
+            for d in 0..self.fy.len() {
+                if d > 0 {
+                    fact *= d as f64;
+                }
+                let mut blk = y.rows_mut(0, f.size);
+                blk += &self.fy[d] * (sp / fact);
+                blk += &self.fb[d] * (sp * s / (fact * (d + 1) as f64));
+                sp *= s;
+            }
+        }
+        for c in &md.clusters {
+            let (e, cc, ss) = ecs(c.sigma, c.delta2, s);
+            for i in c.start..c.start + c.size {
+                y[i] = e * (cc * self.yh[i] + ss * self.ny[i]);
+            }
+        }
+        y
+    }
+}
+
+impl ModeFlow for LinearFlow {
+    fn mode(&self) -> Mode {
+        self.mode.mode
+    }
+
+    fn tau0(&self) -> f64 {
+        self.tau0
+    }
+
+    fn state(&self, tau: f64, out: &mut [f64]) {
+        let md = &*self.mode;
+        let y = self.block_state(tau - self.tau0);
+        let x = &md.w * y + &md.x_c;
+        let th = md.omega * tau;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = x[i];
+        }
+        for (nh, xh) in &md.x_h {
+            let (s, c) = (*nh as f64 * th).sin_cos();
+            let e = Complex64::new(c, s);
+            for (i, o) in out.iter_mut().enumerate() {
+                *o += (xh[i] * e).re;
+            }
+        }
+    }
+
+    fn stm(&self, tau: f64) -> DMatrix<f64> {
+        let md = &*self.mode;
+        let s = tau - self.tau0;
+        let n = md.dim;
+        let mut e = DMatrix::<f64>::zeros(n, n);
+        if let Some(f) = &md.free {
+            let mut sp = 1.0;
+            let mut fact = 1.0;
+            let mut blk = DMatrix::<f64>::zeros(f.size, f.size);
+            for (d, p) in f.powers.iter().enumerate() {
+                if d > 0 {
+                    fact *= d as f64;
+                }
+                blk += p * (sp / fact);
+                sp *= s;
+            }
+            e.view_mut((0, 0), (f.size, f.size)).copy_from(&blk);
+        }
+        for c in &md.clusters {
+            let (ex, cc, ss) = ecs(c.sigma, c.delta2, s);
+            let blk = (DMatrix::<f64>::identity(c.size, c.size) * cc + &c.n * ss) * ex;
+            e.view_mut((c.start, c.start), (c.size, c.size))
+                .copy_from(&blk);
+        }
+        &md.w * e * &md.w_inv
+    }
+
+    fn probe(&self, k: usize, tau: f64, tau_end: f64) -> Probe {
+        let md = &*self.mode;
+        let s = tau - self.tau0;
+        let len = (tau_end - tau).max(0.0);
+        let nc = md.clusters.len();
+        let pq = &self.pq[k * nc..(k + 1) * nc];
+        let (mut g0, mut g1, mut g2, mut k3) = (md.h_const[k], 0.0, 0.0, 0.0);
+        for (c, &[p, q]) in md.clusters.iter().zip(pq) {
+            let (sg, d2) = (c.sigma, c.delta2);
+            let (e, cc, ss) = ecs(sg, d2, s);
+            let (p1, q1) = (sg * p + q, d2 * p + sg * q);
+            let (p2, q2) = (sg * p1 + q1, d2 * p1 + sg * q1);
+            let (p3, q3) = (sg * p2 + q2, d2 * p2 + sg * q2);
+            g0 += e * (cc * p + ss * q);
+            g1 += e * (cc * p1 + ss * q1);
+            g2 += e * (cc * p2 + ss * q2);
+            let phi = e * (cc * p3 + ss * q3);
+            let psi = e * (d2 * ss * p3 + cc * q3);
+            k3 += if d2 < 0.0 {
+                let w = (-d2).sqrt();
+                (sg * len).exp().max(1.0) * phi.hypot(psi / w)
+            } else {
+                let d = d2.max(0.0).sqrt();
+                let rate = sg + d;
+                let reach = if rate < 0.0 {
+                    len.min(1.0 / (-rate * std::f64::consts::E))
+                } else {
+                    len
+                };
+                (rate * len).exp().max(1.0) * (phi.abs() + psi.abs() * reach)
+            };
+        }
+        let th = md.omega * tau;
+        for &(nu, hc) in &md.h_harm[k] {
+            let (sn, cs) = ((nu / md.omega) * th).sin_cos();
+            // Re(H e^{i nu tau}) and its derivatives: multiply H by (i nu)^d.
+            let (a, b) = (hc.re, hc.im);
+            g0 += a * cs - b * sn;
+            g1 += -nu * (a * sn + b * cs);
+            g2 += -nu * nu * (a * cs - b * sn);
+            k3 += hc.norm() * nu * nu * nu;
+        }
+        let pc = &self.poly[k];
+        g0 += pc[0] + s * (pc[1] + s * (pc[2] + s * pc[3]));
+        g1 += pc[1] + s * (2.0 * pc[2] + s * 3.0 * pc[3]);
+        g2 += 2.0 * pc[2] + 6.0 * s * pc[3];
+        k3 += 6.0 * pc[3].abs();
+        let sg = md.sign[k];
+        Probe {
+            g: sg * g0,
+            g1: sg * g1,
+            g2: sg * g2,
+            k3,
+        }
+    }
+
+    fn trace(&self) -> f64 {
+        self.mode.trace
+    }
+}

@@ -1,0 +1,98 @@
+//! The coupled model (groups of jumpers on a structural mode) through the generic engine,
+//! against oracles that share no code with it.
+
+use saltus::hybrid::HybridPropagator;
+use saltus::model::{Params, State};
+use saltus::models::jumper_floor::JumperFloor;
+use saltus::models::jumper_structure::{
+    CoupledParams, Group, Harmonic, JumperStructure, Structure,
+};
+use saltus::propagate::Propagator;
+
+/// One passive group with `mu = 0` on a structure driven by `p = P cos(Omega tau)`, with `P`
+/// chosen so that the steady amplitude of the structure is `eta`; returns the model and the
+/// phase lag `theta` of the structure's response.
+fn reduction_case(eta: f64) -> (JumperStructure, f64) {
+    let (omega, beta, zeta, gamma): (f64, f64, f64, f64) = (0.9, 1.7, 0.03, 0.1);
+    let det = beta * beta - omega * omega;
+    let dmp = 2.0 * zeta * beta * omega;
+    let p_amp = eta * (det * det + dmp * dmp).sqrt();
+    let theta = dmp.atan2(det);
+    let params = CoupledParams {
+        omega,
+        structure: Structure { beta, zeta },
+        groups: vec![Group::passive(0.0, gamma)],
+        shaker: vec![Harmonic {
+            n: 1,
+            amplitude: p_amp,
+            phase: 0.0,
+        }],
+    };
+    (JumperStructure::new(params).unwrap(), theta)
+}
+
+/// With `mu = 0` the person moves exactly as in the paper's model with `eta = W`, shifted in
+/// time by `theta / Omega`: the coupled 4-D engine against the 2-D closed form.
+#[test]
+fn mu_zero_reduces_to_the_papers_model() {
+    for (eta, periods, tol) in [
+        (0.2, 50, 1e-12),
+        (1.0, 50, 1e-12),
+        (1.8, 50, 1e-12),
+        (2.5, 12, 1e-9),
+    ] {
+        let (sys, theta) = reduction_case(eta);
+        let omega = 0.9;
+        let t_period = 2.0 * std::f64::consts::PI / omega;
+        let shift = theta / omega;
+        // Start on the attractor of the paper's model (after a transient), at tau' = -shift.
+        let paper = Params::new(0.1, omega, eta).unwrap();
+        let mut warm = Propagator::new(paper, State::at_rest(-shift));
+        warm.advance(-shift + 200.0 * t_period, &mut ());
+        // The paper's model is T-periodic in tau: restart at tau' = -shift with the warmed-up
+        // state, so that times (and their rounding) stay small.
+        let s0 = warm.state();
+        let z0 = [s0.z, s0.zdot];
+        let mut warm = Propagator::new(paper, State::new(-shift, z0[0], z0[1]).unwrap());
+        let tau0 = 0.0; // coupled time
+        let w0 = eta * (omega * tau0 - theta).cos();
+        let wd0 = -eta * omega * (omega * tau0 - theta).sin();
+        let x0 = [z0[0], z0[1], w0, wd0];
+        let mut coupled = HybridPropagator::new(sys.clone(), tau0, &x0).unwrap();
+        let mut worst: f64 = 0.0;
+        for n in 1..=periods {
+            let t = tau0 + n as f64 * t_period;
+            coupled.advance(t, &mut ()).unwrap();
+            warm.advance(t - shift, &mut ());
+            let a = coupled.x();
+            let b = warm.state();
+            // Differences relative to the size of each component (at least 1).
+            let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1.0);
+            worst = worst.max(rel(a[0], b.z)).max(rel(a[1], b.zdot));
+            // The structure stays on its steady response.
+            let w = eta * (omega * t - theta).cos();
+            worst = worst.max(rel(a[2], w));
+        }
+        assert!(
+            worst <= tol,
+            "eta {eta}: worst difference {worst:e} over {periods} periods"
+        );
+    }
+}
+
+/// The paper's model through the generic propagator (its closed-form flow behind the
+/// `Hybrid` trait) equals the 2-D propagator bit for bit.
+#[test]
+fn papers_model_through_the_generic_propagator() {
+    let params = Params::new(0.1, 0.9, 1.8).unwrap();
+    let sys = JumperFloor::new(params).unwrap();
+    let mut a = Propagator::new(params, State::at_rest(0.0));
+    let mut b = HybridPropagator::new(sys, 0.0, &[-1.0, 0.0]).unwrap();
+    for n in 1..=100 {
+        let t = n as f64 * params.period();
+        a.advance(t, &mut ());
+        b.advance(t, &mut ()).unwrap();
+        let s = a.state();
+        assert_eq!([s.z, s.zdot], [b.x()[0], b.x()[1]], "period {n}");
+    }
+}
