@@ -15,6 +15,7 @@
 //! one step is not seen: the census of `tests/census.rs` counts how often that happens.
 
 pub mod census;
+pub mod coupled;
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use std::cell::Cell;
