@@ -6,6 +6,7 @@ mod adversarial_events;
 mod bobbing_and_grazing;
 mod cascade;
 mod chaos_and_maps;
+mod coupled_oracle_selftest;
 mod crisis;
 mod flow_closed_form;
 mod jacobian;

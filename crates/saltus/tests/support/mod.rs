@@ -3,6 +3,7 @@
 
 #![allow(dead_code)]
 
+pub mod coupled_oracle;
 pub mod rk4;
 
 /// `exp(B)` of a small dense matrix by scaling and squaring of a degree-24 Taylor series.
