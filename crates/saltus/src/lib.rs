@@ -59,6 +59,7 @@ pub mod poincare;
 pub mod propagate;
 pub mod regime;
 pub mod reproduce;
+pub mod scenario;
 pub mod simulate;
 pub mod sweep;
 pub mod system;

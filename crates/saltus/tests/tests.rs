@@ -13,6 +13,7 @@ mod labels;
 mod orbits;
 mod rk4_agreement;
 mod robustness;
+mod scenario;
 mod sweeps_and_plots;
 mod sweeps_auto_transient;
 mod validation;

@@ -1,0 +1,1308 @@
+//! Scenario files: a crowd on a structure in SI units (TOML), turned into the non-dimensional
+//! parameters of the coupled model (MODEL.md, "A structure that responds").
+//!
+//! The person of group 1 is the reference: `omega = 2 pi f_1`, `y_s = g / omega^2`,
+//! `tau = omega t`. From the file's SI values:
+//!
+//! ```text
+//! Omega = rate_hz / f_1              beta = f_s / f_1            r_k = f_k / f_1
+//! mu_k  = people_k mass_k / M        zeta, gamma_k, phi_k as given
+//! a_k   = A_k / (m_k g)  (body weights)        p = F_p / (M g)
+//! ```
+//!
+//! Phases are degrees in the file and radians in [`Harmonic`]. Every key, its unit and default
+//! are listed in `docs/scenario.md`; `examples/scenarios/grandstand.toml` is a worked example.
+//!
+//! ```
+//! let s = saltus::scenario::Scenario::parse(
+//!     r#"
+//! rate_hz = 2.0
+//! [structure]
+//! natural_hz = 4.0
+//! damping_ratio = 0.02
+//! modal_mass_kg = 20000.0
+//! [[groups]]
+//! people = 100
+//! mass_kg = 80.0
+//! natural_hz = 3.0
+//! damping_ratio = 0.1
+//! "#,
+//!     "inline.toml",
+//! )?;
+//! assert_eq!(s.params.structure.beta, 4.0 / 3.0);
+//! assert_eq!(s.params.groups[0].mu, 0.4);
+//! # Ok::<(), saltus::Error>(())
+//! ```
+//!
+//! Errors are one line, [`Error::Scenario`], naming the key as the file spells it (groups and
+//! harmonics are counted from 1, as the model numbers its groups) and the line:
+//! `groups[1].mass_kg = -80: must be > 0 (line 14)`.
+
+use crate::error::{Error, Result};
+use crate::model::{Admissibility, OMEGA_MAX, OMEGA_MIN};
+use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, Structure};
+use crate::simulate::{MAX_PERIODS, MAX_SAMPLES, MAX_SAMPLES_PER_PERIOD, MAX_TRANSIENT, RunConfig};
+use crate::units::STANDARD_GRAVITY;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+use std::ops::Range;
+use std::path::Path;
+use toml::Spanned;
+
+/// Largest non-dimensional ratio the coupled model accepts (`beta`, `r_k`, `mu_k`, ...).
+const RATIO_MAX: f64 = 1e3;
+/// Largest non-dimensional forcing amplitude or phase (radians) the coupled model accepts.
+const FORCING_MAX: f64 = 1e6;
+/// Largest harmonic number.
+const HARMONIC_MAX: i64 = 64;
+/// Default leg-compression limit, in units of the reference `y_s` (the paper's -12.8).
+const COMPRESSION_LIMIT: f64 = -12.8;
+
+// ---------------------------------------------------------------------------------------------
+// The file, as written (SI units, with spans for error messages).
+// ---------------------------------------------------------------------------------------------
+
+/// The top level of a scenario file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileScenario {
+    /// Free text shown by `describe`.
+    #[serde(default)]
+    title: Option<String>,
+    /// Base rate of all forcing (the jumping rate), Hz.
+    rate_hz: Spanned<f64>,
+    /// Gravitational acceleration, m/s^2 (default 9.80665).
+    #[serde(default)]
+    gravity_m_s2: Option<Spanned<f64>>,
+    structure: FileStructure,
+    groups: Spanned<Vec<FileGroup>>,
+    #[serde(default)]
+    initial: Option<FileInitial>,
+    #[serde(default)]
+    run: Option<FileRun>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileStructure {
+    natural_hz: Spanned<f64>,
+    damping_ratio: Spanned<f64>,
+    modal_mass_kg: Spanned<f64>,
+    #[serde(default)]
+    shaker: Vec<FileShaker>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileShaker {
+    n: Spanned<i64>,
+    amplitude_n: Spanned<f64>,
+    #[serde(default)]
+    phase_deg: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileGroup {
+    #[serde(default)]
+    name: Option<String>,
+    people: Spanned<i64>,
+    #[serde(default)]
+    mass_kg: Option<Spanned<f64>>,
+    natural_hz: Spanned<f64>,
+    damping_ratio: Spanned<f64>,
+    #[serde(default)]
+    mode_shape: Option<Spanned<f64>>,
+    #[serde(default)]
+    actuator: Vec<FileActuator>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileActuator {
+    n: Spanned<i64>,
+    #[serde(default)]
+    amplitude_bw: Option<Spanned<f64>>,
+    #[serde(default)]
+    amplitude_n: Option<Spanned<f64>>,
+    #[serde(default)]
+    phase_deg: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileInitial {
+    #[serde(default)]
+    structure_displacement_m: Option<Spanned<f64>>,
+    #[serde(default)]
+    structure_velocity_m_s: Option<Spanned<f64>>,
+    #[serde(default)]
+    groups: Option<Spanned<Vec<FileInitialGroup>>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileInitialGroup {
+    #[serde(default)]
+    relative_displacement_m: Option<Spanned<f64>>,
+    #[serde(default)]
+    relative_velocity_m_s: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileRun {
+    #[serde(default)]
+    transient: Option<Spanned<i64>>,
+    #[serde(default)]
+    periods: Option<Spanned<i64>>,
+    #[serde(default)]
+    samples_per_period: Option<Spanned<i64>>,
+    #[serde(default)]
+    force_limit_bw: Option<Spanned<f64>>,
+    #[serde(default)]
+    compression_limit_m: Option<Spanned<f64>>,
+    #[serde(default)]
+    tolerance: Option<Spanned<f64>>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// The public result.
+// ---------------------------------------------------------------------------------------------
+
+/// A loaded scenario: the non-dimensional model, its SI scale, the initial state and the run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scenario {
+    /// The file's name as given to [`Scenario::parse`] (or `"flags"` for [`Scenario::one_group`]).
+    pub file: String,
+    /// The non-dimensional parameters of the coupled model, validated.
+    pub params: CoupledParams,
+    /// Conversion between the non-dimensional model and SI units.
+    pub si: SiScale,
+    /// The non-dimensional initial state `(z_1, z_1', ..., z_K, z_K', w, w')`, of dimension
+    /// `2K + 2`.
+    pub initial: Vec<f64>,
+    /// What a run computes and keeps.
+    pub run: RunSettings,
+    /// The SI inputs with every default filled in (what [`Scenario::describe`] shows).
+    pub input: SiInput,
+}
+
+/// The SI inputs of a scenario, defaults filled in.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SiInput {
+    /// Free-text title (`title`).
+    pub title: Option<String>,
+    /// Base rate of all forcing, Hz (`rate_hz`).
+    pub rate_hz: f64,
+    /// Gravitational acceleration, m/s^2 (`gravity_m_s2`).
+    pub gravity_m_s2: f64,
+    /// Structure natural frequency, Hz (`structure.natural_hz`).
+    pub structure_hz: f64,
+    /// Structure damping ratio (`structure.damping_ratio`).
+    pub structure_damping: f64,
+    /// Modal mass, kg (`structure.modal_mass_kg`).
+    pub modal_mass_kg: f64,
+    /// Shaker harmonics: `(n, amplitude N, phase deg)`.
+    pub shaker: Vec<(u32, f64, f64)>,
+    /// The groups.
+    pub groups: Vec<SiGroup>,
+}
+
+/// One group's SI inputs, defaults filled in.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SiGroup {
+    /// Label (`name`).
+    pub name: Option<String>,
+    /// Number of people.
+    pub people: u32,
+    /// Mass of one person, kg.
+    pub mass_kg: f64,
+    /// Natural frequency of one person, Hz.
+    pub natural_hz: f64,
+    /// Damping ratio of the leg.
+    pub damping_ratio: f64,
+    /// Mode shape value where the group stands.
+    pub mode_shape: f64,
+    /// Actuator harmonics: `(n, amplitude N per person, phase deg)`.
+    pub actuator: Vec<(u32, f64, f64)>,
+}
+
+/// What a run of a scenario computes and keeps (the file's `[run]` table).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RunSettings {
+    /// Forcing periods simulated and discarded first (default 200).
+    pub transient: u64,
+    /// Forcing periods kept (default 100).
+    pub periods: u64,
+    /// Dense samples per kept period (default 64; 0 for none).
+    pub samples_per_period: u32,
+    /// Limits of physical admissibility, non-dimensional: `f_min` in body weights (default -5),
+    /// `z_min` in units of the reference `y_s` (default -12.8).
+    pub admissibility: Admissibility,
+    /// Tolerance of the periodicity test on the Poincare points (default 1e-6).
+    pub tolerance: f64,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        let c = RunConfig::default();
+        RunSettings {
+            transient: c.transient,
+            periods: c.periods,
+            samples_per_period: c.samples_per_period,
+            admissibility: Admissibility {
+                f_min: c.admissibility.f_min,
+                z_min: COMPRESSION_LIMIT,
+            },
+            tolerance: c.tolerance,
+        }
+    }
+}
+
+impl RunSettings {
+    /// The same settings as the single-person engine's [`RunConfig`].
+    pub fn config(&self) -> RunConfig {
+        RunConfig {
+            transient: self.transient,
+            periods: self.periods,
+            samples_per_period: self.samples_per_period,
+            admissibility: self.admissibility,
+            tolerance: self.tolerance,
+        }
+    }
+}
+
+/// Conversion between the non-dimensional coupled model and SI units.
+///
+/// Reference person: group 1. `omega = 2 pi f_1` (rad/s), `y_s = g / omega^2` (m),
+/// `t = tau / omega`. Displacements `y = y_s x` (for `z_k`, `u_k` and `w` alike), velocities
+/// `y' = y_s omega x'`, accelerations `y'' = g x''`, forces per person `F = m_k g f_k`,
+/// forces on the structure `F = M g p`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SiScale {
+    /// Gravitational acceleration `g`, m/s^2.
+    pub g: f64,
+    /// The reference person's natural circular frequency `omega = 2 pi f_1`, rad/s.
+    pub omega: f64,
+    /// The static deflection `y_s = g / omega^2`, m.
+    pub y_s: f64,
+    /// The structure's modal mass `M`, kg.
+    pub modal_mass_kg: f64,
+    /// Mass `m_k` of one person of each group, kg.
+    pub mass_kg: Vec<f64>,
+    /// Number of people `n_k` of each group.
+    pub people: Vec<u32>,
+}
+
+impl SiScale {
+    /// A scale for the reference natural frequency `f_1` (Hz) and gravity `g` (m/s^2):
+    /// `omega = 2 pi f_1`, `y_s = g / omega^2`.
+    pub fn new(reference_hz: f64, g: f64, modal_mass_kg: f64, groups: &[(u32, f64)]) -> SiScale {
+        let omega = 2.0 * PI * reference_hz;
+        SiScale {
+            g,
+            omega,
+            y_s: g / (omega * omega),
+            modal_mass_kg,
+            people: groups.iter().map(|&(n, _)| n).collect(),
+            mass_kg: groups.iter().map(|&(_, m)| m).collect(),
+        }
+    }
+
+    /// The reference natural frequency `f_1 = omega / (2 pi)`, Hz.
+    pub fn reference_hz(&self) -> f64 {
+        self.omega / (2.0 * PI)
+    }
+
+    /// Time: `t = tau / omega`, seconds.
+    pub fn seconds(&self, tau: f64) -> f64 {
+        tau / self.omega
+    }
+
+    /// Time, reverse: `tau = omega t`.
+    pub fn tau(&self, seconds: f64) -> f64 {
+        seconds * self.omega
+    }
+
+    /// Frequency: a non-dimensional (circular) frequency `nu` (in units of `omega`, like
+    /// `Omega`, `beta`, `r_k`) in Hz, `f = nu omega / (2 pi) = nu f_1`.
+    pub fn hz(&self, nu: f64) -> f64 {
+        nu * self.reference_hz()
+    }
+
+    /// Frequency, reverse: `nu = f / f_1`.
+    pub fn frequency_ratio(&self, hz: f64) -> f64 {
+        hz / self.reference_hz()
+    }
+
+    /// Displacement: `y = y_s x`, metres (any of `z_k`, `u_k`, `w`).
+    pub fn metres(&self, x: f64) -> f64 {
+        self.y_s * x
+    }
+
+    /// Displacement: `y = y_s x`, millimetres.
+    pub fn millimetres(&self, x: f64) -> f64 {
+        1e3 * self.y_s * x
+    }
+
+    /// Displacement, reverse: `x = y / y_s` from metres.
+    pub fn from_metres(&self, y: f64) -> f64 {
+        y / self.y_s
+    }
+
+    /// Velocity: `dy/dt = y_s omega dx/dtau`, m/s.
+    pub fn metres_per_second(&self, x_dot: f64) -> f64 {
+        self.y_s * self.omega * x_dot
+    }
+
+    /// Velocity, reverse: `dx/dtau = (dy/dt) / (y_s omega)`.
+    pub fn from_metres_per_second(&self, v: f64) -> f64 {
+        v / (self.y_s * self.omega)
+    }
+
+    /// Acceleration: `d2y/dt2 = y_s omega^2 x'' = g x''`, m/s^2.
+    pub fn acceleration(&self, x_ddot: f64) -> f64 {
+        self.g * x_ddot
+    }
+
+    /// Acceleration in per cent of `g`: `100 x''`.
+    pub fn percent_g(&self, x_ddot: f64) -> f64 {
+        100.0 * x_ddot
+    }
+
+    /// Acceleration, reverse: `x'' = (d2y/dt2) / g` from m/s^2.
+    pub fn from_acceleration(&self, a: f64) -> f64 {
+        a / self.g
+    }
+
+    /// Force on (or by) one person of group `k` (0-based): `F_k = m_k g f_k`, newtons
+    /// (`f_k` in body weights: contact force, leg force `h_k`, actuator `a_k`).
+    pub fn person_newtons(&self, k: usize, f: f64) -> f64 {
+        self.mass_kg[k] * self.g * f
+    }
+
+    /// Force of the whole group `k` (0-based): `n_k m_k g f_k`, newtons.
+    pub fn group_newtons(&self, k: usize, f: f64) -> f64 {
+        f64::from(self.people[k]) * self.person_newtons(k, f)
+    }
+
+    /// Force per person, reverse: `f_k = F_k / (m_k g)`, body weights.
+    pub fn from_person_newtons(&self, k: usize, newtons: f64) -> f64 {
+        newtons / (self.mass_kg[k] * self.g)
+    }
+
+    /// Force on the structure: `F = M g p` (the shaker `p`, or the crowd's
+    /// `sum_k mu_k phi_k f_k`), newtons.
+    pub fn structure_newtons(&self, p: f64) -> f64 {
+        self.modal_mass_kg * self.g * p
+    }
+
+    /// Force on the structure, reverse: `p = F / (M g)`.
+    pub fn from_structure_newtons(&self, newtons: f64) -> f64 {
+        newtons / (self.modal_mass_kg * self.g)
+    }
+}
+
+/// The one-group case from flags: the parameters a command line offers, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OneGroup {
+    /// The person's natural frequency, Hz (`groups[1].natural_hz`).
+    pub person_hz: f64,
+    /// The person's leg damping ratio (`groups[1].damping_ratio`).
+    pub person_damping: f64,
+    /// Mass of one person, kg (`groups[1].mass_kg`).
+    pub mass_kg: f64,
+    /// Number of people (`groups[1].people`).
+    pub people: u32,
+    /// Structure natural frequency, Hz (`structure.natural_hz`).
+    pub structure_hz: f64,
+    /// Structure damping ratio (`structure.damping_ratio`).
+    pub structure_damping: f64,
+    /// Modal mass, kg (`structure.modal_mass_kg`).
+    pub modal_mass_kg: f64,
+    /// Jumping rate, Hz (`rate_hz`).
+    pub rate_hz: f64,
+    /// First-harmonic actuator amplitude, body weights, phase 0 (0: passive people).
+    pub actuator_bw: f64,
+    /// First-harmonic shaker amplitude, N, phase 0 (0: no shaker).
+    pub shaker_n: f64,
+}
+
+impl Default for OneGroup {
+    /// The grandstand of MODEL.md's typical values: 100 people of 80 kg with bent knees
+    /// (3 Hz, damping 0.1) on a 4 Hz, 2 % mode of 20 t, jumping at 2 Hz with an actuator of one
+    /// body weight.
+    fn default() -> Self {
+        OneGroup {
+            person_hz: 3.0,
+            person_damping: 0.1,
+            mass_kg: 80.0,
+            people: 100,
+            structure_hz: 4.0,
+            structure_damping: 0.02,
+            modal_mass_kg: 20000.0,
+            rate_hz: 2.0,
+            actuator_bw: 1.0,
+            shaker_n: 0.0,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Errors with key and line.
+// ---------------------------------------------------------------------------------------------
+
+/// Where the text is (for line numbers) and what the file is called.
+struct Ctx<'a> {
+    file: &'a str,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    /// The 1-based line of a byte offset, if the scenario came from text.
+    fn line_of(&self, offset: usize) -> Option<usize> {
+        if self.text.is_empty() {
+            return None;
+        }
+        let offset = offset.min(self.text.len());
+        Some(
+            self.text.as_bytes()[..offset]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count()
+                + 1,
+        )
+    }
+
+    fn at(&self, span: &Range<usize>) -> String {
+        match self.line_of(span.start) {
+            Some(l) => format!(" (line {l})"),
+            None => String::new(),
+        }
+    }
+
+    fn error(&self, message: String) -> Error {
+        Error::Scenario {
+            file: self.file.to_string(),
+            message,
+        }
+    }
+
+    /// `key = value: requirement (line N)`.
+    fn bad(
+        &self,
+        key: &str,
+        value: impl std::fmt::Display,
+        span: &Range<usize>,
+        req: &str,
+    ) -> Error {
+        self.error(format!("{key} = {value}: {req}{}", self.at(span)))
+    }
+
+    /// A finite number satisfying `ok`.
+    fn num(&self, key: &str, v: &Spanned<f64>, ok: impl Fn(f64) -> bool, req: &str) -> Result<f64> {
+        let x = *v.get_ref();
+        if !x.is_finite() {
+            return Err(self.bad(key, x, &v.span(), "must be a finite number"));
+        }
+        if !ok(x) {
+            return Err(self.bad(key, x, &v.span(), req));
+        }
+        Ok(x)
+    }
+
+    fn positive(&self, key: &str, v: &Spanned<f64>) -> Result<f64> {
+        self.num(key, v, |x| x > 0.0, "must be > 0")
+    }
+
+    fn non_negative(&self, key: &str, v: &Spanned<f64>) -> Result<f64> {
+        self.num(key, v, |x| x >= 0.0, "must be >= 0")
+    }
+
+    fn finite(&self, key: &str, v: &Spanned<f64>) -> Result<f64> {
+        self.num(key, v, |_| true, "")
+    }
+
+    /// An optional number with a default.
+    fn or(
+        &self,
+        key: &str,
+        v: &Option<Spanned<f64>>,
+        default: f64,
+        check: impl Fn(&Self, &str, &Spanned<f64>) -> Result<f64>,
+    ) -> Result<f64> {
+        match v {
+            Some(v) => check(self, key, v),
+            None => Ok(default),
+        }
+    }
+
+    /// An integer in `lo..=hi`.
+    fn int(&self, key: &str, v: &Spanned<i64>, lo: i64, hi: i64) -> Result<i64> {
+        let x = *v.get_ref();
+        if x < lo || x > hi {
+            // Limits of the integer type are not worth reading out.
+            let req = if hi >= i64::from(u32::MAX) && x < lo {
+                format!("must be >= {lo}")
+            } else {
+                format!("must be in {lo}..={hi}")
+            };
+            return Err(self.bad(key, x, &v.span(), &req));
+        }
+        Ok(x)
+    }
+
+    /// A derived non-dimensional value out of the model's range, blamed on the SI key.
+    fn derived(
+        &self,
+        key: &str,
+        v: &Spanned<f64>,
+        what: &str,
+        value: f64,
+        ok: bool,
+        req: &str,
+    ) -> Result<()> {
+        if ok && value.is_finite() {
+            return Ok(());
+        }
+        Err(self.error(format!(
+            "{key} = {} gives {what} = {value:e}, which {req}{}",
+            v.get_ref(),
+            self.at(&v.span())
+        )))
+    }
+
+    /// toml's own error (syntax, unknown key, missing key, wrong type) as one line:
+    /// `key: message (line N, column C)`.
+    fn toml_error(&self, e: &toml::de::Error) -> Error {
+        let message = e
+            .message()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ")
+            .replace("expected i64", "expected an integer")
+            .replace("expected f64", "expected a number");
+        let Some(span) = e.span() else {
+            return self.error(message);
+        };
+        let (line, column) = line_column(self.text, span.start);
+        // A missing key is reported at its table: name the table, not the table's first key.
+        let table_only = message.starts_with("missing field");
+        let key = key_at(self.text, span.start, table_only);
+        let key = if key.is_empty() {
+            String::new()
+        } else {
+            format!("{key}: ")
+        };
+        self.error(format!("{key}{message} (line {line}, column {column})"))
+    }
+}
+
+/// The 1-based line and column (in characters) of a byte offset.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[start..].chars().count() + 1)
+}
+
+/// Best-effort name of the key at a byte offset, as messages spell it (`groups[2].mass_kg`,
+/// arrays of tables counted from 1): the table header in force there, plus the key of the line.
+/// Plain headers and bare keys only; dotted keys and inline tables are named as written.
+fn key_at(text: &str, offset: usize, table_only: bool) -> String {
+    // Counts of each array of tables seen, by its dotted path; reset under a new parent entry.
+    let mut counts: Vec<(String, usize)> = Vec::new();
+    let mut table = String::new();
+    let mut pos = 0;
+    for raw in text.split_inclusive('\n') {
+        let end = pos + raw.len();
+        let line = raw.trim();
+        let is_header = line.starts_with('[');
+        if is_header {
+            let array = line.starts_with("[[");
+            let inner = line
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim();
+            let parts: Vec<&str> = inner.split('.').map(str::trim).collect();
+            let path = parts.join(".");
+            if array {
+                counts.retain(|(p, _)| !p.starts_with(&format!("{path}.")));
+                match counts.iter_mut().find(|(p, _)| *p == path) {
+                    Some((_, c)) => *c += 1,
+                    None => counts.push((path.clone(), 1)),
+                }
+            }
+            let mut named = String::new();
+            for i in 0..parts.len() {
+                let prefix = parts[..=i].join(".");
+                if !named.is_empty() {
+                    named.push('.');
+                }
+                named.push_str(parts[i]);
+                if let Some((_, c)) = counts.iter().find(|(p, _)| *p == prefix) {
+                    let _ = write!(named, "[{c}]");
+                }
+            }
+            table = named;
+        }
+        if offset < end || end == text.len() {
+            if is_header || table_only {
+                return table;
+            }
+            let key = line
+                .split_once('=')
+                .map(|(k, _)| k.trim())
+                .filter(|k| !k.is_empty() && !k.starts_with('#'))
+                .unwrap_or("");
+            return match (table.is_empty(), key.is_empty()) {
+                (_, true) => table,
+                (true, false) => key.to_string(),
+                (false, false) => format!("{table}.{key}"),
+            };
+        }
+        pos = end;
+    }
+    table
+}
+
+// ---------------------------------------------------------------------------------------------
+// Loading.
+// ---------------------------------------------------------------------------------------------
+
+impl Scenario {
+    /// Reads and parses a scenario file ([`Scenario::parse`]); the file's name in messages is
+    /// the path as given.
+    pub fn load(path: &Path) -> Result<Scenario> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Scenario {
+            file: name.clone(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Scenario::parse(&text, &name)
+    }
+
+    /// Parses a scenario from TOML text; `file_name` names it in messages. Checks every key,
+    /// then [`CoupledParams::validate`].
+    pub fn parse(text: &str, file_name: &str) -> Result<Scenario> {
+        let ctx = Ctx {
+            file: file_name,
+            text,
+        };
+        let raw: FileScenario = toml::from_str(text).map_err(|e| ctx.toml_error(&e))?;
+        build(&ctx, raw)
+    }
+
+    /// The one-group scenario of a command line's flags, checked as a file with the same
+    /// values would be (messages name the file's keys, `groups[1].mass_kg`, without lines).
+    /// Everyone starts standing at rest, structure at its static deflection; default run.
+    pub fn one_group(spec: &OneGroup) -> Result<Scenario> {
+        let s = |v: f64| Spanned::new(0..0, v);
+        let harmonic = |a: f64| a != 0.0;
+        let raw = FileScenario {
+            title: None,
+            rate_hz: s(spec.rate_hz),
+            gravity_m_s2: None,
+            structure: FileStructure {
+                natural_hz: s(spec.structure_hz),
+                damping_ratio: s(spec.structure_damping),
+                modal_mass_kg: s(spec.modal_mass_kg),
+                shaker: if harmonic(spec.shaker_n) {
+                    vec![FileShaker {
+                        n: Spanned::new(0..0, 1),
+                        amplitude_n: s(spec.shaker_n),
+                        phase_deg: None,
+                    }]
+                } else {
+                    Vec::new()
+                },
+            },
+            groups: Spanned::new(
+                0..0,
+                vec![FileGroup {
+                    name: None,
+                    people: Spanned::new(0..0, i64::from(spec.people)),
+                    mass_kg: Some(s(spec.mass_kg)),
+                    natural_hz: s(spec.person_hz),
+                    damping_ratio: s(spec.person_damping),
+                    mode_shape: None,
+                    actuator: if harmonic(spec.actuator_bw) {
+                        vec![FileActuator {
+                            n: Spanned::new(0..0, 1),
+                            amplitude_bw: Some(s(spec.actuator_bw)),
+                            amplitude_n: None,
+                            phase_deg: None,
+                        }]
+                    } else {
+                        Vec::new()
+                    },
+                }],
+            ),
+            initial: None,
+            run: None,
+        };
+        build(
+            &Ctx {
+                file: "flags",
+                text: "",
+            },
+            raw,
+        )
+    }
+
+    /// The static equilibrium of `params` (no actuator, no shaker, everybody standing):
+    /// `z_k = -1/r_k^2`, `z_k' = 0`, `w = -sum_k mu_k phi_k / beta^2`, `w' = 0`.
+    pub fn static_equilibrium(params: &CoupledParams) -> Vec<f64> {
+        let mut x = Vec::with_capacity(params.dim());
+        for g in &params.groups {
+            x.push(-1.0 / (g.r * g.r));
+            x.push(0.0);
+        }
+        let b = params.structure.beta;
+        x.push(-params.groups.iter().map(|g| g.mu * g.phi).sum::<f64>() / (b * b));
+        x.push(0.0);
+        x
+    }
+
+    /// A table of every SI input with the non-dimensional value it gives, for a command line.
+    pub fn describe(&self) -> String {
+        let p = &self.params;
+        let si = &self.si;
+        let i = &self.input;
+        let mut o = String::new();
+        let mut row = |label: &str, si_value: String, nd: String| {
+            let line = format!("  {label:<34} {si_value:>22}  {nd}");
+            let _ = writeln!(o, "{}", line.trim_end());
+        };
+        let head = match &i.title {
+            Some(t) => format!("scenario {}: {t}\n", self.file),
+            None => format!("scenario {}\n", self.file),
+        };
+        let mut out = head;
+        let _ = writeln!(
+            out,
+            "reference: group 1, omega = 2 pi x {:.4} Hz = {:.4} rad/s, y_s = g/omega^2 = {:.3} mm",
+            si.reference_hz(),
+            si.omega,
+            1e3 * si.y_s
+        );
+        row(
+            "gravity",
+            format!("{:.5} m/s^2", si.g),
+            "-> unit of acceleration".into(),
+        );
+        row(
+            "jumping rate",
+            format!("{:.4} Hz", i.rate_hz),
+            format!(
+                "-> Omega = {:.6}  (period T = {:.6} = {:.4} s)",
+                p.omega,
+                p.period(),
+                si.seconds(p.period())
+            ),
+        );
+        row(
+            "structure natural frequency",
+            format!("{:.4} Hz", i.structure_hz),
+            format!("-> beta = {:.6}", p.structure.beta),
+        );
+        row(
+            "structure damping ratio",
+            format!("{:.4}", i.structure_damping),
+            format!("-> zeta = {:.6}", p.structure.zeta),
+        );
+        row(
+            "structure modal mass",
+            format!("{:.1} kg", i.modal_mass_kg),
+            "-> unit of mass (mu_k = n_k m_k / M)".into(),
+        );
+        for (j, (&(n, amp, deg), h)) in i.shaker.iter().zip(&p.shaker).enumerate() {
+            row(
+                &format!("shaker[{}] harmonic {n}", j + 1),
+                format!("{amp:.2} N, {deg:.1} deg"),
+                format!("-> P = {:.6} (M g), chi = {:.6} rad", h.amplitude, h.phase),
+            );
+        }
+        for (k, (g, pg)) in i.groups.iter().zip(&p.groups).enumerate() {
+            let label = match &g.name {
+                Some(n) => format!("group {} ({n})", k + 1),
+                None => format!("group {}", k + 1),
+            };
+            row(
+                &label,
+                format!("{:.1} kg", f64::from(g.people) * g.mass_kg),
+                String::new(),
+            );
+            row(
+                "  people x mass",
+                format!("{} x {:.1} kg", g.people, g.mass_kg),
+                format!("-> mu_{} = {:.6}", k + 1, pg.mu),
+            );
+            row(
+                "  natural frequency",
+                format!("{:.4} Hz", g.natural_hz),
+                format!("-> r_{} = {:.6}", k + 1, pg.r),
+            );
+            row(
+                "  damping ratio",
+                format!("{:.4}", g.damping_ratio),
+                format!("-> gamma_{} = {:.6}", k + 1, pg.gamma),
+            );
+            row(
+                "  mode shape",
+                format!("{:.4}", g.mode_shape),
+                format!("-> phi_{} = {:.6}", k + 1, pg.phi),
+            );
+            for (j, (&(n, amp, deg), h)) in g.actuator.iter().zip(&pg.actuator).enumerate() {
+                row(
+                    &format!("  actuator[{}] harmonic {n}", j + 1),
+                    format!("{:.4} bw = {amp:.2} N, {deg:.1} deg", h.amplitude),
+                    format!(
+                        "-> A = {:.6} (body weights), psi = {:.6} rad",
+                        h.amplitude, h.phase
+                    ),
+                );
+            }
+        }
+        let crowd: f64 = p.groups.iter().map(|g| g.mu).sum();
+        row(
+            "crowd / modal mass",
+            String::new(),
+            format!("-> sum mu_k = {crowd:.6}"),
+        );
+        out.push_str(&o);
+        let r = &self.run;
+        let _ = writeln!(
+            out,
+            "run: transient {} T, kept {} T, {} samples/T; limits f >= {} (body weights), z >= {} ({:.1} mm); tolerance {:e}",
+            r.transient,
+            r.periods,
+            r.samples_per_period,
+            r.admissibility.f_min,
+            r.admissibility.z_min,
+            si.millimetres(r.admissibility.z_min),
+            r.tolerance
+        );
+        let _ = write!(out, "initial state (z_1, z_1', ..., w, w') = (");
+        for (j, x) in self.initial.iter().enumerate() {
+            let _ = write!(out, "{}{x:.6}", if j == 0 { "" } else { ", " });
+        }
+        let k = p.groups.len();
+        let _ = writeln!(
+            out,
+            "); structure at {:.3} mm",
+            si.millimetres(self.initial[2 * k])
+        );
+        out
+    }
+}
+
+/// Checks every key of the file and builds the scenario.
+fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
+    let g = ctx.or(
+        "gravity_m_s2",
+        &raw.gravity_m_s2,
+        STANDARD_GRAVITY,
+        Ctx::positive,
+    )?;
+    let rate = ctx.positive("rate_hz", &raw.rate_hz)?;
+
+    let st = &raw.structure;
+    let fs = ctx.positive("structure.natural_hz", &st.natural_hz)?;
+    let zeta = ctx.non_negative("structure.damping_ratio", &st.damping_ratio)?;
+    let big_m = ctx.positive("structure.modal_mass_kg", &st.modal_mass_kg)?;
+
+    let groups = raw.groups.get_ref();
+    if groups.is_empty() || groups.len() > crate::system::MAX_SURFACES {
+        return Err(ctx.bad(
+            "groups",
+            format!("[{} groups]", groups.len()),
+            &raw.groups.span(),
+            &format!("there must be 1 to {} groups", crate::system::MAX_SURFACES),
+        ));
+    }
+
+    // The SI values of the groups, checked one by one.
+    let mut si_groups = Vec::with_capacity(groups.len());
+    let mut actuator_bw: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
+    for (k, gr) in groups.iter().enumerate() {
+        let key = |f: &str| format!("groups[{}].{f}", k + 1);
+        let people = ctx.int(&key("people"), &gr.people, 1, i64::from(u32::MAX))? as u32;
+        let mass = ctx.or(&key("mass_kg"), &gr.mass_kg, 80.0, Ctx::positive)?;
+        let f = ctx.positive(&key("natural_hz"), &gr.natural_hz)?;
+        let gamma = ctx.non_negative(&key("damping_ratio"), &gr.damping_ratio)?;
+        let phi = ctx.or(&key("mode_shape"), &gr.mode_shape, 1.0, Ctx::finite)?;
+        let mut actuator = Vec::with_capacity(gr.actuator.len());
+        let mut bws = Vec::with_capacity(gr.actuator.len());
+        for (j, a) in gr.actuator.iter().enumerate() {
+            let akey = |f: &str| format!("groups[{}].actuator[{}].{f}", k + 1, j + 1);
+            let n = ctx.int(&akey("n"), &a.n, 1, HARMONIC_MAX)? as u32;
+            // (body weights, newtons per person), each exact where the file gives it.
+            let (bw, newtons) = match (&a.amplitude_bw, &a.amplitude_n) {
+                (Some(bw), None) => {
+                    let bw = ctx.finite(&akey("amplitude_bw"), bw)?;
+                    (bw, bw * mass * g)
+                }
+                (None, Some(nw)) => {
+                    let nw = ctx.finite(&akey("amplitude_n"), nw)?;
+                    (nw / (mass * g), nw)
+                }
+                (Some(_), Some(nw)) => {
+                    return Err(ctx.bad(
+                        &akey("amplitude_n"),
+                        nw.get_ref(),
+                        &nw.span(),
+                        "give amplitude_bw or amplitude_n, not both",
+                    ));
+                }
+                (None, None) => {
+                    return Err(ctx.error(format!(
+                        "groups[{}].actuator[{}]: needs amplitude_bw (body weights) or amplitude_n (newtons per person){}",
+                        k + 1,
+                        j + 1,
+                        ctx.at(&a.n.span())
+                    )));
+                }
+            };
+            let deg = ctx.or(&akey("phase_deg"), &a.phase_deg, 0.0, Ctx::finite)?;
+            actuator.push((n, newtons, deg));
+            bws.push(bw);
+        }
+        actuator_bw.push(bws);
+        si_groups.push(SiGroup {
+            name: gr.name.clone(),
+            people,
+            mass_kg: mass,
+            natural_hz: f,
+            damping_ratio: gamma,
+            mode_shape: phi,
+            actuator,
+        });
+    }
+    let mut shaker = Vec::with_capacity(st.shaker.len());
+    for (j, h) in st.shaker.iter().enumerate() {
+        let key = |f: &str| format!("structure.shaker[{}].{f}", j + 1);
+        let n = ctx.int(&key("n"), &h.n, 1, HARMONIC_MAX)? as u32;
+        let amp = ctx.finite(&key("amplitude_n"), &h.amplitude_n)?;
+        let deg = ctx.or(&key("phase_deg"), &h.phase_deg, 0.0, Ctx::finite)?;
+        shaker.push((n, amp, deg));
+    }
+
+    // The non-dimensional values, each checked against the model's range and blamed on the
+    // SI key that sets it.
+    let f1 = si_groups[0].natural_hz;
+    let omega = rate / f1;
+    ctx.derived(
+        "rate_hz",
+        &raw.rate_hz,
+        "Omega = rate_hz / groups[1].natural_hz",
+        omega,
+        (OMEGA_MIN..=OMEGA_MAX).contains(&omega),
+        "must lie in [1e-3, 1e3]",
+    )?;
+    let beta = fs / f1;
+    ctx.derived(
+        "structure.natural_hz",
+        &st.natural_hz,
+        "beta = structure.natural_hz / groups[1].natural_hz",
+        beta,
+        beta > 0.0 && beta <= RATIO_MAX,
+        "must lie in (0, 1e3]",
+    )?;
+    ctx.derived(
+        "structure.damping_ratio",
+        &st.damping_ratio,
+        "zeta",
+        zeta,
+        zeta <= RATIO_MAX,
+        "must lie in [0, 1e3]",
+    )?;
+    let rad = |deg: f64| deg.to_radians();
+    let phase_ok = |deg: f64| rad(deg).abs() <= FORCING_MAX;
+    let mut cgroups = Vec::with_capacity(si_groups.len());
+    for (k, (sg, gr)) in si_groups.iter().zip(groups).enumerate() {
+        let key = |f: &str| format!("groups[{}].{f}", k + 1);
+        let mu = f64::from(sg.people) * sg.mass_kg / big_m;
+        let mass_span = gr.mass_kg.clone().unwrap_or_else(|| {
+            Spanned::new(gr.people.span(), sg.mass_kg) // default mass: blame the group's people
+        });
+        ctx.derived(
+            &key("mass_kg"),
+            &mass_span,
+            &format!("mu_{} = people x mass_kg / structure.modal_mass_kg", k + 1),
+            mu,
+            mu <= RATIO_MAX,
+            "must lie in [0, 1e3]",
+        )?;
+        let r = sg.natural_hz / f1;
+        ctx.derived(
+            &key("natural_hz"),
+            &gr.natural_hz,
+            &format!(
+                "r_{} = groups[{}].natural_hz / groups[1].natural_hz",
+                k + 1,
+                k + 1
+            ),
+            r,
+            r > 0.0 && r <= RATIO_MAX,
+            "must lie in (0, 1e3]",
+        )?;
+        ctx.derived(
+            &key("damping_ratio"),
+            &gr.damping_ratio,
+            &format!("gamma_{}", k + 1),
+            sg.damping_ratio,
+            sg.damping_ratio <= RATIO_MAX,
+            "must lie in [0, 1e3]",
+        )?;
+        if let Some(phi) = &gr.mode_shape {
+            ctx.derived(
+                &key("mode_shape"),
+                phi,
+                &format!("phi_{}", k + 1),
+                sg.mode_shape,
+                sg.mode_shape.abs() <= RATIO_MAX,
+                "must lie in [-1e3, 1e3]",
+            )?;
+        }
+        let mut act = Vec::with_capacity(sg.actuator.len());
+        for (j, (&(n, _, deg), a)) in sg.actuator.iter().zip(&gr.actuator).enumerate() {
+            let akey = |f: &str| format!("groups[{}].actuator[{}].{f}", k + 1, j + 1);
+            let amplitude = actuator_bw[k][j];
+            let (name, span) = match (&a.amplitude_bw, &a.amplitude_n) {
+                (Some(v), _) => ("amplitude_bw", v),
+                (_, Some(v)) => ("amplitude_n", v),
+                (None, None) => unreachable!("checked above"),
+            };
+            ctx.derived(
+                &akey(name),
+                span,
+                "the amplitude in body weights",
+                amplitude,
+                amplitude.abs() <= FORCING_MAX,
+                "must lie within +-1e6",
+            )?;
+            if let Some(p) = &a.phase_deg {
+                ctx.derived(
+                    &akey("phase_deg"),
+                    p,
+                    "the phase in radians",
+                    rad(deg),
+                    phase_ok(deg),
+                    "must lie within +-1e6",
+                )?;
+            }
+            act.push(Harmonic {
+                n,
+                amplitude,
+                phase: rad(deg),
+            });
+        }
+        cgroups.push(Group {
+            mu,
+            r,
+            gamma: sg.damping_ratio,
+            phi: sg.mode_shape,
+            actuator: act,
+        });
+    }
+    let mut cshaker = Vec::with_capacity(shaker.len());
+    for (j, (&(n, newtons, deg), h)) in shaker.iter().zip(&st.shaker).enumerate() {
+        let key = |f: &str| format!("structure.shaker[{}].{f}", j + 1);
+        let amplitude = newtons / (big_m * g);
+        ctx.derived(
+            &key("amplitude_n"),
+            &h.amplitude_n,
+            "P = amplitude_n / (M g)",
+            amplitude,
+            amplitude.abs() <= FORCING_MAX,
+            "must lie within +-1e6",
+        )?;
+        if let Some(p) = &h.phase_deg {
+            ctx.derived(
+                &key("phase_deg"),
+                p,
+                "the phase in radians",
+                rad(deg),
+                phase_ok(deg),
+                "must lie within +-1e6",
+            )?;
+        }
+        cshaker.push(Harmonic {
+            n,
+            amplitude,
+            phase: rad(deg),
+        });
+    }
+    let params = CoupledParams {
+        omega,
+        structure: Structure { beta, zeta },
+        groups: cgroups,
+        shaker: cshaker,
+    };
+    // Every range is checked above; this is the model's own word on it.
+    params
+        .validate()
+        .map_err(|e| ctx.error(format!("the non-dimensional parameters: {e}")))?;
+
+    let si = SiScale::new(
+        f1,
+        g,
+        big_m,
+        &si_groups
+            .iter()
+            .map(|s| (s.people, s.mass_kg))
+            .collect::<Vec<_>>(),
+    );
+    let initial = initial_state(
+        ctx,
+        &raw.initial.unwrap_or_default(),
+        &params,
+        &si,
+        groups.len(),
+    )?;
+    let run = run_settings(ctx, &raw.run.unwrap_or_default(), &si)?;
+    Ok(Scenario {
+        file: ctx.file.to_string(),
+        params,
+        si,
+        initial,
+        run,
+        input: SiInput {
+            title: raw.title,
+            rate_hz: rate,
+            gravity_m_s2: g,
+            structure_hz: fs,
+            structure_damping: zeta,
+            modal_mass_kg: big_m,
+            shaker,
+            groups: si_groups,
+        },
+    })
+}
+
+/// The `[initial]` table: SI overrides of the static equilibrium.
+fn initial_state(
+    ctx: &Ctx<'_>,
+    ini: &FileInitial,
+    params: &CoupledParams,
+    si: &SiScale,
+    k: usize,
+) -> Result<Vec<f64>> {
+    let mut x = Scenario::static_equilibrium(params);
+    if let Some(v) = &ini.structure_displacement_m {
+        x[2 * k] = si.from_metres(ctx.finite("initial.structure_displacement_m", v)?);
+    }
+    if let Some(v) = &ini.structure_velocity_m_s {
+        x[2 * k + 1] = si.from_metres_per_second(ctx.finite("initial.structure_velocity_m_s", v)?);
+    }
+    if let Some(gs) = &ini.groups {
+        if gs.get_ref().len() != k {
+            return Err(ctx.bad(
+                "initial.groups",
+                format!("[{} tables]", gs.get_ref().len()),
+                &gs.span(),
+                &format!("needs one [[initial.groups]] per group ({k}), or none"),
+            ));
+        }
+        for (j, g) in gs.get_ref().iter().enumerate() {
+            let key = |f: &str| format!("initial.groups[{}].{f}", j + 1);
+            if let Some(v) = &g.relative_displacement_m {
+                x[2 * j] = si.from_metres(ctx.finite(&key("relative_displacement_m"), v)?);
+            }
+            if let Some(v) = &g.relative_velocity_m_s {
+                x[2 * j + 1] =
+                    si.from_metres_per_second(ctx.finite(&key("relative_velocity_m_s"), v)?);
+            }
+        }
+    }
+    if let Some((j, v)) = x
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !v.is_finite() || v.abs() > 1e12)
+    {
+        return Err(ctx.error(format!(
+            "initial: state component {j} = {v:e} (in units of y_s) is out of range"
+        )));
+    }
+    Ok(x)
+}
+
+/// The `[run]` table.
+fn run_settings(ctx: &Ctx<'_>, run: &FileRun, si: &SiScale) -> Result<RunSettings> {
+    let d = RunSettings::default();
+    let int =
+        |key: &str, v: &Option<Spanned<i64>>, lo: i64, hi: u64, default: u64| -> Result<u64> {
+            match v {
+                Some(v) => Ok(ctx.int(key, v, lo, hi as i64)? as u64),
+                None => Ok(default),
+            }
+        };
+    let transient = int(
+        "run.transient",
+        &run.transient,
+        0,
+        MAX_TRANSIENT,
+        d.transient,
+    )?;
+    let periods = int("run.periods", &run.periods, 1, MAX_PERIODS, d.periods)?;
+    let samples = int(
+        "run.samples_per_period",
+        &run.samples_per_period,
+        0,
+        u64::from(MAX_SAMPLES_PER_PERIOD),
+        u64::from(d.samples_per_period),
+    )? as u32;
+    if periods.saturating_mul(u64::from(samples)) > MAX_SAMPLES {
+        let span = run
+            .samples_per_period
+            .as_ref()
+            .or(run.periods.as_ref())
+            .map_or(0..0, |s| s.span());
+        return Err(ctx.bad(
+            "run.samples_per_period",
+            samples,
+            &span,
+            &format!("periods x samples_per_period must be at most {MAX_SAMPLES}"),
+        ));
+    }
+    let f_min = match &run.force_limit_bw {
+        Some(v) => ctx.num(
+            "run.force_limit_bw",
+            v,
+            |x| x < 0.0,
+            "must be < 0 (compression is negative)",
+        )?,
+        None => d.admissibility.f_min,
+    };
+    let z_min = match &run.compression_limit_m {
+        Some(v) => si.from_metres(ctx.num(
+            "run.compression_limit_m",
+            v,
+            |x| x < 0.0,
+            "must be < 0 (compression is negative)",
+        )?),
+        None => d.admissibility.z_min,
+    };
+    let tolerance = ctx.or("run.tolerance", &run.tolerance, d.tolerance, Ctx::positive)?;
+    let settings = RunSettings {
+        transient,
+        periods,
+        samples_per_period: samples,
+        admissibility: Admissibility { f_min, z_min },
+        tolerance,
+    };
+    settings
+        .config()
+        .validate()
+        .map_err(|e| ctx.error(format!("run: {e}")))?;
+    Ok(settings)
+}
