@@ -44,6 +44,7 @@
 //! ```
 
 pub mod adversarial;
+pub mod analysis;
 pub mod bobbing;
 pub mod continuation;
 pub mod crisis;

@@ -196,7 +196,7 @@ impl LinearMode {
         }
         let mut groups: Vec<Vec<Complex64>> = Vec::new();
         let mut index_of: Vec<Option<usize>> = vec![None; m];
-        for i in 0..m {
+        for (i, &l) in others.iter().enumerate() {
             let r = root(&mut parent, i);
             let g = match index_of[r] {
                 Some(g) => g,
@@ -206,7 +206,7 @@ impl LinearMode {
                     groups.len() - 1
                 }
             };
-            groups[g].push(others[i]);
+            groups[g].push(l);
         }
         groups.sort_by(|x, y| {
             let kx = (x[0].norm(), x[0].re);
@@ -317,7 +317,7 @@ impl LinearMode {
             .try_inverse()
             .ok_or_else(|| "the eigenbasis is singular".to_string())?;
         let cond = frob(&w) * frob(&w_inv);
-        if !(cond <= MAX_COND) {
+        if cond.is_nan() || cond > MAX_COND {
             return Err(format!(
                 "the eigenbasis is too ill-conditioned (condition {cond:.1e}): eigenvalues too close"
             ));

@@ -1,0 +1,7 @@
+//! Analyses written once for every [`crate::system::Hybrid`] model.
+//!
+//! | analysis | module |
+//! |---|---|
+//! | stroboscopic map `P` and its Jacobian, periodicity | [`section`] |
+
+pub mod section;
