@@ -3,5 +3,7 @@
 //! | analysis | module |
 //! |---|---|
 //! | stroboscopic map `P` and its Jacobian, periodicity | [`section`] |
+//! | all Lyapunov exponents (QR on the exact tangent maps) | [`lyapunov`] |
 
+pub mod lyapunov;
 pub mod section;
