@@ -171,6 +171,10 @@ impl<S: Hybrid> HybridPropagator<S> {
             } else {
                 horizon
             };
+            if !on && flow.upper_bound(k, self.searched, end) < 0.0 {
+                evaluations += 1;
+                continue;
+            }
             let probe = |t: f64| {
                 evaluations += 1;
                 flow.probe(k, t, end)
@@ -231,7 +235,7 @@ impl<S: Hybrid> HybridPropagator<S> {
                 }
             }
             let new_mode = mode ^ switched;
-            self.flow = self.sys.flow(new_mode, end, &x_end)?;
+            self.sys.reflow(&mut self.flow, new_mode, end, &x_end)?;
             if switched != 0 {
                 obs.event(&HybridEvent {
                     tau: end,

@@ -91,6 +91,10 @@ struct Cluster {
     size: usize,
     sigma: f64,
     delta2: f64,
+    /// `1 / sqrt(-delta^2)` for a complex pair (else 0).
+    inv_w: f64,
+    /// `sqrt(delta^2)` for real eigenvalues (else 0).
+    root: f64,
     /// `N_i` (`size x size`).
     n: DMatrix<f64>,
 }
@@ -113,8 +117,10 @@ pub struct LinearMode {
     w_inv: DMatrix<f64>,
     free: Option<Free>,
     clusters: Vec<Cluster>,
-    /// Constant forcing on the free block (block coordinates).
-    beta_free: DVector<f64>,
+    /// `N^d beta_F` (the free block's constant forcing), `d = 0 .. index`, one after another.
+    free_beta_powers: Vec<f64>,
+    /// Per surface, the part of the free block's polynomial the constant forcing gives.
+    free_forcing_poly: Vec<[f64; 4]>,
     /// Constant particular solution (block coordinates; zero on the free block).
     y_c: DVector<f64>,
     /// Harmonic particular solutions (block coordinates).
@@ -126,7 +132,7 @@ pub struct LinearMode {
     chat: Vec<DVector<f64>>,
     /// Constant and harmonic parts of `h_k` along the particular solution.
     h_const: Vec<f64>,
-    h_harm: Vec<Vec<(f64, Complex64)>>,
+    h_harm: Vec<Vec<(u32, f64, Complex64)>>,
     /// Whether surface `k` is in contact (`g = h`) or not (`g = -h`).
     sign: Vec<f64>,
 }
@@ -301,6 +307,12 @@ impl LinearMode {
                 size,
                 sigma,
                 delta2,
+                inv_w: if delta2 < 0.0 {
+                    1.0 / (-delta2).sqrt()
+                } else {
+                    0.0
+                },
+                root: delta2.max(0.0).sqrt(),
                 n: nmat,
             });
             bases.push(v);
@@ -396,16 +408,37 @@ impl LinearMode {
         let mut h_const = Vec::new();
         let mut h_harm = Vec::new();
         let mut sign = Vec::new();
+        let mut free_beta_powers = Vec::new();
+        if let Some(f) = &free {
+            for p in &f.powers {
+                free_beta_powers.extend((p * &beta_free).iter().copied());
+            }
+        }
+        let mut free_forcing_poly = Vec::new();
         for (k, s) in surfaces.iter().enumerate() {
             let ch = w.transpose() * &s.c;
+            let mut pc = [0.0; 4];
+            if let Some(f) = &free {
+                let m = f.size;
+                let mut fact = 1.0;
+                for d in 0..f.powers.len() {
+                    if d > 0 {
+                        fact *= d as f64;
+                    }
+                    // The constant forcing's term N^d beta s^(d+1) / (d+1)!.
+                    let v = dot(&ch.as_slice()[..m], &free_beta_powers[d * m..(d + 1) * m]);
+                    pc[d + 1] += v / (fact * (d + 1) as f64);
+                }
+            }
+            free_forcing_poly.push(pc);
             h_const.push(ch.dot(&y_c) + s.constant);
-            let mut hh: Vec<(f64, Complex64)> = Vec::new();
+            let mut hh: Vec<(u32, f64, Complex64)> = Vec::new();
             let mut add = |nh: u32, v: Complex64| {
                 let nu = nh as f64 * spec.omega;
-                if let Some(e) = hh.iter_mut().find(|e| e.0 == nu) {
-                    e.1 += v;
+                if let Some(e) = hh.iter_mut().find(|e| e.0 == nh) {
+                    e.2 += v;
                 } else {
-                    hh.push((nu, v));
+                    hh.push((nh, nu, v));
                 }
             };
             for (nh, y) in &y_h {
@@ -415,6 +448,7 @@ impl LinearMode {
             for (nh, al) in &s.harmonics {
                 add(*nh, *al);
             }
+            hh.sort_by_key(|e| e.0);
             h_harm.push(hh);
             chat.push(ch);
             sign.push(if spec.mode & (1 << k) != 0 { 1.0 } else { -1.0 });
@@ -428,7 +462,8 @@ impl LinearMode {
             w_inv,
             free,
             clusters,
-            beta_free,
+            free_beta_powers,
+            free_forcing_poly,
             y_c,
             y_h,
             x_c,
@@ -467,6 +502,10 @@ impl LinearMode {
 /// `(e^{sigma s}, C(s), S(s))` of a cluster.
 #[inline(always)]
 fn ecs(sigma: f64, delta2: f64, s: f64) -> (f64, f64, f64) {
+    if s == 0.0 {
+        // A search starts where its flow starts (at the event): no functions to evaluate.
+        return (1.0, 1.0, 0.0);
+    }
     let e = (sigma * s).exp();
     if delta2 > 0.0 {
         let d = delta2.sqrt();
@@ -487,82 +526,121 @@ pub struct LinearFlow {
     mode: Arc<LinearMode>,
     tau0: f64,
     /// Homogeneous part at `tau0`, block coordinates.
-    yh: DVector<f64>,
+    yh: Vec<f64>,
     /// `N_i yh_i` on the clusters.
-    ny: DVector<f64>,
-    /// `N^d yh_F` and `N^d beta_F` on the free block.
-    fy: Vec<DVector<f64>>,
-    fb: Vec<DVector<f64>>,
-    /// Per surface and cluster, `(c_i . y_i, c_i . N_i y_i)`.
-    pq: Vec<[f64; 2]>,
+    ny: Vec<f64>,
+    /// `N^d yh_F` on the free block, `d = 0 .. index`, one after another.
+    fy: Vec<f64>,
+    /// Per surface and cluster, `(p_d, q_d)` for `d = 0..=3`: `(c_i . y_i, c_i . N_i y_i)` and
+    /// the pairs of the derivatives, `(p_{d+1}, q_{d+1}) = (sigma p_d + q_d, delta^2 p_d + sigma q_d)`.
+    pq: Vec<[f64; 8]>,
     /// Per surface, the free block's polynomial in `s = tau - tau0` (degree <= 3).
     poly: Vec<[f64; 4]>,
+}
+
+/// `out = m v` for a column-major matrix block.
+#[inline]
+fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
+    let (r, c) = m.shape();
+    out[..r].iter_mut().for_each(|o| *o = 0.0);
+    let a = m.as_slice();
+    for j in 0..c {
+        let vj = v[j];
+        if vj != 0.0 {
+            for (o, x) in out[..r].iter_mut().zip(&a[j * r..(j + 1) * r]) {
+                *o += x * vj;
+            }
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 impl LinearFlow {
     /// The flow of `mode` from `(tau0, x0)`.
     pub fn new(mode: Arc<LinearMode>, tau0: f64, x0: &[f64]) -> LinearFlow {
-        let md = &*mode;
+        let mut f = LinearFlow {
+            mode: mode.clone(),
+            tau0,
+            yh: Vec::new(),
+            ny: Vec::new(),
+            fy: Vec::new(),
+            pq: Vec::new(),
+            poly: Vec::new(),
+        };
+        f.reset(mode, tau0, x0);
+        f
+    }
+
+    /// Restarts this flow in `mode` from `(tau0, x0)`, reusing its buffers.
+    pub fn reset(&mut self, mode: Arc<LinearMode>, tau0: f64, x0: &[f64]) {
+        if !Arc::ptr_eq(&self.mode, &mode) {
+            self.mode = mode;
+        }
+        self.tau0 = tau0;
+        let md = &*self.mode;
         let n = md.dim;
-        let x = DVector::from_column_slice(x0);
-        let mut yh = &md.w_inv * x - &md.y_c;
+        self.yh.resize(n, 0.0);
+        self.ny.resize(n, 0.0);
+        mat_vec(&md.w_inv, x0, &mut self.yh);
         let th = md.omega * tau0;
+        for (i, y) in self.yh.iter_mut().enumerate() {
+            *y -= md.y_c[i];
+        }
         for (nh, y) in &md.y_h {
             let (s, c) = (*nh as f64 * th).sin_cos();
-            let e = Complex64::new(c, s);
-            for i in 0..n {
-                yh[i] -= (y[i] * e).re;
+            for (i, v) in self.yh.iter_mut().enumerate() {
+                *v -= y[i].re * c - y[i].im * s;
             }
         }
-        let mut ny = DVector::<f64>::zeros(n);
         for c in &md.clusters {
-            let v = &c.n * yh.rows(c.start, c.size);
-            ny.rows_mut(c.start, c.size).copy_from(&v);
+            let (a, b) = (c.start, c.start + c.size);
+            if c.size == 1 {
+                self.ny[a] = 0.0;
+            } else {
+                mat_vec(&c.n, &self.yh[a..b], &mut self.ny[a..b]);
+            }
         }
-        let mut fy = Vec::new();
-        let mut fb = Vec::new();
+        self.fy.clear();
         if let Some(f) = &md.free {
-            let y0 = yh.rows(0, f.size).into_owned();
+            let m = f.size;
+            let mut buf = [0.0f64; 64];
             for p in &f.powers {
-                fy.push(p * &y0);
-                fb.push(p * &md.beta_free);
+                mat_vec(p, &self.yh[..m], &mut buf[..m]);
+                self.fy.extend_from_slice(&buf[..m]);
             }
         }
-        let ns = md.chat.len();
-        let mut pq = Vec::with_capacity(ns * md.clusters.len());
-        let mut poly = Vec::with_capacity(ns);
-        for ch in &md.chat {
+        self.pq.clear();
+        self.poly.clear();
+        for (k, ch) in md.chat.iter().enumerate() {
+            let ch = ch.as_slice();
             for c in &md.clusters {
-                let ci = ch.rows(c.start, c.size);
-                pq.push([
-                    ci.dot(&yh.rows(c.start, c.size)),
-                    ci.dot(&ny.rows(c.start, c.size)),
-                ]);
+                let (a, b) = (c.start, c.start + c.size);
+                let (p, q) = (
+                    dot(&ch[a..b], &self.yh[a..b]),
+                    dot(&ch[a..b], &self.ny[a..b]),
+                );
+                let (sg, d2) = (c.sigma, c.delta2);
+                let (p1, q1) = (sg * p + q, d2 * p + sg * q);
+                let (p2, q2) = (sg * p1 + q1, d2 * p1 + sg * q1);
+                let (p3, q3) = (sg * p2 + q2, d2 * p2 + sg * q2);
+                self.pq.push([p, q, p1, q1, p2, q2, p3, q3]);
             }
-            let mut pc = [0.0; 4];
+            let mut pc = md.free_forcing_poly[k];
             if let Some(f) = &md.free {
-                let cf = ch.rows(0, f.size);
+                let m = f.size;
                 let mut fact = 1.0;
-                for d in 0..fy.len() {
+                for (d, term) in pc.iter_mut().enumerate().take(f.powers.len()) {
                     if d > 0 {
                         fact *= d as f64;
                     }
-                    // y term: s^d / d!, beta term: s^(d+1) / (d+1)!
-                    pc[d] += cf.dot(&fy[d]) / fact;
-                    pc[d + 1] += cf.dot(&fb[d]) / (fact * (d + 1) as f64);
+                    *term += dot(&ch[..m], &self.fy[d * m..(d + 1) * m]) / fact;
                 }
             }
-            poly.push(pc);
-        }
-        LinearFlow {
-            mode,
-            tau0,
-            yh,
-            ny,
-            fy,
-            fb,
-            pq,
-            poly,
+            self.poly.push(pc);
         }
     }
 
@@ -571,30 +649,40 @@ impl LinearFlow {
         &self.mode
     }
 
-    /// The state in block coordinates at `s = tau - tau0`, homogeneous and free parts only.
-    fn block_state(&self, s: f64) -> DVector<f64> {
+    /// The state in block coordinates at `s = tau - tau0`, homogeneous and free parts only,
+    /// into `y`.
+    fn block_state(&self, s: f64, y: &mut [f64]) {
         let md = &*self.mode;
-        let mut y = DVector::<f64>::zeros(md.dim);
         if let Some(f) = &md.free {
+            let m = f.size;
+            y[..m].iter_mut().for_each(|v| *v = 0.0);
             let mut sp = 1.0;
             let mut fact = 1.0;
-            for d in 0..self.fy.len() {
+            for d in 0..f.powers.len() {
                 if d > 0 {
                     fact *= d as f64;
                 }
-                let mut blk = y.rows_mut(0, f.size);
-                blk += &self.fy[d] * (sp / fact);
-                blk += &self.fb[d] * (sp * s / (fact * (d + 1) as f64));
+                let cy = sp / fact;
+                let cb = sp * s / (fact * (d + 1) as f64);
+                let fy = &self.fy[d * m..(d + 1) * m];
+                let fb = &md.free_beta_powers[d * m..(d + 1) * m];
+                for i in 0..m {
+                    y[i] += cy * fy[i] + cb * fb[i];
+                }
                 sp *= s;
             }
         }
         for c in &md.clusters {
             let (e, cc, ss) = ecs(c.sigma, c.delta2, s);
-            for i in c.start..c.start + c.size {
-                y[i] = e * (cc * self.yh[i] + ss * self.ny[i]);
+            let r = c.start..c.start + c.size;
+            for ((v, a), b) in y[r.clone()]
+                .iter_mut()
+                .zip(&self.yh[r.clone()])
+                .zip(&self.ny[r])
+            {
+                *v = e * (cc * a + ss * b);
             }
         }
-        y
     }
 }
 
@@ -609,17 +697,18 @@ impl ModeFlow for LinearFlow {
 
     fn state(&self, tau: f64, out: &mut [f64]) {
         let md = &*self.mode;
-        let y = self.block_state(tau - self.tau0);
-        let x = &md.w * y + &md.x_c;
-        let th = md.omega * tau;
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = x[i];
+        let n = md.dim;
+        let mut y = [0.0f64; 64];
+        self.block_state(tau - self.tau0, &mut y[..n]);
+        mat_vec(&md.w, &y[..n], out);
+        for (o, c) in out.iter_mut().zip(md.x_c.iter()) {
+            *o += c;
         }
+        let th = md.omega * tau;
         for (nh, xh) in &md.x_h {
             let (s, c) = (*nh as f64 * th).sin_cos();
-            let e = Complex64::new(c, s);
-            for (i, o) in out.iter_mut().enumerate() {
-                *o += (xh[i] * e).re;
+            for (o, v) in out.iter_mut().zip(xh.iter()) {
+                *o += v.re * c - v.im * s;
             }
         }
     }
@@ -658,40 +747,51 @@ impl ModeFlow for LinearFlow {
         let nc = md.clusters.len();
         let pq = &self.pq[k * nc..(k + 1) * nc];
         let (mut g0, mut g1, mut g2, mut k3) = (md.h_const[k], 0.0, 0.0, 0.0);
-        for (c, &[p, q]) in md.clusters.iter().zip(pq) {
+        for (c, &[p, q, p1, q1, p2, q2, p3, q3]) in md.clusters.iter().zip(pq) {
             let (sg, d2) = (c.sigma, c.delta2);
             let (e, cc, ss) = ecs(sg, d2, s);
-            let (p1, q1) = (sg * p + q, d2 * p + sg * q);
-            let (p2, q2) = (sg * p1 + q1, d2 * p1 + sg * q1);
-            let (p3, q3) = (sg * p2 + q2, d2 * p2 + sg * q2);
             g0 += e * (cc * p + ss * q);
             g1 += e * (cc * p1 + ss * q1);
             g2 += e * (cc * p2 + ss * q2);
             let phi = e * (cc * p3 + ss * q3);
             let psi = e * (d2 * ss * p3 + cc * q3);
             k3 += if d2 < 0.0 {
-                let w = (-d2).sqrt();
-                (sg * len).exp().max(1.0) * phi.hypot(psi / w)
-            } else {
-                let d = d2.max(0.0).sqrt();
-                let rate = sg + d;
-                let reach = if rate < 0.0 {
-                    len.min(1.0 / (-rate * std::f64::consts::E))
+                let grow = if sg > 0.0 { (sg * len).exp() } else { 1.0 };
+                let b = psi * c.inv_w;
+                let amp = if phi.abs() < 1e150 && b.abs() < 1e150 {
+                    (phi * phi + b * b).sqrt()
                 } else {
-                    len
+                    phi.hypot(b)
                 };
-                (rate * len).exp().max(1.0) * (phi.abs() + psi.abs() * reach)
+                grow * amp
+            } else {
+                let rate = sg + c.root;
+                let (grow, reach) = if rate < 0.0 {
+                    (1.0, len.min(-1.0 / (rate * std::f64::consts::E)))
+                } else {
+                    ((rate * len).exp(), len)
+                };
+                grow * (phi.abs() + psi.abs() * reach)
             };
         }
-        let th = md.omega * tau;
-        for &(nu, hc) in &md.h_harm[k] {
-            let (sn, cs) = ((nu / md.omega) * th).sin_cos();
-            // Re(H e^{i nu tau}) and its derivatives: multiply H by (i nu)^d.
-            let (a, b) = (hc.re, hc.im);
-            g0 += a * cs - b * sn;
-            g1 += -nu * (a * sn + b * cs);
-            g2 += -nu * nu * (a * cs - b * sn);
-            k3 += hc.norm() * nu * nu * nu;
+        if !md.h_harm[k].is_empty() {
+            let (s1, c1) = (md.omega * tau).sin_cos();
+            let base = Complex64::new(c1, s1);
+            let mut pw = Complex64::new(1.0, 0.0);
+            let mut n = 0;
+            for &(nh, nu, hc) in &md.h_harm[k] {
+                while n < nh {
+                    pw *= base;
+                    n += 1;
+                }
+                let (cs, sn) = (pw.re, pw.im);
+                // Re(H e^{i nu tau}) and its derivatives: multiply H by (i nu)^d.
+                let (a, b) = (hc.re, hc.im);
+                g0 += a * cs - b * sn;
+                g1 += -nu * (a * sn + b * cs);
+                g2 += -nu * nu * (a * cs - b * sn);
+                k3 += hc.norm() * nu * nu * nu;
+            }
         }
         let pc = &self.poly[k];
         g0 += pc[0] + s * (pc[1] + s * (pc[2] + s * pc[3]));
@@ -705,6 +805,70 @@ impl ModeFlow for LinearFlow {
             g2: sg * g2,
             k3,
         }
+    }
+
+    /// `g <= sign h_const + sum_i max|phi_i| + sum_j |H_j| + max(sign poly)` over `[ta, tb]`:
+    /// each cluster's term by its amplitude (`hypot(p, q / w)` for a complex pair,
+    /// `cosh(delta s) |p| + S(s) |q|` at the far end for real ones) times the largest
+    /// `e^{sigma s}`, the polynomial by its maximum (ends and critical points), plus a margin of
+    /// `1e-12` of the sum of the terms' sizes for rounding.
+    fn upper_bound(&self, k: usize, ta: f64, tb: f64) -> f64 {
+        let md = &*self.mode;
+        let (sa, sb) = (ta - self.tau0, tb - self.tau0);
+        let sg = md.sign[k];
+        let nc = md.clusters.len();
+        let pq = &self.pq[k * nc..(k + 1) * nc];
+        let mut bound = sg * md.h_const[k];
+        let mut mag = md.h_const[k].abs();
+        for (c, &[p, q, ..]) in md.clusters.iter().zip(pq) {
+            let emax = if c.sigma <= 0.0 {
+                (c.sigma * sa).exp()
+            } else {
+                (c.sigma * sb).exp()
+            };
+            let amp = if c.delta2 < 0.0 {
+                let b = q * c.inv_w;
+                if p.abs() < 1e150 && b.abs() < 1e150 {
+                    (p * p + b * b).sqrt()
+                } else {
+                    p.hypot(b)
+                }
+            } else if c.delta2 > 0.0 {
+                let d = c.delta2.sqrt();
+                (d * sb).cosh() * p.abs() + ((d * sb).sinh() / d) * q.abs()
+            } else {
+                p.abs() + sb * q.abs()
+            };
+            bound += emax * amp;
+            mag += emax * amp;
+        }
+        for &(_, _, hc) in &md.h_harm[k] {
+            bound += hc.norm();
+            mag += hc.norm();
+        }
+        let pc = self.poly[k];
+        let pe = |s: f64| sg * (pc[0] + s * (pc[1] + s * (pc[2] + s * pc[3])));
+        let mut pm = pe(sa).max(pe(sb));
+        // Critical points: P' = pc1 + 2 pc2 s + 3 pc3 s^2 = 0.
+        let (a, b, c) = (3.0 * pc[3], 2.0 * pc[2], pc[1]);
+        let mut crit = [f64::NAN; 2];
+        if a != 0.0 {
+            let disc = b * b - 4.0 * a * c;
+            if disc >= 0.0 {
+                let r = disc.sqrt();
+                crit = [(-b - r) / (2.0 * a), (-b + r) / (2.0 * a)];
+            }
+        } else if b != 0.0 {
+            crit[0] = -c / b;
+        }
+        for r in crit {
+            if r > sa && r < sb {
+                pm = pm.max(pe(r));
+            }
+        }
+        let smax = sa.abs().max(sb.abs());
+        mag += pc[0].abs() + smax * (pc[1].abs() + smax * (pc[2].abs() + smax * pc[3].abs()));
+        bound + pm + 1e-12 * mag
     }
 
     fn trace(&self) -> f64 {

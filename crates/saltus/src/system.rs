@@ -55,6 +55,12 @@ pub trait ModeFlow: Clone + Send {
     fn probe(&self, k: usize, tau: f64, tau_end: f64) -> Probe;
     /// The trace of `A_mode` (Liouville: `det stm(tau) = exp(trace (tau - tau0))`).
     fn trace(&self) -> f64;
+    /// An upper bound of the event function `g` of surface `k` over `[ta, tb]`; where it is
+    /// negative no crossing of `k` is possible there, and the search is skipped. The default
+    /// proves nothing.
+    fn upper_bound(&self, _k: usize, _ta: f64, _tb: f64) -> f64 {
+        f64::INFINITY
+    }
 }
 
 /// A piecewise-linear hybrid system: the model side of every analysis.
@@ -83,6 +89,12 @@ pub trait Hybrid: Clone + Send + Sync {
     }
     /// The exact flow of `mode` from `(tau0, x0)`.
     fn flow(&self, mode: Mode, tau0: f64, x0: &[f64]) -> Result<Self::Flow>;
+    /// Restarts `flow` in `mode` from `(tau0, x0)` (the propagator's path, which a model may
+    /// make cheaper than building a new flow by reusing its buffers).
+    fn reflow(&self, flow: &mut Self::Flow, mode: Mode, tau0: f64, x0: &[f64]) -> Result<()> {
+        *flow = self.flow(mode, tau0, x0)?;
+        Ok(())
+    }
     /// The vector field `x' = A_mode x + b_mode + forcing` at `(tau, x)` in `mode`, into `out`.
     fn field(&self, mode: Mode, tau: f64, x: &[f64], out: &mut [f64]);
     /// The names of the state's components, in order (CSV columns): `z`, `zdot`, ...

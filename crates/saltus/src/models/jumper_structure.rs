@@ -426,6 +426,17 @@ impl Hybrid for JumperStructure {
         Ok(LinearFlow::new(self.solved(mode)?, tau0, x0))
     }
 
+    fn reflow(&self, flow: &mut LinearFlow, mode: Mode, tau0: f64, x0: &[f64]) -> Result<()> {
+        use crate::system::ModeFlow;
+        if flow.mode() == mode {
+            let m = flow.linear_mode().clone();
+            flow.reset(m, tau0, x0);
+        } else {
+            flow.reset(self.solved(mode)?, tau0, x0);
+        }
+        Ok(())
+    }
+
     fn field(&self, mode: Mode, tau: f64, x: &[f64], out: &mut [f64]) {
         let kk = self.params.groups.len();
         let wdd = self.w_accel(mode, tau, x);
@@ -562,5 +573,42 @@ fn set_group_field(g: &mut Group, f: &str, v: f64) {
         "r" => g.r = v,
         "gamma" => g.gamma = v,
         _ => g.phi = v,
+    }
+}
+
+/// The crowd the benchmarks and examples use: `groups` groups of active jumpers (total mass
+/// ratio 0.4, leg damping 0.1, natural frequencies spread by +-5% around the reference,
+/// actuator `actuator cos(Omega tau + 0.6 k / groups)` body weights) jumping at
+/// `Omega = 2/3` (2 Hz on people of 3 Hz) on a structure of `beta = 4/3` (4 Hz) with 2%
+/// damping.
+pub fn demo_crowd(groups: usize, actuator: f64) -> CoupledParams {
+    let spread = groups.max(2) as f64;
+    CoupledParams {
+        omega: 2.0 / 3.0,
+        structure: Structure {
+            beta: 4.0 / 3.0,
+            zeta: 0.02,
+        },
+        groups: (0..groups)
+            .map(|k| {
+                let f = k as f64 / spread;
+                Group {
+                    mu: 0.4 / groups as f64,
+                    r: if groups > 1 {
+                        1.0 + 0.1 * (f - 0.5)
+                    } else {
+                        1.0
+                    },
+                    gamma: 0.1,
+                    phi: 1.0,
+                    actuator: vec![Harmonic {
+                        n: 1,
+                        amplitude: actuator,
+                        phase: 0.6 * f,
+                    }],
+                }
+            })
+            .collect(),
+        shaker: Vec::new(),
     }
 }
