@@ -366,3 +366,68 @@ fn a_fold_of_the_coupled_model() {
     );
     eprintln!("(e') fold at Omega = {:.12}, check {:e}", f.value, f.check);
 }
+
+/// Grazing: bobbing leaves the floor at the closed-form `eta_g(0.9, 0.1)`, found by the
+/// generic continuation on the paper's model (with the folds of its S-shape, equal to the 2-D
+/// continuation's) and, at `P = eta_g gain`, on the coupled model with `mu = 0`.
+#[test]
+fn grazing_at_the_closed_form_value_on_both_models() {
+    use saltus::bobbing::{grazing_eta, steady_state};
+    let want = grazing_eta(OMEGA, 0.1).unwrap();
+    let base = Params::new(0.1, OMEGA, 0.1).unwrap();
+    let start = steady_state(&base, 0.0).unwrap();
+    let sys = JumperFloor::new(base).unwrap();
+    let c = gc::continue_orbit(&sys, &gc::Config::new("eta", 0.1, 0.5), &start).unwrap();
+    let g = c.of_kind(BifurcationKind::Grazing);
+    assert_eq!(g.len(), 1, "{:?}", c.bifurcations);
+    let d_floor = (g[0].value - want).abs();
+    assert!(d_floor < 1e-10, "{} vs {want}", g[0].value);
+    let cfg2 = ContinuationConfig {
+        param: SweepParam::Eta,
+        from: 0.1,
+        to: 0.5,
+        base,
+        period: 1,
+        max_step: 0.05,
+        max_points: 5000,
+        switch_depth: 0,
+        reverse: false,
+        children_to_first_doubling: false,
+    };
+    let two = continue_orbit(&cfg2, start).unwrap();
+    let folds2: Vec<f64> = two
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == saltus::continuation::BifurcationKind::Fold)
+        .map(|b| b.value)
+        .collect();
+    let folds: Vec<f64> = c
+        .of_kind(BifurcationKind::Fold)
+        .iter()
+        .map(|b| b.value)
+        .collect();
+    assert_eq!(folds.len(), 2, "{folds:?}");
+    assert_eq!(folds.len(), folds2.len());
+    let mut d_fold: f64 = 0.0;
+    for (a, b) in folds.iter().zip(&folds2) {
+        d_fold = d_fold.max((a - b).abs());
+    }
+    assert!(d_fold < 1e-8, "{folds:?} vs {folds2:?}");
+
+    let gn = gain();
+    let shaken = Shaken::new(0.1 * gn).unwrap();
+    let (x, n) = coupled_attractor(&shaken, 400);
+    assert_eq!(n, 1);
+    let cfg = gc::Config {
+        max_step: 0.05 * gn,
+        ..gc::Config::new("P", 0.1 * gn, 0.5 * gn)
+    };
+    let c = gc::continue_orbit(&shaken, &cfg, &x).unwrap();
+    let g = c.of_kind(BifurcationKind::Grazing);
+    assert_eq!(g.len(), 1, "{:?}", c.bifurcations);
+    let d_shaken = (g[0].value / gn - want).abs();
+    assert!(d_shaken < 1e-9, "{} vs {want}", g[0].value / gn);
+    eprintln!(
+        "grazing: eta_g {want:.12}, floor |d| {d_floor:e}, coupled |d| {d_shaken:e}; folds {folds:?} |d| {d_fold:e}"
+    );
+}
