@@ -96,3 +96,43 @@ fn papers_model_through_the_generic_propagator() {
         assert_eq!([s.z, s.zdot], [b.x()[0], b.x()[1]], "period {n}");
     }
 }
+
+/// Parameters by name: every one a sweep or a continuation may take, set and read back, and an
+/// unknown name refused with the list of names.
+#[test]
+fn parameters_by_name() {
+    use saltus::models::jumper_structure::demo_crowd;
+    use saltus::system::Hybrid;
+    let sys = JumperStructure::new(demo_crowd(2, 1.5)).unwrap();
+    for (name, value) in [
+        ("omega", 0.8),
+        ("beta", 1.1),
+        ("zeta", 0.05),
+        ("mu", 0.6),
+        ("gamma", 0.2),
+        ("r", 1.05),
+        ("phi", 0.7),
+        ("groups[1].mu", 0.05),
+        ("groups[0].gamma", 0.3),
+        ("shaker_2", 0.25),
+        ("actuator_1", 1.2),
+        ("groups[1].actuator_3", 0.4),
+    ] {
+        let s = sys.with(name, value).unwrap();
+        let got = s.get(name).unwrap();
+        assert!(
+            (got - value).abs() <= 1e-15 * value.abs(),
+            "{name}: {got} != {value}"
+        );
+    }
+    // The total mass ratio keeps the groups' proportions.
+    let s = sys.with("mu", 0.8).unwrap();
+    assert!((s.get("groups[0].mu").unwrap() - 0.4).abs() < 1e-15);
+    // Group fields that differ cannot be read as one value.
+    let s = sys.with("groups[1].gamma", 0.3).unwrap();
+    assert!(s.get("gamma").is_err());
+    let err = sys.with("stiffness", 1.0).unwrap_err().to_string();
+    assert!(err.contains("stiffness") && err.contains("beta"), "{err}");
+    assert!(sys.with("beta", -1.0).is_err());
+    assert!(sys.with("groups[5].mu", 0.1).is_err());
+}

@@ -398,6 +398,33 @@ fn split_name(name: &str) -> (Option<usize>, &str) {
 
 const GROUP_FIELDS: [&str; 4] = ["mu", "r", "gamma", "phi"];
 
+/// `prefix_n` -> `n`, the harmonic number of a by-name amplitude (`shaker_1`, `actuator_2`).
+fn harmonic_name(name: &str, prefix: &str) -> Option<u32> {
+    let n = name
+        .strip_prefix(prefix)?
+        .strip_prefix('_')?
+        .parse::<u32>()
+        .ok()?;
+    (1..=64).contains(&n).then_some(n)
+}
+
+/// The amplitude of harmonic `n` in `hs` (0 if absent).
+fn amplitude_of(hs: &[Harmonic], n: u32) -> f64 {
+    hs.iter().filter(|h| h.n == n).map(|h| h.amplitude).sum()
+}
+
+/// Sets the amplitude of harmonic `n` in `hs`, adding it (with phase 0) if absent.
+fn set_amplitude(hs: &mut Vec<Harmonic>, n: u32, v: f64) {
+    match hs.iter_mut().find(|h| h.n == n) {
+        Some(h) => h.amplitude = v,
+        None => hs.push(Harmonic {
+            n,
+            amplitude: v,
+            phase: 0.0,
+        }),
+    }
+}
+
 impl Hybrid for JumperStructure {
     type Flow = LinearFlow;
 
@@ -487,10 +514,14 @@ impl Hybrid for JumperStructure {
             .iter()
             .map(|s| s.to_string())
             .collect();
+        // Harmonic amplitudes: `shaker_n`, `actuator_n` (every group), `groups[k].actuator_n`.
+        v.push("shaker_<n>".into());
+        v.push("actuator_<n>".into());
         for k in 0..self.params.groups.len() {
             for f in GROUP_FIELDS {
                 v.push(format!("groups[{k}].{f}"));
             }
+            v.push(format!("groups[{k}].actuator_<n>"));
         }
         v
     }
@@ -517,6 +548,29 @@ impl Hybrid for JumperStructure {
             }
             (Some(k), f) if k < p.groups.len() && GROUP_FIELDS.contains(&f) => {
                 Ok(group_field(&p.groups[k], f))
+            }
+            (None, f) if harmonic_name(f, "shaker").is_some() => Ok(amplitude_of(
+                &p.shaker,
+                harmonic_name(f, "shaker").unwrap_or(1),
+            )),
+            (None, f) if harmonic_name(f, "actuator").is_some() => {
+                let n = harmonic_name(f, "actuator").unwrap_or(1);
+                let v = amplitude_of(&p.groups[0].actuator, n);
+                if p.groups.iter().all(|g| amplitude_of(&g.actuator, n) == v) {
+                    Ok(v)
+                } else {
+                    Err(crate::Error::InvalidKey {
+                        key: name.to_string(),
+                        value: v,
+                        requirement: format!("differs between groups: name one, groups[k].{f}"),
+                    })
+                }
+            }
+            (Some(k), f) if k < p.groups.len() && harmonic_name(f, "actuator").is_some() => {
+                Ok(amplitude_of(
+                    &p.groups[k].actuator,
+                    harmonic_name(f, "actuator").unwrap_or(1),
+                ))
             }
             _ => Err(unknown()),
         }
@@ -551,6 +605,21 @@ impl Hybrid for JumperStructure {
             }
             (Some(k), f) if k < p.groups.len() && GROUP_FIELDS.contains(&f) => {
                 set_group_field(&mut p.groups[k], f, value)
+            }
+            (None, f) if harmonic_name(f, "shaker").is_some() => set_amplitude(
+                &mut p.shaker,
+                harmonic_name(f, "shaker").unwrap_or(1),
+                value,
+            ),
+            (None, f) if harmonic_name(f, "actuator").is_some() => {
+                let n = harmonic_name(f, "actuator").unwrap_or(1);
+                for g in &mut p.groups {
+                    set_amplitude(&mut g.actuator, n, value);
+                }
+            }
+            (Some(k), f) if k < p.groups.len() && harmonic_name(f, "actuator").is_some() => {
+                let n = harmonic_name(f, "actuator").unwrap_or(1);
+                set_amplitude(&mut p.groups[k].actuator, n, value)
             }
             _ => return Err(unknown()),
         }
