@@ -112,11 +112,11 @@ fn parameters_by_name() {
         ("gamma", 0.2),
         ("r", 1.05),
         ("phi", 0.7),
-        ("groups[1].mu", 0.05),
-        ("groups[0].gamma", 0.3),
+        ("groups[2].mu", 0.05),
+        ("groups[1].gamma", 0.3),
         ("shaker_2", 0.25),
         ("actuator_1", 1.2),
-        ("groups[1].actuator_3", 0.4),
+        ("groups[2].actuator_3", 0.4),
     ] {
         let s = sys.with(name, value).unwrap();
         let got = s.get(name).unwrap();
@@ -127,12 +127,13 @@ fn parameters_by_name() {
     }
     // The total mass ratio keeps the groups' proportions.
     let s = sys.with("mu", 0.8).unwrap();
-    assert!((s.get("groups[0].mu").unwrap() - 0.4).abs() < 1e-15);
+    assert!((s.get("groups[1].mu").unwrap() - 0.4).abs() < 1e-15);
     // Group fields that differ cannot be read as one value.
-    let s = sys.with("groups[1].gamma", 0.3).unwrap();
+    let s = sys.with("groups[2].gamma", 0.3).unwrap();
     assert!(s.get("gamma").is_err());
     let err = sys.with("stiffness", 1.0).unwrap_err().to_string();
     assert!(err.contains("stiffness") && err.contains("beta"), "{err}");
     assert!(sys.with("beta", -1.0).is_err());
-    assert!(sys.with("groups[5].mu", 0.1).is_err());
+    assert!(sys.with("groups[3].mu", 0.1).is_err());
+    assert!(sys.with("groups[0].mu", 0.1).is_err());
 }

@@ -104,7 +104,7 @@ fn check_key(key: impl Fn() -> String, value: f64, ok: bool, requirement: &str) 
 
 fn check_harmonics(prefix: &str, hs: &[Harmonic]) -> Result<()> {
     for (i, h) in hs.iter().enumerate() {
-        let key = |f: &str| format!("{prefix}[{i}].{f}");
+        let key = |f: &str| format!("{prefix}[{}].{f}", i + 1);
         if h.n == 0 || h.n > 64 {
             return Err(bad(key("n"), h.n as f64, "the harmonic must be in 1..=64"));
         }
@@ -155,7 +155,8 @@ impl CoupledParams {
             ));
         }
         for (k, g) in self.groups.iter().enumerate() {
-            let key = |f: &str| format!("groups[{k}].{f}");
+            // Numbered from 1, as in MODEL.md and the scenario files.
+            let key = |f: &str| format!("groups[{}].{f}", k + 1);
             check_key(
                 || key("mu"),
                 g.mu,
@@ -385,13 +386,16 @@ fn harmonic_sum(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
         .sum()
 }
 
-/// Which group a by-name parameter refers to: `name` (every group) or `groups[k].name`.
+/// Which group a by-name parameter refers to: `name` (every group) or `groups[k].name`
+/// (`k = 1..=K`); returns the 0-based index.
 fn split_name(name: &str) -> (Option<usize>, &str) {
     if let Some(rest) = name.strip_prefix("groups[")
         && let Some((idx, field)) = rest.split_once("].")
         && let Ok(k) = idx.parse::<usize>()
+        && k >= 1
     {
-        return (Some(k), field);
+        // Groups are numbered from 1, as in MODEL.md and the scenario files.
+        return (Some(k - 1), field);
     }
     (None, name)
 }
@@ -519,9 +523,9 @@ impl Hybrid for JumperStructure {
         v.push("actuator_<n>".into());
         for k in 0..self.params.groups.len() {
             for f in GROUP_FIELDS {
-                v.push(format!("groups[{k}].{f}"));
+                v.push(format!("groups[{}].{f}", k + 1));
             }
-            v.push(format!("groups[{k}].actuator_<n>"));
+            v.push(format!("groups[{}].actuator_<n>", k + 1));
         }
         v
     }
