@@ -13,7 +13,11 @@ use saltus::propagate::Propagator;
 /// chosen so that the steady amplitude of the structure is `eta`; returns the model and the
 /// phase lag `theta` of the structure's response.
 fn reduction_case(eta: f64) -> (JumperStructure, f64) {
-    let (omega, beta, zeta, gamma): (f64, f64, f64, f64) = (0.9, 1.7, 0.03, 0.1);
+    reduction_case_with(eta, 0.1)
+}
+
+fn reduction_case_with(eta: f64, gamma: f64) -> (JumperStructure, f64) {
+    let (omega, beta, zeta): (f64, f64, f64) = (0.9, 1.7, 0.03);
     let det = beta * beta - omega * omega;
     let dmp = 2.0 * zeta * beta * omega;
     let p_amp = eta * (det * det + dmp * dmp).sqrt();
@@ -77,6 +81,39 @@ fn mu_zero_reduces_to_the_papers_model() {
             worst <= tol,
             "eta {eta}: worst difference {worst:e} over {periods} periods"
         );
+    }
+}
+
+/// Across critical damping of the leg (`gamma = 1`, where the contact mode is defective) the
+/// coupled engine keeps agreeing with the paper's closed form, which handles `gamma = 1` by its
+/// series; and at `gamma = 3` (over-damped, two real modes).
+#[test]
+fn mu_zero_reduction_across_critical_damping() {
+    for gamma in [1.0 - 1e-9, 1.0, 1.0 + 1e-9, 1.0 + 1e-4, 3.0] {
+        let eta = 2.0;
+        let (sys, theta) = reduction_case_with(eta, gamma);
+        let omega = 0.9;
+        let t_period = 2.0 * std::f64::consts::PI / omega;
+        let shift = theta / omega;
+        let paper = Params::new(gamma, omega, eta).unwrap();
+        let mut a = Propagator::new(paper, State::new(-shift, -1.0, 0.0).unwrap());
+        let x0 = [-1.0, 0.0, eta * theta.cos(), eta * omega * theta.sin()];
+        let mut b = HybridPropagator::new(sys, 0.0, &x0).unwrap();
+        let mut worst: f64 = 0.0;
+        let mut events = 0;
+        for n in 1..=30 {
+            let t = n as f64 * t_period;
+            events += b.advance(t, &mut ()).unwrap().events;
+            a.advance(t - shift, &mut ());
+            let s = a.state();
+            let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1.0);
+            worst = worst.max(rel(b.x()[0], s.z)).max(rel(b.x()[1], s.zdot));
+        }
+        assert!(
+            events > 10,
+            "gamma {gamma}: the case must jump ({events} events)"
+        );
+        assert!(worst <= 1e-11, "gamma {gamma}: worst difference {worst:e}");
     }
 }
 
