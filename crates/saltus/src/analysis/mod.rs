@@ -4,6 +4,12 @@
 //! |---|---|
 //! | stroboscopic map `P` and its Jacobian, periodicity | [`section`] |
 //! | all Lyapunov exponents (QR on the exact tangent maps) | [`lyapunov`] |
+//! | regime labels (bobbing, P-n, chaotic, airborne), kept-period runs | [`classify`] |
+//! | bifurcation sweeps in any parameter by name, continued initial conditions | [`sweep`] |
+//! | regime maps over two parameters by name, shards and merge, basins of attraction | [`map`] |
 
+pub mod classify;
 pub mod lyapunov;
+pub mod map;
 pub mod section;
+pub mod sweep;

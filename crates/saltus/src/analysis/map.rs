@@ -1,0 +1,971 @@
+//! Regime maps over any two parameters (by name) and basins of attraction of any [`Hybrid`]
+//! model.
+//!
+//! A map labels every point of an `nx x ny` grid ([`crate::analysis::classify`]). Rows (fixed
+//! `y`) are independent and run in parallel (rayon); along a row the initial condition is
+//! continued from the last Poincare point of the previous cell (unless [`MapConfig::fresh`]),
+//! the first cell of a row starting from the model's rest state. Every row is computed in
+//! order by one task and the rows are put in place by index, so the map (and its text) is the
+//! same whatever the number of threads. A map can be cut into shards of whole rows
+//! ([`shard_rows`]), whose texts [`merge_named`] joins into exactly the text of a single run,
+//! after checking every line as [`crate::regime::merge_named`] does for the paper's maps.
+//!
+//! Basins: for a grid of initial conditions on a 2-D slice of the state (two components
+//! varied, the others fixed) at `tau = 0`, the attractor each one goes to, identified by its
+//! Poincare set: short periodic ones by their points, others by the bounding box and mean of
+//! their points.
+
+use crate::analysis::classify::{Classified, RunSpec, distance, run_kept};
+use crate::error::{Error, Result};
+use crate::regime::{MAX_CELLS, check_range, grid_value};
+use crate::system::{Hybrid, MAX_SURFACES, unknown_parameter};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// One axis of a map: parameter `param` taking `n` values from `from` to `to`, both included.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    /// The parameter's name ([`Hybrid::param_names`]).
+    pub param: String,
+    /// First value.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// Number of values (at least 2).
+    pub n: usize,
+}
+
+impl Axis {
+    /// An axis.
+    pub fn new(param: &str, from: f64, to: f64, n: usize) -> Self {
+        Axis {
+            param: param.to_string(),
+            from,
+            to,
+            n,
+        }
+    }
+
+    /// The `i`-th value (the last exactly `to`).
+    pub fn value(&self, i: usize) -> f64 {
+        grid_value((self.from, self.to, self.n), i)
+    }
+
+    fn validate(&self, name: &'static str) -> Result<()> {
+        check_range(name, (self.from, self.to, self.n))?;
+        if !is_token(&self.param) {
+            return Err(Error::InvalidKey {
+                key: name.to_string(),
+                value: f64::NAN,
+                requirement: format!("the parameter name '{}' is not a name", self.param),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A name as a header can hold it: not empty, no space, `=`, `:` or `,`.
+fn is_token(s: &str) -> bool {
+    !s.is_empty()
+        && s.chars()
+            .all(|c| !c.is_whitespace() && !matches!(c, '=' | ':' | ',' | ';'))
+}
+
+/// A regime map's configuration (the model is given beside it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapConfig {
+    /// Horizontal axis (along a row).
+    pub x: Axis,
+    /// Vertical axis (one row per value).
+    pub y: Axis,
+    /// How each cell is run (transient, kept periods, tolerance, samples).
+    pub run: RunSpec,
+    /// Start every cell from the rest state instead of continuing along the row.
+    pub fresh: bool,
+}
+
+impl MapConfig {
+    /// Checks the grid, the sizes and that `sys` has both parameters and accepts the grid's
+    /// corners.
+    pub fn validate<S: Hybrid>(&self, sys: &S) -> Result<()> {
+        self.x.validate("x")?;
+        self.y.validate("y")?;
+        if self.x.param == self.y.param {
+            return Err(Error::InvalidParameter {
+                name: "y",
+                value: self.y.from,
+                requirement: "the two axes must be different parameters",
+            });
+        }
+        let cells = self.x.n.saturating_mul(self.y.n);
+        if cells > MAX_CELLS {
+            return Err(Error::TooLarge {
+                what: "grid points",
+                requested: cells as u64,
+                limit: MAX_CELLS as u64,
+            });
+        }
+        let names = sys.param_names();
+        for a in [&self.x, &self.y] {
+            if !names.contains(&a.param) {
+                return Err(unknown_parameter(sys.name(), &a.param, &names));
+            }
+        }
+        for (i, j) in [
+            (0, 0),
+            (self.x.n - 1, self.y.n - 1),
+            (0, self.y.n - 1),
+            (self.x.n - 1, 0),
+        ] {
+            self.model(sys, i, j)?;
+        }
+        self.run.validate()
+    }
+
+    /// The model at cell `(ix, iy)`.
+    pub fn model<S: Hybrid>(&self, sys: &S, ix: usize, iy: usize) -> Result<S> {
+        sys.with(&self.x.param, self.x.value(ix))?
+            .with(&self.y.param, self.y.value(iy))
+    }
+
+    /// The first line of a map's text, which names the model, the grid and the run (shards of
+    /// one map share it): the model's name, dimension and number of groups, the axes, the run,
+    /// and every parameter of `sys` that has one value ([`Hybrid::get`]), in the order of
+    /// [`Hybrid::param_names`].
+    pub fn header<S: Hybrid>(&self, sys: &S) -> String {
+        let base: Vec<String> = sys
+            .param_names()
+            .iter()
+            .filter_map(|n| sys.get(n).ok().map(|v| format!("{n}:{v}")))
+            .collect();
+        Header {
+            model: sys.name().to_string(),
+            dim: sys.dim(),
+            surfaces: sys.surfaces(),
+            cfg: self.clone(),
+            base: base.join(","),
+        }
+        .text()
+    }
+}
+
+/// A parsed header.
+struct Header {
+    model: String,
+    dim: usize,
+    surfaces: usize,
+    cfg: MapConfig,
+    base: String,
+}
+
+impl Header {
+    fn text(&self) -> String {
+        let c = &self.cfg;
+        format!(
+            "# saltus hybrid-map model={} dim={} surfaces={} x={}:{}:{}:{} y={}:{}:{}:{} transient={} keep={} tolerance={} samples={} fresh={} base={}",
+            self.model,
+            self.dim,
+            self.surfaces,
+            c.x.param,
+            c.x.from,
+            c.x.to,
+            c.x.n,
+            c.y.param,
+            c.y.from,
+            c.y.to,
+            c.y.n,
+            c.run.transient,
+            c.run.keep,
+            c.run.tolerance,
+            c.run.samples_per_period,
+            c.fresh,
+            self.base
+        )
+    }
+}
+
+/// One labelled grid point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Column.
+    pub ix: usize,
+    /// Row.
+    pub iy: usize,
+    /// `x` value.
+    pub x: f64,
+    /// `y` value.
+    pub y: f64,
+    /// The label.
+    pub regime: Classified,
+    /// Periodicity of the kept Poincare points (0 for none).
+    pub period: usize,
+    /// Largest Lyapunov exponent per period.
+    pub lambda1: f64,
+    /// Events per kept period.
+    pub events_per_period: f64,
+    /// Fraction of the kept time each group spent in contact.
+    pub contact_fraction: Vec<f64>,
+    /// Largest `|x_i|` of each component over the kept periods.
+    pub max_abs_state: Vec<f64>,
+    /// Largest `|x_i'|` of each component over the kept periods.
+    pub max_abs_rate: Vec<f64>,
+}
+
+/// Computes rows `rows` of the map of `sys` (in parallel over rows; each row in order). `tick`
+/// is called after each cell.
+pub fn compute_rows<S: Hybrid>(
+    sys: &S,
+    cfg: &MapConfig,
+    rows: std::ops::Range<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<Cell>>> {
+    cfg.validate(sys)?;
+    if rows.end > cfg.y.n || rows.start > rows.end {
+        return Err(Error::InvalidParameter {
+            name: "shard",
+            value: rows.end as f64,
+            requirement: "rows must lie within the grid",
+        });
+    }
+    rows.into_par_iter()
+        .map(|iy| {
+            let mut start: Option<Vec<f64>> = None;
+            let mut row = Vec::with_capacity(cfg.x.n);
+            for ix in 0..cfg.x.n {
+                let m = cfg.model(sys, ix, iy)?;
+                let x0 = match start.take() {
+                    Some(x) if !cfg.fresh => x,
+                    _ => m.rest_state(),
+                };
+                let k = run_kept(&m, &x0, &cfg.run, None)?;
+                start = k.poincare.last().cloned();
+                row.push(Cell {
+                    ix,
+                    iy,
+                    x: cfg.x.value(ix),
+                    y: cfg.y.value(iy),
+                    regime: k.regime,
+                    period: k.period,
+                    lambda1: k.exponents[0],
+                    events_per_period: k.history.events_per_period(),
+                    contact_fraction: k.history.contact_fraction(),
+                    max_abs_state: k.max_abs_state,
+                    max_abs_rate: k.max_abs_rate,
+                });
+                tick();
+            }
+            Ok(row)
+        })
+        .collect()
+}
+
+/// The whole map of `sys`.
+pub fn compute<S: Hybrid>(
+    sys: &S,
+    cfg: &MapConfig,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<Cell>>> {
+    compute_rows(sys, cfg, 0..cfg.y.n, tick)
+}
+
+/// The rows of shard `k` of `n` (1-based, `--shard k/n`): a contiguous block, as
+/// [`crate::regime::shard_rows`] cuts them.
+pub fn shard_rows(cfg: &MapConfig, k: usize, n: usize) -> Result<std::ops::Range<usize>> {
+    if n == 0 || k == 0 || k > n || n > cfg.y.n {
+        return Err(Error::InvalidParameter {
+            name: "shard",
+            value: k as f64,
+            requirement: "must be K/N with 1 <= K <= N <= the number of rows",
+        });
+    }
+    let rows = cfg.y.n;
+    Ok((k - 1) * rows / n..k * rows / n)
+}
+
+/// The column names of a map's text. `contact_fraction` holds one value per group,
+/// `max_abs_state` and `max_abs_rate` one per state component, separated by `;`.
+pub const COLUMNS: &str = "ix,iy,x,y,regime,code,period,lambda1,events_per_period,contact_fraction,max_abs_state,max_abs_rate";
+
+fn list(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+/// A map's (or shard's) text: the header line ([`MapConfig::header`]), the column names and
+/// one line per cell, in row-major order.
+pub fn to_text<S: Hybrid>(sys: &S, cfg: &MapConfig, rows: &[Vec<Cell>]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{}", cfg.header(sys));
+    let _ = writeln!(s, "{COLUMNS}");
+    for c in rows.iter().flatten() {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            c.ix,
+            c.iy,
+            c.x,
+            c.y,
+            c.regime.label(),
+            c.regime.code(),
+            c.period,
+            c.lambda1,
+            c.events_per_period,
+            list(&c.contact_fraction),
+            list(&c.max_abs_state),
+            list(&c.max_abs_rate)
+        );
+    }
+    s
+}
+
+/// Joins the texts of the shards of one map into the text of the whole map; the shards are
+/// named "shard 1", "shard 2", ... in errors ([`merge_named`] takes their names).
+pub fn merge(texts: &[String]) -> Result<String> {
+    let names: Vec<String> = (1..=texts.len()).map(|k| format!("shard {k}")).collect();
+    let shards: Vec<(&str, &str)> = names
+        .iter()
+        .zip(texts)
+        .map(|(n, t)| (n.as_str(), t.as_str()))
+        .collect();
+    merge_named(&shards)
+}
+
+/// [`merge`] of `(name, text)` pairs. Every shard is checked in full before anything is joined:
+/// the header names a valid grid and is written as [`MapConfig::header`] writes it, all shards
+/// share it, the columns are the map's, every line has every field in the form [`to_text`]
+/// writes it (as many groups and components as the header says), the cells are whole
+/// consecutive rows of the grid in row-major order with the grid's `x` and `y` values, the
+/// text ends with a newline, and no row is in two shards or in none. An error
+/// ([`Error::Shard`]) names the shard and the 1-based line at fault; missing rows give
+/// [`Error::ShardsIncomplete`].
+pub fn merge_named(shards: &[(&str, &str)]) -> Result<String> {
+    let (first_name, first_text) = *shards.first().ok_or(Error::Zero { what: "shards" })?;
+    let first_header = first_text.split('\n').next().unwrap_or("");
+    let head = parse_header(first_name, first_header)?;
+    let ny = head.cfg.y.n;
+    let mut owner: Vec<Option<(usize, usize)>> = vec![None; ny];
+    let mut parts: Vec<(usize, &str)> = Vec::with_capacity(shards.len());
+    for (k, (name, text)) in shards.iter().enumerate() {
+        let (rows, body) = check_shard(&head, first_header, first_name, name, text)?;
+        for iy in rows.clone() {
+            let line = 3 + (iy - rows.start) * head.cfg.x.n;
+            if let Some((other, other_line)) = owner[iy] {
+                return Err(shard_error(
+                    name,
+                    line,
+                    format!(
+                        "row iy = {iy} is also in {}, line {other_line}",
+                        shards[other].0
+                    ),
+                ));
+            }
+            owner[iy] = Some((k, line));
+        }
+        parts.push((rows.start, body));
+    }
+    let missing = owner.iter().filter(|o| o.is_none()).count();
+    if let Some(first) = owner.iter().position(Option::is_none) {
+        return Err(Error::ShardsIncomplete {
+            missing,
+            rows: ny,
+            first,
+        });
+    }
+    parts.sort_by_key(|p| p.0);
+    let mut s = String::with_capacity(shards.iter().map(|(_, t)| t.len()).sum());
+    let _ = writeln!(s, "{first_header}");
+    let _ = writeln!(s, "{COLUMNS}");
+    for (_, body) in parts {
+        s.push_str(body);
+    }
+    Ok(s)
+}
+
+fn shard_error(file: &str, line: usize, problem: impl Into<String>) -> Error {
+    Error::Shard {
+        file: file.to_string(),
+        line,
+        problem: problem.into(),
+    }
+}
+
+/// The header a shard's first line names, checked: every field present, in order, of its type,
+/// a valid grid, and written exactly as [`MapConfig::header`] writes it.
+fn parse_header(file: &str, header: &str) -> Result<Header> {
+    let bad = |problem: String| shard_error(file, 1, problem);
+    let rest = header.strip_prefix("# saltus hybrid-map ").ok_or_else(|| {
+        bad("not a saltus hybrid map shard (no '# saltus hybrid-map' header)".into())
+    })?;
+    let keys = [
+        "model",
+        "dim",
+        "surfaces",
+        "x",
+        "y",
+        "transient",
+        "keep",
+        "tolerance",
+        "samples",
+        "fresh",
+        "base",
+    ];
+    let fields: Vec<&str> = rest.split(' ').collect();
+    if fields.len() != keys.len() {
+        return Err(bad(format!(
+            "the header has {} fields, a map's has {}",
+            fields.len(),
+            keys.len()
+        )));
+    }
+    let mut v = Vec::with_capacity(keys.len());
+    for (key, field) in keys.iter().zip(&fields) {
+        let value = field
+            .strip_prefix(key)
+            .and_then(|x| x.strip_prefix('='))
+            .ok_or_else(|| bad(format!("expected the field {key}=..., found '{field}'")))?;
+        v.push(value);
+    }
+    let num = |key: &str, s: &str| -> Result<f64> {
+        s.parse::<f64>()
+            .map_err(|_| bad(format!("{key} = '{s}' is not a number")))
+    };
+    let count = |key: &str, s: &str| -> Result<u64> {
+        s.parse::<u64>()
+            .map_err(|_| bad(format!("{key} = '{s}' is not a count")))
+    };
+    let axis = |key: &str, s: &str| -> Result<Axis> {
+        let f: Vec<&str> = s.split(':').collect();
+        if f.len() != 4 {
+            return Err(bad(format!(
+                "{key} = '{s}' is not of the form param:from:to:n"
+            )));
+        }
+        let n = f[3]
+            .parse::<usize>()
+            .map_err(|_| bad(format!("{key} = '{s}': '{}' is not a count", f[3])))?;
+        Ok(Axis::new(f[0], num(key, f[1])?, num(key, f[2])?, n))
+    };
+    if !is_token(v[0]) {
+        return Err(bad(format!("model = '{}' is not a model name", v[0])));
+    }
+    let dim = count("dim", v[1])? as usize;
+    let surfaces = count("surfaces", v[2])? as usize;
+    if dim == 0 || dim > 1 << 16 {
+        return Err(bad(format!("dim = {dim} is not a state dimension")));
+    }
+    if surfaces == 0 || surfaces > MAX_SURFACES {
+        return Err(bad(format!(
+            "surfaces = {surfaces} is not in 1..={MAX_SURFACES}"
+        )));
+    }
+    let (x, y) = (axis("x", v[3])?, axis("y", v[4])?);
+    let cfg = MapConfig {
+        x,
+        y,
+        run: RunSpec {
+            transient: count("transient", v[5])?,
+            keep: count("keep", v[6])?,
+            tolerance: num("tolerance", v[7])?,
+            samples_per_period: count("samples", v[8])?
+                .try_into()
+                .map_err(|_| bad(format!("samples = '{}' is too large", v[8])))?,
+        },
+        fresh: v[9]
+            .parse::<bool>()
+            .map_err(|_| bad(format!("fresh = '{}' is not true or false", v[9])))?,
+    };
+    let grid = || -> Result<()> {
+        cfg.x.validate("x")?;
+        cfg.y.validate("y")?;
+        if cfg.x.param == cfg.y.param {
+            return Err(Error::InvalidParameter {
+                name: "y",
+                value: cfg.y.from,
+                requirement: "the two axes must be different parameters",
+            });
+        }
+        let cells = cfg.x.n.checked_mul(cfg.y.n).filter(|&c| c <= MAX_CELLS);
+        if cells.is_none() {
+            return Err(Error::TooLarge {
+                what: "grid points",
+                requested: cfg.x.n.saturating_mul(cfg.y.n) as u64,
+                limit: MAX_CELLS as u64,
+            });
+        }
+        cfg.run.validate()
+    };
+    grid().map_err(|e| bad(format!("the header names no valid map: {e}")))?;
+    if !v[10].is_empty() {
+        for (i, pair) in v[10].split(',').enumerate() {
+            let ok = pair
+                .split_once(':')
+                .is_some_and(|(n, x)| is_token(n) && x.parse::<f64>().is_ok());
+            if !ok {
+                return Err(bad(format!(
+                    "base parameter {} = '{pair}' is not name:value",
+                    i + 1
+                )));
+            }
+        }
+    }
+    let head = Header {
+        model: v[0].to_string(),
+        dim,
+        surfaces,
+        cfg,
+        base: v[10].to_string(),
+    };
+    if head.text() != header {
+        return Err(bad("the header is not written as saltus writes it".into()));
+    }
+    Ok(head)
+}
+
+/// Checks one shard against the map `head` (whose header line is `header`, from shard
+/// `first`): returns its rows and its cell lines (each ending with a newline).
+fn check_shard<'t>(
+    head: &Header,
+    header: &str,
+    first: &str,
+    file: &str,
+    text: &'t str,
+) -> Result<(std::ops::Range<usize>, &'t str)> {
+    let mut lines = text.split('\n');
+    let h = lines.next().unwrap_or("");
+    if h != header {
+        parse_header(file, h)?;
+        return Err(shard_error(
+            file,
+            1,
+            format!("the header differs from {first}'s: the shards come from different maps"),
+        ));
+    }
+    match lines.next() {
+        Some(COLUMNS) => {}
+        Some(c) => {
+            return Err(shard_error(
+                file,
+                2,
+                format!("expected the columns {COLUMNS}, found '{c}'"),
+            ));
+        }
+        None => return Err(shard_error(file, 2, "the column names are missing")),
+    }
+    let Some(body_start) = text
+        .match_indices('\n')
+        .nth(1)
+        .map(|(i, _)| i + 1)
+        .filter(|&i| i < text.len())
+    else {
+        return Err(shard_error(
+            file,
+            3,
+            "the shard has no cells (every shard holds at least one row)",
+        ));
+    };
+    let body = &text[body_start..];
+    let Some(body) = body.strip_suffix('\n') else {
+        let line = 2 + body.split('\n').count();
+        return Err(shard_error(
+            file,
+            line,
+            "the last line is truncated (the text does not end with a newline)",
+        ));
+    };
+    let nx = head.cfg.x.n;
+    let mut start_row = 0;
+    let mut count = 0;
+    for (k, l) in body.split('\n').enumerate() {
+        let line = 3 + k;
+        let (ix, iy) = check_cell(head, l).map_err(|p| shard_error(file, line, p))?;
+        if k == 0 {
+            if ix != 0 {
+                return Err(shard_error(
+                    file,
+                    line,
+                    format!("the shard starts at ix = {ix}, not at the start of a row"),
+                ));
+            }
+            start_row = iy;
+        }
+        let want = (k % nx, start_row + k / nx);
+        if (ix, iy) != want {
+            return Err(shard_error(
+                file,
+                line,
+                format!(
+                    "expected the cell ix = {}, iy = {} here, found ix = {ix}, iy = {iy}",
+                    want.0, want.1
+                ),
+            ));
+        }
+        count = k + 1;
+    }
+    if count % nx != 0 {
+        return Err(shard_error(
+            file,
+            2 + count,
+            format!(
+                "the last row is incomplete: {} of its {nx} cells",
+                count % nx
+            ),
+        ));
+    }
+    Ok((start_row..start_row + count / nx, &text[body_start..]))
+}
+
+fn canonical<T: std::str::FromStr + ToString>(
+    name: &str,
+    v: &str,
+    what: &str,
+) -> std::result::Result<T, String> {
+    match v.parse::<T>() {
+        Ok(x) if x.to_string() == v => Ok(x),
+        _ => Err(format!("{name} = '{v}' is not {what}")),
+    }
+}
+
+fn check_list(name: &str, v: &str, len: usize) -> std::result::Result<(), String> {
+    let items: Vec<&str> = v.split(';').collect();
+    if items.len() != len {
+        return Err(format!(
+            "{name} = '{v}' has {} values, the map's has {len}",
+            items.len()
+        ));
+    }
+    for it in items {
+        canonical::<f64>(name, it, "a list of numbers")?;
+    }
+    Ok(())
+}
+
+/// Checks one cell line against the grid: every field of its column's type and written as
+/// [`to_text`] writes it, `x` and `y` the grid's values at `ix` and `iy`, the code the
+/// regime's, a periodic regime's period its periodicity. Returns `(ix, iy)`.
+fn check_cell(head: &Header, line: &str) -> std::result::Result<(usize, usize), String> {
+    let cfg = &head.cfg;
+    let f: Vec<&str> = line.split(',').collect();
+    let names: Vec<&str> = COLUMNS.split(',').collect();
+    if f.len() != names.len() {
+        return Err(format!("{} fields, a cell has {}", f.len(), names.len()));
+    }
+    let ix: usize = canonical("ix", f[0], "a column index")?;
+    let iy: usize = canonical("iy", f[1], "a row index")?;
+    if ix >= cfg.x.n {
+        return Err(format!(
+            "ix = {ix} is outside the grid's {} columns",
+            cfg.x.n
+        ));
+    }
+    if iy >= cfg.y.n {
+        return Err(format!("iy = {iy} is outside the grid's {} rows", cfg.y.n));
+    }
+    let x: f64 = canonical("x", f[2], "a number")?;
+    let y: f64 = canonical("y", f[3], "a number")?;
+    if x.to_bits() != cfg.x.value(ix).to_bits() {
+        return Err(format!(
+            "x = {x} is not the grid's value {} at ix = {ix}",
+            cfg.x.value(ix)
+        ));
+    }
+    if y.to_bits() != cfg.y.value(iy).to_bits() {
+        return Err(format!(
+            "y = {y} is not the grid's value {} at iy = {iy}",
+            cfg.y.value(iy)
+        ));
+    }
+    let Some(regime) = Classified::from_label(f[4]) else {
+        return Err(format!("regime = '{}' is not a regime", f[4]));
+    };
+    let code: u32 = canonical("code", f[5], "a regime code")?;
+    if code != regime.code() {
+        return Err(format!(
+            "code = {code} is not the code {} of regime {}",
+            regime.code(),
+            f[4]
+        ));
+    }
+    let period: usize = canonical("period", f[6], "a period")?;
+    if period > crate::poincare::MAX_PERIOD {
+        return Err(format!("period = {period} is above 64"));
+    }
+    if let Classified::Periodic(n) = regime
+        && n != period
+    {
+        return Err(format!("period = {period} but the regime is {}", f[4]));
+    }
+    canonical::<f64>("lambda1", f[7], "a number")?;
+    canonical::<f64>("events_per_period", f[8], "a number")?;
+    check_list("contact_fraction", f[9], head.surfaces)?;
+    check_list("max_abs_state", f[10], head.dim)?;
+    check_list("max_abs_rate", f[11], head.dim)?;
+    Ok((ix, iy))
+}
+
+/// A basin grid's configuration: initial conditions at `tau = 0` on a 2-D slice of the state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BasinConfig {
+    /// The state the other components are fixed at (the model's rest state if `None`).
+    pub base: Option<Vec<f64>>,
+    /// The component varied along a row, with its range and count.
+    pub a: (usize, (f64, f64, usize)),
+    /// The component varied from row to row, with its range and count.
+    pub b: (usize, (f64, f64, usize)),
+    /// How each initial condition is run.
+    pub run: RunSpec,
+}
+
+impl BasinConfig {
+    /// Checks the slice against `sys`, the ranges, the grid size and the run.
+    pub fn validate<S: Hybrid>(&self, sys: &S) -> Result<()> {
+        let n = sys.dim();
+        for (name, (i, _)) in [("a", self.a), ("b", self.b)] {
+            if i >= n {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value: i as f64,
+                    requirement: "the state component must be below the model's dimension",
+                });
+            }
+        }
+        if self.a.0 == self.b.0 {
+            return Err(Error::InvalidParameter {
+                name: "b",
+                value: self.b.0 as f64,
+                requirement: "the two varied components must differ",
+            });
+        }
+        if let Some(x) = &self.base
+            && (x.len() != n || x.iter().any(|v| !v.is_finite()))
+        {
+            return Err(Error::InvalidParameter {
+                name: "base state",
+                value: x.len() as f64,
+                requirement: "must have the model's dimension and finite components",
+            });
+        }
+        check_range("a", self.a.1)?;
+        check_range("b", self.b.1)?;
+        let cells = self.a.1.2.saturating_mul(self.b.1.2);
+        if cells > MAX_CELLS {
+            return Err(Error::TooLarge {
+                what: "grid points",
+                requested: cells as u64,
+                limit: MAX_CELLS as u64,
+            });
+        }
+        self.run.validate()
+    }
+
+    /// The initial condition of cell `(ia, ib)`.
+    pub fn initial<S: Hybrid>(&self, sys: &S, ia: usize, ib: usize) -> Vec<f64> {
+        let mut x = self.base.clone().unwrap_or_else(|| sys.rest_state());
+        x[self.a.0] = grid_value(self.a.1, ia);
+        x[self.b.0] = grid_value(self.b.1, ib);
+        x
+    }
+}
+
+/// An attractor found in a basin computation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Attractor {
+    /// Its number (in the order first met, row by row).
+    pub id: usize,
+    /// Its label (that of the first initial condition that reached it).
+    pub regime: Classified,
+    /// Periodicity of its Poincare points (0 for none).
+    pub period: usize,
+    /// Bounding box `[min, max]` of its Poincare points, per component.
+    pub bounds: Vec<[f64; 2]>,
+    /// Mean Poincare point.
+    pub mean: Vec<f64>,
+    /// How many grid points go to it.
+    pub count: usize,
+    /// Some of its Poincare points (at most 2000).
+    pub points: Vec<Vec<f64>>,
+}
+
+/// The outcome of one initial condition.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BasinCell {
+    /// The attractor reached ([`Attractor::id`]).
+    pub id: usize,
+    /// The label of this run.
+    pub regime: Classified,
+    /// The periodicity of this run's kept Poincare points.
+    pub period: usize,
+}
+
+/// Which attractor each initial condition goes to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Basins {
+    /// Configuration.
+    pub config: BasinConfig,
+    /// One cell per grid point, row-major (rows along component `b`, columns along `a`).
+    pub cells: Vec<BasinCell>,
+    /// The attractors.
+    pub attractors: Vec<Attractor>,
+}
+
+struct Signature {
+    regime: Classified,
+    period: usize,
+    points: Vec<Vec<f64>>,
+    bounds: Vec<[f64; 2]>,
+    mean: Vec<f64>,
+}
+
+fn signature(regime: Classified, period: usize, pts: Vec<Vec<f64>>) -> Signature {
+    let n = pts.first().map_or(0, Vec::len);
+    let mut b = vec![[f64::INFINITY, f64::NEG_INFINITY]; n];
+    let mut m = vec![0.0; n];
+    for p in &pts {
+        for i in 0..n {
+            b[i][0] = b[i][0].min(p[i]);
+            b[i][1] = b[i][1].max(p[i]);
+            m[i] += p[i] / pts.len() as f64;
+        }
+    }
+    Signature {
+        regime,
+        period,
+        points: pts,
+        bounds: b,
+        mean: m,
+    }
+}
+
+/// Periodic attractors up to this period are told apart by their points; longer ones, like
+/// chaotic ones, by the bounding box and mean of their Poincare sets (as in
+/// [`crate::regime::basins`]).
+const SHORT_PERIOD: usize = 16;
+
+fn short(r: Classified) -> bool {
+    matches!(r, Classified::Bobbing) || matches!(r, Classified::Periodic(n) if n <= SHORT_PERIOD)
+}
+
+fn same(a: &Signature, b: &Attractor) -> bool {
+    if (short(a.regime) || short(b.regime)) && a.regime != b.regime {
+        return false;
+    }
+    if short(a.regime) {
+        let norm = |p: &[f64]| p.iter().fold(0.0_f64, |s, x| s.hypot(*x));
+        return a.points.iter().all(|p| {
+            b.points
+                .iter()
+                .any(|q| distance(p, q) < 1e-4 * (1.0 + norm(p)))
+        });
+    }
+    let scale = b.bounds.iter().map(|r| r[1] - r[0]).fold(1e-3, f64::max);
+    let close = |x: f64, y: f64| (x - y).abs() < 0.05 * scale;
+    a.bounds
+        .iter()
+        .zip(&b.bounds)
+        .all(|(p, q)| close(p[0], q[0]) && close(p[1], q[1]))
+        && a.mean.iter().zip(&b.mean).all(|(x, y)| close(*x, *y))
+}
+
+/// Computes the basins of `sys` (in parallel over rows; attractors numbered in row-major
+/// order, so the result does not depend on the number of threads). `tick` is called after
+/// each initial condition.
+pub fn basins<S: Hybrid>(sys: &S, cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
+    cfg.validate(sys)?;
+    let sigs: Vec<Signature> = (0..cfg.b.1.2)
+        .into_par_iter()
+        .map(|ib| {
+            (0..cfg.a.1.2)
+                .map(|ia| {
+                    let k = run_kept(sys, &cfg.initial(sys, ia, ib), &cfg.run, None)?;
+                    tick();
+                    Ok(signature(k.regime, k.period, k.poincare))
+                })
+                .collect::<Result<Vec<_>>>()
+        })
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .flatten()
+        .collect();
+    let mut attractors: Vec<Attractor> = Vec::new();
+    let mut cells = Vec::with_capacity(sigs.len());
+    for s in &sigs {
+        let id = match attractors.iter().position(|a| same(s, a)) {
+            Some(i) => i,
+            None => {
+                attractors.push(Attractor {
+                    id: attractors.len(),
+                    regime: s.regime,
+                    period: s.period,
+                    bounds: s.bounds.clone(),
+                    mean: s.mean.clone(),
+                    count: 0,
+                    points: s.points.iter().take(2000).cloned().collect(),
+                });
+                attractors.len() - 1
+            }
+        };
+        attractors[id].count += 1;
+        cells.push(BasinCell {
+            id,
+            regime: s.regime,
+            period: s.period,
+        });
+    }
+    Ok(Basins {
+        config: cfg.clone(),
+        cells,
+        attractors,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Params;
+    use crate::models::jumper_floor::JumperFloor;
+
+    fn small() -> (JumperFloor, MapConfig) {
+        let sys = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();
+        let cfg = MapConfig {
+            x: Axis::new("omega", 0.8, 1.2, 3),
+            y: Axis::new("eta", 0.5, 1.5, 2),
+            run: RunSpec {
+                transient: 40,
+                keep: 20,
+                tolerance: 1e-6,
+                samples_per_period: 0,
+            },
+            fresh: false,
+        };
+        (sys, cfg)
+    }
+
+    #[test]
+    fn text_merges_and_header_roundtrips() {
+        let (sys, cfg) = small();
+        let rows = compute(&sys, &cfg, &|| {}).unwrap();
+        let whole = to_text(&sys, &cfg, &rows);
+        let a = to_text(&sys, &cfg, &rows[0..1]);
+        let b = to_text(&sys, &cfg, &rows[1..2]);
+        assert_eq!(merge(&[b.clone(), a.clone()]).unwrap(), whole);
+        let e = merge(&[a.clone()]).unwrap_err();
+        assert!(matches!(e, Error::ShardsIncomplete { first: 1, .. }), "{e}");
+        let bad = b.replacen(",P1,1,", ",P1,2,", 1);
+        if bad != b {
+            let e = merge(&[a, bad]).unwrap_err();
+            assert!(matches!(e, Error::Shard { line: 3, .. }), "{e}");
+        }
+    }
+
+    #[test]
+    fn unknown_axis() {
+        let (sys, mut cfg) = small();
+        cfg.y.param = "mu".into();
+        assert!(matches!(
+            compute(&sys, &cfg, &|| {}).unwrap_err(),
+            Error::UnknownParameter { .. }
+        ));
+    }
+}
