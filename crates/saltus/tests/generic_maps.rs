@@ -1,0 +1,321 @@
+//! The generic sweep, regime map and basins ([`saltus::analysis`]) against the paper model's own
+//! 2-D analyses, and on the coupled model: determinism, shards, merge validation.
+
+use saltus::Error;
+use saltus::analysis::classify::{Classified, RunSpec};
+use saltus::analysis::map::{self, Axis, BasinConfig, MapConfig};
+use saltus::analysis::sweep;
+use saltus::model::{Admissibility, Params};
+use saltus::models::jumper_floor::JumperFloor;
+use saltus::models::jumper_structure::{
+    CoupledParams, Group, Harmonic, JumperStructure, Structure,
+};
+
+fn spec(transient: u64, keep: u64) -> RunSpec {
+    RunSpec {
+        transient,
+        keep,
+        tolerance: 1e-6,
+        samples_per_period: 0,
+    }
+}
+
+/// One passive group on a structure driven by a shaker.
+fn coupled() -> JumperStructure {
+    JumperStructure::new(CoupledParams {
+        omega: 1.0,
+        structure: Structure {
+            beta: 1.6,
+            zeta: 0.05,
+        },
+        groups: vec![Group::passive(0.1, 0.1)],
+        shaker: vec![Harmonic {
+            n: 1,
+            amplitude: 1.8,
+            phase: 0.0,
+        }],
+    })
+    .unwrap()
+}
+
+/// (a) The generic sweep in `eta` on the paper's model against `saltus::sweep`: the same
+/// Poincare points (to 1e-12, relative to max(1, |x|)) and the same labels.
+#[test]
+fn sweep_matches_the_2d_sweep() {
+    let base = Params::new(0.1, 0.9, 0.2).unwrap();
+    let cfg2 = saltus::sweep::SweepConfig {
+        param: saltus::sweep::SweepParam::Eta,
+        from: 0.2,
+        to: 3.0,
+        steps: 15,
+        direction: saltus::sweep::Direction::Up,
+        base,
+        transient: 150,
+        keep: 40,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    let values = cfg2.values();
+    let old = saltus::sweep::sweep_values(&cfg2, &values, &|| {}).unwrap();
+    let sys = JumperFloor::new(base).unwrap();
+    let new = sweep::sweep(&sys, "eta", &values, &spec(150, 40)).unwrap();
+    assert_eq!(old.len(), new.len());
+    let mut worst: f64 = 0.0;
+    let mut labels = std::collections::BTreeSet::new();
+    for (a, b) in old.iter().zip(&new) {
+        assert_eq!(a.value, b.value);
+        assert_eq!(a.poincare.len(), b.poincare.len());
+        for (p, q) in a.poincare.iter().zip(&b.poincare) {
+            for i in 0..2 {
+                worst = worst.max((p[i] - q[i]).abs() / p[i].abs().max(1.0));
+            }
+        }
+        assert_eq!(a.regime, b.regime, "eta = {}", a.value);
+        assert_eq!(a.period, b.period, "eta = {}", a.value);
+        assert!((a.events_per_period - b.events_per_period).abs() < 1e-12);
+        assert!((a.lambda1 - b.lambda1).abs() < 1e-9, "eta = {}", a.value);
+        labels.insert(b.regime.label());
+    }
+    eprintln!("generic vs 2-D sweep: worst {worst:e}, labels {labels:?}");
+    assert!(worst <= 1e-12, "worst Poincare difference {worst:e}");
+    assert!(
+        labels.len() >= 2,
+        "the sweep should cross regimes: {labels:?}"
+    );
+}
+
+/// (b) The generic map on the paper's model over (omega, eta) against `saltus::regime`: the
+/// same labels on the same grid with the same transient.
+#[test]
+fn map_matches_the_2d_map() {
+    let base = Params::new(0.1, 0.9, 1.0).unwrap();
+    let cfg2 = saltus::regime::MapConfig {
+        x: saltus::regime::Axis {
+            param: saltus::sweep::SweepParam::Omega,
+            from: 0.6,
+            to: 1.6,
+            n: 5,
+        },
+        y: saltus::regime::Axis {
+            param: saltus::sweep::SweepParam::Eta,
+            from: 0.3,
+            to: 2.5,
+            n: 4,
+        },
+        base,
+        transient: 120,
+        keep: 40,
+        fresh: false,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    let old = saltus::regime::compute_rows(&cfg2, 0..4, &|| {}).unwrap();
+    let sys = JumperFloor::new(base).unwrap();
+    let cfg = MapConfig {
+        x: Axis::new("omega", 0.6, 1.6, 5),
+        y: Axis::new("eta", 0.3, 2.5, 4),
+        run: spec(120, 40),
+        fresh: false,
+    };
+    let new = map::compute(&sys, &cfg, &|| {}).unwrap();
+    for (ra, rb) in old.iter().zip(&new) {
+        for (a, b) in ra.iter().zip(rb) {
+            assert_eq!((a.ix, a.iy), (b.ix, b.iy));
+            assert_eq!((a.x, a.y), (b.x, b.y));
+            assert_eq!(a.regime, b.regime, "cell ({}, {})", a.x, a.y);
+            assert_eq!(a.regime.code(), b.regime.code());
+        }
+    }
+}
+
+fn coupled_map_cfg() -> MapConfig {
+    MapConfig {
+        x: Axis::new("omega", 0.7, 1.3, 6),
+        y: Axis::new("mu", 0.0, 0.4, 5),
+        run: RunSpec {
+            transient: 60,
+            keep: 20,
+            tolerance: 1e-6,
+            samples_per_period: 4,
+        },
+        fresh: false,
+    }
+}
+
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+/// (c) The coupled model's map is byte-identical with 1 and 2 threads, and its shards merged
+/// are the whole map.
+#[test]
+fn coupled_map_is_deterministic_and_shards_merge() {
+    let sys = coupled();
+    let cfg = coupled_map_cfg();
+    let one = in_pool(1, || {
+        map::to_text(&sys, &cfg, &map::compute(&sys, &cfg, &|| {}).unwrap())
+    });
+    let two = in_pool(2, || {
+        map::to_text(&sys, &cfg, &map::compute(&sys, &cfg, &|| {}).unwrap())
+    });
+    assert_eq!(one, two);
+    let mut labels = std::collections::BTreeMap::new();
+    for l in one.lines().skip(2) {
+        *labels
+            .entry(l.split(',').nth(4).unwrap().to_string())
+            .or_insert(0) += 1;
+    }
+    eprintln!("coupled map labels: {labels:?}");
+    let shards: Vec<(String, String)> = (1..=3)
+        .map(|k| {
+            let rows = map::shard_rows(&cfg, k, 3).unwrap();
+            let cells = map::compute_rows(&sys, &cfg, rows, &|| {}).unwrap();
+            (format!("shard{k}.csv"), map::to_text(&sys, &cfg, &cells))
+        })
+        .collect();
+    // In any order.
+    let named: Vec<(&str, &str)> = shards
+        .iter()
+        .rev()
+        .map(|(n, t)| (n.as_str(), t.as_str()))
+        .collect();
+    assert_eq!(map::merge_named(&named).unwrap(), one);
+    // The map is not trivial: it holds jumping.
+    assert!(one.contains(",P1,") || one.contains(",P2,"), "{one}");
+    assert!(one.lines().nth(2).unwrap().split(',').count() == 12);
+}
+
+/// (d) Merge rejects a corrupted shard, naming its file and line.
+#[test]
+fn merge_rejects_corrupted_shards() {
+    let sys = coupled();
+    let mut cfg = coupled_map_cfg();
+    cfg.x.n = 2;
+    cfg.y.n = 2;
+    cfg.run.transient = 10;
+    let texts: Vec<String> = (1..=2)
+        .map(|k| {
+            let rows = map::shard_rows(&cfg, k, 2).unwrap();
+            map::to_text(
+                &sys,
+                &cfg,
+                &map::compute_rows(&sys, &cfg, rows, &|| {}).unwrap(),
+            )
+        })
+        .collect();
+    let ok = [("a.csv", texts[0].as_str()), ("b.csv", texts[1].as_str())];
+    map::merge_named(&ok).unwrap();
+    let check = |bad: String, line: usize, what: &str| {
+        let e =
+            map::merge_named(&[("a.csv", texts[0].as_str()), ("b.csv", bad.as_str())]).unwrap_err();
+        match &e {
+            Error::Shard { file, line: l, .. } => {
+                assert_eq!((file.as_str(), *l), ("b.csv", line), "{what}: {e}")
+            }
+            _ => panic!("{what}: {e}"),
+        }
+        assert!(e.to_string().starts_with(&format!("b.csv:{line}:")), "{e}");
+    };
+    let lines: Vec<&str> = texts[1].lines().collect();
+    let replace = |i: usize, new: &str| {
+        let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        l[i] = new.to_string();
+        l.join("\n") + "\n"
+    };
+    // A field of the second cell (line 4) garbled.
+    let mut f: Vec<String> = lines[3].split(',').map(String::from).collect();
+    f[7] = "zero".into();
+    check(replace(3, &f.join(",")), 4, "lambda1 not a number");
+    // A wrong regime code.
+    let mut f: Vec<String> = lines[2].split(',').map(String::from).collect();
+    f[5] = "77".into();
+    check(replace(2, &f.join(",")), 3, "code");
+    // A missing component of the state maxima.
+    let mut f: Vec<String> = lines[3].split(',').map(String::from).collect();
+    f[10] = f[10].rsplit_once(';').unwrap().0.to_string();
+    check(replace(3, &f.join(",")), 4, "short list");
+    // Another map's header.
+    check(
+        replace(0, &lines[0].replace("keep=20", "keep=21")),
+        1,
+        "header",
+    );
+    // A truncated last line.
+    check(texts[1].trim_end_matches('\n').to_string(), 4, "truncated");
+    // The same row twice.
+    check(texts[0].clone(), 3, "duplicate row");
+    // Coverage.
+    let e = map::merge_named(&[("a.csv", texts[0].as_str())]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::ShardsIncomplete {
+                missing: 1,
+                rows: 2,
+                first: 1
+            }
+        ),
+        "{e}"
+    );
+}
+
+/// (e) A parameter the model does not have is an UnknownParameter error, for sweeps and maps.
+#[test]
+fn unknown_parameter_names_the_model() {
+    let sys = coupled();
+    let e = sweep::sweep(&sys, "eta", &[0.5, 1.0], &spec(10, 10)).unwrap_err();
+    match e {
+        Error::UnknownParameter { model, name, known } => {
+            assert_eq!((model, name.as_str()), ("jumper-structure", "eta"));
+            assert!(known.contains("mu") && known.contains("beta"));
+        }
+        e => panic!("{e}"),
+    }
+    let floor = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();
+    let e = sweep::sweep(&floor, "mu", &[], &spec(10, 10)).unwrap_err();
+    assert!(matches!(e, Error::UnknownParameter { .. }), "{e}");
+    let mut cfg = coupled_map_cfg();
+    cfg.y.param = "groups[3].mu".into();
+    let e = map::compute(&sys, &cfg, &|| {}).unwrap_err();
+    assert!(matches!(e, Error::UnknownParameter { .. }), "{e}");
+}
+
+/// (f) Basins on the coupled model: a 5 x 5 grid over (z, zdot) runs, and every label agrees
+/// with its periodicity and with its attractor's.
+#[test]
+fn coupled_basins_are_consistent() {
+    let sys = coupled();
+    let cfg = BasinConfig {
+        base: None,
+        a: (0, (-1.5, 0.5, 5)),
+        b: (1, (-1.0, 1.0, 5)),
+        run: spec(150, 32),
+    };
+    let b = map::basins(&sys, &cfg, &|| {}).unwrap();
+    assert_eq!(b.cells.len(), 25);
+    let total: usize = b.attractors.iter().map(|a| a.count).sum();
+    assert_eq!(total, 25);
+    for c in &b.cells {
+        match c.regime {
+            Classified::Periodic(n) => assert_eq!(n, c.period),
+            Classified::Bobbing => assert_eq!(c.period, 1),
+            _ => {}
+        }
+        let a = &b.attractors[c.id];
+        if matches!(a.regime, Classified::Periodic(_) | Classified::Bobbing) {
+            assert_eq!(a.regime, c.regime);
+            assert_eq!(a.period, c.period);
+        }
+    }
+    let found: Vec<String> = b
+        .attractors
+        .iter()
+        .map(|a| format!("{} x{}", a.regime.label(), a.count))
+        .collect();
+    eprintln!("coupled basins: {found:?}");
+    assert!(b.attractors[0].points.iter().all(|p| p.len() == 4));
+}
