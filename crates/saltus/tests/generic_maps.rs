@@ -82,6 +82,39 @@ fn sweep_matches_the_2d_sweep() {
         labels.len() >= 2,
         "the sweep should cross regimes: {labels:?}"
     );
+    // Dense samples give max |z| from below, close to the 2-D sweep's exact extremes.
+    let mut dense = spec(150, 40);
+    dense.samples_per_period = 4000;
+    let sampled = sweep::sweep(&sys, "eta", &values[..4], &dense).unwrap();
+    for (a, b) in old.iter().zip(&sampled) {
+        let exact = a.z_max.abs().max(a.z_min.abs());
+        let m = b.max_abs_state[0];
+        assert!(
+            m <= exact * (1.0 + 1e-12) && m >= exact - 1e-4,
+            "{m} vs {exact}"
+        );
+    }
+}
+
+/// The hook sees the kept periods' segments, end to end.
+#[test]
+fn sweep_hook_sees_the_kept_segments() {
+    let sys = coupled();
+    let t = 2.0 * std::f64::consts::PI;
+    let hook = |_: &JumperStructure, segs: &[(saltus::linear::LinearFlow, f64, f64)]| {
+        let mut ok = 1.0;
+        for w in segs.windows(2) {
+            if w[0].2 != w[1].1 {
+                ok = 0.0;
+            }
+        }
+        vec![segs.iter().map(|s| s.2 - s.1).sum::<f64>(), ok, segs[0].1]
+    };
+    let pts = sweep::sweep_with_hook(&sys, "omega", &[1.0], &spec(30, 10), Some(&hook)).unwrap();
+    let e = &pts[0].extra;
+    assert!((e[0] - 10.0 * t).abs() < 1e-9 && e[1] == 1.0, "{e:?}");
+    assert!((e[2] - 30.0 * t).abs() < 1e-9);
+    assert_eq!(pts[0].max_abs_state.len(), 4);
 }
 
 /// (b) The generic map on the paper's model over (omega, eta) against `saltus::regime`: the

@@ -320,9 +320,14 @@ struct KeptObs<'a, S: Hybrid> {
 impl<S: Hybrid> KeptObs<'_, S> {
     fn take(&mut self, mode: Mode, tau: f64, x: &[f64]) {
         self.sys.field(mode, tau, x, &mut self.rate);
-        for i in 0..x.len() {
-            self.max_state[i] = self.max_state[i].max(x[i].abs());
-            self.max_rate[i] = self.max_rate[i].max(self.rate[i].abs());
+        for ((m, r), (xi, ri)) in self
+            .max_state
+            .iter_mut()
+            .zip(self.max_rate.iter_mut())
+            .zip(x.iter().zip(&self.rate))
+        {
+            *m = m.max(xi.abs());
+            *r = r.max(ri.abs());
         }
     }
 }

@@ -950,7 +950,7 @@ mod tests {
         let a = to_text(&sys, &cfg, &rows[0..1]);
         let b = to_text(&sys, &cfg, &rows[1..2]);
         assert_eq!(merge(&[b.clone(), a.clone()]).unwrap(), whole);
-        let e = merge(&[a.clone()]).unwrap_err();
+        let e = merge(std::slice::from_ref(&a)).unwrap_err();
         assert!(matches!(e, Error::ShardsIncomplete { first: 1, .. }), "{e}");
         let bad = b.replacen(",P1,1,", ",P1,2,", 1);
         if bad != b {
