@@ -6,8 +6,14 @@
 //! | all Lyapunov exponents (QR on the exact tangent maps) | [`lyapunov`] |
 //! | periodic orbits `P^n(x) = x` by Newton, Floquet multipliers | [`orbit`] |
 //! | pseudo-arclength continuation in any parameter by name; folds, doublings, Neimark-Sacker, grazings; branch switching | [`continuation`] |
+//! | regime labels (bobbing, P-n, chaotic, airborne), kept-period runs | [`classify`] |
+//! | bifurcation sweeps in any parameter by name, continued initial conditions | [`sweep`] |
+//! | regime maps over two parameters by name, shards and merge, basins of attraction | [`map`] |
 
+pub mod classify;
 pub mod continuation;
 pub mod lyapunov;
+pub mod map;
 pub mod orbit;
 pub mod section;
+pub mod sweep;
