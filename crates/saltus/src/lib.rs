@@ -34,6 +34,25 @@
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
 //! | seconds, metres, newtons | [`units`] |
 //! | adversarial near-grazing trajectories | [`adversarial`] |
+//! | **any piecewise-linear model:** the `Hybrid` and `ModeFlow` traits, parameters by name | [`system`] |
+//! | the exact n-D mode flow (free chains, modal clusters, harmonic particular solutions) | [`linear`] |
+//! | the generic propagator over several switching surfaces | [`hybrid`] |
+//! | the models: the paper's, and crowds coupled to a structural mode | [`models`] |
+//! | section, orbits, continuation, Lyapunov spectrum, sweeps, maps, basins for any model | [`analysis`] |
+//! | scenario files in SI units | [`scenario`] |
+//!
+//! The coupled model (MODEL.md, "A structure that responds") through the same analyses:
+//!
+//! ```
+//! use saltus::analysis::section::map_n;
+//! use saltus::models::jumper_structure::{JumperStructure, demo_crowd};
+//! use saltus::system::Hybrid;
+//! let sys = JumperStructure::new(demo_crowd(1, 1.5))?;       // one group jumping at Omega = 2/3
+//! let image = map_n(&sys, 0.0, &sys.rest_state(), 10, true)?; // P^10 and its exact Jacobian
+//! let det = image.jacobian.unwrap().determinant();
+//! assert!((det.ln() - image.log_det).abs() < 1e-9);          // Liouville
+//! # Ok::<(), saltus::Error>(())
+//! ```
 //!
 //! ```
 //! use saltus::{model::{Params, State}, simulate::{simulate, RunConfig}};
