@@ -100,6 +100,14 @@ pub trait Hybrid: Clone + Send + Sync {
     fn force(&self, k: usize, tau: f64, x: &[f64]) -> f64 {
         self.h(k, tau, x).min(0.0)
     }
+    /// The names of model-specific quantities reported beside the state in dense samples
+    /// (CSV columns after [`Hybrid::state_names`]); none by default.
+    fn extra_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// The values of the [`Hybrid::extra_names`] quantities at `(tau, x)` in `mode`, into `out`
+    /// (of their length).
+    fn extra_values(&self, _mode: Mode, _tau: f64, _x: &[f64], _out: &mut [f64]) {}
 }
 
 /// The error for an unknown parameter name.

@@ -4,6 +4,8 @@
 //! |---|---|
 //! | stroboscopic map `P` and its Jacobian, periodicity | [`section`] |
 //! | all Lyapunov exponents (QR on the exact tangent maps) | [`lyapunov`] |
+//! | runs: events, per-period statistics, dense samples, summary | [`simulate`] |
 
 pub mod lyapunov;
 pub mod section;
+pub mod simulate;

@@ -459,6 +459,35 @@ impl Hybrid for JumperStructure {
         v
     }
 
+    /// `wddot` (the structure's acceleration `w''`), `crowd_force` (`sum_k mu_k phi_k f_k`, in
+    /// units of `M g`) and each group's contact force `f_k` (body weights; `f` for one group,
+    /// `f1`, `f2`, ... for several), all in the given mode (`f_k = 0` in flight).
+    fn extra_names(&self) -> Vec<String> {
+        let kk = self.params.groups.len();
+        let mut v = vec!["wddot".to_string(), "crowd_force".to_string()];
+        if kk == 1 {
+            v.push("f".into());
+        } else {
+            v.extend((1..=kk).map(|k| format!("f{k}")));
+        }
+        v
+    }
+
+    fn extra_values(&self, mode: Mode, tau: f64, x: &[f64], out: &mut [f64]) {
+        out[0] = self.w_accel(mode, tau, x);
+        let mut crowd = 0.0;
+        for (k, g) in self.params.groups.iter().enumerate() {
+            let f = if mode & (1 << k) != 0 {
+                self.h(k, tau, x).min(0.0)
+            } else {
+                0.0
+            };
+            crowd += g.mu * g.phi * f;
+            out[2 + k] = f;
+        }
+        out[1] = crowd;
+    }
+
     fn rest_state(&self) -> Vec<f64> {
         let p = &self.params;
         let mut x = vec![0.0; p.dim()];
