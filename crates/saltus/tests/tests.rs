@@ -10,6 +10,7 @@ mod coupled;
 mod coupled_oracle_selftest;
 mod crisis;
 mod flow_closed_form;
+mod generic_simulate;
 mod jacobian;
 mod labels;
 mod orbits;
