@@ -32,7 +32,12 @@ pub enum Command {
             saltus simulate --gamma 0.1 --omega 0.9 --eta 1.0            period-1 jumping\n  \
             saltus simulate --eta 1.8 --json                             period-2 jumping, JSON summary\n  \
             saltus simulate --eta 2.2 --out run.csv --events ev.csv      chaotic jumping, samples and events\n  \
-            saltus simulate --eta 0.2 --z0 -0.5 --zdot0 0.1 --si         bobbing from a given state, SI units\n\n\
+            saltus simulate --eta 0.2 --z0 -0.5 --zdot0 0.1 --si         bobbing from a given state, SI units\n  \
+            saltus simulate --scenario examples/scenarios/grandstand.toml --out run.csv --si\n  \
+            saltus simulate --people 150 --structure-hz 4 --rate-hz 2 --actuator-bw 2 --json\n\n\
+            With --scenario FILE (docs/scenario.md) or any one-group flag (--person-damping, --mass-kg, \
+            --people, --structure-hz, --structure-damping, --modal-mass-kg, --rate-hz, --actuator-bw, \
+            --shaker-n; with --person-hz) the crowd is simulated on a structure that responds.\n\n\
             Outputs are written to a temporary file and renamed, so a failed run leaves none.",
         allow_negative_numbers = true
     )]
@@ -135,19 +140,39 @@ impl BaseArgs {
     }
 }
 
+/// [`ModelArgs`] for `simulate`, where `--eta` is not needed by the coupled model (a scenario
+/// file or the one-group flags).
+#[derive(Debug, Args)]
+pub struct SimulateModelArgs {
+    /// Damping ratio gamma of the person (>= 0).
+    #[arg(long, default_value_t = 0.1)]
+    pub gamma: f64,
+    /// Frequency ratio Omega = forcing frequency / person's natural frequency (> 0).
+    #[arg(long, default_value_t = 0.9)]
+    pub omega: f64,
+    /// Floor amplitude eta, in units of the static deflection y_s = g / omega^2 (>= 0).
+    #[arg(long, required_unless_present_any = crate::scenario_cmds::COUPLED_FLAGS)]
+    pub eta: Option<f64>,
+}
+
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     #[command(flatten)]
-    pub model: ModelArgs,
-    /// Forcing periods simulated and discarded before the kept ones.
-    #[arg(long, default_value_t = 200)]
-    pub transient: u64,
-    /// Forcing periods kept.
-    #[arg(long, default_value_t = 100)]
-    pub periods: u64,
-    /// Dense samples per kept period, from the closed form.
-    #[arg(long, default_value_t = 64)]
-    pub samples: u32,
+    pub model: SimulateModelArgs,
+    /// The coupled model: a scenario file or the one-group flags.
+    #[command(flatten)]
+    pub coupled: crate::scenario_cmds::CoupledArgs,
+    /// Forcing periods simulated and discarded before the kept ones [default: 200; with
+    /// --scenario, the file's [run] table].
+    #[arg(long)]
+    pub transient: Option<u64>,
+    /// Forcing periods kept [default: 100; with --scenario, the file's].
+    #[arg(long)]
+    pub periods: Option<u64>,
+    /// Dense samples per kept period, from the closed form [default: 64; with --scenario, the
+    /// file's].
+    #[arg(long)]
+    pub samples: Option<u32>,
     /// Initial relative displacement z at tau = 0 (default: at rest, -1).
     #[arg(long, requires = "zdot0")]
     pub z0: Option<f64>,

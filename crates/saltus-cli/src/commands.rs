@@ -41,15 +41,19 @@ struct SimulateJob {
 
 impl SimulateJob {
     fn from_args(a: &SimulateArgs) -> Result<Self> {
-        let params = Params::new(a.model.gamma, a.model.omega, a.model.eta)?;
+        let eta = a
+            .model
+            .eta
+            .ok_or_else(|| anyhow::anyhow!("missing required argument: --eta <ETA>"))?;
+        let params = Params::new(a.model.gamma, a.model.omega, eta)?;
         let initial = match (a.z0, a.zdot0) {
             (Some(z), Some(v)) => State::new(0.0, z, v)?,
             _ => State::at_rest(0.0),
         };
         let config = RunConfig {
-            transient: a.transient,
-            periods: a.periods,
-            samples_per_period: a.samples,
+            transient: a.transient.unwrap_or(200),
+            periods: a.periods.unwrap_or(100),
+            samples_per_period: a.samples.unwrap_or(64),
             admissibility: Admissibility::new(a.f_limit, a.z_limit)?,
             tolerance: a.tolerance,
         };
@@ -129,6 +133,9 @@ fn summary_of<'a>(run: &'a Run, units: Option<&Units>) -> Result<SimulateSummary
 }
 
 fn simulate_cmd(args: &SimulateArgs) -> Result<()> {
+    if args.coupled.requested() {
+        return crate::scenario_cmds::simulate_coupled(args);
+    }
     let job = SimulateJob::from_args(args)?;
     let run = simulate(job.params, job.initial, &job.config)?;
     if let Some((path, format)) = &job.out {

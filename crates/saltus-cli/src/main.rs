@@ -4,6 +4,7 @@
 mod cli;
 mod commands;
 mod output;
+mod scenario_cmds;
 
 use clap::{CommandFactory, Parser};
 use std::ffi::OsString;

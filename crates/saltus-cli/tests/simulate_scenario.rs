@@ -1,0 +1,284 @@
+//! `saltus simulate` on the coupled model: `--scenario FILE` and the one-group flags.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn saltus() -> Command {
+    Command::cargo_bin("saltus").unwrap()
+}
+
+fn grandstand() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios/grandstand.toml")
+}
+
+fn stderr_of(out: &assert_cmd::assert::Assert) -> String {
+    String::from_utf8(out.get_output().stderr.clone()).unwrap()
+}
+
+/// Nothing but the outputs asked for: no temporary file left behind.
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_scenario_run_writes_the_documented_si_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.csv");
+    let events = dir.path().join("e.csv");
+    let run = saltus()
+        .args(["simulate", "--scenario"])
+        .arg(grandstand())
+        .arg("--out")
+        .arg(&out)
+        .arg("--events")
+        .arg(&events)
+        .arg("--si")
+        .assert()
+        .success();
+    let stdout = String::from_utf8(run.get_output().stdout.clone()).unwrap();
+    // describe(): SI values with the non-dimensional ones beside them, then the summary.
+    assert!(stdout.contains("structure natural frequency"), "{stdout}");
+    assert!(stdout.contains("-> beta = 1.333333"), "{stdout}");
+    assert!(stdout.contains("regime:"), "{stdout}");
+    assert!(stdout.contains("group 2 (spectators)"), "{stdout}");
+    assert!(stdout.contains("max |w''|"), "{stdout}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t_s,cycles,z1_mm,z1dot_m_s,z2_mm,z2dot_m_s,w_mm,wdot_m_s,wddot_m_s2,wddot_pct_g,\
+         crowd_force_n,f1_n,f2_n,mode"
+    );
+    // The file's [run]: 200 periods of transient, 100 kept with 64 samples each.
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 100 * 64);
+    // T = 0.5 s at 2 Hz: the kept periods start at 100 s.
+    assert_eq!(rows[0][0], 100.0);
+    assert_eq!(rows[0][1], 200.0);
+    for r in &rows {
+        assert_eq!(r.len(), 14);
+        // %g is 100 a / g.
+        assert!((r[9] - 100.0 * r[8] / 9.80665).abs() < 1e-9 * r[9].abs().max(1.0));
+        // Both groups stay on the floor (the example's jumpers only bob): mode 3.
+        assert_eq!(r[13], 3.0);
+    }
+    assert_eq!(
+        std::fs::read_to_string(&events).unwrap().lines().next(),
+        Some("t_s,cycles,group,kind,z1_mm,z1dot_m_s,z2_mm,z2dot_m_s,w_mm,wdot_m_s")
+    );
+    assert_eq!(files_in(dir.path()), ["e.csv", "x.csv"]);
+}
+
+#[test]
+fn without_si_the_columns_are_non_dimensional() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.csv");
+    let events = dir.path().join("e.csv");
+    saltus()
+        .args(["simulate", "--scenario"])
+        .arg(grandstand())
+        .args(["--transient", "10", "--periods", "3", "--samples", "8"])
+        .arg("--out")
+        .arg(&out)
+        .arg("--events")
+        .arg(&events)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        text.lines().next().unwrap(),
+        "tau,cycles,z1,z1dot,z2,z2dot,w,wdot,wddot,crowd_force,f1,f2,mode"
+    );
+    assert_eq!(text.lines().count(), 1 + 3 * 8);
+    assert_eq!(
+        std::fs::read_to_string(&events).unwrap().lines().next(),
+        Some("tau,cycles,group,kind,z1,z1dot,z2,z2dot,w,wdot")
+    );
+}
+
+#[test]
+fn one_group_flags_jump_and_report_events() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.csv");
+    let events = dir.path().join("e.csv");
+    let run = saltus()
+        .args([
+            "simulate",
+            "--people",
+            "150",
+            "--modal-mass-kg",
+            "60000",
+            "--actuator-bw",
+            "2",
+            "--transient",
+            "50",
+            "--periods",
+            "10",
+            "--json",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .arg("--events")
+        .arg(&events)
+        .assert()
+        .success();
+    let v: Value = serde_json::from_slice(&run.get_output().stdout).unwrap();
+    assert_eq!(v["scenario"], "flags");
+    assert_eq!(v["model"], "jumper-structure");
+    let groups = v["summary"]["groups"].as_array().unwrap();
+    assert_eq!(groups.len(), 1);
+    assert!(groups[0]["flight_fraction"].as_f64().unwrap() > 0.0);
+    assert!(v["summary"]["events_per_period"].as_f64().unwrap() > 0.0);
+    // One group: the columns are z, zdot and f.
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        text.lines().next().unwrap(),
+        "tau,cycles,z,zdot,w,wdot,wddot,crowd_force,f,mode"
+    );
+    let ev = std::fs::read_to_string(&events).unwrap();
+    let kinds: Vec<&str> = ev
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(3).unwrap())
+        .collect();
+    assert!(kinds.contains(&"take-off") && kinds.contains(&"touch-down"));
+    // The SI summary is the non-dimensional one times the scale: m g per body weight.
+    let f = groups[0]["f_min"].as_f64().unwrap();
+    let n = v["si"]["groups"][0]["peak_force_n"].as_f64().unwrap();
+    assert!((n - 80.0 * 9.80665 * f).abs() < 1e-9 * n.abs());
+}
+
+#[test]
+fn a_bad_scenario_key_is_one_line_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(grandstand())
+        .unwrap()
+        .replace("damping_ratio = 0.02 ", "damping_ratoi = 0.02 ");
+    std::fs::write(&bad, text).unwrap();
+    let out = dir.path().join("x.csv");
+    let run = saltus()
+        .args(["simulate", "--scenario"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .failure()
+        .code(1);
+    let stderr = stderr_of(&run);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.starts_with("saltus: "), "{stderr}");
+    assert!(stderr.contains("structure.damping_ratoi"), "{stderr}");
+    assert!(stderr.contains("line 11"), "{stderr}");
+    assert!(run.get_output().stdout.is_empty());
+    assert_eq!(files_in(dir.path()), ["bad.toml"]);
+    // A value out of range names its key too.
+    let text = std::fs::read_to_string(grandstand())
+        .unwrap()
+        .replace("mass_kg = 80.0", "mass_kg = -80.0");
+    std::fs::write(&bad, text).unwrap();
+    let run = saltus()
+        .args(["simulate", "--scenario"])
+        .arg(&bad)
+        .assert()
+        .failure()
+        .code(1);
+    let stderr = stderr_of(&run);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("groups[1].mass_kg"), "{stderr}");
+}
+
+#[test]
+fn an_unwritable_out_errors_and_leaves_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("file");
+    std::fs::write(&file, "").unwrap();
+    let target = file.join("x.csv");
+    let run = saltus()
+        .args(["simulate", "--scenario"])
+        .arg(grandstand())
+        .arg("--out")
+        .arg(&target)
+        .assert()
+        .failure()
+        .code(1);
+    let stderr = stderr_of(&run);
+    assert_eq!(
+        stderr,
+        format!(
+            "saltus: cannot write {}: {} is not a directory\n",
+            target.display(),
+            file.display()
+        )
+    );
+    assert!(run.get_output().stdout.is_empty());
+    // A run that fails after the checks leaves neither the output nor a temporary file.
+    let out = dir.path().join("x.csv");
+    let run = saltus()
+        .args(["simulate", "--scenario"])
+        .arg(grandstand())
+        .args(["--periods", "0"])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .failure()
+        .code(1);
+    assert_eq!(stderr_of(&run).lines().count(), 1);
+    assert_eq!(files_in(dir.path()), ["file"]);
+    // One-group flags are checked as the file's keys would be.
+    let run = saltus()
+        .args(["simulate", "--mass-kg", "-80"])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .failure()
+        .code(1);
+    assert!(stderr_of(&run).contains("groups[1].mass_kg"));
+    assert_eq!(files_in(dir.path()), ["file"]);
+}
+
+#[test]
+fn the_two_models_flags_do_not_mix() {
+    let run = saltus()
+        .args(["simulate", "--scenario"])
+        .arg(grandstand())
+        .args(["--people", "3"])
+        .assert()
+        .failure()
+        .code(2);
+    assert_eq!(stderr_of(&run).lines().count(), 1);
+    let run = saltus()
+        .args(["simulate", "--scenario"])
+        .arg(grandstand())
+        .args(["--eta", "1"])
+        .assert()
+        .failure()
+        .code(1);
+    assert!(stderr_of(&run).contains("--eta"));
+    // The paper's model still needs --eta, and still runs.
+    let run = saltus().args(["simulate"]).assert().failure().code(2);
+    assert_eq!(
+        stderr_of(&run),
+        "saltus: missing required argument: --eta <ETA>\n"
+    );
+    saltus()
+        .args([
+            "simulate",
+            "--eta",
+            "1",
+            "--periods",
+            "5",
+            "--person-hz",
+            "3",
+        ])
+        .assert()
+        .success();
+}
