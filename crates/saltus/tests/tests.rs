@@ -12,6 +12,7 @@ mod crisis;
 mod flow_closed_form;
 mod generic_maps;
 mod generic_orbits;
+mod generic_simulate;
 mod jacobian;
 mod labels;
 mod orbits;

@@ -9,6 +9,7 @@
 //! | regime labels (bobbing, P-n, chaotic, airborne), kept-period runs | [`classify`] |
 //! | bifurcation sweeps in any parameter by name, continued initial conditions | [`sweep`] |
 //! | regime maps over two parameters by name, shards and merge, basins of attraction | [`map`] |
+//! | runs: events, per-period statistics, dense samples, summary | [`simulate`] |
 
 pub mod classify;
 pub mod continuation;
@@ -16,4 +17,5 @@ pub mod lyapunov;
 pub mod map;
 pub mod orbit;
 pub mod section;
+pub mod simulate;
 pub mod sweep;
