@@ -7,6 +7,7 @@ mod bobbing_and_grazing;
 mod cascade;
 mod chaos_and_maps;
 mod coupled;
+mod coupled_invariants;
 mod coupled_oracle_selftest;
 mod crisis;
 mod flow_closed_form;
