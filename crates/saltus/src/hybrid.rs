@@ -164,17 +164,39 @@ impl<S: Hybrid> HybridPropagator<S> {
         let mut evaluations = 0;
         let mut roots = [f64::INFINITY; MAX_SURFACES];
         let mut best = f64::INFINITY;
-        for (k, root) in roots.iter_mut().enumerate().take(k_all) {
+        // Search first the surfaces that look closest to switching (by the linear estimate
+        // -g / g' at the start): the earliest root found cuts the horizon of the others, whose
+        // searches are then short. The order changes only the work, not which crossings are found.
+        let mut order = [0usize; MAX_SURFACES];
+        for (k, o) in order.iter_mut().enumerate().take(k_all) {
+            *o = k;
+        }
+        if k_all > 1 {
+            let mut est = [f64::INFINITY; MAX_SURFACES];
+            for (k, e) in est.iter_mut().enumerate().take(k_all) {
+                let p = flow.probe(k, self.searched, horizon);
+                evaluations += 1;
+                let on = self.on_surface & (1 << k) != 0;
+                *e = if on {
+                    f64::INFINITY
+                } else if p.g >= 0.0 {
+                    0.0
+                } else if p.g1 > 0.0 {
+                    -p.g / p.g1
+                } else {
+                    f64::MAX
+                };
+            }
+            order[..k_all].sort_by(|a, b| est[*a].total_cmp(&est[*b]));
+        }
+        for &k in &order[..k_all] {
+            let root = &mut roots[k];
             let on = self.on_surface & (1 << k) != 0 && self.searched == flow.tau0();
             let end = if best.is_finite() {
                 (best + TIE).min(horizon)
             } else {
                 horizon
             };
-            if !on && flow.upper_bound(k, self.searched, end) < 0.0 {
-                evaluations += 1;
-                continue;
-            }
             let probe = |t: f64| {
                 evaluations += 1;
                 flow.probe(k, t, end)

@@ -55,12 +55,6 @@ pub trait ModeFlow: Clone + Send {
     fn probe(&self, k: usize, tau: f64, tau_end: f64) -> Probe;
     /// The trace of `A_mode` (Liouville: `det stm(tau) = exp(trace (tau - tau0))`).
     fn trace(&self) -> f64;
-    /// An upper bound of the event function `g` of surface `k` over `[ta, tb]`; where it is
-    /// negative no crossing of `k` is possible there, and the search is skipped. The default
-    /// proves nothing.
-    fn upper_bound(&self, _k: usize, _ta: f64, _tb: f64) -> f64 {
-        f64::INFINITY
-    }
 }
 
 /// A piecewise-linear hybrid system: the model side of every analysis.
