@@ -157,23 +157,57 @@ impl Probe {
     }
 }
 
+/// What the search evaluates: [`Probe`] at `t`. Every `FnMut(f64) -> Probe` is one (the public
+/// entry [`first_up_crossing`] takes closures); the hot probe of [`next_event_time`] is a struct
+/// whose evaluation is forced inline into the search, which the closure no longer was once the
+/// search had grown its safeguards.
+trait Sampler {
+    fn at(&mut self, t: f64) -> Probe;
+}
+
+impl<F: FnMut(f64) -> Probe> Sampler for F {
+    #[inline(always)]
+    fn at(&mut self, t: f64) -> Probe {
+        self(t)
+    }
+}
+
+/// A sampler with every probe multiplied by `factor` (point 4 of the module docs).
+struct Scaled<S> {
+    raw: S,
+    factor: f64,
+}
+
+impl<S: Sampler> Sampler for Scaled<S> {
+    #[inline(always)]
+    fn at(&mut self, t: f64) -> Probe {
+        self.raw.at(t).times(self.factor)
+    }
+}
+
 /// The first upward zero of `g` in `(ta, tb]`, for `g(ta) <= 0`, by the algorithm of the module
 /// docs. `probe(t)` returns `g`, `g'`, `g''` and a bound on `|g'''|` over `[t, tb]`. With
 /// `on_surface`, `ta` is a point where `g` is zero by construction (just after an event): a small
 /// positive `g(ta)` is rounding and counts as 0.
 pub fn first_up_crossing(
-    mut raw: impl FnMut(f64) -> Probe,
+    raw: impl FnMut(f64) -> Probe,
     ta: f64,
     tb: f64,
     on_surface: bool,
 ) -> Option<f64> {
+    crossing(raw, ta, tb, on_surface)
+}
+
+/// [`first_up_crossing`] for any [`Sampler`].
+#[inline(always)]
+fn crossing(mut raw: impl Sampler, ta: f64, tb: f64, on_surface: bool) -> Option<f64> {
     if tb <= ta || tb.is_nan() {
         return None;
     }
     // The scale is chosen once, from the first probe (point 4 of the module docs): over one
     // search (two forcing periods at most) the probes stay within the factor 2^256 of it.
     // The common case, a first probe already in range, takes no wrapper at all.
-    let first = raw(ta);
+    let first = raw.at(ta);
     let factor = first.scale_factor();
     if factor == 1.0 {
         search(raw, first, ta, tb, on_surface)
@@ -185,7 +219,7 @@ pub fn first_up_crossing(
 /// [`search`] with every probe multiplied by `factor`, off the common path.
 #[inline(never)]
 fn search_scaled(
-    mut raw: impl FnMut(f64) -> Probe,
+    raw: impl Sampler,
     first: Probe,
     factor: f64,
     ta: f64,
@@ -193,7 +227,7 @@ fn search_scaled(
     on_surface: bool,
 ) -> Option<f64> {
     search(
-        |t| raw(t).times(factor),
+        Scaled { raw, factor },
         first.times(factor),
         ta,
         tb,
@@ -202,9 +236,12 @@ fn search_scaled(
 }
 
 /// [`first_up_crossing`] from its first probe `p = probe(ta)`.
+///
+/// Each round of the loop chooses one point, probes it once (the only probe of the common path,
+/// so that the probe is inlined once), and either brackets a root there or moves on.
 #[inline]
 fn search(
-    mut probe: impl FnMut(f64) -> Probe,
+    mut probe: impl Sampler,
     mut p: Probe,
     ta: f64,
     tb: f64,
@@ -219,7 +256,7 @@ fn search(
             if t >= tb {
                 return None;
             }
-            p = probe(t);
+            p = probe_cold(&mut probe, t);
             if p.g > 0.0 {
                 return Some(bisect(&mut probe, ta, t));
             }
@@ -246,6 +283,10 @@ fn search(
         let sm = s_min(t);
         // The exclusion step (below) is only formed where it is used.
         let mut step = f64::NAN;
+        // The point probed next, whether it was chosen in a monotone window (a root found there
+        // is polished, else bisected), whether the search ends if it holds none, and whether
+        // the step to it was at most `s_min`.
+        let mut next = None;
         if p.g1 > 0.0 {
             // Monotone window: g' >= g1 + g2 u - k3 u^2 / 2 > 0 on [t, t + window), so g has at
             // most one zero there.
@@ -272,40 +313,47 @@ fn search(
                 };
                 if step.is_nan() || step <= reach {
                     let tp = if reach >= rest { tb } else { t + reach.max(sm) };
-                    let q = probe(tp);
-                    if q.g > 0.0 {
-                        return Some(polish_monotone(&mut probe, t, tp, q));
-                    }
-                    if tp >= tb {
-                        return None;
-                    }
-                    crawling = tp - t <= sm;
-                    t = tp;
-                    p = q;
-                    continue;
+                    next = Some((tp, true, tp >= tb, tp - t <= sm));
                 }
             }
         }
-        if step.is_nan() {
-            // Exclusion: g(t + s) <= g + g1 s + g2 s^2 / 2 + k3 s^3 / 6 (Taylor) < 0 for s < step.
-            step = exclusion(neg, p.g1, p.g2, k3, rest);
-        }
-        if step >= rest {
-            return None;
-        }
-        let forced = step < sm;
-        let tn = (t + step.max(sm)).min(tb);
-        let q = probe(tn);
+        let (tn, monotone, last, short) = match next {
+            Some(n) => n,
+            None => {
+                if step.is_nan() {
+                    // Exclusion: g(t + s) <= g + g1 s + g2 s^2 / 2 + k3 s^3 / 6 (Taylor) < 0 for
+                    // s < step.
+                    step = exclusion(neg, p.g1, p.g2, k3, rest);
+                }
+                if step >= rest {
+                    return None;
+                }
+                let forced = step < sm;
+                let tn = (t + step.max(sm)).min(tb);
+                (tn, false, forced && tn >= tb, step.is_nan() || step < sm)
+            }
+        };
+        let q = probe.at(tn);
         if q.g > 0.0 {
-            return Some(bisect(&mut probe, t, tn));
+            return Some(if monotone {
+                polish_monotone(&mut probe, t, tn, q)
+            } else {
+                bisect(&mut probe, t, tn)
+            });
         }
-        if forced && tn >= tb {
+        if last {
             return None;
         }
-        crawling = step.is_nan() || step < sm;
+        crawling = short;
         t = tn;
         p = q;
     }
+}
+
+/// A probe off the common path, not inlined.
+#[inline(never)]
+fn probe_cold(probe: &mut impl Sampler, t: f64) -> Probe {
+    probe.at(t)
 }
 
 /// A step `s <= cap` over which the Taylor bound
@@ -428,7 +476,7 @@ fn monotone_window(g1: f64, g2: f64, k3: f64) -> f64 {
 /// `g(a) <= 0 < g(b) = pb.g`, starting from `b`. It stops when Halley's error estimate for the
 /// last step is below half an ulp of the root, so that last step is taken without another
 /// evaluation.
-fn polish_monotone(probe: &mut impl FnMut(f64) -> Probe, mut a: f64, mut b: f64, pb: Probe) -> f64 {
+fn polish_monotone(probe: &mut impl Sampler, mut a: f64, mut b: f64, pb: Probe) -> f64 {
     let mut x = b;
     let mut p = pb;
     for _ in 0..200 {
@@ -463,19 +511,19 @@ fn polish_monotone(probe: &mut impl FnMut(f64) -> Probe, mut a: f64, mut b: f64,
             return xn.clamp(a, b);
         }
         x = if xn > a && xn < b { xn } else { 0.5 * (a + b) };
-        p = probe(x);
+        p = probe.at(x);
     }
     0.5 * (a + b)
 }
 
 /// Bisection on `[a, b]` with `g(a) <= 0 < g(b)`, to the last bit.
-fn bisect(probe: &mut impl FnMut(f64) -> Probe, mut a: f64, mut b: f64) -> f64 {
+fn bisect(probe: &mut impl Sampler, mut a: f64, mut b: f64) -> f64 {
     loop {
         let m = 0.5 * (a + b);
         if !(m > a && m < b) {
             return b;
         }
-        if probe(m).g > 0.0 {
+        if probe_cold(probe, m).g > 0.0 {
             b = m;
         } else {
             a = m;
@@ -496,7 +544,6 @@ pub fn next_event_time(
     tau_b: f64,
     on_surface: bool,
 ) -> (Option<f64>, u32) {
-    let mut evaluations = 0;
     let sign = match flow.phase() {
         Phase::Contact => 1.0,
         Phase::Flight => -1.0,
@@ -504,21 +551,43 @@ pub fn next_event_time(
     if flow.uses_modal_form() {
         return next_event_time_modal(flow, sign, tau_a, tau_b, on_surface);
     }
-    let gamma = flow.coefficients().params.gamma;
-    let bound = flow.event_bound();
-    let probe = |t: f64| {
-        evaluations += 1;
-        let p = flow.classic_point(t);
+    let mut probe = ClassicProbe {
+        flow,
+        sign,
+        gamma: flow.coefficients().params.gamma,
+        bound: flow.event_bound(),
+        tau_b,
+        evaluations: 0,
+    };
+    let tau = crossing(&mut probe, tau_a, tau_b, on_surface);
+    (tau, probe.evaluations)
+}
+
+/// The probe of [`next_event_time`] outside the modal form: `sign * h` from the closed form
+/// ([`PhaseFlow::classic_point`]), with the event bound over the rest of the search.
+struct ClassicProbe<'a> {
+    flow: &'a PhaseFlow,
+    sign: f64,
+    gamma: f64,
+    bound: crate::flow::DerivativeBound,
+    tau_b: f64,
+    evaluations: u32,
+}
+
+impl Sampler for &mut ClassicProbe<'_> {
+    #[inline(always)]
+    fn at(&mut self, t: f64) -> Probe {
+        self.evaluations += 1;
+        let p = self.flow.classic_point(t);
         let k = p.kin;
+        let (sign, gamma) = (self.sign, self.gamma);
         Probe {
             g: sign * (k.z + 2.0 * gamma * k.zdot),
             g1: sign * (k.zdot + 2.0 * gamma * k.zddot),
             g2: sign * (k.zddot + 2.0 * gamma * k.zdddot),
-            k3: bound.at(&p, tau_b - t),
+            k3: self.bound.at(&p, self.tau_b - t),
         }
-    };
-    let tau = first_up_crossing(probe, tau_a, tau_b, on_surface);
-    (tau, evaluations)
+    }
 }
 
 /// [`next_event_time`] for a stiff leg (over-damped contact, `gamma >= 2`): `h` and its bound

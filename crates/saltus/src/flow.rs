@@ -373,7 +373,30 @@ impl PhaseFlow {
         s0: f64,
         c0: f64,
     ) -> Self {
-        let p = coef.params;
+        let (y0, alpha0, modal0) = Self::start_constants(coef, phase, x0, s0, c0);
+        PhaseFlow {
+            coef: *coef,
+            phase,
+            tau0,
+            x0,
+            y0,
+            trig0: [c0, s0],
+            alpha0,
+            modal0,
+        }
+    }
+
+    /// The constants of the solution of `phase` from `x0` (`y0`, `alpha0`, `modal0`; see the
+    /// fields), given `(sin, cos)(Omega tau0)`.
+    #[inline(always)]
+    fn start_constants(
+        coef: &Coefficients,
+        phase: Phase,
+        x0: [f64; 2],
+        s0: f64,
+        c0: f64,
+    ) -> ([f64; 2], [f64; 2], [f64; 2]) {
+        let p = &coef.params;
         let [z0, zdot0] = x0;
         let y0 = match phase {
             Phase::Flight => [z0 + p.eta * c0, zdot0 - p.eta * p.omega * s0],
@@ -388,16 +411,7 @@ impl PhaseFlow {
         } else {
             ([0.0; 2], [0.0; 2])
         };
-        PhaseFlow {
-            coef: *coef,
-            phase,
-            tau0,
-            x0: [z0, zdot0],
-            y0,
-            trig0: [c0, s0],
-            alpha0,
-            modal0,
-        }
+        (y0, alpha0, modal0)
     }
 
     /// The phase this flow solves.
@@ -483,6 +497,23 @@ impl PhaseFlow {
     pub fn switched(&self, phase: Phase, tau: f64) -> (PhaseFlow, Mat2) {
         let (x, phi, [s, c]) = self.state_stm_trig(tau);
         (Self::with_trig(&self.coef, phase, tau, x, s, c), phi)
+    }
+
+    /// [`PhaseFlow::switched`] in place: this flow becomes the solution of `phase` from where it
+    /// is at `tau`, and the state-transition matrix of the old one from `tau0` to `tau` is
+    /// returned. The same numbers, without copying the parameters' constants (a few hundred
+    /// bytes) at every restart of the propagator.
+    pub(crate) fn switch_in_place(&mut self, phase: Phase, tau: f64) -> Mat2 {
+        let (x, phi, [s, c]) = self.state_stm_trig(tau);
+        let (y0, alpha0, modal0) = Self::start_constants(&self.coef, phase, x, s, c);
+        self.phase = phase;
+        self.tau0 = tau;
+        self.x0 = x;
+        self.y0 = y0;
+        self.trig0 = [c, s];
+        self.alpha0 = alpha0;
+        self.modal0 = modal0;
+        phi
     }
 
     fn state_stm_trig(&self, tau: f64) -> ([f64; 2], Mat2, [f64; 2]) {

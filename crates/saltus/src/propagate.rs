@@ -138,21 +138,19 @@ impl Propagator {
             // event, in the same one at a period end (so that the state-transition matrix of a
             // piece is computed over that piece alone, and never underflows on a long stretch of
             // contact). The search state (`searched`, `next`) carries over.
-            let phase = if is_event {
-                self.flow.phase().other()
-            } else {
-                self.flow.phase()
-            };
-            let (flow, phi) = self.flow.switched(phase, end);
+            // In place: the flow carries the parameters' constants, which need no copy.
+            let ended = self.flow.phase();
+            let phase = if is_event { ended.other() } else { ended };
+            let phi = self.flow.switch_in_place(phase, end);
             evaluations += 1;
             jac = mat_mul(&phi, &jac);
-            if self.flow.phase() == Phase::Contact {
+            if ended == Phase::Contact {
                 contact_time += end - self.tau;
             }
-            let x_end = flow.x0();
+            let x_end = self.flow.x0();
             if is_event {
                 obs.event(&Event {
-                    kind: EventKind::ending(self.flow.phase()),
+                    kind: EventKind::ending(ended),
                     tau: end,
                     z: x_end[0],
                     zdot: x_end[1],
@@ -164,7 +162,6 @@ impl Propagator {
             } else {
                 self.on_surface = false;
             }
-            self.flow = flow;
             self.tau = end;
             self.x = x_end;
         }
