@@ -551,7 +551,24 @@ pub fn next_event_time(
     if flow.uses_modal_form() {
         return next_event_time_modal(flow, sign, tau_a, tau_b, on_surface);
     }
-    let mut probe = ClassicProbe {
+    // One search per phase, each with its phase a constant in the probe.
+    match flow.phase() {
+        Phase::Contact => classic_search::<true>(flow, sign, tau_a, tau_b, on_surface),
+        Phase::Flight => classic_search::<false>(flow, sign, tau_a, tau_b, on_surface),
+    }
+}
+
+/// [`next_event_time`] outside the modal form, in contact or in flight (`CONTACT`, which is
+/// the phase of `flow`).
+#[inline(always)]
+fn classic_search<const CONTACT: bool>(
+    flow: &PhaseFlow,
+    sign: f64,
+    tau_a: f64,
+    tau_b: f64,
+    on_surface: bool,
+) -> (Option<f64>, u32) {
+    let mut probe = ClassicProbe::<CONTACT> {
         flow,
         sign,
         gamma: flow.coefficients().params.gamma,
@@ -565,7 +582,7 @@ pub fn next_event_time(
 
 /// The probe of [`next_event_time`] outside the modal form: `sign * h` from the closed form
 /// ([`PhaseFlow::classic_point`]), with the event bound over the rest of the search.
-struct ClassicProbe<'a> {
+struct ClassicProbe<'a, const CONTACT: bool> {
     flow: &'a PhaseFlow,
     sign: f64,
     gamma: f64,
@@ -574,11 +591,16 @@ struct ClassicProbe<'a> {
     evaluations: u32,
 }
 
-impl Sampler for &mut ClassicProbe<'_> {
+impl<const CONTACT: bool> Sampler for &mut ClassicProbe<'_, CONTACT> {
     #[inline(always)]
     fn at(&mut self, t: f64) -> Probe {
         self.evaluations += 1;
-        let p = self.flow.classic_point(t);
+        let phase = if CONTACT {
+            Phase::Contact
+        } else {
+            Phase::Flight
+        };
+        let p = self.flow.classic_point_in(phase, t);
         let k = p.kin;
         let (sign, gamma) = (self.sign, self.gamma);
         Probe {

@@ -446,19 +446,28 @@ impl PhaseFlow {
     }
 
     /// The state at `tau` and, in contact, the norm of its homogeneous part `|x - x_p|`
-    /// (infinite where `x_p` does not exist; 0 in flight).
-    #[inline]
+    /// (infinite where `x_p` does not exist; 0 in flight). Forced inline: it is the body of the
+    /// event search's probe ([`PhaseFlow::classic_point`]).
+    #[inline(always)]
     fn state_parts(&self, tau: f64, s: f64, c: f64) -> ([f64; 2], f64) {
+        self.state_parts_in(self.phase, tau, s, c)
+    }
+
+    /// [`PhaseFlow::state_parts`] with `phase`, which is this flow's, passed in: a constant
+    /// where the caller has dispatched on it once.
+    #[inline(always)]
+    fn state_parts_in(&self, phase: Phase, tau: f64, s: f64, c: f64) -> ([f64; 2], f64) {
+        debug_assert!(phase == self.phase);
         let p = &self.coef.params;
         if tau == self.tau0 {
-            let yh = match self.phase {
+            let yh = match phase {
                 Phase::Contact if p.gamma > 0.0 => norm(self.y0[0], self.y0[1]),
                 _ => 0.0,
             };
             return (self.x0, yh);
         }
         let t = tau - self.tau0;
-        match self.phase {
+        match phase {
             Phase::Flight => {
                 let u1 = self.y0[0] + t * (self.y0[1] - 0.5 * t);
                 let u1d = self.y0[1] - t;
@@ -572,18 +581,25 @@ impl PhaseFlow {
     /// `gamma < 2`), for the hot path that has checked [`PhaseFlow::uses_modal_form`] once.
     #[inline(always)]
     pub(crate) fn classic_point(&self, tau: f64) -> Point {
+        self.classic_point_in(self.phase, tau)
+    }
+
+    /// [`PhaseFlow::classic_point`] with `phase`, which must be this flow's, passed in: the event
+    /// search dispatches on it once per search, and the probe's branches on it fold away.
+    #[inline(always)]
+    pub(crate) fn classic_point_in(&self, phase: Phase, tau: f64) -> Point {
         let p = &self.coef.params;
         let (s, c) = if tau == self.tau0 {
             (self.trig0[1], self.trig0[0])
         } else {
             sin_cos(p.omega * tau)
         };
-        let ([z, zdot], homogeneous_norm) = self.state_parts(tau, s, c);
+        let ([z, zdot], homogeneous_norm) = self.state_parts_in(phase, tau, s, c);
         let a = self.coef.a_amp;
         let forcing = -1.0 + a * c;
         let forcing_dot = -a * p.omega * s;
         let forcing_ddot = -a * p.omega * p.omega * c;
-        match self.phase {
+        match phase {
             Phase::Flight => Point {
                 kin: Kinematics {
                     z,
