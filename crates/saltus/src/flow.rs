@@ -373,7 +373,30 @@ impl PhaseFlow {
         s0: f64,
         c0: f64,
     ) -> Self {
-        let p = coef.params;
+        let (y0, alpha0, modal0) = Self::start_constants(coef, phase, x0, s0, c0);
+        PhaseFlow {
+            coef: *coef,
+            phase,
+            tau0,
+            x0,
+            y0,
+            trig0: [c0, s0],
+            alpha0,
+            modal0,
+        }
+    }
+
+    /// The constants of the solution of `phase` from `x0` (`y0`, `alpha0`, `modal0`; see the
+    /// fields), given `(sin, cos)(Omega tau0)`.
+    #[inline(always)]
+    fn start_constants(
+        coef: &Coefficients,
+        phase: Phase,
+        x0: [f64; 2],
+        s0: f64,
+        c0: f64,
+    ) -> ([f64; 2], [f64; 2], [f64; 2]) {
+        let p = &coef.params;
         let [z0, zdot0] = x0;
         let y0 = match phase {
             Phase::Flight => [z0 + p.eta * c0, zdot0 - p.eta * p.omega * s0],
@@ -388,16 +411,7 @@ impl PhaseFlow {
         } else {
             ([0.0; 2], [0.0; 2])
         };
-        PhaseFlow {
-            coef: *coef,
-            phase,
-            tau0,
-            x0: [z0, zdot0],
-            y0,
-            trig0: [c0, s0],
-            alpha0,
-            modal0,
-        }
+        (y0, alpha0, modal0)
     }
 
     /// The phase this flow solves.
@@ -432,19 +446,28 @@ impl PhaseFlow {
     }
 
     /// The state at `tau` and, in contact, the norm of its homogeneous part `|x - x_p|`
-    /// (infinite where `x_p` does not exist; 0 in flight).
-    #[inline]
+    /// (infinite where `x_p` does not exist; 0 in flight). Forced inline: it is the body of the
+    /// event search's probe ([`PhaseFlow::classic_point`]).
+    #[inline(always)]
     fn state_parts(&self, tau: f64, s: f64, c: f64) -> ([f64; 2], f64) {
+        self.state_parts_in(self.phase, tau, s, c)
+    }
+
+    /// [`PhaseFlow::state_parts`] with `phase`, which is this flow's, passed in: a constant
+    /// where the caller has dispatched on it once.
+    #[inline(always)]
+    fn state_parts_in(&self, phase: Phase, tau: f64, s: f64, c: f64) -> ([f64; 2], f64) {
+        debug_assert!(phase == self.phase);
         let p = &self.coef.params;
         if tau == self.tau0 {
-            let yh = match self.phase {
+            let yh = match phase {
                 Phase::Contact if p.gamma > 0.0 => norm(self.y0[0], self.y0[1]),
                 _ => 0.0,
             };
             return (self.x0, yh);
         }
         let t = tau - self.tau0;
-        match self.phase {
+        match phase {
             Phase::Flight => {
                 let u1 = self.y0[0] + t * (self.y0[1] - 0.5 * t);
                 let u1d = self.y0[1] - t;
@@ -483,6 +506,23 @@ impl PhaseFlow {
     pub fn switched(&self, phase: Phase, tau: f64) -> (PhaseFlow, Mat2) {
         let (x, phi, [s, c]) = self.state_stm_trig(tau);
         (Self::with_trig(&self.coef, phase, tau, x, s, c), phi)
+    }
+
+    /// [`PhaseFlow::switched`] in place: this flow becomes the solution of `phase` from where it
+    /// is at `tau`, and the state-transition matrix of the old one from `tau0` to `tau` is
+    /// returned. The same numbers, without copying the parameters' constants (a few hundred
+    /// bytes) at every restart of the propagator.
+    pub(crate) fn switch_in_place(&mut self, phase: Phase, tau: f64) -> Mat2 {
+        let (x, phi, [s, c]) = self.state_stm_trig(tau);
+        let (y0, alpha0, modal0) = Self::start_constants(&self.coef, phase, x, s, c);
+        self.phase = phase;
+        self.tau0 = tau;
+        self.x0 = x;
+        self.y0 = y0;
+        self.trig0 = [c, s];
+        self.alpha0 = alpha0;
+        self.modal0 = modal0;
+        phi
     }
 
     fn state_stm_trig(&self, tau: f64) -> ([f64; 2], Mat2, [f64; 2]) {
@@ -541,18 +581,25 @@ impl PhaseFlow {
     /// `gamma < 2`), for the hot path that has checked [`PhaseFlow::uses_modal_form`] once.
     #[inline(always)]
     pub(crate) fn classic_point(&self, tau: f64) -> Point {
+        self.classic_point_in(self.phase, tau)
+    }
+
+    /// [`PhaseFlow::classic_point`] with `phase`, which must be this flow's, passed in: the event
+    /// search dispatches on it once per search, and the probe's branches on it fold away.
+    #[inline(always)]
+    pub(crate) fn classic_point_in(&self, phase: Phase, tau: f64) -> Point {
         let p = &self.coef.params;
         let (s, c) = if tau == self.tau0 {
             (self.trig0[1], self.trig0[0])
         } else {
             sin_cos(p.omega * tau)
         };
-        let ([z, zdot], homogeneous_norm) = self.state_parts(tau, s, c);
+        let ([z, zdot], homogeneous_norm) = self.state_parts_in(phase, tau, s, c);
         let a = self.coef.a_amp;
         let forcing = -1.0 + a * c;
         let forcing_dot = -a * p.omega * s;
         let forcing_ddot = -a * p.omega * p.omega * c;
-        match self.phase {
+        match phase {
             Phase::Flight => Point {
                 kin: Kinematics {
                     z,
