@@ -45,7 +45,6 @@
 //! tangentially (`g' >= 0` there, which only happens at a graze), the unresolvable neighbourhood
 //! `[t, t + s_min]` is stepped over, which prevents chattering.
 
-use crate::flow::PhaseFlow;
 use crate::model::Phase;
 use serde::{Deserialize, Serialize};
 
@@ -158,10 +157,11 @@ impl Probe {
 }
 
 /// What the search evaluates: [`Probe`] at `t`. Every `FnMut(f64) -> Probe` is one (the public
-/// entry [`first_up_crossing`] takes closures); the hot probe of [`next_event_time`] is a struct
+/// entry [`first_up_crossing`] takes closures); the hot probe of the 2-D model ([`crate::propagate`]) is a struct
 /// whose evaluation is forced inline into the search, which the closure no longer was once the
 /// search had grown its safeguards.
-trait Sampler {
+pub(crate) trait Sampler {
+    /// The probe at `t`.
     fn at(&mut self, t: f64) -> Probe;
 }
 
@@ -200,7 +200,7 @@ pub fn first_up_crossing(
 
 /// [`first_up_crossing`] for any [`Sampler`].
 #[inline(always)]
-fn crossing(mut raw: impl Sampler, ta: f64, tb: f64, on_surface: bool) -> Option<f64> {
+pub(crate) fn crossing(mut raw: impl Sampler, ta: f64, tb: f64, on_surface: bool) -> Option<f64> {
     if tb <= ta || tb.is_nan() {
         return None;
     }
@@ -529,113 +529,6 @@ fn bisect(probe: &mut impl Sampler, mut a: f64, mut b: f64) -> f64 {
             a = m;
         }
     }
-}
-
-/// The coefficient vector `l` of `h = l . x`: `(1, 2 gamma)`.
-pub fn h_functional(gamma: f64) -> [f64; 2] {
-    [1.0, 2.0 * gamma]
-}
-
-/// The time of the event that ends the phase of `flow` in `(tau_a, tau_b]`, if any, and the
-/// number of evaluations of the closed form that the search took.
-pub fn next_event_time(
-    flow: &PhaseFlow,
-    tau_a: f64,
-    tau_b: f64,
-    on_surface: bool,
-) -> (Option<f64>, u32) {
-    let sign = match flow.phase() {
-        Phase::Contact => 1.0,
-        Phase::Flight => -1.0,
-    };
-    if flow.uses_modal_form() {
-        return next_event_time_modal(flow, sign, tau_a, tau_b, on_surface);
-    }
-    // One search per phase, each with its phase a constant in the probe.
-    match flow.phase() {
-        Phase::Contact => classic_search::<true>(flow, sign, tau_a, tau_b, on_surface),
-        Phase::Flight => classic_search::<false>(flow, sign, tau_a, tau_b, on_surface),
-    }
-}
-
-/// [`next_event_time`] outside the modal form, in contact or in flight (`CONTACT`, which is
-/// the phase of `flow`).
-#[inline(always)]
-fn classic_search<const CONTACT: bool>(
-    flow: &PhaseFlow,
-    sign: f64,
-    tau_a: f64,
-    tau_b: f64,
-    on_surface: bool,
-) -> (Option<f64>, u32) {
-    let mut probe = ClassicProbe::<CONTACT> {
-        flow,
-        sign,
-        gamma: flow.coefficients().params.gamma,
-        bound: flow.event_bound(),
-        tau_b,
-        evaluations: 0,
-    };
-    let tau = crossing(&mut probe, tau_a, tau_b, on_surface);
-    (tau, probe.evaluations)
-}
-
-/// The probe of [`next_event_time`] outside the modal form: `sign * h` from the closed form
-/// ([`PhaseFlow::classic_point`]), with the event bound over the rest of the search.
-struct ClassicProbe<'a, const CONTACT: bool> {
-    flow: &'a PhaseFlow,
-    sign: f64,
-    gamma: f64,
-    bound: crate::flow::DerivativeBound,
-    tau_b: f64,
-    evaluations: u32,
-}
-
-impl<const CONTACT: bool> Sampler for &mut ClassicProbe<'_, CONTACT> {
-    #[inline(always)]
-    fn at(&mut self, t: f64) -> Probe {
-        self.evaluations += 1;
-        let phase = if CONTACT {
-            Phase::Contact
-        } else {
-            Phase::Flight
-        };
-        let p = self.flow.classic_point_in(phase, t);
-        let k = p.kin;
-        let (sign, gamma) = (self.sign, self.gamma);
-        Probe {
-            g: sign * (k.z + 2.0 * gamma * k.zdot),
-            g1: sign * (k.zdot + 2.0 * gamma * k.zddot),
-            g2: sign * (k.zddot + 2.0 * gamma * k.zdddot),
-            k3: self.bound.at(&p, self.tau_b - t),
-        }
-    }
-}
-
-/// [`next_event_time`] for a stiff leg (over-damped contact, `gamma >= 2`): `h` and its bound
-/// from the modes ([`PhaseFlow::modal_point`]).
-#[inline(never)]
-fn next_event_time_modal(
-    flow: &PhaseFlow,
-    sign: f64,
-    tau_a: f64,
-    tau_b: f64,
-    on_surface: bool,
-) -> (Option<f64>, u32) {
-    let mut evaluations = 0;
-    let bound = flow.event_bound();
-    let probe = |t: f64| {
-        evaluations += 1;
-        let p = flow.modal_point(t);
-        Probe {
-            g: sign * p.h[0],
-            g1: sign * p.h[1],
-            g2: sign * p.h[2],
-            k3: bound.at_modal(&p, tau_b - t),
-        }
-    };
-    let tau = first_up_crossing(probe, tau_a, tau_b, on_surface);
-    (tau, evaluations)
 }
 
 /// The times in `(tau_a, tau_b)` where the scalar `q(t)` given by `probe` changes sign, in order, each located as in

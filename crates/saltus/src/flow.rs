@@ -283,7 +283,7 @@ impl Coefficients {
             damping: Damping::new(gamma),
             event_bounds: [placeholder; 2],
         };
-        let h = crate::events::h_functional(gamma);
+        let h = crate::model::h_functional(gamma);
         c.event_bounds = [
             DerivativeBound::new(&c, Phase::Contact, h, 3),
             DerivativeBound::new(&c, Phase::Flight, h, 3),

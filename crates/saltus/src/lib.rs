@@ -30,7 +30,7 @@
 //! | parameter-plane regime maps, shards, basins of attraction | [`regime`] |
 //! | bifurcation sweeps with continued initial conditions | [`sweep`] |
 //! | boundary crises from escape-time statistics, hysteresis | [`crisis`] |
-//! | figures (PNG, SVG) | [`plot`] |
+//! | figures (PNG, SVG; feature `plot`, on by default) | `plot` |
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
 //! | seconds, metres, newtons | [`units`] |
 //! | adversarial near-grazing trajectories | [`adversarial`] |
@@ -76,10 +76,12 @@ pub mod lyapunov;
 pub mod model;
 pub mod models;
 pub mod orbit;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod poincare;
 pub mod propagate;
 pub mod regime;
+#[cfg(feature = "plot")]
 pub mod reproduce;
 pub mod scenario;
 pub mod simulate;

@@ -139,6 +139,11 @@ impl Params {
     }
 }
 
+/// The coefficient vector `l` of `h = l . x = z + 2 gamma z'`: `(1, 2 gamma)`.
+pub fn h_functional(gamma: f64) -> [f64; 2] {
+    [1.0, 2.0 * gamma]
+}
+
 /// The two phases of the piecewise-linear model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -6,7 +6,7 @@
 //! over any interval is the product of the phase state-transition matrices, and
 //! `det = exp(-2 gamma * time in contact)`.
 
-use crate::events::{Event, EventKind, next_event_time};
+use crate::events::{Event, EventKind, Probe, Sampler, crossing, first_up_crossing};
 use crate::flow::{Coefficients, IDENTITY, Mat2, PhaseFlow, mat_mul};
 use crate::model::{Params, Phase, State};
 
@@ -172,4 +172,109 @@ impl Propagator {
             evaluations,
         }
     }
+}
+
+// The 2-D model's event search: the probe of `h` from the closed form, handed to the root
+// finder of `crate::events` (which knows nothing of the flow).
+
+/// The time of the event that ends the phase of `flow` in `(tau_a, tau_b]`, if any, and the
+/// number of evaluations of the closed form that the search took.
+pub fn next_event_time(
+    flow: &PhaseFlow,
+    tau_a: f64,
+    tau_b: f64,
+    on_surface: bool,
+) -> (Option<f64>, u32) {
+    let sign = match flow.phase() {
+        Phase::Contact => 1.0,
+        Phase::Flight => -1.0,
+    };
+    if flow.uses_modal_form() {
+        return next_event_time_modal(flow, sign, tau_a, tau_b, on_surface);
+    }
+    // One search per phase, each with its phase a constant in the probe.
+    match flow.phase() {
+        Phase::Contact => classic_search::<true>(flow, sign, tau_a, tau_b, on_surface),
+        Phase::Flight => classic_search::<false>(flow, sign, tau_a, tau_b, on_surface),
+    }
+}
+
+/// [`next_event_time`] outside the modal form, in contact or in flight (`CONTACT`, which is
+/// the phase of `flow`).
+#[inline(always)]
+fn classic_search<const CONTACT: bool>(
+    flow: &PhaseFlow,
+    sign: f64,
+    tau_a: f64,
+    tau_b: f64,
+    on_surface: bool,
+) -> (Option<f64>, u32) {
+    let mut probe = ClassicProbe::<CONTACT> {
+        flow,
+        sign,
+        gamma: flow.coefficients().params.gamma,
+        bound: flow.event_bound(),
+        tau_b,
+        evaluations: 0,
+    };
+    let tau = crossing(&mut probe, tau_a, tau_b, on_surface);
+    (tau, probe.evaluations)
+}
+
+/// The probe of [`next_event_time`] outside the modal form: `sign * h` from the closed form
+/// ([`PhaseFlow::classic_point`]), with the event bound over the rest of the search.
+struct ClassicProbe<'a, const CONTACT: bool> {
+    flow: &'a PhaseFlow,
+    sign: f64,
+    gamma: f64,
+    bound: crate::flow::DerivativeBound,
+    tau_b: f64,
+    evaluations: u32,
+}
+
+impl<const CONTACT: bool> Sampler for &mut ClassicProbe<'_, CONTACT> {
+    #[inline(always)]
+    fn at(&mut self, t: f64) -> Probe {
+        self.evaluations += 1;
+        let phase = if CONTACT {
+            Phase::Contact
+        } else {
+            Phase::Flight
+        };
+        let p = self.flow.classic_point_in(phase, t);
+        let k = p.kin;
+        let (sign, gamma) = (self.sign, self.gamma);
+        Probe {
+            g: sign * (k.z + 2.0 * gamma * k.zdot),
+            g1: sign * (k.zdot + 2.0 * gamma * k.zddot),
+            g2: sign * (k.zddot + 2.0 * gamma * k.zdddot),
+            k3: self.bound.at(&p, self.tau_b - t),
+        }
+    }
+}
+
+/// [`next_event_time`] for a stiff leg (over-damped contact, `gamma >= 2`): `h` and its bound
+/// from the modes ([`PhaseFlow::modal_point`]).
+#[inline(never)]
+fn next_event_time_modal(
+    flow: &PhaseFlow,
+    sign: f64,
+    tau_a: f64,
+    tau_b: f64,
+    on_surface: bool,
+) -> (Option<f64>, u32) {
+    let mut evaluations = 0;
+    let bound = flow.event_bound();
+    let probe = |t: f64| {
+        evaluations += 1;
+        let p = flow.modal_point(t);
+        Probe {
+            g: sign * p.h[0],
+            g1: sign * p.h[1],
+            g2: sign * p.h[2],
+            k3: bound.at_modal(&p, tau_b - t),
+        }
+    };
+    let tau = first_up_crossing(probe, tau_a, tau_b, on_surface);
+    (tau, evaluations)
 }

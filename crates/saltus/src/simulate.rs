@@ -2,8 +2,9 @@
 //! and dense samples, all from the closed form.
 
 use crate::error::{Error, Result};
-use crate::events::{Event, EventKind, Probe, h_functional, sign_changes};
+use crate::events::{Event, EventKind, Probe, sign_changes};
 use crate::flow::{Mat2, PhaseFlow, det};
+use crate::model::h_functional;
 use crate::model::{Admissibility, Params, Phase, State};
 use crate::poincare::{PoincarePoint, check_tolerance, periodicity};
 use crate::propagate::{Observer, Propagator};
