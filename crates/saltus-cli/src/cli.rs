@@ -110,18 +110,45 @@ pub struct ModelArgs {
     pub eta: f64,
 }
 
-/// The parameters that a sweep, a continuation or a map does not vary.
+/// The parameters that a sweep, a continuation or a map does not vary (2-D model; a scenario
+/// gives its own).
 #[derive(Debug, Args)]
 pub struct BaseArgs {
     /// Damping ratio gamma (unless varied).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, conflicts_with = "scenario")]
     pub gamma: f64,
     /// Frequency ratio Omega (unless varied).
-    #[arg(long, default_value_t = 0.9)]
+    #[arg(long, default_value_t = 0.9, conflicts_with = "scenario")]
     pub omega: f64,
     /// Floor amplitude eta (unless varied).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, conflicts_with = "scenario")]
     pub eta: f64,
+}
+
+/// The 2-D model's flags of a command that also takes `--scenario` (then `--eta` is not
+/// required, and none of them may be given).
+#[derive(Debug, Args)]
+pub struct ModelOrScenarioArgs {
+    /// Damping ratio gamma of the person (>= 0).
+    #[arg(long, default_value_t = 0.1, conflicts_with = "scenario")]
+    pub gamma: f64,
+    /// Frequency ratio Omega = forcing frequency / person's natural frequency (> 0).
+    #[arg(long, default_value_t = 0.9, conflicts_with = "scenario")]
+    pub omega: f64,
+    /// Floor amplitude eta, in units of the static deflection y_s = g / omega^2 (>= 0).
+    #[arg(
+        long,
+        required_unless_present = "scenario",
+        conflicts_with = "scenario"
+    )]
+    pub eta: Option<f64>,
+}
+
+impl ModelOrScenarioArgs {
+    /// `--eta`, which clap requires without `--scenario` (NaN, rejected by validation, if not).
+    pub fn eta(&self) -> f64 {
+        self.eta.unwrap_or(f64::NAN)
+    }
 }
 
 impl BaseArgs {
@@ -187,13 +214,6 @@ pub struct SimulateArgs {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum ParamArg {
-    Eta,
-    Omega,
-    Gamma,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum DirectionArg {
     Up,
     Down,
@@ -225,9 +245,14 @@ fn parse_transient(s: &str) -> Result<TransientArg, String> {
 
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// The swept parameter.
-    #[arg(long, value_enum)]
-    pub param: ParamArg,
+    /// The swept parameter: eta, omega or gamma; with --scenario any of the coupled model's
+    /// (beta, mu, groups[2].r, ...) or jump_hz, rate_hz, structure_hz, structure_damping.
+    #[arg(long)]
+    pub param: String,
+    /// Sweep the coupled model of this scenario file (TOML, docs/scenario.md) instead of the
+    /// paper's 2-D model.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// First value.
     #[arg(long)]
     pub from: f64,
@@ -257,16 +282,16 @@ pub struct SweepArgs {
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Draw the bifurcation diagram (.png or .svg).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
     pub plot: Option<PathBuf>,
     /// Print a JSON summary (points and transitions) on stdout.
     #[arg(long)]
     pub json: bool,
     /// Admissibility: smallest contact force f.
-    #[arg(long, default_value_t = -5.0)]
+    #[arg(long, default_value_t = -5.0, conflicts_with = "scenario")]
     pub f_limit: f64,
     /// Admissibility: smallest leg compression z.
-    #[arg(long, default_value_t = -12.8)]
+    #[arg(long, default_value_t = -12.8, conflicts_with = "scenario")]
     pub z_limit: f64,
     /// Tolerance of the periodicity test.
     #[arg(long, default_value_t = 1e-6)]
@@ -291,13 +316,26 @@ fn parse_pair(s: &str) -> Result<[f64; 2], String> {
 #[derive(Debug, Args)]
 pub struct OrbitArgs {
     #[command(flatten)]
-    pub model: ModelArgs,
+    pub model: ModelOrScenarioArgs,
+    /// Analyse the coupled model of this scenario file (TOML, docs/scenario.md) instead of the
+    /// paper's 2-D model.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// Period in forcing cycles.
     #[arg(long, default_value_t = 1)]
     pub period: u32,
     /// Initial guess z,zdot at tau = 0 (default: a point of the simulated attractor).
-    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, conflicts_with = "scenario")]
     pub guess: Option<[f64; 2]>,
+    /// With --scenario: the initial guess, every state component at tau = 0, comma-separated
+    /// (default: the Poincare point after the scenario's transient from its initial state).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "scenario"
+    )]
+    pub state: Option<Vec<f64>>,
     /// Most Newton iterations.
     #[arg(long, default_value_t = 50)]
     pub max_iter: u32,
@@ -308,9 +346,14 @@ pub struct OrbitArgs {
 
 #[derive(Debug, Args)]
 pub struct ContinueArgs {
-    /// The continuation parameter.
-    #[arg(long, value_enum)]
-    pub param: ParamArg,
+    /// The continuation parameter: eta, omega or gamma; with --scenario any of the coupled
+    /// model's or jump_hz, rate_hz, structure_hz, structure_damping.
+    #[arg(long)]
+    pub param: String,
+    /// Analyse the coupled model of this scenario file (TOML, docs/scenario.md) instead of the
+    /// paper's 2-D model.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// Start of the range (the branch starts here).
     #[arg(long)]
     pub from: f64,
@@ -321,8 +364,17 @@ pub struct ContinueArgs {
     #[arg(long, default_value_t = 1)]
     pub period: u32,
     /// Starting orbit guess z,zdot at tau = 0 (default: a point of the simulated attractor).
-    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, conflicts_with = "scenario")]
     pub start: Option<[f64; 2]>,
+    /// With --scenario: the starting guess, every state component at tau = 0, comma-separated
+    /// (default: the Poincare point after the scenario's transient from its initial state).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "scenario"
+    )]
+    pub state: Option<Vec<f64>>,
     #[command(flatten)]
     pub base: BaseArgs,
     /// Largest arclength step.
@@ -335,7 +387,7 @@ pub struct ContinueArgs {
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Draw the branches over a brute-force sweep (.png or .svg).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
     pub plot: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
@@ -381,7 +433,11 @@ fn parse_range(s: &str) -> Result<(f64, f64, usize), String> {
 #[derive(Debug, Args)]
 pub struct LyapunovArgs {
     #[command(flatten)]
-    pub model: ModelArgs,
+    pub model: ModelOrScenarioArgs,
+    /// Analyse the coupled model of this scenario file (TOML, docs/scenario.md) instead of the
+    /// paper's 2-D model.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// Periods discarded first.
     #[arg(long, default_value_t = 1000)]
     pub transient: u64,
@@ -401,6 +457,10 @@ pub struct MapArgs {
     /// Vertical axis, param:from:to:n (one row per value).
     #[arg(long, value_parser = parse_axis, allow_hyphen_values = true)]
     pub y: (String, f64, f64, usize),
+    /// Map the coupled model of this scenario file; the axes may name any of its parameters or
+    /// jump_hz, rate_hz, structure_hz, structure_damping.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     #[command(flatten)]
     pub base: BaseArgs,
     /// Periods discarded at each point.
@@ -419,7 +479,7 @@ pub struct MapArgs {
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Draw the map (.png or .svg).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
     pub plot: Option<PathBuf>,
 }
 
@@ -436,13 +496,26 @@ pub struct MergeArgs {
 #[derive(Debug, Args)]
 pub struct BasinsArgs {
     #[command(flatten)]
-    pub model: ModelArgs,
+    pub model: ModelOrScenarioArgs,
+    /// Basins of the coupled model of this scenario file, on a slice of its state (--slice,
+    /// --i-range, --j-range; the other components at the scenario's initial state).
+    #[arg(long, value_name = "FILE", requires_all = ["slice", "i_range", "j_range"])]
+    pub scenario: Option<PathBuf>,
     /// Initial z range, from:to:n.
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
-    pub z: (f64, f64, usize),
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present = "scenario", conflicts_with = "scenario")]
+    pub z: Option<(f64, f64, usize)>,
     /// Initial z' range, from:to:n.
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
-    pub zdot: (f64, f64, usize),
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present = "scenario", conflicts_with = "scenario")]
+    pub zdot: Option<(f64, f64, usize)>,
+    /// With --scenario: the two state components varied, I,J, by name (z1,w) or 0-based index.
+    #[arg(long, value_name = "I,J", requires = "scenario")]
+    pub slice: Option<String>,
+    /// With --scenario: the range of component I, from:to:n (along a row).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, requires = "scenario")]
+    pub i_range: Option<(f64, f64, usize)>,
+    /// With --scenario: the range of component J, from:to:n (one row per value).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, requires = "scenario")]
+    pub j_range: Option<(f64, f64, usize)>,
     /// Periods discarded.
     #[arg(long, default_value_t = 300)]
     pub transient: u64,
@@ -450,7 +523,7 @@ pub struct BasinsArgs {
     #[arg(long, default_value_t = 200)]
     pub keep: u64,
     /// Draw the basins (.png or .svg).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
     pub plot: Option<PathBuf>,
     /// Print JSON (attractors and the grid of ids).
     #[arg(long)]

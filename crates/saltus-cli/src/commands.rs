@@ -2,9 +2,10 @@
 
 use crate::cli::{
     BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
-    MergeArgs, OrbitArgs, ParamArg, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
+    MergeArgs, OrbitArgs, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
 };
 use crate::output::{Format, check_distinct, check_target, write_atomic};
+use crate::scenario_analyses as sa;
 use anyhow::Result;
 use saltus::bobbing::grazing_eta;
 use saltus::model::{Admissibility, Params, State};
@@ -17,13 +18,19 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd(&args),
         Command::Grazing(args) => grazing_cmd(&args),
+        Command::Sweep(args) if args.scenario.is_some() => sa::sweep_cmd(&args),
         Command::Sweep(args) => sweep_cmd(&args),
         Command::Reproduce(args) => reproduce_cmd(&args),
+        Command::Orbit(args) if args.scenario.is_some() => sa::orbit_cmd(&args),
         Command::Orbit(args) => orbit_cmd(&args),
+        Command::Continue(args) if args.scenario.is_some() => sa::continue_cmd(&args),
         Command::Continue(args) => continue_cmd(&args),
+        Command::Lyapunov(args) if args.scenario.is_some() => sa::lyapunov_cmd(&args),
         Command::Lyapunov(args) => lyapunov_cmd(&args),
+        Command::Map(args) if args.scenario.is_some() => sa::map_cmd(&args),
         Command::Map(args) => map_cmd(&args),
         Command::Merge(args) => merge_cmd(&args),
+        Command::Basins(args) if args.scenario.is_some() => sa::basins_cmd(&args),
         Command::Basins(args) => basins_cmd(&args),
     }
 }
@@ -322,11 +329,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
         }
     };
     let config = SweepConfig {
-        param: match args.param {
-            ParamArg::Eta => SweepParam::Eta,
-            ParamArg::Omega => SweepParam::Omega,
-            ParamArg::Gamma => SweepParam::Gamma,
-        },
+        param: param_2d(&args.param)?,
         from: args.from,
         to: args.to,
         steps: args.steps,
@@ -578,12 +581,18 @@ fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
     Ok(())
 }
 
-fn param_of(p: ParamArg) -> saltus::sweep::SweepParam {
+/// The 2-D model's `--param`: eta, omega or gamma, refused as clap refused the names it did not
+/// take before `--param` took any name with `--scenario` (the same line, exit status 2).
+fn param_2d(name: &str) -> Result<saltus::sweep::SweepParam> {
     use saltus::sweep::SweepParam;
-    match p {
-        ParamArg::Eta => SweepParam::Eta,
-        ParamArg::Omega => SweepParam::Omega,
-        ParamArg::Gamma => SweepParam::Gamma,
+    match name {
+        "eta" => Ok(SweepParam::Eta),
+        "omega" => Ok(SweepParam::Omega),
+        "gamma" => Ok(SweepParam::Gamma),
+        other => Err(crate::output::Usage(format!(
+            "invalid value '{other}' for '--param <PARAM>'"
+        ))
+        .into()),
     }
 }
 
@@ -623,7 +632,7 @@ fn attractor_point(params: Params, n: u32) -> Result<([f64; 2], Option<String>)>
 }
 
 fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
-    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta)?;
+    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta())?;
     if args.period == 0 {
         anyhow::bail!("period must be at least 1");
     }
@@ -745,7 +754,7 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
 
 fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     use saltus::continuation::{ContinuationConfig, continue_orbit};
-    let param = param_of(args.param);
+    let param = param_2d(&args.param)?;
     let base = args.base.params();
     let cfg = ContinuationConfig {
         param,
@@ -959,7 +968,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
 }
 
 fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
-    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta)?;
+    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta())?;
     let config = RunConfig {
         transient: args.transient,
         periods: args.periods,
@@ -1136,26 +1145,36 @@ fn merge_cmd(args: &MergeArgs) -> Result<()> {
         .zip(&texts)
         .map(|(n, t)| (n.as_str(), t.as_str()))
         .collect();
-    let merged = saltus::regime::merge_named(&shards)?;
+    // Maps of any hybrid model (`map --scenario`) have their own header.
+    let generic = texts
+        .first()
+        .is_some_and(|t| t.starts_with("# saltus hybrid-map "));
+    let merged = if generic {
+        saltus::analysis::map::merge_named(&shards)?
+    } else {
+        saltus::regime::merge_named(&shards)?
+    };
     write_atomic(&args.out, |w| Ok(w.write_all(merged.as_bytes())?))?;
     Ok(())
 }
 
 fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     use saltus::regime::{BasinConfig, basins};
-    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta)?;
+    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta())?;
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
+    // Clap requires both without --scenario (an empty range, rejected, if not).
+    let (z, zdot) = (args.z.unwrap_or_default(), args.zdot.unwrap_or_default());
     let cfg = BasinConfig {
         params,
-        z: args.z,
-        zdot: args.zdot,
+        z,
+        zdot,
         transient: args.transient,
         keep: args.keep,
     };
     cfg.validate()?;
-    let bar = crate::output::progress((args.z.2 * args.zdot.2) as u64, "basins");
+    let bar = crate::output::progress((z.2 * zdot.2) as u64, "basins");
     let b = basins(&cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();
     if let Some(path) = &args.plot {

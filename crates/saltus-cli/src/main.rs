@@ -4,6 +4,7 @@
 mod cli;
 mod commands;
 mod output;
+mod scenario_analyses;
 
 use clap::{CommandFactory, Parser};
 use std::ffi::OsString;
@@ -57,6 +58,9 @@ fn main() -> ExitCode {
             }
             let _ = std::io::stdout().flush();
             eprintln!("saltus: {err:#}");
+            if err.downcast_ref::<output::Usage>().is_some() {
+                return ExitCode::from(2);
+            }
             ExitCode::FAILURE
         }
     }

@@ -40,8 +40,9 @@
 
 use crate::error::{Error, Result};
 use crate::model::{Admissibility, OMEGA_MAX, OMEGA_MIN};
-use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, Structure};
+use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
 use crate::simulate::{MAX_PERIODS, MAX_SAMPLES, MAX_SAMPLES_PER_PERIOD, MAX_TRANSIENT, RunConfig};
+use crate::system::Hybrid as _;
 use crate::units::STANDARD_GRAVITY;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -905,6 +906,94 @@ impl Scenario {
     }
 }
 
+/// The SI parameter names a command line may give for a scenario, besides the model's own
+/// ([`Scenario::model_parameter`]).
+pub const SI_PARAMETERS: [&str; 4] = ["jump_hz", "rate_hz", "structure_hz", "structure_damping"];
+
+impl Scenario {
+    /// The coupled model of this scenario.
+    pub fn model(&self) -> Result<JumperStructure> {
+        JumperStructure::new(self.params.clone())
+    }
+
+    /// The model parameter and its non-dimensional value for a parameter named on a command
+    /// line: the SI names `jump_hz` or `rate_hz` (Hz, `omega = v / f_1`), `structure_hz` (Hz,
+    /// `beta = v / f_1`) and `structure_damping` (`zeta = v`), or any of the model's own names
+    /// ([`crate::system::Hybrid::param_names`]: `omega`, `beta`, `mu`, `groups[2].r`,
+    /// `shaker_1`, ...) with the value as is. Only the name is checked here (the analyses
+    /// validate values); an unknown name gives [`Error::UnknownParameter`] listing the SI names
+    /// and the model's.
+    pub fn model_parameter(&self, name: &str, value: f64) -> Result<(String, f64)> {
+        let f1 = self.si.reference_hz();
+        match name {
+            "jump_hz" | "rate_hz" => Ok(("omega".into(), value / f1)),
+            "structure_hz" => Ok(("beta".into(), value / f1)),
+            "structure_damping" => Ok(("zeta".into(), value)),
+            _ => match self.model()?.with(name, value) {
+                Err(Error::UnknownParameter { model, name, known }) => {
+                    Err(Error::UnknownParameter {
+                        model,
+                        name,
+                        known: format!("{}, {known}", SI_PARAMETERS.join(", ")),
+                    })
+                }
+                _ => Ok((name.to_string(), value)),
+            },
+        }
+    }
+
+    /// The SI counterpart `(name, value)` of the model parameter `name` at the non-dimensional
+    /// `value`, where it has one: `omega` -> `jump_hz`, `beta` -> `structure_hz` (Hz),
+    /// `zeta` -> `structure_damping`, `r` -> `natural_hz` (Hz), `gamma` -> `damping_ratio`,
+    /// `phi` -> `mode_shape`, `mu` -> `crowd_mass_kg` (`mu M`), `shaker_n` ->
+    /// `shaker_n_amplitude_n` (N, `P M g`), `actuator_n` -> `actuator_n_amplitude_n` (N per
+    /// person, `A m_k g`), with the `groups[k].` prefix kept.
+    pub fn si_parameter(&self, name: &str, value: f64) -> Option<(String, f64)> {
+        let si = &self.si;
+        let f1 = si.reference_hz();
+        let (prefix, group, field) = match name.strip_prefix("groups[").and_then(|r| {
+            let (k, f) = r.split_once("].")?;
+            let k: usize = k.parse().ok()?;
+            (1..=si.mass_kg.len()).contains(&k).then_some((k, f))
+        }) {
+            Some((k, f)) => (format!("groups[{k}]."), Some(k - 1), f),
+            None => (String::new(), None, name),
+        };
+        let harmonic = |p: &str| {
+            field
+                .strip_prefix(p)
+                .and_then(|r| r.strip_prefix('_'))
+                .and_then(|n| n.parse::<u32>().ok())
+        };
+        let (si_name, v) = match (field, group) {
+            ("omega", None) => ("jump_hz".to_string(), value * f1),
+            ("beta", None) => ("structure_hz".into(), value * f1),
+            ("zeta", None) => ("structure_damping".into(), value),
+            ("r", _) => ("natural_hz".into(), value * f1),
+            ("gamma", _) => ("damping_ratio".into(), value),
+            ("phi", _) => ("mode_shape".into(), value),
+            ("mu", _) => ("crowd_mass_kg".into(), value * si.modal_mass_kg),
+            (_, None) if harmonic("shaker").is_some() => (
+                format!("shaker_{}_amplitude_n", harmonic("shaker")?),
+                si.structure_newtons(value),
+            ),
+            (_, g) if harmonic("actuator").is_some() => {
+                let m = match g {
+                    Some(k) => si.mass_kg[k],
+                    None if si.mass_kg.iter().all(|&m| m == si.mass_kg[0]) => si.mass_kg[0],
+                    None => return None,
+                };
+                (
+                    format!("actuator_{}_amplitude_n", harmonic("actuator")?),
+                    m * si.g * value,
+                )
+            }
+            _ => return None,
+        };
+        Some((format!("{prefix}{si_name}"), v))
+    }
+}
+
 /// Checks every key of the file and builds the scenario.
 fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
     let g = ctx.or(
@@ -1305,4 +1394,32 @@ fn run_settings(ctx: &Ctx<'_>, run: &FileRun, si: &SiScale) -> Result<RunSetting
         .validate()
         .map_err(|e| ctx.error(format!("run: {e}")))?;
     Ok(settings)
+}
+
+#[cfg(test)]
+mod parameter_tests {
+    use super::*;
+
+    #[test]
+    fn si_names_map_to_the_model_and_back() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../examples/scenarios/grandstand.toml"
+        );
+        let s = Scenario::load(Path::new(path)).unwrap();
+        let (n, v) = s.model_parameter("jump_hz", 2.0).unwrap();
+        assert_eq!((n.as_str(), v), ("omega", 2.0 / 3.0));
+        assert_eq!(s.model_parameter("structure_hz", 6.0).unwrap().1, 2.0);
+        assert_eq!(s.model_parameter("mu", 0.2).unwrap(), ("mu".into(), 0.2));
+        let e = s.model_parameter("mass", 1.0).unwrap_err().to_string();
+        assert!(e.contains("jump_hz") && e.contains("beta"), "{e}");
+        let (n, v) = s.si_parameter("omega", 2.0 / 3.0).unwrap();
+        assert_eq!(n, "jump_hz");
+        assert!((v - 2.0).abs() < 1e-12);
+        assert_eq!(
+            s.si_parameter("groups[2].r", 1.0).unwrap().0,
+            "groups[2].natural_hz"
+        );
+        assert!(s.si_parameter("groups[3].r", 1.0).is_none());
+    }
 }

@@ -1,0 +1,1046 @@
+//! The analyses of a scenario's coupled model: `sweep`, `orbit`, `continue`, `lyapunov`, `map`
+//! and `basins` with `--scenario FILE`. Parameters are taken by name, the model's own
+//! (`beta`, `mu`, `groups[2].r`, `shaker_1`, ...) or SI ones (`jump_hz`, `rate_hz`,
+//! `structure_hz`, `structure_damping`, [`Scenario::model_parameter`]); outputs give the SI
+//! value beside the non-dimensional one ([`Scenario::si_parameter`]).
+//!
+//! Each command starts where the scenario says: from its initial state (the file's `[initial]`
+//! table, else the static equilibrium), with its `[run]` table's samples per period and
+//! tolerance; the periods discarded and kept are the command's flags.
+
+use crate::cli::{
+    BasinsArgs, ContinueArgs, DirectionArg, LyapunovArgs, MapArgs, OrbitArgs, SweepArgs,
+    TransientArg,
+};
+use crate::output::{Format, check_distinct, check_target, write_atomic};
+use anyhow::{Context, Result, bail};
+use num_complex::Complex64;
+use saltus::analysis::classify::{CHAOS_THRESHOLD, RunSpec, run_kept};
+use saltus::analysis::sweep::{SweepPoint, models_at};
+use saltus::models::jumper_structure::JumperStructure;
+use saltus::scenario::Scenario;
+use saltus::system::Hybrid;
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+
+/// A loaded scenario and its model.
+struct Loaded {
+    scenario: Scenario,
+    model: JumperStructure,
+}
+
+fn load(path: &Path) -> Result<Loaded> {
+    let scenario = Scenario::load(path)?;
+    let model = scenario.model()?;
+    Ok(Loaded { scenario, model })
+}
+
+/// A parameter asked for on the command line, resolved: the model's name and values, and the
+/// SI name and values where it has them.
+struct Resolved {
+    model: String,
+    values: Vec<f64>,
+    si: Option<(String, Vec<f64>)>,
+}
+
+impl Resolved {
+    fn si_name(&self) -> Option<&str> {
+        self.si.as_ref().map(|(n, _)| n.as_str())
+    }
+
+    fn si_value(&self, i: usize) -> Option<f64> {
+        self.si.as_ref().map(|(_, v)| v[i])
+    }
+}
+
+/// Resolves `asked` at `values` (in the asked units).
+fn resolve(s: &Scenario, asked: &str, values: &[f64]) -> Result<Resolved> {
+    let probe = values.first().copied().unwrap_or(1.0);
+    let (model, _) = s.model_parameter(asked, probe)?;
+    let mapped = values
+        .iter()
+        .map(|&v| s.model_parameter(asked, v).map(|(_, x)| x))
+        .collect::<saltus::Result<Vec<f64>>>()?;
+    let si = if model != asked {
+        // An SI name: its values exactly as given.
+        Some((asked.to_string(), values.to_vec()))
+    } else {
+        let si: Option<Vec<(String, f64)>> =
+            mapped.iter().map(|&v| s.si_parameter(&model, v)).collect();
+        si.and_then(|v| {
+            let name = v.first().map(|(n, _)| n.clone())?;
+            Some((name, v.into_iter().map(|(_, x)| x).collect()))
+        })
+    };
+    Ok(Resolved {
+        model,
+        values: mapped,
+        si,
+    })
+}
+
+/// The SI value of state component `i` of the coupled model: displacements (even `i`) in mm,
+/// velocities (odd `i`) in m/s.
+fn state_si(s: &Scenario, i: usize, v: f64) -> (f64, &'static str) {
+    if i % 2 == 0 {
+        (s.si.millimetres(v), "mm")
+    } else {
+        (s.si.metres_per_second(v), "m/s")
+    }
+}
+
+/// The Poincare point (at `tau = 0`) after the scenario's transient from its initial state, at
+/// `sys`: the default start of Newton.
+fn settled_point(loaded: &Loaded, sys: &JumperStructure) -> Result<Vec<f64>> {
+    let n = u32::try_from(loaded.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
+    Ok(saltus::analysis::section::map_n(sys, 0.0, &loaded.scenario.initial, n, false)?.x)
+}
+
+/// The run of each value or cell: `transient` and `keep` periods, the scenario's samples and
+/// tolerance (unless given).
+fn run_spec(s: &Scenario, transient: u64, keep: u64, tolerance: Option<f64>) -> RunSpec {
+    RunSpec {
+        transient,
+        keep,
+        tolerance: tolerance.unwrap_or(s.run.tolerance),
+        samples_per_period: s.run.samples_per_period,
+    }
+}
+
+#[derive(Serialize)]
+struct Multiplier {
+    re: f64,
+    im: f64,
+    abs: f64,
+}
+
+fn multipliers(m: &[Complex64]) -> Vec<Multiplier> {
+    m.iter()
+        .map(|c| Multiplier {
+            re: c.re,
+            im: c.im,
+            abs: c.norm(),
+        })
+        .collect()
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_default()
+}
+
+// ---------------------------------------------------------------------------------------------
+// sweep
+// ---------------------------------------------------------------------------------------------
+
+pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
+    let path = args.scenario.as_deref().context("--scenario is missing")?;
+    let transient = match args.transient {
+        TransientArg::Fixed(n) => n,
+        TransientArg::Auto => bail!("--transient auto is not available with --scenario"),
+    };
+    if args.transient_cap.is_some() {
+        bail!("--transient-cap needs --transient auto, which is not available with --scenario");
+    }
+    let loaded = load(path)?;
+    let s = &loaded.scenario;
+    let values = saltus::analysis::sweep::values(args.from, args.to, args.steps)?;
+    let param = resolve(s, &args.param, &values)?;
+    let spec = run_spec(s, transient, args.keep, Some(args.tolerance));
+    spec.validate()?;
+    // Every value is checked before any is run.
+    let models = models_at(&loaded.model, &param.model, &param.values)?;
+    if let Some(p) = &args.out {
+        check_target(p, &[Format::Csv])?;
+    }
+    check_distinct(&[("--out", args.out.as_deref())])?;
+    let n = values.len();
+    let up: Vec<usize> = (0..n).collect();
+    let down: Vec<usize> = (0..n).rev().collect();
+    let dirs: Vec<(&'static str, Vec<usize>)> = match args.direction {
+        DirectionArg::Up => vec![("up", up)],
+        DirectionArg::Down => vec![("down", down)],
+        DirectionArg::Both => vec![("up", up), ("down", down)],
+    };
+    let bar = crate::output::progress((n * dirs.len()) as u64, "sweep");
+    let run_dir = |order: &[usize]| -> Result<Vec<(usize, SweepPoint)>> {
+        let mut start = s.initial.clone();
+        let mut out = Vec::with_capacity(order.len());
+        for &i in order {
+            let k = run_kept(&models[i], &start, &spec, None)?;
+            if let Some(last) = k.poincare.last() {
+                start = last.clone();
+            }
+            out.push((i, SweepPoint::from_kept(param.values[i], k)));
+            bar.inc(1);
+        }
+        Ok(out)
+    };
+    // The two directions are independent: run them side by side.
+    let results: Vec<Result<Vec<(usize, SweepPoint)>>> = std::thread::scope(|sc| {
+        let handles: Vec<_> = dirs
+            .iter()
+            .map(|(_, order)| sc.spawn(|| run_dir(order)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| bail!("a sweep thread panicked"))
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut runs = Vec::with_capacity(dirs.len());
+    for ((d, _), r) in dirs.iter().zip(results) {
+        runs.push((*d, r?));
+    }
+    let names = loaded.model.state_names();
+    let kk = loaded.model.surfaces();
+    if let Some(path) = &args.out {
+        write_atomic(path, |w| write_sweep_csv(w, s, &param, &names, kk, &runs))?;
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        #[derive(Serialize)]
+        struct Point<'a> {
+            direction: &'static str,
+            value: f64,
+            si_value: Option<f64>,
+            regime: String,
+            #[serde(flatten)]
+            point: &'a SweepPoint,
+        }
+        #[derive(Serialize)]
+        struct Out<'a> {
+            scenario: &'a str,
+            model: &'static str,
+            param: &'a str,
+            model_param: &'a str,
+            si_param: Option<&'a str>,
+            state_names: &'a [String],
+            transient: u64,
+            keep: u64,
+            points: Vec<Point<'a>>,
+        }
+        let points = runs
+            .iter()
+            .flat_map(|(d, pts)| {
+                pts.iter().map(|(i, p)| Point {
+                    direction: d,
+                    value: p.value,
+                    si_value: param.si_value(*i),
+                    regime: p.regime.label(),
+                    point: p,
+                })
+            })
+            .collect();
+        serde_json::to_writer(
+            &mut out,
+            &Out {
+                scenario: &s.file,
+                model: loaded.model.name(),
+                param: &args.param,
+                model_param: &param.model,
+                si_param: param.si_name(),
+                state_names: &names,
+                transient,
+                keep: args.keep,
+                points,
+            },
+        )?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "{}: sweep of {}{} from {} to {} in {} values",
+            s.file,
+            param.model,
+            match param.si_name() {
+                Some(n) if n != param.model => format!(" ({n})"),
+                _ => String::new(),
+            },
+            args.from,
+            args.to,
+            n
+        )?;
+        writeln!(
+            out,
+            "{:>9} {:>16} {:>14} {:>10} {:>6} {:>12} {:>12} {:>14}",
+            "direction",
+            param.model,
+            param.si_name().unwrap_or("SI"),
+            "regime",
+            "period",
+            "lambda1",
+            "max |w| mm",
+            "max |w''| m/s2"
+        )?;
+        for (d, pts) in &runs {
+            for (i, p) in pts {
+                writeln!(
+                    out,
+                    "{d:>9} {:>16.10} {:>14} {:>10} {:>6} {:>+12.6} {:>12.4} {:>14.4}",
+                    p.value,
+                    param
+                        .si_value(*i)
+                        .map(|v| format!("{v:.6}"))
+                        .unwrap_or_default(),
+                    p.regime.label(),
+                    p.period,
+                    p.lambda1,
+                    s.si.millimetres(p.max_abs_state[2 * kk]),
+                    s.si.acceleration(p.max_abs_rate[2 * kk + 1]),
+                )?;
+            }
+        }
+    }
+    out.flush()?;
+    Ok(())
+}
+
+fn write_sweep_csv(
+    w: &mut dyn Write,
+    s: &Scenario,
+    param: &Resolved,
+    names: &[String],
+    kk: usize,
+    runs: &[(&'static str, Vec<(usize, SweepPoint)>)],
+) -> Result<()> {
+    let mut csv = csv::Writer::from_writer(w);
+    let mut header: Vec<String> = vec![
+        "direction".into(),
+        param.model.clone(),
+        param.si_name().unwrap_or("si_value").to_string(),
+        "regime".into(),
+        "period".into(),
+        "lambda1".into(),
+        "events_per_period".into(),
+        "max_abs_w_mm".into(),
+        "max_abs_wddot_m_s2".into(),
+        "k".into(),
+    ];
+    header.extend(names.iter().cloned());
+    csv.write_record(&header)?;
+    for (d, pts) in runs {
+        for (i, p) in pts {
+            for (k, q) in p.poincare.iter().enumerate() {
+                let mut row = vec![
+                    d.to_string(),
+                    p.value.to_string(),
+                    fmt_opt(param.si_value(*i)),
+                    p.regime.label(),
+                    p.period.to_string(),
+                    p.lambda1.to_string(),
+                    p.events_per_period.to_string(),
+                    s.si.millimetres(p.max_abs_state[2 * kk]).to_string(),
+                    s.si.acceleration(p.max_abs_rate[2 * kk + 1]).to_string(),
+                    k.to_string(),
+                ];
+                row.extend(q.iter().map(|x| x.to_string()));
+                csv.write_record(&row)?;
+            }
+        }
+    }
+    csv.flush()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// orbit
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Serialize)]
+struct Component {
+    name: String,
+    value: f64,
+    si: f64,
+    unit: &'static str,
+}
+
+fn components(s: &Scenario, names: &[String], x: &[f64]) -> Vec<Component> {
+    names
+        .iter()
+        .zip(x)
+        .enumerate()
+        .map(|(i, (n, &v))| {
+            let (si, unit) = state_si(s, i, v);
+            Component {
+                name: n.clone(),
+                value: v,
+                si,
+                unit,
+            }
+        })
+        .collect()
+}
+
+fn check_state(sys: &JumperStructure, flag: &str, x: &[f64]) -> Result<()> {
+    if x.len() != sys.dim() {
+        bail!(
+            "{flag} has {} components, the state has {} ({})",
+            x.len(),
+            sys.dim(),
+            sys.state_names().join(", ")
+        );
+    }
+    Ok(())
+}
+
+pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
+    let path = args.scenario.as_deref().context("--scenario is missing")?;
+    let loaded = load(path)?;
+    let s = &loaded.scenario;
+    let sys = &loaded.model;
+    if args.period == 0 {
+        bail!("period must be at least 1");
+    }
+    let guess = match &args.state {
+        Some(x) => {
+            check_state(sys, "--state", x)?;
+            x.clone()
+        }
+        None => settled_point(&loaded, sys)?,
+    };
+    let orbit = saltus::analysis::orbit::find(sys, 0.0, args.period, &guess, 1e-12, args.max_iter)?;
+    let names = sys.state_names();
+    let t = saltus::analysis::section::period_of(sys, "a periodic orbit")?;
+    #[derive(Serialize)]
+    struct Out<'a> {
+        scenario: &'a str,
+        model: &'static str,
+        period: u32,
+        minimal_period: u32,
+        period_s: f64,
+        state: Vec<Component>,
+        multipliers: Vec<Multiplier>,
+        spectral_radius: f64,
+        stable: bool,
+        log_det: f64,
+        residual: f64,
+        iterations: u32,
+    }
+    let o = Out {
+        scenario: &s.file,
+        model: sys.name(),
+        period: args.period,
+        minimal_period: orbit.period,
+        period_s: s.si.seconds(t * f64::from(orbit.period)),
+        state: components(s, &names, &orbit.x),
+        multipliers: multipliers(&orbit.multipliers),
+        spectral_radius: orbit.spectral_radius(),
+        stable: orbit.stable(),
+        log_det: orbit.log_det,
+        residual: orbit.residual,
+        iterations: orbit.iterations,
+    };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        serde_json::to_writer(&mut out, &o)?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "{}: period-{} orbit ({:.6} s) at tau = 0:",
+            s.file, o.minimal_period, o.period_s
+        )?;
+        if o.minimal_period != args.period {
+            writeln!(
+                out,
+                "note: the period-{} request found a period-{} orbit",
+                args.period, o.minimal_period
+            )?;
+        }
+        for c in &o.state {
+            writeln!(
+                out,
+                "  {:<8} {:>+22.15} {:>+16.6} {}",
+                c.name, c.value, c.si, c.unit
+            )?;
+        }
+        for (i, m) in o.multipliers.iter().enumerate() {
+            writeln!(
+                out,
+                "multiplier {}: {:+.12} {:+.12}i (|mu| = {:.12})",
+                i + 1,
+                m.re,
+                m.im,
+                m.abs
+            )?;
+        }
+        writeln!(
+            out,
+            "stable:          {} (max |mu| = {:.12})",
+            if o.stable { "yes" } else { "no" },
+            o.spectral_radius
+        )?;
+        writeln!(out, "log det DP:      {:.15e}", o.log_det)?;
+        writeln!(
+            out,
+            "Newton:          {} iterations, residual {:.1e}",
+            o.iterations, o.residual
+        )?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// continue
+// ---------------------------------------------------------------------------------------------
+
+fn kind_name(k: saltus::analysis::continuation::BifurcationKind) -> &'static str {
+    use saltus::analysis::continuation::BifurcationKind;
+    match k {
+        BifurcationKind::Fold => "fold",
+        BifurcationKind::PeriodDoubling => "period-doubling",
+        BifurcationKind::NeimarkSacker => "neimark-sacker",
+        BifurcationKind::Grazing => "grazing",
+    }
+}
+
+fn end_text(e: &saltus::analysis::continuation::BranchEnd, param: &str) -> String {
+    use saltus::analysis::continuation::BranchEnd;
+    match e {
+        BranchEnd::LeftRange => "left the range".into(),
+        BranchEnd::DomainBoundary { value } => {
+            format!("reached the domain boundary {param} = {value}")
+        }
+        BranchEnd::MaxPoints => "reached the most points per branch".into(),
+        BranchEnd::StepTooSmall => "the corrector failed down to the smallest step".into(),
+        BranchEnd::Closed => "closed on itself (a loop)".into(),
+        BranchEnd::FirstDoubling => "stopped at its first doubling".into(),
+    }
+}
+
+pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
+    use saltus::analysis::continuation::{Config, continue_orbit};
+    let path = args.scenario.as_deref().context("--scenario is missing")?;
+    let loaded = load(path)?;
+    let s = &loaded.scenario;
+    let sys = &loaded.model;
+    let range = resolve(s, &args.param, &[args.from, args.to])?;
+    let (from, to) = (range.values[0], range.values[1]);
+    let mut cfg = Config::new(&range.model, from, to);
+    cfg.period = args.period;
+    cfg.max_step = args.max_step;
+    cfg.switch_depth = args.switch_depth;
+    cfg.validate()?;
+    if let Some(p) = &args.out {
+        check_target(p, &[Format::Csv])?;
+    }
+    check_distinct(&[("--out", args.out.as_deref())])?;
+    let start = sys.with(&range.model, from)?;
+    let guess = match &args.state {
+        Some(x) => {
+            check_state(sys, "--state", x)?;
+            x.clone()
+        }
+        None => settled_point(&loaded, &start)?,
+    };
+    let cont = continue_orbit(sys, &cfg, &guess)?;
+    let si = |v: f64| s.si_parameter(&range.model, v).map(|(_, x)| x);
+    let si_name = s
+        .si_parameter(&range.model, from)
+        .map(|(n, _)| n)
+        .filter(|n| n != &range.model);
+    let names = sys.state_names();
+    if let Some(path) = &args.out {
+        write_atomic(path, |w| {
+            let mut csv = csv::Writer::from_writer(w);
+            let mut header: Vec<String> = vec![
+                "branch".into(),
+                "period".into(),
+                range.model.clone(),
+                si_name.clone().unwrap_or_else(|| "si_value".into()),
+                "stable".into(),
+            ];
+            header.extend(names.iter().cloned());
+            for i in 1..=sys.dim() {
+                header.extend([
+                    format!("mu{i}_re"),
+                    format!("mu{i}_im"),
+                    format!("mu{i}_abs"),
+                ]);
+            }
+            header.push("modes".into());
+            csv.write_record(&header)?;
+            for (i, b) in cont.branches.iter().enumerate() {
+                for p in &b.points {
+                    let mut row = vec![
+                        i.to_string(),
+                        b.period.to_string(),
+                        p.value.to_string(),
+                        fmt_opt(si(p.value)),
+                        p.stable.to_string(),
+                    ];
+                    row.extend(p.x.iter().map(|x| x.to_string()));
+                    for m in &p.multipliers {
+                        row.extend([m.re.to_string(), m.im.to_string(), m.norm().to_string()]);
+                    }
+                    row.push(
+                        p.modes
+                            .iter()
+                            .map(|m| format!("{m:b}"))
+                            .collect::<Vec<_>>()
+                            .join(" "),
+                    );
+                    csv.write_record(&row)?;
+                }
+            }
+            csv.flush()?;
+            Ok(())
+        })?;
+    }
+    #[derive(Serialize)]
+    struct Bif {
+        kind: &'static str,
+        branch: usize,
+        value: f64,
+        si_value: Option<f64>,
+        period: u32,
+        state: Vec<f64>,
+        multipliers: Vec<Multiplier>,
+        check: f64,
+    }
+    let bif = |b: &saltus::analysis::continuation::Bifurcation| Bif {
+        kind: kind_name(b.kind),
+        branch: b.branch,
+        value: b.value,
+        si_value: si(b.value),
+        period: b.period,
+        state: b.x.clone(),
+        multipliers: multipliers(&b.multipliers),
+        check: b.check,
+    };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        #[derive(Serialize)]
+        struct Point {
+            value: f64,
+            si_value: Option<f64>,
+            state: Vec<f64>,
+            stable: bool,
+            multipliers: Vec<Multiplier>,
+        }
+        #[derive(Serialize)]
+        struct Branch {
+            period: u32,
+            parent: Option<usize>,
+            end: String,
+            bifurcations: Vec<usize>,
+            points: Vec<Point>,
+        }
+        #[derive(Serialize)]
+        struct Out<'a> {
+            scenario: &'a str,
+            model: &'static str,
+            param: &'a str,
+            model_param: &'a str,
+            si_param: Option<&'a str>,
+            from: f64,
+            to: f64,
+            state_names: &'a [String],
+            bifurcations: Vec<Bif>,
+            unconfirmed: Vec<Bif>,
+            branches: Vec<Branch>,
+        }
+        let branches = cont
+            .branches
+            .iter()
+            .map(|b| Branch {
+                period: b.period,
+                parent: b.parent,
+                end: end_text(&b.end, &range.model),
+                bifurcations: b.bifurcations.clone(),
+                points: b
+                    .points
+                    .iter()
+                    .map(|p| Point {
+                        value: p.value,
+                        si_value: si(p.value),
+                        state: p.x.clone(),
+                        stable: p.stable,
+                        multipliers: multipliers(&p.multipliers),
+                    })
+                    .collect(),
+            })
+            .collect();
+        serde_json::to_writer(
+            &mut out,
+            &Out {
+                scenario: &s.file,
+                model: sys.name(),
+                param: &args.param,
+                model_param: &range.model,
+                si_param: si_name.as_deref(),
+                from,
+                to,
+                state_names: &names,
+                bifurcations: cont.bifurcations.iter().map(bif).collect(),
+                unconfirmed: cont.unconfirmed.iter().map(bif).collect(),
+                branches,
+            },
+        )?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "{:<16} {:>20} {:>14} {:>7}  largest |mu|",
+            "bifurcation",
+            range.model,
+            si_name.as_deref().unwrap_or("SI"),
+            "period"
+        )?;
+        for b in &cont.bifurcations {
+            writeln!(
+                out,
+                "{:<16} {:>20.12} {:>14} {:>7}  {:.6}",
+                kind_name(b.kind),
+                b.value,
+                si(b.value).map(|v| format!("{v:.6}")).unwrap_or_default(),
+                b.period,
+                b.multipliers.first().map_or(f64::NAN, |m| m.norm())
+            )?;
+        }
+        for b in &cont.branches {
+            writeln!(
+                out,
+                "branch of period {}: {} points, {}",
+                b.period,
+                b.points.len(),
+                end_text(&b.end, &range.model)
+            )?;
+        }
+        for b in &cont.unconfirmed {
+            writeln!(
+                out,
+                "unconfirmed {} candidate at {} = {:.10} (period {}): check {:.3e}",
+                kind_name(b.kind),
+                range.model,
+                b.value,
+                b.period,
+                b.check
+            )?;
+        }
+    }
+    out.flush()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// lyapunov
+// ---------------------------------------------------------------------------------------------
+
+pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
+    let path = args.scenario.as_deref().context("--scenario is missing")?;
+    let loaded = load(path)?;
+    let s = &loaded.scenario;
+    let sys = &loaded.model;
+    let sp =
+        saltus::analysis::lyapunov::spectrum(sys, 0.0, &s.initial, args.transient, args.periods)?;
+    let t = saltus::analysis::section::period_of(sys, "Lyapunov exponents")?;
+    let t_s = s.si.seconds(t);
+    let per_second: Vec<f64> = sp.per_period.iter().map(|l| l / t_s).collect();
+    let chaotic = sp.per_period.first().is_some_and(|&l| l > CHAOS_THRESHOLD);
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        #[derive(Serialize)]
+        struct Out<'a> {
+            scenario: &'a str,
+            model: &'static str,
+            transient: u64,
+            periods: u64,
+            period_s: f64,
+            exponents_per_period: &'a [f64],
+            exponents_per_tau: Vec<f64>,
+            exponents_per_second: &'a [f64],
+            lambda1_stderr_per_period: f64,
+            sum_rule_error: f64,
+            contact_fraction: &'a [f64],
+            chaotic: bool,
+            chaos_threshold_per_period: f64,
+        }
+        serde_json::to_writer(
+            &mut out,
+            &Out {
+                scenario: &s.file,
+                model: sys.name(),
+                transient: args.transient,
+                periods: sp.periods,
+                period_s: t_s,
+                exponents_per_period: &sp.per_period,
+                exponents_per_tau: sp.per_period.iter().map(|l| l / t).collect(),
+                exponents_per_second: &per_second,
+                lambda1_stderr_per_period: sp.lambda1_stderr,
+                sum_rule_error: sp.sum_rule_error,
+                contact_fraction: &sp.contact_fraction,
+                chaotic,
+                chaos_threshold_per_period: CHAOS_THRESHOLD,
+            },
+        )?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "{}: {} periods ({:.6} s each) after a transient of {}",
+            s.file, sp.periods, t_s, args.transient
+        )?;
+        for (i, (l, ls)) in sp.per_period.iter().zip(&per_second).enumerate() {
+            writeln!(
+                out,
+                "lambda{} = {:+.8} per period ({:+.6} per s)",
+                i + 1,
+                l,
+                ls
+            )?;
+        }
+        writeln!(
+            out,
+            "lambda1 standard error: {:.1e} per period",
+            sp.lambda1_stderr
+        )?;
+        writeln!(
+            out,
+            "sum rule: sum lambda_i - mean log det DP = {:.1e} per period",
+            sp.sum_rule_error
+        )?;
+        writeln!(
+            out,
+            "contact fraction: {}",
+            sp.contact_fraction
+                .iter()
+                .map(|c| format!("{c:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )?;
+        writeln!(
+            out,
+            "regime: {} (chaotic above lambda1 = {CHAOS_THRESHOLD} per period)",
+            if chaotic { "chaotic" } else { "not chaotic" }
+        )?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// map
+// ---------------------------------------------------------------------------------------------
+
+pub fn map_cmd(args: &MapArgs) -> Result<()> {
+    use saltus::analysis::map::{Axis, MapConfig, compute_rows, shard_rows, to_text};
+    let path = args.scenario.as_deref().context("--scenario is missing")?;
+    let loaded = load(path)?;
+    let s = &loaded.scenario;
+    let sys = &loaded.model;
+    let axis = |a: &(String, f64, f64, usize)| -> Result<(Axis, Resolved)> {
+        let r = resolve(s, &a.0, &[a.1, a.2])?;
+        Ok((Axis::new(&r.model, r.values[0], r.values[1], a.3), r))
+    };
+    let (x, xr) = axis(&args.x)?;
+    let (y, yr) = axis(&args.y)?;
+    let cfg = MapConfig {
+        x,
+        y,
+        run: run_spec(s, args.transient, args.keep, None),
+        fresh: args.fresh,
+    };
+    cfg.validate(sys)?;
+    let rows = match &args.shard {
+        Some(sh) => {
+            let (k, n) = sh
+                .split_once('/')
+                .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)))
+                .ok_or_else(|| anyhow::anyhow!("invalid shard '{sh}': use K/N"))?;
+            shard_rows(&cfg, k, n)?
+        }
+        None => 0..cfg.y.n,
+    };
+    if let Some(p) = &args.out {
+        check_target(p, &[Format::Csv])?;
+    }
+    let bar = crate::output::progress((rows.len() * cfg.x.n) as u64, "map");
+    let cells = compute_rows(sys, &cfg, rows.clone(), &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let text = to_text(sys, &cfg, &cells);
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    match &args.out {
+        Some(p) => {
+            write_atomic(p, |w| Ok(w.write_all(text.as_bytes())?))?;
+            // The text is the library's (so that shards merge); the SI ranges are said here.
+            let range = |a: &Axis, r: &Resolved| {
+                let si = match &r.si {
+                    Some((n, v)) if n != &a.param => format!(" ({n} {} to {})", v[0], v[1]),
+                    _ => String::new(),
+                };
+                format!("{} = {} to {}{si} in {}", a.param, a.from, a.to, a.n)
+            };
+            writeln!(
+                out,
+                "wrote {}: rows {}..{} of {}; x: {}; y: {}",
+                p.display(),
+                rows.start,
+                rows.end,
+                cfg.y.n,
+                range(&cfg.x, &xr),
+                range(&cfg.y, &yr)
+            )?;
+        }
+        None => out.write_all(text.as_bytes())?,
+    }
+    out.flush()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// basins
+// ---------------------------------------------------------------------------------------------
+
+/// A state component by name (`w`, `z1dot`) or 0-based index.
+fn component(sys: &JumperStructure, c: &str) -> Result<usize> {
+    let names = sys.state_names();
+    let c = c.trim();
+    if let Some(i) = names.iter().position(|n| n == c) {
+        return Ok(i);
+    }
+    match c.parse::<usize>() {
+        Ok(i) if i < names.len() => Ok(i),
+        _ => bail!(
+            "invalid --slice component '{c}': use a name or an index 0..{} of {}",
+            names.len() - 1,
+            names.join(", ")
+        ),
+    }
+}
+
+pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
+    use saltus::analysis::map::{BasinConfig, basins};
+    let path = args.scenario.as_deref().context("--scenario is missing")?;
+    let loaded = load(path)?;
+    let s = &loaded.scenario;
+    let sys = &loaded.model;
+    let slice = args
+        .slice
+        .as_deref()
+        .context("--scenario needs --slice I,J")?;
+    let (i, j) = slice
+        .split_once(',')
+        .ok_or_else(|| anyhow::anyhow!("invalid --slice '{slice}': use I,J"))?;
+    let (i, j) = (component(sys, i)?, component(sys, j)?);
+    let (Some(ri), Some(rj)) = (args.i_range, args.j_range) else {
+        bail!("--scenario needs --i-range and --j-range");
+    };
+    let cfg = BasinConfig {
+        base: Some(s.initial.clone()),
+        a: (i, ri),
+        b: (j, rj),
+        run: RunSpec {
+            transient: args.transient,
+            keep: args.keep,
+            tolerance: s.run.tolerance,
+            samples_per_period: 0,
+        },
+    };
+    cfg.validate(sys)?;
+    let bar = crate::output::progress((ri.2 * rj.2) as u64, "basins");
+    let b = basins(sys, &cfg, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let names = sys.state_names();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        #[derive(Serialize)]
+        struct A<'a> {
+            id: usize,
+            regime: String,
+            period: usize,
+            count: usize,
+            bounds: &'a [[f64; 2]],
+            mean: &'a [f64],
+            mean_si: Vec<f64>,
+        }
+        #[derive(Serialize)]
+        struct Out<'a> {
+            scenario: &'a str,
+            model: &'static str,
+            state_names: &'a [String],
+            slice: [&'a str; 2],
+            i_range: (f64, f64, usize),
+            j_range: (f64, f64, usize),
+            base: &'a [f64],
+            attractors: Vec<A<'a>>,
+            ids: Vec<usize>,
+        }
+        serde_json::to_writer(
+            &mut out,
+            &Out {
+                scenario: &s.file,
+                model: sys.name(),
+                state_names: &names,
+                slice: [&names[i], &names[j]],
+                i_range: ri,
+                j_range: rj,
+                base: &s.initial,
+                attractors: b
+                    .attractors
+                    .iter()
+                    .map(|a| A {
+                        id: a.id,
+                        regime: a.regime.label(),
+                        period: a.period,
+                        count: a.count,
+                        bounds: &a.bounds,
+                        mean: &a.mean,
+                        mean_si: a
+                            .mean
+                            .iter()
+                            .enumerate()
+                            .map(|(k, &v)| state_si(s, k, v).0)
+                            .collect(),
+                    })
+                    .collect(),
+                ids: b.cells.iter().map(|c| c.id).collect(),
+            },
+        )?;
+        writeln!(out)?;
+    } else {
+        let kk = sys.surfaces();
+        writeln!(
+            out,
+            "{}: {} attractors on {} initial conditions ({} x {}, {} and {}):",
+            s.file,
+            b.attractors.len(),
+            b.cells.len(),
+            ri.2,
+            rj.2,
+            names[i],
+            names[j]
+        )?;
+        for a in &b.attractors {
+            let w = a.bounds[2 * kk];
+            writeln!(
+                out,
+                "  {}: {:<12} {:>6} points, {} in [{:.4}, {:.4}], {} in [{:.4}, {:.4}], w in [{:.3}, {:.3}] mm",
+                a.id + 1,
+                a.regime.label(),
+                a.count,
+                names[i],
+                a.bounds[i][0],
+                a.bounds[i][1],
+                names[j],
+                a.bounds[j][0],
+                a.bounds[j][1],
+                s.si.millimetres(w[0]),
+                s.si.millimetres(w[1])
+            )?;
+        }
+    }
+    out.flush()?;
+    Ok(())
+}
