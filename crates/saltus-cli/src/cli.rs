@@ -313,6 +313,21 @@ fn parse_pair(s: &str) -> Result<[f64; 2], String> {
     Ok([a, b])
 }
 
+/// A full state, comma-separated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateList(pub Vec<f64>);
+
+fn parse_list(s: &str) -> Result<StateList, String> {
+    s.split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{v}' is not a number"))
+        })
+        .collect::<Result<Vec<f64>, String>>()
+        .map(StateList)
+}
+
 #[derive(Debug, Args)]
 pub struct OrbitArgs {
     #[command(flatten)]
@@ -329,13 +344,8 @@ pub struct OrbitArgs {
     pub guess: Option<[f64; 2]>,
     /// With --scenario: the initial guess, every state component at tau = 0, comma-separated
     /// (default: the Poincare point after the scenario's transient from its initial state).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        allow_hyphen_values = true,
-        requires = "scenario"
-    )]
-    pub state: Option<Vec<f64>>,
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true, requires = "scenario")]
+    pub state: Option<StateList>,
     /// Most Newton iterations.
     #[arg(long, default_value_t = 50)]
     pub max_iter: u32,
@@ -368,13 +378,8 @@ pub struct ContinueArgs {
     pub start: Option<[f64; 2]>,
     /// With --scenario: the starting guess, every state component at tau = 0, comma-separated
     /// (default: the Poincare point after the scenario's transient from its initial state).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        allow_hyphen_values = true,
-        requires = "scenario"
-    )]
-    pub state: Option<Vec<f64>>,
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true, requires = "scenario")]
+    pub state: Option<StateList>,
     #[command(flatten)]
     pub base: BaseArgs,
     /// Largest arclength step.

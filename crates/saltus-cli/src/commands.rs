@@ -22,16 +22,29 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Sweep(args) => sweep_cmd(&args),
         Command::Reproduce(args) => reproduce_cmd(&args),
         Command::Orbit(args) if args.scenario.is_some() => sa::orbit_cmd(&args),
-        Command::Orbit(args) => orbit_cmd(&args),
+        Command::Orbit(args) => {
+            sa::only_with_scenario(&[("--state <STATE>", args.state.is_some())])?;
+            orbit_cmd(&args)
+        }
         Command::Continue(args) if args.scenario.is_some() => sa::continue_cmd(&args),
-        Command::Continue(args) => continue_cmd(&args),
+        Command::Continue(args) => {
+            sa::only_with_scenario(&[("--state <STATE>", args.state.is_some())])?;
+            continue_cmd(&args)
+        }
         Command::Lyapunov(args) if args.scenario.is_some() => sa::lyapunov_cmd(&args),
         Command::Lyapunov(args) => lyapunov_cmd(&args),
         Command::Map(args) if args.scenario.is_some() => sa::map_cmd(&args),
         Command::Map(args) => map_cmd(&args),
         Command::Merge(args) => merge_cmd(&args),
         Command::Basins(args) if args.scenario.is_some() => sa::basins_cmd(&args),
-        Command::Basins(args) => basins_cmd(&args),
+        Command::Basins(args) => {
+            sa::only_with_scenario(&[
+                ("--slice <I,J>", args.slice.is_some()),
+                ("--i-range <I_RANGE>", args.i_range.is_some()),
+                ("--j-range <J_RANGE>", args.j_range.is_some()),
+            ])?;
+            basins_cmd(&args)
+        }
     }
 }
 

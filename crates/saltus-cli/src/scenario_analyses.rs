@@ -9,7 +9,7 @@
 //! tolerance; the periods discarded and kept are the command's flags.
 
 use crate::cli::{
-    BasinsArgs, ContinueArgs, DirectionArg, LyapunovArgs, MapArgs, OrbitArgs, SweepArgs,
+    BasinsArgs, ContinueArgs, DirectionArg, LyapunovArgs, MapArgs, OrbitArgs, StateList, SweepArgs,
     TransientArg,
 };
 use crate::output::{Format, check_distinct, check_target, write_atomic};
@@ -23,6 +23,18 @@ use saltus::system::Hybrid;
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
+
+/// Refuses the flags of `flags` that are given without `--scenario` (clap lets a flag that
+/// requires `--scenario` through when a flag that conflicts with `--scenario` is given).
+pub fn only_with_scenario(flags: &[(&str, bool)]) -> Result<()> {
+    match flags.iter().find(|(_, given)| *given) {
+        Some((flag, _)) => Err(crate::output::Usage(format!(
+            "the argument '{flag}' requires '--scenario <FILE>'"
+        ))
+        .into()),
+        None => Ok(()),
+    }
+}
 
 /// A loaded scenario and its model.
 struct Loaded {
@@ -397,7 +409,7 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         bail!("period must be at least 1");
     }
     let guess = match &args.state {
-        Some(x) => {
+        Some(StateList(x)) => {
             check_state(sys, "--state", x)?;
             x.clone()
         }
@@ -534,7 +546,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     check_distinct(&[("--out", args.out.as_deref())])?;
     let start = sys.with(&range.model, from)?;
     let guess = match &args.state {
-        Some(x) => {
+        Some(StateList(x)) => {
             check_state(sys, "--state", x)?;
             x.clone()
         }
