@@ -221,8 +221,15 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             value: f64,
             si_value: Option<f64>,
             regime: String,
-            #[serde(flatten)]
-            point: &'a SweepPoint,
+            period: usize,
+            lambda1: f64,
+            lambda1_stderr: f64,
+            events_per_period: f64,
+            group_events_per_period: &'a [f64],
+            contact_fraction: &'a [f64],
+            max_abs_state: &'a [f64],
+            max_abs_rate: &'a [f64],
+            poincare: &'a [Vec<f64>],
         }
         #[derive(Serialize)]
         struct Out<'a> {
@@ -244,7 +251,15 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
                     value: p.value,
                     si_value: param.si_value(*i),
                     regime: p.regime.label(),
-                    point: p,
+                    period: p.period,
+                    lambda1: p.lambda1,
+                    lambda1_stderr: p.lambda1_stderr,
+                    events_per_period: p.events_per_period,
+                    group_events_per_period: &p.group_events_per_period,
+                    contact_fraction: &p.contact_fraction,
+                    max_abs_state: &p.max_abs_state,
+                    max_abs_rate: &p.max_abs_rate,
+                    poincare: &p.poincare,
                 })
             })
             .collect();

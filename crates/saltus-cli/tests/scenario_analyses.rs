@@ -1,0 +1,485 @@
+//! The analyses of a scenario's coupled model: `sweep`, `orbit`, `continue`, `lyapunov`, `map`
+//! and `basins` with `--scenario` (sizes kept tiny: each run well under 2 s).
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+const SCENARIO: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../examples/scenarios/grandstand.toml"
+);
+
+fn saltus() -> Command {
+    Command::cargo_bin("saltus").unwrap()
+}
+
+fn stdout_of(args: &[&str]) -> String {
+    let out = saltus().args(args).assert().success();
+    String::from_utf8(out.get_output().stdout.clone()).unwrap()
+}
+
+fn json_of(args: &[&str]) -> Value {
+    let out = saltus().args(args).arg("--json").assert().success();
+    serde_json::from_slice(&out.get_output().stdout).unwrap()
+}
+
+fn stderr_of_failure(args: &[&str], code: i32) -> String {
+    let out = saltus().args(args).assert().failure().code(code);
+    String::from_utf8(out.get_output().stderr.clone()).unwrap()
+}
+
+const STATE: [&str; 6] = ["z1", "z1dot", "z2", "z2dot", "w", "wdot"];
+
+#[test]
+fn sweep_in_jump_hz_writes_the_si_column_and_every_state_component() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sweep.csv");
+    let text = stdout_of(&[
+        "sweep",
+        "--scenario",
+        SCENARIO,
+        "--param",
+        "jump_hz",
+        "--from",
+        "1.8",
+        "--to",
+        "2.2",
+        "--steps",
+        "3",
+        "--transient",
+        "20",
+        "--keep",
+        "5",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(text.contains("sweep of omega (jump_hz)"), "{text}");
+    let body = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = body.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[..10],
+        &[
+            "direction",
+            "omega",
+            "jump_hz",
+            "regime",
+            "period",
+            "lambda1",
+            "events_per_period",
+            "max_abs_w_mm",
+            "max_abs_wddot_m_s2",
+            "k"
+        ]
+    );
+    assert_eq!(&header[10..], &STATE);
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // One row per kept Poincare point: 3 values x 5 points.
+    assert_eq!(rows.len(), 15);
+    let si: Vec<&str> = rows.iter().step_by(5).map(|r| r[2]).collect();
+    assert_eq!(si, ["1.8", "2", "2.2"]);
+    // omega = jump_hz / 3 Hz (group 1's natural frequency).
+    let omega: f64 = rows[5][1].parse().unwrap();
+    assert!((omega - 2.0 / 3.0).abs() < 1e-15, "{omega}");
+    for r in &rows {
+        assert_eq!(r.len(), header.len());
+        assert_eq!(r[0], "up");
+        for v in &r[10..] {
+            assert!(v.parse::<f64>().unwrap().is_finite());
+        }
+    }
+}
+
+#[test]
+fn sweep_json_and_directions() {
+    let v = json_of(&[
+        "sweep",
+        "--scenario",
+        SCENARIO,
+        "--param",
+        "beta",
+        "--from",
+        "1.2",
+        "--to",
+        "1.4",
+        "--steps",
+        "2",
+        "--transient",
+        "10",
+        "--keep",
+        "4",
+        "--direction",
+        "both",
+    ]);
+    assert_eq!(v["model_param"], "beta");
+    assert_eq!(v["si_param"], "structure_hz");
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 4);
+    assert_eq!(pts[0]["direction"], "up");
+    assert_eq!(pts[2]["direction"], "down");
+    assert_eq!(pts[2]["value"], 1.4);
+    let si = pts[0]["si_value"].as_f64().unwrap();
+    assert!((si - 3.6).abs() < 1e-12, "{si}");
+    assert_eq!(pts[0]["poincare"].as_array().unwrap().len(), 4);
+    assert_eq!(pts[0]["poincare"][0].as_array().unwrap().len(), 6);
+    assert!(pts[0]["regime"].is_string());
+    assert!(pts[0]["lambda1"].is_number());
+}
+
+#[test]
+fn an_unknown_parameter_names_the_known_ones_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sweep.csv");
+    let e = stderr_of_failure(
+        &[
+            "sweep",
+            "--scenario",
+            SCENARIO,
+            "--param",
+            "mass",
+            "--from",
+            "1",
+            "--to",
+            "2",
+            "--steps",
+            "3",
+            "--out",
+            csv.to_str().unwrap(),
+        ],
+        1,
+    );
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.starts_with("saltus: the jumper-structure model has no parameter \"mass\""));
+    for known in [
+        "jump_hz",
+        "rate_hz",
+        "structure_hz",
+        "structure_damping",
+        "beta",
+        "mu",
+    ] {
+        assert!(e.contains(known), "{known}: {e}");
+    }
+    assert!(!csv.exists());
+    // The map's axes and the continuation's parameter too.
+    let e = stderr_of_failure(
+        &[
+            "map",
+            "--scenario",
+            SCENARIO,
+            "--x",
+            "mass:1:2:2",
+            "--y",
+            "beta:1:2:2",
+        ],
+        1,
+    );
+    assert!(e.contains("\"mass\"") && e.contains("jump_hz"), "{e}");
+}
+
+#[test]
+fn orbit_gives_the_state_with_si_values_and_the_multipliers() {
+    let v = json_of(&["orbit", "--scenario", SCENARIO]);
+    assert_eq!(v["minimal_period"], 1);
+    assert!((v["period_s"].as_f64().unwrap() - 0.5).abs() < 1e-12);
+    let state = v["state"].as_array().unwrap();
+    let names: Vec<&str> = state.iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(names, STATE);
+    assert_eq!(state[4]["unit"], "mm");
+    assert_eq!(state[5]["unit"], "m/s");
+    let m = v["multipliers"].as_array().unwrap();
+    assert_eq!(m.len(), 6);
+    let abs = m[0]["abs"].as_f64().unwrap();
+    assert!(
+        (abs - m[0]["re"]
+            .as_f64()
+            .unwrap()
+            .hypot(m[0]["im"].as_f64().unwrap()))
+        .abs()
+            < 1e-15
+    );
+    assert_eq!(v["stable"], abs < 1.0);
+    assert!(v["residual"].as_f64().unwrap() < 1e-9);
+    // From the orbit's own point Newton has nothing to do.
+    let x: Vec<String> = state
+        .iter()
+        .map(|c| c["value"].as_f64().unwrap().to_string())
+        .collect();
+    let again = json_of(&["orbit", "--scenario", SCENARIO, "--state", &x.join(",")]);
+    assert_eq!(again["iterations"], 0);
+    let text = stdout_of(&["orbit", "--scenario", SCENARIO]);
+    assert!(
+        text.contains("period-1 orbit") && text.contains("(|mu| = "),
+        "{text}"
+    );
+    assert!(text.contains("stable:"), "{text}");
+    let e = stderr_of_failure(&["orbit", "--scenario", SCENARIO, "--state", "1,2"], 1);
+    assert_eq!(
+        e,
+        "saltus: --state has 2 components, the state has 6 (z1, z1dot, z2, z2dot, w, wdot)\n"
+    );
+}
+
+#[test]
+fn continue_lists_bifurcations_and_writes_branches() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("branches.csv");
+    let args = [
+        "continue",
+        "--scenario",
+        SCENARIO,
+        "--param",
+        "jump_hz",
+        "--from",
+        "2.0",
+        "--to",
+        "2.1",
+        "--max-step",
+        "0.1",
+    ];
+    let v = json_of(&args);
+    assert_eq!(v["model_param"], "omega");
+    assert_eq!(v["si_param"], "jump_hz");
+    let b = v["bifurcations"].as_array().unwrap();
+    // The period-1 orbit grazes near 2.06 Hz.
+    let g = b
+        .iter()
+        .find(|b| b["kind"] == "grazing")
+        .expect("a grazing");
+    let hz = g["si_value"].as_f64().unwrap();
+    assert!((2.0..2.1).contains(&hz), "{hz}");
+    assert!((g["value"].as_f64().unwrap() * 3.0 - hz).abs() < 1e-12);
+    let branches = v["branches"].as_array().unwrap();
+    assert!(!branches[0]["points"].as_array().unwrap().is_empty());
+    let mut with_out = args.to_vec();
+    with_out.extend(["--out", csv.to_str().unwrap()]);
+    let text = stdout_of(&with_out);
+    assert!(text.contains("grazing"), "{text}");
+    let body = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = body.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[..5],
+        &["branch", "period", "omega", "jump_hz", "stable"]
+    );
+    assert_eq!(&header[5..11], &STATE);
+    assert_eq!(&header[11..14], &["mu1_re", "mu1_im", "mu1_abs"]);
+    assert_eq!(*header.last().unwrap(), "modes");
+    assert!(body.lines().count() > 2);
+}
+
+#[test]
+fn lyapunov_gives_the_spectrum_and_the_sum_rule() {
+    let v = json_of(&[
+        "lyapunov",
+        "--scenario",
+        SCENARIO,
+        "--transient",
+        "50",
+        "--periods",
+        "50",
+    ]);
+    let l = v["exponents_per_period"].as_array().unwrap();
+    assert_eq!(l.len(), 6);
+    let l: Vec<f64> = l.iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!(l.iter().all(|x| x.is_finite() && *x < 0.0), "{l:?}");
+    assert!(v["sum_rule_error"].as_f64().unwrap().abs() < 1e-9);
+    // Per second: per period over T = 0.5 s.
+    assert!((v["exponents_per_second"][0].as_f64().unwrap() - 2.0 * l[0]).abs() < 1e-12);
+    assert_eq!(v["chaotic"], false);
+    let text = stdout_of(&[
+        "lyapunov",
+        "--scenario",
+        SCENARIO,
+        "--transient",
+        "50",
+        "--periods",
+        "50",
+    ]);
+    assert!(
+        text.contains("lambda6 = ") && text.contains("sum rule"),
+        "{text}"
+    );
+}
+
+#[test]
+fn map_shards_merge_into_the_whole_map_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let base = [
+        "map",
+        "--scenario",
+        SCENARIO,
+        "--x",
+        "jump_hz:1.9:2.1:3",
+        "--y",
+        "structure_hz:3.5:4.5:3",
+        "--transient",
+        "10",
+        "--keep",
+        "4",
+    ];
+    let whole = p("whole.csv");
+    let mut args = base.to_vec();
+    args.extend(["--out", &whole]);
+    let text = stdout_of(&args);
+    assert!(text.contains("(jump_hz 1.9 to 2.1)"), "{text}");
+    let whole_text = std::fs::read_to_string(&whole).unwrap();
+    assert!(whole_text.starts_with("# saltus hybrid-map model=jumper-structure dim=6 surfaces=2"));
+    assert_eq!(whole_text.lines().count(), 2 + 9);
+    // Without --out the map is on stdout.
+    assert_eq!(stdout_of(&base), whole_text);
+    let shards: Vec<String> = (1..=2).map(|k| p(&format!("part{k}.csv"))).collect();
+    for (k, s) in shards.iter().enumerate() {
+        let shard = format!("{}/2", k + 1);
+        let mut args = base.to_vec();
+        args.extend(["--shard", &shard, "--out", s]);
+        saltus().args(&args).assert().success();
+    }
+    let merged = p("merged.csv");
+    saltus()
+        .args(["merge", &shards[1], &shards[0], "--out", &merged])
+        .assert()
+        .success();
+    assert_eq!(std::fs::read(&merged).unwrap(), whole_text.as_bytes());
+    // A shard alone is incomplete.
+    let e = stderr_of_failure(&["merge", &shards[0], "--out", &merged], 1);
+    assert_eq!(e.lines().count(), 1, "{e}");
+}
+
+#[test]
+fn basins_on_a_slice_of_the_state() {
+    let v = json_of(&[
+        "basins",
+        "--scenario",
+        SCENARIO,
+        "--slice",
+        "z1,w",
+        "--i-range",
+        "-3:-2:3",
+        "--j-range",
+        "-0.5:0:2",
+        "--transient",
+        "30",
+        "--keep",
+        "10",
+    ]);
+    assert_eq!(v["slice"], serde_json::json!(["z1", "w"]));
+    assert_eq!(v["ids"].as_array().unwrap().len(), 6);
+    let a = v["attractors"].as_array().unwrap();
+    assert!(!a.is_empty());
+    let total: u64 = a.iter().map(|a| a["count"].as_u64().unwrap()).sum();
+    assert_eq!(total, 6);
+    assert_eq!(a[0]["bounds"].as_array().unwrap().len(), 6);
+    // By index as well as by name; a bad component is named.
+    let text = stdout_of(&[
+        "basins",
+        "--scenario",
+        SCENARIO,
+        "--slice",
+        "0,4",
+        "--i-range",
+        "-3:-2:2",
+        "--j-range",
+        "-0.5:0:2",
+        "--transient",
+        "30",
+        "--keep",
+        "10",
+    ]);
+    assert!(
+        text.contains("4 initial conditions (2 x 2, z1 and w)"),
+        "{text}"
+    );
+    let e = stderr_of_failure(
+        &[
+            "basins",
+            "--scenario",
+            SCENARIO,
+            "--slice",
+            "z1,u",
+            "--i-range",
+            "-3:-2:2",
+            "--j-range",
+            "-0.5:0:2",
+        ],
+        1,
+    );
+    assert!(
+        e.contains("'u'") && e.contains("z1, z1dot, z2, z2dot, w, wdot"),
+        "{e}"
+    );
+}
+
+/// The 2-D model's flags and the scenario do not mix, the scenario's flags need it, and the
+/// scenario path says what it does not do.
+#[test]
+fn flags_that_do_not_go_with_the_scenario_are_refused() {
+    let refused: &[(&[&str], &str, i32)] = &[
+        (
+            &["orbit", "--scenario", SCENARIO, "--eta", "1"],
+            "saltus: the argument '--scenario <FILE>' cannot be used with '--eta <ETA>'\n",
+            2,
+        ),
+        (
+            &[
+                "sweep",
+                "--scenario",
+                SCENARIO,
+                "--param",
+                "beta",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--steps",
+                "2",
+                "--gamma",
+                "0.2",
+            ],
+            "saltus: the argument '--scenario <FILE>' cannot be used with '--gamma <GAMMA>'\n",
+            2,
+        ),
+        (
+            &["orbit", "--eta", "1", "--state", "1,2"],
+            "saltus: the argument '--state <STATE>' requires '--scenario <FILE>'\n",
+            2,
+        ),
+        (
+            &[
+                "sweep",
+                "--scenario",
+                SCENARIO,
+                "--param",
+                "beta",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--steps",
+                "2",
+                "--transient",
+                "auto",
+            ],
+            "saltus: --transient auto is not available with --scenario\n",
+            1,
+        ),
+        (
+            &["basins", "--scenario", SCENARIO, "--slice", "z1,w"],
+            "saltus: missing required arguments: --i-range <I_RANGE>, --j-range <J_RANGE>\n",
+            2,
+        ),
+        (&["lyapunov", "--scenario", "/nonexistent/s.toml"], "", 1),
+    ];
+    for (args, message, code) in refused {
+        let e = stderr_of_failure(args, *code);
+        if message.is_empty() {
+            assert!(
+                e.starts_with("saltus: /nonexistent/s.toml: cannot read"),
+                "{e}"
+            );
+            assert_eq!(e.lines().count(), 1);
+        } else {
+            assert_eq!(&e, message, "{args:?}");
+        }
+    }
+}
