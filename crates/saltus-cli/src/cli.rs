@@ -42,7 +42,8 @@ pub enum Command {
         after_help = "Examples:\n  \
             saltus sweep --param eta --from 0 --to 3 --steps 3001 --plot fig6.png\n  \
             saltus sweep --param eta --from 2.3 --to 2.5 --steps 201 --direction both --json\n  \
-            saltus sweep --param omega --from 0.8 --to 1.2 --steps 401 --eta 1.5 --out sweep.csv",
+            saltus sweep --param omega --from 0.8 --to 1.2 --steps 401 --eta 1.5 --out sweep.csv\n  \
+            saltus sweep --scenario grandstand.toml --param jump_hz --from 1.5 --to 2.5 --steps 101 --out sweep.csv",
         allow_negative_numbers = true
     )]
     Sweep(SweepArgs),
@@ -50,7 +51,8 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  \
             saltus orbit --eta 1.0 --period 1 --json\n  \
-            saltus orbit --eta 1.8 --period 2 --guess -1.5,3.0",
+            saltus orbit --eta 1.8 --period 2 --guess -1.5,3.0\n  \
+            saltus orbit --scenario grandstand.toml --period 1 --json",
         allow_negative_numbers = true
     )]
     Orbit(OrbitArgs),
@@ -59,13 +61,16 @@ pub enum Command {
         name = "continue",
         after_help = "Examples:\n  \
             saltus continue --param eta --from 0.1 --to 2.1 --json\n  \
-            saltus continue --param eta --from 0.1 --to 2.1 --plot branches.png --out branches.csv",
+            saltus continue --param eta --from 0.1 --to 2.1 --plot branches.png --out branches.csv\n  \
+            saltus continue --scenario grandstand.toml --param jump_hz --from 1.8 --to 2.2 --out branches.csv --json",
         allow_negative_numbers = true
     )]
     Continue(ContinueArgs),
     /// Both Lyapunov exponents of the stroboscopic map, with the sum rule checked.
     #[command(
-        after_help = "Example:\n  saltus lyapunov --eta 2.2 --periods 20000 --json",
+        after_help = "Examples:\n  \
+            saltus lyapunov --eta 2.2 --periods 20000 --json\n  \
+            saltus lyapunov --scenario grandstand.toml --periods 2000 --json",
         allow_negative_numbers = true
     )]
     Lyapunov(LyapunovArgs),
@@ -74,7 +79,8 @@ pub enum Command {
         after_help = "Examples:\n  \
             saltus map --x omega:0.5:1.5:400 --y eta:0:3:400 --out map.csv --plot map.png\n  \
             saltus map --x omega:0.5:1.5:100 --y eta:0:3:100 --shard 1/4 --out part1.csv\n  \
-            saltus merge part1.csv part2.csv part3.csv part4.csv --out map.csv",
+            saltus merge part1.csv part2.csv part3.csv part4.csv --out map.csv\n  \
+            saltus map --scenario grandstand.toml --x jump_hz:1.5:2.5:50 --y mu:0.1:0.5:50 --shard 1/2 --out part1.csv",
         allow_negative_numbers = true
     )]
     Map(MapArgs),
@@ -82,7 +88,9 @@ pub enum Command {
     Merge(MergeArgs),
     /// Basins of attraction: which attractor each initial condition goes to.
     #[command(
-        after_help = "Example:\n  saltus basins --eta 2.41 --z -6:6:101 --zdot -6:6:101 --plot basins.png",
+        after_help = "Examples:\n  \
+            saltus basins --eta 2.41 --z -6:6:101 --zdot -6:6:101 --plot basins.png\n  \
+            saltus basins --scenario grandstand.toml --slice z1,w --i-range -4:0:41 --j-range -0.6:0:31 --json",
         allow_negative_numbers = true
     )]
     Basins(BasinsArgs),

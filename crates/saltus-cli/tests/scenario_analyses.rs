@@ -483,3 +483,31 @@ fn flags_that_do_not_go_with_the_scenario_are_refused() {
         }
     }
 }
+
+/// The sweep of the README, with the default run (200 periods discarded, 100 kept per value).
+#[test]
+fn sweep_in_jump_hz_with_the_default_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sweep.csv");
+    saltus()
+        .args([
+            "sweep",
+            "--scenario",
+            SCENARIO,
+            "--param",
+            "jump_hz",
+            "--from",
+            "1.8",
+            "--to",
+            "2.2",
+            "--steps",
+            "3",
+            "--out",
+            csv.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let body = std::fs::read_to_string(&csv).unwrap();
+    assert!(body.starts_with("direction,omega,jump_hz,"), "{body}");
+    assert_eq!(body.lines().count(), 1 + 3 * 100);
+}
