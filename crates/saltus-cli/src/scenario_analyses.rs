@@ -5,8 +5,8 @@
 //! value beside the non-dimensional one ([`Scenario::si_parameter`]).
 //!
 //! Each command starts where the scenario says: from its initial state (the file's `[initial]`
-//! table, else the static equilibrium; a map's rows and the orbit's default guess as the library
-//! starts them), with its `[run]` table's samples per period and tolerance (a sweep's
+//! table, else the static equilibrium; a map's rows start from the model's rest state, as the
+//! library starts them), with its `[run]` table's samples per period and tolerance (a sweep's
 //! `--tolerance` where given); the periods discarded and kept are the command's flags, except
 //! that `orbit` and `continue` find their default guess after the `[run]` transient.
 //! `--plot`, `--transient auto` and the 2-D model's flags are refused with `--scenario`.
