@@ -171,10 +171,14 @@ impl<S: Hybrid> HybridPropagator<S> {
         for (k, o) in order.iter_mut().enumerate().take(k_all) {
             *o = k;
         }
+        // The probes at the start, kept for the searches (their bound holds over the whole
+        // horizon, so over any shorter one too).
+        let mut first: [Option<crate::events::Probe>; MAX_SURFACES] = [None; MAX_SURFACES];
         if k_all > 1 {
             let mut est = [f64::INFINITY; MAX_SURFACES];
             for (k, e) in est.iter_mut().enumerate().take(k_all) {
                 let p = flow.probe(k, self.searched, horizon);
+                first[k] = Some(p);
                 evaluations += 1;
                 let on = self.on_surface & (1 << k) != 0;
                 *e = if on {
@@ -197,11 +201,18 @@ impl<S: Hybrid> HybridPropagator<S> {
             } else {
                 horizon
             };
+            let start = self.searched;
+            let mut kept = first[k].take();
             let probe = |t: f64| {
+                if t == start
+                    && let Some(p) = kept.take()
+                {
+                    return p;
+                }
                 evaluations += 1;
                 flow.probe(k, t, end)
             };
-            if let Some(t) = first_up_crossing(probe, self.searched, end, on) {
+            if let Some(t) = first_up_crossing(probe, start, end, on) {
                 *root = t;
                 best = best.min(t);
             }

@@ -132,7 +132,8 @@ pub struct LinearMode {
     chat: Vec<DVector<f64>>,
     /// Constant and harmonic parts of `h_k` along the particular solution.
     h_const: Vec<f64>,
-    h_harm: Vec<Vec<(u32, f64, Complex64)>>,
+    /// `(n, nu = n Omega, H, |H| nu^3)` per surface, by `n`.
+    h_harm: Vec<Vec<(u32, f64, Complex64, f64)>>,
     /// Whether surface `k` is in contact (`g = h`) or not (`g = -h`).
     sign: Vec<f64>,
 }
@@ -153,6 +154,25 @@ fn null_space(p: &DMatrix<f64>, m: usize, rel: f64) -> Option<DMatrix<f64>> {
         return None;
     }
     Some(vt.rows(n - m, m).transpose())
+}
+
+/// Where the subspace spanned by the orthonormal columns of `v` is spanned by coordinate unit
+/// vectors (people in flight: their `z_k`, `z_k'`), those unit vectors: the free block is then
+/// in the state's own coordinates, its `N` the exact entries of `A`, with no rounding from a
+/// rotation of the basis.
+fn unit_basis(v: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let (n, m) = v.shape();
+    let units: Vec<usize> = (0..n)
+        .filter(|&i| (v.row(i).norm_squared() - 1.0).abs() <= 1e-12)
+        .collect();
+    if units.len() != m {
+        return None;
+    }
+    let mut u = DMatrix::<f64>::zeros(n, m);
+    for (j, &i) in units.iter().enumerate() {
+        u[(i, j)] = 1.0;
+    }
+    Some(u)
 }
 
 impl LinearMode {
@@ -229,6 +249,7 @@ impl LinearMode {
             let mut ap = a.clone();
             for p in 1..=3usize {
                 if let Some(v) = null_space(&ap, zeros, 1e-9) {
+                    let v = unit_basis(&v).unwrap_or(v);
                     let nn = v.transpose() * a * &v;
                     let mut powers = vec![DMatrix::<f64>::identity(zeros, zeros)];
                     for d in 1..=p {
@@ -432,13 +453,13 @@ impl LinearMode {
             }
             free_forcing_poly.push(pc);
             h_const.push(ch.dot(&y_c) + s.constant);
-            let mut hh: Vec<(u32, f64, Complex64)> = Vec::new();
+            let mut hh: Vec<(u32, f64, Complex64, f64)> = Vec::new();
             let mut add = |nh: u32, v: Complex64| {
                 let nu = nh as f64 * spec.omega;
                 if let Some(e) = hh.iter_mut().find(|e| e.0 == nh) {
                     e.2 += v;
                 } else {
-                    hh.push((nh, nu, v));
+                    hh.push((nh, nu, v, 0.0));
                 }
             };
             for (nh, y) in &y_h {
@@ -449,6 +470,9 @@ impl LinearMode {
                 add(*nh, *al);
             }
             hh.sort_by_key(|e| e.0);
+            for e in &mut hh {
+                e.3 = e.2.norm() * e.1 * e.1 * e.1;
+            }
             h_harm.push(hh);
             chat.push(ch);
             sign.push(if spec.mode & (1 << k) != 0 { 1.0 } else { -1.0 });
@@ -536,6 +560,8 @@ pub struct LinearFlow {
     pq: Vec<[f64; 8]>,
     /// Per surface, the free block's polynomial in `s = tau - tau0` (degree <= 3).
     poly: Vec<[f64; 4]>,
+    /// `(sin, cos)(Omega tau0)`: the searches after an event start at `tau0`.
+    phase0: (f64, f64),
 }
 
 /// `out = m v` for a column-major matrix block.
@@ -570,6 +596,7 @@ impl LinearFlow {
             fy: Vec::new(),
             pq: Vec::new(),
             poly: Vec::new(),
+            phase0: (0.0, 1.0),
         };
         f.reset(mode, tau0, x0);
         f
@@ -582,6 +609,7 @@ impl LinearFlow {
         }
         self.tau0 = tau0;
         let md = &*self.mode;
+        self.phase0 = (md.omega * tau0).sin_cos();
         let n = md.dim;
         self.yh.resize(n, 0.0);
         self.ny.resize(n, 0.0);
@@ -775,11 +803,15 @@ impl ModeFlow for LinearFlow {
             };
         }
         if !md.h_harm[k].is_empty() {
-            let (s1, c1) = (md.omega * tau).sin_cos();
+            let (s1, c1) = if tau == self.tau0 {
+                self.phase0
+            } else {
+                (md.omega * tau).sin_cos()
+            };
             let base = Complex64::new(c1, s1);
             let mut pw = Complex64::new(1.0, 0.0);
             let mut n = 0;
-            for &(nh, nu, hc) in &md.h_harm[k] {
+            for &(nh, nu, hc, k3h) in &md.h_harm[k] {
                 while n < nh {
                     pw *= base;
                     n += 1;
@@ -790,7 +822,7 @@ impl ModeFlow for LinearFlow {
                 g0 += a * cs - b * sn;
                 g1 += -nu * (a * sn + b * cs);
                 g2 += -nu * nu * (a * cs - b * sn);
-                k3 += hc.norm() * nu * nu * nu;
+                k3 += k3h;
             }
         }
         let pc = &self.poly[k];
