@@ -43,7 +43,9 @@ fn mu_zero_reduces_to_the_papers_model() {
         (0.2, 50, 1e-12),
         (1.0, 50, 1e-12),
         (1.8, 50, 1e-12),
-        (2.5, 12, 1e-9),
+        // In chaos rounding differences grow by the Lyapunov exponent: 25 periods is within
+        // the horizon (here the difference first passes 1e-12 after 30 periods).
+        (2.5, 25, 1e-12),
     ] {
         let (sys, theta) = reduction_case(eta);
         let omega = 0.9;
