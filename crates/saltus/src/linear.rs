@@ -636,7 +636,9 @@ impl LinearFlow {
         if let Some(f) = &md.free {
             let m = f.size;
             let mut buf = [0.0f64; 64];
-            for p in &f.powers {
+            // N^0 = I: a copy.
+            self.fy.extend_from_slice(&self.yh[..m]);
+            for p in &f.powers[1..] {
                 mat_vec(p, &self.yh[..m], &mut buf[..m]);
                 self.fy.extend_from_slice(&buf[..m]);
             }
@@ -647,10 +649,17 @@ impl LinearFlow {
             let ch = ch.as_slice();
             for c in &md.clusters {
                 let (a, b) = (c.start, c.start + c.size);
-                let (p, q) = (
-                    dot(&ch[a..b], &self.yh[a..b]),
-                    dot(&ch[a..b], &self.ny[a..b]),
-                );
+                let (p, q) = if c.size == 2 {
+                    // The common case (one complex pair or one close real pair), unrolled.
+                    let (y, ny) = (&self.yh[a..b], &self.ny[a..b]);
+                    let (c0, c1) = (ch[a], ch[a + 1]);
+                    (c0 * y[0] + c1 * y[1], c0 * ny[0] + c1 * ny[1])
+                } else {
+                    (
+                        dot(&ch[a..b], &self.yh[a..b]),
+                        dot(&ch[a..b], &self.ny[a..b]),
+                    )
+                };
                 let (sg, d2) = (c.sigma, c.delta2);
                 let (p1, q1) = (sg * p + q, d2 * p + sg * q);
                 let (p2, q2) = (sg * p1 + q1, d2 * p1 + sg * q1);
