@@ -136,6 +136,30 @@ pub enum Error {
         /// What was zero.
         what: &'static str,
     },
+    /// A sample of a time history is not a finite number.
+    #[error("sample {index} of the {what} is {value}, not a finite number")]
+    InvalidSample {
+        /// What the samples are (acceleration, ...).
+        what: &'static str,
+        /// Its 0-based index.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// A time history is sampled too coarsely for a digital filter to follow the analog one.
+    #[error(
+        "{what} needs a sampling rate of at least {min_rate_hz} Hz, and dt = {} s gives {} Hz",
+        Shown(*dt),
+        Shown(1.0 / *dt)
+    )]
+    SamplingTooCoarse {
+        /// What needs the rate (the frequency weighting, by name).
+        what: &'static str,
+        /// The time step given, s.
+        dt: f64,
+        /// The lowest sampling rate accepted, Hz.
+        min_rate_hz: f64,
+    },
 }
 
 /// A value as a person reads it: plain where that is short, in exponent form where it would

@@ -33,6 +33,7 @@
 //! | figures (PNG, SVG; feature `plot`, on by default) | `plot` |
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
 //! | seconds, metres, newtons | [`units`] |
+//! | vibration serviceability: Wb/Wk weighting, running RMS, VDV, peak | [`vibration`] |
 //! | adversarial near-grazing trajectories | [`adversarial`] |
 //! | **any piecewise-linear model:** the `Hybrid` and `ModeFlow` traits, parameters by name | [`system`] |
 //! | the exact n-D mode flow (free chains, modal clusters, harmonic particular solutions) | [`linear`] |
@@ -89,5 +90,6 @@ pub mod sweep;
 pub mod system;
 mod trig;
 pub mod units;
+pub mod vibration;
 
 pub use error::{Error, Result};
