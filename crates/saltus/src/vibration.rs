@@ -526,7 +526,9 @@ mod tests {
     /// ISO 2631-1:1997 Table 3, Wk, the factors x 1000 at the nominal band centres above.
     /// Taken from two independent public transcriptions of the table (in public code that
     /// evaluates ISO 2631-1 ride comfort, found with the `find_string` index); they agree with
-    /// each other to the digit. Not read from the standard itself.
+    /// each other to the digit. Not read from the standard itself: one of the two says of
+    /// itself that it is a transcription, not authoritative, its 63 and 80 Hz entries the least
+    /// sure. Replace with the printed table when a copy is to hand.
     const ISO2631_TABLE3_WK: [f64; 23] = [
         418.0, 459.0, 477.0, 482.0, 484.0, 494.0, 531.0, 631.0, 804.0, 967.0, 1039.0, 1054.0,
         1036.0, 988.0, 902.0, 768.0, 636.0, 513.0, 405.0, 314.0, 246.0, 186.0, 132.0,
