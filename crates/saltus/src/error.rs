@@ -94,6 +94,27 @@ pub enum Error {
         /// What the value must satisfy.
         requirement: String,
     },
+    /// A calibration target that no actuator amplitude in the searched range reaches with
+    /// stable period-1 jumping; carries the best that was achieved.
+    #[error(
+        "calibration target {key} = {} is unreachable with stable period-1 jumping for actuator amplitudes in [{from}, {to}]: best achieved {} at amplitude {}",
+        Shown(*value), Shown(*best), Shown(*amplitude)
+    )]
+    Unreachable {
+        /// The target's key (`contact_ratio`, `jump_height`, `dlfs`).
+        key: String,
+        /// The target value (for `dlfs`, the norm of the target amplitudes).
+        value: f64,
+        /// The smallest amplitude searched.
+        from: f64,
+        /// The largest amplitude searched.
+        to: f64,
+        /// The achieved value closest to the target (NaN if no amplitude gave stable
+        /// period-1 jumping).
+        best: f64,
+        /// The amplitude that achieved it.
+        amplitude: f64,
+    },
     /// A parameter asked for by name that the model does not have.
     #[error("the {model} model has no parameter {name:?} (it has: {known})")]
     UnknownParameter {

@@ -40,6 +40,7 @@
 //! | the models: the paper's, and crowds coupled to a structural mode | [`models`] |
 //! | section, orbits, continuation, Lyapunov spectrum, sweeps, maps, basins for any model | [`analysis`] |
 //! | scenario files in SI units | [`scenario`] |
+//! | jumping load factors (DLFs), half-sine closed form, drop-out ratio, actuator calibration | [`jumping`] |
 //!
 //! The coupled model (MODEL.md, "A structure that responds") through the same analyses:
 //!
@@ -71,6 +72,7 @@ pub mod error;
 pub mod events;
 pub mod flow;
 pub mod hybrid;
+pub mod jumping;
 pub mod linear;
 pub mod lyapunov;
 pub mod model;

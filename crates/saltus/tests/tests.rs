@@ -15,6 +15,7 @@ mod generic_maps;
 mod generic_orbits;
 mod generic_simulate;
 mod jacobian;
+mod jumping;
 mod labels;
 mod orbits;
 mod rk4_agreement;

@@ -1,0 +1,932 @@
+//! Jumping load factors (DLFs) of a group's contact force, the half-sine closed form, the
+//! drop-out ratio, and the calibration of a jumper's actuator on a rigid floor.
+//!
+//! # DLFs
+//!
+//! The contact force of one person of group `k`, in body weights and positive upward (the push
+//! of the floor on the person), is `F_k / (m_k g) = -f_k = -min(0, h_k)`. Over a whole number
+//! `P` of periods `T = 2 pi / Omega` of a steady motion it is written as
+//!
+//! ```text
+//! -f_k(tau) = r_0 + sum_n r_n cos(n Omega tau + phi_n),   r_n e^{i phi_n} = a_n - i b_n,
+//! a_n = 2/(P T) int -f_k cos(n Omega tau) dtau,  b_n = 2/(P T) int -f_k sin(n Omega tau) dtau,
+//! ```
+//!
+//! and the DLFs are the amplitudes `r_n` (the phase convention is the model's,
+//! `amplitude cos(n Omega tau + phase)`). On a periodic orbit `u_k'' = -1 - f_k` integrates to
+//! `u_k'(P T) - u_k'(0) = 0`, so `r_0 = 1` exactly: the mean force balances the weight, a check
+//! of the steady state ([`Dlfs::mean`]).
+//!
+//! The integrals are exact up to rounding: `f_k` vanishes in flight, and in a contact segment
+//! it is `h_k` of the exact mode flow, a smooth sum of exponentials and harmonics, so a
+//! 20-point Gauss-Legendre rule on pieces short against every time scale converges
+//! geometrically; each segment is integrated with `m` and `2m` pieces, doubling until the
+//! two agree to `1e-14` relative ([`fourier_integrals`]).
+//!
+//! # The half-sine pulse
+//!
+//! A contact force `F(t) = F_p sin(pi t / (alpha T))` for `0 <= t <= alpha T`, zero for the rest
+//! of the period, has mean `F_p (2/pi) alpha`, so a mean of one body weight needs
+//! `F_p = pi / (2 alpha)`. With `s = t / (alpha T)` and `theta = n Omega alpha T = 2 pi n alpha`,
+//!
+//! ```text
+//! c_n = (2/T) int_0^{alpha T} F(t) e^{-i n Omega t} dt = 2 alpha F_p int_0^1 sin(pi s) e^{-i theta s} ds
+//! int_0^1 sin(pi s) e^{-i theta s} ds = pi (1 + e^{-i theta}) / (pi^2 - theta^2)
+//!                                     = 2 pi cos(theta/2) e^{-i theta/2} / (pi^2 - theta^2)
+//! c_n = 2 cos(n pi alpha) / (1 - (2 n alpha)^2) e^{-i n pi alpha}
+//! ```
+//!
+//! so `r_n = |c_n| = 2 |cos(n pi alpha)| / |1 - (2 n alpha)^2|` (the formula of Bachmann &
+//! Ammann 1987 and Ellis & Ji for a half-sine pulse), with the limit `r_n = pi / 2` where
+//! `2 n alpha = 1`. For `alpha = 1/3`: `r_1 = 1.8`, `r_2 = 9/7 = 1.2857`, `r_3 = 2/3`,
+//! the "1.8, 1.3, 0.7" the guidance quotes; for `alpha = 1/2`: `r_1 = pi/2`, `r_2 = 2/3`,
+//! `r_3 = 0`. [`half_sine`] gives `c_n` (amplitude and phase of a pulse starting at `t = 0`).
+//!
+//! # Calibration
+//!
+//! [`calibrate`] puts one person `(r, gamma)` on a rigid floor (`mu = 0`, no shaker, so the
+//! structure stays at `w = 0`) with the actuator `a(tau) = A cos(Omega tau)` and finds `A` whose
+//! stable period-1 jumping has a target contact ratio, jump height, or DLFs: a scan of `A`
+//! (each steady state by transients, then Newton on the period-1 orbit, checked stable and of
+//! minimal period 1), a bracket of the target, then the Illinois false-position method
+//! (contact ratio, height) or golden-section least squares (DLFs).
+
+use crate::analysis::orbit::{Orbit, find};
+use crate::analysis::section::map_n;
+use crate::error::{Error, Result};
+use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
+use crate::linear::LinearFlow;
+use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
+use crate::system::{Hybrid, ModeFlow};
+use num_complex::Complex64;
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+/// The order of the Gauss-Legendre rule of [`fourier_integrals`].
+pub const GAUSS_ORDER: usize = 20;
+
+/// The relative agreement of two pieces counts that ends the doubling in [`fourier_integrals`].
+pub const QUADRATURE_TOL: f64 = 1e-14;
+
+fn gauss_legendre() -> &'static [(f64, f64); GAUSS_ORDER] {
+    static RULE: OnceLock<[(f64, f64); GAUSS_ORDER]> = OnceLock::new();
+    RULE.get_or_init(|| {
+        let n = GAUSS_ORDER;
+        let mut rule = [(0.0, 0.0); GAUSS_ORDER];
+        for (i, slot) in rule.iter_mut().enumerate() {
+            // Newton on P_n from the Chebyshev-like first guess.
+            let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            let mut dp = 1.0;
+            for _ in 0..100 {
+                let (mut p0, mut p1) = (1.0, x);
+                for j in 2..=n {
+                    let jf = j as f64;
+                    let p2 = ((2.0 * jf - 1.0) * x * p1 - (jf - 1.0) * p0) / jf;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                let dx = p1 / dp;
+                x -= dx;
+                if dx.abs() < 1e-16 {
+                    break;
+                }
+            }
+            *slot = (x, 2.0 / ((1.0 - x * x) * dp * dp));
+        }
+        rule
+    })
+}
+
+/// `int_a^b g`, `int_a^b g cos(n omega tau)` and `int_a^b g sin(n omega tau)` for
+/// `n = 1..=harmonics`: `cos[0]` is `int g`, `cos[n]`, `sin[n]` the harmonics (`sin[0] = 0`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FourierSums {
+    /// `int g cos(n omega tau)`, `n = 0..=harmonics`.
+    pub cos: Vec<f64>,
+    /// `int g sin(n omega tau)`, `n = 0..=harmonics`.
+    pub sin: Vec<f64>,
+    /// The number of pieces the accepted value used.
+    pub pieces: usize,
+}
+
+fn sums_on_pieces(
+    g: &mut impl FnMut(f64) -> f64,
+    a: f64,
+    b: f64,
+    omega: f64,
+    harmonics: usize,
+    pieces: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let mut c = vec![0.0; harmonics + 1];
+    let mut s = vec![0.0; harmonics + 1];
+    let h = (b - a) / pieces as f64;
+    for p in 0..pieces {
+        let lo = a + p as f64 * h;
+        let hi = if p + 1 == pieces { b } else { lo + h };
+        let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+        for &(xi, wi) in gauss_legendre() {
+            let t = mid + half * xi;
+            let v = g(t) * wi * half;
+            c[0] += v;
+            // cos/sin(n omega t) by the recurrence of the first harmonic (error ~ n eps).
+            let (s1, c1) = (omega * t).sin_cos();
+            let (mut cn, mut sn) = (1.0, 0.0);
+            for n in 1..=harmonics {
+                let cn1 = cn * c1 - sn * s1;
+                sn = sn * c1 + cn * s1;
+                cn = cn1;
+                c[n] += v * cn;
+                s[n] += v * sn;
+            }
+        }
+    }
+    (c, s)
+}
+
+/// The Fourier integrals of `g` over `[a, b]` ([`FourierSums`]) by a 20-point Gauss-Legendre
+/// rule on equal pieces no longer than `max_piece`, the number of pieces doubled until two
+/// successive values agree to [`QUADRATURE_TOL`] relative to `int |g|`-scale (the largest of
+/// the values and `(b - a) max |g|`), at most 2^14 pieces.
+///
+/// `g` must be smooth on `[a, b]` (a contact segment of one mode flow is). Fails with
+/// [`Error::NoConvergence`] when the doubling does not settle.
+pub fn fourier_integrals(
+    mut g: impl FnMut(f64) -> f64,
+    a: f64,
+    b: f64,
+    omega: f64,
+    harmonics: usize,
+    max_piece: f64,
+) -> Result<FourierSums> {
+    if b <= a {
+        return Ok(FourierSums {
+            cos: vec![0.0; harmonics + 1],
+            sin: vec![0.0; harmonics + 1],
+            pieces: 0,
+        });
+    }
+    let mut pieces = (((b - a) / max_piece).ceil() as usize).max(1);
+    let mut last = sums_on_pieces(&mut g, a, b, omega, harmonics, pieces);
+    let mut diff = f64::INFINITY;
+    while pieces < (1 << 14) {
+        pieces *= 2;
+        let next = sums_on_pieces(&mut g, a, b, omega, harmonics, pieces);
+        let scale = next
+            .0
+            .iter()
+            .chain(&next.1)
+            .fold(0.0_f64, |m, v| m.max(v.abs()))
+            .max(f64::MIN_POSITIVE);
+        diff = next
+            .0
+            .iter()
+            .zip(&last.0)
+            .chain(next.1.iter().zip(&last.1))
+            .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+        last = next;
+        if diff <= QUADRATURE_TOL * scale.max(1e-300) || diff <= 1e-300 {
+            return Ok(FourierSums {
+                cos: last.0,
+                sin: last.1,
+                pieces,
+            });
+        }
+    }
+    Err(Error::NoConvergence {
+        iterations: pieces as u32,
+        residual: diff,
+    })
+}
+
+/// The half-sine pulse's `c_n = r_n e^{i phi_n}` (module docs): a contact force of mean one
+/// body weight, `F(t) = pi/(2 alpha) sin(pi t / (alpha T))` on `[0, alpha T]`, written as
+/// `1 + sum_n Re(c_n e^{i n Omega t})`.
+pub fn half_sine(alpha: f64, n: u32) -> Complex64 {
+    let x = 2.0 * n as f64 * alpha;
+    let theta_half = PI * n as f64 * alpha;
+    // 2 cos(pi x / 2) / (1 - x^2) with e = 1 - x: cos(pi x / 2) = sin(pi e / 2), and
+    // 1 - x^2 = e (2 - e), free of cancellation near x = 1 (limit pi / 2).
+    let e = 1.0 - x;
+    let mag = if e == 0.0 {
+        PI / 2.0
+    } else {
+        2.0 * (PI * e / 2.0).sin() / (e * (2.0 - e))
+    };
+    Complex64::from_polar(1.0, -theta_half) * mag
+}
+
+/// The half-sine DLFs `r_1, ..., r_harmonics` of contact ratio `alpha` (module docs); an
+/// error naming `contact_ratio` unless `0 < alpha < 1`.
+pub fn half_sine_dlfs(alpha: f64, harmonics: u32) -> Result<Vec<f64>> {
+    check_contact_ratio(alpha)?;
+    Ok((1..=harmonics)
+        .map(|n| half_sine(alpha, n).norm())
+        .collect())
+}
+
+fn check_contact_ratio(alpha: f64) -> Result<()> {
+    if !(alpha.is_finite() && alpha > 0.0 && alpha < 1.0) {
+        return Err(Error::InvalidKey {
+            key: "contact_ratio".into(),
+            value: alpha,
+            requirement: "the contact ratio must lie in (0, 1)".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The jumping load factors and the jump of one group over a whole number of periods.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dlfs {
+    /// The group (0-based).
+    pub group: usize,
+    /// The number of periods averaged over.
+    pub periods: u32,
+    /// The period `T = 2 pi / Omega`.
+    pub period: f64,
+    /// The mean contact force `r_0` in body weights (1 on a periodic orbit).
+    pub mean: f64,
+    /// `a_n`, `n = 1..=harmonics` (index `n - 1`).
+    pub cos: Vec<f64>,
+    /// `b_n`, `n = 1..=harmonics`.
+    pub sin: Vec<f64>,
+    /// The DLFs `r_n = |a_n - i b_n|`, `n = 1..=harmonics`.
+    pub amplitudes: Vec<f64>,
+    /// The phases `phi_n`: the force is `r_0 + sum r_n cos(n Omega tau + phi_n)`.
+    pub phases: Vec<f64>,
+    /// Contact time over total time.
+    pub contact_ratio: f64,
+    /// Flight time per period (in `tau`).
+    pub flight_time: f64,
+    /// Take-offs per period.
+    pub take_offs: f64,
+    /// The highest centre of mass `u_k = z_k + phi_k w` above standing (`u` at the static
+    /// equilibrium), in `y_s`.
+    pub jump_height: f64,
+    /// The largest contact force, in body weights.
+    pub peak_force: f64,
+}
+
+#[derive(Default)]
+struct Segments {
+    list: Vec<(LinearFlow, f64, f64)>,
+    take_offs: Vec<u32>,
+}
+
+impl HybridObserver<LinearFlow> for Segments {
+    fn segment(&mut self, flow: &LinearFlow, a: f64, b: f64) {
+        if b > a {
+            self.list.push((flow.clone(), a, b));
+        }
+    }
+    fn event(&mut self, e: &HybridEvent<'_>) {
+        for (k, n) in self.take_offs.iter_mut().enumerate() {
+            if e.took_off(k) {
+                *n += 1;
+            }
+        }
+    }
+}
+
+/// The maximum of `g` on `[a, b]`: the best of 65 uniform samples, refined by golden section
+/// on the neighbouring interval.
+fn maximum(mut g: impl FnMut(f64) -> f64, a: f64, b: f64) -> f64 {
+    let m = 64;
+    let h = (b - a) / m as f64;
+    let (mut best, mut bi) = (f64::NEG_INFINITY, 0usize);
+    for i in 0..=m {
+        let v = g(a + i as f64 * h);
+        if v > best {
+            best = v;
+            bi = i;
+        }
+    }
+    let (mut lo, mut hi) = (
+        a + (bi.saturating_sub(1)) as f64 * h,
+        (a + (bi + 1) as f64 * h).min(b),
+    );
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut g1, mut g2) = (g(x1), g(x2));
+    for _ in 0..80 {
+        if g1 > g2 {
+            hi = x2;
+            x2 = x1;
+            g2 = g1;
+            x1 = hi - r * (hi - lo);
+            g1 = g(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            g1 = g2;
+            x2 = lo + r * (hi - lo);
+            g2 = g(x2);
+        }
+        if hi - lo <= 1e-14 * (1.0 + lo.abs()) {
+            break;
+        }
+    }
+    best.max(g1).max(g2)
+}
+
+/// The DLFs ([`Dlfs`]) of group `k` of `sys` over `periods` periods from `(tau0, x0)`, with
+/// harmonics `1..=harmonics`: exact Gauss-Legendre integrals of `-f_k cos/sin(n Omega tau)`
+/// over every contact segment of the exact flow (module docs).
+///
+/// `(tau0, x0)` should lie on the steady motion (a periodic orbit: then `mean = 1`).
+pub fn dlfs(
+    sys: &JumperStructure,
+    k: usize,
+    tau0: f64,
+    x0: &[f64],
+    periods: u32,
+    harmonics: u32,
+) -> Result<Dlfs> {
+    let p = sys.params();
+    if k >= p.groups.len() {
+        return Err(Error::InvalidKey {
+            key: "group".into(),
+            value: (k + 1) as f64,
+            requirement: format!("the model has groups 1..={}", p.groups.len()),
+        });
+    }
+    if periods == 0 {
+        return Err(Error::Zero { what: "periods" });
+    }
+    let t = p.period();
+    let omega = p.omega;
+    let g = &p.groups[k];
+    let nh = harmonics as usize;
+    let mut obs = Segments {
+        list: Vec::new(),
+        take_offs: vec![0; p.groups.len()],
+    };
+    let mut prop = HybridPropagator::new(sys.clone(), tau0, x0)?;
+    let tau_end = tau0 + periods as f64 * t;
+    prop.advance(tau_end, &mut obs)?;
+    // The pieces: short against the slowest of the forcing's top harmonic, the leg's natural
+    // frequency and the structure's.
+    let rate = (nh as f64 * omega)
+        .max(g.r * (1.0 + g.gamma))
+        .max(p.structure.beta * (1.0 + p.structure.zeta))
+        .max(1.0);
+    let max_piece = 1.0 / rate;
+    let dim = sys.dim();
+    let kk = p.groups.len();
+    let rest = sys.rest_state();
+    let u_stand = rest[2 * k] + g.phi * rest[2 * kk];
+    let mut c = vec![0.0; nh + 1];
+    let mut s = vec![0.0; nh + 1];
+    let (mut contact, mut peak, mut u_max) = (0.0, 0.0_f64, f64::NEG_INFINITY);
+    let mut x = vec![0.0; dim];
+    for (flow, a, b) in &obs.list {
+        let (a, b) = (*a, *b);
+        let mut u_at = |tau: f64| {
+            flow.state(tau, &mut x);
+            x[2 * k] + g.phi * x[2 * kk]
+        };
+        if flow.mode() & (1 << k) != 0 {
+            contact += b - a;
+            let mut y = vec![0.0; dim];
+            let mut push = |tau: f64| {
+                flow.state(tau, &mut y);
+                -sys.h(k, tau, &y)
+            };
+            let sums = fourier_integrals(&mut push, a, b, omega, nh, max_piece)?;
+            for n in 0..=nh {
+                c[n] += sums.cos[n];
+                s[n] += sums.sin[n];
+            }
+            peak = peak.max(maximum(&mut push, a, b));
+            u_max = u_max.max(maximum(&mut u_at, a, b));
+        } else {
+            // In flight u_k'' = -1: a parabola, highest where u_k' = 0.
+            let mut y = vec![0.0; dim];
+            flow.state(a, &mut y);
+            let ud = y[2 * k + 1] + g.phi * y[2 * kk + 1];
+            let apex = (a + ud).clamp(a, b);
+            u_max = u_max.max(u_at(a)).max(u_at(apex)).max(u_at(b));
+        }
+    }
+    let total = periods as f64 * t;
+    let cos: Vec<f64> = (1..=nh).map(|n| 2.0 * c[n] / total).collect();
+    let sin: Vec<f64> = (1..=nh).map(|n| 2.0 * s[n] / total).collect();
+    let amplitudes = cos.iter().zip(&sin).map(|(a, b)| a.hypot(*b)).collect();
+    let phases = cos.iter().zip(&sin).map(|(a, b)| (-b).atan2(*a)).collect();
+    Ok(Dlfs {
+        group: k,
+        periods,
+        period: t,
+        mean: c[0] / total,
+        cos,
+        sin,
+        amplitudes,
+        phases,
+        contact_ratio: contact / total,
+        flight_time: (total - contact) / periods as f64,
+        take_offs: obs.take_offs[k] as f64 / periods as f64,
+        jump_height: u_max - u_stand,
+        peak_force: peak,
+    })
+}
+
+/// The drop-out ratio per harmonic: the DLFs on the structure over the same jumper's DLFs on a
+/// rigid floor (`on[n] / rigid[n]`, as many as both have; NaN where the rigid DLF is 0).
+pub fn drop_out(on_structure: &Dlfs, rigid: &Dlfs) -> Vec<f64> {
+    on_structure
+        .amplitudes
+        .iter()
+        .zip(&rigid.amplitudes)
+        .map(|(a, b)| if *b == 0.0 { f64::NAN } else { a / b })
+        .collect()
+}
+
+/// What [`calibrate`] aims at.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    /// A contact ratio `alpha` in `(0, 1)` (1/3 for normal jumping).
+    ContactRatio(f64),
+    /// A jump height (centre of mass above standing, in `y_s`), `> 0`.
+    JumpHeight(f64),
+    /// DLFs `r_1, r_2, ...` (least squares over these harmonics), each `>= 0`.
+    Dlfs(Vec<f64>),
+}
+
+impl Target {
+    /// The key a scenario file names this target by.
+    pub fn key(&self) -> &'static str {
+        match self {
+            Target::ContactRatio(_) => "contact_ratio",
+            Target::JumpHeight(_) => "jump_height",
+            Target::Dlfs(_) => "dlfs",
+        }
+    }
+
+    /// Checks the target, naming its key.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Target::ContactRatio(a) => check_contact_ratio(*a),
+            Target::JumpHeight(h) => {
+                if h.is_finite() && *h > 0.0 {
+                    Ok(())
+                } else {
+                    Err(Error::InvalidKey {
+                        key: "jump_height".into(),
+                        value: *h,
+                        requirement: "the jump height must be a positive finite number".into(),
+                    })
+                }
+            }
+            Target::Dlfs(v) => {
+                if v.is_empty() || v.len() > 16 {
+                    return Err(Error::InvalidKey {
+                        key: "dlfs".into(),
+                        value: v.len() as f64,
+                        requirement: "give 1 to 16 target DLFs".into(),
+                    });
+                }
+                for (i, r) in v.iter().enumerate() {
+                    if !(r.is_finite() && *r >= 0.0) {
+                        return Err(Error::InvalidKey {
+                            key: format!("dlfs[{}]", i + 1),
+                            value: *r,
+                            requirement: "a DLF must be a non-negative finite number".into(),
+                        });
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Settings of [`calibrate_with`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibrateOptions {
+    /// The smallest actuator amplitude scanned (body weights).
+    pub from: f64,
+    /// The largest.
+    pub to: f64,
+    /// Scan points (`>= 2`).
+    pub scan: usize,
+    /// Transient periods before the Newton search at each scan point.
+    pub transient: u32,
+    /// Harmonics reported in the DLFs (at least those a [`Target::Dlfs`] names).
+    pub harmonics: u32,
+    /// The tolerance on a scalar target (contact ratio, height).
+    pub tol: f64,
+}
+
+impl Default for CalibrateOptions {
+    fn default() -> Self {
+        CalibrateOptions {
+            from: 0.5,
+            to: 5.5,
+            scan: 51,
+            transient: 60,
+            harmonics: 6,
+            tol: 1e-10,
+        }
+    }
+}
+
+/// The result of [`calibrate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    /// The target.
+    pub target: Target,
+    /// The actuator amplitude `A` (harmonic 1, phase 0), body weights.
+    pub amplitude: f64,
+    /// The achieved value of a scalar target (contact ratio or height); for DLFs, the
+    /// root-mean-square misfit of the named harmonics.
+    pub achieved: f64,
+    /// `achieved - target` for a scalar target; the RMS misfit for DLFs.
+    pub error: f64,
+    /// The DLFs and jump of the calibrated jumper (one period of the orbit).
+    pub dlfs: Dlfs,
+    /// The stable period-1 orbit (section `tau = 0`).
+    pub orbit: Orbit,
+    /// The rigid-floor model with the calibrated actuator.
+    pub params: CoupledParams,
+    /// Steady states computed.
+    pub evaluations: u32,
+}
+
+/// The rigid-floor model of one person `(r, gamma)` at base frequency `omega` with actuator
+/// `amplitude cos(omega tau)`.
+pub fn rigid_floor(person: (f64, f64), omega: f64, amplitude: f64) -> Result<JumperStructure> {
+    let (r, gamma) = person;
+    let key = |k: &str, v: f64, ok: bool, req: &str| -> Result<()> {
+        if v.is_finite() && ok {
+            Ok(())
+        } else {
+            Err(Error::InvalidKey {
+                key: k.into(),
+                value: v,
+                requirement: req.into(),
+            })
+        }
+    };
+    key(
+        "r",
+        r,
+        r > 0.0,
+        "the person's frequency ratio must be positive",
+    )?;
+    key("gamma", gamma, gamma >= 0.0, "the leg damping must be >= 0")?;
+    key(
+        "omega",
+        omega,
+        omega > 0.0,
+        "the jumping rate must be positive",
+    )?;
+    JumperStructure::new(CoupledParams {
+        omega,
+        structure: Structure {
+            beta: 1.0,
+            zeta: 0.05,
+        },
+        groups: vec![Group {
+            mu: 0.0,
+            r,
+            gamma,
+            phi: 1.0,
+            actuator: vec![Harmonic {
+                n: 1,
+                amplitude,
+                phase: 0.0,
+            }],
+        }],
+        shaker: Vec::new(),
+    })
+}
+
+struct Steady {
+    amplitude: f64,
+    orbit: Orbit,
+    dlfs: Dlfs,
+}
+
+/// The stable period-1 steady state at `amplitude`, from `start` after `transient` periods,
+/// or `None` where there is none there (Newton fails, or the orbit is unstable or not of
+/// period 1).
+fn steady(
+    person: (f64, f64),
+    omega: f64,
+    amplitude: f64,
+    start: &[f64],
+    transient: u32,
+    harmonics: u32,
+) -> Result<Option<Steady>> {
+    let sys = rigid_floor(person, omega, amplitude)?;
+    let x = if transient > 0 {
+        map_n(&sys, 0.0, start, transient, false)?.x
+    } else {
+        start.to_vec()
+    };
+    let Ok(orbit) = find(&sys, 0.0, 1, &x, 1e-12, 40) else {
+        return Ok(None);
+    };
+    if orbit.period != 1 || !orbit.stable() {
+        return Ok(None);
+    }
+    let d = dlfs(&sys, 0, 0.0, &orbit.x, 1, harmonics)?;
+    Ok(Some(Steady {
+        amplitude,
+        orbit,
+        dlfs: d,
+    }))
+}
+
+/// [`calibrate_with`] with the default options ([`CalibrateOptions`]).
+pub fn calibrate(target: &Target, person: (f64, f64), omega: f64) -> Result<Calibration> {
+    calibrate_with(target, person, omega, &CalibrateOptions::default())
+}
+
+/// Finds the actuator amplitude `A` (harmonic 1, phase 0) whose stable period-1 jumping on a
+/// rigid floor has `target` (module docs), for a person `(r, gamma)` jumping at `omega`.
+///
+/// Fails with [`Error::InvalidKey`] naming the key of a bad target or person, and with
+/// [`Error::Unreachable`] (with the best achieved) when no amplitude in the range reaches a
+/// scalar target.
+pub fn calibrate_with(
+    target: &Target,
+    person: (f64, f64),
+    omega: f64,
+    opts: &CalibrateOptions,
+) -> Result<Calibration> {
+    target.validate()?;
+    rigid_floor(person, omega, opts.from)?;
+    if !(opts.from.is_finite() && opts.to.is_finite() && opts.to > opts.from && opts.scan >= 2) {
+        return Err(Error::InvalidKey {
+            key: "range".into(),
+            value: opts.to,
+            requirement: "the amplitude range must be finite, from < to, with 2+ scan points"
+                .into(),
+        });
+    }
+    let mut harmonics = opts.harmonics;
+    if let Target::Dlfs(v) = target {
+        harmonics = harmonics.max(v.len() as u32);
+    }
+    let value = |s: &Steady| -> f64 {
+        match target {
+            Target::ContactRatio(_) => s.dlfs.contact_ratio,
+            Target::JumpHeight(_) => s.dlfs.jump_height,
+            Target::Dlfs(v) => {
+                let ss: f64 = v
+                    .iter()
+                    .zip(&s.dlfs.amplitudes)
+                    .map(|(t, r)| (r - t) * (r - t))
+                    .sum();
+                (ss / v.len() as f64).sqrt()
+            }
+        }
+    };
+    let goal = match target {
+        Target::ContactRatio(a) => *a,
+        Target::JumpHeight(h) => *h,
+        Target::Dlfs(_) => 0.0,
+    };
+    let mut evaluations = 0u32;
+    // Two scans, up from standing and down from the top (the branches of jumping may
+    // coexist), each steady state started from the previous one; then each edge between a
+    // stable period-1 point and one without is closed in by bisection (a target may sit just
+    // inside a period doubling).
+    let rest = rigid_floor(person, omega, opts.from)?.rest_state();
+    let amp = |i: usize| opts.from + (opts.to - opts.from) * i as f64 / (opts.scan - 1) as f64;
+    let mut sweeps: Vec<Vec<Option<Steady>>> = Vec::new();
+    for down in [false, true] {
+        let mut start = rest.clone();
+        let mut sweep: Vec<Option<Steady>> = (0..opts.scan).map(|_| None).collect();
+        for j in 0..opts.scan {
+            let i = if down { opts.scan - 1 - j } else { j };
+            evaluations += 1;
+            let s = steady(person, omega, amp(i), &start, opts.transient, harmonics)?;
+            if let Some(s) = &s {
+                start = s.orbit.x.clone();
+            }
+            sweep[i] = s;
+        }
+        let mut refined: Vec<Option<Steady>> = Vec::new();
+        let mut sweep: Vec<Option<Steady>> = sweep;
+        for i in 0..opts.scan {
+            let this = sweep[i].take();
+            let valid = this.is_some();
+            let seed_here = this.as_ref().map(|s| s.orbit.x.clone());
+            refined.push(this);
+            if i + 1 < opts.scan && sweep[i + 1].is_some() != valid {
+                let (mut good_a, mut bad_a) = if valid {
+                    (amp(i), amp(i + 1))
+                } else {
+                    (amp(i + 1), amp(i))
+                };
+                let mut seed = seed_here
+                    .or_else(|| sweep[i + 1].as_ref().map(|s| s.orbit.x.clone()))
+                    .unwrap_or_else(|| rest.clone());
+                let mut edge: Option<Steady> = None;
+                for _ in 0..30 {
+                    let m = 0.5 * (good_a + bad_a);
+                    evaluations += 1;
+                    match steady(person, omega, m, &seed, 2, harmonics)? {
+                        Some(s) => {
+                            good_a = m;
+                            seed = s.orbit.x.clone();
+                            edge = Some(s);
+                        }
+                        None => bad_a = m,
+                    }
+                }
+                // Between amp(i) and amp(i + 1), so in order after point i.
+                refined.push(edge);
+            }
+        }
+        sweeps.push(refined);
+    }
+    let finish = |s: Steady, evaluations: u32| -> Result<Calibration> {
+        let achieved = value(&s);
+        let params = rigid_floor(person, omega, s.amplitude)?.params().clone();
+        Ok(Calibration {
+            target: target.clone(),
+            amplitude: s.amplitude,
+            achieved,
+            error: if matches!(target, Target::Dlfs(_)) {
+                achieved
+            } else {
+                achieved - goal
+            },
+            dlfs: s.dlfs,
+            orbit: s.orbit,
+            params,
+            evaluations,
+        })
+    };
+    let best_of = |sweeps: &[Vec<Option<Steady>>]| {
+        sweeps
+            .iter()
+            .flatten()
+            .flatten()
+            .min_by(|a, b| (value(a) - goal).abs().total_cmp(&(value(b) - goal).abs()))
+            .map(|s| (value(s), s.amplitude))
+            .unwrap_or((f64::NAN, f64::NAN))
+    };
+    if let Target::Dlfs(v) = target {
+        // Least squares: the best scan point, refined by golden section on its neighbours.
+        let (si, bi, _) = sweeps
+            .iter()
+            .enumerate()
+            .flat_map(|(si, sw)| {
+                sw.iter()
+                    .enumerate()
+                    .filter_map(move |(i, s)| s.as_ref().map(|s| (si, i, value(s))))
+            })
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+            .ok_or_else(|| Error::Unreachable {
+                key: "dlfs".into(),
+                value: v.iter().map(|x| x * x).sum::<f64>().sqrt(),
+                from: opts.from,
+                to: opts.to,
+                best: f64::NAN,
+                amplitude: f64::NAN,
+            })?;
+        let sw = &mut sweeps[si];
+        let near = |j: Option<usize>, sw: &[Option<Steady>]| {
+            j.and_then(|j| sw.get(j))
+                .and_then(|s| s.as_ref().map(|s| s.amplitude))
+        };
+        let mut best = sw[bi]
+            .take()
+            .expect("a steady state at the best scan point");
+        let step = (opts.to - opts.from) / (opts.scan - 1) as f64;
+        let lo0 = near(bi.checked_sub(1), sw).unwrap_or(best.amplitude - step);
+        let hi0 = near(Some(bi + 1), sw).unwrap_or(best.amplitude + step);
+        let (mut lo, mut hi) = (lo0.max(opts.from), hi0.min(opts.to));
+        let seed = best.orbit.x.clone();
+        let eval = |a: f64, evaluations: &mut u32| -> Result<Option<Steady>> {
+            *evaluations += 1;
+            steady(person, omega, a, &seed, opts.transient, harmonics)
+        };
+        let r = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..50 {
+            if hi - lo <= 1e-10 {
+                break;
+            }
+            let (x1, x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+            let s1 = eval(x1, &mut evaluations)?;
+            let s2 = eval(x2, &mut evaluations)?;
+            let v1 = s1.as_ref().map_or(f64::INFINITY, &value);
+            let v2 = s2.as_ref().map_or(f64::INFINITY, &value);
+            if v1 <= v2 {
+                hi = x2;
+                if let Some(s) = s1.filter(|_| v1 < value(&best)) {
+                    best = s;
+                }
+            } else {
+                lo = x1;
+                if let Some(s) = s2.filter(|_| v2 < value(&best)) {
+                    best = s;
+                }
+            }
+        }
+        return finish(best, evaluations);
+    }
+    // A scalar target: the first sign change of value - goal between neighbouring stable
+    // period-1 scan points.
+    let bracket = sweeps.iter().enumerate().find_map(|(si, sw)| {
+        (1..sw.len())
+            .find(|&i| match (&sw[i - 1], &sw[i]) {
+                (Some(a), Some(b)) => (value(a) - goal) * (value(b) - goal) <= 0.0,
+                _ => false,
+            })
+            .map(|i| (si, i))
+    });
+    let Some((si, i)) = bracket else {
+        let (best, amplitude) = best_of(&sweeps);
+        return Err(Error::Unreachable {
+            key: target.key().into(),
+            value: goal,
+            from: opts.from,
+            to: opts.to,
+            best,
+            amplitude,
+        });
+    };
+    let mut lo = sweeps[si][i - 1].take().expect("bracket end");
+    let mut hi = sweeps[si][i].take().expect("bracket end");
+    let (mut flo, mut fhi) = (value(&lo) - goal, value(&hi) - goal);
+    if flo == 0.0 {
+        return finish(lo, evaluations);
+    }
+    if fhi == 0.0 {
+        return finish(hi, evaluations);
+    }
+    // Illinois false position, with a bisection whenever the new point has no stable
+    // period-1 orbit.
+    let mut side = 0i32;
+    for _ in 0..100 {
+        let (a, b) = (lo.amplitude, hi.amplitude);
+        let mut m = b - fhi * (b - a) / (fhi - flo);
+        if !(m > a.min(b) && m < a.max(b)) {
+            m = 0.5 * (a + b);
+        }
+        let seed = if (m - a).abs() < (m - b).abs() {
+            lo.orbit.x.clone()
+        } else {
+            hi.orbit.x.clone()
+        };
+        evaluations += 1;
+        let s = match steady(person, omega, m, &seed, 4, harmonics)? {
+            Some(s) => s,
+            None => {
+                let mid = 0.5 * (a + b);
+                evaluations += 1;
+                match steady(person, omega, mid, &seed, opts.transient, harmonics)? {
+                    Some(s) => s,
+                    None => break,
+                }
+            }
+        };
+        let fm = value(&s) - goal;
+        if fm.abs() <= opts.tol {
+            return finish(s, evaluations);
+        }
+        if (hi.amplitude - lo.amplitude).abs() <= 1e-13 {
+            break;
+        }
+        if fm * flo < 0.0 {
+            hi = s;
+            fhi = fm;
+            if side == 1 {
+                flo *= 0.5;
+            }
+            side = 1;
+        } else {
+            lo = s;
+            flo = fm;
+            if side == -1 {
+                fhi *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    // The bracket could not be closed to the tolerance: the end closer to the target, if it
+    // is close (1e-8), else the target falls in a jump of the response (two branches of
+    // jumping meet the bracket) and is unreachable.
+    let best = if (value(&lo) - goal).abs() <= (value(&hi) - goal).abs() {
+        lo
+    } else {
+        hi
+    };
+    if (value(&best) - goal).abs() <= 1e-8 {
+        return finish(best, evaluations);
+    }
+    Err(Error::Unreachable {
+        key: target.key().into(),
+        value: goal,
+        from: opts.from,
+        to: opts.to,
+        best: value(&best),
+        amplitude: best.amplitude,
+    })
+}
