@@ -27,7 +27,6 @@ use crate::output::{Format, check_distinct, check_target, write_atomic};
 use anyhow::{Result, bail};
 use clap::Args;
 use saltus::analysis::simulate::{HybridRun, HybridSummary, run, si_header, si_values};
-use saltus::models::jumper_structure::JumperStructure;
 use saltus::scenario::{OneGroup, Scenario, SiScale};
 use serde::Serialize;
 use std::io::Write;
@@ -159,7 +158,7 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     if let Some(s) = a.samples {
         config.samples_per_period = s;
     }
-    let sys = JumperStructure::new(sc.params.clone())?;
+    let sys = sc.model()?;
     let r = run(&sys, 0.0, &sc.initial, &config)?;
     if let Some((path, format)) = &out {
         write_atomic(path, |w| match format {
@@ -364,13 +363,23 @@ fn write_text_summary(w: &mut dyn Write, sc: &Scenario, r: &HybridRun) -> Result
         "aperiodic" => "aperiodic (no period <= 64 within the tolerance)".to_string(),
         p => format!("{p} (period-{} motion)", s.period),
     };
-    writeln!(
-        w,
-        "{} periods kept after a transient of {} (T = {:.4} s)",
-        r.config.periods,
-        r.config.transient,
-        si.seconds(r.period)
-    )?;
+    if r.periodic {
+        writeln!(
+            w,
+            "{} periods kept after a transient of {} (T = {:.4} s)",
+            r.config.periods,
+            r.config.transient,
+            si.seconds(r.period)
+        )?;
+    } else {
+        writeln!(
+            w,
+            "no common period of the forcing: {} windows of 2 pi in tau ({:.4} s) kept after {}",
+            r.config.periods,
+            si.seconds(r.period),
+            r.config.transient
+        )?;
+    }
     writeln!(w, "regime:          {regime}")?;
     writeln!(w, "events/period:   {:.3}", s.events_per_period)?;
     for (k, g) in s.groups.iter().enumerate() {

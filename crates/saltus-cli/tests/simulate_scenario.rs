@@ -12,6 +12,14 @@ fn grandstand() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios/grandstand.toml")
 }
 
+fn example(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/scenarios")
+        .join(name)
+        .display()
+        .to_string()
+}
+
 fn stderr_of(out: &assert_cmd::assert::Assert) -> String {
     String::from_utf8(out.get_output().stderr.clone()).unwrap()
 }
@@ -281,4 +289,33 @@ fn the_two_models_flags_do_not_mix() {
         ])
         .assert()
         .success();
+}
+
+/// A crowd whose groups keep different beats has no common period: `simulate` runs and says so,
+/// `orbit` refuses with one line.
+#[test]
+fn groups_at_different_rates_have_no_common_period() {
+    let out = saltus()
+        .args(["simulate", "--scenario", &example("two_beats.toml")])
+        .args(["--transient", "10", "--periods", "10"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("no common period"), "{text}");
+    assert!(text.contains("own jumping rate"), "{text}");
+    let out = saltus()
+        .args(["orbit", "--scenario", &example("two_beats.toml")])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("common period") && err.lines().count() == 1,
+        "{err}"
+    );
 }

@@ -63,8 +63,9 @@ pub struct Surface {
     pub c: DVector<f64>,
     /// The constant part.
     pub constant: f64,
-    /// Harmonics `(n, alpha)`: `Re(alpha e^{i n Omega tau})`.
-    pub harmonics: Vec<(u32, Complex64)>,
+    /// Harmonics `(m, alpha)`: `Re(alpha e^{i m Omega tau})`, `m` a multiple of the base
+    /// frequency (an integer where the forcing has the common period `2 pi / Omega`).
+    pub harmonics: Vec<(f64, Complex64)>,
 }
 
 /// One mode: `x' = A x + b + sum Re(G e^{i n Omega tau})`, and the switching functions.
@@ -76,8 +77,8 @@ pub struct ModeSpec {
     pub a: DMatrix<f64>,
     /// `b`.
     pub b: DVector<f64>,
-    /// Harmonic forcing `(n, G)`.
-    pub harmonics: Vec<(u32, DVector<Complex64>)>,
+    /// Harmonic forcing `(m, G)`: `Re(G e^{i m Omega tau})`.
+    pub harmonics: Vec<(f64, DVector<Complex64>)>,
     /// The base frequency `Omega`.
     pub omega: f64,
 }
@@ -124,16 +125,16 @@ pub struct LinearMode {
     /// Constant particular solution (block coordinates; zero on the free block).
     y_c: DVector<f64>,
     /// Harmonic particular solutions (block coordinates).
-    y_h: Vec<(u32, DVector<Complex64>)>,
+    y_h: Vec<(f64, DVector<Complex64>)>,
     /// The same in state coordinates.
     x_c: DVector<f64>,
-    x_h: Vec<(u32, DVector<Complex64>)>,
+    x_h: Vec<(f64, DVector<Complex64>)>,
     /// `W^T c_k` per surface.
     chat: Vec<DVector<f64>>,
     /// Constant and harmonic parts of `h_k` along the particular solution.
     h_const: Vec<f64>,
-    /// `(n, nu = n Omega, H, |H| nu^3)` per surface, by `n`.
-    h_harm: Vec<Vec<(u32, f64, Complex64, f64)>>,
+    /// `(m, nu = m Omega, H, |H| nu^3)` per surface, by `m`.
+    h_harm: Vec<Vec<(f64, f64, Complex64, f64)>>,
     /// Whether surface `k` is in contact (`g = h`) or not (`g = -h`).
     sign: Vec<f64>,
 }
@@ -392,7 +393,7 @@ impl LinearMode {
         let mut y_h = Vec::new();
         let mut x_h = Vec::new();
         for (nh, g) in &spec.harmonics {
-            let nu = *nh as f64 * spec.omega;
+            let nu = *nh * spec.omega;
             let iv = Complex64::new(0.0, nu);
             let gb = &w_inv_c * g;
             let mut y = DVector::<Complex64>::zeros(n);
@@ -453,9 +454,9 @@ impl LinearMode {
             }
             free_forcing_poly.push(pc);
             h_const.push(ch.dot(&y_c) + s.constant);
-            let mut hh: Vec<(u32, f64, Complex64, f64)> = Vec::new();
-            let mut add = |nh: u32, v: Complex64| {
-                let nu = nh as f64 * spec.omega;
+            let mut hh: Vec<(f64, f64, Complex64, f64)> = Vec::new();
+            let mut add = |nh: f64, v: Complex64| {
+                let nu = nh * spec.omega;
                 if let Some(e) = hh.iter_mut().find(|e| e.0 == nh) {
                     e.2 += v;
                 } else {
@@ -469,7 +470,7 @@ impl LinearMode {
             for (nh, al) in &s.harmonics {
                 add(*nh, *al);
             }
-            hh.sort_by_key(|e| e.0);
+            hh.sort_by(|a, b| a.0.total_cmp(&b.0));
             for e in &mut hh {
                 e.3 = e.2.norm() * e.1 * e.1 * e.1;
             }
@@ -619,7 +620,7 @@ impl LinearFlow {
             *y -= md.y_c[i];
         }
         for (nh, y) in &md.y_h {
-            let (s, c) = (*nh as f64 * th).sin_cos();
+            let (s, c) = (*nh * th).sin_cos();
             for (i, v) in self.yh.iter_mut().enumerate() {
                 *v -= y[i].re * c - y[i].im * s;
             }
@@ -743,7 +744,7 @@ impl ModeFlow for LinearFlow {
         }
         let th = md.omega * tau;
         for (nh, xh) in &md.x_h {
-            let (s, c) = (*nh as f64 * th).sin_cos();
+            let (s, c) = (*nh * th).sin_cos();
             for (o, v) in out.iter_mut().zip(xh.iter()) {
                 *o += v.re * c - v.im * s;
             }
@@ -819,13 +820,19 @@ impl ModeFlow for LinearFlow {
             };
             let base = Complex64::new(c1, s1);
             let mut pw = Complex64::new(1.0, 0.0);
-            let mut n = 0;
+            let mut n = 0.0;
             for &(nh, nu, hc, k3h) in &md.h_harm[k] {
-                while n < nh {
-                    pw *= base;
-                    n += 1;
-                }
-                let (cs, sn) = (pw.re, pw.im);
+                // Integer multiples (sorted) by powers of the base phasor; others directly.
+                let (cs, sn) = if nh.fract() == 0.0 && nh <= 64.0 {
+                    while n < nh {
+                        pw *= base;
+                        n += 1.0;
+                    }
+                    (pw.re, pw.im)
+                } else {
+                    let (sn, cs) = (nh * (md.omega * tau)).sin_cos();
+                    (cs, sn)
+                };
                 // Re(H e^{i nu tau}) and its derivatives: multiply H by (i nu)^d.
                 let (a, b) = (hc.re, hc.im);
                 g0 += a * cs - b * sn;

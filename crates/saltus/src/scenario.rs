@@ -115,6 +115,9 @@ struct FileGroup {
     damping_ratio: Spanned<f64>,
     #[serde(default)]
     mode_shape: Option<Spanned<f64>>,
+    /// This group's own jumping rate, Hz (default: the scenario's `rate_hz`).
+    #[serde(default)]
+    rate_hz: Option<Spanned<f64>>,
     #[serde(default)]
     actuator: Vec<FileActuator>,
 }
@@ -226,6 +229,9 @@ pub struct SiGroup {
     pub damping_ratio: f64,
     /// Mode shape value where the group stands.
     pub mode_shape: f64,
+    /// The group's jumping rate, Hz (`rate_hz` of the group, else of the scenario): its
+    /// actuator's harmonic `n` is at `n` times this.
+    pub rate_hz: f64,
     /// Actuator harmonics: `(n, amplitude N per person, phase deg)`.
     pub actuator: Vec<(u32, f64, f64)>,
 }
@@ -735,6 +741,7 @@ impl Scenario {
                     natural_hz: s(spec.person_hz),
                     damping_ratio: s(spec.person_damping),
                     mode_shape: None,
+                    rate_hz: None,
                     actuator: if harmonic(spec.actuator_bw) {
                         vec![FileActuator {
                             n: Spanned::new(0..0, 1),
@@ -852,6 +859,16 @@ impl Scenario {
                 format!("{:.4} Hz", g.natural_hz),
                 format!("-> r_{} = {:.6}", k + 1, pg.r),
             );
+            if g.rate_hz != self.input.rate_hz {
+                row(
+                    "  own jumping rate",
+                    format!("{:.4} Hz", g.rate_hz),
+                    format!(
+                        "-> {:.6} Omega (no common period unless a whole multiple)",
+                        g.rate_hz / self.input.rate_hz
+                    ),
+                );
+            }
             row(
                 "  damping ratio",
                 format!("{:.4}", g.damping_ratio),
@@ -913,7 +930,15 @@ pub const SI_PARAMETERS: [&str; 4] = ["jump_hz", "rate_hz", "structure_hz", "str
 impl Scenario {
     /// The coupled model of this scenario.
     pub fn model(&self) -> Result<JumperStructure> {
-        JumperStructure::new(self.params.clone())
+        // Each group's rate as a multiple of the scenario's: where some actuator harmonic is
+        // then not an integer multiple, the crowd has no common period.
+        let rates = self
+            .input
+            .groups
+            .iter()
+            .map(|g| g.rate_hz / self.input.rate_hz)
+            .collect();
+        JumperStructure::with_rates(self.params.clone(), rates)
     }
 
     /// The model parameter and its non-dimensional value for a parameter named on a command
@@ -1029,6 +1054,10 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
         let f = ctx.positive(&key("natural_hz"), &gr.natural_hz)?;
         let gamma = ctx.non_negative(&key("damping_ratio"), &gr.damping_ratio)?;
         let phi = ctx.or(&key("mode_shape"), &gr.mode_shape, 1.0, Ctx::finite)?;
+        let own_rate = match &gr.rate_hz {
+            Some(r) => ctx.positive(&key("rate_hz"), r)?,
+            None => rate,
+        };
         let mut actuator = Vec::with_capacity(gr.actuator.len());
         let mut bws = Vec::with_capacity(gr.actuator.len());
         for (j, a) in gr.actuator.iter().enumerate() {
@@ -1073,6 +1102,7 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
             natural_hz: f,
             damping_ratio: gamma,
             mode_shape: phi,
+            rate_hz: own_rate,
             actuator,
         });
     }

@@ -176,3 +176,43 @@ fn parameters_by_name() {
     assert!(sys.with("groups[3].mu", 0.1).is_err());
     assert!(sys.with("groups[0].mu", 0.1).is_err());
 }
+
+/// Groups at their own rates: a whole multiple keeps the common period and equals the same
+/// actuator written as that harmonic (bit for bit); any other rate has no common period, runs
+/// and is summarised, and the periodic analyses refuse it by name.
+#[test]
+fn groups_at_their_own_rates() {
+    use saltus::analysis::section::map_n;
+    use saltus::analysis::simulate::run;
+    use saltus::models::jumper_structure::demo_crowd;
+    use saltus::simulate::RunConfig;
+    use saltus::system::Hybrid;
+    let params = demo_crowd(2, 1.5);
+    // Group 2 at twice the base rate, and the same written as its second harmonic.
+    let doubled = JumperStructure::with_rates(params.clone(), vec![1.0, 2.0]).unwrap();
+    let mut as_harmonic = params.clone();
+    as_harmonic.groups[1].actuator[0].n = 2;
+    let as_harmonic = JumperStructure::new(as_harmonic).unwrap();
+    assert_eq!(doubled.period(), as_harmonic.period());
+    let x0 = doubled.rest_state();
+    let a = map_n(&doubled, 0.0, &x0, 20, false).unwrap();
+    let b = map_n(&as_harmonic, 0.0, &x0, 20, false).unwrap();
+    assert_eq!(a.x, b.x);
+    assert!(a.events > 10, "the case must jump");
+    // An incommensurate rate: no common period.
+    let spread = JumperStructure::with_rates(params, vec![1.0, 1.065]).unwrap();
+    assert_eq!(spread.period(), None);
+    let config = RunConfig {
+        transient: 20,
+        periods: 20,
+        samples_per_period: 8,
+        ..RunConfig::default()
+    };
+    let r = run(&spread, 0.0, &spread.rest_state(), &config).unwrap();
+    assert!(!r.periodic && !r.events.is_empty());
+    let err = map_n(&spread, 0.0, &spread.rest_state(), 1, false).unwrap_err();
+    assert!(err.to_string().contains("common period"), "{err}");
+    // A rate must be positive, one per group.
+    assert!(JumperStructure::with_rates(demo_crowd(2, 1.5), vec![1.0]).is_err());
+    assert!(JumperStructure::with_rates(demo_crowd(2, 1.5), vec![1.0, -1.0]).is_err());
+}

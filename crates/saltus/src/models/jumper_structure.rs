@@ -211,13 +211,17 @@ type Solved = std::result::Result<Arc<LinearMode>, String>;
 #[derive(Debug, Clone)]
 pub struct JumperStructure {
     params: CoupledParams,
+    /// Each group's jumping rate as a multiple of the base frequency `Omega` (1 for all unless
+    /// built by [`JumperStructure::with_rates`]): group `k`'s actuator harmonic `n` is at
+    /// `n rates[k] Omega`.
+    rates: Arc<Vec<f64>>,
     surfaces: Arc<Vec<Surface>>,
     cache: Arc<Vec<OnceLock<Solved>>>,
 }
 
 impl PartialEq for JumperStructure {
     fn eq(&self, other: &Self) -> bool {
-        self.params == other.params
+        self.params == other.params && self.rates == other.rates
     }
 }
 
@@ -227,8 +231,8 @@ fn phasor(h: &Harmonic) -> Complex64 {
 }
 
 fn add_harmonic(
-    list: &mut Vec<(u32, DVector<Complex64>)>,
-    n: u32,
+    list: &mut Vec<(f64, DVector<Complex64>)>,
+    n: f64,
     dim: usize,
     i: usize,
     v: Complex64,
@@ -243,9 +247,34 @@ fn add_harmonic(
 }
 
 impl JumperStructure {
-    /// The model with validated parameters.
+    /// The model with validated parameters, every group jumping at the base frequency.
     pub fn new(params: CoupledParams) -> Result<Self> {
+        let rates = vec![1.0; params.groups.len()];
+        Self::with_rates(params, rates)
+    }
+
+    /// The model with group `k`'s actuator at `rates[k]` times the base frequency (its
+    /// harmonic `n` at `n rates[k] Omega`): a crowd whose groups jump at different rates. Where
+    /// some `n rates[k]` is not an integer the forcing has no common period and
+    /// [`Hybrid::period`] is `None`: such a crowd can be simulated and summarised, and the
+    /// periodic analyses refuse it ([`crate::Error::NoCommonPeriod`]).
+    pub fn with_rates(params: CoupledParams, rates: Vec<f64>) -> Result<Self> {
         params.validate()?;
+        if rates.len() != params.groups.len() {
+            return Err(bad(
+                "rates".into(),
+                rates.len() as f64,
+                "there must be one rate per group",
+            ));
+        }
+        for (k, &r) in rates.iter().enumerate() {
+            check_key(
+                || format!("groups[{}].rate", k + 1),
+                r,
+                r > 0.0 && r <= 64.0,
+                "the rate must lie in (0, 64] times the base frequency",
+            )?;
+        }
         let dim = params.dim();
         let surfaces = params
             .groups
@@ -258,7 +287,11 @@ impl JumperStructure {
                 Surface {
                     c,
                     constant: 0.0,
-                    harmonics: g.actuator.iter().map(|h| (h.n, phasor(h))).collect(),
+                    harmonics: g
+                        .actuator
+                        .iter()
+                        .map(|h| (h.n as f64 * rates[k], phasor(h)))
+                        .collect(),
                 }
             })
             .collect();
@@ -266,9 +299,15 @@ impl JumperStructure {
         let cache = (0..modes).map(|_| OnceLock::new()).collect();
         Ok(JumperStructure {
             params,
+            rates: Arc::new(rates),
             surfaces: Arc::new(surfaces),
             cache: Arc::new(cache),
         })
+    }
+
+    /// Each group's rate as a multiple of `Omega` ([`JumperStructure::with_rates`]).
+    pub fn rates(&self) -> &[f64] {
+        &self.rates
     }
 
     /// The parameters.
@@ -284,14 +323,14 @@ impl JumperStructure {
         let (iw, iv) = (2 * kk, 2 * kk + 1);
         let mut a = DMatrix::<f64>::zeros(dim, dim);
         let mut b = DVector::<f64>::zeros(dim);
-        let mut harmonics: Vec<(u32, DVector<Complex64>)> = Vec::new();
+        let mut harmonics: Vec<(f64, DVector<Complex64>)> = Vec::new();
         // w'' row.
         let (beta, zeta) = (p.structure.beta, p.structure.zeta);
         a[(iw, iv)] = 1.0;
         a[(iv, iw)] = -beta * beta;
         a[(iv, iv)] = -2.0 * zeta * beta;
         for h in &p.shaker {
-            add_harmonic(&mut harmonics, h.n, dim, iv, phasor(h));
+            add_harmonic(&mut harmonics, h.n as f64, dim, iv, phasor(h));
         }
         for (k, g) in p.groups.iter().enumerate() {
             if mode & (1 << k) != 0 {
@@ -299,7 +338,13 @@ impl JumperStructure {
                 a[(iv, 2 * k)] += s * g.r * g.r;
                 a[(iv, 2 * k + 1)] += s * 2.0 * g.gamma * g.r;
                 for h in &g.actuator {
-                    add_harmonic(&mut harmonics, h.n, dim, iv, phasor(h) * s);
+                    add_harmonic(
+                        &mut harmonics,
+                        h.n as f64 * self.rates[k],
+                        dim,
+                        iv,
+                        phasor(h) * s,
+                    );
                 }
             }
         }
@@ -313,12 +358,18 @@ impl JumperStructure {
                 row[iz] -= g.r * g.r;
                 row[izd] -= 2.0 * g.gamma * g.r;
                 for h in &g.actuator {
-                    add_harmonic(&mut harmonics, h.n, dim, izd, -phasor(h));
+                    add_harmonic(
+                        &mut harmonics,
+                        h.n as f64 * self.rates[k],
+                        dim,
+                        izd,
+                        -phasor(h),
+                    );
                 }
             }
             a.set_row(izd, &row);
             b[izd] = -1.0 - g.phi * b[iv];
-            let wv: Vec<(u32, Complex64)> = harmonics.iter().map(|(n, v)| (*n, v[iv])).collect();
+            let wv: Vec<(f64, Complex64)> = harmonics.iter().map(|(n, v)| (*n, v[iv])).collect();
             for (n, v) in wv {
                 add_harmonic(&mut harmonics, n, dim, izd, -v * g.phi);
             }
@@ -346,7 +397,11 @@ impl JumperStructure {
 
     /// `a_k(tau)`, the actuator of group `k`.
     pub fn actuator(&self, k: usize, tau: f64) -> f64 {
-        harmonic_sum(&self.params.groups[k].actuator, self.params.omega, tau)
+        harmonic_sum(
+            &self.params.groups[k].actuator,
+            self.params.omega * self.rates[k],
+            tau,
+        )
     }
 
     /// `p(tau)`, the shaker.
@@ -445,7 +500,15 @@ impl Hybrid for JumperStructure {
     }
 
     fn period(&self) -> Option<f64> {
-        Some(self.params.period())
+        // A common period 2 pi / Omega where every actuator harmonic is an integer multiple of
+        // Omega (the shaker's always are).
+        let common = self
+            .params
+            .groups
+            .iter()
+            .zip(self.rates.iter())
+            .all(|(g, &r)| g.actuator.iter().all(|h| (h.n as f64 * r).fract() == 0.0));
+        common.then(|| self.params.period())
     }
 
     fn h(&self, k: usize, tau: f64, x: &[f64]) -> f64 {
@@ -656,7 +719,7 @@ impl Hybrid for JumperStructure {
             }
             _ => return Err(unknown()),
         }
-        JumperStructure::new(p)
+        JumperStructure::with_rates(p, self.rates.to_vec())
     }
 }
 
