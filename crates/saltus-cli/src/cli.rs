@@ -108,6 +108,15 @@ pub enum Command {
         allow_negative_numbers = true
     )]
     Grazing(GrazingArgs),
+    /// The actuator amplitude that gives a person a target jump on a rigid floor.
+    #[command(
+        after_help = "Examples:\n  \
+            saltus calibrate --rate-hz 2 --contact-ratio 0.3333     normal jumping at 2 Hz\n  \
+            saltus calibrate --rate-hz 2 --damping 0.25 --jump-height-mm 100 --json\n  \
+            saltus calibrate --rate-hz 2 --dlfs 1.8,1.3",
+        allow_negative_numbers = true
+    )]
+    Calibrate(CalibrateArgs),
 }
 
 #[derive(Debug, Args)]
@@ -573,6 +582,35 @@ pub struct ReproduceArgs {
     /// Directory for the figures and report.md.
     #[arg(long, default_value = "saltus-reproduce")]
     pub out: PathBuf,
+}
+
+/// Arguments of `saltus calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// The person's natural frequency, Hz (legs with bent knees: about 3).
+    #[arg(long, default_value_t = 3.0)]
+    pub person_hz: f64,
+    /// The leg's damping ratio gamma.
+    #[arg(long, default_value_t = 0.1)]
+    pub damping: f64,
+    /// The jumping rate, Hz.
+    #[arg(long)]
+    pub rate_hz: f64,
+    /// Target contact ratio alpha, in (0, 1) (1/3 for normal jumping).
+    #[arg(long)]
+    pub contact_ratio: Option<f64>,
+    /// Target jump height of the centre of mass above standing, mm.
+    #[arg(long)]
+    pub jump_height_mm: Option<f64>,
+    /// Target DLFs r1,r2,... in body weights (least squares).
+    #[arg(long, value_delimiter = ',')]
+    pub dlfs: Option<Vec<f64>>,
+    /// Gravitational acceleration, m/s^2.
+    #[arg(long, default_value_t = saltus::units::STANDARD_GRAVITY)]
+    pub g: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

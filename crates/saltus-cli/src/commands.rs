@@ -18,6 +18,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd(&args),
         Command::Grazing(args) => grazing_cmd(&args),
+        Command::Calibrate(args) => crate::calibrate_cmd::calibrate_cmd(&args),
         Command::Sweep(args) if args.scenario.is_some() => sa::sweep_cmd(&args),
         Command::Sweep(args) => sweep_cmd(&args),
         Command::Reproduce(args) => reproduce_cmd(&args),

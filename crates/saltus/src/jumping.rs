@@ -443,7 +443,8 @@ pub fn drop_out(on_structure: &Dlfs, rigid: &Dlfs) -> Vec<f64> {
 }
 
 /// What [`calibrate`] aims at.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Target {
     /// A contact ratio `alpha` in `(0, 1)` (1/3 for normal jumping).
     ContactRatio(f64),

@@ -1,0 +1,101 @@
+//! `saltus calibrate`: the actuator amplitude that gives a person the jump the user knows (a
+//! contact ratio, a jump height or the DLFs of design guidance) on a rigid floor
+//! ([`saltus::jumping::calibrate`]), reported in SI units beside the non-dimensional values.
+
+use crate::cli::CalibrateArgs;
+use anyhow::{Result, bail};
+use saltus::jumping::{Calibration, Target, calibrate};
+use serde::Serialize;
+use std::io::Write;
+
+#[derive(Serialize)]
+struct Report<'a> {
+    person_hz: f64,
+    damping_ratio: f64,
+    rate_hz: f64,
+    omega: f64,
+    target: &'a Target,
+    actuator_bw: f64,
+    achieved: f64,
+    error: f64,
+    contact_ratio: f64,
+    flight_time_s: f64,
+    jump_height_mm: f64,
+    peak_force_bw: f64,
+    dlfs: &'a [f64],
+    mean_force_bw: f64,
+}
+
+/// Parses the target, calibrates, prints.
+pub fn calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
+    for (name, v) in [("person-hz", args.person_hz), ("rate-hz", args.rate_hz)] {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("invalid --{name} = {v}: must be a positive number of Hz");
+        }
+    }
+    let omega_rad = 2.0 * std::f64::consts::PI * args.person_hz;
+    let y_s = args.g / (omega_rad * omega_rad);
+    let target = match (args.contact_ratio, args.jump_height_mm, &args.dlfs) {
+        (Some(a), None, None) => Target::ContactRatio(a),
+        (None, Some(h), None) => Target::JumpHeight(h / 1000.0 / y_s),
+        (None, None, Some(d)) => Target::Dlfs(d.clone()),
+        _ => bail!("give exactly one target: --contact-ratio, --jump-height-mm or --dlfs"),
+    };
+    let omega = args.rate_hz / args.person_hz;
+    let c: Calibration = calibrate(&target, (1.0, args.damping), omega)?;
+    let d = &c.dlfs;
+    let period_s = 1.0 / args.rate_hz;
+    let report = Report {
+        person_hz: args.person_hz,
+        damping_ratio: args.damping,
+        rate_hz: args.rate_hz,
+        omega,
+        target: &c.target,
+        actuator_bw: c.amplitude,
+        achieved: c.achieved,
+        error: c.error,
+        contact_ratio: d.contact_ratio,
+        flight_time_s: d.flight_time / d.period * period_s,
+        jump_height_mm: d.jump_height * y_s * 1000.0,
+        peak_force_bw: d.peak_force,
+        dlfs: &d.amplitudes,
+        mean_force_bw: d.mean,
+    };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if args.json {
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "person {:.3} Hz, leg damping {:.3}, jumping at {:.3} Hz (Omega = {:.6}), rigid floor",
+        args.person_hz, args.damping, args.rate_hz, omega
+    )?;
+    writeln!(
+        out,
+        "actuator: {:.9} body weights at the first harmonic of the jumping rate",
+        c.amplitude
+    )?;
+    writeln!(
+        out,
+        "achieved: {} = {:.9} (off by {:.1e})",
+        c.target.key(),
+        c.achieved,
+        c.error
+    )?;
+    writeln!(
+        out,
+        "contact ratio {:.6}, flight time {:.4} s, jump height {:.1} mm, peak force {:.3} body weights",
+        report.contact_ratio, report.flight_time_s, report.jump_height_mm, report.peak_force_bw
+    )?;
+    let dl: Vec<String> = d.amplitudes.iter().map(|r| format!("{r:.4}")).collect();
+    writeln!(
+        out,
+        "DLFs (body weights, harmonics 1..): {} (mean force {:.12})",
+        dl.join(", "),
+        d.mean
+    )?;
+    Ok(())
+}

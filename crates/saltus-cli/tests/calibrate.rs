@@ -1,0 +1,67 @@
+//! `saltus calibrate`: the actuator for a target jump on a rigid floor.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn saltus() -> Command {
+    Command::cargo_bin("saltus").unwrap()
+}
+
+/// Normal jumping (contact ratio 1/3) at 2 Hz: the achieved contact ratio is the target, the
+/// mean force one body weight, and the DLFs close to those of a half-sine pulse of the same
+/// contact ratio (1.8, 9/7, 2/3: the model's pulse is not exactly a half-sine).
+#[test]
+fn calibrates_normal_jumping() {
+    let out = saltus()
+        .args([
+            "calibrate",
+            "--rate-hz",
+            "2",
+            "--contact-ratio",
+            "0.3333333333333333",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((v["contact_ratio"].as_f64().unwrap() - 1.0 / 3.0).abs() < 1e-9);
+    assert!((v["mean_force_bw"].as_f64().unwrap() - 1.0).abs() < 1e-9);
+    let d: Vec<f64> = v["dlfs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    for (r, half_sine) in d.iter().zip([1.8, 9.0 / 7.0, 2.0 / 3.0]) {
+        assert!((r - half_sine).abs() < 0.02, "{d:?}");
+    }
+    assert!(v["actuator_bw"].as_f64().unwrap() > 1.0);
+}
+
+/// A target outside its range and two targets at once are refused with one line.
+#[test]
+fn refuses_bad_targets() {
+    for args in [
+        vec!["calibrate", "--rate-hz", "2", "--contact-ratio", "1.5"],
+        vec![
+            "calibrate",
+            "--rate-hz",
+            "2",
+            "--contact-ratio",
+            "0.3",
+            "--jump-height-mm",
+            "50",
+        ],
+        vec!["calibrate", "--rate-hz", "0", "--contact-ratio", "0.3"],
+    ] {
+        let out = saltus().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}
