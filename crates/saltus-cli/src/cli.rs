@@ -137,13 +137,13 @@ pub struct ModelArgs {
 #[derive(Debug, Args)]
 pub struct BaseArgs {
     /// Damping ratio gamma (unless varied).
-    #[arg(long, default_value_t = 0.1, conflicts_with = "scenario")]
+    #[arg(long, default_value_t = 0.1, conflicts_with_all = ["scenario", "one_group"])]
     pub gamma: f64,
     /// Frequency ratio Omega (unless varied).
-    #[arg(long, default_value_t = 0.9, conflicts_with = "scenario")]
+    #[arg(long, default_value_t = 0.9, conflicts_with_all = ["scenario", "one_group"])]
     pub omega: f64,
     /// Floor amplitude eta (unless varied).
-    #[arg(long, default_value_t = 1.0, conflicts_with = "scenario")]
+    #[arg(long, default_value_t = 1.0, conflicts_with_all = ["scenario", "one_group"])]
     pub eta: f64,
 }
 
@@ -152,16 +152,16 @@ pub struct BaseArgs {
 #[derive(Debug, Args)]
 pub struct ModelOrScenarioArgs {
     /// Damping ratio gamma of the person (>= 0).
-    #[arg(long, default_value_t = 0.1, conflicts_with = "scenario")]
+    #[arg(long, default_value_t = 0.1, conflicts_with_all = ["scenario", "one_group"])]
     pub gamma: f64,
     /// Frequency ratio Omega = forcing frequency / person's natural frequency (> 0).
-    #[arg(long, default_value_t = 0.9, conflicts_with = "scenario")]
+    #[arg(long, default_value_t = 0.9, conflicts_with_all = ["scenario", "one_group"])]
     pub omega: f64,
     /// Floor amplitude eta, in units of the static deflection y_s = g / omega^2 (>= 0).
     #[arg(
         long,
-        required_unless_present = "scenario",
-        conflicts_with = "scenario"
+        required_unless_present_any = ["scenario", "one_group"],
+        conflicts_with_all = ["scenario", "one_group"]
     )]
     pub eta: Option<f64>,
 }
@@ -295,6 +295,8 @@ pub struct SweepArgs {
     /// paper's 2-D model.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub one_group: crate::scenario_cmds::OneGroupArgs,
     /// First value.
     #[arg(long)]
     pub from: f64,
@@ -324,16 +326,16 @@ pub struct SweepArgs {
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Draw the bifurcation diagram (.png or .svg).
-    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scenario", "one_group"])]
     pub plot: Option<PathBuf>,
     /// Print a JSON summary (points and transitions) on stdout.
     #[arg(long)]
     pub json: bool,
     /// Admissibility: smallest contact force f.
-    #[arg(long, default_value_t = -5.0, conflicts_with = "scenario")]
+    #[arg(long, default_value_t = -5.0, conflicts_with_all = ["scenario", "one_group"])]
     pub f_limit: f64,
     /// Admissibility: smallest leg compression z.
-    #[arg(long, default_value_t = -12.8, conflicts_with = "scenario")]
+    #[arg(long, default_value_t = -12.8, conflicts_with_all = ["scenario", "one_group"])]
     pub z_limit: f64,
     /// Tolerance of the periodicity test.
     #[arg(long, default_value_t = 1e-6)]
@@ -378,15 +380,17 @@ pub struct OrbitArgs {
     /// paper's 2-D model.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub one_group: crate::scenario_cmds::OneGroupArgs,
     /// Period in forcing cycles.
     #[arg(long, default_value_t = 1)]
     pub period: u32,
     /// Initial guess z,zdot at tau = 0 (default: a point of the simulated attractor).
-    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, conflicts_with = "scenario")]
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, conflicts_with_all = ["scenario", "one_group"])]
     pub guess: Option<[f64; 2]>,
     /// With --scenario: the initial guess, every state component at tau = 0, comma-separated
     /// (default: the Poincare point after the scenario's transient from its initial state).
-    #[arg(long, value_parser = parse_list, allow_hyphen_values = true, requires = "scenario")]
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
     pub state: Option<StateList>,
     /// Most Newton iterations.
     #[arg(long, default_value_t = 50)]
@@ -406,6 +410,8 @@ pub struct ContinueArgs {
     /// paper's 2-D model.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub one_group: crate::scenario_cmds::OneGroupArgs,
     /// Start of the range (the branch starts here).
     #[arg(long)]
     pub from: f64,
@@ -416,11 +422,11 @@ pub struct ContinueArgs {
     #[arg(long, default_value_t = 1)]
     pub period: u32,
     /// Starting orbit guess z,zdot at tau = 0 (default: a point of the simulated attractor).
-    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, conflicts_with = "scenario")]
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, conflicts_with_all = ["scenario", "one_group"])]
     pub start: Option<[f64; 2]>,
     /// With --scenario: the starting guess, every state component at tau = 0, comma-separated
     /// (default: the Poincare point after the scenario's transient from its initial state).
-    #[arg(long, value_parser = parse_list, allow_hyphen_values = true, requires = "scenario")]
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
     pub state: Option<StateList>,
     #[command(flatten)]
     pub base: BaseArgs,
@@ -434,7 +440,7 @@ pub struct ContinueArgs {
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Draw the branches over a brute-force sweep (.png or .svg).
-    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scenario", "one_group"])]
     pub plot: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
@@ -485,6 +491,8 @@ pub struct LyapunovArgs {
     /// paper's 2-D model.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub one_group: crate::scenario_cmds::OneGroupArgs,
     /// Periods discarded first.
     #[arg(long, default_value_t = 1000)]
     pub transient: u64,
@@ -509,6 +517,8 @@ pub struct MapArgs {
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     #[command(flatten)]
+    pub one_group: crate::scenario_cmds::OneGroupArgs,
+    #[command(flatten)]
     pub base: BaseArgs,
     /// Periods discarded at each point.
     #[arg(long, default_value_t = 200)]
@@ -526,7 +536,7 @@ pub struct MapArgs {
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Draw the map (.png or .svg).
-    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scenario", "one_group"])]
     pub plot: Option<PathBuf>,
 }
 
@@ -548,20 +558,22 @@ pub struct BasinsArgs {
     /// --i-range, --j-range; the other components at the scenario's initial state).
     #[arg(long, value_name = "FILE", requires_all = ["slice", "i_range", "j_range"])]
     pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub one_group: crate::scenario_cmds::OneGroupArgs,
     /// Initial z range, from:to:n.
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present = "scenario", conflicts_with = "scenario")]
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present_any = ["scenario", "one_group"], conflicts_with_all = ["scenario", "one_group"])]
     pub z: Option<(f64, f64, usize)>,
     /// Initial z' range, from:to:n.
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present = "scenario", conflicts_with = "scenario")]
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present_any = ["scenario", "one_group"], conflicts_with_all = ["scenario", "one_group"])]
     pub zdot: Option<(f64, f64, usize)>,
     /// With --scenario: the two state components varied, I,J, by name (z1,w) or 0-based index.
-    #[arg(long, value_name = "I,J", requires = "scenario")]
+    #[arg(long, value_name = "I,J")]
     pub slice: Option<String>,
     /// With --scenario: the range of component I, from:to:n (along a row).
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, requires = "scenario")]
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
     pub i_range: Option<(f64, f64, usize)>,
     /// With --scenario: the range of component J, from:to:n (one row per value).
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, requires = "scenario")]
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
     pub j_range: Option<(f64, f64, usize)>,
     /// Periods discarded.
     #[arg(long, default_value_t = 300)]
@@ -570,7 +582,7 @@ pub struct BasinsArgs {
     #[arg(long, default_value_t = 200)]
     pub keep: u64,
     /// Draw the basins (.png or .svg).
-    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scenario", "one_group"])]
     pub plot: Option<PathBuf>,
     /// Print JSON (attractors and the grid of ids).
     #[arg(long)]

@@ -19,25 +19,37 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Simulate(args) => simulate_cmd(&args),
         Command::Grazing(args) => grazing_cmd(&args),
         Command::Calibrate(args) => crate::calibrate_cmd::calibrate_cmd(&args),
-        Command::Sweep(args) if args.scenario.is_some() => sa::sweep_cmd(&args),
+        Command::Sweep(args) if args.scenario.is_some() || args.one_group.requested() => {
+            sa::sweep_cmd(&args)
+        }
         Command::Sweep(args) => sweep_cmd(&args),
         Command::Reproduce(args) => reproduce_cmd(&args),
-        Command::Orbit(args) if args.scenario.is_some() => sa::orbit_cmd(&args),
+        Command::Orbit(args) if args.scenario.is_some() || args.one_group.requested() => {
+            sa::orbit_cmd(&args)
+        }
         Command::Orbit(args) => {
             sa::only_with_scenario(&[("--state <STATE>", args.state.is_some())])?;
             orbit_cmd(&args)
         }
-        Command::Continue(args) if args.scenario.is_some() => sa::continue_cmd(&args),
+        Command::Continue(args) if args.scenario.is_some() || args.one_group.requested() => {
+            sa::continue_cmd(&args)
+        }
         Command::Continue(args) => {
             sa::only_with_scenario(&[("--state <STATE>", args.state.is_some())])?;
             continue_cmd(&args)
         }
-        Command::Lyapunov(args) if args.scenario.is_some() => sa::lyapunov_cmd(&args),
+        Command::Lyapunov(args) if args.scenario.is_some() || args.one_group.requested() => {
+            sa::lyapunov_cmd(&args)
+        }
         Command::Lyapunov(args) => lyapunov_cmd(&args),
-        Command::Map(args) if args.scenario.is_some() => sa::map_cmd(&args),
+        Command::Map(args) if args.scenario.is_some() || args.one_group.requested() => {
+            sa::map_cmd(&args)
+        }
         Command::Map(args) => map_cmd(&args),
         Command::Merge(args) => merge_cmd(&args),
-        Command::Basins(args) if args.scenario.is_some() => sa::basins_cmd(&args),
+        Command::Basins(args) if args.scenario.is_some() || args.one_group.requested() => {
+            sa::basins_cmd(&args)
+        }
         Command::Basins(args) => {
             sa::only_with_scenario(&[
                 ("--slice <I,J>", args.slice.is_some()),

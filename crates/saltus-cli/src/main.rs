@@ -40,11 +40,18 @@ fn main() -> ExitCode {
             }
             // One line: clap's first line ("error: ...") without the usage block.
             let rendered = e.render().to_string();
-            let line = rendered
-                .lines()
-                .next()
-                .unwrap_or("error: invalid arguments");
-            eprintln!("saltus: {}", line.trim_start_matches("error: ").trim());
+            let mut lines = rendered.lines();
+            let first = lines.next().unwrap_or("error: invalid arguments");
+            let mut line = first.trim_start_matches("error: ").trim().to_string();
+            if line.ends_with(':') {
+                // A list follows on indented lines (a conflict with a group of flags): join it.
+                let items: Vec<&str> = lines
+                    .take_while(|l| l.starts_with("  "))
+                    .map(str::trim)
+                    .collect();
+                line = format!("{} {}", line, items.join(", "));
+            }
+            eprintln!("saltus: {line}");
             return ExitCode::from(2);
         }
     };

@@ -45,8 +45,12 @@ struct Loaded {
     model: JumperStructure,
 }
 
-fn load(path: &Path) -> Result<Loaded> {
-    let scenario = Scenario::load(path)?;
+/// The scenario of `--scenario FILE`, or of the one-group flags.
+fn load(path: Option<&Path>, one_group: &crate::scenario_cmds::OneGroupArgs) -> Result<Loaded> {
+    let scenario = match path {
+        Some(p) => Scenario::load(p)?,
+        None => one_group.scenario()?,
+    };
     let model = scenario.model()?;
     Ok(Loaded { scenario, model })
 }
@@ -149,7 +153,7 @@ fn fmt_opt(v: Option<f64>) -> String {
 // ---------------------------------------------------------------------------------------------
 
 pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
-    let path = args.scenario.as_deref().context("--scenario is missing")?;
+    let path = args.scenario.as_deref();
     let transient = match args.transient {
         TransientArg::Fixed(n) => n,
         TransientArg::Auto => bail!("--transient auto is not available with --scenario"),
@@ -157,7 +161,7 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     if args.transient_cap.is_some() {
         bail!("--transient-cap needs --transient auto, which is not available with --scenario");
     }
-    let loaded = load(path)?;
+    let loaded = load(path, &args.one_group)?;
     let s = &loaded.scenario;
     let values = saltus::analysis::sweep::values(args.from, args.to, args.steps)?;
     let param = resolve(s, &args.param, &values)?;
@@ -419,8 +423,8 @@ fn check_state(sys: &JumperStructure, flag: &str, x: &[f64]) -> Result<()> {
 }
 
 pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
-    let path = args.scenario.as_deref().context("--scenario is missing")?;
-    let loaded = load(path)?;
+    let path = args.scenario.as_deref();
+    let loaded = load(path, &args.one_group)?;
     let s = &loaded.scenario;
     let sys = &loaded.model;
     if args.period == 0 {
@@ -547,8 +551,8 @@ fn end_text(e: &saltus::analysis::continuation::BranchEnd, param: &str) -> Strin
 
 pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     use saltus::analysis::continuation::{Config, continue_orbit};
-    let path = args.scenario.as_deref().context("--scenario is missing")?;
-    let loaded = load(path)?;
+    let path = args.scenario.as_deref();
+    let loaded = load(path, &args.one_group)?;
     let s = &loaded.scenario;
     let sys = &loaded.model;
     let range = resolve(s, &args.param, &[args.from, args.to])?;
@@ -766,8 +770,8 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
 // ---------------------------------------------------------------------------------------------
 
 pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
-    let path = args.scenario.as_deref().context("--scenario is missing")?;
-    let loaded = load(path)?;
+    let path = args.scenario.as_deref();
+    let loaded = load(path, &args.one_group)?;
     let s = &loaded.scenario;
     let sys = &loaded.model;
     let sp =
@@ -864,8 +868,8 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
 
 pub fn map_cmd(args: &MapArgs) -> Result<()> {
     use saltus::analysis::map::{Axis, MapConfig, compute_rows, shard_rows, to_text};
-    let path = args.scenario.as_deref().context("--scenario is missing")?;
-    let loaded = load(path)?;
+    let path = args.scenario.as_deref();
+    let loaded = load(path, &args.one_group)?;
     let s = &loaded.scenario;
     let sys = &loaded.model;
     let axis = |a: &(String, f64, f64, usize)| -> Result<(Axis, Resolved)> {
@@ -951,8 +955,8 @@ fn component(sys: &JumperStructure, c: &str) -> Result<usize> {
 
 pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     use saltus::analysis::map::{BasinConfig, basins};
-    let path = args.scenario.as_deref().context("--scenario is missing")?;
-    let loaded = load(path)?;
+    let path = args.scenario.as_deref();
+    let loaded = load(path, &args.one_group)?;
     let s = &loaded.scenario;
     let sys = &loaded.model;
     let slice = args

@@ -124,6 +124,76 @@ impl CoupledArgs {
     }
 }
 
+/// The one-group flags of the analysis commands: the coupled model of one group on a structure,
+/// without a scenario file (the defaults of [`OneGroup`] where a flag is not given).
+#[derive(Debug, Args)]
+#[group(id = "one_group", multiple = true)]
+pub struct OneGroupArgs {
+    /// One group on a structure: the person's natural frequency, Hz [default: 3].
+    #[arg(long, conflicts_with = "scenario")]
+    pub person_hz: Option<f64>,
+    /// One group: the person's leg damping ratio [default: 0.1].
+    #[arg(long, conflicts_with = "scenario")]
+    pub person_damping: Option<f64>,
+    /// One group: mass of one person, kg [default: 80].
+    #[arg(long, conflicts_with = "scenario")]
+    pub mass_kg: Option<f64>,
+    /// One group: number of people [default: 100].
+    #[arg(long, conflicts_with = "scenario")]
+    pub people: Option<u32>,
+    /// One group: the structure's natural frequency, Hz [default: 4].
+    #[arg(long, conflicts_with = "scenario")]
+    pub structure_hz: Option<f64>,
+    /// One group: the structure's damping ratio [default: 0.02].
+    #[arg(long, conflicts_with = "scenario")]
+    pub structure_damping: Option<f64>,
+    /// One group: the structure's modal mass, kg [default: 20000].
+    #[arg(long, conflicts_with = "scenario")]
+    pub modal_mass_kg: Option<f64>,
+    /// One group: the jumping rate (base frequency of all forcing), Hz [default: 2].
+    #[arg(long, conflicts_with = "scenario")]
+    pub rate_hz: Option<f64>,
+    /// One group: first-harmonic actuator amplitude, body weights (0: passive) [default: 1].
+    #[arg(long, conflicts_with = "scenario")]
+    pub actuator_bw: Option<f64>,
+    /// One group: first-harmonic shaker amplitude on the structure, N [default: 0].
+    #[arg(long, conflicts_with = "scenario")]
+    pub shaker_n: Option<f64>,
+}
+
+impl OneGroupArgs {
+    /// Whether any one-group flag was given.
+    pub fn requested(&self) -> bool {
+        self.person_hz.is_some()
+            || self.person_damping.is_some()
+            || self.mass_kg.is_some()
+            || self.people.is_some()
+            || self.structure_hz.is_some()
+            || self.structure_damping.is_some()
+            || self.modal_mass_kg.is_some()
+            || self.rate_hz.is_some()
+            || self.actuator_bw.is_some()
+            || self.shaker_n.is_some()
+    }
+
+    /// The one-group scenario these flags describe.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let d = OneGroup::default();
+        Ok(Scenario::one_group(&OneGroup {
+            person_hz: self.person_hz.unwrap_or(d.person_hz),
+            person_damping: self.person_damping.unwrap_or(d.person_damping),
+            mass_kg: self.mass_kg.unwrap_or(d.mass_kg),
+            people: self.people.unwrap_or(d.people),
+            structure_hz: self.structure_hz.unwrap_or(d.structure_hz),
+            structure_damping: self.structure_damping.unwrap_or(d.structure_damping),
+            modal_mass_kg: self.modal_mass_kg.unwrap_or(d.modal_mass_kg),
+            rate_hz: self.rate_hz.unwrap_or(d.rate_hz),
+            actuator_bw: self.actuator_bw.unwrap_or(d.actuator_bw),
+            shaker_n: self.shaker_n.unwrap_or(d.shaker_n),
+        })?)
+    }
+}
+
 /// `simulate` on the coupled model.
 pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     if a.model.eta.is_some() || a.z0.is_some() {

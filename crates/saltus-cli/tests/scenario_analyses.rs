@@ -511,3 +511,83 @@ fn sweep_in_jump_hz_with_the_default_run() {
     assert!(body.starts_with("direction,omega,jump_hz,"), "{body}");
     assert_eq!(body.lines().count(), 1 + 3 * 100);
 }
+
+/// Every analysis command takes the one-group flags instead of a scenario file, and refuses to
+/// mix them with the paper's model's flags or with `--scenario`, in one line.
+#[test]
+fn analyses_take_the_one_group_flags() {
+    let one = ["--actuator-bw", "1.5", "--people", "100", "--rate-hz", "2"];
+    let runs: Vec<Vec<&str>> = vec![
+        vec!["orbit"],
+        vec!["lyapunov", "--transient", "20", "--periods", "20"],
+        vec![
+            "sweep",
+            "--param",
+            "jump_hz",
+            "--from",
+            "1.9",
+            "--to",
+            "2.1",
+            "--steps",
+            "2",
+            "--transient",
+            "10",
+            "--keep",
+            "5",
+        ],
+        vec![
+            "continue", "--param", "jump_hz", "--from", "2.0", "--to", "2.02",
+        ],
+        vec![
+            "map",
+            "--x",
+            "jump_hz:1.8:2.2:2",
+            "--y",
+            "mu:0.1:0.2:2",
+            "--transient",
+            "5",
+            "--keep",
+            "5",
+        ],
+        vec![
+            "basins",
+            "--slice",
+            "z,zdot",
+            "--i-range",
+            "-2:0:2",
+            "--j-range",
+            "-1:1:2",
+            "--transient",
+            "5",
+            "--keep",
+            "5",
+        ],
+    ];
+    for mut args in runs {
+        args.extend(one);
+        let out = Command::cargo_bin("saltus")
+            .unwrap()
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(!out.stdout.is_empty(), "{args:?}");
+    }
+    for args in [
+        vec!["orbit", "--eta", "1", "--rate-hz", "2"],
+        vec!["orbit", "--scenario", "x.toml", "--rate-hz", "2"],
+    ] {
+        let out = Command::cargo_bin("saltus")
+            .unwrap()
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}
