@@ -211,14 +211,36 @@ impl LinearMode {
         for i in 0..m {
             for j in i + 1..m {
                 let (x, y) = (others[i], others[j]);
-                let real = x.im == 0.0 && y.im == 0.0;
-                let link = same(x, y)
-                    || (x.im != 0.0 && same(x, y.conj()))
-                    || (real && (x.re - y.re).abs() <= 0.25 * x.re.abs().max(y.re.abs()));
-                if link {
+                if same(x, y) || (x.im != 0.0 && same(x, y.conj())) {
                     let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
                     parent[ri] = rj;
                 }
+            }
+        }
+        // Close real eigenvalues (within 25%, where their eigenvectors would be nearly parallel)
+        // are paired, the closest first and each at most once, so that no chain of three forms.
+        let roots: Vec<usize> = (0..m).map(|i| root(&mut parent, i)).collect();
+        let mut lone: Vec<usize> = (0..m)
+            .filter(|&i| {
+                others[i].im == 0.0 && roots.iter().filter(|&&r| r == roots[i]).count() == 1
+            })
+            .collect();
+        lone.sort_by(|&i, &j| others[i].re.total_cmp(&others[j].re));
+        let mut gaps: Vec<(f64, usize)> = (1..lone.len())
+            .map(|t| {
+                let (x, y) = (others[lone[t - 1]].re, others[lone[t]].re);
+                ((x - y).abs() / x.abs().max(y.abs()), t)
+            })
+            .filter(|g| g.0 <= 0.25)
+            .collect();
+        gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut paired = vec![false; lone.len()];
+        for (_, t) in gaps {
+            if !paired[t - 1] && !paired[t] {
+                paired[t - 1] = true;
+                paired[t] = true;
+                let (ri, rj) = (root(&mut parent, lone[t - 1]), root(&mut parent, lone[t]));
+                parent[ri] = rj;
             }
         }
         let mut groups: Vec<Vec<Complex64>> = Vec::new();
@@ -302,13 +324,38 @@ impl LinearMode {
                     ));
                 }
             };
-            let v = null_space(&p, size, 1e-8).ok_or_else(|| {
+            let not_found = || {
                 format!(
                     "the invariant subspace of the eigenvalue(s) near {:.6} was not found",
                     distinct[0]
                 )
-            })?;
-            let b = v.transpose() * a * &v;
+            };
+            let mut v = null_space(&p, size, 1e-6).ok_or_else(not_found)?;
+            let mut b = v.transpose() * a * &v;
+            // Refine: the polynomial again from the restricted matrix (whose trace and
+            // determinant are far more accurate than eigenvalues of a near-defective cluster),
+            // and its null space again.
+            for _ in 0..2 {
+                let sg = b.trace() / size as f64;
+                let nm = &b - DMatrix::<f64>::identity(size, size) * sg;
+                let d2 = if size == 1 {
+                    0.0
+                } else {
+                    (&nm * &nm).trace() / size as f64
+                };
+                let p = if size == 1 {
+                    a - &id * sg
+                } else {
+                    a * a - a * (2.0 * sg) + &id * (sg * sg - d2)
+                };
+                match null_space(&p, size, 1e-6) {
+                    Some(w) => {
+                        v = w;
+                        b = v.transpose() * a * &v;
+                    }
+                    None => break,
+                }
+            }
             let sigma = b.trace() / size as f64;
             let nmat = &b - DMatrix::<f64>::identity(size, size) * sigma;
             let n2 = &nmat * &nmat;

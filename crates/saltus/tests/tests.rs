@@ -9,6 +9,7 @@ mod chaos_and_maps;
 mod coupled;
 mod coupled_invariants;
 mod coupled_oracle_selftest;
+mod coupled_robustness;
 mod crisis;
 mod flow_closed_form;
 mod generic_maps;
