@@ -225,7 +225,10 @@ fn coupled_chaos_agrees_with_diffsol_within_the_lyapunov_horizon() {
     let horizon = ((1e2f64.ln() / l1).floor() as usize).clamp(3, 20);
     eprintln!("chaos: horizon {horizon} periods");
     let (dx, dt, events) = compare("chaos, 1 group", &p, &x0, horizon);
-    assert!(events >= horizon, "{events}");
+    // The case must exercise the event location: a chaotic jumper switches about once a
+    // period but may skip beats (a flight over two periods), so at least half as many events
+    // as periods.
+    assert!(2 * events >= horizon, "{events}");
     assert!(dx <= 1e-9, "{dx:e}");
     assert!(dt <= 1e-9, "{dt:e}");
     // beyond the horizon the two separate, as chaos should
