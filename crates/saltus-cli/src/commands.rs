@@ -637,41 +637,6 @@ fn param_2d(name: &str) -> Result<saltus::sweep::SweepParam> {
     }
 }
 
-/// A point of the attractor reached from rest after a long transient, at `tau = 0 mod nT`, and a
-/// warning when that attractor is not periodic with a period dividing `n` (Newton then starts
-/// from a point that is not on a period-`n` orbit).
-fn attractor_point(params: Params, n: u32) -> Result<([f64; 2], Option<String>)> {
-    const TRANSIENT: u64 = 2000;
-    // Enough points to find the attractor's own period (up to MAX_PERIOD) and to test
-    // P^n(x) = x.
-    let periods = u64::from(n).max(saltus::poincare::MAX_PERIOD as u64) + 1;
-    let run = simulate(
-        params,
-        State::at_rest(0.0),
-        &RunConfig {
-            transient: TRANSIENT,
-            periods,
-            samples_per_period: 0,
-            ..RunConfig::default()
-        },
-    )?;
-    let x = run.poincare[n as usize - 1].xy();
-    let p = run.summary.period;
-    let warning = (p == 0 || n as usize % p != 0).then(|| {
-        format!(
-            "the attractor reached from rest after {TRANSIENT} periods is {} (not of period {n}); Newton starts from its point z = {}, z' = {}",
-            if p == 0 {
-                format!("not periodic up to period {}", saltus::poincare::MAX_PERIOD)
-            } else {
-                format!("of period {p}")
-            },
-            x[0],
-            x[1]
-        )
-    });
-    Ok((x, warning))
-}
-
 fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
     let params = Params::new(args.model.gamma, args.model.omega, args.model.eta())?;
     if args.period == 0 {
@@ -679,7 +644,7 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
     }
     let (guess, warning) = match args.guess {
         Some(g) => (State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?, None),
-        None => attractor_point(params, args.period)?,
+        None => saltus::orbit::attractor_point(params, args.period)?,
     };
     let mut residuals = Vec::new();
     let orbit = saltus::orbit::find_traced(
@@ -824,7 +789,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     let guess = match args.start {
         Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
         None => {
-            let (x, warning) = attractor_point(start_params, args.period)?;
+            let (x, warning) = saltus::orbit::attractor_point(start_params, args.period)?;
             if let Some(w) = warning {
                 eprintln!("saltus: warning: {w}");
             }

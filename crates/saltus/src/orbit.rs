@@ -183,6 +183,48 @@ pub fn check_newton(tol: f64, max_iter: u32) -> Result<()> {
     Ok(())
 }
 
+/// Periods run from rest before [`attractor_point`] takes its point.
+pub const ATTRACTOR_TRANSIENT: u64 = 2000;
+
+/// The default start of Newton for a period-`n` orbit: the point at `tau = 0 mod nT` of the
+/// attractor reached from rest after [`ATTRACTOR_TRANSIENT`] periods, and a warning when that
+/// attractor is not periodic with a period dividing `n` (Newton then starts from a point that
+/// is not on a period-`n` orbit). `n` must be at least 1.
+pub fn attractor_point(params: Params, n: u32) -> Result<([f64; 2], Option<String>)> {
+    use crate::simulate::{RunConfig, simulate};
+    if n == 0 {
+        return Err(Error::Zero { what: "period" });
+    }
+    // Enough points to find the attractor's own period (up to MAX_PERIOD) and to test
+    // P^n(x) = x.
+    let periods = u64::from(n).max(crate::poincare::MAX_PERIOD as u64) + 1;
+    let run = simulate(
+        params,
+        crate::model::State::at_rest(0.0),
+        &RunConfig {
+            transient: ATTRACTOR_TRANSIENT,
+            periods,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        },
+    )?;
+    let x = run.poincare[n as usize - 1].xy();
+    let p = run.summary.period;
+    let warning = (p == 0 || n as usize % p != 0).then(|| {
+        format!(
+            "the attractor reached from rest after {ATTRACTOR_TRANSIENT} periods is {} (not of period {n}); Newton starts from its point z = {}, z' = {}",
+            if p == 0 {
+                format!("not periodic up to period {}", crate::poincare::MAX_PERIOD)
+            } else {
+                format!("of period {p}")
+            },
+            x[0],
+            x[1]
+        )
+    });
+    Ok((x, warning))
+}
+
 /// Most Newton iterations of one orbit search.
 pub const MAX_NEWTON_ITER: u32 = 10_000;
 

@@ -596,6 +596,12 @@ pub struct BasinConfig {
 }
 
 impl BasinConfig {
+    /// The grid's values of `z` (columns) and of `z'` (rows), both ends included.
+    pub fn grid(&self) -> (Vec<f64>, Vec<f64>) {
+        let v = |r: (f64, f64, usize)| (0..r.2).map(|i| grid_value(r, i)).collect();
+        (v(self.z), v(self.zdot))
+    }
+
     /// Checks the parameters, both ranges, the grid size and the run lengths.
     pub fn validate(&self) -> Result<()> {
         self.params.validated()?;
@@ -650,14 +656,23 @@ pub struct Basins {
     pub attractors: Vec<Attractor>,
 }
 
-struct Signature {
-    regime: Classified,
-    points: Vec<[f64; 2]>,
-    bounds: [f64; 4],
-    mean: [f64; 2],
+/// What one initial condition of a basin grid settles to: its regime and kept Poincare points,
+/// with their bounds `[z_min, z_max, z'_min, z'_max]` and mean. Computed for any block of rows
+/// by [`basin_signatures`] and numbered into attractors by [`basins_from_signatures`], so a
+/// grid can be split across processes and joined into exactly the [`Basins`] of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BasinSignature {
+    /// Regime.
+    pub regime: Classified,
+    /// Kept Poincare points.
+    pub points: Vec<[f64; 2]>,
+    /// `[z_min, z_max, z'_min, z'_max]` of the points.
+    pub bounds: [f64; 4],
+    /// Mean of the points.
+    pub mean: [f64; 2],
 }
 
-fn signature(regime: Classified, pts: &[[f64; 2]]) -> Signature {
+fn signature(regime: Classified, pts: &[[f64; 2]]) -> BasinSignature {
     let mut b = [
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -673,7 +688,7 @@ fn signature(regime: Classified, pts: &[[f64; 2]]) -> Signature {
         m[0] += p[0] / pts.len() as f64;
         m[1] += p[1] / pts.len() as f64;
     }
-    Signature {
+    BasinSignature {
         regime,
         points: pts.to_vec(),
         bounds: b,
@@ -690,7 +705,7 @@ fn short(r: Classified) -> bool {
     matches!(r, Classified::Bobbing) || matches!(r, Classified::Periodic(n) if n <= SHORT_PERIOD)
 }
 
-fn same(a: &Signature, b: &Attractor) -> bool {
+fn same(a: &BasinSignature, b: &Attractor) -> bool {
     if (short(a.regime) || short(b.regime)) && a.regime != b.regime {
         return false;
     }
@@ -715,12 +730,31 @@ fn same(a: &Signature, b: &Attractor) -> bool {
     }
 }
 
-/// Computes the basins (in parallel over rows; attractors numbered in row-major order).
+/// Computes the basins (in parallel over rows; attractors numbered in row-major order):
+/// [`basin_signatures`] of every row, then [`basins_from_signatures`].
 pub fn basins(cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
+    let sigs = basin_signatures(cfg, 0..cfg.zdot.2, tick)?;
+    basins_from_signatures(cfg, &sigs)
+}
+
+/// The signatures of the cells of rows `rows` (values of `z'`), in row-major order (in
+/// parallel over rows). `tick` is called after each cell.
+pub fn basin_signatures(
+    cfg: &BasinConfig,
+    rows: std::ops::Range<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<BasinSignature>> {
     cfg.validate()?;
+    if rows.end > cfg.zdot.2 || rows.start > rows.end {
+        return Err(Error::InvalidParameter {
+            name: "rows",
+            value: rows.end as f64,
+            requirement: "rows must lie within the grid",
+        });
+    }
     let params = cfg.params.validated()?;
     let run = cfg.run_config();
-    let sigs: Vec<Signature> = (0..cfg.zdot.2)
+    Ok(rows
         .into_par_iter()
         .map(|iv| {
             (0..cfg.z.2)
@@ -735,10 +769,24 @@ pub fn basins(cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
         .collect::<Result<Vec<_>>>()?
         .into_iter()
         .flatten()
-        .collect();
+        .collect())
+}
+
+/// Numbers the signatures of a whole grid (row-major order, as [`basin_signatures`] of all
+/// rows gives them, or its blocks of rows concatenated in order) into attractors.
+pub fn basins_from_signatures(cfg: &BasinConfig, sigs: &[BasinSignature]) -> Result<Basins> {
+    cfg.validate()?;
+    let cells = cfg.z.2 * cfg.zdot.2;
+    if sigs.len() != cells {
+        return Err(Error::InvalidParameter {
+            name: "signatures",
+            value: sigs.len() as f64,
+            requirement: "there must be one for each cell of the grid",
+        });
+    }
     let mut attractors: Vec<Attractor> = Vec::new();
     let mut ids = Vec::with_capacity(sigs.len());
-    for s in &sigs {
+    for s in sigs {
         let id = match attractors.iter().position(|a| same(s, a)) {
             Some(i) => i,
             None => {

@@ -1,0 +1,184 @@
+"""Studies split into tasks on a ``dask.distributed`` cluster (``pip install saltus[dask]``).
+
+Each function takes a :class:`distributed.Client` and returns exactly what the single-process
+function returns -- the same bytes -- because every task computes a part that the
+single-process run computes the same way (whole rows of a map or of a basin grid, whole sweep
+lines, whole Monte Carlo draws), and the parts are joined in order by the library:
+
+========================  ==========================================  =====================
+here                      single process                              split into
+========================  ==========================================  =====================
+:func:`regime_map`        :func:`saltus.regime_map`                    blocks of rows
+:func:`sweep_lines`       :func:`saltus.sweep`, once per line          one task per line
+:func:`basins`            :func:`saltus.basins`                        blocks of rows
+:func:`crowd_monte_carlo` :func:`saltus.crowd.monte_carlo`             chunks of draws
+========================  ==========================================  =====================
+
+Point it at any cluster::
+
+    from distributed import Client
+    client = Client("tcp://scheduler:8786")           # a running scheduler
+    # or, on Slurm/PBS (pip install dask-jobqueue):
+    # from dask_jobqueue import SLURMCluster
+    # cluster = SLURMCluster(cores=8, memory="16GB"); cluster.scale(jobs=10)
+    # client = Client(cluster)
+    m = saltus.dask.regime_map(client, ("omega", 0.5, 1.5, 400), ("eta", 0, 3, 400),
+                               base=saltus.Params())
+
+Every worker needs the same ``saltus`` wheel installed. Each task runs its rows in parallel on
+the worker's cores (rayon); set ``RAYON_NUM_THREADS`` in the workers' environment to share a
+machine between several worker processes.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import _saltus, crowd
+
+__all__ = ["regime_map", "sweep_lines", "basins", "crowd_monte_carlo", "blocks"]
+
+Axis = Tuple[str, float, float, int]
+
+
+def blocks(n: int, parts: int) -> List[Tuple[int, int]]:
+    """``parts`` contiguous blocks ``[start, end)`` covering ``range(n)`` (as ``--shard K/N``
+    divides rows), empty blocks left out."""
+    if n < 1 or parts < 1:
+        raise ValueError(f"invalid blocks({n}, {parts}): both must be at least 1")
+    parts = min(parts, n)
+    out = [((k - 1) * n // parts, k * n // parts) for k in range(1, parts + 1)]
+    return [b for b in out if b[1] > b[0]]
+
+
+def _default_tasks(client, n: int) -> int:
+    try:
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+    except Exception:  # pragma: no cover - a client without scheduler info
+        workers = 1
+    return min(n, 8 * workers)
+
+
+def _map_shard(x, y, base, transient, keep, fresh, k, n):
+    return _saltus.regime_map(
+        x, y, base=base, transient=transient, keep=keep, fresh=fresh, shard=(k, n)
+    )
+
+
+def regime_map(
+    client,
+    x: Axis,
+    y: Axis,
+    *,
+    base,
+    transient: int = 200,
+    keep: int = 100,
+    fresh: bool = False,
+    tasks: Optional[int] = None,
+) -> Dict[str, Any]:
+    """:func:`saltus.regime_map` as ``tasks`` shards (default: 8 per worker, at most one per
+    row), computed on the cluster and merged by :func:`saltus.merge_maps` (which checks that
+    they cover every cell once). The result equals the single-process map: ``text`` byte for
+    byte, every array element for element."""
+    n_rows = int(y[3])
+    n = tasks or _default_tasks(client, n_rows)
+    n = max(1, min(n, n_rows))
+    futures = [
+        client.submit(_map_shard, x, y, base, transient, keep, fresh, k, n, pure=False)
+        for k in range(1, n + 1)
+    ]
+    parts = client.gather(futures)
+    text = _saltus.merge_maps([p["text"] for p in parts])
+    out: Dict[str, Any] = dict(parts[0])
+    out["text"] = text
+    out["rows"] = (0, n_rows)
+    for key, value in parts[0].items():
+        if isinstance(value, np.ndarray) and key != "x":
+            out[key] = np.concatenate([p[key] for p in parts], axis=0)
+        elif isinstance(value, list) and key == "regime":
+            out[key] = [r for p in parts for r in p[key]]
+    return out
+
+
+def _sweep_line(param, start, stop, steps, base, kwargs):
+    return _saltus.sweep(param, start, stop, steps, base=base, **kwargs)
+
+
+def sweep_lines(
+    client,
+    param: str,
+    start: float,
+    stop: float,
+    steps: int,
+    *,
+    bases: Sequence[Any],
+    **kwargs: Any,
+) -> List[Dict[str, Any]]:
+    """:func:`saltus.sweep` of ``param`` along one line per model in ``bases`` (e.g. a
+    bifurcation diagram in ``eta`` at each of several ``omega``), one task per line, in the
+    order of ``bases``. ``kwargs`` are :func:`saltus.sweep`'s (``direction``, ``transient``,
+    ``keep``...)."""
+    futures = [
+        client.submit(_sweep_line, param, start, stop, steps, b, kwargs, pure=False)
+        for b in bases
+    ]
+    return client.gather(futures)
+
+
+def _basin_rows(model, z, zdot, rows, transient, keep):
+    return _saltus._basin_rows(model, z, zdot, rows, transient=transient, keep=keep)
+
+
+def basins(
+    client,
+    model,
+    z: Tuple[float, float, int],
+    zdot: Tuple[float, float, int],
+    *,
+    transient: int = 300,
+    keep: int = 200,
+    tasks: Optional[int] = None,
+) -> Dict[str, Any]:
+    """:func:`saltus.basins` of the paper's model, its rows (values of ``zdot``) split into
+    ``tasks`` blocks; the attractors are numbered over the whole grid in row-major order, as
+    one run numbers them."""
+    n_rows = int(zdot[2])
+    n = tasks or _default_tasks(client, n_rows)
+    futures = [
+        client.submit(_basin_rows, model, z, zdot, b, transient, keep, pure=False)
+        for b in blocks(n_rows, n)
+    ]
+    parts = client.gather(futures)
+    return _saltus._basins_from_rows(model, z, zdot, parts, transient=transient, keep=keep)
+
+
+def _crowd_chunk(texts, duration_s, lead_s, sample_rate_hz):
+    return crowd._vibration(texts, duration_s, lead_s, sample_rate_hz)
+
+
+def crowd_monte_carlo(
+    client,
+    model: "crowd.CrowdModel",
+    draws: int,
+    seed: int = 0,
+    *,
+    duration_s: float = 60.0,
+    lead_s: float = 10.0,
+    sample_rate_hz: float = 1000.0,
+    limit: Optional[float] = 1.27,
+    tasks: Optional[int] = None,
+) -> Dict[str, Any]:
+    """:func:`saltus.crowd.monte_carlo` with its draws split into ``tasks`` chunks."""
+    drawn = crowd.draw(model, draws, seed)
+    texts = [crowd.scenario_text(model, drawn, i) for i in range(draws)]
+    n = tasks or _default_tasks(client, draws)
+    futures = [
+        client.submit(
+            _crowd_chunk, texts[a:b], duration_s, lead_s, sample_rate_hz, pure=False
+        )
+        for a, b in blocks(draws, n)
+    ]
+    parts = client.gather(futures)
+    return crowd._result(model, drawn, parts, limit)

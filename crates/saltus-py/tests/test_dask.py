@@ -1,0 +1,88 @@
+"""saltus.dask on a LocalCluster of two worker processes: every distributed result is
+byte-identical to the single-process one."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import saltus
+import saltus.crowd as crowd
+
+distributed = pytest.importorskip("distributed")
+import saltus.dask as sd  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+        env={"RAYON_NUM_THREADS": "1"},
+    )
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def same_bytes(a, b):
+    return pickle.dumps(a, protocol=5) == pickle.dumps(b, protocol=5)
+
+
+def test_two_worker_processes(client):
+    pids = client.run(lambda: __import__("os").getpid())
+    assert len(set(pids.values())) == 2
+
+
+def test_regime_map_is_the_single_process_map(client):
+    base = saltus.Params(0.1, 0.9, 1.0)
+    x, y = ("omega", 0.6, 1.4, 12), ("eta", 0.0, 3.0, 10)
+    local = saltus.regime_map(x, y, base=base, transient=100, keep=40)
+    dist = sd.regime_map(client, x, y, base=base, transient=100, keep=40, tasks=4)
+    assert dist["text"] == local["text"]
+    assert same_bytes(dist, local)
+
+
+def test_scenario_map(client, scenario_path):
+    s = saltus.Scenario.load(scenario_path)
+    x, y = ("jump_hz", 1.8, 2.2, 3), ("structure_damping", 0.01, 0.04, 4)
+    local = saltus.regime_map(x, y, base=s, transient=30, keep=10)
+    dist = sd.regime_map(client, x, y, base=s, transient=30, keep=10, tasks=3)
+    assert same_bytes(dist, local)
+
+
+def test_sweep_lines(client):
+    bases = [saltus.Params(0.1, om, 1.0) for om in (0.8, 0.9, 1.0)]
+    local = [saltus.sweep("eta", 0.5, 2.5, 15, base=b, keep=10) for b in bases]
+    dist = sd.sweep_lines(client, "eta", 0.5, 2.5, 15, bases=bases, keep=10)
+    assert same_bytes(dist, local)
+
+
+def test_basins(client):
+    p = saltus.Params(0.1, 0.9, 2.41)
+    local = saltus.basins(p, (-6, 6, 9), (-6, 6, 7), transient=100, keep=50)
+    dist = sd.basins(client, p, (-6, 6, 9), (-6, 6, 7), transient=100, keep=50, tasks=3)
+    assert same_bytes(dist, local)
+    assert len(local["attractors"]) >= 1
+
+
+def test_crowd_monte_carlo(client):
+    m = crowd.CrowdModel(structure_hz=4.0, structure_damping=0.02, modal_mass_kg=40000.0,
+                         groups=2, people_per_group=20)
+    local = crowd.monte_carlo(m, draws=6, seed=7, duration_s=8.0, lead_s=2.0)
+    dist = sd.crowd_monte_carlo(client, m, draws=6, seed=7, duration_s=8.0, lead_s=2.0,
+                                tasks=3)
+    assert same_bytes(dist, local)
+    assert local["max_rms_wb"].shape == (6,)
+    assert np.all(local["max_rms_wb"] > 0)
+    s = local["summary"]
+    assert s["p05"] <= s["p50"] <= s["p95"] <= s["max"]
+
+
+def test_blocks_cover_the_rows():
+    for n, k in [(10, 3), (7, 7), (5, 9), (400, 16)]:
+        b = sd.blocks(n, k)
+        assert b[0][0] == 0 and b[-1][1] == n
+        assert all(b[i][1] == b[i + 1][0] for i in range(len(b) - 1))

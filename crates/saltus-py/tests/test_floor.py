@@ -1,0 +1,252 @@
+"""The paper's model through Python: numbers against the CLI's JSON for the same inputs, the
+closed forms and invariants, dtypes and shapes."""
+
+from __future__ import annotations
+
+import math
+import pickle
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import saltus
+
+
+def test_params_validate_like_the_cli(cli):
+    for args, kwargs in [
+        (["--gamma", "-0.1"], dict(gamma=-0.1)),
+        (["--omega", "0"], dict(omega=0.0)),
+        (["--omega", "NaN"], dict(omega=math.nan)),
+    ]:
+        err = cli(["simulate", "--eta", "1.0", *args], fail=True).strip().splitlines()
+        with pytest.raises(ValueError) as e:
+            saltus.Params(**kwargs)
+        assert isinstance(e.value, saltus.ParameterError)
+        assert isinstance(e.value, saltus.SaltusError)
+        assert err == [f"saltus: {e.value}"]
+
+
+def test_params_pickle_and_with():
+    p = saltus.Params(0.1, 0.9, 1.5)
+    q = pickle.loads(pickle.dumps(p))
+    assert q == p and repr(q) == "Params(gamma=0.1, omega=0.9, eta=1.5)"
+    assert p.with_("eta", 2.0).eta == 2.0 and p.with_("eta", 2.0).omega == 0.9
+    assert p.period == 2 * math.pi / 0.9
+    with pytest.raises(ValueError):
+        p.with_("beta", 1.0)
+
+
+def test_grazing_closed_form_and_cli(cli):
+    # MODEL.md: eta_g = sqrt((1 - W^2)^2 + (2 g W)^2) / (W^2 sqrt(1 + 4 g^2 W^2)).
+    for omega, gamma in [(0.9, 0.1), (0.5, 0.0), (1.3, 0.25), (2.0, 0.05)]:
+        expected = math.sqrt((1 - omega**2) ** 2 + (2 * gamma * omega) ** 2) / (
+            omega**2 * math.sqrt(1 + 4 * gamma**2 * omega**2)
+        )
+        got = saltus.grazing_eta(omega, gamma)
+        assert got == pytest.approx(expected, rel=1e-14)
+        j = cli(["grazing", "--omega", omega, "--gamma", gamma, "--json"], json_out=True)
+        assert j["eta"] == got
+    # Just below eta_g the person never leaves the floor; just above, they do.
+    eta_g = saltus.grazing_eta(0.9, 0.1)
+    below = saltus.simulate(saltus.Params(0.1, 0.9, eta_g * 0.999), periods=20, transient=400)
+    above = saltus.simulate(saltus.Params(0.1, 0.9, eta_g * 1.02), periods=20, transient=400)
+    assert below["summary"]["events_per_period"] == 0.0
+    assert above["summary"]["events_per_period"] > 0.0
+
+
+def test_simulate_matches_cli_json_and_csv(cli, tmp_path):
+    p = saltus.Params(0.1, 0.9, 1.8)
+    run = saltus.simulate(p, periods=40, transient=100, samples_per_period=32)
+    out = tmp_path / "run.csv"
+    ev = tmp_path / "events.csv"
+    j = cli(
+        ["simulate", "--eta", 1.8, "--periods", 40, "--transient", 100, "--samples", 32,
+         "--out", out, "--events", ev, "--json"],
+        json_out=True,
+    )
+    s = run["summary"]
+    for k in ["period", "regime", "events_per_period", "f_min", "f_max", "z_min", "z_max",
+              "jump_height", "flight_fraction", "admissible", "grazing_eta"]:
+        assert s[k] == j[k], k
+    assert run["poincare"].tolist() == j["poincare"]
+    # The dense samples are the CSV's numbers, to the last bit.
+    csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    for k in ["tau", "cycles", "z", "zdot", "u0", "u1", "f"]:
+        assert np.array_equal(run["samples"][k], csv[k]), k
+    assert np.array_equal(run["samples"]["contact"], csv["phase"] == "contact")
+    evc = np.genfromtxt(ev, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    assert np.array_equal(run["events"]["tau"], evc["tau"])
+
+
+def test_simulate_dtypes_and_shapes():
+    run = saltus.simulate(saltus.Params(0.1, 0.9, 1.0), periods=10, samples_per_period=16)
+    assert run["poincare"].dtype == np.float64 and run["poincare"].shape == (10, 2)
+    for k in ["tau", "z", "zdot", "f"]:
+        a = run["samples"][k]
+        assert a.dtype == np.float64 and a.shape == (160,)
+    assert run["samples"]["contact"].dtype == np.bool_
+    assert run["periods"]["jacobian"].shape == (10, 2, 2)
+    assert run["periods"]["take_offs"].dtype == np.uint32
+    n = len(run["events"]["tau"])
+    assert run["events"]["z"].shape == (n,) and len(run["events"]["kind"]) == n
+    assert set(run["events"]["kind"]) <= {"take-off", "touch-down"}
+
+
+def test_period_jacobian_det_is_exp_minus_2_gamma_contact():
+    gamma = 0.15
+    run = saltus.simulate(saltus.Params(gamma, 0.9, 2.2), periods=30, transient=50)
+    per = run["periods"]
+    det = np.linalg.det(per["jacobian"])
+    assert np.allclose(det, np.exp(-2 * gamma * per["contact_time"]), rtol=1e-10, atol=0)
+
+
+def test_orbit_matches_cli_and_invariants(cli):
+    p = saltus.Params(0.1, 0.9, 1.0)
+    o = saltus.orbit(p, period=1)
+    j = cli(["orbit", "--eta", 1.0, "--json"], json_out=True)
+    assert o["x"].tolist() == [j["z"], j["zdot"]]
+    assert o["multipliers"].dtype == np.complex128
+    assert [[m.real, m.imag] for m in o["multipliers"]] == j["multipliers"]
+    assert o["contact_time"] == j["contact_time"] and o["stable"] == j["stable"]
+    # det DP = exp(-2 gamma t_contact), and the multipliers are DP's eigenvalues.
+    assert abs(o["det"] - math.exp(-2 * 0.1 * o["contact_time"])) < 1e-13
+    assert np.linalg.det(o["jacobian"]) == pytest.approx(o["det_expected"], rel=1e-12)
+    ev = np.sort_complex(np.linalg.eigvals(o["jacobian"]))
+    assert np.allclose(ev, np.sort_complex(o["multipliers"]), rtol=0, atol=1e-13)
+    # A fixed point of P: one simulated period from it returns to it.
+    run = saltus.simulate(p, periods=1, transient=0, samples_per_period=0, initial=list(o["x"]))
+    assert np.allclose(run["poincare"][0], o["x"], rtol=0, atol=1e-10)
+
+
+def test_orbit_jacobian_by_finite_differences():
+    p = saltus.Params(0.1, 0.9, 1.8)
+    o = saltus.orbit(p, period=2)
+    x = o["x"]
+
+    def P2(x0):
+        r = saltus.simulate(p, periods=2, transient=0, samples_per_period=0, initial=list(x0))
+        return r["poincare"][1]
+
+    h = 1e-6
+    fd = np.column_stack([(P2(x + h * e) - P2(x - h * e)) / (2 * h) for e in np.eye(2)])
+    assert np.allclose(fd, o["jacobian"], rtol=0, atol=1e-6)
+
+
+def test_sweep_matches_cli(cli):
+    base = saltus.Params(0.1, 0.9, 1.0)
+    s = saltus.sweep("eta", 0.5, 2.5, 21, base=base, keep=8, direction="both")
+    j = cli(["sweep", "--param", "eta", "--from", 0.5, "--to", 2.5, "--steps", 21, "--keep", 8,
+             "--direction", "both", "--json"], json_out=True)
+    for side in ["up", "down"]:
+        pts = [q for q in j["points"] if q["direction"] == side]
+        d = s[side]
+        assert d["value"].tolist() == [q["value"] for q in pts]
+        assert d["regime"] == [q["regime"] for q in pts]
+        assert d["f_min"].tolist() == [q["f_min"] for q in pts]
+        flat = [xy for q in pts for xy in q["poincare"]]
+        assert d["poincare"].tolist() == flat
+        assert d["point_index"].dtype == np.uint64 and d["poincare"].shape == (len(flat), 2)
+
+
+def test_continue_matches_cli(cli):
+    base = saltus.Params(0.1, 0.9, 1.0)
+    c = saltus.continue_orbit("eta", 0.1, 2.1, base=base)
+    j = cli(["continue", "--param", "eta", "--from", 0.1, "--to", 2.1, "--json"], json_out=True)
+    assert [b["value"] for b in c["bifurcations"]] == [b["value"] for b in j["bifurcations"]]
+    assert [b["kind"] for b in c["bifurcations"]] == [b["kind"] for b in j["bifurcations"]]
+    assert c["cascade"]["doublings"].tolist() == j["cascade"]["doublings"]
+    assert len(c["branches"]) == len(j["branches"])
+    assert list(c["branches"][0]["points"][-1]["x"]) == j["branches"][0]["points"][-1]["x"]
+    # A period doubling has a multiplier at -1.
+    pd = [b for b in c["bifurcations"] if b["kind"] == "period-doubling"]
+    assert pd
+    for b in pd:
+        assert min(abs(complex(*m) + 1) for m in b["multipliers"]) < 1e-6
+
+
+def test_lyapunov_matches_cli_and_sum_rule(cli):
+    p = saltus.Params(0.1, 0.9, 2.2)
+    e = saltus.lyapunov(p, periods=2000, transient=500)
+    j = cli(["lyapunov", "--eta", 2.2, "--periods", 2000, "--transient", 500, "--json"],
+            json_out=True)
+    assert e["exponents"].tolist() == j["exponents"]
+    assert e["regime"] == j["regime"] == "chaotic"
+    # lambda1 + lambda2 = -2 gamma (fraction of time in contact), per unit time.
+    assert e["exponents"].sum() == pytest.approx(-2 * 0.1 * e["contact_fraction"], abs=1e-12)
+
+
+def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
+    base = saltus.Params(0.1, 0.9, 1.0)
+    x, y = ("omega", 0.6, 1.4, 9), ("eta", 0.0, 3.0, 7)
+    m = saltus.regime_map(x, y, base=base, transient=100, keep=40)
+    text = cli(["map", "--x", "omega:0.6:1.4:9", "--y", "eta:0:3:7", "--transient", 100,
+                "--keep", 40])
+    assert m["text"] == text
+    assert m["code"].shape == (7, 9) and m["code"].dtype == np.int64
+    assert m["lambda1"].dtype == np.float64 and m["admissible"].dtype == np.bool_
+    shards = [saltus.regime_map(x, y, base=base, transient=100, keep=40, shard=(k, 3))["text"]
+              for k in (1, 2, 3)]
+    assert saltus.merge_maps(shards) == text
+    with pytest.raises(saltus.SaltusError) as e:
+        saltus.merge_maps(shards[:2])
+    assert not isinstance(e.value, ValueError)
+
+
+def test_basins_match_cli(cli):
+    p = saltus.Params(0.1, 0.9, 2.41)
+    b = saltus.basins(p, (-6, 6, 7), (-6, 6, 5))
+    j = cli(["basins", "--eta", 2.41, "--z", "-6:6:7", "--zdot", "-6:6:5", "--json"],
+            json_out=True)
+    assert b["ids"].shape == (5, 7)
+    assert b["ids"].ravel().tolist() == j["ids"]
+    assert [a["regime"] for a in b["attractors"]] == [a["regime"] for a in j["attractors"]]
+    assert [a["bounds"].tolist() for a in b["attractors"]] == [a["bounds"] for a in j["attractors"]]
+    assert b["z"].tolist() == [-6, -4, -2, 0, 2, 4, 6]
+
+
+def test_calibrate_matches_cli(cli):
+    c = saltus.calibrate(2.0, contact_ratio=1 / 3)
+    j = cli(["calibrate", "--rate-hz", 2, "--contact-ratio", repr(1 / 3), "--json"], json_out=True)
+    for k in ["actuator_bw", "achieved", "contact_ratio", "jump_height_mm", "flight_time_s",
+              "peak_force_bw", "mean_force_bw"]:
+        assert c[k] == j[k], k
+    assert c["dlfs"].tolist() == j["dlfs"]
+    with pytest.raises(ValueError, match="exactly one target"):
+        saltus.calibrate(2.0)
+
+
+def test_errors_are_the_cli_messages(cli):
+    err = cli(["sweep", "--param", "eta", "--from", 2, "--to", 1, "--steps", 5], fail=True)
+    with pytest.raises(ValueError) as e:
+        saltus.sweep("eta", 2.0, 1.0, 5, base=saltus.Params())
+    assert err.strip() == f"saltus: {e.value}"
+    with pytest.raises(TypeError):
+        saltus.simulate("not a model")
+    with pytest.raises(ValueError):
+        saltus.simulate(saltus.Params(), initial=[1.0, 2.0, 3.0])
+
+
+def test_long_computations_release_the_gil():
+    # While a map runs in another thread, this thread keeps running Python: it could not if the
+    # call held the GIL.
+    done = threading.Event()
+    result = {}
+
+    def work():
+        result["m"] = saltus.regime_map(("omega", 0.6, 1.4, 30), ("eta", 0, 3, 30),
+                                        base=saltus.Params(), transient=200, keep=100)
+        done.set()
+
+    t = threading.Thread(target=work)
+    ticks = 0
+    t.start()
+    start = time.perf_counter()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    t.join()
+    elapsed = time.perf_counter() - start
+    assert elapsed > 0.05, "the map was too quick to tell"
+    assert ticks > 10

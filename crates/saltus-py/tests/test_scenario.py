@@ -1,0 +1,104 @@
+"""The coupled crowd-structure model through Python, against the CLI's --scenario output."""
+
+from __future__ import annotations
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+import saltus
+
+
+def json_like(v):
+    """What serde_json writes for `v`: NaN as null, tuples as lists."""
+    if isinstance(v, float) and v != v:
+        return None
+    if isinstance(v, dict):
+        return {k: json_like(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [json_like(x) for x in v]
+    return v
+
+
+@pytest.fixture(scope="module")
+def grandstand(scenario_path):
+    return saltus.Scenario.load(scenario_path)
+
+
+def test_scenario_loads_describes_and_pickles(grandstand, cli, scenario_path):
+    s = grandstand
+    assert s.dimension == 6
+    assert s.state_names == ["z1", "z1dot", "z2", "z2dot", "w", "wdot"]
+    assert s.initial.dtype == np.float64 and s.initial.shape == (6,)
+    q = pickle.loads(pickle.dumps(s))
+    assert q.text == s.text and q.describe() == s.describe()
+    assert s.to_dict()["input"]["structure_hz"] == 4.0
+    name, value = s.model_parameter("structure_hz", 4.0)
+    assert s.get(name) == value
+
+
+def test_bad_scenario_is_a_value_error_with_the_cli_message(tmp_path, cli):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('rate_hz = 2.0\n[structure]\nnatural_hz = -4.0\ndamping_ratio = 0.02\n'
+                   'modal_mass_kg = 1000.0\n[[groups]]\npeople = 1\nmass_kg = 80.0\n'
+                   'natural_hz = 3.0\n')
+    err = cli(["simulate", "--scenario", bad, "--json"], fail=True).strip()
+    with pytest.raises(ValueError) as e:
+        saltus.Scenario.load(bad)
+    assert err == f"saltus: {e.value}"
+
+
+def test_simulate_matches_cli(grandstand, cli, scenario_path):
+    r = saltus.simulate(grandstand, periods=20, transient=200, samples_per_period=16)
+    j = cli(["simulate", "--scenario", scenario_path, "--periods", 20, "--samples", 16,
+             "--json"], json_out=True)
+    assert r["summary"] == j["summary"]
+    assert r["poincare"].shape == (20, 6) and r["samples"]["x"].shape == (320, 6)
+    assert r["samples"]["mode"].dtype == np.uint64
+
+
+def test_orbit_matches_cli_and_log_det(grandstand, cli, scenario_path):
+    o = saltus.orbit(grandstand, period=1)
+    j = cli(["orbit", "--scenario", scenario_path, "--json"], json_out=True)
+    assert o["x"].tolist() == [c["value"] for c in j["state"]]
+    assert [(m.real, m.imag) for m in o["multipliers"]] == [(m["re"], m["im"]) for m in j["multipliers"]]
+    # The product of the multipliers is det DP.
+    assert np.prod(o["multipliers"]).real == pytest.approx(np.exp(o["log_det"]), rel=1e-9)
+    assert np.linalg.det(o["jacobian"]) == pytest.approx(np.exp(o["log_det"]), rel=1e-9)
+
+
+def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path):
+    m = saltus.regime_map(("jump_hz", 1.8, 2.2, 4), ("structure_damping", 0.01, 0.04, 3),
+                          base=grandstand, transient=50, keep=20)
+    text = cli(["map", "--scenario", scenario_path, "--x", "jump_hz:1.8:2.2:4",
+                "--y", "structure_damping:0.01:0.04:3", "--transient", 50, "--keep", 20])
+    assert m["text"] == text
+    assert m["code"].shape == (3, 4)
+
+
+def test_assess_matches_cli(repo, cli, tmp_path):
+    path = repo / "examples" / "scenarios" / "concert_jumping.toml"
+    s = saltus.Scenario.load(path)
+    a = saltus.assess(s, duration_s=20.0, limits={"rms_1s_wb": 0.74})
+    cli(["assess", path, "--duration-s", 20, "--limit", "rms_1s_wb=0.74", "--out",
+         tmp_path / "a"])
+    j = json.loads((tmp_path / "a" / "assessment.json").read_text())
+    for k in ["vibration", "modes", "groups", "regime", "checks", "admissible"]:
+        assert json_like(a[k]) == j[k], k
+    h = a["histories"]
+    assert h["t_s"].dtype == np.float64 and h["t_s"].shape == h["rms_wb"].shape
+    # The running RMS never exceeds the peak, and its maximum is the reported one.
+    assert h["rms_wb"].max() == pytest.approx(a["vibration"]["max_rms_wb"], rel=1e-12)
+    assert a["vibration"]["max_rms"] <= a["vibration"]["peak_acceleration"]
+    with pytest.raises(TypeError):
+        saltus.assess(saltus.Params())
+    with pytest.raises(ValueError):
+        saltus.assess(s, limits={"no_such_limit": 1.0})
+
+
+def test_lyapunov_sum_rule(grandstand):
+    e = saltus.lyapunov(grandstand, periods=200, transient=100)
+    assert e["exponents_per_period"].shape == (6,)
+    assert abs(e["sum_rule_error"]) < 1e-9
