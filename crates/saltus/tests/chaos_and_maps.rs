@@ -137,6 +137,32 @@ fn a_single_attractor_gives_a_uniform_basin() {
     assert_eq!(b.attractors[0].regime, Classified::Periodic(1));
 }
 
+/// Basins computed in blocks of rows (as `saltus.dask` splits them) and numbered afterwards are
+/// the basins of one run, on a grid with two attractors (the explosion at eta = 2.41).
+#[test]
+fn basins_from_blocks_of_rows_are_the_whole_basins() {
+    use saltus::regime::{basin_signatures, basins_from_signatures};
+    let cfg = BasinConfig {
+        params: Params::new(0.1, 0.9, 2.41).unwrap(),
+        z: (-6.0, 6.0, 7),
+        zdot: (-6.0, 6.0, 6),
+        transient: 100,
+        keep: 50,
+    };
+    let whole = basins(&cfg, &|| {}).unwrap();
+    assert!(whole.attractors.len() >= 2, "{:?}", whole.attractors);
+    let mut sigs = Vec::new();
+    for rows in [0..1, 1..4, 4..4, 4..6] {
+        sigs.extend(basin_signatures(&cfg, rows, &|| {}).unwrap());
+    }
+    assert_eq!(basins_from_signatures(&cfg, &sigs).unwrap(), whole);
+    // A part missing, or rows outside the grid, are refused.
+    assert!(basins_from_signatures(&cfg, &sigs[1..]).is_err());
+    assert!(basin_signatures(&cfg, 5..7, &|| {}).is_err());
+    let (z, zdot) = cfg.grid();
+    assert_eq!((z[0], z[6], zdot.len()), (-6.0, 6.0, 6));
+}
+
 #[test]
 fn bad_grids_and_ranges_are_rejected() {
     let mut cfg = small_map();

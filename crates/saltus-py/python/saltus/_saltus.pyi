@@ -1,0 +1,275 @@
+"""Type stubs of the native module ``saltus._saltus`` (written by hand; the implementation is
+``crates/saltus-py/src/lib.rs``).
+
+Conventions: ``model``/``base`` is a :class:`Params` (the paper's 2-D model) or a
+:class:`Scenario` (a crowd on a structure). Non-dimensional quantities follow MODEL.md: time
+``tau = omega_p t``, displacements in static deflections ``y_s = g / omega_p^2``, forces in body
+weights. Every function raises :class:`saltus.ParameterError` (a ``ValueError``) for bad input
+and :class:`saltus.SaltusError` for other failures, with the CLI's one-line message; long
+computations release the GIL.
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+F64 = npt.NDArray[np.float64]
+C128 = npt.NDArray[np.complex128]
+Axis = Tuple[str, float, float, int]
+Range3 = Tuple[float, float, int]
+
+class Params:
+    """The paper's model: damping ratio ``gamma``, frequency ratio ``omega`` (Omega) and floor
+    amplitude ``eta`` (in static deflections).
+
+    >>> p = Params(gamma=0.1, omega=0.9, eta=1.8)
+    >>> p.with_("eta", 2.2).eta
+    2.2
+    """
+
+    def __init__(self, gamma: float = 0.1, omega: float = 0.9, eta: float = 1.0) -> None: ...
+    @property
+    def gamma(self) -> float: ...
+    @property
+    def omega(self) -> float: ...
+    @property
+    def eta(self) -> float: ...
+    @property
+    def period(self) -> float:
+        """The forcing period ``T = 2 pi / Omega``."""
+    def with_(self, name: Literal["gamma", "omega", "eta"], value: float) -> Params: ...
+    def to_dict(self) -> Dict[str, float]: ...
+
+class Scenario:
+    """A crowd on a structural mode, read from a TOML scenario file in SI units
+    (``docs/scenario.md``). Picklable (it is sent to Dask workers as its text).
+
+    >>> s = Scenario.load("examples/scenarios/grandstand.toml")
+    >>> s.state_names
+    ['z1', 'z1dot', 'z2', 'z2dot', 'w', 'wdot']
+    """
+
+    @staticmethod
+    def load(path: Union[str, PathLike[str]]) -> Scenario: ...
+    @staticmethod
+    def parse(text: str, name: str = "<string>") -> Scenario: ...
+    @property
+    def text(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def title(self) -> Optional[str]: ...
+    @property
+    def dimension(self) -> int: ...
+    @property
+    def state_names(self) -> List[str]: ...
+    @property
+    def param_names(self) -> List[str]: ...
+    @property
+    def initial(self) -> F64: ...
+    def get(self, name: str) -> float: ...
+    def model_parameter(self, name: str, value: float) -> Tuple[str, float]:
+        """The model's name and value for ``name`` at ``value`` (SI names such as
+        ``jump_hz`` or ``structure_hz`` converted)."""
+    def describe(self) -> str: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+
+Model = Union[Params, Scenario]
+
+def grazing_eta(omega: float, gamma: float) -> float:
+    """The closed-form grazing amplitude ``eta_g(Omega, gamma)``.
+
+    >>> round(grazing_eta(0.9, 0.1), 5)
+    0.31801
+    """
+
+def calibrate(
+    rate_hz: float,
+    *,
+    person_hz: float = 3.0,
+    damping: float = 0.1,
+    g: float = 9.80665,
+    contact_ratio: Optional[float] = None,
+    jump_height_mm: Optional[float] = None,
+    dlfs: Optional[Sequence[float]] = None,
+) -> Dict[str, Any]:
+    """The actuator amplitude (body weights) that gives the target jump on a rigid floor; the
+    keys of ``saltus calibrate --json``, with ``dlfs`` an array.
+
+    >>> c = calibrate(2.0, contact_ratio=1/3)
+    >>> round(c["contact_ratio"], 6)
+    0.333333
+    """
+
+def simulate(
+    model: Model,
+    *,
+    periods: int = 100,
+    transient: int = 200,
+    samples_per_period: int = 64,
+    initial: Optional[Sequence[float]] = None,
+    f_limit: float = -5.0,
+    z_limit: float = -12.8,
+    tolerance: float = 1e-6,
+) -> Dict[str, Any]:
+    """One run from ``initial`` (default: at rest, or the scenario's initial state).
+
+    Returns ``poincare`` (``(periods, dim)``), ``samples`` (the paper's model: ``tau``,
+    ``cycles``, ``z``, ``zdot``, ``u0``, ``u1``, ``f`` arrays and a ``contact`` flag; a scenario:
+    ``tau``, ``cycles``, ``mode``, ``x`` ``(n, dim)``, ``extras``), ``events`` (``tau``,
+    ``kind``, state), ``periods`` (per-period statistics; the paper's model also the period's
+    Jacobian, ``(periods, 2, 2)``) and ``summary`` (the keys of ``saltus simulate --json``).
+
+    >>> r = simulate(Params(eta=1.8), periods=20)
+    >>> r["summary"]["regime"], r["poincare"].shape
+    ('P2', (20, 2))
+    """
+
+def sweep(
+    param: str,
+    start: float,
+    stop: float,
+    steps: int,
+    *,
+    base: Model,
+    direction: Literal["up", "down", "both"] = "up",
+    transient: int = 200,
+    keep: int = 100,
+    f_limit: float = -5.0,
+    z_limit: float = -12.8,
+    tolerance: float = 1e-6,
+) -> Dict[str, Any]:
+    """A bifurcation diagram: ``param`` from ``start`` to ``stop``, continuing initial
+    conditions. ``up``/``down`` hold one array entry per value (``value``, ``period``,
+    ``regime``, ``lambda1``...) and the kept Poincare points (``poincare``, with
+    ``point_index`` the value each belongs to).
+
+    >>> s = sweep("eta", 0.0, 3.0, 301, base=Params())
+    >>> s["up"]["poincare"].shape[1]
+    2
+    """
+
+def orbit(
+    model: Model, period: int = 1, *, guess: Optional[Sequence[float]] = None, max_iter: int = 50
+) -> Dict[str, Any]:
+    """A period-``period`` orbit by Newton shooting: ``x`` at ``tau = 0``, ``multipliers``
+    (complex), ``jacobian`` of ``P^period``, ``stable``. The paper's model also gives ``det``
+    and ``det_expected = exp(-2 gamma t_contact)``; a scenario ``log_det``.
+
+    >>> o = orbit(Params(eta=1.0))
+    >>> abs(o["det"] - o["det_expected"]) < 1e-12
+    True
+    """
+
+def continue_orbit(
+    param: str,
+    start: float,
+    stop: float,
+    *,
+    base: Model,
+    period: int = 1,
+    guess: Optional[Sequence[float]] = None,
+    max_step: float = 0.05,
+    switch_depth: int = 3,
+    max_points: int = 5000,
+) -> Dict[str, Any]:
+    """Continues a periodic orbit in ``param``: ``branches`` and ``bifurcations`` (folds, period
+    doublings, Neimark-Sacker, grazings), and for the paper's model the period-doubling
+    ``cascade`` (``doublings``, ``ratios``, ``accumulation``), as ``saltus continue --json``.
+
+    >>> c = continue_orbit("eta", 0.1, 2.1, base=Params())
+    >>> sorted({b["kind"] for b in c["bifurcations"]})
+    ['fold', 'grazing', 'period-doubling']
+    >>> round(float(c["cascade"]["doublings"][0]), 10)  # the paper reads 1.58 off its sweep
+    1.5826698052
+    """
+
+def lyapunov(
+    model: Model,
+    *,
+    periods: int = 10000,
+    transient: int = 1000,
+    initial: Optional[Sequence[float]] = None,
+) -> Dict[str, Any]:
+    """All Lyapunov exponents (per unit time and per forcing period) with the sum rule
+    checked, and the regime."""
+
+def regime_map(
+    x: Axis,
+    y: Axis,
+    *,
+    base: Model,
+    transient: int = 200,
+    keep: int = 100,
+    fresh: bool = False,
+    shard: Optional[Tuple[int, int]] = None,
+) -> Dict[str, Any]:
+    """A regime map over axes ``(param, from, to, n)``: ``text`` is the CSV ``saltus map``
+    writes (byte for byte); ``code``, ``lambda1``... are ``(rows, n_x)`` arrays. ``shard=(k,
+    n)`` computes the ``k``-th of ``n`` blocks of rows (join with :func:`merge_maps`).
+
+    >>> m = regime_map(("omega", 0.5, 1.5, 20), ("eta", 0, 3, 20), base=Params())
+    >>> m["code"].shape
+    (20, 20)
+    """
+
+def merge_maps(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> str:
+    """Joins shards' texts into the whole map's text, checking that they cover every cell once
+    (``saltus merge``)."""
+
+def basins(
+    model: Model,
+    z: Range3,
+    zdot: Range3,
+    *,
+    transient: int = 300,
+    keep: int = 200,
+    slice: Optional[Tuple[str, str]] = None,
+) -> Dict[str, Any]:
+    """Basins of attraction on a grid of initial conditions: ``ids`` (``(n_zdot, n_z)``) and
+    ``attractors``. For a scenario, ``slice`` names the two state components varied (``z`` and
+    ``zdot`` are then their ranges)."""
+
+def assess(
+    scenario: Scenario,
+    *,
+    duration_s: float = 60.0,
+    lead_s: float = 10.0,
+    sample_rate_hz: float = 1000.0,
+    limits: Optional[Mapping[str, float]] = None,
+) -> Dict[str, Any]:
+    """``saltus assess``: the keys of ``assessment.json`` (modes, vibration in m/s^2 with the
+    Wb/Wk weightings, DLFs per group, regime, checks against the limits), plus ``histories``
+    (``t_s``, ``displacement_mm``, ``acceleration``, ``rms_wb``, ``crowd_force_kn`` arrays) and
+    ``report`` (Markdown). ``limits`` overrides limit values by key (``rms_1s_wb``...)."""
+
+def assess_sweep(
+    scenario: Scenario,
+    param: str,
+    values: Sequence[float],
+    *,
+    duration_s: float = 60.0,
+    lead_s: float = 10.0,
+    sample_rate_hz: float = 1000.0,
+    limits: Optional[Mapping[str, float]] = None,
+) -> Dict[str, Any]:
+    """The assessment at each value of ``param`` (``jump_hz``, ``structure_hz``...), in
+    parallel: ``sweep.json`` of ``saltus assess --sweep``."""
+
+def version() -> str: ...
+def _basin_rows(
+    model: Params, z: Range3, zdot: Range3, rows: Tuple[int, int], *, transient: int = 300,
+    keep: int = 200
+) -> str: ...
+def _basins_from_rows(
+    model: Params, z: Range3, zdot: Range3, parts: Sequence[str], *, transient: int = 300,
+    keep: int = 200
+) -> Dict[str, Any]: ...
+def _assess_vibration(
+    texts: Sequence[str], *, duration_s: float = 60.0, lead_s: float = 10.0,
+    sample_rate_hz: float = 1000.0
+) -> Dict[str, F64]: ...
