@@ -376,10 +376,34 @@ fn resolve(s: &Loaded, asked: &str, values: &[f64]) -> PyResult<(String, Vec<f64
     Ok((name, mapped))
 }
 
-fn state_2d(v: Option<[f64; 2]>) -> PyResult<State> {
-    match v {
-        Some([z, zdot]) => State::new(0.0, z, zdot).py(),
+/// A state of the paper's model at `tau = 0` from `[z, z']` (default: at rest).
+fn state_2d(v: Option<Vec<f64>>) -> PyResult<State> {
+    match v.as_deref() {
+        Some(&[z, zdot]) => State::new(0.0, z, zdot).py(),
+        Some(v) => Err(bad(format!(
+            "invalid state: the paper's model has 2 components (z, z'), got {}",
+            v.len()
+        ))),
         None => Ok(State::at_rest(0.0)),
+    }
+}
+
+/// Newton's start for a period-`period` orbit of the paper's model: `guess`, or the CLI's
+/// default ([`saltus::orbit::attractor_point`]) with its warning.
+fn newton_start_2d(
+    py: Python<'_>,
+    guess: Option<Vec<f64>>,
+    params: Params2,
+    period: u32,
+) -> PyResult<([f64; 2], Option<String>)> {
+    match guess {
+        Some(_) => {
+            let s = state_2d(guess)?;
+            Ok(([s.z, s.zdot], None))
+        }
+        None => py
+            .detach(|| saltus::orbit::attractor_point(params, period))
+            .py(),
     }
 }
 
@@ -498,16 +522,7 @@ fn simulate<'py>(
     config.validate().py()?;
     match model_of(model)? {
         Model::Floor(p) => {
-            let x0 = match initial {
-                Some(v) if v.len() == 2 => state_2d(Some([v[0], v[1]]))?,
-                Some(v) => {
-                    return Err(bad(format!(
-                        "invalid initial state: the paper's model has 2 components (z, z'), got {}",
-                        v.len()
-                    )));
-                }
-                None => state_2d(None)?,
-            };
+            let x0 = state_2d(initial)?;
             let run = py
                 .detach(|| saltus::simulate::simulate(p, x0, &config))
                 .py()?;
@@ -793,21 +808,7 @@ fn orbit<'py>(
     saltus::orbit::check_newton(1e-12, max_iter).py()?;
     match model_of(model)? {
         Model::Floor(p) => {
-            let (x0, warning) = match guess {
-                Some(g) if g.len() == 2 => {
-                    let s = State::new(0.0, g[0], g[1]).py()?;
-                    ([s.z, s.zdot], None)
-                }
-                Some(g) => {
-                    return Err(bad(format!(
-                        "invalid guess: the paper's model has 2 components (z, z'), got {}",
-                        g.len()
-                    )));
-                }
-                None => py
-                    .detach(|| saltus::orbit::attractor_point(p, period))
-                    .py()?,
-            };
+            let (x0, warning) = newton_start_2d(py, guess, p, period)?;
             let mut residuals = Vec::new();
             let o = py
                 .detach(|| {
@@ -917,21 +918,7 @@ fn continue_fn<'py>(
             };
             cfg.validate().py()?;
             let start_params = param.apply(p, start).py()?;
-            let (x0, warning) = match guess {
-                Some(g) if g.len() == 2 => {
-                    let s = State::new(0.0, g[0], g[1]).py()?;
-                    ([s.z, s.zdot], None)
-                }
-                Some(g) => {
-                    return Err(bad(format!(
-                        "invalid guess: the paper's model has 2 components (z, z'), got {}",
-                        g.len()
-                    )));
-                }
-                None => py
-                    .detach(|| saltus::orbit::attractor_point(start_params, period))
-                    .py()?,
-            };
+            let (x0, warning) = newton_start_2d(py, guess, start_params, period)?;
             let cont = py
                 .detach(|| saltus::continuation::continue_orbit(&cfg, x0))
                 .py()?;
@@ -1046,16 +1033,7 @@ fn lyapunov<'py>(
                 samples_per_period: 0,
                 ..RunConfig::default()
             };
-            let x0 = match initial {
-                Some(v) if v.len() == 2 => state_2d(Some([v[0], v[1]]))?,
-                Some(v) => {
-                    return Err(bad(format!(
-                        "invalid initial state: the paper's model has 2 components (z, z'), got {}",
-                        v.len()
-                    )));
-                }
-                None => state_2d(None)?,
-            };
+            let x0 = state_2d(initial)?;
             let e = py
                 .detach(|| saltus::lyapunov::exponents(p, x0, &config))
                 .py()?;
@@ -1250,14 +1228,7 @@ fn merge_maps(py: Python<'_>, texts: Vec<String>, names: Option<Vec<String>>) ->
             .zip(&texts)
             .map(|(n, t)| (n.as_str(), t.as_str()))
             .collect();
-        let generic = texts
-            .first()
-            .is_some_and(|t| t.starts_with("# saltus hybrid-map "));
-        if generic {
-            saltus::analysis::map::merge_named(&shards)
-        } else {
-            saltus::regime::merge_named(&shards)
-        }
+        saltus::analysis::map::merge_any_named(&shards)
     })
     .py()
 }
@@ -1445,11 +1416,14 @@ fn _basins_from_rows<'py>(
 // assess
 // ---------------------------------------------------------------------------------------------
 
+/// Limit values by key (`rms_1s_wb`...), in key order.
+type Limits = std::collections::BTreeMap<String, f64>;
+
 fn assess_options(
     duration_s: f64,
     lead_s: f64,
     sample_rate_hz: f64,
-    limits: Option<Vec<(String, f64)>>,
+    limits: Option<Limits>,
 ) -> PyResult<saltus::assess::AssessOptions> {
     let mut o = saltus::assess::AssessOptions {
         duration_s,
@@ -1494,15 +1468,10 @@ fn assess<'py>(
     duration_s: f64,
     lead_s: f64,
     sample_rate_hz: f64,
-    limits: Option<std::collections::BTreeMap<String, f64>>,
+    limits: Option<Limits>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = scenario_of(scenario)?;
-    let o = assess_options(
-        duration_s,
-        lead_s,
-        sample_rate_hz,
-        limits.map(|m| m.into_iter().collect()),
-    )?;
+    let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
     let a = py.detach(|| saltus::assess::assess(&s.scenario, &o)).py()?;
     assessment_dict(py, &a)
 }
@@ -1521,15 +1490,10 @@ fn assess_sweep<'py>(
     duration_s: f64,
     lead_s: f64,
     sample_rate_hz: f64,
-    limits: Option<std::collections::BTreeMap<String, f64>>,
+    limits: Option<Limits>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = scenario_of(scenario)?;
-    let o = assess_options(
-        duration_s,
-        lead_s,
-        sample_rate_hz,
-        limits.map(|m| m.into_iter().collect()),
-    )?;
+    let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
     let sw = py
         .detach(|| saltus::assess::sweep(&s.scenario, param, &values, &o, &|| {}))
         .py()?;

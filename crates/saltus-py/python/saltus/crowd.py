@@ -203,6 +203,11 @@ def scenario_text(model: CrowdModel, drawn: Dict[str, np.ndarray], i: int) -> st
     return "\n".join(lines) + "\n"
 
 
+def _texts(model: CrowdModel, draws: int, seed: int):
+    drawn = draw(model, draws, seed)
+    return drawn, [scenario_text(model, drawn, i) for i in range(draws)]
+
+
 def _vibration(texts: List[str], duration_s: float, lead_s: float, sample_rate_hz: float):
     return _saltus._assess_vibration(
         texts, duration_s=duration_s, lead_s=lead_s, sample_rate_hz=sample_rate_hz
@@ -253,7 +258,6 @@ def monte_carlo(
     against ``limit`` (default 1.27 m/s^2, the top of level C of IStructE/DCLG/DCMS 2008; see
     ``saltus assess``'s caveat on the limits).
     """
-    drawn = draw(model, draws, seed)
-    texts = [scenario_text(model, drawn, i) for i in range(draws)]
+    drawn, texts = _texts(model, draws, seed)
     part = _vibration(texts, duration_s, lead_s, sample_rate_hz)
     return _result(model, drawn, [part], limit)

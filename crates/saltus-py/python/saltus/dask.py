@@ -171,8 +171,7 @@ def crowd_monte_carlo(
     tasks: Optional[int] = None,
 ) -> Dict[str, Any]:
     """:func:`saltus.crowd.monte_carlo` with its draws split into ``tasks`` chunks."""
-    drawn = crowd.draw(model, draws, seed)
-    texts = [crowd.scenario_text(model, drawn, i) for i in range(draws)]
+    drawn, texts = crowd._texts(model, draws, seed)
     n = tasks or _default_tasks(client, draws)
     futures = [
         client.submit(

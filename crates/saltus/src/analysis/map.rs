@@ -333,6 +333,22 @@ pub fn merge(texts: &[String]) -> Result<String> {
     merge_named(&shards)
 }
 
+/// The first line of the text of a map of any hybrid model ([`MapConfig::header`]).
+pub const HEADER_PREFIX: &str = "# saltus hybrid-map ";
+
+/// [`merge_named`] for shards of a map of either kind: of any hybrid model (their header
+/// starts with [`HEADER_PREFIX`]), or of the paper's model ([`crate::regime::merge_named`]).
+pub fn merge_any_named(shards: &[(&str, &str)]) -> Result<String> {
+    let generic = shards
+        .first()
+        .is_some_and(|(_, t)| t.starts_with(HEADER_PREFIX));
+    if generic {
+        merge_named(shards)
+    } else {
+        crate::regime::merge_named(shards)
+    }
+}
+
 /// [`merge`] of `(name, text)` pairs. Every shard is checked in full before anything is joined:
 /// the header names a valid grid and is written as [`MapConfig::header`] writes it, all shards
 /// share it, the columns are the map's, every line has every field in the form [`to_text`]
@@ -396,7 +412,7 @@ fn shard_error(file: &str, line: usize, problem: impl Into<String>) -> Error {
 /// a valid grid, and written exactly as [`MapConfig::header`] writes it.
 fn parse_header(file: &str, header: &str) -> Result<Header> {
     let bad = |problem: String| shard_error(file, 1, problem);
-    let rest = header.strip_prefix("# saltus hybrid-map ").ok_or_else(|| {
+    let rest = header.strip_prefix(HEADER_PREFIX).ok_or_else(|| {
         bad("not a saltus hybrid map shard (no '# saltus hybrid-map' header)".into())
     })?;
     let keys = [
