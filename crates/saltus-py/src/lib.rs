@@ -977,7 +977,7 @@ fn continue_fn<'py>(
             let bif =
                 |b: &saltus::analysis::continuation::Bifurcation| -> PyResult<Bound<'py, PyDict>> {
                     items!(py;
-                        "kind" => format!("{:?}", b.kind),
+                        "kind" => pyize(py, &b.kind)?,
                         "branch" => b.branch,
                         "value" => b.value,
                         "period" => b.period,
@@ -996,7 +996,7 @@ fn continue_fn<'py>(
                     "x" => arr2(py, &pts.iter().map(|p| p.x.clone()).collect::<Vec<_>>(), d),
                     "multipliers" => complex_rows(py, &pts.iter().map(|p| p.multipliers.clone()).collect::<Vec<_>>(), d),
                     "stable" => pts.iter().map(|p| p.stable).collect::<Vec<_>>().into_pyarray(py),
-                    "end" => format!("{:?}", b.end),
+                    "end" => pyize(py, &b.end)?,
                     "bifurcations" => b.bifurcations.clone(),
                 )?)?;
             }

@@ -102,3 +102,37 @@ def test_lyapunov_sum_rule(grandstand):
     e = saltus.lyapunov(grandstand, periods=200, transient=100)
     assert e["exponents_per_period"].shape == (6,)
     assert abs(e["sum_rule_error"]) < 1e-9
+
+
+def test_sweep_matches_cli(grandstand, cli, scenario_path):
+    s = saltus.sweep("jump_hz", 1.8, 2.2, 5, base=grandstand, transient=50, keep=4,
+                     direction="both")
+    j = cli(["sweep", "--scenario", scenario_path, "--param", "jump_hz", "--from", 1.8,
+             "--to", 2.2, "--steps", 5, "--transient", 50, "--keep", 4, "--direction", "both",
+             "--json"], json_out=True)
+    assert s["param"] == j["model_param"]
+    for side in ["up", "down"]:
+        pts = [p for p in j["points"] if p["direction"] == side]
+        d = s[side]
+        assert d["value"].tolist() == [p["value"] for p in pts]
+        assert d["regime"] == [p["regime"] for p in pts]
+        assert d["lambda1"].tolist() == [p["lambda1"] for p in pts]
+        assert d["max_abs_state"].tolist() == [p["max_abs_state"] for p in pts]
+        assert d["poincare"].tolist() == [x for p in pts for x in p["poincare"]]
+    assert s["asked_values"].tolist() == [p["si_value"] for p in j["points"] if p["direction"] == "up"]
+
+
+def test_continue_matches_cli(grandstand, cli, scenario_path):
+    c = saltus.continue_orbit("jump_hz", 1.8, 2.2, base=grandstand)
+    j = cli(["continue", "--scenario", scenario_path, "--param", "jump_hz", "--from", 1.8,
+             "--to", 2.2, "--json"], json_out=True)
+    assert [b["kind"] for b in c["bifurcations"]] == [b["kind"] for b in j["bifurcations"]]
+    assert [b["value"] for b in c["bifurcations"]] == [b["value"] for b in j["bifurcations"]]
+    for b, bj in zip(c["bifurcations"], j["bifurcations"]):
+        assert b["x"].tolist() == bj["state"]
+    fold = [b for b in c["bifurcations"] if b["kind"] == "fold"]
+    # At a fold a multiplier is +1.
+    for b in fold:
+        assert np.min(np.abs(b["multipliers"] - 1)) < 1e-6
+    br = c["branches"][0]
+    assert br["x"].shape == (len(br["value"]), 6) and br["multipliers"].dtype == np.complex128
