@@ -499,7 +499,9 @@ fn calibrate<'py>(
 /// One run: Poincare points, events, per-period statistics, dense samples and the summary.
 #[pyfunction]
 #[pyo3(signature = (model, *, periods = 100, transient = 200, samples_per_period = 64,
-                    initial = None, f_limit = -5.0, z_limit = -12.8, tolerance = 1e-6))]
+                    initial = None, f_limit = -5.0, z_limit = -12.8, tolerance = 1e-6,
+                    si = false, person_hz = 3.0, mass_kg = 80.0,
+                    g = saltus::units::STANDARD_GRAVITY))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -511,6 +513,10 @@ fn simulate<'py>(
     f_limit: f64,
     z_limit: f64,
     tolerance: f64,
+    si: bool,
+    person_hz: f64,
+    mass_kg: f64,
+    g: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let config = RunConfig {
         transient,
@@ -523,19 +529,60 @@ fn simulate<'py>(
     match model_of(model)? {
         Model::Floor(p) => {
             let x0 = state_2d(initial)?;
+            let units = saltus::units::Units::new(person_hz, mass_kg, g).py()?;
             let run = py
                 .detach(|| saltus::simulate::simulate(p, x0, &config))
                 .py()?;
-            simulate_2d(py, &run)
+            let d = simulate_2d(py, &run)?;
+            if si {
+                add_si_2d(py, &d, &run, &units)?;
+            }
+            Ok(d)
         }
         Model::Crowd(s) => {
             let x0 = state_n(&s, initial, "initial state")?;
             let run = py
                 .detach(|| saltus::analysis::simulate::run(&s.model, 0.0, &x0, &config))
                 .py()?;
-            simulate_n(py, &run)
+            let d = simulate_n(py, &run)?;
+            if si {
+                let names = saltus::analysis::simulate::si_header(&run);
+                let rows: Vec<Vec<f64>> = run
+                    .samples
+                    .iter()
+                    .map(|x| {
+                        let values: Vec<f64> = x.x.iter().chain(&x.extras).copied().collect();
+                        saltus::analysis::simulate::si_values(&run, &s.scenario.si, x.tau, &values)
+                    })
+                    .collect();
+                let samples = d.get_item("samples")?.expect("set above");
+                samples.set_item("si", arr2(py, &rows, names.len()))?;
+                samples.set_item("si_names", names)?;
+            }
+            Ok(d)
         }
     }
+}
+
+/// The SI columns of `saltus simulate --si` (`t_s`, `z_m`, `u0_m`, `u1_m`, `force_n`) and the
+/// summary's `si`, for a person of `units`.
+fn add_si_2d<'py>(
+    py: Python<'py>,
+    d: &Bound<'py, PyDict>,
+    run: &saltus::simulate::Run,
+    u: &saltus::units::Units,
+) -> PyResult<()> {
+    let s = &run.samples;
+    let samples = d.get_item("samples")?.expect("set above");
+    let col = |f: &dyn Fn(&saltus::simulate::Sample) -> f64| arr(py, s.iter().map(f).collect());
+    samples.set_item("t_s", col(&|x| u.seconds(x.tau)))?;
+    samples.set_item("z_m", col(&|x| u.metres(x.z)))?;
+    samples.set_item("u0_m", col(&|x| u.metres(x.u0)))?;
+    samples.set_item("u1_m", col(&|x| u.metres(x.u1)))?;
+    samples.set_item("force_n", col(&|x| u.newtons(x.f)))?;
+    let summary = d.get_item("summary")?.expect("set above");
+    summary.set_item("si", pyize(py, &u.si_summary(&run.params, &run.summary))?)?;
+    Ok(())
 }
 
 fn simulate_2d<'py>(py: Python<'py>, run: &saltus::simulate::Run) -> PyResult<Bound<'py, PyDict>> {

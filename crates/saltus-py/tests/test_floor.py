@@ -250,3 +250,21 @@ def test_long_computations_release_the_gil():
     elapsed = time.perf_counter() - start
     assert elapsed > 0.05, "the map was too quick to tell"
     assert ticks > 10
+
+
+def test_simulate_si_matches_cli(cli, tmp_path):
+    out = tmp_path / "si.csv"
+    j = cli(["simulate", "--eta", 1.0, "--periods", 3, "--samples", 8, "--si", "--person-hz", 2.5,
+             "--mass", 70, "--out", out, "--json"], json_out=True)
+    r = saltus.simulate(saltus.Params(0.1, 0.9, 1.0), periods=3, samples_per_period=8, si=True,
+                        person_hz=2.5, mass_kg=70.0)
+    csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    for k in ["t_s", "z_m", "u0_m", "u1_m", "force_n"]:
+        assert np.array_equal(r["samples"][k], csv[k]), k
+    assert r["summary"]["si"] == j["si"]
+    # Units by hand: t = tau / (2 pi f), y_s = g / (2 pi f)^2, force in body weights times m g.
+    w = 2 * math.pi * 2.5
+    assert np.allclose(r["samples"]["t_s"], r["samples"]["tau"] / w, rtol=1e-15, atol=0)
+    assert np.allclose(r["samples"]["z_m"], r["samples"]["z"] * 9.80665 / w**2, rtol=1e-15, atol=0)
+    assert np.allclose(r["samples"]["force_n"], r["samples"]["f"] * 70 * 9.80665, rtol=1e-15,
+                       atol=0)

@@ -136,3 +136,15 @@ def test_continue_matches_cli(grandstand, cli, scenario_path):
         assert np.min(np.abs(b["multipliers"] - 1)) < 1e-6
     br = c["branches"][0]
     assert br["x"].shape == (len(br["value"]), 6) and br["multipliers"].dtype == np.complex128
+
+
+def test_simulate_si_matches_cli(grandstand, cli, scenario_path, tmp_path):
+    out = tmp_path / "si.csv"
+    cli(["simulate", "--scenario", scenario_path, "--periods", 3, "--samples", 8, "--si",
+         "--out", out])
+    r = saltus.simulate(grandstand, periods=3, samples_per_period=8, si=True)
+    csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    names = r["samples"]["si_names"]
+    assert list(csv.dtype.names) == names + ["mode"]
+    for i, k in enumerate(names):
+        assert np.array_equal(r["samples"]["si"][:, i], csv[k]), k

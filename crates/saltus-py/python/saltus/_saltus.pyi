@@ -115,8 +115,17 @@ def simulate(
     f_limit: float = -5.0,
     z_limit: float = -12.8,
     tolerance: float = 1e-6,
+    si: bool = False,
+    person_hz: float = 3.0,
+    mass_kg: float = 80.0,
+    g: float = 9.80665,
 ) -> Dict[str, Any]:
     """One run from ``initial`` (default: at rest, or the scenario's initial state).
+
+    ``si=True`` adds the SI columns of ``saltus simulate --si``: for the paper's model
+    ``t_s``, ``z_m``, ``u0_m``, ``u1_m``, ``force_n`` (a person of ``person_hz``, ``mass_kg``
+    under ``g``) and ``summary["si"]``; for a scenario ``samples["si"]`` (``(n, k)``, in the
+    scenario's units) with its column names ``samples["si_names"]``.
 
     Returns ``poincare`` (``(periods, dim)``), ``samples`` (the paper's model: ``tau``,
     ``cycles``, ``z``, ``zdot``, ``u0``, ``u1``, ``f`` arrays and a ``contact`` flag; a scenario:
