@@ -206,8 +206,15 @@ impl Params {
 struct Loaded {
     scenario: saltus::scenario::Scenario,
     model: JumperStructure,
-    text: String,
-    name: String,
+    source: Source,
+}
+
+/// What a scenario was made from (what pickling sends).
+enum Source {
+    /// A file's text and name.
+    Text { text: String, name: String },
+    /// The one-group flags.
+    OneGroup(saltus::scenario::OneGroup),
 }
 
 /// A crowd on a structure, read from a scenario file (TOML, SI units; `docs/scenario.md`).
@@ -220,13 +227,16 @@ struct Scenario {
 impl Scenario {
     fn from_text(text: String, name: String) -> PyResult<Self> {
         let scenario = saltus::scenario::Scenario::parse(&text, &name).py()?;
+        Scenario::from_scenario(scenario, Source::Text { text, name })
+    }
+
+    fn from_scenario(scenario: saltus::scenario::Scenario, source: Source) -> PyResult<Self> {
         let model = scenario.model().py()?;
         Ok(Scenario {
             inner: Arc::new(Loaded {
                 scenario,
                 model,
-                text,
-                name,
+                source,
             }),
         })
     }
@@ -250,16 +260,55 @@ impl Scenario {
         py.detach(|| Scenario::from_text(text, name))
     }
 
-    /// The scenario's text.
-    #[getter]
-    fn text(&self) -> String {
-        self.inner.text.clone()
+    /// One group of people on a structural mode, from the CLI's one-group flags (SI units; the
+    /// defaults are MODEL.md's grandstand: 100 people of 80 kg, 3 Hz and 0.1, on a 4 Hz, 2 %,
+    /// 20 t mode, jumping at 2 Hz with an actuator of one body weight).
+    #[staticmethod]
+    #[pyo3(signature = (person_hz = 3.0, person_damping = 0.1, mass_kg = 80.0, people = 100,
+                        structure_hz = 4.0, structure_damping = 0.02, modal_mass_kg = 20000.0,
+                        rate_hz = 2.0, actuator_bw = 1.0, shaker_n = 0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn one_group(
+        person_hz: f64,
+        person_damping: f64,
+        mass_kg: f64,
+        people: u32,
+        structure_hz: f64,
+        structure_damping: f64,
+        modal_mass_kg: f64,
+        rate_hz: f64,
+        actuator_bw: f64,
+        shaker_n: f64,
+    ) -> PyResult<Self> {
+        let spec = saltus::scenario::OneGroup {
+            person_hz,
+            person_damping,
+            mass_kg,
+            people,
+            structure_hz,
+            structure_damping,
+            modal_mass_kg,
+            rate_hz,
+            actuator_bw,
+            shaker_n,
+        };
+        let scenario = saltus::scenario::Scenario::one_group(&spec).py()?;
+        Scenario::from_scenario(scenario, Source::OneGroup(spec))
     }
 
-    /// The name it was read under.
+    /// The scenario file's text (`None` for [`Scenario::one_group`]).
+    #[getter]
+    fn text(&self) -> Option<String> {
+        match &self.inner.source {
+            Source::Text { text, .. } => Some(text.clone()),
+            Source::OneGroup(_) => None,
+        }
+    }
+
+    /// The name it was read under (`"flags"` for [`Scenario::one_group`]).
     #[getter]
     fn name(&self) -> String {
-        self.inner.name.clone()
+        self.inner.scenario.file.clone()
     }
 
     /// The title, if the file has one.
@@ -316,16 +365,37 @@ impl Scenario {
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "Scenario.parse(<{} bytes>, name={:?})",
-            self.inner.text.len(),
-            self.inner.name
-        )
+        match &self.inner.source {
+            Source::Text { text, name } => {
+                format!("Scenario.parse(<{} bytes>, name={name:?})", text.len())
+            }
+            Source::OneGroup(g) => format!("Scenario.one_group({g:?})"),
+        }
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let parse = py.get_type::<Scenario>().getattr("parse")?;
-        (parse, (self.inner.text.clone(), self.inner.name.clone())).into_pyobject(py)
+        let cls = py.get_type::<Scenario>();
+        match &self.inner.source {
+            Source::Text { text, name } => {
+                (cls.getattr("parse")?, (text.clone(), name.clone())).into_pyobject(py)
+            }
+            Source::OneGroup(g) => (
+                cls.getattr("one_group")?,
+                (
+                    g.person_hz,
+                    g.person_damping,
+                    g.mass_kg,
+                    g.people,
+                    g.structure_hz,
+                    g.structure_damping,
+                    g.modal_mass_kg,
+                    g.rate_hz,
+                    g.actuator_bw,
+                    g.shaker_n,
+                ),
+            )
+                .into_pyobject(py),
+        }
     }
 }
 

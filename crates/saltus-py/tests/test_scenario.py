@@ -148,3 +148,20 @@ def test_simulate_si_matches_cli(grandstand, cli, scenario_path, tmp_path):
     assert list(csv.dtype.names) == names + ["mode"]
     for i, k in enumerate(names):
         assert np.array_equal(r["samples"]["si"][:, i], csv[k]), k
+
+
+def test_one_group_is_the_cli_one_group(cli):
+    # The defaults are the CLI's (one flag given at its default value selects the one-group model).
+    s = saltus.Scenario.one_group()
+    j = cli(["simulate", "--people", 100, "--periods", 10, "--json"], json_out=True)
+    r = saltus.simulate(s, periods=10)
+    assert r["summary"] == j["summary"]
+    t = saltus.Scenario.one_group(people=150, structure_hz=4.5, rate_hz=2.25)
+    j = cli(["orbit", "--people", 150, "--structure-hz", 4.5, "--rate-hz", 2.25, "--json"],
+            json_out=True)
+    o = saltus.orbit(t)
+    assert o["x"].tolist() == [c["value"] for c in j["state"]]
+    q = pickle.loads(pickle.dumps(t))
+    assert q.text is None and q.name == "flags" and q.describe() == t.describe()
+    with pytest.raises(ValueError):
+        saltus.Scenario.one_group(structure_hz=-1.0)

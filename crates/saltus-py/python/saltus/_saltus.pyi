@@ -57,8 +57,28 @@ class Scenario:
     def load(path: Union[str, PathLike[str]]) -> Scenario: ...
     @staticmethod
     def parse(text: str, name: str = "<string>") -> Scenario: ...
+    @staticmethod
+    def one_group(
+        person_hz: float = 3.0,
+        person_damping: float = 0.1,
+        mass_kg: float = 80.0,
+        people: int = 100,
+        structure_hz: float = 4.0,
+        structure_damping: float = 0.02,
+        modal_mass_kg: float = 20000.0,
+        rate_hz: float = 2.0,
+        actuator_bw: float = 1.0,
+        shaker_n: float = 0.0,
+    ) -> Scenario:
+        """One group on a structural mode, as the CLI's one-group flags (``--people``,
+        ``--structure-hz``...) build it; the defaults are theirs.
+
+        >>> Scenario.one_group(people=150).dimension
+        4
+        """
     @property
-    def text(self) -> str: ...
+    def text(self) -> Optional[str]:
+        """The file's text (``None`` for :meth:`one_group`)."""
     @property
     def name(self) -> str: ...
     @property
