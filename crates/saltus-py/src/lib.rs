@@ -1356,82 +1356,37 @@ fn merge_maps(py: Python<'_>, texts: Vec<String>, names: Option<Vec<String>>) ->
 
 type Range3 = (f64, f64, usize);
 
-fn basin_config(
-    p: Params2,
-    z: Range3,
-    zdot: Range3,
-    transient: u64,
-    keep: u64,
-) -> PyResult<saltus::regime::BasinConfig> {
-    let cfg = saltus::regime::BasinConfig {
-        params: p,
-        z,
-        zdot,
-        transient,
-        keep,
-    };
-    cfg.validate().py()?;
-    Ok(cfg)
+/// A basin grid of either model: the paper's `z` x `zdot`, or a scenario's slice through two
+/// state components (the others at the scenario's initial state).
+enum BasinGrid {
+    Floor(saltus::regime::BasinConfig),
+    Crowd(Arc<Loaded>, saltus::analysis::map::BasinConfig),
 }
 
-fn floor_of(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Params2> {
-    match model_of(obj)? {
-        Model::Floor(p) => Ok(p),
-        Model::Crowd(_) => Err(PyTypeError::new_err(format!(
-            "{what} takes the paper's model (saltus.Params); for a scenario use saltus.basins with slice="
-        ))),
-    }
-}
-
-fn basins_dict<'py>(py: Python<'py>, b: &saltus::regime::Basins) -> PyResult<Bound<'py, PyDict>> {
-    let (nz, nv) = (b.config.z.2, b.config.zdot.2);
-    let (zs, zdots) = b.config.grid();
-    let attractors = PyList::empty(py);
-    for a in &b.attractors {
-        attractors.append(items!(py;
-            "id" => a.id,
-            "regime" => a.regime.label(),
-            "count" => a.count,
-            "bounds" => arr(py, a.bounds.to_vec()),
-            "mean" => arr(py, a.mean.to_vec()),
-            "points" => arr2(py, &a.points, 2),
-        )?)?;
-    }
-    items!(py;
-        "params" => pyize(py, &b.config.params)?,
-        "z" => arr(py, zs),
-        "zdot" => arr(py, zdots),
-        "ids" => Array2::from_shape_vec((nv, nz), b.ids.iter().map(|&i| i as i64).collect()).expect("whole grid").into_pyarray(py),
-        "attractors" => attractors,
-    )
-}
-
-/// Basins of attraction: which attractor each initial condition of a grid goes to.
-///
-/// The paper's model: the grid is `z` x `zdot` (each `(from, to, n)`). A scenario: the grid is
-/// over two state components named by `slice` (e.g. `("z1", "w")`), the others at the
-/// scenario's initial state, with `z` and `zdot` their ranges.
-#[pyfunction]
-#[pyo3(signature = (model, z, zdot, *, transient = 300, keep = 200, slice = None))]
-fn basins<'py>(
-    py: Python<'py>,
-    model: &Bound<'py, PyAny>,
+fn basin_grid(
+    model: &Bound<'_, PyAny>,
     z: Range3,
     zdot: Range3,
     transient: u64,
     keep: u64,
     slice: Option<(String, String)>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<BasinGrid> {
     match model_of(model)? {
-        Model::Floor(p) => {
+        Model::Floor(params) => {
             if slice.is_some() {
                 return Err(bad(
                     "slice is for a scenario; the paper's model's grid is z x zdot",
                 ));
             }
-            let cfg = basin_config(p, z, zdot, transient, keep)?;
-            let b = py.detach(|| saltus::regime::basins(&cfg, &|| {})).py()?;
-            basins_dict(py, &b)
+            let cfg = saltus::regime::BasinConfig {
+                params,
+                z,
+                zdot,
+                transient,
+                keep,
+            };
+            cfg.validate().py()?;
+            Ok(BasinGrid::Floor(cfg))
         }
         Model::Crowd(s) => {
             let Some((a, b)) = slice else {
@@ -1460,36 +1415,149 @@ fn basins<'py>(
                 },
             };
             cfg.validate(&s.model).py()?;
-            let res = py
-                .detach(|| saltus::analysis::map::basins(&s.model, &cfg, &|| {}))
-                .py()?;
-            let d = s.model.dim();
-            let attractors = PyList::empty(py);
-            for at in &res.attractors {
-                attractors.append(items!(py;
-                    "id" => at.id,
-                    "regime" => label(&at.regime),
-                    "period" => at.period,
-                    "count" => at.count,
-                    "bounds" => arr2(py, &at.bounds, 2),
-                    "mean" => arr(py, at.mean.clone()),
-                    "points" => arr2(py, &at.points, d),
-                )?)?;
-            }
-            items!(py;
-                "state_names" => names.clone(),
-                "slice" => (a, b),
-                "ids" => Array2::from_shape_vec((zdot.2, z.2), res.cells.iter().map(|c| c.id as i64).collect()).expect("whole grid").into_pyarray(py),
-                "attractors" => attractors,
-            )
+            Ok(BasinGrid::Crowd(s, cfg))
         }
     }
 }
 
-/// The basin signatures of rows `rows` (values of `zdot`) as JSON text: one task of a basin
-/// grid split across processes (`saltus.dask`).
+fn json_err(e: serde_json::Error) -> PyErr {
+    raise("SaltusError", format!("bad basin part: {e}"))
+}
+
+impl BasinGrid {
+    /// The signatures of rows `rows` as JSON text.
+    fn rows(&self, py: Python<'_>, rows: std::ops::Range<usize>) -> PyResult<String> {
+        match self {
+            BasinGrid::Floor(cfg) => {
+                let v = py
+                    .detach(|| saltus::regime::basin_signatures(cfg, rows, &|| {}))
+                    .py()?;
+                serde_json::to_string(&v).map_err(json_err)
+            }
+            BasinGrid::Crowd(s, cfg) => {
+                let v = py
+                    .detach(|| saltus::analysis::map::basin_signatures(&s.model, cfg, rows, &|| {}))
+                    .py()?;
+                serde_json::to_string(&v).map_err(json_err)
+            }
+        }
+    }
+
+    /// The basins from the JSON texts of consecutive blocks of rows.
+    fn join<'py>(&self, py: Python<'py>, parts: &[String]) -> PyResult<Bound<'py, PyDict>> {
+        fn all<T: serde::de::DeserializeOwned>(parts: &[String]) -> PyResult<Vec<T>> {
+            let mut v = Vec::new();
+            for p in parts {
+                v.extend(serde_json::from_str::<Vec<T>>(p).map_err(json_err)?);
+            }
+            Ok(v)
+        }
+        match self {
+            BasinGrid::Floor(cfg) => {
+                let b = saltus::regime::basins_from_signatures(cfg, &all(parts)?).py()?;
+                floor_basins(py, &b)
+            }
+            BasinGrid::Crowd(s, cfg) => {
+                let b = saltus::analysis::map::basins_from_signatures(&s.model, cfg, &all(parts)?)
+                    .py()?;
+                crowd_basins(py, s, cfg, &b)
+            }
+        }
+    }
+
+    /// The whole grid in this process.
+    fn whole<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        match self {
+            BasinGrid::Floor(cfg) => {
+                let b = py.detach(|| saltus::regime::basins(cfg, &|| {})).py()?;
+                floor_basins(py, &b)
+            }
+            BasinGrid::Crowd(s, cfg) => {
+                let b = py
+                    .detach(|| saltus::analysis::map::basins(&s.model, cfg, &|| {}))
+                    .py()?;
+                crowd_basins(py, s, cfg, &b)
+            }
+        }
+    }
+}
+
+fn floor_basins<'py>(py: Python<'py>, b: &saltus::regime::Basins) -> PyResult<Bound<'py, PyDict>> {
+    let (nz, nv) = (b.config.z.2, b.config.zdot.2);
+    let (zs, zdots) = b.config.grid();
+    let attractors = PyList::empty(py);
+    for a in &b.attractors {
+        attractors.append(items!(py;
+            "id" => a.id,
+            "regime" => a.regime.label(),
+            "count" => a.count,
+            "bounds" => arr(py, a.bounds.to_vec()),
+            "mean" => arr(py, a.mean.to_vec()),
+            "points" => arr2(py, &a.points, 2),
+        )?)?;
+    }
+    items!(py;
+        "params" => pyize(py, &b.config.params)?,
+        "z" => arr(py, zs),
+        "zdot" => arr(py, zdots),
+        "ids" => Array2::from_shape_vec((nv, nz), b.ids.iter().map(|&i| i as i64).collect()).expect("whole grid").into_pyarray(py),
+        "attractors" => attractors,
+    )
+}
+
+fn crowd_basins<'py>(
+    py: Python<'py>,
+    s: &Loaded,
+    cfg: &saltus::analysis::map::BasinConfig,
+    res: &saltus::analysis::map::Basins,
+) -> PyResult<Bound<'py, PyDict>> {
+    let names = s.model.state_names();
+    let d = s.model.dim();
+    let attractors = PyList::empty(py);
+    for at in &res.attractors {
+        attractors.append(items!(py;
+            "id" => at.id,
+            "regime" => label(&at.regime),
+            "period" => at.period,
+            "count" => at.count,
+            "bounds" => arr2(py, &at.bounds, 2),
+            "mean" => arr(py, at.mean.clone()),
+            "points" => arr2(py, &at.points, d),
+        )?)?;
+    }
+    let (na, nb) = (cfg.a.1.2, cfg.b.1.2);
+    items!(py;
+        "state_names" => names.clone(),
+        "slice" => (names[cfg.a.0].clone(), names[cfg.b.0].clone()),
+        "ids" => Array2::from_shape_vec((nb, na), res.cells.iter().map(|c| c.id as i64).collect()).expect("whole grid").into_pyarray(py),
+        "attractors" => attractors,
+    )
+}
+
+/// Basins of attraction: which attractor each initial condition of a grid goes to.
+///
+/// The paper's model: the grid is `z` x `zdot` (each `(from, to, n)`). A scenario: the grid is
+/// over two state components named by `slice` (e.g. `("z1", "w")`), the others at the
+/// scenario's initial state, with `z` and `zdot` their ranges.
 #[pyfunction]
-#[pyo3(signature = (model, z, zdot, rows, *, transient = 300, keep = 200))]
+#[pyo3(signature = (model, z, zdot, *, transient = 300, keep = 200, slice = None))]
+fn basins<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    z: Range3,
+    zdot: Range3,
+    transient: u64,
+    keep: u64,
+    slice: Option<(String, String)>,
+) -> PyResult<Bound<'py, PyDict>> {
+    basin_grid(model, z, zdot, transient, keep, slice)?.whole(py)
+}
+
+/// The basin signatures of rows `rows` (values of `zdot`, or of the slice's second component)
+/// as JSON text: one task of a basin grid split across processes (`saltus.dask`).
+#[pyfunction]
+#[pyo3(signature = (model, z, zdot, rows, *, transient = 300, keep = 200, slice = None))]
+#[allow(clippy::too_many_arguments)]
 fn _basin_rows(
     py: Python<'_>,
     model: &Bound<'_, PyAny>,
@@ -1498,17 +1566,15 @@ fn _basin_rows(
     rows: (usize, usize),
     transient: u64,
     keep: u64,
+    slice: Option<(String, String)>,
 ) -> PyResult<String> {
-    let cfg = basin_config(floor_of(model, "split basins")?, z, zdot, transient, keep)?;
-    let sigs = py
-        .detach(|| saltus::regime::basin_signatures(&cfg, rows.0..rows.1, &|| {}))
-        .py()?;
-    serde_json::to_string(&sigs).map_err(|e| raise("SaltusError", e.to_string()))
+    basin_grid(model, z, zdot, transient, keep, slice)?.rows(py, rows.0..rows.1)
 }
 
 /// The basins of a grid from the JSON texts of [`_basin_rows`] of consecutive blocks of rows.
 #[pyfunction]
-#[pyo3(signature = (model, z, zdot, parts, *, transient = 300, keep = 200))]
+#[pyo3(signature = (model, z, zdot, parts, *, transient = 300, keep = 200, slice = None))]
+#[allow(clippy::too_many_arguments)]
 fn _basins_from_rows<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -1517,16 +1583,9 @@ fn _basins_from_rows<'py>(
     parts: Vec<String>,
     transient: u64,
     keep: u64,
+    slice: Option<(String, String)>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = basin_config(floor_of(model, "split basins")?, z, zdot, transient, keep)?;
-    let mut sigs = Vec::new();
-    for p in &parts {
-        let v: Vec<saltus::regime::BasinSignature> = serde_json::from_str(p)
-            .map_err(|e| raise("SaltusError", format!("bad basin part: {e}")))?;
-        sigs.extend(v);
-    }
-    let b = saltus::regime::basins_from_signatures(&cfg, &sigs).py()?;
-    basins_dict(py, &b)
+    basin_grid(model, z, zdot, transient, keep, slice)?.join(py, &parts)
 }
 
 // ---------------------------------------------------------------------------------------------

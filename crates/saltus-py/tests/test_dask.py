@@ -86,3 +86,11 @@ def test_blocks_cover_the_rows():
         b = sd.blocks(n, k)
         assert b[0][0] == 0 and b[-1][1] == n
         assert all(b[i][1] == b[i + 1][0] for i in range(len(b) - 1))
+
+
+def test_scenario_basins(client, scenario_path):
+    s = saltus.Scenario.load(scenario_path)
+    kw = dict(transient=40, keep=20, slice=("z1", "w"))
+    local = saltus.basins(s, (-4, 0, 4), (-0.6, 0, 5), **kw)
+    dist = sd.basins(client, s, (-4, 0, 4), (-0.6, 0, 5), tasks=2, **kw)
+    assert same_bytes(dist, local)

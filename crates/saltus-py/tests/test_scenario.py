@@ -165,3 +165,15 @@ def test_one_group_is_the_cli_one_group(cli):
     assert q.text is None and q.name == "flags" and q.describe() == t.describe()
     with pytest.raises(ValueError):
         saltus.Scenario.one_group(structure_hz=-1.0)
+
+
+def test_basins_match_cli(grandstand, cli, scenario_path):
+    b = saltus.basins(grandstand, (-4, 0, 5), (-0.6, 0, 4), transient=60, keep=30,
+                      slice=("z1", "w"))
+    j = cli(["basins", "--scenario", scenario_path, "--slice", "z1,w", "--i-range", "-4:0:5",
+             "--j-range=-0.6:0:4", "--transient", 60, "--keep", 30, "--json"], json_out=True)
+    assert b["ids"].shape == (4, 5)
+    assert [a["regime"] for a in b["attractors"]] == [a["regime"] for a in j["attractors"]]
+    assert [a["count"] for a in b["attractors"]] == [a["count"] for a in j["attractors"]]
+    with pytest.raises(ValueError, match="unknown state component"):
+        saltus.basins(grandstand, (-4, 0, 5), (-0.6, 0, 4), slice=("z1", "q"))

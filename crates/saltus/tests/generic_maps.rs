@@ -337,4 +337,13 @@ fn coupled_basins_are_consistent() {
         .collect();
     eprintln!("coupled basins: {found:?}");
     assert!(b.attractors[0].points.iter().all(|p| p.len() == 4));
+    // Computed in blocks of rows and numbered afterwards (as `saltus.dask` splits them): the
+    // same basins.
+    let mut sigs = Vec::new();
+    for rows in [0..2, 2..2, 2..5] {
+        sigs.extend(map::basin_signatures(&sys, &cfg, rows, &|| {}).unwrap());
+    }
+    assert_eq!(map::basins_from_signatures(&sys, &cfg, &sigs).unwrap(), b);
+    assert!(map::basins_from_signatures(&sys, &cfg, &sigs[..24]).is_err());
+    assert!(map::basin_signatures(&sys, &cfg, 4..6, &|| {}).is_err());
 }

@@ -291,12 +291,12 @@ def assess_sweep(
 
 def version() -> str: ...
 def _basin_rows(
-    model: Params, z: Range3, zdot: Range3, rows: Tuple[int, int], *, transient: int = 300,
-    keep: int = 200
+    model: Model, z: Range3, zdot: Range3, rows: Tuple[int, int], *, transient: int = 300,
+    keep: int = 200, slice: Optional[Tuple[str, str]] = None
 ) -> str: ...
 def _basins_from_rows(
-    model: Params, z: Range3, zdot: Range3, parts: Sequence[str], *, transient: int = 300,
-    keep: int = 200
+    model: Model, z: Range3, zdot: Range3, parts: Sequence[str], *, transient: int = 300,
+    keep: int = 200, slice: Optional[Tuple[str, str]] = None
 ) -> Dict[str, Any]: ...
 def _assess_vibration(
     texts: Sequence[str], *, duration_s: float = 60.0, lead_s: float = 10.0,

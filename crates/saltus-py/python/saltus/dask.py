@@ -127,8 +127,10 @@ def sweep_lines(
     return client.gather(futures)
 
 
-def _basin_rows(model, z, zdot, rows, transient, keep):
-    return _saltus._basin_rows(model, z, zdot, rows, transient=transient, keep=keep)
+def _basin_rows(model, z, zdot, rows, transient, keep, slice):
+    return _saltus._basin_rows(
+        model, z, zdot, rows, transient=transient, keep=keep, slice=slice
+    )
 
 
 def basins(
@@ -139,19 +141,22 @@ def basins(
     *,
     transient: int = 300,
     keep: int = 200,
+    slice: Optional[Tuple[str, str]] = None,
     tasks: Optional[int] = None,
 ) -> Dict[str, Any]:
-    """:func:`saltus.basins` of the paper's model, its rows (values of ``zdot``) split into
-    ``tasks`` blocks; the attractors are numbered over the whole grid in row-major order, as
-    one run numbers them."""
+    """:func:`saltus.basins` (of either model; ``slice`` for a scenario), its rows (values of
+    ``zdot``, or of the slice's second component) split into ``tasks`` blocks; the attractors
+    are numbered over the whole grid in row-major order, as one run numbers them."""
     n_rows = int(zdot[2])
     n = tasks or _default_tasks(client, n_rows)
     futures = [
-        client.submit(_basin_rows, model, z, zdot, b, transient, keep, pure=False)
+        client.submit(_basin_rows, model, z, zdot, b, transient, keep, slice, pure=False)
         for b in blocks(n_rows, n)
     ]
     parts = client.gather(futures)
-    return _saltus._basins_from_rows(model, z, zdot, parts, transient=transient, keep=keep)
+    return _saltus._basins_from_rows(
+        model, z, zdot, parts, transient=transient, keep=keep, slice=slice
+    )
 
 
 def _crowd_chunk(texts, duration_s, lead_s, sample_rate_hz):

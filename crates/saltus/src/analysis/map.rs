@@ -826,15 +826,25 @@ pub struct Basins {
     pub attractors: Vec<Attractor>,
 }
 
-struct Signature {
-    regime: Classified,
-    period: usize,
-    points: Vec<Vec<f64>>,
-    bounds: Vec<[f64; 2]>,
-    mean: Vec<f64>,
+/// What one initial condition of a basin grid settles to: its regime, period and kept Poincare
+/// points, with their bounds and mean per component. Computed for any block of rows by
+/// [`basin_signatures`] and numbered into attractors by [`basins_from_signatures`], so a grid
+/// can be split across processes and joined into exactly the [`Basins`] of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BasinSignature {
+    /// Regime.
+    pub regime: Classified,
+    /// Period (0 for none).
+    pub period: usize,
+    /// Kept Poincare points (full states).
+    pub points: Vec<Vec<f64>>,
+    /// `[min, max]` of each component over the points.
+    pub bounds: Vec<[f64; 2]>,
+    /// Mean of each component.
+    pub mean: Vec<f64>,
 }
 
-fn signature(regime: Classified, period: usize, pts: Vec<Vec<f64>>) -> Signature {
+fn signature(regime: Classified, period: usize, pts: Vec<Vec<f64>>) -> BasinSignature {
     let n = pts.first().map_or(0, Vec::len);
     let mut b = vec![[f64::INFINITY, f64::NEG_INFINITY]; n];
     let mut m = vec![0.0; n];
@@ -845,7 +855,7 @@ fn signature(regime: Classified, period: usize, pts: Vec<Vec<f64>>) -> Signature
             m[i] += p[i] / pts.len() as f64;
         }
     }
-    Signature {
+    BasinSignature {
         regime,
         period,
         points: pts,
@@ -863,7 +873,7 @@ fn short(r: Classified) -> bool {
     matches!(r, Classified::Bobbing) || matches!(r, Classified::Periodic(n) if n <= SHORT_PERIOD)
 }
 
-fn same(a: &Signature, b: &Attractor) -> bool {
+fn same(a: &BasinSignature, b: &Attractor) -> bool {
     if (short(a.regime) || short(b.regime)) && a.regime != b.regime {
         return false;
     }
@@ -888,8 +898,27 @@ fn same(a: &Signature, b: &Attractor) -> bool {
 /// order, so the result does not depend on the number of threads). `tick` is called after
 /// each initial condition.
 pub fn basins<S: Hybrid>(sys: &S, cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
+    let sigs = basin_signatures(sys, cfg, 0..cfg.b.1.2, tick)?;
+    basins_from_signatures(sys, cfg, &sigs)
+}
+
+/// The signatures of the cells of rows `rows` (values of the second component `b`), in
+/// row-major order (in parallel over rows). `tick` is called after each cell.
+pub fn basin_signatures<S: Hybrid>(
+    sys: &S,
+    cfg: &BasinConfig,
+    rows: std::ops::Range<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<BasinSignature>> {
     cfg.validate(sys)?;
-    let sigs: Vec<Signature> = (0..cfg.b.1.2)
+    if rows.end > cfg.b.1.2 || rows.start > rows.end {
+        return Err(Error::InvalidParameter {
+            name: "rows",
+            value: rows.end as f64,
+            requirement: "rows must lie within the grid",
+        });
+    }
+    Ok(rows
         .into_par_iter()
         .map(|ib| {
             (0..cfg.a.1.2)
@@ -903,10 +932,27 @@ pub fn basins<S: Hybrid>(sys: &S, cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -
         .collect::<Result<Vec<_>>>()?
         .into_iter()
         .flatten()
-        .collect();
+        .collect())
+}
+
+/// Numbers the signatures of a whole grid (row-major order, as [`basin_signatures`] of all
+/// rows gives them, or its blocks of rows concatenated in order) into attractors.
+pub fn basins_from_signatures<S: Hybrid>(
+    sys: &S,
+    cfg: &BasinConfig,
+    sigs: &[BasinSignature],
+) -> Result<Basins> {
+    cfg.validate(sys)?;
+    if sigs.len() != cfg.a.1.2 * cfg.b.1.2 {
+        return Err(Error::InvalidParameter {
+            name: "signatures",
+            value: sigs.len() as f64,
+            requirement: "there must be one for each cell of the grid",
+        });
+    }
     let mut attractors: Vec<Attractor> = Vec::new();
     let mut cells = Vec::with_capacity(sigs.len());
-    for s in &sigs {
+    for s in sigs {
         let id = match attractors.iter().position(|a| same(s, a)) {
             Some(i) => i,
             None => {
