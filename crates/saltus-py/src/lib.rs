@@ -81,6 +81,63 @@ impl<T> OrPy<T> for saltus::Result<T> {
     }
 }
 
+/// Runs `work` off the GIL in a thread of its own, checking for signals every 100 ms
+/// meanwhile. On one (Ctrl-C in a notebook), the work stops at its next call of `tick` (after
+/// the cell, value or draw in progress) and the signal's exception (`KeyboardInterrupt`) is
+/// raised; nothing is returned. `tick` stops the work by unwinding with a private payload that
+/// no hook prints (`resume_unwind`), caught here; rayon carries it out of its workers.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&(dyn Fn() + Sync)) -> saltus::Result<T> + Send,
+) -> PyResult<T> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Condvar, Mutex};
+    struct Cancelled;
+    let cancel = AtomicBool::new(false);
+    let tick = || {
+        if cancel.load(Ordering::Relaxed) {
+            std::panic::resume_unwind(Box::new(Cancelled));
+        }
+    };
+    let done = (Mutex::new(false), Condvar::new());
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(|| {
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(&tick)));
+            *done.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
+            done.1.notify_all();
+            r
+        });
+        let mut signal = None;
+        loop {
+            let finished = py.detach(|| {
+                let g = done.0.lock().unwrap_or_else(|e| e.into_inner());
+                let (g, _) = done
+                    .1
+                    .wait_timeout_while(g, std::time::Duration::from_millis(100), |f| !*f)
+                    .unwrap_or_else(|e| e.into_inner());
+                *g
+            });
+            if finished {
+                break;
+            }
+            if signal.is_none()
+                && let Err(e) = py.check_signals()
+            {
+                signal = Some(e);
+                cancel.store(true, Ordering::Relaxed);
+            }
+        }
+        let outcome = py
+            .detach(|| worker.join())
+            .expect("the worker catches its panics");
+        match (signal, outcome) {
+            (Some(e), _) => Err(e),
+            (None, Ok(r)) => r.py(),
+            (None, Err(payload)) => std::panic::resume_unwind(payload),
+        }
+    })
+}
+
 fn pyize<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
     Ok(pythonize::pythonize(py, v)?)
 }
@@ -806,7 +863,7 @@ fn sweep_fn<'py>(
                 tolerance,
             };
             config.validate().py()?;
-            let s = py.detach(|| saltus::sweep::sweep(&config, &|| {})).py()?;
+            let s = interruptible(py, |tick| saltus::sweep::sweep(&config, tick))?;
             let side = |pts: &[saltus::sweep::SweepPoint]| -> PyResult<Bound<'py, PyDict>> {
                 let col =
                     |f: fn(&saltus::sweep::SweepPoint) -> f64| arr(py, pts.iter().map(f).collect());
@@ -1249,9 +1306,9 @@ fn regime_map<'py>(
             let rows = rows_of(shard, cfg.y.n, |k, n| {
                 saltus::regime::shard_rows(&cfg, k, n)
             })?;
-            let cells = py
-                .detach(|| saltus::regime::compute_rows(&cfg, rows.clone(), &|| {}))
-                .py()?;
+            let cells = interruptible(py, |tick| {
+                saltus::regime::compute_rows(&cfg, rows.clone(), tick)
+            })?;
             let text = saltus::regime::to_text(&cfg, &cells);
             let (ny, nx) = (cells.len(), cfg.x.n);
             let flat: Vec<&saltus::regime::Cell> = cells.iter().flatten().collect();
@@ -1296,11 +1353,9 @@ fn regime_map<'py>(
             let rows = rows_of(shard, cfg.y.n, |k, n| {
                 saltus::analysis::map::shard_rows(&cfg, k, n)
             })?;
-            let cells = py
-                .detach(|| {
-                    saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), &|| {})
-                })
-                .py()?;
+            let cells = interruptible(py, |tick| {
+                saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), tick)
+            })?;
             let text = saltus::analysis::map::to_text(&s.model, &cfg, &cells);
             let (ny, nx) = (cells.len(), cfg.x.n);
             let flat: Vec<&saltus::analysis::map::Cell> = cells.iter().flatten().collect();
@@ -1429,15 +1484,14 @@ impl BasinGrid {
     fn rows(&self, py: Python<'_>, rows: std::ops::Range<usize>) -> PyResult<String> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let v = py
-                    .detach(|| saltus::regime::basin_signatures(cfg, rows, &|| {}))
-                    .py()?;
+                let v =
+                    interruptible(py, |tick| saltus::regime::basin_signatures(cfg, rows, tick))?;
                 serde_json::to_string(&v).map_err(json_err)
             }
             BasinGrid::Crowd(s, cfg) => {
-                let v = py
-                    .detach(|| saltus::analysis::map::basin_signatures(&s.model, cfg, rows, &|| {}))
-                    .py()?;
+                let v = interruptible(py, |tick| {
+                    saltus::analysis::map::basin_signatures(&s.model, cfg, rows, tick)
+                })?;
                 serde_json::to_string(&v).map_err(json_err)
             }
         }
@@ -1469,13 +1523,13 @@ impl BasinGrid {
     fn whole<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let b = py.detach(|| saltus::regime::basins(cfg, &|| {})).py()?;
+                let b = interruptible(py, |tick| saltus::regime::basins(cfg, tick))?;
                 floor_basins(py, &b)
             }
             BasinGrid::Crowd(s, cfg) => {
-                let b = py
-                    .detach(|| saltus::analysis::map::basins(&s.model, cfg, &|| {}))
-                    .py()?;
+                let b = interruptible(py, |tick| {
+                    saltus::analysis::map::basins(&s.model, cfg, tick)
+                })?;
                 crowd_basins(py, s, cfg, &b)
             }
         }
@@ -1670,9 +1724,9 @@ fn assess_sweep<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = scenario_of(scenario)?;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
-    let sw = py
-        .detach(|| saltus::assess::sweep(&s.scenario, param, &values, &o, &|| {}))
-        .py()?;
+    let sw = interruptible(py, |tick| {
+        saltus::assess::sweep(&s.scenario, param, &values, &o, tick)
+    })?;
     pyize(py, &sw)
 }
 
@@ -1689,17 +1743,18 @@ fn _assess_vibration<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     use rayon::prelude::*;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, None)?;
-    let out: Vec<saltus::Result<saltus::assess::Vibration>> = py.detach(|| {
+    let v: Vec<saltus::assess::Vibration> = interruptible(py, |tick| {
         texts
             .par_iter()
             .enumerate()
             .map(|(i, t)| {
                 let sc = saltus::scenario::Scenario::parse(t, &format!("draw {}", i + 1))?;
-                saltus::assess::assess(&sc, &o).map(|a| a.vibration)
+                let v = saltus::assess::assess(&sc, &o).map(|a| a.vibration);
+                tick();
+                v
             })
             .collect()
-    });
-    let v = out.into_iter().collect::<saltus::Result<Vec<_>>>().py()?;
+    })?;
     let col = |f: fn(&saltus::assess::Vibration) -> f64| arr(py, v.iter().map(f).collect());
     items!(py;
         "max_rms_wb" => col(|x| x.max_rms_wb),

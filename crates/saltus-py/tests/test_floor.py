@@ -268,3 +268,21 @@ def test_simulate_si_matches_cli(cli, tmp_path):
     assert np.allclose(r["samples"]["z_m"], r["samples"]["z"] * 9.80665 / w**2, rtol=1e-15, atol=0)
     assert np.allclose(r["samples"]["force_n"], r["samples"]["f"] * 70 * 9.80665, rtol=1e-15,
                        atol=0)
+
+
+def test_ctrl_c_stops_a_long_map():
+    # A map of some 20 s, interrupted after 0.3 s as Ctrl-C would (the signal's flag set for
+    # the main thread): KeyboardInterrupt within about a cell's time, and the next call works.
+    import _thread
+
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        saltus.regime_map(("omega", 0.5, 1.5, 300), ("eta", 0, 3, 300), base=saltus.Params(),
+                          transient=200, keep=100)
+    elapsed = time.perf_counter() - start
+    timer.join()
+    assert elapsed < 2.0
+    m = saltus.regime_map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params())
+    assert m["code"].shape == (4, 5)

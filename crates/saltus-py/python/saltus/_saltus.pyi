@@ -6,7 +6,8 @@ Conventions: ``model``/``base`` is a :class:`Params` (the paper's 2-D model) or 
 ``tau = omega_p t``, displacements in static deflections ``y_s = g / omega_p^2``, forces in body
 weights. Every function raises :class:`saltus.ParameterError` (a ``ValueError``) for bad input
 and :class:`saltus.SaltusError` for other failures, with the CLI's one-line message; long
-computations release the GIL.
+computations release the GIL, and maps, basins, 2-D sweeps, assessment sweeps and crowd draws
+stop on Ctrl-C (``KeyboardInterrupt``) after the cell or value in progress.
 """
 
 from __future__ import annotations
