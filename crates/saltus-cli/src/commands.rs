@@ -4,7 +4,7 @@ use crate::cli::{
     BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
     MergeArgs, OrbitArgs, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
 };
-use crate::output::{Format, check_distinct, check_target, write_atomic};
+use crate::output::{Format, TABLE, check_distinct, check_target, write_atomic, write_table};
 use crate::scenario_analyses as sa;
 use anyhow::Result;
 use saltus::bobbing::grazing_eta;
@@ -69,7 +69,7 @@ struct SimulateJob {
     config: RunConfig,
     units: Option<Units>,
     out: Option<(std::path::PathBuf, Format)>,
-    events: Option<std::path::PathBuf>,
+    events: Option<(std::path::PathBuf, Format)>,
     json: bool,
 }
 
@@ -94,12 +94,16 @@ impl SimulateJob {
         config.validate()?;
         let units = Units::new(a.person_hz, a.mass, a.g)?;
         let out = match &a.out {
-            Some(p) => Some((p.clone(), check_target(p, &[Format::Csv, Format::Json])?)),
+            Some(p) => Some((
+                p.clone(),
+                check_target(p, &[Format::Csv, Format::Json, Format::Parquet])?,
+            )),
             None => None,
         };
-        if let Some(p) = &a.events {
-            check_target(p, &[Format::Csv])?;
-        }
+        let events = match &a.events {
+            Some(p) => Some((p.clone(), check_target(p, TABLE)?)),
+            None => None,
+        };
         check_distinct(&[
             ("--out", a.out.as_deref()),
             ("--events", a.events.as_deref()),
@@ -110,7 +114,7 @@ impl SimulateJob {
             config,
             units: a.si.then_some(units),
             out,
-            events: a.events.clone(),
+            events,
             json: a.json,
         })
     }
@@ -173,13 +177,13 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<()> {
     let job = SimulateJob::from_args(args)?;
     let run = simulate(job.params, job.initial, &job.config)?;
     if let Some((path, format)) = &job.out {
-        write_atomic(path, |w| match format {
-            Format::Csv => write_samples_csv(w, &run, job.units.as_ref()),
-            Format::Json => write_run_json(w, &run, job.units.as_ref()),
-        })?;
+        match format {
+            Format::Json => write_atomic(path, |w| write_run_json(w, &run, job.units.as_ref()))?,
+            _ => write_table(path, *format, &run.samples_table(job.units.as_ref())?)?,
+        }
     }
-    if let Some(path) = &job.events {
-        write_atomic(path, |w| write_events_csv(w, &run))?;
+    if let Some((path, format)) = &job.events {
+        write_table(path, *format, &run.events_table()?)?;
     }
     let summary = summary_of(&run, job.units.as_ref())?;
     let stdout = std::io::stdout();
@@ -242,57 +246,6 @@ fn write_text_summary(w: &mut dyn Write, s: &SimulateSummary) -> Result<()> {
             si.structure_acceleration_m_s2, si.structure_acceleration_g, si.peak_force_n
         )?;
     }
-    Ok(())
-}
-
-fn write_samples_csv(w: &mut dyn Write, run: &Run, units: Option<&Units>) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(w);
-    let mut header = vec!["tau", "cycles", "z", "zdot", "u0", "u1", "f", "phase"];
-    if units.is_some() {
-        header.extend(["t_s", "z_m", "u0_m", "u1_m", "force_n"]);
-    }
-    csv.write_record(&header)?;
-    for s in &run.samples {
-        let phase = match s.phase {
-            saltus::model::Phase::Contact => "contact",
-            saltus::model::Phase::Flight => "flight",
-        };
-        let mut row: Vec<String> = [s.tau, s.cycles, s.z, s.zdot, s.u0, s.u1, s.f]
-            .iter()
-            .map(|x| x.to_string())
-            .collect();
-        row.push(phase.to_string());
-        if let Some(u) = units {
-            for x in [
-                u.seconds(s.tau),
-                u.metres(s.z),
-                u.metres(s.u0),
-                u.metres(s.u1),
-                u.newtons(s.f),
-            ] {
-                row.push(x.to_string());
-            }
-        }
-        csv.write_record(&row)?;
-    }
-    csv.flush()?;
-    Ok(())
-}
-
-fn write_events_csv(w: &mut dyn Write, run: &Run) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(w);
-    csv.write_record(["kind", "tau", "cycles", "z", "zdot"])?;
-    let period = run.params.period();
-    for e in &run.events {
-        csv.write_record([
-            e.kind.name().to_string(),
-            e.tau.to_string(),
-            ((e.tau - run.initial.tau) / period).to_string(),
-            e.z.to_string(),
-            e.zdot.to_string(),
-        ])?;
-    }
-    csv.flush()?;
     Ok(())
 }
 
@@ -381,9 +334,10 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     // The swept parameter may make the base invalid (say eta = 0 when sweeping omega): check the
     // others through the range ends.
     config.validate_with(auto)?;
-    if let Some(p) = &args.out {
-        check_target(p, &[Format::Csv])?;
-    }
+    let out = match &args.out {
+        Some(p) => Some((p, check_target(p, TABLE)?)),
+        None => None,
+    };
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
@@ -400,8 +354,8 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     let bar = crate::output::progress(total, "sweep");
     let result = saltus::sweep::sweep_with(&config, auto, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    if let Some(path) = &args.out {
-        write_atomic(path, |w| write_sweep_csv(w, &result))?;
+    if let Some((path, format)) = out {
+        write_table(path, format, &result.table()?)?;
     }
     if let Some(path) = &args.plot {
         let title = format!(
@@ -528,62 +482,6 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
         }
     }
     out.flush()?;
-    Ok(())
-}
-
-fn transient_end_name(end: saltus::sweep::TransientEnd) -> &'static str {
-    use saltus::sweep::TransientEnd;
-    match end {
-        TransientEnd::Fixed => "fixed",
-        TransientEnd::Periodic => "periodic",
-        TransientEnd::Lyapunov => "lyapunov",
-        TransientEnd::Cap => "cap",
-    }
-}
-
-fn write_sweep_csv(w: &mut dyn Write, s: &saltus::sweep::Sweep) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(w);
-    csv.write_record([
-        "direction",
-        "value",
-        "k",
-        "z",
-        "zdot",
-        "period",
-        "regime",
-        "f_min",
-        "f_max",
-        "z_max",
-        "force_ok",
-        "compression_ok",
-        "transient_used",
-        "settled",
-        "transient_end",
-    ])?;
-    for (direction, points) in [("up", &s.up), ("down", &s.down)] {
-        for p in points {
-            for (k, q) in p.poincare.iter().enumerate() {
-                csv.write_record([
-                    direction.to_string(),
-                    p.value.to_string(),
-                    k.to_string(),
-                    q[0].to_string(),
-                    q[1].to_string(),
-                    p.period.to_string(),
-                    p.regime.label(),
-                    p.f_min.to_string(),
-                    p.f_max.to_string(),
-                    p.z_max.to_string(),
-                    p.admissible.force_ok.to_string(),
-                    p.admissible.compression_ok.to_string(),
-                    p.transient_used.to_string(),
-                    p.settled.to_string(),
-                    transient_end_name(p.transient_end).to_string(),
-                ])?;
-            }
-        }
-    }
-    csv.flush()?;
     Ok(())
 }
 

@@ -100,32 +100,64 @@ impl Drop for Staged {
 pub enum Format {
     Csv,
     Json,
+    Parquet,
 }
 
-/// Checks before any work that `path` can be written: a known extension (if `allowed` is not
-/// empty), an existing parent directory in which a file can be created.
+impl Format {
+    const ALL: [Format; 3] = [Format::Csv, Format::Json, Format::Parquet];
+
+    fn extension(self) -> &'static str {
+        match self {
+            Format::Csv => "csv",
+            Format::Json => "json",
+            Format::Parquet => "parquet",
+        }
+    }
+}
+
+/// The tabular formats: CSV or Parquet.
+pub const TABLE: &[Format] = &[Format::Csv, Format::Parquet];
+
+/// Checks before any work that `path` can be written: an extension of one of the `allowed`
+/// formats, an existing parent directory in which a file can be created.
 pub fn check_target(path: &Path, allowed: &[Format]) -> Result<Format> {
-    let format = match path.extension().and_then(|e| e.to_str()) {
-        Some(e) if e.eq_ignore_ascii_case("csv") => Format::Csv,
-        Some(e) if e.eq_ignore_ascii_case("json") => Format::Json,
-        _ => bail!(
-            "cannot write {}: unknown extension (use {})",
-            path.display(),
-            allowed
-                .iter()
-                .map(|f| match f {
-                    Format::Csv => ".csv",
-                    Format::Json => ".json",
-                })
-                .collect::<Vec<_>>()
-                .join(" or ")
-        ),
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let names: Vec<String> = allowed
+        .iter()
+        .map(|f| format!(".{}", f.extension()))
+        .collect();
+    let names = match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => names.join(""),
+    };
+    let Some(format) = Format::ALL
+        .into_iter()
+        .find(|f| ext.eq_ignore_ascii_case(f.extension()))
+    else {
+        bail!(
+            "cannot write {}: unknown extension (use {names})",
+            path.display()
+        );
     };
     if !allowed.contains(&format) {
-        bail!("cannot write {}: this output must be CSV", path.display());
+        bail!(
+            "cannot write {}: this output must be {names}",
+            path.display()
+        );
     }
     check_dir(path)?;
     Ok(format)
+}
+
+/// Writes `table` atomically to `path` ([`write_atomic`]), as CSV or Parquet by `format`.
+pub fn write_table(path: &Path, format: Format, table: &saltus::table::Table) -> Result<()> {
+    match format {
+        Format::Parquet => {
+            let bytes = saltus::table::parquet::to_bytes(table)?;
+            write_atomic(path, |w| Ok(w.write_all(&bytes)?))
+        }
+        _ => write_atomic(path, |w| Ok(table.write_csv(w)?)),
+    }
 }
 
 /// The target's directory must exist and take a new file (found by creating and removing one),
@@ -243,7 +275,7 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
         Ok((tmp.path().to_path_buf(), tmp))
     })?;
     {
-        let mut w = BufWriter::new(tmp.as_file());
+        let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file());
         fill(&mut w).with_context(|| format!("cannot write {}", path.display()))?;
         w.flush()
             .with_context(|| format!("cannot write {}", path.display()))?;

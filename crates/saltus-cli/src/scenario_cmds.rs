@@ -23,11 +23,12 @@
 //! columns as above; with `--si`, `t_s` for `tau` and the state in SI.
 
 use crate::cli::SimulateArgs;
-use crate::output::{Format, check_distinct, check_target, write_atomic};
+use crate::output::{Format, TABLE, check_distinct, check_target, write_atomic, write_table};
 use anyhow::{Result, bail};
 use clap::Args;
-use saltus::analysis::simulate::{HybridRun, HybridSummary, run, si_header, si_values};
-use saltus::scenario::{OneGroup, Scenario, SiScale};
+use saltus::analysis::simulate::{HybridRun, HybridSummary, run};
+use saltus::scenario::{OneGroup, Scenario};
+use saltus::table::run_metadata;
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
@@ -204,12 +205,16 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     }
     // Outputs are checked before any work.
     let out = match &a.out {
-        Some(p) => Some((p.clone(), check_target(p, &[Format::Csv, Format::Json])?)),
+        Some(p) => Some((
+            p.clone(),
+            check_target(p, &[Format::Csv, Format::Json, Format::Parquet])?,
+        )),
         None => None,
     };
-    if let Some(p) = &a.events {
-        check_target(p, &[Format::Csv])?;
-    }
+    let events = match &a.events {
+        Some(p) => Some((p, check_target(p, TABLE)?)),
+        None => None,
+    };
     check_distinct(&[
         ("--out", a.out.as_deref()),
         ("--events", a.events.as_deref()),
@@ -230,14 +235,23 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     }
     let sys = sc.model()?;
     let r = run(&sys, 0.0, &sc.initial, &config)?;
+    let si = a.si.then_some(&sc.si);
     if let Some((path, format)) = &out {
-        write_atomic(path, |w| match format {
-            Format::Csv => write_samples(w, &r, a.si.then_some(&sc.si)),
-            Format::Json => write_json(w, &sc, &r),
-        })?;
+        match format {
+            Format::Json => write_atomic(path, |w| write_json(w, &sc, &r))?,
+            _ => write_table(
+                path,
+                *format,
+                &r.samples_table(si, run_metadata("samples", &sc))?,
+            )?,
+        }
     }
-    if let Some(path) = &a.events {
-        write_atomic(path, |w| write_events(w, &r, a.si.then_some(&sc.si)))?;
+    if let Some((path, format)) = events {
+        write_table(
+            path,
+            format,
+            &r.events_table(si, run_metadata("events", &sc))?,
+        )?;
     }
     let stdout = std::io::stdout();
     let mut o = stdout.lock();
@@ -249,83 +263,6 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
         write_text_summary(&mut o, &sc, &r)?;
     }
     o.flush()?;
-    Ok(())
-}
-
-fn num(x: f64) -> String {
-    x.to_string()
-}
-
-fn write_samples(w: &mut dyn Write, r: &HybridRun, si: Option<&SiScale>) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(w);
-    let mut header: Vec<String> = match si {
-        Some(_) => si_header(r),
-        None => ["tau", "cycles"]
-            .iter()
-            .map(|s| s.to_string())
-            .chain(r.state_names.iter().cloned())
-            .chain(r.extra_names.iter().cloned())
-            .collect(),
-    };
-    header.push("mode".into());
-    csv.write_record(&header)?;
-    let mut values = Vec::new();
-    for s in &r.samples {
-        let mut row: Vec<String> = match si {
-            Some(si) => {
-                values.clear();
-                values.extend(s.x.iter().chain(&s.extras));
-                si_values(r, si, s.tau, &values)
-                    .into_iter()
-                    .map(num)
-                    .collect()
-            }
-            None => [s.tau, s.cycles]
-                .iter()
-                .chain(&s.x)
-                .chain(&s.extras)
-                .copied()
-                .map(num)
-                .collect(),
-        };
-        row.push(s.mode.to_string());
-        csv.write_record(&row)?;
-    }
-    csv.flush()?;
-    Ok(())
-}
-
-fn write_events(w: &mut dyn Write, r: &HybridRun, si: Option<&SiScale>) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(w);
-    let n = r.state_names.len();
-    let (time, state): (String, Vec<String>) = match si {
-        Some(_) => {
-            let h = si_header(r);
-            (h[0].clone(), h[2..2 + n].to_vec())
-        }
-        None => ("tau".into(), r.state_names.clone()),
-    };
-    let mut header = vec![time, "cycles".into(), "group".into(), "kind".into()];
-    header.extend(state);
-    csv.write_record(&header)?;
-    for e in &r.events {
-        let (t, cycles, xs): (f64, f64, Vec<f64>) = match si {
-            Some(si) => {
-                let v = si_values(r, si, e.tau, &e.x);
-                (v[0], v[1], v[2..].to_vec())
-            }
-            None => (e.tau, (e.tau - r.tau0) / r.period, e.x.clone()),
-        };
-        let mut row = vec![
-            num(t),
-            num(cycles),
-            (e.group + 1).to_string(),
-            e.kind.name().to_string(),
-        ];
-        row.extend(xs.into_iter().map(num));
-        csv.write_record(&row)?;
-    }
-    csv.flush()?;
     Ok(())
 }
 

@@ -193,12 +193,12 @@ const BAD_INPUT: &[(&[&str], &str, i32)] = &[
     ),
     (
         &["simulate", "--eta", "1", "--out", "run.txt"],
-        "saltus: cannot write run.txt: unknown extension (use .csv or .json)\n",
+        "saltus: cannot write run.txt: unknown extension (use .csv, .json or .parquet)\n",
         1,
     ),
     (
         &["simulate", "--eta", "1", "--events", "ev.json"],
-        "saltus: cannot write ev.json: this output must be CSV\n",
+        "saltus: cannot write ev.json: this output must be .csv or .parquet\n",
         1,
     ),
     (

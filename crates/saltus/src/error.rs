@@ -74,6 +74,22 @@ pub enum Error {
         /// What is wrong there.
         problem: String,
     },
+    /// A column of a table has another number of values than the table's first.
+    #[error("column {column} has {len} values, the table has {rows} rows")]
+    ColumnLength {
+        /// The column's name.
+        column: String,
+        /// Its number of values.
+        len: usize,
+        /// The number of rows of the table's first column.
+        rows: usize,
+    },
+    /// A Parquet file could not be written or read.
+    #[error("Parquet: {message}")]
+    Parquet {
+        /// What went wrong (the parquet crate's error, or what the file lacks).
+        message: String,
+    },
     /// The shards given to `merge` are each sound but together miss part of the map.
     #[error(
         "the shards do not cover every cell of the map exactly once: {missing} of {rows} rows are missing, the first is iy = {first}"

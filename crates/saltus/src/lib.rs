@@ -95,6 +95,7 @@ pub mod simulate;
 pub mod study;
 pub mod sweep;
 pub mod system;
+pub mod table;
 mod trig;
 pub mod units;
 pub mod vibration;

@@ -227,6 +227,81 @@ pub struct Run {
     pub summary: Summary,
 }
 
+impl Run {
+    /// The run's metadata: its parameters, initial state and configuration (and the units).
+    fn metadata(&self, output: &str, units: Option<&crate::units::Units>) -> Vec<(String, String)> {
+        #[derive(Serialize)]
+        struct Meta<'a> {
+            params: Params,
+            initial: State,
+            config: &'a RunConfig,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            units: Option<&'a crate::units::Units>,
+        }
+        let meta = Meta {
+            params: self.params,
+            initial: self.initial,
+            config: &self.config,
+            units,
+        };
+        crate::table::run_metadata(output, &meta)
+    }
+
+    /// The dense samples as a table: `tau`, `cycles` (`tau / T`), `z`, `zdot`, `u0`, `u1`, `f`,
+    /// `phase` (`contact`, `flight`), and with `units` also `t_s`, `z_m`, `u0_m`, `u1_m`,
+    /// `force_n` (SI).
+    pub fn samples_table(
+        &self,
+        units: Option<&crate::units::Units>,
+    ) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table};
+        let col = |f: &dyn Fn(&Sample) -> f64| self.samples.iter().map(f).collect::<Vec<f64>>();
+        let mut phase = Labels::default();
+        for s in &self.samples {
+            phase.push(match s.phase {
+                Phase::Contact => "contact",
+                Phase::Flight => "flight",
+            });
+        }
+        let mut t = Table::new(self.metadata("samples", units))
+            .with("tau", col(&|s| s.tau))?
+            .with("cycles", col(&|s| s.cycles))?
+            .with("z", col(&|s| s.z))?
+            .with("zdot", col(&|s| s.zdot))?
+            .with("u0", col(&|s| s.u0))?
+            .with("u1", col(&|s| s.u1))?
+            .with("f", col(&|s| s.f))?
+            .with("phase", phase)?;
+        if let Some(u) = units {
+            t = t
+                .with("t_s", col(&|s| u.seconds(s.tau)))?
+                .with("z_m", col(&|s| u.metres(s.z)))?
+                .with("u0_m", col(&|s| u.metres(s.u0)))?
+                .with("u1_m", col(&|s| u.metres(s.u1)))?
+                .with("force_n", col(&|s| u.newtons(s.f)))?;
+        }
+        Ok(t)
+    }
+
+    /// The events as a table: `kind` ([`EventKind::name`]), `tau`, `cycles` (periods since the
+    /// start), `z`, `zdot`.
+    pub fn events_table(&self) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table};
+        let period = self.params.period();
+        let col = |f: &dyn Fn(&Event) -> f64| self.events.iter().map(f).collect::<Vec<f64>>();
+        let mut kind = Labels::default();
+        for e in &self.events {
+            kind.push(e.kind.name());
+        }
+        Table::new(self.metadata("events", None))
+            .with("kind", kind)?
+            .with("tau", col(&|e| e.tau))?
+            .with("cycles", col(&|e| (e.tau - self.initial.tau) / period))?
+            .with("z", col(&|e| e.z))?
+            .with("zdot", col(&|e| e.zdot))
+    }
+}
+
 /// Runs `config.transient` discarded periods and then `config.periods` kept ones from `initial`.
 pub fn simulate(params: Params, initial: State, config: &RunConfig) -> Result<Run> {
     let params = params.validated()?;

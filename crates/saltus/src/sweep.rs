@@ -264,6 +264,92 @@ pub struct Sweep {
     pub transitions: Vec<Transition>,
 }
 
+impl TransientEnd {
+    /// The name the outputs write: `fixed`, `periodic`, `lyapunov` or `cap`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TransientEnd::Fixed => "fixed",
+            TransientEnd::Periodic => "periodic",
+            TransientEnd::Lyapunov => "lyapunov",
+            TransientEnd::Cap => "cap",
+        }
+    }
+}
+
+impl Sweep {
+    /// The sweep as a table, one row per kept Poincare point: `direction` (`up`, `down`),
+    /// `value` of the swept parameter, `k` (the point's index), the point `z`, `zdot`, then the
+    /// value's `period`, `regime`, `f_min`, `f_max`, `z_max`, `force_ok`, `compression_ok`,
+    /// `transient_used`, `settled` and `transient_end`. Metadata: the configuration and the
+    /// automatic transient ([`crate::table::run_metadata`]).
+    pub fn table(&self) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table, run_metadata};
+        let rows: usize = self
+            .up
+            .iter()
+            .chain(&self.down)
+            .map(|p| p.poincare.len())
+            .sum();
+        let f = || Vec::<f64>::with_capacity(rows);
+        let n = || Vec::<u64>::with_capacity(rows);
+        let b = || Vec::<bool>::with_capacity(rows);
+        let (mut direction, mut regime, mut end) =
+            (Labels::default(), Labels::default(), Labels::default());
+        let (mut value, mut z, mut zdot, mut f_min, mut f_max, mut z_max) =
+            (f(), f(), f(), f(), f(), f());
+        let (mut k, mut period, mut used) = (n(), n(), n());
+        let (mut force_ok, mut compression_ok, mut settled) = (b(), b(), b());
+        for (d, points) in [("up", &self.up), ("down", &self.down)] {
+            for p in points {
+                let label = p.regime.label();
+                for (i, q) in p.poincare.iter().enumerate() {
+                    direction.push(d);
+                    value.push(p.value);
+                    k.push(i as u64);
+                    z.push(q[0]);
+                    zdot.push(q[1]);
+                    period.push(p.period as u64);
+                    regime.push(&label);
+                    f_min.push(p.f_min);
+                    f_max.push(p.f_max);
+                    z_max.push(p.z_max);
+                    force_ok.push(p.admissible.force_ok);
+                    compression_ok.push(p.admissible.compression_ok);
+                    used.push(p.transient_used);
+                    settled.push(p.settled);
+                    end.push(p.transient_end.name());
+                }
+            }
+        }
+        #[derive(Serialize)]
+        struct Meta<'a> {
+            #[serde(flatten)]
+            config: &'a SweepConfig,
+            auto_transient: Option<AutoTransient>,
+        }
+        let meta = Meta {
+            config: &self.config,
+            auto_transient: self.auto_transient,
+        };
+        Table::new(run_metadata("sweep", &meta))
+            .with("direction", direction)?
+            .with("value", value)?
+            .with("k", k)?
+            .with("z", z)?
+            .with("zdot", zdot)?
+            .with("period", period)?
+            .with("regime", regime)?
+            .with("f_min", f_min)?
+            .with("f_max", f_max)?
+            .with("z_max", z_max)?
+            .with("force_ok", force_ok)?
+            .with("compression_ok", compression_ok)?
+            .with("transient_used", used)?
+            .with("settled", settled)?
+            .with("transient_end", end)
+    }
+}
+
 /// Records the segments and events of the kept periods of one value.
 #[derive(Default)]
 struct KeptLog {

@@ -196,6 +196,98 @@ pub struct HybridRun {
     pub summary: HybridSummary,
 }
 
+impl HybridRun {
+    /// The dense samples as a table with `metadata`: `tau`, `cycles`, the state's and the
+    /// extras' columns ([`Hybrid::state_names`], [`Hybrid::extra_names`]) and `mode`; with `si`
+    /// the SI columns of [`si_header`] instead of the time and the values, and `mode`.
+    pub fn samples_table(
+        &self,
+        si: Option<&SiScale>,
+        metadata: Vec<(String, String)>,
+    ) -> Result<crate::table::Table> {
+        let names: Vec<String> = match si {
+            Some(_) => si_header(self),
+            None => ["tau", "cycles"]
+                .iter()
+                .map(|s| s.to_string())
+                .chain(self.state_names.iter().cloned())
+                .chain(self.extra_names.iter().cloned())
+                .collect(),
+        };
+        let rows: Vec<Vec<f64>> = self
+            .samples
+            .iter()
+            .map(|s| match si {
+                Some(si) => {
+                    let values: Vec<f64> = s.x.iter().chain(&s.extras).copied().collect();
+                    si_values(self, si, s.tau, &values)
+                }
+                None => [s.tau, s.cycles]
+                    .iter()
+                    .chain(&s.x)
+                    .chain(&s.extras)
+                    .copied()
+                    .collect(),
+            })
+            .collect();
+        let mut t = crate::table::Table::new(metadata);
+        t.push_rows(&names, &rows)?;
+        t.with(
+            "mode",
+            self.samples.iter().map(|s| s.mode).collect::<Vec<u64>>(),
+        )
+    }
+
+    /// The events as a table with `metadata`: `tau` (`t_s` with `si`), `cycles`, `group` (from
+    /// 1), `kind` (`take-off`, `touch-down`), then the state's columns (in SI with `si`).
+    pub fn events_table(
+        &self,
+        si: Option<&SiScale>,
+        metadata: Vec<(String, String)>,
+    ) -> Result<crate::table::Table> {
+        let n = self.state_names.len();
+        let (time, state): (String, Vec<String>) = match si {
+            Some(_) => {
+                let h = si_header(self);
+                (h[0].clone(), h[2..2 + n].to_vec())
+            }
+            None => ("tau".into(), self.state_names.clone()),
+        };
+        let rows: Vec<Vec<f64>> = self
+            .events
+            .iter()
+            .map(|e| match si {
+                Some(si) => {
+                    let mut v = si_values(self, si, e.tau, &e.x);
+                    v.truncate(2 + n);
+                    v
+                }
+                None => [e.tau, (e.tau - self.tau0) / self.period]
+                    .into_iter()
+                    .chain(e.x.iter().copied())
+                    .collect(),
+            })
+            .collect();
+        let mut kind = crate::table::Labels::default();
+        for e in &self.events {
+            kind.push(e.kind.name());
+        }
+        let mut t = crate::table::Table::new(metadata);
+        t.push_rows(&[time, "cycles".into()], &rows)?;
+        t.push(
+            "group",
+            self.events
+                .iter()
+                .map(|e| e.group as u64 + 1)
+                .collect::<Vec<u64>>(),
+        )?;
+        t.push("kind", kind)?;
+        let state_rows: Vec<Vec<f64>> = rows.into_iter().map(|r| r[2..].to_vec()).collect();
+        t.push_rows(&state, &state_rows)?;
+        Ok(t)
+    }
+}
+
 /// Runs `config.transient` discarded periods and then `config.periods` kept ones of `sys` from
 /// `(tau0, x0)`.
 pub fn run<S: Hybrid>(sys: &S, tau0: f64, x0: &[f64], config: &RunConfig) -> Result<HybridRun> {
