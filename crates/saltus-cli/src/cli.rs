@@ -595,6 +595,9 @@ pub struct BasinsArgs {
     /// Draw the basins (.png or .svg).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["scenario", "one_group"])]
     pub plot: Option<PathBuf>,
+    /// Write the attractor of every initial condition, one row each (.csv or .parquet).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
     /// Print JSON (attractors and the grid of ids).
     #[arg(long)]
     pub json: bool,

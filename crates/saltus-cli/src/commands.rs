@@ -709,9 +709,10 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     };
     cfg.validate()?;
     let start_params = param.apply(base, args.from)?;
-    if let Some(p) = &args.out {
-        check_target(p, &[Format::Csv])?;
-    }
+    let out = match &args.out {
+        Some(p) => Some((p, check_target(p, TABLE)?)),
+        None => None,
+    };
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
@@ -730,33 +731,8 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         }
     };
     let cont = continue_orbit(&cfg, guess)?;
-    if let Some(path) = &args.out {
-        write_atomic(path, |w| {
-            let mut csv = csv::Writer::from_writer(w);
-            csv.write_record([
-                "branch", "period", "value", "z", "zdot", "stable", "mu1_re", "mu1_im", "mu2_re",
-                "mu2_im", "sequence",
-            ])?;
-            for (i, b) in cont.branches.iter().enumerate() {
-                for p in &b.points {
-                    csv.write_record([
-                        i.to_string(),
-                        b.period.to_string(),
-                        p.value.to_string(),
-                        p.x[0].to_string(),
-                        p.x[1].to_string(),
-                        p.stable.to_string(),
-                        p.multipliers[0][0].to_string(),
-                        p.multipliers[0][1].to_string(),
-                        p.multipliers[1][0].to_string(),
-                        p.multipliers[1][1].to_string(),
-                        p.sequence.join(" "),
-                    ])?;
-                }
-            }
-            csv.flush()?;
-            Ok(())
-        })?;
+    if let Some((path, format)) = out {
+        write_table(path, format, &cont.table()?)?;
     }
     if let Some(path) = &args.plot {
         use saltus::sweep::{Direction, SweepConfig, sweep};
@@ -1030,9 +1006,10 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
         }
         None => 0..cfg.y.n,
     };
-    if let Some(p) = &args.out {
-        check_target(p, &[Format::Csv])?;
-    }
+    let out = match &args.out {
+        Some(p) => Some((p, check_target(p, TABLE)?)),
+        None => None,
+    };
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
@@ -1044,8 +1021,8 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
     let cells = compute_rows(&cfg, rows.clone(), &|| bar.inc(1))?;
     bar.finish_and_clear();
     let text = to_text(&cfg, &cells);
-    match &args.out {
-        Some(path) => write_atomic(path, |w| Ok(w.write_all(text.as_bytes())?))?,
+    match out {
+        Some((path, format)) => crate::output::write_map(path, format, &text)?,
         None if args.plot.is_none() => {
             let stdout = std::io::stdout();
             let mut out = stdout.lock();
@@ -1067,12 +1044,11 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
 }
 
 fn merge_cmd(args: &MergeArgs) -> Result<()> {
-    use anyhow::Context;
-    check_target(&args.out, &[Format::Csv])?;
+    let format = check_target(&args.out, TABLE)?;
     let texts = args
         .shards
         .iter()
-        .map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display())))
+        .map(|p| crate::output::read_map(p))
         .collect::<Result<Vec<_>>>()?;
     let names: Vec<String> = args
         .shards
@@ -1093,7 +1069,7 @@ fn merge_cmd(args: &MergeArgs) -> Result<()> {
     } else {
         saltus::regime::merge_named(&shards)?
     };
-    write_atomic(&args.out, |w| Ok(w.write_all(merged.as_bytes())?))?;
+    crate::output::write_map(&args.out, format, &merged)?;
     Ok(())
 }
 
@@ -1103,6 +1079,14 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
+    let out = match &args.out {
+        Some(p) => Some((p, check_target(p, TABLE)?)),
+        None => None,
+    };
+    check_distinct(&[
+        ("--out", args.out.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ])?;
     // Clap requires both without --scenario (an empty range, rejected, if not).
     let (z, zdot) = (args.z.unwrap_or_default(), args.zdot.unwrap_or_default());
     let cfg = BasinConfig {
@@ -1116,6 +1100,9 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     let bar = crate::output::progress((z.2 * zdot.2) as u64, "basins");
     let b = basins(&cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();
+    if let Some((path, format)) = out {
+        write_table(path, format, &b.table()?)?;
+    }
     if let Some(path) = &args.plot {
         let title = format!(
             "Basins of attraction, Omega = {}, eta = {}",

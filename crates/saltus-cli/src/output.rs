@@ -291,6 +291,35 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
     Ok(())
 }
 
+/// Writes a map's (or shard's) text atomically to `path`: as it is for CSV, as its table
+/// (the header line in the metadata) for Parquet.
+pub fn write_map(path: &Path, format: Format, text: &str) -> Result<()> {
+    match format {
+        Format::Parquet => {
+            let table = saltus::regime::text_to_table(&path.display().to_string(), text)?;
+            write_table(path, format, &table)
+        }
+        _ => write_atomic(path, |w| Ok(w.write_all(text.as_bytes())?)),
+    }
+}
+
+/// Reads a map shard as text: a CSV file as it is, a Parquet file from its table.
+pub fn read_map(path: &Path) -> Result<String> {
+    let name = path.display().to_string();
+    let fail = || format!("cannot read {name}");
+    let parquet = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
+    if parquet {
+        let file = std::fs::File::open(path).with_context(fail)?;
+        let table = saltus::table::parquet::read(file).with_context(fail)?;
+        Ok(saltus::regime::table_to_text(&name, &table)?)
+    } else {
+        std::fs::read_to_string(path).with_context(fail)
+    }
+}
+
 /// Checks before any work that a plot can be written to `path`: `.png` or `.svg`, existing
 /// directory.
 pub fn check_plot_target(path: &Path) -> Result<()> {

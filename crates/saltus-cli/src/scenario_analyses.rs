@@ -15,7 +15,7 @@ use crate::cli::{
     BasinsArgs, ContinueArgs, DirectionArg, LyapunovArgs, MapArgs, OrbitArgs, StateList, SweepArgs,
     TransientArg,
 };
-use crate::output::{Format, check_distinct, check_target, write_atomic};
+use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
 use anyhow::{Context, Result, bail};
 use num_complex::Complex64;
 use saltus::analysis::classify::{CHAOS_THRESHOLD, RunSpec, run_kept};
@@ -23,6 +23,7 @@ use saltus::analysis::sweep::{SweepPoint, models_at};
 use saltus::models::jumper_structure::JumperStructure;
 use saltus::scenario::Scenario;
 use saltus::system::Hybrid;
+use saltus::table::{Labels, Table, run_metadata};
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
@@ -144,10 +145,6 @@ fn multipliers(m: &[Complex64]) -> Vec<Multiplier> {
         .collect()
 }
 
-fn fmt_opt(v: Option<f64>) -> String {
-    v.map(|x| x.to_string()).unwrap_or_default()
-}
-
 // ---------------------------------------------------------------------------------------------
 // sweep
 // ---------------------------------------------------------------------------------------------
@@ -169,9 +166,10 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     spec.validate()?;
     // Every value is checked before any is run.
     let models = models_at(&loaded.model, &param.model, &param.values)?;
-    if let Some(p) = &args.out {
-        check_target(p, &[Format::Csv])?;
-    }
+    let out = match &args.out {
+        Some(p) => Some((p, check_target(p, TABLE)?)),
+        None => None,
+    };
     check_distinct(&[("--out", args.out.as_deref())])?;
     let n = values.len();
     let up: Vec<usize> = (0..n).collect();
@@ -216,8 +214,25 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     }
     let names = loaded.model.state_names();
     let kk = loaded.model.surfaces();
-    if let Some(path) = &args.out {
-        write_atomic(path, |w| write_sweep_csv(w, s, &param, &names, kk, &runs))?;
+    if let Some((path, format)) = out {
+        let meta = run_metadata(
+            "sweep",
+            &serde_json::json!({
+                "scenario": s,
+                "param": args.param,
+                "from": args.from,
+                "to": args.to,
+                "steps": args.steps,
+                "transient": transient,
+                "keep": args.keep,
+                "tolerance": args.tolerance,
+            }),
+        );
+        write_table(
+            path,
+            format,
+            &sweep_table(s, &param, &names, kk, &runs, meta)?,
+        )?;
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -334,51 +349,59 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
-fn write_sweep_csv(
-    w: &mut dyn Write,
+/// The coupled sweep's table: one row per kept Poincare point.
+fn sweep_table(
     s: &Scenario,
     param: &Resolved,
     names: &[String],
     kk: usize,
     runs: &[(&'static str, Vec<(usize, SweepPoint)>)],
-) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(w);
-    let mut header: Vec<String> = vec![
-        "direction".into(),
-        param.model.clone(),
-        param.si_name().unwrap_or("si_value").to_string(),
-        "regime".into(),
-        "period".into(),
-        "lambda1".into(),
-        "events_per_period".into(),
-        "max_abs_w_mm".into(),
-        "max_abs_wddot_m_s2".into(),
-        "k".into(),
-    ];
-    header.extend(names.iter().cloned());
-    csv.write_record(&header)?;
-    for (d, pts) in runs {
-        for (i, p) in pts {
-            for (k, q) in p.poincare.iter().enumerate() {
-                let mut row = vec![
-                    d.to_string(),
-                    p.value.to_string(),
-                    fmt_opt(param.si_value(*i)),
-                    p.regime.label(),
-                    p.period.to_string(),
-                    p.lambda1.to_string(),
-                    p.events_per_period.to_string(),
-                    s.si.millimetres(p.max_abs_state[2 * kk]).to_string(),
-                    s.si.acceleration(p.max_abs_rate[2 * kk + 1]).to_string(),
-                    k.to_string(),
-                ];
-                row.extend(q.iter().map(|x| x.to_string()));
-                csv.write_record(&row)?;
-            }
-        }
+    metadata: Vec<(String, String)>,
+) -> Result<Table> {
+    let rows = || {
+        runs.iter().flat_map(|(d, pts)| {
+            pts.iter().flat_map(move |(i, p)| {
+                p.poincare
+                    .iter()
+                    .enumerate()
+                    .map(move |(k, q)| (*d, *i, p, k, q))
+            })
+        })
+    };
+    let f = |g: &dyn Fn(&SweepPoint) -> f64| rows().map(|r| g(r.2)).collect::<Vec<f64>>();
+    let (mut direction, mut regime) = (Labels::default(), Labels::default());
+    for (d, _, p, _, _) in rows() {
+        direction.push(d);
+        regime.push(&p.regime.label());
     }
-    csv.flush()?;
-    Ok(())
+    let state: Vec<Vec<f64>> = rows().map(|r| r.4.clone()).collect();
+    let mut t = Table::new(metadata)
+        .with("direction", direction)?
+        .with(&param.model, f(&|p| p.value))?
+        .with(
+            param.si_name().unwrap_or("si_value"),
+            rows()
+                .map(|r| param.si_value(r.1))
+                .collect::<Vec<Option<f64>>>(),
+        )?
+        .with("regime", regime)?
+        .with(
+            "period",
+            rows().map(|r| r.2.period as u64).collect::<Vec<u64>>(),
+        )?
+        .with("lambda1", f(&|p| p.lambda1))?
+        .with("events_per_period", f(&|p| p.events_per_period))?
+        .with(
+            "max_abs_w_mm",
+            f(&|p| s.si.millimetres(p.max_abs_state[2 * kk])),
+        )?
+        .with(
+            "max_abs_wddot_m_s2",
+            f(&|p| s.si.acceleration(p.max_abs_rate[2 * kk + 1])),
+        )?
+        .with("k", rows().map(|r| r.3 as u64).collect::<Vec<u64>>())?;
+    t.push_rows(names, &state)?;
+    Ok(t)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -562,9 +585,10 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     cfg.max_step = args.max_step;
     cfg.switch_depth = args.switch_depth;
     cfg.validate()?;
-    if let Some(p) = &args.out {
-        check_target(p, &[Format::Csv])?;
-    }
+    let out = match &args.out {
+        Some(p) => Some((p, check_target(p, TABLE)?)),
+        None => None,
+    };
     check_distinct(&[("--out", args.out.as_deref())])?;
     let start = sys.with(&range.model, from)?;
     let guess = match &args.state {
@@ -581,52 +605,71 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         .map(|(n, _)| n)
         .filter(|n| n != &range.model);
     let names = sys.state_names();
-    if let Some(path) = &args.out {
-        write_atomic(path, |w| {
-            let mut csv = csv::Writer::from_writer(w);
-            let mut header: Vec<String> = vec![
-                "branch".into(),
-                "period".into(),
-                range.model.clone(),
-                si_name.clone().unwrap_or_else(|| "si_value".into()),
-                "stable".into(),
-            ];
-            header.extend(names.iter().cloned());
-            for i in 1..=sys.dim() {
-                header.extend([
-                    format!("mu{i}_re"),
-                    format!("mu{i}_im"),
-                    format!("mu{i}_abs"),
-                ]);
-            }
-            header.push("modes".into());
-            csv.write_record(&header)?;
-            for (i, b) in cont.branches.iter().enumerate() {
-                for p in &b.points {
-                    let mut row = vec![
-                        i.to_string(),
-                        b.period.to_string(),
-                        p.value.to_string(),
-                        fmt_opt(si(p.value)),
-                        p.stable.to_string(),
-                    ];
-                    row.extend(p.x.iter().map(|x| x.to_string()));
-                    for m in &p.multipliers {
-                        row.extend([m.re.to_string(), m.im.to_string(), m.norm().to_string()]);
-                    }
-                    row.push(
-                        p.modes
-                            .iter()
-                            .map(|m| format!("{m:b}"))
-                            .collect::<Vec<_>>()
-                            .join(" "),
-                    );
-                    csv.write_record(&row)?;
-                }
-            }
-            csv.flush()?;
-            Ok(())
-        })?;
+    if let Some((path, format)) = out {
+        let points: Vec<_> = cont
+            .branches
+            .iter()
+            .enumerate()
+            .flat_map(|(i, b)| b.points.iter().map(move |p| (i, b, p)))
+            .collect();
+        let meta = run_metadata(
+            "continuation",
+            &serde_json::json!({"scenario": s, "param": args.param, "from": args.from, "to": args.to, "period": args.period}),
+        );
+        let mut modes = Labels::default();
+        for (_, _, p) in &points {
+            let m: Vec<String> = p.modes.iter().map(|m| format!("{m:b}")).collect();
+            modes.push(&m.join(" "));
+        }
+        let mut t = Table::new(meta)
+            .with(
+                "branch",
+                points.iter().map(|r| r.0 as u64).collect::<Vec<u64>>(),
+            )?
+            .with(
+                "period",
+                points
+                    .iter()
+                    .map(|r| r.1.period as u64)
+                    .collect::<Vec<u64>>(),
+            )?
+            .with(
+                &range.model,
+                points.iter().map(|r| r.2.value).collect::<Vec<f64>>(),
+            )?
+            .with(
+                &si_name.clone().unwrap_or_else(|| "si_value".into()),
+                points
+                    .iter()
+                    .map(|r| si(r.2.value))
+                    .collect::<Vec<Option<f64>>>(),
+            )?
+            .with(
+                "stable",
+                points.iter().map(|r| r.2.stable).collect::<Vec<bool>>(),
+            )?;
+        let xs: Vec<Vec<f64>> = points.iter().map(|r| r.2.x.clone()).collect();
+        t.push_rows(&names, &xs)?;
+        let mut mu_names = Vec::new();
+        for i in 1..=sys.dim() {
+            mu_names.extend([
+                format!("mu{i}_re"),
+                format!("mu{i}_im"),
+                format!("mu{i}_abs"),
+            ]);
+        }
+        let mus: Vec<Vec<f64>> = points
+            .iter()
+            .map(|r| {
+                r.2.multipliers
+                    .iter()
+                    .flat_map(|m| [m.re, m.im, m.norm()])
+                    .collect()
+            })
+            .collect();
+        t.push_rows(&mu_names, &mus)?;
+        t.push("modes", modes)?;
+        write_table(path, format, &t)?;
     }
     #[derive(Serialize)]
     struct Bif {
@@ -895,9 +938,10 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
         }
         None => 0..cfg.y.n,
     };
-    if let Some(p) = &args.out {
-        check_target(p, &[Format::Csv])?;
-    }
+    let format = match &args.out {
+        Some(p) => check_target(p, TABLE)?,
+        None => Format::Csv,
+    };
     let bar = crate::output::progress((rows.len() * cfg.x.n) as u64, "map");
     let cells = compute_rows(sys, &cfg, rows.clone(), &|| bar.inc(1))?;
     bar.finish_and_clear();
@@ -906,7 +950,7 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
     let mut out = stdout.lock();
     match &args.out {
         Some(p) => {
-            write_atomic(p, |w| Ok(w.write_all(text.as_bytes())?))?;
+            crate::output::write_map(p, format, &text)?;
             // The text is the library's (so that shards merge); the SI ranges are said here.
             let range = |a: &Axis, r: &Resolved| {
                 let si = match &r.si {
@@ -982,9 +1026,20 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
         },
     };
     cfg.validate(sys)?;
+    let out = match &args.out {
+        Some(p) => Some((p, check_target(p, TABLE)?)),
+        None => None,
+    };
     let bar = crate::output::progress((ri.2 * rj.2) as u64, "basins");
     let b = basins(sys, &cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();
+    if let Some((path, format)) = out {
+        let meta = run_metadata(
+            "basins",
+            &serde_json::json!({"scenario": s, "slice": slice, "config": &cfg}),
+        );
+        write_table(path, format, &b.table(meta)?)?;
+    }
     let names = sys.state_names();
     let stdout = std::io::stdout();
     let mut out = stdout.lock();

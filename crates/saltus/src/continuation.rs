@@ -234,6 +234,51 @@ pub struct Continuation {
     pub unconfirmed: Vec<Bifurcation>,
 }
 
+impl Continuation {
+    /// The branches as a table, one row per point: `branch` (its index), `period`, `value` of
+    /// the parameter, the fixed point `z`, `zdot`, `stable`, the multipliers `mu1_re`, `mu1_im`,
+    /// `mu2_re`, `mu2_im` and the contact/flight `sequence` (space-separated). Metadata: the
+    /// configuration.
+    pub fn table(&self) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table, run_metadata};
+        let points = || {
+            self.branches
+                .iter()
+                .enumerate()
+                .flat_map(|(i, b)| b.points.iter().map(move |p| (i, b, p)))
+        };
+        let f =
+            |g: &dyn Fn(&BranchPoint) -> f64| points().map(|(_, _, p)| g(p)).collect::<Vec<f64>>();
+        let mut sequence = Labels::default();
+        for (_, _, p) in points() {
+            sequence.push(&p.sequence.join(" "));
+        }
+        Table::new(run_metadata("continuation", &self.config))
+            .with(
+                "branch",
+                points().map(|(i, _, _)| i as u64).collect::<Vec<u64>>(),
+            )?
+            .with(
+                "period",
+                points()
+                    .map(|(_, b, _)| u64::from(b.period))
+                    .collect::<Vec<u64>>(),
+            )?
+            .with("value", f(&|p| p.value))?
+            .with("z", f(&|p| p.x[0]))?
+            .with("zdot", f(&|p| p.x[1]))?
+            .with(
+                "stable",
+                points().map(|(_, _, p)| p.stable).collect::<Vec<bool>>(),
+            )?
+            .with("mu1_re", f(&|p| p.multipliers[0][0]))?
+            .with("mu1_im", f(&|p| p.multipliers[0][1]))?
+            .with("mu2_re", f(&|p| p.multipliers[1][0]))?
+            .with("mu2_im", f(&|p| p.multipliers[1][1]))?
+            .with("sequence", sequence)
+    }
+}
+
 struct Ctx {
     cfg: ContinuationConfig,
 }

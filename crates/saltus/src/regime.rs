@@ -650,6 +650,113 @@ pub struct Basins {
     pub attractors: Vec<Attractor>,
 }
 
+impl Basins {
+    /// The basins as a table, one row per initial condition (row-major: `z'` rows, `z`
+    /// columns): `iz`, `izdot` (grid indices), the initial `z`, `zdot`, the `attractor` reached
+    /// (numbered from 1, as the summary lists them) and its `regime`. Metadata: the configuration.
+    pub fn table(&self) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table, run_metadata};
+        let nz = self.config.z.2;
+        let cells = 0..self.ids.len();
+        let mut regime = Labels::default();
+        for &id in &self.ids {
+            regime.push(&self.attractors[id].regime.label());
+        }
+        Table::new(run_metadata("basins", &self.config))
+            .with(
+                "iz",
+                cells.clone().map(|c| (c % nz) as u64).collect::<Vec<u64>>(),
+            )?
+            .with(
+                "izdot",
+                cells.clone().map(|c| (c / nz) as u64).collect::<Vec<u64>>(),
+            )?
+            .with(
+                "z",
+                cells
+                    .clone()
+                    .map(|c| grid_value(self.config.z, c % nz))
+                    .collect::<Vec<f64>>(),
+            )?
+            .with(
+                "zdot",
+                cells
+                    .map(|c| grid_value(self.config.zdot, c / nz))
+                    .collect::<Vec<f64>>(),
+            )?
+            .with(
+                "attractor",
+                self.ids
+                    .iter()
+                    .map(|&id| id as u64 + 1)
+                    .collect::<Vec<u64>>(),
+            )?
+            .with("regime", regime)
+    }
+}
+
+/// The metadata key of a map's header line ([`MapConfig::header`], or the hybrid map's), which
+/// [`merge`] checks shards by.
+pub const HEADER_KEY: &str = "saltus.map.header";
+
+/// The column types of a map's text ([`COLUMNS`]).
+pub const SCHEMA: &[(&str, crate::table::Kind)] = {
+    use crate::table::Kind::*;
+    &[
+        ("ix", U64),
+        ("iy", U64),
+        ("x", F64),
+        ("y", F64),
+        ("regime", Str),
+        ("code", U64),
+        ("lambda1", F64),
+        ("f_min", F64),
+        ("z_max", F64),
+        ("admissible", Bool),
+    ]
+};
+
+/// A map's (or shard's) text, of this model's map or of a hybrid one
+/// ([`crate::analysis::map::to_text`]), as a table: its columns, and its header line in the
+/// metadata under [`HEADER_KEY`]. `file` names the text in errors.
+pub fn text_to_table(file: &str, text: &str) -> Result<crate::table::Table> {
+    let (header, body) = text.split_once('\n').unwrap_or((text, ""));
+    let schema = if header.starts_with("# saltus hybrid-map ") {
+        crate::analysis::map::SCHEMA
+    } else {
+        SCHEMA
+    };
+    let mut meta = crate::table::run_metadata("map", &());
+    meta.retain(|(k, _)| k != "saltus.config");
+    meta.push((HEADER_KEY.into(), header.into()));
+    crate::table::Table::from_csv(file, body, schema, meta).map_err(|e| match e {
+        // Lines of the body are lines 2, 3, ... of the text.
+        Error::Shard {
+            file,
+            line,
+            problem,
+        } => Error::Shard {
+            file,
+            line: line + 1,
+            problem,
+        },
+        e => e,
+    })
+}
+
+/// The text of a map (or shard) from its table ([`text_to_table`]): the header line from the
+/// metadata, then the table's CSV, which [`merge`] checks as it checks the text.
+pub fn table_to_text(file: &str, table: &crate::table::Table) -> Result<String> {
+    let header = table.meta(HEADER_KEY).ok_or_else(|| {
+        shard_error(
+            file,
+            1,
+            format!("not a saltus map shard (no {HEADER_KEY} in the file's metadata)"),
+        )
+    })?;
+    Ok(format!("{header}\n{}", table.to_csv()))
+}
+
 struct Signature {
     regime: Classified,
     points: Vec<[f64; 2]>,

@@ -29,6 +29,8 @@ pub mod parquet;
 pub enum Values {
     /// Real numbers.
     F64(Vec<f64>),
+    /// Real numbers that may be missing (written as an empty field, a Parquet null).
+    OptF64(Vec<Option<f64>>),
     /// Counts and indices.
     U64(Vec<u64>),
     /// Flags, written `true` and `false`.
@@ -43,6 +45,7 @@ impl Values {
     pub fn len(&self) -> usize {
         match self {
             Values::F64(v) => v.len(),
+            Values::OptF64(v) => v.len(),
             Values::U64(v) => v.len(),
             Values::Bool(v) => v.len(),
             Values::Str(v) => v.keys.len(),
@@ -58,6 +61,12 @@ impl Values {
 impl From<Vec<f64>> for Values {
     fn from(v: Vec<f64>) -> Self {
         Values::F64(v)
+    }
+}
+
+impl From<Vec<Option<f64>>> for Values {
+    fn from(v: Vec<Option<f64>>) -> Self {
+        Values::OptF64(v)
     }
 }
 
@@ -267,6 +276,11 @@ impl Table {
                 }
                 match &c.values {
                     Values::F64(v) => cache.put(&mut block, v[row].to_bits(), || v[row]),
+                    Values::OptF64(v) => {
+                        if let Some(x) = v[row] {
+                            cache.put(&mut block, x.to_bits(), || x)
+                        }
+                    }
                     Values::U64(v) => cache.put(&mut block, v[row], || v[row]),
                     Values::Bool(v) => {
                         block.extend_from_slice(if v[row] { b"true" } else { b"false" })
@@ -322,6 +336,10 @@ impl Table {
                 let fail = || bad(n + 2, format!("{name} = '{field}' is not of its type"));
                 match values {
                     Values::F64(v) => v.push(field.parse().map_err(|_| fail())?),
+                    Values::OptF64(v) => v.push(match *field {
+                        "" => None,
+                        f => Some(f.parse().map_err(|_| fail())?),
+                    }),
                     Values::U64(v) => v.push(field.parse().map_err(|_| fail())?),
                     Values::Bool(v) => v.push(field.parse().map_err(|_| fail())?),
                     Values::Str(v) => v.push(field),

@@ -287,6 +287,25 @@ pub fn shard_rows(cfg: &MapConfig, k: usize, n: usize) -> Result<std::ops::Range
 /// `max_abs_state` and `max_abs_rate` one per state component, separated by `;`.
 pub const COLUMNS: &str = "ix,iy,x,y,regime,code,period,lambda1,events_per_period,contact_fraction,max_abs_state,max_abs_rate";
 
+/// The column types of a map's text ([`COLUMNS`]; the lists are text, as written).
+pub const SCHEMA: &[(&str, crate::table::Kind)] = {
+    use crate::table::Kind::*;
+    &[
+        ("ix", U64),
+        ("iy", U64),
+        ("x", F64),
+        ("y", F64),
+        ("regime", Str),
+        ("code", U64),
+        ("period", U64),
+        ("lambda1", F64),
+        ("events_per_period", F64),
+        ("contact_fraction", Str),
+        ("max_abs_state", Str),
+        ("max_abs_rate", Str),
+    ]
+};
+
 fn list(v: &[f64]) -> String {
     v.iter()
         .map(|x| x.to_string())
@@ -808,6 +827,40 @@ pub struct Basins {
     pub cells: Vec<BasinCell>,
     /// The attractors.
     pub attractors: Vec<Attractor>,
+}
+
+impl Basins {
+    /// The basins as a table, one row per initial condition (row-major: rows along component
+    /// `b`, columns along `a`): `ia`, `ib` (grid indices), the initial values `a`, `b` of the
+    /// two components, the `attractor` reached (numbered from 1), its `regime`, and this run's
+    /// own `run_regime` and `period`. `metadata` describes the run.
+    pub fn table(&self, metadata: Vec<(String, String)>) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table};
+        let (ra, rb) = (self.config.a.1, self.config.b.1);
+        let na = ra.2;
+        let n = self.cells.len();
+        let (mut regime, mut run_regime) = (Labels::default(), Labels::default());
+        for c in &self.cells {
+            regime.push(&self.attractors[c.id].regime.label());
+            run_regime.push(&c.regime.label());
+        }
+        let u = |f: &dyn Fn(usize) -> usize| (0..n).map(|i| f(i) as u64).collect::<Vec<u64>>();
+        Table::new(metadata)
+            .with("ia", u(&|i| i % na))?
+            .with("ib", u(&|i| i / na))?
+            .with(
+                "a",
+                (0..n).map(|i| grid_value(ra, i % na)).collect::<Vec<f64>>(),
+            )?
+            .with(
+                "b",
+                (0..n).map(|i| grid_value(rb, i / na)).collect::<Vec<f64>>(),
+            )?
+            .with("attractor", u(&|i| self.cells[i].id + 1))?
+            .with("regime", regime)?
+            .with("run_regime", run_regime)?
+            .with("period", u(&|i| self.cells[i].period))
+    }
 }
 
 struct Signature {

@@ -31,6 +31,7 @@ fn fail(e: impl std::fmt::Display) -> Error {
 fn array(values: &Values) -> (DataType, ArrayRef) {
     match values {
         Values::F64(v) => (DataType::Float64, Arc::new(Float64Array::from(v.clone()))),
+        Values::OptF64(v) => (DataType::Float64, Arc::new(Float64Array::from(v.clone()))),
         Values::U64(v) => (DataType::UInt64, Arc::new(UInt64Array::from(v.clone()))),
         Values::Bool(v) => (DataType::Boolean, Arc::new(BooleanArray::from(v.clone()))),
         Values::Str(l) => (
@@ -49,7 +50,8 @@ pub fn write<W: Write + Send>(table: &Table, w: W) -> Result<()> {
         .iter()
         .map(|c| {
             let (ty, a) = array(&c.values);
-            (Field::new(&c.name, ty, false), a)
+            let nullable = matches!(c.values, Values::OptF64(_));
+            (Field::new(&c.name, ty, nullable), a)
         })
         .unzip();
     let schema = Arc::new(Schema::new(fields));
@@ -79,8 +81,8 @@ pub fn to_bytes(table: &Table) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Reads a Parquet file written by [`write`] (or any file of non-null `Float64`, `UInt64`,
-/// `Boolean` and `Utf8` columns) back into a table, with the file's key-value metadata (the
+/// Reads a Parquet file written by [`write`] (or any file of `Float64`, `UInt64`, `Boolean` and
+/// `Utf8` columns, only the `Float64` ones nullable) back into a table, with the file's key-value metadata (the
 /// Arrow schema the writer embeds, `ARROW:schema`, left out).
 pub fn read(file: std::fs::File) -> Result<Table> {
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(fail)?;
@@ -100,6 +102,7 @@ pub fn read(file: std::fs::File) -> Result<Table> {
         .fields()
         .iter()
         .map(|f| match f.data_type() {
+            DataType::Float64 if f.is_nullable() => Ok(Values::OptF64(Vec::new())),
             DataType::Float64 => Ok(Values::F64(Vec::new())),
             DataType::UInt64 => Ok(Values::U64(Vec::new())),
             DataType::Boolean => Ok(Values::Bool(Vec::new())),
@@ -113,11 +116,16 @@ pub fn read(file: std::fs::File) -> Result<Table> {
     for batch in builder.build().map_err(fail)? {
         let batch = batch.map_err(fail)?;
         for ((values, a), f) in columns.iter_mut().zip(batch.columns()).zip(schema.fields()) {
+            let any = a.as_any();
+            if let Values::OptF64(v) = values {
+                v.extend(downcast::<Float64Array>(any)?.iter());
+                continue;
+            }
             if a.null_count() > 0 {
                 return Err(fail(format!("column {} has missing values", f.name())));
             }
-            let any = a.as_any();
             match values {
+                Values::OptF64(_) => unreachable!("read above"),
                 Values::F64(v) => v.extend(downcast::<Float64Array>(any)?.values().iter()),
                 Values::U64(v) => v.extend(downcast::<UInt64Array>(any)?.values().iter()),
                 Values::Bool(v) => v.extend(downcast::<BooleanArray>(any)?.values().iter()),
