@@ -47,10 +47,133 @@ pub(crate) fn render(
     };
     match ext.as_deref() {
         Some("png") => draw(BitMapBackend::new(path, SIZE).into_drawing_area()),
-        Some("svg") => draw_svg(SVGBackend::new(path, SIZE).into_drawing_area()),
+        Some("svg") => {
+            let mut text = String::new();
+            RASTERS.with(|r| *r.borrow_mut() = Some(Vec::new()));
+            let drawn = draw_svg(SVGBackend::with_string(&mut text, SIZE).into_drawing_area());
+            let layers = RASTERS.with(|r| r.borrow_mut().take()).unwrap_or_default();
+            drawn.and_then(|()| {
+                let text = embed_rasters(text, &layers)?;
+                std::fs::write(path, text).map_err(|e| e.into())
+            })
+        }
         _ => return Err(fail("unknown extension (use .png or .svg)".into())),
     }
     .map_err(|e| fail(e.to_string()))
+}
+
+thread_local! {
+    /// While an SVG is drawn: the dense layers drawn so far, each an RGBA image of the whole
+    /// figure ([`dense`]). `None` while a PNG is drawn.
+    static RASTERS: std::cell::RefCell<Option<Vec<Vec<u8>>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// The text that stands for dense layer `k` in the SVG until [`embed_rasters`] replaces it.
+fn raster_marker(k: usize) -> String {
+    format!("saltus-raster-{k}")
+}
+
+/// Draws a dense scatter of one-pixel points (a bifurcation diagram's hundreds of thousands of
+/// Poincare points). In a PNG they are pixels. In an SVG, where each would be an element
+/// (about 10 MB for Fig. 6), they are one embedded PNG of the figure's size with a transparent
+/// background, drawn in the same place in the drawing order (above the grid, below what is
+/// drawn after), while axes, text and lines stay vector.
+fn dense<'a, 'c, DB: DrawingBackend + 'a>(
+    chart: &'c mut Chart<'a, DB>,
+    points: impl Iterator<Item = (f64, f64)>,
+    colour: RGBColor,
+) -> std::result::Result<&'c mut plotters::chart::SeriesAnno<'a, DB>, Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let svg = RASTERS.with(|r| r.borrow().is_some());
+    if !svg {
+        return Ok(chart.draw_series(points.map(|p| Pixel::new(p, colour)))?);
+    }
+    let (w, h) = (SIZE.0 as usize, SIZE.1 as usize);
+    let mut rgba = vec![0u8; w * h * 4];
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    for p in points {
+        let (px, py) = chart.backend_coord(&p);
+        if xr.contains(&px) && yr.contains(&py) && px >= 0 && py >= 0 {
+            let i = 4 * (py as usize * w + px as usize);
+            if i + 4 <= rgba.len() {
+                rgba[i..i + 4].copy_from_slice(&[colour.0, colour.1, colour.2, 255]);
+            }
+        }
+    }
+    let k = RASTERS.with(|r| {
+        let mut r = r.borrow_mut();
+        let layers = r.as_mut().expect("checked above");
+        layers.push(rgba);
+        layers.len() - 1
+    });
+    let at = (chart.x_range().start, chart.y_range().start);
+    Ok(chart.draw_series(std::iter::once(Text::new(
+        raster_marker(k),
+        at,
+        ("sans-serif", 10),
+    )))?)
+}
+
+/// Replaces each dense layer's marker text in the SVG `text` by an `<image>` of the layer, a
+/// PNG in a `data:` URL.
+fn embed_rasters(
+    mut text: String,
+    layers: &[Vec<u8>],
+) -> std::result::Result<String, Box<dyn std::error::Error>> {
+    use image::ImageEncoder;
+    for (k, rgba) in layers.iter().enumerate() {
+        let mut png = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut png).write_image(
+            rgba,
+            SIZE.0,
+            SIZE.1,
+            image::ExtendedColorType::Rgba8,
+        )?;
+        // plotters writes `<text ...>\nmarker\n</text>`.
+        let marker = format!(">\n{}\n<", raster_marker(k));
+        let at = text
+            .find(&marker)
+            .ok_or("a dense layer's marker is missing")?;
+        let start = text[..at]
+            .rfind("<text")
+            .ok_or("a dense layer's marker is malformed")?;
+        let end = text[at..]
+            .find("</text>")
+            .map(|e| at + e + "</text>".len())
+            .ok_or("a dense layer's marker is malformed")?;
+        let image = format!(
+            "<image x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" href=\"data:image/png;base64,{}\"/>",
+            SIZE.0,
+            SIZE.1,
+            base64(&png)
+        );
+        text.replace_range(start..end, &image);
+    }
+    Ok(text)
+}
+
+/// Standard base64 with padding (RFC 4648).
+fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for i in 0..4 {
+            if i <= chunk.len() {
+                out.push(ALPHABET[(n >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
 }
 
 /// Tick labels without `-0.0`.
@@ -219,11 +342,13 @@ where
         if points.is_empty() {
             continue;
         }
-        top.draw_series(points.iter().flat_map(|p| {
-            p.poincare
+        dense(
+            &mut top,
+            points
                 .iter()
-                .map(move |q| Pixel::new((p.value, q[0]), colour))
-        }))?
+                .flat_map(|p| p.poincare.iter().map(move |q| (p.value, q[0]))),
+            colour,
+        )?
         .label(label)
         .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
     }
@@ -524,14 +649,15 @@ where
     let mut chart = panel(&root, Some(title), x0..x1, y0..y1)?;
     mesh(&mut chart, name, "z at tau = nT", true)?;
     if let Some(s) = sweep {
-        chart
-            .draw_series(s.up.iter().chain(&s.down).flat_map(|p| {
-                p.poincare
-                    .iter()
-                    .map(move |q| Pixel::new((p.value, q[0]), RGBColor(170, 170, 170)))
-            }))?
-            .label("brute-force sweep")
-            .legend(|(x, y)| Circle::new((x, y), 4, RGBColor(170, 170, 170).filled()));
+        dense(
+            &mut chart,
+            s.up.iter()
+                .chain(&s.down)
+                .flat_map(|p| p.poincare.iter().map(move |q| (p.value, q[0]))),
+            RGBColor(170, 170, 170),
+        )?
+        .label("brute-force sweep")
+        .legend(|(x, y)| Circle::new((x, y), 4, RGBColor(170, 170, 170).filled()));
     }
     let mut labelled = [false, false];
     for (stable, c) in &curves {

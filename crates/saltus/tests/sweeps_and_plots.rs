@@ -120,6 +120,79 @@ fn plots_render_as_png_and_svg() {
     assert!(plot::bifurcation(&s, "test", &dir.join("bif.jpg")).is_err());
 }
 
+/// Issue #15: the SVG of the Fig-6 sweep (300 100 Poincare points) was about 10 MB, an element
+/// per point. The dense layer is now one embedded PNG, under 2 MB in all, and the axes, tick
+/// labels, title and force lines stay vector; the PNG figure is unchanged.
+#[test]
+fn the_fig6_svg_is_small_with_vector_text_and_axes() {
+    let dir = tempfile_dir();
+    let mut cfg = eta_sweep(0.0, 3.0, 3001, Direction::Up);
+    cfg.base = Params::new(0.1, 0.9, 0.0).unwrap();
+    let s = sweep(&cfg, &|| {}).unwrap();
+    let path = dir.join("fig6.svg");
+    plot::bifurcation(&s, "Fig. 6", &path).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    assert!(svg.len() < 2_000_000, "the SVG has {} bytes", svg.len());
+    // Vector text: the title, the axis descriptions and tick labels.
+    for text in [
+        "Fig. 6",
+        "z at tau = nT (Poincare section)",
+        "contact force f = F / mg",
+    ] {
+        assert!(svg.contains(text), "no text {text:?}");
+    }
+    assert!(svg.matches("<text").count() > 20, "too few text elements");
+    // Vector axes and force curves.
+    assert!(svg.matches("<polyline").count() + svg.matches("<line").count() > 20);
+    assert!(
+        !svg.contains("saltus-raster"),
+        "a marker was left in the SVG"
+    );
+    // One embedded raster: a PNG of the figure's size with the sweep's points in it.
+    assert_eq!(svg.matches("<image").count(), 1);
+    let data = svg
+        .split("href=\"data:image/png;base64,")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .unwrap();
+    let png = decode_base64(data);
+    let img = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
+        .unwrap()
+        .to_rgba8();
+    assert_eq!(img.dimensions(), plot::SIZE);
+    let opaque = img.pixels().filter(|p| p.0[3] == 255).count();
+    assert!(opaque > 10_000, "only {opaque} points drawn");
+    assert!(
+        img.pixels()
+            .all(|p| p.0[3] == 0 || p.0 == [31, 119, 180, 255])
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Base64 (RFC 4648), decoded here apart from the writer's encoder.
+fn decode_base64(s: &str) -> Vec<u8> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        b'/' => 63,
+        _ => panic!("not base64: {c}"),
+    };
+    let bytes = s.trim_end_matches('=').as_bytes();
+    let mut out = Vec::new();
+    let (mut acc, mut bits) = (0u32, 0);
+    for &c in bytes {
+        acc = (acc << 6) | u32::from(value(c));
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+        }
+    }
+    out
+}
+
 fn tempfile_dir() -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!(
         "saltus-test-{}-{}",
