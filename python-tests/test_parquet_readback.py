@@ -1,0 +1,143 @@
+"""Issue #15: the Parquet outputs of the saltus CLI, read with pyarrow, hold exactly the CSV's
+columns and numbers (read with Python's csv module), and the run's parameters in the file's
+key-value metadata.
+
+The binary is $SALTUS_BIN, by default <repo>/target/debug/saltus.
+"""
+
+import csv
+import json
+import os
+import pathlib
+import subprocess
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+BIN = os.environ.get("SALTUS_BIN", str(REPO / "target" / "debug" / "saltus"))
+SCENARIO = str(REPO / "examples" / "scenarios" / "grandstand.toml")
+
+
+def run(*args):
+    subprocess.run([BIN, *args], check=True, capture_output=True, text=True)
+
+
+def both(tmp, stem, args):
+    """Runs args with "{}" replaced by stem.csv, then by stem.parquet."""
+    paths = [tmp / f"{stem}.csv", tmp / f"{stem}.parquet"]
+    for p in paths:
+        run(*[a.replace("{}", str(p)) for a in args])
+    return paths
+
+
+def read_csv(path, skip=0):
+    with open(path, newline="") as f:
+        lines = f.readlines()[skip:]
+    rows = list(csv.reader(lines))
+    return rows[0], rows[1:]
+
+
+def compare(csv_path, parquet_path, skip=0):
+    """Every column, in order, equal: floats exactly (both are the same f64s), integers,
+    booleans and text as written. Returns the metadata as a str -> str dict."""
+    header, rows = read_csv(csv_path, skip)
+    table = pq.read_table(parquet_path)
+    assert table.column_names == header
+    assert table.num_rows == len(rows) > 0
+    for j, name in enumerate(header):
+        col = table.column(name)
+        values = col.to_pylist()
+        kind = col.type
+        for i, (got, row) in enumerate(zip(values, rows)):
+            field = row[j]
+            if pa.types.is_floating(kind):
+                want = None if field == "" else float(field)
+                assert got == want or (got != got and want != want), (name, i, field, got)
+            elif pa.types.is_integer(kind):
+                assert got == int(field), (name, i)
+            elif pa.types.is_boolean(kind):
+                assert got == {"true": True, "false": False}[field], (name, i)
+            else:
+                assert pa.types.is_string(kind) or pa.types.is_large_string(kind), kind
+                assert got == field, (name, i)
+    meta = pq.read_metadata(parquet_path).metadata or {}
+    return {k.decode(): v.decode() for k, v in meta.items()}
+
+
+def check_meta(meta, output, keys=("saltus.config",)):
+    assert meta["saltus.output"] == output
+    assert meta["saltus.version"]
+    for k in keys:
+        assert k in meta, (k, sorted(meta))
+
+
+@pytest.fixture(scope="module")
+def tmp(tmp_path_factory):
+    return tmp_path_factory.mktemp("parquet")
+
+
+def test_sweep(tmp):
+    c, q = both(tmp, "sweep", ["sweep", "--param", "eta", "--from", "1.5", "--to", "2.2",
+                               "--steps", "41", "--direction", "both", "--out", "{}"])
+    meta = compare(c, q)
+    check_meta(meta, "sweep")
+    config = json.loads(meta["saltus.config"])
+    assert config["param"] == "eta" and config["steps"] == 41
+    assert config["base"]["gamma"] == 0.1
+
+
+def test_simulate_samples_and_events(tmp):
+    c, q = both(tmp, "run", ["simulate", "--eta", "2.2", "--periods", "20", "--si", "--out", "{}"])
+    meta = compare(c, q)
+    check_meta(meta, "samples")
+    config = json.loads(meta["saltus.config"])
+    assert config["params"]["eta"] == 2.2 and config["config"]["periods"] == 20
+    c, q = both(tmp, "events", ["simulate", "--eta", "2.2", "--periods", "20", "--events", "{}"])
+    check_meta(compare(c, q), "events")
+
+
+def test_coupled_model_columns(tmp):
+    c, q = both(tmp, "crowd", ["simulate", "--scenario", SCENARIO, "--periods", "4",
+                               "--out", "{}"])
+    check_meta(compare(c, q), "samples")
+    c, q = both(tmp, "crowd_events", ["simulate", "--scenario", SCENARIO, "--periods", "4",
+                                      "--si", "--events", "{}"])
+    header, rows = read_csv(c)
+    if rows:
+        check_meta(compare(c, q), "events")
+
+
+def test_continuation(tmp):
+    c, q = both(tmp, "branches", ["continue", "--param", "eta", "--from", "0.1", "--to", "2.1",
+                                  "--out", "{}"])
+    meta = compare(c, q)
+    check_meta(meta, "continuation")
+    assert json.loads(meta["saltus.config"])["period"] == 1
+
+
+def test_map(tmp):
+    c, q = both(tmp, "map", ["map", "--x", "omega:0.5:1.5:5", "--y", "eta:0:3:4",
+                             "--transient", "20", "--keep", "20", "--out", "{}"])
+    meta = compare(c, q, skip=1)
+    check_meta(meta, "map", keys=("saltus.map.header",))
+    with open(c) as f:
+        assert meta["saltus.map.header"] == f.readline().rstrip("\n")
+
+
+def test_basins(tmp):
+    c, q = both(tmp, "basins", ["basins", "--eta", "2.2", "--z=-1:1:4", "--zdot=-1:1:3",
+                                "--transient", "50", "--keep", "20", "--out", "{}"])
+    meta = compare(c, q)
+    check_meta(meta, "basins")
+    assert json.loads(meta["saltus.config"])["z"] == [-1.0, 1.0, 4]
+
+
+def test_merged_parquet_shards_equal_the_whole_map(tmp):
+    grid = ["--x", "omega:0.5:1.5:4", "--y", "eta:0:3:5", "--transient", "20", "--keep", "20"]
+    run("map", *grid, "--out", str(tmp / "whole.csv"))
+    run("map", *grid, "--shard", "1/2", "--out", str(tmp / "s1.parquet"))
+    run("map", *grid, "--shard", "2/2", "--out", str(tmp / "s2.parquet"))
+    run("merge", str(tmp / "s1.parquet"), str(tmp / "s2.parquet"), "--out", str(tmp / "m.parquet"))
+    compare(tmp / "whole.csv", tmp / "m.parquet", skip=1)
