@@ -100,10 +100,8 @@ impl SimulateJob {
             )),
             None => None,
         };
-        let events = match &a.events {
-            Some(p) => Some((p.clone(), check_target(p, TABLE)?)),
-            None => None,
-        };
+        let events =
+            crate::output::check_table(a.events.as_deref())?.map(|(p, f)| (p.to_path_buf(), f));
         check_distinct(&[
             ("--out", a.out.as_deref()),
             ("--events", a.events.as_deref()),
@@ -334,10 +332,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     // The swept parameter may make the base invalid (say eta = 0 when sweeping omega): check the
     // others through the range ends.
     config.validate_with(auto)?;
-    let out = match &args.out {
-        Some(p) => Some((p, check_target(p, TABLE)?)),
-        None => None,
-    };
+    let out = crate::output::check_table(args.out.as_deref())?;
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
@@ -709,10 +704,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     };
     cfg.validate()?;
     let start_params = param.apply(base, args.from)?;
-    let out = match &args.out {
-        Some(p) => Some((p, check_target(p, TABLE)?)),
-        None => None,
-    };
+    let out = crate::output::check_table(args.out.as_deref())?;
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
@@ -1006,10 +998,7 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
         }
         None => 0..cfg.y.n,
     };
-    let out = match &args.out {
-        Some(p) => Some((p, check_target(p, TABLE)?)),
-        None => None,
-    };
+    let out = crate::output::check_table(args.out.as_deref())?;
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
@@ -1079,10 +1068,7 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
-    let out = match &args.out {
-        Some(p) => Some((p, check_target(p, TABLE)?)),
-        None => None,
-    };
+    let out = crate::output::check_table(args.out.as_deref())?;
     check_distinct(&[
         ("--out", args.out.as_deref()),
         ("--plot", args.plot.as_deref()),

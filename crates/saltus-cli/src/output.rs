@@ -149,6 +149,11 @@ pub fn check_target(path: &Path, allowed: &[Format]) -> Result<Format> {
     Ok(format)
 }
 
+/// [`check_target`] of an optional table output (CSV or Parquet): the path with its format.
+pub fn check_table(path: Option<&Path>) -> Result<Option<(&Path, Format)>> {
+    path.map(|p| Ok((p, check_target(p, TABLE)?))).transpose()
+}
+
 /// Writes `table` atomically to `path` ([`write_atomic`]), as CSV or Parquet by `format`.
 pub fn write_table(path: &Path, format: Format, table: &saltus::table::Table) -> Result<()> {
     match format {

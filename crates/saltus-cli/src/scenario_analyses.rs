@@ -166,10 +166,7 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     spec.validate()?;
     // Every value is checked before any is run.
     let models = models_at(&loaded.model, &param.model, &param.values)?;
-    let out = match &args.out {
-        Some(p) => Some((p, check_target(p, TABLE)?)),
-        None => None,
-    };
+    let out = crate::output::check_table(args.out.as_deref())?;
     check_distinct(&[("--out", args.out.as_deref())])?;
     let n = values.len();
     let up: Vec<usize> = (0..n).collect();
@@ -585,10 +582,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     cfg.max_step = args.max_step;
     cfg.switch_depth = args.switch_depth;
     cfg.validate()?;
-    let out = match &args.out {
-        Some(p) => Some((p, check_target(p, TABLE)?)),
-        None => None,
-    };
+    let out = crate::output::check_table(args.out.as_deref())?;
     check_distinct(&[("--out", args.out.as_deref())])?;
     let start = sys.with(&range.model, from)?;
     let guess = match &args.state {
@@ -1026,10 +1020,7 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
         },
     };
     cfg.validate(sys)?;
-    let out = match &args.out {
-        Some(p) => Some((p, check_target(p, TABLE)?)),
-        None => None,
-    };
+    let out = crate::output::check_table(args.out.as_deref())?;
     let bar = crate::output::progress((ri.2 * rj.2) as u64, "basins");
     let b = basins(sys, &cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();

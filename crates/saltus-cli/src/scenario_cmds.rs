@@ -23,7 +23,7 @@
 //! columns as above; with `--si`, `t_s` for `tau` and the state in SI.
 
 use crate::cli::SimulateArgs;
-use crate::output::{Format, TABLE, check_distinct, check_target, write_atomic, write_table};
+use crate::output::{Format, check_distinct, check_target, write_atomic, write_table};
 use anyhow::{Result, bail};
 use clap::Args;
 use saltus::analysis::simulate::{HybridRun, HybridSummary, run};
@@ -211,10 +211,7 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
         )),
         None => None,
     };
-    let events = match &a.events {
-        Some(p) => Some((p, check_target(p, TABLE)?)),
-        None => None,
-    };
+    let events = crate::output::check_table(a.events.as_deref())?;
     check_distinct(&[
         ("--out", a.out.as_deref()),
         ("--events", a.events.as_deref()),
