@@ -295,6 +295,43 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
         .unwrap()
         .to_string();
     assert!(meta.contains(&("saltus.map.header".into(), first)));
+    // A map of the coupled model (its list columns stay text).
+    let (c, q) = both(
+        d,
+        "hmap",
+        &[
+            "map",
+            "--scenario",
+            SCENARIO,
+            "--x",
+            "jump_hz:1.5:2.5:3",
+            "--y",
+            "mu:0.1:0.5:2",
+            "--out",
+            "{}",
+        ],
+    );
+    has_keys(&same_table(&c, &q, 1), "map", &["saltus.map.header"]);
+    let (c, q) = both(
+        d,
+        "hbasins",
+        &[
+            "basins",
+            "--scenario",
+            SCENARIO,
+            "--slice",
+            "0,1",
+            "--i-range=-0.1:0.1:2",
+            "--j-range=-0.1:0.1:2",
+            "--transient",
+            "20",
+            "--keep",
+            "10",
+            "--out",
+            "{}",
+        ],
+    );
+    has_keys(&same_table(&c, &q, 0), "basins", &["saltus.config"]);
     // basins.
     let (c, q) = both(
         d,
