@@ -699,37 +699,40 @@ impl Basins {
 /// [`merge`] checks shards by.
 pub const HEADER_KEY: &str = "saltus.map.header";
 
-/// The column types of a map's text ([`COLUMNS`]).
-pub const SCHEMA: &[(&str, crate::table::Kind)] = {
-    use crate::table::Kind::*;
-    &[
-        ("ix", U64),
-        ("iy", U64),
-        ("x", F64),
-        ("y", F64),
-        ("regime", Str),
-        ("code", U64),
-        ("lambda1", F64),
-        ("f_min", F64),
-        ("z_max", F64),
-        ("admissible", Bool),
-    ]
-};
+/// The types of the columns `columns` (comma-separated) of a map's text, of either kind:
+/// indices, regime codes and periods are counts, the regime and the `;`-separated lists of a
+/// hybrid map ([`crate::analysis::map::COLUMNS`]) are text, `admissible` is a flag, the rest
+/// are numbers.
+fn schema(columns: &str) -> Vec<(&str, crate::table::Kind)> {
+    use crate::table::Kind;
+    columns
+        .split(',')
+        .map(|c| {
+            let kind = match c {
+                "ix" | "iy" | "code" | "period" => Kind::U64,
+                "regime" | "contact_fraction" | "max_abs_state" | "max_abs_rate" => Kind::Str,
+                "admissible" => Kind::Bool,
+                _ => Kind::F64,
+            };
+            (c, kind)
+        })
+        .collect()
+}
 
 /// A map's (or shard's) text, of this model's map or of a hybrid one
 /// ([`crate::analysis::map::to_text`]), as a table: its columns, and its header line in the
 /// metadata under [`HEADER_KEY`]. `file` names the text in errors.
 pub fn text_to_table(file: &str, text: &str) -> Result<crate::table::Table> {
     let (header, body) = text.split_once('\n').unwrap_or((text, ""));
-    let schema = if header.starts_with("# saltus hybrid-map ") {
-        crate::analysis::map::SCHEMA
+    let schema = schema(if header.starts_with("# saltus hybrid-map ") {
+        crate::analysis::map::COLUMNS
     } else {
-        SCHEMA
-    };
+        COLUMNS
+    });
     let mut meta = crate::table::run_metadata("map", &());
     meta.retain(|(k, _)| k != "saltus.config");
     meta.push((HEADER_KEY.into(), header.into()));
-    crate::table::Table::from_csv(file, body, schema, meta).map_err(|e| match e {
+    crate::table::Table::from_csv(file, body, &schema, meta).map_err(|e| match e {
         // Lines of the body are lines 2, 3, ... of the text.
         Error::Shard {
             file,

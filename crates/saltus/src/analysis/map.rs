@@ -287,25 +287,6 @@ pub fn shard_rows(cfg: &MapConfig, k: usize, n: usize) -> Result<std::ops::Range
 /// `max_abs_state` and `max_abs_rate` one per state component, separated by `;`.
 pub const COLUMNS: &str = "ix,iy,x,y,regime,code,period,lambda1,events_per_period,contact_fraction,max_abs_state,max_abs_rate";
 
-/// The column types of a map's text ([`COLUMNS`]; the lists are text, as written).
-pub const SCHEMA: &[(&str, crate::table::Kind)] = {
-    use crate::table::Kind::*;
-    &[
-        ("ix", U64),
-        ("iy", U64),
-        ("x", F64),
-        ("y", F64),
-        ("regime", Str),
-        ("code", U64),
-        ("period", U64),
-        ("lambda1", F64),
-        ("events_per_period", F64),
-        ("contact_fraction", Str),
-        ("max_abs_state", Str),
-        ("max_abs_rate", Str),
-    ]
-};
-
 fn list(v: &[f64]) -> String {
     v.iter()
         .map(|x| x.to_string())
