@@ -4,7 +4,7 @@ use crate::cli::{
     BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
     MergeArgs, OrbitArgs, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
 };
-use crate::output::{Format, check_distinct, check_target, write_atomic};
+use crate::output::{Format, TABLE, check_distinct, check_target, write_atomic, write_table};
 use crate::scenario_analyses as sa;
 use anyhow::Result;
 use saltus::bobbing::grazing_eta;
@@ -69,7 +69,7 @@ struct SimulateJob {
     config: RunConfig,
     units: Option<Units>,
     out: Option<(std::path::PathBuf, Format)>,
-    events: Option<std::path::PathBuf>,
+    events: Option<(std::path::PathBuf, Format)>,
     json: bool,
 }
 
@@ -94,12 +94,14 @@ impl SimulateJob {
         config.validate()?;
         let units = Units::new(a.person_hz, a.mass, a.g)?;
         let out = match &a.out {
-            Some(p) => Some((p.clone(), check_target(p, &[Format::Csv, Format::Json])?)),
+            Some(p) => Some((
+                p.clone(),
+                check_target(p, &[Format::Csv, Format::Json, Format::Parquet])?,
+            )),
             None => None,
         };
-        if let Some(p) = &a.events {
-            check_target(p, &[Format::Csv])?;
-        }
+        let events =
+            crate::output::check_table(a.events.as_deref())?.map(|(p, f)| (p.to_path_buf(), f));
         check_distinct(&[
             ("--out", a.out.as_deref()),
             ("--events", a.events.as_deref()),
@@ -110,7 +112,7 @@ impl SimulateJob {
             config,
             units: a.si.then_some(units),
             out,
-            events: a.events.clone(),
+            events,
             json: a.json,
         })
     }
@@ -173,13 +175,13 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<()> {
     let job = SimulateJob::from_args(args)?;
     let run = simulate(job.params, job.initial, &job.config)?;
     if let Some((path, format)) = &job.out {
-        write_atomic(path, |w| match format {
-            Format::Csv => write_samples_csv(w, &run, job.units.as_ref()),
-            Format::Json => write_run_json(w, &run, job.units.as_ref()),
-        })?;
+        match format {
+            Format::Json => write_atomic(path, |w| write_run_json(w, &run, job.units.as_ref()))?,
+            _ => write_table(path, *format, &run.samples_table(job.units.as_ref())?)?,
+        }
     }
-    if let Some(path) = &job.events {
-        write_atomic(path, |w| write_events_csv(w, &run))?;
+    if let Some((path, format)) = &job.events {
+        write_table(path, *format, &run.events_table()?)?;
     }
     let summary = summary_of(&run, job.units.as_ref())?;
     let stdout = std::io::stdout();
@@ -242,57 +244,6 @@ fn write_text_summary(w: &mut dyn Write, s: &SimulateSummary) -> Result<()> {
             si.structure_acceleration_m_s2, si.structure_acceleration_g, si.peak_force_n
         )?;
     }
-    Ok(())
-}
-
-fn write_samples_csv(w: &mut dyn Write, run: &Run, units: Option<&Units>) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(w);
-    let mut header = vec!["tau", "cycles", "z", "zdot", "u0", "u1", "f", "phase"];
-    if units.is_some() {
-        header.extend(["t_s", "z_m", "u0_m", "u1_m", "force_n"]);
-    }
-    csv.write_record(&header)?;
-    for s in &run.samples {
-        let phase = match s.phase {
-            saltus::model::Phase::Contact => "contact",
-            saltus::model::Phase::Flight => "flight",
-        };
-        let mut row: Vec<String> = [s.tau, s.cycles, s.z, s.zdot, s.u0, s.u1, s.f]
-            .iter()
-            .map(|x| x.to_string())
-            .collect();
-        row.push(phase.to_string());
-        if let Some(u) = units {
-            for x in [
-                u.seconds(s.tau),
-                u.metres(s.z),
-                u.metres(s.u0),
-                u.metres(s.u1),
-                u.newtons(s.f),
-            ] {
-                row.push(x.to_string());
-            }
-        }
-        csv.write_record(&row)?;
-    }
-    csv.flush()?;
-    Ok(())
-}
-
-fn write_events_csv(w: &mut dyn Write, run: &Run) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(w);
-    csv.write_record(["kind", "tau", "cycles", "z", "zdot"])?;
-    let period = run.params.period();
-    for e in &run.events {
-        csv.write_record([
-            e.kind.name().to_string(),
-            e.tau.to_string(),
-            ((e.tau - run.initial.tau) / period).to_string(),
-            e.z.to_string(),
-            e.zdot.to_string(),
-        ])?;
-    }
-    csv.flush()?;
     Ok(())
 }
 
@@ -381,9 +332,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     // The swept parameter may make the base invalid (say eta = 0 when sweeping omega): check the
     // others through the range ends.
     config.validate_with(auto)?;
-    if let Some(p) = &args.out {
-        check_target(p, &[Format::Csv])?;
-    }
+    let out = crate::output::check_table(args.out.as_deref())?;
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
@@ -400,8 +349,8 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     let bar = crate::output::progress(total, "sweep");
     let result = saltus::sweep::sweep_with(&config, auto, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    if let Some(path) = &args.out {
-        write_atomic(path, |w| write_sweep_csv(w, &result))?;
+    if let Some((path, format)) = out {
+        write_table(path, format, &result.table()?)?;
     }
     if let Some(path) = &args.plot {
         let title = format!(
@@ -528,62 +477,6 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
         }
     }
     out.flush()?;
-    Ok(())
-}
-
-fn transient_end_name(end: saltus::sweep::TransientEnd) -> &'static str {
-    use saltus::sweep::TransientEnd;
-    match end {
-        TransientEnd::Fixed => "fixed",
-        TransientEnd::Periodic => "periodic",
-        TransientEnd::Lyapunov => "lyapunov",
-        TransientEnd::Cap => "cap",
-    }
-}
-
-fn write_sweep_csv(w: &mut dyn Write, s: &saltus::sweep::Sweep) -> Result<()> {
-    let mut csv = csv::Writer::from_writer(w);
-    csv.write_record([
-        "direction",
-        "value",
-        "k",
-        "z",
-        "zdot",
-        "period",
-        "regime",
-        "f_min",
-        "f_max",
-        "z_max",
-        "force_ok",
-        "compression_ok",
-        "transient_used",
-        "settled",
-        "transient_end",
-    ])?;
-    for (direction, points) in [("up", &s.up), ("down", &s.down)] {
-        for p in points {
-            for (k, q) in p.poincare.iter().enumerate() {
-                csv.write_record([
-                    direction.to_string(),
-                    p.value.to_string(),
-                    k.to_string(),
-                    q[0].to_string(),
-                    q[1].to_string(),
-                    p.period.to_string(),
-                    p.regime.label(),
-                    p.f_min.to_string(),
-                    p.f_max.to_string(),
-                    p.z_max.to_string(),
-                    p.admissible.force_ok.to_string(),
-                    p.admissible.compression_ok.to_string(),
-                    p.transient_used.to_string(),
-                    p.settled.to_string(),
-                    transient_end_name(p.transient_end).to_string(),
-                ])?;
-            }
-        }
-    }
-    csv.flush()?;
     Ok(())
 }
 
@@ -776,9 +669,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     };
     cfg.validate()?;
     let start_params = param.apply(base, args.from)?;
-    if let Some(p) = &args.out {
-        check_target(p, &[Format::Csv])?;
-    }
+    let out = crate::output::check_table(args.out.as_deref())?;
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
@@ -797,33 +688,8 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         }
     };
     let cont = continue_orbit(&cfg, guess)?;
-    if let Some(path) = &args.out {
-        write_atomic(path, |w| {
-            let mut csv = csv::Writer::from_writer(w);
-            csv.write_record([
-                "branch", "period", "value", "z", "zdot", "stable", "mu1_re", "mu1_im", "mu2_re",
-                "mu2_im", "sequence",
-            ])?;
-            for (i, b) in cont.branches.iter().enumerate() {
-                for p in &b.points {
-                    csv.write_record([
-                        i.to_string(),
-                        b.period.to_string(),
-                        p.value.to_string(),
-                        p.x[0].to_string(),
-                        p.x[1].to_string(),
-                        p.stable.to_string(),
-                        p.multipliers[0][0].to_string(),
-                        p.multipliers[0][1].to_string(),
-                        p.multipliers[1][0].to_string(),
-                        p.multipliers[1][1].to_string(),
-                        p.sequence.join(" "),
-                    ])?;
-                }
-            }
-            csv.flush()?;
-            Ok(())
-        })?;
+    if let Some((path, format)) = out {
+        write_table(path, format, &cont.table()?)?;
     }
     if let Some(path) = &args.plot {
         use saltus::sweep::{Direction, SweepConfig, sweep};
@@ -1097,9 +963,7 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
         }
         None => 0..cfg.y.n,
     };
-    if let Some(p) = &args.out {
-        check_target(p, &[Format::Csv])?;
-    }
+    let out = crate::output::check_table(args.out.as_deref())?;
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
@@ -1111,8 +975,8 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
     let cells = compute_rows(&cfg, rows.clone(), &|| bar.inc(1))?;
     bar.finish_and_clear();
     let text = to_text(&cfg, &cells);
-    match &args.out {
-        Some(path) => write_atomic(path, |w| Ok(w.write_all(text.as_bytes())?))?,
+    match out {
+        Some((path, format)) => crate::output::write_map(path, format, &text)?,
         None if args.plot.is_none() => {
             let stdout = std::io::stdout();
             let mut out = stdout.lock();
@@ -1134,12 +998,11 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
 }
 
 fn merge_cmd(args: &MergeArgs) -> Result<()> {
-    use anyhow::Context;
-    check_target(&args.out, &[Format::Csv])?;
+    let format = check_target(&args.out, TABLE)?;
     let texts = args
         .shards
         .iter()
-        .map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display())))
+        .map(|p| crate::output::read_map(p))
         .collect::<Result<Vec<_>>>()?;
     let names: Vec<String> = args
         .shards
@@ -1152,15 +1015,8 @@ fn merge_cmd(args: &MergeArgs) -> Result<()> {
         .map(|(n, t)| (n.as_str(), t.as_str()))
         .collect();
     // Maps of any hybrid model (`map --scenario`) have their own header.
-    let generic = texts
-        .first()
-        .is_some_and(|t| t.starts_with("# saltus hybrid-map "));
-    let merged = if generic {
-        saltus::analysis::map::merge_named(&shards)?
-    } else {
-        saltus::regime::merge_named(&shards)?
-    };
-    write_atomic(&args.out, |w| Ok(w.write_all(merged.as_bytes())?))?;
+    let merged = saltus::analysis::map::merge_any_named(&shards)?;
+    crate::output::write_map(&args.out, format, &merged)?;
     Ok(())
 }
 
@@ -1170,6 +1026,11 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;
     }
+    let out = crate::output::check_table(args.out.as_deref())?;
+    check_distinct(&[
+        ("--out", args.out.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ])?;
     // Clap requires both without --scenario (an empty range, rejected, if not).
     let (z, zdot) = (args.z.unwrap_or_default(), args.zdot.unwrap_or_default());
     let cfg = BasinConfig {
@@ -1183,6 +1044,9 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     let bar = crate::output::progress((z.2 * zdot.2) as u64, "basins");
     let b = basins(&cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();
+    if let Some((path, format)) = out {
+        write_table(path, format, &b.table()?)?;
+    }
     if let Some(path) = &args.plot {
         let title = format!(
             "Basins of attraction, Omega = {}, eta = {}",

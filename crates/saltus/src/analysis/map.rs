@@ -826,6 +826,40 @@ pub struct Basins {
     pub attractors: Vec<Attractor>,
 }
 
+impl Basins {
+    /// The basins as a table, one row per initial condition (row-major: rows along component
+    /// `b`, columns along `a`): `ia`, `ib` (grid indices), the initial values `a`, `b` of the
+    /// two components, the `attractor` reached (numbered from 1), its `regime`, and this run's
+    /// own `run_regime` and `period`. `metadata` describes the run.
+    pub fn table(&self, metadata: Vec<(String, String)>) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table};
+        let (ra, rb) = (self.config.a.1, self.config.b.1);
+        let na = ra.2;
+        let n = self.cells.len();
+        let (mut regime, mut run_regime) = (Labels::default(), Labels::default());
+        for c in &self.cells {
+            regime.push(&self.attractors[c.id].regime.label());
+            run_regime.push(&c.regime.label());
+        }
+        let u = |f: &dyn Fn(usize) -> usize| (0..n).map(|i| f(i) as u64).collect::<Vec<u64>>();
+        Table::new(metadata)
+            .with("ia", u(&|i| i % na))?
+            .with("ib", u(&|i| i / na))?
+            .with(
+                "a",
+                (0..n).map(|i| grid_value(ra, i % na)).collect::<Vec<f64>>(),
+            )?
+            .with(
+                "b",
+                (0..n).map(|i| grid_value(rb, i / na)).collect::<Vec<f64>>(),
+            )?
+            .with("attractor", u(&|i| self.cells[i].id + 1))?
+            .with("regime", regime)?
+            .with("run_regime", run_regime)?
+            .with("period", u(&|i| self.cells[i].period))
+    }
+}
+
 /// What one initial condition of a basin grid settles to: its regime, period and kept Poincare
 /// points, with their bounds and mean per component. Computed for any block of rows by
 /// [`basin_signatures`] and numbered into attractors by [`basins_from_signatures`], so a grid
