@@ -273,16 +273,23 @@ def test_simulate_si_matches_cli(cli, tmp_path):
 def test_ctrl_c_stops_a_long_map():
     # A map of some 20 s, interrupted after 0.3 s as Ctrl-C would (the signal's flag set for
     # the main thread): KeyboardInterrupt within about a cell's time, and the next call works.
+    # Python's own SIGINT handler, as in a terminal or notebook (a process started in the
+    # background by a non-interactive shell inherits SIGINT ignored, and then has none).
     import _thread
+    import signal
 
-    timer = threading.Timer(0.3, _thread.interrupt_main)
-    start = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        saltus.regime_map(("omega", 0.5, 1.5, 300), ("eta", 0, 3, 300), base=saltus.Params(),
-                          transient=200, keep=100)
-    elapsed = time.perf_counter() - start
-    timer.join()
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        timer = threading.Timer(0.3, _thread.interrupt_main)
+        start = time.perf_counter()
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            saltus.regime_map(("omega", 0.5, 1.5, 300), ("eta", 0, 3, 300),
+                              base=saltus.Params(), transient=200, keep=100)
+        elapsed = time.perf_counter() - start
+        timer.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert elapsed < 2.0
     m = saltus.regime_map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params())
     assert m["code"].shape == (4, 5)
