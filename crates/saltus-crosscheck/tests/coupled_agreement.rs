@@ -6,6 +6,7 @@ use saltus::analysis::lyapunov::spectrum;
 use saltus::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
 use saltus::linear::LinearFlow;
 use saltus::models::jumper_structure::{self as js, CoupledParams, JumperStructure, Structure};
+use saltus::system::Contact as _;
 use saltus::system::Hybrid;
 use saltus_crosscheck::coupled::{self as xc, Coupled, TIGHT, sample_coupled};
 use std::time::Instant;
@@ -78,9 +79,9 @@ fn plain(p: &CoupledParams) -> Coupled {
 struct Log(Vec<(f64, usize, bool)>);
 
 impl HybridObserver<LinearFlow> for Log {
-    fn event(&mut self, e: &HybridEvent<'_>) {
+    fn event(&mut self, e: &HybridEvent<'_, u64>) {
         for k in 0..16 {
-            if e.switched & (1 << k) != 0 {
+            if e.switched.bits().unwrap() & (1 << k) != 0 {
                 self.0.push((e.tau, k, e.took_off(k)));
             }
         }
@@ -97,7 +98,7 @@ fn compare(name: &str, p: &CoupledParams, x0: &[f64], periods: usize) -> (f64, f
     let mut log = Log::default();
     let mut exact = Vec::new();
     for n in 1..=periods {
-        prop.advance(n as f64 * t, &mut log).unwrap();
+        prop.advance(n as f64 * t, &mut log, None).unwrap();
         exact.push(prop.x().to_vec());
     }
     let t_engine = start.elapsed();
@@ -136,7 +137,8 @@ fn warmed(p: &CoupledParams, periods: usize) -> Vec<f64> {
     let sys = JumperStructure::new(p.clone()).unwrap();
     let x0 = sys.rest_state();
     let mut prop = HybridPropagator::new(sys, 0.0, &x0).unwrap();
-    prop.advance(periods as f64 * p.period(), &mut ()).unwrap();
+    prop.advance(periods as f64 * p.period(), &mut (), None)
+        .unwrap();
     prop.x().to_vec()
 }
 

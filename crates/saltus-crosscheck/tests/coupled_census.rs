@@ -14,6 +14,7 @@
 use saltus::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
 use saltus::linear::LinearFlow;
 use saltus::models::jumper_structure::{self as js, CoupledParams, JumperStructure, Structure};
+use saltus::system::Contact as _;
 use saltus::system::{Hybrid, ModeFlow};
 use saltus_crosscheck::Tolerances;
 use saltus_crosscheck::coupled::{self as xc, Coupled, integrate_coupled};
@@ -158,8 +159,8 @@ fn build(epsilon: f64, lead: f64, phase: f64) -> Option<Case> {
     let flows = |za: f64, zad: f64| {
         let x = [za, zad, zb, zbd, w, wd];
         (
-            sys.flow(before, t_b, &x).unwrap(),
-            sys.flow(after, t_b, &x).unwrap(),
+            sys.flow(&before, t_b, &x).unwrap(),
+            sys.flow(&after, t_b, &x).unwrap(),
         )
     };
     let at = |f: &(LinearFlow, LinearFlow), tau: f64| {
@@ -267,9 +268,9 @@ impl HybridObserver<LinearFlow> for Rec {
     fn segment(&mut self, flow: &LinearFlow, a: f64, b: f64) {
         self.segments.push((flow.clone(), a, b));
     }
-    fn event(&mut self, e: &HybridEvent<'_>) {
+    fn event(&mut self, e: &HybridEvent<'_, u64>) {
         for k in 0..2 {
-            if e.switched & (1 << k) != 0 {
+            if e.switched.bits().unwrap() & (1 << k) != 0 {
                 self.events.push((e.tau, k, e.took_off(k)));
             }
         }
@@ -282,9 +283,9 @@ fn by_saltus(c: &Case) -> (Vec<(f64, usize, bool)>, f64) {
     let sys = JumperStructure::new(c.p.clone()).unwrap();
     let m = plain(&c.p);
     let mut prop = HybridPropagator::new(sys, c.tau0, &c.x0).unwrap();
-    assert_eq!(prop.mode(), 0b01);
+    assert_eq!(prop.contact().bits().unwrap(), 0b01);
     let mut rec = Rec::default();
-    prop.advance(c.tau_end, &mut rec).unwrap();
+    prop.advance(c.tau_end, &mut rec, None).unwrap();
     let mut worst = f64::NEG_INFINITY;
     let (lo, hi) = (
         c.tau_star - 5.0 * c.half_width,
@@ -300,7 +301,11 @@ fn by_saltus(c: &Case) -> (Vec<(f64, usize, bool)>, f64) {
             let x = state_at(flow, tau);
             for k in 0..2 {
                 let h = m.leg_force(k, tau, &x);
-                let g = if flow.mode() & (1 << k) != 0 { h } else { -h };
+                let g = if flow.contact().bits().unwrap() & (1 << k) != 0 {
+                    h
+                } else {
+                    -h
+                };
                 // away from the segment's ends, where g is 0 by construction
                 let margin = 1e-3 * (b - a);
                 if tau > a + margin && tau < b - margin {

@@ -7,7 +7,7 @@ use saltus::hybrid::HybridPropagator;
 use saltus::model::Params;
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_structure::{JumperStructure, demo_crowd};
-use saltus::system::Hybrid;
+use saltus::system::{Hybrid, Space};
 use std::hint::black_box;
 
 const PERIODS: u64 = 500;
@@ -18,18 +18,26 @@ fn per_period<S: Hybrid>(c: &mut Criterion, group_name: &str, name: &str, sys: S
     let t = sys.period().unwrap();
     let mut warm = HybridPropagator::new(sys.clone(), 0.0, &sys.rest_state()).unwrap();
     for n in 1..=300 {
-        warm.advance(n as f64 * t, &mut ()).unwrap();
+        warm.advance(n as f64 * t, &mut (), None).unwrap();
     }
     let (tau0, x0) = (warm.tau(), warm.x().to_vec());
-    let mode = warm.mode();
+    let mode = warm.contact().clone();
     group.bench_with_input(BenchmarkId::from_parameter(name), &x0, |b, x0| {
         b.iter(|| {
-            let mut prop = HybridPropagator::with_mode(sys.clone(), tau0, x0, mode)
-                .unwrap()
-                .with_jacobian(jacobian);
+            let mut prop = HybridPropagator::with_contact(sys.clone(), tau0, x0, &mode).unwrap();
+            let space = sys.space();
+            let mut jac = space.identity();
             let mut events = 0;
             for n in 1..=PERIODS {
-                events += prop.advance(tau0 + n as f64 * t, &mut ()).unwrap().events;
+                let tau = tau0 + n as f64 * t;
+                events += if jacobian {
+                    space.set_identity(&mut jac);
+                    prop.advance(tau, &mut (), Some(&mut jac))
+                } else {
+                    prop.advance(tau, &mut (), None)
+                }
+                .unwrap()
+                .events;
             }
             black_box((prop.x()[0], events))
         })

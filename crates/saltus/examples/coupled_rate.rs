@@ -17,13 +17,13 @@ fn main() {
         let t = sys.period().unwrap();
         let mut p = HybridPropagator::new(sys.clone(), 0.0, &sys.rest_state()).unwrap();
         for n in 1..=200 {
-            p.advance(n as f64 * t, &mut ()).unwrap();
+            p.advance(n as f64 * t, &mut (), None).unwrap();
         }
         let periods = 2000;
         let start = Instant::now();
         let (mut ev, mut evals) = (0, 0);
         for n in 1..=periods {
-            let s = p.advance((200 + n) as f64 * t, &mut ()).unwrap();
+            let s = p.advance((200 + n) as f64 * t, &mut (), None).unwrap();
             ev += s.events;
             evals += s.evaluations;
         }

@@ -663,7 +663,8 @@ impl crate::hybrid::HybridObserver<crate::linear::LinearFlow> for Sampler<'_> {
                 break;
             }
             flow.state(tau, &mut self.x);
-            self.acc.push(self.sys.w_accel(flow.mode(), tau, &self.x));
+            self.acc
+                .push(self.sys.w_accel(flow.contact(), tau, &self.x));
             self.w.push(self.x[2 * kk]);
             if self.histories {
                 self.tau.push(tau);
@@ -676,7 +677,7 @@ impl crate::hybrid::HybridObserver<crate::linear::LinearFlow> for Sampler<'_> {
 /// `x` advanced from `(tau0, x0)` to `tau1`.
 fn advance(sys: &JumperStructure, tau0: f64, x0: &[f64], tau1: f64) -> Result<Vec<f64>> {
     let mut prop = crate::hybrid::HybridPropagator::new(sys.clone(), tau0, x0)?;
-    prop.advance(tau1, &mut ())?;
+    prop.advance(tau1, &mut (), None)?;
     Ok(prop.x().to_vec())
 }
 

@@ -1,50 +1,49 @@
-//! The generic propagator: any [`Hybrid`] model advanced mode by mode with every event located.
+//! The propagator: any [`Hybrid`] model advanced mode by mode with every event located.
 //!
-//! It strings the exact mode flows of a model together at the events, like
-//! [`crate::propagate::Propagator`] does for the paper's model, over several switching
-//! surfaces:
+//! It strings the exact mode flows of a model together at the events:
 //!
-//! - From the current flow, every surface `k` is searched ([`first_up_crossing`], which skips
-//!   no crossing) for the first upward zero of its event function, over a horizon cut to the
-//!   earliest root found so far (plus [`TIE`]). The earliest root is the next event; every
-//!   surface whose root lies within [`TIE`] of it switches with it (identical groups switch at
-//!   once). Switching a surface up to `TIE` early changes the state by
-//!   `O(|h'| TIE^2) ~ 1e-20`: the vector field is continuous across every surface.
-//! - The saltation matrices are the identity, so the Jacobian over an interval is the product
-//!   of the modes' state-transition matrices, and `det = exp(integral of trace A_mode)`.
-//! - The flow is restarted at the end of every piece (an event or the end of an
-//!   [`HybridPropagator::advance`] call), and the search result (no event before `searched`,
-//!   or the next event) carries over, as in the 2-D propagator.
+//! - From the current flow, the model finds the next event ([`Hybrid::next_break`]: by default
+//!   every surface is searched with [`first_up_crossing`], which skips no crossing, and roots
+//!   within [`TIE`] of the earliest switch together, [`search_surfaces`]).
+//! - The saltation matrices are the identity (the vector field is continuous across every
+//!   surface), so the Jacobian over an interval is the product of the modes' state-transition
+//!   matrices, and `det = exp(integral of trace A_mode)`.
+//! - The flow is restarted at the end of every piece, an event or the end of an
+//!   [`Propagator::advance`] call ([`Hybrid::finish`]: in the other mode at an event, in the same
+//!   one at a period end, so that the state-transition matrix of a piece is computed over that
+//!   piece alone and never underflows on a long stretch of contact). The search result (no
+//!   event before `searched`, or the next event) carries over, so a search runs on across the
+//!   ends of `advance` calls (the forcing periods) instead of starting again at each.
 
 use crate::Result;
-use crate::events::first_up_crossing;
-use crate::system::{Hybrid, MAX_SURFACES, Mode, ModeFlow};
-use nalgebra::DMatrix;
+use crate::events::{Probe, first_up_crossing};
+use crate::system::{Contact, Hybrid, ModeFlow, Space};
 
-/// Roots of different surfaces closer than this are one event.
-pub const TIE: f64 = 1e-10;
+pub use crate::system::TIE;
 
-/// A switching event of a [`Hybrid`] model.
+/// A switching event.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HybridEvent<'a> {
+pub struct HybridEvent<'a, C> {
     /// The time.
     pub tau: f64,
-    /// The surfaces that switched (bit `k`).
-    pub switched: Mode,
+    /// The surfaces that switched.
+    pub switched: &'a C,
     /// The mode after the event.
-    pub mode: Mode,
+    pub contact: &'a C,
     /// The state at the event.
     pub x: &'a [f64],
 }
 
-impl HybridEvent<'_> {
+impl<C: Contact> HybridEvent<'_, C> {
     /// Whether surface `k` took off here (left contact).
+    #[inline(always)]
     pub fn took_off(&self, k: usize) -> bool {
-        self.switched & (1 << k) != 0 && self.mode & (1 << k) == 0
+        self.switched.contains(k) && !self.contact.contains(k)
     }
     /// Whether surface `k` touched down here.
+    #[inline(always)]
     pub fn touched_down(&self, k: usize) -> bool {
-        self.switched & (1 << k) != 0 && self.mode & (1 << k) != 0
+        self.switched.contains(k) && self.contact.contains(k)
     }
 }
 
@@ -53,93 +52,122 @@ pub trait HybridObserver<F: ModeFlow> {
     /// A stretch `[a, b]` of one mode, solved by `flow`.
     fn segment(&mut self, _flow: &F, _a: f64, _b: f64) {}
     /// An event, after the segment it ends.
-    fn event(&mut self, _event: &HybridEvent<'_>) {}
+    fn event(&mut self, _event: &HybridEvent<'_, F::Contact>) {}
 }
 
 impl<F: ModeFlow> HybridObserver<F> for () {}
 
 impl<F: ModeFlow, A: HybridObserver<F>, B: HybridObserver<F>> HybridObserver<F> for (A, B) {
+    #[inline(always)]
     fn segment(&mut self, flow: &F, a: f64, b: f64) {
         self.0.segment(flow, a, b);
         self.1.segment(flow, a, b);
     }
-    fn event(&mut self, e: &HybridEvent<'_>) {
+    #[inline(always)]
+    fn event(&mut self, e: &HybridEvent<'_, F::Contact>) {
         self.0.event(e);
         self.1.event(e);
     }
 }
 
 impl<F: ModeFlow, A: HybridObserver<F> + ?Sized> HybridObserver<F> for &mut A {
+    #[inline(always)]
     fn segment(&mut self, flow: &F, a: f64, b: f64) {
         (**self).segment(flow, a, b);
     }
-    fn event(&mut self, e: &HybridEvent<'_>) {
+    #[inline(always)]
+    fn event(&mut self, e: &HybridEvent<'_, F::Contact>) {
         (**self).event(e);
     }
 }
 
-/// What one call of [`HybridPropagator::advance`] did.
-#[derive(Debug, Clone, PartialEq)]
+/// The time each surface spends in contact, accumulated over the segments it observes.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ContactTime {
+    /// Per surface.
+    pub time: Vec<f64>,
+}
+
+impl ContactTime {
+    /// Zero for each of `surfaces` surfaces.
+    pub fn new(surfaces: usize) -> Self {
+        ContactTime {
+            time: vec![0.0; surfaces],
+        }
+    }
+
+    /// Back to zero.
+    pub fn reset(&mut self) {
+        self.time.iter_mut().for_each(|t| *t = 0.0);
+    }
+}
+
+impl<F: ModeFlow> HybridObserver<F> for ContactTime {
+    #[inline(always)]
+    fn segment(&mut self, flow: &F, a: f64, b: f64) {
+        for k in flow.contact().iter() {
+            self.time[k] += b - a;
+        }
+    }
+}
+
+/// What one call of [`Propagator::advance`] did.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step {
-    /// The Jacobian `d x(end) / d x(start)`, if the propagator carries it.
-    pub jacobian: Option<DMatrix<f64>>,
     /// `integral of trace A_mode`: `log det` of the Jacobian (Liouville).
     pub log_det: f64,
-    /// Time each surface spent in contact.
-    pub contact_time: [f64; MAX_SURFACES],
     /// Number of events.
     pub events: u32,
-    /// Probes of the mode flows made by the event search (a solver statistic).
+    /// Evaluations of the mode flows: probes of the event search and piece ends (a solver
+    /// statistic).
     pub evaluations: u32,
 }
 
 /// The exact propagator of a [`Hybrid`] model.
 #[derive(Debug, Clone)]
-pub struct HybridPropagator<S: Hybrid> {
+pub struct Propagator<S: Hybrid> {
     sys: S,
     flow: S::Flow,
     tau: f64,
-    x: Vec<f64>,
+    x: <S::Space as Space>::Vector,
     /// No event ends the current mode in `(flow.tau0, searched]`.
     searched: f64,
-    /// The next event and the surfaces it switches, once found.
-    next: Option<(f64, Mode)>,
+    /// The time of the next event, once found, and the surfaces that switch there.
+    next: Option<f64>,
+    next_switched: S::Contact,
     /// Surfaces on their surface at `flow.tau0` (just switched).
-    on_surface: Mode,
-    jacobian: bool,
+    on_surface: S::Contact,
     /// How far past the end of a call the search looks.
     lookahead: f64,
 }
 
-impl<S: Hybrid> HybridPropagator<S> {
-    /// Starts at `(tau, x)` in the mode the state belongs to ([`Hybrid::mode_of`]).
+/// The propagator under its earlier name.
+pub type HybridPropagator<S> = Propagator<S>;
+
+impl<S: Hybrid> Propagator<S> {
+    /// Starts at `(tau, x)` in the mode the state belongs to ([`Hybrid::contact_of`]).
     pub fn new(sys: S, tau: f64, x: &[f64]) -> Result<Self> {
-        let mode = sys.mode_of(tau, x);
-        Self::with_mode(sys, tau, x, mode)
+        let contact = sys.contact_of(tau, x);
+        Self::with_contact(sys, tau, x, &contact)
     }
 
     /// Starts at `(tau, x)` in a given mode.
-    pub fn with_mode(sys: S, tau: f64, x: &[f64], mode: Mode) -> Result<Self> {
+    pub fn with_contact(sys: S, tau: f64, x: &[f64], contact: &S::Contact) -> Result<Self> {
         assert_eq!(x.len(), sys.dim(), "state of the wrong dimension");
-        let flow = sys.flow(mode, tau, x)?;
+        let flow = sys.flow(contact, tau, x)?;
         let lookahead = sys.period().unwrap_or(2.0 * std::f64::consts::PI);
-        Ok(HybridPropagator {
+        let x = sys.space().vector(x);
+        Ok(Propagator {
             sys,
             flow,
             tau,
-            x: x.to_vec(),
+            x,
             searched: tau,
             next: None,
-            on_surface: 0,
-            jacobian: false,
+            next_switched: S::Contact::default(),
+            on_surface: S::Contact::default(),
             lookahead,
         })
-    }
-
-    /// Carry the Jacobian (the tangent map) through [`HybridPropagator::advance`].
-    pub fn with_jacobian(mut self, on: bool) -> Self {
-        self.jacobian = on;
-        self
     }
 
     /// The model.
@@ -154,12 +182,17 @@ impl<S: Hybrid> HybridPropagator<S> {
 
     /// The state now.
     pub fn x(&self) -> &[f64] {
+        self.x.as_ref()
+    }
+
+    /// The state now, in the model's own vector type.
+    pub fn state(&self) -> &<S::Space as Space>::Vector {
         &self.x
     }
 
     /// The mode now.
-    pub fn mode(&self) -> Mode {
-        self.flow.mode()
+    pub fn contact(&self) -> &S::Contact {
+        self.flow.contact()
     }
 
     /// The current flow.
@@ -167,135 +200,179 @@ impl<S: Hybrid> HybridPropagator<S> {
         &self.flow
     }
 
-    fn search(&mut self, horizon: f64) -> u32 {
-        let flow = &self.flow;
-        let k_all = self.sys.surfaces();
-        let mut evaluations = 0;
-        let mut roots = [f64::INFINITY; MAX_SURFACES];
-        let mut best = f64::INFINITY;
-        // Search first the surfaces that look closest to switching (by the linear estimate
-        // -g / g' at the start): the earliest root found cuts the horizon of the others, whose
-        // searches are then short. The order changes only the work, not which crossings are found.
-        let mut order = [0usize; MAX_SURFACES];
-        for (k, o) in order.iter_mut().enumerate().take(k_all) {
-            *o = k;
-        }
-        // The probes at the start, kept for the searches (their bound holds over the whole
-        // horizon, so over any shorter one too).
-        let mut first: [Option<crate::events::Probe>; MAX_SURFACES] = [None; MAX_SURFACES];
-        if k_all > 1 {
-            let mut est = [f64::INFINITY; MAX_SURFACES];
-            for (k, e) in est.iter_mut().enumerate().take(k_all) {
-                let p = flow.probe(k, self.searched, horizon);
-                first[k] = Some(p);
-                evaluations += 1;
-                let on = self.on_surface & (1 << k) != 0;
-                *e = if on {
-                    f64::INFINITY
-                } else if p.g >= 0.0 {
-                    0.0
-                } else if p.g1 > 0.0 {
-                    -p.g / p.g1
-                } else {
-                    f64::MAX
-                };
-            }
-            order[..k_all].sort_by(|a, b| est[*a].total_cmp(&est[*b]));
-        }
-        for &k in &order[..k_all] {
-            let root = &mut roots[k];
-            let on = self.on_surface & (1 << k) != 0 && self.searched == flow.tau0();
-            let end = if best.is_finite() {
-                (best + TIE).min(horizon)
-            } else {
-                horizon
-            };
-            let start = self.searched;
-            let mut kept = first[k].take();
-            let probe = |t: f64| {
-                if t == start
-                    && let Some(p) = kept.take()
-                {
-                    return p;
-                }
-                evaluations += 1;
-                flow.probe(k, t, end)
-            };
-            if let Some(t) = first_up_crossing(probe, start, end, on) {
-                *root = t;
-                best = best.min(t);
-            }
-        }
-        if best.is_finite() {
-            let mask = (0..k_all)
-                .filter(|&k| roots[k] <= best + TIE)
-                .fold(0, |m, k| m | (1 << k));
-            self.next = Some((best, mask));
-        } else {
-            self.searched = horizon;
-        }
-        evaluations
-    }
-
     /// Advances to `tau_end` (no-op if it is not later than now), reporting every segment and
-    /// event to `obs`.
+    /// event to `obs`, and multiplying the state-transition matrix of every piece into
+    /// `jacobian` if given (`J <- Phi J`: pass the identity for the Jacobian of this call).
+    #[inline(always)]
     pub fn advance(
         &mut self,
         tau_end: f64,
         obs: &mut impl HybridObserver<S::Flow>,
+        mut jacobian: Option<&mut <S::Space as Space>::Matrix>,
     ) -> Result<Step> {
-        let n = self.sys.dim();
-        let mut jac = self.jacobian.then(|| DMatrix::<f64>::identity(n, n));
         let mut step = Step {
-            jacobian: None,
             log_det: 0.0,
-            contact_time: [0.0; MAX_SURFACES],
             events: 0,
             evaluations: 0,
         };
-        let mut x_end = vec![0.0; n];
+        let none = S::Contact::default();
         while self.tau < tau_end {
             if self.next.is_none() && self.searched < tau_end {
+                // Search on to a period past tau_end: the next call needs it.
                 let horizon = tau_end + self.lookahead;
-                step.evaluations += self.search(horizon);
-            }
-            let (end, switched) = match self.next {
-                Some((e, mask)) if e <= tau_end => (e, mask),
-                _ => (tau_end, 0),
-            };
-            obs.segment(&self.flow, self.tau, end);
-            let mode = self.flow.mode();
-            self.flow.state(end, &mut x_end);
-            if let Some(j) = jac.as_mut() {
-                *j = self.flow.stm(end) * &*j;
-            }
-            let dt = end - self.tau;
-            step.log_det += self.flow.trace() * dt;
-            for (k, c) in step.contact_time.iter_mut().enumerate() {
-                if mode & (1 << k) != 0 {
-                    *c += dt;
+                let on = if self.searched == self.flow.tau0() {
+                    &self.on_surface
+                } else {
+                    &none
+                };
+                let (t, n) = self.sys.next_break(
+                    &self.flow,
+                    self.searched,
+                    horizon,
+                    on,
+                    &mut self.next_switched,
+                );
+                step.evaluations += n;
+                match t {
+                    Some(t) => self.next = Some(t),
+                    None => self.searched = horizon,
                 }
             }
-            let new_mode = mode ^ switched;
-            self.sys.reflow(&mut self.flow, new_mode, end, &x_end)?;
-            if switched != 0 {
+            let (end, is_event) = match self.next {
+                Some(e) if e <= tau_end => (e, true),
+                _ => (tau_end, false),
+            };
+            obs.segment(&self.flow, self.tau, end);
+            step.log_det += self.flow.trace() * (end - self.tau);
+            let switched = if is_event { &self.next_switched } else { &none };
+            step.evaluations += self.sys.finish(
+                &mut self.flow,
+                end,
+                switched,
+                self.x.as_mut(),
+                jacobian.as_deref_mut(),
+            )?;
+            if is_event {
                 obs.event(&HybridEvent {
                     tau: end,
                     switched,
-                    mode: new_mode,
-                    x: &x_end,
+                    contact: self.flow.contact(),
+                    x: self.x.as_ref(),
                 });
                 step.events += 1;
                 self.searched = end;
                 self.next = None;
-                self.on_surface = switched;
+                std::mem::swap(&mut self.on_surface, &mut self.next_switched);
             } else {
-                self.on_surface = 0;
+                self.on_surface.clear();
             }
             self.tau = end;
-            self.x.copy_from_slice(&x_end);
         }
-        step.jacobian = jac;
         Ok(step)
+    }
+}
+
+/// The default event search of [`Hybrid::next_break`] over `surfaces` surfaces of `flow`: the
+/// first upward zero of any surface's event function in `(from, horizon]`, every surface
+/// within [`TIE`] of it switching too, or `horizon` with nothing switched; and the probes made.
+pub fn search_surfaces<F: ModeFlow>(
+    surfaces: usize,
+    flow: &F,
+    from: f64,
+    horizon: f64,
+    on_surface: &F::Contact,
+    switched: &mut F::Contact,
+) -> (Option<f64>, u32) {
+    // Scratch on the stack for the few surfaces of groups, on the heap for a crowd.
+    const STACK: usize = 16;
+    if surfaces <= STACK {
+        let mut order = [(0usize, 0.0f64, None::<Probe>); STACK];
+        let mut roots = [f64::INFINITY; STACK];
+        search_in(
+            &mut order[..surfaces],
+            &mut roots[..surfaces],
+            flow,
+            from,
+            horizon,
+            on_surface,
+            switched,
+        )
+    } else {
+        let mut order = vec![(0usize, 0.0f64, None::<Probe>); surfaces];
+        let mut roots = vec![f64::INFINITY; surfaces];
+        search_in(
+            &mut order, &mut roots, flow, from, horizon, on_surface, switched,
+        )
+    }
+}
+
+/// [`search_surfaces`] with its scratch (one entry per surface) given.
+#[inline(always)]
+fn search_in<F: ModeFlow>(
+    order: &mut [(usize, f64, Option<Probe>)],
+    roots: &mut [f64],
+    flow: &F,
+    from: f64,
+    horizon: f64,
+    on_surface: &F::Contact,
+    switched: &mut F::Contact,
+) -> (Option<f64>, u32) {
+    let surfaces = order.len();
+    let mut evaluations = 0;
+    // Per surface: its probe at the start (kept for its search: the bound holds over the whole
+    // horizon, so over any shorter one too) and the linear estimate of its root.
+    for (k, o) in order.iter_mut().enumerate() {
+        o.0 = k;
+    }
+    if surfaces > 1 {
+        for (k, est, first) in order.iter_mut() {
+            let p = flow.probe(*k, from, horizon);
+            evaluations += 1;
+            *first = Some(p);
+            *est = if on_surface.contains(*k) {
+                f64::INFINITY
+            } else if p.g >= 0.0 {
+                0.0
+            } else if p.g1 > 0.0 {
+                -p.g / p.g1
+            } else {
+                f64::MAX
+            };
+        }
+        order.sort_by(|a, b| a.1.total_cmp(&b.1));
+    }
+    let mut best = f64::INFINITY;
+    for (k, _, first) in order.iter_mut() {
+        let k = *k;
+        let end = if best.is_finite() {
+            (best + TIE).min(horizon)
+        } else {
+            horizon
+        };
+        let mut kept = first.take();
+        let probe = |t: f64| {
+            if t == from
+                && let Some(p) = kept.take()
+            {
+                return p;
+            }
+            evaluations += 1;
+            flow.probe(k, t, end)
+        };
+        if let Some(t) = first_up_crossing(probe, from, end, on_surface.contains(k)) {
+            roots[k] = t;
+            best = best.min(t);
+        }
+    }
+    switched.clear();
+    if best.is_finite() {
+        for (k, &r) in roots.iter().enumerate() {
+            if r <= best + TIE {
+                switched.insert(k);
+            }
+        }
+        (Some(best), evaluations)
+    } else {
+        (None, evaluations)
     }
 }

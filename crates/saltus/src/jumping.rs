@@ -59,6 +59,7 @@ use crate::error::{Error, Result};
 use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
 use crate::linear::LinearFlow;
 use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
+use crate::system::Contact;
 use crate::system::{Hybrid, ModeFlow};
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -309,11 +310,8 @@ impl HybridObserver<LinearFlow> for SegmentLog {
             self.list.push((flow.clone(), a, b));
         }
     }
-    fn event(&mut self, e: &HybridEvent<'_>) {
-        for k in 0..crate::system::MAX_SURFACES {
-            if e.switched >> k == 0 {
-                break;
-            }
+    fn event(&mut self, e: &HybridEvent<'_, u64>) {
+        for k in e.switched.iter() {
             if e.took_off(k) {
                 self.take_offs.push((e.tau, k));
             }
@@ -381,7 +379,7 @@ pub fn dlfs(
     let mut log = SegmentLog::default();
     let mut prop = HybridPropagator::new(sys.clone(), tau0, x0)?;
     let tau_end = tau0 + periods as f64 * t;
-    prop.advance(tau_end, &mut log)?;
+    prop.advance(tau_end, &mut log, None)?;
     log.dlfs(sys, k, tau0, periods, harmonics)
 }
 
@@ -445,7 +443,7 @@ impl SegmentLog {
                 flow.state(tau, &mut x);
                 x[2 * k] + g.phi * x[2 * kk]
             };
-            if flow.mode() & (1 << k) != 0 {
+            if flow.contact().contains(k) {
                 contact += b - a;
                 let mut y = vec![0.0; dim];
                 let mut push = |tau: f64| {

@@ -110,7 +110,7 @@ struct Free {
 /// The solved mode: eigen-decomposition, particular solutions and surface data.
 #[derive(Debug, Clone)]
 pub struct LinearMode {
-    mode: Mode,
+    contact: Mode,
     dim: usize,
     omega: f64,
     trace: f64,
@@ -547,7 +547,7 @@ impl LinearMode {
             sign.push(if spec.mode & (1 << k) != 0 { 1.0 } else { -1.0 });
         }
         Ok(LinearMode {
-            mode: spec.mode,
+            contact: spec.mode,
             dim: n,
             omega: spec.omega,
             trace: a.trace(),
@@ -793,8 +793,9 @@ impl LinearFlow {
 }
 
 impl ModeFlow for LinearFlow {
-    fn mode(&self) -> Mode {
-        self.mode.mode
+    type Contact = Mode;
+    fn contact(&self) -> &Mode {
+        &self.mode.contact
     }
 
     fn tau0(&self) -> f64 {

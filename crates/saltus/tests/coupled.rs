@@ -58,7 +58,7 @@ fn mu_zero_reduces_to_the_papers_model() {
         let mut worst: f64 = 0.0;
         for n in 1..=periods {
             let t = tau0 + n as f64 * t_period;
-            coupled.advance(t, &mut ()).unwrap();
+            coupled.advance(t, &mut (), None).unwrap();
             warm.advance(t - shift, &mut ());
             let a = coupled.x();
             let b = warm.state();
@@ -95,7 +95,7 @@ fn mu_zero_reduction_across_critical_damping() {
         let mut events = 0;
         for n in 1..=30 {
             let t = n as f64 * t_period;
-            events += b.advance(t, &mut ()).unwrap().events;
+            events += b.advance(t, &mut (), None).unwrap().events;
             a.advance(t - shift, &mut ());
             let s = a.state();
             let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1.0);
@@ -120,7 +120,7 @@ fn papers_model_through_the_generic_propagator() {
     for n in 1..=100 {
         let t = n as f64 * params.period();
         a.advance(t, &mut ());
-        b.advance(t, &mut ()).unwrap();
+        b.advance(t, &mut (), None).unwrap();
         let s = a.state();
         assert_eq!([s.z, s.zdot], [b.x()[0], b.x()[1]], "period {n}");
     }

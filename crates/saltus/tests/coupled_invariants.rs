@@ -10,6 +10,7 @@ use saltus::analysis::section::map_n;
 use saltus::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
 use saltus::linear::LinearFlow;
 use saltus::models::jumper_structure::{CoupledParams, Group, JumperStructure};
+use saltus::system::Contact as _;
 use saltus::system::{Hybrid, Mode, ModeFlow};
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -34,8 +35,13 @@ impl HybridObserver<LinearFlow> for Record {
     fn segment(&mut self, flow: &LinearFlow, a: f64, b: f64) {
         self.segments.push((flow.clone(), a, b));
     }
-    fn event(&mut self, e: &HybridEvent<'_>) {
-        self.events.push((e.tau, e.switched, e.mode, e.x.to_vec()));
+    fn event(&mut self, e: &HybridEvent<'_, u64>) {
+        self.events.push((
+            e.tau,
+            e.switched.bits().unwrap(),
+            e.contact.bits().unwrap(),
+            e.x.to_vec(),
+        ));
     }
 }
 
@@ -49,7 +55,7 @@ fn state_at(flow: &LinearFlow, tau: f64) -> Vec<f64> {
 fn run(sys: &JumperStructure, tau0: f64, x0: &[f64], tau_end: f64) -> (Vec<f64>, Record) {
     let mut prop = HybridPropagator::new(sys.clone(), tau0, x0).unwrap();
     let mut rec = Record::default();
-    prop.advance(tau_end, &mut rec).unwrap();
+    prop.advance(tau_end, &mut rec, None).unwrap();
     (prop.x().to_vec(), rec)
 }
 
@@ -110,14 +116,14 @@ fn coupled_bobbing_stays_on_the_steady_response() {
         let x0 = all_contact_steady(&p, 0.0);
         let k_n = p.groups.len();
         let mut prop = HybridPropagator::new(sys.clone(), 0.0, &x0).unwrap();
-        assert_eq!(prop.mode(), all_contact(k_n));
+        assert_eq!(prop.contact().bits().unwrap(), all_contact(k_n));
         let scale = max_abs(&x0).max(1.0);
         let mut worst: f64 = 0.0;
         let mut events = 0;
         let mut max_h = f64::NEG_INFINITY;
         for j in 1..=350 {
             let tau = j as f64 * t / 7.0;
-            events += prop.advance(tau, &mut ()).unwrap().events;
+            events += prop.advance(tau, &mut (), None).unwrap().events;
             let o = all_contact_steady(&p, tau);
             worst = worst.max(max_diff(prop.x(), &o) / scale);
             for k in 0..k_n {
@@ -153,7 +159,7 @@ fn coupled_bobbing_transient_decays_onto_the_steady_response() {
         let x0 = sys.rest_state();
         let mut prop = HybridPropagator::new(sys.clone(), 0.0, &x0).unwrap();
         let tau = periods as f64 * t;
-        let step = prop.advance(tau, &mut ()).unwrap();
+        let step = prop.advance(tau, &mut (), None).unwrap();
         let o = all_contact_steady(&p, tau);
         let worst = max_diff(prop.x(), &o) / max_abs(&o).max(1.0);
         eprintln!(
@@ -284,7 +290,7 @@ fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 /// `integral of power` along one segment of a recorded run, by 20-point Gauss-Legendre on
 /// pieces of length at most 0.25, the state from the segment's exact flow.
 fn segment_work(p: &CoupledParams, gl: &[(f64, f64)], flow: &LinearFlow, a: f64, b: f64) -> f64 {
-    let contact = contact_flags(flow.mode(), p.groups.len());
+    let contact = contact_flags(flow.contact().bits().unwrap(), p.groups.len());
     let pieces = ((b - a) / 0.25).ceil().max(1.0) as usize;
     let h = (b - a) / pieces as f64;
     let mut sum = 0.0;
@@ -307,8 +313,8 @@ fn energy_case(name: &str, p: &CoupledParams, periods: u32) {
     let (x_end, rec) = run(&sys, 0.0, &x0, periods as f64 * p.period());
     let elapsed = start.elapsed();
     let gl = gauss_legendre(20);
-    let mode0 = rec.segments[0].0.mode();
-    let mode_end = rec.segments.last().unwrap().0.mode();
+    let mode0 = rec.segments[0].0.contact().bits().unwrap();
+    let mode_end = rec.segments.last().unwrap().0.contact().bits().unwrap();
     let e0 = energy(p, 0.0, &x0, &contact_flags(mode0, k_n));
     let e1 = energy(p, 0.0, &x_end, &contact_flags(mode_end, k_n));
     let mut work = 0.0;
@@ -319,7 +325,7 @@ fn energy_case(name: &str, p: &CoupledParams, periods: u32) {
         let w = segment_work(p, &gl, flow, *a, *b);
         work += w;
         work_abs += w.abs();
-        let c = contact_flags(flow.mode(), k_n);
+        let c = contact_flags(flow.contact().bits().unwrap(), k_n);
         let ea = energy(p, *a, &state_at(flow, *a), &c);
         let eb = energy(p, *b, &state_at(flow, *b), &c);
         scale = scale.max(ea.abs()).max(eb.abs());
@@ -420,8 +426,8 @@ fn coupled_identical_groups_are_one_group() {
     let (mut alike, mut as_one): (f64, f64) = (0.0, 0.0);
     let mut bitwise = true;
     for n in 1..=50 {
-        p1.advance(n as f64 * t, &mut r1).unwrap();
-        p2.advance(n as f64 * t, &mut r2).unwrap();
+        p1.advance(n as f64 * t, &mut r1, None).unwrap();
+        p2.advance(n as f64 * t, &mut r2, None).unwrap();
         let (a, b) = (p1.x(), p2.x());
         bitwise &= b[0] == b[2] && b[1] == b[3];
         alike = alike.max((b[0] - b[2]).abs()).max((b[1] - b[3]).abs());
@@ -518,12 +524,12 @@ fn liouville_case(name: &str, p: &CoupledParams) -> (f64, f64, f64) {
     let integral: f64 = rec
         .segments
         .iter()
-        .map(|(f, a, b)| (b - a) * trace_of_mode(p, f.mode()))
+        .map(|(f, a, b)| (b - a) * trace_of_mode(p, f.contact().bits().unwrap()))
         .sum();
     let trace_err = (img.log_det - integral).abs() / integral.abs();
     // the engine's own trace agrees with the one built here, mode by mode
     for (f, _, _) in &rec.segments {
-        let tr = trace_of_mode(p, f.mode());
+        let tr = trace_of_mode(p, f.contact().bits().unwrap());
         assert!((f.trace() - tr).abs() <= 1e-13 * tr.abs(), "{name}");
     }
     // central differences of map_n

@@ -89,7 +89,7 @@ proptest! {
             let mut prop = HybridPropagator::new(sys.clone(), 0.0, &sys.rest_state())?;
             let mut worst = 0.0f64;
             for n in 1..=10 {
-                let step = prop.advance(n as f64 * t, &mut ())?;
+                let step = prop.advance(n as f64 * t, &mut (), None)?;
                 worst = worst.max(step.evaluations as f64);
             }
             Ok::<_, Error>((prop.x().to_vec(), worst))

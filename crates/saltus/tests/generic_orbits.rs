@@ -14,7 +14,7 @@ use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_structure::{Group, JumperStructure};
 use saltus::propagate::Propagator;
 use saltus::sweep::SweepParam;
-use saltus::system::{Hybrid, Mode};
+use saltus::system::{BitSet, Contact, Dynamic, Hybrid};
 
 /// The paper's attractor at `tau = 0` after 2000 periods from rest.
 fn attractor(params: Params) -> [f64; 2] {
@@ -67,7 +67,8 @@ fn jumping(amp: f64, omega: f64) -> JumperStructure {
 fn coupled_attractor<S: Hybrid>(sys: &S, transient: u32) -> (Vec<f64>, u32) {
     let t = sys.period().unwrap();
     let mut prop = HybridPropagator::new(sys.clone(), 0.0, &sys.rest_state()).unwrap();
-    prop.advance(f64::from(transient) * t, &mut ()).unwrap();
+    prop.advance(f64::from(transient) * t, &mut (), None)
+        .unwrap();
     // The section is T-periodic: restart at tau = 0.
     let x = prop.x().to_vec();
     let pts = points(sys, 0.0, &x, 32).unwrap();
@@ -90,7 +91,10 @@ fn multipliers_of_the_coupled_model_obey_liouville() {
     assert!(rel < 1e-9, "prod {prod} vs exp(log det) {want}: {rel:e}");
     // The person jumps: the orbit leaves contact.
     let modes = gc::mode_structure(&sys, 0.0, &o.x, n).unwrap();
-    assert!(modes.contains(&0) && modes.contains(&1), "{modes:?}");
+    assert!(
+        modes.contains(&BitSet::from_bits(0)) && modes.contains(&BitSet::from_bits(1)),
+        "{modes:?}"
+    );
     eprintln!(
         "(b) period {n}, multipliers {:?}, rel {rel:e}",
         o.multipliers
@@ -178,12 +182,14 @@ impl Shaken {
 }
 
 impl Hybrid for Shaken {
+    type Space = Dynamic;
+    type Contact = u64;
     type Flow = LinearFlow;
     fn name(&self) -> &'static str {
         "shaken"
     }
-    fn dim(&self) -> usize {
-        self.0.dim()
+    fn space(&self) -> Dynamic {
+        self.0.space()
     }
     fn surfaces(&self) -> usize {
         self.0.surfaces()
@@ -194,14 +200,24 @@ impl Hybrid for Shaken {
     fn h(&self, k: usize, tau: f64, x: &[f64]) -> f64 {
         self.0.h(k, tau, x)
     }
-    fn mode_of(&self, tau: f64, x: &[f64]) -> Mode {
-        self.0.mode_of(tau, x)
+    fn contact_of(&self, tau: f64, x: &[f64]) -> u64 {
+        self.0.contact_of(tau, x)
     }
-    fn flow(&self, mode: Mode, tau0: f64, x0: &[f64]) -> saltus::Result<LinearFlow> {
-        self.0.flow(mode, tau0, x0)
+    fn flow(&self, contact: &u64, tau0: f64, x0: &[f64]) -> saltus::Result<LinearFlow> {
+        self.0.flow(contact, tau0, x0)
     }
-    fn field(&self, mode: Mode, tau: f64, x: &[f64], out: &mut [f64]) {
-        self.0.field(mode, tau, x, out)
+    fn finish(
+        &self,
+        flow: &mut LinearFlow,
+        tau: f64,
+        switched: &u64,
+        x: &mut [f64],
+        jacobian: Option<&mut nalgebra::DMatrix<f64>>,
+    ) -> saltus::Result<u32> {
+        self.0.finish(flow, tau, switched, x, jacobian)
+    }
+    fn field(&self, contact: &u64, tau: f64, x: &[f64], out: &mut [f64]) {
+        self.0.field(contact, tau, x, out)
     }
     fn state_names(&self) -> Vec<String> {
         self.0.state_names()

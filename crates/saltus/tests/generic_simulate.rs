@@ -9,6 +9,7 @@ use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_structure::JumperStructure;
 use saltus::scenario::Scenario;
 use saltus::simulate::{RunConfig, simulate};
+use saltus::system::Contact as _;
 use saltus::system::{Hybrid, ModeFlow};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -121,12 +122,12 @@ fn coupled_samples_are_the_flow_and_the_field() {
     assert_eq!(r.samples.len(), 6 * 32);
     let mut prop = HybridPropagator::new(sys.clone(), 0.0, &sc.initial).unwrap();
     for s in &r.samples {
-        prop.advance(s.tau, &mut ()).unwrap();
+        prop.advance(s.tau, &mut (), None).unwrap();
         for (a, b) in s.x.iter().zip(prop.x()) {
             assert!(close(*a, *b, 1e-9), "{:?} {:?}", s.x, prop.x());
         }
-        assert_eq!(s.mode, prop.mode());
-        let flow = sys.flow(s.mode, s.tau, &s.x).unwrap();
+        assert_eq!(s.mode, prop.contact().bits().unwrap());
+        let flow = sys.flow(&s.mode, s.tau, &s.x).unwrap();
         let h = 1e-4;
         let (mut xp, mut xm) = (vec![0.0; sys.dim()], vec![0.0; sys.dim()]);
         flow.state(s.tau + h, &mut xp);
@@ -145,7 +146,7 @@ fn coupled_samples_are_the_flow_and_the_field() {
         }
         assert!((s.extras[1] - crowd).abs() < 1e-15);
         let mut dx = vec![0.0; sys.dim()];
-        sys.field(s.mode, s.tau, &s.x, &mut dx);
+        sys.field(&s.mode, s.tau, &s.x, &mut dx);
         assert_eq!(dx[2 * kk + 1], s.extras[0]);
     }
 }
@@ -256,7 +257,7 @@ fn si_columns_are_the_scale_conversions() {
         assert!(close(si.from_metres(v[6] / 1e3), s.x[4], 1e-15));
         assert!(close(si.from_person_newtons(0, v[11]), s.extras[2], 1e-15));
         // d2(w_mm)/dt2 / 1000 = w'' in m/s^2, along the exact flow.
-        let flow = sys.flow(s.mode, s.tau, &s.x).unwrap();
+        let flow = sys.flow(&s.mode, s.tau, &s.x).unwrap();
         let h = 1e-3;
         let mut x = vec![0.0; sys.dim()];
         let mut w_at = |tau: f64| {

@@ -10,6 +10,7 @@ use saltus::jumping::{
     Target, calibrate, dlfs, drop_out, fourier_integrals, half_sine, half_sine_dlfs, rigid_floor,
 };
 use saltus::linear::LinearFlow;
+use saltus::system::Contact as _;
 use saltus::system::{Hybrid, ModeFlow};
 use std::f64::consts::PI;
 
@@ -89,7 +90,7 @@ fn rigid_floor_dlfs_balance_the_weight_and_match_a_fine_trapezoid() {
     let t = d1.period;
     let mut segs = Segs(Vec::new());
     let mut prop = HybridPropagator::new(sys.clone(), 0.0, &orbit.x).unwrap();
-    prop.advance(t, &mut segs).unwrap();
+    prop.advance(t, &mut segs, None).unwrap();
     let m = 200_000usize;
     let h = t / m as f64;
     let mut x = vec![0.0; sys.dim()];
@@ -111,7 +112,7 @@ fn rigid_floor_dlfs_balance_the_weight_and_match_a_fine_trapezoid() {
             c[n] += push * w.cos() * h;
             s[n] += push * w.sin() * h;
         }
-        let _ = flow.mode();
+        let _ = flow.contact().bits().unwrap();
     }
     assert!((mean / t - 1.0).abs() < 1e-6, "{}", mean / t);
     for n in 1..=6 {

@@ -13,7 +13,7 @@ use saltus::study::intervals::{Interval, contains};
 use saltus::study::{
     Metric, Study, StudyConfig, TREND_TOL_HZ, analyse, run, stable_jumping, trend,
 };
-use saltus::system::{Hybrid, Mode};
+use saltus::system::{BitSet, Contact, Hybrid};
 use std::sync::OnceLock;
 
 fn reduced() -> &'static Study {
@@ -27,8 +27,8 @@ fn rich_case() -> &'static (saltus::study::Case, Vec<Continuation>, JumperStruct
     C.get_or_init(|| analyse(&StudyConfig::reduced(), 2.0, 0.05, 0.01).expect("the case runs"))
 }
 
-fn jumps(modes: &[Mode]) -> bool {
-    modes.iter().any(|m| m & 1 == 0)
+fn jumps(modes: &[BitSet]) -> bool {
+    modes.iter().any(|m| !m.contains(0))
 }
 
 /// As the structure's mass ratio goes to 0 the structure's DLFs become the rigid floor's, with

@@ -20,9 +20,8 @@
 
 use crate::analysis::lyapunov::BlockMeans;
 use crate::error::{Result, check_count};
-use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
-use crate::system::{Hybrid, Mode, ModeFlow};
-use nalgebra::DMatrix;
+use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
+use crate::system::{Contact, Hybrid, ModeFlow, Space};
 use serde::{Deserialize, Serialize};
 
 pub use crate::lyapunov::{CHAOS_THRESHOLD, Classified};
@@ -60,11 +59,11 @@ impl GroupHistory {
         }
     }
 
-    /// Adds a stretch `[a, b]` of `mode`.
-    pub fn segment(&mut self, mode: Mode, a: f64, b: f64) {
+    /// Adds a stretch `[a, b]` of `contact`.
+    pub fn segment(&mut self, contact: &impl Contact, a: f64, b: f64) {
         let dt = (b - a).max(0.0);
         for k in 0..self.contact_time.len() {
-            if mode & (1 << k) != 0 {
+            if contact.contains(k) {
                 self.contact_time[k] += dt;
             } else {
                 self.flight_time[k] += dt;
@@ -73,10 +72,10 @@ impl GroupHistory {
     }
 
     /// Adds an event.
-    pub fn event(&mut self, e: &HybridEvent<'_>) {
+    pub fn event<C: Contact>(&mut self, e: &HybridEvent<'_, C>) {
         self.events += 1;
         for (k, n) in self.group_events.iter_mut().enumerate() {
-            if e.switched & (1 << k) != 0 {
+            if e.switched.contains(k) {
                 *n += 1;
             }
         }
@@ -155,19 +154,24 @@ pub fn periodicity(points: &[Vec<f64>], tol: f64) -> usize {
 /// diagonal), with the standard error of the largest from its means over blocks of
 /// `periods / 10` periods: the `BlockMeans` of [`crate::lyapunov::Lambda1`].
 #[derive(Debug, Clone)]
-pub struct Exponents {
-    q: DMatrix<f64>,
+pub struct Exponents<X: Space> {
+    space: X,
+    q: X::Matrix,
+    r: Vec<f64>,
     sums: Vec<f64>,
     n: u64,
     blocks: BlockMeans,
 }
 
-impl Exponents {
-    /// A new accumulator in dimension `dim` for a run of `periods` periods (blocks of
-    /// `periods / 10` periods, at least 1).
-    pub fn for_periods(dim: usize, periods: u64) -> Self {
+impl<X: Space> Exponents<X> {
+    /// A new accumulator in `space` for a run of `periods` periods (blocks of `periods / 10`
+    /// periods, at least 1).
+    pub fn for_periods(space: X, periods: u64) -> Self {
+        let dim = space.dim();
         Exponents {
-            q: DMatrix::identity(dim, dim),
+            space,
+            q: space.identity(),
+            r: vec![0.0; dim],
             sums: vec![0.0; dim],
             n: 0,
             blocks: BlockMeans::for_periods(periods),
@@ -175,18 +179,12 @@ impl Exponents {
     }
 
     /// Takes one period's tangent map `DP`.
-    pub fn push(&mut self, jacobian: DMatrix<f64>) {
-        let qr = (jacobian * &self.q).qr();
-        let r = qr.r();
-        self.q = qr.q();
-        for c in 0..self.sums.len() {
-            let d = r[(c, c)];
-            if d < 0.0 {
-                self.q.column_mut(c).neg_mut();
-            }
-            self.sums[c] += d.abs().ln();
+    pub fn push(&mut self, jacobian: &X::Matrix) {
+        self.space.qr_step(jacobian, &mut self.q, &mut self.r);
+        for (s, r) in self.sums.iter_mut().zip(&self.r) {
+            *s += r.ln();
         }
-        self.blocks.push(r[(0, 0)].abs().ln());
+        self.blocks.push(self.r[0].ln());
         self.n += 1;
     }
 
@@ -295,8 +293,8 @@ struct KeptObs<'a, S: Hybrid> {
 }
 
 impl<S: Hybrid> KeptObs<'_, S> {
-    fn take(&mut self, mode: Mode, tau: f64, x: &[f64]) {
-        self.sys.field(mode, tau, x, &mut self.rate);
+    fn take(&mut self, contact: &S::Contact, tau: f64, x: &[f64]) {
+        self.sys.field(contact, tau, x, &mut self.rate);
         for ((m, r), (xi, ri)) in self
             .max_state
             .iter_mut()
@@ -311,7 +309,7 @@ impl<S: Hybrid> KeptObs<'_, S> {
 
 impl<S: Hybrid> HybridObserver<S::Flow> for KeptObs<'_, S> {
     fn segment(&mut self, flow: &S::Flow, a: f64, b: f64) {
-        let mode = flow.mode();
+        let mode = flow.contact();
         self.history.segment(mode, a, b);
         if self.dt > 0.0 {
             let first = (a / self.dt).ceil() as i64;
@@ -330,9 +328,9 @@ impl<S: Hybrid> HybridObserver<S::Flow> for KeptObs<'_, S> {
             s.push((flow.clone(), a, b));
         }
     }
-    fn event(&mut self, e: &HybridEvent<'_>) {
+    fn event(&mut self, e: &HybridEvent<'_, S::Contact>) {
         self.history.event(e);
-        self.take(e.mode, e.tau, e.x);
+        self.take(e.contact, e.tau, e.x);
     }
 }
 
@@ -358,11 +356,12 @@ pub fn run_kept<S: Hybrid>(
         });
     }
     let t = crate::analysis::section::period_of(sys, "a regime label")?;
-    let mut prop = HybridPropagator::new(sys.clone(), 0.0, x0)?;
+    let mut prop = Propagator::new(sys.clone(), 0.0, x0)?;
     for k in 1..=spec.transient {
-        prop.advance(k as f64 * t, &mut ())?;
+        prop.advance(k as f64 * t, &mut (), None)?;
     }
-    let mut prop = prop.with_jacobian(true);
+    let space = sys.space();
+    let mut jac = space.identity();
     let mut obs = KeptObs {
         sys,
         history: GroupHistory::new(sys.surfaces(), spec.keep),
@@ -377,13 +376,15 @@ pub fn run_kept<S: Hybrid>(
         rate: vec![0.0; n],
         segments: hook.is_some().then(Vec::new),
     };
-    let mut lyap = Exponents::for_periods(n, spec.keep);
+    let mut lyap = Exponents::for_periods(space, spec.keep);
     let mut poincare = Vec::with_capacity(spec.keep as usize);
     for k in spec.transient + 1..=spec.transient + spec.keep {
-        let step = prop.advance(k as f64 * t, &mut obs)?;
-        lyap.push(step.jacobian.expect("the propagator carries the Jacobian"));
+        space.set_identity(&mut jac);
+        prop.advance(k as f64 * t, &mut obs, Some(&mut jac))?;
+        lyap.push(&jac);
         let x = prop.x().to_vec();
-        obs.take(prop.mode(), prop.tau(), &x);
+        let contact = prop.contact().clone();
+        obs.take(&contact, prop.tau(), &x);
         poincare.push(x);
     }
     let period = periodicity(&poincare, spec.tolerance);
@@ -432,12 +433,12 @@ mod tests {
     #[test]
     fn labels() {
         let mut h = GroupHistory::new(2, 10);
-        h.segment(0b11, 0.0, 1.0);
+        h.segment(&0b11u64, 0.0, 1.0);
         assert_eq!(classify(&h, 1.0, 0.0, 0), Classified::Bobbing);
         let mut a = GroupHistory::new(2, 10);
-        a.segment(0, 0.0, 1.0);
+        a.segment(&0u64, 0.0, 1.0);
         assert_eq!(classify(&a, 1.0, 0.0, 0), Classified::Airborne);
-        h.segment(0b01, 1.0, 2.0);
+        h.segment(&0b01u64, 1.0, 2.0);
         assert_eq!(classify(&h, 0.02, 0.001, 2), Classified::Chaotic);
         assert_eq!(classify(&h, 0.02, 0.01, 2), Classified::Periodic(2));
         assert_eq!(classify(&h, -0.5, f64::NAN, 0), Classified::LongPeriod);

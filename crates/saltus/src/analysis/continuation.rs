@@ -46,7 +46,7 @@ use crate::analysis::orbit::{Orbit, find, multipliers, norm};
 use crate::analysis::section::map_n;
 use crate::error::{Error, Result, check};
 use crate::hybrid::{HybridObserver, HybridPropagator};
-use crate::system::{Hybrid, Mode, ModeFlow};
+use crate::system::{BitSet, Contact, Hybrid, ModeFlow};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
@@ -165,7 +165,7 @@ pub struct BranchPoint {
     /// Every multiplier inside the unit circle.
     pub stable: bool,
     /// The cyclic sequence of modes along the orbit ([`mode_structure`]).
-    pub modes: Vec<Mode>,
+    pub modes: Vec<BitSet>,
 }
 
 /// Why a branch ends (as in [`crate::continuation::BranchEnd`]).
@@ -240,12 +240,15 @@ impl Continuation {
 /// last stretch runs on into the first) and rotated to the lexicographically smallest rotation,
 /// so an event moving across the section leaves it unchanged and a stretch born or dying at a
 /// grazing changes it.
-pub fn mode_structure<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32) -> Result<Vec<Mode>> {
-    struct Modes(Vec<Mode>);
+pub fn mode_structure<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32) -> Result<Vec<BitSet>> {
+    struct Modes(Vec<BitSet>);
     impl<F: ModeFlow> HybridObserver<F> for Modes {
         fn segment(&mut self, flow: &F, a: f64, b: f64) {
-            if b > a && self.0.last() != Some(&flow.mode()) {
-                self.0.push(flow.mode());
+            if b > a {
+                let c = flow.contact().to_bitset();
+                if self.0.last() != Some(&c) {
+                    self.0.push(c);
+                }
             }
         }
     }
@@ -253,7 +256,7 @@ pub fn mode_structure<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32) -> Resul
     let mut prop = HybridPropagator::new(sys.clone(), tau0, x)?;
     let mut modes = Modes(Vec::new());
     for i in 1..=n {
-        prop.advance(tau0 + f64::from(i) * t, &mut modes)?;
+        prop.advance(tau0 + f64::from(i) * t, &mut modes, None)?;
     }
     let mut v = modes.0;
     if v.len() > 1 && v.first() == v.last() {
@@ -723,7 +726,7 @@ fn locate_on_lambda<S: Hybrid>(
     b: &BranchPoint,
     kind: BifurcationKind,
     needs_modes: bool,
-    test: impl Fn(&Orbit, &[Mode]) -> f64,
+    test: impl Fn(&Orbit, &[BitSet]) -> f64,
 ) -> Option<Bifurcation> {
     let eval = |v: f64, x: &[f64]| -> Option<(f64, Orbit)> {
         let o = ctx.solve_at(v, n, x)?;
@@ -876,19 +879,20 @@ mod tests {
         let sys = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();
         let o = find(&sys, 0.0, 1, &[-1.0, 0.0], 1e-12, 50).unwrap();
         let m = mode_structure(&sys, 0.0, &o.x, 1).unwrap();
-        assert_eq!(m, vec![0, 1]);
+        let (f, c) = (BitSet::from_bits(0), BitSet::from_bits(1));
+        assert_eq!(m, vec![f.clone(), c.clone()]);
         // Over two periods the structure repeats.
         assert_eq!(
             mode_structure(&sys, 0.0, &o.x, 2).unwrap(),
-            vec![0, 1, 0, 1]
+            vec![f.clone(), c.clone(), f.clone(), c.clone()]
         );
         // Another section time gives the same structure.
         let t = 1.3;
         let img = map_n(&sys, 0.0, &o.x, 1, false).unwrap();
         let mut prop = HybridPropagator::new(sys, 0.0, &img.x).unwrap();
-        prop.advance(t, &mut ()).unwrap();
+        prop.advance(t, &mut (), None).unwrap();
         let o2 = find(&sys, t, 1, prop.x(), 1e-12, 50).unwrap();
-        assert_eq!(mode_structure(&sys, t, &o2.x, 1).unwrap(), vec![0, 1]);
+        assert_eq!(mode_structure(&sys, t, &o2.x, 1).unwrap(), vec![f, c]);
     }
 
     #[test]

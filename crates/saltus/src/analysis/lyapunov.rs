@@ -6,9 +6,8 @@
 //! (1/N) integral of trace A_mode`, which the result carries as a check.
 
 use crate::error::{Result, check_count};
-use crate::hybrid::HybridPropagator;
-use crate::system::{Hybrid, MAX_SURFACES};
-use nalgebra::DMatrix;
+use crate::hybrid::{ContactTime, Propagator};
+use crate::system::{Hybrid, Space};
 use serde::{Deserialize, Serialize};
 
 /// The Lyapunov spectrum of one run.
@@ -40,17 +39,21 @@ pub fn spectrum<S: Hybrid>(
     check_count("periods", periods, 2, "needs at least 2 periods", 1 << 40)?;
     let t = crate::analysis::section::period_of(sys, "Lyapunov exponents")?;
     let n = sys.dim();
-    let mut prop = HybridPropagator::new(sys.clone(), tau0, x0)?;
+    let mut prop = Propagator::new(sys.clone(), tau0, x0)?;
     let mut k = 0u64;
     while k < transient {
         k += 1;
-        prop.advance(tau0 + k as f64 * t, &mut ())?;
+        prop.advance(tau0 + k as f64 * t, &mut (), None)?;
     }
-    let mut prop = prop.with_jacobian(true);
-    let mut q = DMatrix::<f64>::identity(n, n);
+    let space = sys.space();
+    let mut jac = space.identity();
+    let mut q = space.identity();
+    let mut r = vec![0.0; n];
     let mut sums = vec![0.0; n];
     let mut log_det = 0.0;
-    let mut contact = [0.0; MAX_SURFACES];
+    // Contact times summed per period, then over the periods.
+    let mut contact = vec![0.0; sys.surfaces()];
+    let mut period = ContactTime::new(sys.surfaces());
     // Block means of log|R_11| for the standard error (at most 10 blocks, unlike
     // [`BlockMeans`], whose blocks are `periods / 10` long: the record of a spectrum states it).
     let blocks = 10u64.min(periods);
@@ -59,26 +62,20 @@ pub fn spectrum<S: Hybrid>(
     let mut block_means = Vec::new();
     for i in 0..periods {
         k += 1;
-        let step = prop.advance(tau0 + k as f64 * t, &mut ())?;
-        let j = step.jacobian.expect("the propagator carries the Jacobian");
-        let qr = (j * &q).qr();
-        let r = qr.r();
-        q = qr.q();
-        // Fix the signs so that R has a positive diagonal (Q unique).
-        for c in 0..n {
-            let d = r[(c, c)];
-            if d < 0.0 {
-                q.column_mut(c).neg_mut();
-            }
-            sums[c] += d.abs().ln();
+        space.set_identity(&mut jac);
+        period.reset();
+        let step = prop.advance(tau0 + k as f64 * t, &mut period, Some(&mut jac))?;
+        space.qr_step(&jac, &mut q, &mut r);
+        for (s, rc) in sums.iter_mut().zip(&r) {
+            *s += rc.ln();
         }
-        block_sum += r[(0, 0)].abs().ln();
+        block_sum += r[0].ln();
         if (i + 1) % per_block == 0 && block_means.len() < blocks as usize {
             block_means.push(block_sum / per_block as f64);
             block_sum = 0.0;
         }
         log_det += step.log_det;
-        for (a, c) in contact.iter_mut().zip(step.contact_time) {
+        for (a, c) in contact.iter_mut().zip(&period.time) {
             *a += c;
         }
     }
@@ -94,10 +91,7 @@ pub fn spectrum<S: Hybrid>(
         sum_rule_error: sum - log_det / periods as f64,
         per_period,
         lambda1_stderr,
-        contact_fraction: contact[..sys.surfaces()]
-            .iter()
-            .map(|c| c / total)
-            .collect(),
+        contact_fraction: contact.iter().map(|c| c / total).collect(),
         x_end: prop.x().to_vec(),
     })
 }

@@ -4,8 +4,8 @@
 //! (Liouville).
 
 use crate::error::{Error, Result};
-use crate::hybrid::{HybridPropagator, Step};
-use crate::system::{Hybrid, MAX_SURFACES};
+use crate::hybrid::{ContactTime, Propagator};
+use crate::system::{Hybrid, Space};
 use nalgebra::DMatrix;
 
 /// The image of a state under `P^n`.
@@ -18,7 +18,7 @@ pub struct Image {
     /// `log det D(P^n)` from Liouville's formula.
     pub log_det: f64,
     /// Time each surface spent in contact over the `n` periods.
-    pub contact_time: [f64; MAX_SURFACES],
+    pub contact_time: Vec<f64>,
     /// Events over the `n` periods.
     pub events: u32,
 }
@@ -28,36 +28,39 @@ pub fn period_of<S: Hybrid>(sys: &S, analysis: &'static str) -> Result<f64> {
     sys.period().ok_or(Error::NoCommonPeriod { analysis })
 }
 
-/// `P^n(x)` from `tau0`, with the Jacobian if `jacobian`.
+/// `P^n(x)` from `tau0`, with the Jacobian if `jacobian`: the product of the periods'
+/// Jacobians, each the product of its pieces' state-transition matrices.
 pub fn map_n<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32, jacobian: bool) -> Result<Image> {
     let t = period_of(sys, "the stroboscopic map")?;
-    let mut prop = HybridPropagator::new(sys.clone(), tau0, x)?.with_jacobian(jacobian);
-    let mut jac: Option<DMatrix<f64>> = None;
+    let space = sys.space();
+    let mut prop = Propagator::new(sys.clone(), tau0, x)?;
+    let mut total = space.identity();
+    let mut period = space.identity();
     let mut log_det = 0.0;
-    let mut contact_time = [0.0; MAX_SURFACES];
+    // Contact times summed per period, then over the periods.
+    let mut contact_time = vec![0.0; sys.surfaces()];
+    let mut contact = ContactTime::new(sys.surfaces());
     let mut events = 0;
     for i in 1..=n {
-        let Step {
-            jacobian: j,
-            log_det: l,
-            contact_time: c,
-            events: e,
-            ..
-        } = prop.advance(tau0 + i as f64 * t, &mut ())?;
-        jac = match (jac, j) {
-            (Some(a), Some(b)) => Some(b * a),
-            (None, b) => b,
-            (a, None) => a,
+        let end = tau0 + i as f64 * t;
+        contact.reset();
+        let step = if jacobian {
+            space.set_identity(&mut period);
+            let s = prop.advance(end, &mut contact, Some(&mut period))?;
+            total = space.mul(&period, &total);
+            s
+        } else {
+            prop.advance(end, &mut contact, None)?
         };
-        log_det += l;
-        for (acc, v) in contact_time.iter_mut().zip(c) {
-            *acc += v;
+        for (acc, c) in contact_time.iter_mut().zip(&contact.time) {
+            *acc += c;
         }
-        events += e;
+        log_det += step.log_det;
+        events += step.events;
     }
     Ok(Image {
         x: prop.x().to_vec(),
-        jacobian: jac,
+        jacobian: jacobian.then(|| space.to_dmatrix(&total)),
         log_det,
         contact_time,
         events,
@@ -67,10 +70,10 @@ pub fn map_n<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32, jacobian: bool) -
 /// The Poincare points `x(tau0 + i T)`, `i = 1..=n`, from `(tau0, x)`.
 pub fn points<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32) -> Result<Vec<Vec<f64>>> {
     let t = period_of(sys, "the stroboscopic section")?;
-    let mut prop = HybridPropagator::new(sys.clone(), tau0, x)?;
+    let mut prop = Propagator::new(sys.clone(), tau0, x)?;
     let mut out = Vec::with_capacity(n as usize);
     for i in 1..=n {
-        prop.advance(tau0 + i as f64 * t, &mut ())?;
+        prop.advance(tau0 + i as f64 * t, &mut (), None)?;
         out.push(prop.x().to_vec());
     }
     Ok(out)

@@ -34,7 +34,7 @@ use crate::events::{EventKind, Probe};
 use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
 use crate::scenario::SiScale;
 use crate::simulate::{AdmissibilityReport, RunConfig};
-use crate::system::{Hybrid, Mode, ModeFlow};
+use crate::system::{Contact, Hybrid, Mode, ModeFlow};
 use serde::{Deserialize, Serialize};
 
 /// The window that stands for a period in models without a common period: `2 pi`.
@@ -331,7 +331,7 @@ pub fn run_with<S: Hybrid, O: HybridObserver<S::Flow>>(
     let at = |n: u64| tau0 + n as f64 * period;
     let mut prop = HybridPropagator::new(sys.clone(), tau0, x0)?;
     for n in 1..=config.transient {
-        prop.advance(at(n), &mut ())?;
+        prop.advance(at(n), &mut (), None)?;
     }
     let kk = sys.surfaces();
     let structure = sys.dim() >= 2 * kk + 2;
@@ -354,7 +354,7 @@ pub fn run_with<S: Hybrid, O: HybridObserver<S::Flow>>(
         rec.acc = PeriodAcc::new(n, kk, structure);
         let step = {
             let mut both = (&mut rec, &mut *extra);
-            prop.advance(at(n), &mut both)?
+            prop.advance(at(n), &mut both, None)?
         };
         poincare.push(prop.x().to_vec());
         stats.push(rec.acc.finish(step.events, step.log_det));
@@ -637,7 +637,7 @@ impl<S: Hybrid> Recorder<'_, S> {
     /// `w''` at `t` on `flow`.
     fn wddot(sys: &S, flow: &S::Flow, x: &mut [f64], dx: &mut [f64], t: f64) -> f64 {
         flow.state(t, x);
-        sys.field(flow.mode(), t, x, dx);
+        sys.field(flow.contact(), t, x, dx);
         dx[2 * sys.surfaces() + 1]
     }
 
@@ -645,7 +645,7 @@ impl<S: Hybrid> Recorder<'_, S> {
         let sys = self.sys;
         let kk = sys.surfaces();
         let n = sys.dim();
-        let mode = flow.mode();
+        let mode = flow.contact();
         // The grid.
         let m = ((GRID_PER_PERIOD as f64 * (b - a) / self.period).ceil() as usize).max(8);
         let grid: Vec<f64> = (0..=m)
@@ -731,7 +731,7 @@ impl<S: Hybrid> Recorder<'_, S> {
         // Peak contact forces: f_k = h_k in contact (the probe's g), at the ends and the zeros
         // of h_k'.
         for k in 0..kk {
-            if mode & (1 << k) == 0 {
+            if !mode.contains(k) {
                 let g = &mut self.acc.groups[k];
                 g.f_min = g.f_min.min(0.0);
                 continue;
@@ -755,9 +755,9 @@ impl<S: Hybrid> Recorder<'_, S> {
 
 impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
     fn segment(&mut self, flow: &S::Flow, a: f64, b: f64) {
-        let mode = flow.mode();
+        let mode = flow.contact();
         for k in 0..self.sys.surfaces() {
-            let contact = mode & (1 << k) != 0;
+            let contact = mode.contains(k);
             let g = &mut self.acc.groups[k];
             if contact {
                 g.contact_time += b - a;
@@ -780,7 +780,7 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
                 let g = &mut self.acc.groups[k];
                 g.z_min = g.z_min.min(x[2 * k]);
                 g.z_max = g.z_max.max(x[2 * k]);
-                let f = if mode & (1 << k) != 0 {
+                let f = if mode.contains(k) {
                     self.sys.h(k, a, &x).min(0.0)
                 } else {
                     0.0
@@ -801,7 +801,7 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
                 self.samples.push(HybridSample {
                     tau,
                     cycles: (tau - self.tau0) / self.period,
-                    mode,
+                    mode: mode.bits().unwrap_or(0),
                     x: self.x.clone(),
                     extras,
                 });
@@ -810,7 +810,7 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
         }
     }
 
-    fn event(&mut self, e: &HybridEvent<'_>) {
+    fn event(&mut self, e: &HybridEvent<'_, S::Contact>) {
         for k in 0..self.sys.surfaces() {
             let kind = if e.took_off(k) {
                 self.acc.groups[k].take_offs += 1;

@@ -9,9 +9,10 @@
 
 use crate::Result;
 use crate::events::Probe;
-use crate::flow::{Coefficients, DerivativeBound, PhaseFlow};
+use crate::flow::{Coefficients, Mat2, PhaseFlow, mat_mul};
 use crate::model::{Params, Phase, SweepParam};
-use crate::system::{Hybrid, Mode, ModeFlow, unknown_parameter};
+use crate::propagate::next_event_time;
+use crate::system::{Fixed, Hybrid, ModeFlow, unknown_parameter};
 use nalgebra::DMatrix;
 
 /// The paper's model.
@@ -34,19 +35,33 @@ impl JumperFloor {
     }
 }
 
-fn phase(mode: Mode) -> Phase {
-    if mode & 1 != 0 {
+fn phase(contact: &u64) -> Phase {
+    if contact & 1 != 0 {
         Phase::Contact
     } else {
         Phase::Flight
     }
 }
 
-/// The closed-form flow of one phase, with its event bound.
+fn contact_of_phase(phase: Phase) -> u64 {
+    u64::from(phase == Phase::Contact)
+}
+
+/// The closed-form flow of one phase.
 #[derive(Debug, Clone)]
 pub struct FloorFlow {
     flow: PhaseFlow,
-    bound: DerivativeBound,
+    /// 1 in contact, 0 in flight.
+    contact: u64,
+    /// The trace of the phase's matrix: `-2 gamma` in contact, 0 in flight.
+    trace: f64,
+}
+
+fn trace_of(phase: Phase, gamma: f64) -> f64 {
+    match phase {
+        Phase::Contact => -2.0 * gamma,
+        Phase::Flight => 0.0,
+    }
 }
 
 impl FloorFlow {
@@ -57,17 +72,18 @@ impl FloorFlow {
 }
 
 impl ModeFlow for FloorFlow {
-    fn mode(&self) -> Mode {
-        match self.flow.phase() {
-            Phase::Contact => 1,
-            Phase::Flight => 0,
-        }
+    type Contact = u64;
+    #[inline(always)]
+    fn contact(&self) -> &u64 {
+        &self.contact
     }
 
+    #[inline(always)]
     fn tau0(&self) -> f64 {
         self.flow.tau0()
     }
 
+    #[inline(always)]
     fn state(&self, tau: f64, out: &mut [f64]) {
         out.copy_from_slice(&self.flow.state(tau));
     }
@@ -82,13 +98,14 @@ impl ModeFlow for FloorFlow {
             Phase::Contact => 1.0,
             Phase::Flight => -1.0,
         };
+        let bound = self.flow.event_bound();
         if self.flow.uses_modal_form() {
             let p = self.flow.modal_point(tau);
             Probe {
                 g: sign * p.h[0],
                 g1: sign * p.h[1],
                 g2: sign * p.h[2],
-                k3: self.bound.at_modal(&p, tau_end - tau),
+                k3: bound.at_modal(&p, tau_end - tau),
             }
         } else {
             let gamma = self.flow.coefficients().params.gamma;
@@ -98,28 +115,29 @@ impl ModeFlow for FloorFlow {
                 g: sign * (k.z + 2.0 * gamma * k.zdot),
                 g1: sign * (k.zdot + 2.0 * gamma * k.zddot),
                 g2: sign * (k.zddot + 2.0 * gamma * k.zdddot),
-                k3: self.bound.at(&p, tau_end - tau),
+                k3: bound.at(&p, tau_end - tau),
             }
         }
     }
 
+    #[inline(always)]
     fn trace(&self) -> f64 {
-        match self.flow.phase() {
-            Phase::Contact => -2.0 * self.flow.coefficients().params.gamma,
-            Phase::Flight => 0.0,
-        }
+        self.trace
     }
 }
 
 impl Hybrid for JumperFloor {
+    type Space = Fixed<2>;
+    type Contact = u64;
     type Flow = FloorFlow;
 
     fn name(&self) -> &'static str {
         "jumper-floor"
     }
 
-    fn dim(&self) -> usize {
-        2
+    #[inline(always)]
+    fn space(&self) -> Fixed<2> {
+        Fixed
     }
 
     fn surfaces(&self) -> usize {
@@ -134,22 +152,64 @@ impl Hybrid for JumperFloor {
         self.coef.params.h(x[0], x[1])
     }
 
-    fn mode_of(&self, tau: f64, x: &[f64]) -> Mode {
-        match self.coef.params.phase_of(tau, x[0], x[1]) {
-            Phase::Contact => 1,
-            Phase::Flight => 0,
+    fn contact_of(&self, tau: f64, x: &[f64]) -> u64 {
+        contact_of_phase(self.coef.params.phase_of(tau, x[0], x[1]))
+    }
+
+    fn flow(&self, contact: &u64, tau0: f64, x0: &[f64]) -> Result<FloorFlow> {
+        let phase = phase(contact);
+        let flow = PhaseFlow::new(&self.coef, phase, tau0, x0[0], x0[1]);
+        Ok(FloorFlow {
+            flow,
+            contact: contact_of_phase(phase),
+            trace: trace_of(phase, self.coef.params.gamma),
+        })
+    }
+
+    /// The 2-D search of [`crate::propagate::next_event_time`]: the probe of `h` from the
+    /// closed form, a struct the root finder inlines, one instance per phase.
+    #[inline(always)]
+    fn next_break(
+        &self,
+        flow: &FloorFlow,
+        from: f64,
+        horizon: f64,
+        on_surface: &u64,
+        switched: &mut u64,
+    ) -> (Option<f64>, u32) {
+        let (t, n) = next_event_time(&flow.flow, from, horizon, *on_surface != 0);
+        *switched = u64::from(t.is_some());
+        (t, n)
+    }
+
+    /// One evaluation of the closed form: the state and the phase's state-transition matrix at
+    /// `tau`, and the restart in place ([`PhaseFlow::switch_in_place`]).
+    #[inline(always)]
+    fn finish(
+        &self,
+        flow: &mut FloorFlow,
+        tau: f64,
+        switched: &u64,
+        x: &mut [f64],
+        jacobian: Option<&mut Mat2>,
+    ) -> Result<u32> {
+        let ended = flow.flow.phase();
+        let phase = if *switched != 0 { ended.other() } else { ended };
+        let phi = flow.flow.switch_in_place(phase, tau);
+        if let Some(j) = jacobian {
+            *j = mat_mul(&phi, j);
         }
+        x.copy_from_slice(&flow.flow.x0());
+        if phase != ended {
+            flow.contact = contact_of_phase(phase);
+            flow.trace = trace_of(phase, self.coef.params.gamma);
+        }
+        Ok(1)
     }
 
-    fn flow(&self, mode: Mode, tau0: f64, x0: &[f64]) -> Result<FloorFlow> {
-        let flow = PhaseFlow::new(&self.coef, phase(mode), tau0, x0[0], x0[1]);
-        let bound = flow.event_bound();
-        Ok(FloorFlow { flow, bound })
-    }
-
-    fn field(&self, mode: Mode, tau: f64, x: &[f64], out: &mut [f64]) {
+    fn field(&self, contact: &u64, tau: f64, x: &[f64], out: &mut [f64]) {
         out[0] = x[1];
-        out[1] = self.coef.params.zddot(phase(mode), tau, x[0], x[1]);
+        out[1] = self.coef.params.zddot(phase(contact), tau, x[0], x[1]);
     }
 
     fn state_names(&self) -> Vec<String> {

@@ -199,7 +199,7 @@ impl CoupledParams {
 }
 
 use crate::linear::{LinearFlow, LinearMode, ModeSpec, Surface};
-use crate::system::{Hybrid, Mode, unknown_parameter};
+use crate::system::{Contact, Dynamic, Hybrid, Mode, ModeFlow, Space, unknown_parameter};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use std::sync::{Arc, OnceLock};
@@ -410,7 +410,8 @@ impl JumperStructure {
     }
 
     /// `w''` at `(tau, x)` in `mode`: `-2 zeta beta w' - beta^2 w + sum mu_k phi_k f_k + p`.
-    pub fn w_accel(&self, mode: Mode, tau: f64, x: &[f64]) -> f64 {
+    pub fn w_accel(&self, contact: &Mode, tau: f64, x: &[f64]) -> f64 {
+        let mode = *contact;
         let p = &self.params;
         let kk = p.groups.len();
         let (w, wd) = (x[2 * kk], x[2 * kk + 1]);
@@ -485,14 +486,16 @@ fn set_amplitude(hs: &mut Vec<Harmonic>, n: u32, v: f64) {
 }
 
 impl Hybrid for JumperStructure {
+    type Space = Dynamic;
+    type Contact = Mode;
     type Flow = LinearFlow;
 
     fn name(&self) -> &'static str {
         "jumper-structure"
     }
 
-    fn dim(&self) -> usize {
-        self.params.dim()
+    fn space(&self) -> Dynamic {
+        Dynamic(self.params.dim())
     }
 
     fn surfaces(&self) -> usize {
@@ -516,24 +519,36 @@ impl Hybrid for JumperStructure {
         g.r * g.r * x[2 * k] + 2.0 * g.gamma * g.r * x[2 * k + 1] + self.actuator(k, tau)
     }
 
-    fn flow(&self, mode: Mode, tau0: f64, x0: &[f64]) -> Result<LinearFlow> {
-        Ok(LinearFlow::new(self.solved(mode)?, tau0, x0))
+    fn flow(&self, contact: &Mode, tau0: f64, x0: &[f64]) -> Result<LinearFlow> {
+        Ok(LinearFlow::new(self.solved(*contact)?, tau0, x0))
     }
 
-    fn reflow(&self, flow: &mut LinearFlow, mode: Mode, tau0: f64, x0: &[f64]) -> Result<()> {
-        use crate::system::ModeFlow;
-        if flow.mode() == mode {
-            let m = flow.linear_mode().clone();
-            flow.reset(m, tau0, x0);
-        } else {
-            flow.reset(self.solved(mode)?, tau0, x0);
+    fn finish(
+        &self,
+        flow: &mut LinearFlow,
+        tau: f64,
+        switched: &Mode,
+        x: &mut [f64],
+        jacobian: Option<&mut <Dynamic as Space>::Matrix>,
+    ) -> Result<u32> {
+        flow.state(tau, x);
+        if let Some(j) = jacobian {
+            *j = flow.stm(tau) * &*j;
         }
-        Ok(())
+        if switched.is_empty() {
+            let m = flow.linear_mode().clone();
+            flow.reset(m, tau, x);
+        } else {
+            let mode = flow.contact() ^ switched;
+            flow.reset(self.solved(mode)?, tau, x);
+        }
+        Ok(0)
     }
 
-    fn field(&self, mode: Mode, tau: f64, x: &[f64], out: &mut [f64]) {
+    fn field(&self, contact: &Mode, tau: f64, x: &[f64], out: &mut [f64]) {
+        let mode = *contact;
         let kk = self.params.groups.len();
-        let wdd = self.w_accel(mode, tau, x);
+        let wdd = self.w_accel(contact, tau, x);
         for (k, g) in self.params.groups.iter().enumerate() {
             let f = if mode & (1 << k) != 0 {
                 self.h(k, tau, x)
@@ -578,8 +593,9 @@ impl Hybrid for JumperStructure {
         v
     }
 
-    fn extra_values(&self, mode: Mode, tau: f64, x: &[f64], out: &mut [f64]) {
-        out[0] = self.w_accel(mode, tau, x);
+    fn extra_values(&self, contact: &Mode, tau: f64, x: &[f64], out: &mut [f64]) {
+        let mode = *contact;
+        out[0] = self.w_accel(contact, tau, x);
         let mut crowd = 0.0;
         for (k, g) in self.params.groups.iter().enumerate() {
             let f = if mode & (1 << k) != 0 {

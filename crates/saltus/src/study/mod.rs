@@ -63,7 +63,7 @@ use crate::analysis::sweep::{SweepPoint, sweep};
 use crate::error::{Error, Result};
 use crate::jumping::{Target, calibrate, dlfs};
 use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
-use crate::system::{Hybrid, Mode};
+use crate::system::{BitSet, Contact, Hybrid};
 use intervals::{Interval, complement, contains, difference, intersect, measure, union};
 use serde::{Deserialize, Serialize};
 
@@ -614,8 +614,8 @@ fn thin(curve: Vec<(f64, f64, bool, bool)>) -> Vec<(f64, f64, bool, bool)> {
 }
 
 /// Whether a cyclic mode sequence has a flight phase (group 0 out of contact somewhere).
-fn jumps(modes: &[Mode]) -> bool {
-    modes.iter().any(|m| m & 1 == 0)
+fn jumps(modes: &[BitSet]) -> bool {
+    modes.iter().any(|m| !m.contains(0))
 }
 
 /// The rates (in `Omega`) with a stable period-1 jumping orbit on the period-1 branches of `c`:
