@@ -16,6 +16,7 @@
 
 pub mod census;
 pub mod coupled;
+pub mod modes;
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use std::cell::Cell;
