@@ -341,7 +341,7 @@ struct SummaryJson<'a> {
     samples_per_period: u32,
     summary: &'a HybridSummary,
     si: SiSummary,
-    last_poincare: Option<&'a Vec<f64>>,
+    last_poincare: Option<&'a [f64]>,
 }
 
 fn summary_json<'a>(sc: &'a Scenario, r: &'a HybridRun) -> SummaryJson<'a> {
@@ -354,7 +354,7 @@ fn summary_json<'a>(sc: &'a Scenario, r: &'a HybridRun) -> SummaryJson<'a> {
         samples_per_period: r.config.samples_per_period,
         summary: &r.summary,
         si: si_summary(sc, &r.summary),
-        last_poincare: r.poincare.last(),
+        last_poincare: r.poincare.last().map(|p| p.as_slice()),
     }
 }
 

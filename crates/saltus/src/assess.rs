@@ -734,7 +734,7 @@ pub fn assess_model(
         &mut (&mut sampler, &mut log),
     )?;
     let x_start = if plan.lead > 0 {
-        r.poincare[plan.lead as usize - 1].clone()
+        r.poincare[plan.lead as usize - 1].to_vec()
     } else if plan.transient > 0 {
         advance(sys, 0.0, &sc.initial, tau_start)?
     } else {
@@ -778,9 +778,9 @@ pub fn assess_model(
 
     let periodic = sys.period().is_some();
     // The periodicity of the window.
-    let points: Vec<Vec<f64>> = r.poincare[plan.lead as usize..].to_vec();
+    let points = &r.poincare[plan.lead as usize..];
     let period = if periodic {
-        periodicity(&points, sc.run.tolerance)
+        periodicity(points, sc.run.tolerance)
     } else {
         0
     };

@@ -248,6 +248,11 @@ impl std::fmt::Binary for BitSet {
     }
 }
 
+/// A short vector of numbers with inline storage for up to 4: a state (or a row of per-group
+/// numbers) as a run keeps it per event, period and sample. The paper's model (2 components)
+/// and one group on a structure (4) never allocate for it; a crowd's spill onto the heap.
+pub type StateVec = smallvec::SmallVec<[f64; 4]>;
+
 /// A contact set of at most 64 surfaces as one word (bit `k`: surface `k` in contact), for
 /// models that index per-mode data by it ([`Contact::bits`]).
 pub type Mode = u64;
@@ -389,6 +394,51 @@ pub trait ModeFlow: Clone + Send {
     fn trace(&self) -> f64;
 }
 
+/// The extremes of one surface's quantities over a stretch of one mode: of `z_k` (the
+/// relative displacement of the group's people, whose minimum is the leg's largest
+/// compression and whose maximum is the jump height) and of the contact force
+/// `f_k = min(0, h_k)` (0 in flight).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Extremes {
+    /// `min z_k`.
+    pub z_min: f64,
+    /// `max z_k`.
+    pub z_max: f64,
+    /// `min f_k` (0 in flight).
+    pub f_min: f64,
+    /// `max f_k` (0 in flight).
+    pub f_max: f64,
+}
+
+impl Extremes {
+    /// Nothing seen yet.
+    pub const EMPTY: Extremes = Extremes {
+        z_min: f64::INFINITY,
+        z_max: f64::NEG_INFINITY,
+        f_min: f64::INFINITY,
+        f_max: f64::NEG_INFINITY,
+    };
+
+    /// The extremes of both.
+    pub fn merge(self, o: Extremes) -> Extremes {
+        Extremes {
+            z_min: self.z_min.min(o.z_min),
+            z_max: self.z_max.max(o.z_max),
+            f_min: self.f_min.min(o.f_min),
+            f_max: self.f_max.max(o.f_max),
+        }
+    }
+}
+
+/// The extremes of a structure's response over a stretch of one mode.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StructureExtremes {
+    /// `max |w|`.
+    pub w_max_abs: f64,
+    /// `max |w''|`.
+    pub wddot_max_abs: f64,
+}
+
 /// Roots of different surfaces closer than this are one event (see [`Hybrid::next_break`]).
 pub const TIE: f64 = 1e-10;
 
@@ -468,6 +518,24 @@ pub trait Hybrid: Clone + Send + Sync {
         x: &mut [f64],
         jacobian: Option<&mut <Self::Space as Space>::Matrix>,
     ) -> Result<u32>;
+
+    /// The extremes of each surface's `z_k` and `f_k` over the stretch `[a, b]` of `flow`
+    /// (`a <= b`; a stretch of zero length gives the values at `a`), into `groups` (one per
+    /// surface), and of the structure's response if the model has a structure. How exact they
+    /// are is the model's to say (the paper's model: exact, at the zeros of `z'` and `h'`
+    /// located by the event search).
+    fn segment_extremes(
+        &self,
+        flow: &Self::Flow,
+        a: f64,
+        b: f64,
+        groups: &mut [Extremes],
+    ) -> Option<StructureExtremes>;
+
+    /// Whether the model has a structure whose response [`Hybrid::segment_extremes`] reports.
+    fn has_structure(&self) -> bool {
+        false
+    }
 
     /// The vector field `x' = A_mode x + b_mode + forcing` at `(tau, x)` in `contact`, into
     /// `out`.

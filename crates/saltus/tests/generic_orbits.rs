@@ -216,6 +216,15 @@ impl Hybrid for Shaken {
     ) -> saltus::Result<u32> {
         self.0.finish(flow, tau, switched, x, jacobian)
     }
+    fn segment_extremes(
+        &self,
+        flow: &LinearFlow,
+        a: f64,
+        b: f64,
+        groups: &mut [saltus::system::Extremes],
+    ) -> Option<saltus::system::StructureExtremes> {
+        self.0.segment_extremes(flow, a, b, groups)
+    }
     fn field(&self, contact: &u64, tau: f64, x: &[f64], out: &mut [f64]) {
         self.0.field(contact, tau, x, out)
     }

@@ -138,13 +138,13 @@ pub fn distance(a: &[f64], b: &[f64]) -> f64 {
 /// The smallest `n <= MAX_PERIOD` with `|P(k + n) - P(k)| < tol` (Euclidean, [`distance`]) for
 /// every `k` of the sequence, or 0 where there is none: [`crate::poincare::periodicity`] for
 /// states of any dimension.
-pub fn periodicity(points: &[Vec<f64>], tol: f64) -> usize {
+pub fn periodicity<P: AsRef<[f64]>>(points: &[P], tol: f64) -> usize {
     (1..=MAX_PERIOD.min(points.len().saturating_sub(1)))
         .find(|&n| {
             points
                 .iter()
                 .zip(&points[n..])
-                .all(|(a, b)| distance(a, b) < tol)
+                .all(|(a, b)| distance(a.as_ref(), b.as_ref()) < tol)
         })
         .unwrap_or(0)
 }

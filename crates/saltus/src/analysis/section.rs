@@ -81,9 +81,10 @@ pub fn points<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32) -> Result<Vec<Ve
 
 /// The smallest `p <= points.len() / 2` such that the last points repeat with period `p`
 /// to within `tol` (max norm, relative to `max(1, |x|)`), or 0 if none.
-pub fn periodicity(points: &[Vec<f64>], tol: f64) -> usize {
+pub fn periodicity<P: AsRef<[f64]>>(points: &[P], tol: f64) -> usize {
     let n = points.len();
-    let close = |a: &[f64], b: &[f64]| {
+    let close = |a: &P, b: &P| {
+        let (a, b) = (a.as_ref(), b.as_ref());
         a.iter()
             .zip(b)
             .all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1.0))

@@ -11,17 +11,10 @@
 //! [`Hybrid::field`].
 //!
 //! # Extremes
-//! - **Peak contact force** `min f_k` of a contact stretch: the ends and every zero of `h_k'`.
-//!   [`ModeFlow::probe`] gives `h_k'`, `h_k''` and a rigorous bound `K >= |h_k'''|`, so
-//!   `|h_k'(t + s)| >= |h_k'| -+ |h_k''| s - K s^2 / 2` proves steps free of zeros of `h_k'`
-//!   ([`derivative_zeros`]); a sign change is bisected to the ulp. No extremum is skipped but an
-//!   excursion of `h_k'` shorter than the smallest step (`1e-10`), below resolution.
-//! - **`min z_k`, `max z_k`, `max |w|`**: the ends and the zeros of `z_k'` (`w'`), found as sign
-//!   changes on a grid of at least [`GRID_PER_PERIOD`] points per period (and 8 per stretch of
-//!   one mode) and bisected to the ulp. Not proved: two zeros of `z_k'` closer than the grid step
-//!   can be missed (an extremum of a wiggle shorter than `T / 64`).
-//! - **`max |w''|`**: the grid's local extremes of `w''`, each refined by golden-section search
-//!   on its two neighbouring grid intervals (same caveat).
+//! The extremes of each group's `z_k` and `f_k` and of the structure's `w` and `w''` are the
+//! model's ([`Hybrid::segment_extremes`]): exact for the paper's model (the zeros of `z'` and
+//! `h'` located by the event search), see
+//! [`crate::models::jumper_structure::JumperStructure`] for the coupled model's.
 //!
 //! # Models without a common period
 //! A "period" is then a window of `2 pi` (one natural period of the reference person), the
@@ -30,21 +23,134 @@
 
 use crate::analysis::section::periodicity;
 use crate::error::{Error, Result};
-use crate::events::{EventKind, Probe};
+use crate::events::EventKind;
 use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
 use crate::scenario::SiScale;
-use crate::simulate::{AdmissibilityReport, RunConfig};
-use crate::system::{Contact, Hybrid, Mode, ModeFlow};
+use crate::model::Admissibility;
+use crate::poincare::check_tolerance;
+use crate::system::{Contact, Extremes, Hybrid, Mode, ModeFlow, Space, StateVec};
 use serde::{Deserialize, Serialize};
+
+/// Most kept periods of one run.
+pub const MAX_PERIODS: u64 = 10_000_000;
+/// Most transient periods of one run (about an hour of computing).
+pub const MAX_TRANSIENT: u64 = 1_000_000_000;
+/// Most dense samples of one run (each sample is 64 bytes in memory).
+pub const MAX_SAMPLES: u64 = 20_000_000;
+/// Most samples per period.
+pub const MAX_SAMPLES_PER_PERIOD: u32 = 1_000_000;
+
+/// What a run computes and keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RunConfig {
+    /// Periods simulated and discarded first.
+    pub transient: u64,
+    /// Periods kept (at least 1).
+    pub periods: u64,
+    /// Dense samples per kept period (0 for none).
+    pub samples_per_period: u32,
+    /// Limits of physical admissibility.
+    pub admissibility: Admissibility,
+    /// Tolerance of the periodicity test on the Poincare points.
+    pub tolerance: f64,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            transient: 200,
+            periods: 100,
+            samples_per_period: 64,
+            admissibility: Admissibility::default(),
+            tolerance: 1e-6,
+        }
+    }
+}
+
+impl RunConfig {
+    /// A run that keeps no dense samples (sweeps, maps).
+    pub fn poincare_only(
+        transient: u64,
+        periods: u64,
+        admissibility: Admissibility,
+        tolerance: f64,
+    ) -> Self {
+        RunConfig {
+            transient,
+            periods,
+            samples_per_period: 0,
+            admissibility,
+            tolerance,
+        }
+    }
+
+    /// Checks sizes and tolerances.
+    pub fn validate(&self) -> Result<()> {
+        if self.periods == 0 {
+            return Err(Error::Zero { what: "periods" });
+        }
+        let too_large = |what, requested, limit| {
+            if requested > limit {
+                Err(Error::TooLarge {
+                    what,
+                    requested,
+                    limit,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        too_large("periods", self.periods, MAX_PERIODS)?;
+        too_large("transient", self.transient, MAX_TRANSIENT)?;
+        too_large(
+            "samples per period",
+            u64::from(self.samples_per_period),
+            u64::from(MAX_SAMPLES_PER_PERIOD),
+        )?;
+        too_large(
+            "samples (periods x samples per period)",
+            self.periods
+                .saturating_mul(u64::from(self.samples_per_period)),
+            MAX_SAMPLES,
+        )?;
+        Admissibility::new(self.admissibility.f_min, self.admissibility.z_min)?;
+        check_tolerance(self.tolerance)?;
+        Ok(())
+    }
+}
+
+/// Whether a run stayed within the limits of physical admissibility.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AdmissibilityReport {
+    /// Both limits respected.
+    pub ok: bool,
+    /// `f >= f_limit` throughout.
+    pub force_ok: bool,
+    /// `z >= z_limit` throughout.
+    pub compression_ok: bool,
+    /// The force limit used.
+    pub f_limit: f64,
+    /// The compression limit used.
+    pub z_limit: f64,
+}
+
+impl AdmissibilityReport {
+    /// Judges extremes `f_min`, `z_min` against `limits`.
+    pub fn judge(limits: Admissibility, f_min: f64, z_min: f64) -> Self {
+        let force_ok = f_min >= limits.f_min;
+        let compression_ok = z_min >= limits.z_min;
+        AdmissibilityReport {
+            ok: force_ok && compression_ok,
+            force_ok,
+            compression_ok,
+            f_limit: limits.f_min,
+            z_limit: limits.z_min,
+        }
+    }
+}
 
 /// The window that stands for a period in models without a common period: `2 pi`.
 pub const WINDOW_WITHOUT_PERIOD: f64 = 2.0 * std::f64::consts::PI;
-
-/// Least number of grid points per period for the extremes of `z_k`, `w` and `w''`.
-pub const GRID_PER_PERIOD: usize = 64;
-
-/// Smallest step of the search for zeros of `h_k'`.
-const S_MIN: f64 = 1e-10;
 
 /// One dense sample of the state and of the model's extra quantities.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,9 +162,9 @@ pub struct HybridSample {
     /// The mode (bit `k`: group `k` in contact).
     pub mode: Mode,
     /// The state, in the order of [`Hybrid::state_names`].
-    pub x: Vec<f64>,
+    pub x: StateVec,
     /// The extra quantities, in the order of [`Hybrid::extra_names`].
-    pub extras: Vec<f64>,
+    pub extras: StateVec,
 }
 
 /// A take-off or touch-down of one group (groups switching together give one record each).
@@ -71,7 +177,7 @@ pub struct GroupEvent {
     /// Take-off or touch-down.
     pub kind: EventKind,
     /// The state at the event.
-    pub x: Vec<f64>,
+    pub x: StateVec,
 }
 
 /// One group's statistics over one period.
@@ -87,8 +193,16 @@ pub struct GroupPeriodStats {
     pub take_offs: u32,
     /// Touch-downs in the period.
     pub touch_downs: u32,
+    /// Number of distinct contact intervals that meet the period (not in the scenario's JSON
+    /// yet, which keeps its fields until the one result shape of issue #24).
+    #[serde(skip)]
+    pub contacts: u32,
     /// Peak contact force `min f_k`, body weights (0 if the whole period is flight).
     pub f_min: f64,
+    /// Largest contact force `max f_k` (0 if the period holds any flight; not in the
+    /// scenario's JSON yet).
+    #[serde(skip)]
+    pub f_max: f64,
     /// `min z_k`.
     pub z_min: f64,
     /// `max z_k`.
@@ -117,6 +231,10 @@ pub struct HybridPeriodStats {
     pub events: u32,
     /// `log det DP` over the period (Liouville: the integral of `trace A_mode`).
     pub log_det: f64,
+    /// The period's Jacobian `DP` (row-major), where the run was asked for it
+    /// ([`run_with_jacobians`]).
+    #[serde(skip)]
+    pub jacobian: Option<StateVec>,
 }
 
 /// One group's summary over the kept periods.
@@ -124,6 +242,9 @@ pub struct HybridPeriodStats {
 pub struct GroupSummary {
     /// Peak contact force `min f_k`, body weights.
     pub f_min: f64,
+    /// Largest contact force `max f_k`.
+    #[serde(skip)]
+    pub f_max: f64,
     /// `min z_k`.
     pub z_min: f64,
     /// `max z_k` (the jump height, in units of the reference `y_s`).
@@ -185,7 +306,7 @@ pub struct HybridRun {
     /// Configuration.
     pub config: RunConfig,
     /// The state at the end of each kept period.
-    pub poincare: Vec<Vec<f64>>,
+    pub poincare: Vec<StateVec>,
     /// Events of the kept periods, in time order.
     pub events: Vec<GroupEvent>,
     /// Statistics of each kept period.
@@ -304,6 +425,27 @@ pub fn run_with<S: Hybrid, O: HybridObserver<S::Flow>>(
     config: &RunConfig,
     extra: &mut O,
 ) -> Result<HybridRun> {
+    run_observed(sys, tau0, x0, config, extra, false)
+}
+
+/// [`run`] with each kept period's Jacobian `DP` ([`HybridPeriodStats::jacobian`]).
+pub fn run_with_jacobians<S: Hybrid>(
+    sys: &S,
+    tau0: f64,
+    x0: &[f64],
+    config: &RunConfig,
+) -> Result<HybridRun> {
+    run_observed(sys, tau0, x0, config, &mut (), true)
+}
+
+fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
+    sys: &S,
+    tau0: f64,
+    x0: &[f64],
+    config: &RunConfig,
+    extra: &mut O,
+    jacobians: bool,
+) -> Result<HybridRun> {
     config.validate()?;
     if !tau0.is_finite() {
         return Err(Error::InvalidParameter {
@@ -334,30 +476,43 @@ pub fn run_with<S: Hybrid, O: HybridObserver<S::Flow>>(
         prop.advance(at(n), &mut (), None)?;
     }
     let kk = sys.surfaces();
-    let structure = sys.dim() >= 2 * kk + 2;
+    let structure = sys.has_structure();
     let kept = config.periods as usize;
     let mut rec = Recorder {
         sys,
         tau0,
         period,
-        structure,
         samples_per_period: config.samples_per_period,
         next_sample: config.transient * u64::from(config.samples_per_period),
         samples: Vec::with_capacity(kept * config.samples_per_period as usize),
         events: Vec::new(),
         acc: PeriodAcc::new(0, kk, structure),
         x: vec![0.0; sys.dim()],
+        extremes: vec![Extremes::EMPTY; kk],
+        extra_count: sys.extra_names().len(),
     };
     let mut poincare = Vec::with_capacity(kept);
     let mut stats = Vec::with_capacity(kept);
+    let space = sys.space();
+    let mut jac = space.identity();
     for n in config.transient + 1..=config.transient + config.periods {
-        rec.acc = PeriodAcc::new(n, kk, structure);
+        rec.acc.reset(n);
         let step = {
             let mut both = (&mut rec, &mut *extra);
-            prop.advance(at(n), &mut both, None)?
+            if jacobians {
+                space.set_identity(&mut jac);
+                prop.advance(at(n), &mut both, Some(&mut jac))?
+            } else {
+                prop.advance(at(n), &mut both, None)?
+            }
         };
-        poincare.push(prop.x().to_vec());
-        stats.push(rec.acc.finish(step.events, step.log_det));
+        poincare.push(StateVec::from_slice(prop.x()));
+        let mut s = rec.acc.finish(step.events, step.log_det);
+        if jacobians {
+            let j = space.to_dmatrix(&jac);
+            s.jacobian = Some(j.transpose().iter().copied().collect());
+        }
+        stats.push(s);
     }
     let summary = summarize(&poincare, &stats, periodic, config);
     Ok(HybridRun {
@@ -379,7 +534,7 @@ pub fn run_with<S: Hybrid, O: HybridObserver<S::Flow>>(
 }
 
 fn summarize(
-    poincare: &[Vec<f64>],
+    poincare: &[StateVec],
     stats: &[HybridPeriodStats],
     periodic: bool,
     config: &RunConfig,
@@ -390,6 +545,7 @@ fn summarize(
         .map(|k| {
             let g = || stats.iter().map(|s| s.groups[k]);
             let f_min = g().map(|s| s.f_min).fold(f64::INFINITY, f64::min);
+            let f_max = g().map(|s| s.f_max).fold(f64::NEG_INFINITY, f64::max);
             let z_min = g().map(|s| s.z_min).fold(f64::INFINITY, f64::min);
             let z_max = g().map(|s| s.z_max).fold(f64::NEG_INFINITY, f64::max);
             let flight: f64 = g().map(|s| s.flight_time).sum();
@@ -397,6 +553,7 @@ fn summarize(
             let take_offs: u32 = g().map(|s| s.take_offs).sum();
             GroupSummary {
                 f_min,
+                f_max,
                 z_min,
                 z_max,
                 flight_fraction: if total > 0.0 { flight / total } else { 0.0 },
@@ -447,121 +604,6 @@ fn summarize(
     }
 }
 
-/// Visits every zero of `g'` in `(a, b)`, where `probe(t)` gives `g`, `g'`, `g''` and a bound
-/// `K >= |g'''|` on `[t, b]` (a [`Probe`], as [`ModeFlow::probe`] returns it).
-///
-/// From `t`, with `q = g'(t)`, `d = |g''(t)|`: `|g'(t + s)| >= |q| - d s - K s^2 / 2` (and
-/// `|q| + d s - K s^2 / 2` when `g'` moves away from 0), so a step up to the first root of that
-/// bound is proved free of zeros of `g'`. Steps are never shorter than `1e-10` (a forced step);
-/// a sign change at the end of a step is bisected to adjacent floating-point numbers. Zeros
-/// where `g'` touches 0 without changing sign are not extremes of `g` and are not reported.
-pub fn derivative_zeros(
-    mut probe: impl FnMut(f64) -> Probe,
-    a: f64,
-    b: f64,
-    mut visit: impl FnMut(f64),
-) {
-    if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
-        return;
-    }
-    let mut t = a;
-    let mut p = probe(t);
-    while t < b {
-        let (q, d, k) = (p.g1, p.g2.abs(), p.k3.max(0.0));
-        let aq = q.abs();
-        let disc = (d * d + 2.0 * k * aq).sqrt();
-        let toward = 2.0 * aq / (d + disc);
-        let away = if k > 0.0 {
-            (d + disc) / k
-        } else {
-            f64::INFINITY
-        };
-        let proved = if q == 0.0 {
-            0.0
-        } else if p.g2 * q < 0.0 {
-            toward
-        } else {
-            toward.max(away)
-        };
-        let proved = if proved.is_nan() { 0.0 } else { proved };
-        let s_min = S_MIN.max(8.0 * f64::EPSILON * t.abs());
-        let s = (proved * (1.0 - 1e-9)).max(s_min);
-        let t1 = if s >= b - t { b } else { t + s };
-        let p1 = probe(t1);
-        if q != 0.0 && p1.g1 != 0.0 && (q < 0.0) != (p1.g1 < 0.0) {
-            // Bisect on the sign of g'.
-            let (mut lo, mut hi) = (t, t1);
-            let neg_lo = q < 0.0;
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if mid <= lo || mid >= hi {
-                    break;
-                }
-                if (probe(mid).g1 < 0.0) == neg_lo {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            if hi < b {
-                visit(0.5 * (lo + hi));
-            }
-        } else if p1.g1 == 0.0 && t1 < b {
-            visit(t1);
-        }
-        t = t1;
-        p = p1;
-    }
-}
-
-/// The point of `[lo, hi]` where `derivative` changes sign (from its sign at `lo`), by bisection.
-fn bisect_sign(mut derivative: impl FnMut(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
-    let neg_lo = derivative(lo) < 0.0;
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        if (derivative(mid) < 0.0) == neg_lo {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
-/// The extreme of `f` on `[lo, hi]` (`sign = 1` for a maximum, `-1` for a minimum) by
-/// golden-section search, as its value.
-fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, sign: f64) -> f64 {
-    const R: f64 = 0.618_033_988_749_894_9;
-    let g = |t: f64| sign * f(t);
-    let mut c = hi - R * (hi - lo);
-    let mut d = lo + R * (hi - lo);
-    let (mut fc, mut fd) = (g(c), g(d));
-    let mut best = fc.max(fd);
-    for _ in 0..100 {
-        if hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(lo.abs()).max(1.0) {
-            break;
-        }
-        if fc > fd {
-            hi = d;
-            d = c;
-            fd = fc;
-            c = hi - R * (hi - lo);
-            fc = g(c);
-        } else {
-            lo = c;
-            c = d;
-            fc = fd;
-            d = lo + R * (hi - lo);
-            fd = g(d);
-        }
-        best = best.max(fc).max(fd);
-    }
-    sign * best
-}
-
 /// Accumulates one period's statistics from its segments and events.
 #[derive(Debug, Clone)]
 struct PeriodAcc {
@@ -571,28 +613,42 @@ struct PeriodAcc {
     structure: Option<StructurePeriodStats>,
 }
 
+const NO_GROUP_STATS: GroupPeriodStats = GroupPeriodStats {
+    contact_time: 0.0,
+    flight_time: 0.0,
+    flights: 0,
+    take_offs: 0,
+    touch_downs: 0,
+    contacts: 0,
+    f_min: f64::INFINITY,
+    f_max: f64::NEG_INFINITY,
+    z_min: f64::INFINITY,
+    z_max: f64::NEG_INFINITY,
+};
+
 impl PeriodAcc {
     fn new(index: u64, kk: usize, structure: bool) -> Self {
         PeriodAcc {
             index,
-            groups: vec![
-                GroupPeriodStats {
-                    contact_time: 0.0,
-                    flight_time: 0.0,
-                    flights: 0,
-                    take_offs: 0,
-                    touch_downs: 0,
-                    f_min: f64::INFINITY,
-                    z_min: f64::INFINITY,
-                    z_max: f64::NEG_INFINITY,
-                };
-                kk
-            ],
+            groups: vec![NO_GROUP_STATS; kk],
             last_in_contact: vec![None; kk],
             structure: structure.then_some(StructurePeriodStats {
                 w_max_abs: 0.0,
                 wddot_max_abs: 0.0,
             }),
+        }
+    }
+
+    /// Empty again, for period `index`, keeping the storage.
+    fn reset(&mut self, index: u64) {
+        self.index = index;
+        self.groups.iter_mut().for_each(|g| *g = NO_GROUP_STATS);
+        self.last_in_contact.iter_mut().for_each(|c| *c = None);
+        if let Some(s) = self.structure.as_mut() {
+            *s = StructurePeriodStats {
+                w_max_abs: 0.0,
+                wddot_max_abs: 0.0,
+            };
         }
     }
 
@@ -603,6 +659,7 @@ impl PeriodAcc {
             structure: self.structure,
             events,
             log_det,
+            jacobian: None,
         }
     }
 }
@@ -612,13 +669,15 @@ struct Recorder<'a, S: Hybrid> {
     sys: &'a S,
     tau0: f64,
     period: f64,
-    structure: bool,
     samples_per_period: u32,
     next_sample: u64,
     samples: Vec<HybridSample>,
     events: Vec<GroupEvent>,
     acc: PeriodAcc,
     x: Vec<f64>,
+    extremes: Vec<Extremes>,
+    /// The number of [`Hybrid::extra_names`].
+    extra_count: usize,
 }
 
 impl<S: Hybrid> Recorder<'_, S> {
@@ -628,129 +687,6 @@ impl<S: Hybrid> Recorder<'_, S> {
         self.tau0 + (whole as f64 + part as f64 / n as f64) * self.period
     }
 
-    /// Component `i` of the state at `t`.
-    fn component(flow: &S::Flow, x: &mut [f64], i: usize, t: f64) -> f64 {
-        flow.state(t, x);
-        x[i]
-    }
-
-    /// `w''` at `t` on `flow`.
-    fn wddot(sys: &S, flow: &S::Flow, x: &mut [f64], dx: &mut [f64], t: f64) -> f64 {
-        flow.state(t, x);
-        sys.field(flow.contact(), t, x, dx);
-        dx[2 * sys.surfaces() + 1]
-    }
-
-    fn extremes(&mut self, flow: &S::Flow, a: f64, b: f64) {
-        let sys = self.sys;
-        let kk = sys.surfaces();
-        let n = sys.dim();
-        let mode = flow.contact();
-        // The grid.
-        let m = ((GRID_PER_PERIOD as f64 * (b - a) / self.period).ceil() as usize).max(8);
-        let grid: Vec<f64> = (0..=m)
-            .map(|i| {
-                if i == m {
-                    b
-                } else {
-                    a + (b - a) * i as f64 / m as f64
-                }
-            })
-            .collect();
-        let mut states = vec![0.0; (m + 1) * n];
-        for (i, &t) in grid.iter().enumerate() {
-            flow.state(t, &mut states[i * n..(i + 1) * n]);
-        }
-        let mut x = vec![0.0; n];
-        let mut dx = vec![0.0; n];
-        // Extremes of a component `i` whose derivative is component `i + 1`.
-        let mut range_of = |i: usize| -> (f64, f64) {
-            let mut lo = f64::INFINITY;
-            let mut hi = f64::NEG_INFINITY;
-            for j in 0..=m {
-                let v = states[j * n + i];
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-            for j in 0..m {
-                let (d0, d1) = (states[j * n + i + 1], states[(j + 1) * n + i + 1]);
-                if d0 != 0.0 && d1 != 0.0 && (d0 < 0.0) != (d1 < 0.0) {
-                    let r = bisect_sign(
-                        |t| Self::component(flow, &mut x, i + 1, t),
-                        grid[j],
-                        grid[j + 1],
-                    );
-                    let v = Self::component(flow, &mut x, i, r);
-                    lo = lo.min(v);
-                    hi = hi.max(v);
-                }
-            }
-            (lo, hi)
-        };
-        for k in 0..kk {
-            let (lo, hi) = range_of(2 * k);
-            let g = &mut self.acc.groups[k];
-            g.z_min = g.z_min.min(lo);
-            g.z_max = g.z_max.max(hi);
-        }
-        if self.structure {
-            let (lo, hi) = range_of(2 * kk);
-            let wdd: Vec<f64> = (0..=m)
-                .map(|j| {
-                    let xs = &states[j * n..(j + 1) * n];
-                    sys.field(mode, grid[j], xs, &mut dx);
-                    dx[2 * kk + 1]
-                })
-                .collect();
-            let mut peak = wdd.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-            for j in 1..m {
-                let (l, c, r) = (wdd[j - 1], wdd[j], wdd[j + 1]);
-                let sign = if c >= l && c >= r {
-                    1.0
-                } else if c <= l && c <= r {
-                    -1.0
-                } else {
-                    continue;
-                };
-                let v = golden(
-                    |t| {
-                        let mut x = vec![0.0; n];
-                        let mut dx = vec![0.0; n];
-                        Self::wddot(sys, flow, &mut x, &mut dx, t)
-                    },
-                    grid[j - 1],
-                    grid[j + 1],
-                    sign,
-                );
-                peak = peak.max(v.abs());
-            }
-            let s = self.acc.structure.as_mut().expect("structure stats");
-            s.w_max_abs = s.w_max_abs.max(lo.abs()).max(hi.abs());
-            s.wddot_max_abs = s.wddot_max_abs.max(peak);
-        }
-        // Peak contact forces: f_k = h_k in contact (the probe's g), at the ends and the zeros
-        // of h_k'.
-        for k in 0..kk {
-            if !mode.contains(k) {
-                let g = &mut self.acc.groups[k];
-                g.f_min = g.f_min.min(0.0);
-                continue;
-            }
-            let mut f_min = flow
-                .probe(k, a, b)
-                .g
-                .min(0.0)
-                .min(flow.probe(k, b, b).g.min(0.0));
-            derivative_zeros(
-                |t| flow.probe(k, t, b),
-                a,
-                b,
-                |t| f_min = f_min.min(flow.probe(k, t, b).g.min(0.0)),
-            );
-            let g = &mut self.acc.groups[k];
-            g.f_min = g.f_min.min(f_min);
-        }
-    }
 }
 
 impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
@@ -760,6 +696,9 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
             let contact = mode.contains(k);
             let g = &mut self.acc.groups[k];
             if contact {
+                if self.acc.last_in_contact[k] != Some(true) {
+                    g.contacts += 1;
+                }
                 g.contact_time += b - a;
             } else {
                 g.flight_time += b - a;
@@ -769,40 +708,32 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
             }
             self.acc.last_in_contact[k] = Some(contact);
         }
-        if b > a {
-            self.extremes(flow, a, b);
-        } else {
-            // A stretch of zero length: its one state counts.
-            let n = self.sys.dim();
-            let mut x = vec![0.0; n];
-            flow.state(a, &mut x);
-            for k in 0..self.sys.surfaces() {
-                let g = &mut self.acc.groups[k];
-                g.z_min = g.z_min.min(x[2 * k]);
-                g.z_max = g.z_max.max(x[2 * k]);
-                let f = if mode.contains(k) {
-                    self.sys.h(k, a, &x).min(0.0)
-                } else {
-                    0.0
-                };
-                g.f_min = g.f_min.min(f);
-            }
+        let structure = self.sys.segment_extremes(flow, a, b, &mut self.extremes);
+        for (g, e) in self.acc.groups.iter_mut().zip(&self.extremes) {
+            g.z_min = g.z_min.min(e.z_min);
+            g.z_max = g.z_max.max(e.z_max);
+            g.f_min = g.f_min.min(e.f_min);
+            g.f_max = g.f_max.max(e.f_max);
+        }
+        if let (Some(e), Some(s)) = (structure, self.acc.structure.as_mut()) {
+            s.w_max_abs = s.w_max_abs.max(e.w_max_abs);
+            s.wddot_max_abs = s.wddot_max_abs.max(e.wddot_max_abs);
         }
         if self.samples_per_period > 0 {
-            let names = self.sys.extra_names().len();
+            let names = self.extra_count;
             loop {
                 let tau = self.sample_tau(self.next_sample);
                 if tau >= b {
                     break;
                 }
                 flow.state(tau, &mut self.x);
-                let mut extras = vec![0.0; names];
+                let mut extras = StateVec::from_elem(0.0, names);
                 self.sys.extra_values(mode, tau, &self.x, &mut extras);
                 self.samples.push(HybridSample {
                     tau,
                     cycles: (tau - self.tau0) / self.period,
                     mode: mode.bits().unwrap_or(0),
-                    x: self.x.clone(),
+                    x: StateVec::from_slice(&self.x),
                     extras,
                 });
                 self.next_sample += 1;
@@ -825,7 +756,7 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
                 tau: e.tau,
                 group: k,
                 kind,
-                x: e.x.to_vec(),
+                x: StateVec::from_slice(e.x),
             });
         }
     }

@@ -199,7 +199,10 @@ impl CoupledParams {
 }
 
 use crate::linear::{LinearFlow, LinearMode, ModeSpec, Surface};
-use crate::system::{Contact, Dynamic, Hybrid, Mode, ModeFlow, Space, unknown_parameter};
+use crate::events::Probe;
+use crate::system::{
+    Contact, Dynamic, Extremes, Hybrid, Mode, ModeFlow, Space, StructureExtremes, unknown_parameter,
+};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use std::sync::{Arc, OnceLock};
@@ -442,6 +445,270 @@ fn harmonic_sum(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
         .sum()
 }
 
+
+/// Least number of grid points per period for the extremes of `z_k`, `w` and `w''`.
+pub const GRID_PER_PERIOD: usize = 64;
+
+/// Smallest step of the search for zeros of `h_k'`.
+const S_MIN: f64 = 1e-10;
+
+impl JumperStructure {
+    /// [`Hybrid::segment_extremes`] of this model over a stretch of positive length:
+    ///
+    /// - **Peak contact force** `min f_k` of a contact stretch: the ends and every zero of
+    ///   `h_k'`. [`ModeFlow::probe`] gives `h_k'`, `h_k''` and a rigorous bound `K >= |h_k'''|`,
+    ///   so `|h_k'(t + s)| >= |h_k'| -+ |h_k''| s - K s^2 / 2` proves steps free of zeros of
+    ///   `h_k'` ([`derivative_zeros`]); a sign change is bisected to the ulp. No extremum is
+    ///   skipped but an excursion of `h_k'` shorter than the smallest step (`1e-10`), below
+    ///   resolution.
+    /// - **`min z_k`, `max z_k`, `max |w|`**: the ends and the zeros of `z_k'` (`w'`), found as
+    ///   sign changes on a grid of at least [`GRID_PER_PERIOD`] points per period (and 8 per
+    ///   stretch of one mode) and bisected to the ulp. Not proved: two zeros of `z_k'` closer
+    ///   than the grid step can be missed (an extremum of a wiggle shorter than `T / 64`).
+    /// - **`max |w''|`**: the grid's local extremes of `w''`, each refined by golden-section
+    ///   search on its two neighbouring grid intervals (same caveat).
+    fn stretch_extremes(
+        &self,
+        flow: &LinearFlow,
+        a: f64,
+        b: f64,
+        groups: &mut [Extremes],
+    ) -> StructureExtremes {
+        let kk = self.surfaces();
+        let n = self.dim();
+        let mode = *flow.contact();
+        let period = self
+            .period()
+            .unwrap_or(crate::analysis::simulate::WINDOW_WITHOUT_PERIOD);
+        let component = |x: &mut [f64], i: usize, t: f64| {
+            flow.state(t, x);
+            x[i]
+        };
+        // The grid.
+        let m = ((GRID_PER_PERIOD as f64 * (b - a) / period).ceil() as usize).max(8);
+        let grid: Vec<f64> = (0..=m)
+            .map(|i| {
+                if i == m {
+                    b
+                } else {
+                    a + (b - a) * i as f64 / m as f64
+                }
+            })
+            .collect();
+        let mut states = vec![0.0; (m + 1) * n];
+        for (i, &t) in grid.iter().enumerate() {
+            flow.state(t, &mut states[i * n..(i + 1) * n]);
+        }
+        let mut x = vec![0.0; n];
+        let mut dx = vec![0.0; n];
+        // Extremes of a component `i` whose derivative is component `i + 1`.
+        let mut range_of = |i: usize| -> (f64, f64) {
+            let mut lo = f64::INFINITY;
+            let mut hi = f64::NEG_INFINITY;
+            for j in 0..=m {
+                let v = states[j * n + i];
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            for j in 0..m {
+                let (d0, d1) = (states[j * n + i + 1], states[(j + 1) * n + i + 1]);
+                if d0 != 0.0 && d1 != 0.0 && (d0 < 0.0) != (d1 < 0.0) {
+                    let r = bisect_sign(|t| component(&mut x, i + 1, t), grid[j], grid[j + 1]);
+                    let v = component(&mut x, i, r);
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            }
+            (lo, hi)
+        };
+        for (k, g) in groups.iter_mut().enumerate().take(kk) {
+            let (lo, hi) = range_of(2 * k);
+            g.z_min = lo;
+            g.z_max = hi;
+        }
+        let (lo, hi) = range_of(2 * kk);
+        let wddot = |x: &mut [f64], dx: &mut [f64], t: f64| {
+            flow.state(t, x);
+            self.field(&mode, t, x, dx);
+            dx[2 * kk + 1]
+        };
+        let wdd: Vec<f64> = (0..=m)
+            .map(|j| {
+                let xs = &states[j * n..(j + 1) * n];
+                self.field(&mode, grid[j], xs, &mut dx);
+                dx[2 * kk + 1]
+            })
+            .collect();
+        let mut peak = wdd.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        for j in 1..m {
+            let (l, c, r) = (wdd[j - 1], wdd[j], wdd[j + 1]);
+            let sign = if c >= l && c >= r {
+                1.0
+            } else if c <= l && c <= r {
+                -1.0
+            } else {
+                continue;
+            };
+            let v = golden(
+                |t| {
+                    let mut x = vec![0.0; n];
+                    let mut dx = vec![0.0; n];
+                    wddot(&mut x, &mut dx, t)
+                },
+                grid[j - 1],
+                grid[j + 1],
+                sign,
+            );
+            peak = peak.max(v.abs());
+        }
+        // Contact forces: f_k = h_k in contact (the probe's g), at the ends and the zeros of
+        // h_k'.
+        for (k, g) in groups.iter_mut().enumerate().take(kk) {
+            if mode & (1 << k) == 0 {
+                g.f_min = 0.0;
+                g.f_max = 0.0;
+                continue;
+            }
+            let (fa, fb) = (
+                flow.probe(k, a, b).g.min(0.0),
+                flow.probe(k, b, b).g.min(0.0),
+            );
+            let (mut f_min, mut f_max) = (fa.min(fb), fa.max(fb));
+            derivative_zeros(
+                |t| flow.probe(k, t, b),
+                a,
+                b,
+                |t| {
+                    let f = flow.probe(k, t, b).g.min(0.0);
+                    f_min = f_min.min(f);
+                    f_max = f_max.max(f);
+                },
+            );
+            g.f_min = f_min;
+            g.f_max = f_max;
+        }
+        StructureExtremes {
+            w_max_abs: lo.abs().max(hi.abs()),
+            wddot_max_abs: peak,
+        }
+    }
+}
+
+/// Visits every zero of `g'` in `(a, b)`, where `probe(t)` gives `g`, `g'`, `g''` and a bound
+/// `K >= |g'''|` on `[t, b]` (a [`Probe`], as [`ModeFlow::probe`] returns it).
+///
+/// From `t`, with `q = g'(t)`, `d = |g''(t)|`: `|g'(t + s)| >= |q| - d s - K s^2 / 2` (and
+/// `|q| + d s - K s^2 / 2` when `g'` moves away from 0), so a step up to the first root of that
+/// bound is proved free of zeros of `g'`. Steps are never shorter than `1e-10` (a forced step);
+/// a sign change at the end of a step is bisected to adjacent floating-point numbers. Zeros
+/// where `g'` touches 0 without changing sign are not extremes of `g` and are not reported.
+pub fn derivative_zeros(
+    mut probe: impl FnMut(f64) -> Probe,
+    a: f64,
+    b: f64,
+    mut visit: impl FnMut(f64),
+) {
+    if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
+        return;
+    }
+    let mut t = a;
+    let mut p = probe(t);
+    while t < b {
+        let (q, d, k) = (p.g1, p.g2.abs(), p.k3.max(0.0));
+        let aq = q.abs();
+        let disc = (d * d + 2.0 * k * aq).sqrt();
+        let toward = 2.0 * aq / (d + disc);
+        let away = if k > 0.0 {
+            (d + disc) / k
+        } else {
+            f64::INFINITY
+        };
+        let proved = if q == 0.0 {
+            0.0
+        } else if p.g2 * q < 0.0 {
+            toward
+        } else {
+            toward.max(away)
+        };
+        let proved = if proved.is_nan() { 0.0 } else { proved };
+        let s_min = S_MIN.max(8.0 * f64::EPSILON * t.abs());
+        let s = (proved * (1.0 - 1e-9)).max(s_min);
+        let t1 = if s >= b - t { b } else { t + s };
+        let p1 = probe(t1);
+        if q != 0.0 && p1.g1 != 0.0 && (q < 0.0) != (p1.g1 < 0.0) {
+            // Bisect on the sign of g'.
+            let (mut lo, mut hi) = (t, t1);
+            let neg_lo = q < 0.0;
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if (probe(mid).g1 < 0.0) == neg_lo {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            if hi < b {
+                visit(0.5 * (lo + hi));
+            }
+        } else if p1.g1 == 0.0 && t1 < b {
+            visit(t1);
+        }
+        t = t1;
+        p = p1;
+    }
+}
+
+/// The point of `[lo, hi]` where `derivative` changes sign (from its sign at `lo`), by bisection.
+fn bisect_sign(mut derivative: impl FnMut(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    let neg_lo = derivative(lo) < 0.0;
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if (derivative(mid) < 0.0) == neg_lo {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The extreme of `f` on `[lo, hi]` (`sign = 1` for a maximum, `-1` for a minimum) by
+/// golden-section search, as its value.
+fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, sign: f64) -> f64 {
+    const R: f64 = 0.618_033_988_749_894_9;
+    let g = |t: f64| sign * f(t);
+    let mut c = hi - R * (hi - lo);
+    let mut d = lo + R * (hi - lo);
+    let (mut fc, mut fd) = (g(c), g(d));
+    let mut best = fc.max(fd);
+    for _ in 0..100 {
+        if hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(lo.abs()).max(1.0) {
+            break;
+        }
+        if fc > fd {
+            hi = d;
+            d = c;
+            fd = fc;
+            c = hi - R * (hi - lo);
+            fc = g(c);
+        } else {
+            lo = c;
+            c = d;
+            fc = fd;
+            d = lo + R * (hi - lo);
+            fd = g(d);
+        }
+        best = best.max(fc).max(fd);
+    }
+    sign * best
+}
+
 /// Which group a by-name parameter refers to: `name` (every group) or `groups[k].name`
 /// (`k = 1..=K`); returns the 0-based index.
 fn split_name(name: &str) -> (Option<usize>, &str) {
@@ -560,6 +827,38 @@ impl Hybrid for JumperStructure {
         }
         out[2 * kk] = x[2 * kk + 1];
         out[2 * kk + 1] = wdd;
+    }
+
+    fn has_structure(&self) -> bool {
+        true
+    }
+
+    fn segment_extremes(
+        &self,
+        flow: &LinearFlow,
+        a: f64,
+        b: f64,
+        groups: &mut [Extremes],
+    ) -> Option<StructureExtremes> {
+        if b > a {
+            return Some(self.stretch_extremes(flow, a, b, groups));
+        }
+        // A stretch of zero length: its one state counts (the structure's is not taken).
+        let mut x = vec![0.0; self.dim()];
+        flow.state(a, &mut x);
+        let mode = *flow.contact();
+        for (k, g) in groups.iter_mut().enumerate() {
+            g.z_min = x[2 * k];
+            g.z_max = x[2 * k];
+            let f = if mode & (1 << k) != 0 {
+                self.h(k, a, &x).min(0.0)
+            } else {
+                0.0
+            };
+            g.f_min = f;
+            g.f_max = f;
+        }
+        None
     }
 
     fn state_names(&self) -> Vec<String> {

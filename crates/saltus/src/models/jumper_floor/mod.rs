@@ -7,12 +7,14 @@
 //! flight  (h >  0):  z''                  = -1 + eta Omega^2 cos(Omega tau)
 //! ```
 
+pub mod run;
+
 use crate::Result;
 use crate::events::Probe;
 use crate::flow::{Coefficients, Mat2, PhaseFlow, mat_mul};
 use crate::model::{Params, Phase, SweepParam};
 use crate::propagate::next_event_time;
-use crate::system::{Fixed, Hybrid, ModeFlow, unknown_parameter};
+use crate::system::{Extremes, Fixed, Hybrid, ModeFlow, StructureExtremes, unknown_parameter};
 use nalgebra::DMatrix;
 
 /// The paper's model.
@@ -207,6 +209,19 @@ impl Hybrid for JumperFloor {
         Ok(1)
     }
 
+    /// Exact: the ends and every zero of `z'` (for `z`) and of `h'` (for `f = h` in contact),
+    /// located by the event search ([`run::segment_extremes`]).
+    fn segment_extremes(
+        &self,
+        flow: &FloorFlow,
+        a: f64,
+        b: f64,
+        groups: &mut [Extremes],
+    ) -> Option<StructureExtremes> {
+        groups[0] = run::segment_extremes(&flow.flow, a, b);
+        None
+    }
+
     fn field(&self, contact: &u64, tau: f64, x: &[f64], out: &mut [f64]) {
         out[0] = x[1];
         out[1] = self.coef.params.zddot(phase(contact), tau, x[0], x[1]);
@@ -214,6 +229,23 @@ impl Hybrid for JumperFloor {
 
     fn state_names(&self) -> Vec<String> {
         vec!["z".into(), "zdot".into()]
+    }
+
+    /// `u0` (the floor, `eta cos(Omega tau)`), `u1` (the body, `z + u0`) and `f` (the contact
+    /// force, `min(0, h)` in contact, 0 in flight).
+    fn extra_names(&self) -> Vec<String> {
+        vec!["u0".into(), "u1".into(), "f".into()]
+    }
+
+    fn extra_values(&self, contact: &u64, tau: f64, x: &[f64], out: &mut [f64]) {
+        let p = &self.coef.params;
+        let u0 = p.eta * (p.omega * tau).cos();
+        out[0] = u0;
+        out[1] = x[0] + u0;
+        out[2] = match phase(contact) {
+            Phase::Contact => (x[0] + 2.0 * p.gamma * x[1]).min(0.0),
+            Phase::Flight => 0.0,
+        };
     }
 
     fn rest_state(&self) -> Vec<f64> {

@@ -1,0 +1,366 @@
+//! The paper's model's runs as it reports them: per-period statistics of `z` and `f` (exact),
+//! dense samples with the floor's and the body's displacement, the event log and the summary,
+//! taken from the generic run of [`crate::analysis::simulate`] (with each period's Jacobian).
+
+use crate::analysis::simulate::{AdmissibilityReport, HybridRun, RunConfig, run_with_jacobians};
+use crate::error::Result;
+use crate::events::{Event, Probe, sign_changes};
+use crate::flow::{Mat2, PhaseFlow, det};
+use crate::model::{Params, Phase, State, h_functional};
+use crate::models::jumper_floor::JumperFloor;
+use crate::poincare::{PoincarePoint, periodicity};
+use crate::system::Extremes;
+use serde::{Deserialize, Serialize};
+
+/// Statistics of one forcing period.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PeriodStats {
+    /// Index `n` of the period `[tau0 + (n-1) T, tau0 + n T]`, counting the transient.
+    pub index: u64,
+    /// Most compressive contact force `min f` (0 if the whole period is flight).
+    pub f_min: f64,
+    /// Largest contact force `max f` (0 if the period holds any flight).
+    pub f_max: f64,
+    /// `min z`, exact (at a zero of `z'` or an end).
+    pub z_min: f64,
+    /// `max z`, exact.
+    pub z_max: f64,
+    /// Time in flight.
+    pub flight_time: f64,
+    /// Time in contact.
+    pub contact_time: f64,
+    /// Number of distinct contact intervals that meet the period.
+    pub contacts: u32,
+    /// Take-offs in the period.
+    pub take_offs: u32,
+    /// Touch-downs in the period.
+    pub touch_downs: u32,
+    /// Jacobian `DP` of the stroboscopic map over this period.
+    pub jacobian: Mat2,
+}
+
+impl PeriodStats {
+    /// `det DP`, which equals `exp(-2 gamma contact_time)`.
+    pub fn det_jacobian(&self) -> f64 {
+        det(&self.jacobian)
+    }
+}
+
+/// One dense sample, from the closed form.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Time `tau`.
+    pub tau: f64,
+    /// Forcing cycles since the start of the run, `(tau - tau0) / T`.
+    pub cycles: f64,
+    /// Relative displacement `z = u1 - u0`.
+    pub z: f64,
+    /// Relative velocity `z'`.
+    pub zdot: f64,
+    /// Floor displacement `u0 = eta cos(Omega tau)`.
+    pub u0: f64,
+    /// Body displacement `u1 = z + u0`.
+    pub u1: f64,
+    /// Contact force `f = min(0, h)` in contact, 0 in flight.
+    pub f: f64,
+    /// Phase at this instant.
+    pub phase: Phase,
+}
+
+/// Summary of the kept periods.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Periodicity of the Poincare sequence (smallest `n <= 64`, 0 for none).
+    pub period: usize,
+    /// Events (take-offs and touch-downs) per kept period.
+    pub events_per_period: f64,
+    /// `min f` over the kept periods.
+    pub f_min: f64,
+    /// `max f` over the kept periods.
+    pub f_max: f64,
+    /// `min z` over the kept periods.
+    pub z_min: f64,
+    /// `max z` over the kept periods.
+    pub z_max: f64,
+    /// Jump height: `max z` (the body's height above its unloaded standing position).
+    pub jump_height: f64,
+    /// Fraction of the kept time spent in flight.
+    pub flight_fraction: f64,
+    /// Admissibility of the kept motion.
+    pub admissible: AdmissibilityReport,
+}
+
+/// Everything a run produces.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Run {
+    /// Parameters.
+    pub params: Params,
+    /// Initial state (at the start of the transient).
+    pub initial: State,
+    /// Configuration.
+    pub config: RunConfig,
+    /// One point per kept period, at its end.
+    pub poincare: Vec<PoincarePoint>,
+    /// Events of the kept periods.
+    pub events: Vec<Event>,
+    /// Statistics of each kept period.
+    pub periods: Vec<PeriodStats>,
+    /// Dense samples of the kept periods.
+    pub samples: Vec<Sample>,
+    /// Summary.
+    pub summary: Summary,
+}
+
+impl Run {
+    /// The run's metadata: its parameters, initial state and configuration (and the units).
+    fn metadata(&self, output: &str, units: Option<&crate::units::Units>) -> Vec<(String, String)> {
+        #[derive(Serialize)]
+        struct Meta<'a> {
+            params: Params,
+            initial: State,
+            config: &'a RunConfig,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            units: Option<&'a crate::units::Units>,
+        }
+        let meta = Meta {
+            params: self.params,
+            initial: self.initial,
+            config: &self.config,
+            units,
+        };
+        crate::table::run_metadata(output, &meta)
+    }
+
+    /// The dense samples as a table: `tau`, `cycles` (`tau / T`), `z`, `zdot`, `u0`, `u1`, `f`,
+    /// `phase` (`contact`, `flight`), and with `units` also `t_s`, `z_m`, `u0_m`, `u1_m`,
+    /// `force_n` (SI).
+    pub fn samples_table(
+        &self,
+        units: Option<&crate::units::Units>,
+    ) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table};
+        let col = |f: &dyn Fn(&Sample) -> f64| self.samples.iter().map(f).collect::<Vec<f64>>();
+        let mut phase = Labels::default();
+        for s in &self.samples {
+            phase.push(match s.phase {
+                Phase::Contact => "contact",
+                Phase::Flight => "flight",
+            });
+        }
+        let mut t = Table::new(self.metadata("samples", units))
+            .with("tau", col(&|s| s.tau))?
+            .with("cycles", col(&|s| s.cycles))?
+            .with("z", col(&|s| s.z))?
+            .with("zdot", col(&|s| s.zdot))?
+            .with("u0", col(&|s| s.u0))?
+            .with("u1", col(&|s| s.u1))?
+            .with("f", col(&|s| s.f))?
+            .with("phase", phase)?;
+        if let Some(u) = units {
+            t = t
+                .with("t_s", col(&|s| u.seconds(s.tau)))?
+                .with("z_m", col(&|s| u.metres(s.z)))?
+                .with("u0_m", col(&|s| u.metres(s.u0)))?
+                .with("u1_m", col(&|s| u.metres(s.u1)))?
+                .with("force_n", col(&|s| u.newtons(s.f)))?;
+        }
+        Ok(t)
+    }
+
+    /// The events as a table: `kind` ([`EventKind::name`]), `tau`, `cycles` (periods since the
+    /// start), `z`, `zdot`.
+    pub fn events_table(&self) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table};
+        let period = self.params.period();
+        let col = |f: &dyn Fn(&Event) -> f64| self.events.iter().map(f).collect::<Vec<f64>>();
+        let mut kind = Labels::default();
+        for e in &self.events {
+            kind.push(e.kind.name());
+        }
+        Table::new(self.metadata("events", None))
+            .with("kind", kind)?
+            .with("tau", col(&|e| e.tau))?
+            .with("cycles", col(&|e| (e.tau - self.initial.tau) / period))?
+            .with("z", col(&|e| e.z))?
+            .with("zdot", col(&|e| e.zdot))
+    }
+}
+
+/// Runs `config.transient` discarded periods and then `config.periods` kept ones from `initial`.
+pub fn simulate(params: Params, initial: State, config: &RunConfig) -> Result<Run> {
+    let params = params.validated()?;
+    let initial = State::new(initial.tau, initial.z, initial.zdot)?;
+    config.validate()?;
+    let sys = JumperFloor::new(params)?;
+    let run = run_with_jacobians(&sys, initial.tau, &initial.x(), config)?;
+    Ok(Run::of_generic(params, initial, config, &run))
+}
+
+impl Run {
+    /// The paper's record of a generic run of [`JumperFloor`] made with each period's Jacobian.
+    pub fn of_generic(params: Params, initial: State, config: &RunConfig, run: &HybridRun) -> Run {
+        let period = params.period();
+        let tau0 = initial.tau;
+        let poincare: Vec<PoincarePoint> = run
+            .poincare
+            .iter()
+            .zip(config.transient + 1..)
+            .map(|(x, n)| PoincarePoint {
+                tau: tau0 + n as f64 * period,
+                z: x[0],
+                zdot: x[1],
+            })
+            .collect();
+        let events: Vec<Event> = run
+            .events
+            .iter()
+            .map(|e| Event {
+                kind: e.kind,
+                tau: e.tau,
+                z: e.x[0],
+                zdot: e.x[1],
+            })
+            .collect();
+        let stats: Vec<PeriodStats> = run
+            .periods
+            .iter()
+            .map(|p| {
+                let g = &p.groups[0];
+                let j = p.jacobian.as_ref().expect("a run with the periods' Jacobians");
+                PeriodStats {
+                    index: p.index,
+                    f_min: g.f_min,
+                    f_max: g.f_max,
+                    z_min: g.z_min,
+                    z_max: g.z_max,
+                    flight_time: g.flight_time,
+                    contact_time: g.contact_time,
+                    contacts: g.contacts,
+                    take_offs: g.take_offs,
+                    touch_downs: g.touch_downs,
+                    jacobian: [[j[0], j[1]], [j[2], j[3]]],
+                }
+            })
+            .collect();
+        let samples: Vec<Sample> = run
+            .samples
+            .iter()
+            .map(|s| Sample {
+                tau: s.tau,
+                cycles: s.cycles,
+                z: s.x[0],
+                zdot: s.x[1],
+                u0: s.extras[0],
+                u1: s.extras[1],
+                f: s.extras[2],
+                phase: if s.mode & 1 != 0 {
+                    Phase::Contact
+                } else {
+                    Phase::Flight
+                },
+            })
+            .collect();
+        let summary = summarize(&poincare, &stats, events.len(), config);
+        Run {
+            params,
+            initial,
+            config: *config,
+            poincare,
+            events,
+            periods: stats,
+            samples,
+            summary,
+        }
+    }
+}
+
+fn summarize(
+    poincare: &[PoincarePoint],
+    stats: &[PeriodStats],
+    events: usize,
+    config: &RunConfig,
+) -> Summary {
+    let fold = |init: f64, pick: fn(&PeriodStats) -> f64, op: fn(f64, f64) -> f64| {
+        stats.iter().map(pick).fold(init, op)
+    };
+    let f_min = fold(f64::INFINITY, |s| s.f_min, f64::min);
+    let f_max = fold(f64::NEG_INFINITY, |s| s.f_max, f64::max);
+    let z_min = fold(f64::INFINITY, |s| s.z_min, f64::min);
+    let z_max = fold(f64::NEG_INFINITY, |s| s.z_max, f64::max);
+    let flight: f64 = stats.iter().map(|s| s.flight_time).sum();
+    let total: f64 = stats.iter().map(|s| s.flight_time + s.contact_time).sum();
+    Summary {
+        period: periodicity(poincare, config.tolerance),
+        events_per_period: events as f64 / stats.len() as f64,
+        f_min,
+        f_max,
+        z_min,
+        z_max,
+        jump_height: z_max,
+        flight_fraction: if total > 0.0 { flight / total } else { 0.0 },
+        admissible: AdmissibilityReport::judge(config.admissibility, f_min, z_min),
+    }
+}
+
+/// The exact extremes of `z` and `f` over `[a, b]` on `flow`: the ends and every zero of `z'`
+/// (for `z`) and of `h'` (for `f = h` in contact), each located by the event search of
+/// [`crate::events`].
+pub fn segment_extremes(flow: &PhaseFlow, a: f64, b: f64) -> Extremes {
+    let gamma = flow.coefficients().params.gamma;
+    let mut e = Extremes::EMPTY;
+    let xa = flow.state(a);
+    let xb = flow.state(b);
+    e.z_min = xa[0].min(xb[0]);
+    e.z_max = xa[0].max(xb[0]);
+    let zdot_bound = flow.derivative_bound([0.0, 1.0], 3);
+    // A stiff leg takes the modal bound too (see `DerivativeBound::at_modal`).
+    let modal = flow.uses_modal_form();
+    let zdot_probe = |t: f64| {
+        let (p, k3) = if modal {
+            let m = flow.modal_point(t);
+            (m.point, zdot_bound.at_modal(&m, b - t))
+        } else {
+            let p = flow.point(t);
+            (p, zdot_bound.at(&p, b - t))
+        };
+        Probe {
+            g: p.kin.zdot,
+            g1: p.kin.zddot,
+            g2: p.kin.zdddot,
+            k3,
+        }
+    };
+    sign_changes(zdot_probe, a, b, |t| {
+        let z = flow.state(t)[0];
+        e.z_min = e.z_min.min(z);
+        e.z_max = e.z_max.max(z);
+    });
+    match flow.phase() {
+        Phase::Flight => {
+            e.f_min = 0.0;
+            e.f_max = 0.0;
+        }
+        Phase::Contact => {
+            let f = |x: [f64; 2]| (x[0] + 2.0 * gamma * x[1]).min(0.0);
+            e.f_min = f(xa).min(f(xb));
+            e.f_max = f(xa).max(f(xb));
+            let hdot_bound = flow.derivative_bound(h_functional(gamma), 4);
+            let hdot_probe = |t: f64| {
+                let p = flow.modal_point(t);
+                Probe {
+                    g: p.h[1],
+                    g1: p.h[2],
+                    g2: p.h[3],
+                    k3: hdot_bound.at_modal(&p, b - t),
+                }
+            };
+            sign_changes(hdot_probe, a, b, |t| {
+                let v = f(flow.state(t));
+                e.f_min = e.f_min.min(v);
+                e.f_max = e.f_max.max(v);
+            });
+        }
+    }
+    e
+}
+
