@@ -12,7 +12,6 @@ use crate::error::Result;
 use crate::flow::{Mat2, matrix2};
 use crate::model::{Params, State};
 use crate::poincare::{PoincarePoint, periodicity};
-use crate::propagate::Propagator;
 use crate::simulate::RunConfig;
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
@@ -342,71 +341,47 @@ pub fn exponents_with_extremes(
     run(params, initial, config, true)
 }
 
-/// Records the contact/flight history of the kept periods and, if asked, their exact extremes.
-struct KeptLog {
-    history: History,
-    extremes: Option<crate::simulate::Extremes>,
-}
-
-impl crate::propagate::Observer for KeptLog {
-    fn segment(&mut self, flow: &crate::flow::PhaseFlow, a: f64, b: f64) {
-        self.history.segment(flow.phase(), a, b);
-        if let Some(e) = &mut self.extremes {
-            *e = e.merge(crate::simulate::segment_extremes(flow, a, b));
-        }
-    }
-    fn event(&mut self, _event: &crate::events::Event) {
-        self.history.events += 1;
-    }
-}
-
+/// The paper's record of the generic spectrum ([`crate::analysis::lyapunov::spectrum_with`]):
+/// both exponents per unit `tau` and per period, and the sum rule against `-2 gamma` times the
+/// contact fraction.
 fn run(params: Params, initial: State, config: &RunConfig, extremes: bool) -> Result<Exponents> {
     let params = params.validated()?;
     let initial = State::new(initial.tau, initial.z, initial.zdot)?;
     config.validate()?;
     let t = params.period();
-    let tau0 = initial.tau;
-    let mut prop = Propagator::new(params, initial);
-    for n in 1..=config.transient {
-        prop.advance(tau0 + n as f64 * t, &mut ());
-    }
-    let mut lambda = Lambda1::for_periods(config.periods);
-    let mut poincare = Vec::with_capacity(config.periods as usize);
-    let mut log = KeptLog {
-        history: History {
-            periods: config.periods,
-            ..History::default()
-        },
-        extremes: extremes.then_some(crate::simulate::Extremes::EMPTY),
+    let sys = crate::models::jumper_floor::JumperFloor::new(params)?;
+    let sp = crate::analysis::lyapunov::spectrum_with(
+        &sys,
+        initial.tau,
+        &initial.x(),
+        config.transient,
+        config.periods,
+        extremes,
+    )?;
+    let h = &sp.history;
+    let history = History {
+        periods: h.periods,
+        events: h.events,
+        contact_time: h.contact_time[0],
+        flight_time: h.flight_time[0],
     };
-    for k in 0..config.periods {
-        let n = config.transient + k + 1;
-        let adv = prop.advance(tau0 + n as f64 * t, &mut log);
-        lambda.push(&adv.jacobian);
-        let s = prop.state();
-        poincare.push([s.z, s.zdot]);
-    }
-    let n = config.periods as f64;
-    let (l1, l2) = (lambda.per_period(), lambda.second_per_period());
-    let stderr = lambda.stderr();
-    let contact = log.history.contact_time;
-    let contact_fraction = contact / (n * t);
+    let contact_fraction = sp.contact_fraction[0];
     // lambda1 is the first column's estimate, as in sweeps (no reordering: for a complex pair of
     // multipliers both columns estimate log |mu| and a finite run may give either the larger).
-    let (a, b) = (l1, l2);
+    let (a, b) = (sp.per_period[0], sp.per_period[1]);
     let sum_rule_error = (a + b) / t + 2.0 * params.gamma * contact_fraction;
     Ok(Exponents {
         params,
         periods: config.periods,
         exponents: [a / t, b / t],
         exponents_per_period: [a, b],
-        lambda1_stderr_per_period: stderr,
+        lambda1_stderr_per_period: sp.lambda1_stderr,
         contact_fraction,
         sum_rule_error,
-        poincare,
-        events_per_period: log.history.events_per_period(),
-        history: log.history,
-        extremes: log.extremes,
+        poincare: sp.poincare.iter().map(|p| [p[0], p[1]]).collect(),
+        events_per_period: history.events_per_period(),
+        history,
+        extremes: sp.extremes.map(|e| e[0]),
     })
 }
 

@@ -6,8 +6,9 @@
 //! (1/N) integral of trace A_mode`, which the result carries as a check.
 
 use crate::error::{Result, check_count};
-use crate::hybrid::{ContactTime, Propagator};
-use crate::system::{Hybrid, Space};
+use crate::analysis::classify::GroupHistory;
+use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
+use crate::system::{Extremes, Hybrid, ModeFlow, Space, StateVec};
 use serde::{Deserialize, Serialize};
 
 /// The Lyapunov spectrum of one run.
@@ -15,10 +16,12 @@ use serde::{Deserialize, Serialize};
 pub struct Spectrum {
     /// Periods averaged over (after the transient).
     pub periods: u64,
-    /// `lambda_1 >= lambda_2 >= ...` per forcing period.
+    /// The exponents per forcing period, in the order of the QR columns: the first is the
+    /// largest (for a complex pair of multipliers both columns estimate `log |mu|` and a finite
+    /// run may give either the larger, so they are not reordered).
     pub per_period: Vec<f64>,
-    /// The standard error of `lambda_1` per period, from the spread of the means of
-    /// `blocks` equal blocks of periods (0 with fewer than 2 blocks).
+    /// The standard error of `lambda_1` per period, from the spread of its means over blocks of
+    /// `periods / 10` periods (NaN with fewer than two blocks: [`BlockMeans::for_periods`]).
     pub lambda1_stderr: f64,
     /// `sum lambda_i - (mean log det DP)` per period: rounding only (Liouville).
     pub sum_rule_error: f64,
@@ -26,6 +29,15 @@ pub struct Spectrum {
     pub contact_fraction: Vec<f64>,
     /// The state at the end.
     pub x_end: Vec<f64>,
+    /// The kept Poincare points (the state at the end of each kept period).
+    #[serde(skip)]
+    pub poincare: Vec<StateVec>,
+    /// The contact history of the kept periods.
+    #[serde(skip)]
+    pub history: GroupHistory,
+    /// Each surface's extremes over the kept periods, if asked for ([`spectrum_with`]).
+    #[serde(skip)]
+    pub extremes: Option<Vec<Extremes>>,
 }
 
 /// The Lyapunov spectrum after `transient` periods, over `periods` periods, from `(tau0, x0)`.
@@ -36,9 +48,45 @@ pub fn spectrum<S: Hybrid>(
     transient: u64,
     periods: u64,
 ) -> Result<Spectrum> {
-    check_count("periods", periods, 2, "needs at least 2 periods", 1 << 40)?;
+    spectrum_with(sys, tau0, x0, transient, periods, false)
+}
+
+/// What the kept periods of a spectrum record besides the tangent maps.
+struct KeptLog<'a, S: Hybrid> {
+    sys: &'a S,
+    history: GroupHistory,
+    extremes: Option<(Vec<Extremes>, Vec<Extremes>)>,
+}
+
+impl<S: Hybrid> HybridObserver<S::Flow> for KeptLog<'_, S> {
+    fn segment(&mut self, flow: &S::Flow, a: f64, b: f64) {
+        self.history.segment(flow.contact(), a, b);
+        if let Some((all, part)) = &mut self.extremes {
+            self.sys.segment_extremes(flow, a, b, part);
+            for (e, p) in all.iter_mut().zip(part.iter()) {
+                *e = e.merge(*p);
+            }
+        }
+    }
+    fn event(&mut self, e: &HybridEvent<'_, S::Contact>) {
+        self.history.event(e);
+    }
+}
+
+/// [`spectrum`], with each surface's extremes over the kept periods if `extremes`
+/// ([`Hybrid::segment_extremes`]).
+pub fn spectrum_with<S: Hybrid>(
+    sys: &S,
+    tau0: f64,
+    x0: &[f64],
+    transient: u64,
+    periods: u64,
+    extremes: bool,
+) -> Result<Spectrum> {
+    check_count("periods", periods, 1, "needs at least 1 period", 1 << 40)?;
     let t = crate::analysis::section::period_of(sys, "Lyapunov exponents")?;
     let n = sys.dim();
+    let kk = sys.surfaces();
     let mut prop = Propagator::new(sys.clone(), tau0, x0)?;
     let mut k = 0u64;
     while k < transient {
@@ -51,48 +99,38 @@ pub fn spectrum<S: Hybrid>(
     let mut r = vec![0.0; n];
     let mut sums = vec![0.0; n];
     let mut log_det = 0.0;
-    // Contact times summed per period, then over the periods.
-    let mut contact = vec![0.0; sys.surfaces()];
-    let mut period = ContactTime::new(sys.surfaces());
-    // Block means of log|R_11| for the standard error (at most 10 blocks, unlike
-    // [`BlockMeans`], whose blocks are `periods / 10` long: the record of a spectrum states it).
-    let blocks = 10u64.min(periods);
-    let per_block = periods / blocks;
-    let mut block_sum = 0.0;
-    let mut block_means = Vec::new();
-    for i in 0..periods {
+    let mut blocks = BlockMeans::for_periods(periods);
+    let mut log = KeptLog {
+        sys,
+        history: GroupHistory::new(kk, periods),
+        extremes: extremes.then(|| (vec![Extremes::EMPTY; kk], vec![Extremes::EMPTY; kk])),
+    };
+    let mut poincare = Vec::with_capacity(periods as usize);
+    for _ in 0..periods {
         k += 1;
         space.set_identity(&mut jac);
-        period.reset();
-        let step = prop.advance(tau0 + k as f64 * t, &mut period, Some(&mut jac))?;
+        let step = prop.advance(tau0 + k as f64 * t, &mut log, Some(&mut jac))?;
         space.qr_step(&jac, &mut q, &mut r);
         for (s, rc) in sums.iter_mut().zip(&r) {
             *s += rc.ln();
         }
-        block_sum += r[0].ln();
-        if (i + 1) % per_block == 0 && block_means.len() < blocks as usize {
-            block_means.push(block_sum / per_block as f64);
-            block_sum = 0.0;
-        }
+        blocks.push(r[0].ln());
         log_det += step.log_det;
-        for (a, c) in contact.iter_mut().zip(&period.time) {
-            *a += c;
-        }
+        poincare.push(StateVec::from_slice(prop.x()));
     }
     let per_period: Vec<f64> = sums.iter().map(|s| s / periods as f64).collect();
-    let lambda1_stderr = match standard_error(&block_means) {
-        e if e.is_nan() => 0.0,
-        e => e,
-    };
     let sum: f64 = per_period.iter().sum();
     let total = periods as f64 * t;
     Ok(Spectrum {
         periods,
         sum_rule_error: sum - log_det / periods as f64,
         per_period,
-        lambda1_stderr,
-        contact_fraction: contact.iter().map(|c| c / total).collect(),
+        lambda1_stderr: blocks.stderr(),
+        contact_fraction: log.history.contact_time.iter().map(|c| c / total).collect(),
         x_end: prop.x().to_vec(),
+        poincare,
+        extremes: log.extremes.map(|(all, _)| all),
+        history: log.history,
     })
 }
 
