@@ -90,7 +90,14 @@ fn crisis(c: &mut Criterion) {
     let base = Params::new(0.1, 0.9, 2.41).unwrap();
     let cfg = saltus::crisis::CrisisConfig::quick();
     group.bench_function("locate_explosion_quick", |b| {
-        b.iter(|| black_box(saltus::crisis::locate_explosion(base, &cfg).unwrap().crisis))
+        let floor = saltus::models::jumper_floor::JumperFloor::new(base).unwrap();
+        b.iter(|| {
+            black_box(
+                saltus::crisis::locate_explosion(&floor, &cfg)
+                    .unwrap()
+                    .crisis,
+            )
+        })
     });
     group.finish();
 }

@@ -13,20 +13,21 @@ fn main() -> Result<(), saltus::Error> {
     } else {
         CrisisConfig::standard()
     };
-    let base = Params::new(0.1, 0.9, config.eta_small)?;
+    let base =
+        saltus::models::jumper_floor::JumperFloor::new(Params::new(0.1, 0.9, config.small)?)?;
     let t0 = std::time::Instant::now();
-    let r = locate_explosion(base, &config)?;
+    let r = locate_explosion(&base, &config)?;
     let wall = t0.elapsed().as_secs_f64();
     println!(
         "apex: small attractor {:.4} (eta {}), large {:.4} (eta {}); threshold {:.4}",
-        r.z_small, config.eta_small, r.z_large, config.eta_large, r.threshold
+        r.z_small, config.small, r.z_large, config.large, r.threshold
     );
     println!("eta        escapes censored  tau_esc      se     max_obs  fitted");
     for e in &r.escapes {
         let s = &e.stats;
         println!(
             "{:<10} {:>7} {:>8} {:>9.1} {:>8.1} {:>9} {}",
-            e.eta, s.escapes, s.censored, s.mean, s.stderr, s.max_observed, e.fitted
+            e.value, s.escapes, s.censored, s.mean, s.stderr, s.max_observed, e.fitted
         );
     }
     if let Some(f) = &r.fit {
@@ -60,7 +61,7 @@ fn main() -> Result<(), saltus::Error> {
     println!(
         "downward sweep: {} values from {} by {}; shown: falls, retries, changes of period",
         r.sweep.len(),
-        config.eta_large,
+        config.large,
         config.sweep_step
     );
     let mut last_period = usize::MAX;
@@ -68,7 +69,7 @@ fn main() -> Result<(), saltus::Error> {
         if s.small || s.tried > 1 || s.period != last_period {
             println!(
                 "  eta {:.5} apex_max {:.4} small {} tried {} period {}",
-                s.eta, s.apex_max, s.small, s.tried, s.period
+                s.value, s.apex_max, s.small, s.tried, s.period
             );
         }
         last_period = s.period;

@@ -38,12 +38,10 @@
 //! Everything is deterministic: starts are given (or taken from a deterministic orbit), the
 //! parallel loops collect their results in input order, and no sum depends on the thread count.
 
+use crate::analysis::classify::periodicity;
 use crate::error::{Error, Result, check};
-use crate::flow::PhaseFlow;
-use crate::model::{Params, Phase, State};
-use crate::poincare::{PoincarePoint, periodicity};
-use crate::propagate::{Observer, Propagator};
-use crate::simulate::segment_extremes;
+use crate::hybrid::{HybridObserver, Propagator};
+use crate::system::{Contact, Extremes, Hybrid, ModeFlow, StateVec};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -484,67 +482,86 @@ pub fn fit_power_law_at(points: &[ScalingPoint], p_c: f64) -> Result<FixedCritic
 }
 
 // ---------------------------------------------------------------------------------------------
-// The jumping model
+// Any model: the jump apex once per period
 // ---------------------------------------------------------------------------------------------
 
-/// Tracks the largest `z` reached in flight (the apex of the jumps) over the segments it sees,
-/// exactly ([`segment_extremes`]).
-#[derive(Debug, Clone, Copy)]
-pub struct FlightApex(pub f64);
+/// A trajectory of a model sampled once per forcing period: the propagator, the number `n` of
+/// periods done (it stands at `tau = tau_0 + n T`) and the jump apex of the last period: the
+/// largest `z_k` of any surface in flight (`-inf` if no surface flew), exact where the model's
+/// [`Hybrid::segment_extremes`] are.
+#[derive(Clone)]
+pub struct PeriodWalker<S: Hybrid> {
+    sys: S,
+    prop: Propagator<S>,
+    tau0: f64,
+    period: f64,
+    n: u64,
+    extremes: Vec<Extremes>,
+    /// `max z_k` in flight over the last period.
+    pub apex: f64,
+}
 
-impl Observer for FlightApex {
-    fn segment(&mut self, flow: &PhaseFlow, a: f64, b: f64) {
-        if flow.phase() == Phase::Flight && b > a {
-            self.0 = self.0.max(segment_extremes(flow, a, b).z_max);
+/// The largest `z_k` in flight over the segments it sees.
+struct FlightApex<'a, S: Hybrid> {
+    sys: &'a S,
+    extremes: &'a mut [Extremes],
+    apex: f64,
+}
+
+impl<S: Hybrid> HybridObserver<S::Flow> for FlightApex<'_, S> {
+    fn segment(&mut self, flow: &S::Flow, a: f64, b: f64) {
+        let contact = flow.contact();
+        if b > a && contact.len() < self.sys.surfaces() {
+            self.sys.segment_extremes(flow, a, b, self.extremes);
+            for (k, e) in self.extremes.iter().enumerate() {
+                if !contact.contains(k) {
+                    self.apex = self.apex.max(e.z_max);
+                }
+            }
         }
     }
 }
 
-/// A trajectory of the jumping model sampled once per forcing period: the propagator, the
-/// number `n` of periods done (it stands at `tau = tau_0 + n T`) and the jump apex
-/// `max z` (in flight) of the last period (`-inf` if it had no flight).
-#[derive(Debug, Clone)]
-pub struct PeriodWalker {
-    prop: Propagator,
-    tau0: f64,
-    n: u64,
-    /// `max z` in flight over the last period.
-    pub apex: f64,
-}
-
-impl PeriodWalker {
-    /// Starts at `state` with parameters `params`.
-    pub fn new(params: Params, state: State) -> PeriodWalker {
-        PeriodWalker {
-            prop: Propagator::new(params, state),
-            tau0: state.tau,
+impl<S: Hybrid> PeriodWalker<S> {
+    /// Starts at `x` at `tau` on `sys`, which needs a common period.
+    pub fn new(sys: S, tau: f64, x: &[f64]) -> Result<PeriodWalker<S>> {
+        let period = crate::analysis::section::period_of(&sys, "a boundary crisis")?;
+        Ok(PeriodWalker {
+            prop: Propagator::new(sys.clone(), tau, x)?,
+            extremes: vec![Extremes::EMPTY; sys.surfaces()],
+            sys,
+            tau0: tau,
+            period,
             n: 0,
             apex: f64::NEG_INFINITY,
-        }
+        })
     }
 
     /// Advances one forcing period, `tau -> tau_0 + (n + 1) T`, and records its jump apex.
     pub fn step(&mut self) {
         self.n += 1;
-        let mut apex = FlightApex(f64::NEG_INFINITY);
-        let tau = self.tau0 + self.n as f64 * self.prop.params().period();
-        self.prop.advance(tau, &mut apex);
-        self.apex = apex.0;
+        let mut apex = FlightApex {
+            sys: &self.sys,
+            extremes: &mut self.extremes,
+            apex: f64::NEG_INFINITY,
+        };
+        let tau = self.tau0 + self.n as f64 * self.period;
+        // A failure (a mode the model cannot solve) ends the walk where it is: no apex.
+        if self.prop.advance(tau, &mut apex, None).is_err() {
+            self.apex = f64::NAN;
+            return;
+        }
+        self.apex = apex.apex;
     }
 
-    /// The state now (a point of the stroboscopic section).
-    pub fn state(&self) -> State {
-        self.prop.state()
+    /// The state now (a point of the stroboscopic section) and its time.
+    pub fn state(&self) -> (f64, &[f64]) {
+        (self.prop.tau(), self.prop.x())
     }
 
     /// The state now as a start at `tau = 0` (the forcing phase of a section point is 0).
-    pub fn section_point(&self) -> State {
-        let s = self.prop.state();
-        State {
-            tau: 0.0,
-            z: s.z,
-            zdot: s.zdot,
-        }
+    pub fn section_point(&self) -> StateVec {
+        StateVec::from_slice(self.prop.x())
     }
 }
 
@@ -554,16 +571,19 @@ pub const PERIOD_TOLERANCE: f64 = 1e-6;
 /// What [`locate_explosion`] computes. All lengths are in forcing periods.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CrisisConfig {
-    /// The small attractor is reached from rest at this `eta` (below the crisis)...
-    pub eta_rest: f64,
+    /// The parameter the crisis is located in (by name: [`Hybrid::with`]), `eta` for the
+    /// paper's model.
+    pub param: String,
+    /// The small attractor is reached from rest at this value (below the crisis)...
+    pub rest: f64,
     /// ...and continued up in steps of at most `approach_step` (`transient` periods at each) to
-    /// `eta_small`, where it is sampled (below the crisis, closer to it).
-    pub eta_small: f64,
-    /// Largest step of the continuation from `eta_rest` to `eta_small`.
+    /// `small`, where it is sampled (below the crisis, closer to it).
+    pub small: f64,
+    /// Largest step of the continuation from `rest` to `small`.
     pub approach_step: f64,
     /// Where the large attractor is sampled (above the crisis), from rest.
-    pub eta_large: f64,
-    /// Periods discarded at `eta_small` and at `eta_large` before sampling.
+    pub large: f64,
+    /// Periods discarded at `small` and at `large` before sampling.
     pub transient: u64,
     /// Periods of each sampling orbit (the attractors' apex ranges come from them).
     pub orbit: u64,
@@ -574,17 +594,17 @@ pub struct CrisisConfig {
     pub starts: usize,
     /// Periods between two starts taken from the small attractor's orbit.
     pub stride: u64,
-    /// The `eta` values of the escape statistics (above the crisis).
-    pub escape_etas: Vec<f64>,
+    /// The values of the escape statistics (above the crisis).
+    pub escape_values: Vec<f64>,
     /// Cap of the escape times.
     pub cap: u64,
     /// A value is fitted only if at least this fraction of its trajectories escaped.
     pub min_escaped_fraction: f64,
-    /// The downward sweep on the large attractor: step in `eta`.
+    /// The downward sweep on the large attractor: step in the parameter.
     pub sweep_step: f64,
     /// Periods at each value of the sweep.
     pub sweep_window: u64,
-    /// The sweep stops at this `eta` if it has not fallen onto the small attractor.
+    /// The sweep stops at this value if it has not fallen onto the small attractor.
     pub sweep_floor: f64,
     /// Starts tried at each value of the sweep before it counts as fallen: points of the
     /// previous value's window, spread over its second half.
@@ -607,16 +627,17 @@ impl CrisisConfig {
     /// where a period-180 window captures most trajectories before they escape.
     pub fn standard() -> CrisisConfig {
         CrisisConfig {
-            eta_rest: 2.40,
-            eta_small: 2.4103,
+            param: "eta".into(),
+            rest: 2.40,
+            small: 2.4103,
             approach_step: 5e-4,
-            eta_large: 2.45,
+            large: 2.45,
             transient: 5_000,
             orbit: 20_000,
             threshold_fraction: 0.25,
             starts: 200,
             stride: 50,
-            escape_etas: vec![
+            escape_values: vec![
                 2.41046, 2.41047, 2.41049, 2.4105, 2.4106, 2.4107, 2.4108, 2.4110, 2.4112,
             ],
             cap: 100_000,
@@ -639,7 +660,7 @@ impl CrisisConfig {
             orbit: 4_000,
             starts: 40,
             stride: 50,
-            escape_etas: vec![2.4106, 2.4108, 2.411, 2.4115, 2.412, 2.413],
+            escape_values: vec![2.4106, 2.4108, 2.411, 2.4115, 2.412, 2.413],
             cap: 20_000,
             sweep_step: 1e-3,
             sweep_window: 2_000,
@@ -651,12 +672,12 @@ impl CrisisConfig {
         }
     }
 
-    fn validate(&self, base: Params) -> Result<()> {
-        for &eta in [self.eta_rest, self.eta_small, self.eta_large]
+    fn validate<S: Hybrid>(&self, base: &S) -> Result<()> {
+        for &v in [self.rest, self.small, self.large]
             .iter()
-            .chain(&self.escape_etas)
+            .chain(&self.escape_values)
         {
-            Params { eta, ..base }.validated()?;
+            base.with(&self.param, v)?;
         }
         check(
             "threshold fraction",
@@ -677,17 +698,17 @@ impl CrisisConfig {
             "must be > 0",
         )?;
         check(
-            "eta_small",
-            self.eta_small,
-            |e| e >= self.eta_rest,
-            "must not be below eta_rest",
+            "small",
+            self.small,
+            |e| e >= self.rest,
+            "must not be below rest",
         )?;
         check("sweep step", self.sweep_step, |s| s > 0.0, "must be > 0")?;
         check(
             "sweep floor",
             self.sweep_floor,
-            |f| f < self.eta_large,
-            "must be below eta_large",
+            |f| f < self.large,
+            "must be below large",
         )?;
         for (what, v) in [
             ("orbit", self.orbit),
@@ -719,11 +740,11 @@ impl CrisisConfig {
     }
 }
 
-/// Escape statistics at one `eta`.
+/// Escape statistics at one value of the parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EscapePoint {
-    /// The floor amplitude.
-    pub eta: f64,
+    /// The parameter's value.
+    pub value: f64,
     /// The statistics.
     pub stats: EscapeStats,
     /// Whether it entered the fit (enough escapes).
@@ -733,8 +754,8 @@ pub struct EscapePoint {
 /// One value of the downward sweep on the large attractor.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SweepStep {
-    /// The floor amplitude.
-    pub eta: f64,
+    /// The parameter's value.
+    pub value: f64,
     /// Largest jump apex over the second half of the window.
     pub apex_max: f64,
     /// Whether the second half of the window stayed below the escape threshold (on the small
@@ -753,9 +774,9 @@ pub struct SweepStep {
 pub struct CrisisReport {
     /// The configuration.
     pub config: CrisisConfig,
-    /// Largest jump apex on the small attractor's orbit at `eta_small`.
+    /// Largest jump apex on the small attractor's orbit at `small`.
     pub z_small: f64,
-    /// Largest jump apex on the large attractor's orbit at `eta_large`.
+    /// Largest jump apex on the large attractor's orbit at `large`.
     pub z_large: f64,
     /// The escape threshold `z_esc`.
     pub threshold: f64,
@@ -764,10 +785,10 @@ pub struct CrisisReport {
     /// The power-law fit of the mean escape time (of the points with `fitted`); `None` if it
     /// fails (fewer than 4 such points, or a profile without an interior minimum).
     pub fit: Option<PowerLawFit>,
-    /// Where escapes stop: `[largest eta below every fitted value that was not fitted (too
-    /// few escapes within the cap), smallest fitted eta]`, if both exist.
+    /// Where escapes stop: `[largest value below every fitted value that was not fitted (too
+    /// few escapes within the cap), smallest fitted value]`, if both exist.
     pub onset: Option<[f64; 2]>,
-    /// The bisected onset of escapes `[holds, leaks]` (step 5), if `eta_small` holds and the
+    /// The bisected onset of escapes `[holds, leaks]` (step 5), if `small` holds and the
     /// lowest fitted value leaks.
     pub crisis: Option<[f64; 2]>,
     /// The power law fitted with `p_c` at the middle of `crisis` (`None` without a bracket or
@@ -775,8 +796,8 @@ pub struct CrisisReport {
     pub fixed_fit: Option<FixedCriticalFit>,
     /// The downward sweep, in its order.
     pub sweep: Vec<SweepStep>,
-    /// The lower end of the large attractor: `[first eta on the small attractor, last eta on
-    /// the large one]` of the sweep (`None` if it did not fall before `sweep_floor`).
+    /// The lower end of the large attractor: `[first value on the small attractor, last
+    /// value on the large one]` of the sweep (`None` if it did not fall before `sweep_floor`).
     pub lower_end: Option<[f64; 2]>,
     /// Values of the sweep above `lower_end` where every start fell (windows of the small
     /// region, or gaps in the large attractor's existence), in the sweep's order.
@@ -784,7 +805,11 @@ pub struct CrisisReport {
 }
 
 /// The largest jump apex over `periods` periods of `walker` (advanced in place).
-fn orbit_apex(walker: &mut PeriodWalker, periods: u64, mut each: impl FnMut(&PeriodWalker)) -> f64 {
+fn orbit_apex<S: Hybrid>(
+    walker: &mut PeriodWalker<S>,
+    periods: u64,
+    mut each: impl FnMut(&PeriodWalker<S>),
+) -> f64 {
     let mut z = f64::NEG_INFINITY;
     for _ in 0..periods {
         walker.step();
@@ -794,21 +819,30 @@ fn orbit_apex(walker: &mut PeriodWalker, periods: u64, mut each: impl FnMut(&Per
     z
 }
 
-/// Step 1 of [`locate_explosion`] for the small attractor: from rest at `eta_rest`, `transient`
-/// periods, continued up to `eta_small` in steps of at most `approach_step` (`transient` periods
-/// each), then an orbit of `orbit` periods there. Returns its largest jump apex and `starts`
-/// section points (at `tau = 0`), one every `stride` periods of the orbit.
-pub fn small_attractor_starts(base: Params, config: &CrisisConfig) -> (f64, Vec<State>) {
-    let at = |eta: f64| Params { eta, ..base };
-    let mut w = PeriodWalker::new(at(config.eta_rest), State::at_rest(0.0));
+/// `sys` with the crisis parameter at `value` (validated by [`CrisisConfig::validate`] for
+/// every value the analysis uses).
+fn at<S: Hybrid>(sys: &S, config: &CrisisConfig, value: f64) -> Result<S> {
+    sys.with(&config.param, value)
+}
+
+/// Step 1 of [`locate_explosion`] for the small attractor: from `sys`'s rest state at `rest`,
+/// `transient` periods, continued up to `small` in steps of at most `approach_step`
+/// (`transient` periods each), then an orbit of `orbit` periods there. Returns its largest jump
+/// apex and `starts` section points (at `tau = 0`), one every `stride` periods of the orbit.
+pub fn small_attractor_starts<S: Hybrid>(
+    sys: &S,
+    config: &CrisisConfig,
+) -> Result<(f64, Vec<StateVec>)> {
+    let first = at(sys, config, config.rest)?;
+    let mut w = PeriodWalker::new(first.clone(), 0.0, &first.rest_state())?;
     for _ in 0..config.transient {
         w.step();
     }
-    let span = config.eta_small - config.eta_rest;
+    let span = config.small - config.rest;
     let steps = (span / config.approach_step).ceil() as u64;
     for k in 1..=steps {
-        let eta = config.eta_rest + span * k as f64 / steps as f64;
-        w = PeriodWalker::new(at(eta), w.section_point());
+        let value = config.rest + span * k as f64 / steps as f64;
+        w = PeriodWalker::new(at(sys, config, value)?, 0.0, &w.section_point())?;
         for _ in 0..config.transient {
             w.step();
         }
@@ -821,64 +855,68 @@ pub fn small_attractor_starts(base: Params, config: &CrisisConfig) -> (f64, Vec<
             starts.push(w.section_point());
         }
     });
-    (z, starts)
+    Ok((z, starts))
 }
 
-/// Locates the explosion (boundary crisis) of the small chaotic attractor of the jumping model
-/// and the lower end of the large attractor it coexists with.
+/// Locates the explosion (boundary crisis) of a small chaotic attractor of `sys` in the
+/// parameter `config.param`, and the lower end of the large attractor it coexists with (the
+/// paper's model: near `eta = 2.41` at `Omega = 0.9`, `gamma = 0.1`).
 ///
-/// 1. From rest at `eta_rest` (below the crisis), discard `transient` periods, continue the state
-///    up to `eta_small` in steps of at most `approach_step` (`transient` periods each), and record
-///    an orbit of `orbit` periods on the small attractor there: its largest jump apex `z_small` and a
-///    start every `stride` periods. From rest at `eta_large` (above), likewise `z_large` on the
-///    large attractor. The escape threshold is `z_esc = z_small + phi (z_large - z_small)`.
-/// 2. At each of `escape_etas`, run every start (the small attractor's points, continued to the
-///    new `eta`) until its jump apex exceeds `z_esc`, capped at `cap`; the censored estimator of
-///    [`EscapeStats`] gives `tau_esc(eta)`.
-/// 3. Fit `tau_esc = C (eta - eta_c)^(-kappa)` ([`fit_power_law`]) to the values where at least
+/// 1. From the rest state at `rest` (below the crisis), discard `transient` periods, continue
+///    the state up to `small` in steps of at most `approach_step` (`transient` periods each),
+///    and record an orbit of `orbit` periods on the small attractor there: its largest jump
+///    apex `z_small` and a start every `stride` periods. From rest at `large` (above),
+///    likewise `z_large` on the large attractor. The escape threshold is
+///    `z_esc = z_small + phi (z_large - z_small)`.
+/// 2. At each of `escape_values`, run every start (the small attractor's points, continued to
+///    the new value) until its jump apex exceeds `z_esc`, capped at `cap`; the censored
+///    estimator of [`EscapeStats`] gives `tau_esc(p)`.
+/// 3. Fit `tau_esc = C (p - p_c)^(-kappa)` ([`fit_power_law`]) to the values where at least
 ///    `min_escaped_fraction` of the trajectories escaped.
-/// 4. From the large attractor at `eta_large`, step `eta` down by `sweep_step`, continuing the
-///    state, `sweep_window` periods at each value, until the second half of a window stays below
-///    `z_esc` (the trajectory fell onto the small attractor) for each of `sweep_candidates`
-///    starts taken from the previous value's window, for `sweep_patience + 1` values in a row,
-///    or `sweep_floor` is passed.
-/// 5. Bisect the onset of escapes between `eta_small` (must hold: no escape of `onset_starts`
+/// 4. From the large attractor at `large`, step the parameter down by `sweep_step`, continuing
+///    the state, `sweep_window` periods at each value, until the second half of a window stays
+///    below `z_esc` (the trajectory fell onto the small attractor) for each of
+///    `sweep_candidates` starts taken from the previous value's window, for
+///    `sweep_patience + 1` values in a row, or `sweep_floor` is passed.
+/// 5. Bisect the onset of escapes between `small` (must hold: no escape of `onset_starts`
 ///    starts within `onset_cap`) and the lowest fitted value (must leak), `onset_bisections`
 ///    times. Zero escapes in `n` trajectories of `cap` periods bound the escape rate by
 ///    `3 / (n cap)` (95%): a value that holds has `tau_esc > n cap / 3`.
-pub fn locate_explosion(base: Params, config: &CrisisConfig) -> Result<CrisisReport> {
-    let base = base.validated()?;
-    config.validate(base)?;
-    let at = |eta: f64| Params { eta, ..base };
-    let ((z_small, starts), (z_large, large_start)) = rayon::join(
-        || small_attractor_starts(base, config),
-        || {
-            let mut w = PeriodWalker::new(at(config.eta_large), State::at_rest(0.0));
+pub fn locate_explosion<S: Hybrid>(sys: &S, config: &CrisisConfig) -> Result<CrisisReport> {
+    config.validate(sys)?;
+    let (small, large) = rayon::join(
+        || small_attractor_starts(sys, config),
+        || -> Result<(f64, StateVec)> {
+            let big = at(sys, config, config.large)?;
+            let mut w = PeriodWalker::new(big.clone(), 0.0, &big.rest_state())?;
             for _ in 0..config.transient {
                 w.step();
             }
             let z = orbit_apex(&mut w, config.orbit, |_| {});
-            (z, w.section_point())
+            Ok((z, w.section_point()))
         },
     );
+    let ((z_small, starts), (z_large, large_start)) = (small?, large?);
     let threshold = z_small + config.threshold_fraction * (z_large - z_small);
     // (Written so that a NaN apex also fails.)
     if z_large.partial_cmp(&z_small) != Some(std::cmp::Ordering::Greater) {
         return Err(Error::InvalidParameter {
-            name: "eta_large",
-            value: config.eta_large,
-            requirement: "the attractor there must jump higher than the one at eta_small",
+            name: "large",
+            value: config.large,
+            requirement: "the attractor there must jump higher than the one at small",
         });
     }
     let (escapes, sweep) = rayon::join(
-        || {
+        || -> Result<Vec<EscapePoint>> {
             config
-                .escape_etas
+                .escape_values
                 .iter()
-                .map(|&eta| {
-                    let p = at(eta);
-                    let walkers: Vec<PeriodWalker> =
-                        starts.iter().map(|&s| PeriodWalker::new(p, s)).collect();
+                .map(|&value| {
+                    let p = at(sys, config, value)?;
+                    let walkers = starts
+                        .iter()
+                        .map(|s| PeriodWalker::new(p.clone(), 0.0, s))
+                        .collect::<Result<Vec<_>>>()?;
                     let stats = escape_statistics(
                         walkers,
                         PeriodWalker::step,
@@ -887,23 +925,28 @@ pub fn locate_explosion(base: Params, config: &CrisisConfig) -> Result<CrisisRep
                     );
                     let fitted = stats.escapes as f64
                         >= config.min_escaped_fraction * stats.trajectories as f64;
-                    EscapePoint { eta, stats, fitted }
+                    Ok(EscapePoint {
+                        value,
+                        stats,
+                        fitted,
+                    })
                 })
-                .collect::<Vec<_>>()
+                .collect()
         },
-        || sweep_down(base, config, large_start, threshold),
+        || sweep_down(sys, config, large_start, threshold),
     );
+    let (escapes, sweep) = (escapes?, sweep?);
     let points: Vec<ScalingPoint> = escapes
         .iter()
         .filter(|e| e.fitted)
-        .map(|e| ScalingPoint::from_stats(e.eta, &e.stats))
+        .map(|e| ScalingPoint::from_stats(e.value, &e.stats))
         .collect();
     let fit = fit_power_law(&points).ok();
     let lowest_fitted = points.iter().map(|q| q.p).fold(f64::INFINITY, f64::min);
     let onset = escapes
         .iter()
-        .filter(|e| !e.fitted && e.eta < lowest_fitted)
-        .map(|e| e.eta)
+        .filter(|e| !e.fitted && e.value < lowest_fitted)
+        .map(|e| e.value)
         .reduce(f64::max)
         .map(|below| [below, lowest_fitted]);
     let lower_end = lower_end_of(&sweep);
@@ -911,20 +954,13 @@ pub fn locate_explosion(base: Params, config: &CrisisConfig) -> Result<CrisisRep
         Some(last) => sweep[..last]
             .iter()
             .filter(|s| s.small)
-            .map(|s| s.eta)
+            .map(|s| s.value)
             .collect(),
         None => Vec::new(),
     };
     // Without a fitted value (no amplitude leaked enough) there is nothing to bisect towards.
     let crisis = if lowest_fitted.is_finite() {
-        bisect_onset(
-            base,
-            config,
-            &starts,
-            threshold,
-            config.eta_small,
-            lowest_fitted,
-        )
+        bisect_onset(sys, config, &starts, threshold, config.small, lowest_fitted)?
     } else {
         None
     };
@@ -948,55 +984,60 @@ pub fn locate_explosion(base: Params, config: &CrisisConfig) -> Result<CrisisRep
     })
 }
 
-/// The lower end of the large attractor in a downward sweep: `[eta of the first of the final run
-/// of falls, eta of the last value on the large attractor]`, if the sweep ends in falls.
+/// The lower end of the large attractor in a downward sweep: `[value of the first of the final
+/// run of falls, value of the last one on the large attractor]`, if the sweep ends in falls.
 pub fn lower_end_of(sweep: &[SweepStep]) -> Option<[f64; 2]> {
     let last_large = sweep.iter().rposition(|s| !s.small)?;
     let first_fall = sweep.get(last_large + 1)?;
-    Some([first_fall.eta, sweep[last_large].eta])
+    Some([first_fall.value, sweep[last_large].value])
 }
 
-/// Whether any of `starts`, continued to `eta`, escapes (jump apex above `threshold`) within
+/// Whether any of `starts`, continued to `value`, escapes (jump apex above `threshold`) within
 /// `cap` periods. The answer does not depend on the order in which rayon runs them (it stops
 /// the others at the first escape it finds).
-fn leaks(base: Params, eta: f64, starts: &[State], threshold: f64, cap: u64) -> bool {
-    let p = Params { eta, ..base };
-    starts.par_iter().any(|&s| {
-        escape_time(
-            PeriodWalker::new(p, s),
-            PeriodWalker::step,
-            |w| w.apex > threshold,
-            cap,
-        )
-        .is_some()
-    })
+fn leaks<S: Hybrid>(
+    sys: &S,
+    config: &CrisisConfig,
+    value: f64,
+    starts: &[StateVec],
+    threshold: f64,
+    cap: u64,
+) -> Result<bool> {
+    let p = at(sys, config, value)?;
+    let walkers = starts
+        .iter()
+        .map(|s| PeriodWalker::new(p.clone(), 0.0, s))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(walkers
+        .into_par_iter()
+        .any(|w| escape_time(w, PeriodWalker::step, |w| w.apex > threshold, cap).is_some()))
 }
 
 /// Bisects the onset of escapes: `[lo, hi]` with `lo` holding (no escape of `onset_starts`
 /// starts within `onset_cap`) and `hi` leaking, halved `onset_bisections` times. `None` if `lo`
 /// leaks or `hi` holds.
-fn bisect_onset(
-    base: Params,
+fn bisect_onset<S: Hybrid>(
+    sys: &S,
     config: &CrisisConfig,
-    starts: &[State],
+    starts: &[StateVec],
     threshold: f64,
     mut lo: f64,
     mut hi: f64,
-) -> Option<[f64; 2]> {
+) -> Result<Option<[f64; 2]>> {
     let starts = &starts[..config.onset_starts.min(starts.len())];
-    let leak = |eta| leaks(base, eta, starts, threshold, config.onset_cap);
-    if leak(lo) || !leak(hi) {
-        return None;
+    let leak = |v| leaks(sys, config, v, starts, threshold, config.onset_cap);
+    if leak(lo)? || !leak(hi)? {
+        return Ok(None);
     }
     for _ in 0..config.onset_bisections {
         let mid = 0.5 * (lo + hi);
-        if leak(mid) {
+        if leak(mid)? {
             hi = mid;
         } else {
             lo = mid;
         }
     }
-    Some([lo, hi])
+    Ok(Some([lo, hi]))
 }
 
 /// The downward sweep of [`locate_explosion`] (step 4), from `start` on the large attractor.
@@ -1006,7 +1047,12 @@ fn bisect_onset(
 /// half continues the sweep and gives the next candidates. A value where every candidate falls
 /// is on the small attractor; the sweep then goes on with the same candidates and stops after
 /// `sweep_patience + 1` consecutive falls.
-fn sweep_down(base: Params, config: &CrisisConfig, start: State, threshold: f64) -> Vec<SweepStep> {
+fn sweep_down<S: Hybrid>(
+    sys: &S,
+    config: &CrisisConfig,
+    start: StateVec,
+    threshold: f64,
+) -> Result<Vec<SweepStep>> {
     let mut out = Vec::new();
     let mut candidates = vec![start];
     let half = (config.sweep_window / 2).max(1);
@@ -1015,30 +1061,25 @@ fn sweep_down(base: Params, config: &CrisisConfig, start: State, threshold: f64)
     let mut k = 0u64;
     let mut falls = 0usize;
     loop {
-        let eta = config.eta_large - k as f64 * config.sweep_step;
-        if eta < config.sweep_floor {
+        let value = config.large - k as f64 * config.sweep_step;
+        if value < config.sweep_floor {
             break;
         }
-        let p = Params { eta, ..base };
+        let p = at(sys, config, value)?;
         let mut found = None;
         let mut lowest = f64::INFINITY;
-        for (i, &c) in candidates.iter().enumerate() {
-            let mut w = PeriodWalker::new(p, c);
+        for (i, c) in candidates.iter().enumerate() {
+            let mut w = PeriodWalker::new(p.clone(), 0.0, c)?;
             orbit_apex(&mut w, first, |_| {});
             let mut next = Vec::new();
-            let mut section = Vec::with_capacity(half as usize);
+            let mut section: Vec<StateVec> = Vec::with_capacity(half as usize);
             let mut n = 0u64;
             let apex = orbit_apex(&mut w, half, |w| {
                 n += 1;
                 if n % (half / k_cand).max(1) == 0 && (next.len() as u64) < k_cand {
                     next.push(w.section_point());
                 }
-                let s = w.state();
-                section.push(PoincarePoint {
-                    tau: s.tau,
-                    z: s.z,
-                    zdot: s.zdot,
-                });
+                section.push(w.section_point());
             });
             if apex > threshold {
                 next.reverse(); // the latest point first
@@ -1051,7 +1092,7 @@ fn sweep_down(base: Params, config: &CrisisConfig, start: State, threshold: f64)
         match found {
             Some((apex_max, tried, next, period)) => {
                 out.push(SweepStep {
-                    eta,
+                    value,
                     apex_max,
                     small: false,
                     tried,
@@ -1062,7 +1103,7 @@ fn sweep_down(base: Params, config: &CrisisConfig, start: State, threshold: f64)
             }
             None => {
                 out.push(SweepStep {
-                    eta,
+                    value,
                     apex_max: lowest,
                     small: true,
                     tried: candidates.len(),
@@ -1076,7 +1117,7 @@ fn sweep_down(base: Params, config: &CrisisConfig, start: State, threshold: f64)
         }
         k += 1;
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -509,7 +509,7 @@ fn crisis_section(c: &crate::crisis::CrisisReport) -> String {
         .map(|e| {
             format!(
                 "| {:.5} | {:.0} +- {:.0} | {} of {} |\n",
-                e.eta, e.stats.mean, e.stats.stderr, e.stats.censored, e.stats.trajectories
+                e.value, e.stats.mean, e.stats.stderr, e.stats.censored, e.stats.trajectories
             )
         })
         .collect();
@@ -576,13 +576,13 @@ fn crisis_section(c: &crate::crisis::CrisisReport) -> String {
          The large attractor, continued down from eta = {el} in steps of {ss} ({sw} periods a \
          value, up to {sc} restarts from the previous value's points before a value counts as \
          fallen), {coexist} {lower}.{hysteresis}{gaps}\n",
-        er = k.eta_rest,
-        es = k.eta_small,
+        er = k.rest,
+        es = k.small,
         n = k.starts,
         th = c.threshold,
         zs = c.z_small,
         zl = c.z_large,
-        el = k.eta_large,
+        el = k.large,
         cap = k.cap,
         ss = k.sweep_step,
         sw = k.sweep_window,
@@ -1064,8 +1064,8 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     } else {
         crate::crisis::CrisisConfig::standard()
     };
-    let crisis = match crate::crisis::locate_explosion(Params::new(GAMMA, 0.9, 2.41)?, &crisis_cfg)
-    {
+    let floor = crate::models::jumper_floor::JumperFloor::new(Params::new(GAMMA, 0.9, 2.41)?)?;
+    let crisis = match crate::crisis::locate_explosion(&floor, &crisis_cfg) {
         Ok(c) => {
             let _ = writeln!(md, "{}", crisis_section(&c));
             Some(c)

@@ -3,8 +3,7 @@
 //! [`crate::models::jumper_floor::run`].
 
 pub use crate::analysis::simulate::{
-    AdmissibilityReport, MAX_PERIODS, MAX_SAMPLES, MAX_SAMPLES_PER_PERIOD, MAX_TRANSIENT,
-    RunConfig,
+    AdmissibilityReport, MAX_PERIODS, MAX_SAMPLES, MAX_SAMPLES_PER_PERIOD, MAX_TRANSIENT, RunConfig,
 };
 pub use crate::models::jumper_floor::run::{
     PeriodStats, Run, Sample, Summary, segment_extremes, simulate,

@@ -4,15 +4,20 @@ use saltus::crisis::{
     CrisisConfig, EscapeStats, PeriodWalker, escape_times, locate_explosion, small_attractor_starts,
 };
 use saltus::model::Params;
+use saltus::models::jumper_floor::JumperFloor;
+use saltus::system::{Hybrid, StateVec};
 
-fn base() -> Params {
-    Params::new(0.1, 0.9, 2.41).unwrap()
+fn base() -> JumperFloor {
+    JumperFloor::new(Params::new(0.1, 0.9, 2.41).unwrap()).unwrap()
 }
 
 /// Escape statistics at `eta` of `starts` continued from the small attractor.
-fn escapes_at(eta: f64, starts: &[saltus::model::State], threshold: f64, cap: u64) -> EscapeStats {
-    let p = Params { eta, ..base() };
-    let walkers: Vec<PeriodWalker> = starts.iter().map(|&s| PeriodWalker::new(p, s)).collect();
+fn escapes_at(eta: f64, starts: &[StateVec], threshold: f64, cap: u64) -> EscapeStats {
+    let p = base().with("eta", eta).unwrap();
+    let walkers: Vec<PeriodWalker<JumperFloor>> = starts
+        .iter()
+        .map(|s| PeriodWalker::new(p, 0.0, s).unwrap())
+        .collect();
     let times = escape_times(walkers, PeriodWalker::step, |w| w.apex > threshold, cap);
     EscapeStats::from_outcomes(&times, cap as f64)
 }
@@ -27,7 +32,7 @@ fn crisis_small_attractor_holds_below_and_leaks_above() {
         starts: 30,
         ..CrisisConfig::quick()
     };
-    let (z_small, starts) = small_attractor_starts(base(), &config);
+    let (z_small, starts) = small_attractor_starts(&base(), &config).unwrap();
     assert_eq!(starts.len(), 30);
     // The small attractor jumps to about 12.7 (a large one to about 27).
     assert!((10.0..14.0).contains(&z_small), "{z_small}");
@@ -45,13 +50,13 @@ fn crisis_fitted_value_lies_between_holding_and_leaking() {
     // value (escapes seen); its exponent must be positive and the large attractor must be
     // found to jump higher than the small one.
     let config = CrisisConfig::quick();
-    let r = locate_explosion(base(), &config).unwrap();
+    let r = locate_explosion(&base(), &config).unwrap();
     assert!(r.z_large > r.z_small + 5.0, "{} {}", r.z_large, r.z_small);
     let lowest = r
         .escapes
         .iter()
         .filter(|e| e.fitted)
-        .map(|e| e.eta)
+        .map(|e| e.value)
         .fold(f64::INFINITY, f64::min);
     let fit = r
         .fit
@@ -63,9 +68,6 @@ fn crisis_fitted_value_lies_between_holding_and_leaking() {
     let [lo, hi] = r
         .crisis
         .expect("eta_small holds and the lowest fitted value leaks");
-    assert!(
-        config.eta_small <= lo && lo < hi && hi <= lowest,
-        "{lo} {hi}"
-    );
+    assert!(config.small <= lo && lo < hi && hi <= lowest, "{lo} {hi}");
     assert!(r.threshold > r.z_small && r.threshold < r.z_large);
 }

@@ -5,8 +5,8 @@
 //! per period. Liouville gives the sum rule `sum_i lambda_i = (1/N) sum_k log det DP_k =
 //! (1/N) integral of trace A_mode`, which the result carries as a check.
 
-use crate::error::{Result, check_count};
 use crate::analysis::classify::GroupHistory;
+use crate::error::{Result, check_count};
 use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
 use crate::system::{Extremes, Hybrid, ModeFlow, Space, StateVec};
 use serde::{Deserialize, Serialize};

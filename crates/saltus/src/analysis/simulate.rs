@@ -25,9 +25,9 @@ use crate::analysis::section::periodicity;
 use crate::error::{Error, Result};
 use crate::events::EventKind;
 use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
-use crate::scenario::SiScale;
 use crate::model::Admissibility;
 use crate::poincare::check_tolerance;
+use crate::scenario::SiScale;
 use crate::system::{Contact, Extremes, Hybrid, Mode, ModeFlow, Space, StateVec};
 use serde::{Deserialize, Serialize};
 
@@ -686,7 +686,6 @@ impl<S: Hybrid> Recorder<'_, S> {
         let (whole, part) = (j / n, j % n);
         self.tau0 + (whole as f64 + part as f64 / n as f64) * self.period
     }
-
 }
 
 impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {

@@ -198,8 +198,8 @@ impl CoupledParams {
     }
 }
 
-use crate::linear::{LinearFlow, LinearMode, ModeSpec, Surface};
 use crate::events::Probe;
+use crate::linear::{LinearFlow, LinearMode, ModeSpec, Surface};
 use crate::system::{
     Contact, Dynamic, Extremes, Hybrid, Mode, ModeFlow, Space, StructureExtremes, unknown_parameter,
 };
@@ -444,7 +444,6 @@ fn harmonic_sum(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
         .map(|h| h.amplitude * (h.n as f64 * omega * tau + h.phase).cos())
         .sum()
 }
-
 
 /// Least number of grid points per period for the extremes of `z_k`, `w` and `w''`.
 pub const GRID_PER_PERIOD: usize = 64;

@@ -226,7 +226,10 @@ impl Run {
             .iter()
             .map(|p| {
                 let g = &p.groups[0];
-                let j = p.jacobian.as_ref().expect("a run with the periods' Jacobians");
+                let j = p
+                    .jacobian
+                    .as_ref()
+                    .expect("a run with the periods' Jacobians");
                 PeriodStats {
                     index: p.index,
                     f_min: g.f_min,
@@ -363,4 +366,3 @@ pub fn segment_extremes(flow: &PhaseFlow, a: f64, b: f64) -> Extremes {
     }
     e
 }
-
