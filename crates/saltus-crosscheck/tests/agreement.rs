@@ -1,8 +1,8 @@
 //! saltus's exact flow against diffsol's Tsit45 with root finding, over 50 periods.
 
-use saltus::events::{Event, EventKind};
+use saltus::events::EventKind;
 use saltus::model::{Params, State};
-use saltus::propagate::{Observer, Propagator};
+use saltus::models::jumper_floor::{EventLog, JumperFloor};
 use saltus_crosscheck::{Model, Tolerances, integrate};
 
 const PERIODS: usize = 50;
@@ -11,27 +11,19 @@ const TIGHT: Tolerances = Tolerances {
     atol: 1e-13,
 };
 
-#[derive(Default)]
-struct Log(Vec<Event>);
-
-impl Observer for Log {
-    fn event(&mut self, e: &Event) {
-        self.0.push(*e);
-    }
-}
-
 /// Per period: the largest difference of Poincare points and of event times up to its end.
 fn differences(gamma: f64, omega: f64, eta: f64) -> Vec<f64> {
     let params = Params::new(gamma, omega, eta).unwrap();
     let t = params.period();
-    let mut prop = Propagator::new(params, State::at_rest(0.0));
-    let mut log = Log::default();
+    let sys = JumperFloor::new(params).unwrap();
+    let mut prop = sys.propagator(State::at_rest(0.0), None).unwrap();
+    let mut log = EventLog::default();
     let mut exact = Vec::new();
     let mut ends = Vec::new();
     for n in 1..=PERIODS {
-        prop.advance(n as f64 * t, &mut log);
-        let s = prop.state();
-        exact.push([s.z, s.zdot]);
+        prop.advance(n as f64 * t, &mut log, None).unwrap();
+        let s = prop.x();
+        exact.push([s[0], s[1]]);
         ends.push(log.0.len());
     }
     let model = Model { gamma, omega, eta };

@@ -2,20 +2,11 @@
 //! diffsol and a fixed-step sign check are counted and tabulated.
 
 use saltus::adversarial::{NearGrazingCase, near_grazing_set};
-use saltus::events::{Event, EventKind};
+use saltus::events::EventKind;
 use saltus::model::Phase;
-use saltus::propagate::{Observer, Propagator};
+use saltus::models::jumper_floor::{EventLog, JumperFloor};
 use saltus_crosscheck::Model;
 use saltus_crosscheck::census::{Case, census, count_in_windows, markdown};
-
-#[derive(Default)]
-struct Log(Vec<Event>);
-
-impl Observer for Log {
-    fn event(&mut self, e: &Event) {
-        self.0.push(*e);
-    }
-}
 
 pub fn plain(c: &NearGrazingCase) -> Case {
     Case {
@@ -34,9 +25,10 @@ pub fn plain(c: &NearGrazingCase) -> Case {
 }
 
 fn found_by_saltus(c: &NearGrazingCase) -> usize {
-    let mut prop = Propagator::with_phase(c.params, c.start, c.phase);
-    let mut log = Log::default();
-    prop.advance(c.tau_end, &mut log);
+    let sys = JumperFloor::new(c.params).unwrap();
+    let mut prop = sys.propagator(c.start, Some(c.phase)).unwrap();
+    let mut log = EventLog::default();
+    prop.advance(c.tau_end, &mut log, None).unwrap();
     let events = log.0.iter().map(|e| (e.kind == EventKind::TakeOff, e.tau));
     count_in_windows(&plain(c), events)
 }

@@ -3,7 +3,7 @@
 //! per-period statistics.
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use saltus::model::{Params, State};
-use saltus::propagate::Propagator;
+use saltus::models::jumper_floor::JumperFloor;
 use saltus::simulate::{RunConfig, simulate};
 use std::hint::black_box;
 
@@ -16,19 +16,23 @@ fn flow(c: &mut Criterion) {
     for (name, eta) in REGIMES {
         let params = Params::new(0.1, 0.9, eta).unwrap();
         // Start on the attractor.
-        let mut warm = Propagator::new(params, State::at_rest(0.0));
-        warm.advance(200.0 * params.period(), &mut ());
-        let start = warm.state();
+        let sys = JumperFloor::new(params).unwrap();
+        let mut warm = sys.propagator(State::at_rest(0.0), None).unwrap();
+        warm.advance(200.0 * params.period(), &mut (), None)
+            .unwrap();
+        let start = State::new(warm.tau(), warm.x()[0], warm.x()[1]).unwrap();
         group.bench_with_input(BenchmarkId::from_parameter(name), &start, |b, &start| {
             b.iter(|| {
-                let mut prop = Propagator::new(params, start);
+                let mut prop = sys.propagator(start, None).unwrap();
                 let t = params.period();
                 let mut det = 1.0;
                 for n in 1..=PERIODS {
-                    let adv = prop.advance(start.tau + n as f64 * t, &mut ());
-                    det *= adv.jacobian[0][0];
+                    let mut j = [[1.0, 0.0], [0.0, 1.0]];
+                    prop.advance(start.tau + n as f64 * t, &mut (), Some(&mut j))
+                        .unwrap();
+                    det *= j[0][0];
                 }
-                black_box((prop.state(), det))
+                black_box((prop.x()[0], det))
             })
         });
     }
@@ -46,9 +50,13 @@ fn run_with_stats(c: &mut Criterion) {
     group.throughput(Throughput::Elements(PERIODS));
     for (name, eta) in REGIMES {
         let params = Params::new(0.1, 0.9, eta).unwrap();
-        let mut warm = Propagator::new(params, State::at_rest(0.0));
-        warm.advance(200.0 * params.period(), &mut ());
-        let start = warm.state();
+        let mut warm = JumperFloor::new(params)
+            .unwrap()
+            .propagator(State::at_rest(0.0), None)
+            .unwrap();
+        warm.advance(200.0 * params.period(), &mut (), None)
+            .unwrap();
+        let start = State::new(warm.tau(), warm.x()[0], warm.x()[1]).unwrap();
         group.bench_with_input(BenchmarkId::from_parameter(name), &start, |b, &start| {
             b.iter(|| black_box(simulate(params, start, &config).unwrap().summary))
         });

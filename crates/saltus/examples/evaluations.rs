@@ -1,17 +1,18 @@
 //! Solver statistics: closed-form evaluations and events per forcing period in each regime.
 //! `cargo run --release -p saltus --example evaluations`
-use saltus::model::{Params, State};
-use saltus::propagate::Propagator;
+use saltus::hybrid::Propagator;
+use saltus::model::Params;
+use saltus::models::jumper_floor::JumperFloor;
 
 fn main() -> saltus::Result<()> {
     for (name, eta) in [("bobbing", 0.2), ("P1", 1.0), ("P2", 1.8), ("chaos", 2.5)] {
         let params = Params::new(0.1, 0.9, eta)?;
-        let mut prop = Propagator::new(params, State::at_rest(0.0));
-        prop.advance(200.0 * params.period(), &mut ());
+        let mut prop = Propagator::new(JumperFloor::new(params)?, 0.0, &[-1.0, 0.0])?;
+        prop.advance(200.0 * params.period(), &mut (), None)?;
         let (mut events, mut evaluations) = (0, 0);
         let n = 1000;
         for k in 201..=200 + n {
-            let adv = prop.advance(f64::from(k) * params.period(), &mut ());
+            let adv = prop.advance(f64::from(k) * params.period(), &mut (), None)?;
             events += adv.events;
             evaluations += adv.evaluations;
         }

@@ -1,16 +1,30 @@
 //! The bits of a long exact run, to check that a change to the search changes no result:
 //! `flowbits eta periods` prints, per period, the Poincare point, the Jacobian, the contact
 //! time and the event and evaluation counts, and every event, all as raw bits in hex.
-use saltus::events::Event;
-use saltus::model::{Params, State};
-use saltus::propagate::{Observer, Propagator};
+use saltus::events::EventKind;
+use saltus::hybrid::{ContactTime, HybridEvent, HybridObserver, Propagator};
+use saltus::model::Params;
+use saltus::models::jumper_floor::{FloorFlow, JumperFloor};
+use saltus::system::{Hybrid, Space};
 use std::io::Write;
 
-struct Events(Vec<Event>);
+/// The period's events (kind, tau, z, z') and its contact time.
+struct Log {
+    events: Vec<(EventKind, f64, f64, f64)>,
+    contact: ContactTime,
+}
 
-impl Observer for Events {
-    fn event(&mut self, e: &Event) {
-        self.0.push(*e);
+impl HybridObserver<FloorFlow> for Log {
+    fn segment(&mut self, flow: &FloorFlow, a: f64, b: f64) {
+        self.contact.segment(flow, a, b);
+    }
+    fn event(&mut self, e: &HybridEvent<'_, u64>) {
+        let kind = if e.took_off(0) {
+            EventKind::TakeOff
+        } else {
+            EventKind::TouchDown
+        };
+        self.events.push((kind, e.tau, e.x[0], e.x[1]));
     }
 }
 
@@ -19,38 +33,44 @@ fn main() -> saltus::Result<()> {
     let eta: f64 = args.next().map_or(1.8, |s| s.parse().unwrap());
     let periods: u32 = args.next().map_or(100_000, |s| s.parse().unwrap());
     let params = Params::new(0.1, 0.9, eta)?;
-    let mut prop = Propagator::new(params, State::at_rest(0.0));
+    let sys = JumperFloor::new(params)?;
+    let space = sys.space();
+    let mut prop = Propagator::new(sys, 0.0, &[-1.0, 0.0])?;
     let out = std::io::stdout();
     let mut out = std::io::BufWriter::new(out.lock());
-    let mut obs = Events(Vec::new());
+    let mut log = Log {
+        events: Vec::new(),
+        contact: ContactTime::new(1),
+    };
+    let mut j = space.identity();
     for k in 1..=periods {
-        obs.0.clear();
-        let adv = prop.advance(f64::from(k) * params.period(), &mut obs);
-        let s = prop.state();
-        let j = adv.jacobian;
+        log.events.clear();
+        log.contact.reset();
+        space.set_identity(&mut j);
+        let step = prop.advance(f64::from(k) * params.period(), &mut log, Some(&mut j))?;
+        let x = prop.x();
         write!(
             out,
             "{k} {:016x} {:016x} {:016x} | {:016x} {:016x} {:016x} {:016x} {:016x} {} {}",
-            s.tau.to_bits(),
-            s.z.to_bits(),
-            s.zdot.to_bits(),
+            prop.tau().to_bits(),
+            x[0].to_bits(),
+            x[1].to_bits(),
             j[0][0].to_bits(),
             j[0][1].to_bits(),
             j[1][0].to_bits(),
             j[1][1].to_bits(),
-            adv.contact_time.to_bits(),
-            adv.events,
-            adv.evaluations
+            log.contact.time[0].to_bits(),
+            step.events,
+            step.evaluations
         )
         .unwrap();
-        for e in &obs.0 {
+        for (kind, tau, z, zdot) in &log.events {
             write!(
                 out,
-                " {:?}:{:016x}:{:016x}:{:016x}",
-                e.kind,
-                e.tau.to_bits(),
-                e.z.to_bits(),
-                e.zdot.to_bits()
+                " {kind:?}:{:016x}:{:016x}:{:016x}",
+                tau.to_bits(),
+                z.to_bits(),
+                zdot.to_bits()
             )
             .unwrap();
         }

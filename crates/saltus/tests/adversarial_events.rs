@@ -4,21 +4,13 @@
 use crate::support::rk4;
 use saltus::adversarial::{NearGrazingCase, near_grazing_set};
 use saltus::events::{Event, EventKind};
-use saltus::propagate::{Observer, Propagator};
-
-#[derive(Default)]
-struct Log(Vec<Event>);
-
-impl Observer for Log {
-    fn event(&mut self, e: &Event) {
-        self.0.push(*e);
-    }
-}
+use saltus::models::jumper_floor::{EventLog, JumperFloor};
 
 fn run(case: &NearGrazingCase) -> Vec<Event> {
-    let mut prop = Propagator::with_phase(case.params, case.start, case.phase);
-    let mut log = Log::default();
-    prop.advance(case.tau_end, &mut log);
+    let sys = JumperFloor::new(case.params).unwrap();
+    let mut prop = sys.propagator(case.start, Some(case.phase)).unwrap();
+    let mut log = EventLog::default();
+    prop.advance(case.tau_end, &mut log, None).unwrap();
     log.0
 }
 

@@ -3,7 +3,7 @@
 
 use saltus::bobbing::grazing_eta;
 use saltus::model::{Params, State};
-use saltus::propagate::Propagator;
+use saltus::models::jumper_floor::JumperFloor;
 use saltus::simulate::{RunConfig, simulate};
 
 /// The steady contact solution, written from MODEL.md: z_p = -1 + a cos + b sin.
@@ -99,8 +99,11 @@ fn just_below_grazing_has_no_flight_and_just_above_has_flight() {
         for (factor, flies) in [(1.0 - 1e-6, false), (1.0 + 1e-6, true)] {
             let params = Params::new(gamma, omega, eta_g * factor).unwrap();
             let x = particular(gamma, omega, params.eta, 0.0);
-            let mut prop = Propagator::new(params, State::new(0.0, x[0], x[1]).unwrap());
-            let adv = prop.advance(3.0 * params.period(), &mut ());
+            let sys = JumperFloor::new(params).unwrap();
+            let mut prop = sys
+                .propagator(State::new(0.0, x[0], x[1]).unwrap(), None)
+                .unwrap();
+            let adv = prop.advance(3.0 * params.period(), &mut (), None).unwrap();
             assert_eq!(
                 adv.events > 0,
                 flies,
@@ -116,8 +119,13 @@ fn exact_grazing_does_not_chatter() {
     let (gamma, omega) = (0.1, 0.9);
     let params = Params::new(gamma, omega, grazing_eta(omega, gamma).unwrap()).unwrap();
     let x = particular(gamma, omega, params.eta, 0.0);
-    let mut prop = Propagator::new(params, State::new(0.0, x[0], x[1]).unwrap());
-    let adv = prop.advance(100.0 * params.period(), &mut ());
+    let sys = JumperFloor::new(params).unwrap();
+    let mut prop = sys
+        .propagator(State::new(0.0, x[0], x[1]).unwrap(), None)
+        .unwrap();
+    let adv = prop
+        .advance(100.0 * params.period(), &mut (), None)
+        .unwrap();
     assert!(adv.events <= 200, "{} events in 100 periods", adv.events);
     assert!(
         adv.evaluations < 100 * 400,

@@ -6,7 +6,6 @@ use saltus::hybrid::HybridPropagator;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_structure::{Group, JumperStructure};
-use saltus::propagate::Propagator;
 
 /// One passive group with `mu = 0` on a structure driven by `p = P cos(Omega tau)`, with `P`
 /// chosen so that the steady amplitude of the structure is `eta`; returns the model and the
@@ -42,14 +41,16 @@ fn mu_zero_reduces_to_the_papers_model() {
         let t_period = 2.0 * std::f64::consts::PI / omega;
         let shift = theta / omega;
         // Start on the attractor of the paper's model (after a transient), at tau' = -shift.
-        let paper = Params::new(0.1, omega, eta).unwrap();
-        let mut warm = Propagator::new(paper, State::at_rest(-shift));
-        warm.advance(-shift + 200.0 * t_period, &mut ());
+        let paper = JumperFloor::new(Params::new(0.1, omega, eta).unwrap()).unwrap();
+        let mut warm = paper.propagator(State::at_rest(-shift), None).unwrap();
+        warm.advance(-shift + 200.0 * t_period, &mut (), None)
+            .unwrap();
         // The paper's model is T-periodic in tau: restart at tau' = -shift with the warmed-up
         // state, so that times (and their rounding) stay small.
-        let s0 = warm.state();
-        let z0 = [s0.z, s0.zdot];
-        let mut warm = Propagator::new(paper, State::new(-shift, z0[0], z0[1]).unwrap());
+        let z0 = [warm.x()[0], warm.x()[1]];
+        let mut warm = paper
+            .propagator(State::new(-shift, z0[0], z0[1]).unwrap(), None)
+            .unwrap();
         let tau0 = 0.0; // coupled time
         let w0 = eta * (omega * tau0 - theta).cos();
         let wd0 = -eta * omega * (omega * tau0 - theta).sin();
@@ -59,12 +60,12 @@ fn mu_zero_reduces_to_the_papers_model() {
         for n in 1..=periods {
             let t = tau0 + n as f64 * t_period;
             coupled.advance(t, &mut (), None).unwrap();
-            warm.advance(t - shift, &mut ());
+            warm.advance(t - shift, &mut (), None).unwrap();
             let a = coupled.x();
-            let b = warm.state();
+            let b = warm.x();
             // Differences relative to the size of each component (at least 1).
             let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1.0);
-            worst = worst.max(rel(a[0], b.z)).max(rel(a[1], b.zdot));
+            worst = worst.max(rel(a[0], b[0])).max(rel(a[1], b[1]));
             // The structure stays on its steady response.
             let w = eta * (omega * t - theta).cos();
             worst = worst.max(rel(a[2], w));
@@ -87,8 +88,10 @@ fn mu_zero_reduction_across_critical_damping() {
         let omega = 0.9;
         let t_period = 2.0 * std::f64::consts::PI / omega;
         let shift = theta / omega;
-        let paper = Params::new(gamma, omega, eta).unwrap();
-        let mut a = Propagator::new(paper, State::new(-shift, -1.0, 0.0).unwrap());
+        let paper = JumperFloor::new(Params::new(gamma, omega, eta).unwrap()).unwrap();
+        let mut a = paper
+            .propagator(State::new(-shift, -1.0, 0.0).unwrap(), None)
+            .unwrap();
         let x0 = [-1.0, 0.0, eta * theta.cos(), eta * omega * theta.sin()];
         let mut b = HybridPropagator::new(sys, 0.0, &x0).unwrap();
         let mut worst: f64 = 0.0;
@@ -96,33 +99,16 @@ fn mu_zero_reduction_across_critical_damping() {
         for n in 1..=30 {
             let t = n as f64 * t_period;
             events += b.advance(t, &mut (), None).unwrap().events;
-            a.advance(t - shift, &mut ());
-            let s = a.state();
+            a.advance(t - shift, &mut (), None).unwrap();
+            let s = a.x();
             let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1.0);
-            worst = worst.max(rel(b.x()[0], s.z)).max(rel(b.x()[1], s.zdot));
+            worst = worst.max(rel(b.x()[0], s[0])).max(rel(b.x()[1], s[1]));
         }
         assert!(
             events > 10,
             "gamma {gamma}: the case must jump ({events} events)"
         );
         assert!(worst <= 1e-11, "gamma {gamma}: worst difference {worst:e}");
-    }
-}
-
-/// The paper's model through the generic propagator (its closed-form flow behind the
-/// `Hybrid` trait) equals the 2-D propagator bit for bit.
-#[test]
-fn papers_model_through_the_generic_propagator() {
-    let params = Params::new(0.1, 0.9, 1.8).unwrap();
-    let sys = JumperFloor::new(params).unwrap();
-    let mut a = Propagator::new(params, State::at_rest(0.0));
-    let mut b = HybridPropagator::new(sys, 0.0, &[-1.0, 0.0]).unwrap();
-    for n in 1..=100 {
-        let t = n as f64 * params.period();
-        a.advance(t, &mut ());
-        b.advance(t, &mut (), None).unwrap();
-        let s = a.state();
-        assert_eq!([s.z, s.zdot], [b.x()[0], b.x()[1]], "period {n}");
     }
 }
 

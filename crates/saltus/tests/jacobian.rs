@@ -80,15 +80,17 @@ fn jacobian_matches_central_finite_differences() {
 /// Jacobian NaN, because it was split out of a state-transition matrix that had underflowed.
 #[test]
 fn the_jacobian_stays_exact_through_a_contact_lasting_thousands_of_periods() {
-    use saltus::propagate::Propagator;
+    use saltus::hybrid::Propagator;
+    use saltus::models::jumper_floor::JumperFloor;
     let params = Params::new(0.1, 0.9, 0.2).unwrap();
     let t = params.period();
-    let mut prop = Propagator::new(params, State::at_rest(0.0));
+    let mut prop = Propagator::new(JumperFloor::new(params).unwrap(), 0.0, &[-1.0, 0.0]).unwrap();
     for n in 1..=3000 {
-        let adv = prop.advance(n as f64 * t, &mut ());
+        let mut j = [[1.0, 0.0], [0.0, 1.0]];
+        let adv = prop.advance(n as f64 * t, &mut (), Some(&mut j)).unwrap();
         assert_eq!(adv.events, 0);
         let want = (-2.0 * params.gamma * t).exp();
-        let got = saltus::flow::det(&adv.jacobian);
+        let got = saltus::flow::det(&j);
         assert!(((got - want) / want).abs() < 1e-12, "period {n}: det {got}");
     }
 }

@@ -10,8 +10,9 @@ use crate::support::{contact_by_expm, expm};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use saltus::flow::{Coefficients, PhaseFlow};
+use saltus::hybrid::Propagator;
 use saltus::model::{MAX_STATE, OMEGA_MAX, OMEGA_MIN, Params, Phase, State};
-use saltus::propagate::Propagator;
+use saltus::models::jumper_floor::JumperFloor;
 use saltus::simulate::{RunConfig, simulate};
 use std::sync::mpsc;
 use std::time::Duration;
@@ -40,14 +41,17 @@ fn within<T: Send + 'static>(
 
 /// Evaluations per period of `periods` periods from `state`.
 fn evaluations_per_period(params: Params, state: State, periods: u32) -> f64 {
-    let mut prop = Propagator::new(params, state);
+    let sys = JumperFloor::new(params).unwrap();
+    let mut prop = Propagator::new(sys, state.tau, &state.x()).unwrap();
     let mut total = 0u64;
     for n in 1..=periods {
-        let adv = prop.advance(state.tau + f64::from(n) * params.period(), &mut ());
+        let adv = prop
+            .advance(state.tau + f64::from(n) * params.period(), &mut (), None)
+            .unwrap();
         total += u64::from(adv.evaluations);
-        let s = prop.state();
+        let s = prop.x();
         assert!(
-            s.z.is_finite() && s.zdot.is_finite(),
+            s[0].is_finite() && s[1].is_finite(),
             "{params:?} from {state:?}: state {s:?} after {n} periods"
         );
     }

@@ -10,9 +10,10 @@
 pub mod run;
 
 use crate::Result;
-use crate::events::Probe;
+use crate::events::{Event, EventKind, Probe};
 use crate::flow::{Coefficients, Mat2, PhaseFlow, mat_mul};
-use crate::model::{Params, Phase, SweepParam};
+use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
+use crate::model::{Params, Phase, State, SweepParam};
 use crate::propagate::next_event_time;
 use crate::system::{Extremes, Fixed, Hybrid, ModeFlow, StructureExtremes, unknown_parameter};
 use nalgebra::DMatrix;
@@ -70,6 +71,42 @@ impl FloorFlow {
     /// The closed form.
     pub fn phase_flow(&self) -> &PhaseFlow {
         &self.flow
+    }
+}
+
+/// The paper's event log: every take-off and touch-down a propagation passes, as
+/// [`Event`]s (`kind`, `tau`, `z`, `z'`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EventLog(pub Vec<Event>);
+
+impl HybridObserver<FloorFlow> for EventLog {
+    fn event(&mut self, e: &HybridEvent<'_, u64>) {
+        self.0.push(Event {
+            kind: if e.took_off(0) {
+                EventKind::TakeOff
+            } else {
+                EventKind::TouchDown
+            },
+            tau: e.tau,
+            z: e.x[0],
+            zdot: e.x[1],
+        });
+    }
+}
+
+impl JumperFloor {
+    /// The exact propagator of this model from `state`, in the phase the state belongs to
+    /// ([`Params::phase_of`]), or in `phase` if given (for a state on the switching surface).
+    pub fn propagator(
+        &self,
+        state: State,
+        phase: Option<Phase>,
+    ) -> Result<Propagator<JumperFloor>> {
+        let x = [state.z, state.zdot];
+        match phase {
+            Some(p) => Propagator::with_contact(*self, state.tau, &x, &contact_of_phase(p)),
+            None => Propagator::new(*self, state.tau, &x),
+        }
     }
 }
 
