@@ -164,7 +164,7 @@ fn summary_of<'a>(run: &'a Run, units: Option<&Units>) -> Result<SimulateSummary
         flight_fraction: s.flight_fraction,
         admissible: &s.admissible,
         grazing_eta: grazing_eta(run.params.omega, run.params.gamma)?,
-        si: units.map(|u| u.si_summary(&run.params, s)),
+        si: units.map(|u| u.si_summary(&run.params, s.jump_height, s.f_min)),
     })
 }
 
@@ -257,7 +257,7 @@ fn write_run_json(w: &mut dyn Write, run: &Run, units: Option<&Units>) -> Result
     }
     let full = Full {
         run,
-        si: units.map(|u| u.si_summary(&run.params, &run.summary)),
+        si: units.map(|u| u.si_summary(&run.params, run.summary.jump_height, run.summary.f_min)),
     };
     serde_json::to_writer(&mut *w, &full)?;
     writeln!(w)?;

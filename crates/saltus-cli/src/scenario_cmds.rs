@@ -16,7 +16,7 @@
 //! With `--si`: `t_s` (seconds), `cycles`, `z1_mm`, `z1dot_m_s`, ..., `w_mm`, `wdot_m_s`,
 //! `wddot_m_s2`, `wddot_pct_g`, `crowd_force_n` (newtons on the structure), `f1_n`, ...
 //! (newtons per person of the group), `mode` (see
-//! [`saltus::analysis::simulate::si_header`]).
+//! [`saltus::units::si_header`]).
 //!
 //! # Event columns (`--events FILE.csv`)
 //! `tau`, `cycles`, `group` (from 1), `kind` (`take-off` or `touch-down`), then the state's
@@ -239,7 +239,7 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
             _ => write_table(
                 path,
                 *format,
-                &r.samples_table(si, run_metadata("samples", &sc))?,
+                &saltus::units::samples_table(&r, si, run_metadata("samples", &sc))?,
             )?,
         }
     }
@@ -247,7 +247,7 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
         write_table(
             path,
             format,
-            &r.events_table(si, run_metadata("events", &sc))?,
+            &saltus::units::events_table(&r, si, run_metadata("events", &sc))?,
         )?;
     }
     let stdout = std::io::stdout();

@@ -673,13 +673,13 @@ fn simulate<'py>(
                 .py()?;
             let d = simulate_n(py, &run)?;
             if si {
-                let names = saltus::analysis::simulate::si_header(&run);
+                let names = saltus::units::si_header(&run);
                 let rows: Vec<Vec<f64>> = run
                     .samples
                     .iter()
                     .map(|x| {
                         let values: Vec<f64> = x.x.iter().chain(&x.extras).copied().collect();
-                        saltus::analysis::simulate::si_values(&run, &s.scenario.si, x.tau, &values)
+                        saltus::units::si_values(&run, &s.scenario.si, x.tau, &values)
                     })
                     .collect();
                 let samples = d.get_item("samples")?.expect("set above");
@@ -708,7 +708,11 @@ fn add_si_2d<'py>(
     samples.set_item("u1_m", col(&|x| u.metres(x.u1)))?;
     samples.set_item("force_n", col(&|x| u.newtons(x.f)))?;
     let summary = d.get_item("summary")?.expect("set above");
-    summary.set_item("si", pyize(py, &u.si_summary(&run.params, &run.summary))?)?;
+    let s = &run.summary;
+    summary.set_item(
+        "si",
+        pyize(py, &u.si_summary(&run.params, s.jump_height, s.f_min))?,
+    )?;
     Ok(())
 }
 

@@ -43,7 +43,7 @@ use crate::model::{Admissibility, OMEGA_MAX, OMEGA_MIN};
 use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
 use crate::simulate::{MAX_PERIODS, MAX_SAMPLES, MAX_SAMPLES_PER_PERIOD, MAX_TRANSIENT, RunConfig};
 use crate::system::Hybrid as _;
-use crate::units::STANDARD_GRAVITY;
+use crate::units::{STANDARD_GRAVITY, SiScale};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -320,137 +320,6 @@ impl RunSettings {
             admissibility: self.admissibility,
             tolerance: self.tolerance,
         }
-    }
-}
-
-/// Conversion between the non-dimensional coupled model and SI units.
-///
-/// Reference person: group 1. `omega = 2 pi f_1` (rad/s), `y_s = g / omega^2` (m),
-/// `t = tau / omega`. Displacements `y = y_s x` (for `z_k`, `u_k` and `w` alike), velocities
-/// `y' = y_s omega x'`, accelerations `y'' = g x''`, forces per person `F = m_k g f_k`,
-/// forces on the structure `F = M g p`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SiScale {
-    /// Gravitational acceleration `g`, m/s^2.
-    pub g: f64,
-    /// The reference person's natural circular frequency `omega = 2 pi f_1`, rad/s.
-    pub omega: f64,
-    /// The static deflection `y_s = g / omega^2`, m.
-    pub y_s: f64,
-    /// The structure's modal mass `M`, kg.
-    pub modal_mass_kg: f64,
-    /// Mass `m_k` of one person of each group, kg.
-    pub mass_kg: Vec<f64>,
-    /// Number of people `n_k` of each group.
-    pub people: Vec<u32>,
-}
-
-impl SiScale {
-    /// A scale for the reference natural frequency `f_1` (Hz) and gravity `g` (m/s^2):
-    /// `omega = 2 pi f_1`, `y_s = g / omega^2`.
-    pub fn new(reference_hz: f64, g: f64, modal_mass_kg: f64, groups: &[(u32, f64)]) -> SiScale {
-        let omega = 2.0 * PI * reference_hz;
-        SiScale {
-            g,
-            omega,
-            y_s: g / (omega * omega),
-            modal_mass_kg,
-            people: groups.iter().map(|&(n, _)| n).collect(),
-            mass_kg: groups.iter().map(|&(_, m)| m).collect(),
-        }
-    }
-
-    /// The reference natural frequency `f_1 = omega / (2 pi)`, Hz.
-    pub fn reference_hz(&self) -> f64 {
-        self.omega / (2.0 * PI)
-    }
-
-    /// Time: `t = tau / omega`, seconds.
-    pub fn seconds(&self, tau: f64) -> f64 {
-        tau / self.omega
-    }
-
-    /// Time, reverse: `tau = omega t`.
-    pub fn tau(&self, seconds: f64) -> f64 {
-        seconds * self.omega
-    }
-
-    /// Frequency: a non-dimensional (circular) frequency `nu` (in units of `omega`, like
-    /// `Omega`, `beta`, `r_k`) in Hz, `f = nu omega / (2 pi) = nu f_1`.
-    pub fn hz(&self, nu: f64) -> f64 {
-        nu * self.reference_hz()
-    }
-
-    /// Frequency, reverse: `nu = f / f_1`.
-    pub fn frequency_ratio(&self, hz: f64) -> f64 {
-        hz / self.reference_hz()
-    }
-
-    /// Displacement: `y = y_s x`, metres (any of `z_k`, `u_k`, `w`).
-    pub fn metres(&self, x: f64) -> f64 {
-        self.y_s * x
-    }
-
-    /// Displacement: `y = y_s x`, millimetres.
-    pub fn millimetres(&self, x: f64) -> f64 {
-        1e3 * self.y_s * x
-    }
-
-    /// Displacement, reverse: `x = y / y_s` from metres.
-    pub fn from_metres(&self, y: f64) -> f64 {
-        y / self.y_s
-    }
-
-    /// Velocity: `dy/dt = y_s omega dx/dtau`, m/s.
-    pub fn metres_per_second(&self, x_dot: f64) -> f64 {
-        self.y_s * self.omega * x_dot
-    }
-
-    /// Velocity, reverse: `dx/dtau = (dy/dt) / (y_s omega)`.
-    pub fn from_metres_per_second(&self, v: f64) -> f64 {
-        v / (self.y_s * self.omega)
-    }
-
-    /// Acceleration: `d2y/dt2 = y_s omega^2 x'' = g x''`, m/s^2.
-    pub fn acceleration(&self, x_ddot: f64) -> f64 {
-        self.g * x_ddot
-    }
-
-    /// Acceleration in per cent of `g`: `100 x''`.
-    pub fn percent_g(&self, x_ddot: f64) -> f64 {
-        100.0 * x_ddot
-    }
-
-    /// Acceleration, reverse: `x'' = (d2y/dt2) / g` from m/s^2.
-    pub fn from_acceleration(&self, a: f64) -> f64 {
-        a / self.g
-    }
-
-    /// Force on (or by) one person of group `k` (0-based): `F_k = m_k g f_k`, newtons
-    /// (`f_k` in body weights: contact force, leg force `h_k`, actuator `a_k`).
-    pub fn person_newtons(&self, k: usize, f: f64) -> f64 {
-        self.mass_kg[k] * self.g * f
-    }
-
-    /// Force of the whole group `k` (0-based): `n_k m_k g f_k`, newtons.
-    pub fn group_newtons(&self, k: usize, f: f64) -> f64 {
-        f64::from(self.people[k]) * self.person_newtons(k, f)
-    }
-
-    /// Force per person, reverse: `f_k = F_k / (m_k g)`, body weights.
-    pub fn from_person_newtons(&self, k: usize, newtons: f64) -> f64 {
-        newtons / (self.mass_kg[k] * self.g)
-    }
-
-    /// Force on the structure: `F = M g p` (the shaker `p`, or the crowd's
-    /// `sum_k mu_k phi_k f_k`), newtons.
-    pub fn structure_newtons(&self, p: f64) -> f64 {
-        self.modal_mass_kg * self.g * p
-    }
-
-    /// Force on the structure, reverse: `p = F / (M g)`.
-    pub fn from_structure_newtons(&self, newtons: f64) -> f64 {
-        newtons / (self.modal_mass_kg * self.g)
     }
 }
 

@@ -157,12 +157,13 @@ impl Run {
             .with("f", col(&|s| s.f))?
             .with("phase", phase)?;
         if let Some(u) = units {
+            let u = u.scale();
             t = t
                 .with("t_s", col(&|s| u.seconds(s.tau)))?
                 .with("z_m", col(&|s| u.metres(s.z)))?
                 .with("u0_m", col(&|s| u.metres(s.u0)))?
                 .with("u1_m", col(&|s| u.metres(s.u1)))?
-                .with("force_n", col(&|s| u.newtons(s.f)))?;
+                .with("force_n", col(&|s| u.person_newtons(0, s.f)))?;
         }
         Ok(t)
     }
