@@ -72,13 +72,10 @@ pub mod assess;
 pub mod bobbing;
 pub mod continuation;
 pub mod crisis;
+pub mod engine;
 pub mod error;
-pub mod events;
-pub mod flow;
 mod grid;
-pub mod hybrid;
 pub mod jumping;
-pub mod linear;
 pub mod lyapunov;
 pub mod model;
 pub mod models;
@@ -94,10 +91,13 @@ pub mod scenario;
 pub mod simulate;
 pub mod study;
 pub mod sweep;
-pub mod system;
 pub mod table;
-mod trig;
 pub mod units;
 pub mod vibration;
 
 pub use error::{Error, Result};
+
+// The engine's modules under their earlier paths, while the layers are put in place.
+pub use engine::closed_form as flow;
+pub use engine::propagate as hybrid;
+pub use engine::{events, linear, system};

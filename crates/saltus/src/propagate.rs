@@ -6,9 +6,10 @@
 //! over any interval is the product of the phase state-transition matrices, and
 //! `det = exp(-2 gamma * time in contact)`.
 
-use crate::events::{Event, EventKind, Probe, Sampler, crossing, first_up_crossing};
+use crate::events::{EventKind, Probe, Sampler, crossing, first_up_crossing};
 use crate::flow::{Coefficients, IDENTITY, Mat2, PhaseFlow, mat_mul};
 use crate::model::{Params, Phase, State};
+use crate::models::jumper_floor::Event;
 
 /// Receives what a propagation passes through, in time order.
 pub trait Observer {

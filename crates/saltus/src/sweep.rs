@@ -11,10 +11,10 @@
 //! up to a cap ([`AutoTransient`]).
 
 use crate::error::Result;
-use crate::events::Event;
 use crate::flow::PhaseFlow;
 use crate::lyapunov::{Classified, History, Lambda1, classify};
 use crate::model::{Admissibility, Params, State};
+use crate::models::jumper_floor::Event;
 use crate::poincare::{PoincarePoint, periodicity};
 use crate::propagate::{Observer, Propagator};
 use crate::simulate::{AdmissibilityReport, Extremes, MAX_TRANSIENT, RunConfig, segment_extremes};

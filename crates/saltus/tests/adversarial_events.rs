@@ -3,8 +3,8 @@
 
 use crate::support::rk4;
 use saltus::adversarial::{NearGrazingCase, near_grazing_set};
-use saltus::events::{Event, EventKind};
-use saltus::models::jumper_floor::{EventLog, JumperFloor};
+use saltus::events::EventKind;
+use saltus::models::jumper_floor::{Event, EventLog, JumperFloor};
 
 fn run(case: &NearGrazingCase) -> Vec<Event> {
     let sys = JumperFloor::new(case.params).unwrap();

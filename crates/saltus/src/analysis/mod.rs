@@ -16,6 +16,6 @@ pub mod continuation;
 pub mod lyapunov;
 pub mod map;
 pub mod orbit;
-pub mod section;
+pub use crate::engine::section;
 pub mod simulate;
 pub mod sweep;

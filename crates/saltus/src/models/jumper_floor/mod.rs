@@ -10,13 +10,14 @@
 pub mod run;
 
 use crate::Result;
-use crate::events::{Event, EventKind, Probe};
+use crate::events::{EventKind, Probe};
 use crate::flow::{Coefficients, Mat2, PhaseFlow, mat_mul};
 use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
 use crate::model::{Params, Phase, State, SweepParam};
 use crate::propagate::next_event_time;
 use crate::system::{Extremes, Fixed, Hybrid, ModeFlow, StructureExtremes, unknown_parameter};
 use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
 
 /// The paper's model.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,6 +73,19 @@ impl FloorFlow {
     pub fn phase_flow(&self) -> &PhaseFlow {
         &self.flow
     }
+}
+
+/// A located event of the paper's model: a take-off or touch-down and the state there.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Take-off or touch-down.
+    pub kind: EventKind,
+    /// Time of the event.
+    pub tau: f64,
+    /// `z` at the event.
+    pub z: f64,
+    /// `z'` at the event.
+    pub zdot: f64,
 }
 
 /// The paper's event log: every take-off and touch-down a propagation passes, as

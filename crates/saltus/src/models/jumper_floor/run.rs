@@ -4,9 +4,10 @@
 
 use crate::analysis::simulate::{AdmissibilityReport, HybridRun, RunConfig, run_with_jacobians};
 use crate::error::Result;
-use crate::events::{Event, Probe, sign_changes};
+use crate::events::{Probe, sign_changes};
 use crate::flow::{Mat2, PhaseFlow, det};
 use crate::model::{Params, Phase, State, h_functional};
+use crate::models::jumper_floor::Event;
 use crate::models::jumper_floor::JumperFloor;
 use crate::poincare::{PoincarePoint, periodicity};
 use crate::system::Extremes;

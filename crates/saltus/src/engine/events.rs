@@ -45,7 +45,7 @@
 //! tangentially (`g' >= 0` there, which only happens at a graze), the unresolvable neighbourhood
 //! `[t, t + s_min]` is stepped over, which prevents chattering.
 
-use crate::model::Phase;
+use crate::engine::closed_form::Phase;
 use serde::{Deserialize, Serialize};
 
 /// The kind of a switching event.
@@ -74,19 +74,6 @@ impl EventKind {
             EventKind::TouchDown => "touch-down",
         }
     }
-}
-
-/// A located event.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Event {
-    /// Take-off or touch-down.
-    pub kind: EventKind,
-    /// Time of the event.
-    pub tau: f64,
-    /// `z` at the event.
-    pub z: f64,
-    /// `z'` at the event.
-    pub zdot: f64,
 }
 
 /// Smallest step of the search, in `tau` (see the module docs, point 3).

@@ -32,8 +32,152 @@
 //! root. The bounds rest on two facts: the homogeneous contact flow does not increase the
 //! Euclidean norm (`d/dt |y|^2 = -4 gamma y_2^2 <= 0`), and the forcing is a bounded sinusoid.
 
-use crate::model::{Params, Phase};
-use crate::trig::sin_cos;
+use crate::engine::trig::sin_cos;
+use crate::error::{Result, check};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Smallest accepted frequency ratio `Omega`.
+pub const OMEGA_MIN: f64 = 1e-3;
+/// Largest accepted frequency ratio `Omega`.
+pub const OMEGA_MAX: f64 = 1e3;
+
+/// The three parameters of the non-dimensional model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Params {
+    /// Damping ratio `gamma` of the person, `2 gamma omega = c / m`. Any `gamma >= 0`.
+    pub gamma: f64,
+    /// Frequency ratio `Omega = omega_f / omega` (floor forcing over person natural frequency).
+    pub omega: f64,
+    /// Floor amplitude `eta`, in units of the static deflection `y_s = g / omega^2`.
+    pub eta: f64,
+}
+
+impl Params {
+    /// Validated parameters: `0 <= gamma <= 1e6`, `1e-3 <= Omega <= 1e3`, `0 <= eta <= 1e6`, all
+    /// finite.
+    ///
+    /// The range of `Omega` keeps the cost of a forcing period bounded: a period holds about
+    /// `1 / Omega` natural periods of the person, each of which the event search may have to
+    /// resolve, so below `1e-3` one period could cost millions of evaluations.
+    pub fn new(gamma: f64, omega: f64, eta: f64) -> Result<Self> {
+        check("gamma", gamma, |g| g >= 0.0, "damping ratio must be >= 0")?;
+        check("omega", omega, |w| w > 0.0, "frequency ratio must be > 0")?;
+        check("eta", eta, |e| e >= 0.0, "floor amplitude must be >= 0")?;
+        check(
+            "omega",
+            omega,
+            |w| (OMEGA_MIN..=OMEGA_MAX).contains(&w),
+            "frequency ratio must lie in [1e-3, 1e3]",
+        )?;
+        check("eta", eta, |e| e <= 1e6, "floor amplitude must be <= 1e6")?;
+        check("gamma", gamma, |g| g <= 1e6, "damping ratio must be <= 1e6")?;
+        Ok(Params { gamma, omega, eta })
+    }
+
+    /// Re-validates parameters built as a struct literal.
+    pub fn validated(self) -> Result<Self> {
+        Params::new(self.gamma, self.omega, self.eta)
+    }
+
+    /// Forcing period `T = 2 pi / Omega` (in units of `tau`).
+    pub fn period(&self) -> f64 {
+        2.0 * PI / self.omega
+    }
+
+    /// Amplitude of the floor acceleration, `A = eta Omega^2`: the relative forcing term
+    /// `-u0'' = eta Omega^2 cos(Omega tau)`.
+    pub fn forcing_amplitude(&self) -> f64 {
+        self.eta * self.omega * self.omega
+    }
+
+    /// Floor displacement `u0(tau) = eta cos(Omega tau)`.
+    pub fn u0(&self, tau: f64) -> f64 {
+        self.eta * (self.omega * tau).cos()
+    }
+
+    /// Floor velocity `u0'(tau) = -eta Omega sin(Omega tau)`.
+    pub fn u0_dot(&self, tau: f64) -> f64 {
+        -self.eta * self.omega * (self.omega * tau).sin()
+    }
+
+    /// Switching function `h = 2 gamma z' + z`.
+    pub fn h(&self, z: f64, zdot: f64) -> f64 {
+        2.0 * self.gamma * zdot + z
+    }
+
+    /// Contact force over body weight, `f = min(0, h)`.
+    pub fn f(&self, z: f64, zdot: f64) -> f64 {
+        self.h(z, zdot).min(0.0)
+    }
+
+    /// The relative acceleration `z''` of the phase `phase` (the vector field of that phase).
+    pub fn zddot(&self, phase: Phase, tau: f64, z: f64, zdot: f64) -> f64 {
+        let forcing = -1.0 + self.forcing_amplitude() * (self.omega * tau).cos();
+        match phase {
+            Phase::Contact => forcing - self.h(z, zdot),
+            Phase::Flight => forcing,
+        }
+    }
+
+    /// The phase a state belongs to: contact if `h < 0`, flight if `h > 0`; on `h = 0` the phase
+    /// the motion enters, decided by the sign of `h'` and then `h''` (both phases share them
+    /// there because the vector field is continuous). A state at rest on the surface with
+    /// `h = h' = h'' = 0` is taken as contact.
+    pub fn phase_of(&self, tau: f64, z: f64, zdot: f64) -> Phase {
+        let h = self.h(z, zdot);
+        if h != 0.0 {
+            return if h < 0.0 {
+                Phase::Contact
+            } else {
+                Phase::Flight
+            };
+        }
+        // On the surface: h' = z' + 2 gamma z'' (same in both phases where h = 0).
+        let zdd = self.zddot(Phase::Flight, tau, z, zdot);
+        let hd = zdot + 2.0 * self.gamma * zdd;
+        if hd != 0.0 {
+            return if hd < 0.0 {
+                Phase::Contact
+            } else {
+                Phase::Flight
+            };
+        }
+        // h'' = z'' + 2 gamma z''' with z''' = -A Omega sin(Omega tau) in both phases here.
+        let a = self.forcing_amplitude();
+        let zddd = -a * self.omega * (self.omega * tau).sin();
+        if zdd + 2.0 * self.gamma * zddd > 0.0 {
+            Phase::Flight
+        } else {
+            Phase::Contact
+        }
+    }
+}
+
+/// The coefficient vector `l` of `h = l . x = z + 2 gamma z'`: `(1, 2 gamma)`.
+pub fn h_functional(gamma: f64) -> [f64; 2] {
+    [1.0, 2.0 * gamma]
+}
+
+/// The two phases of the piecewise-linear model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Phase {
+    /// Feet on the floor: `h <= 0`, `f = h`.
+    Contact,
+    /// In the air: `h > 0`, `f = 0`.
+    Flight,
+}
+
+impl Phase {
+    /// The other phase.
+    pub fn other(self) -> Phase {
+        match self {
+            Phase::Contact => Phase::Flight,
+            Phase::Flight => Phase::Contact,
+        }
+    }
+}
 
 /// A 2x2 matrix in row-major order: `m[row][col]`.
 pub type Mat2 = [[f64; 2]; 2];
@@ -288,7 +432,7 @@ impl Coefficients {
             damping: Damping::new(gamma),
             event_bounds: [placeholder; 2],
         };
-        let h = crate::model::h_functional(gamma);
+        let h = h_functional(gamma);
         c.event_bounds = [
             DerivativeBound::new(&c, Phase::Contact, h, 3),
             DerivativeBound::new(&c, Phase::Flight, h, 3),
