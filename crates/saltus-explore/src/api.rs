@@ -1,0 +1,1099 @@
+//! Every call into the `saltus` library, and nothing else: a request's fields (text, as the page
+//! sends them) become library values, the library computes, and the result becomes JSON for the
+//! page. The rest of the crate names no library type, so the refactoring of the library
+//! (issue #21) touches this file alone.
+//!
+//! Numbers the page shows are sent twice: as JSON numbers for drawing, and in `shown`, as the
+//! text serde_json writes for them (its shortest round-trip form), so the page shows the very
+//! digits of the CLI's `--json`. Every computation here is the CLI's with the CLI's defaults
+//! (named beside each), so the page and the command agree to the last bit.
+
+use saltus::assess::{AssessOptions, Assessment};
+use saltus::model::{Admissibility, Params, State, SweepParam};
+use saltus::regime::{Axis, Cell, MapConfig};
+use saltus::scenario::Scenario;
+use saltus::simulate::{Run, RunConfig};
+use serde_json::{Value, json};
+use std::path::Path;
+
+/// Why a request failed: the library's (or the number parser's) one-line message, and the
+/// page's field it concerns, where one is known.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    /// The page's field (`eta`, `rate_hz`, ...), if the error names one.
+    pub field: Option<String>,
+    /// One line.
+    pub message: String,
+}
+
+impl Failure {
+    fn at(field: &str, message: impl Into<String>) -> Failure {
+        Failure {
+            field: Some(field.to_string()),
+            message: message.into(),
+        }
+    }
+
+    /// The JSON the page reads: `{"error": ..., "field": ...}`.
+    pub fn to_json(&self) -> Value {
+        json!({"error": self.message, "field": self.field})
+    }
+}
+
+/// A library error, with the field it names: a parameter's name (`eta`), a key (`rate_hz`,
+/// `groups[1].people`), or the first control whose key a scenario message quotes.
+impl From<saltus::Error> for Failure {
+    fn from(e: saltus::Error) -> Failure {
+        let field = match &e {
+            saltus::Error::InvalidParameter { name, .. } => Some(name.to_string()),
+            saltus::Error::InvalidKey { key, .. } => Some(key.clone()),
+            saltus::Error::Scenario { message, .. } => SCENARIO_KEYS
+                .iter()
+                .find(|(key, _)| message.contains(key))
+                .map(|(_, field)| field.to_string()),
+            _ => None,
+        };
+        Failure {
+            field,
+            message: e.to_string(),
+        }
+    }
+}
+
+/// The scenario file's keys that the page's controls set, and the controls' names.
+const SCENARIO_KEYS: [(&str, &str); 4] = [
+    ("structure.natural_hz", "structure_hz"),
+    ("structure.damping_ratio", "structure_damping"),
+    ("people", "people"),
+    ("rate_hz", "rate_hz"),
+];
+
+/// Shortest round-trip text of `x`, exactly as the CLI's JSON writes it (`null` for NaN).
+pub fn shown(x: f64) -> String {
+    serde_json::to_string(&x).unwrap_or_else(|_| "null".into())
+}
+
+/// The text of field `name` of a request as a number: Rust's `f64` parser, as the CLI's flags
+/// (clap) use, with the CLI's message.
+pub fn number(req: &Value, name: &str) -> Result<f64, Failure> {
+    let text = match req.get(name) {
+        Some(Value::String(s)) => s.trim().to_string(),
+        Some(Value::Number(n)) => n.to_string(),
+        _ => return Err(Failure::at(name, format!("missing {name}"))),
+    };
+    text.parse::<f64>().map_err(|_| {
+        Failure::at(
+            name,
+            format!("invalid value '{text}' for {name}: invalid float literal"),
+        )
+    })
+}
+
+/// A whole number field (a count).
+pub fn count(req: &Value, name: &str) -> Result<usize, Failure> {
+    let text = match req.get(name) {
+        Some(Value::String(s)) => s.trim().to_string(),
+        Some(Value::Number(n)) => n.to_string(),
+        _ => return Err(Failure::at(name, format!("missing {name}"))),
+    };
+    text.parse::<usize>().map_err(|_| {
+        Failure::at(
+            name,
+            format!("invalid value '{text}' for {name}: invalid digit found in string"),
+        )
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// The paper's model: one run.
+// ---------------------------------------------------------------------------------------------
+
+/// The paper's parameters `gamma`, `Omega`, `eta` of a request, validated by [`Params::new`].
+fn params(req: &Value) -> Result<Params, Failure> {
+    let gamma = number(req, "gamma")?;
+    let omega = number(req, "omega")?;
+    let eta = number(req, "eta")?;
+    Ok(Params::new(gamma, omega, eta)?)
+}
+
+/// The CLI's `saltus simulate --gamma G --omega W --eta E` run: from rest (`z = -1, z' = 0` at
+/// `tau = 0`), `RunConfig::default()` (200 transient periods, 100 kept, 64 samples a period).
+fn run_of(p: Params) -> Result<Run, Failure> {
+    Ok(saltus::simulate::simulate(
+        p,
+        State::at_rest(0.0),
+        &RunConfig::default(),
+    )?)
+}
+
+/// Periods of the Poincare section the page draws (after the run's 200 of transient).
+pub const SECTION_PERIODS: u64 = 2000;
+
+/// `saltus simulate ... --periods 2000 --samples 0`: the stroboscopic points `(z, z')` at
+/// `tau = n T` of the attractor from rest.
+fn section_of(p: Params) -> Result<Run, Failure> {
+    let c = RunConfig::default();
+    let config =
+        RunConfig::poincare_only(c.transient, SECTION_PERIODS, c.admissibility, c.tolerance);
+    Ok(saltus::simulate::simulate(p, State::at_rest(0.0), &config)?)
+}
+
+/// `simulate`: the run's summary (the fields of `saltus simulate --json`), its samples for the
+/// time series and phase portrait, the Poincare section, and `lambda1` as `saltus lyapunov`
+/// gives it (1000 transient periods, 10000 averaged, from rest).
+pub fn simulate(req: &Value) -> Result<Value, Failure> {
+    let p = params(req)?;
+    let run = run_of(p)?;
+    let s = &run.summary;
+    let regime = saltus::lyapunov::classify_run(&run);
+    let grazing = saltus::bobbing::grazing_eta(p.omega, p.gamma)?;
+    let lyap = saltus::lyapunov::exponents(
+        p,
+        State::at_rest(0.0),
+        &RunConfig {
+            transient: 1000,
+            periods: 10000,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        },
+    )?;
+    let lambda1 = lyap.exponents_per_period[0];
+    let section = section_of(p)?;
+    let poincare: Vec<[f64; 2]> = run.poincare.iter().map(|q| q.xy()).collect();
+    let section_points: Vec<[f64; 2]> = section.poincare.iter().map(|q| q.xy()).collect();
+    let col = |f: &dyn Fn(&saltus::simulate::Sample) -> f64| -> Vec<f64> {
+        run.samples.iter().map(f).collect()
+    };
+    // The CLI's `simulate --json` summary, field for field.
+    let summary = json!({
+        "params": p,
+        "initial": run.initial,
+        "transient": run.config.transient,
+        "periods": run.config.periods,
+        "poincare": poincare,
+        "period": s.period,
+        "regime": regime.label(),
+        "events_per_period": s.events_per_period,
+        "f_min": s.f_min,
+        "f_max": s.f_max,
+        "z_min": s.z_min,
+        "z_max": s.z_max,
+        "jump_height": s.jump_height,
+        "flight_fraction": s.flight_fraction,
+        "admissible": s.admissible,
+        "grazing_eta": grazing,
+    });
+    let last = poincare.last().copied().unwrap_or([f64::NAN; 2]);
+    Ok(json!({
+        "summary": summary,
+        "regime_description": regime.description(),
+        "lambda1": lambda1,
+        "shown": {
+            "period": s.period.to_string(),
+            "regime": regime.label(),
+            "events_per_period": shown(s.events_per_period),
+            "lambda1": shown(lambda1),
+            "f_min": shown(s.f_min),
+            "z_max": shown(s.z_max),
+            "flight_fraction": shown(s.flight_fraction),
+            "grazing_eta": shown(grazing),
+            "poincare_z": shown(last[0]),
+            "poincare_zdot": shown(last[1]),
+            "admissible": s.admissible.ok.to_string(),
+        },
+        "samples": {
+            "cycles": col(&|x| x.cycles),
+            "z": col(&|x| x.z),
+            "zdot": col(&|x| x.zdot),
+            "f": col(&|x| x.f),
+            "u0": col(&|x| x.u0),
+        },
+        "section": section_points,
+        "section_periods": SECTION_PERIODS,
+    }))
+}
+
+// ---------------------------------------------------------------------------------------------
+// The paper's model: the bifurcation diagram (a sweep of eta with the continued branches).
+// ---------------------------------------------------------------------------------------------
+
+/// A validated sweep request: the CLI's `saltus sweep --param eta --from A --to B --steps N
+/// --gamma G --omega W` (direction up, transient 200, keep 100, default limits and tolerance)
+/// and `saltus continue --param eta --from max(A, 0.1)... --to B` (period 1, the CLI's defaults).
+pub struct SweepJob {
+    sweep: saltus::sweep::SweepConfig,
+    cont: saltus::continuation::ContinuationConfig,
+}
+
+/// Checks a sweep request before any work.
+pub fn sweep_job(req: &Value) -> Result<SweepJob, Failure> {
+    use saltus::continuation::ContinuationConfig;
+    use saltus::sweep::{Direction, SweepConfig};
+    let gamma = number(req, "gamma")?;
+    let omega = number(req, "omega")?;
+    let from = number(req, "eta_from")?;
+    let to = number(req, "eta_to")?;
+    let steps = count(req, "steps")?;
+    let base = Params {
+        gamma,
+        omega,
+        eta: from,
+    };
+    let sweep = SweepConfig {
+        param: SweepParam::Eta,
+        from,
+        to,
+        steps,
+        direction: Direction::Up,
+        base,
+        transient: 200,
+        keep: 100,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    sweep.validate().map_err(|e| relabel(e, "eta_from"))?;
+    let cont = ContinuationConfig {
+        param: SweepParam::Eta,
+        from,
+        to,
+        base,
+        period: 1,
+        max_step: 0.05,
+        max_points: 5000,
+        switch_depth: 3,
+        reverse: false,
+        children_to_first_doubling: false,
+    };
+    cont.validate().map_err(|e| relabel(e, "eta_from"))?;
+    Ok(SweepJob { sweep, cont })
+}
+
+/// An error of a range names the range's first field on the page (the library says `from`,
+/// `steps`, `eta`...).
+fn relabel(e: saltus::Error, default: &str) -> Failure {
+    let mut f = Failure::from(e);
+    f.field = match f.field.as_deref() {
+        Some("steps") => Some("steps".into()),
+        Some("gamma") => Some("gamma".into()),
+        Some("omega") => Some("omega".into()),
+        _ => Some(default.into()),
+    };
+    f
+}
+
+impl SweepJob {
+    /// Values swept (for progress).
+    pub fn total(&self) -> usize {
+        self.sweep.steps
+    }
+
+    /// Runs the sweep (`tick` once a value) and then the continuation from the period-1
+    /// attractor at `from` (no tick: the continuation takes none), and returns the page's
+    /// figure data with the CLI's `continue --json` bifurcation values.
+    pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<(Value, SweepDone), Failure> {
+        let sweep = saltus::sweep::sweep(&self.sweep, tick)?;
+        let start = self.cont.param.apply(self.cont.base, self.cont.from)?;
+        let cont = saltus::orbit::attractor_point(start, 1)
+            .map_err(Failure::from)
+            .and_then(|(guess, _)| {
+                saltus::continuation::continue_orbit(&self.cont, guess).map_err(Failure::from)
+            });
+        let points: Vec<Value> = sweep
+            .up
+            .iter()
+            .map(|p| {
+                json!({
+                    "value": p.value,
+                    "period": p.period,
+                    "regime": p.regime.label(),
+                    "z": p.poincare.iter().map(|q| q[0]).collect::<Vec<f64>>(),
+                })
+            })
+            .collect();
+        let (branches, bifurcations, cont_error, cont) = match cont {
+            Ok(c) => {
+                let branches: Vec<Value> = c
+                    .branches
+                    .iter()
+                    .map(|b| {
+                        json!({
+                            "period": b.period,
+                            "value": b.points.iter().map(|q| q.value).collect::<Vec<f64>>(),
+                            "z": b.points.iter().map(|q| q.x[0]).collect::<Vec<f64>>(),
+                            "stable": b.points.iter().map(|q| q.stable).collect::<Vec<bool>>(),
+                        })
+                    })
+                    .collect();
+                let bifs: Vec<Value> = c
+                    .bifurcations
+                    .iter()
+                    .map(|b| {
+                        json!({
+                            "kind": b.kind,
+                            "value": b.value,
+                            "shown": shown(b.value),
+                            "period": b.period,
+                            "z": b.x[0],
+                        })
+                    })
+                    .collect();
+                (branches, bifs, Value::Null, Some(c))
+            }
+            Err(f) => (Vec::new(), Vec::new(), Value::String(f.message), None),
+        };
+        let transitions: Vec<Value> = sweep
+            .transitions
+            .iter()
+            .map(|t| json!({"from": t.from, "to": t.to, "between": t.between}))
+            .collect();
+        Ok((
+            json!({
+                "points": points,
+                "branches": branches,
+                "bifurcations": bifurcations,
+                "continuation_error": cont_error,
+                "transitions": transitions,
+                "gamma": self.sweep.base.gamma,
+                "omega": self.sweep.base.omega,
+            }),
+            SweepDone { sweep, cont },
+        ))
+    }
+}
+
+/// A finished sweep, kept for its downloads.
+pub struct SweepDone {
+    sweep: saltus::sweep::Sweep,
+    cont: Option<saltus::continuation::Continuation>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// The paper's model: the regime map of (Omega, eta).
+// ---------------------------------------------------------------------------------------------
+
+/// A validated map request: `saltus map --x omega:A:B:NX --y eta:C:D:NY --gamma G` (transient
+/// 200, keep 100, continued along rows, default limits and tolerance).
+pub struct MapJob {
+    cfg: MapConfig,
+}
+
+/// Checks a map request before any work.
+pub fn map_job(req: &Value) -> Result<MapJob, Failure> {
+    let gamma = number(req, "gamma")?;
+    let axis = |param, from: &str, to: &str, n: &str| -> Result<Axis, Failure> {
+        Ok(Axis {
+            param,
+            from: number(req, from)?,
+            to: number(req, to)?,
+            n: count(req, n)?,
+        })
+    };
+    let cfg = MapConfig {
+        x: axis(SweepParam::Omega, "omega_from", "omega_to", "nx")?,
+        y: axis(SweepParam::Eta, "map_eta_from", "map_eta_to", "ny")?,
+        // The CLI's base: gamma as given, omega 0.9 and eta 1 (both overwritten by the axes).
+        base: Params {
+            gamma,
+            omega: 0.9,
+            eta: 1.0,
+        },
+        transient: 200,
+        keep: 100,
+        fresh: false,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    cfg.validate().map_err(|e| {
+        let mut f = Failure::from(e);
+        f.field = Some(match f.field.as_deref() {
+            Some("gamma") => "gamma".into(),
+            Some("y") | Some("eta") => "map_eta_from".into(),
+            _ => "omega_from".into(),
+        });
+        f
+    })?;
+    Ok(MapJob { cfg })
+}
+
+impl MapJob {
+    /// Rows of the map.
+    pub fn rows(&self) -> usize {
+        self.cfg.y.n
+    }
+
+    /// Cells of the map.
+    pub fn cells(&self) -> usize {
+        self.cfg.x.n * self.cfg.y.n
+    }
+
+    /// The map's frame: its axes and the grazing curve
+    /// `eta_g(Omega, gamma)` at every `Omega` of the grid (closed form, [`saltus::bobbing`]).
+    pub fn frame(&self) -> Value {
+        let x: Vec<f64> = (0..self.cfg.x.n).map(|i| self.cfg.x.value(i)).collect();
+        let y: Vec<f64> = (0..self.cfg.y.n).map(|i| self.cfg.y.value(i)).collect();
+        let grazing: Vec<Option<f64>> = x
+            .iter()
+            .map(|&w| saltus::bobbing::grazing_eta(w, self.cfg.base.gamma).ok())
+            .collect();
+        json!({"x": x, "y": y, "grazing": grazing, "gamma": self.cfg.base.gamma})
+    }
+
+    /// Computes rows `rows` (in parallel over rows, each continued along `Omega`): per cell its
+    /// regime code and label, `lambda1`, `min f`, `max z`, admissibility.
+    pub fn compute(
+        &self,
+        rows: std::ops::Range<usize>,
+        tick: &(dyn Fn() + Sync),
+    ) -> Result<(Value, MapRows), Failure> {
+        let cells = saltus::regime::compute_rows(&self.cfg, rows, tick)?;
+        let json_rows: Vec<Value> = cells
+            .iter()
+            .map(|row| {
+                json!({
+                    "iy": row.first().map_or(0, |c| c.iy),
+                    "code": row.iter().map(|c| c.regime.code()).collect::<Vec<u32>>(),
+                    "label": row.iter().map(|c| c.regime.label()).collect::<Vec<String>>(),
+                    "lambda1": row.iter().map(|c| c.lambda1).collect::<Vec<f64>>(),
+                    "f_min": row.iter().map(|c| c.f_min).collect::<Vec<f64>>(),
+                    "z_max": row.iter().map(|c| c.z_max).collect::<Vec<f64>>(),
+                    "admissible": row.iter().map(|c| c.admissible).collect::<Vec<bool>>(),
+                })
+            })
+            .collect();
+        Ok((Value::Array(json_rows), MapRows(cells)))
+    }
+
+    /// The finished map from its rows in order (for its downloads).
+    pub fn done(&self, rows: Vec<MapRows>) -> MapDone {
+        MapDone {
+            cfg: self.cfg,
+            cells: rows.into_iter().flat_map(|r| r.0).collect(),
+        }
+    }
+}
+
+/// Rows of a map, as computed.
+pub struct MapRows(Vec<Vec<Cell>>);
+
+/// A finished map, kept for its downloads.
+pub struct MapDone {
+    cfg: MapConfig,
+    cells: Vec<Vec<Cell>>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// A scenario.
+// ---------------------------------------------------------------------------------------------
+
+/// A scenario file as loaded at start: its text (the page's controls are applied to it) and
+/// its name.
+pub struct ScenarioSource {
+    text: String,
+    name: String,
+    base: Scenario,
+}
+
+/// Loads and checks the scenario file at `path` ([`Scenario::load`]: the library's message on a
+/// bad file).
+pub fn load_scenario(path: &Path) -> Result<ScenarioSource, Failure> {
+    let base = Scenario::load(path)?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::at("scenario", format!("cannot read {}: {e}", path.display())))?;
+    Ok(ScenarioSource {
+        text,
+        name: path.display().to_string(),
+        base,
+    })
+}
+
+impl ScenarioSource {
+    /// The controls' starting values: the file's rate, structure frequency and damping, and
+    /// each group's number of people, with the groups' names.
+    pub fn defaults(&self) -> Value {
+        let i = &self.base.input;
+        json!({
+            "title": i.title,
+            "file": self.name,
+            "rate_hz": shown(i.rate_hz),
+            "structure_hz": shown(i.structure_hz),
+            "structure_damping": shown(i.structure_damping),
+            "people": i.groups.iter().map(|g| g.people.to_string()).collect::<Vec<String>>(),
+            "groups": i.groups.iter().enumerate()
+                .map(|(k, g)| g.name.clone().unwrap_or_else(|| format!("group {}", k + 1)))
+                .collect::<Vec<String>>(),
+        })
+    }
+
+    /// The file's text with the page's values set (`rate_hz`, `structure.natural_hz`,
+    /// `structure.damping_ratio`, `groups[k].people`): what `saltus assess` reads when given
+    /// this text as a file. Values are checked by [`Scenario::parse`], which names the key.
+    pub fn text_with(&self, req: &Value) -> Result<String, Failure> {
+        let mut doc: toml::Table = toml::from_str(&self.text)
+            .map_err(|e| Failure::at("scenario", format!("{}: {e}", self.name)))?;
+        let set_f = |t: &mut toml::Table, key: &str, field: &str| -> Result<(), Failure> {
+            t.insert(key.into(), toml::Value::Float(number(req, field)?));
+            Ok(())
+        };
+        set_f(&mut doc, "rate_hz", "rate_hz")?;
+        if let Some(toml::Value::Table(st)) = doc.get_mut("structure") {
+            set_f(st, "natural_hz", "structure_hz")?;
+            set_f(st, "damping_ratio", "structure_damping")?;
+        }
+        if let (Some(Value::Array(people)), Some(toml::Value::Array(groups))) =
+            (req.get("people"), doc.get_mut("groups"))
+        {
+            for (k, (p, g)) in people.iter().zip(groups.iter_mut()).enumerate() {
+                let field = format!("people_{}", k + 1);
+                let text = p.as_str().unwrap_or("").trim().to_string();
+                let n: i64 = text.parse().map_err(|_| {
+                    Failure::at(
+                        &field,
+                        format!(
+                            "invalid value '{text}' for groups[{}].people: not a whole number",
+                            k + 1
+                        ),
+                    )
+                })?;
+                if let toml::Value::Table(g) = g {
+                    g.insert("people".into(), toml::Value::Integer(n));
+                }
+            }
+        }
+        toml::to_string(&doc).map_err(|e| Failure::at("scenario", e.to_string()))
+    }
+
+    fn scenario_with(&self, req: &Value) -> Result<Scenario, Failure> {
+        let text = self.text_with(req)?;
+        Scenario::parse(&text, &self.name).map_err(|e| {
+            let mut f = Failure::from(e);
+            // Name the group's people control.
+            if f.field.as_deref() == Some("people") {
+                for k in 1..=self.base.input.groups.len() {
+                    if f.message.contains(&format!("groups[{k}].people")) {
+                        f.field = Some(format!("people_{k}"));
+                    }
+                }
+            }
+            f
+        })
+    }
+
+    /// The CLI's `saltus assess FILE --json` of the scenario with the page's values (default
+    /// options: 60 s at 1000 Hz, the default limits), and `saltus simulate --scenario FILE` for
+    /// each group's contact force. The page gets the assessment's JSON as the CLI writes it,
+    /// the histories reduced to at most [`ENVELOPE`] min/max pairs per curve, and each group's
+    /// force over the last [`FORCE_PERIODS`] periods, in N per person.
+    pub fn assess(&self, req: &Value) -> Result<(Value, AssessDone), Failure> {
+        let sc = self.scenario_with(req)?;
+        let a = saltus::assess::assess(&sc, &AssessOptions::default())?;
+        let sys = sc.model()?;
+        let r = saltus::analysis::simulate::run(&sys, 0.0, &sc.initial, &sc.run.config())?;
+        let per = (r.config.samples_per_period as usize).max(1);
+        let keep = (FORCE_PERIODS as usize * per).min(r.samples.len());
+        let tail = &r.samples[r.samples.len() - keep..];
+        let kk = sc.input.groups.len();
+        let force_index = |k: usize| {
+            let name = if kk == 1 {
+                "f".to_string()
+            } else {
+                format!("f{}", k + 1)
+            };
+            r.extra_names.iter().position(|n| *n == name)
+        };
+        let t0 = tail.first().map_or(0.0, |s| s.tau);
+        let forces: Vec<Value> = (0..kk)
+            .map(|k| {
+                let i = force_index(k);
+                json!({
+                    "name": a.groups[k].name,
+                    "t_s": tail.iter().map(|s| sc.si.seconds(s.tau - t0)).collect::<Vec<f64>>(),
+                    "force_n": tail.iter().map(|s| i.map_or(f64::NAN, |i| sc.si.person_newtons(k, s.extras[i]))).collect::<Vec<f64>>(),
+                })
+            })
+            .collect();
+        let h = &a.histories;
+        let rms_limit = a
+            .checks
+            .iter()
+            .find(|c| c.limit.key == "rms_1s_wb")
+            .map(|c| c.limit.value);
+        // One point today (the structure where the mode shape is 1) and one mode; lists, so
+        // that several points and modes drop in.
+        let points = vec![json!({
+            "name": "mode shape 1 (mode 1)",
+            "acceleration": envelope(&h.t_s, &h.acceleration),
+            "rms_wb": envelope(&h.t_s, &h.rms_wb),
+        })];
+        let modes: Vec<Value> = a
+            .modes
+            .occupied
+            .iter()
+            .enumerate()
+            .map(|(j, m)| {
+                json!({
+                    "index": j + 1,
+                    "structure": j == a.modes.structure_mode,
+                    "natural_hz": shown(m.natural_hz),
+                    "damping_ratio": shown(m.damping_ratio),
+                })
+            })
+            .collect();
+        let assessment =
+            serde_json::to_value(&a).map_err(|e| Failure::at("scenario", e.to_string()))?;
+        let shown_checks: Vec<Value> = a
+            .checks
+            .iter()
+            .map(|c| {
+                json!({
+                    "key": c.limit.key,
+                    "value": shown(c.value),
+                    "limit": shown(c.limit.value),
+                    "unit": c.limit.quantity.unit(),
+                    "bound": if c.limit.quantity.lower_bound() { ">=" } else { "<=" },
+                    "pass": c.pass,
+                    "margin": shown(c.margin),
+                })
+            })
+            .collect();
+        let shown_groups: Vec<Value> = a
+            .groups
+            .iter()
+            .map(|g| {
+                json!({
+                    "name": g.name,
+                    "people": g.people,
+                    "contact_ratio": shown(g.contact_ratio),
+                    "jump_height_mm": shown(g.jump_height_mm),
+                    "peak_force_n": shown(g.peak_force_n),
+                    "peak_force_bw": shown(g.peak_force_bw),
+                    "dlf1": g.dlfs.first().map_or("null".into(), |d| shown(*d)),
+                    "admissible": g.admissible,
+                })
+            })
+            .collect();
+        Ok((
+            json!({
+                "assessment": assessment,
+                "points": points,
+                "modes": modes,
+                "forces": forces,
+                "rms_limit": rms_limit,
+                "shown": {
+                    "rate_hz": shown(a.rate_hz),
+                    "max_rms_wb": shown(a.vibration.max_rms_wb),
+                    "peak_acceleration_percent_g": shown(a.vibration.peak_acceleration_percent_g),
+                    "regime": a.regime.label,
+                    "lambda1": shown(a.regime.lambda1),
+                    "checks": shown_checks,
+                    "groups": shown_groups,
+                },
+            }),
+            AssessDone(Box::new(a)),
+        ))
+    }
+
+    /// A validated sweep of the jumping rate: `saltus assess FILE --sweep jump_hz:A:B:N` of the
+    /// scenario with the page's other values.
+    pub fn sweep_job(&self, req: &Value) -> Result<AssessSweepJob, Failure> {
+        let sc = self.scenario_with(req)?;
+        let from = number(req, "sweep_from")?;
+        let to = number(req, "sweep_to")?;
+        let n = count(req, "sweep_n")?;
+        let max = saltus::analysis::sweep::MAX_VALUES;
+        if n == 0 || n > max {
+            return Err(Failure::at(
+                "sweep_n",
+                format!("invalid --sweep N '{n}': must be a whole number in 1..={max}"),
+            ));
+        }
+        if n > 1 && !(to > from) {
+            return Err(Failure::at(
+                "sweep_from",
+                "invalid --sweep: FROM must be below TO",
+            ));
+        }
+        let values = if n == 1 {
+            vec![from]
+        } else {
+            saltus::analysis::sweep::values(from, to, n).map_err(|e| relabel(e, "sweep_from"))?
+        };
+        // Checks the first value's model (a rate outside the model's domain) before any work.
+        sc.model_parameter("jump_hz", values[0])
+            .and_then(|(name, x)| saltus::system::Hybrid::with(&sc.model()?, &name, x))
+            .map_err(|e| relabel(e, "sweep_from"))?;
+        Ok(AssessSweepJob { sc, values })
+    }
+}
+
+/// Periods of each group's contact force the page draws.
+pub const FORCE_PERIODS: u64 = 4;
+
+/// Most min/max pairs a drawn history holds.
+pub const ENVELOPE: usize = 1500;
+
+/// The envelope of `y(t)` in at most [`ENVELOPE`] buckets of consecutive samples: each bucket's
+/// first time, least and largest value (every sample where there are fewer), so that a curve
+/// drawn a pixel a bucket shows every peak of the 60 000 samples.
+fn envelope(t: &[f64], y: &[f64]) -> Value {
+    let n = t.len().min(y.len());
+    let per = n.div_ceil(ENVELOPE).max(1);
+    let mut tt = Vec::new();
+    let mut lo = Vec::new();
+    let mut hi = Vec::new();
+    for start in (0..n).step_by(per) {
+        let end = (start + per).min(n);
+        let s = &y[start..end];
+        tt.push(t[start]);
+        lo.push(s.iter().copied().fold(f64::INFINITY, f64::min));
+        hi.push(s.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    }
+    json!({"t": tt, "lo": lo, "hi": hi})
+}
+
+/// A finished assessment, kept for its downloads.
+pub struct AssessDone(Box<Assessment>);
+
+/// A validated sweep of the jumping rate.
+pub struct AssessSweepJob {
+    sc: Scenario,
+    values: Vec<f64>,
+}
+
+impl AssessSweepJob {
+    /// Values swept.
+    pub fn total(&self) -> usize {
+        self.values.len()
+    }
+
+    /// The danger band: the rates `f_occupied / n` (`n = 1..4`) at which harmonic `n` of the
+    /// jumping meets the occupied structure's mode, as [`saltus::assess::Sweep::resonances`]
+    /// gives them, each with the mode's half-power band `f (1 -+ zeta) / n` (`zeta` the occupied
+    /// mode's damping ratio, from [`saltus::assess::modes`]).
+    pub fn frame(&self) -> Result<Value, Failure> {
+        let m = saltus::assess::modes(
+            &self.sc.params,
+            self.sc.si.reference_hz(),
+            self.sc.si.modal_mass_kg,
+        )?;
+        let occupied = m.occupied.get(m.structure_mode);
+        let resonances: Vec<Value> = occupied
+            .map(|s| {
+                let (f, zeta) = (s.natural_hz, s.damping_ratio);
+                (1..=4)
+                    .map(|n| {
+                        let n_f = f64::from(n);
+                        json!({
+                            "n": n,
+                            "rate_hz": f / n_f,
+                            "band": [f * (1.0 - zeta) / n_f, f * (1.0 + zeta) / n_f],
+                        })
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let rms_limit = AssessOptions::default()
+            .limits
+            .iter()
+            .find(|l| l.key == "rms_1s_wb")
+            .map(|l| l.value);
+        Ok(json!({
+            "values": self.values,
+            "resonances": resonances,
+            "rms_limit": rms_limit,
+        }))
+    }
+
+    /// Assesses values `range` (in parallel): each row's rate, max 1-s RMS (Wb), peak
+    /// acceleration, regime and checks, as `saltus assess --sweep` computes them.
+    pub fn compute(
+        &self,
+        range: std::ops::Range<usize>,
+        tick: &(dyn Fn() + Sync),
+    ) -> Result<(Value, AssessSweepRows), Failure> {
+        let s = saltus::assess::sweep(
+            &self.sc,
+            "jump_hz",
+            &self.values[range],
+            &AssessOptions::default(),
+            tick,
+        )?;
+        let rows: Vec<Value> = s
+            .rows
+            .iter()
+            .map(|r| {
+                json!({
+                    "value": r.value,
+                    "max_rms_wb": r.vibration.max_rms_wb,
+                    "peak_pct_g": r.vibration.peak_acceleration_percent_g,
+                    "regime": r.regime.label,
+                    "pass": r.pass.iter().all(|p| *p),
+                    "shown": shown(r.vibration.max_rms_wb),
+                })
+            })
+            .collect();
+        Ok((Value::Array(rows), AssessSweepRows(s)))
+    }
+
+    /// The finished sweep from its chunks in order (for its downloads).
+    pub fn done(&self, parts: Vec<AssessSweepRows>) -> AssessSweepDone {
+        let mut parts = parts.into_iter();
+        let mut whole = match parts.next() {
+            Some(p) => p.0,
+            None => {
+                return AssessSweepDone(None);
+            }
+        };
+        for p in parts {
+            whole.rows.extend(p.0.rows);
+        }
+        AssessSweepDone(Some(Box::new(whole)))
+    }
+}
+
+/// Rows of an assessment sweep, as computed.
+pub struct AssessSweepRows(saltus::assess::Sweep);
+
+/// A finished assessment sweep, kept for its downloads.
+pub struct AssessSweepDone(Option<Box<saltus::assess::Sweep>>);
+
+// ---------------------------------------------------------------------------------------------
+// Downloads: the CLI's writers.
+// ---------------------------------------------------------------------------------------------
+
+/// What a download holds: a figure or a table of one view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// A figure, PNG.
+    Png,
+    /// A figure, SVG.
+    Svg,
+    /// A table, CSV.
+    Csv,
+    /// A table, Parquet.
+    Parquet,
+    /// The CLI's JSON.
+    Json,
+}
+
+impl Format {
+    /// From the page's name.
+    pub fn parse(s: &str) -> Option<Format> {
+        Some(match s {
+            "png" => Format::Png,
+            "svg" => Format::Svg,
+            "csv" => Format::Csv,
+            "parquet" => Format::Parquet,
+            "json" => Format::Json,
+            _ => return None,
+        })
+    }
+
+    /// The file extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Svg => "svg",
+            Format::Csv => "csv",
+            Format::Parquet => "parquet",
+            Format::Json => "json",
+        }
+    }
+
+    fn figure(self) -> bool {
+        matches!(self, Format::Png | Format::Svg)
+    }
+}
+
+/// Writes a table as the CLI does: CSV by the library's writer, Parquet by its encoder.
+fn table_bytes(t: &saltus::table::Table, format: Format) -> Result<Vec<u8>, Failure> {
+    let fail = |e: String| Failure::at("download", e);
+    match format {
+        Format::Csv => {
+            let mut out = Vec::new();
+            t.write_csv(&mut out).map_err(|e| fail(e.to_string()))?;
+            Ok(out)
+        }
+        Format::Parquet => Ok(saltus::table::parquet::to_bytes(t)?),
+        _ => Err(fail("a table is CSV or Parquet".into())),
+    }
+}
+
+fn unsupported(view: &str, format: Format) -> Failure {
+    Failure::at(
+        "download",
+        format!("no {} download of the {view}", format.extension()),
+    )
+}
+
+/// The bytes of a download of the one-run views (`timeseries`, `phase`, `section`) at the
+/// request's parameters, drawn (figures) into `tmp` (a path ending in the format's extension,
+/// in the output directory). Figures: the CLI's `saltus::plot` functions; data: the samples
+/// table of `simulate --out run.csv` (or `.parquet`), the Poincare points for the section.
+pub fn run_download(
+    view: &str,
+    format: Format,
+    req: &Value,
+    tmp: &Path,
+) -> Result<Option<Vec<u8>>, Failure> {
+    let p = params(req)?;
+    let title = format!("gamma = {}, Omega = {}, eta = {}", p.gamma, p.omega, p.eta);
+    match (view, format.figure()) {
+        ("timeseries", true) => {
+            saltus::plot::time_series(&run_of(p)?, &title, tmp)?;
+            Ok(None)
+        }
+        ("phase", true) => {
+            saltus::plot::phase_portrait(&run_of(p)?, &title, tmp)?;
+            Ok(None)
+        }
+        ("section", true) => {
+            let s = section_of(p)?;
+            let pts: Vec<[f64; 2]> = s.poincare.iter().map(|q| q.xy()).collect();
+            saltus::plot::poincare_section(&[("attractor", &pts)], &title, tmp)?;
+            Ok(None)
+        }
+        ("timeseries" | "phase", false) if format == Format::Json => {
+            let run = run_of(p)?;
+            serde_json::to_vec(&run)
+                .map(Some)
+                .map_err(|e| Failure::at("download", e.to_string()))
+        }
+        ("timeseries" | "phase", false) => {
+            Ok(Some(table_bytes(&run_of(p)?.samples_table(None)?, format)?))
+        }
+        ("section", false) if format != Format::Json => {
+            let s = section_of(p)?;
+            let t = saltus::table::Table::new(saltus::table::run_metadata("poincare", &s.config))
+                .with("k", (1..=s.poincare.len() as u64).collect::<Vec<u64>>())?
+                .with(
+                    "z",
+                    s.poincare.iter().map(|q| q.xy()[0]).collect::<Vec<f64>>(),
+                )?
+                .with(
+                    "zdot",
+                    s.poincare.iter().map(|q| q.xy()[1]).collect::<Vec<f64>>(),
+                )?;
+            Ok(Some(table_bytes(&t, format)?))
+        }
+        _ => Err(unsupported(view, format)),
+    }
+}
+
+/// A download of a finished sweep: the figure of `saltus continue --plot` (the branches over
+/// the sweep; the sweep's bifurcation diagram when the continuation failed), or the table of
+/// `sweep --out` (`view` `sweep`) or `continue --out` (`view` `branches`).
+pub fn sweep_download(
+    d: &SweepDone,
+    view: &str,
+    format: Format,
+    tmp: &Path,
+) -> Result<Option<Vec<u8>>, Failure> {
+    let title = format!(
+        "eta sweep, gamma = {}, Omega = {}",
+        d.sweep.config.base.gamma, d.sweep.config.base.omega
+    );
+    if format.figure() {
+        match &d.cont {
+            Some(c) => saltus::plot::branches(c, Some(&d.sweep), "eta", &title, tmp)?,
+            None => saltus::plot::bifurcation(&d.sweep, &title, tmp)?,
+        }
+        return Ok(None);
+    }
+    match (view, &d.cont) {
+        ("branches", Some(c)) => Ok(Some(table_bytes(&c.table()?, format)?)),
+        ("sweep", _) => Ok(Some(table_bytes(&d.sweep.table()?, format)?)),
+        _ => Err(unsupported(view, format)),
+    }
+}
+
+/// A download of a finished map: `saltus map --plot` or `--out` (CSV: the map's text; Parquet:
+/// its table with the header in the metadata).
+pub fn map_download(d: &MapDone, format: Format, tmp: &Path) -> Result<Option<Vec<u8>>, Failure> {
+    let n = d.cells.len();
+    if format.figure() {
+        let title = format!(
+            "Regimes, gamma = {}, {} x {} points",
+            d.cfg.base.gamma, d.cfg.x.n, n
+        );
+        saltus::plot::regime_map(&d.cfg, &d.cells, &title, tmp)?;
+        return Ok(None);
+    }
+    let text = saltus::regime::to_text(&d.cfg, &d.cells);
+    match format {
+        Format::Csv => Ok(Some(text.into_bytes())),
+        Format::Parquet => {
+            let t = saltus::regime::text_to_table("map.parquet", &text)?;
+            Ok(Some(table_bytes(&t, format)?))
+        }
+        _ => Err(unsupported("map", format)),
+    }
+}
+
+/// A download of an assessment: `assessment.json` as `saltus assess --out` writes it, the
+/// figure `time_history.svg`/`.png` ([`saltus::plot::assessment`]), the time histories
+/// (`time_history.csv`'s columns, as a library table: CSV or Parquet).
+pub fn assess_download(
+    d: &AssessDone,
+    format: Format,
+    tmp: &Path,
+) -> Result<Option<Vec<u8>>, Failure> {
+    let a = &d.0;
+    match format {
+        Format::Png | Format::Svg => {
+            saltus::plot::assessment(a, tmp)?;
+            Ok(None)
+        }
+        Format::Json => {
+            let mut v = serde_json::to_vec_pretty(&**a)
+                .map_err(|e| Failure::at("download", e.to_string()))?;
+            v.push(b'\n');
+            Ok(Some(v))
+        }
+        Format::Csv | Format::Parquet => {
+            let h = &a.histories;
+            #[derive(serde::Serialize)]
+            struct Meta<'a> {
+                file: &'a str,
+                rate_hz: f64,
+                options: &'a AssessOptions,
+            }
+            let meta = Meta {
+                file: &a.file,
+                rate_hz: a.rate_hz,
+                options: &a.options,
+            };
+            let t = saltus::table::Table::new(saltus::table::run_metadata("time_history", &meta))
+                .with("t_s", h.t_s.clone())?
+                .with("displacement_mm", h.displacement_mm.clone())?
+                .with("acceleration_m_s2", h.acceleration.clone())?
+                .with("rms_1s_wb_m_s2", h.rms_wb.clone())?
+                .with("crowd_force_kn", h.crowd_force_kn.clone())?;
+            Ok(Some(table_bytes(&t, format)?))
+        }
+    }
+}
+
+/// A download of an assessment sweep: `sweep.json` as `saltus assess --sweep --out` writes it,
+/// or its figure ([`saltus::plot::assessment_sweep`]).
+pub fn assess_sweep_download(
+    d: &AssessSweepDone,
+    format: Format,
+    tmp: &Path,
+) -> Result<Option<Vec<u8>>, Failure> {
+    let Some(s) = &d.0 else {
+        return Err(Failure::at("download", "the sweep has no values"));
+    };
+    match format {
+        Format::Png | Format::Svg => {
+            saltus::plot::assessment_sweep(s, &s.parameter, tmp)?;
+            Ok(None)
+        }
+        Format::Json => {
+            let mut v = serde_json::to_vec_pretty(&**s)
+                .map_err(|e| Failure::at("download", e.to_string()))?;
+            v.push(b'\n');
+            Ok(Some(v))
+        }
+        _ => Err(unsupported("rate sweep", format)),
+    }
+}
