@@ -706,10 +706,10 @@ impl ScenarioSource {
                 format!("invalid --sweep N '{n}': must be a whole number in 1..={max}"),
             ));
         }
-        if n > 1 && !(to > from) {
+        if n > 1 && (to <= from || !from.is_finite() || !to.is_finite()) {
             return Err(Failure::at(
                 "sweep_from",
-                "invalid --sweep: FROM must be below TO",
+                "invalid --sweep: FROM must be a number below TO",
             ));
         }
         let values = if n == 1 {
