@@ -152,6 +152,8 @@ async function runSimulate(values, started) {
       window.saltusTimings.push({ what: 'simulate', ms, values });
       document.body.dataset.simDrawn = JSON.stringify(values);
       delete document.body.dataset.simError;
+      $('n-lambda1').textContent = '…';
+      lyapunov(values);
     }
   } catch (e) {
     $('err-model').textContent = 'the server did not answer: ' + e;
@@ -164,25 +166,30 @@ async function runSimulate(values, started) {
   }
 }
 
+// lambda1 (10 000 periods, about 20 ms) after the figures; an answer for values no longer shown
+// is dropped.
+async function lyapunov(values) {
+  const { ok, v } = await postJSON('/api/lyapunov', values);
+  if (JSON.stringify(values) !== document.body.dataset.simDrawn) return;
+  $('n-lambda1').textContent = ok ? v.shown.lambda1 : v.error;
+  document.body.dataset.lyapDrawn = JSON.stringify(values);
+}
+
 function drawSimulation(v) {
   for (const [k, text] of Object.entries(v.shown)) {
     if ($('n-' + k)) $('n-' + k).textContent = text;
   }
   $('n-regime').title = v.regime_description;
-  const s = v.samples;
-  const n = s.cycles.length;
-  const per = n / v.summary.periods;
-  const from = Math.max(0, Math.floor(n - 10 * per));
-  const cut = (a) => a.slice(from);
-  const cyc = cut(s.cycles);
-  plots.timeseries.set(extent([cyc], 0), extent([cut(s.z), cut(s.f), cut(s.u0)]), [
+  const s = v.timeseries;
+  plots.timeseries.set(extent([s.cycles], 0), extent([s.z, s.f, s.u0]), [
     { type: 'hline', y: 0, color: '#bbb' },
-    { type: 'line', x: cyc, y: cut(s.u0), color: '#999' },
-    { type: 'line', x: cyc, y: cut(s.f), color: '#c0392b' },
-    { type: 'line', x: cyc, y: cut(s.z), color: '#1f5fa8', width: 1.6 },
+    { type: 'line', x: s.cycles, y: s.u0, color: '#999' },
+    { type: 'line', x: s.cycles, y: s.f, color: '#c0392b' },
+    { type: 'line', x: s.cycles, y: s.z, color: '#1f5fa8', width: 1.6 },
   ]);
-  plots.phase.set(extent([s.z]), extent([s.zdot]), [
-    { type: 'line', x: s.z, y: s.zdot, color: '#1f5fa8' },
+  const ph = v.phase;
+  plots.phase.set(extent([ph.z]), extent([ph.zdot]), [
+    { type: 'line', x: ph.z, y: ph.zdot, color: '#1f5fa8' },
     { type: 'points', x: v.summary.poincare.map((p) => p[0]), y: v.summary.poincare.map((p) => p[1]), color: '#c0392b', size: 5 },
   ]);
   const sx = v.section.map((p) => p[0]);
@@ -703,3 +710,4 @@ async function start() {
 }
 
 start();
+window.saltusPlots = plots;

@@ -138,32 +138,33 @@ fn section_of(p: Params) -> Result<Run, Failure> {
     Ok(saltus::simulate::simulate(p, State::at_rest(0.0), &config)?)
 }
 
+/// Periods of the time series the page draws (the last of the kept ones).
+pub const TIME_SERIES_PERIODS: u64 = 10;
+
+/// Periods of the phase portrait the page draws (the last of the kept ones).
+pub const PHASE_PERIODS: u64 = 50;
+
 /// `simulate`: the run's summary (the fields of `saltus simulate --json`), its samples for the
-/// time series and phase portrait, the Poincare section, and `lambda1` as `saltus lyapunov`
-/// gives it (1000 transient periods, 10000 averaged, from rest).
+/// time series and phase portrait ([`TIME_SERIES_PERIODS`], [`PHASE_PERIODS`]) and the Poincare
+/// section. `lambda1` is [`lyapunov`], asked for after the figures are drawn.
 pub fn simulate(req: &Value) -> Result<Value, Failure> {
     let p = params(req)?;
     let run = run_of(p)?;
     let s = &run.summary;
     let regime = saltus::lyapunov::classify_run(&run);
     let grazing = saltus::bobbing::grazing_eta(p.omega, p.gamma)?;
-    let lyap = saltus::lyapunov::exponents(
-        p,
-        State::at_rest(0.0),
-        &RunConfig {
-            transient: 1000,
-            periods: 10000,
-            samples_per_period: 0,
-            ..RunConfig::default()
-        },
-    )?;
-    let lambda1 = lyap.exponents_per_period[0];
     let section = section_of(p)?;
     let poincare: Vec<[f64; 2]> = run.poincare.iter().map(|q| q.xy()).collect();
     let section_points: Vec<[f64; 2]> = section.poincare.iter().map(|q| q.xy()).collect();
-    let col = |f: &dyn Fn(&saltus::simulate::Sample) -> f64| -> Vec<f64> {
-        run.samples.iter().map(f).collect()
-    };
+    // The samples drawn: the last TIME_SERIES_PERIODS periods of z, f, u0 against tau / T,
+    // and the last PHASE_PERIODS of (z, z').
+    let per = run.config.samples_per_period as usize;
+    let tail =
+        |periods: u64| &run.samples[run.samples.len().saturating_sub(periods as usize * per)..];
+    let col = |samples: &[saltus::simulate::Sample],
+               f: &dyn Fn(&saltus::simulate::Sample) -> f64|
+     -> Vec<f64> { samples.iter().map(f).collect() };
+    let (ts, ph) = (tail(TIME_SERIES_PERIODS), tail(PHASE_PERIODS));
     // The CLI's `simulate --json` summary, field for field.
     let summary = json!({
         "params": p,
@@ -187,12 +188,10 @@ pub fn simulate(req: &Value) -> Result<Value, Failure> {
     Ok(json!({
         "summary": summary,
         "regime_description": regime.description(),
-        "lambda1": lambda1,
         "shown": {
             "period": s.period.to_string(),
             "regime": regime.label(),
             "events_per_period": shown(s.events_per_period),
-            "lambda1": shown(lambda1),
             "f_min": shown(s.f_min),
             "z_max": shown(s.z_max),
             "flight_fraction": shown(s.flight_fraction),
@@ -201,16 +200,34 @@ pub fn simulate(req: &Value) -> Result<Value, Failure> {
             "poincare_zdot": shown(last[1]),
             "admissible": s.admissible.ok.to_string(),
         },
-        "samples": {
-            "cycles": col(&|x| x.cycles),
-            "z": col(&|x| x.z),
-            "zdot": col(&|x| x.zdot),
-            "f": col(&|x| x.f),
-            "u0": col(&|x| x.u0),
+        "timeseries": {
+            "cycles": col(ts, &|x| x.cycles),
+            "z": col(ts, &|x| x.z),
+            "f": col(ts, &|x| x.f),
+            "u0": col(ts, &|x| x.u0),
         },
+        "phase": {"z": col(ph, &|x| x.z), "zdot": col(ph, &|x| x.zdot)},
         "section": section_points,
         "section_periods": SECTION_PERIODS,
     }))
+}
+
+/// `lambda1` per forcing period as `saltus lyapunov --gamma G --omega W --eta E` gives it (from
+/// rest, 1000 transient periods, 10000 averaged): `{"shown": {"lambda1": ...}}`.
+pub fn lyapunov(req: &Value) -> Result<Value, Failure> {
+    let p = params(req)?;
+    let e = saltus::lyapunov::exponents(
+        p,
+        State::at_rest(0.0),
+        &RunConfig {
+            transient: 1000,
+            periods: 10000,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        },
+    )?;
+    let lambda1 = e.exponents_per_period[0];
+    Ok(json!({"lambda1": lambda1, "shown": {"lambda1": shown(lambda1)}}))
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -86,10 +86,12 @@ impl Server {
         std::fs::write(&probe, b"").map_err(out_err)?;
         let _ = std::fs::remove_file(&probe);
         let addr = SocketAddr::new(o.bind, o.port.unwrap_or(0));
-        let http = tiny_http::Server::http(addr).map_err(|e| Error::Bind {
-            addr: addr.to_string(),
-            message: e.to_string(),
-        })?;
+        let http = listen(addr)
+            .and_then(|l| tiny_http::Server::from_listener(l, None).map_err(std::io::Error::other))
+            .map_err(|e| Error::Bind {
+                addr: addr.to_string(),
+                message: e.to_string(),
+            })?;
         let addr = http.server_addr().to_ip().ok_or_else(|| Error::Bind {
             addr: addr.to_string(),
             message: "not an IP address".into(),
@@ -161,6 +163,18 @@ impl Server {
     }
 }
 
+/// A listening socket on `addr` with `TCP_NODELAY` set, which the connections it accepts inherit
+/// (so that no reply waits on Nagle's algorithm; see the dependency note in Cargo.toml).
+fn listen(addr: SocketAddr) -> std::io::Result<std::net::TcpListener> {
+    use socket2::{Domain, Protocol, Socket, Type};
+    let socket = Socket::new(Domain::for_address(addr), Type::STREAM, Some(Protocol::TCP))?;
+    socket.set_reuse_address(true)?;
+    socket.set_tcp_nodelay(true)?;
+    socket.bind(&addr.into())?;
+    socket.listen(128)?;
+    Ok(socket.into())
+}
+
 impl crate::Explorer {
     /// `ip:port` as a `Host` header spells it.
     fn host_of(a: SocketAddr) -> String {
@@ -178,8 +192,12 @@ fn header(name: &str, value: &str) -> tiny_http::Header {
 
 type Reply = tiny_http::Response<std::io::Cursor<Vec<u8>>>;
 
+/// Every reply but a stream: its length sent (`Content-Length`; tiny_http would switch a body
+/// above 32 KiB to chunked transfer in 8 KiB chunks, which costs a browser's fetch tens of
+/// milliseconds), and the headers that keep the page to itself.
 fn with_common(r: Reply) -> Reply {
-    r.with_header(header("Cache-Control", "no-store"))
+    r.with_chunked_threshold(usize::MAX)
+        .with_header(header("Cache-Control", "no-store"))
         .with_header(header("X-Content-Type-Options", "nosniff"))
         .with_header(header("Content-Security-Policy", CSP))
         .with_header(header("Referrer-Policy", "no-referrer"))
@@ -262,7 +280,11 @@ fn handle(state: &Arc<State>, mut request: tiny_http::Request) {
         (true, _, "/plot.js") => asset(PLOT_JS, "text/javascript; charset=utf-8"),
         (true, _, "/style.css") => asset(STYLE_CSS, "text/css; charset=utf-8"),
         (true, _, "/api/info") => json_reply(200, &info(state)),
-        (_, true, "/api/simulate" | "/api/assess" | "/api/cancel" | "/api/download") => {
+        (
+            _,
+            true,
+            "/api/simulate" | "/api/lyapunov" | "/api/assess" | "/api/cancel" | "/api/download",
+        ) => {
             let req = match body(&mut request) {
                 Ok(v) => v,
                 Err(f) => {
@@ -272,6 +294,10 @@ fn handle(state: &Arc<State>, mut request: tiny_http::Request) {
             };
             match path.as_str() {
                 "/api/simulate" => match api::simulate(&req) {
+                    Ok(v) => json_reply(200, &v),
+                    Err(f) => failure(&f),
+                },
+                "/api/lyapunov" => match api::lyapunov(&req) {
                     Ok(v) => json_reply(200, &v),
                     Err(f) => failure(&f),
                 },
