@@ -45,7 +45,7 @@ const lastJob = {};
 
 function currentBody(view) {
   if (['timeseries', 'phase', 'section'].includes(view)) return modelValues();
-  if (view === 'scenario' || view === 'assess') return scenarioValues();
+  if (['scenario', 'assess', 'forces'].includes(view)) return scenarioValues();
   return {};
 }
 

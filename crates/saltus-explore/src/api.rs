@@ -709,6 +709,16 @@ impl ScenarioSource {
         ))
     }
 
+    /// The samples table of `saltus simulate --scenario FILE --out run.csv` (or `.parquet`) of
+    /// the scenario with the page's values: every group's `z_k`, `z_k'`, the structure's `w`,
+    /// `w'`, `w''`, the crowd's force and each group's contact force `f_k`.
+    pub fn run_download(&self, req: &Value, format: Format) -> Result<Vec<u8>, Failure> {
+        let sc = self.scenario_with(req)?;
+        let r = saltus::analysis::simulate::run(&sc.model()?, 0.0, &sc.initial, &sc.run.config())?;
+        let t = r.samples_table(None, saltus::table::run_metadata("samples", &sc))?;
+        table_bytes(&t, format)
+    }
+
     /// A validated sweep of the jumping rate: `saltus assess FILE --sweep jump_hz:A:B:N` of the
     /// scenario with the page's other values.
     pub fn sweep_job(&self, req: &Value) -> Result<AssessSweepJob, Failure> {

@@ -600,7 +600,7 @@ fn rate_sweep(state: &Arc<State>, request: tiny_http::Request, req: &Value) {
 // ---------------------------------------------------------------------------------------------
 
 /// The file names of the downloads, fixed here: `(view, file stem)`.
-const VIEWS: [(&str, &str); 9] = [
+const VIEWS: [(&str, &str); 10] = [
     ("timeseries", "timeseries"),
     ("phase", "phase_portrait"),
     ("section", "poincare_section"),
@@ -610,6 +610,7 @@ const VIEWS: [(&str, &str); 9] = [
     ("assess", "assessment"),
     ("rate-sweep", "rate_sweep"),
     ("scenario", "scenario"),
+    ("forces", "scenario_run"),
 ];
 
 /// Writes `bytes` (or the file the library drew at the temporary path) into the output
@@ -634,6 +635,20 @@ fn download(state: &State, req: &Value) -> Reply {
         tmp = temp_path(&state.out_dir, ext);
         match &state.scenario {
             Some(sc) => sc.text_with(req).map(|t| Some(t.into_bytes())),
+            None => Err(Failure {
+                field: None,
+                message: "no scenario".into(),
+            }),
+        }
+    } else if view == "forces" {
+        let format = match Format::parse(format_name) {
+            Some(f @ (Format::Csv | Format::Parquet)) => f,
+            _ => return bad(format!("no {format_name} download of the forces")),
+        };
+        ext = format.extension();
+        tmp = temp_path(&state.out_dir, ext);
+        match &state.scenario {
+            Some(sc) => sc.run_download(req, format).map(Some),
             None => Err(Failure {
                 field: None,
                 message: "no scenario".into(),

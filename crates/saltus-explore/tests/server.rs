@@ -1,0 +1,343 @@
+//! The server over real sockets, without a browser (the browser tests are tests/browser/): what
+//! it refuses, that a streamed map is the library's whole map whatever the chunks and threads,
+//! that a cancel stops a map while other requests are answered, and that downloads land only in
+//! the output directory under fixed names.
+
+use serde_json::{Value, json};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::time::{Duration, Instant};
+
+fn start() -> (SocketAddr, std::path::PathBuf) {
+    let out = std::env::temp_dir().join(format!(
+        "saltus-explore-test-{}-{}",
+        std::process::id(),
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos()
+    ));
+    let e = saltus_explore::start(&saltus_explore::Options {
+        out_dir: out.clone(),
+        open_browser: false,
+        ..Default::default()
+    })
+    .expect("the server starts");
+    let addr = e.addr();
+    assert!(addr.ip().is_loopback(), "binds to localhost by default");
+    assert!(e.notice().contains("reachable from this machine alone"));
+    e.spawn();
+    (addr, std::fs::canonicalize(out).unwrap())
+}
+
+/// One request (`Connection: close`); the status, the headers (lower-case names) and the body,
+/// de-chunked.
+fn request(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    host: Option<&str>,
+    content_type: &str,
+    body: &str,
+) -> (u16, Vec<(String, String)>, Vec<u8>) {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(120))).unwrap();
+    let host = host.map_or(format!("127.0.0.1:{}", addr.port()), str::to_string);
+    write!(
+        s,
+        "{method} {path} HTTP/1.1\r\nHost: {host}\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    )
+    .unwrap();
+    let mut r = BufReader::new(s);
+    let (status, headers) = head(&mut r);
+    let chunked = headers
+        .iter()
+        .any(|(k, v)| k == "transfer-encoding" && v.contains("chunked"));
+    let mut out = Vec::new();
+    if chunked {
+        while let Some(chunk) = next_chunk(&mut r) {
+            out.extend(chunk);
+        }
+    } else {
+        r.read_to_end(&mut out).unwrap();
+    }
+    (status, headers, out)
+}
+
+fn head(r: &mut impl BufRead) -> (u16, Vec<(String, String)>) {
+    let mut line = String::new();
+    r.read_line(&mut line).unwrap();
+    let status: u16 = line.split(' ').nth(1).unwrap().parse().unwrap();
+    let mut headers = Vec::new();
+    loop {
+        let mut h = String::new();
+        r.read_line(&mut h).unwrap();
+        let h = h.trim_end();
+        if h.is_empty() {
+            break;
+        }
+        let (k, v) = h.split_once(':').unwrap();
+        headers.push((k.trim().to_ascii_lowercase(), v.trim().to_string()));
+    }
+    (status, headers)
+}
+
+fn next_chunk(r: &mut impl BufRead) -> Option<Vec<u8>> {
+    let mut size = String::new();
+    r.read_line(&mut size).ok()?;
+    let n = usize::from_str_radix(size.trim(), 16).ok()?;
+    if n == 0 {
+        return None;
+    }
+    let mut buf = vec![0; n + 2];
+    r.read_exact(&mut buf).ok()?;
+    buf.truncate(n);
+    Some(buf)
+}
+
+fn post(addr: SocketAddr, path: &str, v: &Value) -> (u16, Value) {
+    let (status, _, body) = request(addr, "POST", path, None, "application/json", &v.to_string());
+    (status, serde_json::from_slice(&body).unwrap())
+}
+
+/// The lines of a streamed job, as they arrive.
+fn stream(addr: SocketAddr, path: &str, v: &Value) -> impl Iterator<Item = Value> + use<> {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(120))).unwrap();
+    let body = v.to_string();
+    write!(
+        s,
+        "POST {path} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        addr.port(),
+        body.len()
+    )
+    .unwrap();
+    let mut r = BufReader::new(s);
+    let (status, _) = head(&mut r);
+    assert_eq!(status, 200);
+    std::iter::from_fn(move || {
+        let chunk = next_chunk(&mut r)?;
+        Some(serde_json::from_slice(&chunk).unwrap())
+    })
+}
+
+#[test]
+fn refuses_what_the_page_does_not_send() {
+    let (addr, _) = start();
+    let page = request(addr, "GET", "/", None, "text/plain", "");
+    assert_eq!(page.0, 200);
+    let csp = page
+        .1
+        .iter()
+        .find(|(k, _)| k == "content-security-policy")
+        .unwrap();
+    assert!(csp.1.contains("default-src 'none'") && csp.1.contains("connect-src 'self'"));
+    // Another name for this server (DNS rebinding).
+    assert_eq!(
+        request(addr, "GET", "/", Some("attacker.example"), "text/plain", "").0,
+        403
+    );
+    // No file is served but the four assets.
+    for path in [
+        "/../Cargo.toml",
+        "/src/lib.rs",
+        "/etc/passwd",
+        "/assets/app.js",
+    ] {
+        assert_eq!(
+            request(addr, "GET", path, None, "text/plain", "").0,
+            404,
+            "{path}"
+        );
+    }
+    // A form post from another site cannot be JSON without a preflight: refused.
+    let (status, _, body) = request(
+        addr,
+        "POST",
+        "/api/simulate",
+        None,
+        "application/x-www-form-urlencoded",
+        "eta=1",
+    );
+    assert_eq!(status, 400);
+    assert!(String::from_utf8_lossy(&body).contains("application/json"));
+    assert_eq!(
+        request(addr, "PUT", "/api/simulate", None, "text/plain", "").0,
+        405
+    );
+}
+
+#[test]
+fn a_bad_value_gets_the_library_message_and_its_field() {
+    let (addr, _) = start();
+    let (status, v) = post(
+        addr,
+        "/api/simulate",
+        &json!({"gamma": "0.1", "omega": "0.9", "eta": "-1"}),
+    );
+    assert_eq!(status, 400);
+    let expected = saltus::model::Params::new(0.1, 0.9, -1.0)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(v, json!({"error": expected, "field": "eta"}));
+    let (status, v) = post(
+        addr,
+        "/api/map",
+        &json!({"gamma": "0.1", "omega_from": "0.5", "omega_to": "1.5", "nx": "1",
+                "map_eta_from": "0", "map_eta_to": "3", "ny": "4"}),
+    );
+    assert_eq!(status, 400);
+    assert_eq!(v["field"], "omega_from");
+}
+
+#[test]
+fn a_streamed_map_is_the_whole_map_of_the_library() {
+    use saltus::model::{Admissibility, Params, SweepParam};
+    use saltus::regime::{Axis, MapConfig};
+    let (addr, _) = start();
+    let (nx, ny) = (7, 5);
+    let lines: Vec<Value> = stream(
+        addr,
+        "/api/map",
+        &json!({"gamma": "0.1", "omega_from": "0.6", "omega_to": "1.4", "nx": nx.to_string(),
+                "map_eta_from": "0.2", "map_eta_to": "2.6", "ny": ny.to_string()}),
+    )
+    .collect();
+    assert_eq!(lines[0]["total"], nx * ny);
+    assert!(
+        lines.last().unwrap()["done"].is_object(),
+        "{:?}",
+        lines.last()
+    );
+    let mut codes = vec![Value::Null; ny];
+    let mut lambda = vec![Value::Null; ny];
+    for l in &lines {
+        for row in l["rows"].as_array().into_iter().flatten() {
+            let iy = row["iy"].as_u64().unwrap() as usize;
+            codes[iy] = row["code"].clone();
+            lambda[iy] = row["lambda1"].clone();
+        }
+    }
+    // The oracle: the CLI's map, computed in one call (all rows in parallel).
+    let axis = |param, from, to, n| Axis { param, from, to, n };
+    let cfg = MapConfig {
+        x: axis(SweepParam::Omega, 0.6, 1.4, nx),
+        y: axis(SweepParam::Eta, 0.2, 2.6, ny),
+        base: Params {
+            gamma: 0.1,
+            omega: 0.9,
+            eta: 1.0,
+        },
+        transient: 200,
+        keep: 100,
+        fresh: false,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    let whole = saltus::regime::compute_rows(&cfg, 0..ny, &|| {}).unwrap();
+    for (iy, row) in whole.iter().enumerate() {
+        let c: Vec<u32> = row.iter().map(|c| c.regime.code()).collect();
+        let l: Vec<f64> = row.iter().map(|c| c.lambda1).collect();
+        assert_eq!(codes[iy], json!(c), "row {iy}");
+        assert_eq!(lambda[iy], json!(l), "row {iy}: lambda1 to the last bit");
+    }
+    // The grazing curve is the closed form at every Omega of the grid.
+    let frame = &lines[0]["frame"];
+    for ix in 0..nx {
+        let w = cfg.x.value(ix);
+        assert_eq!(
+            frame["grazing"][ix],
+            json!(saltus::bobbing::grazing_eta(w, 0.1).unwrap())
+        );
+    }
+}
+
+#[test]
+fn a_cancel_stops_a_map_and_other_requests_are_answered_meanwhile() {
+    let (addr, _) = start();
+    let mut lines = stream(
+        addr,
+        "/api/map",
+        &json!({"gamma": "0.1", "omega_from": "0.5", "omega_to": "1.5", "nx": "100",
+                "map_eta_from": "0", "map_eta_to": "3", "ny": "100"}),
+    );
+    let first = lines.next().unwrap();
+    let job = first["job"].as_u64().unwrap();
+    assert_eq!(first["total"], 10_000);
+    // The first rows arrive; meanwhile a run of the paper's model is answered.
+    let rows = lines.find(|l| l.get("rows").is_some()).unwrap();
+    assert!(!rows["rows"].as_array().unwrap().is_empty());
+    let t = Instant::now();
+    let (status, v) = post(
+        addr,
+        "/api/simulate",
+        &json!({"gamma": "0.1", "omega": "0.9", "eta": "1"}),
+    );
+    assert_eq!(status, 200);
+    assert_eq!(v["shown"]["period"], "1");
+    assert!(t.elapsed() < Duration::from_secs(5), "{:?}", t.elapsed());
+    let (status, v) = post(addr, "/api/cancel", &json!({"job": job}));
+    assert_eq!((status, v), (200, json!({"cancelled": job})));
+    let last = lines.last().unwrap();
+    assert_eq!(last, json!({"cancelled": true}));
+    // The job is gone: a second cancel finds nothing.
+    assert_eq!(
+        post(addr, "/api/cancel", &json!({"job": job})).1,
+        json!({"cancelled": null})
+    );
+}
+
+#[test]
+fn downloads_are_written_only_into_the_output_directory_under_fixed_names() {
+    let (addr, out) = start();
+    let req = json!({"gamma": "0.1", "omega": "0.9", "eta": "1", "view": "timeseries",
+                     "format": "csv"});
+    let (status, headers, body) = request(
+        addr,
+        "POST",
+        "/api/download",
+        None,
+        "application/json",
+        &req.to_string(),
+    );
+    assert_eq!(status, 200);
+    let disposition = &headers
+        .iter()
+        .find(|(k, _)| k == "content-disposition")
+        .unwrap()
+        .1;
+    assert_eq!(disposition, "attachment; filename=\"timeseries.csv\"");
+    // The library's samples table of the CLI's run.
+    let run = saltus::simulate::simulate(
+        saltus::model::Params::new(0.1, 0.9, 1.0).unwrap(),
+        saltus::model::State::at_rest(0.0),
+        &saltus::simulate::RunConfig::default(),
+    )
+    .unwrap();
+    let mut expected = Vec::new();
+    run.samples_table(None)
+        .unwrap()
+        .write_csv(&mut expected)
+        .unwrap();
+    assert_eq!(body, expected);
+    assert_eq!(std::fs::read(out.join("timeseries.csv")).unwrap(), body);
+    // A view or format outside the fixed lists names no file.
+    for (view, format) in [
+        ("../../evil", "csv"),
+        ("timeseries", "../x"),
+        ("map", "csv"),
+    ] {
+        let (status, v) = post(
+            addr,
+            "/api/download",
+            &json!({"gamma": "0.1", "omega": "0.9", "eta": "1", "view": view, "format": format}),
+        );
+        assert_eq!(status, 400, "{view} {format}: {v}");
+    }
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["timeseries.csv"]);
+}
