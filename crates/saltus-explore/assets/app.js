@@ -408,7 +408,7 @@ function drawMap() {
   if (!d) return;
   const layers = [
     { type: 'grid', x: d.x, y: d.y, colour: (ix, iy) => (d.codes[iy] ? regimeColour(d.codes[iy][ix]) : null) },
-    { type: 'line', x: d.x, y: d.grazing.map((g) => (g === null ? NaN : g)), color: '#000', width: 2 },
+    { type: 'line', x: d.grazing.omega, y: d.grazing.eta.map((g) => (g === null ? NaN : g)), color: '#000', width: 2 },
   ];
   if (selectedPoint) layers.push({ type: 'marker', x: selectedPoint[0], y: selectedPoint[1], color: '#e67e22', size: 5 });
   plots.map.set(extent([d.x], 0.01), extent([d.y], 0.01), layers);

@@ -443,15 +443,21 @@ impl MapJob {
         self.cfg.x.n * self.cfg.y.n
     }
 
-    /// The map's frame: its axes and the grazing curve
-    /// `eta_g(Omega, gamma)` at every `Omega` of the grid (closed form, [`saltus::bobbing`]).
+    /// The map's frame: its axes and the grazing curve `eta_g(Omega, gamma)` (closed form,
+    /// [`saltus::bobbing::grazing_eta`]) at [`GRAZING_POINTS`] values of `Omega` across the map.
     pub fn frame(&self) -> Value {
         let x: Vec<f64> = (0..self.cfg.x.n).map(|i| self.cfg.x.value(i)).collect();
         let y: Vec<f64> = (0..self.cfg.y.n).map(|i| self.cfg.y.value(i)).collect();
-        let grazing: Vec<Option<f64>> = x
+        // The grazing curve on a grid finer than the map's, so that it is smooth over a coarse map.
+        let (w0, w1) = (self.cfg.x.from, self.cfg.x.to);
+        let omega: Vec<f64> = (0..GRAZING_POINTS)
+            .map(|i| w0 + (w1 - w0) * i as f64 / (GRAZING_POINTS - 1) as f64)
+            .collect();
+        let eta: Vec<Option<f64>> = omega
             .iter()
             .map(|&w| saltus::bobbing::grazing_eta(w, self.cfg.base.gamma).ok())
             .collect();
+        let grazing = json!({"omega": omega, "eta": eta});
         json!({"x": x, "y": y, "grazing": grazing, "gamma": self.cfg.base.gamma})
     }
 
@@ -488,6 +494,9 @@ impl MapJob {
         }
     }
 }
+
+/// Points of the grazing curve drawn over a map.
+pub const GRAZING_POINTS: usize = 401;
 
 /// Rows of a map, as computed.
 pub struct MapRows(Vec<Vec<Cell>>);

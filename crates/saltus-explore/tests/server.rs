@@ -242,14 +242,14 @@ fn a_streamed_map_is_the_whole_map_of_the_library() {
         assert_eq!(codes[iy], json!(c), "row {iy}");
         assert_eq!(lambda[iy], json!(l), "row {iy}: lambda1 to the last bit");
     }
-    // The grazing curve is the closed form at every Omega of the grid.
-    let frame = &lines[0]["frame"];
-    for ix in 0..nx {
-        let w = cfg.x.value(ix);
-        assert_eq!(
-            frame["grazing"][ix],
-            json!(saltus::bobbing::grazing_eta(w, 0.1).unwrap())
-        );
+    // The grazing curve is the closed form, from one end of the Omega axis to the other.
+    let g = &lines[0]["frame"]["grazing"];
+    let omega = g["omega"].as_array().unwrap();
+    assert_eq!(omega.first().unwrap(), &json!(0.6));
+    assert_eq!(omega.last().unwrap(), &json!(1.4));
+    for (w, eta) in omega.iter().zip(g["eta"].as_array().unwrap()) {
+        let w = w.as_f64().unwrap();
+        assert_eq!(eta, &json!(saltus::bobbing::grazing_eta(w, 0.1).unwrap()));
     }
 }
 
