@@ -54,7 +54,7 @@ struct Finished {
 struct State {
     scenario: Option<api::ScenarioSource>,
     out_dir: PathBuf,
-    bind_host: Vec<String>,
+    port: u16,
     jobs: Mutex<HashMap<u64, Arc<AtomicBool>>>,
     next_id: AtomicU64,
     finished: Mutex<Finished>,
@@ -96,15 +96,6 @@ impl Server {
             addr: addr.to_string(),
             message: "not an IP address".into(),
         })?;
-        let port = addr.port();
-        let mut bind_host = vec![
-            format!("127.0.0.1:{port}"),
-            format!("localhost:{port}"),
-            format!("[::1]:{port}"),
-        ];
-        if !addr.ip().is_unspecified() {
-            bind_host.push(crate::Explorer::host_of(addr));
-        }
         let threads = std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(2)
@@ -123,7 +114,7 @@ impl Server {
             state: Arc::new(State {
                 scenario,
                 out_dir,
-                bind_host,
+                port: addr.port(),
                 jobs: Mutex::new(HashMap::new()),
                 next_id: AtomicU64::new(1),
                 finished: Mutex::new(Finished::default()),
@@ -156,7 +147,11 @@ impl Server {
                 continue;
             }
             std::thread::spawn(move || {
-                handle(&state, request);
+                // A bug must not take the server down: the request's thread ends, the page gets
+                // no answer to that request and says so, the others go on.
+                let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    handle(&state, request)
+                }));
                 state.in_flight.fetch_sub(1, Ordering::SeqCst);
             });
         }
@@ -173,16 +168,6 @@ fn listen(addr: SocketAddr) -> std::io::Result<std::net::TcpListener> {
     socket.bind(&addr.into())?;
     socket.listen(128)?;
     Ok(socket.into())
-}
-
-impl crate::Explorer {
-    /// `ip:port` as a `Host` header spells it.
-    fn host_of(a: SocketAddr) -> String {
-        match a {
-            SocketAddr::V6(v) => format!("[{}]:{}", v.ip(), v.port()),
-            SocketAddr::V4(v) => format!("{}:{}", v.ip(), v.port()),
-        }
-    }
 }
 
 fn header(name: &str, value: &str) -> tiny_http::Header {
@@ -264,9 +249,9 @@ fn body(r: &mut tiny_http::Request) -> Result<Value, Failure> {
 }
 
 fn handle(state: &Arc<State>, mut request: tiny_http::Request) {
-    // A page served by another name (DNS rebinding) is not ours.
-    let host_ok = header_value(&request, "Host")
-        .is_some_and(|h| state.bind_host.iter().any(|b| b.eq_ignore_ascii_case(h)));
+    // A page served by another name (DNS rebinding) is not ours: the Host must be an IP
+    // address or `localhost`, with this server's port.
+    let host_ok = header_value(&request, "Host").is_some_and(|h| host_ok(h, state.port));
     if !host_ok {
         let _ = request.respond(plain(403, "unknown Host"));
         return;
@@ -325,6 +310,18 @@ fn handle(state: &Arc<State>, mut request: tiny_http::Request) {
         _ => plain(404, "not found"),
     };
     let _ = request.respond(reply);
+}
+
+/// Whether a `Host` header names this server: an IP literal (`127.0.0.1`, `[::1]`, the address
+/// of a server bound to all interfaces) or `localhost`, and `port`. A domain name that resolves
+/// here (DNS rebinding) is refused.
+fn host_ok(host: &str, port: u16) -> bool {
+    let Some((name, p)) = host.rsplit_once(':') else {
+        return false;
+    };
+    let name = name.trim_start_matches('[').trim_end_matches(']');
+    p.parse::<u16>() == Ok(port)
+        && (name.eq_ignore_ascii_case("localhost") || name.parse::<std::net::IpAddr>().is_ok())
 }
 
 fn info(state: &State) -> Value {

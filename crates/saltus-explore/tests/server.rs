@@ -341,3 +341,43 @@ fn downloads_are_written_only_into_the_output_directory_under_fixed_names() {
         .collect();
     assert_eq!(names, ["timeseries.csv"]);
 }
+
+#[test]
+fn a_server_bound_to_all_interfaces_says_so_and_takes_ip_hosts() {
+    let out = std::env::temp_dir().join(format!("saltus-explore-any-{}", std::process::id()));
+    let e = saltus_explore::start(&saltus_explore::Options {
+        bind: "0.0.0.0".parse().unwrap(),
+        out_dir: out,
+        open_browser: false,
+        ..Default::default()
+    })
+    .unwrap();
+    assert!(e.notice().contains("reachable from other machines"));
+    let port = e.addr().port();
+    let addr: SocketAddr = format!("127.0.0.1:{port}").parse().unwrap();
+    e.spawn();
+    // A client elsewhere names the machine by its address: accepted; by a domain name: not.
+    let ok = format!("192.0.2.7:{port}");
+    assert_eq!(
+        request(addr, "GET", "/api/info", Some(&ok), "text/plain", "").0,
+        200
+    );
+    let named = format!("rebind.example:{port}");
+    assert_eq!(
+        request(addr, "GET", "/api/info", Some(&named), "text/plain", "").0,
+        403
+    );
+    let other_port = format!("127.0.0.1:{}", port.wrapping_add(1));
+    assert_eq!(
+        request(
+            addr,
+            "GET",
+            "/api/info",
+            Some(&other_port),
+            "text/plain",
+            ""
+        )
+        .0,
+        403
+    );
+}

@@ -6,11 +6,13 @@
 #
 # Artefacts (screenshots of each view, latency.json) go to $ARTEFACTS, by default
 # target/explore-browser. Skips, with a message and exit status 0, only where no browser can be
-# installed. Environment: PROFILE (cargo profile, default release), ARTEFACTS, CHROMIUM.
+# installed. Environment: PROFILE (cargo profile, default release; the latency limits are
+# asserted only for release, recorded for any), ARTEFACTS, CHROMIUM.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../../../.." && pwd)"
 cd "$root"
-profile="${PROFILE:-release}"
+export PROFILE="${PROFILE:-release}"
+profile="$PROFILE"
 export ARTEFACTS="${ARTEFACTS:-$root/target/explore-browser}"
 chromium="${CHROMIUM:-/usr/bin/chromium}"
 

@@ -32,6 +32,8 @@ ARTEFACTS = Path(os.environ.get("ARTEFACTS", ROOT / "target" / "explore-browser"
 SCREENSHOTS = ARTEFACTS / "screenshots"
 SCENARIO = ROOT / "examples" / "scenarios" / "grandstand.toml"
 LATENCY = {}
+# The latency limits hold for a release build; another profile's figures are recorded only.
+RELEASE = os.environ.get("PROFILE", "release") == "release"
 
 FLAGS = [
     "--headless",
@@ -243,7 +245,7 @@ def test_slider_moves_figure_and_numbers_to_the_cli_values(browser, model_server
         "max": max(times),
         "limit": 100,
     }
-    assert statistics.median(times) < 100, times
+    assert not RELEASE or statistics.median(times) < 100, times
     screenshot(page, "attractor-eta-1.8")
     page.close()
 
@@ -356,7 +358,7 @@ def test_map_streams_is_cancelled_and_the_server_stays_responsive(browser, model
     LATENCY["slider_during_map_ms"] = slow
     LATENCY["info_during_map_ms"] = info_ms
     LATENCY["map_rows_before_cancel"] = rows_at_cancel
-    assert first < 1000, first
+    assert not RELEASE or first < 1000, first
     # The job pool is free again: a small map runs to the end, and its download is the CLI's map.
     page.fill("#nx", "12")
     page.fill("#ny", "8")
@@ -418,7 +420,7 @@ def test_scenario_assessment_rate_slider_and_sweep(browser, scenario_server, tmp
     assert summary["max 1-s RMS (Wb), m/s^2"] == token(ref, "max_rms_wb")
     assert summary["peak acceleration, %g"] == token(ref, "peak_acceleration_percent_g")
     assert summary["regime"] == json.loads(ref)["regime"]["label"]
-    assert statistics.median(times) < 300, times
+    assert not RELEASE or statistics.median(times) < 300, times
     # A bad value: the library's message beside the field.
     page.fill("#structure_hz", "-4")
     page.dispatch_event("#structure_hz", "change")
@@ -447,5 +449,6 @@ def test_scenario_assessment_rate_slider_and_sweep(browser, scenario_server, tmp
 def test_zz_write_latency():
     ARTEFACTS.mkdir(parents=True, exist_ok=True)
     LATENCY["load"] = open("/proc/loadavg").read().split()[:3]
+    LATENCY["profile"] = os.environ.get("PROFILE", "release")
     LATENCY["cores"] = os.cpu_count()
     (ARTEFACTS / "latency.json").write_text(json.dumps(LATENCY, indent=2) + "\n")
