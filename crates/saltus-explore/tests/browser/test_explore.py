@@ -400,6 +400,17 @@ def test_scenario_assessment_rate_slider_and_sweep(browser, scenario_server, tmp
     raw_values = re.findall(r'"source":"[^"]*"\},"value":([^,]+),"pass"', ref)
     assert [c[1] for c in checks] == raw_values
     screenshot(page, "scenario")
+    # The downloads are the CLI's files: the time histories of `assess --out`, the run of
+    # `simulate --scenario --out`.
+    out = tmp_path / "assess"
+    cli("assess", str(SCENARIO), "--out", str(out), cwd=ROOT)
+    cli("simulate", "--scenario", str(SCENARIO), "--out", str(tmp_path / "run.csv"), cwd=ROOT)
+    for button, ref_file in [("assess.csv", out / "time_history.csv"), ("forces.csv", tmp_path / "run.csv")]:
+        with page.expect_download() as d:
+            page.click(f"button[data-download='{button}']")
+        got = tmp_path / ("page-" + button)
+        d.value.save_as(got)
+        assert got.read_bytes() == ref_file.read_bytes(), button
     # The rate slider: latency, and the CLI's assessment of the same scenario with that rate.
     times = []
     for rate in ["2.1", "2.2", "1.9", "2.4", "2.05", "2.3"]:
