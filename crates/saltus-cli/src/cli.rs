@@ -128,6 +128,34 @@ pub enum Command {
         allow_negative_numbers = true
     )]
     Assess(AssessArgs),
+    /// An interactive page in the browser: drag a parameter and watch the exact answer follow.
+    #[command(after_help = "Examples:\n  \
+            saltus explore                                               the paper's model\n  \
+            saltus explore examples/scenarios/grandstand.toml --port 8080\n\n\
+            The server listens on 127.0.0.1 (this machine only) unless --bind says otherwise, \
+            prints its address and opens it in a browser where one can be started (a display \
+            is set). The page works offline. Downloads are also written to --out. Stop it with \
+            Ctrl-C.")]
+    Explore(ExploreArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ExploreArgs {
+    /// A scenario file (TOML, docs/scenario.md) to explore beside the paper's model.
+    pub scenario: Option<PathBuf>,
+    /// The port (a free one is chosen if not given).
+    #[arg(long)]
+    pub port: Option<u16>,
+    /// The address to listen on: 127.0.0.1 (this machine only) by default; 0.0.0.0 for every
+    /// interface.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: std::net::IpAddr,
+    /// The directory downloads are also written to.
+    #[arg(long, default_value = "saltus-explore")]
+    pub out: PathBuf,
+    /// Do not open a browser.
+    #[arg(long)]
+    pub no_open: bool,
 }
 
 #[derive(Debug, Args)]

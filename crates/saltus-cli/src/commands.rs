@@ -20,6 +20,14 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Grazing(args) => grazing_cmd(&args),
         Command::Calibrate(args) => crate::calibrate_cmd::calibrate_cmd(&args),
         Command::Assess(args) => crate::assess_cmd::assess_cmd(&args),
+        Command::Explore(args) => saltus_explore::serve(saltus_explore::Options {
+            scenario: args.scenario,
+            port: args.port,
+            bind: args.bind,
+            out_dir: args.out,
+            open_browser: !args.no_open,
+        })
+        .map_err(anyhow::Error::from),
         Command::Sweep(args) if args.scenario.is_some() || args.one_group.requested() => {
             sa::sweep_cmd(&args)
         }

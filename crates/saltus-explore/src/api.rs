@@ -724,7 +724,8 @@ impl ScenarioSource {
     pub fn run_download(&self, req: &Value, format: Format) -> Result<Vec<u8>, Failure> {
         let sc = self.scenario_with(req)?;
         let r = saltus::analysis::simulate::run(&sc.model()?, 0.0, &sc.initial, &sc.run.config())?;
-        let t = r.samples_table(None, saltus::table::run_metadata("samples", &sc))?;
+        let t =
+            saltus::units::samples_table(&r, None, saltus::table::run_metadata("samples", &sc))?;
         table_bytes(&t, format)
     }
 

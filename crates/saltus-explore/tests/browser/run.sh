@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The browser tests of `saltus explore` (issue #25): builds the CLI and the example server
-# (release: the latencies are measured), installs Debian's chromium if it is missing and
+# The browser tests of `saltus explore` (issue #25): builds the CLI (release: the latencies are
+# measured), installs Debian's chromium if it is missing and
 # playwright, pytest and Pillow from PyPI into a virtual environment (never `playwright install`:
 # the browser is Debian's), and runs tests/browser/test_explore.py.
 #
@@ -36,9 +36,9 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/pip" install -q playwright pytest pillow
 
-cargo build -q --profile "$profile" -p saltus-cli --bin saltus -p saltus-explore --example explore
+cargo build -q --profile "$profile" -p saltus-cli --bin saltus
 dir="$root/target/$([ "$profile" = dev ] && echo debug || echo "$profile")"
-export SALTUS_BIN="$dir/saltus" EXPLORE_BIN="$dir/examples/explore" CHROMIUM="$chromium"
+export SALTUS_BIN="$dir/saltus" CHROMIUM="$chromium"
 
 rm -rf "$ARTEFACTS"
 mkdir -p "$ARTEFACTS"

@@ -4,7 +4,6 @@ the CLI's --json writes for the same parameters, and every download the very byt
 writes. Run by run.sh, which builds the binaries and sets the environment:
 
   SALTUS_BIN       the CLI (`saltus`)
-  EXPLORE_BIN      the example server (`explore`)
   CHROMIUM         the browser
   ARTEFACTS        directory for screenshots and latency.json
 """
@@ -26,7 +25,6 @@ from playwright.sync_api import sync_playwright
 
 ROOT = Path(__file__).resolve().parents[4]
 SALTUS = os.environ["SALTUS_BIN"]
-EXPLORE = os.environ["EXPLORE_BIN"]
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 ARTEFACTS = Path(os.environ.get("ARTEFACTS", ROOT / "target" / "explore-browser"))
 SCREENSHOTS = ARTEFACTS / "screenshots"
@@ -69,12 +67,12 @@ def token(json_text, key):
 
 
 class Server:
-    """The example server on a free port, its output directory a fresh temporary one."""
+    """`saltus explore` on a free port, its output directory a fresh temporary one."""
 
     def __init__(self, *args):
         self.out = tempfile.mkdtemp(prefix="saltus-explore-out-")
         self.proc = subprocess.Popen(
-            [EXPLORE, *args, "--no-open", "--out", self.out],
+            [SALTUS, "explore", *args, "--no-open", "--out", self.out],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
