@@ -1,33 +1,7 @@
 //! `saltus assess`: the report, data and figure it writes, its sweeps, and its one-line errors.
 
-use assert_cmd::Command;
+use crate::util::{example, one_line_error, saltus, tmp};
 use serde_json::Value;
-use std::path::PathBuf;
-
-fn saltus() -> Command {
-    Command::cargo_bin("saltus").unwrap()
-}
-
-fn example(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples/scenarios")
-        .join(name)
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("saltus-assess-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn one_line_error(args: &[&str], needle: &str) {
-    let out = saltus().args(args).output().unwrap();
-    assert!(!out.status.success(), "{args:?} succeeded");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(err.contains(needle), "{needle}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-}
 
 #[test]
 fn assess_writes_the_report_data_and_figure() {

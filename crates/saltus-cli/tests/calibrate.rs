@@ -1,11 +1,7 @@
 //! `saltus calibrate`: the actuator for a target jump on a rigid floor.
 
-use assert_cmd::Command;
+use crate::util::saltus;
 use serde_json::Value;
-
-fn saltus() -> Command {
-    Command::cargo_bin("saltus").unwrap()
-}
 
 /// Normal jumping (contact ratio 1/3) at 2 Hz: the achieved contact ratio is the target, the
 /// mean force one body weight, and the DLFs close to those of a half-sine pulse of the same

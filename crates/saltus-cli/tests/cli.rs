@@ -1,16 +1,7 @@
 //! End-to-end tests of the `saltus` binary.
 
-use assert_cmd::Command;
+use crate::util::{json_of, saltus};
 use serde_json::Value;
-
-fn saltus() -> Command {
-    Command::cargo_bin("saltus").unwrap()
-}
-
-fn json_of(args: &[&str]) -> Value {
-    let out = saltus().args(args).arg("--json").assert().success();
-    serde_json::from_slice(&out.get_output().stdout).unwrap()
-}
 
 #[test]
 fn simulate_json_has_the_documented_structure() {

@@ -8,7 +8,8 @@ use std::time::Duration;
 /// The budget of one command: each of these takes well under a second when it works.
 const BUDGET: Duration = Duration::from_secs(60);
 
-fn saltus(args: &[&str]) -> assert_cmd::assert::Assert {
+/// `saltus ARGS`, killed after [`BUDGET`].
+fn bounded(args: &[&str]) -> assert_cmd::assert::Assert {
     Command::cargo_bin("saltus")
         .unwrap()
         .args(args)
@@ -18,7 +19,7 @@ fn saltus(args: &[&str]) -> assert_cmd::assert::Assert {
 
 /// Succeeds within the budget.
 fn finishes(args: &[&str]) {
-    let out = saltus(args).get_output().clone();
+    let out = bounded(args).get_output().clone();
     assert!(
         out.status.success(),
         "saltus {}: {:?}, stderr {}",
@@ -30,7 +31,7 @@ fn finishes(args: &[&str]) {
 
 /// Fails with one line on stderr that names `what`, within the budget.
 fn refuses(args: &[&str], what: &str) {
-    let out = saltus(args).get_output().clone();
+    let out = bounded(args).get_output().clone();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(
         out.status.code(),

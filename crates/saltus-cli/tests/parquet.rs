@@ -3,14 +3,10 @@
 //! CSV read by the `csv` crate: the same column names in the same order, every float the same
 //! bits, every other field the same text; the run's configuration in the key-value metadata.
 
+use crate::util::saltus;
 use arrow_array::{Array, BooleanArray, Float64Array, RecordBatch, StringArray, UInt64Array};
-use assert_cmd::Command;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::{Path, PathBuf};
-
-fn saltus() -> Command {
-    Command::cargo_bin("saltus").unwrap()
-}
 
 const SCENARIO: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),

@@ -1,32 +1,13 @@
 //! The analyses of a scenario's coupled model: `sweep`, `orbit`, `continue`, `lyapunov`, `map`
 //! and `basins` with `--scenario` (sizes kept tiny: each run well under 2 s).
 
+use crate::util::{json_of, saltus, stderr_of_failure, stdout_of};
 use assert_cmd::Command;
-use serde_json::Value;
 
 const SCENARIO: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../examples/scenarios/grandstand.toml"
 );
-
-fn saltus() -> Command {
-    Command::cargo_bin("saltus").unwrap()
-}
-
-fn stdout_of(args: &[&str]) -> String {
-    let out = saltus().args(args).assert().success();
-    String::from_utf8(out.get_output().stdout.clone()).unwrap()
-}
-
-fn json_of(args: &[&str]) -> Value {
-    let out = saltus().args(args).arg("--json").assert().success();
-    serde_json::from_slice(&out.get_output().stdout).unwrap()
-}
-
-fn stderr_of_failure(args: &[&str], code: i32) -> String {
-    let out = saltus().args(args).assert().failure().code(code);
-    String::from_utf8(out.get_output().stderr.clone()).unwrap()
-}
 
 const STATE: [&str; 6] = ["z1", "z1dot", "z2", "z2dot", "w", "wdot"];
 

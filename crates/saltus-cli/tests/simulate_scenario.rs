@@ -1,37 +1,11 @@
 //! `saltus simulate` on the coupled model: `--scenario FILE` and the one-group flags.
 
-use assert_cmd::Command;
+use crate::util::{example, files_in, saltus, stderr_of};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-fn saltus() -> Command {
-    Command::cargo_bin("saltus").unwrap()
-}
-
 fn grandstand() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios/grandstand.toml")
-}
-
-fn example(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples/scenarios")
-        .join(name)
-        .display()
-        .to_string()
-}
-
-fn stderr_of(out: &assert_cmd::assert::Assert) -> String {
-    String::from_utf8(out.get_output().stderr.clone()).unwrap()
-}
-
-/// Nothing but the outputs asked for: no temporary file left behind.
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]
@@ -296,7 +270,11 @@ fn the_two_models_flags_do_not_mix() {
 #[test]
 fn groups_at_different_rates_have_no_common_period() {
     let out = saltus()
-        .args(["simulate", "--scenario", &example("two_beats.toml")])
+        .args([
+            "simulate",
+            "--scenario",
+            example("two_beats.toml").to_str().unwrap(),
+        ])
         .args(["--transient", "10", "--periods", "10"])
         .output()
         .unwrap();
@@ -309,7 +287,11 @@ fn groups_at_different_rates_have_no_common_period() {
     assert!(text.contains("no common period"), "{text}");
     assert!(text.contains("own jumping rate"), "{text}");
     let out = saltus()
-        .args(["orbit", "--scenario", &example("two_beats.toml")])
+        .args([
+            "orbit",
+            "--scenario",
+            example("two_beats.toml").to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));

@@ -1,12 +1,8 @@
 //! `saltus reproduce --study resonance`: the reduced study writes its report, numbers and
 //! figures; misuse is one line.
 
-use assert_cmd::Command;
+use crate::util::saltus;
 use serde_json::Value;
-
-fn saltus() -> Command {
-    Command::cargo_bin("saltus").unwrap()
-}
 
 /// The reduced study writes report.md, study.json, summary.csv and decodable PNG figures into
 /// a new directory, leaves no staging directory behind, and prints its answer.

@@ -1,0 +1,12 @@
+//! Every test of the command-line program, in one binary (one build, one set of helpers).
+
+mod util;
+
+mod assess;
+mod calibrate;
+mod cli;
+mod no_hang;
+mod parquet;
+mod scenario_analyses;
+mod simulate_scenario;
+mod study;
