@@ -74,7 +74,20 @@ fn on_the_papers_model_the_generic_run_is_the_2d_run() {
         for (g, t) in generic.samples.iter().zip(&two.samples) {
             assert_eq!(g.tau, t.tau);
             assert!(close(g.x[0], t.z, 1e-12) && close(g.x[1], t.zdot, 1e-12));
-            assert!(g.extras.is_empty());
+            // The extras from the model's definitions, written here apart from the model:
+            // u0 = eta cos(Omega tau), u1 = z + u0, f = min(0, z + 2 gamma z') in contact.
+            let u0 = eta * (0.9 * g.tau).cos();
+            let h = g.x[0] + 0.2 * g.x[1];
+            let f = if g.mode & 1 != 0 { h.min(0.0) } else { 0.0 };
+            assert_eq!(g.extras.len(), 3);
+            assert!(close(g.extras[0], u0, 1e-14), "{} {u0}", g.extras[0]);
+            assert!(close(g.extras[1], g.x[0] + u0, 1e-14));
+            assert!(close(g.extras[2], f, 1e-14), "{} {f}", g.extras[2]);
+            assert!(close(t.f, f, 1e-14) && close(t.u1, g.x[0] + u0, 1e-14));
+        }
+        // Every event lies on the switching surface h = z + 2 gamma z' = 0.
+        for e in &generic.events {
+            assert!((e.x[0] + 0.2 * e.x[1]).abs() <= 1e-12, "{e:?}");
         }
     }
 }
