@@ -192,357 +192,547 @@ fn unit_basis(v: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     Some(u)
 }
 
+/// Whether the decomposition takes two eigenvalues as one: `|x - y| <= 1e-6 max(|x|, |y|)`.
+fn same(x: Complex64, y: Complex64) -> bool {
+    (x - y).norm() <= 1e-6 * x.norm().max(y.norm())
+}
+
+/// Disjoint sets of eigenvalue indices (union-find with path halving): the clusters as they
+/// are gathered.
+struct UnionFind {
+    parent: Vec<usize>,
+}
+
+impl UnionFind {
+    /// `m` singletons.
+    fn new(m: usize) -> UnionFind {
+        UnionFind {
+            parent: (0..m).collect(),
+        }
+    }
+
+    /// The representative of the set of `i`.
+    fn root(&mut self, i: usize) -> usize {
+        let p = &mut self.parent;
+        let mut i = i;
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+
+    /// Joins the sets of `i` and `j` (the root of `i`'s under the root of `j`'s).
+    fn join(&mut self, i: usize, j: usize) {
+        let (ri, rj) = (self.root(i), self.root(j));
+        self.parent[ri] = rj;
+    }
+}
+
+/// The eigenvalues `lambda` of `A` (from its real Schur form), split into the number of those
+/// with `|lambda| <= 1e-6 max(|A|_F, 1)` (the free block's dimension) and the others.
+fn split_spectrum(
+    a: &DMatrix<f64>,
+    anorm: f64,
+) -> std::result::Result<(usize, Vec<Complex64>), String> {
+    let schur = Schur::try_new(a.clone(), f64::EPSILON, 100_000)
+        .ok_or_else(|| "the eigenvalues of A did not converge".to_string())?;
+    let eig = schur.complex_eigenvalues();
+    let zero_tol = 1e-6 * anorm.max(1.0);
+    let mut zeros = 0;
+    let mut others: Vec<Complex64> = Vec::new();
+    for l in eig.iter() {
+        if l.norm() <= zero_tol {
+            zeros += 1;
+        } else {
+            others.push(*l);
+        }
+    }
+    Ok((zeros, others))
+}
+
+/// The non-zero eigenvalues gathered into clusters, one list each: conjugates and repeated
+/// values ([`same`]) together, then lone close reals in pairs ([`pair_close_reals`]). The
+/// clusters are ordered by `(|lambda|, Re lambda)` of their first eigenvalue.
+fn clusters_of(others: &[Complex64]) -> Vec<Vec<Complex64>> {
+    let m = others.len();
+    let mut sets = UnionFind::new(m);
+    for i in 0..m {
+        for j in i + 1..m {
+            let (x, y) = (others[i], others[j]);
+            if same(x, y) || (x.im != 0.0 && same(x, y.conj())) {
+                sets.join(i, j);
+            }
+        }
+    }
+    pair_close_reals(others, &mut sets);
+    let mut groups: Vec<Vec<Complex64>> = Vec::new();
+    let mut index_of: Vec<Option<usize>> = vec![None; m];
+    for (i, &l) in others.iter().enumerate() {
+        let r = sets.root(i);
+        let g = match index_of[r] {
+            Some(g) => g,
+            None => {
+                groups.push(Vec::new());
+                index_of[r] = Some(groups.len() - 1);
+                groups.len() - 1
+            }
+        };
+        groups[g].push(l);
+    }
+    groups.sort_by(|x, y| {
+        let kx = (x[0].norm(), x[0].re);
+        let ky = (y[0].norm(), y[0].re);
+        kx.partial_cmp(&ky).unwrap_or(std::cmp::Ordering::Equal)
+    });
+    groups
+}
+
+/// Joins close real eigenvalues that are alone in their set: those within 25 %
+/// (`|x - y| / max(|x|, |y|) <= 0.25`, where their eigenvectors would be nearly parallel) are
+/// paired, the closest first and each at most once, so that no chain of three forms.
+fn pair_close_reals(others: &[Complex64], sets: &mut UnionFind) {
+    let m = others.len();
+    let roots: Vec<usize> = (0..m).map(|i| sets.root(i)).collect();
+    let mut lone: Vec<usize> = (0..m)
+        .filter(|&i| others[i].im == 0.0 && roots.iter().filter(|&&r| r == roots[i]).count() == 1)
+        .collect();
+    lone.sort_by(|&i, &j| others[i].re.total_cmp(&others[j].re));
+    let mut gaps: Vec<(f64, usize)> = (1..lone.len())
+        .map(|t| {
+            let (x, y) = (others[lone[t - 1]].re, others[lone[t]].re);
+            ((x - y).abs() / x.abs().max(y.abs()), t)
+        })
+        .filter(|g| g.0 <= 0.25)
+        .collect();
+    gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut paired = vec![false; lone.len()];
+    for (_, t) in gaps {
+        if !paired[t - 1] && !paired[t] {
+            paired[t - 1] = true;
+            paired[t] = true;
+            sets.join(lone[t - 1], lone[t]);
+        }
+    }
+}
+
+impl Free {
+    /// The free block of `A` for its `zeros` eigenvalues near 0: for the least `p <= 3` with an
+    /// orthonormal basis `V` of the `zeros`-dimensional null space of `A^p` on which
+    /// `N = V^T A V` is nilpotent (`|N^p|_F <= 1e-9 max(|N|_F, 1)^p`), `V` (in coordinate unit
+    /// vectors where they span it, [`unit_basis`]) and the block with `N^d`, `d < p`. `Err` when
+    /// no such `p` exists (the subspace is not a free chain).
+    fn solve(a: &DMatrix<f64>, zeros: usize) -> std::result::Result<(DMatrix<f64>, Free), String> {
+        let mut found = None;
+        let mut ap = a.clone();
+        for p in 1..=3usize {
+            if let Some(v) = null_space(&ap, zeros, 1e-9) {
+                let v = unit_basis(&v).unwrap_or(v);
+                let nn = v.transpose() * a * &v;
+                let mut powers = vec![DMatrix::<f64>::identity(zeros, zeros)];
+                for d in 1..=p {
+                    let next = &powers[d - 1] * &nn;
+                    powers.push(next);
+                }
+                let last = powers.pop().expect("p >= 1");
+                if frob(&last) <= 1e-9 * frob(&nn).max(1.0).powi(p as i32) {
+                    found = Some((v, powers));
+                    break;
+                }
+            }
+            ap = &ap * a;
+        }
+        let (v, powers) = found.ok_or_else(|| {
+            format!("A has {zeros} eigenvalue(s) near 0 whose subspace is not a free chain")
+        })?;
+        Ok((
+            v,
+            Free {
+                size: zeros,
+                powers,
+            },
+        ))
+    }
+
+    /// `N^d beta_F`, `d = 0 .. index`, one after another, for the free block's part `beta_F` of
+    /// the constant forcing in block coordinates.
+    fn beta_powers(&self, beta_free: &DVector<f64>) -> Vec<f64> {
+        let mut out = Vec::new();
+        for p in &self.powers {
+            out.extend((p * beta_free).iter().copied());
+        }
+        out
+    }
+}
+
+impl Cluster {
+    /// The cluster of the eigenvalues `g`, in columns `start .. start + g.len()` of `W`, and its
+    /// basis `V`: the orthonormal null space of the polynomial `P(A)` that annihilates them
+    /// ([`annihilator`]), refined ([`refine_subspace`]); then `B = V^T A V = sigma I + N` with
+    /// `sigma = tr(B) / size` and `delta^2 = tr(N^2) / size` (0 for a single eigenvalue).
+    /// `Err` when the subspace is not found or `N^2 != delta^2 I`
+    /// (`|N^2 - delta^2 I|_F > 1e-7 |N|_F^2`: defective beyond a pair).
+    fn solve(
+        a: &DMatrix<f64>,
+        id: &DMatrix<f64>,
+        g: &[Complex64],
+        start: usize,
+    ) -> std::result::Result<(Cluster, DMatrix<f64>), String> {
+        let size = g.len();
+        let mut distinct: Vec<Complex64> = Vec::new();
+        for &l in g {
+            if !distinct.iter().any(|&d| same(d, l)) {
+                distinct.push(l);
+            }
+        }
+        let p = annihilator(a, id, &distinct, size)?;
+        let not_found = || {
+            format!(
+                "the invariant subspace of the eigenvalue(s) near {:.6} was not found",
+                distinct[0]
+            )
+        };
+        let v = null_space(&p, size, 1e-6).ok_or_else(not_found)?;
+        let b = v.transpose() * a * &v;
+        let (v, b) = refine_subspace(a, id, v, b, size);
+        let sigma = b.trace() / size as f64;
+        let nmat = &b - DMatrix::<f64>::identity(size, size) * sigma;
+        let n2 = &nmat * &nmat;
+        let delta2 = if size == 1 {
+            0.0
+        } else {
+            n2.trace() / size as f64
+        };
+        let scale = frob(&nmat).powi(2).max(1e-300);
+        if frob(&(n2 - DMatrix::<f64>::identity(size, size) * delta2)) > 1e-7 * scale {
+            return Err(format!(
+                "the eigenvalue(s) near {:.6} are defective beyond a pair",
+                distinct[0]
+            ));
+        }
+        let cluster = Cluster {
+            start,
+            size,
+            sigma,
+            delta2,
+            inv_w: if delta2 < 0.0 {
+                1.0 / (-delta2).sqrt()
+            } else {
+                0.0
+            },
+            root: delta2.max(0.0).sqrt(),
+            n: nmat,
+        };
+        Ok((cluster, v))
+    }
+}
+
+/// The polynomial `P(A)` whose null space is a cluster's invariant subspace, from its
+/// `distinct` eigenvalues and its size: `A - lambda I` for one simple eigenvalue,
+/// `(A - lambda I)^2` for a repeated one, `A^2 - (lambda_1 + lambda_2) A + lambda_1 lambda_2 I`
+/// for two (a complex pair or two close reals). `Err` for three or more.
+fn annihilator(
+    a: &DMatrix<f64>,
+    id: &DMatrix<f64>,
+    distinct: &[Complex64],
+    size: usize,
+) -> std::result::Result<DMatrix<f64>, String> {
+    match distinct.len() {
+        1 => {
+            let l = distinct[0].re;
+            let q = a - id * l;
+            Ok(if size >= 2 { &q * &q } else { q })
+        }
+        2 => {
+            let s = (distinct[0] + distinct[1]).re;
+            let pr = (distinct[0] * distinct[1]).re;
+            Ok(a * a - a * s + id * pr)
+        }
+        k => Err(format!(
+            "{k} eigenvalues near {:.6} are too close to separate",
+            distinct[0]
+        )),
+    }
+}
+
+/// Refines a cluster's basis `V` and `B = V^T A V`, twice: the polynomial again from `B` (whose
+/// trace and determinant are far more accurate than eigenvalues of a near-defective cluster),
+/// `A - sigma I` for one eigenvalue, else `A^2 - 2 sigma A + (sigma^2 - delta^2) I` with
+/// `sigma = tr(B) / size`, `delta^2 = tr(N^2) / size`, and its null space again (kept as it was
+/// where none is found).
+fn refine_subspace(
+    a: &DMatrix<f64>,
+    id: &DMatrix<f64>,
+    mut v: DMatrix<f64>,
+    mut b: DMatrix<f64>,
+    size: usize,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    for _ in 0..2 {
+        let sg = b.trace() / size as f64;
+        let nm = &b - DMatrix::<f64>::identity(size, size) * sg;
+        let d2 = if size == 1 {
+            0.0
+        } else {
+            (&nm * &nm).trace() / size as f64
+        };
+        let p = if size == 1 {
+            a - id * sg
+        } else {
+            a * a - a * (2.0 * sg) + id * (sg * sg - d2)
+        };
+        match null_space(&p, size, 1e-6) {
+            Some(w) => {
+                v = w;
+                b = v.transpose() * a * &v;
+            }
+            None => break,
+        }
+    }
+    (v, b)
+}
+
+/// The eigenbasis `W = [V_F | V_1 | V_2 | ...]` from the blocks' bases (free block first) and
+/// its inverse. `Err` when `W` is singular or its condition number `|W|_F |W^-1|_F` is NaN or
+/// above [`MAX_COND`].
+fn eigenbasis(
+    n: usize,
+    bases: &[DMatrix<f64>],
+) -> std::result::Result<(DMatrix<f64>, DMatrix<f64>), String> {
+    let mut w = DMatrix::<f64>::zeros(n, n);
+    let mut col = 0;
+    for v in bases {
+        w.columns_mut(col, v.ncols()).copy_from(v);
+        col += v.ncols();
+    }
+    let w_inv = w
+        .clone()
+        .try_inverse()
+        .ok_or_else(|| "the eigenbasis is singular".to_string())?;
+    let cond = frob(&w) * frob(&w_inv);
+    if cond.is_nan() || cond > MAX_COND {
+        return Err(format!(
+            "the eigenbasis is too ill-conditioned (condition {cond:.1e}): eigenvalues too close"
+        ));
+    }
+    Ok((w, w_inv))
+}
+
+/// Checks `A W = W J` with the block-diagonal `J = diag(N_F, sigma_1 I + N_1, ...)`: `Err` when
+/// the residual `|A W - W J|_F` exceeds `1e-9 |A|_F |W|_F`.
+fn check_invariance(
+    a: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    free: Option<&Free>,
+    clusters: &[Cluster],
+    anorm: f64,
+) -> std::result::Result<(), String> {
+    let n = a.nrows();
+    let mut j = DMatrix::<f64>::zeros(n, n);
+    if let Some(f) = free
+        && f.powers.len() > 1
+    {
+        j.view_mut((0, 0), (f.size, f.size)).copy_from(&f.powers[1]);
+    }
+    for c in clusters {
+        let blk = &c.n + DMatrix::<f64>::identity(c.size, c.size) * c.sigma;
+        j.view_mut((c.start, c.start), (c.size, c.size))
+            .copy_from(&blk);
+    }
+    let resid = frob(&(a * w - w * &j));
+    if resid > 1e-9 * anorm * frob(w) {
+        return Err(format!(
+            "the invariant subspaces are inaccurate (residual {resid:.1e})"
+        ));
+    }
+    Ok(())
+}
+
+/// The particular solution of the constant forcing `b` in block coordinates, and the free
+/// block's part `beta_F` of `beta = W^-1 b`: `y_i = (sigma beta_i - N_i beta_i) /
+/// (delta^2 - sigma^2)` on each cluster, zero on the free block (whose forcing the polynomial
+/// of [`LinearFlow`] carries).
+fn constant_particular(
+    w_inv: &DMatrix<f64>,
+    b: &DVector<f64>,
+    free: Option<&Free>,
+    clusters: &[Cluster],
+) -> (DVector<f64>, DVector<f64>) {
+    let beta = w_inv * b;
+    let mut y_c = DVector::<f64>::zeros(w_inv.nrows());
+    let mut beta_free = DVector::<f64>::zeros(0);
+    if let Some(f) = free {
+        beta_free = beta.rows(0, f.size).into_owned();
+    }
+    for c in clusters {
+        let bi = beta.rows(c.start, c.size);
+        let den = c.delta2 - c.sigma * c.sigma; // = -(lambda_a lambda_b)
+        let yi = (bi * c.sigma - &c.n * bi) / den;
+        y_c.rows_mut(c.start, c.size).copy_from(&yi);
+    }
+    (y_c, beta_free)
+}
+
+/// The particular solution of the harmonic `Re(G e^{i nu tau})`, `nu = m Omega`, in block
+/// coordinates, with `g = W^-1 G`: `y_F = sum_d N^d g_F / (i nu)^(d+1)` on the free block and
+/// `y_i = ((i nu - sigma) I + N_i) g_i / ((i nu - sigma)^2 - delta^2)` on a cluster. `Err` where
+/// that denominator is at most `1e-12 max(|sigma| + |delta|, nu)^2`: the harmonic forces an
+/// undamped natural frequency.
+fn harmonic_particular(
+    m: f64,
+    omega: f64,
+    g: &DVector<Complex64>,
+    w_inv_c: &DMatrix<Complex64>,
+    free: Option<&Free>,
+    clusters: &[Cluster],
+) -> std::result::Result<DVector<Complex64>, String> {
+    let nu = m * omega;
+    let iv = Complex64::new(0.0, nu);
+    let gb = w_inv_c * g;
+    let mut y = DVector::<Complex64>::zeros(w_inv_c.nrows());
+    if let Some(f) = free {
+        let gf = gb.rows(0, f.size).into_owned();
+        let mut acc = DVector::<Complex64>::zeros(f.size);
+        let mut ivp = iv;
+        for pw in &f.powers {
+            let pc = pw.map(|v| Complex64::new(v, 0.0));
+            acc += (pc * &gf) / ivp;
+            ivp *= iv;
+        }
+        y.rows_mut(0, f.size).copy_from(&acc);
+    }
+    for c in clusters {
+        let gi = gb.rows(c.start, c.size).into_owned();
+        let d = iv - c.sigma;
+        let den = d * d - c.delta2;
+        let lam = (c.sigma.abs() + c.delta2.abs().sqrt()).max(nu);
+        if den.norm() <= 1e-12 * lam * lam {
+            return Err(format!(
+                "harmonic {m} (frequency {nu:.6}) forces an undamped natural frequency"
+            ));
+        }
+        let nc = c.n.map(|v| Complex64::new(v, 0.0));
+        let yi = (nc * &gi + &gi * d) / den;
+        y.rows_mut(c.start, c.size).copy_from(&yi);
+    }
+    Ok(y)
+}
+
+/// The part of the free block's polynomial in `s` that the constant forcing gives on a surface
+/// with `W^T c = ch`: the coefficients of `s^(d+1)`, `c_F . N^d beta_F / (d+1)!` (zero without
+/// a free block).
+fn forcing_poly(ch: &DVector<f64>, free: Option<&Free>, free_beta_powers: &[f64]) -> [f64; 4] {
+    let mut pc = [0.0; 4];
+    if let Some(f) = free {
+        let m = f.size;
+        let mut fact = 1.0;
+        for d in 0..f.powers.len() {
+            if d > 0 {
+                fact *= d as f64;
+            }
+            // The constant forcing's term N^d beta s^(d+1) / (d+1)!.
+            let v = dot(&ch.as_slice()[..m], &free_beta_powers[d * m..(d + 1) * m]);
+            pc[d + 1] += v / (fact * (d + 1) as f64);
+        }
+    }
+    pc
+}
+
+/// The harmonics of `h_k` along the particular solution, sorted by their multiple `m` of
+/// `Omega`: `H_m = sum_i ch_i y_m,i` (the harmonic particular solutions `y_m`, with
+/// `ch = W^T c_k`) plus the surface's own `alpha_m`, summed where `m` repeats; each with
+/// `nu = m Omega` and `k3 = |H_m| nu^3`.
+fn h_harmonics(
+    ch: &DVector<f64>,
+    y_h: &[(f64, DVector<Complex64>)],
+    s: &Surface,
+    omega: f64,
+) -> Vec<HHarmonic> {
+    let mut hh: Vec<HHarmonic> = Vec::new();
+    let mut add = |nh: f64, v: Complex64| {
+        if let Some(e) = hh.iter_mut().find(|e| e.m == nh) {
+            e.h += v;
+        } else {
+            hh.push(HHarmonic {
+                m: nh,
+                nu: nh * omega,
+                h: v,
+                k3: 0.0,
+                by_power: nh.fract() == 0.0 && nh <= 64.0,
+            });
+        }
+    };
+    for (nh, y) in y_h {
+        let v: Complex64 = y.iter().zip(ch.iter()).map(|(yi, ci)| yi * *ci).sum();
+        add(*nh, v);
+    }
+    for (nh, al) in &s.harmonics {
+        add(*nh, *al);
+    }
+    hh.sort_by(|a, b| a.m.total_cmp(&b.m));
+    for e in &mut hh {
+        e.k3 = e.h.norm() * e.nu * e.nu * e.nu;
+    }
+    hh
+}
+
 impl LinearMode {
-    /// Solves a mode: the decomposition of `A`, the particular solutions, and the data of each
-    /// surface. `Err` gives the reason a mode cannot be solved exactly.
+    /// Solves a mode: the decomposition of `A` (`A W = W J`: the free block and the clusters),
+    /// the particular solutions, and the data of each surface. `Err` gives the reason a mode
+    /// cannot be solved exactly.
     pub fn new(spec: &ModeSpec, surfaces: &[Surface]) -> std::result::Result<Self, String> {
         let a = &spec.a;
         let n = a.nrows();
         let anorm = frob(a).max(1e-300);
-        let schur = Schur::try_new(a.clone(), f64::EPSILON, 100_000)
-            .ok_or_else(|| "the eigenvalues of A did not converge".to_string())?;
-        let eig = schur.complex_eigenvalues();
-        let zero_tol = 1e-6 * anorm.max(1.0);
-        let mut zeros = 0;
-        let mut others: Vec<Complex64> = Vec::new();
-        for l in eig.iter() {
-            if l.norm() <= zero_tol {
-                zeros += 1;
-            } else {
-                others.push(*l);
-            }
-        }
-        // Clusters by union-find: conjugates, repeated values, close reals.
-        let m = others.len();
-        let mut parent: Vec<usize> = (0..m).collect();
-        fn root(p: &mut [usize], i: usize) -> usize {
-            let mut i = i;
-            while p[i] != i {
-                p[i] = p[p[i]];
-                i = p[i];
-            }
-            i
-        }
-        let same = |x: Complex64, y: Complex64| (x - y).norm() <= 1e-6 * x.norm().max(y.norm());
-        for i in 0..m {
-            for j in i + 1..m {
-                let (x, y) = (others[i], others[j]);
-                if same(x, y) || (x.im != 0.0 && same(x, y.conj())) {
-                    let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
-                    parent[ri] = rj;
-                }
-            }
-        }
-        // Close real eigenvalues (within 25%, where their eigenvectors would be nearly parallel)
-        // are paired, the closest first and each at most once, so that no chain of three forms.
-        let roots: Vec<usize> = (0..m).map(|i| root(&mut parent, i)).collect();
-        let mut lone: Vec<usize> = (0..m)
-            .filter(|&i| {
-                others[i].im == 0.0 && roots.iter().filter(|&&r| r == roots[i]).count() == 1
-            })
-            .collect();
-        lone.sort_by(|&i, &j| others[i].re.total_cmp(&others[j].re));
-        let mut gaps: Vec<(f64, usize)> = (1..lone.len())
-            .map(|t| {
-                let (x, y) = (others[lone[t - 1]].re, others[lone[t]].re);
-                ((x - y).abs() / x.abs().max(y.abs()), t)
-            })
-            .filter(|g| g.0 <= 0.25)
-            .collect();
-        gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut paired = vec![false; lone.len()];
-        for (_, t) in gaps {
-            if !paired[t - 1] && !paired[t] {
-                paired[t - 1] = true;
-                paired[t] = true;
-                let (ri, rj) = (root(&mut parent, lone[t - 1]), root(&mut parent, lone[t]));
-                parent[ri] = rj;
-            }
-        }
-        let mut groups: Vec<Vec<Complex64>> = Vec::new();
-        let mut index_of: Vec<Option<usize>> = vec![None; m];
-        for (i, &l) in others.iter().enumerate() {
-            let r = root(&mut parent, i);
-            let g = match index_of[r] {
-                Some(g) => g,
-                None => {
-                    groups.push(Vec::new());
-                    index_of[r] = Some(groups.len() - 1);
-                    groups.len() - 1
-                }
-            };
-            groups[g].push(l);
-        }
-        groups.sort_by(|x, y| {
-            let kx = (x[0].norm(), x[0].re);
-            let ky = (y[0].norm(), y[0].re);
-            kx.partial_cmp(&ky).unwrap_or(std::cmp::Ordering::Equal)
-        });
+        let (zeros, others) = split_spectrum(a, anorm)?;
+        let groups = clusters_of(&others);
 
         let id = DMatrix::<f64>::identity(n, n);
         let mut bases: Vec<DMatrix<f64>> = Vec::new();
-        // The free block.
         let mut free = None;
         if zeros > 0 {
-            let mut found = None;
-            let mut ap = a.clone();
-            for p in 1..=3usize {
-                if let Some(v) = null_space(&ap, zeros, 1e-9) {
-                    let v = unit_basis(&v).unwrap_or(v);
-                    let nn = v.transpose() * a * &v;
-                    let mut powers = vec![DMatrix::<f64>::identity(zeros, zeros)];
-                    for d in 1..=p {
-                        let next = &powers[d - 1] * &nn;
-                        powers.push(next);
-                    }
-                    let last = powers.pop().expect("p >= 1");
-                    if frob(&last) <= 1e-9 * frob(&nn).max(1.0).powi(p as i32) {
-                        found = Some((v, powers));
-                        break;
-                    }
-                }
-                ap = &ap * a;
-            }
-            let (v, powers) = found.ok_or_else(|| {
-                format!("A has {zeros} eigenvalue(s) near 0 whose subspace is not a free chain")
-            })?;
+            let (v, f) = Free::solve(a, zeros)?;
             bases.push(v);
-            free = Some(Free {
-                size: zeros,
-                powers,
-            });
+            free = Some(f);
         }
         let mut clusters = Vec::new();
         let mut start = zeros;
         for g in &groups {
-            let size = g.len();
-            let mut distinct: Vec<Complex64> = Vec::new();
-            for &l in g {
-                if !distinct.iter().any(|&d| same(d, l)) {
-                    distinct.push(l);
-                }
-            }
-            let p = match distinct.len() {
-                1 => {
-                    let l = distinct[0].re;
-                    let q = a - &id * l;
-                    if size >= 2 { &q * &q } else { q }
-                }
-                2 => {
-                    let s = (distinct[0] + distinct[1]).re;
-                    let pr = (distinct[0] * distinct[1]).re;
-                    a * a - a * s + &id * pr
-                }
-                k => {
-                    return Err(format!(
-                        "{k} eigenvalues near {:.6} are too close to separate",
-                        distinct[0]
-                    ));
-                }
-            };
-            let not_found = || {
-                format!(
-                    "the invariant subspace of the eigenvalue(s) near {:.6} was not found",
-                    distinct[0]
-                )
-            };
-            let mut v = null_space(&p, size, 1e-6).ok_or_else(not_found)?;
-            let mut b = v.transpose() * a * &v;
-            // Refine: the polynomial again from the restricted matrix (whose trace and
-            // determinant are far more accurate than eigenvalues of a near-defective cluster),
-            // and its null space again.
-            for _ in 0..2 {
-                let sg = b.trace() / size as f64;
-                let nm = &b - DMatrix::<f64>::identity(size, size) * sg;
-                let d2 = if size == 1 {
-                    0.0
-                } else {
-                    (&nm * &nm).trace() / size as f64
-                };
-                let p = if size == 1 {
-                    a - &id * sg
-                } else {
-                    a * a - a * (2.0 * sg) + &id * (sg * sg - d2)
-                };
-                match null_space(&p, size, 1e-6) {
-                    Some(w) => {
-                        v = w;
-                        b = v.transpose() * a * &v;
-                    }
-                    None => break,
-                }
-            }
-            let sigma = b.trace() / size as f64;
-            let nmat = &b - DMatrix::<f64>::identity(size, size) * sigma;
-            let n2 = &nmat * &nmat;
-            let delta2 = if size == 1 {
-                0.0
-            } else {
-                n2.trace() / size as f64
-            };
-            let scale = frob(&nmat).powi(2).max(1e-300);
-            if frob(&(n2 - DMatrix::<f64>::identity(size, size) * delta2)) > 1e-7 * scale {
-                return Err(format!(
-                    "the eigenvalue(s) near {:.6} are defective beyond a pair",
-                    distinct[0]
-                ));
-            }
-            clusters.push(Cluster {
-                start,
-                size,
-                sigma,
-                delta2,
-                inv_w: if delta2 < 0.0 {
-                    1.0 / (-delta2).sqrt()
-                } else {
-                    0.0
-                },
-                root: delta2.max(0.0).sqrt(),
-                n: nmat,
-            });
+            let (c, v) = Cluster::solve(a, &id, g, start)?;
+            clusters.push(c);
             bases.push(v);
-            start += size;
+            start += g.len();
         }
-        let mut w = DMatrix::<f64>::zeros(n, n);
-        let mut col = 0;
-        for v in &bases {
-            w.columns_mut(col, v.ncols()).copy_from(v);
-            col += v.ncols();
-        }
-        let w_inv = w
-            .clone()
-            .try_inverse()
-            .ok_or_else(|| "the eigenbasis is singular".to_string())?;
-        let cond = frob(&w) * frob(&w_inv);
-        if cond.is_nan() || cond > MAX_COND {
-            return Err(format!(
-                "the eigenbasis is too ill-conditioned (condition {cond:.1e}): eigenvalues too close"
-            ));
-        }
-        // The block-diagonal J and the residual of A W = W J.
-        let mut j = DMatrix::<f64>::zeros(n, n);
-        if let Some(f) = &free
-            && f.powers.len() > 1
-        {
-            j.view_mut((0, 0), (f.size, f.size)).copy_from(&f.powers[1]);
-        }
-        for c in &clusters {
-            let blk = &c.n + DMatrix::<f64>::identity(c.size, c.size) * c.sigma;
-            j.view_mut((c.start, c.start), (c.size, c.size))
-                .copy_from(&blk);
-        }
-        let resid = frob(&(a * &w - &w * &j));
-        if resid > 1e-9 * anorm * frob(&w) {
-            return Err(format!(
-                "the invariant subspaces are inaccurate (residual {resid:.1e})"
-            ));
-        }
+        let (w, w_inv) = eigenbasis(n, &bases)?;
+        check_invariance(a, &w, free.as_ref(), &clusters, anorm)?;
 
         // Particular solutions.
-        let beta = &w_inv * &spec.b;
-        let mut y_c = DVector::<f64>::zeros(n);
-        let mut beta_free = DVector::<f64>::zeros(0);
-        if let Some(f) = &free {
-            beta_free = beta.rows(0, f.size).into_owned();
-        }
-        for c in &clusters {
-            let bi = beta.rows(c.start, c.size);
-            let den = c.delta2 - c.sigma * c.sigma; // = -(lambda_a lambda_b)
-            let yi = (bi * c.sigma - &c.n * bi) / den;
-            y_c.rows_mut(c.start, c.size).copy_from(&yi);
-        }
+        let (y_c, beta_free) = constant_particular(&w_inv, &spec.b, free.as_ref(), &clusters);
         let w_c: DMatrix<Complex64> = w.map(|v| Complex64::new(v, 0.0));
         let w_inv_c: DMatrix<Complex64> = w_inv.map(|v| Complex64::new(v, 0.0));
         let mut y_h = Vec::new();
         let mut x_h = Vec::new();
         for (nh, g) in &spec.harmonics {
-            let nu = *nh * spec.omega;
-            let iv = Complex64::new(0.0, nu);
-            let gb = &w_inv_c * g;
-            let mut y = DVector::<Complex64>::zeros(n);
-            if let Some(f) = &free {
-                let gf = gb.rows(0, f.size).into_owned();
-                let mut acc = DVector::<Complex64>::zeros(f.size);
-                let mut ivp = iv;
-                for pw in &f.powers {
-                    let pc = pw.map(|v| Complex64::new(v, 0.0));
-                    acc += (pc * &gf) / ivp;
-                    ivp *= iv;
-                }
-                y.rows_mut(0, f.size).copy_from(&acc);
-            }
-            for c in &clusters {
-                let gi = gb.rows(c.start, c.size).into_owned();
-                let d = iv - c.sigma;
-                let den = d * d - c.delta2;
-                let lam = (c.sigma.abs() + c.delta2.abs().sqrt()).max(nu);
-                if den.norm() <= 1e-12 * lam * lam {
-                    return Err(format!(
-                        "harmonic {nh} (frequency {nu:.6}) forces an undamped natural frequency"
-                    ));
-                }
-                let nc = c.n.map(|v| Complex64::new(v, 0.0));
-                let yi = (nc * &gi + &gi * d) / den;
-                y.rows_mut(c.start, c.size).copy_from(&yi);
-            }
+            let y = harmonic_particular(*nh, spec.omega, g, &w_inv_c, free.as_ref(), &clusters)?;
             x_h.push((*nh, &w_c * &y));
             y_h.push((*nh, y));
         }
         let x_c = &w * &y_c;
+
+        // The data of each surface.
+        let free_beta_powers = match &free {
+            Some(f) => f.beta_powers(&beta_free),
+            None => Vec::new(),
+        };
         let mut chat = Vec::new();
         let mut h_const = Vec::new();
         let mut h_harm = Vec::new();
         let mut sign = Vec::new();
-        let mut free_beta_powers = Vec::new();
-        if let Some(f) = &free {
-            for p in &f.powers {
-                free_beta_powers.extend((p * &beta_free).iter().copied());
-            }
-        }
         let mut free_forcing_poly = Vec::new();
         for (k, s) in surfaces.iter().enumerate() {
             let ch = w.transpose() * &s.c;
-            let mut pc = [0.0; 4];
-            if let Some(f) = &free {
-                let m = f.size;
-                let mut fact = 1.0;
-                for d in 0..f.powers.len() {
-                    if d > 0 {
-                        fact *= d as f64;
-                    }
-                    // The constant forcing's term N^d beta s^(d+1) / (d+1)!.
-                    let v = dot(&ch.as_slice()[..m], &free_beta_powers[d * m..(d + 1) * m]);
-                    pc[d + 1] += v / (fact * (d + 1) as f64);
-                }
-            }
-            free_forcing_poly.push(pc);
+            free_forcing_poly.push(forcing_poly(&ch, free.as_ref(), &free_beta_powers));
             h_const.push(ch.dot(&y_c) + s.constant);
-            let mut hh: Vec<HHarmonic> = Vec::new();
-            let mut add = |nh: f64, v: Complex64| {
-                if let Some(e) = hh.iter_mut().find(|e| e.m == nh) {
-                    e.h += v;
-                } else {
-                    hh.push(HHarmonic {
-                        m: nh,
-                        nu: nh * spec.omega,
-                        h: v,
-                        k3: 0.0,
-                        by_power: nh.fract() == 0.0 && nh <= 64.0,
-                    });
-                }
-            };
-            for (nh, y) in &y_h {
-                let v: Complex64 = y.iter().zip(ch.iter()).map(|(yi, ci)| yi * *ci).sum();
-                add(*nh, v);
-            }
-            for (nh, al) in &s.harmonics {
-                add(*nh, *al);
-            }
-            hh.sort_by(|a, b| a.m.total_cmp(&b.m));
-            for e in &mut hh {
-                e.k3 = e.h.norm() * e.nu * e.nu * e.nu;
-            }
-            h_harm.push(hh);
+            h_harm.push(h_harmonics(&ch, &y_h, s, spec.omega));
             chat.push(ch);
             sign.push(if spec.mode & (1 << k) != 0 { 1.0 } else { -1.0 });
         }
