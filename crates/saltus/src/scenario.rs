@@ -492,6 +492,23 @@ impl Ctx<'_> {
         )))
     }
 
+    /// A phase of `deg` degrees in radians; where the file gives it (`v`), checked to lie
+    /// within `+-1e6` rad and blamed on `key`.
+    fn phase(&self, key: &str, v: &Option<Spanned<f64>>, deg: f64) -> Result<f64> {
+        let rad = deg.to_radians();
+        if let Some(p) = v {
+            self.derived(
+                key,
+                p,
+                "the phase in radians",
+                rad,
+                rad.abs() <= FORCING_MAX,
+                "must lie within +-1e6",
+            )?;
+        }
+        Ok(rad)
+    }
+
     /// toml's own error (syntax, unknown key, missing key, wrong type) as one line:
     /// `key: message (line N, column C)`.
     fn toml_error(&self, e: &toml::de::Error) -> Error {
@@ -692,21 +709,40 @@ impl Scenario {
         x
     }
 
-    /// A table of every SI input with the non-dimensional value it gives, for a command line.
+    /// A table of every SI input with the non-dimensional value it gives, for a command line:
+    /// the reference scales, the structure, each group, the crowd's `sum mu_k`, the run and the
+    /// initial state.
     pub fn describe(&self) -> String {
-        let p = &self.params;
+        let mut out = self.describe_reference();
+        self.describe_structure(&mut out);
+        for (k, (g, pg)) in self
+            .input
+            .groups
+            .iter()
+            .zip(&self.params.groups)
+            .enumerate()
+        {
+            self.describe_group(&mut out, k, g, pg);
+        }
+        let crowd: f64 = self.params.groups.iter().map(|g| g.mu).sum();
+        describe_row(
+            &mut out,
+            "crowd / modal mass",
+            String::new(),
+            format!("-> sum mu_k = {crowd:.6}"),
+        );
+        self.describe_run(&mut out);
+        out
+    }
+
+    /// The heading of [`Scenario::describe`]: the file, its title, and the reference scales
+    /// `omega = 2 pi f_1` and `y_s = g / omega^2`.
+    fn describe_reference(&self) -> String {
         let si = &self.si;
-        let i = &self.input;
-        let mut o = String::new();
-        let mut row = |label: &str, si_value: String, nd: String| {
-            let line = format!("  {label:<34} {si_value:>22}  {nd}");
-            let _ = writeln!(o, "{}", line.trim_end());
-        };
-        let head = match &i.title {
+        let mut out = match &self.input.title {
             Some(t) => format!("scenario {}: {t}\n", self.file),
             None => format!("scenario {}\n", self.file),
         };
-        let mut out = head;
         let _ = writeln!(
             out,
             "reference: group 1, omega = 2 pi x {:.4} Hz = {:.4} rad/s, y_s = g/omega^2 = {:.3} mm",
@@ -714,12 +750,23 @@ impl Scenario {
             si.omega,
             1e3 * si.y_s
         );
-        row(
+        out
+    }
+
+    /// The rows of gravity, the jumping rate (`Omega`, the period `T`), the structure (`beta`,
+    /// `zeta`, the modal mass as the unit of mass) and the shaker's harmonics (`P`, `chi`).
+    fn describe_structure(&self, out: &mut String) {
+        let p = &self.params;
+        let si = &self.si;
+        let i = &self.input;
+        describe_row(
+            out,
             "gravity",
             format!("{:.5} m/s^2", si.g),
             "-> unit of acceleration".into(),
         );
-        row(
+        describe_row(
+            out,
             "jumping rate",
             format!("{:.4} Hz", i.rate_hz),
             format!(
@@ -729,97 +776,112 @@ impl Scenario {
                 si.seconds(p.period())
             ),
         );
-        row(
+        describe_row(
+            out,
             "structure natural frequency",
             format!("{:.4} Hz", i.structure_hz),
             format!("-> beta = {:.6}", p.structure.beta),
         );
-        row(
+        describe_row(
+            out,
             "structure damping ratio",
             format!("{:.4}", i.structure_damping),
             format!("-> zeta = {:.6}", p.structure.zeta),
         );
-        row(
+        describe_row(
+            out,
             "structure modal mass",
             format!("{:.1} kg", i.modal_mass_kg),
             "-> unit of mass (mu_k = n_k m_k / M)".into(),
         );
         for (j, (&(n, amp, deg), h)) in i.shaker.iter().zip(&p.shaker).enumerate() {
-            row(
+            describe_row(
+                out,
                 &format!("shaker[{}] harmonic {n}", j + 1),
                 format!("{amp:.2} N, {deg:.1} deg"),
                 format!("-> P = {:.6} (M g), chi = {:.6} rad", h.amplitude, h.phase),
             );
         }
-        for (k, (g, pg)) in i.groups.iter().zip(&p.groups).enumerate() {
-            let label = match &g.name {
-                Some(n) => format!("group {} ({n})", k + 1),
-                None => format!("group {}", k + 1),
-            };
-            row(
-                &label,
-                format!("{:.1} kg", f64::from(g.people) * g.mass_kg),
-                String::new(),
-            );
-            row(
-                "  people x mass",
-                format!("{} x {:.1} kg", g.people, g.mass_kg),
-                format!("-> mu_{} = {:.6}", k + 1, pg.mu),
-            );
-            row(
-                "  natural frequency",
-                format!("{:.4} Hz", g.natural_hz),
-                format!("-> r_{} = {:.6}", k + 1, pg.r),
-            );
-            if g.rate_hz != self.input.rate_hz {
-                row(
-                    "  own jumping rate",
-                    format!("{:.4} Hz", g.rate_hz),
-                    format!(
-                        "-> {:.6} Omega (no common period unless a whole multiple)",
-                        g.rate_hz / self.input.rate_hz
-                    ),
-                );
-            }
-            row(
-                "  damping ratio",
-                format!("{:.4}", g.damping_ratio),
-                format!("-> gamma_{} = {:.6}", k + 1, pg.gamma),
-            );
-            row(
-                "  mode shape",
-                format!("{:.4}", g.mode_shape),
-                format!("-> phi_{} = {:.6}", k + 1, pg.phi),
-            );
-            if let Some(c) = &g.jump {
-                let t: Vec<String> = c.target.iter().map(|v| format!("{v}")).collect();
-                row(
-                    &format!("  jump {}", c.key),
-                    t.join(", "),
-                    format!(
-                        "-> calibrated on a rigid floor: achieved {:.6} (off by {:.1e})",
-                        c.achieved, c.error
-                    ),
-                );
-            }
-            for (j, (&(n, amp, deg), h)) in g.actuator.iter().zip(&pg.actuator).enumerate() {
-                row(
-                    &format!("  actuator[{}] harmonic {n}", j + 1),
-                    format!("{:.4} bw = {amp:.2} N, {deg:.1} deg", h.amplitude),
-                    format!(
-                        "-> A = {:.6} (body weights), psi = {:.6} rad",
-                        h.amplitude, h.phase
-                    ),
-                );
-            }
-        }
-        let crowd: f64 = p.groups.iter().map(|g| g.mu).sum();
-        row(
-            "crowd / modal mass",
+    }
+
+    /// The rows of group `k` (`g` as given, `pg` its parameters): its mass, `mu_k`, `r_k`, its
+    /// own rate where it differs, `gamma_k`, `phi_k`, a calibrated jump, and the actuator's
+    /// harmonics (`A`, `psi`).
+    fn describe_group(&self, out: &mut String, k: usize, g: &SiGroup, pg: &Group) {
+        let label = match &g.name {
+            Some(n) => format!("group {} ({n})", k + 1),
+            None => format!("group {}", k + 1),
+        };
+        describe_row(
+            out,
+            &label,
+            format!("{:.1} kg", f64::from(g.people) * g.mass_kg),
             String::new(),
-            format!("-> sum mu_k = {crowd:.6}"),
         );
-        out.push_str(&o);
+        describe_row(
+            out,
+            "  people x mass",
+            format!("{} x {:.1} kg", g.people, g.mass_kg),
+            format!("-> mu_{} = {:.6}", k + 1, pg.mu),
+        );
+        describe_row(
+            out,
+            "  natural frequency",
+            format!("{:.4} Hz", g.natural_hz),
+            format!("-> r_{} = {:.6}", k + 1, pg.r),
+        );
+        if g.rate_hz != self.input.rate_hz {
+            describe_row(
+                out,
+                "  own jumping rate",
+                format!("{:.4} Hz", g.rate_hz),
+                format!(
+                    "-> {:.6} Omega (no common period unless a whole multiple)",
+                    g.rate_hz / self.input.rate_hz
+                ),
+            );
+        }
+        describe_row(
+            out,
+            "  damping ratio",
+            format!("{:.4}", g.damping_ratio),
+            format!("-> gamma_{} = {:.6}", k + 1, pg.gamma),
+        );
+        describe_row(
+            out,
+            "  mode shape",
+            format!("{:.4}", g.mode_shape),
+            format!("-> phi_{} = {:.6}", k + 1, pg.phi),
+        );
+        if let Some(c) = &g.jump {
+            let t: Vec<String> = c.target.iter().map(|v| format!("{v}")).collect();
+            describe_row(
+                out,
+                &format!("  jump {}", c.key),
+                t.join(", "),
+                format!(
+                    "-> calibrated on a rigid floor: achieved {:.6} (off by {:.1e})",
+                    c.achieved, c.error
+                ),
+            );
+        }
+        for (j, (&(n, amp, deg), h)) in g.actuator.iter().zip(&pg.actuator).enumerate() {
+            describe_row(
+                out,
+                &format!("  actuator[{}] harmonic {n}", j + 1),
+                format!("{:.4} bw = {amp:.2} N, {deg:.1} deg", h.amplitude),
+                format!(
+                    "-> A = {:.6} (body weights), psi = {:.6} rad",
+                    h.amplitude, h.phase
+                ),
+            );
+        }
+    }
+
+    /// The last lines of [`Scenario::describe`]: the run's settings and limits, and the initial
+    /// state `(z_1, z_1', ..., w, w')` with the structure's displacement in mm.
+    fn describe_run(&self, out: &mut String) {
+        let si = &self.si;
         let r = &self.run;
         let _ = writeln!(
             out,
@@ -836,14 +898,20 @@ impl Scenario {
         for (j, x) in self.initial.iter().enumerate() {
             let _ = write!(out, "{}{x:.6}", if j == 0 { "" } else { ", " });
         }
-        let k = p.groups.len();
+        let k = self.params.groups.len();
         let _ = writeln!(
             out,
             "); structure at {:.3} mm",
             si.millimetres(self.initial[2 * k])
         );
-        out
     }
+}
+
+/// One row of [`Scenario::describe`]: the label, the SI value right-aligned, the
+/// non-dimensional value it gives (trailing blanks trimmed).
+fn describe_row(out: &mut String, label: &str, si_value: String, nd: String) {
+    let line = format!("  {label:<34} {si_value:>22}  {nd}");
+    let _ = writeln!(out, "{}", line.trim_end());
 }
 
 /// The SI parameter names a command line may give for a scenario, besides the model's own
@@ -942,7 +1010,9 @@ impl Scenario {
     }
 }
 
-/// Checks every key of the file and builds the scenario.
+/// Checks every key of the file and builds the scenario: the SI values first (the structure,
+/// each group, the shaker), then the non-dimensional values each checked against the model's
+/// range, then the initial state and the run.
 fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
     let g = ctx.or(
         "gravity_m_s2",
@@ -972,243 +1042,29 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
     let mut actuator_bw: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
     let mut jumps: Vec<Option<crate::jumping::Target>> = Vec::with_capacity(groups.len());
     for (k, gr) in groups.iter().enumerate() {
-        let key = |f: &str| format!("groups[{}].{f}", k + 1);
-        let people = ctx.int(&key("people"), &gr.people, 1, i64::from(u32::MAX))? as u32;
-        let mass = ctx.or(&key("mass_kg"), &gr.mass_kg, 80.0, Ctx::positive)?;
-        let f = ctx.positive(&key("natural_hz"), &gr.natural_hz)?;
-        let gamma = ctx.non_negative(&key("damping_ratio"), &gr.damping_ratio)?;
-        let phi = ctx.or(&key("mode_shape"), &gr.mode_shape, 1.0, Ctx::finite)?;
-        let mut own_rate = match &gr.rate_hz {
-            Some(r) => ctx.positive(&key("rate_hz"), r)?,
-            None => rate,
-        };
-        let jump = match &gr.jump {
-            Some(j) => {
-                let (target, rate_k) = jump_target(ctx, k, j, gr, own_rate, g, f)?;
-                own_rate = rate_k;
-                Some(target)
-            }
-            None => None,
-        };
+        let (sg, bws, jump) = si_group(ctx, k, gr, rate, g)?;
         jumps.push(jump);
-        let mut actuator = Vec::with_capacity(gr.actuator.len());
-        let mut bws = Vec::with_capacity(gr.actuator.len());
-        for (j, a) in gr.actuator.iter().enumerate() {
-            let akey = |f: &str| format!("groups[{}].actuator[{}].{f}", k + 1, j + 1);
-            let n = ctx.int(&akey("n"), &a.n, 1, HARMONIC_MAX)? as u32;
-            // (body weights, newtons per person), each exact where the file gives it.
-            let (bw, newtons) = match (&a.amplitude_bw, &a.amplitude_n) {
-                (Some(bw), None) => {
-                    let bw = ctx.finite(&akey("amplitude_bw"), bw)?;
-                    (bw, bw * mass * g)
-                }
-                (None, Some(nw)) => {
-                    let nw = ctx.finite(&akey("amplitude_n"), nw)?;
-                    (nw / (mass * g), nw)
-                }
-                (Some(_), Some(nw)) => {
-                    return Err(ctx.bad(
-                        &akey("amplitude_n"),
-                        nw.get_ref(),
-                        &nw.span(),
-                        "give amplitude_bw or amplitude_n, not both",
-                    ));
-                }
-                (None, None) => {
-                    return Err(ctx.error(format!(
-                        "groups[{}].actuator[{}]: needs amplitude_bw (body weights) or amplitude_n (newtons per person){}",
-                        k + 1,
-                        j + 1,
-                        ctx.at(&a.n.span())
-                    )));
-                }
-            };
-            let deg = ctx.or(&akey("phase_deg"), &a.phase_deg, 0.0, Ctx::finite)?;
-            actuator.push((n, newtons, deg));
-            bws.push(bw);
-        }
         actuator_bw.push(bws);
-        si_groups.push(SiGroup {
-            name: gr.name.clone(),
-            people,
-            mass_kg: mass,
-            natural_hz: f,
-            damping_ratio: gamma,
-            mode_shape: phi,
-            rate_hz: own_rate,
-            actuator,
-            jump: None,
-        });
+        si_groups.push(sg);
     }
-    let mut shaker = Vec::with_capacity(st.shaker.len());
-    for (j, h) in st.shaker.iter().enumerate() {
-        let key = |f: &str| format!("structure.shaker[{}].{f}", j + 1);
-        let n = ctx.int(&key("n"), &h.n, 1, HARMONIC_MAX)? as u32;
-        let amp = ctx.finite(&key("amplitude_n"), &h.amplitude_n)?;
-        let deg = ctx.or(&key("phase_deg"), &h.phase_deg, 0.0, Ctx::finite)?;
-        shaker.push((n, amp, deg));
-    }
+    let shaker = si_shaker(ctx, &st.shaker)?;
 
     // The non-dimensional values, each checked against the model's range and blamed on the
     // SI key that sets it.
     let f1 = si_groups[0].natural_hz;
-    let omega = rate / f1;
-    ctx.derived(
-        "rate_hz",
-        &raw.rate_hz,
-        "Omega = rate_hz / groups[1].natural_hz",
-        omega,
-        (OMEGA_MIN..=OMEGA_MAX).contains(&omega),
-        "must lie in [1e-3, 1e3]",
-    )?;
-    let beta = fs / f1;
-    ctx.derived(
-        "structure.natural_hz",
-        &st.natural_hz,
-        "beta = structure.natural_hz / groups[1].natural_hz",
-        beta,
-        beta > 0.0 && beta <= RATIO_MAX,
-        "must lie in (0, 1e3]",
-    )?;
-    ctx.derived(
-        "structure.damping_ratio",
-        &st.damping_ratio,
-        "zeta",
-        zeta,
-        zeta <= RATIO_MAX,
-        "must lie in [0, 1e3]",
-    )?;
-    let rad = |deg: f64| deg.to_radians();
-    let phase_ok = |deg: f64| rad(deg).abs() <= FORCING_MAX;
+    let (omega, beta) = structure_ratios(ctx, &raw, rate, fs, zeta, f1)?;
+    let scale = Reference { g, f1, big_m };
     let mut cgroups = Vec::with_capacity(si_groups.len());
     let mut calibrations = Vec::new();
     for (k, (sg, gr)) in si_groups.iter().zip(groups).enumerate() {
-        let key = |f: &str| format!("groups[{}].{f}", k + 1);
-        let mu = f64::from(sg.people) * sg.mass_kg / big_m;
-        let mass_span = gr.mass_kg.clone().unwrap_or_else(|| {
-            Spanned::new(gr.people.span(), sg.mass_kg) // default mass: blame the group's people
-        });
-        ctx.derived(
-            &key("mass_kg"),
-            &mass_span,
-            &format!("mu_{} = people x mass_kg / structure.modal_mass_kg", k + 1),
-            mu,
-            mu <= RATIO_MAX,
-            "must lie in [0, 1e3]",
-        )?;
-        let r = sg.natural_hz / f1;
-        ctx.derived(
-            &key("natural_hz"),
-            &gr.natural_hz,
-            &format!(
-                "r_{} = groups[{}].natural_hz / groups[1].natural_hz",
-                k + 1,
-                k + 1
-            ),
-            r,
-            r > 0.0 && r <= RATIO_MAX,
-            "must lie in (0, 1e3]",
-        )?;
-        ctx.derived(
-            &key("damping_ratio"),
-            &gr.damping_ratio,
-            &format!("gamma_{}", k + 1),
-            sg.damping_ratio,
-            sg.damping_ratio <= RATIO_MAX,
-            "must lie in [0, 1e3]",
-        )?;
-        if let Some(phi) = &gr.mode_shape {
-            ctx.derived(
-                &key("mode_shape"),
-                phi,
-                &format!("phi_{}", k + 1),
-                sg.mode_shape,
-                sg.mode_shape.abs() <= RATIO_MAX,
-                "must lie in [-1e3, 1e3]",
-            )?;
+        let (group, calibration) =
+            model_group(ctx, k, sg, gr, &actuator_bw[k], jumps[k].as_ref(), &scale)?;
+        if let Some((cal, newtons)) = calibration {
+            calibrations.push((k, cal, newtons));
         }
-        let mut act = Vec::with_capacity(sg.actuator.len());
-        for (j, (&(n, _, deg), a)) in sg.actuator.iter().zip(&gr.actuator).enumerate() {
-            let akey = |f: &str| format!("groups[{}].actuator[{}].{f}", k + 1, j + 1);
-            let amplitude = actuator_bw[k][j];
-            let (name, span) = match (&a.amplitude_bw, &a.amplitude_n) {
-                (Some(v), _) => ("amplitude_bw", v),
-                (_, Some(v)) => ("amplitude_n", v),
-                (None, None) => unreachable!("checked above"),
-            };
-            ctx.derived(
-                &akey(name),
-                span,
-                "the amplitude in body weights",
-                amplitude,
-                amplitude.abs() <= FORCING_MAX,
-                "must lie within +-1e6",
-            )?;
-            if let Some(p) = &a.phase_deg {
-                ctx.derived(
-                    &akey("phase_deg"),
-                    p,
-                    "the phase in radians",
-                    rad(deg),
-                    phase_ok(deg),
-                    "must lie within +-1e6",
-                )?;
-            }
-            act.push(Harmonic {
-                n,
-                amplitude,
-                phase: rad(deg),
-            });
-        }
-        if let (Some(target), Some(j)) = (&jumps[k], &gr.jump) {
-            let (harmonic, cal) = calibrate_jump(
-                ctx,
-                k,
-                j,
-                target,
-                (r, sg.damping_ratio),
-                sg.rate_hz / f1,
-                g / (2.0 * PI * f1).powi(2),
-            )?;
-            act.push(harmonic);
-            calibrations.push((k, cal, harmonic.amplitude * sg.mass_kg * g));
-        }
-        cgroups.push(Group {
-            mu,
-            r,
-            gamma: sg.damping_ratio,
-            phi: sg.mode_shape,
-            actuator: act,
-        });
+        cgroups.push(group);
     }
-    let mut cshaker = Vec::with_capacity(shaker.len());
-    for (j, (&(n, newtons, deg), h)) in shaker.iter().zip(&st.shaker).enumerate() {
-        let key = |f: &str| format!("structure.shaker[{}].{f}", j + 1);
-        let amplitude = newtons / (big_m * g);
-        ctx.derived(
-            &key("amplitude_n"),
-            &h.amplitude_n,
-            "P = amplitude_n / (M g)",
-            amplitude,
-            amplitude.abs() <= FORCING_MAX,
-            "must lie within +-1e6",
-        )?;
-        if let Some(p) = &h.phase_deg {
-            ctx.derived(
-                &key("phase_deg"),
-                p,
-                "the phase in radians",
-                rad(deg),
-                phase_ok(deg),
-                "must lie within +-1e6",
-            )?;
-        }
-        cshaker.push(Harmonic {
-            n,
-            amplitude,
-            phase: rad(deg),
-        });
-    }
+    let cshaker = model_shaker(ctx, &shaker, &st.shaker, &scale)?;
     let params = CoupledParams {
         omega,
         structure: Structure { beta, zeta },
@@ -1262,6 +1118,312 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
             groups: si_groups,
         },
     })
+}
+
+/// The scales of the non-dimensional model a scenario sets: gravity `g` (m/s^2), the reference
+/// person's natural frequency `f_1` (group 1's, Hz) and the modal mass `M` (kg).
+struct Reference {
+    g: f64,
+    f1: f64,
+    big_m: f64,
+}
+
+/// Group `k`'s SI values, each key checked (defaults: 80 kg, mode shape 1, the scenario's
+/// `rate`; a jump's `rate_hz` overrides it): the group as given (actuator harmonics as
+/// `(n, N per person, deg)`, no calibration yet), the amplitude of each harmonic in body weights
+/// (`a = A / (m g)`), and the target of its `jump`, if any.
+fn si_group(
+    ctx: &Ctx<'_>,
+    k: usize,
+    gr: &FileGroup,
+    rate: f64,
+    g: f64,
+) -> Result<(SiGroup, Vec<f64>, Option<crate::jumping::Target>)> {
+    let key = |f: &str| format!("groups[{}].{f}", k + 1);
+    let people = ctx.int(&key("people"), &gr.people, 1, i64::from(u32::MAX))? as u32;
+    let mass = ctx.or(&key("mass_kg"), &gr.mass_kg, 80.0, Ctx::positive)?;
+    let f = ctx.positive(&key("natural_hz"), &gr.natural_hz)?;
+    let gamma = ctx.non_negative(&key("damping_ratio"), &gr.damping_ratio)?;
+    let phi = ctx.or(&key("mode_shape"), &gr.mode_shape, 1.0, Ctx::finite)?;
+    let mut own_rate = match &gr.rate_hz {
+        Some(r) => ctx.positive(&key("rate_hz"), r)?,
+        None => rate,
+    };
+    let jump = match &gr.jump {
+        Some(j) => {
+            let (target, rate_k) = jump_target(ctx, k, j, gr, own_rate, g, f)?;
+            own_rate = rate_k;
+            Some(target)
+        }
+        None => None,
+    };
+    let mut actuator = Vec::with_capacity(gr.actuator.len());
+    let mut bws = Vec::with_capacity(gr.actuator.len());
+    for (j, a) in gr.actuator.iter().enumerate() {
+        let (harmonic, bw) = si_actuator(ctx, k, j, a, mass, g)?;
+        actuator.push(harmonic);
+        bws.push(bw);
+    }
+    let group = SiGroup {
+        name: gr.name.clone(),
+        people,
+        mass_kg: mass,
+        natural_hz: f,
+        damping_ratio: gamma,
+        mode_shape: phi,
+        rate_hz: own_rate,
+        actuator,
+        jump: None,
+    };
+    Ok((group, bws, jump))
+}
+
+/// Actuator harmonic `j` of group `k` in SI, `(n, A, deg)` with `A` in newtons per person, and
+/// its amplitude `a` in body weights, from exactly one of `amplitude_bw` (`A = a m g`) and
+/// `amplitude_n` (`a = A / (m g)`), each exact where the file gives it.
+fn si_actuator(
+    ctx: &Ctx<'_>,
+    k: usize,
+    j: usize,
+    a: &FileActuator,
+    mass: f64,
+    g: f64,
+) -> Result<((u32, f64, f64), f64)> {
+    let akey = |f: &str| format!("groups[{}].actuator[{}].{f}", k + 1, j + 1);
+    let n = ctx.int(&akey("n"), &a.n, 1, HARMONIC_MAX)? as u32;
+    let (bw, newtons) = match (&a.amplitude_bw, &a.amplitude_n) {
+        (Some(bw), None) => {
+            let bw = ctx.finite(&akey("amplitude_bw"), bw)?;
+            (bw, bw * mass * g)
+        }
+        (None, Some(nw)) => {
+            let nw = ctx.finite(&akey("amplitude_n"), nw)?;
+            (nw / (mass * g), nw)
+        }
+        (Some(_), Some(nw)) => {
+            return Err(ctx.bad(
+                &akey("amplitude_n"),
+                nw.get_ref(),
+                &nw.span(),
+                "give amplitude_bw or amplitude_n, not both",
+            ));
+        }
+        (None, None) => {
+            return Err(ctx.error(format!(
+                "groups[{}].actuator[{}]: needs amplitude_bw (body weights) or amplitude_n (newtons per person){}",
+                k + 1,
+                j + 1,
+                ctx.at(&a.n.span())
+            )));
+        }
+    };
+    let deg = ctx.or(&akey("phase_deg"), &a.phase_deg, 0.0, Ctx::finite)?;
+    Ok(((n, newtons, deg), bw))
+}
+
+/// The shaker's harmonics in SI, `(n, F_p in N, deg)`, each key checked.
+fn si_shaker(ctx: &Ctx<'_>, shaker: &[FileShaker]) -> Result<Vec<(u32, f64, f64)>> {
+    let mut out = Vec::with_capacity(shaker.len());
+    for (j, h) in shaker.iter().enumerate() {
+        let key = |f: &str| format!("structure.shaker[{}].{f}", j + 1);
+        let n = ctx.int(&key("n"), &h.n, 1, HARMONIC_MAX)? as u32;
+        let amp = ctx.finite(&key("amplitude_n"), &h.amplitude_n)?;
+        let deg = ctx.or(&key("phase_deg"), &h.phase_deg, 0.0, Ctx::finite)?;
+        out.push((n, amp, deg));
+    }
+    Ok(out)
+}
+
+/// The structure's ratios `Omega = rate_hz / f_1` and `beta = f_s / f_1`, with `zeta`, each
+/// checked against the model's range and blamed on its SI key.
+fn structure_ratios(
+    ctx: &Ctx<'_>,
+    raw: &FileScenario,
+    rate: f64,
+    fs: f64,
+    zeta: f64,
+    f1: f64,
+) -> Result<(f64, f64)> {
+    let st = &raw.structure;
+    let omega = rate / f1;
+    ctx.derived(
+        "rate_hz",
+        &raw.rate_hz,
+        "Omega = rate_hz / groups[1].natural_hz",
+        omega,
+        (OMEGA_MIN..=OMEGA_MAX).contains(&omega),
+        "must lie in [1e-3, 1e3]",
+    )?;
+    let beta = fs / f1;
+    ctx.derived(
+        "structure.natural_hz",
+        &st.natural_hz,
+        "beta = structure.natural_hz / groups[1].natural_hz",
+        beta,
+        beta > 0.0 && beta <= RATIO_MAX,
+        "must lie in (0, 1e3]",
+    )?;
+    ctx.derived(
+        "structure.damping_ratio",
+        &st.damping_ratio,
+        "zeta",
+        zeta,
+        zeta <= RATIO_MAX,
+        "must lie in [0, 1e3]",
+    )?;
+    Ok((omega, beta))
+}
+
+/// Group `k`'s non-dimensional parameters from its SI values `sg` (`gr` as the file gives it,
+/// `bws` its actuator amplitudes in body weights), each checked against the model's range and
+/// blamed on the SI key that sets it: `mu_k = n_k m_k / M`, `r_k = f_k / f_1`, `gamma_k`,
+/// `phi_k`, the actuator's harmonics `(n, a, psi)` and, for a `jump` target, the first harmonic
+/// calibrated on a rigid floor at `Omega_k = rate_k / f_1` ([`calibrate_jump`]), returned with
+/// the record of the calibration and its amplitude in newtons per person (`a m_k g`).
+fn model_group(
+    ctx: &Ctx<'_>,
+    k: usize,
+    sg: &SiGroup,
+    gr: &FileGroup,
+    bws: &[f64],
+    jump: Option<&crate::jumping::Target>,
+    scale: &Reference,
+) -> Result<(Group, Option<(JumpCalibration, f64)>)> {
+    let Reference { g, f1, big_m } = *scale;
+    let key = |f: &str| format!("groups[{}].{f}", k + 1);
+    let mu = f64::from(sg.people) * sg.mass_kg / big_m;
+    let mass_span = gr.mass_kg.clone().unwrap_or_else(|| {
+        Spanned::new(gr.people.span(), sg.mass_kg) // default mass: blame the group's people
+    });
+    ctx.derived(
+        &key("mass_kg"),
+        &mass_span,
+        &format!("mu_{} = people x mass_kg / structure.modal_mass_kg", k + 1),
+        mu,
+        mu <= RATIO_MAX,
+        "must lie in [0, 1e3]",
+    )?;
+    let r = sg.natural_hz / f1;
+    ctx.derived(
+        &key("natural_hz"),
+        &gr.natural_hz,
+        &format!(
+            "r_{} = groups[{}].natural_hz / groups[1].natural_hz",
+            k + 1,
+            k + 1
+        ),
+        r,
+        r > 0.0 && r <= RATIO_MAX,
+        "must lie in (0, 1e3]",
+    )?;
+    ctx.derived(
+        &key("damping_ratio"),
+        &gr.damping_ratio,
+        &format!("gamma_{}", k + 1),
+        sg.damping_ratio,
+        sg.damping_ratio <= RATIO_MAX,
+        "must lie in [0, 1e3]",
+    )?;
+    if let Some(phi) = &gr.mode_shape {
+        ctx.derived(
+            &key("mode_shape"),
+            phi,
+            &format!("phi_{}", k + 1),
+            sg.mode_shape,
+            sg.mode_shape.abs() <= RATIO_MAX,
+            "must lie in [-1e3, 1e3]",
+        )?;
+    }
+    let mut act = Vec::with_capacity(sg.actuator.len());
+    for (j, (&(n, _, deg), a)) in sg.actuator.iter().zip(&gr.actuator).enumerate() {
+        act.push(model_actuator(ctx, k, j, a, n, bws[j], deg)?);
+    }
+    let mut calibration = None;
+    if let (Some(target), Some(j)) = (jump, &gr.jump) {
+        let (harmonic, cal) = calibrate_jump(
+            ctx,
+            k,
+            j,
+            target,
+            (r, sg.damping_ratio),
+            sg.rate_hz / f1,
+            g / (2.0 * PI * f1).powi(2),
+        )?;
+        act.push(harmonic);
+        calibration = Some((cal, harmonic.amplitude * sg.mass_kg * g));
+    }
+    let group = Group {
+        mu,
+        r,
+        gamma: sg.damping_ratio,
+        phi: sg.mode_shape,
+        actuator: act,
+    };
+    Ok((group, calibration))
+}
+
+/// Actuator harmonic `j` of group `k` as the model takes it, `a cos(n Omega_k tau + psi)`: the
+/// amplitude `a` in body weights checked (`|a| <= 1e6`, blamed on the key the file gave it by),
+/// and the phase `psi` in radians ([`Ctx::phase`]).
+fn model_actuator(
+    ctx: &Ctx<'_>,
+    k: usize,
+    j: usize,
+    a: &FileActuator,
+    n: u32,
+    amplitude: f64,
+    deg: f64,
+) -> Result<Harmonic> {
+    let akey = |f: &str| format!("groups[{}].actuator[{}].{f}", k + 1, j + 1);
+    let (name, span) = match (&a.amplitude_bw, &a.amplitude_n) {
+        (Some(v), _) => ("amplitude_bw", v),
+        (_, Some(v)) => ("amplitude_n", v),
+        (None, None) => unreachable!("checked above"),
+    };
+    ctx.derived(
+        &akey(name),
+        span,
+        "the amplitude in body weights",
+        amplitude,
+        amplitude.abs() <= FORCING_MAX,
+        "must lie within +-1e6",
+    )?;
+    let phase = ctx.phase(&akey("phase_deg"), &a.phase_deg, deg)?;
+    Ok(Harmonic {
+        n,
+        amplitude,
+        phase,
+    })
+}
+
+/// The shaker's harmonics as the model takes them: `P = F_p / (M g)` checked (`|P| <= 1e6`)
+/// and the phase `chi` in radians ([`Ctx::phase`]).
+fn model_shaker(
+    ctx: &Ctx<'_>,
+    shaker: &[(u32, f64, f64)],
+    file: &[FileShaker],
+    scale: &Reference,
+) -> Result<Vec<Harmonic>> {
+    let mut out = Vec::with_capacity(shaker.len());
+    for (j, (&(n, newtons, deg), h)) in shaker.iter().zip(file).enumerate() {
+        let key = |f: &str| format!("structure.shaker[{}].{f}", j + 1);
+        let amplitude = newtons / (scale.big_m * scale.g);
+        ctx.derived(
+            &key("amplitude_n"),
+            &h.amplitude_n,
+            "P = amplitude_n / (M g)",
+            amplitude,
+            amplitude.abs() <= FORCING_MAX,
+            "must lie within +-1e6",
+        )?;
+        let phase = ctx.phase(&key("phase_deg"), &h.phase_deg, deg)?;
+        out.push(Harmonic {
+            n,
+            amplitude,
+            phase,
+        });
+    }
+    Ok(out)
 }
 
 /// A group's `jump = {...}`: its one target (non-dimensional, heights in the reference `y_s`)
