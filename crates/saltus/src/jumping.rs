@@ -752,8 +752,55 @@ pub fn calibrate_with(
     if let Target::Dlfs(v) = target {
         harmonics = harmonics.max(v.len() as u32);
     }
-    let value = |s: &Steady| -> f64 {
-        match target {
+    let goal = match target {
+        Target::ContactRatio(a) => *a,
+        Target::JumpHeight(h) => *h,
+        Target::Dlfs(_) => 0.0,
+    };
+    let mut search = Search {
+        target,
+        person,
+        omega,
+        opts,
+        harmonics,
+        goal,
+        evaluations: 0,
+    };
+    // Two scans, up from standing and down from the top (the branches of jumping may
+    // coexist), each steady state started from the previous one; then each edge between a
+    // stable period-1 point and one without is closed in by bisection (a target may sit just
+    // inside a period doubling).
+    let rest = rigid_floor(person, omega, opts.from)?.rest_state();
+    let mut sweeps: Vec<Vec<Option<Steady>>> = Vec::new();
+    for down in [false, true] {
+        sweeps.push(search.scan(&rest, down)?);
+    }
+    match target {
+        Target::Dlfs(v) => search.least_squares(sweeps, v),
+        _ => search.scalar(sweeps),
+    }
+}
+
+/// The state of one [`calibrate_with`]: the problem, the measure of a steady state against
+/// the target, and the count of steady states computed.
+struct Search<'a> {
+    target: &'a Target,
+    /// The person `(r, gamma)`.
+    person: (f64, f64),
+    omega: f64,
+    opts: &'a CalibrateOptions,
+    /// Harmonics of the DLFs computed (at least those the target names).
+    harmonics: u32,
+    /// The scalar target's value (0 for DLFs, whose measure is the misfit).
+    goal: f64,
+    evaluations: u32,
+}
+
+impl Search<'_> {
+    /// What a steady state achieves of the target: its contact ratio or jump height, or for
+    /// DLFs `t_n` the RMS misfit `sqrt(sum_n (r_n - t_n)^2 / N)` over the `N` named.
+    fn value(&self, s: &Steady) -> f64 {
+        match self.target {
             Target::ContactRatio(_) => s.dlfs.contact_ratio,
             Target::JumpHeight(_) => s.dlfs.jump_height,
             Target::Dlfs(v) => {
@@ -765,103 +812,146 @@ pub fn calibrate_with(
                 (ss / v.len() as f64).sqrt()
             }
         }
-    };
-    let goal = match target {
-        Target::ContactRatio(a) => *a,
-        Target::JumpHeight(h) => *h,
-        Target::Dlfs(_) => 0.0,
-    };
-    let mut evaluations = 0u32;
-    // Two scans, up from standing and down from the top (the branches of jumping may
-    // coexist), each steady state started from the previous one; then each edge between a
-    // stable period-1 point and one without is closed in by bisection (a target may sit just
-    // inside a period doubling).
-    let rest = rigid_floor(person, omega, opts.from)?.rest_state();
-    let amp = |i: usize| opts.from + (opts.to - opts.from) * i as f64 / (opts.scan - 1) as f64;
-    let mut sweeps: Vec<Vec<Option<Steady>>> = Vec::new();
-    for down in [false, true] {
-        let mut start = rest.clone();
-        let mut sweep: Vec<Option<Steady>> = (0..opts.scan).map(|_| None).collect();
-        for j in 0..opts.scan {
-            let i = if down { opts.scan - 1 - j } else { j };
-            evaluations += 1;
-            let s = steady(person, omega, amp(i), &start, opts.transient, harmonics)?;
+    }
+
+    /// Scan point `i`: `A_i = from + (to - from) i / (scan - 1)`.
+    fn amp(&self, i: usize) -> f64 {
+        let opts = self.opts;
+        opts.from + (opts.to - opts.from) * i as f64 / (opts.scan - 1) as f64
+    }
+
+    /// The stable period-1 steady state at `amplitude` ([`steady`]), counted.
+    fn eval(&mut self, amplitude: f64, start: &[f64], transient: u32) -> Result<Option<Steady>> {
+        self.evaluations += 1;
+        steady(
+            self.person,
+            self.omega,
+            amplitude,
+            start,
+            transient,
+            self.harmonics,
+        )
+    }
+
+    /// One scan of the amplitudes `A_i`, up (`down = false`) or down, each steady state started
+    /// from the last orbit found (`rest` before the first); then each edge between a point with
+    /// a stable period-1 orbit and one without closed in ([`Search::close_edge`]), the point
+    /// found inserted between the two.
+    fn scan(&mut self, rest: &[f64], down: bool) -> Result<Vec<Option<Steady>>> {
+        let n = self.opts.scan;
+        let mut start = rest.to_vec();
+        let mut sweep: Vec<Option<Steady>> = (0..n).map(|_| None).collect();
+        for j in 0..n {
+            let i = if down { n - 1 - j } else { j };
+            let s = self.eval(self.amp(i), &start, self.opts.transient)?;
             if let Some(s) = &s {
                 start = s.orbit.x.clone();
             }
             sweep[i] = s;
         }
         let mut refined: Vec<Option<Steady>> = Vec::new();
-        let mut sweep: Vec<Option<Steady>> = sweep;
-        for i in 0..opts.scan {
+        for i in 0..n {
             let this = sweep[i].take();
             let valid = this.is_some();
             let seed_here = this.as_ref().map(|s| s.orbit.x.clone());
             refined.push(this);
-            if i + 1 < opts.scan && sweep[i + 1].is_some() != valid {
-                let (mut good_a, mut bad_a) = if valid {
-                    (amp(i), amp(i + 1))
+            if i + 1 < n && sweep[i + 1].is_some() != valid {
+                let (good_a, bad_a) = if valid {
+                    (self.amp(i), self.amp(i + 1))
                 } else {
-                    (amp(i + 1), amp(i))
+                    (self.amp(i + 1), self.amp(i))
                 };
-                let mut seed = seed_here
+                let seed = seed_here
                     .or_else(|| sweep[i + 1].as_ref().map(|s| s.orbit.x.clone()))
-                    .unwrap_or_else(|| rest.clone());
-                let mut edge: Option<Steady> = None;
-                for _ in 0..30 {
-                    let m = 0.5 * (good_a + bad_a);
-                    evaluations += 1;
-                    match steady(person, omega, m, &seed, 2, harmonics)? {
-                        Some(s) => {
-                            good_a = m;
-                            seed = s.orbit.x.clone();
-                            edge = Some(s);
-                        }
-                        None => bad_a = m,
-                    }
-                }
+                    .unwrap_or_else(|| rest.to_vec());
                 // Between amp(i) and amp(i + 1), so in order after point i.
-                refined.push(edge);
+                refined.push(self.close_edge(good_a, bad_a, seed)?);
             }
         }
-        sweeps.push(refined);
+        Ok(refined)
     }
-    let finish = |s: Steady, evaluations: u32| -> Result<Calibration> {
-        let achieved = value(&s);
-        let params = rigid_floor(person, omega, s.amplitude)?.params().clone();
+
+    /// 30 bisections between `good_a` (an amplitude with a stable period-1 orbit) and `bad_a`
+    /// (one without), each steady state from the last orbit found (`seed` first) after 2
+    /// transient periods: the last one found, the nearest the edge.
+    fn close_edge(
+        &mut self,
+        mut good_a: f64,
+        mut bad_a: f64,
+        mut seed: Vec<f64>,
+    ) -> Result<Option<Steady>> {
+        let mut edge: Option<Steady> = None;
+        for _ in 0..30 {
+            let m = 0.5 * (good_a + bad_a);
+            match self.eval(m, &seed, 2)? {
+                Some(s) => {
+                    good_a = m;
+                    seed = s.orbit.x.clone();
+                    edge = Some(s);
+                }
+                None => bad_a = m,
+            }
+        }
+        Ok(edge)
+    }
+
+    /// The calibration at steady state `s`: `error = achieved - goal` for a scalar target, the
+    /// RMS misfit for DLFs.
+    fn finish(&self, s: Steady) -> Result<Calibration> {
+        let achieved = self.value(&s);
+        let params = rigid_floor(self.person, self.omega, s.amplitude)?
+            .params()
+            .clone();
         Ok(Calibration {
-            target: target.clone(),
+            target: self.target.clone(),
             amplitude: s.amplitude,
             achieved,
-            error: if matches!(target, Target::Dlfs(_)) {
+            error: if matches!(self.target, Target::Dlfs(_)) {
                 achieved
             } else {
-                achieved - goal
+                achieved - self.goal
             },
             dlfs: s.dlfs,
             orbit: s.orbit,
             params,
-            evaluations,
+            evaluations: self.evaluations,
         })
-    };
-    let best_of = |sweeps: &[Vec<Option<Steady>>]| {
+    }
+
+    /// The scan point nearest the target, `(achieved, amplitude)` (NaN where none has a stable
+    /// period-1 orbit).
+    fn best_of(&self, sweeps: &[Vec<Option<Steady>>]) -> (f64, f64) {
+        let goal = self.goal;
         sweeps
             .iter()
             .flatten()
             .flatten()
-            .min_by(|a, b| (value(a) - goal).abs().total_cmp(&(value(b) - goal).abs()))
-            .map(|s| (value(s), s.amplitude))
+            .min_by(|a, b| {
+                (self.value(a) - goal)
+                    .abs()
+                    .total_cmp(&(self.value(b) - goal).abs())
+            })
+            .map(|s| (self.value(s), s.amplitude))
             .unwrap_or((f64::NAN, f64::NAN))
-    };
-    if let Target::Dlfs(v) = target {
-        // Least squares: the best scan point, refined by golden section on its neighbours.
+    }
+
+    /// DLFs `v` by least squares: the scan point of least misfit, refined by golden section
+    /// ([`Search::golden_section`]) between its neighbours in its scan (one scan step either
+    /// side where it has none), within the range.
+    fn least_squares(
+        &mut self,
+        mut sweeps: Vec<Vec<Option<Steady>>>,
+        v: &[f64],
+    ) -> Result<Calibration> {
+        let opts = self.opts;
+        let this = &*self;
         let (si, bi, _) = sweeps
             .iter()
             .enumerate()
             .flat_map(|(si, sw)| {
                 sw.iter()
                     .enumerate()
-                    .filter_map(move |(i, s)| s.as_ref().map(|s| (si, i, value(s))))
+                    .filter_map(move |(i, s)| s.as_ref().map(|s| (si, i, this.value(s))))
             })
             .min_by(|a, b| a.2.total_cmp(&b.2))
             .ok_or_else(|| Error::Unreachable {
@@ -877,138 +967,153 @@ pub fn calibrate_with(
             j.and_then(|j| sw.get(j))
                 .and_then(|s| s.as_ref().map(|s| s.amplitude))
         };
-        let mut best = sw[bi]
+        let best = sw[bi]
             .take()
             .expect("a steady state at the best scan point");
         let step = (opts.to - opts.from) / (opts.scan - 1) as f64;
         let lo0 = near(bi.checked_sub(1), sw).unwrap_or(best.amplitude - step);
         let hi0 = near(Some(bi + 1), sw).unwrap_or(best.amplitude + step);
-        let (mut lo, mut hi) = (lo0.max(opts.from), hi0.min(opts.to));
+        let (lo, hi) = (lo0.max(opts.from), hi0.min(opts.to));
+        let best = self.golden_section(lo, hi, best)?;
+        self.finish(best)
+    }
+
+    /// Golden-section search of the misfit on `[lo, hi]` (at most 50 steps, down to a width of
+    /// `1e-10`), every steady state from `best`'s orbit: the least-misfit steady state seen,
+    /// `best` if none beats it.
+    fn golden_section(&mut self, mut lo: f64, mut hi: f64, mut best: Steady) -> Result<Steady> {
         let seed = best.orbit.x.clone();
-        let eval = |a: f64, evaluations: &mut u32| -> Result<Option<Steady>> {
-            *evaluations += 1;
-            steady(person, omega, a, &seed, opts.transient, harmonics)
-        };
+        let transient = self.opts.transient;
         let r = 0.5 * (5f64.sqrt() - 1.0);
         for _ in 0..50 {
             if hi - lo <= 1e-10 {
                 break;
             }
             let (x1, x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
-            let s1 = eval(x1, &mut evaluations)?;
-            let s2 = eval(x2, &mut evaluations)?;
-            let v1 = s1.as_ref().map_or(f64::INFINITY, &value);
-            let v2 = s2.as_ref().map_or(f64::INFINITY, &value);
+            let s1 = self.eval(x1, &seed, transient)?;
+            let s2 = self.eval(x2, &seed, transient)?;
+            let v1 = s1.as_ref().map_or(f64::INFINITY, |s| self.value(s));
+            let v2 = s2.as_ref().map_or(f64::INFINITY, |s| self.value(s));
             if v1 <= v2 {
                 hi = x2;
-                if let Some(s) = s1.filter(|_| v1 < value(&best)) {
+                if let Some(s) = s1.filter(|_| v1 < self.value(&best)) {
                     best = s;
                 }
             } else {
                 lo = x1;
-                if let Some(s) = s2.filter(|_| v2 < value(&best)) {
+                if let Some(s) = s2.filter(|_| v2 < self.value(&best)) {
                     best = s;
                 }
             }
         }
-        return finish(best, evaluations);
+        Ok(best)
     }
-    // A scalar target: the first sign change of value - goal between neighbouring stable
-    // period-1 scan points.
-    let bracket = sweeps.iter().enumerate().find_map(|(si, sw)| {
-        (1..sw.len())
-            .find(|&i| match (&sw[i - 1], &sw[i]) {
-                (Some(a), Some(b)) => (value(a) - goal) * (value(b) - goal) <= 0.0,
-                _ => false,
-            })
-            .map(|i| (si, i))
-    });
-    let Some((si, i)) = bracket else {
-        let (best, amplitude) = best_of(&sweeps);
-        return Err(Error::Unreachable {
-            key: target.key().into(),
-            value: goal,
-            from: opts.from,
-            to: opts.to,
-            best,
-            amplitude,
+
+    /// A scalar target: the first sign change of `value - goal` between neighbouring stable
+    /// period-1 scan points (the up scan first), closed by [`Search::false_position`]; without
+    /// one, [`Error::Unreachable`] with the scan point nearest the target.
+    fn scalar(&mut self, mut sweeps: Vec<Vec<Option<Steady>>>) -> Result<Calibration> {
+        let goal = self.goal;
+        let this = &*self;
+        let bracket = sweeps.iter().enumerate().find_map(|(si, sw)| {
+            (1..sw.len())
+                .find(|&i| match (&sw[i - 1], &sw[i]) {
+                    (Some(a), Some(b)) => (this.value(a) - goal) * (this.value(b) - goal) <= 0.0,
+                    _ => false,
+                })
+                .map(|i| (si, i))
         });
-    };
-    let mut lo = sweeps[si][i - 1].take().expect("bracket end");
-    let mut hi = sweeps[si][i].take().expect("bracket end");
-    let (mut flo, mut fhi) = (value(&lo) - goal, value(&hi) - goal);
-    if flo == 0.0 {
-        return finish(lo, evaluations);
-    }
-    if fhi == 0.0 {
-        return finish(hi, evaluations);
-    }
-    // Illinois false position, with a bisection whenever the new point has no stable
-    // period-1 orbit.
-    let mut side = 0i32;
-    for _ in 0..100 {
-        let (a, b) = (lo.amplitude, hi.amplitude);
-        let mut m = b - fhi * (b - a) / (fhi - flo);
-        if !(m > a.min(b) && m < a.max(b)) {
-            m = 0.5 * (a + b);
-        }
-        let seed = if (m - a).abs() < (m - b).abs() {
-            lo.orbit.x.clone()
-        } else {
-            hi.orbit.x.clone()
+        let Some((si, i)) = bracket else {
+            let (best, amplitude) = self.best_of(&sweeps);
+            return Err(Error::Unreachable {
+                key: self.target.key().into(),
+                value: goal,
+                from: self.opts.from,
+                to: self.opts.to,
+                best,
+                amplitude,
+            });
         };
-        evaluations += 1;
-        let s = match steady(person, omega, m, &seed, 4, harmonics)? {
-            Some(s) => s,
-            None => {
-                let mid = 0.5 * (a + b);
-                evaluations += 1;
-                match steady(person, omega, mid, &seed, opts.transient, harmonics)? {
-                    Some(s) => s,
-                    None => break,
+        let lo = sweeps[si][i - 1].take().expect("bracket end");
+        let hi = sweeps[si][i].take().expect("bracket end");
+        self.false_position(lo, hi)
+    }
+
+    /// Illinois false position on `value - goal` between the bracket ends `lo` and `hi` (at most
+    /// 100 steps; done at `|value - goal| <= tol`), each steady state after 4 transient periods
+    /// from the nearer end's orbit, and a bisection (after `opts.transient` periods) whenever
+    /// that has no stable period-1 orbit. Where the bracket cannot be closed to the tolerance:
+    /// the end closer to the target if within `1e-8`, else [`Error::Unreachable`] (the target
+    /// falls in a jump of the response: two branches of jumping meet the bracket).
+    fn false_position(&mut self, mut lo: Steady, mut hi: Steady) -> Result<Calibration> {
+        let goal = self.goal;
+        let (mut flo, mut fhi) = (self.value(&lo) - goal, self.value(&hi) - goal);
+        if flo == 0.0 {
+            return self.finish(lo);
+        }
+        if fhi == 0.0 {
+            return self.finish(hi);
+        }
+        let mut side = 0i32;
+        for _ in 0..100 {
+            let (a, b) = (lo.amplitude, hi.amplitude);
+            let mut m = b - fhi * (b - a) / (fhi - flo);
+            if !(m > a.min(b) && m < a.max(b)) {
+                m = 0.5 * (a + b);
+            }
+            let seed = if (m - a).abs() < (m - b).abs() {
+                lo.orbit.x.clone()
+            } else {
+                hi.orbit.x.clone()
+            };
+            let s = match self.eval(m, &seed, 4)? {
+                Some(s) => s,
+                None => {
+                    let mid = 0.5 * (a + b);
+                    match self.eval(mid, &seed, self.opts.transient)? {
+                        Some(s) => s,
+                        None => break,
+                    }
                 }
+            };
+            let fm = self.value(&s) - goal;
+            if fm.abs() <= self.opts.tol {
+                return self.finish(s);
             }
-        };
-        let fm = value(&s) - goal;
-        if fm.abs() <= opts.tol {
-            return finish(s, evaluations);
-        }
-        if (hi.amplitude - lo.amplitude).abs() <= 1e-13 {
-            break;
-        }
-        if fm * flo < 0.0 {
-            hi = s;
-            fhi = fm;
-            if side == 1 {
-                flo *= 0.5;
+            if (hi.amplitude - lo.amplitude).abs() <= 1e-13 {
+                break;
             }
-            side = 1;
+            if fm * flo < 0.0 {
+                hi = s;
+                fhi = fm;
+                if side == 1 {
+                    flo *= 0.5;
+                }
+                side = 1;
+            } else {
+                lo = s;
+                flo = fm;
+                if side == -1 {
+                    fhi *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        let best = if (self.value(&lo) - goal).abs() <= (self.value(&hi) - goal).abs() {
+            lo
         } else {
-            lo = s;
-            flo = fm;
-            if side == -1 {
-                fhi *= 0.5;
-            }
-            side = -1;
+            hi
+        };
+        if (self.value(&best) - goal).abs() <= 1e-8 {
+            return self.finish(best);
         }
+        Err(Error::Unreachable {
+            key: self.target.key().into(),
+            value: goal,
+            from: self.opts.from,
+            to: self.opts.to,
+            best: self.value(&best),
+            amplitude: best.amplitude,
+        })
     }
-    // The bracket could not be closed to the tolerance: the end closer to the target, if it
-    // is close (1e-8), else the target falls in a jump of the response (two branches of
-    // jumping meet the bracket) and is unreachable.
-    let best = if (value(&lo) - goal).abs() <= (value(&hi) - goal).abs() {
-        lo
-    } else {
-        hi
-    };
-    if (value(&best) - goal).abs() <= 1e-8 {
-        return finish(best, evaluations);
-    }
-    Err(Error::Unreachable {
-        key: target.key().into(),
-        value: goal,
-        from: opts.from,
-        to: opts.to,
-        best: value(&best),
-        amplitude: best.amplitude,
-    })
 }
