@@ -33,7 +33,7 @@
 use crate::analysis::classify::CHAOS_THRESHOLD;
 use crate::analysis::lyapunov::spectrum;
 use crate::analysis::section::periodicity;
-use crate::analysis::simulate::{HybridRun, WINDOW_WITHOUT_PERIOD};
+use crate::analysis::simulate::{HybridPeriodStats, HybridRun, WINDOW_WITHOUT_PERIOD};
 use crate::error::{Error, Result};
 use crate::jumping::{Dlfs, dlfs, drop_out};
 use crate::models::jumper_structure::{CoupledParams, Group, JumperStructure, Structure};
@@ -699,12 +699,7 @@ pub fn assess_model(
     let kk = p.groups.len();
     let si = &sc.si;
     let plan = plan(sc, sys, opts)?;
-    let tau_a = (plan.transient - plan.lead) as f64 * plan.period;
-    let tau_start = plan.transient as f64 * plan.period;
-    let tau_end = tau_start + plan.periods as f64 * plan.period;
-    let spp = plan.samples_per_period as usize;
-    let skip = plan.lead as usize * spp;
-    let dt = plan.period_s / spp as f64;
+    let win = Window::of(&plan);
     // One propagation: the statistics of each period, the samples of the lead-in and the
     // window, and the exact segments of the window for the DLFs.
     let config = crate::simulate::RunConfig {
@@ -713,6 +708,125 @@ pub fn assess_model(
         samples_per_period: 0,
         ..sc.run.config()
     };
+    let (r, sampler, log) = propagate(sc, sys, &plan, &config, win.tau_a, histories)?;
+    let x_start = if plan.lead > 0 {
+        r.poincare[plan.lead as usize - 1].to_vec()
+    } else if plan.transient > 0 {
+        advance(sys, 0.0, &sc.initial, win.tau_start)?
+    } else {
+        sc.initial.clone()
+    };
+    // The acceleration record, lead-in included; the window is `skip..`.
+    let acc: Vec<f64> = sampler.acc.iter().map(|a| si.acceleration(*a)).collect();
+    if acc.len() < win.skip + 2 {
+        return Err(Error::Zero {
+            what: "samples of the window",
+        });
+    }
+    let w_static = Scenario::static_equilibrium(p)[2 * kk];
+    let (vib, wb) = structure_vibration(&acc, &sampler.w, w_static, &win, si, opts)?;
+
+    let periodic = sys.period().is_some();
+    // The periodicity of the window.
+    let points = &r.poincare[plan.lead as usize..];
+    let period = if periodic {
+        periodicity(points, sc.run.tolerance)
+    } else {
+        0
+    };
+    // The groups.
+    let facts = WindowFacts {
+        win: &win,
+        plan: &plan,
+        period,
+        periods: u32::try_from(plan.periods).map_err(|_| Error::InvalidKey {
+            key: "duration_s".into(),
+            value: opts.duration_s,
+            requirement: "too many forcing periods".into(),
+        })?,
+        kept: &r.periods[plan.lead as usize..],
+        admissibility: config.admissibility,
+    };
+    let mut groups = Vec::with_capacity(kk);
+    for k in 0..kk {
+        groups.push(group_report(sc, sys, k, &log, &facts, opts)?);
+    }
+    let regime = regime_report(sys, &r, win.tau_start, &x_start, plan.periods, period)?;
+
+    let modes = modes(p, si.reference_hz(), si.modal_mass_kg)?;
+    let admissible = groups.iter().all(|g| g.admissible);
+    let peak_force = groups.iter().map(|g| g.peak_force_bw).fold(0.0, f64::max);
+    let checks = check_limits(&opts.limits, &vib, &modes, peak_force);
+    let histories = if histories {
+        window_histories(&sampler, &acc, &wb, w_static, &win, si, opts.rms_window_s)?
+    } else {
+        Histories::default()
+    };
+
+    Ok(Assessment {
+        title: sc.input.title.clone(),
+        file: sc.file.clone(),
+        options: opts.clone(),
+        rate_hz: p.omega * si.reference_hz(),
+        transient_periods: plan.transient,
+        periods: plan.periods,
+        period_s: plan.period_s,
+        lead_periods: plan.lead,
+        dt_s: win.dt,
+        modes,
+        vibration: vib,
+        groups,
+        regime,
+        admissible,
+        checks,
+        scenario: sc.describe(),
+        histories,
+    })
+}
+
+/// Where the assessed window lies in `tau`, and its samples.
+struct Window {
+    /// Start of the lead-in (where the sampling and the weighting filters start),
+    /// `(transient - lead) T`.
+    tau_a: f64,
+    /// Start of the window, `transient T`.
+    tau_start: f64,
+    /// Its end, `tau_start + periods T`.
+    tau_end: f64,
+    /// Samples of the lead-in: the window's are `skip..`.
+    skip: usize,
+    /// Time step of the samples, s: `T_s / spp`.
+    dt: f64,
+}
+
+impl Window {
+    /// The window of `plan`.
+    fn of(plan: &Plan) -> Window {
+        let tau_start = plan.transient as f64 * plan.period;
+        let spp = plan.samples_per_period as usize;
+        Window {
+            tau_a: (plan.transient - plan.lead) as f64 * plan.period,
+            tau_start,
+            tau_end: tau_start + plan.periods as f64 * plan.period,
+            skip: plan.lead as usize * spp,
+            dt: plan.period_s / spp as f64,
+        }
+    }
+}
+
+/// The propagation of an assessment, from the scenario's initial state over `config` (the
+/// transient up to the lead-in, then the lead-in and the window): the statistics of each period,
+/// the samples on the grid `tau_a + j T / spp` ([`Sampler`]; the time and the crowd force only
+/// with `histories`), and the exact segments for the DLFs.
+fn propagate<'a>(
+    sc: &Scenario,
+    sys: &'a JumperStructure,
+    plan: &Plan,
+    config: &crate::simulate::RunConfig,
+    tau_a: f64,
+    histories: bool,
+) -> Result<(HybridRun, Sampler<'a>, crate::jumping::SegmentLog)> {
+    let spp = plan.samples_per_period as usize;
     let mut sampler = Sampler {
         sys,
         tau0: tau_a,
@@ -730,28 +844,29 @@ pub fn assess_model(
         sys,
         0.0,
         &sc.initial,
-        &config,
+        config,
         &mut (&mut sampler, &mut log),
     )?;
-    let x_start = if plan.lead > 0 {
-        r.poincare[plan.lead as usize - 1].to_vec()
-    } else if plan.transient > 0 {
-        advance(sys, 0.0, &sc.initial, tau_start)?
-    } else {
-        sc.initial.clone()
-    };
-    // The acceleration record, lead-in included; the window is `skip..`.
-    let acc: Vec<f64> = sampler.acc.iter().map(|a| si.acceleration(*a)).collect();
-    if acc.len() < skip + 2 {
-        return Err(Error::Zero {
-            what: "samples of the window",
-        });
-    }
+    Ok((r, sampler, log))
+}
+
+/// The structure's vibration over the window, from the acceleration record `acc` (m/s^2, lead-in
+/// included) and the displacement `w` (non-dimensional; `w_static` with the crowd standing):
+/// peaks, RMS, the largest running RMS over `rms_window_s`, the VDVs, unweighted and weighted
+/// (`Wb`, `Wk`, each filter run from the start of the lead-in); with the `Wb`-weighted record.
+fn structure_vibration(
+    acc: &[f64],
+    w: &[f64],
+    w_static: f64,
+    win: &Window,
+    si: &crate::units::SiScale,
+    opts: &AssessOptions,
+) -> Result<(Vibration, Vec<f64>)> {
+    let (skip, dt) = (win.skip, win.dt);
     let window = &acc[skip..];
-    let w_static = Scenario::static_equilibrium(p)[2 * kk];
     let peak = vibration::peak(window, dt)?;
     let mut vib = Vibration {
-        peak_displacement_mm: sampler.w[skip..]
+        peak_displacement_mm: w[skip..]
             .iter()
             .map(|w| si.millimetres(w - w_static).abs())
             .fold(0.0, f64::max),
@@ -769,128 +884,173 @@ pub fn assess_model(
     let m = vibration::max_running_rms(window, dt, opts.rms_window_s)?;
     vib.max_rms = m.value;
     vib.max_rms_time_s = m.time;
-    let wb = vibration::weight(Weighting::Wb, &acc, dt)?;
-    let wk = vibration::weight(Weighting::Wk, &acc, dt)?;
+    let wb = vibration::weight(Weighting::Wb, acc, dt)?;
+    let wk = vibration::weight(Weighting::Wk, acc, dt)?;
     vib.max_rms_wb = vibration::max_running_rms(&wb[skip..], dt, opts.rms_window_s)?.value;
     vib.max_rms_wk = vibration::max_running_rms(&wk[skip..], dt, opts.rms_window_s)?.value;
     vib.vdv_wb = vibration::vdv(&wb[skip..], dt)?;
     vib.vdv_wk = vibration::vdv(&wk[skip..], dt)?;
+    Ok((vib, wb))
+}
 
-    let periodic = sys.period().is_some();
-    // The periodicity of the window.
-    let points = &r.poincare[plan.lead as usize..];
-    let period = if periodic {
-        periodicity(points, sc.run.tolerance)
+/// What each group's report needs of the window.
+struct WindowFacts<'a> {
+    win: &'a Window,
+    plan: &'a Plan,
+    /// The periodicity of the window's Poincare points (0: none).
+    period: usize,
+    /// Forcing periods in the window.
+    periods: u32,
+    /// The statistics of the window's periods.
+    kept: &'a [HybridPeriodStats],
+    /// The `[run]` limits of admissibility.
+    admissibility: crate::model::Admissibility,
+}
+
+/// Group `k`'s jump over the window: the DLFs on the structure (of one period of the orbit, the
+/// last, where the window is periodic; else of the whole window), those of the same jumper on a
+/// rigid floor ([`rigid_dlfs`]) and the drop-out ratio, the contact ratio, flight time
+/// `(1 - contact ratio) T_s / rate_k`, jump height and peak force, and the admissibility of the
+/// lowest `f_k` and `z_k` of the window's periods.
+fn group_report(
+    sc: &Scenario,
+    sys: &JumperStructure,
+    k: usize,
+    log: &crate::jumping::SegmentLog,
+    facts: &WindowFacts<'_>,
+    opts: &AssessOptions,
+) -> Result<GroupReport> {
+    let si = &sc.si;
+    let (win, plan, period) = (facts.win, facts.plan, facts.period);
+    let sg = &sc.input.groups[k];
+    // A periodic window's DLFs are those of one period of its orbit (its last); else
+    // the window's.
+    let on: Dlfs = if period > 0 {
+        let tau = win.tau_end - period as f64 * plan.period;
+        log.dlfs(sys, k, tau, period as u32, opts.harmonics)?
     } else {
-        0
+        log.dlfs(sys, k, win.tau_start, facts.periods, opts.harmonics)?
     };
-    // The groups.
-    let kept_stats = &r.periods[plan.lead as usize..];
-    let mut groups = Vec::with_capacity(kk);
-    let periods_u32 = u32::try_from(plan.periods).map_err(|_| Error::InvalidKey {
-        key: "duration_s".into(),
-        value: opts.duration_s,
-        requirement: "too many forcing periods".into(),
-    })?;
-    for k in 0..kk {
-        let sg = &sc.input.groups[k];
-        // A periodic window's DLFs are those of one period of its orbit (its last); else
-        // the window's.
-        let on: Dlfs = if period > 0 {
-            let tau = tau_end - period as f64 * plan.period;
-            log.dlfs(sys, k, tau, period as u32, opts.harmonics)?
-        } else {
-            log.dlfs(sys, k, tau_start, periods_u32, opts.harmonics)?
-        };
-        let twin = rigid_twin(sys, k)?;
-        // Started as the group starts (a calibrated jumper on its orbit), the floor at rest.
-        let mut rest = twin.rest_state();
-        rest[0] = sc.initial[2 * k];
-        rest[1] = sc.initial[2 * k + 1];
-        let x_rigid = advance(&twin, 0.0, &rest, tau_start)?;
-        let rigid_period = match twin.period() {
-            Some(_) => {
-                let pts = crate::analysis::section::points(&twin, tau_start, &x_rigid, 16)?;
-                periodicity(&pts, sc.run.tolerance)
-            }
-            None => 0,
-        };
-        let rigid = dlfs(
-            &twin,
-            0,
-            tau_start,
-            &x_rigid,
-            if rigid_period > 0 {
-                rigid_period as u32
-            } else {
-                periods_u32
-            },
-            opts.harmonics,
-        )?;
-        let f_min = kept_stats
-            .iter()
-            .map(|s| s.groups[k].f_min)
-            .fold(f64::INFINITY, f64::min);
-        let z_min = kept_stats
-            .iter()
-            .map(|s| s.groups[k].z_min)
-            .fold(f64::INFINITY, f64::min);
-        let adm = crate::simulate::AdmissibilityReport::judge(config.admissibility, f_min, z_min);
-        let jump_period_s = plan.period_s / sys.rates()[k];
-        groups.push(GroupReport {
-            name: sg
-                .name
-                .clone()
-                .unwrap_or_else(|| format!("group {}", k + 1)),
-            people: sg.people,
-            contact_ratio: on.contact_ratio,
-            flight_time_s: (1.0 - on.contact_ratio).max(0.0) * jump_period_s,
-            take_offs_per_period: on.take_offs,
-            jump_height_mm: si.millimetres(on.jump_height),
-            peak_force_n: si.person_newtons(k, on.peak_force),
-            peak_force_bw: on.peak_force,
-            drop_out: drop_out(&on, &rigid),
-            dlfs: on.amplitudes,
-            rigid_dlfs: rigid.amplitudes,
-            admissible: adm.ok,
-            min_relative_mm: si.millimetres(z_min),
-        });
-    }
+    let rigid = rigid_dlfs(sc, sys, k, win.tau_start, facts.periods, opts.harmonics)?;
+    let f_min = facts
+        .kept
+        .iter()
+        .map(|s| s.groups[k].f_min)
+        .fold(f64::INFINITY, f64::min);
+    let z_min = facts
+        .kept
+        .iter()
+        .map(|s| s.groups[k].z_min)
+        .fold(f64::INFINITY, f64::min);
+    let adm = crate::simulate::AdmissibilityReport::judge(facts.admissibility, f_min, z_min);
+    let jump_period_s = plan.period_s / sys.rates()[k];
+    Ok(GroupReport {
+        name: sg
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("group {}", k + 1)),
+        people: sg.people,
+        contact_ratio: on.contact_ratio,
+        flight_time_s: (1.0 - on.contact_ratio).max(0.0) * jump_period_s,
+        take_offs_per_period: on.take_offs,
+        jump_height_mm: si.millimetres(on.jump_height),
+        peak_force_n: si.person_newtons(k, on.peak_force),
+        peak_force_bw: on.peak_force,
+        drop_out: drop_out(&on, &rigid),
+        dlfs: on.amplitudes,
+        rigid_dlfs: rigid.amplitudes,
+        admissible: adm.ok,
+        min_relative_mm: si.millimetres(z_min),
+    })
+}
 
-    // The regime.
-    let (lambda1, stderr) = if periodic {
-        let s = spectrum(sys, tau_start, &x_start, 0, plan.periods)?;
+/// The DLFs of group `k`'s jumper on a rigid floor ([`rigid_twin`]), started as the group starts
+/// (a calibrated jumper on its orbit) with the floor at rest and run to `tau_start`: of one
+/// period of its orbit where the rigid floor's motion is periodic (to 16), else of `periods`
+/// forcing periods.
+fn rigid_dlfs(
+    sc: &Scenario,
+    sys: &JumperStructure,
+    k: usize,
+    tau_start: f64,
+    periods: u32,
+    harmonics: u32,
+) -> Result<Dlfs> {
+    let twin = rigid_twin(sys, k)?;
+    let mut rest = twin.rest_state();
+    rest[0] = sc.initial[2 * k];
+    rest[1] = sc.initial[2 * k + 1];
+    let x_rigid = advance(&twin, 0.0, &rest, tau_start)?;
+    let rigid_period = match twin.period() {
+        Some(_) => {
+            let pts = crate::analysis::section::points(&twin, tau_start, &x_rigid, 16)?;
+            periodicity(&pts, sc.run.tolerance)
+        }
+        None => 0,
+    };
+    dlfs(
+        &twin,
+        0,
+        tau_start,
+        &x_rigid,
+        if rigid_period > 0 {
+            rigid_period as u32
+        } else {
+            periods
+        },
+        harmonics,
+    )
+}
+
+/// The crowd's regime over the window: the largest Lyapunov exponent per forcing period with
+/// its standard error from `x_start` at `tau_start` over `periods` (NaN without a common
+/// period), and the label ([`regime_label`]).
+fn regime_report(
+    sys: &JumperStructure,
+    r: &HybridRun,
+    tau_start: f64,
+    x_start: &[f64],
+    periods: u64,
+    period: usize,
+) -> Result<RegimeReport> {
+    let (lambda1, stderr) = if sys.period().is_some() {
+        let s = spectrum(sys, tau_start, x_start, 0, periods)?;
         (s.per_period[0], s.lambda1_stderr)
     } else {
         (f64::NAN, f64::NAN)
     };
+    Ok(RegimeReport {
+        label: regime_label(&r.summary.regime, lambda1, stderr, period),
+        period,
+        lambda1,
+        lambda1_stderr: stderr,
+    })
+}
+
+/// The regime's label: the run's own `bobbing` or `airborne`; else `chaotic` where `lambda1`
+/// exceeds `max(CHAOS_THRESHOLD, 3 stderr)`, `P<n>` for Poincare periodicity `n`, or
+/// `aperiodic`.
+fn regime_label(summary_label: &str, lambda1: f64, stderr: f64, period: usize) -> String {
     let bar = if stderr.is_finite() {
         CHAOS_THRESHOLD.max(3.0 * stderr)
     } else {
         CHAOS_THRESHOLD
     };
-    let summary_label = &r.summary.regime;
-    let label = if summary_label != "bobbing" && summary_label != "airborne" && lambda1 > bar {
+    if summary_label != "bobbing" && summary_label != "airborne" && lambda1 > bar {
         "chaotic".to_string()
     } else if period > 0 && summary_label != "bobbing" && summary_label != "airborne" {
         format!("P{period}")
     } else if summary_label == "bobbing" || summary_label == "airborne" {
-        summary_label.clone()
+        summary_label.to_string()
     } else {
         "aperiodic".to_string()
-    };
-    let regime = RegimeReport {
-        label,
-        period,
-        lambda1,
-        lambda1_stderr: stderr,
-    };
+    }
+}
 
-    let modes = modes(p, si.reference_hz(), si.modal_mass_kg)?;
-    let admissible = groups.iter().all(|g| g.admissible);
-    let peak_force = groups.iter().map(|g| g.peak_force_bw).fold(0.0, f64::max);
-    let checks = opts
-        .limits
+/// Each limit checked against its quantity: the vibration's, the empty structure's frequency,
+/// or the largest peak force of any group (body weights).
+fn check_limits(limits: &[Limit], vib: &Vibration, modes: &Modes, peak_force: f64) -> Vec<Check> {
+    limits
         .iter()
         .map(|l| {
             let v = match l.quantity {
@@ -906,48 +1066,38 @@ pub fn assess_model(
             };
             Check::new(l, v)
         })
-        .collect();
+        .collect()
+}
 
-    let histories = if histories {
-        let rms = vibration::running_rms(&wb, dt, opts.rms_window_s)?;
-        Histories {
-            t_s: sampler.tau[skip..]
-                .iter()
-                .map(|t| si.seconds(t - tau_start))
-                .collect(),
-            displacement_mm: sampler.w[skip..]
-                .iter()
-                .map(|w| si.millimetres(w - w_static))
-                .collect(),
-            acceleration: acc[skip..].to_vec(),
-            rms_wb: rms[skip..].to_vec(),
-            crowd_force_kn: sampler.force[skip..]
-                .iter()
-                .map(|f| -1e-3 * si.structure_newtons(*f))
-                .collect(),
-        }
-    } else {
-        Histories::default()
-    };
-
-    Ok(Assessment {
-        title: sc.input.title.clone(),
-        file: sc.file.clone(),
-        options: opts.clone(),
-        rate_hz: p.omega * si.reference_hz(),
-        transient_periods: plan.transient,
-        periods: plan.periods,
-        period_s: plan.period_s,
-        lead_periods: plan.lead,
-        dt_s: dt,
-        modes,
-        vibration: vib,
-        groups,
-        regime,
-        admissible,
-        checks,
-        scenario: sc.describe(),
-        histories,
+/// The window's time histories: time from its start (s), the structure's displacement from the
+/// crowd-standing static position (mm), its acceleration, the running RMS of the `Wb`-weighted
+/// acceleration `wb` over `rms_window_s`, and the crowd's force on the structure (kN).
+fn window_histories(
+    sampler: &Sampler<'_>,
+    acc: &[f64],
+    wb: &[f64],
+    w_static: f64,
+    win: &Window,
+    si: &crate::units::SiScale,
+    rms_window_s: f64,
+) -> Result<Histories> {
+    let skip = win.skip;
+    let rms = vibration::running_rms(wb, win.dt, rms_window_s)?;
+    Ok(Histories {
+        t_s: sampler.tau[skip..]
+            .iter()
+            .map(|t| si.seconds(t - win.tau_start))
+            .collect(),
+        displacement_mm: sampler.w[skip..]
+            .iter()
+            .map(|w| si.millimetres(w - w_static))
+            .collect(),
+        acceleration: acc[skip..].to_vec(),
+        rms_wb: rms[skip..].to_vec(),
+        crowd_force_kn: sampler.force[skip..]
+            .iter()
+            .map(|f| -1e-3 * si.structure_newtons(*f))
+            .collect(),
     })
 }
 
@@ -1093,9 +1243,23 @@ fn limits_note(out: &mut String) {
 
 impl Assessment {
     /// The report as Markdown; `figure` is the file name of the time-history figure, if drawn.
+    /// Its sections in order: the summary with the verdict, the checks, the structure's modes,
+    /// its vibration, the crowd, the scenario and the model's limits.
     pub fn markdown(&self, figure: Option<&str>) -> String {
-        use std::fmt::Write as _;
         let mut o = String::new();
+        self.md_summary(&mut o);
+        self.md_checks(&mut o);
+        self.md_modes(&mut o);
+        self.md_vibration(&mut o, figure);
+        self.md_crowd(&mut o);
+        self.md_scenario(&mut o);
+        o
+    }
+
+    /// The title, the run's set-up (transient, window, sampling, filters' lead-in) and the
+    /// verdict: checks passed, regime, admissibility.
+    fn md_summary(&self, o: &mut String) {
+        use std::fmt::Write as _;
         let title = self.title.as_deref().unwrap_or(&self.file);
         let _ = writeln!(o, "# Assessment: {title}\n");
         let _ = writeln!(
@@ -1136,6 +1300,12 @@ impl Assessment {
                 "**not** physically admissible (see the groups)"
             }
         );
+    }
+
+    /// The table of the checks (value, limit, pass or fail, margin, source) and the note on the
+    /// default limits.
+    fn md_checks(&self, o: &mut String) {
+        use std::fmt::Write as _;
         let _ = writeln!(o, "## Checks\n");
         let _ = writeln!(
             o,
@@ -1161,7 +1331,14 @@ impl Assessment {
                 c.limit.source
             );
         }
-        limits_note(&mut o);
+        limits_note(o);
+    }
+
+    /// The empty structure's mode, the occupied structure's modes (frequency, damping ratio,
+    /// the structure's share of kinetic energy), overdamped rates, and the crowd's added mass
+    /// and damping.
+    fn md_modes(&self, o: &mut String) {
+        use std::fmt::Write as _;
         let m = &self.modes;
         let _ = writeln!(o, "\n## The structure: empty and occupied\n");
         let _ = writeln!(
@@ -1210,6 +1387,11 @@ impl Assessment {
             },
             m.added_damping
         );
+    }
+
+    /// The table of the structure's vibration over the window, and the figure.
+    fn md_vibration(&self, o: &mut String, figure: Option<&str>) {
+        use std::fmt::Write as _;
         let v = &self.vibration;
         let _ = writeln!(o, "## The structure's vibration over the window\n");
         let _ = writeln!(o, "| quantity | value |");
@@ -1239,6 +1421,12 @@ impl Assessment {
                  crowd's force]({f})\n"
             );
         }
+    }
+
+    /// The regime (Poincare periodicity, largest Lyapunov exponent) and the table of the
+    /// groups' jumps (contact ratio, flight, height, peak force, DLFs, drop-out, admissibility).
+    fn md_crowd(&self, o: &mut String) {
+        use std::fmt::Write as _;
         let _ = writeln!(o, "\n## The crowd\n");
         let _ = writeln!(
             o,
@@ -1277,6 +1465,11 @@ impl Assessment {
              in body weights; the drop-out ratio is each DLF over the same jumper's on a rigid \
              floor (the load an empty-structure analysis would apply).\n"
         );
+    }
+
+    /// The scenario's inputs ([`Scenario::describe`]) and the limits of the model.
+    fn md_scenario(&self, o: &mut String) {
+        use std::fmt::Write as _;
         let _ = writeln!(o, "## The scenario\n");
         let _ = writeln!(o, "```text\n{}```\n", self.scenario);
         let _ = writeln!(o, "## Limits of the model\n");
@@ -1287,7 +1480,6 @@ impl Assessment {
              structure's motion); contact is unilateral and the foot never slips. Every number \
              above comes from the exact piecewise-linear solution of that model."
         );
-        o
     }
 }
 
