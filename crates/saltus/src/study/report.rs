@@ -211,10 +211,27 @@ fn trend_table(md: &mut String, t: &Trend) {
     let _ = writeln!(md, "\n{}.\n", trend_words(t));
 }
 
-/// The report's text.
+/// The report's text: the set-up, why the actuator is fixed, the rigid floor, each structure,
+/// the comparison with Yao et al., the model's limits and the figures.
 pub fn markdown(s: &Study, figures: &[(String, String)]) -> String {
-    let cfg = &s.config;
     let mut md = String::new();
+    md_setup(&mut md, s);
+    md_calibration(&mut md, s);
+    md_rigid(&mut md, s);
+    md_structures(&mut md, s);
+    md_trends(&mut md, s);
+    md_limits(&mut md, s.config.window);
+    let _ = writeln!(md, "## Figures\n");
+    for (title, file) in figures {
+        let _ = writeln!(md, "### {title}\n\n![{title}]({file})\n");
+    }
+    md
+}
+
+/// The question, what was run and how long it took, and the set-up: the person, the actuator,
+/// the structures, the sweeps and the continuation.
+fn md_setup(md: &mut String, s: &Study) {
+    let cfg = &s.config;
     let _ = writeln!(
         md,
         "# Can a person jump periodically at the natural frequency of the structure?\n\n\
@@ -249,6 +266,12 @@ pub fn markdown(s: &Study, figures: &[(String, String)]) -> String {
         cfg.transient,
         cfg.keep
     );
+}
+
+/// Why the actuator is fixed: the table of `saltus calibrate` at each rate (contact ratio 1/3
+/// on a rigid floor), and what the fixed `A` gives on the rigid floor near 2 Hz.
+fn md_calibration(md: &mut String, s: &Study) {
+    let cfg = &s.config;
     let _ = writeln!(
         md,
         "### Why a fixed actuator, not one calibrated at each rate\n\n\
@@ -298,6 +321,10 @@ pub fn markdown(s: &Study, figures: &[(String, String)]) -> String {
             cfg.actuator, d.rate_hz, d.contact_ratio, d.dlfs[0], d.dlfs[1], d.dlfs[2]
         );
     }
+}
+
+/// The rigid floor (`mu = 0`): its stable period-1 rates, bobbing, and boundaries.
+fn md_rigid(md: &mut String, s: &Study) {
     let r = &s.rigid;
     let _ = writeln!(
         md,
@@ -307,6 +334,13 @@ pub fn markdown(s: &Study, figures: &[(String, String)]) -> String {
         fmt_set(&r.bobbing),
         boundaries_text(r)
     );
+}
+
+/// The structures: what the columns mean, then per `f_s` the table of its cases
+/// ([`md_case_rows`]) and the list of their bifurcations and occupied frequencies
+/// ([`md_bifurcations`]).
+fn md_structures(md: &mut String, s: &Study) {
+    let cfg = &s.config;
     let _ = writeln!(md, "## The structures\n");
     let _ = writeln!(
         md,
@@ -327,80 +361,99 @@ pub fn markdown(s: &Study, figures: &[(String, String)]) -> String {
             "| mu | zeta | stable P1 (Hz) | P-n, n>=2 (Hz) | chaos (Hz) [lambda1] | h | lost (Hz) | drop-out r_h | peak accel (m/s^2) | sweeps' P1 in stable set |\n|---|---|---|---|---|---|---|---|---|---|"
         );
         for c in s.cases.iter().filter(|c| c.structure_hz == fs) {
-            let res = if c.resonances.is_empty() {
-                vec![None]
-            } else {
-                c.resonances.iter().map(Some).collect()
-            };
-            for (k, rr) in res.into_iter().enumerate() {
-                let head = if k == 0 {
-                    format!(
-                        "| {} | {:.0}% | {} | {} | {} {} |",
-                        c.mu,
-                        100.0 * c.zeta,
-                        fmt_set(&c.stable_p1),
-                        fmt_set(&c.periodic_n),
-                        fmt_set(&c.chaotic),
-                        if c.max_lambda1.is_finite() {
-                            format!("[{:.3}]", c.max_lambda1)
-                        } else {
-                            String::new()
-                        }
-                    )
-                } else {
-                    "| | | | | |".into()
-                };
-                let tail = match rr {
-                    Some(r) => format!(
-                        " {} | {:.3} | {} / {} | {} / {} |",
-                        r.harmonic,
-                        r.lost_hz,
-                        fmt_num(r.drop_out[0], 2),
-                        fmt_num(r.drop_out[1], 2),
-                        fmt_num(r.peak_accel_ms2[0], 2),
-                        fmt_num(r.peak_accel_ms2[1], 2)
-                    ),
-                    None => " | | | |".into(),
-                };
-                let agree = if k == 0 {
-                    format!(" {}/{} |", c.agreement.p1_confirmed, c.agreement.p1_points)
-                } else {
-                    " |".into()
-                };
-                let _ = writeln!(md, "{head}{tail}{agree}");
-            }
+            md_case_rows(md, c);
         }
-        let _ = writeln!(
-            md,
-            "\nThe bifurcations located on each case's period-1 branches (Hz), and the natural \
-             frequencies of the structure with the person standing on it (the crowd's mass \
-             shifts the resonance the jumper meets while in contact away from f_s as mu \
-             grows):\n"
-        );
-        for c in s.cases.iter().filter(|c| c.structure_hz == fs) {
-            let _ = writeln!(
-                md,
-                "- mu = {}, zeta = {:.0}% (occupied structure, everyone in contact: {} Hz): {}{}",
+        md_bifurcations(md, s, fs);
+        let _ = writeln!(md);
+    }
+}
+
+/// The rows of one case in its structure's table: one per resonance (one row without any), the
+/// case's own columns (mu, zeta, stable P1, P-n, chaos with its largest `lambda1`, agreement)
+/// on the first.
+fn md_case_rows(md: &mut String, c: &Case) {
+    let res = if c.resonances.is_empty() {
+        vec![None]
+    } else {
+        c.resonances.iter().map(Some).collect()
+    };
+    for (k, rr) in res.into_iter().enumerate() {
+        let head = if k == 0 {
+            format!(
+                "| {} | {:.0}% | {} | {} | {} {} |",
                 c.mu,
                 100.0 * c.zeta,
-                c.occupied_hz
-                    .iter()
-                    .map(|f| format!("{f:.2}"))
-                    .collect::<Vec<_>>()
-                    .join(" and "),
-                boundaries_text(c),
-                if c.unconfirmed > 0 {
-                    format!(
-                        " ({} candidates rejected by the verification)",
-                        c.unconfirmed
-                    )
+                fmt_set(&c.stable_p1),
+                fmt_set(&c.periodic_n),
+                fmt_set(&c.chaotic),
+                if c.max_lambda1.is_finite() {
+                    format!("[{:.3}]", c.max_lambda1)
                 } else {
                     String::new()
                 }
-            );
-        }
-        let _ = writeln!(md);
+            )
+        } else {
+            "| | | | | |".into()
+        };
+        let tail = match rr {
+            Some(r) => format!(
+                " {} | {:.3} | {} / {} | {} / {} |",
+                r.harmonic,
+                r.lost_hz,
+                fmt_num(r.drop_out[0], 2),
+                fmt_num(r.drop_out[1], 2),
+                fmt_num(r.peak_accel_ms2[0], 2),
+                fmt_num(r.peak_accel_ms2[1], 2)
+            ),
+            None => " | | | |".into(),
+        };
+        let agree = if k == 0 {
+            format!(" {}/{} |", c.agreement.p1_confirmed, c.agreement.p1_points)
+        } else {
+            " |".into()
+        };
+        let _ = writeln!(md, "{head}{tail}{agree}");
     }
+}
+
+/// Per case of structure `fs`: the occupied structure's natural frequencies and the
+/// bifurcations located on its period-1 branches (with the candidates the verification
+/// rejected).
+fn md_bifurcations(md: &mut String, s: &Study, fs: f64) {
+    let _ = writeln!(
+        md,
+        "\nThe bifurcations located on each case's period-1 branches (Hz), and the natural \
+         frequencies of the structure with the person standing on it (the crowd's mass \
+         shifts the resonance the jumper meets while in contact away from f_s as mu \
+         grows):\n"
+    );
+    for c in s.cases.iter().filter(|c| c.structure_hz == fs) {
+        let _ = writeln!(
+            md,
+            "- mu = {}, zeta = {:.0}% (occupied structure, everyone in contact: {} Hz): {}{}",
+            c.mu,
+            100.0 * c.zeta,
+            c.occupied_hz
+                .iter()
+                .map(|f| format!("{f:.2}"))
+                .collect::<Vec<_>>()
+                .join(" and "),
+            boundaries_text(c),
+            if c.unconfirmed > 0 {
+                format!(
+                    " ({} candidates rejected by the verification)",
+                    c.unconfirmed
+                )
+            } else {
+                String::new()
+            }
+        );
+    }
+}
+
+/// The comparison with Yao et al. (2006): the two measures, a table of each per structure and
+/// harmonic ([`trend_table`]), and the answer in short ([`summary_lines`]).
+fn md_trends(md: &mut String, s: &Study) {
     let _ = writeln!(md, "## Does the model reproduce Yao et al. (2006)?\n");
     let _ = writeln!(
         md,
@@ -429,12 +482,16 @@ pub fn markdown(s: &Study, figures: &[(String, String)]) -> String {
                 Metric::DropOut => "DLF drop-out",
             }
         );
-        trend_table(&mut md, t);
+        trend_table(md, t);
     }
     let _ = writeln!(md, "### In short\n");
     for line in summary_lines(s) {
         let _ = writeln!(md, "- {line}");
     }
+}
+
+/// The model's limits, with the band's `window` (a fraction of the resonant rate).
+fn md_limits(md: &mut String, window: f64) {
     let _ = writeln!(
         md,
         "\n## The model's limits\n\n\
@@ -461,13 +518,8 @@ pub fn markdown(s: &Study, figures: &[(String, String)]) -> String {
          the lost band vanishes at mu = 1 this shift, not an easier structure, is the reason.\n\
          - The band and drop-out measures depend on the window (+-{:.0}% of the resonant rate) \
          and on the actuator amplitude; the trends are stated for this jumper only.\n",
-        100.0 * cfg.window
+        100.0 * window
     );
-    let _ = writeln!(md, "## Figures\n");
-    for (title, file) in figures {
-        let _ = writeln!(md, "### {title}\n\n![{title}]({file})\n");
-    }
-    md
 }
 
 /// The answer in a few sentences, each from the numbers.
