@@ -73,12 +73,16 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
     if let Some(dir) = &args.out {
         check_dir_target(dir)?;
     }
-    let sc = Scenario::load(&args.scenario)?;
+    let sc = crate::scenario_cmds::warned(Scenario::load(&args.scenario)?);
     let stdout = std::io::stdout();
     let mut o = stdout.lock();
     match swept {
         None => {
             let a = assess(&sc, &opts)?;
+            // The scenario's warnings are printed on load; the assessment's own here.
+            for w in a.warnings.iter().skip(sc.warnings().len()) {
+                eprintln!("saltus: warning: {w}");
+            }
             if let Some(dir) = &args.out {
                 write_dir(dir, |stage| write_assessment(stage, &a, &args.figure))?;
             }

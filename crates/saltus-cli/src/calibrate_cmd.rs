@@ -4,7 +4,7 @@
 
 use crate::cli::CalibrateArgs;
 use anyhow::{Result, bail};
-use saltus::jumping::{Calibration, Target, calibrate};
+use saltus::jumping::{CalibrateOptions, Calibration, Target, calibrate_with};
 use serde::Serialize;
 use std::io::Write;
 
@@ -42,7 +42,16 @@ pub fn calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
         _ => bail!("give exactly one target: --contact-ratio, --jump-height-mm or --dlfs"),
     };
     let omega = args.rate_hz / args.person_hz;
-    let c: Calibration = calibrate(&target, (1.0, args.damping), omega)?;
+    let opts = CalibrateOptions {
+        height_unit: (y_s * 1000.0, "mm"),
+        ..Default::default()
+    };
+    let c: Calibration = calibrate_with(&target, (1.0, args.damping), omega, &opts)?;
+    // A jump height's achieved value and error in mm, as the target was given.
+    let unit = match c.target {
+        Target::JumpHeight(_) => y_s * 1000.0,
+        _ => 1.0,
+    };
     let d = &c.dlfs;
     let period_s = 1.0 / args.rate_hz;
     let report = Report {
@@ -52,8 +61,8 @@ pub fn calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
         omega,
         target: &c.target,
         actuator_bw: c.amplitude,
-        achieved: c.achieved,
-        error: c.error,
+        achieved: c.achieved * unit,
+        error: c.error * unit,
         contact_ratio: d.contact_ratio,
         flight_time_s: d.flight_time / d.period * period_s,
         jump_height_mm: d.jump_height * y_s * 1000.0,
@@ -80,10 +89,11 @@ pub fn calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
     )?;
     writeln!(
         out,
-        "achieved: {} = {:.9} (off by {:.1e})",
+        "achieved: {} = {:.9}{} (off by {:.1e})",
         c.target.key(),
-        c.achieved,
-        c.error
+        report.achieved,
+        if unit == 1.0 { "" } else { " mm" },
+        report.error
     )?;
     writeln!(
         out,

@@ -113,7 +113,7 @@ pub enum Command {
     /// The actuator amplitude that gives a person a target jump on a rigid floor.
     #[command(
         after_help = "Examples:\n  \
-            saltus calibrate --rate-hz 2 --contact-ratio 0.3333     normal jumping at 2 Hz\n  \
+            saltus calibrate --rate-hz 2 --contact-ratio 0.34       jumping at 2 Hz, in the air 2/3 of the time\n  \
             saltus calibrate --rate-hz 2 --damping 0.25 --jump-height-mm 100 --json\n  \
             saltus calibrate --rate-hz 2 --dlfs 1.8,1.3",
         allow_negative_numbers = true

@@ -48,10 +48,10 @@ struct Loaded {
 
 /// The scenario of `--scenario FILE`, or of the one-group flags.
 fn load(path: Option<&Path>, one_group: &crate::scenario_cmds::OneGroupArgs) -> Result<Loaded> {
-    let scenario = match path {
+    let scenario = crate::scenario_cmds::warned(match path {
         Some(p) => Scenario::load(p)?,
         None => one_group.scenario()?,
-    };
+    });
     let model = scenario.model()?;
     Ok(Loaded { scenario, model })
 }

@@ -216,10 +216,10 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
         ("--out", a.out.as_deref()),
         ("--events", a.events.as_deref()),
     ])?;
-    let sc = match &a.coupled.scenario {
+    let sc = warned(match &a.coupled.scenario {
         Some(path) => Scenario::load(path)?,
         None => Scenario::one_group(&a.coupled.one_group(a.person_hz))?,
-    };
+    });
     let mut config = sc.run.config();
     if let Some(t) = a.transient {
         config.transient = t;
@@ -440,4 +440,13 @@ fn write_text_summary(w: &mut dyn Write, sc: &Scenario, r: &HybridRun) -> Result
         if s.admissible { "yes" } else { "no" }
     )?;
     Ok(())
+}
+
+/// `sc`, after printing on stderr each of its values outside the literature's typical ranges
+/// ([`Scenario::warnings`]): valid input, but often a slip of units.
+pub fn warned(sc: Scenario) -> Scenario {
+    for w in sc.warnings() {
+        eprintln!("saltus: warning: {w}");
+    }
+    sc
 }

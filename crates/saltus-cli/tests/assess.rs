@@ -161,3 +161,46 @@ fn assess_errors_are_one_line() {
     );
     let _ = std::fs::remove_file(&bad);
 }
+
+/// Issue #23: a structural damping ratio of 2 (meant as 2 %) runs, but the value is warned about
+/// on stderr, in report.md and in assessment.json.
+#[test]
+fn a_unit_slip_is_warned_about_everywhere() {
+    let dir = tmp("slip");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(example("concert_jumping.toml")).unwrap();
+    let file = dir.join("slip.toml");
+    std::fs::write(
+        &file,
+        text.replacen("damping_ratio = 0.02", "damping_ratio = 2", 1),
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = saltus()
+        .args([
+            "assess",
+            file.to_str().unwrap(),
+            "--duration-s",
+            "2",
+            "--out",
+        ])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning: structure.damping_ratio = 2"),
+        "{err}"
+    );
+    let report = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(report.contains("**Warning:** structure.damping_ratio = 2"));
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("assessment.json")).unwrap())
+            .unwrap();
+    assert!(v["warnings"][0].as_str().unwrap().contains("0.02"), "{v}");
+}

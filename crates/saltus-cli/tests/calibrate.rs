@@ -61,3 +61,34 @@ fn refuses_bad_targets() {
         assert_eq!(err.lines().count(), 1, "{err}");
     }
 }
+
+/// Issue #23: impossible DLF targets and a jump height out of reach fail with one line (a jump
+/// height in mm, as given); the example of `saltus calibrate --help` runs.
+#[test]
+fn refuses_unreachable_targets_in_the_users_units() {
+    crate::util::one_line_error(
+        &["calibrate", "--rate-hz", "2", "--dlfs", "10,0,10"],
+        "tolerance",
+    );
+    crate::util::one_line_error(
+        &["calibrate", "--rate-hz", "2", "--dlfs", "1e308"],
+        "tolerance",
+    );
+    crate::util::one_line_error(
+        &["calibrate", "--rate-hz", "2", "--jump-height-mm", "2500"],
+        "jump_height = 2500.00 mm",
+    );
+    crate::util::one_line_error(
+        &["calibrate", "--rate-hz", "2", "--contact-ratio", "0.3333"],
+        "period doubling",
+    );
+    let out = saltus()
+        .args(["calibrate", "--rate-hz", "2", "--contact-ratio", "0.34"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -287,6 +287,17 @@ impl Scenario {
         Scenario::from_scenario(scenario, Source::Text { text, name })
     }
 
+    /// `self`, after raising each of its values outside the literature's typical ranges
+    /// ([`saltus::scenario::Scenario::warnings`]) as a `UserWarning`.
+    fn warned(self, py: Python<'_>) -> PyResult<Self> {
+        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+        for w in self.inner.scenario.warnings() {
+            let msg = std::ffi::CString::new(w).map_err(|e| bad(e.to_string()))?;
+            PyErr::warn(py, &category, &msg, 1)?;
+        }
+        Ok(self)
+    }
+
     fn from_scenario(scenario: saltus::scenario::Scenario, source: Source) -> PyResult<Self> {
         let model = scenario.model().py()?;
         Ok(Scenario {
@@ -307,14 +318,14 @@ impl Scenario {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
         let name = path.display().to_string();
-        py.detach(|| Scenario::from_text(text, name))
+        py.detach(|| Scenario::from_text(text, name))?.warned(py)
     }
 
     /// Parses scenario text; `name` stands for the file in messages.
     #[staticmethod]
     #[pyo3(signature = (text, name = "<string>".to_string()))]
     fn parse(py: Python<'_>, text: String, name: String) -> PyResult<Self> {
-        py.detach(|| Scenario::from_text(text, name))
+        py.detach(|| Scenario::from_text(text, name))?.warned(py)
     }
 
     /// One group of people on a structural mode, from the CLI's one-group flags (SI units; the
@@ -326,6 +337,7 @@ impl Scenario {
                         rate_hz = 2.0, actuator_bw = 1.0, shaker_n = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn one_group(
+        py: Python<'_>,
         person_hz: f64,
         person_damping: f64,
         mass_kg: f64,
@@ -350,7 +362,7 @@ impl Scenario {
             shaker_n,
         };
         let scenario = saltus::scenario::Scenario::one_group(&spec).py()?;
-        Scenario::from_scenario(scenario, Source::OneGroup(spec))
+        Scenario::from_scenario(scenario, Source::OneGroup(spec))?.warned(py)
     }
 
     /// The scenario file's text (`None` for [`Scenario::one_group`]).
@@ -623,6 +635,32 @@ fn calibrate<'py>(
 // simulate
 // ---------------------------------------------------------------------------------------------
 
+/// A vector of real numbers from a Python sequence or array, refusing complex numbers (which
+/// numpy's conversion to float would silently cut to their real part) with a one-line error
+/// naming `name`.
+fn real_vector(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<f64>>> {
+    let Some(v) = v else {
+        return Ok(None);
+    };
+    let complex = |x: &Bound<'_, PyAny>| {
+        x.is_instance_of::<pyo3::types::PyComplex>()
+            || x.getattr("dtype")
+                .and_then(|d| d.getattr("kind"))
+                .and_then(|k| k.extract::<String>())
+                .is_ok_and(|k| k == "c")
+    };
+    let complex_dtype = complex(v);
+    let complex_item = v
+        .try_iter()
+        .is_ok_and(|mut it| it.any(|x| x.is_ok_and(|x| complex(&x))));
+    if complex_dtype || complex_item {
+        return Err(bad(format!(
+            "{name} must be real numbers, not complex (the imaginary part would be dropped)"
+        )));
+    }
+    v.extract::<Vec<f64>>().map(Some)
+}
+
 /// One run: Poincare points, events, per-period statistics, dense samples and the summary.
 #[pyfunction]
 #[pyo3(signature = (model, *, periods = 100, transient = 200, samples_per_period = 64,
@@ -636,7 +674,7 @@ fn simulate<'py>(
     periods: u64,
     transient: u64,
     samples_per_period: u32,
-    initial: Option<Vec<f64>>,
+    initial: Option<Bound<'py, PyAny>>,
     f_limit: f64,
     z_limit: f64,
     tolerance: f64,
@@ -645,6 +683,7 @@ fn simulate<'py>(
     mass_kg: f64,
     g: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let initial = real_vector("initial", initial.as_ref())?;
     let config = RunConfig {
         transient,
         periods,
@@ -1201,8 +1240,9 @@ fn lyapunov<'py>(
     model: &Bound<'py, PyAny>,
     periods: u64,
     transient: u64,
-    initial: Option<Vec<f64>>,
+    initial: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let initial = real_vector("initial", initial.as_ref())?;
     match model_of(model)? {
         Model::Floor(p) => {
             let config = RunConfig {

@@ -177,3 +177,29 @@ def test_basins_match_cli(grandstand, cli, scenario_path):
     assert [a["count"] for a in b["attractors"]] == [a["count"] for a in j["attractors"]]
     with pytest.raises(ValueError, match="unknown state component"):
         saltus.basins(grandstand, (-4, 0, 5), (-0.6, 0, 4), slice=("z1", "q"))
+
+
+def test_a_unit_slip_is_a_python_warning(scenario_path):
+    """Issue #23: a structural damping ratio of 2 (meant as 2 %) loads, with a UserWarning that
+    names the key and the likely slip; a typical scenario loads without one."""
+    text = open(scenario_path).read()
+    slipped = text.replace("damping_ratio = 0.02", "damping_ratio = 2", 1)
+    assert slipped != text
+    with pytest.warns(UserWarning, match=r"structure\.damping_ratio = 2 .*0\.02"):
+        saltus.Scenario.parse(slipped, "slip.toml")
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        saltus.Scenario.parse(text, "typical.toml")
+
+
+def test_a_complex_initial_state_is_refused(grandstand):
+    """Issue #23: `initial=np.array([1+1j, 2])` lost its imaginary part; complex input is an
+    error naming the argument, for both kinds of model."""
+    for model, n in [(saltus.Params(eta=1.0), 2), (grandstand, len(grandstand.initial))]:
+        x = np.zeros(n, dtype=complex)
+        x[0] = 1 + 1j
+        for bad in [x, list(x), [complex(1, 1)] + [0.0] * (n - 1)]:
+            with pytest.raises(Exception, match="initial must be real numbers"):
+                saltus.simulate(model, periods=2, transient=0, initial=bad)

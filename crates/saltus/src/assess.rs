@@ -22,7 +22,9 @@
 //! The scenario's `[run]` transient (in forcing periods) is simulated first, then the assessed
 //! window of `duration_s` seconds. The weighting filters start `lead_s` seconds before the window
 //! (the end of the transient), so the window sees them settled. Acceleration is sampled at
-//! `sample_rate_hz` (at least [`crate::vibration::MIN_SAMPLE_RATE_HZ`]) on the exact flow.
+//! `sample_rate_hz` (at least [`crate::vibration::MIN_SAMPLE_RATE_HZ`]) on the exact flow, raised
+//! to [`SAMPLES_PER_CYCLE`] samples per cycle of the highest frequency present (the modes, the
+//! forcing's harmonics) where that is more, with a warning that says so.
 //!
 //! ## The sweep
 //! [`sweep`] repeats the assessment (without time histories) at each value of a scenario
@@ -335,7 +337,9 @@ pub struct Modes {
     /// The oscillatory modes of the occupied structure (everybody in contact, people as
     /// spring-dampers), by natural frequency.
     pub occupied: Vec<ModeInfo>,
-    /// The occupied mode with the largest structure share (the structure's mode).
+    /// The structure's mode among `occupied`: the empty structure's mode followed as the crowd
+    /// is added (continuous in the mass ratios; the largest structure share only where it
+    /// cannot be followed).
     pub structure_mode: usize,
     /// Real (overdamped) eigenvalues of the occupied system, `1/s`.
     pub overdamped_rates: Vec<f64>,
@@ -358,6 +362,7 @@ pub fn modes(params: &CoupledParams, f1_hz: f64, modal_mass_kg: f64) -> Result<M
     let eig = a.clone().complex_eigenvalues();
     let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
     let mut occupied = Vec::new();
+    let mut lambdas: Vec<Complex<f64>> = Vec::new();
     let mut overdamped = Vec::new();
     let scale = a.norm().max(1.0);
     for l in eig.iter() {
@@ -393,6 +398,7 @@ pub fn modes(params: &CoupledParams, f1_hz: f64, modal_mass_kg: f64) -> Result<M
         }
         let share = w.norm_sqr() / (w.norm_sqr() + people);
         let mag = l.norm();
+        lambdas.push(*l);
         occupied.push(ModeInfo {
             natural_hz: mag * f1_hz,
             damped_hz: l.im * f1_hz,
@@ -400,19 +406,36 @@ pub fn modes(params: &CoupledParams, f1_hz: f64, modal_mass_kg: f64) -> Result<M
             structure_share: share,
         });
     }
-    occupied.sort_by(|a, b| a.natural_hz.total_cmp(&b.natural_hz));
+    let mut order: Vec<usize> = (0..occupied.len()).collect();
+    order.sort_by(|&i, &j| occupied[i].natural_hz.total_cmp(&occupied[j].natural_hz));
+    let occupied: Vec<ModeInfo> = order.iter().map(|&i| occupied[i]).collect();
+    let lambdas: Vec<Complex<f64>> = order.iter().map(|&i| lambdas[i]).collect();
     overdamped.sort_by(f64::total_cmp);
-    let structure_mode = occupied
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |b, (i, m)| {
-            if m.structure_share > b.1 {
-                (i, m.structure_share)
-            } else {
-                b
-            }
-        })
-        .0;
+    // The structure's mode: the empty structure's eigenvalue followed as the crowd is added
+    // (continuous in the mass ratios); where it cannot be followed (an overdamped structure, an
+    // eigenvalue that becomes real on the way), the mode with the largest structure share.
+    let largest_share = || {
+        occupied
+            .iter()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |b, (i, m)| {
+                if m.structure_share > b.1 {
+                    (i, m.structure_share)
+                } else {
+                    b
+                }
+            })
+            .0
+    };
+    let structure_mode = match followed_structure_eigenvalue(params)? {
+        Some(l) if !lambdas.is_empty() => {
+            let d = |i: usize| (lambdas[i] - l).norm();
+            (0..lambdas.len())
+                .min_by(|&i, &j| d(i).total_cmp(&d(j)))
+                .unwrap_or(0)
+        }
+        _ => largest_share(),
+    };
     let beta = params.structure.beta;
     let zeta = params.structure.zeta;
     let empty = ModeInfo {
@@ -436,6 +459,67 @@ pub fn modes(params: &CoupledParams, f1_hz: f64, modal_mass_kg: f64) -> Result<M
         added_mass_kg,
         added_damping,
     })
+}
+
+/// The eigenvalue of the structure's mode of the occupied structure (everybody in contact):
+/// the empty structure's `lambda_0 = -zeta beta + i beta sqrt(1 - zeta^2)` at mass ratios
+/// `s mu_k`, followed from `s = 0` to `s = 1` by the nearest eigenvalue of the all-contact
+/// matrix `A(s)` to the linear extrapolation of the last two, in steps halved until the nearest
+/// is at most a third as far as the next (so the path cannot jump to a crowd mode), down to
+/// `1e-6`. `None` for an overdamped structure (`zeta >= 1`) or where the eigenvalue becomes
+/// real on the way.
+///
+/// The eigenvalues of a real one-parameter family generically do not collide, so the path is
+/// continuous and so is the choice: unlike the mode of the largest structure share, which
+/// jumps from one branch to another where two modes share the structure alike.
+fn followed_structure_eigenvalue(params: &CoupledParams) -> Result<Option<Complex<f64>>> {
+    let (beta, zeta) = (params.structure.beta, params.structure.zeta);
+    if zeta >= 1.0 {
+        return Ok(None);
+    }
+    let kk = params.groups.len();
+    let all: Mode = (1u64 << kk) - 1;
+    let eigen_at = |s: f64| -> Result<Vec<Complex<f64>>> {
+        let mut q = params.clone();
+        for g in &mut q.groups {
+            g.mu *= s;
+        }
+        let sys = JumperStructure::new(q)?;
+        Ok(sys
+            .mode_spec(all)
+            .a
+            .complex_eigenvalues()
+            .iter()
+            .filter(|l| l.im > 0.0)
+            .copied()
+            .collect())
+    };
+    let mut prev = Complex::new(-zeta * beta, beta * (1.0 - zeta * zeta).sqrt());
+    let mut slope = Complex::new(0.0, 0.0);
+    let (mut s, mut ds) = (0.0_f64, 0.05_f64);
+    while s < 1.0 {
+        let next = (s + ds).min(1.0);
+        let guess = prev + slope * (next - s);
+        let eig = eigen_at(next)?;
+        let mut d: Vec<(f64, Complex<f64>)> =
+            eig.iter().map(|l| ((l - guess).norm(), *l)).collect();
+        d.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let Some(&(d0, l)) = d.first() else {
+            return Ok(None);
+        };
+        let clear = d.get(1).is_none_or(|&(d1, _)| d0 <= d1 / 3.0);
+        if !clear && ds > 1e-6 {
+            ds *= 0.5;
+            continue;
+        }
+        slope = (l - prev) / (next - s);
+        prev = l;
+        s = next;
+        if clear && d0 <= 1e-3 * l.norm() {
+            ds = (2.0 * ds).min(0.1);
+        }
+    }
+    Ok(Some(prev))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -561,6 +645,11 @@ pub struct Assessment {
     pub admissible: bool,
     /// The limits checked.
     pub checks: Vec<Check>,
+    /// The scenario's values outside the literature's typical ranges
+    /// ([`Scenario::warnings`]), then the assessment's own (a sample rate raised), one line
+    /// each; absent from the JSON when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// The scenario's SI inputs with the non-dimensional values beside them
     /// ([`Scenario::describe`]).
     pub scenario: String,
@@ -581,17 +670,77 @@ struct Plan {
     samples_per_period: u32,
 }
 
-fn plan(sc: &Scenario, sys: &JumperStructure, opts: &AssessOptions) -> Result<Plan> {
+/// Samples per cycle of the highest frequency in the structure's motion: its peaks are then
+/// sampled within `1 - cos(pi / 20)` (1.2 %) of their height, and nothing aliases into the
+/// weighted RMS.
+pub const SAMPLES_PER_CYCLE: f64 = 20.0;
+
+/// The highest frequency in the structure's motion, Hz, and what it is: the empty structure's
+/// mode, each occupied mode ([`Modes`]), each harmonic of an actuator (`n` times its group's
+/// rate) and of the shaker.
+fn highest_frequency(sys: &JumperStructure, modes: &Modes, f1_hz: f64) -> (f64, String) {
+    let p = sys.params();
+    let mut top = (
+        modes.empty.damped_hz,
+        "the empty structure's mode".to_string(),
+    );
+    let mut consider = |hz: f64, what: String| {
+        if hz > top.0 {
+            top = (hz, what);
+        }
+    };
+    for (i, m) in modes.occupied.iter().enumerate() {
+        consider(m.damped_hz, format!("occupied mode {}", i + 1));
+    }
+    for (k, g) in p.groups.iter().enumerate() {
+        for h in &g.actuator {
+            let hz = f64::from(h.n) * p.omega * sys.rates()[k] * f1_hz;
+            consider(
+                hz,
+                format!("harmonic {} of group {}'s actuator", h.n, k + 1),
+            );
+        }
+    }
+    for h in &p.shaker {
+        consider(
+            f64::from(h.n) * p.omega * f1_hz,
+            format!("harmonic {} of the shaker", h.n),
+        );
+    }
+    top
+}
+
+fn plan(
+    sc: &Scenario,
+    sys: &JumperStructure,
+    opts: &AssessOptions,
+    modes: &Modes,
+    notes: &mut Vec<String>,
+) -> Result<Plan> {
     let period = sys.period().unwrap_or(WINDOW_WITHOUT_PERIOD);
     let period_s = sc.si.seconds(period);
     let transient = sc.run.transient;
     let periods = ((opts.duration_s / period_s).ceil() as u64).max(2);
     let lead = ((opts.lead_s / period_s).ceil() as u64).min(transient);
-    let spp = (opts.sample_rate_hz * period_s).ceil();
+    // The rate asked for, raised where it would not resolve the fastest motion present.
+    let (f_max, what) = highest_frequency(sys, modes, sc.si.reference_hz());
+    let needed = SAMPLES_PER_CYCLE * f_max;
+    let rate = if needed > opts.sample_rate_hz {
+        notes.push(format!(
+            "the sample rate is raised from {} Hz to {} Hz, {SAMPLES_PER_CYCLE} samples per cycle of the highest frequency present ({:.4} Hz, {what}), so that nothing aliases",
+            opts.sample_rate_hz,
+            needed.ceil(),
+            f_max
+        ));
+        needed.ceil()
+    } else {
+        opts.sample_rate_hz
+    };
+    let spp = (rate * period_s).ceil();
     if !(spp.is_finite() && spp <= f64::from(crate::simulate::MAX_SAMPLES_PER_PERIOD)) {
         return Err(Error::InvalidKey {
             key: "sample_rate_hz".into(),
-            value: opts.sample_rate_hz,
+            value: rate,
             requirement: "too many samples per forcing period".into(),
         });
     }
@@ -698,7 +847,9 @@ pub fn assess_model(
     let p = sys.params();
     let kk = p.groups.len();
     let si = &sc.si;
-    let plan = plan(sc, sys, opts)?;
+    let modes = modes(p, si.reference_hz(), si.modal_mass_kg)?;
+    let mut warnings = sc.warnings();
+    let plan = plan(sc, sys, opts, &modes, &mut warnings)?;
     let win = Window::of(&plan);
     // One propagation: the statistics of each period, the samples of the lead-in and the
     // window, and the exact segments of the window for the DLFs.
@@ -753,7 +904,6 @@ pub fn assess_model(
     }
     let regime = regime_report(sys, &r, win.tau_start, &x_start, plan.periods, period)?;
 
-    let modes = modes(p, si.reference_hz(), si.modal_mass_kg)?;
     let admissible = groups.iter().all(|g| g.admissible);
     let peak_force = groups.iter().map(|g| g.peak_force_bw).fold(0.0, f64::max);
     let checks = check_limits(&opts.limits, &vib, &modes, peak_force);
@@ -779,6 +929,7 @@ pub fn assess_model(
         regime,
         admissible,
         checks,
+        warnings,
         scenario: sc.describe(),
         histories,
     })
@@ -1300,6 +1451,9 @@ impl Assessment {
                 "**not** physically admissible (see the groups)"
             }
         );
+        for w in &self.warnings {
+            let _ = writeln!(o, "> **Warning:** {w}.\n");
+        }
     }
 
     /// The table of the checks (value, limit, pass or fail, margin, source) and the note on the
@@ -1380,8 +1534,8 @@ impl Assessment {
              its damping ratio by {:+.4}.\n",
             m.added_mass_kg,
             if m.added_mass_kg < 0.0 {
-                " (negative: it raises the mode's frequency, as people of a lower natural \
-                 frequency than the structure's do)"
+                " (negative: the crowd raises the mode's frequency, as people of a lower \
+                 natural frequency than the structure's do)"
             } else {
                 ""
             },

@@ -120,26 +120,31 @@ pub enum Error {
         /// What the value must satisfy.
         requirement: String,
     },
-    /// A calibration target that no actuator amplitude in the searched range reaches with
-    /// stable period-1 jumping; carries the best that was achieved.
-    #[error(
-        "calibration target {key} = {} is unreachable with stable period-1 jumping for actuator amplitudes in [{from}, {to}]: best achieved {} at amplitude {}",
-        Shown(*value), Shown(*best), Shown(*amplitude)
-    )]
+    /// A calibration target that no actuator amplitude in the searched range meets with stable
+    /// period-1 jumping: a scalar target outside the range the response reaches, or target DLFs
+    /// whose best fit misses them by more than the tolerance. The message gives the best
+    /// achieved, the range reached and what ends it (a period doubling, a fold, the amplitudes
+    /// searched), in the caller's units.
+    #[error("{message}")]
     Unreachable {
         /// The target's key (`contact_ratio`, `jump_height`, `dlfs`).
         key: String,
-        /// The target value (for `dlfs`, the norm of the target amplitudes).
+        /// The target value, non-dimensional (for `dlfs`, the norm of the target amplitudes).
         value: f64,
         /// The smallest amplitude searched.
         from: f64,
         /// The largest amplitude searched.
         to: f64,
-        /// The achieved value closest to the target (NaN if no amplitude gave stable
-        /// period-1 jumping).
+        /// The achieved value closest to the target, non-dimensional (for `dlfs`, the RMS
+        /// misfit of the best fit; NaN if no amplitude gave stable period-1 jumping).
         best: f64,
         /// The amplitude that achieved it.
         amplitude: f64,
+        /// The smallest and largest value stable period-1 jumping reaches over the amplitudes
+        /// searched (NaN where none does), non-dimensional.
+        reach: (f64, f64),
+        /// The whole sentence.
+        message: String,
     },
     /// A parameter asked for by name that the model does not have.
     #[error("the {model} model has no parameter {name:?} (it has: {known})")]

@@ -12,7 +12,9 @@
 //! a_n = 2/(P T) int -f_k cos(n Omega tau) dtau,  b_n = 2/(P T) int -f_k sin(n Omega tau) dtau,
 //! ```
 //!
-//! and the DLFs are the amplitudes `r_n` (the phase convention is the model's,
+//! where `Omega` is the group's own jumping rate (`Omega_k = rate_k Omega`, the base rate times
+//! the group's multiple, where a scenario gives the group a rate of its own), and the DLFs are
+//! the amplitudes `r_n` (the phase convention is the model's,
 //! `amplitude cos(n Omega tau + phase)`). On a periodic orbit `u_k'' = -1 - f_k` integrates to
 //! `u_k'(P T) - u_k'(0) = 0`, so `r_0 = 1` exactly: the mean force balances the weight, a check
 //! of the steady state ([`Dlfs::mean`]).
@@ -414,7 +416,9 @@ impl SegmentLog {
         let p = sys.params();
         let t = p.period();
         let tau_end = tau0 + periods as f64 * t;
-        let omega = p.omega;
+        // The harmonics of the group's own jumping rate (`rate_k` times the base rate): a
+        // group jumping at twice the base rate has its first harmonic at `2 Omega`.
+        let omega = p.omega * sys.rates()[k];
         let g = &p.groups[k];
         let nh = harmonics as usize;
         // The pieces: at most 4 radians of the fastest of the forcing's top harmonic, the leg's
@@ -583,6 +587,9 @@ impl Target {
     }
 }
 
+/// The default largest RMS misfit of target DLFs, body weights ([`CalibrateOptions`]).
+pub const DLF_TOLERANCE: f64 = 0.05;
+
 /// Settings of [`calibrate_with`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct CalibrateOptions {
@@ -598,6 +605,12 @@ pub struct CalibrateOptions {
     pub harmonics: u32,
     /// The tolerance on a scalar target (contact ratio, height).
     pub tol: f64,
+    /// The largest RMS misfit of target DLFs accepted, body weights: a best fit that misses by
+    /// more is [`Error::Unreachable`], not a calibration.
+    pub dlf_tolerance: f64,
+    /// How messages show a jump height: the factor from `y_s` and the unit's name (the CLI
+    /// passes `y_s` in mm and `"mm"`; the default shows `y_s`).
+    pub height_unit: (f64, &'static str),
 }
 
 impl Default for CalibrateOptions {
@@ -609,6 +622,8 @@ impl Default for CalibrateOptions {
             transient: 60,
             harmonics: 6,
             tol: 1e-10,
+            dlf_tolerance: DLF_TOLERANCE,
+            height_unit: (1.0, "y_s"),
         }
     }
 }
@@ -961,6 +976,11 @@ impl Search<'_> {
                 to: opts.to,
                 best: f64::NAN,
                 amplitude: f64::NAN,
+                reach: (f64::NAN, f64::NAN),
+                message: format!(
+                    "calibration target dlfs = {v:?} cannot be met: no actuator amplitude in [{}, {}] gives stable period-1 jumping",
+                    opts.from, opts.to
+                ),
             })?;
         let sw = &mut sweeps[si];
         let near = |j: Option<usize>, sw: &[Option<Steady>]| {
@@ -975,6 +995,33 @@ impl Search<'_> {
         let hi0 = near(Some(bi + 1), sw).unwrap_or(best.amplitude + step);
         let (lo, hi) = (lo0.max(opts.from), hi0.min(opts.to));
         let best = self.golden_section(lo, hi, best)?;
+        let misfit = self.value(&best);
+        // An infinite or NaN misfit (targets near f64::MAX) is refused too.
+        if misfit.is_nan() || misfit > opts.dlf_tolerance {
+            let shown: Vec<String> = best.dlfs.amplitudes[..v.len()]
+                .iter()
+                .map(|r| sig(*r))
+                .collect();
+            let message = format!(
+                "calibration target dlfs = {v:?} cannot be met with stable period-1 jumping for actuator amplitudes in [{}, {}]: the best fit (amplitude {}) gives DLFs [{}], a misfit of {} body weights RMS, more than the tolerance {}",
+                opts.from,
+                opts.to,
+                sig(best.amplitude),
+                shown.join(", "),
+                sig(misfit),
+                opts.dlf_tolerance
+            );
+            return Err(Error::Unreachable {
+                key: "dlfs".into(),
+                value: v.iter().map(|x| x * x).sum::<f64>().sqrt(),
+                from: opts.from,
+                to: opts.to,
+                best: misfit,
+                amplitude: best.amplitude,
+                reach: (f64::NAN, f64::NAN),
+                message,
+            });
+        }
         self.finish(best)
     }
 
@@ -1025,14 +1072,7 @@ impl Search<'_> {
         });
         let Some((si, i)) = bracket else {
             let (best, amplitude) = self.best_of(&sweeps);
-            return Err(Error::Unreachable {
-                key: self.target.key().into(),
-                value: goal,
-                from: self.opts.from,
-                to: self.opts.to,
-                best,
-                amplitude,
-            });
+            return Err(self.unreachable(best, amplitude, &sweeps, ""));
         };
         let lo = sweeps[si][i - 1].take().expect("bracket end");
         let hi = sweeps[si][i].take().expect("bracket end");
@@ -1045,14 +1085,35 @@ impl Search<'_> {
     /// that has no stable period-1 orbit. Where the bracket cannot be closed to the tolerance:
     /// the end closer to the target if within `1e-8`, else [`Error::Unreachable`] (the target
     /// falls in a jump of the response: two branches of jumping meet the bracket).
-    fn false_position(&mut self, mut lo: Steady, mut hi: Steady) -> Result<Calibration> {
+    fn false_position(&mut self, lo: Steady, hi: Steady) -> Result<Calibration> {
+        let ends = [lo.amplitude, hi.amplitude];
+        match self.close_bracket(lo, hi)? {
+            Ok(c) => Ok(c),
+            Err(best) => {
+                let why = format!(
+                    " (it falls in a jump of the response between amplitudes {} and {}: two branches of jumping meet there)",
+                    sig(ends[0]),
+                    sig(ends[1])
+                );
+                Err(self.unreachable(self.value(&best), best.amplitude, &[], &why))
+            }
+        }
+    }
+
+    /// The loop of [`Search::false_position`]: the calibration, or the end of the bracket
+    /// nearest the target where it cannot be closed.
+    fn close_bracket(
+        &mut self,
+        mut lo: Steady,
+        mut hi: Steady,
+    ) -> Result<std::result::Result<Calibration, Steady>> {
         let goal = self.goal;
         let (mut flo, mut fhi) = (self.value(&lo) - goal, self.value(&hi) - goal);
         if flo == 0.0 {
-            return self.finish(lo);
+            return self.finish(lo).map(Ok);
         }
         if fhi == 0.0 {
-            return self.finish(hi);
+            return self.finish(hi).map(Ok);
         }
         let mut side = 0i32;
         for _ in 0..100 {
@@ -1078,7 +1139,7 @@ impl Search<'_> {
             };
             let fm = self.value(&s) - goal;
             if fm.abs() <= self.opts.tol {
-                return self.finish(s);
+                return self.finish(s).map(Ok);
             }
             if (hi.amplitude - lo.amplitude).abs() <= 1e-13 {
                 break;
@@ -1105,15 +1166,155 @@ impl Search<'_> {
             hi
         };
         if (self.value(&best) - goal).abs() <= 1e-8 {
-            return self.finish(best);
+            return self.finish(best).map(Ok);
         }
-        Err(Error::Unreachable {
-            key: self.target.key().into(),
-            value: goal,
-            from: self.opts.from,
-            to: self.opts.to,
-            best: self.value(&best),
-            amplitude: best.amplitude,
-        })
+        Ok(Err(best))
     }
+
+    /// How a value of the target reads in a message: a jump height in the caller's unit
+    /// ([`CalibrateOptions::height_unit`]), anything else as it is.
+    fn shown(&self, v: f64) -> String {
+        match self.target {
+            Target::JumpHeight(_) => {
+                let (k, unit) = self.opts.height_unit;
+                format!("{} {unit}", sig(v * k))
+            }
+            _ => sig(v),
+        }
+    }
+
+    /// [`Error::Unreachable`] for a scalar target, with the best achieved (at `amplitude`),
+    /// the range stable period-1 jumping reaches over the steady states of `sweeps` (none
+    /// given: not stated) and what ends it at either side ([`Search::end_reason`]), and `why`.
+    fn unreachable(
+        &self,
+        best: f64,
+        amplitude: f64,
+        sweeps: &[Vec<Option<Steady>>],
+        why: &str,
+    ) -> Error {
+        let opts = self.opts;
+        let key = self.target.key();
+        // Jumping: steady states with a flight (bobbing, contact ratio 1, is not a jump), each
+        // with what its neighbours in its scan are.
+        let jumps = |s: &Option<Steady>| s.as_ref().is_some_and(|s| s.dlfs.take_offs > 0.0);
+        let all: Vec<(&Steady, Neighbours)> = sweeps
+            .iter()
+            .flat_map(|sw| {
+                (0..sw.len()).filter(|&i| jumps(&sw[i])).map(move |i| {
+                    let near = [i.checked_sub(1).and_then(|j| sw.get(j)), sw.get(i + 1)];
+                    (
+                        sw[i].as_ref().expect("a jumping steady state"),
+                        Neighbours {
+                            bobbing: near.iter().flatten().any(|n| n.is_some() && !jumps(n)),
+                            unstable: near.iter().flatten().any(|n| n.is_none()),
+                        },
+                    )
+                })
+            })
+            .collect();
+        let lowest = all
+            .iter()
+            .min_by(|a, b| self.value(a.0).total_cmp(&self.value(b.0)));
+        let highest = all
+            .iter()
+            .max_by(|a, b| self.value(a.0).total_cmp(&self.value(b.0)));
+        let mut message = format!(
+            "calibration target {key} = {} is unreachable with stable period-1 jumping for actuator amplitudes in [{}, {}]",
+            self.shown(self.goal),
+            opts.from,
+            opts.to
+        );
+        let reach = match (lowest, highest) {
+            (Some((lo, lo_n)), Some((hi, hi_n))) => {
+                message += &format!(
+                    ": it reaches {key} {} to {} only; the low end (amplitude {}) is {}, the high end (amplitude {}) is {}",
+                    self.shown(self.value(lo)),
+                    self.shown(self.value(hi)),
+                    sig(lo.amplitude),
+                    self.end_reason(lo, *lo_n),
+                    sig(hi.amplitude),
+                    self.end_reason(hi, *hi_n)
+                );
+                (self.value(lo), self.value(hi))
+            }
+            _ if best.is_nan() => {
+                message += ": no amplitude gives stable period-1 jumping";
+                (f64::NAN, f64::NAN)
+            }
+            _ => {
+                message += &format!(
+                    ": best achieved {} at amplitude {}",
+                    self.shown(best),
+                    sig(amplitude)
+                );
+                (f64::NAN, f64::NAN)
+            }
+        };
+        message += why;
+        Error::Unreachable {
+            key: key.into(),
+            value: self.goal,
+            from: opts.from,
+            to: opts.to,
+            best,
+            amplitude,
+            reach,
+            message,
+        }
+    }
+
+    /// What lies at a steady state that ends the reachable range: where its largest Floquet
+    /// multiplier is on the unit circle (within 2 %) a loss of stability, named by that
+    /// multiplier (`-1`: a period doubling; `+1`: a fold; a complex pair: a torus); next to a
+    /// bobbing state of its scan, the onset of flight; next to a point without stable period-1
+    /// jumping, the end of the branch the scan followed; at either end of the amplitudes
+    /// searched, that end; else a turn of the response with amplitude.
+    fn end_reason(&self, s: &Steady, near: Neighbours) -> String {
+        let opts = self.opts;
+        let m = s.orbit.multipliers[0];
+        if m.norm() > 0.98 {
+            if m.im.abs() > 1e-6 * m.norm() {
+                format!(
+                    "a torus (Neimark-Sacker) bifurcation, multipliers {:.4} +- {:.4}i",
+                    m.re,
+                    m.im.abs()
+                )
+            } else if m.re < 0.0 {
+                format!("a period doubling, multiplier {:.4}", m.re)
+            } else {
+                format!("a fold, multiplier {:.4}", m.re)
+            }
+        } else if near.bobbing {
+            "the onset of flight (next to it the person bobs without leaving the floor)".into()
+        } else if near.unstable {
+            "the end of the stable period-1 branch the scan followed".into()
+        } else if s.amplitude <= opts.from || s.amplitude >= opts.to {
+            "the end of the amplitudes searched".into()
+        } else {
+            "a turn of the response, stable on both sides".into()
+        }
+    }
+}
+
+/// What a steady state's neighbours in its scan are ([`Search::end_reason`]).
+#[derive(Debug, Clone, Copy)]
+struct Neighbours {
+    /// A neighbour bobs (stable period-1 without flight).
+    bobbing: bool,
+    /// A neighbour has no stable period-1 orbit.
+    unstable: bool,
+}
+
+/// `v` to 6 significant digits, as a person reads it.
+fn sig(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if !(-4..15).contains(&mag) {
+        return format!("{v:.5e}");
+    }
+    let decimals = (5 - mag).max(0) as usize;
+    format!("{v:.decimals$}")
 }

@@ -92,6 +92,7 @@ pub mod simulate;
 pub mod study;
 pub mod sweep;
 pub mod table;
+pub mod typical;
 pub mod units;
 pub mod vibration;
 

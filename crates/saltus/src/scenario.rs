@@ -416,7 +416,7 @@ impl Ctx<'_> {
         span: &Range<usize>,
         req: &str,
     ) -> Error {
-        self.error(format!("{key} = {value}: {req}{}", self.at(span)))
+        self.error(format!("{key} = {}: {req}{}", echo(&value), self.at(span)))
     }
 
     /// A finite number satisfying `ok`.
@@ -529,11 +529,28 @@ impl Ctx<'_> {
         let key = if key.is_empty() {
             String::new()
         } else {
-            format!("{key}: ")
+            format!("{}: ", echo(&key))
         };
         self.error(format!("{key}{message} (line {line}, column {column})"))
     }
 }
+
+/// A value as an error message shows it: at most [`ECHO_MAX`] characters, the rest elided, so
+/// that a huge value in a file does not make a huge message.
+fn echo(value: &impl std::fmt::Display) -> String {
+    let text = value.to_string();
+    match text.char_indices().nth(ECHO_MAX) {
+        Some((cut, _)) => format!("{}... ({} characters)", &text[..cut], text.chars().count()),
+        None => text,
+    }
+}
+
+/// The most characters of a value an error message shows.
+const ECHO_MAX: usize = 80;
+
+/// The largest scenario accepted, bytes: far above any hand-written file (the examples are
+/// about 2 kB), far below what would exhaust memory.
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 
 /// The 1-based line and column (in characters) of a byte offset.
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
@@ -552,7 +569,9 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
 /// Plain headers and bare keys only; dotted keys and inline tables are named as written.
 fn key_at(text: &str, offset: usize, table_only: bool) -> String {
     // Counts of each array of tables seen, by its dotted path; reset under a new parent entry.
-    let mut counts: Vec<(String, usize)> = Vec::new();
+    // Ordered, so that the entries under a path are one range: linear in the file's size for
+    // any number of headers.
+    let mut counts: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
     let mut table = String::new();
     let mut pos = 0;
     for raw in text.split_inclusive('\n') {
@@ -570,24 +589,36 @@ fn key_at(text: &str, offset: usize, table_only: bool) -> String {
             let parts: Vec<&str> = inner.split('.').map(str::trim).collect();
             let path = parts.join(".");
             if array {
-                counts.retain(|(p, _)| !p.starts_with(&format!("{path}.")));
-                match counts.iter_mut().find(|(p, _)| *p == path) {
-                    Some((_, c)) => *c += 1,
-                    None => counts.push((path.clone(), 1)),
+                // '/' follows '.': the range holds exactly the paths under `path.`.
+                let under: Vec<String> = counts
+                    .range(format!("{path}.")..format!("{path}/"))
+                    .map(|(p, _)| p.clone())
+                    .collect();
+                for p in under {
+                    counts.remove(&p);
                 }
+                *counts.entry(path.clone()).or_insert(0) += 1;
             }
-            let mut named = String::new();
-            for i in 0..parts.len() {
-                let prefix = parts[..=i].join(".");
-                if !named.is_empty() {
-                    named.push('.');
+            // A header deeper than any scenario's is named as written (numbering it would cost
+            // the square of its depth).
+            table = if parts.len() > 8 {
+                path
+            } else {
+                let mut named = String::new();
+                let mut prefix = String::new();
+                for (i, part) in parts.iter().enumerate() {
+                    if i > 0 {
+                        prefix.push('.');
+                        named.push('.');
+                    }
+                    prefix.push_str(part);
+                    named.push_str(part);
+                    if let Some(c) = counts.get(&prefix) {
+                        let _ = write!(named, "[{c}]");
+                    }
                 }
-                named.push_str(parts[i]);
-                if let Some((_, c)) = counts.iter().find(|(p, _)| *p == prefix) {
-                    let _ = write!(named, "[{c}]");
-                }
-            }
-            table = named;
+                named
+            };
         }
         if offset < end || end == text.len() {
             if is_header || table_only {
@@ -616,18 +647,45 @@ fn key_at(text: &str, offset: usize, table_only: bool) -> String {
 impl Scenario {
     /// Reads and parses a scenario file ([`Scenario::parse`]); the file's name in messages is
     /// the path as given.
+    ///
+    /// Only a regular file of at most [`MAX_SCENARIO_BYTES`] is read: a device, a FIFO (which
+    /// would block) or a larger file is refused before reading.
     pub fn load(path: &Path) -> Result<Scenario> {
+        use std::io::Read as _;
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Scenario {
+        let fail = |message: String| Error::Scenario {
             file: name.clone(),
-            message: format!("cannot read: {e}"),
-        })?;
+            message,
+        };
+        let meta = std::fs::metadata(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+        if !meta.is_file() {
+            return Err(fail("not a regular file".into()));
+        }
+        if meta.len() > MAX_SCENARIO_BYTES {
+            return Err(fail(format!(
+                "{} bytes, more than the {MAX_SCENARIO_BYTES} a scenario may have",
+                meta.len()
+            )));
+        }
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_SCENARIO_BYTES + 1).read_to_string(&mut text))
+            .map_err(|e| fail(format!("cannot read: {e}")))?;
         Scenario::parse(&text, &name)
     }
 
     /// Parses a scenario from TOML text; `file_name` names it in messages. Checks every key,
     /// then [`CoupledParams::validate`].
     pub fn parse(text: &str, file_name: &str) -> Result<Scenario> {
+        if text.len() as u64 > MAX_SCENARIO_BYTES {
+            return Err(Error::Scenario {
+                file: file_name.to_string(),
+                message: format!(
+                    "{} bytes, more than the {MAX_SCENARIO_BYTES} a scenario may have",
+                    text.len()
+                ),
+            });
+        }
         let ctx = Ctx {
             file: file_name,
             text,
@@ -919,6 +977,13 @@ fn describe_row(out: &mut String, label: &str, si_value: String, nd: String) {
 pub const SI_PARAMETERS: [&str; 4] = ["jump_hz", "rate_hz", "structure_hz", "structure_damping"];
 
 impl Scenario {
+    /// The values of the file outside the typical ranges of the literature
+    /// ([`crate::typical::warnings`]): valid, used as given, but often a slip of units. One line
+    /// each, naming the key.
+    pub fn warnings(&self) -> Vec<String> {
+        crate::typical::warnings(&self.input)
+    }
+
     /// The coupled model of this scenario.
     pub fn model(&self) -> Result<JumperStructure> {
         // Each group's rate as a multiple of the scenario's: where some actuator harmonic is
@@ -936,10 +1001,17 @@ impl Scenario {
     /// line: the SI names `jump_hz` or `rate_hz` (Hz, `omega = v / f_1`), `structure_hz` (Hz,
     /// `beta = v / f_1`) and `structure_damping` (`zeta = v`), or any of the model's own names
     /// ([`crate::system::Hybrid::param_names`]: `omega`, `beta`, `mu`, `groups[2].r`,
-    /// `shaker_1`, ...) with the value as is. Only the name is checked here (the analyses
-    /// validate values); an unknown name gives [`Error::UnknownParameter`] listing the SI names
-    /// and the model's.
+    /// `shaker_1`, ...) with the value as is. The name is checked and the value must be finite
+    /// (the analyses check its range); an unknown name gives [`Error::UnknownParameter`]
+    /// listing the SI names and the model's.
     pub fn model_parameter(&self, name: &str, value: f64) -> Result<(String, f64)> {
+        if !value.is_finite() {
+            return Err(Error::InvalidKey {
+                key: name.into(),
+                value,
+                requirement: "a parameter's value must be a finite number".into(),
+            });
+        }
         let f1 = self.si.reference_hz();
         match name {
             "jump_hz" | "rate_hz" => Ok(("omega".into(), value / f1)),
@@ -1157,6 +1229,14 @@ fn si_group(
         }
         None => None,
     };
+    if let Some(a) = gr.actuator.get(HARMONIC_MAX as usize) {
+        return Err(ctx.error(format!(
+            "groups[{}].actuator: at most {HARMONIC_MAX} harmonics (found {}){}",
+            k + 1,
+            gr.actuator.len(),
+            ctx.at(&a.n.span())
+        )));
+    }
     let mut actuator = Vec::with_capacity(gr.actuator.len());
     let mut bws = Vec::with_capacity(gr.actuator.len());
     for (j, a) in gr.actuator.iter().enumerate() {
@@ -1223,6 +1303,13 @@ fn si_actuator(
 
 /// The shaker's harmonics in SI, `(n, F_p in N, deg)`, each key checked.
 fn si_shaker(ctx: &Ctx<'_>, shaker: &[FileShaker]) -> Result<Vec<(u32, f64, f64)>> {
+    if let Some(h) = shaker.get(HARMONIC_MAX as usize) {
+        return Err(ctx.error(format!(
+            "structure.shaker: at most {HARMONIC_MAX} harmonics (found {}){}",
+            shaker.len(),
+            ctx.at(&h.n.span())
+        )));
+    }
     let mut out = Vec::with_capacity(shaker.len());
     for (j, h) in shaker.iter().enumerate() {
         let key = |f: &str| format!("structure.shaker[{}].{f}", j + 1);
@@ -1509,7 +1596,11 @@ fn calibrate_jump(
     y_s: f64,
 ) -> Result<(Harmonic, JumpCalibration)> {
     use crate::jumping::Target;
-    let cal = crate::jumping::calibrate(target, person, omega).map_err(|e| {
+    let opts = crate::jumping::CalibrateOptions {
+        height_unit: (y_s, "m"),
+        ..Default::default()
+    };
+    let cal = crate::jumping::calibrate_with(target, person, omega, &opts).map_err(|e| {
         ctx.error(format!(
             "groups[{}].jump: cannot be calibrated on a rigid floor: {e}{}",
             k + 1,

@@ -26,4 +26,5 @@ mod robustness;
 mod scenario;
 mod sweeps_and_plots;
 mod sweeps_auto_transient;
+mod trust;
 mod validation;

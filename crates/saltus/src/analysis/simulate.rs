@@ -38,6 +38,36 @@ pub const MAX_TRANSIENT: u64 = 1_000_000_000;
 pub const MAX_SAMPLES: u64 = 20_000_000;
 /// Most samples per period.
 pub const MAX_SAMPLES_PER_PERIOD: u32 = 1_000_000;
+/// Most bytes the records of one run (samples and per-period statistics) may take in memory,
+/// estimated before the run from the model's dimension ([`run_bytes`]): 2 GiB.
+pub const MAX_RUN_BYTES: u64 = 2 << 30;
+
+/// The bytes a run's samples and per-period records take in memory, estimated from the
+/// model's state dimension `dim`, its extra quantities `extras` and surfaces `surfaces`: each
+/// sample a [`HybridSample`] with the state and extras beyond the inline four on the heap, each
+/// period a [`HybridPeriodStats`] with its groups' statistics, its Poincare point and, with
+/// `jacobians`, a `dim x dim` matrix. A lower bound of the true figure (events are not counted).
+pub fn run_bytes(
+    config: &RunConfig,
+    dim: usize,
+    extras: usize,
+    surfaces: usize,
+    jacobians: bool,
+) -> u64 {
+    let spill = |n: usize| if n > 4 { 8 * n as u64 } else { 0 };
+    let sample = std::mem::size_of::<HybridSample>() as u64 + spill(dim) + spill(extras);
+    let period = std::mem::size_of::<HybridPeriodStats>() as u64
+        + surfaces as u64 * std::mem::size_of::<GroupPeriodStats>() as u64
+        + std::mem::size_of::<StateVec>() as u64
+        + spill(dim)
+        + if jacobians { 8 * (dim * dim) as u64 } else { 0 };
+    let samples = config
+        .periods
+        .saturating_mul(u64::from(config.samples_per_period));
+    samples
+        .saturating_mul(sample)
+        .saturating_add(config.periods.saturating_mul(period))
+}
 
 /// What a run computes and keeps.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -373,6 +403,20 @@ fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
             name: "initial state",
             value: v,
             requirement: "must be finite",
+        });
+    }
+    let bytes = run_bytes(
+        config,
+        sys.dim(),
+        sys.extra_names().len(),
+        sys.surfaces(),
+        jacobians,
+    );
+    if bytes > MAX_RUN_BYTES {
+        return Err(Error::TooLarge {
+            what: "bytes of memory the run's samples and periods would take (estimated)",
+            requested: bytes,
+            limit: MAX_RUN_BYTES,
         });
     }
     let periodic = sys.period().is_some();
