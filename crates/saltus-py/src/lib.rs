@@ -1129,6 +1129,7 @@ fn continue_fn<'py>(
                 switch_depth,
                 reverse: false,
                 children_to_first_doubling: false,
+                domain: None,
             };
             let start_model = s.model.with(&name, v[0]).py()?;
             let x0 = match guess {

@@ -1,16 +1,18 @@
-//! The generic periodic-orbit analyses (`saltus::analysis::{orbit, continuation}`) against the
-//! 2-D ones on the paper's model, against Liouville and the paper's model on the coupled one.
+//! The generic periodic-orbit analyses (`saltus::analysis::{orbit, continuation}`) on the
+//! paper's model against its 2-D propagator (`saltus::propagate`, a propagation of its own) and
+//! the closed-form eigenvalues of 2x2 matrices, and on the coupled model against Liouville and
+//! the paper's model.
 
 use crate::support::builders::{self, harm};
 use num_complex::Complex64;
 use saltus::analysis::continuation::{self as gc, BifurcationKind};
 use saltus::analysis::orbit as go;
 use saltus::analysis::section::{periodicity, points};
-use saltus::continuation::{ContinuationConfig, continue_orbit};
 use saltus::hybrid::HybridPropagator;
 use saltus::linear::LinearFlow;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::JumperFloor;
+use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_orbit};
 use saltus::models::jumper_structure::{Group, JumperStructure};
 use saltus::propagate::Propagator;
 use saltus::sweep::SweepParam;
@@ -24,30 +26,69 @@ fn attractor(params: Params) -> [f64; 2] {
     [s.z, s.zdot]
 }
 
-/// (a) The generic Newton on the paper's model equals the 2-D one.
+/// `P^n(x)` and `DP^n` of the paper's model from `tau = 0` by its 2-D propagator
+/// ([`Propagator`]: the closed form and event search of `saltus::flow`, strung together by a
+/// loop of its own, not the generic one).
+fn map_2d(params: Params, x: [f64; 2], n: u32) -> ([f64; 2], [[f64; 2]; 2]) {
+    let mut p = Propagator::new(params, State::new(0.0, x[0], x[1]).unwrap());
+    let mut j = saltus::flow::IDENTITY;
+    for k in 1..=n {
+        let adv = p.advance(f64::from(k) * params.period(), &mut ());
+        j = saltus::flow::mat_mul(&adv.jacobian, &j);
+    }
+    let s = p.state();
+    ([s.z, s.zdot], j)
+}
+
+/// The eigenvalues of a 2x2 matrix from its trace and determinant (the closed form).
+fn eig2(j: [[f64; 2]; 2]) -> [Complex64; 2] {
+    let tr = j[0][0] + j[1][1];
+    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    let disc = Complex64::new(tr * tr / 4.0 - det, 0.0).sqrt();
+    [tr / 2.0 + disc, tr / 2.0 - disc]
+}
+
+/// The distance of the nearest eigenvalue of `j` to `target`.
+fn nearest(j: [[f64; 2]; 2], target: f64) -> f64 {
+    eig2(j)
+        .iter()
+        .map(|m| (m - target).norm())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// (a) The generic Newton on the paper's model: a fixed point of the 2-D propagator's `P^n`,
+/// whose Jacobian is the generic one to the bit (one closed form, one event search, the same
+/// products), with the closed-form multipliers.
 #[test]
-fn generic_orbit_equals_the_2d_orbit_on_the_papers_model() {
+fn generic_orbit_is_a_fixed_point_of_the_2d_propagators_map() {
     for (eta, n) in [(1.0, 1u32), (1.8, 2)] {
         let params = Params::new(0.1, 0.9, eta).unwrap();
-        let guess = attractor(params);
-        let two = saltus::orbit::find(params, n, guess, 1e-12, 50).unwrap();
         let sys = JumperFloor::new(params).unwrap();
-        let generic = go::find(&sys, 0.0, n, &guess, 1e-12, 50).unwrap();
-        assert_eq!((generic.period, generic.requested), (two.minimal_period, n));
-        assert_eq!(generic.period, n);
-        let dx = (generic.x[0] - two.x[0]).hypot(generic.x[1] - two.x[1]);
-        assert!(dx < 1e-10, "eta {eta}: |dx| = {dx:e}");
+        let generic = go::find(&sys, 0.0, n, &attractor(params), 1e-12, 50).unwrap();
+        assert_eq!((generic.period, generic.requested), (n, n));
+        let x = [generic.x[0], generic.x[1]];
+        let (p, j) = map_2d(params, x, n);
+        let dx = (p[0] - x[0]).hypot(p[1] - x[1]);
+        assert!(dx < 1e-10, "eta {eta}: |P^n(x) - x| = {dx:e}");
+        for (r, row) in j.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                assert_eq!(generic.jacobian[(r, c)], *v, "eta {eta}: J[{r}][{c}]");
+            }
+        }
         let mut worst: f64 = 0.0;
-        for (g, t) in generic.multipliers.iter().zip(two.multipliers) {
-            let dm = (g - Complex64::new(t[0], t[1])).norm();
-            assert!(dm < 1e-9, "eta {eta}: {g} vs {t:?}: {dm:e}");
+        for g in &generic.multipliers {
+            let dm = eig2(j)
+                .iter()
+                .map(|m| (g - m).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(dm < 1e-9, "eta {eta}: {g} vs {:?}: {dm:e}", eig2(j));
             worst = worst.max(dm);
         }
-        eprintln!("(a) eta {eta} P{n}: |dx| {dx:e}, |dmu| {worst:e}");
-        assert_eq!(generic.stable(), two.stable());
+        eprintln!("(a) eta {eta} P{n}: |P^n(x) - x| {dx:e}, |dmu| {worst:e}");
+        assert_eq!(generic.stable(), eig2(j).iter().all(|m| m.norm() < 1.0));
         // Liouville on the paper's model: prod mu = exp(-2 gamma t_contact).
         let prod: Complex64 = generic.multipliers.iter().product();
-        assert!((prod.re - (-0.2 * two.contact_time).exp()).abs() < 1e-12);
+        assert!((prod.re - (-0.2 * generic.contact_time[0]).exp()).abs() < 1e-12);
     }
 }
 
@@ -101,7 +142,11 @@ fn multipliers_of_the_coupled_model_obey_liouville() {
     );
 }
 
-fn eta_continuation_2d(from: f64, to: f64, depth: u32) -> saltus::continuation::Continuation {
+fn eta_continuation_2d(
+    from: f64,
+    to: f64,
+    depth: u32,
+) -> saltus::models::jumper_floor::continuation::Continuation {
     let base = Params::new(0.1, 0.9, from).unwrap();
     let cfg = ContinuationConfig {
         param: SweepParam::Eta,
@@ -118,11 +163,14 @@ fn eta_continuation_2d(from: f64, to: f64, depth: u32) -> saltus::continuation::
     continue_orbit(&cfg, attractor(base)).unwrap()
 }
 
-/// (c) The generic continuation in `eta` finds the doublings the 2-D continuation finds.
+/// (c) The generic continuation in `eta` on the paper's model, its domain found from what the
+/// model accepts: the first three levels of the cascade at Omega = 0.9, each a period-`n` orbit
+/// of the 2-D propagator with a multiplier at -1 (closed form); the paper's record (its domain
+/// given, [`SweepParam::domain`]) is the same continuation to the bit.
 #[test]
-fn generic_continuation_finds_the_2d_cascade() {
+fn generic_continuation_finds_the_cascade_of_the_2d_propagator() {
     let (from, to, depth) = (1.0, 2.1, 2);
-    let two = eta_continuation_2d(from, to, depth).cascade().doublings;
+    let paper = eta_continuation_2d(from, to, depth).cascade().doublings;
     let base = Params::new(0.1, 0.9, from).unwrap();
     let sys = JumperFloor::new(base).unwrap();
     let cfg = gc::Config {
@@ -131,29 +179,28 @@ fn generic_continuation_finds_the_2d_cascade() {
         ..gc::Config::new("eta", from, to)
     };
     let c = gc::continue_orbit(&sys, &cfg, &attractor(base)).unwrap();
-    let generic = c.cascade();
+    let generic = c.cascade().doublings;
     let periods: Vec<u32> = generic.iter().map(|b| b.period).collect();
     assert_eq!(periods, [1, 2, 4], "{generic:?}");
-    assert_eq!(two.len(), 3);
     assert!(
         (generic[0].value - 1.58).abs() < 0.01,
         "{}",
         generic[0].value
     );
-    for (g, t) in generic.iter().zip(&two) {
-        assert_eq!(g.period, t.period);
-        let dv = (g.value - t.value).abs();
-        assert!(
-            dv < 1e-6,
-            "period {}: {} vs {}: {dv:e}",
-            g.period,
-            g.value,
-            t.value
-        );
+    assert_eq!(
+        generic.iter().map(|b| b.value).collect::<Vec<_>>(),
+        paper.iter().map(|b| b.value).collect::<Vec<_>>()
+    );
+    for g in &generic {
+        let params = Params::new(0.1, 0.9, g.value).unwrap();
+        let (p, j) = map_2d(params, [g.x[0], g.x[1]], g.period);
+        let dx = (p[0] - g.x[0]).hypot(p[1] - g.x[1]);
+        let dmu = nearest(j, -1.0);
+        assert!(dx < 1e-9 && dmu < 1e-4, "P{}: {dx:e} {dmu:e}", g.period);
         assert!(g.check <= gc::VERIFY_TOL);
         eprintln!(
-            "(c) P{} doubling: generic {:.12} 2-D {:.12} |d| {dv:e} check {:e}",
-            g.period, g.value, t.value, g.check
+            "(c) P{} doubling at {:.12}: |P^n(x) - x| {dx:e}, |mu + 1| {dmu:e}, check {:e}",
+            g.period, g.value, g.check
         );
     }
 }
@@ -260,7 +307,9 @@ fn the_coupled_doubling_in_the_shaker_amplitude_maps_to_the_papers_eta() {
     let pd_paper: Vec<f64> = paper
         .bifurcations
         .iter()
-        .filter(|b| b.kind == saltus::continuation::BifurcationKind::PeriodDoubling)
+        .filter(|b| {
+            b.kind == saltus::models::jumper_floor::continuation::BifurcationKind::PeriodDoubling
+        })
         .map(|b| b.value)
         .collect();
     assert_eq!(pd_paper.len(), 1, "{pd_paper:?}");
@@ -369,8 +418,8 @@ fn a_fold_of_the_coupled_model() {
 }
 
 /// Grazing: bobbing leaves the floor at the closed-form `eta_g(0.9, 0.1)`, found by the
-/// generic continuation on the paper's model (with the folds of its S-shape, equal to the 2-D
-/// continuation's) and, at `P = eta_g gain`, on the coupled model with `mu = 0`.
+/// generic continuation on the paper's model (with the folds of its S-shape, each a multiplier
+/// +1 of the 2-D propagator's map) and, at `P = eta_g gain`, on the coupled model with `mu = 0`.
 #[test]
 fn grazing_at_the_closed_form_value_on_both_models() {
     use saltus::bobbing::{grazing_eta, steady_state};
@@ -399,7 +448,7 @@ fn grazing_at_the_closed_form_value_on_both_models() {
     let folds2: Vec<f64> = two
         .bifurcations
         .iter()
-        .filter(|b| b.kind == saltus::continuation::BifurcationKind::Fold)
+        .filter(|b| b.kind == saltus::models::jumper_floor::continuation::BifurcationKind::Fold)
         .map(|b| b.value)
         .collect();
     let folds: Vec<f64> = c
@@ -408,12 +457,19 @@ fn grazing_at_the_closed_form_value_on_both_models() {
         .map(|b| b.value)
         .collect();
     assert_eq!(folds.len(), 2, "{folds:?}");
-    assert_eq!(folds.len(), folds2.len());
+    assert_eq!(folds, folds2, "the paper's record is the same continuation");
+    // Oracle: at each fold the 2-D propagator's P has a fixed point with a multiplier at +1.
     let mut d_fold: f64 = 0.0;
-    for (a, b) in folds.iter().zip(&folds2) {
-        d_fold = d_fold.max((a - b).abs());
+    for b in c.of_kind(BifurcationKind::Fold) {
+        let params = Params::new(0.1, OMEGA, b.value).unwrap();
+        let (p, j) = map_2d(params, [b.x[0], b.x[1]], 1);
+        assert!((p[0] - b.x[0]).hypot(p[1] - b.x[1]) < 1e-9, "{b:?}");
+        d_fold = d_fold.max(nearest(j, 1.0));
     }
-    assert!(d_fold < 1e-8, "{folds:?} vs {folds2:?}");
+    assert!(
+        d_fold < 1e-4,
+        "|mu - 1| = {d_fold:e} at the folds {folds:?}"
+    );
 
     let gn = gain();
     let shaken = Shaken::new(0.1 * gn).unwrap();
@@ -429,6 +485,6 @@ fn grazing_at_the_closed_form_value_on_both_models() {
     let d_shaken = (g[0].value / gn - want).abs();
     assert!(d_shaken < 1e-9, "{} vs {want}", g[0].value / gn);
     eprintln!(
-        "grazing: eta_g {want:.12}, floor |d| {d_floor:e}, coupled |d| {d_shaken:e}; folds {folds:?} |d| {d_fold:e}"
+        "grazing: eta_g {want:.12}, floor |d| {d_floor:e}, coupled |d| {d_shaken:e}; folds {folds:?} |mu - 1| {d_fold:e}"
     );
 }

@@ -7,6 +7,8 @@
 //! flight  (h >  0):  z''                  = -1 + eta Omega^2 cos(Omega tau)
 //! ```
 
+pub mod continuation;
+pub mod orbit;
 pub mod run;
 
 use crate::Result;
