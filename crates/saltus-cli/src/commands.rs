@@ -545,10 +545,10 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
     }
     let (guess, warning) = match args.guess {
         Some(g) => (State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?, None),
-        None => saltus::orbit::attractor_point(params, args.period)?,
+        None => saltus::models::jumper_floor::orbit::attractor_point(params, args.period)?,
     };
     let mut residuals = Vec::new();
-    let orbit = saltus::orbit::find_traced(
+    let orbit = saltus::models::jumper_floor::orbit::find_traced(
         params,
         args.period,
         guess,
@@ -561,8 +561,8 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         Some(w) => anyhow::anyhow!("{e}; warning: {w}"),
         None => e.into(),
     })?;
-    let seq = saltus::orbit::sequence(params, orbit.x, args.period);
-    let e = saltus::orbit::extremes(params, orbit.x, args.period);
+    let seq = saltus::models::jumper_floor::orbit::sequence(params, orbit.x, args.period)?;
+    let e = saltus::models::jumper_floor::orbit::extremes(params, orbit.x, args.period)?;
     let det = saltus::flow::det(&orbit.jacobian);
     #[derive(Serialize)]
     struct Out<'a> {
@@ -660,7 +660,9 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
 }
 
 fn continue_cmd(args: &ContinueArgs) -> Result<()> {
-    use saltus::continuation::{ContinuationConfig, continue_orbit};
+    use saltus::models::jumper_floor::continuation::{
+        self as pc, ContinuationConfig, continue_orbit,
+    };
     let param = param_2d(&args.param)?;
     let base = args.base.params();
     let cfg = ContinuationConfig {
@@ -688,7 +690,8 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     let guess = match args.start {
         Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
         None => {
-            let (x, warning) = saltus::orbit::attractor_point(start_params, args.period)?;
+            let (x, warning) =
+                saltus::models::jumper_floor::orbit::attractor_point(start_params, args.period)?;
             if let Some(w) = warning {
                 eprintln!("saltus: warning: {w}");
             }
@@ -727,7 +730,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     if args.json {
         #[derive(Serialize)]
         struct Bif<'a> {
-            kind: &'a saltus::continuation::BifurcationKind,
+            kind: &'a pc::BifurcationKind,
             value: f64,
             period: u32,
             multipliers: [[f64; 2]; 2],
@@ -740,7 +743,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             doublings: Vec<f64>,
             ratios: Vec<f64>,
             accumulation: Option<f64>,
-            end: &'a saltus::continuation::CascadeEnd,
+            end: &'a pc::CascadeEnd,
             other_doublings: Vec<Bif<'a>>,
         }
         #[derive(Serialize)]
@@ -749,9 +752,9 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             bifurcations: Vec<Bif<'a>>,
             unconfirmed: Vec<Bif<'a>>,
             cascade: CascadeOut<'a>,
-            branches: &'a [saltus::continuation::Branch],
+            branches: &'a [pc::Branch],
         }
-        fn bif(b: &saltus::continuation::Bifurcation) -> Bif<'_> {
+        fn bif(b: &pc::Bifurcation) -> Bif<'_> {
             Bif {
                 kind: &b.kind,
                 value: b.value,
@@ -789,10 +792,10 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         )?;
         for b in &cont.bifurcations {
             let kind = match b.kind {
-                saltus::continuation::BifurcationKind::Fold => "fold",
-                saltus::continuation::BifurcationKind::PeriodDoubling => "period-doubling",
-                saltus::continuation::BifurcationKind::NeimarkSacker => "neimark-sacker",
-                saltus::continuation::BifurcationKind::Grazing => "grazing",
+                pc::BifurcationKind::Fold => "fold",
+                pc::BifurcationKind::PeriodDoubling => "period-doubling",
+                pc::BifurcationKind::NeimarkSacker => "neimark-sacker",
+                pc::BifurcationKind::Grazing => "grazing",
             };
             writeln!(
                 out,
@@ -811,7 +814,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                 "branch of period {}: {} points, {}",
                 b.period,
                 b.points.len(),
-                b.end.describe(param)
+                b.end.describe(param.name())
             )?;
         }
         for b in &cont.unconfirmed {
@@ -824,7 +827,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                 b.value,
                 b.period,
                 b.check,
-                saltus::continuation::VERIFY_TOL
+                pc::VERIFY_TOL
             )?;
         }
         if !cascade.doublings.is_empty() {
@@ -840,7 +843,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                         .collect()
                 ),
                 list(cascade.ratios().iter().map(|r| format!("{r:.3}")).collect()),
-                cascade.end.describe(param)
+                cascade.end.describe(param.name())
             )?;
         }
     }

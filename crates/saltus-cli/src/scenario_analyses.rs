@@ -555,20 +555,6 @@ fn kind_name(k: saltus::analysis::continuation::BifurcationKind) -> &'static str
     }
 }
 
-fn end_text(e: &saltus::analysis::continuation::BranchEnd, param: &str) -> String {
-    use saltus::analysis::continuation::BranchEnd;
-    match e {
-        BranchEnd::LeftRange => "left the range".into(),
-        BranchEnd::DomainBoundary { value } => {
-            format!("reached the domain boundary {param} = {value}")
-        }
-        BranchEnd::MaxPoints => "reached the most points per branch".into(),
-        BranchEnd::StepTooSmall => "the corrector failed down to the smallest step".into(),
-        BranchEnd::Closed => "closed on itself (a loop)".into(),
-        BranchEnd::FirstDoubling => "stopped at its first doubling".into(),
-    }
-}
-
 pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     use saltus::analysis::continuation::{Config, continue_orbit};
     let path = args.scenario.as_deref();
@@ -725,7 +711,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             .map(|b| Branch {
                 period: b.period,
                 parent: b.parent,
-                end: end_text(&b.end, &range.model),
+                end: b.end.describe(&range.model),
                 bifurcations: b.bifurcations.clone(),
                 points: b
                     .points
@@ -783,7 +769,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                 "branch of period {}: {} points, {}",
                 b.period,
                 b.points.len(),
-                end_text(&b.end, &range.model)
+                b.end.describe(&range.model)
             )?;
         }
         for b in &cont.unconfirmed {

@@ -239,12 +239,12 @@ pub fn lyapunov(req: &Value) -> Result<Value, Failure> {
 /// and `saltus continue --param eta --from max(A, 0.1)... --to B` (period 1, the CLI's defaults).
 pub struct SweepJob {
     sweep: saltus::sweep::SweepConfig,
-    cont: saltus::continuation::ContinuationConfig,
+    cont: saltus::models::jumper_floor::continuation::ContinuationConfig,
 }
 
 /// Checks a sweep request before any work.
 pub fn sweep_job(req: &Value) -> Result<SweepJob, Failure> {
-    use saltus::continuation::ContinuationConfig;
+    use saltus::models::jumper_floor::continuation::ContinuationConfig;
     use saltus::sweep::{Direction, SweepConfig};
     let gamma = number(req, "gamma")?;
     let omega = number(req, "omega")?;
@@ -310,10 +310,11 @@ impl SweepJob {
     pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<(Value, SweepDone), Failure> {
         let sweep = saltus::sweep::sweep(&self.sweep, tick)?;
         let start = self.cont.param.apply(self.cont.base, self.cont.from)?;
-        let cont = saltus::orbit::attractor_point(start, 1)
+        let cont = saltus::models::jumper_floor::orbit::attractor_point(start, 1)
             .map_err(Failure::from)
             .and_then(|(guess, _)| {
-                saltus::continuation::continue_orbit(&self.cont, guess).map_err(Failure::from)
+                saltus::models::jumper_floor::continuation::continue_orbit(&self.cont, guess)
+                    .map_err(Failure::from)
             });
         let points: Vec<Value> = sweep
             .up
@@ -381,7 +382,7 @@ impl SweepJob {
 /// A finished sweep, kept for its downloads.
 pub struct SweepDone {
     sweep: saltus::sweep::Sweep,
-    cont: Option<saltus::continuation::Continuation>,
+    cont: Option<saltus::models::jumper_floor::continuation::Continuation>,
 }
 
 // ---------------------------------------------------------------------------------------------

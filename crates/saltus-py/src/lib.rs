@@ -516,7 +516,7 @@ fn state_2d(v: Option<Vec<f64>>) -> PyResult<State> {
 }
 
 /// Newton's start for a period-`period` orbit of the paper's model: `guess`, or the CLI's
-/// default ([`saltus::orbit::attractor_point`]) with its warning.
+/// default ([`saltus::models::jumper_floor::orbit::attractor_point`]) with its warning.
 fn newton_start_2d(
     py: Python<'_>,
     guess: Option<Vec<f64>>,
@@ -529,7 +529,7 @@ fn newton_start_2d(
             Ok(([s.z, s.zdot], None))
         }
         None => py
-            .detach(|| saltus::orbit::attractor_point(params, period))
+            .detach(|| saltus::models::jumper_floor::orbit::attractor_point(params, period))
             .py(),
     }
 }
@@ -983,21 +983,28 @@ fn orbit<'py>(
     if period == 0 {
         return Err(bad("period must be at least 1"));
     }
-    saltus::orbit::check_newton(1e-12, max_iter).py()?;
+    saltus::analysis::orbit::check_newton(1e-12, max_iter).py()?;
     match model_of(model)? {
         Model::Floor(p) => {
             let (x0, warning) = newton_start_2d(py, guess, p, period)?;
             let mut residuals = Vec::new();
             let o = py
                 .detach(|| {
-                    saltus::orbit::find_traced(p, period, x0, 1e-12, max_iter, &mut residuals)
+                    saltus::models::jumper_floor::orbit::find_traced(
+                        p,
+                        period,
+                        x0,
+                        1e-12,
+                        max_iter,
+                        &mut residuals,
+                    )
                 })
                 .map_err(|e| match &warning {
                     Some(w) => raise("SaltusError", format!("{e}; warning: {w}")),
                     None => py_err(e),
                 })?;
-            let seq = saltus::orbit::sequence(p, o.x, period);
-            let e = saltus::orbit::extremes(p, o.x, period);
+            let seq = saltus::models::jumper_floor::orbit::sequence(p, o.x, period).py()?;
+            let e = saltus::models::jumper_floor::orbit::extremes(p, o.x, period).py()?;
             items!(py;
                 "params" => pyize(py, &p)?,
                 "period" => period,
@@ -1082,7 +1089,7 @@ fn continue_fn<'py>(
     match model_of(base)? {
         Model::Floor(p) => {
             let param = param_2d(param)?;
-            let cfg = saltus::continuation::ContinuationConfig {
+            let cfg = saltus::models::jumper_floor::continuation::ContinuationConfig {
                 param,
                 from: start,
                 to: stop,
@@ -1098,10 +1105,12 @@ fn continue_fn<'py>(
             let start_params = param.apply(p, start).py()?;
             let (x0, warning) = newton_start_2d(py, guess, start_params, period)?;
             let cont = py
-                .detach(|| saltus::continuation::continue_orbit(&cfg, x0))
+                .detach(|| saltus::models::jumper_floor::continuation::continue_orbit(&cfg, x0))
                 .py()?;
             let cascade = cont.cascade();
-            let bifs = |v: &[saltus::continuation::Bifurcation]| pyize(py, &v.to_vec());
+            let bifs = |v: &[saltus::models::jumper_floor::continuation::Bifurcation]| {
+                pyize(py, &v.to_vec())
+            };
             items!(py;
                 "param" => param.name(),
                 "bifurcations" => bifs(&cont.bifurcations)?,

@@ -1,10 +1,10 @@
 //! Periodic orbits, continuation and Lyapunov exponents (issue #7).
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use saltus::bobbing::steady_state;
-use saltus::continuation::{ContinuationConfig, continue_orbit};
 use saltus::lyapunov::exponents;
 use saltus::model::{Params, State};
-use saltus::orbit::find;
+use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_orbit};
+use saltus::models::jumper_floor::orbit::find;
 use saltus::simulate::RunConfig;
 use saltus::sweep::SweepParam;
 use std::hint::black_box;

@@ -22,9 +22,9 @@
 //! | closed-form phase flows, state-transition matrices | [`flow`] |
 //! | take-off / touch-down location | [`events`] |
 //! | hybrid propagation, observers | [`propagate`] |
-//! | stroboscopic map, periodicity | [`poincare`] |
-//! | periodic orbits, Floquet multipliers, period doublings | [`orbit`] |
-//! | pseudo-arclength continuation, bifurcation location | [`continuation`] |
+//! | stroboscopic section points, periodicity | [`poincare`] |
+//! | periodic orbits, Floquet multipliers, period doublings (the paper's record) | [`models::jumper_floor::orbit`] |
+//! | pseudo-arclength continuation, bifurcation location, the cascade (the paper's record) | [`models::jumper_floor::continuation`] |
 //! | runs: statistics, dense samples | [`simulate`] |
 //! | Lyapunov exponents, regime classification | [`lyapunov`] |
 //! | parameter-plane regime maps, shards, basins of attraction | [`regime`] |
@@ -70,7 +70,6 @@ pub mod adversarial;
 pub mod analysis;
 pub mod assess;
 pub mod bobbing;
-pub mod continuation;
 pub mod crisis;
 pub mod engine;
 pub mod error;
@@ -79,7 +78,6 @@ pub mod jumping;
 pub mod lyapunov;
 pub mod model;
 pub mod models;
-pub mod orbit;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod poincare;

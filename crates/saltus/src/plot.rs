@@ -581,7 +581,7 @@ where
 /// every point of a period-`n` orbit), stable solid and unstable dashed, over the Poincare
 /// points of a brute-force sweep if given, with the located bifurcations marked.
 pub fn branches(
-    cont: &crate::continuation::Continuation,
+    cont: &crate::models::jumper_floor::continuation::Continuation,
     sweep: Option<&Sweep>,
     name: &str,
     title: &str,
@@ -596,7 +596,7 @@ pub fn branches(
 
 fn draw_branches<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    cont: &crate::continuation::Continuation,
+    cont: &crate::models::jumper_floor::continuation::Continuation,
     sweep: Option<&Sweep>,
     name: &str,
     title: &str,
@@ -604,7 +604,8 @@ fn draw_branches<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    use crate::poincare::map_n;
+    use crate::analysis::section::map_n;
+    use crate::models::jumper_floor::JumperFloor;
     root.fill(&WHITE)?;
     // Every point of each orbit: iterate the map through its period.
     let mut curves: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
@@ -619,7 +620,12 @@ where
                 let z = if k == 0 {
                     p.x[0]
                 } else {
-                    map_n(params, 0.0, p.x, k).point[0]
+                    let Ok(img) =
+                        JumperFloor::new(params).and_then(|sys| map_n(&sys, 0.0, &p.x, k, false))
+                    else {
+                        continue;
+                    };
+                    img.x[0]
                 };
                 if stable.is_some_and(|s| s != p.stable) {
                     if let Some(&last) = run.last() {
@@ -700,7 +706,7 @@ where
 }
 
 fn cont_params(
-    cont: &crate::continuation::Continuation,
+    cont: &crate::models::jumper_floor::continuation::Continuation,
     value: f64,
 ) -> Result<crate::model::Params> {
     cont.config.param.apply(cont.config.base, value)

@@ -1,9 +1,8 @@
-//! The stroboscopic Poincare section: `(z, z')` sampled at `tau = tau0 + n T`, `T = 2 pi / Omega`.
+//! The stroboscopic Poincare section of the paper's model: `(z, z')` sampled at
+//! `tau = tau0 + n T`, `T = 2 pi / Omega`, and its periodicity. The map `P^n` with its Jacobian
+//! is [`crate::analysis::section::map_n`], for every model.
 
 use crate::error::{Result, check};
-use crate::flow::Mat2;
-use crate::model::{Params, State};
-use crate::propagate::Propagator;
 use serde::{Deserialize, Serialize};
 
 /// Largest period that [`periodicity`] looks for.
@@ -24,43 +23,6 @@ impl PoincarePoint {
     /// As an array `[z, z']`.
     pub fn xy(&self) -> [f64; 2] {
         [self.z, self.zdot]
-    }
-}
-
-/// The stroboscopic map `P: x(tau0) -> x(tau0 + n T)` with its Jacobian `DP`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MapImage {
-    /// `P^n(x)`.
-    pub point: [f64; 2],
-    /// `DP^n(x)`, the product of the phase state-transition matrices.
-    pub jacobian: Mat2,
-    /// Time spent in contact; `det DP^n = exp(-2 gamma contact_time)`.
-    pub contact_time: f64,
-}
-
-/// Applies the stroboscopic map `n` times to `x` starting at `tau0`.
-pub fn map_n(params: Params, tau0: f64, x: [f64; 2], n: u32) -> MapImage {
-    let mut prop = Propagator::new(
-        params,
-        State {
-            tau: tau0,
-            z: x[0],
-            zdot: x[1],
-        },
-    );
-    let t = params.period();
-    let mut jac = crate::flow::IDENTITY;
-    let mut contact_time = 0.0;
-    for k in 1..=n {
-        let adv = prop.advance(tau0 + f64::from(k) * t, &mut ());
-        jac = crate::flow::mat_mul(&adv.jacobian, &jac);
-        contact_time += adv.contact_time;
-    }
-    let s = prop.state();
-    MapImage {
-        point: [s.z, s.zdot],
-        jacobian: jac,
-        contact_time,
     }
 }
 

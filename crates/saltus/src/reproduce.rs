@@ -291,12 +291,12 @@ fn inadmissible_from(s: &Sweep) -> Option<f64> {
 /// What continuation finds at one frequency: the grazing, folds and the cascade.
 #[derive(Debug, Clone, Default)]
 struct Cascade {
-    continuation: Option<crate::continuation::Continuation>,
+    continuation: Option<crate::models::jumper_floor::continuation::Continuation>,
     grazing: Option<f64>,
     folds: Vec<f64>,
     /// The cascade as continuation assembles it: level by level on the branch born at the
     /// previous doubling, why it stops, and the doublings of other families.
-    cascade: Option<crate::continuation::Cascade>,
+    cascade: Option<crate::models::jumper_floor::continuation::Cascade>,
     /// Why the continuation could not be run, if it could not.
     failure: Option<String>,
 }
@@ -305,7 +305,9 @@ struct Cascade {
 /// five doublings deep (to the period-32 branch, whose doubling is the sixth level); each branch
 /// born at a doubling is followed to its own first doubling.
 fn cascade(omega: f64) -> Cascade {
-    use crate::continuation::{BifurcationKind, ContinuationConfig, continue_orbit};
+    use crate::models::jumper_floor::continuation::{
+        BifurcationKind, ContinuationConfig, continue_orbit,
+    };
     let failed = |why: String| Cascade {
         failure: Some(why),
         ..Cascade::default()
@@ -853,7 +855,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             plot::bifurcation(s, &format!("Omega = {w}, gamma = {GAMMA}"), p)
         })?;
         files.push(path);
-        let levels = |v: &[crate::continuation::Bifurcation]| {
+        let levels = |v: &[crate::models::jumper_floor::continuation::Bifurcation]| {
             if v.is_empty() {
                 "none".to_string()
             } else {
@@ -867,7 +869,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             Some(k) => (
                 levels(&k.doublings),
                 k.ratios(),
-                k.end.describe(SweepParam::Eta),
+                k.end.describe(SweepParam::Eta.name()),
                 levels(&k.others),
             ),
             None => (

@@ -1,12 +1,13 @@
 //! The cascade as continuation assembles it: each level on the branch born at the previous one,
 //! every listed bifurcation verified, closed branches stopped, each point reported once.
 
-use saltus::continuation::{
+use crate::support::paper::image;
+use saltus::model::{Params, State};
+use saltus::models::jumper_floor::continuation::{
     BifurcationKind, BranchEnd, CascadeEnd, Continuation, ContinuationConfig, VERIFY_TOL,
     continue_orbit, verify_bifurcation,
 };
-use saltus::model::{Params, State};
-use saltus::orbit::find;
+use saltus::models::jumper_floor::orbit::find;
 use saltus::simulate::{RunConfig, simulate};
 use saltus::sweep::SweepParam;
 
@@ -88,7 +89,7 @@ fn regression_a_false_doubling_candidate_is_rejected() {
             .unwrap()
             .x
     };
-    let candidate = |value: f64| saltus::continuation::Bifurcation {
+    let candidate = |value: f64| saltus::models::jumper_floor::continuation::Bifurcation {
         kind: BifurcationKind::PeriodDoubling,
         branch: 0,
         value,
@@ -202,7 +203,7 @@ fn the_cascade_follows_the_branch_born_at_each_doubling_not_another_family() {
         .iter()
         .position(|q| q.value > 2.0)
         .expect("the branch runs up to the fold near 2.05");
-    let near = |pts: &[saltus::continuation::BranchPoint]| {
+    let near = |pts: &[saltus::models::jumper_floor::continuation::BranchPoint]| {
         pts.iter()
             .min_by(|a, b| (a.value - 1.5).abs().total_cmp(&(b.value - 1.5).abs()))
             .unwrap()
@@ -218,7 +219,7 @@ fn the_cascade_follows_the_branch_born_at_each_doubling_not_another_family() {
         b.multipliers
     );
     let gap = (a.x[0] - b.x[0]).hypot(a.x[1] - b.x[1]);
-    let other_point = saltus::poincare::map_n(params, 0.0, b.x, 1).point;
+    let other_point = image(params, b.x, 1);
     let gap2 = (a.x[0] - other_point[0]).hypot(a.x[1] - other_point[1]);
     assert!(
         gap.min(gap2) > 1e-3,

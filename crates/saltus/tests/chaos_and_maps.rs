@@ -2,7 +2,7 @@
 
 use saltus::lyapunov::{CHAOS_THRESHOLD, Classified, exponents};
 use saltus::model::{Admissibility, Params, State};
-use saltus::orbit::find;
+use saltus::models::jumper_floor::orbit::find;
 use saltus::regime::{
     Axis, BasinConfig, MapConfig, basins, compute_rows, merge, shard_rows, to_text,
 };

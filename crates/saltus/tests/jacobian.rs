@@ -1,8 +1,9 @@
 //! The Jacobian of the stroboscopic map: its determinant against exp(-2 gamma t_contact), and
 //! its entries against central finite differences.
 
+use saltus::analysis::section::map_n;
 use saltus::model::{Params, State};
-use saltus::poincare::map_n;
+use saltus::models::jumper_floor::JumperFloor;
 use saltus::simulate::{RunConfig, simulate};
 
 const REGIMES: [(&str, f64); 4] = [("bobbing", 0.2), ("P1", 1.0), ("P2", 1.8), ("chaos", 2.5)];
@@ -51,7 +52,8 @@ fn jacobian_matches_central_finite_differences() {
         for p in &warm.poincare {
             let tau0 = p.tau;
             let x = p.xy();
-            let image = map_n(params, tau0, x, 1);
+            let sys = JumperFloor::new(params).unwrap();
+            let jacobian = map_n(&sys, tau0, &x, 1, true).unwrap().jacobian.unwrap();
             // The map carries rounding noise of about 1e-12 at tau ~ 700 (an ulp of the phase
             // Omega tau), so the step balances that noise (1e-12 / d) against the truncation
             // error (d^2 |P'''|): d = 1e-4 leaves both near 1e-8.
@@ -61,11 +63,11 @@ fn jacobian_matches_central_finite_differences() {
                 let mut xm = x;
                 xp[j] += d;
                 xm[j] -= d;
-                let fp = map_n(params, tau0, xp, 1).point;
-                let fm = map_n(params, tau0, xm, 1).point;
+                let fp = map_n(&sys, tau0, &xp, 1, false).unwrap().x;
+                let fm = map_n(&sys, tau0, &xm, 1, false).unwrap().x;
                 for i in 0..2 {
                     let fd = (fp[i] - fm[i]) / (2.0 * d);
-                    let exact = image.jacobian[i][j];
+                    let exact = jacobian[(i, j)];
                     assert!(
                         (fd - exact).abs() < 1e-6 * exact.abs().max(1.0),
                         "{name} at tau {tau0} (T = {t}): J[{i}][{j}] = {exact}, FD {fd}"

@@ -1,10 +1,12 @@
 //! Periodic orbits and continuation: Newton, multipliers, period doublings, folds and grazing.
 
+use crate::support::paper::image;
 use saltus::bobbing::{grazing_eta, steady_state};
-use saltus::continuation::{BifurcationKind, ContinuationConfig, continue_orbit};
 use saltus::model::{Admissibility, Params, State};
-use saltus::orbit::{find, find_traced};
-use saltus::poincare::map_n;
+use saltus::models::jumper_floor::continuation::{
+    BifurcationKind, ContinuationConfig, continue_orbit,
+};
+use saltus::models::jumper_floor::orbit::{find, find_traced};
 use saltus::simulate::{RunConfig, simulate};
 use saltus::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
 
@@ -73,7 +75,7 @@ fn multipliers_match_the_eigenvalues_of_a_finite_difference_jacobian() {
             let mut xm = o.x;
             xp[c] += d;
             xm[c] -= d;
-            let (fp, fm) = (map_n(p, 0.0, xp, n).point, map_n(p, 0.0, xm, n).point);
+            let (fp, fm) = (image(p, xp, n), image(p, xm, n));
             for r in 0..2 {
                 j[r][c] = (fp[r] - fm[r]) / (2.0 * d);
             }
@@ -184,7 +186,7 @@ fn continuation_round_trips_across_the_folds() {
     let p0 = Params::new(0.1, 0.9, 0.1).unwrap();
     let start = steady_state(&p0, 0.0).unwrap();
     let fwd = continue_orbit(&continuation(0.1, 0.45, false, 0), start).unwrap();
-    let folds = |c: &saltus::continuation::Continuation| -> Vec<f64> {
+    let folds = |c: &saltus::models::jumper_floor::continuation::Continuation| -> Vec<f64> {
         let mut v: Vec<f64> = c
             .bifurcations
             .iter()
@@ -270,7 +272,7 @@ fn a_period_3_request_that_finds_the_period_1_orbit_reports_minimal_period_1() {
     assert_eq!(three.minimal_period, 1);
     // Oracle: it is the period-1 fixed point itself, P(x) = x.
     assert!((three.x[0] - one.x[0]).hypot(three.x[1] - one.x[1]) < 1e-9);
-    let img = map_n(p, 0.0, three.x, 1).point;
+    let img = image(p, three.x, 1);
     assert!((img[0] - three.x[0]).hypot(img[1] - three.x[1]) < 1e-9);
     // A genuine period-2 orbit (eta = 1.8, between the first two doublings) keeps period 2,
     // also when asked for as period 4; its two points are distinct.
@@ -278,7 +280,7 @@ fn a_period_3_request_that_finds_the_period_1_orbit_reports_minimal_period_1() {
     let x = attractor(p, 2);
     let two = find(p, 2, x, 1e-12, 50).unwrap();
     assert_eq!(two.minimal_period, 2);
-    let half = map_n(p, 0.0, two.x, 1).point;
+    let half = image(p, two.x, 1);
     assert!((half[0] - two.x[0]).hypot(half[1] - two.x[1]) > 1e-2);
     assert_eq!(find(p, 4, x, 1e-12, 50).unwrap().minimal_period, 2);
 }
@@ -330,15 +332,26 @@ fn take_offs(p: Params, x: [f64; 2], n: u64) -> usize {
 /// `FC | CF`) was reported as a grazing (the period-2 branch at eta = 2.132).
 #[test]
 fn grazing_is_detected_from_the_phase_structure_not_the_sequence_lengths() {
-    use saltus::continuation::phase_structure;
-    use saltus::model::Phase::{Contact as C, Flight as F};
-    let s = |v: &[&str]| phase_structure(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
-    assert_eq!(s(&["CFC", "C"]), vec![C, F]);
-    assert_eq!(s(&["FC", "CF"]), vec![C, F]);
+    use saltus::analysis::continuation::cyclic;
+    use saltus::system::{BitSet, Contact};
+    let (c, f) = (BitSet::from_bits(1), BitSet::from_bits(0));
+    let s = |v: &[&str]| {
+        let modes = |p: &str| {
+            p.chars()
+                .map(|m| BitSet::from_bits(u64::from(m == 'C')))
+                .collect()
+        };
+        cyclic(&v.iter().map(|p| modes(p)).collect::<Vec<Vec<BitSet>>>())
+    };
+    assert_eq!(s(&["CFC", "C"]), vec![f.clone(), c.clone()]);
+    assert_eq!(s(&["FC", "CF"]), vec![f.clone(), c.clone()]);
     assert_eq!(s(&["FCF"]), s(&["CFC"]));
-    assert_eq!(s(&["CFC", "CFC"]), vec![C, F, C, F]);
-    assert_eq!(s(&["C"]), vec![C]);
-    assert_eq!(s(&["F", "F"]), vec![F]);
+    assert_eq!(
+        s(&["CFC", "CFC"]),
+        vec![f.clone(), c.clone(), f.clone(), c.clone()]
+    );
+    assert_eq!(s(&["C"]), vec![c]);
+    assert_eq!(s(&["F", "F"]), vec![f]);
     // The known grazing: bobbing leaves the floor at the closed-form eta_g(0.9, 0.1).
     let want = grazing_eta(0.9, 0.1).unwrap();
     assert!((want - 0.3180066991).abs() < 1e-10);
@@ -390,7 +403,7 @@ fn grazing_is_detected_from_the_phase_structure_not_the_sequence_lengths() {
 /// `invalid gamma = -0.000001` (a central difference across the boundary gamma = 0).
 #[test]
 fn continuation_at_the_gamma_0_boundary_stays_in_the_domain_and_ends_there() {
-    use saltus::continuation::BranchEnd;
+    use saltus::models::jumper_floor::continuation::BranchEnd;
     // Oracle: eta = 0.2 is below grazing for every gamma in [0, 0.1] (eta_g = 0.2346 at
     // gamma = 0, rising to 0.318 at 0.1), so the branch is steady bobbing, in closed form.
     assert!(grazing_eta(0.9, 0.0).unwrap() > 0.2);
@@ -436,8 +449,8 @@ fn continuation_at_the_gamma_0_boundary_stays_in_the_domain_and_ends_there() {
 /// a value the model refuses.
 #[test]
 fn continuation_at_the_omega_boundary_stays_in_the_domain() {
-    use saltus::continuation::BranchEnd;
     use saltus::model::OMEGA_MIN;
+    use saltus::models::jumper_floor::continuation::BranchEnd;
     assert_eq!(SweepParam::Omega.domain().0, OMEGA_MIN);
     let base = Params::new(0.1, 0.01, 0.05).unwrap();
     let cfg = ContinuationConfig {

@@ -1,10 +1,11 @@
 //! The automatic transient of sweeps, against the exact period-1 and period-2 orbits found by
 //! Newton shooting and the first period doubling found by continuation.
 
+use crate::support::paper::image;
 use saltus::error::Error;
 use saltus::lyapunov::CHAOS_THRESHOLD;
 use saltus::model::{Admissibility, Params};
-use saltus::orbit;
+use saltus::models::jumper_floor::orbit;
 use saltus::simulate::MAX_TRANSIENT;
 use saltus::sweep::{
     AutoTransient, Direction, Regime, SweepConfig, SweepParam, SweepPoint, TransientEnd, sweep,
@@ -55,9 +56,7 @@ fn exact_orbit(eta: f64, n: u32, guess: [f64; 2]) -> (orbit::Orbit, Vec<[f64; 2]
     let o = orbit::find(params(eta), n, guess, 1e-12, 50).unwrap();
     assert_eq!(o.minimal_period, n, "eta {eta}");
     assert!(o.stable(), "eta {eta}: {:?}", o.multipliers);
-    let points = (0..n)
-        .map(|k| saltus::poincare::map_n(params(eta), 0.0, o.x, k).point)
-        .collect();
+    let points = (0..n).map(|k| image(params(eta), o.x, k)).collect();
     (o, points)
 }
 

@@ -74,8 +74,8 @@ fn field(e: &Error) -> &'static str {
 /// A field a case should be refused for, and how the case spoils a valid configuration.
 type Spoil<C> = (&'static str, fn(&mut C));
 
-fn continuation() -> saltus::continuation::ContinuationConfig {
-    saltus::continuation::ContinuationConfig {
+fn continuation() -> saltus::models::jumper_floor::continuation::ContinuationConfig {
+    saltus::models::jumper_floor::continuation::ContinuationConfig {
         param: saltus::sweep::SweepParam::Eta,
         from: 0.1,
         to: 1.0,
@@ -95,7 +95,8 @@ fn continuation() -> saltus::continuation::ContinuationConfig {
 fn a_continuation_with_a_nan_max_step_is_refused_before_any_work() {
     let mut cfg = continuation();
     cfg.max_step = f64::NAN;
-    let err = saltus::continuation::continue_orbit(&cfg, [-1.0, 0.0]).unwrap_err();
+    let err =
+        saltus::models::jumper_floor::continuation::continue_orbit(&cfg, [-1.0, 0.0]).unwrap_err();
     assert_eq!(field(&err), "max-step");
     assert_eq!(
         err.to_string(),
@@ -105,7 +106,7 @@ fn a_continuation_with_a_nan_max_step_is_refused_before_any_work() {
 
 #[test]
 fn configuration_structs_validate_themselves_naming_the_field() {
-    use saltus::continuation::ContinuationConfig;
+    use saltus::models::jumper_floor::continuation::ContinuationConfig;
     assert!(continuation().validate().is_ok());
     let bad: [Spoil<ContinuationConfig>; 11] = [
         ("max-step", |c| c.max_step = 0.0),
@@ -131,7 +132,7 @@ fn configuration_structs_validate_themselves_naming_the_field() {
         assert!(!e.to_string().contains('\n'));
         // The entry point refuses it too, before any work.
         assert_eq!(
-            saltus::continuation::continue_orbit(&c, [-1.0, 0.0])
+            saltus::models::jumper_floor::continuation::continue_orbit(&c, [-1.0, 0.0])
                 .unwrap_err()
                 .to_string(),
             e.to_string()
@@ -169,12 +170,14 @@ fn configuration_structs_validate_themselves_naming_the_field() {
     // Newton's settings.
     let p = Params::new(0.1, 0.9, 1.0).unwrap();
     for tol in [0.0, -1e-12, f64::NAN, f64::INFINITY] {
-        let e = saltus::orbit::find(p, 1, [-1.0, 0.0], tol, 10).unwrap_err();
+        let e = saltus::models::jumper_floor::orbit::find(p, 1, [-1.0, 0.0], tol, 10).unwrap_err();
         assert_eq!(field(&e), "tol", "{tol}");
     }
-    let e = saltus::orbit::find(p, 1, [-1.0, 0.0], 1e-12, u32::MAX).unwrap_err();
+    let e =
+        saltus::models::jumper_floor::orbit::find(p, 1, [-1.0, 0.0], 1e-12, u32::MAX).unwrap_err();
     assert_eq!(field(&e), "max-iter");
-    let e = saltus::orbit::find(p, 1, [f64::NAN, 0.0], 1e-12, 10).unwrap_err();
+    let e =
+        saltus::models::jumper_floor::orbit::find(p, 1, [f64::NAN, 0.0], 1e-12, 10).unwrap_err();
     assert_eq!(field(&e), "guess z");
 
     // Lyapunov exponents from a state that is not finite.

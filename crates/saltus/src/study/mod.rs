@@ -349,7 +349,7 @@ pub struct Boundary {
 pub struct BranchCurve {
     /// Where it started: the rate (Hz) of its first point.
     pub start_hz: f64,
-    /// Why it ended (Debug form of [`crate::continuation::BranchEnd`]).
+    /// Why it ended (Debug form of [`crate::analysis::continuation::BranchEnd`]).
     pub end: String,
     /// Points of the branch (all of them; [`BranchCurve::curve`] keeps some).
     pub points: usize,

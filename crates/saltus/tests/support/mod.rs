@@ -1,10 +1,11 @@
-//! Independent oracles. Nothing here calls the library's flow or event code: the equations are
-//! written again from `shared/MODEL.md`.
+//! Independent oracles. Nothing here calls the library's flow or event code (but [`paper`], a
+//! convenience named as such): the equations are written again from `shared/MODEL.md`.
 
 #![allow(dead_code)]
 
 pub mod builders;
 pub mod coupled_oracle;
+pub mod paper;
 pub mod rk4;
 
 /// `exp(B)` of a small dense matrix by scaling and squaring of a degree-24 Taylor series.
