@@ -88,6 +88,7 @@ pub mod regime;
 #[cfg(feature = "plot")]
 pub mod reproduce;
 pub mod scenario;
+pub mod series;
 pub mod simulate;
 pub mod study;
 pub mod sweep;

@@ -24,6 +24,7 @@ mod resonance_study;
 mod rk4_agreement;
 mod robustness;
 mod scenario;
+mod series_oracle;
 mod sweeps_and_plots;
 mod sweeps_auto_transient;
 mod validation;
