@@ -322,13 +322,13 @@ pub(crate) struct ErrorBounds {
 
 /// The coefficient buffers of one series.
 #[derive(Debug, Clone, Default)]
-struct Coeffs {
+pub(super) struct Coeffs {
     /// `Z_{k,n}` at `n * K + k`, `n = 0 ..= N_MAX + 3`.
-    z: Vec<f64>,
+    pub(super) z: Vec<f64>,
     /// `H_{k,n}` (the coefficients of `h_k`) at `n * K + k`.
-    h: Vec<f64>,
+    pub(super) h: Vec<f64>,
     /// `W_{j,n}` at `n * M + j`.
-    w: Vec<f64>,
+    pub(super) w: Vec<f64>,
     /// `c_k H_{k,n}` of the last order.
     f: Vec<f64>,
     /// Tone terms `Q e^{i nu tau0} (i nu)^n / n!` of the current order, per layer and person.
@@ -575,7 +575,7 @@ pub struct SeriesFlow {
     pub(crate) h_win: f64,
     /// Steps of the recursion done (positions up to `steps + 1`).
     steps: usize,
-    co: Coeffs,
+    pub(super) co: Coeffs,
     /// `|X_{N+1}|_w`.
     pub(crate) x_next: f64,
     /// The window length to aim for next, the degree to try first, and the recent piece length.
@@ -948,6 +948,21 @@ impl SeriesFlow {
         self.n = n;
         self.h_win = h;
         self.x_next = xn1;
+    }
+
+    /// Test hook: the series truncated at degree `n` over a window `h`, whatever the bound says
+    /// (so that the bound itself can be checked against an oracle).
+    #[cfg(test)]
+    pub(super) fn force_degree(&mut self, n: usize, h: f64) {
+        let p = Arc::clone(&self.p);
+        self.load_tones();
+        self.co.init::<true>(&p, &self.c);
+        for i in 0..=n {
+            self.co.step::<true>(&p, &self.c, i);
+        }
+        self.n = n;
+        self.h_win = h;
+        self.x_next = self.co.xnorm(&p, n + 1);
     }
 
     /// `sum_{m <= 2} (E_m(h) + D_m(h)) h^m / m!` for degree `n` (module docs, "The window").

@@ -1,1 +1,396 @@
-//! Unit tests of the series engine's internals (the oracles are in `tests/series_oracle.rs`).
+//! Unit tests of the engine's internals: the remainder bound against an oracle at degrees far
+//! too low to be below rounding (so that it is tested where it is large), validation, and
+//! determinism. The oracles of the engine as a whole are in `tests/series_oracle.rs`.
+
+use super::flow::falling;
+use super::*;
+use nalgebra::{DMatrix, DVector};
+use std::sync::Arc;
+
+struct Rng(u64);
+
+impl Rng {
+    fn uni(&mut self, a: f64, b: f64) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        a + (b - a) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+fn crowd(rng: &mut Rng, kk: usize, m: usize) -> CrowdSystem {
+    CrowdSystem {
+        people: (0..kk)
+            .map(|_| Person {
+                r: rng.uni(0.6, 1.5),
+                gamma: [0.0, 1.0, rng.uni(0.05, 2.5)][(rng.uni(0.0, 3.0)) as usize],
+                mu: (0..m).map(|_| rng.uni(0.0, 0.3)).collect(),
+                phi: (0..m).map(|_| rng.uni(-1.2, 1.2)).collect(),
+                actuator: vec![Tone::cosine(
+                    rng.uni(0.3, 2.0),
+                    rng.uni(0.0, 3.0),
+                    rng.uni(-3.0, 3.0),
+                )],
+            })
+            .collect(),
+        modes: (0..m)
+            .map(|_| StructuralMode {
+                beta: rng.uni(0.5, 3.0),
+                zeta: rng.uni(0.0, 0.05),
+                shaker: vec![Tone::cosine(rng.uni(0.3, 2.0), rng.uni(0.0, 0.5), 0.4)],
+            })
+            .collect(),
+    }
+}
+
+/// The augmented system `y' = B y`, `y = (x, 1, cos nu_t tau, sin nu_t tau, ...)`, one rotation
+/// per tone (MODEL.md's equations written out again), and each `h_k` as a row over `y`.
+fn augmented(sys: &CrowdSystem, c: &[bool]) -> (DMatrix<f64>, Vec<f64>, Vec<DVector<f64>>) {
+    let (kk, m) = (sys.people.len(), sys.modes.len());
+    let n = 2 * kk + 2 * m;
+    let mut nus = Vec::new();
+    for p in &sys.people {
+        nus.extend(p.actuator.iter().map(|t| t.nu));
+    }
+    for md in &sys.modes {
+        nus.extend(md.shaker.iter().map(|t| t.nu));
+    }
+    let dim = n + 1 + 2 * nus.len();
+    let mut b = DMatrix::zeros(dim, dim);
+    let mut tone = 0;
+    let mut h = Vec::new();
+    for (k, p) in sys.people.iter().enumerate() {
+        let mut row = DVector::zeros(dim);
+        row[2 * k] = p.r * p.r;
+        row[2 * k + 1] = 2.0 * p.gamma * p.r;
+        for t in &p.actuator {
+            row[n + 1 + 2 * tone] += t.amplitude.re;
+            row[n + 2 + 2 * tone] -= t.amplitude.im;
+            tone += 1;
+        }
+        h.push(row);
+    }
+    let mut wdd = Vec::new();
+    for (j, md) in sys.modes.iter().enumerate() {
+        let mut row = DVector::zeros(dim);
+        row[n - 2 * m + 2 * j] = -md.beta * md.beta;
+        row[n - 2 * m + 2 * j + 1] = -2.0 * md.zeta * md.beta;
+        for (k, p) in sys.people.iter().enumerate() {
+            if c[k] {
+                row += &h[k] * (p.mu[j] * p.phi[j]);
+            }
+        }
+        for t in &md.shaker {
+            row[n + 1 + 2 * tone] += t.amplitude.re;
+            row[n + 2 + 2 * tone] -= t.amplitude.im;
+            tone += 1;
+        }
+        wdd.push(row);
+    }
+    for (k, p) in sys.people.iter().enumerate() {
+        b[(2 * k, 2 * k + 1)] = 1.0;
+        let mut row = DVector::zeros(dim);
+        row[n] = -1.0;
+        if c[k] {
+            row -= &h[k];
+        }
+        for (j, wj) in wdd.iter().enumerate() {
+            row -= wj * p.phi[j];
+        }
+        b.set_row(2 * k + 1, &row.transpose());
+    }
+    for (j, wj) in wdd.iter().enumerate() {
+        let i = n - 2 * m + 2 * j;
+        b[(i, i + 1)] = 1.0;
+        b.set_row(i + 1, &wj.transpose());
+    }
+    for (t, nu) in nus.iter().enumerate() {
+        let (ic, is) = (n + 1 + 2 * t, n + 2 + 2 * t);
+        b[(ic, is)] = -nu;
+        b[(is, ic)] = *nu;
+    }
+    (b, nus, h)
+}
+
+/// The truncated series' `m`-th derivative at `s`: positions `sum_{i <= N} Z_i s^i`, velocities
+/// `sum_{i <= N} (i + 1) Z_{i+1} s^i` (the first-order truncation of the module docs).
+fn poly_state(flow: &SeriesFlow, s: f64, m: usize) -> Vec<f64> {
+    let (kk, mm, n) = (flow.p.k, flow.p.m, flow.n);
+    let der = |coef: &dyn Fn(usize) -> f64| -> f64 {
+        (m..=n)
+            .map(|i| falling(i, m) * coef(i) * s.powi((i - m) as i32))
+            .sum()
+    };
+    let mut out = vec![0.0; 2 * kk + 2 * mm];
+    for k in 0..kk {
+        out[2 * k] = der(&|i| flow.co.z[i * kk + k]);
+        out[2 * k + 1] = der(&|i| (i + 1) as f64 * flow.co.z[(i + 1) * kk + k]);
+    }
+    for j in 0..mm {
+        out[2 * kk + 2 * j] = der(&|i| flow.co.w[i * mm + j]);
+        out[2 * kk + 2 * j + 1] = der(&|i| (i + 1) as f64 * flow.co.w[(i + 1) * mm + j]);
+    }
+    out
+}
+
+/// The remainder bound of the module docs is a bound: at degrees 5 to 10 over the longest window
+/// (`||A||_w H = 2.5`, where the truncation error is far above rounding), the true error of the
+/// state and its first three derivatives in the weighted norm is at most `E_m(s)`, and that of
+/// every `h_k` at most `|c_k|_* E_m + direct tail`. (The oracle's own rounding, `1e-13` of the
+/// state, is allowed for.) The largest ratio of error to bound is reported: near 1 for the
+/// derivatives at small `s`, where the bound's leading term is the error's.
+#[test]
+fn remainder_bound_holds_where_it_is_large() {
+    let mut rng = Rng(7);
+    let mut tightest = 0.0f64;
+    let mut checks = 0;
+    for case in 0..60 {
+        let kk = 1 + (case % 4);
+        let m = 1 + (case % 3);
+        let sys = Arc::new(crowd(&mut rng, kk, m));
+        let mut x0 = sys.rest_state();
+        for v in &mut x0 {
+            *v += rng.uni(-1.0, 1.0);
+        }
+        let c: Vec<bool> = (0..kk).map(|_| rng.uni(0.0, 1.0) < 0.6).collect();
+        let tau0 = rng.uni(-3.0, 3.0);
+        let mut flow =
+            SeriesFlow::new(sys.clone(), &ContactSet::from_flags(c.clone()), tau0, &x0).unwrap();
+        let (b, nus, hrows) = augmented(&sys, &c);
+        let mut y0 = DVector::zeros(b.nrows());
+        let dim = x0.len();
+        for i in 0..dim {
+            y0[i] = x0[i];
+        }
+        y0[dim] = 1.0;
+        for (t, nu) in nus.iter().enumerate() {
+            y0[dim + 1 + 2 * t] = (nu * tau0).cos();
+            y0[dim + 2 + 2 * t] = (nu * tau0).sin();
+        }
+        let w: Vec<f64> = (0..dim)
+            .map(|i| {
+                if i < 2 * kk {
+                    if i % 2 == 0 {
+                        1.0
+                    } else {
+                        1.0 / flow.p.inv_sigma[i / 2]
+                    }
+                } else if i % 2 == 0 {
+                    1.0
+                } else {
+                    1.0 / flow.p.inv_sig_mode[(i - 2 * kk) / 2]
+                }
+            })
+            .collect();
+        let h = flow.p.h_cap;
+        for n in [5, 7, 10] {
+            flow.force_degree(n, h);
+            for frac in [0.3, 0.7, 1.0] {
+                let s = frac * h;
+                let bd = flow.bounds(s, 3);
+                let e = (&b * s).exp() * &y0;
+                let mut bm = e.clone();
+                for mm in 0..=3 {
+                    let p = poly_state(&flow, s, mm);
+                    let size = (0..dim).map(|i| bm[i].abs()).fold(0.0, f64::max).max(1.0);
+                    let err = (0..dim)
+                        .map(|i| (bm[i] - p[i]).abs() / w[i])
+                        .fold(0.0, f64::max);
+                    assert!(
+                        err <= bd.e[mm] + 1e-13 * size,
+                        "case {case} N={n} s={s} derivative {mm}: error {err:e} above bound {:e}",
+                        bd.e[mm]
+                    );
+                    if bd.e[mm] > 1e-10 * size {
+                        tightest = tightest.max(err / bd.e[mm]);
+                        checks += 1;
+                    }
+                    for (k, hr) in hrows.iter().enumerate() {
+                        let truth = hr.dot(&bm);
+                        let poly: f64 = (mm..=n)
+                            .map(|i| {
+                                falling(i, mm) * flow.co.h[i * kk + k] * s.powi((i - mm) as i32)
+                            })
+                            .sum();
+                        let allowed = flow.p.cstar[k] * bd.e[mm]
+                            + flow.p.alpha_abs[k] * bd.direct[mm]
+                            + 1e-13 * size * flow.p.cstar[k];
+                        assert!(
+                            (truth - poly).abs() <= allowed,
+                            "case {case} N={n} person {k} derivative {mm}: {:e} above {allowed:e}",
+                            (truth - poly).abs()
+                        );
+                    }
+                    bm = &b * bm;
+                }
+            }
+        }
+    }
+    assert!(checks > 500, "{checks}");
+    println!("{checks} checks; the largest error / bound: {tightest:.3}");
+}
+
+fn valid() -> CrowdSystem {
+    CrowdSystem {
+        people: vec![Person {
+            r: 1.0,
+            gamma: 0.1,
+            mu: vec![0.2, 0.1],
+            phi: vec![1.0, -0.5],
+            actuator: vec![Tone::cosine(0.7, 2.0, 0.0)],
+        }],
+        modes: vec![
+            StructuralMode {
+                beta: 1.3,
+                zeta: 0.02,
+                shaker: vec![],
+            },
+            StructuralMode {
+                beta: 2.1,
+                zeta: 0.0,
+                shaker: vec![Tone::cosine(1.0, 0.1, 0.0)],
+            },
+        ],
+    }
+}
+
+/// Every invalid field is refused with a one-line error naming it (numbered from 1), and so are
+/// bad states, times, contact sets and person indices.
+#[test]
+fn bad_input_gets_a_one_line_error_naming_the_field() {
+    type Edit = fn(&mut CrowdSystem);
+    let cases: Vec<(Edit, &str)> = vec![
+        (|s| s.people[0].r = 0.0, "people[1].r"),
+        (|s| s.people[0].r = f64::NAN, "people[1].r"),
+        (|s| s.people[0].gamma = -0.1, "people[1].gamma"),
+        (|s| s.people[0].mu[1] = -1.0, "people[1].mu[2]"),
+        (|s| s.people[0].phi = vec![1.0], "people[1].phi"),
+        (|s| s.people[0].phi[0] = f64::INFINITY, "people[1].phi[1]"),
+        (
+            |s| s.people[0].actuator[0].nu = -1.0,
+            "people[1].actuator[1].nu",
+        ),
+        (
+            |s| s.people[0].actuator[0].amplitude.im = f64::NAN,
+            "people[1].actuator[1].amplitude",
+        ),
+        (|s| s.modes[1].beta = 0.0, "modes[2].beta"),
+        (|s| s.modes[0].zeta = -0.01, "modes[1].zeta"),
+        (|s| s.modes[1].shaker[0].nu = 2e3, "modes[2].shaker[1].nu"),
+        (
+            |s| {
+                s.people[0].r = 1e3;
+                s.people[0].gamma = 1e3;
+            },
+            "||A||_w",
+        ),
+        (
+            |s| {
+                s.people.clear();
+                s.modes.clear();
+            },
+            "people",
+        ),
+    ];
+    for (edit, key) in cases {
+        let mut s = valid();
+        edit(&mut s);
+        let e = s.validate().expect_err(key);
+        let msg = e.to_string();
+        assert!(msg.contains(key), "{msg} does not name {key}");
+        assert!(!msg.contains('\n'), "{msg}");
+        let flow = SeriesFlow::new(
+            Arc::new(s.clone()),
+            &ContactSet::none(s.people.len()),
+            0.0,
+            &vec![0.0; s.dim()],
+        );
+        assert!(flow.is_err());
+    }
+    let s = Arc::new(valid());
+    let c = ContactSet::all(1);
+    let x = s.rest_state();
+    let bad = |r: Result<SeriesFlow, SeriesError>| r.expect_err("bad").to_string();
+    assert!(bad(SeriesFlow::new(s.clone(), &c, 0.0, &x[..3])).contains("length 3"));
+    let mut y = x.clone();
+    y[2] = f64::NAN;
+    assert!(bad(SeriesFlow::new(s.clone(), &c, 0.0, &y)).contains("component 2"));
+    y[2] = 1e200;
+    assert!(bad(SeriesFlow::new(s.clone(), &c, 0.0, &y)).contains("component 2"));
+    assert!(bad(SeriesFlow::new(s.clone(), &c, 1e7, &x)).contains("time"));
+    assert!(bad(SeriesFlow::new(s.clone(), &ContactSet::all(2), 0.0, &x)).contains("contact set"));
+    let mut f = SeriesFlow::new(s.clone(), &c, 0.0, &x).unwrap();
+    assert!(
+        f.restart(&[3], 0.0, &x)
+            .unwrap_err()
+            .to_string()
+            .contains("person index 3")
+    );
+}
+
+/// The same propagation gives the same bits in four threads at once as alone.
+#[test]
+fn propagation_is_deterministic_across_threads() {
+    let mut rng = Rng(11);
+    let sys = Arc::new(crowd(&mut rng, 12, 2));
+    let x0 = sys.rest_state();
+    let run_once = || {
+        let mut f = SeriesFlow::new(sys.clone(), &sys.contact_of(0.0, &x0), 0.0, &x0).unwrap();
+        let mut run = Run::default();
+        propagate(&mut f, 60.0, Some(6.0), &mut run).unwrap();
+        run
+    };
+    let alone = run_once();
+    assert!(alone.events.len() > 20);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    std::thread::scope(|sc| {
+        let hs: Vec<_> = (0..4).map(|_| sc.spawn(run_once)).collect();
+        for h in hs {
+            let r = h.join().unwrap();
+            assert_eq!(r.events.len(), alone.events.len());
+            for (a, b) in r.events.iter().zip(&alone.events) {
+                assert_eq!(a.tau.to_bits(), b.tau.to_bits());
+                assert_eq!(a.person, b.person);
+            }
+            assert_eq!(bits(&r.strobe_x), bits(&alone.strobe_x));
+        }
+    });
+}
+
+/// No people (a shaken structure) and no modes (people on a rigid floor) are valid and run.
+#[test]
+fn empty_crowd_and_rigid_floor_run() {
+    let shaken = Arc::new(CrowdSystem {
+        people: vec![],
+        modes: vec![StructuralMode {
+            beta: 1.0,
+            zeta: 0.0,
+            shaker: vec![Tone::cosine(1.0, 0.1, 0.0)],
+        }],
+    });
+    let mut f = SeriesFlow::new(shaken.clone(), &ContactSet::none(0), 0.0, &[0.0, 0.0]).unwrap();
+    let mut run = Run::default();
+    propagate(&mut f, 20.0, None, &mut run).unwrap();
+    // Undamped resonance from rest, w'' + w = 0.1 cos t: w = 0.05 t sin t.
+    let mut x = [0.0; 2];
+    f.state(20.0, &mut x);
+    let want = 0.05 * 20.0 * 20f64.sin();
+    assert!((x[0] - want).abs() <= 1e-14, "{} vs {want}", x[0]);
+    let floor = Arc::new(CrowdSystem {
+        people: vec![Person {
+            r: 1.0,
+            gamma: 0.1,
+            mu: vec![],
+            phi: vec![],
+            actuator: vec![Tone::cosine(2.0 / 3.0, 2.5, 0.0)],
+        }],
+        modes: vec![],
+    });
+    let x0 = floor.rest_state();
+    let mut f = SeriesFlow::new(floor.clone(), &floor.contact_of(0.0, &x0), 0.0, &x0).unwrap();
+    let mut run = Run::default();
+    propagate(&mut f, 30.0, None, &mut run).unwrap();
+    assert!(run.events.len() >= 4, "{:?}", run.events);
+}
