@@ -1,592 +1,53 @@
-//! The series of one contact set: the recursion, the window, the remainder bound, states,
-//! probes and state-transition matrices (module docs, "The recursion" to "Rounding").
+//! The series of one contact set: the expansion, the window, states, probes and
+//! state-transition matrices (module docs, "The recursion" to "Rounding").
 
-use super::system::{ContactSet, CrowdSystem, STATE_MAX, SeriesError, TAU_MAX, Weights};
+use super::kernel::{
+    Coeffs, ErrorBounds, INV, N_MAX, N_MIN, Params, error_bounds, falling, horner2,
+};
+use super::system::{ContactSet, CrowdSystem, STATE_MAX, SeriesError, TAU_MAX};
 use crate::events::Probe;
-use num_complex::Complex64;
 use std::sync::Arc;
 
-/// The highest truncation degree `N` (module docs, "The window": it always suffices).
-pub const N_MAX: usize = 40;
-/// The lowest truncation degree (so that the bounds of derivatives up to the sixth hold in
-/// their simple form).
-pub const N_MIN: usize = 5;
 /// The unit roundoff `2^-53`: the truncation error over a window is at most this times the
 /// state's size there.
 pub const TOL: f64 = f64::EPSILON / 2.0;
-/// `||A||_w H` and `nu_max H` are at most this (module docs, "The window" and "Rounding").
-pub const RATE_WINDOW: f64 = 2.5;
 /// The largest derivative order [`SeriesFlow::probe_linear`] takes.
 pub const MAX_DERIVATIVE: usize = 3;
-
-/// Rows of coefficients kept: positions `0 ..= N_MAX + 3`.
-const ROWS: usize = N_MAX + 4;
-
-const fn inv_table() -> [f64; ROWS + 2] {
-    let mut t = [0.0; ROWS + 2];
-    let mut i = 1;
-    while i < ROWS + 2 {
-        t[i] = 1.0 / i as f64;
-        i += 1;
-    }
-    t
-}
-
-/// `1 / i`.
-const INV: [f64; ROWS + 2] = inv_table();
-
-const fn inv_nn_table() -> [f64; ROWS] {
-    let mut t = [0.0; ROWS];
-    let mut n = 0;
-    while n < ROWS {
-        t[n] = 1.0 / ((n + 1) as f64 * (n + 2) as f64);
-        n += 1;
-    }
-    t
-}
-
-/// `1 / ((n + 1)(n + 2))`.
-const INV_NN: [f64; ROWS] = inv_nn_table();
-
-const fn inv_fact_table() -> [f64; ROWS + 2] {
-    let mut t = [1.0; ROWS + 2];
-    let mut i = 1;
-    while i < ROWS + 2 {
-        t[i] = t[i - 1] / i as f64;
-        i += 1;
-    }
-    t
-}
-
-/// `1 / n!` (rounded: used only in bounds, which carry a relative margin).
-const INV_FACT: [f64; ROWS + 2] = inv_fact_table();
-
-const fn falling_table() -> [[f64; ROWS + 2]; 8] {
-    let mut t = [[0.0; ROWS + 2]; 8];
-    let mut m = 0;
-    while m < 8 {
-        let mut n = 0;
-        while n < ROWS + 2 {
-            let mut p = 1.0;
-            let mut i = 0;
-            while i < m {
-                p *= if n >= i { (n - i) as f64 } else { 0.0 };
-                i += 1;
-            }
-            t[m][n] = p;
-            n += 1;
-        }
-        m += 1;
-    }
-    t
-}
-
-/// `FALLING[m][n] = n (n - 1) ... (n - m + 1)` (exact: small integers).
-const FALLING: [[f64; ROWS + 2]; 8] = falling_table();
-
-/// The falling factorial `n (n - 1) ... (n - m + 1)`, `m <= 7`.
-#[inline]
-pub(crate) fn falling(n: usize, m: usize) -> f64 {
-    FALLING[m][n]
-}
-
-/// The constants of a system in the layout the recursion reads (one array per parameter,
-/// indexed by person or mode), and the constants of the remainder bound.
-#[derive(Debug)]
-pub(crate) struct Params {
-    pub k: usize,
-    pub m: usize,
-    /// `r_k^2`.
-    pub r2: Vec<f64>,
-    /// `2 gamma_k r_k`.
-    pub d: Vec<f64>,
-    /// `1 / sigma_k` (velocity weights of the norm).
-    pub inv_sigma: Vec<f64>,
-    /// `|c_k|_* = r_k^2 + 2 gamma_k r_k sigma_k`: the dual norm of `h_k`'s linear part.
-    pub cstar: Vec<f64>,
-    /// `-2 gamma_k r_k (1 + sum_j mu_kj phi_kj^2)`: person `k`'s part of `trace A` in contact.
-    pub tr_person: Vec<f64>,
-    /// `phi_kj` at `j * K + k`.
-    pub phi: Vec<f64>,
-    /// `mu_kj phi_kj` at `j * K + k`.
-    pub mphi: Vec<f64>,
-    /// Tone layers: layer `l` holds each person's `l`-th actuator tone (amplitude 0 where
-    /// there is none), at `l * K + k`.
-    pub layers: usize,
-    pub tone_nu: Vec<f64>,
-    pub tone_amp: Vec<Complex64>,
-    pub tone_class: Vec<usize>,
-    /// The distinct tone frequencies (one phasor `e^{i nu tau0}` each per expansion point).
-    pub classes: Vec<f64>,
-    /// Shaker tones: `(mode, class, amplitude, nu)`.
-    pub shaker: Vec<(usize, usize, Complex64, f64)>,
-    /// `sum_i |alpha_ki|`.
-    pub alpha_abs: Vec<f64>,
-    /// `beta_j^2`, `2 zeta_j beta_j`, `1 / s_j`.
-    pub beta2: Vec<f64>,
-    pub damp: Vec<f64>,
-    pub inv_sig_mode: Vec<f64>,
-    /// `-sum_j 2 zeta_j beta_j`.
-    pub tr_modes: f64,
-    /// `max(mu_w[A], 0)` and `||A||_w` (bounds over every contact set).
-    pub growth: f64,
-    pub a_norm: f64,
-    /// Forcing tails in the norm: `(nu_b, A_b)` with `|F_tail^(m)(s)|_w <=
-    /// sum_b A_b nu_b^m (nu_b s)^(N+1-m) / (N+1-m)!`.
-    pub bins: Vec<(f64, f64)>,
-    /// The direct actuator term of `h_k`: `max_k sum_i |alpha_ki| / |c_k|_*` and the largest
-    /// actuator frequency.
-    pub rho_alpha: f64,
-    pub nu_alpha: f64,
-    /// The longest window.
-    pub h_cap: f64,
-}
-
-impl Params {
-    pub fn new(sys: &CrowdSystem) -> Params {
-        let kk = sys.people.len();
-        let m = sys.modes.len();
-        let wts = Weights::new(sys);
-        let layers = sys
-            .people
-            .iter()
-            .map(|p| p.actuator.len())
-            .max()
-            .unwrap_or(0);
-        let mut classes: Vec<f64> = Vec::new();
-        let mut class_of = |nu: f64| -> usize {
-            match classes.iter().position(|&c| c == nu) {
-                Some(i) => i,
-                None => {
-                    classes.push(nu);
-                    classes.len() - 1
-                }
-            }
-        };
-        let mut tone_nu = vec![0.0; layers * kk];
-        let mut tone_amp = vec![Complex64::new(0.0, 0.0); layers * kk];
-        let mut tone_class = vec![0usize; layers * kk];
-        let mut p = Params {
-            k: kk,
-            m,
-            r2: Vec::with_capacity(kk),
-            d: Vec::with_capacity(kk),
-            inv_sigma: Vec::with_capacity(kk),
-            cstar: Vec::with_capacity(kk),
-            tr_person: Vec::with_capacity(kk),
-            phi: vec![0.0; m * kk],
-            mphi: vec![0.0; m * kk],
-            layers,
-            tone_nu: Vec::new(),
-            tone_amp: Vec::new(),
-            tone_class: Vec::new(),
-            classes: Vec::new(),
-            shaker: Vec::new(),
-            alpha_abs: Vec::with_capacity(kk),
-            beta2: sys.modes.iter().map(|md| md.beta * md.beta).collect(),
-            damp: sys.modes.iter().map(|md| 2.0 * md.zeta * md.beta).collect(),
-            inv_sig_mode: wts.sig_mode.iter().map(|s| 1.0 / s).collect(),
-            tr_modes: -sys
-                .modes
-                .iter()
-                .map(|md| 2.0 * md.zeta * md.beta)
-                .sum::<f64>(),
-            growth: wts.log_norm.max(0.0),
-            a_norm: wts.a_norm,
-            bins: Vec::new(),
-            rho_alpha: 0.0,
-            nu_alpha: 0.0,
-            h_cap: 0.0,
-        };
-        // Psi_j = max_l |phi_lj| / sigma_l.
-        let mut psi = vec![0.0f64; m];
-        for (k, per) in sys.people.iter().enumerate() {
-            for (ps, ph) in psi.iter_mut().zip(&per.phi) {
-                *ps = ps.max(ph.abs() / wts.sigma[k]);
-            }
-        }
-        // Forcing tones in the norm: (nu, |G|_w).
-        let mut forcing: Vec<(f64, f64)> = Vec::new();
-        for (k, per) in sys.people.iter().enumerate() {
-            let s = wts.sigma[k];
-            let q: f64 = (0..m).map(|j| per.mu[j] * per.phi[j] * per.phi[j]).sum();
-            p.r2.push(per.r * per.r);
-            p.d.push(2.0 * per.gamma * per.r);
-            p.inv_sigma.push(1.0 / s);
-            p.cstar.push(per.r * per.r + 2.0 * per.gamma * per.r * s);
-            p.tr_person.push(-2.0 * per.gamma * per.r * (1.0 + q));
-            for j in 0..m {
-                p.phi[j * kk + k] = per.phi[j];
-                p.mphi[j * kk + k] = per.mu[j] * per.phi[j];
-            }
-            let mut g = (1.0 + q) / s;
-            let mut via = 0.0;
-            for (j, ps) in psi.iter().enumerate() {
-                let c = per.mu[j] * per.phi[j].abs();
-                via += c * ps;
-                g = g.max(c * p.inv_sig_mode[j]);
-            }
-            g = g.max(via);
-            let mut abs = 0.0;
-            for (l, t) in per.actuator.iter().enumerate() {
-                let i = l * kk + k;
-                tone_nu[i] = t.nu;
-                tone_amp[i] = t.amplitude;
-                tone_class[i] = class_of(t.nu);
-                abs += t.amplitude.norm();
-                if t.nu > 0.0 {
-                    forcing.push((t.nu, t.amplitude.norm() * g));
-                    p.nu_alpha = p.nu_alpha.max(t.nu);
-                }
-            }
-            p.alpha_abs.push(abs);
-            p.rho_alpha = p.rho_alpha.max(abs / p.cstar[k]);
-        }
-        for (j, md) in sys.modes.iter().enumerate() {
-            let g = psi[j].max(p.inv_sig_mode[j]);
-            for t in &md.shaker {
-                let c = class_of(t.nu);
-                p.shaker.push((j, c, t.amplitude, t.nu));
-                if t.nu > 0.0 {
-                    forcing.push((t.nu, t.amplitude.norm() * g));
-                }
-            }
-        }
-        p.tone_nu = tone_nu;
-        p.tone_amp = tone_amp;
-        p.tone_class = tone_class;
-        p.classes = classes;
-        p.bins = bins(forcing);
-        let nu_max = p.bins.iter().map(|b| b.0).fold(p.nu_alpha, f64::max);
-        p.h_cap = RATE_WINDOW / p.a_norm.max(nu_max).max(1e-300);
-        p
-    }
-
-    /// `sum_b A_b (nu_b s)^(n+1) / (n+1)!` and the direct actuator term
-    /// `(nu_alpha s)^(n+1) / (n+1)!`.
-    #[inline]
-    fn tails(&self, n: usize, s: f64) -> (f64, f64) {
-        let e = (n + 1) as i32;
-        let f = INV_FACT[n + 1];
-        let t: f64 = self
-            .bins
-            .iter()
-            .map(|&(nu, a)| a * (nu * s).powi(e) * f)
-            .sum();
-        let ta = if self.nu_alpha > 0.0 {
-            (self.nu_alpha * s).powi(e) * f
-        } else {
-            0.0
-        };
-        (t, ta)
-    }
-}
-
-/// Merges the forcing tones into at most 8 bins (by frequency, each at the largest frequency
-/// it holds): the tail bound is then a short sum.
-fn bins(mut tones: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
-    tones.retain(|t| t.1 > 0.0);
-    tones.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut distinct: Vec<(f64, f64)> = Vec::new();
-    for (nu, a) in tones {
-        match distinct.last_mut() {
-            Some(last) if last.0 == nu => last.1 += a,
-            _ => distinct.push((nu, a)),
-        }
-    }
-    const MAX_BINS: usize = 8;
-    if distinct.len() <= MAX_BINS {
-        return distinct;
-    }
-    let per = distinct.len().div_ceil(MAX_BINS);
-    distinct
-        .chunks(per)
-        .map(|c| {
-            (
-                c.last().map(|t| t.0).unwrap_or(0.0),
-                c.iter().map(|t| t.1).sum(),
-            )
-        })
-        .collect()
-}
-
-/// Bounds of the truncation error `e = x - p` over `[0, s]` (module docs, "The remainder").
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct ErrorBounds {
-    /// `E_m(s) >= |e^(m)|_w`, `m = 0 ..= 6`.
-    pub e: [f64; 7],
-    /// `(nu_alpha s)^(N+1-m) nu_alpha^m / (N+1-m)!` per unit actuator amplitude, `m = 0 ..= 6`
-    /// (the direct actuator term of `h_k`).
-    pub direct: [f64; 7],
-}
-
-/// The coefficient buffers of one series.
-#[derive(Debug, Clone, Default)]
-pub(super) struct Coeffs {
-    /// `Z_{k,n}` at `n * K + k`, `n = 0 ..= N_MAX + 3`.
-    pub(super) z: Vec<f64>,
-    /// `H_{k,n}` (the coefficients of `h_k`) at `n * K + k`.
-    pub(super) h: Vec<f64>,
-    /// `W_{j,n}` at `n * M + j`.
-    pub(super) w: Vec<f64>,
-    /// `c_k H_{k,n}` of the last order.
-    f: Vec<f64>,
-    /// Tone terms `Q e^{i nu tau0} (i nu)^n / n!` of the current order, per layer and person.
-    tre: Vec<f64>,
-    tim: Vec<f64>,
-    /// The same for the shaker tones.
-    sre: Vec<f64>,
-    sim: Vec<f64>,
-    /// The actuators' terms of the current order, per person.
-    a: Vec<f64>,
-    /// Accumulators and shaker terms per mode.
-    acc: Vec<f64>,
-    frc: Vec<f64>,
-}
-
-impl Coeffs {
-    fn new(p: &Params) -> Coeffs {
-        Coeffs {
-            z: vec![0.0; ROWS * p.k],
-            h: vec![0.0; ROWS * p.k],
-            w: vec![0.0; (ROWS + 1) * p.m],
-            f: vec![0.0; p.k],
-            tre: vec![0.0; p.layers * p.k],
-            tim: vec![0.0; p.layers * p.k],
-            sre: vec![0.0; p.shaker.len()],
-            sim: vec![0.0; p.shaker.len()],
-            a: vec![0.0; p.k],
-            acc: vec![0.0; p.m],
-            frc: vec![0.0; p.m],
-        }
-    }
-
-    /// The tones' terms of the current order summed per person into `a`, and advanced to the
-    /// next order (`T <- T (i nu) q`, `q = 1 / (next order)`).
-    fn tones(&mut self, p: &Params, q: f64) {
-        let kk = p.k;
-        let a = &mut self.a[..kk];
-        a.iter_mut().for_each(|x| *x = 0.0);
-        for l in 0..p.layers {
-            let tre = &mut self.tre[l * kk..(l + 1) * kk];
-            let tim = &mut self.tim[l * kk..(l + 1) * kk];
-            let nu = &p.tone_nu[l * kk..(l + 1) * kk];
-            for (((x, re), im), nu) in a.iter_mut().zip(tre).zip(tim).zip(nu) {
-                let r = *re;
-                *x += r;
-                let f = nu * q;
-                *re = -*im * f;
-                *im = r * f;
-            }
-        }
-    }
-
-    /// The crowd's force on each mode, `acc_j = sum_k mu_kj phi_kj f_k`, in four interleaved
-    /// partial sums (a fixed order: the same bits whatever the machine's vector width).
-    fn crowd_force(&mut self, p: &Params) {
-        let kk = p.k;
-        let f = &self.f[..kk];
-        for j in 0..p.m {
-            let mp = &p.mphi[j * kk..(j + 1) * kk];
-            let mut s = [0.0f64; 4];
-            let mut fc = f.chunks_exact(4);
-            let mut mc = mp.chunks_exact(4);
-            for (a, b) in (&mut fc).zip(&mut mc) {
-                s[0] += a[0] * b[0];
-                s[1] += a[1] * b[1];
-                s[2] += a[2] * b[2];
-                s[3] += a[3] * b[3];
-            }
-            for (i, (a, b)) in fc.remainder().iter().zip(mc.remainder()).enumerate() {
-                s[i] += a * b;
-            }
-            self.acc[j] = (s[0] + s[1]) + (s[2] + s[3]);
-        }
-    }
-
-    /// The first pass: `H_0`, `W_2`, tones to order 1 (positions 0 and 1 given).
-    fn init<const FORCED: bool>(&mut self, p: &Params, c: &[f64]) {
-        let kk = p.k;
-        if FORCED {
-            self.tones(p, 1.0);
-        }
-        {
-            let z0 = &self.z[..kk];
-            let z1 = &self.z[kk..2 * kk];
-            let h0 = &mut self.h[..kk];
-            let f = &mut self.f[..kk];
-            let a = &self.a[..kk];
-            let (r2, d, c) = (&p.r2[..kk], &p.d[..kk], &c[..kk]);
-            for k in 0..kk {
-                let act = if FORCED { a[k] } else { 0.0 };
-                let hh = r2[k] * z0[k] + d[k] * z1[k] + act;
-                h0[k] = hh;
-                f[k] = c[k] * hh;
-            }
-        }
-        self.crowd_force(p);
-        self.next_w::<FORCED>(p, 0);
-    }
-
-    /// `W_{n+2}` from the crowd force of order `n` (in `acc`) and the shaker.
-    fn next_w<const FORCED: bool>(&mut self, p: &Params, n: usize) {
-        let m = p.m;
-        let mut force = std::mem::take(&mut self.frc);
-        force.iter_mut().for_each(|f| *f = 0.0);
-        if FORCED {
-            self.shaker_terms(p, n, &mut force);
-        }
-        let np1 = (n + 1) as f64;
-        for (j, fj) in force.iter().enumerate() {
-            self.w[(n + 2) * m + j] = (-p.damp[j] * np1 * self.w[(n + 1) * m + j]
-                - p.beta2[j] * self.w[n * m + j]
-                + self.acc[j]
-                + fj)
-                * INV_NN[n];
-        }
-        self.frc = force;
-    }
-
-    /// `P_{j,n}` into `force` (per mode), and the shaker tones advanced to order `n + 1`.
-    fn shaker_terms(&mut self, p: &Params, n: usize, force: &mut [f64]) {
-        for (i, &(j, _, _, nu)) in p.shaker.iter().enumerate() {
-            let (re, im) = (self.sre[i], self.sim[i]);
-            force[j] += re;
-            let q = nu * INV[n + 1];
-            self.sre[i] = -im * q;
-            self.sim[i] = re * q;
-        }
-    }
-
-    /// One order (module docs, "The recursion"): from `Z_{n+1}`, `W_{n+2}`, `f = c H_n` and the
-    /// tones at order `n + 1`, it forms `Z_{n+2}`, `H_{n+1}`, `W_{n+3}`.
-    #[inline]
-    fn step<const FORCED: bool>(&mut self, p: &Params, c: &[f64], n: usize) {
-        if FORCED {
-            self.tones(p, INV[n + 2]);
-        }
-        match p.m {
-            0 => self.step_m::<FORCED, 0>(p, c, n),
-            1 => self.step_m::<FORCED, 1>(p, c, n),
-            2 => self.step_m::<FORCED, 2>(p, c, n),
-            3 => self.step_m::<FORCED, 3>(p, c, n),
-            4 => self.step_m::<FORCED, 4>(p, c, n),
-            _ => self.step_dyn::<FORCED>(p, c, n),
-        }
-        self.crowd_force(p);
-        self.next_w::<FORCED>(p, n + 1);
-    }
-
-    /// The pass over the people of [`Coeffs::step`] with `M = MM` known at compile time.
-    fn step_m<const FORCED: bool, const MM: usize>(&mut self, p: &Params, c: &[f64], n: usize) {
-        let kk = p.k;
-        let inv = INV_NN[n];
-        let np2 = (n + 2) as f64;
-        let grav = if FORCED && n == 0 { -1.0 } else { 0.0 };
-        let mut wrow = [0.0f64; MM];
-        wrow.copy_from_slice(&self.w[(n + 2) * MM..(n + 3) * MM]);
-        let phi: [&[f64]; MM] = std::array::from_fn(|j| &p.phi[j * kk..(j + 1) * kk]);
-        let (lo, hi) = self.z.split_at_mut((n + 2) * kk);
-        let z1 = &lo[(n + 1) * kk..(n + 2) * kk];
-        let z2 = &mut hi[..kk];
-        let h1 = &mut self.h[(n + 1) * kk..(n + 2) * kk];
-        let f = &mut self.f[..kk];
-        let a = &self.a[..kk];
-        let (r2, d, c) = (&p.r2[..kk], &p.d[..kk], &c[..kk]);
-        for k in 0..kk {
-            let mut zz = (grav - f[k]) * inv;
-            for j in 0..MM {
-                zz -= phi[j][k] * wrow[j];
-            }
-            z2[k] = zz;
-            let act = if FORCED { a[k] } else { 0.0 };
-            let hh = r2[k] * z1[k] + d[k] * np2 * zz + act;
-            h1[k] = hh;
-            f[k] = c[k] * hh;
-        }
-    }
-
-    /// The pass over the people of [`Coeffs::step`] for any `M`.
-    fn step_dyn<const FORCED: bool>(&mut self, p: &Params, c: &[f64], n: usize) {
-        let (kk, m) = (p.k, p.m);
-        let inv = INV_NN[n];
-        let np2 = (n + 2) as f64;
-        let grav = if FORCED && n == 0 { -1.0 } else { 0.0 };
-        let (lo, hi) = self.z.split_at_mut((n + 2) * kk);
-        let z1 = &lo[(n + 1) * kk..(n + 2) * kk];
-        let z2 = &mut hi[..kk];
-        let f = &mut self.f[..kk];
-        for (k, (z, fk)) in z2.iter_mut().zip(f.iter()).enumerate() {
-            let mut zz = (grav - fk) * inv;
-            for j in 0..m {
-                zz -= p.phi[j * kk + k] * self.w[(n + 2) * m + j];
-            }
-            *z = zz;
-        }
-        let h1 = &mut self.h[(n + 1) * kk..(n + 2) * kk];
-        let a = &self.a[..kk];
-        let (r2, d, c) = (&p.r2[..kk], &p.d[..kk], &c[..kk]);
-        for k in 0..kk {
-            let act = if FORCED { a[k] } else { 0.0 };
-            let hh = r2[k] * z1[k] + d[k] * np2 * z2[k] + act;
-            h1[k] = hh;
-            f[k] = c[k] * hh;
-        }
-    }
-
-    /// `|X_n|_w = max(|Z_n|, (n+1) |Z_{n+1}| / sigma, |W_n|, (n+1) |W_{n+1}| / s)`.
-    fn xnorm(&self, p: &Params, n: usize) -> f64 {
-        let (kk, m) = (p.k, p.m);
-        let np1 = (n + 1) as f64;
-        let z0 = &self.z[n * kk..(n + 1) * kk];
-        let z1 = &self.z[(n + 1) * kk..(n + 2) * kk];
-        let mut best = 0.0f64;
-        for k in 0..kk {
-            let a = z0[k].abs();
-            let b = np1 * z1[k].abs() * p.inv_sigma[k];
-            let v = if a > b { a } else { b };
-            if v > best || v.is_nan() {
-                best = v;
-            }
-        }
-        for j in 0..m {
-            let a = self.w[n * m + j].abs();
-            let b = np1 * self.w[(n + 1) * m + j].abs() * p.inv_sig_mode[j];
-            best = best.max(a).max(b);
-        }
-        best
-    }
-}
 
 /// The exact flow of one contact set from `(tau0, x0)`: a Taylor series of degree `N` in
 /// `s = tau - tau0` with a rigorous remainder bound below rounding over its window
 /// `[tau0, tau0 + H]` (module docs).
+///
+/// The people in contact occupy the first `nc` slots of every per-person array and are the only
+/// ones the recursion runs over; a person in flight is the parabola of its take-off,
+/// `u_k = u0 + v0 (tau - t_k) - (tau - t_k)^2 / 2`, `z_k = u_k - sum_j phi_kj w_j`
+/// (module docs, "People in flight").
 #[derive(Debug, Clone)]
 pub struct SeriesFlow {
-    pub(crate) sys: Arc<CrowdSystem>,
-    pub(crate) p: Arc<Params>,
+    sys: Arc<CrowdSystem>,
+    pub(crate) p: Params,
     contact: ContactSet,
-    /// `c_k` (1 in contact, 0 in flight) and the event function's sign `2 c_k - 1`.
-    pub(crate) c: Vec<f64>,
-    pub(crate) sign: Vec<f64>,
+    /// People in contact (the first `nc` slots).
+    pub(crate) nc: usize,
     pub(crate) tau0: f64,
     /// The truncation degree `N` and the window length `H`.
     pub(crate) n: usize,
     pub(crate) h_win: f64,
-    /// Steps of the recursion done (positions up to `steps + 1`).
-    steps: usize,
-    pub(super) co: Coeffs,
+    pub(crate) co: Coeffs,
     /// `|X_{N+1}|_w`.
     pub(crate) x_next: f64,
     /// The window length to aim for next, the degree to try first, and the recent piece length.
     h_target: f64,
     n_pred: usize,
     gap: f64,
-    /// Scratch: states at a restart, homogeneous coefficients.
+    /// Per slot (for the people in flight): the take-off time, and `u`, `u'` there.
+    pub(crate) fl_t: Vec<f64>,
+    pub(crate) fl_u: Vec<f64>,
+    pub(crate) fl_v: Vec<f64>,
+    /// Scratch: the state at a restart, the homogeneous series of the STM.
     scratch_z: Vec<f64>,
     scratch_w: Vec<f64>,
     hom: Coeffs,
-    phasors: Vec<Complex64>,
     pub(crate) stats: Stats,
     // The search's buffers (search.rs).
     pub(crate) found: Vec<(usize, f64)>,
@@ -594,6 +55,7 @@ pub struct SeriesFlow {
     pub(crate) cand: Vec<(f64, usize, bool)>,
     pub(crate) bound: Vec<f64>,
     pub(crate) bound_abs: Vec<f64>,
+    pub(crate) dw: Vec<f64>,
 }
 
 /// Counters of the work done (solver statistics).
@@ -601,11 +63,11 @@ pub struct SeriesFlow {
 pub struct Stats {
     /// Expansions (a new contact set, a window end, or a restart by the caller).
     pub expansions: u64,
-    /// Orders of the recursion computed (each a pass over all people).
+    /// Orders of the recursion computed (each a pass over the people in contact).
     pub orders: u64,
     /// Probes of the event search.
     pub probes: u64,
-    /// People the one-pass exclusion could not clear, searched with `first_up_crossing`.
+    /// People the one-pass bounds could not clear, searched with `first_up_crossing`.
     pub searches: u64,
 }
 
@@ -652,33 +114,28 @@ impl SeriesFlow {
         }
         check_state(x0, sys.dim())?;
         check_tau(tau0)?;
-        let p = Arc::new(Params::new(&sys));
-        let c: Vec<f64> = contact
-            .flags()
-            .iter()
-            .map(|&b| if b { 1.0 } else { 0.0 })
-            .collect();
-        let sign = c.iter().map(|&c| 2.0 * c - 1.0).collect();
+        let p = Params::new(&sys, contact.flags());
         let co = Coeffs::new(&p);
         let hom = Coeffs::new(&p);
         let h_cap = p.h_cap;
+        let m = p.m;
         let mut flow = SeriesFlow {
-            phasors: vec![Complex64::new(1.0, 0.0); p.classes.len()],
             sys,
             contact: contact.clone(),
-            c,
-            sign,
+            nc: contact.count(),
             tau0,
             n: N_MIN,
             h_win: 0.0,
-            steps: 0,
             co,
             x_next: 0.0,
             h_target: h_cap,
             n_pred: 12,
             gap: h_cap,
+            fl_t: vec![0.0; kk],
+            fl_u: vec![0.0; kk],
+            fl_v: vec![0.0; kk],
             scratch_z: vec![0.0; 2 * kk],
-            scratch_w: vec![0.0; 2 * p.m],
+            scratch_w: vec![0.0; 2 * m],
             hom,
             p,
             stats: Stats::default(),
@@ -687,6 +144,7 @@ impl SeriesFlow {
             cand: Vec::new(),
             bound: vec![0.0; kk],
             bound_abs: vec![0.0; kk],
+            dw: Vec::new(),
         };
         flow.load(x0);
         flow.expand();
@@ -731,13 +189,7 @@ impl SeriesFlow {
     /// `trace A` of the contact set, `-sum_{k in C} 2 gamma_k r_k (1 + sum_j mu_kj phi_kj^2)
     /// - sum_j 2 zeta_j beta_j` (Liouville: `det STM(tau) = exp(trace (tau - tau0))`).
     pub fn trace(&self) -> f64 {
-        let mut t = 0.0;
-        for (k, &c) in self.c.iter().enumerate() {
-            if c != 0.0 {
-                t += self.p.tr_person[k];
-            }
-        }
-        t + self.p.tr_modes
+        self.p.tr_person[..self.nc].iter().sum::<f64>() + self.p.tr_modes
     }
 
     /// Restarts the flow in place at `(tau0, x0)`, with the people in `switched` switched
@@ -759,11 +211,43 @@ impl SeriesFlow {
             }
         }
         self.note_piece(tau0, !switched.is_empty());
-        self.toggle(switched);
+        for &k in switched {
+            self.contact.toggle(k);
+            let i = self.p.slot[k];
+            if self.contact.contains(k) {
+                self.move_slot(i, self.nc);
+                self.nc += 1;
+            } else {
+                self.move_slot(i, self.nc - 1);
+                self.nc -= 1;
+            }
+        }
         self.tau0 = tau0;
         self.load(x0);
         self.expand();
         Ok(())
+    }
+
+    /// Swaps slots `a` and `b`: their constants, their initial rows and their flight data.
+    fn move_slot(&mut self, a: usize, b: usize) {
+        if a == b {
+            return;
+        }
+        self.p.swap_slots(a, b);
+        self.co.swap_initial(self.p.k, a, b);
+        self.fl_t.swap(a, b);
+        self.fl_u.swap(a, b);
+        self.fl_v.swap(a, b);
+    }
+
+    /// `sum_j phi_kj v_j` of the person in `slot`, for a vector `v` of modal values with stride
+    /// `stride` from `off` (`v[off + stride j]`).
+    #[inline]
+    fn phi_dot(&self, slot: usize, v: &[f64], off: usize, stride: usize) -> f64 {
+        let kk = self.p.k;
+        (0..self.p.m)
+            .map(|j| self.p.phi[j * kk + slot] * v[off + stride * j])
+            .sum()
     }
 
     /// Ends the piece at `tau` (in the window), switches `switched` and restarts there from the
@@ -771,24 +255,21 @@ impl SeriesFlow {
     pub fn advance_to(&mut self, tau: f64, switched: &[usize]) {
         debug_assert!(tau >= self.tau0 && tau <= self.window_end());
         let s = tau - self.tau0;
-        let (kk, m, n) = (self.p.k, self.p.m, self.n);
-        // The state at tau, by Horner, into the scratch rows (positions, then velocities).
+        let (kk, m, n, nc) = (self.p.k, self.p.m, self.n, self.nc);
+        // The state at tau of the people in contact and of the modes, by Horner.
         {
             let (zs, vs) = self.scratch_z.split_at_mut(kk);
+            let (zs, vs) = (&mut zs[..nc], &mut vs[..nc]);
             let z = &self.co.z;
-            zs.copy_from_slice(&z[n * kk..(n + 1) * kk]);
+            zs.copy_from_slice(&z[n * kk..n * kk + nc]);
             let np1 = (n + 1) as f64;
-            for (v, zn) in vs.iter_mut().zip(&z[(n + 1) * kk..(n + 2) * kk]) {
+            for (v, zn) in vs.iter_mut().zip(&z[(n + 1) * kk..(n + 1) * kk + nc]) {
                 *v = np1 * zn;
             }
             for i in (0..n).rev() {
-                let ip1 = (i + 1) as f64;
-                let zi = &z[i * kk..(i + 1) * kk];
-                let zi1 = &z[(i + 1) * kk..(i + 2) * kk];
-                for (((a, b), x), y) in zs.iter_mut().zip(vs.iter_mut()).zip(zi).zip(zi1) {
-                    *a = *a * s + x;
-                    *b = *b * s + ip1 * y;
-                }
+                let zi = &z[i * kk..i * kk + nc];
+                let zi1 = &z[(i + 1) * kk..(i + 1) * kk + nc];
+                horner2(zs, vs, zi, zi1, s, (i + 1) as f64);
             }
             let w = &self.co.w;
             for j in 0..m {
@@ -803,13 +284,35 @@ impl SeriesFlow {
             }
         }
         self.note_piece(tau, !switched.is_empty());
-        self.toggle(switched);
-        self.tau0 = tau;
-        self.co.z[..2 * kk].copy_from_slice(&self.scratch_z);
-        for j in 0..m {
-            self.co.w[j] = self.scratch_w[j];
-            self.co.w[m + j] = self.scratch_w[m + j];
+        self.co.z[..nc].copy_from_slice(&self.scratch_z[..nc]);
+        self.co.z[kk..kk + nc].copy_from_slice(&self.scratch_z[kk..kk + nc]);
+        self.co.w[..m].copy_from_slice(&self.scratch_w[..m]);
+        self.co.w[m..2 * m].copy_from_slice(&self.scratch_w[m..2 * m]);
+        for &k in switched {
+            self.contact.toggle(k);
+            let i = self.p.slot[k];
+            let w = std::mem::take(&mut self.scratch_w);
+            let (pw, pv) = (self.phi_dot(i, &w, 0, 1), self.phi_dot(i, &w, m, 1));
+            self.scratch_w = w;
+            if self.contact.contains(k) {
+                // Touch-down: z = u - sum_j phi w_j from its parabola.
+                let dt = tau - self.fl_t[i];
+                let u = self.fl_u[i] + self.fl_v[i] * dt - 0.5 * dt * dt;
+                let v = self.fl_v[i] - dt;
+                self.co.z[i] = u - pw;
+                self.co.z[kk + i] = v - pv;
+                self.move_slot(i, self.nc);
+                self.nc += 1;
+            } else {
+                // Take-off: u = z + sum_j phi w_j, the start of its parabola.
+                self.fl_t[i] = tau;
+                self.fl_u[i] = self.co.z[i] + pw;
+                self.fl_v[i] = self.co.z[kk + i] + pv;
+                self.move_slot(i, self.nc - 1);
+                self.nc -= 1;
+            }
         }
+        self.tau0 = tau;
         self.expand();
     }
 
@@ -833,44 +336,23 @@ impl SeriesFlow {
         }
     }
 
-    fn toggle(&mut self, switched: &[usize]) {
-        for &k in switched {
-            self.contact.toggle(k);
-            let on = self.contact.contains(k);
-            self.c[k] = if on { 1.0 } else { 0.0 };
-            self.sign[k] = if on { 1.0 } else { -1.0 };
-        }
-    }
-
-    /// Positions 0 and 1 of the coefficients from a state.
+    /// The initial rows from a state at `tau0` (people in flight: their parabola from there).
     fn load(&mut self, x0: &[f64]) {
         let (kk, m) = (self.p.k, self.p.m);
-        for k in 0..kk {
-            self.co.z[k] = x0[2 * k];
-            self.co.z[kk + k] = x0[2 * k + 1];
-        }
         for j in 0..m {
             self.co.w[j] = x0[2 * kk + 2 * j];
             self.co.w[m + j] = x0[2 * kk + 2 * j + 1];
         }
-    }
-
-    /// The tones at order 0: one phasor `e^{i nu tau0}` per distinct frequency.
-    fn load_tones(&mut self) {
-        let p = &*self.p;
-        for (e, &nu) in self.phasors.iter_mut().zip(&p.classes) {
-            let (s, c) = (nu * self.tau0).sin_cos();
-            *e = Complex64::new(c, s);
-        }
-        for i in 0..p.layers * p.k {
-            let v = p.tone_amp[i] * self.phasors[p.tone_class[i]];
-            self.co.tre[i] = v.re;
-            self.co.tim[i] = v.im;
-        }
-        for (i, &(_, cl, amp, _)) in p.shaker.iter().enumerate() {
-            let v = amp * self.phasors[cl];
-            self.co.sre[i] = v.re;
-            self.co.sim[i] = v.im;
+        for i in 0..kk {
+            let k = self.p.perm[i];
+            if i < self.nc {
+                self.co.z[i] = x0[2 * k];
+                self.co.z[kk + i] = x0[2 * k + 1];
+            } else {
+                self.fl_t[i] = self.tau0;
+                self.fl_u[i] = x0[2 * k] + self.phi_dot(i, x0, 2 * kk, 2);
+                self.fl_v[i] = x0[2 * k + 1] + self.phi_dot(i, x0, 2 * kk + 1, 2);
+            }
         }
     }
 
@@ -878,26 +360,27 @@ impl SeriesFlow {
     /// at, then the window (module docs, "The window").
     fn expand(&mut self) {
         self.stats.expansions += 1;
-        self.load_tones();
-        let p = Arc::clone(&self.p);
-        self.co.init::<true>(&p, &self.c);
+        let nc = self.nc;
+        self.co.load_tones(&self.p, self.tau0);
+        self.co.init::<true>(&self.p, nc);
         let want = self.n_pred.clamp(N_MIN, N_MAX);
         for i in 0..=want {
-            self.co.step::<true>(&p, &self.c, i);
+            self.co.step::<true>(&self.p, nc, i);
         }
-        self.steps = want;
         self.stats.orders += want as u64 + 2;
+        let p = &self.p;
         let (x0, x1, x2) = (
-            self.co.xnorm(&p, 0),
-            self.co.xnorm(&p, 1),
-            self.co.xnorm(&p, 2),
+            self.co.xnorm(p, nc, 0, false),
+            self.co.xnorm(p, nc, 1, false),
+            self.co.xnorm(p, nc, 2, false),
         );
-        let scale = |h: f64| x0.max(x1 * h).max(x2 * h * h);
+        let force = p.force_scale;
+        let scale = |h: f64| x0.max(x1 * h).max(x2 * h * h).max(force * h);
         let mut h = self.h_target.min(p.h_cap);
         let mut n = want;
         // |X_n| and |X_{n+1}| for the degree n being tried.
-        let mut xn = self.co.xnorm(&p, n);
-        let mut xn1 = self.co.xnorm(&p, n + 1);
+        let mut xn = self.co.xnorm(p, nc, n, true);
+        let mut xn1 = self.co.xnorm(p, nc, n + 1, true);
         let mut first = true;
         loop {
             if first && n > N_MIN && self.window_error(n - 1, h, xn) <= TOL * scale(h) {
@@ -913,8 +396,7 @@ impl SeriesFlow {
             if n == N_MAX {
                 // The degree cannot grow: shorten the window until the bound holds (the error
                 // vanishes faster than the scale as h -> 0).
-                let mut lo = 0.0;
-                let mut hi = h;
+                let (mut lo, mut hi) = (0.0, h);
                 for _ in 0..60 {
                     let mid = 0.5 * (lo + hi);
                     if self.window_error(n, mid, xn1) <= TOL * scale(mid) {
@@ -928,19 +410,19 @@ impl SeriesFlow {
                 break;
             }
             first = false;
-            self.co.step::<true>(&p, &self.c, n + 1);
-            self.steps = n + 1;
+            self.co.step::<true>(&self.p, nc, n + 1);
             self.stats.orders += 1;
             n += 1;
             xn = xn1;
-            xn1 = self.co.xnorm(&p, n + 1);
+            xn1 = self.co.xnorm(&self.p, nc, n + 1, true);
         }
         // The bound holds at h with some room: lengthen the window by the power the error grows
         // with, and keep the longer one if the bound holds there too.
+        let cap = self.p.h_cap;
         let err = self.window_error(n, h, xn1);
         let room = TOL * scale(h) / err;
-        if room > 1.0 && h < p.h_cap {
-            let longer = (h * room.powf(1.0 / (n + 3) as f64)).min(p.h_cap);
+        if room > 1.0 && h < cap {
+            let longer = (h * room.powf(1.0 / (n + 3) as f64)).min(cap);
             if self.window_error(n, longer, xn1) <= TOL * scale(longer) {
                 h = longer;
             }
@@ -954,15 +436,15 @@ impl SeriesFlow {
     /// (so that the bound itself can be checked against an oracle).
     #[cfg(test)]
     pub(super) fn force_degree(&mut self, n: usize, h: f64) {
-        let p = Arc::clone(&self.p);
-        self.load_tones();
-        self.co.init::<true>(&p, &self.c);
+        let nc = self.nc;
+        self.co.load_tones(&self.p, self.tau0);
+        self.co.init::<true>(&self.p, nc);
         for i in 0..=n {
-            self.co.step::<true>(&p, &self.c, i);
+            self.co.step::<true>(&self.p, nc, i);
         }
         self.n = n;
         self.h_win = h;
-        self.x_next = self.co.xnorm(&p, n + 1);
+        self.x_next = self.co.xnorm(&self.p, nc, n + 1, true);
     }
 
     /// `sum_{m <= 2} (E_m(h) + D_m(h)) h^m / m!` for degree `n` (module docs, "The window").
@@ -979,38 +461,87 @@ impl SeriesFlow {
         error_bounds(&self.p, self.n, s, self.x_next, upto)
     }
 
-    /// The coefficients `H_{k,0..=N}` of `h_k`'s polynomial times the sign of `g` (`+1` in
-    /// contact, `-1` in flight), into `g`.
-    pub(crate) fn g_coeffs(&self, k: usize, g: &mut [f64; N_MAX + 1]) {
-        let kk = self.p.k;
-        let sg = self.sign[k];
-        for (i, gi) in g.iter_mut().enumerate().take(self.n + 1) {
-            *gi = sg * self.co.h[i * kk + k];
+    /// `u` and `u'` at `tau0` of the person in flight in `slot`.
+    #[inline]
+    pub(crate) fn flight_at_tau0(&self, slot: usize) -> (f64, f64) {
+        let dt = self.tau0 - self.fl_t[slot];
+        (
+            self.fl_u[slot] + self.fl_v[slot] * dt - 0.5 * dt * dt,
+            self.fl_v[slot] - dt,
+        )
+    }
+
+    /// `Z_{k,0..=N+1}` of the person in `slot` into `z`: the recursion's rows in contact;
+    /// `U_n - sum_j phi_kj W_{j,n}` in flight (`U = u(tau0), u'(tau0), -1/2, 0, ...`).
+    pub(crate) fn z_coeffs(&self, slot: usize, z: &mut [f64; N_MAX + 2]) {
+        let (kk, m, n) = (self.p.k, self.p.m, self.n);
+        if slot < self.nc {
+            for (i, zi) in z.iter_mut().enumerate().take(n + 2) {
+                *zi = self.co.z[i * kk + slot];
+            }
+        } else {
+            let (u0, v0) = self.flight_at_tau0(slot);
+            z[..n + 2].iter_mut().for_each(|v| *v = 0.0);
+            for j in 0..m {
+                let ph = self.p.phi[j * kk + slot];
+                if ph != 0.0 {
+                    for (i, zi) in z.iter_mut().enumerate().take(n + 2) {
+                        *zi -= ph * self.co.w[i * m + j];
+                    }
+                }
+            }
+            z[0] += u0;
+            z[1] += v0;
+            z[2] += -0.5;
         }
     }
 
-    /// The coefficient rows of `h` (order-major, `K` per row, orders `0 ..= N`).
-    pub(crate) fn h_rows(&self) -> &[f64] {
-        &self.co.h[..(self.n + 1) * self.p.k]
+    /// The coefficients `G_{0..=N}` of person `slot`'s event function (`g = h` in contact, `-h`
+    /// in flight) into `g`. In flight, `H_n = r^2 Z_n + 2 gamma r (n+1) Z_{n+1} + A_n`, with
+    /// `A_n = Re(alpha e^{i nu tau0} (i nu)^n / n!)` per tone.
+    pub(crate) fn g_coeffs(&self, slot: usize, g: &mut [f64; N_MAX + 1]) {
+        let (kk, n) = (self.p.k, self.n);
+        if slot < self.nc {
+            for (i, gi) in g.iter_mut().enumerate().take(n + 1) {
+                *gi = self.co.h[i * kk + slot];
+            }
+            return;
+        }
+        let mut z = [0.0; N_MAX + 2];
+        self.z_coeffs(slot, &mut z);
+        let (r2, d) = (self.p.r2[slot], self.p.d[slot]);
+        for (i, gi) in g.iter_mut().enumerate().take(n + 1) {
+            *gi = r2 * z[i] + d * (i + 1) as f64 * z[i + 1];
+        }
+        for l in 0..self.p.layers {
+            let ix = l * kk + slot;
+            let (ar, ai) = (self.p.are[ix], self.p.aim[ix]);
+            if ar == 0.0 && ai == 0.0 {
+                continue;
+            }
+            let c = self.p.acls[ix];
+            let nu = self.p.classes[c];
+            let (er, ei) = (self.co.ere[c], self.co.eim[c]);
+            let (mut tr, mut ti) = (ar * er - ai * ei, ar * ei + ai * er);
+            for (i, gi) in g.iter_mut().enumerate().take(n + 1) {
+                *gi += tr;
+                let q = nu * INV[i + 1];
+                let t = tr;
+                tr = -ti * q;
+                ti = t * q;
+            }
+        }
+        for gi in g.iter_mut().take(n + 1) {
+            *gi = -*gi;
+        }
     }
 
     /// The state at `tau` in `[tau0, window_end]`, into `out` (length `2K + 2M`).
     pub fn state(&self, tau: f64, out: &mut [f64]) {
         let s = tau - self.tau0;
         let (kk, m, n) = (self.p.k, self.p.m, self.n);
-        let z = &self.co.z;
-        for k in 0..kk {
-            out[2 * k] = z[n * kk + k];
-            out[2 * k + 1] = (n + 1) as f64 * z[(n + 1) * kk + k];
-        }
-        for i in (0..n).rev() {
-            let ip1 = (i + 1) as f64;
-            for k in 0..kk {
-                out[2 * k] = out[2 * k] * s + z[i * kk + k];
-                out[2 * k + 1] = out[2 * k + 1] * s + ip1 * z[(i + 1) * kk + k];
-            }
-        }
         let w = &self.co.w;
+        let mut wv = vec![0.0; 2 * m];
         for j in 0..m {
             let mut a = w[n * m + j];
             let mut b = (n + 1) as f64 * w[(n + 1) * m + j];
@@ -1020,6 +551,28 @@ impl SeriesFlow {
             }
             out[2 * kk + 2 * j] = a;
             out[2 * kk + 2 * j + 1] = b;
+            wv[j] = a;
+            wv[m + j] = b;
+        }
+        let z = &self.co.z;
+        for i in 0..kk {
+            let k = self.p.perm[i];
+            if i < self.nc {
+                let mut a = z[n * kk + i];
+                let mut b = (n + 1) as f64 * z[(n + 1) * kk + i];
+                for o in (0..n).rev() {
+                    a = a * s + z[o * kk + i];
+                    b = b * s + (o + 1) as f64 * z[(o + 1) * kk + i];
+                }
+                out[2 * k] = a;
+                out[2 * k + 1] = b;
+            } else {
+                let dt = tau - self.fl_t[i];
+                let u = self.fl_u[i] + self.fl_v[i] * dt - 0.5 * dt * dt;
+                let v = self.fl_v[i] - dt;
+                out[2 * k] = u - self.phi_dot(i, &wv, 0, 1);
+                out[2 * k + 1] = v - self.phi_dot(i, &wv, m, 1);
+            }
         }
     }
 
@@ -1027,15 +580,16 @@ impl SeriesFlow {
     /// if not, with `g'`, `g''` and a rigorous `K3 >= |g'''|` on `[tau, tau_end]` (remainder and
     /// rounding included; `tau <= tau_end <= window_end`, a later `tau_end` is cut to the window).
     pub fn probe(&self, k: usize, tau: f64, tau_end: f64) -> Probe {
+        let slot = self.p.slot[k];
         let mut g = [0.0; N_MAX + 1];
-        self.g_coeffs(k, &mut g);
+        self.g_coeffs(slot, &mut g);
         let se = (tau_end.min(self.window_end()) - self.tau0).max(tau - self.tau0);
         let pre = Prepared::new(
             &g[..=self.n],
             se,
             &self.bounds(se, 3),
-            self.p.cstar[k],
-            self.p.alpha_abs[k],
+            self.p.cstar[slot],
+            self.p.alpha_abs[slot],
             0,
         );
         pre.probe(tau - self.tau0)
@@ -1060,18 +614,20 @@ impl SeriesFlow {
         let (kk, m, n) = (self.p.k, self.p.m, self.n);
         let mut q = [0.0; N_MAX + 1];
         let mut cstar = 0.0;
-        let z = &self.co.z;
-        let w = &self.co.w;
+        let mut z = [0.0; N_MAX + 2];
         for k in 0..kk {
             let (a, b) = (c[2 * k], c[2 * k + 1]);
             if a == 0.0 && b == 0.0 {
                 continue;
             }
-            cstar += a.abs() + b.abs() / self.p.inv_sigma[k];
+            let slot = self.p.slot[k];
+            cstar += a.abs() + b.abs() / self.p.inv_sigma[slot];
+            self.z_coeffs(slot, &mut z);
             for (i, qi) in q.iter_mut().enumerate().take(n + 1) {
-                *qi += a * z[i * kk + k] + b * (i + 1) as f64 * z[(i + 1) * kk + k];
+                *qi += a * z[i] + b * (i + 1) as f64 * z[i + 1];
             }
         }
+        let w = &self.co.w;
         for j in 0..m {
             let (a, b) = (c[2 * kk + 2 * j], c[2 * kk + 2 * j + 1]);
             if a == 0.0 && b == 0.0 {
@@ -1101,49 +657,46 @@ impl SeriesFlow {
 
     /// `out = STM(tau) v`, the state-transition matrix `d x(tau) / d x0` applied to `v`
     /// (length `2K + 2M`), by the homogeneous series (no forcing) of `v` with its own degree
-    /// chosen by the same bound (relative to `|v|_w`).
+    /// chosen by the same bound (relative to `|v|_w`). People in flight move as
+    /// `z_k = u_k - sum_j phi_kj w_j`, `u_k(s) = u_k0 + s u_k0'`.
     pub fn stm_mul(&mut self, tau: f64, v: &[f64], out: &mut [f64]) {
         let s = tau - self.tau0;
-        let (kk, m) = (self.p.k, self.p.m);
-        let p = Arc::clone(&self.p);
-        let hom = &mut self.hom;
-        for k in 0..kk {
-            hom.z[k] = v[2 * k];
-            hom.z[kk + k] = v[2 * k + 1];
+        let (kk, m, nc) = (self.p.k, self.p.m, self.nc);
+        let mut vnorm = 0.0f64;
+        for i in 0..kk {
+            let k = self.p.perm[i];
+            vnorm = vnorm
+                .max(v[2 * k].abs())
+                .max(v[2 * k + 1].abs() * self.p.inv_sigma[i]);
+            if i < nc {
+                self.hom.z[i] = v[2 * k];
+                self.hom.z[kk + i] = v[2 * k + 1];
+            }
         }
         for j in 0..m {
-            hom.w[j] = v[2 * kk + 2 * j];
-            hom.w[m + j] = v[2 * kk + 2 * j + 1];
+            self.hom.w[j] = v[2 * kk + 2 * j];
+            self.hom.w[m + j] = v[2 * kk + 2 * j + 1];
+            vnorm = vnorm
+                .max(v[2 * kk + 2 * j].abs())
+                .max(v[2 * kk + 2 * j + 1].abs() * self.p.inv_sig_mode[j]);
         }
-        let vnorm = hom.xnorm(&p, 0);
-        hom.init::<false>(&p, &self.c);
+        self.hom.init::<false>(&self.p, nc);
         let mut n = self.n.min(N_MAX);
         for i in 0..=n {
-            hom.step::<false>(&p, &self.c, i);
+            self.hom.step::<false>(&self.p, nc, i);
         }
-        let growth = (p.growth * s).exp();
+        let growth = (self.p.growth * s).exp();
         loop {
-            let x1 = hom.xnorm(&p, n + 1);
+            let x1 = self.hom.xnorm(&self.p, nc, n + 1, true);
             let err = growth * x1 * s.powi(n as i32 + 1);
             if err <= TOL * vnorm || n == N_MAX || vnorm == 0.0 {
                 break;
             }
             n += 1;
-            hom.step::<false>(&p, &self.c, n);
+            self.hom.step::<false>(&self.p, nc, n);
         }
-        // Horner at s.
-        let z = &hom.z;
-        for k in 0..kk {
-            let mut a = z[n * kk + k];
-            let mut b = (n + 1) as f64 * z[(n + 1) * kk + k];
-            for i in (0..n).rev() {
-                a = a * s + z[i * kk + k];
-                b = b * s + (i + 1) as f64 * z[(i + 1) * kk + k];
-            }
-            out[2 * k] = a;
-            out[2 * k + 1] = b;
-        }
-        let w = &hom.w;
+        let w = &self.hom.w;
+        let mut wv = vec![0.0; 2 * m];
         for j in 0..m {
             let mut a = w[n * m + j];
             let mut b = (n + 1) as f64 * w[(n + 1) * m + j];
@@ -1153,6 +706,27 @@ impl SeriesFlow {
             }
             out[2 * kk + 2 * j] = a;
             out[2 * kk + 2 * j + 1] = b;
+            wv[j] = a;
+            wv[m + j] = b;
+        }
+        let z = &self.hom.z;
+        for i in 0..kk {
+            let k = self.p.perm[i];
+            if i < nc {
+                let mut a = z[n * kk + i];
+                let mut b = (n + 1) as f64 * z[(n + 1) * kk + i];
+                for o in (0..n).rev() {
+                    a = a * s + z[o * kk + i];
+                    b = b * s + (o + 1) as f64 * z[(o + 1) * kk + i];
+                }
+                out[2 * k] = a;
+                out[2 * k + 1] = b;
+            } else {
+                let u0 = v[2 * k] + self.phi_dot(i, v, 2 * kk, 2);
+                let v0 = v[2 * k + 1] + self.phi_dot(i, v, 2 * kk + 1, 2);
+                out[2 * k] = u0 + s * v0 - self.phi_dot(i, &wv, 0, 1);
+                out[2 * k + 1] = v0 - self.phi_dot(i, &wv, m, 1);
+            }
         }
     }
 
@@ -1171,12 +745,11 @@ impl SeriesFlow {
     /// (`z_k(s) = z_k0 + s z_k0'`, decoupled), the others by [`SeriesFlow::stm_mul`].
     pub fn stm(&mut self, tau: f64, out: &mut [f64]) {
         let n = self.dim();
-        let kk = self.p.k;
         let s = tau - self.tau0;
         let mut e = vec![0.0; n];
         for col in 0..n {
             let dst = &mut out[col * n..(col + 1) * n];
-            if col < 2 * kk && self.c[col / 2] == 0.0 {
+            if col < 2 * self.p.k && !self.contact.contains(col / 2) {
                 dst.iter_mut().for_each(|x| *x = 0.0);
                 let k = col / 2;
                 if col % 2 == 0 {
@@ -1192,40 +765,6 @@ impl SeriesFlow {
             e[col] = 0.0;
         }
     }
-}
-
-/// Error bounds over `[0, s]` (module docs, "The remainder"): `E_0 = e^{l s} (u + T s / (n+2))`,
-/// `E_{m+1} = ||A|| E_m + r_m`, with `u = |X_{n+1}| s^{n+1}`, `T` the forcing tail and
-/// `r_m = (n+1)^(m+1) u / s^(m+1) + (n+1)^(m) T / s^m`.
-pub(crate) fn error_bounds(p: &Params, n: usize, s: f64, x_next: f64, upto: usize) -> ErrorBounds {
-    let mut b = ErrorBounds {
-        e: [0.0; 7],
-        direct: [0.0; 7],
-    };
-    if s <= 0.0 {
-        return b;
-    }
-    let (t, ta) = p.tails(n, s);
-    let u = x_next * s.powi(n as i32 + 1);
-    b.e[0] = (p.growth * s).exp() * (u + t * s / (n + 2) as f64);
-    b.direct[0] = ta;
-    let inv_s = 1.0 / s;
-    let mut us = u * inv_s; // u / s^(m+1)
-    let mut ts = t; // t / s^m
-    let mut tas = ta;
-    for mm in 0..upto.min(6) {
-        let r = falling(n + 1, mm + 1) * us + falling(n + 1, mm) * ts;
-        b.e[mm + 1] = p.a_norm * b.e[mm] + r;
-        us *= inv_s;
-        ts *= inv_s;
-        tas *= inv_s;
-        b.direct[mm + 1] = falling(n + 1, mm + 1) * tas;
-    }
-    // A relative margin for the rounding of these sums (each a few ulps).
-    for v in b.e.iter_mut().chain(b.direct.iter_mut()) {
-        *v *= 1.0 + 1e-12;
-    }
-    b
 }
 
 /// A polynomial prepared for probes over `[.., se]`: its differentiated coefficients and the

@@ -199,13 +199,15 @@
 
 mod drive;
 mod flow;
+mod kernel;
 mod search;
 mod system;
 #[cfg(test)]
 mod tests;
 
 pub use drive::{CrowdEvent, Run, propagate};
-pub use flow::{MAX_DERIVATIVE, N_MAX, N_MIN, RATE_WINDOW, SeriesFlow, Stats, TOL};
+pub use flow::{MAX_DERIVATIVE, SeriesFlow, Stats, TOL};
+pub use kernel::{N_MAX, N_MIN, RATE_WINDOW};
 pub use search::TIE;
 pub use system::{
     ContactSet, CrowdSystem, NU_MAX, Person, RATE_MAX, STATE_MAX, SeriesError, StructuralMode,

@@ -1,6 +1,7 @@
 //! The earliest switch of any person in a window (module docs, "The search").
 
-use super::flow::{N_MAX, Prepared, SeriesFlow, TOL};
+use super::flow::{Prepared, SeriesFlow, TOL};
+use super::kernel::{N_MAX, bound_row};
 use crate::events::first_up_crossing;
 
 /// Roots of different people closer than this switch together (the value of
@@ -14,120 +15,89 @@ impl SeriesFlow {
     ///
     /// `on_surface`: the people who switched at `from`, which must then be `tau0` (the search
     /// starts on their surface, [`first_up_crossing`] with `on_surface`); ignored elsewhere.
-    /// Every person is cleared over the whole stretch by one pass over its polynomial
-    /// coefficients where it can be, and searched with [`first_up_crossing`] where it cannot,
-    /// the closest first, each search's end cut to the earliest root so far plus [`TIE`]
-    /// (module docs, "The search").
+    /// Every person is cleared over the whole stretch by one pass where it can be (over its
+    /// polynomial's coefficients in contact, by a bound of its parabola and of the modes' motion
+    /// in flight), and searched with [`first_up_crossing`] where it cannot, the closest first,
+    /// each search's end cut to the earliest root so far plus [`TIE`] (module docs, "The
+    /// search").
     pub fn next_break(&mut self, from: f64, horizon: f64, on_surface: &[usize]) -> (f64, &[usize]) {
         self.switched.clear();
         let end0 = horizon.min(self.window_end());
         if end0.is_nan() || end0 <= from {
             return (from, &self.switched);
         }
-        let kk = self.p.k;
-        let n = self.n;
+        let (kk, n, nc) = (self.p.k, self.n, self.nc);
         let s0 = (from - self.tau0).max(0.0);
         let s1 = end0 - self.tau0;
         let at_start = s0 == 0.0;
         let b = self.bounds(s1, 0);
-        // Tier 1: g_k(s) <= sum_i (G_i >= 0 ? G_i s1^i : G_i s0^i) + remainder on [s0, s1].
-        let mut bound = std::mem::take(&mut self.bound);
-        let mut babs = std::mem::take(&mut self.bound_abs);
         let mut cand = std::mem::take(&mut self.cand);
         cand.clear();
+        let is_on = |k: usize| at_start && on_surface.contains(&k);
+        // Tier 1, people in contact: g(s) <= sum_i (G_i >= 0 ? G_i s1^i : G_i s0^i) + remainder.
         {
-            let rows = self.h_rows();
-            let sign = &self.sign;
-            for (((u, a), sg), h) in bound
-                .iter_mut()
-                .zip(babs.iter_mut())
-                .zip(sign)
-                .zip(&rows[..kk])
-            {
-                *u = sg * h;
+            let mut bound = std::mem::take(&mut self.bound);
+            let mut babs = std::mem::take(&mut self.bound_abs);
+            let rows = &self.co.h;
+            let (bd, ba) = (&mut bound[..nc], &mut babs[..nc]);
+            for ((u, a), h) in bd.iter_mut().zip(ba.iter_mut()).zip(&rows[..nc]) {
+                *u = *h;
                 *a = h.abs();
             }
             let (mut p1, mut p0) = (1.0f64, 1.0f64);
             for i in 1..=n {
                 p1 *= s1;
                 p0 *= s0;
-                let row = &rows[i * kk..(i + 1) * kk];
-                for (((u, a), &sg), &h) in bound.iter_mut().zip(babs.iter_mut()).zip(sign).zip(row)
-                {
-                    let t = sg * h * if sg * h > 0.0 { p1 } else { p0 };
-                    *u += t;
-                    *a += t.abs();
+                bound_row(bd, ba, &rows[i * kk..i * kk + nc], p1, p0);
+            }
+            // The pass adds N + 1 terms: its rounding is at most (N + 1) eps of the sum of their
+            // absolute values (module docs, "Rounding"), added here with room to spare.
+            let slack = (n as f64 + 8.0) * TOL;
+            for i in 0..nc {
+                let rem = self.p.cstar[i] * b.e[0] + self.p.alpha_abs[i] * b.direct[0];
+                // (A NaN clears nobody.)
+                let cleared = bd[i] + rem + slack * ba[i] < 0.0;
+                if is_on(self.p.perm[i]) {
+                    cand.push((f64::INFINITY, i, true));
+                } else if !cleared {
+                    let est = if at_start {
+                        linear_estimate(rows[i], rows[kk + i])
+                    } else {
+                        0.0
+                    };
+                    cand.push((est, i, false));
+                }
+            }
+            self.bound = bound;
+            self.bound_abs = babs;
+        }
+        // Tier 1, people in flight (g = -h): module docs, "The search" (`flight_cleared`).
+        let mut dw = std::mem::take(&mut self.dw);
+        if nc < kk {
+            self.mode_spread(s1, b.e[0], &mut dw);
+            for i in nc..kk {
+                if is_on(self.p.perm[i]) {
+                    cand.push((f64::INFINITY, i, true));
+                } else if !self.flight_cleared(i, s0, s1, &dw) {
+                    cand.push((self.flight_estimate(i, s0), i, false));
                 }
             }
         }
-        let cstar = &self.p.cstar;
-        let alpha = &self.p.alpha_abs;
-        // The pass adds N + 1 terms: its rounding is at most (N + 1) eps of the sum of their
-        // absolute values (module docs, "Rounding"), added here with room to spare.
-        let slack = (n as f64 + 8.0) * TOL;
-        for k in 0..kk {
-            let rem = cstar[k] * b.e[0] + alpha[k] * b.direct[0];
-            let on = at_start && on_surface.contains(&k);
-            // (A NaN clears nobody.)
-            let cleared = bound[k] + rem + slack * babs[k] < 0.0;
-            if on {
-                cand.push((f64::INFINITY, k, true));
-            } else if !cleared {
-                cand.push((0.0, k, false));
-            }
-        }
-        self.bound = bound;
-        self.bound_abs = babs;
-        // Tier 2 and the order of the searches: on-surface people cleared by the slope bound,
-        // the others by the exact value; the estimate -g/g' (linear model) orders the rest.
-        let mut g = [0.0f64; N_MAX + 1];
-        let mut keep = 0;
-        for i in 0..cand.len() {
-            let (_, k, on) = cand[i];
-            self.g_coeffs(k, &mut g);
-            let rem = cstar[k] * b.e[0] + alpha[k] * b.direct[0];
-            if on {
-                // g(s) <= G_0 + s (G_1 + sum_{i>=2} G_i^+ s1^(i-1) + rem / s1) with G_0 = 0 on
-                // the surface (its rounding counts as 0): negative on (0, s1] if the bracket is.
-                let mut slope = g[1];
-                let mut pw = 1.0;
-                let mut abs = g[1].abs();
-                for &gi in &g[2..=n] {
-                    pw *= s1;
-                    slope += gi.max(0.0) * pw;
-                    abs += gi.abs() * pw;
-                }
-                slope += rem / s1;
-                if slope + 64.0 * TOL * abs < 0.0 {
-                    continue;
-                }
-            }
-            // g and g' at s0.
-            let (mut v, mut d) = (0.0, 0.0);
-            for i in (0..=n).rev() {
-                d = d * s0 + v;
-                v = v * s0 + g[i];
-            }
-            let est = if on {
-                f64::MAX
-            } else if v >= 0.0 {
-                0.0
-            } else if d > 0.0 {
-                -v / d
-            } else {
-                f64::INFINITY
-            };
-            cand[keep] = (est, k, on);
-            keep += 1;
-        }
-        cand.truncate(keep);
-        cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        // The searches, in the order of the linear estimate -g/g' (people on their surface
+        // last); after the first root, each is first checked again by its one-pass bound over the
+        // shorter stretch, and only then are its coefficients formed. Every bound of the
+        // remainder is taken at s1: it grows with s, so it holds on any shorter stretch.
+        let b3 = self.bounds(s1, 3);
+        let perm = &self.p.perm;
+        cand.sort_by(|x, y| x.0.total_cmp(&y.0).then(perm[x.1].cmp(&perm[y.1])));
         let mut found = std::mem::take(&mut self.found);
         found.clear();
         let mut best = f64::INFINITY;
         let mut probes = 0u64;
         let mut searches = 0u64;
-        for &(_, k, on) in &cand {
+        let tau0 = self.tau0;
+        let mut g = [0.0f64; N_MAX + 1];
+        for &(_, slot, on) in &cand {
             let cur_end = if best.is_finite() {
                 (best + TIE).min(end0)
             } else {
@@ -136,36 +106,70 @@ impl SeriesFlow {
             if cur_end <= from {
                 break;
             }
-            self.g_coeffs(k, &mut g);
-            let se = cur_end - self.tau0;
-            if best.is_finite() && !on {
-                // Tier 1 again over the shorter stretch.
-                let bb = self.bounds(se, 0);
-                let rem = cstar[k] * bb.e[0] + alpha[k] * bb.direct[0];
-                let (mut u, mut a, mut p1, mut p0) = (g[0], g[0].abs(), 1.0, 1.0);
-                for &gi in &g[1..=n] {
-                    p1 *= se;
-                    p0 *= s0;
+            let se = cur_end - tau0;
+            let rem = self.p.cstar[slot] * b.e[0] + self.p.alpha_abs[slot] * b.direct[0];
+            // The coefficient bound over [s0, se] (the rows in contact).
+            let poly_cleared = |g: &mut dyn Iterator<Item = f64>| -> bool {
+                let (mut u, mut a, mut p1, mut p0) = (0.0, 0.0, 1.0, 1.0);
+                for gi in g {
                     let t = gi * if gi > 0.0 { p1 } else { p0 };
                     u += t;
                     a += t.abs();
+                    p1 *= se;
+                    p0 *= s0;
                 }
-                if u + rem + (n as f64 + 8.0) * TOL * a < 0.0 {
+                u + rem + (n as f64 + 8.0) * TOL * a < 0.0
+            };
+            if best.is_finite() && !on {
+                let cleared = if slot < nc {
+                    poly_cleared(&mut (0..=n).map(|i| self.co.h[i * kk + slot]))
+                } else {
+                    self.flight_cleared(slot, s0, se, &dw)
+                };
+                if cleared {
                     continue;
                 }
             }
-            let pre = Prepared::new(&g[..=n], se, &self.bounds(se, 3), cstar[k], alpha[k], 0);
-            let tau0 = self.tau0;
+            self.g_coeffs(slot, &mut g);
+            if best.is_finite() && !on && slot >= nc && poly_cleared(&mut g[..=n].iter().copied()) {
+                continue;
+            }
+            if on {
+                // g(s) <= G_0 + s (G_1 + sum_{i>=2} G_i^+ se^(i-1) + rem / s1) with G_0 = 0 on
+                // the surface (its rounding counts as 0): negative on (0, se] if the bracket is
+                // (E_0(s) / s grows with s).
+                let mut slope = g[1];
+                let mut pw = 1.0;
+                let mut abs = g[1].abs();
+                for &gi in &g[2..=n] {
+                    pw *= se;
+                    slope += gi.max(0.0) * pw;
+                    abs += gi.abs() * pw;
+                }
+                slope += rem / s1;
+                if slope + 64.0 * TOL * abs < 0.0 {
+                    continue;
+                }
+            }
+            let pre = Prepared::new(
+                &g[..=n],
+                se,
+                &b3,
+                self.p.cstar[slot],
+                self.p.alpha_abs[slot],
+                0,
+            );
             searches += 1;
             let probe = |t: f64| {
                 probes += 1;
                 pre.probe(t - tau0)
             };
             if let Some(t) = first_up_crossing(probe, from, cur_end, on) {
-                found.push((k, t));
+                found.push((perm[slot], t));
                 best = best.min(t);
             }
         }
+        self.dw = dw;
         self.stats.probes += probes;
         self.stats.searches += searches;
         self.cand = cand;
@@ -182,5 +186,96 @@ impl SeriesFlow {
         };
         self.found = found;
         (result, &self.switched)
+    }
+
+    /// For each mode, bounds of how far `w_j` and `w_j'` move over `[0, s1]`: the polynomials'
+    /// `sum_{i >= 1} |W_{j,i}| s1^i` (and the derivative's) plus the remainder (`|e_w| <= E_0`,
+    /// `|e_w'| <= s_j E_0`), into `dw` (`w` then `w'`).
+    fn mode_spread(&self, s1: f64, e0: f64, dw: &mut Vec<f64>) {
+        let (m, n) = (self.p.m, self.n);
+        dw.clear();
+        dw.resize(2 * m, 0.0);
+        let w = &self.co.w;
+        let round = 1.0 + 4.0 * (n as f64 + 2.0) * TOL;
+        for j in 0..m {
+            let (mut a, mut c, mut pw) = (0.0, 0.0, 1.0);
+            for i in 1..=n {
+                pw *= s1;
+                a += w[i * m + j].abs() * pw;
+                c += (i + 1) as f64 * w[(i + 1) * m + j].abs() * pw;
+            }
+            dw[j] = (a + e0) * round;
+            dw[m + j] = (c + e0 / self.p.inv_sig_mode[j]) * round;
+        }
+    }
+
+    /// Whether the person in flight in `slot` is proved to stay in flight (`h > 0`) on
+    /// `[s0, s1]`: `h(s) >= min(q(s0), q(s1)) - omega(0) - spread + a(tau0) + min(a'(tau0) s) -
+    /// sum |alpha| nu^2 s1^2 / 2`, with `q = r^2 u + 2 gamma r u'` of its parabola (concave, so
+    /// least at an end), `omega = sum_j phi_j (r^2 w_j + 2 gamma r w_j')` and the spread of the
+    /// modes over `[0, s1]` ([`SeriesFlow::mode_spread`], computed at a stretch containing this
+    /// one). The few sums' rounding is covered by 64 eps of their absolute terms.
+    fn flight_cleared(&self, i: usize, s0: f64, s1: f64, dw: &[f64]) -> bool {
+        let p = &self.p;
+        let (kk, m) = (p.k, p.m);
+        let w = &self.co.w;
+        let (r2, d) = (p.r2[i], p.d[i]);
+        let (u0, v0) = self.flight_at_tau0(i);
+        let q = |s: f64| r2 * (u0 + v0 * s - 0.5 * s * s) + d * (v0 - s);
+        let qmin = q(s0).min(q(s1));
+        let (mut om, mut dom, mut om_abs) = (0.0, 0.0, 0.0);
+        for j in 0..m {
+            let ph = p.phi[j * kk + i];
+            let t = ph * (r2 * w[j] + d * w[m + j]);
+            om += t;
+            om_abs += t.abs();
+            dom += ph.abs() * (r2 * dw[j] + d * dw[m + j]);
+        }
+        let (a0, a1) = p.actuator_at(i, &self.co.ere, &self.co.eim);
+        let curv = 0.5 * p.alpha_nu2[i] * s1 * s1;
+        let low = qmin - om - dom + a0 + (a1 * s0).min(a1 * s1) - curv;
+        let terms = r2 * (u0.abs() + v0.abs() * s1 + 0.5 * s1 * s1)
+            + d * (v0.abs() + s1)
+            + om_abs
+            + dom
+            + a0.abs()
+            + a1.abs() * s1
+            + curv;
+        low - 64.0 * TOL * terms > 0.0
+    }
+
+    /// The linear estimate of the person in flight's switch, `-g / g'` at `s0` (`g = -h`;
+    /// `h`, `h'` at `tau0` from its parabola, the modes and the actuator; at `s0 > 0`, none).
+    fn flight_estimate(&self, i: usize, s0: f64) -> f64 {
+        if s0 > 0.0 {
+            return 0.0;
+        }
+        let p = &self.p;
+        let (kk, m) = (p.k, p.m);
+        let w = &self.co.w;
+        let (u0, v0) = self.flight_at_tau0(i);
+        let (mut z, mut zd, mut zdd) = (u0, v0, -1.0);
+        for j in 0..m {
+            let ph = p.phi[j * kk + i];
+            z -= ph * w[j];
+            zd -= ph * w[m + j];
+            zdd -= ph * 2.0 * w[2 * m + j];
+        }
+        let (a0, a1) = p.actuator_at(i, &self.co.ere, &self.co.eim);
+        let h = p.r2[i] * z + p.d[i] * zd + a0;
+        let h1 = p.r2[i] * zd + p.d[i] * zdd + a1;
+        linear_estimate(-h, -h1)
+    }
+}
+
+/// Where `g + g1 s` reaches 0 (0 if `g >= 0`, infinite if it does not rise): the order of the
+/// searches, not a bound.
+fn linear_estimate(g: f64, g1: f64) -> f64 {
+    if g >= 0.0 {
+        0.0
+    } else if g1 > 0.0 {
+        -g / g1
+    } else {
+        f64::INFINITY
     }
 }

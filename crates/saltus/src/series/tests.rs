@@ -2,7 +2,7 @@
 //! too low to be below rounding (so that it is tested where it is large), validation, and
 //! determinism. The oracles of the engine as a whole are in `tests/series_oracle.rs`.
 
-use super::flow::falling;
+use super::kernel::{N_MAX, falling};
 use super::*;
 use nalgebra::{DMatrix, DVector};
 use std::sync::Arc;
@@ -125,8 +125,10 @@ fn poly_state(flow: &SeriesFlow, s: f64, m: usize) -> Vec<f64> {
     };
     let mut out = vec![0.0; 2 * kk + 2 * mm];
     for k in 0..kk {
-        out[2 * k] = der(&|i| flow.co.z[i * kk + k]);
-        out[2 * k + 1] = der(&|i| (i + 1) as f64 * flow.co.z[(i + 1) * kk + k]);
+        let mut z = [0.0; N_MAX + 2];
+        flow.z_coeffs(flow.p.slot[k], &mut z);
+        out[2 * k] = der(&|i| z[i]);
+        out[2 * k + 1] = der(&|i| (i + 1) as f64 * z[i + 1]);
     }
     for j in 0..mm {
         out[2 * kk + 2 * j] = der(&|i| flow.co.w[i * mm + j]);
@@ -175,7 +177,7 @@ fn remainder_bound_holds_where_it_is_large() {
                     if i % 2 == 0 {
                         1.0
                     } else {
-                        1.0 / flow.p.inv_sigma[i / 2]
+                        1.0 / flow.p.inv_sigma[flow.p.slot[i / 2]]
                     }
                 } else if i % 2 == 0 {
                     1.0
@@ -209,14 +211,16 @@ fn remainder_bound_holds_where_it_is_large() {
                     }
                     for (k, hr) in hrows.iter().enumerate() {
                         let truth = hr.dot(&bm);
+                        let slot = flow.p.slot[k];
+                        let mut g = [0.0; N_MAX + 1];
+                        flow.g_coeffs(slot, &mut g);
+                        let sign = if c[k] { 1.0 } else { -1.0 };
                         let poly: f64 = (mm..=n)
-                            .map(|i| {
-                                falling(i, mm) * flow.co.h[i * kk + k] * s.powi((i - mm) as i32)
-                            })
+                            .map(|i| falling(i, mm) * sign * g[i] * s.powi((i - mm) as i32))
                             .sum();
-                        let allowed = flow.p.cstar[k] * bd.e[mm]
-                            + flow.p.alpha_abs[k] * bd.direct[mm]
-                            + 1e-13 * size * flow.p.cstar[k];
+                        let allowed = flow.p.cstar[slot] * bd.e[mm]
+                            + flow.p.alpha_abs[slot] * bd.direct[mm]
+                            + 1e-13 * size * flow.p.cstar[slot];
                         assert!(
                             (truth - poly).abs() <= allowed,
                             "case {case} N={n} person {k} derivative {mm}: {:e} above {allowed:e}",
