@@ -28,7 +28,8 @@ pub struct Run {
     pub pieces: u64,
 }
 
-/// Propagates `flow` from its start `flow.tau0()` to `tau_end`: search
+/// Propagates `flow` from its start `flow.tau0()` (the people switched there on their surface)
+/// to `tau_end`: search
 /// ([`SeriesFlow::next_break`]), end the piece at the break, switch, restart in place
 /// ([`SeriesFlow::advance_to`]); with a `period` `T`, the state at `tau_start + n T` is recorded
 /// (evaluated inside the window it falls in). The flow is left at its last restart, valid at
@@ -44,7 +45,8 @@ pub fn propagate(
     let mut strobe_n = 1u64;
     let strobe = |n: u64| period.map(|t| start + n as f64 * t);
     let mut from = start;
-    let mut on: Vec<usize> = Vec::new();
+    // The people switched where the window began are on their surface there.
+    let mut on: Vec<usize> = flow.switched_at_tau0().to_vec();
     let mut sw: Vec<usize> = Vec::new();
     let mut x = vec![0.0; dim];
     if tau_end <= start {

@@ -1,9 +1,7 @@
 //! The series of one contact set: the expansion, the window, states, probes and
 //! state-transition matrices (module docs, "The recursion" to "Rounding").
 
-use super::kernel::{
-    Coeffs, ErrorBounds, INV, N_MAX, N_MIN, Params, error_bounds, falling, horner2,
-};
+use super::kernel::{Coeffs, ErrorBounds, INV, N_MAX, N_MIN, Params, error_bounds, horner2};
 use super::system::{ContactSet, CrowdSystem, STATE_MAX, SeriesError, TAU_MAX};
 use crate::events::Probe;
 use std::sync::Arc;
@@ -40,6 +38,7 @@ pub struct SeriesFlow {
     h_target: f64,
     n_pred: usize,
     gap: f64,
+    last_event: f64,
     /// Per slot (for the people in flight): the take-off time, and `u`, `u'` there.
     pub(crate) fl_t: Vec<f64>,
     pub(crate) fl_u: Vec<f64>,
@@ -56,6 +55,8 @@ pub struct SeriesFlow {
     pub(crate) bound: Vec<f64>,
     pub(crate) bound_abs: Vec<f64>,
     pub(crate) dw: Vec<f64>,
+    /// The people switched at `tau0` by the restart that began this window.
+    started_switched: Vec<usize>,
 }
 
 /// Counters of the work done (solver statistics).
@@ -131,6 +132,7 @@ impl SeriesFlow {
             h_target: h_cap,
             n_pred: 12,
             gap: h_cap,
+            last_event: tau0,
             fl_t: vec![0.0; kk],
             fl_u: vec![0.0; kk],
             fl_v: vec![0.0; kk],
@@ -145,6 +147,7 @@ impl SeriesFlow {
             bound: vec![0.0; kk],
             bound_abs: vec![0.0; kk],
             dw: Vec::new(),
+            started_switched: Vec::new(),
         };
         flow.load(x0);
         flow.expand();
@@ -169,6 +172,12 @@ impl SeriesFlow {
     /// The end `tau0 + H` of the window: the series is valid on `[tau0, window_end]`.
     pub fn window_end(&self) -> f64 {
         self.tau0 + self.h_win
+    }
+
+    /// The people switched at `tau0` by the restart that began this window (on their surface
+    /// there: pass them to [`SeriesFlow::next_break`] from `tau0`).
+    pub fn switched_at_tau0(&self) -> &[usize] {
+        &self.started_switched
     }
 
     /// The truncation degree `N` of the current window.
@@ -211,6 +220,8 @@ impl SeriesFlow {
             }
         }
         self.note_piece(tau0, !switched.is_empty());
+        self.started_switched.clear();
+        self.started_switched.extend_from_slice(switched);
         for &k in switched {
             self.contact.toggle(k);
             let i = self.p.slot[k];
@@ -284,6 +295,8 @@ impl SeriesFlow {
             }
         }
         self.note_piece(tau, !switched.is_empty());
+        self.started_switched.clear();
+        self.started_switched.extend_from_slice(switched);
         self.co.z[..nc].copy_from_slice(&self.scratch_z[..nc]);
         self.co.z[kk..kk + nc].copy_from_slice(&self.scratch_z[kk..kk + nc]);
         self.co.w[..m].copy_from_slice(&self.scratch_w[..m]);
@@ -316,23 +329,25 @@ impl SeriesFlow {
         self.expand();
     }
 
-    /// Adapts the window length aimed at from the piece that ends at `tau`.
+    /// Adapts the window length aimed at: after an event, a few times the recent spacing of
+    /// events (a geometric mean); after a window end with no event, twice the window.
     fn note_piece(&mut self, tau: f64, event: bool) {
         let piece = tau - self.tau0;
         let cap = self.p.h_cap;
         if !(piece >= 0.0 && piece <= self.h_win) {
             // A restart elsewhere (by the caller): nothing learnt.
+            self.last_event = tau;
             return;
         }
         if event {
-            if piece > 0.0 {
-                // A geometric mean of recent piece lengths; the window aims at a few of them.
-                self.gap = (self.gap * piece).sqrt();
+            let spacing = tau - self.last_event;
+            if spacing > 0.0 {
+                self.gap = (self.gap * spacing).sqrt();
             }
+            self.last_event = tau;
             self.h_target = (3.0 * self.gap).min(cap);
         } else if piece >= 0.999 * self.h_win {
             self.h_target = (2.0 * self.h_win).min(cap);
-            self.gap = self.gap.max(self.h_win);
         }
     }
 
@@ -364,32 +379,32 @@ impl SeriesFlow {
         self.co.load_tones(&self.p, self.tau0);
         self.co.init::<true>(&self.p, nc);
         let want = self.n_pred.clamp(N_MIN, N_MAX);
-        for i in 0..=want {
-            self.co.step::<true>(&self.p, nc, i);
-        }
+        self.co.steps::<true>(&self.p, nc, 0, want);
         self.stats.orders += want as u64 + 2;
         let p = &self.p;
-        let (x0, x1, x2) = (
-            self.co.xnorm(p, nc, 0, false),
-            self.co.xnorm(p, nc, 1, false),
-            self.co.xnorm(p, nc, 2, false),
-        );
+        let [x0, x1, x2] = self.co.xnorms::<3>(p, nc, 0, false);
         let force = p.force_scale;
         let scale = |h: f64| x0.max(x1 * h).max(x2 * h * h).max(force * h);
         let mut h = self.h_target.min(p.h_cap);
         let mut n = want;
         // |X_n| and |X_{n+1}| for the degree n being tried.
-        let mut xn = self.co.xnorm(p, nc, n, true);
-        let mut xn1 = self.co.xnorm(p, nc, n + 1, true);
+        let [mut xn, mut xn1] = self.co.xnorms::<2>(p, nc, n, true);
         let mut first = true;
+        // The error at the degree chosen and at h.
+        let mut err;
         loop {
-            if first && n > N_MIN && self.window_error(n - 1, h, xn) <= TOL * scale(h) {
-                n -= 1;
-                xn1 = xn;
-                self.n_pred = n;
-                break;
+            if first && n > N_MIN {
+                let e = self.window_error(n - 1, h, xn);
+                if e <= TOL * scale(h) {
+                    n -= 1;
+                    xn1 = xn;
+                    err = e;
+                    self.n_pred = n;
+                    break;
+                }
             }
-            if self.window_error(n, h, xn1) <= TOL * scale(h) {
+            err = self.window_error(n, h, xn1);
+            if err <= TOL * scale(h) {
                 self.n_pred = n;
                 break;
             }
@@ -406,11 +421,12 @@ impl SeriesFlow {
                     }
                 }
                 h = lo;
+                err = self.window_error(n, h, xn1);
                 self.n_pred = n;
                 break;
             }
             first = false;
-            self.co.step::<true>(&self.p, nc, n + 1);
+            self.co.steps::<true>(&self.p, nc, n + 1, n + 1);
             self.stats.orders += 1;
             n += 1;
             xn = xn1;
@@ -419,9 +435,8 @@ impl SeriesFlow {
         // The bound holds at h with some room: lengthen the window by the power the error grows
         // with, and keep the longer one if the bound holds there too.
         let cap = self.p.h_cap;
-        let err = self.window_error(n, h, xn1);
         let room = TOL * scale(h) / err;
-        if room > 1.0 && h < cap {
+        if room > 1.5 && h < cap {
             let longer = (h * room.powf(1.0 / (n + 3) as f64)).min(cap);
             if self.window_error(n, longer, xn1) <= TOL * scale(longer) {
                 h = longer;
@@ -439,21 +454,17 @@ impl SeriesFlow {
         let nc = self.nc;
         self.co.load_tones(&self.p, self.tau0);
         self.co.init::<true>(&self.p, nc);
-        for i in 0..=n {
-            self.co.step::<true>(&self.p, nc, i);
-        }
+        self.co.steps::<true>(&self.p, nc, 0, n);
         self.n = n;
         self.h_win = h;
         self.x_next = self.co.xnorm(&self.p, nc, n + 1, true);
     }
 
-    /// `sum_{m <= 2} (E_m(h) + D_m(h)) h^m / m!` for degree `n` (module docs, "The window").
+    /// `E_0(h) + D_0(h)` for degree `n`: the truncation error of the state and of every `h_k`
+    /// over the window, in the norm (module docs, "The window").
     fn window_error(&self, n: usize, h: f64, x_next: f64) -> f64 {
-        let b = error_bounds(&self.p, n, h, x_next, 2);
-        let d = self.p.rho_alpha;
-        (b.e[0] + d * b.direct[0])
-            + (b.e[1] + d * b.direct[1]) * h
-            + (b.e[2] + d * b.direct[2]) * h * h * 0.5
+        let b = error_bounds(&self.p, n, h, x_next, 0);
+        b.e[0] + self.p.rho_alpha * b.direct[0]
     }
 
     /// The error bounds over `[0, s]` for the current series, derivatives up to `upto`.
@@ -682,9 +693,7 @@ impl SeriesFlow {
         }
         self.hom.init::<false>(&self.p, nc);
         let mut n = self.n.min(N_MAX);
-        for i in 0..=n {
-            self.hom.step::<false>(&self.p, nc, i);
-        }
+        self.hom.steps::<false>(&self.p, nc, 0, n);
         let growth = (self.p.growth * s).exp();
         loop {
             let x1 = self.hom.xnorm(&self.p, nc, n + 1, true);
@@ -693,7 +702,7 @@ impl SeriesFlow {
                 break;
             }
             n += 1;
-            self.hom.step::<false>(&self.p, nc, n);
+            self.hom.steps::<false>(&self.p, nc, n, n);
         }
         let w = &self.hom.w;
         let mut wv = vec![0.0; 2 * m];
@@ -796,25 +805,35 @@ impl Prepared {
         d: usize,
     ) -> Prepared {
         let n = g.len() - 1;
+        // The coefficients of P^(d), ..., P^(d+4) by successive differentiation.
         let mut c = [[0.0; N_MAX + 1]; 4];
         let mut len = [0usize; 4];
-        for (o, (co, lo)) in c.iter_mut().zip(len.iter_mut()).enumerate() {
-            let e = d + o;
-            if e > n {
-                continue;
+        let mut cur = [0.0f64; N_MAX + 1];
+        cur[..=n].copy_from_slice(g);
+        let mut deg = n + 1; // number of coefficients of the current derivative
+        for _ in 0..d {
+            for i in 0..deg.saturating_sub(1) {
+                cur[i] = (i + 1) as f64 * cur[i + 1];
             }
-            *lo = n - e + 1;
-            for i in e..=n {
-                co[i - e] = falling(i, e) * g[i];
+            deg = deg.saturating_sub(1);
+        }
+        for o in 0..4 {
+            c[o][..deg].copy_from_slice(&cur[..deg]);
+            len[o] = deg;
+            for i in 0..deg.saturating_sub(1) {
+                cur[i] = (i + 1) as f64 * cur[i + 1];
             }
+            deg = deg.saturating_sub(1);
         }
-        let (mut m3, mut m4) = (0.0f64, 0.0f64);
-        for i in (d + 3..=n).rev() {
-            m3 = m3 * se + falling(i, d + 3) * g[i].abs();
-        }
-        for i in (d + 4..=n).rev() {
-            m4 = m4 * se + falling(i, d + 4) * g[i].abs();
-        }
+        // Now `cur[..deg]` holds P^(d+4); M3 and M4 bound |P^(d+3)| and |P^(d+4)| on [0, se].
+        let m3 = c[3][..len[3]]
+            .iter()
+            .rev()
+            .fold(0.0f64, |a, x| a * se + x.abs());
+        let m4 = cur[..deg]
+            .iter()
+            .rev()
+            .fold(0.0f64, |a, x| a * se + x.abs());
         let rem = cstar * b.e[d + 3] + alpha_abs * b.direct[d + 3];
         // Rounding of the coefficients and of Horner's sums: far below 1e-10 of the sum of the
         // absolute terms (module docs, "Rounding").

@@ -1,6 +1,10 @@
 //! The recursion's data and its one pass per order over the people (module docs, "The
 //! recursion"), and the remainder bounds (module docs, "The norm" and "The remainder").
 
+// The passes index several per-person (or per-mode) arrays by the same index; zips of that many
+// iterators read worse and, measured, compiled to slower code here.
+#![allow(clippy::needless_range_loop)]
+
 use super::system::{CrowdSystem, Weights};
 
 /// The highest truncation degree `N` (module docs, "The window": it always suffices).
@@ -10,6 +14,9 @@ pub const N_MAX: usize = 40;
 pub const N_MIN: usize = 5;
 /// `||A||_w H` and `nu_max H` are at most this (module docs, "The window" and "Rounding").
 pub const RATE_WINDOW: f64 = 2.5;
+
+/// Below this many people in contact, the pass over them is one fused loop.
+const SMALL: usize = 12;
 
 /// Rows of coefficients kept: positions `0 ..= N_MAX + 3`.
 pub(crate) const ROWS: usize = N_MAX + 4;
@@ -370,8 +377,15 @@ impl Params {
 
     /// `a_k(tau0)` and `a_k'(tau0)` of the person in `slot`, from the tones' phasors at
     /// `tau0` (`e^{i nu tau0}` per class).
+    #[inline]
     pub fn actuator_at(&self, slot: usize, ere: &[f64], eim: &[f64]) -> (f64, f64) {
         let kk = self.k;
+        if self.tones == Tones::Uniform {
+            let (ar, ai) = (self.are[slot], self.aim[slot]);
+            let (er, ei) = (ere[0], eim[0]);
+            let nu = self.classes[0];
+            return (ar * er - ai * ei, nu * (-ar * ei - ai * er));
+        }
         let (mut a0, mut a1) = (0.0, 0.0);
         for l in 0..self.layers {
             let i = l * kk + slot;
@@ -414,6 +428,20 @@ fn bins(mut tones: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// `x^e` by repeated squaring (in bounds only, which carry a relative margin).
+#[inline]
+pub(crate) fn powu(mut x: f64, mut e: u32) -> f64 {
+    let mut r = 1.0;
+    while e > 0 {
+        if e & 1 == 1 {
+            r *= x;
+        }
+        x *= x;
+        e >>= 1;
+    }
+    r
+}
+
 /// Bounds of the truncation error `e = x - p` over `[0, s]` (module docs, "The remainder").
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ErrorBounds {
@@ -435,20 +463,20 @@ pub(crate) fn error_bounds(p: &Params, n: usize, s: f64, x_next: f64, upto: usiz
     if s <= 0.0 {
         return b;
     }
-    let e = (n + 1) as i32;
+    let e = (n + 1) as u32;
     let f = INV_FACT[n + 1];
     let mut t = 0.0;
     for &(nu, a) in &p.bins {
-        t += a * (nu * s).powi(e) * f;
+        t += a * powu(nu * s, e) * f;
     }
     let ta = if p.nu_alpha > 0.0 {
-        (p.nu_alpha * s).powi(e) * f
+        powu(p.nu_alpha * s, e) * f
     } else {
         0.0
     };
     // A relative margin for the rounding of these sums (each a few ulps).
     const MARGIN: f64 = 1.0 + 1e-12;
-    let u = x_next * s.powi(e);
+    let u = x_next * powu(s, e);
     b.e[0] = MARGIN * (p.growth * s).exp() * (u + t * s * INV[n + 2]);
     b.direct[0] = MARGIN * ta;
     let inv_s = 1.0 / s;
@@ -598,28 +626,137 @@ impl Coeffs {
         let m = p.m;
         let np1 = (n + 1) as f64;
         let inv = INV_NN[n];
-        let (lo, hi) = self.w.split_at_mut((n + 2) * m);
-        let w0 = &lo[n * m..(n + 1) * m];
-        let w1 = &lo[(n + 1) * m..(n + 2) * m];
-        let w2 = &mut hi[..m];
-        for (j, ((((out, a), b), (damp, beta2)), acc)) in w2
-            .iter_mut()
-            .zip(w0)
-            .zip(w1)
-            .zip(p.damp.iter().zip(&p.beta2))
-            .zip(&self.acc)
-            .enumerate()
-        {
-            let mut force = *acc;
-            if forced {
+        let base = n * m;
+        let shake = forced && !p.shaker.is_empty();
+        for j in 0..m {
+            let mut force = self.acc[j];
+            if shake {
                 for &(jj, c, re, im) in &p.shaker {
                     if jj == j {
                         force += re * self.cre[c] - im * self.cim[c];
                     }
                 }
             }
-            *out = (-damp * np1 * b - beta2 * a + force) * inv;
+            let (w0, w1) = (self.w[base + j], self.w[base + m + j]);
+            self.w[base + 2 * m + j] = (-p.damp[j] * np1 * w1 - p.beta2[j] * w0 + force) * inv;
         }
+    }
+
+    /// Orders `from ..= to` of [`Coeffs::step`], dispatched once: for up to 4 modes, no shaker
+    /// and no actuator or one tone per person at one frequency (the common case), by one loop
+    /// with everything per order inline ([`Coeffs::run`]); otherwise order by order.
+    pub fn steps<const FORCED: bool>(&mut self, p: &Params, nc: usize, from: usize, to: usize) {
+        let tones = if FORCED { p.tones } else { Tones::None };
+        let plain = !FORCED || p.shaker.is_empty();
+        match (plain, p.m, tones) {
+            (true, 0, Tones::None) => self.run::<0, 0>(p, nc, from, to, FORCED),
+            (true, 1, Tones::None) => self.run::<1, 0>(p, nc, from, to, FORCED),
+            (true, 2, Tones::None) => self.run::<2, 0>(p, nc, from, to, FORCED),
+            (true, 3, Tones::None) => self.run::<3, 0>(p, nc, from, to, FORCED),
+            (true, 4, Tones::None) => self.run::<4, 0>(p, nc, from, to, FORCED),
+            (true, 0, Tones::Uniform) => self.run::<0, 1>(p, nc, from, to, FORCED),
+            (true, 1, Tones::Uniform) => self.run::<1, 1>(p, nc, from, to, FORCED),
+            (true, 2, Tones::Uniform) => self.run::<2, 1>(p, nc, from, to, FORCED),
+            (true, 3, Tones::Uniform) => self.run::<3, 1>(p, nc, from, to, FORCED),
+            (true, 4, Tones::Uniform) => self.run::<4, 1>(p, nc, from, to, FORCED),
+            _ => {
+                for n in from..=to {
+                    self.step::<FORCED>(p, nc, n);
+                }
+            }
+        }
+    }
+
+    /// [`Coeffs::steps`] for `M = MM`, no shaker, and tones none (`T = 0`) or uniform (`T = 1`,
+    /// class 0 only): the pass over the people, the modes' `W_{n+3}` and the tone's advance, per
+    /// order, with the data hoisted out of the loop.
+    fn run<const MM: usize, const T: u8>(
+        &mut self,
+        p: &Params,
+        nc: usize,
+        from: usize,
+        to: usize,
+        forced: bool,
+    ) {
+        let kk = p.k;
+        let mut damp = [0.0f64; MM];
+        let mut beta2 = [0.0f64; MM];
+        damp.copy_from_slice(&p.damp[..MM]);
+        beta2.copy_from_slice(&p.beta2[..MM]);
+        let (mut cr, mut ci, nu) = if T == 1 {
+            (self.cre[0], self.cim[0], p.classes[0])
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        for n in from..=to {
+            if nc < SMALL {
+                self.pass_small::<MM, T>(p, nc, n, forced, cr, ci);
+            } else {
+                self.pass::<MM, T>(p, nc, n, forced);
+            }
+            // W_{n+3} (module docs, "The recursion"), the crowd force in `acc`.
+            let np2 = (n + 2) as f64;
+            let inv = INV_NN[n + 1];
+            let base = (n + 1) * MM;
+            let w = &mut self.w[base..base + 3 * MM];
+            for j in 0..MM {
+                w[2 * MM + j] = (-damp[j] * np2 * w[MM + j] - beta2[j] * w[j] + self.acc[j]) * inv;
+            }
+            if T == 1 {
+                let q = nu * INV[n + 2];
+                let r = cr;
+                cr = -ci * q;
+                ci = r * q;
+                self.cre[0] = cr;
+                self.cim[0] = ci;
+            }
+        }
+        let _ = kk;
+    }
+
+    /// The pass over a few people in contact (`nc < SMALL`): one fused loop.
+    #[inline(always)]
+    fn pass_small<const MM: usize, const T: u8>(
+        &mut self,
+        p: &Params,
+        nc: usize,
+        n: usize,
+        forced: bool,
+        cr: f64,
+        ci: f64,
+    ) {
+        let kk = p.k;
+        let inv = INV_NN[n];
+        let np2 = (n + 2) as f64;
+        let grav = if forced && n == 0 { -inv } else { 0.0 };
+        let mut wrow = [0.0f64; MM];
+        wrow.copy_from_slice(&self.w[(n + 2) * MM..(n + 3) * MM]);
+        let (lo, hi) = self.z.split_at_mut((n + 2) * kk);
+        let z1 = &lo[(n + 1) * kk..(n + 1) * kk + nc];
+        let z2 = &mut hi[..nc];
+        let h1 = &mut self.h[(n + 1) * kk..(n + 1) * kk + nc];
+        let f = &mut self.f[..nc];
+        let (r2, d) = (&p.r2[..nc], &p.d[..nc]);
+        let mut acc = [0.0f64; MM];
+        for k in 0..nc {
+            let mut zz = grav - f[k] * inv;
+            for j in 0..MM {
+                zz -= p.phi[j * kk + k] * wrow[j];
+            }
+            z2[k] = zz;
+            let act = if T == 1 {
+                p.are[k] * cr - p.aim[k] * ci
+            } else {
+                0.0
+            };
+            let hh = r2[k] * z1[k] + d[k] * np2 * zz + act;
+            h1[k] = hh;
+            f[k] = hh;
+            for j in 0..MM {
+                acc[j] += p.mphi[j * kk + k] * hh;
+            }
+        }
+        self.acc[..MM].copy_from_slice(&acc);
     }
 
     /// One order (module docs, "The recursion"): from `Z_{n+1}`, `W_{n+2}`, `f = H_n` and the
@@ -746,6 +883,60 @@ impl Coeffs {
         }
     }
 
+    /// `|X_i|_w` for `i = n .. n + C - 1` (`C <= 3`) in one pass over the people in contact (see
+    /// [`Coeffs::xnorm`]; `flight` as there).
+    pub fn xnorms<const C: usize>(
+        &self,
+        p: &Params,
+        nc: usize,
+        n: usize,
+        flight: bool,
+    ) -> [f64; C] {
+        let (kk, m) = (p.k, p.m);
+        // a[i] = max |Z_{n+i}|, b[i] = max |Z_{n+i}| / sigma, rows n ..= n + C.
+        let mut a = [0.0f64; 4];
+        let mut b = [0.0f64; 4];
+        let mut bad = 0.0f64;
+        for r in 0..=C {
+            let row = &self.z[(n + r) * kk..(n + r) * kk + nc];
+            let (mut x, mut y) = (0.0f64, 0.0f64);
+            for (v, is) in row.iter().zip(&p.inv_sigma[..nc]) {
+                let u = v.abs();
+                let w = u * is;
+                x = if u > x { u } else { x };
+                y = if w > y { w } else { y };
+                bad += u;
+            }
+            a[r] = x;
+            b[r] = y;
+        }
+        if bad.is_nan() {
+            return [f64::NAN; C];
+        }
+        let mut out = [0.0f64; C];
+        for (i, o) in out.iter_mut().enumerate() {
+            let np1 = (n + i + 1) as f64;
+            let mut v = a[i].max(np1 * b[i + 1]);
+            let (mut wa, mut wb) = (0.0f64, 0.0f64);
+            for j in 0..m {
+                let x = self.w[(n + i) * m + j].abs();
+                let y = self.w[(n + i + 1) * m + j].abs();
+                if x.is_nan() || y.is_nan() {
+                    return [f64::NAN; C];
+                }
+                v = v.max(x).max(np1 * y * p.inv_sig_mode[j]);
+                wa = wa.max(x);
+                wb = wb.max(y);
+            }
+            if flight && nc < kk {
+                debug_assert!(n + i >= 3);
+                v = v.max(p.phi_abs * wa).max(np1 * p.phi_sig * wb);
+            }
+            *o = v;
+        }
+        out
+    }
+
     /// `|X_n|_w = max(|Z_n|, (n+1) |Z_{n+1}| / sigma, |W_n|, (n+1) |W_{n+1}| / s)` over the
     /// people in contact and the modes; with `flight`, the people in flight too, through
     /// `|Z_{k,n}| <= sum_j |phi_kj| |W_{j,n}|` (valid for `n >= 3`, where their parabola has no
@@ -753,8 +944,26 @@ impl Coeffs {
     pub fn xnorm(&self, p: &Params, nc: usize, n: usize, flight: bool) -> f64 {
         let (kk, m) = (p.k, p.m);
         let np1 = (n + 1) as f64;
-        let a = absmax(&self.z[n * kk..n * kk + nc]);
-        let b = absmax_scaled(&self.z[(n + 1) * kk..(n + 1) * kk + nc], &p.inv_sigma[..nc]);
+        let (a, b) = if nc < SMALL {
+            let (mut a, mut b) = (0.0f64, 0.0f64);
+            for i in 0..nc {
+                let (u, v) = (
+                    self.z[n * kk + i].abs(),
+                    self.z[(n + 1) * kk + i].abs() * p.inv_sigma[i],
+                );
+                if u.is_nan() || v.is_nan() {
+                    return f64::NAN;
+                }
+                a = a.max(u);
+                b = b.max(v);
+            }
+            (a, b)
+        } else {
+            (
+                absmax(&self.z[n * kk..n * kk + nc]),
+                absmax_scaled(&self.z[(n + 1) * kk..(n + 1) * kk + nc], &p.inv_sigma[..nc]),
+            )
+        };
         if a.is_nan() || b.is_nan() {
             return f64::NAN;
         }
@@ -947,6 +1156,86 @@ pub(crate) fn bound_row(bound: &mut [f64], abs: &mut [f64], row: &[f64], p1: f64
         abs[k] += t.abs();
     }
 }
+
+/// The data of [`flight_pass`] that do not vary from person to person.
+pub(crate) struct FlightCommon<const MM: usize> {
+    pub tau0: f64,
+    pub s0: f64,
+    pub s1: f64,
+    /// `W_{j,0}`, `W_{j,1}`, `W_{j,2}` and the modes' spreads (`w`, `w'`).
+    pub w0: [f64; MM],
+    pub w1: [f64; MM],
+    pub w2: [f64; MM],
+    pub dw: [f64; MM],
+    pub dv: [f64; MM],
+    /// The uniform tone's phasor `e^{i nu tau0}` and frequency (zero without actuators).
+    pub er: f64,
+    pub ei: f64,
+    pub nu: f64,
+}
+
+/// The flight bound of the module docs ("The search") for every person in flight at once, for
+/// `M = MM` and tones none or uniform (`are`, `aim` all zero without actuators): into `out`,
+/// `low - 64 eps terms`, positive where the person is proved to stay in flight on `[s0, s1]`
+/// (NaN clears nobody). `SeriesFlow::flight_cleared` is the same bound for one person.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn flight_pass<const MM: usize>(
+    out: &mut [f64],
+    fl_t: &[f64],
+    fl_u: &[f64],
+    fl_v: &[f64],
+    r2: &[f64],
+    d: &[f64],
+    alpha_nu2: &[f64],
+    are: &[f64],
+    aim: &[f64],
+    phi: [&[f64]; MM],
+    c: &FlightCommon<MM>,
+) {
+    let n = out.len();
+    let (fl_t, fl_u, fl_v, r2, d, alpha_nu2, are, aim) = (
+        &fl_t[..n],
+        &fl_u[..n],
+        &fl_v[..n],
+        &r2[..n],
+        &d[..n],
+        &alpha_nu2[..n],
+        &are[..n],
+        &aim[..n],
+    );
+    let phi: [&[f64]; MM] = std::array::from_fn(|j| &phi[j][..n]);
+    let (s0, s1) = (c.s0, c.s1);
+    let sq = (1.0 + s1) * (1.0 + s1);
+    for i in 0..n {
+        let dt = c.tau0 - fl_t[i];
+        let u0 = fl_u[i] + fl_v[i] * dt - 0.5 * dt * dt;
+        let v0 = fl_v[i] - dt;
+        let (mut za, mut zb, mut zd) = (u0, v0, -1.0);
+        let (mut spread, mut size) = (0.0, 0.0);
+        for j in 0..MM {
+            let ph = phi[j][i];
+            za -= ph * c.w0[j];
+            zb -= ph * c.w1[j];
+            zd -= ph * 2.0 * c.w2[j];
+            spread += ph.abs() * (r2[i] * c.dw[j] + d[i] * c.dv[j]);
+            size += ph.abs() * (c.w0[j].abs() + c.w1[j].abs() + 2.0 * c.w2[j].abs());
+        }
+        let a0 = are[i] * c.er - aim[i] * c.ei;
+        let a1 = c.nu * (-are[i] * c.ei - aim[i] * c.er);
+        let q0 = r2[i] * (za + zb * s0 - 0.5 * s0 * s0) + d[i] * (zb + zd * s0) + a0 + a1 * s0;
+        let q1 = r2[i] * (za + zb * s1 - 0.5 * s1 * s1) + d[i] * (zb + zd * s1) + a0 + a1 * s1;
+        let curv = 0.5 * alpha_nu2[i] * s1 * s1;
+        let low = (if q0 < q1 { q0 } else { q1 }) - spread - curv;
+        let terms = (r2[i] + d[i]) * (u0.abs() + v0.abs() + size + 1.0) * sq
+            + spread
+            + (a0.abs() + a1.abs() * s1)
+            + curv;
+        out[i] = low - 64.0 * TOL_BOUND * terms;
+    }
+}
+
+/// The unit roundoff, for the bounds' rounding allowances.
+const TOL_BOUND: f64 = f64::EPSILON / 2.0;
 
 /// `sum_k a_k b_k` in four interleaved partial sums (a fixed order).
 fn dot4(a: &[f64], b: &[f64]) -> f64 {

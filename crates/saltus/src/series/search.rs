@@ -1,7 +1,11 @@
 //! The earliest switch of any person in a window (module docs, "The search").
 
+// The passes index several per-person (or per-mode) arrays by the same index; zips of that many
+// iterators read worse and, measured, compiled to slower code here.
+#![allow(clippy::needless_range_loop)]
+
 use super::flow::{Prepared, SeriesFlow, TOL};
-use super::kernel::{N_MAX, bound_row};
+use super::kernel::{FlightCommon, N_MAX, Tones, bound_row, flight_pass};
 use crate::events::first_up_crossing;
 
 /// Roots of different people closer than this switch together (the value of
@@ -30,7 +34,9 @@ impl SeriesFlow {
         let s0 = (from - self.tau0).max(0.0);
         let s1 = end0 - self.tau0;
         let at_start = s0 == 0.0;
-        let b = self.bounds(s1, 0);
+        // Every bound of the remainder is taken at s1: it grows with s, so it holds on any
+        // shorter stretch.
+        let b = self.bounds(s1, 3);
         let mut cand = std::mem::take(&mut self.cand);
         cand.clear();
         let is_on = |k: usize| at_start && on_surface.contains(&k);
@@ -59,7 +65,7 @@ impl SeriesFlow {
                 let cleared = bd[i] + rem + slack * ba[i] < 0.0;
                 if is_on(self.p.perm[i]) {
                     cand.push((f64::INFINITY, i, true));
-                } else if !cleared {
+                } else if !cleared && !quadratic_cleared(rows, kk, i, n, s0, s1, rem) {
                     let est = if at_start {
                         linear_estimate(rows[i], rows[kk + i])
                     } else {
@@ -75,19 +81,34 @@ impl SeriesFlow {
         let mut dw = std::mem::take(&mut self.dw);
         if nc < kk {
             self.mode_spread(s1, b.e[0], &mut dw);
+            let mut bound = std::mem::take(&mut self.bound);
+            let fast = match self.p.m {
+                0 => self.flight_all::<0>(s0, s1, &dw, &mut bound),
+                1 => self.flight_all::<1>(s0, s1, &dw, &mut bound),
+                2 => self.flight_all::<2>(s0, s1, &dw, &mut bound),
+                3 => self.flight_all::<3>(s0, s1, &dw, &mut bound),
+                4 => self.flight_all::<4>(s0, s1, &dw, &mut bound),
+                _ => false,
+            };
             for i in nc..kk {
+                let cleared = if fast {
+                    bound[i] > 0.0
+                } else {
+                    self.flight_cleared(i, s0, s1, &dw)
+                };
                 if is_on(self.p.perm[i]) {
                     cand.push((f64::INFINITY, i, true));
-                } else if !self.flight_cleared(i, s0, s1, &dw) {
+                } else if !cleared {
                     cand.push((self.flight_estimate(i, s0), i, false));
                 }
             }
+            self.bound = bound;
         }
         // The searches, in the order of the linear estimate -g/g' (people on their surface
         // last); after the first root, each is first checked again by its one-pass bound over the
         // shorter stretch, and only then are its coefficients formed. Every bound of the
-        // remainder is taken at s1: it grows with s, so it holds on any shorter stretch.
-        let b3 = self.bounds(s1, 3);
+        // remainder is taken at s1 (above).
+        let b3 = b;
         let perm = &self.p.perm;
         cand.sort_by(|x, y| x.0.total_cmp(&y.0).then(perm[x.1].cmp(&perm[y.1])));
         let mut found = std::mem::take(&mut self.found);
@@ -188,9 +209,10 @@ impl SeriesFlow {
         (result, &self.switched)
     }
 
-    /// For each mode, bounds of how far `w_j` and `w_j'` move over `[0, s1]`: the polynomials'
-    /// `sum_{i >= 1} |W_{j,i}| s1^i` (and the derivative's) plus the remainder (`|e_w| <= E_0`,
-    /// `|e_w'| <= s_j E_0`), into `dw` (`w` then `w'`).
+    /// For each mode, bounds over `[0, s1]` of what is left of `w_j` and `w_j'` beyond their
+    /// first-order parts `W_{j,0} + W_{j,1} s` and `W_{j,1} + 2 W_{j,2} s`: the polynomials'
+    /// higher terms (`sum_{i >= 2} |W_{j,i}| s1^i`, and the derivative's) plus the remainder
+    /// (`|e_w| <= E_0`, `|e_w'| <= s_j E_0`), into `dw` (`w` then `w'`).
     fn mode_spread(&self, s1: f64, e0: f64, dw: &mut Vec<f64>) {
         let (m, n) = (self.p.m, self.n);
         dw.clear();
@@ -198,8 +220,8 @@ impl SeriesFlow {
         let w = &self.co.w;
         let round = 1.0 + 4.0 * (n as f64 + 2.0) * TOL;
         for j in 0..m {
-            let (mut a, mut c, mut pw) = (0.0, 0.0, 1.0);
-            for i in 1..=n {
+            let (mut a, mut c, mut pw) = (0.0, 0.0, s1);
+            for i in 2..=n {
                 pw *= s1;
                 a += w[i * m + j].abs() * pw;
                 c += (i + 1) as f64 * w[(i + 1) * m + j].abs() * pw;
@@ -210,38 +232,91 @@ impl SeriesFlow {
     }
 
     /// Whether the person in flight in `slot` is proved to stay in flight (`h > 0`) on
-    /// `[s0, s1]`: `h(s) >= min(q(s0), q(s1)) - omega(0) - spread + a(tau0) + min(a'(tau0) s) -
-    /// sum |alpha| nu^2 s1^2 / 2`, with `q = r^2 u + 2 gamma r u'` of its parabola (concave, so
-    /// least at an end), `omega = sum_j phi_j (r^2 w_j + 2 gamma r w_j')` and the spread of the
-    /// modes over `[0, s1]` ([`SeriesFlow::mode_spread`], computed at a stretch containing this
-    /// one). The few sums' rounding is covered by 64 eps of their absolute terms.
+    /// `[s0, s1]`. With its parabola `u`, the modes' first-order parts and the actuator's,
+    /// `h(s) >= Q(s) - spread - sum |alpha| nu^2 s1^2 / 2`, where
+    /// `Q(s) = r^2 (u - sum_j phi_j (W_j0 + W_j1 s)) + 2 gamma r (u' - sum_j phi_j (W_j1 +
+    /// 2 W_j2 s)) + a(tau0) + a'(tau0) s` is concave (so least at an end) and
+    /// `spread = sum_j |phi_j| (r^2 dw_j + 2 gamma r dw'_j)` bounds the modes' higher terms
+    /// ([`SeriesFlow::mode_spread`], computed at a stretch containing this one). The few sums'
+    /// rounding is covered by 64 eps of their absolute terms.
     fn flight_cleared(&self, i: usize, s0: f64, s1: f64, dw: &[f64]) -> bool {
         let p = &self.p;
         let (kk, m) = (p.k, p.m);
         let w = &self.co.w;
         let (r2, d) = (p.r2[i], p.d[i]);
         let (u0, v0) = self.flight_at_tau0(i);
-        let q = |s: f64| r2 * (u0 + v0 * s - 0.5 * s * s) + d * (v0 - s);
-        let qmin = q(s0).min(q(s1));
-        let (mut om, mut dom, mut om_abs) = (0.0, 0.0, 0.0);
+        // z and z' to first order: z = za + zb s (+ -s^2/2 from u), z' = zc + zd s (- s).
+        let (mut za, mut zb, mut zd) = (u0, v0, -1.0);
+        let mut spread = 0.0;
+        let mut size = 0.0;
         for j in 0..m {
             let ph = p.phi[j * kk + i];
-            let t = ph * (r2 * w[j] + d * w[m + j]);
-            om += t;
-            om_abs += t.abs();
-            dom += ph.abs() * (r2 * dw[j] + d * dw[m + j]);
+            za -= ph * w[j];
+            zb -= ph * w[m + j];
+            zd -= ph * 2.0 * w[2 * m + j];
+            spread += ph.abs() * (r2 * dw[j] + d * dw[m + j]);
+            size += ph.abs() * (w[j].abs() + w[m + j].abs() + 2.0 * w[2 * m + j].abs());
         }
         let (a0, a1) = p.actuator_at(i, &self.co.ere, &self.co.eim);
+        // Q(s) = r^2 (za + zb s - s^2/2) + d (zb + zd s) + a0 + a1 s.
+        let q = |s: f64| r2 * (za + zb * s - 0.5 * s * s) + d * (zb + zd * s) + a0 + a1 * s;
         let curv = 0.5 * p.alpha_nu2[i] * s1 * s1;
-        let low = qmin - om - dom + a0 + (a1 * s0).min(a1 * s1) - curv;
-        let terms = r2 * (u0.abs() + v0.abs() * s1 + 0.5 * s1 * s1)
-            + d * (v0.abs() + s1)
-            + om_abs
-            + dom
-            + a0.abs()
-            + a1.abs() * s1
+        let low = q(s0).min(q(s1)) - spread - curv;
+        let terms = (r2 + d) * (u0.abs() + v0.abs() + size + 1.0) * (1.0 + s1) * (1.0 + s1)
+            + spread
+            + (a0.abs() + a1.abs() * s1)
             + curv;
         low - 64.0 * TOL * terms > 0.0
+    }
+
+    /// [`flight_pass`] over every person in flight into `bound[nc..]`, where the actuators are
+    /// none or uniform (else `false`: the caller uses [`SeriesFlow::flight_cleared`]).
+    fn flight_all<const MM: usize>(&self, s0: f64, s1: f64, dw: &[f64], bound: &mut [f64]) -> bool {
+        let p = &self.p;
+        let (kk, nc) = (p.k, self.nc);
+        let (are, aim, er, ei, nu) = match p.tones {
+            Tones::General => return false,
+            Tones::Uniform => (
+                &p.are[nc..kk],
+                &p.aim[nc..kk],
+                self.co.ere[0],
+                self.co.eim[0],
+                p.classes[0],
+            ),
+            // No actuators: zero amplitudes (the flight data serve as a slice of the right
+            // length, multiplied by zero phasors).
+            Tones::None => (&self.fl_t[nc..kk], &self.fl_t[nc..kk], 0.0, 0.0, 0.0),
+        };
+        let w = &self.co.w;
+        let m = MM;
+        let c = FlightCommon::<MM> {
+            tau0: self.tau0,
+            s0,
+            s1,
+            w0: std::array::from_fn(|j| w[j]),
+            w1: std::array::from_fn(|j| w[m + j]),
+            w2: std::array::from_fn(|j| w[2 * m + j]),
+            dw: std::array::from_fn(|j| dw[j]),
+            dv: std::array::from_fn(|j| dw[m + j]),
+            er,
+            ei,
+            nu,
+        };
+        let phi: [&[f64]; MM] = std::array::from_fn(|j| &p.phi[j * kk + nc..(j + 1) * kk]);
+        flight_pass::<MM>(
+            &mut bound[nc..kk],
+            &self.fl_t[nc..kk],
+            &self.fl_u[nc..kk],
+            &self.fl_v[nc..kk],
+            &p.r2[nc..kk],
+            &p.d[nc..kk],
+            &p.alpha_nu2[nc..kk],
+            are,
+            aim,
+            phi,
+            &c,
+        );
+        true
     }
 
     /// The linear estimate of the person in flight's switch, `-g / g'` at `s0` (`g = -h`;
@@ -266,6 +341,40 @@ impl SeriesFlow {
         let h1 = p.r2[i] * zd + p.d[i] * zdd + a1;
         linear_estimate(-h, -h1)
     }
+}
+
+/// The bound of a person in contact with its quadratic part exact: `g(s) <= max over [s0, s1] of
+/// G_0 + G_1 s + G_2 s^2 + sum_{i >= 3} (G_i >= 0 ? G_i s1^i : G_i s0^i) + rem` (the quadratic's
+/// maximum at an end or at its vertex), for the people the one-pass bound did not clear.
+fn quadratic_cleared(
+    rows: &[f64],
+    kk: usize,
+    i: usize,
+    n: usize,
+    s0: f64,
+    s1: f64,
+    rem: f64,
+) -> bool {
+    let (g0, g1, g2) = (rows[i], rows[kk + i], rows[2 * kk + i]);
+    let q = |s: f64| g0 + s * (g1 + s * g2);
+    let mut top = q(s0).max(q(s1));
+    if g2 < 0.0 {
+        let v = -g1 / (2.0 * g2);
+        if v > s0 && v < s1 {
+            top = top.max(q(v));
+        }
+    }
+    let (mut tail, mut abs) = (0.0, g0.abs() + g1.abs() * s1 + g2.abs() * s1 * s1);
+    let (mut p1, mut p0) = (s1 * s1, s0 * s0);
+    for o in 3..=n {
+        p1 *= s1;
+        p0 *= s0;
+        let gi = rows[o * kk + i];
+        let t = gi * if gi > 0.0 { p1 } else { p0 };
+        tail += t;
+        abs += t.abs();
+    }
+    top + tail + rem + (n as f64 + 16.0) * TOL * abs < 0.0
 }
 
 /// Where `g + g1 s` reaches 0 (0 if `g >= 0`, infinite if it does not rise): the order of the

@@ -398,3 +398,28 @@ fn empty_crowd_and_rigid_floor_run() {
     propagate(&mut f, 30.0, None, &mut run).unwrap();
     assert!(run.events.len() >= 4, "{:?}", run.events);
 }
+
+/// Regression: propagating in many short calls gives the events of one long call. (A call used
+/// to restart its search at the window's start without the people who had switched there, and
+/// switched them back at once.)
+#[test]
+fn propagation_in_pieces_equals_one_propagation() {
+    let mut rng = Rng(23);
+    let sys = Arc::new(crowd(&mut rng, 6, 1));
+    let x0 = sys.rest_state();
+    let contact = sys.contact_of(0.0, &x0);
+    let mut one = SeriesFlow::new(sys.clone(), &contact, 0.0, &x0).unwrap();
+    let mut run1 = Run::default();
+    propagate(&mut one, 40.0, None, &mut run1).unwrap();
+    let mut many = SeriesFlow::new(sys.clone(), &contact, 0.0, &x0).unwrap();
+    let mut run2 = Run::default();
+    for i in 1..=160 {
+        propagate(&mut many, i as f64 * 0.25, None, &mut run2).unwrap();
+    }
+    assert!(run1.events.len() > 10);
+    assert_eq!(run1.events.len(), run2.events.len());
+    for (a, b) in run1.events.iter().zip(&run2.events) {
+        assert_eq!((a.person, a.take_off), (b.person, b.take_off));
+        assert!((a.tau - b.tau).abs() <= 1e-12 * a.tau.abs().max(1.0));
+    }
+}
