@@ -8,8 +8,8 @@
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
-use saltus::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
-use saltus::linear::LinearFlow;
+use saltus::engine::linear::LinearFlow;
+use saltus::engine::propagate::{HybridEvent, HybridObserver, HybridPropagator};
 use saltus::models::jumper_structure::{
     CoupledParams, Group, Harmonic, JumperStructure, Structure,
 };
@@ -444,6 +444,7 @@ fn series_census_of_flows_matches_the_matrix_exponential() {
 fn series_probes_and_their_third_derivative_bounds_hold() {
     let mut rng = Rng(0x5eed_0002);
     let mut checked = 0;
+    let (mut worst_d, mut worst_k3) = (0.0f64, 0.0f64);
     for case in 0..200 {
         let kk = 1 + rng.below(6);
         let m = 1 + rng.below(3);
@@ -483,6 +484,7 @@ fn series_probes_and_their_third_derivative_bounds_hold() {
                 };
                 let scale = [size(&y), size(&by), size(&b2y)];
                 for (d, (got, w)) in [pr.g, pr.g1, pr.g2].iter().zip(want).enumerate() {
+                    worst_d = worst_d.max((got - w).abs() / scale[d].max(1.0));
                     assert!(
                         (got - w).abs() <= 1e-12 * scale[d].max(1.0),
                         "case {case} person {k} derivative {d}: {got} vs {w}"
@@ -492,6 +494,7 @@ fn series_probes_and_their_third_derivative_bounds_hold() {
                     let t = ta + (tb - ta) * i as f64 / 16.0;
                     let y = (&b * (t - tau0)).exp() * &y0;
                     let g3 = (sg * hrow.dot(&(&b3 * &y))).abs();
+                    worst_k3 = worst_k3.max(g3 / pr.k3);
                     assert!(
                         g3 <= pr.k3,
                         "case {case} person {k}: third derivative {g3} above K3 = {}",
@@ -503,6 +506,9 @@ fn series_probes_and_their_third_derivative_bounds_hold() {
         }
     }
     assert!(checked > 10_000, "{checked}");
+    println!(
+        "{checked} K3 checks; largest |g'''| / K3 {worst_k3:.3}; largest derivative error / terms {worst_d:.3e}"
+    );
 }
 
 /// `probe_linear` of `sum_j psi_j w_j` with derivative orders 0..=3 (so the acceleration at a
@@ -511,6 +517,7 @@ fn series_probes_and_their_third_derivative_bounds_hold() {
 #[test]
 fn series_linear_probes_of_accelerations_hold() {
     let mut rng = Rng(0x5eed_0003);
+    let (mut worst_d, mut worst_k3) = (0.0f64, 0.0f64);
     for case in 0..100 {
         let kk = 1 + rng.below(5);
         let m = 1 + rng.below(4);
@@ -558,6 +565,7 @@ fn series_linear_probes_of_accelerations_hold() {
                     .zip(terms.iter())
                     .map(|(a, b)| (a * b).abs())
                     .sum();
+                worst_d = worst_d.max((got - w).abs() / scale.max(1.0));
                 assert!(
                     (got - w).abs() <= 1e-12 * scale.max(1.0),
                     "case {case} derivative {}: {got} vs {w}",
@@ -568,10 +576,14 @@ fn series_linear_probes_of_accelerations_hold() {
                 let t = ta + (tb - ta) * i as f64 / 8.0;
                 let yt = (&b * (t - tau0)).exp() * &y0;
                 let g3 = cfull.dot(&(&pw[d + 3] * &yt)).abs();
+                worst_k3 = worst_k3.max(g3 / pr.k3);
                 assert!(g3 <= pr.k3, "case {case} d {d}: {g3} above K3 = {}", pr.k3);
             }
         }
     }
+    println!(
+        "linear probes: largest |g'''| / K3 {worst_k3:.3}; largest derivative error / terms {worst_d:.3e}"
+    );
 }
 
 /// The state-transition matrix against central differences of the flow (the flow is affine in
@@ -580,6 +592,7 @@ fn series_linear_probes_of_accelerations_hold() {
 #[test]
 fn series_stm_matches_finite_differences_and_liouville() {
     let mut rng = Rng(0x5eed_0004);
+    let (mut worst_fd, mut worst_liou, mut worst_blk) = (0.0f64, 0.0f64, 0.0f64);
     for case in 0..40 {
         let kk = 1 + rng.below(8);
         let m = 1 + rng.below(3);
@@ -613,6 +626,7 @@ fn series_stm_matches_finite_differences_and_liouville() {
             for r in 0..n {
                 let fd = (xp[r] - xm[r]) / (2.0 * h);
                 let tol = 64.0 * f64::EPSILON * scale / h;
+                worst_fd = worst_fd.max((fd - stm[c * n + r]).abs() / tol);
                 assert!(
                     (fd - stm[c * n + r]).abs() <= tol,
                     "case {case} entry ({r}, {c}): FD {fd} vs {}",
@@ -622,6 +636,7 @@ fn series_stm_matches_finite_differences_and_liouville() {
         }
         let det = DMatrix::from_column_slice(n, n, &stm).determinant();
         let want = (flow.trace() * (tau - 1.0)).exp();
+        worst_liou = worst_liou.max((det - want).abs() / want.max(1.0));
         assert!(
             (det - want).abs() <= 1e-12 * want.max(1.0),
             "case {case}: det {det} vs exp(trace s) {want}"
@@ -634,9 +649,13 @@ fn series_stm_matches_finite_differences_and_liouville() {
             DMatrix::from_column_slice(n, n, &stm) * DMatrix::from_column_slice(n, cols, &v);
         for i in 0..n * cols {
             let e = (out[i] - dense.as_slice()[i]).abs();
+            worst_blk = worst_blk.max(e / (1.0 + dense.norm()));
             assert!(e <= 1e-13 * (1.0 + dense.norm()), "case {case}: {e}");
         }
     }
+    println!(
+        "STM: largest |FD - STM| / (64 eps |x| / h) {worst_fd:.3}; Liouville relative {worst_liou:.3e}; block product {worst_blk:.3e}"
+    );
 }
 
 /// The events a [`HybridPropagator`] passes through: `(tau, switched mask)`.
@@ -644,8 +663,8 @@ fn series_stm_matches_finite_differences_and_liouville() {
 struct Events(Vec<(f64, u64)>);
 
 impl HybridObserver<LinearFlow> for Events {
-    fn event(&mut self, e: &HybridEvent<'_>) {
-        self.0.push((e.tau, e.switched));
+    fn event(&mut self, e: &HybridEvent<'_, u64>) {
+        self.0.push((e.tau, *e.switched));
     }
 }
 
@@ -671,6 +690,7 @@ fn series_matches_the_one_mode_engine() {
     let period = 2.0 * std::f64::consts::PI / omega;
     /// `(mu, r, gamma, phi, actuator amplitude, actuator phase)`.
     type G = (f64, f64, f64, f64, f64, f64);
+    let (mut worst_t, mut worst_x, mut compared) = (0.0f64, 0.0f64, 0usize);
     let cases: [&[G]; 3] = [
         // (mu, r, gamma, phi, actuator amplitude, phase) per group
         &[(0.4, 1.0, 0.1, 1.0, 2.5, 0.0)],
@@ -732,14 +752,15 @@ fn series_matches_the_one_mode_engine() {
                 vec![Tone::cosine(2.0 * omega, 0.05, 0.3)],
             )],
         });
-        use saltus::system::Hybrid;
+        use saltus::engine::system::Hybrid;
         let x0 = model.rest_state();
         assert_eq!(x0, sys.rest_state());
         let periods = 12;
         // The free runs: the same sequence of who switches, period after period.
         let mut prop = HybridPropagator::new(model.clone(), 0.0, &x0).unwrap();
         let mut ev = Events::default();
-        prop.advance(periods as f64 * period, &mut ev).unwrap();
+        prop.advance(periods as f64 * period, &mut ev, None)
+            .unwrap();
         let contact = sys.contact_of(0.0, &x0);
         let mut flow = SeriesFlow::new(sys.clone(), &contact, 0.0, &x0).unwrap();
         let mut run = Run::default();
@@ -759,10 +780,11 @@ fn series_matches_the_one_mode_engine() {
         let mut start = x0.clone();
         for p in 0..periods {
             let t0 = p as f64 * period;
-            let mode = model.mode_of(t0, &start);
-            let mut prop = HybridPropagator::with_mode(model.clone(), t0, &start, mode).unwrap();
+            let mode = model.contact_of(t0, &start);
+            let mut prop =
+                HybridPropagator::with_contact(model.clone(), t0, &start, &mode).unwrap();
             let mut ev = Events::default();
-            prop.advance(t0 + period, &mut ev).unwrap();
+            prop.advance(t0 + period, &mut ev, None).unwrap();
             let contact = sys.contact_of(t0, &start);
             let mut flow = SeriesFlow::new(sys.clone(), &contact, t0, &start).unwrap();
             let mut run = Run::default();
@@ -771,6 +793,8 @@ fn series_matches_the_one_mode_engine() {
             assert_eq!(mine.len(), ev.0.len(), "case {ci} period {p}: event counts");
             for (i, (a, b)) in mine.iter().zip(&ev.0).enumerate() {
                 assert_eq!(a.1, b.1, "case {ci} period {p} event {i}: who switched");
+                worst_t = worst_t.max((a.0 - b.0).abs() / b.0.abs().max(1.0));
+                compared += 1;
                 assert!(
                     (a.0 - b.0).abs() <= 1e-12 * b.0.abs().max(1.0),
                     "case {ci} period {p} event {i}: {} vs {}",
@@ -779,10 +803,14 @@ fn series_matches_the_one_mode_engine() {
                 );
             }
             let e = rel_err(&run.strobe_x[..dim], prop.x());
+            worst_x = worst_x.max(e);
             assert!(e <= 1e-12, "case {ci} period {p}: rel error {e:.3e}");
             start = run.strobe_x[..dim].to_vec();
         }
     }
+    println!(
+        "one-mode engine: {compared} events, largest time difference {worst_t:.3e} (relative to max(1, tau)), largest state difference {worst_x:.3e}"
+    );
 }
 
 /// A mode on whose nodes everybody stands (`phi_kj = 0` for all k) and with no shaker stays at
@@ -829,8 +857,10 @@ fn series_a_mode_nobody_excites_stays_at_rest() {
     propagate(&mut f2, 10.0 * period, Some(period), &mut r2).unwrap();
     assert!(r1.events.len() >= 40);
     assert_eq!(r1.events.len(), r2.events.len());
+    let (mut worst_t, mut worst_x) = (0.0f64, 0.0f64);
     for (a, b) in r1.events.iter().zip(&r2.events) {
         assert_eq!((a.person, a.take_off), (b.person, b.take_off));
+        worst_t = worst_t.max((a.tau - b.tau).abs() / a.tau.abs().max(1.0));
         assert!((a.tau - b.tau).abs() <= 1e-12 * a.tau.abs().max(1.0));
     }
     let (d1, d2) = (x1.len(), x2.len());
@@ -843,8 +873,13 @@ fn series_a_mode_nobody_excites_stays_at_rest() {
             "period {}: the unexcited mode moved",
             n + 1
         );
+        worst_x = worst_x.max(rel_err(&b[..d1], a));
         assert!(rel_err(&b[..d1], a) <= 1e-12);
     }
+    println!(
+        "unexcited mode: {} events, largest time difference {worst_t:.3e}, state {worst_x:.3e}",
+        r1.events.len()
+    );
 }
 
 /// N identical people with identical states move as one person of N times the mass: they
@@ -884,8 +919,10 @@ fn series_identical_people_move_as_one_of_n_times_the_mass() {
     let en = series_events(&rn);
     assert!(e1.len() >= 20);
     assert_eq!(e1.len(), en.len());
+    let (mut worst_t, mut worst_x) = (0.0f64, 0.0f64);
     for (a, b) in e1.iter().zip(&en) {
         assert_eq!(b.1, (1u64 << nn) - 1, "not all together");
+        worst_t = worst_t.max((a.0 - b.0).abs() / a.0.abs().max(1.0));
         assert!(
             (a.0 - b.0).abs() <= 1e-12 * a.0.abs().max(1.0),
             "{} vs {}",
@@ -902,8 +939,13 @@ fn series_identical_people_move_as_one_of_n_times_the_mass() {
         }
         let mut folded = b[..2].to_vec();
         folded.extend_from_slice(&b[2 * nn..]);
+        worst_x = worst_x.max(rel_err(&folded, a));
         assert!(rel_err(&folded, a) <= 1e-12);
     }
+    println!(
+        "identical people: {} events, largest time difference {worst_t:.3e}, state {worst_x:.3e}",
+        e1.len()
+    );
 }
 
 /// The census of short propagations: random crowds over about one period, every piece of the

@@ -3,7 +3,7 @@
 
 use super::kernel::{Coeffs, ErrorBounds, INV, N_MAX, N_MIN, Params, error_bounds, horner2};
 use super::system::{ContactSet, CrowdSystem, STATE_MAX, SeriesError, TAU_MAX};
-use crate::events::Probe;
+use crate::engine::events::Probe;
 use std::sync::Arc;
 
 /// The unit roundoff `2^-53`: the truncation error over a window is at most this times the
@@ -460,11 +460,17 @@ impl SeriesFlow {
         self.x_next = self.co.xnorm(&self.p, nc, n + 1, true);
     }
 
-    /// `E_0(h) + D_0(h)` for degree `n`: the truncation error of the state and of every `h_k`
-    /// over the window, in the norm (module docs, "The window").
+    /// `sum_{m <= 2} (E_m(h) + D_m(h)) h^m / m!` for degree `n` (module docs, "The window"):
+    /// the truncation error of the state, of every `h_k` and of the two derivatives a probe
+    /// reports, over the window's scale. (`E_0` alone would leave `g'`, `g''` errors up to
+    /// `~N^2` ulps of the scale at the window's end, which the proof of `events` does not
+    /// allow for.)
     fn window_error(&self, n: usize, h: f64, x_next: f64) -> f64 {
-        let b = error_bounds(&self.p, n, h, x_next, 0);
-        b.e[0] + self.p.rho_alpha * b.direct[0]
+        let b = error_bounds(&self.p, n, h, x_next, 2);
+        let d = self.p.rho_alpha;
+        (b.e[0] + d * b.direct[0])
+            + (b.e[1] + d * b.direct[1]) * h
+            + (b.e[2] + d * b.direct[2]) * h * h * 0.5
     }
 
     /// The error bounds over `[0, s]` for the current series, derivatives up to `upto`.

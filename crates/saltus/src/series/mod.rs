@@ -95,12 +95,13 @@
 //! `H_cap = 2.5 / max(||A||_w, nu_max)`) and computes orders until, for the degree `N` reached,
 //!
 //! ```text
-//! sum_{m <= 2} (E_m(H) + D_m(H)) H^m / m!  <=  2^-53 max(|X_0|_w, |X_1|_w H, |X_2|_w H^2),
+//! sum_{m <= 2} (E_m(H) + D_m(H)) H^m / m!  <=  2^-53 max(|X_0|_w, |X_1|_w H, |X_2|_w H^2, |F|_w H),
 //! ```
 //!
-//! i.e. the truncation error of the state, of `h` and of their first two derivatives over the
-//! window's scale is below the unit roundoff of the state's size there (`D_m`: the direct
-//! actuator tails in the same units). The window then grows to the longest `H` (at most
+//! i.e. the truncation error of the state, of `h` and of their first two derivatives (the
+//! values a probe reports as exact) over the window's scale is below the unit roundoff of the
+//! state's size there (`D_m`: the direct actuator tails in the same units, `|F|_w` the
+//! forcing's size). The window then grows to the longest `H` (at most
 //! `H_cap`) at which the bound still holds. Beyond `tau0 + H` the caller restarts: a window end
 //! is a piece end with no switch. A degree is always found: on `[0, H_cap]` the coefficients
 //! obey `|X_{n+1}|_w <= (||A||_w |X_n|_w + |F_n|_w) / (n+1)`, so the bound falls like
@@ -118,10 +119,10 @@
 //! M3 = sum_n n^(3) |G_n| s_e^{n-3},   M4 = sum_n n^(4) |G_n| s_e^{n-4}
 //! ```
 //!
-//! which is the rigorous `K3` [`crate::events::Probe`] needs ([`SeriesFlow::probe`]). The same
+//! which is the rigorous `K3` [`crate::engine::events::Probe`] needs ([`SeriesFlow::probe`]). The same
 //! holds for any linear functional of the state and its derivatives up to the third
 //! ([`SeriesFlow::probe_linear`]), so extremes of any reported quantity (`w_j''`, the
-//! acceleration at a point `sum_j psi_j w_j''`) are located by [`crate::events::sign_changes`]
+//! acceleration at a point `sum_j psi_j w_j''`) are located by [`crate::engine::events::sign_changes`]
 //! exactly.
 //!
 //! # The search
@@ -137,10 +138,10 @@
 //!    (on its surface, `g(s0) = 0` by construction, its rounding counting as 0) is cleared by the
 //!    slope bound `g(s) <= s (G_1 + sum_{n >= 2} G_n^+ s1^{n-1} + E_0(s1) / s1 + ...)` (`E_0(s) / s`
 //!    grows with `s`).
-//! 2. **The others** are searched by [`crate::events::first_up_crossing`] with the probes above,
+//! 2. **The others** are searched by [`crate::engine::events::first_up_crossing`] with the probes above,
 //!    the closest first (by `-g / g'` at `from`), each search's end cut to the earliest root found
 //!    so far plus [`TIE`], after checking step 1 again over the shorter stretch. So the proof of
-//!    [`crate::events`] (exclusion steps that prove `g < 0`, monotone windows with a unique
+//!    [`crate::engine::events`] (exclusion steps that prove `g < 0`, monotone windows with a unique
 //!    root, the tangency rule) holds for every person, with `K3` rigorous, and no crossing is
 //!    skipped: a person not searched is proved negative over a stretch containing
 //!    `(from, earliest root + TIE]`; a person searched either has a root there or is proved
@@ -172,7 +173,7 @@
 //! terms it bounds, far above the rounding of the coefficients and of Horner's sums, so `K3`
 //! bounds the derivative of the computed polynomial and of the true function alike. The probe
 //! values themselves carry the truncation error (below the state's unit roundoff) as they carry
-//! rounding: an excursion of `h` smaller than that is below resolution, as in [`crate::events`].
+//! rounding: an excursion of `h` smaller than that is below resolution, as in [`crate::engine::events`].
 //!
 //! # Use
 //! ```

@@ -6,7 +6,7 @@
 
 use super::flow::{Prepared, SeriesFlow, TOL};
 use super::kernel::{FlightCommon, N_MAX, Tones, bound_row, flight_pass};
-use crate::events::first_up_crossing;
+use crate::engine::events::first_up_crossing;
 
 /// Roots of different people closer than this switch together (the value of
 /// `crate::hybrid::TIE`, so that a crowd of identical people switches at once).
