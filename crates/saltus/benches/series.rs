@@ -9,7 +9,7 @@
 //! reference rate's), so the figure is the steady cost of a period, restarts included. The
 //! events per period are counted over the warm-up's last periods and printed (stderr) beside
 //! each case, for the cost per event.
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, criterion_group};
 use saltus::engine::propagate::HybridPropagator;
 use saltus::engine::system::Hybrid;
 use saltus::models::jumper_structure::{
@@ -126,6 +126,35 @@ fn bench_series(c: &mut Criterion, group: &str, id: String, sys: &Arc<CrowdSyste
     g.finish();
 }
 
+/// The one-mode engine's model of the same crowd (M = 1, a common rate), and its period.
+fn one_mode_model(kk: usize, draws: &[Draw]) -> (JumperStructure, f64) {
+    let model = JumperStructure::new(CoupledParams {
+        omega: OMEGA,
+        structure: Structure {
+            beta: 4.0 / 3.0,
+            zeta: 0.02,
+        },
+        groups: draws
+            .iter()
+            .map(|(r, gamma, _, phase, phi)| Group {
+                mu: 0.4 / kk as f64,
+                r: *r,
+                gamma: *gamma,
+                phi: phi[0],
+                actuator: vec![Harmonic {
+                    n: 1,
+                    amplitude: 2.5,
+                    phase: *phase,
+                }],
+            })
+            .collect(),
+        shaker: vec![],
+    })
+    .unwrap();
+    let t = model.period().unwrap();
+    (model, t)
+}
+
 fn series(c: &mut Criterion) {
     let big: &[usize] = match std::env::var("SERIES_BENCH_BIG").as_deref() {
         Ok("1") => &[10, 100, 1000, 3000],
@@ -147,30 +176,7 @@ fn series(c: &mut Criterion) {
         let (sys, draws) = crowd(kk, 1, 0xC0DE + kk as u64, true);
         let sys = Arc::new(sys);
         bench_series(c, "one_mode_series", format!("K{kk}"), &sys);
-        let model = JumperStructure::new(CoupledParams {
-            omega: OMEGA,
-            structure: Structure {
-                beta: 4.0 / 3.0,
-                zeta: 0.02,
-            },
-            groups: draws
-                .iter()
-                .map(|(r, gamma, _, phase, phi)| Group {
-                    mu: 0.4 / kk as f64,
-                    r: *r,
-                    gamma: *gamma,
-                    phi: phi[0],
-                    actuator: vec![Harmonic {
-                        n: 1,
-                        amplitude: 2.5,
-                        phase: *phase,
-                    }],
-                })
-                .collect(),
-            shaker: vec![],
-        })
-        .unwrap();
-        let t = model.period().unwrap();
+        let (model, t) = one_mode_model(kk, &draws);
         // From the series' settled state (the same point of the same crowd).
         let (flow, _) = settled(&sys);
         let tau0 = TRANSIENT as f64 * t;
@@ -198,4 +204,77 @@ criterion_group! {
         .measurement_time(Duration::from_secs(2));
     targets = series
 }
-criterion_main!(benches);
+
+/// `periods` periods of a settled flow, from period `n0` on (not inlined: the one function an
+/// instruction count collects, `--toggle-collect='*measured_periods*'`).
+#[inline(never)]
+fn measured_periods(flow: &mut SeriesFlow, n0: usize, periods: usize) -> usize {
+    let t = 2.0 * PI / OMEGA;
+    let mut run = Run::default();
+    for n in n0 + 1..=n0 + periods {
+        propagate(flow, n as f64 * t, None, &mut run).unwrap();
+    }
+    run.events.len()
+}
+
+/// The same for the one-mode engine.
+#[inline(never)]
+fn measured_periods_linear(
+    prop: &mut HybridPropagator<JumperStructure>,
+    t: f64,
+    n0: usize,
+    periods: usize,
+) -> u32 {
+    let mut events = 0;
+    for n in n0 + 1..=n0 + periods {
+        events += prop.advance(n as f64 * t, &mut (), None).unwrap().events;
+    }
+    events
+}
+
+/// With `SERIES_COUNT=K,M,periods[,common|linear]` in the environment: one settled crowd
+/// advanced by `periods` periods in [`measured_periods`] (with `common`, M = 1 and a common
+/// rate; with `linear`, that crowd through the one-mode engine in [`measured_periods_linear`],
+/// after as many periods uncounted) and nothing else, for an instruction count
+/// under callgrind (a figure a loaded machine does not disturb).
+fn count(spec: &str) {
+    let f: Vec<&str> = spec.split(',').collect();
+    let kk: usize = f[0].parse().unwrap();
+    let m: usize = f[1].parse().unwrap();
+    let periods: usize = f[2].parse().unwrap();
+    let linear = f.get(3) == Some(&"linear");
+    if linear {
+        let (sys, draws) = crowd(kk, 1, 0xC0DE + kk as u64, true);
+        let sys = Arc::new(sys);
+        let (model, t) = one_mode_model(kk, &draws);
+        let (flow, _) = settled(&sys);
+        let tau0 = TRANSIENT as f64 * t;
+        let mut x0 = vec![0.0; flow.dim()];
+        flow.state(tau0, &mut x0);
+        let contact = model.contact_of(tau0, &x0);
+        let mut prop = HybridPropagator::with_contact(model, tau0, &x0, &contact).unwrap();
+        // As many periods first, uncounted: the engine keeps the decompositions of the contact
+        // sets it has met, and a long run meets few new ones.
+        for n in TRANSIENT + 1..=TRANSIENT + periods {
+            prop.advance(n as f64 * t, &mut (), None).unwrap();
+        }
+        let events = measured_periods_linear(&mut prop, t, TRANSIENT + periods, periods);
+        println!("linear K {kk}: {events} events in {periods} periods (after {periods} more)");
+    } else {
+        let common = f.get(3) == Some(&"common");
+        let seed = if common { 0xC0DE } else { 0x5EED } + kk as u64;
+        let (sys, _) = crowd(kk, m, seed, common);
+        let (mut flow, _) = settled(&Arc::new(sys));
+        let events = measured_periods(&mut flow, TRANSIENT, periods);
+        println!("series K {kk} M {m}: {events} events in {periods} periods");
+    }
+}
+
+fn main() {
+    if let Ok(spec) = std::env::var("SERIES_COUNT") {
+        count(&spec);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
