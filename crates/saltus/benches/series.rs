@@ -171,6 +171,17 @@ fn series(c: &mut Criterion) {
             );
         }
     }
+    // Issue #22's targets are for one common rate (Omega, distinct phases): K = 16, 256, 1024
+    // on one mode, and K = 16, 256 on four.
+    for &(kk, m) in &[(16usize, 1usize), (256, 1), (1024, 1), (16, 4), (256, 4)] {
+        let (sys, _) = crowd(kk, m, 0xC0DE + kk as u64, true);
+        bench_series(
+            c,
+            "targets_common_rate",
+            format!("K{kk}_M{m}"),
+            &Arc::new(sys),
+        );
+    }
     // The one-mode comparison: a common rate (the one-mode engine's period), M = 1.
     for &kk in &[1usize, 4, 10] {
         let (sys, draws) = crowd(kk, 1, 0xC0DE + kk as u64, true);
@@ -232,7 +243,7 @@ fn measured_periods_linear(
     events
 }
 
-/// With `SERIES_COUNT=K,M,periods[,common|linear]` in the environment: one settled crowd
+/// With `SERIES_COUNT=K,M,periods[,common|linear|spread[,transient]]` in the environment: one settled crowd
 /// advanced by `periods` periods in [`measured_periods`] (with `common`, M = 1 and a common
 /// rate; with `linear`, that crowd through the one-mode engine in [`measured_periods_linear`],
 /// after as many periods uncounted) and nothing else, for an instruction count
@@ -264,9 +275,21 @@ fn count(spec: &str) {
         let common = f.get(3) == Some(&"common");
         let seed = if common { 0xC0DE } else { 0x5EED } + kk as u64;
         let (sys, _) = crowd(kk, m, seed, common);
-        let (mut flow, _) = settled(&Arc::new(sys));
-        let events = measured_periods(&mut flow, TRANSIENT, periods);
-        println!("series K {kk} M {m}: {events} events in {periods} periods");
+        let sys = Arc::new(sys);
+        // A shorter transient where the full one would take too long under callgrind.
+        let transient = f.get(4).map_or(TRANSIENT, |v| v.parse().unwrap());
+        let (mut flow, n0) = if transient == TRANSIENT {
+            (settled(&sys).0, TRANSIENT)
+        } else {
+            let x0 = sys.rest_state();
+            let contact = sys.contact_of(0.0, &x0);
+            let mut flow = SeriesFlow::new(sys.clone(), &contact, 0.0, &x0).unwrap();
+            let t = 2.0 * PI / OMEGA;
+            propagate(&mut flow, transient as f64 * t, None, &mut Run::default()).unwrap();
+            (flow, transient)
+        };
+        let events = measured_periods(&mut flow, n0, periods);
+        println!("series K {kk} M {m}: {events} events in {periods} periods after {n0}");
     }
 }
 
