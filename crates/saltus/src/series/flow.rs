@@ -1,0 +1,876 @@
+//! The series of one contact set: the expansion, the window, states, probes and
+//! state-transition matrices (module docs, "The recursion" to "Rounding").
+
+use super::kernel::{Coeffs, ErrorBounds, INV, N_MAX, N_MIN, Params, error_bounds, horner2};
+use super::system::{ContactSet, CrowdSystem, STATE_MAX, SeriesError, TAU_MAX};
+use crate::engine::events::Probe;
+use std::sync::Arc;
+
+/// The unit roundoff `2^-53`: the truncation error over a window is at most this times the
+/// state's size there.
+pub const TOL: f64 = f64::EPSILON / 2.0;
+/// The largest derivative order [`SeriesFlow::probe_linear`] takes.
+pub const MAX_DERIVATIVE: usize = 3;
+
+/// The exact flow of one contact set from `(tau0, x0)`: a Taylor series of degree `N` in
+/// `s = tau - tau0` with a rigorous remainder bound below rounding over its window
+/// `[tau0, tau0 + H]` (module docs).
+///
+/// The people in contact occupy the first `nc` slots of every per-person array and are the only
+/// ones the recursion runs over; a person in flight is the parabola of its take-off,
+/// `u_k = u0 + v0 (tau - t_k) - (tau - t_k)^2 / 2`, `z_k = u_k - sum_j phi_kj w_j`
+/// (module docs, "People in flight").
+#[derive(Debug, Clone)]
+pub struct SeriesFlow {
+    sys: Arc<CrowdSystem>,
+    pub(crate) p: Params,
+    contact: ContactSet,
+    /// People in contact (the first `nc` slots).
+    pub(crate) nc: usize,
+    pub(crate) tau0: f64,
+    /// The truncation degree `N` and the window length `H`.
+    pub(crate) n: usize,
+    pub(crate) h_win: f64,
+    pub(crate) co: Coeffs,
+    /// `|X_{N+1}|_w`.
+    pub(crate) x_next: f64,
+    /// The window length to aim for next, the degree to try first, and the recent piece length.
+    h_target: f64,
+    n_pred: usize,
+    gap: f64,
+    last_event: f64,
+    /// Per slot (for the people in flight): the take-off time, and `u`, `u'` there.
+    pub(crate) fl_t: Vec<f64>,
+    pub(crate) fl_u: Vec<f64>,
+    pub(crate) fl_v: Vec<f64>,
+    /// Scratch: the state at a restart, the homogeneous series of the STM.
+    scratch_z: Vec<f64>,
+    scratch_w: Vec<f64>,
+    hom: Coeffs,
+    pub(crate) stats: Stats,
+    // The search's buffers (search.rs).
+    pub(crate) found: Vec<(usize, f64)>,
+    pub(crate) switched: Vec<usize>,
+    pub(crate) cand: Vec<(f64, usize, bool)>,
+    pub(crate) bound: Vec<f64>,
+    pub(crate) bound_abs: Vec<f64>,
+    pub(crate) dw: Vec<f64>,
+    /// The people switched at `tau0` by the restart that began this window.
+    started_switched: Vec<usize>,
+}
+
+/// Counters of the work done (solver statistics).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Expansions (a new contact set, a window end, or a restart by the caller).
+    pub expansions: u64,
+    /// Orders of the recursion computed (each a pass over the people in contact).
+    pub orders: u64,
+    /// Probes of the event search.
+    pub probes: u64,
+    /// People the one-pass bounds could not clear, searched with `first_up_crossing`.
+    pub searches: u64,
+}
+
+fn check_state(x: &[f64], dim: usize) -> Result<(), SeriesError> {
+    if x.len() != dim {
+        return Err(SeriesError::Length {
+            what: "state",
+            expected: dim,
+            got: x.len(),
+        });
+    }
+    for (i, &v) in x.iter().enumerate() {
+        if v.is_nan() || v.abs() > STATE_MAX {
+            return Err(SeriesError::State { index: i, value: v });
+        }
+    }
+    Ok(())
+}
+
+fn check_tau(tau: f64) -> Result<(), SeriesError> {
+    if tau.is_nan() || tau.abs() > TAU_MAX {
+        return Err(SeriesError::Time { tau });
+    }
+    Ok(())
+}
+
+impl SeriesFlow {
+    /// The flow of `contact` from `(tau0, x0)` (`x0` in the state's coordinates,
+    /// `(z_1, z_1', ..., w_M, w_M')`). `Err` names what is invalid.
+    pub fn new(
+        sys: Arc<CrowdSystem>,
+        contact: &ContactSet,
+        tau0: f64,
+        x0: &[f64],
+    ) -> Result<SeriesFlow, SeriesError> {
+        sys.validate()?;
+        let kk = sys.people.len();
+        if contact.len() != kk {
+            return Err(SeriesError::Length {
+                what: "contact set",
+                expected: kk,
+                got: contact.len(),
+            });
+        }
+        check_state(x0, sys.dim())?;
+        check_tau(tau0)?;
+        let p = Params::new(&sys, contact.flags());
+        let co = Coeffs::new(&p);
+        let hom = Coeffs::new(&p);
+        let h_cap = p.h_cap;
+        let m = p.m;
+        let mut flow = SeriesFlow {
+            sys,
+            contact: contact.clone(),
+            nc: contact.count(),
+            tau0,
+            n: N_MIN,
+            h_win: 0.0,
+            co,
+            x_next: 0.0,
+            h_target: h_cap,
+            n_pred: 12,
+            gap: h_cap,
+            last_event: tau0,
+            fl_t: vec![0.0; kk],
+            fl_u: vec![0.0; kk],
+            fl_v: vec![0.0; kk],
+            scratch_z: vec![0.0; 2 * kk],
+            scratch_w: vec![0.0; 2 * m],
+            hom,
+            p,
+            stats: Stats::default(),
+            found: Vec::new(),
+            switched: Vec::new(),
+            cand: Vec::new(),
+            bound: vec![0.0; kk],
+            bound_abs: vec![0.0; kk],
+            dw: Vec::new(),
+            started_switched: Vec::new(),
+        };
+        flow.load(x0);
+        flow.expand();
+        Ok(flow)
+    }
+
+    /// The system.
+    pub fn system(&self) -> &Arc<CrowdSystem> {
+        &self.sys
+    }
+
+    /// The contact set.
+    pub fn contact(&self) -> &ContactSet {
+        &self.contact
+    }
+
+    /// The start `tau0` of the window.
+    pub fn tau0(&self) -> f64 {
+        self.tau0
+    }
+
+    /// The end `tau0 + H` of the window: the series is valid on `[tau0, window_end]`.
+    pub fn window_end(&self) -> f64 {
+        self.tau0 + self.h_win
+    }
+
+    /// The people switched at `tau0` by the restart that began this window (on their surface
+    /// there: pass them to [`SeriesFlow::next_break`] from `tau0`).
+    pub fn switched_at_tau0(&self) -> &[usize] {
+        &self.started_switched
+    }
+
+    /// The truncation degree `N` of the current window.
+    pub fn order(&self) -> usize {
+        self.n
+    }
+
+    /// The dimension `2K + 2M`.
+    pub fn dim(&self) -> usize {
+        2 * self.p.k + 2 * self.p.m
+    }
+
+    /// Work counters since the flow was built.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// `trace A` of the contact set, `-sum_{k in C} 2 gamma_k r_k (1 + sum_j mu_kj phi_kj^2)
+    /// - sum_j 2 zeta_j beta_j` (Liouville: `det STM(tau) = exp(trace (tau - tau0))`).
+    pub fn trace(&self) -> f64 {
+        self.p.tr_person[..self.nc].iter().sum::<f64>() + self.p.tr_modes
+    }
+
+    /// Restarts the flow in place at `(tau0, x0)`, with the people in `switched` switched
+    /// (take-off or touch-down) first. Reuses every buffer.
+    pub fn restart(
+        &mut self,
+        switched: &[usize],
+        tau0: f64,
+        x0: &[f64],
+    ) -> Result<(), SeriesError> {
+        check_state(x0, self.dim())?;
+        check_tau(tau0)?;
+        for &k in switched {
+            if k >= self.p.k {
+                return Err(SeriesError::Person {
+                    index: k,
+                    people: self.p.k,
+                });
+            }
+        }
+        self.note_piece(tau0, !switched.is_empty());
+        self.started_switched.clear();
+        self.started_switched.extend_from_slice(switched);
+        for &k in switched {
+            self.contact.toggle(k);
+            let i = self.p.slot[k];
+            if self.contact.contains(k) {
+                self.move_slot(i, self.nc);
+                self.nc += 1;
+            } else {
+                self.move_slot(i, self.nc - 1);
+                self.nc -= 1;
+            }
+        }
+        self.tau0 = tau0;
+        self.load(x0);
+        self.expand();
+        Ok(())
+    }
+
+    /// Swaps slots `a` and `b`: their constants, their initial rows and their flight data.
+    fn move_slot(&mut self, a: usize, b: usize) {
+        if a == b {
+            return;
+        }
+        self.p.swap_slots(a, b);
+        self.co.swap_initial(self.p.k, a, b);
+        self.fl_t.swap(a, b);
+        self.fl_u.swap(a, b);
+        self.fl_v.swap(a, b);
+    }
+
+    /// `sum_j phi_kj v_j` of the person in `slot`, for a vector `v` of modal values with stride
+    /// `stride` from `off` (`v[off + stride j]`).
+    #[inline]
+    fn phi_dot(&self, slot: usize, v: &[f64], off: usize, stride: usize) -> f64 {
+        let kk = self.p.k;
+        (0..self.p.m)
+            .map(|j| self.p.phi[j * kk + slot] * v[off + stride * j])
+            .sum()
+    }
+
+    /// Ends the piece at `tau` (in the window), switches `switched` and restarts there from the
+    /// flow's own state: the propagation's path, with no copy of the state.
+    pub fn advance_to(&mut self, tau: f64, switched: &[usize]) {
+        debug_assert!(tau >= self.tau0 && tau <= self.window_end());
+        let s = tau - self.tau0;
+        let (kk, m, n, nc) = (self.p.k, self.p.m, self.n, self.nc);
+        // The state at tau of the people in contact and of the modes, by Horner.
+        {
+            let (zs, vs) = self.scratch_z.split_at_mut(kk);
+            let (zs, vs) = (&mut zs[..nc], &mut vs[..nc]);
+            let z = &self.co.z;
+            zs.copy_from_slice(&z[n * kk..n * kk + nc]);
+            let np1 = (n + 1) as f64;
+            for (v, zn) in vs.iter_mut().zip(&z[(n + 1) * kk..(n + 1) * kk + nc]) {
+                *v = np1 * zn;
+            }
+            for i in (0..n).rev() {
+                let zi = &z[i * kk..i * kk + nc];
+                let zi1 = &z[(i + 1) * kk..(i + 1) * kk + nc];
+                horner2(zs, vs, zi, zi1, s, (i + 1) as f64);
+            }
+            let w = &self.co.w;
+            for j in 0..m {
+                let mut a = w[n * m + j];
+                let mut b = (n + 1) as f64 * w[(n + 1) * m + j];
+                for i in (0..n).rev() {
+                    a = a * s + w[i * m + j];
+                    b = b * s + (i + 1) as f64 * w[(i + 1) * m + j];
+                }
+                self.scratch_w[j] = a;
+                self.scratch_w[m + j] = b;
+            }
+        }
+        self.note_piece(tau, !switched.is_empty());
+        self.started_switched.clear();
+        self.started_switched.extend_from_slice(switched);
+        self.co.z[..nc].copy_from_slice(&self.scratch_z[..nc]);
+        self.co.z[kk..kk + nc].copy_from_slice(&self.scratch_z[kk..kk + nc]);
+        self.co.w[..m].copy_from_slice(&self.scratch_w[..m]);
+        self.co.w[m..2 * m].copy_from_slice(&self.scratch_w[m..2 * m]);
+        for &k in switched {
+            self.contact.toggle(k);
+            let i = self.p.slot[k];
+            let w = std::mem::take(&mut self.scratch_w);
+            let (pw, pv) = (self.phi_dot(i, &w, 0, 1), self.phi_dot(i, &w, m, 1));
+            self.scratch_w = w;
+            if self.contact.contains(k) {
+                // Touch-down: z = u - sum_j phi w_j from its parabola.
+                let dt = tau - self.fl_t[i];
+                let u = self.fl_u[i] + self.fl_v[i] * dt - 0.5 * dt * dt;
+                let v = self.fl_v[i] - dt;
+                self.co.z[i] = u - pw;
+                self.co.z[kk + i] = v - pv;
+                self.move_slot(i, self.nc);
+                self.nc += 1;
+            } else {
+                // Take-off: u = z + sum_j phi w_j, the start of its parabola.
+                self.fl_t[i] = tau;
+                self.fl_u[i] = self.co.z[i] + pw;
+                self.fl_v[i] = self.co.z[kk + i] + pv;
+                self.move_slot(i, self.nc - 1);
+                self.nc -= 1;
+            }
+        }
+        self.tau0 = tau;
+        self.expand();
+    }
+
+    /// Adapts the window length aimed at: after an event, a few times the recent spacing of
+    /// events (a geometric mean); after a window end with no event, twice the window.
+    fn note_piece(&mut self, tau: f64, event: bool) {
+        let piece = tau - self.tau0;
+        let cap = self.p.h_cap;
+        if !(piece >= 0.0 && piece <= self.h_win) {
+            // A restart elsewhere (by the caller): nothing learnt.
+            self.last_event = tau;
+            return;
+        }
+        if event {
+            let spacing = tau - self.last_event;
+            if spacing > 0.0 {
+                self.gap = (self.gap * spacing).sqrt();
+            }
+            self.last_event = tau;
+            self.h_target = (3.0 * self.gap).min(cap);
+        } else if piece >= 0.999 * self.h_win {
+            self.h_target = (2.0 * self.h_win).min(cap);
+        }
+    }
+
+    /// The initial rows from a state at `tau0` (people in flight: their parabola from there).
+    fn load(&mut self, x0: &[f64]) {
+        let (kk, m) = (self.p.k, self.p.m);
+        for j in 0..m {
+            self.co.w[j] = x0[2 * kk + 2 * j];
+            self.co.w[m + j] = x0[2 * kk + 2 * j + 1];
+        }
+        for i in 0..kk {
+            let k = self.p.perm[i];
+            if i < self.nc {
+                self.co.z[i] = x0[2 * k];
+                self.co.z[kk + i] = x0[2 * k + 1];
+            } else {
+                self.fl_t[i] = self.tau0;
+                self.fl_u[i] = x0[2 * k] + self.phi_dot(i, x0, 2 * kk, 2);
+                self.fl_v[i] = x0[2 * k + 1] + self.phi_dot(i, x0, 2 * kk + 1, 2);
+            }
+        }
+    }
+
+    /// The expansion at `tau0`: orders until the remainder bound holds over the window aimed
+    /// at, then the window (module docs, "The window").
+    fn expand(&mut self) {
+        self.stats.expansions += 1;
+        let nc = self.nc;
+        self.co.load_tones(&self.p, self.tau0);
+        self.co.init::<true>(&self.p, nc);
+        let want = self.n_pred.clamp(N_MIN, N_MAX);
+        self.co.steps::<true>(&self.p, nc, 0, want);
+        self.stats.orders += want as u64 + 2;
+        let p = &self.p;
+        let [x0, x1, x2] = self.co.xnorms::<3>(p, nc, 0, false);
+        let force = p.force_scale;
+        let scale = |h: f64| x0.max(x1 * h).max(x2 * h * h).max(force * h);
+        let mut h = self.h_target.min(p.h_cap);
+        let mut n = want;
+        // |X_n| and |X_{n+1}| for the degree n being tried.
+        let [mut xn, mut xn1] = self.co.xnorms::<2>(p, nc, n, true);
+        let mut first = true;
+        // The error at the degree chosen and at h.
+        let mut err;
+        loop {
+            if first && n > N_MIN {
+                let e = self.window_error(n - 1, h, xn);
+                if e <= TOL * scale(h) {
+                    n -= 1;
+                    xn1 = xn;
+                    err = e;
+                    self.n_pred = n;
+                    break;
+                }
+            }
+            err = self.window_error(n, h, xn1);
+            if err <= TOL * scale(h) {
+                self.n_pred = n;
+                break;
+            }
+            if n == N_MAX {
+                // The degree cannot grow: shorten the window until the bound holds (the error
+                // vanishes faster than the scale as h -> 0).
+                let (mut lo, mut hi) = (0.0, h);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if self.window_error(n, mid, xn1) <= TOL * scale(mid) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                h = lo;
+                err = self.window_error(n, h, xn1);
+                self.n_pred = n;
+                break;
+            }
+            first = false;
+            self.co.steps::<true>(&self.p, nc, n + 1, n + 1);
+            self.stats.orders += 1;
+            n += 1;
+            xn = xn1;
+            xn1 = self.co.xnorm(&self.p, nc, n + 1, true);
+        }
+        // The bound holds at h with some room: lengthen the window by the power the error grows
+        // with, and keep the longer one if the bound holds there too.
+        let cap = self.p.h_cap;
+        let room = TOL * scale(h) / err;
+        if room > 1.5 && h < cap {
+            let longer = (h * room.powf(1.0 / (n + 3) as f64)).min(cap);
+            if self.window_error(n, longer, xn1) <= TOL * scale(longer) {
+                h = longer;
+            }
+        }
+        self.n = n;
+        self.h_win = h;
+        self.x_next = xn1;
+    }
+
+    /// Test hook: the series truncated at degree `n` over a window `h`, whatever the bound says
+    /// (so that the bound itself can be checked against an oracle).
+    #[cfg(test)]
+    pub(super) fn force_degree(&mut self, n: usize, h: f64) {
+        let nc = self.nc;
+        self.co.load_tones(&self.p, self.tau0);
+        self.co.init::<true>(&self.p, nc);
+        self.co.steps::<true>(&self.p, nc, 0, n);
+        self.n = n;
+        self.h_win = h;
+        self.x_next = self.co.xnorm(&self.p, nc, n + 1, true);
+    }
+
+    /// `sum_{m <= 2} (E_m(h) + D_m(h)) h^m / m!` for degree `n` (module docs, "The window"):
+    /// the truncation error of the state, of every `h_k` and of the two derivatives a probe
+    /// reports, over the window's scale. (`E_0` alone would leave `g'`, `g''` errors up to
+    /// `~N^2` ulps of the scale at the window's end, which the proof of `events` does not
+    /// allow for.)
+    fn window_error(&self, n: usize, h: f64, x_next: f64) -> f64 {
+        let b = error_bounds(&self.p, n, h, x_next, 2);
+        let d = self.p.rho_alpha;
+        (b.e[0] + d * b.direct[0])
+            + (b.e[1] + d * b.direct[1]) * h
+            + (b.e[2] + d * b.direct[2]) * h * h * 0.5
+    }
+
+    /// The error bounds over `[0, s]` for the current series, derivatives up to `upto`.
+    pub(crate) fn bounds(&self, s: f64, upto: usize) -> ErrorBounds {
+        error_bounds(&self.p, self.n, s, self.x_next, upto)
+    }
+
+    /// `u` and `u'` at `tau0` of the person in flight in `slot`.
+    #[inline]
+    pub(crate) fn flight_at_tau0(&self, slot: usize) -> (f64, f64) {
+        let dt = self.tau0 - self.fl_t[slot];
+        (
+            self.fl_u[slot] + self.fl_v[slot] * dt - 0.5 * dt * dt,
+            self.fl_v[slot] - dt,
+        )
+    }
+
+    /// `Z_{k,0..=N+1}` of the person in `slot` into `z`: the recursion's rows in contact;
+    /// `U_n - sum_j phi_kj W_{j,n}` in flight (`U = u(tau0), u'(tau0), -1/2, 0, ...`).
+    pub(crate) fn z_coeffs(&self, slot: usize, z: &mut [f64; N_MAX + 2]) {
+        let (kk, m, n) = (self.p.k, self.p.m, self.n);
+        if slot < self.nc {
+            for (i, zi) in z.iter_mut().enumerate().take(n + 2) {
+                *zi = self.co.z[i * kk + slot];
+            }
+        } else {
+            let (u0, v0) = self.flight_at_tau0(slot);
+            z[..n + 2].iter_mut().for_each(|v| *v = 0.0);
+            for j in 0..m {
+                let ph = self.p.phi[j * kk + slot];
+                if ph != 0.0 {
+                    for (i, zi) in z.iter_mut().enumerate().take(n + 2) {
+                        *zi -= ph * self.co.w[i * m + j];
+                    }
+                }
+            }
+            z[0] += u0;
+            z[1] += v0;
+            z[2] += -0.5;
+        }
+    }
+
+    /// The coefficients `G_{0..=N}` of person `slot`'s event function (`g = h` in contact, `-h`
+    /// in flight) into `g`. In flight, `H_n = r^2 Z_n + 2 gamma r (n+1) Z_{n+1} + A_n`, with
+    /// `A_n = Re(alpha e^{i nu tau0} (i nu)^n / n!)` per tone.
+    pub(crate) fn g_coeffs(&self, slot: usize, g: &mut [f64; N_MAX + 1]) {
+        let (kk, n) = (self.p.k, self.n);
+        if slot < self.nc {
+            for (i, gi) in g.iter_mut().enumerate().take(n + 1) {
+                *gi = self.co.h[i * kk + slot];
+            }
+            return;
+        }
+        let mut z = [0.0; N_MAX + 2];
+        self.z_coeffs(slot, &mut z);
+        let (r2, d) = (self.p.r2[slot], self.p.d[slot]);
+        for (i, gi) in g.iter_mut().enumerate().take(n + 1) {
+            *gi = r2 * z[i] + d * (i + 1) as f64 * z[i + 1];
+        }
+        for l in 0..self.p.layers {
+            let ix = l * kk + slot;
+            let (ar, ai) = (self.p.are[ix], self.p.aim[ix]);
+            if ar == 0.0 && ai == 0.0 {
+                continue;
+            }
+            let c = self.p.acls[ix];
+            let nu = self.p.classes[c];
+            let (er, ei) = (self.co.ere[c], self.co.eim[c]);
+            let (mut tr, mut ti) = (ar * er - ai * ei, ar * ei + ai * er);
+            for (i, gi) in g.iter_mut().enumerate().take(n + 1) {
+                *gi += tr;
+                let q = nu * INV[i + 1];
+                let t = tr;
+                tr = -ti * q;
+                ti = t * q;
+            }
+        }
+        for gi in g.iter_mut().take(n + 1) {
+            *gi = -*gi;
+        }
+    }
+
+    /// The state at `tau` in `[tau0, window_end]`, into `out` (length `2K + 2M`).
+    pub fn state(&self, tau: f64, out: &mut [f64]) {
+        let s = tau - self.tau0;
+        let (kk, m, n) = (self.p.k, self.p.m, self.n);
+        let w = &self.co.w;
+        let mut wv = vec![0.0; 2 * m];
+        for j in 0..m {
+            let mut a = w[n * m + j];
+            let mut b = (n + 1) as f64 * w[(n + 1) * m + j];
+            for i in (0..n).rev() {
+                a = a * s + w[i * m + j];
+                b = b * s + (i + 1) as f64 * w[(i + 1) * m + j];
+            }
+            out[2 * kk + 2 * j] = a;
+            out[2 * kk + 2 * j + 1] = b;
+            wv[j] = a;
+            wv[m + j] = b;
+        }
+        let z = &self.co.z;
+        for i in 0..kk {
+            let k = self.p.perm[i];
+            if i < self.nc {
+                let mut a = z[n * kk + i];
+                let mut b = (n + 1) as f64 * z[(n + 1) * kk + i];
+                for o in (0..n).rev() {
+                    a = a * s + z[o * kk + i];
+                    b = b * s + (o + 1) as f64 * z[(o + 1) * kk + i];
+                }
+                out[2 * k] = a;
+                out[2 * k + 1] = b;
+            } else {
+                let dt = tau - self.fl_t[i];
+                let u = self.fl_u[i] + self.fl_v[i] * dt - 0.5 * dt * dt;
+                let v = self.fl_v[i] - dt;
+                out[2 * k] = u - self.phi_dot(i, &wv, 0, 1);
+                out[2 * k + 1] = v - self.phi_dot(i, &wv, m, 1);
+            }
+        }
+    }
+
+    /// The event function of person `k` at `tau`: `g = h_k` if `k` is in contact, `g = -h_k`
+    /// if not, with `g'`, `g''` and a rigorous `K3 >= |g'''|` on `[tau, tau_end]` (remainder and
+    /// rounding included; `tau <= tau_end <= window_end`, a later `tau_end` is cut to the window).
+    pub fn probe(&self, k: usize, tau: f64, tau_end: f64) -> Probe {
+        let slot = self.p.slot[k];
+        let mut g = [0.0; N_MAX + 1];
+        self.g_coeffs(slot, &mut g);
+        let se = (tau_end.min(self.window_end()) - self.tau0).max(tau - self.tau0);
+        let pre = Prepared::new(
+            &g[..=self.n],
+            se,
+            &self.bounds(se, 3),
+            self.p.cstar[slot],
+            self.p.alpha_abs[slot],
+            0,
+        );
+        pre.probe(tau - self.tau0)
+    }
+
+    /// A probe of `q(tau) = d^derivative / d tau^derivative (c . x(tau)) + constant` for any
+    /// linear functional `c` of the state (length `2K + 2M`), `derivative <= 3`: `q`, `q'`, `q''`
+    /// and a rigorous `K3 >= |q'''|` on `[tau, tau_end]`. So `derivative = 2` with
+    /// `c = sum_j psi_j e_{w_j}` probes the acceleration at a point, `sum_j psi_j w_j''`, and
+    /// `derivative = 3` its rate, whose sign changes ([`crate::events::sign_changes`]) are the
+    /// acceleration's extremes. Costs `O(N)` per nonzero entry of `c`.
+    pub fn probe_linear(
+        &self,
+        c: &[f64],
+        constant: f64,
+        derivative: usize,
+        tau: f64,
+        tau_end: f64,
+    ) -> Probe {
+        assert!(derivative <= MAX_DERIVATIVE, "derivative order above 3");
+        assert_eq!(c.len(), self.dim(), "functional of the wrong length");
+        let (kk, m, n) = (self.p.k, self.p.m, self.n);
+        let mut q = [0.0; N_MAX + 1];
+        let mut cstar = 0.0;
+        let mut z = [0.0; N_MAX + 2];
+        for k in 0..kk {
+            let (a, b) = (c[2 * k], c[2 * k + 1]);
+            if a == 0.0 && b == 0.0 {
+                continue;
+            }
+            let slot = self.p.slot[k];
+            cstar += a.abs() + b.abs() / self.p.inv_sigma[slot];
+            self.z_coeffs(slot, &mut z);
+            for (i, qi) in q.iter_mut().enumerate().take(n + 1) {
+                *qi += a * z[i] + b * (i + 1) as f64 * z[i + 1];
+            }
+        }
+        let w = &self.co.w;
+        for j in 0..m {
+            let (a, b) = (c[2 * kk + 2 * j], c[2 * kk + 2 * j + 1]);
+            if a == 0.0 && b == 0.0 {
+                continue;
+            }
+            cstar += a.abs() + b.abs() / self.p.inv_sig_mode[j];
+            for (i, qi) in q.iter_mut().enumerate().take(n + 1) {
+                *qi += a * w[i * m + j] + b * (i + 1) as f64 * w[(i + 1) * m + j];
+            }
+        }
+        q[0] += if derivative == 0 { constant } else { 0.0 };
+        let se = (tau_end.min(self.window_end()) - self.tau0).max(tau - self.tau0);
+        let pre = Prepared::new(
+            &q[..=n],
+            se,
+            &self.bounds(se, derivative + 3),
+            cstar,
+            0.0,
+            derivative,
+        );
+        let mut pr = pre.probe(tau - self.tau0);
+        if derivative > 0 {
+            pr.g += constant;
+        }
+        pr
+    }
+
+    /// `out = STM(tau) v`, the state-transition matrix `d x(tau) / d x0` applied to `v`
+    /// (length `2K + 2M`), by the homogeneous series (no forcing) of `v` with its own degree
+    /// chosen by the same bound (relative to `|v|_w`). People in flight move as
+    /// `z_k = u_k - sum_j phi_kj w_j`, `u_k(s) = u_k0 + s u_k0'`.
+    pub fn stm_mul(&mut self, tau: f64, v: &[f64], out: &mut [f64]) {
+        let s = tau - self.tau0;
+        let (kk, m, nc) = (self.p.k, self.p.m, self.nc);
+        let mut vnorm = 0.0f64;
+        for i in 0..kk {
+            let k = self.p.perm[i];
+            vnorm = vnorm
+                .max(v[2 * k].abs())
+                .max(v[2 * k + 1].abs() * self.p.inv_sigma[i]);
+            if i < nc {
+                self.hom.z[i] = v[2 * k];
+                self.hom.z[kk + i] = v[2 * k + 1];
+            }
+        }
+        for j in 0..m {
+            self.hom.w[j] = v[2 * kk + 2 * j];
+            self.hom.w[m + j] = v[2 * kk + 2 * j + 1];
+            vnorm = vnorm
+                .max(v[2 * kk + 2 * j].abs())
+                .max(v[2 * kk + 2 * j + 1].abs() * self.p.inv_sig_mode[j]);
+        }
+        self.hom.init::<false>(&self.p, nc);
+        let mut n = self.n.min(N_MAX);
+        self.hom.steps::<false>(&self.p, nc, 0, n);
+        let growth = (self.p.growth * s).exp();
+        loop {
+            let x1 = self.hom.xnorm(&self.p, nc, n + 1, true);
+            let err = growth * x1 * s.powi(n as i32 + 1);
+            if err <= TOL * vnorm || n == N_MAX || vnorm == 0.0 {
+                break;
+            }
+            n += 1;
+            self.hom.steps::<false>(&self.p, nc, n, n);
+        }
+        let w = &self.hom.w;
+        let mut wv = vec![0.0; 2 * m];
+        for j in 0..m {
+            let mut a = w[n * m + j];
+            let mut b = (n + 1) as f64 * w[(n + 1) * m + j];
+            for i in (0..n).rev() {
+                a = a * s + w[i * m + j];
+                b = b * s + (i + 1) as f64 * w[(i + 1) * m + j];
+            }
+            out[2 * kk + 2 * j] = a;
+            out[2 * kk + 2 * j + 1] = b;
+            wv[j] = a;
+            wv[m + j] = b;
+        }
+        let z = &self.hom.z;
+        for i in 0..kk {
+            let k = self.p.perm[i];
+            if i < nc {
+                let mut a = z[n * kk + i];
+                let mut b = (n + 1) as f64 * z[(n + 1) * kk + i];
+                for o in (0..n).rev() {
+                    a = a * s + z[o * kk + i];
+                    b = b * s + (o + 1) as f64 * z[(o + 1) * kk + i];
+                }
+                out[2 * k] = a;
+                out[2 * k + 1] = b;
+            } else {
+                let u0 = v[2 * k] + self.phi_dot(i, v, 2 * kk, 2);
+                let v0 = v[2 * k + 1] + self.phi_dot(i, v, 2 * kk + 1, 2);
+                out[2 * k] = u0 + s * v0 - self.phi_dot(i, &wv, 0, 1);
+                out[2 * k + 1] = v0 - self.phi_dot(i, &wv, m, 1);
+            }
+        }
+    }
+
+    /// `out = STM(tau) V` for a block of `cols` vectors (`V` and `out` column-major,
+    /// `(2K + 2M) x cols`).
+    pub fn stm_mul_block(&mut self, tau: f64, v: &[f64], cols: usize, out: &mut [f64]) {
+        let n = self.dim();
+        for c in 0..cols {
+            let (src, dst) = (&v[c * n..(c + 1) * n], &mut out[c * n..(c + 1) * n]);
+            self.stm_mul(tau, src, dst);
+        }
+    }
+
+    /// The dense state-transition matrix `d x(tau) / d x0` into `out` (column-major,
+    /// `(2K + 2M)^2`). The columns of people in flight are exact in closed form
+    /// (`z_k(s) = z_k0 + s z_k0'`, decoupled), the others by [`SeriesFlow::stm_mul`].
+    pub fn stm(&mut self, tau: f64, out: &mut [f64]) {
+        let n = self.dim();
+        let s = tau - self.tau0;
+        let mut e = vec![0.0; n];
+        for col in 0..n {
+            let dst = &mut out[col * n..(col + 1) * n];
+            if col < 2 * self.p.k && !self.contact.contains(col / 2) {
+                dst.iter_mut().for_each(|x| *x = 0.0);
+                let k = col / 2;
+                if col % 2 == 0 {
+                    dst[2 * k] = 1.0;
+                } else {
+                    dst[2 * k] = s;
+                    dst[2 * k + 1] = 1.0;
+                }
+                continue;
+            }
+            e[col] = 1.0;
+            self.stm_mul(tau, &e, dst);
+            e[col] = 0.0;
+        }
+    }
+}
+
+/// A polynomial prepared for probes over `[.., se]`: its differentiated coefficients and the
+/// bounds that do not depend on the point.
+#[derive(Debug, Clone)]
+pub(crate) struct Prepared {
+    /// `c[o][i]`: the coefficient of `s^i` in `P^(d+o)`, `o = 0..4`.
+    c: [[f64; N_MAX + 1]; 4],
+    /// The degree of `P^(d+o)` plus one (0 where it vanishes).
+    len: [usize; 4],
+    se: f64,
+    /// `max |P^(d+3)|` and `max |P^(d+4)|` on `[0, se]` (sums of absolute terms).
+    pub m3: f64,
+    m4: f64,
+    /// Remainder and rounding allowance added to every `K3`.
+    extra: f64,
+}
+
+impl Prepared {
+    /// `g`: the polynomial's coefficients (degree `g.len() - 1`); `b` the error bounds at
+    /// `se`; `cstar`, `alpha_abs` the functional's dual norm and direct actuator amplitude;
+    /// `d` the derivative order the probe starts at.
+    pub fn new(
+        g: &[f64],
+        se: f64,
+        b: &ErrorBounds,
+        cstar: f64,
+        alpha_abs: f64,
+        d: usize,
+    ) -> Prepared {
+        let n = g.len() - 1;
+        // The coefficients of P^(d), ..., P^(d+4) by successive differentiation.
+        let mut c = [[0.0; N_MAX + 1]; 4];
+        let mut len = [0usize; 4];
+        let mut cur = [0.0f64; N_MAX + 1];
+        cur[..=n].copy_from_slice(g);
+        let mut deg = n + 1; // number of coefficients of the current derivative
+        for _ in 0..d {
+            for i in 0..deg.saturating_sub(1) {
+                cur[i] = (i + 1) as f64 * cur[i + 1];
+            }
+            deg = deg.saturating_sub(1);
+        }
+        for o in 0..4 {
+            c[o][..deg].copy_from_slice(&cur[..deg]);
+            len[o] = deg;
+            for i in 0..deg.saturating_sub(1) {
+                cur[i] = (i + 1) as f64 * cur[i + 1];
+            }
+            deg = deg.saturating_sub(1);
+        }
+        // Now `cur[..deg]` holds P^(d+4); M3 and M4 bound |P^(d+3)| and |P^(d+4)| on [0, se].
+        let m3 = c[3][..len[3]]
+            .iter()
+            .rev()
+            .fold(0.0f64, |a, x| a * se + x.abs());
+        let m4 = cur[..deg]
+            .iter()
+            .rev()
+            .fold(0.0f64, |a, x| a * se + x.abs());
+        let rem = cstar * b.e[d + 3] + alpha_abs * b.direct[d + 3];
+        // Rounding of the coefficients and of Horner's sums: far below 1e-10 of the sum of the
+        // absolute terms (module docs, "Rounding").
+        let extra = rem * (1.0 + 1e-10) + 1e-10 * m3;
+        Prepared {
+            c,
+            len,
+            se,
+            m3,
+            m4,
+            extra,
+        }
+    }
+
+    /// The probe at `s` (relative to `tau0`).
+    #[inline]
+    pub fn probe(&self, s: f64) -> Probe {
+        let mut v = [0.0f64; 4];
+        for (vo, (co, &len)) in v.iter_mut().zip(self.c.iter().zip(&self.len)) {
+            let mut acc = 0.0;
+            for &x in co[..len].iter().rev() {
+                acc = acc * s + x;
+            }
+            *vo = acc;
+        }
+        let k3p = self.m3.min(v[3].abs() + (self.se - s).max(0.0) * self.m4);
+        Probe {
+            g: v[0],
+            g1: v[1],
+            g2: v[2],
+            k3: k3p + self.extra,
+        }
+    }
+}
