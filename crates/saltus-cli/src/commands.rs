@@ -4,7 +4,7 @@ use crate::cli::{
     BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
     MergeArgs, OrbitArgs, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
 };
-use crate::output::{Format, TABLE, check_distinct, check_target, write_atomic, write_table};
+use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
 use crate::scenario_analyses as sa;
 use anyhow::Result;
 use saltus::bobbing::grazing_eta;
@@ -182,15 +182,26 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<()> {
     }
     let job = SimulateJob::from_args(args)?;
     let run = simulate(job.params, job.initial, &job.config)?;
+    // Both outputs written in full, then both put in place.
+    let mut outputs = Vec::new();
     if let Some((path, format)) = &job.out {
-        match format {
-            Format::Json => write_atomic(path, |w| write_run_json(w, &run, job.units.as_ref()))?,
-            _ => write_table(path, *format, &run.samples_table(job.units.as_ref())?)?,
-        }
+        outputs.push(match format {
+            Format::Json => {
+                crate::output::stage(path, |w| write_run_json(w, &run, job.units.as_ref()))?
+            }
+            _ => {
+                crate::output::stage_table(path, *format, &run.samples_table(job.units.as_ref())?)?
+            }
+        });
     }
     if let Some((path, format)) = &job.events {
-        write_table(path, *format, &run.events_table()?)?;
+        outputs.push(crate::output::stage_table(
+            path,
+            *format,
+            &run.events_table()?,
+        )?);
     }
+    crate::output::commit_all(outputs)?;
     let summary = summary_of(&run, job.units.as_ref())?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();

@@ -156,13 +156,7 @@ pub fn check_table(path: Option<&Path>) -> Result<Option<(&Path, Format)>> {
 
 /// Writes `table` atomically to `path` ([`write_atomic`]), as CSV or Parquet by `format`.
 pub fn write_table(path: &Path, format: Format, table: &saltus::table::Table) -> Result<()> {
-    match format {
-        Format::Parquet => {
-            let bytes = saltus::table::parquet::to_bytes(table)?;
-            write_atomic(path, |w| Ok(w.write_all(&bytes)?))
-        }
-        _ => write_atomic(path, |w| Ok(table.write_csv(w)?)),
-    }
+    stage_table(path, format, table)?.commit()
 }
 
 /// The target's directory must exist and take a new file (found by creating and removing one),
@@ -272,6 +266,20 @@ fn parent_dir(path: &Path) -> PathBuf {
 /// Writes `path` atomically: `fill` writes into a temporary file in the same directory, which is
 /// renamed over `path` only if everything succeeded.
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    stage(path, fill)?.commit()
+}
+
+/// An output written in full into a temporary file beside its target, not yet in place: a
+/// command with several outputs stages them all, then commits them all ([`commit_all`]), so a
+/// failure while writing any (a full disk) leaves none of them.
+pub struct Pending {
+    staged: Staged,
+    tmp: tempfile::NamedTempFile,
+    path: PathBuf,
+}
+
+/// Writes what `fill` writes into a temporary file beside `path`, flushed and synced.
+pub fn stage(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<Pending> {
     let dir = parent_dir(path);
     let (staged, tmp) = Staged::create(|| {
         let tmp = temp_builder(".tmp")
@@ -288,12 +296,40 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
     tmp.as_file()
         .sync_all()
         .with_context(|| format!("cannot write {}", path.display()))?;
-    staged.finish(|| {
-        tmp.persist(path)
-            .map_err(|e| e.error)
-            .with_context(|| format!("cannot write {}", path.display()))
-    })?;
-    Ok(())
+    Ok(Pending {
+        staged,
+        tmp,
+        path: path.to_path_buf(),
+    })
+}
+
+/// [`stage`] of `table` as CSV or Parquet by `format`.
+pub fn stage_table(path: &Path, format: Format, table: &saltus::table::Table) -> Result<Pending> {
+    match format {
+        Format::Parquet => {
+            let bytes = saltus::table::parquet::to_bytes(table)?;
+            stage(path, |w| Ok(w.write_all(&bytes)?))
+        }
+        _ => stage(path, |w| Ok(table.write_csv(w)?)),
+    }
+}
+
+impl Pending {
+    /// Renames the temporary file over the target.
+    pub fn commit(self) -> Result<()> {
+        let Pending { staged, tmp, path } = self;
+        staged.finish(|| {
+            tmp.persist(&path)
+                .map_err(|e| e.error)
+                .with_context(|| format!("cannot write {}", path.display()))
+        })?;
+        Ok(())
+    }
+}
+
+/// Puts every staged output in place, in order (each a rename in its own directory).
+pub fn commit_all(outputs: Vec<Pending>) -> Result<()> {
+    outputs.into_iter().try_for_each(Pending::commit)
 }
 
 /// Writes a map's (or shard's) text atomically to `path`: as it is for CSV, as its table
@@ -393,3 +429,67 @@ impl std::fmt::Display for Usage {
 }
 
 impl std::error::Error for Usage {}
+
+#[cfg(test)]
+mod two_outputs {
+    use super::*;
+
+    /// Issue #23: a failure while writing the second of two outputs left the first in place.
+    /// Staged outputs that are never committed (the second failed) leave no file at either
+    /// target and no temporary file.
+    #[test]
+    fn a_failed_second_output_leaves_neither() {
+        let dir = std::env::temp_dir().join(format!("saltus-two-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let first = dir.join("samples.csv");
+        let run = || -> Result<()> {
+            let mut outputs = vec![stage(&first, |w| Ok(w.write_all(b"a,b\n1,2\n")?))?];
+            outputs.push(stage(&dir.join("missing/events.csv"), |w| {
+                Ok(w.write_all(b"x\n")?)
+            })?);
+            commit_all(outputs)
+        };
+        assert!(run().is_err());
+        assert!(!first.exists());
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert!(left.is_empty(), "{left:?}");
+        // Both staged and committed: both in place.
+        let second = dir.join("events.csv");
+        commit_all(vec![
+            stage(&first, |w| Ok(w.write_all(b"1\n")?)).unwrap(),
+            stage(&second, |w| Ok(w.write_all(b"2\n")?)).unwrap(),
+        ])
+        .unwrap();
+        assert_eq!(std::fs::read_to_string(&second).unwrap(), "2\n");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[cfg(test)]
+mod symlinks {
+    use super::*;
+
+    /// The documented choice: an output at a symbolic link replaces the link with the new file
+    /// and leaves the file it pointed to as it was.
+    #[test]
+    fn an_output_replaces_a_symlink_and_not_its_target() {
+        let dir = std::env::temp_dir().join(format!("saltus-link-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("kept.csv");
+        std::fs::write(&target, "old\n").unwrap();
+        let link = dir.join("out.csv");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        write_atomic(&link, |w| Ok(w.write_all(b"new\n")?)).unwrap();
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "old\n");
+        assert!(
+            !std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read_to_string(&link).unwrap(), "new\n");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

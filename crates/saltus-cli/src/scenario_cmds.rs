@@ -23,7 +23,7 @@
 //! columns as above; with `--si`, `t_s` for `tau` and the state in SI.
 
 use crate::cli::SimulateArgs;
-use crate::output::{Format, check_distinct, check_target, write_atomic, write_table};
+use crate::output::{Format, check_distinct, check_target};
 use anyhow::{Result, bail};
 use clap::Args;
 use saltus::analysis::simulate::{HybridRun, HybridSummary, run};
@@ -233,23 +233,26 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     let sys = sc.model()?;
     let r = run(&sys, 0.0, &sc.initial, &config)?;
     let si = a.si.then_some(&sc.si);
+    // Both outputs written in full, then both put in place.
+    let mut outputs = Vec::new();
     if let Some((path, format)) = &out {
-        match format {
-            Format::Json => write_atomic(path, |w| write_json(w, &sc, &r))?,
-            _ => write_table(
+        outputs.push(match format {
+            Format::Json => crate::output::stage(path, |w| write_json(w, &sc, &r))?,
+            _ => crate::output::stage_table(
                 path,
                 *format,
                 &saltus::units::samples_table(&r, si, run_metadata("samples", &sc))?,
             )?,
-        }
+        });
     }
     if let Some((path, format)) = events {
-        write_table(
+        outputs.push(crate::output::stage_table(
             path,
             format,
             &saltus::units::events_table(&r, si, run_metadata("events", &sc))?,
-        )?;
+        )?);
     }
+    crate::output::commit_all(outputs)?;
     let stdout = std::io::stdout();
     let mut o = stdout.lock();
     if a.json {

@@ -670,6 +670,10 @@ struct Plan {
     samples_per_period: u32,
 }
 
+/// Most values of one [`sweep`]: at about 50 ms of a core each, 100 000 values are over an hour
+/// on this project's 2-core machine, and their rows about 100 MB.
+pub const MAX_SWEEP_VALUES: usize = 100_000;
+
 /// Samples per cycle of the highest frequency in the structure's motion: its peaks are then
 /// sampled within `1 - cos(pi / 20)` (1.2 %) of their height, and nothing aliases into the
 /// weighted RMS.
@@ -1314,19 +1318,30 @@ pub fn sweep(
             what: "sweep values",
         });
     }
+    if values.len() > MAX_SWEEP_VALUES {
+        return Err(Error::TooLarge {
+            what: "sweep values",
+            requested: values.len() as u64,
+            limit: MAX_SWEEP_VALUES as u64,
+        });
+    }
     let base = sc.model()?;
-    let models = values
+    // Every value checked first, in order (the first bad one is the error); each model is then
+    // built where it is assessed, so that memory does not grow with the number of values.
+    let names = values
         .iter()
         .map(|&v| {
             let (model_name, x) = sc.model_parameter(name, v)?;
-            Ok((model_name.clone(), x, base.with(&model_name, x)?))
+            base.with(&model_name, x)?;
+            Ok((model_name, x))
         })
         .collect::<Result<Vec<_>>>()?;
-    let rows = models
+    let rows = names
         .par_iter()
         .zip(values.par_iter())
-        .map(|((model_name, x, sys), &v)| {
-            let a = assess_model(sc, sys, opts, false)?;
+        .map(|((model_name, x), &v)| {
+            let sys = base.with(model_name, *x)?;
+            let a = assess_model(sc, &sys, opts, false)?;
             progress();
             Ok(SweepRow {
                 value: v,

@@ -409,3 +409,22 @@ fn runs_too_large_for_memory_are_refused_up_front() {
     assert!(run_bytes(&half, 6, 4, 2, false) < run_bytes(&config, 6, 4, 2, false));
     assert!(run_bytes(&RunConfig::default(), 6, 4, 2, true) < MAX_RUN_BYTES / 1000);
 }
+
+/// `assess --sweep jump_hz:1.5:3.5:10000000` reached 6 GB within 15 s building every model
+/// first. More values than the limit are refused at once.
+#[test]
+fn an_assessment_sweep_beyond_the_limit_is_refused_at_once() {
+    use saltus::assess::{MAX_SWEEP_VALUES, sweep};
+    let sc = scenario(2.0, None, "");
+    let values: Vec<f64> = (0..=MAX_SWEEP_VALUES)
+        .map(|i| 1.5 + 1e-6 * i as f64)
+        .collect();
+    let t = std::time::Instant::now();
+    match sweep(&sc, "jump_hz", &values, &AssessOptions::default(), &|| {}) {
+        Err(Error::TooLarge { requested, .. }) => {
+            assert_eq!(requested, values.len() as u64);
+        }
+        other => panic!("{:?}", other.map(|s| s.rows.len())),
+    }
+    assert!(t.elapsed().as_secs_f64() < 1.0, "{:?}", t.elapsed());
+}
