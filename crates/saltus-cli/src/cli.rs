@@ -48,7 +48,7 @@ pub enum Command {
             saltus sweep --param eta --from 0 --to 3 --steps 3001 --plot fig6.png\n  \
             saltus sweep --param eta --from 2.3 --to 2.5 --steps 201 --direction both --json\n  \
             saltus sweep --param omega --from 0.8 --to 1.2 --steps 401 --eta 1.5 --out sweep.csv\n  \
-            saltus sweep --scenario grandstand.toml --param jump_hz --from 1.5 --to 2.5 --steps 101 --out sweep.csv",
+            saltus sweep --scenario examples/scenarios/grandstand.toml --param jump_hz --from 1.5 --to 2.5 --steps 101 --out sweep.csv",
         allow_negative_numbers = true
     )]
     Sweep(SweepArgs),
@@ -57,7 +57,7 @@ pub enum Command {
         after_help = "Examples:\n  \
             saltus orbit --eta 1.0 --period 1 --json\n  \
             saltus orbit --eta 1.8 --period 2 --guess -1.5,3.0\n  \
-            saltus orbit --scenario grandstand.toml --period 1 --json",
+            saltus orbit --scenario examples/scenarios/grandstand.toml --period 1 --json",
         allow_negative_numbers = true
     )]
     Orbit(OrbitArgs),
@@ -67,7 +67,7 @@ pub enum Command {
         after_help = "Examples:\n  \
             saltus continue --param eta --from 0.1 --to 2.1 --json\n  \
             saltus continue --param eta --from 0.1 --to 2.1 --plot branches.png --out branches.csv\n  \
-            saltus continue --scenario grandstand.toml --param jump_hz --from 1.8 --to 2.2 --out branches.csv --json",
+            saltus continue --scenario examples/scenarios/grandstand.toml --param jump_hz --from 1.8 --to 2.2 --out branches.csv --json",
         allow_negative_numbers = true
     )]
     Continue(ContinueArgs),
@@ -75,7 +75,7 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  \
             saltus lyapunov --eta 2.2 --periods 20000 --json\n  \
-            saltus lyapunov --scenario grandstand.toml --periods 2000 --json",
+            saltus lyapunov --scenario examples/scenarios/grandstand.toml --periods 2000 --json",
         allow_negative_numbers = true
     )]
     Lyapunov(LyapunovArgs),
@@ -83,9 +83,10 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  \
             saltus map --x omega:0.5:1.5:400 --y eta:0:3:400 --out map.csv --plot map.png\n  \
-            saltus map --x omega:0.5:1.5:100 --y eta:0:3:100 --shard 1/4 --out part1.csv\n  \
-            saltus merge part1.csv part2.csv part3.csv part4.csv --out map.csv\n  \
-            saltus map --scenario grandstand.toml --x jump_hz:1.5:2.5:50 --y mu:0.1:0.5:50 --shard 1/2 --out part1.csv",
+            saltus map --x omega:0.5:1.5:50 --y eta:0:3:50 --shard 1/2 --out part1.csv\n  \
+            saltus map --x omega:0.5:1.5:50 --y eta:0:3:50 --shard 2/2 --out part2.csv\n  \
+            saltus merge part1.csv part2.csv --out map.csv\n  \
+            saltus map --scenario examples/scenarios/grandstand.toml --x jump_hz:1.5:2.5:50 --y mu:0.1:0.5:50 --shard 1/2 --out part1.csv",
         allow_negative_numbers = true
     )]
     Map(MapArgs),
@@ -95,7 +96,7 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  \
             saltus basins --eta 2.41 --z -6:6:101 --zdot -6:6:101 --plot basins.png\n  \
-            saltus basins --scenario grandstand.toml --slice z1,w --i-range -4:0:41 --j-range -0.6:0:31 --json",
+            saltus basins --scenario examples/scenarios/grandstand.toml --slice z1,w --i-range -4:0:41 --j-range -0.6:0:31 --json",
         allow_negative_numbers = true
     )]
     Basins(BasinsArgs),
@@ -114,7 +115,7 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  \
             saltus calibrate --rate-hz 2 --contact-ratio 0.34       jumping at 2 Hz, in the air 2/3 of the time\n  \
-            saltus calibrate --rate-hz 2 --damping 0.25 --jump-height-mm 100 --json\n  \
+            saltus calibrate --rate-hz 2 --damping 0.25 --jump-height-mm 80 --json\n  \
             saltus calibrate --rate-hz 2 --dlfs 1.8,1.3",
         allow_negative_numbers = true
     )]

@@ -1,6 +1,6 @@
 """Fixtures of the Python test suite: the repository, and the command-line program whose
-``--json`` output the bindings are checked against (built by ``cargo test`` / ``cargo build``
-before this suite runs; ``SALTUS_BIN`` overrides the path)."""
+``--json`` output the bindings are checked against (built here by ``cargo build -p saltus-cli``
+if it is not fresh; ``SALTUS_BIN`` overrides the path)."""
 
 from __future__ import annotations
 
@@ -15,9 +15,30 @@ REPO = pathlib.Path(__file__).resolve().parents[3]
 
 
 def _binary() -> pathlib.Path:
+    """``SALTUS_BIN`` if set; else the CLI as ``cargo build -p saltus-cli`` makes it (built on
+    the first run, a moment when it is fresh; the path from cargo's own report, so a
+    ``CARGO_TARGET_DIR`` is followed); else whatever build is in ``target/``."""
     env = os.environ.get("SALTUS_BIN")
     if env:
         return pathlib.Path(env)
+    try:
+        p = subprocess.run(
+            ["cargo", "build", "-p", "saltus-cli", "--bin", "saltus", "--message-format=json"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+        )
+    except FileNotFoundError:
+        p = None
+    if p is not None and p.returncode == 0:
+        for line in p.stdout.splitlines():
+            try:
+                msg = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            if msg.get("reason") == "compiler-artifact" and msg.get("executable"):
+                if msg["target"]["name"] == "saltus":
+                    return pathlib.Path(msg["executable"])
     for profile in ("debug", "release"):
         p = REPO / "target" / profile / "saltus"
         if p.exists():
@@ -36,7 +57,7 @@ def cli():
     JSON, ``cli(args, fail=True)`` its stderr (and asserts a non-zero exit)."""
     binary = _binary()
     if not binary.exists():
-        pytest.fail(f"the saltus CLI is not built at {binary}: run `cargo build` first")
+        pytest.fail(f"the saltus CLI could not be built ({binary}): run `cargo build -p saltus-cli`")
 
     def run(args, *, json_out=False, fail=False, cwd=None):
         p = subprocess.run(
