@@ -68,13 +68,12 @@
 
 pub mod adversarial;
 pub mod analysis;
-pub mod assess;
 pub mod bobbing;
 pub mod crisis;
 pub mod engine;
+pub mod engineering;
 pub mod error;
 mod grid;
-pub mod jumping;
 pub mod lyapunov;
 pub mod model;
 pub mod models;
@@ -85,15 +84,10 @@ pub mod propagate;
 pub mod regime;
 #[cfg(feature = "plot")]
 pub mod reproduce;
-pub mod scenario;
 pub mod series;
 pub mod simulate;
-pub mod study;
 pub mod sweep;
 pub mod table;
-pub mod typical;
-pub mod units;
-pub mod vibration;
 
 pub use error::{Error, Result};
 
@@ -101,3 +95,5 @@ pub use error::{Error, Result};
 pub use engine::closed_form as flow;
 pub use engine::propagate as hybrid;
 pub use engine::{events, linear, system};
+// The engineering layer's modules under their earlier paths.
+pub use engineering::{assess, jumping, scenario, study, typical, units, vibration};

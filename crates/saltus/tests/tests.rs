@@ -19,6 +19,7 @@ mod generic_simulate;
 mod jacobian;
 mod jumping;
 mod labels;
+mod layers;
 mod orbits;
 mod resonance_study;
 mod rk4_agreement;

@@ -1,0 +1,23 @@
+//! The engineering layer: what a structural engineer asks of the models and analyses below, in
+//! SI units.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`units`] | seconds, metres, newtons: the SI scale of a model (`SiScale`, `Units`) |
+//! | [`scenario`] | scenario files in SI units, turned into the coupled model |
+//! | [`typical`] | the literature's typical values, and the warnings for values outside them |
+//! | [`jumping`] | jumping load factors (DLFs), the half-sine closed form, drop-out, calibration |
+//! | [`vibration`] | serviceability: Wb/Wk weighting, running RMS, VDV, peaks |
+//! | [`assess`] | the assessment: occupied modes, vibration, DLFs, limit checks, sweeps |
+//! | [`study`] | the resonance study: stable jumping near the structure's frequency |
+//!
+//! It depends on the engine, the models and the analyses, never the other way round (the
+//! layering test, `tests/layers.rs`).
+
+pub mod assess;
+pub mod jumping;
+pub mod scenario;
+pub mod study;
+pub mod typical;
+pub mod units;
+pub mod vibration;
