@@ -66,10 +66,7 @@
 //! # Ok::<(), saltus::Error>(())
 //! ```
 
-pub mod adversarial;
 pub mod analysis;
-pub mod bobbing;
-pub mod crisis;
 pub mod engine;
 pub mod engineering;
 pub mod error;
@@ -80,7 +77,6 @@ pub mod models;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod poincare;
-pub mod propagate;
 pub mod regime;
 #[cfg(feature = "plot")]
 pub mod reproduce;
@@ -95,5 +91,9 @@ pub use error::{Error, Result};
 pub use engine::closed_form as flow;
 pub use engine::propagate as hybrid;
 pub use engine::{events, linear, system};
+// The paper's model's own modules under their earlier paths.
+pub use models::jumper_floor::{adversarial, bobbing, propagate};
+// Analyses under their earlier paths.
+pub use analysis::crisis;
 // The engineering layer's modules under their earlier paths.
 pub use engineering::{assess, jumping, scenario, study, typical, units, vibration};

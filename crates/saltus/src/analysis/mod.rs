@@ -13,6 +13,7 @@
 
 pub mod classify;
 pub mod continuation;
+pub mod crisis;
 pub mod lyapunov;
 pub mod map;
 pub mod orbit;

@@ -7,8 +7,11 @@
 //! flight  (h >  0):  z''                  = -1 + eta Omega^2 cos(Omega tau)
 //! ```
 
+pub mod adversarial;
+pub mod bobbing;
 pub mod continuation;
 pub mod orbit;
+pub mod propagate;
 pub mod run;
 
 use crate::Result;
