@@ -1829,6 +1829,10 @@ fn version() -> &'static str {
 
 #[pymodule]
 fn _saltus(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // numpy's C API is loaded now, at import. Loaded lazily by the first array a call returns,
+    // it was loaded while a Ctrl-C of that call was pending, failed, and the call raised a
+    // PanicException instead of KeyboardInterrupt (issue #23).
+    let _ = PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add_class::<Params>()?;
     m.add_class::<Scenario>()?;
     m.add_function(wrap_pyfunction!(grazing_eta, m)?)?;

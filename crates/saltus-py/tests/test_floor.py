@@ -293,3 +293,20 @@ def test_ctrl_c_stops_a_long_map():
     assert elapsed < 2.0
     m = saltus.regime_map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params())
     assert m["code"].shape == (4, 5)
+
+
+def test_ctrl_c_in_a_first_call_is_a_keyboard_interrupt():
+    """Issue #23: a Ctrl-C during the process's first numpy-returning call (one without a
+    progress tick) raised PanicException, 7 of 7 tries; it must be KeyboardInterrupt."""
+    import subprocess
+    import sys
+
+    code = (
+        "import saltus,os,signal,threading\n"
+        "threading.Timer(0.2,lambda:os.kill(os.getpid(),signal.SIGINT)).start()\n"
+        "saltus.simulate(saltus.Params(eta=1.8),periods=1000000,samples_per_period=0,transient=0)\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode != 0
+    assert "KeyboardInterrupt" in p.stderr, p.stderr
+    assert "PanicException" not in p.stderr, p.stderr
