@@ -314,7 +314,9 @@ fn grazing_cmd(args: &GrazingArgs) -> Result<()> {
 }
 
 fn sweep_cmd(args: &SweepArgs) -> Result<()> {
-    use saltus::sweep::{AutoTransient, DEFAULT_AUTO_CAP, Direction, SweepConfig, SweepParam};
+    use saltus::models::jumper_floor::sweep::{
+        AutoTransient, DEFAULT_AUTO_CAP, Direction, SweepConfig, SweepParam,
+    };
     let (transient, auto) = match (args.transient, args.transient_cap) {
         (TransientArg::Fixed(n), None) => (n, None),
         (TransientArg::Fixed(_), Some(_)) => {
@@ -366,7 +368,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             1
         };
     let bar = crate::output::progress(total, "sweep");
-    let result = saltus::sweep::sweep_with(&config, auto, &|| bar.inc(1))?;
+    let result = saltus::models::jumper_floor::sweep::sweep_with(&config, auto, &|| bar.inc(1))?;
     bar.finish_and_clear();
     if let Some((path, format)) = out {
         write_table(path, format, &result.table()?)?;
@@ -410,7 +412,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             admissible: &'a saltus::simulate::AdmissibilityReport,
             transient_used: u64,
             settled: bool,
-            transient_end: saltus::sweep::TransientEnd,
+            transient_end: saltus::models::jumper_floor::sweep::TransientEnd,
         }
         #[derive(Serialize)]
         struct Summary<'a> {
@@ -420,7 +422,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             steps: usize,
             auto_transient: Option<AutoTransient>,
             points: Vec<Point<'a>>,
-            transitions: &'a [saltus::sweep::Transition],
+            transitions: &'a [saltus::models::jumper_floor::sweep::Transition],
         }
         let points = result
             .up
@@ -536,8 +538,8 @@ fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
 
 /// The 2-D model's `--param`: eta, omega or gamma, refused as clap refused the names it did not
 /// take before `--param` took any name with `--scenario` (the same line, exit status 2).
-fn param_2d(name: &str) -> Result<saltus::sweep::SweepParam> {
-    use saltus::sweep::SweepParam;
+fn param_2d(name: &str) -> Result<saltus::model::SweepParam> {
+    use saltus::model::SweepParam;
     match name {
         "eta" => Ok(SweepParam::Eta),
         "omega" => Ok(SweepParam::Omega),
@@ -714,7 +716,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         write_table(path, format, &cont.table()?)?;
     }
     if let Some(path) = &args.plot {
-        use saltus::sweep::{Direction, SweepConfig, sweep};
+        use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, sweep};
         let s = sweep(
             &SweepConfig {
                 param,
@@ -944,8 +946,8 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
     Ok(())
 }
 
-fn param_named(name: &str) -> Result<saltus::sweep::SweepParam> {
-    use saltus::sweep::SweepParam;
+fn param_named(name: &str) -> Result<saltus::model::SweepParam> {
+    use saltus::model::SweepParam;
     match name {
         "eta" => Ok(SweepParam::Eta),
         "omega" => Ok(SweepParam::Omega),
@@ -955,7 +957,7 @@ fn param_named(name: &str) -> Result<saltus::sweep::SweepParam> {
 }
 
 fn map_cmd(args: &MapArgs) -> Result<()> {
-    use saltus::regime::{Axis, MapConfig, compute_rows, shard_rows, to_text};
+    use saltus::models::jumper_floor::map::{Axis, MapConfig, compute_rows, shard_rows, to_text};
     let axis = |a: &(String, f64, f64, usize)| -> Result<Axis> {
         Ok(Axis {
             param: param_named(&a.0)?,
@@ -1037,13 +1039,13 @@ fn merge_cmd(args: &MergeArgs) -> Result<()> {
         .map(|(n, t)| (n.as_str(), t.as_str()))
         .collect();
     // Maps of any hybrid model (`map --scenario`) have their own header.
-    let merged = saltus::analysis::map::merge_any_named(&shards)?;
+    let merged = saltus::models::jumper_floor::map::merge_any_named(&shards)?;
     crate::output::write_map(&args.out, format, &merged)?;
     Ok(())
 }
 
 fn basins_cmd(args: &BasinsArgs) -> Result<()> {
-    use saltus::regime::{BasinConfig, basins};
+    use saltus::models::jumper_floor::map::{BasinConfig, basins};
     let params = Params::new(args.model.gamma, args.model.omega, args.model.eta())?;
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;

@@ -337,7 +337,10 @@ pub fn commit_all(outputs: Vec<Pending>) -> Result<()> {
 pub fn write_map(path: &Path, format: Format, text: &str) -> Result<()> {
     match format {
         Format::Parquet => {
-            let table = saltus::regime::text_to_table(&path.display().to_string(), text)?;
+            let table = saltus::models::jumper_floor::map::text_to_table(
+                &path.display().to_string(),
+                text,
+            )?;
             write_table(path, format, &table)
         }
         _ => write_atomic(path, |w| Ok(w.write_all(text.as_bytes())?)),
@@ -355,7 +358,9 @@ pub fn read_map(path: &Path) -> Result<String> {
     if parquet {
         let file = std::fs::File::open(path).with_context(fail)?;
         let table = saltus::table::parquet::read(file).with_context(fail)?;
-        Ok(saltus::regime::table_to_text(&name, &table)?)
+        Ok(saltus::models::jumper_floor::map::table_to_text(
+            &name, &table,
+        )?)
     } else {
         std::fs::read_to_string(path).with_context(fail)
     }

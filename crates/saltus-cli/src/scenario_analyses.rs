@@ -18,8 +18,8 @@ use crate::cli::{
 use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
 use anyhow::{Context, Result, bail};
 use num_complex::Complex64;
-use saltus::analysis::classify::{CHAOS_THRESHOLD, RunSpec, run_kept};
-use saltus::analysis::sweep::{SweepPoint, models_at};
+use saltus::analysis::classify::{CHAOS_THRESHOLD, Record, RunSpec};
+use saltus::analysis::sweep::{Direction, SweepPoint, models_at};
 use saltus::models::jumper_structure::JumperStructure;
 use saltus::scenario::Scenario;
 use saltus::system::Hybrid;
@@ -164,50 +164,57 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     let param = resolve(s, &args.param, &values)?;
     let spec = run_spec(s, transient, args.keep, Some(args.tolerance));
     spec.validate()?;
-    // Every value is checked before any is run.
-    let models = models_at(&loaded.model, &param.model, &param.values)?;
+    // Every value is checked before any is run (and before the outputs).
+    models_at(&loaded.model, &param.model, &param.values)?;
     let out = crate::output::check_table(args.out.as_deref())?;
     check_distinct(&[("--out", args.out.as_deref())])?;
     let n = values.len();
-    let up: Vec<usize> = (0..n).collect();
-    let down: Vec<usize> = (0..n).rev().collect();
-    let dirs: Vec<(&'static str, Vec<usize>)> = match args.direction {
-        DirectionArg::Up => vec![("up", up)],
-        DirectionArg::Down => vec![("down", down)],
-        DirectionArg::Both => vec![("up", up), ("down", down)],
+    let cfg = saltus::analysis::sweep::SweepConfig {
+        param: param.model.clone(),
+        values: param.values.clone(),
+        direction: match args.direction {
+            DirectionArg::Up => Direction::Up,
+            DirectionArg::Down => Direction::Down,
+            DirectionArg::Both => Direction::Both,
+        },
+        run: spec,
+        record: Record::SAMPLED,
+        auto: None,
+        start: Some(s.initial.clone()),
     };
-    let bar = crate::output::progress((n * dirs.len()) as u64, "sweep");
-    let run_dir = |order: &[usize]| -> Result<Vec<(usize, SweepPoint)>> {
-        let mut start = s.initial.clone();
-        let mut out = Vec::with_capacity(order.len());
-        for &i in order {
-            let k = run_kept(&models[i], &start, &spec, None)?;
-            if let Some(last) = k.poincare.last() {
-                start = last.clone();
-            }
-            out.push((i, SweepPoint::from_kept(param.values[i], k)));
-            bar.inc(1);
-        }
-        Ok(out)
+    let dirs = if cfg.direction == Direction::Both {
+        2
+    } else {
+        1
     };
-    // The two directions are independent: run them side by side.
-    let results: Vec<Result<Vec<(usize, SweepPoint)>>> = std::thread::scope(|sc| {
-        let handles: Vec<_> = dirs
-            .iter()
-            .map(|(_, order)| sc.spawn(|| run_dir(order)))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| bail!("a sweep thread panicked"))
-            })
-            .collect()
-    });
+    let bar = crate::output::progress((n * dirs) as u64, "sweep");
+    // The two directions are independent: the library runs them side by side.
+    let swept = saltus::analysis::sweep::sweep_with(&loaded.model, &cfg, None, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let mut runs = Vec::with_capacity(dirs.len());
-    for ((d, _), r) in dirs.iter().zip(results) {
-        runs.push((*d, r?));
+    // Each value with its index in `values` (the down direction runs them from the last).
+    let mut runs: Vec<(&'static str, Vec<(usize, SweepPoint)>)> = Vec::with_capacity(dirs);
+    if !swept.up.is_empty() {
+        runs.push((
+            "up",
+            swept
+                .up
+                .into_iter()
+                .map(SweepPoint::from)
+                .enumerate()
+                .collect(),
+        ));
+    }
+    if !swept.down.is_empty() {
+        runs.push((
+            "down",
+            swept
+                .down
+                .into_iter()
+                .map(SweepPoint::from)
+                .enumerate()
+                .map(|(j, p)| (n - 1 - j, p))
+                .collect(),
+        ));
     }
     let names = loaded.model.state_names();
     let kk = loaded.model.surfaces();

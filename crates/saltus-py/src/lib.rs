@@ -495,8 +495,8 @@ fn scenario_of(obj: &Bound<'_, PyAny>) -> PyResult<Arc<Loaded>> {
     }
 }
 
-fn param_2d(name: &str) -> PyResult<saltus::sweep::SweepParam> {
-    saltus::sweep::SweepParam::from_name(name).ok_or_else(|| {
+fn param_2d(name: &str) -> PyResult<saltus::model::SweepParam> {
+    saltus::model::SweepParam::from_name(name).ok_or_else(|| {
         bad(format!(
             "unknown parameter '{name}' of the paper's model (use eta, omega or gamma)"
         ))
@@ -558,7 +558,7 @@ fn state_n(s: &Loaded, v: Option<Vec<f64>>, what: &str) -> PyResult<Vec<f64>> {
     Ok(x)
 }
 
-fn label(c: &saltus::lyapunov::Classified) -> String {
+fn label(c: &saltus::analysis::classify::Classified) -> String {
     c.label()
 }
 
@@ -880,7 +880,7 @@ fn sweep_fn<'py>(
     z_limit: f64,
     tolerance: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use saltus::sweep::{Direction, SweepConfig};
+    use saltus::models::jumper_floor::sweep::{Direction, SweepConfig};
     let dir = match direction {
         "up" => Direction::Up,
         "down" => Direction::Down,
@@ -906,10 +906,12 @@ fn sweep_fn<'py>(
                 tolerance,
             };
             config.validate().py()?;
-            let s = interruptible(py, |tick| saltus::sweep::sweep(&config, tick))?;
-            let side = |pts: &[saltus::sweep::SweepPoint]| -> PyResult<Bound<'py, PyDict>> {
-                let col =
-                    |f: fn(&saltus::sweep::SweepPoint) -> f64| arr(py, pts.iter().map(f).collect());
+            let s = interruptible(py, |tick| {
+                saltus::models::jumper_floor::sweep::sweep(&config, tick)
+            })?;
+            use saltus::models::jumper_floor::sweep::SweepPoint;
+            let side = |pts: &[SweepPoint]| -> PyResult<Bound<'py, PyDict>> {
+                let col = |f: fn(&SweepPoint) -> f64| arr(py, pts.iter().map(f).collect());
                 let mut index = Vec::new();
                 let mut xy = Vec::new();
                 for (i, p) in pts.iter().enumerate() {
@@ -950,49 +952,40 @@ fn sweep_fn<'py>(
                 samples_per_period: s.scenario.run.samples_per_period,
             };
             spec.validate().py()?;
-            let order = |up: bool| -> Vec<f64> {
-                if up {
-                    mapped.clone()
-                } else {
-                    mapped.iter().rev().copied().collect()
-                }
+            let cfg = saltus::analysis::sweep::SweepConfig {
+                direction: dir,
+                ..saltus::analysis::sweep::SweepConfig::new(&name, mapped, spec)
             };
-            let run = |vals: Vec<f64>| -> PyResult<Vec<saltus::analysis::sweep::SweepPoint>> {
-                py.detach(|| saltus::analysis::sweep::sweep(&s.model, &name, &vals, &spec))
-                    .py()
-            };
-            let (up, down) = match dir {
-                Direction::Up => (run(order(true))?, vec![]),
-                Direction::Down => (vec![], run(order(false))?),
-                Direction::Both => (run(order(true))?, run(order(false))?),
-            };
+            let swept = py
+                .detach(|| saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, &|| {}))
+                .py()?;
+            let (up, down) = (swept.up, swept.down);
             let d = s.model.dim();
-            let side =
-                |pts: &[saltus::analysis::sweep::SweepPoint]| -> PyResult<Bound<'py, PyDict>> {
-                    let mut index = Vec::new();
-                    let mut xs = Vec::new();
-                    for (i, p) in pts.iter().enumerate() {
-                        for q in &p.poincare {
-                            index.push(i as u64);
-                            xs.push(q.clone());
-                        }
+            use saltus::analysis::sweep::SweepValue;
+            let side = |pts: &[SweepValue]| -> PyResult<Bound<'py, PyDict>> {
+                let mut index = Vec::new();
+                let mut xs = Vec::new();
+                for (i, p) in pts.iter().enumerate() {
+                    for q in &p.kept.poincare {
+                        index.push(i as u64);
+                        xs.push(q.clone());
                     }
-                    let col = |f: fn(&saltus::analysis::sweep::SweepPoint) -> f64| {
-                        arr(py, pts.iter().map(f).collect())
-                    };
-                    items!(py;
-                        "value" => col(|p| p.value),
-                        "period" => pts.iter().map(|p| p.period as u64).collect::<Vec<_>>().into_pyarray(py),
-                        "regime" => pts.iter().map(|p| label(&p.regime)).collect::<Vec<_>>(),
-                        "lambda1" => col(|p| p.lambda1),
-                        "events_per_period" => col(|p| p.events_per_period),
-                        "contact_fraction" => arr2(py, &pts.iter().map(|p| p.contact_fraction.clone()).collect::<Vec<_>>(), s.model.surfaces()),
-                        "max_abs_state" => arr2(py, &pts.iter().map(|p| p.max_abs_state.clone()).collect::<Vec<_>>(), d),
-                        "max_abs_rate" => arr2(py, &pts.iter().map(|p| p.max_abs_rate.clone()).collect::<Vec<_>>(), d),
-                        "point_index" => index.into_pyarray(py),
-                        "poincare" => arr2(py, &xs, d),
-                    )
-                };
+                }
+                let col = |f: fn(&SweepValue) -> f64| arr(py, pts.iter().map(f).collect());
+                let rows = |f: fn(&SweepValue) -> Vec<f64>| pts.iter().map(f).collect::<Vec<_>>();
+                items!(py;
+                    "value" => col(|p| p.value),
+                    "period" => pts.iter().map(|p| p.kept.period as u64).collect::<Vec<_>>().into_pyarray(py),
+                    "regime" => pts.iter().map(|p| label(&p.kept.regime)).collect::<Vec<_>>(),
+                    "lambda1" => col(|p| p.kept.lambda1()),
+                    "events_per_period" => col(|p| p.kept.history.events_per_period()),
+                    "contact_fraction" => arr2(py, &rows(|p| p.kept.history.contact_fraction()), s.model.surfaces()),
+                    "max_abs_state" => arr2(py, &rows(|p| p.kept.max_abs_state.clone()), d),
+                    "max_abs_rate" => arr2(py, &rows(|p| p.kept.max_abs_rate.clone()), d),
+                    "point_index" => index.into_pyarray(py),
+                    "poincare" => arr2(py, &xs, d),
+                )
+            };
             items!(py;
                 "param" => name.clone(),
                 "asked" => param,
@@ -1337,7 +1330,7 @@ fn regime_map<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     match model_of(base)? {
         Model::Floor(p) => {
-            use saltus::regime::{Axis, MapConfig};
+            use saltus::models::jumper_floor::map::{Axis, MapConfig};
             let axis = |a: &AxisSpec| -> PyResult<Axis> {
                 Ok(Axis {
                     param: param_2d(&a.0)?,
@@ -1358,15 +1351,16 @@ fn regime_map<'py>(
             };
             cfg.validate().py()?;
             let rows = rows_of(shard, cfg.y.n, |k, n| {
-                saltus::regime::shard_rows(&cfg, k, n)
+                saltus::models::jumper_floor::map::shard_rows(&cfg, k, n)
             })?;
             let cells = interruptible(py, |tick| {
-                saltus::regime::compute_rows(&cfg, rows.clone(), tick)
+                saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), tick)
             })?;
-            let text = saltus::regime::to_text(&cfg, &cells);
+            let text = saltus::models::jumper_floor::map::to_text(&cfg, &cells);
             let (ny, nx) = (cells.len(), cfg.x.n);
-            let flat: Vec<&saltus::regime::Cell> = cells.iter().flatten().collect();
-            let grid = |f: &dyn Fn(&saltus::regime::Cell) -> f64| {
+            use saltus::models::jumper_floor::map::Cell;
+            let flat: Vec<&Cell> = cells.iter().flatten().collect();
+            let grid = |f: &dyn Fn(&Cell) -> f64| {
                 Array2::from_shape_vec((ny, nx), flat.iter().map(|c| f(c)).collect())
                     .expect("whole rows")
                     .into_pyarray(py)
@@ -1454,7 +1448,7 @@ fn merge_maps(py: Python<'_>, texts: Vec<String>, names: Option<Vec<String>>) ->
             .zip(&texts)
             .map(|(n, t)| (n.as_str(), t.as_str()))
             .collect();
-        saltus::analysis::map::merge_any_named(&shards)
+        saltus::models::jumper_floor::map::merge_any_named(&shards)
     })
     .py()
 }
@@ -1468,7 +1462,7 @@ type Range3 = (f64, f64, usize);
 /// A basin grid of either model: the paper's `z` x `zdot`, or a scenario's slice through two
 /// state components (the others at the scenario's initial state).
 enum BasinGrid {
-    Floor(saltus::regime::BasinConfig),
+    Floor(saltus::models::jumper_floor::map::BasinConfig),
     Crowd(Arc<Loaded>, saltus::analysis::map::BasinConfig),
 }
 
@@ -1487,7 +1481,7 @@ fn basin_grid(
                     "slice is for a scenario; the paper's model's grid is z x zdot",
                 ));
             }
-            let cfg = saltus::regime::BasinConfig {
+            let cfg = saltus::models::jumper_floor::map::BasinConfig {
                 params,
                 z,
                 zdot,
@@ -1538,8 +1532,9 @@ impl BasinGrid {
     fn rows(&self, py: Python<'_>, rows: std::ops::Range<usize>) -> PyResult<String> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let v =
-                    interruptible(py, |tick| saltus::regime::basin_signatures(cfg, rows, tick))?;
+                let v = interruptible(py, |tick| {
+                    saltus::models::jumper_floor::map::basin_signatures(cfg, rows, tick)
+                })?;
                 serde_json::to_string(&v).map_err(json_err)
             }
             BasinGrid::Crowd(s, cfg) => {
@@ -1562,7 +1557,9 @@ impl BasinGrid {
         }
         match self {
             BasinGrid::Floor(cfg) => {
-                let b = saltus::regime::basins_from_signatures(cfg, &all(parts)?).py()?;
+                let b =
+                    saltus::models::jumper_floor::map::basins_from_signatures(cfg, &all(parts)?)
+                        .py()?;
                 floor_basins(py, &b)
             }
             BasinGrid::Crowd(s, cfg) => {
@@ -1577,7 +1574,9 @@ impl BasinGrid {
     fn whole<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let b = interruptible(py, |tick| saltus::regime::basins(cfg, tick))?;
+                let b = interruptible(py, |tick| {
+                    saltus::models::jumper_floor::map::basins(cfg, tick)
+                })?;
                 floor_basins(py, &b)
             }
             BasinGrid::Crowd(s, cfg) => {
@@ -1590,7 +1589,10 @@ impl BasinGrid {
     }
 }
 
-fn floor_basins<'py>(py: Python<'py>, b: &saltus::regime::Basins) -> PyResult<Bound<'py, PyDict>> {
+fn floor_basins<'py>(
+    py: Python<'py>,
+    b: &saltus::models::jumper_floor::map::Basins,
+) -> PyResult<Bound<'py, PyDict>> {
     let (nz, nv) = (b.config.z.2, b.config.zdot.2);
     let (zs, zdots) = b.config.grid();
     let attractors = PyList::empty(py);

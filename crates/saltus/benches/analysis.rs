@@ -6,7 +6,6 @@ use saltus::model::{Params, State};
 use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_orbit};
 use saltus::models::jumper_floor::orbit::find;
 use saltus::simulate::RunConfig;
-use saltus::sweep::SweepParam;
 use std::hint::black_box;
 
 fn analysis(c: &mut Criterion) {

@@ -3,8 +3,8 @@
 //! `cargo bench -p saltus --bench map` (about ten runs: several minutes).
 use criterion::{Criterion, criterion_group, criterion_main};
 use saltus::model::{Admissibility, Params};
-use saltus::regime::{Axis, MapConfig, compute_rows};
-use saltus::sweep::SweepParam;
+use saltus::models::jumper_floor::map::{Axis, MapConfig, compute_rows};
+use saltus::models::jumper_floor::sweep::SweepParam;
 use std::hint::black_box;
 
 fn config(n: usize) -> MapConfig {

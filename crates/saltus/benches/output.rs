@@ -4,7 +4,7 @@
 //! comparison, as the CLI wrote it before (the `csv` crate, one `String` per field).
 use criterion::{Criterion, criterion_group, criterion_main};
 use saltus::model::{Admissibility, Params};
-use saltus::sweep::{Direction, Sweep, SweepConfig, SweepParam, sweep};
+use saltus::models::jumper_floor::sweep::{Direction, Sweep, SweepConfig, SweepParam, sweep};
 use std::hint::black_box;
 use std::io::Write;
 

@@ -3,7 +3,7 @@
 //! Issue #4 target: at most 1 s on this 2-core machine.
 use criterion::{Criterion, criterion_group, criterion_main};
 use saltus::model::{Admissibility, Params};
-use saltus::sweep::{Direction, SweepConfig, SweepParam, sweep};
+use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam, sweep};
 use std::hint::black_box;
 
 fn fig6(c: &mut Criterion) {

@@ -26,9 +26,8 @@
 //! | periodic orbits, Floquet multipliers, period doublings (the paper's record) | [`models::jumper_floor::orbit`] |
 //! | pseudo-arclength continuation, bifurcation location, the cascade (the paper's record) | [`models::jumper_floor::continuation`] |
 //! | runs: statistics, dense samples | [`simulate`] |
-//! | Lyapunov exponents, regime classification | [`lyapunov`] |
-//! | parameter-plane regime maps, shards, basins of attraction | [`regime`] |
-//! | bifurcation sweeps with continued initial conditions | [`sweep`] |
+//! | Lyapunov exponents | [`lyapunov`] |
+//! | regime labels; bifurcation sweeps; parameter-plane regime maps, shards, basins of attraction (the paper's records: [`models::jumper_floor::sweep`], [`models::jumper_floor::map`]) | [`analysis`] |
 //! | boundary crises from escape-time statistics, hysteresis | [`crisis`] |
 //! | figures (PNG, SVG; feature `plot`, on by default) | `plot` |
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
@@ -73,7 +72,6 @@ pub mod bobbing;
 pub mod crisis;
 pub mod engine;
 pub mod error;
-mod grid;
 pub mod jumping;
 pub mod lyapunov;
 pub mod model;
@@ -82,14 +80,12 @@ pub mod models;
 pub mod plot;
 pub mod poincare;
 pub mod propagate;
-pub mod regime;
 #[cfg(feature = "plot")]
 pub mod reproduce;
 pub mod scenario;
 pub mod series;
 pub mod simulate;
 pub mod study;
-pub mod sweep;
 pub mod table;
 pub mod typical;
 pub mod units;

@@ -16,19 +16,7 @@ use crate::simulate::RunConfig;
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-/// Above this largest exponent (per forcing period) motion counts as chaotic.
-pub const CHAOS_THRESHOLD: f64 = 0.01;
-
-/// The bar a largest exponent (per period) must exceed to count as chaotic:
-/// [`CHAOS_THRESHOLD`], or three standard errors where that is larger (the threshold alone
-/// where the error is not known, NaN). The one rule of the 2-D and the generic labels.
-pub(crate) fn chaos_bar(lambda1_stderr: f64) -> f64 {
-    if lambda1_stderr.is_finite() {
-        CHAOS_THRESHOLD.max(3.0 * lambda1_stderr)
-    } else {
-        CHAOS_THRESHOLD
-    }
-}
+pub use crate::analysis::classify::{CHAOS_THRESHOLD, Classified};
 
 /// Lyapunov exponents of one run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,82 +45,6 @@ pub struct Exponents {
     pub history: History,
     /// Exact extremes of `z` and `f` over the kept periods (with [`exponents_with_extremes`]).
     pub extremes: Option<crate::simulate::Extremes>,
-}
-
-/// The regime of a motion, from its periodicity and largest Lyapunov exponent.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(tag = "kind", content = "period", rename_all = "kebab-case")]
-pub enum Classified {
-    /// In contact the whole time: no flight.
-    Bobbing,
-    /// In flight the whole time: no contact (and so no events).
-    Airborne,
-    /// Period-`n` jumping (`lambda1 < 0`).
-    Periodic(usize),
-    /// `lambda1` above [`CHAOS_THRESHOLD`] per period (and three standard errors).
-    Chaotic,
-    /// No period up to 64 and `lambda1` not above the threshold: long-period or quasi-periodic
-    /// (or not yet converged).
-    LongPeriod,
-}
-
-impl Classified {
-    /// A short label.
-    pub fn label(&self) -> String {
-        match self {
-            Classified::Bobbing => "bobbing".into(),
-            Classified::Airborne => "airborne".into(),
-            Classified::Periodic(n) => format!("P{n}"),
-            Classified::Chaotic => "chaotic".into(),
-            Classified::LongPeriod => "long-period".into(),
-        }
-    }
-
-    /// The regime of a [`Classified::label`]: its inverse (`P<n>` for `1 <= n <= 64`).
-    pub fn from_label(label: &str) -> Option<Classified> {
-        Some(match label {
-            "bobbing" => Classified::Bobbing,
-            "airborne" => Classified::Airborne,
-            "chaotic" => Classified::Chaotic,
-            "long-period" => Classified::LongPeriod,
-            p => {
-                let n = p.strip_prefix('P')?;
-                // The canonical spelling only: no sign, no leading zeros.
-                if n.starts_with('0') || !n.bytes().all(|b| b.is_ascii_digit()) {
-                    return None;
-                }
-                let n: usize = n.parse().ok()?;
-                if !(1..=crate::poincare::MAX_PERIOD).contains(&n) {
-                    return None;
-                }
-                Classified::Periodic(n)
-            }
-        })
-    }
-
-    /// A sentence-like description: `bobbing (no flight)`, `airborne (no contact)`,
-    /// `period-n jumping`, `chaotic jumping`, `long-period jumping`.
-    pub fn description(&self) -> String {
-        match self {
-            Classified::Bobbing => "bobbing (no flight)".into(),
-            Classified::Airborne => "airborne (no contact)".into(),
-            Classified::Periodic(n) => format!("period-{n} jumping"),
-            Classified::Chaotic => "chaotic jumping".into(),
-            Classified::LongPeriod => "long-period jumping".into(),
-        }
-    }
-
-    /// A small integer code for maps: 0 bobbing, n for P-n, 100 chaotic, 101 long-period,
-    /// 102 airborne.
-    pub fn code(&self) -> u32 {
-        match self {
-            Classified::Bobbing => 0,
-            Classified::Airborne => 102,
-            Classified::Periodic(n) => *n as u32,
-            Classified::Chaotic => 100,
-            Classified::LongPeriod => 101,
-        }
-    }
 }
 
 impl Exponents {
@@ -202,31 +114,23 @@ impl History {
     }
 }
 
-/// The one place a regime label is decided, from the contact/flight history of the kept
-/// periods, the largest exponent per period with its standard error, and the periodicity of the
-/// Poincare sequence (0 for none):
-/// - bobbing: in contact the whole time (no flight at all);
-/// - airborne: in flight the whole time (no contact at all);
-/// - otherwise jumping (both contact and flight): chaotic if `lambda1` exceeds both
-///   [`CHAOS_THRESHOLD`] and three standard errors, else P-n, else long-period.
+/// The regime label of the kept periods from their contact/flight history, the largest
+/// exponent per period with its standard error, and the periodicity of the Poincare sequence
+/// (0 for none): the rule of [`crate::analysis::classify::regime_of`] (bobbing without flight,
+/// airborne without contact, else chaotic, P-n or long-period).
 pub fn classify(
     history: &History,
     lambda1_per_period: f64,
     stderr: f64,
     period: usize,
 ) -> Classified {
-    let bar = chaos_bar(stderr);
-    if history.flight_time == 0.0 {
-        Classified::Bobbing
-    } else if history.contact_time == 0.0 {
-        Classified::Airborne
-    } else if lambda1_per_period > bar {
-        Classified::Chaotic
-    } else if period > 0 {
-        Classified::Periodic(period)
-    } else {
-        Classified::LongPeriod
-    }
+    crate::analysis::classify::regime_of(
+        history.flight_time == 0.0,
+        history.contact_time == 0.0,
+        lambda1_per_period,
+        stderr,
+        period,
+    )
 }
 
 /// The regime of a [`crate::simulate::Run`]'s kept periods, by [`classify`], with the largest

@@ -4,8 +4,8 @@
 
 use crate::error::{Error, Result};
 use crate::model::Phase;
+use crate::models::jumper_floor::sweep::Sweep;
 use crate::simulate::Run;
-use crate::sweep::Sweep;
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -712,8 +712,8 @@ fn cont_params(
     cont.config.param.apply(cont.config.base, value)
 }
 
-fn regime_colour(r: &crate::lyapunov::Classified) -> (RGBColor, String) {
-    use crate::lyapunov::Classified;
+fn regime_colour(r: &crate::analysis::classify::Classified) -> (RGBColor, String) {
+    use crate::analysis::classify::Classified;
     match r {
         Classified::Bobbing => (RGBColor(190, 190, 190), "bobbing".into()),
         Classified::Airborne => (RGBColor(188, 189, 34), "airborne (no contact)".into()),
@@ -730,8 +730,8 @@ fn regime_colour(r: &crate::lyapunov::Classified) -> (RGBColor, String) {
 /// A regime map: each grid point coloured by its regime, the closed-form grazing curve where one
 /// axis is `eta`, and black dots on the admissibility boundary (`f >= f_limit` on one side).
 pub fn regime_map(
-    cfg: &crate::regime::MapConfig,
-    rows: &[Vec<crate::regime::Cell>],
+    cfg: &crate::models::jumper_floor::map::MapConfig,
+    rows: &[Vec<crate::models::jumper_floor::map::Cell>],
     title: &str,
     path: &Path,
 ) -> Result<()> {
@@ -744,8 +744,8 @@ pub fn regime_map(
 
 fn draw_regime_map<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    cfg: &crate::regime::MapConfig,
-    rows: &[Vec<crate::regime::Cell>],
+    cfg: &crate::models::jumper_floor::map::MapConfig,
+    rows: &[Vec<crate::models::jumper_floor::map::Cell>],
     title: &str,
 ) -> DrawResult
 where
@@ -790,7 +790,7 @@ where
         }
     }
     // Admissibility boundary.
-    let grid: std::collections::HashMap<(usize, usize), &crate::regime::Cell> =
+    let grid: std::collections::HashMap<(usize, usize), &crate::models::jumper_floor::map::Cell> =
         rows.iter().flatten().map(|c| ((c.ix, c.iy), c)).collect();
     let edge = rows.iter().flatten().filter(|c| {
         [(c.ix + 1, c.iy), (c.ix, c.iy + 1)]
@@ -839,7 +839,11 @@ where
 }
 
 /// A basin plot: each initial condition `(z, z')` coloured by the attractor it goes to.
-pub fn basin_map(b: &crate::regime::Basins, title: &str, path: &Path) -> Result<()> {
+pub fn basin_map(
+    b: &crate::models::jumper_floor::map::Basins,
+    title: &str,
+    path: &Path,
+) -> Result<()> {
     render(
         path,
         |root| draw_basins(root, b, title),
@@ -849,7 +853,7 @@ pub fn basin_map(b: &crate::regime::Basins, title: &str, path: &Path) -> Result<
 
 fn draw_basins<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    b: &crate::regime::Basins,
+    b: &crate::models::jumper_floor::map::Basins,
     title: &str,
 ) -> DrawResult
 where
@@ -910,7 +914,7 @@ where
 
 /// The colour and legend of a regime label of [`crate::assess::RegimeReport`].
 fn label_colour(label: &str) -> (RGBColor, String) {
-    use crate::lyapunov::Classified;
+    use crate::analysis::classify::Classified;
     let c = match label {
         "bobbing" => Classified::Bobbing,
         "airborne" => Classified::Airborne,

@@ -4,9 +4,11 @@
 use crate::bobbing::grazing_eta;
 use crate::error::{Error, Result};
 use crate::model::{Admissibility, Params, State};
+use crate::models::jumper_floor::sweep::{
+    Direction, Regime, Sweep, SweepConfig, SweepParam, SweepPoint,
+};
 use crate::plot;
 use crate::simulate::{Run, RunConfig, simulate};
-use crate::sweep::{Direction, Regime, Sweep, SweepConfig, SweepParam, SweepPoint};
 use crate::units::Units;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -127,16 +129,20 @@ impl ReproduceConfig {
                 Ok(())
             }
         };
-        limit("sweep_steps", self.sweep_steps, crate::sweep::MAX_STEPS)?;
+        limit(
+            "sweep_steps",
+            self.sweep_steps,
+            crate::models::jumper_floor::sweep::MAX_STEPS,
+        )?;
         limit(
             "basin grid points",
             self.basin_points.saturating_mul(self.basin_points),
-            crate::regime::MAX_CELLS,
+            crate::models::jumper_floor::map::MAX_CELLS,
         )?;
         limit(
             "map grid points",
             self.map_points.saturating_mul(self.map_points),
-            crate::regime::MAX_CELLS,
+            crate::models::jumper_floor::map::MAX_CELLS,
         )
     }
 }
@@ -217,13 +223,13 @@ fn figure(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
 }
 
 /// The amplitude sweep at `omega`: the paper's experiment (both directions, the fixed transient)
-/// or, with `auto`, up only with an automatic transient ([`crate::sweep::AutoTransient`]).
+/// or, with `auto`, up only with an automatic transient ([`crate::models::jumper_floor::sweep::AutoTransient`]).
 fn amplitude_sweep(
     omega: f64,
     cfg: &ReproduceConfig,
-    auto: Option<crate::sweep::AutoTransient>,
+    auto: Option<crate::models::jumper_floor::sweep::AutoTransient>,
 ) -> Result<Sweep> {
-    crate::sweep::sweep_with(
+    crate::models::jumper_floor::sweep::sweep_with(
         &SweepConfig {
             param: SweepParam::Eta,
             from: 0.0,
@@ -388,8 +394,8 @@ struct Found {
 /// its points (its extremes and admissibility).
 fn census(eta: f64, points: usize, periods: u64) -> Result<Vec<Found>> {
     let params = Params::new(GAMMA, 0.9, eta)?;
-    let b = crate::regime::basins(
-        &crate::regime::BasinConfig {
+    let b = crate::models::jumper_floor::map::basins(
+        &crate::models::jumper_floor::map::BasinConfig {
             params,
             z: (-4.0, 4.0, points),
             zdot: (-8.0, 8.0, points),
@@ -722,7 +728,13 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                         .map(|&w| amplitude_sweep(w, cfg, None))
                         .collect::<Result<Vec<_>>>()
                 },
-                || amplitude_sweep(0.9, cfg, Some(crate::sweep::AutoTransient::default())),
+                || {
+                    amplitude_sweep(
+                        0.9,
+                        cfg,
+                        Some(crate::models::jumper_floor::sweep::AutoTransient::default()),
+                    )
+                },
             )
         },
         || {
@@ -1015,8 +1027,8 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         k = cfg.basin_transient / 10
     );
     for (i, eta) in [2.405, 2.41, 2.415].into_iter().enumerate() {
-        let b = crate::regime::basins(
-            &crate::regime::BasinConfig {
+        let b = crate::models::jumper_floor::map::basins(
+            &crate::models::jumper_floor::map::BasinConfig {
                 params: Params::new(GAMMA, 0.9, eta)?,
                 z: (-6.0, 6.0, cfg.basin_points),
                 zdot: (-6.0, 6.0, cfg.basin_points),
@@ -1080,14 +1092,14 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         }
     };
     let crisis_bracket = crisis.as_ref().and_then(|c| c.crisis);
-    let map_cfg = crate::regime::MapConfig {
-        x: crate::regime::Axis {
+    let map_cfg = crate::models::jumper_floor::map::MapConfig {
+        x: crate::models::jumper_floor::map::Axis {
             param: SweepParam::Omega,
             from: 0.5,
             to: 1.5,
             n: cfg.map_points,
         },
-        y: crate::regime::Axis {
+        y: crate::models::jumper_floor::map::Axis {
             param: SweepParam::Eta,
             from: 0.0,
             to: 3.0,
@@ -1100,7 +1112,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         admissibility: Admissibility::default(),
         tolerance: 1e-6,
     };
-    let rows = crate::regime::compute_rows(&map_cfg, 0..map_cfg.y.n, &|| {})?;
+    let rows = crate::models::jumper_floor::map::compute_rows(&map_cfg, 0..map_cfg.y.n, &|| {})?;
     let path = dir.join("regime-map.png");
     figure(&path, |p| {
         plot::regime_map(
@@ -1117,7 +1129,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
          Lyapunov exponent; chaotic above lambda1 = {} per period), with the closed-form grazing \
          curve and the admissibility boundary f = -5. Near resonance at high amplitude there is no \
          stable period-1 jumping, as the paper concludes.\n\n![map](regime-map.png)\n",
-        crate::lyapunov::CHAOS_THRESHOLD,
+        crate::analysis::classify::CHAOS_THRESHOLD,
         n = cfg.map_points
     );
 
@@ -1222,7 +1234,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 "continuation of the period-1 orbit (Newton with the exact Jacobian), the multiplier crossing -1 located to 1e-10; the sweep changes label {} with the paper's 200-period transient, and {} with an automatic one (run on until the Poincare points have converged or the largest exponent has settled, up to {} periods)",
                 fmt_bracket(pd_bracket),
                 fmt_bracket(pd_bracket_auto),
-                crate::sweep::DEFAULT_AUTO_CAP
+                crate::models::jumper_floor::sweep::DEFAULT_AUTO_CAP
             ),
             why: "agrees to the paper's two decimals; with the fixed transient the sweep labels P2 early because near the doubling the orbit converges too slowly (its multiplier is near -1)".into(),
         },

@@ -9,7 +9,6 @@ use saltus::models::jumper_floor::continuation::{
 };
 use saltus::models::jumper_floor::orbit::find;
 use saltus::simulate::{RunConfig, simulate};
-use saltus::sweep::SweepParam;
 
 const FEIGENBAUM: f64 = 4.669_201_609;
 

@@ -3,11 +3,12 @@
 use saltus::lyapunov::{CHAOS_THRESHOLD, Classified, exponents};
 use saltus::model::{Admissibility, Params, State};
 use saltus::models::jumper_floor::orbit::find;
-use saltus::regime::{
+use saltus::models::jumper_floor::map::{
     Axis, BasinConfig, MapConfig, basins, compute_rows, merge, shard_rows, to_text,
 };
+use saltus::models::jumper_floor::sweep::SweepParam;
+use saltus::orbit::find;
 use saltus::simulate::RunConfig;
-use saltus::sweep::SweepParam;
 
 fn run(periods: u64) -> RunConfig {
     RunConfig {
@@ -141,7 +142,7 @@ fn a_single_attractor_gives_a_uniform_basin() {
 /// the basins of one run, on a grid with two attractors (the explosion at eta = 2.41).
 #[test]
 fn basins_from_blocks_of_rows_are_the_whole_basins() {
-    use saltus::regime::{basin_signatures, basins_from_signatures};
+    use saltus::models::jumper_floor::map::{basin_signatures, basins_from_signatures};
     let cfg = BasinConfig {
         params: Params::new(0.1, 0.9, 2.41).unwrap(),
         z: (-6.0, 6.0, 7),

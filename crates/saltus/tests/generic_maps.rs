@@ -24,17 +24,23 @@ fn coupled() -> JumperStructure {
     JumperStructure::new(shaken(1.0, 1.6, 0.05, Group::passive(0.1, 0.1), 1.8)).unwrap()
 }
 
-/// (a) The generic sweep in `eta` on the paper's model against `saltus::sweep`: the same
-/// Poincare points (to 1e-12, relative to max(1, |x|)) and the same labels.
+/// (a) The sweep in `eta` on the paper's model (the generic sweep, and the paper's record of it)
+/// against code written apart from it: the Poincare points bit for bit against the 2-D
+/// stroboscopic map of `saltus::poincare` (the 2-D propagator), continued from value to value;
+/// the label and `lambda1` against `saltus::lyapunov` on the same run; the exact extremes, the
+/// admissibility and the period against the summary of `saltus::simulate` on the same run.
 #[test]
-fn sweep_matches_the_2d_sweep() {
+fn sweep_matches_the_2d_section_and_runs() {
+    use saltus::model::State;
+    use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam};
+    use saltus::simulate::RunConfig;
     let base = Params::new(0.1, 0.9, 0.2).unwrap();
-    let cfg2 = saltus::sweep::SweepConfig {
-        param: saltus::sweep::SweepParam::Eta,
+    let cfg2 = SweepConfig {
+        param: SweepParam::Eta,
         from: 0.2,
         to: 3.0,
         steps: 15,
-        direction: saltus::sweep::Direction::Up,
+        direction: Direction::Up,
         base,
         transient: 150,
         keep: 40,
@@ -42,37 +48,52 @@ fn sweep_matches_the_2d_sweep() {
         tolerance: 1e-6,
     };
     let values = cfg2.values();
-    let old = saltus::sweep::sweep_values(&cfg2, &values, &|| {}).unwrap();
+    let paper = saltus::models::jumper_floor::sweep::sweep(&cfg2, &|| {}).unwrap();
     let sys = JumperFloor::new(base).unwrap();
     let new = sweep::sweep(&sys, "eta", &values, &spec(150, 40)).unwrap();
-    assert_eq!(old.len(), new.len());
-    let mut worst: f64 = 0.0;
+    assert_eq!((paper.up.len(), new.len()), (values.len(), values.len()));
+    let run = RunConfig::poincare_only(150, 40, Admissibility::default(), 1e-6);
+    let mut start = [-1.0, 0.0];
     let mut labels = std::collections::BTreeSet::new();
-    for (a, b) in old.iter().zip(&new) {
-        assert_eq!(a.value, b.value);
-        assert_eq!(a.poincare.len(), b.poincare.len());
-        for (p, q) in a.poincare.iter().zip(&b.poincare) {
-            for i in 0..2 {
-                worst = worst.max((p[i] - q[i]).abs() / p[i].abs().max(1.0));
-            }
+    for ((&v, a), b) in values.iter().zip(&paper.up).zip(&new) {
+        let p = Params::new(0.1, 0.9, v).unwrap();
+        assert_eq!((a.value, b.value), (v, v));
+        assert_eq!(a.poincare.len(), 40);
+        for (j, q) in a.poincare.iter().enumerate() {
+            let image = saltus::poincare::map_n(p, 0.0, start, 151 + j as u32).point;
+            assert_eq!(image, *q, "eta = {v}, point {j}");
+            assert_eq!(b.poincare[j], q.to_vec());
         }
-        assert_eq!(a.regime, b.regime, "eta = {}", a.value);
-        assert_eq!(a.period, b.period, "eta = {}", a.value);
-        assert!((a.events_per_period - b.events_per_period).abs() < 1e-12);
-        assert!((a.lambda1 - b.lambda1).abs() < 1e-9, "eta = {}", a.value);
-        labels.insert(b.regime.label());
+        let s0 = State::new(0.0, start[0], start[1]).unwrap();
+        let e = saltus::lyapunov::exponents(p, s0, &run).unwrap();
+        assert_eq!(a.regime, e.classify(1e-6), "eta = {v}");
+        assert_eq!(a.lambda1.to_bits(), e.exponents_per_period[0].to_bits());
+        assert_eq!(
+            (b.regime, b.period, b.lambda1),
+            (a.regime, a.period, a.lambda1)
+        );
+        assert_eq!(b.events_per_period, a.events_per_period);
+        let s = saltus::simulate::simulate(p, s0, &run).unwrap().summary;
+        assert_eq!(
+            (a.f_min, a.f_max, a.z_min, a.z_max),
+            (s.f_min, s.f_max, s.z_min, s.z_max),
+            "eta = {v}"
+        );
+        assert_eq!(a.admissible, s.admissible);
+        assert_eq!(a.period, s.period);
+        assert_eq!(a.events_per_period, s.events_per_period);
+        start = *a.poincare.last().unwrap();
+        labels.insert(a.regime.label());
     }
-    eprintln!("generic vs 2-D sweep: worst {worst:e}, labels {labels:?}");
-    assert!(worst <= 1e-12, "worst Poincare difference {worst:e}");
     assert!(
         labels.len() >= 2,
         "the sweep should cross regimes: {labels:?}"
     );
-    // Dense samples give max |z| from below, close to the 2-D sweep's exact extremes.
+    // Dense samples give max |z| from below, close to the exact extremes.
     let mut dense = spec(150, 40);
     dense.samples_per_period = 4000;
     let sampled = sweep::sweep(&sys, "eta", &values[..4], &dense).unwrap();
-    for (a, b) in old.iter().zip(&sampled) {
+    for (a, b) in paper.up.iter().zip(&sampled) {
         let exact = a.z_max.abs().max(a.z_min.abs());
         let m = b.max_abs_state[0];
         assert!(
@@ -103,20 +124,23 @@ fn sweep_hook_sees_the_kept_segments() {
     assert_eq!(pts[0].max_abs_state.len(), 4);
 }
 
-/// (b) The generic map on the paper's model over (omega, eta) against `saltus::regime`: the
-/// same labels on the same grid with the same transient.
+/// (b) The map on the paper's model over (omega, eta) (the generic map, and the paper's record
+/// of it) against `saltus::lyapunov` with extremes, run cell by cell along each row from the
+/// previous cell's last Poincare point: the same labels, `lambda1` and exact `min f`, `max z`.
 #[test]
-fn map_matches_the_2d_map() {
+fn map_matches_the_lyapunov_runs() {
+    use saltus::model::State;
+    use saltus::simulate::RunConfig;
     let base = Params::new(0.1, 0.9, 1.0).unwrap();
-    let cfg2 = saltus::regime::MapConfig {
-        x: saltus::regime::Axis {
-            param: saltus::sweep::SweepParam::Omega,
+    let cfg2 = saltus::models::jumper_floor::map::MapConfig {
+        x: saltus::models::jumper_floor::map::Axis {
+            param: saltus::model::SweepParam::Omega,
             from: 0.6,
             to: 1.6,
             n: 5,
         },
-        y: saltus::regime::Axis {
-            param: saltus::sweep::SweepParam::Eta,
+        y: saltus::models::jumper_floor::map::Axis {
+            param: saltus::model::SweepParam::Eta,
             from: 0.3,
             to: 2.5,
             n: 4,
@@ -128,7 +152,7 @@ fn map_matches_the_2d_map() {
         admissibility: Admissibility::default(),
         tolerance: 1e-6,
     };
-    let old = saltus::regime::compute_rows(&cfg2, 0..4, &|| {}).unwrap();
+    let paper = saltus::models::jumper_floor::map::compute_rows(&cfg2, 0..4, &|| {}).unwrap();
     let sys = JumperFloor::new(base).unwrap();
     let cfg = MapConfig {
         x: Axis::new("omega", 0.6, 1.6, 5),
@@ -137,14 +161,28 @@ fn map_matches_the_2d_map() {
         fresh: false,
     };
     let new = map::compute(&sys, &cfg, &|| {}).unwrap();
-    for (ra, rb) in old.iter().zip(&new) {
+    let run = RunConfig::poincare_only(120, 40, Admissibility::default(), 1e-6);
+    let mut labels = std::collections::BTreeSet::new();
+    for (ra, rb) in paper.iter().zip(&new) {
+        let mut start = State::at_rest(0.0);
         for (a, b) in ra.iter().zip(rb) {
             assert_eq!((a.ix, a.iy), (b.ix, b.iy));
             assert_eq!((a.x, a.y), (b.x, b.y));
             assert_eq!(a.regime, b.regime, "cell ({}, {})", a.x, a.y);
-            assert_eq!(a.regime.code(), b.regime.code());
+            assert_eq!(a.lambda1.to_bits(), b.lambda1.to_bits());
+            let p = Params::new(0.1, a.x, a.y).unwrap();
+            let e = saltus::lyapunov::exponents_with_extremes(p, start, &run).unwrap();
+            let ex = e.extremes.unwrap();
+            assert_eq!(a.regime, e.classify(1e-6), "cell ({}, {})", a.x, a.y);
+            assert_eq!(a.lambda1.to_bits(), e.exponents_per_period[0].to_bits());
+            assert_eq!((a.f_min, a.z_max), (ex.f_min, ex.z_max));
+            assert_eq!(a.admissible, ex.f_min >= -5.0 && ex.z_min >= -12.8);
+            let last = e.poincare.last().unwrap();
+            start = State::new(0.0, last[0], last[1]).unwrap();
+            labels.insert(a.regime.label());
         }
     }
+    assert!(labels.len() >= 3, "{labels:?}");
 }
 
 fn coupled_map_cfg() -> MapConfig {

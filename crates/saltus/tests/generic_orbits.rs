@@ -15,7 +15,6 @@ use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_orbit};
 use saltus::models::jumper_structure::{Group, JumperStructure};
 use saltus::propagate::Propagator;
-use saltus::sweep::SweepParam;
 use saltus::system::{BitSet, Contact, Dynamic, Hybrid};
 
 /// The paper's attractor at `tau = 0` after 2000 periods from rest.

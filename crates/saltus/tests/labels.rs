@@ -3,9 +3,9 @@
 
 use saltus::lyapunov::{Classified, classify_run, exponents};
 use saltus::model::{Admissibility, Params, State};
-use saltus::regime::{Axis, MapConfig, compute_rows};
+use saltus::models::jumper_floor::map::{Axis, MapConfig, compute_rows};
+use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam, sweep};
 use saltus::simulate::{RunConfig, simulate};
-use saltus::sweep::{Direction, SweepConfig, SweepParam, sweep};
 
 fn poincare_only(transient: u64, periods: u64) -> RunConfig {
     RunConfig::poincare_only(transient, periods, Admissibility::default(), 1e-6)

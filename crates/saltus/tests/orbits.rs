@@ -8,7 +8,6 @@ use saltus::models::jumper_floor::continuation::{
 };
 use saltus::models::jumper_floor::orbit::{find, find_traced};
 use saltus::simulate::{RunConfig, simulate};
-use saltus::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
 
 fn attractor(params: Params, n: u64) -> [f64; 2] {
     let run = simulate(

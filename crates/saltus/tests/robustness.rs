@@ -103,7 +103,7 @@ fn regression_h1_motion_almost_at_rest_costs_a_few_evaluations() {
 
 #[test]
 fn regression_h1_sweep_down_to_rest_is_not_slow() {
-    use saltus::sweep::{Direction, SweepConfig, SweepParam, sweep};
+    use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam, sweep};
     let cfg = SweepConfig {
         param: SweepParam::Eta,
         from: 0.0,

@@ -2,10 +2,10 @@
 
 use saltus::bobbing::grazing_eta;
 use saltus::model::{Admissibility, Params};
+use saltus::models::jumper_floor::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
 use saltus::plot;
 use saltus::reproduce::{ReproduceConfig, reproduce};
 use saltus::simulate::{RunConfig, simulate};
-use saltus::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
 
 fn eta_sweep(from: f64, to: f64, steps: usize, direction: Direction) -> SweepConfig {
     SweepConfig {

@@ -76,7 +76,7 @@ type Spoil<C> = (&'static str, fn(&mut C));
 
 fn continuation() -> saltus::models::jumper_floor::continuation::ContinuationConfig {
     saltus::models::jumper_floor::continuation::ContinuationConfig {
-        param: saltus::sweep::SweepParam::Eta,
+        param: saltus::models::jumper_floor::sweep::SweepParam::Eta,
         from: 0.1,
         to: 1.0,
         base: Params::new(0.1, 0.9, 0.1).unwrap(),
@@ -140,7 +140,7 @@ fn configuration_structs_validate_themselves_naming_the_field() {
     }
 
     // Basins.
-    use saltus::regime::{BasinConfig, basins};
+    use saltus::models::jumper_floor::map::{BasinConfig, basins};
     let basin = BasinConfig {
         params: Params::new(0.1, 0.9, 1.0).unwrap(),
         z: (-1.0, 1.0, 3),

@@ -8,17 +8,24 @@
 //! order by one task and the rows are put in place by index, so the map (and its text) is the
 //! same whatever the number of threads. A map can be cut into shards of whole rows
 //! ([`shard_rows`]), whose texts [`merge_named`] joins into exactly the text of a single run,
-//! after checking every line as [`crate::regime::merge_named`] does for the paper's maps.
+//! after checking every line (the one check of [`ShardFormat`] texts, which the paper's maps
+//! of [`crate::models::jumper_floor::map`] share). Besides the label, a cell records what a
+//! [`Record`] asks for ([`compute_rows_with`]): the sampled maxima of `|x_i|` and `|x_i'|`
+//! (the text's columns), and each group's exact extremes of `z_k` and `f_k` with their
+//! admissibility (the paper's columns).
 //!
 //! Basins: for a grid of initial conditions on a 2-D slice of the state (two components
 //! varied, the others fixed) at `tau = 0`, the attractor each one goes to, identified by its
 //! Poincare set: short periodic ones by their points, others by the bounding box and mean of
 //! their points.
 
-use crate::analysis::classify::{Classified, RunSpec, distance, run_kept};
+use crate::analysis::classify::{Classified, Record, RunSpec, distance, run_validated};
+use crate::analysis::grid::{MAX_CELLS, check_range, grid_value};
+use crate::analysis::simulate::AdmissibilityReport;
 use crate::error::{Error, Result};
-use crate::grid::{MAX_CELLS, check_range, grid_value};
-use crate::system::{Hybrid, MAX_SURFACES, unknown_parameter};
+use crate::system::{
+    Extremes, Hybrid, MAX_SURFACES, StateVec, StructureExtremes, unknown_parameter,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -72,6 +79,33 @@ fn is_token(s: &str) -> bool {
             .all(|c| !c.is_whitespace() && !matches!(c, '=' | ':' | ',' | ';'))
 }
 
+/// Checks the plane of a map of `nx x ny` cells: two different parameters (`same`: they are
+/// the same; `y_from` names the second in the error), at most [`MAX_CELLS`] cells.
+pub(crate) fn check_plane(same: bool, y_from: f64, nx: usize, ny: usize) -> Result<()> {
+    if same {
+        return Err(Error::InvalidParameter {
+            name: "y",
+            value: y_from,
+            requirement: "the two axes must be different parameters",
+        });
+    }
+    let cells = nx.saturating_mul(ny);
+    if cells > MAX_CELLS {
+        return Err(Error::TooLarge {
+            what: "grid points",
+            requested: cells as u64,
+            limit: MAX_CELLS as u64,
+        });
+    }
+    Ok(())
+}
+
+/// The four corners `(ix, iy)` of a grid of `nx x ny` cells, where a map checks that the model
+/// accepts its parameters.
+pub(crate) fn corners(nx: usize, ny: usize) -> [(usize, usize); 4] {
+    [(0, 0), (nx - 1, ny - 1), (0, ny - 1), (nx - 1, 0)]
+}
+
 /// A regime map's configuration (the model is given beside it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MapConfig {
@@ -91,33 +125,19 @@ impl MapConfig {
     pub fn validate<S: Hybrid>(&self, sys: &S) -> Result<()> {
         self.x.validate("x")?;
         self.y.validate("y")?;
-        if self.x.param == self.y.param {
-            return Err(Error::InvalidParameter {
-                name: "y",
-                value: self.y.from,
-                requirement: "the two axes must be different parameters",
-            });
-        }
-        let cells = self.x.n.saturating_mul(self.y.n);
-        if cells > MAX_CELLS {
-            return Err(Error::TooLarge {
-                what: "grid points",
-                requested: cells as u64,
-                limit: MAX_CELLS as u64,
-            });
-        }
+        check_plane(
+            self.x.param == self.y.param,
+            self.y.from,
+            self.x.n,
+            self.y.n,
+        )?;
         let names = sys.param_names();
         for a in [&self.x, &self.y] {
             if !names.contains(&a.param) {
                 return Err(unknown_parameter(sys.name(), &a.param, &names));
             }
         }
-        for (i, j) in [
-            (0, 0),
-            (self.x.n - 1, self.y.n - 1),
-            (0, self.y.n - 1),
-            (self.x.n - 1, 0),
-        ] {
+        for (i, j) in corners(self.x.n, self.y.n) {
             self.model(sys, i, j)?;
         }
         self.run.validate()
@@ -210,17 +230,47 @@ pub struct Cell {
     pub max_abs_state: Vec<f64>,
     /// Largest `|x_i'|` of each component over the kept periods.
     pub max_abs_rate: Vec<f64>,
+    /// Each group's extremes over the kept periods (empty unless [`Record::extremes`]).
+    pub extremes: Vec<Extremes>,
+    /// The structure's extremes, where the model has one and [`Record::extremes`].
+    pub structure: Option<StructureExtremes>,
+    /// Each group's admissibility (empty unless [`Record::admissibility`]).
+    pub admissible: Vec<AdmissibilityReport>,
 }
 
-/// Computes rows `rows` of the map of `sys` (in parallel over rows; each row in order). `tick`
-/// is called after each cell.
+/// Computes rows `rows` of the map of `sys` (in parallel over rows; each row in order),
+/// recording the sampled maxima ([`Record::SAMPLED`]). `tick` is called after each cell.
 pub fn compute_rows<S: Hybrid>(
     sys: &S,
     cfg: &MapConfig,
     rows: std::ops::Range<usize>,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vec<Cell>>> {
+    compute_rows_with(sys, cfg, &Record::SAMPLED, rows, tick)
+}
+
+/// [`compute_rows`], recording what `record` asks for.
+pub fn compute_rows_with<S: Hybrid>(
+    sys: &S,
+    cfg: &MapConfig,
+    record: &Record,
+    rows: std::ops::Range<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<Cell>>> {
     cfg.validate(sys)?;
+    record.validate()?;
+    rows_validated(sys, cfg, record, rows, tick)
+}
+
+/// [`compute_rows_with`] of a map and record the caller has validated (the paper's rules allow
+/// one kept period, [`RunSpec::validate`] two).
+pub(crate) fn rows_validated<S: Hybrid>(
+    sys: &S,
+    cfg: &MapConfig,
+    record: &Record,
+    rows: std::ops::Range<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<Cell>>> {
     if rows.end > cfg.y.n || rows.start > rows.end {
         return Err(Error::InvalidParameter {
             name: "shard",
@@ -238,8 +288,8 @@ pub fn compute_rows<S: Hybrid>(
                     Some(x) if !cfg.fresh => x,
                     _ => m.rest_state(),
                 };
-                let k = run_kept(&m, &x0, &cfg.run, None)?;
-                start = k.poincare.last().cloned();
+                let k = run_validated(&m, &x0, &cfg.run, record, None)?;
+                start = k.poincare.last().map(|x| x.to_vec());
                 row.push(Cell {
                     ix,
                     iy,
@@ -252,6 +302,9 @@ pub fn compute_rows<S: Hybrid>(
                     contact_fraction: k.history.contact_fraction(),
                     max_abs_state: k.max_abs_state,
                     max_abs_rate: k.max_abs_rate,
+                    extremes: k.extremes,
+                    structure: k.structure,
+                    admissible: k.admissible,
                 });
                 tick();
             }
@@ -269,17 +322,22 @@ pub fn compute<S: Hybrid>(
     compute_rows(sys, cfg, 0..cfg.y.n, tick)
 }
 
-/// The rows of shard `k` of `n` (1-based, `--shard k/n`): a contiguous block, as
-/// [`crate::regime::shard_rows`] cuts them.
+/// The rows of shard `k` of `n` (1-based, `--shard k/n`): a contiguous block
+/// ([`shard_of`]).
 pub fn shard_rows(cfg: &MapConfig, k: usize, n: usize) -> Result<std::ops::Range<usize>> {
-    if n == 0 || k == 0 || k > n || n > cfg.y.n {
+    shard_of(cfg.y.n, k, n)
+}
+
+/// The rows of shard `k` of `n` (1-based) of a grid of `rows` rows: the contiguous block
+/// `(k - 1) rows / n .. k rows / n`, with `1 <= k <= n <= rows`.
+pub(crate) fn shard_of(rows: usize, k: usize, n: usize) -> Result<std::ops::Range<usize>> {
+    if n == 0 || k == 0 || k > n || n > rows {
         return Err(Error::InvalidParameter {
             name: "shard",
             value: k as f64,
             requirement: "must be K/N with 1 <= K <= N <= the number of rows",
         });
     }
-    let rows = cfg.y.n;
     Ok((k - 1) * rows / n..k * rows / n)
 }
 
@@ -336,19 +394,6 @@ pub fn merge(texts: &[String]) -> Result<String> {
 /// The first line of the text of a map of any hybrid model ([`MapConfig::header`]).
 pub const HEADER_PREFIX: &str = "# saltus hybrid-map ";
 
-/// [`merge_named`] for shards of a map of either kind: of any hybrid model (their header
-/// starts with [`HEADER_PREFIX`]), or of the paper's model ([`crate::regime::merge_named`]).
-pub fn merge_any_named(shards: &[(&str, &str)]) -> Result<String> {
-    let generic = shards
-        .first()
-        .is_some_and(|(_, t)| t.starts_with(HEADER_PREFIX));
-    if generic {
-        merge_named(shards)
-    } else {
-        crate::regime::merge_named(shards)
-    }
-}
-
 /// [`merge`] of `(name, text)` pairs. Every shard is checked in full before anything is joined:
 /// the header names a valid grid and is written as [`MapConfig::header`] writes it, all shards
 /// share it, the columns are the map's, every line has every field in the form [`to_text`]
@@ -358,16 +403,37 @@ pub fn merge_any_named(shards: &[(&str, &str)]) -> Result<String> {
 /// ([`Error::Shard`]) names the shard and the 1-based line at fault; missing rows give
 /// [`Error::ShardsIncomplete`].
 pub fn merge_named(shards: &[(&str, &str)]) -> Result<String> {
+    merge_shards::<Header>(shards)
+}
+
+/// A kind of map text, whose shards [`merge_shards`] checks and joins: a header line naming the
+/// grid, a line of column names, one line per cell in row-major order.
+pub(crate) trait ShardFormat: Sized {
+    /// The column names, as the second line writes them.
+    const COLUMNS: &'static str;
+    /// The header line `header` of the shard `file`, checked (an error names line 1).
+    fn parse(file: &str, header: &str) -> Result<Self>;
+    /// The grid's `(columns, rows)`: cells per row, rows.
+    fn grid(&self) -> (usize, usize);
+    /// Checks one cell line against the grid: its `(ix, iy)`, or what is wrong with it.
+    fn check_cell(&self, line: &str) -> std::result::Result<(usize, usize), String>;
+}
+
+/// The one merge of map shards of a [`ShardFormat`]: every shard is checked in full before
+/// anything is joined (the header as the first shard's, the columns, every cell, whole
+/// consecutive rows, the final newline), no row may be in two shards or in none, and the
+/// shards' cell lines are joined in row order under the first shard's header.
+pub(crate) fn merge_shards<F: ShardFormat>(shards: &[(&str, &str)]) -> Result<String> {
     let (first_name, first_text) = *shards.first().ok_or(Error::Zero { what: "shards" })?;
     let first_header = first_text.split('\n').next().unwrap_or("");
-    let head = parse_header(first_name, first_header)?;
-    let ny = head.cfg.y.n;
+    let head = F::parse(first_name, first_header)?;
+    let (nx, ny) = head.grid();
     let mut owner: Vec<Option<(usize, usize)>> = vec![None; ny];
     let mut parts: Vec<(usize, &str)> = Vec::with_capacity(shards.len());
     for (k, (name, text)) in shards.iter().enumerate() {
         let (rows, body) = check_shard(&head, first_header, first_name, name, text)?;
         for iy in rows.clone() {
-            let line = 3 + (iy - rows.start) * head.cfg.x.n;
+            let line = 3 + (iy - rows.start) * nx;
             if let Some((other, other_line)) = owner[iy] {
                 return Err(shard_error(
                     name,
@@ -393,14 +459,27 @@ pub fn merge_named(shards: &[(&str, &str)]) -> Result<String> {
     parts.sort_by_key(|p| p.0);
     let mut s = String::with_capacity(shards.iter().map(|(_, t)| t.len()).sum());
     let _ = writeln!(s, "{first_header}");
-    let _ = writeln!(s, "{COLUMNS}");
+    let _ = writeln!(s, "{}", F::COLUMNS);
     for (_, body) in parts {
         s.push_str(body);
     }
     Ok(s)
 }
 
-fn shard_error(file: &str, line: usize, problem: impl Into<String>) -> Error {
+impl ShardFormat for Header {
+    const COLUMNS: &'static str = COLUMNS;
+    fn parse(file: &str, header: &str) -> Result<Self> {
+        parse_header(file, header)
+    }
+    fn grid(&self) -> (usize, usize) {
+        (self.cfg.x.n, self.cfg.y.n)
+    }
+    fn check_cell(&self, line: &str) -> std::result::Result<(usize, usize), String> {
+        check_cell(self, line)
+    }
+}
+
+pub(crate) fn shard_error(file: &str, line: usize, problem: impl Into<String>) -> Error {
     Error::Shard {
         file: file.to_string(),
         line,
@@ -408,14 +487,151 @@ fn shard_error(file: &str, line: usize, problem: impl Into<String>) -> Error {
     }
 }
 
+/// The `key=value` fields of a map's header line after its prefix, in a fixed order of keys,
+/// as [`ShardFormat::parse`] reads them: every problem is an [`Error::Shard`] on line 1.
+pub(crate) struct Fields<'a> {
+    file: &'a str,
+    keys: &'a [&'a str],
+    values: Vec<&'a str>,
+}
+
+impl<'a> Fields<'a> {
+    /// The fields of `header` (of the shard `file`) after `prefix`, one per key of `keys` in
+    /// order; `missing` is the problem of a line without the prefix.
+    pub(crate) fn read(
+        file: &'a str,
+        header: &'a str,
+        prefix: &str,
+        missing: &str,
+        keys: &'a [&'a str],
+    ) -> Result<Self> {
+        let bad = |problem: String| shard_error(file, 1, problem);
+        let rest = header
+            .strip_prefix(prefix)
+            .ok_or_else(|| bad(missing.into()))?;
+        let fields: Vec<&str> = rest.split(' ').collect();
+        if fields.len() != keys.len() {
+            return Err(bad(format!(
+                "the header has {} fields, a map's has {}",
+                fields.len(),
+                keys.len()
+            )));
+        }
+        let mut values = Vec::with_capacity(keys.len());
+        for (key, field) in keys.iter().zip(&fields) {
+            let value = field
+                .strip_prefix(key)
+                .and_then(|v| v.strip_prefix('='))
+                .ok_or_else(|| bad(format!("expected the field {key}=..., found '{field}'")))?;
+            values.push(value);
+        }
+        Ok(Fields { file, keys, values })
+    }
+
+    /// The error of `problem` on the header line.
+    pub(crate) fn bad(&self, problem: String) -> Error {
+        shard_error(self.file, 1, problem)
+    }
+
+    /// Field `i` as written.
+    pub(crate) fn text(&self, i: usize) -> &'a str {
+        self.values[i]
+    }
+
+    fn number(&self, key: &str, v: &str) -> Result<f64> {
+        v.parse::<f64>()
+            .map_err(|_| self.bad(format!("{key} = '{v}' is not a number")))
+    }
+
+    /// Field `i` as a number.
+    pub(crate) fn num(&self, i: usize) -> Result<f64> {
+        self.number(self.keys[i], self.values[i])
+    }
+
+    /// Field `i` as a count.
+    pub(crate) fn count(&self, i: usize) -> Result<u64> {
+        let (key, v) = (self.keys[i], self.values[i]);
+        v.parse::<u64>()
+            .map_err(|_| self.bad(format!("{key} = '{v}' is not a count")))
+    }
+
+    /// Field `i` as `true` or `false`.
+    pub(crate) fn flag(&self, i: usize) -> Result<bool> {
+        let (key, v) = (self.keys[i], self.values[i]);
+        v.parse::<bool>()
+            .map_err(|_| self.bad(format!("{key} = '{v}' is not true or false")))
+    }
+
+    /// Field `i` as an axis `param:from:to:n`: the parameter as `param` reads its name (or
+    /// says what is wrong with it), the ends and the count.
+    pub(crate) fn axis<P>(
+        &self,
+        i: usize,
+        param: impl FnOnce(&str) -> std::result::Result<P, String>,
+    ) -> Result<(P, f64, f64, usize)> {
+        let (key, v) = (self.keys[i], self.values[i]);
+        let f: Vec<&str> = v.split(':').collect();
+        if f.len() != 4 {
+            return Err(self.bad(format!("{key} = '{v}' is not of the form param:from:to:n")));
+        }
+        let p = param(f[0]).map_err(|e| self.bad(format!("{key} = '{v}': {e}")))?;
+        let n = f[3]
+            .parse::<usize>()
+            .map_err(|_| self.bad(format!("{key} = '{v}': '{}' is not a count", f[3])))?;
+        Ok((p, self.number(key, f[1])?, self.number(key, f[2])?, n))
+    }
+}
+
+/// Checks the fields every map's cell line starts with, `ix,iy,x,y,regime,code`, against a grid
+/// of `nx x ny` cells whose values are `xv(ix)` and `yv(iy)`: each written as the text writes
+/// it, inside the grid, the grid's values (to the bit), a regime and its code. Returns
+/// `(ix, iy, regime)`.
+pub(crate) fn check_cell_start(
+    f: &[&str],
+    (nx, ny): (usize, usize),
+    xv: impl Fn(usize) -> f64,
+    yv: impl Fn(usize) -> f64,
+) -> std::result::Result<(usize, usize, Classified), String> {
+    let ix: usize = canonical("ix", f[0], "a column index")?;
+    let iy: usize = canonical("iy", f[1], "a row index")?;
+    if ix >= nx {
+        return Err(format!("ix = {ix} is outside the grid's {nx} columns"));
+    }
+    if iy >= ny {
+        return Err(format!("iy = {iy} is outside the grid's {ny} rows"));
+    }
+    let x: f64 = canonical("x", f[2], "a number")?;
+    let y: f64 = canonical("y", f[3], "a number")?;
+    if x.to_bits() != xv(ix).to_bits() {
+        return Err(format!(
+            "x = {x} is not the grid's value {} at ix = {ix}",
+            xv(ix)
+        ));
+    }
+    if y.to_bits() != yv(iy).to_bits() {
+        return Err(format!(
+            "y = {y} is not the grid's value {} at iy = {iy}",
+            yv(iy)
+        ));
+    }
+    let Some(regime) = Classified::from_label(f[4]) else {
+        return Err(format!("regime = '{}' is not a regime", f[4]));
+    };
+    let code: u32 = canonical("code", f[5], "a regime code")?;
+    if code != regime.code() {
+        return Err(format!(
+            "code = {code} is not the code {} of regime {}",
+            regime.code(),
+            f[4]
+        ));
+    }
+    Ok((ix, iy, regime))
+}
+
 /// The header a shard's first line names, checked: every field present, in order, of its type,
 /// a valid grid, and written exactly as [`MapConfig::header`] writes it.
 fn parse_header(file: &str, header: &str) -> Result<Header> {
-    let bad = |problem: String| shard_error(file, 1, problem);
-    let rest = header.strip_prefix(HEADER_PREFIX).ok_or_else(|| {
-        bad("not a saltus hybrid map shard (no '# saltus hybrid-map' header)".into())
-    })?;
-    let keys = [
+    const KEYS: [&str; 11] = [
         "model",
         "dim",
         "surfaces",
@@ -428,47 +644,24 @@ fn parse_header(file: &str, header: &str) -> Result<Header> {
         "fresh",
         "base",
     ];
-    let fields: Vec<&str> = rest.split(' ').collect();
-    if fields.len() != keys.len() {
-        return Err(bad(format!(
-            "the header has {} fields, a map's has {}",
-            fields.len(),
-            keys.len()
-        )));
-    }
-    let mut v = Vec::with_capacity(keys.len());
-    for (key, field) in keys.iter().zip(&fields) {
-        let value = field
-            .strip_prefix(key)
-            .and_then(|x| x.strip_prefix('='))
-            .ok_or_else(|| bad(format!("expected the field {key}=..., found '{field}'")))?;
-        v.push(value);
-    }
-    let num = |key: &str, s: &str| -> Result<f64> {
-        s.parse::<f64>()
-            .map_err(|_| bad(format!("{key} = '{s}' is not a number")))
-    };
-    let count = |key: &str, s: &str| -> Result<u64> {
-        s.parse::<u64>()
-            .map_err(|_| bad(format!("{key} = '{s}' is not a count")))
-    };
-    let axis = |key: &str, s: &str| -> Result<Axis> {
-        let f: Vec<&str> = s.split(':').collect();
-        if f.len() != 4 {
-            return Err(bad(format!(
-                "{key} = '{s}' is not of the form param:from:to:n"
-            )));
-        }
-        let n = f[3]
-            .parse::<usize>()
-            .map_err(|_| bad(format!("{key} = '{s}': '{}' is not a count", f[3])))?;
-        Ok(Axis::new(f[0], num(key, f[1])?, num(key, f[2])?, n))
+    let h = Fields::read(
+        file,
+        header,
+        HEADER_PREFIX,
+        "not a saltus hybrid map shard (no '# saltus hybrid-map' header)",
+        &KEYS,
+    )?;
+    let bad = |problem: String| h.bad(problem);
+    let v: Vec<&str> = (0..KEYS.len()).map(|i| h.text(i)).collect();
+    let axis = |i: usize| -> Result<Axis> {
+        let (p, from, to, n) = h.axis(i, |p| Ok(p.to_string()))?;
+        Ok(Axis::new(&p, from, to, n))
     };
     if !is_token(v[0]) {
         return Err(bad(format!("model = '{}' is not a model name", v[0])));
     }
-    let dim = count("dim", v[1])? as usize;
-    let surfaces = count("surfaces", v[2])? as usize;
+    let dim = h.count(1)? as usize;
+    let surfaces = h.count(2)? as usize;
     if dim == 0 || dim > 1 << 16 {
         return Err(bad(format!("dim = {dim} is not a state dimension")));
     }
@@ -477,21 +670,20 @@ fn parse_header(file: &str, header: &str) -> Result<Header> {
             "surfaces = {surfaces} is not in 1..={MAX_SURFACES}"
         )));
     }
-    let (x, y) = (axis("x", v[3])?, axis("y", v[4])?);
+    let (x, y) = (axis(3)?, axis(4)?);
     let cfg = MapConfig {
         x,
         y,
         run: RunSpec {
-            transient: count("transient", v[5])?,
-            keep: count("keep", v[6])?,
-            tolerance: num("tolerance", v[7])?,
-            samples_per_period: count("samples", v[8])?
+            transient: h.count(5)?,
+            keep: h.count(6)?,
+            tolerance: h.num(7)?,
+            samples_per_period: h
+                .count(8)?
                 .try_into()
                 .map_err(|_| bad(format!("samples = '{}' is too large", v[8])))?,
         },
-        fresh: v[9]
-            .parse::<bool>()
-            .map_err(|_| bad(format!("fresh = '{}' is not true or false", v[9])))?,
+        fresh: h.flag(9)?,
     };
     let grid = || -> Result<()> {
         cfg.x.validate("x")?;
@@ -542,17 +734,19 @@ fn parse_header(file: &str, header: &str) -> Result<Header> {
 
 /// Checks one shard against the map `head` (whose header line is `header`, from shard
 /// `first`): returns its rows and its cell lines (each ending with a newline).
-fn check_shard<'t>(
-    head: &Header,
+fn check_shard<'t, F: ShardFormat>(
+    head: &F,
     header: &str,
     first: &str,
     file: &str,
     text: &'t str,
 ) -> Result<(std::ops::Range<usize>, &'t str)> {
+    let columns = F::COLUMNS;
     let mut lines = text.split('\n');
     let h = lines.next().unwrap_or("");
     if h != header {
-        parse_header(file, h)?;
+        // Say what is wrong with it if it is malformed, else that it is another map's.
+        F::parse(file, h)?;
         return Err(shard_error(
             file,
             1,
@@ -560,12 +754,12 @@ fn check_shard<'t>(
         ));
     }
     match lines.next() {
-        Some(COLUMNS) => {}
+        Some(c) if c == columns => {}
         Some(c) => {
             return Err(shard_error(
                 file,
                 2,
-                format!("expected the columns {COLUMNS}, found '{c}'"),
+                format!("expected the columns {columns}, found '{c}'"),
             ));
         }
         None => return Err(shard_error(file, 2, "the column names are missing")),
@@ -591,12 +785,12 @@ fn check_shard<'t>(
             "the last line is truncated (the text does not end with a newline)",
         ));
     };
-    let nx = head.cfg.x.n;
+    let nx = head.grid().0;
     let mut start_row = 0;
     let mut count = 0;
     for (k, l) in body.split('\n').enumerate() {
         let line = 3 + k;
-        let (ix, iy) = check_cell(head, l).map_err(|p| shard_error(file, line, p))?;
+        let (ix, iy) = head.check_cell(l).map_err(|p| shard_error(file, line, p))?;
         if k == 0 {
             if ix != 0 {
                 return Err(shard_error(
@@ -633,7 +827,8 @@ fn check_shard<'t>(
     Ok((start_row..start_row + count / nx, &text[body_start..]))
 }
 
-fn canonical<T: std::str::FromStr + ToString>(
+/// `v` as a `T`, if it is written as `T` writes it (`what` names the type in the problem).
+pub(crate) fn canonical<T: std::str::FromStr + ToString>(
     name: &str,
     v: &str,
     what: &str,
@@ -668,44 +863,14 @@ fn check_cell(head: &Header, line: &str) -> std::result::Result<(usize, usize), 
     if f.len() != names.len() {
         return Err(format!("{} fields, a cell has {}", f.len(), names.len()));
     }
-    let ix: usize = canonical("ix", f[0], "a column index")?;
-    let iy: usize = canonical("iy", f[1], "a row index")?;
-    if ix >= cfg.x.n {
-        return Err(format!(
-            "ix = {ix} is outside the grid's {} columns",
-            cfg.x.n
-        ));
-    }
-    if iy >= cfg.y.n {
-        return Err(format!("iy = {iy} is outside the grid's {} rows", cfg.y.n));
-    }
-    let x: f64 = canonical("x", f[2], "a number")?;
-    let y: f64 = canonical("y", f[3], "a number")?;
-    if x.to_bits() != cfg.x.value(ix).to_bits() {
-        return Err(format!(
-            "x = {x} is not the grid's value {} at ix = {ix}",
-            cfg.x.value(ix)
-        ));
-    }
-    if y.to_bits() != cfg.y.value(iy).to_bits() {
-        return Err(format!(
-            "y = {y} is not the grid's value {} at iy = {iy}",
-            cfg.y.value(iy)
-        ));
-    }
-    let Some(regime) = Classified::from_label(f[4]) else {
-        return Err(format!("regime = '{}' is not a regime", f[4]));
-    };
-    let code: u32 = canonical("code", f[5], "a regime code")?;
-    if code != regime.code() {
-        return Err(format!(
-            "code = {code} is not the code {} of regime {}",
-            regime.code(),
-            f[4]
-        ));
-    }
+    let (ix, iy, regime) = check_cell_start(
+        &f,
+        (cfg.x.n, cfg.y.n),
+        |i| cfg.x.value(i),
+        |i| cfg.y.value(i),
+    )?;
     let period: usize = canonical("period", f[6], "a period")?;
-    if period > crate::poincare::MAX_PERIOD {
+    if period > crate::analysis::classify::MAX_PERIOD {
         return Err(format!("period = {period} is above 64"));
     }
     if let Classified::Periodic(n) = regime
@@ -871,15 +1036,15 @@ pub struct BasinSignature {
     /// Period (0 for none).
     pub period: usize,
     /// Kept Poincare points (full states).
-    pub points: Vec<Vec<f64>>,
+    pub points: Vec<StateVec>,
     /// `[min, max]` of each component over the points.
     pub bounds: Vec<[f64; 2]>,
     /// Mean of each component.
     pub mean: Vec<f64>,
 }
 
-fn signature(regime: Classified, period: usize, pts: Vec<Vec<f64>>) -> BasinSignature {
-    let n = pts.first().map_or(0, Vec::len);
+fn signature(regime: Classified, period: usize, pts: Vec<StateVec>) -> BasinSignature {
+    let n = pts.first().map_or(0, |p| p.len());
     let mut b = vec![[f64::INFINITY, f64::NEG_INFINITY]; n];
     let mut m = vec![0.0; n];
     for p in &pts {
@@ -899,8 +1064,8 @@ fn signature(regime: Classified, period: usize, pts: Vec<Vec<f64>>) -> BasinSign
 }
 
 /// Periodic attractors up to this period are told apart by their points; longer ones, like
-/// chaotic ones, by the bounding box and mean of their Poincare sets (as in
-/// [`crate::regime::basins`]).
+/// chaotic ones, by the bounding box and mean of their Poincare sets (a long-period label can
+/// flicker from one initial condition to the next on the same attractor).
 const SHORT_PERIOD: usize = 16;
 
 fn short(r: Classified) -> bool {
@@ -945,6 +1110,17 @@ pub fn basin_signatures<S: Hybrid>(
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<BasinSignature>> {
     cfg.validate(sys)?;
+    signatures_validated(sys, cfg, rows, tick)
+}
+
+/// [`basin_signatures`] of a grid the caller has validated (the paper's rules allow one kept
+/// period, [`RunSpec::validate`] two).
+pub(crate) fn signatures_validated<S: Hybrid>(
+    sys: &S,
+    cfg: &BasinConfig,
+    rows: std::ops::Range<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<BasinSignature>> {
     if rows.end > cfg.b.1.2 || rows.start > rows.end {
         return Err(Error::InvalidParameter {
             name: "rows",
@@ -957,7 +1133,8 @@ pub fn basin_signatures<S: Hybrid>(
         .map(|ib| {
             (0..cfg.a.1.2)
                 .map(|ia| {
-                    let k = run_kept(sys, &cfg.initial(sys, ia, ib), &cfg.run, None)?;
+                    let x0 = cfg.initial(sys, ia, ib);
+                    let k = run_validated(sys, &x0, &cfg.run, &Record::NOTHING, None)?;
                     tick();
                     Ok(signature(k.regime, k.period, k.poincare))
                 })
@@ -977,6 +1154,11 @@ pub fn basins_from_signatures<S: Hybrid>(
     sigs: &[BasinSignature],
 ) -> Result<Basins> {
     cfg.validate(sys)?;
+    number_validated(cfg, sigs)
+}
+
+/// [`basins_from_signatures`] of a grid the caller has validated.
+pub(crate) fn number_validated(cfg: &BasinConfig, sigs: &[BasinSignature]) -> Result<Basins> {
     if sigs.len() != cfg.a.1.2 * cfg.b.1.2 {
         return Err(Error::InvalidParameter {
             name: "signatures",
@@ -997,7 +1179,7 @@ pub fn basins_from_signatures<S: Hybrid>(
                     bounds: s.bounds.clone(),
                     mean: s.mean.clone(),
                     count: 0,
-                    points: s.points.iter().take(2000).cloned().collect(),
+                    points: s.points.iter().take(2000).map(|p| p.to_vec()).collect(),
                 });
                 attractors.len() - 1
             }

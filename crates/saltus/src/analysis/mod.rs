@@ -6,13 +6,15 @@
 //! | all Lyapunov exponents (QR on the exact tangent maps) | [`lyapunov`] |
 //! | periodic orbits `P^n(x) = x` by Newton, Floquet multipliers | [`orbit`] |
 //! | pseudo-arclength continuation in any parameter by name; folds, doublings, Neimark-Sacker, grazings; branch switching | [`continuation`] |
-//! | regime labels (bobbing, P-n, chaotic, airborne), kept-period runs | [`classify`] |
-//! | bifurcation sweeps in any parameter by name, continued initial conditions | [`sweep`] |
+//! | regime labels (bobbing, P-n, chaotic, airborne), kept-period runs with exact extremes and admissibility | [`classify`] |
+//! | bifurcation sweeps in any parameter by name: directions in parallel, continued initial conditions, the automatic transient, transitions | [`sweep`] |
 //! | regime maps over two parameters by name, shards and merge, basins of attraction | [`map`] |
+//! | grids of values `from:to:n`, size limits | [`grid`] |
 //! | runs: events, per-period statistics, dense samples, summary | [`simulate`] |
 
 pub mod classify;
 pub mod continuation;
+pub mod grid;
 pub mod lyapunov;
 pub mod map;
 pub mod orbit;

@@ -1,25 +1,250 @@
-//! Brute-force bifurcation sweeps of any [`Hybrid`] model in any parameter, by name.
+//! Brute-force bifurcation sweeps of any [`Hybrid`] model in any parameter, by name, with
+//! continued initial conditions.
 //!
-//! As in the paper (and [`crate::sweep`] for its 2-D model), value `k + 1` starts from the
-//! last Poincare point of value `k` (at `tau = 0`), discards [`RunSpec::transient`] periods and
-//! keeps [`RunSpec::keep`]; the first value starts from the model's rest state
-//! ([`Hybrid::rest_state`]). Each kept run is [`run_kept`]: the Poincare points (full state
-//! vectors), their periodicity, each group's contact fraction and switches per period, the
-//! largest `|x_i|` and `|x_i'|` of every component (for the coupled model `|w|` and `|w''|`),
-//! the Lyapunov exponents and the label of [`crate::analysis::classify`].
+//! As in the paper, value `k + 1` starts from the last Poincare point of value `k` (at
+//! `tau = 0`), discards [`RunSpec::transient`] periods and keeps [`RunSpec::keep`]; the first
+//! value starts from [`SweepConfig::start`] (the model's rest state, [`Hybrid::rest_state`], if
+//! none). Each kept run is that of [`crate::analysis::classify`]: the Poincare points (full
+//! state vectors), their periodicity, each group's contact fraction and switches per period,
+//! the Lyapunov exponents, the label, and what [`Record`] asks for (the sampled maxima of
+//! `|x_i|` and `|x_i'|`; each group's exact extremes of `z_k` and `f_k` with their
+//! admissibility).
 //!
-//! A sweep is sequential (each value needs the previous one), so its result does not depend on
-//! the number of threads.
+//! Sweeping up and then down ([`Direction::Both`]) exposes hysteresis and coexisting
+//! attractors. The two directions are independent and run in parallel; each is sequential, and
+//! the extremes of a value's kept periods, which need only its recorded segments, are computed
+//! by tasks on the other threads while the flow moves on and put in place by index, so results
+//! do not depend on the number of threads.
+//!
+//! A fixed transient can stop short of the attractor where the convergence to it is slow (a
+//! period-1 orbit whose multiplier is near -1 still alternates after 200 periods and is
+//! labelled P2). [`SweepConfig::auto`] instead extends each value's transient until the motion
+//! has settled, up to a cap ([`AutoTransient`]).
 
-use crate::analysis::classify::{Classified, Hook, Kept, RunSpec, run_kept};
+use crate::analysis::classify::{
+    Classified, Exponents, GroupHistory, Hook, Kept, Record, RunSpec, check_start, classify,
+    distance, extremes_over, keep_periods, periodicity,
+};
+use crate::analysis::section::period_of;
 use crate::error::{Error, Result};
-use crate::system::{Hybrid, unknown_parameter};
+use crate::hybrid::{HybridObserver, Propagator};
+use crate::system::{Extremes, Hybrid, Space, StateVec, StructureExtremes, unknown_parameter};
 use serde::{Deserialize, Serialize};
+use std::sync::Mutex;
 
 /// Most values of one sweep.
-pub const MAX_VALUES: usize = crate::grid::MAX_STEPS;
+pub const MAX_VALUES: usize = crate::analysis::grid::MAX_STEPS;
 
-/// The result at one parameter value.
+/// The default cap of an automatic transient, in periods.
+pub const DEFAULT_AUTO_CAP: u64 = 20_000;
+
+/// Which way to sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    /// Through the values in their order (from `from` to `to`).
+    Up,
+    /// Through the values in reverse order (from `to` back to `from`).
+    Down,
+    /// Up, and (independently, in parallel) down.
+    Both,
+}
+
+/// An automatic transient: each value runs on after its fixed [`RunSpec::transient`] periods
+/// until its motion has settled, or the cap is reached.
+///
+/// After the fixed transient the flow runs on in windows of [`RunSpec::keep`] periods. The
+/// window before the first is the last `keep` periods of the fixed transient (when it has that
+/// many; otherwise the first window only serves as the previous one of the second). At the end
+/// of each window, with `tol` = [`RunSpec::tolerance`], the transient ends if either
+/// - (periodic) the window's Poincare points are periodic to `tol` ([`periodicity`] gives
+///   `n > 0`) and have converged: each lies within `tol` (Euclidean, [`distance`]) of the point
+///   `L = n floor(keep / n)` periods earlier (in this window or the previous one), so the orbit
+///   changed by less than `tol` over about `keep` periods, not merely over `n`; and the period
+///   will not change as they converge on: with `delta` the largest of those changes and
+///   `q = exp(lambda1 L) < 1` the contraction over `L` periods by the window's largest-exponent
+///   estimate `lambda1`, the points are within `r = delta q / (1 - q)` of their limit, and
+///   they have period `n` to `tol - 2 r` and to `tol + 2 r` alike; or
+/// - (Lyapunov) both this window and the previous one are chaotic by [`classify`] (jumping,
+///   and the window's largest-exponent estimate above
+///   [`crate::analysis::classify::CHAOS_THRESHOLD`] and three of its standard errors) and their
+///   estimates agree within their combined standard error, `|l_1 - l_0| <= sqrt(s_0^2 +
+///   s_1^2)`. The estimates carry the orthonormal frame over from window to window
+///   ([`Exponents::restart`]).
+///
+/// Otherwise, when a further window would take the transient past `cap` periods in all, the
+/// transient ends unsettled ([`TransientEnd::Cap`]). The `keep` periods recorded then follow,
+/// exactly as after a fixed transient of [`SweepValue::transient_used`] periods (with fresh
+/// exponents, `Q_0 = I`). So a value costs at most `cap + keep` periods.
+///
+/// This is what separates a slowly converging period-1 orbit from a period-2 one: with a
+/// multiplier `mu` near -1 the points alternate by `2A` about the orbit, `A` shrinking by `|mu|`
+/// per period, so they repeat every 2 periods to `tol` long before `2A < tol`. Over `L` periods
+/// they move by `delta = A (|mu|^-L - 1)`, which can be below `tol` close to the doubling, but
+/// with `q = |mu|^L` the bound `r` is then `A`, and to `tol + 2 r > 2A` they are period 1: the
+/// transient goes on until `A < tol / 4` and the label is P1. Close enough to a doubling the cap
+/// is reached first, and the point says so. Periods over 64 and quasi-periodic motion do not
+/// settle and run to the cap. Chaos that is only transient (near a crisis, where escapes take
+/// 1e3 to 1e5 periods) can look settled over two windows and stop after one more: there the
+/// automatic transient is no better than the fixed one, and the crisis needs the escape-time
+/// statistics of [`crate::crisis`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct AutoTransient {
+    /// Most transient periods in all, the fixed ones included: at least
+    /// [`RunSpec::transient`], at most [`crate::analysis::classify::MAX_TRANSIENT`].
+    pub cap: u64,
+}
+
+impl Default for AutoTransient {
+    fn default() -> Self {
+        AutoTransient {
+            cap: DEFAULT_AUTO_CAP,
+        }
+    }
+}
+
+impl AutoTransient {
+    /// Checks the cap against the fixed transient: `transient <= cap <= MAX_TRANSIENT`.
+    pub fn validate(&self, transient: u64) -> Result<()> {
+        crate::error::check_count(
+            "transient cap",
+            self.cap,
+            transient,
+            "must be at least the fixed transient",
+            crate::analysis::classify::MAX_TRANSIENT,
+        )
+    }
+}
+
+/// How the transient of one value ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TransientEnd {
+    /// After the fixed [`RunSpec::transient`] periods (no automatic transient; nothing was
+    /// checked).
+    Fixed,
+    /// Automatic: the Poincare sequence converged onto a periodic one.
+    Periodic,
+    /// Automatic: the largest-Lyapunov estimate of a chaotic motion settled.
+    Lyapunov,
+    /// Automatic: the cap was reached before either.
+    Cap,
+}
+
+impl TransientEnd {
+    /// The name the outputs write: `fixed`, `periodic`, `lyapunov` or `cap`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TransientEnd::Fixed => "fixed",
+            TransientEnd::Periodic => "periodic",
+            TransientEnd::Lyapunov => "lyapunov",
+            TransientEnd::Cap => "cap",
+        }
+    }
+}
+
+/// What a sweep computes (the model is given beside it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepConfig {
+    /// The swept parameter's name ([`Hybrid::param_names`]).
+    pub param: String,
+    /// Its values, in the order of the upward direction (from `from` to `to`; see [`values`]).
+    pub values: Vec<f64>,
+    /// Direction.
+    pub direction: Direction,
+    /// How each value is run: the (fixed) transient, the kept periods, the tolerance, samples.
+    pub run: RunSpec,
+    /// What each value's kept periods record.
+    pub record: Record,
+    /// An automatic transient, if any (after the fixed one).
+    pub auto: Option<AutoTransient>,
+    /// The state the first value of each direction starts from at `tau = 0` (the model's rest
+    /// state if `None`).
+    pub start: Option<Vec<f64>>,
+}
+
+impl SweepConfig {
+    /// A sweep of `param` over `values` upwards with the fixed transient of `run`, from rest,
+    /// recording the sampled maxima.
+    pub fn new(param: &str, values: Vec<f64>, run: RunSpec) -> Self {
+        SweepConfig {
+            param: param.to_string(),
+            values,
+            direction: Direction::Up,
+            run,
+            record: Record::SAMPLED,
+            auto: None,
+            start: None,
+        }
+    }
+
+    /// Checks the run, the record, the automatic transient's cap and the start against `sys`
+    /// (the values are checked by [`models_at`]).
+    pub fn validate<S: Hybrid>(&self, sys: &S) -> Result<()> {
+        self.run.validate()?;
+        self.checked(sys)
+    }
+
+    /// [`SweepConfig::validate`] without the run, which the caller has checked.
+    fn checked<S: Hybrid>(&self, sys: &S) -> Result<()> {
+        self.record.validate()?;
+        if let Some(a) = self.auto {
+            a.validate(self.run.transient)?;
+        }
+        if let Some(x) = &self.start {
+            check_start(sys, x)?;
+        }
+        Ok(())
+    }
+}
+
+/// The result at one parameter value: its kept run and how its transient ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepValue {
+    /// The parameter value.
+    pub value: f64,
+    /// What the kept periods gave (Poincare points, label, exponents, history, the records).
+    pub kept: Kept,
+    /// Periods discarded before the kept ones: [`RunSpec::transient`], or with an
+    /// [`AutoTransient`] the periods it ran to (at most its cap).
+    pub transient_used: u64,
+    /// How the transient ended.
+    pub transient_end: TransientEnd,
+}
+
+impl SweepValue {
+    /// False only where an automatic transient reached its cap unsettled (the label may then
+    /// be that of a transient). True after a fixed transient, which is not checked.
+    pub fn settled(&self) -> bool {
+        self.transient_end != TransientEnd::Cap
+    }
+}
+
+/// A change of regime label between two neighbouring values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Transition {
+    /// Direction of the sweep that saw it.
+    pub direction: Direction,
+    /// Label before (in the sweep's order).
+    pub from: String,
+    /// Label after.
+    pub to: String,
+    /// The two values that bracket it, in increasing order.
+    pub between: [f64; 2],
+}
+
+/// A whole sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    /// The upward direction, in the order of [`SweepConfig::values`] (if run).
+    pub up: Vec<SweepValue>,
+    /// The downward direction, in the reverse order (if run).
+    pub down: Vec<SweepValue>,
+    /// Label changes along each direction, up first.
+    pub transitions: Vec<Transition>,
+}
+
+/// A flat view of one value of a sweep, with the sampled maxima ([`sweep`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepPoint {
     /// The parameter value.
@@ -64,8 +289,14 @@ impl SweepPoint {
             max_abs_state: k.max_abs_state,
             max_abs_rate: k.max_abs_rate,
             extra: k.extra,
-            poincare: k.poincare,
+            poincare: k.poincare.iter().map(|p| p.to_vec()).collect(),
         }
+    }
+}
+
+impl From<SweepValue> for SweepPoint {
+    fn from(v: SweepValue) -> Self {
+        SweepPoint::from_kept(v.value, v.kept)
     }
 }
 
@@ -86,8 +317,8 @@ pub fn models_at<S: Hybrid>(sys: &S, param: &str, values: &[f64]) -> Result<Vec<
     values.iter().map(|&v| sys.with(param, v)).collect()
 }
 
-/// Sweeps `param` over `values` (in the order given) from `sys`, continuing initial
-/// conditions.
+/// Sweeps `param` over `values` (in the order given) from the rest state of `sys`, continuing
+/// initial conditions, recording the sampled maxima.
 pub fn sweep<S: Hybrid>(
     sys: &S,
     param: &str,
@@ -105,25 +336,284 @@ pub fn sweep_with_hook<S: Hybrid>(
     config: &RunSpec,
     hook: Option<Hook<'_, S>>,
 ) -> Result<Vec<SweepPoint>> {
-    config.validate()?;
-    let models = models_at(sys, param, values)?;
-    let mut out = Vec::with_capacity(models.len());
-    let mut start: Option<Vec<f64>> = None;
-    for (m, &v) in models.iter().zip(values) {
-        let x0 = start.take().unwrap_or_else(|| m.rest_state());
-        let k = run_kept(m, &x0, config, hook)?;
-        start = k.poincare.last().cloned();
-        out.push(SweepPoint::from_kept(v, k));
+    let cfg = SweepConfig::new(param, values.to_vec(), *config);
+    let s = sweep_with(sys, &cfg, hook, &|| {})?;
+    Ok(s.up.into_iter().map(SweepPoint::from).collect())
+}
+
+/// Runs the sweep `cfg` of `sys`: each direction it asks for (the two of [`Direction::Both`] in
+/// parallel), with the fixed or the automatic transient, calling `hook` on the kept segments
+/// of every value ([`Kept::extra`]) and `tick` after each value (for progress bars).
+pub fn sweep_with<S: Hybrid>(
+    sys: &S,
+    cfg: &SweepConfig,
+    hook: Option<Hook<'_, S>>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Sweep> {
+    cfg.run.validate()?;
+    sweep_validated(sys, cfg, hook, tick)
+}
+
+/// [`sweep_with`] of a run the caller has validated (the paper's rules, which allow one kept
+/// period, differ from [`RunSpec::validate`]).
+pub(crate) fn sweep_validated<S: Hybrid>(
+    sys: &S,
+    cfg: &SweepConfig,
+    hook: Option<Hook<'_, S>>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Sweep> {
+    cfg.checked(sys)?;
+    let models = models_at(sys, &cfg.param, &cfg.values)?;
+    let n = models.len();
+    let up = || direction(&models, &cfg.values, (0..n).collect(), cfg, hook, tick);
+    let down = || {
+        direction(
+            &models,
+            &cfg.values,
+            (0..n).rev().collect(),
+            cfg,
+            hook,
+            tick,
+        )
+    };
+    let (up, down) = match cfg.direction {
+        Direction::Up => (up()?, Vec::new()),
+        Direction::Down => (Vec::new(), down()?),
+        Direction::Both => {
+            let (u, d) = rayon::join(up, down);
+            (u?, d?)
+        }
+    };
+    let mut transitions = transitions_of(Direction::Up, &up);
+    transitions.extend(transitions_of(Direction::Down, &down));
+    Ok(Sweep {
+        up,
+        down,
+        transitions,
+    })
+}
+
+/// The label changes along one direction's values.
+pub fn transitions_of(direction: Direction, points: &[SweepValue]) -> Vec<Transition> {
+    points
+        .windows(2)
+        .filter(|w| w[0].kept.regime != w[1].kept.regime)
+        .map(|w| {
+            let (a, b) = (w[0].value, w[1].value);
+            Transition {
+                direction,
+                from: w[0].kept.regime.label(),
+                to: w[1].kept.regime.label(),
+                between: [a.min(b), a.max(b)],
+            }
+        })
+        .collect()
+}
+
+/// What the extremes of a value's kept periods come to, once a task has computed them.
+type Slot = Mutex<Option<(Vec<Extremes>, Option<StructureExtremes>)>>;
+
+/// One direction: the values `values[i]` of the models `models[i]` for `i` in `order`,
+/// continuing initial conditions from [`SweepConfig::start`].
+fn direction<S: Hybrid>(
+    models: &[S],
+    values: &[f64],
+    order: Vec<usize>,
+    cfg: &SweepConfig,
+    hook: Option<Hook<'_, S>>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<SweepValue>> {
+    let defer = cfg.record.extremes;
+    let slots: Vec<Slot> = if defer {
+        order.iter().map(|_| Mutex::new(None)).collect()
+    } else {
+        Vec::new()
+    };
+    let mut out = Vec::with_capacity(order.len());
+    rayon::scope(|scope| -> Result<()> {
+        let mut start: Option<Vec<f64>> = cfg.start.clone();
+        for (j, &i) in order.iter().enumerate() {
+            let m = &models[i];
+            let x0 = start.take().unwrap_or_else(|| m.rest_state());
+            let t = period_of(m, "a regime label")?;
+            let mut prop = Propagator::new(m.clone(), 0.0, &x0)?;
+            let (used, end) = run_transient(m, &mut prop, t, &cfg.run, cfg.auto)?;
+            let (kept, segments) =
+                keep_periods(m, &mut prop, used, &cfg.run, &cfg.record, defer, hook)?;
+            start = Some(prop.x().to_vec());
+            if let (true, Some(segments)) = (defer, segments) {
+                let slot = &slots[j];
+                scope.spawn(move |_| {
+                    let e = extremes_over(m, &segments);
+                    *slot.lock().expect("no panics while holding it") = Some(e);
+                });
+            }
+            out.push(SweepValue {
+                value: values[i],
+                kept,
+                transient_used: used,
+                transient_end: end,
+            });
+            tick();
+        }
+        Ok(())
+    })?;
+    for (v, slot) in out.iter_mut().zip(slots) {
+        let e = slot.into_inner().expect("no panics while holding it");
+        v.kept
+            .set_extremes(&cfg.record, e.expect("every task has run"));
     }
     Ok(out)
 }
 
-/// The values `from + k (to - from) / (n - 1)`, `k = 0..n`, the last exactly `to` (as
-/// [`crate::sweep::SweepConfig::values`] and the map axes give them).
+/// One window of an automatic transient.
+struct Window {
+    points: Vec<StateVec>,
+    period: usize,
+    lambda1: f64,
+    stderr: f64,
+    regime: Classified,
+}
+
+/// Runs the periods `first + 1 ..= first + count` (period `t`), reporting them to `obs` and
+/// their tangent maps to `lambda`, and returns their Poincare points.
+fn advance_periods<S: Hybrid>(
+    prop: &mut Propagator<S>,
+    t: f64,
+    first: u64,
+    count: u64,
+    obs: &mut impl HybridObserver<S::Flow>,
+    lambda: &mut Exponents<S::Space>,
+) -> Result<Vec<StateVec>> {
+    let space = prop.system().space();
+    let mut jac = space.identity();
+    let mut points = Vec::with_capacity(count as usize);
+    for n in first + 1..=first + count {
+        space.set_identity(&mut jac);
+        prop.advance(n as f64 * t, obs, Some(&mut jac))?;
+        lambda.push(&jac);
+        points.push(StateVec::from_slice(prop.x()));
+    }
+    Ok(points)
+}
+
+/// Runs the periods `first + 1 ..= first + keep` as a window.
+fn run_window<S: Hybrid>(
+    prop: &mut Propagator<S>,
+    t: f64,
+    first: u64,
+    keep: u64,
+    tol: f64,
+    lambda: &mut Exponents<S::Space>,
+) -> Result<Window> {
+    let mut history = GroupHistory::new(prop.system().surfaces(), keep);
+    lambda.restart();
+    let points = advance_periods(prop, t, first, keep, &mut history, lambda)?;
+    let n = periodicity(&points, tol);
+    let (lambda1, stderr) = (lambda.lambda1(), lambda.stderr());
+    Ok(Window {
+        regime: classify(&history, lambda1, stderr, n),
+        points,
+        period: n,
+        lambda1,
+        stderr,
+    })
+}
+
+/// Whether `cur` has converged onto a periodic sequence whose period its label will keep (see
+/// [`AutoTransient`]): periodic to `tol` with period `n`; each point within `tol` of the one
+/// `L = n floor(keep / n)` periods earlier (in `prev` or `cur`), the largest such change being
+/// `delta`; contracting, `q = exp(lambda1 L) < 1`; and of the same period `n` to `tol - 2 r` and
+/// to `tol + 2 r`, where `r = delta q / (1 - q)` bounds the distance of the points from their
+/// limit (the sum of the changes still to come, each `q` times the one before).
+fn converged(prev: &Window, cur: &Window, tol: f64) -> bool {
+    let keep = cur.points.len();
+    let n = cur.period;
+    if n == 0 || prev.points.len() != keep {
+        return false;
+    }
+    let lag = n * (keep / n);
+    let at = |i: usize| {
+        if i < keep {
+            &prev.points[i]
+        } else {
+            &cur.points[i - keep]
+        }
+    };
+    let delta = (keep..2 * keep)
+        .map(|i| distance(at(i), at(i - lag)))
+        .fold(0.0, f64::max);
+    let q = (cur.lambda1 * lag as f64).exp();
+    if !(delta < tol && q < 1.0) {
+        return false;
+    }
+    let r = delta * q / (1.0 - q);
+    periodicity(&cur.points, tol - 2.0 * r) == n && periodicity(&cur.points, tol + 2.0 * r) == n
+}
+
+/// Whether two successive chaotic windows' largest-exponent estimates agree within their
+/// combined standard error.
+fn lyapunov_settled(prev: &Window, cur: &Window) -> bool {
+    prev.regime == Classified::Chaotic
+        && cur.regime == Classified::Chaotic
+        && (cur.lambda1 - prev.lambda1).abs() <= prev.stderr.hypot(cur.stderr)
+}
+
+/// Runs the transient of one value from the start of `prop` (a propagator of `sys` at
+/// `tau = 0`, period `t`; see [`AutoTransient`]): the periods discarded and how it ended.
+fn run_transient<S: Hybrid>(
+    sys: &S,
+    prop: &mut Propagator<S>,
+    t: f64,
+    run: &RunSpec,
+    auto: Option<AutoTransient>,
+) -> Result<(u64, TransientEnd)> {
+    let Some(auto) = auto else {
+        for n in 1..=run.transient {
+            prop.advance(n as f64 * t, &mut (), None)?;
+        }
+        return Ok((run.transient, TransientEnd::Fixed));
+    };
+    let (keep, tol) = (run.keep, run.tolerance);
+    let mut lambda = Exponents::for_periods(sys.space(), keep);
+    // The last `keep` periods of the fixed transient are the window before the first.
+    let quiet = run.transient.saturating_sub(keep);
+    for n in 1..=quiet {
+        prop.advance(n as f64 * t, &mut (), None)?;
+    }
+    let mut used = quiet;
+    let mut prev = None;
+    if run.transient >= keep {
+        prev = Some(run_window(prop, t, used, keep, tol, &mut lambda)?);
+        used += keep;
+    } else {
+        for n in used + 1..=run.transient {
+            prop.advance(n as f64 * t, &mut (), None)?;
+        }
+        used = run.transient;
+    }
+    while used + keep <= auto.cap {
+        let cur = run_window(prop, t, used, keep, tol, &mut lambda)?;
+        used += keep;
+        if let Some(p) = &prev {
+            if converged(p, &cur, tol) {
+                return Ok((used, TransientEnd::Periodic));
+            }
+            if lyapunov_settled(p, &cur) {
+                return Ok((used, TransientEnd::Lyapunov));
+            }
+        }
+        prev = Some(cur);
+    }
+    Ok((used, TransientEnd::Cap))
+}
+
+/// The values `from + k (to - from) / (n - 1)`, `k = 0..n`, the last exactly `to` (as the map
+/// axes give them).
 pub fn values(from: f64, to: f64, n: usize) -> Result<Vec<f64>> {
-    crate::grid::check_range("values", (from, to, n))?;
+    crate::analysis::grid::check_range("values", (from, to, n))?;
     Ok((0..n)
-        .map(|k| crate::grid::grid_value((from, to, n), k))
+        .map(|k| crate::analysis::grid::grid_value((from, to, n), k))
         .collect())
 }
 
@@ -163,5 +653,16 @@ mod tests {
             assert!(p.max_abs_state[0] > 0.0);
         }
         assert_eq!(pts[1].regime, Classified::Periodic(1));
+    }
+
+    #[test]
+    fn a_bad_start_or_cap_is_refused() {
+        let sys = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();
+        let mut cfg = SweepConfig::new("eta", vec![1.0, 1.1], spec());
+        cfg.start = Some(vec![0.0]);
+        assert!(sweep_with(&sys, &cfg, None, &|| {}).is_err());
+        cfg.start = None;
+        cfg.auto = Some(AutoTransient { cap: 49 });
+        assert!(sweep_with(&sys, &cfg, None, &|| {}).is_err());
     }
 }

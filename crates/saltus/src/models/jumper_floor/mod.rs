@@ -8,8 +8,10 @@
 //! ```
 
 pub mod continuation;
+pub mod map;
 pub mod orbit;
 pub mod run;
+pub mod sweep;
 
 use crate::Result;
 use crate::events::{EventKind, Probe};

@@ -1,7 +1,6 @@
-//! Grids of parameter values and initial conditions, shared by the sweeps, regime maps and
-//! basins of the paper's model ([`crate::sweep`], [`crate::regime`]) and of any model
-//! ([`crate::analysis::sweep`], [`crate::analysis::map`]): a range `from:to:n` with both ends
-//! included, its validation, and the size limits.
+//! Grids of parameter values and initial conditions, shared by the sweeps
+//! ([`crate::analysis::sweep`]), regime maps and basins ([`crate::analysis::map`]) of every
+//! model: a range `from:to:n` with both ends included, its validation, and the size limits.
 //!
 //! It depends on no analysis, so no analysis depends on another for these.
 
