@@ -9,6 +9,7 @@ use saltus::analysis::sweep;
 use saltus::model::{Admissibility, Params};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_structure::{Group, JumperStructure};
+use saltus::system::Hybrid;
 
 fn spec(transient: u64, keep: u64) -> RunSpec {
     RunSpec {
@@ -384,4 +385,186 @@ fn coupled_basins_are_consistent() {
     assert_eq!(map::basins_from_signatures(&sys, &cfg, &sigs).unwrap(), b);
     assert!(map::basins_from_signatures(&sys, &cfg, &sigs[..24]).is_err());
     assert!(map::basin_signatures(&sys, &cfg, 4..6, &|| {}).is_err());
+}
+
+/// (g) The sweep's features of the paper's 2-D sweep on the coupled model: both directions in
+/// parallel, byte-identical with 1 and 2 threads; each value's kept points those of the
+/// stroboscopic map (`analysis::section::points`, a loop written apart) from the previous
+/// value's last point; transitions the label changes along each direction; each group's
+/// extremes bounding the sampled `|z|`, the structure's bounding the sampled `|w|`, and the
+/// admissibility judged on them.
+#[test]
+fn coupled_sweep_in_both_directions_with_extremes() {
+    use saltus::analysis::classify::Record;
+    use saltus::analysis::section::points;
+    use saltus::analysis::sweep::{Direction, SweepConfig, sweep_with};
+    use saltus::simulate::AdmissibilityReport;
+    let sys = coupled();
+    let limits = Admissibility::default();
+    let mut run = spec(80, 30);
+    run.samples_per_period = 16;
+    let cfg = SweepConfig {
+        direction: Direction::Both,
+        record: Record {
+            max_abs: true,
+            extremes: true,
+            admissibility: Some(limits),
+        },
+        ..SweepConfig::new("omega", sweep::values(0.8, 1.2, 5).unwrap(), run)
+    };
+    let one = in_pool(1, || sweep_with(&sys, &cfg, None, &|| {}).unwrap());
+    let two = in_pool(2, || sweep_with(&sys, &cfg, None, &|| {}).unwrap());
+    assert_eq!(format!("{one:?}"), format!("{two:?}"));
+    assert_eq!((one.up.len(), one.down.len()), (5, 5));
+    let mut labels = std::collections::BTreeSet::new();
+    for (dir, vals, order) in [
+        (Direction::Up, &one.up, cfg.values.clone()),
+        (
+            Direction::Down,
+            &one.down,
+            cfg.values.iter().rev().copied().collect(),
+        ),
+    ] {
+        let mut start = sys.rest_state();
+        for (v, &value) in vals.iter().zip(&order) {
+            assert_eq!(v.value, value);
+            let m = sys.with("omega", value).unwrap();
+            let pts = points(&m, 0.0, &start, 110).unwrap();
+            for (p, q) in v.kept.poincare.iter().zip(&pts[80..]) {
+                assert_eq!(p.as_slice(), q.as_slice(), "{dir:?} omega {value}");
+            }
+            start = pts[109].clone();
+            let e = v.kept.extremes[0];
+            let bound = e.z_min.abs().max(e.z_max.abs());
+            assert!(v.kept.max_abs_state[0] <= bound * (1.0 + 1e-12), "{e:?}");
+            assert!(e.f_min <= e.f_max && e.f_max <= 0.0, "{e:?}");
+            let w = v.kept.structure.unwrap();
+            assert!(
+                v.kept.max_abs_state[2] <= w.w_max_abs * (1.0 + 1e-12),
+                "{w:?}"
+            );
+            assert_eq!(
+                v.kept.admissible,
+                vec![AdmissibilityReport::judge(limits, e.f_min, e.z_min)]
+            );
+            assert_eq!(v.transient_used, 80);
+            labels.insert(v.kept.regime.label());
+        }
+        let changes: Vec<(String, String)> = vals
+            .windows(2)
+            .filter(|w| w[0].kept.regime != w[1].kept.regime)
+            .map(|w| (w[0].kept.regime.label(), w[1].kept.regime.label()))
+            .collect();
+        let listed: Vec<(String, String)> = one
+            .transitions
+            .iter()
+            .filter(|t| t.direction == dir)
+            .map(|t| (t.from.clone(), t.to.clone()))
+            .collect();
+        assert_eq!(changes, listed);
+    }
+    eprintln!(
+        "coupled sweep labels: {labels:?}, transitions {:?}",
+        one.transitions
+    );
+}
+
+/// (h) The automatic transient on the coupled model (4-D states): it runs at least one window
+/// past the fixed transient and ends settled or at its cap, and the kept periods that follow
+/// are exactly those after a fixed transient of the periods it used.
+#[test]
+fn coupled_automatic_transient_keeps_what_a_fixed_one_keeps() {
+    use saltus::analysis::sweep::{AutoTransient, SweepConfig, TransientEnd, sweep_with};
+    let sys = coupled();
+    let cfg = SweepConfig {
+        auto: Some(AutoTransient { cap: 3000 }),
+        ..SweepConfig::new("omega", vec![0.9, 1.0, 1.1], spec(60, 30))
+    };
+    let auto = sweep_with(&sys, &cfg, None, &|| {}).unwrap();
+    let mut start: Option<Vec<f64>> = None;
+    for v in &auto.up {
+        assert!(v.transient_used >= 60 + 30 && v.transient_used <= 3000);
+        assert_ne!(v.transient_end, TransientEnd::Fixed);
+        assert_eq!(v.settled(), v.transient_end != TransientEnd::Cap);
+        let fixed = SweepConfig {
+            start: start.clone(),
+            ..SweepConfig::new("omega", vec![v.value], spec(v.transient_used, 30))
+        };
+        let f = &sweep_with(&sys, &fixed, None, &|| {}).unwrap().up[0];
+        assert_eq!(f.kept.poincare, v.kept.poincare, "omega {}", v.value);
+        assert_eq!(f.kept.regime, v.kept.regime);
+        assert_eq!(f.kept.exponents, v.kept.exponents);
+        start = v.kept.poincare.last().map(|x| x.to_vec());
+        eprintln!(
+            "omega {}: {} periods ({}), {}",
+            v.value,
+            v.transient_used,
+            v.transient_end.name(),
+            v.kept.regime.label()
+        );
+    }
+}
+
+/// (i) The map's cells record the exact extremes and admissibility on the coupled model
+/// without changing a label: the text is that of the map without them, and each cell's
+/// extremes bound its sampled `|z|`.
+#[test]
+fn coupled_map_records_the_extremes() {
+    use saltus::analysis::classify::Record;
+    let sys = coupled();
+    let cfg = coupled_map_cfg();
+    let plain = map::compute(&sys, &cfg, &|| {}).unwrap();
+    let record = Record {
+        max_abs: true,
+        extremes: true,
+        admissibility: Some(Admissibility::default()),
+    };
+    let rich = map::compute_rows_with(&sys, &cfg, &record, 0..cfg.y.n, &|| {}).unwrap();
+    assert_eq!(
+        map::to_text(&sys, &cfg, &rich),
+        map::to_text(&sys, &cfg, &plain)
+    );
+    for c in rich.iter().flatten() {
+        assert_eq!((c.extremes.len(), c.admissible.len()), (1, 1));
+        let e = c.extremes[0];
+        assert!(c.max_abs_state[0] <= e.z_min.abs().max(e.z_max.abs()) * (1.0 + 1e-12));
+        assert_eq!(
+            c.admissible[0].ok,
+            e.f_min >= -5.0 && e.z_min >= -12.8,
+            "{c:?}"
+        );
+        assert!(c.structure.is_some());
+    }
+    for c in plain.iter().flatten() {
+        assert!(c.extremes.is_empty() && c.admissible.is_empty() && c.structure.is_none());
+    }
+    // Limits without the extremes they are judged on are refused.
+    let bad = Record {
+        extremes: false,
+        ..record
+    };
+    assert!(map::compute_rows_with(&sys, &cfg, &bad, 0..1, &|| {}).is_err());
+}
+
+/// (j) The paper's sweeps keep their own rules: one kept period is allowed there (the label
+/// cannot then be periodic), while a generic run needs two.
+#[test]
+fn the_paper_sweep_keeps_its_one_period_minimum() {
+    use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam};
+    let cfg = SweepConfig {
+        param: SweepParam::Eta,
+        from: 0.5,
+        to: 1.0,
+        steps: 2,
+        direction: Direction::Up,
+        base: Params::new(0.1, 0.9, 1.0).unwrap(),
+        transient: 50,
+        keep: 1,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    let s = saltus::models::jumper_floor::sweep::sweep(&cfg, &|| {}).unwrap();
+    assert!(s.up.iter().all(|p| p.poincare.len() == 1 && p.period == 0));
+    let sys = JumperFloor::new(cfg.base).unwrap();
+    assert!(sweep::sweep(&sys, "eta", &[0.5, 1.0], &spec(50, 1)).is_err());
 }

@@ -313,10 +313,13 @@ impl<X: Space> Exponents<X> {
     #[inline]
     pub fn push(&mut self, jacobian: &X::Matrix) {
         self.space.qr_step(jacobian, &mut self.q, &mut self.r);
-        for (s, r) in self.sums.iter_mut().zip(&self.r) {
+        // log R_11 once, for its sum and its block.
+        let l1 = self.r[0].ln();
+        self.sums[0] += l1;
+        for (s, r) in self.sums[1..].iter_mut().zip(&self.r[1..]) {
             *s += r.ln();
         }
-        self.blocks.push(self.r[0].ln());
+        self.blocks.push(l1);
         self.n += 1;
     }
 
@@ -694,7 +697,11 @@ pub(crate) fn keep_periods<S: Hybrid>(
         },
         x: vec![0.0; n],
         rate: vec![0.0; n],
-        segments: (hook.is_some() || (defer && record.extremes)).then(Vec::new),
+        // About one stretch per period and per switch of a jumping group: room for them all
+        // up front, as growing the vector would copy every flow again.
+        segments: (hook.is_some() || (defer && record.extremes)).then(|| {
+            Vec::with_capacity((spec.keep as usize).saturating_mul(2 * kk + 1).min(1 << 20))
+        }),
         extremes: (record.extremes && !defer).then(|| ExtremesLog::new(kk)),
     };
     let mut lyap = Exponents::for_periods(space, spec.keep);
