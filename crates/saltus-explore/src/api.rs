@@ -10,7 +10,7 @@
 
 use saltus::assess::{AssessOptions, Assessment};
 use saltus::model::{Admissibility, Params, State, SweepParam};
-use saltus::regime::{Axis, Cell, MapConfig};
+use saltus::models::jumper_floor::map::{Axis, Cell, MapConfig};
 use saltus::scenario::Scenario;
 use saltus::simulate::{Run, RunConfig};
 use serde_json::{Value, json};
@@ -238,14 +238,14 @@ pub fn lyapunov(req: &Value) -> Result<Value, Failure> {
 /// --gamma G --omega W` (direction up, transient 200, keep 100, default limits and tolerance)
 /// and `saltus continue --param eta --from max(A, 0.1)... --to B` (period 1, the CLI's defaults).
 pub struct SweepJob {
-    sweep: saltus::sweep::SweepConfig,
+    sweep: saltus::models::jumper_floor::sweep::SweepConfig,
     cont: saltus::models::jumper_floor::continuation::ContinuationConfig,
 }
 
 /// Checks a sweep request before any work.
 pub fn sweep_job(req: &Value) -> Result<SweepJob, Failure> {
     use saltus::models::jumper_floor::continuation::ContinuationConfig;
-    use saltus::sweep::{Direction, SweepConfig};
+    use saltus::models::jumper_floor::sweep::{Direction, SweepConfig};
     let gamma = number(req, "gamma")?;
     let omega = number(req, "omega")?;
     let from = number(req, "eta_from")?;
@@ -308,7 +308,7 @@ impl SweepJob {
     /// attractor at `from` (no tick: the continuation takes none), and returns the page's
     /// figure data with the CLI's `continue --json` bifurcation values.
     pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<(Value, SweepDone), Failure> {
-        let sweep = saltus::sweep::sweep(&self.sweep, tick)?;
+        let sweep = saltus::models::jumper_floor::sweep::sweep(&self.sweep, tick)?;
         let start = self.cont.param.apply(self.cont.base, self.cont.from)?;
         let cont = saltus::models::jumper_floor::orbit::attractor_point(start, 1)
             .map_err(Failure::from)
@@ -381,7 +381,7 @@ impl SweepJob {
 
 /// A finished sweep, kept for its downloads.
 pub struct SweepDone {
-    sweep: saltus::sweep::Sweep,
+    sweep: saltus::models::jumper_floor::sweep::Sweep,
     cont: Option<saltus::models::jumper_floor::continuation::Continuation>,
 }
 
@@ -469,7 +469,7 @@ impl MapJob {
         rows: std::ops::Range<usize>,
         tick: &(dyn Fn() + Sync),
     ) -> Result<(Value, MapRows), Failure> {
-        let cells = saltus::regime::compute_rows(&self.cfg, rows, tick)?;
+        let cells = saltus::models::jumper_floor::map::compute_rows(&self.cfg, rows, tick)?;
         let json_rows: Vec<Value> = cells
             .iter()
             .map(|row| {
@@ -1056,11 +1056,11 @@ pub fn map_download(d: &MapDone, format: Format, tmp: &Path) -> Result<Option<Ve
         saltus::plot::regime_map(&d.cfg, &d.cells, &title, tmp)?;
         return Ok(None);
     }
-    let text = saltus::regime::to_text(&d.cfg, &d.cells);
+    let text = saltus::models::jumper_floor::map::to_text(&d.cfg, &d.cells);
     match format {
         Format::Csv => Ok(Some(text.into_bytes())),
         Format::Parquet => {
-            let t = saltus::regime::text_to_table("map.parquet", &text)?;
+            let t = saltus::models::jumper_floor::map::text_to_table("map.parquet", &text)?;
             Ok(Some(table_bytes(&t, format)?))
         }
         _ => Err(unsupported("map", format)),

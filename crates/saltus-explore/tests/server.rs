@@ -194,7 +194,7 @@ fn a_bad_value_gets_the_library_message_and_its_field() {
 #[test]
 fn a_streamed_map_is_the_whole_map_of_the_library() {
     use saltus::model::{Admissibility, Params, SweepParam};
-    use saltus::regime::{Axis, MapConfig};
+    use saltus::models::jumper_floor::map::{Axis, MapConfig};
     let (addr, _) = start();
     let (nx, ny) = (7, 5);
     let lines: Vec<Value> = stream(
@@ -235,7 +235,7 @@ fn a_streamed_map_is_the_whole_map_of_the_library() {
         admissibility: Admissibility::default(),
         tolerance: 1e-6,
     };
-    let whole = saltus::regime::compute_rows(&cfg, 0..ny, &|| {}).unwrap();
+    let whole = saltus::models::jumper_floor::map::compute_rows(&cfg, 0..ny, &|| {}).unwrap();
     for (iy, row) in whole.iter().enumerate() {
         let c: Vec<u32> = row.iter().map(|c| c.regime.code()).collect();
         let l: Vec<f64> = row.iter().map(|c| c.lambda1).collect();
