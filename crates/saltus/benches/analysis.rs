@@ -5,6 +5,7 @@ use saltus::lyapunov::exponents;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_orbit};
 use saltus::models::jumper_floor::orbit::find;
+use saltus::models::jumper_floor::sweep::SweepParam;
 use saltus::simulate::RunConfig;
 use std::hint::black_box;
 

@@ -8,6 +8,7 @@ use saltus::models::jumper_floor::continuation::{
     continue_orbit, verify_bifurcation,
 };
 use saltus::models::jumper_floor::orbit::find;
+use saltus::models::jumper_floor::sweep::SweepParam;
 use saltus::simulate::{RunConfig, simulate};
 
 const FEIGENBAUM: f64 = 4.669_201_609;

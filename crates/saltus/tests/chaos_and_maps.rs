@@ -2,12 +2,11 @@
 
 use saltus::lyapunov::{CHAOS_THRESHOLD, Classified, exponents};
 use saltus::model::{Admissibility, Params, State};
-use saltus::models::jumper_floor::orbit::find;
 use saltus::models::jumper_floor::map::{
     Axis, BasinConfig, MapConfig, basins, compute_rows, merge, shard_rows, to_text,
 };
+use saltus::models::jumper_floor::orbit::find;
 use saltus::models::jumper_floor::sweep::SweepParam;
-use saltus::orbit::find;
 use saltus::simulate::RunConfig;
 
 fn run(periods: u64) -> RunConfig {

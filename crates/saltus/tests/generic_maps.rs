@@ -61,7 +61,7 @@ fn sweep_matches_the_2d_section_and_runs() {
         assert_eq!((a.value, b.value), (v, v));
         assert_eq!(a.poincare.len(), 40);
         for (j, q) in a.poincare.iter().enumerate() {
-            let image = saltus::poincare::map_n(p, 0.0, start, 151 + j as u32).point;
+            let image = crate::support::paper::image(p, start, 151 + j as u32);
             assert_eq!(image, *q, "eta = {v}, point {j}");
             assert_eq!(b.poincare[j], q.to_vec());
         }

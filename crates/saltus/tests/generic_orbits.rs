@@ -13,6 +13,7 @@ use saltus::linear::LinearFlow;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_orbit};
+use saltus::models::jumper_floor::sweep::SweepParam;
 use saltus::models::jumper_structure::{Group, JumperStructure};
 use saltus::propagate::Propagator;
 use saltus::system::{BitSet, Contact, Dynamic, Hybrid};

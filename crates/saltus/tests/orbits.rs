@@ -7,6 +7,7 @@ use saltus::models::jumper_floor::continuation::{
     BifurcationKind, ContinuationConfig, continue_orbit,
 };
 use saltus::models::jumper_floor::orbit::{find, find_traced};
+use saltus::models::jumper_floor::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
 use saltus::simulate::{RunConfig, simulate};
 
 fn attractor(params: Params, n: u64) -> [f64; 2] {

@@ -6,12 +6,10 @@ use saltus::error::Error;
 use saltus::lyapunov::CHAOS_THRESHOLD;
 use saltus::model::{Admissibility, Params};
 use saltus::models::jumper_floor::orbit;
-use saltus::simulate::MAX_TRANSIENT;
 use saltus::models::jumper_floor::sweep::{
     AutoTransient, Direction, Regime, SweepConfig, SweepParam, SweepPoint, TransientEnd, sweep,
     sweep_with,
 };
-use saltus::orbit;
 use saltus::simulate::MAX_TRANSIENT;
 
 /// The first period doubling at Omega = 0.9, gamma = 0.1 (continuation of the period-1 branch,
