@@ -26,9 +26,8 @@
 //! | periodic orbits, Floquet multipliers, period doublings (the paper's record) | [`models::jumper_floor::orbit`] |
 //! | pseudo-arclength continuation, bifurcation location, the cascade (the paper's record) | [`models::jumper_floor::continuation`] |
 //! | runs: statistics, dense samples | [`simulate`] |
-//! | Lyapunov exponents, regime classification | [`lyapunov`] |
-//! | parameter-plane regime maps, shards, basins of attraction | [`regime`] |
-//! | bifurcation sweeps with continued initial conditions | [`sweep`] |
+//! | Lyapunov exponents | [`lyapunov`] |
+//! | regime labels; bifurcation sweeps; parameter-plane regime maps, shards, basins of attraction (the paper's records: [`models::jumper_floor::sweep`], [`models::jumper_floor::map`]) | [`analysis`] |
 //! | boundary crises from escape-time statistics, hysteresis | [`crisis`] |
 //! | figures (PNG, SVG; feature `plot`, on by default) | `plot` |
 //! | bobbing steady state, grazing amplitude | [`bobbing`] |
@@ -70,19 +69,16 @@ pub mod analysis;
 pub mod engine;
 pub mod engineering;
 pub mod error;
-mod grid;
 pub mod lyapunov;
 pub mod model;
 pub mod models;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod poincare;
-pub mod regime;
 #[cfg(feature = "plot")]
 pub mod reproduce;
 pub mod series;
 pub mod simulate;
-pub mod sweep;
 pub mod table;
 
 pub use error::{Error, Result};

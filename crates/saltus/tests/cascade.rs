@@ -8,8 +8,8 @@ use saltus::models::jumper_floor::continuation::{
     continue_orbit, verify_bifurcation,
 };
 use saltus::models::jumper_floor::orbit::find;
+use saltus::models::jumper_floor::sweep::SweepParam;
 use saltus::simulate::{RunConfig, simulate};
-use saltus::sweep::SweepParam;
 
 const FEIGENBAUM: f64 = 4.669_201_609;
 

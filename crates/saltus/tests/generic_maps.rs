@@ -9,6 +9,7 @@ use saltus::analysis::sweep;
 use saltus::model::{Admissibility, Params};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_structure::{Group, JumperStructure};
+use saltus::system::Hybrid;
 
 fn spec(transient: u64, keep: u64) -> RunSpec {
     RunSpec {
@@ -24,17 +25,23 @@ fn coupled() -> JumperStructure {
     JumperStructure::new(shaken(1.0, 1.6, 0.05, Group::passive(0.1, 0.1), 1.8)).unwrap()
 }
 
-/// (a) The generic sweep in `eta` on the paper's model against `saltus::sweep`: the same
-/// Poincare points (to 1e-12, relative to max(1, |x|)) and the same labels.
+/// (a) The sweep in `eta` on the paper's model (the generic sweep, and the paper's record of it)
+/// against code written apart from it: the Poincare points bit for bit against the 2-D
+/// stroboscopic map of `saltus::poincare` (the 2-D propagator), continued from value to value;
+/// the label and `lambda1` against `saltus::lyapunov` on the same run; the exact extremes, the
+/// admissibility and the period against the summary of `saltus::simulate` on the same run.
 #[test]
-fn sweep_matches_the_2d_sweep() {
+fn sweep_matches_the_2d_section_and_runs() {
+    use saltus::model::State;
+    use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam};
+    use saltus::simulate::RunConfig;
     let base = Params::new(0.1, 0.9, 0.2).unwrap();
-    let cfg2 = saltus::sweep::SweepConfig {
-        param: saltus::sweep::SweepParam::Eta,
+    let cfg2 = SweepConfig {
+        param: SweepParam::Eta,
         from: 0.2,
         to: 3.0,
         steps: 15,
-        direction: saltus::sweep::Direction::Up,
+        direction: Direction::Up,
         base,
         transient: 150,
         keep: 40,
@@ -42,37 +49,52 @@ fn sweep_matches_the_2d_sweep() {
         tolerance: 1e-6,
     };
     let values = cfg2.values();
-    let old = saltus::sweep::sweep_values(&cfg2, &values, &|| {}).unwrap();
+    let paper = saltus::models::jumper_floor::sweep::sweep(&cfg2, &|| {}).unwrap();
     let sys = JumperFloor::new(base).unwrap();
     let new = sweep::sweep(&sys, "eta", &values, &spec(150, 40)).unwrap();
-    assert_eq!(old.len(), new.len());
-    let mut worst: f64 = 0.0;
+    assert_eq!((paper.up.len(), new.len()), (values.len(), values.len()));
+    let run = RunConfig::poincare_only(150, 40, Admissibility::default(), 1e-6);
+    let mut start = [-1.0, 0.0];
     let mut labels = std::collections::BTreeSet::new();
-    for (a, b) in old.iter().zip(&new) {
-        assert_eq!(a.value, b.value);
-        assert_eq!(a.poincare.len(), b.poincare.len());
-        for (p, q) in a.poincare.iter().zip(&b.poincare) {
-            for i in 0..2 {
-                worst = worst.max((p[i] - q[i]).abs() / p[i].abs().max(1.0));
-            }
+    for ((&v, a), b) in values.iter().zip(&paper.up).zip(&new) {
+        let p = Params::new(0.1, 0.9, v).unwrap();
+        assert_eq!((a.value, b.value), (v, v));
+        assert_eq!(a.poincare.len(), 40);
+        for (j, q) in a.poincare.iter().enumerate() {
+            let image = crate::support::paper::image(p, start, 151 + j as u32);
+            assert_eq!(image, *q, "eta = {v}, point {j}");
+            assert_eq!(b.poincare[j], q.to_vec());
         }
-        assert_eq!(a.regime, b.regime, "eta = {}", a.value);
-        assert_eq!(a.period, b.period, "eta = {}", a.value);
-        assert!((a.events_per_period - b.events_per_period).abs() < 1e-12);
-        assert!((a.lambda1 - b.lambda1).abs() < 1e-9, "eta = {}", a.value);
-        labels.insert(b.regime.label());
+        let s0 = State::new(0.0, start[0], start[1]).unwrap();
+        let e = saltus::lyapunov::exponents(p, s0, &run).unwrap();
+        assert_eq!(a.regime, e.classify(1e-6), "eta = {v}");
+        assert_eq!(a.lambda1.to_bits(), e.exponents_per_period[0].to_bits());
+        assert_eq!(
+            (b.regime, b.period, b.lambda1),
+            (a.regime, a.period, a.lambda1)
+        );
+        assert_eq!(b.events_per_period, a.events_per_period);
+        let s = saltus::simulate::simulate(p, s0, &run).unwrap().summary;
+        assert_eq!(
+            (a.f_min, a.f_max, a.z_min, a.z_max),
+            (s.f_min, s.f_max, s.z_min, s.z_max),
+            "eta = {v}"
+        );
+        assert_eq!(a.admissible, s.admissible);
+        assert_eq!(a.period, s.period);
+        assert_eq!(a.events_per_period, s.events_per_period);
+        start = *a.poincare.last().unwrap();
+        labels.insert(a.regime.label());
     }
-    eprintln!("generic vs 2-D sweep: worst {worst:e}, labels {labels:?}");
-    assert!(worst <= 1e-12, "worst Poincare difference {worst:e}");
     assert!(
         labels.len() >= 2,
         "the sweep should cross regimes: {labels:?}"
     );
-    // Dense samples give max |z| from below, close to the 2-D sweep's exact extremes.
+    // Dense samples give max |z| from below, close to the exact extremes.
     let mut dense = spec(150, 40);
     dense.samples_per_period = 4000;
     let sampled = sweep::sweep(&sys, "eta", &values[..4], &dense).unwrap();
-    for (a, b) in old.iter().zip(&sampled) {
+    for (a, b) in paper.up.iter().zip(&sampled) {
         let exact = a.z_max.abs().max(a.z_min.abs());
         let m = b.max_abs_state[0];
         assert!(
@@ -103,20 +125,23 @@ fn sweep_hook_sees_the_kept_segments() {
     assert_eq!(pts[0].max_abs_state.len(), 4);
 }
 
-/// (b) The generic map on the paper's model over (omega, eta) against `saltus::regime`: the
-/// same labels on the same grid with the same transient.
+/// (b) The map on the paper's model over (omega, eta) (the generic map, and the paper's record
+/// of it) against `saltus::lyapunov` with extremes, run cell by cell along each row from the
+/// previous cell's last Poincare point: the same labels, `lambda1` and exact `min f`, `max z`.
 #[test]
-fn map_matches_the_2d_map() {
+fn map_matches_the_lyapunov_runs() {
+    use saltus::model::State;
+    use saltus::simulate::RunConfig;
     let base = Params::new(0.1, 0.9, 1.0).unwrap();
-    let cfg2 = saltus::regime::MapConfig {
-        x: saltus::regime::Axis {
-            param: saltus::sweep::SweepParam::Omega,
+    let cfg2 = saltus::models::jumper_floor::map::MapConfig {
+        x: saltus::models::jumper_floor::map::Axis {
+            param: saltus::model::SweepParam::Omega,
             from: 0.6,
             to: 1.6,
             n: 5,
         },
-        y: saltus::regime::Axis {
-            param: saltus::sweep::SweepParam::Eta,
+        y: saltus::models::jumper_floor::map::Axis {
+            param: saltus::model::SweepParam::Eta,
             from: 0.3,
             to: 2.5,
             n: 4,
@@ -128,7 +153,7 @@ fn map_matches_the_2d_map() {
         admissibility: Admissibility::default(),
         tolerance: 1e-6,
     };
-    let old = saltus::regime::compute_rows(&cfg2, 0..4, &|| {}).unwrap();
+    let paper = saltus::models::jumper_floor::map::compute_rows(&cfg2, 0..4, &|| {}).unwrap();
     let sys = JumperFloor::new(base).unwrap();
     let cfg = MapConfig {
         x: Axis::new("omega", 0.6, 1.6, 5),
@@ -137,14 +162,28 @@ fn map_matches_the_2d_map() {
         fresh: false,
     };
     let new = map::compute(&sys, &cfg, &|| {}).unwrap();
-    for (ra, rb) in old.iter().zip(&new) {
+    let run = RunConfig::poincare_only(120, 40, Admissibility::default(), 1e-6);
+    let mut labels = std::collections::BTreeSet::new();
+    for (ra, rb) in paper.iter().zip(&new) {
+        let mut start = State::at_rest(0.0);
         for (a, b) in ra.iter().zip(rb) {
             assert_eq!((a.ix, a.iy), (b.ix, b.iy));
             assert_eq!((a.x, a.y), (b.x, b.y));
             assert_eq!(a.regime, b.regime, "cell ({}, {})", a.x, a.y);
-            assert_eq!(a.regime.code(), b.regime.code());
+            assert_eq!(a.lambda1.to_bits(), b.lambda1.to_bits());
+            let p = Params::new(0.1, a.x, a.y).unwrap();
+            let e = saltus::lyapunov::exponents_with_extremes(p, start, &run).unwrap();
+            let ex = e.extremes.unwrap();
+            assert_eq!(a.regime, e.classify(1e-6), "cell ({}, {})", a.x, a.y);
+            assert_eq!(a.lambda1.to_bits(), e.exponents_per_period[0].to_bits());
+            assert_eq!((a.f_min, a.z_max), (ex.f_min, ex.z_max));
+            assert_eq!(a.admissible, ex.f_min >= -5.0 && ex.z_min >= -12.8);
+            let last = e.poincare.last().unwrap();
+            start = State::new(0.0, last[0], last[1]).unwrap();
+            labels.insert(a.regime.label());
         }
     }
+    assert!(labels.len() >= 3, "{labels:?}");
 }
 
 fn coupled_map_cfg() -> MapConfig {
@@ -346,4 +385,186 @@ fn coupled_basins_are_consistent() {
     assert_eq!(map::basins_from_signatures(&sys, &cfg, &sigs).unwrap(), b);
     assert!(map::basins_from_signatures(&sys, &cfg, &sigs[..24]).is_err());
     assert!(map::basin_signatures(&sys, &cfg, 4..6, &|| {}).is_err());
+}
+
+/// (g) The sweep's features of the paper's 2-D sweep on the coupled model: both directions in
+/// parallel, byte-identical with 1 and 2 threads; each value's kept points those of the
+/// stroboscopic map (`analysis::section::points`, a loop written apart) from the previous
+/// value's last point; transitions the label changes along each direction; each group's
+/// extremes bounding the sampled `|z|`, the structure's bounding the sampled `|w|`, and the
+/// admissibility judged on them.
+#[test]
+fn coupled_sweep_in_both_directions_with_extremes() {
+    use saltus::analysis::classify::Record;
+    use saltus::analysis::section::points;
+    use saltus::analysis::sweep::{Direction, SweepConfig, sweep_with};
+    use saltus::simulate::AdmissibilityReport;
+    let sys = coupled();
+    let limits = Admissibility::default();
+    let mut run = spec(80, 30);
+    run.samples_per_period = 16;
+    let cfg = SweepConfig {
+        direction: Direction::Both,
+        record: Record {
+            max_abs: true,
+            extremes: true,
+            admissibility: Some(limits),
+        },
+        ..SweepConfig::new("omega", sweep::values(0.8, 1.2, 5).unwrap(), run)
+    };
+    let one = in_pool(1, || sweep_with(&sys, &cfg, None, &|| {}).unwrap());
+    let two = in_pool(2, || sweep_with(&sys, &cfg, None, &|| {}).unwrap());
+    assert_eq!(format!("{one:?}"), format!("{two:?}"));
+    assert_eq!((one.up.len(), one.down.len()), (5, 5));
+    let mut labels = std::collections::BTreeSet::new();
+    for (dir, vals, order) in [
+        (Direction::Up, &one.up, cfg.values.clone()),
+        (
+            Direction::Down,
+            &one.down,
+            cfg.values.iter().rev().copied().collect(),
+        ),
+    ] {
+        let mut start = sys.rest_state();
+        for (v, &value) in vals.iter().zip(&order) {
+            assert_eq!(v.value, value);
+            let m = sys.with("omega", value).unwrap();
+            let pts = points(&m, 0.0, &start, 110).unwrap();
+            for (p, q) in v.kept.poincare.iter().zip(&pts[80..]) {
+                assert_eq!(p.as_slice(), q.as_slice(), "{dir:?} omega {value}");
+            }
+            start = pts[109].clone();
+            let e = v.kept.extremes[0];
+            let bound = e.z_min.abs().max(e.z_max.abs());
+            assert!(v.kept.max_abs_state[0] <= bound * (1.0 + 1e-12), "{e:?}");
+            assert!(e.f_min <= e.f_max && e.f_max <= 0.0, "{e:?}");
+            let w = v.kept.structure.unwrap();
+            assert!(
+                v.kept.max_abs_state[2] <= w.w_max_abs * (1.0 + 1e-12),
+                "{w:?}"
+            );
+            assert_eq!(
+                v.kept.admissible,
+                vec![AdmissibilityReport::judge(limits, e.f_min, e.z_min)]
+            );
+            assert_eq!(v.transient_used, 80);
+            labels.insert(v.kept.regime.label());
+        }
+        let changes: Vec<(String, String)> = vals
+            .windows(2)
+            .filter(|w| w[0].kept.regime != w[1].kept.regime)
+            .map(|w| (w[0].kept.regime.label(), w[1].kept.regime.label()))
+            .collect();
+        let listed: Vec<(String, String)> = one
+            .transitions
+            .iter()
+            .filter(|t| t.direction == dir)
+            .map(|t| (t.from.clone(), t.to.clone()))
+            .collect();
+        assert_eq!(changes, listed);
+    }
+    eprintln!(
+        "coupled sweep labels: {labels:?}, transitions {:?}",
+        one.transitions
+    );
+}
+
+/// (h) The automatic transient on the coupled model (4-D states): it runs at least one window
+/// past the fixed transient and ends settled or at its cap, and the kept periods that follow
+/// are exactly those after a fixed transient of the periods it used.
+#[test]
+fn coupled_automatic_transient_keeps_what_a_fixed_one_keeps() {
+    use saltus::analysis::sweep::{AutoTransient, SweepConfig, TransientEnd, sweep_with};
+    let sys = coupled();
+    let cfg = SweepConfig {
+        auto: Some(AutoTransient { cap: 3000 }),
+        ..SweepConfig::new("omega", vec![0.9, 1.0, 1.1], spec(60, 30))
+    };
+    let auto = sweep_with(&sys, &cfg, None, &|| {}).unwrap();
+    let mut start: Option<Vec<f64>> = None;
+    for v in &auto.up {
+        assert!(v.transient_used >= 60 + 30 && v.transient_used <= 3000);
+        assert_ne!(v.transient_end, TransientEnd::Fixed);
+        assert_eq!(v.settled(), v.transient_end != TransientEnd::Cap);
+        let fixed = SweepConfig {
+            start: start.clone(),
+            ..SweepConfig::new("omega", vec![v.value], spec(v.transient_used, 30))
+        };
+        let f = &sweep_with(&sys, &fixed, None, &|| {}).unwrap().up[0];
+        assert_eq!(f.kept.poincare, v.kept.poincare, "omega {}", v.value);
+        assert_eq!(f.kept.regime, v.kept.regime);
+        assert_eq!(f.kept.exponents, v.kept.exponents);
+        start = v.kept.poincare.last().map(|x| x.to_vec());
+        eprintln!(
+            "omega {}: {} periods ({}), {}",
+            v.value,
+            v.transient_used,
+            v.transient_end.name(),
+            v.kept.regime.label()
+        );
+    }
+}
+
+/// (i) The map's cells record the exact extremes and admissibility on the coupled model
+/// without changing a label: the text is that of the map without them, and each cell's
+/// extremes bound its sampled `|z|`.
+#[test]
+fn coupled_map_records_the_extremes() {
+    use saltus::analysis::classify::Record;
+    let sys = coupled();
+    let cfg = coupled_map_cfg();
+    let plain = map::compute(&sys, &cfg, &|| {}).unwrap();
+    let record = Record {
+        max_abs: true,
+        extremes: true,
+        admissibility: Some(Admissibility::default()),
+    };
+    let rich = map::compute_rows_with(&sys, &cfg, &record, 0..cfg.y.n, &|| {}).unwrap();
+    assert_eq!(
+        map::to_text(&sys, &cfg, &rich),
+        map::to_text(&sys, &cfg, &plain)
+    );
+    for c in rich.iter().flatten() {
+        assert_eq!((c.extremes.len(), c.admissible.len()), (1, 1));
+        let e = c.extremes[0];
+        assert!(c.max_abs_state[0] <= e.z_min.abs().max(e.z_max.abs()) * (1.0 + 1e-12));
+        assert_eq!(
+            c.admissible[0].ok,
+            e.f_min >= -5.0 && e.z_min >= -12.8,
+            "{c:?}"
+        );
+        assert!(c.structure.is_some());
+    }
+    for c in plain.iter().flatten() {
+        assert!(c.extremes.is_empty() && c.admissible.is_empty() && c.structure.is_none());
+    }
+    // Limits without the extremes they are judged on are refused.
+    let bad = Record {
+        extremes: false,
+        ..record
+    };
+    assert!(map::compute_rows_with(&sys, &cfg, &bad, 0..1, &|| {}).is_err());
+}
+
+/// (j) The paper's sweeps keep their own rules: one kept period is allowed there (the label
+/// cannot then be periodic), while a generic run needs two.
+#[test]
+fn the_paper_sweep_keeps_its_one_period_minimum() {
+    use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam};
+    let cfg = SweepConfig {
+        param: SweepParam::Eta,
+        from: 0.5,
+        to: 1.0,
+        steps: 2,
+        direction: Direction::Up,
+        base: Params::new(0.1, 0.9, 1.0).unwrap(),
+        transient: 50,
+        keep: 1,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    let s = saltus::models::jumper_floor::sweep::sweep(&cfg, &|| {}).unwrap();
+    assert!(s.up.iter().all(|p| p.poincare.len() == 1 && p.period == 0));
+    let sys = JumperFloor::new(cfg.base).unwrap();
+    assert!(sweep::sweep(&sys, "eta", &[0.5, 1.0], &spec(50, 1)).is_err());
 }

@@ -10,9 +10,11 @@
 pub mod adversarial;
 pub mod bobbing;
 pub mod continuation;
+pub mod map;
 pub mod orbit;
 pub mod propagate;
 pub mod run;
+pub mod sweep;
 
 use crate::Result;
 use crate::events::{EventKind, Probe};
