@@ -16,33 +16,19 @@
 //! argument that never misses a crossing ([`events`]), and the two are strung together by the
 //! [`propagate::Propagator`], which also carries the exact Jacobian of the flow.
 //!
-//! | concept | module |
+//! The crate is in layers, each using only those above it (the test `tests/layers.rs` checks
+//! every `crate::` path of the sources):
+//!
+//! | layer | modules |
 //! |---|---|
-//! | parameters, equations, switching function | [`model`] |
-//! | closed-form phase flows, state-transition matrices | [`flow`] |
-//! | take-off / touch-down location | [`events`] |
-//! | hybrid propagation, observers | [`propagate`] |
-//! | stroboscopic section points, periodicity | [`poincare`] |
-//! | periodic orbits, Floquet multipliers, period doublings (the paper's record) | [`models::jumper_floor::orbit`] |
-//! | pseudo-arclength continuation, bifurcation location, the cascade (the paper's record) | [`models::jumper_floor::continuation`] |
-//! | runs: statistics, dense samples | [`simulate`] |
-//! | Lyapunov exponents | [`lyapunov`] |
-//! | regime labels; bifurcation sweeps; parameter-plane regime maps, shards, basins of attraction (the paper's records: [`models::jumper_floor::sweep`], [`models::jumper_floor::map`]) | [`analysis`] |
-//! | boundary crises from escape-time statistics, hysteresis | [`crisis`] |
-//! | figures (PNG, SVG; feature `plot`, on by default) | `plot` |
-//! | bobbing steady state, grazing amplitude | [`bobbing`] |
-//! | seconds, metres, newtons | [`units`] |
-//! | vibration serviceability: Wb/Wk weighting, running RMS, VDV, peak | [`vibration`] |
-//! | adversarial near-grazing trajectories | [`adversarial`] |
-//! | **any piecewise-linear model:** the `Hybrid` and `ModeFlow` traits, parameters by name | [`system`] |
-//! | the exact n-D mode flow (free chains, modal clusters, harmonic particular solutions) | [`linear`] |
-//! | the generic propagator over several switching surfaces | [`hybrid`] |
-//! | the models: the paper's, and crowds coupled to a structural mode | [`models`] |
-//! | section, orbits, continuation, Lyapunov spectrum, sweeps, maps, basins for any model | [`analysis`] |
-//! | scenario files in SI units | [`scenario`] |
-//! | jumping load factors (DLFs), half-sine closed form, drop-out ratio, actuator calibration | [`jumping`] |
-//! | the engineer's assessment: occupied modes, vibration (Wb, Wk, 1-s RMS, VDV), DLFs and drop-out, limit checks, sweeps | [`assess`] |
-//! | the resonance study: stable jumping near the structure's frequency, by continuation (report: feature `plot`) | [`study`] |
+//! | engine | [`engine`]: [`system`] (the `Hybrid` and `ModeFlow` traits), [`events`] (the rigorous root finder), [`hybrid`] (the propagator over several surfaces, with the exact Jacobian), [`engine::section`] (`P^n`, `DP^n`), [`flow`] (the paper's closed-form phases), [`linear`] (the exact n-D mode flow) |
+//! | models | [`models::jumper_floor`] (the paper's model, [`bobbing`], [`adversarial`], the paper's records of each analysis), [`models::jumper_structure`] (groups on a structural mode), [`series`] (the crowd engine) |
+//! | analyses | [`analysis`]: runs, orbits, continuation and cascades, Lyapunov spectra, labels, sweeps, maps and basins, [`crisis`], for any model |
+//! | engineering | [`engineering`]: [`units`], [`scenario`], [`typical`], [`jumping`], [`vibration`], [`assess`], [`study`] |
+//! | presentation | [`table`] (CSV, Parquet), `plot` and `reproduce` (feature `plot`) |
+//!
+//! [`model`], [`simulate`], [`lyapunov`] and [`poincare`] are the paper's earlier paths, kept
+//! while the layers are completed (issue #21).
 //!
 //! The coupled model (MODEL.md, "A structure that responds") through the same analyses:
 //!
