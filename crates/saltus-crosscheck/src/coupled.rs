@@ -1,4 +1,4 @@
-//! An independent oracle for the coupled model of `shared/MODEL.md` ("A structure that
+//! An independent oracle for the coupled model of `docs/model.md` ("A structure that
 //! responds"): groups of jumpers on one structural mode, integrated by diffsol's Tsit45 with one
 //! root function per group and a restart in the new mode at every root.
 //!

@@ -1,4 +1,4 @@
-//! An independent oracle for saltus: the model of `shared/MODEL.md` written again for
+//! An independent oracle for saltus: the model of `docs/model.md` written again for
 //! [diffsol](https://docs.rs/diffsol)'s explicit Tsit45 integrator, with diffsol's own root
 //! finding on `h = 2 gamma z' + z` and a restart in the other phase at each root.
 //!

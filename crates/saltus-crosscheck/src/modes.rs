@@ -1,4 +1,4 @@
-//! An independent oracle for the several-mode model of `shared/MODEL.md` ("Several structural
+//! An independent oracle for the several-mode model of `docs/model.md` ("Several structural
 //! modes"): K people (or groups moving in unison) on M structural modes, integrated by diffsol's
 //! Tsit45 with one root function per person and a restart in the new contact set at every root.
 //!
@@ -21,7 +21,7 @@
 //! with arbitrary angular frequencies `nu` (people jump at their own rates: the forcing need not
 //! have a common period). The mass ratios are `mu_kj = n_k m_k / M_j = m_k rho_j` with
 //! `m_k = n_k m_k / M_ref` ([`Person::mass`]) and `rho_j = M_ref / M_j` ([`Mode::rho`]) for a
-//! reference mass `M_ref` (MODEL.md takes `M_ref = M_1`, so `rho_1 = 1` and `m_k = mu_k1`).
+//! reference mass `M_ref` (docs/model.md takes `M_ref = M_1`, so `rho_1 = 1` and `m_k = mu_k1`).
 //! Writing `mu_kj` this way is what makes the crowd-structure coupling conservative, hence the
 //! energy below exist.
 //!
@@ -146,7 +146,7 @@ pub struct Mode {
     /// Damping ratio `zeta_j`.
     pub zeta: f64,
     /// `rho_j = M_ref / M_j`: the reference mass over this mode's modal mass (1 for mode 1 in
-    /// MODEL.md's convention). `mu_kj = m_k rho_j`, and the mode's energy has weight `1 / rho_j`.
+    /// docs/model.md's convention). `mu_kj = m_k rho_j`, and the mode's energy has weight `1 / rho_j`.
     pub rho: f64,
     /// The shaker `p_j(tau) = sum_i P_ji cos(nu_ji tau + chi_ji)` (force over `M_j g`).
     pub shaker: Vec<Tone>,

@@ -1,7 +1,7 @@
 //! Self-tests of the several-mode oracle (`saltus_crosscheck::modes`), each against something
 //! the integrator does not compute: the one-mode oracle (`coupled`), the closed-form frequency
 //! response of the linear bobbing system (solved with nalgebra), closed-form free motion, the
-//! reductions of MODEL.md (a nodal mode, identical people) and the energy balance.
+//! reductions of docs/model.md (a nodal mode, identical people) and the energy balance.
 //!
 //! Run with `cargo test -p saltus-crosscheck --release --test modes`.
 

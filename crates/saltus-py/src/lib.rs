@@ -329,7 +329,7 @@ impl Scenario {
     }
 
     /// One group of people on a structural mode, from the CLI's one-group flags (SI units; the
-    /// defaults are MODEL.md's grandstand: 100 people of 80 kg, 3 Hz and 0.1, on a 4 Hz, 2 %,
+    /// defaults are docs/model.md's grandstand: 100 people of 80 kg, 3 Hz and 0.1, on a 4 Hz, 2 %,
     /// 20 t mode, jumping at 2 Hz with an actuator of one body weight).
     #[staticmethod]
     #[pyo3(signature = (person_hz = 3.0, person_damping = 0.1, mass_kg = 80.0, people = 100,

@@ -39,7 +39,7 @@ def test_params_pickle_and_with():
 
 
 def test_grazing_closed_form_and_cli(cli):
-    # MODEL.md: eta_g = sqrt((1 - W^2)^2 + (2 g W)^2) / (W^2 sqrt(1 + 4 g^2 W^2)).
+    # docs/model.md: eta_g = sqrt((1 - W^2)^2 + (2 g W)^2) / (W^2 sqrt(1 + 4 g^2 W^2)).
     for omega, gamma in [(0.9, 0.1), (0.5, 0.0), (1.3, 0.25), (2.0, 0.05)]:
         expected = math.sqrt((1 - omega**2) ** 2 + (2 * gamma * omega) ** 2) / (
             omega**2 * math.sqrt(1 + 4 * gamma**2 * omega**2)

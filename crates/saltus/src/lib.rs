@@ -30,7 +30,7 @@
 //! [`model`], [`simulate`], [`lyapunov`] and [`poincare`] are the paper's earlier paths, kept
 //! while the layers are completed (issue #21).
 //!
-//! The coupled model (MODEL.md, "A structure that responds") through the same analyses:
+//! The coupled model (docs/model.md, "A structure that responds") through the same analyses:
 //!
 //! ```
 //! use saltus::analysis::section::map_n;

@@ -749,7 +749,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     let _ = writeln!(
         md,
         "# saltus reproduce: Alexander, Macdonald & Champneys (2017)\n\n\
-         Model of `shared/MODEL.md`, gamma = {GAMMA}. Every number below is computed by this run; \
+         Model of `docs/model.md`, gamma = {GAMMA}. Every number below is computed by this run; \
          the figures are beside this file.\n"
     );
 

@@ -6,7 +6,7 @@ use saltus::model::{Params, State};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::simulate::{RunConfig, simulate};
 
-/// The steady contact solution, written from MODEL.md: z_p = -1 + a cos + b sin.
+/// The steady contact solution, written from docs/model.md: z_p = -1 + a cos + b sin.
 fn particular(gamma: f64, omega: f64, eta: f64, tau: f64) -> [f64; 2] {
     let a_amp = eta * omega * omega;
     let d = (1.0 - omega * omega).powi(2) + (2.0 * gamma * omega).powi(2);

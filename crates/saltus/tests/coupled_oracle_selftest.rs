@@ -248,7 +248,7 @@ fn coupled_oracle_damped_modes_satisfy_vieta_and_the_first_order_system() {
     assert!(modes.iter().all(|m| m.1 > 0.0 && m.1 < 1.0), "{modes:?}");
 }
 
-/// (d) Without forcing the steady state is MODEL.md's static equilibrium `z_k = -1/r_k^2`
+/// (d) Without forcing the steady state is docs/model.md's static equilibrium `z_k = -1/r_k^2`
 /// (`f_k = -1`), `w = -sum mu_k phi_k / beta^2`; with forcing it is its mean over a period.
 #[test]
 fn coupled_oracle_static_part_is_the_equilibrium() {

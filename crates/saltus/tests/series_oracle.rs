@@ -1,7 +1,7 @@
 //! The series engine (`saltus::series`) against oracles that share no code with it: the matrix
 //! exponential (nalgebra's `exp`) of the augmented linear system, finite differences,
 //! Liouville, the existing one-mode engine (`linear::LinearMode` through `JumperStructure`),
-//! and the special cases of MODEL.md ("Several structural modes").
+//! and the special cases of docs/model.md ("Several structural modes").
 
 // The oracles index the state as the equations do.
 #![allow(clippy::needless_range_loop)]
@@ -43,7 +43,7 @@ impl Rng {
 
 /// The linear system of one contact set as one constant matrix: the state, then `1`, then
 /// `cos(nu tau), sin(nu tau)` per distinct tone frequency (`(c, s)' = nu (-s, c)`), written
-/// from MODEL.md's equations:
+/// from docs/model.md's equations:
 /// `w_j'' = -2 zeta_j beta_j w_j' - beta_j^2 w_j + sum_{k in C} mu_kj phi_kj h_k + p_j`,
 /// `z_k'' = -1 - [k in C] h_k - sum_j phi_kj w_j''`. Returns the matrix, the frequencies and
 /// each person's `h_k` as a row over the augmented state.

@@ -2,7 +2,7 @@
 ``crates/saltus-py/src/lib.rs``).
 
 Conventions: ``model``/``base`` is a :class:`Params` (the paper's 2-D model) or a
-:class:`Scenario` (a crowd on a structure). Non-dimensional quantities follow MODEL.md: time
+:class:`Scenario` (a crowd on a structure). Non-dimensional quantities follow docs/model.md: time
 ``tau = omega_p t``, displacements in static deflections ``y_s = g / omega_p^2``, forces in body
 weights. Every function raises :class:`saltus.ParameterError` (a ``ValueError``) for bad input
 and :class:`saltus.SaltusError` for other failures, with the CLI's one-line message; long

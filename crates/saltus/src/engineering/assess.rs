@@ -249,8 +249,9 @@ impl Limit {
                 meaning: "largest contact force per person: beyond it the motion is not \
                           physically admissible (the model's limit, [run] force_limit_bw)"
                     .into(),
-                source: "the paper's admissibility limit (MODEL.md); not a design-guidance limit"
-                    .into(),
+                source:
+                    "the paper's admissibility limit (docs/model.md); not a design-guidance limit"
+                        .into(),
             },
         ]
     }

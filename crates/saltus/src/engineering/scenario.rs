@@ -1,5 +1,5 @@
 //! Scenario files: a crowd on a structure in SI units (TOML), turned into the non-dimensional
-//! parameters of the coupled model (MODEL.md, "A structure that responds").
+//! parameters of the coupled model (docs/model.md, "A structure that responds").
 //!
 //! The person of group 1 is the reference: `omega = 2 pi f_1`, `y_s = g / omega^2`,
 //! `tau = omega t`. From the file's SI values:
@@ -349,7 +349,7 @@ pub struct OneGroup {
 }
 
 impl Default for OneGroup {
-    /// The grandstand of MODEL.md's typical values: 100 people of 80 kg with bent knees
+    /// The grandstand of docs/model.md's typical values: 100 people of 80 kg with bent knees
     /// (3 Hz, damping 0.1) on a 4 Hz, 2 % mode of 20 t, jumping at 2 Hz with an actuator of one
     /// body weight.
     fn default() -> Self {

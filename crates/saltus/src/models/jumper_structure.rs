@@ -1,4 +1,4 @@
-//! Groups of jumpers coupled two-way to one vertical mode of a structure (MODEL.md, "A
+//! Groups of jumpers coupled two-way to one vertical mode of a structure (docs/model.md, "A
 //! structure that responds").
 //!
 //! Reference person: group 1 (`omega = omega_1`, `y_s = g / omega^2`, `tau = omega t`). For
@@ -155,7 +155,7 @@ impl CoupledParams {
             ));
         }
         for (k, g) in self.groups.iter().enumerate() {
-            // Numbered from 1, as in MODEL.md and the scenario files.
+            // Numbered from 1, as in docs/model.md and the scenario files.
             let key = |f: &str| format!("groups[{}].{f}", k + 1);
             check_key(
                 || key("mu"),
@@ -716,7 +716,7 @@ fn split_name(name: &str) -> (Option<usize>, &str) {
         && let Ok(k) = idx.parse::<usize>()
         && k >= 1
     {
-        // Groups are numbered from 1, as in MODEL.md and the scenario files.
+        // Groups are numbered from 1, as in docs/model.md and the scenario files.
         return (Some(k - 1), field);
     }
     (None, name)

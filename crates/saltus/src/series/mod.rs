@@ -2,7 +2,7 @@
 //! remainder bound below rounding, built without factorising any matrix.
 //!
 //! # The system
-//! `K` people (`k = 1..K`), `M` structural modes (`j = 1..M`), MODEL.md ("Several structural
+//! `K` people (`k = 1..K`), `M` structural modes (`j = 1..M`), docs/model.md ("Several structural
 //! modes"), with each person's actuator and each mode's shaker a sum of tones
 //! `Re(alpha e^{i nu tau})` at frequencies of their own:
 //!

@@ -58,7 +58,7 @@ pub struct StructuralMode {
     pub shaker: Vec<Tone>,
 }
 
-/// K people on M structural modes (MODEL.md, "Several structural modes"). The state is
+/// K people on M structural modes (docs/model.md, "Several structural modes"). The state is
 /// `x = (z_1, z_1', ..., z_K, z_K', w_1, w_1', ..., w_M, w_M')`, of dimension `2K + 2M`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CrowdSystem {

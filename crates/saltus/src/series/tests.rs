@@ -46,7 +46,7 @@ fn crowd(rng: &mut Rng, kk: usize, m: usize) -> CrowdSystem {
 }
 
 /// The augmented system `y' = B y`, `y = (x, 1, cos nu_t tau, sin nu_t tau, ...)`, one rotation
-/// per tone (MODEL.md's equations written out again), and each `h_k` as a row over `y`.
+/// per tone (docs/model.md's equations written out again), and each `h_k` as a row over `y`.
 fn augmented(sys: &CrowdSystem, c: &[bool]) -> (DMatrix<f64>, Vec<f64>, Vec<DVector<f64>>) {
     let (kk, m) = (sys.people.len(), sys.modes.len());
     let n = 2 * kk + 2 * m;

@@ -1,4 +1,4 @@
-//! Independent oracles for the coupled model (MODEL.md, "A structure that responds"): groups
+//! Independent oracles for the coupled model (docs/model.md, "A structure that responds"): groups
 //! of jumpers on one structural mode.
 //!
 //! Only the parameter struct [`CoupledParams`] is taken from saltus. Everything numeric here
@@ -6,7 +6,7 @@
 //! written again by hand, so that a test comparing saltus against these functions compares
 //! two separate derivations of the same equations.
 //!
-//! # Conventions (the same as MODEL.md and `jumper_structure.rs`)
+//! # Conventions (the same as docs/model.md and `jumper_structure.rs`)
 //!
 //! Non-dimensional time `tau = omega t` (`omega` of group 1), lengths in `y_s = g / omega^2`.
 //! The state is `x = (z_1, z_1', ..., z_K, z_K', w, w')`, dimension `2K + 2`, with
@@ -546,7 +546,7 @@ pub fn empty_structure_mode(p: &CoupledParams) -> (f64, f64) {
     (p.structure.beta, p.structure.zeta)
 }
 
-/// The mechanical energy of MODEL.md, in units of `M g y_s` (`x` the state, see the module
+/// The mechanical energy of docs/model.md, in units of `M g y_s` (`x` the state, see the module
 /// docs; `tau` is unused and kept for symmetry with [`power`]):
 ///
 /// ```text

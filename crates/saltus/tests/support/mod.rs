@@ -1,5 +1,5 @@
 //! Independent oracles. Nothing here calls the library's flow or event code (but [`paper`], a
-//! convenience named as such): the equations are written again from `shared/MODEL.md`.
+//! convenience named as such): the equations are written again from `docs/model.md`.
 
 #![allow(dead_code)]
 

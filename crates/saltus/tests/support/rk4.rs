@@ -1,4 +1,4 @@
-//! A separately written integrator: classical fixed-step RK4 on the model of MODEL.md, with
+//! A separately written integrator: classical fixed-step RK4 on the model of docs/model.md, with
 //! events found by a sign check of `h` at step ends and located by bisection on a partial RK4
 //! step. This is the method of a careful hand-rolled script; it shares no code with saltus.
 

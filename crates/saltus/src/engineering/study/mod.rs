@@ -1,7 +1,7 @@
 //! The resonance study (issue 13): can a person jump periodically at the natural frequency of
 //! the structure they jump on?
 //!
-//! One group of people jumping in unison (the coupled model of MODEL.md, "A structure that
+//! One group of people jumping in unison (the coupled model of docs/model.md, "A structure that
 //! responds", with one group at the mode's normalisation point, `phi = 1`) on a single vertical
 //! mode of `f_s` Hz, mass ratio `mu` (crowd mass over modal mass) and damping ratio `zeta`.
 //! The jumping rate `f` is swept across the band where `f`, `2f` or `3f` equals `f_s` (the
