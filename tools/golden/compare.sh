@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Compares two golden runs of tools/golden/run.sh: files must be byte-identical, except that
+# PNG figures are compared by their pixels (png_pixels.py) and
 # wall-clock durations ("in 3.5 s", "took 3.5 s", "seconds": 3.5) are redacted in text files.
 # Usage: tools/golden/compare.sh BEFORE AFTER
 set -uo pipefail
@@ -9,7 +10,11 @@ while IFS= read -r line; do
     case "$line" in
         Only\ in*) echo "$line"; bad=1 ;;
         Files\ *) f1=$(echo "$line" | awk '{print $2}'); f2=$(echo "$line" | awk '{print $4}')
-            if ! cmp -s <(redact "$f1") <(redact "$f2"); then echo "DIFFER: $f1"; bad=1; fi ;;
+            case "$f1" in
+                # Figures: the same pixels, whatever bytes the encoder wrote.
+                *.png) if ! python3 "$(dirname "$0")/png_pixels.py" "$f1" "$f2"; then echo "DIFFER: $f1"; bad=1; fi ;;
+                *) if ! cmp -s <(redact "$f1") <(redact "$f2"); then echo "DIFFER: $f1"; bad=1; fi ;;
+            esac ;;
     esac
 done < <(diff -rq "$A" "$B")
 [ $bad = 0 ] && echo "golden outputs identical"

@@ -1,6 +1,6 @@
 //! End-to-end tests of the `saltus` binary.
 
-use crate::util::{json_of, saltus};
+use crate::util::{json_of, png_size, saltus};
 use serde_json::Value;
 
 #[test]
@@ -305,8 +305,7 @@ fn sweep_json_has_points_and_transitions() {
         t.iter()
             .any(|t| t["from"] == "bobbing" && t["direction"] == "up")
     );
-    let img = image::open(&plot).unwrap();
-    assert_eq!((img.width(), img.height()), (1200, 900));
+    assert_eq!(png_size(&plot), (1200, 900));
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 1 + 10 * 10);
 }

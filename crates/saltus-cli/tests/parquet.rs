@@ -1,11 +1,11 @@
 //! Issue #15: every table written as Parquet holds the CSV's columns and numbers. The Parquet
-//! files are read with the parquet crate's own Arrow reader (not saltus's) and compared with the
+//! files are read with the parquet crate's own record reader (not saltus's column reader) and compared with the
 //! CSV read by the `csv` crate: the same column names in the same order, every float the same
 //! bits, every other field the same text; the run's configuration in the key-value metadata.
 
 use crate::util::saltus;
-use arrow_array::{Array, BooleanArray, Float64Array, RecordBatch, StringArray, UInt64Array};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::record::Field;
 use std::path::{Path, PathBuf};
 
 const SCENARIO: &str = concat!(
@@ -36,46 +36,40 @@ struct Read {
 }
 
 fn read_parquet(path: &Path) -> Read {
-    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(path).unwrap()).unwrap();
-    let meta = b
-        .metadata()
-        .file_metadata()
+    let r = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
+    let file = r.metadata().file_metadata();
+    let meta = file
         .key_value_metadata()
         .unwrap()
         .iter()
         .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
         .collect();
-    let names: Vec<String> = b
-        .schema()
-        .fields()
+    let names: Vec<String> = file
+        .schema_descr()
+        .columns()
         .iter()
-        .map(|f| f.name().clone())
+        .map(|c| c.name().to_string())
         .collect();
     let mut text = vec![Vec::new(); names.len()];
     let mut floats: Vec<Option<Vec<Option<u64>>>> = vec![None; names.len()];
-    let batches: Vec<RecordBatch> = b.build().unwrap().map(|r| r.unwrap()).collect();
-    for batch in &batches {
-        for (j, a) in batch.columns().iter().enumerate() {
-            let any = a.as_any();
-            if let Some(a) = any.downcast_ref::<Float64Array>() {
-                let f = floats[j].get_or_insert_with(Vec::new);
-                for v in a.iter() {
-                    f.push(v.map(f64::to_bits));
-                    text[j].push(v.map(|x| x.to_string()).unwrap_or_default());
+    for row in r.get_row_iter(None).unwrap() {
+        let row = row.unwrap();
+        for (j, (_, field)) in row.get_column_iter().enumerate() {
+            match field {
+                Field::Double(x) => {
+                    floats[j]
+                        .get_or_insert_with(Vec::new)
+                        .push(Some(x.to_bits()));
+                    text[j].push(x.to_string());
                 }
-            } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
-                text[j].extend(a.values().iter().map(|x| x.to_string()));
-            } else if let Some(a) = any.downcast_ref::<BooleanArray>() {
-                text[j].extend(a.iter().map(|x| x.unwrap().to_string()));
-            } else if let Some(a) = any.downcast_ref::<StringArray>() {
-                assert_eq!(a.null_count(), 0);
-                text[j].extend(a.iter().map(|x| x.unwrap().to_string()));
-            } else {
-                panic!(
-                    "column {} has an unexpected type {}",
-                    names[j],
-                    a.data_type()
-                );
+                Field::Null => {
+                    floats[j].get_or_insert_with(Vec::new).push(None);
+                    text[j].push(String::new());
+                }
+                Field::ULong(x) => text[j].push(x.to_string()),
+                Field::Bool(x) => text[j].push(x.to_string()),
+                Field::Str(x) => text[j].push(x.clone()),
+                other => panic!("column {} has an unexpected value {other:?}", names[j]),
             }
         }
     }

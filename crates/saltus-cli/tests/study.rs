@@ -1,7 +1,7 @@
 //! `saltus reproduce --study resonance`: the reduced study writes its report, numbers and
 //! figures; misuse is one line.
 
-use crate::util::saltus;
+use crate::util::{png_size, saltus};
 use serde_json::Value;
 
 /// The reduced study writes report.md, study.json, summary.csv and decodable PNG figures into
@@ -45,8 +45,7 @@ fn the_reduced_resonance_study_writes_its_files() {
         "drop_out.png",
         "dlfs.png",
     ] {
-        let img = image::open(dir.join(fig)).unwrap();
-        assert_eq!((img.width(), img.height()), (1200, 900), "{fig}");
+        assert_eq!(png_size(&dir.join(fig)), (1200, 900), "{fig}");
     }
     let leftovers: Vec<_> = std::fs::read_dir(tmp.path())
         .unwrap()

@@ -9,6 +9,13 @@ pub fn saltus() -> Command {
     Command::cargo_bin("saltus").unwrap()
 }
 
+/// The width and height of the PNG at `path` (decoded by the `png` crate).
+pub fn png_size(path: &Path) -> (u32, u32) {
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let reader = png::Decoder::new(file).read_info().unwrap();
+    (reader.info().width, reader.info().height)
+}
+
 /// `saltus ARGS --json`, which must succeed, parsed.
 pub fn json_of(args: &[&str]) -> Value {
     let out = saltus().args(args).arg("--json").assert().success();

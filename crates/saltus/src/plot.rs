@@ -46,7 +46,16 @@ pub(crate) fn render(
         message,
     };
     match ext.as_deref() {
-        Some("png") => draw(BitMapBackend::new(path, SIZE).into_drawing_area()),
+        Some("png") => {
+            // Drawn into memory and encoded here with the `png` crate (which plotters' own
+            // file encoder wraps through `image`), so that figures need no image library.
+            let mut rgb = vec![0u8; 3 * SIZE.0 as usize * SIZE.1 as usize];
+            let drawn = draw(BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area());
+            drawn.and_then(|()| {
+                let png = encode_png(&rgb, png::ColorType::Rgb)?;
+                std::fs::write(path, png).map_err(|e| e.into())
+            })
+        }
         Some("svg") => {
             let mut text = String::new();
             RASTERS.with(|r| *r.borrow_mut() = Some(Vec::new()));
@@ -73,8 +82,9 @@ fn raster_marker(k: usize) -> String {
     format!("saltus-raster-{k}")
 }
 
-/// Draws a dense scatter of one-pixel points (a bifurcation diagram's hundreds of thousands of
-/// Poincare points). In a PNG they are pixels. In an SVG, where each would be an element
+/// Draws a dense scatter of small square points, `2 radius + 1` pixels wide (a bifurcation
+/// diagram's hundreds of thousands of Poincare points; radius 0 is one pixel). In a PNG they are
+/// pixels. In an SVG, where each would be an element
 /// (about 10 MB for Fig. 6), they are one embedded PNG of the figure's size with a transparent
 /// background, drawn in the same place in the drawing order (above the grid, below what is
 /// drawn after), while axes, text and lines stay vector.
@@ -82,23 +92,37 @@ fn dense<'a, 'c, DB: DrawingBackend + 'a>(
     chart: &'c mut Chart<'a, DB>,
     points: impl Iterator<Item = (f64, f64)>,
     colour: RGBColor,
+    radius: i32,
 ) -> std::result::Result<&'c mut plotters::chart::SeriesAnno<'a, DB>, Box<dyn std::error::Error>>
 where
     DB::ErrorType: 'static,
 {
     let svg = RASTERS.with(|r| r.borrow().is_some());
     if !svg {
-        return Ok(chart.draw_series(points.map(|p| Pixel::new(p, colour)))?);
+        if radius == 0 {
+            return Ok(chart.draw_series(points.map(|p| Pixel::new(p, colour)))?);
+        }
+        let (a, b) = ((-radius, -radius), (radius + 1, radius + 1));
+        return Ok(chart.draw_series(
+            points.map(|p| EmptyElement::at(p) + Rectangle::new([a, b], colour.filled())),
+        )?);
     }
     let (w, h) = (SIZE.0 as usize, SIZE.1 as usize);
     let mut rgba = vec![0u8; w * h * 4];
     let (xr, yr) = chart.plotting_area().get_pixel_range();
     for p in points {
-        let (px, py) = chart.backend_coord(&p);
-        if xr.contains(&px) && yr.contains(&py) && px >= 0 && py >= 0 {
-            let i = 4 * (py as usize * w + px as usize);
-            if i + 4 <= rgba.len() {
-                rgba[i..i + 4].copy_from_slice(&[colour.0, colour.1, colour.2, 255]);
+        let (cx, cy) = chart.backend_coord(&p);
+        if !(xr.contains(&cx) && yr.contains(&cy)) {
+            continue;
+        }
+        for py in cy - radius..=cy + radius {
+            for px in cx - radius..=cx + radius {
+                if xr.contains(&px) && yr.contains(&py) && px >= 0 && py >= 0 {
+                    let i = 4 * (py as usize * w + px as usize);
+                    if i + 4 <= rgba.len() {
+                        rgba[i..i + 4].copy_from_slice(&[colour.0, colour.1, colour.2, 255]);
+                    }
+                }
             }
         }
     }
@@ -116,21 +140,29 @@ where
     )))?)
 }
 
+/// A PNG of a figure-sized 8-bit image, `data` its rows of RGB or RGBA pixels.
+fn encode_png(
+    data: &[u8],
+    colour: png::ColorType,
+) -> std::result::Result<Vec<u8>, png::EncodingError> {
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, SIZE.0, SIZE.1);
+    encoder.set_color(colour);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(data)?;
+    writer.finish()?;
+    Ok(out)
+}
+
 /// Replaces each dense layer's marker text in the SVG `text` by an `<image>` of the layer, a
 /// PNG in a `data:` URL.
 fn embed_rasters(
     mut text: String,
     layers: &[Vec<u8>],
 ) -> std::result::Result<String, Box<dyn std::error::Error>> {
-    use image::ImageEncoder;
     for (k, rgba) in layers.iter().enumerate() {
-        let mut png = Vec::new();
-        image::codecs::png::PngEncoder::new(&mut png).write_image(
-            rgba,
-            SIZE.0,
-            SIZE.1,
-            image::ExtendedColorType::Rgba8,
-        )?;
+        let png = encode_png(rgba, png::ColorType::Rgba)?;
         // plotters writes `<text ...>\nmarker\n</text>`.
         let marker = format!(">\n{}\n<", raster_marker(k));
         let at = text
@@ -176,16 +208,19 @@ fn base64(bytes: &[u8]) -> String {
     out
 }
 
-/// Tick labels without `-0.0`.
+/// Tick labels: the value to 6 significant digits with trailing zeros dropped (`0`, `0.5`,
+/// `10`, `2.25`: one style on every axis, none of `0.00` beside `10.0`), no `-0`, and powers of
+/// ten past `1e6` and below `1e-4`.
 fn tick(v: &f64) -> String {
     let v = if v.abs() < 1e-12 { 0.0 } else { *v };
+    // Rounded to 6 significant digits (a tick is a multiple of its step plus rounding noise,
+    // 0.30000000000000004 for 0.3), then printed in the shortest form that reads back.
+    let v: f64 = format!("{v:.5e}").parse().unwrap_or(v);
     let a = v.abs();
-    if a >= 100.0 {
-        format!("{v:.0}")
-    } else if a >= 10.0 {
-        format!("{v:.1}")
+    if a != 0.0 && !(1e-4..1e6).contains(&a) {
+        format!("{v:e}")
     } else {
-        format!("{v:.2}")
+        format!("{v}")
     }
 }
 
@@ -280,6 +315,51 @@ where
     Ok(())
 }
 
+/// Width in pixels of a legend drawn beside a figure ([`side_legend`]).
+const SIDE_LEGEND_WIDTH: u32 = 250;
+
+/// What a legend entry shows beside its label.
+enum Swatch {
+    /// A filled square (a map's colour).
+    Fill(RGBColor),
+    /// A dot (points).
+    Dot(RGBColor),
+    /// A short line.
+    Line(RGBColor),
+}
+
+/// A legend in its own area beside a figure (so that it covers no data): one entry per row,
+/// a label's `\n` starting a second line.
+fn side_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    top: i32,
+    entries: &[(String, Swatch)],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let font = ("sans-serif", 18).into_font();
+    let (x, mut y) = (8, top);
+    for (label, swatch) in entries {
+        match swatch {
+            Swatch::Fill(c) => {
+                area.draw(&Rectangle::new([(x, y - 7), (x + 18, y + 7)], c.filled()))?
+            }
+            Swatch::Dot(c) => area.draw(&Circle::new((x + 9, y), 3, c.filled()))?,
+            Swatch::Line(c) => area.draw(&PathElement::new(
+                vec![(x, y), (x + 18, y)],
+                c.stroke_width(2),
+            ))?,
+        }
+        for line in label.split('\n') {
+            area.draw(&Text::new(line.to_string(), (x + 28, y - 10), font.clone()))?;
+            y += 22;
+        }
+        y += 8;
+    }
+    Ok(())
+}
+
 /// `[lo, hi]` of the values, padded by 5%.
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
@@ -335,9 +415,21 @@ where
     let (upper, lower) = root.split_vertically(560);
     let mut top = panel(&upper, Some(title), x0..x1, z0..z1)?;
     mesh(&mut top, name, "z at tau = nT (Poincare section)", true)?;
-    for (points, colour, label) in [
-        (&sweep.up, UP, "sweep up"),
-        (&sweep.down, DOWN, "sweep down"),
+    // With both directions the up sweep is drawn wider and beneath, so that where the two agree
+    // each is seen (a red point in a blue halo) and where they differ (hysteresis) both are.
+    let both = !sweep.up.is_empty() && !sweep.down.is_empty();
+    for (points, colour, label, radius) in [
+        (
+            &sweep.up,
+            UP,
+            if both {
+                "sweep up (wide, beneath)"
+            } else {
+                "sweep up"
+            },
+            i32::from(both),
+        ),
+        (&sweep.down, DOWN, "sweep down", 0),
     ] {
         if points.is_empty() {
             continue;
@@ -348,6 +440,7 @@ where
                 .iter()
                 .flat_map(|p| p.poincare.iter().map(move |q| (p.value, q[0]))),
             colour,
+            radius,
         )?
         .label(label)
         .legend(move |(x, y)| Circle::new((x, y), 5, colour.filled()));
@@ -661,6 +754,7 @@ where
                 .chain(&s.down)
                 .flat_map(|p| p.poincare.iter().map(move |q| (p.value, q[0]))),
             RGBColor(170, 170, 170),
+            0,
         )?
         .label("brute-force sweep")
         .legend(|(x, y)| Circle::new((x, y), 4, RGBColor(170, 170, 170).filled()));
@@ -758,8 +852,11 @@ where
         (x1 - x0) / (cfg.x.n - 1) as f64,
         (y1 - y0) / (cfg.y.n - 1) as f64,
     );
+    // The legend stands beside the map, not over any cell of it.
+    let (map_area, legend_area) = root.split_horizontally(SIZE.0 - SIDE_LEGEND_WIDTH);
+    let mut entries: Vec<(String, Swatch)> = Vec::new();
     let mut chart = panel(
-        &root,
+        &map_area,
         Some(title),
         x0 - dx / 2.0..x1 + dx / 2.0,
         y0 - dy / 2.0..y1 + dy / 2.0,
@@ -781,12 +878,7 @@ where
         let (colour, label) = regime_colour(&c.regime);
         if !seen.contains(&label) {
             seen.push(label.clone());
-            chart
-                .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
-                .label(label)
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 6), (x + 16, y + 6)], colour.filled())
-                });
+            entries.push((label, Swatch::Fill(colour)));
         }
     }
     // Admissibility boundary.
@@ -797,10 +889,11 @@ where
             .iter()
             .any(|k| grid.get(k).is_some_and(|o| o.admissible != c.admissible))
     });
-    chart
-        .draw_series(edge.map(|c| Circle::new((c.x, c.y), 1, BLACK.filled())))?
-        .label("admissibility boundary (f = limit)")
-        .legend(|(x, y)| Circle::new((x + 8, y), 3, BLACK.filled()));
+    chart.draw_series(edge.map(|c| Circle::new((c.x, c.y), 1, BLACK.filled())))?;
+    entries.push((
+        "admissibility boundary\n(f = limit)".into(),
+        Swatch::Dot(BLACK),
+    ));
     // Closed-form grazing curve eta_g, where one axis is eta.
     let curve: Vec<(f64, f64)> = match (cfg.x.param, cfg.y.param) {
         (other, SweepParam::Eta) | (SweepParam::Eta, other) => (0..=400)
@@ -828,12 +921,10 @@ where
             curve.iter().copied(),
             WHITE.stroke_width(5),
         ))?;
-        chart
-            .draw_series(LineSeries::new(curve, BLACK.stroke_width(2)))?
-            .label("grazing eta_g (closed form)")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.stroke_width(2)));
+        chart.draw_series(LineSeries::new(curve, BLACK.stroke_width(2)))?;
+        entries.push(("grazing eta_g\n(closed form)".into(), Swatch::Line(BLACK)));
     }
-    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+    side_legend(&legend_area, 80, &entries)?;
     root.present()?;
     Ok(())
 }
@@ -962,7 +1053,8 @@ fn envelope(x: &[f64], y: &[f64], bins: usize) -> Vec<(f64, f64)> {
 }
 
 /// The time histories of an assessment: structure displacement (mm), acceleration (m/s^2) with
-/// its 1-s running RMS (Wb) and the RMS limit, and the crowd's force on the structure (kN).
+/// its 1-s running RMS (Wb) and the RMS limit, the acceleration's waveform over a few seconds
+/// about its peak, and the crowd's force on the structure (kN).
 pub fn assessment(a: &crate::assess::Assessment, path: &Path) -> Result<()> {
     render(
         path,
@@ -982,13 +1074,12 @@ where
     use crate::vibration::Weighting;
     root.fill(&WHITE)?;
     let h = &a.histories;
-    let title = format!(
-        "{} — structure response, jumping at {:.3} Hz",
-        a.title.as_deref().unwrap_or(&a.file),
-        a.rate_hz
-    );
-    let root = root.titled(&title, ("sans-serif", 26))?;
-    let panels = root.split_evenly((3, 1));
+    let subtitle = format!("structure response, jumping at {:.3} Hz", a.rate_hz);
+    let root = headed(&root, a.title.as_deref().unwrap_or(&a.file), &subtitle)?;
+    // The legends stand beside the panels, not over the data.
+    let (plots, legend_area) = root.split_horizontally(SIZE.0 - SIDE_LEGEND_WIDTH);
+    let panels = plots.split_evenly((4, 1));
+    let panel_height = plots.dim_in_pixel().1 as i32 / 4;
     let t1 = h.t_s.last().copied().unwrap_or(1.0);
     let bins = 1500;
     // Displacement.
@@ -998,10 +1089,15 @@ where
     c.draw_series(LineSeries::new(
         envelope(&h.t_s, &h.displacement_mm, bins),
         FLOOR.stroke_width(1),
-    ))?
-    .label("structure displacement from the standing-crowd position")
-    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], FLOOR.stroke_width(2)));
-    legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    ))?;
+    side_legend(
+        &legend_area,
+        20,
+        &[(
+            "structure displacement\nfrom the standing crowd".into(),
+            Swatch::Line(FLOOR),
+        )],
+    )?;
     // Acceleration with the running RMS and the limit.
     let limit = a
         .checks
@@ -1018,74 +1114,159 @@ where
     c.draw_series(LineSeries::new(
         envelope(&h.t_s, &h.acceleration, bins),
         BODY.mix(0.6).stroke_width(1),
-    ))?
-    .label("structure acceleration")
-    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BODY.stroke_width(2)));
+    ))?;
     c.draw_series(LineSeries::new(
         envelope(&h.t_s, &h.rms_wb, bins),
         BLACK.stroke_width(2),
-    ))?
-    .label(format!(
-        "{:.0}-s running RMS, Wb-weighted (max {:.3} m/s²)",
-        a.options.rms_window_s, a.vibration.max_rms_wb
-    ))
-    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    ))?;
+    let mut entries = vec![
+        ("structure acceleration".to_string(), Swatch::Line(BODY)),
+        (
+            format!(
+                "{:.0}-s running RMS, Wb\n(max {:.3} m/s²)",
+                a.options.rms_window_s, a.vibration.max_rms_wb
+            ),
+            Swatch::Line(BLACK),
+        ),
+    ];
     if let Some(l) = limit {
-        c.draw_series(LineSeries::new([(0.0, l), (t1, l)], FORCE.stroke_width(2)))?
-            .label(format!("RMS limit {l} m/s²"))
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], FORCE.stroke_width(2)));
+        c.draw_series(LineSeries::new([(0.0, l), (t1, l)], FORCE.stroke_width(2)))?;
+        entries.push((format!("RMS limit {l} m/s²"), Swatch::Line(FORCE)));
     }
-    legend(&mut c, SeriesLabelPosition::LowerRight)?;
+    side_legend(&legend_area, panel_height + 20, &entries)?;
+    // The acceleration's waveform, which the whole event squeezes into a band: a window of
+    // ZOOM_S seconds about its largest value.
+    let peak = h
+        .acceleration
+        .iter()
+        .enumerate()
+        .fold((0, 0.0_f64), |(k, m), (i, v)| {
+            if v.abs() > m { (i, v.abs()) } else { (k, m) }
+        })
+        .0;
+    let tp = h.t_s.get(peak).copied().unwrap_or(0.0);
+    let (za, zb) = if t1 <= ZOOM_S {
+        (0.0, t1)
+    } else {
+        let a0 = (tp - ZOOM_S / 2.0).clamp(0.0, t1 - ZOOM_S);
+        (a0, a0 + ZOOM_S)
+    };
+    let window: Vec<(f64, f64)> = h
+        .t_s
+        .iter()
+        .zip(&h.acceleration)
+        .filter(|(t, _)| **t >= za && **t <= zb)
+        .map(|(t, v)| (*t, *v))
+        .collect();
+    let (lo, hi) = range(window.iter().map(|p| p.1));
+    let mut c = panel(&panels[2], None, za..zb, lo..hi)?;
+    mesh(&mut c, "time (s)", "acceleration (m/s²)", true)?;
+    c.draw_series(LineSeries::new(window, BODY.stroke_width(1)))?;
+    side_legend(
+        &legend_area,
+        2 * panel_height + 20,
+        &[(
+            format!("acceleration, the {ZOOM_S:.0} s\nabout its peak"),
+            Swatch::Line(BODY),
+        )],
+    )?;
     // Crowd force.
     let (lo, hi) = range(h.crowd_force_kn.iter().copied());
-    let mut c = panel(&panels[2], None, 0.0..t1, lo.min(0.0)..hi)?;
-    mesh(
-        &mut c,
-        "time (s)",
-        "crowd force on the structure (kN)",
-        true,
-    )?;
+    let mut c = panel(&panels[3], None, 0.0..t1, lo.min(0.0)..hi)?;
+    mesh(&mut c, "time (s)", "crowd force (kN)", true)?;
     c.draw_series(LineSeries::new(
         envelope(&h.t_s, &h.crowd_force_kn, bins),
         FORCE.stroke_width(1),
-    ))?
-    .label("total contact force of the crowd")
-    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], FORCE.stroke_width(2)));
-    legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    ))?;
+    side_legend(
+        &legend_area,
+        3 * panel_height + 20,
+        &[(
+            "the crowd's total contact\nforce on the structure".into(),
+            Swatch::Line(FORCE),
+        )],
+    )?;
     root.present()?;
     Ok(())
 }
 
+/// Length of the assessment figure's zoomed window of the acceleration, in seconds.
+const ZOOM_S: f64 = 4.0;
+
+/// A figure's heading: `title` (shrunk to fit the width, else cut with an ellipsis, never
+/// clipped at both ends) over a smaller `subtitle`; returns the area below it.
+fn headed<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    subtitle: &str,
+) -> std::result::Result<DrawingArea<DB, Shift>, Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let (head, body) = root.split_vertically(64);
+    let width = SIZE.0 - 40;
+    let mut size = 26.0;
+    let mut text = title.to_string();
+    let fits = |t: &str, size: f64| -> std::result::Result<bool, Box<dyn std::error::Error>> {
+        let style: TextStyle = ("sans-serif", size).into();
+        Ok(head.estimate_text_size(t, &style)?.0 <= width)
+    };
+    while size > 16.0 && !fits(&text, size)? {
+        size -= 2.0;
+    }
+    while text.chars().count() > 1 && !fits(&text, size)? {
+        let keep = text.chars().count().saturating_sub(2);
+        text = text.chars().take(keep).collect::<String>() + "…";
+    }
+    for (line, font_size, y) in [(text.as_str(), size, 6), (subtitle, 18.0, 38)] {
+        let style: TextStyle = ("sans-serif", font_size).into();
+        let w = head.estimate_text_size(line, &style)?.0;
+        let x = (SIZE.0.saturating_sub(w) / 2) as i32;
+        head.draw(&Text::new(line.to_string(), (x, y), style))?;
+    }
+    Ok(body)
+}
+
 /// Dashed vertical lines where a harmonic of the beat meets the occupied structure's mode.
+/// Returns whether any was drawn.
 fn resonance_lines<'a, DB: DrawingBackend + 'a>(
     c: &mut Chart<'a, DB>,
     s: &crate::assess::Sweep,
     x0: f64,
     x1: f64,
     hi: f64,
-    with_legend: bool,
-) -> DrawResult
+) -> std::result::Result<bool, Box<dyn std::error::Error>>
 where
     DB::ErrorType: 'static,
 {
-    let mut first = true;
+    let mut any = false;
     for &(_, hz) in s.resonances.iter().filter(|r| r.1 >= x0 && r.1 <= x1) {
-        let series = c.draw_series(DashedLineSeries::new(
+        c.draw_series(DashedLineSeries::new(
             [(hz, 0.0), (hz, hi)],
             6,
             4,
             RESONANCE.stroke_width(2),
         ))?;
-        if with_legend && first {
-            first = false;
-            series
-                .label("n x rate = occupied structure mode (n = 1..4)")
-                .legend(|(x, y)| {
-                    PathElement::new([(x, y), (x + 20, y)], RESONANCE.stroke_width(2))
-                });
-        }
+        any = true;
     }
-    Ok(())
+    Ok(any)
+}
+
+/// The words and unit of a sweep's parameter for an axis (`jump_hz` -> "jumping rate (Hz)");
+/// a model parameter keeps its symbol.
+fn sweep_axis_label(name: &str) -> String {
+    match name {
+        "jump_hz" | "rate_hz" => "jumping rate (Hz)".into(),
+        "structure_hz" => "structure frequency (Hz)".into(),
+        "structure_damping" => "structure damping ratio".into(),
+        other => other.into(),
+    }
+}
+
+/// `c` mixed with white: the colour a fill of opacity `alpha` shows on a white page.
+fn mix_white(c: RGBColor, alpha: f64) -> RGBColor {
+    let m = |v: u8| (255.0 - alpha * (255.0 - f64::from(v))).round() as u8;
+    RGBColor(m(c.0), m(c.1), m(c.2))
 }
 
 /// An assessment sweep: the largest 1-s running RMS acceleration (Wb and unweighted) with the
@@ -1109,11 +1290,17 @@ where
     use crate::assess::Quantity;
     use crate::vibration::Weighting;
     root.fill(&WHITE)?;
+    let x_label = sweep_axis_label(x_label);
+    let x_label = x_label.as_str();
     let root = root.titled(
-        &format!("assessment sweep over {}", s.parameter),
+        &format!("assessment sweep over {x_label}"),
         ("sans-serif", 26),
     )?;
-    let panels = root.split_evenly((2, 1));
+    // The legends stand beside the panels, not over the data.
+    let (plots, legend_area) = root.split_horizontally(SIZE.0 - SIDE_LEGEND_WIDTH);
+    let panels = plots.split_evenly((2, 1));
+    let panel_height = plots.dim_in_pixel().1 as i32 / 2;
+    let mut entries: Vec<(String, Swatch)> = Vec::new();
     let xs: Vec<f64> = s.rows.iter().map(|r| r.value).collect();
     let (x0, x1) = (
         xs.iter().copied().fold(f64::INFINITY, f64::min),
@@ -1141,25 +1328,22 @@ where
             (a, b, c, l)
         })
         .collect();
-    let shade = |c: &mut Chart<'_, DB>, lo: f64, hi: f64, with_legend: bool| -> DrawResult {
-        let mut seen: Vec<String> = Vec::new();
-        for (a, b, colour, label) in &bands {
-            let series = c.draw_series(std::iter::once(Rectangle::new(
+    let shade = |c: &mut Chart<'_, DB>, lo: f64, hi: f64| -> DrawResult {
+        for (a, b, colour, _) in &bands {
+            c.draw_series(std::iter::once(Rectangle::new(
                 [(*a, lo), (*b, hi)],
                 colour.mix(0.18).filled(),
             )))?;
-            if with_legend && !seen.contains(label) {
-                seen.push(label.clone());
-                let colour = *colour;
-                series
-                    .label(format!("regime: {label}"))
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 6), (x + 16, y + 6)], colour.mix(0.4).filled())
-                    });
-            }
         }
         Ok(())
     };
+    let mut regimes: Vec<(String, Swatch)> = Vec::new();
+    for (_, _, colour, label) in &bands {
+        let label = format!("regime: {label}");
+        if !regimes.iter().any(|(l, _)| *l == label) {
+            regimes.push((label, Swatch::Fill(mix_white(*colour, 0.4))));
+        }
+    }
     // RMS panel.
     let limit = s
         .limits
@@ -1179,26 +1363,30 @@ where
         "largest 1-s running RMS acceleration (m/s²)",
         true,
     )?;
-    shade(&mut c, 0.0, hi, true)?;
+    shade(&mut c, 0.0, hi)?;
     c.draw_series(LineSeries::new(
         xs.iter().copied().zip(un.iter().copied()),
         FLOOR.stroke_width(2),
-    ))?
-    .label("unweighted")
-    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], FLOOR.stroke_width(2)));
+    ))?;
+    entries.push(("RMS, unweighted".into(), Swatch::Line(FLOOR)));
     c.draw_series(LineSeries::new(
         xs.iter().copied().zip(wb.iter().copied()),
         BODY.stroke_width(3),
-    ))?
-    .label("Wb-weighted")
-    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BODY.stroke_width(3)));
+    ))?;
+    entries.push(("RMS, Wb-weighted".into(), Swatch::Line(BODY)));
     if let Some(l) = limit {
-        c.draw_series(LineSeries::new([(x0, l), (x1, l)], FORCE.stroke_width(2)))?
-            .label(format!("limit {l} m/s² (Wb)"))
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], FORCE.stroke_width(2)));
+        c.draw_series(LineSeries::new([(x0, l), (x1, l)], FORCE.stroke_width(2)))?;
+        entries.push((format!("limit {l} m/s² (Wb)"), Swatch::Line(FORCE)));
     }
-    resonance_lines(&mut c, s, x0, x1, hi, true)?;
-    legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    if resonance_lines(&mut c, s, x0, x1, hi)? {
+        entries.push((
+            "n × rate = occupied\nstructure mode (n = 1..4)".into(),
+            Swatch::Line(RESONANCE),
+        ));
+    }
+    entries.append(&mut regimes);
+    side_legend(&legend_area, 60, &entries)?;
+    entries.clear();
     // DLF panel (group 1).
     let nh = s.rows.first().map_or(0, |r| r.dlfs[0].len());
     let dl = |j: usize| -> Vec<(f64, f64)> {
@@ -1221,12 +1409,11 @@ where
         "group 1: DLF (body weights), drop-out ratio",
         true,
     )?;
-    shade(&mut c, 0.0, hi, false)?;
+    shade(&mut c, 0.0, hi)?;
     let colours = [BODY, RGBColor(44, 160, 44), RGBColor(255, 127, 14)];
     for (j, &col) in colours.iter().enumerate().take(nh.min(3)) {
-        c.draw_series(LineSeries::new(dl(j), col.stroke_width(2)))?
-            .label(format!("DLF r{}", j + 1))
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col.stroke_width(2)));
+        c.draw_series(LineSeries::new(dl(j), col.stroke_width(2)))?;
+        entries.push((format!("DLF, harmonic {}", j + 1), Swatch::Line(col)));
     }
     let ratio: Vec<(f64, f64)> = s
         .rows
@@ -1234,11 +1421,13 @@ where
         .map(|r| (r.value, r.drop_out[0].first().copied().unwrap_or(f64::NAN)))
         .filter(|p| p.1.is_finite())
         .collect();
-    c.draw_series(DashedLineSeries::new(ratio, 8, 5, BLACK.stroke_width(2)))?
-        .label("drop-out r1 / r1 on a rigid floor")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    resonance_lines(&mut c, s, x0, x1, hi, false)?;
-    legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    c.draw_series(DashedLineSeries::new(ratio, 8, 5, BLACK.stroke_width(2)))?;
+    entries.push((
+        "drop-out: DLF 1 here /\nDLF 1 on a rigid floor".into(),
+        Swatch::Line(BLACK),
+    ));
+    resonance_lines(&mut c, s, x0, x1, hi)?;
+    side_legend(&legend_area, panel_height + 20, &entries)?;
     root.present()?;
     Ok(())
 }

@@ -79,9 +79,26 @@ fn bad_sweep_ranges_are_rejected() {
     }
 }
 
+/// The width, height and 8-bit pixels of a PNG (decoded by the `png` crate, apart from the
+/// writer), expanded to RGBA.
+fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<[u8; 4]>) {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::ALPHA);
+    let mut reader = decoder.read_info().expect("the PNG decodes");
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let frame = reader.next_frame(&mut buf).expect("the PNG decodes");
+    assert_eq!(frame.bit_depth, png::BitDepth::Eight);
+    assert_eq!(frame.color_type, png::ColorType::Rgba);
+    let pixels = buf[..frame.buffer_size()]
+        .chunks_exact(4)
+        .map(|p| [p[0], p[1], p[2], p[3]])
+        .collect();
+    (frame.width, frame.height, pixels)
+}
+
 fn png_size(path: &std::path::Path) -> (u32, u32) {
-    let img = image::open(path).expect("the PNG decodes");
-    (img.width(), img.height())
+    let (w, h, _) = decode_png(&std::fs::read(path).unwrap());
+    (w, h)
 }
 
 #[test]
@@ -156,15 +173,14 @@ fn the_fig6_svg_is_small_with_vector_text_and_axes() {
         .and_then(|r| r.split('"').next())
         .unwrap();
     let png = decode_base64(data);
-    let img = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
-        .unwrap()
-        .to_rgba8();
-    assert_eq!(img.dimensions(), plot::SIZE);
-    let opaque = img.pixels().filter(|p| p.0[3] == 255).count();
+    let (w, h, pixels) = decode_png(&png);
+    assert_eq!((w, h), plot::SIZE);
+    let opaque = pixels.iter().filter(|p| p[3] == 255).count();
     assert!(opaque > 10_000, "only {opaque} points drawn");
     assert!(
-        img.pixels()
-            .all(|p| p.0[3] == 0 || p.0 == [31, 119, 180, 255])
+        pixels
+            .iter()
+            .all(|p| p[3] == 0 || *p == [31, 119, 180, 255])
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

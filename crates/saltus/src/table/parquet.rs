@@ -1,26 +1,33 @@
 //! Tables as Apache Parquet files (feature `parquet`): one column per [`Table`] column, of the
-//! Arrow type of its values (`Float64`, `UInt64`, `Boolean`, `Utf8`), the table's metadata in the
+//! Parquet type of its values (`DOUBLE`, `INT64` marked unsigned, `BOOLEAN`, `BYTE_ARRAY`
+//! marked UTF-8; only an optional float column may hold nulls), the table's metadata in the
 //! file's key-value metadata, Snappy-compressed pages, one row group per million rows.
+//!
+//! Written and read with the parquet crate's own column writers and readers, without its Arrow
+//! layer (which would add nine crates and about a third of a clean build for four column types);
+//! readers of Parquet (pandas, polars, pyarrow, DuckDB) take the types from the Parquet schema.
 //!
 //! The bytes depend on the table only: the writer's `created_by` is `saltus <version>` and
 //! nothing else (no time, no host) goes into the file.
 
 use super::{Labels, Table, Values};
 use crate::error::{Error, Result};
-use arrow_array::{
-    Array, ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt64Array,
-};
-use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::ArrowWriter;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::basic::Compression;
+use parquet::basic::{Compression, LogicalType, Repetition, Type as Physical};
+use parquet::column::reader::ColumnReader;
+use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::types::Type;
 use std::io::Write;
 use std::sync::Arc;
 
 /// The writer's `created_by`: the program, not the parquet crate's default with its version.
 pub const CREATED_BY: &str = concat!("saltus ", env!("CARGO_PKG_VERSION"));
+
+/// Rows per row group.
+const ROW_GROUP: usize = 1 << 20;
 
 fn fail(e: impl std::fmt::Display) -> Error {
     Error::Parquet {
@@ -28,38 +35,44 @@ fn fail(e: impl std::fmt::Display) -> Error {
     }
 }
 
-fn array(values: &Values) -> (DataType, ArrayRef) {
-    match values {
-        Values::F64(v) => (DataType::Float64, Arc::new(Float64Array::from(v.clone()))),
-        Values::OptF64(v) => (DataType::Float64, Arc::new(Float64Array::from(v.clone()))),
-        Values::U64(v) => (DataType::UInt64, Arc::new(UInt64Array::from(v.clone()))),
-        Values::Bool(v) => (DataType::Boolean, Arc::new(BooleanArray::from(v.clone()))),
-        Values::Str(l) => (
-            DataType::Utf8,
-            Arc::new(StringArray::from_iter_values(
-                l.keys.iter().map(|&k| l.dict[k as usize].as_str()),
-            )),
+/// The Parquet field of a column of `values`.
+fn field(name: &str, values: &Values) -> Result<Type> {
+    let (physical, logical, repetition) = match values {
+        Values::F64(_) => (Physical::DOUBLE, None, Repetition::REQUIRED),
+        Values::OptF64(_) => (Physical::DOUBLE, None, Repetition::OPTIONAL),
+        Values::U64(_) => (
+            Physical::INT64,
+            Some(LogicalType::integer(64, false)),
+            Repetition::REQUIRED,
         ),
-    }
+        Values::Bool(_) => (Physical::BOOLEAN, None, Repetition::REQUIRED),
+        Values::Str(_) => (
+            Physical::BYTE_ARRAY,
+            Some(LogicalType::String),
+            Repetition::REQUIRED,
+        ),
+    };
+    Type::primitive_type_builder(name, physical)
+        .with_repetition(repetition)
+        .with_logical_type(logical)
+        .build()
+        .map_err(fail)
 }
 
 /// Writes `table` as a Parquet file into `w`.
 pub fn write<W: Write + Send>(table: &Table, w: W) -> Result<()> {
-    let (fields, arrays): (Vec<Field>, Vec<ArrayRef>) = table
+    let fields = table
         .columns()
         .iter()
-        .map(|c| {
-            let (ty, a) = array(&c.values);
-            let nullable = matches!(c.values, Values::OptF64(_));
-            (Field::new(&c.name, ty, nullable), a)
-        })
-        .unzip();
-    let schema = Arc::new(Schema::new(fields));
-    let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(fail)?;
+        .map(|c| field(&c.name, &c.values).map(Arc::new))
+        .collect::<Result<Vec<_>>>()?;
+    let schema = Type::group_type_builder("schema")
+        .with_fields(fields)
+        .build()
+        .map_err(fail)?;
     let props = WriterProperties::builder()
         .set_created_by(CREATED_BY.to_string())
         .set_compression(Compression::SNAPPY)
-        .set_max_row_group_row_count(Some(1 << 20))
         .set_key_value_metadata(Some(
             table
                 .metadata
@@ -68,8 +81,51 @@ pub fn write<W: Write + Send>(table: &Table, w: W) -> Result<()> {
                 .collect(),
         ))
         .build();
-    let mut writer = ArrowWriter::try_new(w, schema, Some(props)).map_err(fail)?;
-    writer.write(&batch).map_err(fail)?;
+    let mut writer =
+        SerializedFileWriter::new(w, Arc::new(schema), Arc::new(props)).map_err(fail)?;
+    let rows = table.columns().first().map_or(0, |c| c.values.len());
+    for from in (0..rows).step_by(ROW_GROUP) {
+        let to = (from + ROW_GROUP).min(rows);
+        let mut group = writer.next_row_group().map_err(fail)?;
+        for c in table.columns() {
+            let mut col = group
+                .next_column()
+                .map_err(fail)?
+                .ok_or_else(|| fail("the schema has fewer columns than the table"))?;
+            match &c.values {
+                Values::F64(v) => col
+                    .typed::<DoubleType>()
+                    .write_batch(&v[from..to], None, None),
+                Values::OptF64(v) => {
+                    let v = &v[from..to];
+                    let present: Vec<f64> = v.iter().flatten().copied().collect();
+                    let defined: Vec<i16> = v.iter().map(|x| i16::from(x.is_some())).collect();
+                    col.typed::<DoubleType>()
+                        .write_batch(&present, Some(&defined), None)
+                }
+                // Parquet's unsigned 64-bit integers are INT64 columns holding the bits.
+                Values::U64(v) => col.typed::<Int64Type>().write_batch(
+                    &v[from..to].iter().map(|&x| x as i64).collect::<Vec<_>>(),
+                    None,
+                    None,
+                ),
+                Values::Bool(v) => col
+                    .typed::<BoolType>()
+                    .write_batch(&v[from..to], None, None),
+                Values::Str(l) => col.typed::<ByteArrayType>().write_batch(
+                    &l.keys[from..to]
+                        .iter()
+                        .map(|&k| ByteArray::from(l.dict[k as usize].as_str()))
+                        .collect::<Vec<_>>(),
+                    None,
+                    None,
+                ),
+            }
+            .map_err(fail)?;
+            col.close().map_err(fail)?;
+        }
+        group.close().map_err(fail)?;
+    }
     writer.close().map_err(fail)?;
     Ok(())
 }
@@ -81,13 +137,14 @@ pub fn to_bytes(table: &Table) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Reads a Parquet file written by [`write`] (or any file of `Float64`, `UInt64`, `Boolean` and
-/// `Utf8` columns, only the `Float64` ones nullable) back into a table, with the file's key-value metadata (the
-/// Arrow schema the writer embeds, `ARROW:schema`, left out).
+/// Reads a Parquet file written by [`write`] (or any flat file of `DOUBLE`, unsigned `INT64`,
+/// `BOOLEAN` and UTF-8 columns, only the `DOUBLE` ones optional) back into a table, with the
+/// file's key-value metadata (an Arrow schema that an Arrow writer embeds, `ARROW:schema`, left
+/// out: files of earlier versions of saltus have one).
 pub fn read(file: std::fs::File) -> Result<Table> {
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(fail)?;
-    let metadata = builder
-        .metadata()
+    let reader = SerializedFileReader::new(file).map_err(fail)?;
+    let meta = reader.metadata();
+    let metadata = meta
         .file_metadata()
         .key_value_metadata()
         .map(|kv| {
@@ -97,54 +154,107 @@ pub fn read(file: std::fs::File) -> Result<Table> {
                 .collect()
         })
         .unwrap_or_default();
-    let schema = builder.schema().clone();
-    let mut columns: Vec<Values> = schema
-        .fields()
+    let descr = meta.file_metadata().schema_descr();
+    let mut columns: Vec<Values> = descr
+        .columns()
         .iter()
-        .map(|f| match f.data_type() {
-            DataType::Float64 if f.is_nullable() => Ok(Values::OptF64(Vec::new())),
-            DataType::Float64 => Ok(Values::F64(Vec::new())),
-            DataType::UInt64 => Ok(Values::U64(Vec::new())),
-            DataType::Boolean => Ok(Values::Bool(Vec::new())),
-            DataType::Utf8 => Ok(Values::Str(Labels::default())),
-            other => Err(fail(format!(
-                "column {} is of type {other}, not one saltus writes",
-                f.name()
-            ))),
+        .map(|c| {
+            let optional = c.max_def_level() > 0;
+            let bad = |what: &str| {
+                Err(fail(format!(
+                    "column {} is {what}, not a column saltus writes",
+                    c.name()
+                )))
+            };
+            if c.max_rep_level() > 0 || c.path().parts().len() != 1 {
+                return bad("nested");
+            }
+            match (c.physical_type(), c.logical_type_ref(), optional) {
+                (Physical::DOUBLE, None, true) => Ok(Values::OptF64(Vec::new())),
+                (Physical::DOUBLE, None, false) => Ok(Values::F64(Vec::new())),
+                (Physical::INT64, Some(LogicalType::Integer(t)), false)
+                    if t.bit_width == 64 && !t.is_signed =>
+                {
+                    Ok(Values::U64(Vec::new()))
+                }
+                (Physical::BOOLEAN, None, false) => Ok(Values::Bool(Vec::new())),
+                (Physical::BYTE_ARRAY, Some(LogicalType::String), false) => {
+                    Ok(Values::Str(Labels::default()))
+                }
+                (_, _, true) => bad("optional (may hold nulls)"),
+                (t, l, _) => bad(&format!("of type {t} {l:?}")),
+            }
         })
         .collect::<Result<_>>()?;
-    for batch in builder.build().map_err(fail)? {
-        let batch = batch.map_err(fail)?;
-        for ((values, a), f) in columns.iter_mut().zip(batch.columns()).zip(schema.fields()) {
-            let any = a.as_any();
-            if let Values::OptF64(v) = values {
-                v.extend(downcast::<Float64Array>(any)?.iter());
-                continue;
+    // Reads `rows` whole records of a column chunk (a call may stop at a page's end).
+    macro_rules! read_all {
+        ($r:expr, $rows:expr, $def:expr, $values:expr, $short:expr) => {{
+            let mut got = 0;
+            while got < $rows {
+                let (n, _, _) = $r
+                    .read_records($rows - got, $def, None, $values)
+                    .map_err(fail)?;
+                if n == 0 {
+                    return Err($short());
+                }
+                got += n;
             }
-            if a.null_count() > 0 {
-                return Err(fail(format!("column {} has missing values", f.name())));
-            }
-            match values {
-                Values::OptF64(_) => unreachable!("read above"),
-                Values::F64(v) => v.extend(downcast::<Float64Array>(any)?.values().iter()),
-                Values::U64(v) => v.extend(downcast::<UInt64Array>(any)?.values().iter()),
-                Values::Bool(v) => v.extend(downcast::<BooleanArray>(any)?.values().iter()),
-                Values::Str(l) => downcast::<StringArray>(any)?
-                    .iter()
-                    .for_each(|s| l.push(s.unwrap_or_default())),
+        }};
+    }
+    for g in 0..reader.num_row_groups() {
+        let group = reader.get_row_group(g).map_err(fail)?;
+        let rows = usize::try_from(group.metadata().num_rows()).map_err(fail)?;
+        for (i, values) in columns.iter_mut().enumerate() {
+            let column = group.get_column_reader(i).map_err(fail)?;
+            let short = || {
+                fail(format!(
+                    "column {} has fewer values than rows",
+                    descr.column(i).name()
+                ))
+            };
+            match (column, values) {
+                (ColumnReader::DoubleColumnReader(mut r), Values::F64(v)) => {
+                    read_all!(r, rows, None, v, short)
+                }
+                (ColumnReader::DoubleColumnReader(mut r), Values::OptF64(v)) => {
+                    let (mut present, mut defined) = (Vec::new(), Vec::new());
+                    read_all!(r, rows, Some(&mut defined), &mut present, short);
+                    if defined.len() != rows {
+                        return Err(short());
+                    }
+                    let mut it = present.into_iter();
+                    for d in defined {
+                        v.push(if d > 0 {
+                            Some(it.next().ok_or_else(short)?)
+                        } else {
+                            None
+                        });
+                    }
+                }
+                (ColumnReader::Int64ColumnReader(mut r), Values::U64(v)) => {
+                    let mut raw = Vec::new();
+                    read_all!(r, rows, None, &mut raw, short);
+                    v.extend(raw.into_iter().map(|x| x as u64));
+                }
+                (ColumnReader::BoolColumnReader(mut r), Values::Bool(v)) => {
+                    read_all!(r, rows, None, v, short)
+                }
+                (ColumnReader::ByteArrayColumnReader(mut r), Values::Str(l)) => {
+                    let mut raw = Vec::new();
+                    read_all!(r, rows, None, &mut raw, short);
+                    for b in raw {
+                        l.push(b.as_utf8().map_err(fail)?);
+                    }
+                }
+                _ => return Err(fail("a column's pages are not of its type")),
             }
         }
     }
     let mut t = Table::new(metadata);
-    for (f, values) in schema.fields().iter().zip(columns) {
-        t.push(f.name(), values)?;
+    for (c, values) in descr.columns().iter().zip(columns) {
+        t.push(c.name(), values)?;
     }
     Ok(t)
-}
-
-fn downcast<T: 'static>(any: &dyn std::any::Any) -> Result<&T> {
-    any.downcast_ref::<T>()
-        .ok_or_else(|| fail("a column's arrays are not of its type"))
 }
 
 #[cfg(test)]
