@@ -150,7 +150,7 @@ def max_error(points, reference):
 
 # ------------------------------------------------------------------------------------------ saltus
 def saltus(root, *args):
-    exe = os.path.join(root, "target", "release", "saltus")
+    exe = os.environ.get("SALTUS_BIN") or os.path.join(root, "target", "release", "saltus")
     start = time.perf_counter()
     out = subprocess.run([exe, *args], check=True, capture_output=True, text=True).stdout
     return time.perf_counter() - start, json.loads(out)

@@ -18,6 +18,11 @@ else
     pip_user=--user
 fi
 "$py" -m pip install --quiet --disable-pip-version-check ${pip_user:-} numpy scipy matplotlib mpmath
-(cd "$root" && cargo build --release --quiet -p saltus-cli -p saltus-crosscheck --examples)
-(cd "$root" && cargo build --release --quiet -p saltus-cli)
+# The examples with the workspace's features (what `cargo test --release --workspace` built, so
+# after it this compiles nothing); the CLI unless SALTUS_BIN names one already built.
+(cd "$root" && cargo build --release --quiet --workspace --examples)
+if [ -z "${SALTUS_BIN:-}" ]; then
+    (cd "$root" && cargo build --release --quiet -p saltus-cli)
+fi
+export SALTUS_BIN="${SALTUS_BIN:-$root/target/release/saltus}"
 "$py" "$here/compare.py" --root "$root" --out "$here/out" "$@"

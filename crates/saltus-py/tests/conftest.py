@@ -1,6 +1,8 @@
 """Fixtures of the Python test suite: the repository, and the command-line program whose
-``--json`` output the bindings are checked against (built here by ``cargo build -p saltus-cli``
-if it is not fresh; ``SALTUS_BIN`` overrides the path)."""
+``--json`` output the bindings are checked against: the one the README's
+``cargo test --release --workspace`` builds (built here by the same command with ``--no-run`` if
+it is not fresh, which after the README's test command it is); ``SALTUS_BIN`` overrides the
+path)."""
 
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ REPO = pathlib.Path(__file__).resolve().parents[3]
 
 
 def _binary() -> pathlib.Path:
-    """``SALTUS_BIN`` if set; else the CLI as ``cargo build -p saltus-cli`` makes it (built on
+    """``SALTUS_BIN`` if set; else the CLI as ``cargo test --release --workspace`` makes it (built on
     the first run, a moment when it is fresh; the path from cargo's own report, so a
     ``CARGO_TARGET_DIR`` is followed); else whatever build is in ``target/``."""
     env = os.environ.get("SALTUS_BIN")
@@ -23,7 +25,9 @@ def _binary() -> pathlib.Path:
         return pathlib.Path(env)
     try:
         p = subprocess.run(
-            ["cargo", "build", "-p", "saltus-cli", "--bin", "saltus", "--message-format=json"],
+            # The workspace's test build: its features differ from `cargo build -p saltus-cli`'s,
+            # so building that instead would compile a second CLI.
+            ["cargo", "test", "--release", "--workspace", "--no-run", "--message-format=json"],
             cwd=REPO,
             capture_output=True,
             text=True,
@@ -37,13 +41,13 @@ def _binary() -> pathlib.Path:
             except json.JSONDecodeError:
                 continue
             if msg.get("reason") == "compiler-artifact" and msg.get("executable"):
-                if msg["target"]["name"] == "saltus":
+                if msg["target"]["name"] == "saltus" and not msg["profile"]["test"]:
                     return pathlib.Path(msg["executable"])
-    for profile in ("debug", "release"):
+    for profile in ("release", "debug"):
         p = REPO / "target" / profile / "saltus"
         if p.exists():
             return p
-    return REPO / "target" / "debug" / "saltus"
+    return REPO / "target" / "release" / "saltus"
 
 
 @pytest.fixture(scope="session")
@@ -57,7 +61,7 @@ def cli():
     JSON, ``cli(args, fail=True)`` its stderr (and asserts a non-zero exit)."""
     binary = _binary()
     if not binary.exists():
-        pytest.fail(f"the saltus CLI could not be built ({binary}): run `cargo build -p saltus-cli`")
+        pytest.fail(f"the saltus CLI could not be built ({binary}): run `cargo test --release --workspace`")
 
     def run(args, *, json_out=False, fail=False, cwd=None):
         p = subprocess.run(

@@ -36,9 +36,14 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/pip" install -q playwright pytest pillow
 
-cargo build -q --profile "$profile" -p saltus-cli --bin saltus
-dir="$root/target/$([ "$profile" = dev ] && echo debug || echo "$profile")"
-export SALTUS_BIN="$dir/saltus" CHROMIUM="$chromium"
+# SALTUS_BIN: a CLI already built (CI passes the one of `cargo test --release --workspace`);
+# else it is built here.
+if [ -z "${SALTUS_BIN:-}" ]; then
+    cargo build -q --profile "$profile" -p saltus-cli --bin saltus
+    dir="$root/target/$([ "$profile" = dev ] && echo debug || echo "$profile")"
+    SALTUS_BIN="$dir/saltus"
+fi
+export SALTUS_BIN CHROMIUM="$chromium"
 
 rm -rf "$ARTEFACTS"
 mkdir -p "$ARTEFACTS"
