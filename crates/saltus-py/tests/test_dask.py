@@ -94,3 +94,40 @@ def test_scenario_basins(client, scenario_path):
     local = saltus.basins(s, (-4, 0, 4), (-0.6, 0, 5), **kw)
     dist = sd.basins(client, s, (-4, 0, 4), (-0.6, 0, 5), tasks=2, **kw)
     assert same_bytes(dist, local)
+
+
+class _NoSubmit:
+    """A client that fails the test if anything is submitted to it."""
+
+    def scheduler_info(self):
+        return {"workers": {"a": {}, "b": {}}}
+
+    def submit(self, *args, **kwargs):
+        raise AssertionError("a task was submitted before the inputs were checked")
+
+    gather = submit
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda c: sd.regime_map(c, ("Eta", 0, 3, 10), ("omega", 0.5, 1.5, 10), base=saltus.Params()),
+        lambda c: sd.regime_map(c, ("eta", 0, 3, 10), ("omega", 0.5, 1.5, 10), base=saltus.Params(), keep=0),
+        lambda c: sd.sweep_lines(c, "Eta", 0.0, 3.0, 10, bases=[saltus.Params()]),
+        lambda c: sd.basins(c, saltus.Params(eta=1.8), (-3, 1e300, 5), (-3, 3, 5)),
+    ],
+)
+def test_bad_input_is_refused_before_anything_is_submitted(call):
+    with pytest.raises(saltus.ParameterError):
+        call(_NoSubmit())
+
+
+def test_crowd_is_there_without_an_import():
+    import importlib
+    import subprocess
+    import sys
+
+    code = "import saltus; print(saltus.crowd.monte_carlo.__name__)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "monte_carlo"
+    assert importlib.import_module("saltus.crowd") is saltus.crowd

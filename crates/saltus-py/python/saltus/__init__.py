@@ -49,6 +49,8 @@ from ._saltus import (
     version,
 )
 
+from . import crowd  # noqa: E402 (so that `saltus.crowd` needs no import of its own)
+
 __version__ = version()
 
 __all__ = [

@@ -18,16 +18,23 @@ Point it at any cluster::
 
     from distributed import Client
     client = Client("tcp://scheduler:8786")           # a running scheduler
-    # or, on Slurm/PBS (pip install dask-jobqueue):
+    # or, on Slurm/PBS (pip install "saltus[jobqueue]"): one worker process per job, whose
+    # thread pool (rayon) takes the job's cores and no more:
     # from dask_jobqueue import SLURMCluster
-    # cluster = SLURMCluster(cores=8, memory="16GB"); cluster.scale(jobs=10)
+    # cluster = SLURMCluster(cores=8, processes=1, memory="16GB",
+    #                        job_script_prologue=["export RAYON_NUM_THREADS=8"])
+    # cluster.scale(jobs=10)
     # client = Client(cluster)
     m = saltus.dask.regime_map(client, ("omega", 0.5, 1.5, 400), ("eta", 0, 3, 400),
                                base=saltus.Params())
 
 Every worker needs the same ``saltus`` wheel installed. Each task runs its rows in parallel on
-the worker's cores (rayon); set ``RAYON_NUM_THREADS`` in the workers' environment to share a
-machine between several worker processes.
+the worker's cores (rayon), which by default are all the machine's: set ``RAYON_NUM_THREADS``
+in the workers' environment (as above) to the cores a worker process owns.
+
+Every function checks its inputs on the client, with a small run of the same call, before it
+submits a task: a typo (``"Eta"``) raises the one :class:`saltus.ParameterError` here, not one
+traceback per worker.
 """
 
 from __future__ import annotations
@@ -61,6 +68,12 @@ def _default_tasks(client, n: int) -> int:
     return min(n, 8 * workers)
 
 
+def _small(axis, count_at: int):
+    """``axis`` with at most 2 points (its ends): the inputs of a check, at little cost."""
+    a = tuple(axis)
+    return a[:count_at] + (min(int(a[count_at]), 2),) + a[count_at + 1 :]
+
+
 def _map_shard(x, y, base, transient, keep, fresh, k, n):
     return _saltus.regime_map(
         x, y, base=base, transient=transient, keep=keep, fresh=fresh, shard=(k, n)
@@ -82,6 +95,10 @@ def regime_map(
     row), computed on the cluster and merged by :func:`saltus.merge_maps` (which checks that
     they cover every cell once). The result equals the single-process map: ``text`` byte for
     byte, every array element for element."""
+    # The same call on the axes' ends: raises any error of the inputs before a task is submitted.
+    _saltus.regime_map(
+        _small(x, 3), _small(y, 3), base=base, transient=transient, keep=keep, fresh=fresh
+    )
     n_rows = int(y[3])
     n = tasks or _default_tasks(client, n_rows)
     n = max(1, min(n, n_rows))
@@ -120,6 +137,8 @@ def sweep_lines(
     bifurcation diagram in ``eta`` at each of several ``omega``), one task per line, in the
     order of ``bases``. ``kwargs`` are :func:`saltus.sweep`'s (``direction``, ``transient``,
     ``keep``...)."""
+    for b in bases[:1]:  # the same call at 2 values: the inputs' errors raised here
+        _saltus.sweep(param, start, stop, min(int(steps), 2), base=b, **kwargs)
     futures = [
         client.submit(_sweep_line, param, start, stop, steps, b, kwargs, pure=False)
         for b in bases
@@ -147,6 +166,9 @@ def basins(
     """:func:`saltus.basins` (of either model; ``slice`` for a scenario), its rows (values of
     ``zdot``, or of the slice's second component) split into ``tasks`` blocks; the attractors
     are numbered over the whole grid in row-major order, as one run numbers them."""
+    _saltus.basins(  # the same call on the grid's corners: the inputs' errors raised here
+        model, _small(z, 2), _small(zdot, 2), transient=transient, keep=keep, slice=slice
+    )
     n_rows = int(zdot[2])
     n = tasks or _default_tasks(client, n_rows)
     futures = [
@@ -177,6 +199,10 @@ def crowd_monte_carlo(
 ) -> Dict[str, Any]:
     """:func:`saltus.crowd.monte_carlo` with its draws split into ``tasks`` chunks."""
     drawn, texts = crowd._texts(model, draws, seed)
+    for i, text in enumerate(texts):  # every drawn crowd parses, before any task
+        _saltus.Scenario.parse(text, f"draw {i}")
+    if texts:  # and the first is assessed here: the settings' errors raised here
+        _crowd_chunk(texts[:1], duration_s, lead_s, sample_rate_hz)
     n = tasks or _default_tasks(client, draws)
     futures = [
         client.submit(
