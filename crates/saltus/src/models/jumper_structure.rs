@@ -428,6 +428,28 @@ impl JumperStructure {
         acc
     }
 
+    /// `w'''` at `(tau, x)` in `mode`, given `dx`, the field there ([`Hybrid::field`]): the
+    /// derivative of [`w_accel`](Self::w_accel),
+    /// `w''' = -2 zeta beta w'' - beta^2 w' + sum_(k in contact) mu_k phi_k h_k' + p'(tau)`, with
+    /// `h_k' = r_k^2 z_k' + 2 gamma_k r_k z_k'' + a_k'(tau)`.
+    pub fn w_jerk(&self, contact: &Mode, tau: f64, x: &[f64], dx: &[f64]) -> f64 {
+        let mode = *contact;
+        let p = &self.params;
+        let kk = p.groups.len();
+        let beta = p.structure.beta;
+        let mut acc = -2.0 * p.structure.zeta * beta * dx[2 * kk + 1] - beta * beta * x[2 * kk + 1]
+            + harmonic_rate(&p.shaker, p.omega, tau);
+        for (k, g) in p.groups.iter().enumerate() {
+            if mode & (1 << k) != 0 {
+                let hdot = g.r * g.r * x[2 * k + 1]
+                    + 2.0 * g.gamma * g.r * dx[2 * k + 1]
+                    + harmonic_rate(&g.actuator, p.omega * self.rates[k], tau);
+                acc += g.mu * g.phi * hdot;
+            }
+        }
+        acc
+    }
+
     /// The total force of the crowd on the structure, in units of `M g`: `sum mu_k phi_k f_k`.
     pub fn crowd_force(&self, tau: f64, x: &[f64]) -> f64 {
         self.params
@@ -442,6 +464,16 @@ impl JumperStructure {
 fn harmonic_sum(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
     hs.iter()
         .map(|h| h.amplitude * (h.n as f64 * omega * tau + h.phase).cos())
+        .sum()
+}
+
+/// The derivative in `tau` of [`harmonic_sum`]: `-sum A n Omega sin(n Omega tau + phase)`.
+fn harmonic_rate(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
+    hs.iter()
+        .map(|h| {
+            let nw = h.n as f64 * omega;
+            -h.amplitude * nw * (nw * tau + h.phase).sin()
+        })
         .sum()
 }
 
@@ -464,8 +496,10 @@ impl JumperStructure {
     ///   sign changes on a grid of at least [`GRID_PER_PERIOD`] points per period (and 8 per
     ///   stretch of one mode) and bisected to the ulp. Not proved: two zeros of `z_k'` closer
     ///   than the grid step can be missed (an extremum of a wiggle shorter than `T / 64`).
-    /// - **`max |w''|`**: the grid's local extremes of `w''`, each refined by golden-section
-    ///   search on its two neighbouring grid intervals (same caveat).
+    /// - **`max |w''|`**: the grid's local extremes of `w''`, each refined at the zero of `w'''`
+    ///   ([`JumperStructure::w_jerk`], exact from the state), bisected to the ulp in its two
+    ///   neighbouring grid intervals, or by golden-section search where `w'''` does not change
+    ///   sign across them (same caveat).
     fn stretch_extremes(
         &self,
         flow: &LinearFlow,
@@ -531,13 +565,21 @@ impl JumperStructure {
             self.field(&mode, t, x, dx);
             dx[2 * kk + 1]
         };
-        let wdd: Vec<f64> = (0..=m)
+        // w'' and w''' on the grid.
+        let (wdd, jerk): (Vec<f64>, Vec<f64>) = (0..=m)
             .map(|j| {
                 let xs = &states[j * n..(j + 1) * n];
                 self.field(&mode, grid[j], xs, &mut dx);
-                dx[2 * kk + 1]
+                (dx[2 * kk + 1], self.w_jerk(&mode, grid[j], xs, &dx))
             })
-            .collect();
+            .unzip();
+        let mut jx = vec![0.0; n];
+        let mut jdx = vec![0.0; n];
+        let mut jerk_at = |t: f64| {
+            flow.state(t, &mut jx);
+            self.field(&mode, t, &jx, &mut jdx);
+            self.w_jerk(&mode, t, &jx, &jdx)
+        };
         let mut peak = wdd.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         for j in 1..m {
             let (l, c, r) = (wdd[j - 1], wdd[j], wdd[j + 1]);
@@ -548,16 +590,22 @@ impl JumperStructure {
             } else {
                 continue;
             };
-            let v = golden(
-                |t| {
-                    let mut x = vec![0.0; n];
-                    let mut dx = vec![0.0; n];
-                    wddot(&mut x, &mut dx, t)
-                },
-                grid[j - 1],
-                grid[j + 1],
-                sign,
-            );
+            let (j0, j1) = (jerk[j - 1], jerk[j + 1]);
+            let v = if j0 != 0.0 && j1 != 0.0 && (j0 < 0.0) != (j1 < 0.0) {
+                let r = bisect_sign(&mut jerk_at, grid[j - 1], grid[j + 1]);
+                wddot(&mut x, &mut dx, r)
+            } else {
+                golden(
+                    |t| {
+                        let mut x = vec![0.0; n];
+                        let mut dx = vec![0.0; n];
+                        wddot(&mut x, &mut dx, t)
+                    },
+                    grid[j - 1],
+                    grid[j + 1],
+                    sign,
+                )
+            };
             peak = peak.max(v.abs());
         }
         // Contact forces: f_k = h_k in contact (the probe's g), at the ends and the zeros of
@@ -1089,5 +1137,105 @@ pub fn demo_crowd(groups: usize, actuator: f64) -> CoupledParams {
             })
             .collect(),
         shaker: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `w'''` is the derivative of `w''` along the exact flow of a contact set: central
+    /// differences of `w_accel` (step 1e-4, error about 1e-8 of its scale) agree, in contact
+    /// and in flight, with a shaker and actuators of their own rates.
+    #[test]
+    fn w_jerk_is_the_derivative_of_w_accel() {
+        let mut p = demo_crowd(2, 1.5);
+        p.shaker = vec![Harmonic {
+            n: 2,
+            amplitude: 0.05,
+            phase: 0.3,
+        }];
+        let sys = JumperStructure::new(p).unwrap();
+        let n = sys.dim();
+        let x0 = vec![-1.0, 0.2, -0.9, -0.1, 0.01, -0.02];
+        assert_eq!(x0.len(), n);
+        for mode in [0b11, 0b01, 0b00] {
+            let flow = sys.flow(&mode, 0.0, &x0).unwrap();
+            let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
+            for &t in &[0.3, 1.7, 4.1] {
+                let wdd = |t: f64| {
+                    let mut x = vec![0.0; n];
+                    flow.state(t, &mut x);
+                    sys.w_accel(&mode, t, &x)
+                };
+                let h = 1e-4;
+                let fd = (wdd(t + h) - wdd(t - h)) / (2.0 * h);
+                flow.state(t, &mut x);
+                sys.field(&mode, t, &x, &mut dx);
+                let jerk = sys.w_jerk(&mode, t, &x, &dx);
+                assert!(
+                    (jerk - fd).abs() <= 1e-7 * (1.0 + fd.abs()),
+                    "{mode} {t}: {jerk} {fd}"
+                );
+            }
+        }
+    }
+
+    /// The extremes of a stretch against a grid of 20 000 points on it (which they bound, and
+    /// which comes within its resolution, about 1e-7 of the scale, of every one).
+    #[test]
+    fn stretch_extremes_bound_a_fine_grid_and_are_reached() {
+        let sys = JumperStructure::new(demo_crowd(2, 1.5)).unwrap();
+        let n = sys.dim();
+        let x0 = vec![-1.0, 0.2, -0.9, -0.1, 0.01, -0.02];
+        let t1 = 2.0 * std::f64::consts::PI / sys.params.omega;
+        for mode in [0b11, 0b10] {
+            let flow = sys.flow(&mode, 0.0, &x0).unwrap();
+            let mut groups = vec![Extremes::EMPTY; 2];
+            let st = sys.stretch_extremes(&flow, 0.0, t1, &mut groups);
+            let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
+            let (mut zlo, mut zhi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            let (mut wmax, mut wddmax) = (0.0f64, 0.0f64);
+            let m = 20_000;
+            for i in 0..=m {
+                let t = t1 * i as f64 / m as f64;
+                flow.state(t, &mut x);
+                sys.field(&mode, t, &x, &mut dx);
+                for k in 0..2 {
+                    zlo[k] = zlo[k].min(x[2 * k]);
+                    zhi[k] = zhi[k].max(x[2 * k]);
+                }
+                wmax = wmax.max(x[4].abs());
+                wddmax = wddmax.max(dx[5].abs());
+            }
+            // A maximum found is at least the grid's and within its resolution of it.
+            let above = |found: f64, grid: f64, scale: f64| {
+                found >= grid - 1e-15 * scale && found - grid <= 1e-6 * scale
+            };
+            for k in 0..2 {
+                let scale = zhi[k] - zlo[k];
+                let (lo, hi) = (groups[k].z_min, groups[k].z_max);
+                assert!(
+                    above(-lo, -zlo[k], scale),
+                    "{mode} z_min {k}: {lo} {}",
+                    zlo[k]
+                );
+                assert!(
+                    above(hi, zhi[k], scale),
+                    "{mode} z_max {k}: {hi} {}",
+                    zhi[k]
+                );
+            }
+            assert!(
+                above(st.w_max_abs, wmax, wmax),
+                "{mode} w {} {wmax}",
+                st.w_max_abs
+            );
+            assert!(
+                above(st.wddot_max_abs, wddmax, wddmax),
+                "{mode} w'' {} {wddmax}",
+                st.wddot_max_abs
+            );
+        }
     }
 }
