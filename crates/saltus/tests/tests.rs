@@ -26,6 +26,7 @@ mod rk4_agreement;
 mod robustness;
 mod scenario;
 mod series_oracle;
+mod several_modes;
 mod sweeps_and_plots;
 mod sweeps_auto_transient;
 mod trust;

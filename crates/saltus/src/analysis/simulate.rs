@@ -264,6 +264,12 @@ pub struct HybridPeriodStats {
     /// ([`run_with_jacobians`]).
     #[serde(skip)]
     pub jacobian: Option<StateVec>,
+    /// Each structural mode's, in a run of several modes ([`run_series`]; empty otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub modes: Vec<ModePeriodStats>,
+    /// Each point's response, in a run of several modes ([`run_series`]; empty otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<PointPeriodStats>,
 }
 
 /// One group's summary over the kept periods.
@@ -311,6 +317,14 @@ pub struct HybridSummary {
     pub structure: Option<StructureSummary>,
     /// Every group admissible.
     pub admissible: bool,
+    /// Each structural mode's, over the kept periods, in a run of several modes
+    /// ([`run_series`]; empty otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub modes: Vec<ModePeriodStats>,
+    /// Each point's response over the kept periods, in a run of several modes ([`run_series`];
+    /// empty otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<PointPeriodStats>,
 }
 
 /// Everything a generic run produces.
@@ -545,6 +559,34 @@ fn summarize(
     } else {
         "aperiodic".to_string()
     };
+    let fold = |len: usize, get: &dyn Fn(&HybridPeriodStats, usize) -> (f64, f64)| {
+        (0..len)
+            .map(|i| {
+                stats
+                    .iter()
+                    .map(|s| get(s, i))
+                    .fold((0.0f64, 0.0f64), |(a, b), (c, d)| (a.max(c), b.max(d)))
+            })
+            .collect::<Vec<_>>()
+    };
+    let nm = stats.first().map_or(0, |s| s.modes.len());
+    let np = stats.first().map_or(0, |s| s.points.len());
+    let modes = fold(nm, &|s, j| (s.modes[j].w_max_abs, s.modes[j].wddot_max_abs))
+        .into_iter()
+        .map(|(w, a)| ModePeriodStats {
+            w_max_abs: w,
+            wddot_max_abs: a,
+        })
+        .collect();
+    let points = fold(np, &|s, i| {
+        (s.points[i].disp_max_abs, s.points[i].acc_max_abs)
+    })
+    .into_iter()
+    .map(|(d, a)| PointPeriodStats {
+        disp_max_abs: d,
+        acc_max_abs: a,
+    })
+    .collect();
     HybridSummary {
         period,
         regime,
@@ -552,6 +594,8 @@ fn summarize(
         admissible: groups.iter().all(|g| g.admissible.ok),
         groups,
         structure,
+        modes,
+        points,
     }
 }
 
@@ -611,6 +655,8 @@ impl PeriodAcc {
             events,
             log_det,
             jacobian: None,
+            modes: Vec::new(),
+            points: Vec::new(),
         }
     }
 }
@@ -709,5 +755,522 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
                 x: StateVec::from_slice(e.x),
             });
         }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Several structural modes: a run on the series engine.
+// ---------------------------------------------------------------------------------------------
+
+/// One structural mode's statistics over one period, or its summary over the kept periods
+/// (a run of several modes, [`run_series`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ModePeriodStats {
+    /// `max |w_j|`.
+    pub w_max_abs: f64,
+    /// `max |w_j''|`.
+    pub wddot_max_abs: f64,
+}
+
+/// The response at one point with mode-shape values `psi_j` over one period, or its summary
+/// over the kept periods ([`run_series`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PointPeriodStats {
+    /// `max |sum_j psi_j w_j|`, the displacement there (units of `y_s`).
+    pub disp_max_abs: f64,
+    /// `max |sum_j psi_j w_j''|`, the acceleration there (units of `g`).
+    pub acc_max_abs: f64,
+}
+
+const NO_MODE_STATS: ModePeriodStats = ModePeriodStats {
+    w_max_abs: 0.0,
+    wddot_max_abs: 0.0,
+};
+const NO_POINT_STATS: PointPeriodStats = PointPeriodStats {
+    disp_max_abs: 0.0,
+    acc_max_abs: 0.0,
+};
+
+/// A [`crate::series::SeriesError`] as the library's [`Error`] (an invalid parameter, named as
+/// the series engine names it).
+pub fn series_err(e: crate::series::SeriesError) -> Error {
+    use crate::series::SeriesError;
+    match e {
+        SeriesError::Invalid {
+            key,
+            value,
+            requirement,
+        } => Error::InvalidKey {
+            key,
+            value,
+            requirement: requirement.into(),
+        },
+        SeriesError::Time { tau } => Error::InvalidKey {
+            key: "tau".into(),
+            value: tau,
+            requirement: e.to_string(),
+        },
+        SeriesError::State { index, value } => Error::InvalidKey {
+            key: format!("state component {index}"),
+            value,
+            requirement: e.to_string(),
+        },
+        other => Error::InvalidKey {
+            key: "crowd".into(),
+            value: f64::NAN,
+            requirement: other.to_string(),
+        },
+    }
+}
+
+/// The name the series run gives its model ([`HybridRun::model`]).
+pub const SERIES_MODEL: &str = "crowd-modes-series";
+
+/// `max |q|` over `[a, b]` of a probed scalar `q`: the ends and every zero of `q'` in between
+/// ([`crate::models::jumper_structure::derivative_zeros`], whose steps are proved free of
+/// zeros of `q'` by the rigorous `K3` of the probe), so that no extremum is skipped but an
+/// excursion of `q'` shorter than its smallest step (`1e-10`), below resolution.
+///
+/// A stretch on which the series polynomial of `q` provably moves by less than
+/// `2^-50 max(1, |q(a)|, |q(b)|)` has its ends as extremes (from the probe at `a`,
+/// `|q - q(a)| <= |q'| L + |q''| L^2 / 2 + K L^3 / 6` with `L = b - a` and `K` the polynomial's
+/// part of `K3`): its excursions are below resolution (in the state's units, `y_s` and `g`),
+/// and a quantity that does not move at all (a mode no one excites, `q' = q'' = 0`) would
+/// otherwise be stepped through at the smallest step.
+fn abs_max(probe: &crate::series::LinearProbe, a: f64, b: f64) -> f64 {
+    let mut m = probe.at(a).g.abs().max(probe.at(b).g.abs());
+    if flat(probe, a, b) {
+        return m;
+    }
+    crate::models::jumper_structure::derivative_zeros(
+        |t| probe.at(t),
+        a,
+        b,
+        |t| m = m.max(probe.at(t).g.abs()),
+    );
+    m
+}
+
+/// `(min q, max q)` over `[a, b]`, as [`abs_max`].
+fn range_of(probe: &crate::series::LinearProbe, a: f64, b: f64) -> (f64, f64) {
+    let (ga, gb) = (probe.at(a).g, probe.at(b).g);
+    let (mut lo, mut hi) = (ga.min(gb), ga.max(gb));
+    if flat(probe, a, b) {
+        return (lo, hi);
+    }
+    crate::models::jumper_structure::derivative_zeros(
+        |t| probe.at(t),
+        a,
+        b,
+        |t| {
+            let v = probe.at(t).g;
+            lo = lo.min(v);
+            hi = hi.max(v);
+        },
+    );
+    (lo, hi)
+}
+
+/// Whether the polynomial of `q` provably moves by less than `2^-50 max(1, |q(a)|, |q(b)|)` on
+/// `[a, b]` ([`abs_max`]).
+fn flat(probe: &crate::series::LinearProbe, a: f64, b: f64) -> bool {
+    let (p, l) = (probe.at(a), b - a);
+    // The computed polynomial's own motion; the series' remainder beyond it
+    // (`LinearProbe::allowance`) is below the state's rounding on the window.
+    let k3 = (p.k3 - probe.allowance()).max(0.0);
+    let moves = p.g1.abs() * l + p.g2.abs() * l * l / 2.0 + k3 * l * l * l / 6.0;
+    let scale = 1.0f64.max(p.g.abs()).max(probe.at(b).g.abs());
+    moves <= scale * (-50.0f64).exp2()
+}
+
+/// What the series run accumulates over one period.
+struct SeriesAcc {
+    acc: PeriodAcc,
+    modes: Vec<ModePeriodStats>,
+    points: Vec<PointPeriodStats>,
+    events: u32,
+    log_det: f64,
+}
+
+/// Runs `config.transient` discarded periods and then `config.periods` kept ones of the crowd
+/// `sys` on `M` structural modes (docs/model.md, "Several structural modes") from `(tau0, x0)`
+/// on the series engine ([`crate::series`]), reporting what [`run`] reports for a [`Hybrid`]
+/// model, and for each mode `j` and each point `psi` of `points` (mode-shape values, one per
+/// mode) the extremes of `w_j`, `w_j''`, `sum_j psi_j w_j` and `sum_j psi_j w_j''`
+/// ([`HybridPeriodStats::modes`], [`HybridPeriodStats::points`]).
+///
+/// `period` is the stroboscopic period `T` if the forcing has one (else windows of
+/// [`WINDOW_WITHOUT_PERIOD`]). State names: `z1`, `z1dot`, ... (`z`, `zdot` for one group), `w1`,
+/// `w1dot`, ...; extras: `w1ddot`, ... (each mode's `w_j''`), `acc1`, ... (each point's
+/// `sum_j psi_j w_j''`, in the order of `points`), `crowd_force1`, ... (`sum_k mu_kj phi_kj f_k`,
+/// units of `M_j g`), then `f1`, ... (`f` for one group).
+///
+/// Every extreme is exact in the sense of [`crate::events`]: the ends of each stretch and each
+/// zero of the quantity's derivative, located with the series' rigorous `K3`
+/// ([`crate::series::SeriesFlow::prepare_linear`]). The peak contact force is the same search on
+/// `h_k`; `min z_k`, `max z_k` on `z_k`.
+pub fn run_series(
+    sys: &std::sync::Arc<crate::series::CrowdSystem>,
+    period: Option<f64>,
+    tau0: f64,
+    x0: &[f64],
+    config: &RunConfig,
+    points: &[Vec<f64>],
+) -> Result<HybridRun> {
+    use crate::series::{SeriesError, SeriesFlow};
+    config.validate()?;
+    sys.validate().map_err(series_err)?;
+    let kk = sys.people_count();
+    let m = sys.mode_count();
+    let dim = sys.dim();
+    if !tau0.is_finite() {
+        return Err(Error::InvalidParameter {
+            name: "tau0",
+            value: tau0,
+            requirement: "must be a finite number",
+        });
+    }
+    if x0.len() != dim {
+        return Err(Error::InvalidParameter {
+            name: "initial state",
+            value: x0.len() as f64,
+            requirement: "has the wrong number of components for the model",
+        });
+    }
+    if let Some(&v) = x0.iter().find(|v| !v.is_finite()) {
+        return Err(Error::InvalidParameter {
+            name: "initial state",
+            value: v,
+            requirement: "must be finite",
+        });
+    }
+    if let Some(p) = points.iter().find(|p| p.len() != m) {
+        return Err(Error::InvalidParameter {
+            name: "point mode shape",
+            value: p.len() as f64,
+            requirement: "must have one value per mode",
+        });
+    }
+    let extras = 2 * m + points.len() + kk;
+    let bytes = run_bytes(config, dim, extras, kk, false);
+    if bytes > MAX_RUN_BYTES {
+        return Err(Error::TooLarge {
+            what: "bytes of memory the run's samples and periods would take (estimated)",
+            requested: bytes,
+            limit: MAX_RUN_BYTES,
+        });
+    }
+    let periodic = period.is_some();
+    let period = period.unwrap_or(WINDOW_WITHOUT_PERIOD);
+    let at = |n: u64| tau0 + n as f64 * period;
+    let contact = sys.contact_of(tau0, x0);
+    let mut flow = SeriesFlow::new(sys.clone(), &contact, tau0, x0).map_err(series_err)?;
+
+    // The functionals: e_{z_k}, e_{w_j}, psi on the w_j.
+    let unit = |i: usize| {
+        let mut c = vec![0.0; dim];
+        c[i] = 1.0;
+        c
+    };
+    let z_fun: Vec<Vec<f64>> = (0..kk).map(|k| unit(2 * k)).collect();
+    let w_fun: Vec<Vec<f64>> = (0..m).map(|j| unit(2 * kk + 2 * j)).collect();
+    let p_fun: Vec<Vec<f64>> = points
+        .iter()
+        .map(|psi| {
+            let mut c = vec![0.0; dim];
+            for (j, &v) in psi.iter().enumerate() {
+                c[2 * kk + 2 * j] = v;
+            }
+            c
+        })
+        .collect();
+    let names = series_state_names(kk, m);
+    let extra_names = extra_names_series(kk, m, points.len());
+
+    let mut acc = SeriesAcc {
+        acc: PeriodAcc::new(1, kk, false),
+        modes: vec![NO_MODE_STATS; m],
+        points: vec![NO_POINT_STATS; points.len()],
+        events: 0,
+        log_det: 0.0,
+    };
+    let mut poincare = Vec::with_capacity(config.periods as usize);
+    let mut stats = Vec::with_capacity(config.periods as usize);
+    let mut events: Vec<GroupEvent> = Vec::new();
+    let mut samples: Vec<HybridSample> =
+        Vec::with_capacity(config.periods as usize * config.samples_per_period as usize);
+    let spp = u64::from(config.samples_per_period);
+    let mut next_sample = config.transient * spp;
+    let sample_tau = |j: u64| {
+        let (whole, part) = (j / spp, j % spp);
+        tau0 + (whole as f64 + part as f64 / spp as f64) * period
+    };
+    let mut x = vec![0.0; dim];
+    let last = config.transient + config.periods;
+    let mut n = 1u64;
+    let mut from = tau0;
+    let mut seg = tau0;
+    let mut on: Vec<usize> = Vec::new();
+    let mut sw: Vec<usize> = Vec::new();
+    loop {
+        let target = at(n);
+        let kept = n > config.transient;
+        let (t, switched) = flow.next_break(from, target, &on);
+        sw.clear();
+        sw.extend_from_slice(switched);
+        // The stretch [seg, t] of the current flow.
+        if t > seg {
+            acc.log_det += flow.trace() * (t - seg);
+            if kept {
+                observe_series(&flow, seg, t, (&z_fun, &w_fun, &p_fun), &mut acc, sys);
+                if spp > 0 {
+                    loop {
+                        let ts = sample_tau(next_sample);
+                        if ts >= t {
+                            break;
+                        }
+                        flow.state(ts, &mut x);
+                        let mut ex = StateVec::from_elem(0.0, extras);
+                        extra_values_series(&flow, sys, ts, &x, &p_fun, &mut ex);
+                        samples.push(HybridSample {
+                            tau: ts,
+                            cycles: (ts - tau0) / period,
+                            mode: contact_bits(flow.contact(), kk),
+                            x: StateVec::from_slice(&x),
+                            extras: ex,
+                        });
+                        next_sample += 1;
+                    }
+                }
+            }
+        }
+        if !sw.is_empty() {
+            acc.events += 1;
+            if kept {
+                flow.state(t, &mut x);
+            }
+            for &k in &sw {
+                let take_off = flow.contact().contains(k);
+                if kept {
+                    let g = &mut acc.acc.groups[k];
+                    if take_off {
+                        g.take_offs += 1;
+                    } else {
+                        g.touch_downs += 1;
+                    }
+                }
+                if kept {
+                    events.push(GroupEvent {
+                        tau: t,
+                        group: k,
+                        kind: if take_off {
+                            EventKind::TakeOff
+                        } else {
+                            EventKind::TouchDown
+                        },
+                        x: StateVec::from_slice(&x),
+                    });
+                }
+            }
+            flow.advance_to(t, &sw);
+            from = t;
+            seg = t;
+            std::mem::swap(&mut on, &mut sw);
+            continue;
+        }
+        seg = t;
+        if t >= target {
+            // The end of period n.
+            if kept {
+                flow.state(t, &mut x);
+                poincare.push(StateVec::from_slice(&x));
+                let mut s = acc.acc.finish(acc.events, acc.log_det);
+                s.modes = acc.modes.clone();
+                s.points = acc.points.clone();
+                stats.push(s);
+            }
+            n += 1;
+            acc.acc.reset(n);
+            acc.modes.iter_mut().for_each(|s| *s = NO_MODE_STATS);
+            acc.points.iter_mut().for_each(|s| *s = NO_POINT_STATS);
+            acc.events = 0;
+            acc.log_det = 0.0;
+            if n > last {
+                break;
+            }
+            if t < flow.window_end() {
+                from = t;
+                on.clear();
+                continue;
+            }
+        }
+        // The window's end: a piece end with no switch.
+        if !(t > from || t > flow.tau0()) {
+            return Err(series_err(SeriesError::Time { tau: t }));
+        }
+        flow.advance_to(t, &[]);
+        from = t;
+        on.clear();
+    }
+    let summary = summarize(&poincare, &stats, periodic, config);
+    Ok(HybridRun {
+        model: SERIES_MODEL.to_string(),
+        state_names: names,
+        extra_names,
+        groups: kk,
+        period,
+        periodic,
+        tau0,
+        initial: x0.to_vec(),
+        config: *config,
+        poincare,
+        events,
+        periods: stats,
+        samples,
+        summary,
+    })
+}
+
+/// The contact set as the bits of [`HybridSample::mode`] (bit `k` for person `k`; 0 beyond 64
+/// people, where it does not fit).
+fn contact_bits(c: &crate::series::ContactSet, kk: usize) -> Mode {
+    if kk > 64 {
+        return 0;
+    }
+    (0..kk)
+        .filter(|&k| c.contains(k))
+        .fold(0, |b, k| b | (1 << k))
+}
+
+/// The state's names of a series run ([`run_series`]): `z1`, `z1dot`, ... (`z`, `zdot` for one
+/// person), then `w1`, `w1dot`, ..., for `kk` people and `m` modes.
+pub fn series_state_names(kk: usize, m: usize) -> Vec<String> {
+    let mut v = Vec::with_capacity(2 * kk + 2 * m);
+    for k in 1..=kk {
+        if kk == 1 {
+            v.push("z".to_string());
+            v.push("zdot".to_string());
+        } else {
+            v.push(format!("z{k}"));
+            v.push(format!("z{k}dot"));
+        }
+    }
+    for j in 1..=m {
+        v.push(format!("w{j}"));
+        v.push(format!("w{j}dot"));
+    }
+    v
+}
+
+/// The extras' names of a series run ([`run_series`]).
+fn extra_names_series(kk: usize, m: usize, points: usize) -> Vec<String> {
+    let mut v: Vec<String> = (1..=m).map(|j| format!("w{j}ddot")).collect();
+    v.extend((1..=points).map(|i| format!("acc{i}")));
+    v.extend((1..=m).map(|j| format!("crowd_force{j}")));
+    if kk == 1 {
+        v.push("f".into());
+    } else {
+        v.extend((1..=kk).map(|k| format!("f{k}")));
+    }
+    v
+}
+
+/// The extras at `(tau, x)` in the flow's contact set: `w_j'' = -2 zeta_j beta_j w_j' -
+/// beta_j^2 w_j + sum_k mu_kj phi_kj f_k + p_j`, each point's `sum_j psi_j w_j''`, the crowd's
+/// force on each mode `sum_k mu_kj phi_kj f_k`, and each `f_k = min(0, h_k)` (0 in flight).
+fn extra_values_series(
+    flow: &crate::series::SeriesFlow,
+    sys: &crate::series::CrowdSystem,
+    tau: f64,
+    x: &[f64],
+    p_fun: &[Vec<f64>],
+    out: &mut [f64],
+) {
+    let kk = sys.people_count();
+    let m = sys.mode_count();
+    let np = p_fun.len();
+    let mut f = vec![0.0; kk];
+    for (k, fk) in f.iter_mut().enumerate() {
+        if flow.contact().contains(k) {
+            *fk = sys.h(k, tau, x).min(0.0);
+        }
+    }
+    for j in 0..m {
+        let md = &sys.modes[j];
+        let crowd: f64 = sys
+            .people
+            .iter()
+            .zip(&f)
+            .map(|(p, &fk)| p.mu[j] * p.phi[j] * fk)
+            .sum();
+        let (w, wd) = (x[2 * kk + 2 * j], x[2 * kk + 2 * j + 1]);
+        out[j] = -2.0 * md.zeta * md.beta * wd - md.beta * md.beta * w + crowd + sys.shaker(j, tau);
+        out[m + np + j] = crowd;
+    }
+    for (i, c) in p_fun.iter().enumerate() {
+        out[m + i] = (0..m).map(|j| c[2 * kk + 2 * j] * out[j]).sum();
+    }
+    out[2 * m + np..].copy_from_slice(&f);
+}
+
+/// One stretch `[a, b]` of the flow into the period's statistics: each person's contact or
+/// flight time, `z_k` range and peak contact force; each mode's `max |w_j|`, `max |w_j''|`;
+/// each point's `max |sum psi_j w_j|`, `max |sum psi_j w_j''|`.
+type Functionals<'a> = (&'a [Vec<f64>], &'a [Vec<f64>], &'a [Vec<f64>]);
+
+fn observe_series(
+    flow: &crate::series::SeriesFlow,
+    a: f64,
+    b: f64,
+    (z_fun, w_fun, p_fun): Functionals<'_>,
+    acc: &mut SeriesAcc,
+    sys: &crate::series::CrowdSystem,
+) {
+    let contact = flow.contact();
+    for (k, zk) in z_fun.iter().enumerate().take(sys.people_count()) {
+        let inc = contact.contains(k);
+        let st = &mut acc.acc.groups[k];
+        if inc {
+            if acc.acc.last_in_contact[k] != Some(true) {
+                st.contacts += 1;
+            }
+            st.contact_time += b - a;
+        } else {
+            st.flight_time += b - a;
+            if acc.acc.last_in_contact[k] != Some(false) {
+                st.flights += 1;
+            }
+        }
+        acc.acc.last_in_contact[k] = Some(inc);
+        let (lo, hi) = range_of(&flow.prepare_linear(zk, 0.0, 0, b), a, b);
+        st.z_min = st.z_min.min(lo);
+        st.z_max = st.z_max.max(hi);
+        if inc {
+            // g = h_k in contact: f_k = min(0, h_k).
+            let (lo, hi) = range_of(&flow.prepare_person(k, b), a, b);
+            st.f_min = st.f_min.min(lo.min(0.0));
+            st.f_max = st.f_max.max(hi.min(0.0));
+        } else {
+            st.f_min = st.f_min.min(0.0);
+            st.f_max = st.f_max.max(0.0);
+        }
+    }
+    for (j, c) in w_fun.iter().enumerate() {
+        let s = &mut acc.modes[j];
+        s.w_max_abs = s
+            .w_max_abs
+            .max(abs_max(&flow.prepare_linear(c, 0.0, 0, b), a, b));
+        s.wddot_max_abs = s
+            .wddot_max_abs
+            .max(abs_max(&flow.prepare_linear(c, 0.0, 2, b), a, b));
+    }
+    for (i, c) in p_fun.iter().enumerate() {
+        let s = &mut acc.points[i];
+        s.disp_max_abs = s
+            .disp_max_abs
+            .max(abs_max(&flow.prepare_linear(c, 0.0, 0, b), a, b));
+        s.acc_max_abs = s
+            .acc_max_abs
+            .max(abs_max(&flow.prepare_linear(c, 0.0, 2, b), a, b));
     }
 }

@@ -660,15 +660,15 @@ pub struct Assessment {
 }
 
 /// How the window is laid out for a model.
-struct Plan {
+pub(crate) struct Plan {
     /// Forcing period (or window) in `tau`.
-    period: f64,
+    pub(crate) period: f64,
     /// The same in s.
-    period_s: f64,
-    transient: u64,
-    lead: u64,
-    periods: u64,
-    samples_per_period: u32,
+    pub(crate) period_s: f64,
+    pub(crate) transient: u64,
+    pub(crate) lead: u64,
+    pub(crate) periods: u64,
+    pub(crate) samples_per_period: u32,
 }
 
 /// Most values of one [`sweep`]: at about 50 ms of a core each, 100 000 values are over an hour
@@ -722,13 +722,27 @@ fn plan(
     modes: &Modes,
     notes: &mut Vec<String>,
 ) -> Result<Plan> {
-    let period = sys.period().unwrap_or(WINDOW_WITHOUT_PERIOD);
+    let top = highest_frequency(sys, modes, sc.si.reference_hz());
+    plan_for(sc, sys.period(), opts, top, notes)
+}
+
+/// The window's layout for a model of stroboscopic period `period` (else windows of `2 pi`)
+/// whose fastest motion is `(f_max Hz, what it is)`: the transient, the lead-in, the periods of
+/// `duration_s` and the samples per period at `sample_rate_hz`, raised (with a note) to
+/// [`SAMPLES_PER_CYCLE`] of `f_max`.
+pub(crate) fn plan_for(
+    sc: &Scenario,
+    period: Option<f64>,
+    opts: &AssessOptions,
+    (f_max, what): (f64, String),
+    notes: &mut Vec<String>,
+) -> Result<Plan> {
+    let period = period.unwrap_or(WINDOW_WITHOUT_PERIOD);
     let period_s = sc.si.seconds(period);
     let transient = sc.run.transient;
     let periods = ((opts.duration_s / period_s).ceil() as u64).max(2);
     let lead = ((opts.lead_s / period_s).ceil() as u64).min(transient);
     // The rate asked for, raised where it would not resolve the fastest motion present.
-    let (f_max, what) = highest_frequency(sys, modes, sc.si.reference_hz());
     let needed = SAMPLES_PER_CYCLE * f_max;
     let rate = if needed > opts.sample_rate_hz {
         notes.push(format!(
@@ -836,6 +850,9 @@ fn advance(sys: &JumperStructure, tau0: f64, x0: &[f64], tau1: f64) -> Result<Ve
 }
 
 /// Assesses scenario `sc` ([`AssessOptions`]; module docs), with the time histories.
+///
+/// A scenario of several modes is assessed by [`crate::engineering::modes::assess`]; here it is
+/// refused in one line ([`Scenario::model`]).
 pub fn assess(sc: &Scenario, opts: &AssessOptions) -> Result<Assessment> {
     assess_model(sc, &sc.model()?, opts, true)
 }
@@ -911,7 +928,7 @@ pub fn assess_model(
 
     let admissible = groups.iter().all(|g| g.admissible);
     let peak_force = groups.iter().map(|g| g.peak_force_bw).fold(0.0, f64::max);
-    let checks = check_limits(&opts.limits, &vib, &modes, peak_force);
+    let checks = check_limits(&opts.limits, &vib, modes.empty.natural_hz, peak_force);
     let histories = if histories {
         window_histories(&sampler, &acc, &wb, w_static, &win, si, opts.rms_window_s)?
     } else {
@@ -941,23 +958,23 @@ pub fn assess_model(
 }
 
 /// Where the assessed window lies in `tau`, and its samples.
-struct Window {
+pub(crate) struct Window {
     /// Start of the lead-in (where the sampling and the weighting filters start),
     /// `(transient - lead) T`.
-    tau_a: f64,
+    pub(crate) tau_a: f64,
     /// Start of the window, `transient T`.
-    tau_start: f64,
+    pub(crate) tau_start: f64,
     /// Its end, `tau_start + periods T`.
-    tau_end: f64,
+    pub(crate) tau_end: f64,
     /// Samples of the lead-in: the window's are `skip..`.
-    skip: usize,
+    pub(crate) skip: usize,
     /// Time step of the samples, s: `T_s / spp`.
-    dt: f64,
+    pub(crate) dt: f64,
 }
 
 impl Window {
     /// The window of `plan`.
-    fn of(plan: &Plan) -> Window {
+    pub(crate) fn of(plan: &Plan) -> Window {
         let tau_start = plan.transient as f64 * plan.period;
         let spp = plan.samples_per_period as usize;
         Window {
@@ -1010,7 +1027,7 @@ fn propagate<'a>(
 /// included) and the displacement `w` (non-dimensional; `w_static` with the crowd standing):
 /// peaks, RMS, the largest running RMS over `rms_window_s`, the VDVs, unweighted and weighted
 /// (`Wb`, `Wk`, each filter run from the start of the lead-in); with the `Wb`-weighted record.
-fn structure_vibration(
+pub(crate) fn structure_vibration(
     acc: &[f64],
     w: &[f64],
     w_static: f64,
@@ -1203,9 +1220,14 @@ fn regime_label(summary_label: &str, lambda1: f64, stderr: f64, period: usize) -
     }
 }
 
-/// Each limit checked against its quantity: the vibration's, the empty structure's frequency,
-/// or the largest peak force of any group (body weights).
-fn check_limits(limits: &[Limit], vib: &Vibration, modes: &Modes, peak_force: f64) -> Vec<Check> {
+/// Each limit checked against its quantity: the vibration's, the empty structure's frequency
+/// `empty_hz` (its lowest mode's), or the largest peak force of any group (body weights).
+pub(crate) fn check_limits(
+    limits: &[Limit],
+    vib: &Vibration,
+    empty_hz: f64,
+    peak_force: f64,
+) -> Vec<Check> {
     limits
         .iter()
         .map(|l| {
@@ -1217,7 +1239,7 @@ fn check_limits(limits: &[Limit], vib: &Vibration, modes: &Modes, peak_force: f6
                 Quantity::Vdv(None) => vib.vdv,
                 Quantity::Vdv(Some(Weighting::Wb)) => vib.vdv_wb,
                 Quantity::Vdv(Some(Weighting::Wk)) => vib.vdv_wk,
-                Quantity::EmptyFrequencyHz => modes.empty.natural_hz,
+                Quantity::EmptyFrequencyHz => empty_hz,
                 Quantity::PeakForceBw => peak_force,
             };
             Check::new(l, v)

@@ -8,6 +8,7 @@
 //! | [`typical`] | the literature's typical values, and the warnings for values outside them |
 //! | [`jumping`] | jumping load factors (DLFs), the half-sine closed form, drop-out, calibration |
 //! | [`vibration`] | serviceability: Wb/Wk weighting, running RMS, VDV, peaks |
+//! | [`modes`] | several structural modes: inline or from a CSV file, the points assessed |
 //! | [`assess`] | the assessment: occupied modes, vibration, DLFs, limit checks, sweeps |
 //! | [`study`] | the resonance study: stable jumping near the structure's frequency |
 //!
@@ -16,6 +17,7 @@
 
 pub mod assess;
 pub mod jumping;
+pub mod modes;
 pub mod scenario;
 pub mod study;
 pub mod typical;

@@ -78,6 +78,9 @@ struct FileScenario {
     gravity_m_s2: Option<Spanned<f64>>,
     structure: FileStructure,
     groups: Spanned<Vec<FileGroup>>,
+    /// Extra points where vibration is assessed (several modes only).
+    #[serde(default)]
+    points: Option<Spanned<Vec<FilePoint>>>,
     #[serde(default)]
     initial: Option<FileInitial>,
     #[serde(default)]
@@ -87,11 +90,38 @@ struct FileScenario {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileStructure {
+    /// The one mode's keys (`[structure]`), or none of them with `modes` or `modes_csv`.
+    #[serde(default)]
+    natural_hz: Option<Spanned<f64>>,
+    #[serde(default)]
+    damping_ratio: Option<Spanned<f64>>,
+    #[serde(default)]
+    modal_mass_kg: Option<Spanned<f64>>,
+    #[serde(default)]
+    shaker: Vec<FileShaker>,
+    /// `[[structure.modes]]`: several modes inline.
+    #[serde(default)]
+    modes: Option<Spanned<Vec<FileMode>>>,
+    /// `structure.modes_csv = "modes.csv"`: the modes from a file (relative to the scenario's).
+    #[serde(default)]
+    modes_csv: Option<Spanned<String>>,
+}
+
+/// One `[[structure.modes]]` entry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileMode {
     natural_hz: Spanned<f64>,
     damping_ratio: Spanned<f64>,
     modal_mass_kg: Spanned<f64>,
-    #[serde(default)]
-    shaker: Vec<FileShaker>,
+}
+
+/// One `[[points]]` entry: a point where vibration is assessed.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FilePoint {
+    name: Spanned<String>,
+    mode_shape: Spanned<Vec<f64>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -101,6 +131,12 @@ struct FileShaker {
     amplitude_n: Spanned<f64>,
     #[serde(default)]
     phase_deg: Option<Spanned<f64>>,
+    /// The mode it drives (1-based), with several modes.
+    #[serde(default)]
+    mode: Option<Spanned<i64>>,
+    /// Or the mode-shape values where it stands, one per mode.
+    #[serde(default)]
+    mode_shape: Option<Spanned<Vec<f64>>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -113,8 +149,12 @@ struct FileGroup {
     mass_kg: Option<Spanned<f64>>,
     natural_hz: Spanned<f64>,
     damping_ratio: Spanned<f64>,
+    /// A number (one mode) or one value per mode.
     #[serde(default)]
-    mode_shape: Option<Spanned<f64>>,
+    mode_shape: Option<Spanned<toml::Value>>,
+    /// The zone of `structure.modes_csv` the group stands in.
+    #[serde(default)]
+    zone: Option<Spanned<String>>,
     /// This group's own jumping rate, Hz (default: the scenario's `rate_hz`).
     #[serde(default)]
     rate_hz: Option<Spanned<f64>>,
@@ -160,9 +200,15 @@ struct FileInitial {
     structure_velocity_m_s: Option<Spanned<f64>>,
     #[serde(default)]
     groups: Option<Spanned<Vec<FileInitialGroup>>>,
+    /// Each mode's displacement `q_j`, m (one per mode).
+    #[serde(default)]
+    modal_displacement_m: Option<Spanned<Vec<f64>>>,
+    /// Each mode's velocity `q_j'`, m/s (one per mode).
+    #[serde(default)]
+    modal_velocity_m_s: Option<Spanned<Vec<f64>>>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FileInitialGroup {
     #[serde(default)]
@@ -197,17 +243,25 @@ struct FileRun {
 pub struct Scenario {
     /// The file's name as given to [`Scenario::parse`] (or `"flags"` for [`Scenario::one_group`]).
     pub file: String,
-    /// The non-dimensional parameters of the coupled model, validated.
+    /// The non-dimensional parameters of the coupled model, validated. With several modes
+    /// ([`Scenario::modes`]) this is mode 1 alone (its `beta_1`, `zeta_1`, `mu_k1`, `phi_k1` and
+    /// shaker), for the values every model shares (`Omega`, `r_k`, `gamma_k`, the actuators);
+    /// [`Scenario::model`] then refuses, and [`Scenario::crowd_system`] is the whole model.
     pub params: CoupledParams,
-    /// Conversion between the non-dimensional model and SI units.
+    /// Conversion between the non-dimensional model and SI units (with several modes, mode 1's
+    /// modal mass is the unit of mass).
     pub si: SiScale,
-    /// The non-dimensional initial state `(z_1, z_1', ..., z_K, z_K', w, w')`, of dimension
-    /// `2K + 2`.
+    /// The non-dimensional initial state `(z_1, z_1', ..., z_K, z_K', w_1, w_1', ..., w_M,
+    /// w_M')`, of dimension `2K + 2M` (`M = 1`: `(..., w, w')`).
     pub initial: Vec<f64>,
     /// What a run computes and keeps.
     pub run: RunSettings,
     /// The SI inputs with every default filled in (what [`Scenario::describe`] shows).
     pub input: SiInput,
+    /// Several structural modes (`[[structure.modes]]` or `structure.modes_csv` with two or
+    /// more modes), `None` for one (a one-mode file in either form is the model of `params`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modes: Option<crate::engineering::modes::ModalStructure>,
 }
 
 /// The SI inputs of a scenario, defaults filled in.
@@ -244,8 +298,12 @@ pub struct SiGroup {
     pub natural_hz: f64,
     /// Damping ratio of the leg.
     pub damping_ratio: f64,
-    /// Mode shape value where the group stands.
+    /// Mode shape value where the group stands (with several modes, mode 1's; every mode's is
+    /// in [`Scenario::modes`]).
     pub mode_shape: f64,
+    /// The zone of `structure.modes_csv` the group stands in, if it names one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zone: Option<String>,
     /// The group's jumping rate, Hz (`rate_hz` of the group, else of the scenario): its
     /// actuator's harmonic `n` is at `n` times this.
     pub rate_hz: f64,
@@ -705,14 +763,18 @@ impl Scenario {
             rate_hz: s(spec.rate_hz),
             gravity_m_s2: None,
             structure: FileStructure {
-                natural_hz: s(spec.structure_hz),
-                damping_ratio: s(spec.structure_damping),
-                modal_mass_kg: s(spec.modal_mass_kg),
+                natural_hz: Some(s(spec.structure_hz)),
+                damping_ratio: Some(s(spec.structure_damping)),
+                modal_mass_kg: Some(s(spec.modal_mass_kg)),
+                modes: None,
+                modes_csv: None,
                 shaker: if harmonic(spec.shaker_n) {
                     vec![FileShaker {
                         n: Spanned::new(0..0, 1),
                         amplitude_n: s(spec.shaker_n),
                         phase_deg: None,
+                        mode: None,
+                        mode_shape: None,
                     }]
                 } else {
                     Vec::new()
@@ -727,6 +789,7 @@ impl Scenario {
                     natural_hz: s(spec.person_hz),
                     damping_ratio: s(spec.person_damping),
                     mode_shape: None,
+                    zone: None,
                     rate_hz: None,
                     actuator: if harmonic(spec.actuator_bw) {
                         vec![FileActuator {
@@ -741,6 +804,7 @@ impl Scenario {
                     jump: None,
                 }],
             ),
+            points: None,
             initial: None,
             run: None,
         };
@@ -834,6 +898,10 @@ impl Scenario {
                 si.seconds(p.period())
             ),
         );
+        if let Some(ms) = &self.modes {
+            self.describe_modes(out, ms);
+            return;
+        }
         describe_row(
             out,
             "structure natural frequency",
@@ -858,6 +926,70 @@ impl Scenario {
                 &format!("shaker[{}] harmonic {n}", j + 1),
                 format!("{amp:.2} N, {deg:.1} deg"),
                 format!("-> P = {:.6} (M g), chi = {:.6} rad", h.amplitude, h.phase),
+            );
+        }
+    }
+
+    /// The rows of several modes: each mode's frequency (`beta_j`), damping ratio and modal
+    /// mass, the shaker's harmonics with the modes they drive, and the points assessed.
+    fn describe_modes(&self, out: &mut String, ms: &crate::engineering::modes::ModalStructure) {
+        if let Some(f) = &ms.csv {
+            describe_row(out, "structural modes from", f.clone(), String::new());
+        }
+        for (j, md) in ms.modes.iter().enumerate() {
+            describe_row(
+                out,
+                &format!("mode {} natural frequency", j + 1),
+                format!("{:.4} Hz", md.natural_hz),
+                format!("-> beta_{} = {:.6}", j + 1, md.beta),
+            );
+            describe_row(
+                out,
+                &format!("mode {} damping ratio", j + 1),
+                format!("{:.4}", md.damping_ratio),
+                format!("-> zeta_{} = {:.6}", j + 1, md.damping_ratio),
+            );
+            describe_row(
+                out,
+                &format!("mode {} modal mass", j + 1),
+                format!("{:.1} kg", md.modal_mass_kg),
+                if j == 0 {
+                    "-> unit of mass (mu_kj = n_k m_k / M_j)".into()
+                } else {
+                    String::new()
+                },
+            );
+        }
+        for (i, &(n, amp, deg)) in self.input.shaker.iter().enumerate() {
+            let on: Vec<String> = ms
+                .shaker
+                .iter()
+                .enumerate()
+                .filter_map(|(j, hs)| {
+                    hs.iter()
+                        .find(|h| h.n == n)
+                        .map(|h| format!("P_{} = {:.6}", j + 1, h.amplitude))
+                })
+                .collect();
+            describe_row(
+                out,
+                &format!("shaker[{}] harmonic {n}", i + 1),
+                format!("{amp:.2} N, {deg:.1} deg"),
+                format!("-> {} (M_j g)", on.join(", ")),
+            );
+        }
+        for pt in &ms.points {
+            let v: Vec<String> = pt.mode_shape.iter().map(|x| format!("{x:.4}")).collect();
+            describe_row(
+                out,
+                &format!("point {}", pt.name),
+                format!("[{}]", v.join(", ")),
+                if pt.groups.is_empty() {
+                    "-> psi_j".into()
+                } else {
+                    let g: Vec<String> = pt.groups.iter().map(|k| (k + 1).to_string()).collect();
+                    format!("-> psi_j (groups {})", g.join(", "))
+                },
             );
         }
     }
@@ -905,12 +1037,27 @@ impl Scenario {
             format!("{:.4}", g.damping_ratio),
             format!("-> gamma_{} = {:.6}", k + 1, pg.gamma),
         );
-        describe_row(
-            out,
-            "  mode shape",
-            format!("{:.4}", g.mode_shape),
-            format!("-> phi_{} = {:.6}", k + 1, pg.phi),
-        );
+        match &self.modes {
+            None => describe_row(
+                out,
+                "  mode shape",
+                format!("{:.4}", g.mode_shape),
+                format!("-> phi_{} = {:.6}", k + 1, pg.phi),
+            ),
+            Some(ms) => {
+                let v: Vec<String> = ms.phi[k].iter().map(|x| format!("{x:.4}")).collect();
+                let mu: Vec<String> = ms.mu[k].iter().map(|x| format!("{x:.6}")).collect();
+                describe_row(
+                    out,
+                    &match &g.zone {
+                        Some(z) => format!("  mode shape (zone {z})"),
+                        None => "  mode shape".into(),
+                    },
+                    format!("[{}]", v.join(", ")),
+                    format!("-> phi_{},j; mu_{},j = [{}]", k + 1, k + 1, mu.join(", ")),
+                );
+            }
+        }
         if let Some(c) = &g.jump {
             let t: Vec<String> = c.target.iter().map(|v| format!("{v}")).collect();
             describe_row(
@@ -957,6 +1104,15 @@ impl Scenario {
             let _ = write!(out, "{}{x:.6}", if j == 0 { "" } else { ", " });
         }
         let k = self.params.groups.len();
+        if self.modes.is_some() {
+            let q: Vec<String> = self.initial[2 * k..]
+                .iter()
+                .step_by(2)
+                .map(|w| format!("{:.3}", si.millimetres(*w)))
+                .collect();
+            let _ = writeln!(out, "); modes at [{}] mm", q.join(", "));
+            return;
+        }
         let _ = writeln!(
             out,
             "); structure at {:.3} mm",
@@ -977,6 +1133,76 @@ fn describe_row(out: &mut String, label: &str, si_value: String, nd: String) {
 pub const SI_PARAMETERS: [&str; 4] = ["jump_hz", "rate_hz", "structure_hz", "structure_damping"];
 
 impl Scenario {
+    /// The number of structural modes `M` (1 for `[structure]`).
+    pub fn mode_count(&self) -> usize {
+        self.modes.as_ref().map_or(1, |m| m.mode_count())
+    }
+
+    /// The whole model as the series engine takes it (docs/model.md, "Several structural
+    /// modes"): person `k` is group `k` (its `n_k` people moving as one, `mu_kj = n_k m_k / M_j`),
+    /// with `r_k`, `gamma_k`, `phi_kj` and its actuator `a_k = sum_n A_kn cos(n Omega_k tau +
+    /// psi_kn)` (`Omega_k = Omega rate_k / rate`); mode `j` has `beta_j`, `zeta_j` and its shaker
+    /// `p_j = sum_n P_jn cos(n Omega tau + chi_n)`. For one mode, the model of `params` in the
+    /// series engine's form.
+    pub fn crowd_system(&self) -> crate::series::CrowdSystem {
+        use crate::series::{CrowdSystem, Person, StructuralMode, Tone};
+        let p = &self.params;
+        let tones = |hs: &[Harmonic], omega: f64| -> Vec<Tone> {
+            hs.iter()
+                .map(|h| Tone::cosine(f64::from(h.n) * omega, h.amplitude, h.phase))
+                .collect()
+        };
+        let people = p
+            .groups
+            .iter()
+            .enumerate()
+            .map(|(k, g)| {
+                let rate = self.input.groups[k].rate_hz / self.input.rate_hz;
+                let (mu, phi) = match &self.modes {
+                    Some(ms) => (ms.mu[k].clone(), ms.phi[k].clone()),
+                    None => (vec![g.mu], vec![g.phi]),
+                };
+                Person {
+                    r: g.r,
+                    gamma: g.gamma,
+                    mu,
+                    phi,
+                    actuator: tones(&g.actuator, p.omega * rate),
+                }
+            })
+            .collect();
+        let modes = match &self.modes {
+            Some(ms) => ms
+                .modes
+                .iter()
+                .zip(&ms.shaker)
+                .map(|(md, sh)| StructuralMode {
+                    beta: md.beta,
+                    zeta: md.damping_ratio,
+                    shaker: tones(sh, p.omega),
+                })
+                .collect(),
+            None => vec![StructuralMode {
+                beta: p.structure.beta,
+                zeta: p.structure.zeta,
+                shaker: tones(&p.shaker, p.omega),
+            }],
+        };
+        CrowdSystem { people, modes }
+    }
+
+    /// The stroboscopic period `T = 2 pi / Omega` where every actuator harmonic is a whole
+    /// multiple of `Omega` (as [`JumperStructure`]'s), else `None`.
+    pub fn common_period(&self) -> Option<f64> {
+        let common = self.params.groups.iter().enumerate().all(|(k, g)| {
+            let r = self.input.groups[k].rate_hz / self.input.rate_hz;
+            g.actuator
+                .iter()
+                .all(|h| (f64::from(h.n) * r).fract() == 0.0)
+        });
+        common.then(|| self.params.period())
+    }
+
     /// The values of the file outside the typical ranges of the literature
     /// ([`crate::typical::warnings`]): valid, used as given, but often a slip of units. One line
     /// each, naming the key.
@@ -984,8 +1210,18 @@ impl Scenario {
         crate::typical::warnings(&self.input)
     }
 
-    /// The coupled model of this scenario.
+    /// The coupled model of this scenario (one structural mode): `Err` for a scenario with
+    /// several modes, which only the series engine solves ([`Scenario::crowd_system`]).
     pub fn model(&self) -> Result<JumperStructure> {
+        if let Some(ms) = &self.modes {
+            return Err(Error::Scenario {
+                file: self.file.clone(),
+                message: format!(
+                    "{} structural modes: this command runs on the one-mode engine and does not take several modes yet (simulate and assess do)",
+                    ms.mode_count()
+                ),
+            });
+        }
         // Each group's rate as a multiple of the scenario's: where some actuator harmonic is
         // then not an integer multiple, the crowd has no common period.
         let rates = self
@@ -1095,9 +1331,12 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
     let rate = ctx.positive("rate_hz", &raw.rate_hz)?;
 
     let st = &raw.structure;
-    let fs = ctx.positive("structure.natural_hz", &st.natural_hz)?;
-    let zeta = ctx.non_negative("structure.damping_ratio", &st.damping_ratio)?;
-    let big_m = ctx.positive("structure.modal_mass_kg", &st.modal_mass_kg)?;
+    let layout = structure_modes(ctx, st)?;
+    let m = layout.modes.len();
+    let (fs, zeta, big_m) = {
+        let m1 = &layout.modes[0];
+        (m1.f, m1.zeta, m1.big_m)
+    };
 
     let groups = raw.groups.get_ref();
     if groups.is_empty() || groups.len() > crate::system::MAX_SURFACES {
@@ -1109,39 +1348,55 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
         ));
     }
 
+    // Each group's mode-shape values, one per mode, and the zone it names.
+    let shapes = groups
+        .iter()
+        .enumerate()
+        .map(|(k, gr)| group_shape(ctx, k, gr, &layout))
+        .collect::<Result<Vec<_>>>()?;
+
     // The SI values of the groups, checked one by one.
     let mut si_groups: Vec<SiGroup> = Vec::with_capacity(groups.len());
     let mut actuator_bw: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
     let mut jumps: Vec<Option<crate::jumping::Target>> = Vec::with_capacity(groups.len());
     for (k, gr) in groups.iter().enumerate() {
-        let (sg, bws, jump) = si_group(ctx, k, gr, rate, g)?;
+        let (mut sg, bws, jump) = si_group(ctx, k, gr, rate, g, shapes[k].phi[0])?;
+        sg.zone = shapes[k].zone.clone();
         jumps.push(jump);
         actuator_bw.push(bws);
         si_groups.push(sg);
     }
     let shaker = si_shaker(ctx, &st.shaker)?;
+    let shaker_psi = shaker_shapes(ctx, &st.shaker, m)?;
 
     // The non-dimensional values, each checked against the model's range and blamed on the
     // SI key that sets it.
     let f1 = si_groups[0].natural_hz;
-    let (omega, beta) = structure_ratios(ctx, &raw, rate, fs, zeta, f1)?;
+    let (omega, beta) = structure_ratios(ctx, &raw.rate_hz, &layout.modes[0], rate, f1)?;
     let scale = Reference { g, f1, big_m };
     let mut cgroups = Vec::with_capacity(si_groups.len());
     let mut calibrations = Vec::new();
     for (k, (sg, gr)) in si_groups.iter().zip(groups).enumerate() {
-        let (group, calibration) =
-            model_group(ctx, k, sg, gr, &actuator_bw[k], jumps[k].as_ref(), &scale)?;
+        let (group, calibration) = model_group(
+            ctx,
+            k,
+            sg,
+            gr,
+            shapes[k].blame.as_ref(),
+            (&actuator_bw[k], jumps[k].as_ref()),
+            &scale,
+        )?;
         if let Some((cal, newtons)) = calibration {
             calibrations.push((k, cal, newtons));
         }
         cgroups.push(group);
     }
-    let cshaker = model_shaker(ctx, &shaker, &st.shaker, &scale)?;
+    let mut per_mode_shaker = model_shaker(ctx, &shaker, &st.shaker, &shaker_psi, &layout, g)?;
     let params = CoupledParams {
         omega,
         structure: Structure { beta, zeta },
         groups: cgroups,
-        shaker: cshaker,
+        shaker: per_mode_shaker[0].clone(),
     };
     // Every range is checked above; this is the model's own word on it.
     params
@@ -1161,19 +1416,38 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
             .map(|s| (s.people, s.mass_kg))
             .collect::<Vec<_>>(),
     );
-    let initial = initial_state(
-        ctx,
-        &raw.initial.unwrap_or_default(),
-        &params,
-        &si,
-        groups.len(),
-        &si_groups
-            .iter()
-            .map(|g| g.jump.as_ref().map(|c| c.orbit_state))
-            .collect::<Vec<_>>(),
-    )?;
+    let modes = if m > 1 {
+        Some(modal_structure(
+            ctx,
+            &layout,
+            &si_groups,
+            &shapes,
+            std::mem::take(&mut per_mode_shaker),
+            raw.points.as_ref(),
+            f1,
+        )?)
+    } else {
+        if let Some(p) = &raw.points {
+            return Err(ctx.bad(
+                "points",
+                format!("[{} points]", p.get_ref().len()),
+                &p.span(),
+                "[[points]] need several structural modes (with one mode the response at a point is psi w)",
+            ));
+        }
+        None
+    };
+    let jumping: Vec<Option<[f64; 2]>> = si_groups
+        .iter()
+        .map(|g| g.jump.as_ref().map(|c| c.orbit_state))
+        .collect();
+    let ini = raw.initial.unwrap_or_default();
+    let initial = match &modes {
+        None => initial_state(ctx, &ini, &params, &si, groups.len(), &jumping)?,
+        Some(ms) => initial_state_modes(ctx, &ini, &params, ms, &si, &jumping)?,
+    };
     let run = run_settings(ctx, &raw.run.unwrap_or_default(), &si)?;
-    Ok(Scenario {
+    let scenario = Scenario {
         file: ctx.file.to_string(),
         params,
         si,
@@ -1189,7 +1463,544 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
             shaker,
             groups: si_groups,
         },
+        modes,
+    };
+    if scenario.modes.is_some() {
+        // The series engine's own word on the whole model.
+        scenario
+            .crowd_system()
+            .validate()
+            .map_err(|e| ctx.error(format!("the non-dimensional parameters: {e}")))?;
+    }
+    Ok(scenario)
+}
+
+/// One structural mode as the file gives it, checked in SI, with where it was given (for the
+/// messages that blame it).
+struct ModeIn {
+    f: f64,
+    zeta: f64,
+    big_m: f64,
+    /// The key of its natural frequency as messages spell it, and the span or CSV line to
+    /// blame.
+    key: String,
+    at: Blame,
+    /// The span of its damping ratio, where the file gives one.
+    zeta_span: Option<Spanned<f64>>,
+}
+
+/// Where a value came from: a span of the scenario file, or a line of the modes CSV.
+#[derive(Clone)]
+enum Blame {
+    Span(Spanned<f64>),
+    Csv { file: String, line: usize },
+}
+
+/// The modes of a scenario and, for `structure.modes_csv`, the file's zones.
+struct Layout {
+    modes: Vec<ModeIn>,
+    csv: Option<(String, crate::engineering::modes::ModesCsv, Range<usize>)>,
+}
+
+/// The structure's modes: the one of `[structure]`, the entries of `[[structure.modes]]`, or
+/// the rows of `structure.modes_csv` (exactly one of the three), each SI value checked.
+fn structure_modes(ctx: &Ctx<'_>, st: &FileStructure) -> Result<Layout> {
+    use crate::engineering::modes::{MAX_MODES, parse_modes_csv};
+    let one = [
+        ("natural_hz", &st.natural_hz),
+        ("damping_ratio", &st.damping_ratio),
+        ("modal_mass_kg", &st.modal_mass_kg),
+    ];
+    let given: Vec<&str> = one
+        .iter()
+        .filter(|(_, v)| v.is_some())
+        .map(|(n, _)| *n)
+        .collect();
+    let several = st.modes.is_some() || st.modes_csv.is_some();
+    if several {
+        if let Some((name, Some(v))) = one.iter().find(|(_, v)| v.is_some()) {
+            return Err(ctx.bad(
+                &format!("structure.{name}"),
+                v.get_ref(),
+                &v.span(),
+                "give the one mode of [structure] or [[structure.modes]] / structure.modes_csv, not both",
+            ));
+        }
+    }
+    if let (Some(_), Some(csv)) = (&st.modes, &st.modes_csv) {
+        return Err(ctx.bad(
+            "structure.modes_csv",
+            format!("{:?}", csv.get_ref()),
+            &csv.span(),
+            "give [[structure.modes]] or structure.modes_csv, not both",
+        ));
+    }
+    if let Some(ms) = &st.modes {
+        let list = ms.get_ref();
+        if list.is_empty() || list.len() > MAX_MODES {
+            return Err(ctx.bad(
+                "structure.modes",
+                format!("[{} modes]", list.len()),
+                &ms.span(),
+                &format!("there must be 1 to {MAX_MODES} modes"),
+            ));
+        }
+        let mut modes = Vec::with_capacity(list.len());
+        for (j, md) in list.iter().enumerate() {
+            let key = |f: &str| format!("structure.modes[{}].{f}", j + 1);
+            modes.push(ModeIn {
+                f: ctx.positive(&key("natural_hz"), &md.natural_hz)?,
+                zeta: ctx.non_negative(&key("damping_ratio"), &md.damping_ratio)?,
+                big_m: ctx.positive(&key("modal_mass_kg"), &md.modal_mass_kg)?,
+                key: key("natural_hz"),
+                at: Blame::Span(md.natural_hz.clone()),
+                zeta_span: Some(md.damping_ratio.clone()),
+            });
+        }
+        return Ok(Layout { modes, csv: None });
+    }
+    if let Some(csv) = &st.modes_csv {
+        let name = csv.get_ref();
+        let fail = |msg: String| {
+            ctx.error(format!(
+                "structure.modes_csv = {:?}: {msg}{}",
+                echo(name),
+                ctx.at(&csv.span())
+            ))
+        };
+        let path = csv_path(ctx.file, name);
+        let text = read_small(&path).map_err(|e| fail(format!("{}: {e}", path.display())))?;
+        let shown = path.display().to_string();
+        let parsed = parse_modes_csv(&text).map_err(|e| fail(format!("{shown} {e}")))?;
+        let mut modes = Vec::with_capacity(parsed.modes.len());
+        for &(f, zeta, big_m, line) in &parsed.modes {
+            let bad = |col: &str, v: f64, req: &str| {
+                fail(format!("{shown} line {line}: {col} = {}: {req}", echo(&v)))
+            };
+            if f <= 0.0 {
+                return Err(bad("natural_hz", f, "must be > 0"));
+            }
+            if zeta < 0.0 {
+                return Err(bad("damping_ratio", zeta, "must be >= 0"));
+            }
+            if big_m <= 0.0 {
+                return Err(bad("modal_mass_kg", big_m, "must be > 0"));
+            }
+            modes.push(ModeIn {
+                f,
+                zeta,
+                big_m,
+                key: "natural_hz".into(),
+                at: Blame::Csv {
+                    file: shown.clone(),
+                    line,
+                },
+                zeta_span: None,
+            });
+        }
+        return Ok(Layout {
+            modes,
+            csv: Some((shown, parsed, csv.span())),
+        });
+    }
+    // One mode, [structure]: each of its keys required, as the file's table names them.
+    for (name, v) in one {
+        if v.is_none() {
+            let line = header_line(ctx.text, "structure")
+                .map_or(String::new(), |l| format!(" (line {l})"));
+            let others = if given.is_empty() {
+                " (or [[structure.modes]], or structure.modes_csv)"
+            } else {
+                ""
+            };
+            return Err(ctx.error(format!("structure: missing field `{name}`{others}{line}")));
+        }
+    }
+    let (f, d, mm) = (
+        st.natural_hz.as_ref().expect("checked"),
+        st.damping_ratio.as_ref().expect("checked"),
+        st.modal_mass_kg.as_ref().expect("checked"),
+    );
+    Ok(Layout {
+        modes: vec![ModeIn {
+            f: ctx.positive("structure.natural_hz", f)?,
+            zeta: ctx.non_negative("structure.damping_ratio", d)?,
+            big_m: ctx.positive("structure.modal_mass_kg", mm)?,
+            key: "structure.natural_hz".into(),
+            at: Blame::Span(f.clone()),
+            zeta_span: Some(d.clone()),
+        }],
+        csv: None,
     })
+}
+
+/// The 1-based line of the table header `[name]` in `text`, if there is one.
+fn header_line(text: &str, name: &str) -> Option<usize> {
+    text.lines()
+        .position(|l| {
+            l.trim()
+                .strip_prefix('[')
+                .and_then(|r| r.split(']').next())
+                .is_some_and(|h| h.trim() == name)
+        })
+        .map(|i| i + 1)
+}
+
+/// The modes CSV named by `structure.modes_csv`, relative to the scenario file's directory.
+fn csv_path(scenario_file: &str, name: &str) -> std::path::PathBuf {
+    let p = Path::new(name);
+    if p.is_absolute() {
+        return p.to_path_buf();
+    }
+    match Path::new(scenario_file).parent() {
+        Some(dir) => dir.join(p),
+        None => p.to_path_buf(),
+    }
+}
+
+/// A regular file of at most [`MAX_SCENARIO_BYTES`], as text.
+fn read_small(path: &Path) -> std::result::Result<String, String> {
+    use std::io::Read as _;
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    if meta.len() > MAX_SCENARIO_BYTES {
+        return Err(format!(
+            "{} bytes, more than the {MAX_SCENARIO_BYTES} a modes file may have",
+            meta.len()
+        ));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_SCENARIO_BYTES + 1).read_to_string(&mut text))
+        .map_err(|e| format!("cannot read: {e}"))?;
+    Ok(text)
+}
+
+/// A group's mode-shape values, one per mode, the zone it names, and the span of its mode 1
+/// value (for the messages that blame it; `None` for the default or a zone).
+struct GroupShape {
+    phi: Vec<f64>,
+    zone: Option<String>,
+    blame: Option<Spanned<f64>>,
+}
+
+/// Group `k`'s `mode_shape` (a number for one mode, else one value per mode; default 1 with one
+/// mode) or `zone` (a column of `structure.modes_csv`), not both.
+fn group_shape(ctx: &Ctx<'_>, k: usize, gr: &FileGroup, layout: &Layout) -> Result<GroupShape> {
+    let m = layout.modes.len();
+    let key = |f: &str| format!("groups[{}].{f}", k + 1);
+    match (&gr.mode_shape, &gr.zone) {
+        (Some(_), Some(z)) => Err(ctx.bad(
+            &key("zone"),
+            format!("{:?}", z.get_ref()),
+            &z.span(),
+            "give mode_shape or zone, not both",
+        )),
+        (None, Some(z)) => {
+            let Some((file, csv, _)) = &layout.csv else {
+                return Err(ctx.bad(
+                    &key("zone"),
+                    format!("{:?}", z.get_ref()),
+                    &z.span(),
+                    "zones are the columns of structure.modes_csv, which this scenario does not give",
+                ));
+            };
+            let Some(i) = csv.zones.iter().position(|n| n == z.get_ref()) else {
+                return Err(ctx.bad(
+                    &key("zone"),
+                    format!("{:?}", z.get_ref()),
+                    &z.span(),
+                    &format!(
+                        "is not a zone of {file} (its zones: {})",
+                        echo(&csv.zones.join(", "))
+                    ),
+                ));
+            };
+            Ok(GroupShape {
+                phi: csv.shapes[i].clone(),
+                zone: Some(z.get_ref().clone()),
+                blame: None,
+            })
+        }
+        (None, None) if m == 1 => Ok(GroupShape {
+            phi: vec![1.0],
+            zone: None,
+            blame: None,
+        }),
+        (None, None) => Err(ctx.error(format!(
+            "groups[{}]: needs mode_shape = [...] (one value per mode, {m} modes){}{}",
+            k + 1,
+            if layout.csv.is_some() { " or zone" } else { "" },
+            ctx.at(&gr.people.span())
+        ))),
+        (Some(v), None) => {
+            let span = v.span();
+            let values: Vec<Spanned<f64>> = match v.get_ref() {
+                toml::Value::Float(x) => vec![Spanned::new(span.clone(), *x)],
+                toml::Value::Integer(i) => vec![Spanned::new(span.clone(), *i as f64)],
+                toml::Value::Array(a) => {
+                    let mut out = Vec::with_capacity(a.len());
+                    for item in a {
+                        match item {
+                            toml::Value::Float(x) => out.push(Spanned::new(span.clone(), *x)),
+                            toml::Value::Integer(i) => {
+                                out.push(Spanned::new(span.clone(), *i as f64))
+                            }
+                            other => return Err(shape_type(ctx, &key("mode_shape"), other, &span)),
+                        }
+                    }
+                    out
+                }
+                other => return Err(shape_type(ctx, &key("mode_shape"), other, &span)),
+            };
+            let is_array = matches!(v.get_ref(), toml::Value::Array(_));
+            if values.len() != m || (!is_array && m > 1) {
+                return Err(ctx.bad(
+                    &key("mode_shape"),
+                    v.get_ref(),
+                    &span,
+                    &format!(
+                        "give one value per mode, in the order of the modes ({m} mode{})",
+                        if m == 1 { "" } else { "s" }
+                    ),
+                ));
+            }
+            let mut phi = Vec::with_capacity(m);
+            for x in &values {
+                phi.push(ctx.finite(&key("mode_shape"), x)?);
+            }
+            Ok(GroupShape {
+                phi,
+                zone: None,
+                blame: Some(values[0].clone()),
+            })
+        }
+    }
+}
+
+/// The error for a `mode_shape` of the wrong type, worded as toml words its own.
+fn shape_type(ctx: &Ctx<'_>, key: &str, v: &toml::Value, span: &Range<usize>) -> Error {
+    let (line, column) = line_column(ctx.text, span.start);
+    let at = if ctx.text.is_empty() {
+        String::new()
+    } else {
+        format!(" (line {line}, column {column})")
+    };
+    ctx.error(format!(
+        "{key}: invalid type: {} {}, expected a number or an array of numbers{at}",
+        v.type_str(),
+        echo(v)
+    ))
+}
+
+/// Each shaker harmonic's mode-shape values `psi_j` (one per mode): `mode = j` gives the unit
+/// vector of mode `j`, `mode_shape = [...]` its values; with one mode neither is needed.
+fn shaker_shapes(ctx: &Ctx<'_>, shaker: &[FileShaker], m: usize) -> Result<Vec<Vec<f64>>> {
+    let mut out = Vec::with_capacity(shaker.len());
+    for (i, h) in shaker.iter().enumerate() {
+        let key = |f: &str| format!("structure.shaker[{}].{f}", i + 1);
+        let psi = match (&h.mode, &h.mode_shape) {
+            (Some(_), Some(s)) => {
+                return Err(ctx.bad(
+                    &key("mode_shape"),
+                    format!("{:?}", s.get_ref()),
+                    &s.span(),
+                    "give mode or mode_shape, not both",
+                ));
+            }
+            (Some(j), None) => {
+                let j = ctx.int(&key("mode"), j, 1, m as i64)? as usize;
+                let mut v = vec![0.0; m];
+                v[j - 1] = 1.0;
+                v
+            }
+            (None, Some(s)) => {
+                let v = s.get_ref();
+                if v.len() != m {
+                    return Err(ctx.bad(
+                        &key("mode_shape"),
+                        format!("{v:?}"),
+                        &s.span(),
+                        &format!("give one value per mode ({m})"),
+                    ));
+                }
+                for x in v {
+                    if !x.is_finite() || x.abs() > RATIO_MAX {
+                        return Err(ctx.bad(
+                            &key("mode_shape"),
+                            format!("{v:?}"),
+                            &s.span(),
+                            "each value must be a finite number within +-1e3",
+                        ));
+                    }
+                }
+                v.clone()
+            }
+            (None, None) if m == 1 => vec![1.0],
+            (None, None) => {
+                return Err(ctx.error(format!(
+                    "structure.shaker[{}]: name the mode it drives (mode = 1..{m}) or give mode_shape = [...] (one value per mode){}",
+                    i + 1,
+                    ctx.at(&h.n.span())
+                )));
+            }
+        };
+        out.push(psi);
+    }
+    Ok(out)
+}
+
+/// The scenario's several modes as the model takes them: `beta_j`, `mu_kj`, `phi_kj` (each
+/// checked against the model's range and blamed on its key), the shaker per mode, and the
+/// points where vibration is assessed: each distinct zone where people stand (groups naming
+/// the same zone, or without zones giving the same values, share one), then `[[points]]`.
+fn modal_structure(
+    ctx: &Ctx<'_>,
+    layout: &Layout,
+    si_groups: &[SiGroup],
+    shapes: &[GroupShape],
+    shaker: Vec<Vec<Harmonic>>,
+    points: Option<&Spanned<Vec<FilePoint>>>,
+    f1: f64,
+) -> Result<crate::engineering::modes::ModalStructure> {
+    use crate::engineering::modes::{MAX_POINTS, ModalStructure, ModeSi, Point};
+    let m = layout.modes.len();
+    let mut modes = Vec::with_capacity(m);
+    for (j, md) in layout.modes.iter().enumerate() {
+        let beta = md.f / f1;
+        let ok = beta > 0.0 && beta <= RATIO_MAX;
+        let what = format!("beta_{} = natural_hz / groups[1].natural_hz", j + 1);
+        match &md.at {
+            Blame::Span(v) => ctx.derived(&md.key, v, &what, beta, ok, "must lie in (0, 1e3]")?,
+            Blame::Csv { file, line } if !ok || !beta.is_finite() => {
+                return Err(ctx.error(format!(
+                    "structure.modes_csv: {file} line {line}: natural_hz = {} gives {what} = {beta:e}, which must lie in (0, 1e3]",
+                    md.f
+                )));
+            }
+            Blame::Csv { .. } => {}
+        }
+        if md.zeta > RATIO_MAX {
+            return Err(ctx.error(format!(
+                "{}: damping ratio zeta_{} = {:e} must lie in [0, 1e3]",
+                mode_name(md, j),
+                j + 1,
+                md.zeta
+            )));
+        }
+        modes.push(ModeSi {
+            natural_hz: md.f,
+            damping_ratio: md.zeta,
+            modal_mass_kg: md.big_m,
+            beta,
+        });
+    }
+    let mut mu = Vec::with_capacity(si_groups.len());
+    for (k, sg) in si_groups.iter().enumerate() {
+        let row: Vec<f64> = layout
+            .modes
+            .iter()
+            .map(|md| f64::from(sg.people) * sg.mass_kg / md.big_m)
+            .collect();
+        if let Some(j) = row.iter().position(|&v| v.is_nan() || v > RATIO_MAX) {
+            return Err(ctx.error(format!(
+                "groups[{}]: mu_{},{} = people x mass_kg / modal_mass_kg of {} = {:e} must lie in [0, 1e3]",
+                k + 1,
+                k + 1,
+                j + 1,
+                mode_name(&layout.modes[j], j),
+                row[j]
+            )));
+        }
+        for (j, &phi) in shapes[k].phi.iter().enumerate() {
+            if phi.abs() > RATIO_MAX {
+                return Err(ctx.error(format!(
+                    "groups[{}].mode_shape: phi_{},{} = {phi:e} must lie in [-1e3, 1e3]",
+                    k + 1,
+                    k + 1,
+                    j + 1
+                )));
+            }
+        }
+        mu.push(row);
+    }
+    // The zones where people stand.
+    let mut pts: Vec<Point> = Vec::new();
+    for (k, (sg, sh)) in si_groups.iter().zip(shapes).enumerate() {
+        let same = pts.iter().position(|p| match &sh.zone {
+            Some(z) => &p.name == z,
+            None => si_groups[p.groups[0]].zone.is_none() && p.mode_shape == sh.phi,
+        });
+        match same {
+            Some(i) => pts[i].groups.push(k),
+            None => pts.push(Point {
+                name: match (&sh.zone, &sg.name) {
+                    (Some(z), _) => z.clone(),
+                    (None, Some(n)) => n.clone(),
+                    (None, None) => format!("groups[{}]", k + 1),
+                },
+                mode_shape: sh.phi.clone(),
+                groups: vec![k],
+            }),
+        }
+    }
+    if let Some(list) = points {
+        if list.get_ref().len() > MAX_POINTS {
+            return Err(ctx.bad(
+                "points",
+                format!("[{} points]", list.get_ref().len()),
+                &list.span(),
+                &format!("at most {MAX_POINTS} points"),
+            ));
+        }
+        for (i, p) in list.get_ref().iter().enumerate() {
+            let key = |f: &str| format!("points[{}].{f}", i + 1);
+            let name = p.name.get_ref().trim();
+            if name.is_empty() {
+                return Err(ctx.bad(&key("name"), "\"\"", &p.name.span(), "must not be empty"));
+            }
+            if pts.iter().any(|q| q.name == name) {
+                return Err(ctx.bad(
+                    &key("name"),
+                    format!("{name:?}"),
+                    &p.name.span(),
+                    "names a point already assessed (a zone, a group or another point)",
+                ));
+            }
+            let v = p.mode_shape.get_ref();
+            if v.len() != m || v.iter().any(|x| !x.is_finite() || x.abs() > RATIO_MAX) {
+                return Err(ctx.bad(
+                    &key("mode_shape"),
+                    format!("{v:?}"),
+                    &p.mode_shape.span(),
+                    &format!("give one value per mode ({m}), each a finite number within +-1e3"),
+                ));
+            }
+            pts.push(Point {
+                name: name.to_string(),
+                mode_shape: v.clone(),
+                groups: Vec::new(),
+            });
+        }
+    }
+    Ok(ModalStructure {
+        modes,
+        csv: layout.csv.as_ref().map(|(f, _, _)| f.clone()),
+        phi: shapes.iter().map(|s| s.phi.clone()).collect(),
+        mu,
+        shaker,
+        points: pts,
+    })
+}
+
+/// How messages name mode `j` (0-based): its natural frequency's key, or its CSV line.
+fn mode_name(md: &ModeIn, j: usize) -> String {
+    match &md.at {
+        Blame::Span(_) => format!("structure.modes[{}]", j + 1),
+        Blame::Csv { file, line } => format!("mode {} ({file} line {line})", j + 1),
+    }
 }
 
 /// The scales of the non-dimensional model a scenario sets: gravity `g` (m/s^2), the reference
@@ -1200,8 +2011,8 @@ struct Reference {
     big_m: f64,
 }
 
-/// Group `k`'s SI values, each key checked (defaults: 80 kg, mode shape 1, the scenario's
-/// `rate`; a jump's `rate_hz` overrides it): the group as given (actuator harmonics as
+/// Group `k`'s SI values, each key checked (defaults: 80 kg, the scenario's `rate`; a jump's
+/// `rate_hz` overrides it; `phi` its mode-shape value of mode 1, [`group_shape`]): the group as given (actuator harmonics as
 /// `(n, N per person, deg)`, no calibration yet), the amplitude of each harmonic in body weights
 /// (`a = A / (m g)`), and the target of its `jump`, if any.
 fn si_group(
@@ -1210,13 +2021,13 @@ fn si_group(
     gr: &FileGroup,
     rate: f64,
     g: f64,
+    phi: f64,
 ) -> Result<(SiGroup, Vec<f64>, Option<crate::jumping::Target>)> {
     let key = |f: &str| format!("groups[{}].{f}", k + 1);
     let people = ctx.int(&key("people"), &gr.people, 1, i64::from(u32::MAX))? as u32;
     let mass = ctx.or(&key("mass_kg"), &gr.mass_kg, 80.0, Ctx::positive)?;
     let f = ctx.positive(&key("natural_hz"), &gr.natural_hz)?;
     let gamma = ctx.non_negative(&key("damping_ratio"), &gr.damping_ratio)?;
-    let phi = ctx.or(&key("mode_shape"), &gr.mode_shape, 1.0, Ctx::finite)?;
     let mut own_rate = match &gr.rate_hz {
         Some(r) => ctx.positive(&key("rate_hz"), r)?,
         None => rate,
@@ -1251,6 +2062,7 @@ fn si_group(
         natural_hz: f,
         damping_ratio: gamma,
         mode_shape: phi,
+        zone: None,
         rate_hz: own_rate,
         actuator,
         jump: None,
@@ -1321,43 +2133,58 @@ fn si_shaker(ctx: &Ctx<'_>, shaker: &[FileShaker]) -> Result<Vec<(u32, f64, f64)
     Ok(out)
 }
 
-/// The structure's ratios `Omega = rate_hz / f_1` and `beta = f_s / f_1`, with `zeta`, each
-/// checked against the model's range and blamed on its SI key.
+/// The structure's ratios `Omega = rate_hz / f_1` and `beta = f_s / f_1` (of mode 1), with
+/// `zeta`, each checked against the model's range and blamed on its SI key.
 fn structure_ratios(
     ctx: &Ctx<'_>,
-    raw: &FileScenario,
+    rate_hz: &Spanned<f64>,
+    mode: &ModeIn,
     rate: f64,
-    fs: f64,
-    zeta: f64,
     f1: f64,
 ) -> Result<(f64, f64)> {
-    let st = &raw.structure;
     let omega = rate / f1;
     ctx.derived(
         "rate_hz",
-        &raw.rate_hz,
+        rate_hz,
         "Omega = rate_hz / groups[1].natural_hz",
         omega,
         (OMEGA_MIN..=OMEGA_MAX).contains(&omega),
         "must lie in [1e-3, 1e3]",
     )?;
-    let beta = fs / f1;
-    ctx.derived(
-        "structure.natural_hz",
-        &st.natural_hz,
-        "beta = structure.natural_hz / groups[1].natural_hz",
-        beta,
-        beta > 0.0 && beta <= RATIO_MAX,
-        "must lie in (0, 1e3]",
-    )?;
-    ctx.derived(
-        "structure.damping_ratio",
-        &st.damping_ratio,
-        "zeta",
-        zeta,
-        zeta <= RATIO_MAX,
-        "must lie in [0, 1e3]",
-    )?;
+    let beta = mode.f / f1;
+    let zeta = mode.zeta;
+    match &mode.at {
+        Blame::Span(v) if mode.key == "structure.natural_hz" => {
+            ctx.derived(
+                "structure.natural_hz",
+                v,
+                "beta = structure.natural_hz / groups[1].natural_hz",
+                beta,
+                beta > 0.0 && beta <= RATIO_MAX,
+                "must lie in (0, 1e3]",
+            )?;
+            if let Some(d) = &mode.zeta_span {
+                ctx.derived(
+                    "structure.damping_ratio",
+                    d,
+                    "zeta",
+                    zeta,
+                    zeta <= RATIO_MAX,
+                    "must lie in [0, 1e3]",
+                )?;
+            }
+        }
+        // Several modes: checked with the others (modal_structure); one mode from a list or a
+        // CSV file: the same checks, blamed on where it was given.
+        _ => {
+            if !(beta > 0.0 && beta <= RATIO_MAX && zeta <= RATIO_MAX) {
+                return Err(ctx.error(format!(
+                    "{}: beta_1 = {beta:e} must lie in (0, 1e3] and zeta_1 = {zeta:e} in [0, 1e3]",
+                    mode_name(mode, 0)
+                )));
+            }
+        }
+    }
     Ok((omega, beta))
 }
 
@@ -1372,8 +2199,8 @@ fn model_group(
     k: usize,
     sg: &SiGroup,
     gr: &FileGroup,
-    bws: &[f64],
-    jump: Option<&crate::jumping::Target>,
+    phi_blame: Option<&Spanned<f64>>,
+    (bws, jump): (&[f64], Option<&crate::jumping::Target>),
     scale: &Reference,
 ) -> Result<(Group, Option<(JumpCalibration, f64)>)> {
     let Reference { g, f1, big_m } = *scale;
@@ -1411,7 +2238,7 @@ fn model_group(
         sg.damping_ratio <= RATIO_MAX,
         "must lie in [0, 1e3]",
     )?;
-    if let Some(phi) = &gr.mode_shape {
+    if let Some(phi) = phi_blame {
         ctx.derived(
             &key("mode_shape"),
             phi,
@@ -1483,32 +2310,51 @@ fn model_actuator(
     })
 }
 
-/// The shaker's harmonics as the model takes them: `P = F_p / (M g)` checked (`|P| <= 1e6`)
-/// and the phase `chi` in radians ([`Ctx::phase`]).
+/// The shaker's harmonics as the model takes them, per mode `j`: `P = psi_j F_p / (M_j g)`
+/// checked (`|P| <= 1e6`) and the phase `chi` in radians ([`Ctx::phase`]); `psi` holds each
+/// harmonic's mode-shape values ([`shaker_shapes`]; one mode: `psi = 1`, so `P = F_p / (M g)`).
 fn model_shaker(
     ctx: &Ctx<'_>,
     shaker: &[(u32, f64, f64)],
     file: &[FileShaker],
-    scale: &Reference,
-) -> Result<Vec<Harmonic>> {
-    let mut out = Vec::with_capacity(shaker.len());
-    for (j, (&(n, newtons, deg), h)) in shaker.iter().zip(file).enumerate() {
-        let key = |f: &str| format!("structure.shaker[{}].{f}", j + 1);
-        let amplitude = newtons / (scale.big_m * scale.g);
-        ctx.derived(
-            &key("amplitude_n"),
-            &h.amplitude_n,
-            "P = amplitude_n / (M g)",
-            amplitude,
-            amplitude.abs() <= FORCING_MAX,
-            "must lie within +-1e6",
-        )?;
+    psi: &[Vec<f64>],
+    layout: &Layout,
+    g: f64,
+) -> Result<Vec<Vec<Harmonic>>> {
+    let m = layout.modes.len();
+    let mut out = vec![Vec::with_capacity(shaker.len()); m];
+    for (i, (&(n, newtons, deg), h)) in shaker.iter().zip(file).enumerate() {
+        let key = |f: &str| format!("structure.shaker[{}].{f}", i + 1);
         let phase = ctx.phase(&key("phase_deg"), &h.phase_deg, deg)?;
-        out.push(Harmonic {
-            n,
-            amplitude,
-            phase,
-        });
+        for (j, md) in layout.modes.iter().enumerate() {
+            let force = if m == 1 && h.mode_shape.is_none() {
+                newtons
+            } else {
+                psi[i][j] * newtons
+            };
+            let amplitude = force / (md.big_m * g);
+            let what = if m == 1 {
+                "P = amplitude_n / (M g)".to_string()
+            } else {
+                format!("P_{} = psi_{} amplitude_n / (M_{} g)", j + 1, j + 1, j + 1)
+            };
+            ctx.derived(
+                &key("amplitude_n"),
+                &h.amplitude_n,
+                &what,
+                amplitude,
+                amplitude.abs() <= FORCING_MAX,
+                "must lie within +-1e6",
+            )?;
+            if m > 1 && psi[i][j] == 0.0 {
+                continue;
+            }
+            out[j].push(Harmonic {
+                n,
+                amplitude,
+                phase,
+            });
+        }
     }
     Ok(out)
 }
@@ -1658,6 +2504,7 @@ fn initial_state(
     if let Some(v) = &ini.structure_velocity_m_s {
         x[2 * k + 1] = si.from_metres_per_second(ctx.finite("initial.structure_velocity_m_s", v)?);
     }
+    modal_initial(ctx, ini, &mut x[2 * k..], 1, si)?;
     if let Some(gs) = &ini.groups {
         if gs.get_ref().len() != k {
             return Err(ctx.bad(
@@ -1688,6 +2535,126 @@ fn initial_state(
         )));
     }
     Ok(x)
+}
+
+/// The `[initial]` table of a scenario with several modes: the static equilibrium
+/// `z_k = -1 / r_k^2`, `w_j = -sum_k mu_kj phi_kj / beta_j^2` (a calibrated jump starts on its
+/// orbit), then the file's overrides (`modal_displacement_m`, `modal_velocity_m_s`, one value
+/// per mode, and `[[initial.groups]]`).
+fn initial_state_modes(
+    ctx: &Ctx<'_>,
+    ini: &FileInitial,
+    params: &CoupledParams,
+    ms: &crate::engineering::modes::ModalStructure,
+    si: &SiScale,
+    jumping: &[Option<[f64; 2]>],
+) -> Result<Vec<f64>> {
+    let kk = params.groups.len();
+    let m = ms.mode_count();
+    // The groups' part as with one mode (the structure's two entries are replaced below).
+    let mut one = initial_state(
+        ctx,
+        &FileInitial {
+            structure_displacement_m: None,
+            structure_velocity_m_s: None,
+            groups: ini.groups.clone(),
+            modal_displacement_m: None,
+            modal_velocity_m_s: None,
+        },
+        params,
+        si,
+        kk,
+        jumping,
+    )?;
+    one.truncate(2 * kk);
+    for (name, v) in [
+        (
+            "initial.structure_displacement_m",
+            &ini.structure_displacement_m,
+        ),
+        (
+            "initial.structure_velocity_m_s",
+            &ini.structure_velocity_m_s,
+        ),
+    ] {
+        if let Some(v) = v {
+            return Err(ctx.bad(
+                name,
+                v.get_ref(),
+                &v.span(),
+                "with several modes give modal_displacement_m / modal_velocity_m_s, one value per mode",
+            ));
+        }
+    }
+    let mut x = one;
+    for (j, md) in ms.modes.iter().enumerate() {
+        let load: f64 = (0..kk).map(|k| ms.mu[k][j] * ms.phi[k][j]).sum();
+        x.push(-load / (md.beta * md.beta));
+        x.push(0.0);
+    }
+    modal_initial(ctx, ini, &mut x[2 * kk..], m, si)?;
+    if let Some((j, v)) = x
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !v.is_finite() || v.abs() > 1e12)
+    {
+        return Err(ctx.error(format!(
+            "initial: state component {j} = {v:e} (in units of y_s) is out of range"
+        )));
+    }
+    Ok(x)
+}
+
+/// `initial.modal_displacement_m` and `initial.modal_velocity_m_s` (one value per mode, m and
+/// m/s) into the modal part `(w_1, w_1', ..., w_M, w_M')` of a state.
+fn modal_initial(
+    ctx: &Ctx<'_>,
+    ini: &FileInitial,
+    w: &mut [f64],
+    m: usize,
+    si: &SiScale,
+) -> Result<()> {
+    for (name, v, off, other) in [
+        (
+            "initial.modal_displacement_m",
+            &ini.modal_displacement_m,
+            0,
+            ini.structure_displacement_m.is_some(),
+        ),
+        (
+            "initial.modal_velocity_m_s",
+            &ini.modal_velocity_m_s,
+            1,
+            ini.structure_velocity_m_s.is_some(),
+        ),
+    ] {
+        let Some(v) = v else { continue };
+        let vals = v.get_ref();
+        if other {
+            return Err(ctx.bad(
+                name,
+                format!("{vals:?}"),
+                &v.span(),
+                "give it or the structure_ key of one mode, not both",
+            ));
+        }
+        if vals.len() != m || vals.iter().any(|x| !x.is_finite()) {
+            return Err(ctx.bad(
+                name,
+                format!("{vals:?}"),
+                &v.span(),
+                &format!("give one finite value per mode ({m})"),
+            ));
+        }
+        for (j, &q) in vals.iter().enumerate() {
+            w[2 * j + off] = if off == 0 {
+                si.from_metres(q)
+            } else {
+                si.from_metres_per_second(q)
+            };
+        }
+    }
+    Ok(())
 }
 
 /// The `[run]` table.

@@ -626,6 +626,22 @@ impl SeriesFlow {
         tau: f64,
         tau_end: f64,
     ) -> Probe {
+        self.prepare_linear(c, constant, derivative, tau_end.max(tau))
+            .at(tau)
+    }
+
+    /// [`SeriesFlow::probe_linear`] prepared once for a stretch ending at `tau_end` (cut to the
+    /// window): the polynomial's derivatives and the bounds that do not depend on the point, so
+    /// that probing it at any `tau` in `[tau0, tau_end]` ([`LinearProbe::at`]) costs one Horner
+    /// pass per derivative. `K3` at `tau` bounds `|q'''|` on `[tau, tau_end]`, as
+    /// [`SeriesFlow::probe_linear`]'s.
+    pub fn prepare_linear(
+        &self,
+        c: &[f64],
+        constant: f64,
+        derivative: usize,
+        tau_end: f64,
+    ) -> LinearProbe {
         assert!(derivative <= MAX_DERIVATIVE, "derivative order above 3");
         assert_eq!(c.len(), self.dim(), "functional of the wrong length");
         let (kk, m, n) = (self.p.k, self.p.m, self.n);
@@ -656,7 +672,7 @@ impl SeriesFlow {
             }
         }
         q[0] += if derivative == 0 { constant } else { 0.0 };
-        let se = (tau_end.min(self.window_end()) - self.tau0).max(tau - self.tau0);
+        let se = (tau_end.min(self.window_end()) - self.tau0).max(0.0);
         let pre = Prepared::new(
             &q[..=n],
             se,
@@ -665,11 +681,33 @@ impl SeriesFlow {
             0.0,
             derivative,
         );
-        let mut pr = pre.probe(tau - self.tau0);
-        if derivative > 0 {
-            pr.g += constant;
+        LinearProbe {
+            pre,
+            tau0: self.tau0,
+            constant: if derivative > 0 { constant } else { 0.0 },
         }
-        pr
+    }
+
+    /// Person `k`'s event function ([`SeriesFlow::probe`]) prepared once for a stretch ending
+    /// at `tau_end` (cut to the window), as [`SeriesFlow::prepare_linear`].
+    pub fn prepare_person(&self, k: usize, tau_end: f64) -> LinearProbe {
+        let slot = self.p.slot[k];
+        let mut g = [0.0; N_MAX + 1];
+        self.g_coeffs(slot, &mut g);
+        let se = (tau_end.min(self.window_end()) - self.tau0).max(0.0);
+        let pre = Prepared::new(
+            &g[..=self.n],
+            se,
+            &self.bounds(se, 3),
+            self.p.cstar[slot],
+            self.p.alpha_abs[slot],
+            0,
+        );
+        LinearProbe {
+            pre,
+            tau0: self.tau0,
+            constant: 0.0,
+        }
     }
 
     /// `out = STM(tau) v`, the state-transition matrix `d x(tau) / d x0` applied to `v`
@@ -796,6 +834,32 @@ pub(crate) struct Prepared {
     m4: f64,
     /// Remainder and rounding allowance added to every `K3`.
     extra: f64,
+}
+
+/// A probe prepared for a stretch of one window ([`SeriesFlow::prepare_linear`],
+/// [`SeriesFlow::prepare_person`]): valid at any `tau` of that stretch.
+#[derive(Debug, Clone)]
+pub struct LinearProbe {
+    pre: Prepared,
+    tau0: f64,
+    /// Added to `q` (the constant of a derivative's functional).
+    constant: f64,
+}
+
+impl LinearProbe {
+    /// `q`, `q'`, `q''` at `tau` and a rigorous `K3 >= |q'''|` on `[tau, tau_end]`.
+    #[inline]
+    pub fn at(&self, tau: f64) -> Probe {
+        let mut p = self.pre.probe(tau - self.tau0);
+        p.g += self.constant;
+        p
+    }
+    /// The part of every `K3` that bounds the series' remainder and rounding (not the
+    /// polynomial's own derivative): what the true function may differ by beyond the computed
+    /// polynomial, below the state's unit roundoff on the window (module docs, "The window").
+    pub fn allowance(&self) -> f64 {
+        self.pre.extra
+    }
 }
 
 impl Prepared {

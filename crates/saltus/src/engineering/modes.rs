@@ -1,0 +1,862 @@
+//! Several structural modes in a scenario (docs/model.md, "Several structural modes"): the modes
+//! as the file gives them (inline `[[structure.modes]]` or a CSV file exported by a
+//! finite-element program), the points where vibration is assessed, and the crowd on them as
+//! the series engine takes it ([`crate::series::CrowdSystem`]).
+//!
+//! Mode `j = 1..M` has modal mass `M_j`, natural frequency `f_j` and damping ratio `zeta_j`;
+//! group `k` stands where mode `j` has the shape value `phi_kj`. With the reference person of
+//! group 1 (`omega = 2 pi f_1`, `y_s = g / omega^2`):
+//!
+//! ```text
+//! beta_j = f_j / f_1,   mu_kj = n_k m_k / M_j,   p_j = psi_j F_p / (M_j g)
+//! w_j'' + 2 zeta_j beta_j w_j' + beta_j^2 w_j = sum_k mu_kj phi_kj f_k + p_j(tau)
+//! ```
+//!
+//! (`psi_j` the shaker's mode-shape values; a shaker that names its mode `j0` has
+//! `psi_j = delta_{j j0}`). The acceleration at a point with mode-shape values `psi_j` is
+//! `g sum_j psi_j w_j''`.
+//!
+//! # The CSV file
+//! One header row, then one row per mode, in the order of the modes:
+//!
+//! ```text
+//! natural_hz,damping_ratio,modal_mass_kg,<zone 1>,<zone 2>,...
+//! 3.2,0.015,80000,1.0,0.6
+//! 5.1,0.02,120000,-0.4,0.9
+//! ```
+//!
+//! The first three columns are named exactly so; each further column is a zone, named by its
+//! header (letters, digits, `_`, `-`, `.` and blanks; a header in double quotes is unquoted),
+//! holding the mode-shape value of each mode there. Blank lines and lines starting with `#` are
+//! skipped; fields are trimmed. Numbers are parsed by Rust's `f64` parser (no thousands
+//! separators). The format is plain enough that it is read here by hand, with every error
+//! naming the file, the line and the column (a general CSV reader would add a dependency to
+//! the core for nothing it needs: no quoted commas, no escapes).
+
+use serde::Serialize;
+
+/// The most structural modes a scenario may have.
+pub const MAX_MODES: usize = 64;
+/// The most zones a modes CSV file may have, and the most `[[points]]`.
+pub const MAX_POINTS: usize = 1024;
+
+/// One structural mode as the file gives it, in SI units, with the non-dimensional values it
+/// gives (`beta_j = f_j / f_1`, `zeta_j`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModeSi {
+    /// Natural frequency `f_j` of the empty structure's mode, Hz.
+    pub natural_hz: f64,
+    /// Damping ratio `zeta_j`.
+    pub damping_ratio: f64,
+    /// Modal mass `M_j`, kg.
+    pub modal_mass_kg: f64,
+    /// `beta_j = f_j / f_1`.
+    pub beta: f64,
+}
+
+/// A point where vibration is assessed: a zone where people stand, or a `[[points]]` entry.
+/// Its acceleration is `g sum_j psi_j w_j''`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Point {
+    /// Its name (the zone's, the group's, or the `[[points]]` entry's).
+    pub name: String,
+    /// The mode-shape values `psi_j` there, one per mode.
+    pub mode_shape: Vec<f64>,
+    /// The groups standing there (0-based; none for a `[[points]]` entry).
+    pub groups: Vec<usize>,
+}
+
+/// The structure of a scenario with several modes: the modes, each group's mode-shape values and
+/// mass ratios, the shaker on each mode, and the points where vibration is assessed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModalStructure {
+    /// The modes, `j = 1..M`.
+    pub modes: Vec<ModeSi>,
+    /// Where the modes were read from: `None` for `[[structure.modes]]`, else the CSV file's
+    /// path as resolved.
+    pub csv: Option<String>,
+    /// `phi_kj`, per group `k`, per mode `j`.
+    pub phi: Vec<Vec<f64>>,
+    /// `mu_kj = n_k m_k / M_j`, per group `k`, per mode `j`.
+    pub mu: Vec<Vec<f64>>,
+    /// The shaker's harmonics on each mode `j`, amplitudes in `M_j g`.
+    pub shaker: Vec<Vec<crate::models::jumper_structure::Harmonic>>,
+    /// The points assessed: each distinct zone where people stand (in the order of the groups),
+    /// then the `[[points]]` entries.
+    pub points: Vec<Point>,
+}
+
+impl ModalStructure {
+    /// The number of modes `M`.
+    pub fn mode_count(&self) -> usize {
+        self.modes.len()
+    }
+}
+
+/// The modes of a CSV file: each row's `(natural_hz, damping_ratio, modal_mass_kg)` with its
+/// line, the zones' names, and per zone the mode-shape value of each mode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModesCsv {
+    /// `(f_j, zeta_j, M_j, line)` per mode.
+    pub modes: Vec<(f64, f64, f64, usize)>,
+    /// The zones' names, in column order.
+    pub zones: Vec<String>,
+    /// `shapes[z][j]`: mode `j`'s value at zone `z`.
+    pub shapes: Vec<Vec<f64>>,
+}
+
+/// Reads the text of a modes CSV file ([module docs](self)); errors are one line,
+/// `line L, column C (name): message`, for the caller to prefix with the key and the file.
+pub fn parse_modes_csv(text: &str) -> Result<ModesCsv, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let Some((hline, header)) = lines.next() else {
+        return Err("the file is empty: it needs a header row and one row per mode".into());
+    };
+    let names: Vec<String> = header.split(',').map(unquote).collect();
+    const FIRST: [&str; 3] = ["natural_hz", "damping_ratio", "modal_mass_kg"];
+    for (c, want) in FIRST.iter().enumerate() {
+        if names.get(c).map(String::as_str) != Some(want) {
+            return Err(format!(
+                "line {hline}, column {}: the header must begin natural_hz,damping_ratio,modal_mass_kg (found {:?})",
+                c + 1,
+                names.get(c).map_or("", String::as_str)
+            ));
+        }
+    }
+    let zones: Vec<String> = names[3..].to_vec();
+    if zones.len() > MAX_POINTS {
+        return Err(format!(
+            "line {hline}: {} zones, more than the {MAX_POINTS} a modes file may have",
+            zones.len()
+        ));
+    }
+    for (z, name) in zones.iter().enumerate() {
+        let ok = !name.is_empty()
+            && name
+                .chars()
+                .all(|ch| ch.is_alphanumeric() || " _-.".contains(ch));
+        if !ok {
+            return Err(format!(
+                "line {hline}, column {}: zone name {name:?} must be letters, digits, '_', '-', '.' or blanks",
+                z + 4
+            ));
+        }
+        if zones[..z].contains(name) {
+            return Err(format!(
+                "line {hline}, column {}: zone {name:?} is named twice",
+                z + 4
+            ));
+        }
+    }
+    let mut modes = Vec::new();
+    let mut shapes = vec![Vec::new(); zones.len()];
+    for (line, row) in lines {
+        if modes.len() == MAX_MODES {
+            return Err(format!(
+                "line {line}: more than the {MAX_MODES} modes a scenario may have"
+            ));
+        }
+        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
+        if fields.len() != names.len() {
+            return Err(format!(
+                "line {line}: {} fields, but the header has {} columns",
+                fields.len(),
+                names.len()
+            ));
+        }
+        let mut values = Vec::with_capacity(fields.len());
+        for (c, f) in fields.iter().enumerate() {
+            match f.parse::<f64>() {
+                Ok(v) if v.is_finite() => values.push(v),
+                _ => {
+                    return Err(format!(
+                        "line {line}, column {} ({}): {:?} is not a finite number",
+                        c + 1,
+                        names[c],
+                        echo(f)
+                    ));
+                }
+            }
+        }
+        for (z, s) in shapes.iter_mut().enumerate() {
+            s.push(values[3 + z]);
+        }
+        modes.push((values[0], values[1], values[2], line));
+    }
+    if modes.is_empty() {
+        return Err(format!(
+            "line {hline}: the header is not followed by any mode (one row per mode)"
+        ));
+    }
+    Ok(ModesCsv {
+        modes,
+        zones,
+        shapes,
+    })
+}
+
+/// A header field without its blanks and double quotes.
+fn unquote(s: &str) -> String {
+    let t = s.trim();
+    t.strip_prefix('"')
+        .and_then(|t| t.strip_suffix('"'))
+        .unwrap_or(t)
+        .trim()
+        .to_string()
+}
+
+/// A field as an error shows it: at most 40 characters.
+fn echo(s: &str) -> String {
+    match s.char_indices().nth(40) {
+        Some((cut, _)) => format!("{}...", &s[..cut]),
+        None => s.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_modes_file_and_its_errors() {
+        let m = parse_modes_csv(
+            "# from the FE model\nnatural_hz,damping_ratio,modal_mass_kg,\"tier A\",tier_b\n3.2, 0.015, 80000, 1, 0.6\n\n5.1,0.02,1.2e5,-0.4,0.9\n",
+        )
+        .unwrap();
+        assert_eq!(m.zones, vec!["tier A", "tier_b"]);
+        assert_eq!(
+            m.modes,
+            vec![(3.2, 0.015, 80000.0, 3), (5.1, 0.02, 120000.0, 5)]
+        );
+        assert_eq!(m.shapes, vec![vec![1.0, -0.4], vec![0.6, 0.9]]);
+        let e = |t: &str| parse_modes_csv(t).unwrap_err();
+        assert!(e("").contains("empty"));
+        assert!(e("f,damping_ratio,modal_mass_kg\n").contains("column 1"));
+        assert!(e("natural_hz,damping_ratio,modal_mass_kg,a\n").contains("not followed"));
+        assert_eq!(
+            e("natural_hz,damping_ratio,modal_mass_kg,a\n1,0.1,2,x\n"),
+            "line 2, column 4 (a): \"x\" is not a finite number"
+        );
+        assert!(
+            e("natural_hz,damping_ratio,modal_mass_kg,a\n1,0.1\n").starts_with("line 2: 2 fields")
+        );
+        assert!(
+            e("natural_hz,damping_ratio,modal_mass_kg,a,a\n1,0.1,2,1,1\n").contains("named twice")
+        );
+        assert!(e("natural_hz,damping_ratio,modal_mass_kg,a\n1,0.1,2,inf\n").contains("finite"));
+    }
+}
+
+/// Simulates a scenario of several modes on the series engine
+/// ([`crate::analysis::simulate::run_series`]) from its initial state, with the points of
+/// [`ModalStructure::points`] (the zones where people stand, then `[[points]]`) in their order:
+/// the extras `acc1`, `acc2`, ... and [`crate::analysis::simulate::HybridSummary::points`].
+/// For a one-mode scenario, `Err`: its run is [`crate::analysis::simulate::run`] of
+/// [`crate::scenario::Scenario::model`].
+pub fn simulate(
+    sc: &crate::scenario::Scenario,
+    config: &crate::analysis::simulate::RunConfig,
+) -> crate::Result<crate::analysis::simulate::HybridRun> {
+    let Some(ms) = &sc.modes else {
+        return Err(crate::Error::Scenario {
+            file: sc.file.clone(),
+            message: "one structural mode: simulate it with the one-mode engine (Scenario::model)"
+                .into(),
+        });
+    };
+    let points: Vec<Vec<f64>> = ms.points.iter().map(|p| p.mode_shape.clone()).collect();
+    crate::analysis::simulate::run_series(
+        &std::sync::Arc::new(sc.crowd_system()),
+        sc.common_period(),
+        0.0,
+        &sc.initial,
+        config,
+        &points,
+    )
+}
+
+// ---------------------------------------------------------------------------------------------
+// The assessment of several modes.
+// ---------------------------------------------------------------------------------------------
+
+use crate::assess::{AssessOptions, Check, ModeInfo, Vibration};
+
+/// The structure of several modes, empty and occupied (everybody in contact).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModalModes {
+    /// Each empty mode `j`: `f_j`, its damped frequency `f_j sqrt(1 - zeta_j^2)`, `zeta_j`
+    /// (share 1).
+    pub empty: Vec<ModeInfo>,
+    /// The oscillatory modes of the occupied structure, by natural frequency: the eigenvalues
+    /// `lambda` with `Im lambda > 0` of the `(2K + 2M)` all-contact matrix
+    /// ([`occupied_matrix`]), `f = |lambda| f_1`, `zeta = -Re lambda / |lambda|`; the share is
+    /// the structure's (all modes') part of the eigenvector's kinetic energy.
+    pub occupied: Vec<ModeInfo>,
+    /// For each structural mode `j`, the occupied mode (index into `occupied`) holding the
+    /// largest share of mode `j`'s kinetic energy `|w_j|^2 M_j / M_1`.
+    pub structure_modes: Vec<usize>,
+    /// Real (overdamped) eigenvalues of the occupied system, `1/s`.
+    pub overdamped_rates: Vec<f64>,
+}
+
+/// The response at one point over the assessed window.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PointReport {
+    /// The point's name.
+    pub name: String,
+    /// Its mode-shape values `psi_j`.
+    pub mode_shape: Vec<f64>,
+    /// The groups standing there (1-based; none for a `[[points]]` entry).
+    pub groups: Vec<usize>,
+    /// Its vibration: of `y_s sum_j psi_j w_j` (from the crowd-standing static position) and of
+    /// `g sum_j psi_j w_j''`.
+    pub vibration: Vibration,
+    /// The limits checked at this point.
+    pub checks: Vec<Check>,
+}
+
+/// One group's motion over the window (several modes).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModalGroupReport {
+    /// The group's name (or `group k`).
+    pub name: String,
+    /// People in the group.
+    pub people: u32,
+    /// Contact time over total time.
+    pub contact_ratio: f64,
+    /// Take-offs per forcing period.
+    pub take_offs_per_period: f64,
+    /// Highest `z_k` above standing... as `max z_k`, mm.
+    pub jump_height_mm: f64,
+    /// Largest contact force per person (compression positive), N.
+    pub peak_force_n: f64,
+    /// The same in body weights.
+    pub peak_force_bw: f64,
+    /// Lowest relative displacement `z_k` (leg compression), mm.
+    pub min_relative_mm: f64,
+    /// Peak force and leg compression within the `[run]` limits.
+    pub admissible: bool,
+}
+
+/// The assessment of a scenario of several modes ([`assess`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModalAssessment {
+    /// The scenario's title.
+    pub title: Option<String>,
+    /// The scenario's file.
+    pub file: String,
+    /// The options used.
+    pub options: AssessOptions,
+    /// The base (jumping) rate, Hz.
+    pub rate_hz: f64,
+    /// Forcing periods simulated before the window.
+    pub transient_periods: u64,
+    /// Forcing periods (or windows of `2 pi`) in the window.
+    pub periods: u64,
+    /// The forcing period (or window), s.
+    pub period_s: f64,
+    /// Time step of the samples, s.
+    pub dt_s: f64,
+    /// The modes, empty and occupied.
+    pub modes: ModalModes,
+    /// Each point: the zones where people stand, then `[[points]]`.
+    pub points: Vec<PointReport>,
+    /// Each group's motion.
+    pub groups: Vec<ModalGroupReport>,
+    /// `bobbing`, `P<n>`, `aperiodic` or `airborne` (no Lyapunov exponent with several modes
+    /// yet).
+    pub regime: String,
+    /// Every group admissible.
+    pub admissible: bool,
+    /// Every check at every point passed.
+    pub pass: bool,
+    /// Warnings (the scenario's, then the assessment's), one line each.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+    /// The scenario's SI inputs ([`crate::scenario::Scenario::describe`]).
+    pub scenario: String,
+}
+
+/// The all-contact matrix `A` of the `(2K + 2M)`-dimensional linear system in the state
+/// `(z_1, z_1', ..., w_1, w_1', ...)`, from docs/model.md ("Several structural modes") with
+/// every `f_k = h_k = r_k^2 z_k + 2 gamma_k r_k z_k'` (no forcing):
+/// `w_j'' = -2 zeta_j beta_j w_j' - beta_j^2 w_j + sum_k mu_kj phi_kj h_k`,
+/// `z_k'' = -h_k - sum_j phi_kj w_j''`.
+pub fn occupied_matrix(sys: &crate::series::CrowdSystem) -> nalgebra::DMatrix<f64> {
+    let (kk, m) = (sys.people_count(), sys.mode_count());
+    let n = 2 * kk + 2 * m;
+    let mut a = nalgebra::DMatrix::zeros(n, n);
+    // Row of w_j'' over the state.
+    let mut wdd = vec![vec![0.0; n]; m];
+    for (j, md) in sys.modes.iter().enumerate() {
+        let row = &mut wdd[j];
+        row[2 * kk + 2 * j] = -md.beta * md.beta;
+        row[2 * kk + 2 * j + 1] = -2.0 * md.zeta * md.beta;
+        for (k, p) in sys.people.iter().enumerate() {
+            let c = p.mu[j] * p.phi[j];
+            row[2 * k] += c * p.r * p.r;
+            row[2 * k + 1] += c * 2.0 * p.gamma * p.r;
+        }
+    }
+    for j in 0..m {
+        a[(2 * kk + 2 * j, 2 * kk + 2 * j + 1)] = 1.0;
+        for i in 0..n {
+            a[(2 * kk + 2 * j + 1, i)] = wdd[j][i];
+        }
+    }
+    for (k, p) in sys.people.iter().enumerate() {
+        a[(2 * k, 2 * k + 1)] = 1.0;
+        a[(2 * k + 1, 2 * k)] -= p.r * p.r;
+        a[(2 * k + 1, 2 * k + 1)] -= 2.0 * p.gamma * p.r;
+        for (phi, row) in p.phi.iter().zip(&wdd) {
+            for (i, v) in row.iter().enumerate() {
+                a[(2 * k + 1, i)] -= phi * v;
+            }
+        }
+    }
+    a
+}
+
+/// The empty and occupied modes of the crowd `sys` (frequencies in Hz for the reference
+/// person's `f1_hz`; `rho_j = M_1 / M_j` weights mode `j`'s kinetic energy,
+/// docs/model.md "Energy").
+pub fn modal_modes(
+    sys: &crate::series::CrowdSystem,
+    f1_hz: f64,
+    rho: &[f64],
+) -> crate::Result<ModalModes> {
+    use nalgebra::{Complex, DMatrix};
+    let (kk, m) = (sys.people_count(), sys.mode_count());
+    let a = occupied_matrix(sys);
+    let n = a.nrows();
+    let eig = a.clone().complex_eigenvalues();
+    let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
+    let scale = a.norm().max(1.0);
+    let mut occupied = Vec::new();
+    let mut shares: Vec<Vec<f64>> = Vec::new();
+    let mut overdamped = Vec::new();
+    for l in eig.iter() {
+        if l.im.abs() <= 1e-12 * scale {
+            overdamped.push(l.re * 2.0 * std::f64::consts::PI * f1_hz);
+            continue;
+        }
+        if l.im < 0.0 {
+            continue;
+        }
+        let mm = &ac - DMatrix::<Complex<f64>>::identity(n, n) * *l;
+        let svd = mm.svd(false, true);
+        let v_t = svd.v_t.ok_or_else(|| crate::Error::UnsolvableMode {
+            model: crate::analysis::simulate::SERIES_MODEL,
+            mode: 0,
+            reason: "the SVD gave no eigenvector of the occupied structure".into(),
+        })?;
+        let imin = svd
+            .singular_values
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |b, (i, s)| if *s < b.1 { (i, *s) } else { b },
+            )
+            .0;
+        let v: Vec<Complex<f64>> = v_t.row(imin).iter().map(|c| c.conj()).collect();
+        // Kinetic energy in M_1 g y_s units: sum_k mu_k1 |u_k|^2 + sum_j |w_j|^2 / rho_j, with
+        // u_k = z_k + sum_j phi_kj w_j.
+        let w = |j: usize| v[2 * kk + 2 * j];
+        let per_mode: Vec<f64> = (0..m).map(|j| w(j).norm_sqr() / rho[j]).collect();
+        let mut people = 0.0;
+        for (k, p) in sys.people.iter().enumerate() {
+            let mut u = v[2 * k];
+            for j in 0..m {
+                u += w(j) * p.phi[j];
+            }
+            people += p.mu[0] / rho[0] * u.norm_sqr();
+        }
+        let total: f64 = per_mode.iter().sum::<f64>() + people;
+        let mag = l.norm();
+        occupied.push(ModeInfo {
+            natural_hz: mag * f1_hz,
+            damped_hz: l.im * f1_hz,
+            damping_ratio: -l.re / mag,
+            structure_share: per_mode.iter().sum::<f64>() / total,
+        });
+        shares.push(per_mode.iter().map(|e| e / total).collect());
+    }
+    let mut order: Vec<usize> = (0..occupied.len()).collect();
+    order.sort_by(|&i, &j| occupied[i].natural_hz.total_cmp(&occupied[j].natural_hz));
+    let occupied: Vec<ModeInfo> = order.iter().map(|&i| occupied[i]).collect();
+    let shares: Vec<Vec<f64>> = order.iter().map(|&i| shares[i].clone()).collect();
+    overdamped.sort_by(f64::total_cmp);
+    let structure_modes = (0..m)
+        .map(|j| {
+            (0..shares.len())
+                .max_by(|&a, &b| shares[a][j].total_cmp(&shares[b][j]))
+                .unwrap_or(0)
+        })
+        .collect();
+    let empty = sys
+        .modes
+        .iter()
+        .map(|md| ModeInfo {
+            natural_hz: md.beta * f1_hz,
+            damped_hz: md.beta * (1.0 - md.zeta * md.zeta).max(0.0).sqrt() * f1_hz,
+            damping_ratio: md.zeta,
+            structure_share: 1.0,
+        })
+        .collect();
+    Ok(ModalModes {
+        empty,
+        occupied,
+        structure_modes,
+        overdamped_rates: overdamped,
+    })
+}
+
+/// Assesses a scenario of several modes (module [`crate::assess`]'s method, on the series
+/// engine): the modes empty and occupied ([`modal_modes`]); after the `[run]` transient, the
+/// window of `duration_s`, sampled as [`crate::assess`] samples it, with the acceleration
+/// `g sum_j psi_j w_j''` at each point ([`ModalStructure::points`]) checked against every
+/// limit (peaks, running RMS and VDVs unweighted and `Wb`/`Wk`-weighted, the filters started
+/// `lead_s` before the window; the empty frequency limit against the lowest mode); each
+/// group's contact ratio, peak force and leg compression. No DLFs, drop-out or Lyapunov
+/// exponent with several modes yet.
+pub fn assess(
+    sc: &crate::scenario::Scenario,
+    opts: &AssessOptions,
+) -> crate::Result<ModalAssessment> {
+    use crate::analysis::simulate::{RunConfig, run_series};
+    opts.validate()?;
+    let Some(ms) = &sc.modes else {
+        return Err(crate::Error::Scenario {
+            file: sc.file.clone(),
+            message: "one structural mode: assess it with saltus::assess::assess".into(),
+        });
+    };
+    let si = &sc.si;
+    let f1 = si.reference_hz();
+    let sys = std::sync::Arc::new(sc.crowd_system());
+    let m = ms.mode_count();
+    let rho: Vec<f64> = ms
+        .modes
+        .iter()
+        .map(|md| ms.modes[0].modal_mass_kg / md.modal_mass_kg)
+        .collect();
+    let modes = modal_modes(&sys, f1, &rho)?;
+    let mut warnings = sc.warnings();
+    // The fastest motion present: the modes, empty and occupied, the forcing's harmonics.
+    let mut top = (0.0f64, String::new());
+    let mut consider = |hz: f64, what: String| {
+        if hz > top.0 {
+            top = (hz, what);
+        }
+    };
+    for (j, e) in modes.empty.iter().enumerate() {
+        consider(e.damped_hz, format!("the empty structure's mode {}", j + 1));
+    }
+    for (i, o) in modes.occupied.iter().enumerate() {
+        consider(o.damped_hz, format!("occupied mode {}", i + 1));
+    }
+    for (k, p) in sys.people.iter().enumerate() {
+        for t in &p.actuator {
+            consider(
+                t.nu * f1,
+                format!("a harmonic of group {}'s actuator", k + 1),
+            );
+        }
+    }
+    for (j, md) in sys.modes.iter().enumerate() {
+        for t in &md.shaker {
+            consider(
+                t.nu * f1,
+                format!("a harmonic of the shaker on mode {}", j + 1),
+            );
+        }
+    }
+    let plan = crate::assess::plan_for(sc, sc.common_period(), opts, top, &mut warnings)?;
+    let win = crate::assess::Window::of(&plan);
+    let config = RunConfig {
+        transient: plan.transient - plan.lead,
+        periods: plan.lead + plan.periods,
+        samples_per_period: plan.samples_per_period,
+        ..sc.run.config()
+    };
+    let psi: Vec<Vec<f64>> = ms.points.iter().map(|p| p.mode_shape.clone()).collect();
+    let r = run_series(&sys, sc.common_period(), 0.0, &sc.initial, &config, &psi)?;
+    let kk = sys.people_count();
+    let rest = sys.rest_state();
+    let mut points = Vec::with_capacity(ms.points.len());
+    let groups = group_reports(sc, &r, plan.lead as usize, &config);
+    let peak_force = groups.iter().map(|g| g.peak_force_bw).fold(0.0, f64::max);
+    let empty_hz = modes
+        .empty
+        .iter()
+        .map(|e| e.natural_hz)
+        .fold(f64::INFINITY, f64::min);
+    for (i, pt) in ms.points.iter().enumerate() {
+        let disp =
+            |x: &[f64]| -> f64 { (0..m).map(|j| pt.mode_shape[j] * x[2 * kk + 2 * j]).sum() };
+        let acc: Vec<f64> = r
+            .samples
+            .iter()
+            .map(|s| si.acceleration(s.extras[m + i]))
+            .collect();
+        let w: Vec<f64> = r.samples.iter().map(|s| disp(&s.x)).collect();
+        if acc.len() < win.skip + 2 {
+            return Err(crate::Error::Zero {
+                what: "samples of the window",
+            });
+        }
+        let (vib, _) = crate::assess::structure_vibration(&acc, &w, disp(&rest), &win, si, opts)?;
+        let checks = crate::assess::check_limits(&opts.limits, &vib, empty_hz, peak_force);
+        points.push(PointReport {
+            name: pt.name.clone(),
+            mode_shape: pt.mode_shape.clone(),
+            groups: pt.groups.iter().map(|k| k + 1).collect(),
+            vibration: vib,
+            checks,
+        });
+    }
+    let admissible = groups.iter().all(|g| g.admissible);
+    let pass = points.iter().all(|p| p.checks.iter().all(|c| c.pass));
+    Ok(ModalAssessment {
+        title: sc.input.title.clone(),
+        file: sc.file.clone(),
+        options: opts.clone(),
+        rate_hz: sc.input.rate_hz,
+        transient_periods: plan.transient,
+        periods: plan.periods,
+        period_s: plan.period_s,
+        dt_s: win.dt,
+        modes,
+        points,
+        groups,
+        regime: window_regime(sc, &r, plan.lead as usize),
+        admissible,
+        pass,
+        warnings,
+        scenario: sc.describe(),
+    })
+}
+
+/// The regime over the window's periods (`r`'s periods after the `lead` of the lead-in).
+fn window_regime(
+    sc: &crate::scenario::Scenario,
+    r: &crate::analysis::simulate::HybridRun,
+    lead: usize,
+) -> String {
+    let kept = &r.periods[lead..];
+    let events: u32 = kept.iter().map(|s| s.events).sum();
+    let flies = kept
+        .iter()
+        .any(|s| s.groups.iter().any(|g| g.flight_time > 0.0));
+    let lands = kept
+        .iter()
+        .any(|s| s.groups.iter().any(|g| g.contact_time > 0.0));
+    if events == 0 && !flies {
+        return "bobbing".into();
+    }
+    if events == 0 && !lands {
+        return "airborne".into();
+    }
+    let period = if r.periodic {
+        crate::analysis::section::periodicity(&r.poincare[lead..], sc.run.tolerance)
+    } else {
+        0
+    };
+    if period > 0 {
+        format!("P{period}")
+    } else {
+        "aperiodic".into()
+    }
+}
+
+/// Each group's motion over the window's periods.
+fn group_reports(
+    sc: &crate::scenario::Scenario,
+    r: &crate::analysis::simulate::HybridRun,
+    lead: usize,
+    config: &crate::analysis::simulate::RunConfig,
+) -> Vec<ModalGroupReport> {
+    let si = &sc.si;
+    let kept = &r.periods[lead..];
+    (0..r.groups)
+        .map(|k| {
+            let g = || kept.iter().map(|s| s.groups[k]);
+            let f_min = g().map(|s| s.f_min).fold(f64::INFINITY, f64::min);
+            let z_min = g().map(|s| s.z_min).fold(f64::INFINITY, f64::min);
+            let z_max = g().map(|s| s.z_max).fold(f64::NEG_INFINITY, f64::max);
+            let contact: f64 = g().map(|s| s.contact_time).sum();
+            let total: f64 = g().map(|s| s.contact_time + s.flight_time).sum();
+            let take_offs: u32 = g().map(|s| s.take_offs).sum();
+            let sg = &sc.input.groups[k];
+            let standing = -1.0 / (sc.params.groups[k].r * sc.params.groups[k].r);
+            ModalGroupReport {
+                name: match &sg.name {
+                    Some(n) => n.clone(),
+                    None => format!("group {}", k + 1),
+                },
+                people: sg.people,
+                contact_ratio: if total > 0.0 { contact / total } else { 1.0 },
+                take_offs_per_period: f64::from(take_offs) / kept.len().max(1) as f64,
+                jump_height_mm: si.millimetres(z_max - standing),
+                peak_force_n: -si.person_newtons(k, f_min),
+                peak_force_bw: -f_min,
+                min_relative_mm: si.millimetres(z_min),
+                admissible: f_min >= config.admissibility.f_min
+                    && z_min >= config.admissibility.z_min,
+            }
+        })
+        .collect()
+}
+
+impl ModalAssessment {
+    /// The assessment as a Markdown report: the modes, each point's vibration and checks, each
+    /// group's motion.
+    pub fn report_markdown(&self) -> String {
+        use std::fmt::Write as _;
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "# Assessment: {}\n",
+            self.title.as_deref().unwrap_or(&self.file)
+        );
+        let _ = writeln!(
+            o,
+            "Scenario `{}`, {} structural modes; {} forcing periods of {:.4} s assessed after a transient of {}, sampled every {:.6} s. Regime: {}; admissible: {}; every check passed: {}.\n",
+            self.file,
+            self.modes.empty.len(),
+            self.periods,
+            self.period_s,
+            self.transient_periods,
+            self.dt_s,
+            self.regime,
+            if self.admissible { "yes" } else { "no" },
+            if self.pass { "yes" } else { "no" }
+        );
+        let _ = writeln!(o, "## The structure: empty and occupied\n");
+        let _ = writeln!(
+            o,
+            "| mode | empty Hz | empty damping | occupied Hz | occupied damping | share of the mode |\n|---|---|---|---|---|---|"
+        );
+        for (j, e) in self.modes.empty.iter().enumerate() {
+            let i = self.modes.structure_modes[j];
+            match self.modes.occupied.get(i) {
+                Some(oc) => {
+                    let _ = writeln!(
+                        o,
+                        "| {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.3} |",
+                        j + 1,
+                        e.natural_hz,
+                        e.damping_ratio,
+                        oc.natural_hz,
+                        oc.damping_ratio,
+                        oc.structure_share
+                    );
+                }
+                None => {
+                    let _ = writeln!(
+                        o,
+                        "| {} | {:.4} | {:.4} | - | - | - |",
+                        j + 1,
+                        e.natural_hz,
+                        e.damping_ratio
+                    );
+                }
+            }
+        }
+        let _ = writeln!(
+            o,
+            "\nAll {} oscillatory modes of the occupied structure (Hz, damping): {}.\n",
+            self.modes.occupied.len(),
+            self.modes
+                .occupied
+                .iter()
+                .map(|m| format!("{:.4} ({:.4})", m.natural_hz, m.damping_ratio))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        let _ = writeln!(o, "## Vibration at each point\n");
+        for p in &self.points {
+            let v = &p.vibration;
+            let _ = writeln!(
+                o,
+                "### {} (mode shape {:?}{})\n",
+                p.name,
+                p.mode_shape,
+                if p.groups.is_empty() {
+                    String::new()
+                } else {
+                    format!(", groups {:?}", p.groups)
+                }
+            );
+            let _ = writeln!(
+                o,
+                "peak displacement {:.3} mm, peak acceleration {:.4} m/s^2 ({:.3} %g), RMS {:.4} m/s^2, max 1-s running RMS {:.4} (Wb {:.4}, Wk {:.4}) m/s^2, VDV {:.4} (Wb {:.4}, Wk {:.4}) m/s^1.75\n",
+                v.peak_displacement_mm,
+                v.peak_acceleration,
+                v.peak_acceleration_percent_g,
+                v.rms,
+                v.max_rms,
+                v.max_rms_wb,
+                v.max_rms_wk,
+                v.vdv,
+                v.vdv_wb,
+                v.vdv_wk
+            );
+            let _ = writeln!(
+                o,
+                "| limit | value | limit value | pass | margin |\n|---|---|---|---|---|"
+            );
+            for c in &p.checks {
+                let _ = writeln!(
+                    o,
+                    "| {} | {:.4} {} | {} | {} | {:+.1} % |",
+                    c.limit.key,
+                    c.value,
+                    c.limit.quantity.unit(),
+                    c.limit.value,
+                    if c.pass { "yes" } else { "no" },
+                    100.0 * c.margin
+                );
+            }
+            let _ = writeln!(o);
+        }
+        let _ = writeln!(o, "## The groups\n");
+        let _ = writeln!(
+            o,
+            "| group | people | contact ratio | take-offs/period | jump height mm | peak force N | peak force bw | min z mm | admissible |\n|---|---|---|---|---|---|---|---|---|"
+        );
+        for g in &self.groups {
+            let _ = writeln!(
+                o,
+                "| {} | {} | {:.4} | {:.3} | {:.2} | {:.1} | {:.4} | {:.2} | {} |",
+                g.name,
+                g.people,
+                g.contact_ratio,
+                g.take_offs_per_period,
+                g.jump_height_mm,
+                g.peak_force_n,
+                g.peak_force_bw,
+                g.min_relative_mm,
+                if g.admissible { "yes" } else { "no" }
+            );
+        }
+        let _ = writeln!(
+            o,
+            "\nThe limits' values are those of the guidance named in each, as the literature quotes them, not checked against the printed documents. With several modes saltus does not report DLFs, drop-out or a Lyapunov exponent yet.\n"
+        );
+        if !self.warnings.is_empty() {
+            let _ = writeln!(o, "## Warnings\n");
+            for w in &self.warnings {
+                let _ = writeln!(o, "- {w}");
+            }
+            let _ = writeln!(o);
+        }
+        let _ = writeln!(o, "## The scenario\n\n```text\n{}```", self.scenario);
+        o
+    }
+}
