@@ -76,6 +76,9 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
     let sc = crate::scenario_cmds::warned(Scenario::load(&args.scenario)?);
     let stdout = std::io::stdout();
     let mut o = stdout.lock();
+    if sc.modes.is_some() {
+        return assess_modes(&sc, &opts, args, swept.is_some(), &mut o);
+    }
     match swept {
         None => {
             let a = assess(&sc, &opts)?;
@@ -106,6 +109,104 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
             } else {
                 write_sweep_summary(&mut o, &s)?;
             }
+        }
+    }
+    o.flush()?;
+    Ok(())
+}
+
+/// `saltus assess` of a scenario of several modes ([`saltus::engineering::modes::assess`]):
+/// `report.md` and `assessment.json` in `--out`, the summary (or `--json`) on stdout. A sweep
+/// does not take several modes yet.
+fn assess_modes(
+    sc: &Scenario,
+    opts: &AssessOptions,
+    args: &AssessArgs,
+    swept: bool,
+    o: &mut dyn Write,
+) -> Result<()> {
+    if swept {
+        bail!(
+            "{}: assess --sweep runs on the one-mode engine and does not take several modes yet ({} structural modes; assess without --sweep does)",
+            sc.file,
+            sc.mode_count()
+        );
+    }
+    let a = saltus::engineering::modes::assess(sc, opts)?;
+    for w in a.warnings.iter().skip(sc.warnings().len()) {
+        eprintln!("saltus: warning: {w}");
+    }
+    if let Some(dir) = &args.out {
+        write_dir(dir, |stage| {
+            Ok(vec![
+                write_file(&stage.join("assessment.json"), |w| {
+                    serde_json::to_writer_pretty(&mut *w, &a)?;
+                    writeln!(w)?;
+                    Ok(())
+                })?,
+                write_file(&stage.join("report.md"), |w| {
+                    w.write_all(a.report_markdown().as_bytes())?;
+                    Ok(())
+                })?,
+            ])
+        })?;
+    }
+    if args.json {
+        serde_json::to_writer(&mut *o, &a)?;
+        writeln!(o)?;
+    } else {
+        writeln!(
+            o,
+            "{}: {} modes, regime {}, admissible {}, every check passed {}",
+            a.file,
+            a.modes.empty.len(),
+            a.regime,
+            if a.admissible { "yes" } else { "no" },
+            if a.pass { "yes" } else { "no" }
+        )?;
+        for (j, e) in a.modes.empty.iter().enumerate() {
+            let oc = a.modes.occupied.get(a.modes.structure_modes[j]);
+            writeln!(
+                o,
+                "mode {}: empty {:.4} Hz, {:.4}; occupied {}",
+                j + 1,
+                e.natural_hz,
+                e.damping_ratio,
+                oc.map_or("-".to_string(), |m| format!(
+                    "{:.4} Hz, {:.4}",
+                    m.natural_hz, m.damping_ratio
+                ))
+            )?;
+        }
+        for p in &a.points {
+            let v = &p.vibration;
+            let failed: Vec<&str> = p
+                .checks
+                .iter()
+                .filter(|c| !c.pass)
+                .map(|c| c.limit.key.as_str())
+                .collect();
+            writeln!(
+                o,
+                "point {}: peak {:.4} m/s^2 ({:.3} %g), max 1-s RMS Wb {:.4} m/s^2, VDV Wb {:.4}; {}",
+                p.name,
+                v.peak_acceleration,
+                v.peak_acceleration_percent_g,
+                v.max_rms_wb,
+                v.vdv_wb,
+                if failed.is_empty() {
+                    "all checks pass".to_string()
+                } else {
+                    format!("fails {}", failed.join(", "))
+                }
+            )?;
+        }
+        for g in &a.groups {
+            writeln!(
+                o,
+                "{}: contact ratio {:.4}, take-offs/period {:.3}, peak force {:.1} N ({:.3} bw)",
+                g.name, g.contact_ratio, g.take_offs_per_period, g.peak_force_n, g.peak_force_bw
+            )?;
         }
     }
     o.flush()?;

@@ -230,8 +230,11 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     if let Some(s) = a.samples {
         config.samples_per_period = s;
     }
-    let sys = sc.model()?;
-    let r = run(&sys, 0.0, &sc.initial, &config)?;
+    // Several structural modes run on the series engine; one mode on the one-mode engine.
+    let r = match &sc.modes {
+        None => run(&sc.model()?, 0.0, &sc.initial, &config)?,
+        Some(_) => saltus::engineering::modes::simulate(&sc, &config)?,
+    };
     let si = a.si.then_some(&sc.si);
     // Both outputs written in full, then both put in place.
     let mut outputs = Vec::new();
@@ -304,11 +307,26 @@ struct SiStructureSummary {
     wddot_max_pct_g: f64,
 }
 
+/// A point's response in SI units (several modes).
+#[derive(Serialize)]
+struct SiPointSummary {
+    name: String,
+    disp_max_mm: f64,
+    acc_max_m_s2: f64,
+    acc_max_pct_g: f64,
+}
+
 #[derive(Serialize)]
 struct SiSummary {
     period_s: f64,
     groups: Vec<SiGroupSummary>,
     structure: Option<SiStructureSummary>,
+    /// Each mode's, with several modes.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    modes: Vec<SiStructureSummary>,
+    /// Each point's, with several modes.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    points: Vec<SiPointSummary>,
 }
 
 fn si_summary(sc: &Scenario, s: &HybridSummary) -> SiSummary {
@@ -330,6 +348,26 @@ fn si_summary(sc: &Scenario, s: &HybridSummary) -> SiSummary {
             wddot_max_m_s2: si.acceleration(st.wddot_max_abs),
             wddot_max_pct_g: si.percent_g(st.wddot_max_abs),
         }),
+        modes: s
+            .modes
+            .iter()
+            .map(|st| SiStructureSummary {
+                w_max_mm: si.millimetres(st.w_max_abs),
+                wddot_max_m_s2: si.acceleration(st.wddot_max_abs),
+                wddot_max_pct_g: si.percent_g(st.wddot_max_abs),
+            })
+            .collect(),
+        points: s
+            .points
+            .iter()
+            .zip(sc.modes.iter().flat_map(|m| &m.points))
+            .map(|(p, pt)| SiPointSummary {
+                name: pt.name.clone(),
+                disp_max_mm: si.millimetres(p.disp_max_abs),
+                acc_max_m_s2: si.acceleration(p.acc_max_abs),
+                acc_max_pct_g: si.percent_g(p.acc_max_abs),
+            })
+            .collect(),
     }
 }
 
@@ -435,6 +473,30 @@ fn write_text_summary(w: &mut dyn Write, sc: &Scenario, r: &HybridRun) -> Result
             st.wddot_max_abs,
             si.acceleration(st.wddot_max_abs),
             si.percent_g(st.wddot_max_abs)
+        )?;
+    }
+    for (j, st) in s.modes.iter().enumerate() {
+        writeln!(
+            w,
+            "mode {}: max |w_{}| = {:.6} = {:.3} mm, max |w_{}''| = {:.6} = {:.4} m/s^2 ({:.3} %g)",
+            j + 1,
+            j + 1,
+            st.w_max_abs,
+            si.millimetres(st.w_max_abs),
+            j + 1,
+            st.wddot_max_abs,
+            si.acceleration(st.wddot_max_abs),
+            si.percent_g(st.wddot_max_abs)
+        )?;
+    }
+    for (p, pt) in s.points.iter().zip(sc.modes.iter().flat_map(|m| &m.points)) {
+        writeln!(
+            w,
+            "point {}: max |sum psi_j w_j| = {:.3} mm, max |sum psi_j w_j''| = {:.4} m/s^2 ({:.3} %g)",
+            pt.name,
+            si.millimetres(p.disp_max_abs),
+            si.acceleration(p.acc_max_abs),
+            si.percent_g(p.acc_max_abs)
         )?;
     }
     writeln!(
