@@ -299,7 +299,12 @@ impl Scenario {
     }
 
     fn from_scenario(scenario: saltus::scenario::Scenario, source: Source) -> PyResult<Self> {
-        let model = scenario.model().py()?;
+        // Several modes: `model` holds mode 1 alone and is never used (model_of refuses such a
+        // scenario for every analysis but simulate and assess, which run the series engine).
+        let model = match &scenario.modes {
+            None => scenario.model().py()?,
+            Some(_) => JumperStructure::new(scenario.params.clone()).py()?,
+        };
         Ok(Scenario {
             inner: Arc::new(Loaded {
                 scenario,
@@ -389,20 +394,26 @@ impl Scenario {
     /// The state dimension `2K + 2`.
     #[getter]
     fn dimension(&self) -> usize {
-        self.inner.model.dim()
+        self.inner.scenario.initial.len()
     }
 
     /// The state components' names (`z1`, `z1'`, ..., `w`, `w'`).
     #[getter]
     fn state_names(&self) -> Vec<String> {
-        self.inner.model.state_names()
+        match &self.inner.scenario.modes {
+            None => self.inner.model.state_names(),
+            Some(ms) => saltus::analysis::simulate::series_state_names(
+                self.inner.scenario.params.groups.len(),
+                ms.mode_count(),
+            ),
+        }
     }
 
     /// The coupled model's parameter names (a sweep, map or continuation may vary any of them,
     /// or `jump_hz`, `rate_hz`, `structure_hz`, `structure_damping` in SI).
     #[getter]
-    fn param_names(&self) -> Vec<String> {
-        self.inner.model.param_names()
+    fn param_names(&self) -> PyResult<Vec<String>> {
+        Ok(one_mode(&self.inner)?.param_names())
     }
 
     /// The non-dimensional initial state.
@@ -413,7 +424,7 @@ impl Scenario {
 
     /// The model's value of parameter `name`.
     fn get(&self, name: &str) -> PyResult<f64> {
-        self.inner.model.get(name).py()
+        one_mode(&self.inner)?.get(name).py()
     }
 
     /// The model's name and value of `name` at `value` (an SI name such as `jump_hz` is
@@ -473,7 +484,32 @@ enum Model {
     Crowd(Arc<Loaded>),
 }
 
+/// The one-mode model of a scenario; a scenario of several modes is refused in one line (only
+/// `simulate` and `assess` take it, on the series engine).
+fn one_mode(s: &Loaded) -> PyResult<&JumperStructure> {
+    match &s.scenario.modes {
+        None => Ok(&s.model),
+        Some(_) => Err(s
+            .scenario
+            .model()
+            .py()
+            .err()
+            .unwrap_or_else(|| bad(String::new()))),
+    }
+}
+
+/// The model of an analysis that needs the one-mode engine (every one but `simulate` and
+/// `assess`): a scenario of several modes is refused ([`one_mode`]).
 fn model_of(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
+    let m = any_model_of(obj)?;
+    if let Model::Crowd(s) = &m {
+        one_mode(s)?;
+    }
+    Ok(m)
+}
+
+/// The model of `simulate` or `assess`, which take a scenario of several modes.
+fn any_model_of(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
     if let Ok(p) = obj.extract::<PyRef<Params>>() {
         return Ok(Model::Floor(p.inner));
     }
@@ -487,7 +523,7 @@ fn model_of(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
 }
 
 fn scenario_of(obj: &Bound<'_, PyAny>) -> PyResult<Arc<Loaded>> {
-    match model_of(obj)? {
+    match any_model_of(obj)? {
         Model::Crowd(s) => Ok(s),
         Model::Floor(_) => Err(PyTypeError::new_err(
             "this analysis needs a saltus.Scenario (a crowd on a structure)",
@@ -548,10 +584,10 @@ fn newton_start_2d(
 
 fn state_n(s: &Loaded, v: Option<Vec<f64>>, what: &str) -> PyResult<Vec<f64>> {
     let x = v.unwrap_or_else(|| s.scenario.initial.clone());
-    if x.len() != s.model.dim() || x.iter().any(|c| !c.is_finite()) {
+    let dim = s.scenario.initial.len();
+    if x.len() != dim || x.iter().any(|c| !c.is_finite()) {
         return Err(bad(format!(
-            "invalid {what}: must have {} finite components (the scenario's state dimension), got {}",
-            s.model.dim(),
+            "invalid {what}: must have {dim} finite components (the scenario's state dimension), got {}",
             x.len()
         )));
     }
@@ -692,7 +728,7 @@ fn simulate<'py>(
         tolerance,
     };
     config.validate().py()?;
-    match model_of(model)? {
+    match any_model_of(model)? {
         Model::Floor(p) => {
             let x0 = state_2d(initial)?;
             let units = saltus::units::Units::new(person_hz, mass_kg, g).py()?;
@@ -707,9 +743,17 @@ fn simulate<'py>(
         }
         Model::Crowd(s) => {
             let x0 = state_n(&s, initial, "initial state")?;
-            let run = py
-                .detach(|| saltus::analysis::simulate::run(&s.model, 0.0, &x0, &config))
-                .py()?;
+            let run = match &s.scenario.modes {
+                None => py
+                    .detach(|| saltus::analysis::simulate::run(&s.model, 0.0, &x0, &config))
+                    .py()?,
+                Some(_) => {
+                    let mut sc = s.scenario.clone();
+                    sc.initial = x0;
+                    py.detach(|| saltus::engineering::modes::simulate(&sc, &config))
+                        .py()?
+                }
+            };
             let d = simulate_n(py, &run)?;
             if si {
                 let names = saltus::units::si_header(&run);
@@ -1758,6 +1802,15 @@ fn assess<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = scenario_of(scenario)?;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
+    if s.scenario.modes.is_some() {
+        // Several modes: the series engine's assessment, with its report.
+        let a = py
+            .detach(|| saltus::engineering::modes::assess(&s.scenario, &o))
+            .py()?;
+        let d = pyize(py, &a)?.cast_into::<PyDict>()?;
+        d.set_item("report", a.report_markdown())?;
+        return Ok(d);
+    }
     let a = py.detach(|| saltus::assess::assess(&s.scenario, &o)).py()?;
     assessment_dict(py, &a)
 }
