@@ -1227,6 +1227,9 @@ fn observe_series(
     sys: &crate::series::CrowdSystem,
 ) {
     let contact = flow.contact();
+    // The remainder bounds of the stretch, shared by every probe of it.
+    let (se, eb) = flow.stretch_bounds(b);
+    let lin = |c: &[f64], d: usize| flow.prepare_linear_with(c, 0.0, d, se, &eb);
     for (k, zk) in z_fun.iter().enumerate().take(sys.people_count()) {
         let inc = contact.contains(k);
         let st = &mut acc.acc.groups[k];
@@ -1242,12 +1245,12 @@ fn observe_series(
             }
         }
         acc.acc.last_in_contact[k] = Some(inc);
-        let (lo, hi) = range_of(&flow.prepare_linear(zk, 0.0, 0, b), a, b);
+        let (lo, hi) = range_of(&lin(zk, 0), a, b);
         st.z_min = st.z_min.min(lo);
         st.z_max = st.z_max.max(hi);
         if inc {
             // g = h_k in contact: f_k = min(0, h_k).
-            let (lo, hi) = range_of(&flow.prepare_person(k, b), a, b);
+            let (lo, hi) = range_of(&flow.prepare_person_with(k, se, &eb), a, b);
             st.f_min = st.f_min.min(lo.min(0.0));
             st.f_max = st.f_max.max(hi.min(0.0));
         } else {
@@ -1257,20 +1260,12 @@ fn observe_series(
     }
     for (j, c) in w_fun.iter().enumerate() {
         let s = &mut acc.modes[j];
-        s.w_max_abs = s
-            .w_max_abs
-            .max(abs_max(&flow.prepare_linear(c, 0.0, 0, b), a, b));
-        s.wddot_max_abs = s
-            .wddot_max_abs
-            .max(abs_max(&flow.prepare_linear(c, 0.0, 2, b), a, b));
+        s.w_max_abs = s.w_max_abs.max(abs_max(&lin(c, 0), a, b));
+        s.wddot_max_abs = s.wddot_max_abs.max(abs_max(&lin(c, 2), a, b));
     }
     for (i, c) in p_fun.iter().enumerate() {
         let s = &mut acc.points[i];
-        s.disp_max_abs = s
-            .disp_max_abs
-            .max(abs_max(&flow.prepare_linear(c, 0.0, 0, b), a, b));
-        s.acc_max_abs = s
-            .acc_max_abs
-            .max(abs_max(&flow.prepare_linear(c, 0.0, 2, b), a, b));
+        s.disp_max_abs = s.disp_max_abs.max(abs_max(&lin(c, 0), a, b));
+        s.acc_max_abs = s.acc_max_abs.max(abs_max(&lin(c, 2), a, b));
     }
 }

@@ -642,6 +642,27 @@ impl SeriesFlow {
         derivative: usize,
         tau_end: f64,
     ) -> LinearProbe {
+        let (se, b) = self.stretch_bounds(tau_end);
+        self.prepare_linear_with(c, constant, derivative, se, &b)
+    }
+
+    /// The end `se` (relative to `tau0`) of a stretch ending at `tau_end` (cut to the window)
+    /// and the remainder bounds there, up to the sixth derivative: what every probe of the
+    /// stretch shares ([`SeriesFlow::prepare_linear_with`], [`SeriesFlow::prepare_person_with`]).
+    pub(crate) fn stretch_bounds(&self, tau_end: f64) -> (f64, super::kernel::ErrorBounds) {
+        let se = (tau_end.min(self.window_end()) - self.tau0).max(0.0);
+        (se, self.bounds(se, MAX_DERIVATIVE + 3))
+    }
+
+    /// [`SeriesFlow::prepare_linear`] with the stretch's bounds given ([`SeriesFlow::stretch_bounds`]).
+    pub(crate) fn prepare_linear_with(
+        &self,
+        c: &[f64],
+        constant: f64,
+        derivative: usize,
+        se: f64,
+        b: &super::kernel::ErrorBounds,
+    ) -> LinearProbe {
         assert!(derivative <= MAX_DERIVATIVE, "derivative order above 3");
         assert_eq!(c.len(), self.dim(), "functional of the wrong length");
         let (kk, m, n) = (self.p.k, self.p.m, self.n);
@@ -672,15 +693,7 @@ impl SeriesFlow {
             }
         }
         q[0] += if derivative == 0 { constant } else { 0.0 };
-        let se = (tau_end.min(self.window_end()) - self.tau0).max(0.0);
-        let pre = Prepared::new(
-            &q[..=n],
-            se,
-            &self.bounds(se, derivative + 3),
-            cstar,
-            0.0,
-            derivative,
-        );
+        let pre = Prepared::new(&q[..=n], se, b, cstar, 0.0, derivative);
         LinearProbe {
             pre,
             tau0: self.tau0,
@@ -691,14 +704,25 @@ impl SeriesFlow {
     /// Person `k`'s event function ([`SeriesFlow::probe`]) prepared once for a stretch ending
     /// at `tau_end` (cut to the window), as [`SeriesFlow::prepare_linear`].
     pub fn prepare_person(&self, k: usize, tau_end: f64) -> LinearProbe {
+        let (se, b) = self.stretch_bounds(tau_end);
+        self.prepare_person_with(k, se, &b)
+    }
+
+    /// [`SeriesFlow::prepare_person`] with the stretch's bounds given
+    /// ([`SeriesFlow::stretch_bounds`]).
+    pub(crate) fn prepare_person_with(
+        &self,
+        k: usize,
+        se: f64,
+        b: &super::kernel::ErrorBounds,
+    ) -> LinearProbe {
         let slot = self.p.slot[k];
         let mut g = [0.0; N_MAX + 1];
         self.g_coeffs(slot, &mut g);
-        let se = (tau_end.min(self.window_end()) - self.tau0).max(0.0);
         let pre = Prepared::new(
             &g[..=self.n],
             se,
-            &self.bounds(se, 3),
+            b,
             self.p.cstar[slot],
             self.p.alpha_abs[slot],
             0,

@@ -1,0 +1,160 @@
+//! saltus's several-mode scenarios (`[[structure.modes]]`, run on the series engine by
+//! `saltus::engineering::modes::simulate`) against the independent diffsol oracle of
+//! `saltus_crosscheck::modes`, which shares no code with saltus: the stroboscopic points and the
+//! event sequence over 50 periods of a non-chaotic two-mode case, and the acceleration at each
+//! zone and point, `sum_j psi_j w_j''`, computed from the oracle's states.
+//!
+//! Run with `cargo test -p saltus-crosscheck --release --test several_modes`.
+
+use saltus::scenario::Scenario;
+use saltus_crosscheck::modes::{Mode, Modes, Person, TIGHT, Tone, sample, stroboscopic};
+use std::path::Path;
+
+fn scenario() -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/scenarios/two_mode_crosscheck.toml");
+    Scenario::load(&path).unwrap()
+}
+
+/// The oracle's model of the scenario's non-dimensional values (`m_k = mu_k1`,
+/// `rho_j = M_1 / M_j`), each tone copied as a cosine `|alpha| cos(nu tau + arg alpha)`.
+fn oracle_model(sc: &Scenario) -> Modes {
+    let sys = sc.crowd_system();
+    let ms = sc.modes.as_ref().unwrap();
+    let m1 = ms.modes[0].modal_mass_kg;
+    let tones = |ts: &[saltus::series::Tone]| -> Vec<Tone> {
+        ts.iter()
+            .map(|t| Tone {
+                nu: t.nu,
+                amplitude: t.amplitude.norm(),
+                phase: t.amplitude.arg(),
+            })
+            .collect()
+    };
+    Modes {
+        people: sys
+            .people
+            .iter()
+            .map(|p| Person {
+                mass: p.mu[0],
+                r: p.r,
+                gamma: p.gamma,
+                phi: p.phi.clone(),
+                actuator: tones(&p.actuator),
+            })
+            .collect(),
+        modes: sys
+            .modes
+            .iter()
+            .zip(&ms.modes)
+            .map(|(md, si)| Mode {
+                beta: md.beta,
+                zeta: md.zeta,
+                rho: m1 / si.modal_mass_kg,
+                shaker: tones(&md.shaker),
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn the_scenario_is_the_oracle_case() {
+    // The scenario's SI values give the oracle's periodic_two_mode_case to rounding.
+    let sc = scenario();
+    let ours = oracle_model(&sc);
+    let (case, period) = saltus_crosscheck::modes::periodic_two_mode_case();
+    assert!((sc.common_period().unwrap() - period).abs() < 1e-12);
+    for (a, b) in ours.people.iter().zip(&case.people) {
+        assert!((a.mass - b.mass).abs() < 1e-15 && (a.r - b.r).abs() < 1e-15);
+        assert_eq!(a.phi, b.phi);
+    }
+    for (a, b) in ours.modes.iter().zip(&case.modes) {
+        assert!((a.beta - b.beta).abs() < 1e-15 && (a.rho - b.rho).abs() < 1e-15);
+        assert!((a.shaker[0].amplitude - b.shaker[0].amplitude).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn two_modes_agree_with_the_oracle_over_50_periods() {
+    let sc = scenario();
+    let config = sc.run.config();
+    let r = saltus::engineering::modes::simulate(&sc, &config).unwrap();
+    let model = oracle_model(&sc);
+    let period = sc.common_period().unwrap();
+    let total = (config.transient + config.periods) as usize;
+    let o = stroboscopic(&model, &sc.initial, 0.0, period, total, TIGHT).unwrap();
+    // The last 50 stroboscopic points.
+    let kept = &o.points[config.transient as usize..];
+    assert_eq!(r.poincare.len(), 50);
+    let mut worst = 0.0f64;
+    for (a, b) in r.poincare.iter().zip(kept) {
+        for (x, y) in a.iter().zip(b) {
+            worst = worst.max((x - y).abs() / y.abs().max(1.0));
+        }
+    }
+    eprintln!("two modes: worst stroboscopic difference {worst:.3e}");
+    assert!(worst < 1e-9, "stroboscopic points differ by {worst:e}");
+    // Identical event sequences over the kept periods: the same people switching the same way
+    // in the same order, at times within 1e-9.
+    let t0 = config.transient as f64 * period;
+    let oracle_events: Vec<&(f64, usize, bool)> = o.events.iter().filter(|e| e.0 > t0).collect();
+    assert_eq!(r.events.len(), oracle_events.len());
+    let mut worst_t = 0.0f64;
+    for (a, b) in r.events.iter().zip(&oracle_events) {
+        assert_eq!(a.group, b.1);
+        assert_eq!(a.kind == saltus::events::EventKind::TakeOff, b.2);
+        worst_t = worst_t.max((a.tau - b.0).abs());
+    }
+    eprintln!(
+        "two modes: {} events, worst time difference {worst_t:.3e}",
+        r.events.len()
+    );
+    assert!(worst_t < 1e-9);
+    // Non-chaotic and jumping: each group takes off once a period.
+    assert_eq!(r.summary.regime, "P1");
+    assert!(
+        r.summary
+            .groups
+            .iter()
+            .all(|g| g.take_offs_per_period == 1.0)
+    );
+}
+
+#[test]
+fn zone_and_point_accelerations_are_the_oracles_sum_of_psi_w_ddot() {
+    let sc = scenario();
+    let mut config = sc.run.config();
+    config.transient = 20;
+    config.periods = 5;
+    config.samples_per_period = 64;
+    let r = saltus::engineering::modes::simulate(&sc, &config).unwrap();
+    let ms = sc.modes.as_ref().unwrap();
+    let m = ms.mode_count();
+    let times: Vec<f64> = r.samples.iter().map(|s| s.tau).collect();
+    let o = sample(&oracle_model(&sc), &sc.initial, 0.0, &times, TIGHT).unwrap();
+    let mut worst = 0.0f64;
+    let mut peak = vec![0.0f64; ms.points.len()];
+    for (s, os) in r.samples.iter().zip(&o.samples) {
+        for (i, p) in ms.points.iter().enumerate() {
+            // The oracle's modal accelerations, weighted by the point's mode shape.
+            let want = os.acceleration_at(&p.mode_shape).unwrap();
+            let got = s.extras[m + i];
+            worst = worst.max((got - want).abs());
+            peak[i] = peak[i].max(want.abs());
+        }
+        for j in 0..m {
+            worst = worst.max((s.extras[j] - os.wdd[j]).abs());
+        }
+    }
+    eprintln!("point accelerations: worst difference {worst:.3e}, peaks {peak:?}");
+    assert!(worst < 1e-9, "{worst:e}");
+    // Three points: the three groups' zones and the tip.
+    assert_eq!(ms.points.len(), 4);
+    // The run's exact maxima over the kept periods are at least the sampled oracle's peaks, and
+    // within the motion between samples of them.
+    for (i, pk) in peak.iter().enumerate() {
+        let max = r.summary.points[i].acc_max_abs;
+        assert!(max >= pk - 1e-9, "point {i}: {max} < sampled {pk}");
+        assert!(max <= 1.05 * pk, "point {i}: {max} far above sampled {pk}");
+    }
+}
