@@ -330,7 +330,7 @@ pub struct ModalGroupReport {
     pub contact_ratio: f64,
     /// Take-offs per forcing period.
     pub take_offs_per_period: f64,
-    /// Highest `z_k` above standing... as `max z_k`, mm.
+    /// Highest relative displacement above standing, `y_s (max z_k + 1 / r_k^2)`, mm.
     pub jump_height_mm: f64,
     /// Largest contact force per person (compression positive), N.
     pub peak_force_n: f64,
