@@ -626,6 +626,43 @@ impl SeriesFlow {
         tau: f64,
         tau_end: f64,
     ) -> Probe {
+        self.prepare_linear(c, constant, derivative, tau_end.max(tau))
+            .at(tau)
+    }
+
+    /// [`SeriesFlow::probe_linear`] prepared once for a stretch ending at `tau_end` (cut to the
+    /// window): the polynomial's derivatives and the bounds that do not depend on the point, so
+    /// that probing it at any `tau` in `[tau0, tau_end]` ([`LinearProbe::at`]) costs one Horner
+    /// pass per derivative. `K3` at `tau` bounds `|q'''|` on `[tau, tau_end]`, as
+    /// [`SeriesFlow::probe_linear`]'s.
+    pub fn prepare_linear(
+        &self,
+        c: &[f64],
+        constant: f64,
+        derivative: usize,
+        tau_end: f64,
+    ) -> LinearProbe {
+        let (se, b) = self.stretch_bounds(tau_end);
+        self.prepare_linear_with(c, constant, derivative, se, &b)
+    }
+
+    /// The end `se` (relative to `tau0`) of a stretch ending at `tau_end` (cut to the window)
+    /// and the remainder bounds there, up to the sixth derivative: what every probe of the
+    /// stretch shares ([`SeriesFlow::prepare_linear_with`], [`SeriesFlow::prepare_person_with`]).
+    pub(crate) fn stretch_bounds(&self, tau_end: f64) -> (f64, super::kernel::ErrorBounds) {
+        let se = (tau_end.min(self.window_end()) - self.tau0).max(0.0);
+        (se, self.bounds(se, MAX_DERIVATIVE + 3))
+    }
+
+    /// [`SeriesFlow::prepare_linear`] with the stretch's bounds given ([`SeriesFlow::stretch_bounds`]).
+    pub(crate) fn prepare_linear_with(
+        &self,
+        c: &[f64],
+        constant: f64,
+        derivative: usize,
+        se: f64,
+        b: &super::kernel::ErrorBounds,
+    ) -> LinearProbe {
         assert!(derivative <= MAX_DERIVATIVE, "derivative order above 3");
         assert_eq!(c.len(), self.dim(), "functional of the wrong length");
         let (kk, m, n) = (self.p.k, self.p.m, self.n);
@@ -656,20 +693,45 @@ impl SeriesFlow {
             }
         }
         q[0] += if derivative == 0 { constant } else { 0.0 };
-        let se = (tau_end.min(self.window_end()) - self.tau0).max(tau - self.tau0);
-        let pre = Prepared::new(
-            &q[..=n],
-            se,
-            &self.bounds(se, derivative + 3),
-            cstar,
-            0.0,
-            derivative,
-        );
-        let mut pr = pre.probe(tau - self.tau0);
-        if derivative > 0 {
-            pr.g += constant;
+        let pre = Prepared::new(&q[..=n], se, b, cstar, 0.0, derivative);
+        LinearProbe {
+            pre,
+            tau0: self.tau0,
+            constant: if derivative > 0 { constant } else { 0.0 },
         }
-        pr
+    }
+
+    /// Person `k`'s event function ([`SeriesFlow::probe`]) prepared once for a stretch ending
+    /// at `tau_end` (cut to the window), as [`SeriesFlow::prepare_linear`].
+    pub fn prepare_person(&self, k: usize, tau_end: f64) -> LinearProbe {
+        let (se, b) = self.stretch_bounds(tau_end);
+        self.prepare_person_with(k, se, &b)
+    }
+
+    /// [`SeriesFlow::prepare_person`] with the stretch's bounds given
+    /// ([`SeriesFlow::stretch_bounds`]).
+    pub(crate) fn prepare_person_with(
+        &self,
+        k: usize,
+        se: f64,
+        b: &super::kernel::ErrorBounds,
+    ) -> LinearProbe {
+        let slot = self.p.slot[k];
+        let mut g = [0.0; N_MAX + 1];
+        self.g_coeffs(slot, &mut g);
+        let pre = Prepared::new(
+            &g[..=self.n],
+            se,
+            b,
+            self.p.cstar[slot],
+            self.p.alpha_abs[slot],
+            0,
+        );
+        LinearProbe {
+            pre,
+            tau0: self.tau0,
+            constant: 0.0,
+        }
     }
 
     /// `out = STM(tau) v`, the state-transition matrix `d x(tau) / d x0` applied to `v`
@@ -796,6 +858,32 @@ pub(crate) struct Prepared {
     m4: f64,
     /// Remainder and rounding allowance added to every `K3`.
     extra: f64,
+}
+
+/// A probe prepared for a stretch of one window ([`SeriesFlow::prepare_linear`],
+/// [`SeriesFlow::prepare_person`]): valid at any `tau` of that stretch.
+#[derive(Debug, Clone)]
+pub struct LinearProbe {
+    pre: Prepared,
+    tau0: f64,
+    /// Added to `q` (the constant of a derivative's functional).
+    constant: f64,
+}
+
+impl LinearProbe {
+    /// `q`, `q'`, `q''` at `tau` and a rigorous `K3 >= |q'''|` on `[tau, tau_end]`.
+    #[inline]
+    pub fn at(&self, tau: f64) -> Probe {
+        let mut p = self.pre.probe(tau - self.tau0);
+        p.g += self.constant;
+        p
+    }
+    /// The part of every `K3` that bounds the series' remainder and rounding (not the
+    /// polynomial's own derivative): what the true function may differ by beyond the computed
+    /// polynomial, below the state's unit roundoff on the window (module docs, "The window").
+    pub fn allowance(&self) -> f64 {
+        self.pre.extra
+    }
 }
 
 impl Prepared {
