@@ -827,7 +827,7 @@ pub fn series_err(e: crate::series::SeriesError) -> Error {
 pub const SERIES_MODEL: &str = "crowd-modes-series";
 
 /// `max |q|` over `[a, b]` of a probed scalar `q`: the ends and every zero of `q'` in between
-/// ([`crate::models::jumper_structure::derivative_zeros`], whose steps are proved free of
+/// ([`crate::events::derivative_zeros`], whose steps are proved free of
 /// zeros of `q'` by the rigorous `K3` of the probe), so that no extremum is skipped but an
 /// excursion of `q'` shorter than its smallest step (`1e-10`), below resolution.
 ///
@@ -842,12 +842,7 @@ fn abs_max(probe: &crate::series::LinearProbe, a: f64, b: f64) -> f64 {
     if flat(probe, a, b) {
         return m;
     }
-    crate::models::jumper_structure::derivative_zeros(
-        |t| probe.at(t),
-        a,
-        b,
-        |t| m = m.max(probe.at(t).g.abs()),
-    );
+    crate::events::derivative_zeros(|t| probe.at(t), a, b, |t| m = m.max(probe.at(t).g.abs()));
     m
 }
 
@@ -858,7 +853,7 @@ fn range_of(probe: &crate::series::LinearProbe, a: f64, b: f64) -> (f64, f64) {
     if flat(probe, a, b) {
         return (lo, hi);
     }
-    crate::models::jumper_structure::derivative_zeros(
+    crate::events::derivative_zeros(
         |t| probe.at(t),
         a,
         b,

@@ -198,7 +198,6 @@ impl CoupledParams {
     }
 }
 
-use crate::events::Probe;
 use crate::linear::{LinearFlow, LinearMode, ModeSpec, Surface};
 use crate::system::{
     Contact, Dynamic, Extremes, Hybrid, Mode, ModeFlow, Space, StructureExtremes, unknown_parameter,
@@ -480,8 +479,7 @@ fn harmonic_rate(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
 /// Least number of grid points per period for the extremes of `z_k`, `w` and `w''`.
 pub const GRID_PER_PERIOD: usize = 64;
 
-/// Smallest step of the search for zeros of `h_k'`.
-const S_MIN: f64 = 1e-10;
+pub use crate::events::derivative_zeros;
 
 impl JumperStructure {
     /// [`Hybrid::segment_extremes`] of this model over a stretch of positive length:
@@ -638,73 +636,6 @@ impl JumperStructure {
             w_max_abs: lo.abs().max(hi.abs()),
             wddot_max_abs: peak,
         }
-    }
-}
-
-/// Visits every zero of `g'` in `(a, b)`, where `probe(t)` gives `g`, `g'`, `g''` and a bound
-/// `K >= |g'''|` on `[t, b]` (a [`Probe`], as [`ModeFlow::probe`] returns it).
-///
-/// From `t`, with `q = g'(t)`, `d = |g''(t)|`: `|g'(t + s)| >= |q| - d s - K s^2 / 2` (and
-/// `|q| + d s - K s^2 / 2` when `g'` moves away from 0), so a step up to the first root of that
-/// bound is proved free of zeros of `g'`. Steps are never shorter than `1e-10` (a forced step);
-/// a sign change at the end of a step is bisected to adjacent floating-point numbers. Zeros
-/// where `g'` touches 0 without changing sign are not extremes of `g` and are not reported.
-pub fn derivative_zeros(
-    mut probe: impl FnMut(f64) -> Probe,
-    a: f64,
-    b: f64,
-    mut visit: impl FnMut(f64),
-) {
-    if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
-        return;
-    }
-    let mut t = a;
-    let mut p = probe(t);
-    while t < b {
-        let (q, d, k) = (p.g1, p.g2.abs(), p.k3.max(0.0));
-        let aq = q.abs();
-        let disc = (d * d + 2.0 * k * aq).sqrt();
-        let toward = 2.0 * aq / (d + disc);
-        let away = if k > 0.0 {
-            (d + disc) / k
-        } else {
-            f64::INFINITY
-        };
-        let proved = if q == 0.0 {
-            0.0
-        } else if p.g2 * q < 0.0 {
-            toward
-        } else {
-            toward.max(away)
-        };
-        let proved = if proved.is_nan() { 0.0 } else { proved };
-        let s_min = S_MIN.max(8.0 * f64::EPSILON * t.abs());
-        let s = (proved * (1.0 - 1e-9)).max(s_min);
-        let t1 = if s >= b - t { b } else { t + s };
-        let p1 = probe(t1);
-        if q != 0.0 && p1.g1 != 0.0 && (q < 0.0) != (p1.g1 < 0.0) {
-            // Bisect on the sign of g'.
-            let (mut lo, mut hi) = (t, t1);
-            let neg_lo = q < 0.0;
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if mid <= lo || mid >= hi {
-                    break;
-                }
-                if (probe(mid).g1 < 0.0) == neg_lo {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            if hi < b {
-                visit(0.5 * (lo + hi));
-            }
-        } else if p1.g1 == 0.0 && t1 < b {
-            visit(t1);
-        }
-        t = t1;
-        p = p1;
     }
 }
 
