@@ -90,7 +90,8 @@ pub enum Command {
         allow_negative_numbers = true
     )]
     Map(MapArgs),
-    /// Join the shards of a map into the file a single run writes.
+    /// Join the shards of a map into the file a single run writes, refusing shards of different
+    /// runs and damaged ones.
     Merge(MergeArgs),
     /// Basins of attraction: which attractor each initial condition goes to.
     #[command(
@@ -572,7 +573,9 @@ pub struct MapArgs {
     /// Compute shard K of N (contiguous blocks of rows).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// Write the map (or shard) as CSV.
+    /// Write the map (or shard): .csv (a plain CSV, with the header line that identifies the run
+    /// and the data's checksum in the sidecar FILE.json) or .parquet (both in its metadata).
+    /// Without it the CSV goes to stdout.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Draw the map (.png or .svg).
@@ -582,7 +585,8 @@ pub struct MapArgs {
 
 #[derive(Debug, Args)]
 pub struct MergeArgs {
-    /// The shards' files.
+    /// The shards' files (.csv with its sidecar .csv.json, or .parquet): each checked against
+    /// its checksum, all of one run (the first field that differs is named).
     #[arg(required = true)]
     pub shards: Vec<PathBuf>,
     /// The merged map.

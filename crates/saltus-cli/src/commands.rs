@@ -1002,9 +1002,10 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
     match out {
         Some((path, format)) => crate::output::write_map(path, format, &text)?,
         None if args.plot.is_none() => {
+            // A plain CSV (no header line: a file keeps that in its metadata).
             let stdout = std::io::stdout();
             let mut out = stdout.lock();
-            out.write_all(text.as_bytes())?;
+            out.write_all(crate::output::map_csv(&text).as_bytes())?;
             out.flush()?;
         }
         None => {}
@@ -1039,9 +1040,52 @@ fn merge_cmd(args: &MergeArgs) -> Result<()> {
         .map(|(n, t)| (n.as_str(), t.as_str()))
         .collect();
     // Maps of any hybrid model (`map --scenario`) have their own header.
-    let merged = saltus::models::jumper_floor::map::merge_any_named(&shards)?;
+    let merged = saltus::models::jumper_floor::map::merge_any_named(&shards)
+        .map_err(|e| file_lines(e, &args.shards))?;
     crate::output::write_map(&args.out, format, &merged)?;
     Ok(())
+}
+
+/// An error of [`saltus::models::jumper_floor::map::merge_any_named`], which numbers the lines
+/// of a shard's text (its header line first, then its CSV), in the files' terms: a problem of
+/// the header is its metadata's (a CSV's sidecar, a Parquet file's footer), line `n` of the text
+/// is line `n - 1` of the CSV (the column names line 1), as is the line of another shard that
+/// the problem names.
+fn file_lines(e: saltus::Error, shards: &[std::path::PathBuf]) -> anyhow::Error {
+    let saltus::Error::Shard {
+        file,
+        line,
+        problem,
+    } = e
+    else {
+        return e.into();
+    };
+    let csv = |name: &str| {
+        shards
+            .iter()
+            .find(|p| p.display().to_string() == name)
+            .is_some_and(|p| crate::output::format_of(p) == crate::output::Format::Csv)
+    };
+    // "row iy = 1 is also in OTHER, line N"
+    let problem = match problem.rsplit_once(", line ") {
+        Some((head, n)) if head.contains(" is also in ") => match n.parse::<usize>() {
+            Ok(n) if n > 1 => format!("{head}, line {}", n - 1),
+            _ => problem,
+        },
+        _ => problem,
+    };
+    if line <= 1 {
+        let place = if csv(&file) {
+            crate::output::sidecar(std::path::Path::new(&file))
+                .display()
+                .to_string()
+        } else {
+            file
+        };
+        anyhow::anyhow!("{place}: {problem}")
+    } else {
+        anyhow::anyhow!("{file}:{}: {problem}", line - 1)
+    }
 }
 
 fn basins_cmd(args: &BasinsArgs) -> Result<()> {

@@ -115,6 +115,20 @@ impl Format {
     }
 }
 
+/// The format of an existing file by its extension: Parquet for `.parquet` (any case), CSV
+/// otherwise (how `merge` reads a shard).
+pub fn format_of(path: &Path) -> Format {
+    let parquet = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
+    if parquet {
+        Format::Parquet
+    } else {
+        Format::Csv
+    }
+}
+
 /// The tabular formats: CSV or Parquet.
 pub const TABLE: &[Format] = &[Format::Csv, Format::Parquet];
 
@@ -154,7 +168,8 @@ pub fn check_table(path: Option<&Path>) -> Result<Option<(&Path, Format)>> {
     path.map(|p| Ok((p, check_target(p, TABLE)?))).transpose()
 }
 
-/// Writes `table` atomically to `path` ([`write_atomic`]), as CSV or Parquet by `format`.
+/// Writes `table` atomically to `path` ([`stage`], then [`Pending::commit`]), as CSV or Parquet
+/// by `format`.
 pub fn write_table(path: &Path, format: Format, table: &saltus::table::Table) -> Result<()> {
     stage_table(path, format, table)?.commit()
 }
@@ -263,12 +278,6 @@ fn parent_dir(path: &Path) -> PathBuf {
     }
 }
 
-/// Writes `path` atomically: `fill` writes into a temporary file in the same directory, which is
-/// renamed over `path` only if everything succeeded.
-pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
-    stage(path, fill)?.commit()
-}
-
 /// An output written in full into a temporary file beside its target, not yet in place: a
 /// command with several outputs stages them all, then commits them all ([`commit_all`]), so a
 /// failure while writing any (a full disk) leaves none of them.
@@ -332,37 +341,103 @@ pub fn commit_all(outputs: Vec<Pending>) -> Result<()> {
     outputs.into_iter().try_for_each(Pending::commit)
 }
 
-/// Writes a map's (or shard's) text atomically to `path`: as it is for CSV, as its table
-/// (the header line in the metadata) for Parquet.
+/// The CSV of a map's text: the text without its header line (the column names, then the
+/// cells), as a CSV file of the map holds it.
+pub fn map_csv(text: &str) -> &str {
+    text.split_once('\n').map_or("", |(_, csv)| csv)
+}
+
+/// The sidecar of a CSV map: `<path>.json` beside it (`map.csv` -> `map.csv.json`).
+pub fn sidecar(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_os_string();
+    name.push(".json");
+    PathBuf::from(name)
+}
+
+/// The sidecar JSON of a CSV map: its table's metadata (what a Parquet file keeps in its
+/// footer: the header line that identifies the run, the checksum of the data) as one JSON
+/// object of strings, in order.
+fn sidecar_json(table: &saltus::table::Table) -> Result<Vec<u8>> {
+    let map: serde_json::Map<String, serde_json::Value> = table
+        .metadata
+        .iter()
+        .map(|(k, v)| (k.clone(), serde_json::Value::String(v.clone())))
+        .collect();
+    let mut bytes = serde_json::to_vec_pretty(&map)?;
+    bytes.push(b'\n');
+    Ok(bytes)
+}
+
+/// Writes a map's (or shard's) text atomically to `path` as its table: for Parquet the header
+/// line and the data's checksum in the file's metadata; for CSV a plain CSV (the column names,
+/// then the cells) with that metadata in the sidecar JSON `<path>.json` ([`sidecar`]), both
+/// staged and then both put in place, so that neither is left without the other by a failure.
 pub fn write_map(path: &Path, format: Format, text: &str) -> Result<()> {
+    let table =
+        saltus::models::jumper_floor::map::text_to_table(&path.display().to_string(), text)?;
     match format {
-        Format::Parquet => {
-            let table = saltus::models::jumper_floor::map::text_to_table(
-                &path.display().to_string(),
-                text,
-            )?;
-            write_table(path, format, &table)
+        Format::Parquet => write_table(path, format, &table),
+        _ => {
+            let json = sidecar_json(&table)?;
+            let csv = stage(path, |w| Ok(table.write_csv(w)?))?;
+            let side = stage(&sidecar(path), |w| Ok(w.write_all(&json)?))?;
+            commit_all(vec![csv, side])
         }
-        _ => write_atomic(path, |w| Ok(w.write_all(text.as_bytes())?)),
     }
 }
 
-/// Reads a map shard as text: a CSV file as it is, a Parquet file from its table.
+/// Reads a map shard as text (the header line, then the CSV), checking its checksum: a Parquet
+/// file from its table and footer, a CSV file with its sidecar JSON ([`sidecar`]), which it
+/// must have.
 pub fn read_map(path: &Path) -> Result<String> {
     let name = path.display().to_string();
     let fail = || format!("cannot read {name}");
-    let parquet = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
-    if parquet {
+    // A problem of the metadata (no header, a checksum that does not match) is the file's,
+    // not a line's.
+    let whole_file = |e: saltus::Error| match e {
+        saltus::Error::Shard { file, problem, .. } => anyhow::anyhow!("{file}: {problem}"),
+        e => e.into(),
+    };
+    if format_of(path) == Format::Parquet {
         let file = std::fs::File::open(path).with_context(fail)?;
-        let table = saltus::table::parquet::read(file).with_context(fail)?;
-        Ok(saltus::models::jumper_floor::map::table_to_text(
-            &name, &table,
-        )?)
+        // The library turns a panic of the parquet crate on a damaged file into an error; the
+        // default hook would still print it, so it is silenced while the one file is read
+        // (merge reads its shards one at a time, on one thread).
+        let hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let table = saltus::table::parquet::read(file);
+        std::panic::set_hook(hook);
+        let table = table.with_context(fail)?;
+        saltus::models::jumper_floor::map::table_to_text(&name, &table).map_err(whole_file)
     } else {
-        std::fs::read_to_string(path).with_context(fail)
+        let csv = std::fs::read_to_string(path).with_context(fail)?;
+        let side = sidecar(path);
+        let json = match std::fs::read(&side) {
+            Ok(j) => j,
+            Err(e) => bail!(
+                "cannot read {}, the sidecar of {name} (a CSV map keeps its header and checksum there): {e}",
+                side.display()
+            ),
+        };
+        let bad = |why: String| {
+            anyhow::anyhow!(
+                "{}: not the sidecar of a saltus map ({why})",
+                side.display()
+            )
+        };
+        let value: serde_json::Value =
+            serde_json::from_slice(&json).map_err(|e| bad(e.to_string()))?;
+        let object = value
+            .as_object()
+            .ok_or_else(|| bad("not a JSON object".into()))?;
+        let meta = object
+            .iter()
+            .map(|(k, v)| match v.as_str() {
+                Some(s) => Ok((k.clone(), s.to_string())),
+                None => Err(bad(format!("{k} is not a string"))),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        saltus::models::jumper_floor::map::csv_to_text(&name, &csv, &meta).map_err(whole_file)
     }
 }
 
@@ -486,7 +561,10 @@ mod symlinks {
         std::fs::write(&target, "old\n").unwrap();
         let link = dir.join("out.csv");
         std::os::unix::fs::symlink(&target, &link).unwrap();
-        write_atomic(&link, |w| Ok(w.write_all(b"new\n")?)).unwrap();
+        stage(&link, |w| Ok(w.write_all(b"new\n")?))
+            .unwrap()
+            .commit()
+            .unwrap();
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "old\n");
         assert!(
             !std::fs::symlink_metadata(&link)

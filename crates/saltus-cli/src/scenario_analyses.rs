@@ -164,10 +164,6 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     let param = resolve(s, &args.param, &values)?;
     let spec = run_spec(s, transient, args.keep, Some(args.tolerance));
     spec.validate()?;
-    // Every value is checked before any is run (and before the outputs).
-    models_at(&loaded.model, &param.model, &param.values)?;
-    let out = crate::output::check_table(args.out.as_deref())?;
-    check_distinct(&[("--out", args.out.as_deref())])?;
     let n = values.len();
     let cfg = saltus::analysis::sweep::SweepConfig {
         param: param.model.clone(),
@@ -182,6 +178,12 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
         auto: None,
         start: Some(s.initial.clone()),
     };
+    // Refused by its memory before the models are built; every value is checked before any is
+    // run (and before the outputs).
+    saltus::analysis::sweep::check_sweep_bytes(&loaded.model, &cfg)?;
+    models_at(&loaded.model, &param.model, &param.values)?;
+    let out = crate::output::check_table(args.out.as_deref())?;
+    check_distinct(&[("--out", args.out.as_deref())])?;
     let dirs = if cfg.direction == Direction::Both {
         2
     } else {
@@ -897,7 +899,7 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
 // ---------------------------------------------------------------------------------------------
 
 pub fn map_cmd(args: &MapArgs) -> Result<()> {
-    use saltus::analysis::map::{Axis, MapConfig, compute_rows, shard_rows, to_text};
+    use saltus::analysis::map::{Axis, MapConfig, compute_rows, shard_rows, to_text_with};
     let path = args.scenario.as_deref();
     let loaded = load(path, &args.one_group)?;
     let s = &loaded.scenario;
@@ -932,7 +934,9 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
     let bar = crate::output::progress((rows.len() * cfg.x.n) as u64, "map");
     let cells = compute_rows(sys, &cfg, rows.clone(), &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let text = to_text(sys, &cfg, &cells);
+    // The header identifies the whole run: the model, and every input of the scenario.
+    let source = saltus::engineering::identity::scenario_source(s);
+    let text = to_text_with(sys, &cfg, &source, &cells);
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     match &args.out {
@@ -957,7 +961,8 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
                 range(&cfg.y, &yr)
             )?;
         }
-        None => out.write_all(text.as_bytes())?,
+        // A plain CSV (no header line: a file keeps that in its metadata).
+        None => out.write_all(crate::output::map_csv(&text).as_bytes())?,
     }
     out.flush()?;
     Ok(())

@@ -1078,10 +1078,26 @@ fn merge_refuses_corrupt_shards_naming_file_and_line() {
     ];
     let dir = tempfile::tempdir().unwrap();
     let parts = small_map_shards(dir.path(), &[(1, 3), (2, 3), (3, 3)]);
-    let good = std::fs::read_to_string(&parts[1]).unwrap();
+    // The shard's text: the header line (from its sidecar), then its CSV. Each corruption is
+    // written back as a forger would, with the sidecar's checksum made to match (a shard
+    // whose checksum does not match is refused before any of these checks).
+    let sidecar = dir.path().join("part-2-of-3.csv.json");
+    let good_side = std::fs::read_to_string(&sidecar).unwrap();
+    let meta: serde_json::Value = serde_json::from_str(&good_side).unwrap();
+    let good_csv = std::fs::read_to_string(&parts[1]).unwrap();
+    let good = format!(
+        "{}\n{good_csv}",
+        meta["saltus.map.header"].as_str().unwrap()
+    );
     let merged = dir.path().join("merged.csv");
     for (what, corrupt, line, problem) in cases {
-        std::fs::write(&parts[1], corrupt(&good)).unwrap();
+        let bad = corrupt(&good);
+        let (header, csv) = bad.split_once('\n').unwrap_or((&bad, ""));
+        let mut m = meta.clone();
+        m["saltus.map.header"] = header.into();
+        m["saltus.map.sha256"] = saltus::models::jumper_floor::map::data_sha256(header, csv).into();
+        std::fs::write(&sidecar, m.to_string()).unwrap();
+        std::fs::write(&parts[1], csv).unwrap();
         let out = saltus()
             .arg("merge")
             .args(&parts)
@@ -1091,14 +1107,19 @@ fn merge_refuses_corrupt_shards_naming_file_and_line() {
             .failure()
             .code(1);
         let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-        let prefix = format!("saltus: {}:{line}: ", parts[1].display());
+        // The header's line is the sidecar's; the text's line n is the CSV's line n - 1.
+        let prefix = match line {
+            1 => format!("saltus: {}: ", sidecar.display()),
+            n => format!("saltus: {}:{}: ", parts[1].display(), n - 1),
+        };
         assert!(err.starts_with(&prefix), "{what}: {err}");
         assert!(err.contains(problem), "{what}: {err}");
         assert_eq!(err.lines().count(), 1, "{what}: {err}");
         assert!(!merged.exists(), "{what}: merge wrote its output");
     }
     // The uncorrupted shards still merge.
-    std::fs::write(&parts[1], &good).unwrap();
+    std::fs::write(&parts[1], &good_csv).unwrap();
+    std::fs::write(&sidecar, &good_side).unwrap();
     saltus()
         .arg("merge")
         .args(&parts)
@@ -1123,11 +1144,11 @@ fn merge_refuses_a_row_that_two_shards_hold() {
         .failure()
         .code(1);
     let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-    // Row 1 is the second row of 1/2 (line 3 + 3 cells) and the first of 2/4.
+    // Row 1 is the second row of 1/2 (CSV line 2 + 3 cells) and the first of 2/4.
     assert_eq!(
         err,
         format!(
-            "saltus: {}:3: row iy = 1 is also in {}, line 6\n",
+            "saltus: {}:2: row iy = 1 is also in {}, line 5\n",
             parts[1].display(),
             parts[0].display()
         )

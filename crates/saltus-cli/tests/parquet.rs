@@ -282,15 +282,16 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
             "{}",
         ],
     );
-    let meta = same_table(&c, &q, 1);
-    has_keys(&meta, "map", &["saltus.map.header"]);
-    let first = std::fs::read_to_string(&c)
-        .unwrap()
-        .lines()
-        .next()
-        .unwrap()
-        .to_string();
-    assert!(meta.contains(&("saltus.map.header".into(), first)));
+    // The CSV is plain (issue #24); its sidecar holds the footer's metadata.
+    let meta = same_table(&c, &q, 0);
+    has_keys(&meta, "map", &["saltus.map.header", "saltus.map.sha256"]);
+    let side: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(c.with_extension("csv.json")).unwrap()).unwrap();
+    // Every key but the Arrow schema the Parquet writer adds.
+    for (k, v) in meta.iter().filter(|(k, _)| k != "ARROW:schema") {
+        assert_eq!(side[k.as_str()].as_str(), Some(v.as_str()), "{k}");
+    }
+    assert_eq!(side.as_object().unwrap().len(), meta.len() - 1);
     // A map of the coupled model (its list columns stay text).
     let (c, q) = both(
         d,
@@ -307,7 +308,7 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
             "{}",
         ],
     );
-    has_keys(&same_table(&c, &q, 1), "map", &["saltus.map.header"]);
+    has_keys(&same_table(&c, &q, 0), "map", &["saltus.map.header"]);
     let (c, q) = both(
         d,
         "hbasins",
@@ -417,7 +418,7 @@ fn map_shards_in_parquet_merge_as_csv_ones_do() {
         std::fs::read(d.join("merged.csv")).unwrap(),
         std::fs::read(&whole).unwrap()
     );
-    same_table(&whole, &d.join("merged.parquet"), 1);
+    same_table(&whole, &d.join("merged.parquet"), 0);
     // The same checks: a row in two shards, a missing row.
     let e = saltus()
         .arg("merge")

@@ -58,7 +58,8 @@ fn sweep_in_jump_hz_writes_the_si_column_and_every_state_component() {
     // One row per kept Poincare point: 3 values x 5 points.
     assert_eq!(rows.len(), 15);
     let si: Vec<&str> = rows.iter().step_by(5).map(|r| r[2]).collect();
-    assert_eq!(si, ["1.8", "2", "2.2"]);
+    // A real column is written as floats (issue #24): 2.0, not 2.
+    assert_eq!(si, ["1.8", "2.0", "2.2"]);
     // omega = jump_hz / 3 Hz (group 1's natural frequency).
     let omega: f64 = rows[5][1].parse().unwrap();
     assert!((omega - 2.0 / 3.0).abs() < 1e-15, "{omega}");
@@ -305,8 +306,11 @@ fn map_shards_merge_into_the_whole_map_byte_for_byte() {
     let text = stdout_of(&args);
     assert!(text.contains("(jump_hz 1.9 to 2.1)"), "{text}");
     let whole_text = std::fs::read_to_string(&whole).unwrap();
-    assert!(whole_text.starts_with("# saltus hybrid-map model=jumper-structure dim=6 surfaces=2"));
-    assert_eq!(whole_text.lines().count(), 2 + 9);
+    // A plain CSV (issue #24), the header line in the sidecar.
+    assert!(whole_text.starts_with("ix,iy,x,y,regime,"));
+    assert_eq!(whole_text.lines().count(), 1 + 9);
+    let side = std::fs::read_to_string(format!("{whole}.json")).unwrap();
+    assert!(side.contains("# saltus hybrid-map model=jumper-structure dim=6 surfaces=2"));
     // Without --out the map is on stdout.
     assert_eq!(stdout_of(&base), whole_text);
     let shards: Vec<String> = (1..=2).map(|k| p(&format!("part{k}.csv"))).collect();

@@ -10,3 +10,4 @@ mod parquet;
 mod scenario_analyses;
 mod simulate_scenario;
 mod study;
+mod trust_files;

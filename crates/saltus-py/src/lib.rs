@@ -1404,7 +1404,9 @@ fn regime_map<'py>(
             let cells = interruptible(py, |tick| {
                 saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), tick)
             })?;
-            let text = saltus::analysis::map::to_text(&s.model, &cfg, &cells);
+            // The header identifies the whole run: the model and every input of the scenario.
+            let source = saltus::engineering::identity::scenario_source(&s.scenario);
+            let text = saltus::analysis::map::to_text_with(&s.model, &cfg, &source, &cells);
             let (ny, nx) = (cells.len(), cfg.x.n);
             let flat: Vec<&saltus::analysis::map::Cell> = cells.iter().flatten().collect();
             let grid = |f: &dyn Fn(&saltus::analysis::map::Cell) -> f64| {

@@ -183,7 +183,10 @@ def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
     m = saltus.regime_map(x, y, base=base, transient=100, keep=40)
     text = cli(["map", "--x", "omega:0.6:1.4:9", "--y", "eta:0:3:7", "--transient", 100,
                 "--keep", 40])
-    assert m["text"] == text
+    # The text is the header line, then the CSV the CLI prints (a plain CSV, issue #24).
+    header, csv = m["text"].split("\n", 1)
+    assert header.startswith("# saltus map ") and csv == text
+    text = m["text"]
     assert m["code"].shape == (7, 9) and m["code"].dtype == np.int64
     assert m["lambda1"].dtype == np.float64 and m["admissible"].dtype == np.bool_
     shards = [saltus.regime_map(x, y, base=base, transient=100, keep=40, shard=(k, 3))["text"]

@@ -119,10 +119,30 @@ def test_continuation(tmp):
 def test_map(tmp):
     c, q = both(tmp, "map", ["map", "--x", "omega:0.5:1.5:5", "--y", "eta:0:3:4",
                              "--transient", "20", "--keep", "20", "--out", "{}"])
-    meta = compare(c, q, skip=1)
-    check_meta(meta, "map", keys=("saltus.map.header",))
-    with open(c) as f:
-        assert meta["saltus.map.header"] == f.readline().rstrip("\n")
+    meta = compare(c, q)
+    check_meta(meta, "map", keys=("saltus.map.header", "saltus.map.sha256"))
+    # Issue #24: the CSV is plain; its sidecar holds the footer's metadata.
+    with open(str(c) + ".json") as f:
+        side = json.load(f)
+    assert side == {k: v for k, v in meta.items() if k != "ARROW:schema"}
+    assert side["saltus.map.header"].startswith("# saltus map x=omega:0.5:1.5:5 ")
+
+
+def test_a_csv_map_reads_as_typed_columns(tmp):
+    """Issue #24: pandas.read_csv returned a (401, 1) frame of a map (its `#` header line) and
+    polars inferred integers from a float column written `0`. pyarrow's CSV reader, which infers
+    types as polars does, now reads the map's header row and a float64 column for every real."""
+    import pyarrow.csv as pcsv
+    out = tmp / "m.csv"
+    run("map", "--x", "omega:0.5:1.5:5", "--y", "eta:0:3:4", "--transient", "20",
+        "--keep", "20", "--out", str(out))
+    t = pcsv.read_csv(out)
+    assert t.num_rows == 20
+    assert t.column_names == ["ix", "iy", "x", "y", "regime", "code", "lambda1", "f_min",
+                              "z_max", "admissible"]
+    for name in ["x", "y", "lambda1", "f_min", "z_max"]:
+        assert pa.types.is_floating(t.schema.field(name).type), name
+    assert 1.0 in t.column("x").to_pylist() and 0.0 in t.column("y").to_pylist()
 
 
 def test_basins(tmp):
@@ -139,4 +159,4 @@ def test_merged_parquet_shards_equal_the_whole_map(tmp):
     run("map", *grid, "--shard", "1/2", "--out", str(tmp / "s1.parquet"))
     run("map", *grid, "--shard", "2/2", "--out", str(tmp / "s2.parquet"))
     run("merge", str(tmp / "s1.parquet"), str(tmp / "s2.parquet"), "--out", str(tmp / "m.parquet"))
-    compare(tmp / "whole.csv", tmp / "m.parquet", skip=1)
+    compare(tmp / "whole.csv", tmp / "m.parquet")

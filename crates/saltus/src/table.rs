@@ -211,7 +211,8 @@ impl Table {
     }
 
     /// Writes the table as CSV: a header line of the column names, then one line per row,
-    /// fields separated by commas, numbers as Rust's `{}` writes them, text quoted only where it
+    /// fields separated by commas, counts as Rust's `{}` writes them, reals as [`float_text`]
+    /// writes them, text quoted only where it
     /// must be (a comma, a quote or a line break in it), every line ending with `\n`. Blocks of
     /// rows are formatted in parallel and written in order: the bytes do not depend on the
     /// number of threads.
@@ -275,13 +276,13 @@ impl Table {
                     block.push(b',');
                 }
                 match &c.values {
-                    Values::F64(v) => cache.put(&mut block, v[row].to_bits(), || v[row]),
+                    Values::F64(v) => cache.put(&mut block, v[row].to_bits(), true, || v[row]),
                     Values::OptF64(v) => {
                         if let Some(x) = v[row] {
-                            cache.put(&mut block, x.to_bits(), || x)
+                            cache.put(&mut block, x.to_bits(), true, || x)
                         }
                     }
-                    Values::U64(v) => cache.put(&mut block, v[row], || v[row]),
+                    Values::U64(v) => cache.put(&mut block, v[row], false, || v[row]),
                     Values::Bool(v) => {
                         block.extend_from_slice(if v[row] { b"true" } else { b"false" })
                     }
@@ -397,10 +398,12 @@ impl Cache {
 
     /// Appends the text of the value with `bits` to `out`, formatting `value()` if it is not
     /// cached (and caching it if it is short; an empty slot has length 0, which no text has).
+    /// A `float` whose text is integral gets `.0` ([`float_text`]).
     fn put<T: std::fmt::Display>(
         &mut self,
         out: &mut Vec<u8>,
         bits: u64,
+        float: bool,
         value: impl FnOnce() -> T,
     ) {
         let slot = &mut self.slots[(bits.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 58) as usize];
@@ -410,6 +413,9 @@ impl Cache {
         }
         let start = out.len();
         let _ = write!(out, "{}", value());
+        if float && integral(&out[start..]) {
+            out.extend_from_slice(b".0");
+        }
         let text = &out[start..];
         if text.len() <= Cache::WIDTH {
             slot.0 = bits;
@@ -417,6 +423,25 @@ impl Cache {
             slot.2[..text.len()].copy_from_slice(text);
         }
     }
+}
+
+/// Whether `{}` of an `f64` wrote an integer (`0`, `-3`, `1000`: digits after an optional
+/// sign; `inf`, `NaN` and any text with a `.` are not).
+fn integral(text: &[u8]) -> bool {
+    let digits = text.strip_prefix(b"-").unwrap_or(text);
+    !digits.is_empty() && digits.iter().all(u8::is_ascii_digit)
+}
+
+/// The CSV text of a real number: Rust's `{}` (the shortest digits that read back to the same
+/// bits, never an exponent), with `.0` after an integer (`0.0`, `-3.0`, `1000.0`), so that every
+/// reader (pandas, polars, arrow) sees a float column where the table has one. Non-integral
+/// values are `{}`'s text unchanged. Both parse back to the same bits.
+pub fn float_text(x: f64) -> String {
+    let mut s = x.to_string();
+    if integral(s.as_bytes()) {
+        s.push_str(".0");
+    }
+    s
 }
 
 /// Appends `s` as a CSV field, quoted (quotes doubled) if it holds a comma, a quote or a line
@@ -470,18 +495,75 @@ mod tests {
             .unwrap()
     }
 
-    /// The writer gives the bytes of the `csv` crate writing each field with `to_string`, as
-    /// the outputs were written before it (the cache of repeated values changes nothing).
+    /// The writer gives the bytes of the `csv` crate writing each field with `to_string` (reals
+    /// with `.0` after an integer), as the outputs were written before it (the cache of
+    /// repeated values changes nothing).
     #[test]
     fn csv_is_the_csv_crates_text() {
         let t = sample();
         let mut w = Vec::new();
         t.write_csv(&mut w).unwrap();
         let want = format!(
-            "s,x,n,b\nup,0.1,1,true\nup,0.1,1,false\n\"a,b\",-0,2,false\n\"say \"\"x\"\"\",{},18446744073709551615,true\n",
+            "s,x,n,b\nup,0.1,1,true\nup,0.1,1,false\n\"a,b\",-0.0,2,false\n\"say \"\"x\"\"\",{},18446744073709551615,true\n",
             1e-300
         );
         assert_eq!(String::from_utf8(w).unwrap(), want);
+    }
+
+    /// Issue #24: a float column of integral values was written `0`, `3`, which polars reads
+    /// as integers. Every real of a float column has a `.` (or is `inf`/`NaN`), reads back to
+    /// the same bits, and a non-integral value's text is `{}`'s, unchanged. Checked against
+    /// Rust's parser and `{}` (independent of the writer), over extremes and random bits.
+    #[test]
+    fn every_float_reads_as_a_float_and_back_to_its_bits() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -3.0,
+            1e15,
+            1e16,
+            1e300,
+            f64::MAX,
+            f64::MIN,
+            0.5,
+            1e-300,
+            f64::MIN_POSITIVE,
+            5e-324,
+            2.5e16,
+            123456789.125,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        for _ in 0..20_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let x = f64::from_bits(state);
+            if x.is_finite() {
+                xs.push(x);
+                xs.push(x.trunc());
+            }
+        }
+        let t = Table::new(vec![]).with("x", xs.clone()).unwrap();
+        let csv = t.to_csv();
+        let lines: Vec<&str> = csv.lines().skip(1).collect();
+        assert_eq!(lines.len(), xs.len());
+        for (x, l) in xs.iter().zip(lines) {
+            let back: f64 = l.parse().unwrap();
+            assert_eq!(back.to_bits(), x.to_bits(), "{l}");
+            if x.is_finite() {
+                assert!(l.contains('.'), "{l} of {x:e} has no '.'");
+            }
+            let plain = x.to_string();
+            if plain.contains('.') || !x.is_finite() {
+                assert_eq!(l, plain);
+            } else {
+                assert_eq!(l, format!("{plain}.0"));
+            }
+            assert_eq!(float_text(*x), l);
+        }
     }
 
     #[test]

@@ -16,6 +16,7 @@ mod flow_closed_form;
 mod generic_maps;
 mod generic_orbits;
 mod generic_simulate;
+mod hostile_trust;
 mod jacobian;
 mod jumping;
 mod labels;

@@ -26,6 +26,7 @@ use crate::error::{Error, Result};
 use crate::system::{
     Extremes, Hybrid, MAX_SURFACES, StateVec, StructureExtremes, unknown_parameter,
 };
+use crate::table::float_text;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -150,24 +151,142 @@ impl MapConfig {
     }
 
     /// The first line of a map's text, which names the model, the grid and the run (shards of
-    /// one map share it): the model's name, dimension and number of groups, the axes, the run,
-    /// and every parameter of `sys` that has one value ([`Hybrid::get`]), in the order of
-    /// [`Hybrid::param_names`].
-    pub fn header<S: Hybrid>(&self, sys: &S) -> String {
-        let base: Vec<String> = sys
-            .param_names()
-            .iter()
-            .filter_map(|n| sys.get(n).ok().map(|v| format!("{n}:{v}")))
-            .collect();
+    /// one map share it): [`MapConfig::header_with`] of no source.
+    pub fn header<S: Hybrid + Identified>(&self, sys: &S) -> String {
+        self.header_with(sys, &[])
+    }
+
+    /// The first line of a map's text, which identifies the whole run (shards of one map share
+    /// it, and shards of two runs that differ anywhere do not): the model's name, dimension and
+    /// number of groups, the axes, the run (transient, keep, tolerance, samples, fresh), every
+    /// parameter of `sys` ([`Identified::identity`]: every forcing term with its amplitude,
+    /// phase and rate), the `source` the model was built from (for a scenario its every input
+    /// and its initial state, [`crate::engineering::identity`]), and `sha256`, the SHA-256 of the
+    /// canonical text `model=M params=P source=S` of the model ([`model_sha256`]).
+    pub fn header_with<S: Hybrid + Identified>(
+        &self,
+        sys: &S,
+        source: &[(String, String)],
+    ) -> String {
+        let params = pairs(&sys.identity());
+        let source = pairs(source);
+        let sha256 = model_sha256(sys.name(), &params, &source);
         Header {
             model: sys.name().to_string(),
             dim: sys.dim(),
             surfaces: sys.surfaces(),
             cfg: self.clone(),
-            base: base.join(","),
+            params,
+            source,
+            sha256,
         }
         .text()
     }
+}
+
+/// A model that names every parameter it has, so that a map's header identifies it: two models
+/// whose identities are equal have the same equations, the same forcing and the same rest
+/// state.
+pub trait Identified {
+    /// `(name, value)` pairs, in a fixed order, of every parameter (for a forcing, each
+    /// harmonic's multiple `n`, amplitude, phase and rate), the values as `{}` writes them.
+    fn identity(&self) -> Vec<(String, String)>;
+}
+
+/// `s` with every character a header cannot hold in a name or value (space, `,`, `:`, `;`, `=`,
+/// `%`, control characters) written `%XX`, so that `name:value,...` lists read back.
+pub fn escape_token(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if c.is_whitespace() || c.is_control() || matches!(c, ',' | ':' | ';' | '=' | '%') {
+            let mut buf = [0u8; 4];
+            for b in c.encode_utf8(&mut buf).bytes() {
+                let _ = write!(out, "%{b:02X}");
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// `name:value,name:value,...` of `pairs`, each escaped ([`escape_token`]).
+fn pairs(pairs: &[(String, String)]) -> String {
+    pairs
+        .iter()
+        .map(|(n, v)| format!("{}:{}", escape_token(n), escape_token(v)))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The content hash of a model: the SHA-256, in lower-case hex, of the canonical text
+/// `model=M params=P source=S` (`P` and `S` the header's `name:value` lists).
+pub fn model_sha256(model: &str, params: &str, source: &str) -> String {
+    sha256_hex(format!("model={model} params={params} source={source}").as_bytes())
+}
+
+/// SHA-256 of `bytes` in lower-case hex (the `sha2` crate).
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    let d = sha2::Sha256::digest(bytes);
+    let mut s = String::with_capacity(64);
+    for b in d {
+        let _ = write!(s, "{b:02x}");
+    }
+    s
+}
+
+/// The first field in which two map header lines (`first`'s and `other`'s) differ, as
+/// `(field, value in first, value in other)`: their `key=value` fields in order, and inside a
+/// `name:value,...` list its items in order (the field named by the item's name).
+pub(crate) fn header_difference(first: &str, other: &str) -> Option<(String, String, String)> {
+    let fields = |h: &str| -> Vec<(String, String)> {
+        h.split(' ')
+            .filter_map(|f| f.split_once('='))
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect()
+    };
+    let (a, b) = (fields(first), fields(other));
+    let none = || ("(none)".to_string(), String::new());
+    for i in 0..a.len().max(b.len()) {
+        let (ka, va) = a.get(i).cloned().unwrap_or_else(none);
+        let (kb, vb) = b.get(i).cloned().unwrap_or_else(none);
+        if ka != kb {
+            return Some(("the header's fields".into(), ka, kb));
+        }
+        if va == vb {
+            continue;
+        }
+        let listed = |v: &str| v.contains(':') && !v.contains(' ');
+        if matches!(ka.as_str(), "params" | "source" | "base") && listed(&va) && listed(&vb) {
+            let items = |v: &str| -> Vec<(String, String)> {
+                v.split(',')
+                    .map(|p| {
+                        let (n, x) = p.split_once(':').unwrap_or((p, ""));
+                        (n.to_string(), x.to_string())
+                    })
+                    .collect()
+            };
+            let (ia, ib) = (items(&va), items(&vb));
+            for j in 0..ia.len().max(ib.len()) {
+                match (ia.get(j), ib.get(j)) {
+                    (Some((na, xa)), Some((nb, xb))) if na == nb => {
+                        if xa != xb {
+                            return Some((format!("{ka} {na}"), xa.clone(), xb.clone()));
+                        }
+                    }
+                    (x, y) => {
+                        let show = |p: Option<&(String, String)>| {
+                            p.map_or("(none)".to_string(), |(n, v)| format!("{n}:{v}"))
+                        };
+                        return Some((format!("{ka} item {}", j + 1), show(x), show(y)));
+                    }
+                }
+            }
+        }
+        return Some((ka, va, vb));
+    }
+    None
 }
 
 /// A parsed header.
@@ -176,14 +295,16 @@ struct Header {
     dim: usize,
     surfaces: usize,
     cfg: MapConfig,
-    base: String,
+    params: String,
+    source: String,
+    sha256: String,
 }
 
 impl Header {
     fn text(&self) -> String {
         let c = &self.cfg;
         format!(
-            "# saltus hybrid-map model={} dim={} surfaces={} x={}:{}:{}:{} y={}:{}:{}:{} transient={} keep={} tolerance={} samples={} fresh={} base={}",
+            "# saltus hybrid-map model={} dim={} surfaces={} x={}:{}:{}:{} y={}:{}:{}:{} transient={} keep={} tolerance={} samples={} fresh={} params={} source={} sha256={}",
             self.model,
             self.dim,
             self.surfaces,
@@ -200,7 +321,9 @@ impl Header {
             c.run.tolerance,
             c.run.samples_per_period,
             c.fresh,
-            self.base
+            self.params,
+            self.source,
+            self.sha256
         )
     }
 }
@@ -347,16 +470,28 @@ pub const COLUMNS: &str = "ix,iy,x,y,regime,code,period,lambda1,events_per_perio
 
 fn list(v: &[f64]) -> String {
     v.iter()
-        .map(|x| x.to_string())
+        .map(|&x| float_text(x))
         .collect::<Vec<_>>()
         .join(";")
 }
 
-/// A map's (or shard's) text: the header line ([`MapConfig::header`]), the column names and
-/// one line per cell, in row-major order.
-pub fn to_text<S: Hybrid>(sys: &S, cfg: &MapConfig, rows: &[Vec<Cell>]) -> String {
+/// A map's (or shard's) text: [`to_text_with`] of no source.
+pub fn to_text<S: Hybrid + Identified>(sys: &S, cfg: &MapConfig, rows: &[Vec<Cell>]) -> String {
+    to_text_with(sys, cfg, &[], rows)
+}
+
+/// A map's (or shard's) text: the header line ([`MapConfig::header_with`] of `source`), the
+/// column names and one line per cell, in row-major order, reals as a CSV writes them
+/// ([`float_text`]: `0.0`, not `0`). A file keeps the header line apart from the CSV (a
+/// Parquet footer, a sidecar JSON: [`crate::models::jumper_floor::map::text_to_table`]).
+pub fn to_text_with<S: Hybrid + Identified>(
+    sys: &S,
+    cfg: &MapConfig,
+    source: &[(String, String)],
+    rows: &[Vec<Cell>],
+) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "{}", cfg.header(sys));
+    let _ = writeln!(s, "{}", cfg.header_with(sys, source));
     let _ = writeln!(s, "{COLUMNS}");
     for c in rows.iter().flatten() {
         let _ = writeln!(
@@ -364,13 +499,13 @@ pub fn to_text<S: Hybrid>(sys: &S, cfg: &MapConfig, rows: &[Vec<Cell>]) -> Strin
             "{},{},{},{},{},{},{},{},{},{},{},{}",
             c.ix,
             c.iy,
-            c.x,
-            c.y,
+            float_text(c.x),
+            float_text(c.y),
             c.regime.label(),
             c.regime.code(),
             c.period,
-            c.lambda1,
-            c.events_per_period,
+            float_text(c.lambda1),
+            float_text(c.events_per_period),
             list(&c.contact_fraction),
             list(&c.max_abs_state),
             list(&c.max_abs_rate)
@@ -600,8 +735,8 @@ pub(crate) fn check_cell_start(
     if iy >= ny {
         return Err(format!("iy = {iy} is outside the grid's {ny} rows"));
     }
-    let x: f64 = canonical("x", f[2], "a number")?;
-    let y: f64 = canonical("y", f[3], "a number")?;
+    let x: f64 = real("x", f[2], "a number")?;
+    let y: f64 = real("y", f[3], "a number")?;
     if x.to_bits() != xv(ix).to_bits() {
         return Err(format!(
             "x = {x} is not the grid's value {} at ix = {ix}",
@@ -631,7 +766,7 @@ pub(crate) fn check_cell_start(
 /// The header a shard's first line names, checked: every field present, in order, of its type,
 /// a valid grid, and written exactly as [`MapConfig::header`] writes it.
 fn parse_header(file: &str, header: &str) -> Result<Header> {
-    const KEYS: [&str; 11] = [
+    const KEYS: [&str; 13] = [
         "model",
         "dim",
         "surfaces",
@@ -642,7 +777,9 @@ fn parse_header(file: &str, header: &str) -> Result<Header> {
         "tolerance",
         "samples",
         "fresh",
-        "base",
+        "params",
+        "source",
+        "sha256",
     ];
     let h = Fields::read(
         file,
@@ -706,25 +843,37 @@ fn parse_header(file: &str, header: &str) -> Result<Header> {
         cfg.run.validate()
     };
     grid().map_err(|e| bad(format!("the header names no valid map: {e}")))?;
-    if !v[10].is_empty() {
-        for (i, pair) in v[10].split(',').enumerate() {
+    for (i, key) in [(10, "params"), (11, "source")] {
+        if v[i].is_empty() {
+            continue;
+        }
+        for (k, pair) in v[i].split(',').enumerate() {
             let ok = pair
                 .split_once(':')
-                .is_some_and(|(n, x)| is_token(n) && x.parse::<f64>().is_ok());
+                .is_some_and(|(n, x)| is_token(n) && is_token(x));
             if !ok {
                 return Err(bad(format!(
-                    "base parameter {} = '{pair}' is not name:value",
-                    i + 1
+                    "{key} item {} = '{pair}' is not name:value",
+                    k + 1
                 )));
             }
         }
+    }
+    let sha256 = model_sha256(v[0], v[10], v[11]);
+    if v[12] != sha256 {
+        return Err(bad(format!(
+            "sha256 = '{}' is not the hash {sha256} of the model the header names",
+            v[12]
+        )));
     }
     let head = Header {
         model: v[0].to_string(),
         dim,
         surfaces,
         cfg,
-        base: v[10].to_string(),
+        params: v[10].to_string(),
+        source: v[11].to_string(),
+        sha256,
     };
     if head.text() != header {
         return Err(bad("the header is not written as saltus writes it".into()));
@@ -745,13 +894,17 @@ fn check_shard<'t, F: ShardFormat>(
     let mut lines = text.split('\n');
     let h = lines.next().unwrap_or("");
     if h != header {
-        // Say what is wrong with it if it is malformed, else that it is another map's.
+        // Say what is wrong with it if it is malformed, else where it differs from the first's.
         F::parse(file, h)?;
-        return Err(shard_error(
-            file,
-            1,
-            format!("the header differs from {first}'s: the shards come from different maps"),
-        ));
+        let problem = match header_difference(header, h) {
+            Some((field, a, b)) => format!(
+                "{field} is '{b}' here but '{a}' in {first}: the shards come from different runs"
+            ),
+            None => {
+                format!("the header differs from {first}'s: the shards come from different runs")
+            }
+        };
+        return Err(shard_error(file, 1, problem));
     }
     match lines.next() {
         Some(c) if c == columns => {}
@@ -827,6 +980,15 @@ fn check_shard<'t, F: ShardFormat>(
     Ok((start_row..start_row + count / nx, &text[body_start..]))
 }
 
+/// `v` as a real, if it is written as a map's CSV writes it ([`float_text`]; `what` names the
+/// type in the problem).
+pub(crate) fn real(name: &str, v: &str, what: &str) -> std::result::Result<f64, String> {
+    match v.parse::<f64>() {
+        Ok(x) if float_text(x) == v => Ok(x),
+        _ => Err(format!("{name} = '{v}' is not {what}")),
+    }
+}
+
 /// `v` as a `T`, if it is written as `T` writes it (`what` names the type in the problem).
 pub(crate) fn canonical<T: std::str::FromStr + ToString>(
     name: &str,
@@ -848,7 +1010,7 @@ fn check_list(name: &str, v: &str, len: usize) -> std::result::Result<(), String
         ));
     }
     for it in items {
-        canonical::<f64>(name, it, "a list of numbers")?;
+        real(name, it, "a list of numbers")?;
     }
     Ok(())
 }
@@ -878,13 +1040,18 @@ fn check_cell(head: &Header, line: &str) -> std::result::Result<(usize, usize), 
     {
         return Err(format!("period = {period} but the regime is {}", f[4]));
     }
-    canonical::<f64>("lambda1", f[7], "a number")?;
-    canonical::<f64>("events_per_period", f[8], "a number")?;
+    real("lambda1", f[7], "a number")?;
+    real("events_per_period", f[8], "a number")?;
     check_list("contact_fraction", f[9], head.surfaces)?;
     check_list("max_abs_state", f[10], head.dim)?;
     check_list("max_abs_rate", f[11], head.dim)?;
     Ok((ix, iy))
 }
+
+/// The largest `|x_i|` of an initial state of a basin grid: `1e100`, the bound the paper's
+/// model puts on every state ([`crate::model::MAX_STATE`]), beyond which the exact solution's
+/// terms overflow.
+pub const MAX_INITIAL: f64 = 1e100;
 
 /// A basin grid's configuration: initial conditions at `tau = 0` on a 2-D slice of the state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -928,8 +1095,25 @@ impl BasinConfig {
                 requirement: "must have the model's dimension and finite components",
             });
         }
+        if let Some(&v) = self.base.iter().flatten().find(|v| v.abs() > MAX_INITIAL) {
+            return Err(Error::InvalidParameter {
+                name: "base state",
+                value: v,
+                requirement: "state components must lie in [-1e100, 1e100]",
+            });
+        }
         check_range("a", self.a.1)?;
         check_range("b", self.b.1)?;
+        for (name, (_, (from, to, _))) in [("a", self.a), ("b", self.b)] {
+            // Every grid value lies between the ends.
+            if let Some(v) = [from, to].into_iter().find(|v| v.abs() > MAX_INITIAL) {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value: v,
+                    requirement: "state components must lie in [-1e100, 1e100]",
+                });
+            }
+        }
         let cells = self.a.1.2.saturating_mul(self.b.1.2);
         if cells > MAX_CELLS {
             return Err(Error::TooLarge {

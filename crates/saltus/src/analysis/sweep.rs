@@ -300,6 +300,45 @@ impl From<SweepValue> for SweepPoint {
     }
 }
 
+/// The bytes a sweep's models and records take in memory, estimated before it runs from the
+/// model's dimension and surfaces, as [`crate::analysis::simulate::run_bytes`] estimates a
+/// run's: one model per value, and per value and direction its record ([`SweepValue`]) with
+/// `keep` Poincare points, the exponents, the maxima and each surface's extremes. A lower bound
+/// (the models' own heap and the contact history are not counted).
+pub fn sweep_bytes<S: Hybrid>(sys: &S, cfg: &SweepConfig) -> u64 {
+    use std::mem::size_of;
+    let dim = sys.dim() as u64;
+    let spill = if dim > 4 { 8 * dim } else { 0 };
+    let point = size_of::<crate::system::StateVec>() as u64 + spill;
+    let record = size_of::<SweepValue>() as u64
+        + cfg.run.keep.saturating_mul(point)
+        + 8 * 3 * dim
+        + sys.surfaces() as u64 * size_of::<Extremes>() as u64;
+    let n = cfg.values.len() as u64;
+    let directions = if cfg.direction == Direction::Both {
+        2
+    } else {
+        1
+    };
+    n.saturating_mul(size_of::<S>() as u64)
+        .saturating_add(n.saturating_mul(directions).saturating_mul(record))
+}
+
+/// Refuses a sweep whose [`sweep_bytes`] exceed [`crate::analysis::simulate::MAX_RUN_BYTES`]
+/// (the limit of one run's records), with the estimate in the error.
+pub fn check_sweep_bytes<S: Hybrid>(sys: &S, cfg: &SweepConfig) -> Result<()> {
+    use crate::analysis::simulate::MAX_RUN_BYTES;
+    let bytes = sweep_bytes(sys, cfg);
+    if bytes > MAX_RUN_BYTES {
+        return Err(Error::TooLarge {
+            what: "bytes of memory the sweep's models and records would take (estimated)",
+            requested: bytes,
+            limit: MAX_RUN_BYTES,
+        });
+    }
+    Ok(())
+}
+
 /// The model with `param` set to each of `values` (validated), or the first error: an unknown
 /// name gives [`Error::UnknownParameter`] even for an empty list.
 pub fn models_at<S: Hybrid>(sys: &S, param: &str, values: &[f64]) -> Result<Vec<S>> {
@@ -363,6 +402,7 @@ pub(crate) fn sweep_validated<S: Hybrid>(
     tick: &(dyn Fn() + Sync),
 ) -> Result<Sweep> {
     cfg.checked(sys)?;
+    check_sweep_bytes(sys, cfg)?;
     let models = models_at(sys, &cfg.param, &cfg.values)?;
     let n = models.len();
     let up = || direction(&models, &cfg.values, (0..n).collect(), cfg, hook, tick);

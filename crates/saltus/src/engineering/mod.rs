@@ -15,6 +15,7 @@
 //! layering test, `tests/layers.rs`).
 
 pub mod assess;
+pub mod identity;
 pub mod jumping;
 pub mod scenario;
 pub mod study;

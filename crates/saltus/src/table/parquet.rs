@@ -84,8 +84,51 @@ pub fn to_bytes(table: &Table) -> Result<Vec<u8>> {
 /// Reads a Parquet file written by [`write`] (or any file of `Float64`, `UInt64`, `Boolean` and
 /// `Utf8` columns, only the `Float64` ones nullable) back into a table, with the file's key-value metadata (the
 /// Arrow schema the writer embeds, `ARROW:schema`, left out).
+///
+/// A damaged file is an error, never a panic: the column chunks' byte ranges are checked against
+/// the file's length before any is read (the parquet crate panics on a negative one), and a
+/// panic of the parquet crate on what it reads is caught and reported as an error.
 pub fn read(file: std::fs::File) -> Result<Table> {
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read_file(file)));
+    outcome.unwrap_or_else(|panic| {
+        let why = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "the reader failed".into());
+        Err(fail(format!("the file is damaged ({why})")))
+    })
+}
+
+/// Every column chunk's pages lie inside the file (offsets and sizes not negative).
+fn check_ranges(meta: &parquet::file::metadata::ParquetMetaData, len: u64) -> Result<()> {
+    for rg in meta.row_groups() {
+        for c in rg.columns() {
+            let start = c
+                .dictionary_page_offset()
+                .unwrap_or(c.data_page_offset())
+                .min(c.data_page_offset());
+            let size = c.compressed_size();
+            let inside = start >= 0
+                && size >= 0
+                && (start as u64)
+                    .checked_add(size as u64)
+                    .is_some_and(|end| end <= len);
+            if !inside {
+                return Err(fail(format!(
+                    "the file is damaged (column {} lies outside the file)",
+                    c.column_path()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn read_file(file: std::fs::File) -> Result<Table> {
+    let len = file.metadata().map_err(fail)?.len();
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(fail)?;
+    check_ranges(builder.metadata(), len)?;
     let metadata = builder
         .metadata()
         .file_metadata()

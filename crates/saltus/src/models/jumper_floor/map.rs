@@ -21,12 +21,14 @@ use crate::analysis::classify::{Classified, Record, RunSpec};
 use crate::analysis::grid::{check_range, grid_value};
 use crate::analysis::map::{
     BasinSignature, Fields, ShardFormat, canonical, check_cell_start, check_plane, corners,
-    merge_shards, number_validated, rows_validated, shard_error, shard_of, signatures_validated,
+    merge_shards, number_validated, real, rows_validated, shard_error, shard_of,
+    signatures_validated,
 };
 use crate::error::{Error, Result};
 use crate::model::{Admissibility, Params, State, SweepParam};
 use crate::models::jumper_floor::JumperFloor;
 use crate::simulate::RunConfig;
+use crate::table::float_text;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -127,10 +129,14 @@ impl MapConfig {
         )
     }
 
-    /// The first line of a map's text, which names the whole grid (shards of one map share it).
+    /// The first line of a map's text, which identifies the whole run (shards of one map share
+    /// it): the axes, every parameter of the model (`gamma`, `omega`, `eta`; a map starts from
+    /// rest and the paper's jumper has no other forcing), the run (transient, keep, fresh, the
+    /// admissibility limits, the tolerance) and `sha256`, the SHA-256 of the model's canonical
+    /// text `gamma=G omega=O eta=E` ([`MapConfig::model_sha256`]).
     pub fn header(&self) -> String {
         format!(
-            "# saltus map x={}:{}:{}:{} y={}:{}:{}:{} gamma={} omega={} eta={} transient={} keep={} fresh={} f_limit={} z_limit={} tolerance={}",
+            "# saltus map x={}:{}:{}:{} y={}:{}:{}:{} gamma={} omega={} eta={} transient={} keep={} fresh={} f_limit={} z_limit={} tolerance={} sha256={}",
             self.x.param.name(),
             self.x.from,
             self.x.to,
@@ -147,7 +153,20 @@ impl MapConfig {
             self.fresh,
             self.admissibility.f_min,
             self.admissibility.z_min,
-            self.tolerance
+            self.tolerance,
+            self.model_sha256()
+        )
+    }
+
+    /// The content hash of the base model: the SHA-256 (lower-case hex) of its canonical text
+    /// `gamma=G omega=O eta=E`, the values as `{}` writes them.
+    pub fn model_sha256(&self) -> String {
+        crate::analysis::map::sha256_hex(
+            format!(
+                "gamma={} omega={} eta={}",
+                self.base.gamma, self.base.omega, self.base.eta
+            )
+            .as_bytes(),
         )
     }
 }
@@ -227,7 +246,7 @@ pub fn shard_rows(cfg: &MapConfig, k: usize, n: usize) -> Result<std::ops::Range
 pub const COLUMNS: &str = "ix,iy,x,y,regime,code,lambda1,f_min,z_max,admissible";
 
 /// A map's (or shard's) text: the header line, the column names and one line per cell, in
-/// row-major order.
+/// row-major order, reals as a CSV writes them ([`float_text`]: `0.0`, not `0`).
 pub fn to_text(cfg: &MapConfig, rows: &[Vec<Cell>]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{}", cfg.header());
@@ -238,13 +257,13 @@ pub fn to_text(cfg: &MapConfig, rows: &[Vec<Cell>]) -> String {
             "{},{},{},{},{},{},{},{},{},{}",
             c.ix,
             c.iy,
-            c.x,
-            c.y,
+            float_text(c.x),
+            float_text(c.y),
             c.regime.label(),
             c.regime.code(),
-            c.lambda1,
-            c.f_min,
-            c.z_max,
+            float_text(c.lambda1),
+            float_text(c.f_min),
+            float_text(c.z_max),
             c.admissible
         );
     }
@@ -289,7 +308,7 @@ impl ShardFormat for MapConfig {
 /// The configuration a shard's header line names, checked: every field present, in order, of its
 /// type, a valid grid, and written exactly as [`MapConfig::header`] writes it.
 fn parse_shard_header(file: &str, header: &str) -> Result<MapConfig> {
-    const KEYS: [&str; 11] = [
+    const KEYS: [&str; 12] = [
         "x",
         "y",
         "gamma",
@@ -301,6 +320,7 @@ fn parse_shard_header(file: &str, header: &str) -> Result<MapConfig> {
         "f_limit",
         "z_limit",
         "tolerance",
+        "sha256",
     ];
     let h = Fields::read(
         file,
@@ -343,6 +363,13 @@ fn parse_shard_header(file: &str, header: &str) -> Result<MapConfig> {
     };
     cfg.validate()
         .map_err(|e| bad(format!("the header names no valid map: {e}")))?;
+    let sha256 = cfg.model_sha256();
+    if h.text(11) != sha256 {
+        return Err(bad(format!(
+            "sha256 = '{}' is not the hash {sha256} of the model the header names",
+            h.text(11)
+        )));
+    }
     if cfg.header() != header {
         return Err(bad("the header is not written as saltus writes it".into()));
     }
@@ -365,7 +392,7 @@ fn check_cell(cfg: &MapConfig, line: &str) -> std::result::Result<(usize, usize)
         |i| cfg.y.value(i),
     )?;
     for (name, v) in [("lambda1", f[6]), ("f_min", f[7]), ("z_max", f[8])] {
-        canonical::<f64>(name, v, "a number")?;
+        real(name, v, "a number")?;
     }
     canonical::<bool>("admissible", f[9], "true or false")?;
     Ok((ix, iy))
@@ -548,6 +575,22 @@ impl Basins {
 /// [`merge`] checks shards by.
 pub const HEADER_KEY: &str = "saltus.map.header";
 
+/// The metadata key of the checksum of a map's (or shard's) data: [`data_sha256`] of its header
+/// line and its CSV, which [`table_to_text`] and [`csv_to_text`] verify.
+pub const CHECKSUM_KEY: &str = "saltus.map.sha256";
+
+/// The checksum of a map's data: the SHA-256 (lower-case hex) of its header line, a newline and
+/// its CSV (the column names and the cells, as [`crate::table::Table::write_csv`] writes them),
+/// so that a change anywhere in the header or the data changes it. A CSV file and a Parquet
+/// file of one map have the same checksum.
+pub fn data_sha256(header: &str, csv: &str) -> String {
+    let mut bytes = Vec::with_capacity(header.len() + 1 + csv.len());
+    bytes.extend_from_slice(header.as_bytes());
+    bytes.push(b'\n');
+    bytes.extend_from_slice(csv.as_bytes());
+    crate::analysis::map::sha256_hex(&bytes)
+}
+
 /// The types of the columns `columns` (comma-separated) of a map's text, of either kind:
 /// indices, regime codes and periods are counts, the regime and the `;`-separated lists of a
 /// hybrid map ([`crate::analysis::map::COLUMNS`]) are text, `admissible` is a flag, the rest
@@ -568,45 +611,100 @@ fn schema(columns: &str) -> Vec<(&str, crate::table::Kind)> {
         .collect()
 }
 
-/// A map's (or shard's) text, of this model's map or of a hybrid one
-/// ([`crate::analysis::map::to_text`]), as a table: its columns, and its header line in the
-/// metadata under [`HEADER_KEY`]. `file` names the text in errors.
-pub fn text_to_table(file: &str, text: &str) -> Result<crate::table::Table> {
-    let (header, body) = text.split_once('\n').unwrap_or((text, ""));
-    let schema = schema(if header.starts_with(crate::analysis::map::HEADER_PREFIX) {
+/// The columns of the map whose header line is `header`, of either kind.
+fn columns_of(header: &str) -> &'static str {
+    if header.starts_with(crate::analysis::map::HEADER_PREFIX) {
         crate::analysis::map::COLUMNS
     } else {
         COLUMNS
-    });
+    }
+}
+
+/// A map's (or shard's) text, of this model's map or of a hybrid one
+/// ([`crate::analysis::map::to_text`]), as a table: its columns, its header line in the
+/// metadata under [`HEADER_KEY`] and the checksum of both under [`CHECKSUM_KEY`]. A Parquet
+/// file keeps that metadata in its footer, a CSV file in its sidecar JSON (the CLI's). `file`
+/// names the text in errors.
+pub fn text_to_table(file: &str, text: &str) -> Result<crate::table::Table> {
+    let (header, body) = text.split_once('\n').unwrap_or((text, ""));
+    let schema = schema(columns_of(header));
     let mut meta = crate::table::run_metadata("map", &());
     meta.retain(|(k, _)| k != "saltus.config");
     meta.push((HEADER_KEY.into(), header.into()));
-    crate::table::Table::from_csv(file, body, &schema, meta).map_err(|e| match e {
-        // Lines of the body are lines 2, 3, ... of the text.
-        Error::Shard {
-            file,
-            line,
-            problem,
-        } => Error::Shard {
-            file,
-            line: line + 1,
-            problem,
-        },
-        e => e,
-    })
+    let mut table =
+        crate::table::Table::from_csv(file, body, &schema, meta).map_err(|e| match e {
+            // Lines of the body are lines 2, 3, ... of the text.
+            Error::Shard {
+                file,
+                line,
+                problem,
+            } => Error::Shard {
+                file,
+                line: line + 1,
+                problem,
+            },
+            e => e,
+        })?;
+    let sum = data_sha256(header, &table.to_csv());
+    table.metadata.push((CHECKSUM_KEY.into(), sum));
+    Ok(table)
 }
 
-/// The text of a map (or shard) from its table ([`text_to_table`]): the header line from the
-/// metadata, then the table's CSV, which [`merge`] checks as it checks the text.
-pub fn table_to_text(file: &str, table: &crate::table::Table) -> Result<String> {
-    let header = table.meta(HEADER_KEY).ok_or_else(|| {
+/// The header line of a map file's metadata, and its checksum.
+fn header_and_checksum<'m>(file: &str, meta: &'m [(String, String)]) -> Result<(&'m str, &'m str)> {
+    let get = |key: &str| meta.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str());
+    let header = get(HEADER_KEY).ok_or_else(|| {
         shard_error(
             file,
             1,
             format!("not a saltus map shard (no {HEADER_KEY} in the file's metadata)"),
         )
     })?;
-    Ok(format!("{header}\n{}", table.to_csv()))
+    let sum = get(CHECKSUM_KEY).ok_or_else(|| {
+        shard_error(
+            file,
+            1,
+            format!("the file's metadata has no checksum {CHECKSUM_KEY} of its data"),
+        )
+    })?;
+    Ok((header, sum))
+}
+
+fn damaged(file: &str, sum: &str, want: &str) -> Error {
+    shard_error(
+        file,
+        1,
+        format!(
+            "the data do not match their checksum ({CHECKSUM_KEY} {sum}, the data's {want}): the file is damaged or was edited"
+        ),
+    )
+}
+
+/// The text of a map (or shard) from its table ([`text_to_table`], as read from a Parquet
+/// file): the header line from the metadata, then the table's CSV, after checking that the
+/// checksum in the metadata ([`CHECKSUM_KEY`]) is that of the header and the CSV
+/// ([`data_sha256`]). [`merge`] then checks the text in full.
+pub fn table_to_text(file: &str, table: &crate::table::Table) -> Result<String> {
+    let (header, sum) = header_and_checksum(file, &table.metadata)?;
+    let csv = table.to_csv();
+    let want = data_sha256(header, &csv);
+    if want != sum {
+        return Err(damaged(file, sum, &want));
+    }
+    Ok(format!("{header}\n{csv}"))
+}
+
+/// The text of a map (or shard) from a CSV file's bytes `csv` and its metadata `meta` (the
+/// sidecar JSON the CLI writes beside it: [`HEADER_KEY`] and [`CHECKSUM_KEY`]), after checking
+/// that the checksum is that of the header and these exact bytes. [`merge`] then checks the text
+/// in full.
+pub fn csv_to_text(file: &str, csv: &str, meta: &[(String, String)]) -> Result<String> {
+    let (header, sum) = header_and_checksum(file, meta)?;
+    let want = data_sha256(header, csv);
+    if want != sum {
+        return Err(damaged(file, sum, &want));
+    }
+    Ok(format!("{header}\n{csv}"))
 }
 
 /// Computes the basins (in parallel over rows; attractors numbered in row-major order):
