@@ -69,12 +69,19 @@ def test_orbit_matches_cli_and_log_det(grandstand, cli, scenario_path):
     assert np.linalg.det(o["jacobian"]) == pytest.approx(np.exp(o["log_det"]), rel=1e-9)
 
 
-def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path):
+def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path, tmp_path):
     m = saltus.regime_map(("jump_hz", 1.8, 2.2, 4), ("structure_damping", 0.01, 0.04, 3),
                           base=grandstand, transient=50, keep=20)
-    text = cli(["map", "--scenario", scenario_path, "--x", "jump_hz:1.8:2.2:4",
-                "--y", "structure_damping:0.01:0.04:3", "--transient", 50, "--keep", 20])
-    assert m["text"] == text
+    args = ["map", "--scenario", scenario_path, "--x", "jump_hz:1.8:2.2:4",
+            "--y", "structure_damping:0.01:0.04:3", "--transient", 50, "--keep", 20]
+    text = cli(args)
+    # The text is the header line that identifies the run, then the CSV the CLI prints (a plain
+    # CSV, issue #24); the CLI's file keeps the same header line in its sidecar.
+    header, csv = m["text"].split("\n", 1)
+    assert csv == text
+    cli([*args, "--out", tmp_path / "m.csv"])
+    with open(tmp_path / "m.csv.json") as f:
+        assert json.load(f)["saltus.map.header"] == header
     assert m["code"].shape == (3, 4)
 
 
