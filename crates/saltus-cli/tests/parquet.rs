@@ -281,11 +281,12 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
     has_keys(&meta, "map", &["saltus.map.header", "saltus.map.sha256"]);
     let side: serde_json::Value =
         serde_json::from_slice(&std::fs::read(c.with_extension("csv.json")).unwrap()).unwrap();
-    // Every key but the Arrow schema the Parquet writer adds.
-    for (k, v) in meta.iter().filter(|(k, _)| k != "ARROW:schema") {
+    // Every key (but an Arrow schema, which an Arrow writer would add), and no other.
+    let keys: Vec<&(String, String)> = meta.iter().filter(|(k, _)| k != "ARROW:schema").collect();
+    for (k, v) in &keys {
         assert_eq!(side[k.as_str()].as_str(), Some(v.as_str()), "{k}");
     }
-    assert_eq!(side.as_object().unwrap().len(), meta.len() - 1);
+    assert_eq!(side.as_object().unwrap().len(), keys.len());
     // A map of the coupled model (its list columns stay text).
     let (c, q) = both(
         d,
