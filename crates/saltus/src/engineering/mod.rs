@@ -16,6 +16,7 @@
 //! layering test, `tests/layers.rs`).
 
 pub mod assess;
+pub mod identity;
 pub mod jumping;
 pub mod modes;
 pub mod scenario;
