@@ -271,7 +271,7 @@ fn write_assessment(stage: &Path, a: &Assessment, ext: &str) -> Result<Vec<PathB
                     h.rms_wb[i],
                     h.crowd_force_kn[i],
                 ]
-                .map(|v| v.to_string()),
+                .map(saltus::table::float_text),
             )?;
         }
         csv.flush()?;

@@ -344,7 +344,7 @@ pub fn commit_all(outputs: Vec<Pending>) -> Result<()> {
 /// The CSV of a map's text: the text without its header line (the column names, then the
 /// cells), as a CSV file of the map holds it.
 pub fn map_csv(text: &str) -> &str {
-    text.split_once('\n').map_or("", |(_, csv)| csv)
+    saltus::models::jumper_floor::map::csv_of_text(text)
 }
 
 /// The sidecar of a CSV map: `<path>.json` beside it (`map.csv` -> `map.csv.json`).

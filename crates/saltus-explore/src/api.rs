@@ -1044,8 +1044,8 @@ pub fn sweep_download(
     }
 }
 
-/// A download of a finished map: `saltus map --plot` or `--out` (CSV: the map's text; Parquet:
-/// its table with the header in the metadata).
+/// A download of a finished map: `saltus map --plot` or `--out` (CSV: the plain CSV; Parquet:
+/// its table with the header and checksum in the metadata).
 pub fn map_download(d: &MapDone, format: Format, tmp: &Path) -> Result<Option<Vec<u8>>, Failure> {
     let n = d.cells.len();
     if format.figure() {
@@ -1058,7 +1058,13 @@ pub fn map_download(d: &MapDone, format: Format, tmp: &Path) -> Result<Option<Ve
     }
     let text = saltus::models::jumper_floor::map::to_text(&d.cfg, &d.cells);
     match format {
-        Format::Csv => Ok(Some(text.into_bytes())),
+        // The plain CSV of `saltus map --out map.csv` (its sidecar's header is the Parquet
+        // download's metadata).
+        Format::Csv => Ok(Some(
+            saltus::models::jumper_floor::map::csv_of_text(&text)
+                .as_bytes()
+                .to_vec(),
+        )),
         Format::Parquet => {
             let t = saltus::models::jumper_floor::map::text_to_table("map.parquet", &text)?;
             Ok(Some(table_bytes(&t, format)?))

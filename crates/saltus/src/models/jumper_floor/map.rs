@@ -245,6 +245,12 @@ pub fn shard_rows(cfg: &MapConfig, k: usize, n: usize) -> Result<std::ops::Range
 /// The column names of a map's text.
 pub const COLUMNS: &str = "ix,iy,x,y,regime,code,lambda1,f_min,z_max,admissible";
 
+/// The CSV file of a map's text (as [`to_text`] and the merges return it): the text without its
+/// header line, whose identity and checksum a CSV file keeps in its sidecar.
+pub fn csv_of_text(text: &str) -> &str {
+    text.split_once('\n').map_or("", |(_, csv)| csv)
+}
+
 /// A map's (or shard's) text: the header line, the column names and one line per cell, in
 /// row-major order, reals as a CSV writes them ([`float_text`]: `0.0`, not `0`).
 pub fn to_text(cfg: &MapConfig, rows: &[Vec<Cell>]) -> String {
