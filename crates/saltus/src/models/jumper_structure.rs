@@ -563,14 +563,20 @@ impl JumperStructure {
             self.field(&mode, t, x, dx);
             dx[2 * kk + 1]
         };
-        // w'' and w''' on the grid.
-        let (wdd, jerk): (Vec<f64>, Vec<f64>) = (0..=m)
+        // w'' on the grid; w''' only at the ends of the intervals about its local extremes.
+        let wdd: Vec<f64> = (0..=m)
             .map(|j| {
                 let xs = &states[j * n..(j + 1) * n];
                 self.field(&mode, grid[j], xs, &mut dx);
-                (dx[2 * kk + 1], self.w_jerk(&mode, grid[j], xs, &dx))
+                dx[2 * kk + 1]
             })
-            .unzip();
+            .collect();
+        let mut gdx = vec![0.0; n];
+        let mut jerk_on_grid = |j: usize| {
+            let xs = &states[j * n..(j + 1) * n];
+            self.field(&mode, grid[j], xs, &mut gdx);
+            self.w_jerk(&mode, grid[j], xs, &gdx)
+        };
         let mut jx = vec![0.0; n];
         let mut jdx = vec![0.0; n];
         let mut jerk_at = |t: f64| {
@@ -588,7 +594,7 @@ impl JumperStructure {
             } else {
                 continue;
             };
-            let (j0, j1) = (jerk[j - 1], jerk[j + 1]);
+            let (j0, j1) = (jerk_on_grid(j - 1), jerk_on_grid(j + 1));
             let v = if j0 != 0.0 && j1 != 0.0 && (j0 < 0.0) != (j1 < 0.0) {
                 let r = bisect_sign(&mut jerk_at, grid[j - 1], grid[j + 1]);
                 wddot(&mut x, &mut dx, r)
