@@ -213,12 +213,12 @@ fn assess_modes(
     Ok(())
 }
 
-/// Writes the files `fill` makes through [`saltus::reproduce::write_staged`], the staging
+/// Writes the files `fill` makes through [`saltus_report::reproduce::write_staged`], the staging
 /// directory registered so that an interrupt removes it.
 fn write_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<Vec<PathBuf>>) -> Result<()> {
-    let staged = Staged::register(saltus::reproduce::staging_dir(dir));
+    let staged = Staged::register(saltus_report::reproduce::staging_dir(dir));
     let mut failure = None;
-    let written = saltus::reproduce::write_staged(dir, |stage| {
+    let written = saltus_report::reproduce::write_staged(dir, |stage| {
         fill(stage).map_err(|e| {
             let message = format!("{e:#}");
             failure = Some(e);
@@ -278,7 +278,7 @@ fn write_assessment(stage: &Path, a: &Assessment, ext: &str) -> Result<Vec<PathB
         Ok(())
     })?);
     let figure = format!("time_history.{ext}");
-    saltus::plot::assessment(a, &stage.join(&figure))?;
+    saltus_report::plot::assessment(a, &stage.join(&figure))?;
     files.push(stage.join(&figure));
     files.push(write_file(&stage.join("report.md"), |w| {
         w.write_all(a.markdown(Some(&figure)).as_bytes())?;
@@ -362,7 +362,7 @@ fn write_sweep(stage: &Path, s: &Sweep, ext: &str) -> Result<Vec<PathBuf>> {
         Ok(())
     })?);
     let figure = format!("sweep.{ext}");
-    saltus::plot::assessment_sweep(s, &s.parameter, &stage.join(&figure))?;
+    saltus_report::plot::assessment_sweep(s, &s.parameter, &stage.join(&figure))?;
     files.push(stage.join(&figure));
     files.push(write_file(&stage.join("report.md"), |w| {
         w.write_all(s.markdown(Some(&figure)).as_bytes())?;

@@ -393,7 +393,9 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
                 args.base.eta.to_string()
             },
         );
-        crate::output::plot_atomic(path, |p| saltus::plot::bifurcation(&result, &title, p))?;
+        crate::output::plot_atomic(path, |p| {
+            saltus_report::plot::bifurcation(&result, &title, p)
+        })?;
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -516,8 +518,8 @@ fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
     let start = std::time::Instant::now();
     eprintln!("saltus: reproducing the paper into {} ...", dir.display());
     // Written into a staging directory and moved into place at the end; an interrupt removes it.
-    let staged = crate::output::Staged::register(saltus::reproduce::staging_dir(&dir));
-    let report = saltus::reproduce::reproduce(&dir, &Default::default())?;
+    let staged = crate::output::Staged::register(saltus_report::reproduce::staging_dir(&dir));
+    let report = saltus_report::reproduce::reproduce(&dir, &Default::default())?;
     staged.finish(|| Ok(()))?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -734,7 +736,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         )?;
         let title = format!("period-{} branch in {}", args.period, param.name());
         crate::output::plot_atomic(path, |p| {
-            saltus::plot::branches(&cont, Some(&s), param.name(), &title, p)
+            saltus_report::plot::branches(&cont, Some(&s), param.name(), &title, p)
         })?;
     }
     let stdout = std::io::stdout();
@@ -1017,7 +1019,9 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
             cfg.x.n,
             rows.len()
         );
-        crate::output::plot_atomic(path, |p| saltus::plot::regime_map(&cfg, &cells, &title, p))?;
+        crate::output::plot_atomic(path, |p| {
+            saltus_report::plot::regime_map(&cfg, &cells, &title, p)
+        })?;
     }
     Ok(())
 }
@@ -1120,7 +1124,7 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
             "Basins of attraction, Omega = {}, eta = {}",
             params.omega, params.eta
         );
-        crate::output::plot_atomic(path, |p| saltus::plot::basin_map(&b, &title, p))?;
+        crate::output::plot_atomic(path, |p| saltus_report::plot::basin_map(&b, &title, p))?;
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();

@@ -316,7 +316,7 @@ pub fn stage(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Re
 pub fn stage_table(path: &Path, format: Format, table: &saltus::table::Table) -> Result<Pending> {
     match format {
         Format::Parquet => {
-            let bytes = saltus::table::parquet::to_bytes(table)?;
+            let bytes = saltus_report::parquet::to_bytes(table)?;
             stage(path, |w| Ok(w.write_all(&bytes)?))
         }
         _ => stage(path, |w| Ok(table.write_csv(w)?)),
@@ -405,7 +405,7 @@ pub fn read_map(path: &Path) -> Result<String> {
         // (merge reads its shards one at a time, on one thread).
         let hook = std::panic::take_hook();
         std::panic::set_hook(Box::new(|_| {}));
-        let table = saltus::table::parquet::read(file);
+        let table = saltus_report::parquet::read(file);
         std::panic::set_hook(hook);
         let table = table.with_context(fail)?;
         saltus::models::jumper_floor::map::table_to_text(&name, &table).map_err(whole_file)

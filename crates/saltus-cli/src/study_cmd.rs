@@ -3,7 +3,8 @@
 
 use crate::cli::ReproduceArgs;
 use anyhow::Result;
-use saltus::study::{StudyConfig, report};
+use saltus::study::StudyConfig;
+use saltus_report::study as report;
 use std::io::Write;
 
 /// Runs the study into `--out` (default `saltus-resonance`) and prints where the report is and
@@ -27,7 +28,7 @@ pub fn resonance(args: &ReproduceArgs) -> Result<()> {
     );
     let bar = crate::output::progress(cfg.work_units(), "resonance study");
     // Written into a staging directory and moved into place at the end; an interrupt removes it.
-    let staged = crate::output::Staged::register(saltus::reproduce::staging_dir(&dir));
+    let staged = crate::output::Staged::register(saltus_report::reproduce::staging_dir(&dir));
     let written = report::study(&dir, &cfg, &|| bar.inc(1))?;
     staged.finish(|| Ok(()))?;
     bar.finish_and_clear();

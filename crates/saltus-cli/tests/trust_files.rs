@@ -177,7 +177,7 @@ fn bit_flips_in_parquet_shards_never_change_a_merged_value() {
     let read = |p: &Path| -> Result<String, String> {
         let name = p.display().to_string();
         let file = std::fs::File::open(p).map_err(|e| e.to_string())?;
-        let t = saltus::table::parquet::read(file).map_err(|e| format!("{name}: {e}"))?;
+        let t = saltus_report::parquet::read(file).map_err(|e| format!("{name}: {e}"))?;
         table_to_text(&name, &t).map_err(|e| e.to_string())
     };
     let merge = |texts: [String; 2]| -> Result<String, String> {

@@ -951,7 +951,7 @@ fn table_bytes(t: &saltus::table::Table, format: Format) -> Result<Vec<u8>, Fail
             t.write_csv(&mut out).map_err(|e| fail(e.to_string()))?;
             Ok(out)
         }
-        Format::Parquet => Ok(saltus::table::parquet::to_bytes(t)?),
+        Format::Parquet => Ok(saltus_report::parquet::to_bytes(t)?),
         _ => Err(fail("a table is CSV or Parquet".into())),
     }
 }
@@ -965,7 +965,7 @@ fn unsupported(view: &str, format: Format) -> Failure {
 
 /// The bytes of a download of the one-run views (`timeseries`, `phase`, `section`) at the
 /// request's parameters, drawn (figures) into `tmp` (a path ending in the format's extension,
-/// in the output directory). Figures: the CLI's `saltus::plot` functions; data: the samples
+/// in the output directory). Figures: the CLI's `saltus_report::plot` functions; data: the samples
 /// table of `simulate --out run.csv` (or `.parquet`), the Poincare points for the section.
 pub fn run_download(
     view: &str,
@@ -977,17 +977,17 @@ pub fn run_download(
     let title = format!("gamma = {}, Omega = {}, eta = {}", p.gamma, p.omega, p.eta);
     match (view, format.figure()) {
         ("timeseries", true) => {
-            saltus::plot::time_series(&run_of(p)?, &title, tmp)?;
+            saltus_report::plot::time_series(&run_of(p)?, &title, tmp)?;
             Ok(None)
         }
         ("phase", true) => {
-            saltus::plot::phase_portrait(&run_of(p)?, &title, tmp)?;
+            saltus_report::plot::phase_portrait(&run_of(p)?, &title, tmp)?;
             Ok(None)
         }
         ("section", true) => {
             let s = section_of(p)?;
             let pts: Vec<[f64; 2]> = s.poincare.iter().map(|q| q.xy()).collect();
-            saltus::plot::poincare_section(&[("attractor", &pts)], &title, tmp)?;
+            saltus_report::plot::poincare_section(&[("attractor", &pts)], &title, tmp)?;
             Ok(None)
         }
         ("timeseries" | "phase", false) if format == Format::Json => {
@@ -1032,8 +1032,8 @@ pub fn sweep_download(
     );
     if format.figure() {
         match &d.cont {
-            Some(c) => saltus::plot::branches(c, Some(&d.sweep), "eta", &title, tmp)?,
-            None => saltus::plot::bifurcation(&d.sweep, &title, tmp)?,
+            Some(c) => saltus_report::plot::branches(c, Some(&d.sweep), "eta", &title, tmp)?,
+            None => saltus_report::plot::bifurcation(&d.sweep, &title, tmp)?,
         }
         return Ok(None);
     }
@@ -1053,7 +1053,7 @@ pub fn map_download(d: &MapDone, format: Format, tmp: &Path) -> Result<Option<Ve
             "Regimes, gamma = {}, {} x {} points",
             d.cfg.base.gamma, d.cfg.x.n, n
         );
-        saltus::plot::regime_map(&d.cfg, &d.cells, &title, tmp)?;
+        saltus_report::plot::regime_map(&d.cfg, &d.cells, &title, tmp)?;
         return Ok(None);
     }
     let text = saltus::models::jumper_floor::map::to_text(&d.cfg, &d.cells);
@@ -1074,7 +1074,7 @@ pub fn map_download(d: &MapDone, format: Format, tmp: &Path) -> Result<Option<Ve
 }
 
 /// A download of an assessment: `assessment.json` as `saltus assess --out` writes it, the
-/// figure `time_history.svg`/`.png` ([`saltus::plot::assessment`]), the time histories
+/// figure `time_history.svg`/`.png` ([`saltus_report::plot::assessment`]), the time histories
 /// (`time_history.csv`'s columns, as a library table: CSV or Parquet).
 pub fn assess_download(
     d: &AssessDone,
@@ -1084,7 +1084,7 @@ pub fn assess_download(
     let a = &d.0;
     match format {
         Format::Png | Format::Svg => {
-            saltus::plot::assessment(a, tmp)?;
+            saltus_report::plot::assessment(a, tmp)?;
             Ok(None)
         }
         Format::Json => {
@@ -1118,7 +1118,7 @@ pub fn assess_download(
 }
 
 /// A download of an assessment sweep: `sweep.json` as `saltus assess --sweep --out` writes it,
-/// or its figure ([`saltus::plot::assessment_sweep`]).
+/// or its figure ([`saltus_report::plot::assessment_sweep`]).
 pub fn assess_sweep_download(
     d: &AssessSweepDone,
     format: Format,
@@ -1129,7 +1129,7 @@ pub fn assess_sweep_download(
     };
     match format {
         Format::Png | Format::Svg => {
-            saltus::plot::assessment_sweep(s, &s.parameter, tmp)?;
+            saltus_report::plot::assessment_sweep(s, &s.parameter, tmp)?;
             Ok(None)
         }
         Format::Json => {

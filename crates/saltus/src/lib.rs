@@ -25,7 +25,11 @@
 //! | models | [`models::jumper_floor`] (the paper's model, [`bobbing`], [`adversarial`], the paper's records of each analysis), [`models::jumper_structure`] (groups on a structural mode), [`series`] (the crowd engine) |
 //! | analyses | [`analysis`]: runs, orbits, continuation and cascades, Lyapunov spectra, labels, sweeps, maps and basins, [`crisis`], for any model |
 //! | engineering | [`engineering`]: [`units`], [`scenario`], [`typical`], [`jumping`], [`vibration`], [`assess`], [`study`] |
-//! | presentation | [`table`] (CSV, Parquet), `plot` and `reproduce` (feature `plot`) |
+//! | results | [`table`]: the columnar form of every tabular result, and its CSV text (no dependency) |
+//!
+//! Presentation (figures, Parquet files, the reports of `reproduce`, `assess` and the resonance
+//! study) is the crate `saltus-report`, so that this crate has no plotting, font, image or Parquet
+//! dependency.
 //!
 //! [`model`], [`simulate`], [`lyapunov`] and [`poincare`] are the paper's earlier paths, kept
 //! while the layers are completed (issue #21).
@@ -58,11 +62,7 @@ pub mod error;
 pub mod lyapunov;
 pub mod model;
 pub mod models;
-#[cfg(feature = "plot")]
-pub mod plot;
 pub mod poincare;
-#[cfg(feature = "plot")]
-pub mod reproduce;
 pub mod series;
 pub mod simulate;
 pub mod table;

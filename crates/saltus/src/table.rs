@@ -1,6 +1,7 @@
 //! Tables: the columnar form of every tabular output (simulate samples and events, sweeps,
 //! continuation branches, maps, basins), written as CSV here and as Apache Parquet by
-//! [`parquet`] (feature `parquet`).
+//! `saltus_report::parquet` (the crate `saltus-report`, so that this crate needs no Parquet
+//! dependency).
 //!
 //! A [`Table`] is named, typed columns of equal length and key-value metadata (the run's
 //! parameters). Both writers take the same table, so a CSV file and a Parquet file of one run
@@ -20,9 +21,6 @@
 use crate::error::{Error, Result};
 use std::collections::HashMap;
 use std::io::Write;
-
-#[cfg(feature = "parquet")]
-pub mod parquet;
 
 /// The values of one column.
 #[derive(Debug, Clone, PartialEq)]

@@ -4,8 +4,8 @@
 //! layer of that module (the old top-level paths are re-exports of a layer's modules).
 //!
 //! Known exceptions, to be moved (listed so that any new one fails): the paper's records write
-//! their SI tables (`models/jumper_floor/run.rs` uses `units`); the resonance study's report
-//! draws figures (`engineering/study/report.rs`). Top-level modules not yet in a layer are not
+//! their SI tables (`models/jumper_floor/run.rs` uses `units`). Top-level modules not yet in a
+//! layer are not
 //! checked as users.
 
 use std::collections::BTreeSet;
@@ -19,7 +19,6 @@ fn layer_of_module(seg: &str) -> &'static str {
         "analysis" => "analysis",
         "engineering" | "assess" | "jumping" | "scenario" | "study" | "typical" | "units"
         | "vibration" => "engineering",
-        "plot" | "reproduce" => "presentation",
         // The error type and the table (the data of a result, written by presentation) are
         // used by every layer.
         "error" | "Error" | "Result" | "table" => "base",
@@ -34,7 +33,6 @@ fn layer_of_file(rel: &Path) -> &'static str {
         Some("models") => "models",
         Some("analysis") => "analysis",
         Some("engineering") => "engineering",
-        Some("plot.rs") | Some("reproduce.rs") => "presentation",
         _ => "unplaced",
     }
 }
@@ -58,10 +56,7 @@ fn forbidden(layer: &str) -> &'static [&'static str] {
     }
 }
 
-const EXCEPTIONS: &[(&str, &str)] = &[
-    ("models/jumper_floor/run.rs", "engineering"),
-    ("engineering/study/report.rs", "presentation"),
-];
+const EXCEPTIONS: &[(&str, &str)] = &[("models/jumper_floor/run.rs", "engineering")];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {
@@ -141,4 +136,63 @@ fn the_layer_check_finds_a_use() {
         vec!["scenario".to_string(), "units".to_string()]
     );
     assert!(forbidden("analysis").contains(&layer_of_module("scenario")));
+}
+
+/// The presentation layer is the crate `saltus-report`: nothing in the dependency tree of
+/// `saltus` plots, rasterises, loads fonts or writes Parquet. Read from the workspace's
+/// Cargo.lock (the transitive closure of `saltus`'s dependencies there, its dev-dependencies
+/// included; `saltus` has no optional dependency, so this holds its whole tree).
+#[test]
+fn the_library_depends_on_no_plotting_font_image_or_parquet_crate() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../Cargo.lock");
+    let lock = std::fs::read_to_string(&root).unwrap();
+    let mut deps: std::collections::BTreeMap<String, Vec<String>> = Default::default();
+    for pkg in lock.split("[[package]]").skip(1) {
+        let name = pkg
+            .lines()
+            .find_map(|l| l.strip_prefix("name = \""))
+            .map(|n| n.trim_end_matches('"').to_string())
+            .unwrap();
+        let mut list = Vec::new();
+        if let Some(d) = pkg.split("dependencies = [").nth(1) {
+            for l in d.split(']').next().unwrap().lines() {
+                let l = l.trim().trim_end_matches(',').trim_matches('"');
+                if let Some(n) = l.split(' ').next().filter(|n| !n.is_empty()) {
+                    list.push(n.to_string());
+                }
+            }
+        }
+        deps.entry(name).or_default().extend(list);
+    }
+    assert!(deps.contains_key("saltus") && deps.contains_key("saltus-report"));
+    let mut seen = BTreeSet::new();
+    let mut stack = vec!["saltus".to_string()];
+    while let Some(n) = stack.pop() {
+        if seen.insert(n.clone()) {
+            stack.extend(deps.get(&n).cloned().unwrap_or_default());
+        }
+    }
+    let forbidden = |n: &str| {
+        [
+            "plotters", "png", "image", "parquet", "arrow", "font", "ttf", "ab_glyph", "freetype",
+        ]
+        .iter()
+        .any(|f| n.contains(f))
+    };
+    let bad: Vec<&String> = seen.iter().filter(|n| forbidden(n)).collect();
+    assert!(bad.is_empty(), "saltus depends on {bad:?}");
+    // The check sees them where they are: saltus-report's tree has each kind.
+    let mut seen = BTreeSet::new();
+    let mut stack = vec!["saltus-report".to_string()];
+    while let Some(n) = stack.pop() {
+        if seen.insert(n.clone()) {
+            stack.extend(deps.get(&n).cloned().unwrap_or_default());
+        }
+    }
+    for kind in ["plotters", "png", "parquet", "ab_glyph"] {
+        assert!(
+            seen.iter().any(|n| n.contains(kind)),
+            "saltus-report has no {kind}"
+        );
+    }
 }

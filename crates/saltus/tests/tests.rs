@@ -28,7 +28,7 @@ mod robustness;
 mod scenario;
 mod series_oracle;
 mod several_modes;
-mod sweeps_and_plots;
+mod sweeps;
 mod sweeps_auto_transient;
 mod trust;
 mod validation;

@@ -192,30 +192,4 @@ fn configuration_structs_validate_themselves_naming_the_field() {
     };
     let e = saltus::lyapunov::exponents(p, nan, &run).unwrap_err();
     assert_eq!(field(&e), "z0");
-
-    // Reproduce checks its sizes before computing anything (a bad one used to surface only
-    // after the sweeps).
-    use saltus::reproduce::ReproduceConfig;
-    assert!(ReproduceConfig::default().validate().is_ok());
-    let bad: [Spoil<ReproduceConfig>; 5] = [
-        ("sweep_steps", |c| c.sweep_steps = 1),
-        ("periods", |c| c.keep = 0),
-        ("periods", |c| c.section_points = 0),
-        ("basin_points", |c| c.basin_points = 1),
-        ("map grid points", |c| c.map_points = 10_000),
-    ];
-    for (name, spoil) in bad {
-        let mut c = ReproduceConfig::default();
-        spoil(&mut c);
-        let e = c.validate().unwrap_err();
-        assert_eq!(field(&e), name, "{c:?}");
-        let dir = std::env::temp_dir().join(format!("saltus-validate-{}", std::process::id()));
-        assert_eq!(
-            saltus::reproduce::reproduce(&dir, &c)
-                .unwrap_err()
-                .to_string(),
-            e.to_string()
-        );
-        let _ = std::fs::remove_dir_all(&dir);
-    }
 }

@@ -50,8 +50,6 @@
 //! [`verdict`] turns the table of band widths into the answer to Yao et al. (2006)'s finding.
 
 pub mod intervals;
-#[cfg(feature = "plot")]
-pub mod report;
 
 use crate::analysis::classify::{Classified, RunSpec};
 use crate::analysis::continuation::{
@@ -733,7 +731,7 @@ pub fn motion_dlfs(m: &JumperStructure, p: &SweepPoint) -> Result<Vec<f64>> {
 pub const NONPERIODIC_DLF_PERIODS: usize = 32;
 
 /// The grid cell `[midpoint to the previous rate, midpoint to the next]` of point `i`.
-fn cell(rates: &[f64], i: usize) -> Interval {
+pub fn cell(rates: &[f64], i: usize) -> Interval {
     let lo = if i == 0 {
         rates[0]
     } else {

@@ -1,15 +1,15 @@
 //! `reproduce`: regenerates analogues of the paper's Figs 2-9 and tabulates every number the
 //! paper reports against saltus's, saying how each was found.
 
-use crate::bobbing::grazing_eta;
-use crate::error::{Error, Result};
-use crate::model::{Admissibility, Params, State};
-use crate::models::jumper_floor::sweep::{
+use crate::plot;
+use saltus::bobbing::grazing_eta;
+use saltus::error::{Error, Result};
+use saltus::model::{Admissibility, Params, State};
+use saltus::models::jumper_floor::sweep::{
     Direction, Regime, Sweep, SweepConfig, SweepParam, SweepPoint,
 };
-use crate::plot;
-use crate::simulate::{Run, RunConfig, simulate};
-use crate::units::Units;
+use saltus::simulate::{Run, RunConfig, simulate};
+use saltus::units::Units;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -38,8 +38,8 @@ pub struct ReproduceConfig {
     /// Grid points per side of the basin scan at each example amplitude (coexisting
     /// attractors).
     pub census_points: usize,
-    /// Locate the boundary crisis with [`crate::crisis::CrisisConfig::quick`] instead of
-    /// [`crate::crisis::CrisisConfig::standard`] (for tests: under a second instead of about 22 s).
+    /// Locate the boundary crisis with [`saltus::crisis::CrisisConfig::quick`] instead of
+    /// [`saltus::crisis::CrisisConfig::standard`] (for tests: under a second instead of about 22 s).
     pub quick_crisis: bool,
 }
 
@@ -132,17 +132,17 @@ impl ReproduceConfig {
         limit(
             "sweep_steps",
             self.sweep_steps,
-            crate::models::jumper_floor::sweep::MAX_STEPS,
+            saltus::models::jumper_floor::sweep::MAX_STEPS,
         )?;
         limit(
             "basin grid points",
             self.basin_points.saturating_mul(self.basin_points),
-            crate::models::jumper_floor::map::MAX_CELLS,
+            saltus::models::jumper_floor::map::MAX_CELLS,
         )?;
         limit(
             "map grid points",
             self.map_points.saturating_mul(self.map_points),
-            crate::models::jumper_floor::map::MAX_CELLS,
+            saltus::models::jumper_floor::map::MAX_CELLS,
         )
     }
 }
@@ -223,13 +223,13 @@ fn figure(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
 }
 
 /// The amplitude sweep at `omega`: the paper's experiment (both directions, the fixed transient)
-/// or, with `auto`, up only with an automatic transient ([`crate::models::jumper_floor::sweep::AutoTransient`]).
+/// or, with `auto`, up only with an automatic transient ([`saltus::models::jumper_floor::sweep::AutoTransient`]).
 fn amplitude_sweep(
     omega: f64,
     cfg: &ReproduceConfig,
-    auto: Option<crate::models::jumper_floor::sweep::AutoTransient>,
+    auto: Option<saltus::models::jumper_floor::sweep::AutoTransient>,
 ) -> Result<Sweep> {
-    crate::models::jumper_floor::sweep::sweep_with(
+    saltus::models::jumper_floor::sweep::sweep_with(
         &SweepConfig {
             param: SweepParam::Eta,
             from: 0.0,
@@ -297,12 +297,12 @@ fn inadmissible_from(s: &Sweep) -> Option<f64> {
 /// What continuation finds at one frequency: the grazing, folds and the cascade.
 #[derive(Debug, Clone, Default)]
 struct Cascade {
-    continuation: Option<crate::models::jumper_floor::continuation::Continuation>,
+    continuation: Option<saltus::models::jumper_floor::continuation::Continuation>,
     grazing: Option<f64>,
     folds: Vec<f64>,
     /// The cascade as continuation assembles it: level by level on the branch born at the
     /// previous doubling, why it stops, and the doublings of other families.
-    cascade: Option<crate::models::jumper_floor::continuation::Cascade>,
+    cascade: Option<saltus::models::jumper_floor::continuation::Cascade>,
     /// Why the continuation could not be run, if it could not.
     failure: Option<String>,
 }
@@ -311,7 +311,7 @@ struct Cascade {
 /// five doublings deep (to the period-32 branch, whose doubling is the sixth level); each branch
 /// born at a doubling is followed to its own first doubling.
 fn cascade(omega: f64) -> Cascade {
-    use crate::models::jumper_floor::continuation::{
+    use saltus::models::jumper_floor::continuation::{
         BifurcationKind, ContinuationConfig, continue_orbit,
     };
     let failed = |why: String| Cascade {
@@ -322,7 +322,7 @@ fn cascade(omega: f64) -> Cascade {
         Ok(p) => p,
         Err(e) => return failed(e.to_string()),
     };
-    let Some(start) = crate::bobbing::steady_state(&base, 0.0) else {
+    let Some(start) = saltus::bobbing::steady_state(&base, 0.0) else {
         return failed("no steady bobbing state to start from".into());
     };
     let cfg = ContinuationConfig {
@@ -394,8 +394,8 @@ struct Found {
 /// its points (its extremes and admissibility).
 fn census(eta: f64, points: usize, periods: u64) -> Result<Vec<Found>> {
     let params = Params::new(GAMMA, 0.9, eta)?;
-    let b = crate::models::jumper_floor::map::basins(
-        &crate::models::jumper_floor::map::BasinConfig {
+    let b = saltus::models::jumper_floor::map::basins(
+        &saltus::models::jumper_floor::map::BasinConfig {
             params,
             z: (-4.0, 4.0, points),
             zdot: (-8.0, 8.0, points),
@@ -419,7 +419,7 @@ fn census(eta: f64, points: usize, periods: u64) -> Result<Vec<Found>> {
             // Labelled by the long run: a set that looked chaotic for the basin scan's 200
             // periods may settle onto an orbit.
             Ok(Found {
-                label: crate::lyapunov::classify_run(&run).label(),
+                label: saltus::lyapunov::classify_run(&run).label(),
                 share: a.count as f64 / total,
                 f_min: s.f_min,
                 z_max: s.z_max,
@@ -493,12 +493,12 @@ fn onset_scan(acc: f64, periods: u64) -> Result<Option<(f64, f64, f64, f64)>> {
         &RunConfig::poincare_only(2000, 1, Admissibility::default(), 1e-6),
     )?;
     let start = settle.poincare[0];
-    let runs = crate::lyapunov::exponents_at(
+    let runs = saltus::lyapunov::exponents_at(
         &params,
         State::new(0.0, start.z, start.zdot)?,
         &RunConfig::poincare_only(periods / 10, periods, Admissibility::default(), 1e-6),
     )?;
-    Ok(crate::lyapunov::first_positive(&runs).map(|e| {
+    Ok(saltus::lyapunov::first_positive(&runs).map(|e| {
         (
             e.params.eta,
             e.exponents_per_period[0],
@@ -508,8 +508,8 @@ fn onset_scan(acc: f64, periods: u64) -> Result<Option<(f64, f64, f64, f64)>> {
     }))
 }
 
-/// The report's section on the explosion at Omega = 0.9, from [`crate::crisis::locate_explosion`].
-fn crisis_section(c: &crate::crisis::CrisisReport) -> String {
+/// The report's section on the explosion at Omega = 0.9, from [`saltus::crisis::locate_explosion`].
+fn crisis_section(c: &saltus::crisis::CrisisReport) -> String {
     let k = &c.config;
     let table: String = c
         .escapes
@@ -732,7 +732,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                     amplitude_sweep(
                         0.9,
                         cfg,
-                        Some(crate::models::jumper_floor::sweep::AutoTransient::default()),
+                        Some(saltus::models::jumper_floor::sweep::AutoTransient::default()),
                     )
                 },
             )
@@ -867,7 +867,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             plot::bifurcation(s, &format!("Omega = {w}, gamma = {GAMMA}"), p)
         })?;
         files.push(path);
-        let levels = |v: &[crate::models::jumper_floor::continuation::Bifurcation]| {
+        let levels = |v: &[saltus::models::jumper_floor::continuation::Bifurcation]| {
             if v.is_empty() {
                 "none".to_string()
             } else {
@@ -1027,8 +1027,8 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         k = cfg.basin_transient / 10
     );
     for (i, eta) in [2.405, 2.41, 2.415].into_iter().enumerate() {
-        let b = crate::models::jumper_floor::map::basins(
-            &crate::models::jumper_floor::map::BasinConfig {
+        let b = saltus::models::jumper_floor::map::basins(
+            &saltus::models::jumper_floor::map::BasinConfig {
                 params: Params::new(GAMMA, 0.9, eta)?,
                 z: (-6.0, 6.0, cfg.basin_points),
                 zdot: (-6.0, 6.0, cfg.basin_points),
@@ -1074,12 +1074,12 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     // The explosion as a boundary crisis: escape times of the small attractor, and the lower
     // end of the large one by sweeping down from it.
     let crisis_cfg = if cfg.quick_crisis {
-        crate::crisis::CrisisConfig::quick()
+        saltus::crisis::CrisisConfig::quick()
     } else {
-        crate::crisis::CrisisConfig::standard()
+        saltus::crisis::CrisisConfig::standard()
     };
-    let floor = crate::models::jumper_floor::JumperFloor::new(Params::new(GAMMA, 0.9, 2.41)?)?;
-    let crisis = match crate::crisis::locate_explosion(&floor, &crisis_cfg) {
+    let floor = saltus::models::jumper_floor::JumperFloor::new(Params::new(GAMMA, 0.9, 2.41)?)?;
+    let crisis = match saltus::crisis::locate_explosion(&floor, &crisis_cfg) {
         Ok(c) => {
             let _ = writeln!(md, "{}", crisis_section(&c));
             Some(c)
@@ -1092,14 +1092,14 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         }
     };
     let crisis_bracket = crisis.as_ref().and_then(|c| c.crisis);
-    let map_cfg = crate::models::jumper_floor::map::MapConfig {
-        x: crate::models::jumper_floor::map::Axis {
+    let map_cfg = saltus::models::jumper_floor::map::MapConfig {
+        x: saltus::models::jumper_floor::map::Axis {
             param: SweepParam::Omega,
             from: 0.5,
             to: 1.5,
             n: cfg.map_points,
         },
-        y: crate::models::jumper_floor::map::Axis {
+        y: saltus::models::jumper_floor::map::Axis {
             param: SweepParam::Eta,
             from: 0.0,
             to: 3.0,
@@ -1112,7 +1112,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         admissibility: Admissibility::default(),
         tolerance: 1e-6,
     };
-    let rows = crate::models::jumper_floor::map::compute_rows(&map_cfg, 0..map_cfg.y.n, &|| {})?;
+    let rows = saltus::models::jumper_floor::map::compute_rows(&map_cfg, 0..map_cfg.y.n, &|| {})?;
     let path = dir.join("regime-map.png");
     figure(&path, |p| {
         plot::regime_map(
@@ -1129,7 +1129,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
          Lyapunov exponent; chaotic above lambda1 = {} per period), with the closed-form grazing \
          curve and the admissibility boundary f = -5. Near resonance at high amplitude there is no \
          stable period-1 jumping, as the paper concludes.\n\n![map](regime-map.png)\n",
-        crate::analysis::classify::CHAOS_THRESHOLD,
+        saltus::analysis::classify::CHAOS_THRESHOLD,
         n = cfg.map_points
     );
 
@@ -1234,7 +1234,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 "continuation of the period-1 orbit (Newton with the exact Jacobian), the multiplier crossing -1 located to 1e-10; the sweep changes label {} with the paper's 200-period transient, and {} with an automatic one (run on until the Poincare points have converged or the largest exponent has settled, up to {} periods)",
                 fmt_bracket(pd_bracket),
                 fmt_bracket(pd_bracket_auto),
-                crate::models::jumper_floor::sweep::DEFAULT_AUTO_CAP
+                saltus::models::jumper_floor::sweep::DEFAULT_AUTO_CAP
             ),
             why: "agrees to the paper's two decimals; with the fixed transient the sweep labels P2 early because near the doubling the orbit converges too slowly (its multiplier is near -1)".into(),
         },

@@ -1,11 +1,11 @@
-//! Sweeps, plots and the reproduce report.
+//! The figures of the paper's analyses (PNG and SVG) and the reproduce report.
 
 use saltus::bobbing::grazing_eta;
 use saltus::model::{Admissibility, Params};
-use saltus::models::jumper_floor::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
-use saltus::plot;
-use saltus::reproduce::{ReproduceConfig, reproduce};
+use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam, sweep};
 use saltus::simulate::{RunConfig, simulate};
+use saltus_report::plot;
+use saltus_report::reproduce::{ReproduceConfig, reproduce};
 
 fn eta_sweep(from: f64, to: f64, steps: usize, direction: Direction) -> SweepConfig {
     SweepConfig {
@@ -19,63 +19,6 @@ fn eta_sweep(from: f64, to: f64, steps: usize, direction: Direction) -> SweepCon
         keep: 100,
         admissibility: Admissibility::default(),
         tolerance: 1e-6,
-    }
-}
-
-#[test]
-fn the_bobbing_to_jumping_transition_brackets_the_exact_grazing_value() {
-    let s = sweep(&eta_sweep(0.30, 0.34, 41, Direction::Up), &|| {}).unwrap();
-    let t = s
-        .transitions
-        .iter()
-        .find(|t| t.from == "bobbing")
-        .expect("a transition out of bobbing");
-    let g = grazing_eta(0.9, 0.1).unwrap();
-    assert!(t.between[0] <= g && g <= t.between[1], "{t:?} vs {g}");
-    assert!(t.between[1] - t.between[0] <= 0.001 + 1e-12);
-}
-
-#[test]
-fn period_labels_in_the_p2_and_p4_windows() {
-    // Between the doublings at 1.583 and 1.942 (exact, from the multipliers) the motion is P2;
-    // between 1.942 and 1.989 it is P4, and again in the window around 2.3.
-    for (from, to, n) in [(1.65, 1.85, 2), (1.955, 1.975, 4), (2.29, 2.31, 4)] {
-        let s = sweep(&eta_sweep(from, to, 11, Direction::Up), &|| {}).unwrap();
-        for p in &s.up {
-            assert_eq!(p.regime, Regime::Periodic(n), "eta {}", p.value);
-        }
-    }
-}
-
-#[test]
-fn both_directions_give_the_same_bytes_at_any_thread_count() {
-    let config = eta_sweep(2.3, 2.5, 21, Direction::Both);
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let a = one.install(|| sweep(&config, &|| {}).unwrap());
-    let b = sweep(&config, &|| {}).unwrap();
-    assert_eq!(format!("{a:?}"), format!("{b:?}"));
-    assert_eq!(a.up.len(), 21);
-    assert_eq!(a.down.len(), 21);
-    assert!(a.down.windows(2).all(|w| w[0].value > w[1].value));
-}
-
-#[test]
-fn bad_sweep_ranges_are_rejected() {
-    for (from, to, steps) in [
-        (1.0, 0.5, 10),
-        (0.0, 1.0, 0),
-        (0.0, 1.0, 1),
-        (f64::NAN, 1.0, 10),
-        (0.0, f64::INFINITY, 10),
-        (-1.0, 1.0, 10),
-    ] {
-        assert!(
-            sweep(&eta_sweep(from, to, steps, Direction::Up), &|| {}).is_err(),
-            "{from} {to} {steps}"
-        );
     }
 }
 
@@ -270,26 +213,6 @@ fn the_report_holds_every_number_of_the_paper() {
     assert!(report.files.len() >= 13);
 }
 
-#[test]
-fn sweeps_use_the_lyapunov_classification() {
-    // In the chaotic bands (where a 20 000-period run finds a positive exponent, see
-    // chaos_and_maps) a sweep with enough kept periods labels the values chaotic.
-    for (from, to) in [(2.2, 2.201), (2.9, 2.901)] {
-        let mut config = eta_sweep(from, to, 2, Direction::Up);
-        config.keep = 2000;
-        let s = sweep(&config, &|| {}).unwrap();
-        for p in &s.up {
-            assert!(p.lambda1 > 0.0, "eta {}: {}", p.value, p.lambda1);
-            assert_eq!(p.regime, Regime::Chaotic, "eta {}", p.value);
-        }
-    }
-    let s = sweep(&eta_sweep(1.7, 1.8, 3, Direction::Up), &|| {}).unwrap();
-    assert!(
-        s.up.iter()
-            .all(|p| p.lambda1 < 0.0 && p.regime == Regime::Periodic(2))
-    );
-}
-
 /// `reproduce` writes into a hidden staging directory and puts the files in place at the end, so
 /// an interrupted run never leaves a directory that looks complete. Into a new (nested)
 /// directory the staging directory is renamed; into one that holds other files the files are
@@ -352,4 +275,39 @@ fn reproduce_puts_its_files_in_place_only_at_the_end() {
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&root);
+}
+
+/// The field an error names: the parameter of `InvalidParameter`, the `what` of the others.
+fn field(e: &saltus::Error) -> &'static str {
+    match e {
+        saltus::Error::InvalidParameter { name, .. } => name,
+        saltus::Error::TooLarge { what, .. } | saltus::Error::Zero { what } => what,
+        other => panic!("not a validation error: {other:?}"),
+    }
+}
+
+/// A field a case should be refused for, and how the case spoils a valid configuration.
+type Spoil<C> = (&'static str, fn(&mut C));
+
+/// Reproduce checks its sizes before computing anything (a bad one used to surface only after
+/// the sweeps), naming the field.
+#[test]
+fn reproduce_refuses_bad_sizes_before_any_work() {
+    assert!(ReproduceConfig::default().validate().is_ok());
+    let bad: [Spoil<ReproduceConfig>; 5] = [
+        ("sweep_steps", |c| c.sweep_steps = 1),
+        ("periods", |c| c.keep = 0),
+        ("periods", |c| c.section_points = 0),
+        ("basin_points", |c| c.basin_points = 1),
+        ("map grid points", |c| c.map_points = 10_000),
+    ];
+    for (name, spoil) in bad {
+        let mut c = ReproduceConfig::default();
+        spoil(&mut c);
+        let e = c.validate().unwrap_err();
+        assert_eq!(field(&e), name, "{c:?}");
+        let dir = std::env::temp_dir().join(format!("saltus-validate-{}", std::process::id()));
+        assert_eq!(reproduce(&dir, &c).unwrap_err().to_string(), e.to_string());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

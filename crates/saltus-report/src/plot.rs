@@ -2,13 +2,13 @@
 //! SVG (by the file's extension), drawn with plotters and a bundled DejaVu Sans font, so no
 //! system font is needed.
 
-use crate::error::{Error, Result};
-use crate::model::Phase;
-use crate::models::jumper_floor::sweep::Sweep;
-use crate::simulate::Run;
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use saltus::error::{Error, Result};
+use saltus::model::Phase;
+use saltus::models::jumper_floor::sweep::Sweep;
+use saltus::simulate::Run;
 use std::path::Path;
 use std::sync::Once;
 
@@ -674,7 +674,7 @@ where
 /// every point of a period-`n` orbit), stable solid and unstable dashed, over the Poincare
 /// points of a brute-force sweep if given, with the located bifurcations marked.
 pub fn branches(
-    cont: &crate::models::jumper_floor::continuation::Continuation,
+    cont: &saltus::models::jumper_floor::continuation::Continuation,
     sweep: Option<&Sweep>,
     name: &str,
     title: &str,
@@ -689,7 +689,7 @@ pub fn branches(
 
 fn draw_branches<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    cont: &crate::models::jumper_floor::continuation::Continuation,
+    cont: &saltus::models::jumper_floor::continuation::Continuation,
     sweep: Option<&Sweep>,
     name: &str,
     title: &str,
@@ -697,8 +697,8 @@ fn draw_branches<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    use crate::analysis::section::map_n;
-    use crate::models::jumper_floor::JumperFloor;
+    use saltus::analysis::section::map_n;
+    use saltus::models::jumper_floor::JumperFloor;
     root.fill(&WHITE)?;
     // Every point of each orbit: iterate the map through its period.
     let mut curves: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
@@ -800,14 +800,14 @@ where
 }
 
 fn cont_params(
-    cont: &crate::models::jumper_floor::continuation::Continuation,
+    cont: &saltus::models::jumper_floor::continuation::Continuation,
     value: f64,
-) -> Result<crate::model::Params> {
+) -> Result<saltus::model::Params> {
     cont.config.param.apply(cont.config.base, value)
 }
 
-fn regime_colour(r: &crate::analysis::classify::Classified) -> (RGBColor, String) {
-    use crate::analysis::classify::Classified;
+fn regime_colour(r: &saltus::analysis::classify::Classified) -> (RGBColor, String) {
+    use saltus::analysis::classify::Classified;
     match r {
         Classified::Bobbing => (RGBColor(190, 190, 190), "bobbing".into()),
         Classified::Airborne => (RGBColor(188, 189, 34), "airborne (no contact)".into()),
@@ -824,8 +824,8 @@ fn regime_colour(r: &crate::analysis::classify::Classified) -> (RGBColor, String
 /// A regime map: each grid point coloured by its regime, the closed-form grazing curve where one
 /// axis is `eta`, and black dots on the admissibility boundary (`f >= f_limit` on one side).
 pub fn regime_map(
-    cfg: &crate::models::jumper_floor::map::MapConfig,
-    rows: &[Vec<crate::models::jumper_floor::map::Cell>],
+    cfg: &saltus::models::jumper_floor::map::MapConfig,
+    rows: &[Vec<saltus::models::jumper_floor::map::Cell>],
     title: &str,
     path: &Path,
 ) -> Result<()> {
@@ -838,14 +838,14 @@ pub fn regime_map(
 
 fn draw_regime_map<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    cfg: &crate::models::jumper_floor::map::MapConfig,
-    rows: &[Vec<crate::models::jumper_floor::map::Cell>],
+    cfg: &saltus::models::jumper_floor::map::MapConfig,
+    rows: &[Vec<saltus::models::jumper_floor::map::Cell>],
     title: &str,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    use crate::model::SweepParam;
+    use saltus::model::SweepParam;
     root.fill(&WHITE)?;
     let (x0, x1, y0, y1) = (cfg.x.from, cfg.x.to, cfg.y.from, cfg.y.to);
     let (dx, dy) = (
@@ -882,7 +882,7 @@ where
         }
     }
     // Admissibility boundary.
-    let grid: std::collections::HashMap<(usize, usize), &crate::models::jumper_floor::map::Cell> =
+    let grid: std::collections::HashMap<(usize, usize), &saltus::models::jumper_floor::map::Cell> =
         rows.iter().flatten().map(|c| ((c.ix, c.iy), c)).collect();
     let edge = rows.iter().flatten().filter(|c| {
         [(c.ix + 1, c.iy), (c.ix, c.iy + 1)]
@@ -909,7 +909,7 @@ where
                     SweepParam::Gamma => (cfg.base.omega, v),
                     SweepParam::Eta => return None,
                 };
-                let g = crate::bobbing::grazing_eta(omega, gamma).ok()?;
+                let g = saltus::bobbing::grazing_eta(omega, gamma).ok()?;
                 let (lo, hi) = if is_x { (y0, y1) } else { (x0, x1) };
                 (g >= lo && g <= hi).then_some(if is_x { (v, g) } else { (g, v) })
             })
@@ -931,7 +931,7 @@ where
 
 /// A basin plot: each initial condition `(z, z')` coloured by the attractor it goes to.
 pub fn basin_map(
-    b: &crate::models::jumper_floor::map::Basins,
+    b: &saltus::models::jumper_floor::map::Basins,
     title: &str,
     path: &Path,
 ) -> Result<()> {
@@ -944,7 +944,7 @@ pub fn basin_map(
 
 fn draw_basins<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    b: &crate::models::jumper_floor::map::Basins,
+    b: &saltus::models::jumper_floor::map::Basins,
     title: &str,
 ) -> DrawResult
 where
@@ -1003,9 +1003,9 @@ where
 // The assessment (`saltus assess`).
 // ---------------------------------------------------------------------------------------------
 
-/// The colour and legend of a regime label of [`crate::assess::RegimeReport`].
+/// The colour and legend of a regime label of [`saltus::assess::RegimeReport`].
 fn label_colour(label: &str) -> (RGBColor, String) {
-    use crate::analysis::classify::Classified;
+    use saltus::analysis::classify::Classified;
     let c = match label {
         "bobbing" => Classified::Bobbing,
         "airborne" => Classified::Airborne,
@@ -1055,7 +1055,7 @@ fn envelope(x: &[f64], y: &[f64], bins: usize) -> Vec<(f64, f64)> {
 /// The time histories of an assessment: structure displacement (mm), acceleration (m/s^2) with
 /// its 1-s running RMS (Wb) and the RMS limit, the acceleration's waveform over a few seconds
 /// about its peak, and the crowd's force on the structure (kN).
-pub fn assessment(a: &crate::assess::Assessment, path: &Path) -> Result<()> {
+pub fn assessment(a: &saltus::assess::Assessment, path: &Path) -> Result<()> {
     render(
         path,
         |root| draw_assessment(root, a),
@@ -1065,13 +1065,13 @@ pub fn assessment(a: &crate::assess::Assessment, path: &Path) -> Result<()> {
 
 fn draw_assessment<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    a: &crate::assess::Assessment,
+    a: &saltus::assess::Assessment,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    use crate::assess::Quantity;
-    use crate::vibration::Weighting;
+    use saltus::assess::Quantity;
+    use saltus::vibration::Weighting;
     root.fill(&WHITE)?;
     let h = &a.histories;
     let subtitle = format!("structure response, jumping at {:.3} Hz", a.rate_hz);
@@ -1231,7 +1231,7 @@ where
 /// Returns whether any was drawn.
 fn resonance_lines<'a, DB: DrawingBackend + 'a>(
     c: &mut Chart<'a, DB>,
-    s: &crate::assess::Sweep,
+    s: &saltus::assess::Sweep,
     x0: f64,
     x1: f64,
     hi: f64,
@@ -1271,7 +1271,7 @@ fn mix_white(c: RGBColor, alpha: f64) -> RGBColor {
 
 /// An assessment sweep: the largest 1-s running RMS acceleration (Wb and unweighted) with the
 /// limit, and group 1's DLFs and drop-out ratio, against the parameter, with the regime shaded.
-pub fn assessment_sweep(s: &crate::assess::Sweep, x_label: &str, path: &Path) -> Result<()> {
+pub fn assessment_sweep(s: &saltus::assess::Sweep, x_label: &str, path: &Path) -> Result<()> {
     render(
         path,
         |root| draw_assessment_sweep(root, s, x_label),
@@ -1281,14 +1281,14 @@ pub fn assessment_sweep(s: &crate::assess::Sweep, x_label: &str, path: &Path) ->
 
 fn draw_assessment_sweep<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    s: &crate::assess::Sweep,
+    s: &saltus::assess::Sweep,
     x_label: &str,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    use crate::assess::Quantity;
-    use crate::vibration::Weighting;
+    use saltus::assess::Quantity;
+    use saltus::vibration::Weighting;
     root.fill(&WHITE)?;
     let x_label = sweep_axis_label(x_label);
     let x_label = x_label.as_str();

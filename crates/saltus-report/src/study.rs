@@ -2,13 +2,13 @@
 //! row per case and resonance) and PNG figures, written into a staging directory and moved
 //! into place at the end as [`crate::reproduce::reproduce`] does.
 
-use super::intervals::Interval;
-use super::{Case, Metric, Study, StudyConfig, Trend, run};
-use crate::analysis::continuation::BifurcationKind;
-use crate::error::{Error, Result};
 use crate::plot::{DrawResult, render};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use saltus::analysis::continuation::BifurcationKind;
+use saltus::engineering::study::intervals::Interval;
+use saltus::engineering::study::{Case, Metric, Study, StudyConfig, Trend, run};
+use saltus::error::{Error, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -464,8 +464,8 @@ fn md_trends(md: &mut String, s: &Study) {
          sweeps', smaller is worse). A trend holds along a row or column when no step makes \
          things worse by more than {} Hz / {} (the tolerances `TREND_TOL_HZ`, \
          `TREND_TOL_RATIO`).\n",
-        super::TREND_TOL_HZ,
-        super::TREND_TOL_RATIO
+        saltus::engineering::study::TREND_TOL_HZ,
+        saltus::engineering::study::TREND_TOL_RATIO
     );
     for t in &s.trends {
         let _ = writeln!(
@@ -680,7 +680,7 @@ where
         for (pts, (lo, hi)) in [(&c.up, (0.30, 0.50)), (&c.down, (0.05, 0.25))] {
             let rates: Vec<f64> = pts.iter().map(|p| p.rate_hz).collect();
             for (i, p) in pts.iter().enumerate() {
-                let cell = super::cell(&rates, i);
+                let cell = saltus::engineering::study::cell(&rates, i);
                 chart.draw_series(std::iter::once(Rectangle::new(
                     [(cell.from, y0 + lo), (cell.to, y0 + hi)],
                     regime_colour(&p.regime).filled(),

@@ -1,4 +1,4 @@
-//! Tables as Apache Parquet files (feature `parquet`): one column per [`Table`] column, of the
+//! Tables as Apache Parquet files: one column per [`Table`] column, of the
 //! Parquet type of its values (`DOUBLE`, `INT64` marked unsigned, `BOOLEAN`, `BYTE_ARRAY`
 //! marked UTF-8; only an optional float column may hold nulls), the table's metadata in the
 //! file's key-value metadata, Snappy-compressed pages, one row group per million rows.
@@ -10,8 +10,6 @@
 //! The bytes depend on the table only: the writer's `created_by` is `saltus <version>` and
 //! nothing else (no time, no host) goes into the file.
 
-use super::{Labels, Table, Values};
-use crate::error::{Error, Result};
 use parquet::basic::{Compression, LogicalType, Repetition, Type as Physical};
 use parquet::column::reader::ColumnReader;
 use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
@@ -20,6 +18,8 @@ use parquet::file::properties::WriterProperties;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
+use saltus::error::{Error, Result};
+use saltus::table::{Labels, Table, Values};
 use std::io::Write;
 use std::sync::Arc;
 

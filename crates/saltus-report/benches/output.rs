@@ -86,11 +86,10 @@ fn output(c: &mut Criterion) {
             black_box(buf.len())
         })
     });
-    #[cfg(feature = "parquet")]
     group.bench_function("parquet_to_memory", |b| {
         b.iter(|| {
             black_box(
-                saltus::table::parquet::to_bytes(&s.table().unwrap())
+                saltus_report::parquet::to_bytes(&s.table().unwrap())
                     .unwrap()
                     .len(),
             )
