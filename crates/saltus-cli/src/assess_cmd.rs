@@ -1,12 +1,12 @@
-//! `saltus assess SCENARIO`: the engineer's assessment of a scenario ([`saltus::assess`]), and
+//! `saltus assess SCENARIO`: the engineer's assessment of a scenario ([`saltus::engineering::assess`]), and
 //! its sweeps over a parameter (`--sweep NAME:FROM:TO:N`). The report, figures and data go to
 //! `--out DIR` through a staging directory moved into place at the end; a summary goes to stdout.
 
 use crate::cli::AssessArgs;
 use crate::output::{Staged, check_dir_target, progress};
 use anyhow::{Context, Result, bail};
-use saltus::assess::{AssessOptions, Assessment, Limit, Sweep, assess, sweep};
-use saltus::scenario::Scenario;
+use saltus::engineering::assess::{AssessOptions, Assessment, Limit, Sweep, assess, sweep};
+use saltus::engineering::scenario::Scenario;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

@@ -1,10 +1,10 @@
 //! `saltus calibrate`: the actuator amplitude that gives a person the jump the user knows (a
 //! contact ratio, a jump height or the DLFs of design guidance) on a rigid floor
-//! ([`saltus::jumping::calibrate`]), reported in SI units beside the non-dimensional values.
+//! ([`saltus::engineering::jumping::calibrate`]), reported in SI units beside the non-dimensional values.
 
 use crate::cli::CalibrateArgs;
 use anyhow::{Result, bail};
-use saltus::jumping::{CalibrateOptions, Calibration, Target, calibrate_with};
+use saltus::engineering::jumping::{CalibrateOptions, Calibration, Target, calibrate_with};
 use serde::Serialize;
 use std::io::Write;
 

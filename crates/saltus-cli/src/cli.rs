@@ -216,8 +216,8 @@ impl ModelOrScenarioArgs {
 
 impl BaseArgs {
     /// As parameters, unvalidated (the varied one is overwritten before use).
-    pub fn params(&self) -> saltus::model::Params {
-        saltus::model::Params {
+    pub fn params(&self) -> saltus::models::jumper_floor::model::Params {
+        saltus::models::jumper_floor::model::Params {
             gamma: self.gamma,
             omega: self.omega,
             eta: self.eta,
@@ -283,7 +283,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 80.0)]
     pub mass: f64,
     /// Gravitational acceleration in m/s^2 (units layer).
-    #[arg(long, default_value_t = saltus::units::STANDARD_GRAVITY)]
+    #[arg(long, default_value_t = saltus::engineering::units::STANDARD_GRAVITY)]
     pub g: f64,
     /// Admissibility: smallest contact force f (compression is negative).
     #[arg(long, default_value_t = -5.0)]
@@ -681,7 +681,7 @@ pub struct CalibrateArgs {
     #[arg(long, value_delimiter = ',')]
     pub dlfs: Option<Vec<f64>>,
     /// Gravitational acceleration, m/s^2.
-    #[arg(long, default_value_t = saltus::units::STANDARD_GRAVITY)]
+    #[arg(long, default_value_t = saltus::engineering::units::STANDARD_GRAVITY)]
     pub g: f64,
     /// Print JSON.
     #[arg(long)]

@@ -7,10 +7,12 @@ use crate::cli::{
 use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
 use crate::scenario_analyses as sa;
 use anyhow::Result;
-use saltus::bobbing::grazing_eta;
-use saltus::model::{Admissibility, Params, State};
-use saltus::simulate::{Run, RunConfig, simulate};
-use saltus::units::{SiSummary, Units};
+use saltus::analysis::simulate::Admissibility;
+use saltus::analysis::simulate::RunConfig;
+use saltus::engineering::units::{SiSummary, Units};
+use saltus::models::jumper_floor::bobbing::grazing_eta;
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::run::{Run, simulate};
 use serde::Serialize;
 use std::io::Write;
 
@@ -145,7 +147,7 @@ struct SimulateSummary<'a> {
     z_max: f64,
     jump_height: f64,
     flight_fraction: f64,
-    admissible: &'a saltus::simulate::AdmissibilityReport,
+    admissible: &'a saltus::analysis::simulate::AdmissibilityReport,
     grazing_eta: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     si: Option<SiSummary>,
@@ -153,7 +155,7 @@ struct SimulateSummary<'a> {
 
 fn summary_of<'a>(run: &'a Run, units: Option<&Units>) -> Result<SimulateSummary<'a>> {
     let s = &run.summary;
-    let regime = saltus::lyapunov::classify_run(run);
+    let regime = saltus::models::jumper_floor::lyapunov::classify_run(run);
     Ok(SimulateSummary {
         params: run.params,
         initial: run.initial,
@@ -411,7 +413,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             f_max: f64,
             z_max: f64,
             jump_height: f64,
-            admissible: &'a saltus::simulate::AdmissibilityReport,
+            admissible: &'a saltus::analysis::simulate::AdmissibilityReport,
             transient_used: u64,
             settled: bool,
             transient_end: saltus::models::jumper_floor::sweep::TransientEnd,
@@ -540,8 +542,8 @@ fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
 
 /// The 2-D model's `--param`: eta, omega or gamma, refused as clap refused the names it did not
 /// take before `--param` took any name with `--scenario` (the same line, exit status 2).
-fn param_2d(name: &str) -> Result<saltus::model::SweepParam> {
-    use saltus::model::SweepParam;
+fn param_2d(name: &str) -> Result<saltus::models::jumper_floor::model::SweepParam> {
+    use saltus::models::jumper_floor::model::SweepParam;
     match name {
         "eta" => Ok(SweepParam::Eta),
         "omega" => Ok(SweepParam::Omega),
@@ -578,7 +580,7 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
     })?;
     let seq = saltus::models::jumper_floor::orbit::sequence(params, orbit.x, args.period)?;
     let e = saltus::models::jumper_floor::orbit::extremes(params, orbit.x, args.period)?;
-    let det = saltus::flow::det(&orbit.jacobian);
+    let det = saltus::engine::closed_form::det(&orbit.jacobian);
     #[derive(Serialize)]
     struct Out<'a> {
         params: Params,
@@ -873,7 +875,8 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
         samples_per_period: 0,
         ..RunConfig::default()
     };
-    let e = saltus::lyapunov::exponents(params, State::at_rest(0.0), &config)?;
+    let e =
+        saltus::models::jumper_floor::lyapunov::exponents(params, State::at_rest(0.0), &config)?;
     let regime = e.classify(1e-6);
     // The library's standard error is the spread of block averages of lambda1 (10 blocks, fewer
     // with fewer periods): NaN with fewer than two blocks, that is fewer than two periods.
@@ -909,7 +912,7 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
                 contact_fraction: e.contact_fraction,
                 sum_rule_error: e.sum_rule_error,
                 regime: regime.label(),
-                chaos_threshold_per_period: saltus::lyapunov::CHAOS_THRESHOLD,
+                chaos_threshold_per_period: saltus::models::jumper_floor::lyapunov::CHAOS_THRESHOLD,
             },
         )?;
         writeln!(out)?;
@@ -942,14 +945,14 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
             out,
             "regime: {} (chaotic above lambda1 = {} per period)",
             regime.label(),
-            saltus::lyapunov::CHAOS_THRESHOLD
+            saltus::models::jumper_floor::lyapunov::CHAOS_THRESHOLD
         )?;
     }
     Ok(())
 }
 
-fn param_named(name: &str) -> Result<saltus::model::SweepParam> {
-    use saltus::model::SweepParam;
+fn param_named(name: &str) -> Result<saltus::models::jumper_floor::model::SweepParam> {
+    use saltus::models::jumper_floor::model::SweepParam;
     match name {
         "eta" => Ok(SweepParam::Eta),
         "omega" => Ok(SweepParam::Omega),

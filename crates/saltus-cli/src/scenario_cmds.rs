@@ -16,7 +16,7 @@
 //! With `--si`: `t_s` (seconds), `cycles`, `z1_mm`, `z1dot_m_s`, ..., `w_mm`, `wdot_m_s`,
 //! `wddot_m_s2`, `wddot_pct_g`, `crowd_force_n` (newtons on the structure), `f1_n`, ...
 //! (newtons per person of the group), `mode` (see
-//! [`saltus::units::si_header`]).
+//! [`saltus::engineering::units::si_header`]).
 //!
 //! # Event columns (`--events FILE.csv`)
 //! `tau`, `cycles`, `group` (from 1), `kind` (`take-off` or `touch-down`), then the state's
@@ -27,7 +27,7 @@ use crate::output::{Format, check_distinct, check_target};
 use anyhow::{Result, bail};
 use clap::Args;
 use saltus::analysis::simulate::{HybridRun, HybridSummary, run};
-use saltus::scenario::{OneGroup, Scenario};
+use saltus::engineering::scenario::{OneGroup, Scenario};
 use saltus::table::run_metadata;
 use serde::Serialize;
 use std::io::Write;
@@ -244,7 +244,7 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
             _ => crate::output::stage_table(
                 path,
                 *format,
-                &saltus::units::samples_table(&r, si, run_metadata("samples", &sc))?,
+                &saltus::engineering::units::samples_table(&r, si, run_metadata("samples", &sc))?,
             )?,
         });
     }
@@ -252,7 +252,7 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
         outputs.push(crate::output::stage_table(
             path,
             format,
-            &saltus::units::events_table(&r, si, run_metadata("events", &sc))?,
+            &saltus::engineering::units::events_table(&r, si, run_metadata("events", &sc))?,
         )?);
     }
     crate::output::commit_all(outputs)?;

@@ -1,9 +1,9 @@
-//! `saltus reproduce --study resonance`: the resonance study of issue 13 (`saltus::study`),
+//! `saltus reproduce --study resonance`: the resonance study of issue 13 (`saltus::engineering::study`),
 //! with a progress bar on a terminal.
 
 use crate::cli::ReproduceArgs;
 use anyhow::Result;
-use saltus::study::StudyConfig;
+use saltus::engineering::study::StudyConfig;
 use saltus_report::study as report;
 use std::io::Write;
 

@@ -1,4 +1,4 @@
-//! The missed-event census: the adversarial near-grazing set of `saltus::adversarial` run through
+//! The missed-event census: the adversarial near-grazing set of `saltus::models::jumper_floor::adversarial` run through
 //! saltus, through diffsol at several tolerances and through a fixed-step sign check.
 //!
 //! The set is described to this module only by plain numbers (parameters, start, windows), so

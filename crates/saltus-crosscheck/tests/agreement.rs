@@ -1,7 +1,7 @@
 //! saltus's exact flow against diffsol's Tsit45 with root finding, over 50 periods.
 
-use saltus::events::EventKind;
-use saltus::model::{Params, State};
+use saltus::engine::events::EventKind;
+use saltus::models::jumper_floor::model::{Params, State};
 use saltus::models::jumper_floor::{EventLog, JumperFloor};
 use saltus_crosscheck::{Model, Tolerances, integrate};
 

@@ -1,9 +1,9 @@
 //! The missed-event census on the adversarial near-grazing set: saltus must find every event;
 //! diffsol and a fixed-step sign check are counted and tabulated.
 
-use saltus::adversarial::{NearGrazingCase, near_grazing_set};
-use saltus::events::EventKind;
-use saltus::model::Phase;
+use saltus::engine::events::EventKind;
+use saltus::models::jumper_floor::adversarial::{NearGrazingCase, near_grazing_set};
+use saltus::models::jumper_floor::model::Phase;
 use saltus::models::jumper_floor::{EventLog, JumperFloor};
 use saltus_crosscheck::Model;
 use saltus_crosscheck::census::{Case, census, count_in_windows, markdown};

@@ -3,11 +3,11 @@
 //! times, kinds and counts, in bobbing, periodic jumping and chaos.
 
 use saltus::analysis::lyapunov::spectrum;
-use saltus::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
-use saltus::linear::LinearFlow;
+use saltus::engine::linear::LinearFlow;
+use saltus::engine::propagate::{HybridEvent, HybridObserver, HybridPropagator};
+use saltus::engine::system::Contact as _;
+use saltus::engine::system::Hybrid;
 use saltus::models::jumper_structure::{self as js, CoupledParams, JumperStructure, Structure};
-use saltus::system::Contact as _;
-use saltus::system::Hybrid;
 use saltus_crosscheck::coupled::{self as xc, Coupled, TIGHT, sample_coupled};
 use std::time::Instant;
 

@@ -2,7 +2,7 @@
 //! `+epsilon`, `epsilon = 1e-6 .. 1e-12`, for about `2 sqrt(2 epsilon / |h''|)`) while another
 //! group touches down, at the same instant or a little before or after.
 //!
-//! Construction (like `saltus::adversarial` in 2-D): the state at the other group's touch-down
+//! Construction (like `saltus::models::jumper_floor::adversarial` in 2-D): the state at the other group's touch-down
 //! `t_b` is fixed (its `h_b = 0`, `h_b' < 0`), the grazing group's leg state there is solved
 //! (by superposition: the flow is affine in it) so that on the continued mode its
 //! `h_a(tau*) = epsilon`, `h_a'(tau*) = 0`, `h_a'' < 0`, and the exact flow is run backwards to
@@ -11,11 +11,11 @@
 //! events in their windows, and a dense sign check along its own segments must find no
 //! crossing it did not report. diffsol is counted, not required.
 
-use saltus::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
-use saltus::linear::LinearFlow;
+use saltus::engine::linear::LinearFlow;
+use saltus::engine::propagate::{HybridEvent, HybridObserver, HybridPropagator};
+use saltus::engine::system::Contact as _;
+use saltus::engine::system::{Hybrid, ModeFlow};
 use saltus::models::jumper_structure::{self as js, CoupledParams, JumperStructure, Structure};
-use saltus::system::Contact as _;
-use saltus::system::{Hybrid, ModeFlow};
 use saltus_crosscheck::Tolerances;
 use saltus_crosscheck::coupled::{self as xc, Coupled, integrate_coupled};
 

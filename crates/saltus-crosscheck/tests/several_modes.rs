@@ -6,7 +6,7 @@
 //!
 //! Run with `cargo test -p saltus-crosscheck --release --test several_modes`.
 
-use saltus::scenario::Scenario;
+use saltus::engineering::scenario::Scenario;
 use saltus_crosscheck::modes::{Mode, Modes, Person, TIGHT, Tone, sample, stroboscopic};
 use std::path::Path;
 
@@ -102,7 +102,7 @@ fn two_modes_agree_with_the_oracle_over_50_periods() {
     let mut worst_t = 0.0f64;
     for (a, b) in r.events.iter().zip(&oracle_events) {
         assert_eq!(a.group, b.1);
-        assert_eq!(a.kind == saltus::events::EventKind::TakeOff, b.2);
+        assert_eq!(a.kind == saltus::engine::events::EventKind::TakeOff, b.2);
         worst_t = worst_t.max((a.tau - b.0).abs());
     }
     eprintln!(

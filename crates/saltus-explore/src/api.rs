@@ -8,11 +8,13 @@
 //! digits of the CLI's `--json`. Every computation here is the CLI's with the CLI's defaults
 //! (named beside each), so the page and the command agree to the last bit.
 
-use saltus::assess::{AssessOptions, Assessment};
-use saltus::model::{Admissibility, Params, State, SweepParam};
+use saltus::analysis::simulate::Admissibility;
+use saltus::analysis::simulate::RunConfig;
+use saltus::engineering::assess::{AssessOptions, Assessment};
+use saltus::engineering::scenario::Scenario;
 use saltus::models::jumper_floor::map::{Axis, Cell, MapConfig};
-use saltus::scenario::Scenario;
-use saltus::simulate::{Run, RunConfig};
+use saltus::models::jumper_floor::model::{Params, State, SweepParam};
+use saltus::models::jumper_floor::run::Run;
 use serde_json::{Value, json};
 use std::path::Path;
 
@@ -119,7 +121,7 @@ fn params(req: &Value) -> Result<Params, Failure> {
 /// The CLI's `saltus simulate --gamma G --omega W --eta E` run: from rest (`z = -1, z' = 0` at
 /// `tau = 0`), `RunConfig::default()` (200 transient periods, 100 kept, 64 samples a period).
 fn run_of(p: Params) -> Result<Run, Failure> {
-    Ok(saltus::simulate::simulate(
+    Ok(saltus::models::jumper_floor::run::simulate(
         p,
         State::at_rest(0.0),
         &RunConfig::default(),
@@ -135,7 +137,11 @@ fn section_of(p: Params) -> Result<Run, Failure> {
     let c = RunConfig::default();
     let config =
         RunConfig::poincare_only(c.transient, SECTION_PERIODS, c.admissibility, c.tolerance);
-    Ok(saltus::simulate::simulate(p, State::at_rest(0.0), &config)?)
+    Ok(saltus::models::jumper_floor::run::simulate(
+        p,
+        State::at_rest(0.0),
+        &config,
+    )?)
 }
 
 /// Periods of the time series the page draws (the last of the kept ones).
@@ -151,8 +157,8 @@ pub fn simulate(req: &Value) -> Result<Value, Failure> {
     let p = params(req)?;
     let run = run_of(p)?;
     let s = &run.summary;
-    let regime = saltus::lyapunov::classify_run(&run);
-    let grazing = saltus::bobbing::grazing_eta(p.omega, p.gamma)?;
+    let regime = saltus::models::jumper_floor::lyapunov::classify_run(&run);
+    let grazing = saltus::models::jumper_floor::bobbing::grazing_eta(p.omega, p.gamma)?;
     let section = section_of(p)?;
     let poincare: Vec<[f64; 2]> = run.poincare.iter().map(|q| q.xy()).collect();
     let section_points: Vec<[f64; 2]> = section.poincare.iter().map(|q| q.xy()).collect();
@@ -161,8 +167,8 @@ pub fn simulate(req: &Value) -> Result<Value, Failure> {
     let per = run.config.samples_per_period as usize;
     let tail =
         |periods: u64| &run.samples[run.samples.len().saturating_sub(periods as usize * per)..];
-    let col = |samples: &[saltus::simulate::Sample],
-               f: &dyn Fn(&saltus::simulate::Sample) -> f64|
+    let col = |samples: &[saltus::models::jumper_floor::run::Sample],
+               f: &dyn Fn(&saltus::models::jumper_floor::run::Sample) -> f64|
      -> Vec<f64> { samples.iter().map(f).collect() };
     let (ts, ph) = (tail(TIME_SERIES_PERIODS), tail(PHASE_PERIODS));
     // The CLI's `simulate --json` summary, field for field.
@@ -216,7 +222,7 @@ pub fn simulate(req: &Value) -> Result<Value, Failure> {
 /// rest, 1000 transient periods, 10000 averaged): `{"shown": {"lambda1": ...}}`.
 pub fn lyapunov(req: &Value) -> Result<Value, Failure> {
     let p = params(req)?;
-    let e = saltus::lyapunov::exponents(
+    let e = saltus::models::jumper_floor::lyapunov::exponents(
         p,
         State::at_rest(0.0),
         &RunConfig {
@@ -445,7 +451,7 @@ impl MapJob {
     }
 
     /// The map's frame: its axes and the grazing curve `eta_g(Omega, gamma)` (closed form,
-    /// [`saltus::bobbing::grazing_eta`]) at [`GRAZING_POINTS`] values of `Omega` across the map.
+    /// [`saltus::models::jumper_floor::bobbing::grazing_eta`]) at [`GRAZING_POINTS`] values of `Omega` across the map.
     pub fn frame(&self) -> Value {
         let x: Vec<f64> = (0..self.cfg.x.n).map(|i| self.cfg.x.value(i)).collect();
         let y: Vec<f64> = (0..self.cfg.y.n).map(|i| self.cfg.y.value(i)).collect();
@@ -456,7 +462,9 @@ impl MapJob {
             .collect();
         let eta: Vec<Option<f64>> = omega
             .iter()
-            .map(|&w| saltus::bobbing::grazing_eta(w, self.cfg.base.gamma).ok())
+            .map(|&w| {
+                saltus::models::jumper_floor::bobbing::grazing_eta(w, self.cfg.base.gamma).ok()
+            })
             .collect();
         let grazing = json!({"omega": omega, "eta": eta});
         json!({"x": x, "y": y, "grazing": grazing, "gamma": self.cfg.base.gamma})
@@ -612,7 +620,7 @@ impl ScenarioSource {
     /// force over the last [`FORCE_PERIODS`] periods, in N per person.
     pub fn assess(&self, req: &Value) -> Result<(Value, AssessDone), Failure> {
         let sc = self.scenario_with(req)?;
-        let a = saltus::assess::assess(&sc, &AssessOptions::default())?;
+        let a = saltus::engineering::assess::assess(&sc, &AssessOptions::default())?;
         let sys = sc.model()?;
         let r = saltus::analysis::simulate::run(&sys, 0.0, &sc.initial, &sc.run.config())?;
         let per = (r.config.samples_per_period as usize).max(1);
@@ -725,8 +733,11 @@ impl ScenarioSource {
     pub fn run_download(&self, req: &Value, format: Format) -> Result<Vec<u8>, Failure> {
         let sc = self.scenario_with(req)?;
         let r = saltus::analysis::simulate::run(&sc.model()?, 0.0, &sc.initial, &sc.run.config())?;
-        let t =
-            saltus::units::samples_table(&r, None, saltus::table::run_metadata("samples", &sc))?;
+        let t = saltus::engineering::units::samples_table(
+            &r,
+            None,
+            saltus::table::run_metadata("samples", &sc),
+        )?;
         table_bytes(&t, format)
     }
 
@@ -757,7 +768,7 @@ impl ScenarioSource {
         };
         // Checks the first value's model (a rate outside the model's domain) before any work.
         sc.model_parameter("jump_hz", values[0])
-            .and_then(|(name, x)| saltus::system::Hybrid::with(&sc.model()?, &name, x))
+            .and_then(|(name, x)| saltus::engine::system::Hybrid::with(&sc.model()?, &name, x))
             .map_err(|e| relabel(e, "sweep_from"))?;
         Ok(AssessSweepJob { sc, values })
     }
@@ -804,11 +815,11 @@ impl AssessSweepJob {
     }
 
     /// The danger band: the rates `f_occupied / n` (`n = 1..4`) at which harmonic `n` of the
-    /// jumping meets the occupied structure's mode, as [`saltus::assess::Sweep::resonances`]
+    /// jumping meets the occupied structure's mode, as [`saltus::engineering::assess::Sweep::resonances`]
     /// gives them, each with the mode's half-power band `f (1 -+ zeta) / n` (`zeta` the occupied
-    /// mode's damping ratio, from [`saltus::assess::modes`]).
+    /// mode's damping ratio, from [`saltus::engineering::assess::modes`]).
     pub fn frame(&self) -> Result<Value, Failure> {
-        let m = saltus::assess::modes(
+        let m = saltus::engineering::assess::modes(
             &self.sc.params,
             self.sc.si.reference_hz(),
             self.sc.si.modal_mass_kg,
@@ -848,7 +859,7 @@ impl AssessSweepJob {
         range: std::ops::Range<usize>,
         tick: &(dyn Fn() + Sync),
     ) -> Result<(Value, AssessSweepRows), Failure> {
-        let s = saltus::assess::sweep(
+        let s = saltus::engineering::assess::sweep(
             &self.sc,
             "jump_hz",
             &self.values[range],
@@ -889,10 +900,10 @@ impl AssessSweepJob {
 }
 
 /// Rows of an assessment sweep, as computed.
-pub struct AssessSweepRows(saltus::assess::Sweep);
+pub struct AssessSweepRows(saltus::engineering::assess::Sweep);
 
 /// A finished assessment sweep, kept for its downloads.
-pub struct AssessSweepDone(Option<Box<saltus::assess::Sweep>>);
+pub struct AssessSweepDone(Option<Box<saltus::engineering::assess::Sweep>>);
 
 // ---------------------------------------------------------------------------------------------
 // Downloads: the CLI's writers.

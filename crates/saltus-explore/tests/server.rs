@@ -177,7 +177,7 @@ fn a_bad_value_gets_the_library_message_and_its_field() {
         &json!({"gamma": "0.1", "omega": "0.9", "eta": "-1"}),
     );
     assert_eq!(status, 400);
-    let expected = saltus::model::Params::new(0.1, 0.9, -1.0)
+    let expected = saltus::models::jumper_floor::model::Params::new(0.1, 0.9, -1.0)
         .unwrap_err()
         .to_string();
     assert_eq!(v, json!({"error": expected, "field": "eta"}));
@@ -193,8 +193,9 @@ fn a_bad_value_gets_the_library_message_and_its_field() {
 
 #[test]
 fn a_streamed_map_is_the_whole_map_of_the_library() {
-    use saltus::model::{Admissibility, Params, SweepParam};
+    use saltus::analysis::simulate::Admissibility;
     use saltus::models::jumper_floor::map::{Axis, MapConfig};
+    use saltus::models::jumper_floor::model::{Params, SweepParam};
     let (addr, _) = start();
     let (nx, ny) = (7, 5);
     let lines: Vec<Value> = stream(
@@ -249,7 +250,10 @@ fn a_streamed_map_is_the_whole_map_of_the_library() {
     assert_eq!(omega.last().unwrap(), &json!(1.4));
     for (w, eta) in omega.iter().zip(g["eta"].as_array().unwrap()) {
         let w = w.as_f64().unwrap();
-        assert_eq!(eta, &json!(saltus::bobbing::grazing_eta(w, 0.1).unwrap()));
+        assert_eq!(
+            eta,
+            &json!(saltus::models::jumper_floor::bobbing::grazing_eta(w, 0.1).unwrap())
+        );
     }
 }
 
@@ -309,10 +313,10 @@ fn downloads_are_written_only_into_the_output_directory_under_fixed_names() {
         .1;
     assert_eq!(disposition, "attachment; filename=\"timeseries.csv\"");
     // The library's samples table of the CLI's run.
-    let run = saltus::simulate::simulate(
-        saltus::model::Params::new(0.1, 0.9, 1.0).unwrap(),
-        saltus::model::State::at_rest(0.0),
-        &saltus::simulate::RunConfig::default(),
+    let run = saltus::models::jumper_floor::run::simulate(
+        saltus::models::jumper_floor::model::Params::new(0.1, 0.9, 1.0).unwrap(),
+        saltus::models::jumper_floor::model::State::at_rest(0.0),
+        &saltus::analysis::simulate::RunConfig::default(),
     )
     .unwrap();
     let mut expected = Vec::new();

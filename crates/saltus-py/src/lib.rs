@@ -17,10 +17,11 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use saltus::analysis::classify::RunSpec;
-use saltus::model::{Admissibility, Params as Params2, State};
+use saltus::analysis::simulate::Admissibility;
+use saltus::analysis::simulate::RunConfig;
+use saltus::engine::system::Hybrid;
+use saltus::models::jumper_floor::model::{Params as Params2, State};
 use saltus::models::jumper_structure::JumperStructure;
-use saltus::simulate::RunConfig;
-use saltus::system::Hybrid;
 use std::sync::Arc;
 
 // ---------------------------------------------------------------------------------------------
@@ -171,7 +172,7 @@ fn complex_pairs(m: &[[f64; 2]]) -> Vec<Complex64> {
     m.iter().map(|c| Complex64::new(c[0], c[1])).collect()
 }
 
-fn mat2<'py>(py: Python<'py>, m: &saltus::flow::Mat2) -> Bound<'py, PyAny> {
+fn mat2<'py>(py: Python<'py>, m: &saltus::engine::closed_form::Mat2) -> Bound<'py, PyAny> {
     arr2(py, m, 2)
 }
 
@@ -261,7 +262,7 @@ impl Params {
 }
 
 struct Loaded {
-    scenario: saltus::scenario::Scenario,
+    scenario: saltus::engineering::scenario::Scenario,
     model: JumperStructure,
     source: Source,
 }
@@ -271,7 +272,7 @@ enum Source {
     /// A file's text and name.
     Text { text: String, name: String },
     /// The one-group flags.
-    OneGroup(saltus::scenario::OneGroup),
+    OneGroup(saltus::engineering::scenario::OneGroup),
 }
 
 /// A crowd on a structure, read from a scenario file (TOML, SI units; `docs/scenario.md`).
@@ -283,12 +284,12 @@ struct Scenario {
 
 impl Scenario {
     fn from_text(text: String, name: String) -> PyResult<Self> {
-        let scenario = saltus::scenario::Scenario::parse(&text, &name).py()?;
+        let scenario = saltus::engineering::scenario::Scenario::parse(&text, &name).py()?;
         Scenario::from_scenario(scenario, Source::Text { text, name })
     }
 
     /// `self`, after raising each of its values outside the literature's typical ranges
-    /// ([`saltus::scenario::Scenario::warnings`]) as a `UserWarning`.
+    /// ([`saltus::engineering::scenario::Scenario::warnings`]) as a `UserWarning`.
     fn warned(self, py: Python<'_>) -> PyResult<Self> {
         let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
         for w in self.inner.scenario.warnings() {
@@ -298,7 +299,10 @@ impl Scenario {
         Ok(self)
     }
 
-    fn from_scenario(scenario: saltus::scenario::Scenario, source: Source) -> PyResult<Self> {
+    fn from_scenario(
+        scenario: saltus::engineering::scenario::Scenario,
+        source: Source,
+    ) -> PyResult<Self> {
         // Several modes: `model` holds mode 1 alone and is never used (model_of refuses such a
         // scenario for every analysis but simulate and assess, which run the series engine).
         let model = match &scenario.modes {
@@ -354,7 +358,7 @@ impl Scenario {
         actuator_bw: f64,
         shaker_n: f64,
     ) -> PyResult<Self> {
-        let spec = saltus::scenario::OneGroup {
+        let spec = saltus::engineering::scenario::OneGroup {
             person_hz,
             person_damping,
             mass_kg,
@@ -366,7 +370,7 @@ impl Scenario {
             actuator_bw,
             shaker_n,
         };
-        let scenario = saltus::scenario::Scenario::one_group(&spec).py()?;
+        let scenario = saltus::engineering::scenario::Scenario::one_group(&spec).py()?;
         Scenario::from_scenario(scenario, Source::OneGroup(spec))?.warned(py)
     }
 
@@ -531,8 +535,8 @@ fn scenario_of(obj: &Bound<'_, PyAny>) -> PyResult<Arc<Loaded>> {
     }
 }
 
-fn param_2d(name: &str) -> PyResult<saltus::model::SweepParam> {
-    saltus::model::SweepParam::from_name(name).ok_or_else(|| {
+fn param_2d(name: &str) -> PyResult<saltus::models::jumper_floor::model::SweepParam> {
+    saltus::models::jumper_floor::model::SweepParam::from_name(name).ok_or_else(|| {
         bad(format!(
             "unknown parameter '{name}' of the paper's model (use eta, omega or gamma)"
         ))
@@ -605,12 +609,12 @@ fn label(c: &saltus::analysis::classify::Classified) -> String {
 /// `eta_g(Omega, gamma)`: the floor amplitude below which steady bobbing never leaves the floor.
 #[pyfunction]
 fn grazing_eta(omega: f64, gamma: f64) -> PyResult<f64> {
-    saltus::bobbing::grazing_eta(omega, gamma).py()
+    saltus::models::jumper_floor::bobbing::grazing_eta(omega, gamma).py()
 }
 
 /// The actuator amplitude that gives a person a target jump on a rigid floor.
 #[pyfunction]
-#[pyo3(signature = (rate_hz, *, person_hz = 3.0, damping = 0.1, g = saltus::units::STANDARD_GRAVITY,
+#[pyo3(signature = (rate_hz, *, person_hz = 3.0, damping = 0.1, g = saltus::engineering::units::STANDARD_GRAVITY,
                     contact_ratio = None, jump_height_mm = None, dlfs = None))]
 #[allow(clippy::too_many_arguments)]
 fn calibrate<'py>(
@@ -623,7 +627,7 @@ fn calibrate<'py>(
     jump_height_mm: Option<f64>,
     dlfs: Option<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use saltus::jumping::Target;
+    use saltus::engineering::jumping::Target;
     for (name, v) in [("person_hz", person_hz), ("rate_hz", rate_hz), ("g", g)] {
         if !(v.is_finite() && v > 0.0) {
             return Err(bad(format!(
@@ -645,7 +649,7 @@ fn calibrate<'py>(
     };
     let omega = rate_hz / person_hz;
     let c = py
-        .detach(|| saltus::jumping::calibrate(&target, (1.0, damping), omega))
+        .detach(|| saltus::engineering::jumping::calibrate(&target, (1.0, damping), omega))
         .py()?;
     let d = &c.dlfs;
     items!(py;
@@ -702,7 +706,7 @@ fn real_vector(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<
 #[pyo3(signature = (model, *, periods = 100, transient = 200, samples_per_period = 64,
                     initial = None, f_limit = -5.0, z_limit = -12.8, tolerance = 1e-6,
                     si = false, person_hz = 3.0, mass_kg = 80.0,
-                    g = saltus::units::STANDARD_GRAVITY))]
+                    g = saltus::engineering::units::STANDARD_GRAVITY))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -731,9 +735,9 @@ fn simulate<'py>(
     match any_model_of(model)? {
         Model::Floor(p) => {
             let x0 = state_2d(initial)?;
-            let units = saltus::units::Units::new(person_hz, mass_kg, g).py()?;
+            let units = saltus::engineering::units::Units::new(person_hz, mass_kg, g).py()?;
             let run = py
-                .detach(|| saltus::simulate::simulate(p, x0, &config))
+                .detach(|| saltus::models::jumper_floor::run::simulate(p, x0, &config))
                 .py()?;
             let d = simulate_2d(py, &run)?;
             if si {
@@ -756,13 +760,13 @@ fn simulate<'py>(
             };
             let d = simulate_n(py, &run)?;
             if si {
-                let names = saltus::units::si_header(&run);
+                let names = saltus::engineering::units::si_header(&run);
                 let rows: Vec<Vec<f64>> = run
                     .samples
                     .iter()
                     .map(|x| {
                         let values: Vec<f64> = x.x.iter().chain(&x.extras).copied().collect();
-                        saltus::units::si_values(&run, &s.scenario.si, x.tau, &values)
+                        saltus::engineering::units::si_values(&run, &s.scenario.si, x.tau, &values)
                     })
                     .collect();
                 let samples = d.get_item("samples")?.expect("set above");
@@ -779,12 +783,14 @@ fn simulate<'py>(
 fn add_si_2d<'py>(
     py: Python<'py>,
     d: &Bound<'py, PyDict>,
-    run: &saltus::simulate::Run,
-    u: &saltus::units::Units,
+    run: &saltus::models::jumper_floor::run::Run,
+    u: &saltus::engineering::units::Units,
 ) -> PyResult<()> {
     let s = &run.samples;
     let samples = d.get_item("samples")?.expect("set above");
-    let col = |f: &dyn Fn(&saltus::simulate::Sample) -> f64| arr(py, s.iter().map(f).collect());
+    let col = |f: &dyn Fn(&saltus::models::jumper_floor::run::Sample) -> f64| {
+        arr(py, s.iter().map(f).collect())
+    };
     samples.set_item("t_s", col(&|x| u.seconds(x.tau)))?;
     samples.set_item("z_m", col(&|x| u.metres(x.z)))?;
     samples.set_item("u0_m", col(&|x| u.metres(x.u0)))?;
@@ -799,12 +805,17 @@ fn add_si_2d<'py>(
     Ok(())
 }
 
-fn simulate_2d<'py>(py: Python<'py>, run: &saltus::simulate::Run) -> PyResult<Bound<'py, PyDict>> {
+fn simulate_2d<'py>(
+    py: Python<'py>,
+    run: &saltus::models::jumper_floor::run::Run,
+) -> PyResult<Bound<'py, PyDict>> {
     let s = &run.samples;
-    let col = |f: fn(&saltus::simulate::Sample) -> f64| s.iter().map(f).collect::<Vec<f64>>();
+    let col = |f: fn(&saltus::models::jumper_floor::run::Sample) -> f64| {
+        s.iter().map(f).collect::<Vec<f64>>()
+    };
     let contact: Vec<bool> = s
         .iter()
-        .map(|x| x.phase == saltus::model::Phase::Contact)
+        .map(|x| x.phase == saltus::models::jumper_floor::model::Phase::Contact)
         .collect();
     let samples = items!(py;
         "tau" => arr(py, col(|x| x.tau)),
@@ -824,8 +835,9 @@ fn simulate_2d<'py>(py: Python<'py>, run: &saltus::simulate::Run) -> PyResult<Bo
         "kind" => ev.iter().map(|e| pythonize::pythonize(py, &e.kind)).collect::<Result<Vec<_>, _>>()?,
     )?;
     let pp = &run.periods;
-    let pcol =
-        |f: fn(&saltus::simulate::PeriodStats) -> f64| pp.iter().map(f).collect::<Vec<f64>>();
+    let pcol = |f: fn(&saltus::models::jumper_floor::run::PeriodStats) -> f64| {
+        pp.iter().map(f).collect::<Vec<f64>>()
+    };
     let jac: Vec<f64> = pp
         .iter()
         .flat_map(|p| p.jacobian.iter().flatten().copied())
@@ -845,11 +857,12 @@ fn simulate_2d<'py>(py: Python<'py>, run: &saltus::simulate::Run) -> PyResult<Bo
     )?;
     let summary = pyize(py, &run.summary)?;
     let summary = summary.cast_into::<PyDict>()?;
-    let regime = saltus::lyapunov::classify_run(run);
+    let regime = saltus::models::jumper_floor::lyapunov::classify_run(run);
     summary.set_item("regime", regime.label())?;
     summary.set_item(
         "grazing_eta",
-        saltus::bobbing::grazing_eta(run.params.omega, run.params.gamma).py()?,
+        saltus::models::jumper_floor::bobbing::grazing_eta(run.params.omega, run.params.gamma)
+            .py()?,
     )?;
     items!(py;
         "model" => "jumper-floor",
@@ -1093,7 +1106,7 @@ fn orbit<'py>(
                 "contact_time" => o.contact_time,
                 "f_min" => e.f_min,
                 "jump_height" => e.z_max,
-                "det" => saltus::flow::det(&o.jacobian),
+                "det" => saltus::engine::closed_form::det(&o.jacobian),
                 "det_expected" => (-2.0 * p.gamma * o.contact_time).exp(),
                 "iterations" => o.iterations,
                 "residuals" => arr(py, residuals),
@@ -1300,7 +1313,7 @@ fn lyapunov<'py>(
             };
             let x0 = state_2d(initial)?;
             let e = py
-                .detach(|| saltus::lyapunov::exponents(p, x0, &config))
+                .detach(|| saltus::models::jumper_floor::lyapunov::exponents(p, x0, &config))
                 .py()?;
             let stderr = Some(e.lambda1_stderr_per_period).filter(|s| s.is_finite());
             items!(py;
@@ -1313,7 +1326,7 @@ fn lyapunov<'py>(
                 "contact_fraction" => e.contact_fraction,
                 "sum_rule_error" => e.sum_rule_error,
                 "regime" => e.classify(1e-6).label(),
-                "chaos_threshold_per_period" => saltus::lyapunov::CHAOS_THRESHOLD,
+                "chaos_threshold_per_period" => saltus::models::jumper_floor::lyapunov::CHAOS_THRESHOLD,
                 "poincare" => arr2(py, &e.poincare, 2),
             )
         }
@@ -1756,15 +1769,15 @@ fn assess_options(
     lead_s: f64,
     sample_rate_hz: f64,
     limits: Option<Limits>,
-) -> PyResult<saltus::assess::AssessOptions> {
-    let mut o = saltus::assess::AssessOptions {
+) -> PyResult<saltus::engineering::assess::AssessOptions> {
+    let mut o = saltus::engineering::assess::AssessOptions {
         duration_s,
         lead_s,
         sample_rate_hz,
-        ..saltus::assess::AssessOptions::default()
+        ..saltus::engineering::assess::AssessOptions::default()
     };
     for (k, v) in limits.unwrap_or_default() {
-        saltus::assess::Limit::set(&mut o.limits, &k, v).py()?;
+        saltus::engineering::assess::Limit::set(&mut o.limits, &k, v).py()?;
     }
     o.validate().py()?;
     Ok(o)
@@ -1772,7 +1785,7 @@ fn assess_options(
 
 fn assessment_dict<'py>(
     py: Python<'py>,
-    a: &saltus::assess::Assessment,
+    a: &saltus::engineering::assess::Assessment,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = pyize(py, a)?.cast_into::<PyDict>()?;
     let h = &a.histories;
@@ -1813,7 +1826,9 @@ fn assess<'py>(
         d.set_item("report", a.report_markdown())?;
         return Ok(d);
     }
-    let a = py.detach(|| saltus::assess::assess(&s.scenario, &o)).py()?;
+    let a = py
+        .detach(|| saltus::engineering::assess::assess(&s.scenario, &o))
+        .py()?;
     assessment_dict(py, &a)
 }
 
@@ -1836,7 +1851,7 @@ fn assess_sweep<'py>(
     let s = scenario_of(scenario)?;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
     let sw = interruptible(py, |tick| {
-        saltus::assess::sweep(&s.scenario, param, &values, &o, tick)
+        saltus::engineering::assess::sweep(&s.scenario, param, &values, &o, tick)
     })?;
     pyize(py, &sw)
 }
@@ -1854,19 +1869,21 @@ fn _assess_vibration<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     use rayon::prelude::*;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, None)?;
-    let v: Vec<saltus::assess::Vibration> = interruptible(py, |tick| {
+    let v: Vec<saltus::engineering::assess::Vibration> = interruptible(py, |tick| {
         texts
             .par_iter()
             .enumerate()
             .map(|(i, t)| {
-                let sc = saltus::scenario::Scenario::parse(t, &format!("draw {}", i + 1))?;
-                let v = saltus::assess::assess(&sc, &o).map(|a| a.vibration);
+                let sc =
+                    saltus::engineering::scenario::Scenario::parse(t, &format!("draw {}", i + 1))?;
+                let v = saltus::engineering::assess::assess(&sc, &o).map(|a| a.vibration);
                 tick();
                 v
             })
             .collect()
     })?;
-    let col = |f: fn(&saltus::assess::Vibration) -> f64| arr(py, v.iter().map(f).collect());
+    let col =
+        |f: fn(&saltus::engineering::assess::Vibration) -> f64| arr(py, v.iter().map(f).collect());
     items!(py;
         "max_rms_wb" => col(|x| x.max_rms_wb),
         "max_rms" => col(|x| x.max_rms),

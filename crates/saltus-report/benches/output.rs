@@ -3,7 +3,8 @@
 //! benchmark builds its table and writes it: as CSV to memory and to a file, as Parquet, and, for
 //! comparison, as the CLI wrote it before (the `csv` crate, one `String` per field).
 use criterion::{Criterion, criterion_group, criterion_main};
-use saltus::model::{Admissibility, Params};
+use saltus::analysis::simulate::Admissibility;
+use saltus::models::jumper_floor::model::Params;
 use saltus::models::jumper_floor::sweep::{Direction, Sweep, SweepConfig, SweepParam, sweep};
 use std::hint::black_box;
 use std::io::Write;

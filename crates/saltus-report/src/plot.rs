@@ -6,9 +6,9 @@ use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use saltus::error::{Error, Result};
-use saltus::model::Phase;
+use saltus::models::jumper_floor::model::Phase;
+use saltus::models::jumper_floor::run::Run;
 use saltus::models::jumper_floor::sweep::Sweep;
-use saltus::simulate::Run;
 use std::path::Path;
 use std::sync::Once;
 
@@ -802,7 +802,7 @@ where
 fn cont_params(
     cont: &saltus::models::jumper_floor::continuation::Continuation,
     value: f64,
-) -> Result<saltus::model::Params> {
+) -> Result<saltus::models::jumper_floor::model::Params> {
     cont.config.param.apply(cont.config.base, value)
 }
 
@@ -845,7 +845,7 @@ fn draw_regime_map<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    use saltus::model::SweepParam;
+    use saltus::models::jumper_floor::model::SweepParam;
     root.fill(&WHITE)?;
     let (x0, x1, y0, y1) = (cfg.x.from, cfg.x.to, cfg.y.from, cfg.y.to);
     let (dx, dy) = (
@@ -909,7 +909,7 @@ where
                     SweepParam::Gamma => (cfg.base.omega, v),
                     SweepParam::Eta => return None,
                 };
-                let g = saltus::bobbing::grazing_eta(omega, gamma).ok()?;
+                let g = saltus::models::jumper_floor::bobbing::grazing_eta(omega, gamma).ok()?;
                 let (lo, hi) = if is_x { (y0, y1) } else { (x0, x1) };
                 (g >= lo && g <= hi).then_some(if is_x { (v, g) } else { (g, v) })
             })
@@ -1003,7 +1003,7 @@ where
 // The assessment (`saltus assess`).
 // ---------------------------------------------------------------------------------------------
 
-/// The colour and legend of a regime label of [`saltus::assess::RegimeReport`].
+/// The colour and legend of a regime label of [`saltus::engineering::assess::RegimeReport`].
 fn label_colour(label: &str) -> (RGBColor, String) {
     use saltus::analysis::classify::Classified;
     let c = match label {
@@ -1055,7 +1055,7 @@ fn envelope(x: &[f64], y: &[f64], bins: usize) -> Vec<(f64, f64)> {
 /// The time histories of an assessment: structure displacement (mm), acceleration (m/s^2) with
 /// its 1-s running RMS (Wb) and the RMS limit, the acceleration's waveform over a few seconds
 /// about its peak, and the crowd's force on the structure (kN).
-pub fn assessment(a: &saltus::assess::Assessment, path: &Path) -> Result<()> {
+pub fn assessment(a: &saltus::engineering::assess::Assessment, path: &Path) -> Result<()> {
     render(
         path,
         |root| draw_assessment(root, a),
@@ -1065,13 +1065,13 @@ pub fn assessment(a: &saltus::assess::Assessment, path: &Path) -> Result<()> {
 
 fn draw_assessment<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    a: &saltus::assess::Assessment,
+    a: &saltus::engineering::assess::Assessment,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    use saltus::assess::Quantity;
-    use saltus::vibration::Weighting;
+    use saltus::engineering::assess::Quantity;
+    use saltus::engineering::vibration::Weighting;
     root.fill(&WHITE)?;
     let h = &a.histories;
     let subtitle = format!("structure response, jumping at {:.3} Hz", a.rate_hz);
@@ -1231,7 +1231,7 @@ where
 /// Returns whether any was drawn.
 fn resonance_lines<'a, DB: DrawingBackend + 'a>(
     c: &mut Chart<'a, DB>,
-    s: &saltus::assess::Sweep,
+    s: &saltus::engineering::assess::Sweep,
     x0: f64,
     x1: f64,
     hi: f64,
@@ -1271,7 +1271,11 @@ fn mix_white(c: RGBColor, alpha: f64) -> RGBColor {
 
 /// An assessment sweep: the largest 1-s running RMS acceleration (Wb and unweighted) with the
 /// limit, and group 1's DLFs and drop-out ratio, against the parameter, with the regime shaded.
-pub fn assessment_sweep(s: &saltus::assess::Sweep, x_label: &str, path: &Path) -> Result<()> {
+pub fn assessment_sweep(
+    s: &saltus::engineering::assess::Sweep,
+    x_label: &str,
+    path: &Path,
+) -> Result<()> {
     render(
         path,
         |root| draw_assessment_sweep(root, s, x_label),
@@ -1281,14 +1285,14 @@ pub fn assessment_sweep(s: &saltus::assess::Sweep, x_label: &str, path: &Path) -
 
 fn draw_assessment_sweep<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    s: &saltus::assess::Sweep,
+    s: &saltus::engineering::assess::Sweep,
     x_label: &str,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    use saltus::assess::Quantity;
-    use saltus::vibration::Weighting;
+    use saltus::engineering::assess::Quantity;
+    use saltus::engineering::vibration::Weighting;
     root.fill(&WHITE)?;
     let x_label = sweep_axis_label(x_label);
     let x_label = x_label.as_str();

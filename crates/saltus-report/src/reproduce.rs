@@ -2,14 +2,16 @@
 //! paper reports against saltus's, saying how each was found.
 
 use crate::plot;
-use saltus::bobbing::grazing_eta;
+use saltus::analysis::simulate::Admissibility;
+use saltus::analysis::simulate::RunConfig;
+use saltus::engineering::units::Units;
 use saltus::error::{Error, Result};
-use saltus::model::{Admissibility, Params, State};
+use saltus::models::jumper_floor::bobbing::grazing_eta;
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::run::{Run, simulate};
 use saltus::models::jumper_floor::sweep::{
     Direction, Regime, Sweep, SweepConfig, SweepParam, SweepPoint,
 };
-use saltus::simulate::{Run, RunConfig, simulate};
-use saltus::units::Units;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -38,8 +40,8 @@ pub struct ReproduceConfig {
     /// Grid points per side of the basin scan at each example amplitude (coexisting
     /// attractors).
     pub census_points: usize,
-    /// Locate the boundary crisis with [`saltus::crisis::CrisisConfig::quick`] instead of
-    /// [`saltus::crisis::CrisisConfig::standard`] (for tests: under a second instead of about 22 s).
+    /// Locate the boundary crisis with [`saltus::analysis::crisis::CrisisConfig::quick`] instead of
+    /// [`saltus::analysis::crisis::CrisisConfig::standard`] (for tests: under a second instead of about 22 s).
     pub quick_crisis: bool,
 }
 
@@ -322,7 +324,7 @@ fn cascade(omega: f64) -> Cascade {
         Ok(p) => p,
         Err(e) => return failed(e.to_string()),
     };
-    let Some(start) = saltus::bobbing::steady_state(&base, 0.0) else {
+    let Some(start) = saltus::models::jumper_floor::bobbing::steady_state(&base, 0.0) else {
         return failed("no steady bobbing state to start from".into());
     };
     let cfg = ContinuationConfig {
@@ -419,7 +421,7 @@ fn census(eta: f64, points: usize, periods: u64) -> Result<Vec<Found>> {
             // Labelled by the long run: a set that looked chaotic for the basin scan's 200
             // periods may settle onto an orbit.
             Ok(Found {
-                label: saltus::lyapunov::classify_run(&run).label(),
+                label: saltus::models::jumper_floor::lyapunov::classify_run(&run).label(),
                 share: a.count as f64 / total,
                 f_min: s.f_min,
                 z_max: s.z_max,
@@ -493,23 +495,25 @@ fn onset_scan(acc: f64, periods: u64) -> Result<Option<(f64, f64, f64, f64)>> {
         &RunConfig::poincare_only(2000, 1, Admissibility::default(), 1e-6),
     )?;
     let start = settle.poincare[0];
-    let runs = saltus::lyapunov::exponents_at(
+    let runs = saltus::models::jumper_floor::lyapunov::exponents_at(
         &params,
         State::new(0.0, start.z, start.zdot)?,
         &RunConfig::poincare_only(periods / 10, periods, Admissibility::default(), 1e-6),
     )?;
-    Ok(saltus::lyapunov::first_positive(&runs).map(|e| {
-        (
-            e.params.eta,
-            e.exponents_per_period[0],
-            e.lambda1_stderr_per_period,
-            STEP,
-        )
-    }))
+    Ok(
+        saltus::models::jumper_floor::lyapunov::first_positive(&runs).map(|e| {
+            (
+                e.params.eta,
+                e.exponents_per_period[0],
+                e.lambda1_stderr_per_period,
+                STEP,
+            )
+        }),
+    )
 }
 
-/// The report's section on the explosion at Omega = 0.9, from [`saltus::crisis::locate_explosion`].
-fn crisis_section(c: &saltus::crisis::CrisisReport) -> String {
+/// The report's section on the explosion at Omega = 0.9, from [`saltus::analysis::crisis::locate_explosion`].
+fn crisis_section(c: &saltus::analysis::crisis::CrisisReport) -> String {
     let k = &c.config;
     let table: String = c
         .escapes
@@ -1074,12 +1078,12 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     // The explosion as a boundary crisis: escape times of the small attractor, and the lower
     // end of the large one by sweeping down from it.
     let crisis_cfg = if cfg.quick_crisis {
-        saltus::crisis::CrisisConfig::quick()
+        saltus::analysis::crisis::CrisisConfig::quick()
     } else {
-        saltus::crisis::CrisisConfig::standard()
+        saltus::analysis::crisis::CrisisConfig::standard()
     };
     let floor = saltus::models::jumper_floor::JumperFloor::new(Params::new(GAMMA, 0.9, 2.41)?)?;
-    let crisis = match saltus::crisis::locate_explosion(&floor, &crisis_cfg) {
+    let crisis = match saltus::analysis::crisis::locate_explosion(&floor, &crisis_cfg) {
         Ok(c) => {
             let _ = writeln!(md, "{}", crisis_section(&c));
             Some(c)

@@ -237,7 +237,7 @@ fn md_setup(md: &mut String, s: &Study) {
         "# Can a person jump periodically at the natural frequency of the structure?\n\n\
          saltus resonance study (issue 13). One group of people jumping in unison on one \
          vertical mode (docs/model.md, \"A structure that responds\"). Every number below is \
-         computed by this run (`saltus::study`); all of them are in `study.json`, one row per \
+         computed by this run (`saltus::engineering::study`); all of them are in `study.json`, one row per \
          case and resonance in `summary.csv`. The run took {:.1} s.\n",
         s.seconds
     );

@@ -1,9 +1,11 @@
 //! The figures of the paper's analyses (PNG and SVG) and the reproduce report.
 
-use saltus::bobbing::grazing_eta;
-use saltus::model::{Admissibility, Params};
+use saltus::analysis::simulate::Admissibility;
+use saltus::analysis::simulate::RunConfig;
+use saltus::models::jumper_floor::bobbing::grazing_eta;
+use saltus::models::jumper_floor::model::Params;
+use saltus::models::jumper_floor::run::simulate;
 use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam, sweep};
-use saltus::simulate::{RunConfig, simulate};
 use saltus_report::plot;
 use saltus_report::reproduce::{ReproduceConfig, reproduce};
 
@@ -49,7 +51,7 @@ fn plots_render_as_png_and_svg() {
     let dir = tempfile_dir();
     let run = simulate(
         Params::new(0.1, 0.9, 1.8).unwrap(),
-        saltus::model::State::at_rest(0.0),
+        saltus::models::jumper_floor::model::State::at_rest(0.0),
         &RunConfig {
             transient: 50,
             periods: 4,

@@ -1,12 +1,12 @@
 //! Periodic orbits, continuation and Lyapunov exponents (issue #7).
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use saltus::bobbing::steady_state;
-use saltus::lyapunov::exponents;
-use saltus::model::{Params, State};
+use saltus::analysis::simulate::RunConfig;
+use saltus::models::jumper_floor::bobbing::steady_state;
 use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_orbit};
+use saltus::models::jumper_floor::lyapunov::exponents;
+use saltus::models::jumper_floor::model::{Params, State};
 use saltus::models::jumper_floor::orbit::find;
 use saltus::models::jumper_floor::sweep::SweepParam;
-use saltus::simulate::RunConfig;
 use std::hint::black_box;
 
 fn analysis(c: &mut Criterion) {
@@ -88,12 +88,12 @@ fn crisis(c: &mut Criterion) {
     let mut group = c.benchmark_group("crisis");
     group.sample_size(10);
     let base = Params::new(0.1, 0.9, 2.41).unwrap();
-    let cfg = saltus::crisis::CrisisConfig::quick();
+    let cfg = saltus::analysis::crisis::CrisisConfig::quick();
     group.bench_function("locate_explosion_quick", |b| {
         let floor = saltus::models::jumper_floor::JumperFloor::new(base).unwrap();
         b.iter(|| {
             black_box(
-                saltus::crisis::locate_explosion(&floor, &cfg)
+                saltus::analysis::crisis::locate_explosion(&floor, &cfg)
                     .unwrap()
                     .crisis,
             )

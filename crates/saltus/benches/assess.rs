@@ -5,8 +5,8 @@
 //! target under 10 s on 2 cores. The scenario's load (with the calibration) is timed apart.
 //! `cargo bench -p saltus --bench assess`.
 use criterion::{Criterion, criterion_group, criterion_main};
-use saltus::assess::{AssessOptions, assess, sweep};
-use saltus::scenario::Scenario;
+use saltus::engineering::assess::{AssessOptions, assess, sweep};
+use saltus::engineering::scenario::Scenario;
 use std::hint::black_box;
 use std::path::Path;
 

@@ -3,11 +3,11 @@
 //! point on the attractor ([`saltus::models::jumper_structure::demo_crowd`]); and the paper's
 //! model through the same generic propagator, for comparison with `flow_per_period`.
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use saltus::hybrid::HybridPropagator;
-use saltus::model::Params;
+use saltus::engine::propagate::HybridPropagator;
+use saltus::engine::system::{Hybrid, Space};
 use saltus::models::jumper_floor::JumperFloor;
+use saltus::models::jumper_floor::model::Params;
 use saltus::models::jumper_structure::{JumperStructure, demo_crowd};
-use saltus::system::{Hybrid, Space};
 use std::hint::black_box;
 
 const PERIODS: u64 = 500;

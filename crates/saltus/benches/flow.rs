@@ -2,9 +2,10 @@
 //! regimes of the paper at gamma = 0.1, Omega = 0.9, and of a full `simulate` run with exact
 //! per-period statistics.
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use saltus::model::{Params, State};
+use saltus::analysis::simulate::RunConfig;
 use saltus::models::jumper_floor::JumperFloor;
-use saltus::simulate::{RunConfig, simulate};
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::run::simulate;
 use std::hint::black_box;
 
 const REGIMES: [(&str, f64); 4] = [("bobbing", 0.2), ("P1", 1.0), ("P2", 1.8), ("chaos", 2.5)];
@@ -72,8 +73,8 @@ criterion_group! {
 criterion_main!(benches);
 
 fn evaluation(c: &mut Criterion) {
-    use saltus::flow::{Coefficients, PhaseFlow};
-    use saltus::model::Phase;
+    use saltus::engine::closed_form::{Coefficients, PhaseFlow};
+    use saltus::models::jumper_floor::model::Phase;
     let params = Params::new(0.1, 0.9, 1.0).unwrap();
     let coef = Coefficients::new(params);
     let mut group = c.benchmark_group("closed_form_evaluation");

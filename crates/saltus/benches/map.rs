@@ -2,8 +2,9 @@
 //! each (48 million periods), on all cores. Target: at most 60 s on this 2-core machine.
 //! `cargo bench -p saltus --bench map` (about ten runs: several minutes).
 use criterion::{Criterion, criterion_group, criterion_main};
-use saltus::model::{Admissibility, Params};
+use saltus::analysis::simulate::Admissibility;
 use saltus::models::jumper_floor::map::{Axis, MapConfig, compute_rows};
+use saltus::models::jumper_floor::model::Params;
 use saltus::models::jumper_floor::sweep::SweepParam;
 use std::hint::black_box;
 

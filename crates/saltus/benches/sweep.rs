@@ -2,7 +2,8 @@
 //! value, initial conditions continued, sweeping up: 900 300 forcing periods.
 //! Issue #4 target: at most 1 s on this 2-core machine.
 use criterion::{Criterion, criterion_group, criterion_main};
-use saltus::model::{Admissibility, Params};
+use saltus::analysis::simulate::Admissibility;
+use saltus::models::jumper_floor::model::Params;
 use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam, sweep};
 use std::hint::black_box;
 

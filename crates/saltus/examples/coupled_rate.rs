@@ -2,9 +2,9 @@
 //! BENCHMARKS.md come from `cargo bench -p saltus --bench coupled`).
 //!
 //! `cargo run --release -p saltus --example coupled_rate [actuator amplitude]`
-use saltus::hybrid::HybridPropagator;
+use saltus::engine::propagate::HybridPropagator;
+use saltus::engine::system::Hybrid;
 use saltus::models::jumper_structure::{JumperStructure, demo_crowd};
-use saltus::system::Hybrid;
 use std::time::Instant;
 
 fn main() {

@@ -1,10 +1,10 @@
 //! Locates the explosion (boundary crisis) of the chaotic attractor at `Omega = 0.9`,
-//! `gamma = 0.1`, `eta ~ 2.41` with [`saltus::crisis::locate_explosion`], and times it.
+//! `gamma = 0.1`, `eta ~ 2.41` with [`saltus::analysis::crisis::locate_explosion`], and times it.
 //!
 //! `cargo run --release -p saltus --example crisis [quick]`
 
-use saltus::crisis::{CrisisConfig, locate_explosion};
-use saltus::model::Params;
+use saltus::analysis::crisis::{CrisisConfig, locate_explosion};
+use saltus::models::jumper_floor::model::Params;
 
 fn main() -> Result<(), saltus::Error> {
     let quick = std::env::args().any(|a| a == "quick");

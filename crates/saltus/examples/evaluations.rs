@@ -1,8 +1,8 @@
 //! Solver statistics: closed-form evaluations and events per forcing period in each regime.
 //! `cargo run --release -p saltus --example evaluations`
-use saltus::hybrid::Propagator;
-use saltus::model::Params;
+use saltus::engine::propagate::Propagator;
 use saltus::models::jumper_floor::JumperFloor;
+use saltus::models::jumper_floor::model::Params;
 
 fn main() -> saltus::Result<()> {
     for (name, eta) in [("bobbing", 0.2), ("P1", 1.0), ("P2", 1.8), ("chaos", 2.5)] {

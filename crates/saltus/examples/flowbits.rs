@@ -1,11 +1,11 @@
 //! The bits of a long exact run, to check that a change to the search changes no result:
 //! `flowbits eta periods` prints, per period, the Poincare point, the Jacobian, the contact
 //! time and the event and evaluation counts, and every event, all as raw bits in hex.
-use saltus::events::EventKind;
-use saltus::hybrid::{ContactTime, HybridEvent, HybridObserver, Propagator};
-use saltus::model::Params;
+use saltus::engine::events::EventKind;
+use saltus::engine::propagate::{ContactTime, HybridEvent, HybridObserver, Propagator};
+use saltus::engine::system::{Hybrid, Space};
+use saltus::models::jumper_floor::model::Params;
 use saltus::models::jumper_floor::{FloorFlow, JumperFloor};
-use saltus::system::{Hybrid, Space};
 use std::io::Write;
 
 /// The period's events (kind, tau, z, z') and its contact time.

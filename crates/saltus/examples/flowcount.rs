@@ -2,10 +2,10 @@
 //! periods onto the attractor and 21 000 more, at gamma = 0.1, Omega = 0.9 and the `eta` given
 //! (default 1.8): `flowcount [eta] [jacobian|plain]`. With `jacobian` (the default) each
 //! period's Jacobian is accumulated.
-use saltus::hybrid::Propagator;
-use saltus::model::Params;
+use saltus::engine::propagate::Propagator;
+use saltus::engine::system::{Hybrid, Space};
 use saltus::models::jumper_floor::JumperFloor;
-use saltus::system::{Hybrid, Space};
+use saltus::models::jumper_floor::model::Params;
 
 fn main() -> saltus::Result<()> {
     let mut args = std::env::args().skip(1);

@@ -13,7 +13,7 @@
 //! `simulate`: `saltus::engineering::modes::simulate` of the same run with no dense samples
 //! (the per-period statistics, the exact extremes of every group, mode and point, the events).
 
-use saltus::scenario::Scenario;
+use saltus::engineering::scenario::Scenario;
 use saltus::series::{Run, SeriesFlow, propagate};
 use std::sync::Arc;
 

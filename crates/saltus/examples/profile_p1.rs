@@ -1,7 +1,7 @@
 //! A long P1 run for profiling: `perf record target/release/examples/profile_p1`.
-use saltus::hybrid::Propagator;
-use saltus::model::Params;
+use saltus::engine::propagate::Propagator;
 use saltus::models::jumper_floor::JumperFloor;
+use saltus::models::jumper_floor::model::Params;
 
 fn main() -> saltus::Result<()> {
     let eta: f64 = std::env::args()

@@ -12,34 +12,34 @@
 //! flight  (h >  0):  z''                  = -1 + eta Omega^2 cos(Omega tau)
 //! ```
 //!
-//! Each phase is solved in closed form ([`flow`]), events are located by a rigorous exclusion
-//! argument that never misses a crossing ([`events`]), and the two are strung together by the
-//! [`propagate::Propagator`], which also carries the exact Jacobian of the flow.
+//! Each phase is solved in closed form ([`engine::closed_form`]), events are located by a rigorous exclusion
+//! argument that never misses a crossing ([`engine::events`]), and the two are strung together by the
+//! [`engine::propagate::Propagator`], which also carries the exact Jacobian of the flow.
 //!
 //! The crate is in layers, each using only those above it (the test `tests/layers.rs` checks
 //! every `crate::` path of the sources):
 //!
 //! | layer | modules |
 //! |---|---|
-//! | engine | [`engine`]: [`system`] (the `Hybrid` and `ModeFlow` traits), [`events`] (the rigorous root finder), [`hybrid`] (the propagator over several surfaces, with the exact Jacobian), [`engine::section`] (`P^n`, `DP^n`), [`flow`] (the paper's closed-form phases), [`linear`] (the exact n-D mode flow) |
-//! | models | [`models::jumper_floor`] (the paper's model, [`bobbing`], [`adversarial`], the paper's records of each analysis), [`models::jumper_structure`] (groups on a structural mode), [`series`] (the crowd engine) |
-//! | analyses | [`analysis`]: runs, orbits, continuation and cascades, Lyapunov spectra, labels, sweeps, maps and basins, [`crisis`], for any model |
-//! | engineering | [`engineering`]: [`units`], [`scenario`], [`typical`], [`jumping`], [`vibration`], [`assess`], [`study`] |
+//! | engine | [`engine`]: [`engine::system`] (the `Hybrid` and `ModeFlow` traits), [`engine::events`] (the rigorous root finder), [`engine::propagate`] (the propagator over several surfaces, with the exact Jacobian), [`engine::section`] (`P^n`, `DP^n`), [`engine::closed_form`] (the paper's closed-form phases), [`engine::linear`] (the exact n-D mode flow) |
+//! | models | [`models::jumper_floor`] (the paper's model: its parameters and equations in [`models::jumper_floor::model`], bobbing, adversarial trajectories, and its record of each analysis: run, orbit, continuation, Lyapunov spectrum, Poincare section, sweep, map), [`models::jumper_structure`] (groups on a structural mode), [`series`] (the crowd engine) |
+//! | analyses | [`analysis`]: runs, orbits, continuation and cascades, Lyapunov spectra, labels, sweeps, maps and basins, the boundary crisis, for any model |
+//! | engineering | [`engineering`]: units, scenario files, typical values, jumping loads, vibration, the assessment, the resonance study |
 //! | results | [`table`]: the columnar form of every tabular result, and its CSV text (no dependency) |
 //!
 //! Presentation (figures, Parquet files, the reports of `reproduce`, `assess` and the resonance
 //! study) is the crate `saltus-report`, so that this crate has no plotting, font, image or Parquet
 //! dependency.
 //!
-//! [`model`], [`simulate`], [`lyapunov`] and [`poincare`] are the paper's earlier paths, kept
-//! while the layers are completed (issue #21).
+//! Each item has one path, in its layer (there are no re-exports at the crate's root but
+//! [`Error`] and [`Result`]).
 //!
 //! The coupled model (docs/model.md, "A structure that responds") through the same analyses:
 //!
 //! ```
 //! use saltus::analysis::section::map_n;
 //! use saltus::models::jumper_structure::{JumperStructure, demo_crowd};
-//! use saltus::system::Hybrid;
+//! use saltus::engine::system::Hybrid;
 //! let sys = JumperStructure::new(demo_crowd(1, 1.5))?;       // one group jumping at Omega = 2/3
 //! let image = map_n(&sys, 0.0, &sys.rest_state(), 10, true)?; // P^10 and its exact Jacobian
 //! let det = image.jacobian.unwrap().determinant();
@@ -48,7 +48,8 @@
 //! ```
 //!
 //! ```
-//! use saltus::{model::{Params, State}, simulate::{simulate, RunConfig}};
+//! use saltus::analysis::simulate::RunConfig;
+//! use saltus::models::jumper_floor::{model::{Params, State}, run::simulate};
 //! let params = Params::new(0.1, 0.9, 1.0)?;
 //! let run = simulate(params, State::at_rest(0.0), &RunConfig::default())?;
 //! assert_eq!(run.summary.period, 1); // period-1 jumping
@@ -59,23 +60,8 @@ pub mod analysis;
 pub mod engine;
 pub mod engineering;
 pub mod error;
-pub mod lyapunov;
-pub mod model;
 pub mod models;
-pub mod poincare;
 pub mod series;
-pub mod simulate;
 pub mod table;
 
 pub use error::{Error, Result};
-
-// The engine's modules under their earlier paths, while the layers are put in place.
-pub use engine::closed_form as flow;
-pub use engine::propagate as hybrid;
-pub use engine::{events, linear, system};
-// The paper's model's own modules under their earlier paths.
-pub use models::jumper_floor::{adversarial, bobbing, propagate};
-// Analyses under their earlier paths.
-pub use analysis::crisis;
-// The engineering layer's modules under their earlier paths.
-pub use engineering::{assess, jumping, scenario, study, typical, units, vibration};

@@ -2,8 +2,8 @@
 //! misses them.
 
 use crate::support::rk4;
-use saltus::adversarial::{NearGrazingCase, near_grazing_set};
-use saltus::events::EventKind;
+use saltus::engine::events::EventKind;
+use saltus::models::jumper_floor::adversarial::{NearGrazingCase, near_grazing_set};
 use saltus::models::jumper_floor::{Event, EventLog, JumperFloor};
 
 fn run(case: &NearGrazingCase) -> Vec<Event> {

@@ -1,12 +1,12 @@
-//! `saltus::assess` against independent oracles: the occupied structure's modes against the
+//! `saltus::engineering::assess` against independent oracles: the occupied structure's modes against the
 //! oracle's characteristic polynomial, the steady response to a shaker against the oracle's
 //! closed-form frequency response (peak, 1-s running RMS, VDV, the `Wb` gain), a calibrated
 //! jumper against its calibration, and the sweep's determinism across thread counts.
 
 use crate::support::coupled_oracle::{all_contact_steady, occupied_modes};
-use saltus::assess::{AssessOptions, Check, Limit, Quantity, assess, modes, sweep};
-use saltus::scenario::Scenario;
-use saltus::vibration::{Weighting, digital_gain};
+use saltus::engineering::assess::{AssessOptions, Check, Limit, Quantity, assess, modes, sweep};
+use saltus::engineering::scenario::Scenario;
+use saltus::engineering::vibration::{Weighting, digital_gain};
 
 fn parse(text: &str) -> Scenario {
     Scenario::parse(text, "test.toml").unwrap()
@@ -268,8 +268,8 @@ fn assess_jump_named_by_its_contact_ratio_is_calibrated_on_load() {
     assert_eq!(cal.key, "contact_ratio");
     assert!(cal.error.abs() < 1e-9, "{cal:?}");
     // The calibration is that of `jumping::calibrate` for this person and rate.
-    let direct = saltus::jumping::calibrate(
-        &saltus::jumping::Target::ContactRatio(1.0 / 3.0),
+    let direct = saltus::engineering::jumping::calibrate(
+        &saltus::engineering::jumping::Target::ContactRatio(1.0 / 3.0),
         (1.0, 0.1),
         2.0 / 3.0,
     )
@@ -387,9 +387,11 @@ fn assess_sweep_is_the_same_at_any_thread_count_and_equals_single_assessments() 
     // Row k is the assessment of the scenario at that rate.
     let s: serde_json::Value = serde_json::from_str(&one).unwrap();
     let sys = sc.model().unwrap();
-    use saltus::system::Hybrid as _;
+    use saltus::engine::system::Hybrid as _;
     let (name, x) = sc.model_parameter("jump_hz", 2.1).unwrap();
-    let a = saltus::assess::assess_model(&sc, &sys.with(&name, x).unwrap(), &opts, false).unwrap();
+    let a =
+        saltus::engineering::assess::assess_model(&sc, &sys.with(&name, x).unwrap(), &opts, false)
+            .unwrap();
     let row = &s["rows"][2];
     assert_eq!(row["value"].as_f64().unwrap(), 2.1);
     assert_eq!(

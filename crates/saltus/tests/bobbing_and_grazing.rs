@@ -1,10 +1,11 @@
 //! Bobbing against the particular solution, and the grazing amplitude against a numerical
 //! maximisation of the steady switching function.
 
-use saltus::bobbing::grazing_eta;
-use saltus::model::{Params, State};
+use saltus::analysis::simulate::RunConfig;
 use saltus::models::jumper_floor::JumperFloor;
-use saltus::simulate::{RunConfig, simulate};
+use saltus::models::jumper_floor::bobbing::grazing_eta;
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::run::simulate;
 
 /// The steady contact solution, written from docs/model.md: z_p = -1 + a cos + b sin.
 fn particular(gamma: f64, omega: f64, eta: f64, tau: f64) -> [f64; 2] {

@@ -2,14 +2,15 @@
 //! every listed bifurcation verified, closed branches stopped, each point reported once.
 
 use crate::support::paper::image;
-use saltus::model::{Params, State};
+use saltus::analysis::simulate::RunConfig;
 use saltus::models::jumper_floor::continuation::{
     BifurcationKind, BranchEnd, CascadeEnd, Continuation, ContinuationConfig, VERIFY_TOL,
     continue_orbit, verify_bifurcation,
 };
+use saltus::models::jumper_floor::model::{Params, State};
 use saltus::models::jumper_floor::orbit::find;
+use saltus::models::jumper_floor::run::simulate;
 use saltus::models::jumper_floor::sweep::SweepParam;
-use saltus::simulate::{RunConfig, simulate};
 
 const FEIGENBAUM: f64 = 4.669_201_609;
 

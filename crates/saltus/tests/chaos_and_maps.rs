@@ -1,13 +1,14 @@
 //! Lyapunov exponents, regime maps with shards, and basins.
 
-use saltus::lyapunov::{CHAOS_THRESHOLD, Classified, exponents};
-use saltus::model::{Admissibility, Params, State};
+use saltus::analysis::simulate::Admissibility;
+use saltus::analysis::simulate::RunConfig;
+use saltus::models::jumper_floor::lyapunov::{CHAOS_THRESHOLD, Classified, exponents};
 use saltus::models::jumper_floor::map::{
     Axis, BasinConfig, MapConfig, basins, compute_rows, merge, shard_rows, to_text,
 };
+use saltus::models::jumper_floor::model::{Params, State};
 use saltus::models::jumper_floor::orbit::find;
 use saltus::models::jumper_floor::sweep::SweepParam;
-use saltus::simulate::RunConfig;
 
 fn run(periods: u64) -> RunConfig {
     RunConfig {

@@ -2,9 +2,9 @@
 //! against oracles that share no code with it.
 
 use crate::support::builders::shaken;
-use saltus::hybrid::HybridPropagator;
-use saltus::model::{Params, State};
+use saltus::engine::propagate::HybridPropagator;
 use saltus::models::jumper_floor::JumperFloor;
+use saltus::models::jumper_floor::model::{Params, State};
 use saltus::models::jumper_structure::{Group, JumperStructure};
 
 /// One passive group with `mu = 0` on a structure driven by `p = P cos(Omega tau)`, with `P`
@@ -116,8 +116,8 @@ fn mu_zero_reduction_across_critical_damping() {
 /// unknown name refused with the list of names.
 #[test]
 fn parameters_by_name() {
+    use saltus::engine::system::Hybrid;
     use saltus::models::jumper_structure::demo_crowd;
-    use saltus::system::Hybrid;
     let sys = JumperStructure::new(demo_crowd(2, 1.5)).unwrap();
     for (name, value) in [
         ("omega", 0.8),
@@ -159,10 +159,10 @@ fn parameters_by_name() {
 #[test]
 fn groups_at_their_own_rates() {
     use saltus::analysis::section::map_n;
+    use saltus::analysis::simulate::RunConfig;
     use saltus::analysis::simulate::run;
+    use saltus::engine::system::Hybrid;
     use saltus::models::jumper_structure::demo_crowd;
-    use saltus::simulate::RunConfig;
-    use saltus::system::Hybrid;
     let params = demo_crowd(2, 1.5);
     // Group 2 at twice the base rate, and the same written as its second harmonic.
     let doubled = JumperStructure::with_rates(params.clone(), vec![1.0, 2.0]).unwrap();

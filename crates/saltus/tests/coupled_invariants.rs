@@ -7,11 +7,11 @@
 use crate::support::builders::{group, harm, params};
 use crate::support::coupled_oracle::{all_contact_steady, energy, occupied_modes, power};
 use saltus::analysis::section::map_n;
-use saltus::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
-use saltus::linear::LinearFlow;
+use saltus::engine::linear::LinearFlow;
+use saltus::engine::propagate::{HybridEvent, HybridObserver, HybridPropagator};
+use saltus::engine::system::Contact as _;
+use saltus::engine::system::{Hybrid, Mode, ModeFlow};
 use saltus::models::jumper_structure::{CoupledParams, Group, JumperStructure};
-use saltus::system::Contact as _;
-use saltus::system::{Hybrid, Mode, ModeFlow};
 use std::f64::consts::PI;
 use std::time::Instant;
 

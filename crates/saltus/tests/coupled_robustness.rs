@@ -7,11 +7,11 @@
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use saltus::Error;
-use saltus::hybrid::HybridPropagator;
+use saltus::engine::propagate::HybridPropagator;
+use saltus::engine::system::Hybrid;
 use saltus::models::jumper_structure::{
     CoupledParams, Group, Harmonic, JumperStructure, Structure,
 };
-use saltus::system::Hybrid;
 use std::sync::mpsc;
 use std::time::Duration;
 

@@ -1,11 +1,11 @@
 //! The explosion of the chaotic attractor at `Omega = 0.9`, `gamma = 0.1`, `eta ~ 2.41`.
 
-use saltus::crisis::{
+use saltus::analysis::crisis::{
     CrisisConfig, EscapeStats, PeriodWalker, escape_times, locate_explosion, small_attractor_starts,
 };
-use saltus::model::Params;
+use saltus::engine::system::{Hybrid, StateVec};
 use saltus::models::jumper_floor::JumperFloor;
-use saltus::system::{Hybrid, StateVec};
+use saltus::models::jumper_floor::model::Params;
 
 fn base() -> JumperFloor {
     JumperFloor::new(Params::new(0.1, 0.9, 2.41).unwrap()).unwrap()

@@ -2,9 +2,10 @@
 //! flight against the ballistic parabola.
 
 use crate::support::{contact_by_expm, rel};
-use saltus::flow::{Coefficients, PhaseFlow, det};
-use saltus::model::{Params, Phase, State};
-use saltus::simulate::{RunConfig, simulate};
+use saltus::analysis::simulate::RunConfig;
+use saltus::engine::closed_form::{Coefficients, PhaseFlow, det};
+use saltus::models::jumper_floor::model::{Params, Phase, State};
+use saltus::models::jumper_floor::run::simulate;
 
 const GAMMAS: [f64; 6] = [0.0, 0.5, 1.0 - 1e-9, 1.0, 1.0 + 1e-9, 3.0];
 
@@ -104,7 +105,7 @@ fn flight_is_exactly_ballistic() {
     let mut checked = 0;
     for pair in run.events.windows(2) {
         let (up, down) = (pair[0], pair[1]);
-        if up.kind != saltus::events::EventKind::TakeOff {
+        if up.kind != saltus::engine::events::EventKind::TakeOff {
             continue;
         }
         let w = params.omega;

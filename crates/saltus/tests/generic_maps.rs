@@ -5,11 +5,12 @@ use crate::support::builders::shaken;
 use saltus::Error;
 use saltus::analysis::classify::{Classified, RunSpec};
 use saltus::analysis::map::{self, Axis, BasinConfig, MapConfig};
+use saltus::analysis::simulate::Admissibility;
 use saltus::analysis::sweep;
-use saltus::model::{Admissibility, Params};
+use saltus::engine::system::Hybrid;
 use saltus::models::jumper_floor::JumperFloor;
+use saltus::models::jumper_floor::model::Params;
 use saltus::models::jumper_structure::{Group, JumperStructure};
-use saltus::system::Hybrid;
 
 fn spec(transient: u64, keep: u64) -> RunSpec {
     RunSpec {
@@ -27,14 +28,14 @@ fn coupled() -> JumperStructure {
 
 /// (a) The sweep in `eta` on the paper's model (the generic sweep, and the paper's record of it)
 /// against code written apart from it: the Poincare points bit for bit against the 2-D
-/// stroboscopic map of `saltus::poincare` (the 2-D propagator), continued from value to value;
-/// the label and `lambda1` against `saltus::lyapunov` on the same run; the exact extremes, the
-/// admissibility and the period against the summary of `saltus::simulate` on the same run.
+/// stroboscopic map of `saltus::models::jumper_floor::poincare` (the 2-D propagator), continued from value to value;
+/// the label and `lambda1` against `saltus::models::jumper_floor::lyapunov` on the same run; the exact extremes, the
+/// admissibility and the period against the summary of `saltus::models::jumper_floor::run::simulate` on the same run.
 #[test]
 fn sweep_matches_the_2d_section_and_runs() {
-    use saltus::model::State;
+    use saltus::analysis::simulate::RunConfig;
+    use saltus::models::jumper_floor::model::State;
     use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam};
-    use saltus::simulate::RunConfig;
     let base = Params::new(0.1, 0.9, 0.2).unwrap();
     let cfg2 = SweepConfig {
         param: SweepParam::Eta,
@@ -66,7 +67,7 @@ fn sweep_matches_the_2d_section_and_runs() {
             assert_eq!(b.poincare[j], q.to_vec());
         }
         let s0 = State::new(0.0, start[0], start[1]).unwrap();
-        let e = saltus::lyapunov::exponents(p, s0, &run).unwrap();
+        let e = saltus::models::jumper_floor::lyapunov::exponents(p, s0, &run).unwrap();
         assert_eq!(a.regime, e.classify(1e-6), "eta = {v}");
         assert_eq!(a.lambda1.to_bits(), e.exponents_per_period[0].to_bits());
         assert_eq!(
@@ -74,7 +75,9 @@ fn sweep_matches_the_2d_section_and_runs() {
             (a.regime, a.period, a.lambda1)
         );
         assert_eq!(b.events_per_period, a.events_per_period);
-        let s = saltus::simulate::simulate(p, s0, &run).unwrap().summary;
+        let s = saltus::models::jumper_floor::run::simulate(p, s0, &run)
+            .unwrap()
+            .summary;
         assert_eq!(
             (a.f_min, a.f_max, a.z_min, a.z_max),
             (s.f_min, s.f_max, s.z_min, s.z_max),
@@ -109,7 +112,7 @@ fn sweep_matches_the_2d_section_and_runs() {
 fn sweep_hook_sees_the_kept_segments() {
     let sys = coupled();
     let t = 2.0 * std::f64::consts::PI;
-    let hook = |_: &JumperStructure, segs: &[(saltus::linear::LinearFlow, f64, f64)]| {
+    let hook = |_: &JumperStructure, segs: &[(saltus::engine::linear::LinearFlow, f64, f64)]| {
         let mut ok = 1.0;
         for w in segs.windows(2) {
             if w[0].2 != w[1].1 {
@@ -126,22 +129,22 @@ fn sweep_hook_sees_the_kept_segments() {
 }
 
 /// (b) The map on the paper's model over (omega, eta) (the generic map, and the paper's record
-/// of it) against `saltus::lyapunov` with extremes, run cell by cell along each row from the
+/// of it) against `saltus::models::jumper_floor::lyapunov` with extremes, run cell by cell along each row from the
 /// previous cell's last Poincare point: the same labels, `lambda1` and exact `min f`, `max z`.
 #[test]
 fn map_matches_the_lyapunov_runs() {
-    use saltus::model::State;
-    use saltus::simulate::RunConfig;
+    use saltus::analysis::simulate::RunConfig;
+    use saltus::models::jumper_floor::model::State;
     let base = Params::new(0.1, 0.9, 1.0).unwrap();
     let cfg2 = saltus::models::jumper_floor::map::MapConfig {
         x: saltus::models::jumper_floor::map::Axis {
-            param: saltus::model::SweepParam::Omega,
+            param: saltus::models::jumper_floor::model::SweepParam::Omega,
             from: 0.6,
             to: 1.6,
             n: 5,
         },
         y: saltus::models::jumper_floor::map::Axis {
-            param: saltus::model::SweepParam::Eta,
+            param: saltus::models::jumper_floor::model::SweepParam::Eta,
             from: 0.3,
             to: 2.5,
             n: 4,
@@ -172,7 +175,8 @@ fn map_matches_the_lyapunov_runs() {
             assert_eq!(a.regime, b.regime, "cell ({}, {})", a.x, a.y);
             assert_eq!(a.lambda1.to_bits(), b.lambda1.to_bits());
             let p = Params::new(0.1, a.x, a.y).unwrap();
-            let e = saltus::lyapunov::exponents_with_extremes(p, start, &run).unwrap();
+            let e = saltus::models::jumper_floor::lyapunov::exponents_with_extremes(p, start, &run)
+                .unwrap();
             let ex = e.extremes.unwrap();
             assert_eq!(a.regime, e.classify(1e-6), "cell ({}, {})", a.x, a.y);
             assert_eq!(a.lambda1.to_bits(), e.exponents_per_period[0].to_bits());
@@ -397,8 +401,8 @@ fn coupled_basins_are_consistent() {
 fn coupled_sweep_in_both_directions_with_extremes() {
     use saltus::analysis::classify::Record;
     use saltus::analysis::section::points;
+    use saltus::analysis::simulate::AdmissibilityReport;
     use saltus::analysis::sweep::{Direction, SweepConfig, sweep_with};
-    use saltus::simulate::AdmissibilityReport;
     let sys = coupled();
     let limits = Admissibility::default();
     let mut run = spec(80, 30);

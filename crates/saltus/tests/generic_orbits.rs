@@ -1,5 +1,5 @@
 //! The generic periodic-orbit analyses (`saltus::analysis::{orbit, continuation}`) on the
-//! paper's model against its 2-D propagator (`saltus::propagate`, a propagation of its own) and
+//! paper's model against its 2-D propagator (`saltus::models::jumper_floor::propagate`, a propagation of its own) and
 //! the closed-form eigenvalues of 2x2 matrices, and on the coupled model against Liouville and
 //! the paper's model.
 
@@ -8,15 +8,15 @@ use num_complex::Complex64;
 use saltus::analysis::continuation::{self as gc, BifurcationKind};
 use saltus::analysis::orbit as go;
 use saltus::analysis::section::{periodicity, points};
-use saltus::hybrid::HybridPropagator;
-use saltus::linear::LinearFlow;
-use saltus::model::{Params, State};
+use saltus::engine::linear::LinearFlow;
+use saltus::engine::propagate::HybridPropagator;
+use saltus::engine::system::{BitSet, Contact, Dynamic, Hybrid};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_orbit};
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::propagate::Propagator;
 use saltus::models::jumper_floor::sweep::SweepParam;
 use saltus::models::jumper_structure::{Group, JumperStructure};
-use saltus::propagate::Propagator;
-use saltus::system::{BitSet, Contact, Dynamic, Hybrid};
 
 /// The paper's attractor at `tau = 0` after 2000 periods from rest.
 fn attractor(params: Params) -> [f64; 2] {
@@ -27,14 +27,14 @@ fn attractor(params: Params) -> [f64; 2] {
 }
 
 /// `P^n(x)` and `DP^n` of the paper's model from `tau = 0` by its 2-D propagator
-/// ([`Propagator`]: the closed form and event search of `saltus::flow`, strung together by a
+/// ([`Propagator`]: the closed form and event search of `saltus::engine::closed_form`, strung together by a
 /// loop of its own, not the generic one).
 fn map_2d(params: Params, x: [f64; 2], n: u32) -> ([f64; 2], [[f64; 2]; 2]) {
     let mut p = Propagator::new(params, State::new(0.0, x[0], x[1]).unwrap());
-    let mut j = saltus::flow::IDENTITY;
+    let mut j = saltus::engine::closed_form::IDENTITY;
     for k in 1..=n {
         let adv = p.advance(f64::from(k) * params.period(), &mut ());
-        j = saltus::flow::mat_mul(&adv.jacobian, &j);
+        j = saltus::engine::closed_form::mat_mul(&adv.jacobian, &j);
     }
     let s = p.state();
     ([s.z, s.zdot], j)
@@ -268,8 +268,8 @@ impl Hybrid for Shaken {
         flow: &LinearFlow,
         a: f64,
         b: f64,
-        groups: &mut [saltus::system::Extremes],
-    ) -> Option<saltus::system::StructureExtremes> {
+        groups: &mut [saltus::engine::system::Extremes],
+    ) -> Option<saltus::engine::system::StructureExtremes> {
         self.0.segment_extremes(flow, a, b, groups)
     }
     fn field(&self, contact: &u64, tau: f64, x: &[f64], out: &mut [f64]) {
@@ -422,7 +422,7 @@ fn a_fold_of_the_coupled_model() {
 /// +1 of the 2-D propagator's map) and, at `P = eta_g gain`, on the coupled model with `mu = 0`.
 #[test]
 fn grazing_at_the_closed_form_value_on_both_models() {
-    use saltus::bobbing::{grazing_eta, steady_state};
+    use saltus::models::jumper_floor::bobbing::{grazing_eta, steady_state};
     let want = grazing_eta(OMEGA, 0.1).unwrap();
     let base = Params::new(0.1, OMEGA, 0.1).unwrap();
     let start = steady_state(&base, 0.0).unwrap();

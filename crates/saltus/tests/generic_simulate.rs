@@ -1,17 +1,18 @@
 //! The generic simulate ([`saltus::analysis::simulate`]) against the 2-D one on the paper's
 //! model, and on the coupled model against its own flows, field and SI scale.
 
+use saltus::analysis::simulate::RunConfig;
 use saltus::analysis::simulate::{HybridRun, run};
-use saltus::events::EventKind;
-use saltus::hybrid::HybridPropagator;
-use saltus::model::{Params, State};
+use saltus::engine::events::EventKind;
+use saltus::engine::propagate::HybridPropagator;
+use saltus::engine::system::Contact as _;
+use saltus::engine::system::{Hybrid, ModeFlow};
+use saltus::engineering::scenario::Scenario;
+use saltus::engineering::units::{si_header, si_values};
 use saltus::models::jumper_floor::JumperFloor;
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::run::simulate;
 use saltus::models::jumper_structure::JumperStructure;
-use saltus::scenario::Scenario;
-use saltus::simulate::{RunConfig, simulate};
-use saltus::system::Contact as _;
-use saltus::system::{Hybrid, ModeFlow};
-use saltus::units::{si_header, si_values};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * b.abs().max(1.0)

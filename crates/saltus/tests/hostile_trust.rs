@@ -18,8 +18,8 @@ use proptest::test_runner::{Config, RngSeed};
 use saltus::analysis::classify::RunSpec;
 use saltus::analysis::map::{self, Axis, MapConfig};
 use saltus::engineering::identity::scenario_source;
+use saltus::engineering::scenario::Scenario;
 use saltus::models::jumper_floor::map as paper;
-use saltus::scenario::Scenario;
 
 const EXAMPLES: [&str; 4] = [
     "grandstand.toml",
@@ -155,22 +155,22 @@ fn the_same_model_written_otherwise_is_the_same_run() {
 fn paper_shards_of_another_model_name_the_field() {
     let cfg = |gamma: f64| paper::MapConfig {
         x: paper::Axis {
-            param: saltus::model::SweepParam::Omega,
+            param: saltus::models::jumper_floor::model::SweepParam::Omega,
             from: 0.8,
             to: 1.2,
             n: 2,
         },
         y: paper::Axis {
-            param: saltus::model::SweepParam::Eta,
+            param: saltus::models::jumper_floor::model::SweepParam::Eta,
             from: 0.5,
             to: 1.5,
             n: 2,
         },
-        base: saltus::model::Params::new(gamma, 0.9, 1.0).unwrap(),
+        base: saltus::models::jumper_floor::model::Params::new(gamma, 0.9, 1.0).unwrap(),
         transient: 5,
         keep: 5,
         fresh: false,
-        admissibility: saltus::model::Admissibility::default(),
+        admissibility: saltus::analysis::simulate::Admissibility::default(),
         tolerance: 1e-6,
     };
     let text = |gamma: f64, rows| {
@@ -224,22 +224,22 @@ fn bit_flips_in_csv_shards_and_their_metadata_never_change_a_merged_value() {
     ];
     let c = paper::MapConfig {
         x: paper::Axis {
-            param: saltus::model::SweepParam::Omega,
+            param: saltus::models::jumper_floor::model::SweepParam::Omega,
             from: 0.8,
             to: 1.2,
             n: 3,
         },
         y: paper::Axis {
-            param: saltus::model::SweepParam::Eta,
+            param: saltus::models::jumper_floor::model::SweepParam::Eta,
             from: 0.5,
             to: 2.5,
             n: 4,
         },
-        base: saltus::model::Params::new(0.1, 0.9, 1.0).unwrap(),
+        base: saltus::models::jumper_floor::model::Params::new(0.1, 0.9, 1.0).unwrap(),
         transient: 20,
         keep: 10,
         fresh: false,
-        admissibility: saltus::model::Admissibility::default(),
+        admissibility: saltus::analysis::simulate::Admissibility::default(),
         tolerance: 1e-6,
     };
     let paper_shards = [0..2, 2..4].map(|rows| {

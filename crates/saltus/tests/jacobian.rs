@@ -2,9 +2,10 @@
 //! its entries against central finite differences.
 
 use saltus::analysis::section::map_n;
-use saltus::model::{Params, State};
+use saltus::analysis::simulate::RunConfig;
 use saltus::models::jumper_floor::JumperFloor;
-use saltus::simulate::{RunConfig, simulate};
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::run::simulate;
 
 const REGIMES: [(&str, f64); 4] = [("bobbing", 0.2), ("P1", 1.0), ("P2", 1.8), ("chaos", 2.5)];
 
@@ -82,7 +83,7 @@ fn jacobian_matches_central_finite_differences() {
 /// Jacobian NaN, because it was split out of a state-transition matrix that had underflowed.
 #[test]
 fn the_jacobian_stays_exact_through_a_contact_lasting_thousands_of_periods() {
-    use saltus::hybrid::Propagator;
+    use saltus::engine::propagate::Propagator;
     use saltus::models::jumper_floor::JumperFloor;
     let params = Params::new(0.1, 0.9, 0.2).unwrap();
     let t = params.period();
@@ -92,7 +93,7 @@ fn the_jacobian_stays_exact_through_a_contact_lasting_thousands_of_periods() {
         let adv = prop.advance(n as f64 * t, &mut (), Some(&mut j)).unwrap();
         assert_eq!(adv.events, 0);
         let want = (-2.0 * params.gamma * t).exp();
-        let got = saltus::flow::det(&j);
+        let got = saltus::engine::closed_form::det(&j);
         assert!(((got - want) / want).abs() < 1e-12, "period {n}: det {got}");
     }
 }

@@ -1,17 +1,17 @@
-//! Jumping load factors and actuator calibration (`saltus::jumping`): the quadrature against
+//! Jumping load factors and actuator calibration (`saltus::engineering::jumping`): the quadrature against
 //! the half-sine closed form, momentum balance and a brute-force trapezoid on a rigid floor,
 //! and calibration to a contact ratio.
 
 use saltus::Error;
 use saltus::analysis::orbit::find;
 use saltus::analysis::section::map_n;
-use saltus::hybrid::{HybridObserver, HybridPropagator};
-use saltus::jumping::{
+use saltus::engine::linear::LinearFlow;
+use saltus::engine::propagate::{HybridObserver, HybridPropagator};
+use saltus::engine::system::Contact as _;
+use saltus::engine::system::{Hybrid, ModeFlow};
+use saltus::engineering::jumping::{
     Target, calibrate, dlfs, drop_out, fourier_integrals, half_sine, half_sine_dlfs, rigid_floor,
 };
-use saltus::linear::LinearFlow;
-use saltus::system::Contact as _;
-use saltus::system::{Hybrid, ModeFlow};
 use std::f64::consts::PI;
 
 /// The quadrature of a synthetic half-sine force of mean 1 reproduces the closed form.

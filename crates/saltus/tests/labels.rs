@@ -1,11 +1,13 @@
 //! Regime labels follow from the contact/flight history, and every analysis labels a point the
 //! same way (one classification, one standard error of lambda1).
 
-use saltus::lyapunov::{Classified, classify_run, exponents};
-use saltus::model::{Admissibility, Params, State};
+use saltus::analysis::simulate::Admissibility;
+use saltus::analysis::simulate::RunConfig;
+use saltus::models::jumper_floor::lyapunov::{Classified, classify_run, exponents};
 use saltus::models::jumper_floor::map::{Axis, MapConfig, compute_rows};
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::run::simulate;
 use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam, sweep};
-use saltus::simulate::{RunConfig, simulate};
 
 fn poincare_only(transient: u64, periods: u64) -> RunConfig {
     RunConfig::poincare_only(transient, periods, Admissibility::default(), 1e-6)

@@ -1,12 +1,13 @@
 //! The layers of the library crate and which may use which (issue #21): the engine uses nothing
 //! above it; the analyses name no model and use no engineering and no presentation; the
-//! engineering layer uses no presentation. Read from the sources: every `crate::<module>` path of every file, mapped to the
-//! layer of that module (the old top-level paths are re-exports of a layer's modules).
+//! engineering layer uses no presentation (which is the crate saltus-report, outside this one).
+//! Read from the sources: every `crate::<module>` path of every file, mapped to the layer of
+//! that module (each module has one path, in its layer: the crate's root re-exports only
+//! `Error` and `Result`).
 //!
 //! Known exceptions, to be moved (listed so that any new one fails): the paper's records write
-//! their SI tables (`models/jumper_floor/run.rs` uses `units`). Top-level modules not yet in a
-//! layer are not
-//! checked as users.
+//! their SI tables (`models/jumper_floor/run.rs` uses `engineering::units`). Top-level modules
+//! not in a layer (`series`, the crowd engine) are not checked as users.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -14,11 +15,10 @@ use std::path::{Path, PathBuf};
 /// The layer of a module named by the first segment of a `crate::` path.
 fn layer_of_module(seg: &str) -> &'static str {
     match seg {
-        "engine" | "flow" | "hybrid" | "events" | "linear" | "system" => "engine",
+        "engine" => "engine",
         "models" => "models",
         "analysis" => "analysis",
-        "engineering" | "assess" | "jumping" | "scenario" | "study" | "typical" | "units"
-        | "vibration" => "engineering",
+        "engineering" => "engineering",
         // The error type and the table (the data of a result, written by presentation) are
         // used by every layer.
         "error" | "Error" | "Result" | "table" => "base",
@@ -129,13 +129,14 @@ fn no_layer_uses_one_above_it() {
 /// The checker sees what it must: a use of the engineering layer from an analysis is found.
 #[test]
 fn the_layer_check_finds_a_use() {
-    let paths =
-        crate_paths("use crate::scenario::Scenario; // crate::plot\nlet x = crate::units::g;");
+    let paths = crate_paths(
+        "use crate::engineering::scenario::Scenario; // crate::plot\nlet x = crate::error::E;",
+    );
     assert_eq!(
         paths.into_iter().collect::<Vec<_>>(),
-        vec!["scenario".to_string(), "units".to_string()]
+        vec!["engineering".to_string(), "error".to_string()]
     );
-    assert!(forbidden("analysis").contains(&layer_of_module("scenario")));
+    assert!(forbidden("analysis").contains(&layer_of_module("engineering")));
 }
 
 /// The presentation layer is the crate `saltus-report`: nothing in the dependency tree of

@@ -1,14 +1,16 @@
 //! Periodic orbits and continuation: Newton, multipliers, period doublings, folds and grazing.
 
 use crate::support::paper::image;
-use saltus::bobbing::{grazing_eta, steady_state};
-use saltus::model::{Admissibility, Params, State};
+use saltus::analysis::simulate::Admissibility;
+use saltus::analysis::simulate::RunConfig;
+use saltus::models::jumper_floor::bobbing::{grazing_eta, steady_state};
 use saltus::models::jumper_floor::continuation::{
     BifurcationKind, ContinuationConfig, continue_orbit,
 };
+use saltus::models::jumper_floor::model::{Params, State};
 use saltus::models::jumper_floor::orbit::{find, find_traced};
+use saltus::models::jumper_floor::run::simulate;
 use saltus::models::jumper_floor::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
-use saltus::simulate::{RunConfig, simulate};
 
 fn attractor(params: Params, n: u64) -> [f64; 2] {
     let run = simulate(
@@ -323,7 +325,7 @@ fn take_offs(p: Params, x: [f64; 2], n: u64) -> usize {
     .unwrap();
     run.events
         .iter()
-        .filter(|e| e.kind == saltus::events::EventKind::TakeOff)
+        .filter(|e| e.kind == saltus::engine::events::EventKind::TakeOff)
         .count()
 }
 
@@ -333,7 +335,7 @@ fn take_offs(p: Params, x: [f64; 2], n: u64) -> usize {
 #[test]
 fn grazing_is_detected_from_the_phase_structure_not_the_sequence_lengths() {
     use saltus::analysis::continuation::cyclic;
-    use saltus::system::{BitSet, Contact};
+    use saltus::engine::system::{BitSet, Contact};
     let (c, f) = (BitSet::from_bits(1), BitSet::from_bits(0));
     let s = |v: &[&str]| {
         let modes = |p: &str| {
@@ -449,8 +451,8 @@ fn continuation_at_the_gamma_0_boundary_stays_in_the_domain_and_ends_there() {
 /// a value the model refuses.
 #[test]
 fn continuation_at_the_omega_boundary_stays_in_the_domain() {
-    use saltus::model::OMEGA_MIN;
     use saltus::models::jumper_floor::continuation::BranchEnd;
+    use saltus::models::jumper_floor::model::OMEGA_MIN;
     assert_eq!(SweepParam::Omega.domain().0, OMEGA_MIN);
     let base = Params::new(0.1, 0.01, 0.05).unwrap();
     let cfg = ContinuationConfig {

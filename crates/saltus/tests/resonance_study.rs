@@ -1,4 +1,4 @@
-//! The resonance study (`saltus::study`), each claim against an oracle that is not the study's
+//! The resonance study (`saltus::engineering::study`), each claim against an oracle that is not the study's
 //! own output: the rigid-floor model built independently (`jumping::rigid_floor`), direct
 //! Newton solves and multipliers on either side of each located bifurcation, brute-force runs
 //! from the continued orbits, a sampled measure of the lost bands, and hand-made trend tables.
@@ -7,13 +7,13 @@ use saltus::analysis::classify::{Classified, RunSpec, run_kept};
 use saltus::analysis::continuation::{BifurcationKind, BranchPoint, Continuation, VERIFY_TOL};
 use saltus::analysis::orbit::find;
 use saltus::analysis::section::map_n;
-use saltus::jumping::{dlfs, rigid_floor};
-use saltus::models::jumper_structure::JumperStructure;
-use saltus::study::intervals::{Interval, contains};
-use saltus::study::{
+use saltus::engine::system::{BitSet, Contact, Hybrid};
+use saltus::engineering::jumping::{dlfs, rigid_floor};
+use saltus::engineering::study::intervals::{Interval, contains};
+use saltus::engineering::study::{
     Metric, Study, StudyConfig, TREND_TOL_HZ, analyse, run, stable_jumping, trend,
 };
-use saltus::system::{BitSet, Contact, Hybrid};
+use saltus::models::jumper_structure::JumperStructure;
 use std::sync::OnceLock;
 
 fn reduced() -> &'static Study {
@@ -22,8 +22,16 @@ fn reduced() -> &'static Study {
 }
 
 /// The case of the reduced study with folds, doublings and grazings on its branch.
-fn rich_case() -> &'static (saltus::study::Case, Vec<Continuation>, JumperStructure) {
-    static C: OnceLock<(saltus::study::Case, Vec<Continuation>, JumperStructure)> = OnceLock::new();
+fn rich_case() -> &'static (
+    saltus::engineering::study::Case,
+    Vec<Continuation>,
+    JumperStructure,
+) {
+    static C: OnceLock<(
+        saltus::engineering::study::Case,
+        Vec<Continuation>,
+        JumperStructure,
+    )> = OnceLock::new();
     C.get_or_init(|| analyse(&StudyConfig::reduced(), 2.0, 0.05, 0.01).expect("the case runs"))
 }
 
@@ -277,7 +285,7 @@ fn brute_force_agrees_with_the_continuation() {
     let res = &full.resonances[0];
     assert!(res.lost_hz > 0.1, "the case loses a band: {res:?}");
     let mut left = 0;
-    for gap in saltus::study::intervals::complement(&case.stable_p1, res.band) {
+    for gap in saltus::engineering::study::intervals::complement(&case.stable_p1, res.band) {
         if gap.width() < 0.02 {
             continue;
         }
@@ -436,7 +444,7 @@ fn the_studys_trends_follow_from_its_numbers() {
         // The reduced study's lists are increasing: compare neighbours directly.
         let worse = |a: f64, b: f64| match t.metric {
             Metric::LostHz => b > a + TREND_TOL_HZ,
-            Metric::DropOut => b < a - saltus::study::TREND_TOL_RATIO,
+            Metric::DropOut => b < a - saltus::engineering::study::TREND_TOL_RATIO,
         };
         let mut damping_helps = 0;
         for &mu in &t.mass_ratios {
@@ -501,7 +509,7 @@ fn occupied_frequencies_are_the_two_mass_oscillators() {
     };
     for (fs, mu) in [(2.0, 0.05), (4.0, 1.0), (6.0, 0.3)] {
         let sys = cfg.model(fs, mu, 0.0, 2.0).unwrap();
-        let got = saltus::study::occupied_hz(&cfg, &sys);
+        let got = saltus::engineering::study::occupied_hz(&cfg, &sys);
         let beta = fs / cfg.person_hz;
         let b = 1.0 + mu + beta * beta;
         let disc = (b * b - 4.0 * beta * beta).sqrt();

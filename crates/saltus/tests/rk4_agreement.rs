@@ -1,9 +1,10 @@
 //! The exact flow against a separately written fixed-step RK4 with refined events.
 
 use crate::support::rk4;
-use saltus::events::EventKind;
-use saltus::model::{Params, State};
-use saltus::simulate::{RunConfig, simulate};
+use saltus::analysis::simulate::RunConfig;
+use saltus::engine::events::EventKind;
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::run::simulate;
 
 const REGIMES: [(&str, f64); 4] = [("bobbing", 0.2), ("P1", 1.0), ("P2", 1.8), ("chaos", 2.5)];
 

@@ -9,11 +9,12 @@
 use crate::support::{contact_by_expm, expm};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
-use saltus::flow::{Coefficients, PhaseFlow};
-use saltus::hybrid::Propagator;
-use saltus::model::{MAX_STATE, OMEGA_MAX, OMEGA_MIN, Params, Phase, State};
+use saltus::analysis::simulate::RunConfig;
+use saltus::engine::closed_form::{Coefficients, PhaseFlow};
+use saltus::engine::propagate::Propagator;
 use saltus::models::jumper_floor::JumperFloor;
-use saltus::simulate::{RunConfig, simulate};
+use saltus::models::jumper_floor::model::{MAX_STATE, OMEGA_MAX, OMEGA_MIN, Params, Phase, State};
+use saltus::models::jumper_floor::run::simulate;
 use std::sync::mpsc;
 use std::time::Duration;
 

@@ -2,7 +2,7 @@
 //! one-line errors that name the key and the line.
 
 use saltus::Error;
-use saltus::scenario::{OneGroup, RunSettings, Scenario};
+use saltus::engineering::scenario::{OneGroup, RunSettings, Scenario};
 use std::f64::consts::PI;
 use std::path::Path;
 

@@ -3,7 +3,7 @@
 //! against the same modes written inline, and one-line errors naming the key and the line.
 
 use saltus::Error;
-use saltus::scenario::Scenario;
+use saltus::engineering::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
 fn examples() -> PathBuf {

@@ -1,8 +1,9 @@
 //! Sweeps of the paper's model: transitions, period labels, determinism, bad ranges, the
 //! Lyapunov classification. (Their figures and the reproduce report: the crate saltus-report.)
 
-use saltus::bobbing::grazing_eta;
-use saltus::model::{Admissibility, Params};
+use saltus::analysis::simulate::Admissibility;
+use saltus::models::jumper_floor::bobbing::grazing_eta;
+use saltus::models::jumper_floor::model::Params;
 use saltus::models::jumper_floor::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
 
 fn eta_sweep(from: f64, to: f64, steps: usize, direction: Direction) -> SweepConfig {

@@ -2,15 +2,16 @@
 //! Newton shooting and the first period doubling found by continuation.
 
 use crate::support::paper::image;
+use saltus::analysis::simulate::Admissibility;
+use saltus::analysis::simulate::MAX_TRANSIENT;
 use saltus::error::Error;
-use saltus::lyapunov::CHAOS_THRESHOLD;
-use saltus::model::{Admissibility, Params};
+use saltus::models::jumper_floor::lyapunov::CHAOS_THRESHOLD;
+use saltus::models::jumper_floor::model::Params;
 use saltus::models::jumper_floor::orbit;
 use saltus::models::jumper_floor::sweep::{
     AutoTransient, Direction, Regime, SweepConfig, SweepParam, SweepPoint, TransientEnd, sweep,
     sweep_with,
 };
-use saltus::simulate::MAX_TRANSIENT;
 
 /// The first period doubling at Omega = 0.9, gamma = 0.1 (continuation of the period-1 branch,
 /// confirmed independently): the period-1 orbit is stable below it, and its multiplier tends to

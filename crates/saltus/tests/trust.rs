@@ -3,9 +3,9 @@
 //! are of its own rate; values outside the literature's typical ranges are warned about.
 
 use saltus::Error;
-use saltus::assess::{AssessOptions, assess};
-use saltus::jumping::{CalibrateOptions, Target, calibrate, calibrate_with};
-use saltus::scenario::Scenario;
+use saltus::engineering::assess::{AssessOptions, assess};
+use saltus::engineering::jumping::{CalibrateOptions, Target, calibrate, calibrate_with};
+use saltus::engineering::scenario::Scenario;
 
 /// A person of 3 Hz and leg damping 0.1 jumping at 2 Hz: `Omega = 2/3`.
 const PERSON: (f64, f64) = (1.0, 0.1);
@@ -283,7 +283,7 @@ fn the_structures_mode_is_followed_from_the_empty_structure() {
         }
     }
     for (mu, natural) in oracle {
-        let m = saltus::assess::modes(&p_at(mu), 4.0, 60_000.0).unwrap();
+        let m = saltus::engineering::assess::modes(&p_at(mu), 4.0, 60_000.0).unwrap();
         let s = &m.occupied[m.structure_mode];
         assert!(
             (s.natural_hz / 4.0 - natural).abs() <= 1e-9 * natural,
@@ -318,7 +318,7 @@ fn a_parameter_value_that_is_not_a_number_is_refused() {
 /// limit are refused; a huge value is echoed cut short.
 #[test]
 fn scenario_inputs_are_bounded() {
-    use saltus::scenario::MAX_SCENARIO_BYTES;
+    use saltus::engineering::scenario::MAX_SCENARIO_BYTES;
     let err = |r: saltus::Result<Scenario>| r.unwrap_err().to_string();
     let big = "#".repeat(MAX_SCENARIO_BYTES as usize + 1);
     assert!(err(Scenario::parse(&big, "big.toml")).contains("more than the"));
@@ -414,7 +414,7 @@ fn runs_too_large_for_memory_are_refused_up_front() {
 /// first. More values than the limit are refused at once.
 #[test]
 fn an_assessment_sweep_beyond_the_limit_is_refused_at_once() {
-    use saltus::assess::{MAX_SWEEP_VALUES, sweep};
+    use saltus::engineering::assess::{MAX_SWEEP_VALUES, sweep};
     let sc = scenario(2.0, None, "");
     let values: Vec<f64> = (0..=MAX_SWEEP_VALUES)
         .map(|i| 1.5 + 1e-6 * i as f64)

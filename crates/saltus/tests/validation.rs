@@ -1,9 +1,10 @@
 //! Bad input gives typed errors at the library boundary.
 
 use saltus::Error;
-use saltus::bobbing::grazing_eta;
-use saltus::model::{Params, State};
-use saltus::simulate::{RunConfig, simulate};
+use saltus::analysis::simulate::RunConfig;
+use saltus::models::jumper_floor::bobbing::grazing_eta;
+use saltus::models::jumper_floor::model::{Params, State};
+use saltus::models::jumper_floor::run::simulate;
 
 #[test]
 fn bad_parameters_are_rejected_with_their_values() {
@@ -190,6 +191,6 @@ fn configuration_structs_validate_themselves_naming_the_field() {
         samples_per_period: 0,
         ..RunConfig::default()
     };
-    let e = saltus::lyapunov::exponents(p, nan, &run).unwrap_err();
+    let e = saltus::models::jumper_floor::lyapunov::exponents(p, nan, &run).unwrap_err();
     assert_eq!(field(&e), "z0");
 }

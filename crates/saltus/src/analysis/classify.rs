@@ -22,11 +22,13 @@
 //! admissibility ([`AdmissibilityReport`]).
 
 use crate::analysis::lyapunov::BlockMeans;
+use crate::analysis::simulate::Admissibility;
 use crate::analysis::simulate::AdmissibilityReport;
+use crate::engine::propagate::{HybridEvent, HybridObserver, Propagator};
+use crate::engine::system::{
+    Contact, Extremes, Hybrid, ModeFlow, Space, StateVec, StructureExtremes,
+};
 use crate::error::{Error, Result, check_count};
-use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
-use crate::model::Admissibility;
-use crate::system::{Contact, Extremes, Hybrid, ModeFlow, Space, StateVec, StructureExtremes};
 use serde::{Deserialize, Serialize};
 
 /// Above this largest exponent (per forcing period) motion counts as chaotic.
@@ -382,7 +384,7 @@ impl RunSpec {
             "needs at least 2 kept periods",
             MAX_KEEP,
         )?;
-        crate::poincare::check_tolerance(self.tolerance)?;
+        crate::analysis::simulate::check_tolerance(self.tolerance)?;
         check_count(
             "samples per period",
             u64::from(self.samples_per_period),
@@ -794,18 +796,24 @@ mod tests {
         let pts: Vec<Vec<f64>> = (0..20)
             .map(|i| vec![(i % 3) as f64 * 0.5, -((i % 3) as f64)])
             .collect();
-        let p2: Vec<crate::poincare::PoincarePoint> = pts
+        let p2: Vec<crate::models::jumper_floor::poincare::PoincarePoint> = pts
             .iter()
-            .map(|p| crate::poincare::PoincarePoint {
+            .map(|p| crate::models::jumper_floor::poincare::PoincarePoint {
                 tau: 0.0,
                 z: p[0],
                 zdot: p[1],
             })
             .collect();
         assert_eq!(periodicity(&pts, 1e-9), 3);
-        assert_eq!(crate::poincare::periodicity(&p2, 1e-9), 3);
+        assert_eq!(
+            crate::models::jumper_floor::poincare::periodicity(&p2, 1e-9),
+            3
+        );
         assert_eq!(distance(&[3.0, 4.0], &[0.0, 0.0]), 5.0);
-        assert_eq!(MAX_PERIOD, crate::poincare::MAX_PERIOD);
+        assert_eq!(
+            MAX_PERIOD,
+            crate::models::jumper_floor::poincare::MAX_PERIOD
+        );
     }
 
     /// The two-component shortcut of `distance` is the nested form bit for bit (hypot(0, d) =

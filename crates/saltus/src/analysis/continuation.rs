@@ -56,8 +56,8 @@
 
 use crate::analysis::orbit::{Orbit, find, mode_sequence, multipliers, norm};
 use crate::analysis::section::{map_from, map_n};
+use crate::engine::system::{BitSet, Hybrid, StateVec};
 use crate::error::{Error, Result, check};
-use crate::system::{BitSet, Hybrid, StateVec};
 use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, Vector3};
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -117,7 +117,7 @@ pub struct Config {
     /// the cascade; deep branches, period 32 and 64, are slow to follow once strongly unstable).
     pub children_to_first_doubling: bool,
     /// The parameter's domain `[lo, hi]`, where the model states it (the paper's model:
-    /// [`crate::model::SweepParam::domain`]): a step leaving it ends on `lo` or `hi` exactly.
+    /// [`crate::models::jumper_floor::model::SweepParam::domain`]): a step leaving it ends on `lo` or `hi` exactly.
     /// `None`: the values [`Hybrid::with`] accepts, their boundary found by bisection.
     pub domain: Option<(f64, f64)>,
 }
@@ -1287,10 +1287,10 @@ fn switch_branch<S: Hybrid>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hybrid::HybridPropagator;
-    use crate::model::Params;
+    use crate::engine::propagate::HybridPropagator;
+    use crate::engine::system::Contact;
     use crate::models::jumper_floor::JumperFloor;
-    use crate::system::Contact;
+    use crate::models::jumper_floor::model::Params;
 
     #[test]
     fn mode_structure_is_cyclic_and_rotation_free() {

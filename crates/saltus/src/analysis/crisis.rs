@@ -39,9 +39,9 @@
 //! parallel loops collect their results in input order, and no sum depends on the thread count.
 
 use crate::analysis::classify::periodicity;
+use crate::engine::propagate::{HybridObserver, Propagator};
+use crate::engine::system::{Contact, Extremes, Hybrid, ModeFlow, StateVec};
 use crate::error::{Error, Result, check};
-use crate::hybrid::{HybridObserver, Propagator};
-use crate::system::{Contact, Extremes, Hybrid, ModeFlow, StateVec};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

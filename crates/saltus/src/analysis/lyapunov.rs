@@ -6,9 +6,9 @@
 //! (1/N) integral of trace A_mode`, which the result carries as a check.
 
 use crate::analysis::classify::GroupHistory;
+use crate::engine::propagate::{HybridEvent, HybridObserver, Propagator};
+use crate::engine::system::{Extremes, Hybrid, ModeFlow, Space, StateVec};
 use crate::error::{Result, check_count};
-use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
-use crate::system::{Extremes, Hybrid, ModeFlow, Space, StateVec};
 use serde::{Deserialize, Serialize};
 
 /// The Lyapunov spectrum of one run.
@@ -136,7 +136,7 @@ pub fn spectrum_with<S: Hybrid>(
 
 /// The standard error of the mean of a series from the means of its `m` blocks,
 /// `sqrt(s^2 / m)` with `s^2` their sample variance (NaN with fewer than two blocks): the one
-/// formula behind the standard error of `lambda1` of [`crate::lyapunov::Lambda1`],
+/// formula behind the standard error of `lambda1` of [`crate::models::jumper_floor::lyapunov::Lambda1`],
 /// [`crate::analysis::classify::Exponents`] and [`spectrum`].
 pub(crate) fn standard_error(block_means: &[f64]) -> f64 {
     let m = block_means.len();
@@ -153,7 +153,7 @@ pub(crate) fn standard_error(block_means: &[f64]) -> f64 {
 }
 
 /// The means of a series over consecutive blocks of `block` values (at least 1), and the
-/// [`standard_error`] of its mean from them: what [`crate::lyapunov::Lambda1`] and
+/// [`standard_error`] of its mean from them: what [`crate::models::jumper_floor::lyapunov::Lambda1`] and
 /// [`crate::analysis::classify::Exponents`] keep for `lambda1` (blocks of `periods / 10`).
 #[derive(Debug, Clone)]
 pub(crate) struct BlockMeans {

@@ -22,10 +22,10 @@
 use crate::analysis::classify::{Classified, Record, RunSpec, distance, run_validated};
 use crate::analysis::grid::{MAX_CELLS, check_range, grid_value};
 use crate::analysis::simulate::AdmissibilityReport;
-use crate::error::{Error, Result};
-use crate::system::{
+use crate::engine::system::{
     Extremes, Hybrid, MAX_SURFACES, StateVec, StructureExtremes, unknown_parameter,
 };
+use crate::error::{Error, Result};
 use crate::table::float_text;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -1049,7 +1049,7 @@ fn check_cell(head: &Header, line: &str) -> std::result::Result<(usize, usize), 
 }
 
 /// The largest `|x_i|` of an initial state of a basin grid: `1e100`, the bound the paper's
-/// model puts on every state ([`crate::model::MAX_STATE`]), beyond which the exact solution's
+/// model puts on every state ([`crate::models::jumper_floor::model::MAX_STATE`]), beyond which the exact solution's
 /// terms overflow.
 pub const MAX_INITIAL: f64 = 1e100;
 
@@ -1385,8 +1385,8 @@ pub(crate) fn number_validated(cfg: &BasinConfig, sigs: &[BasinSignature]) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Params;
     use crate::models::jumper_floor::JumperFloor;
+    use crate::models::jumper_floor::model::Params;
 
     fn small() -> (JumperFloor, MapConfig) {
         let sys = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();

@@ -1,4 +1,4 @@
-//! Analyses written once for every [`crate::system::Hybrid`] model.
+//! Analyses written once for every [`crate::engine::system::Hybrid`] model.
 //!
 //! | analysis | module |
 //! |---|---|

@@ -24,9 +24,11 @@
 
 use crate::analysis::section::{Stroboscope, map_into, period_of, points_after};
 use crate::analysis::simulate::RunConfig;
+use crate::engine::propagate::{HybridObserver, Propagator};
+use crate::engine::system::{
+    BitSet, Contact, Extremes, Hybrid, ModeFlow, StateVec, StructureExtremes,
+};
 use crate::error::{Error, Result, check};
-use crate::hybrid::{HybridObserver, Propagator};
-use crate::system::{BitSet, Contact, Extremes, Hybrid, ModeFlow, StateVec, StructureExtremes};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use num_complex::Complex64;
 
@@ -426,8 +428,8 @@ pub fn extremes<S: Hybrid>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Params;
     use crate::models::jumper_floor::JumperFloor;
+    use crate::models::jumper_floor::model::Params;
 
     #[test]
     fn eigenvalues_are_sorted_by_modulus() {

@@ -1,7 +1,7 @@
 //! A simulation run of any [`Hybrid`] model: transient, kept periods, the event log, Poincare
 //! points, per-period statistics per group and of the structure, dense samples of the full
 //! state with the model's extra quantities ([`Hybrid::extra_names`]), and a summary. The
-//! generic counterpart of [`crate::simulate`] (the paper's 2-D model), built on
+//! generic counterpart of [`crate::models::jumper_floor::run`] (the paper's 2-D model), built on
 //! [`HybridPropagator`].
 //!
 //! # State layout
@@ -22,13 +22,49 @@
 //! (`period = 0`, regime `aperiodic` unless bobbing or airborne).
 
 use crate::analysis::section::periodicity;
-use crate::error::{Error, Result};
-use crate::events::EventKind;
-use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
-use crate::model::Admissibility;
-use crate::poincare::check_tolerance;
-use crate::system::{Contact, Extremes, Hybrid, Mode, ModeFlow, Space, StateVec};
+use crate::engine::events::EventKind;
+use crate::engine::propagate::{HybridEvent, HybridObserver, HybridPropagator};
+use crate::engine::system::{Contact, Extremes, Hybrid, Mode, ModeFlow, Space, StateVec};
+use crate::error::{Error, Result, check};
 use serde::{Deserialize, Serialize};
+
+/// Limits of physical admissibility (diagnostics, not constraints on the ODE).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Admissibility {
+    /// Smallest admissible contact force `f` (compression is negative); the paper uses -5
+    /// (about 5 m g without knee locking, Blickhan 1989).
+    pub f_min: f64,
+    /// Smallest admissible leg compression `z = u1 - u0`; the paper states about -12.8.
+    pub z_min: f64,
+}
+
+impl Default for Admissibility {
+    fn default() -> Self {
+        Admissibility {
+            f_min: -5.0,
+            z_min: -12.8,
+        }
+    }
+}
+
+impl Admissibility {
+    /// Validated limits (finite and negative).
+    pub fn new(f_min: f64, z_min: f64) -> Result<Self> {
+        check("f-limit", f_min, |v| v < 0.0, "force limit must be < 0")?;
+        check(
+            "z-limit",
+            z_min,
+            |v| v < 0.0,
+            "compression limit must be < 0",
+        )?;
+        Ok(Admissibility { f_min, z_min })
+    }
+}
+
+/// Validates a periodicity tolerance (finite, > 0).
+pub fn check_tolerance(tol: f64) -> Result<f64> {
+    check("tolerance", tol, |t| t > 0.0, "must be > 0")
+}
 
 /// Most kept periods of one run.
 pub const MAX_PERIODS: u64 = 10_000_000;
@@ -827,7 +863,7 @@ pub fn series_err(e: crate::series::SeriesError) -> Error {
 pub const SERIES_MODEL: &str = "crowd-modes-series";
 
 /// `max |q|` over `[a, b]` of a probed scalar `q`: the ends and every zero of `q'` in between
-/// ([`crate::events::derivative_zeros`], whose steps are proved free of
+/// ([`crate::engine::events::derivative_zeros`], whose steps are proved free of
 /// zeros of `q'` by the rigorous `K3` of the probe), so that no extremum is skipped but an
 /// excursion of `q'` shorter than its smallest step (`1e-10`), below resolution.
 ///
@@ -842,7 +878,12 @@ fn abs_max(probe: &crate::series::LinearProbe, a: f64, b: f64) -> f64 {
     if flat(probe, a, b) {
         return m;
     }
-    crate::events::derivative_zeros(|t| probe.at(t), a, b, |t| m = m.max(probe.at(t).g.abs()));
+    crate::engine::events::derivative_zeros(
+        |t| probe.at(t),
+        a,
+        b,
+        |t| m = m.max(probe.at(t).g.abs()),
+    );
     m
 }
 
@@ -853,7 +894,7 @@ fn range_of(probe: &crate::series::LinearProbe, a: f64, b: f64) -> (f64, f64) {
     if flat(probe, a, b) {
         return (lo, hi);
     }
-    crate::events::derivative_zeros(
+    crate::engine::events::derivative_zeros(
         |t| probe.at(t),
         a,
         b,
@@ -900,7 +941,7 @@ struct SeriesAcc {
 /// `sum_j psi_j w_j''`, in the order of `points`), `crowd_force1`, ... (`sum_k mu_kj phi_kj f_k`,
 /// units of `M_j g`), then `f1`, ... (`f` for one group).
 ///
-/// Every extreme is exact in the sense of [`crate::events`]: the ends of each stretch and each
+/// Every extreme is exact in the sense of [`crate::engine::events`]: the ends of each stretch and each
 /// zero of the quantity's derivative, located with the series' rigorous `K3`
 /// ([`crate::series::SeriesFlow::prepare_linear`]). The peak contact force is the same search on
 /// `h_k`; `min z_k`, `max z_k` on `z_k`.

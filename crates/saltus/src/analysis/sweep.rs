@@ -26,9 +26,11 @@ use crate::analysis::classify::{
     distance, extremes_over, keep_periods, periodicity,
 };
 use crate::analysis::section::period_of;
+use crate::engine::propagate::{HybridObserver, Propagator};
+use crate::engine::system::{
+    Extremes, Hybrid, Space, StateVec, StructureExtremes, unknown_parameter,
+};
 use crate::error::{Error, Result};
-use crate::hybrid::{HybridObserver, Propagator};
-use crate::system::{Extremes, Hybrid, Space, StateVec, StructureExtremes, unknown_parameter};
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
@@ -87,7 +89,7 @@ pub enum Direction {
 /// settle and run to the cap. Chaos that is only transient (near a crisis, where escapes take
 /// 1e3 to 1e5 periods) can look settled over two windows and stop after one more: there the
 /// automatic transient is no better than the fixed one, and the crisis needs the escape-time
-/// statistics of [`crate::crisis`].
+/// statistics of [`crate::analysis::crisis`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct AutoTransient {
     /// Most transient periods in all, the fixed ones included: at least
@@ -309,7 +311,7 @@ pub fn sweep_bytes<S: Hybrid>(sys: &S, cfg: &SweepConfig) -> u64 {
     use std::mem::size_of;
     let dim = sys.dim() as u64;
     let spill = if dim > 4 { 8 * dim } else { 0 };
-    let point = size_of::<crate::system::StateVec>() as u64 + spill;
+    let point = size_of::<crate::engine::system::StateVec>() as u64 + spill;
     let record = size_of::<SweepValue>() as u64
         + cfg.run.keep.saturating_mul(point)
         + 8 * 3 * dim
@@ -660,8 +662,8 @@ pub fn values(from: f64, to: f64, n: usize) -> Result<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Params;
     use crate::models::jumper_floor::JumperFloor;
+    use crate::models::jumper_floor::model::Params;
 
     fn spec() -> RunSpec {
         RunSpec {

@@ -28,7 +28,7 @@
 //! `Phi(t) = [[1, t], [0, 1]]`.
 //!
 //! Each phase also supplies rigorous bounds on the derivatives of linear functionals of the state
-//! (`|d^k/dtau^k (l . x)|`), which [`crate::events`] uses to exclude intervals that cannot hold a
+//! (`|d^k/dtau^k (l . x)|`), which [`crate::engine::events`] uses to exclude intervals that cannot hold a
 //! root. The bounds rest on two facts: the homogeneous contact flow does not increase the
 //! Euclidean norm (`d/dt |y|^2 = -4 gamma y_2^2 <= 0`), and the forcing is a bounded sinusoid.
 

@@ -5,8 +5,8 @@
 //! `g = -h` in flight) that is `<= 0` now.
 //!
 //! # The argument
-//! The closed form ([`crate::flow`]) gives `g`, `g'` and `g''` exactly at any `t`, and a rigorous
-//! bound `K >= |g'''|` on the rest of the interval ([`crate::flow::DerivativeBound`]). From a
+//! The closed form ([`crate::engine::closed_form`]) gives `g`, `g'` and `g''` exactly at any `t`, and a rigorous
+//! bound `K >= |g'''|` on the rest of the interval ([`crate::engine::closed_form::DerivativeBound`]). From a
 //! point `t` with `g(t) <= 0`:
 //!
 //! 1. **Exclusion.** Taylor's theorem gives `g(t + s) <= P(s) = g + g' s + g'' s^2 / 2 + K s^3 / 6`.
@@ -34,7 +34,7 @@
 //!    inside: a motion almost at rest (`g ~ 1e-158`) or a huge state no longer underflows or
 //!    overflows the products the steps are formed from.
 //! 5. **Fast-decaying bounds.** Where `K` is large but only over a short stretch (the fast mode
-//!    of a stiff leg, [`crate::flow::DerivativeBound`]), the curvature bound over a whole step
+//!    of a stiff leg, [`crate::engine::closed_form::DerivativeBound`]), the curvature bound over a whole step
 //!    is far too coarse; a third proved step makes each term of `P(s) + neg` at most `neg / 3`.
 //!
 //! Rounding: the bounds are evaluated in floating point, and an excursion of `h` smaller than the
@@ -144,7 +144,7 @@ impl Probe {
 }
 
 /// What the search evaluates: [`Probe`] at `t`. Every `FnMut(f64) -> Probe` is one (the public
-/// entry [`first_up_crossing`] takes closures); the hot probe of the 2-D model ([`crate::propagate`]) is a struct
+/// entry [`first_up_crossing`] takes closures); the hot probe of the 2-D model ([`crate::models::jumper_floor::propagate`]) is a struct
 /// whose evaluation is forced inline into the search, which the closure no longer was once the
 /// search had grown its safeguards.
 pub(crate) trait Sampler {
@@ -552,7 +552,7 @@ pub fn sign_changes(
 }
 
 /// Visits every zero of `g'` in `(a, b)`, where `probe(t)` gives `g`, `g'`, `g''` and a bound
-/// `K >= |g'''|` on `[t, b]` (a [`Probe`], as [`crate::system::ModeFlow::probe`] returns it).
+/// `K >= |g'''|` on `[t, b]` (a [`Probe`], as [`crate::engine::system::ModeFlow::probe`] returns it).
 ///
 /// From `t`, with `q = g'(t)`, `d = |g''(t)|`: `|g'(t + s)| >= |q| - d s - K s^2 / 2` (and
 /// `|q| + d s - K s^2 / 2` when `g'` moves away from 0), so a step up to the first root of that

@@ -48,10 +48,10 @@
 //! pair, and by `max(1, e^{(sigma + delta) L}) (|phi'''| + |psi'''| min(L, 1 / (kappa e)))` with
 //! `kappa = -(sigma + delta)` (or `L` when `kappa <= 0`) for real ones. The harmonic parts add
 //! `|H_j| nu_j^3`, the free block's polynomial (degree at most 3) its leading term. These are the
-//! rigorous bounds the event search of [`crate::events`] needs; no crossing is skipped.
+//! rigorous bounds the event search of [`crate::engine::events`] needs; no crossing is skipped.
 
-use crate::events::Probe;
-use crate::system::{Mode, ModeFlow};
+use crate::engine::events::Probe;
+use crate::engine::system::{Mode, ModeFlow};
 use nalgebra::{DMatrix, DVector, SVD, Schur};
 use num_complex::Complex64;
 use std::sync::Arc;

@@ -16,10 +16,10 @@
 //!   ends of `advance` calls (the forcing periods) instead of starting again at each.
 
 use crate::Result;
-use crate::events::{Probe, first_up_crossing};
-use crate::system::{Contact, Hybrid, ModeFlow, Space};
+use crate::engine::events::{Probe, first_up_crossing};
+use crate::engine::system::{Contact, Hybrid, ModeFlow, Space};
 
-pub use crate::system::TIE;
+pub use crate::engine::system::TIE;
 
 /// A switching event.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,9 +3,9 @@
 //! saltation matrices are the identity) and `log det DP = integral of trace A_mode`
 //! (Liouville).
 
+use crate::engine::propagate::{HybridObserver, Propagator};
+use crate::engine::system::{Contact, Hybrid, ModeFlow, Space, StateVec};
 use crate::error::{Error, Result};
-use crate::hybrid::{HybridObserver, Propagator};
-use crate::system::{Contact, Hybrid, ModeFlow, Space, StateVec};
 use nalgebra::DMatrix;
 
 /// The image of a state under `P^n`.

@@ -19,7 +19,7 @@
 //! continuous across every surface, so the saltation matrices are the identity and the
 //! Jacobian over an interval is the product of the modes' state-transition matrices.
 //!
-//! A model implements [`Hybrid`]; the propagator ([`crate::hybrid`]) and every analysis are
+//! A model implements [`Hybrid`]; the propagator ([`crate::engine::propagate`]) and every analysis are
 //! written once over it. Three things of the trait's shape keep the paper's 2-D model as fast
 //! through it as through a hand-written 2-D loop:
 //! - the model owns its linear algebra ([`Space`]): a state of the paper's model is a
@@ -29,15 +29,15 @@
 //!   matrix multiplied into the caller's Jacobian, and the flow restarted in place in the next
 //!   mode, from one evaluation of the closed form;
 //! - the event search is the model's to specialise ([`Hybrid::next_break`]; the default
-//!   searches every surface with [`crate::events::first_up_crossing`]), so that a model can
+//!   searches every surface with [`crate::engine::events::first_up_crossing`]), so that a model can
 //!   hand the root finder a probe it inlines.
 //!
 //! The paper's model ([`crate::models::jumper_floor`]) supplies its 2-D closed form; the coupled
 //! model ([`crate::models::jumper_structure`]) uses the n-dimensional exact engine
-//! ([`crate::linear`]).
+//! ([`crate::engine::linear`]).
 
 use crate::Result;
-use crate::events::Probe;
+use crate::engine::events::Probe;
 use nalgebra::DMatrix;
 
 /// The set of surfaces on their contact side (`h_k <= 0`), a mode: surface `k` is in the set
@@ -311,7 +311,7 @@ impl Space for Fixed<2> {
     }
     #[inline(always)]
     fn mul(&self, a: &[[f64; 2]; 2], b: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
-        crate::flow::mat_mul(a, b)
+        crate::engine::closed_form::mat_mul(a, b)
     }
     fn qr_step(&self, m: &[[f64; 2]; 2], q: &mut [[f64; 2]; 2], r: &mut [f64]) {
         let m = nalgebra::Matrix2::new(m[0][0], m[0][1], m[1][0], m[1][1]);
@@ -487,7 +487,7 @@ pub trait Hybrid: Clone + Send + Sync {
     /// surfaces that switched at `from`, where `from` is the flow's start (just after an
     /// event).
     ///
-    /// The default searches every surface `k` with [`crate::events::first_up_crossing`] (which
+    /// The default searches every surface `k` with [`crate::engine::events::first_up_crossing`] (which
     /// skips no crossing) for the first upward zero of its event function, over a horizon cut
     /// to the earliest root found so far plus [`TIE`]: the earliest root is the next event, and
     /// every surface whose root lies within [`TIE`] of it switches with it (identical groups
@@ -503,7 +503,14 @@ pub trait Hybrid: Clone + Send + Sync {
         on_surface: &Self::Contact,
         switched: &mut Self::Contact,
     ) -> (Option<f64>, u32) {
-        crate::hybrid::search_surfaces(self.surfaces(), flow, from, horizon, on_surface, switched)
+        crate::engine::propagate::search_surfaces(
+            self.surfaces(),
+            flow,
+            from,
+            horizon,
+            on_surface,
+            switched,
+        )
     }
 
     /// Ends the piece of `flow` at `tau`: writes the state there into `x`, multiplies the

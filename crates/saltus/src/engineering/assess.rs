@@ -1,16 +1,16 @@
 //! The engineer's assessment of a scenario (`saltus assess`): the structure with its crowd, in SI
 //! units, against the limits of design guidance.
 //!
-//! [`assess`] runs a scenario ([`crate::scenario::Scenario`]) and gathers, each from a tested
+//! [`assess`] runs a scenario ([`crate::engineering::scenario::Scenario`]) and gathers, each from a tested
 //! function of the library:
 //! - **the modes** ([`modes`]): the empty structure's frequency and damping ratio, and the
 //!   occupied structure's, from the eigenvalues of the linear system with everybody in contact
 //!   (the passive crowd's added mass and damping are the difference);
 //! - **the structure's vibration** over the event ([`Vibration`]): peak displacement and
 //!   acceleration, the 1-s running RMS acceleration (unweighted and frequency-weighted with `Wb`
-//!   of BS 6841 and `Wk` of ISO 2631-1, [`crate::vibration`]), and the vibration dose values;
+//!   of BS 6841 and `Wk` of ISO 2631-1, [`crate::engineering::vibration`]), and the vibration dose values;
 //! - **each group's jump** ([`GroupReport`]): contact ratio, flight time, jump height, peak
-//!   contact force per person, the DLFs ([`crate::jumping::dlfs`]) and the drop-out ratio: the
+//!   contact force per person, the DLFs ([`crate::engineering::jumping::dlfs`]) and the drop-out ratio: the
 //!   DLFs on this structure over the same jumper's on a rigid floor;
 //! - **the regime** (bobbing, period-n jumping, chaotic with its Lyapunov exponent,
 //!   [`crate::analysis::lyapunov`]) and the physical admissibility (peak force, leg
@@ -22,7 +22,7 @@
 //! The scenario's `[run]` transient (in forcing periods) is simulated first, then the assessed
 //! window of `duration_s` seconds. The weighting filters start `lead_s` seconds before the window
 //! (the end of the transient), so the window sees them settled. Acceleration is sampled at
-//! `sample_rate_hz` (at least [`crate::vibration::MIN_SAMPLE_RATE_HZ`]) on the exact flow, raised
+//! `sample_rate_hz` (at least [`crate::engineering::vibration::MIN_SAMPLE_RATE_HZ`]) on the exact flow, raised
 //! to [`SAMPLES_PER_CYCLE`] samples per cycle of the highest frequency present (the modes, the
 //! forcing's harmonics) where that is more, with a warning that says so.
 //!
@@ -36,12 +36,12 @@ use crate::analysis::classify::CHAOS_THRESHOLD;
 use crate::analysis::lyapunov::spectrum;
 use crate::analysis::section::periodicity;
 use crate::analysis::simulate::{HybridPeriodStats, HybridRun, WINDOW_WITHOUT_PERIOD};
+use crate::engine::system::{Hybrid, Mode};
+use crate::engineering::jumping::{Dlfs, dlfs, drop_out};
+use crate::engineering::scenario::Scenario;
+use crate::engineering::vibration::{self, MIN_SAMPLE_RATE_HZ, Weighting};
 use crate::error::{Error, Result};
-use crate::jumping::{Dlfs, dlfs, drop_out};
 use crate::models::jumper_structure::{CoupledParams, Group, JumperStructure, Structure};
-use crate::scenario::Scenario;
-use crate::system::{Hybrid, Mode};
-use crate::vibration::{self, MIN_SAMPLE_RATE_HZ, Weighting};
 use nalgebra::{Complex, DMatrix};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -756,7 +756,7 @@ pub(crate) fn plan_for(
         opts.sample_rate_hz
     };
     let spp = (rate * period_s).ceil();
-    if !(spp.is_finite() && spp <= f64::from(crate::simulate::MAX_SAMPLES_PER_PERIOD)) {
+    if !(spp.is_finite() && spp <= f64::from(crate::analysis::simulate::MAX_SAMPLES_PER_PERIOD)) {
         return Err(Error::InvalidKey {
             key: "sample_rate_hz".into(),
             value: rate,
@@ -764,13 +764,13 @@ pub(crate) fn plan_for(
         });
     }
     let total = (periods + lead) as f64 * spp;
-    if total > crate::simulate::MAX_SAMPLES as f64 {
+    if total > crate::analysis::simulate::MAX_SAMPLES as f64 {
         return Err(Error::InvalidKey {
             key: "duration_s".into(),
             value: opts.duration_s,
             requirement: format!(
                 "the window needs {total:.0} samples, more than {}",
-                crate::simulate::MAX_SAMPLES
+                crate::analysis::simulate::MAX_SAMPLES
             ),
         });
     }
@@ -821,9 +821,9 @@ struct Sampler<'a> {
     histories: bool,
 }
 
-impl crate::hybrid::HybridObserver<crate::linear::LinearFlow> for Sampler<'_> {
-    fn segment(&mut self, flow: &crate::linear::LinearFlow, _a: f64, b: f64) {
-        use crate::system::ModeFlow;
+impl crate::engine::propagate::HybridObserver<crate::engine::linear::LinearFlow> for Sampler<'_> {
+    fn segment(&mut self, flow: &crate::engine::linear::LinearFlow, _a: f64, b: f64) {
+        use crate::engine::system::ModeFlow;
         let kk = self.sys.params().groups.len();
         while self.acc.len() < self.n {
             let tau = self.tau0 + self.acc.len() as f64 * self.dt;
@@ -844,7 +844,7 @@ impl crate::hybrid::HybridObserver<crate::linear::LinearFlow> for Sampler<'_> {
 
 /// `x` advanced from `(tau0, x0)` to `tau1`.
 fn advance(sys: &JumperStructure, tau0: f64, x0: &[f64], tau1: f64) -> Result<Vec<f64>> {
-    let mut prop = crate::hybrid::HybridPropagator::new(sys.clone(), tau0, x0)?;
+    let mut prop = crate::engine::propagate::HybridPropagator::new(sys.clone(), tau0, x0)?;
     prop.advance(tau1, &mut (), None)?;
     Ok(prop.x().to_vec())
 }
@@ -875,7 +875,7 @@ pub fn assess_model(
     let win = Window::of(&plan);
     // One propagation: the statistics of each period, the samples of the lead-in and the
     // window, and the exact segments of the window for the DLFs.
-    let config = crate::simulate::RunConfig {
+    let config = crate::analysis::simulate::RunConfig {
         transient: plan.transient - plan.lead,
         periods: plan.lead + plan.periods,
         samples_per_period: 0,
@@ -995,10 +995,14 @@ fn propagate<'a>(
     sc: &Scenario,
     sys: &'a JumperStructure,
     plan: &Plan,
-    config: &crate::simulate::RunConfig,
+    config: &crate::analysis::simulate::RunConfig,
     tau_a: f64,
     histories: bool,
-) -> Result<(HybridRun, Sampler<'a>, crate::jumping::SegmentLog)> {
+) -> Result<(
+    HybridRun,
+    Sampler<'a>,
+    crate::engineering::jumping::SegmentLog,
+)> {
     let spp = plan.samples_per_period as usize;
     let mut sampler = Sampler {
         sys,
@@ -1012,7 +1016,7 @@ fn propagate<'a>(
         force: Vec::new(),
         histories,
     };
-    let mut log = crate::jumping::SegmentLog::default();
+    let mut log = crate::engineering::jumping::SegmentLog::default();
     let r: HybridRun = crate::analysis::simulate::run_with(
         sys,
         0.0,
@@ -1032,7 +1036,7 @@ pub(crate) fn structure_vibration(
     w: &[f64],
     w_static: f64,
     win: &Window,
-    si: &crate::units::SiScale,
+    si: &crate::engineering::units::SiScale,
     opts: &AssessOptions,
 ) -> Result<(Vibration, Vec<f64>)> {
     let (skip, dt) = (win.skip, win.dt);
@@ -1077,7 +1081,7 @@ struct WindowFacts<'a> {
     /// The statistics of the window's periods.
     kept: &'a [HybridPeriodStats],
     /// The `[run]` limits of admissibility.
-    admissibility: crate::model::Admissibility,
+    admissibility: crate::analysis::simulate::Admissibility,
 }
 
 /// Group `k`'s jump over the window: the DLFs on the structure (of one period of the orbit, the
@@ -1089,7 +1093,7 @@ fn group_report(
     sc: &Scenario,
     sys: &JumperStructure,
     k: usize,
-    log: &crate::jumping::SegmentLog,
+    log: &crate::engineering::jumping::SegmentLog,
     facts: &WindowFacts<'_>,
     opts: &AssessOptions,
 ) -> Result<GroupReport> {
@@ -1115,7 +1119,8 @@ fn group_report(
         .iter()
         .map(|s| s.groups[k].z_min)
         .fold(f64::INFINITY, f64::min);
-    let adm = crate::simulate::AdmissibilityReport::judge(facts.admissibility, f_min, z_min);
+    let adm =
+        crate::analysis::simulate::AdmissibilityReport::judge(facts.admissibility, f_min, z_min);
     let jump_period_s = plan.period_s / sys.rates()[k];
     Ok(GroupReport {
         name: sg
@@ -1256,7 +1261,7 @@ fn window_histories(
     wb: &[f64],
     w_static: f64,
     win: &Window,
-    si: &crate::units::SiScale,
+    si: &crate::engineering::units::SiScale,
     rms_window_s: f64,
 ) -> Result<Histories> {
     let skip = win.skip;

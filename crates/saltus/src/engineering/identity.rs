@@ -11,10 +11,10 @@
 //! same model written with other whitespace, comments, key order or file name is the same run.
 
 use crate::analysis::map::Identified;
+use crate::engine::system::Hybrid;
+use crate::engineering::scenario::Scenario;
 use crate::models::jumper_floor::JumperFloor;
 use crate::models::jumper_structure::{Harmonic, JumperStructure};
-use crate::scenario::Scenario;
-use crate::system::Hybrid;
 
 fn harmonics(out: &mut Vec<(String, String)>, prefix: &str, hs: &[Harmonic], rate: Option<f64>) {
     for (i, h) in hs.iter().enumerate() {

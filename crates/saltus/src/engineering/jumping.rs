@@ -57,12 +57,12 @@
 
 use crate::analysis::orbit::{Orbit, find};
 use crate::analysis::section::map_n;
+use crate::engine::linear::LinearFlow;
+use crate::engine::propagate::{HybridEvent, HybridObserver, HybridPropagator};
+use crate::engine::system::Contact;
+use crate::engine::system::{Hybrid, ModeFlow};
 use crate::error::{Error, Result};
-use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
-use crate::linear::LinearFlow;
 use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
-use crate::system::Contact;
-use crate::system::{Hybrid, ModeFlow};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 use std::sync::OnceLock;
@@ -296,7 +296,7 @@ pub struct Dlfs {
 }
 
 /// The exact mode flows of a stretch of a run, segment by segment, and the take-offs: what
-/// [`SegmentLog::dlfs`] integrates. Record one with [`crate::hybrid::HybridPropagator::advance`]
+/// [`SegmentLog::dlfs`] integrates. Record one with [`crate::engine::propagate::HybridPropagator::advance`]
 /// (alone, or beside other observers of the same propagation).
 #[derive(Debug, Default, Clone)]
 pub struct SegmentLog {

@@ -256,9 +256,9 @@ mod tests {
 /// [`ModalStructure::points`] (the zones where people stand, then `[[points]]`) in their order:
 /// the extras `acc1`, `acc2`, ... and [`crate::analysis::simulate::HybridSummary::points`].
 /// For a one-mode scenario, `Err`: its run is [`crate::analysis::simulate::run`] of
-/// [`crate::scenario::Scenario::model`].
+/// [`crate::engineering::scenario::Scenario::model`].
 pub fn simulate(
-    sc: &crate::scenario::Scenario,
+    sc: &crate::engineering::scenario::Scenario,
     config: &crate::analysis::simulate::RunConfig,
 ) -> crate::Result<crate::analysis::simulate::HybridRun> {
     let Some(ms) = &sc.modes else {
@@ -283,7 +283,7 @@ pub fn simulate(
 // The assessment of several modes.
 // ---------------------------------------------------------------------------------------------
 
-use crate::assess::{AssessOptions, Check, ModeInfo, Vibration};
+use crate::engineering::assess::{AssessOptions, Check, ModeInfo, Vibration};
 
 /// The structure of several modes, empty and occupied (everybody in contact).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -377,7 +377,7 @@ pub struct ModalAssessment {
     /// Warnings (the scenario's, then the assessment's), one line each.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
-    /// The scenario's SI inputs ([`crate::scenario::Scenario::describe`]).
+    /// The scenario's SI inputs ([`crate::engineering::scenario::Scenario::describe`]).
     pub scenario: String,
 }
 
@@ -516,16 +516,16 @@ pub fn modal_modes(
     })
 }
 
-/// Assesses a scenario of several modes (module [`crate::assess`]'s method, on the series
+/// Assesses a scenario of several modes (module [`crate::engineering::assess`]'s method, on the series
 /// engine): the modes empty and occupied ([`modal_modes`]); after the `[run]` transient, the
-/// window of `duration_s`, sampled as [`crate::assess`] samples it, with the acceleration
+/// window of `duration_s`, sampled as [`crate::engineering::assess`] samples it, with the acceleration
 /// `g sum_j psi_j w_j''` at each point ([`ModalStructure::points`]) checked against every
 /// limit (peaks, running RMS and VDVs unweighted and `Wb`/`Wk`-weighted, the filters started
 /// `lead_s` before the window; the empty frequency limit against the lowest mode); each
 /// group's contact ratio, peak force and leg compression. No DLFs, drop-out or Lyapunov
 /// exponent with several modes yet.
 pub fn assess(
-    sc: &crate::scenario::Scenario,
+    sc: &crate::engineering::scenario::Scenario,
     opts: &AssessOptions,
 ) -> crate::Result<ModalAssessment> {
     use crate::analysis::simulate::{RunConfig, run_series};
@@ -533,7 +533,8 @@ pub fn assess(
     let Some(ms) = &sc.modes else {
         return Err(crate::Error::Scenario {
             file: sc.file.clone(),
-            message: "one structural mode: assess it with saltus::assess::assess".into(),
+            message: "one structural mode: assess it with saltus::engineering::assess::assess"
+                .into(),
         });
     };
     let si = &sc.si;
@@ -576,8 +577,9 @@ pub fn assess(
             );
         }
     }
-    let plan = crate::assess::plan_for(sc, sc.common_period(), opts, top, &mut warnings)?;
-    let win = crate::assess::Window::of(&plan);
+    let plan =
+        crate::engineering::assess::plan_for(sc, sc.common_period(), opts, top, &mut warnings)?;
+    let win = crate::engineering::assess::Window::of(&plan);
     let config = RunConfig {
         transient: plan.transient - plan.lead,
         periods: plan.lead + plan.periods,
@@ -610,8 +612,10 @@ pub fn assess(
                 what: "samples of the window",
             });
         }
-        let (vib, _) = crate::assess::structure_vibration(&acc, &w, disp(&rest), &win, si, opts)?;
-        let checks = crate::assess::check_limits(&opts.limits, &vib, empty_hz, peak_force);
+        let (vib, _) =
+            crate::engineering::assess::structure_vibration(&acc, &w, disp(&rest), &win, si, opts)?;
+        let checks =
+            crate::engineering::assess::check_limits(&opts.limits, &vib, empty_hz, peak_force);
         points.push(PointReport {
             name: pt.name.clone(),
             mode_shape: pt.mode_shape.clone(),
@@ -644,7 +648,7 @@ pub fn assess(
 
 /// The regime over the window's periods (`r`'s periods after the `lead` of the lead-in).
 fn window_regime(
-    sc: &crate::scenario::Scenario,
+    sc: &crate::engineering::scenario::Scenario,
     r: &crate::analysis::simulate::HybridRun,
     lead: usize,
 ) -> String {
@@ -676,7 +680,7 @@ fn window_regime(
 
 /// Each group's motion over the window's periods.
 fn group_reports(
-    sc: &crate::scenario::Scenario,
+    sc: &crate::engineering::scenario::Scenario,
     r: &crate::analysis::simulate::HybridRun,
     lead: usize,
     config: &crate::analysis::simulate::RunConfig,

@@ -14,7 +14,7 @@
 //! are listed in `docs/scenario.md`; `examples/scenarios/grandstand.toml` is a worked example.
 //!
 //! ```
-//! let s = saltus::scenario::Scenario::parse(
+//! let s = saltus::engineering::scenario::Scenario::parse(
 //!     r#"
 //! rate_hz = 2.0
 //! [structure]
@@ -38,12 +38,15 @@
 //! harmonics are counted from 1, as the model numbers its groups) and the line:
 //! `groups[1].mass_kg = -80: must be > 0 (line 14)`.
 
+use crate::analysis::simulate::Admissibility;
+use crate::analysis::simulate::{
+    MAX_PERIODS, MAX_SAMPLES, MAX_SAMPLES_PER_PERIOD, MAX_TRANSIENT, RunConfig,
+};
+use crate::engine::system::Hybrid as _;
+use crate::engineering::units::{STANDARD_GRAVITY, SiScale};
 use crate::error::{Error, Result};
-use crate::model::{Admissibility, OMEGA_MAX, OMEGA_MIN};
+use crate::models::jumper_floor::model::{OMEGA_MAX, OMEGA_MIN};
 use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
-use crate::simulate::{MAX_PERIODS, MAX_SAMPLES, MAX_SAMPLES_PER_PERIOD, MAX_TRANSIENT, RunConfig};
-use crate::system::Hybrid as _;
-use crate::units::{STANDARD_GRAVITY, SiScale};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -314,7 +317,7 @@ pub struct SiGroup {
     pub jump: Option<JumpCalibration>,
 }
 
-/// How a group's `jump = {...}` was met: the actuator found by [`crate::jumping::calibrate`]
+/// How a group's `jump = {...}` was met: the actuator found by [`crate::engineering::jumping::calibrate`]
 /// on a rigid floor.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct JumpCalibration {
@@ -1204,10 +1207,10 @@ impl Scenario {
     }
 
     /// The values of the file outside the typical ranges of the literature
-    /// ([`crate::typical::warnings`]): valid, used as given, but often a slip of units. One line
+    /// ([`crate::engineering::typical::warnings`]): valid, used as given, but often a slip of units. One line
     /// each, naming the key.
     pub fn warnings(&self) -> Vec<String> {
-        crate::typical::warnings(&self.input)
+        crate::engineering::typical::warnings(&self.input)
     }
 
     /// The coupled model of this scenario (one structural mode): `Err` for a scenario with
@@ -1236,7 +1239,7 @@ impl Scenario {
     /// The model parameter and its non-dimensional value for a parameter named on a command
     /// line: the SI names `jump_hz` or `rate_hz` (Hz, `omega = v / f_1`), `structure_hz` (Hz,
     /// `beta = v / f_1`) and `structure_damping` (`zeta = v`), or any of the model's own names
-    /// ([`crate::system::Hybrid::param_names`]: `omega`, `beta`, `mu`, `groups[2].r`,
+    /// ([`crate::engine::system::Hybrid::param_names`]: `omega`, `beta`, `mu`, `groups[2].r`,
     /// `shaker_1`, ...) with the value as is. The name is checked and the value must be finite
     /// (the analyses check its range); an unknown name gives [`Error::UnknownParameter`]
     /// listing the SI names and the model's.
@@ -1339,12 +1342,15 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
     };
 
     let groups = raw.groups.get_ref();
-    if groups.is_empty() || groups.len() > crate::system::MAX_SURFACES {
+    if groups.is_empty() || groups.len() > crate::engine::system::MAX_SURFACES {
         return Err(ctx.bad(
             "groups",
             format!("[{} groups]", groups.len()),
             &raw.groups.span(),
-            &format!("there must be 1 to {} groups", crate::system::MAX_SURFACES),
+            &format!(
+                "there must be 1 to {} groups",
+                crate::engine::system::MAX_SURFACES
+            ),
         ));
     }
 
@@ -1358,7 +1364,8 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
     // The SI values of the groups, checked one by one.
     let mut si_groups: Vec<SiGroup> = Vec::with_capacity(groups.len());
     let mut actuator_bw: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
-    let mut jumps: Vec<Option<crate::jumping::Target>> = Vec::with_capacity(groups.len());
+    let mut jumps: Vec<Option<crate::engineering::jumping::Target>> =
+        Vec::with_capacity(groups.len());
     for (k, gr) in groups.iter().enumerate() {
         let (mut sg, bws, jump) = si_group(ctx, k, gr, rate, g, shapes[k].phi[0])?;
         sg.zone = shapes[k].zone.clone();
@@ -2022,7 +2029,11 @@ fn si_group(
     rate: f64,
     g: f64,
     phi: f64,
-) -> Result<(SiGroup, Vec<f64>, Option<crate::jumping::Target>)> {
+) -> Result<(
+    SiGroup,
+    Vec<f64>,
+    Option<crate::engineering::jumping::Target>,
+)> {
     let key = |f: &str| format!("groups[{}].{f}", k + 1);
     let people = ctx.int(&key("people"), &gr.people, 1, i64::from(u32::MAX))? as u32;
     let mass = ctx.or(&key("mass_kg"), &gr.mass_kg, 80.0, Ctx::positive)?;
@@ -2200,7 +2211,7 @@ fn model_group(
     sg: &SiGroup,
     gr: &FileGroup,
     phi_blame: Option<&Spanned<f64>>,
-    (bws, jump): (&[f64], Option<&crate::jumping::Target>),
+    (bws, jump): (&[f64], Option<&crate::engineering::jumping::Target>),
     scale: &Reference,
 ) -> Result<(Group, Option<(JumpCalibration, f64)>)> {
     let Reference { g, f1, big_m } = *scale;
@@ -2369,8 +2380,8 @@ fn jump_target(
     rate: f64,
     g: f64,
     f1: f64,
-) -> Result<(crate::jumping::Target, f64)> {
-    use crate::jumping::Target;
+) -> Result<(crate::engineering::jumping::Target, f64)> {
+    use crate::engineering::jumping::Target;
     let key = |f: &str| format!("groups[{}].jump.{f}", k + 1);
     let jr = j.get_ref();
     if let Some(a) = gr.actuator.first() {
@@ -2431,28 +2442,29 @@ fn jump_target(
 }
 
 /// Calibrates a group's actuator to its `jump` target on a rigid floor
-/// ([`crate::jumping::calibrate`]): the first harmonic found, and the record of it.
+/// ([`crate::engineering::jumping::calibrate`]): the first harmonic found, and the record of it.
 fn calibrate_jump(
     ctx: &Ctx<'_>,
     k: usize,
     j: &Spanned<FileJump>,
-    target: &crate::jumping::Target,
+    target: &crate::engineering::jumping::Target,
     person: (f64, f64),
     omega: f64,
     y_s: f64,
 ) -> Result<(Harmonic, JumpCalibration)> {
-    use crate::jumping::Target;
-    let opts = crate::jumping::CalibrateOptions {
+    use crate::engineering::jumping::Target;
+    let opts = crate::engineering::jumping::CalibrateOptions {
         height_unit: (y_s, "m"),
         ..Default::default()
     };
-    let cal = crate::jumping::calibrate_with(target, person, omega, &opts).map_err(|e| {
-        ctx.error(format!(
-            "groups[{}].jump: cannot be calibrated on a rigid floor: {e}{}",
-            k + 1,
-            ctx.at(&j.span())
-        ))
-    })?;
+    let cal =
+        crate::engineering::jumping::calibrate_with(target, person, omega, &opts).map_err(|e| {
+            ctx.error(format!(
+                "groups[{}].jump: cannot be calibrated on a rigid floor: {e}{}",
+                k + 1,
+                ctx.at(&j.span())
+            ))
+        })?;
     let (key, values, achieved, error) = match target {
         Target::ContactRatio(a) => ("contact_ratio", vec![*a], cal.achieved, cal.error),
         Target::JumpHeight(h) => (

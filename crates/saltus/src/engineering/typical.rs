@@ -20,7 +20,7 @@
 //! | `structure.damping_ratio` | 0.005 - 0.05 | 0.01 - 0.05 for grandstands; 0.005 for bare steel |
 //! | crowd mass / modal mass | up to 1 | 0.05 - 1 |
 
-use crate::scenario::SiInput;
+use crate::engineering::scenario::SiInput;
 
 /// A typical range `[lo, hi]` of one kind of input, with the literature's words for it.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -6,7 +6,7 @@
 
 use crate::analysis::simulate::HybridRun;
 use crate::error::{Result, check};
-use crate::model::Params;
+use crate::models::jumper_floor::model::Params;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 

@@ -80,7 +80,7 @@
 //! scaled by the largest `|a|` first.
 //!
 //! ```
-//! use saltus::vibration::{running_rms, vdv, weight, gain, Weighting};
+//! use saltus::engineering::vibration::{running_rms, vdv, weight, gain, Weighting};
 //! let dt = 1e-3;
 //! let a: Vec<f64> = (0..10_000)
 //!     .map(|k| 0.5 * (2.0 * std::f64::consts::PI * 2.0 * k as f64 * dt).sin())

@@ -78,7 +78,7 @@ pub struct CoupledParams {
     pub omega: f64,
     /// The structure.
     pub structure: Structure,
-    /// The groups of people (at least one, at most [`crate::system::MAX_SURFACES`]).
+    /// The groups of people (at least one, at most [`crate::engine::system::MAX_SURFACES`]).
     pub groups: Vec<Group>,
     /// The shaker or prescribed load `p(tau)` on the structure, in units of `M g`.
     pub shaker: Vec<Harmonic>,
@@ -127,7 +127,7 @@ fn check_harmonics(prefix: &str, hs: &[Harmonic]) -> Result<()> {
 impl CoupledParams {
     /// Checks every parameter, naming the first one at fault.
     pub fn validate(&self) -> Result<()> {
-        use crate::model::{OMEGA_MAX, OMEGA_MIN};
+        use crate::models::jumper_floor::model::{OMEGA_MAX, OMEGA_MIN};
         check_key(
             || "omega".into(),
             self.omega,
@@ -147,7 +147,7 @@ impl CoupledParams {
             (0.0..=1e3).contains(&s.zeta),
             "must lie in [0, 1e3]",
         )?;
-        if self.groups.is_empty() || self.groups.len() > crate::system::MAX_SURFACES {
+        if self.groups.is_empty() || self.groups.len() > crate::engine::system::MAX_SURFACES {
             return Err(bad(
                 "groups".into(),
                 self.groups.len() as f64,
@@ -198,8 +198,8 @@ impl CoupledParams {
     }
 }
 
-use crate::linear::{LinearFlow, LinearMode, ModeSpec, Surface};
-use crate::system::{
+use crate::engine::linear::{LinearFlow, LinearMode, ModeSpec, Surface};
+use crate::engine::system::{
     Contact, Dynamic, Extremes, Hybrid, Mode, ModeFlow, Space, StructureExtremes, unknown_parameter,
 };
 use nalgebra::{DMatrix, DVector};
@@ -209,7 +209,7 @@ use std::sync::{Arc, OnceLock};
 type Solved = std::result::Result<Arc<LinearMode>, String>;
 
 /// The coupled model: groups of jumpers on a structural mode, solved by the exact n-D engine
-/// ([`crate::linear`]) with each mode solved once and cached.
+/// ([`crate::engine::linear`]) with each mode solved once and cached.
 #[derive(Debug, Clone)]
 pub struct JumperStructure {
     params: CoupledParams,
@@ -479,7 +479,7 @@ fn harmonic_rate(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
 /// Least number of grid points per period for the extremes of `z_k`, `w` and `w''`.
 pub const GRID_PER_PERIOD: usize = 64;
 
-pub use crate::events::derivative_zeros;
+pub use crate::engine::events::derivative_zeros;
 
 impl JumperStructure {
     /// [`Hybrid::segment_extremes`] of this model over a stretch of positive length:

@@ -1,4 +1,4 @@
-//! The models: each a type implementing [`crate::system::Hybrid`].
+//! The models: each a type implementing [`crate::engine::system::Hybrid`].
 //!
 //! | model | file | state |
 //! |---|---|---|

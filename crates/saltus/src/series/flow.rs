@@ -616,7 +616,7 @@ impl SeriesFlow {
     /// linear functional `c` of the state (length `2K + 2M`), `derivative <= 3`: `q`, `q'`, `q''`
     /// and a rigorous `K3 >= |q'''|` on `[tau, tau_end]`. So `derivative = 2` with
     /// `c = sum_j psi_j e_{w_j}` probes the acceleration at a point, `sum_j psi_j w_j''`, and
-    /// `derivative = 3` its rate, whose sign changes ([`crate::events::sign_changes`]) are the
+    /// `derivative = 3` its rate, whose sign changes ([`crate::engine::events::sign_changes`]) are the
     /// acceleration's extremes. Costs `O(N)` per nonzero entry of `c`.
     pub fn probe_linear(
         &self,

@@ -9,7 +9,7 @@ use super::kernel::{FlightCommon, N_MAX, Tones, bound_row, flight_pass};
 use crate::engine::events::first_up_crossing;
 
 /// Roots of different people closer than this switch together (the value of
-/// `crate::hybrid::TIE`, so that a crowd of identical people switches at once).
+/// `crate::engine::propagate::TIE`, so that a crowd of identical people switches at once).
 pub const TIE: f64 = 1e-10;
 
 impl SeriesFlow {

@@ -19,7 +19,7 @@
 //! effort at every rate and does not adapt to the floor's motion (the model's actuator is a
 //! prescribed force). Calibrating `A` at each rate to the contact ratio of "normal jumping"
 //! (1/3) is not possible for the person of the paper (3 Hz, `gamma = 0.1`): on a rigid floor
-//! [`crate::jumping::calibrate`] finds stable period-1 jumping with that contact ratio only at
+//! [`crate::engineering::jumping::calibrate`] finds stable period-1 jumping with that contact ratio only at
 //! some rates ([`Study::calibration`] tabulates which), so a per-rate calibration would leave
 //! holes in the sweep that are not the structure's doing. With `A` fixed, the same jumper is
 //! computed on a rigid floor (`mu = 0`) over the same rates ([`Study::rigid`]) and every case is
@@ -58,10 +58,10 @@ use crate::analysis::continuation::{
 use crate::analysis::orbit::find;
 use crate::analysis::section::map_n;
 use crate::analysis::sweep::{SweepPoint, sweep};
+use crate::engine::system::{BitSet, Contact, Hybrid};
+use crate::engineering::jumping::{Target, calibrate, dlfs};
 use crate::error::{Error, Result};
-use crate::jumping::{Target, calibrate, dlfs};
 use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
-use crate::system::{BitSet, Contact, Hybrid};
 use intervals::{Interval, complement, contains, difference, intersect, measure, union};
 use serde::{Deserialize, Serialize};
 
@@ -669,7 +669,7 @@ fn brute(cfg: &StudyConfig, sys: &JumperStructure, rates: &[f64]) -> Result<Vec<
     let omegas: Vec<f64> = rates.iter().map(|&f| cfg.omega(f)).collect();
     let first = sys.with("omega", omegas[0])?;
     let pts = sweep(&first, "omega", &omegas, &spec)?;
-    let g = crate::units::STANDARD_GRAVITY;
+    let g = crate::engineering::units::STANDARD_GRAVITY;
     pts.into_iter()
         .zip(rates)
         .map(|(p, &rate_hz)| brute_point(cfg, sys, p, rate_hz, g))
@@ -1180,7 +1180,7 @@ pub fn run(cfg: &StudyConfig, tick: &(dyn Fn() + Sync)) -> Result<Study> {
     })
 }
 
-/// The rigid-floor calibration to contact ratio 1/3 ([`crate::jumping::calibrate`]) at each
+/// The rigid-floor calibration to contact ratio 1/3 ([`crate::engineering::jumping::calibrate`]) at each
 /// of the configured rates.
 pub fn calibration_table(cfg: &StudyConfig) -> Vec<CalibrationRow> {
     cfg.calibration_rates_hz

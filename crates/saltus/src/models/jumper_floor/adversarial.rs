@@ -11,10 +11,12 @@
 //! The start is placed so that `tau* - tau0 = (m + 1/2) grid_step`: a fixed-step integrator on the
 //! grid `tau0 + j grid_step` that checks the sign of `h` at step ends never samples the excursion.
 
-use crate::bobbing::{grazing_eta, grazing_time, steady_state, switching_amplitude};
-use crate::events::EventKind;
-use crate::flow::{Coefficients, PhaseFlow};
-use crate::model::{Params, Phase, State};
+use crate::engine::closed_form::{Coefficients, PhaseFlow};
+use crate::engine::events::EventKind;
+use crate::models::jumper_floor::bobbing::{
+    grazing_eta, grazing_time, steady_state, switching_amplitude,
+};
+use crate::models::jumper_floor::model::{Params, Phase, State};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 

@@ -1,7 +1,7 @@
 //! Bobbing in closed form: the steady contact response and the grazing amplitude `eta_g`.
 //!
 //! Below grazing the person never leaves the floor and the steady state is the particular
-//! solution of the contact equation (see [`crate::flow`]):
+//! solution of the contact equation (see [`crate::engine::closed_form`]):
 //!
 //! ```text
 //! z_p(tau) = -1 + a cos(Omega tau) + b sin(Omega tau),
@@ -17,9 +17,9 @@
 //! eta_g(Omega, gamma) = sqrt(D) / (Omega^2 sqrt(1 + 4 gamma^2 Omega^2)).
 //! ```
 
+use crate::engine::closed_form::Coefficients;
 use crate::error::Result;
-use crate::flow::Coefficients;
-use crate::model::Params;
+use crate::models::jumper_floor::model::Params;
 
 /// The grazing amplitude `eta_g(Omega, gamma)`: for `eta < eta_g` steady bobbing never leaves
 /// the floor; at `eta = eta_g` its `h` touches 0 once per period.

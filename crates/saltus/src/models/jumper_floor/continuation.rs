@@ -7,8 +7,8 @@
 
 use crate::analysis::continuation::{self as generic, Located, Traced};
 use crate::error::{Result, check};
-use crate::model::{Params, SweepParam};
 use crate::models::jumper_floor::JumperFloor;
+use crate::models::jumper_floor::model::{Params, SweepParam};
 use crate::models::jumper_floor::orbit::{letters, pairs};
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};

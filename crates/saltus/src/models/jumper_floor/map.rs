@@ -24,10 +24,11 @@ use crate::analysis::map::{
     merge_shards, number_validated, real, rows_validated, shard_error, shard_of,
     signatures_validated,
 };
+use crate::analysis::simulate::Admissibility;
+use crate::analysis::simulate::RunConfig;
 use crate::error::{Error, Result};
-use crate::model::{Admissibility, Params, State, SweepParam};
 use crate::models::jumper_floor::JumperFloor;
-use crate::simulate::RunConfig;
+use crate::models::jumper_floor::model::{Params, State, SweepParam};
 use crate::table::float_text;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;

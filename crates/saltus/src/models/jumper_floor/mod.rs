@@ -1,5 +1,5 @@
 //! The paper's model as a [`Hybrid`]: a person on a floor moving as `u0 = eta cos(Omega tau)`,
-//! solved by the 2-D closed form of [`crate::flow`] (its fast path).
+//! solved by the 2-D closed form of [`crate::engine::closed_form`] (its fast path).
 //!
 //! ```text
 //! h = z + 2 gamma z'                     (one surface)
@@ -10,19 +10,24 @@
 pub mod adversarial;
 pub mod bobbing;
 pub mod continuation;
+pub mod lyapunov;
 pub mod map;
+pub mod model;
 pub mod orbit;
+pub mod poincare;
 pub mod propagate;
 pub mod run;
 pub mod sweep;
 
 use crate::Result;
-use crate::events::{EventKind, Probe};
-use crate::flow::{Coefficients, Mat2, PhaseFlow, mat_mul};
-use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
-use crate::model::{Params, Phase, State, SweepParam};
-use crate::propagate::next_event_time;
-use crate::system::{Extremes, Fixed, Hybrid, ModeFlow, StructureExtremes, unknown_parameter};
+use crate::engine::closed_form::{Coefficients, Mat2, PhaseFlow, mat_mul};
+use crate::engine::events::{EventKind, Probe};
+use crate::engine::propagate::{HybridEvent, HybridObserver, Propagator};
+use crate::engine::system::{
+    Extremes, Fixed, Hybrid, ModeFlow, StructureExtremes, unknown_parameter,
+};
+use crate::models::jumper_floor::model::{Params, Phase, State, SweepParam};
+use crate::models::jumper_floor::propagate::next_event_time;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -226,7 +231,7 @@ impl Hybrid for JumperFloor {
         })
     }
 
-    /// The 2-D search of [`crate::propagate::next_event_time`]: the probe of `h` from the
+    /// The 2-D search of [`crate::models::jumper_floor::propagate::next_event_time`]: the probe of `h` from the
     /// closed form, a struct the root finder inlines, one instance per phase.
     #[inline(always)]
     fn next_break(

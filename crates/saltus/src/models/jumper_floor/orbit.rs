@@ -5,12 +5,12 @@
 //! [`JumperFloor`] (Newton with the exact Jacobian, in the 2-D stack's arithmetic there).
 
 use crate::analysis::orbit as generic;
+use crate::engine::closed_form::Mat2;
+use crate::engine::system::{Contact, Extremes};
 use crate::error::{Error, Result, check};
-use crate::flow::Mat2;
-use crate::model::Params;
 use crate::models::jumper_floor::JumperFloor;
-use crate::poincare::{MAX_PERIOD, PoincarePoint, periodicity};
-use crate::system::{Contact, Extremes};
+use crate::models::jumper_floor::model::Params;
+use crate::models::jumper_floor::poincare::{MAX_PERIOD, PoincarePoint, periodicity};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -176,7 +176,7 @@ pub fn sequence(params: Params, x: [f64; 2], n: u32) -> Result<Vec<String>> {
 }
 
 /// Per-period mode sequences of the paper's model as `C` (contact) / `F` (flight) letters.
-pub(crate) fn letters(sequence: &[Vec<crate::system::BitSet>]) -> Vec<String> {
+pub(crate) fn letters(sequence: &[Vec<crate::engine::system::BitSet>]) -> Vec<String> {
     sequence
         .iter()
         .map(|period| {

@@ -1,15 +1,15 @@
 //! The propagator: advances the hybrid system phase by phase with exactly located events.
 //!
-//! It strings the closed-form phase flows of [`crate::flow`] together at the events found by
-//! [`crate::events`], and accumulates the Jacobian of the flow. Because the vector field is
+//! It strings the closed-form phase flows of [`crate::engine::closed_form`] together at the events found by
+//! [`crate::engine::events`], and accumulates the Jacobian of the flow. Because the vector field is
 //! continuous across `h = 0`, the saltation matrix at each event is the identity, so the Jacobian
 //! over any interval is the product of the phase state-transition matrices, and
 //! `det = exp(-2 gamma * time in contact)`.
 
-use crate::events::{EventKind, Probe, Sampler, crossing, first_up_crossing};
-use crate::flow::{Coefficients, IDENTITY, Mat2, PhaseFlow, mat_mul};
-use crate::model::{Params, Phase, State};
+use crate::engine::closed_form::{Coefficients, IDENTITY, Mat2, PhaseFlow, mat_mul};
+use crate::engine::events::{EventKind, Probe, Sampler, crossing, first_up_crossing};
 use crate::models::jumper_floor::Event;
+use crate::models::jumper_floor::model::{Params, Phase, State};
 
 /// Receives what a propagation passes through, in time order.
 pub trait Observer {
@@ -176,7 +176,7 @@ impl Propagator {
 }
 
 // The 2-D model's event search: the probe of `h` from the closed form, handed to the root
-// finder of `crate::events` (which knows nothing of the flow).
+// finder of `crate::engine::events` (which knows nothing of the flow).
 
 /// The time of the event that ends the phase of `flow` in `(tau_a, tau_b]`, if any, and the
 /// number of evaluations of the closed form that the search took.
@@ -228,7 +228,7 @@ struct ClassicProbe<'a, const CONTACT: bool> {
     flow: &'a PhaseFlow,
     sign: f64,
     gamma: f64,
-    bound: crate::flow::DerivativeBound,
+    bound: crate::engine::closed_form::DerivativeBound,
     tau_b: f64,
     evaluations: u32,
 }

@@ -3,14 +3,14 @@
 //! taken from the generic run of [`crate::analysis::simulate`] (with each period's Jacobian).
 
 use crate::analysis::simulate::{AdmissibilityReport, HybridRun, RunConfig, run_with_jacobians};
+use crate::engine::closed_form::{Mat2, PhaseFlow, det};
+use crate::engine::events::{Probe, sign_changes};
+use crate::engine::system::Extremes;
 use crate::error::Result;
-use crate::events::{Probe, sign_changes};
-use crate::flow::{Mat2, PhaseFlow, det};
-use crate::model::{Params, Phase, State, h_functional};
 use crate::models::jumper_floor::Event;
 use crate::models::jumper_floor::JumperFloor;
-use crate::poincare::{PoincarePoint, periodicity};
-use crate::system::Extremes;
+use crate::models::jumper_floor::model::{Params, Phase, State, h_functional};
+use crate::models::jumper_floor::poincare::{PoincarePoint, periodicity};
 use serde::{Deserialize, Serialize};
 
 /// Statistics of one forcing period.
@@ -114,14 +114,18 @@ pub struct Run {
 
 impl Run {
     /// The run's metadata: its parameters, initial state and configuration (and the units).
-    fn metadata(&self, output: &str, units: Option<&crate::units::Units>) -> Vec<(String, String)> {
+    fn metadata(
+        &self,
+        output: &str,
+        units: Option<&crate::engineering::units::Units>,
+    ) -> Vec<(String, String)> {
         #[derive(Serialize)]
         struct Meta<'a> {
             params: Params,
             initial: State,
             config: &'a RunConfig,
             #[serde(skip_serializing_if = "Option::is_none")]
-            units: Option<&'a crate::units::Units>,
+            units: Option<&'a crate::engineering::units::Units>,
         }
         let meta = Meta {
             params: self.params,
@@ -137,7 +141,7 @@ impl Run {
     /// `force_n` (SI).
     pub fn samples_table(
         &self,
-        units: Option<&crate::units::Units>,
+        units: Option<&crate::engineering::units::Units>,
     ) -> Result<crate::table::Table> {
         use crate::table::{Labels, Table};
         let col = |f: &dyn Fn(&Sample) -> f64| self.samples.iter().map(f).collect::<Vec<f64>>();
@@ -309,7 +313,7 @@ fn summarize(
 
 /// The exact extremes of `z` and `f` over `[a, b]` on `flow`: the ends and every zero of `z'`
 /// (for `z`) and of `h'` (for `f = h` in contact), each located by the event search of
-/// [`crate::events`].
+/// [`crate::engine::events`].
 pub fn segment_extremes(flow: &PhaseFlow, a: f64, b: f64) -> Extremes {
     let gamma = flow.coefficients().params.gamma;
     let mut e = Extremes::EMPTY;

@@ -7,18 +7,19 @@
 //! `transient` periods and keeps `keep`; the first value starts at rest, `(z, z') = (-1, 0)`.
 
 use crate::analysis::classify::{Record, RunSpec};
+use crate::analysis::simulate::Admissibility;
 use crate::analysis::simulate::AdmissibilityReport;
 use crate::analysis::sweep::{SweepValue, sweep_validated};
 use crate::error::Result;
-use crate::model::{Admissibility, Params};
 use crate::models::jumper_floor::JumperFloor;
+use crate::models::jumper_floor::model::Params;
 use serde::{Deserialize, Serialize};
 
 pub use crate::analysis::grid::MAX_STEPS;
 pub use crate::analysis::sweep::{
     AutoTransient, DEFAULT_AUTO_CAP, Direction, TransientEnd, Transition,
 };
-pub use crate::model::SweepParam;
+pub use crate::models::jumper_floor::model::SweepParam;
 
 /// The regime of one parameter value: the label of [`crate::analysis::classify::regime_of`]
 /// (bobbing, airborne, P-n jumping, chaotic when the largest Lyapunov exponent exceeds the

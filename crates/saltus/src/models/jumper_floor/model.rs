@@ -15,7 +15,7 @@
 //! continuous across `h = 0` (only its Jacobian jumps), so the saltation matrix is the identity.
 //!
 //! This module holds only the parameters and the equations; the exact propagator lives in
-//! [`crate::flow`] and the event location in [`crate::events`], so that a coupled structure or a
+//! [`crate::engine::closed_form`] and the event location in [`crate::engine::events`], so that a coupled structure or a
 //! crowd is a new model, not a rewrite.
 
 pub use crate::engine::closed_form::{OMEGA_MAX, OMEGA_MIN, Params, Phase, h_functional};
@@ -139,38 +139,5 @@ impl State {
     /// The state as the vector `(z, z')`.
     pub fn x(&self) -> [f64; 2] {
         [self.z, self.zdot]
-    }
-}
-
-/// Limits of physical admissibility (diagnostics, not constraints on the ODE).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Admissibility {
-    /// Smallest admissible contact force `f` (compression is negative); the paper uses -5
-    /// (about 5 m g without knee locking, Blickhan 1989).
-    pub f_min: f64,
-    /// Smallest admissible leg compression `z = u1 - u0`; the paper states about -12.8.
-    pub z_min: f64,
-}
-
-impl Default for Admissibility {
-    fn default() -> Self {
-        Admissibility {
-            f_min: -5.0,
-            z_min: -12.8,
-        }
-    }
-}
-
-impl Admissibility {
-    /// Validated limits (finite and negative).
-    pub fn new(f_min: f64, z_min: f64) -> Result<Self> {
-        check("f-limit", f_min, |v| v < 0.0, "force limit must be < 0")?;
-        check(
-            "z-limit",
-            z_min,
-            |v| v < 0.0,
-            "compression limit must be < 0",
-        )?;
-        Ok(Admissibility { f_min, z_min })
     }
 }

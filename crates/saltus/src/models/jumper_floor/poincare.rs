@@ -2,7 +2,6 @@
 //! `tau = tau0 + n T`, `T = 2 pi / Omega`, and its periodicity. The map `P^n` with its Jacobian
 //! is [`crate::analysis::section::map_n`], for every model.
 
-use crate::error::{Result, check};
 use serde::{Deserialize, Serialize};
 
 /// Largest period that [`periodicity`] looks for.
@@ -37,9 +36,4 @@ pub fn periodicity(points: &[PoincarePoint], tol: f64) -> usize {
                 .all(|(a, b)| (a.z - b.z).hypot(a.zdot - b.zdot) < tol)
         })
         .unwrap_or(0)
-}
-
-/// Validates a periodicity tolerance (finite, > 0).
-pub fn check_tolerance(tol: f64) -> Result<f64> {
-    check("tolerance", tol, |t| t > 0.0, "must be > 0")
 }

@@ -8,11 +8,11 @@
 //! `tau`; the computed sum is checked against the contact time measured along the run.
 
 use crate::analysis::lyapunov::BlockMeans;
+use crate::analysis::simulate::RunConfig;
+use crate::engine::closed_form::{Mat2, matrix2};
 use crate::error::Result;
-use crate::flow::{Mat2, matrix2};
-use crate::model::{Params, State};
-use crate::poincare::{PoincarePoint, periodicity};
-use crate::simulate::RunConfig;
+use crate::models::jumper_floor::model::{Params, State};
+use crate::models::jumper_floor::poincare::{PoincarePoint, periodicity};
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
@@ -44,7 +44,7 @@ pub struct Exponents {
     /// Contact/flight history of the kept periods.
     pub history: History,
     /// Exact extremes of `z` and `f` over the kept periods (with [`exponents_with_extremes`]).
-    pub extremes: Option<crate::simulate::Extremes>,
+    pub extremes: Option<crate::engine::system::Extremes>,
 }
 
 impl Exponents {
@@ -89,16 +89,16 @@ impl History {
     }
 
     /// Adds a stretch `[a, b]` of one phase.
-    pub fn segment(&mut self, phase: crate::model::Phase, a: f64, b: f64) {
+    pub fn segment(&mut self, phase: crate::models::jumper_floor::model::Phase, a: f64, b: f64) {
         let dt = (b - a).max(0.0);
         match phase {
-            crate::model::Phase::Contact => self.contact_time += dt,
-            crate::model::Phase::Flight => self.flight_time += dt,
+            crate::models::jumper_floor::model::Phase::Contact => self.contact_time += dt,
+            crate::models::jumper_floor::model::Phase::Flight => self.flight_time += dt,
         }
     }
 
-    /// The history of the kept periods of a [`crate::simulate::Run`].
-    pub fn of_run(run: &crate::simulate::Run) -> History {
+    /// The history of the kept periods of a [`crate::models::jumper_floor::run::Run`].
+    pub fn of_run(run: &crate::models::jumper_floor::run::Run) -> History {
         run.periods.iter().fold(
             History {
                 periods: run.periods.len() as u64,
@@ -133,9 +133,9 @@ pub fn classify(
     )
 }
 
-/// The regime of a [`crate::simulate::Run`]'s kept periods, by [`classify`], with the largest
+/// The regime of a [`crate::models::jumper_floor::run::Run`]'s kept periods, by [`classify`], with the largest
 /// exponent accumulated from the periods' exact Jacobians.
-pub fn classify_run(run: &crate::simulate::Run) -> Classified {
+pub fn classify_run(run: &crate::models::jumper_floor::run::Run) -> Classified {
     let mut lambda = Lambda1::for_periods(run.periods.len() as u64);
     for s in &run.periods {
         lambda.push(&s.jacobian);
