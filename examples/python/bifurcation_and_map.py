@@ -34,17 +34,15 @@ base = saltus.Params(gamma=0.1, omega=0.9, eta=1.0)
 
 # %%
 s = saltus.sweep("eta", 0.0, 3.0, args.steps, base=base, keep=60)
-up = s["up"]
-eta_of_point = up["value"][up["point_index"]]
+pc = s["poincare"]  # a saltus.Table: one row per kept Poincare point (pc.to_pandas() for pandas)
 cont = saltus.continue_orbit("eta", 0.1, 2.1, base=base)
 
 fig, ax = plt.subplots(figsize=(8, 5), dpi=150)
-ax.plot(eta_of_point, up["poincare"][:, 0], ",", color="k", alpha=0.5, label="sweep (Poincare points)")
+ax.plot(pc["eta"], pc["z"], ",", color="k", alpha=0.5, label="sweep (Poincare points)")
+pts = cont["points"]  # every point of every branch, with its branch number
 for b in cont["branches"]:
-    pts = b["points"]
-    v = np.array([p["value"] for p in pts])
-    z = np.array([p["x"][0] for p in pts])
-    stable = np.array([p["stable"] for p in pts])
+    mine = pts["branch"] == b["branch"]
+    v, z, stable = pts["eta"][mine], pts["z"][mine], pts["stable"][mine]
     ax.plot(np.where(stable, v, np.nan), np.where(stable, z, np.nan), "-", lw=1.2, color="tab:blue")
     ax.plot(np.where(~stable, v, np.nan), np.where(~stable, z, np.nan), "--", lw=0.8, color="tab:blue")
 for bif in cont["bifurcations"]:
@@ -64,16 +62,18 @@ print("doublings of the cascade:", ", ".join(f"{v:.10f}" for v in cont["cascade"
 
 # %%
 m = saltus.regime_map(("omega", 0.5, 1.5, args.n), ("eta", 0.0, 3.0, args.n), base=base)
-codes = sorted(set(m["code"].ravel().tolist()))
+cells = m["cells"]  # one row per cell, row-major (cells.to_xarray() gives the 2-D grid)
+code = cells["code"].reshape(len(m["y"]), len(m["x"]))
+codes = sorted(set(code.ravel().tolist()))
 index = {c: i for i, c in enumerate(codes)}
-img = np.vectorize(index.get)(m["code"])
+img = np.vectorize(index.get)(code)
 fig, ax = plt.subplots(figsize=(7, 5.5), dpi=150)
 cmap = plt.get_cmap("tab20", len(codes))
 im = ax.imshow(img, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest",
                extent=(m["x"][0], m["x"][-1], m["y"][0], m["y"][-1]),
                vmin=-0.5, vmax=len(codes) - 0.5)
 cb = fig.colorbar(im, ticks=range(len(codes)))
-name_of = {c: r for c, r in zip(m["code"].ravel().tolist(), m["regime"])}
+name_of = {c: r for c, r in zip(cells["code"].tolist(), cells["regime"].tolist())}
 cb.ax.set_yticklabels([name_of[c] for c in codes], fontsize=7)
 omega = np.linspace(0.5, 1.5, 200)
 ax.plot(omega, [saltus.grazing_eta(w, base.gamma) for w in omega], "w-", lw=1, label="eta_g")

@@ -90,14 +90,40 @@ fn interruptible<T: Send>(
     py: Python<'_>,
     work: impl FnOnce(&(dyn Fn() + Sync)) -> saltus::Result<T> + Send,
 ) -> PyResult<T> {
-    use std::sync::atomic::{AtomicBool, Ordering};
+    interruptible_progress(py, None, work)
+}
+
+/// [`interruptible`], and with `progress = Some((callback, total))` a progress report: each
+/// `tick` of the work counts one unit done (a cell, value or draw), and `callback(done, total)`
+/// is called from the Python thread (never from a worker) when the count has moved, at most
+/// once per 100-ms wait (about 10 times a second), and once at the end with the final count.
+/// An exception of the callback stops the work as a signal does, and is raised.
+fn interruptible_progress<T: Send>(
+    py: Python<'_>,
+    progress: Option<(&Bound<'_, PyAny>, u64)>,
+    work: impl FnOnce(&(dyn Fn() + Sync)) -> saltus::Result<T> + Send,
+) -> PyResult<T> {
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
     use std::sync::{Condvar, Mutex};
     struct Cancelled;
     let cancel = AtomicBool::new(false);
+    let count = AtomicU64::new(0);
     let tick = || {
+        count.fetch_add(1, Ordering::Relaxed);
         if cancel.load(Ordering::Relaxed) {
             std::panic::resume_unwind(Box::new(Cancelled));
         }
+    };
+    let mut reported = None;
+    let mut report = || -> PyResult<()> {
+        if let Some((f, total)) = progress {
+            let done = count.load(Ordering::Relaxed).min(total);
+            if reported != Some(done) {
+                reported = Some(done);
+                f.call1((done, total))?;
+            }
+        }
+        Ok(())
     };
     let done = (Mutex::new(false), Condvar::new());
     std::thread::scope(|scope| {
@@ -121,7 +147,7 @@ fn interruptible<T: Send>(
                 break;
             }
             if signal.is_none()
-                && let Err(e) = py.check_signals()
+                && let Err(e) = py.check_signals().and_then(|()| report())
             {
                 signal = Some(e);
                 cancel.store(true, Ordering::Relaxed);
@@ -132,7 +158,11 @@ fn interruptible<T: Send>(
             .expect("the worker catches its panics");
         match (signal, outcome) {
             (Some(e), _) => Err(e),
-            (None, Ok(r)) => r.py(),
+            (None, Ok(r)) => {
+                let r = r.py()?;
+                report()?;
+                Ok(r)
+            }
             (None, Err(payload)) => std::panic::resume_unwind(payload),
         }
     })
@@ -153,14 +183,6 @@ fn arr<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
 /// Rows of equal length as an `(n, d)` array (`d` given, so that no rows is `(0, d)`).
 fn arr2<'py, R: AsRef<[f64]>>(py: Python<'py>, rows: &[R], d: usize) -> Bound<'py, PyAny> {
     let flat: Vec<f64> = rows.iter().flat_map(|r| r.as_ref().to_vec()).collect();
-    Array2::from_shape_vec((rows.len(), d), flat)
-        .expect("rows of the stated width")
-        .into_pyarray(py)
-        .into_any()
-}
-
-fn complex_rows<'py>(py: Python<'py>, rows: &[Vec<Complex64>], d: usize) -> Bound<'py, PyAny> {
-    let flat: Vec<Complex64> = rows.iter().flat_map(|r| r.iter().copied()).collect();
     Array2::from_shape_vec((rows.len(), d), flat)
         .expect("rows of the stated width")
         .into_pyarray(py)
@@ -190,11 +212,186 @@ macro_rules! items {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Tables
+// ---------------------------------------------------------------------------------------------
+
+/// The columns of one tabular result, built column by column and handed to Python as a
+/// `saltus._table.Table` (one 1-D numpy array per named column, each with its unit in the
+/// notation of docs/conventions.md, and the result's metadata).
+struct Tab<'py> {
+    py: Python<'py>,
+    cols: Bound<'py, PyDict>,
+    units: Bound<'py, PyDict>,
+    meta: Bound<'py, PyDict>,
+}
+
+impl<'py> Tab<'py> {
+    fn new(py: Python<'py>) -> Self {
+        Tab {
+            py,
+            cols: PyDict::new(py),
+            units: PyDict::new(py),
+            meta: PyDict::new(py),
+        }
+    }
+
+    fn col(&self, name: &str, unit: &str, v: impl IntoPyObject<'py>) -> PyResult<()> {
+        self.cols.set_item(name, v)?;
+        self.units.set_item(name, unit)
+    }
+
+    /// A float column.
+    fn f(&self, name: &str, unit: &str, v: Vec<f64>) -> PyResult<()> {
+        self.col(name, unit, v.into_pyarray(self.py))
+    }
+
+    /// A count column (unsigned integers).
+    fn n(&self, name: &str, unit: &str, v: Vec<u64>) -> PyResult<()> {
+        self.col(name, unit, v.into_pyarray(self.py))
+    }
+
+    /// A flag column.
+    fn b(&self, name: &str, v: Vec<bool>) -> PyResult<()> {
+        self.col(name, "bool", v.into_pyarray(self.py))
+    }
+
+    /// A text column (a numpy array of `str`).
+    fn s(&self, name: &str, v: Vec<String>) -> PyResult<()> {
+        self.col(name, "text", v)
+    }
+
+    /// One float column per state component (or any named vector), from rows of `names.len()`
+    /// values, each in its model unit ([`model_unit`]).
+    fn rows<R: AsRef<[f64]>>(&self, names: &[String], rows: &[R]) -> PyResult<()> {
+        for (i, name) in names.iter().enumerate() {
+            self.f(
+                name,
+                model_unit(name),
+                rows.iter().map(|r| r.as_ref()[i]).collect(),
+            )?;
+        }
+        Ok(())
+    }
+
+    fn meta(&self, key: &str, v: impl IntoPyObject<'py>) -> PyResult<()> {
+        self.meta.set_item(key, v)
+    }
+
+    fn build(self) -> PyResult<Bound<'py, PyAny>> {
+        self.py
+            .import("saltus._table")?
+            .getattr("Table")?
+            .call1((self.cols, self.units, self.meta))
+    }
+}
+
+/// The unit of a model quantity named by docs/conventions.md's rules: a displacement (`z<k>`,
+/// `u0`, `u1`, `w<j>`) in `y_s`, its derivative (`...dot`) in `y_s omega`, an acceleration
+/// (`...ddot`, a point's `acc<i>`) in `g`, a person's force `f<k>` in body weights, the crowd's
+/// force on a mode `crowd_force<j>` in `M g`; an SI name by its suffix.
+fn model_unit(name: &str) -> &'static str {
+    let base = name.trim_end_matches(|c: char| c.is_ascii_digit());
+    if let Some(u) = si_unit(name) {
+        return u;
+    }
+    if name.ends_with("ddot") || base == "acc" {
+        "g"
+    } else if name.ends_with("dot") {
+        "y_s omega"
+    } else if base == "f" {
+        "bw"
+    } else if base == "crowd_force" {
+        "M g"
+    } else {
+        "y_s"
+    }
+}
+
+/// The SI unit of a name with a unit suffix (docs/conventions.md, rule 4), if it has one.
+fn si_unit(name: &str) -> Option<&'static str> {
+    [
+        ("_m_s2", "m/s^2"),
+        ("_m_s1_75", "m/s^1.75"),
+        ("_m_s", "m/s"),
+        ("_pct_g", "%g"),
+        ("_mm", "mm"),
+        ("_hz", "Hz"),
+        ("_kg", "kg"),
+        ("_deg", "deg"),
+        ("_n", "N"),
+        ("_s", "s"),
+    ]
+    .into_iter()
+    .find(|(suffix, _)| name.ends_with(suffix))
+    .map(|(_, u)| u)
+}
+
+/// The name of the time derivative of the state component `name` (`z1` -> `z1dot`, `z1dot` ->
+/// `z1ddot`).
+fn derivative_name(name: &str) -> String {
+    match name.strip_suffix("dot") {
+        Some(stem) => format!("{stem}ddot"),
+        None => format!("{name}dot"),
+    }
+}
+
+/// The flat name of a parameter in a table column: the model's name, with `jump_hz` (an alias)
+/// as `rate_hz`.
+fn column_name(param: &str) -> String {
+    match param {
+        "jump_hz" => "rate_hz".to_string(),
+        p => p.to_string(),
+    }
+}
+
+/// The unit of a parameter's column: SI by its suffix, else a pure number (`eta` and `z_limit`
+/// in `y_s`).
+fn param_unit(param: &str) -> &'static str {
+    match param {
+        "eta" => "y_s",
+        "gamma" | "omega" | "beta" | "zeta" | "mu" | "r" | "phi" => "1",
+        p if p.starts_with("shaker_") => "M g",
+        p if p.contains("actuator_") => "bw",
+        p => si_unit(p).unwrap_or("1"),
+    }
+}
+
+/// The columns `multiplier<i>_re`, `multiplier<i>_im`, `multiplier<i>_abs` of rows of
+/// multipliers.
+fn multiplier_cols(t: &Tab<'_>, rows: &[Vec<Complex64>], d: usize) -> PyResult<()> {
+    for i in 0..d {
+        let m = |f: fn(&Complex64) -> f64| rows.iter().map(|r| f(&r[i])).collect::<Vec<f64>>();
+        t.f(&format!("multiplier{}_re", i + 1), "1", m(|c| c.re))?;
+        t.f(&format!("multiplier{}_im", i + 1), "1", m(|c| c.im))?;
+        t.f(&format!("multiplier{}_abs", i + 1), "1", m(|c| c.norm()))?;
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
 // Models
 // ---------------------------------------------------------------------------------------------
 
-/// The paper's model: a person (damping ratio `gamma`) on a floor moving as
-/// `eta cos(Omega tau)`, `Omega = omega` (frequency ratio).
+/// Params(gamma=0.1, omega=0.9, eta=1.0)
+///
+/// The paper's model: a person, a mass-spring-damper of damping ratio ``gamma``, on a floor
+/// moving as ``u0 = eta cos(Omega tau)``, ``z'' + 2 gamma z' + z = eta Omega^2 cos(Omega tau)``
+/// in contact (``h = -z - 2 gamma z' >= 0``), free flight otherwise (docs/model.md).
+///
+/// Parameters
+/// ----------
+/// gamma : float
+///     The person's damping ratio (``>= 0``).
+/// omega : float
+///     ``Omega``: the floor's frequency over the person's natural frequency (``> 0``).
+/// eta : float
+///     The floor's amplitude in static deflections ``y_s`` (``>= 0``).
+///
+/// Example
+/// -------
+/// >>> p = Params(gamma=0.1, omega=0.9, eta=1.8)
+/// >>> p.with_("eta", 2.2).eta, round(p.period, 6)
+/// (2.2, 6.981317)
 #[pyclass(frozen, module = "saltus", name = "Params", eq)]
 #[derive(Clone, PartialEq)]
 struct Params {
@@ -235,7 +432,16 @@ impl Params {
         self.inner.period()
     }
 
-    /// These parameters with `name` (`"gamma"`, `"omega"` or `"eta"`) set to `value`.
+    /// These parameters with ``name`` (``"gamma"``, ``"omega"`` or ``"eta"``) set to
+    /// ``value``.
+    ///
+    /// Parameters
+    /// ----------
+    /// name : str
+    ///     ``gamma``, ``omega`` or ``eta``.
+    /// value : float
+    ///     Its new value.
+    #[pyo3(text_signature = "($self, name, value)")]
     fn with_(&self, name: &str, value: f64) -> PyResult<Self> {
         let p = param_2d(name)?;
         Ok(Params {
@@ -243,6 +449,7 @@ impl Params {
         })
     }
 
+    /// The parameters as a dict: ``{"gamma": ..., "omega": ..., "eta": ...}``.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         pyize(py, &self.inner)
     }
@@ -274,7 +481,16 @@ enum Source {
     OneGroup(saltus::scenario::OneGroup),
 }
 
-/// A crowd on a structure, read from a scenario file (TOML, SI units; `docs/scenario.md`).
+/// A crowd on a structure: groups of people (each a mass-spring-damper that can leave the
+/// floor) on a structural mode (or several), read from a scenario file (TOML, SI units;
+/// docs/scenario.md) with :meth:`load` or :meth:`parse`, or built by :meth:`one_group`.
+/// Picklable (sent to Dask workers as its text).
+///
+/// Example
+/// -------
+/// >>> s = Scenario.load("examples/scenarios/grandstand.toml")
+/// >>> s.state_names
+/// ['z1', 'z1dot', 'z2', 'z2dot', 'w', 'wdot']
 #[pyclass(frozen, module = "saltus", name = "Scenario")]
 #[derive(Clone)]
 struct Scenario {
@@ -317,8 +533,15 @@ impl Scenario {
 
 #[pymethods]
 impl Scenario {
-    /// Reads and checks a scenario file (jumps named by `jump = {...}` are calibrated now).
+    /// Reads and checks a scenario file (jumps named by ``jump = {...}`` are calibrated now);
+    /// values outside the literature's typical ranges raise a ``UserWarning``.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or os.PathLike
+    ///     The TOML file.
     #[staticmethod]
+    #[pyo3(text_signature = "(path)")]
     fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
@@ -326,16 +549,51 @@ impl Scenario {
         py.detach(|| Scenario::from_text(text, name))?.warned(py)
     }
 
-    /// Parses scenario text; `name` stands for the file in messages.
+    /// Parses a scenario file's text.
+    ///
+    /// Parameters
+    /// ----------
+    /// text : str
+    ///     The TOML text.
+    /// name : str
+    ///     What stands for the file in messages.
     #[staticmethod]
-    #[pyo3(signature = (text, name = "<string>".to_string()))]
+    #[pyo3(signature = (text, name = "<string>".to_string()), text_signature = "(text, name='<string>')")]
     fn parse(py: Python<'_>, text: String, name: String) -> PyResult<Self> {
         py.detach(|| Scenario::from_text(text, name))?.warned(py)
     }
 
     /// One group of people on a structural mode, from the CLI's one-group flags (SI units; the
-    /// defaults are docs/model.md's grandstand: 100 people of 80 kg, 3 Hz and 0.1, on a 4 Hz, 2 %,
-    /// 20 t mode, jumping at 2 Hz with an actuator of one body weight).
+    /// defaults are docs/model.md's grandstand: 100 people of 80 kg, 3 Hz and 0.1, on a 4 Hz,
+    /// 2 %, 20 t mode, jumping at 2 Hz with an actuator of one body weight).
+    ///
+    /// Parameters
+    /// ----------
+    /// person_hz : float
+    ///     Natural frequency of a person, Hz.
+    /// person_damping : float
+    ///     Leg damping ratio of a person.
+    /// mass_kg : float
+    ///     Mass of one person, kg.
+    /// people : int
+    ///     Number of people.
+    /// structure_hz : float
+    ///     Natural frequency of the empty structure's mode, Hz.
+    /// structure_damping : float
+    ///     Damping ratio of the structure's mode.
+    /// modal_mass_kg : float
+    ///     Modal mass ``M``, kg.
+    /// rate_hz : float
+    ///     Jumping rate, Hz.
+    /// actuator_bw : float
+    ///     First-harmonic actuator amplitude, body weights.
+    /// shaker_n : float
+    ///     First-harmonic shaker amplitude (modal force), N.
+    ///
+    /// Example
+    /// -------
+    /// >>> Scenario.one_group(people=150).dimension
+    /// 4
     #[staticmethod]
     #[pyo3(signature = (person_hz = 3.0, person_damping = 0.1, mass_kg = 80.0, people = 100,
                         structure_hz = 4.0, structure_damping = 0.02, modal_mass_kg = 20000.0,
@@ -422,13 +680,28 @@ impl Scenario {
         arr(py, self.inner.scenario.initial.clone())
     }
 
-    /// The model's value of parameter `name`.
+    /// The model's value of parameter ``name`` (one of :attr:`param_names`).
+    ///
+    /// Parameters
+    /// ----------
+    /// name : str
+    ///     A parameter of the coupled model (``beta``, ``mu``, ``groups[1].r``...).
+    #[pyo3(text_signature = "($self, name)")]
     fn get(&self, name: &str) -> PyResult<f64> {
         one_mode(&self.inner)?.get(name).py()
     }
 
-    /// The model's name and value of `name` at `value` (an SI name such as `jump_hz` is
+    /// The model's name and value of ``name`` at ``value`` (an SI name such as ``jump_hz`` is
     /// converted to the model's non-dimensional parameter).
+    ///
+    /// Parameters
+    /// ----------
+    /// name : str
+    ///     A model parameter or an SI name (``rate_hz``, ``jump_hz``, ``structure_hz``,
+    ///     ``structure_damping``).
+    /// value : float
+    ///     Its value (in the SI unit for an SI name).
+    #[pyo3(text_signature = "($self, name, value)")]
     fn model_parameter(&self, name: &str, value: f64) -> PyResult<(String, f64)> {
         self.inner.scenario.model_parameter(name, value).py()
     }
@@ -602,16 +875,69 @@ fn label(c: &saltus::analysis::classify::Classified) -> String {
 // grazing, calibrate
 // ---------------------------------------------------------------------------------------------
 
-/// `eta_g(Omega, gamma)`: the floor amplitude below which steady bobbing never leaves the floor.
+/// The grazing amplitude ``eta_g(Omega, gamma) = sqrt((1 - Omega^2)^2 + (2 gamma Omega)^2) /
+/// (Omega^2 sqrt(1 + 4 gamma^2 Omega^2))``: the floor amplitude below which steady bobbing never
+/// leaves the floor (``saltus grazing``).
+///
+/// Parameters
+/// ----------
+/// omega : float
+///     ``Omega``, the frequency ratio.
+/// gamma : float
+///     The person's damping ratio.
+///
+/// Returns
+/// -------
+/// float
+///     ``eta_g`` in static deflections ``y_s``.
+///
+/// Example
+/// -------
+/// >>> round(grazing_eta(0.9, 0.1), 5)
+/// 0.31801
 #[pyfunction]
+#[pyo3(text_signature = "(omega, gamma)")]
 fn grazing_eta(omega: f64, gamma: f64) -> PyResult<f64> {
     saltus::bobbing::grazing_eta(omega, gamma).py()
 }
 
-/// The actuator amplitude that gives a person a target jump on a rigid floor.
+/// The actuator amplitude (body weights) that gives a person a target jump on a rigid floor
+/// (``saltus calibrate``).
+///
+/// Parameters
+/// ----------
+/// rate_hz : float
+///     The jumping rate, Hz.
+/// person_hz : float
+///     The person's natural frequency, Hz.
+/// damping : float
+///     The person's leg damping ratio.
+/// g : float
+///     Gravitational acceleration, m/s^2.
+/// contact_ratio : float, optional
+///     Target: time in contact over total time.
+/// jump_height_mm : float, optional
+///     Target: highest centre of mass above standing, mm.
+/// dlfs : sequence of float, optional
+///     Target: the DLFs (body weights) of harmonics 1, 2, ... (least squares).
+///
+/// Returns
+/// -------
+/// dict
+///     The keys of ``saltus calibrate --json``: ``actuator_bw``, ``achieved``, ``error``,
+///     ``contact_ratio``, ``flight_time_s``, ``jump_height_mm``, ``peak_force_bw``, ``dlfs``
+///     (array), ``mean_force_bw``, ``orbit_state``...
+///
+/// Example
+/// -------
+/// >>> c = calibrate(2.0, contact_ratio=1/3)
+/// >>> round(c["contact_ratio"], 6)
+/// 0.333333
 #[pyfunction]
 #[pyo3(signature = (rate_hz, *, person_hz = 3.0, damping = 0.1, g = saltus::units::STANDARD_GRAVITY,
-                    contact_ratio = None, jump_height_mm = None, dlfs = None))]
+                    contact_ratio = None, jump_height_mm = None, dlfs = None),
+       text_signature = "(rate_hz, *, person_hz=3.0, damping=0.1, g=9.80665, contact_ratio=None, \
+                          jump_height_mm=None, dlfs=None)")]
 #[allow(clippy::too_many_arguments)]
 fn calibrate<'py>(
     py: Python<'py>,
@@ -697,12 +1023,65 @@ fn real_vector(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<
     v.extract::<Vec<f64>>().map(Some)
 }
 
-/// One run: Poincare points, events, per-period statistics, dense samples and the summary.
+/// One run of either model: ``transient`` forcing periods discarded, then ``periods`` kept,
+/// every take-off and touch-down located exactly (``saltus simulate``).
+///
+/// Parameters
+/// ----------
+/// model : Params or Scenario
+///     The paper's model or a crowd on a structure (a scenario of several modes too).
+/// periods : int
+///     Forcing periods kept (each of duration ``T = 2 pi / Omega`` in ``tau``).
+/// transient : int
+///     Forcing periods simulated and discarded first.
+/// samples_per_period : int
+///     Dense samples per kept period (0 for none).
+/// initial : sequence of float, optional
+///     The initial state at ``tau = 0``, every component in the model's units (``[z, zdot]``
+///     for the paper's model, ``Scenario.state_names`` for a scenario); default at rest, or the
+///     scenario's initial state.
+/// f_limit : float
+///     Admissibility: the contact force ``f >= f_limit`` (body weights, negative: compression).
+/// z_limit : float
+///     Admissibility: ``z >= z_limit`` (static deflections ``y_s``).
+/// tolerance : float
+///     Tolerance of the periodicity test on the Poincare points.
+/// si : bool
+///     Add the SI columns of ``saltus simulate --si`` after the model's: ``t_s``, ``z_mm``,
+///     ``zdot_m_s``, ``u0_mm``, ``u1_mm``, ``f_n`` for the paper's model (a person of
+///     ``person_hz`` and ``mass_kg`` under ``g``), ``z<k>_mm``, ``w_mm``,
+///     ``wddot_m_s2``, ``crowd_force_n``... for a scenario (its own SI scale).
+/// person_hz, mass_kg, g : float
+///     The person of the paper's model's SI columns (Hz, kg, m/s^2); a scenario has its own.
+///
+/// Returns
+/// -------
+/// dict
+///     The same keys for both models: ``model``, ``state_names``, ``extra_names``, ``period``
+///     (``T`` in ``tau``), ``initial``; the tables (:class:`saltus.Table`, one column per
+///     quantity, units in ``.units``) ``samples`` (``tau``, ``cycles``, the state, the extras,
+///     ``mode``; a scenario's also ``t_s``), ``events`` (``tau``, ``cycles``, ``group`` from 1,
+///     ``kind``, the state), ``periods`` (per kept period: ``index``, extremes, contact and
+///     flight times, counts; a scenario's per group ``group<k>_...``) and ``poincare``
+///     (``index``, ``tau``, the state at the end of each kept period); ``jacobians`` (the
+///     paper's model: each period's ``DP``, ``(periods, 2, 2)``; ``None`` for a scenario) and
+///     ``summary`` (the keys of ``saltus simulate --json``).
+///
+/// Example
+/// -------
+/// >>> r = simulate(Params(eta=1.8), periods=20)
+/// >>> r["summary"]["regime"], len(r["poincare"])
+/// ('P2', 20)
+/// >>> r["samples"].columns, len(r["samples"])
+/// (['tau', 'cycles', 'z', 'zdot', 'u0', 'u1', 'f', 'mode'], 1280)
 #[pyfunction]
 #[pyo3(signature = (model, *, periods = 100, transient = 200, samples_per_period = 64,
                     initial = None, f_limit = -5.0, z_limit = -12.8, tolerance = 1e-6,
                     si = false, person_hz = 3.0, mass_kg = 80.0,
-                    g = saltus::units::STANDARD_GRAVITY))]
+                    g = saltus::units::STANDARD_GRAVITY),
+       text_signature = "(model, *, periods=100, transient=200, samples_per_period=64, \
+                          initial=None, f_limit=-5.0, z_limit=-12.8, tolerance=1e-6, si=False, \
+                          person_hz=3.0, mass_kg=80.0, g=9.80665)")]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -735,11 +1114,7 @@ fn simulate<'py>(
             let run = py
                 .detach(|| saltus::simulate::simulate(p, x0, &config))
                 .py()?;
-            let d = simulate_2d(py, &run)?;
-            if si {
-                add_si_2d(py, &d, &run, &units)?;
-            }
-            Ok(d)
+            simulate_2d(py, &run, si.then_some(&units))
         }
         Model::Crowd(s) => {
             let x0 = state_n(&s, initial, "initial state")?;
@@ -754,95 +1129,105 @@ fn simulate<'py>(
                         .py()?
                 }
             };
-            let d = simulate_n(py, &run)?;
-            if si {
-                let names = saltus::units::si_header(&run);
-                let rows: Vec<Vec<f64>> = run
-                    .samples
-                    .iter()
-                    .map(|x| {
-                        let values: Vec<f64> = x.x.iter().chain(&x.extras).copied().collect();
-                        saltus::units::si_values(&run, &s.scenario.si, x.tau, &values)
-                    })
-                    .collect();
-                let samples = d.get_item("samples")?.expect("set above");
-                samples.set_item("si", arr2(py, &rows, names.len()))?;
-                samples.set_item("si_names", names)?;
-            }
-            Ok(d)
+            simulate_n(py, &run, &s.scenario, si)
         }
     }
 }
 
-/// The SI columns of `saltus simulate --si` (`t_s`, `z_m`, `u0_m`, `u1_m`, `force_n`) and the
-/// summary's `si`, for a person of `units`.
-fn add_si_2d<'py>(
+/// A run of the paper's model as the result of [`simulate`]; with `units`, the SI columns of
+/// `saltus simulate --si` (named by docs/conventions.md) and the summary's `si`.
+fn simulate_2d<'py>(
     py: Python<'py>,
-    d: &Bound<'py, PyDict>,
     run: &saltus::simulate::Run,
-    u: &saltus::units::Units,
-) -> PyResult<()> {
+    units: Option<&saltus::units::Units>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use saltus::simulate::Sample;
+    let names: Vec<String> = vec!["z".into(), "zdot".into()];
+    let period = run.params.period();
     let s = &run.samples;
-    let samples = d.get_item("samples")?.expect("set above");
-    let col = |f: &dyn Fn(&saltus::simulate::Sample) -> f64| arr(py, s.iter().map(f).collect());
-    samples.set_item("t_s", col(&|x| u.seconds(x.tau)))?;
-    samples.set_item("z_m", col(&|x| u.metres(x.z)))?;
-    samples.set_item("u0_m", col(&|x| u.metres(x.u0)))?;
-    samples.set_item("u1_m", col(&|x| u.metres(x.u1)))?;
-    samples.set_item("force_n", col(&|x| u.newtons(x.f)))?;
-    let summary = d.get_item("summary")?.expect("set above");
-    let s = &run.summary;
-    summary.set_item(
-        "si",
-        pyize(py, &u.si_summary(&run.params, s.jump_height, s.f_min))?,
-    )?;
-    Ok(())
-}
-
-fn simulate_2d<'py>(py: Python<'py>, run: &saltus::simulate::Run) -> PyResult<Bound<'py, PyDict>> {
-    let s = &run.samples;
-    let col = |f: fn(&saltus::simulate::Sample) -> f64| s.iter().map(f).collect::<Vec<f64>>();
-    let contact: Vec<bool> = s
-        .iter()
-        .map(|x| x.phase == saltus::model::Phase::Contact)
-        .collect();
-    let samples = items!(py;
-        "tau" => arr(py, col(|x| x.tau)),
-        "cycles" => arr(py, col(|x| x.cycles)),
-        "z" => arr(py, col(|x| x.z)),
-        "zdot" => arr(py, col(|x| x.zdot)),
-        "u0" => arr(py, col(|x| x.u0)),
-        "u1" => arr(py, col(|x| x.u1)),
-        "f" => arr(py, col(|x| x.f)),
-        "contact" => contact.into_pyarray(py),
+    let col = |f: &dyn Fn(&Sample) -> f64| s.iter().map(f).collect::<Vec<f64>>();
+    let samples = Tab::new(py);
+    samples.f("tau", "tau", col(&|x| x.tau))?;
+    samples.f("cycles", "T", col(&|x| x.cycles))?;
+    samples.f("z", "y_s", col(&|x| x.z))?;
+    samples.f("zdot", "y_s omega", col(&|x| x.zdot))?;
+    samples.f("u0", "y_s", col(&|x| x.u0))?;
+    samples.f("u1", "y_s", col(&|x| x.u1))?;
+    samples.f("f", "bw", col(&|x| x.f))?;
+    samples.n(
+        "mode",
+        "bits",
+        s.iter()
+            .map(|x| u64::from(x.phase == saltus::model::Phase::Contact))
+            .collect(),
     )?;
     let ev = &run.events;
-    let events = items!(py;
-        "tau" => arr(py, ev.iter().map(|e| e.tau).collect()),
-        "z" => arr(py, ev.iter().map(|e| e.z).collect()),
-        "zdot" => arr(py, ev.iter().map(|e| e.zdot).collect()),
-        "kind" => ev.iter().map(|e| pythonize::pythonize(py, &e.kind)).collect::<Result<Vec<_>, _>>()?,
+    let events = Tab::new(py);
+    events.f("tau", "tau", ev.iter().map(|e| e.tau).collect())?;
+    events.f(
+        "cycles",
+        "T",
+        ev.iter()
+            .map(|e| (e.tau - run.initial.tau) / period)
+            .collect(),
     )?;
+    events.n("group", "count", vec![1; ev.len()])?;
+    events.s(
+        "kind",
+        ev.iter().map(|e| e.kind.name().to_string()).collect(),
+    )?;
+    events.f("z", "y_s", ev.iter().map(|e| e.z).collect())?;
+    events.f("zdot", "y_s omega", ev.iter().map(|e| e.zdot).collect())?;
+    if let Some(u) = units {
+        let sc = u.scale();
+        samples.f("t_s", "s", col(&|x| sc.seconds(x.tau)))?;
+        samples.f("z_mm", "mm", col(&|x| sc.millimetres(x.z)))?;
+        samples.f("zdot_m_s", "m/s", col(&|x| sc.metres_per_second(x.zdot)))?;
+        samples.f("u0_mm", "mm", col(&|x| sc.millimetres(x.u0)))?;
+        samples.f("u1_mm", "mm", col(&|x| sc.millimetres(x.u1)))?;
+        samples.f("f_n", "N", col(&|x| sc.person_newtons(0, x.f)))?;
+        events.f("t_s", "s", ev.iter().map(|e| sc.seconds(e.tau)).collect())?;
+        events.f(
+            "z_mm",
+            "mm",
+            ev.iter().map(|e| sc.millimetres(e.z)).collect(),
+        )?;
+        events.f(
+            "zdot_m_s",
+            "m/s",
+            ev.iter().map(|e| sc.metres_per_second(e.zdot)).collect(),
+        )?;
+    }
     let pp = &run.periods;
     let pcol =
         |f: fn(&saltus::simulate::PeriodStats) -> f64| pp.iter().map(f).collect::<Vec<f64>>();
+    let pn = |f: fn(&saltus::simulate::PeriodStats) -> u32| {
+        pp.iter().map(|p| u64::from(f(p))).collect::<Vec<u64>>()
+    };
+    let periods = Tab::new(py);
+    periods.n("index", "count", pp.iter().map(|p| p.index).collect())?;
+    periods.f("f_min", "bw", pcol(|p| p.f_min))?;
+    periods.f("f_max", "bw", pcol(|p| p.f_max))?;
+    periods.f("z_min", "y_s", pcol(|p| p.z_min))?;
+    periods.f("z_max", "y_s", pcol(|p| p.z_max))?;
+    periods.f("contact_time", "tau", pcol(|p| p.contact_time))?;
+    periods.f("flight_time", "tau", pcol(|p| p.flight_time))?;
+    periods.n("contacts", "count", pn(|p| p.contacts))?;
+    periods.n("take_offs", "count", pn(|p| p.take_offs))?;
+    periods.n("touch_downs", "count", pn(|p| p.touch_downs))?;
+    periods.f("log_det", "1", pcol(|p| p.det_jacobian().ln()))?;
     let jac: Vec<f64> = pp
         .iter()
         .flat_map(|p| p.jacobian.iter().flatten().copied())
         .collect();
-    let periods = items!(py;
-        "index" => pp.iter().map(|p| p.index).collect::<Vec<u64>>().into_pyarray(py),
-        "f_min" => arr(py, pcol(|p| p.f_min)),
-        "f_max" => arr(py, pcol(|p| p.f_max)),
-        "z_min" => arr(py, pcol(|p| p.z_min)),
-        "z_max" => arr(py, pcol(|p| p.z_max)),
-        "flight_time" => arr(py, pcol(|p| p.flight_time)),
-        "contact_time" => arr(py, pcol(|p| p.contact_time)),
-        "contacts" => pp.iter().map(|p| p.contacts).collect::<Vec<u32>>().into_pyarray(py),
-        "take_offs" => pp.iter().map(|p| p.take_offs).collect::<Vec<u32>>().into_pyarray(py),
-        "touch_downs" => pp.iter().map(|p| p.touch_downs).collect::<Vec<u32>>().into_pyarray(py),
-        "jacobian" => Array3::from_shape_vec((pp.len(), 2, 2), jac).expect("2x2").into_pyarray(py),
+    let poincare = Tab::new(py);
+    poincare.n("index", "count", pp.iter().map(|p| p.index).collect())?;
+    poincare.f("tau", "tau", run.poincare.iter().map(|p| p.tau).collect())?;
+    poincare.rows(
+        &names,
+        &run.poincare.iter().map(|p| p.xy()).collect::<Vec<_>>(),
     )?;
+    poincare.meta("state_names", names.clone())?;
     let summary = pyize(py, &run.summary)?;
     let summary = summary.cast_into::<PyDict>()?;
     let regime = saltus::lyapunov::classify_run(run);
@@ -851,50 +1236,163 @@ fn simulate_2d<'py>(py: Python<'py>, run: &saltus::simulate::Run) -> PyResult<Bo
         "grazing_eta",
         saltus::bobbing::grazing_eta(run.params.omega, run.params.gamma).py()?,
     )?;
+    if let Some(u) = units {
+        let s = &run.summary;
+        summary.set_item(
+            "si",
+            pyize(py, &u.si_summary(&run.params, s.jump_height, s.f_min))?,
+        )?;
+    }
     items!(py;
         "model" => "jumper-floor",
         "params" => pyize(py, &run.params)?,
+        "state_names" => names,
+        "extra_names" => vec!["u0", "u1", "f"],
+        "period" => period,
+        "periodic" => true,
         "initial" => arr(py, vec![run.initial.z, run.initial.zdot]),
-        "poincare_tau" => arr(py, run.poincare.iter().map(|p| p.tau).collect()),
-        "poincare" => arr2(py, &run.poincare.iter().map(|p| p.xy()).collect::<Vec<_>>(), 2),
-        "events" => events,
-        "periods" => periods,
-        "samples" => samples,
+        "poincare" => poincare.build()?,
+        "events" => events.build()?,
+        "periods" => periods.build()?,
+        "jacobians" => Array3::from_shape_vec((pp.len(), 2, 2), jac).expect("2x2").into_pyarray(py),
+        "samples" => samples.build()?,
         "summary" => summary,
     )
 }
 
+/// A run of a scenario as the result of [`simulate`]: the same keys as [`simulate_2d`]'s, the
+/// state and extras named by the model, a time column `t_s` in seconds (the scenario's SI
+/// scale), and with `si` the SI columns of `saltus simulate --scenario --si` after the model's.
 fn simulate_n<'py>(
     py: Python<'py>,
     run: &saltus::analysis::simulate::HybridRun,
+    scenario: &saltus::scenario::Scenario,
+    si: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let sc = &scenario.si;
     let d = run.state_names.len();
     let s = &run.samples;
-    let samples = items!(py;
-        "tau" => arr(py, s.iter().map(|x| x.tau).collect()),
-        "cycles" => arr(py, s.iter().map(|x| x.cycles).collect()),
-        "mode" => s.iter().map(|x| x.mode).collect::<Vec<u64>>().into_pyarray(py),
-        "x" => arr2(py, &s.iter().map(|x| x.x.clone()).collect::<Vec<_>>(), d),
-        "extras" => arr2(py, &s.iter().map(|x| x.extras.clone()).collect::<Vec<_>>(), run.extra_names.len()),
+    let samples = Tab::new(py);
+    samples.f("tau", "tau", s.iter().map(|x| x.tau).collect())?;
+    samples.f("t_s", "s", s.iter().map(|x| sc.seconds(x.tau)).collect())?;
+    samples.f("cycles", "T", s.iter().map(|x| x.cycles).collect())?;
+    samples.rows(
+        &run.state_names,
+        &s.iter().map(|x| x.x.clone()).collect::<Vec<_>>(),
     )?;
+    samples.rows(
+        &run.extra_names,
+        &s.iter().map(|x| x.extras.clone()).collect::<Vec<_>>(),
+    )?;
+    samples.n("mode", "bits", s.iter().map(|x| x.mode).collect())?;
     let ev = &run.events;
-    let events = items!(py;
-        "tau" => arr(py, ev.iter().map(|e| e.tau).collect()),
-        "group" => ev.iter().map(|e| e.group as u64).collect::<Vec<u64>>().into_pyarray(py),
-        "kind" => ev.iter().map(|e| pythonize::pythonize(py, &e.kind)).collect::<Result<Vec<_>, _>>()?,
-        "x" => arr2(py, &ev.iter().map(|e| e.x.clone()).collect::<Vec<_>>(), d),
+    let events = Tab::new(py);
+    events.f("tau", "tau", ev.iter().map(|e| e.tau).collect())?;
+    events.f("t_s", "s", ev.iter().map(|e| sc.seconds(e.tau)).collect())?;
+    events.f(
+        "cycles",
+        "T",
+        ev.iter().map(|e| (e.tau - run.tau0) / run.period).collect(),
     )?;
+    events.n(
+        "group",
+        "count",
+        ev.iter().map(|e| e.group as u64 + 1).collect(),
+    )?;
+    events.s(
+        "kind",
+        ev.iter().map(|e| e.kind.name().to_string()).collect(),
+    )?;
+    events.rows(
+        &run.state_names,
+        &ev.iter().map(|e| e.x.clone()).collect::<Vec<_>>(),
+    )?;
+    if si {
+        // The SI columns after the time and cycles (which the model's columns already hold).
+        let names = saltus::units::si_header(run);
+        let rows: Vec<Vec<f64>> = s
+            .iter()
+            .map(|x| {
+                let values: Vec<f64> = x.x.iter().chain(&x.extras).copied().collect();
+                saltus::units::si_values(run, sc, x.tau, &values)
+            })
+            .collect();
+        samples.rows(
+            &names[2..],
+            &rows.iter().map(|r| &r[2..]).collect::<Vec<_>>(),
+        )?;
+        let rows: Vec<Vec<f64>> = ev
+            .iter()
+            .map(|e| saltus::units::si_values(run, sc, e.tau, &e.x))
+            .collect();
+        events.rows(
+            &names[2..2 + d],
+            &rows.iter().map(|r| &r[2..2 + d]).collect::<Vec<_>>(),
+        )?;
+    }
+    let pp = &run.periods;
+    let periods = Tab::new(py);
+    periods.n("index", "count", pp.iter().map(|p| p.index).collect())?;
+    // One period's events (groups switching together counted once): its events per period.
+    periods.n(
+        "events_per_period",
+        "1/T",
+        pp.iter().map(|p| u64::from(p.events)).collect(),
+    )?;
+    periods.f("log_det", "1", pp.iter().map(|p| p.log_det).collect())?;
+    use saltus::analysis::simulate::GroupPeriodStats as G;
+    for k in 0..run.groups {
+        let g = |f: fn(&G) -> f64| pp.iter().map(|p| f(&p.groups[k])).collect::<Vec<f64>>();
+        let n = |f: fn(&G) -> u32| {
+            pp.iter()
+                .map(|p| u64::from(f(&p.groups[k])))
+                .collect::<Vec<u64>>()
+        };
+        let c = |name: &str| format!("group{}_{name}", k + 1);
+        periods.f(&c("f_min"), "bw", g(|x| x.f_min))?;
+        periods.f(&c("f_max"), "bw", g(|x| x.f_max))?;
+        periods.f(&c("z_min"), "y_s", g(|x| x.z_min))?;
+        periods.f(&c("z_max"), "y_s", g(|x| x.z_max))?;
+        periods.f(&c("contact_time"), "tau", g(|x| x.contact_time))?;
+        periods.f(&c("flight_time"), "tau", g(|x| x.flight_time))?;
+        periods.n(&c("contacts"), "count", n(|x| x.contacts))?;
+        periods.n(&c("flights"), "count", n(|x| x.flights))?;
+        periods.n(&c("take_offs"), "count", n(|x| x.take_offs))?;
+        periods.n(&c("touch_downs"), "count", n(|x| x.touch_downs))?;
+    }
+    if pp.iter().all(|p| p.structure.is_some()) && !pp.is_empty() {
+        let st = |f: fn(&saltus::analysis::simulate::StructurePeriodStats) -> f64| {
+            pp.iter()
+                .filter_map(|p| p.structure.as_ref().map(f))
+                .collect::<Vec<f64>>()
+        };
+        periods.f("w_absmax", "y_s", st(|x| x.w_max_abs))?;
+        periods.f("wddot_absmax", "g", st(|x| x.wddot_max_abs))?;
+    }
+    let poincare = Tab::new(py);
+    poincare.n("index", "count", pp.iter().map(|p| p.index).collect())?;
+    poincare.f(
+        "tau",
+        "tau",
+        pp.iter()
+            .map(|p| run.tau0 + p.index as f64 * run.period)
+            .collect(),
+    )?;
+    poincare.rows(&run.state_names, &run.poincare)?;
+    poincare.meta("state_names", run.state_names.clone())?;
     items!(py;
         "model" => run.model.clone(),
+        "params" => pyize(py, &scenario.params)?,
         "state_names" => run.state_names.clone(),
         "extra_names" => run.extra_names.clone(),
         "period" => run.period,
         "periodic" => run.periodic,
         "initial" => arr(py, run.initial.clone()),
-        "poincare" => arr2(py, &run.poincare, d),
-        "events" => events,
-        "periods" => pyize(py, &run.periods)?,
-        "samples" => samples,
+        "poincare" => poincare.build()?,
+        "events" => events.build()?,
+        "periods" => periods.build()?,
+        "jacobians" => py.None(),
+        "samples" => samples.build()?,
         "summary" => pyize(py, &run.summary)?,
     )
 }
@@ -903,12 +1401,120 @@ fn simulate_n<'py>(
 // sweep
 // ---------------------------------------------------------------------------------------------
 
-/// A bifurcation diagram: `param` swept from `start` to `stop` in `steps` values, continuing
-/// initial conditions.
+/// A sweep's transient from Python: a number of periods, or `"auto"` (the CLI's `--transient
+/// auto`: that many fixed periods, then on until the motion has settled, up to `transient_cap`).
+fn sweep_transient(
+    transient: &Bound<'_, PyAny>,
+    cap: Option<u64>,
+) -> PyResult<(u64, Option<saltus::analysis::sweep::AutoTransient>)> {
+    use saltus::analysis::sweep::{AutoTransient, DEFAULT_AUTO_CAP};
+    // The fixed part of an automatic transient: the paper's 200 periods, as the CLI's.
+    const FIXED: u64 = 200;
+    if let Ok(t) = transient.extract::<String>() {
+        if !t.trim().eq_ignore_ascii_case("auto") {
+            return Err(bad(format!(
+                "invalid transient '{t}': neither a number of periods nor 'auto'"
+            )));
+        }
+        let cap = cap.unwrap_or(DEFAULT_AUTO_CAP);
+        if cap < FIXED {
+            return Err(bad(format!(
+                "invalid transient_cap = {cap}: must be at least {FIXED}, the fixed part of \
+                 transient='auto'"
+            )));
+        }
+        return Ok((FIXED, Some(AutoTransient { cap })));
+    }
+    let n = transient.extract::<u64>().map_err(|_| {
+        bad(format!(
+            "invalid transient = {}: a number of periods (>= 0) or 'auto'",
+            transient
+                .repr()
+                .map(|r| r.to_string())
+                .unwrap_or_else(|_| "?".into())
+        ))
+    })?;
+    if cap.is_some() {
+        return Err(bad("transient_cap needs transient='auto'"));
+    }
+    Ok((n, None))
+}
+
+/// The transitions of a sweep (where its regime label changes) as a list of dicts
+/// (`direction`, `before`, `after`, `between`).
+fn transitions<'py>(
+    py: Python<'py>,
+    ts: &[saltus::analysis::sweep::Transition],
+) -> PyResult<Bound<'py, PyList>> {
+    let l = PyList::empty(py);
+    for t in ts {
+        l.append(items!(py;
+            "direction" => pyize(py, &t.direction)?,
+            "before" => t.from.clone(),
+            "after" => t.to.clone(),
+            "between" => (t.between[0], t.between[1]),
+        )?)?;
+    }
+    Ok(l)
+}
+
+/// A bifurcation diagram: ``param`` swept from ``start`` to ``stop`` in ``steps`` values, each
+/// value's run starting where the previous one ended (``saltus sweep``).
+///
+/// Parameters
+/// ----------
+/// param : str
+///     The swept parameter: ``eta``, ``omega`` or ``gamma`` of the paper's model; of a scenario
+///     any of ``Scenario.param_names`` or an SI name (``rate_hz``, ``jump_hz``,
+///     ``structure_hz``, ``structure_damping``).
+/// start, stop : float
+///     The first and last values (in the parameter's unit).
+/// steps : int
+///     Number of values, both ends included.
+/// base : Params or Scenario
+///     The model whose other parameters stay fixed.
+/// direction : {"up", "down", "both"}
+///     Sweep up, down, or both (independently, in parallel).
+/// transient : int or "auto"
+///     Forcing periods discarded at each value, or ``"auto"`` (as ``--transient auto``): 200,
+///     then on in windows of ``keep`` periods until the Poincare points repeat or the largest
+///     Lyapunov estimate has settled, up to ``transient_cap``.
+/// transient_cap : int, optional
+///     With ``transient="auto"``: most periods discarded at a value (default 20000).
+/// keep : int
+///     Forcing periods kept at each value.
+/// f_limit, z_limit : float
+///     Admissibility limits (body weights, ``y_s``; the paper's model).
+/// tolerance : float
+///     Tolerance of the periodicity test.
+/// progress : callable, optional
+///     ``progress(done, total)``, called from this thread at most about 10 times a second and
+///     once at the end, ``done`` values of ``total``.
+///
+/// Returns
+/// -------
+/// dict
+///     ``param`` (the model's name), ``si_param`` (the SI name asked for, or ``None``),
+///     ``state_names``; ``up`` and ``down`` (:class:`saltus.Table`, one row per value: the
+///     parameter's column named by it, ``period``, ``regime``, ``lambda1``,
+///     ``events_per_period``, ``transient_used``, ``settled``, ``transient_end``; the paper's
+///     model ``f_min``, ``f_max``, ``z_min``, ``z_max``, ``admissible``, ``f_ok``, ``z_ok``; a
+///     scenario ``group<k>_contact_ratio`` and ``<q>_absmax`` of every state component and its
+///     derivative); ``poincare`` (one row per kept Poincare point: ``direction``,
+///     ``value_index``, ``k``, the parameter, the state); ``transitions`` (list of dicts).
+///
+/// Example
+/// -------
+/// >>> s = sweep("eta", 0.0, 3.0, 301, base=Params())
+/// >>> s["up"]["regime"][:2].tolist(), s["poincare"].columns[3:]
+/// (['bobbing', 'bobbing'], ['eta', 'z', 'zdot'])
 #[pyfunction]
 #[pyo3(name = "sweep", signature = (param, start, stop, steps, *, base, direction = "up",
-                    transient = 200, keep = 100, f_limit = -5.0, z_limit = -12.8,
-                    tolerance = 1e-6))]
+                    transient = None, transient_cap = None, keep = 100, f_limit = -5.0,
+                    z_limit = -12.8, tolerance = 1e-6, progress = None),
+       text_signature = "(param, start, stop, steps, *, base, direction='up', transient=200, \
+                          transient_cap=None, keep=100, f_limit=-5.0, z_limit=-12.8, \
+                          tolerance=1e-6, progress=None)")]
 #[allow(clippy::too_many_arguments)]
 fn sweep_fn<'py>(
     py: Python<'py>,
@@ -918,11 +1524,13 @@ fn sweep_fn<'py>(
     steps: usize,
     base: &Bound<'py, PyAny>,
     direction: &str,
-    transient: u64,
+    transient: Option<Bound<'py, PyAny>>,
+    transient_cap: Option<u64>,
     keep: u64,
     f_limit: f64,
     z_limit: f64,
     tolerance: f64,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use saltus::models::jumper_floor::sweep::{Direction, SweepConfig};
     let dir = match direction {
@@ -935,10 +1543,17 @@ fn sweep_fn<'py>(
             )));
         }
     };
+    let (transient, auto) = match &transient {
+        Some(t) => sweep_transient(t, transient_cap)?,
+        None => sweep_transient(&200u64.into_pyobject(py)?.into_any(), transient_cap)?,
+    };
+    let total = steps as u64 * if dir == Direction::Both { 2 } else { 1 };
+    let dir_name = |d: &str| d.to_string();
     match model_of(base)? {
         Model::Floor(p) => {
+            let sp = param_2d(param)?;
             let config = SweepConfig {
-                param: param_2d(param)?,
+                param: sp,
                 from: start,
                 to: stop,
                 steps,
@@ -949,46 +1564,81 @@ fn sweep_fn<'py>(
                 admissibility: Admissibility::new(f_limit, z_limit).py()?,
                 tolerance,
             };
-            config.validate().py()?;
-            let s = interruptible(py, |tick| {
-                saltus::models::jumper_floor::sweep::sweep(&config, tick)
+            config.validate_with(auto).py()?;
+            let s = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
+                saltus::models::jumper_floor::sweep::sweep_with(&config, auto, tick)
             })?;
+            let name = sp.name();
+            let names: Vec<String> = vec!["z".into(), "zdot".into()];
             use saltus::models::jumper_floor::sweep::SweepPoint;
-            let side = |pts: &[SweepPoint]| -> PyResult<Bound<'py, PyDict>> {
-                let col = |f: fn(&SweepPoint) -> f64| arr(py, pts.iter().map(f).collect());
-                let mut index = Vec::new();
-                let mut xy = Vec::new();
+            let side = |pts: &[SweepPoint]| -> PyResult<Bound<'py, PyAny>> {
+                let col = |f: fn(&SweepPoint) -> f64| pts.iter().map(f).collect::<Vec<f64>>();
+                let t = Tab::new(py);
+                t.f(name, param_unit(name), col(|p| p.value))?;
+                t.n("period", "T", pts.iter().map(|p| p.period as u64).collect())?;
+                t.s("regime", pts.iter().map(|p| p.regime.label()).collect())?;
+                t.f("lambda1", "1/T", col(|p| p.lambda1))?;
+                t.f("events_per_period", "1/T", col(|p| p.events_per_period))?;
+                t.f("f_min", "bw", col(|p| p.f_min))?;
+                t.f("f_max", "bw", col(|p| p.f_max))?;
+                t.f("z_min", "y_s", col(|p| p.z_min))?;
+                t.f("z_max", "y_s", col(|p| p.z_max))?;
+                t.b("admissible", pts.iter().map(|p| p.admissible.ok).collect())?;
+                t.b("f_ok", pts.iter().map(|p| p.admissible.force_ok).collect())?;
+                t.b(
+                    "z_ok",
+                    pts.iter().map(|p| p.admissible.compression_ok).collect(),
+                )?;
+                t.n(
+                    "transient_used",
+                    "T",
+                    pts.iter().map(|p| p.transient_used).collect(),
+                )?;
+                t.b("settled", pts.iter().map(|p| p.settled).collect())?;
+                t.s(
+                    "transient_end",
+                    pts.iter()
+                        .map(|p| p.transient_end.name().to_string())
+                        .collect(),
+                )?;
+                t.meta("param", name)?;
+                t.build()
+            };
+            let poincare = Tab::new(py);
+            let (mut d, mut vi, mut k, mut v, mut xs) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            for (side_name, pts) in [("up", &s.up), ("down", &s.down)] {
                 for (i, p) in pts.iter().enumerate() {
-                    for q in &p.poincare {
-                        index.push(i as u64);
-                        xy.push(*q);
+                    for (j, q) in p.poincare.iter().enumerate() {
+                        d.push(dir_name(side_name));
+                        vi.push(i as u64);
+                        k.push(j as u64);
+                        v.push(p.value);
+                        xs.push(*q);
                     }
                 }
-                items!(py;
-                    "value" => col(|p| p.value),
-                    "period" => pts.iter().map(|p| p.period as u64).collect::<Vec<_>>().into_pyarray(py),
-                    "regime" => pts.iter().map(|p| p.regime.label()).collect::<Vec<_>>(),
-                    "f_min" => col(|p| p.f_min),
-                    "f_max" => col(|p| p.f_max),
-                    "z_min" => col(|p| p.z_min),
-                    "z_max" => col(|p| p.z_max),
-                    "events_per_period" => col(|p| p.events_per_period),
-                    "lambda1" => col(|p| p.lambda1),
-                    "admissible" => pts.iter().map(|p| p.admissible.ok).collect::<Vec<_>>().into_pyarray(py),
-                    "point_index" => index.into_pyarray(py),
-                    "poincare" => arr2(py, &xy, 2),
-                )
-            };
+            }
+            poincare.s("direction", d)?;
+            poincare.n("value_index", "count", vi)?;
+            poincare.n("k", "count", k)?;
+            poincare.f(name, param_unit(name), v)?;
+            poincare.rows(&names, &xs)?;
+            poincare.meta("param", name)?;
+            poincare.meta("state_names", names.clone())?;
             items!(py;
-                "param" => param,
+                "param" => name,
+                "si_param" => py.None(),
+                "state_names" => names,
                 "up" => side(&s.up)?,
                 "down" => side(&s.down)?,
-                "transitions" => pyize(py, &s.transitions)?,
+                "poincare" => poincare.build()?,
+                "transitions" => transitions(py, &s.transitions)?,
             )
         }
         Model::Crowd(s) => {
             let values = saltus::analysis::sweep::values(start, stop, steps).py()?;
             let (name, mapped) = resolve(&s, param, &values)?;
+            let si_name = (name != param).then(|| column_name(param));
             let spec = RunSpec {
                 transient,
                 keep,
@@ -996,59 +1646,194 @@ fn sweep_fn<'py>(
                 samples_per_period: s.scenario.run.samples_per_period,
             };
             spec.validate().py()?;
+            if let Some(a) = auto {
+                a.validate(transient).py()?;
+            }
             let cfg = saltus::analysis::sweep::SweepConfig {
                 direction: dir,
-                ..saltus::analysis::sweep::SweepConfig::new(&name, mapped, spec)
+                auto,
+                ..saltus::analysis::sweep::SweepConfig::new(&name, mapped.clone(), spec)
             };
-            let swept = py
-                .detach(|| saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, &|| {}))
-                .py()?;
-            let (up, down) = (swept.up, swept.down);
-            let d = s.model.dim();
+            let swept =
+                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
+                    saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, tick)
+                })?;
+            let names = s.model.state_names();
+            let surfaces = s.model.surfaces();
+            // The SI value of each model value: the asked values, in the order swept.
+            let si_of = |v: f64| -> f64 {
+                mapped
+                    .iter()
+                    .position(|&m| m == v)
+                    .map(|i| values[i])
+                    .unwrap_or(f64::NAN)
+            };
             use saltus::analysis::sweep::SweepValue;
-            let side = |pts: &[SweepValue]| -> PyResult<Bound<'py, PyDict>> {
-                let mut index = Vec::new();
-                let mut xs = Vec::new();
+            let side = |pts: &[SweepValue]| -> PyResult<Bound<'py, PyAny>> {
+                let col = |f: fn(&SweepValue) -> f64| pts.iter().map(f).collect::<Vec<f64>>();
+                let t = Tab::new(py);
+                t.f(&name, param_unit(&name), col(|p| p.value))?;
+                if let Some(si) = &si_name {
+                    t.f(
+                        si,
+                        param_unit(si),
+                        pts.iter().map(|p| si_of(p.value)).collect(),
+                    )?;
+                }
+                t.n(
+                    "period",
+                    "T",
+                    pts.iter().map(|p| p.kept.period as u64).collect(),
+                )?;
+                t.s(
+                    "regime",
+                    pts.iter().map(|p| label(&p.kept.regime)).collect(),
+                )?;
+                t.f("lambda1", "1/T", col(|p| p.kept.lambda1()))?;
+                t.f(
+                    "events_per_period",
+                    "1/T",
+                    col(|p| p.kept.history.events_per_period()),
+                )?;
+                let cf: Vec<Vec<f64>> = pts
+                    .iter()
+                    .map(|p| p.kept.history.contact_fraction())
+                    .collect();
+                for g in 0..surfaces {
+                    t.f(
+                        &format!("group{}_contact_ratio", g + 1),
+                        "1",
+                        cf.iter().map(|r| r[g]).collect(),
+                    )?;
+                }
+                absmax_cols(
+                    &t,
+                    &names,
+                    pts.iter()
+                        .map(|p| (&p.kept.max_abs_state, &p.kept.max_abs_rate)),
+                )?;
+                t.n(
+                    "transient_used",
+                    "T",
+                    pts.iter().map(|p| p.transient_used).collect(),
+                )?;
+                t.b("settled", pts.iter().map(|p| p.settled()).collect())?;
+                t.s(
+                    "transient_end",
+                    pts.iter()
+                        .map(|p| p.transient_end.name().to_string())
+                        .collect(),
+                )?;
+                t.meta("param", name.clone())?;
+                t.build()
+            };
+            let poincare = Tab::new(py);
+            let (mut d, mut vi, mut k, mut v, mut sv, mut xs) = (
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+            );
+            for (side_name, pts) in [("up", &swept.up), ("down", &swept.down)] {
                 for (i, p) in pts.iter().enumerate() {
-                    for q in &p.kept.poincare {
-                        index.push(i as u64);
+                    for (j, q) in p.kept.poincare.iter().enumerate() {
+                        d.push(dir_name(side_name));
+                        vi.push(i as u64);
+                        k.push(j as u64);
+                        v.push(p.value);
+                        sv.push(si_of(p.value));
                         xs.push(q.clone());
                     }
                 }
-                let col = |f: fn(&SweepValue) -> f64| arr(py, pts.iter().map(f).collect());
-                let rows = |f: fn(&SweepValue) -> Vec<f64>| pts.iter().map(f).collect::<Vec<_>>();
-                items!(py;
-                    "value" => col(|p| p.value),
-                    "period" => pts.iter().map(|p| p.kept.period as u64).collect::<Vec<_>>().into_pyarray(py),
-                    "regime" => pts.iter().map(|p| label(&p.kept.regime)).collect::<Vec<_>>(),
-                    "lambda1" => col(|p| p.kept.lambda1()),
-                    "events_per_period" => col(|p| p.kept.history.events_per_period()),
-                    "contact_fraction" => arr2(py, &rows(|p| p.kept.history.contact_fraction()), s.model.surfaces()),
-                    "max_abs_state" => arr2(py, &rows(|p| p.kept.max_abs_state.clone()), d),
-                    "max_abs_rate" => arr2(py, &rows(|p| p.kept.max_abs_rate.clone()), d),
-                    "point_index" => index.into_pyarray(py),
-                    "poincare" => arr2(py, &xs, d),
-                )
-            };
+            }
+            poincare.s("direction", d)?;
+            poincare.n("value_index", "count", vi)?;
+            poincare.n("k", "count", k)?;
+            poincare.f(&name, param_unit(&name), v)?;
+            if let Some(si) = &si_name {
+                poincare.f(si, param_unit(si), sv)?;
+            }
+            poincare.rows(&names, &xs)?;
+            poincare.meta("param", name.clone())?;
+            poincare.meta("state_names", names.clone())?;
             items!(py;
                 "param" => name.clone(),
-                "asked" => param,
-                "asked_values" => arr(py, values.clone()),
-                "state_names" => s.model.state_names(),
-                "up" => side(&up)?,
-                "down" => side(&down)?,
+                "si_param" => si_name.clone(),
+                "state_names" => names.clone(),
+                "up" => side(&swept.up)?,
+                "down" => side(&swept.down)?,
+                "poincare" => poincare.build()?,
+                "transitions" => transitions(py, &swept.transitions)?,
             )
         }
     }
+}
+
+/// The columns `<q>_absmax` of a scenario's sweep value or map cell: the largest `|q|` of each
+/// state component `q` and of the derivative of each velocity (`z1ddot`, `wddot`), in the
+/// model's units. The largest `|z1'|` is the state component `z1dot`'s, so a position's
+/// derivative adds no column.
+fn absmax_cols<'a>(
+    t: &Tab<'_>,
+    names: &[String],
+    rows: impl Iterator<Item = (&'a Vec<f64>, &'a Vec<f64>)> + Clone,
+) -> PyResult<()> {
+    for (i, n) in names.iter().enumerate() {
+        let q = format!("{n}_absmax");
+        t.f(&q, model_unit(n), rows.clone().map(|(s, _)| s[i]).collect())?;
+    }
+    for (i, n) in names.iter().enumerate() {
+        if n.ends_with("dot") {
+            let d = derivative_name(n);
+            t.f(
+                &format!("{d}_absmax"),
+                model_unit(&d),
+                rows.clone().map(|(_, r)| r[i]).collect(),
+            )?;
+        }
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
 // orbit
 // ---------------------------------------------------------------------------------------------
 
-/// A periodic orbit by Newton shooting, with its Floquet multipliers.
+/// A periodic orbit by Newton shooting, with its Floquet multipliers (``saltus orbit``).
+///
+/// Parameters
+/// ----------
+/// model : Params or Scenario
+///     The model.
+/// period : int
+///     The orbit's period in forcing periods (``n`` of ``P^n(x) = x``).
+/// guess : sequence of float, optional
+///     Newton's start, every state component (default: the CLI's, a point of the attractor).
+/// max_iter : int
+///     Most Newton iterations.
+///
+/// Returns
+/// -------
+/// dict
+///     The same keys for both models: ``state_names``, ``period`` (requested),
+///     ``minimal_period``, ``x`` (the state at ``tau = 0``), ``multipliers`` (complex128
+///     array, the eigenvalues of ``jacobian``), ``spectral_radius``, ``jacobian`` (``DP^n``),
+///     ``stable``, ``contact_time`` (``tau``; a scenario's per group), ``log_det`` (``ln det
+///     DP^n``), ``log_det_expected`` (Liouville's ``-2 gamma t_contact`` for the paper's model,
+///     ``None`` for a scenario), ``iterations``, ``residuals`` (after each iteration; a
+///     scenario's last only), ``warnings``; the paper's model also ``sequence``, ``f_min``,
+///     ``z_max``.
+///
+/// Example
+/// -------
+/// >>> o = orbit(Params(eta=1.0))
+/// >>> abs(o["log_det"] - o["log_det_expected"]) < 1e-12, o["multipliers"].dtype
+/// (True, dtype('complex128'))
 #[pyfunction]
-#[pyo3(signature = (model, period = 1, *, guess = None, max_iter = 50))]
+#[pyo3(signature = (model, period = 1, *, guess = None, max_iter = 50),
+       text_signature = "(model, period=1, *, guess=None, max_iter=50)")]
 fn orbit<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -1060,6 +1845,7 @@ fn orbit<'py>(
         return Err(bad("period must be at least 1"));
     }
     saltus::analysis::orbit::check_newton(1e-12, max_iter).py()?;
+    let radius = |m: &[Complex64]| m.iter().map(|c| c.norm()).fold(0.0, f64::max);
     match model_of(model)? {
         Model::Floor(p) => {
             let (x0, warning) = newton_start_2d(py, guess, p, period)?;
@@ -1081,23 +1867,26 @@ fn orbit<'py>(
                 })?;
             let seq = saltus::models::jumper_floor::orbit::sequence(p, o.x, period).py()?;
             let e = saltus::models::jumper_floor::orbit::extremes(p, o.x, period).py()?;
+            let m = complex_pairs(&o.multipliers);
             items!(py;
                 "params" => pyize(py, &p)?,
+                "state_names" => vec!["z", "zdot"],
                 "period" => period,
                 "minimal_period" => o.minimal_period,
                 "x" => arr(py, o.x.to_vec()),
-                "multipliers" => complex_pairs(&o.multipliers).into_pyarray(py),
+                "multipliers" => m.clone().into_pyarray(py),
+                "spectral_radius" => radius(&m),
                 "jacobian" => mat2(py, &o.jacobian),
                 "stable" => o.stable(),
-                "sequence" => seq,
                 "contact_time" => o.contact_time,
-                "f_min" => e.f_min,
-                "jump_height" => e.z_max,
-                "det" => saltus::flow::det(&o.jacobian),
-                "det_expected" => (-2.0 * p.gamma * o.contact_time).exp(),
+                "log_det" => saltus::flow::det(&o.jacobian).ln(),
+                "log_det_expected" => -2.0 * p.gamma * o.contact_time,
                 "iterations" => o.iterations,
                 "residuals" => arr(py, residuals),
                 "warnings" => warning.into_iter().collect::<Vec<_>>(),
+                "sequence" => seq,
+                "f_min" => e.f_min,
+                "z_max" => e.z_max,
             )
         }
         Model::Crowd(s) => {
@@ -1116,16 +1905,21 @@ fn orbit<'py>(
                 .map(|(i, j)| o.jacobian[(i, j)])
                 .collect();
             items!(py;
+                "params" => pyize(py, &s.scenario.params)?,
                 "state_names" => s.model.state_names(),
-                "period" => o.period,
-                "requested" => o.requested,
+                "period" => o.requested,
+                "minimal_period" => o.period,
                 "x" => arr(py, o.x.clone()),
                 "multipliers" => o.multipliers.clone().into_pyarray(py),
+                "spectral_radius" => radius(&o.multipliers),
                 "jacobian" => Array2::from_shape_vec((r, c), jac).expect("square").into_pyarray(py),
                 "stable" => o.multipliers.iter().all(|m| m.norm() < 1.0),
+                "contact_time" => arr(py, o.contact_time.clone()),
                 "log_det" => o.log_det,
-                "residual" => o.residual,
+                "log_det_expected" => py.None(),
                 "iterations" => o.iterations,
+                "residuals" => arr(py, vec![o.residual]),
+                "warnings" => Vec::<String>::new(),
             )
         }
     }
@@ -1144,11 +1938,54 @@ fn settled_point(py: Python<'_>, s: &Loaded) -> PyResult<Vec<f64>> {
 // continue
 // ---------------------------------------------------------------------------------------------
 
-/// Continues a periodic orbit in `param` from `start` to `stop`: its branches, with folds,
-/// period doublings (followed `switch_depth` levels deep), Neimark-Sacker points and grazings.
+/// Continues a periodic orbit in ``param`` from ``start`` to ``stop`` (``saltus continue``): its
+/// branches, with folds, period doublings (followed ``switch_depth`` levels deep),
+/// Neimark-Sacker points and grazings.
+///
+/// Parameters
+/// ----------
+/// param : str
+///     The continued parameter (as :func:`sweep`'s).
+/// start, stop : float
+///     The range (in the parameter's unit).
+/// base : Params or Scenario
+///     The model whose other parameters stay fixed.
+/// period : int
+///     The orbit's period in forcing periods.
+/// guess : sequence of float, optional
+///     Newton's start at ``start``, every state component.
+/// max_step : float
+///     Largest step along the branch.
+/// switch_depth : int
+///     Levels of period doubling whose new branch is followed.
+/// max_points : int
+///     Most points of a branch.
+///
+/// Returns
+/// -------
+/// dict
+///     The same keys for both models: ``param``, ``si_param``, ``state_names``, ``points``
+///     (:class:`saltus.Table`, one row per point of every branch: ``branch``, ``period``, the
+///     parameter, the state, ``stable``, ``multiplier<i>_re``, ``_im``, ``_abs``; the paper's
+///     model also ``sequence``), ``branches`` (list of dicts: ``branch``, ``period``,
+///     ``parent``, ``points`` (its number of points), ``end``, ``bifurcations``),
+///     ``bifurcations`` and ``unconfirmed`` (list of dicts: ``kind``, ``branch``, ``value``,
+///     ``period``, ``x``, ``multipliers`` (complex128), ``check``), ``cascade`` (the paper's
+///     model: ``doublings``, ``ratios``, ``accumulation``, ``end``; ``None`` for a scenario) and
+///     ``warnings``.
+///
+/// Example
+/// -------
+/// >>> c = continue_orbit("eta", 0.1, 2.1, base=Params())
+/// >>> sorted({b["kind"] for b in c["bifurcations"]})
+/// ['fold', 'grazing', 'period-doubling']
+/// >>> round(float(c["cascade"]["doublings"][0]), 10)  # the paper reads 1.58 off its sweep
+/// 1.5826698052
 #[pyfunction]
 #[pyo3(name = "continue_orbit", signature = (param, start, stop, *, base, period = 1,
-                    guess = None, max_step = 0.05, switch_depth = 3, max_points = 5000))]
+                    guess = None, max_step = 0.05, switch_depth = 3, max_points = 5000),
+       text_signature = "(param, start, stop, *, base, period=1, guess=None, max_step=0.05, \
+                          switch_depth=3, max_points=5000)")]
 #[allow(clippy::too_many_arguments)]
 fn continue_fn<'py>(
     py: Python<'py>,
@@ -1162,6 +1999,40 @@ fn continue_fn<'py>(
     switch_depth: u32,
     max_points: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let bif_dict = |kind: Bound<'py, PyAny>,
+                    branch: usize,
+                    value: f64,
+                    period: u32,
+                    x: Vec<f64>,
+                    m: Vec<Complex64>,
+                    check: f64|
+     -> PyResult<Bound<'py, PyDict>> {
+        items!(py;
+            "kind" => kind,
+            "branch" => branch,
+            "value" => value,
+            "period" => period,
+            "x" => arr(py, x),
+            "multipliers" => m.into_pyarray(py),
+            "check" => check,
+        )
+    };
+    let branch_dict = |i: usize,
+                       period: u32,
+                       parent: Option<usize>,
+                       n: usize,
+                       end: Bound<'py, PyAny>,
+                       bifs: Vec<usize>|
+     -> PyResult<Bound<'py, PyDict>> {
+        items!(py;
+            "branch" => i,
+            "period" => period,
+            "parent" => parent,
+            "points" => n,
+            "end" => end,
+            "bifurcations" => bifs,
+        )
+    };
     match model_of(base)? {
         Model::Floor(p) => {
             let param = param_2d(param)?;
@@ -1185,10 +2056,76 @@ fn continue_fn<'py>(
                 .py()?;
             let cascade = cont.cascade();
             let bifs = |v: &[saltus::models::jumper_floor::continuation::Bifurcation]| {
-                pyize(py, &v.to_vec())
+                v.iter()
+                    .map(|b| {
+                        bif_dict(
+                            pyize(py, &b.kind)?,
+                            b.branch,
+                            b.value,
+                            b.period,
+                            b.x.to_vec(),
+                            complex_pairs(&b.multipliers),
+                            b.check,
+                        )
+                    })
+                    .collect::<PyResult<Vec<_>>>()
             };
+            let name = param.name();
+            let names: Vec<String> = vec!["z".into(), "zdot".into()];
+            let t = Tab::new(py);
+            let pts: Vec<(
+                usize,
+                u32,
+                &saltus::models::jumper_floor::continuation::BranchPoint,
+            )> = cont
+                .branches
+                .iter()
+                .enumerate()
+                .flat_map(|(i, b)| b.points.iter().map(move |q| (i, b.period, q)))
+                .collect();
+            t.n("branch", "count", pts.iter().map(|q| q.0 as u64).collect())?;
+            t.n("period", "T", pts.iter().map(|q| u64::from(q.1)).collect())?;
+            t.f(
+                name,
+                param_unit(name),
+                pts.iter().map(|q| q.2.value).collect(),
+            )?;
+            t.rows(&names, &pts.iter().map(|q| q.2.x).collect::<Vec<_>>())?;
+            t.b("stable", pts.iter().map(|q| q.2.stable).collect())?;
+            multiplier_cols(
+                &t,
+                &pts.iter()
+                    .map(|q| complex_pairs(&q.2.multipliers))
+                    .collect::<Vec<_>>(),
+                2,
+            )?;
+            t.s(
+                "sequence",
+                pts.iter().map(|q| q.2.sequence.join("")).collect(),
+            )?;
+            t.meta("param", name)?;
+            t.meta("state_names", names.clone())?;
+            let branches = cont
+                .branches
+                .iter()
+                .enumerate()
+                .map(|(i, b)| {
+                    branch_dict(
+                        i,
+                        b.period,
+                        b.parent,
+                        b.points.len(),
+                        pyize(py, &b.end)?,
+                        b.bifurcations.clone(),
+                    )
+                })
+                .collect::<PyResult<Vec<_>>>()?;
             items!(py;
-                "param" => param.name(),
+                "param" => name,
+                "si_param" => py.None(),
+                "state_names" => names,
+                "points" => t.build()?,
+                "branches" => branches,
                 "bifurcations" => bifs(&cont.bifurcations)?,
                 "unconfirmed" => bifs(&cont.unconfirmed)?,
                 "cascade" => items!(py;
@@ -1197,12 +2134,12 @@ fn continue_fn<'py>(
                     "accumulation" => cascade.accumulation(),
                     "end" => pyize(py, &cascade.end)?,
                 )?,
-                "branches" => pyize(py, &cont.branches)?,
                 "warnings" => warning.into_iter().collect::<Vec<_>>(),
             )
         }
         Model::Crowd(s) => {
             let (name, v) = resolve(&s, param, &[start, stop])?;
+            let si_name = (name != param).then(|| column_name(param));
             let cfg = saltus::analysis::continuation::Config {
                 param: name.clone(),
                 from: v[0],
@@ -1238,38 +2175,75 @@ fn continue_fn<'py>(
                 .detach(|| saltus::analysis::continuation::continue_orbit(&s.model, &cfg, &x0))
                 .py()?;
             let d = s.model.dim();
-            let bif =
-                |b: &saltus::analysis::continuation::Bifurcation| -> PyResult<Bound<'py, PyDict>> {
-                    items!(py;
-                        "kind" => pyize(py, &b.kind)?,
-                        "branch" => b.branch,
-                        "value" => b.value,
-                        "period" => b.period,
-                        "x" => arr(py, b.x.clone()),
-                        "multipliers" => b.multipliers.clone().into_pyarray(py),
-                        "check" => b.check,
+            let names = s.model.state_names();
+            let bifs = |v: &[saltus::analysis::continuation::Bifurcation]| {
+                v.iter()
+                    .map(|b| {
+                        bif_dict(
+                            pyize(py, &b.kind)?,
+                            b.branch,
+                            b.value,
+                            b.period,
+                            b.x.clone(),
+                            b.multipliers.clone(),
+                            b.check,
+                        )
+                    })
+                    .collect::<PyResult<Vec<_>>>()
+            };
+            let pts: Vec<(usize, u32, &saltus::analysis::continuation::BranchPoint)> = cont
+                .branches
+                .iter()
+                .enumerate()
+                .flat_map(|(i, b)| b.points.iter().map(move |q| (i, b.period, q)))
+                .collect();
+            let t = Tab::new(py);
+            t.n("branch", "count", pts.iter().map(|q| q.0 as u64).collect())?;
+            t.n("period", "T", pts.iter().map(|q| u64::from(q.1)).collect())?;
+            t.f(
+                &name,
+                param_unit(&name),
+                pts.iter().map(|q| q.2.value).collect(),
+            )?;
+            t.rows(
+                &names,
+                &pts.iter().map(|q| q.2.x.clone()).collect::<Vec<_>>(),
+            )?;
+            t.b("stable", pts.iter().map(|q| q.2.stable).collect())?;
+            multiplier_cols(
+                &t,
+                &pts.iter()
+                    .map(|q| q.2.multipliers.clone())
+                    .collect::<Vec<_>>(),
+                d,
+            )?;
+            t.meta("param", name.clone())?;
+            t.meta("state_names", names.clone())?;
+            let branches = cont
+                .branches
+                .iter()
+                .enumerate()
+                .map(|(i, b)| {
+                    branch_dict(
+                        i,
+                        b.period,
+                        b.parent,
+                        b.points.len(),
+                        pyize(py, &b.end)?,
+                        b.bifurcations.clone(),
                     )
-                };
-            let branches = PyList::empty(py);
-            for b in &cont.branches {
-                let pts = &b.points;
-                branches.append(items!(py;
-                    "period" => b.period,
-                    "parent" => b.parent,
-                    "value" => arr(py, pts.iter().map(|p| p.value).collect()),
-                    "x" => arr2(py, &pts.iter().map(|p| p.x.clone()).collect::<Vec<_>>(), d),
-                    "multipliers" => complex_rows(py, &pts.iter().map(|p| p.multipliers.clone()).collect::<Vec<_>>(), d),
-                    "stable" => pts.iter().map(|p| p.stable).collect::<Vec<_>>().into_pyarray(py),
-                    "end" => pyize(py, &b.end)?,
-                    "bifurcations" => b.bifurcations.clone(),
-                )?)?;
-            }
+                })
+                .collect::<PyResult<Vec<_>>>()?;
             items!(py;
-                "param" => name,
-                "state_names" => s.model.state_names(),
-                "bifurcations" => cont.bifurcations.iter().map(bif).collect::<PyResult<Vec<_>>>()?,
-                "unconfirmed" => cont.unconfirmed.iter().map(bif).collect::<PyResult<Vec<_>>>()?,
+                "param" => name.clone(),
+                "si_param" => si_name,
+                "state_names" => names.clone(),
+                "points" => t.build()?,
                 "branches" => branches,
+                "bifurcations" => bifs(&cont.bifurcations)?,
+                "unconfirmed" => bifs(&cont.unconfirmed)?,
+                "cascade" => py.None(),
+                "warnings" => Vec::<String>::new(),
             )
         }
     }
@@ -1279,9 +2253,38 @@ fn continue_fn<'py>(
 // lyapunov
 // ---------------------------------------------------------------------------------------------
 
-/// The Lyapunov exponents of the stroboscopic map, with the sum rule checked.
+/// All Lyapunov exponents of the stroboscopic map, with the sum rule checked (``saltus
+/// lyapunov``).
+///
+/// Parameters
+/// ----------
+/// model : Params or Scenario
+///     The model.
+/// periods : int
+///     Forcing periods over which the exponents are averaged.
+/// transient : int
+///     Forcing periods discarded first.
+/// initial : sequence of float, optional
+///     The initial state (default: at rest, or the scenario's).
+///
+/// Returns
+/// -------
+/// dict
+///     The same keys for both models: ``state_names``, ``transient``, ``periods``,
+///     ``exponents_per_period`` (``1/T``), ``exponents_per_tau`` (``1/tau``),
+///     ``lambda1_stderr`` (``1/T``, ``None`` below the periods it needs), ``sum_rule_error``
+///     (the sum of the exponents minus the mean ``ln det DP``, per period), ``contact_ratio``
+///     (per group), ``regime`` (docs/conventions.md's labels), ``chaos_threshold``,
+///     ``x_end`` (the last Poincare point); the paper's model also ``params``.
+///
+/// Example
+/// -------
+/// >>> e = lyapunov(Params(eta=2.2), periods=2000, transient=500)
+/// >>> e["regime"], e["exponents_per_period"].shape
+/// ('chaotic', (2,))
 #[pyfunction]
-#[pyo3(signature = (model, *, periods = 10000, transient = 1000, initial = None))]
+#[pyo3(signature = (model, *, periods = 10000, transient = 1000, initial = None),
+       text_signature = "(model, *, periods=10000, transient=1000, initial=None)")]
 fn lyapunov<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -1305,16 +2308,17 @@ fn lyapunov<'py>(
             let stderr = Some(e.lambda1_stderr_per_period).filter(|s| s.is_finite());
             items!(py;
                 "params" => pyize(py, &p)?,
+                "state_names" => vec!["z", "zdot"],
                 "transient" => transient,
                 "periods" => periods,
-                "exponents" => arr(py, e.exponents.to_vec()),
                 "exponents_per_period" => arr(py, e.exponents_per_period.to_vec()),
-                "lambda1_stderr_per_period" => stderr,
-                "contact_fraction" => e.contact_fraction,
+                "exponents_per_tau" => arr(py, e.exponents.to_vec()),
+                "lambda1_stderr" => stderr,
                 "sum_rule_error" => e.sum_rule_error,
+                "contact_ratio" => arr(py, vec![e.contact_fraction]),
                 "regime" => e.classify(1e-6).label(),
-                "chaos_threshold_per_period" => saltus::lyapunov::CHAOS_THRESHOLD,
-                "poincare" => arr2(py, &e.poincare, 2),
+                "chaos_threshold" => saltus::lyapunov::CHAOS_THRESHOLD,
+                "x_end" => e.poincare.last().map(|x| arr(py, x.to_vec())),
             )
         }
         Model::Crowd(s) => {
@@ -1324,16 +2328,37 @@ fn lyapunov<'py>(
                     saltus::analysis::lyapunov::spectrum(&s.model, 0.0, &x0, transient, periods)
                 })
                 .py()?;
+            use saltus::system::Hybrid as _;
+            let per_tau = s
+                .model
+                .period()
+                .map(|t| arr(py, sp.per_period.iter().map(|l| l / t).collect()));
+            let lambda1 = sp
+                .per_period
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max);
+            let period =
+                saltus::analysis::classify::periodicity(&sp.poincare, s.scenario.run.tolerance);
+            let regime = saltus::analysis::classify::classify(
+                &sp.history,
+                lambda1,
+                sp.lambda1_stderr,
+                period,
+            );
             items!(py;
+                "params" => pyize(py, &s.scenario.params)?,
                 "state_names" => s.model.state_names(),
                 "transient" => transient,
                 "periods" => sp.periods,
                 "exponents_per_period" => arr(py, sp.per_period.clone()),
-                "lambda1_stderr_per_period" => Some(sp.lambda1_stderr).filter(|x| x.is_finite()),
+                "exponents_per_tau" => per_tau,
+                "lambda1_stderr" => Some(sp.lambda1_stderr).filter(|x| x.is_finite()),
                 "sum_rule_error" => sp.sum_rule_error,
-                "contact_fraction" => arr(py, sp.contact_fraction.clone()),
+                "contact_ratio" => arr(py, sp.contact_fraction.clone()),
+                "regime" => regime.label(),
+                "chaos_threshold" => saltus::analysis::classify::CHAOS_THRESHOLD,
                 "x_end" => arr(py, sp.x_end.clone()),
-                "chaos_threshold_per_period" => saltus::analysis::classify::CHAOS_THRESHOLD,
             )
         }
     }
@@ -1356,11 +2381,68 @@ fn rows_of(
     }
 }
 
-/// A two-parameter regime map (rows in parallel, continued along each row), whole or as
-/// shard `k` of `n` (1-based, contiguous blocks of rows). `text` is exactly the CSV that
-/// `saltus map` writes.
+/// The grid metadata of a map's or basins' cell table (what `Table.to_xarray` reshapes by);
+/// the axes' values as lists of floats, which pickle to the same bytes in any process.
+fn grid_meta<'py>(
+    py: Python<'py>,
+    x: &str,
+    y: &str,
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    index: [&str; 2],
+) -> PyResult<Bound<'py, PyDict>> {
+    items!(py;
+        "x" => x,
+        "y" => y,
+        "x_values" => xs,
+        "y_values" => ys,
+        "index" => index.to_vec(),
+    )
+}
+
+/// A two-parameter regime map (``saltus map``): each row of ``y`` in parallel, continued along
+/// ``x``, whole or as shard ``k`` of ``n`` (1-based, contiguous blocks of rows).
+///
+/// Parameters
+/// ----------
+/// x, y : (str, float, float, int)
+///     The axes ``(param, start, stop, n)``: a parameter of the model (as :func:`sweep`'s),
+///     its first and last values and its number of values.
+/// base : Params or Scenario
+///     The model whose other parameters stay fixed.
+/// transient : int
+///     Forcing periods discarded at each cell.
+/// keep : int
+///     Forcing periods kept at each cell.
+/// fresh : bool
+///     Start every cell from the model's initial state instead of the previous cell's end.
+/// shard : (int, int), optional
+///     ``(k, n)``: only the ``k``-th of ``n`` blocks of rows (join with :func:`merge_maps`).
+/// progress : callable, optional
+///     ``progress(done, total)`` in cells, from this thread, at most about 10 times a second.
+///
+/// Returns
+/// -------
+/// dict
+///     ``text`` (the header line that identifies the run, then exactly the CSV ``saltus map``
+///     writes), ``x_param``, ``y_param`` (the model's names), ``x``, ``y`` (the axes' values;
+///     ``y`` only the shard's rows), ``rows`` (``(first, end)``) and ``cells``
+///     (:class:`saltus.Table`, one row per cell in row-major order, every column 1-D: ``ix``,
+///     ``iy``, the two parameters' columns, ``regime``, ``code``, ``lambda1``; the paper's
+///     model ``f_min``, ``z_max``, ``admissible``; a scenario ``period``,
+///     ``events_per_period``, ``group<k>_contact_ratio``, ``<q>_absmax``).
+///     ``m["cells"].to_xarray()`` is an ``xarray.Dataset`` over the two parameters.
+///
+/// Example
+/// -------
+/// >>> m = regime_map(("omega", 0.5, 1.5, 20), ("eta", 0, 3, 20), base=Params())
+/// >>> len(m["cells"]), m["cells"]["code"].shape
+/// (400, (400,))
 #[pyfunction]
-#[pyo3(signature = (x, y, *, base, transient = 200, keep = 100, fresh = false, shard = None))]
+#[pyo3(signature = (x, y, *, base, transient = 200, keep = 100, fresh = false, shard = None,
+                    progress = None),
+       text_signature = "(x, y, *, base, transient=200, keep=100, fresh=False, shard=None, \
+                          progress=None)")]
 #[allow(clippy::too_many_arguments)]
 fn regime_map<'py>(
     py: Python<'py>,
@@ -1371,6 +2453,7 @@ fn regime_map<'py>(
     keep: u64,
     fresh: bool,
     shard: Option<(usize, usize)>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     match model_of(base)? {
         Model::Floor(p) => {
@@ -1397,31 +2480,47 @@ fn regime_map<'py>(
             let rows = rows_of(shard, cfg.y.n, |k, n| {
                 saltus::models::jumper_floor::map::shard_rows(&cfg, k, n)
             })?;
-            let cells = interruptible(py, |tick| {
-                saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), tick)
-            })?;
+            let total = (rows.len() * cfg.x.n) as u64;
+            let cells =
+                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
+                    saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), tick)
+                })?;
             let text = saltus::models::jumper_floor::map::to_text(&cfg, &cells);
-            let (ny, nx) = (cells.len(), cfg.x.n);
             use saltus::models::jumper_floor::map::Cell;
             let flat: Vec<&Cell> = cells.iter().flatten().collect();
-            let grid = |f: &dyn Fn(&Cell) -> f64| {
-                Array2::from_shape_vec((ny, nx), flat.iter().map(|c| f(c)).collect())
-                    .expect("whole rows")
-                    .into_pyarray(py)
-            };
-            let codes: Vec<i64> = flat.iter().map(|c| i64::from(c.regime.code())).collect();
-            let admissible: Vec<bool> = flat.iter().map(|c| c.admissible).collect();
+            let (xn, yn) = (cfg.x.param.name(), cfg.y.param.name());
+            let xs: Vec<f64> = (0..cfg.x.n).map(|i| cfg.x.value(i)).collect();
+            let ys: Vec<f64> = rows.clone().map(|i| cfg.y.value(i)).collect();
+            let col = |f: &dyn Fn(&Cell) -> f64| flat.iter().map(|c| f(c)).collect::<Vec<f64>>();
+            let t = Tab::new(py);
+            t.n("ix", "count", flat.iter().map(|c| c.ix as u64).collect())?;
+            t.n("iy", "count", flat.iter().map(|c| c.iy as u64).collect())?;
+            t.f(xn, param_unit(xn), col(&|c| c.x))?;
+            t.f(yn, param_unit(yn), col(&|c| c.y))?;
+            t.s("regime", flat.iter().map(|c| c.regime.label()).collect())?;
+            t.n(
+                "code",
+                "count",
+                flat.iter().map(|c| u64::from(c.regime.code())).collect(),
+            )?;
+            t.f("lambda1", "1/T", col(&|c| c.lambda1))?;
+            t.f("f_min", "bw", col(&|c| c.f_min))?;
+            t.f("z_max", "y_s", col(&|c| c.z_max))?;
+            t.b("admissible", flat.iter().map(|c| c.admissible).collect())?;
+            t.meta("x_param", xn)?;
+            t.meta("y_param", yn)?;
+            t.meta(
+                "grid",
+                grid_meta(py, xn, yn, xs.clone(), ys.clone(), ["ix", "iy"])?,
+            )?;
             items!(py;
                 "text" => text,
-                "x" => arr(py, (0..cfg.x.n).map(|i| cfg.x.value(i)).collect()),
-                "y" => arr(py, rows.clone().map(|i| cfg.y.value(i)).collect()),
+                "x_param" => xn,
+                "y_param" => yn,
+                "x" => arr(py, xs),
+                "y" => arr(py, ys),
                 "rows" => (rows.start, rows.end),
-                "code" => Array2::from_shape_vec((ny, nx), codes).expect("whole rows").into_pyarray(py),
-                "regime" => flat.iter().map(|c| c.regime.label()).collect::<Vec<_>>(),
-                "lambda1" => grid(&|c| c.lambda1),
-                "f_min" => grid(&|c| c.f_min),
-                "z_max" => grid(&|c| c.z_max),
-                "admissible" => Array2::from_shape_vec((ny, nx), admissible).expect("whole rows").into_pyarray(py),
+                "cells" => t.build()?,
             )
         }
         Model::Crowd(s) => {
@@ -1445,41 +2544,94 @@ fn regime_map<'py>(
             let rows = rows_of(shard, cfg.y.n, |k, n| {
                 saltus::analysis::map::shard_rows(&cfg, k, n)
             })?;
-            let cells = interruptible(py, |tick| {
-                saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), tick)
-            })?;
+            let total = (rows.len() * cfg.x.n) as u64;
+            let cells =
+                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
+                    saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), tick)
+                })?;
             // The header identifies the whole run: the model and every input of the scenario.
             let source = saltus::engineering::identity::scenario_source(&s.scenario);
             let text = saltus::analysis::map::to_text_with(&s.model, &cfg, &source, &cells);
-            let (ny, nx) = (cells.len(), cfg.x.n);
-            let flat: Vec<&saltus::analysis::map::Cell> = cells.iter().flatten().collect();
-            let grid = |f: &dyn Fn(&saltus::analysis::map::Cell) -> f64| {
-                Array2::from_shape_vec((ny, nx), flat.iter().map(|c| f(c)).collect())
-                    .expect("whole rows")
-                    .into_pyarray(py)
-            };
-            let codes: Vec<i64> = flat.iter().map(|c| i64::from(c.regime.code())).collect();
+            use saltus::analysis::map::Cell;
+            let flat: Vec<&Cell> = cells.iter().flatten().collect();
+            let (xn, yn) = (cfg.x.param.clone(), cfg.y.param.clone());
+            let xs: Vec<f64> = (0..cfg.x.n).map(|i| cfg.x.value(i)).collect();
+            let ys: Vec<f64> = rows.clone().map(|i| cfg.y.value(i)).collect();
+            let col = |f: &dyn Fn(&Cell) -> f64| flat.iter().map(|c| f(c)).collect::<Vec<f64>>();
+            let names = s.model.state_names();
+            let t = Tab::new(py);
+            t.n("ix", "count", flat.iter().map(|c| c.ix as u64).collect())?;
+            t.n("iy", "count", flat.iter().map(|c| c.iy as u64).collect())?;
+            t.f(&xn, param_unit(&xn), col(&|c| c.x))?;
+            t.f(&yn, param_unit(&yn), col(&|c| c.y))?;
+            t.s("regime", flat.iter().map(|c| c.regime.label()).collect())?;
+            t.n(
+                "code",
+                "count",
+                flat.iter().map(|c| u64::from(c.regime.code())).collect(),
+            )?;
+            t.n(
+                "period",
+                "T",
+                flat.iter().map(|c| c.period as u64).collect(),
+            )?;
+            t.f("lambda1", "1/T", col(&|c| c.lambda1))?;
+            t.f("events_per_period", "1/T", col(&|c| c.events_per_period))?;
+            for g in 0..s.model.surfaces() {
+                t.f(
+                    &format!("group{}_contact_ratio", g + 1),
+                    "1",
+                    flat.iter().map(|c| c.contact_fraction[g]).collect(),
+                )?;
+            }
+            absmax_cols(
+                &t,
+                &names,
+                flat.iter().map(|c| (&c.max_abs_state, &c.max_abs_rate)),
+            )?;
+            t.meta("x_param", xn.clone())?;
+            t.meta("y_param", yn.clone())?;
+            t.meta(
+                "grid",
+                grid_meta(py, &xn, &yn, xs.clone(), ys.clone(), ["ix", "iy"])?,
+            )?;
             items!(py;
                 "text" => text,
-                "x" => arr(py, (0..cfg.x.n).map(|i| cfg.x.value(i)).collect()),
-                "y" => arr(py, rows.clone().map(|i| cfg.y.value(i)).collect()),
-                "x_param" => cfg.x.param.clone(),
-                "y_param" => cfg.y.param.clone(),
+                "x_param" => xn,
+                "y_param" => yn,
+                "x" => arr(py, xs),
+                "y" => arr(py, ys),
                 "rows" => (rows.start, rows.end),
-                "code" => Array2::from_shape_vec((ny, nx), codes).expect("whole rows").into_pyarray(py),
-                "regime" => flat.iter().map(|c| c.regime.label()).collect::<Vec<_>>(),
-                "period" => Array2::from_shape_vec((ny, nx), flat.iter().map(|c| c.period as u64).collect()).expect("whole rows").into_pyarray(py),
-                "lambda1" => grid(&|c| c.lambda1),
-                "events_per_period" => grid(&|c| c.events_per_period),
+                "cells" => t.build()?,
             )
         }
     }
 }
 
-/// Joins the texts of a map's shards (from [`regime_map`] with `shard`, or files of
-/// `saltus map --shard`) into the text of the whole map, with `saltus merge`'s validation.
+/// Joins the texts of a map's shards (from :func:`regime_map` with ``shard``, or files of
+/// ``saltus map --shard``) into the text of the whole map, with ``saltus merge``'s validation
+/// (every cell once, the same run).
+///
+/// Parameters
+/// ----------
+/// texts : sequence of str
+///     The shards' texts.
+/// names : sequence of str, optional
+///     A name per shard for messages (default ``shard 1``, ...).
+///
+/// Returns
+/// -------
+/// str
+///     The whole map's text.
+///
+/// Example
+/// -------
+/// >>> x, y = ("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2)
+/// >>> parts = [regime_map(x, y, base=Params(), transient=20, keep=10, shard=(k, 2))["text"] for k in (1, 2)]
+/// >>> merge_maps(parts) == regime_map(x, y, base=Params(), transient=20, keep=10)["text"]
+/// True
 #[pyfunction]
-#[pyo3(signature = (texts, names = None))]
+#[pyo3(signature = (texts, names = None), text_signature = "(texts, names=None)")]
 fn merge_maps(py: Python<'_>, texts: Vec<String>, names: Option<Vec<String>>) -> PyResult<String> {
     let names = match names {
         Some(n) if n.len() == texts.len() => n,
@@ -1617,16 +2769,20 @@ impl BasinGrid {
     }
 
     /// The whole grid in this process.
-    fn whole<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn whole<'py>(
+        &self,
+        py: Python<'py>,
+        progress: Option<(&Bound<'py, PyAny>, u64)>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let b = interruptible(py, |tick| {
+                let b = interruptible_progress(py, progress, |tick| {
                     saltus::models::jumper_floor::map::basins(cfg, tick)
                 })?;
                 floor_basins(py, &b)
             }
             BasinGrid::Crowd(s, cfg) => {
-                let b = interruptible(py, |tick| {
+                let b = interruptible_progress(py, progress, |tick| {
                     saltus::analysis::map::basins(&s.model, cfg, tick)
                 })?;
                 crowd_basins(py, s, cfg, &b)
@@ -1639,12 +2795,12 @@ fn floor_basins<'py>(
     py: Python<'py>,
     b: &saltus::models::jumper_floor::map::Basins,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (nz, nv) = (b.config.z.2, b.config.zdot.2);
+    let nz = b.config.z.2;
     let (zs, zdots) = b.config.grid();
     let attractors = PyList::empty(py);
     for a in &b.attractors {
         attractors.append(items!(py;
-            "id" => a.id,
+            "attractor" => a.id + 1,
             "regime" => a.regime.label(),
             "count" => a.count,
             "bounds" => arr(py, a.bounds.to_vec()),
@@ -1652,11 +2808,31 @@ fn floor_basins<'py>(
             "points" => arr2(py, &a.points, 2),
         )?)?;
     }
+    let n = b.ids.len();
+    let t = Tab::new(py);
+    t.n("i", "count", (0..n).map(|c| (c % nz) as u64).collect())?;
+    t.n("j", "count", (0..n).map(|c| (c / nz) as u64).collect())?;
+    t.f("z", "y_s", (0..n).map(|c| zs[c % nz]).collect())?;
+    t.f("zdot", "y_s omega", (0..n).map(|c| zdots[c / nz]).collect())?;
+    t.n(
+        "attractor",
+        "count",
+        b.ids.iter().map(|&i| i as u64 + 1).collect(),
+    )?;
+    t.s(
+        "regime",
+        b.ids
+            .iter()
+            .map(|&i| b.attractors[i].regime.label())
+            .collect(),
+    )?;
+    t.meta("slice", ("z", "zdot"))?;
+    t.meta("grid", grid_meta(py, "z", "zdot", zs, zdots, ["i", "j"])?)?;
     items!(py;
         "params" => pyize(py, &b.config.params)?,
-        "z" => arr(py, zs),
-        "zdot" => arr(py, zdots),
-        "ids" => Array2::from_shape_vec((nv, nz), b.ids.iter().map(|&i| i as i64).collect()).expect("whole grid").into_pyarray(py),
+        "state_names" => vec!["z", "zdot"],
+        "slice" => ("z", "zdot"),
+        "cells" => t.build()?,
         "attractors" => attractors,
     )
 }
@@ -1672,7 +2848,7 @@ fn crowd_basins<'py>(
     let attractors = PyList::empty(py);
     for at in &res.attractors {
         attractors.append(items!(py;
-            "id" => at.id,
+            "attractor" => at.id + 1,
             "regime" => label(&at.regime),
             "period" => at.period,
             "count" => at.count,
@@ -1681,22 +2857,81 @@ fn crowd_basins<'py>(
             "points" => arr2(py, &at.points, d),
         )?)?;
     }
-    let (na, nb) = (cfg.a.1.2, cfg.b.1.2);
+    let (ra, rb) = (cfg.a.1, cfg.b.1);
+    let na = ra.2;
+    let av = saltus::analysis::sweep::values(ra.0, ra.1, ra.2).py()?;
+    let bv = saltus::analysis::sweep::values(rb.0, rb.1, rb.2).py()?;
+    let (an, bn) = (names[cfg.a.0].clone(), names[cfg.b.0].clone());
+    let c = &res.cells;
+    let n = c.len();
+    let t = Tab::new(py);
+    t.n("i", "count", (0..n).map(|i| (i % na) as u64).collect())?;
+    t.n("j", "count", (0..n).map(|i| (i / na) as u64).collect())?;
+    t.f(&an, model_unit(&an), (0..n).map(|i| av[i % na]).collect())?;
+    t.f(&bn, model_unit(&bn), (0..n).map(|i| bv[i / na]).collect())?;
+    t.n(
+        "attractor",
+        "count",
+        c.iter().map(|x| x.id as u64 + 1).collect(),
+    )?;
+    t.s(
+        "regime",
+        c.iter()
+            .map(|x| res.attractors[x.id].regime.label())
+            .collect(),
+    )?;
+    t.s("run_regime", c.iter().map(|x| x.regime.label()).collect())?;
+    t.n("period", "T", c.iter().map(|x| x.period as u64).collect())?;
+    t.meta("slice", (an.clone(), bn.clone()))?;
+    t.meta("grid", grid_meta(py, &an, &bn, av, bv, ["i", "j"])?)?;
     items!(py;
+        "params" => pyize(py, &s.scenario.params)?,
         "state_names" => names.clone(),
-        "slice" => (names[cfg.a.0].clone(), names[cfg.b.0].clone()),
-        "ids" => Array2::from_shape_vec((nb, na), res.cells.iter().map(|c| c.id as i64).collect()).expect("whole grid").into_pyarray(py),
+        "slice" => (an, bn),
+        "cells" => t.build()?,
         "attractors" => attractors,
     )
 }
 
-/// Basins of attraction: which attractor each initial condition of a grid goes to.
+/// Basins of attraction (``saltus basins``): which attractor each initial condition of a grid
+/// goes to.
 ///
-/// The paper's model: the grid is `z` x `zdot` (each `(from, to, n)`). A scenario: the grid is
-/// over two state components named by `slice` (e.g. `("z1", "w")`), the others at the
-/// scenario's initial state, with `z` and `zdot` their ranges.
+/// Parameters
+/// ----------
+/// model : Params or Scenario
+///     The model.
+/// z, zdot : (float, float, int)
+///     The grid's two ranges ``(start, stop, n)``: of ``z`` and ``zdot`` for the paper's model,
+///     of the two state components named by ``slice`` for a scenario.
+/// transient : int
+///     Forcing periods discarded from each initial condition.
+/// keep : int
+///     Forcing periods kept (whose Poincare points identify the attractor).
+/// slice : (str, str), optional
+///     A scenario's two state components (e.g. ``("z1", "w")``); the others at the scenario's
+///     initial state.
+/// progress : callable, optional
+///     ``progress(done, total)`` in cells, from this thread, at most about 10 times a second.
+///
+/// Returns
+/// -------
+/// dict
+///     ``state_names``, ``slice``, ``params``, ``cells`` (:class:`saltus.Table`, one row per
+///     initial condition in row-major order: ``i``, ``j``, the two components' columns,
+///     ``attractor`` (from 1), ``regime``; a scenario's also ``run_regime`` and ``period``;
+///     ``.to_xarray()`` gives the grid) and ``attractors`` (list of dicts: ``attractor``,
+///     ``regime``, ``count``, ``bounds``, ``mean``, ``points``).
+///
+/// Example
+/// -------
+/// >>> b = basins(Params(eta=2.41), (-6, 6, 7), (-6, 6, 5))
+/// >>> len(b["cells"]), b["cells"].columns[:4]
+/// (35, ['i', 'j', 'z', 'zdot'])
 #[pyfunction]
-#[pyo3(signature = (model, z, zdot, *, transient = 300, keep = 200, slice = None))]
+#[pyo3(signature = (model, z, zdot, *, transient = 300, keep = 200, slice = None,
+                    progress = None),
+       text_signature = "(model, z, zdot, *, transient=300, keep=200, slice=None, progress=None)")]
+#[allow(clippy::too_many_arguments)]
 fn basins<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -1705,8 +2940,11 @@ fn basins<'py>(
     transient: u64,
     keep: u64,
     slice: Option<(String, String)>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    basin_grid(model, z, zdot, transient, keep, slice)?.whole(py)
+    let total = (z.2 * zdot.2) as u64;
+    basin_grid(model, z, zdot, transient, keep, slice)?
+        .whole(py, progress.as_ref().map(|f| (f, total)))
 }
 
 /// The basin signatures of rows `rows` (values of `zdot`, or of the slice's second component)
@@ -1770,30 +3008,89 @@ fn assess_options(
     Ok(o)
 }
 
+/// The vibration summary's columns, named by docs/conventions.md (the library's names in
+/// brackets: `peak_displacement_mm`, `peak_acceleration`, ...), one value per row.
+fn vibration_cols(t: &Tab<'_>, v: &[&saltus::assess::Vibration]) -> PyResult<()> {
+    use saltus::assess::Vibration as V;
+    let col = |f: fn(&V) -> f64| v.iter().map(|x| f(x)).collect::<Vec<f64>>();
+    t.f("w_dyn_absmax_mm", "mm", col(|x| x.peak_displacement_mm))?;
+    t.f("wddot_absmax_m_s2", "m/s^2", col(|x| x.peak_acceleration))?;
+    t.f(
+        "wddot_absmax_pct_g",
+        "%g",
+        col(|x| x.peak_acceleration_percent_g),
+    )?;
+    t.f("wddot_rms_m_s2", "m/s^2", col(|x| x.rms))?;
+    t.f("wddot_rms1s_max_m_s2", "m/s^2", col(|x| x.max_rms))?;
+    t.f("wddot_rms1s_max_t_s", "s", col(|x| x.max_rms_time_s))?;
+    t.f("wddot_wb_rms1s_max_m_s2", "m/s^2", col(|x| x.max_rms_wb))?;
+    t.f("wddot_wk_rms1s_max_m_s2", "m/s^2", col(|x| x.max_rms_wk))?;
+    t.f("wddot_vdv_m_s1_75", "m/s^1.75", col(|x| x.vdv))?;
+    t.f("wddot_wb_vdv_m_s1_75", "m/s^1.75", col(|x| x.vdv_wb))?;
+    t.f("wddot_wk_vdv_m_s1_75", "m/s^1.75", col(|x| x.vdv_wk))?;
+    Ok(())
+}
+
 fn assessment_dict<'py>(
     py: Python<'py>,
     a: &saltus::assess::Assessment,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = pyize(py, a)?.cast_into::<PyDict>()?;
     let h = &a.histories;
-    d.set_item(
-        "histories",
-        items!(py;
-            "t_s" => arr(py, h.t_s.clone()),
-            "displacement_mm" => arr(py, h.displacement_mm.clone()),
-            "acceleration" => arr(py, h.acceleration.clone()),
-            "rms_wb" => arr(py, h.rms_wb.clone()),
-            "crowd_force_kn" => arr(py, h.crowd_force_kn.clone()),
-        )?,
+    let t = Tab::new(py);
+    t.f("t_s", "s", h.t_s.clone())?;
+    t.f("w_dyn_mm", "mm", h.displacement_mm.clone())?;
+    t.f("wddot_m_s2", "m/s^2", h.acceleration.clone())?;
+    t.f("wddot_wb_rms1s_m_s2", "m/s^2", h.rms_wb.clone())?;
+    // The library keeps the crowd's force in kN with the sign flipped (compression positive,
+    // as time_history.csv writes it); here in N with the model's sign (upward positive,
+    // rule 5), -1e3 times that (within an ulp of the newtons it came from).
+    t.f(
+        "crowd_force_n",
+        "N",
+        h.crowd_force_kn.iter().map(|f| -1e3 * f).collect(),
     )?;
+    d.set_item("histories", t.build()?)?;
     d.set_item("report", a.markdown(None))?;
     Ok(d)
 }
 
-/// An engineer's assessment of a scenario: modes, vibration against design limits, DLFs.
+/// An engineer's assessment of a scenario (``saltus assess``): the structure's modes with and
+/// without the crowd, its vibration against design limits, each group's jump and DLFs.
+///
+/// Parameters
+/// ----------
+/// scenario : Scenario
+///     The crowd on the structure (one or several modes).
+/// duration_s : float
+///     The assessed window after the scenario's transient, s.
+/// lead_s : float
+///     Time the weighting filters run before the window, s.
+/// sample_rate_hz : float
+///     Sample rate of the assessed histories, Hz.
+/// limits : dict of str to float, optional
+///     Limit values by key (``rms_1s_wb``, ``peak_accel_pct_g``, ``empty_hz``,
+///     ``peak_force_bw``...), overriding the defaults.
+///
+/// Returns
+/// -------
+/// dict
+///     The keys of ``assessment.json`` (``modes``, ``vibration`` in m/s^2 with the Wb/Wk
+///     weightings, ``groups``, ``regime``, ``checks``, ``admissible``...), ``report``
+///     (Markdown) and ``histories`` (:class:`saltus.Table`: ``t_s`` from the window's start,
+///     ``w_dyn_mm``, ``wddot_m_s2``, ``wddot_wb_rms1s_m_s2``, ``crowd_force_n``; one-mode
+///     scenarios).
+///
+/// Example
+/// -------
+/// >>> a = assess(Scenario.load("examples/scenarios/concert_jumping.toml"), duration_s=10.0)
+/// >>> a["histories"].columns
+/// ['t_s', 'w_dyn_mm', 'wddot_m_s2', 'wddot_wb_rms1s_m_s2', 'crowd_force_n']
 #[pyfunction]
 #[pyo3(signature = (scenario, *, duration_s = 60.0, lead_s = 10.0, sample_rate_hz = 1000.0,
-                    limits = None))]
+                    limits = None),
+       text_signature = "(scenario, *, duration_s=60.0, lead_s=10.0, sample_rate_hz=1000.0, \
+                          limits=None)")]
 fn assess<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
@@ -1817,11 +3114,42 @@ fn assess<'py>(
     assessment_dict(py, &a)
 }
 
-/// The assessment along a parameter (`jump_hz`, `structure_hz`, `structure_damping` or any
-/// model parameter) at `values`, in parallel.
+/// The assessment along a parameter, each value in parallel (``saltus assess --sweep``).
+///
+/// Parameters
+/// ----------
+/// scenario : Scenario
+///     The crowd on the structure.
+/// param : str
+///     ``jump_hz`` (``rate_hz``), ``structure_hz``, ``structure_damping`` or any model
+///     parameter.
+/// values : sequence of float
+///     The values (in the parameter's unit).
+/// duration_s, lead_s, sample_rate_hz, limits
+///     As :func:`assess`'s.
+/// progress : callable, optional
+///     ``progress(done, total)`` in values, from this thread, at most about 10 times a second.
+///
+/// Returns
+/// -------
+/// dict
+///     ``sweep.json``'s ``parameter``, ``limits`` and ``resonances``, and ``points``
+///     (:class:`saltus.Table`, one row per value: the parameter's column, the model
+///     parameter's, ``rate_hz``, ``occupied_hz``, the vibration columns of docs/conventions.md
+///     (``wddot_wb_rms1s_max_m_s2``...), ``regime``, ``period``, ``lambda1``, ``admissible``,
+///     ``group<k>_dlf<n>``, ``group<k>_drop_out<n>``, ``pass_<key>``).
+///
+/// Example
+/// -------
+/// >>> s = Scenario.load("examples/scenarios/concert_jumping.toml")
+/// >>> sw = assess_sweep(s, "jump_hz", [1.9, 2.1], duration_s=5.0, lead_s=1.0)
+/// >>> sw["points"]["rate_hz"].tolist()
+/// [1.9, 2.1]
 #[pyfunction]
 #[pyo3(signature = (scenario, param, values, *, duration_s = 60.0, lead_s = 10.0,
-                    sample_rate_hz = 1000.0, limits = None))]
+                    sample_rate_hz = 1000.0, limits = None, progress = None),
+       text_signature = "(scenario, param, values, *, duration_s=60.0, lead_s=10.0, \
+                          sample_rate_hz=1000.0, limits=None, progress=None)")]
 #[allow(clippy::too_many_arguments)]
 fn assess_sweep<'py>(
     py: Python<'py>,
@@ -1832,54 +3160,124 @@ fn assess_sweep<'py>(
     lead_s: f64,
     sample_rate_hz: f64,
     limits: Option<Limits>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = scenario_of(scenario)?;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
-    let sw = interruptible(py, |tick| {
+    let total = values.len() as u64;
+    let sw = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
         saltus::assess::sweep(&s.scenario, param, &values, &o, tick)
     })?;
-    pyize(py, &sw)
+    let d = pyize(py, &sw)?.cast_into::<PyDict>()?;
+    d.del_item("rows")?;
+    let rows = &sw.rows;
+    let t = Tab::new(py);
+    let asked = column_name(param);
+    let col = |f: fn(&saltus::assess::SweepRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    t.f(&asked, param_unit(&asked), col(|r| r.value))?;
+    if let Some(r) = rows.first()
+        && r.parameter != asked
+    {
+        t.f(
+            &r.parameter,
+            param_unit(&r.parameter),
+            col(|r| r.model_value),
+        )?;
+    }
+    if asked != "rate_hz" {
+        t.f("rate_hz", "Hz", col(|r| r.rate_hz))?;
+    }
+    t.f("occupied_hz", "Hz", col(|r| r.occupied_hz))?;
+    vibration_cols(&t, &rows.iter().map(|r| &r.vibration).collect::<Vec<_>>())?;
+    t.s(
+        "regime",
+        rows.iter().map(|r| r.regime.label.clone()).collect(),
+    )?;
+    t.n(
+        "period",
+        "T",
+        rows.iter().map(|r| r.regime.period as u64).collect(),
+    )?;
+    t.f(
+        "lambda1",
+        "1/T",
+        rows.iter().map(|r| r.regime.lambda1).collect(),
+    )?;
+    t.b("admissible", rows.iter().map(|r| r.admissible).collect())?;
+    let groups = rows.first().map_or(0, |r| r.dlfs.len());
+    for k in 0..groups {
+        let harmonics = rows[0].dlfs[k].len();
+        for n in 0..harmonics {
+            t.f(
+                &format!("group{}_dlf{}", k + 1, n + 1),
+                "bw",
+                rows.iter().map(|r| r.dlfs[k][n]).collect(),
+            )?;
+        }
+        for n in 0..rows[0].drop_out[k].len() {
+            t.f(
+                &format!("group{}_drop_out{}", k + 1, n + 1),
+                "1",
+                rows.iter().map(|r| r.drop_out[k][n]).collect(),
+            )?;
+        }
+    }
+    for (i, l) in sw.limits.iter().enumerate() {
+        t.b(
+            &format!("pass_{}", l.key),
+            rows.iter().map(|r| r.pass[i]).collect(),
+        )?;
+    }
+    t.meta("param", asked)?;
+    d.set_item("points", t.build()?)?;
+    Ok(d.into_any())
 }
 
 /// The vibration summary (peak and RMS accelerations, VDVs) of each scenario text, in
-/// parallel, in order: the unit of work of a crowd Monte Carlo (`saltus.crowd`).
+/// parallel, in order: the unit of work of a crowd Monte Carlo (`saltus.crowd`), as a table of
+/// docs/conventions.md's vibration columns, one row per text.
 #[pyfunction]
-#[pyo3(signature = (texts, *, duration_s = 60.0, lead_s = 10.0, sample_rate_hz = 1000.0))]
+#[pyo3(signature = (texts, *, duration_s = 60.0, lead_s = 10.0, sample_rate_hz = 1000.0,
+                    progress = None),
+       text_signature = "(texts, *, duration_s=60.0, lead_s=10.0, sample_rate_hz=1000.0, \
+                          progress=None)")]
 fn _assess_vibration<'py>(
     py: Python<'py>,
     texts: Vec<String>,
     duration_s: f64,
     lead_s: f64,
     sample_rate_hz: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
     use rayon::prelude::*;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, None)?;
-    let v: Vec<saltus::assess::Vibration> = interruptible(py, |tick| {
-        texts
-            .par_iter()
-            .enumerate()
-            .map(|(i, t)| {
-                let sc = saltus::scenario::Scenario::parse(t, &format!("draw {}", i + 1))?;
-                let v = saltus::assess::assess(&sc, &o).map(|a| a.vibration);
-                tick();
-                v
-            })
-            .collect()
-    })?;
-    let col = |f: fn(&saltus::assess::Vibration) -> f64| arr(py, v.iter().map(f).collect());
-    items!(py;
-        "max_rms_wb" => col(|x| x.max_rms_wb),
-        "max_rms" => col(|x| x.max_rms),
-        "max_rms_wk" => col(|x| x.max_rms_wk),
-        "peak_acceleration" => col(|x| x.peak_acceleration),
-        "peak_acceleration_percent_g" => col(|x| x.peak_acceleration_percent_g),
-        "peak_displacement_mm" => col(|x| x.peak_displacement_mm),
-        "vdv_wb" => col(|x| x.vdv_wb),
-    )
+    let total = texts.len() as u64;
+    let v: Vec<saltus::assess::Vibration> =
+        interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
+            texts
+                .par_iter()
+                .enumerate()
+                .map(|(i, t)| {
+                    let sc = saltus::scenario::Scenario::parse(t, &format!("draw {}", i + 1))?;
+                    let v = saltus::assess::assess(&sc, &o).map(|a| a.vibration);
+                    tick();
+                    v
+                })
+                .collect()
+        })?;
+    let t = Tab::new(py);
+    vibration_cols(&t, &v.iter().collect::<Vec<_>>())?;
+    t.build()
 }
 
-/// The library's version.
+/// The library's version (``saltus --version``).
+///
+/// Example
+/// -------
+/// >>> version() == __import__("saltus").__version__
+/// True
 #[pyfunction]
+#[pyo3(text_signature = "()")]
 fn version() -> &'static str {
     env!("CARGO_PKG_VERSION")
 }

@@ -33,15 +33,22 @@ def test_distributions_are_respected():
 
 def test_each_value_is_the_assessment_of_its_scenario():
     r = crowd.monte_carlo(MODEL, draws=3, seed=5, duration_s=8.0, lead_s=2.0)
+    t = r["draws"]
+    assert isinstance(t, saltus.Table) and len(t) == 3
+    assert t["index"].tolist() == [0, 1, 2]
     for i in range(3):
-        text = crowd.scenario_text(MODEL, r["draws"], i)
+        text = crowd.scenario_text(MODEL, r["drawn"], i)
         a = saltus.assess(saltus.Scenario.parse(text), duration_s=8.0, lead_s=2.0)
-        assert r["max_rms_wb"][i] == a["vibration"]["max_rms_wb"]
-        assert r["peak_acceleration"][i] == a["vibration"]["peak_acceleration"]
-        # The file holds the drawn numbers exactly.
+        assert t["wddot_wb_rms1s_max_m_s2"][i] == a["vibration"]["max_rms_wb"]
+        assert t["wddot_absmax_m_s2"][i] == a["vibration"]["peak_acceleration"]
+        assert t["wddot_wb_vdv_m_s1_75"][i] == a["vibration"]["vdv_wb"]
+        # The file holds the drawn numbers exactly, and so does the table.
         s = saltus.Scenario.parse(text).to_dict()
-        assert s["input"]["groups"][0]["mass_kg"] == r["draws"]["mass_kg"][i, 0]
-    assert r["summary"]["max"] == r["max_rms_wb"].max()
+        assert s["input"]["groups"][0]["mass_kg"] == r["drawn"]["mass_kg"][i, 0]
+        assert t["group1_mass_kg"][i] == r["drawn"]["mass_kg"][i, 0]
+        assert t["group2_person_hz"][i] == r["drawn"]["natural_hz"][i, 1]
+    assert r["summary"]["max"] == t["wddot_wb_rms1s_max_m_s2"].max()
+    assert t.units["group1_mass_kg"] == "kg" and t.units["wddot_wb_vdv_m_s1_75"] == "m/s^1.75"
 
 
 def test_fixed_crowd_is_one_scenario():
@@ -50,7 +57,17 @@ def test_fixed_crowd_is_one_scenario():
                          groups=1, people_per_group=30, natural_hz=3.0, mass_kg=80.0,
                          rate_hz=2.0, phase_deg=0.0)
     r = crowd.monte_carlo(m, draws=3, seed=0, duration_s=8.0, lead_s=2.0)
-    assert np.all(r["max_rms_wb"] == r["max_rms_wb"][0])
+    v = r["draws"]["wddot_wb_rms1s_max_m_s2"]
+    assert np.all(v == v[0])
+
+
+def test_progress_counts_the_draws():
+    calls = []
+    crowd.monte_carlo(MODEL, draws=4, seed=1, duration_s=4.0, lead_s=1.0,
+                      progress=lambda done, total: calls.append((done, total)))
+    assert calls and calls[-1] == (4, 4)
+    assert all(t == 4 for _, t in calls)
+    assert [d for d, _ in calls] == sorted({d for d, _ in calls})
 
 
 def test_bad_models():

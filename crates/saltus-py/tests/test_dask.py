@@ -42,6 +42,7 @@ def test_regime_map_is_the_single_process_map(client):
     local = saltus.regime_map(x, y, base=base, transient=100, keep=40)
     dist = sd.regime_map(client, x, y, base=base, transient=100, keep=40, tasks=4)
     assert dist["text"] == local["text"]
+    assert dist["cells"] == local["cells"] and dist["cells"].meta.keys() == local["cells"].meta.keys()
     assert same_bytes(dist, local)
 
 
@@ -75,8 +76,9 @@ def test_crowd_monte_carlo(client):
     dist = sd.crowd_monte_carlo(client, m, draws=6, seed=7, duration_s=8.0, lead_s=2.0,
                                 tasks=3)
     assert same_bytes(dist, local)
-    assert local["max_rms_wb"].shape == (6,)
-    assert np.all(local["max_rms_wb"] > 0)
+    v = local["draws"]["wddot_wb_rms1s_max_m_s2"]
+    assert v.shape == (6,)
+    assert np.all(v > 0)
     s = local["summary"]
     assert s["p05"] <= s["p50"] <= s["p95"] <= s["max"]
 

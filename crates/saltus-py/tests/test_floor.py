@@ -70,36 +70,40 @@ def test_simulate_matches_cli_json_and_csv(cli, tmp_path):
     for k in ["period", "regime", "events_per_period", "f_min", "f_max", "z_min", "z_max",
               "jump_height", "flight_fraction", "admissible", "grazing_eta"]:
         assert s[k] == j[k], k
-    assert run["poincare"].tolist() == j["poincare"]
+    assert run["poincare"].to_numpy(["z", "zdot"]).tolist() == j["poincare"]
     # The dense samples are the CSV's numbers, to the last bit.
     csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
     for k in ["tau", "cycles", "z", "zdot", "u0", "u1", "f"]:
         assert np.array_equal(run["samples"][k], csv[k]), k
-    assert np.array_equal(run["samples"]["contact"], csv["phase"] == "contact")
+    assert np.array_equal(run["samples"]["mode"] == 1, csv["phase"] == "contact")
     evc = np.genfromtxt(ev, delimiter=",", names=True, dtype=None, encoding="utf-8")
-    assert np.array_equal(run["events"]["tau"], evc["tau"])
+    for k in ["tau", "cycles", "z", "zdot", "kind"]:
+        assert np.array_equal(run["events"][k], evc[k]), k
 
 
 def test_simulate_dtypes_and_shapes():
     run = saltus.simulate(saltus.Params(0.1, 0.9, 1.0), periods=10, samples_per_period=16)
-    assert run["poincare"].dtype == np.float64 and run["poincare"].shape == (10, 2)
+    assert isinstance(run["poincare"], saltus.Table) and len(run["poincare"]) == 10
+    assert run["poincare"].to_numpy(run["state_names"]).shape == (10, 2)
     for k in ["tau", "z", "zdot", "f"]:
         a = run["samples"][k]
         assert a.dtype == np.float64 and a.shape == (160,)
-    assert run["samples"]["contact"].dtype == np.bool_
-    assert run["periods"]["jacobian"].shape == (10, 2, 2)
-    assert run["periods"]["take_offs"].dtype == np.uint32
-    n = len(run["events"]["tau"])
-    assert run["events"]["z"].shape == (n,) and len(run["events"]["kind"]) == n
+    assert run["samples"]["mode"].dtype == np.uint64
+    assert run["jacobians"].shape == (10, 2, 2)
+    assert run["periods"]["take_offs"].dtype == np.uint64
+    n = len(run["events"])
+    assert run["events"]["z"].shape == (n,) and run["events"]["kind"].shape == (n,)
     assert set(run["events"]["kind"]) <= {"take-off", "touch-down"}
+    assert set(run["events"]["group"]) == {1}
 
 
 def test_period_jacobian_det_is_exp_minus_2_gamma_contact():
     gamma = 0.15
     run = saltus.simulate(saltus.Params(gamma, 0.9, 2.2), periods=30, transient=50)
     per = run["periods"]
-    det = np.linalg.det(per["jacobian"])
+    det = np.linalg.det(run["jacobians"])
     assert np.allclose(det, np.exp(-2 * gamma * per["contact_time"]), rtol=1e-10, atol=0)
+    assert np.allclose(per["log_det"], -2 * gamma * per["contact_time"], rtol=0, atol=1e-10)
 
 
 def test_orbit_matches_cli_and_invariants(cli):
@@ -111,13 +115,15 @@ def test_orbit_matches_cli_and_invariants(cli):
     assert [[m.real, m.imag] for m in o["multipliers"]] == j["multipliers"]
     assert o["contact_time"] == j["contact_time"] and o["stable"] == j["stable"]
     # det DP = exp(-2 gamma t_contact), and the multipliers are DP's eigenvalues.
-    assert abs(o["det"] - math.exp(-2 * 0.1 * o["contact_time"])) < 1e-13
-    assert np.linalg.det(o["jacobian"]) == pytest.approx(o["det_expected"], rel=1e-12)
+    assert abs(math.exp(o["log_det"]) - math.exp(-2 * 0.1 * o["contact_time"])) < 1e-13
+    assert o["log_det_expected"] == -2 * 0.1 * o["contact_time"]
+    assert np.linalg.det(o["jacobian"]) == pytest.approx(math.exp(o["log_det_expected"]), rel=1e-12)
+    assert o["spectral_radius"] == max(abs(o["multipliers"]))
     ev = np.sort_complex(np.linalg.eigvals(o["jacobian"]))
     assert np.allclose(ev, np.sort_complex(o["multipliers"]), rtol=0, atol=1e-13)
     # A fixed point of P: one simulated period from it returns to it.
     run = saltus.simulate(p, periods=1, transient=0, samples_per_period=0, initial=list(o["x"]))
-    assert np.allclose(run["poincare"][0], o["x"], rtol=0, atol=1e-10)
+    assert np.allclose(run["poincare"].to_numpy(["z", "zdot"])[0], o["x"], rtol=0, atol=1e-10)
 
 
 def test_orbit_jacobian_by_finite_differences():
@@ -127,7 +133,7 @@ def test_orbit_jacobian_by_finite_differences():
 
     def P2(x0):
         r = saltus.simulate(p, periods=2, transient=0, samples_per_period=0, initial=list(x0))
-        return r["poincare"][1]
+        return r["poincare"].to_numpy(["z", "zdot"])[1]
 
     h = 1e-6
     fd = np.column_stack([(P2(x + h * e) - P2(x - h * e)) / (2 * h) for e in np.eye(2)])
@@ -142,12 +148,19 @@ def test_sweep_matches_cli(cli):
     for side in ["up", "down"]:
         pts = [q for q in j["points"] if q["direction"] == side]
         d = s[side]
-        assert d["value"].tolist() == [q["value"] for q in pts]
-        assert d["regime"] == [q["regime"] for q in pts]
+        assert d["eta"].tolist() == [q["value"] for q in pts]
+        assert d["regime"].tolist() == [q["regime"] for q in pts]
         assert d["f_min"].tolist() == [q["f_min"] for q in pts]
+        assert d["transient_end"].tolist() == [q["transient_end"] for q in pts]
         flat = [xy for q in pts for xy in q["poincare"]]
-        assert d["poincare"].tolist() == flat
-        assert d["point_index"].dtype == np.uint64 and d["poincare"].shape == (len(flat), 2)
+        pc = s["poincare"]
+        mine = pc["direction"] == side
+        assert pc.to_numpy(["z", "zdot"])[mine].tolist() == flat
+        assert pc["value_index"].dtype == np.uint64
+        assert pc["eta"][mine].tolist() == [q["value"] for q in pts for _ in q["poincare"]]
+    # The tables drop into pandas as they are.
+    pd = pytest.importorskip("pandas")
+    assert pd.DataFrame(s["up"]).shape == (21, len(s["up"].columns))
 
 
 def test_continue_matches_cli(cli):
@@ -158,12 +171,20 @@ def test_continue_matches_cli(cli):
     assert [b["kind"] for b in c["bifurcations"]] == [b["kind"] for b in j["bifurcations"]]
     assert c["cascade"]["doublings"].tolist() == j["cascade"]["doublings"]
     assert len(c["branches"]) == len(j["branches"])
-    assert list(c["branches"][0]["points"][-1]["x"]) == j["branches"][0]["points"][-1]["x"]
+    pts = c["points"]
+    first = pts["branch"] == 0
+    assert pts.to_numpy(["z", "zdot"])[first][-1].tolist() == j["branches"][0]["points"][-1]["x"]
+    assert [b["points"] for b in c["branches"]] == [len(b["points"]) for b in j["branches"]]
     # A period doubling has a multiplier at -1.
     pd = [b for b in c["bifurcations"] if b["kind"] == "period-doubling"]
     assert pd
     for b in pd:
-        assert min(abs(complex(*m) + 1) for m in b["multipliers"]) < 1e-6
+        assert b["multipliers"].dtype == np.complex128
+        assert np.min(np.abs(b["multipliers"] + 1)) < 1e-6
+    # The table's multipliers are the branch points' of the JSON.
+    m = [q["multipliers"] for q in j["branches"][0]["points"]]
+    assert pts["multiplier1_re"][first].tolist() == [q[0][0] for q in m]
+    assert pts["multiplier2_im"][first].tolist() == [q[1][1] for q in m]
 
 
 def test_lyapunov_matches_cli_and_sum_rule(cli):
@@ -171,10 +192,10 @@ def test_lyapunov_matches_cli_and_sum_rule(cli):
     e = saltus.lyapunov(p, periods=2000, transient=500)
     j = cli(["lyapunov", "--eta", 2.2, "--periods", 2000, "--transient", 500, "--json"],
             json_out=True)
-    assert e["exponents"].tolist() == j["exponents"]
+    assert e["exponents_per_tau"].tolist() == j["exponents"]
     assert e["regime"] == j["regime"] == "chaotic"
     # lambda1 + lambda2 = -2 gamma (fraction of time in contact), per unit time.
-    assert e["exponents"].sum() == pytest.approx(-2 * 0.1 * e["contact_fraction"], abs=1e-12)
+    assert e["exponents_per_tau"].sum() == pytest.approx(-2 * 0.1 * e["contact_ratio"][0], abs=1e-12)
 
 
 def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
@@ -187,8 +208,19 @@ def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
     header, csv = m["text"].split("\n", 1)
     assert header.startswith("# saltus map ") and csv == text
     text = m["text"]
-    assert m["code"].shape == (7, 9) and m["code"].dtype == np.int64
-    assert m["lambda1"].dtype == np.float64 and m["admissible"].dtype == np.bool_
+    cells = m["cells"]
+    assert len(cells) == 63 and cells["code"].dtype == np.uint64
+    assert cells["lambda1"].dtype == np.float64 and cells["admissible"].dtype == np.bool_
+    # Every column of the table is the CLI's CSV column (x, y named by the parameters).
+    rows = [line.split(",") for line in csv.strip().splitlines()]
+    header, rows = rows[0], rows[1:]
+    for name, mine in [("ix", "ix"), ("iy", "iy"), ("x", "omega"), ("y", "eta"),
+                       ("regime", "regime"), ("code", "code"), ("lambda1", "lambda1"),
+                       ("f_min", "f_min"), ("z_max", "z_max"), ("admissible", "admissible")]:
+        got = [str(v).lower() if isinstance(v, (bool, np.bool_)) else v for v in cells[mine].tolist()]
+        col = [r[header.index(name)] for r in rows]
+        kind = type(got[0])
+        assert got == [kind(c) if kind is not str else c for c in col], name
     shards = [saltus.regime_map(x, y, base=base, transient=100, keep=40, shard=(k, 3))["text"]
               for k in (1, 2, 3)]
     assert saltus.merge_maps(shards) == text
@@ -202,11 +234,14 @@ def test_basins_match_cli(cli):
     b = saltus.basins(p, (-6, 6, 7), (-6, 6, 5))
     j = cli(["basins", "--eta", 2.41, "--z", "-6:6:7", "--zdot", "-6:6:5", "--json"],
             json_out=True)
-    assert b["ids"].shape == (5, 7)
-    assert b["ids"].ravel().tolist() == j["ids"]
+    cells = b["cells"]
+    assert len(cells) == 35
+    assert (cells["attractor"] - 1).tolist() == j["ids"]
     assert [a["regime"] for a in b["attractors"]] == [a["regime"] for a in j["attractors"]]
     assert [a["bounds"].tolist() for a in b["attractors"]] == [a["bounds"] for a in j["attractors"]]
-    assert b["z"].tolist() == [-6, -4, -2, 0, 2, 4, 6]
+    assert cells["z"][:7].tolist() == [-6, -4, -2, 0, 2, 4, 6]
+    assert cells["zdot"][::7].tolist() == [-6, -3, 0, 3, 6]
+    assert cells["regime"].tolist() == [j["attractors"][i]["regime"] for i in j["ids"]]
 
 
 def test_calibrate_matches_cli(cli):
@@ -262,15 +297,20 @@ def test_simulate_si_matches_cli(cli, tmp_path):
     r = saltus.simulate(saltus.Params(0.1, 0.9, 1.0), periods=3, samples_per_period=8, si=True,
                         person_hz=2.5, mass_kg=70.0)
     csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
-    for k in ["t_s", "z_m", "u0_m", "u1_m", "force_n"]:
-        assert np.array_equal(r["samples"][k], csv[k]), k
+    sm = r["samples"]
+    # The CLI's SI columns (its names z_m, force_n: docs/conventions.md's known exceptions)
+    # are these in the rule's units: the same time and force, the lengths in mm.
+    assert np.array_equal(sm["t_s"], csv["t_s"]) and np.array_equal(sm["f_n"], csv["force_n"])
+    for mine, cli_name in [("z_mm", "z_m"), ("u0_mm", "u0_m"), ("u1_mm", "u1_m")]:
+        assert np.allclose(sm[mine], 1e3 * csv[cli_name], rtol=1e-15, atol=0), mine
     assert r["summary"]["si"] == j["si"]
     # Units by hand: t = tau / (2 pi f), y_s = g / (2 pi f)^2, force in body weights times m g.
     w = 2 * math.pi * 2.5
-    assert np.allclose(r["samples"]["t_s"], r["samples"]["tau"] / w, rtol=1e-15, atol=0)
-    assert np.allclose(r["samples"]["z_m"], r["samples"]["z"] * 9.80665 / w**2, rtol=1e-15, atol=0)
-    assert np.allclose(r["samples"]["force_n"], r["samples"]["f"] * 70 * 9.80665, rtol=1e-15,
-                       atol=0)
+    assert np.allclose(sm["t_s"], sm["tau"] / w, rtol=1e-15, atol=0)
+    assert np.allclose(sm["z_mm"], 1e3 * sm["z"] * 9.80665 / w**2, rtol=1e-15, atol=0)
+    assert np.allclose(sm["zdot_m_s"], sm["zdot"] * 9.80665 / w, rtol=1e-15, atol=0)
+    assert np.allclose(sm["f_n"], sm["f"] * 70 * 9.80665, rtol=1e-15, atol=0)
+    assert sm.units["z_mm"] == "mm" and sm.units["f_n"] == "N" and sm.units["z"] == "y_s"
 
 
 def test_ctrl_c_stops_a_long_map():
@@ -295,7 +335,7 @@ def test_ctrl_c_stops_a_long_map():
         signal.signal(signal.SIGINT, previous)
     assert elapsed < 2.0
     m = saltus.regime_map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params())
-    assert m["code"].shape == (4, 5)
+    assert len(m["cells"]) == 20
 
 
 def test_ctrl_c_in_a_first_call_is_a_keyboard_interrupt():

@@ -55,8 +55,28 @@ def test_simulate_matches_cli(grandstand, cli, scenario_path):
     j = cli(["simulate", "--scenario", scenario_path, "--periods", 20, "--samples", 16,
              "--json"], json_out=True)
     assert r["summary"] == j["summary"]
-    assert r["poincare"].shape == (20, 6) and r["samples"]["x"].shape == (320, 6)
+    assert len(r["poincare"]) == 20 and len(r["samples"]) == 320
+    assert r["poincare"].to_numpy(grandstand.state_names).shape == (20, 6)
     assert r["samples"]["mode"].dtype == np.uint64
+    # The samples' time in seconds is tau / omega of the scenario's reference person.
+    omega = grandstand.to_dict()["si"]["omega"]  # rad/s
+    assert np.allclose(r["samples"]["t_s"], r["samples"]["tau"] / omega, rtol=1e-15, atol=0)
+
+
+def test_simulate_has_the_paper_models_keys(grandstand):
+    """Issue #24: one result shape for both model kinds: the same keys, tables throughout."""
+    a = saltus.simulate(saltus.Params(eta=1.8), periods=4, samples_per_period=4)
+    b = saltus.simulate(grandstand, periods=4, samples_per_period=4)
+    assert set(a) == set(b)
+    for k in ["samples", "events", "periods", "poincare"]:
+        assert isinstance(a[k], saltus.Table) and isinstance(b[k], saltus.Table), k
+        assert a[k].columns[0] == b[k].columns[0], k
+    # The paper's model's columns are the scenario's with the group index dropped.
+    assert set(a["periods"].columns) - {"log_det"} <= {
+        c.replace("group1_", "") for c in b["periods"].columns}
+    assert b["periods"]["index"].tolist() == a["periods"]["index"].tolist()
+    pd = pytest.importorskip("pandas")
+    assert pd.DataFrame(b["samples"]).shape == (16, len(b["samples"].columns))
 
 
 def test_orbit_matches_cli_and_log_det(grandstand, cli, scenario_path):
@@ -64,6 +84,7 @@ def test_orbit_matches_cli_and_log_det(grandstand, cli, scenario_path):
     j = cli(["orbit", "--scenario", scenario_path, "--json"], json_out=True)
     assert o["x"].tolist() == [c["value"] for c in j["state"]]
     assert [(m.real, m.imag) for m in o["multipliers"]] == [(m["re"], m["im"]) for m in j["multipliers"]]
+    assert set(o) >= set(saltus.orbit(saltus.Params())) - {"sequence", "f_min", "z_max"}
     # The product of the multipliers is det DP.
     assert np.prod(o["multipliers"]).real == pytest.approx(np.exp(o["log_det"]), rel=1e-9)
     assert np.linalg.det(o["jacobian"]) == pytest.approx(np.exp(o["log_det"]), rel=1e-9)
@@ -82,7 +103,23 @@ def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path, tmp_path):
     cli([*args, "--out", tmp_path / "m.csv"])
     with open(tmp_path / "m.csv.json") as f:
         assert json.load(f)["saltus.map.header"] == header
-    assert m["code"].shape == (3, 4)
+    cells = m["cells"]
+    assert len(cells) == 12 and m["x_param"] == "omega" and m["y_param"] == "zeta"
+    rows = [line.split(",") for line in csv.strip().splitlines()]
+    header, rows = rows[0], rows[1:]
+    for name, mine in [("x", "omega"), ("y", "zeta"), ("period", "period"),
+                       ("lambda1", "lambda1"), ("events_per_period", "events_per_period"),
+                       ("regime", "regime")]:
+        col = [r[header.index(name)] for r in rows]
+        got = cells[mine].tolist()
+        assert got == [type(got[0])(c) for c in col], name
+    # The CLI's `;` lists are one column per group and per quantity here.
+    cf = [list(map(float, r[header.index("contact_fraction")].split(";"))) for r in rows]
+    assert cells["group2_contact_ratio"].tolist() == [c[1] for c in cf]
+    ms = [list(map(float, r[header.index("max_abs_state")].split(";"))) for r in rows]
+    assert cells["w_absmax"].tolist() == [c[4] for c in ms]
+    mr = [list(map(float, r[header.index("max_abs_rate")].split(";"))) for r in rows]
+    assert cells["wddot_absmax"].tolist() == [c[5] for c in mr]
 
 
 def test_assess_matches_cli(repo, cli, tmp_path):
@@ -95,9 +132,20 @@ def test_assess_matches_cli(repo, cli, tmp_path):
     for k in ["vibration", "modes", "groups", "regime", "checks", "admissible"]:
         assert json_like(a[k]) == j[k], k
     h = a["histories"]
-    assert h["t_s"].dtype == np.float64 and h["t_s"].shape == h["rms_wb"].shape
+    assert h["t_s"].dtype == np.float64 and h["t_s"].shape == h["wddot_wb_rms1s_m_s2"].shape
     # The running RMS never exceeds the peak, and its maximum is the reported one.
-    assert h["rms_wb"].max() == pytest.approx(a["vibration"]["max_rms_wb"], rel=1e-12)
+    assert h["wddot_wb_rms1s_m_s2"].max() == pytest.approx(a["vibration"]["max_rms_wb"], rel=1e-12)
+    assert np.max(np.abs(h["wddot_m_s2"])) == a["vibration"]["peak_acceleration"]
+    # time_history.csv holds the same series (its own names: known exceptions of
+    # docs/conventions.md), the crowd's force there in kN, compression positive.
+    th = np.genfromtxt(tmp_path / "a" / "time_history.csv", delimiter=",", names=True)
+    assert np.array_equal(th["t_s"], h["t_s"])
+    assert np.array_equal(th["acceleration_m_s2"], h["wddot_m_s2"])
+    assert np.array_equal(th["rms_1s_wb_m_s2"], h["wddot_wb_rms1s_m_s2"])
+    assert np.array_equal(th["displacement_mm"], h["w_dyn_mm"])
+    assert np.allclose(-1e3 * th["crowd_force_kn"], h["crowd_force_n"], rtol=1e-15, atol=0)
+    # The crowd stands on the structure: its mean force is downward (rule 5: negative).
+    assert h["crowd_force_n"].mean() < 0
     assert a["vibration"]["max_rms"] <= a["vibration"]["peak_acceleration"]
     with pytest.raises(TypeError):
         saltus.assess(saltus.Params())
@@ -117,16 +165,20 @@ def test_sweep_matches_cli(grandstand, cli, scenario_path):
     j = cli(["sweep", "--scenario", scenario_path, "--param", "jump_hz", "--from", 1.8,
              "--to", 2.2, "--steps", 5, "--transient", 50, "--keep", 4, "--direction", "both",
              "--json"], json_out=True)
-    assert s["param"] == j["model_param"]
+    assert s["param"] == j["model_param"] == "omega" and s["si_param"] == "rate_hz"
+    names = grandstand.state_names
     for side in ["up", "down"]:
         pts = [p for p in j["points"] if p["direction"] == side]
         d = s[side]
-        assert d["value"].tolist() == [p["value"] for p in pts]
-        assert d["regime"] == [p["regime"] for p in pts]
+        assert d["omega"].tolist() == [p["value"] for p in pts]
+        assert d["rate_hz"].tolist() == [p["si_value"] for p in pts]
+        assert d["regime"].tolist() == [p["regime"] for p in pts]
         assert d["lambda1"].tolist() == [p["lambda1"] for p in pts]
-        assert d["max_abs_state"].tolist() == [p["max_abs_state"] for p in pts]
-        assert d["poincare"].tolist() == [x for p in pts for x in p["poincare"]]
-    assert s["asked_values"].tolist() == [p["si_value"] for p in j["points"] if p["direction"] == "up"]
+        for i, n in enumerate(names):
+            assert d[f"{n}_absmax"].tolist() == [p["max_abs_state"][i] for p in pts], n
+        pc = s["poincare"]
+        mine = pc["direction"] == side
+        assert pc.to_numpy(names)[mine].tolist() == [x for p in pts for x in p["poincare"]]
 
 
 def test_continue_matches_cli(grandstand, cli, scenario_path):
@@ -137,12 +189,18 @@ def test_continue_matches_cli(grandstand, cli, scenario_path):
     assert [b["value"] for b in c["bifurcations"]] == [b["value"] for b in j["bifurcations"]]
     for b, bj in zip(c["bifurcations"], j["bifurcations"]):
         assert b["x"].tolist() == bj["state"]
+        assert b["multipliers"].dtype == np.complex128
     fold = [b for b in c["bifurcations"] if b["kind"] == "fold"]
     # At a fold a multiplier is +1.
     for b in fold:
         assert np.min(np.abs(b["multipliers"] - 1)) < 1e-6
-    br = c["branches"][0]
-    assert br["x"].shape == (len(br["value"]), 6) and br["multipliers"].dtype == np.complex128
+    pts = c["points"]
+    first = pts["branch"] == 0
+    assert pts.to_numpy(grandstand.state_names)[first].shape == (c["branches"][0]["points"], 6)
+    # |multiplier| is the modulus of its parts.
+    assert np.allclose(pts["multiplier1_abs"], np.hypot(pts["multiplier1_re"], pts["multiplier1_im"]),
+                       rtol=1e-15, atol=0)
+    assert set(c) == set(saltus.continue_orbit("eta", 0.1, 0.5, base=saltus.Params()))
 
 
 def test_simulate_si_matches_cli(grandstand, cli, scenario_path, tmp_path):
@@ -151,10 +209,10 @@ def test_simulate_si_matches_cli(grandstand, cli, scenario_path, tmp_path):
          "--out", out])
     r = saltus.simulate(grandstand, periods=3, samples_per_period=8, si=True)
     csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
-    names = r["samples"]["si_names"]
-    assert list(csv.dtype.names) == names + ["mode"]
-    for i, k in enumerate(names):
-        assert np.array_equal(r["samples"]["si"][:, i], csv[k]), k
+    names = list(csv.dtype.names)
+    # The CLI's SI columns (which replace the model's there) are the table's, bit for bit.
+    for k in names:
+        assert np.array_equal(r["samples"][k], csv[k]), k
 
 
 def test_one_group_is_the_cli_one_group(cli):
@@ -179,7 +237,10 @@ def test_basins_match_cli(grandstand, cli, scenario_path):
                       slice=("z1", "w"))
     j = cli(["basins", "--scenario", scenario_path, "--slice", "z1,w", "--i-range", "-4:0:5",
              "--j-range=-0.6:0:4", "--transient", 60, "--keep", 30, "--json"], json_out=True)
-    assert b["ids"].shape == (4, 5)
+    cells = b["cells"]
+    assert len(cells) == 20 and cells.columns[:4] == ["i", "j", "z1", "w"]
+    assert (cells["attractor"] - 1).tolist() == j["ids"]
+    assert b["slice"] == ("z1", "w")
     assert [a["regime"] for a in b["attractors"]] == [a["regime"] for a in j["attractors"]]
     assert [a["count"] for a in b["attractors"]] == [a["count"] for a in j["attractors"]]
     with pytest.raises(ValueError, match="unknown state component"):

@@ -10,9 +10,13 @@ Two kinds of model are accepted wherever an analysis asks for ``model`` or ``bas
 * :class:`Params` -- the paper's 2-D model (``gamma``, ``omega`` = Omega, ``eta``);
 * :class:`Scenario` -- a crowd on a structure, read from a TOML scenario file.
 
-Arrays (samples, Poincare points, map cells) are numpy arrays of ``float64`` (counts and ids of
-integers, flags of ``bool``); summaries are dicts with the keys of the command-line program's
-``--json`` output.
+Every tabular result (samples, events, per-period statistics, Poincare points, sweep values,
+map and basin cells, continuation points, assessment histories and sweeps, crowd draws) is a
+:class:`Table`: one 1-D numpy array per named column (``float64``; counts ``uint64``, flags
+``bool``, labels ``str``), with ``units``, ``to_pandas()``, ``to_polars()`` and, for a grid,
+``to_xarray()``. Names, units and signs follow docs/conventions.md (the names of the
+command-line program's CSV, Parquet and ``--json``). Summaries are dicts with the keys of the
+command-line program's ``--json`` output.
 
 Example
 -------
@@ -21,8 +25,10 @@ Example
 >>> run = saltus.simulate(p, periods=50)
 >>> run["summary"]["regime"]
 'P1'
+>>> run["samples"].columns
+['tau', 'cycles', 'z', 'zdot', 'u0', 'u1', 'f', 'mode']
 >>> o = saltus.orbit(p, period=1)
->>> abs(o["det"] - o["det_expected"]) < 1e-12
+>>> abs(o["log_det"] - o["log_det_expected"]) < 1e-12
 True
 >>> round(saltus.grazing_eta(0.9, 0.1), 5)
 0.31801
@@ -31,6 +37,7 @@ True
 from __future__ import annotations
 
 from ._errors import ParameterError, SaltusError
+from ._table import Table
 from ._saltus import (
     Params,
     Scenario,
@@ -58,6 +65,7 @@ __all__ = [
     "ParameterError",
     "SaltusError",
     "Scenario",
+    "Table",
     "assess",
     "assess_sweep",
     "basins",

@@ -6,14 +6,20 @@ Conventions: ``model``/``base`` is a :class:`Params` (the paper's 2-D model) or 
 ``tau = omega_p t``, displacements in static deflections ``y_s = g / omega_p^2``, forces in body
 weights. Every function raises :class:`saltus.ParameterError` (a ``ValueError``) for bad input
 and :class:`saltus.SaltusError` for other failures, with the CLI's one-line message; long
-computations release the GIL, and maps, basins, 2-D sweeps, assessment sweeps and crowd draws
+computations release the GIL, and maps, basins, sweeps, assessment sweeps and crowd draws
 stop on Ctrl-C (``KeyboardInterrupt``) after the cell or value in progress.
+
+Every tabular part of a result is a :class:`saltus.Table` (``saltus._table``): a read-only dict
+of 1-D numpy columns with ``units``, ``to_pandas()``, ``to_polars()`` and, for a grid,
+``to_xarray()``; names, units and signs are docs/conventions.md's. The full documentation of
+each function (parameters, units, the returned keys, an example) is its docstring:
+``help(saltus.simulate)``.
 """
 
 from __future__ import annotations
 
 from os import PathLike
-from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +28,8 @@ F64 = npt.NDArray[np.float64]
 C128 = npt.NDArray[np.complex128]
 Axis = Tuple[str, float, float, int]
 Range3 = Tuple[float, float, int]
+#: ``progress(done, total)``: called from the calling thread, at most about 10 times a second.
+Progress = Callable[[int, int], Any]
 
 class Params:
     """The paper's model: damping ratio ``gamma``, frequency ratio ``omega`` (Omega) and floor
@@ -143,20 +151,15 @@ def simulate(
 ) -> Dict[str, Any]:
     """One run from ``initial`` (default: at rest, or the scenario's initial state).
 
-    ``si=True`` adds the SI columns of ``saltus simulate --si``: for the paper's model
-    ``t_s``, ``z_m``, ``u0_m``, ``u1_m``, ``force_n`` (a person of ``person_hz``, ``mass_kg``
-    under ``g``) and ``summary["si"]``; for a scenario ``samples["si"]`` (``(n, k)``, in the
-    scenario's units) with its column names ``samples["si_names"]``.
-
-    Returns ``poincare`` (``(periods, dim)``), ``samples`` (the paper's model: ``tau``,
-    ``cycles``, ``z``, ``zdot``, ``u0``, ``u1``, ``f`` arrays and a ``contact`` flag; a scenario:
-    ``tau``, ``cycles``, ``mode``, ``x`` ``(n, dim)``, ``extras``), ``events`` (``tau``,
-    ``kind``, state), ``periods`` (per-period statistics; the paper's model also the period's
-    Jacobian, ``(periods, 2, 2)``) and ``summary`` (the keys of ``saltus simulate --json``).
+    The same keys for both models; ``samples``, ``events``, ``periods`` and ``poincare`` are
+    tables (the state one column per component: ``z``, ``zdot`` or ``z1``, ``z1dot``, ...,
+    ``w``, ``wdot``; a scenario's samples with ``t_s``). ``si=True`` adds the SI columns of
+    ``saltus simulate --si`` after the model's (``z_mm``, ``zdot_m_s``, ``f_n``... for a person
+    of ``person_hz``, ``mass_kg`` under ``g``; a scenario's in its own scale).
 
     >>> r = simulate(Params(eta=1.8), periods=20)
-    >>> r["summary"]["regime"], r["poincare"].shape
-    ('P2', (20, 2))
+    >>> r["summary"]["regime"], len(r["poincare"])
+    ('P2', 20)
     """
 
 def sweep(
@@ -167,31 +170,37 @@ def sweep(
     *,
     base: Model,
     direction: Literal["up", "down", "both"] = "up",
-    transient: int = 200,
+    transient: Union[int, Literal["auto"]] = 200,
+    transient_cap: Optional[int] = None,
     keep: int = 100,
     f_limit: float = -5.0,
     z_limit: float = -12.8,
     tolerance: float = 1e-6,
+    progress: Optional[Progress] = None,
 ) -> Dict[str, Any]:
     """A bifurcation diagram: ``param`` from ``start`` to ``stop``, continuing initial
-    conditions. ``up``/``down`` hold one array entry per value (``value``, ``period``,
-    ``regime``, ``lambda1``...) and the kept Poincare points (``poincare``, with
-    ``point_index`` the value each belongs to).
+    conditions. ``up``/``down`` are tables of one row per value (the parameter's column named
+    by it, ``period``, ``regime``, ``lambda1``...), ``poincare`` one row per kept Poincare
+    point (``direction``, ``value_index``, ``k``, the parameter, the state).
+    ``transient="auto"`` runs each value on until it has settled (as ``--transient auto``).
 
     >>> s = sweep("eta", 0.0, 3.0, 301, base=Params())
-    >>> s["up"]["poincare"].shape[1]
-    2
+    >>> s["poincare"].columns
+    ['direction', 'value_index', 'k', 'eta', 'z', 'zdot']
+    >>> a = sweep("eta", 1.0, 2.0, 3, base=Params(), transient="auto")
+    >>> a["up"]["transient_end"].tolist()
+    ['periodic', 'periodic', 'periodic']
     """
 
 def orbit(
     model: Model, period: int = 1, *, guess: Optional[Sequence[float]] = None, max_iter: int = 50
 ) -> Dict[str, Any]:
     """A period-``period`` orbit by Newton shooting: ``x`` at ``tau = 0``, ``multipliers``
-    (complex), ``jacobian`` of ``P^period``, ``stable``. The paper's model also gives ``det``
-    and ``det_expected = exp(-2 gamma t_contact)``; a scenario ``log_det``.
+    (complex128), ``jacobian`` of ``P^period``, ``stable``, ``log_det`` (and for the paper's
+    model ``log_det_expected = -2 gamma t_contact``).
 
     >>> o = orbit(Params(eta=1.0))
-    >>> abs(o["det"] - o["det_expected"]) < 1e-12
+    >>> abs(o["log_det"] - o["log_det_expected"]) < 1e-12
     True
     """
 
@@ -207,9 +216,10 @@ def continue_orbit(
     switch_depth: int = 3,
     max_points: int = 5000,
 ) -> Dict[str, Any]:
-    """Continues a periodic orbit in ``param``: ``branches`` and ``bifurcations`` (folds, period
-    doublings, Neimark-Sacker, grazings), and for the paper's model the period-doubling
-    ``cascade`` (``doublings``, ``ratios``, ``accumulation``), as ``saltus continue --json``.
+    """Continues a periodic orbit in ``param``: ``points`` (a table of every branch's points),
+    ``branches``, ``bifurcations`` (folds, period doublings, Neimark-Sacker, grazings; their
+    ``multipliers`` complex128), and for the paper's model the period-doubling ``cascade``
+    (``doublings``, ``ratios``, ``accumulation``), as ``saltus continue --json``.
 
     >>> c = continue_orbit("eta", 0.1, 2.1, base=Params())
     >>> sorted({b["kind"] for b in c["bifurcations"]})
@@ -225,8 +235,12 @@ def lyapunov(
     transient: int = 1000,
     initial: Optional[Sequence[float]] = None,
 ) -> Dict[str, Any]:
-    """All Lyapunov exponents (per unit time and per forcing period) with the sum rule
-    checked, and the regime."""
+    """All Lyapunov exponents (``exponents_per_period``, ``exponents_per_tau``) with the sum
+    rule checked, and the regime.
+
+    >>> lyapunov(Params(eta=2.2), periods=2000, transient=500)["regime"]
+    'chaotic'
+    """
 
 def regime_map(
     x: Axis,
@@ -237,14 +251,17 @@ def regime_map(
     keep: int = 100,
     fresh: bool = False,
     shard: Optional[Tuple[int, int]] = None,
+    progress: Optional[Progress] = None,
 ) -> Dict[str, Any]:
     """A regime map over axes ``(param, from, to, n)``: ``text`` is the CSV ``saltus map``
-    writes (byte for byte); ``code``, ``lambda1``... are ``(rows, n_x)`` arrays. ``shard=(k,
-    n)`` computes the ``k``-th of ``n`` blocks of rows (join with :func:`merge_maps`).
+    writes (byte for byte, after its identity line); ``cells`` a table of one row per cell
+    (``ix``, ``iy``, the two parameters, ``regime``, ``code``, ``lambda1``...), whose
+    ``to_xarray()`` is the grid. ``shard=(k, n)`` computes the ``k``-th of ``n`` blocks of rows
+    (join with :func:`merge_maps`).
 
     >>> m = regime_map(("omega", 0.5, 1.5, 20), ("eta", 0, 3, 20), base=Params())
-    >>> m["code"].shape
-    (20, 20)
+    >>> len(m["cells"]), m["cells"].columns[:4]
+    (400, ['ix', 'iy', 'omega', 'eta'])
     """
 
 def merge_maps(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> str:
@@ -259,10 +276,17 @@ def basins(
     transient: int = 300,
     keep: int = 200,
     slice: Optional[Tuple[str, str]] = None,
+    progress: Optional[Progress] = None,
 ) -> Dict[str, Any]:
-    """Basins of attraction on a grid of initial conditions: ``ids`` (``(n_zdot, n_z)``) and
+    """Basins of attraction on a grid of initial conditions: ``cells`` (a table of one row per
+    initial condition: ``i``, ``j``, the two components, ``attractor`` from 1, ``regime``) and
     ``attractors``. For a scenario, ``slice`` names the two state components varied (``z`` and
-    ``zdot`` are then their ranges)."""
+    ``zdot`` are then their ranges).
+
+    >>> b = basins(Params(eta=2.41), (-6, 6, 7), (-6, 6, 5))
+    >>> len(b["cells"]), sorted(set(b["cells"]["attractor"].tolist())) == list(range(1, len(b["attractors"]) + 1))
+    (35, True)
+    """
 
 def assess(
     scenario: Scenario,
@@ -274,8 +298,9 @@ def assess(
 ) -> Dict[str, Any]:
     """``saltus assess``: the keys of ``assessment.json`` (modes, vibration in m/s^2 with the
     Wb/Wk weightings, DLFs per group, regime, checks against the limits), plus ``histories``
-    (``t_s``, ``displacement_mm``, ``acceleration``, ``rms_wb``, ``crowd_force_kn`` arrays) and
-    ``report`` (Markdown). ``limits`` overrides limit values by key (``rms_1s_wb``...)."""
+    (a table: ``t_s``, ``w_dyn_mm``, ``wddot_m_s2``, ``wddot_wb_rms1s_m_s2``,
+    ``crowd_force_n``) and ``report`` (Markdown). ``limits`` overrides limit values by key
+    (``rms_1s_wb``...)."""
 
 def assess_sweep(
     scenario: Scenario,
@@ -286,9 +311,11 @@ def assess_sweep(
     lead_s: float = 10.0,
     sample_rate_hz: float = 1000.0,
     limits: Optional[Mapping[str, float]] = None,
+    progress: Optional[Progress] = None,
 ) -> Dict[str, Any]:
     """The assessment at each value of ``param`` (``jump_hz``, ``structure_hz``...), in
-    parallel: ``sweep.json`` of ``saltus assess --sweep``."""
+    parallel: ``sweep.json`` of ``saltus assess --sweep`` with its rows as the table
+    ``points``."""
 
 def version() -> str: ...
 def _basin_rows(
@@ -301,5 +328,5 @@ def _basins_from_rows(
 ) -> Dict[str, Any]: ...
 def _assess_vibration(
     texts: Sequence[str], *, duration_s: float = 60.0, lead_s: float = 10.0,
-    sample_rate_hz: float = 1000.0
-) -> Dict[str, F64]: ...
+    sample_rate_hz: float = 1000.0, progress: Optional[Progress] = None
+) -> Any: ...

@@ -5,7 +5,9 @@ natural frequency, mass, leg damping, jumping rate, actuator amplitude and phase
 the distributions of a :class:`CrowdModel`; the crowd on the structure is written as a scenario
 file (:func:`scenario_text`) and assessed (:func:`saltus.assess`, the same 1-s running RMS
 acceleration with the Wb weighting that ``saltus assess`` reports). :func:`monte_carlo`
-returns the draws and the distribution of the peak 1-s RMS acceleration.
+returns the draws as a :class:`saltus.Table` (one row per draw: each group's drawn values and
+the structure's vibration, named by docs/conventions.md) and the distribution of the peak 1-s
+RMS acceleration.
 
 Draw ``i`` of a study with seed ``s`` comes from its own random stream
 (``numpy.random.SeedSequence(s).spawn``), so a draw does not depend on how the study is split
@@ -17,8 +19,10 @@ Example
 >>> m = CrowdModel(structure_hz=4.0, structure_damping=0.02, modal_mass_kg=40000.0,
 ...                groups=2, people_per_group=20, rate_hz=Normal(2.0, 0.05))
 >>> r = monte_carlo(m, draws=4, seed=1, duration_s=10.0, lead_s=2.0)
->>> r["max_rms_wb"].shape
+>>> r["draws"]["wddot_wb_rms1s_max_m_s2"].shape
 (4,)
+>>> r["draws"].columns[:3]
+['index', 'group1_person_hz', 'group1_mass_kg']
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from typing import Dict, List, Optional, Sequence, Union
 import numpy as np
 
 from . import _saltus
+from ._table import Table
 
 __all__ = [
     "Normal",
@@ -40,6 +45,8 @@ __all__ = [
     "scenario_text",
     "monte_carlo",
     "summarise",
+    "draws_table",
+    "GROUP_COLUMNS",
     "VIBRATION_KEYS",
 ]
 
@@ -96,15 +103,32 @@ def _sample(d: Dist, rng: np.random.Generator) -> float:
 #: The drawn quantities of each group, in the order they are drawn.
 GROUP_KEYS = ("natural_hz", "mass_kg", "damping_ratio", "rate_hz", "actuator_bw", "phase_deg")
 
-#: The vibration quantities of each draw (``saltus.assess``'s ``vibration``).
+#: Each drawn group quantity's column name in the draws' table (docs/conventions.md's names:
+#: ``group<k>_person_hz`` for the drawn ``natural_hz``...) and unit.
+GROUP_COLUMNS = {
+    "natural_hz": ("person_hz", "Hz"),
+    "mass_kg": ("mass_kg", "kg"),
+    "damping_ratio": ("person_damping", "1"),
+    "rate_hz": ("rate_hz", "Hz"),
+    "actuator_bw": ("actuator_bw", "bw"),
+    "phase_deg": ("phase_deg", "deg"),
+}
+
+#: The vibration quantities of each draw (``saltus.assess``'s ``vibration``, named by
+#: docs/conventions.md: ``wddot_wb_rms1s_max_m_s2`` is the largest 1-s running RMS of the
+#: Wb-weighted acceleration, the library's ``max_rms_wb``).
 VIBRATION_KEYS = (
-    "max_rms_wb",
-    "max_rms",
-    "max_rms_wk",
-    "peak_acceleration",
-    "peak_acceleration_percent_g",
-    "peak_displacement_mm",
-    "vdv_wb",
+    "w_dyn_absmax_mm",
+    "wddot_absmax_m_s2",
+    "wddot_absmax_pct_g",
+    "wddot_rms_m_s2",
+    "wddot_rms1s_max_m_s2",
+    "wddot_rms1s_max_t_s",
+    "wddot_wb_rms1s_max_m_s2",
+    "wddot_wk_rms1s_max_m_s2",
+    "wddot_vdv_m_s1_75",
+    "wddot_wb_vdv_m_s1_75",
+    "wddot_wk_vdv_m_s1_75",
 )
 
 
@@ -208,9 +232,12 @@ def _texts(model: CrowdModel, draws: int, seed: int):
     return drawn, [scenario_text(model, drawn, i) for i in range(draws)]
 
 
-def _vibration(texts: List[str], duration_s: float, lead_s: float, sample_rate_hz: float):
+def _vibration(
+    texts: List[str], duration_s: float, lead_s: float, sample_rate_hz: float, progress=None
+) -> Table:
     return _saltus._assess_vibration(
-        texts, duration_s=duration_s, lead_s=lead_s, sample_rate_hz=sample_rate_hz
+        texts, duration_s=duration_s, lead_s=lead_s, sample_rate_hz=sample_rate_hz,
+        progress=progress,
     )
 
 
@@ -232,12 +259,33 @@ def summarise(values: np.ndarray, limit: Optional[float] = None) -> Dict[str, fl
     return out
 
 
+def draws_table(model: CrowdModel, drawn: Dict[str, np.ndarray], vibration: Table) -> Table:
+    """One row per draw: ``index`` (from 0), each group's drawn values
+    (``group<k>_person_hz``, ``group<k>_mass_kg``, ``group<k>_person_damping``,
+    ``group<k>_rate_hz``, ``group<k>_actuator_bw``, ``group<k>_phase_deg``) and the vibration
+    columns of :data:`VIBRATION_KEYS`."""
+    n = len(vibration)
+    cols: Dict[str, np.ndarray] = {"index": np.arange(n, dtype=np.uint64)}
+    units = {"index": "count"}
+    for g in range(model.groups):
+        for key in GROUP_KEYS:
+            name, unit = GROUP_COLUMNS[key]
+            c = f"group{g + 1}_{name}"
+            cols[c] = np.ascontiguousarray(drawn[key][:, g])
+            units[c] = unit
+    for k in VIBRATION_KEYS:
+        cols[k] = vibration[k]
+        units[k] = vibration.units[k]
+    return Table(cols, units, {"groups": model.groups})
+
+
 def _result(model, drawn, parts, limit):
-    vib = {k: np.concatenate([p[k] for p in parts]) for k in VIBRATION_KEYS}
+    vib = Table.concat(parts)
+    table = draws_table(model, drawn, vib)
     return {
-        "draws": drawn,
-        **vib,
-        "summary": summarise(vib["max_rms_wb"], limit),
+        "drawn": drawn,
+        "draws": table,
+        "summary": summarise(table["wddot_wb_rms1s_max_m_s2"], limit),
     }
 
 
@@ -250,14 +298,19 @@ def monte_carlo(
     lead_s: float = 10.0,
     sample_rate_hz: float = 1000.0,
     limit: Optional[float] = 1.27,
+    progress=None,
 ) -> Dict[str, object]:
     """Assesses ``draws`` crowds drawn from ``model`` (in parallel on this machine).
 
-    Returns the draws (:func:`draw`), one array per key of :data:`VIBRATION_KEYS` (m/s^2, %g,
-    mm) and ``summary``: the distribution of the peak 1-s RMS acceleration (Wb weighted)
-    against ``limit`` (default 1.27 m/s^2, the top of level C of IStructE/DCLG/DCMS 2008; see
-    ``saltus assess``'s caveat on the limits).
+    ``progress(done, total)``, if given, is called from this thread (in draws) at most about
+    10 times a second and once at the end.
+
+    Returns ``drawn`` (the drawn values, :func:`draw`), ``draws`` (a :class:`saltus.Table`,
+    one row per draw: :func:`draws_table`) and ``summary``: the distribution of the peak 1-s
+    RMS acceleration (Wb weighted, ``wddot_wb_rms1s_max_m_s2``) against ``limit`` (default
+    1.27 m/s^2, the top of level C of IStructE/DCLG/DCMS 2008; see ``saltus assess``'s caveat
+    on the limits).
     """
     drawn, texts = _texts(model, draws, seed)
-    part = _vibration(texts, duration_s, lead_s, sample_rate_hz)
+    part = _vibration(texts, duration_s, lead_s, sample_rate_hz, progress)
     return _result(model, drawn, [part], limit)

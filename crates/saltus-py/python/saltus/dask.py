@@ -44,6 +44,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _saltus, crowd
+from ._table import Table
 
 __all__ = ["regime_map", "sweep_lines", "basins", "crowd_monte_carlo", "blocks"]
 
@@ -107,15 +108,19 @@ def regime_map(
         for k in range(1, n + 1)
     ]
     parts = client.gather(futures)
-    text = _saltus.merge_maps([p["text"] for p in parts])
     out: Dict[str, Any] = dict(parts[0])
-    out["text"] = text
+    out["text"] = _saltus.merge_maps([p["text"] for p in parts])
     out["rows"] = (0, n_rows)
-    for key, value in parts[0].items():
-        if isinstance(value, np.ndarray) and key != "x":
-            out[key] = np.concatenate([p[key] for p in parts], axis=0)
-        elif isinstance(value, list) and key == "regime":
-            out[key] = [r for p in parts for r in p[key]]
+    # Every array rebuilt here (an array unpickled from a worker has a dtype object of its own,
+    # which would pickle to other bytes than the single-process result's).
+    out["x"] = np.concatenate([parts[0]["x"]])
+    out["y"] = np.concatenate([p["y"] for p in parts])
+    cells = Table.concat([p["cells"] for p in parts])
+    meta = cells.meta
+    grid = dict(meta["grid"])
+    grid["y_values"] = [v for p in parts for v in p["cells"].meta["grid"]["y_values"]]
+    meta["grid"] = grid
+    out["cells"] = Table(dict(cells), cells.units, meta)
     return out
 
 

@@ -1,0 +1,345 @@
+"""Issue #24: one vocabulary. docs/conventions.md's table of names (the ```text block after
+"The table of names": one row per name, ``name | unit | meaning``) is the rule; this test reads
+it and checks
+
+* every column of every table the Python package returns, for both kinds of model: its name is
+  one of the table's and its unit (``Table.units``) the one the table gives it;
+* every column name of the CSV files the CLI writes: one of the table's, or one of the known
+  exceptions listed below (names the CLI has not moved to yet; the rule's name beside each);
+* that the CLI and Python name the same quantity alike: every column of a CLI CSV that follows
+  the rule is a column of the Python table of the same result.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import re
+
+import pytest
+
+import saltus
+import saltus.crowd as crowd
+
+from conftest import REPO
+
+DOC = REPO / "docs" / "conventions.md"
+GRANDSTAND = REPO / "examples" / "scenarios" / "grandstand.toml"
+CONCERT = REPO / "examples" / "scenarios" / "concert_jumping.toml"
+TWO_MODES = REPO / "examples" / "scenarios" / "two_mode_tier.toml"
+
+
+# -- the rule ----------------------------------------------------------------------------------
+
+
+def vocabulary():
+    """``(name, unit)`` of every row of docs/conventions.md's table of names."""
+    text = DOC.read_text()
+    block = text.split("## The table of names", 1)[1].split("```text", 1)[1].split("```", 1)[0]
+    rows = []
+    for line in block.splitlines():
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        name, unit, _meaning = (x.strip() for x in line.split("|", 2))
+        if name != "name":
+            rows.append((name, unit))
+    return rows
+
+
+VOCABULARY = vocabulary()
+EXPLICIT = {n: u for n, u in VOCABULARY if "<" not in n}
+
+
+def _pattern(name: str) -> re.Pattern:
+    out = ""
+    for part in re.split(r"(<[a-z]+>)", name):
+        if part in ("<k>", "<n>", "<i>", "<j>"):
+            out += r"[1-9][0-9]*"
+        elif part == "<key>":
+            out += r"[a-z0-9_]+"
+        elif part.startswith("<"):
+            out += r"(?P<inner>[a-z][a-z0-9_]*)"
+        else:
+            out += re.escape(part)
+    return re.compile(out + r"\Z")
+
+
+# Names with placeholders, in the table's order. `<param>` stands for a parameter's own name,
+# each of which is a row of its own; `group<k>_<name>` and `<q>_absmax` take their unit from the
+# name they wrap.
+PATTERNS = [(n, _pattern(n), u) for n, u in VOCABULARY if "<" in n and n != "<param>"]
+
+
+@functools.lru_cache(maxsize=None)
+def unit_of(name: str):
+    """The unit docs/conventions.md gives ``name``, or None if the name is not in it."""
+    if name in EXPLICIT:
+        return EXPLICIT[name]
+    for _, pat, unit in PATTERNS:
+        m = pat.match(name)
+        if not m:
+            continue
+        inner = m.groupdict().get("inner")
+        if inner is None:
+            return unit
+        inner_unit = unit_of(inner)
+        if inner_unit is not None and unit.startswith("(as"):
+            return inner_unit
+    return None
+
+
+def test_the_table_reads_and_has_no_name_twice():
+    names = [n for n, _ in VOCABULARY]
+    assert len(names) > 200
+    assert len(names) == len(set(names)), sorted({n for n in names if names.count(n) > 1})
+    for n, u in VOCABULARY:
+        assert re.fullmatch(r"[a-z0-9_<>\[\].]+", n), n
+        assert u, n
+    # The placeholders resolve as the rules say.
+    assert unit_of("group2_f_min") == "bw" and unit_of("z3dot") == "y_s omega"
+    assert unit_of("wddot_absmax") == "g" and unit_of("z1dot_absmax") == "y_s omega"
+    assert unit_of("multiplier4_abs") == "1" and unit_of("value") == "1"
+    assert unit_of("mu1_re") is None and unit_of("force_n") is None
+
+
+# -- every Python table ------------------------------------------------------------------------
+
+
+def tables(result, where=""):
+    """Every saltus.Table in a result (a Table, or dicts and lists of them)."""
+    if isinstance(result, saltus.Table):
+        yield where, result
+    elif isinstance(result, dict):
+        for k, v in result.items():
+            yield from tables(v, f"{where}.{k}")
+    elif isinstance(result, (list, tuple)):
+        for i, v in enumerate(result):
+            yield from tables(v, f"{where}[{i}]")
+
+
+@pytest.fixture(scope="module")
+def results():
+    """One small run of every function that returns a table, for both kinds of model."""
+    p = saltus.Params(0.1, 0.9, 1.8)
+    g = saltus.Scenario.load(GRANDSTAND)
+    c = saltus.Scenario.load(CONCERT)
+    crowd_model = crowd.CrowdModel(structure_hz=4.0, structure_damping=0.02,
+                                   modal_mass_kg=40000.0, groups=2, people_per_group=10)
+    r = {
+        "simulate(Params)": saltus.simulate(p, periods=4, samples_per_period=8, si=True),
+        "simulate(Scenario)": saltus.simulate(g, periods=3, samples_per_period=8, si=True),
+        "sweep(Params)": saltus.sweep("eta", 1.0, 2.0, 3, base=p, keep=4, direction="both"),
+        "sweep(Scenario)": saltus.sweep("jump_hz", 1.8, 2.2, 3, base=g, transient=30, keep=4),
+        "continue_orbit(Params)": saltus.continue_orbit("eta", 0.1, 2.1, base=p),
+        "continue_orbit(Scenario)": saltus.continue_orbit("jump_hz", 1.8, 2.2, base=g),
+        "regime_map(Params)": saltus.regime_map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2),
+                                                base=p, transient=20, keep=10),
+        "regime_map(Scenario)": saltus.regime_map(
+            ("jump_hz", 1.8, 2.2, 2), ("structure_damping", 0.01, 0.04, 2), base=g,
+            transient=20, keep=10),
+        "basins(Params)": saltus.basins(p, (-1, 1, 2), (-1, 1, 2), transient=20, keep=10),
+        "basins(Scenario)": saltus.basins(g, (-4, 0, 2), (-0.6, 0, 2), transient=20, keep=10,
+                                          slice=("z1", "w")),
+        "assess": saltus.assess(c, duration_s=4.0, lead_s=1.0),
+        "assess_sweep": saltus.assess_sweep(c, "jump_hz", [1.9, 2.1], duration_s=3.0,
+                                            lead_s=1.0),
+        "crowd.monte_carlo": crowd.monte_carlo(crowd_model, draws=2, seed=1, duration_s=3.0,
+                                               lead_s=1.0),
+    }
+    if TWO_MODES.exists():
+        r["simulate(two modes)"] = saltus.simulate(saltus.Scenario.load(TWO_MODES), periods=2,
+                                                   samples_per_period=4, si=True)
+    return r
+
+
+def test_every_python_column_is_named_and_unitised_by_the_rule(results):
+    checked, wrong = 0, []
+    for call, result in results.items():
+        found = list(tables(result))
+        assert found, call
+        for where, t in found:
+            for col in t.columns:
+                checked += 1
+                want = unit_of(col)
+                if want is None:
+                    wrong.append(f"{call}{where}: {col} is not in docs/conventions.md")
+                elif t.units[col] != want:
+                    wrong.append(f"{call}{where}: {col} in {t.units[col]!r}, the rule says {want!r}")
+    assert not wrong, "\n".join(wrong)
+    assert checked > 400
+
+
+def test_both_models_give_the_same_keys(results):
+    for name in ["simulate", "sweep", "continue_orbit", "regime_map", "basins"]:
+        a, b = results[f"{name}(Params)"], results[f"{name}(Scenario)"]
+        assert set(a) == set(b), name
+        for k in a:
+            assert isinstance(a[k], saltus.Table) == isinstance(b[k], saltus.Table), (name, k)
+
+
+# -- the CLI's CSV files -----------------------------------------------------------------------
+
+# CLI column names that do not follow docs/conventions.md yet, each with the rule's name (the
+# CLI is not renamed here: its goldens and the lead decide). A name listed here that the CLI
+# no longer writes fails the test, so the list shrinks as the CLI follows the rule.
+KNOWN_CLI_EXCEPTIONS = {
+    # simulate, the paper's model: phase text instead of the mode bits, SI lengths in m
+    "phase": "mode",
+    "z_m": "z_mm",
+    "u0_m": "u0_mm",
+    "u1_m": "u1_mm",
+    "force_n": "f_n",
+    # sweep, the paper's model
+    "value": "<param> (eta, ...)",
+    "force_ok": "f_ok",
+    "compression_ok": "z_ok",
+    # sweep, a scenario
+    "jump_hz": "rate_hz",
+    "max_abs_w_mm": "w_absmax_mm",
+    "max_abs_wddot_m_s2": "wddot_absmax_m_s2",
+    # maps
+    "x": "<x_param> (omega, ...)",
+    "y": "<y_param> (eta, ...)",
+    "contact_fraction": "group<k>_contact_ratio",
+    "max_abs_state": "<q>_absmax",
+    "max_abs_rate": "<q>dot_absmax",
+    # basins
+    "iz": "i",
+    "izdot": "j",
+    "ia": "i",
+    "ib": "j",
+    "a": "<state I> (z1, ...)",
+    "b": "<state J> (w, ...)",
+    # continuation
+    "modes": "sequence",
+    # assess time_history.csv
+    "displacement_mm": "w_dyn_mm",
+    "acceleration_m_s2": "wddot_m_s2",
+    "rms_1s_wb_m_s2": "wddot_wb_rms1s_m_s2",
+    "crowd_force_kn": "crowd_force_n (model sign)",
+    # assess --sweep sweep.csv
+    "model_parameter": "param",
+    "model_value": "<param>",
+    "max_rms_1s_m_s2": "wddot_rms1s_max_m_s2",
+    "max_rms_1s_wb_m_s2": "wddot_wb_rms1s_max_m_s2",
+    "max_rms_1s_wk_m_s2": "wddot_wk_rms1s_max_m_s2",
+    "peak_accel_m_s2": "wddot_absmax_m_s2",
+    "peak_accel_pct_g": "wddot_absmax_pct_g",
+    "peak_displacement_mm": "w_dyn_absmax_mm",
+    "vdv_wb": "wddot_wb_vdv_m_s1_75",
+}
+# Patterns of the same: continuation's mu<i>_re (multiplier<i>_re), assess sweep's g<k>_dlf<n>
+# (group<k>_dlf<n>).
+KNOWN_CLI_PATTERNS = {
+    r"mu[1-9][0-9]*_(re|im|abs)": "multiplier<i>_re, _im, _abs",
+    r"g[1-9][0-9]*_(dlf|drop_out)[1-9][0-9]*": "group<k>_dlf<n>, group<k>_drop_out<n>",
+}
+
+
+def known_exception(name: str) -> bool:
+    return name in KNOWN_CLI_EXCEPTIONS or any(re.fullmatch(p, name) for p in KNOWN_CLI_PATTERNS)
+
+
+def header(path):
+    with open(path, newline="") as f:
+        return next(csv.reader(f))
+
+
+@pytest.fixture(scope="module")
+def cli_csvs(cli, tmp_path_factory):
+    """The header of every CSV the CLI writes, by the Python result that holds the same data:
+    ``{kind: (header, python_columns)}``."""
+    d = tmp_path_factory.mktemp("csv")
+    g, c = str(GRANDSTAND), str(CONCERT)
+    runs = {
+        "samples(Params)": ["simulate", "--eta", 1.8, "--periods", 2, "--si", "--out", "{}"],
+        "events(Params)": ["simulate", "--eta", 1.8, "--periods", 2, "--events", "{}"],
+        "samples(Scenario)": ["simulate", "--scenario", g, "--periods", 2, "--out", "{}"],
+        "samples(Scenario, si)": ["simulate", "--scenario", g, "--periods", 2, "--si",
+                                  "--out", "{}"],
+        "events(Scenario)": ["simulate", "--scenario", g, "--periods", 2, "--events", "{}"],
+        "events(Scenario, si)": ["simulate", "--scenario", g, "--periods", 2, "--si",
+                                 "--events", "{}"],
+        "sweep(Params)": ["sweep", "--param", "eta", "--from", 1, "--to", 2, "--steps", 3,
+                          "--keep", 2, "--out", "{}"],
+        "sweep(Scenario)": ["sweep", "--scenario", g, "--param", "jump_hz", "--from", 1.8,
+                            "--to", 2.2, "--steps", 2, "--keep", 2, "--transient", 10,
+                            "--out", "{}"],
+        "map(Params)": ["map", "--x", "omega:0.5:1.5:2", "--y", "eta:0:3:2", "--transient", 10,
+                        "--keep", 10, "--out", "{}"],
+        "map(Scenario)": ["map", "--scenario", g, "--x", "jump_hz:1.8:2.2:2", "--y",
+                          "structure_damping:0.01:0.04:2", "--transient", 10, "--keep", 10,
+                          "--out", "{}"],
+        "basins(Params)": ["basins", "--eta", 2.2, "--z=-1:1:2", "--zdot=-1:1:2",
+                           "--transient", 10, "--keep", 10, "--out", "{}"],
+        "basins(Scenario)": ["basins", "--scenario", g, "--slice", "z1,w", "--i-range=-4:0:2",
+                             "--j-range=-0.6:0:2", "--transient", 10, "--keep", 10,
+                             "--out", "{}"],
+        "continuation(Params)": ["continue", "--param", "eta", "--from", 0.1, "--to", 2.1,
+                                 "--out", "{}"],
+        "continuation(Scenario)": ["continue", "--scenario", g, "--param", "jump_hz", "--from",
+                                   1.8, "--to", 2.2, "--out", "{}"],
+    }
+    out = {}
+    for i, (kind, args) in enumerate(runs.items()):
+        path = d / f"{i}.csv"
+        cli([str(path) if a == "{}" else a for a in args])
+        out[kind] = header(path)
+    cli(["assess", c, "--duration-s", 4, "--out", d / "assess"])
+    out["histories"] = header(d / "assess" / "time_history.csv")
+    cli(["assess", c, "--duration-s", 3, "--sweep", "jump_hz:1.9:2.1:2", "--out", d / "sweep"])
+    out["assess_sweep"] = header(d / "sweep" / "sweep.csv")
+    return out
+
+
+def test_every_cli_column_follows_the_rule_or_is_a_known_exception(cli_csvs):
+    wrong = []
+    seen = set()
+    for kind, cols in cli_csvs.items():
+        for col in cols:
+            seen.add(col)
+            if unit_of(col) is None and not known_exception(col):
+                wrong.append(f"{kind}: {col}")
+    assert not wrong, "CLI columns outside docs/conventions.md:\n" + "\n".join(wrong)
+    stale = [n for n in KNOWN_CLI_EXCEPTIONS if n not in seen]
+    assert not stale, f"known exceptions the CLI no longer writes (remove them): {stale}"
+    for p in KNOWN_CLI_PATTERNS:
+        assert any(re.fullmatch(p, c) for c in seen), p
+
+
+def python_columns(results, kind):
+    """The columns of the Python table(s) that hold what the CLI's CSV ``kind`` holds."""
+    def cols(*ts):
+        return {c for t in ts for c in t.columns}
+
+    r = results
+    return {
+        "samples(Params)": lambda: cols(r["simulate(Params)"]["samples"]),
+        "events(Params)": lambda: cols(r["simulate(Params)"]["events"]),
+        "samples(Scenario)": lambda: cols(r["simulate(Scenario)"]["samples"]),
+        "samples(Scenario, si)": lambda: cols(r["simulate(Scenario)"]["samples"]),
+        "events(Scenario)": lambda: cols(r["simulate(Scenario)"]["events"]),
+        "events(Scenario, si)": lambda: cols(r["simulate(Scenario)"]["events"]),
+        "sweep(Params)": lambda: cols(r["sweep(Params)"]["up"], r["sweep(Params)"]["poincare"]),
+        "sweep(Scenario)": lambda: cols(r["sweep(Scenario)"]["up"],
+                                        r["sweep(Scenario)"]["poincare"]),
+        "map(Params)": lambda: cols(r["regime_map(Params)"]["cells"]),
+        "map(Scenario)": lambda: cols(r["regime_map(Scenario)"]["cells"]),
+        "basins(Params)": lambda: cols(r["basins(Params)"]["cells"]),
+        "basins(Scenario)": lambda: cols(r["basins(Scenario)"]["cells"]),
+        "continuation(Params)": lambda: cols(r["continue_orbit(Params)"]["points"]),
+        "continuation(Scenario)": lambda: cols(r["continue_orbit(Scenario)"]["points"]),
+        "histories": lambda: cols(r["assess"]["histories"]),
+        "assess_sweep": lambda: cols(r["assess_sweep"]["points"]),
+    }[kind]()
+
+
+def test_the_cli_and_python_name_a_quantity_alike(cli_csvs, results):
+    missing = []
+    for kind, cols in cli_csvs.items():
+        mine = python_columns(results, kind)
+        for col in cols:
+            if not known_exception(col) and col not in mine:
+                missing.append(f"{kind}: the CLI's {col} is not a Python column")
+    assert not missing, "\n".join(missing)
