@@ -2,8 +2,11 @@
 //!
 //! A thin layer over the library crate `saltus`: every function validates its arguments with
 //! the library's own checks (so the messages are the CLI's), releases the GIL for the
-//! computation, and returns plain Python data: numpy arrays for anything with one row per
-//! sample, point or cell, dicts for summaries. The Python-facing documentation is in
+//! computation, and returns plain Python data: a `saltus.Table` (`python/saltus/_table.py`: one
+//! 1-D numpy array per named column, with its unit) for anything with one row per sample,
+//! event, period, point or cell, built here column by column ([`Tab`]); dicts for summaries.
+//! Names and units follow docs/conventions.md. Each function's doc comment is its Python
+//! docstring (`help()`), with `text_signature` for `inspect.signature`; the stubs are
 //! `python/saltus/_saltus.pyi`.
 //!
 //! Two models are accepted wherever a `model` or `base` is asked for: [`Params`] (the paper's
