@@ -375,8 +375,6 @@ fn multiplier_cols(t: &Tab<'_>, rows: &[Vec<Complex64>], d: usize) -> PyResult<(
 // Models
 // ---------------------------------------------------------------------------------------------
 
-/// Params(gamma=0.1, omega=0.9, eta=1.0)
-///
 /// The paper's model: a person, a mass-spring-damper of damping ratio ``gamma``, on a floor
 /// moving as ``u0 = eta cos(Omega tau)``, ``z'' + 2 gamma z' + z = eta Omega^2 cos(Omega tau)``
 /// in contact (``h = -z - 2 gamma z' >= 0``), free flight otherwise (docs/model.md).
