@@ -158,3 +158,71 @@ fn zone_and_point_accelerations_are_the_oracles_sum_of_psi_w_ddot() {
         assert!(max <= 1.05 * pk, "point {i}: {max} far above sampled {pk}");
     }
 }
+
+/// A crowd of 20 individually different people (`[[crowd]]`: more than the one-mode engine's
+/// 16 groups, so the crowd engine runs it) on one mode, against the oracle over 30 periods: the
+/// stroboscopic points and the event sequence.
+#[test]
+fn a_crowd_of_twenty_individuals_agrees_with_the_oracle() {
+    let text = "\
+rate_hz = 2.0
+[structure]
+natural_hz = 6.0
+damping_ratio = 0.02
+modal_mass_kg = 60000.0
+[[crowd]]
+people = 150
+individuals = 20
+seed = 11
+mass_kg = { mean = 80.0, sd = 10.0, low = 50.0 }
+natural_hz = { mean = 3.0, sd = 0.2 }
+damping_ratio = { mean = 0.1, sd = 0.02, low = 0.05 }
+amplitude_bw = { mean = 2.0, sd = 0.1 }
+phase_deg = { mean = 0.0, sd = 15.0 }
+[run]
+transient = 20
+periods = 30
+samples_per_period = 0
+";
+    let sc = Scenario::parse(text, "crowd.toml").unwrap();
+    assert_eq!(sc.input.groups.len(), 20);
+    assert!(
+        sc.modes.is_some(),
+        "more than 16 individuals: the crowd engine"
+    );
+    let config = sc.run.config();
+    let r = saltus::engineering::modes::simulate(&sc, &config).unwrap();
+    let model = oracle_model(&sc);
+    let period = sc.common_period().unwrap();
+    let total = (config.transient + config.periods) as usize;
+    let o = stroboscopic(&model, &sc.initial, 0.0, period, total, TIGHT).unwrap();
+    let kept = &o.points[config.transient as usize..];
+    assert_eq!(r.poincare.len(), 30);
+    let mut worst = 0.0f64;
+    for (a, b) in r.poincare.iter().zip(kept) {
+        for (x, y) in a.iter().zip(b) {
+            worst = worst.max((x - y).abs() / y.abs().max(1.0));
+        }
+    }
+    eprintln!("crowd of 20: worst stroboscopic difference {worst:.3e}");
+    assert!(worst < 1e-9, "stroboscopic points differ by {worst:e}");
+    let t0 = config.transient as f64 * period;
+    let oracle_events: Vec<&(f64, usize, bool)> = o.events.iter().filter(|e| e.0 > t0).collect();
+    assert_eq!(r.events.len(), oracle_events.len());
+    assert!(
+        r.events.len() >= 20 * 30,
+        "everyone jumps: {} events",
+        r.events.len()
+    );
+    let mut worst_t = 0.0f64;
+    for (a, b) in r.events.iter().zip(&oracle_events) {
+        assert_eq!(a.group, b.1);
+        assert_eq!(a.kind == saltus::engine::events::EventKind::TakeOff, b.2);
+        worst_t = worst_t.max((a.tau - b.0).abs());
+    }
+    eprintln!(
+        "crowd of 20: {} events, worst time difference {worst_t:.3e}",
+        r.events.len()
+    );
+    assert!(worst_t < 1e-9);
+}

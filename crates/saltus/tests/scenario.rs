@@ -432,11 +432,14 @@ fn toml_errors_name_the_key_and_the_line() {
     // Syntax error.
     let m = message(&replace_line(4, "damping_ratio = = 0.02"));
     assert!(m.contains("line 4"), "{m}");
-    // No groups at all.
+    // No people at all (neither groups nor a crowd).
     let m = message(
         "rate_hz = 2.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.02\nmodal_mass_kg = 1.0\n",
     );
-    assert_eq!(m, "missing field `groups` (line 1, column 1)");
+    assert_eq!(
+        m,
+        "the scenario has no people: give [[groups]] or [[crowd]]"
+    );
 }
 
 #[test]

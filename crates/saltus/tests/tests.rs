@@ -12,6 +12,7 @@ mod coupled_invariants;
 mod coupled_oracle_selftest;
 mod coupled_robustness;
 mod crisis;
+mod crowds;
 mod flow_closed_form;
 mod generic_maps;
 mod generic_orbits;

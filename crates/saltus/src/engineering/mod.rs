@@ -5,6 +5,7 @@
 //! |---|---|
 //! | [`units`] | seconds, metres, newtons: the SI scale of a model (`SiScale`, `Units`) |
 //! | [`scenario`] | scenario files in SI units, turned into the coupled model |
+//! | [`crowd`] | crowds of individuals: distributions and a seed, expanded into people |
 //! | [`typical`] | the literature's typical values, and the warnings for values outside them |
 //! | [`jumping`] | jumping load factors (DLFs), the half-sine closed form, drop-out, calibration |
 //! | [`vibration`] | serviceability: Wb/Wk weighting, running RMS, VDV, peaks |
@@ -16,6 +17,7 @@
 //! layering test, `tests/layers.rs`).
 
 pub mod assess;
+pub mod crowd;
 pub mod identity;
 pub mod jumping;
 pub mod modes;

@@ -80,7 +80,13 @@ struct FileScenario {
     #[serde(default)]
     gravity_m_s2: Option<Spanned<f64>>,
     structure: FileStructure,
-    groups: Spanned<Vec<FileGroup>>,
+    /// `[[groups]]`: groups of people, each moving as one.
+    #[serde(default)]
+    groups: Option<Spanned<Vec<FileGroup>>>,
+    /// `[[crowd]]`: crowds of individuals described by distributions
+    /// ([`crate::engineering::crowd`]), expanded after the groups.
+    #[serde(default)]
+    crowd: Option<Spanned<Vec<FileCrowd>>>,
     /// Extra points where vibration is assessed (several modes only).
     #[serde(default)]
     points: Option<Spanned<Vec<FilePoint>>>,
@@ -166,6 +172,43 @@ struct FileGroup {
     /// The jump named by its target: the actuator is calibrated on a rigid floor on load.
     #[serde(default)]
     jump: Option<Spanned<FileJump>>,
+}
+
+/// One `[[crowd]]` table: how many people, which share jumps, and the distribution of each
+/// person's values (a number, `{ mean, sd, low?, high? }` or `{ low, high }`), expanded from
+/// `seed` into `individuals` groups ([`crate::engineering::crowd`]).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileCrowd {
+    #[serde(default)]
+    name: Option<String>,
+    people: Spanned<i64>,
+    #[serde(default)]
+    individuals: Option<Spanned<i64>>,
+    #[serde(default)]
+    active_share: Option<Spanned<f64>>,
+    #[serde(default)]
+    seed: Option<Spanned<i64>>,
+    #[serde(default)]
+    mass_kg: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    natural_hz: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    damping_ratio: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    rate_hz: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    amplitude_bw: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    phase_deg: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    passive_natural_hz: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    passive_damping_ratio: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    mode_shape: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    zone: Option<Spanned<String>>,
 }
 
 /// `jump = { rate_hz = 2.0, contact_ratio = 0.33 }`: exactly one target.
@@ -315,6 +358,9 @@ pub struct SiGroup {
     pub actuator: Vec<(u32, f64, f64)>,
     /// The calibration of a jump named by its target (`jump = {...}`), if the file gave one.
     pub jump: Option<JumpCalibration>,
+    /// The `[[crowd]]` (1-based) this group is an individual of, if it is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crowd: Option<u32>,
 }
 
 /// How a group's `jump = {...}` was met: the actuator found by [`crate::engineering::jumping::calibrate`]
@@ -783,7 +829,8 @@ impl Scenario {
                     Vec::new()
                 },
             },
-            groups: Spanned::new(
+            crowd: None,
+            groups: Some(Spanned::new(
                 0..0,
                 vec![FileGroup {
                     name: None,
@@ -806,7 +853,7 @@ impl Scenario {
                     },
                     jump: None,
                 }],
-            ),
+            )),
             points: None,
             initial: None,
             run: None,
@@ -1213,16 +1260,26 @@ impl Scenario {
         crate::engineering::typical::warnings(&self.input)
     }
 
-    /// The coupled model of this scenario (one structural mode): `Err` for a scenario with
-    /// several modes, which only the series engine solves ([`Scenario::crowd_system`]).
+    /// The coupled model of this scenario (one structural mode, at most 16 groups): `Err` for a
+    /// scenario with several modes or more groups, which only the crowd engine solves
+    /// ([`Scenario::crowd_system`]).
     pub fn model(&self) -> Result<JumperStructure> {
         if let Some(ms) = &self.modes {
+            let what = if ms.mode_count() > 1 {
+                format!(
+                    "{} structural modes: this command runs on the one-mode engine and does not take several modes yet",
+                    ms.mode_count()
+                )
+            } else {
+                format!(
+                    "{} groups and crowd individuals: this command runs on the one-mode engine and does not take more than {} yet",
+                    self.input.groups.len(),
+                    crate::engine::system::MAX_SURFACES
+                )
+            };
             return Err(Error::Scenario {
                 file: self.file.clone(),
-                message: format!(
-                    "{} structural modes: this command runs on the one-mode engine and does not take several modes yet (simulate and assess do)",
-                    ms.mode_count()
-                ),
+                message: format!("{what} (simulate and assess do)"),
             });
         }
         // Each group's rate as a multiple of the scenario's: where some actuator harmonic is
@@ -1324,7 +1381,7 @@ impl Scenario {
 /// Checks every key of the file and builds the scenario: the SI values first (the structure,
 /// each group, the shaker), then the non-dimensional values each checked against the model's
 /// range, then the initial state and the run.
-fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
+fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
     let g = ctx.or(
         "gravity_m_s2",
         &raw.gravity_m_s2,
@@ -1341,18 +1398,43 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
         (m1.f, m1.zeta, m1.big_m)
     };
 
-    let groups = raw.groups.get_ref();
-    if groups.is_empty() || groups.len() > crate::engine::system::MAX_SURFACES {
+    // The groups of the file, then every crowd's individuals.
+    let (mut all, groups_span) = match raw.groups.take() {
+        Some(g) => {
+            let span = g.span();
+            (g.into_inner(), span)
+        }
+        None => (Vec::new(), 0..0),
+    };
+    let explicit = all.len();
+    let mut crowd_of: Vec<Option<u32>> = vec![None; explicit];
+    if let Some(crowds) = &raw.crowd {
+        for (c, cr) in crowds.get_ref().iter().enumerate() {
+            let people = expand_crowd(ctx, c, cr)?;
+            crowd_of.extend(std::iter::repeat_n(Some(c as u32 + 1), people.len()));
+            all.extend(people);
+        }
+    }
+    let groups = &all[..];
+    if groups.is_empty() {
+        return Err(
+            ctx.error("the scenario has no people: give [[groups]] or [[crowd]]".to_string())
+        );
+    }
+    if groups.len() > crate::engineering::crowd::MAX_INDIVIDUALS {
         return Err(ctx.bad(
             "groups",
-            format!("[{} groups]", groups.len()),
-            &raw.groups.span(),
+            format!("[{} groups and individuals]", groups.len()),
+            &groups_span,
             &format!(
-                "there must be 1 to {} groups",
-                crate::engine::system::MAX_SURFACES
+                "there must be at most {} groups and crowd individuals in all",
+                crate::engineering::crowd::MAX_INDIVIDUALS
             ),
         ));
     }
+    // More groups than the one-mode engine takes: the crowd engine solves them, as it solves
+    // several modes.
+    let series = m > 1 || groups.len() > crate::engine::system::MAX_SURFACES;
 
     // Each group's mode-shape values, one per mode, and the zone it names.
     let shapes = groups
@@ -1369,6 +1451,7 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
     for (k, gr) in groups.iter().enumerate() {
         let (mut sg, bws, jump) = si_group(ctx, k, gr, rate, g, shapes[k].phi[0])?;
         sg.zone = shapes[k].zone.clone();
+        sg.crowd = crowd_of[k];
         jumps.push(jump);
         actuator_bw.push(bws);
         si_groups.push(sg);
@@ -1423,7 +1506,7 @@ fn build(ctx: &Ctx<'_>, raw: FileScenario) -> Result<Scenario> {
             .map(|s| (s.people, s.mass_kg))
             .collect::<Vec<_>>(),
     );
-    let modes = if m > 1 {
+    let modes = if series {
         Some(modal_structure(
             ctx,
             &layout,
@@ -1787,6 +1870,162 @@ fn group_shape(ctx: &Ctx<'_>, k: usize, gr: &FileGroup, layout: &Layout) -> Resu
     }
 }
 
+/// The individuals of `[[crowd]]` number `c` (0-based) as groups of the file (the
+/// distributions drawn by [`crate::engineering::crowd::expand`]): each value blamed, in an
+/// error, on the crowd's key that gave it.
+fn expand_crowd(ctx: &Ctx<'_>, c: usize, cr: &FileCrowd) -> Result<Vec<FileGroup>> {
+    use crate::engineering::crowd::{
+        CrowdSpec, Dist, MAX_INDIVIDUALS, expand, parse_dist, range_of,
+    };
+    let key = |f: &str| format!("crowd[{}].{f}", c + 1);
+    let people_span = cr.people.span();
+    let people = ctx.int(&key("people"), &cr.people, 1, i64::from(u32::MAX))? as u64;
+    let individuals = match &cr.individuals {
+        Some(n) => ctx.int(
+            &key("individuals"),
+            n,
+            1,
+            people.min(MAX_INDIVIDUALS as u64) as i64,
+        )? as u64,
+        None if people as usize > MAX_INDIVIDUALS => {
+            return Err(ctx.bad(
+                &key("people"),
+                people,
+                &people_span,
+                &format!(
+                    "is more than {MAX_INDIVIDUALS} individuals: give individuals = N (each standing for people / N)"
+                ),
+            ));
+        }
+        None => people,
+    };
+    let active_share = match &cr.active_share {
+        Some(a) => ctx.num(
+            &key("active_share"),
+            a,
+            |x| (0.0..=1.0).contains(&x),
+            "must lie in [0, 1]",
+        )?,
+        None => 1.0,
+    };
+    let seed = match &cr.seed {
+        Some(sd) => ctx.int(&key("seed"), sd, 0, i64::MAX)? as u64,
+        None => 0,
+    };
+    // Each distribution, checked against its key's range; where the file does not give a key,
+    // its default (and the crowd's `people` to blame).
+    let dist = |name: &str,
+                v: Option<&Spanned<toml::Value>>,
+                default: Option<f64>|
+     -> Result<(Dist, Range<usize>)> {
+        let Some(v) = v else {
+            return match default {
+                Some(x) => Ok((Dist::Fixed(x), people_span.clone())),
+                None => Err(ctx.error(format!(
+                    "crowd[{}]: needs {name} (some of its people jump){}",
+                    c + 1,
+                    ctx.at(&people_span)
+                ))),
+            };
+        };
+        let d = parse_dist(v.get_ref())
+            .and_then(|d| d.check(range_of(name)).map(|()| d))
+            .map_err(|e| ctx.bad(&key(name), v.get_ref(), &v.span(), &e))?;
+        Ok((d, v.span()))
+    };
+    let active = (active_share * individuals as f64).round() as u64;
+    // The active people's keys are needed only where someone is active.
+    let if_passive = |x: f64| (active == 0).then_some(x);
+    let (mass_kg, mass_span) = dist("mass_kg", cr.mass_kg.as_ref(), Some(80.0))?;
+    let (natural_hz, f_span) = dist("natural_hz", cr.natural_hz.as_ref(), if_passive(3.0))?;
+    let (damping_ratio, d_span) =
+        dist("damping_ratio", cr.damping_ratio.as_ref(), if_passive(0.1))?;
+    let (rate_hz, r_span) = match &cr.rate_hz {
+        Some(v) => {
+            let (d, span) = dist("rate_hz", Some(v), None)?;
+            (Some(d), span)
+        }
+        None => (None, people_span.clone()),
+    };
+    let (amplitude_bw, a_span) = dist("amplitude_bw", cr.amplitude_bw.as_ref(), if_passive(0.0))?;
+    let (phase_deg, p_span) = dist("phase_deg", cr.phase_deg.as_ref(), Some(0.0))?;
+    // The passive crowd of the UK guidance (docs/model.md, "Typical values"): 5 Hz, 0.40.
+    let (passive_natural_hz, pf_span) = dist(
+        "passive_natural_hz",
+        cr.passive_natural_hz.as_ref(),
+        Some(5.0),
+    )?;
+    let (passive_damping_ratio, pd_span) = dist(
+        "passive_damping_ratio",
+        cr.passive_damping_ratio.as_ref(),
+        Some(0.4),
+    )?;
+    let spec = CrowdSpec {
+        people,
+        individuals,
+        active_share,
+        seed,
+        mass_kg,
+        natural_hz,
+        damping_ratio,
+        rate_hz,
+        amplitude_bw,
+        phase_deg,
+        passive_natural_hz,
+        passive_damping_ratio,
+    };
+    let drawn = expand(&spec).map_err(|(name, e)| {
+        let span = match name {
+            "mass_kg" => &mass_span,
+            "natural_hz" => &f_span,
+            "damping_ratio" => &d_span,
+            "rate_hz" => &r_span,
+            "amplitude_bw" => &a_span,
+            "phase_deg" => &p_span,
+            "passive_natural_hz" => &pf_span,
+            _ => &pd_span,
+        };
+        ctx.error(format!("{}: {e}{}", key(name), ctx.at(span)))
+    })?;
+    let label = cr
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("crowd {}", c + 1));
+    Ok(drawn
+        .into_iter()
+        .enumerate()
+        .map(|(i, ind)| {
+            let active = ind.active;
+            let (f_span, d_span) = if active {
+                (f_span.clone(), d_span.clone())
+            } else {
+                (pf_span.clone(), pd_span.clone())
+            };
+            FileGroup {
+                name: Some(format!("{label} #{}", i + 1)),
+                people: Spanned::new(people_span.clone(), ind.people as i64),
+                mass_kg: Some(Spanned::new(mass_span.clone(), ind.mass_kg)),
+                natural_hz: Spanned::new(f_span, ind.natural_hz),
+                damping_ratio: Spanned::new(d_span, ind.damping_ratio),
+                mode_shape: cr.mode_shape.clone(),
+                zone: cr.zone.clone(),
+                rate_hz: ind.rate_hz.map(|r| Spanned::new(r_span.clone(), r)),
+                actuator: if active && ind.amplitude_bw > 0.0 {
+                    vec![FileActuator {
+                        n: Spanned::new(a_span.clone(), 1),
+                        amplitude_bw: Some(Spanned::new(a_span.clone(), ind.amplitude_bw)),
+                        amplitude_n: None,
+                        phase_deg: Some(Spanned::new(p_span.clone(), ind.phase_deg)),
+                    }]
+                } else {
+                    Vec::new()
+                },
+                jump: None,
+            }
+        })
+        .collect())
+}
+
 /// The error for a `mode_shape` of the wrong type, worded as toml words its own.
 fn shape_type(ctx: &Ctx<'_>, key: &str, v: &toml::Value, span: &Range<usize>) -> Error {
     let (line, column) = line_column(ctx.text, span.start);
@@ -2077,6 +2316,7 @@ fn si_group(
         rate_hz: own_rate,
         actuator,
         jump: None,
+        crowd: None,
     };
     Ok((group, bws, jump))
 }

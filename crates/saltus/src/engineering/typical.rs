@@ -126,8 +126,19 @@ pub fn warnings(input: &SiInput) -> Vec<String> {
         fraction(input.structure_damping),
     ));
     let mut crowd_kg = 0.0;
+    // A crowd's individuals: the first warning of each kind, with how many individuals share it.
+    let mut from_crowds: Vec<(String, String, usize)> = Vec::new();
     for (k, g) in input.groups.iter().enumerate() {
-        let key = |f: &str| format!("groups[{}].{f}", k + 1);
+        // A crowd's passive individuals drew their legs from its `passive_*` keys.
+        let passive = g.crowd.is_some() && g.actuator.is_empty();
+        let key = |f: &str| match g.crowd {
+            Some(c) if passive && (f == "natural_hz" || f == "damping_ratio") => {
+                format!("crowd[{c}].passive_{f}")
+            }
+            Some(c) => format!("crowd[{c}].{f}"),
+            None => format!("groups[{}].{f}", k + 1),
+        };
+        let before = out.len();
         out.extend(PERSON_HZ.check(&key("natural_hz"), g.natural_hz, radians(g.natural_hz)));
         out.extend(PERSON_DAMPING.check(
             &key("damping_ratio"),
@@ -152,6 +163,23 @@ pub fn warnings(input: &SiInput) -> Vec<String> {
             out.extend(JUMP_HZ.check(&rate_key, g.rate_hz, radians(g.rate_hz)));
         }
         crowd_kg += f64::from(g.people) * g.mass_kg;
+        if g.crowd.is_some() {
+            for w in out.drain(before..) {
+                // The key and the quantity: the text before " = ".
+                let kind = w.split(" = ").next().unwrap_or("").to_string();
+                match from_crowds.iter_mut().find(|(k, _, _)| *k == kind) {
+                    Some(e) => e.2 += 1,
+                    None => from_crowds.push((kind, w, 1)),
+                }
+            }
+        }
+    }
+    for (_, w, n) in from_crowds {
+        out.push(if n > 1 {
+            format!("{w} (the first of {n} individuals outside the range)")
+        } else {
+            w
+        });
     }
     // Three decimals: the ratio is derived, not typed.
     let ratio = (crowd_kg / input.modal_mass_kg * 1000.0).round() / 1000.0;

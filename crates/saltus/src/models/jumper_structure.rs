@@ -78,7 +78,8 @@ pub struct CoupledParams {
     pub omega: f64,
     /// The structure.
     pub structure: Structure,
-    /// The groups of people (at least one, at most [`crate::engine::system::MAX_SURFACES`]).
+    /// The groups of people (at least one; [`JumperStructure`] takes at most
+    /// [`crate::engine::system::MAX_SURFACES`], the crowd engine any number).
     pub groups: Vec<Group>,
     /// The shaker or prescribed load `p(tau)` on the structure, in units of `M g`.
     pub shaker: Vec<Harmonic>,
@@ -147,11 +148,13 @@ impl CoupledParams {
             (0.0..=1e3).contains(&s.zeta),
             "must lie in [0, 1e3]",
         )?;
-        if self.groups.is_empty() || self.groups.len() > crate::engine::system::MAX_SURFACES {
+        // Any number of groups: the one-mode engine ([`JumperStructure`]) takes at most
+        // [`crate::engine::system::MAX_SURFACES`], the crowd engine ([`crate::series`]) more.
+        if self.groups.is_empty() {
             return Err(bad(
                 "groups".into(),
-                self.groups.len() as f64,
-                "there must be 1 to 16 groups",
+                0.0,
+                "there must be at least one group",
             ));
         }
         for (k, g) in self.groups.iter().enumerate() {
@@ -262,6 +265,13 @@ impl JumperStructure {
     /// periodic analyses refuse it ([`crate::Error::NoCommonPeriod`]).
     pub fn with_rates(params: CoupledParams, rates: Vec<f64>) -> Result<Self> {
         params.validate()?;
+        if params.groups.len() > crate::engine::system::MAX_SURFACES {
+            return Err(bad(
+                "groups".into(),
+                params.groups.len() as f64,
+                "the one-mode engine takes 1 to 16 groups (more: the crowd engine, saltus::series)",
+            ));
+        }
         if rates.len() != params.groups.len() {
             return Err(bad(
                 "rates".into(),
