@@ -81,7 +81,17 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
     }
     match swept {
         None => {
-            let a = assess(&sc, &opts)?;
+            let a = match assess(&sc, &opts) {
+                // Where the one-mode engine cannot decompose a contact set, the crowd engine
+                // (no decomposition, no such case) assesses the same scenario.
+                Err(saltus::Error::UnsolvableMode { reason, .. }) => {
+                    eprintln!(
+                        "saltus: warning: the one-mode engine cannot solve a contact set of this crowd ({reason}); it was assessed on the crowd engine"
+                    );
+                    return assess_modes(&sc.on_crowd_engine(), &opts, args, false, &mut o);
+                }
+                other => other?,
+            };
             // The scenario's warnings are printed on load; the assessment's own here.
             for w in a.warnings.iter().skip(sc.warnings().len()) {
                 eprintln!("saltus: warning: {w}");

@@ -26,7 +26,7 @@ use crate::cli::SimulateArgs;
 use crate::output::{Format, check_distinct, check_target};
 use anyhow::{Result, bail};
 use clap::Args;
-use saltus::analysis::simulate::{HybridRun, HybridSummary, run};
+use saltus::analysis::simulate::{HybridRun, HybridSummary};
 use saltus::engineering::scenario::{OneGroup, Scenario};
 use saltus::table::run_metadata;
 use serde::Serialize;
@@ -230,11 +230,12 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     if let Some(s) = a.samples {
         config.samples_per_period = s;
     }
-    // Several structural modes run on the series engine; one mode on the one-mode engine.
-    let r = match &sc.modes {
-        None => run(&sc.model()?, 0.0, &sc.initial, &config)?,
-        Some(_) => saltus::engineering::modes::simulate(&sc, &config)?,
-    };
+    // The engine that solves it (one mode and at most 16 groups: the one-mode engine; else, or
+    // where that cannot decompose a contact set, the crowd engine).
+    let (r, notice) = sc.simulate(&config)?;
+    if let Some(n) = notice {
+        eprintln!("saltus: warning: {n}");
+    }
     let si = a.si.then_some(&sc.si);
     // Both outputs written in full, then both put in place.
     let mut outputs = Vec::new();

@@ -309,3 +309,86 @@ amplitude_bw = 1.0
     assert!(w[0].starts_with("crowd[1].mass_kg = "), "{}", w[0]);
     assert!(w[0].contains("the first of 50 individuals"), "{}", w[0]);
 }
+
+/// The crowds that the one-mode engine could not solve: seven groups with legs of 2.06 -
+/// 3.51 Hz and actuators of 3 body weights at 2.5 Hz on a 5 Hz, 2 % mode of 60 t (solved by
+/// both engines, which agree), and 16 undamped groups (whose contact sets made the one-mode
+/// engine's SVD panic on a NaN singular value: now solved, and agreeing with the crowd engine;
+/// a contact set the one-mode engine cannot decompose runs on the crowd engine instead).
+#[test]
+fn crowds_the_one_mode_engine_cannot_solve_are_solved() {
+    let mut seven = String::from(
+        "rate_hz = 2.5\n[structure]\nnatural_hz = 5.0\ndamping_ratio = 0.02\nmodal_mass_kg = 60000.0\n",
+    );
+    for f in [2.06, 2.30, 2.55, 2.79, 3.03, 3.27, 3.51] {
+        seven += &format!(
+            "[[groups]]\npeople = 10\nnatural_hz = {f}\ndamping_ratio = 0.1\n[[groups.actuator]]\nn = 1\namplitude_bw = 3.0\n"
+        );
+    }
+    let s = Scenario::parse(&seven, "seven.toml").unwrap();
+    let config = RunConfig {
+        transient: 0,
+        periods: 20,
+        samples_per_period: 0,
+        ..s.run.config()
+    };
+    let (a, notice) = s.simulate(&config).unwrap();
+    assert!(notice.is_none());
+    let (b, _) = s.on_crowd_engine().simulate(&config).unwrap();
+    assert!(s.on_crowd_engine().modes.is_some());
+    assert_eq!(a.events.len(), b.events.len());
+    assert!(a.events.len() >= 7 * 20, "{} events", a.events.len());
+    // Over the first periods from rest (3-body-weight actuators near the structure's
+    // resonance: the motion is sensitive, and rounding differences grow after that).
+    for (n, (x, y)) in a.poincare.iter().zip(&b.poincare).enumerate() {
+        eprintln!(
+            "seven groups, period {}: one-mode against crowd engine {:.3e}",
+            n + 1,
+            worst(x, y)
+        );
+    }
+    let w = a.poincare[..5]
+        .iter()
+        .zip(&b.poincare)
+        .map(|(x, y)| worst(x, y))
+        .fold(0.0, f64::max);
+    assert!(w < 1e-11, "{w:e}");
+
+    let mut sixteen = String::from(
+        "rate_hz = 2.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.02\nmodal_mass_kg = 60000.0\n",
+    );
+    for k in 0..16 {
+        sixteen += &format!(
+            "[[groups]]\npeople = 25\nnatural_hz = {:.2}\ndamping_ratio = 0.0\n[[groups.actuator]]\nn = 1\namplitude_bw = 2.5\nphase_deg = {}\n",
+            2.5 + 0.1 * k as f64,
+            22.5 * k as f64
+        );
+    }
+    let s = Scenario::parse(&sixteen, "sixteen.toml").unwrap();
+    let config = RunConfig {
+        transient: 20,
+        periods: 50,
+        samples_per_period: 0,
+        ..s.run.config()
+    };
+    let (r, notice) = s.simulate(&config).unwrap();
+    assert!(r.events.len() >= 16 * 20, "{} events", r.events.len());
+    assert!(r.poincare.iter().flatten().all(|x| x.is_finite()));
+    eprintln!("sixteen undamped groups: {notice:?}");
+    // Whichever engine ran it, the crowd engine agrees over the first periods from rest (the
+    // undamped crowd is sensitive: rounding differences grow later).
+    let first = RunConfig {
+        transient: 0,
+        periods: 5,
+        ..config
+    };
+    let (r, _) = s.simulate(&first).unwrap();
+    let (c, _) = s.on_crowd_engine().simulate(&first).unwrap();
+    let w = r.poincare[..5]
+        .iter()
+        .zip(&c.poincare)
+        .map(|(x, y)| worst(x, y))
+        .fold(0.0, f64::max);
+    eprintln!("sixteen undamped groups: one-mode against crowd engine {w:.3e}");
+    assert!(w < 1e-9, "{w:e}");
+}

@@ -163,14 +163,32 @@ fn frob(m: &DMatrix<f64>) -> f64 {
 /// vectors), if the `m` smallest singular values are negligible against the largest.
 fn null_space(p: &DMatrix<f64>, m: usize, rel: f64) -> Option<DMatrix<f64>> {
     let n = p.nrows();
-    let svd = SVD::try_new(p.clone(), false, true, f64::EPSILON, 10_000)?;
-    let vt = svd.v_t?;
-    let s = &svd.singular_values;
-    let top = s[0].max(f64::MIN_POSITIVE);
-    if s[n - m] > rel * top {
+    // A power of a near-defective cluster can overflow: a matrix with a non-finite entry is no
+    // null space here (the caller says it cannot solve the mode; the crowd engine, which has no
+    // decomposition, solves it).
+    if !p.iter().all(|x| x.is_finite()) {
         return None;
     }
-    Some(vt.rows(n - m, m).transpose())
+    // Unordered: nalgebra's sorting of the singular values panics on a NaN one, which a finite
+    // but near-defective matrix can give (16 undamped groups did); such an SVD is refused here.
+    let svd = SVD::try_new_unordered(p.clone(), false, true, f64::EPSILON, 10_000)?;
+    let vt = svd.v_t?;
+    let s = &svd.singular_values;
+    if !s.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    // Largest first, as a sorted SVD gives them (a stable sort: ties keep their order).
+    let mut order: Vec<usize> = (0..s.len()).collect();
+    order.sort_by(|&i, &j| s[j].total_cmp(&s[i]));
+    let top = s[order[0]].max(f64::MIN_POSITIVE);
+    if s[order[n - m]] > rel * top {
+        return None;
+    }
+    let mut basis = DMatrix::<f64>::zeros(n, m);
+    for (c, &i) in order[n - m..].iter().enumerate() {
+        basis.set_column(c, &vt.row(i).transpose());
+    }
+    Some(basis)
 }
 
 /// Where the subspace spanned by the orthonormal columns of `v` is spanned by coordinate unit

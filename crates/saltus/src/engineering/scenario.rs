@@ -308,6 +308,11 @@ pub struct Scenario {
     /// more modes), `None` for one (a one-mode file in either form is the model of `params`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub modes: Option<crate::engineering::modes::ModalStructure>,
+    /// For a scenario of the one-mode engine (`modes` is `None`): the same model in the crowd
+    /// engine's form, for [`Scenario::on_crowd_engine`]. Not part of the scenario's identity
+    /// (it is derived from the rest).
+    #[serde(skip)]
+    crowd_form: Option<crate::engineering::modes::ModalStructure>,
 }
 
 /// The SI inputs of a scenario, defaults filled in.
@@ -1260,6 +1265,44 @@ impl Scenario {
         crate::engineering::typical::warnings(&self.input)
     }
 
+    /// The same scenario on the crowd engine ([`crate::series`]): itself where it already is
+    /// (several modes or more than 16 groups), else the one-mode model in the crowd engine's
+    /// form (`modes` with its one mode). Both engines solve the same equations exactly; the crowd
+    /// engine has no eigen-decomposition and so no case it cannot solve.
+    pub fn on_crowd_engine(&self) -> Scenario {
+        let mut s = self.clone();
+        if s.modes.is_none() {
+            s.modes = s.crowd_form.take();
+        }
+        s
+    }
+
+    /// Simulates the scenario on the engine that solves it: the one-mode engine for one mode
+    /// and at most 16 groups, else the crowd engine ([`crate::engineering::modes::simulate`]);
+    /// where the one-mode engine cannot decompose a contact set ([`Error::UnsolvableMode`]:
+    /// repeated or defective structure, such as undamped legs), the crowd engine runs it from the
+    /// start, and the second value says so (a warning for the user).
+    pub fn simulate(
+        &self,
+        config: &crate::analysis::simulate::RunConfig,
+    ) -> Result<(crate::analysis::simulate::HybridRun, Option<String>)> {
+        if self.modes.is_some() {
+            return Ok((crate::engineering::modes::simulate(self, config)?, None));
+        }
+        match crate::analysis::simulate::run(&self.model()?, 0.0, &self.initial, config) {
+            Err(Error::UnsolvableMode { reason, .. }) => {
+                let r = crate::engineering::modes::simulate(&self.on_crowd_engine(), config)?;
+                Ok((
+                    r,
+                    Some(format!(
+                        "the one-mode engine cannot solve a contact set of this crowd ({reason}); it was simulated on the crowd engine"
+                    )),
+                ))
+            }
+            other => Ok((other?, None)),
+        }
+    }
+
     /// The coupled model of this scenario (one structural mode, at most 16 groups): `Err` for a
     /// scenario with several modes or more groups, which only the crowd engine solves
     /// ([`Scenario::crowd_system`]).
@@ -1506,16 +1549,19 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
             .map(|s| (s.people, s.mass_kg))
             .collect::<Vec<_>>(),
     );
-    let modes = if series {
-        Some(modal_structure(
-            ctx,
-            &layout,
-            &si_groups,
-            &shapes,
-            std::mem::take(&mut per_mode_shaker),
-            raw.points.as_ref(),
-            f1,
-        )?)
+    // The crowd engine's form: the scenario's model where it needs that engine, else kept for
+    // a run the one-mode engine cannot solve.
+    let form = modal_structure(
+        ctx,
+        &layout,
+        &si_groups,
+        &shapes,
+        std::mem::take(&mut per_mode_shaker),
+        raw.points.as_ref().filter(|_| series),
+        f1,
+    )?;
+    let (modes, crowd_form) = if series {
+        (Some(form), None)
     } else {
         if let Some(p) = &raw.points {
             return Err(ctx.bad(
@@ -1525,7 +1571,7 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
                 "[[points]] need several structural modes (with one mode the response at a point is psi w)",
             ));
         }
-        None
+        (None, Some(form))
     };
     let jumping: Vec<Option<[f64; 2]>> = si_groups
         .iter()
@@ -1554,6 +1600,7 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
             groups: si_groups,
         },
         modes,
+        crowd_form,
     };
     if scenario.modes.is_some() {
         // The series engine's own word on the whole model.
