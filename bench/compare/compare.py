@@ -212,7 +212,7 @@ def main():
         pts, secs = [], 0.0
         for e in err_etas:
             s, v = saltus(args.root, "simulate", "--eta", str(e), "--transient", "0", "--periods",
-                          str(err_periods), "--samples", "0", "--json")
+                          str(err_periods), "--samples-per-period", "0", "--json")
             secs += s
             pts.append(v["poincare"])
         return secs, pts

@@ -204,8 +204,8 @@ fn assess_modes(
         for g in &a.groups {
             writeln!(
                 o,
-                "{}: contact ratio {:.4}, take-offs/period {:.3}, peak force {:.1} N ({:.3} bw)",
-                g.name, g.contact_ratio, g.take_offs_per_period, g.peak_force_n, g.peak_force_bw
+                "{}: contact ratio {:.4}, take-offs/period {:.3}, peak compression {:.1} N per person ({:.3} bw)",
+                g.name, g.contact_ratio, g.take_offs_per_period, -g.f_min_n, -g.f_min
             )?;
         }
     }
@@ -245,6 +245,18 @@ fn write_file(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> R
     Ok(path.to_path_buf())
 }
 
+/// Writes `table` as CSV to `path` and its metadata to the sidecar `<path>.json`
+/// ([`crate::output::sidecar`]), as every CSV the CLI writes has one; both go into the staging
+/// directory, which is moved into place as a whole.
+fn write_csv_table(path: &Path, table: &saltus::table::Table) -> Result<Vec<PathBuf>> {
+    let side = crate::output::sidecar(path);
+    let json = crate::output::sidecar_json(table)?;
+    Ok(vec![
+        write_file(path, |w| Ok(table.write_csv(w)?))?,
+        write_file(&side, |w| Ok(w.write_all(&json)?))?,
+    ])
+}
+
 fn write_assessment(stage: &Path, a: &Assessment, ext: &str) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     files.push(write_file(&stage.join("assessment.json"), |w| {
@@ -252,31 +264,10 @@ fn write_assessment(stage: &Path, a: &Assessment, ext: &str) -> Result<Vec<PathB
         writeln!(w)?;
         Ok(())
     })?);
-    files.push(write_file(&stage.join("time_history.csv"), |w| {
-        let mut csv = csv::Writer::from_writer(w);
-        csv.write_record([
-            "t_s",
-            "displacement_mm",
-            "acceleration_m_s2",
-            "rms_1s_wb_m_s2",
-            "crowd_force_kn",
-        ])?;
-        let h = &a.histories;
-        for i in 0..h.t_s.len() {
-            csv.write_record(
-                [
-                    h.t_s[i],
-                    h.displacement_mm[i],
-                    h.acceleration[i],
-                    h.rms_wb[i],
-                    h.crowd_force_kn[i],
-                ]
-                .map(saltus::table::float_text),
-            )?;
-        }
-        csv.flush()?;
-        Ok(())
-    })?);
+    files.extend(write_csv_table(
+        &stage.join("time_history.csv"),
+        &a.history_table()?,
+    )?);
     let figure = format!("time_history.{ext}");
     saltus_report::plot::assessment(a, &stage.join(&figure))?;
     files.push(stage.join(&figure));
@@ -294,73 +285,7 @@ fn write_sweep(stage: &Path, s: &Sweep, ext: &str) -> Result<Vec<PathBuf>> {
         writeln!(w)?;
         Ok(())
     })?);
-    files.push(write_file(&stage.join("sweep.csv"), |w| {
-        let mut csv = csv::Writer::from_writer(w);
-        let groups = s.rows.first().map_or(0, |r| r.dlfs.len());
-        let nh = s.rows.first().map_or(0, |r| r.dlfs[0].len());
-        let mut header: Vec<String> = [
-            s.parameter.as_str(),
-            "model_parameter",
-            "model_value",
-            "rate_hz",
-            "occupied_hz",
-            "max_rms_1s_m_s2",
-            "max_rms_1s_wb_m_s2",
-            "max_rms_1s_wk_m_s2",
-            "peak_accel_m_s2",
-            "peak_accel_pct_g",
-            "peak_displacement_mm",
-            "vdv_wb",
-            "regime",
-            "period",
-            "lambda1",
-            "admissible",
-        ]
-        .iter()
-        .map(|v| v.to_string())
-        .collect();
-        for k in 1..=groups {
-            for n in 1..=nh {
-                header.push(format!("g{k}_dlf{n}"));
-            }
-            for n in 1..=nh {
-                header.push(format!("g{k}_drop_out{n}"));
-            }
-        }
-        for l in &s.limits {
-            header.push(format!("pass_{}", l.key));
-        }
-        csv.write_record(&header)?;
-        for r in &s.rows {
-            let v = &r.vibration;
-            let mut row: Vec<String> = vec![
-                r.value.to_string(),
-                r.parameter.clone(),
-                r.model_value.to_string(),
-                r.rate_hz.to_string(),
-                r.occupied_hz.to_string(),
-                v.max_rms.to_string(),
-                v.max_rms_wb.to_string(),
-                v.max_rms_wk.to_string(),
-                v.peak_acceleration.to_string(),
-                v.peak_acceleration_percent_g.to_string(),
-                v.peak_displacement_mm.to_string(),
-                v.vdv_wb.to_string(),
-                r.regime.label.clone(),
-                r.regime.period.to_string(),
-                r.regime.lambda1.to_string(),
-                r.admissible.to_string(),
-            ];
-            for k in 0..groups {
-                row.extend(r.dlfs[k].iter().map(|x| x.to_string()));
-                row.extend(r.drop_out[k].iter().map(|x| x.to_string()));
-            }
-            row.extend(r.pass.iter().map(|p| p.to_string()));
-            csv.write_record(&row)?;
-        }
-        csv.flush()?;
-        Ok(())
-    })?);
+    files.extend(write_csv_table(&stage.join("sweep.csv"), &s.table()?)?);
     let figure = format!("sweep.{ext}");
     saltus_report::plot::assessment_sweep(s, &s.parameter, &stage.join(&figure))?;
     files.push(stage.join(&figure));
@@ -416,12 +341,12 @@ fn write_summary(o: &mut dyn Write, a: &Assessment) -> Result<()> {
         let dr: Vec<String> = g.drop_out.iter().map(|x| format!("{x:.3}")).collect();
         writeln!(
             o,
-            "{}: contact ratio {:.3}, jump {:.1} mm, peak force {:.0} N ({:.2} bw), DLFs {} (drop-out {}){}",
+            "{}: contact ratio {:.3}, jump {:.1} mm, peak compression {:.0} N per person ({:.2} bw), DLFs {} (drop-out {}){}",
             g.name,
             g.contact_ratio,
             g.jump_height_mm,
-            g.peak_force_n,
-            g.peak_force_bw,
+            -g.f_min_n,
+            -g.f_min,
             dl.join(", "),
             dr.join(", "),
             if g.admissible { "" } else { ", NOT admissible" }

@@ -11,7 +11,7 @@ use std::io::Write;
 #[derive(Serialize)]
 struct Report<'a> {
     person_hz: f64,
-    damping_ratio: f64,
+    person_damping: f64,
     rate_hz: f64,
     omega: f64,
     target: &'a Target,
@@ -21,9 +21,11 @@ struct Report<'a> {
     contact_ratio: f64,
     flight_time_s: f64,
     jump_height_mm: f64,
-    peak_force_bw: f64,
+    /// The most compressive contact force `min f`, body weights (negative: compression).
+    f_min: f64,
     dlfs: &'a [f64],
-    mean_force_bw: f64,
+    /// The mean contact force `mean f` over the period, body weights (`-1` on a periodic orbit).
+    f_mean: f64,
 }
 
 /// Parses the target, calibrates, prints.
@@ -56,7 +58,7 @@ pub fn calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
     let period_s = 1.0 / args.rate_hz;
     let report = Report {
         person_hz: args.person_hz,
-        damping_ratio: args.damping,
+        person_damping: args.damping,
         rate_hz: args.rate_hz,
         omega,
         target: &c.target,
@@ -66,9 +68,10 @@ pub fn calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
         contact_ratio: d.contact_ratio,
         flight_time_s: d.flight_time / d.period * period_s,
         jump_height_mm: d.jump_height * y_s * 1000.0,
-        peak_force_bw: d.peak_force,
+        // The library's DLFs are of the floor's push `-f` ([`saltus::engineering::jumping`]).
+        f_min: -d.peak_force,
         dlfs: &d.amplitudes,
-        mean_force_bw: d.mean,
+        f_mean: -d.mean,
     };
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -97,15 +100,15 @@ pub fn calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
     )?;
     writeln!(
         out,
-        "contact ratio {:.6}, flight time {:.4} s, jump height {:.1} mm, peak force {:.3} body weights",
-        report.contact_ratio, report.flight_time_s, report.jump_height_mm, report.peak_force_bw
+        "contact ratio {:.6}, flight time {:.4} s, jump height {:.1} mm, f_min {:.3} body weights",
+        report.contact_ratio, report.flight_time_s, report.jump_height_mm, report.f_min
     )?;
     let dl: Vec<String> = d.amplitudes.iter().map(|r| format!("{r:.4}")).collect();
     writeln!(
         out,
-        "DLFs (body weights, harmonics 1..): {} (mean force {:.12})",
+        "DLFs (body weights, harmonics 1..): {} (f_mean {:.12})",
         dl.join(", "),
-        d.mean
+        report.f_mean
     )?;
     Ok(())
 }

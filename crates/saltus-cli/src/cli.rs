@@ -48,7 +48,7 @@ pub enum Command {
             saltus sweep --param eta --from 0 --to 3 --steps 3001 --plot fig6.png\n  \
             saltus sweep --param eta --from 2.3 --to 2.5 --steps 201 --direction both --json\n  \
             saltus sweep --param omega --from 0.8 --to 1.2 --steps 401 --eta 1.5 --out sweep.csv\n  \
-            saltus sweep --scenario examples/scenarios/grandstand.toml --param jump_hz --from 1.5 --to 2.5 --steps 101 --out sweep.csv",
+            saltus sweep --scenario examples/scenarios/grandstand.toml --param rate_hz --from 1.5 --to 2.5 --steps 101 --out sweep.csv",
         allow_negative_numbers = true
     )]
     Sweep(SweepArgs),
@@ -67,7 +67,7 @@ pub enum Command {
         after_help = "Examples:\n  \
             saltus continue --param eta --from 0.1 --to 2.1 --json\n  \
             saltus continue --param eta --from 0.1 --to 2.1 --plot branches.png --out branches.csv\n  \
-            saltus continue --scenario examples/scenarios/grandstand.toml --param jump_hz --from 1.8 --to 2.2 --out branches.csv --json",
+            saltus continue --scenario examples/scenarios/grandstand.toml --param rate_hz --from 1.8 --to 2.2 --out branches.csv --json",
         allow_negative_numbers = true
     )]
     Continue(ContinueArgs),
@@ -86,7 +86,7 @@ pub enum Command {
             saltus map --x omega:0.5:1.5:50 --y eta:0:3:50 --shard 1/2 --out part1.csv\n  \
             saltus map --x omega:0.5:1.5:50 --y eta:0:3:50 --shard 2/2 --out part2.csv\n  \
             saltus merge part1.csv part2.csv --out map.csv\n  \
-            saltus map --scenario examples/scenarios/grandstand.toml --x jump_hz:1.5:2.5:50 --y mu:0.1:0.5:50 --shard 1/2 --out part1.csv",
+            saltus map --scenario examples/scenarios/grandstand.toml --x rate_hz:1.5:2.5:50 --y mu:0.1:0.5:50 --shard 1/2 --out part1.csv",
         allow_negative_numbers = true
     )]
     Map(MapArgs),
@@ -126,7 +126,7 @@ pub enum Command {
         after_help = "Examples:\n  \
             saltus assess examples/scenarios/grandstand.toml --out assessment\n  \
             saltus assess examples/scenarios/grandstand.toml --limit rms_1s_wb=0.74 --json\n  \
-            saltus assess examples/scenarios/grandstand.toml --sweep jump_hz:1.5:3.5:201 --out sweep",
+            saltus assess examples/scenarios/grandstand.toml --sweep rate_hz:1.5:3.5:201 --out sweep",
         allow_negative_numbers = true
     )]
     Assess(AssessArgs),
@@ -256,7 +256,10 @@ pub struct SimulateArgs {
     pub periods: Option<u64>,
     /// Dense samples per kept period, from the closed form [default: 64; with --scenario, the
     /// file's].
-    #[arg(long)]
+    #[arg(long, value_name = "N", conflicts_with = "samples")]
+    pub samples_per_period: Option<u32>,
+    /// The old spelling of --samples-per-period (deprecated; prints a warning).
+    #[arg(long, value_name = "N", hide = true)]
     pub samples: Option<u32>,
     /// Initial relative displacement z at tau = 0 (default: at rest, -1).
     #[arg(long, requires = "zdot0")]
@@ -267,7 +270,8 @@ pub struct SimulateArgs {
     /// Write the run (dense samples; with .json everything) to run.csv or run.json.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Write the event log (kind, tau, z, z') as CSV.
+    /// Write the event log (tau, cycles, group, kind, z, zdot; with --si also t_s, z_mm,
+    /// zdot_m_s) as CSV or Parquet.
     #[arg(long, value_name = "FILE")]
     pub events: Option<PathBuf>,
     /// Print a JSON summary on stdout instead of text.
@@ -279,9 +283,9 @@ pub struct SimulateArgs {
     /// Person's natural frequency in Hz (units layer).
     #[arg(long, default_value_t = 3.0)]
     pub person_hz: f64,
-    /// Person's mass in kg (units layer).
-    #[arg(long, default_value_t = 80.0)]
-    pub mass: f64,
+    /// The old spelling of --mass-kg (deprecated; prints a warning).
+    #[arg(long, value_name = "KG", hide = true, conflicts_with = "mass_kg")]
+    pub mass: Option<f64>,
     /// Gravitational acceleration in m/s^2 (units layer).
     #[arg(long, default_value_t = saltus::engineering::units::STANDARD_GRAVITY)]
     pub g: f64,
@@ -294,6 +298,35 @@ pub struct SimulateArgs {
     /// Tolerance of the periodicity test on the Poincare points.
     #[arg(long, default_value_t = 1e-6)]
     pub tolerance: f64,
+}
+
+/// One line on stderr for a flag given by its old spelling (docs/conventions.md: old names
+/// stay accepted for one release, with a deprecation notice).
+pub fn deprecated(old: &str, new: &str) {
+    eprintln!("saltus: warning: --{old} is deprecated, use --{new}");
+}
+
+impl SimulateArgs {
+    /// `--samples-per-period`, or its old spelling `--samples` (with a warning).
+    pub fn samples_per_period(&self) -> Option<u32> {
+        if self.samples.is_some() {
+            deprecated("samples", "samples-per-period");
+        }
+        self.samples_per_period.or(self.samples)
+    }
+
+    /// The person's mass in kg, `m`: `--mass-kg`, or its old spelling `--mass` (with a warning),
+    /// 80 by default. It is the units layer's mass of the paper's model and the one group's
+    /// mass of the coupled model alike.
+    pub fn mass_kg(&self) -> f64 {
+        if self.mass.is_some() {
+            deprecated("mass", "mass-kg");
+        }
+        self.coupled
+            .mass_kg
+            .or(self.mass)
+            .unwrap_or(saltus::engineering::scenario::OneGroup::default().mass_kg)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -329,7 +362,7 @@ fn parse_transient(s: &str) -> Result<TransientArg, String> {
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     /// The swept parameter: eta, omega or gamma; with --scenario any of the coupled model's
-    /// (beta, mu, groups[2].r, ...) or jump_hz, rate_hz, structure_hz, structure_damping.
+    /// (beta, mu, groups[2].r, ...) or rate_hz (alias jump_hz), structure_hz, structure_damping.
     #[arg(long)]
     pub param: String,
     /// Sweep the coupled model of this scenario file (TOML, docs/scenario.md) instead of the

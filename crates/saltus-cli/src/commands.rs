@@ -97,12 +97,12 @@ impl SimulateJob {
         let config = RunConfig {
             transient: a.transient.unwrap_or(200),
             periods: a.periods.unwrap_or(100),
-            samples_per_period: a.samples.unwrap_or(64),
+            samples_per_period: a.samples_per_period().unwrap_or(64),
             admissibility: Admissibility::new(a.f_limit, a.z_limit)?,
             tolerance: a.tolerance,
         };
         config.validate()?;
-        let units = Units::new(a.person_hz, a.mass, a.g)?;
+        let units = Units::new(a.person_hz, a.mass_kg(), a.g)?;
         let out = match &a.out {
             Some(p) => Some((
                 p.clone(),
@@ -179,7 +179,7 @@ fn summary_of<'a>(run: &'a Run, units: Option<&Units>) -> Result<SimulateSummary
 }
 
 fn simulate_cmd(args: &SimulateArgs) -> Result<()> {
-    if args.coupled.requested() {
+    if args.coupled.requested(args.model.eta) {
         return crate::scenario_cmds::simulate_coupled(args);
     }
     let job = SimulateJob::from_args(args)?;
@@ -200,7 +200,7 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<()> {
         outputs.push(crate::output::stage_table(
             path,
             *format,
-            &run.events_table()?,
+            &run.events_table(job.units.as_ref())?,
         )?);
     }
     crate::output::commit_all(outputs)?;
@@ -261,8 +261,8 @@ fn write_text_summary(w: &mut dyn Write, s: &SimulateSummary) -> Result<()> {
         )?;
         writeln!(
             w,
-            "    structure acceleration {:.3} m/s^2 ({:.3} g), peak contact force {:.0} N",
-            si.structure_acceleration_m_s2, si.structure_acceleration_g, si.peak_force_n
+            "    structure acceleration {:.3} m/s^2 ({:.3} g), f_min {:.0} N per person",
+            si.structure_acceleration_m_s2, si.structure_acceleration_g, si.f_min_n
         )?;
     }
     Ok(())

@@ -285,6 +285,8 @@ pub struct Pending {
     staged: Staged,
     tmp: tempfile::NamedTempFile,
     path: PathBuf,
+    /// Outputs that go with this one (a CSV file's sidecar), put in place after it.
+    also: Vec<Pending>,
 }
 
 /// Writes what `fill` writes into a temporary file beside `path`, flushed and synced.
@@ -309,30 +311,45 @@ pub fn stage(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Re
         staged,
         tmp,
         path: path.to_path_buf(),
+        also: Vec::new(),
     })
 }
 
-/// [`stage`] of `table` as CSV or Parquet by `format`.
+/// [`stage`] of `table` as CSV or Parquet by `format`. A CSV file gets its sidecar
+/// `<path>.json` ([`sidecar`], [`sidecar_json`]): the metadata a Parquet file keeps in its
+/// footer, staged with it and put in place with it, so that a CSV alone never loses what the
+/// run was.
 pub fn stage_table(path: &Path, format: Format, table: &saltus::table::Table) -> Result<Pending> {
     match format {
         Format::Parquet => {
             let bytes = saltus_report::parquet::to_bytes(table)?;
             stage(path, |w| Ok(w.write_all(&bytes)?))
         }
-        _ => stage(path, |w| Ok(table.write_csv(w)?)),
+        _ => {
+            let json = sidecar_json(table)?;
+            let mut csv = stage(path, |w| Ok(table.write_csv(w)?))?;
+            csv.also
+                .push(stage(&sidecar(path), |w| Ok(w.write_all(&json)?))?);
+            Ok(csv)
+        }
     }
 }
 
 impl Pending {
-    /// Renames the temporary file over the target.
+    /// Renames the temporary file over the target, then those of the outputs that go with it.
     pub fn commit(self) -> Result<()> {
-        let Pending { staged, tmp, path } = self;
+        let Pending {
+            staged,
+            tmp,
+            path,
+            also,
+        } = self;
         staged.finish(|| {
             tmp.persist(&path)
                 .map_err(|e| e.error)
                 .with_context(|| format!("cannot write {}", path.display()))
         })?;
-        Ok(())
+        commit_all(also)
     }
 }
 
@@ -347,17 +364,18 @@ pub fn map_csv(text: &str) -> &str {
     saltus::models::jumper_floor::map::csv_of_text(text)
 }
 
-/// The sidecar of a CSV map: `<path>.json` beside it (`map.csv` -> `map.csv.json`).
+/// The sidecar of a CSV file: `<path>.json` beside it (`map.csv` -> `map.csv.json`).
 pub fn sidecar(path: &Path) -> PathBuf {
     let mut name = path.as_os_str().to_os_string();
     name.push(".json");
     PathBuf::from(name)
 }
 
-/// The sidecar JSON of a CSV map: its table's metadata (what a Parquet file keeps in its
-/// footer: the header line that identifies the run, the checksum of the data) as one JSON
+/// The sidecar JSON of a CSV file: its table's metadata (what a Parquet file keeps in its
+/// footer: `saltus.output`, `saltus.version`, `saltus.config`, the run's configuration; for a
+/// map the header line that identifies the run and the checksum of the data) as one JSON
 /// object of strings, in order.
-fn sidecar_json(table: &saltus::table::Table) -> Result<Vec<u8>> {
+pub fn sidecar_json(table: &saltus::table::Table) -> Result<Vec<u8>> {
     let map: serde_json::Map<String, serde_json::Value> = table
         .metadata
         .iter()
@@ -375,15 +393,7 @@ fn sidecar_json(table: &saltus::table::Table) -> Result<Vec<u8>> {
 pub fn write_map(path: &Path, format: Format, text: &str) -> Result<()> {
     let table =
         saltus::models::jumper_floor::map::text_to_table(&path.display().to_string(), text)?;
-    match format {
-        Format::Parquet => write_table(path, format, &table),
-        _ => {
-            let json = sidecar_json(&table)?;
-            let csv = stage(path, |w| Ok(table.write_csv(w)?))?;
-            let side = stage(&sidecar(path), |w| Ok(w.write_all(&json)?))?;
-            commit_all(vec![csv, side])
-        }
-    }
+    write_table(path, format, &table)
 }
 
 /// Reads a map shard as text (the header line, then the CSV), checking its checksum: a Parquet

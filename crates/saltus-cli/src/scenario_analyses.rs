@@ -74,6 +74,15 @@ impl Resolved {
     }
 }
 
+/// The column (and JSON) name of an SI parameter: `rate_hz` for its alias `jump_hz`
+/// (docs/conventions.md, rule 1: one quantity has one name), the name itself otherwise.
+fn si_column(name: &str) -> String {
+    match name {
+        "jump_hz" => "rate_hz".to_string(),
+        n => n.to_string(),
+    }
+}
+
 /// Resolves `asked` at `values` (in the asked units).
 fn resolve(s: &Scenario, asked: &str, values: &[f64]) -> Result<Resolved> {
     let probe = values.first().copied().unwrap_or(1.0);
@@ -84,13 +93,13 @@ fn resolve(s: &Scenario, asked: &str, values: &[f64]) -> Result<Resolved> {
         .collect::<saltus::Result<Vec<f64>>>()?;
     let si = if model != asked {
         // An SI name: its values exactly as given.
-        Some((asked.to_string(), values.to_vec()))
+        Some((si_column(asked), values.to_vec()))
     } else {
         let si: Option<Vec<(String, f64)>> =
             mapped.iter().map(|&v| s.si_parameter(&model, v)).collect();
         si.and_then(|v| {
             let name = v.first().map(|(n, _)| n.clone())?;
-            Some((name, v.into_iter().map(|(_, x)| x).collect()))
+            Some((si_column(&name), v.into_iter().map(|(_, x)| x).collect()))
         })
     };
     Ok(Resolved {
@@ -383,13 +392,16 @@ fn sweep_table(
     let state: Vec<Vec<f64>> = rows().map(|r| r.4.clone()).collect();
     let mut t = Table::new(metadata)
         .with("direction", direction)?
-        .with(&param.model, f(&|p| p.value))?
-        .with(
-            param.si_name().unwrap_or("si_value"),
+        .with(&param.model, f(&|p| p.value))?;
+    if let Some(si) = param.si_name() {
+        t.push(
+            si,
             rows()
                 .map(|r| param.si_value(r.1))
                 .collect::<Vec<Option<f64>>>(),
-        )?
+        )?;
+    }
+    let mut t = t
         .with("regime", regime)?
         .with(
             "period",
@@ -398,11 +410,11 @@ fn sweep_table(
         .with("lambda1", f(&|p| p.lambda1))?
         .with("events_per_period", f(&|p| p.events_per_period))?
         .with(
-            "max_abs_w_mm",
+            "w_absmax_mm",
             f(&|p| s.si.millimetres(p.max_abs_state[2 * kk])),
         )?
         .with(
-            "max_abs_wddot_m_s2",
+            "wddot_absmax_m_s2",
             f(&|p| s.si.acceleration(p.max_abs_rate[2 * kk + 1])),
         )?
         .with("k", rows().map(|r| r.3 as u64).collect::<Vec<u64>>())?;
@@ -591,7 +603,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     let si = |v: f64| s.si_parameter(&range.model, v).map(|(_, x)| x);
     let si_name = s
         .si_parameter(&range.model, from)
-        .map(|(n, _)| n)
+        .map(|(n, _)| si_column(&n))
         .filter(|n| n != &range.model);
     let names = sys.state_names();
     if let Some((path, format)) = out {
@@ -605,10 +617,11 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             "continuation",
             &serde_json::json!({"scenario": s, "param": args.param, "from": args.from, "to": args.to, "period": args.period}),
         );
-        let mut modes = Labels::default();
+        // The contact mode (bits, group k in bit k - 1) of each phase of the orbit's period.
+        let mut sequence = Labels::default();
         for (_, _, p) in &points {
             let m: Vec<String> = p.modes.iter().map(|m| format!("{m:b}")).collect();
-            modes.push(&m.join(" "));
+            sequence.push(&m.join(" "));
         }
         let mut t = Table::new(meta)
             .with(
@@ -625,26 +638,28 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             .with(
                 &range.model,
                 points.iter().map(|r| r.2.value).collect::<Vec<f64>>(),
-            )?
-            .with(
-                &si_name.clone().unwrap_or_else(|| "si_value".into()),
+            )?;
+        if let Some(n) = &si_name {
+            t.push(
+                n,
                 points
                     .iter()
                     .map(|r| si(r.2.value))
                     .collect::<Vec<Option<f64>>>(),
-            )?
-            .with(
-                "stable",
-                points.iter().map(|r| r.2.stable).collect::<Vec<bool>>(),
             )?;
+        }
+        t.push(
+            "stable",
+            points.iter().map(|r| r.2.stable).collect::<Vec<bool>>(),
+        )?;
         let xs: Vec<Vec<f64>> = points.iter().map(|r| r.2.x.clone()).collect();
         t.push_rows(&names, &xs)?;
         let mut mu_names = Vec::new();
         for i in 1..=sys.dim() {
             mu_names.extend([
-                format!("mu{i}_re"),
-                format!("mu{i}_im"),
-                format!("mu{i}_abs"),
+                format!("multiplier{i}_re"),
+                format!("multiplier{i}_im"),
+                format!("multiplier{i}_abs"),
             ]);
         }
         let mus: Vec<Vec<f64>> = points
@@ -657,7 +672,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             })
             .collect();
         t.push_rows(&mu_names, &mus)?;
-        t.push("modes", modes)?;
+        t.push("sequence", sequence)?;
         write_table(path, format, &t)?;
     }
     #[derive(Serialize)]
@@ -886,8 +901,8 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
         )?;
         writeln!(
             out,
-            "regime: {} (chaotic above lambda1 = {CHAOS_THRESHOLD} per period)",
-            if chaotic { "chaotic" } else { "not chaotic" }
+            "chaotic: {} (lambda1 above {CHAOS_THRESHOLD} per period is chaotic)",
+            if chaotic { "yes" } else { "no" }
         )?;
     }
     out.flush()?;
@@ -1027,7 +1042,8 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
             "basins",
             &serde_json::json!({"scenario": s, "slice": slice, "config": &cfg}),
         );
-        write_table(path, format, &b.table(meta)?)?;
+        let names = sys.state_names();
+        write_table(path, format, &b.table([&names[i], &names[j]], meta)?)?;
     }
     let names = sys.state_names();
     let stdout = std::io::stdout();

@@ -56,14 +56,15 @@ pub struct CoupledArgs {
         value_name = "FILE",
         conflicts_with_all = [
             "person_damping", "mass_kg", "people", "structure_hz", "structure_damping",
-            "modal_mass_kg", "rate_hz", "actuator_bw", "shaker_n", "person_hz",
+            "modal_mass_kg", "rate_hz", "actuator_bw", "shaker_n", "person_hz", "mass",
         ]
     )]
     pub scenario: Option<PathBuf>,
     /// One group on a structure: the person's leg damping ratio [default: 0.1].
     #[arg(long)]
     pub person_damping: Option<f64>,
-    /// One group: mass of one person, kg [default: 80].
+    /// Mass of one person, kg [default: 80]: one group's on a structure, or the units layer's
+    /// of the paper's model (with --eta).
     #[arg(long)]
     pub mass_kg: Option<f64>,
     /// One group: number of people [default: 100].
@@ -90,14 +91,17 @@ pub struct CoupledArgs {
 }
 
 impl CoupledArgs {
-    /// Whether the coupled model was asked for.
-    pub fn requested(&self) -> bool {
-        self.scenario.is_some() || self.one_group_requested()
+    /// Whether the coupled model was asked for, given the paper's `--eta`: `--mass-kg` is also
+    /// the units layer's mass of the paper's model (as `--person-hz` is its frequency), so with
+    /// `--eta` and no other one-group flag it asks for the paper's model.
+    pub fn requested(&self, eta: Option<f64>) -> bool {
+        self.scenario.is_some()
+            || self.one_group_requested()
+            || (self.mass_kg.is_some() && eta.is_none())
     }
 
     fn one_group_requested(&self) -> bool {
         self.person_damping.is_some()
-            || self.mass_kg.is_some()
             || self.people.is_some()
             || self.structure_hz.is_some()
             || self.structure_damping.is_some()
@@ -107,13 +111,14 @@ impl CoupledArgs {
             || self.shaker_n.is_some()
     }
 
-    /// The one-group scenario: the flags given over [`OneGroup::default`], with `--person-hz`.
-    fn one_group(&self, person_hz: f64) -> OneGroup {
+    /// The one-group scenario: the flags given over [`OneGroup::default`], with `--person-hz`
+    /// and the mass `mass_kg` ([`crate::cli::SimulateArgs::mass_kg`]).
+    fn one_group(&self, person_hz: f64, mass_kg: f64) -> OneGroup {
         let d = OneGroup::default();
         OneGroup {
             person_hz,
             person_damping: self.person_damping.unwrap_or(d.person_damping),
-            mass_kg: self.mass_kg.unwrap_or(d.mass_kg),
+            mass_kg,
             people: self.people.unwrap_or(d.people),
             structure_hz: self.structure_hz.unwrap_or(d.structure_hz),
             structure_damping: self.structure_damping.unwrap_or(d.structure_damping),
@@ -218,7 +223,7 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     ])?;
     let sc = warned(match &a.coupled.scenario {
         Some(path) => Scenario::load(path)?,
-        None => Scenario::one_group(&a.coupled.one_group(a.person_hz))?,
+        None => Scenario::one_group(&a.coupled.one_group(a.person_hz, a.mass_kg()))?,
     });
     let mut config = sc.run.config();
     if let Some(t) = a.transient {
@@ -227,7 +232,7 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     if let Some(p) = a.periods {
         config.periods = p;
     }
-    if let Some(s) = a.samples {
+    if let Some(s) = a.samples_per_period() {
         config.samples_per_period = s;
     }
     // Several structural modes run on the series engine; one mode on the one-mode engine.
@@ -291,8 +296,8 @@ fn write_json(w: &mut dyn Write, sc: &Scenario, r: &HybridRun) -> Result<()> {
 /// A group's summary in SI units.
 #[derive(Serialize)]
 struct SiGroupSummary {
-    /// Peak contact force per person, N (compression negative).
-    peak_force_n: f64,
+    /// The most compressive contact force per person, `f_min_n = m_k g f_min`, N (negative).
+    f_min_n: f64,
     /// `max z_k`, mm.
     z_max_mm: f64,
     /// `min z_k`, mm.
@@ -338,7 +343,7 @@ fn si_summary(sc: &Scenario, s: &HybridSummary) -> SiSummary {
             .iter()
             .enumerate()
             .map(|(k, g)| SiGroupSummary {
-                peak_force_n: si.person_newtons(k, g.f_min),
+                f_min_n: si.person_newtons(k, g.f_min),
                 z_max_mm: si.millimetres(g.z_max),
                 z_min_mm: si.millimetres(g.z_min),
             })
@@ -405,7 +410,7 @@ fn write_text_summary(w: &mut dyn Write, sc: &Scenario, r: &HybridRun) -> Result
     let regime = match s.regime.as_str() {
         "bobbing" => "bobbing (nobody leaves the floor)".to_string(),
         "airborne" => "airborne (nobody touches the floor)".to_string(),
-        "aperiodic" => "aperiodic (no period <= 64 within the tolerance)".to_string(),
+        "long-period" => "long-period (no period <= 64 within the tolerance)".to_string(),
         p => format!("{p} (period-{} motion)", s.period),
     };
     if r.periodic {
@@ -439,7 +444,7 @@ fn write_text_summary(w: &mut dyn Write, sc: &Scenario, r: &HybridRun) -> Result
         )?;
         writeln!(
             w,
-            "  peak contact force {:.6} body weights = {:.1} N per person (limit {}: {})",
+            "  f_min {:.6} body weights = {:.1} N per person (limit {}: {})",
             g.f_min,
             si.person_newtons(k, g.f_min),
             g.admissible.f_limit,

@@ -50,7 +50,7 @@ fn assess_writes_the_report_data_and_figure() {
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(
         rows[0],
-        "t_s,displacement_mm,acceleration_m_s2,rms_1s_wb_m_s2,crowd_force_kn"
+        "t_s,w_dyn_mm,wddot_m_s2,wddot_wb_rms1s_m_s2,crowd_force_n"
     );
     assert_eq!(rows.len() - 1, 20_000);
     let max_rms = rows[1..]
@@ -121,11 +121,12 @@ fn assess_sweep_writes_one_row_per_value() {
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows.len(), 6);
-    assert!(rows[0].starts_with("jump_hz,model_parameter,model_value,rate_hz"));
+    // The asked rate (jump_hz is rate_hz's alias), then the model's omega = rate_hz / person_hz.
+    assert!(rows[0].starts_with("rate_hz,omega,occupied_hz,w_dyn_absmax_mm"));
     let first: Vec<&str> = rows[1].split(',').collect();
     assert_eq!(first[0], "1.8");
-    assert_eq!(first[1], "omega");
-    assert!((first[3].parse::<f64>().unwrap() - 1.8).abs() < 1e-12);
+    let person_hz = 3.0; // concert_jumping.toml's reference person (group 1)
+    assert!((first[1].parse::<f64>().unwrap() - 1.8 / person_hz).abs() < 1e-12);
     assert!(dir.join("sweep.png").is_file());
     assert!(dir.join("report.md").is_file());
     assert!(dir.join("sweep.json").is_file());

@@ -26,7 +26,10 @@ fn calibrates_normal_jumping() {
     );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!((v["contact_ratio"].as_f64().unwrap() - 1.0 / 3.0).abs() < 1e-9);
-    assert!((v["mean_force_bw"].as_f64().unwrap() - 1.0).abs() < 1e-9);
+    // The mean contact force over a period is one body weight downward (the impulse balances
+    // gravity): f_mean = -1, and the hardest landing is compression, f_min < -1.
+    assert!((v["f_mean"].as_f64().unwrap() + 1.0).abs() < 1e-9);
+    assert!(v["f_min"].as_f64().unwrap() < -1.0);
     let d: Vec<f64> = v["dlfs"]
         .as_array()
         .unwrap()

@@ -54,6 +54,58 @@ fn simulate_json_has_the_documented_structure() {
     assert!(v.get("si").is_none());
 }
 
+/// Issue #24: one name per flag. The old spellings `--samples` and `--mass` still work, each
+/// with one line on stderr naming its successor, and give the very bytes of the new ones;
+/// `--mass-kg` with `--eta` is the paper's model's units layer, as `--person-hz` is.
+#[test]
+fn old_flag_spellings_warn_and_do_what_the_new_ones_do() {
+    let run = |flags: &[&str]| {
+        let out = saltus()
+            .args([
+                "simulate",
+                "--eta",
+                "1.8",
+                "--periods",
+                "2",
+                "--si",
+                "--json",
+            ])
+            .args(flags)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{flags:?}");
+        (out.stdout, String::from_utf8(out.stderr).unwrap())
+    };
+    let (new, quiet) = run(&["--samples-per-period", "8", "--mass-kg", "70"]);
+    let (old, warned) = run(&["--samples", "8", "--mass", "70"]);
+    assert_eq!(quiet, "");
+    assert_eq!(
+        warned,
+        "saltus: warning: --samples is deprecated, use --samples-per-period\n\
+         saltus: warning: --mass is deprecated, use --mass-kg\n"
+    );
+    assert_eq!(new, old);
+    // 70 kg, not the default 80: f_min_n = m g f_min.
+    let v: Value = serde_json::from_slice(&new).unwrap();
+    let want = 70.0 * 9.80665 * v["f_min"].as_f64().unwrap();
+    assert!((v["si"]["f_min_n"].as_f64().unwrap() - want).abs() < 1e-9 * want.abs());
+    assert_eq!(v["params"]["eta"], 1.8, "the paper's model");
+    // Both spellings of one flag are refused together.
+    let out = saltus()
+        .args([
+            "simulate",
+            "--eta",
+            "1",
+            "--samples",
+            "8",
+            "--samples-per-period",
+            "8",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
 #[test]
 fn si_units_are_reported_on_request() {
     let v = json_of(&["simulate", "--eta", "1.0", "--periods", "5", "--si"]);
@@ -80,7 +132,7 @@ fn outputs_are_written_and_the_same_input_gives_the_same_bytes() {
                 "2.2",
                 "--periods",
                 "20",
-                "--samples",
+                "--samples-per-period",
                 "16",
             ])
             .arg("--out")
@@ -96,19 +148,37 @@ fn outputs_are_written_and_the_same_input_gives_the_same_bytes() {
     assert_eq!(a, b);
     assert_eq!(ea, eb);
     let text = String::from_utf8(a).unwrap();
-    assert!(text.starts_with("tau,cycles,z,zdot,u0,u1,f,phase\n"));
+    assert!(text.starts_with("tau,cycles,z,zdot,u0,u1,f,mode\n"));
     assert_eq!(text.lines().count(), 1 + 20 * 16);
     assert!(
         String::from_utf8(ea)
             .unwrap()
-            .starts_with("kind,tau,cycles,z,zdot\n")
+            .starts_with("tau,cycles,group,kind,z,zdot\n")
     );
-    // No temporary file is left behind.
-    let names: Vec<_> = std::fs::read_dir(dir.path())
+    // No temporary file is left behind: the two runs' CSV files, each with its sidecar, and the
+    // two runs' sidecars alike too.
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()
-        .map(|e| e.unwrap().file_name())
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
-    assert_eq!(names.len(), 4, "{names:?}");
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "a-events.csv",
+            "a-events.csv.json",
+            "a.csv",
+            "a.csv.json",
+            "b-events.csv",
+            "b-events.csv.json",
+            "b.csv",
+            "b.csv.json"
+        ],
+    );
+    for side in ["-events.csv.json", ".csv.json"] {
+        let read = |run: &str| std::fs::read(dir.path().join(format!("{run}{side}"))).unwrap();
+        assert_eq!(read("a"), read("b"), "{side}");
+    }
     let json = dir.path().join("run.json");
     saltus()
         .args(["simulate", "--eta", "1.0", "--periods", "3"])
@@ -160,7 +230,7 @@ const BAD_INPUT: &[(&[&str], &str, i32)] = &[
             "1",
             "--periods",
             "10000000",
-            "--samples",
+            "--samples-per-period",
             "64",
         ],
         "saltus: samples (periods x samples per period) = 640000000 is too large (limit 20000000)\n",
@@ -1295,7 +1365,7 @@ fn sigterm_during_a_write_leaves_no_temporary_file() {
             "0",
             "--periods",
             "40000",
-            "--samples",
+            "--samples-per-period",
             "64",
             "--out",
             "big.csv",
@@ -1337,7 +1407,7 @@ fn an_unwritable_output_is_refused_before_any_work() {
         "2.2",
         "--periods",
         "300000",
-        "--samples",
+        "--samples-per-period",
         "0",
     ];
     let slow_sweep = [

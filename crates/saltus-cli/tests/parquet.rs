@@ -1,7 +1,8 @@
 //! Issue #15: every table written as Parquet holds the CSV's columns and numbers. The Parquet
 //! files are read with the parquet crate's own record reader (not saltus's column reader) and compared with the
 //! CSV read by the `csv` crate: the same column names in the same order, every float the same
-//! bits, every other field the same text; the run's configuration in the key-value metadata.
+//! bits, every other field the same text; the run's configuration in the key-value metadata,
+//! which the CSV's sidecar JSON holds too.
 
 use crate::util::saltus;
 use parquet::file::reader::{FileReader, SerializedFileReader};
@@ -105,6 +106,23 @@ fn same_table(csv_path: &Path, parquet_path: &Path, skip: usize) -> Vec<(String,
             }
         }
     }
+    // Every CSV has its sidecar `<csv>.json` (issue #24): the footer's metadata, every key
+    // (but an Arrow schema, which an Arrow writer would add) with its value, and no other.
+    let mut side_path = csv_path.as_os_str().to_os_string();
+    side_path.push(".json");
+    let side: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(&side_path).unwrap_or_else(|e| panic!("{side_path:?}: {e}")),
+    )
+    .unwrap();
+    let keys: Vec<&(String, String)> = q.meta.iter().filter(|(k, _)| k != "ARROW:schema").collect();
+    for (k, v) in &keys {
+        assert_eq!(
+            side[k.as_str()].as_str(),
+            Some(v.as_str()),
+            "{side_path:?}: {k}"
+        );
+    }
+    assert_eq!(side.as_object().unwrap().len(), keys.len(), "{side_path:?}");
     q.meta
 }
 

@@ -34,7 +34,7 @@ fn sweep_in_jump_hz_writes_the_si_column_and_every_state_component() {
         "--out",
         csv.to_str().unwrap(),
     ]);
-    assert!(text.contains("sweep of omega (jump_hz)"), "{text}");
+    assert!(text.contains("sweep of omega (rate_hz)"), "{text}");
     let body = std::fs::read_to_string(&csv).unwrap();
     let mut lines = body.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -43,13 +43,13 @@ fn sweep_in_jump_hz_writes_the_si_column_and_every_state_component() {
         &[
             "direction",
             "omega",
-            "jump_hz",
+            "rate_hz",
             "regime",
             "period",
             "lambda1",
             "events_per_period",
-            "max_abs_w_mm",
-            "max_abs_wddot_m_s2",
+            "w_absmax_mm",
+            "wddot_absmax_m_s2",
             "k"
         ]
     );
@@ -221,7 +221,8 @@ fn continue_lists_bifurcations_and_writes_branches() {
     ];
     let v = json_of(&args);
     assert_eq!(v["model_param"], "omega");
-    assert_eq!(v["si_param"], "jump_hz");
+    // jump_hz is the alias of rate_hz, which names the quantity everywhere.
+    assert_eq!(v["si_param"], "rate_hz");
     let b = v["bifurcations"].as_array().unwrap();
     // The period-1 orbit grazes near 2.06 Hz.
     let g = b
@@ -241,11 +242,14 @@ fn continue_lists_bifurcations_and_writes_branches() {
     let header: Vec<&str> = body.lines().next().unwrap().split(',').collect();
     assert_eq!(
         &header[..5],
-        &["branch", "period", "omega", "jump_hz", "stable"]
+        &["branch", "period", "omega", "rate_hz", "stable"]
     );
     assert_eq!(&header[5..11], &STATE);
-    assert_eq!(&header[11..14], &["mu1_re", "mu1_im", "mu1_abs"]);
-    assert_eq!(*header.last().unwrap(), "modes");
+    assert_eq!(
+        &header[11..14],
+        &["multiplier1_re", "multiplier1_im", "multiplier1_abs"]
+    );
+    assert_eq!(*header.last().unwrap(), "sequence");
     assert!(body.lines().count() > 2);
 }
 
@@ -304,10 +308,11 @@ fn map_shards_merge_into_the_whole_map_byte_for_byte() {
     let mut args = base.to_vec();
     args.extend(["--out", &whole]);
     let text = stdout_of(&args);
-    assert!(text.contains("(jump_hz 1.9 to 2.1)"), "{text}");
+    assert!(text.contains("(rate_hz 1.9 to 2.1)"), "{text}");
     let whole_text = std::fs::read_to_string(&whole).unwrap();
-    // A plain CSV (issue #24), the header line in the sidecar.
-    assert!(whole_text.starts_with("ix,iy,x,y,regime,"));
+    // A plain CSV (issue #24), the header line in the sidecar; the axes named by their model
+    // parameters.
+    assert!(whole_text.starts_with("ix,iy,omega,beta,regime,"));
     assert_eq!(whole_text.lines().count(), 1 + 9);
     let side = std::fs::read_to_string(format!("{whole}.json")).unwrap();
     assert!(side.contains("# saltus hybrid-map model=jumper-structure dim=6 surfaces=2"));
@@ -493,7 +498,7 @@ fn sweep_in_jump_hz_with_the_default_run() {
         .assert()
         .success();
     let body = std::fs::read_to_string(&csv).unwrap();
-    assert!(body.starts_with("direction,omega,jump_hz,"), "{body}");
+    assert!(body.starts_with("direction,omega,rate_hz,"), "{body}");
     assert_eq!(body.lines().count(), 1 + 3 * 100);
 }
 

@@ -56,7 +56,11 @@ fn a_scenario_run_writes_the_documented_si_columns() {
         std::fs::read_to_string(&events).unwrap().lines().next(),
         Some("t_s,cycles,group,kind,z1_mm,z1dot_m_s,z2_mm,z2dot_m_s,w_mm,wdot_m_s")
     );
-    assert_eq!(files_in(dir.path()), ["e.csv", "x.csv"]);
+    // Each CSV with its sidecar (issue #24), nothing else.
+    assert_eq!(
+        files_in(dir.path()),
+        ["e.csv", "e.csv.json", "x.csv", "x.csv.json"]
+    );
 }
 
 #[test]
@@ -67,7 +71,14 @@ fn without_si_the_columns_are_non_dimensional() {
     saltus()
         .args(["simulate", "--scenario"])
         .arg(grandstand())
-        .args(["--transient", "10", "--periods", "3", "--samples", "8"])
+        .args([
+            "--transient",
+            "10",
+            "--periods",
+            "3",
+            "--samples-per-period",
+            "8",
+        ])
         .arg("--out")
         .arg(&out)
         .arg("--events")
@@ -134,7 +145,7 @@ fn one_group_flags_jump_and_report_events() {
     assert!(kinds.contains(&"take-off") && kinds.contains(&"touch-down"));
     // The SI summary is the non-dimensional one times the scale: m g per body weight.
     let f = groups[0]["f_min"].as_f64().unwrap();
-    let n = v["si"]["groups"][0]["peak_force_n"].as_f64().unwrap();
+    let n = v["si"]["groups"][0]["f_min_n"].as_f64().unwrap();
     assert!((n - 80.0 * 9.80665 * f).abs() < 1e-9 * n.abs());
 }
 

@@ -87,7 +87,7 @@ fn a_csv_map_is_plain_with_its_metadata_in_a_sidecar() {
     let names: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
     assert_eq!(
         names.join(","),
-        "ix,iy,x,y,regime,code,lambda1,f_min,z_max,admissible"
+        "ix,iy,omega,eta,regime,code,lambda1,f_min,z_max,admissible"
     );
     let mut rows = 0;
     let mut integral = 0;

@@ -578,7 +578,7 @@ function drawAssessment(v) {
     sw.appendChild(swatch);
     sw.appendChild(document.createTextNode(g.name));
     tr.appendChild(sw);
-    for (const x of [String(g.people), g.contact_ratio, g.jump_height_mm, g.peak_force_n, g.dlf1, g.admissible ? 'yes' : 'NO']) cell(tr, x);
+    for (const x of [String(g.people), g.contact_ratio, g.jump_height_mm, g.f_min_n, g.dlf1, g.admissible ? 'yes' : 'NO']) cell(tr, x);
     groups.appendChild(tr);
   });
   const sum = document.querySelector('#sc-summary tbody');

@@ -699,8 +699,8 @@ impl ScenarioSource {
                     "people": g.people,
                     "contact_ratio": shown(g.contact_ratio),
                     "jump_height_mm": shown(g.jump_height_mm),
-                    "peak_force_n": shown(g.peak_force_n),
-                    "peak_force_bw": shown(g.peak_force_bw),
+                    "f_min_n": shown(g.f_min_n),
+                    "f_min": shown(g.f_min),
                     "dlf1": g.dlfs.first().map_or("null".into(), |d| shown(*d)),
                     "admissible": g.admissible,
                 })
@@ -1105,24 +1105,8 @@ pub fn assess_download(
             Ok(Some(v))
         }
         Format::Csv | Format::Parquet => {
-            let h = &a.histories;
-            #[derive(serde::Serialize)]
-            struct Meta<'a> {
-                file: &'a str,
-                rate_hz: f64,
-                options: &'a AssessOptions,
-            }
-            let meta = Meta {
-                file: &a.file,
-                rate_hz: a.rate_hz,
-                options: &a.options,
-            };
-            let t = saltus::table::Table::new(saltus::table::run_metadata("time_history", &meta))
-                .with("t_s", h.t_s.clone())?
-                .with("displacement_mm", h.displacement_mm.clone())?
-                .with("acceleration_m_s2", h.acceleration.clone())?
-                .with("rms_1s_wb_m_s2", h.rms_wb.clone())?
-                .with("crowd_force_kn", h.crowd_force_kn.clone())?;
+            // The table of `saltus assess --out`'s time_history.csv.
+            let t = a.history_table()?;
             Ok(Some(table_bytes(&t, format)?))
         }
     }

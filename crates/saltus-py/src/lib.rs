@@ -930,8 +930,9 @@ fn grazing_eta(omega: f64, gamma: f64) -> PyResult<f64> {
 /// -------
 /// dict
 ///     The keys of ``saltus calibrate --json``: ``actuator_bw``, ``achieved``, ``error``,
-///     ``contact_ratio``, ``flight_time_s``, ``jump_height_mm``, ``peak_force_bw``, ``dlfs``
-///     (array), ``mean_force_bw``, ``orbit_state``...
+///     ``contact_ratio``, ``flight_time_s``, ``jump_height_mm``, ``f_min`` (the most
+///     compressive contact force, negative), ``dlfs`` (array), ``f_mean`` (``-1``),
+///     ``orbit_state``...
 ///
 /// Example
 /// -------
@@ -981,7 +982,7 @@ fn calibrate<'py>(
     let d = &c.dlfs;
     items!(py;
         "person_hz" => person_hz,
-        "damping_ratio" => damping,
+        "person_damping" => damping,
         "rate_hz" => rate_hz,
         "omega" => omega,
         "target" => pyize(py, &c.target)?,
@@ -991,9 +992,9 @@ fn calibrate<'py>(
         "contact_ratio" => d.contact_ratio,
         "flight_time_s" => d.flight_time / d.period / rate_hz,
         "jump_height_mm" => d.jump_height * y_s * 1000.0,
-        "peak_force_bw" => d.peak_force,
+        "f_min" => -d.peak_force,
         "dlfs" => arr(py, d.amplitudes.clone()),
-        "mean_force_bw" => d.mean,
+        "f_mean" => -d.mean,
         "orbit_state" => arr(py, c.orbit.x.clone()),
     )
 }
@@ -1719,6 +1720,24 @@ fn sweep_fn<'py>(
                     pts.iter()
                         .map(|p| (&p.kept.max_abs_state, &p.kept.max_abs_rate)),
                 )?;
+                // The structure's in SI, as `saltus sweep --scenario` writes them.
+                if let Some(iw) = names.iter().position(|n| n == "w") {
+                    let si = &s.scenario.si;
+                    t.f(
+                        "w_absmax_mm",
+                        "mm",
+                        pts.iter()
+                            .map(|p| si.millimetres(p.kept.max_abs_state[iw]))
+                            .collect(),
+                    )?;
+                    t.f(
+                        "wddot_absmax_m_s2",
+                        "m/s^2",
+                        pts.iter()
+                            .map(|p| si.acceleration(p.kept.max_abs_rate[iw + 1]))
+                            .collect(),
+                    )?;
+                }
                 t.n(
                     "transient_used",
                     "T",
@@ -2212,6 +2231,21 @@ fn continue_fn<'py>(
                 param_unit(&name),
                 pts.iter().map(|q| q.2.value).collect(),
             )?;
+            // The asked SI parameter's value at each point, as `saltus continue --scenario`
+            // writes it.
+            if let Some(si) = &si_name {
+                t.f(
+                    si,
+                    param_unit(si),
+                    pts.iter()
+                        .map(|q| {
+                            s.scenario
+                                .si_parameter(&name, q.2.value)
+                                .map_or(f64::NAN, |(_, x)| x)
+                        })
+                        .collect(),
+                )?;
+            }
             t.rows(
                 &names,
                 &pts.iter().map(|q| q.2.x.clone()).collect::<Vec<_>>(),
@@ -2223,6 +2257,19 @@ fn continue_fn<'py>(
                     .map(|q| q.2.multipliers.clone())
                     .collect::<Vec<_>>(),
                 d,
+            )?;
+            // The contact mode (bits) of each phase of the orbit, space-separated.
+            t.s(
+                "sequence",
+                pts.iter()
+                    .map(|q| {
+                        q.2.modes
+                            .iter()
+                            .map(|m| format!("{m:b}"))
+                            .collect::<Vec<_>>()
+                            .join(" ")
+                    })
+                    .collect(),
             )?;
             t.meta("param", name.clone())?;
             t.meta("state_names", names.clone())?;

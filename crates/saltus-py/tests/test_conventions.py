@@ -180,61 +180,19 @@ def test_both_models_give_the_same_keys(results):
 
 # -- the CLI's CSV files -----------------------------------------------------------------------
 
-# CLI column names that do not follow docs/conventions.md yet, each with the rule's name (the
-# CLI is not renamed here: its goldens and the lead decide). A name listed here that the CLI
-# no longer writes fails the test, so the list shrinks as the CLI follows the rule.
+# CLI column names that the Python tables do not share, each with what Python has instead. The
+# CLI follows docs/conventions.md everywhere; what is left are the `;`-separated lists of a
+# hybrid map's file, which docs/conventions.md ("Maps: one column per list") argues for and
+# names (Python unpacks them into group<k>_contact_ratio and <q>_absmax). A name listed here
+# that the CLI no longer writes fails the test, so the list only shrinks.
 KNOWN_CLI_EXCEPTIONS = {
-    # simulate, the paper's model: phase text instead of the mode bits, SI lengths in m
-    "phase": "mode",
-    "z_m": "z_mm",
-    "u0_m": "u0_mm",
-    "u1_m": "u1_mm",
-    "force_n": "f_n",
-    # sweep, the paper's model
-    "value": "<param> (eta, ...)",
-    "force_ok": "f_ok",
-    "compression_ok": "z_ok",
-    # sweep, a scenario
-    "jump_hz": "rate_hz",
-    "max_abs_w_mm": "w_absmax_mm",
-    "max_abs_wddot_m_s2": "wddot_absmax_m_s2",
-    # maps
-    "x": "<x_param> (omega, ...)",
-    "y": "<y_param> (eta, ...)",
-    "contact_fraction": "group<k>_contact_ratio",
-    "max_abs_state": "<q>_absmax",
-    "max_abs_rate": "<q>dot_absmax",
-    # basins
-    "iz": "i",
-    "izdot": "j",
-    "ia": "i",
-    "ib": "j",
-    "a": "<state I> (z1, ...)",
-    "b": "<state J> (w, ...)",
-    # continuation
-    "modes": "sequence",
-    # assess time_history.csv
-    "displacement_mm": "w_dyn_mm",
-    "acceleration_m_s2": "wddot_m_s2",
-    "rms_1s_wb_m_s2": "wddot_wb_rms1s_m_s2",
-    "crowd_force_kn": "crowd_force_n (model sign)",
-    # assess --sweep sweep.csv
-    "model_parameter": "param",
-    "model_value": "<param>",
-    "max_rms_1s_m_s2": "wddot_rms1s_max_m_s2",
-    "max_rms_1s_wb_m_s2": "wddot_wb_rms1s_max_m_s2",
-    "max_rms_1s_wk_m_s2": "wddot_wk_rms1s_max_m_s2",
-    "peak_accel_m_s2": "wddot_absmax_m_s2",
-    "peak_accel_pct_g": "wddot_absmax_pct_g",
-    "peak_displacement_mm": "w_dyn_absmax_mm",
-    "vdv_wb": "wddot_wb_vdv_m_s1_75",
+    "contact_ratios": "group<k>_contact_ratio (Python)",
+    "x_absmax": "<q>_absmax (Python)",
+    "xdot_absmax": "<q>dot_absmax, <q>ddot_absmax (Python)",
 }
-# Patterns of the same: continuation's mu<i>_re (multiplier<i>_re), assess sweep's g<k>_dlf<n>
-# (group<k>_dlf<n>).
-KNOWN_CLI_PATTERNS = {
-    r"mu[1-9][0-9]*_(re|im|abs)": "multiplier<i>_re, _im, _abs",
-    r"g[1-9][0-9]*_(dlf|drop_out)[1-9][0-9]*": "group<k>_dlf<n>, group<k>_drop_out<n>",
-}
+# Patterns of the same (none left: continuation's multiplier<i>_re and assess sweep's
+# group<k>_dlf<n> follow the rule).
+KNOWN_CLI_PATTERNS: dict[str, str] = {}
 
 
 def known_exception(name: str) -> bool:
@@ -247,9 +205,16 @@ def header(path):
 
 
 @pytest.fixture(scope="module")
-def cli_csvs(cli, tmp_path_factory):
+def cli_csvs(cli_files):
     """The header of every CSV the CLI writes, by the Python result that holds the same data:
-    ``{kind: (header, python_columns)}``."""
+    ``{kind: header}``."""
+    return {kind: header(path) for kind, path in cli_files.items()}
+
+
+@pytest.fixture(scope="module")
+def cli_files(cli, tmp_path_factory):
+    """Every CSV file the CLI writes, by the Python result that holds the same data:
+    ``{kind: path}``."""
     d = tmp_path_factory.mktemp("csv")
     g, c = str(GRANDSTAND), str(CONCERT)
     runs = {
@@ -285,12 +250,48 @@ def cli_csvs(cli, tmp_path_factory):
     for i, (kind, args) in enumerate(runs.items()):
         path = d / f"{i}.csv"
         cli([str(path) if a == "{}" else a for a in args])
-        out[kind] = header(path)
+        out[kind] = path
     cli(["assess", c, "--duration-s", 4, "--out", d / "assess"])
-    out["histories"] = header(d / "assess" / "time_history.csv")
+    out["histories"] = d / "assess" / "time_history.csv"
     cli(["assess", c, "--duration-s", 3, "--sweep", "jump_hz:1.9:2.1:2", "--out", d / "sweep"])
-    out["assess_sweep"] = header(d / "sweep" / "sweep.csv")
+    out["assess_sweep"] = d / "sweep" / "sweep.csv"
     return out
+
+
+def test_every_cli_csv_has_its_sidecar(cli_files):
+    """Issue #24: a CSV alone never loses what the run was. Beside every CSV the CLI writes
+    lies ``<csv>.json``: one JSON object of strings, the metadata a Parquet file keeps in its
+    footer (the kind of output, saltus's version and, but for a map, whose header line and
+    checksum identify it, the run's configuration as JSON)."""
+    import json
+    import pathlib
+
+    outputs = {}
+    for kind, path in cli_files.items():
+        side = pathlib.Path(str(path) + ".json")
+        assert side.is_file(), f"{kind}: no sidecar {side.name}"
+        meta = json.loads(side.read_text())
+        assert isinstance(meta, dict) and meta, kind
+        assert all(isinstance(v, str) for v in meta.values()), kind
+        assert meta["saltus.version"] == saltus.__version__, kind
+        outputs[kind] = meta["saltus.output"]
+        if outputs[kind] == "map":
+            assert meta["saltus.map.header"].startswith("# saltus "), kind
+            assert re.fullmatch(r"[0-9a-f]{64}", meta["saltus.map.sha256"]), kind
+        else:
+            assert isinstance(json.loads(meta["saltus.config"]), dict), kind
+    assert outputs["samples(Params)"] == "samples" and outputs["events(Scenario)"] == "events"
+    assert outputs["sweep(Scenario)"] == "sweep" and outputs["map(Scenario)"] == "map"
+    assert outputs["continuation(Params)"] == "continuation"
+    assert outputs["basins(Params)"] == "basins" and outputs["histories"] == "time_history"
+    assert outputs["assess_sweep"] == "assess_sweep"
+    # The run is in it: the paper's samples name their eta, the scenario's its file.
+    samples = json.loads(json.loads(
+        (pathlib.Path(str(cli_files["samples(Params)"]) + ".json")).read_text())["saltus.config"])
+    assert samples["params"]["eta"] == 1.8
+    hist = json.loads(json.loads(
+        (pathlib.Path(str(cli_files["histories"]) + ".json")).read_text())["saltus.config"])
+    assert hist["scenario"].endswith("concert_jumping.toml") and hist["options"]["duration_s"] == 4
 
 
 def test_every_cli_column_follows_the_rule_or_is_a_known_exception(cli_csvs):

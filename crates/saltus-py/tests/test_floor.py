@@ -62,7 +62,7 @@ def test_simulate_matches_cli_json_and_csv(cli, tmp_path):
     out = tmp_path / "run.csv"
     ev = tmp_path / "events.csv"
     j = cli(
-        ["simulate", "--eta", 1.8, "--periods", 40, "--transient", 100, "--samples", 32,
+        ["simulate", "--eta", 1.8, "--periods", 40, "--transient", 100, "--samples-per-period", 32,
          "--out", out, "--events", ev, "--json"],
         json_out=True,
     )
@@ -75,9 +75,9 @@ def test_simulate_matches_cli_json_and_csv(cli, tmp_path):
     csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
     for k in ["tau", "cycles", "z", "zdot", "u0", "u1", "f"]:
         assert np.array_equal(run["samples"][k], csv[k]), k
-    assert np.array_equal(run["samples"]["mode"] == 1, csv["phase"] == "contact")
+    assert np.array_equal(run["samples"]["mode"], csv["mode"])
     evc = np.genfromtxt(ev, delimiter=",", names=True, dtype=None, encoding="utf-8")
-    for k in ["tau", "cycles", "z", "zdot", "kind"]:
+    for k in ["tau", "cycles", "group", "z", "zdot", "kind"]:
         assert np.array_equal(run["events"][k], evc[k]), k
 
 
@@ -248,9 +248,11 @@ def test_calibrate_matches_cli(cli):
     c = saltus.calibrate(2.0, contact_ratio=1 / 3)
     j = cli(["calibrate", "--rate-hz", 2, "--contact-ratio", repr(1 / 3), "--json"], json_out=True)
     for k in ["actuator_bw", "achieved", "contact_ratio", "jump_height_mm", "flight_time_s",
-              "peak_force_bw", "mean_force_bw"]:
+              "f_min", "f_mean", "person_damping"]:
         assert c[k] == j[k], k
     assert c["dlfs"].tolist() == j["dlfs"]
+    # Forces are signed as everywhere (compression negative): the mean is one body weight down.
+    assert c["f_mean"] == pytest.approx(-1.0, abs=1e-9) and c["f_min"] < -1.0
     with pytest.raises(ValueError, match="exactly one target"):
         saltus.calibrate(2.0)
 
@@ -292,17 +294,15 @@ def test_long_computations_release_the_gil():
 
 def test_simulate_si_matches_cli(cli, tmp_path):
     out = tmp_path / "si.csv"
-    j = cli(["simulate", "--eta", 1.0, "--periods", 3, "--samples", 8, "--si", "--person-hz", 2.5,
-             "--mass", 70, "--out", out, "--json"], json_out=True)
+    j = cli(["simulate", "--eta", 1.0, "--periods", 3, "--samples-per-period", 8, "--si",
+             "--person-hz", 2.5, "--mass-kg", 70, "--out", out, "--json"], json_out=True)
     r = saltus.simulate(saltus.Params(0.1, 0.9, 1.0), periods=3, samples_per_period=8, si=True,
                         person_hz=2.5, mass_kg=70.0)
     csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
     sm = r["samples"]
-    # The CLI's SI columns (its names z_m, force_n: docs/conventions.md's known exceptions)
-    # are these in the rule's units: the same time and force, the lengths in mm.
-    assert np.array_equal(sm["t_s"], csv["t_s"]) and np.array_equal(sm["f_n"], csv["force_n"])
-    for mine, cli_name in [("z_mm", "z_m"), ("u0_mm", "u0_m"), ("u1_mm", "u1_m")]:
-        assert np.allclose(sm[mine], 1e3 * csv[cli_name], rtol=1e-15, atol=0), mine
+    # The CLI's SI columns are these, to the last bit, under the same names.
+    for k in ["t_s", "z_mm", "zdot_m_s", "u0_mm", "u1_mm", "f_n"]:
+        assert np.array_equal(sm[k], csv[k]), k
     assert r["summary"]["si"] == j["si"]
     # Units by hand: t = tau / (2 pi f), y_s = g / (2 pi f)^2, force in body weights times m g.
     w = 2 * math.pi * 2.5

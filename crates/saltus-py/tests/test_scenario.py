@@ -52,7 +52,7 @@ def test_bad_scenario_is_a_value_error_with_the_cli_message(tmp_path, cli):
 
 def test_simulate_matches_cli(grandstand, cli, scenario_path):
     r = saltus.simulate(grandstand, periods=20, transient=200, samples_per_period=16)
-    j = cli(["simulate", "--scenario", scenario_path, "--periods", 20, "--samples", 16,
+    j = cli(["simulate", "--scenario", scenario_path, "--periods", 20, "--samples-per-period", 16,
              "--json"], json_out=True)
     assert r["summary"] == j["summary"]
     assert len(r["poincare"]) == 20 and len(r["samples"]) == 320
@@ -107,18 +107,18 @@ def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path, tmp_path):
     assert len(cells) == 12 and m["x_param"] == "omega" and m["y_param"] == "zeta"
     rows = [line.split(",") for line in csv.strip().splitlines()]
     header, rows = rows[0], rows[1:]
-    for name, mine in [("x", "omega"), ("y", "zeta"), ("period", "period"),
+    for name, mine in [("omega", "omega"), ("zeta", "zeta"), ("period", "period"),
                        ("lambda1", "lambda1"), ("events_per_period", "events_per_period"),
                        ("regime", "regime")]:
         col = [r[header.index(name)] for r in rows]
         got = cells[mine].tolist()
         assert got == [type(got[0])(c) for c in col], name
     # The CLI's `;` lists are one column per group and per quantity here.
-    cf = [list(map(float, r[header.index("contact_fraction")].split(";"))) for r in rows]
+    cf = [list(map(float, r[header.index("contact_ratios")].split(";"))) for r in rows]
     assert cells["group2_contact_ratio"].tolist() == [c[1] for c in cf]
-    ms = [list(map(float, r[header.index("max_abs_state")].split(";"))) for r in rows]
+    ms = [list(map(float, r[header.index("x_absmax")].split(";"))) for r in rows]
     assert cells["w_absmax"].tolist() == [c[4] for c in ms]
-    mr = [list(map(float, r[header.index("max_abs_rate")].split(";"))) for r in rows]
+    mr = [list(map(float, r[header.index("xdot_absmax")].split(";"))) for r in rows]
     assert cells["wddot_absmax"].tolist() == [c[5] for c in mr]
 
 
@@ -136,14 +136,12 @@ def test_assess_matches_cli(repo, cli, tmp_path):
     # The running RMS never exceeds the peak, and its maximum is the reported one.
     assert h["wddot_wb_rms1s_m_s2"].max() == pytest.approx(a["vibration"]["max_rms_wb"], rel=1e-12)
     assert np.max(np.abs(h["wddot_m_s2"])) == a["vibration"]["peak_acceleration"]
-    # time_history.csv holds the same series (its own names: known exceptions of
-    # docs/conventions.md), the crowd's force there in kN, compression positive.
+    # time_history.csv holds the same series under the same names, to the last bit (the crowd's
+    # force in N, upward positive, as everywhere).
     th = np.genfromtxt(tmp_path / "a" / "time_history.csv", delimiter=",", names=True)
-    assert np.array_equal(th["t_s"], h["t_s"])
-    assert np.array_equal(th["acceleration_m_s2"], h["wddot_m_s2"])
-    assert np.array_equal(th["rms_1s_wb_m_s2"], h["wddot_wb_rms1s_m_s2"])
-    assert np.array_equal(th["displacement_mm"], h["w_dyn_mm"])
-    assert np.allclose(-1e3 * th["crowd_force_kn"], h["crowd_force_n"], rtol=1e-15, atol=0)
+    assert list(th.dtype.names) == list(h.columns)
+    for k in h.columns:
+        assert np.array_equal(th[k], h[k]), k
     # The crowd stands on the structure: its mean force is downward (rule 5: negative).
     assert h["crowd_force_n"].mean() < 0
     assert a["vibration"]["max_rms"] <= a["vibration"]["peak_acceleration"]
@@ -205,7 +203,7 @@ def test_continue_matches_cli(grandstand, cli, scenario_path):
 
 def test_simulate_si_matches_cli(grandstand, cli, scenario_path, tmp_path):
     out = tmp_path / "si.csv"
-    cli(["simulate", "--scenario", scenario_path, "--periods", 3, "--samples", 8, "--si",
+    cli(["simulate", "--scenario", scenario_path, "--periods", 3, "--samples-per-period", 8, "--si",
          "--out", out])
     r = saltus.simulate(grandstand, periods=3, samples_per_period=8, si=True)
     csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")

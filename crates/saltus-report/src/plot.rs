@@ -1016,11 +1016,6 @@ fn label_colour(label: &str) -> (RGBColor, String) {
         },
     };
     let (colour, name) = regime_colour(&c);
-    let name = if name == "long-period" {
-        "aperiodic".to_string()
-    } else {
-        name
-    };
     (colour, name)
 }
 

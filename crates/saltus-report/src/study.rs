@@ -51,6 +51,10 @@ fn write_all(dir: &Path, s: &Study) -> Result<Vec<PathBuf>> {
     let csv = dir.join("summary.csv");
     std::fs::write(&csv, summary_csv(s)).map_err(io(&csv))?;
     files.push(csv);
+    // The CSV's sidecar (as every CSV saltus writes has): what the run was.
+    let side = dir.join("summary.csv.json");
+    std::fs::write(&side, summary_sidecar(s)?).map_err(io(&side))?;
+    files.push(side);
     let mut figures = Vec::new();
     for &fs in &s.config.structure_hz {
         let name = format!("regimes_{}hz.png", hz_name(fs));
@@ -136,12 +140,32 @@ fn boundaries_text(c: &Case) -> String {
         .join(", ")
 }
 
-/// One CSV row per case and resonant rate.
+/// The sidecar of `summary.csv` (`summary.csv.json`): the metadata a Parquet file would keep in
+/// its footer, `saltus.output` (`study_summary`), `saltus.version` and `saltus.config` (the
+/// study's configuration as JSON), one JSON object of strings.
+pub fn summary_sidecar(s: &Study) -> Result<String> {
+    let meta = saltus::table::run_metadata("study_summary", &s.config);
+    let map: serde_json::Map<String, serde_json::Value> = meta
+        .into_iter()
+        .map(|(k, v)| (k, serde_json::Value::String(v)))
+        .collect();
+    let mut text = serde_json::to_string_pretty(&map).map_err(|e| Error::Directory {
+        path: "summary.csv.json".into(),
+        message: e.to_string(),
+    })?;
+    text.push('\n');
+    Ok(text)
+}
+
+/// One CSV row per case and resonant rate, named by docs/conventions.md: the band of rates
+/// around `resonant_rate_hz = structure_hz / harmonic` as `band_start_hz`, `band_stop_hz`, the
+/// peak accelerations `wddot_absmax_up_m_s2`, `wddot_absmax_down_m_s2` of the two sweeps,
+/// their drop-outs `drop_out_up`, `drop_out_down`, and the largest `lambda1_max`.
 pub fn summary_csv(s: &Study) -> String {
     let mut out = String::from(
-        "structure_hz,mu,zeta,harmonic,resonant_rate_hz,band_from_hz,band_to_hz,lost_hz,none_hz,\
-         stable_at_resonance,drop_out_up,drop_out_down,peak_accel_up_ms2,peak_accel_down_ms2,\
-         stable_p1_hz,chaotic_hz,max_lambda1,p1_points,p1_confirmed\n",
+        "structure_hz,mu,zeta,harmonic,resonant_rate_hz,band_start_hz,band_stop_hz,lost_hz,\
+         none_hz,stable_at_resonance,drop_out_up,drop_out_down,wddot_absmax_up_m_s2,\
+         wddot_absmax_down_m_s2,stable_p1_hz,chaotic_hz,lambda1_max,p1_points,p1_confirmed\n",
     );
     for c in &s.cases {
         for r in &c.resonances {

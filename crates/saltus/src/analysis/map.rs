@@ -464,9 +464,20 @@ pub(crate) fn shard_of(rows: usize, k: usize, n: usize) -> Result<std::ops::Rang
     Ok((k - 1) * rows / n..k * rows / n)
 }
 
-/// The column names of a map's text. `contact_fraction` holds one value per group,
-/// `max_abs_state` and `max_abs_rate` one per state component, separated by `;`.
-pub const COLUMNS: &str = "ix,iy,x,y,regime,code,period,lambda1,events_per_period,contact_fraction,max_abs_state,max_abs_rate";
+/// The column names of the text (and the file) of a map whose axes vary the parameters `x` and
+/// `y`, as docs/conventions.md names them: `ix`, `iy`, the axes' values in columns named by
+/// their parameters (`omega`, `mu`, ...), `regime`, `code`, `period`, `lambda1`,
+/// `events_per_period`, and three `;`-separated lists: `contact_ratios` (each group's contact
+/// ratio, group 1 first), `x_absmax` (each state component's largest `|x_i|`) and
+/// `xdot_absmax` (each component's largest `|x_i'|`), in the order of the model's state names.
+pub fn columns(x: &str, y: &str) -> String {
+    format!(
+        "ix,iy,{x},{y},regime,code,period,lambda1,events_per_period,contact_ratios,x_absmax,xdot_absmax"
+    )
+}
+
+/// Number of columns of a map's text ([`columns`]).
+const NCOLUMNS: usize = 12;
 
 fn list(v: &[f64]) -> String {
     v.iter()
@@ -492,7 +503,7 @@ pub fn to_text_with<S: Hybrid + Identified>(
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{}", cfg.header_with(sys, source));
-    let _ = writeln!(s, "{COLUMNS}");
+    let _ = writeln!(s, "{}", columns(&cfg.x.param, &cfg.y.param));
     for c in rows.iter().flatten() {
         let _ = writeln!(
             s,
@@ -545,7 +556,7 @@ pub fn merge_named(shards: &[(&str, &str)]) -> Result<String> {
 /// grid, a line of column names, one line per cell in row-major order.
 pub(crate) trait ShardFormat: Sized {
     /// The column names, as the second line writes them.
-    const COLUMNS: &'static str;
+    fn columns(&self) -> String;
     /// The header line `header` of the shard `file`, checked (an error names line 1).
     fn parse(file: &str, header: &str) -> Result<Self>;
     /// The grid's `(columns, rows)`: cells per row, rows.
@@ -594,7 +605,7 @@ pub(crate) fn merge_shards<F: ShardFormat>(shards: &[(&str, &str)]) -> Result<St
     parts.sort_by_key(|p| p.0);
     let mut s = String::with_capacity(shards.iter().map(|(_, t)| t.len()).sum());
     let _ = writeln!(s, "{first_header}");
-    let _ = writeln!(s, "{}", F::COLUMNS);
+    let _ = writeln!(s, "{}", head.columns());
     for (_, body) in parts {
         s.push_str(body);
     }
@@ -602,7 +613,9 @@ pub(crate) fn merge_shards<F: ShardFormat>(shards: &[(&str, &str)]) -> Result<St
 }
 
 impl ShardFormat for Header {
-    const COLUMNS: &'static str = COLUMNS;
+    fn columns(&self) -> String {
+        columns(&self.cfg.x.param, &self.cfg.y.param)
+    }
     fn parse(file: &str, header: &str) -> Result<Self> {
         parse_header(file, header)
     }
@@ -890,7 +903,7 @@ fn check_shard<'t, F: ShardFormat>(
     file: &str,
     text: &'t str,
 ) -> Result<(std::ops::Range<usize>, &'t str)> {
-    let columns = F::COLUMNS;
+    let columns = head.columns();
     let mut lines = text.split('\n');
     let h = lines.next().unwrap_or("");
     if h != header {
@@ -1021,9 +1034,8 @@ fn check_list(name: &str, v: &str, len: usize) -> std::result::Result<(), String
 fn check_cell(head: &Header, line: &str) -> std::result::Result<(usize, usize), String> {
     let cfg = &head.cfg;
     let f: Vec<&str> = line.split(',').collect();
-    let names: Vec<&str> = COLUMNS.split(',').collect();
-    if f.len() != names.len() {
-        return Err(format!("{} fields, a cell has {}", f.len(), names.len()));
+    if f.len() != NCOLUMNS {
+        return Err(format!("{} fields, a cell has {NCOLUMNS}", f.len()));
     }
     let (ix, iy, regime) = check_cell_start(
         &f,
@@ -1042,9 +1054,9 @@ fn check_cell(head: &Header, line: &str) -> std::result::Result<(usize, usize), 
     }
     real("lambda1", f[7], "a number")?;
     real("events_per_period", f[8], "a number")?;
-    check_list("contact_fraction", f[9], head.surfaces)?;
-    check_list("max_abs_state", f[10], head.dim)?;
-    check_list("max_abs_rate", f[11], head.dim)?;
+    check_list("contact_ratios", f[9], head.surfaces)?;
+    check_list("x_absmax", f[10], head.dim)?;
+    check_list("xdot_absmax", f[11], head.dim)?;
     Ok((ix, iy))
 }
 
@@ -1177,10 +1189,16 @@ pub struct Basins {
 
 impl Basins {
     /// The basins as a table, one row per initial condition (row-major: rows along component
-    /// `b`, columns along `a`): `ia`, `ib` (grid indices), the initial values `a`, `b` of the
-    /// two components, the `attractor` reached (numbered from 1), its `regime`, and this run's
-    /// own `run_regime` and `period`. `metadata` describes the run.
-    pub fn table(&self, metadata: Vec<(String, String)>) -> Result<crate::table::Table> {
+    /// `b`, columns along `a`), named by docs/conventions.md: `i`, `j` (grid positions along
+    /// `a` and `b`, from 0), the initial values of the two components in columns named by
+    /// them (`names`: the state names of `a` and `b`, e.g. `z1`, `w`), the `attractor` reached
+    /// (numbered from 1), its `regime`, and this run's own `run_regime` and `period`.
+    /// `metadata` describes the run.
+    pub fn table(
+        &self,
+        names: [&str; 2],
+        metadata: Vec<(String, String)>,
+    ) -> Result<crate::table::Table> {
         use crate::table::{Labels, Table};
         let (ra, rb) = (self.config.a.1, self.config.b.1);
         let na = ra.2;
@@ -1192,14 +1210,14 @@ impl Basins {
         }
         let u = |f: &dyn Fn(usize) -> usize| (0..n).map(|i| f(i) as u64).collect::<Vec<u64>>();
         Table::new(metadata)
-            .with("ia", u(&|i| i % na))?
-            .with("ib", u(&|i| i / na))?
+            .with("i", u(&|i| i % na))?
+            .with("j", u(&|i| i / na))?
             .with(
-                "a",
+                names[0],
                 (0..n).map(|i| grid_value(ra, i % na)).collect::<Vec<f64>>(),
             )?
             .with(
-                "b",
+                names[1],
                 (0..n).map(|i| grid_value(rb, i / na)).collect::<Vec<f64>>(),
             )?
             .with("attractor", u(&|i| self.cells[i].id + 1))?

@@ -19,7 +19,7 @@
 //! # Models without a common period
 //! A "period" is then a window of `2 pi` (one natural period of the reference person), the
 //! points at the window ends are kept as the "Poincare points" but the run has no periodicity
-//! (`period = 0`, regime `aperiodic` unless bobbing or airborne).
+//! (`period = 0`, regime `long-period` unless bobbing or airborne).
 
 use crate::analysis::section::periodicity;
 use crate::engine::events::EventKind;
@@ -343,7 +343,7 @@ pub struct HybridSummary {
     /// Periodicity of the Poincare points (smallest `n <= 64`, 0 for none or no section).
     pub period: usize,
     /// `bobbing` (nobody ever leaves the floor), `airborne` (nobody ever touches it), `P<n>`
-    /// (periodic jumping), or `aperiodic`.
+    /// (periodic jumping), or `long-period`.
     pub regime: String,
     /// Events per kept period.
     pub events_per_period: f64,
@@ -593,7 +593,7 @@ fn summarize(
     } else if period > 0 {
         format!("P{period}")
     } else {
-        "aperiodic".to_string()
+        "long-period".to_string()
     };
     let fold = |len: usize, get: &dyn Fn(&HybridPeriodStats, usize) -> (f64, f64)| {
         (0..len)

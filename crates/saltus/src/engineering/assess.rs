@@ -569,10 +569,11 @@ pub struct GroupReport {
     pub take_offs_per_period: f64,
     /// Highest centre of mass above standing, mm.
     pub jump_height_mm: f64,
-    /// Largest contact force per person (compression positive), N.
-    pub peak_force_n: f64,
-    /// The same in body weights.
-    pub peak_force_bw: f64,
+    /// The most compressive contact force per person, `f_min_n = m_k g f_min`, N: negative, the
+    /// force on the structure upward positive (docs/conventions.md, rule 5).
+    pub f_min_n: f64,
+    /// The same in body weights, `f_min = min f_k` (negative).
+    pub f_min: f64,
     /// DLFs on this structure, body weights (harmonics 1..).
     pub dlfs: Vec<f64>,
     /// The same jumper's DLFs on a rigid floor.
@@ -588,7 +589,7 @@ pub struct GroupReport {
 /// The regime of the crowd over the window.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RegimeReport {
-    /// `bobbing`, `P<n>` (period-n jumping), `chaotic`, `aperiodic` or `airborne`.
+    /// `bobbing`, `P<n>` (period-n jumping), `chaotic`, `long-period` or `airborne`.
     pub label: String,
     /// Periodicity of the Poincare points (0: none up to 64).
     pub period: usize,
@@ -927,7 +928,8 @@ pub fn assess_model(
     let regime = regime_report(sys, &r, win.tau_start, &x_start, plan.periods, period)?;
 
     let admissible = groups.iter().all(|g| g.admissible);
-    let peak_force = groups.iter().map(|g| g.peak_force_bw).fold(0.0, f64::max);
+    // The force limit bounds the largest compression, `-f_min`, body weights.
+    let peak_force = groups.iter().map(|g| -g.f_min).fold(0.0, f64::max);
     let checks = check_limits(&opts.limits, &vib, modes.empty.natural_hz, peak_force);
     let histories = if histories {
         window_histories(&sampler, &acc, &wb, w_static, &win, si, opts.rms_window_s)?
@@ -1132,8 +1134,10 @@ fn group_report(
         flight_time_s: (1.0 - on.contact_ratio).max(0.0) * jump_period_s,
         take_offs_per_period: on.take_offs,
         jump_height_mm: si.millimetres(on.jump_height),
-        peak_force_n: si.person_newtons(k, on.peak_force),
-        peak_force_bw: on.peak_force,
+        // The floor's push on the person is `-f` ([`crate::engineering::jumping`]): its peak is
+        // the most compressive `f`, negated.
+        f_min_n: si.person_newtons(k, -on.peak_force),
+        f_min: -on.peak_force,
         drop_out: drop_out(&on, &rigid),
         dlfs: on.amplitudes,
         rigid_dlfs: rigid.amplitudes,
@@ -1207,7 +1211,7 @@ fn regime_report(
 
 /// The regime's label: the run's own `bobbing` or `airborne`; else `chaotic` where `lambda1`
 /// exceeds `max(CHAOS_THRESHOLD, 3 stderr)`, `P<n>` for Poincare periodicity `n`, or
-/// `aperiodic`.
+/// `long-period`.
 fn regime_label(summary_label: &str, lambda1: f64, stderr: f64, period: usize) -> String {
     let bar = if stderr.is_finite() {
         CHAOS_THRESHOLD.max(3.0 * stderr)
@@ -1221,7 +1225,7 @@ fn regime_label(summary_label: &str, lambda1: f64, stderr: f64, period: usize) -
     } else if summary_label == "bobbing" || summary_label == "airborne" {
         summary_label.to_string()
     } else {
-        "aperiodic".to_string()
+        "long-period".to_string()
     }
 }
 
@@ -1436,6 +1440,40 @@ fn limits_note(out: &mut String) {
 }
 
 impl Assessment {
+    /// The assessment's time histories as a table (docs/conventions.md): `t_s` (from the window's
+    /// start), `w_dyn_mm = y_s (w - w_static)`, `wddot_m_s2 = g w''`, `wddot_wb_rms1s_m_s2` (the
+    /// 1-s running RMS of the `Wb`-weighted acceleration) and `crowd_force_n`, the crowd's modal
+    /// force on the structure in N with the model's sign (upward positive, so a crowd pressing on
+    /// the floor gives a negative force: `-1e3` times the library's compression-positive kN, as the
+    /// Python `histories` have it). Metadata: the scenario and the assessment's options.
+    pub fn history_table(&self) -> Result<crate::table::Table> {
+        let a = self;
+        let h = &a.histories;
+        let meta = crate::table::run_metadata(
+            "time_history",
+            &serde_json::json!({
+                "scenario": a.file,
+                "title": a.title,
+                "options": a.options,
+                "rate_hz": a.rate_hz,
+                "transient": a.transient_periods,
+                "periods": a.periods,
+            }),
+        );
+        crate::table::Table::new(meta)
+            .with("t_s", h.t_s.clone())?
+            .with("w_dyn_mm", h.displacement_mm.clone())?
+            .with("wddot_m_s2", h.acceleration.clone())?
+            .with("wddot_wb_rms1s_m_s2", h.rms_wb.clone())?
+            .with(
+                "crowd_force_n",
+                h.crowd_force_kn
+                    .iter()
+                    .map(|f| -1e3 * f)
+                    .collect::<Vec<f64>>(),
+            )
+    }
+
     /// The report as Markdown; `figure` is the file name of the time-history figure, if drawn.
     /// Its sections in order: the summary with the verdict, the checks, the structure's modes,
     /// its vibration, the crowd, the scenario and the model's limits.
@@ -1636,7 +1674,7 @@ impl Assessment {
         );
         let _ = writeln!(
             o,
-            "| group | people | contact ratio | flight time (s) | jump height (mm) | peak force per person (N) | (body weights) | DLFs on the structure | DLFs on a rigid floor | drop-out | admissible |"
+            "| group | people | contact ratio | flight time (s) | jump height (mm) | f_min per person (N) | f_min (body weights) | DLFs on the structure | DLFs on a rigid floor | drop-out | admissible |"
         );
         let _ = writeln!(o, "|---|---:|---:|---:|---:|---:|---:|---|---|---|---|");
         for g in &self.groups {
@@ -1648,8 +1686,8 @@ impl Assessment {
                 g.contact_ratio,
                 g.flight_time_s,
                 g.jump_height_mm,
-                g.peak_force_n,
-                g.peak_force_bw,
+                g.f_min_n,
+                g.f_min,
                 list(&g.dlfs, 3),
                 list(&g.rigid_dlfs, 3),
                 list(&g.drop_out, 3),
@@ -1680,7 +1718,104 @@ impl Assessment {
     }
 }
 
+/// The column of an SI parameter asked for by name: `rate_hz` for its alias `jump_hz`
+/// (docs/conventions.md, rule 1).
+pub fn column_name(param: &str) -> &str {
+    match param {
+        "jump_hz" => "rate_hz",
+        p => p,
+    }
+}
+
 impl Sweep {
+    /// An assessment sweep as a table, one row per value, with the names of docs/conventions.md
+    /// (and of the Python `assess_sweep()["points"]`): the asked parameter's column, the model
+    /// parameter's (when another), `rate_hz` (unless asked), `occupied_hz`, the vibration
+    /// (`w_dyn_absmax_mm`, `wddot_absmax_m_s2`, `wddot_absmax_pct_g`, `wddot_rms_m_s2`,
+    /// `wddot_rms1s_max_m_s2`, `wddot_rms1s_max_t_s`, `wddot_wb_rms1s_max_m_s2`,
+    /// `wddot_wk_rms1s_max_m_s2`, `wddot_vdv_m_s1_75`, `wddot_wb_vdv_m_s1_75`,
+    /// `wddot_wk_vdv_m_s1_75`), `regime`, `period`, `lambda1`, `admissible`, each group's
+    /// `group<k>_dlf<n>` and `group<k>_drop_out<n>` (missing where the rigid DLF is 0) and
+    /// `pass_<key>` of each limit. Metadata: the parameter and the limits.
+    pub fn table(&self) -> Result<crate::table::Table> {
+        let s = self;
+
+        let rows = &s.rows;
+        let asked = column_name(&s.parameter);
+        let meta = crate::table::run_metadata(
+            "assess_sweep",
+            &serde_json::json!({"param": asked, "limits": s.limits}),
+        );
+        let col = |f: &dyn Fn(&SweepRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+        let vib = |f: &dyn Fn(&Vibration) -> f64| {
+            rows.iter().map(|r| f(&r.vibration)).collect::<Vec<f64>>()
+        };
+        let mut t = crate::table::Table::new(meta).with(asked, col(&|r| r.value))?;
+        if let Some(r) = rows.first()
+            && r.parameter != asked
+        {
+            t.push(&r.parameter, col(&|r| r.model_value))?;
+        }
+        if asked != "rate_hz" {
+            t.push("rate_hz", col(&|r| r.rate_hz))?;
+        }
+        t.push("occupied_hz", col(&|r| r.occupied_hz))?;
+        t.push("w_dyn_absmax_mm", vib(&|v| v.peak_displacement_mm))?;
+        t.push("wddot_absmax_m_s2", vib(&|v| v.peak_acceleration))?;
+        t.push(
+            "wddot_absmax_pct_g",
+            vib(&|v| v.peak_acceleration_percent_g),
+        )?;
+        t.push("wddot_rms_m_s2", vib(&|v| v.rms))?;
+        t.push("wddot_rms1s_max_m_s2", vib(&|v| v.max_rms))?;
+        t.push("wddot_rms1s_max_t_s", vib(&|v| v.max_rms_time_s))?;
+        t.push("wddot_wb_rms1s_max_m_s2", vib(&|v| v.max_rms_wb))?;
+        t.push("wddot_wk_rms1s_max_m_s2", vib(&|v| v.max_rms_wk))?;
+        t.push("wddot_vdv_m_s1_75", vib(&|v| v.vdv))?;
+        t.push("wddot_wb_vdv_m_s1_75", vib(&|v| v.vdv_wb))?;
+        t.push("wddot_wk_vdv_m_s1_75", vib(&|v| v.vdv_wk))?;
+        let mut regime = crate::table::Labels::default();
+        for r in rows {
+            regime.push(&r.regime.label);
+        }
+        t.push("regime", regime)?;
+        t.push(
+            "period",
+            rows.iter()
+                .map(|r| r.regime.period as u64)
+                .collect::<Vec<u64>>(),
+        )?;
+        t.push("lambda1", col(&|r| r.regime.lambda1))?;
+        t.push(
+            "admissible",
+            rows.iter().map(|r| r.admissible).collect::<Vec<bool>>(),
+        )?;
+        let groups = rows.first().map_or(0, |r| r.dlfs.len());
+        for k in 0..groups {
+            for n in 0..rows[0].dlfs[k].len() {
+                t.push(
+                    &format!("group{}_dlf{}", k + 1, n + 1),
+                    col(&|r| r.dlfs[k][n]),
+                )?;
+            }
+            for n in 0..rows[0].drop_out[k].len() {
+                t.push(
+                    &format!("group{}_drop_out{}", k + 1, n + 1),
+                    rows.iter()
+                        .map(|r| Some(r.drop_out[k][n]).filter(|x| !x.is_nan()))
+                        .collect::<Vec<Option<f64>>>(),
+                )?;
+            }
+        }
+        for (i, l) in s.limits.iter().enumerate() {
+            t.push(
+                &format!("pass_{}", l.key),
+                rows.iter().map(|r| r.pass[i]).collect::<Vec<bool>>(),
+            )?;
+        }
+        Ok(t)
+    }
+
     /// The sweep's report as Markdown; `figure` is the file name of its figure, if drawn.
     pub fn markdown(&self, figure: Option<&str>) -> String {
         use std::fmt::Write as _;

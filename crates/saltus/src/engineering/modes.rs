@@ -332,10 +332,11 @@ pub struct ModalGroupReport {
     pub take_offs_per_period: f64,
     /// Highest relative displacement above standing, `y_s (max z_k + 1 / r_k^2)`, mm.
     pub jump_height_mm: f64,
-    /// Largest contact force per person (compression positive), N.
-    pub peak_force_n: f64,
-    /// The same in body weights.
-    pub peak_force_bw: f64,
+    /// The most compressive contact force per person, `f_min_n = m_k g f_min`, N: negative, the
+    /// force on the structure upward positive (docs/conventions.md, rule 5).
+    pub f_min_n: f64,
+    /// The same in body weights, `f_min = min f_k` (negative).
+    pub f_min: f64,
     /// Lowest relative displacement `z_k` (leg compression), mm.
     pub min_relative_mm: f64,
     /// Peak force and leg compression within the `[run]` limits.
@@ -367,7 +368,7 @@ pub struct ModalAssessment {
     pub points: Vec<PointReport>,
     /// Each group's motion.
     pub groups: Vec<ModalGroupReport>,
-    /// `bobbing`, `P<n>`, `aperiodic` or `airborne` (no Lyapunov exponent with several modes
+    /// `bobbing`, `P<n>`, `long-period` or `airborne` (no Lyapunov exponent with several modes
     /// yet).
     pub regime: String,
     /// Every group admissible.
@@ -592,7 +593,8 @@ pub fn assess(
     let rest = sys.rest_state();
     let mut points = Vec::with_capacity(ms.points.len());
     let groups = group_reports(sc, &r, plan.lead as usize, &config);
-    let peak_force = groups.iter().map(|g| g.peak_force_bw).fold(0.0, f64::max);
+    // The force limit bounds the largest compression, `-f_min`, body weights.
+    let peak_force = groups.iter().map(|g| -g.f_min).fold(0.0, f64::max);
     let empty_hz = modes
         .empty
         .iter()
@@ -674,7 +676,7 @@ fn window_regime(
     if period > 0 {
         format!("P{period}")
     } else {
-        "aperiodic".into()
+        "long-period".into()
     }
 }
 
@@ -707,8 +709,8 @@ fn group_reports(
                 contact_ratio: if total > 0.0 { contact / total } else { 1.0 },
                 take_offs_per_period: f64::from(take_offs) / kept.len().max(1) as f64,
                 jump_height_mm: si.millimetres(z_max - standing),
-                peak_force_n: -si.person_newtons(k, f_min),
-                peak_force_bw: -f_min,
+                f_min_n: si.person_newtons(k, f_min),
+                f_min,
                 min_relative_mm: si.millimetres(z_min),
                 admissible: f_min >= config.admissibility.f_min
                     && z_min >= config.admissibility.z_min,
@@ -832,7 +834,7 @@ impl ModalAssessment {
         let _ = writeln!(o, "## The groups\n");
         let _ = writeln!(
             o,
-            "| group | people | contact ratio | take-offs/period | jump height mm | peak force N | peak force bw | min z mm | admissible |\n|---|---|---|---|---|---|---|---|---|"
+            "| group | people | contact ratio | take-offs/period | jump height mm | f_min per person N | f_min bw | min z mm | admissible |\n|---|---|---|---|---|---|---|---|---|"
         );
         for g in &self.groups {
             let _ = writeln!(
@@ -843,8 +845,8 @@ impl ModalAssessment {
                 g.contact_ratio,
                 g.take_offs_per_period,
                 g.jump_height_mm,
-                g.peak_force_n,
-                g.peak_force_bw,
+                g.f_min_n,
+                g.f_min,
                 g.min_relative_mm,
                 if g.admissible { "yes" } else { "no" }
             );

@@ -90,7 +90,7 @@ impl Units {
             structure_amplitude_mm: 1000.0 * self.metres(params.eta),
             structure_acceleration_m_s2: accel,
             structure_acceleration_g: accel / self.g,
-            peak_force_n: self.newtons(f_min),
+            f_min_n: self.newtons(f_min),
         }
     }
 }
@@ -112,8 +112,9 @@ pub struct SiSummary {
     pub structure_acceleration_m_s2: f64,
     /// Peak structure acceleration in units of g (`eta Omega^2`).
     pub structure_acceleration_g: f64,
-    /// Peak contact force `m g min f`, N (negative: compression).
-    pub peak_force_n: f64,
+    /// The most compressive contact force `f_min_n = m g min f`, N (negative: compression;
+    /// docs/conventions.md, rule 5).
+    pub f_min_n: f64,
 }
 
 /// Conversion between the non-dimensional coupled model and SI units.

@@ -245,10 +245,11 @@ impl Continuation {
         Cascade::of(&self.branches, &self.bifurcations)
     }
 
-    /// The branches as a table, one row per point: `branch` (its index), `period`, `value` of
-    /// the parameter, the fixed point `z`, `zdot`, `stable`, the multipliers `mu1_re`, `mu1_im`,
-    /// `mu2_re`, `mu2_im` and the contact/flight `sequence` (space-separated). Metadata: the
-    /// configuration.
+    /// The branches as a table, one row per point: `branch` (its index), `period`, the
+    /// parameter's value in a column named by it (`gamma`, `omega` or `eta`), the fixed point
+    /// `z`, `zdot`, `stable`, the Floquet multipliers `multiplier<i>_re`, `multiplier<i>_im`,
+    /// `multiplier<i>_abs` (`|multiplier_i|`, `i = 1, 2`) and the contact/flight `sequence`
+    /// (space-separated). Metadata: the configuration.
     pub fn table(&self) -> Result<crate::table::Table> {
         use crate::table::{Labels, Table, run_metadata};
         let points = || {
@@ -274,17 +275,25 @@ impl Continuation {
                     .map(|(_, b, _)| u64::from(b.period))
                     .collect::<Vec<u64>>(),
             )?
-            .with("value", f(&|p| p.value))?
+            .with(self.config.param.name(), f(&|p| p.value))?
             .with("z", f(&|p| p.x[0]))?
             .with("zdot", f(&|p| p.x[1]))?
             .with(
                 "stable",
                 points().map(|(_, _, p)| p.stable).collect::<Vec<bool>>(),
             )?
-            .with("mu1_re", f(&|p| p.multipliers[0][0]))?
-            .with("mu1_im", f(&|p| p.multipliers[0][1]))?
-            .with("mu2_re", f(&|p| p.multipliers[1][0]))?
-            .with("mu2_im", f(&|p| p.multipliers[1][1]))?
+            .with("multiplier1_re", f(&|p| p.multipliers[0][0]))?
+            .with("multiplier1_im", f(&|p| p.multipliers[0][1]))?
+            .with(
+                "multiplier1_abs",
+                f(&|p| p.multipliers[0][0].hypot(p.multipliers[0][1])),
+            )?
+            .with("multiplier2_re", f(&|p| p.multipliers[1][0]))?
+            .with("multiplier2_im", f(&|p| p.multipliers[1][1]))?
+            .with(
+                "multiplier2_abs",
+                f(&|p| p.multipliers[1][0].hypot(p.multipliers[1][1])),
+            )?
             .with("sequence", sequence)
     }
 }

@@ -243,8 +243,19 @@ pub fn shard_rows(cfg: &MapConfig, k: usize, n: usize) -> Result<std::ops::Range
     shard_of(cfg.y.n, k, n)
 }
 
-/// The column names of a map's text.
-pub const COLUMNS: &str = "ix,iy,x,y,regime,code,lambda1,f_min,z_max,admissible";
+/// The column names of the text (and the file) of a map whose axes vary `x` and `y`
+/// (docs/conventions.md): `ix`, `iy`, the axes' values in columns named by their parameters
+/// (`omega`, `eta`, ...), `regime`, `code`, `lambda1`, `f_min`, `z_max`, `admissible`.
+pub fn columns(x: SweepParam, y: SweepParam) -> String {
+    format!(
+        "ix,iy,{},{},regime,code,lambda1,f_min,z_max,admissible",
+        x.name(),
+        y.name()
+    )
+}
+
+/// Number of columns of a map's text ([`columns`]).
+const NCOLUMNS: usize = 10;
 
 /// The CSV file of a map's text (as [`to_text`] and the merges return it): the text without its
 /// header line, whose identity and checksum a CSV file keeps in its sidecar.
@@ -257,7 +268,7 @@ pub fn csv_of_text(text: &str) -> &str {
 pub fn to_text(cfg: &MapConfig, rows: &[Vec<Cell>]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{}", cfg.header());
-    let _ = writeln!(s, "{COLUMNS}");
+    let _ = writeln!(s, "{}", columns(cfg.x.param, cfg.y.param));
     for c in rows.iter().flatten() {
         let _ = writeln!(
             s,
@@ -300,7 +311,9 @@ pub fn merge_named(shards: &[(&str, &str)]) -> Result<String> {
 }
 
 impl ShardFormat for MapConfig {
-    const COLUMNS: &'static str = COLUMNS;
+    fn columns(&self) -> String {
+        columns(self.x.param, self.y.param)
+    }
     fn parse(file: &str, header: &str) -> Result<Self> {
         parse_shard_header(file, header)
     }
@@ -388,9 +401,8 @@ fn parse_shard_header(file: &str, header: &str) -> Result<MapConfig> {
 /// Returns `(ix, iy)`.
 fn check_cell(cfg: &MapConfig, line: &str) -> std::result::Result<(usize, usize), String> {
     let f: Vec<&str> = line.split(',').collect();
-    let names: Vec<&str> = COLUMNS.split(',').collect();
-    if f.len() != names.len() {
-        return Err(format!("{} fields, a cell has {}", f.len(), names.len()));
+    if f.len() != NCOLUMNS {
+        return Err(format!("{} fields, a cell has {NCOLUMNS}", f.len()));
     }
     let (ix, iy, _) = check_cell_start(
         &f,
@@ -535,7 +547,8 @@ impl Basins {
     }
 
     /// The basins as a table, one row per initial condition (row-major: `z'` rows, `z`
-    /// columns): `iz`, `izdot` (grid indices), the initial `z`, `zdot`, the `attractor` reached
+    /// columns): `i`, `j` (grid positions along `z` and `z'`, from 0; docs/conventions.md), the
+    /// initial `z`, `zdot`, the `attractor` reached
     /// (numbered from 1, as the summary lists them) and its `regime`. Metadata: the configuration.
     pub fn table(&self) -> Result<crate::table::Table> {
         use crate::table::{Labels, Table, run_metadata};
@@ -547,11 +560,11 @@ impl Basins {
         }
         Table::new(run_metadata("basins", &self.config))
             .with(
-                "iz",
+                "i",
                 cells.clone().map(|c| (c % nz) as u64).collect::<Vec<u64>>(),
             )?
             .with(
-                "izdot",
+                "j",
                 cells.clone().map(|c| (c / nz) as u64).collect::<Vec<u64>>(),
             )?
             .with(
@@ -598,10 +611,9 @@ pub fn data_sha256(header: &str, csv: &str) -> String {
     crate::analysis::map::sha256_hex(&bytes)
 }
 
-/// The types of the columns `columns` (comma-separated) of a map's text, of either kind:
-/// indices, regime codes and periods are counts, the regime and the `;`-separated lists of a
-/// hybrid map ([`crate::analysis::map::COLUMNS`]) are text, `admissible` is a flag, the rest
-/// are numbers.
+/// The types of the columns `columns` (comma-separated: the second line of a map's text) of
+/// either kind of map: indices, regime codes and periods are counts, the regime and the `;`-separated
+/// lists of a hybrid map are text, `admissible` is a flag, the rest are numbers.
 fn schema(columns: &str) -> Vec<(&str, crate::table::Kind)> {
     use crate::table::Kind;
     columns
@@ -609,22 +621,13 @@ fn schema(columns: &str) -> Vec<(&str, crate::table::Kind)> {
         .map(|c| {
             let kind = match c {
                 "ix" | "iy" | "code" | "period" => Kind::U64,
-                "regime" | "contact_fraction" | "max_abs_state" | "max_abs_rate" => Kind::Str,
+                "regime" | "contact_ratios" | "x_absmax" | "xdot_absmax" => Kind::Str,
                 "admissible" => Kind::Bool,
                 _ => Kind::F64,
             };
             (c, kind)
         })
         .collect()
-}
-
-/// The columns of the map whose header line is `header`, of either kind.
-fn columns_of(header: &str) -> &'static str {
-    if header.starts_with(crate::analysis::map::HEADER_PREFIX) {
-        crate::analysis::map::COLUMNS
-    } else {
-        COLUMNS
-    }
 }
 
 /// A map's (or shard's) text, of this model's map or of a hybrid one
@@ -634,7 +637,7 @@ fn columns_of(header: &str) -> &'static str {
 /// names the text in errors.
 pub fn text_to_table(file: &str, text: &str) -> Result<crate::table::Table> {
     let (header, body) = text.split_once('\n').unwrap_or((text, ""));
-    let schema = schema(columns_of(header));
+    let schema = schema(body.split('\n').next().unwrap_or(""));
     let mut meta = crate::table::run_metadata("map", &());
     meta.retain(|(k, _)| k != "saltus.config");
     meta.push((HEADER_KEY.into(), header.into()));

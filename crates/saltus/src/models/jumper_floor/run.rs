@@ -136,22 +136,21 @@ impl Run {
         crate::table::run_metadata(output, &meta)
     }
 
-    /// The dense samples as a table: `tau`, `cycles` (`tau / T`), `z`, `zdot`, `u0`, `u1`, `f`,
-    /// `phase` (`contact`, `flight`), and with `units` also `t_s`, `z_m`, `u0_m`, `u1_m`,
-    /// `force_n` (SI).
+    /// The dense samples as a table (names of docs/conventions.md): `tau`, `cycles`
+    /// (`(tau - tau0) / T`), `z`, `zdot`, `u0`, `u1`, `f` (`f = min(0, h)`, compression
+    /// negative), `mode` (1 in contact, 0 in flight), and with `units` also `t_s = tau / omega`,
+    /// `z_mm = y_s z`, `zdot_m_s = y_s omega z'`, `u0_mm`, `u1_mm` and `f_n = m g f` (SI).
     pub fn samples_table(
         &self,
         units: Option<&crate::engineering::units::Units>,
     ) -> Result<crate::table::Table> {
-        use crate::table::{Labels, Table};
+        use crate::table::Table;
         let col = |f: &dyn Fn(&Sample) -> f64| self.samples.iter().map(f).collect::<Vec<f64>>();
-        let mut phase = Labels::default();
-        for s in &self.samples {
-            phase.push(match s.phase {
-                Phase::Contact => "contact",
-                Phase::Flight => "flight",
-            });
-        }
+        let mode: Vec<u64> = self
+            .samples
+            .iter()
+            .map(|s| u64::from(s.phase == Phase::Contact))
+            .collect();
         let mut t = Table::new(self.metadata("samples", units))
             .with("tau", col(&|s| s.tau))?
             .with("cycles", col(&|s| s.cycles))?
@@ -160,22 +159,28 @@ impl Run {
             .with("u0", col(&|s| s.u0))?
             .with("u1", col(&|s| s.u1))?
             .with("f", col(&|s| s.f))?
-            .with("phase", phase)?;
+            .with("mode", mode)?;
         if let Some(u) = units {
             let u = u.scale();
             t = t
                 .with("t_s", col(&|s| u.seconds(s.tau)))?
-                .with("z_m", col(&|s| u.metres(s.z)))?
-                .with("u0_m", col(&|s| u.metres(s.u0)))?
-                .with("u1_m", col(&|s| u.metres(s.u1)))?
-                .with("force_n", col(&|s| u.person_newtons(0, s.f)))?;
+                .with("z_mm", col(&|s| u.millimetres(s.z)))?
+                .with("zdot_m_s", col(&|s| u.metres_per_second(s.zdot)))?
+                .with("u0_mm", col(&|s| u.millimetres(s.u0)))?
+                .with("u1_mm", col(&|s| u.millimetres(s.u1)))?
+                .with("f_n", col(&|s| u.person_newtons(0, s.f)))?;
         }
         Ok(t)
     }
 
-    /// The events as a table: `kind` ([`EventKind::name`]), `tau`, `cycles` (periods since the
-    /// start), `z`, `zdot`.
-    pub fn events_table(&self) -> Result<crate::table::Table> {
+    /// The events as a table (names of docs/conventions.md): `tau`, `cycles` (periods since
+    /// the start, `(tau - tau0) / T`), `group` (1: the paper's model has one), `kind`
+    /// ([`EventKind::name`]), `z`, `zdot`, and with `units` also `t_s = tau / omega`,
+    /// `z_mm = y_s z` and `zdot_m_s = y_s omega z'` (SI).
+    pub fn events_table(
+        &self,
+        units: Option<&crate::engineering::units::Units>,
+    ) -> Result<crate::table::Table> {
         use crate::table::{Labels, Table};
         let period = self.params.period();
         let col = |f: &dyn Fn(&Event) -> f64| self.events.iter().map(f).collect::<Vec<f64>>();
@@ -183,12 +188,21 @@ impl Run {
         for e in &self.events {
             kind.push(e.kind.name());
         }
-        Table::new(self.metadata("events", None))
-            .with("kind", kind)?
+        let mut t = Table::new(self.metadata("events", units))
             .with("tau", col(&|e| e.tau))?
             .with("cycles", col(&|e| (e.tau - self.initial.tau) / period))?
+            .with("group", vec![1u64; self.events.len()])?
+            .with("kind", kind)?
             .with("z", col(&|e| e.z))?
-            .with("zdot", col(&|e| e.zdot))
+            .with("zdot", col(&|e| e.zdot))?;
+        if let Some(u) = units {
+            let u = u.scale();
+            t = t
+                .with("t_s", col(&|e| u.seconds(e.tau)))?
+                .with("z_mm", col(&|e| u.millimetres(e.z)))?
+                .with("zdot_m_s", col(&|e| u.metres_per_second(e.zdot)))?;
+        }
+        Ok(t)
     }
 }
 

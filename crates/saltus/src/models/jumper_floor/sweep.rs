@@ -212,8 +212,9 @@ impl Sweep {
     }
 
     /// The sweep as a table, one row per kept Poincare point: `direction` (`up`, `down`),
-    /// `value` of the swept parameter, `k` (the point's index), the point `z`, `zdot`, then the
-    /// value's `period`, `regime`, `f_min`, `f_max`, `z_max`, `force_ok`, `compression_ok`,
+    /// swept parameter's value in a column named by it (`gamma`, `omega` or `eta`), `k` (the
+    /// point's index), the point `z`, `zdot`, then the value's `period`, `regime`, `f_min`,
+    /// `f_max`, `z_max`, `f_ok` (`f_min >= f_limit`), `z_ok` (`z_min >= z_limit`),
     /// `transient_used`, `settled` and `transient_end`. Metadata: the configuration and the
     /// automatic transient ([`crate::table::run_metadata`]).
     pub fn table(&self) -> Result<crate::table::Table> {
@@ -267,7 +268,7 @@ impl Sweep {
         };
         Table::new(run_metadata("sweep", &meta))
             .with("direction", direction)?
-            .with("value", value)?
+            .with(self.config.param.name(), value)?
             .with("k", k)?
             .with("z", z)?
             .with("zdot", zdot)?
@@ -276,8 +277,8 @@ impl Sweep {
             .with("f_min", f_min)?
             .with("f_max", f_max)?
             .with("z_max", z_max)?
-            .with("force_ok", force_ok)?
-            .with("compression_ok", compression_ok)?
+            .with("f_ok", force_ok)?
+            .with("z_ok", compression_ok)?
             .with("transient_used", used)?
             .with("settled", settled)?
             .with("transient_end", end)
