@@ -94,7 +94,7 @@ fn a_csv_map_is_plain_with_its_metadata_in_a_sidecar() {
     for rec in r.records() {
         let rec = rec.unwrap();
         for (name, field) in names.iter().zip(rec.iter()) {
-            if ["x", "y", "lambda1", "f_min", "z_max"].contains(&name.as_str()) {
+            if ["omega", "eta", "lambda1", "f_min", "z_max"].contains(&name.as_str()) {
                 assert!(field.contains('.'), "{name} = {field}");
                 let v: f64 = field.parse().unwrap();
                 integral += usize::from(v.fract() == 0.0);

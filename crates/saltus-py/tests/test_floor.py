@@ -214,7 +214,7 @@ def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
     # Every column of the table is the CLI's CSV column (x, y named by the parameters).
     rows = [line.split(",") for line in csv.strip().splitlines()]
     header, rows = rows[0], rows[1:]
-    for name, mine in [("ix", "ix"), ("iy", "iy"), ("x", "omega"), ("y", "eta"),
+    for name, mine in [("ix", "ix"), ("iy", "iy"), ("omega", "omega"), ("eta", "eta"),
                        ("regime", "regime"), ("code", "code"), ("lambda1", "lambda1"),
                        ("f_min", "f_min"), ("z_max", "z_max"), ("admissible", "admissible")]:
         got = [str(v).lower() if isinstance(v, (bool, np.bool_)) else v for v in cells[mine].tolist()]

@@ -138,11 +138,11 @@ def test_a_csv_map_reads_as_typed_columns(tmp):
         "--keep", "20", "--out", str(out))
     t = pcsv.read_csv(out)
     assert t.num_rows == 20
-    assert t.column_names == ["ix", "iy", "x", "y", "regime", "code", "lambda1", "f_min",
+    assert t.column_names == ["ix", "iy", "omega", "eta", "regime", "code", "lambda1", "f_min",
                               "z_max", "admissible"]
-    for name in ["x", "y", "lambda1", "f_min", "z_max"]:
+    for name in ["omega", "eta", "lambda1", "f_min", "z_max"]:
         assert pa.types.is_floating(t.schema.field(name).type), name
-    assert 1.0 in t.column("x").to_pylist() and 0.0 in t.column("y").to_pylist()
+    assert 1.0 in t.column("omega").to_pylist() and 0.0 in t.column("eta").to_pylist()
 
 
 def test_basins(tmp):

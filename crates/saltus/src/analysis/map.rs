@@ -730,10 +730,10 @@ impl<'a> Fields<'a> {
     }
 }
 
-/// Checks the fields every map's cell line starts with, `ix,iy,x,y,regime,code`, against a grid
-/// of `nx x ny` cells whose values are `xv(ix)` and `yv(iy)`: each written as the text writes
-/// it, inside the grid, the grid's values (to the bit), a regime and its code. Returns
-/// `(ix, iy, regime)`.
+/// Checks the fields every map's cell line starts with (`ix`, `iy`, the two axes' values,
+/// `regime`, `code`) against a grid of `nx x ny` cells whose values are `xv(ix)` and `yv(iy)`:
+/// each written as the text writes it, inside the grid, the grid's values (to the bit), a
+/// regime and its code. Returns `(ix, iy, regime)`.
 pub(crate) fn check_cell_start(
     f: &[&str],
     (nx, ny): (usize, usize),
