@@ -235,8 +235,8 @@ pub fn check_dir_target(dir: &Path) -> Result<()> {
     probe_dir(&ancestor).map_err(|e| fail(format!("{:#}", e)))
 }
 
-/// Two outputs must not name one file (as `run.csv` and `./run.csv` do): the second write would
-/// replace the first. `outputs` are (flag, path) pairs; two paths are one file if their
+/// Two outputs must not name one file (as `run.csv` and `./run.csv` do, or `run.csv.json` and
+/// the sidecar of `run.csv`): the second write would replace the first. `outputs` are (flag, path) pairs; two paths are one file if their
 /// directories are (after resolving links) and their names are the same.
 pub fn check_distinct(outputs: &[(&str, Option<&Path>)]) -> Result<()> {
     let key = |p: &Path| {
@@ -244,9 +244,21 @@ pub fn check_distinct(outputs: &[(&str, Option<&Path>)]) -> Result<()> {
         let dir = dir.canonicalize().unwrap_or(dir);
         dir.join(p.file_name().unwrap_or(p.as_os_str()))
     };
+    // A CSV output writes its sidecar too, which no other output may name.
+    let sidecars: Vec<(String, PathBuf)> = outputs
+        .iter()
+        .filter_map(|&(flag, p)| p.map(|p| (flag, p)))
+        .filter(|(_, p)| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")))
+        .map(|(flag, p)| (format!("the sidecar of {flag}"), sidecar(p)))
+        .collect();
     let given: Vec<(&str, &Path, PathBuf)> = outputs
         .iter()
         .filter_map(|&(flag, p)| p.map(|p| (flag, p, key(p))))
+        .chain(
+            sidecars
+                .iter()
+                .map(|(f, p)| (f.as_str(), p.as_path(), key(p))),
+        )
         .collect();
     for (i, (flag_a, a, key_a)) in given.iter().enumerate() {
         if let Some((flag_b, b, _)) = given[i + 1..].iter().find(|(_, _, k)| k == key_a) {

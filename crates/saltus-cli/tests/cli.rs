@@ -1260,6 +1260,19 @@ fn two_outputs_naming_one_file_are_refused() {
             ],
             "saltus: --out sub/../same.csv and --events same.csv name the same file: give each output its own\n",
         ),
+        // A CSV's sidecar (issue #24) is an output too.
+        (
+            &[
+                "simulate",
+                "--eta",
+                "1",
+                "--out",
+                "ev.csv.json",
+                "--events",
+                "ev.csv",
+            ],
+            "saltus: --out ev.csv.json and the sidecar of --events ev.csv.json name the same file: give each output its own\n",
+        ),
     ];
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("sub")).unwrap();
