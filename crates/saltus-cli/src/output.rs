@@ -235,8 +235,8 @@ pub fn check_dir_target(dir: &Path) -> Result<()> {
     probe_dir(&ancestor).map_err(|e| fail(format!("{:#}", e)))
 }
 
-/// Two outputs must not name one file (as `run.csv` and `./run.csv` do): the second write would
-/// replace the first. `outputs` are (flag, path) pairs; two paths are one file if their
+/// Two outputs must not name one file (as `run.csv` and `./run.csv` do, or `run.csv.json` and
+/// the sidecar of `run.csv`): the second write would replace the first. `outputs` are (flag, path) pairs; two paths are one file if their
 /// directories are (after resolving links) and their names are the same.
 pub fn check_distinct(outputs: &[(&str, Option<&Path>)]) -> Result<()> {
     let key = |p: &Path| {
@@ -244,9 +244,21 @@ pub fn check_distinct(outputs: &[(&str, Option<&Path>)]) -> Result<()> {
         let dir = dir.canonicalize().unwrap_or(dir);
         dir.join(p.file_name().unwrap_or(p.as_os_str()))
     };
+    // A CSV output writes its sidecar too, which no other output may name.
+    let sidecars: Vec<(String, PathBuf)> = outputs
+        .iter()
+        .filter_map(|&(flag, p)| p.map(|p| (flag, p)))
+        .filter(|(_, p)| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")))
+        .map(|(flag, p)| (format!("the sidecar of {flag}"), sidecar(p)))
+        .collect();
     let given: Vec<(&str, &Path, PathBuf)> = outputs
         .iter()
         .filter_map(|&(flag, p)| p.map(|p| (flag, p, key(p))))
+        .chain(
+            sidecars
+                .iter()
+                .map(|(f, p)| (f.as_str(), p.as_path(), key(p))),
+        )
         .collect();
     for (i, (flag_a, a, key_a)) in given.iter().enumerate() {
         if let Some((flag_b, b, _)) = given[i + 1..].iter().find(|(_, _, k)| k == key_a) {
@@ -285,6 +297,8 @@ pub struct Pending {
     staged: Staged,
     tmp: tempfile::NamedTempFile,
     path: PathBuf,
+    /// Outputs that go with this one (a CSV file's sidecar), put in place after it.
+    also: Vec<Pending>,
 }
 
 /// Writes what `fill` writes into a temporary file beside `path`, flushed and synced.
@@ -309,30 +323,45 @@ pub fn stage(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Re
         staged,
         tmp,
         path: path.to_path_buf(),
+        also: Vec::new(),
     })
 }
 
-/// [`stage`] of `table` as CSV or Parquet by `format`.
+/// [`stage`] of `table` as CSV or Parquet by `format`. A CSV file gets its sidecar
+/// `<path>.json` ([`sidecar`], [`sidecar_json`]): the metadata a Parquet file keeps in its
+/// footer, staged with it and put in place with it, so that a CSV alone never loses what the
+/// run was.
 pub fn stage_table(path: &Path, format: Format, table: &saltus::table::Table) -> Result<Pending> {
     match format {
         Format::Parquet => {
             let bytes = saltus_report::parquet::to_bytes(table)?;
             stage(path, |w| Ok(w.write_all(&bytes)?))
         }
-        _ => stage(path, |w| Ok(table.write_csv(w)?)),
+        _ => {
+            let json = sidecar_json(table)?;
+            let mut csv = stage(path, |w| Ok(table.write_csv(w)?))?;
+            csv.also
+                .push(stage(&sidecar(path), |w| Ok(w.write_all(&json)?))?);
+            Ok(csv)
+        }
     }
 }
 
 impl Pending {
-    /// Renames the temporary file over the target.
+    /// Renames the temporary file over the target, then those of the outputs that go with it.
     pub fn commit(self) -> Result<()> {
-        let Pending { staged, tmp, path } = self;
+        let Pending {
+            staged,
+            tmp,
+            path,
+            also,
+        } = self;
         staged.finish(|| {
             tmp.persist(&path)
                 .map_err(|e| e.error)
                 .with_context(|| format!("cannot write {}", path.display()))
         })?;
-        Ok(())
+        commit_all(also)
     }
 }
 
@@ -347,17 +376,18 @@ pub fn map_csv(text: &str) -> &str {
     saltus::models::jumper_floor::map::csv_of_text(text)
 }
 
-/// The sidecar of a CSV map: `<path>.json` beside it (`map.csv` -> `map.csv.json`).
+/// The sidecar of a CSV file: `<path>.json` beside it (`map.csv` -> `map.csv.json`).
 pub fn sidecar(path: &Path) -> PathBuf {
     let mut name = path.as_os_str().to_os_string();
     name.push(".json");
     PathBuf::from(name)
 }
 
-/// The sidecar JSON of a CSV map: its table's metadata (what a Parquet file keeps in its
-/// footer: the header line that identifies the run, the checksum of the data) as one JSON
+/// The sidecar JSON of a CSV file: its table's metadata (what a Parquet file keeps in its
+/// footer: `saltus.output`, `saltus.version`, `saltus.config`, the run's configuration; for a
+/// map the header line that identifies the run and the checksum of the data) as one JSON
 /// object of strings, in order.
-fn sidecar_json(table: &saltus::table::Table) -> Result<Vec<u8>> {
+pub fn sidecar_json(table: &saltus::table::Table) -> Result<Vec<u8>> {
     let map: serde_json::Map<String, serde_json::Value> = table
         .metadata
         .iter()
@@ -375,15 +405,7 @@ fn sidecar_json(table: &saltus::table::Table) -> Result<Vec<u8>> {
 pub fn write_map(path: &Path, format: Format, text: &str) -> Result<()> {
     let table =
         saltus::models::jumper_floor::map::text_to_table(&path.display().to_string(), text)?;
-    match format {
-        Format::Parquet => write_table(path, format, &table),
-        _ => {
-            let json = sidecar_json(&table)?;
-            let csv = stage(path, |w| Ok(table.write_csv(w)?))?;
-            let side = stage(&sidecar(path), |w| Ok(w.write_all(&json)?))?;
-            commit_all(vec![csv, side])
-        }
-    }
+    write_table(path, format, &table)
 }
 
 /// Reads a map shard as text (the header line, then the CSV), checking its checksum: a Parquet
