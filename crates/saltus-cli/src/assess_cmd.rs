@@ -3,9 +3,11 @@
 //! `--out DIR` through a staging directory moved into place at the end; a summary goes to stdout.
 
 use crate::cli::AssessArgs;
+use crate::output::CANCEL;
 use crate::output::{Staged, check_dir_target, progress};
 use anyhow::{Context, Result, bail};
 use saltus::assess::{AssessOptions, Assessment, Limit, Sweep, assess, sweep};
+use saltus::engine::watch::Progress;
 use saltus::scenario::Scenario;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -81,7 +83,7 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
     }
     match swept {
         None => {
-            let a = assess(&sc, &opts)?;
+            let a = assess(&sc, &opts, &CANCEL)?;
             // The scenario's warnings are printed on load; the assessment's own here.
             for w in a.warnings.iter().skip(sc.warnings().len()) {
                 eprintln!("saltus: warning: {w}");
@@ -98,7 +100,13 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
         }
         Some((name, values)) => {
             let bar = progress(values.len() as u64, "assess sweep");
-            let s = sweep(&sc, &name, &values, &opts, &|| bar.inc(1))?;
+            let s = sweep(
+                &sc,
+                &name,
+                &values,
+                &opts,
+                &Progress::new(&CANCEL, || bar.inc(1)),
+            )?;
             bar.finish_and_clear();
             if let Some(dir) = &args.out {
                 write_dir(dir, |stage| write_sweep(stage, &s, &args.figure))?;
@@ -132,7 +140,7 @@ fn assess_modes(
             sc.mode_count()
         );
     }
-    let a = saltus::engineering::modes::assess(sc, opts)?;
+    let a = saltus::engineering::modes::assess(sc, opts, &CANCEL)?;
     for w in a.warnings.iter().skip(sc.warnings().len()) {
         eprintln!("saltus: warning: {w}");
     }

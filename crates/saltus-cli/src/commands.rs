@@ -4,10 +4,12 @@ use crate::cli::{
     BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
     MergeArgs, OrbitArgs, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
 };
+use crate::output::CANCEL;
 use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
 use crate::scenario_analyses as sa;
 use anyhow::Result;
 use saltus::bobbing::grazing_eta;
+use saltus::engine::watch::Progress;
 use saltus::model::{Admissibility, Params, State};
 use saltus::simulate::{Run, RunConfig, simulate};
 use saltus::units::{SiSummary, Units};
@@ -181,7 +183,7 @@ fn simulate_cmd(args: &SimulateArgs) -> Result<()> {
         return crate::scenario_cmds::simulate_coupled(args);
     }
     let job = SimulateJob::from_args(args)?;
-    let run = simulate(job.params, job.initial, &job.config)?;
+    let run = simulate(job.params, job.initial, &job.config, &CANCEL)?;
     // Both outputs written in full, then both put in place.
     let mut outputs = Vec::new();
     if let Some((path, format)) = &job.out {
@@ -368,7 +370,11 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             1
         };
     let bar = crate::output::progress(total, "sweep");
-    let result = saltus::models::jumper_floor::sweep::sweep_with(&config, auto, &|| bar.inc(1))?;
+    let result = saltus::models::jumper_floor::sweep::sweep_with(
+        &config,
+        auto,
+        &Progress::new(&CANCEL, || bar.inc(1)),
+    )?;
     bar.finish_and_clear();
     if let Some((path, format)) = out {
         write_table(path, format, &result.table()?)?;
@@ -568,6 +574,7 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         1e-12,
         args.max_iter,
         &mut residuals,
+        &CANCEL,
     )
     .map_err(|e| match &warning {
         // The guess was a fallback: say so beside the failure it may explain.
@@ -711,7 +718,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             x
         }
     };
-    let cont = continue_orbit(&cfg, guess)?;
+    let cont = continue_orbit(&cfg, guess, &CANCEL)?;
     if let Some((path, format)) = out {
         write_table(path, format, &cont.table()?)?;
     }
@@ -730,7 +737,7 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                 admissibility: Admissibility::default(),
                 tolerance: 1e-6,
             },
-            &|| {},
+            &CANCEL,
         )?;
         let title = format!("period-{} branch in {}", args.period, param.name());
         crate::output::plot_atomic(path, |p| {
@@ -871,7 +878,7 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
         samples_per_period: 0,
         ..RunConfig::default()
     };
-    let e = saltus::lyapunov::exponents(params, State::at_rest(0.0), &config)?;
+    let e = saltus::lyapunov::exponents(params, State::at_rest(0.0), &config, &CANCEL)?;
     let regime = e.classify(1e-6);
     // The library's standard error is the spread of block averages of lambda1 (10 blocks, fewer
     // with fewer periods): NaN with fewer than two blocks, that is fewer than two periods.
@@ -996,7 +1003,7 @@ fn map_cmd(args: &MapArgs) -> Result<()> {
         ("--plot", args.plot.as_deref()),
     ])?;
     let bar = crate::output::progress((rows.len() * cfg.x.n) as u64, "map");
-    let cells = compute_rows(&cfg, rows.clone(), &|| bar.inc(1))?;
+    let cells = compute_rows(&cfg, rows.clone(), &Progress::new(&CANCEL, || bar.inc(1)))?;
     bar.finish_and_clear();
     let text = to_text(&cfg, &cells);
     match out {
@@ -1110,7 +1117,7 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     };
     cfg.validate()?;
     let bar = crate::output::progress((z.2 * zdot.2) as u64, "basins");
-    let b = basins(&cfg, &|| bar.inc(1))?;
+    let b = basins(&cfg, &Progress::new(&CANCEL, || bar.inc(1)))?;
     bar.finish_and_clear();
     if let Some((path, format)) = out {
         write_table(path, format, &b.table()?)?;

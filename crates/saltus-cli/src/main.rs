@@ -61,7 +61,13 @@ fn main() -> ExitCode {
         eprintln!("saltus: {err:#}");
         return ExitCode::FAILURE;
     }
-    match commands::run(args) {
+    let result = commands::run(args);
+    // Interrupted: the command stopped through its error path (or ended just as the signal
+    // came); exit as a shell reports a SIGINT, silently, as the handler itself would.
+    if output::CANCEL.is_cancelled() {
+        return ExitCode::from(output::INTERRUPTED as u8);
+    }
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             if is_broken_pipe(&err) {

@@ -4,6 +4,7 @@
 //! exits; outputs get the permissions the umask gives, as any other new file.
 
 use anyhow::{Context, Result, bail};
+use saltus::engine::watch::Cancel;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
@@ -20,10 +21,25 @@ fn live() -> MutexGuard<'static, Vec<PathBuf>> {
     LIVE.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Installs the interrupt handler that removes the live temporary paths and exits with
+/// The library's cancel flag of this process, set by the interrupt handler: every long
+/// computation the commands run watches it, stops at its next check (within a forcing period, a
+/// Newton or continuation step, a cell or value) and returns [`saltus::Error::Cancelled`], so
+/// the command ends through its error path (its staged outputs removed as on any failure) and
+/// `main` exits with [`INTERRUPTED`].
+pub static CANCEL: Cancel = Cancel::new();
+
+/// How long the interrupt handler waits, after setting [`CANCEL`], for the command to return
+/// through its error path before it removes the live temporary paths and exits itself (for a
+/// command busy where nothing checks the flag: writing a large file, say).
+const GRACE: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// Installs the interrupt handler: it sets [`CANCEL`], gives the command [`GRACE`] to return
+/// through its error path, then removes the live temporary paths and exits with
 /// [`INTERRUPTED`].
 pub fn install_interrupt_handler() -> Result<()> {
     ctrlc::set_handler(|| {
+        CANCEL.cancel();
+        std::thread::sleep(GRACE);
         let paths = live();
         for p in paths.iter() {
             remove_path(p);

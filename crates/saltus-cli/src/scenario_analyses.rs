@@ -15,11 +15,13 @@ use crate::cli::{
     BasinsArgs, ContinueArgs, DirectionArg, LyapunovArgs, MapArgs, OrbitArgs, StateList, SweepArgs,
     TransientArg,
 };
+use crate::output::CANCEL;
 use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
 use anyhow::{Context, Result, bail};
 use num_complex::Complex64;
 use saltus::analysis::classify::{CHAOS_THRESHOLD, Record, RunSpec};
 use saltus::analysis::sweep::{Direction, SweepPoint, models_at};
+use saltus::engine::watch::Progress;
 use saltus::models::jumper_structure::JumperStructure;
 use saltus::scenario::Scenario;
 use saltus::system::Hybrid;
@@ -114,7 +116,7 @@ fn state_si(s: &Scenario, i: usize, v: f64) -> (f64, &'static str) {
 /// `sys`: the default start of Newton.
 fn settled_point(loaded: &Loaded, sys: &JumperStructure) -> Result<Vec<f64>> {
     let n = u32::try_from(loaded.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
-    Ok(saltus::analysis::section::map_n(sys, 0.0, &loaded.scenario.initial, n, false)?.x)
+    Ok(saltus::analysis::section::map_n(sys, 0.0, &loaded.scenario.initial, n, false, &CANCEL)?.x)
 }
 
 /// The run of each value or cell: `transient` and `keep` periods, the scenario's samples and
@@ -191,7 +193,12 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     };
     let bar = crate::output::progress((n * dirs) as u64, "sweep");
     // The two directions are independent: the library runs them side by side.
-    let swept = saltus::analysis::sweep::sweep_with(&loaded.model, &cfg, None, &|| bar.inc(1))?;
+    let swept = saltus::analysis::sweep::sweep_with(
+        &loaded.model,
+        &cfg,
+        None,
+        &Progress::new(&CANCEL, || bar.inc(1)),
+    )?;
     bar.finish_and_clear();
     // Each value with its index in `values` (the down direction runs them from the last).
     let mut runs: Vec<(&'static str, Vec<(usize, SweepPoint)>)> = Vec::with_capacity(dirs);
@@ -466,7 +473,15 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         }
         None => settled_point(&loaded, sys)?,
     };
-    let orbit = saltus::analysis::orbit::find(sys, 0.0, args.period, &guess, 1e-12, args.max_iter)?;
+    let orbit = saltus::analysis::orbit::find(
+        sys,
+        0.0,
+        args.period,
+        &guess,
+        1e-12,
+        args.max_iter,
+        &CANCEL,
+    )?;
     let names = sys.state_names();
     let t = saltus::analysis::section::period_of(sys, "a periodic orbit")?;
     #[derive(Serialize)]
@@ -587,7 +602,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         }
         None => settled_point(&loaded, &start)?,
     };
-    let cont = continue_orbit(sys, &cfg, &guess)?;
+    let cont = continue_orbit(sys, &cfg, &guess, &CANCEL)?;
     let si = |v: f64| s.si_parameter(&range.model, v).map(|(_, x)| x);
     let si_name = s
         .si_parameter(&range.model, from)
@@ -806,8 +821,14 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
     let loaded = load(path, &args.one_group)?;
     let s = &loaded.scenario;
     let sys = &loaded.model;
-    let sp =
-        saltus::analysis::lyapunov::spectrum(sys, 0.0, &s.initial, args.transient, args.periods)?;
+    let sp = saltus::analysis::lyapunov::spectrum(
+        sys,
+        0.0,
+        &s.initial,
+        args.transient,
+        args.periods,
+        &CANCEL,
+    )?;
     let t = saltus::analysis::section::period_of(sys, "Lyapunov exponents")?;
     let t_s = s.si.seconds(t);
     let per_second: Vec<f64> = sp.per_period.iter().map(|l| l / t_s).collect();
@@ -932,7 +953,12 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
         None => Format::Csv,
     };
     let bar = crate::output::progress((rows.len() * cfg.x.n) as u64, "map");
-    let cells = compute_rows(sys, &cfg, rows.clone(), &|| bar.inc(1))?;
+    let cells = compute_rows(
+        sys,
+        &cfg,
+        rows.clone(),
+        &Progress::new(&CANCEL, || bar.inc(1)),
+    )?;
     bar.finish_and_clear();
     // The header identifies the whole run: the model, and every input of the scenario.
     let source = saltus::engineering::identity::scenario_source(s);
@@ -1020,7 +1046,7 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     cfg.validate(sys)?;
     let out = crate::output::check_table(args.out.as_deref())?;
     let bar = crate::output::progress((ri.2 * rj.2) as u64, "basins");
-    let b = basins(sys, &cfg, &|| bar.inc(1))?;
+    let b = basins(sys, &cfg, &Progress::new(&CANCEL, || bar.inc(1)))?;
     bar.finish_and_clear();
     if let Some((path, format)) = out {
         let meta = run_metadata(

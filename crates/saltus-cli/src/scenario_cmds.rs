@@ -23,6 +23,7 @@
 //! columns as above; with `--si`, `t_s` for `tau` and the state in SI.
 
 use crate::cli::SimulateArgs;
+use crate::output::CANCEL;
 use crate::output::{Format, check_distinct, check_target};
 use anyhow::{Result, bail};
 use clap::Args;
@@ -232,8 +233,8 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     }
     // Several structural modes run on the series engine; one mode on the one-mode engine.
     let r = match &sc.modes {
-        None => run(&sc.model()?, 0.0, &sc.initial, &config)?,
-        Some(_) => saltus::engineering::modes::simulate(&sc, &config)?,
+        None => run(&sc.model()?, 0.0, &sc.initial, &config, &CANCEL)?,
+        Some(_) => saltus::engineering::modes::simulate(&sc, &config, &CANCEL)?,
     };
     let si = a.si.then_some(&sc.si);
     // Both outputs written in full, then both put in place.

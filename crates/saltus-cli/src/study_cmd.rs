@@ -2,7 +2,9 @@
 //! with a progress bar on a terminal.
 
 use crate::cli::ReproduceArgs;
+use crate::output::CANCEL;
 use anyhow::Result;
+use saltus::engine::watch::Progress;
 use saltus::study::{StudyConfig, report};
 use std::io::Write;
 
@@ -28,7 +30,7 @@ pub fn resonance(args: &ReproduceArgs) -> Result<()> {
     let bar = crate::output::progress(cfg.work_units(), "resonance study");
     // Written into a staging directory and moved into place at the end; an interrupt removes it.
     let staged = crate::output::Staged::register(saltus::reproduce::staging_dir(&dir));
-    let written = report::study(&dir, &cfg, &|| bar.inc(1))?;
+    let written = report::study(&dir, &cfg, &Progress::new(&CANCEL, || bar.inc(1)))?;
     staged.finish(|| Ok(()))?;
     bar.finish_and_clear();
     let stdout = std::io::stdout();

@@ -3,6 +3,7 @@
 //! times, kinds and counts, in bobbing, periodic jumping and chaos.
 
 use saltus::analysis::lyapunov::spectrum;
+use saltus::engine::watch::Unwatched;
 use saltus::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
 use saltus::linear::LinearFlow;
 use saltus::models::jumper_structure::{self as js, CoupledParams, JumperStructure, Structure};
@@ -212,7 +213,7 @@ fn coupled_chaos_agrees_with_diffsol_within_the_lyapunov_horizon() {
     );
     let sys = JumperStructure::new(p.clone()).unwrap();
     let x0 = warmed(&p, 100);
-    let spec = spectrum(&sys, 0.0, &x0, 0, 2000).unwrap();
+    let spec = spectrum(&sys, 0.0, &x0, 0, 2000, &Unwatched).unwrap();
     let l1 = spec.per_period[0];
     eprintln!(
         "chaos: lambda_1 = {l1:.4} +- {:.4} per period",

@@ -6,6 +6,7 @@
 //!
 //! Run with `cargo test -p saltus-crosscheck --release --test several_modes`.
 
+use saltus::engine::watch::Unwatched;
 use saltus::scenario::Scenario;
 use saltus_crosscheck::modes::{Mode, Modes, Person, TIGHT, Tone, sample, stroboscopic};
 use std::path::Path;
@@ -78,7 +79,7 @@ fn the_scenario_is_the_oracle_case() {
 fn two_modes_agree_with_the_oracle_over_50_periods() {
     let sc = scenario();
     let config = sc.run.config();
-    let r = saltus::engineering::modes::simulate(&sc, &config).unwrap();
+    let r = saltus::engineering::modes::simulate(&sc, &config, &Unwatched).unwrap();
     let model = oracle_model(&sc);
     let period = sc.common_period().unwrap();
     let total = (config.transient + config.periods) as usize;
@@ -127,7 +128,7 @@ fn zone_and_point_accelerations_are_the_oracles_sum_of_psi_w_ddot() {
     config.transient = 20;
     config.periods = 5;
     config.samples_per_period = 64;
-    let r = saltus::engineering::modes::simulate(&sc, &config).unwrap();
+    let r = saltus::engineering::modes::simulate(&sc, &config, &Unwatched).unwrap();
     let ms = sc.modes.as_ref().unwrap();
     let m = ms.mode_count();
     let times: Vec<f64> = r.samples.iter().map(|s| s.tau).collect();

@@ -9,6 +9,7 @@
 //! (named beside each), so the page and the command agree to the last bit.
 
 use saltus::assess::{AssessOptions, Assessment};
+use saltus::engine::watch::Unwatched;
 use saltus::model::{Admissibility, Params, State, SweepParam};
 use saltus::models::jumper_floor::map::{Axis, Cell, MapConfig};
 use saltus::scenario::Scenario;
@@ -123,6 +124,7 @@ fn run_of(p: Params) -> Result<Run, Failure> {
         p,
         State::at_rest(0.0),
         &RunConfig::default(),
+        &Unwatched,
     )?)
 }
 
@@ -135,7 +137,12 @@ fn section_of(p: Params) -> Result<Run, Failure> {
     let c = RunConfig::default();
     let config =
         RunConfig::poincare_only(c.transient, SECTION_PERIODS, c.admissibility, c.tolerance);
-    Ok(saltus::simulate::simulate(p, State::at_rest(0.0), &config)?)
+    Ok(saltus::simulate::simulate(
+        p,
+        State::at_rest(0.0),
+        &config,
+        &Unwatched,
+    )?)
 }
 
 /// Periods of the time series the page draws (the last of the kept ones).
@@ -225,6 +232,7 @@ pub fn lyapunov(req: &Value) -> Result<Value, Failure> {
             samples_per_period: 0,
             ..RunConfig::default()
         },
+        &Unwatched,
     )?;
     let lambda1 = e.exponents_per_period[0];
     Ok(json!({"lambda1": lambda1, "shown": {"lambda1": shown(lambda1)}}))
@@ -308,13 +316,15 @@ impl SweepJob {
     /// attractor at `from` (no tick: the continuation takes none), and returns the page's
     /// figure data with the CLI's `continue --json` bifurcation values.
     pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<(Value, SweepDone), Failure> {
-        let sweep = saltus::models::jumper_floor::sweep::sweep(&self.sweep, tick)?;
+        let sweep = saltus::models::jumper_floor::sweep::sweep(&self.sweep, &tick)?;
         let start = self.cont.param.apply(self.cont.base, self.cont.from)?;
         let cont = saltus::models::jumper_floor::orbit::attractor_point(start, 1)
             .map_err(Failure::from)
             .and_then(|(guess, _)| {
-                saltus::models::jumper_floor::continuation::continue_orbit(&self.cont, guess)
-                    .map_err(Failure::from)
+                saltus::models::jumper_floor::continuation::continue_orbit(
+                    &self.cont, guess, &Unwatched,
+                )
+                .map_err(Failure::from)
             });
         let points: Vec<Value> = sweep
             .up
@@ -469,7 +479,7 @@ impl MapJob {
         rows: std::ops::Range<usize>,
         tick: &(dyn Fn() + Sync),
     ) -> Result<(Value, MapRows), Failure> {
-        let cells = saltus::models::jumper_floor::map::compute_rows(&self.cfg, rows, tick)?;
+        let cells = saltus::models::jumper_floor::map::compute_rows(&self.cfg, rows, &tick)?;
         let json_rows: Vec<Value> = cells
             .iter()
             .map(|row| {
@@ -612,9 +622,10 @@ impl ScenarioSource {
     /// force over the last [`FORCE_PERIODS`] periods, in N per person.
     pub fn assess(&self, req: &Value) -> Result<(Value, AssessDone), Failure> {
         let sc = self.scenario_with(req)?;
-        let a = saltus::assess::assess(&sc, &AssessOptions::default())?;
+        let a = saltus::assess::assess(&sc, &AssessOptions::default(), &Unwatched)?;
         let sys = sc.model()?;
-        let r = saltus::analysis::simulate::run(&sys, 0.0, &sc.initial, &sc.run.config())?;
+        let r =
+            saltus::analysis::simulate::run(&sys, 0.0, &sc.initial, &sc.run.config(), &Unwatched)?;
         let per = (r.config.samples_per_period as usize).max(1);
         let keep = (FORCE_PERIODS as usize * per).min(r.samples.len());
         let tail = &r.samples[r.samples.len() - keep..];
@@ -724,7 +735,13 @@ impl ScenarioSource {
     /// `w'`, `w''`, the crowd's force and each group's contact force `f_k`.
     pub fn run_download(&self, req: &Value, format: Format) -> Result<Vec<u8>, Failure> {
         let sc = self.scenario_with(req)?;
-        let r = saltus::analysis::simulate::run(&sc.model()?, 0.0, &sc.initial, &sc.run.config())?;
+        let r = saltus::analysis::simulate::run(
+            &sc.model()?,
+            0.0,
+            &sc.initial,
+            &sc.run.config(),
+            &Unwatched,
+        )?;
         let t =
             saltus::units::samples_table(&r, None, saltus::table::run_metadata("samples", &sc))?;
         table_bytes(&t, format)
@@ -853,7 +870,7 @@ impl AssessSweepJob {
             "jump_hz",
             &self.values[range],
             &AssessOptions::default(),
-            tick,
+            &tick,
         )?;
         let rows: Vec<Value> = s
             .rows

@@ -3,6 +3,7 @@
 //! that a cancel stops a map while other requests are answered, and that downloads land only in
 //! the output directory under fixed names.
 
+use saltus::engine::watch::Unwatched;
 use serde_json::{Value, json};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
@@ -313,6 +314,7 @@ fn downloads_are_written_only_into_the_output_directory_under_fixed_names() {
         saltus::model::Params::new(0.1, 0.9, 1.0).unwrap(),
         saltus::model::State::at_rest(0.0),
         &saltus::simulate::RunConfig::default(),
+        &Unwatched,
     )
     .unwrap();
     let mut expected = Vec::new();

@@ -17,6 +17,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use saltus::analysis::classify::RunSpec;
+use saltus::engine::watch::{Cancel, Watch};
 use saltus::model::{Admissibility, Params as Params2, State};
 use saltus::models::jumper_structure::JumperStructure;
 use saltus::simulate::RunConfig;
@@ -32,6 +33,9 @@ use std::sync::Arc;
 /// prints it after `saltus: `.
 fn py_err(e: saltus::Error) -> PyErr {
     use saltus::Error as E;
+    if e == E::Cancelled {
+        return pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string());
+    }
     let bad_input = matches!(
         e,
         E::InvalidParameter { .. }
@@ -81,31 +85,32 @@ impl<T> OrPy<T> for saltus::Result<T> {
     }
 }
 
-/// Runs `work` off the GIL in a thread of its own, checking for signals every 100 ms
-/// meanwhile. On one (Ctrl-C in a notebook), the work stops at its next call of `tick` (after
-/// the cell, value or draw in progress) and the signal's exception (`KeyboardInterrupt`) is
-/// raised; nothing is returned. `tick` stops the work by unwinding with a private payload that
-/// no hook prints (`resume_unwind`), caught here; rayon carries it out of its workers.
-fn interruptible<T: Send>(
+/// Runs `work` off the GIL in a thread of its own with a [`Watch`] that Ctrl-C stops, checking
+/// for signals every 100 ms meanwhile. On one (Ctrl-C in a notebook), the watch's [`Cancel`]
+/// flag is set: the library's analysis stops at its next check (within a forcing period, a
+/// Newton or continuation step, a cell, value or draw) and returns
+/// [`saltus::Error::Cancelled`], and the signal's exception (`KeyboardInterrupt`) is raised in
+/// its place; no partial result is returned. The outer `Err` is the signal's; the inner
+/// result is the library's.
+fn interruptible_raw<T: Send>(
     py: Python<'_>,
-    work: impl FnOnce(&(dyn Fn() + Sync)) -> saltus::Result<T> + Send,
-) -> PyResult<T> {
-    use std::sync::atomic::{AtomicBool, Ordering};
+    work: impl FnOnce(&dyn Watch) -> saltus::Result<T> + Send,
+) -> PyResult<saltus::Result<T>> {
     use std::sync::{Condvar, Mutex};
-    struct Cancelled;
-    let cancel = AtomicBool::new(false);
-    let tick = || {
-        if cancel.load(Ordering::Relaxed) {
-            std::panic::resume_unwind(Box::new(Cancelled));
-        }
-    };
+    let cancel = Cancel::new();
     let done = (Mutex::new(false), Condvar::new());
     std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
-            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(&tick)));
-            *done.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
-            done.1.notify_all();
-            r
+            // Marks the work done even if it panics, so that the wait below ends.
+            struct Done<'a>(&'a (Mutex<bool>, Condvar));
+            impl Drop for Done<'_> {
+                fn drop(&mut self) {
+                    *self.0.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
+                    self.0.1.notify_all();
+                }
+            }
+            let _done = Done(&done);
+            work(&cancel)
         });
         let mut signal = None;
         loop {
@@ -124,18 +129,25 @@ fn interruptible<T: Send>(
                 && let Err(e) = py.check_signals()
             {
                 signal = Some(e);
-                cancel.store(true, Ordering::Relaxed);
+                cancel.cancel();
             }
         }
-        let outcome = py
-            .detach(|| worker.join())
-            .expect("the worker catches its panics");
+        let outcome = py.detach(|| worker.join());
         match (signal, outcome) {
             (Some(e), _) => Err(e),
-            (None, Ok(r)) => r.py(),
+            (None, Ok(r)) => Ok(r),
+            // A bug in the library: its panic, as pyo3 reports any other.
             (None, Err(payload)) => std::panic::resume_unwind(payload),
         }
     })
+}
+
+/// [`interruptible_raw`] with the library's error as its Python exception.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&dyn Watch) -> saltus::Result<T> + Send,
+) -> PyResult<T> {
+    interruptible_raw(py, work)?.py()
 }
 
 fn pyize<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
@@ -732,9 +744,9 @@ fn simulate<'py>(
         Model::Floor(p) => {
             let x0 = state_2d(initial)?;
             let units = saltus::units::Units::new(person_hz, mass_kg, g).py()?;
-            let run = py
-                .detach(|| saltus::simulate::simulate(p, x0, &config))
-                .py()?;
+            let run = interruptible(py, |watch| {
+                saltus::simulate::simulate(p, x0, &config, watch)
+            })?;
             let d = simulate_2d(py, &run)?;
             if si {
                 add_si_2d(py, &d, &run, &units)?;
@@ -744,14 +756,15 @@ fn simulate<'py>(
         Model::Crowd(s) => {
             let x0 = state_n(&s, initial, "initial state")?;
             let run = match &s.scenario.modes {
-                None => py
-                    .detach(|| saltus::analysis::simulate::run(&s.model, 0.0, &x0, &config))
-                    .py()?,
+                None => interruptible(py, |watch| {
+                    saltus::analysis::simulate::run(&s.model, 0.0, &x0, &config, watch)
+                })?,
                 Some(_) => {
                     let mut sc = s.scenario.clone();
                     sc.initial = x0;
-                    py.detach(|| saltus::engineering::modes::simulate(&sc, &config))
-                        .py()?
+                    interruptible(py, |watch| {
+                        saltus::engineering::modes::simulate(&sc, &config, watch)
+                    })?
                 }
             };
             let d = simulate_n(py, &run)?;
@@ -950,8 +963,8 @@ fn sweep_fn<'py>(
                 tolerance,
             };
             config.validate().py()?;
-            let s = interruptible(py, |tick| {
-                saltus::models::jumper_floor::sweep::sweep(&config, tick)
+            let s = interruptible(py, |watch| {
+                saltus::models::jumper_floor::sweep::sweep(&config, watch)
             })?;
             use saltus::models::jumper_floor::sweep::SweepPoint;
             let side = |pts: &[SweepPoint]| -> PyResult<Bound<'py, PyDict>> {
@@ -1000,9 +1013,9 @@ fn sweep_fn<'py>(
                 direction: dir,
                 ..saltus::analysis::sweep::SweepConfig::new(&name, mapped, spec)
             };
-            let swept = py
-                .detach(|| saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, &|| {}))
-                .py()?;
+            let swept = interruptible(py, |watch| {
+                saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, watch)
+            })?;
             let (up, down) = (swept.up, swept.down);
             let d = s.model.dim();
             use saltus::analysis::sweep::SweepValue;
@@ -1064,21 +1077,21 @@ fn orbit<'py>(
         Model::Floor(p) => {
             let (x0, warning) = newton_start_2d(py, guess, p, period)?;
             let mut residuals = Vec::new();
-            let o = py
-                .detach(|| {
-                    saltus::models::jumper_floor::orbit::find_traced(
-                        p,
-                        period,
-                        x0,
-                        1e-12,
-                        max_iter,
-                        &mut residuals,
-                    )
-                })
-                .map_err(|e| match &warning {
-                    Some(w) => raise("SaltusError", format!("{e}; warning: {w}")),
-                    None => py_err(e),
-                })?;
+            let o = interruptible_raw(py, |watch| {
+                saltus::models::jumper_floor::orbit::find_traced(
+                    p,
+                    period,
+                    x0,
+                    1e-12,
+                    max_iter,
+                    &mut residuals,
+                    watch,
+                )
+            })?
+            .map_err(|e| match &warning {
+                Some(w) => raise("SaltusError", format!("{e}; warning: {w}")),
+                None => py_err(e),
+            })?;
             let seq = saltus::models::jumper_floor::orbit::sequence(p, o.x, period).py()?;
             let e = saltus::models::jumper_floor::orbit::extremes(p, o.x, period).py()?;
             items!(py;
@@ -1105,11 +1118,9 @@ fn orbit<'py>(
                 Some(g) => state_n(&s, Some(g), "guess")?,
                 None => settled_point(py, &s)?,
             };
-            let o = py
-                .detach(|| {
-                    saltus::analysis::orbit::find(&s.model, 0.0, period, &x0, 1e-12, max_iter)
-                })
-                .py()?;
+            let o = interruptible(py, |watch| {
+                saltus::analysis::orbit::find(&s.model, 0.0, period, &x0, 1e-12, max_iter, watch)
+            })?;
             let (r, c) = (o.jacobian.nrows(), o.jacobian.ncols());
             let jac: Vec<f64> = (0..r)
                 .flat_map(|i| (0..c).map(move |j| (i, j)))
@@ -1135,9 +1146,11 @@ fn orbit<'py>(
 /// of Newton with a scenario (as the CLI's).
 fn settled_point(py: Python<'_>, s: &Loaded) -> PyResult<Vec<f64>> {
     let n = u32::try_from(s.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
-    py.detach(|| saltus::analysis::section::map_n(&s.model, 0.0, &s.scenario.initial, n, false))
-        .map(|m| m.x)
-        .py()
+    interruptible_raw(py, |watch| {
+        saltus::analysis::section::map_n(&s.model, 0.0, &s.scenario.initial, n, false, watch)
+    })?
+    .map(|m| m.x)
+    .py()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1180,9 +1193,9 @@ fn continue_fn<'py>(
             cfg.validate().py()?;
             let start_params = param.apply(p, start).py()?;
             let (x0, warning) = newton_start_2d(py, guess, start_params, period)?;
-            let cont = py
-                .detach(|| saltus::models::jumper_floor::continuation::continue_orbit(&cfg, x0))
-                .py()?;
+            let cont = interruptible(py, |watch| {
+                saltus::models::jumper_floor::continuation::continue_orbit(&cfg, x0, watch)
+            })?;
             let cascade = cont.cascade();
             let bifs = |v: &[saltus::models::jumper_floor::continuation::Bifurcation]| {
                 pyize(py, &v.to_vec())
@@ -1221,22 +1234,22 @@ fn continue_fn<'py>(
                 Some(g) => state_n(&s, Some(g), "guess")?,
                 None => {
                     let n = u32::try_from(s.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
-                    py.detach(|| {
+                    interruptible(py, |watch| {
                         saltus::analysis::section::map_n(
                             &start_model,
                             0.0,
                             &s.scenario.initial,
                             n,
                             false,
+                            watch,
                         )
-                    })
-                    .py()?
+                    })?
                     .x
                 }
             };
-            let cont = py
-                .detach(|| saltus::analysis::continuation::continue_orbit(&s.model, &cfg, &x0))
-                .py()?;
+            let cont = interruptible(py, |watch| {
+                saltus::analysis::continuation::continue_orbit(&s.model, &cfg, &x0, watch)
+            })?;
             let d = s.model.dim();
             let bif =
                 |b: &saltus::analysis::continuation::Bifurcation| -> PyResult<Bound<'py, PyDict>> {
@@ -1299,9 +1312,9 @@ fn lyapunov<'py>(
                 ..RunConfig::default()
             };
             let x0 = state_2d(initial)?;
-            let e = py
-                .detach(|| saltus::lyapunov::exponents(p, x0, &config))
-                .py()?;
+            let e = interruptible(py, |watch| {
+                saltus::lyapunov::exponents(p, x0, &config, watch)
+            })?;
             let stderr = Some(e.lambda1_stderr_per_period).filter(|s| s.is_finite());
             items!(py;
                 "params" => pyize(py, &p)?,
@@ -1319,11 +1332,9 @@ fn lyapunov<'py>(
         }
         Model::Crowd(s) => {
             let x0 = state_n(&s, initial, "initial state")?;
-            let sp = py
-                .detach(|| {
-                    saltus::analysis::lyapunov::spectrum(&s.model, 0.0, &x0, transient, periods)
-                })
-                .py()?;
+            let sp = interruptible(py, |watch| {
+                saltus::analysis::lyapunov::spectrum(&s.model, 0.0, &x0, transient, periods, watch)
+            })?;
             items!(py;
                 "state_names" => s.model.state_names(),
                 "transient" => transient,
@@ -1397,8 +1408,8 @@ fn regime_map<'py>(
             let rows = rows_of(shard, cfg.y.n, |k, n| {
                 saltus::models::jumper_floor::map::shard_rows(&cfg, k, n)
             })?;
-            let cells = interruptible(py, |tick| {
-                saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), tick)
+            let cells = interruptible(py, |watch| {
+                saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), watch)
             })?;
             let text = saltus::models::jumper_floor::map::to_text(&cfg, &cells);
             let (ny, nx) = (cells.len(), cfg.x.n);
@@ -1445,8 +1456,8 @@ fn regime_map<'py>(
             let rows = rows_of(shard, cfg.y.n, |k, n| {
                 saltus::analysis::map::shard_rows(&cfg, k, n)
             })?;
-            let cells = interruptible(py, |tick| {
-                saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), tick)
+            let cells = interruptible(py, |watch| {
+                saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), watch)
             })?;
             // The header identifies the whole run: the model and every input of the scenario.
             let source = saltus::engineering::identity::scenario_source(&s.scenario);
@@ -1578,14 +1589,14 @@ impl BasinGrid {
     fn rows(&self, py: Python<'_>, rows: std::ops::Range<usize>) -> PyResult<String> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let v = interruptible(py, |tick| {
-                    saltus::models::jumper_floor::map::basin_signatures(cfg, rows, tick)
+                let v = interruptible(py, |watch| {
+                    saltus::models::jumper_floor::map::basin_signatures(cfg, rows, watch)
                 })?;
                 serde_json::to_string(&v).map_err(json_err)
             }
             BasinGrid::Crowd(s, cfg) => {
-                let v = interruptible(py, |tick| {
-                    saltus::analysis::map::basin_signatures(&s.model, cfg, rows, tick)
+                let v = interruptible(py, |watch| {
+                    saltus::analysis::map::basin_signatures(&s.model, cfg, rows, watch)
                 })?;
                 serde_json::to_string(&v).map_err(json_err)
             }
@@ -1620,14 +1631,14 @@ impl BasinGrid {
     fn whole<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let b = interruptible(py, |tick| {
-                    saltus::models::jumper_floor::map::basins(cfg, tick)
+                let b = interruptible(py, |watch| {
+                    saltus::models::jumper_floor::map::basins(cfg, watch)
                 })?;
                 floor_basins(py, &b)
             }
             BasinGrid::Crowd(s, cfg) => {
-                let b = interruptible(py, |tick| {
-                    saltus::analysis::map::basins(&s.model, cfg, tick)
+                let b = interruptible(py, |watch| {
+                    saltus::analysis::map::basins(&s.model, cfg, watch)
                 })?;
                 crowd_basins(py, s, cfg, &b)
             }
@@ -1806,14 +1817,14 @@ fn assess<'py>(
     let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
     if s.scenario.modes.is_some() {
         // Several modes: the series engine's assessment, with its report.
-        let a = py
-            .detach(|| saltus::engineering::modes::assess(&s.scenario, &o))
-            .py()?;
+        let a = interruptible(py, |watch| {
+            saltus::engineering::modes::assess(&s.scenario, &o, watch)
+        })?;
         let d = pyize(py, &a)?.cast_into::<PyDict>()?;
         d.set_item("report", a.report_markdown())?;
         return Ok(d);
     }
-    let a = py.detach(|| saltus::assess::assess(&s.scenario, &o)).py()?;
+    let a = interruptible(py, |watch| saltus::assess::assess(&s.scenario, &o, watch))?;
     assessment_dict(py, &a)
 }
 
@@ -1835,8 +1846,8 @@ fn assess_sweep<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = scenario_of(scenario)?;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
-    let sw = interruptible(py, |tick| {
-        saltus::assess::sweep(&s.scenario, param, &values, &o, tick)
+    let sw = interruptible(py, |watch| {
+        saltus::assess::sweep(&s.scenario, param, &values, &o, watch)
     })?;
     pyize(py, &sw)
 }
@@ -1854,14 +1865,15 @@ fn _assess_vibration<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     use rayon::prelude::*;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, None)?;
-    let v: Vec<saltus::assess::Vibration> = interruptible(py, |tick| {
+    let v: Vec<saltus::assess::Vibration> = interruptible(py, |watch| {
         texts
             .par_iter()
             .enumerate()
             .map(|(i, t)| {
+                watch.check()?;
                 let sc = saltus::scenario::Scenario::parse(t, &format!("draw {}", i + 1))?;
-                let v = saltus::assess::assess(&sc, &o).map(|a| a.vibration);
-                tick();
+                let v = saltus::assess::assess(&sc, &o, watch).map(|a| a.vibration);
+                watch.tick();
                 v
             })
             .collect()

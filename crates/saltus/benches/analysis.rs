@@ -1,6 +1,7 @@
 //! Periodic orbits, continuation and Lyapunov exponents (issue #7).
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use saltus::bobbing::steady_state;
+use saltus::engine::watch::Unwatched;
 use saltus::lyapunov::exponents;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_orbit};
@@ -14,11 +15,11 @@ fn analysis(c: &mut Criterion) {
     group.sample_size(20);
     // Newton for the period-2 orbit at eta = 1.8 from a guess 0.05 off.
     let p = Params::new(0.1, 0.9, 1.8).unwrap();
-    let x = find(p, 2, [-1.5, 3.0], 1e-12, 50).unwrap().x;
+    let x = find(p, 2, [-1.5, 3.0], 1e-12, 50, &Unwatched).unwrap().x;
     group.bench_function("orbit_newton_P2", |b| {
         b.iter(|| {
             black_box(
-                find(p, 2, [x[0] + 0.05, x[1] - 0.05], 1e-12, 50)
+                find(p, 2, [x[0] + 0.05, x[1] - 0.05], 1e-12, 50, &Unwatched)
                     .unwrap()
                     .iterations,
             )
@@ -40,7 +41,14 @@ fn analysis(c: &mut Criterion) {
     };
     let start = steady_state(&base, 0.0).unwrap();
     group.bench_function("continuation_eta_0.1_to_2.1_cascade", |b| {
-        b.iter(|| black_box(continue_orbit(&cfg, start).unwrap().bifurcations.len()))
+        b.iter(|| {
+            black_box(
+                continue_orbit(&cfg, start, &Unwatched)
+                    .unwrap()
+                    .bifurcations
+                    .len(),
+            )
+        })
     });
     // The cascade six levels down (issue #11): doublings to P32 -> P64 at Omega = 0.9, each
     // branch born at a doubling followed to its own first doubling, each doubling verified.
@@ -53,7 +61,7 @@ fn analysis(c: &mut Criterion) {
     group.bench_function("continuation_cascade_six_levels", |b| {
         b.iter(|| {
             black_box(
-                continue_orbit(&deep, start)
+                continue_orbit(&deep, start, &Unwatched)
                     .unwrap()
                     .cascade()
                     .doublings
@@ -73,7 +81,7 @@ fn analysis(c: &mut Criterion) {
     group.bench_function("lyapunov_per_period_chaos", |b| {
         b.iter(|| {
             black_box(
-                exponents(chaos, State::at_rest(0.0), &run)
+                exponents(chaos, State::at_rest(0.0), &run, &Unwatched)
                     .unwrap()
                     .exponents,
             )
@@ -93,7 +101,7 @@ fn crisis(c: &mut Criterion) {
         let floor = saltus::models::jumper_floor::JumperFloor::new(base).unwrap();
         b.iter(|| {
             black_box(
-                saltus::crisis::locate_explosion(&floor, &cfg)
+                saltus::crisis::locate_explosion(&floor, &cfg, &Unwatched)
                     .unwrap()
                     .crisis,
             )

@@ -6,6 +6,7 @@
 //! `cargo bench -p saltus --bench assess`.
 use criterion::{Criterion, criterion_group, criterion_main};
 use saltus::assess::{AssessOptions, assess, sweep};
+use saltus::engine::watch::Unwatched;
 use saltus::scenario::Scenario;
 use std::hint::black_box;
 use std::path::Path;
@@ -21,7 +22,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(Scenario::load(&path).unwrap().params.groups.len()))
     });
     group.bench_function("one_scenario_60s", |b| {
-        b.iter(|| black_box(assess(&sc, &opts).unwrap().vibration.max_rms_wb))
+        b.iter(|| black_box(assess(&sc, &opts, &Unwatched).unwrap().vibration.max_rms_wb))
     });
     let values: Vec<f64> = (0..201).map(|i| 1.5 + 2.0 * i as f64 / 200.0).collect();
     group.bench_function("sweep_jump_hz_201", |b| {

@@ -2,6 +2,7 @@
 //! regimes of the paper at gamma = 0.1, Omega = 0.9, and of a full `simulate` run with exact
 //! per-period statistics.
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use saltus::engine::watch::Unwatched;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::simulate::{RunConfig, simulate};
@@ -58,7 +59,13 @@ fn run_with_stats(c: &mut Criterion) {
             .unwrap();
         let start = State::new(warm.tau(), warm.x()[0], warm.x()[1]).unwrap();
         group.bench_with_input(BenchmarkId::from_parameter(name), &start, |b, &start| {
-            b.iter(|| black_box(simulate(params, start, &config).unwrap().summary))
+            b.iter(|| {
+                black_box(
+                    simulate(params, start, &config, &Unwatched)
+                        .unwrap()
+                        .summary,
+                )
+            })
         });
     }
     group.finish();

@@ -4,6 +4,7 @@
 //! `cargo run --release -p saltus --example crisis [quick]`
 
 use saltus::crisis::{CrisisConfig, locate_explosion};
+use saltus::engine::watch::Unwatched;
 use saltus::model::Params;
 
 fn main() -> Result<(), saltus::Error> {
@@ -16,7 +17,7 @@ fn main() -> Result<(), saltus::Error> {
     let base =
         saltus::models::jumper_floor::JumperFloor::new(Params::new(0.1, 0.9, config.small)?)?;
     let t0 = std::time::Instant::now();
-    let r = locate_explosion(&base, &config)?;
+    let r = locate_explosion(&base, &config, &Unwatched)?;
     let wall = t0.elapsed().as_secs_f64();
     println!(
         "apex: small attractor {:.4} (eta {}), large {:.4} (eta {}); threshold {:.4}",

@@ -13,6 +13,7 @@
 //! `simulate`: `saltus::engineering::modes::simulate` of the same run with no dense samples
 //! (the per-period statistics, the exact extremes of every group, mode and point, the events).
 
+use saltus::engine::watch::Unwatched;
 use saltus::scenario::Scenario;
 use saltus::series::{Run, SeriesFlow, propagate};
 use std::sync::Arc;
@@ -45,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
         "simulate" => {
-            let r = saltus::engineering::modes::simulate(&sc, &config)?;
+            let r = saltus::engineering::modes::simulate(&sc, &config, &Unwatched)?;
             println!(
                 "simulate: {} events kept, regime {}, last {:?}",
                 r.events.len(),

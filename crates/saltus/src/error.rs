@@ -198,6 +198,10 @@ pub enum Error {
         /// The offending value.
         value: f64,
     },
+    /// The caller asked the analysis to stop ([`crate::engine::watch::Watch::cancelled`]): it
+    /// stopped at its next check and returns no partial result.
+    #[error("cancelled (the caller asked the computation to stop)")]
+    Cancelled,
     /// A time history is sampled too coarsely for a digital filter to follow the analog one.
     #[error(
         "{what} needs a sampling rate of at least {min_rate_hz} Hz, and dt = {} s gives {} Hz",

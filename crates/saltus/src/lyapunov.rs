@@ -8,6 +8,7 @@
 //! `tau`; the computed sum is checked against the contact time measured along the run.
 
 use crate::analysis::lyapunov::BlockMeans;
+use crate::engine::watch::Watch;
 use crate::error::Result;
 use crate::flow::{Mat2, matrix2};
 use crate::model::{Params, State};
@@ -231,9 +232,15 @@ fn qr_step(m: &Matrix2<f64>, q: &Matrix2<f64>) -> (Matrix2<f64>, [f64; 2]) {
     (q, [r[(0, 0)].abs(), r[(1, 1)].abs()])
 }
 
-/// The two Lyapunov exponents after `config.transient` periods, averaged over `config.periods`.
-pub fn exponents(params: Params, initial: State, config: &RunConfig) -> Result<Exponents> {
-    run(params, initial, config, false)
+/// The two Lyapunov exponents after `config.transient` periods, averaged over `config.periods`;
+/// `watch` is checked before every period ([`crate::Error::Cancelled`] once it asks to stop).
+pub fn exponents(
+    params: Params,
+    initial: State,
+    config: &RunConfig,
+    watch: &dyn Watch,
+) -> Result<Exponents> {
+    run(params, initial, config, false, watch)
 }
 
 /// [`exponents`], also locating the exact extremes of `z` and `f` over the kept periods.
@@ -241,14 +248,21 @@ pub fn exponents_with_extremes(
     params: Params,
     initial: State,
     config: &RunConfig,
+    watch: &dyn Watch,
 ) -> Result<Exponents> {
-    run(params, initial, config, true)
+    run(params, initial, config, true, watch)
 }
 
 /// The paper's record of the generic spectrum ([`crate::analysis::lyapunov::spectrum_with`]):
 /// both exponents per unit `tau` and per period, and the sum rule against `-2 gamma` times the
 /// contact fraction.
-fn run(params: Params, initial: State, config: &RunConfig, extremes: bool) -> Result<Exponents> {
+fn run(
+    params: Params,
+    initial: State,
+    config: &RunConfig,
+    extremes: bool,
+    watch: &dyn Watch,
+) -> Result<Exponents> {
     let params = params.validated()?;
     let initial = State::new(initial.tau, initial.z, initial.zdot)?;
     config.validate()?;
@@ -261,6 +275,7 @@ fn run(params: Params, initial: State, config: &RunConfig, extremes: bool) -> Re
         config.transient,
         config.periods,
         extremes,
+        watch,
     )?;
     let h = &sp.history;
     let history = History {
@@ -295,11 +310,16 @@ pub fn exponents_at(
     params: &[Params],
     initial: State,
     config: &RunConfig,
+    watch: &dyn Watch,
 ) -> Result<Vec<Exponents>> {
     use rayon::prelude::*;
     params
         .par_iter()
-        .map(|p| exponents(*p, initial, config))
+        .map(|p| {
+            let e = exponents(*p, initial, config, watch);
+            watch.tick();
+            e
+        })
         .collect()
 }
 

@@ -2,6 +2,7 @@
 //! SVG (by the file's extension), drawn with plotters and a bundled DejaVu Sans font, so no
 //! system font is needed.
 
+use crate::engine::watch::Unwatched;
 use crate::error::{Error, Result};
 use crate::model::Phase;
 use crate::models::jumper_floor::sweep::Sweep;
@@ -713,8 +714,8 @@ where
                 let z = if k == 0 {
                     p.x[0]
                 } else {
-                    let Ok(img) =
-                        JumperFloor::new(params).and_then(|sys| map_n(&sys, 0.0, &p.x, k, false))
+                    let Ok(img) = JumperFloor::new(params)
+                        .and_then(|sys| map_n(&sys, 0.0, &p.x, k, false, &Unwatched))
                     else {
                         continue;
                     };

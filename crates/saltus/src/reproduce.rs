@@ -2,6 +2,7 @@
 //! paper reports against saltus's, saying how each was found.
 
 use crate::bobbing::grazing_eta;
+use crate::engine::watch::Unwatched;
 use crate::error::{Error, Result};
 use crate::model::{Admissibility, Params, State};
 use crate::models::jumper_floor::sweep::{
@@ -337,7 +338,7 @@ fn cascade(omega: f64) -> Cascade {
         reverse: false,
         children_to_first_doubling: true,
     };
-    let c = match continue_orbit(&cfg, start) {
+    let c = match continue_orbit(&cfg, start, &Unwatched) {
         Ok(c) => c,
         Err(e) => return failed(format!("the continuation failed: {e}")),
     };
@@ -414,6 +415,7 @@ fn census(eta: f64, points: usize, periods: u64) -> Result<Vec<Found>> {
                 params,
                 State::new(0.0, x[0], x[1])?,
                 &RunConfig::poincare_only(0, periods, Admissibility::default(), 1e-6),
+                &Unwatched,
             )?;
             let s = run.summary;
             // Labelled by the long run: a set that looked chaotic for the basin scan's 200
@@ -491,12 +493,14 @@ fn onset_scan(acc: f64, periods: u64) -> Result<Option<(f64, f64, f64, f64)>> {
         params[0],
         State::at_rest(0.0),
         &RunConfig::poincare_only(2000, 1, Admissibility::default(), 1e-6),
+        &Unwatched,
     )?;
     let start = settle.poincare[0];
     let runs = crate::lyapunov::exponents_at(
         &params,
         State::new(0.0, start.z, start.zdot)?,
         &RunConfig::poincare_only(periods / 10, periods, Admissibility::default(), 1e-6),
+        &Unwatched,
     )?;
     Ok(crate::lyapunov::first_positive(&runs).map(|e| {
         (
@@ -774,6 +778,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 samples_per_period: 200,
                 ..RunConfig::default()
             },
+            &Unwatched,
         )?;
         // Statistics over 100 kept periods (a chaotic attractor needs many to show its range).
         let long = simulate(
@@ -785,6 +790,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 samples_per_period: 0,
                 ..RunConfig::default()
             },
+            &Unwatched,
         )?;
         let s = &long.summary;
         let found = scan_or_note(*eta, cfg, &mut late_notes);
@@ -959,6 +965,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                     samples_per_period: 0,
                     ..RunConfig::default()
                 },
+                &Unwatched,
             )?;
             sets.push((
                 format!("eta = {:.3}, from the {label}", p.value),
@@ -976,6 +983,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 samples_per_period: 0,
                 ..RunConfig::default()
             },
+            &Unwatched,
         )?;
         sets.push((
             format!("eta = {eta}, from rest"),
@@ -1079,7 +1087,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         crate::crisis::CrisisConfig::standard()
     };
     let floor = crate::models::jumper_floor::JumperFloor::new(Params::new(GAMMA, 0.9, 2.41)?)?;
-    let crisis = match crate::crisis::locate_explosion(&floor, &crisis_cfg) {
+    let crisis = match crate::crisis::locate_explosion(&floor, &crisis_cfg, &Unwatched) {
         Ok(c) => {
             let _ = writeln!(md, "{}", crisis_section(&c));
             Some(c)

@@ -5,6 +5,7 @@
 
 use crate::support::coupled_oracle::{all_contact_steady, occupied_modes};
 use saltus::assess::{AssessOptions, Check, Limit, Quantity, assess, modes, sweep};
+use saltus::engine::watch::Unwatched;
 use saltus::scenario::Scenario;
 use saltus::vibration::{Weighting, digital_gain};
 
@@ -114,7 +115,7 @@ transient = 200
 fn assess_steady_shaker_response_is_the_closed_form() {
     let sc = parse(SHAKEN);
     let opts = AssessOptions::default();
-    let a = assess(&sc, &opts).unwrap();
+    let a = assess(&sc, &opts, &Unwatched).unwrap();
     assert_eq!(a.regime.label, "bobbing");
     // The oracle's w(tau) over one period, on a fine grid: amplitude and mean of w.
     let p = &sc.params;
@@ -242,7 +243,7 @@ fn assess_rejects_bad_options_naming_them() {
             "rms_window_s",
         ),
     ] {
-        let e = assess(&sc, &opts).unwrap_err().to_string();
+        let e = assess(&sc, &opts, &Unwatched).unwrap_err().to_string();
         assert!(e.contains(key), "{key}: {e}");
         assert!(!e.contains('\n'));
     }
@@ -285,6 +286,7 @@ fn assess_jump_named_by_its_contact_ratio_is_calibrated_on_load() {
             duration_s: 10.0,
             ..Default::default()
         },
+        &Unwatched,
     )
     .unwrap();
     let g = &a.groups[0];
@@ -389,7 +391,9 @@ fn assess_sweep_is_the_same_at_any_thread_count_and_equals_single_assessments() 
     let sys = sc.model().unwrap();
     use saltus::system::Hybrid as _;
     let (name, x) = sc.model_parameter("jump_hz", 2.1).unwrap();
-    let a = saltus::assess::assess_model(&sc, &sys.with(&name, x).unwrap(), &opts, false).unwrap();
+    let a =
+        saltus::assess::assess_model(&sc, &sys.with(&name, x).unwrap(), &opts, false, &Unwatched)
+            .unwrap();
     let row = &s["rows"][2];
     assert_eq!(row["value"].as_f64().unwrap(), 2.1);
     assert_eq!(

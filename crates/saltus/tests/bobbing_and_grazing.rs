@@ -2,6 +2,7 @@
 //! maximisation of the steady switching function.
 
 use saltus::bobbing::grazing_eta;
+use saltus::engine::watch::Unwatched;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::simulate::{RunConfig, simulate};
@@ -21,7 +22,13 @@ fn bobbing_steady_state_is_the_particular_solution() {
     for &(gamma, omega, eta) in &[(0.1, 0.9, 0.2), (0.3, 1.2, 0.4), (0.05, 0.5, 1.0)] {
         let params = Params::new(gamma, omega, eta).unwrap();
         assert!(eta < grazing_eta(omega, gamma).unwrap());
-        let run = simulate(params, State::at_rest(0.0), &RunConfig::default()).unwrap();
+        let run = simulate(
+            params,
+            State::at_rest(0.0),
+            &RunConfig::default(),
+            &Unwatched,
+        )
+        .unwrap();
         assert!(run.events.is_empty());
         for p in &run.poincare {
             let want = particular(gamma, omega, eta, p.tau);

@@ -2,6 +2,7 @@
 //! every listed bifurcation verified, closed branches stopped, each point reported once.
 
 use crate::support::paper::image;
+use saltus::engine::watch::Unwatched;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::continuation::{
     BifurcationKind, BranchEnd, CascadeEnd, Continuation, ContinuationConfig, VERIFY_TOL,
@@ -22,7 +23,7 @@ fn run(omega: f64, depth: u32, children_to_first_doubling: bool) -> Continuation
         samples_per_period: 0,
         ..RunConfig::default()
     };
-    let start = simulate(base, State::at_rest(0.0), &settle)
+    let start = simulate(base, State::at_rest(0.0), &settle, &Unwatched)
         .unwrap()
         .poincare[0]
         .xy();
@@ -38,13 +39,15 @@ fn run(omega: f64, depth: u32, children_to_first_doubling: bool) -> Continuation
         reverse: false,
         children_to_first_doubling,
     };
-    continue_orbit(&cfg, start).unwrap()
+    continue_orbit(&cfg, start, &Unwatched).unwrap()
 }
 
 /// The multipliers of the period-`n` orbit at `eta` found by an independent Newton solve from `x`.
 fn multipliers_at(omega: f64, eta: f64, n: u32, x: [f64; 2]) -> Option<[[f64; 2]; 2]> {
     let p = Params::new(0.1, omega, eta).unwrap();
-    find(p, n, x, 1e-12, 60).ok().map(|o| o.multipliers)
+    find(p, n, x, 1e-12, 60, &Unwatched)
+        .ok()
+        .map(|o| o.multipliers)
 }
 
 fn distance_to_minus_one(mu: [[f64; 2]; 2]) -> f64 {
@@ -210,8 +213,24 @@ fn the_cascade_follows_the_branch_born_at_each_doubling_not_another_family() {
             .x
     };
     let params = Params::new(0.1, 1.0, 1.5).unwrap();
-    let a = find(params, 2, near(&p2.points[..fold_arc]), 1e-12, 60).unwrap();
-    let b = find(params, 2, near(&p2.points[fold_arc..]), 1e-12, 60).unwrap();
+    let a = find(
+        params,
+        2,
+        near(&p2.points[..fold_arc]),
+        1e-12,
+        60,
+        &Unwatched,
+    )
+    .unwrap();
+    let b = find(
+        params,
+        2,
+        near(&p2.points[fold_arc..]),
+        1e-12,
+        60,
+        &Unwatched,
+    )
+    .unwrap();
     assert!(
         a.stable() && b.stable(),
         "{:?} {:?}",
@@ -239,6 +258,7 @@ fn the_cascade_follows_the_branch_born_at_each_doubling_not_another_family() {
                 samples_per_period: 0,
                 ..RunConfig::default()
             },
+            &Unwatched,
         )
         .unwrap();
         assert_eq!(run.summary.period, 2);

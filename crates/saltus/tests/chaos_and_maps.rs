@@ -1,5 +1,6 @@
 //! Lyapunov exponents, regime maps with shards, and basins.
 
+use saltus::engine::watch::Unwatched;
 use saltus::lyapunov::{CHAOS_THRESHOLD, Classified, exponents};
 use saltus::model::{Admissibility, Params, State};
 use saltus::models::jumper_floor::map::{
@@ -22,10 +23,10 @@ fn run(periods: u64) -> RunConfig {
 fn lambda1_on_a_stable_orbit_is_log_of_its_largest_multiplier() {
     for (eta, n) in [(1.0, 1u32), (1.8, 2), (2.3, 4)] {
         let p = Params::new(0.1, 0.9, eta).unwrap();
-        let e = exponents(p, State::at_rest(0.0), &run(20_000)).unwrap();
+        let e = exponents(p, State::at_rest(0.0), &run(20_000), &Unwatched).unwrap();
         assert!(e.exponents[0] < 0.0);
         let last = *e.poincare.last().unwrap();
-        let o = find(p, n, last, 1e-13, 30).unwrap();
+        let o = find(p, n, last, 1e-13, 30, &Unwatched).unwrap();
         let m = o.multipliers[0];
         // Per forcing period: log |mu| / n; per unit tau: divided by T as well.
         let want = m[0].hypot(m[1]).ln() / f64::from(n);
@@ -47,7 +48,7 @@ fn lambda1_on_a_stable_orbit_is_log_of_its_largest_multiplier() {
 fn lambda1_is_positive_in_the_chaotic_range_and_the_sum_rule_holds() {
     for eta in [2.2, 2.45, 2.9] {
         let p = Params::new(0.1, 0.9, eta).unwrap();
-        let e = exponents(p, State::at_rest(0.0), &run(20_000)).unwrap();
+        let e = exponents(p, State::at_rest(0.0), &run(20_000), &Unwatched).unwrap();
         assert!(
             e.exponents_per_period[0] > CHAOS_THRESHOLD + 5.0 * e.lambda1_stderr_per_period,
             "eta {eta}: {:?}",
@@ -57,7 +58,7 @@ fn lambda1_is_positive_in_the_chaotic_range_and_the_sum_rule_holds() {
     }
     for eta in [0.2, 1.0, 1.8, 2.2, 2.9] {
         let p = Params::new(0.1, 0.9, eta).unwrap();
-        let e = exponents(p, State::at_rest(0.0), &run(2_000)).unwrap();
+        let e = exponents(p, State::at_rest(0.0), &run(2_000), &Unwatched).unwrap();
         // lambda1 + lambda2 = -2 gamma x contact fraction, the contact time measured on the run.
         assert!(e.sum_rule_error.abs() < 1e-12, "eta {eta}: {e:?}");
         assert!(e.contact_fraction > 0.0 && e.contact_fraction <= 1.0);

@@ -2,6 +2,7 @@
 //! against oracles that share no code with it.
 
 use crate::support::builders::shaken;
+use saltus::engine::watch::Unwatched;
 use saltus::hybrid::HybridPropagator;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::JumperFloor;
@@ -171,8 +172,8 @@ fn groups_at_their_own_rates() {
     let as_harmonic = JumperStructure::new(as_harmonic).unwrap();
     assert_eq!(doubled.period(), as_harmonic.period());
     let x0 = doubled.rest_state();
-    let a = map_n(&doubled, 0.0, &x0, 20, false).unwrap();
-    let b = map_n(&as_harmonic, 0.0, &x0, 20, false).unwrap();
+    let a = map_n(&doubled, 0.0, &x0, 20, false, &Unwatched).unwrap();
+    let b = map_n(&as_harmonic, 0.0, &x0, 20, false, &Unwatched).unwrap();
     assert_eq!(a.x, b.x);
     assert!(a.events > 10, "the case must jump");
     // An incommensurate rate: no common period.
@@ -184,9 +185,9 @@ fn groups_at_their_own_rates() {
         samples_per_period: 8,
         ..RunConfig::default()
     };
-    let r = run(&spread, 0.0, &spread.rest_state(), &config).unwrap();
+    let r = run(&spread, 0.0, &spread.rest_state(), &config, &Unwatched).unwrap();
     assert!(!r.periodic && !r.events.is_empty());
-    let err = map_n(&spread, 0.0, &spread.rest_state(), 1, false).unwrap_err();
+    let err = map_n(&spread, 0.0, &spread.rest_state(), 1, false, &Unwatched).unwrap_err();
     assert!(err.to_string().contains("common period"), "{err}");
     // A rate must be positive, one per group.
     assert!(JumperStructure::with_rates(demo_crowd(2, 1.5), vec![1.0]).is_err());

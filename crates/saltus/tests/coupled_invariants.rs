@@ -7,6 +7,7 @@
 use crate::support::builders::{group, harm, params};
 use crate::support::coupled_oracle::{all_contact_steady, energy, occupied_modes, power};
 use saltus::analysis::section::map_n;
+use saltus::engine::watch::Unwatched;
 use saltus::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
 use saltus::linear::LinearFlow;
 use saltus::models::jumper_structure::{CoupledParams, Group, JumperStructure};
@@ -514,7 +515,7 @@ fn liouville_case(name: &str, p: &CoupledParams) -> (f64, f64, f64) {
     // onto the attractor first
     let (x0, _) = run(&sys, 0.0, &sys.rest_state(), 30.0 * t);
     let tau0 = 0.0;
-    let img = map_n(&sys, tau0, &x0, 1, true).unwrap();
+    let img = map_n(&sys, tau0, &x0, 1, true, &Unwatched).unwrap();
     let j = img.jacobian.clone().unwrap();
     let det = j.determinant();
     let det_err = (det - img.log_det.exp()).abs() / img.log_det.exp();
@@ -541,8 +542,8 @@ fn liouville_case(name: &str, p: &CoupledParams) -> (f64, f64, f64) {
         let mut xm = x0.clone();
         xp[c] += h;
         xm[c] -= h;
-        let ip = map_n(&sys, tau0, &xp, 1, false).unwrap();
-        let im = map_n(&sys, tau0, &xm, 1, false).unwrap();
+        let ip = map_n(&sys, tau0, &xp, 1, false, &Unwatched).unwrap();
+        let im = map_n(&sys, tau0, &xm, 1, false, &Unwatched).unwrap();
         assert_eq!(
             ip.events, img.events,
             "{name}: same events under perturbation"

@@ -3,6 +3,7 @@
 use saltus::crisis::{
     CrisisConfig, EscapeStats, PeriodWalker, escape_times, locate_explosion, small_attractor_starts,
 };
+use saltus::engine::watch::Unwatched;
 use saltus::model::Params;
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::system::{Hybrid, StateVec};
@@ -32,7 +33,7 @@ fn crisis_small_attractor_holds_below_and_leaks_above() {
         starts: 30,
         ..CrisisConfig::quick()
     };
-    let (z_small, starts) = small_attractor_starts(&base(), &config).unwrap();
+    let (z_small, starts) = small_attractor_starts(&base(), &config, &Unwatched).unwrap();
     assert_eq!(starts.len(), 30);
     // The small attractor jumps to about 12.7 (a large one to about 27).
     assert!((10.0..14.0).contains(&z_small), "{z_small}");
@@ -50,7 +51,7 @@ fn crisis_fitted_value_lies_between_holding_and_leaking() {
     // value (escapes seen); its exponent must be positive and the large attractor must be
     // found to jump higher than the small one.
     let config = CrisisConfig::quick();
-    let r = locate_explosion(&base(), &config).unwrap();
+    let r = locate_explosion(&base(), &config, &Unwatched).unwrap();
     assert!(r.z_large > r.z_small + 5.0, "{} {}", r.z_large, r.z_small);
     let lowest = r
         .escapes

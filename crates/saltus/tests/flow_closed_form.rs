@@ -2,6 +2,7 @@
 //! flight against the ballistic parabola.
 
 use crate::support::{contact_by_expm, rel};
+use saltus::engine::watch::Unwatched;
 use saltus::flow::{Coefficients, PhaseFlow, det};
 use saltus::model::{Params, Phase, State};
 use saltus::simulate::{RunConfig, simulate};
@@ -100,7 +101,7 @@ fn flight_is_exactly_ballistic() {
         samples_per_period: 256,
         ..RunConfig::default()
     };
-    let run = simulate(params, State::at_rest(0.0), &config).unwrap();
+    let run = simulate(params, State::at_rest(0.0), &config, &Unwatched).unwrap();
     let mut checked = 0;
     for pair in run.events.windows(2) {
         let (up, down) = (pair[0], pair[1]);

@@ -6,6 +6,7 @@ use saltus::Error;
 use saltus::analysis::classify::{Classified, RunSpec};
 use saltus::analysis::map::{self, Axis, BasinConfig, MapConfig};
 use saltus::analysis::sweep;
+use saltus::engine::watch::Unwatched;
 use saltus::model::{Admissibility, Params};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_structure::{Group, JumperStructure};
@@ -66,7 +67,7 @@ fn sweep_matches_the_2d_section_and_runs() {
             assert_eq!(b.poincare[j], q.to_vec());
         }
         let s0 = State::new(0.0, start[0], start[1]).unwrap();
-        let e = saltus::lyapunov::exponents(p, s0, &run).unwrap();
+        let e = saltus::lyapunov::exponents(p, s0, &run, &Unwatched).unwrap();
         assert_eq!(a.regime, e.classify(1e-6), "eta = {v}");
         assert_eq!(a.lambda1.to_bits(), e.exponents_per_period[0].to_bits());
         assert_eq!(
@@ -74,7 +75,9 @@ fn sweep_matches_the_2d_section_and_runs() {
             (a.regime, a.period, a.lambda1)
         );
         assert_eq!(b.events_per_period, a.events_per_period);
-        let s = saltus::simulate::simulate(p, s0, &run).unwrap().summary;
+        let s = saltus::simulate::simulate(p, s0, &run, &Unwatched)
+            .unwrap()
+            .summary;
         assert_eq!(
             (a.f_min, a.f_max, a.z_min, a.z_max),
             (s.f_min, s.f_max, s.z_min, s.z_max),
@@ -172,7 +175,7 @@ fn map_matches_the_lyapunov_runs() {
             assert_eq!(a.regime, b.regime, "cell ({}, {})", a.x, a.y);
             assert_eq!(a.lambda1.to_bits(), b.lambda1.to_bits());
             let p = Params::new(0.1, a.x, a.y).unwrap();
-            let e = saltus::lyapunov::exponents_with_extremes(p, start, &run).unwrap();
+            let e = saltus::lyapunov::exponents_with_extremes(p, start, &run, &Unwatched).unwrap();
             let ex = e.extremes.unwrap();
             assert_eq!(a.regime, e.classify(1e-6), "cell ({}, {})", a.x, a.y);
             assert_eq!(a.lambda1.to_bits(), e.exponents_per_period[0].to_bits());
@@ -429,7 +432,7 @@ fn coupled_sweep_in_both_directions_with_extremes() {
         for (v, &value) in vals.iter().zip(&order) {
             assert_eq!(v.value, value);
             let m = sys.with("omega", value).unwrap();
-            let pts = points(&m, 0.0, &start, 110).unwrap();
+            let pts = points(&m, 0.0, &start, 110, &Unwatched).unwrap();
             for (p, q) in v.kept.poincare.iter().zip(&pts[80..]) {
                 assert_eq!(p.as_slice(), q.as_slice(), "{dir:?} omega {value}");
             }

@@ -8,6 +8,7 @@ use num_complex::Complex64;
 use saltus::analysis::continuation::{self as gc, BifurcationKind};
 use saltus::analysis::orbit as go;
 use saltus::analysis::section::{periodicity, points};
+use saltus::engine::watch::Unwatched;
 use saltus::hybrid::HybridPropagator;
 use saltus::linear::LinearFlow;
 use saltus::model::{Params, State};
@@ -64,7 +65,7 @@ fn generic_orbit_is_a_fixed_point_of_the_2d_propagators_map() {
     for (eta, n) in [(1.0, 1u32), (1.8, 2)] {
         let params = Params::new(0.1, 0.9, eta).unwrap();
         let sys = JumperFloor::new(params).unwrap();
-        let generic = go::find(&sys, 0.0, n, &attractor(params), 1e-12, 50).unwrap();
+        let generic = go::find(&sys, 0.0, n, &attractor(params), 1e-12, 50, &Unwatched).unwrap();
         assert_eq!((generic.period, generic.requested), (n, n));
         let x = [generic.x[0], generic.x[1]];
         let (p, j) = map_2d(params, x, n);
@@ -112,7 +113,7 @@ fn coupled_attractor<S: Hybrid>(sys: &S, transient: u32) -> (Vec<f64>, u32) {
         .unwrap();
     // The section is T-periodic: restart at tau = 0.
     let x = prop.x().to_vec();
-    let pts = points(sys, 0.0, &x, 32).unwrap();
+    let pts = points(sys, 0.0, &x, 32, &Unwatched).unwrap();
     let p = periodicity(&pts, 1e-8) as u32;
     (pts.last().unwrap().clone(), p)
 }
@@ -123,7 +124,7 @@ fn multipliers_of_the_coupled_model_obey_liouville() {
     let sys = jumping(1.5, 1.2);
     let (x, n) = coupled_attractor(&sys, 400);
     assert!(n >= 1, "no periodic attractor");
-    let o = go::find(&sys, 0.0, n, &x, 1e-12, 50).unwrap();
+    let o = go::find(&sys, 0.0, n, &x, 1e-12, 50, &Unwatched).unwrap();
     assert_eq!(o.multipliers.len(), 4);
     assert!(o.stable(), "{:?}", o.multipliers);
     let prod: Complex64 = o.multipliers.iter().product();
@@ -160,7 +161,7 @@ fn eta_continuation_2d(
         reverse: false,
         children_to_first_doubling: true,
     };
-    continue_orbit(&cfg, attractor(base)).unwrap()
+    continue_orbit(&cfg, attractor(base), &Unwatched).unwrap()
 }
 
 /// (c) The generic continuation in `eta` on the paper's model, its domain found from what the
@@ -178,7 +179,7 @@ fn generic_continuation_finds_the_cascade_of_the_2d_propagator() {
         children_to_first_doubling: true,
         ..gc::Config::new("eta", from, to)
     };
-    let c = gc::continue_orbit(&sys, &cfg, &attractor(base)).unwrap();
+    let c = gc::continue_orbit(&sys, &cfg, &attractor(base), &Unwatched).unwrap();
     let generic = c.cascade().doublings;
     let periods: Vec<u32> = generic.iter().map(|b| b.period).collect();
     assert_eq!(periods, [1, 2, 4], "{generic:?}");
@@ -327,7 +328,7 @@ fn the_coupled_doubling_in_the_shaker_amplitude_maps_to_the_papers_eta() {
         max_step: 0.05 * g,
         ..gc::Config::new("P", from * g, to * g)
     };
-    let c = gc::continue_orbit(&sys, &cfg, &guess).unwrap();
+    let c = gc::continue_orbit(&sys, &cfg, &guess, &Unwatched).unwrap();
     let pd = c.of_kind(BifurcationKind::PeriodDoubling);
     assert_eq!(pd.len(), 1, "{:?}", c.bifurcations);
     let eta = pd[0].value / g;
@@ -351,7 +352,7 @@ fn omega_continuation(amp: f64, from: f64, to: f64, start: f64) -> gc::Continuat
         reverse: start == to,
         ..gc::Config::new("omega", from, to)
     };
-    gc::continue_orbit(&sys, &cfg, &x).unwrap()
+    gc::continue_orbit(&sys, &cfg, &x, &Unwatched).unwrap()
 }
 
 /// (e) A Neimark-Sacker point of the coupled model (`mu = 0.2`, actuator amplitude 1.5): the
@@ -375,7 +376,7 @@ fn a_neimark_sacker_point_of_the_coupled_model() {
     // Independent solves on either side: stable above, a complex pair outside below.
     let side = |omega: f64| {
         let sys = jumping(1.5, omega);
-        go::find(&sys, 0.0, 1, &b.x, 1e-12, 50).unwrap()
+        go::find(&sys, 0.0, 1, &b.x, 1e-12, 50, &Unwatched).unwrap()
     };
     let (above, below) = (side(b.value + 1e-4), side(b.value - 1e-4));
     assert!(above.stable(), "{:?}", above.multipliers);
@@ -427,7 +428,8 @@ fn grazing_at_the_closed_form_value_on_both_models() {
     let base = Params::new(0.1, OMEGA, 0.1).unwrap();
     let start = steady_state(&base, 0.0).unwrap();
     let sys = JumperFloor::new(base).unwrap();
-    let c = gc::continue_orbit(&sys, &gc::Config::new("eta", 0.1, 0.5), &start).unwrap();
+    let c =
+        gc::continue_orbit(&sys, &gc::Config::new("eta", 0.1, 0.5), &start, &Unwatched).unwrap();
     let g = c.of_kind(BifurcationKind::Grazing);
     assert_eq!(g.len(), 1, "{:?}", c.bifurcations);
     let d_floor = (g[0].value - want).abs();
@@ -444,7 +446,7 @@ fn grazing_at_the_closed_form_value_on_both_models() {
         reverse: false,
         children_to_first_doubling: false,
     };
-    let two = continue_orbit(&cfg2, start).unwrap();
+    let two = continue_orbit(&cfg2, start, &Unwatched).unwrap();
     let folds2: Vec<f64> = two
         .bifurcations
         .iter()
@@ -479,7 +481,7 @@ fn grazing_at_the_closed_form_value_on_both_models() {
         max_step: 0.05 * gn,
         ..gc::Config::new("P", 0.1 * gn, 0.5 * gn)
     };
-    let c = gc::continue_orbit(&shaken, &cfg, &x).unwrap();
+    let c = gc::continue_orbit(&shaken, &cfg, &x, &Unwatched).unwrap();
     let g = c.of_kind(BifurcationKind::Grazing);
     assert_eq!(g.len(), 1, "{:?}", c.bifurcations);
     let d_shaken = (g[0].value / gn - want).abs();

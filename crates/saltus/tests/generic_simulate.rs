@@ -2,6 +2,7 @@
 //! model, and on the coupled model against its own flows, field and SI scale.
 
 use saltus::analysis::simulate::{HybridRun, run};
+use saltus::engine::watch::Unwatched;
 use saltus::events::EventKind;
 use saltus::hybrid::HybridPropagator;
 use saltus::model::{Params, State};
@@ -33,9 +34,9 @@ fn on_the_papers_model_the_generic_run_is_the_2d_run() {
     for (eta, want) in [(0.2, "bobbing"), (1.0, "P1"), (1.8, "P2")] {
         let params = Params::new(0.1, 0.9, eta).unwrap();
         let cfg = config(100, 30, 16);
-        let two = simulate(params, State::at_rest(0.0), &cfg).unwrap();
+        let two = simulate(params, State::at_rest(0.0), &cfg, &Unwatched).unwrap();
         let sys = JumperFloor::new(params).unwrap();
-        let generic = run(&sys, 0.0, &[-1.0, 0.0], &cfg).unwrap();
+        let generic = run(&sys, 0.0, &[-1.0, 0.0], &cfg, &Unwatched).unwrap();
         assert_eq!(generic.summary.regime, want, "eta = {eta}");
         assert_eq!(generic.summary.period, two.summary.period);
         assert_eq!(generic.poincare.len(), two.poincare.len());
@@ -98,8 +99,15 @@ fn on_the_papers_model_the_generic_run_is_the_2d_run() {
 fn chaotic_peak_forces_agree() {
     let params = Params::new(0.1, 0.9, 2.2).unwrap();
     let cfg = config(0, 8, 0);
-    let two = simulate(params, State::at_rest(0.0), &cfg).unwrap();
-    let generic = run(&JumperFloor::new(params).unwrap(), 0.0, &[-1.0, 0.0], &cfg).unwrap();
+    let two = simulate(params, State::at_rest(0.0), &cfg, &Unwatched).unwrap();
+    let generic = run(
+        &JumperFloor::new(params).unwrap(),
+        0.0,
+        &[-1.0, 0.0],
+        &cfg,
+        &Unwatched,
+    )
+    .unwrap();
     for (g, t) in generic.periods.iter().zip(&two.periods) {
         assert!(close(g.groups[0].f_min, t.f_min, 1e-10), "{g:?} {t:?}");
     }
@@ -120,7 +128,7 @@ fn grandstand_run(samples: u32) -> (Scenario, JumperStructure, HybridRun) {
     let mut sc = grandstand();
     sc.params.groups[0].actuator[0].amplitude = 2.0;
     let sys = JumperStructure::new(sc.params.clone()).unwrap();
-    let r = run(&sys, 0.0, &sc.initial, &config(20, 6, samples)).unwrap();
+    let r = run(&sys, 0.0, &sc.initial, &config(20, 6, samples), &Unwatched).unwrap();
     (sc, sys, r)
 }
 
@@ -300,9 +308,9 @@ fn si_columns_are_the_scale_conversions() {
 fn bad_inputs_are_refused() {
     let sc = grandstand();
     let sys = JumperStructure::new(sc.params.clone()).unwrap();
-    assert!(run(&sys, 0.0, &[0.0; 3], &config(0, 1, 0)).is_err());
+    assert!(run(&sys, 0.0, &[0.0; 3], &config(0, 1, 0), &Unwatched).is_err());
     let mut x = sc.initial.clone();
     x[0] = f64::NAN;
-    assert!(run(&sys, 0.0, &x, &config(0, 1, 0)).is_err());
-    assert!(run(&sys, 0.0, &sc.initial, &config(0, 0, 0)).is_err());
+    assert!(run(&sys, 0.0, &x, &config(0, 1, 0), &Unwatched).is_err());
+    assert!(run(&sys, 0.0, &sc.initial, &config(0, 0, 0), &Unwatched).is_err());
 }

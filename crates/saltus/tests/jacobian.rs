@@ -2,6 +2,7 @@
 //! its entries against central finite differences.
 
 use saltus::analysis::section::map_n;
+use saltus::engine::watch::Unwatched;
 use saltus::model::{Params, State};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::simulate::{RunConfig, simulate};
@@ -18,7 +19,7 @@ fn det_of_each_period_jacobian_is_exp_of_contact_time() {
             samples_per_period: 0,
             ..RunConfig::default()
         };
-        let run = simulate(params, State::at_rest(0.0), &config).unwrap();
+        let run = simulate(params, State::at_rest(0.0), &config, &Unwatched).unwrap();
         for p in &run.periods {
             let want = (-2.0 * params.gamma * p.contact_time).exp();
             let got = p.det_jacobian();
@@ -47,13 +48,17 @@ fn jacobian_matches_central_finite_differences() {
                 samples_per_period: 0,
                 ..RunConfig::default()
             },
+            &Unwatched,
         )
         .unwrap();
         for p in &warm.poincare {
             let tau0 = p.tau;
             let x = p.xy();
             let sys = JumperFloor::new(params).unwrap();
-            let jacobian = map_n(&sys, tau0, &x, 1, true).unwrap().jacobian.unwrap();
+            let jacobian = map_n(&sys, tau0, &x, 1, true, &Unwatched)
+                .unwrap()
+                .jacobian
+                .unwrap();
             // The map carries rounding noise of about 1e-12 at tau ~ 700 (an ulp of the phase
             // Omega tau), so the step balances that noise (1e-12 / d) against the truncation
             // error (d^2 |P'''|): d = 1e-4 leaves both near 1e-8.
@@ -63,8 +68,8 @@ fn jacobian_matches_central_finite_differences() {
                 let mut xm = x;
                 xp[j] += d;
                 xm[j] -= d;
-                let fp = map_n(&sys, tau0, &xp, 1, false).unwrap().x;
-                let fm = map_n(&sys, tau0, &xm, 1, false).unwrap().x;
+                let fp = map_n(&sys, tau0, &xp, 1, false, &Unwatched).unwrap().x;
+                let fm = map_n(&sys, tau0, &xm, 1, false, &Unwatched).unwrap().x;
                 for i in 0..2 {
                     let fd = (fp[i] - fm[i]) / (2.0 * d);
                     let exact = jacobian[(i, j)];

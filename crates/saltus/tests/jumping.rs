@@ -5,6 +5,7 @@
 use saltus::Error;
 use saltus::analysis::orbit::find;
 use saltus::analysis::section::map_n;
+use saltus::engine::watch::Unwatched;
 use saltus::hybrid::{HybridObserver, HybridPropagator};
 use saltus::jumping::{
     Target, calibrate, dlfs, drop_out, fourier_integrals, half_sine, half_sine_dlfs, rigid_floor,
@@ -71,8 +72,8 @@ impl HybridObserver<LinearFlow> for Segs {
 #[test]
 fn rigid_floor_dlfs_balance_the_weight_and_match_a_fine_trapezoid() {
     let sys = rigid_floor((1.0, 0.1), 2.0 / 3.0, 2.0).unwrap();
-    let warm = map_n(&sys, 0.0, &sys.rest_state(), 60, false).unwrap();
-    let orbit = find(&sys, 0.0, 1, &warm.x, 1e-12, 40).unwrap();
+    let warm = map_n(&sys, 0.0, &sys.rest_state(), 60, false, &Unwatched).unwrap();
+    let orbit = find(&sys, 0.0, 1, &warm.x, 1e-12, 40, &Unwatched).unwrap();
     assert!(orbit.stable() && orbit.period == 1, "{orbit:?}");
     let d1 = dlfs(&sys, 0, 0.0, &orbit.x, 1, 6).unwrap();
     let d5 = dlfs(&sys, 0, 0.0, &orbit.x, 5, 6).unwrap();

@@ -1,6 +1,7 @@
 //! Regime labels follow from the contact/flight history, and every analysis labels a point the
 //! same way (one classification, one standard error of lambda1).
 
+use saltus::engine::watch::Unwatched;
 use saltus::lyapunov::{Classified, classify_run, exponents};
 use saltus::model::{Admissibility, Params, State};
 use saltus::models::jumper_floor::map::{Axis, MapConfig, compute_rows};
@@ -23,12 +24,12 @@ fn a_run_in_the_air_the_whole_time_is_airborne_not_bobbing() {
     let t = p.period();
     assert!(5.0 * t < 99.0 - 0.9);
     let cfg = poincare_only(0, 5);
-    let run = simulate(p, start, &cfg).unwrap();
+    let run = simulate(p, start, &cfg, &Unwatched).unwrap();
     assert!(run.events.is_empty());
     assert_eq!(run.summary.flight_fraction, 1.0);
     assert_eq!(classify_run(&run), Classified::Airborne);
     assert_eq!(classify_run(&run).description(), "airborne (no contact)");
-    let e = exponents(p, start, &cfg).unwrap();
+    let e = exponents(p, start, &cfg, &Unwatched).unwrap();
     assert_eq!(e.history.contact_time, 0.0);
     assert!((e.history.flight_time - 5.0 * t).abs() < 1e-9 * t);
     assert_eq!(e.classify(1e-6), Classified::Airborne);
@@ -58,7 +59,13 @@ fn a_sweep_value_without_contact_is_airborne_not_bobbing() {
     .unwrap();
     // Oracle: the same trajectory by simulate (the first value starts from rest), whose
     // per-period statistics say whether any contact happened.
-    let run = simulate(base, State::at_rest(0.0), &poincare_only(200, 10)).unwrap();
+    let run = simulate(
+        base,
+        State::at_rest(0.0),
+        &poincare_only(200, 10),
+        &Unwatched,
+    )
+    .unwrap();
     let contact: f64 = run.periods.iter().map(|s| s.contact_time).sum();
     assert_eq!(contact, 0.0, "the oracle run must be all flight");
     assert!(run.summary.z_max > 1000.0);
@@ -158,8 +165,20 @@ fn sweep_and_map_label_the_same_point_the_same_way() {
         )
         .unwrap();
         let cell = compute_rows(&map_at(eta, keep), 0..1, &|| {}).unwrap()[0][0];
-        let e = exponents(base, State::at_rest(0.0), &poincare_only(200, keep)).unwrap();
-        let run = simulate(base, State::at_rest(0.0), &poincare_only(200, keep)).unwrap();
+        let e = exponents(
+            base,
+            State::at_rest(0.0),
+            &poincare_only(200, keep),
+            &Unwatched,
+        )
+        .unwrap();
+        let run = simulate(
+            base,
+            State::at_rest(0.0),
+            &poincare_only(200, keep),
+            &Unwatched,
+        )
+        .unwrap();
         let jac: Vec<_> = run.periods.iter().map(|p| p.jacobian).collect();
         let (l1, se) = lambda1_by_hand(&jac);
         assert!(

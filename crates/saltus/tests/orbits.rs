@@ -2,6 +2,7 @@
 
 use crate::support::paper::image;
 use saltus::bobbing::{grazing_eta, steady_state};
+use saltus::engine::watch::Unwatched;
 use saltus::model::{Admissibility, Params, State};
 use saltus::models::jumper_floor::continuation::{
     BifurcationKind, ContinuationConfig, continue_orbit,
@@ -20,6 +21,7 @@ fn attractor(params: Params, n: u64) -> [f64; 2] {
             samples_per_period: 0,
             ..RunConfig::default()
         },
+        &Unwatched,
     )
     .unwrap();
     run.poincare.last().unwrap().xy()
@@ -38,6 +40,7 @@ fn newton_residuals_fall_quadratically() {
             1e-13,
             30,
             &mut trace,
+            &Unwatched,
         )
         .unwrap();
         // Each residual above the rounding floor is at most C times the square of the previous.
@@ -67,7 +70,7 @@ fn eig(m: [[f64; 2]; 2]) -> [(f64, f64); 2] {
 fn multipliers_match_the_eigenvalues_of_a_finite_difference_jacobian() {
     for (eta, n) in [(1.0, 1u32), (1.8, 2), (1.97, 4)] {
         let p = Params::new(0.1, 0.9, eta).unwrap();
-        let o = find(p, n, attractor(p, u64::from(n)), 1e-13, 30).unwrap();
+        let o = find(p, n, attractor(p, u64::from(n)), 1e-13, 30, &Unwatched).unwrap();
         let d = 1e-6;
         let mut j = [[0.0; 2]; 2];
         for c in 0..2 {
@@ -119,7 +122,7 @@ fn grazing_is_located_at_the_closed_form_value() {
         let mut cfg = continuation(0.1, 0.6, false, 0);
         cfg.base.omega = omega;
         let p0 = Params::new(0.1, omega, 0.1).unwrap();
-        let c = continue_orbit(&cfg, steady_state(&p0, 0.0).unwrap()).unwrap();
+        let c = continue_orbit(&cfg, steady_state(&p0, 0.0).unwrap(), &Unwatched).unwrap();
         let g = c
             .bifurcations
             .iter()
@@ -140,6 +143,7 @@ fn period_doublings_lie_within_one_sweep_step_of_the_sweep_transition() {
     let c = continue_orbit(
         &continuation(0.1, 2.0, false, 1),
         steady_state(&p0, 0.0).unwrap(),
+        &Unwatched,
     )
     .unwrap();
     let pd: Vec<f64> = c
@@ -185,7 +189,7 @@ fn period_doublings_lie_within_one_sweep_step_of_the_sweep_transition() {
 fn continuation_round_trips_across_the_folds() {
     let p0 = Params::new(0.1, 0.9, 0.1).unwrap();
     let start = steady_state(&p0, 0.0).unwrap();
-    let fwd = continue_orbit(&continuation(0.1, 0.45, false, 0), start).unwrap();
+    let fwd = continue_orbit(&continuation(0.1, 0.45, false, 0), start, &Unwatched).unwrap();
     let folds = |c: &saltus::models::jumper_floor::continuation::Continuation| -> Vec<f64> {
         let mut v: Vec<f64> = c
             .bifurcations
@@ -219,7 +223,7 @@ fn continuation_round_trips_across_the_folds() {
         .rev()
         .find(|p| p.value <= 0.45)
         .unwrap();
-    let back = continue_orbit(&continuation(0.1, end.value, true, 0), end.x).unwrap();
+    let back = continue_orbit(&continuation(0.1, end.value, true, 0), end.x, &Unwatched).unwrap();
     let f2 = folds(&back);
     assert_eq!(f2.len(), 2);
     for (a, b) in f1.iter().zip(&f2) {
@@ -237,6 +241,7 @@ fn continuation_round_trips_across_the_folds() {
         last.x,
         1e-13,
         20,
+        &Unwatched,
     )
     .unwrap();
     let s = steady_state(&Params::new(0.1, 0.9, last.value).unwrap(), 0.0).unwrap();
@@ -246,7 +251,7 @@ fn continuation_round_trips_across_the_folds() {
 #[test]
 fn newton_failure_and_bad_ranges_are_errors() {
     let p = Params::new(0.1, 0.9, 2.5).unwrap();
-    match find(p, 1, [50.0, -40.0], 1e-12, 3) {
+    match find(p, 1, [50.0, -40.0], 1e-12, 3, &Unwatched) {
         Err(saltus::Error::NoConvergence {
             iterations,
             residual,
@@ -256,8 +261,8 @@ fn newton_failure_and_bad_ranges_are_errors() {
         }
         other => panic!("{other:?}"),
     }
-    assert!(find(p, 0, [0.0, 0.0], 1e-12, 3).is_err());
-    assert!(continue_orbit(&continuation(1.0, 0.5, false, 0), [-1.0, 0.0]).is_err());
+    assert!(find(p, 0, [0.0, 0.0], 1e-12, 3, &Unwatched).is_err());
+    assert!(continue_orbit(&continuation(1.0, 0.5, false, 0), [-1.0, 0.0], &Unwatched).is_err());
 }
 
 /// Regression: `orbit --eta 1 --period 3` returned the period-1 orbit labelled as period 3.
@@ -265,9 +270,9 @@ fn newton_failure_and_bad_ranges_are_errors() {
 fn a_period_3_request_that_finds_the_period_1_orbit_reports_minimal_period_1() {
     let p = Params::new(0.1, 0.9, 1.0).unwrap();
     let x = attractor(p, 1);
-    let one = find(p, 1, x, 1e-12, 50).unwrap();
+    let one = find(p, 1, x, 1e-12, 50, &Unwatched).unwrap();
     assert_eq!(one.minimal_period, 1);
-    let three = find(p, 3, x, 1e-12, 50).unwrap();
+    let three = find(p, 3, x, 1e-12, 50, &Unwatched).unwrap();
     assert_eq!(three.period, 3);
     assert_eq!(three.minimal_period, 1);
     // Oracle: it is the period-1 fixed point itself, P(x) = x.
@@ -278,11 +283,14 @@ fn a_period_3_request_that_finds_the_period_1_orbit_reports_minimal_period_1() {
     // also when asked for as period 4; its two points are distinct.
     let p = Params::new(0.1, 0.9, 1.8).unwrap();
     let x = attractor(p, 2);
-    let two = find(p, 2, x, 1e-12, 50).unwrap();
+    let two = find(p, 2, x, 1e-12, 50, &Unwatched).unwrap();
     assert_eq!(two.minimal_period, 2);
     let half = image(p, two.x, 1);
     assert!((half[0] - two.x[0]).hypot(half[1] - two.x[1]) > 1e-2);
-    assert_eq!(find(p, 4, x, 1e-12, 50).unwrap().minimal_period, 2);
+    assert_eq!(
+        find(p, 4, x, 1e-12, 50, &Unwatched).unwrap().minimal_period,
+        2
+    );
 }
 
 /// Regression: `orbit --eta 1e3` said "Newton did not converge in 0 iterations" when the first
@@ -293,7 +301,7 @@ fn a_singular_newton_step_is_reported_as_singular_not_as_no_convergence() {
     // above 100 - T - eta Omega > 0 and z > 0), where DP = [[1, T], [0, 1]] exactly, so
     // det(DP - I) = 0.
     let p = Params::new(0.1, 0.9, 1.0).unwrap();
-    let err = find(p, 1, [0.0, 100.0], 1e-12, 50).unwrap_err();
+    let err = find(p, 1, [0.0, 100.0], 1e-12, 50, &Unwatched).unwrap_err();
     match err {
         saltus::Error::SingularNewton {
             iteration,
@@ -319,6 +327,7 @@ fn take_offs(p: Params, x: [f64; 2], n: u64) -> usize {
             samples_per_period: 0,
             ..RunConfig::default()
         },
+        &Unwatched,
     )
     .unwrap();
     run.events
@@ -359,6 +368,7 @@ fn grazing_is_detected_from_the_phase_structure_not_the_sequence_lengths() {
     let c = continue_orbit(
         &continuation(0.1, 0.5, false, 0),
         steady_state(&p0, 0.0).unwrap(),
+        &Unwatched,
     )
     .unwrap();
     let g: Vec<f64> = c
@@ -374,7 +384,7 @@ fn grazing_is_detected_from_the_phase_structure_not_the_sequence_lengths() {
     let p = Params::new(0.1, 0.9, 1.8).unwrap();
     let mut cfg = continuation(1.8, 2.2, false, 0);
     cfg.period = 2;
-    let c = continue_orbit(&cfg, attractor(p, 2)).unwrap();
+    let c = continue_orbit(&cfg, attractor(p, 2), &Unwatched).unwrap();
     let branch = &c.branches[0];
     let orbit_at = |eta: f64| {
         let q = Params::new(0.1, 0.9, eta).unwrap();
@@ -383,7 +393,7 @@ fn grazing_is_detected_from_the_phase_structure_not_the_sequence_lengths() {
             .iter()
             .min_by(|a, b| (a.value - eta).abs().total_cmp(&(b.value - eta).abs()))
             .unwrap();
-        take_offs(q, find(q, 2, near.x, 1e-12, 30).unwrap().x, 2)
+        take_offs(q, find(q, 2, near.x, 1e-12, 30, &Unwatched).unwrap().x, 2)
     };
     let grazings: Vec<f64> = c
         .bifurcations
@@ -420,7 +430,7 @@ fn continuation_at_the_gamma_0_boundary_stays_in_the_domain_and_ends_there() {
         reverse,
         children_to_first_doubling: false,
     };
-    let up = continue_orbit(&cfg(false), bobbing(0.0)).unwrap();
+    let up = continue_orbit(&cfg(false), bobbing(0.0), &Unwatched).unwrap();
     let b = &up.branches[0];
     assert_eq!(b.points[0].value, 0.0);
     assert_eq!(b.end, BranchEnd::LeftRange);
@@ -434,7 +444,7 @@ fn continuation_at_the_gamma_0_boundary_stays_in_the_domain_and_ends_there() {
         );
     }
     // Downwards from 0.1 the branch reaches gamma = 0 and stops there, on the boundary.
-    let down = continue_orbit(&cfg(true), bobbing(0.1)).unwrap();
+    let down = continue_orbit(&cfg(true), bobbing(0.1), &Unwatched).unwrap();
     let b = &down.branches[0];
     assert_eq!(b.end, BranchEnd::DomainBoundary { value: 0.0 });
     let last = b.points.last().unwrap();
@@ -466,7 +476,7 @@ fn continuation_at_the_omega_boundary_stays_in_the_domain() {
         children_to_first_doubling: false,
     };
     // Bobbing far below resonance (eta = 0.05 is below grazing here): the steady state.
-    let c = continue_orbit(&cfg, steady_state(&base, 0.0).unwrap()).unwrap();
+    let c = continue_orbit(&cfg, steady_state(&base, 0.0).unwrap(), &Unwatched).unwrap();
     let b = &c.branches[0];
     assert!(b.points.iter().all(|p| p.value >= OMEGA_MIN), "{:?}", b.end);
     assert!(matches!(

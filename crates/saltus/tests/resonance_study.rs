@@ -7,6 +7,7 @@ use saltus::analysis::classify::{Classified, RunSpec, run_kept};
 use saltus::analysis::continuation::{BifurcationKind, BranchPoint, Continuation, VERIFY_TOL};
 use saltus::analysis::orbit::find;
 use saltus::analysis::section::map_n;
+use saltus::engine::watch::Unwatched;
 use saltus::jumping::{dlfs, rigid_floor};
 use saltus::models::jumper_structure::JumperStructure;
 use saltus::study::intervals::{Interval, contains};
@@ -40,10 +41,10 @@ fn vanishing_mass_ratio_gives_the_rigid_floor_dlfs() {
     // 2.4 Hz: stable period-1 jumping on the rigid floor (the study's rigid row).
     let rate = 2.4;
     let rigid = rigid_floor((1.0, cfg.person_damping), cfg.omega(rate), cfg.actuator).unwrap();
-    let x = map_n(&rigid, 0.0, &rigid.rest_state(), 300, false)
+    let x = map_n(&rigid, 0.0, &rigid.rest_state(), 300, false, &Unwatched)
         .unwrap()
         .x;
-    let o = find(&rigid, 0.0, 1, &x, 1e-12, 50).unwrap();
+    let o = find(&rigid, 0.0, 1, &x, 1e-12, 50, &Unwatched).unwrap();
     assert!(o.stable() && o.period == 1);
     let r = dlfs(&rigid, 0, 0.0, &o.x, 1, 3).unwrap();
     assert!(r.contact_ratio < 1.0, "a jump, not bobbing");
@@ -53,8 +54,8 @@ fn vanishing_mass_ratio_gives_the_rigid_floor_dlfs() {
         let mut guess = o.x.clone();
         guess.truncate(2);
         guess.extend(sys.rest_state()[2..].iter());
-        let x = map_n(&sys, 0.0, &guess, 300, false).unwrap().x;
-        let os = find(&sys, 0.0, 1, &x, 1e-12, 50).unwrap();
+        let x = map_n(&sys, 0.0, &guess, 300, false, &Unwatched).unwrap().x;
+        let os = find(&sys, 0.0, 1, &x, 1e-12, 50, &Unwatched).unwrap();
         let d = dlfs(&sys, 0, 0.0, &os.x, 1, 3).unwrap();
         let e = d
             .amplitudes
@@ -79,7 +80,7 @@ fn real_multiplier_near(
     target: f64,
 ) -> Option<(f64, Vec<f64>)> {
     let m = sys.with("omega", omega).ok()?;
-    let o = find(&m, 0.0, 1, x, 1e-12, 40).ok()?;
+    let o = find(&m, 0.0, 1, x, 1e-12, 40, &Unwatched).ok()?;
     (o.period == 1).then_some(())?;
     let mu = o
         .multipliers
@@ -134,7 +135,10 @@ fn folds_are_confirmed_by_two_orbits_on_one_side() {
     for b in folds {
         let w = cfg.omega(b.rate_hz);
         let at = sys.with("omega", w).unwrap();
-        let j = map_n(&at, 0.0, &b.x, 1, true).unwrap().jacobian.unwrap();
+        let j = map_n(&at, 0.0, &b.x, 1, true, &Unwatched)
+            .unwrap()
+            .jacobian
+            .unwrap();
         let n = j.nrows();
         let svd = (j - nalgebra::DMatrix::<f64>::identity(n, n)).svd(false, true);
         let k = (0..n)
@@ -182,7 +186,7 @@ fn folds_are_confirmed_by_two_orbits_on_one_side() {
 /// at `omega` from `x`.
 fn events_per_period(sys: &JumperStructure, omega: f64, x: &[f64]) -> f64 {
     let m = sys.with("omega", omega).unwrap();
-    let o = find(&m, 0.0, 1, x, 1e-12, 40).unwrap();
+    let o = find(&m, 0.0, 1, x, 1e-12, 40, &Unwatched).unwrap();
     let spec = RunSpec {
         transient: 0,
         keep: 4,
@@ -290,7 +294,7 @@ fn brute_force_agrees_with_the_continuation() {
         }
         let m = sys.with("omega", p.value).unwrap();
         let x0: Vec<f64> = p.x.iter().map(|v| v + 1e-8).collect();
-        let x = map_n(&m, 0.0, &x0, 400, false).unwrap().x;
+        let x = map_n(&m, 0.0, &x0, 400, false, &Unwatched).unwrap().x;
         let d = x
             .iter()
             .zip(&p.x)

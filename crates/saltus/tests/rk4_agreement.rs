@@ -1,6 +1,7 @@
 //! The exact flow against a separately written fixed-step RK4 with refined events.
 
 use crate::support::rk4;
+use saltus::engine::watch::Unwatched;
 use saltus::events::EventKind;
 use saltus::model::{Params, State};
 use saltus::simulate::{RunConfig, simulate};
@@ -18,7 +19,7 @@ fn exact_flow_agrees_with_fine_rk4_over_20_periods() {
             samples_per_period: 0,
             ..RunConfig::default()
         };
-        let run = simulate(params, State::at_rest(0.0), &config).unwrap();
+        let run = simulate(params, State::at_rest(0.0), &config, &Unwatched).unwrap();
         let model = rk4::Model {
             gamma: 0.1,
             omega: 0.9,

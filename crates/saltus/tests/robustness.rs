@@ -9,6 +9,7 @@
 use crate::support::{contact_by_expm, expm};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
+use saltus::engine::watch::Unwatched;
 use saltus::flow::{Coefficients, PhaseFlow};
 use saltus::hybrid::Propagator;
 use saltus::model::{MAX_STATE, OMEGA_MAX, OMEGA_MIN, Params, Phase, State};
@@ -93,7 +94,7 @@ fn regression_h1_motion_almost_at_rest_costs_a_few_evaluations() {
             ..RunConfig::default()
         };
         let run = within(Duration::from_secs(10), "simulate at rest", move || {
-            simulate(params, state, &cfg).unwrap()
+            simulate(params, state, &cfg, &Unwatched).unwrap()
         });
         // At rest (or decaying to it) the person never leaves the floor.
         assert!(run.events.is_empty());
@@ -150,6 +151,7 @@ fn regression_h2_states_beyond_the_accepted_range_are_refused() {
             zdot: -1e300,
         },
         &short_run(),
+        &Unwatched,
     );
     assert!(run.is_err());
     assert!(State::new(2e9, -1.0, 0.0).is_err());
@@ -168,7 +170,7 @@ fn regression_h2_the_largest_accepted_states_are_served() {
         let cost = evaluations_per_period(params, state, 25);
         assert!(cost < 200.0, "from ({z:e}, {zdot:e}): {cost} per period");
         let run = within(Duration::from_secs(10), "simulate huge state", move || {
-            simulate(params, state, &short_run()).unwrap()
+            simulate(params, state, &short_run(), &Unwatched).unwrap()
         });
         let s = run.summary;
         assert!(
@@ -200,7 +202,15 @@ fn regression_h3_orbit_with_a_stiff_leg_is_found_quickly() {
     let run = within(
         Duration::from_secs(20),
         "attractor at gamma 100",
-        move || simulate(params, State::at_rest(0.0), &RunConfig::default()).unwrap(),
+        move || {
+            simulate(
+                params,
+                State::at_rest(0.0),
+                &RunConfig::default(),
+                &Unwatched,
+            )
+            .unwrap()
+        },
     );
     // Take-offs and touch-downs alternate.
     let takeoffs = run.periods.iter().map(|p| p.take_offs).sum::<u32>();
@@ -321,7 +331,7 @@ proptest! {
             "{params:?} from ({z:e}, {zdot:e}): {cost} evaluations per period"
         );
         let run = within(Duration::from_secs(20), "simulate", move || {
-            simulate(params, state, &short_run())
+            simulate(params, state, &short_run(), &Unwatched)
         });
         let run = run.unwrap();
         prop_assert!(run.summary.z_max.is_finite() && run.summary.f_min.is_finite());

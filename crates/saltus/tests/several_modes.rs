@@ -3,6 +3,7 @@
 //! against the same modes written inline, and one-line errors naming the key and the line.
 
 use saltus::Error;
+use saltus::engine::watch::Unwatched;
 use saltus::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
@@ -358,6 +359,7 @@ fn series_run(s: &Scenario, config: &RunConfig, points: &[Vec<f64>]) -> HybridRu
         &s.initial,
         config,
         points,
+        &Unwatched,
     )
     .unwrap()
 }
@@ -391,7 +393,7 @@ fn one_mode_through_the_series_path_is_the_one_mode_engine() {
         ..s.run.config()
     };
     let a = series_run(&s, &config, &[vec![1.0]]);
-    let b = run(&s.model().unwrap(), 0.0, &s.initial, &config).unwrap();
+    let b = run(&s.model().unwrap(), 0.0, &s.initial, &config, &Unwatched).unwrap();
     assert_eq!(a.poincare.len(), b.poincare.len());
     let mut w = 0.0f64;
     for (x, y) in a.poincare.iter().zip(&b.poincare) {
@@ -490,7 +492,14 @@ fn a_mode_on_every_groups_node_is_not_excited_and_the_others_move_as_without_it(
     let a = series_run(&two, &config, &[vec![1.0, 0.7]]);
     // Without mode 2: the one-mode engine on the same crowd and mode 1.
     let one = jumping_grandstand();
-    let b = run(&one.model().unwrap(), 0.0, &one.initial, &config).unwrap();
+    let b = run(
+        &one.model().unwrap(),
+        0.0,
+        &one.initial,
+        &config,
+        &Unwatched,
+    )
+    .unwrap();
     assert_eq!(two.params, one.params);
     for (x, y) in a.poincare.iter().zip(&b.poincare) {
         // Mode 2 (components 6, 7) stays at rest exactly.

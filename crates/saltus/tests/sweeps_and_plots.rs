@@ -1,6 +1,7 @@
 //! Sweeps, plots and the reproduce report.
 
 use saltus::bobbing::grazing_eta;
+use saltus::engine::watch::Unwatched;
 use saltus::model::{Admissibility, Params};
 use saltus::models::jumper_floor::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
 use saltus::plot;
@@ -113,6 +114,7 @@ fn plots_render_as_png_and_svg() {
             samples_per_period: 64,
             ..RunConfig::default()
         },
+        &Unwatched,
     )
     .unwrap();
     let s = sweep(&eta_sweep(1.5, 2.0, 11, Direction::Both), &|| {}).unwrap();

@@ -2,6 +2,7 @@
 //! Newton shooting and the first period doubling found by continuation.
 
 use crate::support::paper::image;
+use saltus::engine::watch::Unwatched;
 use saltus::error::Error;
 use saltus::lyapunov::CHAOS_THRESHOLD;
 use saltus::model::{Admissibility, Params};
@@ -53,7 +54,7 @@ fn distance_to(points: &[[f64; 2]], orbit: &[[f64; 2]]) -> f64 {
 
 /// The points of the period-`n` orbit through the exact fixed point of `P^n` near `guess`.
 fn exact_orbit(eta: f64, n: u32, guess: [f64; 2]) -> (orbit::Orbit, Vec<[f64; 2]>) {
-    let o = orbit::find(params(eta), n, guess, 1e-12, 50).unwrap();
+    let o = orbit::find(params(eta), n, guess, 1e-12, 50, &Unwatched).unwrap();
     assert_eq!(o.minimal_period, n, "eta {eta}");
     assert!(o.stable(), "eta {eta}: {:?}", o.multipliers);
     let points = (0..n).map(|k| image(params(eta), o.x, k)).collect();
@@ -211,7 +212,7 @@ fn second_doubling() -> f64 {
     let s = sweep(&eta_sweep(1.8, 1.81, 2, Direction::Up), &|| {}).unwrap();
     let mut x = s.up[0].poincare[0];
     let below = |eta: f64, x: &mut [f64; 2]| {
-        let o = orbit::find(params(eta), 2, *x, 1e-12, 50).unwrap();
+        let o = orbit::find(params(eta), 2, *x, 1e-12, 50, &Unwatched).unwrap();
         assert_eq!(o.minimal_period, 2);
         *x = o.x;
         let m = o.multipliers[0];

@@ -5,6 +5,7 @@ mod support;
 mod adversarial_events;
 mod assess;
 mod bobbing_and_grazing;
+mod cancel;
 mod cascade;
 mod chaos_and_maps;
 mod coupled;

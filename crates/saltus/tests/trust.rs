@@ -4,6 +4,7 @@
 
 use saltus::Error;
 use saltus::assess::{AssessOptions, assess};
+use saltus::engine::watch::Unwatched;
 use saltus::jumping::{CalibrateOptions, Target, calibrate, calibrate_with};
 use saltus::scenario::Scenario;
 
@@ -105,8 +106,8 @@ fn a_groups_dlfs_are_harmonics_of_its_own_rate() {
         lead_s: 1.0,
         ..Default::default()
     };
-    let own = assess(&scenario(1.05, Some(2.1), ""), &opts).unwrap();
-    let base = assess(&scenario(2.1, None, ""), &opts).unwrap();
+    let own = assess(&scenario(1.05, Some(2.1), ""), &opts, &Unwatched).unwrap();
+    let base = assess(&scenario(2.1, None, ""), &opts, &Unwatched).unwrap();
     let (a, b) = (&own.groups[0], &base.groups[0]);
     assert!(b.dlfs[0] > 0.5, "{:?}", b.dlfs);
     for (x, y) in a
@@ -165,6 +166,7 @@ fn values_outside_the_typical_ranges_are_warned_about() {
             lead_s: 1.0,
             ..Default::default()
         },
+        &Unwatched,
     )
     .unwrap();
     assert_eq!(a.warnings, sc.warnings());
@@ -210,7 +212,7 @@ fn a_fast_structure_is_sampled_fast_enough() {
         lead_s: 0.5,
         ..Default::default()
     };
-    let a = assess(&sc, &opts).unwrap();
+    let a = assess(&sc, &opts, &Unwatched).unwrap();
     assert!(
         a.warnings
             .iter()
@@ -232,6 +234,7 @@ fn a_fast_structure_is_sampled_fast_enough() {
             sample_rate_hz: 1e5,
             ..opts
         },
+        &Unwatched,
     )
     .unwrap();
     let (p, q) = (
@@ -390,7 +393,7 @@ fn runs_too_large_for_memory_are_refused_up_front() {
         ..sc.run.config()
     };
     let t = std::time::Instant::now();
-    match run(&sys, 0.0, &sc.initial, &config) {
+    match run(&sys, 0.0, &sc.initial, &config, &Unwatched) {
         Err(Error::TooLarge {
             requested, limit, ..
         }) => {

@@ -2,6 +2,7 @@
 
 use saltus::Error;
 use saltus::bobbing::grazing_eta;
+use saltus::engine::watch::Unwatched;
 use saltus::model::{Params, State};
 use saltus::simulate::{RunConfig, simulate};
 
@@ -36,7 +37,7 @@ fn bad_run_sizes_are_rejected() {
         ..RunConfig::default()
     };
     assert!(matches!(
-        simulate(p, s, &zero),
+        simulate(p, s, &zero, &Unwatched),
         Err(Error::Zero { what: "periods" })
     ));
     let huge = RunConfig {
@@ -44,14 +45,17 @@ fn bad_run_sizes_are_rejected() {
         samples_per_period: 1000,
         ..RunConfig::default()
     };
-    assert!(matches!(simulate(p, s, &huge), Err(Error::TooLarge { .. })));
+    assert!(matches!(
+        simulate(p, s, &huge, &Unwatched),
+        Err(Error::TooLarge { .. })
+    ));
     let bad_state = State {
         tau: 0.0,
         z: f64::NAN,
         zdot: 0.0,
     };
     assert!(matches!(
-        simulate(p, bad_state, &RunConfig::default()),
+        simulate(p, bad_state, &RunConfig::default(), &Unwatched),
         Err(Error::InvalidParameter { name: "z0", .. })
     ));
     let bad_params = Params {
@@ -59,7 +63,7 @@ fn bad_run_sizes_are_rejected() {
         omega: 0.9,
         eta: 1.0,
     };
-    assert!(simulate(bad_params, s, &RunConfig::default()).is_err());
+    assert!(simulate(bad_params, s, &RunConfig::default(), &Unwatched).is_err());
 }
 
 /// The field an error names: the parameter of `InvalidParameter`, the `what` of the others.
@@ -96,7 +100,8 @@ fn a_continuation_with_a_nan_max_step_is_refused_before_any_work() {
     let mut cfg = continuation();
     cfg.max_step = f64::NAN;
     let err =
-        saltus::models::jumper_floor::continuation::continue_orbit(&cfg, [-1.0, 0.0]).unwrap_err();
+        saltus::models::jumper_floor::continuation::continue_orbit(&cfg, [-1.0, 0.0], &Unwatched)
+            .unwrap_err();
     assert_eq!(field(&err), "max-step");
     assert_eq!(
         err.to_string(),
@@ -132,7 +137,7 @@ fn configuration_structs_validate_themselves_naming_the_field() {
         assert!(!e.to_string().contains('\n'));
         // The entry point refuses it too, before any work.
         assert_eq!(
-            saltus::models::jumper_floor::continuation::continue_orbit(&c, [-1.0, 0.0])
+            saltus::models::jumper_floor::continuation::continue_orbit(&c, [-1.0, 0.0], &Unwatched)
                 .unwrap_err()
                 .to_string(),
             e.to_string()
@@ -170,14 +175,16 @@ fn configuration_structs_validate_themselves_naming_the_field() {
     // Newton's settings.
     let p = Params::new(0.1, 0.9, 1.0).unwrap();
     for tol in [0.0, -1e-12, f64::NAN, f64::INFINITY] {
-        let e = saltus::models::jumper_floor::orbit::find(p, 1, [-1.0, 0.0], tol, 10).unwrap_err();
+        let e = saltus::models::jumper_floor::orbit::find(p, 1, [-1.0, 0.0], tol, 10, &Unwatched)
+            .unwrap_err();
         assert_eq!(field(&e), "tol", "{tol}");
     }
     let e =
-        saltus::models::jumper_floor::orbit::find(p, 1, [-1.0, 0.0], 1e-12, u32::MAX).unwrap_err();
+        saltus::models::jumper_floor::orbit::find(p, 1, [-1.0, 0.0], 1e-12, u32::MAX, &Unwatched)
+            .unwrap_err();
     assert_eq!(field(&e), "max-iter");
-    let e =
-        saltus::models::jumper_floor::orbit::find(p, 1, [f64::NAN, 0.0], 1e-12, 10).unwrap_err();
+    let e = saltus::models::jumper_floor::orbit::find(p, 1, [f64::NAN, 0.0], 1e-12, 10, &Unwatched)
+        .unwrap_err();
     assert_eq!(field(&e), "guess z");
 
     // Lyapunov exponents from a state that is not finite.
@@ -190,7 +197,7 @@ fn configuration_structs_validate_themselves_naming_the_field() {
         samples_per_period: 0,
         ..RunConfig::default()
     };
-    let e = saltus::lyapunov::exponents(p, nan, &run).unwrap_err();
+    let e = saltus::lyapunov::exponents(p, nan, &run, &Unwatched).unwrap_err();
     assert_eq!(field(&e), "z0");
 
     // Reproduce checks its sizes before computing anything (a bad one used to surface only

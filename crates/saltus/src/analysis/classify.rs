@@ -23,6 +23,7 @@
 
 use crate::analysis::lyapunov::BlockMeans;
 use crate::analysis::simulate::AdmissibilityReport;
+use crate::engine::watch::{Unwatched, Watch};
 use crate::error::{Error, Result, check_count};
 use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
 use crate::model::Admissibility;
@@ -662,6 +663,8 @@ pub(crate) fn check_start<S: Hybrid>(sys: &S, x0: &[f64]) -> Result<()> {
 /// exponents, `Q_0 = I`), label and what `record` asks for. With `defer` the extremes are not
 /// taken: the kept segments are returned instead (for [`extremes_over`] on another thread,
 /// then [`Kept::set_extremes`]); they are returned too for a hook, which is called on them.
+/// `watch` is checked before every period.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn keep_periods<S: Hybrid>(
     sys: &S,
     prop: &mut Propagator<S>,
@@ -670,6 +673,7 @@ pub(crate) fn keep_periods<S: Hybrid>(
     record: &Record,
     defer: bool,
     hook: Option<Hook<'_, S>>,
+    watch: &dyn Watch,
 ) -> Result<(Kept, Option<Segments<S>>)> {
     let t = crate::analysis::section::period_of(sys, "a regime label")?;
     let n = sys.dim();
@@ -707,6 +711,7 @@ pub(crate) fn keep_periods<S: Hybrid>(
     let mut lyap = Exponents::for_periods(space, spec.keep);
     let mut poincare = Vec::with_capacity(spec.keep as usize);
     for k in first + 1..=first + spec.keep {
+        watch.check()?;
         space.set_identity(&mut jac);
         prop.advance(k as f64 * t, &mut obs, Some(&mut jac))?;
         lyap.push(&jac);
@@ -743,21 +748,33 @@ pub(crate) fn keep_periods<S: Hybrid>(
     Ok((kept, obs.segments))
 }
 
-/// [`run_kept_with`] of a validated `spec` and `record`.
+/// [`run_kept_with`] of a validated `spec` and `record`, checking `watch` before every period.
 pub(crate) fn run_validated<S: Hybrid>(
     sys: &S,
     x0: &[f64],
     spec: &RunSpec,
     record: &Record,
     hook: Option<Hook<'_, S>>,
+    watch: &dyn Watch,
 ) -> Result<Kept> {
     check_start(sys, x0)?;
     let t = crate::analysis::section::period_of(sys, "a regime label")?;
     let mut prop = Propagator::new(sys.clone(), 0.0, x0)?;
     for k in 1..=spec.transient {
+        watch.check()?;
         prop.advance(k as f64 * t, &mut (), None)?;
     }
-    keep_periods(sys, &mut prop, spec.transient, spec, record, false, hook).map(|(k, _)| k)
+    keep_periods(
+        sys,
+        &mut prop,
+        spec.transient,
+        spec,
+        record,
+        false,
+        hook,
+        watch,
+    )
+    .map(|(k, _)| k)
 }
 
 /// Runs `spec` on `sys` from `x0` at `tau = 0`: the transient, then the kept periods with
@@ -782,7 +799,7 @@ pub fn run_kept_with<S: Hybrid>(
 ) -> Result<Kept> {
     spec.validate()?;
     record.validate()?;
-    run_validated(sys, x0, spec, record, hook)
+    run_validated(sys, x0, spec, record, hook, &Unwatched)
 }
 
 #[cfg(test)]

@@ -56,6 +56,7 @@
 
 use crate::analysis::orbit::{Orbit, find, mode_sequence, multipliers, norm};
 use crate::analysis::section::{map_from, map_n};
+use crate::engine::watch::{Unwatched, Watch};
 use crate::error::{Error, Result, check};
 use crate::system::{BitSet, Hybrid, StateVec};
 use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, Vector3};
@@ -552,6 +553,8 @@ fn vnorm(f: &DVector<f64>) -> f64 {
 struct Ctx<'a, S: Hybrid> {
     sys: &'a S,
     cfg: &'a Config,
+    /// Checked at every continuation step and every period of every `P^n`.
+    watch: &'a dyn Watch,
 }
 
 /// `F`, `DF` (`d x (d+1)`) and `D(P^n)` at a point.
@@ -585,7 +588,7 @@ impl<S: Hybrid> Ctx<'_, S> {
         let sys = self.at(v)?;
         let mut px = StateVec::from_elem(0.0, d);
         let mut jac = DMatrix::zeros(0, 0);
-        map_from(sys, tau0, x, n, &mut px, Some(&mut jac), None)?;
+        map_from(sys, tau0, x, n, &mut px, Some(&mut jac), None, self.watch)?;
         // Central differences inside the domain, one-sided within h of its boundary (never
         // evaluating the map at a parameter the model does not admit).
         let h = 1e-6 * v.abs().max(1.0);
@@ -597,7 +600,7 @@ impl<S: Hybrid> Ctx<'_, S> {
         let minus = side(v - h);
         let image = |s: S| -> Result<StateVec> {
             let mut out = StateVec::from_elem(0.0, d);
-            map_from(s, tau0, x, n, &mut out, None, None)?;
+            map_from(s, tau0, x, n, &mut out, None, None, self.watch)?;
             Ok(out)
         };
         let (pa, pb, width) = match (minus, plus) {
@@ -733,7 +736,16 @@ impl<S: Hybrid> Ctx<'_, S> {
     }
 
     fn solve_at(&self, v: f64, n: u32, x: &[f64], max_iter: u32) -> Option<Orbit> {
-        find(&self.at(v).ok()?, self.cfg.tau0, n, x, 1e-12, max_iter).ok()
+        find(
+            &self.at(v).ok()?,
+            self.cfg.tau0,
+            n,
+            x,
+            1e-12,
+            max_iter,
+            self.watch,
+        )
+        .ok()
     }
 
     /// Where a step from the admitted `good` towards the value `bad` leaves the domain: `lo` or
@@ -762,13 +774,21 @@ impl<S: Hybrid> Ctx<'_, S> {
 /// `switch_depth` levels deep (the period-`2n` orbit a little past the doubling, from the
 /// doubling point displaced along the eigenvector `v` of the multiplier -1,
 /// `(D(P^n) + I) v = 0`).
-pub fn continue_orbit<S: Hybrid>(sys: &S, cfg: &Config, guess: &[f64]) -> Result<Continuation> {
+///
+/// `watch` is checked at every continuation step and every period of every `P^n`
+/// ([`Error::Cancelled`] once it asks to stop; no partial continuation is returned).
+pub fn continue_orbit<S: Hybrid>(
+    sys: &S,
+    cfg: &Config,
+    guess: &[f64],
+    watch: &dyn Watch,
+) -> Result<Continuation> {
     cfg.validate()?;
     sys.get(&cfg.param)?;
-    let ctx = Ctx { sys, cfg };
+    let ctx = Ctx { sys, cfg, watch };
     let d = sys.dim();
     let v0 = if cfg.reverse { cfg.to } else { cfg.from };
-    let start = find(&ctx.at(v0)?, cfg.tau0, cfg.period, guess, 1e-12, 50)?;
+    let start = find(&ctx.at(v0)?, cfg.tau0, cfg.period, guess, 1e-12, 50, watch)?;
     let mut dir = DVector::<f64>::zeros(d + 1);
     dir[d] = if cfg.reverse { -1.0 } else { 1.0 };
     let mut y0 = DVector::<f64>::zeros(d + 1);
@@ -782,6 +802,7 @@ pub fn continue_orbit<S: Hybrid>(sys: &S, cfg: &Config, guess: &[f64]) -> Result
     };
     let mut queue = vec![(cfg.period, y0, dir, 0u32, None)];
     while let Some((n, y0, t0, depth, parent)) = queue.pop() {
+        watch.check()?;
         let stop_at_doubling = parent.is_some() && cfg.children_to_first_doubling;
         let (mut branch, bifs, rejected) = trace(&ctx, n, y0, t0, stop_at_doubling)?;
         branch.parent = parent;
@@ -824,7 +845,14 @@ fn same(a: &Bifurcation, b: &Bifurcation) -> bool {
 /// and `D(P^n)`), and says whether it passed. Every bifurcation [`continue_orbit`] lists has
 /// passed.
 pub fn verify_bifurcation<S: Hybrid>(sys: &S, cfg: &Config, b: &mut Bifurcation) -> bool {
-    verify(&Ctx { sys, cfg }, b)
+    verify(
+        &Ctx {
+            sys,
+            cfg,
+            watch: &Unwatched,
+        },
+        b,
+    )
 }
 
 fn verify<S: Hybrid>(ctx: &Ctx<'_, S>, b: &mut Bifurcation) -> bool {
@@ -837,14 +865,14 @@ fn verify<S: Hybrid>(ctx: &Ctx<'_, S>, b: &mut Bifurcation) -> bool {
             b.check = f64::NAN;
             return true;
         }
-        BifurcationKind::Fold => map_n(&sys, ctx.cfg.tau0, &b.x, n, true)
+        BifurcationKind::Fold => map_n(&sys, ctx.cfg.tau0, &b.x, n, true, ctx.watch)
             .ok()
             .and_then(|img| {
                 let r: Vec<f64> = img.x.iter().zip(&b.x).map(|(p, q)| p - q).collect();
                 (norm(&r) <= 1e-9 * (1.0 + norm(&b.x)))
                     .then(|| (b.x.clone(), img.jacobian.expect("asked for the Jacobian")))
             }),
-        _ => find(&sys, ctx.cfg.tau0, n, &b.x, 1e-12, 50)
+        _ => find(&sys, ctx.cfg.tau0, n, &b.x, 1e-12, 50, ctx.watch)
             .ok()
             .map(|o| (o.x, o.jacobian)),
     };
@@ -908,6 +936,7 @@ fn trace<S: Hybrid>(
     // Arclength of each point, to tell a return to a passed point from the next step.
     let mut arc = vec![0.0f64];
     while points.len() < cfg.max_points {
+        ctx.watch.check()?;
         // A predicted parameter the model does not admit is replaced by the boundary of the
         // admitted values, where the orbit is solved at fixed parameter and the branch ends.
         let wanted = y[d] + ds * t[d];
@@ -1258,7 +1287,9 @@ fn switch_branch<S: Hybrid>(
     let n = b.period;
     let d = b.x.len();
     let sys = ctx.at(b.value).ok()?;
-    let j = map_n(&sys, ctx.cfg.tau0, &b.x, n, true).ok()?.jacobian?;
+    let j = map_n(&sys, ctx.cfg.tau0, &b.x, n, true, ctx.watch)
+        .ok()?
+        .jacobian?;
     let v = eigenvector_of_minus_one(&j)?;
     for side in [1.0, -1.0] {
         for eps in [1e-6, 1e-5, 1e-4, 1e-3] {
@@ -1268,7 +1299,7 @@ fn switch_branch<S: Hybrid>(
             };
             for amp in [1.0, 0.3, 3.0, 0.1].map(|k| k * f64::sqrt(eps)) {
                 let guess: Vec<f64> = b.x.iter().zip(&v).map(|(x, v)| x + amp * v).collect();
-                if let Ok(o) = find(&sv, ctx.cfg.tau0, 2 * n, &guess, 1e-12, 40) {
+                if let Ok(o) = find(&sv, ctx.cfg.tau0, 2 * n, &guess, 1e-12, 40, ctx.watch) {
                     if o.period == 2 * n {
                         let mut y = DVector::<f64>::zeros(d + 1);
                         y.rows_mut(0, d).copy_from_slice(&o.x);
@@ -1295,7 +1326,7 @@ mod tests {
     #[test]
     fn mode_structure_is_cyclic_and_rotation_free() {
         let sys = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();
-        let o = find(&sys, 0.0, 1, &[-1.0, 0.0], 1e-12, 50).unwrap();
+        let o = find(&sys, 0.0, 1, &[-1.0, 0.0], 1e-12, 50, &Unwatched).unwrap();
         let m = mode_structure(&sys, 0.0, &o.x, 1).unwrap();
         let (f, c) = (BitSet::from_bits(0), BitSet::from_bits(1));
         assert_eq!(m, vec![f.clone(), c.clone()]);
@@ -1306,10 +1337,10 @@ mod tests {
         );
         // Another section time gives the same structure.
         let t = 1.3;
-        let img = map_n(&sys, 0.0, &o.x, 1, false).unwrap();
+        let img = map_n(&sys, 0.0, &o.x, 1, false, &Unwatched).unwrap();
         let mut prop = HybridPropagator::new(sys, 0.0, &img.x).unwrap();
         prop.advance(t, &mut (), None).unwrap();
-        let o2 = find(&sys, t, 1, prop.x(), 1e-12, 50).unwrap();
+        let o2 = find(&sys, t, 1, prop.x(), 1e-12, 50, &Unwatched).unwrap();
         assert_eq!(mode_structure(&sys, t, &o2.x, 1).unwrap(), vec![f, c]);
     }
 
@@ -1344,13 +1375,15 @@ mod tests {
         // gamma >= 0: continuing the period-1 orbit down in gamma ends at gamma = 0, found by
         // bisection on what the model accepts, or given as the domain.
         let sys = JumperFloor::new(Params::new(0.1, 0.9, 0.3).unwrap()).unwrap();
-        let guess = find(&sys, 0.0, 1, &[-1.0, 0.0], 1e-12, 50).unwrap().x;
+        let guess = find(&sys, 0.0, 1, &[-1.0, 0.0], 1e-12, 50, &Unwatched)
+            .unwrap()
+            .x;
         for domain in [None, Some((0.0, 1e6))] {
             let mut cfg = Config::new("gamma", -1.0, 0.1);
             cfg.reverse = true;
             cfg.max_step = 0.02;
             cfg.domain = domain;
-            let c = continue_orbit(&sys, &cfg, &guess).unwrap();
+            let c = continue_orbit(&sys, &cfg, &guess, &Unwatched).unwrap();
             let b = &c.branches[0];
             assert!(
                 matches!(b.end, BranchEnd::DomainBoundary { value } if value.abs() < 1e-12),

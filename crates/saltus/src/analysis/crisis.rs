@@ -39,6 +39,7 @@
 //! parallel loops collect their results in input order, and no sum depends on the thread count.
 
 use crate::analysis::classify::periodicity;
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result, check};
 use crate::hybrid::{HybridObserver, Propagator};
 use crate::system::{Contact, Extremes, Hybrid, ModeFlow, StateVec};
@@ -804,19 +805,31 @@ pub struct CrisisReport {
     pub interruptions: Vec<f64>,
 }
 
-/// The largest jump apex over `periods` periods of `walker` (advanced in place).
+/// The largest jump apex over `periods` periods of `walker` (advanced in place), checking
+/// `watch` before every period.
 fn orbit_apex<S: Hybrid>(
     walker: &mut PeriodWalker<S>,
     periods: u64,
     mut each: impl FnMut(&PeriodWalker<S>),
-) -> f64 {
+    watch: &dyn Watch,
+) -> Result<f64> {
     let mut z = f64::NEG_INFINITY;
     for _ in 0..periods {
+        watch.check()?;
         walker.step();
         z = z.max(walker.apex);
         each(walker);
     }
-    z
+    Ok(z)
+}
+
+/// `periods` periods of `walker`, checking `watch` before every one.
+fn walk<S: Hybrid>(walker: &mut PeriodWalker<S>, periods: u64, watch: &dyn Watch) -> Result<()> {
+    for _ in 0..periods {
+        watch.check()?;
+        walker.step();
+    }
+    Ok(())
 }
 
 /// `sys` with the crisis parameter at `value` (validated by [`CrisisConfig::validate`] for
@@ -829,32 +842,35 @@ fn at<S: Hybrid>(sys: &S, config: &CrisisConfig, value: f64) -> Result<S> {
 /// `transient` periods, continued up to `small` in steps of at most `approach_step`
 /// (`transient` periods each), then an orbit of `orbit` periods there. Returns its largest jump
 /// apex and `starts` section points (at `tau = 0`), one every `stride` periods of the orbit.
+/// `watch` is checked before every period.
 pub fn small_attractor_starts<S: Hybrid>(
     sys: &S,
     config: &CrisisConfig,
+    watch: &dyn Watch,
 ) -> Result<(f64, Vec<StateVec>)> {
     let first = at(sys, config, config.rest)?;
     let mut w = PeriodWalker::new(first.clone(), 0.0, &first.rest_state())?;
-    for _ in 0..config.transient {
-        w.step();
-    }
+    walk(&mut w, config.transient, watch)?;
     let span = config.small - config.rest;
     let steps = (span / config.approach_step).ceil() as u64;
     for k in 1..=steps {
         let value = config.rest + span * k as f64 / steps as f64;
         w = PeriodWalker::new(at(sys, config, value)?, 0.0, &w.section_point())?;
-        for _ in 0..config.transient {
-            w.step();
-        }
+        walk(&mut w, config.transient, watch)?;
     }
     let mut starts = Vec::with_capacity(config.starts);
     let mut k = 0u64;
-    let z = orbit_apex(&mut w, config.orbit, |w| {
-        k += 1;
-        if k % config.stride == 0 && starts.len() < config.starts {
-            starts.push(w.section_point());
-        }
-    });
+    let z = orbit_apex(
+        &mut w,
+        config.orbit,
+        |w| {
+            k += 1;
+            if k % config.stride == 0 && starts.len() < config.starts {
+                starts.push(w.section_point());
+            }
+        },
+        watch,
+    )?;
     Ok((z, starts))
 }
 
@@ -882,17 +898,22 @@ pub fn small_attractor_starts<S: Hybrid>(
 ///    starts within `onset_cap`) and the lowest fitted value (must leak), `onset_bisections`
 ///    times. Zero escapes in `n` trajectories of `cap` periods bound the escape rate by
 ///    `3 / (n cap)` (95%): a value that holds has `tau_esc > n cap / 3`.
-pub fn locate_explosion<S: Hybrid>(sys: &S, config: &CrisisConfig) -> Result<CrisisReport> {
+///
+/// `watch` is checked before every period of every trajectory ([`Error::Cancelled`] once it
+/// asks to stop; a trajectory stopped so is not counted, the whole analysis stops).
+pub fn locate_explosion<S: Hybrid>(
+    sys: &S,
+    config: &CrisisConfig,
+    watch: &dyn Watch,
+) -> Result<CrisisReport> {
     config.validate(sys)?;
     let (small, large) = rayon::join(
-        || small_attractor_starts(sys, config),
+        || small_attractor_starts(sys, config, watch),
         || -> Result<(f64, StateVec)> {
             let big = at(sys, config, config.large)?;
             let mut w = PeriodWalker::new(big.clone(), 0.0, &big.rest_state())?;
-            for _ in 0..config.transient {
-                w.step();
-            }
-            let z = orbit_apex(&mut w, config.orbit, |_| {});
+            walk(&mut w, config.transient, watch)?;
+            let z = orbit_apex(&mut w, config.orbit, |_| {}, watch)?;
             Ok((z, w.section_point()))
         },
     );
@@ -912,17 +933,20 @@ pub fn locate_explosion<S: Hybrid>(sys: &S, config: &CrisisConfig) -> Result<Cri
                 .escape_values
                 .iter()
                 .map(|&value| {
+                    watch.check()?;
                     let p = at(sys, config, value)?;
                     let walkers = starts
                         .iter()
                         .map(|s| PeriodWalker::new(p.clone(), 0.0, s))
                         .collect::<Result<Vec<_>>>()?;
+                    // A stop ends every trajectory at once; the statistics are then discarded.
                     let stats = escape_statistics(
                         walkers,
                         PeriodWalker::step,
-                        |w| w.apex > threshold,
+                        |w| w.apex > threshold || watch.cancelled(),
                         config.cap,
                     );
+                    watch.check()?;
                     let fitted = stats.escapes as f64
                         >= config.min_escaped_fraction * stats.trajectories as f64;
                     Ok(EscapePoint {
@@ -933,7 +957,7 @@ pub fn locate_explosion<S: Hybrid>(sys: &S, config: &CrisisConfig) -> Result<Cri
                 })
                 .collect()
         },
-        || sweep_down(sys, config, large_start, threshold),
+        || sweep_down(sys, config, large_start, threshold, watch),
     );
     let (escapes, sweep) = (escapes?, sweep?);
     let points: Vec<ScalingPoint> = escapes
@@ -960,7 +984,15 @@ pub fn locate_explosion<S: Hybrid>(sys: &S, config: &CrisisConfig) -> Result<Cri
     };
     // Without a fitted value (no amplitude leaked enough) there is nothing to bisect towards.
     let crisis = if lowest_fitted.is_finite() {
-        bisect_onset(sys, config, &starts, threshold, config.small, lowest_fitted)?
+        bisect_onset(
+            sys,
+            config,
+            &starts,
+            threshold,
+            config.small,
+            lowest_fitted,
+            watch,
+        )?
     } else {
         None
     };
@@ -1002,15 +1034,26 @@ fn leaks<S: Hybrid>(
     starts: &[StateVec],
     threshold: f64,
     cap: u64,
+    watch: &dyn Watch,
 ) -> Result<bool> {
+    watch.check()?;
     let p = at(sys, config, value)?;
     let walkers = starts
         .iter()
         .map(|s| PeriodWalker::new(p.clone(), 0.0, s))
         .collect::<Result<Vec<_>>>()?;
-    Ok(walkers
-        .into_par_iter()
-        .any(|w| escape_time(w, PeriodWalker::step, |w| w.apex > threshold, cap).is_some()))
+    // A stop ends every trajectory at once; the answer is then discarded.
+    let leaked = walkers.into_par_iter().any(|w| {
+        escape_time(
+            w,
+            PeriodWalker::step,
+            |w| w.apex > threshold || watch.cancelled(),
+            cap,
+        )
+        .is_some()
+    });
+    watch.check()?;
+    Ok(leaked)
 }
 
 /// Bisects the onset of escapes: `[lo, hi]` with `lo` holding (no escape of `onset_starts`
@@ -1023,9 +1066,10 @@ fn bisect_onset<S: Hybrid>(
     threshold: f64,
     mut lo: f64,
     mut hi: f64,
+    watch: &dyn Watch,
 ) -> Result<Option<[f64; 2]>> {
     let starts = &starts[..config.onset_starts.min(starts.len())];
-    let leak = |v| leaks(sys, config, v, starts, threshold, config.onset_cap);
+    let leak = |v| leaks(sys, config, v, starts, threshold, config.onset_cap, watch);
     if leak(lo)? || !leak(hi)? {
         return Ok(None);
     }
@@ -1052,6 +1096,7 @@ fn sweep_down<S: Hybrid>(
     config: &CrisisConfig,
     start: StateVec,
     threshold: f64,
+    watch: &dyn Watch,
 ) -> Result<Vec<SweepStep>> {
     let mut out = Vec::new();
     let mut candidates = vec![start];
@@ -1070,17 +1115,22 @@ fn sweep_down<S: Hybrid>(
         let mut lowest = f64::INFINITY;
         for (i, c) in candidates.iter().enumerate() {
             let mut w = PeriodWalker::new(p.clone(), 0.0, c)?;
-            orbit_apex(&mut w, first, |_| {});
+            walk(&mut w, first, watch)?;
             let mut next = Vec::new();
             let mut section: Vec<StateVec> = Vec::with_capacity(half as usize);
             let mut n = 0u64;
-            let apex = orbit_apex(&mut w, half, |w| {
-                n += 1;
-                if n % (half / k_cand).max(1) == 0 && (next.len() as u64) < k_cand {
-                    next.push(w.section_point());
-                }
-                section.push(w.section_point());
-            });
+            let apex = orbit_apex(
+                &mut w,
+                half,
+                |w| {
+                    n += 1;
+                    if n % (half / k_cand).max(1) == 0 && (next.len() as u64) < k_cand {
+                        next.push(w.section_point());
+                    }
+                    section.push(w.section_point());
+                },
+                watch,
+            )?;
             if apex > threshold {
                 next.reverse(); // the latest point first
                 let period = periodicity(&section, PERIOD_TOLERANCE);

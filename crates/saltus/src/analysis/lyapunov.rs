@@ -6,6 +6,7 @@
 //! (1/N) integral of trace A_mode`, which the result carries as a check.
 
 use crate::analysis::classify::GroupHistory;
+use crate::engine::watch::Watch;
 use crate::error::{Result, check_count};
 use crate::hybrid::{HybridEvent, HybridObserver, Propagator};
 use crate::system::{Extremes, Hybrid, ModeFlow, Space, StateVec};
@@ -40,15 +41,17 @@ pub struct Spectrum {
     pub extremes: Option<Vec<Extremes>>,
 }
 
-/// The Lyapunov spectrum after `transient` periods, over `periods` periods, from `(tau0, x0)`.
+/// The Lyapunov spectrum after `transient` periods, over `periods` periods, from `(tau0, x0)`;
+/// `watch` is checked before every period ([`crate::Error::Cancelled`] once it asks to stop).
 pub fn spectrum<S: Hybrid>(
     sys: &S,
     tau0: f64,
     x0: &[f64],
     transient: u64,
     periods: u64,
+    watch: &dyn Watch,
 ) -> Result<Spectrum> {
-    spectrum_with(sys, tau0, x0, transient, periods, false)
+    spectrum_with(sys, tau0, x0, transient, periods, false, watch)
 }
 
 /// What the kept periods of a spectrum record besides the tangent maps.
@@ -82,6 +85,7 @@ pub fn spectrum_with<S: Hybrid>(
     transient: u64,
     periods: u64,
     extremes: bool,
+    watch: &dyn Watch,
 ) -> Result<Spectrum> {
     check_count("periods", periods, 1, "needs at least 1 period", 1 << 40)?;
     let t = crate::analysis::section::period_of(sys, "Lyapunov exponents")?;
@@ -91,6 +95,7 @@ pub fn spectrum_with<S: Hybrid>(
     let mut k = 0u64;
     while k < transient {
         k += 1;
+        watch.check()?;
         prop.advance(tau0 + k as f64 * t, &mut (), None)?;
     }
     let space = sys.space();
@@ -108,6 +113,7 @@ pub fn spectrum_with<S: Hybrid>(
     let mut poincare = Vec::with_capacity(periods as usize);
     for _ in 0..periods {
         k += 1;
+        watch.check()?;
         space.set_identity(&mut jac);
         let step = prop.advance(tau0 + k as f64 * t, &mut log, Some(&mut jac))?;
         space.qr_step(&jac, &mut q, &mut r);

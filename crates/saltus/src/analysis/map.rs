@@ -22,6 +22,7 @@
 use crate::analysis::classify::{Classified, Record, RunSpec, distance, run_validated};
 use crate::analysis::grid::{MAX_CELLS, check_range, grid_value};
 use crate::analysis::simulate::AdmissibilityReport;
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result};
 use crate::system::{
     Extremes, Hybrid, MAX_SURFACES, StateVec, StructureExtremes, unknown_parameter,
@@ -362,14 +363,14 @@ pub struct Cell {
 }
 
 /// Computes rows `rows` of the map of `sys` (in parallel over rows; each row in order),
-/// recording the sampled maxima ([`Record::SAMPLED`]). `tick` is called after each cell.
+/// recording the sampled maxima ([`Record::SAMPLED`]). `watch` ticks after each cell and is checked before each cell and every period.
 pub fn compute_rows<S: Hybrid>(
     sys: &S,
     cfg: &MapConfig,
     rows: std::ops::Range<usize>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Vec<Vec<Cell>>> {
-    compute_rows_with(sys, cfg, &Record::SAMPLED, rows, tick)
+    compute_rows_with(sys, cfg, &Record::SAMPLED, rows, watch)
 }
 
 /// [`compute_rows`], recording what `record` asks for.
@@ -378,11 +379,11 @@ pub fn compute_rows_with<S: Hybrid>(
     cfg: &MapConfig,
     record: &Record,
     rows: std::ops::Range<usize>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Vec<Vec<Cell>>> {
     cfg.validate(sys)?;
     record.validate()?;
-    rows_validated(sys, cfg, record, rows, tick)
+    rows_validated(sys, cfg, record, rows, watch)
 }
 
 /// [`compute_rows_with`] of a map and record the caller has validated (the paper's rules allow
@@ -392,7 +393,7 @@ pub(crate) fn rows_validated<S: Hybrid>(
     cfg: &MapConfig,
     record: &Record,
     rows: std::ops::Range<usize>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Vec<Vec<Cell>>> {
     if rows.end > cfg.y.n || rows.start > rows.end {
         return Err(Error::InvalidParameter {
@@ -406,12 +407,13 @@ pub(crate) fn rows_validated<S: Hybrid>(
             let mut start: Option<Vec<f64>> = None;
             let mut row = Vec::with_capacity(cfg.x.n);
             for ix in 0..cfg.x.n {
+                watch.check()?;
                 let m = cfg.model(sys, ix, iy)?;
                 let x0 = match start.take() {
                     Some(x) if !cfg.fresh => x,
                     _ => m.rest_state(),
                 };
-                let k = run_validated(&m, &x0, &cfg.run, record, None)?;
+                let k = run_validated(&m, &x0, &cfg.run, record, None, watch)?;
                 start = k.poincare.last().map(|x| x.to_vec());
                 row.push(Cell {
                     ix,
@@ -429,7 +431,7 @@ pub(crate) fn rows_validated<S: Hybrid>(
                     structure: k.structure,
                     admissible: k.admissible,
                 });
-                tick();
+                watch.tick();
             }
             Ok(row)
         })
@@ -437,12 +439,8 @@ pub(crate) fn rows_validated<S: Hybrid>(
 }
 
 /// The whole map of `sys`.
-pub fn compute<S: Hybrid>(
-    sys: &S,
-    cfg: &MapConfig,
-    tick: &(dyn Fn() + Sync),
-) -> Result<Vec<Vec<Cell>>> {
-    compute_rows(sys, cfg, 0..cfg.y.n, tick)
+pub fn compute<S: Hybrid>(sys: &S, cfg: &MapConfig, watch: &dyn Watch) -> Result<Vec<Vec<Cell>>> {
+    compute_rows(sys, cfg, 0..cfg.y.n, watch)
 }
 
 /// The rows of shard `k` of `n` (1-based, `--shard k/n`): a contiguous block
@@ -1278,23 +1276,23 @@ fn same(a: &BasinSignature, b: &Attractor) -> bool {
 }
 
 /// Computes the basins of `sys` (in parallel over rows; attractors numbered in row-major
-/// order, so the result does not depend on the number of threads). `tick` is called after
-/// each initial condition.
-pub fn basins<S: Hybrid>(sys: &S, cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
-    let sigs = basin_signatures(sys, cfg, 0..cfg.b.1.2, tick)?;
+/// order, so the result does not depend on the number of threads). `watch` ticks after
+/// each initial condition and is checked before each and every period.
+pub fn basins<S: Hybrid>(sys: &S, cfg: &BasinConfig, watch: &dyn Watch) -> Result<Basins> {
+    let sigs = basin_signatures(sys, cfg, 0..cfg.b.1.2, watch)?;
     basins_from_signatures(sys, cfg, &sigs)
 }
 
 /// The signatures of the cells of rows `rows` (values of the second component `b`), in
-/// row-major order (in parallel over rows). `tick` is called after each cell.
+/// row-major order (in parallel over rows). `watch` ticks after each cell and is checked before each cell and every period.
 pub fn basin_signatures<S: Hybrid>(
     sys: &S,
     cfg: &BasinConfig,
     rows: std::ops::Range<usize>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Vec<BasinSignature>> {
     cfg.validate(sys)?;
-    signatures_validated(sys, cfg, rows, tick)
+    signatures_validated(sys, cfg, rows, watch)
 }
 
 /// [`basin_signatures`] of a grid the caller has validated (the paper's rules allow one kept
@@ -1303,7 +1301,7 @@ pub(crate) fn signatures_validated<S: Hybrid>(
     sys: &S,
     cfg: &BasinConfig,
     rows: std::ops::Range<usize>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Vec<BasinSignature>> {
     if rows.end > cfg.b.1.2 || rows.start > rows.end {
         return Err(Error::InvalidParameter {
@@ -1317,9 +1315,10 @@ pub(crate) fn signatures_validated<S: Hybrid>(
         .map(|ib| {
             (0..cfg.a.1.2)
                 .map(|ia| {
+                    watch.check()?;
                     let x0 = cfg.initial(sys, ia, ib);
-                    let k = run_validated(sys, &x0, &cfg.run, &Record::NOTHING, None)?;
-                    tick();
+                    let k = run_validated(sys, &x0, &cfg.run, &Record::NOTHING, None, watch)?;
+                    watch.tick();
                     Ok(signature(k.regime, k.period, k.poincare))
                 })
                 .collect::<Result<Vec<_>>>()

@@ -24,6 +24,7 @@
 
 use crate::analysis::section::{Stroboscope, map_into, period_of, points_after};
 use crate::analysis::simulate::RunConfig;
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result, check};
 use crate::hybrid::{HybridObserver, Propagator};
 use crate::system::{BitSet, Contact, Extremes, Hybrid, ModeFlow, StateVec, StructureExtremes};
@@ -175,8 +176,9 @@ pub(crate) fn at_rounding_floor(residual: f64, last_step: f64, scale: f64) -> bo
 ///
 /// Fails with [`Error::SingularNewton`] where `D(P^n) - I` is singular or the step is not
 /// finite (`det` is `det(D(P^n) - I)` there), with [`Error::NoConvergence`] where the
-/// iterations run out, and with [`Error::Zero`] / [`Error::InvalidParameter`] for a zero
-/// period, bad settings, or a guess of the wrong dimension or not finite.
+/// iterations run out, with [`Error::Zero`] / [`Error::InvalidParameter`] for a zero
+/// period, bad settings, or a guess of the wrong dimension or not finite, and with
+/// [`Error::Cancelled`] once `watch` asks to stop (checked every period of every `P^n`).
 pub fn find<S: Hybrid>(
     sys: &S,
     tau0: f64,
@@ -184,11 +186,13 @@ pub fn find<S: Hybrid>(
     guess: &[f64],
     tol: f64,
     max_iter: u32,
+    watch: &dyn Watch,
 ) -> Result<Orbit> {
-    newton(sys, tau0, n_periods, guess, tol, max_iter, None)
+    newton(sys, tau0, n_periods, guess, tol, max_iter, None, watch)
 }
 
 /// [`find`], recording the residual `|P^n(x) - x|` of every iterate in `trace`.
+#[allow(clippy::too_many_arguments)]
 pub fn find_traced<S: Hybrid>(
     sys: &S,
     tau0: f64,
@@ -197,11 +201,22 @@ pub fn find_traced<S: Hybrid>(
     tol: f64,
     max_iter: u32,
     trace: &mut Vec<f64>,
+    watch: &dyn Watch,
 ) -> Result<Orbit> {
-    newton(sys, tau0, n_periods, guess, tol, max_iter, Some(trace))
+    newton(
+        sys,
+        tau0,
+        n_periods,
+        guess,
+        tol,
+        max_iter,
+        Some(trace),
+        watch,
+    )
 }
 
 /// [`find`], recording the residuals in `trace` if given.
+#[allow(clippy::too_many_arguments)]
 fn newton<S: Hybrid>(
     sys: &S,
     tau0: f64,
@@ -210,6 +225,7 @@ fn newton<S: Hybrid>(
     tol: f64,
     max_iter: u32,
     mut trace: Option<&mut Vec<f64>>,
+    watch: &dyn Watch,
 ) -> Result<Orbit> {
     if n_periods == 0 {
         return Err(Error::Zero { what: "period" });
@@ -244,6 +260,7 @@ fn newton<S: Hybrid>(
             &mut img,
             Some(&mut jac),
             Some(&mut contact_time),
+            watch,
         )?;
         let f = difference(&img, &x);
         let residual = norm(&f);
@@ -330,8 +347,13 @@ fn newton_step(jac: &DMatrix<f64>, f: &[f64]) -> (Option<(StateVec, f64)>, f64) 
 /// propagation (as a run of [`ATTRACTOR_TRANSIENT`] periods of transient would keep them). Point
 /// `n - 1` is at `tau = tau0 mod nT`; the points are enough to find the attractor's own period
 /// (up to [`crate::analysis::classify::MAX_PERIOD`]) and to test `P^n(x) = x`. `n` must be at
-/// least 1 and the run within [`RunConfig`]'s limits.
-pub fn attractor_points<S: Hybrid>(sys: &S, tau0: f64, n: u32) -> Result<Vec<Vec<f64>>> {
+/// least 1 and the run within [`RunConfig`]'s limits. `watch` is checked before every period.
+pub fn attractor_points<S: Hybrid>(
+    sys: &S,
+    tau0: f64,
+    n: u32,
+    watch: &dyn Watch,
+) -> Result<Vec<Vec<f64>>> {
     if n == 0 {
         return Err(Error::Zero { what: "period" });
     }
@@ -349,6 +371,7 @@ pub fn attractor_points<S: Hybrid>(sys: &S, tau0: f64, n: u32) -> Result<Vec<Vec
         &sys.rest_state(),
         ATTRACTOR_TRANSIENT,
         periods as u32,
+        watch,
     )
 }
 
@@ -426,6 +449,7 @@ pub fn extremes<S: Hybrid>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::watch::Unwatched;
     use crate::model::Params;
     use crate::models::jumper_floor::JumperFloor;
 
@@ -448,7 +472,7 @@ mod tests {
     #[test]
     fn period_one_orbit_of_the_papers_model() {
         let sys = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();
-        let o = find(&sys, 0.0, 1, &[-1.0, 0.0], 1e-12, 50).unwrap();
+        let o = find(&sys, 0.0, 1, &[-1.0, 0.0], 1e-12, 50, &Unwatched).unwrap();
         assert!(o.residual <= 1e-12 || o.iterations > 0);
         assert_eq!(o.period, 1);
         let prod = o
@@ -459,7 +483,7 @@ mod tests {
         // Liouville with the contact time: log det = -2 gamma t_contact.
         assert!((o.log_det + 0.2 * o.contact_time[0]).abs() < 1e-12);
         // A period-2 request converges onto it too (from a point on it).
-        let o2 = find(&sys, 0.0, 2, &o.x, 1e-12, 50).unwrap();
+        let o2 = find(&sys, 0.0, 2, &o.x, 1e-12, 50, &Unwatched).unwrap();
         assert_eq!((o2.requested, o2.period), (2, 1));
     }
 
@@ -467,16 +491,16 @@ mod tests {
     fn bad_requests_are_errors() {
         let sys = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();
         assert!(matches!(
-            find(&sys, 0.0, 0, &[-1.0, 0.0], 1e-12, 5),
+            find(&sys, 0.0, 0, &[-1.0, 0.0], 1e-12, 5, &Unwatched),
             Err(Error::Zero { .. })
         ));
-        assert!(find(&sys, 0.0, 1, &[-1.0], 1e-12, 5).is_err());
-        assert!(find(&sys, 0.0, 1, &[f64::NAN, 0.0], 1e-12, 5).is_err());
-        match find(&sys, 0.0, 1, &[-1.0, 0.0], 1e-300, 1) {
+        assert!(find(&sys, 0.0, 1, &[-1.0], 1e-12, 5, &Unwatched).is_err());
+        assert!(find(&sys, 0.0, 1, &[f64::NAN, 0.0], 1e-12, 5, &Unwatched).is_err());
+        match find(&sys, 0.0, 1, &[-1.0, 0.0], 1e-300, 1, &Unwatched) {
             Err(Error::NoConvergence { iterations, .. }) => assert_eq!(iterations, 1),
             other => panic!("{other:?}"),
         }
-        assert!(attractor_points(&sys, 0.0, 0).is_err());
-        assert!(attractor_points(&sys, 0.0, u32::MAX).is_err());
+        assert!(attractor_points(&sys, 0.0, 0, &Unwatched).is_err());
+        assert!(attractor_points(&sys, 0.0, u32::MAX, &Unwatched).is_err());
     }
 }

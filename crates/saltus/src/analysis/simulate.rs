@@ -22,6 +22,7 @@
 //! (`period = 0`, regime `aperiodic` unless bobbing or airborne).
 
 use crate::analysis::section::periodicity;
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result};
 use crate::events::EventKind;
 use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
@@ -361,9 +362,16 @@ pub struct HybridRun {
 }
 
 /// Runs `config.transient` discarded periods and then `config.periods` kept ones of `sys` from
-/// `(tau0, x0)`.
-pub fn run<S: Hybrid>(sys: &S, tau0: f64, x0: &[f64], config: &RunConfig) -> Result<HybridRun> {
-    run_with(sys, tau0, x0, config, &mut ())
+/// `(tau0, x0)`. `watch` is checked before every period, transient or kept
+/// ([`Error::Cancelled`] once it asks to stop).
+pub fn run<S: Hybrid>(
+    sys: &S,
+    tau0: f64,
+    x0: &[f64],
+    config: &RunConfig,
+    watch: &dyn Watch,
+) -> Result<HybridRun> {
+    run_with(sys, tau0, x0, config, &mut (), watch)
 }
 
 /// [`run`] with `extra` observing the kept periods of the same propagation (their segments and
@@ -375,8 +383,9 @@ pub fn run_with<S: Hybrid, O: HybridObserver<S::Flow>>(
     x0: &[f64],
     config: &RunConfig,
     extra: &mut O,
+    watch: &dyn Watch,
 ) -> Result<HybridRun> {
-    run_observed(sys, tau0, x0, config, extra, false)
+    run_observed(sys, tau0, x0, config, extra, false, watch)
 }
 
 /// [`run`] with each kept period's Jacobian `DP` ([`HybridPeriodStats::jacobian`]).
@@ -385,8 +394,9 @@ pub fn run_with_jacobians<S: Hybrid>(
     tau0: f64,
     x0: &[f64],
     config: &RunConfig,
+    watch: &dyn Watch,
 ) -> Result<HybridRun> {
-    run_observed(sys, tau0, x0, config, &mut (), true)
+    run_observed(sys, tau0, x0, config, &mut (), true, watch)
 }
 
 fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
@@ -396,6 +406,7 @@ fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
     config: &RunConfig,
     extra: &mut O,
     jacobians: bool,
+    watch: &dyn Watch,
 ) -> Result<HybridRun> {
     config.validate()?;
     if !tau0.is_finite() {
@@ -438,6 +449,7 @@ fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
     let at = |n: u64| tau0 + n as f64 * period;
     let mut prop = HybridPropagator::new(sys.clone(), tau0, x0)?;
     for n in 1..=config.transient {
+        watch.check()?;
         prop.advance(at(n), &mut (), None)?;
     }
     let kk = sys.surfaces();
@@ -461,6 +473,7 @@ fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
     let space = sys.space();
     let mut jac = space.identity();
     for n in config.transient + 1..=config.transient + config.periods {
+        watch.check()?;
         rec.acc.reset(n);
         let step = {
             let mut both = (&mut rec, &mut *extra);
@@ -911,6 +924,7 @@ pub fn run_series(
     x0: &[f64],
     config: &RunConfig,
     points: &[Vec<f64>],
+    watch: &dyn Watch,
 ) -> Result<HybridRun> {
     use crate::series::{SeriesError, SeriesFlow};
     config.validate()?;
@@ -1085,6 +1099,7 @@ pub fn run_series(
                 stats.push(s);
             }
             n += 1;
+            watch.check()?;
             acc.acc.reset(n);
             acc.modes.iter_mut().for_each(|s| *s = NO_MODE_STATS);
             acc.points.iter_mut().for_each(|s| *s = NO_POINT_STATS);

@@ -26,6 +26,7 @@ use crate::analysis::classify::{
     distance, extremes_over, keep_periods, periodicity,
 };
 use crate::analysis::section::period_of;
+use crate::engine::watch::{Unwatched, Watch};
 use crate::error::{Error, Result};
 use crate::hybrid::{HybridObserver, Propagator};
 use crate::system::{Extremes, Hybrid, Space, StateVec, StructureExtremes, unknown_parameter};
@@ -376,21 +377,22 @@ pub fn sweep_with_hook<S: Hybrid>(
     hook: Option<Hook<'_, S>>,
 ) -> Result<Vec<SweepPoint>> {
     let cfg = SweepConfig::new(param, values.to_vec(), *config);
-    let s = sweep_with(sys, &cfg, hook, &|| {})?;
+    let s = sweep_with(sys, &cfg, hook, &Unwatched)?;
     Ok(s.up.into_iter().map(SweepPoint::from).collect())
 }
 
 /// Runs the sweep `cfg` of `sys`: each direction it asks for (the two of [`Direction::Both`] in
 /// parallel), with the fixed or the automatic transient, calling `hook` on the kept segments
-/// of every value ([`Kept::extra`]) and `tick` after each value (for progress bars).
+/// of every value ([`Kept::extra`]) and `watch`'s tick after each value (for progress bars), checking it before each value and every
+/// period.
 pub fn sweep_with<S: Hybrid>(
     sys: &S,
     cfg: &SweepConfig,
     hook: Option<Hook<'_, S>>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Sweep> {
     cfg.run.validate()?;
-    sweep_validated(sys, cfg, hook, tick)
+    sweep_validated(sys, cfg, hook, watch)
 }
 
 /// [`sweep_with`] of a run the caller has validated (the paper's rules, which allow one kept
@@ -399,13 +401,13 @@ pub(crate) fn sweep_validated<S: Hybrid>(
     sys: &S,
     cfg: &SweepConfig,
     hook: Option<Hook<'_, S>>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Sweep> {
     cfg.checked(sys)?;
     check_sweep_bytes(sys, cfg)?;
     let models = models_at(sys, &cfg.param, &cfg.values)?;
     let n = models.len();
-    let up = || direction(&models, &cfg.values, (0..n).collect(), cfg, hook, tick);
+    let up = || direction(&models, &cfg.values, (0..n).collect(), cfg, hook, watch);
     let down = || {
         direction(
             &models,
@@ -413,7 +415,7 @@ pub(crate) fn sweep_validated<S: Hybrid>(
             (0..n).rev().collect(),
             cfg,
             hook,
-            tick,
+            watch,
         )
     };
     let (up, down) = match cfg.direction {
@@ -461,7 +463,7 @@ fn direction<S: Hybrid>(
     order: Vec<usize>,
     cfg: &SweepConfig,
     hook: Option<Hook<'_, S>>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Vec<SweepValue>> {
     let defer = cfg.record.extremes;
     let slots: Vec<Slot> = if defer {
@@ -473,13 +475,22 @@ fn direction<S: Hybrid>(
     rayon::scope(|scope| -> Result<()> {
         let mut start: Option<Vec<f64>> = cfg.start.clone();
         for (j, &i) in order.iter().enumerate() {
+            watch.check()?;
             let m = &models[i];
             let x0 = start.take().unwrap_or_else(|| m.rest_state());
             let t = period_of(m, "a regime label")?;
             let mut prop = Propagator::new(m.clone(), 0.0, &x0)?;
-            let (used, end) = run_transient(m, &mut prop, t, &cfg.run, cfg.auto)?;
-            let (kept, segments) =
-                keep_periods(m, &mut prop, used, &cfg.run, &cfg.record, defer, hook)?;
+            let (used, end) = run_transient(m, &mut prop, t, &cfg.run, cfg.auto, watch)?;
+            let (kept, segments) = keep_periods(
+                m,
+                &mut prop,
+                used,
+                &cfg.run,
+                &cfg.record,
+                defer,
+                hook,
+                watch,
+            )?;
             start = Some(prop.x().to_vec());
             if let (true, Some(segments)) = (defer, segments) {
                 let slot = &slots[j];
@@ -494,7 +505,7 @@ fn direction<S: Hybrid>(
                 transient_used: used,
                 transient_end: end,
             });
-            tick();
+            watch.tick();
         }
         Ok(())
     })?;
@@ -607,9 +618,11 @@ fn run_transient<S: Hybrid>(
     t: f64,
     run: &RunSpec,
     auto: Option<AutoTransient>,
+    watch: &dyn Watch,
 ) -> Result<(u64, TransientEnd)> {
     let Some(auto) = auto else {
         for n in 1..=run.transient {
+            watch.check()?;
             prop.advance(n as f64 * t, &mut (), None)?;
         }
         return Ok((run.transient, TransientEnd::Fixed));
@@ -619,6 +632,7 @@ fn run_transient<S: Hybrid>(
     // The last `keep` periods of the fixed transient are the window before the first.
     let quiet = run.transient.saturating_sub(keep);
     for n in 1..=quiet {
+        watch.check()?;
         prop.advance(n as f64 * t, &mut (), None)?;
     }
     let mut used = quiet;
@@ -628,11 +642,13 @@ fn run_transient<S: Hybrid>(
         used += keep;
     } else {
         for n in used + 1..=run.transient {
+            watch.check()?;
             prop.advance(n as f64 * t, &mut (), None)?;
         }
         used = run.transient;
     }
     while used + keep <= auto.cap {
+        watch.check()?;
         let cur = run_window(prop, t, used, keep, tol, &mut lambda)?;
         used += keep;
         if let Some(p) = &prev {

@@ -8,6 +8,7 @@
 //! | the stroboscopic map `P^n` with its exact Jacobian, periodicity | [`section`] |
 //! | the closed-form flow of one leg (contact: a damped forced oscillator; flight: free fall), with its derivative bounds | [`closed_form`] |
 //! | the exact flow of any linear mode (free chains, modal clusters, harmonic particular solutions) | [`linear`] |
+//! | cancellation and progress of long analyses: the `Watch` a caller passes, the `Cancel` flag | [`watch`] |
 
 pub mod closed_form;
 pub mod events;
@@ -16,3 +17,4 @@ pub mod propagate;
 pub mod section;
 pub mod system;
 pub(crate) mod trig;
+pub mod watch;

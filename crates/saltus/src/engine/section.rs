@@ -3,6 +3,7 @@
 //! saltation matrices are the identity) and `log det DP = integral of trace A_mode`
 //! (Liouville).
 
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result};
 use crate::hybrid::{HybridObserver, Propagator};
 use crate::system::{Contact, Hybrid, ModeFlow, Space, StateVec};
@@ -29,8 +30,16 @@ pub fn period_of<S: Hybrid>(sys: &S, analysis: &'static str) -> Result<f64> {
 }
 
 /// `P^n(x)` from `tau0`, with the Jacobian if `jacobian`: the product of the periods'
-/// Jacobians, each the product of its pieces' state-transition matrices.
-pub fn map_n<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32, jacobian: bool) -> Result<Image> {
+/// Jacobians, each the product of its pieces' state-transition matrices. `watch` is checked
+/// before every period ([`Error::Cancelled`] once it asks to stop).
+pub fn map_n<S: Hybrid>(
+    sys: &S,
+    tau0: f64,
+    x: &[f64],
+    n: u32,
+    jacobian: bool,
+    watch: &dyn Watch,
+) -> Result<Image> {
     let mut out = vec![0.0; sys.dim()];
     let mut jac = jacobian.then(|| DMatrix::zeros(0, 0));
     let mut contact_time = vec![0.0; sys.surfaces()];
@@ -42,6 +51,7 @@ pub fn map_n<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32, jacobian: bool) -
         &mut out,
         jac.as_mut(),
         Some(&mut contact_time),
+        watch,
     )?;
     Ok(Image {
         x: out,
@@ -142,7 +152,8 @@ impl<S: Hybrid> Stroboscope<S> {
 /// `P^n(x)` into `out` (of the state's length), `D(P^n)` into `jacobian` if given, and each
 /// surface's contact time over the `n` periods (summed per period, then over the periods) into
 /// `contact_time` if given (of length [`Hybrid::surfaces`]). Allocates nothing for the paper's
-/// model but the Jacobian as an nalgebra matrix.
+/// model but the Jacobian as an nalgebra matrix. `watch` is checked before every period.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn map_into<S: Hybrid>(
     sys: &S,
     tau0: f64,
@@ -151,11 +162,13 @@ pub(crate) fn map_into<S: Hybrid>(
     out: &mut [f64],
     jacobian: Option<&mut DMatrix<f64>>,
     contact_time: Option<&mut [f64]>,
+    watch: &dyn Watch,
 ) -> Result<Mapped> {
-    map_from(sys.clone(), tau0, x, n, out, jacobian, contact_time)
+    map_from(sys.clone(), tau0, x, n, out, jacobian, contact_time, watch)
 }
 
 /// [`map_into`] with the model given by value (no copy of it).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn map_from<S: Hybrid>(
     sys: S,
     tau0: f64,
@@ -164,6 +177,7 @@ pub(crate) fn map_from<S: Hybrid>(
     out: &mut [f64],
     jacobian: Option<&mut DMatrix<f64>>,
     contact_time: Option<&mut [f64]>,
+    watch: &dyn Watch,
 ) -> Result<Mapped> {
     let k = sys.surfaces();
     let mut map = Stroboscope::new(sys, tau0, x, jacobian.is_some())?;
@@ -173,6 +187,7 @@ pub(crate) fn map_from<S: Hybrid>(
             let mut summed = StateVec::from_elem(0.0, k);
             let mut contact = PeriodContact(StateVec::from_elem(0.0, k));
             for _ in 0..n {
+                watch.check()?;
                 contact.0.iter_mut().for_each(|c| *c = 0.0);
                 map.step(&mut contact)?;
                 for (acc, c) in summed.iter_mut().zip(&contact.0) {
@@ -183,6 +198,7 @@ pub(crate) fn map_from<S: Hybrid>(
         }
         None => {
             for _ in 0..n {
+                watch.check()?;
                 map.step(&mut ())?;
             }
         }
@@ -197,29 +213,40 @@ pub(crate) fn map_from<S: Hybrid>(
     })
 }
 
-/// The Poincare points `x(tau0 + i T)`, `i = 1..=n`, from `(tau0, x)`.
-pub fn points<S: Hybrid>(sys: &S, tau0: f64, x: &[f64], n: u32) -> Result<Vec<Vec<f64>>> {
-    points_after(sys, tau0, x, 0, n)
+/// The Poincare points `x(tau0 + i T)`, `i = 1..=n`, from `(tau0, x)`; `watch` is checked
+/// before every period.
+pub fn points<S: Hybrid>(
+    sys: &S,
+    tau0: f64,
+    x: &[f64],
+    n: u32,
+    watch: &dyn Watch,
+) -> Result<Vec<Vec<f64>>> {
+    points_after(sys, tau0, x, 0, n, watch)
 }
 
 /// The Poincare points `x(tau0 + i T)`, `i = transient + 1 ..= transient + n`, from `(tau0, x)`
 /// by one propagation through the `transient` periods before them (the points a run with that
-/// transient keeps, to the bit: the same sequence of period ends `tau0 + i T`).
+/// transient keeps, to the bit: the same sequence of period ends `tau0 + i T`). `watch` is
+/// checked before every period.
 pub fn points_after<S: Hybrid>(
     sys: &S,
     tau0: f64,
     x: &[f64],
     transient: u64,
     n: u32,
+    watch: &dyn Watch,
 ) -> Result<Vec<Vec<f64>>> {
     let t = period_of(sys, "the stroboscopic section")?;
     let at = |i: u64| tau0 + i as f64 * t;
     let mut prop = Propagator::new(sys.clone(), tau0, x)?;
     for i in 1..=transient {
+        watch.check()?;
         prop.advance(at(i), &mut (), None)?;
     }
     let mut out = Vec::with_capacity(n as usize);
     for i in transient + 1..=transient + u64::from(n) {
+        watch.check()?;
         prop.advance(at(i), &mut (), None)?;
         out.push(prop.x().to_vec());
     }

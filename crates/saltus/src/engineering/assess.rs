@@ -36,6 +36,7 @@ use crate::analysis::classify::CHAOS_THRESHOLD;
 use crate::analysis::lyapunov::spectrum;
 use crate::analysis::section::periodicity;
 use crate::analysis::simulate::{HybridPeriodStats, HybridRun, WINDOW_WITHOUT_PERIOD};
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result};
 use crate::jumping::{Dlfs, dlfs, drop_out};
 use crate::models::jumper_structure::{CoupledParams, Group, JumperStructure, Structure};
@@ -853,8 +854,12 @@ fn advance(sys: &JumperStructure, tau0: f64, x0: &[f64], tau1: f64) -> Result<Ve
 ///
 /// A scenario of several modes is assessed by [`crate::engineering::modes::assess`]; here it is
 /// refused in one line ([`Scenario::model`]).
-pub fn assess(sc: &Scenario, opts: &AssessOptions) -> Result<Assessment> {
-    assess_model(sc, &sc.model()?, opts, true)
+///
+/// `watch` is checked before every forcing period of the propagations (the run, the Lyapunov
+/// exponent's, the rigid twins') and between the stages (modes, run, vibration, groups,
+/// regime): [`Error::Cancelled`] once it asks to stop.
+pub fn assess(sc: &Scenario, opts: &AssessOptions, watch: &dyn Watch) -> Result<Assessment> {
+    assess_model(sc, &sc.model()?, opts, true, watch)
 }
 
 /// [`assess`] of `sc` with its model replaced by `sys` (same groups), with or without the time
@@ -864,8 +869,10 @@ pub fn assess_model(
     sys: &JumperStructure,
     opts: &AssessOptions,
     histories: bool,
+    watch: &dyn Watch,
 ) -> Result<Assessment> {
     opts.validate()?;
+    watch.check()?;
     let p = sys.params();
     let kk = p.groups.len();
     let si = &sc.si;
@@ -881,7 +888,8 @@ pub fn assess_model(
         samples_per_period: 0,
         ..sc.run.config()
     };
-    let (r, sampler, log) = propagate(sc, sys, &plan, &config, win.tau_a, histories)?;
+    let (r, sampler, log) = propagate(sc, sys, &plan, &config, win.tau_a, histories, watch)?;
+    watch.check()?;
     let x_start = if plan.lead > 0 {
         r.poincare[plan.lead as usize - 1].to_vec()
     } else if plan.transient > 0 {
@@ -898,6 +906,7 @@ pub fn assess_model(
     }
     let w_static = Scenario::static_equilibrium(p)[2 * kk];
     let (vib, wb) = structure_vibration(&acc, &sampler.w, w_static, &win, si, opts)?;
+    watch.check()?;
 
     let periodic = sys.period().is_some();
     // The periodicity of the window.
@@ -919,12 +928,23 @@ pub fn assess_model(
         })?,
         kept: &r.periods[plan.lead as usize..],
         admissibility: config.admissibility,
+        watch,
     };
     let mut groups = Vec::with_capacity(kk);
     for k in 0..kk {
+        watch.check()?;
         groups.push(group_report(sc, sys, k, &log, &facts, opts)?);
     }
-    let regime = regime_report(sys, &r, win.tau_start, &x_start, plan.periods, period)?;
+    watch.check()?;
+    let regime = regime_report(
+        sys,
+        &r,
+        win.tau_start,
+        &x_start,
+        plan.periods,
+        period,
+        watch,
+    )?;
 
     let admissible = groups.iter().all(|g| g.admissible);
     let peak_force = groups.iter().map(|g| g.peak_force_bw).fold(0.0, f64::max);
@@ -998,6 +1018,7 @@ fn propagate<'a>(
     config: &crate::simulate::RunConfig,
     tau_a: f64,
     histories: bool,
+    watch: &dyn Watch,
 ) -> Result<(HybridRun, Sampler<'a>, crate::jumping::SegmentLog)> {
     let spp = plan.samples_per_period as usize;
     let mut sampler = Sampler {
@@ -1019,6 +1040,7 @@ fn propagate<'a>(
         &sc.initial,
         config,
         &mut (&mut sampler, &mut log),
+        watch,
     )?;
     Ok((r, sampler, log))
 }
@@ -1078,6 +1100,8 @@ struct WindowFacts<'a> {
     kept: &'a [HybridPeriodStats],
     /// The `[run]` limits of admissibility.
     admissibility: crate::model::Admissibility,
+    /// The caller's watch, checked by the rigid twins' propagations.
+    watch: &'a dyn Watch,
 }
 
 /// Group `k`'s jump over the window: the DLFs on the structure (of one period of the orbit, the
@@ -1104,7 +1128,15 @@ fn group_report(
     } else {
         log.dlfs(sys, k, win.tau_start, facts.periods, opts.harmonics)?
     };
-    let rigid = rigid_dlfs(sc, sys, k, win.tau_start, facts.periods, opts.harmonics)?;
+    let rigid = rigid_dlfs(
+        sc,
+        sys,
+        k,
+        win.tau_start,
+        facts.periods,
+        opts.harmonics,
+        facts.watch,
+    )?;
     let f_min = facts
         .kept
         .iter()
@@ -1148,6 +1180,7 @@ fn rigid_dlfs(
     tau_start: f64,
     periods: u32,
     harmonics: u32,
+    watch: &dyn Watch,
 ) -> Result<Dlfs> {
     let twin = rigid_twin(sys, k)?;
     let mut rest = twin.rest_state();
@@ -1156,7 +1189,8 @@ fn rigid_dlfs(
     let x_rigid = advance(&twin, 0.0, &rest, tau_start)?;
     let rigid_period = match twin.period() {
         Some(_) => {
-            let pts = crate::analysis::section::points(&twin, tau_start, &x_rigid, 16)?;
+            watch.check()?;
+            let pts = crate::analysis::section::points(&twin, tau_start, &x_rigid, 16, watch)?;
             periodicity(&pts, sc.run.tolerance)
         }
         None => 0,
@@ -1185,9 +1219,10 @@ fn regime_report(
     x_start: &[f64],
     periods: u64,
     period: usize,
+    watch: &dyn Watch,
 ) -> Result<RegimeReport> {
     let (lambda1, stderr) = if sys.period().is_some() {
-        let s = spectrum(sys, tau_start, x_start, 0, periods)?;
+        let s = spectrum(sys, tau_start, x_start, 0, periods, watch)?;
         (s.per_period[0], s.lambda1_stderr)
     } else {
         (f64::NAN, f64::NAN)
@@ -1326,14 +1361,16 @@ pub struct Sweep {
 }
 
 /// Assesses `sc` at each of `values` of parameter `name` (SI `jump_hz`, `structure_hz`, ... or
-/// any model parameter, [`Scenario::model_parameter`]), in parallel; `progress` is called once
-/// per finished value (from any thread).
+/// any model parameter, [`Scenario::model_parameter`]), in parallel; `watch` ticks once per
+/// finished value (from any thread) and is checked as [`assess`] checks it: once it asks to
+/// stop, the values not finished stop at their next check and the sweep returns
+/// [`Error::Cancelled`].
 pub fn sweep(
     sc: &Scenario,
     name: &str,
     values: &[f64],
     opts: &AssessOptions,
-    progress: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Sweep> {
     opts.validate()?;
     if values.is_empty() {
@@ -1363,9 +1400,10 @@ pub fn sweep(
         .par_iter()
         .zip(values.par_iter())
         .map(|((model_name, x), &v)| {
+            watch.check()?;
             let sys = base.with(model_name, *x)?;
-            let a = assess_model(sc, &sys, opts, false)?;
-            progress();
+            let a = assess_model(sc, &sys, opts, false, watch)?;
+            watch.tick();
             Ok(SweepRow {
                 value: v,
                 parameter: model_name.clone(),

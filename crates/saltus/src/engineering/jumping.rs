@@ -57,6 +57,7 @@
 
 use crate::analysis::orbit::{Orbit, find};
 use crate::analysis::section::map_n;
+use crate::engine::watch::Unwatched;
 use crate::error::{Error, Result};
 use crate::hybrid::{HybridEvent, HybridObserver, HybridPropagator};
 use crate::linear::LinearFlow;
@@ -718,11 +719,11 @@ fn steady(
 ) -> Result<Option<Steady>> {
     let sys = rigid_floor(person, omega, amplitude)?;
     let x = if transient > 0 {
-        map_n(&sys, 0.0, start, transient, false)?.x
+        map_n(&sys, 0.0, start, transient, false, &Unwatched)?.x
     } else {
         start.to_vec()
     };
-    let Ok(orbit) = find(&sys, 0.0, 1, &x, 1e-12, 40) else {
+    let Ok(orbit) = find(&sys, 0.0, 1, &x, 1e-12, 40, &Unwatched) else {
         return Ok(None);
     };
     if orbit.period != 1 || !orbit.stable() {

@@ -256,10 +256,12 @@ mod tests {
 /// [`ModalStructure::points`] (the zones where people stand, then `[[points]]`) in their order:
 /// the extras `acc1`, `acc2`, ... and [`crate::analysis::simulate::HybridSummary::points`].
 /// For a one-mode scenario, `Err`: its run is [`crate::analysis::simulate::run`] of
-/// [`crate::scenario::Scenario::model`].
+/// [`crate::scenario::Scenario::model`]. `watch` is checked before every period
+/// ([`crate::Error::Cancelled`] once it asks to stop).
 pub fn simulate(
     sc: &crate::scenario::Scenario,
     config: &crate::analysis::simulate::RunConfig,
+    watch: &dyn crate::engine::watch::Watch,
 ) -> crate::Result<crate::analysis::simulate::HybridRun> {
     let Some(ms) = &sc.modes else {
         return Err(crate::Error::Scenario {
@@ -276,6 +278,7 @@ pub fn simulate(
         &sc.initial,
         config,
         &points,
+        watch,
     )
 }
 
@@ -523,13 +526,16 @@ pub fn modal_modes(
 /// limit (peaks, running RMS and VDVs unweighted and `Wb`/`Wk`-weighted, the filters started
 /// `lead_s` before the window; the empty frequency limit against the lowest mode); each
 /// group's contact ratio, peak force and leg compression. No DLFs, drop-out or Lyapunov
-/// exponent with several modes yet.
+/// exponent with several modes yet. `watch` is checked before every period of the run and
+/// between the stages ([`crate::Error::Cancelled`] once it asks to stop).
 pub fn assess(
     sc: &crate::scenario::Scenario,
     opts: &AssessOptions,
+    watch: &dyn crate::engine::watch::Watch,
 ) -> crate::Result<ModalAssessment> {
     use crate::analysis::simulate::{RunConfig, run_series};
     opts.validate()?;
+    watch.check()?;
     let Some(ms) = &sc.modes else {
         return Err(crate::Error::Scenario {
             file: sc.file.clone(),
@@ -585,7 +591,16 @@ pub fn assess(
         ..sc.run.config()
     };
     let psi: Vec<Vec<f64>> = ms.points.iter().map(|p| p.mode_shape.clone()).collect();
-    let r = run_series(&sys, sc.common_period(), 0.0, &sc.initial, &config, &psi)?;
+    watch.check()?;
+    let r = run_series(
+        &sys,
+        sc.common_period(),
+        0.0,
+        &sc.initial,
+        &config,
+        &psi,
+        watch,
+    )?;
     let kk = sys.people_count();
     let rest = sys.rest_state();
     let mut points = Vec::with_capacity(ms.points.len());

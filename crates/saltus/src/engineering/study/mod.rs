@@ -49,6 +49,7 @@
 //!
 //! [`verdict`] turns the table of band widths into the answer to Yao et al. (2006)'s finding.
 
+use crate::engine::watch::Unwatched;
 pub mod intervals;
 #[cfg(feature = "plot")]
 pub mod report;
@@ -60,6 +61,7 @@ use crate::analysis::continuation::{
 use crate::analysis::orbit::find;
 use crate::analysis::section::map_n;
 use crate::analysis::sweep::{SweepPoint, sweep};
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result};
 use crate::jumping::{Target, calibrate, dlfs};
 use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
@@ -792,6 +794,7 @@ fn continue_all(
             &m.rest_state(),
             cfg.transient.min(400) as u32,
             false,
+            &Unwatched,
         )?
         .x)
     };
@@ -800,7 +803,7 @@ fn continue_all(
         c.max_step = cfg.max_step;
         c.reverse = reverse;
         let s = sys.with("omega", if reverse { to } else { from }).ok()?;
-        continue_orbit(&s, &c, x).ok()
+        continue_orbit(&s, &c, x, &Unwatched).ok()
     };
     let mut out = Vec::new();
     if ends {
@@ -1103,7 +1106,7 @@ pub fn stable_dlfs_at(
                 } else {
                     &q.x
                 };
-                let Ok(o) = find(&m, 0.0, 1, from, 1e-12, 40) else {
+                let Ok(o) = find(&m, 0.0, 1, from, 1e-12, 40, &Unwatched) else {
                     continue;
                 };
                 if o.period != 1 || !o.stable() {
@@ -1121,9 +1124,11 @@ pub fn stable_dlfs_at(
     Ok(best)
 }
 
-/// Runs the study, calling `tick` after the rigid floor and after each case (from the worker
-/// threads).
-pub fn run(cfg: &StudyConfig, tick: &(dyn Fn() + Sync)) -> Result<Study> {
+/// Runs the study, calling `watch`'s tick after the rigid floor and after each case (from the
+/// worker threads). `watch` is checked before the rigid floor's reference rates and before each
+/// case: once it asks to stop, the cases not started are skipped, and the study returns
+/// [`crate::Error::Cancelled`] when the ones running end.
+pub fn run(cfg: &StudyConfig, watch: &dyn Watch) -> Result<Study> {
     use rayon::prelude::*;
     cfg.validate()?;
     let started = std::time::Instant::now();
@@ -1142,26 +1147,29 @@ pub fn run(cfg: &StudyConfig, tick: &(dyn Fn() + Sync)) -> Result<Study> {
             let reference = rates
                 .into_iter()
                 .map(|f| {
+                    watch.check()?;
                     Ok(Reference {
                         rate_hz: f,
                         dlfs: stable_dlfs_at(cfg, &sys, &conts, f)?,
                     })
                 })
                 .collect::<Result<Vec<_>>>()?;
-            tick();
+            watch.tick();
             Ok((rigid, reference))
         },
         || {
             cases
                 .par_iter()
                 .map(|&(fs, mu, zeta)| {
+                    watch.check()?;
                     let r = analyse_case(cfg, fs, mu, zeta);
-                    tick();
+                    watch.tick();
                     r
                 })
                 .collect::<Vec<_>>()
         },
     );
+    watch.check()?;
     let (rigid, reference) = rigid?;
     let mut out = Vec::with_capacity(results.len());
     for r in results {

@@ -21,13 +21,18 @@ pub struct Written {
     pub files: Vec<PathBuf>,
 }
 
-/// Runs the study (`tick` after the rigid floor and after each case) and writes its report
+/// Runs the study (`watch` ticked after the rigid floor and after each case, and checked as
+/// [`run`] checks it) and writes its report
 /// into `dir` (created if needed). Everything goes into [`crate::reproduce::staging_dir`]
 /// first and is moved into `dir` at the end; a failed run removes the staging directory and
 /// leaves `dir` as it was.
-pub fn study(dir: &Path, cfg: &StudyConfig, tick: &(dyn Fn() + Sync)) -> Result<Written> {
+pub fn study(
+    dir: &Path,
+    cfg: &StudyConfig,
+    watch: &dyn crate::engine::watch::Watch,
+) -> Result<Written> {
     cfg.validate()?;
-    let s = run(cfg, tick)?;
+    let s = run(cfg, watch)?;
     let files = crate::reproduce::write_staged(dir, |staging| write_all(staging, &s))?;
     Ok(Written { study: s, files })
 }

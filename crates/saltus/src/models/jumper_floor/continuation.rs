@@ -291,12 +291,17 @@ impl Continuation {
 
 /// Continues the period-`cfg.period` orbit found by Newton from `guess` at `cfg.from` (or at
 /// `cfg.to` with `reverse`) over `[from, to]`, switching onto period-doubled branches
-/// `switch_depth` levels deep ([`generic::continue_orbit`]).
-pub fn continue_orbit(cfg: &ContinuationConfig, guess: [f64; 2]) -> Result<Continuation> {
+/// `switch_depth` levels deep ([`generic::continue_orbit`]); `watch` is checked at every
+/// continuation and Newton step.
+pub fn continue_orbit(
+    cfg: &ContinuationConfig,
+    guess: [f64; 2],
+    watch: &dyn crate::engine::watch::Watch,
+) -> Result<Continuation> {
     cfg.validate()?;
     check("guess z", guess[0], |_| true, "")?;
     check("guess zdot", guess[1], |_| true, "")?;
-    let c = generic::continue_orbit(&cfg.model()?, &cfg.generic(), &guess)?;
+    let c = generic::continue_orbit(&cfg.model()?, &cfg.generic(), &guess, watch)?;
     Ok(Continuation::of_generic(*cfg, &c))
 }
 

@@ -24,6 +24,7 @@ use crate::analysis::map::{
     merge_shards, number_validated, real, rows_validated, shard_error, shard_of,
     signatures_validated,
 };
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result};
 use crate::model::{Admissibility, Params, State, SweepParam};
 use crate::models::jumper_floor::JumperFloor;
@@ -214,11 +215,11 @@ impl Cell {
 
 /// Computes rows `rows` of the map (in parallel over rows; each row in order) through the
 /// generic map ([`MapConfig::generic`]) with the exact extremes judged against
-/// [`MapConfig::admissibility`]. `tick` is called after each cell.
+/// [`MapConfig::admissibility`]. `watch` ticks after each cell and is checked before each cell and every period.
 pub fn compute_rows(
     cfg: &MapConfig,
     rows: std::ops::Range<usize>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Vec<Vec<Cell>>> {
     cfg.validate()?;
     let (sys, generic) = cfg.generic()?;
@@ -229,7 +230,7 @@ pub fn compute_rows(
         &generic,
         &Record::exact(cfg.admissibility),
         rows,
-        tick,
+        watch,
     )?;
     Ok(rows
         .iter()
@@ -715,23 +716,23 @@ pub fn csv_to_text(file: &str, csv: &str, meta: &[(String, String)]) -> Result<S
 
 /// Computes the basins (in parallel over rows; attractors numbered in row-major order):
 /// [`basin_signatures`] of every row, then [`basins_from_signatures`].
-pub fn basins(cfg: &BasinConfig, tick: &(dyn Fn() + Sync)) -> Result<Basins> {
-    let sigs = basin_signatures(cfg, 0..cfg.zdot.2, tick)?;
+pub fn basins(cfg: &BasinConfig, watch: &dyn Watch) -> Result<Basins> {
+    let sigs = basin_signatures(cfg, 0..cfg.zdot.2, watch)?;
     basins_from_signatures(cfg, &sigs)
 }
 
 /// The signatures of the cells of rows `rows` (values of `z'`), in row-major order (in
-/// parallel over rows), from the generic basins ([`BasinConfig::generic`]). `tick` is called
+/// parallel over rows), from the generic basins ([`BasinConfig::generic`]). `watch` ticks
 /// after each cell.
 pub fn basin_signatures(
     cfg: &BasinConfig,
     rows: std::ops::Range<usize>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Vec<BasinSignature>> {
     let (sys, generic) = cfg.checked()?;
     // The paper's runs allow one kept period (RunConfig::validate), the generic RunSpec two:
     // checked above by the paper's rules.
-    signatures_validated(&sys, &generic, rows, tick)
+    signatures_validated(&sys, &generic, rows, watch)
 }
 
 /// Numbers the signatures of a whole grid (row-major order, as [`basin_signatures`] of all

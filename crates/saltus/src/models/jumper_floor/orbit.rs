@@ -5,6 +5,8 @@
 //! [`JumperFloor`] (Newton with the exact Jacobian, in the 2-D stack's arithmetic there).
 
 use crate::analysis::orbit as generic;
+use crate::engine::watch::Unwatched;
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result, check};
 use crate::flow::Mat2;
 use crate::model::Params;
@@ -89,12 +91,20 @@ pub fn eigenvalues(m: &Mat2) -> [[f64; 2]; 2] {
 /// `|P^n(x) - x| <= tol` in at most `max_iter` iterations, or to the rounding floor of `P^n`
 /// where that lies above `tol`. Fails with [`Error::SingularNewton`] where `DP^n - I` is
 /// singular or the step is not finite, and [`Error::NoConvergence`] where the iterations run
-/// out.
-pub fn find(params: Params, n: u32, guess: [f64; 2], tol: f64, max_iter: u32) -> Result<Orbit> {
-    find_traced(params, n, guess, tol, max_iter, &mut Vec::new())
+/// out; with [`Error::Cancelled`] once `watch` asks to stop (checked every period of `P^n`).
+pub fn find(
+    params: Params,
+    n: u32,
+    guess: [f64; 2],
+    tol: f64,
+    max_iter: u32,
+    watch: &dyn Watch,
+) -> Result<Orbit> {
+    find_traced(params, n, guess, tol, max_iter, &mut Vec::new(), watch)
 }
 
 /// [`find`], recording the residual `|P^n(x) - x|` of every iterate in `trace`.
+#[allow(clippy::too_many_arguments)]
 pub fn find_traced(
     params: Params,
     n: u32,
@@ -102,6 +112,7 @@ pub fn find_traced(
     tol: f64,
     max_iter: u32,
     trace: &mut Vec<f64>,
+    watch: &dyn Watch,
 ) -> Result<Orbit> {
     let params = params.validated()?;
     if n == 0 {
@@ -110,7 +121,7 @@ pub fn find_traced(
     check_newton(tol, max_iter)?;
     check_point(["guess z", "guess zdot"], guess)?;
     let sys = JumperFloor::new(params)?;
-    let o = generic::find_traced(&sys, 0.0, n, &guess, tol, max_iter, trace)?;
+    let o = generic::find_traced(&sys, 0.0, n, &guess, tol, max_iter, trace, watch)?;
     Ok(Orbit::of_generic(params, &o))
 }
 
@@ -139,7 +150,7 @@ pub fn attractor_point(params: Params, n: u32) -> Result<([f64; 2], Option<Strin
         return Err(Error::Zero { what: "period" });
     }
     let sys = JumperFloor::new(params)?;
-    let points = generic::attractor_points(&sys, 0.0, n)?;
+    let points = generic::attractor_points(&sys, 0.0, n, &Unwatched)?;
     let x = [points[n as usize - 1][0], points[n as usize - 1][1]];
     let section: Vec<PoincarePoint> = points
         .iter()

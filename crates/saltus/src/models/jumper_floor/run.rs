@@ -188,13 +188,19 @@ impl Run {
     }
 }
 
-/// Runs `config.transient` discarded periods and then `config.periods` kept ones from `initial`.
-pub fn simulate(params: Params, initial: State, config: &RunConfig) -> Result<Run> {
+/// Runs `config.transient` discarded periods and then `config.periods` kept ones from `initial`;
+/// `watch` is checked before every period ([`crate::Error::Cancelled`] once it asks to stop).
+pub fn simulate(
+    params: Params,
+    initial: State,
+    config: &RunConfig,
+    watch: &dyn crate::engine::watch::Watch,
+) -> Result<Run> {
     let params = params.validated()?;
     let initial = State::new(initial.tau, initial.z, initial.zdot)?;
     config.validate()?;
     let sys = JumperFloor::new(params)?;
-    let run = run_with_jacobians(&sys, initial.tau, &initial.x(), config)?;
+    let run = run_with_jacobians(&sys, initial.tau, &initial.x(), config, watch)?;
     Ok(Run::of_generic(params, initial, config, &run))
 }
 

@@ -9,6 +9,7 @@
 use crate::analysis::classify::{Record, RunSpec};
 use crate::analysis::simulate::AdmissibilityReport;
 use crate::analysis::sweep::{SweepValue, sweep_validated};
+use crate::engine::watch::Watch;
 use crate::error::Result;
 use crate::model::{Admissibility, Params};
 use crate::models::jumper_floor::JumperFloor;
@@ -285,18 +286,18 @@ impl Sweep {
 
 /// Runs a sweep with the fixed transient. The up and down directions of [`Direction::Both`] run
 /// in parallel.
-pub fn sweep(config: &SweepConfig, tick: &(dyn Fn() + Sync)) -> Result<Sweep> {
-    sweep_with(config, None, tick)
+pub fn sweep(config: &SweepConfig, watch: &dyn Watch) -> Result<Sweep> {
+    sweep_with(config, None, watch)
 }
 
 /// Runs a sweep with the fixed transient or, given `auto`, an automatic one
 /// ([`AutoTransient`]), through the generic sweep ([`SweepConfig::generic`]). The up and down
-/// directions of [`Direction::Both`] run in parallel. `tick` is called after each value (for
+/// directions of [`Direction::Both`] run in parallel. `watch` ticks after each value (for
 /// progress bars).
 pub fn sweep_with(
     config: &SweepConfig,
     auto: Option<AutoTransient>,
-    tick: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Sweep> {
     config.validate_with(auto)?;
     // The model at the first value: the base itself may be invalid where the swept parameter
@@ -304,6 +305,6 @@ pub fn sweep_with(
     let sys = JumperFloor::new(config.param.apply(config.base, config.from)?)?;
     // The paper's runs allow one kept period (RunConfig::validate), the generic RunSpec two:
     // checked above by the paper's rules.
-    let s = sweep_validated(&sys, &config.generic(auto), None, tick)?;
+    let s = sweep_validated(&sys, &config.generic(auto), None, watch)?;
     Ok(Sweep::of_generic(config, auto, s))
 }
