@@ -564,7 +564,7 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
     }
     let (guess, warning) = match args.guess {
         Some(g) => (State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?, None),
-        None => saltus::models::jumper_floor::orbit::attractor_point(params, args.period)?,
+        None => saltus::models::jumper_floor::orbit::attractor_point(params, args.period, &CANCEL)?,
     };
     let mut residuals = Vec::new();
     let orbit = saltus::models::jumper_floor::orbit::find_traced(
@@ -710,8 +710,11 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     let guess = match args.start {
         Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
         None => {
-            let (x, warning) =
-                saltus::models::jumper_floor::orbit::attractor_point(start_params, args.period)?;
+            let (x, warning) = saltus::models::jumper_floor::orbit::attractor_point(
+                start_params,
+                args.period,
+                &CANCEL,
+            )?;
             if let Some(w) = warning {
                 eprintln!("saltus: warning: {w}");
             }

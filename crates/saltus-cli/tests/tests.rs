@@ -5,6 +5,7 @@ mod util;
 mod assess;
 mod calibrate;
 mod cli;
+mod interrupt;
 mod no_hang;
 mod parquet;
 mod scenario_analyses;

@@ -318,7 +318,7 @@ impl SweepJob {
     pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<(Value, SweepDone), Failure> {
         let sweep = saltus::models::jumper_floor::sweep::sweep(&self.sweep, &tick)?;
         let start = self.cont.param.apply(self.cont.base, self.cont.from)?;
-        let cont = saltus::models::jumper_floor::orbit::attractor_point(start, 1)
+        let cont = saltus::models::jumper_floor::orbit::attractor_point(start, 1, &Unwatched)
             .map_err(Failure::from)
             .and_then(|(guess, _)| {
                 saltus::models::jumper_floor::continuation::continue_orbit(

@@ -588,9 +588,9 @@ fn newton_start_2d(
             let s = state_2d(guess)?;
             Ok(([s.z, s.zdot], None))
         }
-        None => py
-            .detach(|| saltus::models::jumper_floor::orbit::attractor_point(params, period))
-            .py(),
+        None => interruptible(py, |watch| {
+            saltus::models::jumper_floor::orbit::attractor_point(params, period, watch)
+        }),
     }
 }
 

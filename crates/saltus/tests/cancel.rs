@@ -9,7 +9,7 @@
 use saltus::Error;
 use saltus::analysis::simulate::RunConfig;
 use saltus::assess::AssessOptions;
-use saltus::engine::watch::{Cancel, Progress, StopAfter, Watch};
+use saltus::engine::watch::{Cancel, Progress, StopAfter, Unwatched, Watch};
 use saltus::model::{Admissibility, Params, State, SweepParam};
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::scenario::Scenario;
@@ -180,7 +180,7 @@ fn a_continuation_stops_at_the_next_step() {
         reverse: false,
         children_to_first_doubling: true,
     };
-    let guess = saltus::models::jumper_floor::orbit::attractor_point(cfg.base, 1)
+    let guess = saltus::models::jumper_floor::orbit::attractor_point(cfg.base, 1, &Unwatched)
         .unwrap()
         .0;
     let all = StopAfter::new(u64::MAX);

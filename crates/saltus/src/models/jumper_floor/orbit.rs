@@ -5,7 +5,6 @@
 //! [`JumperFloor`] (Newton with the exact Jacobian, in the 2-D stack's arithmetic there).
 
 use crate::analysis::orbit as generic;
-use crate::engine::watch::Unwatched;
 use crate::engine::watch::Watch;
 use crate::error::{Error, Result, check};
 use crate::flow::Mat2;
@@ -144,13 +143,17 @@ pub fn minimal_period(params: Params, x: [f64; 2], n: u32) -> Result<u32> {
 /// ([`generic::attractor_points`]), and a warning when that attractor is not periodic with a
 /// period dividing `n` (its periodicity from the next `max(n, 64) + 1` points, as a run's:
 /// [`periodicity`] to 1e-6), where Newton starts from a point that is not on a period-`n` orbit.
-/// `n` must be at least 1.
-pub fn attractor_point(params: Params, n: u32) -> Result<([f64; 2], Option<String>)> {
+/// `n` must be at least 1. `watch` is checked before every period.
+pub fn attractor_point(
+    params: Params,
+    n: u32,
+    watch: &dyn Watch,
+) -> Result<([f64; 2], Option<String>)> {
     if n == 0 {
         return Err(Error::Zero { what: "period" });
     }
     let sys = JumperFloor::new(params)?;
-    let points = generic::attractor_points(&sys, 0.0, n, &Unwatched)?;
+    let points = generic::attractor_points(&sys, 0.0, n, watch)?;
     let x = [points[n as usize - 1][0], points[n as usize - 1][1]];
     let section: Vec<PoincarePoint> = points
         .iter()
