@@ -108,6 +108,10 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
                 &Progress::new(&CANCEL, || bar.inc(1)),
             )?;
             bar.finish_and_clear();
+            // The scenario's warnings are printed on load; each value's own here, once each.
+            for w in &s.warnings {
+                eprintln!("saltus: warning: {w}");
+            }
             if let Some(dir) = &args.out {
                 write_dir(dir, |stage| write_sweep(stage, &s, &args.figure))?;
             }

@@ -20,7 +20,7 @@ use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
 use anyhow::{Context, Result, bail};
 use num_complex::Complex64;
 use saltus::analysis::classify::{CHAOS_THRESHOLD, Record, RunSpec};
-use saltus::analysis::sweep::{Direction, SweepPoint, models_at};
+use saltus::analysis::sweep::{Direction, SweepPoint, check_values};
 use saltus::engine::watch::Progress;
 use saltus::models::jumper_structure::JumperStructure;
 use saltus::scenario::Scenario;
@@ -180,10 +180,10 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
         auto: None,
         start: Some(s.initial.clone()),
     };
-    // Refused by its memory before the models are built; every value is checked before any is
-    // run (and before the outputs).
+    // Refused by its memory before any work; every value is checked (each model built and
+    // dropped) before any is run (and before the outputs).
     saltus::analysis::sweep::check_sweep_bytes(&loaded.model, &cfg)?;
-    models_at(&loaded.model, &param.model, &param.values)?;
+    check_values(&loaded.model, &param.model, &param.values)?;
     let out = crate::output::check_table(args.out.as_deref())?;
     check_distinct(&[("--out", args.out.as_deref())])?;
     let dirs = if cfg.direction == Direction::Both {

@@ -326,3 +326,117 @@ fn a_scenario_sweep_too_large_for_memory_is_refused_up_front() {
     );
     assert!(start.elapsed().as_secs_f64() < 10.0);
 }
+
+/// Issue #23: `assess --sweep` dropped each value's warnings (a swept value outside the typical
+/// range, the unit slip of 12.6 rad/s given as Hz). Each distinct warning reaches stderr once,
+/// naming the value, and `report.md` and `sweep.json` carry it; values in range warn nothing.
+#[test]
+fn an_assessment_sweep_warns_about_each_value_on_stderr_and_in_its_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sw");
+    let s = example("concert.toml");
+    let run = saltus()
+        .args([
+            "assess",
+            s.to_str().unwrap(),
+            "--sweep",
+            "jump_hz:2:12.6:3",
+            "--duration-s",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let stderr = String::from_utf8(run.get_output().stderr.clone()).unwrap();
+    let lines: Vec<&str> = stderr.lines().filter(|l| l.contains("warning")).collect();
+    assert_eq!(lines.len(), 2, "{stderr}");
+    assert!(
+        lines[0].starts_with("saltus: warning: at jump_hz = 7.3: rate_hz = 7.3 Hz is outside"),
+        "{stderr}"
+    );
+    assert!(
+        lines[1].starts_with("saltus: warning: at jump_hz = 12.6: rate_hz = 12.6 Hz is outside")
+            && lines[1].contains("2.005 Hz"),
+        "{stderr}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("**Warning:** at jump_hz = 12.6: rate_hz = 12.6 Hz"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(json["rows"][0]["warnings"], serde_json::json!([]));
+    assert!(
+        json["rows"][2]["warnings"][0]
+            .as_str()
+            .unwrap()
+            .starts_with("rate_hz = 12.6 Hz")
+    );
+    assert_eq!(json["warnings"].as_array().unwrap().len(), 2);
+}
+
+/// Issue #23: a sweep built one model per value before it ran the first; for a crowd of 16
+/// groups (each model with its table of 2^16 modes) 3000 values took 4.9 GB within 4 s. The
+/// models are now built one value at a time: the process stays small while it runs. (The run
+/// is stopped by SIGINT after the measurement, through the error path.)
+#[test]
+fn a_sweep_of_a_large_crowd_builds_one_model_at_a_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let groups: String = (0..16)
+        .map(|k| {
+            format!(
+                "[[groups]]\npeople = 10\nmass_kg = 80.0\nnatural_hz = {}\ndamping_ratio = 0.3\n\
+                 [[groups.actuator]]\nn = 1\namplitude_bw = 1.0\n",
+                3.0 + 0.01 * f64::from(k)
+            )
+        })
+        .collect();
+    let file = dir.path().join("big16.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "rate_hz = 2.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.02\n\
+             modal_mass_kg = 60000.0\n{groups}"
+        ),
+    )
+    .unwrap();
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("saltus"))
+        .args([
+            "sweep",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--param",
+            "jump_hz",
+            "--from",
+            "1.5",
+            "--to",
+            "3.5",
+            "--steps",
+            "3000",
+            "--transient",
+            "10",
+            "--keep",
+            "10",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
+    let peak_kb: u64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap();
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the sweep ended within 3 s"
+    );
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    assert!(peak_kb < 500_000, "peak resident memory {peak_kb} kB");
+}

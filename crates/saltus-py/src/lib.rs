@@ -1849,6 +1849,12 @@ fn assess_sweep<'py>(
     let sw = interruptible(py, |watch| {
         saltus::assess::sweep(&s.scenario, param, &values, &o, watch)
     })?;
+    // Each value's warnings beyond the scenario's (given on load), once each.
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for w in &sw.warnings {
+        let msg = std::ffi::CString::new(w.as_str()).map_err(|e| bad(e.to_string()))?;
+        PyErr::warn(py, &category, &msg, 1)?;
+    }
     pyize(py, &sw)
 }
 

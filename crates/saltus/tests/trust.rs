@@ -431,3 +431,56 @@ fn an_assessment_sweep_beyond_the_limit_is_refused_at_once() {
     }
     assert!(t.elapsed().as_secs_f64() < 1.0, "{:?}", t.elapsed());
 }
+
+/// `assess --sweep` dropped each value's warnings: a value of the swept parameter outside the
+/// literature's range (the unit slip, 12.6 "Hz" meant as rad/s) was assessed without a word.
+/// Each row now carries its own warnings, the sweep each distinct one once naming the values,
+/// and the report and the JSON show them; values in the range and the base's own warnings
+/// (given on load) add none.
+#[test]
+fn an_assessment_sweep_warns_about_each_value_outside_the_typical_range() {
+    use saltus::assess::{sweep, value_warnings};
+    let sc = scenario(2.0, None, "");
+    let opts = AssessOptions {
+        duration_s: 2.0,
+        lead_s: 1.0,
+        ..Default::default()
+    };
+    let s = sweep(&sc, "jump_hz", &[2.0, 12.6, 2.5], &opts, &Unwatched).unwrap();
+    assert!(s.rows[0].warnings.is_empty(), "{:?}", s.rows[0].warnings);
+    assert!(s.rows[2].warnings.is_empty(), "{:?}", s.rows[2].warnings);
+    let w = &s.rows[1].warnings;
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("rate_hz = 12.6 Hz") && w[0].contains("2.005 Hz"),
+        "{w:?}"
+    );
+    assert_eq!(s.warnings, vec![format!("at jump_hz = 12.6: {}", w[0])]);
+    assert!(
+        s.markdown(None)
+            .contains(&format!("**Warning:** at jump_hz = 12.6: {}", w[0]))
+    );
+    let json = serde_json::to_value(&s).unwrap();
+    assert_eq!(json["rows"][1]["warnings"][0], w[0].as_str());
+    assert_eq!(json["warnings"][0], s.warnings[0].as_str());
+    // The model's own names reach the same ranges; a damping ratio of 2 (meant as 2 %) is named
+    // with its likely slip, 0.02; a value in range gives none.
+    let zeta = value_warnings(&sc, "zeta", 2.0);
+    assert!(
+        zeta.len() == 1
+            && zeta[0].contains("structure.damping_ratio = 2")
+            && zeta[0].contains("0.02"),
+        "{zeta:?}"
+    );
+    assert!(value_warnings(&sc, "structure_damping", 0.03).is_empty());
+    let r = value_warnings(&sc, "groups[1].r", 10.0);
+    assert!(
+        r.len() == 1 && r[0].starts_with("groups[1].natural_hz = 30 Hz"),
+        "{r:?}"
+    );
+    // Each value outside the range has its own warning, in the order of the values.
+    let s = sweep(&sc, "structure_hz", &[12.0, 4.0, 15.0], &opts, &Unwatched).unwrap();
+    assert_eq!(s.rows[0].warnings.len(), 1, "{:?}", s.rows[0].warnings);
+    assert_eq!(s.warnings.len(), 2, "{:?}", s.warnings);
+    assert!(s.warnings[0].starts_with("at structure_hz = 12: structure.natural_hz = 12 Hz"));
+}

@@ -5,9 +5,11 @@ Conventions: ``model``/``base`` is a :class:`Params` (the paper's 2-D model) or 
 :class:`Scenario` (a crowd on a structure). Non-dimensional quantities follow docs/model.md: time
 ``tau = omega_p t``, displacements in static deflections ``y_s = g / omega_p^2``, forces in body
 weights. Every function raises :class:`saltus.ParameterError` (a ``ValueError``) for bad input
-and :class:`saltus.SaltusError` for other failures, with the CLI's one-line message; long
-computations release the GIL, and maps, basins, 2-D sweeps, assessment sweeps and crowd draws
-stop on Ctrl-C (``KeyboardInterrupt``) after the cell or value in progress.
+and :class:`saltus.SaltusError` for other failures, with the CLI's one-line message. Every
+computing call releases the GIL and stops on Ctrl-C: the library's analysis checks its cancel
+flag once per forcing period of a run, Newton or continuation step, cell, value or draw, so the
+call raises ``KeyboardInterrupt`` within about a second (the signal is looked for every 100 ms)
+and returns nothing partial.
 """
 
 from __future__ import annotations
@@ -288,7 +290,9 @@ def assess_sweep(
     limits: Optional[Mapping[str, float]] = None,
 ) -> Dict[str, Any]:
     """The assessment at each value of ``param`` (``jump_hz``, ``structure_hz``...), in
-    parallel: ``sweep.json`` of ``saltus assess --sweep``."""
+    parallel: ``sweep.json`` of ``saltus assess --sweep``. Each value outside the typical range
+    of its input gives a ``UserWarning`` (once per distinct warning, naming the value), also in
+    the rows' ``warnings`` and the sweep's ``warnings``."""
 
 def version() -> str: ...
 def _basin_rows(

@@ -301,11 +301,14 @@ impl From<SweepValue> for SweepPoint {
     }
 }
 
-/// The bytes a sweep's models and records take in memory, estimated before it runs from the
-/// model's dimension and surfaces, as [`crate::analysis::simulate::run_bytes`] estimates a
-/// run's: one model per value, and per value and direction its record ([`SweepValue`]) with
-/// `keep` Poincare points, the exponents, the maxima and each surface's extremes. A lower bound
-/// (the models' own heap and the contact history are not counted).
+/// The bytes a sweep's records take in memory, estimated before it runs from the model's
+/// dimension and surfaces, as [`crate::analysis::simulate::run_bytes`] estimates a run's: per
+/// value and direction its record ([`SweepValue`]) with `keep` Poincare points, the exponents,
+/// the maxima and each surface's extremes, and the model of each value in flight. The models
+/// are built one value at a time where they are run (never one per value at once, which for a
+/// crowd of many groups, each model with its table of `2^K` modes, exhausted memory before
+/// the first value ran), so their heap does not grow with the values. A lower bound (the
+/// contact history is not counted).
 pub fn sweep_bytes<S: Hybrid>(sys: &S, cfg: &SweepConfig) -> u64 {
     use std::mem::size_of;
     let dim = sys.dim() as u64;
@@ -321,7 +324,7 @@ pub fn sweep_bytes<S: Hybrid>(sys: &S, cfg: &SweepConfig) -> u64 {
     } else {
         1
     };
-    n.saturating_mul(size_of::<S>() as u64)
+    (directions * size_of::<S>() as u64)
         .saturating_add(n.saturating_mul(directions).saturating_mul(record))
 }
 
@@ -340,8 +343,29 @@ pub fn check_sweep_bytes<S: Hybrid>(sys: &S, cfg: &SweepConfig) -> Result<()> {
     Ok(())
 }
 
+/// Checks that `sys` takes `param` at each of `values` (each model built and dropped, so that
+/// memory does not grow with the values), or the first error: an unknown name gives
+/// [`Error::UnknownParameter`] even for an empty list.
+pub fn check_values<S: Hybrid>(sys: &S, param: &str, values: &[f64]) -> Result<()> {
+    let names = sys.param_names();
+    if !names.iter().any(|n| n == param) {
+        return Err(unknown_parameter(sys.name(), param, &names));
+    }
+    if values.len() > MAX_VALUES {
+        return Err(Error::TooLarge {
+            what: "sweep values",
+            requested: values.len() as u64,
+            limit: MAX_VALUES as u64,
+        });
+    }
+    values
+        .iter()
+        .try_for_each(|&v| sys.with(param, v).map(drop))
+}
+
 /// The model with `param` set to each of `values` (validated), or the first error: an unknown
-/// name gives [`Error::UnknownParameter`] even for an empty list.
+/// name gives [`Error::UnknownParameter`] even for an empty list. All are held at once: a
+/// sweep builds each where it runs it ([`check_values`]).
 pub fn models_at<S: Hybrid>(sys: &S, param: &str, values: &[f64]) -> Result<Vec<S>> {
     let names = sys.param_names();
     if !names.iter().any(|n| n == param) {
@@ -405,19 +429,10 @@ pub(crate) fn sweep_validated<S: Hybrid>(
 ) -> Result<Sweep> {
     cfg.checked(sys)?;
     check_sweep_bytes(sys, cfg)?;
-    let models = models_at(sys, &cfg.param, &cfg.values)?;
-    let n = models.len();
-    let up = || direction(&models, &cfg.values, (0..n).collect(), cfg, hook, watch);
-    let down = || {
-        direction(
-            &models,
-            &cfg.values,
-            (0..n).rev().collect(),
-            cfg,
-            hook,
-            watch,
-        )
-    };
+    check_values(sys, &cfg.param, &cfg.values)?;
+    let n = cfg.values.len();
+    let up = || direction(sys, &cfg.values, (0..n).collect(), cfg, hook, watch);
+    let down = || direction(sys, &cfg.values, (0..n).rev().collect(), cfg, hook, watch);
     let (up, down) = match cfg.direction {
         Direction::Up => (up()?, Vec::new()),
         Direction::Down => (Vec::new(), down()?),
@@ -455,10 +470,11 @@ pub fn transitions_of(direction: Direction, points: &[SweepValue]) -> Vec<Transi
 /// What the extremes of a value's kept periods come to, once a task has computed them.
 type Slot = Mutex<Option<(Vec<Extremes>, Option<StructureExtremes>)>>;
 
-/// One direction: the values `values[i]` of the models `models[i]` for `i` in `order`,
-/// continuing initial conditions from [`SweepConfig::start`].
+/// One direction: the values `values[i]` of `sys` with `cfg.param` set to each, for `i` in
+/// `order`, continuing initial conditions from [`SweepConfig::start`]; each value's model is
+/// built where it is run and dropped after it (with its deferred extremes).
 fn direction<S: Hybrid>(
-    models: &[S],
+    sys: &S,
     values: &[f64],
     order: Vec<usize>,
     cfg: &SweepConfig,
@@ -476,7 +492,8 @@ fn direction<S: Hybrid>(
         let mut start: Option<Vec<f64>> = cfg.start.clone();
         for (j, &i) in order.iter().enumerate() {
             watch.check()?;
-            let m = &models[i];
+            let model = sys.with(&cfg.param, values[i])?;
+            let m = &model;
             let x0 = start.take().unwrap_or_else(|| m.rest_state());
             let t = period_of(m, "a regime label")?;
             let mut prop = Propagator::new(m.clone(), 0.0, &x0)?;
@@ -495,7 +512,7 @@ fn direction<S: Hybrid>(
             if let (true, Some(segments)) = (defer, segments) {
                 let slot = &slots[j];
                 scope.spawn(move |_| {
-                    let e = extremes_over(m, &segments);
+                    let e = extremes_over(&model, &segments);
                     *slot.lock().expect("no panics while holding it") = Some(e);
                 });
             }

@@ -1343,6 +1343,10 @@ pub struct SweepRow {
     pub admissible: bool,
     /// Pass/fail of each limit, in the order of the options' limits.
     pub pass: Vec<bool>,
+    /// The warnings of this value beyond the base scenario's ([`Scenario::warnings`], given
+    /// when it is loaded): the value outside the typical range of its input
+    /// ([`value_warnings`]) and the assessment's own there (a sample rate raised).
+    pub warnings: Vec<String>,
 }
 
 /// An assessment sweep.
@@ -1358,6 +1362,77 @@ pub struct Sweep {
     /// of the rate meets the occupied structure's mode (`f_occupied / n`, Hz, `n = 1..=4`), the
     /// centre of the danger band of the beat.
     pub resonances: Vec<(u32, f64)>,
+    /// Each distinct warning of the rows, once, with the values where it holds:
+    /// `at jump_hz = 12.6: ...` (in the order of the values).
+    pub warnings: Vec<String>,
+}
+
+/// The warnings of scenario `sc` with parameter `name` (SI `jump_hz`, `rate_hz`,
+/// `structure_hz`, `structure_damping`, or a model parameter with an SI counterpart,
+/// [`Scenario::si_parameter`]: `omega`, `beta`, `zeta`, `groups[k].r`, `groups[k].gamma`) at
+/// `value` that its base values do not give: the typical ranges
+/// ([`crate::typical::warnings`]) of the SI input with the value in place. A jumping rate
+/// scales every group's rate, as `omega = f / f_1` does.
+pub fn value_warnings(sc: &Scenario, name: &str, value: f64) -> Vec<String> {
+    let (si_name, v) = match name {
+        "jump_hz" | "rate_hz" | "structure_hz" | "structure_damping" => (name.to_string(), value),
+        _ => match sc.si_parameter(name, value) {
+            Some(p) => p,
+            None => return Vec::new(),
+        },
+    };
+    let mut input = sc.input.clone();
+    match si_name.as_str() {
+        "jump_hz" | "rate_hz" => {
+            let scale = v / input.rate_hz;
+            input.rate_hz = v;
+            for g in &mut input.groups {
+                g.rate_hz *= scale;
+            }
+        }
+        "structure_hz" => input.structure_hz = v,
+        "structure_damping" => input.structure_damping = v,
+        other => {
+            // `groups[k].field`, or the field alone for a scenario of one group.
+            let (k, field) = match other.strip_prefix("groups[").and_then(|r| {
+                let (k, f) = r.split_once("].")?;
+                Some((k.parse::<usize>().ok()?.checked_sub(1)?, f))
+            }) {
+                Some(kf) => kf,
+                None => (0, other),
+            };
+            let Some(g) = input.groups.get_mut(k) else {
+                return Vec::new();
+            };
+            match field {
+                "natural_hz" => g.natural_hz = v,
+                "damping_ratio" => g.damping_ratio = v,
+                _ => return Vec::new(),
+            }
+        }
+    }
+    let base = sc.warnings();
+    crate::typical::warnings(&input)
+        .into_iter()
+        .filter(|w| !base.contains(w))
+        .collect()
+}
+
+/// Each distinct warning of `rows`, once, with the values of `name` where it holds.
+fn sweep_warnings(name: &str, rows: &[SweepRow]) -> Vec<String> {
+    let mut distinct: Vec<(&str, Vec<String>)> = Vec::new();
+    for r in rows {
+        for w in &r.warnings {
+            match distinct.iter_mut().find(|(d, _)| *d == w.as_str()) {
+                Some((_, values)) => values.push(r.value.to_string()),
+                None => distinct.push((w, vec![r.value.to_string()])),
+            }
+        }
+    }
+    distinct
+        .into_iter()
+        .map(|(w, values)| format!("at {name} = {}: {w}", values.join(", ")))
+        .collect()
 }
 
 /// Assesses `sc` at each of `values` of parameter `name` (SI `jump_hz`, `structure_hz`, ... or
@@ -1404,6 +1479,13 @@ pub fn sweep(
             let sys = base.with(model_name, *x)?;
             let a = assess_model(sc, &sys, opts, false, watch)?;
             watch.tick();
+            let base = sc.warnings();
+            let mut warnings = value_warnings(sc, name, v);
+            for w in a.warnings {
+                if !base.contains(&w) && !warnings.contains(&w) {
+                    warnings.push(w);
+                }
+            }
             Ok(SweepRow {
                 value: v,
                 parameter: model_name.clone(),
@@ -1420,6 +1502,7 @@ pub fn sweep(
                 regime: a.regime,
                 admissible: a.admissible,
                 pass: a.checks.iter().map(|c| c.pass).collect(),
+                warnings,
             })
         })
         .collect::<Result<Vec<_>>>()?;
@@ -1435,6 +1518,7 @@ pub fn sweep(
     Ok(Sweep {
         parameter: name.to_string(),
         limits: opts.limits.clone(),
+        warnings: sweep_warnings(name, &rows),
         rows,
         resonances,
     })
@@ -1719,6 +1803,9 @@ impl Sweep {
         use std::fmt::Write as _;
         let mut o = String::new();
         let _ = writeln!(o, "# Assessment sweep over `{}`\n", self.parameter);
+        for w in &self.warnings {
+            let _ = writeln!(o, "> **Warning:** {w}.\n");
+        }
         let worst = self
             .rows
             .iter()

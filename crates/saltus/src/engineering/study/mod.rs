@@ -49,7 +49,6 @@
 //!
 //! [`verdict`] turns the table of band widths into the answer to Yao et al. (2006)'s finding.
 
-use crate::engine::watch::Unwatched;
 pub mod intervals;
 #[cfg(feature = "plot")]
 pub mod report;
@@ -61,7 +60,7 @@ use crate::analysis::continuation::{
 use crate::analysis::orbit::find;
 use crate::analysis::section::map_n;
 use crate::analysis::sweep::{SweepPoint, sweep};
-use crate::engine::watch::Watch;
+use crate::engine::watch::{Unwatched, Watch};
 use crate::error::{Error, Result};
 use crate::jumping::{Target, calibrate, dlfs};
 use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
