@@ -37,7 +37,8 @@
 //! use saltus::models::jumper_structure::{JumperStructure, demo_crowd};
 //! use saltus::system::Hybrid;
 //! let sys = JumperStructure::new(demo_crowd(1, 1.5))?;       // one group jumping at Omega = 2/3
-//! let image = map_n(&sys, 0.0, &sys.rest_state(), 10, true)?; // P^10 and its exact Jacobian
+//! use saltus::engine::watch::Unwatched; // nothing stops it (a `Cancel` flag would)
+//! let image = map_n(&sys, 0.0, &sys.rest_state(), 10, true, &Unwatched)?; // P^10, exact DP^10
 //! let det = image.jacobian.unwrap().determinant();
 //! assert!((det.ln() - image.log_det).abs() < 1e-9);          // Liouville
 //! # Ok::<(), saltus::Error>(())
@@ -45,8 +46,9 @@
 //!
 //! ```
 //! use saltus::{model::{Params, State}, simulate::{simulate, RunConfig}};
+//! use saltus::engine::watch::Unwatched;
 //! let params = Params::new(0.1, 0.9, 1.0)?;
-//! let run = simulate(params, State::at_rest(0.0), &RunConfig::default())?;
+//! let run = simulate(params, State::at_rest(0.0), &RunConfig::default(), &Unwatched)?;
 //! assert_eq!(run.summary.period, 1); // period-1 jumping
 //! # Ok::<(), saltus::Error>(())
 //! ```
