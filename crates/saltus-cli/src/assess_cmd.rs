@@ -3,8 +3,10 @@
 //! `--out DIR` through a staging directory moved into place at the end; a summary goes to stdout.
 
 use crate::cli::AssessArgs;
+use crate::output::CANCEL;
 use crate::output::{Staged, check_dir_target, progress};
 use anyhow::{Context, Result, bail};
+use saltus::engine::watch::Progress;
 use saltus::engineering::assess::{AssessOptions, Assessment, Limit, Sweep, assess, sweep};
 use saltus::engineering::scenario::Scenario;
 use std::io::Write;
@@ -81,7 +83,7 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
     }
     match swept {
         None => {
-            let a = match assess(&sc, &opts) {
+            let a = match assess(&sc, &opts, &CANCEL) {
                 // Where the one-mode engine cannot decompose a contact set, the crowd engine
                 // (no decomposition, no such case) assesses the same scenario.
                 Err(saltus::Error::UnsolvableMode { reason, .. }) => {
@@ -108,8 +110,18 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
         }
         Some((name, values)) => {
             let bar = progress(values.len() as u64, "assess sweep");
-            let s = sweep(&sc, &name, &values, &opts, &|| bar.inc(1))?;
+            let s = sweep(
+                &sc,
+                &name,
+                &values,
+                &opts,
+                &Progress::new(&CANCEL, || bar.inc(1)),
+            )?;
             bar.finish_and_clear();
+            // The scenario's warnings are printed on load; each value's own here, once each.
+            for w in &s.warnings {
+                eprintln!("saltus: warning: {w}");
+            }
             if let Some(dir) = &args.out {
                 write_dir(dir, |stage| write_sweep(stage, &s, &args.figure))?;
             }
@@ -142,7 +154,7 @@ fn assess_modes(
             sc.mode_count()
         );
     }
-    let a = saltus::engineering::modes::assess(sc, opts)?;
+    let a = saltus::engineering::modes::assess(sc, opts, &CANCEL)?;
     for w in a.warnings.iter().skip(sc.warnings().len()) {
         eprintln!("saltus: warning: {w}");
     }

@@ -23,6 +23,7 @@
 //! columns as above; with `--si`, `t_s` for `tau` and the state in SI.
 
 use crate::cli::SimulateArgs;
+use crate::output::CANCEL;
 use crate::output::{Format, check_distinct, check_target};
 use anyhow::{Result, bail};
 use clap::Args;
@@ -237,7 +238,7 @@ pub fn simulate_coupled(a: &SimulateArgs) -> Result<()> {
     }
     // The engine that solves it (one mode and at most 16 groups: the one-mode engine; else, or
     // where that cannot decompose a contact set, the crowd engine).
-    let (r, notice) = sc.simulate(&config)?;
+    let (r, notice) = sc.simulate(&config, &CANCEL)?;
     if let Some(n) = notice {
         eprintln!("saltus: warning: {n}");
     }

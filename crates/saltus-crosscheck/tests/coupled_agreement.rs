@@ -7,6 +7,7 @@ use saltus::engine::linear::LinearFlow;
 use saltus::engine::propagate::{HybridEvent, HybridObserver, HybridPropagator};
 use saltus::engine::system::Contact as _;
 use saltus::engine::system::Hybrid;
+use saltus::engine::watch::Unwatched;
 use saltus::models::jumper_structure::{self as js, CoupledParams, JumperStructure, Structure};
 use saltus_crosscheck::coupled::{self as xc, Coupled, TIGHT, sample_coupled};
 use std::time::Instant;
@@ -212,7 +213,7 @@ fn coupled_chaos_agrees_with_diffsol_within_the_lyapunov_horizon() {
     );
     let sys = JumperStructure::new(p.clone()).unwrap();
     let x0 = warmed(&p, 100);
-    let spec = spectrum(&sys, 0.0, &x0, 0, 2000).unwrap();
+    let spec = spectrum(&sys, 0.0, &x0, 0, 2000, &Unwatched).unwrap();
     let l1 = spec.per_period[0];
     eprintln!(
         "chaos: lambda_1 = {l1:.4} +- {:.4} per period",

@@ -23,6 +23,7 @@ use saltus::analysis::classify::RunSpec;
 use saltus::analysis::simulate::Admissibility;
 use saltus::analysis::simulate::RunConfig;
 use saltus::engine::system::Hybrid;
+use saltus::engine::watch::{Cancel, Watch};
 use saltus::models::jumper_floor::model::{Params as Params2, State};
 use saltus::models::jumper_structure::JumperStructure;
 use std::sync::Arc;
@@ -36,6 +37,9 @@ use std::sync::Arc;
 /// prints it after `saltus: `.
 fn py_err(e: saltus::Error) -> PyErr {
     use saltus::Error as E;
+    if e == E::Cancelled {
+        return pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string());
+    }
     let bad_input = matches!(
         e,
         E::InvalidParameter { .. }
@@ -85,38 +89,50 @@ impl<T> OrPy<T> for saltus::Result<T> {
     }
 }
 
-/// Runs `work` off the GIL in a thread of its own, checking for signals every 100 ms
-/// meanwhile. On one (Ctrl-C in a notebook), the work stops at its next call of `tick` (after
-/// the cell, value or draw in progress) and the signal's exception (`KeyboardInterrupt`) is
-/// raised; nothing is returned. `tick` stops the work by unwinding with a private payload that
-/// no hook prints (`resume_unwind`), caught here; rayon carries it out of its workers.
+/// Runs `work` off the GIL in a thread of its own with a [`Watch`] that Ctrl-C stops, checking
+/// for signals every 100 ms meanwhile. On one (Ctrl-C in a notebook), the watch's [`Cancel`]
+/// flag is set: the library's analysis stops at its next check (within a forcing period, a
+/// Newton or continuation step, a cell, value or draw) and returns
+/// [`saltus::Error::Cancelled`], and the signal's exception (`KeyboardInterrupt`) is raised in
+/// its place; no partial result is returned.
+/// [`interruptible_raw`] with the library's error as its Python exception.
 fn interruptible<T: Send>(
     py: Python<'_>,
-    work: impl FnOnce(&(dyn Fn() + Sync)) -> saltus::Result<T> + Send,
+    work: impl FnOnce(&dyn Watch) -> saltus::Result<T> + Send,
 ) -> PyResult<T> {
+    interruptible_progress(py, None, work)?.py()
+}
+
+/// [`interruptible`] without turning the library's error into a Python one (for callers that
+/// look at it first).
+fn interruptible_raw<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&dyn Watch) -> saltus::Result<T> + Send,
+) -> PyResult<saltus::Result<T>> {
     interruptible_progress(py, None, work)
 }
 
 /// [`interruptible`], and with `progress = Some((callback, total))` a progress report: each
-/// `tick` of the work counts one unit done (a cell, value or draw), and `callback(done, total)`
-/// is called from the Python thread (never from a worker) when the count has moved, at most
-/// once per 100-ms wait (about 10 times a second), and once at the end with the final count.
-/// An exception of the callback stops the work as a signal does, and is raised.
+/// `tick` of the work's watch counts one unit done (a cell, value or draw), and
+/// `callback(done, total)` is called from the Python thread (never from a worker) when the
+/// count has moved, at most once per 100-ms wait (about 10 times a second), and once at the end
+/// with the final count. A signal (Ctrl-C) or an exception of the callback sets the library's
+/// cancel flag ([`saltus::engine::watch::Cancel`]): the analysis stops at its next check with
+/// `Error::Cancelled`, and the signal's exception (or the callback's) is raised.
 fn interruptible_progress<T: Send>(
     py: Python<'_>,
     progress: Option<(&Bound<'_, PyAny>, u64)>,
-    work: impl FnOnce(&(dyn Fn() + Sync)) -> saltus::Result<T> + Send,
-) -> PyResult<T> {
-    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    work: impl FnOnce(&dyn Watch) -> saltus::Result<T> + Send,
+) -> PyResult<saltus::Result<T>> {
+    use std::sync::atomic::{AtomicU64, Ordering};
     use std::sync::{Condvar, Mutex};
-    struct Cancelled;
-    let cancel = AtomicBool::new(false);
+    let cancel = Cancel::new();
     let count = AtomicU64::new(0);
-    let tick = || {
-        count.fetch_add(1, Ordering::Relaxed);
-        if cancel.load(Ordering::Relaxed) {
-            std::panic::resume_unwind(Box::new(Cancelled));
-        }
+    let watch = saltus::engine::watch::Progress {
+        cancel: &cancel,
+        tick: || {
+            count.fetch_add(1, Ordering::Relaxed);
+        },
     };
     let mut reported = None;
     let mut report = || -> PyResult<()> {
@@ -132,10 +148,16 @@ fn interruptible_progress<T: Send>(
     let done = (Mutex::new(false), Condvar::new());
     std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
-            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(&tick)));
-            *done.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
-            done.1.notify_all();
-            r
+            // Marks the work done even if it panics, so that the wait below ends.
+            struct Done<'a>(&'a (Mutex<bool>, Condvar));
+            impl Drop for Done<'_> {
+                fn drop(&mut self) {
+                    *self.0.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
+                    self.0.1.notify_all();
+                }
+            }
+            let _done = Done(&done);
+            work(&watch)
         });
         let mut signal = None;
         loop {
@@ -154,19 +176,19 @@ fn interruptible_progress<T: Send>(
                 && let Err(e) = py.check_signals().and_then(|()| report())
             {
                 signal = Some(e);
-                cancel.store(true, Ordering::Relaxed);
+                cancel.cancel();
             }
         }
-        let outcome = py
-            .detach(|| worker.join())
-            .expect("the worker catches its panics");
+        let outcome = py.detach(|| worker.join());
         match (signal, outcome) {
             (Some(e), _) => Err(e),
             (None, Ok(r)) => {
-                let r = r.py()?;
-                report()?;
+                if r.is_ok() {
+                    report()?;
+                }
                 Ok(r)
             }
+            // A bug in the library: its panic, as pyo3 reports any other.
             (None, Err(payload)) => std::panic::resume_unwind(payload),
         }
     })
@@ -854,9 +876,9 @@ fn newton_start_2d(
             let s = state_2d(guess)?;
             Ok(([s.z, s.zdot], None))
         }
-        None => py
-            .detach(|| saltus::models::jumper_floor::orbit::attractor_point(params, period))
-            .py(),
+        None => interruptible(py, |watch| {
+            saltus::models::jumper_floor::orbit::attractor_point(params, period, watch)
+        }),
     }
 }
 
@@ -1117,22 +1139,23 @@ fn simulate<'py>(
         Model::Floor(p) => {
             let x0 = state_2d(initial)?;
             let units = saltus::engineering::units::Units::new(person_hz, mass_kg, g).py()?;
-            let run = py
-                .detach(|| saltus::models::jumper_floor::run::simulate(p, x0, &config))
-                .py()?;
+            let run = interruptible(py, |watch| {
+                saltus::models::jumper_floor::run::simulate(p, x0, &config, watch)
+            })?;
             simulate_2d(py, &run, si.then_some(&units))
         }
         Model::Crowd(s) => {
             let x0 = state_n(&s, initial, "initial state")?;
             let run = match &s.scenario.modes {
-                None => py
-                    .detach(|| saltus::analysis::simulate::run(&s.model, 0.0, &x0, &config))
-                    .py()?,
+                None => interruptible(py, |watch| {
+                    saltus::analysis::simulate::run(&s.model, 0.0, &x0, &config, watch)
+                })?,
                 Some(_) => {
                     let mut sc = s.scenario.clone();
                     sc.initial = x0;
-                    py.detach(|| saltus::engineering::modes::simulate(&sc, &config))
-                        .py()?
+                    interruptible(py, |watch| {
+                        saltus::engineering::modes::simulate(&sc, &config, watch)
+                    })?
                 }
             };
             simulate_n(py, &run, &s.scenario, si)
@@ -1573,9 +1596,10 @@ fn sweep_fn<'py>(
                 tolerance,
             };
             config.validate_with(auto).py()?;
-            let s = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
-                saltus::models::jumper_floor::sweep::sweep_with(&config, auto, tick)
-            })?;
+            let s = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+                saltus::models::jumper_floor::sweep::sweep_with(&config, auto, watch)
+            })?
+            .py()?;
             let name = sp.name();
             let names: Vec<String> = vec!["z".into(), "zdot".into()];
             use saltus::models::jumper_floor::sweep::SweepPoint;
@@ -1663,9 +1687,10 @@ fn sweep_fn<'py>(
                 ..saltus::analysis::sweep::SweepConfig::new(&name, mapped.clone(), spec)
             };
             let swept =
-                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
-                    saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, tick)
-                })?;
+                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+                    saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, watch)
+                })?
+                .py()?;
             let names = s.model.state_names();
             let surfaces = s.model.surfaces();
             // The SI value of each model value: the asked values, in the order swept.
@@ -1876,21 +1901,21 @@ fn orbit<'py>(
         Model::Floor(p) => {
             let (x0, warning) = newton_start_2d(py, guess, p, period)?;
             let mut residuals = Vec::new();
-            let o = py
-                .detach(|| {
-                    saltus::models::jumper_floor::orbit::find_traced(
-                        p,
-                        period,
-                        x0,
-                        1e-12,
-                        max_iter,
-                        &mut residuals,
-                    )
-                })
-                .map_err(|e| match &warning {
-                    Some(w) => raise("SaltusError", format!("{e}; warning: {w}")),
-                    None => py_err(e),
-                })?;
+            let o = interruptible_raw(py, |watch| {
+                saltus::models::jumper_floor::orbit::find_traced(
+                    p,
+                    period,
+                    x0,
+                    1e-12,
+                    max_iter,
+                    &mut residuals,
+                    watch,
+                )
+            })?
+            .map_err(|e| match &warning {
+                Some(w) => raise("SaltusError", format!("{e}; warning: {w}")),
+                None => py_err(e),
+            })?;
             let seq = saltus::models::jumper_floor::orbit::sequence(p, o.x, period).py()?;
             let e = saltus::models::jumper_floor::orbit::extremes(p, o.x, period).py()?;
             let m = complex_pairs(&o.multipliers);
@@ -1920,11 +1945,9 @@ fn orbit<'py>(
                 Some(g) => state_n(&s, Some(g), "guess")?,
                 None => settled_point(py, &s)?,
             };
-            let o = py
-                .detach(|| {
-                    saltus::analysis::orbit::find(&s.model, 0.0, period, &x0, 1e-12, max_iter)
-                })
-                .py()?;
+            let o = interruptible(py, |watch| {
+                saltus::analysis::orbit::find(&s.model, 0.0, period, &x0, 1e-12, max_iter, watch)
+            })?;
             let (r, c) = (o.jacobian.nrows(), o.jacobian.ncols());
             let jac: Vec<f64> = (0..r)
                 .flat_map(|i| (0..c).map(move |j| (i, j)))
@@ -1955,9 +1978,11 @@ fn orbit<'py>(
 /// of Newton with a scenario (as the CLI's).
 fn settled_point(py: Python<'_>, s: &Loaded) -> PyResult<Vec<f64>> {
     let n = u32::try_from(s.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
-    py.detach(|| saltus::analysis::section::map_n(&s.model, 0.0, &s.scenario.initial, n, false))
-        .map(|m| m.x)
-        .py()
+    interruptible_raw(py, |watch| {
+        saltus::analysis::section::map_n(&s.model, 0.0, &s.scenario.initial, n, false, watch)
+    })?
+    .map(|m| m.x)
+    .py()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -2077,9 +2102,9 @@ fn continue_fn<'py>(
             cfg.validate().py()?;
             let start_params = param.apply(p, start).py()?;
             let (x0, warning) = newton_start_2d(py, guess, start_params, period)?;
-            let cont = py
-                .detach(|| saltus::models::jumper_floor::continuation::continue_orbit(&cfg, x0))
-                .py()?;
+            let cont = interruptible(py, |watch| {
+                saltus::models::jumper_floor::continuation::continue_orbit(&cfg, x0, watch)
+            })?;
             let cascade = cont.cascade();
             let bifs = |v: &[saltus::models::jumper_floor::continuation::Bifurcation]| {
                 v.iter()
@@ -2184,22 +2209,22 @@ fn continue_fn<'py>(
                 Some(g) => state_n(&s, Some(g), "guess")?,
                 None => {
                     let n = u32::try_from(s.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
-                    py.detach(|| {
+                    interruptible(py, |watch| {
                         saltus::analysis::section::map_n(
                             &start_model,
                             0.0,
                             &s.scenario.initial,
                             n,
                             false,
+                            watch,
                         )
-                    })
-                    .py()?
+                    })?
                     .x
                 }
             };
-            let cont = py
-                .detach(|| saltus::analysis::continuation::continue_orbit(&s.model, &cfg, &x0))
-                .py()?;
+            let cont = interruptible(py, |watch| {
+                saltus::analysis::continuation::continue_orbit(&s.model, &cfg, &x0, watch)
+            })?;
             let d = s.model.dim();
             let names = s.model.state_names();
             let bifs = |v: &[saltus::analysis::continuation::Bifurcation]| {
@@ -2356,9 +2381,9 @@ fn lyapunov<'py>(
                 ..RunConfig::default()
             };
             let x0 = state_2d(initial)?;
-            let e = py
-                .detach(|| saltus::models::jumper_floor::lyapunov::exponents(p, x0, &config))
-                .py()?;
+            let e = interruptible(py, |watch| {
+                saltus::models::jumper_floor::lyapunov::exponents(p, x0, &config, watch)
+            })?;
             let stderr = Some(e.lambda1_stderr_per_period).filter(|s| s.is_finite());
             items!(py;
                 "params" => pyize(py, &p)?,
@@ -2377,11 +2402,9 @@ fn lyapunov<'py>(
         }
         Model::Crowd(s) => {
             let x0 = state_n(&s, initial, "initial state")?;
-            let sp = py
-                .detach(|| {
-                    saltus::analysis::lyapunov::spectrum(&s.model, 0.0, &x0, transient, periods)
-                })
-                .py()?;
+            let sp = interruptible(py, |watch| {
+                saltus::analysis::lyapunov::spectrum(&s.model, 0.0, &x0, transient, periods, watch)
+            })?;
             use saltus::engine::system::Hybrid as _;
             let per_tau = s
                 .model
@@ -2536,9 +2559,10 @@ fn regime_map<'py>(
             })?;
             let total = (rows.len() * cfg.x.n) as u64;
             let cells =
-                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
-                    saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), tick)
-                })?;
+                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+                    saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), watch)
+                })?
+                .py()?;
             let text = saltus::models::jumper_floor::map::to_text(&cfg, &cells);
             use saltus::models::jumper_floor::map::Cell;
             let flat: Vec<&Cell> = cells.iter().flatten().collect();
@@ -2600,9 +2624,10 @@ fn regime_map<'py>(
             })?;
             let total = (rows.len() * cfg.x.n) as u64;
             let cells =
-                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
-                    saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), tick)
-                })?;
+                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+                    saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), watch)
+                })?
+                .py()?;
             // The header identifies the whole run: the model and every input of the scenario.
             let source = saltus::engineering::identity::scenario_source(&s.scenario);
             let text = saltus::analysis::map::to_text_with(&s.model, &cfg, &source, &cells);
@@ -2784,14 +2809,14 @@ impl BasinGrid {
     fn rows(&self, py: Python<'_>, rows: std::ops::Range<usize>) -> PyResult<String> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let v = interruptible(py, |tick| {
-                    saltus::models::jumper_floor::map::basin_signatures(cfg, rows, tick)
+                let v = interruptible(py, |watch| {
+                    saltus::models::jumper_floor::map::basin_signatures(cfg, rows, watch)
                 })?;
                 serde_json::to_string(&v).map_err(json_err)
             }
             BasinGrid::Crowd(s, cfg) => {
-                let v = interruptible(py, |tick| {
-                    saltus::analysis::map::basin_signatures(&s.model, cfg, rows, tick)
+                let v = interruptible(py, |watch| {
+                    saltus::analysis::map::basin_signatures(&s.model, cfg, rows, watch)
                 })?;
                 serde_json::to_string(&v).map_err(json_err)
             }
@@ -2830,15 +2855,17 @@ impl BasinGrid {
     ) -> PyResult<Bound<'py, PyDict>> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let b = interruptible_progress(py, progress, |tick| {
-                    saltus::models::jumper_floor::map::basins(cfg, tick)
-                })?;
+                let b = interruptible_progress(py, progress, |watch| {
+                    saltus::models::jumper_floor::map::basins(cfg, watch)
+                })?
+                .py()?;
                 floor_basins(py, &b)
             }
             BasinGrid::Crowd(s, cfg) => {
-                let b = interruptible_progress(py, progress, |tick| {
-                    saltus::analysis::map::basins(&s.model, cfg, tick)
-                })?;
+                let b = interruptible_progress(py, progress, |watch| {
+                    saltus::analysis::map::basins(&s.model, cfg, watch)
+                })?
+                .py()?;
                 crowd_basins(py, s, cfg, &b)
             }
         }
@@ -3157,16 +3184,16 @@ fn assess<'py>(
     let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
     if s.scenario.modes.is_some() {
         // Several modes: the series engine's assessment, with its report.
-        let a = py
-            .detach(|| saltus::engineering::modes::assess(&s.scenario, &o))
-            .py()?;
+        let a = interruptible(py, |watch| {
+            saltus::engineering::modes::assess(&s.scenario, &o, watch)
+        })?;
         let d = pyize(py, &a)?.cast_into::<PyDict>()?;
         d.set_item("report", a.report_markdown())?;
         return Ok(d);
     }
-    let a = py
-        .detach(|| saltus::engineering::assess::assess(&s.scenario, &o))
-        .py()?;
+    let a = interruptible(py, |watch| {
+        saltus::engineering::assess::assess(&s.scenario, &o, watch)
+    })?;
     assessment_dict(py, &a)
 }
 
@@ -3221,9 +3248,16 @@ fn assess_sweep<'py>(
     let s = scenario_of(scenario)?;
     let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
     let total = values.len() as u64;
-    let sw = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
-        saltus::engineering::assess::sweep(&s.scenario, param, &values, &o, tick)
-    })?;
+    let sw = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+        saltus::engineering::assess::sweep(&s.scenario, param, &values, &o, watch)
+    })?
+    .py()?;
+    // Each value's warnings beyond the scenario's (given on load), once each.
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for w in &sw.warnings {
+        let msg = std::ffi::CString::new(w.as_str()).map_err(|e| bad(e.to_string()))?;
+        PyErr::warn(py, &category, &msg, 1)?;
+    }
     let d = pyize(py, &sw)?.cast_into::<PyDict>()?;
     d.del_item("rows")?;
     let rows = &sw.rows;
@@ -3311,21 +3345,24 @@ fn _assess_vibration<'py>(
     let o = assess_options(duration_s, lead_s, sample_rate_hz, None)?;
     let total = texts.len() as u64;
     let v: Vec<saltus::engineering::assess::Vibration> =
-        interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |tick| {
+        interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
             texts
                 .par_iter()
                 .enumerate()
                 .map(|(i, t)| {
+                    watch.check()?;
                     let sc = saltus::engineering::scenario::Scenario::parse(
                         t,
                         &format!("draw {}", i + 1),
                     )?;
-                    let v = saltus::engineering::assess::assess(&sc, &o).map(|a| a.vibration);
-                    tick();
+                    let v =
+                        saltus::engineering::assess::assess(&sc, &o, watch).map(|a| a.vibration);
+                    watch.tick();
                     v
                 })
                 .collect()
-        })?;
+        })?
+        .py()?;
     let t = Tab::new(py);
     vibration_cols(&t, &v.iter().collect::<Vec<_>>())?;
     t.build()

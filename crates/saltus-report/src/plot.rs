@@ -5,6 +5,7 @@
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use saltus::engine::watch::Unwatched;
 use saltus::error::{Error, Result};
 use saltus::models::jumper_floor::model::Phase;
 use saltus::models::jumper_floor::run::Run;
@@ -713,8 +714,8 @@ where
                 let z = if k == 0 {
                     p.x[0]
                 } else {
-                    let Ok(img) =
-                        JumperFloor::new(params).and_then(|sys| map_n(&sys, 0.0, &p.x, k, false))
+                    let Ok(img) = JumperFloor::new(params)
+                        .and_then(|sys| map_n(&sys, 0.0, &p.x, k, false, &Unwatched))
                     else {
                         continue;
                     };

@@ -4,6 +4,7 @@
 use crate::plot;
 use saltus::analysis::simulate::Admissibility;
 use saltus::analysis::simulate::RunConfig;
+use saltus::engine::watch::Unwatched;
 use saltus::engineering::units::Units;
 use saltus::error::{Error, Result};
 use saltus::models::jumper_floor::bobbing::grazing_eta;
@@ -339,7 +340,7 @@ fn cascade(omega: f64) -> Cascade {
         reverse: false,
         children_to_first_doubling: true,
     };
-    let c = match continue_orbit(&cfg, start) {
+    let c = match continue_orbit(&cfg, start, &Unwatched) {
         Ok(c) => c,
         Err(e) => return failed(format!("the continuation failed: {e}")),
     };
@@ -416,6 +417,7 @@ fn census(eta: f64, points: usize, periods: u64) -> Result<Vec<Found>> {
                 params,
                 State::new(0.0, x[0], x[1])?,
                 &RunConfig::poincare_only(0, periods, Admissibility::default(), 1e-6),
+                &Unwatched,
             )?;
             let s = run.summary;
             // Labelled by the long run: a set that looked chaotic for the basin scan's 200
@@ -493,12 +495,14 @@ fn onset_scan(acc: f64, periods: u64) -> Result<Option<(f64, f64, f64, f64)>> {
         params[0],
         State::at_rest(0.0),
         &RunConfig::poincare_only(2000, 1, Admissibility::default(), 1e-6),
+        &Unwatched,
     )?;
     let start = settle.poincare[0];
     let runs = saltus::models::jumper_floor::lyapunov::exponents_at(
         &params,
         State::new(0.0, start.z, start.zdot)?,
         &RunConfig::poincare_only(periods / 10, periods, Admissibility::default(), 1e-6),
+        &Unwatched,
     )?;
     Ok(
         saltus::models::jumper_floor::lyapunov::first_positive(&runs).map(|e| {
@@ -778,6 +782,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 samples_per_period: 200,
                 ..RunConfig::default()
             },
+            &Unwatched,
         )?;
         // Statistics over 100 kept periods (a chaotic attractor needs many to show its range).
         let long = simulate(
@@ -789,6 +794,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 samples_per_period: 0,
                 ..RunConfig::default()
             },
+            &Unwatched,
         )?;
         let s = &long.summary;
         let found = scan_or_note(*eta, cfg, &mut late_notes);
@@ -963,6 +969,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                     samples_per_period: 0,
                     ..RunConfig::default()
                 },
+                &Unwatched,
             )?;
             sets.push((
                 format!("eta = {:.3}, from the {label}", p.value),
@@ -980,6 +987,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 samples_per_period: 0,
                 ..RunConfig::default()
             },
+            &Unwatched,
         )?;
         sets.push((
             format!("eta = {eta}, from rest"),
@@ -1083,7 +1091,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         saltus::analysis::crisis::CrisisConfig::standard()
     };
     let floor = saltus::models::jumper_floor::JumperFloor::new(Params::new(GAMMA, 0.9, 2.41)?)?;
-    let crisis = match saltus::analysis::crisis::locate_explosion(&floor, &crisis_cfg) {
+    let crisis = match saltus::analysis::crisis::locate_explosion(&floor, &crisis_cfg, &Unwatched) {
         Ok(c) => {
             let _ = writeln!(md, "{}", crisis_section(&c));
             Some(c)

@@ -58,6 +58,7 @@ fn plots_render_as_png_and_svg() {
             samples_per_period: 64,
             ..RunConfig::default()
         },
+        &saltus::engine::watch::Unwatched,
     )
     .unwrap();
     let s = sweep(&eta_sweep(1.5, 2.0, 11, Direction::Both), &|| {}).unwrap();

@@ -3,6 +3,7 @@
 //! per-period statistics.
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use saltus::analysis::simulate::RunConfig;
+use saltus::engine::watch::Unwatched;
 use saltus::models::jumper_floor::JumperFloor;
 use saltus::models::jumper_floor::model::{Params, State};
 use saltus::models::jumper_floor::run::simulate;
@@ -59,7 +60,13 @@ fn run_with_stats(c: &mut Criterion) {
             .unwrap();
         let start = State::new(warm.tau(), warm.x()[0], warm.x()[1]).unwrap();
         group.bench_with_input(BenchmarkId::from_parameter(name), &start, |b, &start| {
-            b.iter(|| black_box(simulate(params, start, &config).unwrap().summary))
+            b.iter(|| {
+                black_box(
+                    simulate(params, start, &config, &Unwatched)
+                        .unwrap()
+                        .summary,
+                )
+            })
         });
     }
     group.finish();

@@ -41,7 +41,8 @@
 //! use saltus::models::jumper_structure::{JumperStructure, demo_crowd};
 //! use saltus::engine::system::Hybrid;
 //! let sys = JumperStructure::new(demo_crowd(1, 1.5))?;       // one group jumping at Omega = 2/3
-//! let image = map_n(&sys, 0.0, &sys.rest_state(), 10, true)?; // P^10 and its exact Jacobian
+//! use saltus::engine::watch::Unwatched; // nothing stops it (a `Cancel` flag would)
+//! let image = map_n(&sys, 0.0, &sys.rest_state(), 10, true, &Unwatched)?; // P^10, exact DP^10
 //! let det = image.jacobian.unwrap().determinant();
 //! assert!((det.ln() - image.log_det).abs() < 1e-9);          // Liouville
 //! # Ok::<(), saltus::Error>(())
@@ -49,9 +50,10 @@
 //!
 //! ```
 //! use saltus::analysis::simulate::RunConfig;
+//! use saltus::engine::watch::Unwatched;
 //! use saltus::models::jumper_floor::{model::{Params, State}, run::simulate};
 //! let params = Params::new(0.1, 0.9, 1.0)?;
-//! let run = simulate(params, State::at_rest(0.0), &RunConfig::default())?;
+//! let run = simulate(params, State::at_rest(0.0), &RunConfig::default(), &Unwatched)?;
 //! assert_eq!(run.summary.period, 1); // period-1 jumping
 //! # Ok::<(), saltus::Error>(())
 //! ```

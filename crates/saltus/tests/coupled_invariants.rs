@@ -11,6 +11,7 @@ use saltus::engine::linear::LinearFlow;
 use saltus::engine::propagate::{HybridEvent, HybridObserver, HybridPropagator};
 use saltus::engine::system::Contact as _;
 use saltus::engine::system::{Hybrid, Mode, ModeFlow};
+use saltus::engine::watch::Unwatched;
 use saltus::models::jumper_structure::{CoupledParams, Group, JumperStructure};
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -514,7 +515,7 @@ fn liouville_case(name: &str, p: &CoupledParams) -> (f64, f64, f64) {
     // onto the attractor first
     let (x0, _) = run(&sys, 0.0, &sys.rest_state(), 30.0 * t);
     let tau0 = 0.0;
-    let img = map_n(&sys, tau0, &x0, 1, true).unwrap();
+    let img = map_n(&sys, tau0, &x0, 1, true, &Unwatched).unwrap();
     let j = img.jacobian.clone().unwrap();
     let det = j.determinant();
     let det_err = (det - img.log_det.exp()).abs() / img.log_det.exp();
@@ -541,8 +542,8 @@ fn liouville_case(name: &str, p: &CoupledParams) -> (f64, f64, f64) {
         let mut xm = x0.clone();
         xp[c] += h;
         xm[c] -= h;
-        let ip = map_n(&sys, tau0, &xp, 1, false).unwrap();
-        let im = map_n(&sys, tau0, &xm, 1, false).unwrap();
+        let ip = map_n(&sys, tau0, &xp, 1, false, &Unwatched).unwrap();
+        let im = map_n(&sys, tau0, &xm, 1, false, &Unwatched).unwrap();
         assert_eq!(
             ip.events, img.events,
             "{name}: same events under perturbation"

@@ -6,6 +6,7 @@
 
 use saltus::Error;
 use saltus::analysis::simulate::{RunConfig, run, run_series};
+use saltus::engine::watch::Unwatched;
 use saltus::engineering::scenario::Scenario;
 use std::sync::Arc;
 
@@ -93,7 +94,7 @@ fn identical_individuals_move_as_one_group() {
         ..RunConfig::default()
     };
     let g = Scenario::parse(&one_group(150), "g.toml").unwrap();
-    let b = run(&g.model().unwrap(), 0.0, &g.initial, &config).unwrap();
+    let b = run(&g.model().unwrap(), 0.0, &g.initial, &config, &Unwatched).unwrap();
     assert!(b.events.len() >= 80, "jumping: {} events", b.events.len());
     // Period-1 jumping, not chaos (where rounding grows and no two runs agree): the last
     // stroboscopic points repeat.
@@ -102,7 +103,7 @@ fn identical_individuals_move_as_one_group() {
     assert!(settled < 1e-6, "not settled: {settled:e}");
     // Four individuals on the one-mode engine.
     let c4 = Scenario::parse(&identical(150, 4), "c4.toml").unwrap();
-    let a4 = run(&c4.model().unwrap(), 0.0, &c4.initial, &config).unwrap();
+    let a4 = run(&c4.model().unwrap(), 0.0, &c4.initial, &config, &Unwatched).unwrap();
     // Twenty-four on the crowd engine (the one-mode engine refuses them).
     let c24 = Scenario::parse(&identical(150, 24), "c24.toml").unwrap();
     assert!(c24.modes.is_some());
@@ -115,6 +116,7 @@ fn identical_individuals_move_as_one_group() {
         &c24.initial,
         &config,
         &[vec![1.0]],
+        &Unwatched,
     )
     .unwrap();
     for (a, k) in [(&a4, 4usize), (&a24, 24)] {
@@ -202,7 +204,7 @@ samples_per_period = 0
     );
     let s = Scenario::parse(&text, "big.toml").unwrap();
     assert_eq!(s.input.groups.len(), 1024);
-    let r = saltus::engineering::modes::simulate(&s, &s.run.config()).unwrap();
+    let r = saltus::engineering::modes::simulate(&s, &s.run.config(), &Unwatched).unwrap();
     // Everyone jumps at 2 Hz for two periods: about 2 take-offs each.
     let take_offs = r
         .events
@@ -332,9 +334,9 @@ fn crowds_the_one_mode_engine_cannot_solve_are_solved() {
         samples_per_period: 0,
         ..s.run.config()
     };
-    let (a, notice) = s.simulate(&config).unwrap();
+    let (a, notice) = s.simulate(&config, &Unwatched).unwrap();
     assert!(notice.is_none());
-    let (b, _) = s.on_crowd_engine().simulate(&config).unwrap();
+    let (b, _) = s.on_crowd_engine().simulate(&config, &Unwatched).unwrap();
     assert!(s.on_crowd_engine().modes.is_some());
     assert_eq!(a.events.len(), b.events.len());
     assert!(a.events.len() >= 7 * 20, "{} events", a.events.len());
@@ -371,7 +373,7 @@ fn crowds_the_one_mode_engine_cannot_solve_are_solved() {
         samples_per_period: 0,
         ..s.run.config()
     };
-    let (r, notice) = s.simulate(&config).unwrap();
+    let (r, notice) = s.simulate(&config, &Unwatched).unwrap();
     assert!(r.events.len() >= 16 * 20, "{} events", r.events.len());
     assert!(r.poincare.iter().flatten().all(|x| x.is_finite()));
     eprintln!("sixteen undamped groups: {notice:?}");
@@ -382,8 +384,8 @@ fn crowds_the_one_mode_engine_cannot_solve_are_solved() {
         periods: 5,
         ..config
     };
-    let (r, _) = s.simulate(&first).unwrap();
-    let (c, _) = s.on_crowd_engine().simulate(&first).unwrap();
+    let (r, _) = s.simulate(&first, &Unwatched).unwrap();
+    let (c, _) = s.on_crowd_engine().simulate(&first, &Unwatched).unwrap();
     let w = r.poincare[..5]
         .iter()
         .zip(&c.poincare)

@@ -4,6 +4,7 @@
 use crate::support::{contact_by_expm, rel};
 use saltus::analysis::simulate::RunConfig;
 use saltus::engine::closed_form::{Coefficients, PhaseFlow, det};
+use saltus::engine::watch::Unwatched;
 use saltus::models::jumper_floor::model::{Params, Phase, State};
 use saltus::models::jumper_floor::run::simulate;
 
@@ -101,7 +102,7 @@ fn flight_is_exactly_ballistic() {
         samples_per_period: 256,
         ..RunConfig::default()
     };
-    let run = simulate(params, State::at_rest(0.0), &config).unwrap();
+    let run = simulate(params, State::at_rest(0.0), &config, &Unwatched).unwrap();
     let mut checked = 0;
     for pair in run.events.windows(2) {
         let (up, down) = (pair[0], pair[1]);

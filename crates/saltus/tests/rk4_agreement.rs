@@ -3,6 +3,7 @@
 use crate::support::rk4;
 use saltus::analysis::simulate::RunConfig;
 use saltus::engine::events::EventKind;
+use saltus::engine::watch::Unwatched;
 use saltus::models::jumper_floor::model::{Params, State};
 use saltus::models::jumper_floor::run::simulate;
 
@@ -19,7 +20,7 @@ fn exact_flow_agrees_with_fine_rk4_over_20_periods() {
             samples_per_period: 0,
             ..RunConfig::default()
         };
-        let run = simulate(params, State::at_rest(0.0), &config).unwrap();
+        let run = simulate(params, State::at_rest(0.0), &config, &Unwatched).unwrap();
         let model = rk4::Model {
             gamma: 0.1,
             omega: 0.9,

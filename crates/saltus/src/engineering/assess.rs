@@ -37,6 +37,7 @@ use crate::analysis::lyapunov::spectrum;
 use crate::analysis::section::periodicity;
 use crate::analysis::simulate::{HybridPeriodStats, HybridRun, WINDOW_WITHOUT_PERIOD};
 use crate::engine::system::{Hybrid, Mode};
+use crate::engine::watch::Watch;
 use crate::engineering::jumping::{Dlfs, dlfs, drop_out};
 use crate::engineering::scenario::Scenario;
 use crate::engineering::vibration::{self, MIN_SAMPLE_RATE_HZ, Weighting};
@@ -854,8 +855,12 @@ fn advance(sys: &JumperStructure, tau0: f64, x0: &[f64], tau1: f64) -> Result<Ve
 ///
 /// A scenario of several modes is assessed by [`crate::engineering::modes::assess`]; here it is
 /// refused in one line ([`Scenario::model`]).
-pub fn assess(sc: &Scenario, opts: &AssessOptions) -> Result<Assessment> {
-    assess_model(sc, &sc.model()?, opts, true)
+///
+/// `watch` is checked before every forcing period of the propagations (the run, the Lyapunov
+/// exponent's, the rigid twins') and between the stages (modes, run, vibration, groups,
+/// regime): [`Error::Cancelled`] once it asks to stop.
+pub fn assess(sc: &Scenario, opts: &AssessOptions, watch: &dyn Watch) -> Result<Assessment> {
+    assess_model(sc, &sc.model()?, opts, true, watch)
 }
 
 /// [`assess`] of `sc` with its model replaced by `sys` (same groups), with or without the time
@@ -865,8 +870,10 @@ pub fn assess_model(
     sys: &JumperStructure,
     opts: &AssessOptions,
     histories: bool,
+    watch: &dyn Watch,
 ) -> Result<Assessment> {
     opts.validate()?;
+    watch.check()?;
     let p = sys.params();
     let kk = p.groups.len();
     let si = &sc.si;
@@ -882,7 +889,8 @@ pub fn assess_model(
         samples_per_period: 0,
         ..sc.run.config()
     };
-    let (r, sampler, log) = propagate(sc, sys, &plan, &config, win.tau_a, histories)?;
+    let (r, sampler, log) = propagate(sc, sys, &plan, &config, win.tau_a, histories, watch)?;
+    watch.check()?;
     let x_start = if plan.lead > 0 {
         r.poincare[plan.lead as usize - 1].to_vec()
     } else if plan.transient > 0 {
@@ -899,6 +907,7 @@ pub fn assess_model(
     }
     let w_static = Scenario::static_equilibrium(p)[2 * kk];
     let (vib, wb) = structure_vibration(&acc, &sampler.w, w_static, &win, si, opts)?;
+    watch.check()?;
 
     let periodic = sys.period().is_some();
     // The periodicity of the window.
@@ -920,12 +929,23 @@ pub fn assess_model(
         })?,
         kept: &r.periods[plan.lead as usize..],
         admissibility: config.admissibility,
+        watch,
     };
     let mut groups = Vec::with_capacity(kk);
     for k in 0..kk {
+        watch.check()?;
         groups.push(group_report(sc, sys, k, &log, &facts, opts)?);
     }
-    let regime = regime_report(sys, &r, win.tau_start, &x_start, plan.periods, period)?;
+    watch.check()?;
+    let regime = regime_report(
+        sys,
+        &r,
+        win.tau_start,
+        &x_start,
+        plan.periods,
+        period,
+        watch,
+    )?;
 
     let admissible = groups.iter().all(|g| g.admissible);
     // The force limit bounds the largest compression, `-f_min`, body weights.
@@ -1000,6 +1020,7 @@ fn propagate<'a>(
     config: &crate::analysis::simulate::RunConfig,
     tau_a: f64,
     histories: bool,
+    watch: &dyn Watch,
 ) -> Result<(
     HybridRun,
     Sampler<'a>,
@@ -1025,6 +1046,7 @@ fn propagate<'a>(
         &sc.initial,
         config,
         &mut (&mut sampler, &mut log),
+        watch,
     )?;
     Ok((r, sampler, log))
 }
@@ -1084,6 +1106,8 @@ struct WindowFacts<'a> {
     kept: &'a [HybridPeriodStats],
     /// The `[run]` limits of admissibility.
     admissibility: crate::analysis::simulate::Admissibility,
+    /// The caller's watch, checked by the rigid twins' propagations.
+    watch: &'a dyn Watch,
 }
 
 /// Group `k`'s jump over the window: the DLFs on the structure (of one period of the orbit, the
@@ -1110,7 +1134,15 @@ fn group_report(
     } else {
         log.dlfs(sys, k, win.tau_start, facts.periods, opts.harmonics)?
     };
-    let rigid = rigid_dlfs(sc, sys, k, win.tau_start, facts.periods, opts.harmonics)?;
+    let rigid = rigid_dlfs(
+        sc,
+        sys,
+        k,
+        win.tau_start,
+        facts.periods,
+        opts.harmonics,
+        facts.watch,
+    )?;
     let f_min = facts
         .kept
         .iter()
@@ -1157,6 +1189,7 @@ fn rigid_dlfs(
     tau_start: f64,
     periods: u32,
     harmonics: u32,
+    watch: &dyn Watch,
 ) -> Result<Dlfs> {
     let twin = rigid_twin(sys, k)?;
     let mut rest = twin.rest_state();
@@ -1165,7 +1198,8 @@ fn rigid_dlfs(
     let x_rigid = advance(&twin, 0.0, &rest, tau_start)?;
     let rigid_period = match twin.period() {
         Some(_) => {
-            let pts = crate::analysis::section::points(&twin, tau_start, &x_rigid, 16)?;
+            watch.check()?;
+            let pts = crate::analysis::section::points(&twin, tau_start, &x_rigid, 16, watch)?;
             periodicity(&pts, sc.run.tolerance)
         }
         None => 0,
@@ -1194,9 +1228,10 @@ fn regime_report(
     x_start: &[f64],
     periods: u64,
     period: usize,
+    watch: &dyn Watch,
 ) -> Result<RegimeReport> {
     let (lambda1, stderr) = if sys.period().is_some() {
-        let s = spectrum(sys, tau_start, x_start, 0, periods)?;
+        let s = spectrum(sys, tau_start, x_start, 0, periods, watch)?;
         (s.per_period[0], s.lambda1_stderr)
     } else {
         (f64::NAN, f64::NAN)
@@ -1317,6 +1352,10 @@ pub struct SweepRow {
     pub admissible: bool,
     /// Pass/fail of each limit, in the order of the options' limits.
     pub pass: Vec<bool>,
+    /// The warnings of this value beyond the base scenario's ([`Scenario::warnings`], given
+    /// when it is loaded): the value outside the typical range of its input
+    /// ([`value_warnings`]) and the assessment's own there (a sample rate raised).
+    pub warnings: Vec<String>,
 }
 
 /// An assessment sweep.
@@ -1332,17 +1371,90 @@ pub struct Sweep {
     /// of the rate meets the occupied structure's mode (`f_occupied / n`, Hz, `n = 1..=4`), the
     /// centre of the danger band of the beat.
     pub resonances: Vec<(u32, f64)>,
+    /// Each distinct warning of the rows, once, with the values where it holds:
+    /// `at jump_hz = 12.6: ...` (in the order of the values).
+    pub warnings: Vec<String>,
+}
+
+/// The warnings of scenario `sc` with parameter `name` (SI `jump_hz`, `rate_hz`,
+/// `structure_hz`, `structure_damping`, or a model parameter with an SI counterpart,
+/// [`Scenario::si_parameter`]: `omega`, `beta`, `zeta`, `groups[k].r`, `groups[k].gamma`) at
+/// `value` that its base values do not give: the typical ranges
+/// ([`crate::engineering::typical::warnings`]) of the SI input with the value in place. A jumping rate
+/// scales every group's rate, as `omega = f / f_1` does.
+pub fn value_warnings(sc: &Scenario, name: &str, value: f64) -> Vec<String> {
+    let (si_name, v) = match name {
+        "jump_hz" | "rate_hz" | "structure_hz" | "structure_damping" => (name.to_string(), value),
+        _ => match sc.si_parameter(name, value) {
+            Some(p) => p,
+            None => return Vec::new(),
+        },
+    };
+    let mut input = sc.input.clone();
+    match si_name.as_str() {
+        "jump_hz" | "rate_hz" => {
+            let scale = v / input.rate_hz;
+            input.rate_hz = v;
+            for g in &mut input.groups {
+                g.rate_hz *= scale;
+            }
+        }
+        "structure_hz" => input.structure_hz = v,
+        "structure_damping" => input.structure_damping = v,
+        other => {
+            // `groups[k].field`, or the field alone for a scenario of one group.
+            let (k, field) = match other.strip_prefix("groups[").and_then(|r| {
+                let (k, f) = r.split_once("].")?;
+                Some((k.parse::<usize>().ok()?.checked_sub(1)?, f))
+            }) {
+                Some(kf) => kf,
+                None => (0, other),
+            };
+            let Some(g) = input.groups.get_mut(k) else {
+                return Vec::new();
+            };
+            match field {
+                "natural_hz" => g.natural_hz = v,
+                "damping_ratio" => g.damping_ratio = v,
+                _ => return Vec::new(),
+            }
+        }
+    }
+    let base = sc.warnings();
+    crate::engineering::typical::warnings(&input)
+        .into_iter()
+        .filter(|w| !base.contains(w))
+        .collect()
+}
+
+/// Each distinct warning of `rows`, once, with the values of `name` where it holds.
+fn sweep_warnings(name: &str, rows: &[SweepRow]) -> Vec<String> {
+    let mut distinct: Vec<(&str, Vec<String>)> = Vec::new();
+    for r in rows {
+        for w in &r.warnings {
+            match distinct.iter_mut().find(|(d, _)| *d == w.as_str()) {
+                Some((_, values)) => values.push(r.value.to_string()),
+                None => distinct.push((w, vec![r.value.to_string()])),
+            }
+        }
+    }
+    distinct
+        .into_iter()
+        .map(|(w, values)| format!("at {name} = {}: {w}", values.join(", ")))
+        .collect()
 }
 
 /// Assesses `sc` at each of `values` of parameter `name` (SI `jump_hz`, `structure_hz`, ... or
-/// any model parameter, [`Scenario::model_parameter`]), in parallel; `progress` is called once
-/// per finished value (from any thread).
+/// any model parameter, [`Scenario::model_parameter`]), in parallel; `watch` ticks once per
+/// finished value (from any thread) and is checked as [`assess`] checks it: once it asks to
+/// stop, the values not finished stop at their next check and the sweep returns
+/// [`Error::Cancelled`].
 pub fn sweep(
     sc: &Scenario,
     name: &str,
     values: &[f64],
     opts: &AssessOptions,
-    progress: &(dyn Fn() + Sync),
+    watch: &dyn Watch,
 ) -> Result<Sweep> {
     opts.validate()?;
     if values.is_empty() {
@@ -1372,9 +1484,17 @@ pub fn sweep(
         .par_iter()
         .zip(values.par_iter())
         .map(|((model_name, x), &v)| {
+            watch.check()?;
             let sys = base.with(model_name, *x)?;
-            let a = assess_model(sc, &sys, opts, false)?;
-            progress();
+            let a = assess_model(sc, &sys, opts, false, watch)?;
+            watch.tick();
+            let base = sc.warnings();
+            let mut warnings = value_warnings(sc, name, v);
+            for w in a.warnings {
+                if !base.contains(&w) && !warnings.contains(&w) {
+                    warnings.push(w);
+                }
+            }
             Ok(SweepRow {
                 value: v,
                 parameter: model_name.clone(),
@@ -1391,6 +1511,7 @@ pub fn sweep(
                 regime: a.regime,
                 admissible: a.admissible,
                 pass: a.checks.iter().map(|c| c.pass).collect(),
+                warnings,
             })
         })
         .collect::<Result<Vec<_>>>()?;
@@ -1406,6 +1527,7 @@ pub fn sweep(
     Ok(Sweep {
         parameter: name.to_string(),
         limits: opts.limits.clone(),
+        warnings: sweep_warnings(name, &rows),
         rows,
         resonances,
     })
@@ -1821,6 +1943,9 @@ impl Sweep {
         use std::fmt::Write as _;
         let mut o = String::new();
         let _ = writeln!(o, "# Assessment sweep over `{}`\n", self.parameter);
+        for w in &self.warnings {
+            let _ = writeln!(o, "> **Warning:** {w}.\n");
+        }
         let worst = self
             .rows
             .iter()

@@ -61,6 +61,7 @@ use crate::engine::linear::LinearFlow;
 use crate::engine::propagate::{HybridEvent, HybridObserver, HybridPropagator};
 use crate::engine::system::Contact;
 use crate::engine::system::{Hybrid, ModeFlow};
+use crate::engine::watch::Unwatched;
 use crate::error::{Error, Result};
 use crate::models::jumper_structure::{CoupledParams, Group, Harmonic, JumperStructure, Structure};
 use num_complex::Complex64;
@@ -718,11 +719,11 @@ fn steady(
 ) -> Result<Option<Steady>> {
     let sys = rigid_floor(person, omega, amplitude)?;
     let x = if transient > 0 {
-        map_n(&sys, 0.0, start, transient, false)?.x
+        map_n(&sys, 0.0, start, transient, false, &Unwatched)?.x
     } else {
         start.to_vec()
     };
-    let Ok(orbit) = find(&sys, 0.0, 1, &x, 1e-12, 40) else {
+    let Ok(orbit) = find(&sys, 0.0, 1, &x, 1e-12, 40, &Unwatched) else {
         return Ok(None);
     };
     if orbit.period != 1 || !orbit.stable() {

@@ -1281,17 +1281,23 @@ impl Scenario {
     /// and at most 16 groups, else the crowd engine ([`crate::engineering::modes::simulate`]);
     /// where the one-mode engine cannot decompose a contact set ([`Error::UnsolvableMode`]:
     /// repeated or defective structure, such as undamped legs), the crowd engine runs it from the
-    /// start, and the second value says so (a warning for the user).
+    /// start, and the second value says so (a warning for the user). `watch` stops the run
+    /// ([`crate::engine::watch`]).
     pub fn simulate(
         &self,
         config: &crate::analysis::simulate::RunConfig,
+        watch: &dyn crate::engine::watch::Watch,
     ) -> Result<(crate::analysis::simulate::HybridRun, Option<String>)> {
         if self.modes.is_some() {
-            return Ok((crate::engineering::modes::simulate(self, config)?, None));
+            return Ok((
+                crate::engineering::modes::simulate(self, config, watch)?,
+                None,
+            ));
         }
-        match crate::analysis::simulate::run(&self.model()?, 0.0, &self.initial, config) {
+        match crate::analysis::simulate::run(&self.model()?, 0.0, &self.initial, config, watch) {
             Err(Error::UnsolvableMode { reason, .. }) => {
-                let r = crate::engineering::modes::simulate(&self.on_crowd_engine(), config)?;
+                let r =
+                    crate::engineering::modes::simulate(&self.on_crowd_engine(), config, watch)?;
                 Ok((
                     r,
                     Some(format!(

@@ -7,6 +7,7 @@
 use crate::analysis::orbit as generic;
 use crate::engine::closed_form::Mat2;
 use crate::engine::system::{Contact, Extremes};
+use crate::engine::watch::Watch;
 use crate::error::{Error, Result, check};
 use crate::models::jumper_floor::JumperFloor;
 use crate::models::jumper_floor::model::Params;
@@ -89,12 +90,20 @@ pub fn eigenvalues(m: &Mat2) -> [[f64; 2]; 2] {
 /// `|P^n(x) - x| <= tol` in at most `max_iter` iterations, or to the rounding floor of `P^n`
 /// where that lies above `tol`. Fails with [`Error::SingularNewton`] where `DP^n - I` is
 /// singular or the step is not finite, and [`Error::NoConvergence`] where the iterations run
-/// out.
-pub fn find(params: Params, n: u32, guess: [f64; 2], tol: f64, max_iter: u32) -> Result<Orbit> {
-    find_traced(params, n, guess, tol, max_iter, &mut Vec::new())
+/// out; with [`Error::Cancelled`] once `watch` asks to stop (checked every period of `P^n`).
+pub fn find(
+    params: Params,
+    n: u32,
+    guess: [f64; 2],
+    tol: f64,
+    max_iter: u32,
+    watch: &dyn Watch,
+) -> Result<Orbit> {
+    find_traced(params, n, guess, tol, max_iter, &mut Vec::new(), watch)
 }
 
 /// [`find`], recording the residual `|P^n(x) - x|` of every iterate in `trace`.
+#[allow(clippy::too_many_arguments)]
 pub fn find_traced(
     params: Params,
     n: u32,
@@ -102,6 +111,7 @@ pub fn find_traced(
     tol: f64,
     max_iter: u32,
     trace: &mut Vec<f64>,
+    watch: &dyn Watch,
 ) -> Result<Orbit> {
     let params = params.validated()?;
     if n == 0 {
@@ -110,7 +120,7 @@ pub fn find_traced(
     check_newton(tol, max_iter)?;
     check_point(["guess z", "guess zdot"], guess)?;
     let sys = JumperFloor::new(params)?;
-    let o = generic::find_traced(&sys, 0.0, n, &guess, tol, max_iter, trace)?;
+    let o = generic::find_traced(&sys, 0.0, n, &guess, tol, max_iter, trace, watch)?;
     Ok(Orbit::of_generic(params, &o))
 }
 
@@ -133,13 +143,17 @@ pub fn minimal_period(params: Params, x: [f64; 2], n: u32) -> Result<u32> {
 /// ([`generic::attractor_points`]), and a warning when that attractor is not periodic with a
 /// period dividing `n` (its periodicity from the next `max(n, 64) + 1` points, as a run's:
 /// [`periodicity`] to 1e-6), where Newton starts from a point that is not on a period-`n` orbit.
-/// `n` must be at least 1.
-pub fn attractor_point(params: Params, n: u32) -> Result<([f64; 2], Option<String>)> {
+/// `n` must be at least 1. `watch` is checked before every period.
+pub fn attractor_point(
+    params: Params,
+    n: u32,
+    watch: &dyn Watch,
+) -> Result<([f64; 2], Option<String>)> {
     if n == 0 {
         return Err(Error::Zero { what: "period" });
     }
     let sys = JumperFloor::new(params)?;
-    let points = generic::attractor_points(&sys, 0.0, n)?;
+    let points = generic::attractor_points(&sys, 0.0, n, watch)?;
     let x = [points[n as usize - 1][0], points[n as usize - 1][1]];
     let section: Vec<PoincarePoint> = points
         .iter()
