@@ -3261,6 +3261,12 @@ fn assess_sweep<'py>(
     let d = pyize(py, &sw)?.cast_into::<PyDict>()?;
     d.del_item("rows")?;
     let rows = &sw.rows;
+    // Each value's own warnings (a list per row, in the order of the values): text per row
+    // does not fit a column of the table.
+    d.set_item(
+        "row_warnings",
+        rows.iter().map(|r| r.warnings.clone()).collect::<Vec<_>>(),
+    )?;
     let t = Tab::new(py);
     let asked = column_name(param);
     let col = |f: fn(&saltus::engineering::assess::SweepRow) -> f64| {

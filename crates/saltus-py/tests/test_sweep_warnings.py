@@ -1,5 +1,6 @@
 """``assess_sweep`` dropped each value's warnings (issue #23, the unit slip): a swept value
-outside the typical range now gives a Python warning naming it, and the rows carry it."""
+outside the typical range now gives a Python warning naming it, and ``row_warnings`` carries
+it per value."""
 
 from __future__ import annotations
 
@@ -20,6 +21,6 @@ def test_assess_sweep_warns_about_each_value_outside_the_typical_range():
     assert len(texts) == 1, texts
     assert texts[0].startswith("at jump_hz = 12.6: rate_hz = 12.6 Hz is outside"), texts
     assert "2.005 Hz" in texts[0]
-    assert s["rows"][0]["warnings"] == []
-    assert s["rows"][1]["warnings"][0].startswith("rate_hz = 12.6 Hz")
+    assert s["row_warnings"][0] == []
+    assert s["row_warnings"][1][0].startswith("rate_hz = 12.6 Hz")
     assert s["warnings"] == texts

@@ -319,7 +319,7 @@ def assess_sweep(
     """The assessment at each value of ``param`` (``jump_hz``, ``structure_hz``...), in
     parallel: ``sweep.json`` of ``saltus assess --sweep`` with its rows as the table
     ``points``. Each value outside the typical range of its input gives a ``UserWarning``
-    (once per distinct warning, naming the value), also in the rows' ``warnings`` and the
+    (once per distinct warning, naming the value), also in ``row_warnings`` (one list per value) and the
     sweep's ``warnings``."""
 
 def version() -> str: ...
