@@ -75,28 +75,26 @@ fn the_scenario_is_the_oracle_case() {
     }
 }
 
-#[test]
-fn two_modes_agree_with_the_oracle_over_50_periods() {
-    let sc = scenario();
+/// saltus's run of `sc` (its `[run]` settings) against the oracle's: the kept stroboscopic
+/// points within 1e-9 relative and the same event sequence (the same people switching the same
+/// way in the same order, at times within 1e-9). Returns saltus's run.
+fn agrees_with_the_oracle(sc: &Scenario, what: &str) -> saltus::analysis::simulate::HybridRun {
     let config = sc.run.config();
-    let r = saltus::engineering::modes::simulate(&sc, &config, &Unwatched).unwrap();
-    let model = oracle_model(&sc);
+    let r = saltus::engineering::modes::simulate(sc, &config, &Unwatched).unwrap();
+    let model = oracle_model(sc);
     let period = sc.common_period().unwrap();
     let total = (config.transient + config.periods) as usize;
     let o = stroboscopic(&model, &sc.initial, 0.0, period, total, TIGHT).unwrap();
-    // The last 50 stroboscopic points.
     let kept = &o.points[config.transient as usize..];
-    assert_eq!(r.poincare.len(), 50);
+    assert_eq!(r.poincare.len(), config.periods as usize);
     let mut worst = 0.0f64;
     for (a, b) in r.poincare.iter().zip(kept) {
         for (x, y) in a.iter().zip(b) {
             worst = worst.max((x - y).abs() / y.abs().max(1.0));
         }
     }
-    eprintln!("two modes: worst stroboscopic difference {worst:.3e}");
+    eprintln!("{what}: worst stroboscopic difference {worst:.3e}");
     assert!(worst < 1e-9, "stroboscopic points differ by {worst:e}");
-    // Identical event sequences over the kept periods: the same people switching the same way
-    // in the same order, at times within 1e-9.
     let t0 = config.transient as f64 * period;
     let oracle_events: Vec<&(f64, usize, bool)> = o.events.iter().filter(|e| e.0 > t0).collect();
     assert_eq!(r.events.len(), oracle_events.len());
@@ -107,10 +105,18 @@ fn two_modes_agree_with_the_oracle_over_50_periods() {
         worst_t = worst_t.max((a.tau - b.0).abs());
     }
     eprintln!(
-        "two modes: {} events, worst time difference {worst_t:.3e}",
+        "{what}: {} events, worst time difference {worst_t:.3e}",
         r.events.len()
     );
     assert!(worst_t < 1e-9);
+    r
+}
+
+#[test]
+fn two_modes_agree_with_the_oracle_over_50_periods() {
+    let sc = scenario();
+    assert_eq!(sc.run.config().periods, 50);
+    let r = agrees_with_the_oracle(&sc, "two modes");
     // Non-chaotic and jumping: each group takes off once a period.
     assert_eq!(r.summary.regime, "P1");
     assert!(
@@ -191,40 +197,10 @@ samples_per_period = 0
         sc.modes.is_some(),
         "more than 16 individuals: the crowd engine"
     );
-    let config = sc.run.config();
-    let r = saltus::engineering::modes::simulate(&sc, &config, &saltus::engine::watch::Unwatched)
-        .unwrap();
-    let model = oracle_model(&sc);
-    let period = sc.common_period().unwrap();
-    let total = (config.transient + config.periods) as usize;
-    let o = stroboscopic(&model, &sc.initial, 0.0, period, total, TIGHT).unwrap();
-    let kept = &o.points[config.transient as usize..];
-    assert_eq!(r.poincare.len(), 30);
-    let mut worst = 0.0f64;
-    for (a, b) in r.poincare.iter().zip(kept) {
-        for (x, y) in a.iter().zip(b) {
-            worst = worst.max((x - y).abs() / y.abs().max(1.0));
-        }
-    }
-    eprintln!("crowd of 20: worst stroboscopic difference {worst:.3e}");
-    assert!(worst < 1e-9, "stroboscopic points differ by {worst:e}");
-    let t0 = config.transient as f64 * period;
-    let oracle_events: Vec<&(f64, usize, bool)> = o.events.iter().filter(|e| e.0 > t0).collect();
-    assert_eq!(r.events.len(), oracle_events.len());
+    let r = agrees_with_the_oracle(&sc, "crowd of 20");
     assert!(
         r.events.len() >= 20 * 30,
         "everyone jumps: {} events",
         r.events.len()
     );
-    let mut worst_t = 0.0f64;
-    for (a, b) in r.events.iter().zip(&oracle_events) {
-        assert_eq!(a.group, b.1);
-        assert_eq!(a.kind == saltus::engine::events::EventKind::TakeOff, b.2);
-        worst_t = worst_t.max((a.tau - b.0).abs());
-    }
-    eprintln!(
-        "crowd of 20: {} events, worst time difference {worst_t:.3e}",
-        r.events.len()
-    );
-    assert!(worst_t < 1e-9);
 }
