@@ -184,16 +184,6 @@ impl Dist {
             }
         }
     }
-
-    /// The mean of the distribution before truncation (the fixed value, the normal's mean, the
-    /// uniform's midpoint): what a report prints beside the spread.
-    pub fn centre(&self) -> f64 {
-        match *self {
-            Dist::Fixed(x) => x,
-            Dist::Normal { mean, .. } => mean,
-            Dist::Uniform { low, high } => 0.5 * (low + high),
-        }
-    }
 }
 
 /// Parses a distribution from a scenario value: a number, `{ mean, sd, low?, high? }` or
@@ -322,10 +312,16 @@ pub fn range_of(key: &str) -> Range {
         .map_or(Range::ANY, |(_, r)| *r)
 }
 
+/// The number of active individuals of `individuals` with the share `active_share`:
+/// `round(active_share N)`.
+pub fn active_count(active_share: f64, individuals: u64) -> u64 {
+    (active_share * individuals as f64).round() as u64
+}
+
 impl CrowdSpec {
-    /// The number of active individuals: `round(active_share N)`.
+    /// The number of active individuals ([`active_count`]).
     pub fn active(&self) -> u64 {
-        (self.active_share * self.individuals as f64).round() as u64
+        active_count(self.active_share, self.individuals)
     }
 }
 

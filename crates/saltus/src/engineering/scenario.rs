@@ -1928,7 +1928,7 @@ fn group_shape(ctx: &Ctx<'_>, k: usize, gr: &FileGroup, layout: &Layout) -> Resu
 /// error, on the crowd's key that gave it.
 fn expand_crowd(ctx: &Ctx<'_>, c: usize, cr: &FileCrowd) -> Result<Vec<FileGroup>> {
     use crate::engineering::crowd::{
-        CrowdSpec, Dist, MAX_INDIVIDUALS, expand, parse_dist, range_of,
+        CrowdSpec, Dist, MAX_INDIVIDUALS, active_count, expand, parse_dist, range_of,
     };
     let key = |f: &str| format!("crowd[{}].{f}", c + 1);
     let people_span = cr.people.span();
@@ -1986,7 +1986,7 @@ fn expand_crowd(ctx: &Ctx<'_>, c: usize, cr: &FileCrowd) -> Result<Vec<FileGroup
             .map_err(|e| ctx.bad(&key(name), v.get_ref(), &v.span(), &e))?;
         Ok((d, v.span()))
     };
-    let active = (active_share * individuals as f64).round() as u64;
+    let active = active_count(active_share, individuals);
     // The active people's keys are needed only where someone is active.
     let if_passive = |x: f64| (active == 0).then_some(x);
     let (mass_kg, mass_span) = dist("mass_kg", cr.mass_kg.as_ref(), Some(80.0))?;
@@ -2830,15 +2830,7 @@ fn initial_state(
             }
         }
     }
-    if let Some((j, v)) = x
-        .iter()
-        .enumerate()
-        .find(|(_, v)| !v.is_finite() || v.abs() > 1e12)
-    {
-        return Err(ctx.error(format!(
-            "initial: state component {j} = {v:e} (in units of y_s) is out of range"
-        )));
-    }
+    check_state_range(ctx, &x)?;
     Ok(x)
 }
 
@@ -2898,6 +2890,13 @@ fn initial_state_modes(
         x.push(0.0);
     }
     modal_initial(ctx, ini, &mut x[2 * kk..], m, si)?;
+    check_state_range(ctx, &x)?;
+    Ok(x)
+}
+
+/// An initial state's components finite and within `1e12` (in units of `y_s`): one check for
+/// the one-mode and the several-mode `[initial]`.
+fn check_state_range(ctx: &Ctx<'_>, x: &[f64]) -> Result<()> {
     if let Some((j, v)) = x
         .iter()
         .enumerate()
@@ -2907,7 +2906,7 @@ fn initial_state_modes(
             "initial: state component {j} = {v:e} (in units of y_s) is out of range"
         )));
     }
-    Ok(x)
+    Ok(())
 }
 
 /// `initial.modal_displacement_m` and `initial.modal_velocity_m_s` (one value per mode, m and
