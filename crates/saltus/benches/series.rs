@@ -249,6 +249,10 @@ fn measured_periods_linear(
 /// after as many periods uncounted) and nothing else, for an instruction count
 /// under callgrind (a figure a loaded machine does not disturb).
 fn count(spec: &str) {
+    // SERIES_WIDE=0: the baseline passes only (saltus::series::set_wide), for the comparison.
+    if std::env::var("SERIES_WIDE").as_deref() == Ok("0") {
+        saltus::series::set_wide(false);
+    }
     let f: Vec<&str> = spec.split(',').collect();
     let kk: usize = f[0].parse().unwrap();
     let m: usize = f[1].parse().unwrap();
@@ -288,7 +292,16 @@ fn count(spec: &str) {
             propagate(&mut flow, transient as f64 * t, None, &mut Run::default()).unwrap();
             (flow, transient)
         };
+        let s0 = flow.stats();
         let events = measured_periods(&mut flow, n0, periods);
+        let s1 = flow.stats();
+        eprintln!(
+            "expansions {} orders {} probes {} searches {}",
+            s1.expansions - s0.expansions,
+            s1.orders - s0.orders,
+            s1.probes - s0.probes,
+            s1.searches - s0.searches
+        );
         println!("series K {kk} M {m}: {events} events in {periods} periods after {n0}");
     }
 }

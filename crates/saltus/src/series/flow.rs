@@ -277,11 +277,17 @@ impl SeriesFlow {
             for (v, zn) in vs.iter_mut().zip(&z[(n + 1) * kk..(n + 1) * kk + nc]) {
                 *v = np1 * zn;
             }
-            for i in (0..n).rev() {
-                let zi = &z[i * kk..i * kk + nc];
-                let zi1 = &z[(i + 1) * kk..(i + 1) * kk + nc];
-                horner2(zs, vs, zi, zi1, s, (i + 1) as f64);
-            }
+            super::simd::dispatch(
+                nc,
+                #[inline(always)]
+                || {
+                    for i in (0..n).rev() {
+                        let zi = &z[i * kk..i * kk + nc];
+                        let zi1 = &z[(i + 1) * kk..(i + 1) * kk + nc];
+                        horner2(zs, vs, zi, zi1, s, (i + 1) as f64);
+                    }
+                },
+            );
             let w = &self.co.w;
             for j in 0..m {
                 let mut a = w[n * m + j];

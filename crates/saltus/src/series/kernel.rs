@@ -552,7 +552,7 @@ impl Coeffs {
     }
 
     /// The classes' terms advanced one order, to `n`: `c <- c (i nu) / n`.
-    #[inline]
+    #[inline(always)]
     fn advance_tones(&mut self, p: &Params, n: usize) {
         let q = INV[n];
         for ((re, im), &nu) in self.cre.iter_mut().zip(self.cim.iter_mut()).zip(&p.classes) {
@@ -564,6 +564,7 @@ impl Coeffs {
     }
 
     /// `A_{k,n}` of the general path into `a`: `sum_l Re(alpha_kl c_{class, n})`.
+    #[inline(always)]
     fn general_tones(&mut self, p: &Params, nc: usize) {
         let kk = p.k;
         let a = &mut self.a[..nc];
@@ -581,6 +582,15 @@ impl Coeffs {
     /// The first pass, from positions 0 and 1 (and the tones at order 0), over the `nc` people
     /// in contact: `H_0`, `W_2`; the tones then at order 1.
     pub fn init<const FORCED: bool>(&mut self, p: &Params, nc: usize) {
+        super::simd::dispatch(
+            nc,
+            #[inline(always)]
+            || self.init_body::<FORCED>(p, nc),
+        )
+    }
+
+    #[inline(always)]
+    fn init_body<const FORCED: bool>(&mut self, p: &Params, nc: usize) {
         let kk = p.k;
         let tones = if FORCED { p.tones } else { Tones::None };
         if tones == Tones::General {
@@ -621,7 +631,7 @@ impl Coeffs {
 
     /// `W_{j,n+2}` from the crowd force of order `n` (in `acc`) and the shaker (tones at order
     /// `n`).
-    #[inline]
+    #[inline(always)]
     fn next_w(&mut self, p: &Params, n: usize, forced: bool) {
         let m = p.m;
         let np1 = (n + 1) as f64;
@@ -671,6 +681,22 @@ impl Coeffs {
     /// class 0 only): the pass over the people, the modes' `W_{n+3}` and the tone's advance, per
     /// order, with the data hoisted out of the loop.
     fn run<const MM: usize, const T: u8>(
+        &mut self,
+        p: &Params,
+        nc: usize,
+        from: usize,
+        to: usize,
+        forced: bool,
+    ) {
+        super::simd::dispatch(
+            nc,
+            #[inline(always)]
+            || self.run_body::<MM, T>(p, nc, from, to, forced),
+        )
+    }
+
+    #[inline(always)]
+    fn run_body<const MM: usize, const T: u8>(
         &mut self,
         p: &Params,
         nc: usize,
@@ -763,6 +789,15 @@ impl Coeffs {
     /// tones at order `n + 1`, it forms `Z_{n+2}`, `H_{n+1}` of the `nc` people in contact and
     /// `W_{n+3}`, and moves the tones to order `n + 2`. One pass over the people in contact.
     pub fn step<const FORCED: bool>(&mut self, p: &Params, nc: usize, n: usize) {
+        super::simd::dispatch(
+            nc,
+            #[inline(always)]
+            || self.step_body::<FORCED>(p, nc, n),
+        )
+    }
+
+    #[inline(always)]
+    fn step_body<const FORCED: bool>(&mut self, p: &Params, nc: usize, n: usize) {
         let tones = if FORCED { p.tones } else { Tones::None };
         if tones == Tones::General {
             self.general_tones(p, nc);
@@ -795,7 +830,7 @@ impl Coeffs {
     /// 1 uniform, 2 general) known at compile time: for each, `Z_{n+2}` and `H_{n+1}`, then the
     /// crowd force on each mode (in four interleaved partial sums: a fixed order, the same bits
     /// whatever the machine's vector width). Plain loops over slices, each vectorised.
-    #[inline]
+    #[inline(always)]
     fn pass<const MM: usize, const T: u8>(
         &mut self,
         p: &Params,
@@ -848,6 +883,7 @@ impl Coeffs {
     }
 
     /// The pass for any `M` (more than 4 modes).
+    #[inline(always)]
     fn pass_dyn(&mut self, p: &Params, nc: usize, n: usize, forced: bool, tones: Tones) {
         let (kk, m) = (p.k, p.m);
         let inv = INV_NN[n];
@@ -892,26 +928,53 @@ impl Coeffs {
         n: usize,
         flight: bool,
     ) -> [f64; C] {
+        super::simd::dispatch(
+            nc,
+            #[inline(always)]
+            || self.xnorms_body::<C>(p, nc, n, flight),
+        )
+    }
+
+    #[inline(always)]
+    fn xnorms_body<const C: usize>(
+        &self,
+        p: &Params,
+        nc: usize,
+        n: usize,
+        flight: bool,
+    ) -> [f64; C] {
         let (kk, m) = (p.k, p.m);
         // a[i] = max |Z_{n+i}|, b[i] = max |Z_{n+i}| / sigma, rows n ..= n + C.
         let mut a = [0.0f64; 4];
         let mut b = [0.0f64; 4];
-        let mut bad = 0.0f64;
-        for r in 0..=C {
-            let row = &self.z[(n + r) * kk..(n + r) * kk + nc];
-            let (mut x, mut y) = (0.0f64, 0.0f64);
-            for (v, is) in row.iter().zip(&p.inv_sigma[..nc]) {
-                let u = v.abs();
-                let w = u * is;
-                x = if u > x { u } else { x };
-                y = if w > y { w } else { y };
-                bad += u;
+        if nc < SMALL {
+            let mut bad = false;
+            for r in 0..=C {
+                let row = &self.z[(n + r) * kk..(n + r) * kk + nc];
+                let (mut x, mut y) = (0.0f64, 0.0f64);
+                for (v, is) in row.iter().zip(&p.inv_sigma[..nc]) {
+                    let u = v.abs();
+                    let w = u * is;
+                    x = if u > x { u } else { x };
+                    y = if w > y { w } else { y };
+                    bad |= u.is_nan();
+                }
+                a[r] = x;
+                b[r] = y;
             }
-            a[r] = x;
-            b[r] = y;
-        }
-        if bad.is_nan() {
-            return [f64::NAN; C];
+            if bad {
+                return [f64::NAN; C];
+            }
+        } else {
+            // In four lanes each (`absmax`): a maximum is exact, so the lanes give the same bits.
+            for r in 0..=C {
+                let row = &self.z[(n + r) * kk..(n + r) * kk + nc];
+                a[r] = absmax(row);
+                b[r] = absmax_scaled(row, &p.inv_sigma[..nc]);
+                if a[r].is_nan() || b[r].is_nan() {
+                    return [f64::NAN; C];
+                }
+            }
         }
         let mut out = [0.0f64; C];
         for (i, o) in out.iter_mut().enumerate() {
@@ -942,6 +1005,15 @@ impl Coeffs {
     /// `|Z_{k,n}| <= sum_j |phi_kj| |W_{j,n}|` (valid for `n >= 3`, where their parabola has no
     /// term).
     pub fn xnorm(&self, p: &Params, nc: usize, n: usize, flight: bool) -> f64 {
+        super::simd::dispatch(
+            nc,
+            #[inline(always)]
+            || self.xnorm_body(p, nc, n, flight),
+        )
+    }
+
+    #[inline(always)]
+    fn xnorm_body(&self, p: &Params, nc: usize, n: usize, flight: bool) -> f64 {
         let (kk, m) = (p.k, p.m);
         let np1 = (n + 1) as f64;
         let (a, b) = if nc < SMALL {
@@ -991,6 +1063,7 @@ impl Coeffs {
 // compiler vectorise them without run-time overlap checks.
 
 /// `z = grav - f inv - phi w`.
+#[inline(always)]
 fn z_pass(z: &mut [f64], f: &[f64], phi: &[f64], grav: f64, inv: f64, w: f64) {
     for ((z, fk), ph) in z.iter_mut().zip(f).zip(phi) {
         *z = grav - fk * inv - ph * w;
@@ -998,6 +1071,7 @@ fn z_pass(z: &mut [f64], f: &[f64], phi: &[f64], grav: f64, inv: f64, w: f64) {
 }
 
 /// `z = grav - f inv` (no modes).
+#[inline(always)]
 fn z_pass0(z: &mut [f64], f: &[f64], grav: f64, inv: f64) {
     for (z, fk) in z.iter_mut().zip(f) {
         *z = grav - fk * inv;
@@ -1005,6 +1079,7 @@ fn z_pass0(z: &mut [f64], f: &[f64], grav: f64, inv: f64) {
 }
 
 /// `z -= phi w`.
+#[inline(always)]
 fn z_more(z: &mut [f64], phi: &[f64], w: f64) {
     for (z, ph) in z.iter_mut().zip(phi) {
         *z -= ph * w;
@@ -1013,6 +1088,7 @@ fn z_more(z: &mut [f64], phi: &[f64], w: f64) {
 
 /// `h = f = r2 z1 + d (n+2) z2 + Re(alpha c_n)`.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn h_pass_uniform(
     h: &mut [f64],
     f: &mut [f64],
@@ -1045,6 +1121,7 @@ fn h_pass_uniform(
 
 /// `h = f = r2 z1 + d (n+2) z2 + a`.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn h_pass_general(
     h: &mut [f64],
     f: &mut [f64],
@@ -1065,6 +1142,7 @@ fn h_pass_general(
 }
 
 /// `h = f = r2 z1 + d (n+2) z2`.
+#[inline(always)]
 fn h_pass_free(
     h: &mut [f64],
     f: &mut [f64],
@@ -1084,6 +1162,7 @@ fn h_pass_free(
 }
 
 /// `max_k |x_k|` (NaN if any is NaN), in four lanes.
+#[inline(always)]
 pub(crate) fn absmax(x: &[f64]) -> f64 {
     let mut m = [0.0f64; 4];
     let mut s = [0.0f64; 4];
@@ -1108,6 +1187,7 @@ pub(crate) fn absmax(x: &[f64]) -> f64 {
 }
 
 /// `max_k |x_k| w_k` (NaN if any is NaN), in four lanes.
+#[inline(always)]
 pub(crate) fn absmax_scaled(x: &[f64], w: &[f64]) -> f64 {
     let n = x.len();
     let w = &w[..n];
@@ -1135,6 +1215,7 @@ pub(crate) fn absmax_scaled(x: &[f64], w: &[f64]) -> f64 {
 
 /// One step of Horner's rule for positions and velocities at once: `a = a s + x`,
 /// `b = b s + q y`.
+#[inline(always)]
 pub(crate) fn horner2(a: &mut [f64], b: &mut [f64], x: &[f64], y: &[f64], s: f64, q: f64) {
     let n = a.len();
     let (b, x, y) = (&mut b[..n], &x[..n], &y[..n]);
@@ -1238,6 +1319,7 @@ pub(crate) fn flight_pass<const MM: usize>(
 const TOL_BOUND: f64 = f64::EPSILON / 2.0;
 
 /// `sum_k a_k b_k` in four interleaved partial sums (a fixed order).
+#[inline(always)]
 fn dot4(a: &[f64], b: &[f64]) -> f64 {
     let mut s = [0.0f64; 4];
     let mut ac = a.chunks_exact(4);

@@ -154,7 +154,10 @@
 //! few probes (`O(N)` each) for the one or two people about to switch: each of the `2K` events of
 //! a period touches each person a fixed number of times, so a period costs `O(K^2 M N)` with a
 //! small constant, `N` falling as the events crowd together (the window need only reach the next
-//! few of them).
+//! few of them). The passes over the people (the recursion, the norms, the one-pass bounds, the
+//! flight bounds, the evaluation) are plain loops over slices, compiled for the target's
+//! baseline and for AVX2 and chosen at run time ([`wide`], module `simd`): the same arithmetic
+//! in the same order, so the same bits, with twice the lanes.
 //!
 //! # The state-transition matrix
 //! `d x(tau) / d x0 = exp(A s)` is the homogeneous series (no forcing, no gravity) started from
@@ -202,6 +205,7 @@ mod drive;
 mod flow;
 mod kernel;
 mod search;
+mod simd;
 mod system;
 #[cfg(test)]
 mod tests;
@@ -210,6 +214,7 @@ pub use drive::{CrowdEvent, Run, propagate};
 pub use flow::{LinearProbe, MAX_DERIVATIVE, SeriesFlow, Stats, TOL};
 pub use kernel::{N_MAX, N_MIN, RATE_WINDOW};
 pub use search::TIE;
+pub use simd::{set_wide, wide};
 pub use system::{
     ContactSet, CrowdSystem, NU_MAX, Person, RATE_MAX, STATE_MAX, SeriesError, StructuralMode,
     TAU_MAX, Tone,

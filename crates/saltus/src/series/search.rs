@@ -39,7 +39,18 @@ impl SeriesFlow {
         let b = self.bounds(s1, 3);
         let mut cand = std::mem::take(&mut self.cand);
         cand.clear();
-        let is_on = |k: usize| at_start && on_surface.contains(&k);
+        // The slots of the people on their surface (at the start only; usually one), so that the
+        // passes below test a slot, not the list, for each person.
+        let on_slots: smallvec::SmallVec<[usize; 4]> = if at_start {
+            on_surface.iter().map(|&k| self.p.slot[k]).collect()
+        } else {
+            smallvec::SmallVec::new()
+        };
+        let is_on = |i: usize| match on_slots.len() {
+            0 => false,
+            1 => i == on_slots[0],
+            _ => on_slots.contains(&i),
+        };
         // Tier 1, people in contact: g(s) <= sum_i (G_i >= 0 ? G_i s1^i : G_i s0^i) + remainder.
         {
             let mut bound = std::mem::take(&mut self.bound);
@@ -50,12 +61,18 @@ impl SeriesFlow {
                 *u = *h;
                 *a = h.abs();
             }
-            let (mut p1, mut p0) = (1.0f64, 1.0f64);
-            for i in 1..=n {
-                p1 *= s1;
-                p0 *= s0;
-                bound_row(bd, ba, &rows[i * kk..i * kk + nc], p1, p0);
-            }
+            super::simd::dispatch(
+                nc,
+                #[inline(always)]
+                || {
+                    let (mut p1, mut p0) = (1.0f64, 1.0f64);
+                    for i in 1..=n {
+                        p1 *= s1;
+                        p0 *= s0;
+                        bound_row(bd, ba, &rows[i * kk..i * kk + nc], p1, p0);
+                    }
+                },
+            );
             // The pass adds N + 1 terms: its rounding is at most (N + 1) eps of the sum of their
             // absolute values (module docs, "Rounding"), added here with room to spare.
             let slack = (n as f64 + 8.0) * TOL;
@@ -63,7 +80,7 @@ impl SeriesFlow {
                 let rem = self.p.cstar[i] * b.e[0] + self.p.alpha_abs[i] * b.direct[0];
                 // (A NaN clears nobody.)
                 let cleared = bd[i] + rem + slack * ba[i] < 0.0;
-                if is_on(self.p.perm[i]) {
+                if is_on(i) {
                     cand.push((f64::INFINITY, i, true));
                 } else if !cleared && !quadratic_cleared(rows, kk, i, n, s0, s1, rem) {
                     let est = if at_start {
@@ -96,7 +113,7 @@ impl SeriesFlow {
                 } else {
                     self.flight_cleared(i, s0, s1, &dw)
                 };
-                if is_on(self.p.perm[i]) {
+                if is_on(i) {
                     cand.push((f64::INFINITY, i, true));
                 } else if !cleared {
                     cand.push((self.flight_estimate(i, s0), i, false));
@@ -303,18 +320,24 @@ impl SeriesFlow {
             nu,
         };
         let phi: [&[f64]; MM] = std::array::from_fn(|j| &p.phi[j * kk + nc..(j + 1) * kk]);
-        flight_pass::<MM>(
-            &mut bound[nc..kk],
-            &self.fl_t[nc..kk],
-            &self.fl_u[nc..kk],
-            &self.fl_v[nc..kk],
-            &p.r2[nc..kk],
-            &p.d[nc..kk],
-            &p.alpha_nu2[nc..kk],
-            are,
-            aim,
-            phi,
-            &c,
+        super::simd::dispatch(
+            kk - nc,
+            #[inline(always)]
+            || {
+                flight_pass::<MM>(
+                    &mut bound[nc..kk],
+                    &self.fl_t[nc..kk],
+                    &self.fl_u[nc..kk],
+                    &self.fl_v[nc..kk],
+                    &p.r2[nc..kk],
+                    &p.d[nc..kk],
+                    &p.alpha_nu2[nc..kk],
+                    are,
+                    aim,
+                    phi,
+                    &c,
+                )
+            },
         );
         true
     }

@@ -363,6 +363,64 @@ fn propagation_is_deterministic_across_threads() {
     });
 }
 
+/// The wide (AVX2) passes give the same bits as the baseline ones (`simd` module docs): every
+/// event time, every stroboscopic state and a state-transition matrix, over crowds large enough
+/// for the wide passes to run (at least `WIDE_MIN` people in contact and in flight), on the
+/// order-by-order path (tones at many frequencies, shakers, two modes), the fused path of one
+/// tone frequency and no shaker on one and on four modes, and the homogeneous series of the
+/// matrix. On a CPU without AVX2 both runs are the baseline's, and the test says so.
+#[test]
+fn the_wide_passes_give_the_same_bits_as_the_baseline() {
+    let mut rng = Rng(23);
+    let general = crowd(&mut rng, 96, 2);
+    let fused = |rng: &mut Rng, m: usize| {
+        let mut sys = crowd(rng, 96, m);
+        for p in &mut sys.people {
+            p.actuator = vec![Tone::cosine(0.7, rng.uni(1.0, 3.0), rng.uni(-3.0, 3.0))];
+        }
+        for md in &mut sys.modes {
+            md.shaker.clear();
+        }
+        sys
+    };
+    let one = fused(&mut rng, 1);
+    let four = fused(&mut rng, 4);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for sys in [general, one, four] {
+        let sys = Arc::new(sys);
+        let x0 = sys.rest_state();
+        let run_with = |wide: bool| {
+            super::set_wide(wide);
+            let mut f = SeriesFlow::new(sys.clone(), &sys.contact_of(0.0, &x0), 0.0, &x0).unwrap();
+            let mut run = Run::default();
+            propagate(&mut f, 40.0, Some(4.0), &mut run).unwrap();
+            let n = f.dim();
+            let mut stm = vec![0.0; n * n];
+            f.stm(40.0 + 0.5 * (f.window_end() - 40.0), &mut stm);
+            let stats = f.stats();
+            super::set_wide(true);
+            (run, stm, stats)
+        };
+        let (base, base_stm, _) = run_with(false);
+        let (wide, wide_stm, stats) = run_with(true);
+        assert!(base.events.len() > 100, "{} events", base.events.len());
+        assert!(stats.expansions > 100);
+        assert_eq!(wide.events.len(), base.events.len());
+        for (a, b) in wide.events.iter().zip(&base.events) {
+            assert_eq!(a.tau.to_bits(), b.tau.to_bits());
+            assert_eq!(a.person, b.person);
+        }
+        assert_eq!(bits(&wide.strobe_x), bits(&base.strobe_x));
+        assert_eq!(bits(&wide_stm), bits(&base_stm));
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        assert!(super::wide(), "AVX2 is there but the wide passes are off");
+    } else {
+        eprintln!("no AVX2 on this CPU: both runs used the baseline passes");
+    }
+}
+
 /// No people (a shaken structure) and no modes (people on a rigid floor) are valid and run.
 #[test]
 fn empty_crowd_and_rigid_floor_run() {
