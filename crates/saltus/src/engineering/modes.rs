@@ -436,7 +436,6 @@ pub fn modal_modes(
     use nalgebra::{Complex, DMatrix};
     let (kk, m) = (sys.people_count(), sys.mode_count());
     let a = occupied_matrix(sys);
-    let n = a.nrows();
     let eig = a.clone().complex_eigenvalues();
     let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
     let scale = a.norm().max(1.0);
@@ -451,23 +450,10 @@ pub fn modal_modes(
         if l.im < 0.0 {
             continue;
         }
-        let mm = &ac - DMatrix::<Complex<f64>>::identity(n, n) * *l;
-        let svd = mm.svd(false, true);
-        let v_t = svd.v_t.ok_or_else(|| crate::Error::UnsolvableMode {
-            model: crate::analysis::simulate::SERIES_MODEL,
-            mode: 0,
-            reason: "the SVD gave no eigenvector of the occupied structure".into(),
-        })?;
-        let imin = svd
-            .singular_values
-            .iter()
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |b, (i, s)| if *s < b.1 { (i, *s) } else { b },
-            )
-            .0;
-        let v: Vec<Complex<f64>> = v_t.row(imin).iter().map(|c| c.conj()).collect();
+        let v = match structured_eigenvector(sys, *l) {
+            Some(v) => v,
+            None => dense_eigenvector(&ac, *l)?,
+        };
         // Kinetic energy in M_1 g y_s units: sum_k mu_k1 |u_k|^2 + sum_j |w_j|^2 / rho_j, with
         // u_k = z_k + sum_j phi_kj w_j.
         let w = |j: usize| v[2 * kk + 2 * j];
@@ -518,6 +504,169 @@ pub fn modal_modes(
         structure_modes,
         overdamped_rates: overdamped,
     })
+}
+
+/// The eigenvector of the all-contact system for its eigenvalue `lambda`, from the structure of
+/// the problem instead of an `(2K + 2M)`-dimensional decomposition: with `a_k = r_k^2 +
+/// 2 gamma_k r_k lambda`, each person's absolute displacement `u_k = z_k + phi_k . w` follows
+/// the modes as `u_k = T_k (phi_k . w)`, `T_k = a_k / (lambda^2 + a_k)` (from `u_k'' = -h_k`,
+/// `h_k = a_k z_k`), and the modal amplitudes `w` are the null vector of the `M x M` matrix
+///
+/// ```text
+/// D_ji(lambda) = delta_ji (lambda^2 + 2 zeta_j beta_j lambda + beta_j^2)
+///              + lambda^2 sum_k mu_kj phi_kj T_k phi_ki
+/// ```
+///
+/// (the modes' equation `w_j'' + 2 zeta_j beta_j w_j' + beta_j^2 w_j = sum_k mu_kj phi_kj h_k`
+/// with `h_k = -lambda^2 u_k`). Then `z_k = (T_k - 1) phi_k . w`, `z_k' = lambda z_k`,
+/// `w_j' = lambda w_j`. `O(K M^2)` per eigenvalue. Where `lambda` is within `1e-8` of a
+/// person's own pole (`lambda^2 + a_k = 0`: the relative motions of people with the same legs),
+/// [`on_pole_eigenvector`]. `None` where neither applies (the null space of `D` not one clear
+/// direction, or the people on the pole too few): the caller then decomposes the whole matrix
+/// ([`dense_eigenvector`]).
+fn structured_eigenvector(
+    sys: &crate::series::CrowdSystem,
+    lambda: nalgebra::Complex<f64>,
+) -> Option<Vec<nalgebra::Complex<f64>>> {
+    use nalgebra::{Complex, DMatrix};
+    let (kk, m) = (sys.people_count(), sys.mode_count());
+    let l2 = lambda * lambda;
+    let mut t = Vec::with_capacity(kk);
+    let mut on_pole = Vec::new();
+    for (k, p) in sys.people.iter().enumerate() {
+        let a = Complex::new(p.r * p.r, 0.0) + lambda * (2.0 * p.gamma * p.r);
+        let den = l2 + a;
+        if den.norm() <= 1e-8 * (l2.norm() + a.norm()) {
+            on_pole.push(k);
+            t.push(Complex::new(0.0, 0.0));
+        } else {
+            t.push(a / den);
+        }
+    }
+    if !on_pole.is_empty() {
+        return on_pole_eigenvector(sys, lambda, &on_pole);
+    }
+    let mut d = DMatrix::<Complex<f64>>::zeros(m, m);
+    for (j, md) in sys.modes.iter().enumerate() {
+        d[(j, j)] = l2 + lambda * (2.0 * md.zeta * md.beta) + md.beta * md.beta;
+    }
+    for (p, tk) in sys.people.iter().zip(&t) {
+        for j in 0..m {
+            let c = l2 * *tk * (p.mu[j] * p.phi[j]);
+            for i in 0..m {
+                d[(j, i)] += c * p.phi[i];
+            }
+        }
+    }
+    let w: Vec<Complex<f64>> = if m == 1 {
+        vec![Complex::new(1.0, 0.0)]
+    } else {
+        let svd = d.clone().svd(false, true);
+        let v_t = svd.v_t?;
+        let mut order: Vec<usize> = (0..m).collect();
+        let sv = &svd.singular_values;
+        order.sort_by(|&a, &b| sv[a].total_cmp(&sv[b]));
+        // One clear null direction: the smallest singular value well below the next.
+        // (A NaN is not clear either.)
+        let clear = sv[order[0]] <= 1e-6 * sv[order[1]];
+        if !clear {
+            return None;
+        }
+        v_t.row(order[0]).iter().map(|c| c.conj()).collect()
+    };
+    let mut v = vec![Complex::new(0.0, 0.0); 2 * kk + 2 * m];
+    for (k, (p, tk)) in sys.people.iter().zip(&t).enumerate() {
+        let pw: Complex<f64> = p.phi.iter().zip(&w).map(|(ph, wj)| *wj * *ph).sum();
+        let z = (*tk - 1.0) * pw;
+        v[2 * k] = z;
+        v[2 * k + 1] = lambda * z;
+    }
+    for (j, wj) in w.iter().enumerate() {
+        v[2 * kk + 2 * j] = *wj;
+        v[2 * kk + 2 * j + 1] = lambda * *wj;
+    }
+    Some(v)
+}
+
+/// An eigenvector for an eigenvalue on the pole of the people `pole` (`lambda^2 + a_k = 0`:
+/// people with the same legs, whose relative motions the structure does not feel). Each of them
+/// has `a_k phi_k . w = 0` (its equation, `(lambda^2 + a_k) u_k = a_k phi_k . w`), so where their
+/// mode shapes span all `M` modes, `w = 0`: the structure is still (share 0), the other people
+/// too (`u_k = T_k phi_k . w = 0`), and the people on the pole move with `sum_k mu_kj phi_kj u_k
+/// = 0` for every mode `j` (the modes' equation with `w = 0`), a null vector of that `M x (M +
+/// 1)` system over `M + 1` of them. `None` where their shapes do not span the modes or fewer
+/// than `M + 1` are on the pole (the caller decomposes the whole matrix).
+fn on_pole_eigenvector(
+    sys: &crate::series::CrowdSystem,
+    lambda: nalgebra::Complex<f64>,
+    pole: &[usize],
+) -> Option<Vec<nalgebra::Complex<f64>>> {
+    use nalgebra::{Complex, DMatrix};
+    let (kk, m) = (sys.people_count(), sys.mode_count());
+    if pole.len() < m + 1 {
+        return None;
+    }
+    let shapes = DMatrix::<f64>::from_fn(pole.len(), m, |i, j| sys.people[pole[i]].phi[j]);
+    let sv = shapes.singular_values();
+    let (lo, hi) = sv.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| {
+        (lo.min(s), hi.max(s))
+    });
+    let spans = lo > 1e-9 * hi;
+    if !spans {
+        return None;
+    }
+    let chosen = &pole[..m + 1];
+    let b = DMatrix::<f64>::from_fn(m, m + 1, |j, i| {
+        let p = &sys.people[chosen[i]];
+        p.mu[j] * p.phi[j]
+    });
+    // The null vector of B (m x (m + 1)): the right singular vector of the zero singular value.
+    let svd = (b.transpose() * &b).svd(false, true);
+    let v_t = svd.v_t?;
+    let imin = svd
+        .singular_values
+        .iter()
+        .enumerate()
+        .fold(
+            (0, f64::INFINITY),
+            |acc, (i, s)| if *s < acc.1 { (i, *s) } else { acc },
+        )
+        .0;
+    let mut v = vec![Complex::new(0.0, 0.0); 2 * kk + 2 * m];
+    for (i, &k) in chosen.iter().enumerate() {
+        let u = Complex::new(v_t[(imin, i)], 0.0);
+        v[2 * k] = u;
+        v[2 * k + 1] = lambda * u;
+    }
+    Some(v)
+}
+
+/// The eigenvector of `ac` (the all-contact matrix as complex) for `lambda` by the dense way:
+/// the right singular vector of the smallest singular value of `ac - lambda I`. `O(n^3)`; only
+/// where [`structured_eigenvector`] declines.
+fn dense_eigenvector(
+    ac: &nalgebra::DMatrix<nalgebra::Complex<f64>>,
+    lambda: nalgebra::Complex<f64>,
+) -> crate::Result<Vec<nalgebra::Complex<f64>>> {
+    use nalgebra::{Complex, DMatrix};
+    let n = ac.nrows();
+    let mm = ac - DMatrix::<Complex<f64>>::identity(n, n) * lambda;
+    let svd = mm.svd(false, true);
+    let v_t = svd.v_t.ok_or_else(|| crate::Error::UnsolvableMode {
+        model: crate::analysis::simulate::SERIES_MODEL,
+        mode: 0,
+        reason: "the SVD gave no eigenvector of the occupied structure".into(),
+    })?;
+    let imin = svd
+        .singular_values
+        .iter()
+        .enumerate()
+        .fold(
+            (0, f64::INFINITY),
+            |b, (i, s)| if *s < b.1 { (i, *s) } else { b },
+        )
+        .0;
+    Ok(v_t.row(imin).iter().map(|c| c.conj()).collect())
 }
 
 /// Assesses a scenario of several modes (module [`crate::engineering::assess`]'s method, on the series
@@ -879,5 +1028,107 @@ impl ModalAssessment {
         }
         let _ = writeln!(o, "## The scenario\n\n```text\n{}```", self.scenario);
         o
+    }
+}
+
+#[cfg(test)]
+mod eigenvector_tests {
+    use super::*;
+    use crate::series::{CrowdSystem, Person, StructuralMode};
+    use nalgebra::{Complex, DMatrix};
+
+    /// The structured eigenvector is an eigenvector of the whole all-contact matrix (residual
+    /// `|A v - lambda v| <= 1e-10 |A| |v|`) and the same line as the dense SVD's
+    /// (`|v_s^H v_d| >= (1 - 1e-9) |v_s| |v_d|` where the eigenvalue is simple), over 60 random
+    /// crowds of 1 - 24 people on 1 - 4 modes with undamped to overdamped legs and repeated
+    /// people (whose antisymmetric motions sit on their poles).
+    #[test]
+    fn structured_eigenvectors_are_the_dense_ones() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut uni = |a: f64, b: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            a + (b - a) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut checked, mut declined, mut on_poles) = (0usize, 0usize, 0usize);
+        for case in 0..60 {
+            let kk = 1 + case % 24;
+            let m = 1 + case % 4;
+            let mut people: Vec<Person> = Vec::new();
+            for _ in 0..kk {
+                if !people.is_empty() && uni(0.0, 1.0) < 0.2 {
+                    let again = people[people.len() - 1].clone();
+                    people.push(again);
+                    continue;
+                }
+                people.push(Person {
+                    r: uni(0.6, 1.6),
+                    gamma: [0.0, 0.1, 1.0, 2.0][(uni(0.0, 4.0) as usize).min(3)],
+                    mu: (0..m).map(|_| uni(0.001, 0.3) / kk as f64).collect(),
+                    phi: (0..m).map(|_| uni(-1.0, 1.0)).collect(),
+                    actuator: vec![],
+                });
+            }
+            let sys = CrowdSystem {
+                people,
+                modes: (0..m)
+                    .map(|j| StructuralMode {
+                        beta: uni(0.8, 2.5) * (1.0 + 0.3 * j as f64),
+                        zeta: uni(0.0, 0.05),
+                        shaker: vec![],
+                    })
+                    .collect(),
+            };
+            let a = occupied_matrix(&sys);
+            let n = a.nrows();
+            let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
+            let anorm = a.norm();
+            for l in a.clone().complex_eigenvalues().iter() {
+                if l.im <= 1e-12 * anorm.max(1.0) {
+                    continue;
+                }
+                // On a person's pole (the oracle of when the structured path must decline).
+                let l2 = *l * *l;
+                let on_pole = sys.people.iter().any(|p| {
+                    let a = Complex::new(p.r * p.r, 0.0) + *l * (2.0 * p.gamma * p.r);
+                    (l2 + a).norm() <= 1e-6 * (l2.norm() + a.norm())
+                });
+                on_poles += on_pole as usize;
+                let Some(vs) = structured_eigenvector(&sys, *l) else {
+                    assert!(on_pole, "case {case}: declined off every pole, lambda {l}");
+                    declined += 1;
+                    continue;
+                };
+                let vs = nalgebra::DVector::from_vec(vs);
+                let res = (&ac * &vs - &vs * *l).norm();
+                assert!(
+                    res <= 1e-10 * anorm * vs.norm(),
+                    "case {case}: residual {res:e} for lambda {l}"
+                );
+                let mm = &ac - DMatrix::<Complex<f64>>::identity(n, n) * *l;
+                let svd = mm.svd(false, true);
+                let mut sv: Vec<f64> = svd.singular_values.iter().copied().collect();
+                sv.sort_by(f64::total_cmp);
+                if sv.len() > 1 && sv[1] < 1e-6 * anorm {
+                    continue; // not a simple eigenvalue: no one dense line to compare with
+                }
+                let vd = nalgebra::DVector::from_vec(dense_eigenvector(&ac, *l).unwrap());
+                let align = vs.dotc(&vd).norm() / (vs.norm() * vd.norm());
+                assert!(
+                    align >= 1.0 - 1e-9,
+                    "case {case}: alignment {align} for {l}"
+                );
+                checked += 1;
+            }
+        }
+        eprintln!(
+            "{checked} eigenvectors compared, {on_poles} on a pole ({declined} of them declined)"
+        );
+        // Both paths were exercised (the crowds have repeated people, so poles).
+        assert!(
+            checked > 0 && on_poles > 0,
+            "{checked} compared, {on_poles} on poles"
+        );
     }
 }
