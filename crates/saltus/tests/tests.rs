@@ -7,6 +7,7 @@ mod assess;
 mod bobbing_and_grazing;
 mod cancel;
 mod cascade;
+mod census;
 mod chaos_and_maps;
 mod coupled;
 mod coupled_invariants;

@@ -2848,6 +2848,12 @@ fn initial_state_modes(
 ) -> Result<Vec<f64>> {
     let kk = params.groups.len();
     let m = ms.mode_count();
+    // One mode on the crowd engine (more than 16 groups and individuals): the one-mode
+    // `[initial]`, `structure_displacement_m` and `structure_velocity_m_s` included, as with
+    // fewer groups (`params` is that mode; its static equilibrium is this one's).
+    if m == 1 {
+        return initial_state(ctx, ini, params, si, kk, jumping);
+    }
     // The groups' part as with one mode (the structure's two entries are replaced below).
     let mut one = initial_state(
         ctx,

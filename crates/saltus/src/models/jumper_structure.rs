@@ -499,7 +499,8 @@ impl JumperStructure {
     ///   so `|h_k'(t + s)| >= |h_k'| -+ |h_k''| s - K s^2 / 2` proves steps free of zeros of
     ///   `h_k'` ([`derivative_zeros`]); a sign change is bisected to the ulp. No extremum is
     ///   skipped but an excursion of `h_k'` shorter than the smallest step (`1e-10`), below
-    ///   resolution.
+    ///   resolution. Where `h_k' = h_k'' = 0` at the start and `K = 0`, `h_k` is constant on
+    ///   the stretch (the same bound) and its ends are its extremes.
     /// - **`min z_k`, `max z_k`, `max |w|`**: the ends and the zeros of `z_k'` (`w'`), found as
     ///   sign changes on a grid of at least [`GRID_PER_PERIOD`] points per period (and 8 per
     ///   stretch of one mode) and bisected to the ulp. Not proved: two zeros of `z_k'` closer
@@ -635,6 +636,17 @@ impl JumperStructure {
                 flow.probe(k, b, b).g.min(0.0),
             );
             let (mut f_min, mut f_max) = (fa.min(fb), fa.max(fb));
+            // `h_k' = h_k'' = 0` at `a` with the bound `K = 0` on `[a, b]`: by Taylor's
+            // theorem `|h_k'(a + s)| <= |h_k'(a)| + |h_k''(a)| s + K s^2 / 2 = 0`, so `h_k` is
+            // constant on the stretch (a passive group at rest on a node of the mode) and its
+            // ends are its extremes. The search below would instead take its forced smallest
+            // steps (`1e-10`) all the way, which never ends on a stretch of periods.
+            let p = flow.probe(k, a, b);
+            if p.g1 == 0.0 && p.g2 == 0.0 && p.k3 == 0.0 {
+                g.f_min = f_min;
+                g.f_max = f_max;
+                continue;
+            }
             derivative_zeros(
                 |t| flow.probe(k, t, b),
                 a,
