@@ -76,6 +76,11 @@ def test_crowd_monte_carlo(client):
     dist = sd.crowd_monte_carlo(client, m, draws=6, seed=7, duration_s=8.0, lead_s=2.0,
                                 tasks=3)
     assert same_bytes(dist, local)
+    # Each draw is the library's expansion of its own [[crowd]] table, whichever task ran it.
+    drawn = crowd.draw(m, 6, seed=7)
+    for k in crowd.GROUP_KEYS:
+        assert np.array_equal(dist["drawn"][k], drawn[k], equal_nan=True)
+    assert dist["draws"].meta["crowd_seeds"] == [crowd.draw_seed(7, i) for i in range(6)]
     v = local["draws"]["wddot_wb_rms1s_max_m_s2"]
     assert v.shape == (6,)
     assert np.all(v > 0)

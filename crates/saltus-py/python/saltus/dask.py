@@ -202,8 +202,11 @@ def crowd_monte_carlo(
     limit: Optional[float] = 1.27,
     tasks: Optional[int] = None,
 ) -> Dict[str, Any]:
-    """:func:`saltus.crowd.monte_carlo` with its draws split into ``tasks`` chunks."""
-    drawn, texts = crowd._texts(model, draws, seed)
+    """:func:`saltus.crowd.monte_carlo` with its draws split into ``tasks`` chunks. Each draw
+    is its own scenario file (a ``[[crowd]]`` table with the seed
+    :func:`saltus.crowd.draw_seed` ``(seed, i)``), written here and assessed on a worker, so
+    the result is the single-process one, byte for byte."""
+    texts = crowd._texts(model, draws, seed)
     for i, text in enumerate(texts):  # every drawn crowd parses, before any task
         _saltus.Scenario.parse(text, f"draw {i}")
     if texts:  # and the first is assessed here: the settings' errors raised here
@@ -216,4 +219,4 @@ def crowd_monte_carlo(
         for a, b in blocks(draws, n)
     ]
     parts = client.gather(futures)
-    return crowd._result(model, drawn, parts, limit)
+    return crowd._result(model, texts, parts, limit, seed)
