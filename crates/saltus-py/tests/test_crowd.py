@@ -129,6 +129,13 @@ def test_old_names_are_accepted_with_a_deprecation_warning():
     assert old == new
     with pytest.warns(DeprecationWarning):
         assert new.natural_hz == 3.2
+    d = crowd.draw(MODEL, 2, seed=1)
+    with pytest.warns(DeprecationWarning, match="'natural_hz' is now 'person_hz'"):
+        assert d["natural_hz"] is d["person_hz"]
+    with pytest.warns(DeprecationWarning):
+        assert d["damping_ratio"] is d["person_damping"]
+    with pytest.raises(KeyError):
+        d["spread"]
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # the new names warn of nothing
         crowd.CrowdModel(structure_hz=4.0, structure_damping=0.02, modal_mass_kg=40000.0,

@@ -359,6 +359,11 @@ def _base_rate(model: CrowdModel) -> float:
 def scenario_text(model: CrowdModel, i: int, seed: int = 0) -> str:
     """The scenario file (TOML) of draw ``i`` of a study with seed ``seed``: the structure,
     ``extra_groups`` and the crowd as a ``[[crowd]]`` table seeded with :func:`draw_seed`."""
+    if isinstance(i, dict):
+        raise TypeError(
+            "scenario_text(model, i, seed) takes the draw's number and the study's seed (a "
+            "draw is its [[crowd]] table's expansion, not values drawn beforehand)"
+        )
     model.validate()
     lines = [
         f'title = "{model.title} {int(i) + 1}"',
@@ -384,9 +389,25 @@ def _texts(model: CrowdModel, draws: int, seed: int) -> List[str]:
     return [scenario_text(model, i, seed) for i in range(draws)]
 
 
+class _Drawn(dict):
+    """:func:`draw`'s arrays by :data:`GROUP_KEYS`; the old keys ``natural_hz`` and
+    ``damping_ratio`` still read ``person_hz`` and ``person_damping``, with a
+    ``DeprecationWarning``."""
+
+    def __missing__(self, key):
+        if key in _OLD_NAMES:
+            warnings.warn(
+                f"the drawn values' {key!r} is now {_OLD_NAMES[key]!r} (docs/conventions.md)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            return self[_OLD_NAMES[key]]
+        raise KeyError(key)
+
+
 def _individuals(model: CrowdModel, texts: List[str]) -> Dict[str, np.ndarray]:
     """Each draw's individuals as the library expanded them: ``(draws, groups)`` arrays."""
-    out = {k: np.empty((len(texts), model.groups)) for k in GROUP_KEYS}
+    out = _Drawn((k, np.empty((len(texts), model.groups))) for k in GROUP_KEYS)
     first = len(model.extra_groups)
     for i, text in enumerate(texts):
         with warnings.catch_warnings():
