@@ -52,10 +52,42 @@ fn main() {
     let root = census::scratch("example");
     let t0 = std::time::Instant::now();
     let done = std::sync::atomic::AtomicU64::new(0);
+    // The scenarios in flight and when each started: a watchdog names those running for more
+    // than a minute (a scenario that does not end is a failure to report with its index).
+    let flight = std::sync::Arc::new(std::sync::Mutex::new(std::collections::BTreeMap::<
+        u64,
+        std::time::Instant,
+    >::new()));
+    {
+        let flight = flight.clone();
+        std::thread::spawn(move || {
+            loop {
+                std::thread::sleep(std::time::Duration::from_secs(30));
+                let long: Vec<(u64, u64)> = flight
+                    .lock()
+                    .map(|f| {
+                        f.iter()
+                            .map(|(i, t)| (*i, t.elapsed().as_secs()))
+                            .filter(|(_, s)| *s >= 60)
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                for (i, s) in long {
+                    eprintln!("census: scenario {i} has run for {s} s");
+                }
+            }
+        });
+    }
     let records: Vec<census::Record> = (start..start + n)
         .into_par_iter()
         .map(|i| {
+            if let Ok(mut f) = flight.lock() {
+                f.insert(i, std::time::Instant::now());
+            }
             let r = census::run_case(i, &root);
+            if let Ok(mut f) = flight.lock() {
+                f.remove(&i);
+            }
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if d % 10_000 == 0 {
                 eprintln!("census: {d} of {n} after {:.1?}", t0.elapsed());

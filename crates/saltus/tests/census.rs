@@ -1133,3 +1133,73 @@ periods = 2
     assert_eq!(ws[1], small.si.from_metres_per_second(0.01));
     big.simulate(&big.run.config(), &Unwatched).unwrap();
 }
+
+/// The census's third find, fixed (scenario 5352): a leg of damping 1.3e-9 forced at its own
+/// natural frequency, beside undamped legs and an undamped mode of that frequency. The one-mode
+/// engine accepted the contact set (only exact resonance was refused) with a particular
+/// solution about 1e8 times the forcing, and its event search, whose bound carries that size,
+/// did not end a forcing period. Now a harmonic within `MIN_RESONANCE` of a natural frequency
+/// is refused with the reason, and `Scenario::simulate` runs the crowd on the crowd engine.
+#[test]
+fn a_leg_forced_at_its_own_frequency_with_almost_no_damping_is_solved() {
+    let f = 3.1658984575047393;
+    let text = format!(
+        "rate_hz = {half}
+[structure]
+natural_hz = {f}
+damping_ratio = 0.0
+modal_mass_kg = 74974.6683951529
+[[groups]]
+people = 181
+natural_hz = {f}
+damping_ratio = 1.3112381725564478e-9
+mode_shape = 0.7507709579548577
+rate_hz = {f}
+[[groups.actuator]]
+n = 1
+amplitude_n = 1971.1179171462854
+phase_deg = 171.14534874555255
+[[groups]]
+people = 61
+natural_hz = 3.165898457821329
+damping_ratio = 0.0
+[[groups]]
+people = 61
+natural_hz = 3.1658984578181633
+damping_ratio = 0.0
+[run]
+transient = 0
+periods = 3
+samples_per_period = 0
+",
+        half = f / 2.0
+    );
+    let s = Scenario::parse(&text, "resonant.toml").unwrap();
+    let (r, notice) = s.simulate(&s.run.config(), &Unwatched).unwrap();
+    let notice = notice.expect("the one-mode engine refuses the resonant contact set");
+    assert!(
+        notice.contains("forces an undamped natural frequency, or one damped by less"),
+        "{notice}"
+    );
+    assert!(
+        finite(&r) && !r.events.is_empty(),
+        "{} events",
+        r.events.len()
+    );
+    // The refusal is the one-mode engine's own, not a hang or another error.
+    match saltus::analysis::simulate::run(
+        &s.model().unwrap(),
+        0.0,
+        &s.initial,
+        &s.run.config(),
+        &Unwatched,
+    ) {
+        Err(Error::UnsolvableMode { reason, .. }) => {
+            assert!(reason.contains("undamped natural frequency"), "{reason}")
+        }
+        other => panic!(
+            "expected the resonance refusal, got {:?}",
+            other.map(|r| r.events.len())
+        ),
+    }
+}

@@ -34,7 +34,8 @@
 //! delta^2)` on a cluster and `sum_d N^d g / (i nu)^(d+1)` on the free block; that of the
 //! constant forcing is `(sigma I - N) beta / (delta^2 - sigma^2)` on a cluster. A mode this cannot
 //! solve exactly is refused with the reason ([`crate::Error::UnsolvableMode`]): a zero
-//! eigenvalue whose subspace is not nilpotent, forcing exactly at an undamped natural frequency,
+//! eigenvalue whose subspace is not nilpotent, forcing at an undamped natural frequency (or
+//! within [`MIN_RESONANCE`] of one: a particular solution too large to cancel to rounding),
 //! three or more eigenvalues too close to separate.
 //!
 //! # Probes in O(number of clusters)
@@ -85,6 +86,19 @@ pub struct ModeSpec {
 
 /// Largest accepted condition number of the eigenbasis `W`.
 const MAX_COND: f64 = 1e10;
+
+/// Smallest accepted `|(i nu - sigma)^2 - delta^2| / max(|sigma| + |delta|, nu)^2` of a harmonic
+/// on a cluster: a harmonic nearer resonance is refused ([`crate::Error::UnsolvableMode`]; a
+/// scenario then runs on the crowd engine, which has no particular solution to divide by).
+/// Near an undamped natural frequency (`nu^2 - omega_0^2 ~ 2 nu gamma omega_0`) the
+/// particular solution is `1 / MIN_RESONANCE` times the forcing or more and cancels against the
+/// homogeneous part to the true response (which grows about linearly in time): the flow keeps
+/// that many fewer digits, and the event search's bound `K >= |h_k'''|` carries the particular
+/// solution's size, so its proved steps shrink with it. The census of valid crowds
+/// (tests/census.rs, scenario 5352: a leg of damping 1.3e-9 forced at its own frequency, among
+/// undamped legs and an undamped mode of that frequency) found the search of three forcing
+/// periods not ending for leg damping up to `1e-7`. (It was `1e-12`, exact resonance only.)
+pub const MIN_RESONANCE: f64 = 1e-6;
 
 #[derive(Debug, Clone)]
 struct Cluster {
@@ -593,8 +607,9 @@ fn constant_particular(
 /// The particular solution of the harmonic `Re(G e^{i nu tau})`, `nu = m Omega`, in block
 /// coordinates, with `g = W^-1 G`: `y_F = sum_d N^d g_F / (i nu)^(d+1)` on the free block and
 /// `y_i = ((i nu - sigma) I + N_i) g_i / ((i nu - sigma)^2 - delta^2)` on a cluster. `Err` where
-/// that denominator is at most `1e-12 max(|sigma| + |delta|, nu)^2`: the harmonic forces an
-/// undamped natural frequency.
+/// that denominator is at most [`MIN_RESONANCE`] `max(|sigma| + |delta|, nu)^2`: the harmonic
+/// forces an undamped natural frequency, or one so lightly damped that the particular solution
+/// is more than `1 / MIN_RESONANCE` times the forcing.
 fn harmonic_particular(
     m: f64,
     omega: f64,
@@ -623,9 +638,12 @@ fn harmonic_particular(
         let d = iv - c.sigma;
         let den = d * d - c.delta2;
         let lam = (c.sigma.abs() + c.delta2.abs().sqrt()).max(nu);
-        if den.norm() <= 1e-12 * lam * lam {
+        if den.norm() <= MIN_RESONANCE * lam * lam {
             return Err(format!(
-                "harmonic {m} (frequency {nu:.6}) forces an undamped natural frequency"
+                "harmonic {m} (frequency {nu:.6}) forces an undamped natural frequency, or one \
+                 damped by less than the engine resolves (|(i nu - sigma)^2 - delta^2| = \
+                 {:.1e} of the scale^2)",
+                den.norm() / (lam * lam)
             ));
         }
         let nc = c.n.map(|v| Complex64::new(v, 0.0));
