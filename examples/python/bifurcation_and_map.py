@@ -35,7 +35,7 @@ base = saltus.Params(gamma=0.1, omega=0.9, eta=1.0)
 # %%
 s = saltus.sweep("eta", 0.0, 3.0, args.steps, base=base, keep=60)
 pc = s["poincare"]  # a saltus.Table: one row per kept Poincare point (pc.to_pandas() for pandas)
-cont = saltus.continue_orbit("eta", 0.1, 2.1, base=base)
+cont = saltus.continuation("eta", 0.1, 2.1, base=base)
 
 fig, ax = plt.subplots(figsize=(8, 5), dpi=150)
 ax.plot(pc["eta"], pc["z"], ",", color="k", alpha=0.5, label="sweep (Poincare points)")
@@ -61,7 +61,7 @@ print("doublings of the cascade:", ", ".join(f"{v:.10f}" for v in cont["cascade"
 # ## Regime map over `(Omega, eta)`
 
 # %%
-m = saltus.regime_map(("omega", 0.5, 1.5, args.n), ("eta", 0.0, 3.0, args.n), base=base)
+m = saltus.map(("omega", 0.5, 1.5, args.n), ("eta", 0.0, 3.0, args.n), base=base)
 cells = m["cells"]  # one row per cell, row-major (cells.to_xarray() gives the 2-D grid)
 code = cells["code"].reshape(len(m["y"]), len(m["x"]))
 codes = sorted(set(code.ravel().tolist()))

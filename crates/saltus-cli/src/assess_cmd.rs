@@ -51,18 +51,29 @@ fn parse_sweep(spec: &str) -> Result<(String, Vec<f64>)> {
 fn options(args: &AssessArgs) -> Result<AssessOptions> {
     let mut o = AssessOptions {
         duration_s: args.duration_s,
+        lead_s: args.lead_s,
         sample_rate_hz: args.sample_rate_hz,
         ..AssessOptions::default()
     };
     for spec in &args.limits {
         let Some((key, value)) = spec.split_once('=') else {
-            bail!("invalid --limit {spec}: expected KEY=VALUE, e.g. rms_1s_wb=0.74");
+            bail!("invalid --limit {spec}: expected KEY=VALUE, e.g. wddot_wb_rms1s_max_m_s2=0.74");
         };
         let v: f64 = value
             .trim()
             .parse()
             .with_context(|| format!("invalid --limit {spec}: '{value}' is not a number"))?;
-        Limit::set(&mut o.limits, key.trim(), v)?;
+        let (key, v) = match Limit::renamed(key.trim(), v) {
+            Some((new, nv)) => {
+                eprintln!(
+                    "saltus: warning: --limit {}={value} is deprecated, use --limit {new}={nv}",
+                    key.trim()
+                );
+                (new, nv)
+            }
+            None => (key.trim(), v),
+        };
+        Limit::set(&mut o.limits, key, v)?;
     }
     o.validate()?;
     Ok(o)

@@ -26,6 +26,8 @@ struct Report<'a> {
     dlfs: &'a [f64],
     /// The mean contact force `mean f` over the period, body weights (`-1` on a periodic orbit).
     f_mean: f64,
+    /// The calibrated orbit's state `z, zdot` at `tau = 0`.
+    x: &'a [f64],
 }
 
 /// Parses the target, calibrates, prints.
@@ -72,11 +74,12 @@ pub fn calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
         f_min: -d.peak_force,
         dlfs: &d.amplitudes,
         f_mean: -d.mean,
+        x: &c.orbit.x,
     };
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     if args.json {
-        serde_json::to_writer_pretty(&mut out, &report)?;
+        serde_json::to_writer(&mut out, &report)?;
         writeln!(out)?;
         return Ok(());
     }

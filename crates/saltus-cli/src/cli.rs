@@ -16,7 +16,7 @@ use std::path::PathBuf;
         saltus simulate --gamma 0.1 --omega 0.9 --eta 1.0 --json\n  \
         saltus simulate --eta 2.2 --periods 300 --out run.csv --events events.csv\n  \
         saltus simulate --eta 1.8 --si\n  \
-        saltus grazing --omega 0.9 --gamma 0.1",
+        saltus grazing-eta --omega 0.9 --gamma 0.1",
     allow_negative_numbers = true
 )]
 pub struct Cli {
@@ -45,10 +45,10 @@ pub enum Command {
     /// Sweep one parameter with continued initial conditions: a bifurcation diagram.
     #[command(
         after_help = "Examples:\n  \
-            saltus sweep --param eta --from 0 --to 3 --steps 3001 --plot fig6.png\n  \
-            saltus sweep --param eta --from 2.3 --to 2.5 --steps 201 --direction both --json\n  \
-            saltus sweep --param omega --from 0.8 --to 1.2 --steps 401 --eta 1.5 --out sweep.csv\n  \
-            saltus sweep --scenario examples/scenarios/grandstand.toml --param rate_hz --from 1.5 --to 2.5 --steps 101 --out sweep.csv",
+            saltus sweep --param eta --start 0 --stop 3 --steps 3001 --plot fig6.png\n  \
+            saltus sweep --param eta --start 2.3 --stop 2.5 --steps 201 --direction both --json\n  \
+            saltus sweep --param omega --start 0.8 --stop 1.2 --steps 401 --eta 1.5 --out sweep.csv\n  \
+            saltus sweep --scenario examples/scenarios/grandstand.toml --param rate_hz --start 1.5 --stop 2.5 --steps 101 --out sweep.csv",
         allow_negative_numbers = true
     )]
     Sweep(SweepArgs),
@@ -63,14 +63,16 @@ pub enum Command {
     Orbit(OrbitArgs),
     /// Continue a periodic orbit in a parameter: folds, period doublings, grazings, branch switching.
     #[command(
-        name = "continue",
+        name = "continuation",
         after_help = "Examples:\n  \
-            saltus continue --param eta --from 0.1 --to 2.1 --json\n  \
-            saltus continue --param eta --from 0.1 --to 2.1 --plot branches.png --out branches.csv\n  \
-            saltus continue --scenario examples/scenarios/grandstand.toml --param rate_hz --from 1.8 --to 2.2 --out branches.csv --json",
+            saltus continuation --param eta --start 0.1 --stop 2.1 --json\n  \
+            saltus continuation --param eta --start 0.1 --stop 2.1 --plot branches.png --out branches.csv\n  \
+            saltus continuation --scenario examples/scenarios/grandstand.toml --param rate_hz --start 1.8 --stop 2.2 --out branches.csv --json\n\n\
+            The old name `saltus continue` (and --from, --to, --start z,zdot, --state) is accepted \
+            with a warning.",
         allow_negative_numbers = true
     )]
-    Continue(ContinueArgs),
+    Continuation(ContinueArgs),
     /// Both Lyapunov exponents of the stroboscopic map, with the sum rule checked.
     #[command(
         after_help = "Examples:\n  \
@@ -82,11 +84,11 @@ pub enum Command {
     /// A two-parameter regime map (in parallel, continued along rows), whole or as a shard.
     #[command(
         after_help = "Examples:\n  \
-            saltus map --x omega:0.5:1.5:400 --y eta:0:3:400 --out map.csv --plot map.png\n  \
-            saltus map --x omega:0.5:1.5:50 --y eta:0:3:50 --shard 1/2 --out part1.csv\n  \
-            saltus map --x omega:0.5:1.5:50 --y eta:0:3:50 --shard 2/2 --out part2.csv\n  \
+            saltus map --x-axis omega:0.5:1.5:400 --y-axis eta:0:3:400 --out map.csv --plot map.png\n  \
+            saltus map --x-axis omega:0.5:1.5:50 --y-axis eta:0:3:50 --shard 1/2 --out part1.csv\n  \
+            saltus map --x-axis omega:0.5:1.5:50 --y-axis eta:0:3:50 --shard 2/2 --out part2.csv\n  \
             saltus merge part1.csv part2.csv --out map.csv\n  \
-            saltus map --scenario examples/scenarios/grandstand.toml --x rate_hz:1.5:2.5:50 --y mu:0.1:0.5:50 --shard 1/2 --out part1.csv",
+            saltus map --scenario examples/scenarios/grandstand.toml --x-axis rate_hz:1.5:2.5:50 --y-axis mu:0.1:0.5:50 --shard 1/2 --out part1.csv",
         allow_negative_numbers = true
     )]
     Map(MapArgs),
@@ -108,15 +110,17 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// The closed-form grazing amplitude eta_g(Omega, gamma) below which bobbing never leaves the floor.
     #[command(
-        after_help = "Example:\n  saltus grazing --omega 0.9 --gamma 0.1 --json",
+        name = "grazing-eta",
+        after_help = "Example:\n  saltus grazing-eta --omega 0.9 --gamma 0.1 --json\n\n\
+            The old name `saltus grazing` is accepted with a warning.",
         allow_negative_numbers = true
     )]
-    Grazing(GrazingArgs),
+    GrazingEta(GrazingArgs),
     /// The actuator amplitude that gives a person a target jump on a rigid floor.
     #[command(
         after_help = "Examples:\n  \
             saltus calibrate --rate-hz 2 --contact-ratio 0.34       jumping at 2 Hz, in the air 2/3 of the time\n  \
-            saltus calibrate --rate-hz 2 --damping 0.25 --jump-height-mm 80 --json\n  \
+            saltus calibrate --rate-hz 2 --person-damping 0.25 --jump-height-mm 80 --json\n  \
             saltus calibrate --rate-hz 2 --dlfs 1.8,1.3",
         allow_negative_numbers = true
     )]
@@ -125,7 +129,7 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  \
             saltus assess examples/scenarios/grandstand.toml --out assessment\n  \
-            saltus assess examples/scenarios/grandstand.toml --limit rms_1s_wb=0.74 --json\n  \
+            saltus assess examples/scenarios/grandstand.toml --limit wddot_wb_rms1s_max_m_s2=0.74 --json\n  \
             saltus assess examples/scenarios/grandstand.toml --sweep rate_hz:1.5:3.5:201 --out sweep",
         allow_negative_numbers = true
     )]
@@ -277,7 +281,7 @@ pub struct SimulateArgs {
     /// Print a JSON summary on stdout instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Also report in SI units (jump height in cm, structure amplitude in mm, acceleration).
+    /// Also report in SI units (lengths in mm, accelerations in m/s^2 and %g, forces in N).
     #[arg(long)]
     pub si: bool,
     /// Person's natural frequency in Hz (units layer).
@@ -287,7 +291,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "KG", hide = true, conflicts_with = "mass_kg")]
     pub mass: Option<f64>,
     /// Gravitational acceleration in m/s^2 (units layer).
-    #[arg(long, default_value_t = saltus::engineering::units::STANDARD_GRAVITY)]
+    #[arg(long = "gravity-m-s2", default_value_t = saltus::engineering::units::STANDARD_GRAVITY)]
     pub g: f64,
     /// Admissibility: smallest contact force f (compression is negative).
     #[arg(long, default_value_t = -5.0)]
@@ -372,10 +376,10 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub one_group: crate::scenario_cmds::OneGroupArgs,
     /// First value.
-    #[arg(long)]
+    #[arg(long = "start", value_name = "START")]
     pub from: f64,
     /// Last value.
-    #[arg(long)]
+    #[arg(long = "stop", value_name = "STOP")]
     pub to: f64,
     /// Number of values, both ends included.
     #[arg(long)]
@@ -384,7 +388,7 @@ pub struct SweepArgs {
     #[arg(long, value_enum, default_value = "up")]
     pub direction: DirectionArg,
     /// Periods discarded at each value (the paper's 200), or `auto`: 200, then on in windows of
-    /// --keep periods until the Poincare points have converged onto a periodic sequence or the
+    /// --periods periods until the Poincare points have converged onto a periodic sequence or the
     /// largest Lyapunov estimate of a chaotic motion has settled, up to --transient-cap.
     #[arg(long, default_value = "200", value_parser = parse_transient, value_name = "N|auto")]
     pub transient: TransientArg,
@@ -392,7 +396,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "N")]
     pub transient_cap: Option<u64>,
     /// Periods kept at each value.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long = "periods", default_value_t = 100)]
     pub keep: u64,
     #[command(flatten)]
     pub base: BaseArgs,
@@ -414,21 +418,6 @@ pub struct SweepArgs {
     /// Tolerance of the periodicity test.
     #[arg(long, default_value_t = 1e-6)]
     pub tolerance: f64,
-}
-
-fn parse_pair(s: &str) -> Result<[f64; 2], String> {
-    let (a, b) = s
-        .split_once(',')
-        .ok_or_else(|| format!("'{s}' is not of the form z,zdot"))?;
-    let a: f64 = a
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{a}' is not a number"))?;
-    let b: f64 = b
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{b}' is not a number"))?;
-    Ok([a, b])
 }
 
 /// A full state, comma-separated.
@@ -459,13 +448,11 @@ pub struct OrbitArgs {
     /// Period in forcing cycles.
     #[arg(long, default_value_t = 1)]
     pub period: u32,
-    /// Initial guess z,zdot at tau = 0 (default: a point of the simulated attractor).
-    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, conflicts_with_all = ["scenario", "one_group"])]
-    pub guess: Option<[f64; 2]>,
-    /// With --scenario: the initial guess, every state component at tau = 0, comma-separated
-    /// (default: the Poincare point after the scenario's transient from its initial state).
+    /// The Newton start, every state component at tau = 0, comma-separated: z,zdot for the
+    /// paper's model (default: a point of the simulated attractor; with --scenario, the
+    /// Poincare point after the scenario's transient from its initial state).
     #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
-    pub state: Option<StateList>,
+    pub guess: Option<StateList>,
     /// Most Newton iterations.
     #[arg(long, default_value_t = 50)]
     pub max_iter: u32,
@@ -487,21 +474,19 @@ pub struct ContinueArgs {
     #[command(flatten)]
     pub one_group: crate::scenario_cmds::OneGroupArgs,
     /// Start of the range (the branch starts here).
-    #[arg(long)]
+    #[arg(long = "start", value_name = "START")]
     pub from: f64,
     /// End of the range.
-    #[arg(long)]
+    #[arg(long = "stop", value_name = "STOP")]
     pub to: f64,
     /// Period of the starting orbit.
     #[arg(long, default_value_t = 1)]
     pub period: u32,
-    /// Starting orbit guess z,zdot at tau = 0 (default: a point of the simulated attractor).
-    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, conflicts_with_all = ["scenario", "one_group"])]
-    pub start: Option<[f64; 2]>,
-    /// With --scenario: the starting guess, every state component at tau = 0, comma-separated
-    /// (default: the Poincare point after the scenario's transient from its initial state).
+    /// The starting orbit's Newton start, every state component at tau = 0, comma-separated:
+    /// z,zdot for the paper's model (default: a point of the simulated attractor; with
+    /// --scenario, the Poincare point after the scenario's transient from its initial state).
     #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
-    pub state: Option<StateList>,
+    pub guess: Option<StateList>,
     #[command(flatten)]
     pub base: BaseArgs,
     /// Largest arclength step.
@@ -521,11 +506,11 @@ pub struct ContinueArgs {
     pub json: bool,
 }
 
-/// `param:from:to:n`
+/// `param:start:stop:n`
 fn parse_axis(s: &str) -> Result<(String, f64, f64, usize), String> {
     let f: Vec<&str> = s.split(':').collect();
     if f.len() != 4 {
-        return Err(format!("'{s}' is not of the form param:from:to:n"));
+        return Err(format!("'{s}' is not of the form param:start:stop:n"));
     }
     let num = |v: &str| {
         v.trim()
@@ -539,11 +524,11 @@ fn parse_axis(s: &str) -> Result<(String, f64, f64, usize), String> {
     Ok((f[0].to_string(), num(f[1])?, num(f[2])?, n))
 }
 
-/// `from:to:n`
+/// `start:stop:n`
 fn parse_range(s: &str) -> Result<(f64, f64, usize), String> {
     let f: Vec<&str> = s.split(':').collect();
     if f.len() != 3 {
-        return Err(format!("'{s}' is not of the form from:to:n"));
+        return Err(format!("'{s}' is not of the form start:stop:n"));
     }
     let num = |v: &str| {
         v.trim()
@@ -580,11 +565,11 @@ pub struct LyapunovArgs {
 
 #[derive(Debug, Args)]
 pub struct MapArgs {
-    /// Horizontal axis, param:from:to:n (continued along it).
-    #[arg(long, value_parser = parse_axis, allow_hyphen_values = true)]
+    /// Horizontal axis, param:start:stop:n (continued along it)
+    #[arg(long = "x-axis", value_parser = parse_axis, allow_hyphen_values = true)]
     pub x: (String, f64, f64, usize),
-    /// Vertical axis, param:from:to:n (one row per value).
-    #[arg(long, value_parser = parse_axis, allow_hyphen_values = true)]
+    /// Vertical axis, param:start:stop:n (one row per value).
+    #[arg(long = "y-axis", value_parser = parse_axis, allow_hyphen_values = true)]
     pub y: (String, f64, f64, usize),
     /// Map the coupled model of this scenario file; the axes may name any of its parameters or
     /// jump_hz, rate_hz, structure_hz, structure_damping.
@@ -598,7 +583,7 @@ pub struct MapArgs {
     #[arg(long, default_value_t = 200)]
     pub transient: u64,
     /// Periods kept at each point.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long = "periods", default_value_t = 100)]
     pub keep: u64,
     /// Start every point from rest instead of continuing along the row.
     #[arg(long)]
@@ -637,26 +622,26 @@ pub struct BasinsArgs {
     pub scenario: Option<PathBuf>,
     #[command(flatten)]
     pub one_group: crate::scenario_cmds::OneGroupArgs,
-    /// Initial z range, from:to:n.
+    /// Initial z range, start:stop:n.
     #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present_any = ["scenario", "one_group"], conflicts_with_all = ["scenario", "one_group"])]
     pub z: Option<(f64, f64, usize)>,
-    /// Initial z' range, from:to:n.
+    /// Initial z' range, start:stop:n.
     #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present_any = ["scenario", "one_group"], conflicts_with_all = ["scenario", "one_group"])]
     pub zdot: Option<(f64, f64, usize)>,
     /// With --scenario: the two state components varied, I,J, by name (z1,w) or 0-based index.
     #[arg(long, value_name = "I,J")]
     pub slice: Option<String>,
-    /// With --scenario: the range of component I, from:to:n (along a row).
+    /// With --scenario: the range of component I, start:stop:n (along a row).
     #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
     pub i_range: Option<(f64, f64, usize)>,
-    /// With --scenario: the range of component J, from:to:n (one row per value).
+    /// With --scenario: the range of component J, start:stop:n (one row per value).
     #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
     pub j_range: Option<(f64, f64, usize)>,
     /// Periods discarded.
     #[arg(long, default_value_t = 300)]
     pub transient: u64,
     /// Periods kept to identify the attractor.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long = "periods", default_value_t = 200)]
     pub keep: u64,
     /// Draw the basins (.png or .svg).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["scenario", "one_group"])]
@@ -699,7 +684,7 @@ pub struct CalibrateArgs {
     #[arg(long, default_value_t = 3.0)]
     pub person_hz: f64,
     /// The leg's damping ratio gamma.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long = "person-damping", default_value_t = 0.1)]
     pub damping: f64,
     /// The jumping rate, Hz.
     #[arg(long)]
@@ -714,7 +699,7 @@ pub struct CalibrateArgs {
     #[arg(long, value_delimiter = ',')]
     pub dlfs: Option<Vec<f64>>,
     /// Gravitational acceleration, m/s^2.
-    #[arg(long, default_value_t = saltus::engineering::units::STANDARD_GRAVITY)]
+    #[arg(long = "gravity-m-s2", default_value_t = saltus::engineering::units::STANDARD_GRAVITY)]
     pub g: f64,
     /// Print JSON.
     #[arg(long)]
@@ -746,11 +731,16 @@ pub struct AssessArgs {
     /// The assessed window after the scenario's transient, s.
     #[arg(long, default_value_t = 60.0)]
     pub duration_s: f64,
+    /// Time the weighting filters run before the window, s (cut to the transient).
+    #[arg(long, default_value_t = 10.0)]
+    pub lead_s: f64,
     /// Sample rate of the acceleration, Hz (at least 800, for the weighting filters).
     #[arg(long, default_value_t = 1000.0)]
     pub sample_rate_hz: f64,
-    /// Set a limit: KEY=VALUE (keys rms_1s_wb, peak_accel_pct_g, empty_hz, peak_force_bw);
-    /// repeatable.
+    /// Set a limit: KEY=VALUE, the key the name of the value it bounds (wddot_wb_rms1s_max_m_s2,
+    /// wddot_absmax_pct_g, structure_hz, f_min = -5 body weights); repeatable. The old keys
+    /// rms_1s_wb, peak_accel_pct_g, empty_hz and peak_force_bw (= -f_min) are accepted with a
+    /// warning.
     #[arg(long = "limit", value_name = "KEY=VALUE")]
     pub limits: Vec<String>,
     /// Sweep a parameter: NAME:FROM:TO:N (jump_hz, structure_hz, structure_damping, or any model

@@ -21,7 +21,7 @@ use std::io::Write;
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd(&args),
-        Command::Grazing(args) => grazing_cmd(&args),
+        Command::GrazingEta(args) => grazing_cmd(&args),
         Command::Calibrate(args) => crate::calibrate_cmd::calibrate_cmd(&args),
         Command::Assess(args) => crate::assess_cmd::assess_cmd(&args),
         Command::Explore(args) => saltus_explore::serve(saltus_explore::Options {
@@ -40,17 +40,11 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Orbit(args) if args.scenario.is_some() || args.one_group.requested() => {
             sa::orbit_cmd(&args)
         }
-        Command::Orbit(args) => {
-            sa::only_with_scenario(&[("--state <STATE>", args.state.is_some())])?;
-            orbit_cmd(&args)
-        }
-        Command::Continue(args) if args.scenario.is_some() || args.one_group.requested() => {
+        Command::Orbit(args) => orbit_cmd(&args),
+        Command::Continuation(args) if args.scenario.is_some() || args.one_group.requested() => {
             sa::continue_cmd(&args)
         }
-        Command::Continue(args) => {
-            sa::only_with_scenario(&[("--state <STATE>", args.state.is_some())])?;
-            continue_cmd(&args)
-        }
+        Command::Continuation(args) => continue_cmd(&args),
         Command::Lyapunov(args) if args.scenario.is_some() || args.one_group.requested() => {
             sa::lyapunov_cmd(&args)
         }
@@ -134,7 +128,9 @@ impl SimulateJob {
 #[derive(Serialize)]
 struct SimulateSummary<'a> {
     params: Params,
-    initial: State,
+    state_names: [&'static str; 2],
+    /// The initial state `[z, zdot]` (at `tau = 0`).
+    initial: [f64; 2],
     transient: u64,
     periods: u64,
     poincare: Vec<[f64; 2]>,
@@ -147,8 +143,8 @@ struct SimulateSummary<'a> {
     f_max: f64,
     z_min: f64,
     z_max: f64,
-    jump_height: f64,
-    flight_fraction: f64,
+    contact_ratio: f64,
+    #[serde(flatten)]
     admissible: &'a saltus::analysis::simulate::AdmissibilityReport,
     grazing_eta: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -160,7 +156,8 @@ fn summary_of<'a>(run: &'a Run, units: Option<&Units>) -> Result<SimulateSummary
     let regime = saltus::models::jumper_floor::lyapunov::classify_run(run);
     Ok(SimulateSummary {
         params: run.params,
-        initial: run.initial,
+        state_names: ["z", "zdot"],
+        initial: [run.initial.z, run.initial.zdot],
         transient: run.config.transient,
         periods: run.config.periods,
         poincare: run.poincare.iter().map(|p| p.xy()).collect(),
@@ -172,11 +169,10 @@ fn summary_of<'a>(run: &'a Run, units: Option<&Units>) -> Result<SimulateSummary
         f_max: s.f_max,
         z_min: s.z_min,
         z_max: s.z_max,
-        jump_height: s.jump_height,
-        flight_fraction: s.flight_fraction,
+        contact_ratio: 1.0 - s.flight_fraction,
         admissible: &s.admissible,
         grazing_eta: grazing_eta(run.params.omega, run.params.gamma)?,
-        si: units.map(|u| u.si_summary(&run.params, s.jump_height, s.f_min)),
+        si: units.map(|u| u.si_summary(&run.params, s.z_max, s.f_min)),
     })
 }
 
@@ -233,7 +229,7 @@ fn write_text_summary(w: &mut dyn Write, s: &SimulateSummary) -> Result<()> {
     )?;
     writeln!(w, "regime:          {}", s.regime_description)?;
     writeln!(w, "events/period:   {:.3}", s.events_per_period)?;
-    writeln!(w, "flight fraction: {:.4}", s.flight_fraction)?;
+    writeln!(w, "contact ratio:   {:.4}", s.contact_ratio)?;
     writeln!(w, "z range:         [{:.6}, {:.6}]", s.z_min, s.z_max)?;
     writeln!(w, "f range:         [{:.6}, {:.6}]", s.f_min, s.f_max)?;
     writeln!(
@@ -255,16 +251,13 @@ fn write_text_summary(w: &mut dyn Write, s: &SimulateSummary) -> Result<()> {
     if let Some(si) = &s.si {
         writeln!(
             w,
-            "SI: y_s = {:.4} cm, forcing {:.3} Hz, jump height {:.2} cm, structure amplitude {:.2} mm,",
-            100.0 * si.y_s_m,
-            si.forcing_hz,
-            si.jump_height_cm,
-            si.structure_amplitude_mm
+            "SI: y_s = {:.3} mm, rate {:.3} Hz, z_max {:.1} mm, floor amplitude {:.2} mm,",
+            si.y_s_mm, si.rate_hz, si.z_max_mm, si.eta_mm
         )?;
         writeln!(
             w,
-            "    structure acceleration {:.3} m/s^2 ({:.3} g), f_min {:.0} N per person",
-            si.structure_acceleration_m_s2, si.structure_acceleration_g, si.f_min_n
+            "    floor acceleration {:.3} m/s^2 ({:.1} %g), f_min = {:.0} N per person",
+            si.u0ddot_absmax_m_s2, si.u0ddot_absmax_pct_g, si.f_min_n
         )?;
     }
     Ok(())
@@ -280,7 +273,7 @@ fn write_run_json(w: &mut dyn Write, run: &Run, units: Option<&Units>) -> Result
     }
     let full = Full {
         run,
-        si: units.map(|u| u.si_summary(&run.params, run.summary.jump_height, run.summary.f_min)),
+        si: units.map(|u| u.si_summary(&run.params, run.summary.z_max, run.summary.f_min)),
     };
     serde_json::to_writer(&mut *w, &full)?;
     writeln!(w)?;
@@ -296,14 +289,14 @@ fn grazing_cmd(args: &GrazingArgs) -> Result<()> {
         struct Grazing {
             omega: f64,
             gamma: f64,
-            eta: f64,
+            grazing_eta: f64,
         }
-        serde_json::to_writer_pretty(
+        serde_json::to_writer(
             &mut out,
             &Grazing {
                 omega: args.omega,
                 gamma: args.gamma,
-                eta,
+                grazing_eta: eta,
             },
         )?;
         writeln!(out)?;
@@ -418,7 +411,7 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             f_min: f64,
             f_max: f64,
             z_max: f64,
-            jump_height: f64,
+            #[serde(flatten)]
             admissible: &'a saltus::analysis::simulate::AdmissibilityReport,
             transient_used: u64,
             settled: bool,
@@ -427,12 +420,15 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
         #[derive(Serialize)]
         struct Summary<'a> {
             param: &'static str,
-            from: f64,
-            to: f64,
+            start: f64,
+            stop: f64,
             steps: usize,
-            auto_transient: Option<AutoTransient>,
+            transient: u64,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            transient_cap: Option<u64>,
+            periods: u64,
             points: Vec<Point<'a>>,
-            transitions: &'a [saltus::models::jumper_floor::sweep::Transition],
+            transitions: Vec<crate::scenario_analyses::TransitionOut<'a>>,
         }
         let points = result
             .up
@@ -448,7 +444,6 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
                 f_min: p.f_min,
                 f_max: p.f_max,
                 z_max: p.z_max,
-                jump_height: p.z_max,
                 admissible: &p.admissible,
                 transient_used: p.transient_used,
                 settled: p.settled,
@@ -459,12 +454,18 @@ fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             &mut out,
             &Summary {
                 param: config.param.name(),
-                from: config.from,
-                to: config.to,
+                start: config.from,
+                stop: config.to,
                 steps: config.steps,
-                auto_transient: auto,
+                transient: config.transient,
+                transient_cap: auto.map(|a| a.cap),
+                periods: config.keep,
                 points,
-                transitions: &result.transitions,
+                transitions: result
+                    .transitions
+                    .iter()
+                    .map(crate::scenario_analyses::TransitionOut::of)
+                    .collect(),
             },
         )?;
         writeln!(out)?;
@@ -561,13 +562,25 @@ fn param_2d(name: &str) -> Result<saltus::models::jumper_floor::model::SweepPara
     }
 }
 
+/// A Newton start of the paper's model: `z,zdot` (two components), a valid state.
+fn pair(flag: &str, g: &crate::cli::StateList) -> Result<[f64; 2]> {
+    match g.0[..] {
+        [z, zdot] => Ok(State::new(0.0, z, zdot).map(|s| [s.z, s.zdot])?),
+        _ => Err(crate::output::Usage(format!(
+            "invalid value for '{flag}': the paper's model has two state components z,zdot, not {}",
+            g.0.len()
+        ))
+        .into()),
+    }
+}
+
 fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
     let params = Params::new(args.model.gamma, args.model.omega, args.model.eta())?;
     if args.period == 0 {
         anyhow::bail!("period must be at least 1");
     }
-    let (guess, warning) = match args.guess {
-        Some(g) => (State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?, None),
+    let (guess, warning) = match &args.guess {
+        Some(g) => (pair("--guess", g)?, None),
         None => saltus::models::jumper_floor::orbit::attractor_point(params, args.period, &CANCEL)?,
     };
     let mut residuals = Vec::new();
@@ -593,34 +606,41 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         params: Params,
         period: u32,
         minimal_period: u32,
-        z: f64,
-        zdot: f64,
-        multipliers: [[f64; 2]; 2],
+        state_names: [&'static str; 2],
+        x: [f64; 2],
+        multipliers: Vec<crate::scenario_analyses::Multiplier>,
+        spectral_radius: f64,
         stable: bool,
         sequence: &'a [String],
         contact_time: f64,
         f_min: f64,
-        jump_height: f64,
-        det: f64,
-        det_expected: f64,
+        z_max: f64,
+        log_det: f64,
+        log_det_expected: f64,
         iterations: u32,
         residuals: &'a [f64],
         warnings: Vec<String>,
     }
+    let multipliers: Vec<crate::scenario_analyses::Multiplier> = orbit
+        .multipliers
+        .iter()
+        .map(|m| crate::scenario_analyses::Multiplier::of(m[0], m[1]))
+        .collect();
     let out_v = Out {
         params,
         period: args.period,
         minimal_period: orbit.minimal_period,
-        z: orbit.x[0],
-        zdot: orbit.x[1],
-        multipliers: orbit.multipliers,
+        state_names: ["z", "zdot"],
+        x: orbit.x,
+        spectral_radius: multipliers.iter().map(|m| m.abs).fold(0.0, f64::max),
+        multipliers,
         stable: orbit.stable(),
         sequence: &seq,
         contact_time: orbit.contact_time,
         f_min: e.f_min,
-        jump_height: e.z_max,
-        det,
-        det_expected: (-2.0 * params.gamma * orbit.contact_time).exp(),
+        z_max: e.z_max,
+        log_det: det.ln(),
+        log_det_expected: -2.0 * params.gamma * orbit.contact_time,
         iterations: orbit.iterations,
         residuals: &residuals,
         warnings: warning.into_iter().collect(),
@@ -649,7 +669,7 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         for (i, m) in orbit.multipliers.iter().enumerate() {
             writeln!(
                 out,
-                "multiplier {}: {:+.12} {:+.12}i (|mu| = {:.12})",
+                "multiplier {}: {:+.12} {:+.12}i (abs {:.12})",
                 i + 1,
                 m[0],
                 m[1],
@@ -664,11 +684,11 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         writeln!(out, "sequence:        {}", seq.join(" | "))?;
         writeln!(out, "contact time:    {:.12}", orbit.contact_time)?;
         writeln!(out, "f_min:           {:.12}", e.f_min)?;
-        writeln!(out, "jump height:     {:.12}", e.z_max)?;
+        writeln!(out, "z_max:           {:.12}", e.z_max)?;
         writeln!(
             out,
             "det DP:          {det:.15e} (exp(-2 gamma t_contact) = {:.15e})",
-            out_v.det_expected
+            out_v.log_det_expected.exp()
         )?;
         writeln!(
             out,
@@ -711,8 +731,8 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         ("--out", args.out.as_deref()),
         ("--plot", args.plot.as_deref()),
     ])?;
-    let guess = match args.start {
-        Some(g) => State::new(0.0, g[0], g[1]).map(|s| [s.z, s.zdot])?,
+    let guess = match &args.guess {
+        Some(g) => pair("--guess", g)?,
         None => {
             let (x, warning) = saltus::models::jumper_floor::orbit::attractor_point(
                 start_params,
@@ -755,14 +775,17 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     let mut out = stdout.lock();
     let cascade = cont.cascade();
     if args.json {
+        use crate::scenario_analyses::Multiplier;
+        fn mults(m: &[[f64; 2]; 2]) -> Vec<Multiplier> {
+            m.iter().map(|m| Multiplier::of(m[0], m[1])).collect()
+        }
         #[derive(Serialize)]
         struct Bif<'a> {
             kind: &'a pc::BifurcationKind,
             value: f64,
             period: u32,
-            multipliers: [[f64; 2]; 2],
-            z: f64,
-            zdot: f64,
+            multipliers: Vec<Multiplier>,
+            x: [f64; 2],
             check: f64,
         }
         #[derive(Serialize)]
@@ -770,42 +793,95 @@ fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             doublings: Vec<f64>,
             ratios: Vec<f64>,
             accumulation: Option<f64>,
-            end: &'a pc::CascadeEnd,
+            end: &'static str,
+            end_value: Option<f64>,
+            period: Option<u32>,
+            branch_end: Option<&'static str>,
             other_doublings: Vec<Bif<'a>>,
+        }
+        #[derive(Serialize)]
+        struct Point<'a> {
+            value: f64,
+            x: [f64; 2],
+            multipliers: Vec<Multiplier>,
+            stable: bool,
+            sequence: &'a [String],
+        }
+        #[derive(Serialize)]
+        struct BranchOut<'a> {
+            branch: usize,
+            period: u32,
+            parent: Option<usize>,
+            end: &'static str,
+            end_value: Option<f64>,
+            bifurcations: &'a [usize],
+            points: Vec<Point<'a>>,
         }
         #[derive(Serialize)]
         struct Out<'a> {
             param: &'static str,
+            start: f64,
+            stop: f64,
+            state_names: [&'static str; 2],
             bifurcations: Vec<Bif<'a>>,
             unconfirmed: Vec<Bif<'a>>,
             cascade: CascadeOut<'a>,
-            branches: &'a [pc::Branch],
+            branches: Vec<BranchOut<'a>>,
         }
         fn bif(b: &pc::Bifurcation) -> Bif<'_> {
             Bif {
                 kind: &b.kind,
                 value: b.value,
                 period: b.period,
-                multipliers: b.multipliers,
-                z: b.x[0],
-                zdot: b.x[1],
+                multipliers: mults(&b.multipliers),
+                x: b.x,
                 check: b.check,
             }
         }
+        let branches = cont
+            .branches
+            .iter()
+            .enumerate()
+            .map(|(i, b)| BranchOut {
+                branch: i,
+                period: b.period,
+                parent: b.parent,
+                end: b.end.token(),
+                end_value: b.end.value(),
+                bifurcations: &b.bifurcations,
+                points: b
+                    .points
+                    .iter()
+                    .map(|p| Point {
+                        value: p.value,
+                        x: p.x,
+                        multipliers: mults(&p.multipliers),
+                        stable: p.stable,
+                        sequence: &p.sequence,
+                    })
+                    .collect(),
+            })
+            .collect();
         serde_json::to_writer(
             &mut out,
             &Out {
                 param: param.name(),
+                start: args.from,
+                stop: args.to,
+                state_names: ["z", "zdot"],
                 bifurcations: cont.bifurcations.iter().map(bif).collect(),
                 unconfirmed: cont.unconfirmed.iter().map(bif).collect(),
                 cascade: CascadeOut {
                     doublings: cascade.doublings.iter().map(|b| b.value).collect(),
                     ratios: cascade.ratios(),
                     accumulation: cascade.accumulation(),
-                    end: &cascade.end,
+                    end: cascade.end.token(),
+                    end_value: cascade.end.value(),
+                    period: cascade.end.period(),
+                    branch_end: cascade.end.branch_end(),
                     other_doublings: cascade.others.iter().map(bif).collect(),
                 },
-                branches: &cont.branches,
+                branches,
             },
         )?;
         writeln!(out)?;
@@ -902,31 +978,35 @@ fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
         #[derive(Serialize)]
         struct Out {
             params: Params,
+            state_names: [&'static str; 2],
             transient: u64,
             periods: u64,
-            exponents: [f64; 2],
+            exponents_per_tau: [f64; 2],
             exponents_per_period: [f64; 2],
-            lambda1_stderr_per_period: Option<f64>,
+            lambda1_stderr: Option<f64>,
             lambda1_stderr_min_periods: u64,
-            contact_fraction: f64,
+            contact_ratio: [f64; 1],
             sum_rule_error: f64,
             regime: String,
-            chaos_threshold_per_period: f64,
+            chaos_threshold: f64,
+            x_end: Option<[f64; 2]>,
         }
         serde_json::to_writer(
             &mut out,
             &Out {
                 params,
+                state_names: ["z", "zdot"],
                 transient: args.transient,
                 periods: args.periods,
-                exponents: e.exponents,
+                exponents_per_tau: e.exponents,
                 exponents_per_period: e.exponents_per_period,
-                lambda1_stderr_per_period: stderr,
+                lambda1_stderr: stderr,
                 lambda1_stderr_min_periods: STDERR_MIN_PERIODS,
-                contact_fraction: e.contact_fraction,
+                contact_ratio: [e.contact_fraction],
                 sum_rule_error: e.sum_rule_error,
                 regime: regime.label(),
-                chaos_threshold_per_period: saltus::models::jumper_floor::lyapunov::CHAOS_THRESHOLD,
+                chaos_threshold: saltus::models::jumper_floor::lyapunov::CHAOS_THRESHOLD,
+                x_end: e.poincare.last().copied(),
             },
         )?;
         writeln!(out)?;
@@ -1148,23 +1228,23 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     if args.json {
         #[derive(Serialize)]
         struct A {
-            id: usize,
+            attractor: usize,
             regime: String,
             count: usize,
             bounds: [f64; 4],
             mean: [f64; 2],
         }
         #[derive(Serialize)]
-        struct Out<'a> {
+        struct Out {
             params: Params,
             attractors: Vec<A>,
-            ids: &'a [usize],
+            ids: Vec<usize>,
         }
         let attractors = b
             .attractors
             .iter()
             .map(|a| A {
-                id: a.id,
+                attractor: a.id + 1,
                 regime: a.regime.label(),
                 count: a.count,
                 bounds: a.bounds,
@@ -1176,7 +1256,7 @@ fn basins_cmd(args: &BasinsArgs) -> Result<()> {
             &Out {
                 params,
                 attractors,
-                ids: &b.ids,
+                ids: b.ids.iter().map(|&i| i + 1).collect(),
             },
         )?;
         writeln!(out)?;

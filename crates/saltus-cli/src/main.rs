@@ -16,7 +16,8 @@ use std::io::Write;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let args = match cli::Cli::try_parse_from(join_hyphen_values(std::env::args_os().collect())) {
+    let argv = renamed(std::env::args_os().collect());
+    let args = match cli::Cli::try_parse_from(join_hyphen_values(argv)) {
         Ok(args) => args,
         Err(e) => {
             use clap::error::ErrorKind;
@@ -99,6 +100,111 @@ fn is_broken_pipe(err: &anyhow::Error) -> bool {
 /// `-nan`, `-1/2`, `-1e300,0`) into `--flag=value`: clap would otherwise read the token as a flag
 /// (clap's negative numbers are only decimal ones), so `--eta -inf` would fail with "unexpected
 /// argument '-i'" instead of the value's own error.
+/// Commands renamed by docs/conventions.md: `(old, new)`.
+const RENAMED_COMMANDS: [(&str, &str); 2] =
+    [("continue", "continuation"), ("grazing", "grazing-eta")];
+
+/// Flags renamed by docs/conventions.md, by command: `(commands, old, new)`.
+const RENAMED_FLAGS: [(&[&str], &str, &str); 8] = [
+    (&["sweep", "continuation"], "from", "start"),
+    (&["sweep", "continuation"], "to", "stop"),
+    (&["sweep", "map", "basins"], "keep", "periods"),
+    (&["orbit", "continuation"], "state", "guess"),
+    (&["map"], "x", "x-axis"),
+    (&["map"], "y", "y-axis"),
+    (&["calibrate"], "damping", "person-damping"),
+    (&["calibrate", "simulate"], "g", "gravity-m-s2"),
+];
+
+/// The command line with the names docs/conventions.md replaced (old command names and flags,
+/// kept for one release): each old name given is rewritten to the new one with a one-line
+/// warning on stderr, so that the old spellings need no flag of their own and stay out of
+/// `--help`. `continuation --start z,zdot` (a two-component value: the old Newton start) is
+/// `--guess z,zdot`; `--start N` is the range's start.
+fn renamed(args: Vec<OsString>) -> Vec<OsString> {
+    let mut out = Vec::with_capacity(args.len());
+    let mut it = args.into_iter();
+    out.extend(it.next());
+    let mut command: Option<String> = None;
+    let mut guess_next = false;
+    while let Some(arg) = it.next() {
+        let Some(text) = arg.to_str().map(str::to_string) else {
+            out.push(arg);
+            continue;
+        };
+        if text == "--" {
+            out.push(arg);
+            out.extend(it);
+            break;
+        }
+        let Some(cmd) = command.as_deref() else {
+            if !text.starts_with('-') {
+                let new = RENAMED_COMMANDS
+                    .iter()
+                    .find(|(old, _)| *old == text)
+                    .map(|&(old, new)| {
+                        eprintln!(
+                            "saltus: warning: `saltus {old}` is deprecated, use `saltus {new}`"
+                        );
+                        new.to_string()
+                    })
+                    .unwrap_or(text);
+                out.push(OsString::from(&new));
+                command = Some(new);
+            } else {
+                out.push(arg);
+            }
+            continue;
+        };
+        if std::mem::take(&mut guess_next) {
+            out.push(arg);
+            continue;
+        }
+        let (flag, value) = match text.strip_prefix("--") {
+            Some(f) => match f.split_once('=') {
+                Some((f, v)) => (f.to_string(), Some(v.to_string())),
+                None => (f.to_string(), None),
+            },
+            None => {
+                out.push(arg);
+                continue;
+            }
+        };
+        if cmd == "continuation" && flag == "start" {
+            // The old Newton start is two numbers, the range's start one.
+            let v = value.clone().or_else(|| {
+                it.as_slice()
+                    .first()
+                    .and_then(|v| v.to_str())
+                    .map(str::to_string)
+            });
+            if v.is_some_and(|v| v.contains(',')) {
+                cli::deprecated("start z,zdot", "guess z,zdot");
+                guess_next = value.is_none();
+                out.push(OsString::from(match value {
+                    Some(v) => format!("--guess={v}"),
+                    None => "--guess".to_string(),
+                }));
+                continue;
+            }
+        }
+        match RENAMED_FLAGS
+            .iter()
+            .find(|(cmds, old, _)| *old == flag && cmds.contains(&cmd))
+        {
+            Some((_, old, new)) => {
+                cli::deprecated(old, new);
+                out.push(OsString::from(match value {
+                    Some(v) => format!("--{new}={v}"),
+                    None => format!("--{new}"),
+                }));
+            }
+            None => out.push(arg),
+        }
+    }
+    out
+}
+
 fn join_hyphen_values(args: Vec<OsString>) -> Vec<OsString> {
     let cli = cli::Cli::command();
     let mut sub: Option<&clap::Command> = None;

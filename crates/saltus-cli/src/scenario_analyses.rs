@@ -139,11 +139,45 @@ fn run_spec(s: &Scenario, transient: u64, keep: u64, tolerance: Option<f64>) -> 
     }
 }
 
+/// A regime transition of a sweep as JSON (docs/conventions.md): `direction`, `before`,
+/// `after`, `between`.
 #[derive(Serialize)]
-struct Multiplier {
+pub(crate) struct TransitionOut<'a> {
+    direction: saltus::analysis::sweep::Direction,
+    before: &'a str,
+    after: &'a str,
+    between: [f64; 2],
+}
+
+impl<'a> TransitionOut<'a> {
+    /// The transition `t`.
+    pub(crate) fn of(t: &'a saltus::analysis::sweep::Transition) -> TransitionOut<'a> {
+        TransitionOut {
+            direction: t.direction,
+            before: &t.from,
+            after: &t.to,
+            between: t.between,
+        }
+    }
+}
+
+/// A Floquet multiplier as JSON: `{re, im, abs}` (docs/conventions.md).
+#[derive(Serialize)]
+pub(crate) struct Multiplier {
     re: f64,
     im: f64,
-    abs: f64,
+    pub(crate) abs: f64,
+}
+
+impl Multiplier {
+    /// The multiplier `re + i im`, with its modulus `abs = |re + i im|`.
+    pub(crate) fn of(re: f64, im: f64) -> Multiplier {
+        Multiplier {
+            re,
+            im,
+            abs: re.hypot(im),
+        }
+    }
 }
 
 fn multipliers(m: &[Complex64]) -> Vec<Multiplier> {
@@ -242,11 +276,11 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             &serde_json::json!({
                 "scenario": s,
                 "param": args.param,
-                "from": args.from,
-                "to": args.to,
+                "start": args.from,
+                "stop": args.to,
                 "steps": args.steps,
                 "transient": transient,
-                "keep": args.keep,
+                "periods": args.keep,
                 "tolerance": args.tolerance,
             }),
         );
@@ -269,22 +303,27 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             lambda1: f64,
             lambda1_stderr: f64,
             events_per_period: f64,
-            group_events_per_period: &'a [f64],
-            contact_fraction: &'a [f64],
-            max_abs_state: &'a [f64],
-            max_abs_rate: &'a [f64],
+            groups: Vec<GroupPoint>,
+            x_absmax: &'a [f64],
+            xdot_absmax: &'a [f64],
             poincare: &'a [Vec<f64>],
+        }
+        /// A group's values at a sweep point (docs/conventions.md: per-group values sit in
+        /// the list `groups`, group 1 first).
+        #[derive(Serialize)]
+        struct GroupPoint {
+            events_per_period: f64,
+            contact_ratio: f64,
         }
         #[derive(Serialize)]
         struct Out<'a> {
             scenario: &'a str,
             model: &'static str,
             param: &'a str,
-            model_param: &'a str,
             si_param: Option<&'a str>,
             state_names: &'a [String],
             transient: u64,
-            keep: u64,
+            periods: u64,
             points: Vec<Point<'a>>,
         }
         let points = runs
@@ -299,10 +338,17 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
                     lambda1: p.lambda1,
                     lambda1_stderr: p.lambda1_stderr,
                     events_per_period: p.events_per_period,
-                    group_events_per_period: &p.group_events_per_period,
-                    contact_fraction: &p.contact_fraction,
-                    max_abs_state: &p.max_abs_state,
-                    max_abs_rate: &p.max_abs_rate,
+                    groups: p
+                        .group_events_per_period
+                        .iter()
+                        .zip(&p.contact_fraction)
+                        .map(|(&e, &c)| GroupPoint {
+                            events_per_period: e,
+                            contact_ratio: c,
+                        })
+                        .collect(),
+                    x_absmax: &p.max_abs_state,
+                    xdot_absmax: &p.max_abs_rate,
                     poincare: &p.poincare,
                 })
             })
@@ -312,12 +358,11 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             &Out {
                 scenario: &s.file,
                 model: loaded.model.name(),
-                param: &args.param,
-                model_param: &param.model,
+                param: &param.model,
                 si_param: param.si_name(),
                 state_names: &names,
                 transient,
-                keep: args.keep,
+                periods: args.keep,
                 points,
             },
         )?;
@@ -478,9 +523,9 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
     if args.period == 0 {
         bail!("period must be at least 1");
     }
-    let guess = match &args.state {
+    let guess = match &args.guess {
         Some(StateList(x)) => {
-            check_state(sys, "--state", x)?;
+            check_state(sys, "--guess", x)?;
             x.clone()
         }
         None => settled_point(&loaded, sys)?,
@@ -503,13 +548,18 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         period: u32,
         minimal_period: u32,
         period_s: f64,
-        state: Vec<Component>,
+        state_names: &'a [String],
+        x: &'a [f64],
+        x_si: Vec<f64>,
         multipliers: Vec<Multiplier>,
         spectral_radius: f64,
         stable: bool,
+        contact_time: &'a [f64],
         log_det: f64,
-        residual: f64,
+        log_det_expected: Option<f64>,
         iterations: u32,
+        residuals: [f64; 1],
+        warnings: [String; 0],
     }
     let o = Out {
         scenario: &s.file,
@@ -517,13 +567,21 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         period: args.period,
         minimal_period: orbit.period,
         period_s: s.si.seconds(t * f64::from(orbit.period)),
-        state: components(s, &names, &orbit.x),
+        state_names: &names,
+        x: &orbit.x,
+        x_si: components(s, &names, &orbit.x)
+            .iter()
+            .map(|c| c.si)
+            .collect(),
         multipliers: multipliers(&orbit.multipliers),
         spectral_radius: orbit.spectral_radius(),
         stable: orbit.stable(),
+        contact_time: &orbit.contact_time,
         log_det: orbit.log_det,
-        residual: orbit.residual,
+        log_det_expected: None,
         iterations: orbit.iterations,
+        residuals: [orbit.residual],
+        warnings: [],
     };
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -543,7 +601,7 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
                 args.period, o.minimal_period
             )?;
         }
-        for c in &o.state {
+        for c in &components(s, &names, &orbit.x) {
             writeln!(
                 out,
                 "  {:<8} {:>+22.15} {:>+16.6} {}",
@@ -570,7 +628,7 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         writeln!(
             out,
             "Newton:          {} iterations, residual {:.1e}",
-            o.iterations, o.residual
+            o.iterations, o.residuals[0]
         )?;
     }
     out.flush()?;
@@ -607,9 +665,9 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     let out = crate::output::check_table(args.out.as_deref())?;
     check_distinct(&[("--out", args.out.as_deref())])?;
     let start = sys.with(&range.model, from)?;
-    let guess = match &args.state {
+    let guess = match &args.guess {
         Some(StateList(x)) => {
-            check_state(sys, "--state", x)?;
+            check_state(sys, "--guess", x)?;
             x.clone()
         }
         None => settled_point(&loaded, &start)?,
@@ -630,7 +688,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             .collect();
         let meta = run_metadata(
             "continuation",
-            &serde_json::json!({"scenario": s, "param": args.param, "from": args.from, "to": args.to, "period": args.period}),
+            &serde_json::json!({"scenario": s, "param": args.param, "start": args.from, "stop": args.to, "period": args.period}),
         );
         // The contact mode (bits, group k in bit k - 1) of each phase of the orbit's period.
         let mut sequence = Labels::default();
@@ -697,7 +755,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         value: f64,
         si_value: Option<f64>,
         period: u32,
-        state: Vec<f64>,
+        x: Vec<f64>,
         multipliers: Vec<Multiplier>,
         check: f64,
     }
@@ -707,7 +765,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         value: b.value,
         si_value: si(b.value),
         period: b.period,
-        state: b.x.clone(),
+        x: b.x.clone(),
         multipliers: multipliers(&b.multipliers),
         check: b.check,
     };
@@ -718,15 +776,17 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         struct Point {
             value: f64,
             si_value: Option<f64>,
-            state: Vec<f64>,
+            x: Vec<f64>,
             stable: bool,
             multipliers: Vec<Multiplier>,
         }
         #[derive(Serialize)]
         struct Branch {
+            branch: usize,
             period: u32,
             parent: Option<usize>,
-            end: String,
+            end: &'static str,
+            end_value: Option<f64>,
             bifurcations: Vec<usize>,
             points: Vec<Point>,
         }
@@ -735,10 +795,9 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             scenario: &'a str,
             model: &'static str,
             param: &'a str,
-            model_param: &'a str,
             si_param: Option<&'a str>,
-            from: f64,
-            to: f64,
+            start: f64,
+            stop: f64,
             state_names: &'a [String],
             bifurcations: Vec<Bif>,
             unconfirmed: Vec<Bif>,
@@ -747,10 +806,13 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         let branches = cont
             .branches
             .iter()
-            .map(|b| Branch {
+            .enumerate()
+            .map(|(i, b)| Branch {
+                branch: i,
                 period: b.period,
                 parent: b.parent,
-                end: b.end.describe(&range.model),
+                end: b.end.token(),
+                end_value: b.end.value(),
                 bifurcations: b.bifurcations.clone(),
                 points: b
                     .points
@@ -758,7 +820,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                     .map(|p| Point {
                         value: p.value,
                         si_value: si(p.value),
-                        state: p.x.clone(),
+                        x: p.x.clone(),
                         stable: p.stable,
                         multipliers: multipliers(&p.multipliers),
                     })
@@ -770,11 +832,10 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             &Out {
                 scenario: &s.file,
                 model: sys.name(),
-                param: &args.param,
-                model_param: &range.model,
+                param: &range.model,
                 si_param: si_name.as_deref(),
-                from,
-                to,
+                start: from,
+                stop: to,
                 state_names: &names,
                 bifurcations: cont.bifurcations.iter().map(bif).collect(),
                 unconfirmed: cont.unconfirmed.iter().map(bif).collect(),
@@ -785,7 +846,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     } else {
         writeln!(
             out,
-            "{:<16} {:>20} {:>14} {:>7}  largest |mu|",
+            "{:<16} {:>20} {:>14} {:>7}  largest |multiplier|",
             "bifurcation",
             range.model,
             si_name.as_deref().unwrap_or("SI"),
@@ -860,13 +921,23 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
             period_s: f64,
             exponents_per_period: &'a [f64],
             exponents_per_tau: Vec<f64>,
-            exponents_per_second: &'a [f64],
-            lambda1_stderr_per_period: f64,
+            exponents_per_s: &'a [f64],
+            lambda1_stderr: Option<f64>,
             sum_rule_error: f64,
-            contact_fraction: &'a [f64],
-            chaotic: bool,
-            chaos_threshold_per_period: f64,
+            contact_ratio: &'a [f64],
+            regime: String,
+            chaos_threshold: f64,
+            state_names: Vec<String>,
+            x_end: &'a [f64],
         }
+        let lambda1 = sp
+            .per_period
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let period = saltus::analysis::classify::periodicity(&sp.poincare, s.run.tolerance);
+        let regime =
+            saltus::analysis::classify::classify(&sp.history, lambda1, sp.lambda1_stderr, period);
         serde_json::to_writer(
             &mut out,
             &Out {
@@ -877,12 +948,14 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
                 period_s: t_s,
                 exponents_per_period: &sp.per_period,
                 exponents_per_tau: sp.per_period.iter().map(|l| l / t).collect(),
-                exponents_per_second: &per_second,
-                lambda1_stderr_per_period: sp.lambda1_stderr,
+                exponents_per_s: &per_second,
+                lambda1_stderr: Some(sp.lambda1_stderr).filter(|x| x.is_finite()),
                 sum_rule_error: sp.sum_rule_error,
-                contact_fraction: &sp.contact_fraction,
-                chaotic,
-                chaos_threshold_per_period: CHAOS_THRESHOLD,
+                contact_ratio: &sp.contact_fraction,
+                regime: regime.label(),
+                chaos_threshold: CHAOS_THRESHOLD,
+                state_names: sys.state_names(),
+                x_end: &sp.x_end,
             },
         )?;
         writeln!(out)?;
@@ -1077,7 +1150,7 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
     if args.json {
         #[derive(Serialize)]
         struct A<'a> {
-            id: usize,
+            attractor: usize,
             regime: String,
             period: usize,
             count: usize,
@@ -1111,7 +1184,7 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
                     .attractors
                     .iter()
                     .map(|a| A {
-                        id: a.id,
+                        attractor: a.id + 1,
                         regime: a.regime.label(),
                         period: a.period,
                         count: a.count,
@@ -1125,7 +1198,7 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
                             .collect(),
                     })
                     .collect(),
-                ids: b.cells.iter().map(|c| c.id).collect(),
+                ids: b.cells.iter().map(|c| c.id + 1).collect(),
             },
         )?;
         writeln!(out)?;

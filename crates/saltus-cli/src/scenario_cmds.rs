@@ -309,18 +309,18 @@ struct SiGroupSummary {
 /// The structure's summary in SI units.
 #[derive(Serialize)]
 struct SiStructureSummary {
-    w_max_mm: f64,
-    wddot_max_m_s2: f64,
-    wddot_max_pct_g: f64,
+    w_absmax_mm: f64,
+    wddot_absmax_m_s2: f64,
+    wddot_absmax_pct_g: f64,
 }
 
 /// A point's response in SI units (several modes).
 #[derive(Serialize)]
 struct SiPointSummary {
     name: String,
-    disp_max_mm: f64,
-    acc_max_m_s2: f64,
-    acc_max_pct_g: f64,
+    disp_absmax_mm: f64,
+    acc_absmax_m_s2: f64,
+    acc_absmax_pct_g: f64,
 }
 
 #[derive(Serialize)]
@@ -351,17 +351,17 @@ fn si_summary(sc: &Scenario, s: &HybridSummary) -> SiSummary {
             })
             .collect(),
         structure: s.structure.map(|st| SiStructureSummary {
-            w_max_mm: si.millimetres(st.w_max_abs),
-            wddot_max_m_s2: si.acceleration(st.wddot_max_abs),
-            wddot_max_pct_g: si.percent_g(st.wddot_max_abs),
+            w_absmax_mm: si.millimetres(st.w_max_abs),
+            wddot_absmax_m_s2: si.acceleration(st.wddot_max_abs),
+            wddot_absmax_pct_g: si.percent_g(st.wddot_max_abs),
         }),
         modes: s
             .modes
             .iter()
             .map(|st| SiStructureSummary {
-                w_max_mm: si.millimetres(st.w_max_abs),
-                wddot_max_m_s2: si.acceleration(st.wddot_max_abs),
-                wddot_max_pct_g: si.percent_g(st.wddot_max_abs),
+                w_absmax_mm: si.millimetres(st.w_max_abs),
+                wddot_absmax_m_s2: si.acceleration(st.wddot_max_abs),
+                wddot_absmax_pct_g: si.percent_g(st.wddot_max_abs),
             })
             .collect(),
         points: s
@@ -370,9 +370,9 @@ fn si_summary(sc: &Scenario, s: &HybridSummary) -> SiSummary {
             .zip(sc.modes.iter().flat_map(|m| &m.points))
             .map(|(p, pt)| SiPointSummary {
                 name: pt.name.clone(),
-                disp_max_mm: si.millimetres(p.disp_max_abs),
-                acc_max_m_s2: si.acceleration(p.acc_max_abs),
-                acc_max_pct_g: si.percent_g(p.acc_max_abs),
+                disp_absmax_mm: si.millimetres(p.disp_max_abs),
+                acc_absmax_m_s2: si.acceleration(p.acc_max_abs),
+                acc_absmax_pct_g: si.percent_g(p.acc_max_abs),
             })
             .collect(),
     }
@@ -387,9 +387,10 @@ struct SummaryJson<'a> {
     transient: u64,
     periods: u64,
     samples_per_period: u32,
+    state_names: &'a [String],
     summary: &'a HybridSummary,
     si: SiSummary,
-    last_poincare: Option<&'a [f64]>,
+    x_end: Option<&'a [f64]>,
 }
 
 fn summary_json<'a>(sc: &'a Scenario, r: &'a HybridRun) -> SummaryJson<'a> {
@@ -401,8 +402,9 @@ fn summary_json<'a>(sc: &'a Scenario, r: &'a HybridRun) -> SummaryJson<'a> {
         periods: r.config.periods,
         samples_per_period: r.config.samples_per_period,
         summary: &r.summary,
+        state_names: &r.state_names,
         si: si_summary(sc, &r.summary),
-        last_poincare: r.poincare.last().map(|p| p.as_slice()),
+        x_end: r.poincare.last().map(|p| p.as_slice()),
     }
 }
 

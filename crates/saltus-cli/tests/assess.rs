@@ -40,7 +40,13 @@ fn assess_writes_the_report_data_and_figure() {
     let checks = v["checks"].as_array().unwrap();
     assert_eq!(checks.len(), 4);
     for c in checks {
-        assert!(c["limit"]["source"].as_str().unwrap().len() > 10);
+        assert!(c["source"].as_str().unwrap().len() > 10);
+        // A check names the value it bounds, the value observed and the bound's direction.
+        for key in [
+            "key", "observed", "limit", "bound", "unit", "pass", "margin",
+        ] {
+            assert!(c.get(key).is_some(), "{key}");
+        }
     }
     assert_eq!(v["groups"].as_array().unwrap().len(), 2);
     assert!(v["groups"][0]["dlfs"].as_array().unwrap().len() == 3);
@@ -57,7 +63,7 @@ fn assess_writes_the_report_data_and_figure() {
         .iter()
         .map(|r| r.split(',').nth(3).unwrap().parse::<f64>().unwrap())
         .fold(0.0, f64::max);
-    let json_rms = v["vibration"]["max_rms_wb"].as_f64().unwrap();
+    let json_rms = v["vibration"]["wddot_wb_rms1s_max_m_s2"].as_f64().unwrap();
     // The history is the trailing running RMS, the maximum a separate running sum: they agree
     // to the rounding of the sums.
     assert!(
@@ -139,7 +145,12 @@ fn assess_errors_are_one_line() {
     let s = sc.to_str().unwrap();
     one_line_error(&["assess", s, "--limit", "rms=1"], "rms");
     one_line_error(&["assess", s, "--limit", "rms_1s_wb"], "KEY=VALUE");
-    one_line_error(&["assess", s, "--limit", "rms_1s_wb=-1"], "rms_1s_wb");
+    one_line_error(
+        &["assess", s, "--limit", "wddot_wb_rms1s_max_m_s2=-1"],
+        "wddot_wb_rms1s_max_m_s2",
+    );
+    // The force limit is a lower bound on the (negative) f_min.
+    one_line_error(&["assess", s, "--limit", "f_min=5"], "negative");
     one_line_error(&["assess", s, "--duration-s", "0"], "duration_s");
     one_line_error(&["assess", s, "--sample-rate-hz", "200"], "sample_rate_hz");
     one_line_error(&["assess", s, "--sweep", "jump_hz:2:1:5"], "FROM");
@@ -204,4 +215,48 @@ fn a_unit_slip_is_warned_about_everywhere() {
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("assessment.json")).unwrap())
             .unwrap();
     assert!(v["warnings"][0].as_str().unwrap().contains("0.02"), "{v}");
+}
+
+/// The limit keys before docs/conventions.md still set their limit, with a one-line warning
+/// naming the new key and value: `peak_force_bw = F` is `f_min = -F`.
+#[test]
+fn old_limit_keys_are_accepted_with_a_warning() {
+    let sc = example("concert_jumping.toml");
+    let s = sc.to_str().unwrap();
+    let run = |limit: &str| {
+        let out = saltus()
+            .args(["assess", s, "--duration-s", "2", "--json", "--limit", limit])
+            .assert()
+            .success();
+        let o = out.get_output();
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        (v, String::from_utf8(o.stderr.clone()).unwrap())
+    };
+    let (old, warning) = run("peak_force_bw=4");
+    assert!(
+        warning.contains("--limit peak_force_bw=4 is deprecated, use --limit f_min=-4"),
+        "{warning}"
+    );
+    let (new, quiet) = run("f_min=-4");
+    assert!(!quiet.contains("deprecated"), "{quiet}");
+    assert_eq!(old["checks"], new["checks"]);
+    let c = new["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["key"] == "f_min")
+        .unwrap();
+    assert_eq!(c["limit"], -4.0);
+    assert_eq!(c["bound"], "min");
+    // The observed value is the most compressive force of any group, the groups' f_min.
+    let f_min = new["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["f_min"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(c["observed"].as_f64().unwrap(), f_min);
+    assert_eq!(c["pass"], f_min >= -4.0);
+    // margin = (observed - limit) / |limit| for a lower bound.
+    assert!((c["margin"].as_f64().unwrap() - (f_min + 4.0) / 4.0).abs() < 1e-15);
 }

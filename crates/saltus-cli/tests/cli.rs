@@ -20,14 +20,18 @@ fn simulate_json_has_the_documented_structure() {
     keys.sort_unstable();
     let mut want = vec![
         "admissible",
+        "contact_ratio",
         "events_per_period",
+        "f_limit",
         "f_max",
         "f_min",
-        "flight_fraction",
+        "f_ok",
         "grazing_eta",
         "initial",
-        "jump_height",
         "params",
+        "state_names",
+        "z_limit",
+        "z_ok",
         "period",
         "periods",
         "poincare",
@@ -48,8 +52,10 @@ fn simulate_json_has_the_documented_structure() {
     assert_eq!(v["period"], 1);
     assert_eq!(v["regime"], "P1");
     assert_eq!(v["events_per_period"], 2.0);
-    assert_eq!(v["jump_height"], v["z_max"]);
-    assert_eq!(v["admissible"]["ok"], true);
+    assert_eq!(v["admissible"], true);
+    assert_eq!(v["initial"], serde_json::json!([-1.0, 0.0]));
+    let c = v["contact_ratio"].as_f64().unwrap();
+    assert!(c > 0.0 && c < 1.0, "{c}");
     assert_eq!(v["f_max"], 0.0);
     assert!(v.get("si").is_none());
 }
@@ -110,13 +116,16 @@ fn old_flag_spellings_warn_and_do_what_the_new_ones_do() {
 fn si_units_are_reported_on_request() {
     let v = json_of(&["simulate", "--eta", "1.0", "--periods", "5", "--si"]);
     let si = &v["si"];
-    // y_s = g / (2 pi 3 Hz)^2 = 2.76 cm; jump height in cm = 100 y_s max z.
+    // y_s = g / (2 pi 3 Hz)^2 = 27.6 mm; z_max in mm = 1000 y_s max z; the floor's peak
+    // acceleration eta Omega^2 g = 0.81 g = 81 %g.
     let y_s = 9.80665 / (2.0 * std::f64::consts::PI * 3.0f64).powi(2);
-    assert!((si["y_s_m"].as_f64().unwrap() - y_s).abs() < 1e-15);
-    let jump = v["jump_height"].as_f64().unwrap();
-    assert!((si["jump_height_cm"].as_f64().unwrap() - 100.0 * y_s * jump).abs() < 1e-12);
-    assert!((si["structure_amplitude_mm"].as_f64().unwrap() - 1000.0 * y_s).abs() < 1e-12);
-    assert!((si["structure_acceleration_g"].as_f64().unwrap() - 0.81).abs() < 1e-15);
+    assert!((si["y_s_mm"].as_f64().unwrap() - 1000.0 * y_s).abs() < 1e-12);
+    let z_max = v["z_max"].as_f64().unwrap();
+    assert!((si["z_max_mm"].as_f64().unwrap() - 1000.0 * y_s * z_max).abs() < 1e-12);
+    assert!((si["eta_mm"].as_f64().unwrap() - 1000.0 * y_s).abs() < 1e-12);
+    assert!((si["u0ddot_absmax_pct_g"].as_f64().unwrap() - 81.0).abs() < 1e-12);
+    assert!((si["u0ddot_absmax_m_s2"].as_f64().unwrap() - 0.81 * 9.80665).abs() < 1e-12);
+    assert!((si["rate_hz"].as_f64().unwrap() - 0.9 * 3.0).abs() < 1e-15);
 }
 
 #[test]
@@ -268,7 +277,7 @@ const BAD_INPUT: &[(&[&str], &str, i32)] = &[
         1,
     ),
     (
-        &["grazing", "--omega", "-2"],
+        &["grazing-eta", "--omega", "-2"],
         "saltus: invalid omega = -2: frequency ratio must be > 0\n",
         1,
     ),
@@ -317,13 +326,13 @@ fn help_carries_examples() {
 #[test]
 fn grazing_reports_the_closed_form() {
     let out = saltus()
-        .args(["grazing", "--omega", "0.9", "--gamma", "0.1", "--json"])
+        .args(["grazing-eta", "--omega", "0.9", "--gamma", "0.1", "--json"])
         .assert()
         .success();
     let v: Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
     // sqrt((1 - 0.81)^2 + 0.18^2) / (0.81 sqrt(1 + 0.0324)), computed by hand here.
     let want = (0.19f64 * 0.19 + 0.18 * 0.18).sqrt() / (0.81 * 1.0324f64.sqrt());
-    assert!((v["eta"].as_f64().unwrap() - want).abs() < 1e-15);
+    assert!((v["grazing_eta"].as_f64().unwrap() - want).abs() < 1e-15);
 }
 
 #[test]
@@ -336,15 +345,15 @@ fn sweep_json_has_points_and_transitions() {
             "sweep",
             "--param",
             "eta",
-            "--from",
+            "--start",
             "0.3",
-            "--to",
+            "--stop",
             "0.34",
             "--steps",
             "5",
             "--direction",
             "both",
-            "--keep",
+            "--periods",
             "10",
             "--json",
         ])
@@ -373,7 +382,7 @@ fn sweep_json_has_points_and_transitions() {
     let t = v["transitions"].as_array().unwrap();
     assert!(
         t.iter()
-            .any(|t| t["from"] == "bobbing" && t["direction"] == "up")
+            .any(|t| t["before"] == "bobbing" && t["direction"] == "up")
     );
     assert_eq!(png_size(&plot), (1200, 900));
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -390,9 +399,9 @@ fn sweep_transient_auto_labels_the_slowly_converging_p1_orbit_p1() {
         "sweep",
         "--param",
         "eta",
-        "--from",
+        "--start",
         "1.567",
-        "--to",
+        "--stop",
         "1.667",
         "--steps",
         "11",
@@ -414,7 +423,7 @@ fn sweep_transient_auto_labels_the_slowly_converging_p1_orbit_p1() {
     assert_eq!(p["transient_used"], 200);
     assert_eq!(p["settled"], true);
     assert_eq!(p["transient_end"], "fixed");
-    assert!(fixed["auto_transient"].is_null());
+    assert!(fixed.get("transient_cap").is_none());
 
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("sweep.csv");
@@ -425,7 +434,7 @@ fn sweep_transient_auto_labels_the_slowly_converging_p1_orbit_p1() {
         .assert()
         .success();
     let auto: Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
-    assert_eq!(auto["auto_transient"]["cap"], 20_000);
+    assert_eq!(auto["transient_cap"], 20_000);
     let p = at_1567(&auto);
     assert_eq!(p["regime"], "P1");
     assert_eq!(p["transient_end"], "periodic");
@@ -470,34 +479,42 @@ fn sweep_transient_auto_labels_the_slowly_converging_p1_orbit_p1() {
 fn orbit_json_has_multipliers_and_the_determinant_check() {
     let v = json_of(&["orbit", "--eta", "1.0", "--period", "1"]);
     for key in [
-        "z",
-        "zdot",
+        "state_names",
+        "x",
         "multipliers",
+        "spectral_radius",
         "stable",
         "sequence",
         "contact_time",
         "f_min",
-        "jump_height",
+        "z_max",
     ] {
         assert!(v.get(key).is_some(), "{key}");
     }
     assert_eq!(v["stable"], true);
-    assert_eq!(v["multipliers"].as_array().unwrap().len(), 2);
-    let det = v["det"].as_f64().unwrap();
-    let want = (-0.2 * v["contact_time"].as_f64().unwrap()).exp();
-    assert!((det - want).abs() < 1e-12);
+    let m = v["multipliers"].as_array().unwrap();
+    assert_eq!(m.len(), 2);
+    for m in m {
+        let (re, im) = (m["re"].as_f64().unwrap(), m["im"].as_f64().unwrap());
+        assert_eq!(m["abs"].as_f64().unwrap(), re.hypot(im));
+    }
+    // Liouville: ln det DP = -2 gamma t_contact (gamma = 0.1).
+    let log_det = v["log_det"].as_f64().unwrap();
+    let want = -0.2 * v["contact_time"].as_f64().unwrap();
+    assert!((log_det - want).abs() < 1e-12);
+    assert_eq!(v["log_det_expected"].as_f64().unwrap(), want);
     assert_eq!(v["sequence"].as_array().unwrap().len(), 1);
 }
 
 #[test]
 fn continue_json_lists_the_bifurcations() {
     let v = json_of(&[
-        "continue",
+        "continuation",
         "--param",
         "eta",
-        "--from",
+        "--start",
         "0.1",
-        "--to",
+        "--stop",
         "1.7",
         "--switch-depth",
         "0",
@@ -522,13 +539,13 @@ fn continue_json_lists_the_bifurcations() {
     assert!((pd["value"].as_f64().unwrap() - 1.58).abs() < 0.005);
     // Its multiplier is -1 there.
     let m = &pd["multipliers"][0];
-    assert!((m[0].as_f64().unwrap() + 1.0).abs() < 1e-6 && m[1].as_f64().unwrap() == 0.0);
+    assert!((m["re"].as_f64().unwrap() + 1.0).abs() < 1e-6 && m["im"].as_f64().unwrap() == 0.0);
 }
 
 #[test]
 fn lyapunov_json_reports_the_exponents_and_the_sum_rule() {
     let v = json_of(&["lyapunov", "--eta", "2.2", "--periods", "4000"]);
-    let ex = v["exponents"].as_array().unwrap();
+    let ex = v["exponents_per_tau"].as_array().unwrap();
     assert_eq!(ex.len(), 2);
     assert!(ex[0].as_f64().unwrap() > 0.0 && ex[1].as_f64().unwrap() < 0.0);
     assert!(v["exponents_per_period"].as_array().unwrap().len() == 2);
@@ -540,13 +557,13 @@ fn lyapunov_json_reports_the_exponents_and_the_sum_rule() {
 fn map_shards_merge_into_the_single_run_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
     let grid = [
-        "--x",
+        "--x-axis",
         "omega:0.8:1.1:5",
-        "--y",
+        "--y-axis",
         "eta:0.2:2.2:6",
         "--transient",
         "100",
-        "--keep",
+        "--periods",
         "40",
     ];
     let whole = dir.path().join("whole.csv");
@@ -608,7 +625,7 @@ fn basins_json_lists_the_attractors() {
         "-2:2:5",
         "--transient",
         "300",
-        "--keep",
+        "--periods",
         "50",
     ]);
     assert_eq!(v["attractors"].as_array().unwrap().len(), 1);
@@ -619,35 +636,35 @@ fn basins_json_lists_the_attractors() {
 const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
     (
         &[
-            "sweep", "--param", "eta", "--from", "2", "--to", "1", "--steps", "10",
+            "sweep", "--param", "eta", "--start", "2", "--stop", "1", "--steps", "10",
         ],
         "saltus: invalid to = 1: must be greater than --from\n",
         1,
     ),
     (
         &[
-            "sweep", "--param", "eta", "--from", "0", "--to", "1", "--steps", "0",
+            "sweep", "--param", "eta", "--start", "0", "--stop", "1", "--steps", "0",
         ],
         "saltus: invalid steps = 0: must be at least 2 (both ends are included)\n",
         1,
     ),
     (
         &[
-            "sweep", "--param", "eta", "--from", "NaN", "--to", "1", "--steps", "5",
+            "sweep", "--param", "eta", "--start", "NaN", "--stop", "1", "--steps", "5",
         ],
         "saltus: invalid from = NaN: must be a finite number\n",
         1,
     ),
     (
         &[
-            "sweep", "--param", "omega", "--from", "0", "--to", "1", "--steps", "5",
+            "sweep", "--param", "omega", "--start", "0", "--stop", "1", "--steps", "5",
         ],
         "saltus: invalid omega = 0: frequency ratio must be > 0\n",
         1,
     ),
     (
         &[
-            "sweep", "--param", "eta", "--from", "0", "--to", "1", "--steps", "5", "--plot",
+            "sweep", "--param", "eta", "--start", "0", "--stop", "1", "--steps", "5", "--plot",
             "a.jpg",
         ],
         "saltus: cannot write a.jpg: unknown extension (use .png or .svg)\n",
@@ -655,7 +672,7 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
     ),
     (
         &[
-            "sweep", "--param", "mass", "--from", "0", "--to", "1", "--steps", "5",
+            "sweep", "--param", "mass", "--start", "0", "--stop", "1", "--steps", "5",
         ],
         "saltus: invalid value 'mass' for '--param <PARAM>'\n",
         2,
@@ -665,9 +682,9 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
             "sweep",
             "--param",
             "eta",
-            "--from",
+            "--start",
             "1",
-            "--to",
+            "--stop",
             "2",
             "--steps",
             "3",
@@ -683,9 +700,9 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
             "sweep",
             "--param",
             "eta",
-            "--from",
+            "--start",
             "1",
-            "--to",
+            "--stop",
             "2",
             "--steps",
             "3",
@@ -700,9 +717,9 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
             "sweep",
             "--param",
             "eta",
-            "--from",
+            "--start",
             "1",
-            "--to",
+            "--stop",
             "2",
             "--steps",
             "3",
@@ -720,9 +737,9 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
             "sweep",
             "--param",
             "eta",
-            "--from",
+            "--start",
             "1",
-            "--to",
+            "--stop",
             "2",
             "--steps",
             "3",
@@ -741,22 +758,30 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
     ),
     (
         &["orbit", "--eta", "1", "--guess", "1;2"],
-        "saltus: invalid value '1;2' for '--guess <GUESS>': '1;2' is not of the form z,zdot\n",
+        "saltus: invalid value '1;2' for '--guess <GUESS>': '1;2' is not a number\n",
         2,
     ),
     (
-        &["continue", "--param", "eta", "--from", "2", "--to", "1"],
+        &[
+            "continuation",
+            "--param",
+            "eta",
+            "--start",
+            "2",
+            "--stop",
+            "1",
+        ],
         "saltus: invalid to = 1: must be greater than --from\n",
         1,
     ),
     (
         &[
-            "continue",
+            "continuation",
             "--param",
             "eta",
-            "--from",
+            "--start",
             "0.1",
-            "--to",
+            "--stop",
             "1",
             "--max-step",
             "NaN",
@@ -766,12 +791,12 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
     ),
     (
         &[
-            "continue",
+            "continuation",
             "--param",
             "eta",
-            "--from",
+            "--start",
             "0.1",
-            "--to",
+            "--stop",
             "1",
             "--max-step",
             "0",
@@ -780,41 +805,73 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
         1,
     ),
     (
-        &["continue", "--param", "gamma", "--from", "-1", "--to", "1"],
+        &[
+            "continuation",
+            "--param",
+            "gamma",
+            "--start",
+            "-1",
+            "--stop",
+            "1",
+        ],
         "saltus: invalid gamma = -1: damping ratio must be >= 0\n",
         1,
     ),
     (
-        &["map", "--x", "omega:1.5:0.5:10", "--y", "eta:0:3:10"],
+        &[
+            "map",
+            "--x-axis",
+            "omega:1.5:0.5:10",
+            "--y-axis",
+            "eta:0:3:10",
+        ],
         "saltus: invalid x = 0.5: the end of the range must be greater than its start\n",
         1,
     ),
     (
-        &["map", "--x", "omega:0.5:1.5:1", "--y", "eta:0:3:10"],
+        &[
+            "map",
+            "--x-axis",
+            "omega:0.5:1.5:1",
+            "--y-axis",
+            "eta:0:3:10",
+        ],
         "saltus: invalid x = 1: the range needs at least 2 points\n",
         1,
     ),
     (
-        &["map", "--x", "omega:0.5:1.5:10", "--y", "omega:0:3:10"],
+        &[
+            "map",
+            "--x-axis",
+            "omega:0.5:1.5:10",
+            "--y-axis",
+            "omega:0:3:10",
+        ],
         "saltus: invalid y = 0: the two axes must be different parameters\n",
         1,
     ),
     (
-        &["map", "--x", "mass:0.5:1.5:10", "--y", "eta:0:3:10"],
+        &[
+            "map",
+            "--x-axis",
+            "mass:0.5:1.5:10",
+            "--y-axis",
+            "eta:0:3:10",
+        ],
         "saltus: unknown parameter 'mass' (use eta, omega or gamma)\n",
         1,
     ),
     (
-        &["map", "--x", "omega:0.5:1.5", "--y", "eta:0:3:10"],
-        "saltus: invalid value 'omega:0.5:1.5' for '--x <X>': 'omega:0.5:1.5' is not of the form param:from:to:n\n",
+        &["map", "--x-axis", "omega:0.5:1.5", "--y-axis", "eta:0:3:10"],
+        "saltus: invalid value 'omega:0.5:1.5' for '--x-axis <X>': 'omega:0.5:1.5' is not of the form param:start:stop:n\n",
         2,
     ),
     (
         &[
             "map",
-            "--x",
+            "--x-axis",
             "omega:0.5:1.5:10",
-            "--y",
+            "--y-axis",
             "eta:0:3:10",
             "--shard",
             "5/4",
@@ -823,7 +880,13 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
         1,
     ),
     (
-        &["map", "--x", "omega:0.5:1.5:3000", "--y", "eta:0:3:3000"],
+        &[
+            "map",
+            "--x-axis",
+            "omega:0.5:1.5:3000",
+            "--y-axis",
+            "eta:0:3:3000",
+        ],
         "saltus: grid points = 9000000 is too large (limit 4000000)\n",
         1,
     ),
@@ -897,16 +960,26 @@ fn a_run_without_contact_is_labelled_airborne_not_bobbing() {
         text.contains("regime:          airborne (no contact)\n"),
         "{text}"
     );
-    assert!(text.contains("flight fraction: 1.0000\n"), "{text}");
+    assert!(text.contains("contact ratio:   0.0000\n"), "{text}");
     let v = json_of(&args);
     assert_eq!(v["regime"], "airborne");
     assert_eq!(v["events_per_period"], 0.0);
     // Below grazing the person bobs: in contact throughout.
     let v = json_of(&["simulate", "--eta", "0.2"]);
     assert_eq!(v["regime"], "bobbing");
-    assert_eq!(v["flight_fraction"], 0.0);
+    assert_eq!(v["contact_ratio"], 1.0);
     let v = json_of(&[
-        "sweep", "--param", "eta", "--from", "50", "--to", "100", "--steps", "3", "--keep", "10",
+        "sweep",
+        "--param",
+        "eta",
+        "--start",
+        "50",
+        "--stop",
+        "100",
+        "--steps",
+        "3",
+        "--periods",
+        "10",
     ]);
     let first = &v["points"][0];
     assert_eq!(first["value"], 50.0);
@@ -983,18 +1056,27 @@ fn orbit_says_when_its_starting_guess_is_not_of_the_requested_period() {
     );
 }
 
-/// Regression: `continue --param gamma --from 0 --to 0.1 --eta 0.2` failed with
+/// Regression: `continuation --param gamma --start 0 --stop 0.1 --eta 0.2` (`continue --param
+/// gamma --from 0 --to 0.1 --eta 0.2`) failed with
 /// `invalid gamma = -0.000001`, a value the user never gave.
 #[test]
 fn continuation_from_the_gamma_0_boundary_stays_in_the_domain() {
     let args = [
-        "continue", "--param", "gamma", "--from", "0", "--to", "0.1", "--eta", "0.2",
+        "continuation",
+        "--param",
+        "gamma",
+        "--start",
+        "0",
+        "--stop",
+        "0.1",
+        "--eta",
+        "0.2",
     ];
     let v = json_of(&args);
     let branches = v["branches"].as_array().unwrap();
     assert!(!branches.is_empty());
     for b in branches {
-        let reason = b["end"]["reason"].as_str().unwrap();
+        let reason = b["end"].as_str().unwrap();
         assert!(
             [
                 "left-range",
@@ -1009,7 +1091,7 @@ fn continuation_from_the_gamma_0_boundary_stays_in_the_domain() {
             assert!(p["value"].as_f64().unwrap() >= 0.0);
         }
         if reason == "domain-boundary" {
-            assert_eq!(b["end"]["value"], 0.0);
+            assert_eq!(b["end_value"], 0.0);
             assert_eq!(
                 b["points"].as_array().unwrap().last().unwrap()["value"],
                 0.0
@@ -1031,13 +1113,13 @@ fn small_map_shards(dir: &std::path::Path, shards: &[(usize, usize)]) -> Vec<std
             saltus()
                 .args([
                     "map",
-                    "--x",
+                    "--x-axis",
                     "omega:0.8:1.1:3",
-                    "--y",
+                    "--y-axis",
                     "eta:0.2:2.2:4",
                     "--transient",
                     "20",
-                    "--keep",
+                    "--periods",
                     "10",
                     "--shard",
                     &format!("{k}/{n}"),
@@ -1424,7 +1506,7 @@ fn an_unwritable_output_is_refused_before_any_work() {
         "0",
     ];
     let slow_sweep = [
-        "sweep", "--param", "eta", "--from", "0", "--to", "3", "--steps", "30001",
+        "sweep", "--param", "eta", "--start", "0", "--stop", "3", "--steps", "30001",
     ];
     let cases: Vec<(Vec<String>, String)> = vec![
         (
@@ -1496,15 +1578,15 @@ const ARGUMENT_ERRORS: &[(&[&str], &str)] = &[
     ),
     (
         &["sweep", "--param", "eta"],
-        "saltus: missing required arguments: --from <FROM>, --to <TO>, --steps <STEPS>\n",
+        "saltus: missing required arguments: --start <START>, --stop <STOP>, --steps <STEPS>\n",
     ),
     (
-        &["continue"],
-        "saltus: missing required arguments: --param <PARAM>, --from <FROM>, --to <TO>\n",
+        &["continuation"],
+        "saltus: missing required arguments: --param <PARAM>, --start <START>, --stop <STOP>\n",
     ),
     (
-        &["map", "--x", "omega:0.5:1.5:4"],
-        "saltus: missing required argument: --y <Y>\n",
+        &["map", "--x-axis", "omega:0.5:1.5:4"],
+        "saltus: missing required argument: --y-axis <Y>\n",
     ),
     (
         &["merge"],
@@ -1515,7 +1597,7 @@ const ARGUMENT_ERRORS: &[(&[&str], &str)] = &[
         "saltus: missing required arguments: --z <Z>, --zdot <ZDOT>\n",
     ),
     (
-        &["grazing"],
+        &["grazing-eta"],
         "saltus: missing required argument: --omega <OMEGA>\n",
     ),
     (
@@ -1552,12 +1634,12 @@ const NEGATIVE_VALUES: &[(&[&str], &str)] = &[
     ),
     (
         &[
-            "sweep", "--param", "eta", "--from", "-inf", "--to", "1", "--steps", "3",
+            "sweep", "--param", "eta", "--start", "-inf", "--stop", "1", "--steps", "3",
         ],
         "saltus: invalid from = -inf: must be a finite number\n",
     ),
     (
-        &["grazing", "--omega", "-.5"],
+        &["grazing-eta", "--omega", "-.5"],
         "saltus: invalid omega = -0.5: frequency ratio must be > 0\n",
     ),
     (
@@ -1571,9 +1653,9 @@ const NEGATIVE_VALUES: &[(&[&str], &str)] = &[
     (
         &[
             "map",
-            "--x",
+            "--x-axis",
             "omega:0.5:1.5:4",
-            "--y",
+            "--y-axis",
             "eta:0:1:4",
             "--shard",
             "-1/2",
@@ -1617,13 +1699,13 @@ fn lyapunov_with_too_few_periods_says_there_is_no_error_estimate() {
     let mut json = args.to_vec();
     json.extend(["--periods", "1"]);
     let v = json_of(&json);
-    assert!(v["lambda1_stderr_per_period"].is_null());
+    assert!(v["lambda1_stderr"].is_null());
     assert_eq!(v["lambda1_stderr_min_periods"], 2);
     // With the periods it needs there is an estimate.
     json.truncate(args.len());
     json.extend(["--periods", "2"]);
     let v = json_of(&json);
-    assert!(v["lambda1_stderr_per_period"].as_f64().unwrap().is_finite());
+    assert!(v["lambda1_stderr"].as_f64().unwrap().is_finite());
     let out = saltus()
         .args(args)
         .args(["--periods", "2"])
@@ -1631,4 +1713,143 @@ fn lyapunov_with_too_few_periods_says_there_is_no_error_estimate() {
         .success();
     let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
     assert!(text.lines().next().unwrap().contains(" +- "), "{text}");
+}
+
+/// docs/conventions.md renamed commands and flags; the old spellings still run, each with one
+/// warning line on stderr, and give the same output as the new ones.
+#[test]
+fn old_command_and_flag_names_run_with_a_warning() {
+    let run = |args: &[&str]| {
+        let out = saltus().args(args).assert().success();
+        let o = out.get_output();
+        (
+            String::from_utf8(o.stdout.clone()).unwrap(),
+            String::from_utf8(o.stderr.clone()).unwrap(),
+        )
+    };
+    let cases: [(&[&str], &[&str], &[&str]); 5] = [
+        (
+            &[
+                "continue", "--param", "eta", "--from", "0.1", "--to", "1.2", "--json",
+            ],
+            &[
+                "continuation",
+                "--param",
+                "eta",
+                "--start",
+                "0.1",
+                "--stop",
+                "1.2",
+                "--json",
+            ],
+            &[
+                "`saltus continue` is deprecated",
+                "--from is deprecated",
+                "--to is deprecated",
+            ],
+        ),
+        (
+            &["grazing", "--omega", "0.9", "--json"],
+            &["grazing-eta", "--omega", "0.9", "--json"],
+            &["`saltus grazing` is deprecated, use `saltus grazing-eta`"],
+        ),
+        (
+            &[
+                "sweep", "--param", "eta", "--from=1", "--to", "2", "--steps", "3", "--keep", "4",
+                "--json",
+            ],
+            &[
+                "sweep",
+                "--param",
+                "eta",
+                "--start=1",
+                "--stop",
+                "2",
+                "--steps",
+                "3",
+                "--periods",
+                "4",
+                "--json",
+            ],
+            &["--keep is deprecated, use --periods"],
+        ),
+        (
+            &[
+                "continue",
+                "--param",
+                "eta",
+                "--from",
+                "1",
+                "--to",
+                "1.1",
+                "--start",
+                "-2.84,1.40",
+                "--json",
+            ],
+            &[
+                "continuation",
+                "--param",
+                "eta",
+                "--start",
+                "1",
+                "--stop",
+                "1.1",
+                "--guess",
+                "-2.84,1.40",
+                "--json",
+            ],
+            &["--start z,zdot is deprecated, use --guess z,zdot"],
+        ),
+        (
+            &[
+                "calibrate",
+                "--rate-hz",
+                "2",
+                "--damping",
+                "0.1",
+                "--g",
+                "9.81",
+                "--contact-ratio",
+                "0.34",
+                "--json",
+            ],
+            &[
+                "calibrate",
+                "--rate-hz",
+                "2",
+                "--person-damping",
+                "0.1",
+                "--gravity-m-s2",
+                "9.81",
+                "--contact-ratio",
+                "0.34",
+                "--json",
+            ],
+            &[
+                "--damping is deprecated",
+                "--g is deprecated, use --gravity-m-s2",
+            ],
+        ),
+    ];
+    for (old, new, warnings) in cases {
+        let (out_old, err_old) = run(old);
+        let (out_new, err_new) = run(new);
+        assert_eq!(out_old, out_new, "{old:?}");
+        for w in warnings {
+            assert!(err_old.contains(w), "{old:?}: {err_old}");
+        }
+        assert!(!err_new.contains("deprecated"), "{new:?}: {err_new}");
+    }
+    // The old names stay out of --help.
+    let (help, _) = run(&["--help"]);
+    assert!(
+        help.contains("continuation") && help.contains("grazing-eta"),
+        "{help}"
+    );
+    assert!(
+        !help.contains("  continue ") && !help.contains("  grazing "),
+        "{help}"
+    );
+    let (help, _) = run(&["sweep", "--help"]);
+    assert!(help.contains("--start") && !help.contains("--from") && !help.contains("--keep"));
 }

@@ -214,9 +214,9 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
             "sweep",
             "--param",
             "eta",
-            "--from",
+            "--start",
             "1.5",
-            "--to",
+            "--stop",
             "2.2",
             "--steps",
             "41",
@@ -238,9 +238,9 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
             SCENARIO,
             "--param",
             "jump_hz",
-            "--from",
+            "--start",
             "1.5",
-            "--to",
+            "--stop",
             "2.5",
             "--steps",
             "5",
@@ -254,7 +254,15 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
         d,
         "branches",
         &[
-            "continue", "--param", "eta", "--from", "0.1", "--to", "2.1", "--out", "{}",
+            "continuation",
+            "--param",
+            "eta",
+            "--start",
+            "0.1",
+            "--stop",
+            "2.1",
+            "--out",
+            "{}",
         ],
     );
     has_keys(&same_table(&c, &q, 0), "continuation", &["saltus.config"]);
@@ -262,14 +270,14 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
         d,
         "cbranches",
         &[
-            "continue",
+            "continuation",
             "--scenario",
             SCENARIO,
             "--param",
             "jump_hz",
-            "--from",
+            "--start",
             "1.8",
-            "--to",
+            "--stop",
             "2.2",
             "--out",
             "{}",
@@ -282,13 +290,13 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
         "map",
         &[
             "map",
-            "--x",
+            "--x-axis",
             "omega:0.5:1.5:5",
-            "--y",
+            "--y-axis",
             "eta:0:3:4",
             "--transient",
             "20",
-            "--keep",
+            "--periods",
             "20",
             "--out",
             "{}",
@@ -313,9 +321,9 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
             "map",
             "--scenario",
             SCENARIO,
-            "--x",
+            "--x-axis",
             "jump_hz:1.5:2.5:3",
-            "--y",
+            "--y-axis",
             "mu:0.1:0.5:2",
             "--out",
             "{}",
@@ -335,7 +343,7 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
             "--j-range=-0.1:0.1:2",
             "--transient",
             "20",
-            "--keep",
+            "--periods",
             "10",
             "--out",
             "{}",
@@ -354,7 +362,7 @@ fn every_table_reads_back_from_parquet_as_in_the_csv() {
             "--zdot=-1:1:3",
             "--transient",
             "50",
-            "--keep",
+            "--periods",
             "20",
             "--out",
             "{}",
@@ -377,7 +385,7 @@ fn parquet_and_csv_bytes_are_the_same_at_any_thread_count() {
                 saltus()
                     .env("RAYON_NUM_THREADS", threads)
                     .args([
-                        "sweep", "--param", "eta", "--from", "0", "--to", "3", "--steps", "301",
+                        "sweep", "--param", "eta", "--start", "0", "--stop", "3", "--steps", "301",
                         "--out",
                     ])
                     .arg(&p)
@@ -398,13 +406,13 @@ fn map_shards_in_parquet_merge_as_csv_ones_do() {
         saltus()
             .args([
                 "map",
-                "--x",
+                "--x-axis",
                 "omega:0.5:1.5:4",
-                "--y",
+                "--y-axis",
                 "eta:0:3:5",
                 "--transient",
                 "20",
-                "--keep",
+                "--periods",
                 "20",
             ])
             .args(extra)
@@ -456,7 +464,7 @@ fn map_shards_in_parquet_merge_as_csv_ones_do() {
     let sweep = d.join("sweep.parquet");
     saltus()
         .args([
-            "sweep", "--param", "eta", "--from", "0", "--to", "1", "--steps", "3", "--out",
+            "sweep", "--param", "eta", "--start", "0", "--stop", "1", "--steps", "3", "--out",
         ])
         .arg(&sweep)
         .assert()
@@ -483,7 +491,8 @@ fn bad_table_targets_get_one_line_and_no_file() {
         let e = saltus()
             .current_dir(dir.path())
             .args([
-                "sweep", "--param", "eta", "--from", "0", "--to", "1", "--steps", "3", "--out", out,
+                "sweep", "--param", "eta", "--start", "0", "--stop", "1", "--steps", "3", "--out",
+                out,
             ])
             .assert()
             .failure();

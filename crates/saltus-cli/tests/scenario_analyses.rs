@@ -21,15 +21,15 @@ fn sweep_in_jump_hz_writes_the_si_column_and_every_state_component() {
         SCENARIO,
         "--param",
         "jump_hz",
-        "--from",
+        "--start",
         "1.8",
-        "--to",
+        "--stop",
         "2.2",
         "--steps",
         "3",
         "--transient",
         "20",
-        "--keep",
+        "--periods",
         "5",
         "--out",
         csv.to_str().unwrap(),
@@ -80,20 +80,20 @@ fn sweep_json_and_directions() {
         SCENARIO,
         "--param",
         "beta",
-        "--from",
+        "--start",
         "1.2",
-        "--to",
+        "--stop",
         "1.4",
         "--steps",
         "2",
         "--transient",
         "10",
-        "--keep",
+        "--periods",
         "4",
         "--direction",
         "both",
     ]);
-    assert_eq!(v["model_param"], "beta");
+    assert_eq!(v["param"], "beta");
     assert_eq!(v["si_param"], "structure_hz");
     let pts = v["points"].as_array().unwrap();
     assert_eq!(pts.len(), 4);
@@ -119,9 +119,9 @@ fn an_unknown_parameter_names_the_known_ones_and_writes_nothing() {
             SCENARIO,
             "--param",
             "mass",
-            "--from",
+            "--start",
             "1",
-            "--to",
+            "--stop",
             "2",
             "--steps",
             "3",
@@ -149,9 +149,9 @@ fn an_unknown_parameter_names_the_known_ones_and_writes_nothing() {
             "map",
             "--scenario",
             SCENARIO,
-            "--x",
+            "--x-axis",
             "mass:1:2:2",
-            "--y",
+            "--y-axis",
             "beta:1:2:2",
         ],
         1,
@@ -164,11 +164,22 @@ fn orbit_gives_the_state_with_si_values_and_the_multipliers() {
     let v = json_of(&["orbit", "--scenario", SCENARIO]);
     assert_eq!(v["minimal_period"], 1);
     assert!((v["period_s"].as_f64().unwrap() - 0.5).abs() < 1e-12);
-    let state = v["state"].as_array().unwrap();
-    let names: Vec<&str> = state.iter().map(|c| c["name"].as_str().unwrap()).collect();
+    let names: Vec<&str> = v["state_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
     assert_eq!(names, STATE);
-    assert_eq!(state[4]["unit"], "mm");
-    assert_eq!(state[5]["unit"], "m/s");
+    let x: Vec<f64> = v["x"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_f64().unwrap())
+        .collect();
+    let x_si = v["x_si"].as_array().unwrap();
+    assert_eq!(x.len(), 6);
+    assert_eq!(x_si.len(), 6);
     let m = v["multipliers"].as_array().unwrap();
     assert_eq!(m.len(), 6);
     let abs = m[0]["abs"].as_f64().unwrap();
@@ -181,13 +192,10 @@ fn orbit_gives_the_state_with_si_values_and_the_multipliers() {
             < 1e-15
     );
     assert_eq!(v["stable"], abs < 1.0);
-    assert!(v["residual"].as_f64().unwrap() < 1e-9);
+    assert!(v["residuals"][0].as_f64().unwrap() < 1e-9);
     // From the orbit's own point Newton has nothing to do.
-    let x: Vec<String> = state
-        .iter()
-        .map(|c| c["value"].as_f64().unwrap().to_string())
-        .collect();
-    let again = json_of(&["orbit", "--scenario", SCENARIO, "--state", &x.join(",")]);
+    let x: Vec<String> = x.iter().map(|c| c.to_string()).collect();
+    let again = json_of(&["orbit", "--scenario", SCENARIO, "--guess", &x.join(",")]);
     assert_eq!(again["iterations"], 0);
     let text = stdout_of(&["orbit", "--scenario", SCENARIO]);
     assert!(
@@ -195,10 +203,10 @@ fn orbit_gives_the_state_with_si_values_and_the_multipliers() {
         "{text}"
     );
     assert!(text.contains("stable:"), "{text}");
-    let e = stderr_of_failure(&["orbit", "--scenario", SCENARIO, "--state", "1,2"], 1);
+    let e = stderr_of_failure(&["orbit", "--scenario", SCENARIO, "--guess", "1,2"], 1);
     assert_eq!(
         e,
-        "saltus: --state has 2 components, the state has 6 (z1, z1dot, z2, z2dot, w, wdot)\n"
+        "saltus: --guess has 2 components, the state has 6 (z1, z1dot, z2, z2dot, w, wdot)\n"
     );
 }
 
@@ -207,20 +215,20 @@ fn continue_lists_bifurcations_and_writes_branches() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("branches.csv");
     let args = [
-        "continue",
+        "continuation",
         "--scenario",
         SCENARIO,
         "--param",
         "jump_hz",
-        "--from",
+        "--start",
         "2.0",
-        "--to",
+        "--stop",
         "2.1",
         "--max-step",
         "0.1",
     ];
     let v = json_of(&args);
-    assert_eq!(v["model_param"], "omega");
+    assert_eq!(v["param"], "omega");
     // jump_hz is the alias of rate_hz, which names the quantity everywhere.
     assert_eq!(v["si_param"], "rate_hz");
     let b = v["bifurcations"].as_array().unwrap();
@@ -270,8 +278,11 @@ fn lyapunov_gives_the_spectrum_and_the_sum_rule() {
     assert!(l.iter().all(|x| x.is_finite() && *x < 0.0), "{l:?}");
     assert!(v["sum_rule_error"].as_f64().unwrap().abs() < 1e-9);
     // Per second: per period over T = 0.5 s.
-    assert!((v["exponents_per_second"][0].as_f64().unwrap() - 2.0 * l[0]).abs() < 1e-12);
-    assert_eq!(v["chaotic"], false);
+    assert!((v["exponents_per_s"][0].as_f64().unwrap() - 2.0 * l[0]).abs() < 1e-12);
+    // The regime by the one classifier: every exponent negative, so not chaotic.
+    assert_ne!(v["regime"], "chaotic");
+    assert_eq!(v["x_end"].as_array().unwrap().len(), 6);
+    assert_eq!(v["contact_ratio"].as_array().unwrap().len(), 2);
     let text = stdout_of(&[
         "lyapunov",
         "--scenario",
@@ -295,13 +306,13 @@ fn map_shards_merge_into_the_whole_map_byte_for_byte() {
         "map",
         "--scenario",
         SCENARIO,
-        "--x",
+        "--x-axis",
         "jump_hz:1.9:2.1:3",
-        "--y",
+        "--y-axis",
         "structure_hz:3.5:4.5:3",
         "--transient",
         "10",
-        "--keep",
+        "--periods",
         "4",
     ];
     let whole = p("whole.csv");
@@ -350,7 +361,7 @@ fn basins_on_a_slice_of_the_state() {
         "-0.5:0:2",
         "--transient",
         "30",
-        "--keep",
+        "--periods",
         "10",
     ]);
     assert_eq!(v["slice"], serde_json::json!(["z1", "w"]));
@@ -373,7 +384,7 @@ fn basins_on_a_slice_of_the_state() {
         "-0.5:0:2",
         "--transient",
         "30",
-        "--keep",
+        "--periods",
         "10",
     ]);
     assert!(
@@ -417,9 +428,9 @@ fn flags_that_do_not_go_with_the_scenario_are_refused() {
                 SCENARIO,
                 "--param",
                 "beta",
-                "--from",
+                "--start",
                 "1",
-                "--to",
+                "--stop",
                 "2",
                 "--steps",
                 "2",
@@ -430,8 +441,9 @@ fn flags_that_do_not_go_with_the_scenario_are_refused() {
             2,
         ),
         (
-            &["orbit", "--eta", "1", "--state", "1,2"],
-            "saltus: the argument '--state <STATE>' requires '--scenario <FILE>'\n",
+            // --guess is every state component, for both models: the paper's has two.
+            &["orbit", "--eta", "1", "--guess", "1,2,3"],
+            "saltus: invalid value for '--guess': the paper's model has two state components z,zdot, not 3\n",
             2,
         ),
         (
@@ -441,9 +453,9 @@ fn flags_that_do_not_go_with_the_scenario_are_refused() {
                 SCENARIO,
                 "--param",
                 "beta",
-                "--from",
+                "--start",
                 "1",
-                "--to",
+                "--stop",
                 "2",
                 "--steps",
                 "2",
@@ -486,9 +498,9 @@ fn sweep_in_jump_hz_with_the_default_run() {
             SCENARIO,
             "--param",
             "jump_hz",
-            "--from",
+            "--start",
             "1.8",
-            "--to",
+            "--stop",
             "2.2",
             "--steps",
             "3",
@@ -514,29 +526,35 @@ fn analyses_take_the_one_group_flags() {
             "sweep",
             "--param",
             "jump_hz",
-            "--from",
+            "--start",
             "1.9",
-            "--to",
+            "--stop",
             "2.1",
             "--steps",
             "2",
             "--transient",
             "10",
-            "--keep",
+            "--periods",
             "5",
         ],
         vec![
-            "continue", "--param", "jump_hz", "--from", "2.0", "--to", "2.02",
+            "continuation",
+            "--param",
+            "jump_hz",
+            "--start",
+            "2.0",
+            "--stop",
+            "2.02",
         ],
         vec![
             "map",
-            "--x",
+            "--x-axis",
             "jump_hz:1.8:2.2:2",
-            "--y",
+            "--y-axis",
             "mu:0.1:0.2:2",
             "--transient",
             "5",
-            "--keep",
+            "--periods",
             "5",
         ],
         vec![
@@ -549,7 +567,7 @@ fn analyses_take_the_one_group_flags() {
             "-1:1:2",
             "--transient",
             "5",
-            "--keep",
+            "--periods",
             "5",
         ],
     ];

@@ -128,7 +128,7 @@ fn one_group_flags_jump_and_report_events() {
     assert_eq!(v["model"], "jumper-structure");
     let groups = v["summary"]["groups"].as_array().unwrap();
     assert_eq!(groups.len(), 1);
-    assert!(groups[0]["flight_fraction"].as_f64().unwrap() > 0.0);
+    assert!(groups[0]["contact_ratio"].as_f64().unwrap() < 1.0);
     assert!(v["summary"]["events_per_period"].as_f64().unwrap() > 0.0);
     // One group: the columns are z, zdot and f.
     let text = std::fs::read_to_string(&out).unwrap();

@@ -9,13 +9,13 @@ use crate::util::{example, one_line_error, saltus, stdout_of, tmp};
 use std::path::{Path, PathBuf};
 
 const GRID: [&str; 8] = [
-    "--x",
+    "--x-axis",
     "jump_hz:1.5:2.5:4",
-    "--y",
+    "--y-axis",
     "structure_hz:3:5:6",
     "--transient",
     "20",
-    "--keep",
+    "--periods",
     "10",
 ];
 
@@ -69,13 +69,13 @@ fn a_csv_map_is_plain_with_its_metadata_in_a_sidecar() {
     let out = d.join("map.csv");
     let args = [
         "map",
-        "--x",
+        "--x-axis",
         "omega:0.5:1.5:5",
-        "--y",
+        "--y-axis",
         "eta:0:3:4",
         "--transient",
         "20",
-        "--keep",
+        "--periods",
         "20",
     ];
     let mut with_out = args.to_vec();
@@ -294,7 +294,7 @@ fn scenario_basins_refuse_initial_states_beyond_1e100() {
             "--j-range=-0.1:0.1:2",
             "--transient",
             "5",
-            "--keep",
+            "--periods",
             "5",
         ],
         "[-1e100, 1e100]",
@@ -315,9 +315,9 @@ fn a_scenario_sweep_too_large_for_memory_is_refused_up_front() {
             s.to_str().unwrap(),
             "--param",
             "jump_hz",
-            "--from",
+            "--start",
             "1.5",
-            "--to",
+            "--stop",
             "3.5",
             "--steps",
             "10000000",
@@ -364,9 +364,9 @@ fn an_assessment_sweep_warns_about_each_value_on_stderr_and_in_its_files() {
     assert!(report.contains("**Warning:** at jump_hz = 12.6: rate_hz = 12.6 Hz"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
-    assert_eq!(json["rows"][0]["warnings"], serde_json::json!([]));
+    assert_eq!(json["points"][0]["warnings"], serde_json::json!([]));
     assert!(
-        json["rows"][2]["warnings"][0]
+        json["points"][2]["warnings"][0]
             .as_str()
             .unwrap()
             .starts_with("rate_hz = 12.6 Hz")
@@ -406,15 +406,15 @@ fn a_sweep_of_a_large_crowd_builds_one_model_at_a_time() {
             file.to_str().unwrap(),
             "--param",
             "jump_hz",
-            "--from",
+            "--start",
             "1.5",
-            "--to",
+            "--stop",
             "3.5",
             "--steps",
             "3000",
             "--transient",
             "10",
-            "--keep",
+            "--periods",
             "10",
         ])
         .stdout(std::process::Stdio::null())

@@ -937,10 +937,11 @@ fn grazing_eta(omega: f64, gamma: f64) -> PyResult<f64> {
 ///     The jumping rate, Hz.
 /// person_hz : float
 ///     The person's natural frequency, Hz.
-/// damping : float
-///     The person's leg damping ratio.
-/// g : float
-///     Gravitational acceleration, m/s^2.
+/// person_damping : float
+///     The person's leg damping ratio (0.1; ``damping``, its old name, is accepted with a
+///     ``DeprecationWarning``).
+/// gravity_m_s2 : float
+///     Gravitational acceleration, m/s^2 (9.80665; ``g``, its old name, likewise).
 /// contact_ratio : float, optional
 ///     Target: time in contact over total time.
 /// jump_height_mm : float, optional
@@ -953,8 +954,8 @@ fn grazing_eta(omega: f64, gamma: f64) -> PyResult<f64> {
 /// dict
 ///     The keys of ``saltus calibrate --json``: ``actuator_bw``, ``achieved``, ``error``,
 ///     ``contact_ratio``, ``flight_time_s``, ``jump_height_mm``, ``f_min`` (the most
-///     compressive contact force, negative), ``dlfs`` (array), ``f_mean`` (``-1``),
-///     ``orbit_state``...
+///     compressive contact force, negative), ``dlfs`` (array), ``f_mean`` (``-1``), ``x`` (the
+///     calibrated orbit's state ``z, zdot`` at ``tau = 0``)...
 ///
 /// Example
 /// -------
@@ -962,23 +963,48 @@ fn grazing_eta(omega: f64, gamma: f64) -> PyResult<f64> {
 /// >>> round(c["contact_ratio"], 6)
 /// 0.333333
 #[pyfunction]
-#[pyo3(signature = (rate_hz, *, person_hz = 3.0, damping = 0.1, g = saltus::engineering::units::STANDARD_GRAVITY,
-                    contact_ratio = None, jump_height_mm = None, dlfs = None),
-       text_signature = "(rate_hz, *, person_hz=3.0, damping=0.1, g=9.80665, contact_ratio=None, \
-                          jump_height_mm=None, dlfs=None)")]
+#[pyo3(signature = (rate_hz, *, person_hz = 3.0, person_damping = None, gravity_m_s2 = None,
+                    contact_ratio = None, jump_height_mm = None, dlfs = None, damping = None,
+                    g = None),
+       text_signature = "(rate_hz, *, person_hz=3.0, person_damping=0.1, gravity_m_s2=9.80665, \
+                          contact_ratio=None, jump_height_mm=None, dlfs=None)")]
 #[allow(clippy::too_many_arguments)]
 fn calibrate<'py>(
     py: Python<'py>,
     rate_hz: f64,
     person_hz: f64,
-    damping: f64,
-    g: f64,
+    person_damping: Option<f64>,
+    gravity_m_s2: Option<f64>,
     contact_ratio: Option<f64>,
     jump_height_mm: Option<f64>,
     dlfs: Option<Vec<f64>>,
+    damping: Option<f64>,
+    g: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use saltus::engineering::jumping::Target;
-    for (name, v) in [("person_hz", person_hz), ("rate_hz", rate_hz), ("g", g)] {
+    // The old keyword names (docs/conventions.md), accepted for one release with a warning.
+    let renamed = |py: Python<'_>, new: Option<f64>, old: Option<f64>, names: (&str, &str)| match (
+        new, old,
+    ) {
+        (Some(_), Some(_)) => Err(bad(format!(
+            "give {} or its old name {}, not both",
+            names.0, names.1
+        ))),
+        (None, Some(v)) => {
+            deprecated(py, &format!("{} is deprecated, use {}", names.1, names.0))?;
+            Ok(Some(v))
+        }
+        (v, None) => Ok(v),
+    };
+    let damping =
+        renamed(py, person_damping, damping, ("person_damping", "damping"))?.unwrap_or(0.1);
+    let g = renamed(py, gravity_m_s2, g, ("gravity_m_s2", "g"))?
+        .unwrap_or(saltus::engineering::units::STANDARD_GRAVITY);
+    for (name, v) in [
+        ("person_hz", person_hz),
+        ("rate_hz", rate_hz),
+        ("gravity_m_s2", g),
+    ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(bad(format!(
                 "invalid {name} = {v}: must be a positive number"
@@ -1017,7 +1043,7 @@ fn calibrate<'py>(
         "f_min" => -d.peak_force,
         "dlfs" => arr(py, d.amplitudes.clone()),
         "f_mean" => -d.mean,
-        "orbit_state" => arr(py, c.orbit.x.clone()),
+        "x" => arr(py, c.orbit.x.clone()),
     )
 }
 
@@ -1260,6 +1286,18 @@ fn simulate_2d<'py>(
     poincare.meta("state_names", names.clone())?;
     let summary = pyize(py, &run.summary)?;
     let summary = summary.cast_into::<PyDict>()?;
+    // The keys of `saltus simulate --json` (docs/conventions.md): `contact_ratio` for the
+    // flight fraction's complement, the admissibility flat, no `jump_height` (it is `z_max`).
+    summary.del_item("jump_height")?;
+    summary.del_item("flight_fraction")?;
+    summary.set_item("contact_ratio", 1.0 - run.summary.flight_fraction)?;
+    summary.del_item("admissible")?;
+    for (k, v) in pyize(py, &run.summary.admissible)?
+        .cast_into::<PyDict>()?
+        .iter()
+    {
+        summary.set_item(k, v)?;
+    }
     let regime = saltus::models::jumper_floor::lyapunov::classify_run(run);
     summary.set_item("regime", regime.label())?;
     summary.set_item(
@@ -1271,7 +1309,7 @@ fn simulate_2d<'py>(
         let s = &run.summary;
         summary.set_item(
             "si",
-            pyize(py, &u.si_summary(&run.params, s.jump_height, s.f_min))?,
+            pyize(py, &u.si_summary(&run.params, s.z_max, s.f_min))?,
         )?;
     }
     items!(py;
@@ -2027,13 +2065,13 @@ fn settled_point(py: Python<'_>, s: &Loaded) -> PyResult<Vec<f64>> {
 ///
 /// Example
 /// -------
-/// >>> c = continue_orbit("eta", 0.1, 2.1, base=Params())
+/// >>> c = continuation("eta", 0.1, 2.1, base=Params())
 /// >>> sorted({b["kind"] for b in c["bifurcations"]})
 /// ['fold', 'grazing', 'period-doubling']
 /// >>> round(float(c["cascade"]["doublings"][0]), 10)  # the paper reads 1.58 off its sweep
 /// 1.5826698052
 #[pyfunction]
-#[pyo3(name = "continue_orbit", signature = (param, start, stop, *, base, period = 1,
+#[pyo3(name = "continuation", signature = (param, start, stop, *, base, period = 1,
                     guess = None, max_step = 0.05, switch_depth = 3, max_points = 5000),
        text_signature = "(param, start, stop, *, base, period=1, guess=None, max_step=0.05, \
                           switch_depth=3, max_points=5000)")]
@@ -2068,11 +2106,13 @@ fn continue_fn<'py>(
             "check" => check,
         )
     };
+    // A branch as `continuation --json` gives it: its end a token with its value
+    // (docs/conventions.md, rule 8).
     let branch_dict = |i: usize,
                        period: u32,
                        parent: Option<usize>,
                        n: usize,
-                       end: Bound<'py, PyAny>,
+                       end: &saltus::analysis::continuation::BranchEnd,
                        bifs: Vec<usize>|
      -> PyResult<Bound<'py, PyDict>> {
         items!(py;
@@ -2080,7 +2120,8 @@ fn continue_fn<'py>(
             "period" => period,
             "parent" => parent,
             "points" => n,
-            "end" => end,
+            "end" => end.token(),
+            "end_value" => end.value(),
             "bifurcations" => bifs,
         )
     };
@@ -2166,7 +2207,7 @@ fn continue_fn<'py>(
                         b.period,
                         b.parent,
                         b.points.len(),
-                        pyize(py, &b.end)?,
+                        &b.end,
                         b.bifurcations.clone(),
                     )
                 })
@@ -2183,7 +2224,10 @@ fn continue_fn<'py>(
                     "doublings" => arr(py, cascade.doublings.iter().map(|b| b.value).collect()),
                     "ratios" => arr(py, cascade.ratios()),
                     "accumulation" => cascade.accumulation(),
-                    "end" => pyize(py, &cascade.end)?,
+                    "end" => cascade.end.token(),
+                    "end_value" => cascade.end.value(),
+                    "period" => cascade.end.period(),
+                    "branch_end" => cascade.end.branch_end(),
                 )?,
                 "warnings" => warning.into_iter().collect::<Vec<_>>(),
             )
@@ -2308,7 +2352,7 @@ fn continue_fn<'py>(
                         b.period,
                         b.parent,
                         b.points.len(),
-                        pyize(py, &b.end)?,
+                        &b.end,
                         b.bifurcations.clone(),
                     )
                 })
@@ -2393,6 +2437,7 @@ fn lyapunov<'py>(
                 "exponents_per_period" => arr(py, e.exponents_per_period.to_vec()),
                 "exponents_per_tau" => arr(py, e.exponents.to_vec()),
                 "lambda1_stderr" => stderr,
+                "lambda1_stderr_min_periods" => 2,
                 "sum_rule_error" => e.sum_rule_error,
                 "contact_ratio" => arr(py, vec![e.contact_fraction]),
                 "regime" => e.classify(1e-6).label(),
@@ -2410,6 +2455,9 @@ fn lyapunov<'py>(
                 .model
                 .period()
                 .map(|t| arr(py, sp.per_period.iter().map(|l| l / t).collect()));
+            // Per second: per period over the period in s, T / omega (as the CLI's).
+            let period_s = s.model.period().map(|t| s.scenario.si.seconds(t));
+            let per_s = period_s.map(|ts| arr(py, sp.per_period.iter().map(|l| l / ts).collect()));
             let lambda1 = sp
                 .per_period
                 .iter()
@@ -2430,6 +2478,8 @@ fn lyapunov<'py>(
                 "periods" => sp.periods,
                 "exponents_per_period" => arr(py, sp.per_period.clone()),
                 "exponents_per_tau" => per_tau,
+                "period_s" => period_s,
+                "exponents_per_s" => per_s,
                 "lambda1_stderr" => Some(sp.lambda1_stderr).filter(|x| x.is_finite()),
                 "sum_rule_error" => sp.sum_rule_error,
                 "contact_ratio" => arr(py, sp.contact_fraction.clone()),
@@ -2494,7 +2544,7 @@ fn grid_meta<'py>(
 /// fresh : bool
 ///     Start every cell from the model's initial state instead of the previous cell's end.
 /// shard : (int, int), optional
-///     ``(k, n)``: only the ``k``-th of ``n`` blocks of rows (join with :func:`merge_maps`).
+///     ``(k, n)``: only the ``k``-th of ``n`` blocks of rows (join with :func:`merge`).
 /// progress : callable, optional
 ///     ``progress(done, total)`` in cells, from this thread, at most about 10 times a second.
 ///
@@ -2512,11 +2562,11 @@ fn grid_meta<'py>(
 ///
 /// Example
 /// -------
-/// >>> m = regime_map(("omega", 0.5, 1.5, 20), ("eta", 0, 3, 20), base=Params())
+/// >>> m = map(("omega", 0.5, 1.5, 20), ("eta", 0, 3, 20), base=Params())
 /// >>> len(m["cells"]), m["cells"]["code"].shape
 /// (400, (400,))
 #[pyfunction]
-#[pyo3(signature = (x, y, *, base, transient = 200, keep = 100, fresh = false, shard = None,
+#[pyo3(name = "map", signature = (x, y, *, base, transient = 200, keep = 100, fresh = false, shard = None,
                     progress = None),
        text_signature = "(x, y, *, base, transient=200, keep=100, fresh=False, shard=None, \
                           progress=None)")]
@@ -2687,7 +2737,7 @@ fn regime_map<'py>(
     }
 }
 
-/// Joins the texts of a map's shards (from :func:`regime_map` with ``shard``, or files of
+/// Joins the texts of a map's shards (from :func:`map` with ``shard``, or files of
 /// ``saltus map --shard``) into the text of the whole map, with ``saltus merge``'s validation
 /// (every cell once, the same run).
 ///
@@ -2706,11 +2756,11 @@ fn regime_map<'py>(
 /// Example
 /// -------
 /// >>> x, y = ("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2)
-/// >>> parts = [regime_map(x, y, base=Params(), transient=20, keep=10, shard=(k, 2))["text"] for k in (1, 2)]
-/// >>> merge_maps(parts) == regime_map(x, y, base=Params(), transient=20, keep=10)["text"]
+/// >>> parts = [map(x, y, base=Params(), transient=20, keep=10, shard=(k, 2))["text"] for k in (1, 2)]
+/// >>> merge(parts) == map(x, y, base=Params(), transient=20, keep=10)["text"]
 /// True
 #[pyfunction]
-#[pyo3(signature = (texts, names = None), text_signature = "(texts, names=None)")]
+#[pyo3(name = "merge", signature = (texts, names = None), text_signature = "(texts, names=None)")]
 fn merge_maps(py: Python<'_>, texts: Vec<String>, names: Option<Vec<String>>) -> PyResult<String> {
     let names = match names {
         Some(n) if n.len() == texts.len() => n,
@@ -3067,10 +3117,18 @@ fn _basins_from_rows<'py>(
 // assess
 // ---------------------------------------------------------------------------------------------
 
-/// Limit values by key (`rms_1s_wb`...), in key order.
+/// Issues a `DeprecationWarning` with `message` (an old name accepted for one release).
+fn deprecated(py: Python<'_>, message: &str) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+    let msg = std::ffi::CString::new(message).map_err(|e| bad(e.to_string()))?;
+    PyErr::warn(py, &category, &msg, 1)
+}
+
+/// Limit values by key (`wddot_wb_rms1s_max_m_s2`...), in key order.
 type Limits = std::collections::BTreeMap<String, f64>;
 
 fn assess_options(
+    py: Python<'_>,
     duration_s: f64,
     lead_s: f64,
     sample_rate_hz: f64,
@@ -3083,6 +3141,12 @@ fn assess_options(
         ..saltus::engineering::assess::AssessOptions::default()
     };
     for (k, v) in limits.unwrap_or_default() {
+        if let Some((new, nv)) = saltus::engineering::assess::Limit::renamed(&k, v) {
+            deprecated(
+                py,
+                &format!("limits={{{k:?}: {v}}} is deprecated, use {{{new:?}: {nv}}}"),
+            )?;
+        }
         saltus::engineering::assess::Limit::set(&mut o.limits, &k, v).py()?;
     }
     o.validate().py()?;
@@ -3150,8 +3214,11 @@ fn assessment_dict<'py>(
 /// sample_rate_hz : float
 ///     Sample rate of the assessed histories, Hz.
 /// limits : dict of str to float, optional
-///     Limit values by key (``rms_1s_wb``, ``peak_accel_pct_g``, ``empty_hz``,
-///     ``peak_force_bw``...), overriding the defaults.
+///     Limit values by key, the name of the value each bounds
+///     (``wddot_wb_rms1s_max_m_s2``, ``wddot_absmax_pct_g``, ``structure_hz``, ``f_min`` = -5
+///     body weights), overriding the defaults; the old keys ``rms_1s_wb``,
+///     ``peak_accel_pct_g``, ``empty_hz`` and ``peak_force_bw`` (= ``-f_min``) are accepted
+///     with a ``DeprecationWarning``.
 ///
 /// Returns
 /// -------
@@ -3181,7 +3248,7 @@ fn assess<'py>(
     limits: Option<Limits>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = scenario_of(scenario)?;
-    let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
+    let o = assess_options(py, duration_s, lead_s, sample_rate_hz, limits)?;
     if s.scenario.modes.is_some() {
         // Several modes: the series engine's assessment, with its report.
         let a = interruptible(py, |watch| {
@@ -3216,7 +3283,7 @@ fn assess<'py>(
 /// Returns
 /// -------
 /// dict
-///     ``sweep.json``'s ``parameter``, ``limits`` and ``resonances``, and ``points``
+///     ``sweep.json``'s ``param``, ``si_param``, ``limits`` and ``resonances``, and ``points``
 ///     (:class:`saltus.Table`, one row per value: the parameter's column, the model
 ///     parameter's, ``rate_hz``, ``occupied_hz``, the vibration columns of docs/conventions.md
 ///     (``wddot_wb_rms1s_max_m_s2``...), ``regime``, ``period``, ``lambda1``, ``admissible``,
@@ -3246,7 +3313,7 @@ fn assess_sweep<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = scenario_of(scenario)?;
-    let o = assess_options(duration_s, lead_s, sample_rate_hz, limits)?;
+    let o = assess_options(py, duration_s, lead_s, sample_rate_hz, limits)?;
     let total = values.len() as u64;
     let sw = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
         saltus::engineering::assess::sweep(&s.scenario, param, &values, &o, watch)
@@ -3258,8 +3325,10 @@ fn assess_sweep<'py>(
         let msg = std::ffi::CString::new(w.as_str()).map_err(|e| bad(e.to_string()))?;
         PyErr::warn(py, &category, &msg, 1)?;
     }
+    // `param`, `si_param`, `limits`, `resonances`, `warnings`; `points` (the JSON's list) is
+    // replaced by the table below.
     let d = pyize(py, &sw)?.cast_into::<PyDict>()?;
-    d.del_item("rows")?;
+    d.del_item("points")?;
     let rows = &sw.rows;
     // Each value's own warnings (a list per row, in the order of the values): text per row
     // does not fit a column of the table.
@@ -3348,7 +3417,7 @@ fn _assess_vibration<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     use rayon::prelude::*;
-    let o = assess_options(duration_s, lead_s, sample_rate_hz, None)?;
+    let o = assess_options(py, duration_s, lead_s, sample_rate_hz, None)?;
     let total = texts.len() as u64;
     let v: Vec<saltus::engineering::assess::Vibration> =
         interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {

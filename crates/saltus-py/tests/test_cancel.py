@@ -1,6 +1,6 @@
 """Ctrl-C stops every computing call promptly with ``KeyboardInterrupt`` (issue #23).
 
-On main, a call without a progress tick (simulate, orbit, lyapunov, continue_orbit, assess)
+On main, a call without a progress tick (simulate, orbit, lyapunov, continuation, assess)
 could not stop and raised a ``PanicException`` when it was the first numpy-returning call of
 the process, and ``crowd.monte_carlo`` took 40.7 s of a 65 s run to stop. Each case below is a
 call that would run for minutes, in a fresh process that sends itself SIGINT after 1 s (the
@@ -55,7 +55,7 @@ CASES = {
     "orbit": "saltus.orbit(saltus.Params(eta=1.8), 10**9, guess=[-1.0, 0.0])",
     "orbit_start": "saltus.orbit(saltus.Params(eta=1.8), 5 * 10**6)",
     "lyapunov": "saltus.lyapunov(saltus.Params(eta=1.8), transient=10**9, periods=10)",
-    "continue_orbit": "saltus.continue_orbit('eta', 0.1, 2.1, base=saltus.Params(), "
+    "continuation": "saltus.continuation('eta', 0.1, 2.1, base=saltus.Params(), "
     "period=65536, switch_depth=0, guess=[-1.0, 0.0])",
     "assess": f"saltus.assess(saltus.Scenario.load({str(CONCERT)!r}), duration_s=15000.0)",
     "assess_modes": f"saltus.assess(saltus.Scenario.load({str(TIER)!r}), duration_s=3000.0)",

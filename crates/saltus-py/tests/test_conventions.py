@@ -42,7 +42,7 @@ def vocabulary():
         if not line or line.startswith("#"):
             continue
         name, unit, _meaning = (x.strip() for x in line.split("|", 2))
-        if name != "name":
+        if (name, unit) != ("name", "unit"):  # the header row (`name | text` is a name)
             rows.append((name, unit))
     return rows
 
@@ -131,11 +131,11 @@ def results():
         "simulate(Scenario)": saltus.simulate(g, periods=3, samples_per_period=8, si=True),
         "sweep(Params)": saltus.sweep("eta", 1.0, 2.0, 3, base=p, keep=4, direction="both"),
         "sweep(Scenario)": saltus.sweep("jump_hz", 1.8, 2.2, 3, base=g, transient=30, keep=4),
-        "continue_orbit(Params)": saltus.continue_orbit("eta", 0.1, 2.1, base=p),
-        "continue_orbit(Scenario)": saltus.continue_orbit("jump_hz", 1.8, 2.2, base=g),
-        "regime_map(Params)": saltus.regime_map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2),
+        "continuation(Params)": saltus.continuation("eta", 0.1, 2.1, base=p),
+        "continuation(Scenario)": saltus.continuation("jump_hz", 1.8, 2.2, base=g),
+        "map(Params)": saltus.map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2),
                                                 base=p, transient=20, keep=10),
-        "regime_map(Scenario)": saltus.regime_map(
+        "map(Scenario)": saltus.map(
             ("jump_hz", 1.8, 2.2, 2), ("structure_damping", 0.01, 0.04, 2), base=g,
             transient=20, keep=10),
         "basins(Params)": saltus.basins(p, (-1, 1, 2), (-1, 1, 2), transient=20, keep=10),
@@ -171,7 +171,7 @@ def test_every_python_column_is_named_and_unitised_by_the_rule(results):
 
 
 def test_both_models_give_the_same_keys(results):
-    for name in ["simulate", "sweep", "continue_orbit", "regime_map", "basins"]:
+    for name in ["simulate", "sweep", "continuation", "map", "basins"]:
         a, b = results[f"{name}(Params)"], results[f"{name}(Scenario)"]
         assert set(a) == set(b), name
         for k in a:
@@ -226,25 +226,25 @@ def cli_files(cli, tmp_path_factory):
         "events(Scenario)": ["simulate", "--scenario", g, "--periods", 2, "--events", "{}"],
         "events(Scenario, si)": ["simulate", "--scenario", g, "--periods", 2, "--si",
                                  "--events", "{}"],
-        "sweep(Params)": ["sweep", "--param", "eta", "--from", 1, "--to", 2, "--steps", 3,
-                          "--keep", 2, "--out", "{}"],
-        "sweep(Scenario)": ["sweep", "--scenario", g, "--param", "jump_hz", "--from", 1.8,
-                            "--to", 2.2, "--steps", 2, "--keep", 2, "--transient", 10,
+        "sweep(Params)": ["sweep", "--param", "eta", "--start", 1, "--stop", 2, "--steps", 3,
+                          "--periods", 2, "--out", "{}"],
+        "sweep(Scenario)": ["sweep", "--scenario", g, "--param", "jump_hz", "--start", 1.8,
+                            "--stop", 2.2, "--steps", 2, "--periods", 2, "--transient", 10,
                             "--out", "{}"],
-        "map(Params)": ["map", "--x", "omega:0.5:1.5:2", "--y", "eta:0:3:2", "--transient", 10,
-                        "--keep", 10, "--out", "{}"],
-        "map(Scenario)": ["map", "--scenario", g, "--x", "jump_hz:1.8:2.2:2", "--y",
-                          "structure_damping:0.01:0.04:2", "--transient", 10, "--keep", 10,
+        "map(Params)": ["map", "--x-axis", "omega:0.5:1.5:2", "--y-axis", "eta:0:3:2", "--transient", 10,
+                        "--periods", 10, "--out", "{}"],
+        "map(Scenario)": ["map", "--scenario", g, "--x-axis", "jump_hz:1.8:2.2:2", "--y-axis",
+                          "structure_damping:0.01:0.04:2", "--transient", 10, "--periods", 10,
                           "--out", "{}"],
         "basins(Params)": ["basins", "--eta", 2.2, "--z=-1:1:2", "--zdot=-1:1:2",
-                           "--transient", 10, "--keep", 10, "--out", "{}"],
+                           "--transient", 10, "--periods", 10, "--out", "{}"],
         "basins(Scenario)": ["basins", "--scenario", g, "--slice", "z1,w", "--i-range=-4:0:2",
-                             "--j-range=-0.6:0:2", "--transient", 10, "--keep", 10,
+                             "--j-range=-0.6:0:2", "--transient", 10, "--periods", 10,
                              "--out", "{}"],
-        "continuation(Params)": ["continue", "--param", "eta", "--from", 0.1, "--to", 2.1,
+        "continuation(Params)": ["continuation", "--param", "eta", "--start", 0.1, "--stop", 2.1,
                                  "--out", "{}"],
-        "continuation(Scenario)": ["continue", "--scenario", g, "--param", "jump_hz", "--from",
-                                   1.8, "--to", 2.2, "--out", "{}"],
+        "continuation(Scenario)": ["continuation", "--scenario", g, "--param", "jump_hz", "--start",
+                                   1.8, "--stop", 2.2, "--out", "{}"],
     }
     out = {}
     for i, (kind, args) in enumerate(runs.items()):
@@ -325,12 +325,12 @@ def python_columns(results, kind):
         "sweep(Params)": lambda: cols(r["sweep(Params)"]["up"], r["sweep(Params)"]["poincare"]),
         "sweep(Scenario)": lambda: cols(r["sweep(Scenario)"]["up"],
                                         r["sweep(Scenario)"]["poincare"]),
-        "map(Params)": lambda: cols(r["regime_map(Params)"]["cells"]),
-        "map(Scenario)": lambda: cols(r["regime_map(Scenario)"]["cells"]),
+        "map(Params)": lambda: cols(r["map(Params)"]["cells"]),
+        "map(Scenario)": lambda: cols(r["map(Scenario)"]["cells"]),
         "basins(Params)": lambda: cols(r["basins(Params)"]["cells"]),
         "basins(Scenario)": lambda: cols(r["basins(Scenario)"]["cells"]),
-        "continuation(Params)": lambda: cols(r["continue_orbit(Params)"]["points"]),
-        "continuation(Scenario)": lambda: cols(r["continue_orbit(Scenario)"]["points"]),
+        "continuation(Params)": lambda: cols(r["continuation(Params)"]["points"]),
+        "continuation(Scenario)": lambda: cols(r["continuation(Scenario)"]["points"]),
         "histories": lambda: cols(r["assess"]["histories"]),
         "assess_sweep": lambda: cols(r["assess_sweep"]["points"]),
     }[kind]()
@@ -344,3 +344,176 @@ def test_the_cli_and_python_name_a_quantity_alike(cli_csvs, results):
             if not known_exception(col) and col not in mine:
                 missing.append(f"{kind}: the CLI's {col} is not a Python column")
     assert not missing, "\n".join(missing)
+
+
+# -- every JSON key and Python result key ------------------------------------------------------
+
+# JSON keys and Python result keys outside docs/conventions.md's table, each with its reason. A
+# key listed here that no output holds any more fails the test, so the list only shrinks.
+KNOWN_KEY_EXCEPTIONS = {
+    # Python `simulate` only: the run's forcing period T in tau (its `summary` has the table's
+    # `period`, the minimal period of the Poincare sequence). Two meanings of one name: to be
+    # renamed (docs/conventions.md, Appendix B, "Still open").
+    "period (simulate's T)": "T in tau, beside summary.period",
+    # Python `map`'s axes' values (`x` is also the state's name, which the rule gives it):
+    # to become `x_values`, `y_values` with the arguments `x_axis`, `y_axis` (Appendix B).
+    "y": "the map's row values; x its column values",
+    # saltus.crowd's draws (python/saltus/crowd.py, renamed with the crowd's own rewrite).
+    "drawn": "saltus.crowd.monte_carlo's drawn parameters",
+}
+# Subtrees whose keys are another document's: `params` holds the model's parameters under the
+# names of the scenario file's [model] table (docs/scenario.md: groups' `mu`, `r`, `gamma`,
+# `phi`, `actuator` harmonics `n`, `amplitude`, `phase`, the `shaker`), which are the by-name
+# parameters `groups[<k>].actuator_<n>` and `shaker_<n>` flattened; `options` of an assessment
+# is checked (its keys are the table's), `params` is not.
+FOREIGN_SUBTREES = {"params"}
+
+
+def json_keys(value, where=""):
+    """``(key, where)`` of every key of a JSON-like value (dicts, lists, Tables skipped)."""
+    if isinstance(value, saltus.Table):
+        return
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield k, f"{where}.{k}"
+            if k not in FOREIGN_SUBTREES:
+                yield from json_keys(v, f"{where}.{k}")
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value[:3]):
+            yield from json_keys(v, f"{where}[{i}]")
+
+
+@pytest.fixture(scope="module")
+def cli_json(cli, tmp_path_factory):
+    """The JSON of every CLI command that writes JSON, for both kinds of model:
+    ``{command: parsed}`` (stdout of ``--json``; ``assessment.json``, ``sweep.json`` and the
+    study's ``study.json``, which are the same objects)."""
+    import json
+
+    d = tmp_path_factory.mktemp("json")
+    g, c = str(GRANDSTAND), str(CONCERT)
+    runs = {
+        "simulate": ["simulate", "--eta", 1.8, "--periods", 4, "--si"],
+        "simulate --scenario": ["simulate", "--scenario", g, "--periods", 3],
+        "sweep": ["sweep", "--param", "eta", "--start", 1.5, "--stop", 1.7, "--steps", 3,
+                  "--periods", 4, "--transient", "auto", "--direction", "both"],
+        "sweep --scenario": ["sweep", "--scenario", g, "--param", "jump_hz", "--start", 1.8,
+                             "--stop", 2.2, "--steps", 2, "--periods", 4, "--transient", 20],
+        "orbit": ["orbit", "--eta", 1.8, "--period", 2],
+        "orbit --scenario": ["orbit", "--scenario", g],
+        "continuation": ["continuation", "--param", "eta", "--start", 0.1, "--stop", 2.1],
+        "continuation --scenario": ["continuation", "--scenario", g, "--param", "jump_hz",
+                                    "--start", 1.8, "--stop", 2.2],
+        "lyapunov": ["lyapunov", "--eta", 2.2, "--periods", 200, "--transient", 100],
+        "lyapunov --scenario": ["lyapunov", "--scenario", g, "--periods", 50,
+                                "--transient", 50],
+        "basins": ["basins", "--eta", 2.2, "--z=-1:1:2", "--zdot=-1:1:2", "--transient", 10,
+                   "--periods", 10],
+        "basins --scenario": ["basins", "--scenario", g, "--slice", "z1,w", "--i-range=-4:0:2",
+                              "--j-range=-0.6:0:2", "--transient", 10, "--periods", 10],
+        "grazing-eta": ["grazing-eta", "--omega", 0.9],
+        "calibrate": ["calibrate", "--rate-hz", 2, "--contact-ratio", 0.34],
+        "assess": ["assess", c, "--duration-s", 3],
+    }
+    out = {name: cli(args + ["--json"], json_out=True) for name, args in runs.items()}
+    cli(["assess", c, "--duration-s", 3, "--sweep", "jump_hz:1.9:2.1:2", "--out", d / "sw"])
+    out["assess --sweep (sweep.json)"] = json.loads((d / "sw" / "sweep.json").read_text())
+    cli(["reproduce", "--study", "resonance", "--reduced", "--out", d / "study"])
+    out["reproduce --study (study.json)"] = json.loads((d / "study" / "study.json").read_text())
+    return out
+
+
+def _keys_outside(named, seen):
+    wrong = []
+    for call, value in named.items():
+        for key, where in json_keys(value):
+            seen.add(key)
+            if unit_of(key) is None and key not in KNOWN_KEY_EXCEPTIONS:
+                wrong.append(f"{call}: {where}")
+    return wrong
+
+
+def test_every_cli_json_key_is_named_by_the_rule(cli_json):
+    seen = set()
+    wrong = _keys_outside(cli_json, seen)
+    assert not wrong, "JSON keys outside docs/conventions.md:\n" + "\n".join(wrong)
+    assert len(seen) > 150, len(seen)
+    # Spot checks of what the rule says, beyond the names: signs, units, tokens.
+    a = cli_json["assess"]
+    (f,) = [c for c in a["checks"] if c["key"] == "f_min"]
+    assert f["bound"] == "min" and f["limit"] == -5.0 and f["observed"] < 0
+    assert a["regime"] in ("bobbing", "airborne", "chaotic", "long-period") or \
+        re.fullmatch(r"P[1-9][0-9]*", a["regime"])
+    assert all(b["end"] in ("left-range", "domain-boundary", "max-points", "step-too-small",
+                            "closed", "first-doubling")
+               for b in cli_json["continuation"]["branches"])
+    m = cli_json["orbit"]["multipliers"][0]
+    assert set(m) == {"re", "im", "abs"} and m["abs"] == (m["re"] ** 2 + m["im"] ** 2) ** 0.5
+    si = cli_json["simulate"]["si"]
+    assert si["u0ddot_absmax_pct_g"] == pytest.approx(100 * si["u0ddot_absmax_m_s2"] / 9.80665,
+                                                      rel=1e-15)
+
+
+@pytest.fixture(scope="module")
+def python_dicts(results):
+    """Every Python result that is a dict, with the calls that return no table too."""
+    p = saltus.Params(0.1, 0.9, 1.8)
+    g = saltus.Scenario.load(GRANDSTAND)
+    r = dict(results)
+    r.update({
+        "orbit(Params)": saltus.orbit(p, period=2),
+        "orbit(Scenario)": saltus.orbit(g),
+        "lyapunov(Params)": saltus.lyapunov(p, periods=200, transient=100),
+        "lyapunov(Scenario)": saltus.lyapunov(g, periods=50, transient=50),
+        "calibrate": saltus.calibrate(rate_hz=2.0, contact_ratio=0.34),
+    })
+    return r
+
+
+def test_every_python_result_key_is_named_by_the_rule(python_dicts):
+    seen = set()
+    named = {}
+    for call, value in python_dicts.items():
+        if call.startswith("simulate") and isinstance(value, dict):
+            # simulate's `period` is the run's T (the known exception above).
+            value = {("period (simulate's T)" if k == "period" else k): v
+                     for k, v in value.items()}
+        named[call] = value
+    wrong = _keys_outside(named, seen)
+    assert not wrong, "Python result keys outside docs/conventions.md:\n" + "\n".join(wrong)
+    stale = [k for k in KNOWN_KEY_EXCEPTIONS if k not in seen]
+    assert not stale, f"known exceptions no result holds any more (remove them): {stale}"
+
+
+def test_the_cli_json_and_python_share_their_keys(cli_json, python_dicts):
+    """The same quantity has the same key in the CLI's JSON and the Python dict: the keys of
+    `orbit`, `lyapunov` and `calibrate` (both kinds of model where both exist) and of the
+    simulate summary are the same sets but for what only one side holds (Python's arrays
+    `jacobian` and tables; the CLI's `scenario`/`model` echo)."""
+    pairs = [("orbit", "orbit(Params)", {"jacobian", "params"}, set()),
+             ("lyapunov", "lyapunov(Params)", {"params"}, {"params"}),
+             ("lyapunov --scenario", "lyapunov(Scenario)", {"params"},
+              {"scenario", "model"}),
+             ("calibrate", "calibrate", set(), set())]
+    for cli_name, py_name, py_only, cli_only in pairs:
+        c = set(cli_json[cli_name]) - cli_only
+        p = set(python_dicts[py_name]) - py_only
+        assert c - {"params"} == p - {"params"}, (cli_name, c ^ p)
+    s = python_dicts["simulate(Params)"]["summary"]
+    assert set(s) <= set(cli_json["simulate"]) | {"si"}, set(s) - set(cli_json["simulate"])
+
+
+def test_old_python_names_are_aliases_that_warn():
+    p = saltus.Params(0.1, 0.9, 1.8)
+    for old, new, args in [
+        ("continue_orbit", "continuation", ("eta", 1.0, 1.1)),
+        ("regime_map", "map", (("omega", 0.8, 1.0, 2), ("eta", 1, 2, 2))),
+    ]:
+        with pytest.warns(DeprecationWarning, match=f"saltus.{old} is deprecated"):
+            a = getattr(saltus, old)(*args, base=p)
+        b = getattr(saltus, new)(*args, base=p)
+        assert a.keys() == b.keys(), old
+        assert getattr(saltus, old).__wrapped__ is getattr(saltus, new)
+    m = saltus.map(("omega", 0.8, 1.0, 2), ("eta", 1, 2, 2), base=p, shard=(1, 1))["text"]
+    with pytest.warns(DeprecationWarning, match="saltus.merge_maps is deprecated"):
+        assert saltus.merge_maps([m]) == saltus.merge([m])

@@ -39,8 +39,8 @@ def test_two_worker_processes(client):
 def test_regime_map_is_the_single_process_map(client):
     base = saltus.Params(0.1, 0.9, 1.0)
     x, y = ("omega", 0.6, 1.4, 12), ("eta", 0.0, 3.0, 10)
-    local = saltus.regime_map(x, y, base=base, transient=100, keep=40)
-    dist = sd.regime_map(client, x, y, base=base, transient=100, keep=40, tasks=4)
+    local = saltus.map(x, y, base=base, transient=100, keep=40)
+    dist = sd.map(client, x, y, base=base, transient=100, keep=40, tasks=4)
     assert dist["text"] == local["text"]
     assert dist["cells"] == local["cells"] and dist["cells"].meta.keys() == local["cells"].meta.keys()
     assert same_bytes(dist, local)
@@ -49,8 +49,8 @@ def test_regime_map_is_the_single_process_map(client):
 def test_scenario_map(client, scenario_path):
     s = saltus.Scenario.load(scenario_path)
     x, y = ("jump_hz", 1.8, 2.2, 3), ("structure_damping", 0.01, 0.04, 4)
-    local = saltus.regime_map(x, y, base=s, transient=30, keep=10)
-    dist = sd.regime_map(client, x, y, base=s, transient=30, keep=10, tasks=3)
+    local = saltus.map(x, y, base=s, transient=30, keep=10)
+    dist = sd.map(client, x, y, base=s, transient=30, keep=10, tasks=3)
     assert same_bytes(dist, local)
 
 
@@ -113,8 +113,8 @@ class _NoSubmit:
 @pytest.mark.parametrize(
     "call",
     [
-        lambda c: sd.regime_map(c, ("Eta", 0, 3, 10), ("omega", 0.5, 1.5, 10), base=saltus.Params()),
-        lambda c: sd.regime_map(c, ("eta", 0, 3, 10), ("omega", 0.5, 1.5, 10), base=saltus.Params(), keep=0),
+        lambda c: sd.map(c, ("Eta", 0, 3, 10), ("omega", 0.5, 1.5, 10), base=saltus.Params()),
+        lambda c: sd.map(c, ("eta", 0, 3, 10), ("omega", 0.5, 1.5, 10), base=saltus.Params(), keep=0),
         lambda c: sd.sweep_lines(c, "Eta", 0.0, 3.0, 10, bases=[saltus.Params()]),
         lambda c: sd.basins(c, saltus.Params(eta=1.8), (-3, 1e300, 5), (-3, 3, 5)),
     ],

@@ -46,8 +46,8 @@ def test_grazing_closed_form_and_cli(cli):
         )
         got = saltus.grazing_eta(omega, gamma)
         assert got == pytest.approx(expected, rel=1e-14)
-        j = cli(["grazing", "--omega", omega, "--gamma", gamma, "--json"], json_out=True)
-        assert j["eta"] == got
+        j = cli(["grazing-eta", "--omega", omega, "--gamma", gamma, "--json"], json_out=True)
+        assert j["grazing_eta"] == got
     # Just below eta_g the person never leaves the floor; just above, they do.
     eta_g = saltus.grazing_eta(0.9, 0.1)
     below = saltus.simulate(saltus.Params(0.1, 0.9, eta_g * 0.999), periods=20, transient=400)
@@ -68,8 +68,10 @@ def test_simulate_matches_cli_json_and_csv(cli, tmp_path):
     )
     s = run["summary"]
     for k in ["period", "regime", "events_per_period", "f_min", "f_max", "z_min", "z_max",
-              "jump_height", "flight_fraction", "admissible", "grazing_eta"]:
+              "contact_ratio", "admissible", "f_ok", "z_ok", "f_limit", "z_limit",
+              "grazing_eta"]:
         assert s[k] == j[k], k
+    assert "jump_height" not in s and "flight_fraction" not in s
     assert run["poincare"].to_numpy(["z", "zdot"]).tolist() == j["poincare"]
     # The dense samples are the CSV's numbers, to the last bit.
     csv = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
@@ -110,9 +112,12 @@ def test_orbit_matches_cli_and_invariants(cli):
     p = saltus.Params(0.1, 0.9, 1.0)
     o = saltus.orbit(p, period=1)
     j = cli(["orbit", "--eta", 1.0, "--json"], json_out=True)
-    assert o["x"].tolist() == [j["z"], j["zdot"]]
+    assert o["x"].tolist() == j["x"] and j["state_names"] == ["z", "zdot"]
     assert o["multipliers"].dtype == np.complex128
-    assert [[m.real, m.imag] for m in o["multipliers"]] == j["multipliers"]
+    assert [[m.real, m.imag] for m in o["multipliers"]] == [[m["re"], m["im"]]
+                                                             for m in j["multipliers"]]
+    assert o["log_det"] == j["log_det"] and o["log_det_expected"] == j["log_det_expected"]
+    assert o["spectral_radius"] == j["spectral_radius"] and o["z_max"] == j["z_max"]
     assert o["contact_time"] == j["contact_time"] and o["stable"] == j["stable"]
     # det DP = exp(-2 gamma t_contact), and the multipliers are DP's eigenvalues.
     assert abs(math.exp(o["log_det"]) - math.exp(-2 * 0.1 * o["contact_time"])) < 1e-13
@@ -143,7 +148,7 @@ def test_orbit_jacobian_by_finite_differences():
 def test_sweep_matches_cli(cli):
     base = saltus.Params(0.1, 0.9, 1.0)
     s = saltus.sweep("eta", 0.5, 2.5, 21, base=base, keep=8, direction="both")
-    j = cli(["sweep", "--param", "eta", "--from", 0.5, "--to", 2.5, "--steps", 21, "--keep", 8,
+    j = cli(["sweep", "--param", "eta", "--start", 0.5, "--stop", 2.5, "--steps", 21, "--periods", 8,
              "--direction", "both", "--json"], json_out=True)
     for side in ["up", "down"]:
         pts = [q for q in j["points"] if q["direction"] == side]
@@ -165,8 +170,8 @@ def test_sweep_matches_cli(cli):
 
 def test_continue_matches_cli(cli):
     base = saltus.Params(0.1, 0.9, 1.0)
-    c = saltus.continue_orbit("eta", 0.1, 2.1, base=base)
-    j = cli(["continue", "--param", "eta", "--from", 0.1, "--to", 2.1, "--json"], json_out=True)
+    c = saltus.continuation("eta", 0.1, 2.1, base=base)
+    j = cli(["continuation", "--param", "eta", "--start", 0.1, "--stop", 2.1, "--json"], json_out=True)
     assert [b["value"] for b in c["bifurcations"]] == [b["value"] for b in j["bifurcations"]]
     assert [b["kind"] for b in c["bifurcations"]] == [b["kind"] for b in j["bifurcations"]]
     assert c["cascade"]["doublings"].tolist() == j["cascade"]["doublings"]
@@ -183,8 +188,13 @@ def test_continue_matches_cli(cli):
         assert np.min(np.abs(b["multipliers"] + 1)) < 1e-6
     # The table's multipliers are the branch points' of the JSON.
     m = [q["multipliers"] for q in j["branches"][0]["points"]]
-    assert pts["multiplier1_re"][first].tolist() == [q[0][0] for q in m]
-    assert pts["multiplier2_im"][first].tolist() == [q[1][1] for q in m]
+    assert pts["multiplier1_re"][first].tolist() == [q[0]["re"] for q in m]
+    assert pts["multiplier2_im"][first].tolist() == [q[1]["im"] for q in m]
+    assert [(b["end"], b["end_value"]) for b in c["branches"]] == \
+        [(b["end"], b.get("end_value")) for b in j["branches"]]
+    cc, cj = c["cascade"], j["cascade"]
+    assert (cc["end"], cc["end_value"], cc["period"], cc["branch_end"]) == \
+        (cj["end"], cj["end_value"], cj["period"], cj["branch_end"])
 
 
 def test_lyapunov_matches_cli_and_sum_rule(cli):
@@ -192,7 +202,8 @@ def test_lyapunov_matches_cli_and_sum_rule(cli):
     e = saltus.lyapunov(p, periods=2000, transient=500)
     j = cli(["lyapunov", "--eta", 2.2, "--periods", 2000, "--transient", 500, "--json"],
             json_out=True)
-    assert e["exponents_per_tau"].tolist() == j["exponents"]
+    assert e["exponents_per_tau"].tolist() == j["exponents_per_tau"]
+    assert e["x_end"].tolist() == j["x_end"] and e["contact_ratio"].tolist() == j["contact_ratio"]
     assert e["regime"] == j["regime"] == "chaotic"
     # lambda1 + lambda2 = -2 gamma (fraction of time in contact), per unit time.
     assert e["exponents_per_tau"].sum() == pytest.approx(-2 * 0.1 * e["contact_ratio"][0], abs=1e-12)
@@ -201,9 +212,9 @@ def test_lyapunov_matches_cli_and_sum_rule(cli):
 def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
     base = saltus.Params(0.1, 0.9, 1.0)
     x, y = ("omega", 0.6, 1.4, 9), ("eta", 0.0, 3.0, 7)
-    m = saltus.regime_map(x, y, base=base, transient=100, keep=40)
-    text = cli(["map", "--x", "omega:0.6:1.4:9", "--y", "eta:0:3:7", "--transient", 100,
-                "--keep", 40])
+    m = saltus.map(x, y, base=base, transient=100, keep=40)
+    text = cli(["map", "--x-axis", "omega:0.6:1.4:9", "--y-axis", "eta:0:3:7", "--transient", 100,
+                "--periods", 40])
     # The text is the header line, then the CSV the CLI prints (a plain CSV, issue #24).
     header, csv = m["text"].split("\n", 1)
     assert header.startswith("# saltus map ") and csv == text
@@ -221,11 +232,11 @@ def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
         col = [r[header.index(name)] for r in rows]
         kind = type(got[0])
         assert got == [kind(c) if kind is not str else c for c in col], name
-    shards = [saltus.regime_map(x, y, base=base, transient=100, keep=40, shard=(k, 3))["text"]
+    shards = [saltus.map(x, y, base=base, transient=100, keep=40, shard=(k, 3))["text"]
               for k in (1, 2, 3)]
-    assert saltus.merge_maps(shards) == text
+    assert saltus.merge(shards) == text
     with pytest.raises(saltus.SaltusError) as e:
-        saltus.merge_maps(shards[:2])
+        saltus.merge(shards[:2])
     assert not isinstance(e.value, ValueError)
 
 
@@ -236,12 +247,13 @@ def test_basins_match_cli(cli):
             json_out=True)
     cells = b["cells"]
     assert len(cells) == 35
-    assert (cells["attractor"] - 1).tolist() == j["ids"]
+    assert cells["attractor"].tolist() == j["ids"]
     assert [a["regime"] for a in b["attractors"]] == [a["regime"] for a in j["attractors"]]
     assert [a["bounds"].tolist() for a in b["attractors"]] == [a["bounds"] for a in j["attractors"]]
     assert cells["z"][:7].tolist() == [-6, -4, -2, 0, 2, 4, 6]
     assert cells["zdot"][::7].tolist() == [-6, -3, 0, 3, 6]
-    assert cells["regime"].tolist() == [j["attractors"][i]["regime"] for i in j["ids"]]
+    assert cells["regime"].tolist() == [j["attractors"][i - 1]["regime"] for i in j["ids"]]
+    assert [a["attractor"] for a in j["attractors"]] == list(range(1, len(j["attractors"]) + 1))
 
 
 def test_calibrate_matches_cli(cli):
@@ -258,7 +270,7 @@ def test_calibrate_matches_cli(cli):
 
 
 def test_errors_are_the_cli_messages(cli):
-    err = cli(["sweep", "--param", "eta", "--from", 2, "--to", 1, "--steps", 5], fail=True)
+    err = cli(["sweep", "--param", "eta", "--start", 2, "--stop", 1, "--steps", 5], fail=True)
     with pytest.raises(ValueError) as e:
         saltus.sweep("eta", 2.0, 1.0, 5, base=saltus.Params())
     assert err.strip() == f"saltus: {e.value}"
@@ -275,7 +287,7 @@ def test_long_computations_release_the_gil():
     result = {}
 
     def work():
-        result["m"] = saltus.regime_map(("omega", 0.6, 1.4, 30), ("eta", 0, 3, 30),
+        result["m"] = saltus.map(("omega", 0.6, 1.4, 30), ("eta", 0, 3, 30),
                                         base=saltus.Params(), transient=200, keep=100)
         done.set()
 
@@ -327,14 +339,14 @@ def test_ctrl_c_stops_a_long_map():
         start = time.perf_counter()
         timer.start()
         with pytest.raises(KeyboardInterrupt):
-            saltus.regime_map(("omega", 0.5, 1.5, 300), ("eta", 0, 3, 300),
+            saltus.map(("omega", 0.5, 1.5, 300), ("eta", 0, 3, 300),
                               base=saltus.Params(), transient=200, keep=100)
         elapsed = time.perf_counter() - start
         timer.join()
     finally:
         signal.signal(signal.SIGINT, previous)
     assert elapsed < 2.0
-    m = saltus.regime_map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params())
+    m = saltus.map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params())
     assert len(m["cells"]) == 20
 
 

@@ -33,8 +33,8 @@ CALLABLES = list(public_callables())
 
 def test_there_are_callables_to_check():
     names = [n for n, _ in CALLABLES]
-    for n in ["simulate", "sweep", "orbit", "continue_orbit", "lyapunov", "regime_map",
-              "merge_maps", "basins", "assess", "assess_sweep", "calibrate", "grazing_eta",
+    for n in ["simulate", "sweep", "orbit", "continuation", "lyapunov", "map",
+              "merge", "basins", "assess", "assess_sweep", "calibrate", "grazing_eta",
               "Params", "Scenario", "Scenario.load", "Scenario.one_group"]:
         assert n in names, n
 
@@ -61,7 +61,7 @@ def test_docstring_names_every_parameter(name, obj):
 
 
 def test_analyses_document_their_return_and_an_example():
-    for name in ["simulate", "sweep", "orbit", "continue_orbit", "lyapunov", "regime_map",
+    for name in ["simulate", "sweep", "orbit", "continuation", "lyapunov", "map",
                  "basins", "assess", "assess_sweep", "calibrate", "grazing_eta"]:
         doc = getattr(native, name).__doc__
         assert "Returns" in doc and ">>>" in doc, name

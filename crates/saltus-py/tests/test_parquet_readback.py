@@ -78,7 +78,7 @@ def tmp(tmp_path_factory):
 
 
 def test_sweep(tmp):
-    c, q = both(tmp, "sweep", ["sweep", "--param", "eta", "--from", "1.5", "--to", "2.2",
+    c, q = both(tmp, "sweep", ["sweep", "--param", "eta", "--start", "1.5", "--stop", "2.2",
                                "--steps", "41", "--direction", "both", "--out", "{}"])
     meta = compare(c, q)
     check_meta(meta, "sweep")
@@ -109,7 +109,7 @@ def test_coupled_model_columns(tmp):
 
 
 def test_continuation(tmp):
-    c, q = both(tmp, "branches", ["continue", "--param", "eta", "--from", "0.1", "--to", "2.1",
+    c, q = both(tmp, "branches", ["continuation", "--param", "eta", "--start", "0.1", "--stop", "2.1",
                                   "--out", "{}"])
     meta = compare(c, q)
     check_meta(meta, "continuation")
@@ -117,8 +117,8 @@ def test_continuation(tmp):
 
 
 def test_map(tmp):
-    c, q = both(tmp, "map", ["map", "--x", "omega:0.5:1.5:5", "--y", "eta:0:3:4",
-                             "--transient", "20", "--keep", "20", "--out", "{}"])
+    c, q = both(tmp, "map", ["map", "--x-axis", "omega:0.5:1.5:5", "--y-axis", "eta:0:3:4",
+                             "--transient", "20", "--periods", "20", "--out", "{}"])
     meta = compare(c, q)
     check_meta(meta, "map", keys=("saltus.map.header", "saltus.map.sha256"))
     # Issue #24: the CSV is plain; its sidecar holds the footer's metadata.
@@ -134,8 +134,8 @@ def test_a_csv_map_reads_as_typed_columns(tmp):
     types as polars does, now reads the map's header row and a float64 column for every real."""
     import pyarrow.csv as pcsv
     out = tmp / "m.csv"
-    run("map", "--x", "omega:0.5:1.5:5", "--y", "eta:0:3:4", "--transient", "20",
-        "--keep", "20", "--out", str(out))
+    run("map", "--x-axis", "omega:0.5:1.5:5", "--y-axis", "eta:0:3:4", "--transient", "20",
+        "--periods", "20", "--out", str(out))
     t = pcsv.read_csv(out)
     assert t.num_rows == 20
     assert t.column_names == ["ix", "iy", "omega", "eta", "regime", "code", "lambda1", "f_min",
@@ -147,14 +147,14 @@ def test_a_csv_map_reads_as_typed_columns(tmp):
 
 def test_basins(tmp):
     c, q = both(tmp, "basins", ["basins", "--eta", "2.2", "--z=-1:1:4", "--zdot=-1:1:3",
-                                "--transient", "50", "--keep", "20", "--out", "{}"])
+                                "--transient", "50", "--periods", "20", "--out", "{}"])
     meta = compare(c, q)
     check_meta(meta, "basins")
     assert json.loads(meta["saltus.config"])["z"] == [-1.0, 1.0, 4]
 
 
 def test_merged_parquet_shards_equal_the_whole_map(tmp):
-    grid = ["--x", "omega:0.5:1.5:4", "--y", "eta:0:3:5", "--transient", "20", "--keep", "20"]
+    grid = ["--x-axis", "omega:0.5:1.5:4", "--y-axis", "eta:0:3:5", "--transient", "20", "--periods", "20"]
     run("map", *grid, "--out", str(tmp / "whole.csv"))
     run("map", *grid, "--shard", "1/2", "--out", str(tmp / "s1.parquet"))
     run("map", *grid, "--shard", "2/2", "--out", str(tmp / "s2.parquet"))

@@ -49,14 +49,14 @@ def test_sweep_progress_both_models(scenario_path):
 
 def test_map_basins_and_assess_sweep_progress(repo):
     r = Recorder()
-    m = saltus.regime_map(("omega", 0.6, 1.4, 30), ("eta", 0, 3, 20), base=saltus.Params(),
+    m = saltus.map(("omega", 0.6, 1.4, 30), ("eta", 0, 3, 20), base=saltus.Params(),
                           progress=r)
     r.check(600)
     # A long enough map reports along the way, not only at the end.
     assert len(r.calls) >= 2, r.calls
     assert len(m["cells"]) == 600
     r = Recorder()
-    saltus.regime_map(("omega", 0.6, 1.4, 4), ("eta", 0, 3, 6), base=saltus.Params(),
+    saltus.map(("omega", 0.6, 1.4, 4), ("eta", 0, 3, 6), base=saltus.Params(),
                       shard=(2, 3), progress=r)
     r.check(8)
     r = Recorder()
@@ -72,8 +72,8 @@ def test_map_basins_and_assess_sweep_progress(repo):
 def test_progress_from_a_worker_pool_is_deterministic():
     """The callback does not change the result (the same bytes with and without it)."""
     x, y = ("omega", 0.6, 1.4, 9), ("eta", 0, 3, 7)
-    a = saltus.regime_map(x, y, base=saltus.Params(), transient=50, keep=20)
-    b = saltus.regime_map(x, y, base=saltus.Params(), transient=50, keep=20,
+    a = saltus.map(x, y, base=saltus.Params(), transient=50, keep=20)
+    b = saltus.map(x, y, base=saltus.Params(), transient=50, keep=20,
                           progress=lambda d, t: None)
     assert a["text"] == b["text"] and a["cells"] == b["cells"]
 
@@ -87,18 +87,18 @@ def test_an_exception_in_the_callback_stops_the_call():
 
     start = time.perf_counter()
     with pytest.raises(Stop):
-        saltus.regime_map(("omega", 0.5, 1.5, 200), ("eta", 0, 3, 200), base=saltus.Params(),
+        saltus.map(("omega", 0.5, 1.5, 200), ("eta", 0, 3, 200), base=saltus.Params(),
                           progress=stop)
     assert time.perf_counter() - start < 5.0
     # The next call works.
-    assert len(saltus.regime_map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2),
+    assert len(saltus.map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2),
                                  base=saltus.Params())["cells"]) == 6
 
 
 def test_transient_auto_is_the_clis(cli):
     base = saltus.Params(0.1, 0.9, 1.0)
     s = saltus.sweep("eta", 1.0, 2.4, 8, base=base, transient="auto", keep=50, direction="both")
-    j = cli(["sweep", "--param", "eta", "--from", 1.0, "--to", 2.4, "--steps", 8, "--keep", 50,
+    j = cli(["sweep", "--param", "eta", "--start", 1.0, "--stop", 2.4, "--steps", 8, "--periods", 50,
              "--transient", "auto", "--direction", "both", "--json"], json_out=True)
     for side in ["up", "down"]:
         pts = [p for p in j["points"] if p["direction"] == side]

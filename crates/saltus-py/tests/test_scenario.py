@@ -82,7 +82,7 @@ def test_simulate_has_the_paper_models_keys(grandstand):
 def test_orbit_matches_cli_and_log_det(grandstand, cli, scenario_path):
     o = saltus.orbit(grandstand, period=1)
     j = cli(["orbit", "--scenario", scenario_path, "--json"], json_out=True)
-    assert o["x"].tolist() == [c["value"] for c in j["state"]]
+    assert o["x"].tolist() == j["x"] and j["state_names"] == grandstand.state_names
     assert [(m.real, m.imag) for m in o["multipliers"]] == [(m["re"], m["im"]) for m in j["multipliers"]]
     assert set(o) >= set(saltus.orbit(saltus.Params())) - {"sequence", "f_min", "z_max"}
     # The product of the multipliers is det DP.
@@ -91,10 +91,10 @@ def test_orbit_matches_cli_and_log_det(grandstand, cli, scenario_path):
 
 
 def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path, tmp_path):
-    m = saltus.regime_map(("jump_hz", 1.8, 2.2, 4), ("structure_damping", 0.01, 0.04, 3),
+    m = saltus.map(("jump_hz", 1.8, 2.2, 4), ("structure_damping", 0.01, 0.04, 3),
                           base=grandstand, transient=50, keep=20)
-    args = ["map", "--scenario", scenario_path, "--x", "jump_hz:1.8:2.2:4",
-            "--y", "structure_damping:0.01:0.04:3", "--transient", 50, "--keep", 20]
+    args = ["map", "--scenario", scenario_path, "--x-axis", "jump_hz:1.8:2.2:4",
+            "--y-axis", "structure_damping:0.01:0.04:3", "--transient", 50, "--periods", 20]
     text = cli(args)
     # The text is the header line that identifies the run, then the CSV the CLI prints (a plain
     # CSV, issue #24); the CLI's file keeps the same header line in its sidecar.
@@ -125,17 +125,19 @@ def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path, tmp_path):
 def test_assess_matches_cli(repo, cli, tmp_path):
     path = repo / "examples" / "scenarios" / "concert_jumping.toml"
     s = saltus.Scenario.load(path)
-    a = saltus.assess(s, duration_s=20.0, limits={"rms_1s_wb": 0.74})
-    cli(["assess", path, "--duration-s", 20, "--limit", "rms_1s_wb=0.74", "--out",
+    a = saltus.assess(s, duration_s=20.0, limits={"wddot_wb_rms1s_max_m_s2": 0.74})
+    cli(["assess", path, "--duration-s", 20, "--limit", "wddot_wb_rms1s_max_m_s2=0.74", "--out",
          tmp_path / "a"])
     j = json.loads((tmp_path / "a" / "assessment.json").read_text())
-    for k in ["vibration", "modes", "groups", "regime", "checks", "admissible"]:
+    for k in ["vibration", "modes", "groups", "regime", "period", "lambda1", "checks",
+              "admissible"]:
         assert json_like(a[k]) == j[k], k
     h = a["histories"]
     assert h["t_s"].dtype == np.float64 and h["t_s"].shape == h["wddot_wb_rms1s_m_s2"].shape
     # The running RMS never exceeds the peak, and its maximum is the reported one.
-    assert h["wddot_wb_rms1s_m_s2"].max() == pytest.approx(a["vibration"]["max_rms_wb"], rel=1e-12)
-    assert np.max(np.abs(h["wddot_m_s2"])) == a["vibration"]["peak_acceleration"]
+    v = a["vibration"]
+    assert h["wddot_wb_rms1s_m_s2"].max() == pytest.approx(v["wddot_wb_rms1s_max_m_s2"], rel=1e-12)
+    assert np.max(np.abs(h["wddot_m_s2"])) == v["wddot_absmax_m_s2"]
     # time_history.csv holds the same series under the same names, to the last bit (the crowd's
     # force in N, upward positive, as everywhere).
     th = np.genfromtxt(tmp_path / "a" / "time_history.csv", delimiter=",", names=True)
@@ -144,7 +146,14 @@ def test_assess_matches_cli(repo, cli, tmp_path):
         assert np.array_equal(th[k], h[k]), k
     # The crowd stands on the structure: its mean force is downward (rule 5: negative).
     assert h["crowd_force_n"].mean() < 0
-    assert a["vibration"]["max_rms"] <= a["vibration"]["peak_acceleration"]
+    assert v["wddot_rms1s_max_m_s2"] <= v["wddot_absmax_m_s2"]
+    # An old limit key is the new one, with a DeprecationWarning: peak_force_bw = F is
+    # f_min = -F.
+    with pytest.warns(DeprecationWarning, match="f_min"):
+        old = saltus.assess(s, duration_s=2.0, lead_s=1.0, limits={"peak_force_bw": 4.0})
+    (c,) = [c for c in old["checks"] if c["key"] == "f_min"]
+    assert c["limit"] == -4.0 and c["bound"] == "min" and c["observed"] < 0
+    assert c["pass"] == (c["observed"] >= -4.0)
     with pytest.raises(TypeError):
         saltus.assess(saltus.Params())
     with pytest.raises(ValueError):
@@ -160,10 +169,10 @@ def test_lyapunov_sum_rule(grandstand):
 def test_sweep_matches_cli(grandstand, cli, scenario_path):
     s = saltus.sweep("jump_hz", 1.8, 2.2, 5, base=grandstand, transient=50, keep=4,
                      direction="both")
-    j = cli(["sweep", "--scenario", scenario_path, "--param", "jump_hz", "--from", 1.8,
-             "--to", 2.2, "--steps", 5, "--transient", 50, "--keep", 4, "--direction", "both",
+    j = cli(["sweep", "--scenario", scenario_path, "--param", "jump_hz", "--start", 1.8,
+             "--stop", 2.2, "--steps", 5, "--transient", 50, "--periods", 4, "--direction", "both",
              "--json"], json_out=True)
-    assert s["param"] == j["model_param"] == "omega" and s["si_param"] == "rate_hz"
+    assert s["param"] == j["param"] == "omega" and s["si_param"] == j["si_param"] == "rate_hz"
     names = grandstand.state_names
     for side in ["up", "down"]:
         pts = [p for p in j["points"] if p["direction"] == side]
@@ -173,20 +182,20 @@ def test_sweep_matches_cli(grandstand, cli, scenario_path):
         assert d["regime"].tolist() == [p["regime"] for p in pts]
         assert d["lambda1"].tolist() == [p["lambda1"] for p in pts]
         for i, n in enumerate(names):
-            assert d[f"{n}_absmax"].tolist() == [p["max_abs_state"][i] for p in pts], n
+            assert d[f"{n}_absmax"].tolist() == [p["x_absmax"][i] for p in pts], n
         pc = s["poincare"]
         mine = pc["direction"] == side
         assert pc.to_numpy(names)[mine].tolist() == [x for p in pts for x in p["poincare"]]
 
 
 def test_continue_matches_cli(grandstand, cli, scenario_path):
-    c = saltus.continue_orbit("jump_hz", 1.8, 2.2, base=grandstand)
-    j = cli(["continue", "--scenario", scenario_path, "--param", "jump_hz", "--from", 1.8,
-             "--to", 2.2, "--json"], json_out=True)
+    c = saltus.continuation("jump_hz", 1.8, 2.2, base=grandstand)
+    j = cli(["continuation", "--scenario", scenario_path, "--param", "jump_hz", "--start", 1.8,
+             "--stop", 2.2, "--json"], json_out=True)
     assert [b["kind"] for b in c["bifurcations"]] == [b["kind"] for b in j["bifurcations"]]
     assert [b["value"] for b in c["bifurcations"]] == [b["value"] for b in j["bifurcations"]]
     for b, bj in zip(c["bifurcations"], j["bifurcations"]):
-        assert b["x"].tolist() == bj["state"]
+        assert b["x"].tolist() == bj["x"]
         assert b["multipliers"].dtype == np.complex128
     fold = [b for b in c["bifurcations"] if b["kind"] == "fold"]
     # At a fold a multiplier is +1.
@@ -198,7 +207,7 @@ def test_continue_matches_cli(grandstand, cli, scenario_path):
     # |multiplier| is the modulus of its parts.
     assert np.allclose(pts["multiplier1_abs"], np.hypot(pts["multiplier1_re"], pts["multiplier1_im"]),
                        rtol=1e-15, atol=0)
-    assert set(c) == set(saltus.continue_orbit("eta", 0.1, 0.5, base=saltus.Params()))
+    assert set(c) == set(saltus.continuation("eta", 0.1, 0.5, base=saltus.Params()))
 
 
 def test_simulate_si_matches_cli(grandstand, cli, scenario_path, tmp_path):
@@ -223,7 +232,7 @@ def test_one_group_is_the_cli_one_group(cli):
     j = cli(["orbit", "--people", 150, "--structure-hz", 4.5, "--rate-hz", 2.25, "--json"],
             json_out=True)
     o = saltus.orbit(t)
-    assert o["x"].tolist() == [c["value"] for c in j["state"]]
+    assert o["x"].tolist() == j["x"] and j["state_names"] == t.state_names
     q = pickle.loads(pickle.dumps(t))
     assert q.text is None and q.name == "flags" and q.describe() == t.describe()
     with pytest.raises(ValueError):
@@ -234,10 +243,10 @@ def test_basins_match_cli(grandstand, cli, scenario_path):
     b = saltus.basins(grandstand, (-4, 0, 5), (-0.6, 0, 4), transient=60, keep=30,
                       slice=("z1", "w"))
     j = cli(["basins", "--scenario", scenario_path, "--slice", "z1,w", "--i-range", "-4:0:5",
-             "--j-range=-0.6:0:4", "--transient", 60, "--keep", 30, "--json"], json_out=True)
+             "--j-range=-0.6:0:4", "--transient", 60, "--periods", 30, "--json"], json_out=True)
     cells = b["cells"]
     assert len(cells) == 20 and cells.columns[:4] == ["i", "j", "z1", "w"]
-    assert (cells["attractor"] - 1).tolist() == j["ids"]
+    assert cells["attractor"].tolist() == j["ids"]
     assert b["slice"] == ("z1", "w")
     assert [a["regime"] for a in b["attractors"]] == [a["regime"] for a in j["attractors"]]
     assert [a["count"] for a in b["attractors"]] == [a["count"] for a in j["attractors"]]

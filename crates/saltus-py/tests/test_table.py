@@ -61,7 +61,7 @@ def test_polars(run):
 
 def test_map_to_xarray(scenario_path):
     xr = pytest.importorskip("xarray")
-    m = saltus.regime_map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params(),
+    m = saltus.map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params(),
                           transient=30, keep=20)
     cells = m["cells"]
     ds = cells.to_xarray()
@@ -76,11 +76,11 @@ def test_map_to_xarray(scenario_path):
         assert ds["lambda1"].values[iy, ix] == cells["lambda1"][i]
         assert ds["regime"].values[iy, ix] == cells["regime"][i]
     s = saltus.Scenario.load(scenario_path)
-    ms = saltus.regime_map(("jump_hz", 1.8, 2.2, 3), ("structure_damping", 0.01, 0.04, 2),
+    ms = saltus.map(("jump_hz", 1.8, 2.2, 3), ("structure_damping", 0.01, 0.04, 2),
                            base=s, transient=20, keep=10)
     dss = ms["cells"].to_xarray()
     assert dss["wddot_absmax"].dims == ("zeta", "omega") and dss["wddot_absmax"].attrs["units"] == "g"
-    shard = saltus.regime_map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params(),
+    shard = saltus.map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params(),
                               transient=30, keep=20, shard=(2, 2))
     assert shard["cells"].to_xarray()["code"].shape == (2, 5)
 
@@ -112,7 +112,7 @@ def test_a_missing_library_is_a_clear_import_error(run, monkeypatch, method, mod
 
 
 def test_missing_xarray_is_a_clear_import_error(monkeypatch):
-    m = saltus.regime_map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2), base=saltus.Params(),
+    m = saltus.map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2), base=saltus.Params(),
                           transient=20, keep=10)
     monkeypatch.setitem(sys.modules, "xarray", None)
     with pytest.raises(ImportError, match=r'pip install "saltus\[xarray\]"'):

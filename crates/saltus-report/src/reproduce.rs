@@ -718,7 +718,8 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     let started = std::time::Instant::now();
     let mut files = Vec::new();
     let units = Units::default();
-    let cm = |z: f64| 100.0 * units.metres(z);
+    // Lengths in mm (docs/conventions.md, rule 4): `y_s z`.
+    let mm = |z: f64| 1000.0 * units.metres(z);
 
     // Sweeps (the longest part) at the three frequencies, in parallel, and the cascades.
     let omegas = [0.9, 1.0, 1.1];
@@ -768,7 +769,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     );
     let _ = writeln!(
         md,
-        "| regime | eta | why this eta | saltus period | events / period | max z (jump height) | min f | admissible | attractors a basin scan finds |\n|---|---|---|---|---|---|---|---|---|"
+        "| regime | eta | why this eta | saltus period | events / period | z_max (y_s, and mm) | min f | admissible | attractors a basin scan finds |\n|---|---|---|---|---|---|---|---|---|"
     );
     let mut chaos_run: Option<Run> = None;
     for (i, (name, eta, why)) in EXAMPLES.iter().enumerate() {
@@ -800,7 +801,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         let found = scan_or_note(*eta, cfg, &mut late_notes);
         let _ = writeln!(
             md,
-            "| {name} | {eta} | {why} | {} | {:.2} | {:.3} ({:.1} cm) | {:.3} | {} | {} |",
+            "| {name} | {eta} | {why} | {} | {:.2} | {:.3} ({:.0} mm) | {:.3} | {} | {} |",
             if s.period == 0 {
                 "none (chaotic)".to_string()
             } else {
@@ -808,7 +809,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             },
             s.events_per_period,
             s.z_max,
-            cm(s.z_max),
+            mm(s.z_max),
             s.f_min,
             if s.admissible.ok { "yes" } else { "no" },
             found
@@ -1312,12 +1313,12 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         Comparison {
             quantity: "maximum jump in the chaotic example, max(z)",
             paper: "10.8 (30.2 cm)",
-            saltus: format!("{zmax:.3} ({:.1} cm)", cm(zmax)),
+            saltus: format!("{zmax:.3} ({:.0} mm)", mm(zmax)),
             how: "exact maximum of z over 100 periods (after 200) of the chaotic example at eta = 2.2 (zeros of z' located by the event search)".into(),
             why: format!(
-                "the paper rounds y_s = g / omega^2 at 3 Hz to 2.8 cm; saltus uses {:.3} cm, so 10.8 is {:.1} cm here",
-                100.0 * units.y_s(),
-                cm(10.8)
+                "the paper rounds y_s = g / omega^2 at 3 Hz to 2.8 cm (28 mm); saltus uses {:.2} mm, so 10.8 is {:.0} mm here",
+                1000.0 * units.y_s(),
+                mm(10.8)
             ),
         },
     ];

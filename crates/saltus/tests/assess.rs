@@ -399,10 +399,13 @@ fn assess_sweep_is_the_same_at_any_thread_count_and_equals_single_assessments() 
         &Unwatched,
     )
     .unwrap();
-    let row = &s["rows"][2];
-    assert_eq!(row["value"].as_f64().unwrap(), 2.1);
+    let row = &s["points"][2];
+    assert_eq!(row["si_value"].as_f64().unwrap(), 2.1);
+    assert_eq!(row["value"].as_f64().unwrap(), x);
     assert_eq!(
-        row["vibration"]["max_rms_wb"].as_f64().unwrap(),
+        row["vibration"]["wddot_wb_rms1s_max_m_s2"]
+            .as_f64()
+            .unwrap(),
         a.vibration.max_rms_wb
     );
     assert!((row["rate_hz"].as_f64().unwrap() - 2.1).abs() < 1e-12);

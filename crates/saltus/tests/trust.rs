@@ -461,7 +461,7 @@ fn an_assessment_sweep_warns_about_each_value_outside_the_typical_range() {
             .contains(&format!("**Warning:** at jump_hz = 12.6: {}", w[0]))
     );
     let json = serde_json::to_value(&s).unwrap();
-    assert_eq!(json["rows"][1]["warnings"][0], w[0].as_str());
+    assert_eq!(json["points"][1]["warnings"][0], w[0].as_str());
     assert_eq!(json["warnings"][0], s.warnings[0].as_str());
     // The model's own names reach the same ranges; a damping ratio of 2 (meant as 2 %) is named
     // with its likely slip, 0.02; a value in range gives none.

@@ -36,6 +36,8 @@ True
 
 from __future__ import annotations
 
+import warnings as _warnings
+
 from ._errors import ParameterError, SaltusError
 from ._table import Table
 from ._saltus import (
@@ -45,16 +47,40 @@ from ._saltus import (
     assess_sweep,
     basins,
     calibrate,
-    continue_orbit,
+    continuation,
     grazing_eta,
     lyapunov,
-    merge_maps,
+    map,  # noqa: A004 (saltus.map is the CLI's `saltus map`, docs/conventions.md)
+    merge,
     orbit,
-    regime_map,
     simulate,
     sweep,
     version,
 )
+
+
+def _alias(new, old):
+    """``old``, the name before docs/conventions.md, of ``new``: it calls ``new`` with a
+    ``DeprecationWarning`` (kept for one release, so that no script breaks)."""
+
+    def alias(*args, **kwargs):
+        _warnings.warn(f"saltus.{old} is deprecated, use saltus.{new.__name__}",
+                       DeprecationWarning, stacklevel=2)
+        return new(*args, **kwargs)
+
+    alias.__name__ = alias.__qualname__ = old
+    alias.__doc__ = (f"Alias of :func:`{new.__name__}` (its name before docs/conventions.md; "
+                     f"deprecated, kept for one release).\n\n" + (new.__doc__ or ""))
+    alias.__wrapped__ = new
+    return alias
+
+
+#: Alias of :func:`continuation` (deprecated).
+continue_orbit = _alias(continuation, "continue_orbit")
+#: Alias of :func:`map` (deprecated).
+regime_map = _alias(map, "regime_map")
+#: Alias of :func:`merge` (deprecated).
+merge_maps = _alias(merge, "merge_maps")
 
 from . import crowd  # noqa: E402 (so that `saltus.crowd` needs no import of its own)
 
@@ -70,9 +96,12 @@ __all__ = [
     "assess_sweep",
     "basins",
     "calibrate",
+    "continuation",
     "continue_orbit",
     "grazing_eta",
     "lyapunov",
+    "map",
+    "merge",
     "merge_maps",
     "orbit",
     "regime_map",

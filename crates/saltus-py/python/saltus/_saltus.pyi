@@ -123,8 +123,8 @@ def calibrate(
     rate_hz: float,
     *,
     person_hz: float = 3.0,
-    damping: float = 0.1,
-    g: float = 9.80665,
+    person_damping: float = 0.1,
+    gravity_m_s2: float = 9.80665,
     contact_ratio: Optional[float] = None,
     jump_height_mm: Optional[float] = None,
     dlfs: Optional[Sequence[float]] = None,
@@ -207,7 +207,7 @@ def orbit(
     True
     """
 
-def continue_orbit(
+def continuation(
     param: str,
     start: float,
     stop: float,
@@ -222,9 +222,10 @@ def continue_orbit(
     """Continues a periodic orbit in ``param``: ``points`` (a table of every branch's points),
     ``branches``, ``bifurcations`` (folds, period doublings, Neimark-Sacker, grazings; their
     ``multipliers`` complex128), and for the paper's model the period-doubling ``cascade``
-    (``doublings``, ``ratios``, ``accumulation``), as ``saltus continue --json``.
+    (``doublings``, ``ratios``, ``accumulation``), as ``saltus continuation --json``.
+    :func:`continue_orbit` is its old name (an alias, deprecated).
 
-    >>> c = continue_orbit("eta", 0.1, 2.1, base=Params())
+    >>> c = continuation("eta", 0.1, 2.1, base=Params())
     >>> sorted({b["kind"] for b in c["bifurcations"]})
     ['fold', 'grazing', 'period-doubling']
     >>> round(float(c["cascade"]["doublings"][0]), 10)  # the paper reads 1.58 off its sweep
@@ -245,7 +246,7 @@ def lyapunov(
     'chaotic'
     """
 
-def regime_map(
+def map(
     x: Axis,
     y: Axis,
     *,
@@ -260,16 +261,16 @@ def regime_map(
     writes (byte for byte, after its identity line); ``cells`` a table of one row per cell
     (``ix``, ``iy``, the two parameters, ``regime``, ``code``, ``lambda1``...), whose
     ``to_xarray()`` is the grid. ``shard=(k, n)`` computes the ``k``-th of ``n`` blocks of rows
-    (join with :func:`merge_maps`).
+    (join with :func:`merge`). :func:`regime_map` is its old name (an alias, deprecated).
 
-    >>> m = regime_map(("omega", 0.5, 1.5, 20), ("eta", 0, 3, 20), base=Params())
+    >>> m = map(("omega", 0.5, 1.5, 20), ("eta", 0, 3, 20), base=Params())
     >>> len(m["cells"]), m["cells"].columns[:4]
     (400, ['ix', 'iy', 'omega', 'eta'])
     """
 
-def merge_maps(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> str:
+def merge(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> str:
     """Joins shards' texts into the whole map's text, checking that they cover every cell once
-    (``saltus merge``)."""
+    (``saltus merge``). :func:`merge_maps` is its old name (an alias, deprecated)."""
 
 def basins(
     model: Model,
@@ -302,8 +303,11 @@ def assess(
     """``saltus assess``: the keys of ``assessment.json`` (modes, vibration in m/s^2 with the
     Wb/Wk weightings, DLFs per group, regime, checks against the limits), plus ``histories``
     (a table: ``t_s``, ``w_dyn_mm``, ``wddot_m_s2``, ``wddot_wb_rms1s_m_s2``,
-    ``crowd_force_n``) and ``report`` (Markdown). ``limits`` overrides limit values by key
-    (``rms_1s_wb``...)."""
+    ``crowd_force_n``) and ``report`` (Markdown). ``limits`` overrides limit values by key, the
+    name of the value each bounds (``wddot_wb_rms1s_max_m_s2``, ``wddot_absmax_pct_g``,
+    ``structure_hz``, ``f_min`` = -5 body weights); the old keys ``rms_1s_wb``,
+    ``peak_accel_pct_g``, ``empty_hz``, ``peak_force_bw`` (= ``-f_min``) are accepted with a
+    ``DeprecationWarning``."""
 
 def assess_sweep(
     scenario: Scenario,

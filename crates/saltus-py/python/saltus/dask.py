@@ -8,7 +8,7 @@ lines, whole Monte Carlo draws), and the parts are joined in order by the librar
 ========================  ==========================================  =====================
 here                      single process                              split into
 ========================  ==========================================  =====================
-:func:`regime_map`        :func:`saltus.regime_map`                    blocks of rows
+:func:`map`               :func:`saltus.map`                          blocks of rows
 :func:`sweep_lines`       :func:`saltus.sweep`, once per line          one task per line
 :func:`basins`            :func:`saltus.basins`                        blocks of rows
 :func:`crowd_monte_carlo` :func:`saltus.crowd.monte_carlo`             chunks of draws
@@ -25,7 +25,7 @@ Point it at any cluster::
     #                        job_script_prologue=["export RAYON_NUM_THREADS=8"])
     # cluster.scale(jobs=10)
     # client = Client(cluster)
-    m = saltus.dask.regime_map(client, ("omega", 0.5, 1.5, 400), ("eta", 0, 3, 400),
+    m = saltus.dask.map(client, ("omega", 0.5, 1.5, 400), ("eta", 0, 3, 400),
                                base=saltus.Params())
 
 Every worker needs the same ``saltus`` wheel installed. Each task runs its rows in parallel on
@@ -46,7 +46,7 @@ import numpy as np
 from . import _saltus, crowd
 from ._table import Table
 
-__all__ = ["regime_map", "sweep_lines", "basins", "crowd_monte_carlo", "blocks"]
+__all__ = ["map", "regime_map", "sweep_lines", "basins", "crowd_monte_carlo", "blocks"]
 
 Axis = Tuple[str, float, float, int]
 
@@ -76,12 +76,12 @@ def _small(axis, count_at: int):
 
 
 def _map_shard(x, y, base, transient, keep, fresh, k, n):
-    return _saltus.regime_map(
+    return _saltus.map(
         x, y, base=base, transient=transient, keep=keep, fresh=fresh, shard=(k, n)
     )
 
 
-def regime_map(
+def map(  # noqa: A001 (saltus.dask.map is saltus.map split into tasks)
     client,
     x: Axis,
     y: Axis,
@@ -92,12 +92,12 @@ def regime_map(
     fresh: bool = False,
     tasks: Optional[int] = None,
 ) -> Dict[str, Any]:
-    """:func:`saltus.regime_map` as ``tasks`` shards (default: 8 per worker, at most one per
-    row), computed on the cluster and merged by :func:`saltus.merge_maps` (which checks that
+    """:func:`saltus.map` as ``tasks`` shards (default: 8 per worker, at most one per
+    row), computed on the cluster and merged by :func:`saltus.merge` (which checks that
     they cover every cell once). The result equals the single-process map: ``text`` byte for
     byte, every array element for element."""
     # The same call on the axes' ends: raises any error of the inputs before a task is submitted.
-    _saltus.regime_map(
+    _saltus.map(
         _small(x, 3), _small(y, 3), base=base, transient=transient, keep=keep, fresh=fresh
     )
     n_rows = int(y[3])
@@ -109,7 +109,7 @@ def regime_map(
     ]
     parts = client.gather(futures)
     out: Dict[str, Any] = dict(parts[0])
-    out["text"] = _saltus.merge_maps([p["text"] for p in parts])
+    out["text"] = _saltus.merge([p["text"] for p in parts])
     out["rows"] = (0, n_rows)
     # Every array rebuilt here (an array unpickled from a worker has a dtype object of its own,
     # which would pickle to other bytes than the single-process result's).
@@ -122,6 +122,16 @@ def regime_map(
     meta["grid"] = grid
     out["cells"] = Table(dict(cells), cells.units, meta)
     return out
+
+
+def regime_map(client, *args, **kwargs) -> Dict[str, Any]:
+    """Alias of :func:`map` (its name before docs/conventions.md; deprecated, kept for one
+    release)."""
+    import warnings
+
+    warnings.warn("saltus.dask.regime_map is deprecated, use saltus.dask.map",
+                  DeprecationWarning, stacklevel=2)
+    return map(client, *args, **kwargs)
 
 
 def _sweep_line(param, start, stop, steps, base, kwargs):

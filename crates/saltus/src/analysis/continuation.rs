@@ -241,6 +241,27 @@ pub enum BranchEnd {
 }
 
 impl BranchEnd {
+    /// The end as a docs/conventions.md token: `left-range`, `domain-boundary`, `max-points`,
+    /// `step-too-small`, `closed` or `first-doubling` (its value in [`BranchEnd::value`]).
+    pub fn token(&self) -> &'static str {
+        match self {
+            BranchEnd::LeftRange => "left-range",
+            BranchEnd::DomainBoundary { .. } => "domain-boundary",
+            BranchEnd::MaxPoints => "max-points",
+            BranchEnd::StepTooSmall => "step-too-small",
+            BranchEnd::Closed => "closed",
+            BranchEnd::FirstDoubling => "first-doubling",
+        }
+    }
+
+    /// The value that goes with the end (`end_value`): the boundary of `domain-boundary`.
+    pub fn value(&self) -> Option<f64> {
+        match self {
+            BranchEnd::DomainBoundary { value } => Some(*value),
+            _ => None,
+        }
+    }
+
     /// A short description with the parameter's name `param`, e.g. `reached the domain
     /// boundary gamma = 0`.
     pub fn describe(&self, param: &str) -> String {
@@ -388,6 +409,45 @@ pub enum CascadeEnd {
 }
 
 impl CascadeEnd {
+    /// The end as a docs/conventions.md token: `no-doubling`, `not-switched`, `fold` or
+    /// `branch-ends`.
+    pub fn token(&self) -> &'static str {
+        match self {
+            CascadeEnd::NoDoubling => "no-doubling",
+            CascadeEnd::NotSwitched => "not-switched",
+            CascadeEnd::Fold { .. } => "fold",
+            CascadeEnd::BranchEnds { .. } => "branch-ends",
+        }
+    }
+
+    /// The value that goes with the end (`end_value`): the fold's parameter value, or the
+    /// boundary where the branch born at the last doubling ends on one.
+    pub fn value(&self) -> Option<f64> {
+        match self {
+            CascadeEnd::Fold { value, .. } => Some(*value),
+            CascadeEnd::BranchEnds { end, .. } => end.value(),
+            _ => None,
+        }
+    }
+
+    /// The period of the branch born at the last doubling, for `fold` and `branch-ends`.
+    pub fn period(&self) -> Option<u32> {
+        match self {
+            CascadeEnd::Fold { period, .. } | CascadeEnd::BranchEnds { period, .. } => {
+                Some(*period)
+            }
+            _ => None,
+        }
+    }
+
+    /// How the branch born at the last doubling ends, for `branch-ends`.
+    pub fn branch_end(&self) -> Option<&'static str> {
+        match self {
+            CascadeEnd::BranchEnds { end, .. } => Some(end.token()),
+            _ => None,
+        }
+    }
+
     /// A short description with the parameter's name `param`, e.g. `incomplete: the period-4
     /// branch born at the last doubling folds back at eta = 1.6132 before it doubles`.
     pub fn describe(&self, param: &str) -> String {

@@ -186,13 +186,19 @@ impl RunConfig {
 }
 
 /// Whether a run stayed within the limits of physical admissibility.
+///
+/// Serialised under docs/conventions.md's names: `admissible` (`ok`), `f_ok` (`force_ok`),
+/// `z_ok` (`compression_ok`), `f_limit`, `z_limit` (the old names are read too).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AdmissibilityReport {
     /// Both limits respected.
+    #[serde(rename = "admissible", alias = "ok")]
     pub ok: bool,
-    /// `f >= f_limit` throughout.
+    /// `f_min >= f_limit`: `f >= f_limit` throughout.
+    #[serde(rename = "f_ok", alias = "force_ok")]
     pub force_ok: bool,
-    /// `z >= z_limit` throughout.
+    /// `z_min >= z_limit`: `z >= z_limit` throughout.
+    #[serde(rename = "z_ok", alias = "compression_ok")]
     pub compression_ok: bool,
     /// The force limit used.
     pub f_limit: f64,
@@ -278,9 +284,11 @@ pub struct GroupPeriodStats {
 /// The structure's statistics over one period.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StructurePeriodStats {
-    /// `max |w|`.
+    /// `max |w|` (serialised as `w_absmax`, docs/conventions.md).
+    #[serde(rename = "w_absmax", alias = "w_max_abs")]
     pub w_max_abs: f64,
-    /// `max |w''|`.
+    /// `max |w''|` (serialised as `wddot_absmax`).
+    #[serde(rename = "wddot_absmax", alias = "wddot_max_abs")]
     pub wddot_max_abs: f64,
 }
 
@@ -321,20 +329,43 @@ pub struct GroupSummary {
     pub z_min: f64,
     /// `max z_k` (the jump height, in units of the reference `y_s`).
     pub z_max: f64,
-    /// Fraction of the kept time in flight.
+    /// Fraction of the kept time in flight; serialised as `contact_ratio`, `1 - flight_fraction`
+    /// (docs/conventions.md).
+    #[serde(
+        rename = "contact_ratio",
+        serialize_with = "complement::serialize",
+        deserialize_with = "complement::deserialize"
+    )]
     pub flight_fraction: f64,
     /// Take-offs per kept period.
     pub take_offs_per_period: f64,
-    /// `f_min` and `z_min` against the limits of physical admissibility.
+    /// `f_min` and `z_min` against the limits of physical admissibility (flat in the JSON:
+    /// `admissible`, `f_ok`, `z_ok`, `f_limit`, `z_limit`).
+    #[serde(flatten)]
     pub admissible: AdmissibilityReport,
+}
+
+/// A fraction serialised as its complement `1 - x` (the flight fraction as the contact ratio).
+mod complement {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub(super) fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_f64(1.0 - x)
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        f64::deserialize(d).map(|c| 1.0 - c)
+    }
 }
 
 /// The structure's summary over the kept periods.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StructureSummary {
-    /// `max |w|`.
+    /// `max |w|` (serialised as `w_absmax`).
+    #[serde(rename = "w_absmax", alias = "w_max_abs")]
     pub w_max_abs: f64,
-    /// `max |w''|`.
+    /// `max |w''|` (serialised as `wddot_absmax`).
+    #[serde(rename = "wddot_absmax", alias = "wddot_max_abs")]
     pub wddot_max_abs: f64,
 }
 
@@ -815,9 +846,11 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
 /// (a run of several modes, [`run_series`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ModePeriodStats {
-    /// `max |w_j|`.
+    /// `max |w_j|` (serialised as `w_absmax`, docs/conventions.md).
+    #[serde(rename = "w_absmax", alias = "w_max_abs")]
     pub w_max_abs: f64,
-    /// `max |w_j''|`.
+    /// `max |w_j''|` (serialised as `wddot_absmax`).
+    #[serde(rename = "wddot_absmax", alias = "wddot_max_abs")]
     pub wddot_max_abs: f64,
 }
 
@@ -825,9 +858,12 @@ pub struct ModePeriodStats {
 /// over the kept periods ([`run_series`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PointPeriodStats {
-    /// `max |sum_j psi_j w_j|`, the displacement there (units of `y_s`).
+    /// `max |sum_j psi_j w_j|`, the displacement there (units of `y_s`; serialised as
+    /// `disp_absmax`, docs/conventions.md).
+    #[serde(rename = "disp_absmax", alias = "disp_max_abs")]
     pub disp_max_abs: f64,
-    /// `max |sum_j psi_j w_j''|`, the acceleration there (units of `g`).
+    /// `max |sum_j psi_j w_j''|`, the acceleration there (units of `g`; `acc_absmax`).
+    #[serde(rename = "acc_absmax", alias = "acc_max_abs")]
     pub acc_max_abs: f64,
 }
 

@@ -131,12 +131,8 @@ impl AssessOptions {
             ));
         }
         for l in &self.limits {
-            if !(l.value.is_finite() && l.value > 0.0) {
-                return Err(bad(
-                    &l.key,
-                    l.value,
-                    "a limit must be a positive finite number",
-                ));
+            if !l.accepts(l.value) {
+                return Err(bad(&l.key, l.value, l.requirement()));
             }
         }
         Ok(())
@@ -160,14 +156,15 @@ pub enum Quantity {
     Vdv(Option<Weighting>),
     /// The empty structure's natural frequency, Hz (a lower bound).
     EmptyFrequencyHz,
-    /// The largest contact force per person over all groups, body weights.
-    PeakForceBw,
+    /// The most compressive contact force per person over all groups, `f_min = min_k min f_k`,
+    /// body weights (negative: compression; a lower bound).
+    FMin,
 }
 
 impl Quantity {
     /// Whether the limit is a lower bound (the value must be at least the limit).
     pub fn lower_bound(self) -> bool {
-        matches!(self, Quantity::EmptyFrequencyHz)
+        matches!(self, Quantity::EmptyFrequencyHz | Quantity::FMin)
     }
 
     /// The unit of the quantity.
@@ -177,13 +174,16 @@ impl Quantity {
             Quantity::PeakAccelerationPercentG => "%g",
             Quantity::Vdv(_) => "m/s^1.75",
             Quantity::EmptyFrequencyHz => "Hz",
-            Quantity::PeakForceBw => "body weights",
+            Quantity::FMin => "bw",
         }
     }
 }
 
 /// A limit: a setting with a default taken from published guidance, and its source.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+///
+/// Serialised (docs/conventions.md) as `{key, limit, bound, unit, meaning, source}`: `bound` is
+/// `max` (`observed <= limit`) or `min` (`observed >= limit`), `unit` the quantity's.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Limit {
     /// The key that sets it (`--limit KEY=VALUE`).
     pub key: String,
@@ -207,7 +207,7 @@ impl Limit {
     pub fn defaults() -> Vec<Limit> {
         vec![
             Limit {
-                key: "rms_1s_wb".into(),
+                key: "wddot_wb_rms1s_max_m_s2".into(),
                 quantity: Quantity::MaxRunningRms(Some(Weighting::Wb)),
                 value: 1.27,
                 meaning: "largest 1-s running RMS of the Wb-weighted vertical acceleration: the \
@@ -220,7 +220,7 @@ impl Limit {
                     .into(),
             },
             Limit {
-                key: "peak_accel_pct_g".into(),
+                key: "wddot_absmax_pct_g".into(),
                 quantity: Quantity::PeakAccelerationPercentG,
                 value: 5.0,
                 meaning: "peak acceleration for a lively concert or sports event (2 %g dancing \
@@ -232,7 +232,7 @@ impl Limit {
                     .into(),
             },
             Limit {
-                key: "empty_hz".into(),
+                key: "structure_hz".into(),
                 quantity: Quantity::EmptyFrequencyHz,
                 value: 8.4,
                 meaning: "vertical natural frequency of the empty structure above which the \
@@ -244,11 +244,12 @@ impl Limit {
                     .into(),
             },
             Limit {
-                key: "peak_force_bw".into(),
-                quantity: Quantity::PeakForceBw,
-                value: 5.0,
-                meaning: "largest contact force per person: beyond it the motion is not \
-                          physically admissible (the model's limit, [run] force_limit_bw)"
+                key: "f_min".into(),
+                quantity: Quantity::FMin,
+                value: -5.0,
+                meaning: "most compressive contact force per person (f_min >= -5 body \
+                          weights): beyond it the motion is not physically admissible (the \
+                          model's limit, [run] f_limit)"
                     .into(),
                 source:
                     "the paper's admissibility limit (docs/model.md); not a design-guidance limit"
@@ -257,17 +258,59 @@ impl Limit {
         ]
     }
 
+    /// The limit keys before docs/conventions.md, each with its key now and the factor from
+    /// the old value to the new: `rms_1s_wb` is `wddot_wb_rms1s_max_m_s2`, `peak_accel_pct_g`
+    /// is `wddot_absmax_pct_g`, `empty_hz` is `structure_hz` (factor 1), and `peak_force_bw = F`
+    /// (the largest compression, positive) is `f_min = -F` (factor -1).
+    pub const RENAMED: [(&'static str, &'static str, f64); 4] = [
+        ("rms_1s_wb", "wddot_wb_rms1s_max_m_s2", 1.0),
+        ("peak_accel_pct_g", "wddot_absmax_pct_g", 1.0),
+        ("empty_hz", "structure_hz", 1.0),
+        ("peak_force_bw", "f_min", -1.0),
+    ];
+
+    /// The key now and the value in its unit for an old key ([`Limit::RENAMED`]) and its
+    /// value, or `None` for a key that was not renamed.
+    pub fn renamed(key: &str, value: f64) -> Option<(&'static str, f64)> {
+        Limit::RENAMED
+            .iter()
+            .find(|(old, _, _)| *old == key)
+            .map(|&(_, new, factor)| (new, factor * value))
+    }
+
+    /// Whether `value` is a valid value of this limit: finite, positive, or for the force's
+    /// lower bound `f_min` negative (a compression).
+    pub fn accepts(&self, value: f64) -> bool {
+        value.is_finite()
+            && match self.quantity {
+                Quantity::FMin => value < 0.0,
+                _ => value > 0.0,
+            }
+    }
+
+    /// What [`Limit::accepts`] requires, in words.
+    fn requirement(&self) -> &'static str {
+        match self.quantity {
+            Quantity::FMin => {
+                "the force limit f_min must be a negative finite number (body weights)"
+            }
+            _ => "a limit must be a positive finite number",
+        }
+    }
+
     /// Sets limit `key` to `value` in `limits` (an unknown key is an error naming the known
-    /// ones).
+    /// ones; an old key of [`Limit::RENAMED`] sets its new key, its value converted).
     pub fn set(limits: &mut [Limit], key: &str, value: f64) -> Result<()> {
         let known: Vec<String> = limits.iter().map(|l| l.key.clone()).collect();
+        let asked = key;
+        let (key, value) = Limit::renamed(key, value).unwrap_or((key, value));
         match limits.iter_mut().find(|l| l.key == key) {
             Some(l) => {
-                if !(value.is_finite() && value > 0.0) {
+                if !l.accepts(value) {
                     return Err(Error::InvalidKey {
-                        key: key.into(),
+                        key: asked.into(),
                         value,
-                        requirement: "a limit must be a positive finite number".into(),
+                        requirement: l.requirement().into(),
                     });
                 }
                 l.value = value;
@@ -276,14 +319,64 @@ impl Limit {
             None => Err(Error::InvalidKey {
                 key: key.into(),
                 value,
-                requirement: format!("no such limit; the limits are {}", known.join(", ")),
+                requirement: format!(
+                    "no such limit; the limits are {} (formerly {})",
+                    known.join(", "),
+                    Limit::RENAMED.map(|(old, _, _)| old).join(", ")
+                ),
             }),
         }
     }
 }
 
+impl Limit {
+    /// `max` for an upper bound (`observed <= limit`), `min` for a lower one.
+    pub fn bound(&self) -> &'static str {
+        if self.quantity.lower_bound() {
+            "min"
+        } else {
+            "max"
+        }
+    }
+}
+
+impl Serialize for Limit {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut m = s.serialize_struct("Limit", 6)?;
+        m.serialize_field("key", &self.key)?;
+        m.serialize_field("limit", &self.value)?;
+        m.serialize_field("bound", self.bound())?;
+        m.serialize_field("unit", self.quantity.unit())?;
+        m.serialize_field("meaning", &self.meaning)?;
+        m.serialize_field("source", &self.source)?;
+        m.end()
+    }
+}
+
+impl Serialize for Check {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let l = &self.limit;
+        let mut m = s.serialize_struct("Check", 9)?;
+        m.serialize_field("key", &l.key)?;
+        m.serialize_field("observed", &self.value)?;
+        m.serialize_field("limit", &l.value)?;
+        m.serialize_field("bound", l.bound())?;
+        m.serialize_field("unit", l.quantity.unit())?;
+        m.serialize_field("pass", &self.pass)?;
+        m.serialize_field("margin", &self.margin)?;
+        m.serialize_field("meaning", &l.meaning)?;
+        m.serialize_field("source", &l.source)?;
+        m.end()
+    }
+}
+
 /// A limit checked.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+///
+/// Serialised (docs/conventions.md) flat as `{key, observed, limit, bound, unit, pass, margin,
+/// meaning, source}`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Check {
     /// The limit.
     pub limit: Limit,
@@ -291,8 +384,8 @@ pub struct Check {
     pub value: f64,
     /// Within the limit.
     pub pass: bool,
-    /// The margin as a fraction of the limit: `(limit - value) / limit` for an upper bound,
-    /// `(value - limit) / limit` for a lower one (negative: failed).
+    /// The margin as a fraction of the limit: `(limit - value) / |limit|` for an upper bound,
+    /// `(value - limit) / |limit|` for a lower one (negative: failed).
     pub margin: f64,
 }
 
@@ -300,9 +393,9 @@ impl Check {
     /// Checks `value` against `limit`.
     pub fn new(limit: &Limit, value: f64) -> Check {
         let margin = if limit.quantity.lower_bound() {
-            (value - limit.value) / limit.value
+            (value - limit.value) / limit.value.abs()
         } else {
-            (limit.value - value) / limit.value
+            (limit.value - value) / limit.value.abs()
         };
         Check {
             limit: limit.clone(),
@@ -532,26 +625,37 @@ fn followed_structure_eigenvalue(params: &CoupledParams) -> Result<Option<Comple
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Vibration {
     /// Largest `|displacement|` from the static position with the crowd standing, mm.
+    #[serde(rename = "w_dyn_absmax_mm")]
     pub peak_displacement_mm: f64,
     /// Largest `|acceleration|`, m/s^2.
+    #[serde(rename = "wddot_absmax_m_s2")]
     pub peak_acceleration: f64,
     /// The same in %g.
+    #[serde(rename = "wddot_absmax_pct_g")]
     pub peak_acceleration_percent_g: f64,
     /// RMS acceleration over the window, unweighted, m/s^2.
+    #[serde(rename = "wddot_rms_m_s2")]
     pub rms: f64,
     /// Largest running RMS, unweighted, m/s^2.
+    #[serde(rename = "wddot_rms1s_max_m_s2")]
     pub max_rms: f64,
     /// Time of it from the start of the window, s.
+    #[serde(rename = "wddot_rms1s_max_t_s")]
     pub max_rms_time_s: f64,
     /// Largest running RMS, `Wb`-weighted, m/s^2.
+    #[serde(rename = "wddot_wb_rms1s_max_m_s2")]
     pub max_rms_wb: f64,
     /// Largest running RMS, `Wk`-weighted, m/s^2.
+    #[serde(rename = "wddot_wk_rms1s_max_m_s2")]
     pub max_rms_wk: f64,
     /// Vibration dose value over the window, unweighted, m/s^1.75.
+    #[serde(rename = "wddot_vdv_m_s1_75")]
     pub vdv: f64,
     /// The same, `Wb`-weighted.
+    #[serde(rename = "wddot_wb_vdv_m_s1_75")]
     pub vdv_wb: f64,
     /// The same, `Wk`-weighted.
+    #[serde(rename = "wddot_wk_vdv_m_s1_75")]
     pub vdv_wk: f64,
 }
 
@@ -584,6 +688,7 @@ pub struct GroupReport {
     /// The motion is admissible (peak force and leg compression within the `[run]` limits).
     pub admissible: bool,
     /// Lowest relative displacement `z_k` (leg compression), mm.
+    #[serde(rename = "z_min_mm")]
     pub min_relative_mm: f64,
 }
 
@@ -591,6 +696,7 @@ pub struct GroupReport {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RegimeReport {
     /// `bobbing`, `P<n>` (period-n jumping), `chaotic`, `long-period` or `airborne`.
+    #[serde(rename = "regime")]
     pub label: String,
     /// Periodicity of the Poincare points (0: none up to 64).
     pub period: usize,
@@ -621,12 +727,14 @@ pub struct Assessment {
     /// The scenario's title.
     pub title: Option<String>,
     /// The scenario's file.
+    #[serde(rename = "scenario")]
     pub file: String,
     /// The options used.
     pub options: AssessOptions,
     /// The base (jumping) rate, Hz.
     pub rate_hz: f64,
     /// Forcing periods simulated before the window.
+    #[serde(rename = "transient")]
     pub transient_periods: u64,
     /// Forcing periods (or windows of `2 pi`) in the window.
     pub periods: u64,
@@ -642,7 +750,8 @@ pub struct Assessment {
     pub vibration: Vibration,
     /// Each group's jump.
     pub groups: Vec<GroupReport>,
-    /// The regime.
+    /// The regime (flat in the JSON: `regime`, `period`, `lambda1`, `lambda1_stderr`).
+    #[serde(flatten)]
     pub regime: RegimeReport,
     /// Every group admissible.
     pub admissible: bool,
@@ -655,6 +764,7 @@ pub struct Assessment {
     pub warnings: Vec<String>,
     /// The scenario's SI inputs with the non-dimensional values beside them
     /// ([`Scenario::describe`]).
+    #[serde(rename = "describe")]
     pub scenario: String,
     /// The time histories (not serialised: `time_history.csv`).
     #[serde(skip)]
@@ -1265,7 +1375,8 @@ fn regime_label(summary_label: &str, lambda1: f64, stderr: f64, period: usize) -
 }
 
 /// Each limit checked against its quantity: the vibration's, the empty structure's frequency
-/// `empty_hz` (its lowest mode's), or the largest peak force of any group (body weights).
+/// `structure_hz` (its lowest mode's), or the most compressive force of any group,
+/// `f_min = -peak_force` (body weights; `peak_force` is the largest compression, positive).
 pub(crate) fn check_limits(
     limits: &[Limit],
     vib: &Vibration,
@@ -1284,7 +1395,7 @@ pub(crate) fn check_limits(
                 Quantity::Vdv(Some(Weighting::Wb)) => vib.vdv_wb,
                 Quantity::Vdv(Some(Weighting::Wk)) => vib.vdv_wk,
                 Quantity::EmptyFrequencyHz => empty_hz,
-                Quantity::PeakForceBw => peak_force,
+                Quantity::FMin => -peak_force,
             };
             Check::new(l, v)
         })
@@ -1328,7 +1439,12 @@ fn window_histories(
 // ---------------------------------------------------------------------------------------------
 
 /// One value of an assessment sweep: the steady response there.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+///
+/// Serialised within its [`Sweep`], as a point of `sweep.json` (docs/conventions.md): `value`
+/// the model parameter's value (`model_value`), `si_value` the asked SI parameter's (`value`;
+/// `null` when a model parameter was asked), the regime flat, and without the model
+/// parameter's name (the sweep's `param`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct SweepRow {
     /// The value, in the units asked.
     pub value: f64,
@@ -1359,7 +1475,11 @@ pub struct SweepRow {
 }
 
 /// An assessment sweep.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+///
+/// Serialised (docs/conventions.md) as `param` (the model parameter), `si_param` (the SI
+/// parameter asked, `rate_hz` for its alias `jump_hz`; `null` when a model parameter was
+/// asked), `limits`, `points` (the rows), `resonances` and `warnings`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
     /// The parameter as asked.
     pub parameter: String,
@@ -1374,6 +1494,68 @@ pub struct Sweep {
     /// Each distinct warning of the rows, once, with the values where it holds:
     /// `at jump_hz = 12.6: ...` (in the order of the values).
     pub warnings: Vec<String>,
+}
+
+impl Sweep {
+    /// The SI parameter asked (`rate_hz` for `jump_hz`), or `None` when the asked parameter is
+    /// the model's.
+    fn si_param(&self) -> Option<&str> {
+        let model = self.rows.first().map(|r| r.parameter.as_str());
+        (model != Some(self.parameter.as_str())).then(|| column_name(&self.parameter))
+    }
+}
+
+impl Serialize for Sweep {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let si = self.si_param();
+        let param = self
+            .rows
+            .first()
+            .map_or(column_name(&self.parameter), |r| r.parameter.as_str());
+        let points: Vec<SweepPoint<'_>> = self
+            .rows
+            .iter()
+            .map(|r| SweepPoint {
+                value: r.model_value,
+                si_value: si.map(|_| r.value),
+                rate_hz: r.rate_hz,
+                occupied_hz: r.occupied_hz,
+                vibration: &r.vibration,
+                dlfs: &r.dlfs,
+                drop_out: &r.drop_out,
+                regime: &r.regime,
+                admissible: r.admissible,
+                pass: &r.pass,
+                warnings: &r.warnings,
+            })
+            .collect();
+        let mut m = s.serialize_struct("Sweep", 6)?;
+        m.serialize_field("param", param)?;
+        m.serialize_field("si_param", &si)?;
+        m.serialize_field("limits", &self.limits)?;
+        m.serialize_field("points", &points)?;
+        m.serialize_field("resonances", &self.resonances)?;
+        m.serialize_field("warnings", &self.warnings)?;
+        m.end()
+    }
+}
+
+/// A point of `sweep.json` (see [`SweepRow`]).
+#[derive(Serialize)]
+struct SweepPoint<'a> {
+    value: f64,
+    si_value: Option<f64>,
+    rate_hz: f64,
+    occupied_hz: f64,
+    vibration: &'a Vibration,
+    dlfs: &'a [Vec<f64>],
+    drop_out: &'a [Vec<f64>],
+    #[serde(flatten)]
+    regime: &'a RegimeReport,
+    admissible: bool,
+    pass: &'a [bool],
+    warnings: &'a [String],
 }
 
 /// The warnings of scenario `sc` with parameter `name` (SI `jump_hz`, `rate_hz`,

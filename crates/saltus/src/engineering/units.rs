@@ -78,40 +78,40 @@ impl Units {
         self.scale().person_newtons(0, f)
     }
 
-    /// A run's headline numbers in SI units, from its largest `z` (the jump height) and its
-    /// peak contact force `min f`.
-    pub fn si_summary(&self, params: &Params, jump_height: f64, f_min: f64) -> SiSummary {
+    /// A run's headline numbers in SI units (docs/conventions.md's names), from its largest
+    /// `z` (`z_max`) and its most compressive contact force `f_min`.
+    pub fn si_summary(&self, params: &Params, z_max: f64, f_min: f64) -> SiSummary {
         let accel = params.forcing_amplitude() * self.g;
         SiSummary {
-            y_s_m: self.y_s(),
-            forcing_hz: params.omega * self.person_hz,
+            y_s_mm: 1000.0 * self.y_s(),
+            rate_hz: params.omega * self.person_hz,
             period_s: self.seconds(params.period()),
-            jump_height_cm: 100.0 * self.metres(jump_height),
-            structure_amplitude_mm: 1000.0 * self.metres(params.eta),
-            structure_acceleration_m_s2: accel,
-            structure_acceleration_g: accel / self.g,
+            z_max_mm: 1000.0 * self.metres(z_max),
+            eta_mm: 1000.0 * self.metres(params.eta),
+            u0ddot_absmax_m_s2: accel,
+            u0ddot_absmax_pct_g: 100.0 * accel / self.g,
             f_min_n: self.newtons(f_min),
         }
     }
 }
 
-/// Headline numbers in SI units.
+/// Headline numbers in SI units, named by docs/conventions.md.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SiSummary {
-    /// Static deflection `y_s`, m.
-    pub y_s_m: f64,
-    /// Forcing frequency `Omega f_p`, Hz.
-    pub forcing_hz: f64,
-    /// Forcing period, s.
+    /// Static deflection `y_s = g / omega^2`, mm.
+    pub y_s_mm: f64,
+    /// Forcing frequency `Omega f_p` (the jumping rate), Hz.
+    pub rate_hz: f64,
+    /// Forcing period `T / omega = 2 pi / (Omega omega)`, s.
     pub period_s: f64,
-    /// Jump height `y_s max z`, cm.
-    pub jump_height_cm: f64,
-    /// Structure amplitude `y_s eta`, mm.
-    pub structure_amplitude_mm: f64,
-    /// Peak structure acceleration `eta Omega^2 y_s omega^2 = eta Omega^2 g`, m/s^2.
-    pub structure_acceleration_m_s2: f64,
-    /// Peak structure acceleration in units of g (`eta Omega^2`).
-    pub structure_acceleration_g: f64,
+    /// The largest leg extension `y_s max z` (the paper's "jump" `max(u1 - u0)`), mm.
+    pub z_max_mm: f64,
+    /// Floor amplitude `y_s eta`, mm.
+    pub eta_mm: f64,
+    /// Peak floor acceleration `|u0''|_max y_s omega^2 = eta Omega^2 g`, m/s^2.
+    pub u0ddot_absmax_m_s2: f64,
+    /// The same in % of `g`: `100 eta Omega^2`.
+    pub u0ddot_absmax_pct_g: f64,
     /// The most compressive contact force `f_min_n = m g min f`, N (negative: compression;
     /// docs/conventions.md, rule 5).
     pub f_min_n: f64,

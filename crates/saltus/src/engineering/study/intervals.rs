@@ -8,9 +8,11 @@ use serde::{Deserialize, Serialize};
 /// A closed interval `[from, to]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Interval {
-    /// The lower end.
+    /// The lower end (serialised as `start`, docs/conventions.md).
+    #[serde(rename = "start", alias = "from")]
     pub from: f64,
-    /// The upper end.
+    /// The upper end (serialised as `stop`).
+    #[serde(rename = "stop", alias = "to")]
     pub to: f64,
 }
 

@@ -85,23 +85,30 @@ pub struct StudyConfig {
     /// The leg's damping ratio `gamma` (0.1 in the paper).
     pub person_damping: f64,
     /// The actuator amplitude `A`, body weights, the same at every rate.
+    #[serde(rename = "actuator_bw", alias = "actuator")]
     pub actuator: f64,
     /// The lowest jumping rate, Hz.
+    #[serde(rename = "rate_start_hz", alias = "rate_from_hz")]
     pub rate_from_hz: f64,
     /// The highest jumping rate, Hz.
+    #[serde(rename = "rate_stop_hz", alias = "rate_to_hz")]
     pub rate_to_hz: f64,
     /// The structure's natural frequencies `f_s`, Hz.
     pub structure_hz: Vec<f64>,
     /// The mass ratios `mu` (crowd over modal mass), each `> 0`.
+    #[serde(rename = "mu", alias = "mass_ratios")]
     pub mass_ratios: Vec<f64>,
     /// The structural damping ratios `zeta`, each `> 0`.
+    #[serde(rename = "zeta", alias = "damping")]
     pub damping: Vec<f64>,
     /// Points of each brute-force sweep (the resonant rates are added to them).
+    #[serde(rename = "steps", alias = "sweep_points")]
     pub sweep_points: usize,
     /// Transient periods of each brute-force point.
     pub transient: u64,
     /// Kept periods of each brute-force point (also the periods a non-periodic motion's DLFs
     /// are averaged over).
+    #[serde(rename = "periods", alias = "keep")]
     pub keep: u64,
     /// The continuation's largest arclength step (in `(x, Omega)`).
     pub max_step: f64,
@@ -348,7 +355,8 @@ pub struct Boundary {
 pub struct BranchCurve {
     /// Where it started: the rate (Hz) of its first point.
     pub start_hz: f64,
-    /// Why it ended (Debug form of [`crate::analysis::continuation::BranchEnd`]).
+    /// Why it ended: the token of [`crate::analysis::continuation::BranchEnd::token`]
+    /// (`left-range`, ...).
     pub end: String,
     /// Points of the branch (all of them; [`BranchCurve::curve`] keeps some).
     pub points: usize,
@@ -387,6 +395,7 @@ pub struct BrutePoint {
     /// when it has none), body weights.
     pub dlfs: Vec<f64>,
     /// The largest `|w''|` over the kept periods, m/s^2.
+    #[serde(rename = "wddot_absmax_m_s2", alias = "peak_accel_ms2")]
     pub peak_accel_ms2: f64,
     /// The last Poincare point `x(kT)` (on the attractor).
     pub x_end: Vec<f64>,
@@ -435,6 +444,7 @@ pub struct Resonance {
     /// period-1 jumping there).
     pub drop_out: [f64; 2],
     /// The structure's peak acceleration there on the two sweeps' attractors, m/s^2.
+    #[serde(rename = "wddot_absmax_m_s2", alias = "peak_accel_ms2")]
     pub peak_accel_ms2: [f64; 2],
 }
 
@@ -462,6 +472,7 @@ pub struct Case {
     /// Rates (Hz) where a sweep settles on bobbing (no flight).
     pub bobbing: Vec<Interval>,
     /// The largest `lambda1` per period of the chaotic points (NaN: none).
+    #[serde(rename = "lambda1_max", alias = "max_lambda1")]
     pub max_lambda1: f64,
     /// The DLFs along the stable period-1 jumping branches.
     pub dlf_curve: Vec<DlfPoint>,
@@ -477,6 +488,7 @@ pub struct Case {
     /// structure occupied by a standing crowd: two modes, lowest first; [`occupied_hz`]).
     pub occupied_hz: Vec<f64>,
     /// Seconds this case took.
+    #[serde(rename = "run_time_s", alias = "seconds")]
     pub seconds: f64,
 }
 
@@ -487,6 +499,7 @@ pub struct CalibrationRow {
     pub rate_hz: f64,
     /// The actuator amplitude (body weights), or `None` where no stable period-1 jumping of
     /// contact ratio 1/3 was found.
+    #[serde(rename = "actuator_bw", alias = "amplitude")]
     pub amplitude: Option<f64>,
     /// The spectral radius of the calibrated orbit (how far from losing stability).
     pub spectral_radius: Option<f64>,
@@ -555,8 +568,10 @@ pub struct Trend {
     /// The harmonic `h` (`h f = f_s`).
     pub harmonic: u32,
     /// The mass ratios (rows).
+    #[serde(rename = "mu", alias = "mass_ratios")]
     pub mass_ratios: Vec<f64>,
     /// The damping ratios (columns).
+    #[serde(rename = "zeta", alias = "damping")]
     pub damping: Vec<f64>,
     /// `table[i][j]`: the metric at `mu_i`, `zeta_j` (NaN where undefined).
     pub table: Vec<Vec<f64>>,
@@ -591,6 +606,7 @@ pub struct Study {
     /// The trends, one per structure frequency and resonant harmonic.
     pub trends: Vec<Trend>,
     /// Seconds the study took.
+    #[serde(rename = "run_time_s", alias = "seconds")]
     pub seconds: f64,
 }
 
@@ -937,7 +953,7 @@ pub fn analyse(
             let m = |v: f64| cfg.hz(v);
             branches.push(BranchCurve {
                 start_hz: b.points.first().map_or(f64::NAN, |p| m(p.value)),
-                end: format!("{:?}", b.end),
+                end: b.end.token().to_string(),
                 points: b.points.len(),
                 curve: thin(
                     b.points
