@@ -657,7 +657,7 @@ impl ScenarioSource {
         let rms_limit = a
             .checks
             .iter()
-            .find(|c| c.limit.key == "rms_1s_wb")
+            .find(|c| c.limit.key == "wddot_wb_rms1s_max_m_s2")
             .map(|c| c.limit.value);
         // One point today (the structure where the mode shape is 1) and one mode; lists, so
         // that several points and modes drop in.
@@ -856,7 +856,7 @@ impl AssessSweepJob {
         let rms_limit = AssessOptions::default()
             .limits
             .iter()
-            .find(|l| l.key == "rms_1s_wb")
+            .find(|l| l.key == "wddot_wb_rms1s_max_m_s2")
             .map(|l| l.value);
         Ok(json!({
             "values": self.values,

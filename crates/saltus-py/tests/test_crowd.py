@@ -83,9 +83,9 @@ def test_each_value_is_the_assessment_of_its_scenario():
     for i in range(3):
         text = crowd.scenario_text(MODEL, i, seed=5)
         a = saltus.assess(saltus.Scenario.parse(text), duration_s=8.0, lead_s=2.0)
-        assert t["wddot_wb_rms1s_max_m_s2"][i] == a["vibration"]["max_rms_wb"]
-        assert t["wddot_absmax_m_s2"][i] == a["vibration"]["peak_acceleration"]
-        assert t["wddot_wb_vdv_m_s1_75"][i] == a["vibration"]["vdv_wb"]
+        assert t["wddot_wb_rms1s_max_m_s2"][i] == a["vibration"]["wddot_wb_rms1s_max_m_s2"]
+        assert t["wddot_absmax_m_s2"][i] == a["vibration"]["wddot_absmax_m_s2"]
+        assert t["wddot_wb_vdv_m_s1_75"][i] == a["vibration"]["wddot_wb_vdv_m_s1_75"]
         # The table holds the individuals the file's expansion drew, exactly.
         s = saltus.Scenario.parse(text).to_dict()
         assert t["group1_mass_kg"][i] == s["input"]["groups"][0]["mass_kg"]
@@ -113,7 +113,7 @@ def test_fixed_crowd_is_one_scenario():
         "damping_ratio = 0.1\nrate_hz = 2.0\n[[groups.actuator]]\nn = 1\namplitude_bw = 1.3\n"
         "phase_deg = 0.0\n")
     a = saltus.assess(group, duration_s=8.0, lead_s=2.0)
-    assert v[0] == a["vibration"]["max_rms_wb"]
+    assert v[0] == a["vibration"]["wddot_wb_rms1s_max_m_s2"]
 
 
 def test_old_names_are_accepted_with_a_deprecation_warning():

@@ -99,8 +99,9 @@ proptest! {
                 prop_assert!(x.iter().all(|v| v.is_finite()), "{p:?}: state {x:?}");
                 prop_assert!(worst <= PROBES_PER_PERIOD, "{p:?}: {worst} probes in a period");
             }
-            // Only forcing exactly at an undamped natural frequency may be refused (a set of
-            // measure zero); close, repeated and defective eigenvalues must all be solved.
+            // Only forcing at (or within engine::linear::MIN_RESONANCE of) an undamped natural
+            // frequency may be refused (simulate then runs the crowd engine); close, repeated and
+            // defective eigenvalues must all be solved.
             Err(Error::UnsolvableMode { reason, .. }) => {
                 prop_assert!(reason.contains("undamped natural frequency"), "{p:?}: {reason}")
             }

@@ -341,6 +341,7 @@ pub struct ModalGroupReport {
     /// The same in body weights, `f_min = min f_k` (negative).
     pub f_min: f64,
     /// Lowest relative displacement `z_k` (leg compression), mm.
+    #[serde(rename = "z_min_mm")]
     pub min_relative_mm: f64,
     /// Peak force and leg compression within the `[run]` limits.
     pub admissible: bool,
@@ -352,12 +353,14 @@ pub struct ModalAssessment {
     /// The scenario's title.
     pub title: Option<String>,
     /// The scenario's file.
+    #[serde(rename = "scenario")]
     pub file: String,
     /// The options used.
     pub options: AssessOptions,
     /// The base (jumping) rate, Hz.
     pub rate_hz: f64,
     /// Forcing periods simulated before the window.
+    #[serde(rename = "transient")]
     pub transient_periods: u64,
     /// Forcing periods (or windows of `2 pi`) in the window.
     pub periods: u64,
@@ -382,6 +385,7 @@ pub struct ModalAssessment {
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
     /// The scenario's SI inputs ([`crate::engineering::scenario::Scenario::describe`]).
+    #[serde(rename = "describe")]
     pub scenario: String,
 }
 
