@@ -243,16 +243,13 @@ fn measured_periods_linear(
     events
 }
 
-/// With `SERIES_COUNT=K,M,periods[,common|linear|spread[,transient]]` in the environment: one settled crowd
+/// With `SERIES_COUNT=K,M,periods[,common|linear|spread[,transient]]` in the environment (and
+/// `SERIES_WIDE=0` for the baseline passes only, here and in the criterion run): one settled crowd
 /// advanced by `periods` periods in [`measured_periods`] (with `common`, M = 1 and a common
 /// rate; with `linear`, that crowd through the one-mode engine in [`measured_periods_linear`],
 /// after as many periods uncounted) and nothing else, for an instruction count
 /// under callgrind (a figure a loaded machine does not disturb).
 fn count(spec: &str) {
-    // SERIES_WIDE=0: the baseline passes only (saltus::series::set_wide), for the comparison.
-    if std::env::var("SERIES_WIDE").as_deref() == Ok("0") {
-        saltus::series::set_wide(false);
-    }
     let f: Vec<&str> = spec.split(',').collect();
     let kk: usize = f[0].parse().unwrap();
     let m: usize = f[1].parse().unwrap();
@@ -307,6 +304,10 @@ fn count(spec: &str) {
 }
 
 fn main() {
+    // SERIES_WIDE=0: the baseline passes only (saltus::series::set_wide), for the comparison.
+    if std::env::var("SERIES_WIDE").as_deref() == Ok("0") {
+        saltus::series::set_wide(false);
+    }
     if let Ok(spec) = std::env::var("SERIES_COUNT") {
         count(&spec);
         return;
