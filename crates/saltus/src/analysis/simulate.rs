@@ -1058,7 +1058,6 @@ pub fn run_series(
         c[i] = 1.0;
         c
     };
-    let z_fun: Vec<Vec<f64>> = (0..kk).map(|k| unit(2 * k)).collect();
     let w_fun: Vec<Vec<f64>> = (0..m).map(|j| unit(2 * kk + 2 * j)).collect();
     let p_fun: Vec<Vec<f64>> = points
         .iter()
@@ -1108,7 +1107,7 @@ pub fn run_series(
         if t > seg {
             acc.log_det += flow.trace() * (t - seg);
             if kept {
-                observe_series(&flow, seg, t, (&z_fun, &w_fun, &p_fun), &mut acc, sys);
+                observe_series(&flow, seg, t, (&w_fun, &p_fun), &mut acc, sys);
                 if spp > 0 {
                     loop {
                         let ts = sample_tau(next_sample);
@@ -1303,13 +1302,13 @@ fn extra_values_series(
 /// One stretch `[a, b]` of the flow into the period's statistics: each person's contact or
 /// flight time, `z_k` range and peak contact force; each mode's `max |w_j|`, `max |w_j''|`;
 /// each point's `max |sum psi_j w_j|`, `max |sum psi_j w_j''|`.
-type Functionals<'a> = (&'a [Vec<f64>], &'a [Vec<f64>], &'a [Vec<f64>]);
+type Functionals<'a> = (&'a [Vec<f64>], &'a [Vec<f64>]);
 
 fn observe_series(
     flow: &crate::series::SeriesFlow,
     a: f64,
     b: f64,
-    (z_fun, w_fun, p_fun): Functionals<'_>,
+    (w_fun, p_fun): Functionals<'_>,
     acc: &mut SeriesAcc,
     sys: &crate::series::CrowdSystem,
 ) {
@@ -1317,7 +1316,7 @@ fn observe_series(
     // The remainder bounds of the stretch, shared by every probe of it.
     let (se, eb) = flow.stretch_bounds(b);
     let lin = |c: &[f64], d: usize| flow.prepare_linear_with(c, 0.0, d, se, &eb);
-    for (k, zk) in z_fun.iter().enumerate().take(sys.people_count()) {
+    for k in 0..sys.people_count() {
         let inc = contact.contains(k);
         let st = &mut acc.acc.groups[k];
         if inc {
@@ -1332,7 +1331,8 @@ fn observe_series(
             }
         }
         acc.acc.last_in_contact[k] = Some(inc);
-        let (lo, hi) = range_of(&lin(zk, 0), a, b);
+        // z_k = x_{2k}: its probe in O(N), not as a dense functional (O(K N)).
+        let (lo, hi) = range_of(&flow.prepare_z_with(k, se, &eb), a, b);
         st.z_min = st.z_min.min(lo);
         st.z_max = st.z_max.max(hi);
         if inc {

@@ -593,13 +593,16 @@ fn structured_eigenvector(
 }
 
 /// An eigenvector for an eigenvalue on the pole of the people `pole` (`lambda^2 + a_k = 0`:
-/// people with the same legs, whose relative motions the structure does not feel). Each of them
-/// has `a_k phi_k . w = 0` (its equation, `(lambda^2 + a_k) u_k = a_k phi_k . w`), so where their
-/// mode shapes span all `M` modes, `w = 0`: the structure is still (share 0), the other people
-/// too (`u_k = T_k phi_k . w = 0`), and the people on the pole move with `sum_k mu_kj phi_kj u_k
-/// = 0` for every mode `j` (the modes' equation with `w = 0`), a null vector of that `M x (M +
-/// 1)` system over `M + 1` of them. `None` where their shapes do not span the modes or fewer
-/// than `M + 1` are on the pole (the caller decomposes the whole matrix).
+/// people with the same legs, whose relative motions the structure does not feel): the
+/// structure still (`w = 0`, share 0), the people off the pole too (`u_k = T_k phi_k . w = 0`),
+/// and `M + 1` of the people on the pole moving with `sum_k mu_kj phi_kj u_k = 0` for every mode
+/// `j` (a null vector of that `M x (M + 1)` system), so that the modes' equation holds with
+/// `w = 0`; each of them satisfies its own, `(lambda^2 + a_k) u_k = a_k phi_k . w = 0`. These
+/// are the eigenvectors of the pole (a space of dimension the number of people on it less the
+/// rank of their `mu_kj phi_kj`); an eigenvector with `w != 0` there needs `lambda` to be a
+/// root of the others' determinant as well, which a crowd meets only by coincidence, and then
+/// the share of a repeated eigenvalue is not one number anyway. `None` where fewer than
+/// `M + 1` people are on the pole (the caller decomposes the whole matrix).
 fn on_pole_eigenvector(
     sys: &crate::series::CrowdSystem,
     lambda: nalgebra::Complex<f64>,
@@ -608,15 +611,6 @@ fn on_pole_eigenvector(
     use nalgebra::{Complex, DMatrix};
     let (kk, m) = (sys.people_count(), sys.mode_count());
     if pole.len() < m + 1 {
-        return None;
-    }
-    let shapes = DMatrix::<f64>::from_fn(pole.len(), m, |i, j| sys.people[pole[i]].phi[j]);
-    let sv = shapes.singular_values();
-    let (lo, hi) = sv.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| {
-        (lo.min(s), hi.max(s))
-    });
-    let spans = lo > 1e-9 * hi;
-    if !spans {
         return None;
     }
     let chosen = &pole[..m + 1];

@@ -707,6 +707,35 @@ impl SeriesFlow {
         }
     }
 
+    /// Person `k`'s `z_k` (the state's component `2k`) prepared for a stretch, as
+    /// [`SeriesFlow::prepare_linear_with`] of the unit functional would be, with the same
+    /// arithmetic and so the same bits, in `O(N)` instead of `O((K + M) N)`: the extremes of every
+    /// person's `z_k` over every stretch would otherwise cost `O(K^2)` a stretch.
+    pub(crate) fn prepare_z_with(
+        &self,
+        k: usize,
+        se: f64,
+        b: &super::kernel::ErrorBounds,
+    ) -> LinearProbe {
+        let n = self.n;
+        let slot = self.p.slot[k];
+        let (a, bb) = (1.0f64, 0.0f64);
+        let cstar = 0.0 + (a.abs() + bb.abs() / self.p.inv_sigma[slot]);
+        let mut z = [0.0; N_MAX + 2];
+        self.z_coeffs(slot, &mut z);
+        let mut q = [0.0; N_MAX + 1];
+        for (i, qi) in q.iter_mut().enumerate().take(n + 1) {
+            *qi += a * z[i] + bb * (i + 1) as f64 * z[i + 1];
+        }
+        q[0] += 0.0;
+        let pre = Prepared::new(&q[..=n], se, b, cstar, 0.0, 0);
+        LinearProbe {
+            pre,
+            tau0: self.tau0,
+            constant: 0.0,
+        }
+    }
+
     /// Person `k`'s event function ([`SeriesFlow::probe`]) prepared once for a stretch ending
     /// at `tau_end` (cut to the window), as [`SeriesFlow::prepare_linear`].
     pub fn prepare_person(&self, k: usize, tau_end: f64) -> LinearProbe {
