@@ -454,7 +454,7 @@ pub fn modes(params: &CoupledParams, f1_hz: f64, modal_mass_kg: f64) -> Result<M
     let all: Mode = (1u64 << kk) - 1;
     let a = sys.mode_spec(all).a;
     let n = a.nrows();
-    let eig = a.clone().complex_eigenvalues();
+    let eig = crate::engineering::modes::occupied_eigenvalues(&a).ok_or_else(no_convergence)?;
     let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
     let mut occupied = Vec::new();
     let mut lambdas: Vec<Complex<f64>> = Vec::new();
@@ -556,6 +556,16 @@ pub fn modes(params: &CoupledParams, f1_hz: f64, modal_mass_kg: f64) -> Result<M
     })
 }
 
+/// The error of an occupied structure whose eigenvalues did not converge (the bounded Schur
+/// form of [`crate::engineering::modes::occupied_eigenvalues`]).
+fn no_convergence() -> Error {
+    Error::UnsolvableMode {
+        model: "jumper-structure",
+        mode: 0,
+        reason: "the eigenvalues of the occupied structure did not converge".into(),
+    }
+}
+
 /// The eigenvalue of the structure's mode of the occupied structure (everybody in contact):
 /// the empty structure's `lambda_0 = -zeta beta + i beta sqrt(1 - zeta^2)` at mass ratios
 /// `s mu_k`, followed from `s = 0` to `s = 1` by the nearest eigenvalue of the all-contact
@@ -580,14 +590,14 @@ fn followed_structure_eigenvalue(params: &CoupledParams) -> Result<Option<Comple
             g.mu *= s;
         }
         let sys = JumperStructure::new(q)?;
-        Ok(sys
-            .mode_spec(all)
-            .a
-            .complex_eigenvalues()
-            .iter()
-            .filter(|l| l.im > 0.0)
-            .copied()
-            .collect())
+        Ok(
+            crate::engineering::modes::occupied_eigenvalues(&sys.mode_spec(all).a)
+                .ok_or_else(no_convergence)?
+                .iter()
+                .filter(|l| l.im > 0.0)
+                .copied()
+                .collect(),
+        )
     };
     let mut prev = Complex::new(-zeta * beta, beta * (1.0 - zeta * zeta).sqrt());
     let mut slope = Complex::new(0.0, 0.0);

@@ -439,8 +439,19 @@ pub fn modal_modes(
 ) -> crate::Result<ModalModes> {
     use nalgebra::{Complex, DMatrix};
     let (kk, m) = (sys.people_count(), sys.mode_count());
+    if m == 0 || rho.len() != m {
+        return Err(crate::Error::InvalidParameter {
+            name: "modes",
+            value: m as f64,
+            requirement: "modal_modes needs at least one mode and one mass ratio rho_j per mode",
+        });
+    }
     let a = occupied_matrix(sys);
-    let eig = a.clone().complex_eigenvalues();
+    let eig = occupied_eigenvalues(&a).ok_or_else(|| crate::Error::UnsolvableMode {
+        model: crate::analysis::simulate::SERIES_MODEL,
+        mode: 0,
+        reason: "the eigenvalues of the occupied structure did not converge".into(),
+    })?;
     let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
     let scale = a.norm().max(1.0);
     let mut occupied = Vec::new();
@@ -510,6 +521,17 @@ pub fn modal_modes(
     })
 }
 
+/// The eigenvalues of the all-contact matrix, from its real Schur form with a bounded number
+/// of QR sweeps (`complex_eigenvalues` iterates without a limit and, on crowds of people with
+/// the same legs in different places, did not end); `None` if they do not converge.
+pub(crate) fn occupied_eigenvalues(
+    a: &nalgebra::DMatrix<f64>,
+) -> Option<nalgebra::DVector<nalgebra::Complex<f64>>> {
+    let sweeps = 1_000 * a.nrows().max(10);
+    nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, sweeps)
+        .map(|s| s.complex_eigenvalues())
+}
+
 /// The eigenvector of the all-contact system for its eigenvalue `lambda`, from the structure of
 /// the problem instead of an `(2K + 2M)`-dimensional decomposition: with `a_k = r_k^2 +
 /// 2 gamma_k r_k lambda`, each person's absolute displacement `u_k = z_k + phi_k . w` follows
@@ -567,8 +589,11 @@ fn structured_eigenvector(
     } else {
         let svd = d.clone().svd(false, true);
         let v_t = svd.v_t?;
-        let mut order: Vec<usize> = (0..m).collect();
         let sv = &svd.singular_values;
+        if sv.iter().any(|s| !s.is_finite()) {
+            return None;
+        }
+        let mut order: Vec<usize> = (0..m).collect();
         order.sort_by(|&a, &b| sv[a].total_cmp(&sv[b]));
         // One clear null direction: the smallest singular value well below the next.
         // (A NaN is not clear either.)
@@ -595,14 +620,15 @@ fn structured_eigenvector(
 /// An eigenvector for an eigenvalue on the pole of the people `pole` (`lambda^2 + a_k = 0`:
 /// people with the same legs, whose relative motions the structure does not feel): the
 /// structure still (`w = 0`, share 0), the people off the pole too (`u_k = T_k phi_k . w = 0`),
-/// and `M + 1` of the people on the pole moving with `sum_k mu_kj phi_kj u_k = 0` for every mode
-/// `j` (a null vector of that `M x (M + 1)` system), so that the modes' equation holds with
+/// and up to `M + 1` of the people on the pole moving with `sum_k mu_kj phi_kj u_k = 0` for every
+/// mode `j` (a null vector of that system, from its SVD), so that the modes' equation holds with
 /// `w = 0`; each of them satisfies its own, `(lambda^2 + a_k) u_k = a_k phi_k . w = 0`. These
 /// are the eigenvectors of the pole (a space of dimension the number of people on it less the
 /// rank of their `mu_kj phi_kj`); an eigenvector with `w != 0` there needs `lambda` to be a
 /// root of the others' determinant as well, which a crowd meets only by coincidence, and then
-/// the share of a repeated eigenvalue is not one number anyway. `None` where fewer than
-/// `M + 1` people are on the pole (the caller decomposes the whole matrix).
+/// the share of a repeated eigenvalue is not one number anyway. `None` where the people on the
+/// pole have no such motion (fewer than `M + 1` with independent `mu_kj phi_kj`) or are not on
+/// it to `1e-11` (the caller decomposes the whole matrix).
 fn on_pole_eigenvector(
     sys: &crate::series::CrowdSystem,
     lambda: nalgebra::Complex<f64>,
@@ -610,26 +636,34 @@ fn on_pole_eigenvector(
 ) -> Option<Vec<nalgebra::Complex<f64>>> {
     use nalgebra::{Complex, DMatrix};
     let (kk, m) = (sys.people_count(), sys.mode_count());
-    if pole.len() < m + 1 {
+    // At most M + 1 of them: any M + 1 columns of the M-row system have a null vector; fewer
+    // have one where their `mu_kj phi_kj` are dependent.
+    let chosen = &pole[..pole.len().min(m + 1)];
+    let c = chosen.len();
+    // B (M x c), padded with zero rows to at least c rows, so that its SVD has c singular
+    // values and a right singular vector of each.
+    let b = DMatrix::<f64>::from_fn(m.max(c), c, |j, i| {
+        let p = &sys.people[chosen[i]];
+        if j < m { p.mu[j] * p.phi[j] } else { 0.0 }
+    });
+    // (A bounded number of sweeps: nalgebra's `svd` iterates without a limit, and did not
+    // end on some of these padded matrices.)
+    let svd = b.try_svd(false, true, f64::EPSILON, 10_000)?;
+    let v_t = svd.v_t?;
+    let imin = smallest(&svd.singular_values)?;
+    if svd.singular_values[imin] > 1e-12 * svd.singular_values.max() {
         return None;
     }
-    let chosen = &pole[..m + 1];
-    let b = DMatrix::<f64>::from_fn(m, m + 1, |j, i| {
-        let p = &sys.people[chosen[i]];
-        p.mu[j] * p.phi[j]
-    });
-    // The null vector of B (m x (m + 1)): the right singular vector of the zero singular value.
-    let svd = (b.transpose() * &b).svd(false, true);
-    let v_t = svd.v_t?;
-    let imin = svd
-        .singular_values
-        .iter()
-        .enumerate()
-        .fold(
-            (0, f64::INFINITY),
-            |acc, (i, s)| if *s < acc.1 { (i, *s) } else { acc },
-        )
-        .0;
+    // Each chosen person's own equation, (lambda^2 + a_k) u_k = 0, to rounding: people within
+    // the structured path's 1e-8 of the pole but not this close go to the dense path.
+    let l2 = lambda * lambda;
+    for &k in chosen {
+        let p = &sys.people[k];
+        let a = Complex::new(p.r * p.r, 0.0) + lambda * (2.0 * p.gamma * p.r);
+        if (l2 + a).norm() > 1e-11 * (l2.norm() + a.norm()) {
+            return None;
+        }
+    }
     let mut v = vec![Complex::new(0.0, 0.0); 2 * kk + 2 * m];
     for (i, &k) in chosen.iter().enumerate() {
         let u = Complex::new(v_t[(imin, i)], 0.0);
@@ -637,6 +671,23 @@ fn on_pole_eigenvector(
         v[2 * k + 1] = lambda * u;
     }
     Some(v)
+}
+
+/// The index of the smallest singular value (the first of equals); `None` if one is not
+/// finite (a NaN would otherwise leave index 0 and NaN shares).
+fn smallest(sv: &nalgebra::DVector<f64>) -> Option<usize> {
+    if sv.iter().any(|s| !s.is_finite()) {
+        return None;
+    }
+    Some(
+        sv.iter()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |b, (i, s)| if *s < b.1 { (i, *s) } else { b },
+            )
+            .0,
+    )
 }
 
 /// The eigenvector of `ac` (the all-contact matrix as complex) for `lambda` by the dense way:
@@ -655,15 +706,11 @@ fn dense_eigenvector(
         mode: 0,
         reason: "the SVD gave no eigenvector of the occupied structure".into(),
     })?;
-    let imin = svd
-        .singular_values
-        .iter()
-        .enumerate()
-        .fold(
-            (0, f64::INFINITY),
-            |b, (i, s)| if *s < b.1 { (i, *s) } else { b },
-        )
-        .0;
+    let imin = smallest(&svd.singular_values).ok_or_else(|| crate::Error::UnsolvableMode {
+        model: crate::analysis::simulate::SERIES_MODEL,
+        mode: 0,
+        reason: "the SVD of the occupied structure gave a NaN".into(),
+    })?;
     Ok(v_t.row(imin).iter().map(|c| c.conj()).collect())
 }
 
@@ -1049,15 +1096,25 @@ mod eigenvector_tests {
             state ^= state << 17;
             a + (b - a) * (state >> 11) as f64 / (1u64 << 53) as f64
         };
-        let (mut checked, mut declined, mut on_poles) = (0usize, 0usize, 0usize);
+        let (mut checked, mut declined, mut on_poles, mut pole_path) = (0, 0, 0, 0usize);
+        let mut unconverged = 0usize;
         for case in 0..60 {
             let kk = 1 + case % 24;
             let m = 1 + case % 4;
             let mut people: Vec<Person> = Vec::new();
             for _ in 0..kk {
-                if !people.is_empty() && uni(0.0, 1.0) < 0.2 {
+                let roll = uni(0.0, 1.0);
+                if !people.is_empty() && roll < 0.2 {
                     let again = people[people.len() - 1].clone();
                     people.push(again);
+                    continue;
+                }
+                if !people.is_empty() && roll < 0.35 {
+                    // The same legs, another place: a common pole with independent shapes.
+                    let mut same_legs = people[people.len() - 1].clone();
+                    same_legs.mu = (0..m).map(|_| uni(0.001, 0.3) / kk as f64).collect();
+                    same_legs.phi = (0..m).map(|_| uni(-1.0, 1.0)).collect();
+                    people.push(same_legs);
                     continue;
                 }
                 people.push(Person {
@@ -1082,7 +1139,15 @@ mod eigenvector_tests {
             let n = a.nrows();
             let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
             let anorm = a.norm();
-            for l in a.clone().complex_eigenvalues().iter() {
+            // (The oracle's eigenvalues by the same bounded Schur form: where it does not
+            // converge, modal_modes must say so, not hang.)
+            let Some(eig) = occupied_eigenvalues(&a) else {
+                let rho = vec![1.0; m];
+                assert!(modal_modes(&sys, 3.0, &rho).is_err());
+                unconverged += 1;
+                continue;
+            };
+            for l in eig.iter() {
                 if l.im <= 1e-12 * anorm.max(1.0) {
                     continue;
                 }
@@ -1098,7 +1163,13 @@ mod eigenvector_tests {
                     declined += 1;
                     continue;
                 };
+                pole_path += on_pole as usize;
                 let vs = nalgebra::DVector::from_vec(vs);
+                assert!(
+                    vs.norm() > 0.1,
+                    "case {case}: a vector of norm {}",
+                    vs.norm()
+                );
                 let res = (&ac * &vs - &vs * *l).norm();
                 assert!(
                     res <= 1e-10 * anorm * vs.norm(),
@@ -1121,12 +1192,14 @@ mod eigenvector_tests {
             }
         }
         eprintln!(
-            "{checked} eigenvectors compared, {on_poles} on a pole ({declined} of them declined)"
+            "{checked} eigenvectors compared, {on_poles} on a pole ({pole_path} by the pole's \
+             closed form, {declined} declined); {unconverged} crowds whose eigenvalues did not \
+             converge"
         );
-        // Both paths were exercised (the crowds have repeated people, so poles).
+        // Both closed forms were exercised (the crowds have repeated legs, so poles).
         assert!(
-            checked > 0 && on_poles > 0,
-            "{checked} compared, {on_poles} on poles"
+            checked > 0 && pole_path > 0,
+            "{checked} compared, {pole_path} on poles"
         );
     }
 }

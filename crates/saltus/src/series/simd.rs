@@ -57,8 +57,18 @@ pub(crate) fn dispatch<R>(len: usize, f: impl FnOnce() -> R) -> R {
 
 /// `f()` in a function compiled with AVX2 (and what it implies: AVX, SSE4.2, ...), into which
 /// `f` and what it inlines are compiled.
+///
+/// # Safety
+/// The CPU must have AVX2 (an `unsafe fn`, not a safe `#[target_feature]` one, for the crate's
+/// `rust-version` 1.85).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn avx2<R>(f: impl FnOnce() -> R) -> R {
+unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(test)]
+    WIDE_RUNS.fetch_add(1, Ordering::Relaxed);
     f()
 }
+
+/// How many passes ran wide (tests: that the comparison of the two versions compared them).
+#[cfg(test)]
+pub(crate) static WIDE_RUNS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);

@@ -385,12 +385,26 @@ fn the_wide_passes_give_the_same_bits_as_the_baseline() {
     };
     let one = fused(&mut rng, 1);
     let four = fused(&mut rng, 4);
+    #[cfg(target_arch = "x86_64")]
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        eprintln!("no AVX2 on this CPU: there is no wide version to compare");
+        return;
+    }
+    // Turns the wide passes back on however the test ends.
+    struct Restore;
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            super::set_wide(true);
+        }
+    }
+    let _restore = Restore;
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     for sys in [general, one, four] {
         let sys = Arc::new(sys);
         let x0 = sys.rest_state();
         let run_with = |wide: bool| {
             super::set_wide(wide);
+            let before = super::simd::WIDE_RUNS.load(std::sync::atomic::Ordering::Relaxed);
             let mut f = SeriesFlow::new(sys.clone(), &sys.contact_of(0.0, &x0), 0.0, &x0).unwrap();
             let mut run = Run::default();
             propagate(&mut f, 40.0, Some(4.0), &mut run).unwrap();
@@ -398,11 +412,14 @@ fn the_wide_passes_give_the_same_bits_as_the_baseline() {
             let mut stm = vec![0.0; n * n];
             f.stm(40.0 + 0.5 * (f.window_end() - 40.0), &mut stm);
             let stats = f.stats();
+            let ran = super::simd::WIDE_RUNS.load(std::sync::atomic::Ordering::Relaxed) - before;
             super::set_wide(true);
-            (run, stm, stats)
+            (run, stm, stats, ran)
         };
-        let (base, base_stm, _) = run_with(false);
-        let (wide, wide_stm, stats) = run_with(true);
+        let (base, base_stm, _, _) = run_with(false);
+        let (wide, wide_stm, stats, ran) = run_with(true);
+        // The wide passes did run (other tests may add to the count, never take from it).
+        assert!(ran > 100, "{ran} wide passes");
         assert!(base.events.len() > 100, "{} events", base.events.len());
         assert!(stats.expansions > 100);
         assert_eq!(wide.events.len(), base.events.len());
@@ -413,12 +430,49 @@ fn the_wide_passes_give_the_same_bits_as_the_baseline() {
         assert_eq!(bits(&wide.strobe_x), bits(&base.strobe_x));
         assert_eq!(bits(&wide_stm), bits(&base_stm));
     }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        assert!(super::wide(), "AVX2 is there but the wide passes are off");
-    } else {
-        eprintln!("no AVX2 on this CPU: both runs used the baseline passes");
+}
+
+/// `prepare_z_with` (person `k`'s `z_k` in `O(N)`) gives the same bits as the dense unit
+/// functional through `prepare_linear_with`, for people in contact and in flight, at several
+/// points of several stretches.
+#[test]
+fn a_persons_z_probe_is_the_unit_functional_bit_for_bit() {
+    let mut rng = Rng(29);
+    let sys = Arc::new(crowd(&mut rng, 40, 2));
+    let x0 = sys.rest_state();
+    let mut f = SeriesFlow::new(sys.clone(), &sys.contact_of(0.0, &x0), 0.0, &x0).unwrap();
+    let dim = f.dim();
+    let (mut contact, mut flight) = (0, 0);
+    for stretch in 1..=30 {
+        let mut run = Run::default();
+        propagate(&mut f, 0.7 * stretch as f64, None, &mut run).unwrap();
+        let tau0 = 0.7 * stretch as f64;
+        let end = f.window_end().min(tau0 + 0.5);
+        let (se, eb) = f.stretch_bounds(end);
+        for k in 0..40 {
+            let mut unit = vec![0.0; dim];
+            unit[2 * k] = 1.0;
+            let dense = f.prepare_linear_with(&unit, 0.0, 0, se, &eb);
+            let fast = f.prepare_z_with(k, se, &eb);
+            for i in 0..=4 {
+                let t = tau0 + (end - tau0) * i as f64 / 4.0;
+                let (a, b) = (dense.at(t), fast.at(t));
+                assert_eq!(a.g.to_bits(), b.g.to_bits(), "k {k} t {t}");
+                assert_eq!(a.g1.to_bits(), b.g1.to_bits());
+                assert_eq!(a.g2.to_bits(), b.g2.to_bits());
+                assert_eq!(a.k3.to_bits(), b.k3.to_bits());
+            }
+            if f.contact().contains(k) {
+                contact += 1;
+            } else {
+                flight += 1;
+            }
+        }
     }
+    assert!(
+        contact > 0 && flight > 0,
+        "{contact} in contact, {flight} in flight"
+    );
 }
 
 /// No people (a shaken structure) and no modes (people on a rigid floor) are valid and run.
