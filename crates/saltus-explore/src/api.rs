@@ -189,7 +189,7 @@ pub fn simulate(req: &Value) -> Result<Value, Failure> {
         "z_min": s.z_min,
         "z_max": s.z_max,
         "jump_height": s.jump_height,
-        "flight_fraction": s.flight_fraction,
+        "contact_ratio": 1.0 - s.flight_fraction,
         "admissible": s.admissible,
         "grazing_eta": grazing,
     });
@@ -203,7 +203,7 @@ pub fn simulate(req: &Value) -> Result<Value, Failure> {
             "events_per_period": shown(s.events_per_period),
             "f_min": shown(s.f_min),
             "z_max": shown(s.z_max),
-            "flight_fraction": shown(s.flight_fraction),
+            "contact_ratio": shown(1.0 - s.flight_fraction),
             "grazing_eta": shown(grazing),
             "poincare_z": shown(last[0]),
             "poincare_zdot": shown(last[1]),

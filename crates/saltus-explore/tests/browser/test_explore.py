@@ -199,7 +199,7 @@ def check_numbers_against_cli(page, gamma, omega, eta):
     lyap = cli("lyapunov", *args)
     assert shown(page, "period") == token(sim, "period")
     assert shown(page, "regime") == token(sim, "regime")
-    for key in ["events_per_period", "f_min", "z_max", "flight_fraction", "grazing_eta"]:
+    for key in ["events_per_period", "f_min", "z_max", "contact_ratio", "grazing_eta"]:
         assert shown(page, key) == token(sim, key), key
     lam = re.search(r'"exponents_per_period":\[([^,]+),', lyap).group(1)
     assert shown(page, "lambda1") == lam
@@ -392,10 +392,10 @@ def test_scenario_assessment_rate_slider_and_sweep(browser, scenario_server, tmp
         "#sc-checks tbody tr", "rows => rows.map(r => [r.dataset.key, r.children[1].textContent, r.children[3].textContent])"
     )
     ref_checks = json.loads(ref)["checks"]
-    assert [c[0] for c in checks] == [c["limit"]["key"] for c in ref_checks]
+    assert [c[0] for c in checks] == [c["key"] for c in ref_checks]
     for (key, value, verdict), c in zip(checks, ref_checks):
         assert verdict == ("pass" if c["pass"] else "FAIL")
-    raw_values = re.findall(r'"source":"[^"]*"\},"value":([^,]+),"pass"', ref)
+    raw_values = re.findall(r'"observed":([^,]+),"limit"', ref)
     assert [c[1] for c in checks] == raw_values
     screenshot(page, "scenario")
     # The downloads are the CLI's files: the time histories of `assess --out`, the run of
