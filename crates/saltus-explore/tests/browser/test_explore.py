@@ -426,9 +426,9 @@ def test_scenario_assessment_rate_slider_and_sweep(browser, scenario_server, tmp
     d.value.save_as(sc)
     ref = cli("assess", str(sc), "--json")
     summary = dict(page.eval_on_selector_all("#sc-summary tbody tr", "rows => rows.map(r => [r.dataset.key, r.children[1].textContent])"))
-    assert summary["max 1-s RMS (Wb), m/s^2"] == token(ref, "max_rms_wb")
-    assert summary["peak acceleration, %g"] == token(ref, "peak_acceleration_percent_g")
-    assert summary["regime"] == json.loads(ref)["regime"]["label"]
+    assert summary["max 1-s RMS (Wb), m/s^2"] == token(ref, "wddot_wb_rms1s_max_m_s2")
+    assert summary["peak acceleration, %g"] == token(ref, "wddot_absmax_pct_g")
+    assert summary["regime"] == json.loads(ref)["regime"]
     assert not RELEASE or statistics.median(times) < 300, times
     # A bad value: the library's message beside the field.
     page.fill("#structure_hz", "-4")
