@@ -652,7 +652,7 @@ impl Coeffs {
         }
     }
 
-    /// Orders `from ..= to` of [`Coeffs::step`], dispatched once: for up to 4 modes, no shaker
+    /// Orders `from ..= to` of `Coeffs::step`, dispatched once: for up to 4 modes, no shaker
     /// and no actuator or one tone per person at one frequency (the common case), by one loop
     /// with everything per order inline ([`Coeffs::run`]); otherwise order by order.
     pub fn steps<const FORCED: bool>(&mut self, p: &Params, nc: usize, from: usize, to: usize) {
@@ -669,11 +669,16 @@ impl Coeffs {
             (true, 2, Tones::Uniform) => self.run::<2, 1>(p, nc, from, to, FORCED),
             (true, 3, Tones::Uniform) => self.run::<3, 1>(p, nc, from, to, FORCED),
             (true, 4, Tones::Uniform) => self.run::<4, 1>(p, nc, from, to, FORCED),
-            _ => {
-                for n in from..=to {
-                    self.step::<FORCED>(p, nc, n);
-                }
-            }
+            // Order by order, dispatched once for all the orders (not once per order).
+            _ => super::simd::dispatch(
+                nc,
+                #[inline(always)]
+                || {
+                    for n in from..=to {
+                        self.step::<FORCED>(p, nc, n);
+                    }
+                },
+            ),
         }
     }
 
@@ -788,16 +793,8 @@ impl Coeffs {
     /// One order (module docs, "The recursion"): from `Z_{n+1}`, `W_{n+2}`, `f = H_n` and the
     /// tones at order `n + 1`, it forms `Z_{n+2}`, `H_{n+1}` of the `nc` people in contact and
     /// `W_{n+3}`, and moves the tones to order `n + 2`. One pass over the people in contact.
-    pub fn step<const FORCED: bool>(&mut self, p: &Params, nc: usize, n: usize) {
-        super::simd::dispatch(
-            nc,
-            #[inline(always)]
-            || self.step_body::<FORCED>(p, nc, n),
-        )
-    }
-
     #[inline(always)]
-    fn step_body<const FORCED: bool>(&mut self, p: &Params, nc: usize, n: usize) {
+    fn step<const FORCED: bool>(&mut self, p: &Params, nc: usize, n: usize) {
         let tones = if FORCED { p.tones } else { Tones::None };
         if tones == Tones::General {
             self.general_tones(p, nc);
