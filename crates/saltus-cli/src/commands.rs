@@ -1,8 +1,8 @@
 //! The commands: validate raw flags into library types, run, report.
 
 use crate::cli::{
-    BasinsArgs, Cli, Command, ContinueArgs, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs,
-    MergeArgs, OrbitArgs, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
+    BasinsArgs, Cli, Command, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs, MergeArgs,
+    OrbitArgs, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
 };
 use crate::output::CANCEL;
 use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
@@ -41,10 +41,7 @@ pub fn run(cli: Cli) -> Result<()> {
             sa::orbit_cmd(&args)
         }
         Command::Orbit(args) => orbit_cmd(&args),
-        Command::Continuation(args) if args.scenario.is_some() || args.one_group.requested() => {
-            sa::continue_cmd(&args)
-        }
-        Command::Continuation(args) => continue_cmd(&args),
+        Command::Continuation(args) => crate::continuation_cmd::continue_cmd(&args),
         Command::Lyapunov(args) if args.scenario.is_some() || args.one_group.requested() => {
             sa::lyapunov_cmd(&args)
         }
@@ -549,7 +546,7 @@ fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
 
 /// The 2-D model's `--param`: eta, omega or gamma, refused as clap refused the names it did not
 /// take before `--param` took any name with `--scenario` (the same line, exit status 2).
-fn param_2d(name: &str) -> Result<saltus::models::jumper_floor::model::SweepParam> {
+pub(crate) fn param_2d(name: &str) -> Result<saltus::models::jumper_floor::model::SweepParam> {
     use saltus::models::jumper_floor::model::SweepParam;
     match name {
         "eta" => Ok(SweepParam::Eta),
@@ -563,7 +560,7 @@ fn param_2d(name: &str) -> Result<saltus::models::jumper_floor::model::SweepPara
 }
 
 /// A Newton start of the paper's model: `z,zdot` (two components), a valid state.
-fn pair(flag: &str, g: &crate::cli::StateList) -> Result<[f64; 2]> {
+pub(crate) fn pair(flag: &str, g: &crate::cli::StateList) -> Result<[f64; 2]> {
     match g.0[..] {
         [z, zdot] => Ok(State::new(0.0, z, zdot).map(|s| [s.z, s.zdot])?),
         _ => Err(crate::output::Usage(format!(
@@ -699,256 +696,6 @@ fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
                 .collect::<Vec<_>>()
                 .join(", ")
         )?;
-    }
-    Ok(())
-}
-
-fn continue_cmd(args: &ContinueArgs) -> Result<()> {
-    use saltus::models::jumper_floor::continuation::{
-        self as pc, ContinuationConfig, continue_orbit,
-    };
-    let param = param_2d(&args.param)?;
-    let base = args.base.params();
-    let cfg = ContinuationConfig {
-        param,
-        from: args.from,
-        to: args.to,
-        base,
-        period: args.period,
-        max_step: args.max_step,
-        max_points: 5000,
-        switch_depth: args.switch_depth,
-        reverse: false,
-        children_to_first_doubling: false,
-    };
-    cfg.validate()?;
-    let start_params = param.apply(base, args.from)?;
-    let out = crate::output::check_table(args.out.as_deref())?;
-    if let Some(p) = &args.plot {
-        crate::output::check_plot_target(p)?;
-    }
-    check_distinct(&[
-        ("--out", args.out.as_deref()),
-        ("--plot", args.plot.as_deref()),
-    ])?;
-    let guess = match &args.guess {
-        Some(g) => pair("--guess", g)?,
-        None => {
-            let (x, warning) = saltus::models::jumper_floor::orbit::attractor_point(
-                start_params,
-                args.period,
-                &CANCEL,
-            )?;
-            if let Some(w) = warning {
-                eprintln!("saltus: warning: {w}");
-            }
-            x
-        }
-    };
-    let cont = continue_orbit(&cfg, guess, &CANCEL)?;
-    if let Some((path, format)) = out {
-        write_table(path, format, &cont.table()?)?;
-    }
-    if let Some(path) = &args.plot {
-        use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, sweep};
-        let s = sweep(
-            &SweepConfig {
-                param,
-                from: args.from,
-                to: args.to,
-                steps: 301,
-                direction: Direction::Both,
-                base,
-                transient: 200,
-                keep: 50,
-                admissibility: Admissibility::default(),
-                tolerance: 1e-6,
-            },
-            &CANCEL,
-        )?;
-        let title = format!("period-{} branch in {}", args.period, param.name());
-        crate::output::plot_atomic(path, |p| {
-            saltus_report::plot::branches(&cont, Some(&s), param.name(), &title, p)
-        })?;
-    }
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    let cascade = cont.cascade();
-    if args.json {
-        use crate::scenario_analyses::Multiplier;
-        fn mults(m: &[[f64; 2]; 2]) -> Vec<Multiplier> {
-            m.iter().map(|m| Multiplier::of(m[0], m[1])).collect()
-        }
-        #[derive(Serialize)]
-        struct Bif<'a> {
-            kind: &'a pc::BifurcationKind,
-            value: f64,
-            period: u32,
-            multipliers: Vec<Multiplier>,
-            x: [f64; 2],
-            check: f64,
-        }
-        #[derive(Serialize)]
-        struct CascadeOut<'a> {
-            doublings: Vec<f64>,
-            ratios: Vec<f64>,
-            accumulation: Option<f64>,
-            end: &'static str,
-            end_value: Option<f64>,
-            period: Option<u32>,
-            branch_end: Option<&'static str>,
-            other_doublings: Vec<Bif<'a>>,
-        }
-        #[derive(Serialize)]
-        struct Point<'a> {
-            value: f64,
-            x: [f64; 2],
-            multipliers: Vec<Multiplier>,
-            stable: bool,
-            sequence: &'a [String],
-        }
-        #[derive(Serialize)]
-        struct BranchOut<'a> {
-            branch: usize,
-            period: u32,
-            parent: Option<usize>,
-            end: &'static str,
-            end_value: Option<f64>,
-            bifurcations: &'a [usize],
-            points: Vec<Point<'a>>,
-        }
-        #[derive(Serialize)]
-        struct Out<'a> {
-            param: &'static str,
-            start: f64,
-            stop: f64,
-            state_names: [&'static str; 2],
-            bifurcations: Vec<Bif<'a>>,
-            unconfirmed: Vec<Bif<'a>>,
-            cascade: CascadeOut<'a>,
-            branches: Vec<BranchOut<'a>>,
-        }
-        fn bif(b: &pc::Bifurcation) -> Bif<'_> {
-            Bif {
-                kind: &b.kind,
-                value: b.value,
-                period: b.period,
-                multipliers: mults(&b.multipliers),
-                x: b.x,
-                check: b.check,
-            }
-        }
-        let branches = cont
-            .branches
-            .iter()
-            .enumerate()
-            .map(|(i, b)| BranchOut {
-                branch: i,
-                period: b.period,
-                parent: b.parent,
-                end: b.end.token(),
-                end_value: b.end.value(),
-                bifurcations: &b.bifurcations,
-                points: b
-                    .points
-                    .iter()
-                    .map(|p| Point {
-                        value: p.value,
-                        x: p.x,
-                        multipliers: mults(&p.multipliers),
-                        stable: p.stable,
-                        sequence: &p.sequence,
-                    })
-                    .collect(),
-            })
-            .collect();
-        serde_json::to_writer(
-            &mut out,
-            &Out {
-                param: param.name(),
-                start: args.from,
-                stop: args.to,
-                state_names: ["z", "zdot"],
-                bifurcations: cont.bifurcations.iter().map(bif).collect(),
-                unconfirmed: cont.unconfirmed.iter().map(bif).collect(),
-                cascade: CascadeOut {
-                    doublings: cascade.doublings.iter().map(|b| b.value).collect(),
-                    ratios: cascade.ratios(),
-                    accumulation: cascade.accumulation(),
-                    end: cascade.end.token(),
-                    end_value: cascade.end.value(),
-                    period: cascade.end.period(),
-                    branch_end: cascade.end.branch_end(),
-                    other_doublings: cascade.others.iter().map(bif).collect(),
-                },
-                branches,
-            },
-        )?;
-        writeln!(out)?;
-    } else {
-        writeln!(
-            out,
-            "{:<16} {:>20} {:>7}  multipliers",
-            "bifurcation",
-            param.name(),
-            "period"
-        )?;
-        for b in &cont.bifurcations {
-            let kind = match b.kind {
-                pc::BifurcationKind::Fold => "fold",
-                pc::BifurcationKind::PeriodDoubling => "period-doubling",
-                pc::BifurcationKind::NeimarkSacker => "neimark-sacker",
-                pc::BifurcationKind::Grazing => "grazing",
-            };
-            writeln!(
-                out,
-                "{kind:<16} {:>20.12} {:>7}  {:+.6}{:+.6}i, {:+.6}{:+.6}i",
-                b.value,
-                b.period,
-                b.multipliers[0][0],
-                b.multipliers[0][1],
-                b.multipliers[1][0],
-                b.multipliers[1][1]
-            )?;
-        }
-        for b in &cont.branches {
-            writeln!(
-                out,
-                "branch of period {}: {} points, {}",
-                b.period,
-                b.points.len(),
-                b.end.describe(param.name())
-            )?;
-        }
-        for b in &cont.unconfirmed {
-            writeln!(
-                out,
-                "unconfirmed {:?} candidate at {} = {:.10} (period {}): an independent solve puts \
-                 the critical multiplier {:.3e} away, beyond the tolerance {:e}",
-                b.kind,
-                param.name(),
-                b.value,
-                b.period,
-                b.check,
-                pc::VERIFY_TOL
-            )?;
-        }
-        if !cascade.doublings.is_empty() {
-            let list = |v: Vec<String>| v.join(", ");
-            writeln!(
-                out,
-                "cascade: doublings at {}; ratios {}; {}",
-                list(
-                    cascade
-                        .doublings
-                        .iter()
-                        .map(|b| format!("{:.10}", b.value))
-                        .collect()
-                ),
-                list(cascade.ratios().iter().map(|r| format!("{r:.3}")).collect()),
-                cascade.end.describe(param.name())
-            )?;
-        }
     }
     Ok(())
 }

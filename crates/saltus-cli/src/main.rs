@@ -5,10 +5,12 @@ mod assess_cmd;
 mod calibrate_cmd;
 mod cli;
 mod commands;
+mod continuation_cmd;
 mod output;
 mod scenario_analyses;
 mod scenario_cmds;
 mod study_cmd;
+mod subject;
 
 use clap::{CommandFactory, Parser};
 use std::ffi::OsString;

@@ -12,8 +12,7 @@
 //! `--plot`, `--transient auto` and the 2-D model's flags are refused with `--scenario`.
 
 use crate::cli::{
-    BasinsArgs, ContinueArgs, DirectionArg, LyapunovArgs, MapArgs, OrbitArgs, StateList, SweepArgs,
-    TransientArg,
+    BasinsArgs, DirectionArg, LyapunovArgs, MapArgs, OrbitArgs, StateList, SweepArgs, TransientArg,
 };
 use crate::output::CANCEL;
 use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
@@ -43,13 +42,16 @@ pub fn only_with_scenario(flags: &[(&str, bool)]) -> Result<()> {
 }
 
 /// A loaded scenario and its model.
-struct Loaded {
-    scenario: Scenario,
-    model: JumperStructure,
+pub struct Loaded {
+    pub scenario: Scenario,
+    pub model: JumperStructure,
 }
 
 /// The scenario of `--scenario FILE`, or of the one-group flags.
-fn load(path: Option<&Path>, one_group: &crate::scenario_cmds::OneGroupArgs) -> Result<Loaded> {
+pub(crate) fn load(
+    path: Option<&Path>,
+    one_group: &crate::scenario_cmds::OneGroupArgs,
+) -> Result<Loaded> {
     let scenario = crate::scenario_cmds::warned(match path {
         Some(p) => Scenario::load(p)?,
         None => one_group.scenario()?,
@@ -60,9 +62,9 @@ fn load(path: Option<&Path>, one_group: &crate::scenario_cmds::OneGroupArgs) -> 
 
 /// A parameter asked for on the command line, resolved: the model's name and values, and the
 /// SI name and values where it has them.
-struct Resolved {
-    model: String,
-    values: Vec<f64>,
+pub(crate) struct Resolved {
+    pub(crate) model: String,
+    pub(crate) values: Vec<f64>,
     si: Option<(String, Vec<f64>)>,
 }
 
@@ -78,7 +80,7 @@ impl Resolved {
 
 /// The column (and JSON) name of an SI parameter: `rate_hz` for its alias `jump_hz`
 /// (docs/conventions.md, rule 1: one quantity has one name), the name itself otherwise.
-fn si_column(name: &str) -> String {
+pub(crate) fn si_column(name: &str) -> String {
     match name {
         "jump_hz" => "rate_hz".to_string(),
         n => n.to_string(),
@@ -86,7 +88,7 @@ fn si_column(name: &str) -> String {
 }
 
 /// Resolves `asked` at `values` (in the asked units).
-fn resolve(s: &Scenario, asked: &str, values: &[f64]) -> Result<Resolved> {
+pub(crate) fn resolve(s: &Scenario, asked: &str, values: &[f64]) -> Result<Resolved> {
     let probe = values.first().copied().unwrap_or(1.0);
     let (model, _) = s.model_parameter(asked, probe)?;
     let mapped = values
@@ -123,7 +125,7 @@ fn state_si(s: &Scenario, i: usize, v: f64) -> (f64, &'static str) {
 
 /// The Poincare point (at `tau = 0`) after the scenario's transient from its initial state, at
 /// `sys`: the default start of Newton.
-fn settled_point(loaded: &Loaded, sys: &JumperStructure) -> Result<Vec<f64>> {
+pub(crate) fn settled_point(loaded: &Loaded, sys: &JumperStructure) -> Result<Vec<f64>> {
     let n = u32::try_from(loaded.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
     Ok(saltus::analysis::section::map_n(sys, 0.0, &loaded.scenario.initial, n, false, &CANCEL)?.x)
 }
@@ -503,7 +505,7 @@ fn components(s: &Scenario, names: &[String], x: &[f64]) -> Vec<Component> {
         .collect()
 }
 
-fn check_state(sys: &JumperStructure, flag: &str, x: &[f64]) -> Result<()> {
+pub(crate) fn check_state(sys: &JumperStructure, flag: &str, x: &[f64]) -> Result<()> {
     if x.len() != sys.dim() {
         bail!(
             "{flag} has {} components, the state has {} ({})",
@@ -637,259 +639,6 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
 
 // ---------------------------------------------------------------------------------------------
 // continue
-// ---------------------------------------------------------------------------------------------
-
-fn kind_name(k: saltus::analysis::continuation::BifurcationKind) -> &'static str {
-    use saltus::analysis::continuation::BifurcationKind;
-    match k {
-        BifurcationKind::Fold => "fold",
-        BifurcationKind::PeriodDoubling => "period-doubling",
-        BifurcationKind::NeimarkSacker => "neimark-sacker",
-        BifurcationKind::Grazing => "grazing",
-    }
-}
-
-pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
-    use saltus::analysis::continuation::{Config, continue_orbit};
-    let path = args.scenario.as_deref();
-    let loaded = load(path, &args.one_group)?;
-    let s = &loaded.scenario;
-    let sys = &loaded.model;
-    let range = resolve(s, &args.param, &[args.from, args.to])?;
-    let (from, to) = (range.values[0], range.values[1]);
-    let mut cfg = Config::new(&range.model, from, to);
-    cfg.period = args.period;
-    cfg.max_step = args.max_step;
-    cfg.switch_depth = args.switch_depth;
-    cfg.validate()?;
-    let out = crate::output::check_table(args.out.as_deref())?;
-    check_distinct(&[("--out", args.out.as_deref())])?;
-    let start = sys.with(&range.model, from)?;
-    let guess = match &args.guess {
-        Some(StateList(x)) => {
-            check_state(sys, "--guess", x)?;
-            x.clone()
-        }
-        None => settled_point(&loaded, &start)?,
-    };
-    let cont = continue_orbit(sys, &cfg, &guess, &CANCEL)?;
-    let si = |v: f64| s.si_parameter(&range.model, v).map(|(_, x)| x);
-    let si_name = s
-        .si_parameter(&range.model, from)
-        .map(|(n, _)| si_column(&n))
-        .filter(|n| n != &range.model);
-    let names = sys.state_names();
-    if let Some((path, format)) = out {
-        let points: Vec<_> = cont
-            .branches
-            .iter()
-            .enumerate()
-            .flat_map(|(i, b)| b.points.iter().map(move |p| (i, b, p)))
-            .collect();
-        let meta = run_metadata(
-            "continuation",
-            &serde_json::json!({"scenario": s, "param": args.param, "start": args.from, "stop": args.to, "period": args.period}),
-        );
-        // The contact mode (bits, group k in bit k - 1) of each phase of the orbit's period.
-        let mut sequence = Labels::default();
-        for (_, _, p) in &points {
-            let m: Vec<String> = p.modes.iter().map(|m| format!("{m:b}")).collect();
-            sequence.push(&m.join(" "));
-        }
-        let mut t = Table::new(meta)
-            .with(
-                "branch",
-                points.iter().map(|r| r.0 as u64).collect::<Vec<u64>>(),
-            )?
-            .with(
-                "period",
-                points
-                    .iter()
-                    .map(|r| r.1.period as u64)
-                    .collect::<Vec<u64>>(),
-            )?
-            .with(
-                &range.model,
-                points.iter().map(|r| r.2.value).collect::<Vec<f64>>(),
-            )?;
-        if let Some(n) = &si_name {
-            t.push(
-                n,
-                points
-                    .iter()
-                    .map(|r| si(r.2.value))
-                    .collect::<Vec<Option<f64>>>(),
-            )?;
-        }
-        t.push(
-            "stable",
-            points.iter().map(|r| r.2.stable).collect::<Vec<bool>>(),
-        )?;
-        let xs: Vec<Vec<f64>> = points.iter().map(|r| r.2.x.clone()).collect();
-        t.push_rows(&names, &xs)?;
-        let mut mu_names = Vec::new();
-        for i in 1..=sys.dim() {
-            mu_names.extend([
-                format!("multiplier{i}_re"),
-                format!("multiplier{i}_im"),
-                format!("multiplier{i}_abs"),
-            ]);
-        }
-        let mus: Vec<Vec<f64>> = points
-            .iter()
-            .map(|r| {
-                r.2.multipliers
-                    .iter()
-                    .flat_map(|m| [m.re, m.im, m.norm()])
-                    .collect()
-            })
-            .collect();
-        t.push_rows(&mu_names, &mus)?;
-        t.push("sequence", sequence)?;
-        write_table(path, format, &t)?;
-    }
-    #[derive(Serialize)]
-    struct Bif {
-        kind: &'static str,
-        branch: usize,
-        value: f64,
-        si_value: Option<f64>,
-        period: u32,
-        x: Vec<f64>,
-        multipliers: Vec<Multiplier>,
-        check: f64,
-    }
-    let bif = |b: &saltus::analysis::continuation::Bifurcation| Bif {
-        kind: kind_name(b.kind),
-        branch: b.branch,
-        value: b.value,
-        si_value: si(b.value),
-        period: b.period,
-        x: b.x.clone(),
-        multipliers: multipliers(&b.multipliers),
-        check: b.check,
-    };
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    if args.json {
-        #[derive(Serialize)]
-        struct Point {
-            value: f64,
-            si_value: Option<f64>,
-            x: Vec<f64>,
-            stable: bool,
-            multipliers: Vec<Multiplier>,
-        }
-        #[derive(Serialize)]
-        struct Branch {
-            branch: usize,
-            period: u32,
-            parent: Option<usize>,
-            end: &'static str,
-            end_value: Option<f64>,
-            bifurcations: Vec<usize>,
-            points: Vec<Point>,
-        }
-        #[derive(Serialize)]
-        struct Out<'a> {
-            scenario: &'a str,
-            model: &'static str,
-            param: &'a str,
-            si_param: Option<&'a str>,
-            start: f64,
-            stop: f64,
-            state_names: &'a [String],
-            bifurcations: Vec<Bif>,
-            unconfirmed: Vec<Bif>,
-            branches: Vec<Branch>,
-        }
-        let branches = cont
-            .branches
-            .iter()
-            .enumerate()
-            .map(|(i, b)| Branch {
-                branch: i,
-                period: b.period,
-                parent: b.parent,
-                end: b.end.token(),
-                end_value: b.end.value(),
-                bifurcations: b.bifurcations.clone(),
-                points: b
-                    .points
-                    .iter()
-                    .map(|p| Point {
-                        value: p.value,
-                        si_value: si(p.value),
-                        x: p.x.clone(),
-                        stable: p.stable,
-                        multipliers: multipliers(&p.multipliers),
-                    })
-                    .collect(),
-            })
-            .collect();
-        serde_json::to_writer(
-            &mut out,
-            &Out {
-                scenario: &s.file,
-                model: sys.name(),
-                param: &range.model,
-                si_param: si_name.as_deref(),
-                start: from,
-                stop: to,
-                state_names: &names,
-                bifurcations: cont.bifurcations.iter().map(bif).collect(),
-                unconfirmed: cont.unconfirmed.iter().map(bif).collect(),
-                branches,
-            },
-        )?;
-        writeln!(out)?;
-    } else {
-        writeln!(
-            out,
-            "{:<16} {:>20} {:>14} {:>7}  largest |multiplier|",
-            "bifurcation",
-            range.model,
-            si_name.as_deref().unwrap_or("SI"),
-            "period"
-        )?;
-        for b in &cont.bifurcations {
-            writeln!(
-                out,
-                "{:<16} {:>20.12} {:>14} {:>7}  {:.6}",
-                kind_name(b.kind),
-                b.value,
-                si(b.value).map(|v| format!("{v:.6}")).unwrap_or_default(),
-                b.period,
-                b.multipliers.first().map_or(f64::NAN, |m| m.norm())
-            )?;
-        }
-        for b in &cont.branches {
-            writeln!(
-                out,
-                "branch of period {}: {} points, {}",
-                b.period,
-                b.points.len(),
-                b.end.describe(&range.model)
-            )?;
-        }
-        for b in &cont.unconfirmed {
-            writeln!(
-                out,
-                "unconfirmed {} candidate at {} = {:.10} (period {}): check {:.3e}",
-                kind_name(b.kind),
-                range.model,
-                b.value,
-                b.period,
-                b.check
-            )?;
-        }
-    }
-    out.flush()?;
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------------------------
-// lyapunov
 // ---------------------------------------------------------------------------------------------
 
 pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {

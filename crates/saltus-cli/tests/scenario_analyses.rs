@@ -248,17 +248,33 @@ fn continue_lists_bifurcations_and_writes_branches() {
     assert!(text.contains("grazing"), "{text}");
     let body = std::fs::read_to_string(&csv).unwrap();
     let header: Vec<&str> = body.lines().next().unwrap().split(',').collect();
+    // The paper's model's columns, in its order (one report for both kinds), with the SI
+    // value beside the parameter.
+    assert_eq!(&header[..4], &["branch", "period", "omega", "rate_hz"]);
+    assert_eq!(&header[4..10], &STATE);
     assert_eq!(
-        &header[..5],
-        &["branch", "period", "omega", "rate_hz", "stable"]
-    );
-    assert_eq!(&header[5..11], &STATE);
-    assert_eq!(
-        &header[11..14],
-        &["multiplier1_re", "multiplier1_im", "multiplier1_abs"]
+        &header[10..14],
+        &[
+            "stable",
+            "multiplier1_re",
+            "multiplier1_im",
+            "multiplier1_abs"
+        ]
     );
     assert_eq!(*header.last().unwrap(), "sequence");
     assert!(body.lines().count() > 2);
+    // The sequence of a period-1 orbit: each of the two groups' phases as C or F, the groups
+    // separated by '/', as many phases for each (docs/conventions.md `sequence`).
+    for line in body.lines().skip(1) {
+        let seq = line.rsplit(',').next().unwrap();
+        let groups: Vec<&str> = seq.split('/').collect();
+        assert_eq!(groups.len(), 2, "{seq}");
+        assert_eq!(groups[0].len(), groups[1].len(), "{seq}");
+        assert!(seq.chars().all(|c| "CF/".contains(c)), "{seq}");
+    }
+    // A period's phases are those of the JSON's points, one entry per forcing period.
+    let seq0 = &branches[0]["points"][0]["sequence"];
+    assert_eq!(seq0.as_array().unwrap().len(), 1, "{seq0}");
 }
 
 #[test]

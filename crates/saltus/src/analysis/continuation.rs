@@ -54,9 +54,9 @@
 //! numbers (the `reproduce` report) keep their digits; nalgebra's decompositions in `n` dimensions
 //! round differently (the doublings of the paper's cascade moved by 1.6e-13 to 5.8e-11).
 
-use crate::analysis::orbit::{Orbit, find, mode_sequence, multipliers, norm};
+use crate::analysis::orbit::{Multiplier, Orbit, find, mode_sequence, multipliers, norm};
 use crate::analysis::section::{map_from, map_n};
-use crate::engine::system::{BitSet, Hybrid, StateVec};
+use crate::engine::system::{BitSet, Contact, Hybrid, StateVec};
 use crate::engine::watch::{Unwatched, Watch};
 use crate::error::{Error, Result, check};
 use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, Vector3};
@@ -321,6 +321,289 @@ impl Continuation {
             .iter()
             .filter(|b| b.kind == kind)
             .collect()
+    }
+}
+
+/// The contact/flight sequence of an orbit as text (docs/conventions.md `sequence`): for each
+/// forcing period, each surface's phases in order as `C` (contact: bit `k` of the phase's mode
+/// set) or `F` (flight), the surfaces of one period separated by `/`, the periods by a space.
+/// One person: `CF CF` for a period-2 orbit with a flight each period; two groups: `CF/CC`.
+pub fn sequence_text(sequence: &[Vec<BitSet>], surfaces: usize) -> String {
+    let period = |phases: &Vec<BitSet>| {
+        (0..surfaces)
+            .map(|k| {
+                phases
+                    .iter()
+                    .map(|m| if m.contains(k) { 'C' } else { 'F' })
+                    .collect::<String>()
+            })
+            .collect::<Vec<_>>()
+            .join("/")
+    };
+    sequence.iter().map(period).collect::<Vec<_>>().join(" ")
+}
+
+/// A bifurcation as a report gives it ([`Report`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct BifurcationRecord {
+    /// `fold`, `period-doubling`, `neimark-sacker` or `grazing`.
+    pub kind: BifurcationKind,
+    /// The branch it lies on (index into [`Report::branches`]).
+    pub branch: usize,
+    /// The parameter's value.
+    pub value: f64,
+    /// Its SI value, where the parameter has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub si_value: Option<f64>,
+    /// Period of the orbit.
+    pub period: u32,
+    /// The multipliers there, largest modulus first.
+    pub multipliers: Vec<Multiplier>,
+    /// The orbit's point `x(tau0)`.
+    pub x: Vec<f64>,
+    /// The verification ([`Bifurcation::check`]).
+    pub check: f64,
+}
+
+/// A point of a branch as a report gives it.
+#[derive(Debug, Clone, Serialize)]
+pub struct PointRecord {
+    /// The parameter's value.
+    pub value: f64,
+    /// Its SI value, where the parameter has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub si_value: Option<f64>,
+    /// The orbit's point `x(tau0)`.
+    pub x: Vec<f64>,
+    /// The multipliers, largest modulus first.
+    pub multipliers: Vec<Multiplier>,
+    /// Every multiplier inside the unit circle.
+    pub stable: bool,
+    /// The contact/flight sequence ([`sequence_text`]), one entry per forcing period.
+    pub sequence: Vec<String>,
+}
+
+/// A branch as a report gives it.
+#[derive(Debug, Clone, Serialize)]
+pub struct BranchRecord {
+    /// Its index.
+    pub branch: usize,
+    /// Its period.
+    pub period: u32,
+    /// The bifurcation it was switched onto from.
+    pub parent: Option<usize>,
+    /// Why it ends ([`BranchEnd::token`]).
+    pub end: &'static str,
+    /// The value that goes with the end ([`BranchEnd::value`]).
+    pub end_value: Option<f64>,
+    /// The end in words ([`BranchEnd::describe`]).
+    #[serde(skip)]
+    pub description: String,
+    /// The bifurcations along it (indices into [`Report::bifurcations`]).
+    pub bifurcations: Vec<usize>,
+    /// Its points in the order of continuation.
+    pub points: Vec<PointRecord>,
+}
+
+/// The cascade as a report gives it ([`Cascade`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct CascadeRecord {
+    /// The parameter values of its doublings, level by level.
+    pub doublings: Vec<f64>,
+    /// The ratios of consecutive intervals ([`Cascade::ratios`]).
+    pub ratios: Vec<f64>,
+    /// Their accumulation point ([`Cascade::accumulation`]).
+    pub accumulation: Option<f64>,
+    /// Why it ends ([`CascadeEnd::token`]).
+    pub end: &'static str,
+    /// The value that goes with the end.
+    pub end_value: Option<f64>,
+    /// The period of the branch it ends on, where that is known.
+    pub period: Option<u32>,
+    /// How that branch ends, for `branch-ends`.
+    pub branch_end: Option<&'static str>,
+    /// The end in words ([`CascadeEnd::describe`]).
+    #[serde(skip)]
+    pub description: String,
+    /// The other doublings found.
+    pub other_doublings: Vec<BifurcationRecord>,
+}
+
+/// Everything a continuation found, as the CLI's `--json` and the Python package report it for
+/// every model: the model, the parameter (and its SI view), the state's names, the verified and
+/// the unconfirmed bifurcations, the cascade, and the branches with their points.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// The scenario file the model came from, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// The model's name ([`Hybrid::name`]).
+    pub model: &'static str,
+    /// The parameter's name.
+    pub param: String,
+    /// Its SI name, where it has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub si_param: Option<String>,
+    /// The start of the range.
+    pub start: f64,
+    /// Its end.
+    pub stop: f64,
+    /// The names of the state's components.
+    pub state_names: Vec<String>,
+    /// The verified bifurcations.
+    pub bifurcations: Vec<BifurcationRecord>,
+    /// The rejected candidates.
+    pub unconfirmed: Vec<BifurcationRecord>,
+    /// The period-doubling cascade from the first branch.
+    pub cascade: CascadeRecord,
+    /// The branches.
+    pub branches: Vec<BranchRecord>,
+}
+
+impl Continuation {
+    /// The continuation's report for the model `sys` it was computed on, with the parameter's
+    /// SI view `si` and the scenario file `scenario` where there are any.
+    pub fn report<S: Hybrid>(
+        &self,
+        sys: &S,
+        si: Option<&crate::analysis::SiView>,
+        scenario: Option<&str>,
+    ) -> Report {
+        let si_of = |v: f64| si.and_then(|s| (s.value)(v));
+        let surfaces = sys.surfaces();
+        let bif = |b: &Bifurcation| BifurcationRecord {
+            kind: b.kind,
+            branch: b.branch,
+            value: b.value,
+            si_value: si_of(b.value),
+            period: b.period,
+            multipliers: Multiplier::all(&b.multipliers),
+            x: b.x.clone(),
+            check: b.check,
+        };
+        let cascade = self.cascade();
+        let branches = self
+            .branches
+            .iter()
+            .enumerate()
+            .map(|(i, b)| BranchRecord {
+                branch: i,
+                period: b.period,
+                parent: b.parent,
+                end: b.end.token(),
+                end_value: b.end.value(),
+                description: b.end.describe(&self.config.param),
+                bifurcations: b.bifurcations.clone(),
+                points: b
+                    .points
+                    .iter()
+                    .map(|p| PointRecord {
+                        value: p.value,
+                        si_value: si_of(p.value),
+                        x: p.x.clone(),
+                        multipliers: Multiplier::all(&p.multipliers),
+                        stable: p.stable,
+                        sequence: p
+                            .sequence
+                            .iter()
+                            .map(|period| sequence_text(std::slice::from_ref(period), surfaces))
+                            .collect(),
+                    })
+                    .collect(),
+            })
+            .collect();
+        Report {
+            scenario: scenario.map(str::to_string),
+            model: sys.name(),
+            param: self.config.param.clone(),
+            si_param: si.map(|s| s.name.to_string()),
+            start: self.config.from,
+            stop: self.config.to,
+            state_names: sys.state_names(),
+            bifurcations: self.bifurcations.iter().map(bif).collect(),
+            unconfirmed: self.unconfirmed.iter().map(bif).collect(),
+            cascade: CascadeRecord {
+                doublings: cascade.doublings.iter().map(|b| b.value).collect(),
+                ratios: cascade.ratios(),
+                accumulation: cascade.accumulation(),
+                end: cascade.end.token(),
+                end_value: cascade.end.value(),
+                period: cascade.end.period(),
+                branch_end: cascade.end.branch_end(),
+                description: cascade.end.describe(&self.config.param),
+                other_doublings: cascade.others.iter().map(bif).collect(),
+            },
+            branches,
+        }
+    }
+}
+
+impl Report {
+    /// The branches as a table, one row per point: `branch`, `period`, the parameter (named by
+    /// it), its SI value (named by its SI name, where it has one), the state's components, `stable`,
+    /// `multiplier<i>_re`, `multiplier<i>_im`, `multiplier<i>_abs` (`i = 1 .. d`) and the
+    /// `sequence` (the periods' [`sequence_text`], space-separated). `metadata` goes into the
+    /// table (the CSV sidecar, the Parquet footer).
+    pub fn table(&self, metadata: Vec<(String, String)>) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table};
+        let points: Vec<(usize, u32, &PointRecord)> = self
+            .branches
+            .iter()
+            .flat_map(|b| b.points.iter().map(move |p| (b.branch, b.period, p)))
+            .collect();
+        let mut t = Table::new(metadata)
+            .with(
+                "branch",
+                points.iter().map(|r| r.0 as u64).collect::<Vec<u64>>(),
+            )?
+            .with(
+                "period",
+                points.iter().map(|r| u64::from(r.1)).collect::<Vec<u64>>(),
+            )?
+            .with(
+                &self.param,
+                points.iter().map(|r| r.2.value).collect::<Vec<f64>>(),
+            )?;
+        if let Some(n) = &self.si_param {
+            t.push(
+                n,
+                points
+                    .iter()
+                    .map(|r| r.2.si_value)
+                    .collect::<Vec<Option<f64>>>(),
+            )?;
+        }
+        let xs: Vec<Vec<f64>> = points.iter().map(|r| r.2.x.clone()).collect();
+        t.push_rows(&self.state_names, &xs)?;
+        t.push(
+            "stable",
+            points.iter().map(|r| r.2.stable).collect::<Vec<bool>>(),
+        )?;
+        let d = self.state_names.len();
+        let mut mu_names = Vec::with_capacity(3 * d);
+        for i in 1..=d {
+            mu_names.extend([
+                format!("multiplier{i}_re"),
+                format!("multiplier{i}_im"),
+                format!("multiplier{i}_abs"),
+            ]);
+        }
+        let mus: Vec<Vec<f64>> = points
+            .iter()
+            .map(|r| {
+                r.2.multipliers
+                    .iter()
+                    .flat_map(|m| [m.re, m.im, m.abs])
+                    .collect()
+            })
+            .collect();
+        t.push_rows(&mu_names, &mus)?;
+        let mut sequence = Labels::default();
+        for r in &points {
+            sequence.push(&r.2.sequence.join(" "));
+        }
+        t.push("sequence", sequence)?;
+        Ok(t)
     }
 }
 

@@ -22,3 +22,14 @@ pub mod orbit;
 pub use crate::engine::section;
 pub mod simulate;
 pub mod sweep;
+
+/// A parameter's SI view, where the model has one (a scenario's `omega` as `rate_hz`): the SI
+/// name that reports give beside the model's own, and the SI value of a model value (`None`
+/// where there is none). Reports of every model take it; the paper's non-dimensional model
+/// passes none.
+pub struct SiView<'a> {
+    /// The SI name (a docs/conventions.md column name, e.g. `rate_hz`).
+    pub name: &'a str,
+    /// The SI value of a model value of the parameter.
+    pub value: &'a dyn Fn(f64) -> Option<f64>,
+}

@@ -32,6 +32,7 @@ use crate::engine::watch::Watch;
 use crate::error::{Error, Result, check};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use num_complex::Complex64;
+use serde::Serialize;
 
 /// A periodic orbit of the stroboscopic map `P` of a [`Hybrid`] model: `P^n(x) = x`.
 #[derive(Debug, Clone, PartialEq)]
@@ -109,6 +110,34 @@ pub fn multipliers(m: &DMatrix<f64>) -> Vec<Complex64> {
     let mut e: Vec<Complex64> = m.complex_eigenvalues().iter().copied().collect();
     e.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
     e
+}
+
+/// A Floquet multiplier as a record: `re + i im` and its modulus `abs = |re + i im|` (the
+/// JSON form of docs/conventions.md, `{re, im, abs}`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Multiplier {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+    /// Modulus `hypot(re, im)`.
+    pub abs: f64,
+}
+
+impl Multiplier {
+    /// The multiplier `c`, with `abs = |c|` (`hypot(re, im)`).
+    pub fn of(c: Complex64) -> Multiplier {
+        Multiplier {
+            re: c.re,
+            im: c.im,
+            abs: c.norm(),
+        }
+    }
+
+    /// The records of `m`, in order.
+    pub fn all(m: &[Complex64]) -> Vec<Multiplier> {
+        m.iter().copied().map(Multiplier::of).collect()
+    }
 }
 
 /// The Euclidean norm `|v|`: `hypot(v_0, v_1)` in dimension 2 (the 2-D stack's rounding), else

@@ -307,11 +307,24 @@ pub fn continue_orbit(
     guess: [f64; 2],
     watch: &dyn crate::engine::watch::Watch,
 ) -> Result<Continuation> {
+    let (_, c) = continue_generic(cfg, guess, watch)?;
+    Ok(Continuation::of_generic(*cfg, &c))
+}
+
+/// The continuation of [`continue_orbit`] as the generic record
+/// ([`generic::Continuation`], whose [`generic::Continuation::report`] every model shares),
+/// with the model it was computed on (the paper's model at the start of the range).
+pub fn continue_generic(
+    cfg: &ContinuationConfig,
+    guess: [f64; 2],
+    watch: &dyn crate::engine::watch::Watch,
+) -> Result<(JumperFloor, generic::Continuation)> {
     cfg.validate()?;
     check("guess z", guess[0], |_| true, "")?;
     check("guess zdot", guess[1], |_| true, "")?;
-    let c = generic::continue_orbit(&cfg.model()?, &cfg.generic(), &guess, watch)?;
-    Ok(Continuation::of_generic(*cfg, &c))
+    let sys = cfg.model()?;
+    let c = generic::continue_orbit(&sys, &cfg.generic(), &guess, watch)?;
+    Ok((sys, c))
 }
 
 /// Verifies a candidate bifurcation of a continuation with configuration `cfg` (see
