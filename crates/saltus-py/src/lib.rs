@@ -2055,13 +2055,14 @@ fn settled_point(py: Python<'_>, s: &Loaded) -> PyResult<Vec<f64>> {
 /// dict
 ///     The same keys for both models: ``param``, ``si_param``, ``state_names``, ``points``
 ///     (:class:`saltus.Table`, one row per point of every branch: ``branch``, ``period``, the
-///     parameter, the state, ``stable``, ``multiplier<i>_re``, ``_im``, ``_abs``; the paper's
-///     model also ``sequence``), ``branches`` (list of dicts: ``branch``, ``period``,
-///     ``parent``, ``points`` (its number of points), ``end``, ``bifurcations``),
-///     ``bifurcations`` and ``unconfirmed`` (list of dicts: ``kind``, ``branch``, ``value``,
-///     ``period``, ``x``, ``multipliers`` (complex128), ``check``), ``cascade`` (the paper's
-///     model: ``doublings``, ``ratios``, ``accumulation``, ``end``; ``None`` for a scenario) and
-///     ``warnings``.
+///     parameter, its SI value where it has one (named by ``si_param``), the state,
+///     ``stable``, ``multiplier<i>_re``, ``_im``, ``_abs``, ``sequence``: per forcing period
+///     each group's phases as ``C``/``F``, groups separated by ``/``, periods by a space),
+///     ``branches`` (list of dicts: ``branch``, ``period``, ``parent``, ``points`` (its number
+///     of points), ``end``, ``end_value``, ``bifurcations``), ``bifurcations`` and
+///     ``unconfirmed`` (list of dicts: ``kind``, ``branch``, ``value``, ``period``, ``x``,
+///     ``multipliers`` (complex128), ``check``), ``cascade`` (``doublings``, ``ratios``,
+///     ``accumulation``, ``end``, ``end_value``, ``period``, ``branch_end``) and ``warnings``.
 ///
 /// Example
 /// -------
@@ -2088,44 +2089,8 @@ fn continue_fn<'py>(
     switch_depth: u32,
     max_points: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let bif_dict = |kind: Bound<'py, PyAny>,
-                    branch: usize,
-                    value: f64,
-                    period: u32,
-                    x: Vec<f64>,
-                    m: Vec<Complex64>,
-                    check: f64|
-     -> PyResult<Bound<'py, PyDict>> {
-        items!(py;
-            "kind" => kind,
-            "branch" => branch,
-            "value" => value,
-            "period" => period,
-            "x" => arr(py, x),
-            "multipliers" => m.into_pyarray(py),
-            "check" => check,
-        )
-    };
-    // A branch as `continuation --json` gives it: its end a token with its value
-    // (docs/conventions.md, rule 8).
-    let branch_dict = |i: usize,
-                       period: u32,
-                       parent: Option<usize>,
-                       n: usize,
-                       end: &saltus::analysis::continuation::BranchEnd,
-                       bifs: Vec<usize>|
-     -> PyResult<Bound<'py, PyDict>> {
-        items!(py;
-            "branch" => i,
-            "period" => period,
-            "parent" => parent,
-            "points" => n,
-            "end" => end.token(),
-            "end_value" => end.value(),
-            "bifurcations" => bifs,
-        )
-    };
-    match model_of(base)? {
+    use saltus::analysis::continuation::{Config, continue_orbit};
+    let (report, warning) = match model_of(base)? {
         Model::Floor(p) => {
             let param = param_2d(param)?;
             let cfg = saltus::models::jumper_floor::continuation::ContinuationConfig {
@@ -2143,110 +2108,19 @@ fn continue_fn<'py>(
             cfg.validate().py()?;
             let start_params = param.apply(p, start).py()?;
             let (x0, warning) = newton_start_2d(py, guess, start_params, period)?;
-            let cont = interruptible(py, |watch| {
-                saltus::models::jumper_floor::continuation::continue_orbit(&cfg, x0, watch)
+            let (sys, cont) = interruptible(py, |watch| {
+                saltus::models::jumper_floor::continuation::continue_generic(&cfg, x0, watch)
             })?;
-            let cascade = cont.cascade();
-            let bifs = |v: &[saltus::models::jumper_floor::continuation::Bifurcation]| {
-                v.iter()
-                    .map(|b| {
-                        bif_dict(
-                            pyize(py, &b.kind)?,
-                            b.branch,
-                            b.value,
-                            b.period,
-                            b.x.to_vec(),
-                            complex_pairs(&b.multipliers),
-                            b.check,
-                        )
-                    })
-                    .collect::<PyResult<Vec<_>>>()
-            };
-            let name = param.name();
-            let names: Vec<String> = vec!["z".into(), "zdot".into()];
-            let t = Tab::new(py);
-            let pts: Vec<(
-                usize,
-                u32,
-                &saltus::models::jumper_floor::continuation::BranchPoint,
-            )> = cont
-                .branches
-                .iter()
-                .enumerate()
-                .flat_map(|(i, b)| b.points.iter().map(move |q| (i, b.period, q)))
-                .collect();
-            t.n("branch", "count", pts.iter().map(|q| q.0 as u64).collect())?;
-            t.n("period", "T", pts.iter().map(|q| u64::from(q.1)).collect())?;
-            t.f(
-                name,
-                param_unit(name),
-                pts.iter().map(|q| q.2.value).collect(),
-            )?;
-            t.rows(&names, &pts.iter().map(|q| q.2.x).collect::<Vec<_>>())?;
-            t.b("stable", pts.iter().map(|q| q.2.stable).collect())?;
-            multiplier_cols(
-                &t,
-                &pts.iter()
-                    .map(|q| complex_pairs(&q.2.multipliers))
-                    .collect::<Vec<_>>(),
-                2,
-            )?;
-            t.s(
-                "sequence",
-                pts.iter().map(|q| q.2.sequence.join("")).collect(),
-            )?;
-            t.meta("param", name)?;
-            t.meta("state_names", names.clone())?;
-            let branches = cont
-                .branches
-                .iter()
-                .enumerate()
-                .map(|(i, b)| {
-                    branch_dict(
-                        i,
-                        b.period,
-                        b.parent,
-                        b.points.len(),
-                        &b.end,
-                        b.bifurcations.clone(),
-                    )
-                })
-                .collect::<PyResult<Vec<_>>>()?;
-            items!(py;
-                "param" => name,
-                "si_param" => py.None(),
-                "state_names" => names,
-                "points" => t.build()?,
-                "branches" => branches,
-                "bifurcations" => bifs(&cont.bifurcations)?,
-                "unconfirmed" => bifs(&cont.unconfirmed)?,
-                "cascade" => items!(py;
-                    "doublings" => arr(py, cascade.doublings.iter().map(|b| b.value).collect()),
-                    "ratios" => arr(py, cascade.ratios()),
-                    "accumulation" => cascade.accumulation(),
-                    "end" => cascade.end.token(),
-                    "end_value" => cascade.end.value(),
-                    "period" => cascade.end.period(),
-                    "branch_end" => cascade.end.branch_end(),
-                )?,
-                "warnings" => warning.into_iter().collect::<Vec<_>>(),
-            )
+            (cont.report(&sys, None, None), warning)
         }
         Model::Crowd(s) => {
             let (name, v) = resolve(&s, param, &[start, stop])?;
-            let si_name = (name != param).then(|| column_name(param));
-            let cfg = saltus::analysis::continuation::Config {
-                param: name.clone(),
-                from: v[0],
-                to: v[1],
-                tau0: 0.0,
-                period,
+            let cfg = Config {
                 max_step,
                 max_points,
                 switch_depth,
-                reverse: false,
-                children_to_first_doubling: false,
-                domain: None,
+                period,
+                ..Config::new(&name, v[0], v[1])
             };
             let start_model = s.model.with(&name, v[0]).py()?;
             let x0 = match guess {
@@ -2266,110 +2140,129 @@ fn continue_fn<'py>(
                     .x
                 }
             };
-            let cont = interruptible(py, |watch| {
-                saltus::analysis::continuation::continue_orbit(&s.model, &cfg, &x0, watch)
-            })?;
-            let d = s.model.dim();
-            let names = s.model.state_names();
-            let bifs = |v: &[saltus::analysis::continuation::Bifurcation]| {
-                v.iter()
-                    .map(|b| {
-                        bif_dict(
-                            pyize(py, &b.kind)?,
-                            b.branch,
-                            b.value,
-                            b.period,
-                            b.x.clone(),
-                            b.multipliers.clone(),
-                            b.check,
-                        )
-                    })
-                    .collect::<PyResult<Vec<_>>>()
-            };
-            let pts: Vec<(usize, u32, &saltus::analysis::continuation::BranchPoint)> = cont
-                .branches
-                .iter()
-                .enumerate()
-                .flat_map(|(i, b)| b.points.iter().map(move |q| (i, b.period, q)))
-                .collect();
-            let t = Tab::new(py);
-            t.n("branch", "count", pts.iter().map(|q| q.0 as u64).collect())?;
-            t.n("period", "T", pts.iter().map(|q| u64::from(q.1)).collect())?;
-            t.f(
-                &name,
-                param_unit(&name),
-                pts.iter().map(|q| q.2.value).collect(),
-            )?;
-            // The asked SI parameter's value at each point, as `saltus continue --scenario`
-            // writes it.
-            if let Some(si) = &si_name {
-                t.f(
-                    si,
-                    param_unit(si),
-                    pts.iter()
-                        .map(|q| {
-                            s.scenario
-                                .si_parameter(&name, q.2.value)
-                                .map_or(f64::NAN, |(_, x)| x)
-                        })
-                        .collect(),
-                )?;
-            }
-            t.rows(
-                &names,
-                &pts.iter().map(|q| q.2.x.clone()).collect::<Vec<_>>(),
-            )?;
-            t.b("stable", pts.iter().map(|q| q.2.stable).collect())?;
-            multiplier_cols(
-                &t,
-                &pts.iter()
-                    .map(|q| q.2.multipliers.clone())
-                    .collect::<Vec<_>>(),
-                d,
-            )?;
-            // The contact mode (bits) of each phase of the orbit, space-separated.
-            t.s(
-                "sequence",
-                pts.iter()
-                    .map(|q| {
-                        q.2.modes
-                            .iter()
-                            .map(|m| format!("{m:b}"))
-                            .collect::<Vec<_>>()
-                            .join(" ")
-                    })
-                    .collect(),
-            )?;
-            t.meta("param", name.clone())?;
-            t.meta("state_names", names.clone())?;
-            let branches = cont
-                .branches
-                .iter()
-                .enumerate()
-                .map(|(i, b)| {
-                    branch_dict(
-                        i,
-                        b.period,
-                        b.parent,
-                        b.points.len(),
-                        &b.end,
-                        b.bifurcations.clone(),
-                    )
-                })
-                .collect::<PyResult<Vec<_>>>()?;
-            items!(py;
-                "param" => name.clone(),
-                "si_param" => si_name,
-                "state_names" => names.clone(),
-                "points" => t.build()?,
-                "branches" => branches,
-                "bifurcations" => bifs(&cont.bifurcations)?,
-                "unconfirmed" => bifs(&cont.unconfirmed)?,
-                "cascade" => py.None(),
-                "warnings" => Vec::<String>::new(),
+            let cont = interruptible(py, |watch| continue_orbit(&s.model, &cfg, &x0, watch))?;
+            // The SI view `saltus continuation --scenario` gives: the parameter's SI name and
+            // value where the scenario has one.
+            let si = |x: f64| s.scenario.si_parameter(&name, x).map(|(_, y)| y);
+            let si_name = s
+                .scenario
+                .si_parameter(&name, v[0])
+                .map(|(n, _)| column_name(&n))
+                .filter(|n| n != &name);
+            let view = si_name.as_deref().map(|n| saltus::analysis::SiView {
+                name: n,
+                value: &si,
+            });
+            (
+                cont.report(&s.model, view.as_ref(), Some(&s.scenario.file)),
+                None,
             )
         }
+    };
+    continuation_dict(py, &report, warning)
+}
+
+/// A continuation's [`saltus::analysis::continuation::Report`] as the dict
+/// [`continue_fn`] returns, the same keys for every model.
+fn continuation_dict<'py>(
+    py: Python<'py>,
+    r: &saltus::analysis::continuation::Report,
+    warning: Option<String>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use saltus::analysis::continuation::BifurcationRecord;
+    let complex = |m: &[saltus::analysis::orbit::Multiplier]| -> Vec<Complex64> {
+        m.iter().map(|m| Complex64::new(m.re, m.im)).collect()
+    };
+    let bifs = |v: &[BifurcationRecord]| {
+        v.iter()
+            .map(|b| {
+                items!(py;
+                    "kind" => pyize(py, &b.kind)?,
+                    "branch" => b.branch,
+                    "value" => b.value,
+                    "period" => b.period,
+                    "x" => arr(py, b.x.clone()),
+                    "multipliers" => complex(&b.multipliers).into_pyarray(py),
+                    "check" => b.check,
+                )
+            })
+            .collect::<PyResult<Vec<_>>>()
+    };
+    let pts: Vec<_> = r
+        .branches
+        .iter()
+        .flat_map(|b| b.points.iter().map(move |q| (b.branch, b.period, q)))
+        .collect();
+    let t = Tab::new(py);
+    t.n("branch", "count", pts.iter().map(|q| q.0 as u64).collect())?;
+    t.n("period", "T", pts.iter().map(|q| u64::from(q.1)).collect())?;
+    t.f(
+        &r.param,
+        param_unit(&r.param),
+        pts.iter().map(|q| q.2.value).collect(),
+    )?;
+    if let Some(si) = &r.si_param {
+        t.f(
+            si,
+            param_unit(si),
+            pts.iter()
+                .map(|q| q.2.si_value.unwrap_or(f64::NAN))
+                .collect(),
+        )?;
     }
+    t.rows(
+        &r.state_names,
+        &pts.iter().map(|q| q.2.x.clone()).collect::<Vec<_>>(),
+    )?;
+    t.b("stable", pts.iter().map(|q| q.2.stable).collect())?;
+    multiplier_cols(
+        &t,
+        &pts.iter()
+            .map(|q| complex(&q.2.multipliers))
+            .collect::<Vec<_>>(),
+        r.state_names.len(),
+    )?;
+    t.s(
+        "sequence",
+        pts.iter().map(|q| q.2.sequence.join(" ")).collect(),
+    )?;
+    t.meta("param", r.param.clone())?;
+    t.meta("state_names", r.state_names.clone())?;
+    let branches = r
+        .branches
+        .iter()
+        .map(|b| {
+            items!(py;
+                "branch" => b.branch,
+                "period" => b.period,
+                "parent" => b.parent,
+                "points" => b.points.len(),
+                "end" => b.end,
+                "end_value" => b.end_value,
+                "bifurcations" => b.bifurcations.clone(),
+            )
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let c = &r.cascade;
+    items!(py;
+        "param" => r.param.clone(),
+        "si_param" => r.si_param.clone(),
+        "state_names" => r.state_names.clone(),
+        "points" => t.build()?,
+        "branches" => branches,
+        "bifurcations" => bifs(&r.bifurcations)?,
+        "unconfirmed" => bifs(&r.unconfirmed)?,
+        "cascade" => items!(py;
+            "doublings" => arr(py, c.doublings.clone()),
+            "ratios" => arr(py, c.ratios.clone()),
+            "accumulation" => c.accumulation,
+            "end" => c.end,
+            "end_value" => c.end_value,
+            "period" => c.period,
+            "branch_end" => c.branch_end,
+        )?,
+        "warnings" => warning.into_iter().collect::<Vec<_>>(),
+    )
 }
 
 // ---------------------------------------------------------------------------------------------

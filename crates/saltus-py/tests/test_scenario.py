@@ -208,6 +208,13 @@ def test_continue_matches_cli(grandstand, cli, scenario_path):
     assert np.allclose(pts["multiplier1_abs"], np.hypot(pts["multiplier1_re"], pts["multiplier1_im"]),
                        rtol=1e-15, atol=0)
     assert set(c) == set(saltus.continuation("eta", 0.1, 0.5, base=saltus.Params()))
+    # One report for both: the CLI's points, sequences, SI values and cascade, to the bit.
+    jp = [q for b in j["branches"] for q in b["points"]]
+    assert pts["sequence"].tolist() == [" ".join(q["sequence"]) for q in jp]
+    assert pts[c["si_param"]].tolist() == [q["si_value"] for q in jp]
+    assert pts.to_numpy(grandstand.state_names).tolist() == [q["x"] for q in jp]
+    assert c["cascade"]["end"] == j["cascade"]["end"]
+    assert c["cascade"]["doublings"].tolist() == j["cascade"]["doublings"]
 
 
 def test_simulate_si_matches_cli(grandstand, cli, scenario_path, tmp_path):

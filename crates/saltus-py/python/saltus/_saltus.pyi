@@ -221,8 +221,8 @@ def continuation(
 ) -> Dict[str, Any]:
     """Continues a periodic orbit in ``param``: ``points`` (a table of every branch's points),
     ``branches``, ``bifurcations`` (folds, period doublings, Neimark-Sacker, grazings; their
-    ``multipliers`` complex128), and for the paper's model the period-doubling ``cascade``
-    (``doublings``, ``ratios``, ``accumulation``), as ``saltus continuation --json``.
+    ``multipliers`` complex128) and the period-doubling ``cascade`` (``doublings``, ``ratios``,
+    ``accumulation``), for every model as ``saltus continuation --json``.
     :func:`continue_orbit` is its old name (an alias, deprecated).
 
     >>> c = continuation("eta", 0.1, 2.1, base=Params())
