@@ -1,8 +1,8 @@
 //! The commands: validate raw flags into library types, run, report.
 
 use crate::cli::{
-    BasinsArgs, Cli, Command, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs, MergeArgs,
-    OrbitArgs, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
+    BasinsArgs, Cli, Command, GrazingArgs, LyapunovArgs, MapArgs, MergeArgs, OrbitArgs,
+    ReproduceArgs, SimulateArgs,
 };
 use crate::output::CANCEL;
 use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
@@ -32,10 +32,7 @@ pub fn run(cli: Cli) -> Result<()> {
             open_browser: !args.no_open,
         })
         .map_err(anyhow::Error::from),
-        Command::Sweep(args) if args.scenario.is_some() || args.one_group.requested() => {
-            sa::sweep_cmd(&args)
-        }
-        Command::Sweep(args) => sweep_cmd(&args),
+        Command::Sweep(args) => crate::sweep_cmd::sweep_cmd(&args),
         Command::Reproduce(args) => reproduce_cmd(&args),
         Command::Orbit(args) if args.scenario.is_some() || args.one_group.requested() => {
             sa::orbit_cmd(&args)
@@ -304,208 +301,6 @@ fn grazing_cmd(args: &GrazingArgs) -> Result<()> {
             args.omega, args.gamma
         )?;
     }
-    Ok(())
-}
-
-fn sweep_cmd(args: &SweepArgs) -> Result<()> {
-    use saltus::models::jumper_floor::sweep::{
-        AutoTransient, DEFAULT_AUTO_CAP, Direction, SweepConfig, SweepParam,
-    };
-    let (transient, auto) = match (args.transient, args.transient_cap) {
-        (TransientArg::Fixed(n), None) => (n, None),
-        (TransientArg::Fixed(_), Some(_)) => {
-            anyhow::bail!("--transient-cap needs --transient auto")
-        }
-        (TransientArg::Auto, cap) => {
-            let cap = cap.unwrap_or(DEFAULT_AUTO_CAP);
-            let fixed = crate::cli::SWEEP_TRANSIENT;
-            if cap < fixed {
-                anyhow::bail!(
-                    "invalid --transient-cap = {cap}: must be at least {fixed}, the fixed part of \
-                     --transient auto"
-                );
-            }
-            (fixed, Some(AutoTransient { cap }))
-        }
-    };
-    let config = SweepConfig {
-        param: param_2d(&args.param)?,
-        from: args.from,
-        to: args.to,
-        steps: args.steps,
-        direction: match args.direction {
-            DirectionArg::Up => Direction::Up,
-            DirectionArg::Down => Direction::Down,
-            DirectionArg::Both => Direction::Both,
-        },
-        base: args.base.params(),
-        transient,
-        keep: args.keep,
-        admissibility: Admissibility::new(args.f_limit, args.z_limit)?,
-        tolerance: args.tolerance,
-    };
-    // The swept parameter may make the base invalid (say eta = 0 when sweeping omega): check the
-    // others through the range ends.
-    config.validate_with(auto)?;
-    let out = crate::output::check_table(args.out.as_deref())?;
-    if let Some(p) = &args.plot {
-        crate::output::check_plot_target(p)?;
-    }
-    check_distinct(&[
-        ("--out", args.out.as_deref()),
-        ("--plot", args.plot.as_deref()),
-    ])?;
-    let total = config.steps as u64
-        * if config.direction == Direction::Both {
-            2
-        } else {
-            1
-        };
-    let bar = crate::output::progress(total, "sweep");
-    let result = saltus::models::jumper_floor::sweep::sweep_with(
-        &config,
-        auto,
-        &Progress::new(&CANCEL, || bar.inc(1)),
-    )?;
-    bar.finish_and_clear();
-    if let Some((path, format)) = out {
-        write_table(path, format, &result.table()?)?;
-    }
-    if let Some(path) = &args.plot {
-        let title = format!(
-            "{} sweep, gamma = {}, Omega = {}, eta = {}",
-            config.param.name(),
-            if config.param == SweepParam::Gamma {
-                "swept".into()
-            } else {
-                args.base.gamma.to_string()
-            },
-            if config.param == SweepParam::Omega {
-                "swept".into()
-            } else {
-                args.base.omega.to_string()
-            },
-            if config.param == SweepParam::Eta {
-                "swept".into()
-            } else {
-                args.base.eta.to_string()
-            },
-        );
-        crate::output::plot_atomic(path, |p| {
-            saltus_report::plot::bifurcation(&result, &title, p)
-        })?;
-    }
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    if args.json {
-        #[derive(Serialize)]
-        struct Point<'a> {
-            direction: &'static str,
-            value: f64,
-            period: usize,
-            regime: String,
-            poincare: &'a [[f64; 2]],
-            f_min: f64,
-            f_max: f64,
-            z_max: f64,
-            #[serde(flatten)]
-            admissible: &'a saltus::analysis::simulate::AdmissibilityReport,
-            transient_used: u64,
-            settled: bool,
-            transient_end: saltus::models::jumper_floor::sweep::TransientEnd,
-        }
-        #[derive(Serialize)]
-        struct Summary<'a> {
-            param: &'static str,
-            start: f64,
-            stop: f64,
-            steps: usize,
-            transient: u64,
-            #[serde(skip_serializing_if = "Option::is_none")]
-            transient_cap: Option<u64>,
-            periods: u64,
-            points: Vec<Point<'a>>,
-            transitions: Vec<crate::scenario_analyses::TransitionOut<'a>>,
-        }
-        let points = result
-            .up
-            .iter()
-            .map(|p| ("up", p))
-            .chain(result.down.iter().map(|p| ("down", p)))
-            .map(|(direction, p)| Point {
-                direction,
-                value: p.value,
-                period: p.period,
-                regime: p.regime.label(),
-                poincare: &p.poincare,
-                f_min: p.f_min,
-                f_max: p.f_max,
-                z_max: p.z_max,
-                admissible: &p.admissible,
-                transient_used: p.transient_used,
-                settled: p.settled,
-                transient_end: p.transient_end,
-            })
-            .collect();
-        serde_json::to_writer(
-            &mut out,
-            &Summary {
-                param: config.param.name(),
-                start: config.from,
-                stop: config.to,
-                steps: config.steps,
-                transient: config.transient,
-                transient_cap: auto.map(|a| a.cap),
-                periods: config.keep,
-                points,
-                transitions: result
-                    .transitions
-                    .iter()
-                    .map(crate::scenario_analyses::TransitionOut::of)
-                    .collect(),
-            },
-        )?;
-        writeln!(out)?;
-    } else {
-        writeln!(
-            out,
-            "{} from {} to {} in {} values: {} label changes",
-            config.param.name(),
-            config.from,
-            config.to,
-            config.steps,
-            result.transitions.len()
-        )?;
-        if let Some(a) = auto {
-            let points = || result.up.iter().chain(&result.down);
-            let used = |f: fn(u64, u64) -> u64| points().map(|p| p.transient_used).reduce(f);
-            writeln!(
-                out,
-                "  automatic transient: {} to {} periods; {} of {} values reached the cap of {} \
-                 unsettled",
-                used(u64::min).unwrap_or(0),
-                used(u64::max).unwrap_or(0),
-                points().filter(|p| !p.settled).count(),
-                points().count(),
-                a.cap
-            )?;
-        }
-        for t in &result.transitions {
-            writeln!(
-                out,
-                "  {:>4}: {:>8} -> {:<8} between {} and {}",
-                match t.direction {
-                    Direction::Down => "down",
-                    _ => "up",
-                },
-                t.from,
-                t.to,
-                t.between[0],
-                t.between[1]
-            )?;
-        }
-    }
-    out.flush()?;
     Ok(())
 }
 

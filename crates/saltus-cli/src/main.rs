@@ -11,6 +11,7 @@ mod scenario_analyses;
 mod scenario_cmds;
 mod study_cmd;
 mod subject;
+mod sweep_cmd;
 
 use clap::{CommandFactory, Parser};
 use std::ffi::OsString;

@@ -9,22 +9,19 @@
 //! library starts them), with its `[run]` table's samples per period and tolerance (a sweep's
 //! `--tolerance` where given); the periods discarded and kept are the command's flags, except
 //! that `orbit` and `continue` find their default guess after the `[run]` transient.
-//! `--plot`, `--transient auto` and the 2-D model's flags are refused with `--scenario`.
+//! `--plot` and the 2-D model's flags are refused with `--scenario`.
 
-use crate::cli::{
-    BasinsArgs, DirectionArg, LyapunovArgs, MapArgs, OrbitArgs, StateList, SweepArgs, TransientArg,
-};
+use crate::cli::{BasinsArgs, LyapunovArgs, MapArgs, OrbitArgs, StateList};
 use crate::output::CANCEL;
-use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
+use crate::output::{Format, TABLE, check_target, write_table};
 use anyhow::{Context, Result, bail};
 use num_complex::Complex64;
-use saltus::analysis::classify::{CHAOS_THRESHOLD, Record, RunSpec};
-use saltus::analysis::sweep::{Direction, SweepPoint, check_values};
+use saltus::analysis::classify::{CHAOS_THRESHOLD, RunSpec};
 use saltus::engine::system::Hybrid;
 use saltus::engine::watch::Progress;
 use saltus::engineering::scenario::Scenario;
 use saltus::models::jumper_structure::JumperStructure;
-use saltus::table::{Labels, Table, run_metadata};
+use saltus::table::run_metadata;
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
@@ -69,11 +66,11 @@ pub(crate) struct Resolved {
 }
 
 impl Resolved {
-    fn si_name(&self) -> Option<&str> {
+    pub(crate) fn si_name(&self) -> Option<&str> {
         self.si.as_ref().map(|(n, _)| n.as_str())
     }
 
-    fn si_value(&self, i: usize) -> Option<f64> {
+    pub(crate) fn si_value(&self, i: usize) -> Option<f64> {
         self.si.as_ref().map(|(_, v)| v[i])
     }
 }
@@ -141,28 +138,6 @@ fn run_spec(s: &Scenario, transient: u64, keep: u64, tolerance: Option<f64>) -> 
     }
 }
 
-/// A regime transition of a sweep as JSON (docs/conventions.md): `direction`, `before`,
-/// `after`, `between`.
-#[derive(Serialize)]
-pub(crate) struct TransitionOut<'a> {
-    direction: saltus::analysis::sweep::Direction,
-    before: &'a str,
-    after: &'a str,
-    between: [f64; 2],
-}
-
-impl<'a> TransitionOut<'a> {
-    /// The transition `t`.
-    pub(crate) fn of(t: &'a saltus::analysis::sweep::Transition) -> TransitionOut<'a> {
-        TransitionOut {
-            direction: t.direction,
-            before: &t.from,
-            after: &t.to,
-            between: t.between,
-        }
-    }
-}
-
 /// A Floquet multiplier as JSON: `{re, im, abs}` (docs/conventions.md).
 #[derive(Serialize)]
 pub(crate) struct Multiplier {
@@ -195,286 +170,6 @@ fn multipliers(m: &[Complex64]) -> Vec<Multiplier> {
 // ---------------------------------------------------------------------------------------------
 // sweep
 // ---------------------------------------------------------------------------------------------
-
-pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
-    let path = args.scenario.as_deref();
-    let transient = match args.transient {
-        TransientArg::Fixed(n) => n,
-        TransientArg::Auto => bail!("--transient auto is not available with --scenario"),
-    };
-    if args.transient_cap.is_some() {
-        bail!("--transient-cap needs --transient auto, which is not available with --scenario");
-    }
-    let loaded = load(path, &args.one_group)?;
-    let s = &loaded.scenario;
-    let values = saltus::analysis::sweep::values(args.from, args.to, args.steps)?;
-    let param = resolve(s, &args.param, &values)?;
-    let spec = run_spec(s, transient, args.keep, Some(args.tolerance));
-    spec.validate()?;
-    let n = values.len();
-    let cfg = saltus::analysis::sweep::SweepConfig {
-        param: param.model.clone(),
-        values: param.values.clone(),
-        direction: match args.direction {
-            DirectionArg::Up => Direction::Up,
-            DirectionArg::Down => Direction::Down,
-            DirectionArg::Both => Direction::Both,
-        },
-        run: spec,
-        record: Record::SAMPLED,
-        auto: None,
-        start: Some(s.initial.clone()),
-    };
-    // Refused by its memory before any work; every value is checked (each model built and
-    // dropped) before any is run (and before the outputs).
-    saltus::analysis::sweep::check_sweep_bytes(&loaded.model, &cfg)?;
-    check_values(&loaded.model, &param.model, &param.values)?;
-    let out = crate::output::check_table(args.out.as_deref())?;
-    check_distinct(&[("--out", args.out.as_deref())])?;
-    let dirs = if cfg.direction == Direction::Both {
-        2
-    } else {
-        1
-    };
-    let bar = crate::output::progress((n * dirs) as u64, "sweep");
-    // The two directions are independent: the library runs them side by side.
-    let swept = saltus::analysis::sweep::sweep_with(
-        &loaded.model,
-        &cfg,
-        None,
-        &Progress::new(&CANCEL, || bar.inc(1)),
-    )?;
-    bar.finish_and_clear();
-    // Each value with its index in `values` (the down direction runs them from the last).
-    let mut runs: Vec<(&'static str, Vec<(usize, SweepPoint)>)> = Vec::with_capacity(dirs);
-    if !swept.up.is_empty() {
-        runs.push((
-            "up",
-            swept
-                .up
-                .into_iter()
-                .map(SweepPoint::from)
-                .enumerate()
-                .collect(),
-        ));
-    }
-    if !swept.down.is_empty() {
-        runs.push((
-            "down",
-            swept
-                .down
-                .into_iter()
-                .map(SweepPoint::from)
-                .enumerate()
-                .map(|(j, p)| (n - 1 - j, p))
-                .collect(),
-        ));
-    }
-    let names = loaded.model.state_names();
-    let kk = loaded.model.surfaces();
-    if let Some((path, format)) = out {
-        let meta = run_metadata(
-            "sweep",
-            &serde_json::json!({
-                "scenario": s,
-                "param": args.param,
-                "start": args.from,
-                "stop": args.to,
-                "steps": args.steps,
-                "transient": transient,
-                "periods": args.keep,
-                "tolerance": args.tolerance,
-            }),
-        );
-        write_table(
-            path,
-            format,
-            &sweep_table(s, &param, &names, kk, &runs, meta)?,
-        )?;
-    }
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    if args.json {
-        #[derive(Serialize)]
-        struct Point<'a> {
-            direction: &'static str,
-            value: f64,
-            si_value: Option<f64>,
-            regime: String,
-            period: usize,
-            lambda1: f64,
-            lambda1_stderr: f64,
-            events_per_period: f64,
-            groups: Vec<GroupPoint>,
-            x_absmax: &'a [f64],
-            xdot_absmax: &'a [f64],
-            poincare: &'a [Vec<f64>],
-        }
-        /// A group's values at a sweep point (docs/conventions.md: per-group values sit in
-        /// the list `groups`, group 1 first).
-        #[derive(Serialize)]
-        struct GroupPoint {
-            events_per_period: f64,
-            contact_ratio: f64,
-        }
-        #[derive(Serialize)]
-        struct Out<'a> {
-            scenario: &'a str,
-            model: &'static str,
-            param: &'a str,
-            si_param: Option<&'a str>,
-            state_names: &'a [String],
-            transient: u64,
-            periods: u64,
-            points: Vec<Point<'a>>,
-        }
-        let points = runs
-            .iter()
-            .flat_map(|(d, pts)| {
-                pts.iter().map(|(i, p)| Point {
-                    direction: d,
-                    value: p.value,
-                    si_value: param.si_value(*i),
-                    regime: p.regime.label(),
-                    period: p.period,
-                    lambda1: p.lambda1,
-                    lambda1_stderr: p.lambda1_stderr,
-                    events_per_period: p.events_per_period,
-                    groups: p
-                        .group_events_per_period
-                        .iter()
-                        .zip(&p.contact_fraction)
-                        .map(|(&e, &c)| GroupPoint {
-                            events_per_period: e,
-                            contact_ratio: c,
-                        })
-                        .collect(),
-                    x_absmax: &p.max_abs_state,
-                    xdot_absmax: &p.max_abs_rate,
-                    poincare: &p.poincare,
-                })
-            })
-            .collect();
-        serde_json::to_writer(
-            &mut out,
-            &Out {
-                scenario: &s.file,
-                model: loaded.model.name(),
-                param: &param.model,
-                si_param: param.si_name(),
-                state_names: &names,
-                transient,
-                periods: args.keep,
-                points,
-            },
-        )?;
-        writeln!(out)?;
-    } else {
-        writeln!(
-            out,
-            "{}: sweep of {}{} from {} to {} in {} values",
-            s.file,
-            param.model,
-            match param.si_name() {
-                Some(n) if n != param.model => format!(" ({n})"),
-                _ => String::new(),
-            },
-            args.from,
-            args.to,
-            n
-        )?;
-        writeln!(
-            out,
-            "{:>9} {:>16} {:>14} {:>10} {:>6} {:>12} {:>12} {:>14}",
-            "direction",
-            param.model,
-            param.si_name().unwrap_or("SI"),
-            "regime",
-            "period",
-            "lambda1",
-            "max |w| mm",
-            "max |w''| m/s2"
-        )?;
-        for (d, pts) in &runs {
-            for (i, p) in pts {
-                writeln!(
-                    out,
-                    "{d:>9} {:>16.10} {:>14} {:>10} {:>6} {:>+12.6} {:>12.4} {:>14.4}",
-                    p.value,
-                    param
-                        .si_value(*i)
-                        .map(|v| format!("{v:.6}"))
-                        .unwrap_or_default(),
-                    p.regime.label(),
-                    p.period,
-                    p.lambda1,
-                    s.si.millimetres(p.max_abs_state[2 * kk]),
-                    s.si.acceleration(p.max_abs_rate[2 * kk + 1]),
-                )?;
-            }
-        }
-    }
-    out.flush()?;
-    Ok(())
-}
-
-/// The coupled sweep's table: one row per kept Poincare point.
-fn sweep_table(
-    s: &Scenario,
-    param: &Resolved,
-    names: &[String],
-    kk: usize,
-    runs: &[(&'static str, Vec<(usize, SweepPoint)>)],
-    metadata: Vec<(String, String)>,
-) -> Result<Table> {
-    let rows = || {
-        runs.iter().flat_map(|(d, pts)| {
-            pts.iter().flat_map(move |(i, p)| {
-                p.poincare
-                    .iter()
-                    .enumerate()
-                    .map(move |(k, q)| (*d, *i, p, k, q))
-            })
-        })
-    };
-    let f = |g: &dyn Fn(&SweepPoint) -> f64| rows().map(|r| g(r.2)).collect::<Vec<f64>>();
-    let (mut direction, mut regime) = (Labels::default(), Labels::default());
-    for (d, _, p, _, _) in rows() {
-        direction.push(d);
-        regime.push(&p.regime.label());
-    }
-    let state: Vec<Vec<f64>> = rows().map(|r| r.4.clone()).collect();
-    let mut t = Table::new(metadata)
-        .with("direction", direction)?
-        .with(&param.model, f(&|p| p.value))?;
-    if let Some(si) = param.si_name() {
-        t.push(
-            si,
-            rows()
-                .map(|r| param.si_value(r.1))
-                .collect::<Vec<Option<f64>>>(),
-        )?;
-    }
-    let mut t = t
-        .with("regime", regime)?
-        .with(
-            "period",
-            rows().map(|r| r.2.period as u64).collect::<Vec<u64>>(),
-        )?
-        .with("lambda1", f(&|p| p.lambda1))?
-        .with("events_per_period", f(&|p| p.events_per_period))?
-        .with(
-            "w_absmax_mm",
-            f(&|p| s.si.millimetres(p.max_abs_state[2 * kk])),
-        )?
-        .with(
-            "wddot_absmax_m_s2",
-            f(&|p| s.si.acceleration(p.max_abs_rate[2 * kk + 1])),
-        )?
-        .with("k", rows().map(|r| r.3 as u64).collect::<Vec<u64>>())?;
-    t.push_rows(names, &state)?;
-    Ok(t)
-}
 
 // ---------------------------------------------------------------------------------------------
 // orbit

@@ -451,15 +451,20 @@ fn sweep_transient_auto_labels_the_slowly_converging_p1_orbit_p1() {
     }
     let text = std::fs::read_to_string(&csv).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    assert_eq!(
-        header[header.len() - 3..],
-        ["transient_used", "settled", "transient_end"]
-    );
-    let row = text
+    let at = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let u = at("transient_used");
+    assert_eq!((at("settled"), at("transient_end")), (u + 1, u + 2));
+    let row: Vec<&str> = text
         .lines()
         .find(|l| l.starts_with("down,1.567,0,"))
-        .unwrap();
-    assert!(row.ends_with(&format!(",{used},true,periodic")), "{row}");
+        .unwrap()
+        .split(',')
+        .collect();
+    assert_eq!(
+        row[u..u + 3],
+        [used.to_string().as_str(), "true", "periodic"],
+        "{row:?}"
+    );
 
     // A cap reached says so, in the text summary too.
     let out = saltus()

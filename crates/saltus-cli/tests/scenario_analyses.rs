@@ -34,26 +34,44 @@ fn sweep_in_jump_hz_writes_the_si_column_and_every_state_component() {
         "--out",
         csv.to_str().unwrap(),
     ]);
-    assert!(text.contains("sweep of omega (rate_hz)"), "{text}");
+    assert!(
+        text.contains("rate_hz from 1.8 to 2.2 (omega from "),
+        "{text}"
+    );
     let body = std::fs::read_to_string(&csv).unwrap();
     let mut lines = body.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    // The paper's model's columns in its order (one report for both kinds), then what a
+    // crowd on a structure adds.
+    assert_eq!(&header[..4], &["direction", "omega", "rate_hz", "k"]);
+    assert_eq!(&header[4..10], &STATE);
     assert_eq!(
-        &header[..10],
+        &header[10..],
         &[
-            "direction",
-            "omega",
-            "rate_hz",
-            "regime",
             "period",
+            "regime",
+            "f_min",
+            "f_max",
+            "z_max",
+            "f_ok",
+            "z_ok",
+            "transient_used",
+            "settled",
+            "transient_end",
             "lambda1",
             "events_per_period",
+            "group1_f_min",
+            "group1_f_max",
+            "group1_z_max",
+            "group1_contact_ratio",
+            "group2_f_min",
+            "group2_f_max",
+            "group2_z_max",
+            "group2_contact_ratio",
             "w_absmax_mm",
             "wddot_absmax_m_s2",
-            "k"
         ]
     );
-    assert_eq!(&header[10..], &STATE);
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     // One row per kept Poincare point: 3 values x 5 points.
     assert_eq!(rows.len(), 15);
@@ -66,9 +84,17 @@ fn sweep_in_jump_hz_writes_the_si_column_and_every_state_component() {
     for r in &rows {
         assert_eq!(r.len(), header.len());
         assert_eq!(r[0], "up");
-        for v in &r[10..] {
+        for v in &r[4..10] {
             assert!(v.parse::<f64>().unwrap().is_finite());
         }
+        // The crowd's extremes are the worst of its groups'.
+        let col = |n: &str| -> f64 {
+            r[header.iter().position(|h| *h == n).unwrap()]
+                .parse()
+                .unwrap()
+        };
+        assert_eq!(col("f_min"), col("group1_f_min").min(col("group2_f_min")));
+        assert_eq!(col("z_max"), col("group1_z_max").max(col("group2_z_max")));
     }
 }
 
@@ -106,6 +132,45 @@ fn sweep_json_and_directions() {
     assert_eq!(pts[0]["poincare"][0].as_array().unwrap().len(), 6);
     assert!(pts[0]["regime"].is_string());
     assert!(pts[0]["lambda1"].is_number());
+}
+
+/// `--transient auto` with a scenario (the paper's model had it alone): the first value's kept
+/// periods are exactly those after a fixed transient of the periods the automatic one used.
+#[test]
+fn a_scenario_sweep_takes_the_automatic_transient() {
+    let args = |transient: &str| {
+        json_of(&[
+            "sweep",
+            "--scenario",
+            SCENARIO,
+            "--param",
+            "jump_hz",
+            "--start",
+            "1.8",
+            "--stop",
+            "2.2",
+            "--steps",
+            "3",
+            "--transient",
+            transient,
+            "--periods",
+            "20",
+        ])
+    };
+    let auto = args("auto");
+    assert_eq!(auto["transient_cap"], 20_000);
+    let p = &auto["points"][0];
+    let used = p["transient_used"].as_u64().unwrap();
+    assert!(used >= 200, "{used}");
+    assert!(
+        ["periodic", "lyapunov", "cap"].contains(&p["transient_end"].as_str().unwrap()),
+        "{p}"
+    );
+    let fixed = args(&used.to_string());
+    let q = &fixed["points"][0];
+    assert_eq!(q["transient_end"], "fixed");
+    assert_eq!(p["poincare"], q["poincare"]);
+    assert_eq!(p["regime"], q["regime"]);
 }
 
 #[test]
@@ -461,25 +526,6 @@ fn flags_that_do_not_go_with_the_scenario_are_refused() {
             &["orbit", "--eta", "1", "--guess", "1,2,3"],
             "saltus: invalid value for '--guess': the paper's model has two state components z,zdot, not 3\n",
             2,
-        ),
-        (
-            &[
-                "sweep",
-                "--scenario",
-                SCENARIO,
-                "--param",
-                "beta",
-                "--start",
-                "1",
-                "--stop",
-                "2",
-                "--steps",
-                "2",
-                "--transient",
-                "auto",
-            ],
-            "saltus: --transient auto is not available with --scenario\n",
-            1,
         ),
         (
             &["basins", "--scenario", SCENARIO, "--slice", "z1,w"],

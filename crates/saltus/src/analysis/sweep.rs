@@ -692,6 +692,385 @@ pub fn values(from: f64, to: f64, n: usize) -> Result<Vec<f64>> {
         .collect())
 }
 
+// ---------------------------------------------------------------------------------------------
+// The report: one record of a sweep for every model (the CLI's `--json`, `--out` and text, and
+// the Python package's result)
+// ---------------------------------------------------------------------------------------------
+
+/// The SI scale of a structure's response, where a report gives it: `w` in mm and `w''` in
+/// m/s^2 (a scenario's [`crate::engineering::units`] scale, passed in so that no analysis
+/// depends on the engineering layer).
+pub struct StructureSi<'a> {
+    /// `w` (in `y_s`) in mm.
+    pub millimetres: &'a dyn Fn(f64) -> f64,
+    /// `w''` (in `g`) in m/s^2.
+    pub acceleration: &'a dyn Fn(f64) -> f64,
+}
+
+/// One group's (surface's) values at a sweep point.
+#[derive(Debug, Clone, Serialize)]
+pub struct GroupRecord {
+    /// Its switches per kept period.
+    pub events_per_period: f64,
+    /// The fraction of the kept time it spent in contact.
+    pub contact_ratio: f64,
+    /// `min f_k` over the kept periods (exact), where the sweep recorded extremes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub f_min: Option<f64>,
+    /// `max f_k`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub f_max: Option<f64>,
+    /// `max z_k` (the jump height).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub z_max: Option<f64>,
+    /// `min z_k` (the deepest compression).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub z_min: Option<f64>,
+    /// Its admissibility, where the sweep judged it.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub admissible: Option<crate::analysis::simulate::AdmissibilityReport>,
+}
+
+/// One value of a sweep as a report gives it.
+#[derive(Debug, Clone, Serialize)]
+pub struct PointRecord {
+    /// `up` or `down`.
+    pub direction: &'static str,
+    /// The parameter's value.
+    pub value: f64,
+    /// Its SI value, where the parameter has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub si_value: Option<f64>,
+    /// The periodicity of the kept Poincare points (0 for none up to 64).
+    pub period: usize,
+    /// The regime label.
+    pub regime: String,
+    /// The kept Poincare points.
+    pub poincare: Vec<Vec<f64>>,
+    /// `min f` over every group and the kept periods (exact), where extremes were recorded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub f_min: Option<f64>,
+    /// `max f` over every group.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub f_max: Option<f64>,
+    /// `max z` over every group (the highest jump).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub z_max: Option<f64>,
+    /// `min z` over every group (the deepest compression).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub z_min: Option<f64>,
+    /// The admissibility of every group together (`f_min`, `z_min` over all), where judged.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub admissible: Option<crate::analysis::simulate::AdmissibilityReport>,
+    /// The periods discarded before the kept ones.
+    pub transient_used: u64,
+    /// False only where an automatic transient reached its cap unsettled.
+    pub settled: bool,
+    /// How the transient ended.
+    pub transient_end: TransientEnd,
+    /// The largest Lyapunov exponent per period over the kept periods.
+    pub lambda1: f64,
+    /// Its standard error (NaN with fewer than two blocks).
+    pub lambda1_stderr: f64,
+    /// Events per kept period (surfaces switching together count once).
+    pub events_per_period: f64,
+    /// Each group's values, group 1 first.
+    pub groups: Vec<GroupRecord>,
+    /// The largest `|x_i|` of each component at the Poincare points, events and samples (lower
+    /// bounds of the maxima), where recorded.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub x_absmax: Vec<f64>,
+    /// The largest `|x_i'|` at the same points, where recorded.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub xdot_absmax: Vec<f64>,
+    /// `max |w|` over the kept periods (exact, in `y_s`), for a model with a structure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub w_absmax: Option<f64>,
+    /// `max |w''|` (exact, in `g`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wddot_absmax: Option<f64>,
+    /// `max |w|` in mm, with an SI scale.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub w_absmax_mm: Option<f64>,
+    /// `max |w''|` in m/s^2, with an SI scale.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wddot_absmax_m_s2: Option<f64>,
+}
+
+/// A regime transition as a report gives it: `direction`, `before`, `after`, `between`.
+#[derive(Debug, Clone, Serialize)]
+pub struct TransitionRecord {
+    /// The direction that saw it.
+    pub direction: Direction,
+    /// The label before (in the sweep's order).
+    pub before: String,
+    /// The label after.
+    pub after: String,
+    /// The two values that bracket it, in increasing order.
+    pub between: [f64; 2],
+}
+
+/// Everything a sweep found, as the CLI's `--json` and the Python package report it for every
+/// model.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// The scenario file the model came from, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// The model's name.
+    pub model: &'static str,
+    /// The swept parameter.
+    pub param: String,
+    /// Its SI name, where it has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub si_param: Option<String>,
+    /// The first value.
+    pub start: f64,
+    /// The last value.
+    pub stop: f64,
+    /// The first value's SI value, where the parameter has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub si_start: Option<f64>,
+    /// The last value's SI value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub si_stop: Option<f64>,
+    /// The number of values.
+    pub steps: usize,
+    /// The fixed transient.
+    pub transient: u64,
+    /// The automatic transient's cap, if one was used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transient_cap: Option<u64>,
+    /// The kept periods.
+    pub periods: u64,
+    /// The names of the state's components.
+    pub state_names: Vec<String>,
+    /// Every value, the up direction first (in increasing order), then the down one (in
+    /// decreasing order).
+    pub points: Vec<PointRecord>,
+    /// The label changes, up first.
+    pub transitions: Vec<TransitionRecord>,
+}
+
+impl Sweep {
+    /// The sweep's report for the model `sys` and configuration `cfg` it was computed with, with
+    /// the parameter's SI view `si`, the structure's SI scale `structure_si` and the scenario
+    /// file `scenario` where there are any.
+    pub fn report<S: Hybrid>(
+        &self,
+        sys: &S,
+        cfg: &SweepConfig,
+        si: Option<&crate::analysis::SiView>,
+        structure_si: Option<&StructureSi>,
+        scenario: Option<&str>,
+    ) -> Report {
+        let point = |direction: &'static str, v: &SweepValue| {
+            let k = &v.kept;
+            let ext = &k.extremes;
+            let recorded = !ext.is_empty();
+            let over =
+                |f: fn(&Extremes) -> f64, pick: fn(f64, f64) -> f64| ext.iter().map(f).reduce(pick);
+            let (f_min, z_min) = (over(|e| e.f_min, f64::min), over(|e| e.z_min, f64::min));
+            let limits = cfg.record.admissibility;
+            let events = k.history.group_events_per_period();
+            let contact = k.history.contact_fraction();
+            let groups = (0..events.len())
+                .map(|g| GroupRecord {
+                    events_per_period: events[g],
+                    contact_ratio: contact[g],
+                    f_min: ext.get(g).map(|e| e.f_min),
+                    f_max: ext.get(g).map(|e| e.f_max),
+                    z_max: ext.get(g).map(|e| e.z_max),
+                    z_min: ext.get(g).map(|e| e.z_min),
+                    admissible: k.admissible.get(g).copied(),
+                })
+                .collect();
+            let w = k.structure.map(|s| s.w_max_abs);
+            let wddot = k.structure.map(|s| s.wddot_max_abs);
+            PointRecord {
+                direction,
+                value: v.value,
+                si_value: si.and_then(|s| (s.value)(v.value)),
+                period: k.period,
+                regime: k.regime.label(),
+                poincare: k.poincare.iter().map(|p| p.to_vec()).collect(),
+                f_min,
+                f_max: over(|e| e.f_max, f64::max),
+                z_max: over(|e| e.z_max, f64::max),
+                z_min,
+                admissible: match (limits, f_min, z_min) {
+                    (Some(l), Some(f), Some(z)) if recorded => Some(
+                        crate::analysis::simulate::AdmissibilityReport::judge(l, f, z),
+                    ),
+                    _ => None,
+                },
+                transient_used: v.transient_used,
+                settled: v.settled(),
+                transient_end: v.transient_end,
+                lambda1: k.exponents[0],
+                lambda1_stderr: k.lambda1_stderr,
+                events_per_period: k.history.events_per_period(),
+                groups,
+                x_absmax: k.max_abs_state.clone(),
+                xdot_absmax: k.max_abs_rate.clone(),
+                w_absmax: w.filter(|_| structure_si.is_none()),
+                wddot_absmax: wddot.filter(|_| structure_si.is_none()),
+                w_absmax_mm: structure_si.and_then(|s| w.map(|x| (s.millimetres)(x))),
+                wddot_absmax_m_s2: structure_si.and_then(|s| wddot.map(|x| (s.acceleration)(x))),
+            }
+        };
+        let points = self
+            .up
+            .iter()
+            .map(|v| point("up", v))
+            .chain(self.down.iter().map(|v| point("down", v)))
+            .collect();
+        let (start, stop) = match (cfg.values.first(), cfg.values.last()) {
+            (Some(a), Some(b)) => (*a, *b),
+            _ => (f64::NAN, f64::NAN),
+        };
+        Report {
+            scenario: scenario.map(str::to_string),
+            model: sys.name(),
+            param: cfg.param.clone(),
+            si_param: si.map(|s| s.name.to_string()),
+            start,
+            stop,
+            si_start: si.and_then(|s| (s.value)(start)),
+            si_stop: si.and_then(|s| (s.value)(stop)),
+            steps: cfg.values.len(),
+            transient: cfg.run.transient,
+            transient_cap: cfg.auto.map(|a| a.cap),
+            periods: cfg.run.keep,
+            state_names: sys.state_names(),
+            points,
+            transitions: self
+                .transitions
+                .iter()
+                .map(|t| TransitionRecord {
+                    direction: t.direction,
+                    before: t.from.clone(),
+                    after: t.to.clone(),
+                    between: t.between,
+                })
+                .collect(),
+        }
+    }
+}
+
+impl Report {
+    /// The sweep as a table, one row per kept Poincare point: `direction`, the parameter (named
+    /// by it), its SI value (named by its SI name, where it has one), `k` (the point's index),
+    /// the state's components, then the value's `period`, `regime`, `f_min`, `f_max`, `z_max`,
+    /// `f_ok`, `z_ok` (where extremes were recorded), `transient_used`, `settled`,
+    /// `transient_end`, `lambda1`, `events_per_period`, with several groups each group's
+    /// `group<k>_f_min`, `group<k>_f_max`, `group<k>_z_max`, `group<k>_contact_ratio`, and for a
+    /// structure `w_absmax`, `wddot_absmax` (or `w_absmax_mm`, `wddot_absmax_m_s2` with an SI
+    /// scale). `metadata` goes into the table.
+    pub fn table(&self, metadata: Vec<(String, String)>) -> Result<crate::table::Table> {
+        use crate::table::{Labels, Table};
+        let rows = || {
+            self.points
+                .iter()
+                .flat_map(|p| p.poincare.iter().enumerate().map(move |(k, q)| (p, k, q)))
+        };
+        let f = |g: &dyn Fn(&PointRecord) -> f64| rows().map(|r| g(r.0)).collect::<Vec<f64>>();
+        let (mut direction, mut regime, mut end) =
+            (Labels::default(), Labels::default(), Labels::default());
+        for (p, _, _) in rows() {
+            direction.push(p.direction);
+            regime.push(&p.regime);
+            end.push(p.transient_end.name());
+        }
+        let mut t = Table::new(metadata)
+            .with("direction", direction)?
+            .with(&self.param, f(&|p| p.value))?;
+        if let Some(n) = &self.si_param {
+            t.push(
+                n,
+                rows().map(|r| r.0.si_value).collect::<Vec<Option<f64>>>(),
+            )?;
+        }
+        t.push("k", rows().map(|r| r.1 as u64).collect::<Vec<u64>>())?;
+        let state: Vec<Vec<f64>> = rows().map(|r| r.2.clone()).collect();
+        t.push_rows(&self.state_names, &state)?;
+        t.push(
+            "period",
+            rows().map(|r| r.0.period as u64).collect::<Vec<u64>>(),
+        )?;
+        t.push("regime", regime)?;
+        let opt = |g: &dyn Fn(&PointRecord) -> Option<f64>| {
+            rows()
+                .map(|r| g(r.0).unwrap_or(f64::NAN))
+                .collect::<Vec<f64>>()
+        };
+        let extremes = self.points.iter().all(|p| p.f_min.is_some());
+        if extremes && !self.points.is_empty() {
+            t.push("f_min", opt(&|p| p.f_min))?;
+            t.push("f_max", opt(&|p| p.f_max))?;
+            t.push("z_max", opt(&|p| p.z_max))?;
+        }
+        if self.points.iter().all(|p| p.admissible.is_some()) && !self.points.is_empty() {
+            let ok = |g: fn(&crate::analysis::simulate::AdmissibilityReport) -> bool| {
+                rows()
+                    .map(|r| r.0.admissible.as_ref().is_some_and(g))
+                    .collect::<Vec<bool>>()
+            };
+            t.push("f_ok", ok(|a| a.force_ok))?;
+            t.push("z_ok", ok(|a| a.compression_ok))?;
+        }
+        t.push(
+            "transient_used",
+            rows().map(|r| r.0.transient_used).collect::<Vec<u64>>(),
+        )?;
+        t.push(
+            "settled",
+            rows().map(|r| r.0.settled).collect::<Vec<bool>>(),
+        )?;
+        t.push("transient_end", end)?;
+        t.push("lambda1", f(&|p| p.lambda1))?;
+        t.push("events_per_period", f(&|p| p.events_per_period))?;
+        let groups = self.points.first().map_or(0, |p| p.groups.len());
+        if groups > 1 {
+            for g in 0..groups {
+                let col = |h: fn(&GroupRecord) -> Option<f64>| {
+                    rows()
+                        .map(|r| r.0.groups.get(g).and_then(h).unwrap_or(f64::NAN))
+                        .collect::<Vec<f64>>()
+                };
+                let k = g + 1;
+                if extremes {
+                    t.push(&format!("group{k}_f_min"), col(|q| q.f_min))?;
+                    t.push(&format!("group{k}_f_max"), col(|q| q.f_max))?;
+                    t.push(&format!("group{k}_z_max"), col(|q| q.z_max))?;
+                }
+                t.push(
+                    &format!("group{k}_contact_ratio"),
+                    col(|q| Some(q.contact_ratio)),
+                )?;
+            }
+        }
+        let structure = |g: fn(&PointRecord) -> Option<f64>| {
+            (!self.points.is_empty() && self.points.iter().all(|p| g(p).is_some()))
+                .then(|| opt(&|p| g(p)))
+        };
+        for (name, g) in [
+            (
+                "w_absmax",
+                (|p: &PointRecord| p.w_absmax) as fn(&PointRecord) -> Option<f64>,
+            ),
+            ("wddot_absmax", |p| p.wddot_absmax),
+            ("w_absmax_mm", |p| p.w_absmax_mm),
+            ("wddot_absmax_m_s2", |p| p.wddot_absmax_m_s2),
+        ] {
+            if let Some(v) = structure(g) {
+                t.push(name, v)?;
+            }
+        }
+        Ok(t)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -219,7 +219,7 @@ impl Sweep {
     /// `transient_used`, `settled` and `transient_end`. Metadata: the configuration and the
     /// automatic transient ([`crate::table::run_metadata`]).
     pub fn table(&self) -> Result<crate::table::Table> {
-        use crate::table::{Labels, Table, run_metadata};
+        use crate::table::{Labels, Table};
         let rows: usize = self
             .up
             .iter()
@@ -257,17 +257,7 @@ impl Sweep {
                 }
             }
         }
-        #[derive(Serialize)]
-        struct Meta<'a> {
-            #[serde(flatten)]
-            config: &'a SweepConfig,
-            auto_transient: Option<AutoTransient>,
-        }
-        let meta = Meta {
-            config: &self.config,
-            auto_transient: self.auto_transient,
-        };
-        Table::new(run_metadata("sweep", &meta))
+        Table::new(metadata(&self.config, self.auto_transient))
             .with("direction", direction)?
             .with(self.config.param.name(), value)?
             .with("k", k)?
@@ -286,6 +276,24 @@ impl Sweep {
     }
 }
 
+/// The metadata of a sweep's table ([`crate::table::run_metadata`]): the configuration and the
+/// automatic transient.
+pub fn metadata(config: &SweepConfig, auto: Option<AutoTransient>) -> Vec<(String, String)> {
+    #[derive(Serialize)]
+    struct Meta<'a> {
+        #[serde(flatten)]
+        config: &'a SweepConfig,
+        auto_transient: Option<AutoTransient>,
+    }
+    crate::table::run_metadata(
+        "sweep",
+        &Meta {
+            config,
+            auto_transient: auto,
+        },
+    )
+}
+
 /// Runs a sweep with the fixed transient. The up and down directions of [`Direction::Both`] run
 /// in parallel.
 pub fn sweep(config: &SweepConfig, watch: &dyn Watch) -> Result<Sweep> {
@@ -301,12 +309,29 @@ pub fn sweep_with(
     auto: Option<AutoTransient>,
     watch: &dyn Watch,
 ) -> Result<Sweep> {
+    let (_, _, s) = sweep_generic(config, auto, watch)?;
+    Ok(Sweep::of_generic(config, auto, s))
+}
+
+/// The sweep of [`sweep_with`] as the generic record ([`crate::analysis::sweep::Sweep`], whose
+/// [`crate::analysis::sweep::Sweep::report`] every model shares), with the model at the first
+/// value and the generic configuration it ran.
+pub fn sweep_generic(
+    config: &SweepConfig,
+    auto: Option<AutoTransient>,
+    watch: &dyn Watch,
+) -> Result<(
+    JumperFloor,
+    crate::analysis::sweep::SweepConfig,
+    crate::analysis::sweep::Sweep,
+)> {
     config.validate_with(auto)?;
     // The model at the first value: the base itself may be invalid where the swept parameter
     // replaces the invalid value.
     let sys = JumperFloor::new(config.param.apply(config.base, config.from)?)?;
     // The paper's runs allow one kept period (RunConfig::validate), the generic RunSpec two:
     // checked above by the paper's rules.
-    let s = sweep_validated(&sys, &config.generic(auto), None, watch)?;
-    Ok(Sweep::of_generic(config, auto, s))
+    let cfg = config.generic(auto);
+    let s = sweep_validated(&sys, &cfg, None, watch)?;
+    Ok((sys, cfg, s))
 }
