@@ -1509,24 +1509,6 @@ fn sweep_transient(
     Ok((n, None))
 }
 
-/// The transitions of a sweep (where its regime label changes) as a list of dicts
-/// (`direction`, `before`, `after`, `between`).
-fn transitions<'py>(
-    py: Python<'py>,
-    ts: &[saltus::analysis::sweep::Transition],
-) -> PyResult<Bound<'py, PyList>> {
-    let l = PyList::empty(py);
-    for t in ts {
-        l.append(items!(py;
-            "direction" => pyize(py, &t.direction)?,
-            "before" => t.from.clone(),
-            "after" => t.to.clone(),
-            "between" => (t.between[0], t.between[1]),
-        )?)?;
-    }
-    Ok(l)
-}
-
 /// A bifurcation diagram: ``param`` swept from ``start`` to ``stop`` in ``steps`` values, each
 /// value's run starting where the previous one ended (``saltus sweep``).
 ///
@@ -1563,14 +1545,18 @@ fn transitions<'py>(
 /// Returns
 /// -------
 /// dict
-///     ``param`` (the model's name), ``si_param`` (the SI name asked for, or ``None``),
-///     ``state_names``; ``up`` and ``down`` (:class:`saltus.Table`, one row per value: the
-///     parameter's column named by it, ``period``, ``regime``, ``lambda1``,
-///     ``events_per_period``, ``transient_used``, ``settled``, ``transient_end``; the paper's
-///     model ``f_min``, ``f_max``, ``z_min``, ``z_max``, ``admissible``, ``f_ok``, ``z_ok``; a
-///     scenario ``group<k>_contact_ratio`` and ``<q>_absmax`` of every state component and its
-///     derivative); ``poincare`` (one row per kept Poincare point: ``direction``,
-///     ``value_index``, ``k``, the parameter, the state); ``transitions`` (list of dicts).
+///     The same keys and columns for both models (``saltus sweep --json``'s report):
+///     ``param`` (the model's name), ``si_param`` (its SI name, or ``None``), ``state_names``;
+///     ``up`` and ``down`` (:class:`saltus.Table`, one row per value: the parameter's column
+///     named by it, its SI value, ``period``, ``regime``, ``lambda1``, ``events_per_period``,
+///     the exact ``f_min``, ``f_max``, ``z_min``, ``z_max`` over every group, ``admissible``,
+///     ``f_ok``, ``z_ok``, ``group<k>_contact_ratio`` (and with several groups
+///     ``group<k>_f_min``, ``_f_max``, ``_z_max``); a scenario also ``<q>_absmax`` of every
+///     state component and its derivative (sampled lower bounds) and the structure's exact
+///     ``w_absmax_mm``, ``wddot_absmax_m_s2``; then ``transient_used``, ``settled``,
+///     ``transient_end``); ``poincare`` (one row per kept Poincare point: ``direction``,
+///     ``value_index``, ``k``, the parameter, its SI value, the state); ``transitions`` (list
+///     of dicts).
 ///
 /// Example
 /// -------
@@ -1601,7 +1587,7 @@ fn sweep_fn<'py>(
     tolerance: f64,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use saltus::models::jumper_floor::sweep::{Direction, SweepConfig};
+    use saltus::analysis::sweep::{Direction, StructureSi, SweepConfig};
     let dir = match direction {
         "up" => Direction::Up,
         "down" => Direction::Down,
@@ -1617,12 +1603,10 @@ fn sweep_fn<'py>(
         None => sweep_transient(&200u64.into_pyobject(py)?.into_any(), transient_cap)?,
     };
     let total = steps as u64 * if dir == Direction::Both { 2 } else { 1 };
-    let dir_name = |d: &str| d.to_string();
-    match model_of(base)? {
+    let report = match model_of(base)? {
         Model::Floor(p) => {
-            let sp = param_2d(param)?;
-            let config = SweepConfig {
-                param: sp,
+            let config = saltus::models::jumper_floor::sweep::SweepConfig {
+                param: param_2d(param)?,
                 from: start,
                 to: stop,
                 steps,
@@ -1634,230 +1618,222 @@ fn sweep_fn<'py>(
                 tolerance,
             };
             config.validate_with(auto).py()?;
-            let s = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
-                saltus::models::jumper_floor::sweep::sweep_with(&config, auto, watch)
-            })?
-            .py()?;
-            let name = sp.name();
-            let names: Vec<String> = vec!["z".into(), "zdot".into()];
-            use saltus::models::jumper_floor::sweep::SweepPoint;
-            let side = |pts: &[SweepPoint]| -> PyResult<Bound<'py, PyAny>> {
-                let col = |f: fn(&SweepPoint) -> f64| pts.iter().map(f).collect::<Vec<f64>>();
-                let t = Tab::new(py);
-                t.f(name, param_unit(name), col(|p| p.value))?;
-                t.n("period", "T", pts.iter().map(|p| p.period as u64).collect())?;
-                t.s("regime", pts.iter().map(|p| p.regime.label()).collect())?;
-                t.f("lambda1", "1/T", col(|p| p.lambda1))?;
-                t.f("events_per_period", "1/T", col(|p| p.events_per_period))?;
-                t.f("f_min", "bw", col(|p| p.f_min))?;
-                t.f("f_max", "bw", col(|p| p.f_max))?;
-                t.f("z_min", "y_s", col(|p| p.z_min))?;
-                t.f("z_max", "y_s", col(|p| p.z_max))?;
-                t.b("admissible", pts.iter().map(|p| p.admissible.ok).collect())?;
-                t.b("f_ok", pts.iter().map(|p| p.admissible.force_ok).collect())?;
-                t.b(
-                    "z_ok",
-                    pts.iter().map(|p| p.admissible.compression_ok).collect(),
-                )?;
-                t.n(
-                    "transient_used",
-                    "T",
-                    pts.iter().map(|p| p.transient_used).collect(),
-                )?;
-                t.b("settled", pts.iter().map(|p| p.settled).collect())?;
-                t.s(
-                    "transient_end",
-                    pts.iter()
-                        .map(|p| p.transient_end.name().to_string())
-                        .collect(),
-                )?;
-                t.meta("param", name)?;
-                t.build()
-            };
-            let poincare = Tab::new(py);
-            let (mut d, mut vi, mut k, mut v, mut xs) =
-                (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-            for (side_name, pts) in [("up", &s.up), ("down", &s.down)] {
-                for (i, p) in pts.iter().enumerate() {
-                    for (j, q) in p.poincare.iter().enumerate() {
-                        d.push(dir_name(side_name));
-                        vi.push(i as u64);
-                        k.push(j as u64);
-                        v.push(p.value);
-                        xs.push(*q);
-                    }
-                }
-            }
-            poincare.s("direction", d)?;
-            poincare.n("value_index", "count", vi)?;
-            poincare.n("k", "count", k)?;
-            poincare.f(name, param_unit(name), v)?;
-            poincare.rows(&names, &xs)?;
-            poincare.meta("param", name)?;
-            poincare.meta("state_names", names.clone())?;
-            items!(py;
-                "param" => name,
-                "si_param" => py.None(),
-                "state_names" => names,
-                "up" => side(&s.up)?,
-                "down" => side(&s.down)?,
-                "poincare" => poincare.build()?,
-                "transitions" => transitions(py, &s.transitions)?,
-            )
+            let (sys, cfg, s) =
+                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+                    saltus::models::jumper_floor::sweep::sweep_generic(&config, auto, watch)
+                })?
+                .py()?;
+            s.report(&sys, &cfg, None, None, None)
         }
         Model::Crowd(s) => {
             let values = saltus::analysis::sweep::values(start, stop, steps).py()?;
             let (name, mapped) = resolve(&s, param, &values)?;
-            let si_name = (name != param).then(|| column_name(param));
-            let spec = RunSpec {
+            let run = RunSpec {
                 transient,
                 keep,
                 tolerance,
                 samples_per_period: s.scenario.run.samples_per_period,
             };
-            spec.validate().py()?;
-            if let Some(a) = auto {
-                a.validate(transient).py()?;
-            }
-            let cfg = saltus::analysis::sweep::SweepConfig {
+            run.validate().py()?;
+            // As `saltus sweep --scenario`: from the scenario's initial state, the sampled
+            // maxima and the exact extremes of every group and of the structure, judged against
+            // the scenario's limits.
+            let cfg = SweepConfig {
+                param: name.clone(),
+                values: mapped.clone(),
                 direction: dir,
+                run,
+                record: saltus::analysis::classify::Record {
+                    max_abs: true,
+                    extremes: true,
+                    admissibility: Some(s.scenario.run.admissibility),
+                },
                 auto,
-                ..saltus::analysis::sweep::SweepConfig::new(&name, mapped.clone(), spec)
+                start: Some(s.scenario.initial.clone()),
             };
+            cfg.validate(&s.model).py()?;
             let swept =
                 interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
                     saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, watch)
                 })?
                 .py()?;
-            let names = s.model.state_names();
-            let surfaces = s.model.surfaces();
-            // The SI value of each model value: the asked values, in the order swept.
-            let si_of = |v: f64| -> f64 {
-                mapped
-                    .iter()
-                    .position(|&m| m == v)
-                    .map(|i| values[i])
-                    .unwrap_or(f64::NAN)
+            // The SI value of each model value: the asked value in the grid where an SI
+            // parameter was asked for, else the scenario's SI view of it.
+            let asked_si = name != param;
+            let si = |v: f64| -> Option<f64> {
+                if asked_si {
+                    mapped.iter().position(|&m| m == v).map(|i| values[i])
+                } else {
+                    s.scenario.si_parameter(&name, v).map(|(_, x)| x)
+                }
             };
-            use saltus::analysis::sweep::SweepValue;
-            let side = |pts: &[SweepValue]| -> PyResult<Bound<'py, PyAny>> {
-                let col = |f: fn(&SweepValue) -> f64| pts.iter().map(f).collect::<Vec<f64>>();
-                let t = Tab::new(py);
-                t.f(&name, param_unit(&name), col(|p| p.value))?;
-                if let Some(si) = &si_name {
-                    t.f(
-                        si,
-                        param_unit(si),
-                        pts.iter().map(|p| si_of(p.value)).collect(),
-                    )?;
-                }
-                t.n(
-                    "period",
-                    "T",
-                    pts.iter().map(|p| p.kept.period as u64).collect(),
-                )?;
-                t.s(
-                    "regime",
-                    pts.iter().map(|p| label(&p.kept.regime)).collect(),
-                )?;
-                t.f("lambda1", "1/T", col(|p| p.kept.lambda1()))?;
-                t.f(
-                    "events_per_period",
-                    "1/T",
-                    col(|p| p.kept.history.events_per_period()),
-                )?;
-                let cf: Vec<Vec<f64>> = pts
-                    .iter()
-                    .map(|p| p.kept.history.contact_fraction())
-                    .collect();
-                for g in 0..surfaces {
-                    t.f(
-                        &format!("group{}_contact_ratio", g + 1),
-                        "1",
-                        cf.iter().map(|r| r[g]).collect(),
-                    )?;
-                }
-                absmax_cols(
-                    &t,
-                    &names,
-                    pts.iter()
-                        .map(|p| (&p.kept.max_abs_state, &p.kept.max_abs_rate)),
-                )?;
-                // The structure's in SI, as `saltus sweep --scenario` writes them.
-                if let Some(iw) = names.iter().position(|n| n == "w") {
-                    let si = &s.scenario.si;
-                    t.f(
-                        "w_absmax_mm",
-                        "mm",
-                        pts.iter()
-                            .map(|p| si.millimetres(p.kept.max_abs_state[iw]))
-                            .collect(),
-                    )?;
-                    t.f(
-                        "wddot_absmax_m_s2",
-                        "m/s^2",
-                        pts.iter()
-                            .map(|p| si.acceleration(p.kept.max_abs_rate[iw + 1]))
-                            .collect(),
-                    )?;
-                }
-                t.n(
-                    "transient_used",
-                    "T",
-                    pts.iter().map(|p| p.transient_used).collect(),
-                )?;
-                t.b("settled", pts.iter().map(|p| p.settled()).collect())?;
-                t.s(
-                    "transient_end",
-                    pts.iter()
-                        .map(|p| p.transient_end.name().to_string())
-                        .collect(),
-                )?;
-                t.meta("param", name.clone())?;
-                t.build()
+            let si_name = if asked_si {
+                Some(column_name(param))
+            } else {
+                s.scenario
+                    .si_parameter(&name, mapped[0])
+                    .map(|(n, _)| column_name(&n))
+                    .filter(|n| n != &name)
             };
-            let poincare = Tab::new(py);
-            let (mut d, mut vi, mut k, mut v, mut sv, mut xs) = (
-                Vec::new(),
-                Vec::new(),
-                Vec::new(),
-                Vec::new(),
-                Vec::new(),
-                Vec::new(),
-            );
-            for (side_name, pts) in [("up", &swept.up), ("down", &swept.down)] {
-                for (i, p) in pts.iter().enumerate() {
-                    for (j, q) in p.kept.poincare.iter().enumerate() {
-                        d.push(dir_name(side_name));
-                        vi.push(i as u64);
-                        k.push(j as u64);
-                        v.push(p.value);
-                        sv.push(si_of(p.value));
-                        xs.push(q.clone());
-                    }
-                }
-            }
-            poincare.s("direction", d)?;
-            poincare.n("value_index", "count", vi)?;
-            poincare.n("k", "count", k)?;
-            poincare.f(&name, param_unit(&name), v)?;
-            if let Some(si) = &si_name {
-                poincare.f(si, param_unit(si), sv)?;
-            }
-            poincare.rows(&names, &xs)?;
-            poincare.meta("param", name.clone())?;
-            poincare.meta("state_names", names.clone())?;
-            items!(py;
-                "param" => name.clone(),
-                "si_param" => si_name.clone(),
-                "state_names" => names.clone(),
-                "up" => side(&swept.up)?,
-                "down" => side(&swept.down)?,
-                "poincare" => poincare.build()?,
-                "transitions" => transitions(py, &swept.transitions)?,
+            let view = si_name.as_deref().map(|n| saltus::analysis::SiView {
+                name: n,
+                value: &si,
+            });
+            let mm = |x: f64| s.scenario.si.millimetres(x);
+            let acc = |x: f64| s.scenario.si.acceleration(x);
+            let structure = StructureSi {
+                millimetres: &mm,
+                acceleration: &acc,
+            };
+            swept.report(
+                &s.model,
+                &cfg,
+                view.as_ref(),
+                Some(&structure),
+                Some(&s.scenario.file),
             )
         }
+    };
+    sweep_dict(py, &report)
+}
+
+/// A sweep's [`saltus::analysis::sweep::Report`] as the dict [`sweep_fn`] returns, the same
+/// keys for every model: `up` and `down` one row per value, `poincare` one row per kept point.
+fn sweep_dict<'py>(
+    py: Python<'py>,
+    r: &saltus::analysis::sweep::Report,
+) -> PyResult<Bound<'py, PyDict>> {
+    use saltus::analysis::sweep::PointRecord;
+    let names = &r.state_names;
+    let side = |d: &str| -> PyResult<Bound<'py, PyAny>> {
+        let pts: Vec<&PointRecord> = r.points.iter().filter(|p| p.direction == d).collect();
+        let col = |f: &dyn Fn(&PointRecord) -> f64| pts.iter().map(|p| f(p)).collect::<Vec<f64>>();
+        let opt = |f: &dyn Fn(&PointRecord) -> Option<f64>| col(&|p| f(p).unwrap_or(f64::NAN));
+        let all = |f: &dyn Fn(&PointRecord) -> bool| !r.points.is_empty() && r.points.iter().all(f);
+        let t = Tab::new(py);
+        t.f(&r.param, param_unit(&r.param), col(&|p| p.value))?;
+        if let Some(si) = &r.si_param {
+            t.f(si, param_unit(si), opt(&|p| p.si_value))?;
+        }
+        t.n("period", "T", pts.iter().map(|p| p.period as u64).collect())?;
+        t.s("regime", pts.iter().map(|p| p.regime.clone()).collect())?;
+        t.f("lambda1", "1/T", col(&|p| p.lambda1))?;
+        t.f("events_per_period", "1/T", col(&|p| p.events_per_period))?;
+        if all(&|p| p.f_min.is_some()) {
+            t.f("f_min", "bw", opt(&|p| p.f_min))?;
+            t.f("f_max", "bw", opt(&|p| p.f_max))?;
+            t.f("z_min", "y_s", opt(&|p| p.z_min))?;
+            t.f("z_max", "y_s", opt(&|p| p.z_max))?;
+        }
+        if all(&|p| p.admissible.is_some()) {
+            let ok = |f: fn(&saltus::analysis::simulate::AdmissibilityReport) -> bool| {
+                pts.iter()
+                    .map(|p| p.admissible.as_ref().is_some_and(f))
+                    .collect::<Vec<bool>>()
+            };
+            t.b("admissible", ok(|a| a.ok))?;
+            t.b("f_ok", ok(|a| a.force_ok))?;
+            t.b("z_ok", ok(|a| a.compression_ok))?;
+        }
+        let groups = r.points.first().map_or(0, |p| p.groups.len());
+        for g in 0..groups {
+            let k = g + 1;
+            let gcol = |f: fn(&saltus::analysis::sweep::GroupRecord) -> Option<f64>| {
+                opt(&|p| p.groups.get(g).and_then(f))
+            };
+            t.f(
+                &format!("group{k}_contact_ratio"),
+                "1",
+                gcol(|q| Some(q.contact_ratio)),
+            )?;
+            if groups > 1 && all(&|p| p.groups.get(g).is_some_and(|q| q.f_min.is_some())) {
+                t.f(&format!("group{k}_f_min"), "bw", gcol(|q| q.f_min))?;
+                t.f(&format!("group{k}_f_max"), "bw", gcol(|q| q.f_max))?;
+                t.f(&format!("group{k}_z_max"), "y_s", gcol(|q| q.z_max))?;
+            }
+        }
+        if all(&|p| !p.x_absmax.is_empty()) {
+            absmax_cols(&t, names, pts.iter().map(|p| (&p.x_absmax, &p.xdot_absmax)))?;
+        }
+        for (n, unit, f) in [
+            (
+                "w_absmax",
+                "y_s",
+                (|p: &PointRecord| p.w_absmax) as fn(&PointRecord) -> Option<f64>,
+            ),
+            ("wddot_absmax", "g", |p| p.wddot_absmax),
+            ("w_absmax_mm", "mm", |p| p.w_absmax_mm),
+            ("wddot_absmax_m_s2", "m/s^2", |p| p.wddot_absmax_m_s2),
+        ] {
+            if all(&|p| f(p).is_some()) {
+                t.f(n, unit, opt(&f))?;
+            }
+        }
+        t.n(
+            "transient_used",
+            "T",
+            pts.iter().map(|p| p.transient_used).collect(),
+        )?;
+        t.b("settled", pts.iter().map(|p| p.settled).collect())?;
+        t.s(
+            "transient_end",
+            pts.iter()
+                .map(|p| p.transient_end.name().to_string())
+                .collect(),
+        )?;
+        t.meta("param", r.param.clone())?;
+        t.build()
+    };
+    let poincare = Tab::new(py);
+    let (mut d, mut vi, mut k, mut v, mut sv, mut xs) = (
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    );
+    for side_name in ["up", "down"] {
+        let pts = r.points.iter().filter(|p| p.direction == side_name);
+        for (i, p) in pts.enumerate() {
+            for (j, q) in p.poincare.iter().enumerate() {
+                d.push(side_name.to_string());
+                vi.push(i as u64);
+                k.push(j as u64);
+                v.push(p.value);
+                sv.push(p.si_value.unwrap_or(f64::NAN));
+                xs.push(q.clone());
+            }
+        }
     }
+    poincare.s("direction", d)?;
+    poincare.n("value_index", "count", vi)?;
+    poincare.n("k", "count", k)?;
+    poincare.f(&r.param, param_unit(&r.param), v)?;
+    if let Some(si) = &r.si_param {
+        poincare.f(si, param_unit(si), sv)?;
+    }
+    poincare.rows(names, &xs)?;
+    poincare.meta("param", r.param.clone())?;
+    poincare.meta("state_names", names.clone())?;
+    let transitions = PyList::empty(py);
+    for t in &r.transitions {
+        transitions.append(items!(py;
+            "direction" => pyize(py, &t.direction)?,
+            "before" => t.before.clone(),
+            "after" => t.after.clone(),
+            "between" => (t.between[0], t.between[1]),
+        )?)?;
+    }
+    items!(py;
+        "param" => r.param.clone(),
+        "si_param" => r.si_param.clone(),
+        "state_names" => names.clone(),
+        "up" => side("up")?,
+        "down" => side("down")?,
+        "poincare" => poincare.build()?,
+        "transitions" => transitions,
+    )
 }
 
 /// The columns `<q>_absmax` of a scenario's sweep value or map cell: the largest `|q|` of each

@@ -183,6 +183,14 @@ def test_sweep_matches_cli(grandstand, cli, scenario_path):
         assert d["lambda1"].tolist() == [p["lambda1"] for p in pts]
         for i, n in enumerate(names):
             assert d[f"{n}_absmax"].tolist() == [p["x_absmax"][i] for p in pts], n
+        # One report for both: the exact extremes of the groups and of the structure too.
+        for k in ["f_min", "z_max", "w_absmax_mm", "wddot_absmax_m_s2"]:
+            assert d[k].tolist() == [p[k] for p in pts], k
+        assert d["group2_f_min"].tolist() == [p["groups"][1]["f_min"] for p in pts]
+        assert d["transient_end"].tolist() == [p["transient_end"] for p in pts]
+        # The crowd's extremes are its worst group's.
+        assert (d["f_min"] == np.minimum(d["group1_f_min"], d["group2_f_min"])).all()
+        assert (d["z_max"] == np.maximum(d["group1_z_max"], d["group2_z_max"])).all()
         pc = s["poincare"]
         mine = pc["direction"] == side
         assert pc.to_numpy(names)[mine].tolist() == [x for p in pts for x in p["poincare"]]
