@@ -63,16 +63,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     if let Some((path, format)) = out {
         write_table(path, format, &report.table(metadata)?)?;
     }
-    let stdout = std::io::stdout();
-    let mut o = stdout.lock();
-    if args.json {
-        serde_json::to_writer(&mut o, &report)?;
-        writeln!(o)?;
-    } else {
-        write_text(&mut o, &report)?;
-    }
-    o.flush()?;
-    Ok(())
+    crate::output::print_report(args.json, &report, write_text)
 }
 
 /// The paper's model: its configuration (checked with the paper's parameter domains), the

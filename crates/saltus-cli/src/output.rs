@@ -614,3 +614,22 @@ mod symlinks {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// Prints a command's report on stdout: as one line of JSON with `--json`, else its text
+/// summary by `text`.
+pub fn print_report<R: serde::Serialize>(
+    json: bool,
+    report: &R,
+    text: impl FnOnce(&mut dyn Write, &R) -> Result<()>,
+) -> Result<()> {
+    let stdout = std::io::stdout();
+    let mut o = stdout.lock();
+    if json {
+        serde_json::to_writer(&mut o, report)?;
+        writeln!(o)?;
+    } else {
+        text(&mut o, report)?;
+    }
+    o.flush()?;
+    Ok(())
+}

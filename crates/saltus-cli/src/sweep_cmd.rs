@@ -105,16 +105,7 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     if let Some((path, format)) = crate::output::check_table(args.out.as_deref())? {
         write_table(path, format, &report.table(metadata)?)?;
     }
-    let stdout = std::io::stdout();
-    let mut o = stdout.lock();
-    if args.json {
-        serde_json::to_writer(&mut o, &report)?;
-        writeln!(o)?;
-    } else {
-        write_text(&mut o, &report)?;
-    }
-    o.flush()?;
-    Ok(())
+    crate::output::print_report(args.json, &report, write_text)
 }
 
 /// The fixed transient and the automatic one of `--transient N|auto` and `--transient-cap`.
