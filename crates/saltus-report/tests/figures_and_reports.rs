@@ -1,6 +1,5 @@
 //! The figures of the paper's analyses (PNG and SVG) and the reproduce report.
 
-use saltus::analysis::simulate::Admissibility;
 use saltus::analysis::simulate::RunConfig;
 use saltus::models::jumper_floor::bobbing::grazing_eta;
 use saltus::models::jumper_floor::model::Params;
@@ -9,19 +8,10 @@ use saltus::models::jumper_floor::sweep::{Direction, SweepConfig, SweepParam, sw
 use saltus_report::plot;
 use saltus_report::reproduce::{ReproduceConfig, reproduce};
 
+/// The paper's sweep in eta at gamma = 0.1, Omega = 0.9.
 fn eta_sweep(from: f64, to: f64, steps: usize, direction: Direction) -> SweepConfig {
-    SweepConfig {
-        param: SweepParam::Eta,
-        from,
-        to,
-        steps,
-        direction,
-        base: Params::new(0.1, 0.9, 1.0).unwrap(),
-        transient: 200,
-        keep: 100,
-        admissibility: Admissibility::default(),
-        tolerance: 1e-6,
-    }
+    let base = Params::new(0.1, 0.9, 1.0).unwrap();
+    SweepConfig::paper(SweepParam::Eta, base, (from, to, steps), direction)
 }
 
 /// The width, height and 8-bit pixels of a PNG (decoded by the `png` crate, apart from the

@@ -1,24 +1,14 @@
 //! Sweeps of the paper's model: transitions, period labels, determinism, bad ranges, the
 //! Lyapunov classification. (Their figures and the reproduce report: the crate saltus-report.)
 
-use saltus::analysis::simulate::Admissibility;
 use saltus::models::jumper_floor::bobbing::grazing_eta;
 use saltus::models::jumper_floor::model::Params;
 use saltus::models::jumper_floor::sweep::{Direction, Regime, SweepConfig, SweepParam, sweep};
 
+/// The paper's sweep in eta at gamma = 0.1, Omega = 0.9.
 fn eta_sweep(from: f64, to: f64, steps: usize, direction: Direction) -> SweepConfig {
-    SweepConfig {
-        param: SweepParam::Eta,
-        from,
-        to,
-        steps,
-        direction,
-        base: Params::new(0.1, 0.9, 1.0).unwrap(),
-        transient: 200,
-        keep: 100,
-        admissibility: Admissibility::default(),
-        tolerance: 1e-6,
-    }
+    let base = Params::new(0.1, 0.9, 1.0).unwrap();
+    SweepConfig::paper(SweepParam::Eta, base, (from, to, steps), direction)
 }
 
 #[test]

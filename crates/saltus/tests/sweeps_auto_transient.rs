@@ -2,7 +2,6 @@
 //! Newton shooting and the first period doubling found by continuation.
 
 use crate::support::paper::image;
-use saltus::analysis::simulate::Admissibility;
 use saltus::analysis::simulate::MAX_TRANSIENT;
 use saltus::engine::watch::Unwatched;
 use saltus::error::Error;
@@ -21,19 +20,10 @@ const FIRST_DOUBLING: f64 = 1.582_669_805_2;
 
 const AUTO: Option<AutoTransient> = Some(AutoTransient { cap: 20_000 });
 
+/// The paper's sweep in eta at gamma = 0.1, Omega = 0.9.
 fn eta_sweep(from: f64, to: f64, steps: usize, direction: Direction) -> SweepConfig {
-    SweepConfig {
-        param: SweepParam::Eta,
-        from,
-        to,
-        steps,
-        direction,
-        base: Params::new(0.1, 0.9, 1.0).unwrap(),
-        transient: 200,
-        keep: 100,
-        admissibility: Admissibility::default(),
-        tolerance: 1e-6,
-    }
+    let base = Params::new(0.1, 0.9, 1.0).unwrap();
+    SweepConfig::paper(SweepParam::Eta, base, (from, to, steps), direction)
 }
 
 fn params(eta: f64) -> Params {

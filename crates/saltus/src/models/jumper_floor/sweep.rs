@@ -53,6 +53,29 @@ pub struct SweepConfig {
 }
 
 impl SweepConfig {
+    /// The paper's sweep of `param` over `steps` values from `from` to `to` with the other
+    /// parameters `base`, in `direction`: 200 periods discarded and 100 kept at each value, the
+    /// default admissibility limits, periodicity to `1e-6`.
+    pub fn paper(
+        param: SweepParam,
+        base: Params,
+        (from, to, steps): (f64, f64, usize),
+        direction: Direction,
+    ) -> SweepConfig {
+        SweepConfig {
+            param,
+            from,
+            to,
+            steps,
+            direction,
+            base,
+            transient: 200,
+            keep: 100,
+            admissibility: Admissibility::default(),
+            tolerance: 1e-6,
+        }
+    }
+
     /// Checks the range and sizes: `from < to`, `2 <= steps <= MAX_STEPS`, the parameters at
     /// both ends, at least one kept period, the limits and the tolerance.
     pub fn validate(&self) -> Result<()> {
