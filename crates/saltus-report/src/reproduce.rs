@@ -713,20 +713,94 @@ pub fn put_in_place(staging: &Path, dir: &Path, files: &[PathBuf]) -> std::io::R
     std::fs::remove_dir(staging)
 }
 
-/// Runs everything and writes the figures and `report.md` into the existing directory `dir`.
+/// The report being written: its Markdown, the directory of its figures, the files written so
+/// far and the notes of analyses that failed (each becomes a note, not the end of the run).
+struct Writer<'a> {
+    dir: &'a Path,
+    md: String,
+    files: Vec<PathBuf>,
+    late_notes: Vec<String>,
+}
+
+impl Writer<'_> {
+    /// Draws the figure `name` into the report's directory (through [`figure`]) and records it.
+    fn figure(&mut self, name: &str, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+        let path = self.dir.join(name);
+        figure(&path, draw)?;
+        self.files.push(path);
+        Ok(())
+    }
+}
+
+/// The long computations the sections draw on: the amplitude sweeps at each of `omegas`, the
+/// sweep at Omega = 0.9 once more with an automatic transient, and the cascades by continuation.
+struct Analyses {
+    omegas: [f64; 3],
+    sweeps: Vec<Sweep>,
+    auto09: Sweep,
+    cascades: Vec<Cascade>,
+}
+
+/// Lengths in mm (docs/conventions.md, rule 4): `y_s z`.
+fn mm(units: &Units, z: f64) -> f64 {
+    1000.0 * units.metres(z)
+}
+
+/// Runs everything and writes the figures and `report.md` into the existing directory `dir`:
+/// the report's sections in order, each writing its text and figures through the [`Writer`].
 fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     let started = std::time::Instant::now();
-    let mut files = Vec::new();
     let units = Units::default();
-    // Lengths in mm (docs/conventions.md, rule 4): `y_s z`.
-    let mm = |z: f64| 1000.0 * units.metres(z);
+    let analyses = sweeps_and_cascades(cfg)?;
+    let mut out = Writer {
+        dir,
+        md: String::new(),
+        files: Vec::new(),
+        late_notes: Vec::new(),
+    };
+    let _ = writeln!(
+        out.md,
+        "# saltus reproduce: Alexander, Macdonald & Champneys (2017)\n\n\
+         Model of `docs/model.md`, gamma = {GAMMA}. Every number below is computed by this run; \
+         the figures are beside this file.\n"
+    );
+    let chaos_run = examples_section(&mut out, cfg, &units)?;
+    sweeps_section(&mut out, cfg, &analyses)?;
+    attractors_section(&mut out, cfg, &analyses.sweeps[0])?;
+    basins_section(&mut out, cfg)?;
+    let crisis_bracket = explosion_section(&mut out, cfg)?;
+    regime_map_section(&mut out, cfg)?;
+    let (findings, mut notes) = paper_findings(
+        cfg,
+        &analyses,
+        chaos_run,
+        crisis_bracket,
+        &mut out.late_notes,
+    )?;
+    let comparisons = paper_comparisons(&findings, cfg, &units);
+    comparisons_section(&mut out.md, &comparisons);
+    notes.append(&mut out.late_notes);
+    notes_section(&mut out.md, &notes);
+    let _ = writeln!(
+        out.md,
+        "\nRun time: {:.1} s.",
+        started.elapsed().as_secs_f64()
+    );
+    let Writer { md, mut files, .. } = out;
+    files.push(write_markdown(dir, &md)?);
+    Ok(Report {
+        markdown: md,
+        comparisons,
+        files,
+        notes,
+    })
+}
 
-    // Sweeps (the longest part) at the three frequencies, in parallel, and the cascades.
+/// The sweeps (the longest part) at the three frequencies Omega = 0.9, 1.0, 1.1, in parallel, and
+/// the cascades. Beside the paper's experiment, the sweep at Omega = 0.9 once more with an
+/// automatic transient, for label changes that are not artefacts of slow convergence.
+fn sweeps_and_cascades(cfg: &ReproduceConfig) -> Result<Analyses> {
     let omegas = [0.9, 1.0, 1.1];
-    // Beside the paper's experiment, the sweep at Omega = 0.9 once more with an automatic
-    // transient, for label changes that are not artefacts of slow convergence.
-    // An analysis that fails becomes a note of the report, not the end of the run.
-    let mut late_notes: Vec<String> = Vec::new();
     let ((sweeps, auto09), cascades) = rayon::join(
         || {
             use rayon::prelude::*;
@@ -751,83 +825,36 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             omegas.par_iter().map(|&w| cascade(w)).collect::<Vec<_>>()
         },
     );
-    let sweeps = sweeps?;
-    let auto09 = auto09?;
+    Ok(Analyses {
+        omegas,
+        sweeps: sweeps?,
+        auto09: auto09?,
+        cascades,
+    })
+}
 
-    let mut md = String::new();
+/// The section on the four example regimes at Omega = 0.9 (the paper's Figs 2-5): a row and two
+/// figures for each ([`example_row`]), then the attractors a basin scan finds at eta = 2.1.
+/// Returns the long run of the chaotic example (the fourth, eta = 2.2).
+fn examples_section(out: &mut Writer, cfg: &ReproduceConfig, units: &Units) -> Result<Option<Run>> {
     let _ = writeln!(
-        md,
-        "# saltus reproduce: Alexander, Macdonald & Champneys (2017)\n\n\
-         Model of `docs/model.md`, gamma = {GAMMA}. Every number below is computed by this run; \
-         the figures are beside this file.\n"
-    );
-
-    // The four examples.
-    let _ = writeln!(
-        md,
+        out.md,
         "## Example regimes at Omega = 0.9 (the paper's Figs 2-5)\n"
     );
     let _ = writeln!(
-        md,
+        out.md,
         "| regime | eta | why this eta | saltus period | events / period | z_max (y_s, and mm) | min f | admissible | attractors a basin scan finds |\n|---|---|---|---|---|---|---|---|---|"
     );
     let mut chaos_run: Option<Run> = None;
-    for (i, (name, eta, why)) in EXAMPLES.iter().enumerate() {
-        let params = Params::new(GAMMA, 0.9, *eta)?;
-        let run = simulate(
-            params,
-            State::at_rest(0.0),
-            &RunConfig {
-                transient: 200,
-                periods: 8,
-                samples_per_period: 200,
-                ..RunConfig::default()
-            },
-            &Unwatched,
-        )?;
-        // Statistics over 100 kept periods (a chaotic attractor needs many to show its range).
-        let long = simulate(
-            params,
-            State::at_rest(0.0),
-            &RunConfig {
-                transient: 200,
-                periods: 100,
-                samples_per_period: 0,
-                ..RunConfig::default()
-            },
-            &Unwatched,
-        )?;
-        let s = &long.summary;
-        let found = scan_or_note(*eta, cfg, &mut late_notes);
-        let _ = writeln!(
-            md,
-            "| {name} | {eta} | {why} | {} | {:.2} | {:.3} ({:.0} mm) | {:.3} | {} | {} |",
-            if s.period == 0 {
-                "none (chaotic)".to_string()
-            } else {
-                s.period.to_string()
-            },
-            s.events_per_period,
-            s.z_max,
-            mm(s.z_max),
-            s.f_min,
-            if s.admissible.ok { "yes" } else { "no" },
-            found
-        );
-        let ts = dir.join(format!("fig{}-time-series.png", i + 2));
-        let pp = dir.join(format!("fig{}-phase-portrait.png", i + 2));
-        let title = format!("{name}, Omega = 0.9, eta = {eta}");
-        figure(&ts, |p| plot::time_series(&run, &title, p))?;
-        figure(&pp, |p| plot::phase_portrait(&run, &title, p))?;
-        files.push(ts);
-        files.push(pp);
+    for (i, example) in EXAMPLES.iter().enumerate() {
+        let long = example_row(out, cfg, units, i, example)?;
         if i == 3 {
             chaos_run = Some(long);
         }
     }
-    let found21 = scan_or_note(2.1, cfg, &mut late_notes);
+    let found21 = scan_or_note(2.1, cfg, &mut out.late_notes);
     let _ = writeln!(
-        md,
+        out.md,
         "\nEach example is what a person starting at rest does; the last column lists every \
          attractor that a {n} x {n} grid of initial conditions reaches ((z, z') at tau = 0 in \
          [-4, 4] x [-8, 8], 2000 periods each, attractors told apart by their Poincare sets), each \
@@ -838,22 +865,89 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         n = cfg.census_points,
         p = cfg.long_periods / 10
     );
-    let _ = writeln!(md);
+    let _ = writeln!(out.md);
     for i in 2..=5 {
         let _ = writeln!(
-            md,
+            out.md,
             "![time series](fig{i}-time-series.png) ![phase portrait](fig{i}-phase-portrait.png)\n"
         );
     }
+    Ok(chaos_run)
+}
 
-    // Sweeps.
+/// The `i`-th example regime at Omega = 0.9 and amplitude eta, from rest: its row (period, events
+/// per period, z_max, min f and admissibility over 100 periods after 200; the attractors of a
+/// basin scan) and its time series and phase portrait (8 periods after 200, the paper's Fig
+/// `i + 2`). Returns the 100-period run (a chaotic attractor needs many to show its range).
+fn example_row(
+    out: &mut Writer,
+    cfg: &ReproduceConfig,
+    units: &Units,
+    i: usize,
+    (name, eta, why): &(&str, f64, &str),
+) -> Result<Run> {
+    let params = Params::new(GAMMA, 0.9, *eta)?;
+    let run = simulate(
+        params,
+        State::at_rest(0.0),
+        &RunConfig {
+            transient: 200,
+            periods: 8,
+            samples_per_period: 200,
+            ..RunConfig::default()
+        },
+        &Unwatched,
+    )?;
+    // Statistics over 100 kept periods (a chaotic attractor needs many to show its range).
+    let long = simulate(
+        params,
+        State::at_rest(0.0),
+        &RunConfig {
+            transient: 200,
+            periods: 100,
+            samples_per_period: 0,
+            ..RunConfig::default()
+        },
+        &Unwatched,
+    )?;
+    let s = &long.summary;
+    let found = scan_or_note(*eta, cfg, &mut out.late_notes);
+    let _ = writeln!(
+        out.md,
+        "| {name} | {eta} | {why} | {} | {:.2} | {:.3} ({:.0} mm) | {:.3} | {} | {} |",
+        if s.period == 0 {
+            "none (chaotic)".to_string()
+        } else {
+            s.period.to_string()
+        },
+        s.events_per_period,
+        s.z_max,
+        mm(units, s.z_max),
+        s.f_min,
+        if s.admissible.ok { "yes" } else { "no" },
+        found
+    );
+    let title = format!("{name}, Omega = 0.9, eta = {eta}");
+    out.figure(&format!("fig{}-time-series.png", i + 2), |p| {
+        plot::time_series(&run, &title, p)
+    })?;
+    out.figure(&format!("fig{}-phase-portrait.png", i + 2), |p| {
+        plot::phase_portrait(&run, &title, p)
+    })?;
+    Ok(long)
+}
+
+/// The section on the amplitude sweeps (the paper's Figs 6, 8, 9): a figure of each sweep and a
+/// row of what continuation finds at its frequency ([`cascade_row`]), then the continuation's
+/// branches over the sweep at Omega = 0.9.
+fn sweeps_section(out: &mut Writer, cfg: &ReproduceConfig, a: &Analyses) -> Result<()> {
     let names = [
         "fig6-sweep-omega-0.9.png",
         "fig8-sweep-omega-1.0.png",
         "fig9-sweep-omega-1.1.png",
     ];
     let _ = writeln!(
-        md,
+        out.md,
         "## Amplitude sweeps (the paper's Figs 6, 8, 9)\n\n\
          eta from 0 to 3 in {} values, {} periods discarded and {} kept at each, initial conditions \
          continued from the previous value, up (blue) and down (red). Lower panels: min and max \
@@ -861,7 +955,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         cfg.sweep_steps, cfg.transient, cfg.keep
     );
     let _ = writeln!(
-        md,
+        out.md,
         "Below, the exact values from numerical continuation of the period-1 orbit from bobbing \
          (pseudo-arclength, exact Jacobian of the flow; each point located to 1e-10 in eta), with \
          branch switching down the cascade. Each level of the cascade is the first doubling reached \
@@ -872,88 +966,101 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
          through folds) are listed apart.\n\n\
          | Omega | grazing (continuation) | grazing (closed form) | folds of the P1 branch | period doublings along the cascade (period: eta) | ratios (Feigenbaum: 4.669) | the cascade ends | other doublings (period: eta) | first f < -5 (sweep up) |\n|---|---|---|---|---|---|---|---|---|"
     );
-    for ((w, s), (name, c)) in omegas.iter().zip(&sweeps).zip(names.iter().zip(&cascades)) {
-        let path = dir.join(name);
-        figure(&path, |p| {
+    for ((w, s), (name, c)) in a
+        .omegas
+        .iter()
+        .zip(&a.sweeps)
+        .zip(names.iter().zip(&a.cascades))
+    {
+        out.figure(name, |p| {
             plot::bifurcation(s, &format!("Omega = {w}, gamma = {GAMMA}"), p)
         })?;
-        files.push(path);
-        let levels = |v: &[saltus::models::jumper_floor::continuation::Bifurcation]| {
-            if v.is_empty() {
-                "none".to_string()
-            } else {
-                v.iter()
-                    .map(|b| format!("P{}: {:.10}", b.period, b.value))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            }
-        };
-        let (doublings, ratios, end, others) = match &c.cascade {
-            Some(k) => (
-                levels(&k.doublings),
-                k.ratios(),
-                k.end.describe(SweepParam::Eta.name()),
-                levels(&k.others),
-            ),
-            None => (
-                "none".into(),
-                Vec::new(),
-                "no continuation".into(),
-                "none".into(),
-            ),
-        };
-        let ratios: Vec<String> = ratios.iter().map(|r| format!("{r:.3}")).collect();
-        let list = |v: &[f64]| {
-            if v.is_empty() {
-                "none".to_string()
-            } else {
-                v.iter()
-                    .map(|x| format!("{x:.10}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            }
-        };
-        let _ = writeln!(
-            md,
-            "| {w} | {} | {:.10} | {} | {doublings} | {} | {end} | {others} | {} |",
-            c.grazing.map_or("not found".into(), |g| format!("{g:.10}")),
-            grazing_eta(*w, GAMMA)?,
-            list(&c.folds),
-            if ratios.is_empty() {
-                "too few doublings (needs 3)".into()
-            } else {
-                ratios.join(", ")
-            },
-            inadmissible_from(s).map_or("none".into(), |v| format!("{v:.3}"))
-        );
+        cascade_row(&mut out.md, *w, s, c)?;
     }
-    if let Some(c) = &cascades[0].continuation {
-        let path = dir.join("continuation-omega-0.9.png");
-        figure(&path, |p| {
+    if let Some(c) = &a.cascades[0].continuation {
+        out.figure("continuation-omega-0.9.png", |p| {
             plot::branches(
                 c,
-                Some(&sweeps[0]),
+                Some(&a.sweeps[0]),
                 "eta",
                 "Periodic orbits by continuation over the sweep, Omega = 0.9",
                 p,
             )
         })?;
-        files.push(path);
         let _ = writeln!(
-            md,
+            out.md,
             "\n![continuation](continuation-omega-0.9.png)\n\nThe branches of period 1, 2, 4, 8, 16 and 32 \
              (stable solid, unstable dashed) over the brute-force sweep (grey); crosses mark the \
              located bifurcations. Between the two folds near eta = 0.31 and 0.33 three period-1 \
              orbits coexist: the sweep's flicker of labels there is this hysteresis."
         );
     }
-    let _ = writeln!(md);
+    let _ = writeln!(out.md);
     for name in names {
-        let _ = writeln!(md, "![sweep]({name})\n");
+        let _ = writeln!(out.md, "![sweep]({name})\n");
     }
+    Ok(())
+}
 
-    // High-amplitude attractors (Fig 7): from the up and the down sweeps' states near 2.42.
-    let s09 = &sweeps[0];
+/// The sweeps table's row at frequency `w`: the grazing amplitude by continuation and in closed
+/// form (eta_g), the folds of the P1 branch, the cascade's doublings, their ratios and its end,
+/// the other doublings, and the first eta of the sweep `s` up whose force is inadmissible.
+fn cascade_row(md: &mut String, w: f64, s: &Sweep, c: &Cascade) -> Result<()> {
+    let levels = |v: &[saltus::models::jumper_floor::continuation::Bifurcation]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.iter()
+                .map(|b| format!("P{}: {:.10}", b.period, b.value))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    let (doublings, ratios, end, others) = match &c.cascade {
+        Some(k) => (
+            levels(&k.doublings),
+            k.ratios(),
+            k.end.describe(SweepParam::Eta.name()),
+            levels(&k.others),
+        ),
+        None => (
+            "none".into(),
+            Vec::new(),
+            "no continuation".into(),
+            "none".into(),
+        ),
+    };
+    let ratios: Vec<String> = ratios.iter().map(|r| format!("{r:.3}")).collect();
+    let list = |v: &[f64]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.iter()
+                .map(|x| format!("{x:.10}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    let _ = writeln!(
+        md,
+        "| {w} | {} | {:.10} | {} | {doublings} | {} | {end} | {others} | {} |",
+        c.grazing.map_or("not found".into(), |g| format!("{g:.10}")),
+        grazing_eta(w, GAMMA)?,
+        list(&c.folds),
+        if ratios.is_empty() {
+            "too few doublings (needs 3)".into()
+        } else {
+            ratios.join(", ")
+        },
+        inadmissible_from(s).map_or("none".into(), |v| format!("{v:.3}"))
+    );
+    Ok(())
+}
+
+/// Poincare sets of the high-amplitude attractors at Omega = 0.9 (the paper's Fig 7), each
+/// `cfg.section_points` points and labelled: from the up and the down sweeps' states nearest
+/// eta = 2.42 (of `s09`), then from rest at eta = 2.5 and 2.9.
+fn high_amplitude_sets(cfg: &ReproduceConfig, s09: &Sweep) -> Result<Vec<(String, Vec<[f64; 2]>)>> {
     let mut sets: Vec<(String, Vec<[f64; 2]>)> = Vec::new();
     for (label, points) in [("sweep up", &s09.up), ("sweep down", &s09.down)] {
         if let Some(p) = points
@@ -995,42 +1102,49 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             run.poincare.iter().map(|q| q.xy()).collect(),
         ));
     }
-    let fig7 = dir.join("fig7-poincare-sections.png");
+    Ok(sets)
+}
+
+/// The section on the high-amplitude attractors (the paper's Fig 7): the Poincare sets of
+/// [`high_amplitude_sets`] in two figures, those near the explosion and those above it.
+fn attractors_section(out: &mut Writer, cfg: &ReproduceConfig, s09: &Sweep) -> Result<()> {
+    let sets = high_amplitude_sets(cfg, s09)?;
     let refs: Vec<(&str, &[[f64; 2]])> = sets
         .iter()
         .take(2)
         .map(|(l, p)| (l.as_str(), p.as_slice()))
         .collect();
-    figure(&fig7, |p| {
+    out.figure("fig7-poincare-sections.png", |p| {
         plot::poincare_section(
             &refs,
             "Chaotic attractors after the explosion, Omega = 0.9",
             p,
         )
     })?;
-    files.push(fig7);
-    let fig7b = dir.join("fig7-poincare-sections-high.png");
     let refs: Vec<(&str, &[[f64; 2]])> = sets
         .iter()
         .skip(2)
         .map(|(l, p)| (l.as_str(), p.as_slice()))
         .collect();
-    figure(&fig7b, |p| {
+    out.figure("fig7-poincare-sections-high.png", |p| {
         plot::poincare_section(&refs, "High-amplitude chaotic attractors, Omega = 0.9", p)
     })?;
-    files.push(fig7b);
     let _ = writeln!(
-        md,
+        out.md,
         "## High-amplitude attractors (the paper's Fig 7)\n\n\
          {} Poincare points of each attractor.\n\n![sections](fig7-poincare-sections.png)\n\n\
          ![sections](fig7-poincare-sections-high.png)\n",
         cfg.section_points
     );
+    Ok(())
+}
 
-    // Coexisting attractors near the explosion (the paper suspected them, Fig 7), and a regime
-    // map of the (Omega, eta) plane.
+/// The section on coexisting attractors near the explosion (the paper suspected them, Fig 7):
+/// basins of attraction at Omega = 0.9 and eta = 2.405, 2.41, 2.415, a row per eta with each
+/// attractor's share of the grid and its range of z, and the figure of the basins at 2.41.
+fn basins_section(out: &mut Writer, cfg: &ReproduceConfig) -> Result<()> {
     let _ = writeln!(
-        md,
+        out.md,
         "## Coexisting attractors near eta = 2.41 and the (Omega, eta) plane\n\n\
          Basins of attraction at Omega = 0.9 on a {n} x {n} grid of initial conditions \
          (z, z') in [-6, 6]^2 at tau = 0, {t} periods discarded, {k} kept; attractors are told \
@@ -1064,17 +1178,15 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
                 )
             })
             .collect();
-        let _ = writeln!(md, "| {eta} | {} |", list.join("; "));
+        let _ = writeln!(out.md, "| {eta} | {} |", list.join("; "));
         if i == 1 {
-            let path = dir.join("basins-eta-2.41.png");
-            figure(&path, |p| {
+            out.figure("basins-eta-2.41.png", |p| {
                 plot::basin_map(&b, "Basins of attraction, Omega = 0.9, eta = 2.41", p)
             })?;
-            files.push(path);
         }
     }
     let _ = writeln!(
-        md,
+        out.md,
         "\nAt eta = 2.41, right at the explosion, two attractors coexist after the long transient: \
          a small-amplitude one (z below about 3) and one of the exploded size (z up to about 22), \
          so the paper's suspicion holds there, and which one a jumper ends on depends on the \
@@ -1083,9 +1195,13 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
          (crisis-induced intermittency), which is why the transient here is long.\n\n\
          ![basins](basins-eta-2.41.png)\n"
     );
+    Ok(())
+}
 
-    // The explosion as a boundary crisis: escape times of the small attractor, and the lower
-    // end of the large one by sweeping down from it.
+/// The section on the explosion as a boundary crisis ([`crisis_section`]: escape times of the
+/// small attractor, and the lower end of the large one by sweeping down from it), or a note
+/// where it could not be located. Returns the bracket of eta where escapes start.
+fn explosion_section(out: &mut Writer, cfg: &ReproduceConfig) -> Result<Option<[f64; 2]>> {
     let crisis_cfg = if cfg.quick_crisis {
         saltus::analysis::crisis::CrisisConfig::quick()
     } else {
@@ -1094,17 +1210,23 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     let floor = saltus::models::jumper_floor::JumperFloor::new(Params::new(GAMMA, 0.9, 2.41)?)?;
     let crisis = match saltus::analysis::crisis::locate_explosion(&floor, &crisis_cfg, &Unwatched) {
         Ok(c) => {
-            let _ = writeln!(md, "{}", crisis_section(&c));
+            let _ = writeln!(out.md, "{}", crisis_section(&c));
             Some(c)
         }
         Err(e) => {
-            late_notes.push(format!(
+            out.late_notes.push(format!(
                 "The crisis near eta = 2.41 could not be located: {e}."
             ));
             None
         }
     };
-    let crisis_bracket = crisis.as_ref().and_then(|c| c.crisis);
+    Ok(crisis.as_ref().and_then(|c| c.crisis))
+}
+
+/// The regime map of the (Omega, eta) plane (Omega from 0.5 to 1.5, eta from 0 to 3,
+/// `cfg.map_points` a side; the regime from the periodicity and the largest Lyapunov exponent):
+/// its figure and the paragraph below it.
+fn regime_map_section(out: &mut Writer, cfg: &ReproduceConfig) -> Result<()> {
     let map_cfg = saltus::models::jumper_floor::map::MapConfig {
         x: saltus::models::jumper_floor::map::Axis {
             param: SweepParam::Omega,
@@ -1126,8 +1248,7 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         tolerance: 1e-6,
     };
     let rows = saltus::models::jumper_floor::map::compute_rows(&map_cfg, 0..map_cfg.y.n, &|| {})?;
-    let path = dir.join("regime-map.png");
-    figure(&path, |p| {
+    out.figure("regime-map.png", |p| {
         plot::regime_map(
             &map_cfg,
             &rows,
@@ -1135,9 +1256,8 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             p,
         )
     })?;
-    files.push(path);
     let _ = writeln!(
-        md,
+        out.md,
         "The (Omega, eta) plane at {n} x {n} points (regime from the periodicity and the largest \
          Lyapunov exponent; chaotic above lambda1 = {} per period), with the closed-form grazing \
          curve and the admissibility boundary f = -5. Near resonance at high amplitude there is no \
@@ -1145,15 +1265,59 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         saltus::analysis::classify::CHAOS_THRESHOLD,
         n = cfg.map_points
     );
+    Ok(())
+}
 
-    // The paper's numbers.
+/// What the paper's numbers are compared with (at Omega = 0.9), from the analyses and runs above.
+struct Findings {
+    /// The grazing amplitude in closed form, eta_g.
+    eta_g: f64,
+    /// The period doublings along the cascade (eta, by continuation).
+    pds: Vec<f64>,
+    /// The ratios of successive doubling intervals, formatted.
+    ratios: Vec<String>,
+    /// The sweep's step in eta.
+    step: f64,
+    /// Where the sweep up first changes label from bobbing.
+    graze_bracket: Option<[f64; 2]>,
+    /// Where the sweep up first changes label from P1 above eta = 0.5, with the fixed transient.
+    pd_bracket: Option<[f64; 2]>,
+    /// The same with the automatic transient.
+    pd_bracket_auto: Option<[f64; 2]>,
+    /// Where the sweep up first labels chaos after the last doubling.
+    chaos_bracket: Option<[f64; 2]>,
+    /// The cascade's accumulation point.
+    accumulation: Option<f64>,
+    /// The first eta with lambda1 resolved positive: (eta, lambda1, its standard error, step).
+    onset: Option<(f64, f64, f64, f64)>,
+    /// The sweep's period-6 window.
+    p6: Option<[f64; 2]>,
+    /// The sweep's period-4 window.
+    p4: Option<[f64; 2]>,
+    /// Where the sweep up sees the explosion.
+    boom: Option<[f64; 2]>,
+    /// Where escapes from the small attractor start (the crisis).
+    crisis_bracket: Option<[f64; 2]>,
+    /// The exact max(z) of the chaotic example.
+    zmax: f64,
+}
+
+/// The [`Findings`] at Omega = 0.9 and the notes on the cascades (with one where no doubling was
+/// found); a failed Lyapunov scan becomes one of `late_notes`.
+fn paper_findings(
+    cfg: &ReproduceConfig,
+    a: &Analyses,
+    chaos_run: Option<Run>,
+    crisis_bracket: Option<[f64; 2]>,
+    late_notes: &mut Vec<String>,
+) -> Result<(Findings, Vec<String>)> {
+    let s09 = &a.sweeps[0];
     let eta_g = grazing_eta(0.9, GAMMA)?;
-    let cascade09 = cascades[0].cascade.clone();
+    let cascade09 = a.cascades[0].cascade.clone();
     let pds: Vec<f64> = cascade09
         .iter()
         .flat_map(|k| k.doublings.iter().map(|b| b.value))
         .collect();
-    let pds = &pds;
     let step = 3.0 / (cfg.sweep_steps - 1) as f64;
     let graze_bracket = first_change(
         s09,
@@ -1168,12 +1332,12 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         |r| *r != Regime::Periodic(1),
     );
     let pd_bracket_auto = first_change(
-        &auto09,
+        &a.auto09,
         0.5,
         |r| *r == Regime::Periodic(1),
         |r| *r != Regime::Periodic(1),
     );
-    let mut notes = cascade_notes(&omegas, &cascades);
+    let mut notes = cascade_notes(&a.omegas, &a.cascades);
     let last_pd = match pds.last() {
         Some(&v) => v,
         None => {
@@ -1194,13 +1358,51 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
     // The accumulation point from the last two intervals (with their own ratio), and beside it
     // the first amplitude with a positive largest exponent from long runs.
     let accumulation = cascade09.as_ref().and_then(|k| k.accumulation());
-    // The scan runs only where the extrapolation is meaningful: past the last doubling and
-    // short of one more interval (a last ratio above 2).
-    let plausible = |acc: f64| match pds.as_slice() {
+    let onset = onset_or_note(accumulation, &pds, cfg, late_notes);
+    let p6 = window(s09, 6, 2.1, 2.25);
+    let p4 = window(s09, 4, 2.25, 2.4);
+    let boom = explosion(s09, 2.3, 2.6);
+    let chaos = chaos_run.expect("four examples ran");
+    let zmax = chaos.summary.z_max;
+    let ratios: Vec<String> = pds
+        .windows(3)
+        .map(|w| format!("{:.3}", (w[1] - w[0]) / (w[2] - w[1])))
+        .collect();
+    let findings = Findings {
+        eta_g,
+        pds,
+        ratios,
+        step,
+        graze_bracket,
+        pd_bracket,
+        pd_bracket_auto,
+        chaos_bracket,
+        accumulation,
+        onset,
+        p6,
+        p4,
+        boom,
+        crisis_bracket,
+        zmax,
+    };
+    Ok((findings, notes))
+}
+
+/// The first eta with a positive largest Lyapunov exponent near the `accumulation` point
+/// ([`onset_scan`]), scanned only where the extrapolation is meaningful: past the last of the
+/// doublings `pds` and short of one more interval (a last ratio above 2); else, or where the scan
+/// fails, a note.
+fn onset_or_note(
+    accumulation: Option<f64>,
+    pds: &[f64],
+    cfg: &ReproduceConfig,
+    late_notes: &mut Vec<String>,
+) -> Option<(f64, f64, f64, f64)> {
+    let plausible = |acc: f64| match pds {
         [.., a, b] => acc > *b && acc < b + (b - a),
         _ => false,
     };
-    let onset = match accumulation {
+    match accumulation {
         Some(acc) if plausible(acc) => match onset_scan(acc, cfg.long_periods) {
             Ok(o) => o,
             Err(e) => {
@@ -1218,17 +1420,32 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
             None
         }
         None => None,
-    };
-    let p6 = window(s09, 6, 2.1, 2.25);
-    let p4 = window(s09, 4, 2.25, 2.4);
-    let boom = explosion(s09, 2.3, 2.6);
-    let chaos = chaos_run.expect("four examples ran");
-    let zmax = chaos.summary.z_max;
-    let ratios: Vec<String> = pds
-        .windows(3)
-        .map(|w| format!("{:.3}", (w[1] - w[0]) / (w[2] - w[1])))
-        .collect();
-    let comparisons = vec![
+    }
+}
+
+/// The paper's numbers against saltus's, one [`Comparison`] each: the grazing bifurcation, the
+/// first period doubling, the onset of chaos, the period-6 and period-4 windows, the explosion
+/// and max(z) of the chaotic example.
+// One table of seven entries: cut, it would only be harder to read against the report.
+fn paper_comparisons(f: &Findings, cfg: &ReproduceConfig, units: &Units) -> Vec<Comparison> {
+    let Findings {
+        eta_g,
+        ref pds,
+        ref ratios,
+        step,
+        graze_bracket,
+        pd_bracket,
+        pd_bracket_auto,
+        chaos_bracket,
+        accumulation,
+        onset,
+        p6,
+        p4,
+        boom,
+        crisis_bracket,
+        zmax,
+    } = *f;
+    vec![
         Comparison {
             quantity: "grazing bifurcation, bobbing -> jumping (eta)",
             paper: "0.325",
@@ -1313,50 +1530,55 @@ fn write_report(dir: &Path, cfg: &ReproduceConfig) -> Result<Report> {
         Comparison {
             quantity: "maximum jump in the chaotic example, max(z)",
             paper: "10.8 (30.2 cm)",
-            saltus: format!("{zmax:.3} ({:.0} mm)", mm(zmax)),
+            saltus: format!("{zmax:.3} ({:.0} mm)", mm(units, zmax)),
             how: "exact maximum of z over 100 periods (after 200) of the chaotic example at eta = 2.2 (zeros of z' located by the event search)".into(),
             why: format!(
                 "the paper rounds y_s = g / omega^2 at 3 Hz to 2.8 cm (28 mm); saltus uses {:.2} mm, so 10.8 is {:.0} mm here",
                 1000.0 * units.y_s(),
-                mm(10.8)
+                mm(units, 10.8)
             ),
         },
-    ];
+    ]
+}
+
+/// The section of the paper's numbers against saltus: one row per [`Comparison`].
+fn comparisons_section(md: &mut String, comparisons: &[Comparison]) {
     let _ = writeln!(
         md,
         "## The paper's numbers against saltus (Omega = 0.9, gamma = 0.1)\n\n\
          | quantity | paper | saltus | how saltus found it | why they differ |\n|---|---|---|---|---|"
     );
-    for c in &comparisons {
+    for c in comparisons {
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} |",
             c.quantity, c.paper, c.saltus, c.how, c.why
         );
     }
-    notes.append(&mut late_notes);
+}
+
+/// The section of notes (steps that failed and what was used instead), where there are any.
+fn notes_section(md: &mut String, notes: &[String]) {
     if !notes.is_empty() {
         let _ = writeln!(md, "\n## Notes\n");
-        for n in &notes {
+        for n in notes {
             let _ = writeln!(md, "- {n}");
         }
     }
-    let _ = writeln!(md, "\nRun time: {:.1} s.", started.elapsed().as_secs_f64());
+}
+
+/// Writes `md` to `report.md` in `dir` through a temporary file renamed into place; returns its
+/// path.
+fn write_markdown(dir: &Path, md: &str) -> Result<PathBuf> {
     let report_path = dir.join("report.md");
     let tmp = dir.join(format!(".report.md.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, &md)
+    std::fs::write(&tmp, md)
         .and_then(|()| std::fs::rename(&tmp, &report_path))
         .map_err(|e| Error::Plot {
             path: report_path.display().to_string(),
             message: e.to_string(),
         })?;
-    files.push(report_path);
-    Ok(Report {
-        markdown: md,
-        comparisons,
-        files,
-        notes,
-    })
+    Ok(report_path)
 }
 
 #[cfg(test)]
