@@ -1003,7 +1003,55 @@ pub fn run_series(
     points: &[Vec<f64>],
     watch: &dyn Watch,
 ) -> Result<HybridRun> {
-    use crate::series::{SeriesError, SeriesFlow};
+    check_series_run(sys, tau0, x0, config, points)?;
+    let kk = sys.people_count();
+    let m = sys.mode_count();
+    let periodic = period.is_some();
+    let period = period.unwrap_or(WINDOW_WITHOUT_PERIOD);
+    let contact = sys.contact_of(tau0, x0);
+    let mut flow =
+        crate::series::SeriesFlow::new(sys.clone(), &contact, tau0, x0).map_err(series_err)?;
+    let (w_fun, p_fun) = series_functionals(sys, points);
+    let names = series_state_names(kk, m);
+    let extra_names = extra_names_series(kk, m, points.len());
+    let (poincare, stats, events, samples) = series_periods(
+        &mut flow,
+        sys,
+        tau0,
+        period,
+        config,
+        (&w_fun, &p_fun),
+        watch,
+    )?;
+    let summary = summarize(&poincare, &stats, periodic, config);
+    Ok(HybridRun {
+        model: SERIES_MODEL.to_string(),
+        state_names: names,
+        extra_names,
+        groups: kk,
+        period,
+        periodic,
+        tau0,
+        initial: x0.to_vec(),
+        config: *config,
+        poincare,
+        events,
+        periods: stats,
+        samples,
+        summary,
+    })
+}
+
+/// The checks of [`run_series`]'s input, in order: the run configuration, the crowd, a finite
+/// `tau0`, a finite `x0` of the crowd's dimension `2K + 2M`, one mode-shape value per mode for
+/// each point, and the estimated memory of the samples and periods within [`MAX_RUN_BYTES`].
+fn check_series_run(
+    sys: &crate::series::CrowdSystem,
+    tau0: f64,
+    x0: &[f64],
+    config: &RunConfig,
+    points: &[Vec<f64>],
+) -> Result<()> {
     config.validate()?;
     sys.validate().map_err(series_err)?;
     let kk = sys.people_count();
@@ -1046,13 +1094,19 @@ pub fn run_series(
             limit: MAX_RUN_BYTES,
         });
     }
-    let periodic = period.is_some();
-    let period = period.unwrap_or(WINDOW_WITHOUT_PERIOD);
-    let at = |n: u64| tau0 + n as f64 * period;
-    let contact = sys.contact_of(tau0, x0);
-    let mut flow = SeriesFlow::new(sys.clone(), &contact, tau0, x0).map_err(series_err)?;
+    Ok(())
+}
 
-    // The functionals: e_{z_k}, e_{w_j}, psi on the w_j.
+/// The linear functionals whose extremes [`run_series`] takes, as coefficient vectors on the
+/// state `(z_1, z_1', ..., z_K, z_K', w_1, w_1', ..., w_M, w_M')`: `e_{w_j}` for each mode and
+/// `sum_j psi_j e_{w_j}` for each point `psi` of `points` (the `e_{z_k}` need none).
+fn series_functionals(
+    sys: &crate::series::CrowdSystem,
+    points: &[Vec<f64>],
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let kk = sys.people_count();
+    let m = sys.mode_count();
+    let dim = sys.dim();
     let unit = |i: usize| {
         let mut c = vec![0.0; dim];
         c[i] = 1.0;
@@ -1069,13 +1123,39 @@ pub fn run_series(
             c
         })
         .collect();
-    let names = series_state_names(kk, m);
-    let extra_names = extra_names_series(kk, m, points.len());
+    (w_fun, p_fun)
+}
 
+/// What [`series_periods`] records: the Poincare points, the periods' statistics, the events and
+/// the dense samples of the kept periods.
+type SeriesRecord = (
+    Vec<StateVec>,
+    Vec<HybridPeriodStats>,
+    Vec<GroupEvent>,
+    Vec<HybridSample>,
+);
+
+/// The periods of [`run_series`] on `flow` from `tau0`: `config.transient` discarded and
+/// `config.periods` kept, period `n` ending at `tau0 + n T`. Each stretch between breaks adds
+/// `trace(A) (t - seg)` to the period's `log det` and, in a kept period, its extremes
+/// ([`observe_series`]) and samples; each switch is an event; each period's end is a Poincare
+/// point and the period's statistics.
+fn series_periods(
+    flow: &mut crate::series::SeriesFlow,
+    sys: &crate::series::CrowdSystem,
+    tau0: f64,
+    period: f64,
+    config: &RunConfig,
+    (w_fun, p_fun): Functionals<'_>,
+    watch: &dyn Watch,
+) -> Result<SeriesRecord> {
+    use crate::series::SeriesError;
+    let kk = sys.people_count();
+    let at = |n: u64| tau0 + n as f64 * period;
     let mut acc = SeriesAcc {
         acc: PeriodAcc::new(1, kk, false),
-        modes: vec![NO_MODE_STATS; m],
-        points: vec![NO_POINT_STATS; points.len()],
+        modes: vec![NO_MODE_STATS; sys.mode_count()],
+        points: vec![NO_POINT_STATS; p_fun.len()],
         events: 0,
         log_det: 0.0,
     };
@@ -1085,12 +1165,14 @@ pub fn run_series(
     let mut samples: Vec<HybridSample> =
         Vec::with_capacity(config.periods as usize * config.samples_per_period as usize);
     let spp = u64::from(config.samples_per_period);
-    let mut next_sample = config.transient * spp;
-    let sample_tau = |j: u64| {
-        let (whole, part) = (j / spp, j % spp);
-        tau0 + (whole as f64 + part as f64 / spp as f64) * period
+    let mut sampler = SeriesSampler {
+        tau0,
+        period,
+        spp,
+        next: config.transient * spp,
+        extras: 2 * sys.mode_count() + p_fun.len() + kk,
     };
-    let mut x = vec![0.0; dim];
+    let mut x = vec![0.0; sys.dim()];
     let last = config.transient + config.periods;
     let mut n = 1u64;
     let mut from = tau0;
@@ -1107,56 +1189,14 @@ pub fn run_series(
         if t > seg {
             acc.log_det += flow.trace() * (t - seg);
             if kept {
-                observe_series(&flow, seg, t, (&w_fun, &p_fun), &mut acc, sys);
+                observe_series(flow, seg, t, (w_fun, p_fun), &mut acc, sys);
                 if spp > 0 {
-                    loop {
-                        let ts = sample_tau(next_sample);
-                        if ts >= t {
-                            break;
-                        }
-                        flow.state(ts, &mut x);
-                        let mut ex = StateVec::from_elem(0.0, extras);
-                        extra_values_series(&flow, sys, ts, &x, &p_fun, &mut ex);
-                        samples.push(HybridSample {
-                            tau: ts,
-                            cycles: (ts - tau0) / period,
-                            mode: contact_bits(flow.contact(), kk),
-                            x: StateVec::from_slice(&x),
-                            extras: ex,
-                        });
-                        next_sample += 1;
-                    }
+                    sampler.take(flow, sys, t, p_fun, &mut x, &mut samples);
                 }
             }
         }
         if !sw.is_empty() {
-            acc.events += 1;
-            if kept {
-                flow.state(t, &mut x);
-            }
-            for &k in &sw {
-                let take_off = flow.contact().contains(k);
-                if kept {
-                    let g = &mut acc.acc.groups[k];
-                    if take_off {
-                        g.take_offs += 1;
-                    } else {
-                        g.touch_downs += 1;
-                    }
-                }
-                if kept {
-                    events.push(GroupEvent {
-                        tau: t,
-                        group: k,
-                        kind: if take_off {
-                            EventKind::TakeOff
-                        } else {
-                            EventKind::TouchDown
-                        },
-                        x: StateVec::from_slice(&x),
-                    });
-                }
-            }
+            record_switches(flow, t, &sw, kept, &mut x, &mut acc, &mut events);
             flow.advance_to(t, &sw);
             from = t;
             seg = t;
@@ -1169,18 +1209,11 @@ pub fn run_series(
             if kept {
                 flow.state(t, &mut x);
                 poincare.push(StateVec::from_slice(&x));
-                let mut s = acc.acc.finish(acc.events, acc.log_det);
-                s.modes = acc.modes.clone();
-                s.points = acc.points.clone();
-                stats.push(s);
+                stats.push(finish_series_period(&acc));
             }
             n += 1;
             watch.check()?;
-            acc.acc.reset(n);
-            acc.modes.iter_mut().for_each(|s| *s = NO_MODE_STATS);
-            acc.points.iter_mut().for_each(|s| *s = NO_POINT_STATS);
-            acc.events = 0;
-            acc.log_det = 0.0;
+            reset_series_acc(&mut acc, n);
             if n > last {
                 break;
             }
@@ -1198,23 +1231,117 @@ pub fn run_series(
         from = t;
         on.clear();
     }
-    let summary = summarize(&poincare, &stats, periodic, config);
-    Ok(HybridRun {
-        model: SERIES_MODEL.to_string(),
-        state_names: names,
-        extra_names,
-        groups: kk,
-        period,
-        periodic,
-        tau0,
-        initial: x0.to_vec(),
-        config: *config,
-        poincare,
-        events,
-        periods: stats,
-        samples,
-        summary,
-    })
+    Ok((poincare, stats, events, samples))
+}
+
+/// The dense samples of [`series_periods`]: `spp` a period, sample `j` at
+/// `tau0 + (floor(j / spp) + (j mod spp) / spp) T`, `next` the next to take.
+struct SeriesSampler {
+    tau0: f64,
+    period: f64,
+    spp: u64,
+    next: u64,
+    /// The number of extras of each sample.
+    extras: usize,
+}
+
+impl SeriesSampler {
+    /// The time of sample `j`: `tau0 + (floor(j / spp) + (j mod spp) / spp) T`.
+    #[inline]
+    fn tau(&self, j: u64) -> f64 {
+        let (whole, part) = (j / self.spp, j % self.spp);
+        self.tau0 + (whole as f64 + part as f64 / self.spp as f64) * self.period
+    }
+
+    /// Every sample before `t` (the end of the stretch of the current flow): the state `x`, its
+    /// extras ([`extra_values_series`]) and the contact set.
+    #[inline]
+    fn take(
+        &mut self,
+        flow: &crate::series::SeriesFlow,
+        sys: &crate::series::CrowdSystem,
+        t: f64,
+        p_fun: &[Vec<f64>],
+        x: &mut [f64],
+        samples: &mut Vec<HybridSample>,
+    ) {
+        loop {
+            let ts = self.tau(self.next);
+            if ts >= t {
+                break;
+            }
+            flow.state(ts, x);
+            let mut ex = StateVec::from_elem(0.0, self.extras);
+            extra_values_series(flow, sys, ts, x, p_fun, &mut ex);
+            samples.push(HybridSample {
+                tau: ts,
+                cycles: (ts - self.tau0) / self.period,
+                mode: contact_bits(flow.contact(), sys.people_count()),
+                x: StateVec::from_slice(x),
+                extras: ex,
+            });
+            self.next += 1;
+        }
+    }
+}
+
+/// A switch at `t` of the people `sw` (before the flow advances through it): one event of the
+/// period and, in a kept period, each person's take-off (in contact before the switch) or
+/// touch-down, counted and recorded with the state `x(t)`.
+#[inline]
+fn record_switches(
+    flow: &crate::series::SeriesFlow,
+    t: f64,
+    sw: &[usize],
+    kept: bool,
+    x: &mut [f64],
+    acc: &mut SeriesAcc,
+    events: &mut Vec<GroupEvent>,
+) {
+    acc.events += 1;
+    if kept {
+        flow.state(t, x);
+    }
+    for &k in sw {
+        let take_off = flow.contact().contains(k);
+        if kept {
+            let g = &mut acc.acc.groups[k];
+            if take_off {
+                g.take_offs += 1;
+            } else {
+                g.touch_downs += 1;
+            }
+        }
+        if kept {
+            events.push(GroupEvent {
+                tau: t,
+                group: k,
+                kind: if take_off {
+                    EventKind::TakeOff
+                } else {
+                    EventKind::TouchDown
+                },
+                x: StateVec::from_slice(x),
+            });
+        }
+    }
+}
+
+/// The statistics of the period `acc` has gathered: the people's, the modes' and the points'.
+fn finish_series_period(acc: &SeriesAcc) -> HybridPeriodStats {
+    let mut s = acc.acc.finish(acc.events, acc.log_det);
+    s.modes = acc.modes.clone();
+    s.points = acc.points.clone();
+    s
+}
+
+/// Empties `acc` for period `n`: no events, `log det` 0, no extremes.
+fn reset_series_acc(acc: &mut SeriesAcc, n: u64) {
+    acc.acc.reset(n);
+    acc.modes.iter_mut().for_each(|s| *s = NO_MODE_STATS);
+    acc.points.iter_mut().for_each(|s| *s = NO_POINT_STATS);
+    acc.events = 0;
+    acc.log_det = 0.0;
 }
 
 /// The contact set as the bits of [`HybridSample::mode`] (bit `k` for person `k`; 0 beyond 64
