@@ -5,7 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::flow::{Prepared, SeriesFlow, TOL};
-use super::kernel::{FlightCommon, N_MAX, Tones, bound_row, flight_pass};
+use super::kernel::{ErrorBounds, FlightCommon, N_MAX, Tones, bound_row, flight_pass};
 use crate::engine::events::first_up_crossing;
 
 /// Roots of different people closer than this switch together (the value of
@@ -30,102 +30,160 @@ impl SeriesFlow {
         if end0.is_nan() || end0 <= from {
             return (from, &self.switched);
         }
-        let (kk, n, nc) = (self.p.k, self.n, self.nc);
         let s0 = (from - self.tau0).max(0.0);
-        let s1 = end0 - self.tau0;
-        let at_start = s0 == 0.0;
+        let st = Stretch {
+            from,
+            end0,
+            s0,
+            s1: end0 - self.tau0,
+            at_start: s0 == 0.0,
+        };
         // Every bound of the remainder is taken at s1: it grows with s, so it holds on any
         // shorter stretch.
-        let b = self.bounds(s1, 3);
+        let b = self.bounds(st.s1, 3);
         let mut cand = std::mem::take(&mut self.cand);
         cand.clear();
         // The slots of the people on their surface (at the start only; usually one), so that the
         // passes below test a slot, not the list, for each person.
-        let on_slots: smallvec::SmallVec<[usize; 4]> = if at_start {
+        let on_slots: smallvec::SmallVec<[usize; 4]> = if st.at_start {
             on_surface.iter().map(|&k| self.p.slot[k]).collect()
         } else {
             smallvec::SmallVec::new()
         };
-        let is_on = |i: usize| match on_slots.len() {
-            0 => false,
-            1 => i == on_slots[0],
-            _ => on_slots.contains(&i),
-        };
-        // Tier 1, people in contact: g(s) <= sum_i (G_i >= 0 ? G_i s1^i : G_i s0^i) + remainder.
-        {
-            let mut bound = std::mem::take(&mut self.bound);
-            let mut babs = std::mem::take(&mut self.bound_abs);
-            let rows = &self.co.h;
-            let (bd, ba) = (&mut bound[..nc], &mut babs[..nc]);
-            for ((u, a), h) in bd.iter_mut().zip(ba.iter_mut()).zip(&rows[..nc]) {
-                *u = *h;
-                *a = h.abs();
-            }
-            super::simd::dispatch(
-                nc,
-                #[inline(always)]
-                || {
-                    let (mut p1, mut p0) = (1.0f64, 1.0f64);
-                    for i in 1..=n {
-                        p1 *= s1;
-                        p0 *= s0;
-                        bound_row(bd, ba, &rows[i * kk..i * kk + nc], p1, p0);
-                    }
-                },
-            );
-            // The pass adds N + 1 terms: its rounding is at most (N + 1) eps of the sum of their
-            // absolute values (module docs, "Rounding"), added here with room to spare.
-            let slack = (n as f64 + 8.0) * TOL;
-            for i in 0..nc {
-                let rem = self.p.cstar[i] * b.e[0] + self.p.alpha_abs[i] * b.direct[0];
-                // (A NaN clears nobody.)
-                let cleared = bd[i] + rem + slack * ba[i] < 0.0;
-                if is_on(i) {
-                    cand.push((f64::INFINITY, i, true));
-                } else if !cleared && !quadratic_cleared(rows, kk, i, n, s0, s1, rem) {
-                    let est = if at_start {
-                        linear_estimate(rows[i], rows[kk + i])
-                    } else {
-                        0.0
-                    };
-                    cand.push((est, i, false));
-                }
-            }
-            self.bound = bound;
-            self.bound_abs = babs;
-        }
-        // Tier 1, people in flight (g = -h): module docs, "The search" (`flight_cleared`).
+        self.contact_candidates(&st, &b, &on_slots, &mut cand);
         let mut dw = std::mem::take(&mut self.dw);
-        if nc < kk {
-            self.mode_spread(s1, b.e[0], &mut dw);
-            let mut bound = std::mem::take(&mut self.bound);
-            let fast = match self.p.m {
-                0 => self.flight_all::<0>(s0, s1, &dw, &mut bound),
-                1 => self.flight_all::<1>(s0, s1, &dw, &mut bound),
-                2 => self.flight_all::<2>(s0, s1, &dw, &mut bound),
-                3 => self.flight_all::<3>(s0, s1, &dw, &mut bound),
-                4 => self.flight_all::<4>(s0, s1, &dw, &mut bound),
-                _ => false,
-            };
-            for i in nc..kk {
-                let cleared = if fast {
-                    bound[i] > 0.0
-                } else {
-                    self.flight_cleared(i, s0, s1, &dw)
-                };
-                if is_on(i) {
-                    cand.push((f64::INFINITY, i, true));
-                } else if !cleared {
-                    cand.push((self.flight_estimate(i, s0), i, false));
+        if self.nc < self.p.k {
+            self.flight_candidates(&st, &b, &on_slots, &mut dw, &mut cand);
+        }
+        let best = self.search_candidates(&st, &b, &mut cand, &dw);
+        self.dw = dw;
+        self.cand = cand;
+        let result = if best.is_finite() {
+            for &(k, t) in &self.found {
+                if t <= best + TIE {
+                    self.switched.push(k);
                 }
             }
-            self.bound = bound;
+            self.switched.sort_unstable();
+            best
+        } else {
+            end0
+        };
+        (result, &self.switched)
+    }
+
+    /// Tier 1 of [`SeriesFlow::next_break`], people in contact: each slot `i < nc` is cleared
+    /// where `g(s) <= sum_i (G_i >= 0 ? G_i s1^i : G_i s0^i) + remainder < 0` over the stretch
+    /// (one pass over the coefficient rows), else by [`quadratic_cleared`]; the others go into
+    /// `cand` with their linear estimate (at the start; people on their surface last).
+    #[inline]
+    fn contact_candidates(
+        &mut self,
+        st: &Stretch,
+        b: &ErrorBounds,
+        on_slots: &[usize],
+        cand: &mut Vec<(f64, usize, bool)>,
+    ) {
+        let (kk, n, nc) = (self.p.k, self.n, self.nc);
+        let (s0, s1) = (st.s0, st.s1);
+        let mut bound = std::mem::take(&mut self.bound);
+        let mut babs = std::mem::take(&mut self.bound_abs);
+        let rows = &self.co.h;
+        let (bd, ba) = (&mut bound[..nc], &mut babs[..nc]);
+        for ((u, a), h) in bd.iter_mut().zip(ba.iter_mut()).zip(&rows[..nc]) {
+            *u = *h;
+            *a = h.abs();
         }
-        // The searches, in the order of the linear estimate -g/g' (people on their surface
-        // last); after the first root, each is first checked again by its one-pass bound over the
-        // shorter stretch, and only then are its coefficients formed. Every bound of the
-        // remainder is taken at s1 (above).
-        let b3 = b;
+        super::simd::dispatch(
+            nc,
+            #[inline(always)]
+            || {
+                let (mut p1, mut p0) = (1.0f64, 1.0f64);
+                for i in 1..=n {
+                    p1 *= s1;
+                    p0 *= s0;
+                    bound_row(bd, ba, &rows[i * kk..i * kk + nc], p1, p0);
+                }
+            },
+        );
+        // The pass adds N + 1 terms: its rounding is at most (N + 1) eps of the sum of their
+        // absolute values (module docs, "Rounding"), added here with room to spare.
+        let slack = (n as f64 + 8.0) * TOL;
+        for i in 0..nc {
+            let rem = self.p.cstar[i] * b.e[0] + self.p.alpha_abs[i] * b.direct[0];
+            // (A NaN clears nobody.)
+            let cleared = bd[i] + rem + slack * ba[i] < 0.0;
+            if is_on(on_slots, i) {
+                cand.push((f64::INFINITY, i, true));
+            } else if !cleared && !quadratic_cleared(rows, kk, i, n, s0, s1, rem) {
+                let est = if st.at_start {
+                    linear_estimate(rows[i], rows[kk + i])
+                } else {
+                    0.0
+                };
+                cand.push((est, i, false));
+            }
+        }
+        self.bound = bound;
+        self.bound_abs = babs;
+    }
+
+    /// Tier 1 of [`SeriesFlow::next_break`], people in flight (`g = -h`): module docs, "The
+    /// search" (`flight_cleared`). The modes' spread over the stretch goes into `dw`
+    /// ([`SeriesFlow::mode_spread`]); every slot `i >= nc` not cleared goes into `cand` with its
+    /// linear estimate ([`SeriesFlow::flight_estimate`]; people on their surface last).
+    #[inline]
+    fn flight_candidates(
+        &mut self,
+        st: &Stretch,
+        b: &ErrorBounds,
+        on_slots: &[usize],
+        dw: &mut Vec<f64>,
+        cand: &mut Vec<(f64, usize, bool)>,
+    ) {
+        let (kk, nc) = (self.p.k, self.nc);
+        let (s0, s1) = (st.s0, st.s1);
+        self.mode_spread(s1, b.e[0], dw);
+        let mut bound = std::mem::take(&mut self.bound);
+        let fast = match self.p.m {
+            0 => self.flight_all::<0>(s0, s1, dw, &mut bound),
+            1 => self.flight_all::<1>(s0, s1, dw, &mut bound),
+            2 => self.flight_all::<2>(s0, s1, dw, &mut bound),
+            3 => self.flight_all::<3>(s0, s1, dw, &mut bound),
+            4 => self.flight_all::<4>(s0, s1, dw, &mut bound),
+            _ => false,
+        };
+        for i in nc..kk {
+            let cleared = if fast {
+                bound[i] > 0.0
+            } else {
+                self.flight_cleared(i, s0, s1, dw)
+            };
+            if is_on(on_slots, i) {
+                cand.push((f64::INFINITY, i, true));
+            } else if !cleared {
+                cand.push((self.flight_estimate(i, s0), i, false));
+            }
+        }
+        self.bound = bound;
+    }
+
+    /// The searches of [`SeriesFlow::next_break`], in the order of the linear estimate `-g/g'`
+    /// (people on their surface last); after the first root, each is first checked again by its
+    /// one-pass bound over the shorter stretch, and only then are its coefficients formed. Every
+    /// bound of the remainder is taken at s1 (`b`). Each search ([`first_up_crossing`]) ends at
+    /// the earliest root so far plus [`TIE`]; the roots go into `self.found` as `(person, tau)`.
+    /// Returns the earliest (infinite where there is none).
+    #[inline]
+    fn search_candidates(
+        &mut self,
+        st: &Stretch,
+        b: &ErrorBounds,
+        cand: &mut [(f64, usize, bool)],
+        dw: &[f64],
+    ) -> f64 {
+        let (kk, n, nc) = (self.p.k, self.n, self.nc);
+        let (from, end0, s0, s1) = (st.from, st.end0, st.s0, st.s1);
         let perm = &self.p.perm;
         cand.sort_by(|x, y| x.0.total_cmp(&y.0).then(perm[x.1].cmp(&perm[y.1])));
         let mut found = std::mem::take(&mut self.found);
@@ -135,7 +193,7 @@ impl SeriesFlow {
         let mut searches = 0u64;
         let tau0 = self.tau0;
         let mut g = [0.0f64; N_MAX + 1];
-        for &(_, slot, on) in &cand {
+        for &(_, slot, on) in cand.iter() {
             let cur_end = if best.is_finite() {
                 (best + TIE).min(end0)
             } else {
@@ -162,7 +220,7 @@ impl SeriesFlow {
                 let cleared = if slot < nc {
                     poly_cleared(&mut (0..=n).map(|i| self.co.h[i * kk + slot]))
                 } else {
-                    self.flight_cleared(slot, s0, se, &dw)
+                    self.flight_cleared(slot, s0, se, dw)
                 };
                 if cleared {
                     continue;
@@ -172,27 +230,13 @@ impl SeriesFlow {
             if best.is_finite() && !on && slot >= nc && poly_cleared(&mut g[..=n].iter().copied()) {
                 continue;
             }
-            if on {
-                // g(s) <= G_0 + s (G_1 + sum_{i>=2} G_i^+ se^(i-1) + rem / s1) with G_0 = 0 on
-                // the surface (its rounding counts as 0): negative on (0, se] if the bracket is
-                // (E_0(s) / s grows with s).
-                let mut slope = g[1];
-                let mut pw = 1.0;
-                let mut abs = g[1].abs();
-                for &gi in &g[2..=n] {
-                    pw *= se;
-                    slope += gi.max(0.0) * pw;
-                    abs += gi.abs() * pw;
-                }
-                slope += rem / s1;
-                if slope + 64.0 * TOL * abs < 0.0 {
-                    continue;
-                }
+            if on && surface_cleared(&g[..=n], se, s1, rem) {
+                continue;
             }
             let pre = Prepared::new(
                 &g[..=n],
                 se,
-                &b3,
+                b,
                 self.p.cstar[slot],
                 self.p.alpha_abs[slot],
                 0,
@@ -207,23 +251,10 @@ impl SeriesFlow {
                 best = best.min(t);
             }
         }
-        self.dw = dw;
         self.stats.probes += probes;
         self.stats.searches += searches;
-        self.cand = cand;
-        let result = if best.is_finite() {
-            for &(k, t) in &found {
-                if t <= best + TIE {
-                    self.switched.push(k);
-                }
-            }
-            self.switched.sort_unstable();
-            best
-        } else {
-            end0
-        };
         self.found = found;
-        (result, &self.switched)
+        best
     }
 
     /// For each mode, bounds over `[0, s1]` of what is left of `w_j` and `w_j'` beyond their
@@ -410,4 +441,43 @@ fn linear_estimate(g: f64, g1: f64) -> f64 {
     } else {
         f64::INFINITY
     }
+}
+
+/// The stretch one search of [`SeriesFlow::next_break`] covers: `(from, end0]` in time, `[s0, s1]`
+/// in the window's own time `s = tau - tau0`, and whether it starts at the window's start
+/// (`s0 = 0`).
+#[derive(Debug, Clone, Copy)]
+struct Stretch {
+    from: f64,
+    end0: f64,
+    s0: f64,
+    s1: f64,
+    at_start: bool,
+}
+
+/// Whether slot `i` is one of the people on their surface, `on_slots` (usually none or one).
+#[inline(always)]
+fn is_on(on_slots: &[usize], i: usize) -> bool {
+    match on_slots.len() {
+        0 => false,
+        1 => i == on_slots[0],
+        _ => on_slots.contains(&i),
+    }
+}
+
+/// Whether a person on its surface is cleared over `(0, se]` by its coefficients `g` (`G_0 .. G_N`):
+/// `g(s) <= G_0 + s (G_1 + sum_{i>=2} G_i^+ se^(i-1) + rem / s1)` with `G_0 = 0` on the surface (its
+/// rounding counts as 0), negative on `(0, se]` if the bracket is (`E_0(s) / s` grows with s).
+#[inline]
+fn surface_cleared(g: &[f64], se: f64, s1: f64, rem: f64) -> bool {
+    let mut slope = g[1];
+    let mut pw = 1.0;
+    let mut abs = g[1].abs();
+    for &gi in &g[2..] {
+        pw *= se;
+        slope += gi.max(0.0) * pw;
+        abs += gi.abs() * pw;
+    }
+    slope += rem / s1;
+    slope + 64.0 * TOL * abs < 0.0
 }
