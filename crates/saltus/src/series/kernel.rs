@@ -5,7 +5,7 @@
 // iterators read worse and, measured, compiled to slower code here.
 #![allow(clippy::needless_range_loop)]
 
-use super::system::{CrowdSystem, Weights};
+use super::system::{CrowdSystem, Person, Weights};
 
 /// The highest truncation degree `N` (module docs, "The window": it always suffices).
 pub const N_MAX: usize = 40;
@@ -173,8 +173,6 @@ impl Params {
     /// The constants, people in contact (`contact[k]`) in the first slots, in order, then the
     /// others.
     pub fn new(sys: &CrowdSystem, contact: &[bool]) -> Params {
-        let kk = sys.people.len();
-        let m = sys.modes.len();
         let wts = Weights::new(sys);
         let layers = sys
             .people
@@ -182,20 +180,39 @@ impl Params {
             .map(|p| p.actuator.len())
             .max()
             .unwrap_or(0);
-        let mut classes: Vec<f64> = Vec::new();
-        let mut class_of = |nu: f64| -> usize {
-            match classes.iter().position(|&c| c == nu) {
-                Some(i) => i,
-                None => {
-                    classes.push(nu);
-                    classes.len() - 1
-                }
-            }
+        let mut p = Params::unsorted(sys, &wts, layers);
+        let psi = mode_reach(sys, &wts);
+        // Forcing tones in the norm: (nu, |G|_w).
+        let mut forcing: Vec<(f64, f64)> = Vec::new();
+        for (k, per) in sys.people.iter().enumerate() {
+            p.push_person(k, per, wts.sigma[k], &psi, &mut forcing);
+        }
+        // The actuators' frequencies were classed first: one layer, all in class 0, is the
+        // uniform path.
+        p.tones = if layers == 0 {
+            Tones::None
+        } else if layers == 1 && p.acls.iter().all(|&c| c == 0) {
+            Tones::Uniform
+        } else {
+            Tones::General
         };
-        let mut are = vec![0.0; layers * kk];
-        let mut aim = vec![0.0; layers * kk];
-        let mut acls = vec![0usize; layers * kk];
-        let mut p = Params {
+        p.push_shakers(sys, &psi, &mut forcing);
+        p.bins = bins(forcing);
+        p.force_scale = p.bins.iter().map(|b| b.1).sum();
+        let nu_max = p.bins.iter().map(|b| b.0).fold(p.nu_alpha, f64::max);
+        p.h_cap = RATE_WINDOW / p.a_norm.max(nu_max).max(1e-300);
+        p.order_slots(contact);
+        p
+    }
+
+    /// The constants of the modes (`beta_j^2`, `2 zeta_j beta_j`, `1 / s_j`, `trace A`'s part
+    /// `-sum_j 2 zeta_j beta_j`) and of the norm (`max(mu_w[A], 0)`, `||A||_w`), with room for
+    /// the people's (each person's at its own index `k` until [`Params::order_slots`]) and
+    /// `layers` zeroed tone layers; no tone class yet.
+    fn unsorted(sys: &CrowdSystem, wts: &Weights, layers: usize) -> Params {
+        let kk = sys.people.len();
+        let m = sys.modes.len();
+        Params {
             k: kk,
             m,
             perm: Vec::new(),
@@ -211,9 +228,9 @@ impl Params {
             phi: vec![0.0; m * kk],
             mphi: vec![0.0; m * kk],
             layers,
-            are: Vec::new(),
-            aim: Vec::new(),
-            acls: Vec::new(),
+            are: vec![0.0; layers * kk],
+            aim: vec![0.0; layers * kk],
+            acls: vec![0usize; layers * kk],
             tones: Tones::None,
             classes: Vec::new(),
             shaker: Vec::new(),
@@ -233,115 +250,117 @@ impl Params {
             nu_alpha: 0.0,
             h_cap: 0.0,
             force_scale: 0.0,
-        };
-        // Psi_j = max_l |phi_lj| / sigma_l.
-        let mut psi = vec![0.0f64; m];
-        for (k, per) in sys.people.iter().enumerate() {
-            for (ps, ph) in psi.iter_mut().zip(&per.phi) {
-                *ps = ps.max(ph.abs() / wts.sigma[k]);
+        }
+    }
+
+    /// Person `k`'s constants at index `k` (`sigma_k = s`): `r_k^2`, `2 gamma_k r_k`,
+    /// `1 / sigma_k`, `|c_k|_* = r_k^2 + 2 gamma_k r_k sigma_k`, its part of `trace A`
+    /// `-2 gamma_k r_k (1 + q_k)` with `q_k = sum_j mu_kj phi_kj^2`, `phi_kj` and `mu_kj phi_kj`,
+    /// its actuator tones in the layers (each frequency classed), `sum_i |alpha_ki|` and
+    /// `sum_i |alpha_ki| nu_ki^2`; the maxima `phi_abs`, `phi_sig`, `rho_alpha`, `nu_alpha`; and
+    /// its forcing tones in the norm, `(nu_ki, |alpha_ki| G_k)` with `G_k = max((1 + q_k) /
+    /// sigma_k, max_j mu_kj |phi_kj| / s_j, sum_j mu_kj |phi_kj| Psi_j)` (`psi`: `Psi_j`).
+    fn push_person(
+        &mut self,
+        k: usize,
+        per: &Person,
+        s: f64,
+        psi: &[f64],
+        forcing: &mut Vec<(f64, f64)>,
+    ) {
+        let (kk, m) = (self.k, self.m);
+        let q: f64 = (0..m).map(|j| per.mu[j] * per.phi[j] * per.phi[j]).sum();
+        self.r2.push(per.r * per.r);
+        self.d.push(2.0 * per.gamma * per.r);
+        self.inv_sigma.push(1.0 / s);
+        self.cstar.push(per.r * per.r + 2.0 * per.gamma * per.r * s);
+        self.tr_person.push(-2.0 * per.gamma * per.r * (1.0 + q));
+        for j in 0..m {
+            self.phi[j * kk + k] = per.phi[j];
+            self.mphi[j * kk + k] = per.mu[j] * per.phi[j];
+        }
+        let mut g = (1.0 + q) / s;
+        let mut via = 0.0;
+        for (j, ps) in psi.iter().enumerate() {
+            let c = per.mu[j] * per.phi[j].abs();
+            via += c * ps;
+            g = g.max(c * self.inv_sig_mode[j]);
+        }
+        g = g.max(via);
+        let phi_sum: f64 = per.phi.iter().map(|v| v.abs()).sum();
+        self.phi_abs = self.phi_abs.max(phi_sum);
+        self.phi_sig = self.phi_sig.max(phi_sum / s);
+        let mut abs = 0.0;
+        let mut abs2 = 0.0;
+        for (l, t) in per.actuator.iter().enumerate() {
+            let i = l * kk + k;
+            self.are[i] = t.amplitude.re;
+            self.aim[i] = t.amplitude.im;
+            self.acls[i] = class_of(&mut self.classes, t.nu);
+            abs += t.amplitude.norm();
+            abs2 += t.amplitude.norm() * t.nu * t.nu;
+            if t.nu > 0.0 {
+                forcing.push((t.nu, t.amplitude.norm() * g));
+                self.nu_alpha = self.nu_alpha.max(t.nu);
             }
         }
-        // Forcing tones in the norm: (nu, |G|_w).
-        let mut forcing: Vec<(f64, f64)> = Vec::new();
-        for (k, per) in sys.people.iter().enumerate() {
-            let s = wts.sigma[k];
-            let q: f64 = (0..m).map(|j| per.mu[j] * per.phi[j] * per.phi[j]).sum();
-            p.r2.push(per.r * per.r);
-            p.d.push(2.0 * per.gamma * per.r);
-            p.inv_sigma.push(1.0 / s);
-            p.cstar.push(per.r * per.r + 2.0 * per.gamma * per.r * s);
-            p.tr_person.push(-2.0 * per.gamma * per.r * (1.0 + q));
-            for j in 0..m {
-                p.phi[j * kk + k] = per.phi[j];
-                p.mphi[j * kk + k] = per.mu[j] * per.phi[j];
-            }
-            let mut g = (1.0 + q) / s;
-            let mut via = 0.0;
-            for (j, ps) in psi.iter().enumerate() {
-                let c = per.mu[j] * per.phi[j].abs();
-                via += c * ps;
-                g = g.max(c * p.inv_sig_mode[j]);
-            }
-            g = g.max(via);
-            let phi_sum: f64 = per.phi.iter().map(|v| v.abs()).sum();
-            p.phi_abs = p.phi_abs.max(phi_sum);
-            p.phi_sig = p.phi_sig.max(phi_sum / s);
-            let mut abs = 0.0;
-            let mut abs2 = 0.0;
-            for (l, t) in per.actuator.iter().enumerate() {
-                let i = l * kk + k;
-                are[i] = t.amplitude.re;
-                aim[i] = t.amplitude.im;
-                acls[i] = class_of(t.nu);
-                abs += t.amplitude.norm();
-                abs2 += t.amplitude.norm() * t.nu * t.nu;
-                if t.nu > 0.0 {
-                    forcing.push((t.nu, t.amplitude.norm() * g));
-                    p.nu_alpha = p.nu_alpha.max(t.nu);
-                }
-            }
-            p.alpha_abs.push(abs);
-            p.alpha_nu2.push(abs2);
-            p.rho_alpha = p.rho_alpha.max(abs / p.cstar[k]);
-        }
-        // The actuators' frequencies were classed first: one layer, all in class 0, is the
-        // uniform path.
-        p.tones = if layers == 0 {
-            Tones::None
-        } else if layers == 1 && acls.iter().all(|&c| c == 0) {
-            Tones::Uniform
-        } else {
-            Tones::General
-        };
+        self.alpha_abs.push(abs);
+        self.alpha_nu2.push(abs2);
+        self.rho_alpha = self.rho_alpha.max(abs / self.cstar[k]);
+    }
+
+    /// The shakers' tones `(mode, class, amplitude re, im)`, each frequency classed after the
+    /// actuators', and their forcing tones in the norm, `(nu, |p| max(Psi_j, 1 / s_j))`.
+    fn push_shakers(&mut self, sys: &CrowdSystem, psi: &[f64], forcing: &mut Vec<(f64, f64)>) {
         for (j, md) in sys.modes.iter().enumerate() {
-            let g = psi[j].max(p.inv_sig_mode[j]);
+            let g = psi[j].max(self.inv_sig_mode[j]);
             for t in &md.shaker {
-                let c = class_of(t.nu);
-                p.shaker.push((j, c, t.amplitude.re, t.amplitude.im));
+                let c = class_of(&mut self.classes, t.nu);
+                self.shaker.push((j, c, t.amplitude.re, t.amplitude.im));
                 if t.nu > 0.0 {
                     forcing.push((t.nu, t.amplitude.norm() * g));
                 }
             }
         }
-        p.are = are;
-        p.aim = aim;
-        p.acls = acls;
-        p.classes = classes;
-        p.bins = bins(forcing);
-        p.force_scale = p.bins.iter().map(|b| b.1).sum();
-        let nu_max = p.bins.iter().map(|b| b.0).fold(p.nu_alpha, f64::max);
-        p.h_cap = RATE_WINDOW / p.a_norm.max(nu_max).max(1e-300);
-        // Slots: the people in contact first, each part in the people's order.
+    }
+
+    /// Slots: the people in contact (`contact[k]`) first, each part in the people's order;
+    /// `perm`, `slot` and every per-person constant put in slot order.
+    fn order_slots(&mut self, contact: &[bool]) {
+        let (kk, m, layers) = (self.k, self.m, self.layers);
         let perm: Vec<usize> = (0..kk)
             .filter(|&k| contact[k])
             .chain((0..kk).filter(|&k| !contact[k]))
             .collect();
-        p.slot = vec![0; kk];
+        self.slot = vec![0; kk];
         for (i, &k) in perm.iter().enumerate() {
-            p.slot[k] = i;
+            self.slot[k] = i;
         }
         let by_slot = |v: &Vec<f64>| -> Vec<f64> { perm.iter().map(|&k| v[k]).collect() };
-        p.r2 = by_slot(&p.r2);
-        p.d = by_slot(&p.d);
-        p.inv_sigma = by_slot(&p.inv_sigma);
-        p.cstar = by_slot(&p.cstar);
-        p.tr_person = by_slot(&p.tr_person);
-        p.alpha_abs = by_slot(&p.alpha_abs);
-        p.alpha_nu2 = by_slot(&p.alpha_nu2);
+        self.r2 = by_slot(&self.r2);
+        self.d = by_slot(&self.d);
+        self.inv_sigma = by_slot(&self.inv_sigma);
+        self.cstar = by_slot(&self.cstar);
+        self.tr_person = by_slot(&self.tr_person);
+        self.alpha_abs = by_slot(&self.alpha_abs);
+        self.alpha_nu2 = by_slot(&self.alpha_nu2);
         let rows = |v: &Vec<f64>, rows: usize| -> Vec<f64> {
             (0..rows)
                 .flat_map(|r| perm.iter().map(move |&k| v[r * kk + k]))
                 .collect()
         };
-        p.phi = rows(&p.phi, m);
-        p.mphi = rows(&p.mphi, m);
-        p.are = rows(&p.are, layers);
-        p.aim = rows(&p.aim, layers);
-        p.acls = (0..layers)
-            .flat_map(|r| perm.iter().map(|&k| p.acls[r * kk + k]).collect::<Vec<_>>())
+        self.phi = rows(&self.phi, m);
+        self.mphi = rows(&self.mphi, m);
+        self.are = rows(&self.are, layers);
+        self.aim = rows(&self.aim, layers);
+        self.acls = (0..layers)
+            .flat_map(|r| {
+                perm.iter()
+                    .map(|&k| self.acls[r * kk + k])
+                    .collect::<Vec<_>>()
+            })
             .collect();
-        p.perm = perm;
-        p
+        self.perm = perm;
     }
 
     /// Swaps the people in slots `a` and `b` (every per-slot constant).
@@ -398,6 +417,28 @@ impl Params {
         }
         (a0, a1)
     }
+}
+
+/// The index of the tone frequency `nu` in `classes`, added where it is new.
+fn class_of(classes: &mut Vec<f64>, nu: f64) -> usize {
+    match classes.iter().position(|&c| c == nu) {
+        Some(i) => i,
+        None => {
+            classes.push(nu);
+            classes.len() - 1
+        }
+    }
+}
+
+/// `Psi_j = max_l |phi_lj| / sigma_l`: how strongly mode `j` reaches a person, in the norm.
+fn mode_reach(sys: &CrowdSystem, wts: &Weights) -> Vec<f64> {
+    let mut psi = vec![0.0f64; sys.modes.len()];
+    for (k, per) in sys.people.iter().enumerate() {
+        for (ps, ph) in psi.iter_mut().zip(&per.phi) {
+            *ps = ps.max(ph.abs() / wts.sigma[k]);
+        }
+    }
+    psi
 }
 
 /// Merges the forcing tones into at most 8 bins (by frequency, each at the largest frequency
