@@ -1447,40 +1447,8 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
         (m1.f, m1.zeta, m1.big_m)
     };
 
-    // The groups of the file, then every crowd's individuals.
-    let (mut all, groups_span) = match raw.groups.take() {
-        Some(g) => {
-            let span = g.span();
-            (g.into_inner(), span)
-        }
-        None => (Vec::new(), 0..0),
-    };
-    let explicit = all.len();
-    let mut crowd_of: Vec<Option<u32>> = vec![None; explicit];
-    if let Some(crowds) = &raw.crowd {
-        for (c, cr) in crowds.get_ref().iter().enumerate() {
-            let people = expand_crowd(ctx, c, cr)?;
-            crowd_of.extend(std::iter::repeat_n(Some(c as u32 + 1), people.len()));
-            all.extend(people);
-        }
-    }
+    let (all, crowd_of) = file_people(ctx, raw.groups.take(), raw.crowd.as_ref())?;
     let groups = &all[..];
-    if groups.is_empty() {
-        return Err(
-            ctx.error("the scenario has no people: give [[groups]] or [[crowd]]".to_string())
-        );
-    }
-    if groups.len() > crate::engineering::crowd::MAX_INDIVIDUALS {
-        return Err(ctx.bad(
-            "groups",
-            format!("[{} groups and individuals]", groups.len()),
-            &groups_span,
-            &format!(
-                "there must be at most {} groups and crowd individuals in all",
-                crate::engineering::crowd::MAX_INDIVIDUALS
-            ),
-        ));
-    }
     // More groups than the one-mode engine takes: the crowd engine solves them, as it solves
     // several modes.
     let series = m > 1 || groups.len() > crate::engine::system::MAX_SURFACES;
@@ -1492,19 +1460,8 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
         .map(|(k, gr)| group_shape(ctx, k, gr, &layout))
         .collect::<Result<Vec<_>>>()?;
 
-    // The SI values of the groups, checked one by one.
-    let mut si_groups: Vec<SiGroup> = Vec::with_capacity(groups.len());
-    let mut actuator_bw: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
-    let mut jumps: Vec<Option<crate::engineering::jumping::Target>> =
-        Vec::with_capacity(groups.len());
-    for (k, gr) in groups.iter().enumerate() {
-        let (mut sg, bws, jump) = si_group(ctx, k, gr, rate, g, shapes[k].phi[0])?;
-        sg.zone = shapes[k].zone.clone();
-        sg.crowd = crowd_of[k];
-        jumps.push(jump);
-        actuator_bw.push(bws);
-        si_groups.push(sg);
-    }
+    let (mut si_groups, actuator_bw, jumps) =
+        si_groups_of(ctx, groups, &shapes, &crowd_of, rate, g)?;
     let shaker = si_shaker(ctx, &st.shaker)?;
     let shaker_psi = shaker_shapes(ctx, &st.shaker, m)?;
 
@@ -1513,23 +1470,14 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
     let f1 = si_groups[0].natural_hz;
     let (omega, beta) = structure_ratios(ctx, &raw.rate_hz, &layout.modes[0], rate, f1)?;
     let scale = Reference { g, f1, big_m };
-    let mut cgroups = Vec::with_capacity(si_groups.len());
-    let mut calibrations = Vec::new();
-    for (k, (sg, gr)) in si_groups.iter().zip(groups).enumerate() {
-        let (group, calibration) = model_group(
-            ctx,
-            k,
-            sg,
-            gr,
-            shapes[k].blame.as_ref(),
-            (&actuator_bw[k], jumps[k].as_ref()),
-            &scale,
-        )?;
-        if let Some((cal, newtons)) = calibration {
-            calibrations.push((k, cal, newtons));
-        }
-        cgroups.push(group);
-    }
+    let (cgroups, calibrations) = model_groups(
+        ctx,
+        &si_groups,
+        groups,
+        &shapes,
+        (&actuator_bw, &jumps),
+        &scale,
+    )?;
     let mut per_mode_shaker = model_shaker(ctx, &shaker, &st.shaker, &shaker_psi, &layout, g)?;
     let params = CoupledParams {
         omega,
@@ -1566,19 +1514,7 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
         raw.points.as_ref().filter(|_| series),
         f1,
     )?;
-    let (modes, crowd_form) = if series {
-        (Some(form), None)
-    } else {
-        if let Some(p) = &raw.points {
-            return Err(ctx.bad(
-                "points",
-                format!("[{} points]", p.get_ref().len()),
-                &p.span(),
-                "[[points]] need several structural modes (with one mode the response at a point is psi w)",
-            ));
-        }
-        (None, Some(form))
-    };
+    let (modes, crowd_form) = engine_forms(ctx, form, raw.points.as_ref(), series)?;
     let jumping: Vec<Option<[f64; 2]>> = si_groups
         .iter()
         .map(|g| g.jump.as_ref().map(|c| c.orbit_state))
@@ -1616,6 +1552,146 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
             .map_err(|e| ctx.error(format!("the non-dimensional parameters: {e}")))?;
     }
     Ok(scenario)
+}
+
+/// The groups of the file, then every crowd's individuals ([`expand_crowd`]), with the crowd
+/// (1-based) each came from (`None` for a group of the file); an error where there is nobody
+/// or more than [`crate::engineering::crowd::MAX_INDIVIDUALS`] in all.
+fn file_people(
+    ctx: &Ctx<'_>,
+    file_groups: Option<Spanned<Vec<FileGroup>>>,
+    crowds: Option<&Spanned<Vec<FileCrowd>>>,
+) -> Result<(Vec<FileGroup>, Vec<Option<u32>>)> {
+    let (mut all, groups_span) = match file_groups {
+        Some(g) => {
+            let span = g.span();
+            (g.into_inner(), span)
+        }
+        None => (Vec::new(), 0..0),
+    };
+    let explicit = all.len();
+    let mut crowd_of: Vec<Option<u32>> = vec![None; explicit];
+    if let Some(crowds) = crowds {
+        for (c, cr) in crowds.get_ref().iter().enumerate() {
+            let people = expand_crowd(ctx, c, cr)?;
+            crowd_of.extend(std::iter::repeat_n(Some(c as u32 + 1), people.len()));
+            all.extend(people);
+        }
+    }
+    if all.is_empty() {
+        return Err(
+            ctx.error("the scenario has no people: give [[groups]] or [[crowd]]".to_string())
+        );
+    }
+    if all.len() > crate::engineering::crowd::MAX_INDIVIDUALS {
+        return Err(ctx.bad(
+            "groups",
+            format!("[{} groups and individuals]", all.len()),
+            &groups_span,
+            &format!(
+                "there must be at most {} groups and crowd individuals in all",
+                crate::engineering::crowd::MAX_INDIVIDUALS
+            ),
+        ));
+    }
+    Ok((all, crowd_of))
+}
+
+/// The SI values of the groups, checked one by one ([`si_group`]), each with its zone and crowd:
+/// the groups, the amplitude of each group's harmonics in body weights, and each group's
+/// `jump` target.
+type SiGroups = (
+    Vec<SiGroup>,
+    Vec<Vec<f64>>,
+    Vec<Option<crate::engineering::jumping::Target>>,
+);
+
+/// The [`SiGroups`] of `groups` (with their `shapes` and the crowd each came from, `crowd_of`),
+/// at the scenario's `rate` and gravity `g`.
+fn si_groups_of(
+    ctx: &Ctx<'_>,
+    groups: &[FileGroup],
+    shapes: &[GroupShape],
+    crowd_of: &[Option<u32>],
+    rate: f64,
+    g: f64,
+) -> Result<SiGroups> {
+    let mut si_groups: Vec<SiGroup> = Vec::with_capacity(groups.len());
+    let mut actuator_bw: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
+    let mut jumps: Vec<Option<crate::engineering::jumping::Target>> =
+        Vec::with_capacity(groups.len());
+    for (k, gr) in groups.iter().enumerate() {
+        let (mut sg, bws, jump) = si_group(ctx, k, gr, rate, g, shapes[k].phi[0])?;
+        sg.zone = shapes[k].zone.clone();
+        sg.crowd = crowd_of[k];
+        jumps.push(jump);
+        actuator_bw.push(bws);
+        si_groups.push(sg);
+    }
+    Ok((si_groups, actuator_bw, jumps))
+}
+
+/// `(k, calibration, N per person)` for each group whose `jump` was calibrated.
+type Calibrations = Vec<(usize, JumpCalibration, f64)>;
+
+/// Each group's non-dimensional values ([`model_group`], `mu_k`, `r_k`, `gamma_k`, `phi_k`, its
+/// actuator in body weights), and the [`Calibrations`].
+fn model_groups(
+    ctx: &Ctx<'_>,
+    si_groups: &[SiGroup],
+    groups: &[FileGroup],
+    shapes: &[GroupShape],
+    (actuator_bw, jumps): (&[Vec<f64>], &[Option<crate::engineering::jumping::Target>]),
+    scale: &Reference,
+) -> Result<(Vec<Group>, Calibrations)> {
+    let mut cgroups = Vec::with_capacity(si_groups.len());
+    let mut calibrations = Vec::new();
+    for (k, (sg, gr)) in si_groups.iter().zip(groups).enumerate() {
+        let (group, calibration) = model_group(
+            ctx,
+            k,
+            sg,
+            gr,
+            shapes[k].blame.as_ref(),
+            (&actuator_bw[k], jumps[k].as_ref()),
+            scale,
+        )?;
+        if let Some((cal, newtons)) = calibration {
+            calibrations.push((k, cal, newtons));
+        }
+        cgroups.push(group);
+    }
+    Ok((cgroups, calibrations))
+}
+
+/// The scenario's [`Scenario::modes`] and its crowd form, from the crowd engine's `form`.
+type EngineForms = (
+    Option<crate::engineering::modes::ModalStructure>,
+    Option<crate::engineering::modes::ModalStructure>,
+);
+
+/// Which [`EngineForms`] the crowd-engine `form` is: the scenario's model (`(Some, None)`) where
+/// it needs the crowd engine (`series`), else kept beside the one-mode model (`(None, Some)`),
+/// where `[[points]]` are an error (the response at a point of one mode is `psi w`).
+fn engine_forms(
+    ctx: &Ctx<'_>,
+    form: crate::engineering::modes::ModalStructure,
+    points: Option<&Spanned<Vec<FilePoint>>>,
+    series: bool,
+) -> Result<EngineForms> {
+    if series {
+        Ok((Some(form), None))
+    } else {
+        if let Some(p) = points {
+            return Err(ctx.bad(
+                "points",
+                format!("[{} points]", p.get_ref().len()),
+                &p.span(),
+                "[[points]] need several structural modes (with one mode the response at a point is psi w)",
+            ));
+        }
+        Ok((None, Some(form)))
+    }
 }
 
 /// One structural mode as the file gives it, checked in SI, with where it was given (for the
@@ -1927,9 +2003,61 @@ fn group_shape(ctx: &Ctx<'_>, k: usize, gr: &FileGroup, layout: &Layout) -> Resu
 /// distributions drawn by [`crate::engineering::crowd::expand`]): each value blamed, in an
 /// error, on the crowd's key that gave it.
 fn expand_crowd(ctx: &Ctx<'_>, c: usize, cr: &FileCrowd) -> Result<Vec<FileGroup>> {
-    use crate::engineering::crowd::{
-        CrowdSpec, Dist, MAX_INDIVIDUALS, active_count, expand, parse_dist, range_of,
-    };
+    let key = |f: &str| format!("crowd[{}].{f}", c + 1);
+    let (spec, spans) = crowd_spec(ctx, c, cr)?;
+    let drawn = crate::engineering::crowd::expand(&spec)
+        .map_err(|(name, e)| ctx.error(format!("{}: {e}{}", key(name), ctx.at(spans.of(name)))))?;
+    let label = cr
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("crowd {}", c + 1));
+    Ok(drawn
+        .into_iter()
+        .enumerate()
+        .map(|(i, ind)| individual_group(&label, i, &ind, cr, &spans))
+        .collect())
+}
+
+/// Where each of a crowd's values was given, for the errors that blame them: its `people` key
+/// and each distribution's key (`people` where the file leaves a key to its default).
+struct CrowdSpans {
+    people: Range<usize>,
+    mass: Range<usize>,
+    natural: Range<usize>,
+    damping: Range<usize>,
+    rate: Range<usize>,
+    amplitude: Range<usize>,
+    phase: Range<usize>,
+    passive_natural: Range<usize>,
+    passive_damping: Range<usize>,
+}
+
+impl CrowdSpans {
+    /// The span of the distribution `name`, as [`crate::engineering::crowd::expand`] names it.
+    fn of(&self, name: &str) -> &Range<usize> {
+        match name {
+            "mass_kg" => &self.mass,
+            "natural_hz" => &self.natural,
+            "damping_ratio" => &self.damping,
+            "rate_hz" => &self.rate,
+            "amplitude_bw" => &self.amplitude,
+            "phase_deg" => &self.phase,
+            "passive_natural_hz" => &self.passive_natural,
+            _ => &self.passive_damping,
+        }
+    }
+}
+
+/// `[[crowd]]` number `c`'s keys, each checked: `people` (at most
+/// [`crate::engineering::crowd::MAX_INDIVIDUALS`] without `individuals`), `individuals`,
+/// `active_share` in `[0, 1]` (default 1), `seed` (default 0) and every distribution
+/// ([`crowd_dist`]; the active people's only where someone is active), with where each was given.
+fn crowd_spec(
+    ctx: &Ctx<'_>,
+    c: usize,
+    cr: &FileCrowd,
+) -> Result<(crate::engineering::crowd::CrowdSpec, CrowdSpans)> {
+    use crate::engineering::crowd::{CrowdSpec, MAX_INDIVIDUALS, active_count};
     let key = |f: &str| format!("crowd[{}].{f}", c + 1);
     let people_span = cr.people.span();
     let people = ctx.int(&key("people"), &cr.people, 1, i64::from(u32::MAX))? as u64;
@@ -1965,26 +2093,8 @@ fn expand_crowd(ctx: &Ctx<'_>, c: usize, cr: &FileCrowd) -> Result<Vec<FileGroup
         Some(sd) => ctx.int(&key("seed"), sd, 0, i64::MAX)? as u64,
         None => 0,
     };
-    // Each distribution, checked against its key's range; where the file does not give a key,
-    // its default (and the crowd's `people` to blame).
-    let dist = |name: &str,
-                v: Option<&Spanned<toml::Value>>,
-                default: Option<f64>|
-     -> Result<(Dist, Range<usize>)> {
-        let Some(v) = v else {
-            return match default {
-                Some(x) => Ok((Dist::Fixed(x), people_span.clone())),
-                None => Err(ctx.error(format!(
-                    "crowd[{}]: needs {name} (some of its people jump){}",
-                    c + 1,
-                    ctx.at(&people_span)
-                ))),
-            };
-        };
-        let d = parse_dist(v.get_ref())
-            .and_then(|d| d.check(range_of(name)).map(|()| d))
-            .map_err(|e| ctx.bad(&key(name), v.get_ref(), &v.span(), &e))?;
-        Ok((d, v.span()))
+    let dist = |name: &str, v: Option<&Spanned<toml::Value>>, default: Option<f64>| {
+        crowd_dist(ctx, c, &people_span, name, v, default)
     };
     let active = active_count(active_share, individuals);
     // The active people's keys are needed only where someone is active.
@@ -2027,56 +2137,87 @@ fn expand_crowd(ctx: &Ctx<'_>, c: usize, cr: &FileCrowd) -> Result<Vec<FileGroup
         passive_natural_hz,
         passive_damping_ratio,
     };
-    let drawn = expand(&spec).map_err(|(name, e)| {
-        let span = match name {
-            "mass_kg" => &mass_span,
-            "natural_hz" => &f_span,
-            "damping_ratio" => &d_span,
-            "rate_hz" => &r_span,
-            "amplitude_bw" => &a_span,
-            "phase_deg" => &p_span,
-            "passive_natural_hz" => &pf_span,
-            _ => &pd_span,
+    let spans = CrowdSpans {
+        people: people_span,
+        mass: mass_span,
+        natural: f_span,
+        damping: d_span,
+        rate: r_span,
+        amplitude: a_span,
+        phase: p_span,
+        passive_natural: pf_span,
+        passive_damping: pd_span,
+    };
+    Ok((spec, spans))
+}
+
+/// The distribution `name` of `[[crowd]]` number `c`, checked against its key's range
+/// ([`crate::engineering::crowd::range_of`]), with where it was given; where the file does not
+/// give the key, its `default` (and the crowd's `people` to blame), or an error where it has
+/// none (the key is needed).
+fn crowd_dist(
+    ctx: &Ctx<'_>,
+    c: usize,
+    people_span: &Range<usize>,
+    name: &str,
+    v: Option<&Spanned<toml::Value>>,
+    default: Option<f64>,
+) -> Result<(crate::engineering::crowd::Dist, Range<usize>)> {
+    use crate::engineering::crowd::{Dist, parse_dist, range_of};
+    let key = |f: &str| format!("crowd[{}].{f}", c + 1);
+    let Some(v) = v else {
+        return match default {
+            Some(x) => Ok((Dist::Fixed(x), people_span.clone())),
+            None => Err(ctx.error(format!(
+                "crowd[{}]: needs {name} (some of its people jump){}",
+                c + 1,
+                ctx.at(people_span)
+            ))),
         };
-        ctx.error(format!("{}: {e}{}", key(name), ctx.at(span)))
-    })?;
-    let label = cr
-        .name
-        .clone()
-        .unwrap_or_else(|| format!("crowd {}", c + 1));
-    Ok(drawn
-        .into_iter()
-        .enumerate()
-        .map(|(i, ind)| {
-            let active = ind.active;
-            let (f_span, d_span) = if active {
-                (f_span.clone(), d_span.clone())
-            } else {
-                (pf_span.clone(), pd_span.clone())
-            };
-            FileGroup {
-                name: Some(format!("{label} #{}", i + 1)),
-                people: Spanned::new(people_span.clone(), ind.people as i64),
-                mass_kg: Some(Spanned::new(mass_span.clone(), ind.mass_kg)),
-                natural_hz: Spanned::new(f_span, ind.natural_hz),
-                damping_ratio: Spanned::new(d_span, ind.damping_ratio),
-                mode_shape: cr.mode_shape.clone(),
-                zone: cr.zone.clone(),
-                rate_hz: ind.rate_hz.map(|r| Spanned::new(r_span.clone(), r)),
-                actuator: if active && ind.amplitude_bw > 0.0 {
-                    vec![FileActuator {
-                        n: Spanned::new(a_span.clone(), 1),
-                        amplitude_bw: Some(Spanned::new(a_span.clone(), ind.amplitude_bw)),
-                        amplitude_n: None,
-                        phase_deg: Some(Spanned::new(p_span.clone(), ind.phase_deg)),
-                    }]
-                } else {
-                    Vec::new()
-                },
-                jump: None,
-            }
-        })
-        .collect())
+    };
+    let d = parse_dist(v.get_ref())
+        .and_then(|d| d.check(range_of(name)).map(|()| d))
+        .map_err(|e| ctx.bad(&key(name), v.get_ref(), &v.span(), &e))?;
+    Ok((d, v.span()))
+}
+
+/// Individual `i` (0-based) of a crowd labelled `label` as a group of the file, each value
+/// spanned at the crowd's key that gave it (a passive individual's legs at the passive keys);
+/// an active individual of positive amplitude has one actuator harmonic (`n = 1`).
+fn individual_group(
+    label: &str,
+    i: usize,
+    ind: &crate::engineering::crowd::Individual,
+    cr: &FileCrowd,
+    spans: &CrowdSpans,
+) -> FileGroup {
+    let active = ind.active;
+    let (f_span, d_span) = if active {
+        (spans.natural.clone(), spans.damping.clone())
+    } else {
+        (spans.passive_natural.clone(), spans.passive_damping.clone())
+    };
+    FileGroup {
+        name: Some(format!("{label} #{}", i + 1)),
+        people: Spanned::new(spans.people.clone(), ind.people as i64),
+        mass_kg: Some(Spanned::new(spans.mass.clone(), ind.mass_kg)),
+        natural_hz: Spanned::new(f_span, ind.natural_hz),
+        damping_ratio: Spanned::new(d_span, ind.damping_ratio),
+        mode_shape: cr.mode_shape.clone(),
+        zone: cr.zone.clone(),
+        rate_hz: ind.rate_hz.map(|r| Spanned::new(spans.rate.clone(), r)),
+        actuator: if active && ind.amplitude_bw > 0.0 {
+            vec![FileActuator {
+                n: Spanned::new(spans.amplitude.clone(), 1),
+                amplitude_bw: Some(Spanned::new(spans.amplitude.clone(), ind.amplitude_bw)),
+                amplitude_n: None,
+                phase_deg: Some(Spanned::new(spans.phase.clone(), ind.phase_deg)),
+            }]
+        } else {
+            Vec::new()
+        },
+        jump: None,
+    }
 }
 
 /// The error for a `mode_shape` of the wrong type, worded as toml words its own.
