@@ -522,78 +522,68 @@ impl JumperStructure {
         let period = self
             .period()
             .unwrap_or(crate::analysis::simulate::WINDOW_WITHOUT_PERIOD);
-        let component = |x: &mut [f64], i: usize, t: f64| {
-            flow.state(t, x);
-            x[i]
-        };
-        // The grid.
-        let m = ((GRID_PER_PERIOD as f64 * (b - a) / period).ceil() as usize).max(8);
-        let grid: Vec<f64> = (0..=m)
-            .map(|i| {
-                if i == m {
-                    b
-                } else {
-                    a + (b - a) * i as f64 / m as f64
-                }
-            })
-            .collect();
-        let mut states = vec![0.0; (m + 1) * n];
+        let grid = stretch_grid(a, b, period);
+        let mut states = vec![0.0; grid.len() * n];
         for (i, &t) in grid.iter().enumerate() {
             flow.state(t, &mut states[i * n..(i + 1) * n]);
         }
         let mut x = vec![0.0; n];
-        let mut dx = vec![0.0; n];
-        // Extremes of a component `i` whose derivative is component `i + 1`.
-        let mut range_of = |i: usize| -> (f64, f64) {
-            let mut lo = f64::INFINITY;
-            let mut hi = f64::NEG_INFINITY;
-            for j in 0..=m {
-                let v = states[j * n + i];
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-            for j in 0..m {
-                let (d0, d1) = (states[j * n + i + 1], states[(j + 1) * n + i + 1]);
-                if d0 != 0.0 && d1 != 0.0 && (d0 < 0.0) != (d1 < 0.0) {
-                    let r = bisect_sign(|t| component(&mut x, i + 1, t), grid[j], grid[j + 1]);
-                    let v = component(&mut x, i, r);
-                    lo = lo.min(v);
-                    hi = hi.max(v);
-                }
-            }
-            (lo, hi)
-        };
         for (k, g) in groups.iter_mut().enumerate().take(kk) {
-            let (lo, hi) = range_of(2 * k);
+            let (lo, hi) = grid_range(flow, &grid, &states, 2 * k, &mut x);
             g.z_min = lo;
             g.z_max = hi;
         }
-        let (lo, hi) = range_of(2 * kk);
+        let (lo, hi) = grid_range(flow, &grid, &states, 2 * kk, &mut x);
+        let peak = self.wddot_peak(flow, &mode, &grid, &states, &mut x);
+        self.force_extremes(flow, mode, a, b, groups);
+        StructureExtremes {
+            w_max_abs: lo.abs().max(hi.abs()),
+            wddot_max_abs: peak,
+        }
+    }
+
+    /// `max |w''|` over the stretch of `grid` (the flow's `states` on it): the largest `|w''|` of
+    /// the grid and, at each local extreme of `w''` on it, the extreme refined at the zero of
+    /// `w'''` ([`JumperStructure::w_jerk`]) bisected to the ulp in its two neighbouring grid
+    /// intervals, or by golden-section search where `w'''` does not change sign across them.
+    /// `x` is scratch for a state.
+    fn wddot_peak(
+        &self,
+        flow: &LinearFlow,
+        mode: &Mode,
+        grid: &[f64],
+        states: &[f64],
+        x: &mut [f64],
+    ) -> f64 {
+        let kk = self.surfaces();
+        let n = self.dim();
+        let m = grid.len() - 1;
+        let mut dx = vec![0.0; n];
         let wddot = |x: &mut [f64], dx: &mut [f64], t: f64| {
             flow.state(t, x);
-            self.field(&mode, t, x, dx);
+            self.field(mode, t, x, dx);
             dx[2 * kk + 1]
         };
         // w'' on the grid; w''' only at the ends of the intervals about its local extremes.
         let wdd: Vec<f64> = (0..=m)
             .map(|j| {
                 let xs = &states[j * n..(j + 1) * n];
-                self.field(&mode, grid[j], xs, &mut dx);
+                self.field(mode, grid[j], xs, &mut dx);
                 dx[2 * kk + 1]
             })
             .collect();
         let mut gdx = vec![0.0; n];
         let mut jerk_on_grid = |j: usize| {
             let xs = &states[j * n..(j + 1) * n];
-            self.field(&mode, grid[j], xs, &mut gdx);
-            self.w_jerk(&mode, grid[j], xs, &gdx)
+            self.field(mode, grid[j], xs, &mut gdx);
+            self.w_jerk(mode, grid[j], xs, &gdx)
         };
         let mut jx = vec![0.0; n];
         let mut jdx = vec![0.0; n];
         let mut jerk_at = |t: f64| {
             flow.state(t, &mut jx);
-            self.field(&mode, t, &jx, &mut jdx);
-            self.w_jerk(&mode, t, &jx, &jdx)
+            self.field(mode, t, &jx, &mut jdx);
+            self.w_jerk(mode, t, &jx, &jdx)
         };
         let mut peak = wdd.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         for j in 1..m {
@@ -608,7 +598,7 @@ impl JumperStructure {
             let (j0, j1) = (jerk_on_grid(j - 1), jerk_on_grid(j + 1));
             let v = if j0 != 0.0 && j1 != 0.0 && (j0 < 0.0) != (j1 < 0.0) {
                 let r = bisect_sign(&mut jerk_at, grid[j - 1], grid[j + 1]);
-                wddot(&mut x, &mut dx, r)
+                wddot(x, &mut dx, r)
             } else {
                 golden(
                     |t| {
@@ -623,8 +613,21 @@ impl JumperStructure {
             };
             peak = peak.max(v.abs());
         }
-        // Contact forces: f_k = h_k in contact (the probe's g), at the ends and the zeros of
-        // h_k'.
+        peak
+    }
+
+    /// Contact forces `f_k = min(h_k, 0)` in contact (the probe's `g`; 0 in flight) over
+    /// `[a, b]`: their extremes at the ends and the zeros of `h_k'` ([`derivative_zeros`]) into
+    /// each group's `f_min`, `f_max`.
+    fn force_extremes(
+        &self,
+        flow: &LinearFlow,
+        mode: Mode,
+        a: f64,
+        b: f64,
+        groups: &mut [Extremes],
+    ) {
+        let kk = self.surfaces();
         for (k, g) in groups.iter_mut().enumerate().take(kk) {
             if mode & (1 << k) == 0 {
                 g.f_min = 0.0;
@@ -660,11 +663,58 @@ impl JumperStructure {
             g.f_min = f_min;
             g.f_max = f_max;
         }
-        StructureExtremes {
-            w_max_abs: lo.abs().max(hi.abs()),
-            wddot_max_abs: peak,
+    }
+}
+
+/// The grid of a stretch `[a, b]` for [`JumperStructure::stretch_extremes`]: `m + 1` points
+/// `a + (b - a) i / m` (the last exactly `b`), `m = max(ceil(GRID_PER_PERIOD (b - a) / T), 8)`.
+fn stretch_grid(a: f64, b: f64, period: f64) -> Vec<f64> {
+    let m = ((GRID_PER_PERIOD as f64 * (b - a) / period).ceil() as usize).max(8);
+    (0..=m)
+        .map(|i| {
+            if i == m {
+                b
+            } else {
+                a + (b - a) * i as f64 / m as f64
+            }
+        })
+        .collect()
+}
+
+/// The extremes `(min, max)` of state component `i`, whose derivative is component `i + 1`,
+/// over the stretch of `grid` (`states`: the flow's state at each point, one after another):
+/// its values on the grid and at each sign change of the derivative between two grid points,
+/// bisected to the ulp. `x` is scratch for a state.
+fn grid_range(
+    flow: &LinearFlow,
+    grid: &[f64],
+    states: &[f64],
+    i: usize,
+    x: &mut [f64],
+) -> (f64, f64) {
+    let n = x.len();
+    let m = grid.len() - 1;
+    let mut component = |i: usize, t: f64| {
+        flow.state(t, x);
+        x[i]
+    };
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for j in 0..=m {
+        let v = states[j * n + i];
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    for j in 0..m {
+        let (d0, d1) = (states[j * n + i + 1], states[(j + 1) * n + i + 1]);
+        if d0 != 0.0 && d1 != 0.0 && (d0 < 0.0) != (d1 < 0.0) {
+            let r = bisect_sign(|t| component(i + 1, t), grid[j], grid[j + 1]);
+            let v = component(i, r);
+            lo = lo.min(v);
+            hi = hi.max(v);
         }
     }
+    (lo, hi)
 }
 
 /// The point of `[lo, hi]` where `derivative` changes sign (from its sign at `lo`), by bisection.
