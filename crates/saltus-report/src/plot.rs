@@ -1287,8 +1287,6 @@ fn draw_assessment_sweep<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    use saltus::engineering::assess::Quantity;
-    use saltus::engineering::vibration::Weighting;
     root.fill(&WHITE)?;
     let x_label = sweep_axis_label(x_label);
     let x_label = x_label.as_str();
@@ -1300,7 +1298,35 @@ where
     let (plots, legend_area) = root.split_horizontally(SIZE.0 - SIDE_LEGEND_WIDTH);
     let panels = plots.split_evenly((2, 1));
     let panel_height = plots.dim_in_pixel().1 as i32 / 2;
-    let mut entries: Vec<(String, Swatch)> = Vec::new();
+    let axis = sweep_axis(s, x_label);
+    let mut regimes = regime_entries(&axis.bands);
+    let mut entries = sweep_rms_panel(&panels[0], s, &axis)?;
+    entries.append(&mut regimes);
+    side_legend(&legend_area, 60, &entries)?;
+    let entries = sweep_dlf_panel(&panels[1], s, &axis)?;
+    side_legend(&legend_area, panel_height + 20, &entries)?;
+    root.present()?;
+    Ok(())
+}
+
+/// A regime band of an assessment sweep: `[a, b]` on the x axis, its colour and its label.
+type Band = (f64, f64, RGBColor, String);
+
+/// The x axis shared by an assessment sweep's panels.
+struct SweepAxis<'a> {
+    /// The axis label.
+    label: &'a str,
+    /// The swept values.
+    xs: Vec<f64>,
+    /// Their range (0.5 either side of a single value).
+    x0: f64,
+    x1: f64,
+    /// Each value's regime band, to the half-way points to its neighbours.
+    bands: Vec<Band>,
+}
+
+/// The [`SweepAxis`] of the sweep `s`: its values, their range and each value's regime band.
+fn sweep_axis<'a>(s: &saltus::engineering::assess::Sweep, label: &'a str) -> SweepAxis<'a> {
     let xs: Vec<f64> = s.rows.iter().map(|r| r.value).collect();
     let (x0, x1) = (
         xs.iter().copied().fold(f64::INFINITY, f64::min),
@@ -1312,7 +1338,7 @@ where
         (x0 - 0.5, x0 + 0.5)
     };
     // Regime bands: each value owns the half-way points to its neighbours.
-    let bands: Vec<(f64, f64, RGBColor, String)> = (0..xs.len())
+    let bands: Vec<Band> = (0..xs.len())
         .map(|i| {
             let a = if i == 0 {
                 x0
@@ -1328,23 +1354,67 @@ where
             (a, b, c, l)
         })
         .collect();
-    let shade = |c: &mut Chart<'_, DB>, lo: f64, hi: f64| -> DrawResult {
-        for (a, b, colour, _) in &bands {
-            c.draw_series(std::iter::once(Rectangle::new(
-                [(*a, lo), (*b, hi)],
-                colour.mix(0.18).filled(),
-            )))?;
-        }
-        Ok(())
-    };
+    SweepAxis {
+        label,
+        xs,
+        x0,
+        x1,
+        bands,
+    }
+}
+
+/// Shades each regime band of `bands` over `[lo, hi]` on the chart `c`.
+fn shade_bands<DB: DrawingBackend>(
+    c: &mut Chart<'_, DB>,
+    bands: &[Band],
+    lo: f64,
+    hi: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    for (a, b, colour, _) in bands {
+        c.draw_series(std::iter::once(Rectangle::new(
+            [(*a, lo), (*b, hi)],
+            colour.mix(0.18).filled(),
+        )))?;
+    }
+    Ok(())
+}
+
+/// The legend's entries of the regimes of `bands`, each once, in order of first appearance.
+fn regime_entries(bands: &[Band]) -> Vec<(String, Swatch)> {
     let mut regimes: Vec<(String, Swatch)> = Vec::new();
-    for (_, _, colour, label) in &bands {
+    for (_, _, colour, label) in bands {
         let label = format!("regime: {label}");
         if !regimes.iter().any(|(l, _)| *l == label) {
             regimes.push((label, Swatch::Fill(mix_white(*colour, 0.4))));
         }
     }
-    // RMS panel.
+    regimes
+}
+
+/// The upper panel of an assessment sweep: the largest 1-s running RMS acceleration,
+/// unweighted and Wb-weighted, against the swept value, with the Wb limit where one is set
+/// and the resonance lines; returns its legend's entries.
+fn sweep_rms_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    s: &saltus::engineering::assess::Sweep,
+    axis: &SweepAxis<'_>,
+) -> std::result::Result<Vec<(String, Swatch)>, Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    use saltus::engineering::assess::Quantity;
+    use saltus::engineering::vibration::Weighting;
+    let SweepAxis {
+        label: x_label,
+        ref xs,
+        x0,
+        x1,
+        ref bands,
+    } = *axis;
+    let mut entries: Vec<(String, Swatch)> = Vec::new();
     let limit = s
         .limits
         .iter()
@@ -1356,14 +1426,14 @@ where
     if let Some(l) = limit {
         hi = hi.max(1.2 * l);
     }
-    let mut c = panel(&panels[0], None, x0..x1, 0.0..hi)?;
+    let mut c = panel(area, None, x0..x1, 0.0..hi)?;
     mesh(
         &mut c,
         x_label,
         "largest 1-s running RMS acceleration (m/s²)",
         true,
     )?;
-    shade(&mut c, 0.0, hi)?;
+    shade_bands(&mut c, bands, 0.0, hi)?;
     c.draw_series(LineSeries::new(
         xs.iter().copied().zip(un.iter().copied()),
         FLOOR.stroke_width(2),
@@ -1384,10 +1454,28 @@ where
             Swatch::Line(RESONANCE),
         ));
     }
-    entries.append(&mut regimes);
-    side_legend(&legend_area, 60, &entries)?;
-    entries.clear();
-    // DLF panel (group 1).
+    Ok(entries)
+}
+
+/// The lower panel of an assessment sweep, for group 1: the dynamic load factors of its first
+/// three harmonics (body weights) and its drop-out ratio (DLF 1 here over DLF 1 on a rigid
+/// floor) against the swept value, with the resonance lines; returns its legend's entries.
+fn sweep_dlf_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    s: &saltus::engineering::assess::Sweep,
+    axis: &SweepAxis<'_>,
+) -> std::result::Result<Vec<(String, Swatch)>, Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let SweepAxis {
+        label: x_label,
+        x0,
+        x1,
+        ref bands,
+        ..
+    } = *axis;
+    let mut entries: Vec<(String, Swatch)> = Vec::new();
     let nh = s.rows.first().map_or(0, |r| r.dlfs[0].len());
     let dl = |j: usize| -> Vec<(f64, f64)> {
         s.rows
@@ -1402,14 +1490,14 @@ where
             .flat_map(|r| r.dlfs[0].iter().chain(r.drop_out[0].first()).copied()),
     );
     let hi = hi.max(1.1);
-    let mut c = panel(&panels[1], None, x0..x1, 0.0..hi)?;
+    let mut c = panel(area, None, x0..x1, 0.0..hi)?;
     mesh(
         &mut c,
         x_label,
         "group 1: DLF (body weights), drop-out ratio",
         true,
     )?;
-    shade(&mut c, 0.0, hi)?;
+    shade_bands(&mut c, bands, 0.0, hi)?;
     let colours = [BODY, RGBColor(44, 160, 44), RGBColor(255, 127, 14)];
     for (j, &col) in colours.iter().enumerate().take(nh.min(3)) {
         c.draw_series(LineSeries::new(dl(j), col.stroke_width(2)))?;
@@ -1427,7 +1515,5 @@ where
         Swatch::Line(BLACK),
     ));
     resonance_lines(&mut c, s, x0, x1, hi)?;
-    side_legend(&legend_area, panel_height + 20, &entries)?;
-    root.present()?;
-    Ok(())
+    Ok(entries)
 }
