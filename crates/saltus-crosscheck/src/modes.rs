@@ -600,6 +600,8 @@ pub fn periodic_two_mode_case() -> (Modes, f64) {
     (m, 2.0 * std::f64::consts::PI / omega)
 }
 
+// The solver loop stays one body: it is the oracle's integration as diffsol's stepping sees it
+// (stop times, roots, restarts); only the input checks and the switch decision are apart.
 fn integrate(
     model: &Modes,
     x0: &[f64],
@@ -608,27 +610,9 @@ fn integrate(
     tol: Tolerances,
     work: bool,
 ) -> Result<Run, String> {
-    model.validate()?;
+    check_inputs(model, x0, tau0, times, tol)?;
     let n = model.dim();
     let k_n = model.people.len();
-    if x0.len() != n {
-        return Err(format!("x0 has length {}, expected {n}", x0.len()));
-    }
-    if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
-        return Err(format!("x0[{i}] = {} is not finite", x0[i]));
-    }
-    if !tau0.is_finite() || times.iter().any(|t| !t.is_finite()) {
-        return Err("tau0 and the sample times must be finite".into());
-    }
-    if times.windows(2).any(|w| w[1] < w[0]) || times.first().is_some_and(|&t| t < tau0) {
-        return Err("sample times must be non-decreasing and not before tau0".into());
-    }
-    if !(tol.rtol > 0.0 && tol.atol > 0.0) {
-        return Err(format!(
-            "tolerances must be > 0: rtol = {}, atol = {}",
-            tol.rtol, tol.atol
-        ));
-    }
     // the integrated dimension: the state, and the work if asked for
     let n_int = n + usize::from(work);
     let mode: Vec<Cell<bool>> = model.contact(tau0, x0).into_iter().map(Cell::new).collect();
@@ -703,34 +687,8 @@ fn integrate(
                     }
                     // the derivative in the old contact set, for the way exact zeros of h go
                     model.rhs_with(|k| mode[k].get(), t, &xbuf, &mut dxbuf);
-                    let mut switched = false;
-                    for (k, m) in mode.iter().enumerate() {
-                        let h = model.leg_force(k, t, &xbuf);
-                        let old = m.get();
-                        let new = if h != 0.0 {
-                            h < 0.0
-                        } else {
-                            let rate = model.leg_force_rate(k, t, &dxbuf);
-                            if rate != 0.0 {
-                                rate < 0.0
-                            } else if k == idx {
-                                !old
-                            } else {
-                                old
-                            }
-                        };
-                        if new != old {
-                            m.set(new);
-                            switched = true;
-                            run.events.push(Event {
-                                tau: t,
-                                person: k,
-                                take_off: old,
-                                x: xbuf[..n].to_vec(),
-                            });
-                        }
-                    }
-                    if !switched {
+                    if !switch_at_root(model, &mode, idx, t, (&xbuf[..n], &dxbuf), &mut run.events)
+                    {
                         continue;
                     }
                     if t - burst_start < 1e-9 {
@@ -763,4 +721,78 @@ fn integrate(
     run.x_end = y[..n].to_vec();
     run.contact_end = current(&mode);
     Ok(run)
+}
+
+/// The checks of [`integrate`]'s input: a valid model, a finite `x0` of its dimension, finite
+/// times, non-decreasing and not before `tau0`, and positive tolerances.
+fn check_inputs(
+    model: &Modes,
+    x0: &[f64],
+    tau0: f64,
+    times: &[f64],
+    tol: Tolerances,
+) -> Result<(), String> {
+    model.validate()?;
+    let n = model.dim();
+    if x0.len() != n {
+        return Err(format!("x0 has length {}, expected {n}", x0.len()));
+    }
+    if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+        return Err(format!("x0[{i}] = {} is not finite", x0[i]));
+    }
+    if !tau0.is_finite() || times.iter().any(|t| !t.is_finite()) {
+        return Err("tau0 and the sample times must be finite".into());
+    }
+    if times.windows(2).any(|w| w[1] < w[0]) || times.first().is_some_and(|&t| t < tau0) {
+        return Err("sample times must be non-decreasing and not before tau0".into());
+    }
+    if !(tol.rtol > 0.0 && tol.atol > 0.0) {
+        return Err(format!(
+            "tolerances must be > 0: rtol = {}, atol = {}",
+            tol.rtol, tol.atol
+        ));
+    }
+    Ok(())
+}
+
+/// The contact set after a root at `t` of person `idx`'s leg force (`x` the state there, `dx`
+/// its derivative in the old contact set): each person is in contact iff `h_k < 0`; where
+/// `h_k = 0` exactly, iff `h_k' < 0`; where both are 0, the root's person switches and the others
+/// keep theirs. Each switch is set in `mode` and recorded in `events`; returns whether any was.
+fn switch_at_root(
+    model: &Modes,
+    mode: &[Cell<bool>],
+    idx: usize,
+    t: f64,
+    (x, dx): (&[f64], &[f64]),
+    events: &mut Vec<Event>,
+) -> bool {
+    let mut switched = false;
+    for (k, m) in mode.iter().enumerate() {
+        let h = model.leg_force(k, t, x);
+        let old = m.get();
+        let new = if h != 0.0 {
+            h < 0.0
+        } else {
+            let rate = model.leg_force_rate(k, t, dx);
+            if rate != 0.0 {
+                rate < 0.0
+            } else if k == idx {
+                !old
+            } else {
+                old
+            }
+        };
+        if new != old {
+            m.set(new);
+            switched = true;
+            events.push(Event {
+                tau: t,
+                person: k,
+                take_off: old,
+                x: x.to_vec(),
+            });
+        }
+    }
+    switched
 }
