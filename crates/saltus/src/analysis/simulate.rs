@@ -1328,6 +1328,7 @@ fn record_switches(
 }
 
 /// The statistics of the period `acc` has gathered: the people's, the modes' and the points'.
+#[inline]
 fn finish_series_period(acc: &SeriesAcc) -> HybridPeriodStats {
     let mut s = acc.acc.finish(acc.events, acc.log_det);
     s.modes = acc.modes.clone();
@@ -1336,6 +1337,7 @@ fn finish_series_period(acc: &SeriesAcc) -> HybridPeriodStats {
 }
 
 /// Empties `acc` for period `n`: no events, `log det` 0, no extremes.
+#[inline]
 fn reset_series_acc(acc: &mut SeriesAcc, n: u64) {
     acc.acc.reset(n);
     acc.modes.iter_mut().for_each(|s| *s = NO_MODE_STATS);

@@ -685,6 +685,7 @@ fn stretch_grid(a: f64, b: f64, period: f64) -> Vec<f64> {
 /// over the stretch of `grid` (`states`: the flow's state at each point, one after another):
 /// its values on the grid and at each sign change of the derivative between two grid points,
 /// bisected to the ulp. `x` is scratch for a state.
+#[inline]
 fn grid_range(
     flow: &LinearFlow,
     grid: &[f64],

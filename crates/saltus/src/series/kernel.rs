@@ -260,6 +260,7 @@ impl Params {
     /// `sum_i |alpha_ki| nu_ki^2`; the maxima `phi_abs`, `phi_sig`, `rho_alpha`, `nu_alpha`; and
     /// its forcing tones in the norm, `(nu_ki, |alpha_ki| G_k)` with `G_k = max((1 + q_k) /
     /// sigma_k, max_j mu_kj |phi_kj| / s_j, sum_j mu_kj |phi_kj| Psi_j)` (`psi`: `Psi_j`).
+    #[inline]
     fn push_person(
         &mut self,
         k: usize,
@@ -420,6 +421,7 @@ impl Params {
 }
 
 /// The index of the tone frequency `nu` in `classes`, added where it is new.
+#[inline]
 fn class_of(classes: &mut Vec<f64>, nu: f64) -> usize {
     match classes.iter().position(|&c| c == nu) {
         Some(i) => i,
