@@ -1,8 +1,8 @@
 //! The commands: validate raw flags into library types, run, report.
 
 use crate::cli::{
-    BasinsArgs, Cli, Command, DirectionArg, GrazingArgs, LyapunovArgs, MapArgs, MergeArgs,
-    OrbitArgs, ReproduceArgs, SimulateArgs, SweepArgs, TransientArg,
+    BasinsArgs, Cli, Command, DirectionArg, GrazingArgs, MapArgs, MergeArgs, ReproduceArgs,
+    SimulateArgs, SweepArgs, TransientArg,
 };
 use crate::output::CANCEL;
 use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
@@ -37,15 +37,9 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Sweep(args) => sweep_cmd(&args),
         Command::Reproduce(args) => reproduce_cmd(&args),
-        Command::Orbit(args) if args.scenario.is_some() || args.one_group.requested() => {
-            sa::orbit_cmd(&args)
-        }
-        Command::Orbit(args) => orbit_cmd(&args),
+        Command::Orbit(args) => crate::orbit_cmd::orbit_cmd(&args),
         Command::Continuation(args) => crate::continuation_cmd::continue_cmd(&args),
-        Command::Lyapunov(args) if args.scenario.is_some() || args.one_group.requested() => {
-            sa::lyapunov_cmd(&args)
-        }
-        Command::Lyapunov(args) => lyapunov_cmd(&args),
+        Command::Lyapunov(args) => crate::lyapunov_cmd::lyapunov_cmd(&args),
         Command::Map(args) if args.scenario.is_some() || args.one_group.requested() => {
             sa::map_cmd(&args)
         }
@@ -569,227 +563,6 @@ pub(crate) fn pair(flag: &str, g: &crate::cli::StateList) -> Result<[f64; 2]> {
         ))
         .into()),
     }
-}
-
-fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
-    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta())?;
-    if args.period == 0 {
-        anyhow::bail!("period must be at least 1");
-    }
-    let (guess, warning) = match &args.guess {
-        Some(g) => (pair("--guess", g)?, None),
-        None => saltus::models::jumper_floor::orbit::attractor_point(params, args.period, &CANCEL)?,
-    };
-    let mut residuals = Vec::new();
-    let orbit = saltus::models::jumper_floor::orbit::find_traced(
-        params,
-        args.period,
-        guess,
-        1e-12,
-        args.max_iter,
-        &mut residuals,
-        &CANCEL,
-    )
-    .map_err(|e| match &warning {
-        // The guess was a fallback: say so beside the failure it may explain.
-        Some(w) => anyhow::anyhow!("{e}; warning: {w}"),
-        None => e.into(),
-    })?;
-    let seq = saltus::models::jumper_floor::orbit::sequence(params, orbit.x, args.period)?;
-    let e = saltus::models::jumper_floor::orbit::extremes(params, orbit.x, args.period)?;
-    let det = saltus::engine::closed_form::det(&orbit.jacobian);
-    #[derive(Serialize)]
-    struct Out<'a> {
-        params: Params,
-        period: u32,
-        minimal_period: u32,
-        state_names: [&'static str; 2],
-        x: [f64; 2],
-        multipliers: Vec<crate::scenario_analyses::Multiplier>,
-        spectral_radius: f64,
-        stable: bool,
-        sequence: &'a [String],
-        contact_time: f64,
-        f_min: f64,
-        z_max: f64,
-        log_det: f64,
-        log_det_expected: f64,
-        iterations: u32,
-        residuals: &'a [f64],
-        warnings: Vec<String>,
-    }
-    let multipliers: Vec<crate::scenario_analyses::Multiplier> = orbit
-        .multipliers
-        .iter()
-        .map(|m| crate::scenario_analyses::Multiplier::of(m[0], m[1]))
-        .collect();
-    let out_v = Out {
-        params,
-        period: args.period,
-        minimal_period: orbit.minimal_period,
-        state_names: ["z", "zdot"],
-        x: orbit.x,
-        spectral_radius: multipliers.iter().map(|m| m.abs).fold(0.0, f64::max),
-        multipliers,
-        stable: orbit.stable(),
-        sequence: &seq,
-        contact_time: orbit.contact_time,
-        f_min: e.f_min,
-        z_max: e.z_max,
-        log_det: det.ln(),
-        log_det_expected: -2.0 * params.gamma * orbit.contact_time,
-        iterations: orbit.iterations,
-        residuals: &residuals,
-        warnings: warning.into_iter().collect(),
-    };
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    if args.json {
-        serde_json::to_writer(&mut out, &out_v)?;
-        writeln!(out)?;
-    } else {
-        writeln!(
-            out,
-            "period-{} orbit at z = {:.15}, z' = {:.15}",
-            orbit.minimal_period, orbit.x[0], orbit.x[1]
-        )?;
-        for w in &out_v.warnings {
-            writeln!(out, "warning: {w}")?;
-        }
-        if orbit.minimal_period != args.period {
-            writeln!(
-                out,
-                "note: the period-{} request found a period-{} orbit (P^{}(x) = x)",
-                args.period, orbit.minimal_period, orbit.minimal_period
-            )?;
-        }
-        for (i, m) in orbit.multipliers.iter().enumerate() {
-            writeln!(
-                out,
-                "multiplier {}: {:+.12} {:+.12}i (abs {:.12})",
-                i + 1,
-                m[0],
-                m[1],
-                m[0].hypot(m[1])
-            )?;
-        }
-        writeln!(
-            out,
-            "stable:          {}",
-            if orbit.stable() { "yes" } else { "no" }
-        )?;
-        writeln!(out, "sequence:        {}", seq.join(" | "))?;
-        writeln!(out, "contact time:    {:.12}", orbit.contact_time)?;
-        writeln!(out, "f_min:           {:.12}", e.f_min)?;
-        writeln!(out, "z_max:           {:.12}", e.z_max)?;
-        writeln!(
-            out,
-            "det DP:          {det:.15e} (exp(-2 gamma t_contact) = {:.15e})",
-            out_v.log_det_expected.exp()
-        )?;
-        writeln!(
-            out,
-            "Newton residuals: {}",
-            residuals
-                .iter()
-                .map(|r| format!("{r:.1e}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )?;
-    }
-    Ok(())
-}
-
-fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
-    let params = Params::new(args.model.gamma, args.model.omega, args.model.eta())?;
-    let config = RunConfig {
-        transient: args.transient,
-        periods: args.periods,
-        samples_per_period: 0,
-        ..RunConfig::default()
-    };
-    let e = saltus::models::jumper_floor::lyapunov::exponents(
-        params,
-        State::at_rest(0.0),
-        &config,
-        &CANCEL,
-    )?;
-    let regime = e.classify(1e-6);
-    // The library's standard error is the spread of block averages of lambda1 (10 blocks, fewer
-    // with fewer periods): NaN with fewer than two blocks, that is fewer than two periods.
-    const STDERR_MIN_PERIODS: u64 = 2;
-    let stderr = Some(e.lambda1_stderr_per_period).filter(|s| s.is_finite());
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    if args.json {
-        #[derive(Serialize)]
-        struct Out {
-            params: Params,
-            state_names: [&'static str; 2],
-            transient: u64,
-            periods: u64,
-            exponents_per_tau: [f64; 2],
-            exponents_per_period: [f64; 2],
-            lambda1_stderr: Option<f64>,
-            lambda1_stderr_min_periods: u64,
-            contact_ratio: [f64; 1],
-            sum_rule_error: f64,
-            regime: String,
-            chaos_threshold: f64,
-            x_end: Option<[f64; 2]>,
-        }
-        serde_json::to_writer(
-            &mut out,
-            &Out {
-                params,
-                state_names: ["z", "zdot"],
-                transient: args.transient,
-                periods: args.periods,
-                exponents_per_tau: e.exponents,
-                exponents_per_period: e.exponents_per_period,
-                lambda1_stderr: stderr,
-                lambda1_stderr_min_periods: STDERR_MIN_PERIODS,
-                contact_ratio: [e.contact_fraction],
-                sum_rule_error: e.sum_rule_error,
-                regime: regime.label(),
-                chaos_threshold: saltus::models::jumper_floor::lyapunov::CHAOS_THRESHOLD,
-                x_end: e.poincare.last().copied(),
-            },
-        )?;
-        writeln!(out)?;
-    } else {
-        let per_period = match stderr {
-            Some(s) => format!("{:+.8} +- {s:.1e} per period", e.exponents_per_period[0]),
-            None => format!(
-                "{:+.8} per period, error: no estimate (needs at least {STDERR_MIN_PERIODS} periods)",
-                e.exponents_per_period[0]
-            ),
-        };
-        writeln!(
-            out,
-            "lambda1 = {:+.8} per tau ({per_period})",
-            e.exponents[0]
-        )?;
-        writeln!(
-            out,
-            "lambda2 = {:+.8} per tau ({:+.8} per period)",
-            e.exponents[1], e.exponents_per_period[1]
-        )?;
-        writeln!(
-            out,
-            "sum rule: lambda1 + lambda2 = {:+.12}, -2 gamma x contact fraction = {:+.12} (error {:.1e})",
-            e.exponents[0] + e.exponents[1],
-            -2.0 * params.gamma * e.contact_fraction,
-            e.sum_rule_error
-        )?;
-        writeln!(
-            out,
-            "regime: {} (chaotic above lambda1 = {} per period)",
-            regime.label(),
-            saltus::models::jumper_floor::lyapunov::CHAOS_THRESHOLD
-        )?;
-    }
-    Ok(())
 }
 
 fn param_named(name: &str) -> Result<saltus::models::jumper_floor::model::SweepParam> {

@@ -6,6 +6,8 @@ mod calibrate_cmd;
 mod cli;
 mod commands;
 mod continuation_cmd;
+mod lyapunov_cmd;
+mod orbit_cmd;
 mod output;
 mod scenario_analyses;
 mod scenario_cmds;

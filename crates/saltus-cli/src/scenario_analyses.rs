@@ -11,14 +11,11 @@
 //! that `orbit` and `continue` find their default guess after the `[run]` transient.
 //! `--plot`, `--transient auto` and the 2-D model's flags are refused with `--scenario`.
 
-use crate::cli::{
-    BasinsArgs, DirectionArg, LyapunovArgs, MapArgs, OrbitArgs, StateList, SweepArgs, TransientArg,
-};
+use crate::cli::{BasinsArgs, DirectionArg, MapArgs, SweepArgs, TransientArg};
 use crate::output::CANCEL;
 use crate::output::{Format, TABLE, check_distinct, check_target, write_table};
 use anyhow::{Context, Result, bail};
-use num_complex::Complex64;
-use saltus::analysis::classify::{CHAOS_THRESHOLD, Record, RunSpec};
+use saltus::analysis::classify::{Record, RunSpec};
 use saltus::analysis::sweep::{Direction, SweepPoint, check_values};
 use saltus::engine::system::Hybrid;
 use saltus::engine::watch::Progress;
@@ -161,35 +158,6 @@ impl<'a> TransitionOut<'a> {
             between: t.between,
         }
     }
-}
-
-/// A Floquet multiplier as JSON: `{re, im, abs}` (docs/conventions.md).
-#[derive(Serialize)]
-pub(crate) struct Multiplier {
-    re: f64,
-    im: f64,
-    pub(crate) abs: f64,
-}
-
-impl Multiplier {
-    /// The multiplier `re + i im`, with its modulus `abs = |re + i im|`.
-    pub(crate) fn of(re: f64, im: f64) -> Multiplier {
-        Multiplier {
-            re,
-            im,
-            abs: re.hypot(im),
-        }
-    }
-}
-
-fn multipliers(m: &[Complex64]) -> Vec<Multiplier> {
-    m.iter()
-        .map(|c| Multiplier {
-            re: c.re,
-            im: c.im,
-            abs: c.norm(),
-        })
-        .collect()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -480,31 +448,6 @@ fn sweep_table(
 // orbit
 // ---------------------------------------------------------------------------------------------
 
-#[derive(Serialize)]
-struct Component {
-    name: String,
-    value: f64,
-    si: f64,
-    unit: &'static str,
-}
-
-fn components(s: &Scenario, names: &[String], x: &[f64]) -> Vec<Component> {
-    names
-        .iter()
-        .zip(x)
-        .enumerate()
-        .map(|(i, (n, &v))| {
-            let (si, unit) = state_si(s, i, v);
-            Component {
-                name: n.clone(),
-                value: v,
-                si,
-                unit,
-            }
-        })
-        .collect()
-}
-
 pub(crate) fn check_state(sys: &JumperStructure, flag: &str, x: &[f64]) -> Result<()> {
     if x.len() != sys.dim() {
         bail!(
@@ -514,241 +457,6 @@ pub(crate) fn check_state(sys: &JumperStructure, flag: &str, x: &[f64]) -> Resul
             sys.state_names().join(", ")
         );
     }
-    Ok(())
-}
-
-pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
-    let path = args.scenario.as_deref();
-    let loaded = load(path, &args.one_group)?;
-    let s = &loaded.scenario;
-    let sys = &loaded.model;
-    if args.period == 0 {
-        bail!("period must be at least 1");
-    }
-    let guess = match &args.guess {
-        Some(StateList(x)) => {
-            check_state(sys, "--guess", x)?;
-            x.clone()
-        }
-        None => settled_point(&loaded, sys)?,
-    };
-    let orbit = saltus::analysis::orbit::find(
-        sys,
-        0.0,
-        args.period,
-        &guess,
-        1e-12,
-        args.max_iter,
-        &CANCEL,
-    )?;
-    let names = sys.state_names();
-    let t = saltus::analysis::section::period_of(sys, "a periodic orbit")?;
-    #[derive(Serialize)]
-    struct Out<'a> {
-        scenario: &'a str,
-        model: &'static str,
-        period: u32,
-        minimal_period: u32,
-        period_s: f64,
-        state_names: &'a [String],
-        x: &'a [f64],
-        x_si: Vec<f64>,
-        multipliers: Vec<Multiplier>,
-        spectral_radius: f64,
-        stable: bool,
-        contact_time: &'a [f64],
-        log_det: f64,
-        log_det_expected: Option<f64>,
-        iterations: u32,
-        residuals: [f64; 1],
-        warnings: [String; 0],
-    }
-    let o = Out {
-        scenario: &s.file,
-        model: sys.name(),
-        period: args.period,
-        minimal_period: orbit.period,
-        period_s: s.si.seconds(t * f64::from(orbit.period)),
-        state_names: &names,
-        x: &orbit.x,
-        x_si: components(s, &names, &orbit.x)
-            .iter()
-            .map(|c| c.si)
-            .collect(),
-        multipliers: multipliers(&orbit.multipliers),
-        spectral_radius: orbit.spectral_radius(),
-        stable: orbit.stable(),
-        contact_time: &orbit.contact_time,
-        log_det: orbit.log_det,
-        log_det_expected: None,
-        iterations: orbit.iterations,
-        residuals: [orbit.residual],
-        warnings: [],
-    };
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    if args.json {
-        serde_json::to_writer(&mut out, &o)?;
-        writeln!(out)?;
-    } else {
-        writeln!(
-            out,
-            "{}: period-{} orbit ({:.6} s) at tau = 0:",
-            s.file, o.minimal_period, o.period_s
-        )?;
-        if o.minimal_period != args.period {
-            writeln!(
-                out,
-                "note: the period-{} request found a period-{} orbit",
-                args.period, o.minimal_period
-            )?;
-        }
-        for c in &components(s, &names, &orbit.x) {
-            writeln!(
-                out,
-                "  {:<8} {:>+22.15} {:>+16.6} {}",
-                c.name, c.value, c.si, c.unit
-            )?;
-        }
-        for (i, m) in o.multipliers.iter().enumerate() {
-            writeln!(
-                out,
-                "multiplier {}: {:+.12} {:+.12}i (|mu| = {:.12})",
-                i + 1,
-                m.re,
-                m.im,
-                m.abs
-            )?;
-        }
-        writeln!(
-            out,
-            "stable:          {} (max |mu| = {:.12})",
-            if o.stable { "yes" } else { "no" },
-            o.spectral_radius
-        )?;
-        writeln!(out, "log det DP:      {:.15e}", o.log_det)?;
-        writeln!(
-            out,
-            "Newton:          {} iterations, residual {:.1e}",
-            o.iterations, o.residuals[0]
-        )?;
-    }
-    out.flush()?;
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------------------------
-// continue
-// ---------------------------------------------------------------------------------------------
-
-pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
-    let path = args.scenario.as_deref();
-    let loaded = load(path, &args.one_group)?;
-    let s = &loaded.scenario;
-    let sys = &loaded.model;
-    let sp = saltus::analysis::lyapunov::spectrum(
-        sys,
-        0.0,
-        &s.initial,
-        args.transient,
-        args.periods,
-        &CANCEL,
-    )?;
-    let t = saltus::analysis::section::period_of(sys, "Lyapunov exponents")?;
-    let t_s = s.si.seconds(t);
-    let per_second: Vec<f64> = sp.per_period.iter().map(|l| l / t_s).collect();
-    let chaotic = sp.per_period.first().is_some_and(|&l| l > CHAOS_THRESHOLD);
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    if args.json {
-        #[derive(Serialize)]
-        struct Out<'a> {
-            scenario: &'a str,
-            model: &'static str,
-            transient: u64,
-            periods: u64,
-            period_s: f64,
-            exponents_per_period: &'a [f64],
-            exponents_per_tau: Vec<f64>,
-            exponents_per_s: &'a [f64],
-            lambda1_stderr: Option<f64>,
-            sum_rule_error: f64,
-            contact_ratio: &'a [f64],
-            regime: String,
-            chaos_threshold: f64,
-            state_names: Vec<String>,
-            x_end: &'a [f64],
-        }
-        let lambda1 = sp
-            .per_period
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        let period = saltus::analysis::classify::periodicity(&sp.poincare, s.run.tolerance);
-        let regime =
-            saltus::analysis::classify::classify(&sp.history, lambda1, sp.lambda1_stderr, period);
-        serde_json::to_writer(
-            &mut out,
-            &Out {
-                scenario: &s.file,
-                model: sys.name(),
-                transient: args.transient,
-                periods: sp.periods,
-                period_s: t_s,
-                exponents_per_period: &sp.per_period,
-                exponents_per_tau: sp.per_period.iter().map(|l| l / t).collect(),
-                exponents_per_s: &per_second,
-                lambda1_stderr: Some(sp.lambda1_stderr).filter(|x| x.is_finite()),
-                sum_rule_error: sp.sum_rule_error,
-                contact_ratio: &sp.contact_fraction,
-                regime: regime.label(),
-                chaos_threshold: CHAOS_THRESHOLD,
-                state_names: sys.state_names(),
-                x_end: &sp.x_end,
-            },
-        )?;
-        writeln!(out)?;
-    } else {
-        writeln!(
-            out,
-            "{}: {} periods ({:.6} s each) after a transient of {}",
-            s.file, sp.periods, t_s, args.transient
-        )?;
-        for (i, (l, ls)) in sp.per_period.iter().zip(&per_second).enumerate() {
-            writeln!(
-                out,
-                "lambda{} = {:+.8} per period ({:+.6} per s)",
-                i + 1,
-                l,
-                ls
-            )?;
-        }
-        writeln!(
-            out,
-            "lambda1 standard error: {:.1e} per period",
-            sp.lambda1_stderr
-        )?;
-        writeln!(
-            out,
-            "sum rule: sum lambda_i - mean log det DP = {:.1e} per period",
-            sp.sum_rule_error
-        )?;
-        writeln!(
-            out,
-            "contact fraction: {}",
-            sp.contact_fraction
-                .iter()
-                .map(|c| format!("{c:.4}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )?;
-        writeln!(
-            out,
-            "chaotic: {} (lambda1 above {CHAOS_THRESHOLD} per period is chaotic)",
-            if chaotic { "yes" } else { "no" }
-        )?;
-    }
-    out.flush()?;
     Ok(())
 }
 

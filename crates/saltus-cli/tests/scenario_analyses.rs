@@ -192,17 +192,56 @@ fn orbit_gives_the_state_with_si_values_and_the_multipliers() {
             < 1e-15
     );
     assert_eq!(v["stable"], abs < 1.0);
-    assert!(v["residuals"][0].as_f64().unwrap() < 1e-9);
+    // Newton's residual after each iteration, the last converged.
+    let res = v["residuals"].as_array().unwrap();
+    assert_eq!(res.len() as u64, v["iterations"].as_u64().unwrap() + 1);
+    assert!(res.last().unwrap().as_f64().unwrap() < 1e-9);
+    // What only the paper's orbit had: the sequence (each group's phases, `/` between the
+    // groups), each group's exact extremes and contact time, and Liouville's closed form
+    // against ln det DP^n.
+    let seq = v["sequence"].as_array().unwrap();
+    assert_eq!(seq.len(), 1);
+    assert_eq!(seq[0].as_str().unwrap().split('/').count(), 2, "{seq:?}");
+    let t = v["period_s"].as_f64().unwrap();
+    for key in ["contact_time", "f_min", "z_max"] {
+        assert_eq!(v[key].as_array().map(Vec::len), Some(2), "{key}");
+    }
+    for (k, (c, f)) in v["contact_time"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(v["f_min"].as_array().unwrap())
+        .enumerate()
+    {
+        let (c, f) = (c.as_f64().unwrap(), f.as_f64().unwrap());
+        // In contact some of the period (tau: T = 2 pi / Omega, 0.5 s here), pressing the
+        // floor there.
+        assert!(c > 0.0 && c <= 2.0 * std::f64::consts::PI / (2.0 / 3.0) * (1.0 + 1e-12));
+        assert!(f < 0.0, "group {k}: f_min {f}");
+    }
+    assert!((t - 0.5).abs() < 1e-12);
+    let (ld, want) = (
+        v["log_det"].as_f64().unwrap(),
+        v["log_det_expected"].as_f64().unwrap(),
+    );
+    assert!(
+        (ld - want).abs() < 1e-9 * want.abs().max(1.0),
+        "{ld} {want}"
+    );
     // From the orbit's own point Newton has nothing to do.
     let x: Vec<String> = x.iter().map(|c| c.to_string()).collect();
     let again = json_of(&["orbit", "--scenario", SCENARIO, "--guess", &x.join(",")]);
     assert_eq!(again["iterations"], 0);
     let text = stdout_of(&["orbit", "--scenario", SCENARIO]);
     assert!(
-        text.contains("period-1 orbit") && text.contains("(|mu| = "),
+        text.contains("period-1 orbit") && text.contains("(abs "),
         "{text}"
     );
     assert!(text.contains("stable:"), "{text}");
+    assert!(
+        text.contains("sequence:") && text.contains("f_min:"),
+        "{text}"
+    );
     let e = stderr_of_failure(&["orbit", "--scenario", SCENARIO, "--guess", "1,2"], 1);
     assert_eq!(
         e,
@@ -292,7 +331,19 @@ fn lyapunov_gives_the_spectrum_and_the_sum_rule() {
     assert_eq!(l.len(), 6);
     let l: Vec<f64> = l.iter().map(|x| x.as_f64().unwrap()).collect();
     assert!(l.iter().all(|x| x.is_finite() && *x < 0.0), "{l:?}");
-    assert!(v["sum_rule_error"].as_f64().unwrap().abs() < 1e-9);
+    // Liouville per unit tau: the sum of the exponents against the mean trace from the
+    // contact ratios.
+    let sum_tau: f64 = v["exponents_per_tau"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .sum();
+    let expected = v["sum_rule_expected"].as_f64().unwrap();
+    assert!(expected < 0.0);
+    assert!((sum_tau - expected - v["sum_rule_error"].as_f64().unwrap()).abs() < 1e-15);
+    assert!(v["sum_rule_error"].as_f64().unwrap().abs() < 1e-12);
+    assert_eq!(v["lambda1_stderr_min_periods"], 2);
     // Per second: per period over T = 0.5 s.
     assert!((v["exponents_per_s"][0].as_f64().unwrap() - 2.0 * l[0]).abs() < 1e-12);
     // The regime by the one classifier: every exponent negative, so not chaotic.

@@ -209,3 +209,183 @@ impl BlockMeans {
         standard_error(&self.means)
     }
 }
+
+/// The fewest periods for which [`Spectrum::lambda1_stderr`] is a number (two blocks).
+pub const STDERR_MIN_PERIODS: u64 = 2;
+
+/// A Lyapunov spectrum as the CLI's `lyapunov --json` and the Python package report it for
+/// every model (docs/conventions.md, `lyapunov`): the exponents per unit `tau`, per period and
+/// (with an SI view) per second, the standard error of `lambda1`, the contact ratios, the sum
+/// rule against Liouville's closed form, and the regime.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report<P> {
+    /// The scenario file the model came from, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// The model's name ([`Hybrid::name`]).
+    pub model: &'static str,
+    /// The model's parameters `P`, where given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub params: Option<P>,
+    /// The names of the state's components.
+    pub state_names: Vec<String>,
+    /// Periods discarded first.
+    pub transient: u64,
+    /// Periods averaged over.
+    pub periods: u64,
+    /// The forcing period `T` in seconds, where the model has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub period_s: Option<f64>,
+    /// `lambda_i / T`, per unit `tau`.
+    pub exponents_per_tau: Vec<f64>,
+    /// `lambda_i` per forcing period (QR columns in order: [`Spectrum::per_period`]).
+    pub exponents_per_period: Vec<f64>,
+    /// `lambda_i / T_s`, per second, where the model has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exponents_per_s: Option<Vec<f64>>,
+    /// The standard error of `lambda1` per period (`None` with fewer than
+    /// [`STDERR_MIN_PERIODS`] periods).
+    pub lambda1_stderr: Option<f64>,
+    /// [`STDERR_MIN_PERIODS`].
+    pub lambda1_stderr_min_periods: u64,
+    /// Each surface's fraction of time in contact `c_k`.
+    pub contact_ratio: Vec<f64>,
+    /// The sum rule per unit `tau`: `sum_i lambda_i / T - (tr A_0 + sum_k (tr A_{k} - tr A_0)
+    /// c_k)` (Liouville with the model's traces, [`crate::analysis::orbit::Liouville`]; the
+    /// paper's model `(lambda1 + lambda2) / T + 2 gamma c`): rounding only.
+    pub sum_rule_error: f64,
+    /// Liouville's mean trace `tr A_0 + sum_k (tr A_{k} - tr A_0) c_k` per unit `tau` (the
+    /// paper's model `-2 gamma c`).
+    pub sum_rule_expected: f64,
+    /// The regime label ([`crate::analysis::classify::classify`], with `lambda1` the first
+    /// exponent).
+    pub regime: String,
+    /// [`crate::analysis::classify::CHAOS_THRESHOLD`].
+    pub chaos_threshold: f64,
+    /// The state at the end.
+    pub x_end: Vec<f64>,
+    /// The model has no groups (one surface, a 2-D state: the paper's).
+    #[serde(skip)]
+    pub single: bool,
+}
+
+impl Spectrum {
+    /// The spectrum's report for the model `sys` it was computed on after `transient` periods,
+    /// its regime from the kept Poincare points' periodicity within `tolerance`, and the report's
+    /// `context`.
+    pub fn report<S: Hybrid, P>(
+        &self,
+        sys: &S,
+        transient: u64,
+        tolerance: f64,
+        context: crate::analysis::orbit::Context<P>,
+    ) -> Result<Report<P>> {
+        use crate::analysis::classify::{CHAOS_THRESHOLD, classify, periodicity};
+        let t = crate::analysis::section::period_of(sys, "Lyapunov exponents")?;
+        let liouville = crate::analysis::orbit::Liouville::of(sys)?;
+        let expected = liouville.integral(1.0, &self.contact_fraction);
+        let sum: f64 = self.per_period.iter().sum();
+        let lambda1 = self.per_period.first().copied().unwrap_or(f64::NAN);
+        let period = periodicity(&self.poincare, tolerance);
+        let regime = classify(&self.history, lambda1, self.lambda1_stderr, period);
+        let period_s = context.si.map(|si| (si.seconds)(t));
+        Ok(Report {
+            scenario: context.scenario.map(str::to_string),
+            model: sys.name(),
+            params: context.params,
+            state_names: sys.state_names(),
+            transient,
+            periods: self.periods,
+            period_s,
+            exponents_per_tau: self.per_period.iter().map(|l| l / t).collect(),
+            exponents_per_period: self.per_period.clone(),
+            exponents_per_s: period_s.map(|ts| self.per_period.iter().map(|l| l / ts).collect()),
+            lambda1_stderr: Some(self.lambda1_stderr).filter(|s| s.is_finite()),
+            lambda1_stderr_min_periods: STDERR_MIN_PERIODS,
+            contact_ratio: self.contact_fraction.clone(),
+            sum_rule_error: sum / t - expected,
+            sum_rule_expected: expected,
+            regime: regime.label(),
+            chaos_threshold: CHAOS_THRESHOLD,
+            x_end: self.x_end.clone(),
+            single: sys.surfaces() == 1 && sys.dim() == 2,
+        })
+    }
+}
+
+#[cfg(test)]
+mod report_tests {
+    use super::*;
+    use crate::analysis::orbit::Context;
+    use crate::engine::watch::Unwatched;
+
+    fn bare() -> Context<'static, ()> {
+        Context {
+            scenario: None,
+            params: None,
+            si: None,
+        }
+    }
+
+    #[test]
+    fn the_papers_report_has_the_papers_sum_rule_and_regime() {
+        use crate::models::jumper_floor::JumperFloor;
+        use crate::models::jumper_floor::model::{Params, State};
+        let p = Params::new(0.1, 0.9, 2.2).unwrap();
+        let sys = JumperFloor::new(p).unwrap();
+        let sp = spectrum(&sys, 0.0, &State::at_rest(0.0).x(), 200, 1000, &Unwatched).unwrap();
+        let r = sp.report(&sys, 200, 1e-6, bare()).unwrap();
+        // The paper's record computes its sum rule as (lambda1 + lambda2) / T + 2 gamma c.
+        let config = crate::analysis::simulate::RunConfig {
+            transient: 200,
+            periods: 1000,
+            samples_per_period: 0,
+            ..Default::default()
+        };
+        let e = crate::models::jumper_floor::lyapunov::exponents(
+            p,
+            State::at_rest(0.0),
+            &config,
+            &Unwatched,
+        )
+        .unwrap();
+        assert_eq!(r.sum_rule_error, e.sum_rule_error);
+        assert_eq!(r.sum_rule_expected, -2.0 * 0.1 * e.contact_fraction);
+        assert!(r.sum_rule_error.abs() < 1e-12);
+        assert_eq!(r.exponents_per_tau, e.exponents.to_vec());
+        assert_eq!(r.regime, e.classify(1e-6).label());
+        assert!(r.single && r.period_s.is_none() && r.exponents_per_s.is_none());
+    }
+
+    #[test]
+    fn a_coupled_report_obeys_liouville_per_unit_tau() {
+        use crate::models::jumper_structure::{JumperStructure, demo_crowd};
+        let sys = JumperStructure::new(demo_crowd(2, 1.5)).unwrap();
+        let sp = spectrum(&sys, 0.0, &sys.rest_state(), 100, 200, &Unwatched).unwrap();
+        let seconds = |t: f64| 0.25 * t;
+        let state = |_: usize, v: f64| (v, "u");
+        let si = crate::analysis::orbit::SiState {
+            seconds: &seconds,
+            state: &state,
+        };
+        let context = Context {
+            scenario: Some("s.toml"),
+            params: Some("p"),
+            si: Some(&si),
+        };
+        let r = sp.report(&sys, 100, 1e-6, context).unwrap();
+        let t = sys.period().unwrap();
+        // The closed form from the contact fractions against the spectrum's own mean log det
+        // (the integral of the traces along the run): both Liouville, computed apart.
+        assert!(
+            (r.sum_rule_expected * t - (sp.per_period.iter().sum::<f64>() - sp.sum_rule_error))
+                .abs()
+                < 1e-12
+        );
+        assert!(r.sum_rule_error.abs() < 1e-12, "{}", r.sum_rule_error);
+        assert_eq!(r.period_s, Some(0.25 * t));
+        let per_s = r.exponents_per_s.as_ref().unwrap();
+        assert_eq!(per_s[0], sp.per_period[0] / (0.25 * t));
+        assert!(!r.single && r.contact_ratio.len() == 2);
+    }
+}

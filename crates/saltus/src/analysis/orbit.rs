@@ -477,6 +477,233 @@ pub fn extremes<S: Hybrid>(
     Ok((e.groups, e.structure))
 }
 
+/// Liouville's closed form of a model's trace, from one flow of each simple mode: the trace
+/// `tr A_0` of the all-flight mode and, for each surface `k`, the change `tr A_{k} - tr A_0` its
+/// contact adds. Where contacts add their damping terms independently (both models:
+/// `tr A_C = tr A_0 + sum_{k in C} (tr A_{k} - tr A_0)`; the paper's model `tr A = -2 gamma` in
+/// contact and 0 in flight), the integral of `tr A_mode` over a time `t` with `t_k` in contact
+/// on surface `k` is `tr A_0 t + sum_k (tr A_{k} - tr A_0) t_k` ([`Liouville::integral`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Liouville {
+    /// `tr A_0`, the all-flight mode's trace.
+    pub flight: f64,
+    /// `tr A_{k} - tr A_0` per surface `k`.
+    pub contact: Vec<f64>,
+}
+
+impl Liouville {
+    /// The traces of `sys`'s all-flight mode and of each single-contact mode (flows from the
+    /// model's rest state at `tau = 0`).
+    pub fn of<S: Hybrid>(sys: &S) -> Result<Liouville> {
+        let x = sys.rest_state();
+        let flight = sys.flow(&S::Contact::default(), 0.0, &x)?.trace();
+        let contact = (0..sys.surfaces())
+            .map(|k| {
+                let mut c = S::Contact::default();
+                c.insert(k);
+                Ok(sys.flow(&c, 0.0, &x)?.trace() - flight)
+            })
+            .collect::<Result<Vec<f64>>>()?;
+        Ok(Liouville { flight, contact })
+    }
+
+    /// `integral of tr A_mode = tr A_0 t + sum_k (tr A_{k} - tr A_0) t_k` over a time `t`
+    /// with `contact[k] = t_k` in contact on surface `k` (as a rate where `t = 1` and the `t_k`
+    /// are contact fractions).
+    pub fn integral(&self, t: f64, contact: &[f64]) -> f64 {
+        self.contact
+            .iter()
+            .zip(contact)
+            .fold(self.flight * t, |acc, (d, tk)| acc + d * tk)
+    }
+}
+
+/// The SI view of a model's time and state, where it has one (a scenario's): seconds of a
+/// time in `tau`, and the SI value and unit of state component `i`.
+pub struct SiState<'a> {
+    /// Seconds of a time in `tau`.
+    pub seconds: &'a dyn Fn(f64) -> f64,
+    /// The SI value and unit of state component `i` at value `v`.
+    pub state: &'a dyn Fn(usize, f64) -> (f64, &'static str),
+}
+
+/// What a report says of its model beyond the model itself: the scenario file it came from,
+/// its parameters `P`, and its SI view, where there are any.
+pub struct Context<'a, P> {
+    /// The scenario file.
+    pub scenario: Option<&'a str>,
+    /// The model's parameters.
+    pub params: Option<P>,
+    /// The SI view.
+    pub si: Option<&'a SiState<'a>>,
+}
+
+/// A quantity of each switching surface (group), in the JSON as a list; a model of one person
+/// and nothing else (state `z, z'`, one surface: the paper's) has no groups, and gives the one
+/// number.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerGroup {
+    /// The values, surface by surface.
+    pub values: Vec<f64>,
+    /// The model has no groups: one surface and a 2-D state.
+    pub single: bool,
+}
+
+impl PerGroup {
+    /// `values` of `sys`'s surfaces.
+    pub fn of<S: Hybrid>(sys: &S, values: Vec<f64>) -> PerGroup {
+        PerGroup {
+            values,
+            single: sys.surfaces() == 1 && sys.dim() == 2,
+        }
+    }
+
+    /// The values as text: `{:.12}` each, `, `-separated.
+    pub fn text(&self) -> String {
+        self.values
+            .iter()
+            .map(|v| format!("{v:.12}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl Serialize for PerGroup {
+    fn serialize<Z: serde::Serializer>(&self, s: Z) -> std::result::Result<Z::Ok, Z::Error> {
+        match (self.single, &self.values[..]) {
+            (true, [v]) => s.serialize_f64(*v),
+            _ => self.values.serialize(s),
+        }
+    }
+}
+
+/// A periodic orbit as the CLI's `orbit --json` and the Python package report it for every
+/// model (docs/conventions.md, `orbit`): the point, the multipliers, the contact/flight
+/// sequence, the contact times and exact extremes per group, `log det DP^n` against Liouville's
+/// closed form, and Newton's residuals.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report<P> {
+    /// The scenario file the model came from, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// The model's name ([`Hybrid::name`]).
+    pub model: &'static str,
+    /// The model's parameters `P`, where given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub params: Option<P>,
+    /// The period `n` asked for.
+    pub period: u32,
+    /// The minimal period ([`Orbit::period`]).
+    pub minimal_period: u32,
+    /// `minimal_period T` in seconds, where the model has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub period_s: Option<f64>,
+    /// The names of the state's components.
+    pub state_names: Vec<String>,
+    /// The orbit's point `x(tau0)`.
+    pub x: Vec<f64>,
+    /// The point in SI (mm, m/s), where the model has an SI view.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x_si: Option<Vec<f64>>,
+    /// The units of `x_si`.
+    #[serde(skip)]
+    pub x_si_units: Vec<&'static str>,
+    /// The Floquet multipliers `mu_i`, largest modulus first.
+    pub multipliers: Vec<Multiplier>,
+    /// `max_i |mu_i|`.
+    pub spectral_radius: f64,
+    /// `max_i |mu_i| < 1`.
+    pub stable: bool,
+    /// The contact/flight sequence of each forcing period
+    /// ([`crate::analysis::continuation::sequence_text`]).
+    pub sequence: Vec<String>,
+    /// The time `t_k` each group spends in contact over the `n` periods.
+    pub contact_time: PerGroup,
+    /// Each group's most compressive force `f_min` along the orbit (exact: [`extremes`]).
+    pub f_min: PerGroup,
+    /// Each group's largest `z` along the orbit (exact: [`extremes`]).
+    pub z_max: PerGroup,
+    /// `det D(P^n)` from the Jacobian.
+    #[serde(skip)]
+    pub det: f64,
+    /// `ln det D(P^n)` from the Jacobian.
+    pub log_det: f64,
+    /// Liouville's closed form `integral of tr A_mode = tr A_0 n T + sum_k (tr A_{k} - tr A_0)
+    /// t_k` ([`Liouville`]; the paper's model `-2 gamma t_contact`).
+    pub log_det_expected: f64,
+    /// Newton iterations made.
+    pub iterations: u32,
+    /// The residual `|P^n(x) - x|` of every iterate.
+    pub residuals: Vec<f64>,
+    /// Warnings (the start of Newton's).
+    pub warnings: Vec<String>,
+}
+
+impl Orbit {
+    /// The orbit's report for the model `sys` it was found on, with the residuals of Newton's
+    /// iterates ([`find_traced`]), the warnings of its start and the report's `context`. Adds
+    /// the sequence ([`mode_sequence`]) and the exact extremes ([`extremes`]), each from one
+    /// propagation of the `n` periods.
+    pub fn report<S: Hybrid, P>(
+        &self,
+        sys: &S,
+        residuals: Vec<f64>,
+        warnings: Vec<String>,
+        context: Context<P>,
+    ) -> Result<Report<P>> {
+        let n = self.requested;
+        let surfaces = sys.surfaces();
+        let sequence = mode_sequence(sys, self.tau0, &self.x, n)?
+            .iter()
+            .map(|p| {
+                crate::analysis::continuation::sequence_text(std::slice::from_ref(p), surfaces)
+            })
+            .collect();
+        let (groups, _) = extremes(sys, self.tau0, &self.x, n)?;
+        let t = period_of(sys, "a periodic orbit")?;
+        let det = self.jacobian.determinant();
+        let si = context.si;
+        let (x_si, x_si_units) = match si {
+            Some(si) => {
+                let (v, u) = self
+                    .x
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| (si.state)(i, v))
+                    .unzip();
+                (Some(v), u)
+            }
+            None => (None, Vec::new()),
+        };
+        let liouville = Liouville::of(sys)?;
+        Ok(Report {
+            scenario: context.scenario.map(str::to_string),
+            model: sys.name(),
+            params: context.params,
+            period: n,
+            minimal_period: self.period,
+            period_s: si.map(|si| (si.seconds)(t * f64::from(self.period))),
+            state_names: sys.state_names(),
+            x: self.x.clone(),
+            x_si,
+            x_si_units,
+            multipliers: Multiplier::all(&self.multipliers),
+            spectral_radius: self.spectral_radius(),
+            stable: self.stable(),
+            sequence,
+            contact_time: PerGroup::of(sys, self.contact_time.clone()),
+            f_min: PerGroup::of(sys, groups.iter().map(|e| e.f_min).collect()),
+            z_max: PerGroup::of(sys, groups.iter().map(|e| e.z_max).collect()),
+            det,
+            log_det: det.ln(),
+            log_det_expected: liouville.integral(f64::from(n) * t, &self.contact_time),
+            iterations: self.iterations,
+            residuals,
+            warnings,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -533,5 +760,148 @@ mod tests {
         }
         assert!(attractor_points(&sys, 0.0, 0, &Unwatched).is_err());
         assert!(attractor_points(&sys, 0.0, u32::MAX, &Unwatched).is_err());
+    }
+
+    #[test]
+    fn liouville_of_the_papers_model_is_minus_two_gamma_in_contact() {
+        let sys = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();
+        let l = Liouville::of(&sys).unwrap();
+        assert_eq!(l.flight, 0.0);
+        assert_eq!(l.contact, vec![-2.0 * 0.1]);
+        // The integral is the paper's closed form to the bit.
+        let t = 3.4373995909607835;
+        assert_eq!(l.integral(7.0, &[t]), -2.0 * 0.1 * t);
+    }
+
+    #[test]
+    fn liouville_is_additive_over_the_coupled_models_contacts() {
+        use crate::engine::system::ModeFlow;
+        use crate::models::jumper_structure::{JumperStructure, demo_crowd};
+        // Three groups: every one of the eight contact sets against the additive form, the
+        // trace of each mode's own matrix (independent of the single-contact ones for the
+        // sets of two and three groups).
+        let sys = JumperStructure::new(demo_crowd(3, 1.5)).unwrap();
+        let l = Liouville::of(&sys).unwrap();
+        let x = sys.rest_state();
+        for bits in 0u64..8 {
+            let mut c = <JumperStructure as Hybrid>::Contact::default();
+            let mut fractions = [0.0; 3];
+            for (k, f) in fractions.iter_mut().enumerate() {
+                if bits >> k & 1 == 1 {
+                    c.insert(k);
+                    *f = 1.0;
+                }
+            }
+            let trace = sys.flow(&c, 0.0, &x).unwrap().trace();
+            let want = l.integral(1.0, &fractions);
+            assert!(
+                (trace - want).abs() <= 1e-13 * trace.abs().max(1.0),
+                "{bits:03b}: {trace} vs {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_report_of_the_papers_orbit_has_its_closed_forms_and_extremes() {
+        let p = Params::new(0.1, 0.9, 1.8).unwrap();
+        let sys = JumperFloor::new(p).unwrap();
+        let mut trace = Vec::new();
+        let o = find_traced(
+            &sys,
+            0.0,
+            2,
+            &[-1.5, 3.0],
+            1e-12,
+            50,
+            &mut trace,
+            &Unwatched,
+        )
+        .unwrap();
+        let context = Context::<()> {
+            scenario: None,
+            params: None,
+            si: None,
+        };
+        let r = o.report(&sys, trace.clone(), Vec::new(), context).unwrap();
+        // Liouville: the paper's -2 gamma t_contact to the bit, and the Jacobian's determinant.
+        assert_eq!(r.log_det_expected, -2.0 * 0.1 * o.contact_time[0]);
+        assert!((r.log_det - r.log_det_expected).abs() < 1e-12);
+        // The product of the multipliers is the determinant.
+        let prod = o
+            .multipliers
+            .iter()
+            .fold(Complex64::new(1.0, 0.0), |a, b| a * b);
+        assert!((prod.re - r.det).abs() < 1e-13 && prod.im.abs() < 1e-13);
+        assert_eq!(r.sequence, vec!["CFC", "CFC"]);
+        assert_eq!(r.residuals, trace);
+        assert_eq!(r.residuals.len() as u32, r.iterations + 1);
+        // The extremes of the paper's record (one surface) and a dense sample of the orbit:
+        // the exact f_min lies at or below every sampled force, within the sample's spacing.
+        let e = crate::models::jumper_floor::orbit::extremes(p, [o.x[0], o.x[1]], 2).unwrap();
+        assert_eq!((r.f_min.values[0], r.z_max.values[0]), (e.f_min, e.z_max));
+        let t = sys.period().unwrap();
+        let mut prop = Propagator::new(sys, 0.0, &o.x).unwrap();
+        let (mut f_lo, mut z_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for i in 1..=20_000 {
+            prop.advance(f64::from(i) * 2.0 * t / 20_000.0, &mut (), None)
+                .unwrap();
+            let x = prop.x();
+            f_lo = f_lo.min(sys.h(0, f64::from(i) * 2.0 * t / 20_000.0, x).min(0.0));
+            z_hi = z_hi.max(x[0]);
+        }
+        assert!(
+            r.f_min.values[0] <= f_lo && f_lo - r.f_min.values[0] < 1e-4,
+            "{f_lo}"
+        );
+        assert!(
+            r.z_max.values[0] >= z_hi && r.z_max.values[0] - z_hi < 1e-4,
+            "{z_hi}"
+        );
+        // JSON: the paper's model has no groups, so one number each.
+        let v = serde_json::to_value(&r).unwrap();
+        assert!(v["contact_time"].is_f64() && v["f_min"].is_f64(), "{v}");
+        assert!(v.get("params").is_none() && v.get("x_si").is_none());
+    }
+
+    #[test]
+    fn the_report_of_a_coupled_orbit_gives_each_group() {
+        use crate::models::jumper_structure::{JumperStructure, demo_crowd};
+        let sys = JumperStructure::new(demo_crowd(2, 1.5)).unwrap();
+        let start = attractor_points(&sys, 0.0, 1, &Unwatched).unwrap()[0].to_vec();
+        let mut trace = Vec::new();
+        let o = find_traced(&sys, 0.0, 1, &start, 1e-12, 50, &mut trace, &Unwatched).unwrap();
+        let seconds = |t: f64| t / 2.0;
+        let state = |i: usize, v: f64| (10.0 * v + i as f64, "u");
+        let si = SiState {
+            seconds: &seconds,
+            state: &state,
+        };
+        let context = Context {
+            scenario: Some("s.toml"),
+            params: Some(1),
+            si: Some(&si),
+        };
+        let r = o.report(&sys, trace, Vec::new(), context).unwrap();
+        let t = sys.period().unwrap();
+        assert_eq!(r.period_s, Some(t * f64::from(o.period) / 2.0));
+        assert_eq!(r.x_si.as_ref().unwrap()[1], 10.0 * o.x[1] + 1.0);
+        // Liouville: the closed form from the contact times against the Jacobian.
+        assert!(
+            (r.log_det - r.log_det_expected).abs() < 1e-9,
+            "{} {}",
+            r.log_det,
+            r.log_det_expected
+        );
+        assert!((r.log_det_expected - o.log_det).abs() < 1e-12);
+        assert_eq!(r.sequence.len(), 1);
+        assert_eq!(r.sequence[0].split('/').count(), 2, "{:?}", r.sequence);
+        let v = serde_json::to_value(&r).unwrap();
+        for key in ["contact_time", "f_min", "z_max"] {
+            assert_eq!(v[key].as_array().map(Vec::len), Some(2), "{key}: {v}");
+        }
+        assert_eq!(
+            (v["scenario"].as_str(), v["params"].as_i64()),
+            (Some("s.toml"), Some(1))
+        );
     }
 }

@@ -1,0 +1,167 @@
+//! `lyapunov`: the Lyapunov spectrum of the stroboscopic map, for the paper's model and a
+//! scenario alike ([`saltus::analysis::lyapunov`]), printed from the one report ([`Report`])
+//! that both produce.
+
+use crate::cli::LyapunovArgs;
+use crate::output::CANCEL;
+use crate::scenario_analyses::load;
+use crate::subject::Subject;
+use anyhow::Result;
+use saltus::analysis::lyapunov::{Report, STDERR_MIN_PERIODS, spectrum};
+use saltus::analysis::orbit::{Context, SiState};
+use saltus::analysis::simulate::RunConfig;
+use saltus::models::jumper_floor::model::{Params, State};
+use std::io::Write;
+
+/// The command: builds the subject, computes the spectrum from the subject's initial state (the
+/// paper's model at rest, a scenario's own), prints the report (`--json`) or its summary.
+pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
+    let subject = if args.scenario.is_some() || args.one_group.requested() {
+        Subject::Scenario(Box::new(load(args.scenario.as_deref(), &args.one_group)?))
+    } else {
+        Subject::Paper(Params::new(
+            args.model.gamma,
+            args.model.omega,
+            args.model.eta(),
+        )?)
+    };
+    match &subject {
+        Subject::Paper(params) => {
+            // The paper's run limits (as `simulate`'s).
+            RunConfig {
+                transient: args.transient,
+                periods: args.periods,
+                samples_per_period: 0,
+                ..RunConfig::default()
+            }
+            .validate()?;
+            let sys = saltus::models::jumper_floor::JumperFloor::new(*params)?;
+            let sp = spectrum(
+                &sys,
+                0.0,
+                &State::at_rest(0.0).x(),
+                args.transient,
+                args.periods,
+                &CANCEL,
+            )?;
+            let context = Context {
+                scenario: None,
+                params: Some(*params),
+                si: None,
+            };
+            let tolerance = RunConfig::default().tolerance;
+            print(
+                args.json,
+                &sp.report(&sys, args.transient, tolerance, context)?,
+            )
+        }
+        Subject::Scenario(loaded) => {
+            let (s, sys) = (&loaded.scenario, &loaded.model);
+            let sp = spectrum(sys, 0.0, &s.initial, args.transient, args.periods, &CANCEL)?;
+            let (seconds, state) = crate::orbit_cmd::si_of(s);
+            let si = SiState {
+                seconds: &seconds,
+                state: &state,
+            };
+            let context = Context {
+                scenario: Some(&s.file),
+                params: Some(&s.params),
+                si: Some(&si),
+            };
+            print(
+                args.json,
+                &sp.report(sys, args.transient, s.run.tolerance, context)?,
+            )
+        }
+    }
+}
+
+/// Prints the report: JSON (`--json`) or its summary.
+fn print<P: serde::Serialize>(json: bool, report: &Report<P>) -> Result<()> {
+    let stdout = std::io::stdout();
+    let mut o = stdout.lock();
+    if json {
+        serde_json::to_writer(&mut o, report)?;
+        writeln!(o)?;
+    } else {
+        write_text(&mut o, report)?;
+    }
+    o.flush()?;
+    Ok(())
+}
+
+/// The summary: the scenario's run (where there is one), each exponent per unit `tau`, per
+/// period (`lambda1` with its standard error) and per second (with an SI view), the sum rule
+/// against Liouville's closed form, each group's contact fraction (a model with groups), and
+/// the regime.
+fn write_text<P>(out: &mut dyn Write, r: &Report<P>) -> Result<()> {
+    if let Some(f) = &r.scenario {
+        let each = r.period_s.map(|t| format!(" ({t:.6} s each)"));
+        writeln!(
+            out,
+            "{f}: {} periods{} after a transient of {}",
+            r.periods,
+            each.unwrap_or_default(),
+            r.transient
+        )?;
+    }
+    for (i, (tau, per)) in r
+        .exponents_per_tau
+        .iter()
+        .zip(&r.exponents_per_period)
+        .enumerate()
+    {
+        let err = match (i, r.lambda1_stderr) {
+            (0, Some(s)) => format!(" +- {s:.1e}"),
+            _ => String::new(),
+        };
+        let si = r
+            .exponents_per_s
+            .as_ref()
+            .map(|s| format!(", {:+.6} per s", s[i]))
+            .unwrap_or_default();
+        let missing = if i == 0 && r.lambda1_stderr.is_none() {
+            format!(", error: no estimate (needs at least {STDERR_MIN_PERIODS} periods)")
+        } else {
+            String::new()
+        };
+        writeln!(
+            out,
+            "lambda{} = {tau:+.8} per tau ({per:+.8}{err} per period{si}{missing})",
+            i + 1
+        )?;
+    }
+    let names = (1..=r.exponents_per_tau.len())
+        .map(|i| format!("lambda{i}"))
+        .collect::<Vec<_>>()
+        .join(" + ");
+    let closed_form = if r.single {
+        "-2 gamma x contact fraction"
+    } else {
+        "mean tr A"
+    };
+    writeln!(
+        out,
+        "sum rule: {names} = {:+.12}, {closed_form} = {:+.12} (error {:.1e})",
+        r.exponents_per_tau.iter().sum::<f64>(),
+        r.sum_rule_expected,
+        r.sum_rule_error
+    )?;
+    if !r.single {
+        writeln!(
+            out,
+            "contact fraction: {}",
+            r.contact_ratio
+                .iter()
+                .map(|c| format!("{c:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )?;
+    }
+    writeln!(
+        out,
+        "regime: {} (chaotic above lambda1 = {} per period)",
+        r.regime, r.chaos_threshold
+    )?;
+    Ok(())
+}
