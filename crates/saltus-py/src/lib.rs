@@ -215,14 +215,6 @@ fn arr2<'py, R: AsRef<[f64]>>(py: Python<'py>, rows: &[R], d: usize) -> Bound<'p
         .into_any()
 }
 
-fn complex_pairs(m: &[[f64; 2]]) -> Vec<Complex64> {
-    m.iter().map(|c| Complex64::new(c[0], c[1])).collect()
-}
-
-fn mat2<'py>(py: Python<'py>, m: &saltus::engine::closed_form::Mat2) -> Bound<'py, PyAny> {
-    arr2(py, m, 2)
-}
-
 fn dict<'py>(py: Python<'py>, items: &[(&str, Bound<'py, PyAny>)]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for (k, v) in items {
@@ -1906,14 +1898,17 @@ fn absmax_cols<'a>(
 /// Returns
 /// -------
 /// dict
-///     The same keys for both models: ``state_names``, ``period`` (requested),
-///     ``minimal_period``, ``x`` (the state at ``tau = 0``), ``multipliers`` (complex128
-///     array, the eigenvalues of ``jacobian``), ``spectral_radius``, ``jacobian`` (``DP^n``),
-///     ``stable``, ``contact_time`` (``tau``; a scenario's per group), ``log_det`` (``ln det
-///     DP^n``), ``log_det_expected`` (Liouville's ``-2 gamma t_contact`` for the paper's model,
-///     ``None`` for a scenario), ``iterations``, ``residuals`` (after each iteration; a
-///     scenario's last only), ``warnings``; the paper's model also ``sequence``, ``f_min``,
-///     ``z_max``.
+///     The library's report (``saltus::analysis::orbit::Report``, the CLI's ``--json``), the
+///     same keys for both models: ``model``, ``params``, ``state_names``, ``period``
+///     (requested), ``minimal_period``, ``period_s`` (``None`` for the paper's model), ``x``
+///     (the state at ``tau = 0``), ``x_si`` (mm, m/s; ``None`` likewise), ``multipliers``
+///     (complex128 array, the eigenvalues of ``jacobian``), ``spectral_radius``, ``jacobian``
+///     (``DP^n``), ``stable``, ``sequence`` (per forcing period each group's phases as
+///     ``C``/``F``, groups separated by ``/``), ``contact_time`` (``tau``), ``f_min``,
+///     ``z_max`` (exact; per group an array, a float for the paper's model), ``log_det``
+///     (``ln det DP^n``), ``log_det_expected`` (Liouville's closed form from the contact times,
+///     ``-2 gamma t_contact`` for the paper's model), ``iterations``, ``residuals`` (after each
+///     iteration), ``warnings``; a scenario's also ``scenario`` (its file).
 ///
 /// Example
 /// -------
@@ -1934,82 +1929,132 @@ fn orbit<'py>(
         return Err(bad("period must be at least 1"));
     }
     saltus::analysis::orbit::check_newton(1e-12, max_iter).py()?;
-    let radius = |m: &[Complex64]| m.iter().map(|c| c.norm()).fold(0.0, f64::max);
+    use saltus::analysis::orbit::{Context, SiState};
     match model_of(model)? {
         Model::Floor(p) => {
             let (x0, warning) = newton_start_2d(py, guess, p, period)?;
-            let mut residuals = Vec::new();
-            let o = interruptible_raw(py, |watch| {
-                saltus::models::jumper_floor::orbit::find_traced(
-                    p,
-                    period,
-                    x0,
-                    1e-12,
-                    max_iter,
-                    &mut residuals,
-                    watch,
-                )
-            })?
-            .map_err(|e| match &warning {
-                Some(w) => raise("SaltusError", format!("{e}; warning: {w}")),
-                None => py_err(e),
-            })?;
-            let seq = saltus::models::jumper_floor::orbit::sequence(p, o.x, period).py()?;
-            let e = saltus::models::jumper_floor::orbit::extremes(p, o.x, period).py()?;
-            let m = complex_pairs(&o.multipliers);
-            items!(py;
-                "params" => pyize(py, &p)?,
-                "state_names" => vec!["z", "zdot"],
-                "period" => period,
-                "minimal_period" => o.minimal_period,
-                "x" => arr(py, o.x.to_vec()),
-                "multipliers" => m.clone().into_pyarray(py),
-                "spectral_radius" => radius(&m),
-                "jacobian" => mat2(py, &o.jacobian),
-                "stable" => o.stable(),
-                "contact_time" => o.contact_time,
-                "log_det" => saltus::engine::closed_form::det(&o.jacobian).ln(),
-                "log_det_expected" => -2.0 * p.gamma * o.contact_time,
-                "iterations" => o.iterations,
-                "residuals" => arr(py, residuals),
-                "warnings" => warning.into_iter().collect::<Vec<_>>(),
-                "sequence" => seq,
-                "f_min" => e.f_min,
-                "z_max" => e.z_max,
-            )
+            let sys = saltus::models::jumper_floor::JumperFloor::new(p).py()?;
+            let context = Context {
+                scenario: None,
+                params: Some(p),
+                si: None,
+            };
+            orbit_dict(py, &sys, &x0, period, max_iter, warning, context)
         }
         Model::Crowd(s) => {
             let x0 = match guess {
                 Some(g) => state_n(&s, Some(g), "guess")?,
                 None => settled_point(py, &s)?,
             };
-            let o = interruptible(py, |watch| {
-                saltus::analysis::orbit::find(&s.model, 0.0, period, &x0, 1e-12, max_iter, watch)
-            })?;
-            let (r, c) = (o.jacobian.nrows(), o.jacobian.ncols());
-            let jac: Vec<f64> = (0..r)
-                .flat_map(|i| (0..c).map(move |j| (i, j)))
-                .map(|(i, j)| o.jacobian[(i, j)])
-                .collect();
-            items!(py;
-                "params" => pyize(py, &s.scenario.params)?,
-                "state_names" => s.model.state_names(),
-                "period" => o.requested,
-                "minimal_period" => o.period,
-                "x" => arr(py, o.x.clone()),
-                "multipliers" => o.multipliers.clone().into_pyarray(py),
-                "spectral_radius" => radius(&o.multipliers),
-                "jacobian" => Array2::from_shape_vec((r, c), jac).expect("square").into_pyarray(py),
-                "stable" => o.multipliers.iter().all(|m| m.norm() < 1.0),
-                "contact_time" => arr(py, o.contact_time.clone()),
-                "log_det" => o.log_det,
-                "log_det_expected" => py.None(),
-                "iterations" => o.iterations,
-                "residuals" => arr(py, vec![o.residual]),
-                "warnings" => Vec::<String>::new(),
-            )
+            let (seconds, state) = si_of(&s.scenario);
+            let si = SiState {
+                seconds: &seconds,
+                state: &state,
+            };
+            let context = Context {
+                scenario: Some(&s.scenario.file),
+                params: Some(&s.scenario.params),
+                si: Some(&si),
+            };
+            orbit_dict(py, &s.model, &x0, period, max_iter, None, context)
         }
     }
+}
+
+/// A scenario's SI view of time (s) and state (displacements, even components, in mm;
+/// velocities, odd, in m/s), as the CLI's.
+fn si_of(
+    s: &saltus::engineering::scenario::Scenario,
+) -> (
+    impl Fn(f64) -> f64 + '_,
+    impl Fn(usize, f64) -> (f64, &'static str) + '_,
+) {
+    (
+        |t| s.si.seconds(t),
+        |i, v| {
+            if i % 2 == 0 {
+                (s.si.millimetres(v), "mm")
+            } else {
+                (s.si.metres_per_second(v), "m/s")
+            }
+        },
+    )
+}
+
+/// A per-group quantity: a float for the paper's model (no groups), else an array.
+fn per_group<'py>(
+    py: Python<'py>,
+    g: &saltus::analysis::orbit::PerGroup,
+) -> PyResult<Bound<'py, PyAny>> {
+    match (g.single, &g.values[..]) {
+        (true, [v]) => pyo3::IntoPyObjectExt::into_bound_py_any(*v, py),
+        _ => Ok(arr(py, g.values.clone()).into_any()),
+    }
+}
+
+/// Newton from `x0` (a failure with the start's `warning` beside it), then the orbit's
+/// report ([`saltus::analysis::orbit::Orbit::report`]) as a dict, with `jacobian` (`DP^n`).
+fn orbit_dict<'py, S: Hybrid, P: serde::Serialize>(
+    py: Python<'py>,
+    sys: &S,
+    x0: &[f64],
+    period: u32,
+    max_iter: u32,
+    warning: Option<String>,
+    context: saltus::analysis::orbit::Context<P>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut residuals = Vec::new();
+    let o = interruptible_raw(py, |watch| {
+        saltus::analysis::orbit::find_traced(
+            sys,
+            0.0,
+            period,
+            x0,
+            1e-12,
+            max_iter,
+            &mut residuals,
+            watch,
+        )
+    })?
+    .map_err(|e| match &warning {
+        Some(w) => raise("SaltusError", format!("{e}; warning: {w}")),
+        None => py_err(e),
+    })?;
+    let r = o
+        .report(sys, residuals, warning.into_iter().collect(), context)
+        .py()?;
+    let (n, c) = (o.jacobian.nrows(), o.jacobian.ncols());
+    let jac: Vec<f64> = (0..n)
+        .flat_map(|i| (0..c).map(move |j| (i, j)))
+        .map(|(i, j)| o.jacobian[(i, j)])
+        .collect();
+    let d = items!(py;
+        "model" => r.model,
+        "params" => pyize(py, &r.params)?,
+        "state_names" => r.state_names.clone(),
+        "period" => r.period,
+        "minimal_period" => r.minimal_period,
+        "period_s" => r.period_s,
+        "x" => arr(py, r.x.clone()),
+        "x_si" => r.x_si.clone().map(|v| arr(py, v)),
+        "multipliers" => o.multipliers.clone().into_pyarray(py),
+        "spectral_radius" => r.spectral_radius,
+        "jacobian" => Array2::from_shape_vec((n, c), jac).expect("square").into_pyarray(py),
+        "stable" => r.stable,
+        "sequence" => r.sequence.clone(),
+        "contact_time" => per_group(py, &r.contact_time)?,
+        "f_min" => per_group(py, &r.f_min)?,
+        "z_max" => per_group(py, &r.z_max)?,
+        "log_det" => r.log_det,
+        "log_det_expected" => r.log_det_expected,
+        "iterations" => r.iterations,
+        "residuals" => arr(py, r.residuals.clone()),
+        "warnings" => r.warnings.clone(),
+    )?;
+    if let Some(f) = &r.scenario {
+        d.set_item("scenario", f)?;
+    }
+    Ok(d)
 }
 
 /// The Poincare point after the scenario's transient from its initial state: the default start
@@ -2286,12 +2331,16 @@ fn continuation_dict<'py>(
 /// Returns
 /// -------
 /// dict
-///     The same keys for both models: ``state_names``, ``transient``, ``periods``,
-///     ``exponents_per_period`` (``1/T``), ``exponents_per_tau`` (``1/tau``),
-///     ``lambda1_stderr`` (``1/T``, ``None`` below the periods it needs), ``sum_rule_error``
-///     (the sum of the exponents minus the mean ``ln det DP``, per period), ``contact_ratio``
-///     (per group), ``regime`` (docs/conventions.md's labels), ``chaos_threshold``,
-///     ``x_end`` (the last Poincare point); the paper's model also ``params``.
+///     The library's report (``saltus::analysis::lyapunov::Report``, the CLI's ``--json``),
+///     the same keys for both models: ``model``, ``params``, ``state_names``, ``transient``,
+///     ``periods``, ``period_s`` (``None`` for the paper's model), ``exponents_per_tau``
+///     (``1/tau``), ``exponents_per_period`` (``1/T``), ``exponents_per_s`` (``None``
+///     likewise), ``lambda1_stderr`` (``1/T``, ``None`` below ``lambda1_stderr_min_periods``),
+///     ``contact_ratio`` (per group), ``sum_rule_error`` (the sum of the exponents per unit
+///     ``tau`` minus ``sum_rule_expected``, Liouville's mean trace from the contact ratios,
+///     ``-2 gamma x contact ratio`` for the paper's model), ``regime`` (docs/conventions.md's
+///     labels), ``chaos_threshold``, ``x_end`` (the last Poincare point); a scenario's also
+///     ``scenario`` (its file).
 ///
 /// Example
 /// -------
@@ -2309,79 +2358,90 @@ fn lyapunov<'py>(
     initial: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let initial = real_vector("initial", initial.as_ref())?;
+    use saltus::analysis::orbit::{Context, SiState};
     match model_of(model)? {
         Model::Floor(p) => {
-            let config = RunConfig {
+            RunConfig {
                 transient,
                 periods,
                 samples_per_period: 0,
                 ..RunConfig::default()
-            };
+            }
+            .validate()
+            .py()?;
             let x0 = state_2d(initial)?;
-            let e = interruptible(py, |watch| {
-                saltus::models::jumper_floor::lyapunov::exponents(p, x0, &config, watch)
+            let sys = saltus::models::jumper_floor::JumperFloor::new(p).py()?;
+            let sp = interruptible(py, |watch| {
+                saltus::analysis::lyapunov::spectrum(
+                    &sys,
+                    x0.tau,
+                    &x0.x(),
+                    transient,
+                    periods,
+                    watch,
+                )
             })?;
-            let stderr = Some(e.lambda1_stderr_per_period).filter(|s| s.is_finite());
-            items!(py;
-                "params" => pyize(py, &p)?,
-                "state_names" => vec!["z", "zdot"],
-                "transient" => transient,
-                "periods" => periods,
-                "exponents_per_period" => arr(py, e.exponents_per_period.to_vec()),
-                "exponents_per_tau" => arr(py, e.exponents.to_vec()),
-                "lambda1_stderr" => stderr,
-                "lambda1_stderr_min_periods" => 2,
-                "sum_rule_error" => e.sum_rule_error,
-                "contact_ratio" => arr(py, vec![e.contact_fraction]),
-                "regime" => e.classify(1e-6).label(),
-                "chaos_threshold" => saltus::models::jumper_floor::lyapunov::CHAOS_THRESHOLD,
-                "x_end" => e.poincare.last().map(|x| arr(py, x.to_vec())),
-            )
+            let context = Context {
+                scenario: None,
+                params: Some(p),
+                si: None,
+            };
+            let tolerance = RunConfig::default().tolerance;
+            lyapunov_dict(py, &sp.report(&sys, transient, tolerance, context).py()?)
         }
         Model::Crowd(s) => {
             let x0 = state_n(&s, initial, "initial state")?;
             let sp = interruptible(py, |watch| {
                 saltus::analysis::lyapunov::spectrum(&s.model, 0.0, &x0, transient, periods, watch)
             })?;
-            use saltus::engine::system::Hybrid as _;
-            let per_tau = s
-                .model
-                .period()
-                .map(|t| arr(py, sp.per_period.iter().map(|l| l / t).collect()));
-            // Per second: per period over the period in s, T / omega (as the CLI's).
-            let period_s = s.model.period().map(|t| s.scenario.si.seconds(t));
-            let per_s = period_s.map(|ts| arr(py, sp.per_period.iter().map(|l| l / ts).collect()));
-            let lambda1 = sp
-                .per_period
-                .iter()
-                .copied()
-                .fold(f64::NEG_INFINITY, f64::max);
-            let period =
-                saltus::analysis::classify::periodicity(&sp.poincare, s.scenario.run.tolerance);
-            let regime = saltus::analysis::classify::classify(
-                &sp.history,
-                lambda1,
-                sp.lambda1_stderr,
-                period,
-            );
-            items!(py;
-                "params" => pyize(py, &s.scenario.params)?,
-                "state_names" => s.model.state_names(),
-                "transient" => transient,
-                "periods" => sp.periods,
-                "exponents_per_period" => arr(py, sp.per_period.clone()),
-                "exponents_per_tau" => per_tau,
-                "period_s" => period_s,
-                "exponents_per_s" => per_s,
-                "lambda1_stderr" => Some(sp.lambda1_stderr).filter(|x| x.is_finite()),
-                "sum_rule_error" => sp.sum_rule_error,
-                "contact_ratio" => arr(py, sp.contact_fraction.clone()),
-                "regime" => regime.label(),
-                "chaos_threshold" => saltus::analysis::classify::CHAOS_THRESHOLD,
-                "x_end" => arr(py, sp.x_end.clone()),
+            let (seconds, state) = si_of(&s.scenario);
+            let si = SiState {
+                seconds: &seconds,
+                state: &state,
+            };
+            let context = Context {
+                scenario: Some(&s.scenario.file),
+                params: Some(&s.scenario.params),
+                si: Some(&si),
+            };
+            let tolerance = s.scenario.run.tolerance;
+            lyapunov_dict(
+                py,
+                &sp.report(&s.model, transient, tolerance, context).py()?,
             )
         }
     }
+}
+
+/// A spectrum's report ([`saltus::analysis::lyapunov::Spectrum::report`]) as a dict, its
+/// lists as arrays.
+fn lyapunov_dict<'py, P: serde::Serialize>(
+    py: Python<'py>,
+    r: &saltus::analysis::lyapunov::Report<P>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = items!(py;
+        "model" => r.model,
+        "params" => pyize(py, &r.params)?,
+        "state_names" => r.state_names.clone(),
+        "transient" => r.transient,
+        "periods" => r.periods,
+        "period_s" => r.period_s,
+        "exponents_per_tau" => arr(py, r.exponents_per_tau.clone()),
+        "exponents_per_period" => arr(py, r.exponents_per_period.clone()),
+        "exponents_per_s" => r.exponents_per_s.clone().map(|v| arr(py, v)),
+        "lambda1_stderr" => r.lambda1_stderr,
+        "lambda1_stderr_min_periods" => r.lambda1_stderr_min_periods,
+        "contact_ratio" => arr(py, r.contact_ratio.clone()),
+        "sum_rule_error" => r.sum_rule_error,
+        "sum_rule_expected" => r.sum_rule_expected,
+        "regime" => r.regime.clone(),
+        "chaos_threshold" => r.chaos_threshold,
+        "x_end" => arr(py, r.x_end.clone()),
+    )?;
+    if let Some(f) = &r.scenario {
+        d.set_item("scenario", f)?;
+    }
+    Ok(d)
 }
 
 // ---------------------------------------------------------------------------------------------

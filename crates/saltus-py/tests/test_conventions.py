@@ -489,11 +489,12 @@ def test_the_cli_json_and_python_share_their_keys(cli_json, python_dicts):
     """The same quantity has the same key in the CLI's JSON and the Python dict: the keys of
     `orbit`, `lyapunov` and `calibrate` (both kinds of model where both exist) and of the
     simulate summary are the same sets but for what only one side holds (Python's arrays
-    `jacobian` and tables; the CLI's `scenario`/`model` echo)."""
-    pairs = [("orbit", "orbit(Params)", {"jacobian", "params"}, set()),
-             ("lyapunov", "lyapunov(Params)", {"params"}, {"params"}),
-             ("lyapunov --scenario", "lyapunov(Scenario)", {"params"},
-              {"scenario", "model"}),
+    `jacobian` and tables; Python's SI keys are `None` for the paper's model, which the CLI's
+    JSON leaves out)."""
+    pairs = [("orbit", "orbit(Params)", {"jacobian", "period_s", "x_si"}, set()),
+             ("orbit --scenario", "orbit(Scenario)", {"jacobian"}, set()),
+             ("lyapunov", "lyapunov(Params)", {"period_s", "exponents_per_s"}, set()),
+             ("lyapunov --scenario", "lyapunov(Scenario)", set(), set()),
              ("calibrate", "calibrate", set(), set())]
     for cli_name, py_name, py_only, cli_only in pairs:
         c = set(cli_json[cli_name]) - cli_only

@@ -119,6 +119,8 @@ def test_orbit_matches_cli_and_invariants(cli):
     assert o["log_det"] == j["log_det"] and o["log_det_expected"] == j["log_det_expected"]
     assert o["spectral_radius"] == j["spectral_radius"] and o["z_max"] == j["z_max"]
     assert o["contact_time"] == j["contact_time"] and o["stable"] == j["stable"]
+    assert o["sequence"] == j["sequence"] == ["CFC"] and o["residuals"].tolist() == j["residuals"]
+    assert o["model"] == j["model"] == "jumper-floor" and o["period_s"] is None
     # det DP = exp(-2 gamma t_contact), and the multipliers are DP's eigenvalues.
     assert abs(math.exp(o["log_det"]) - math.exp(-2 * 0.1 * o["contact_time"])) < 1e-13
     assert o["log_det_expected"] == -2 * 0.1 * o["contact_time"]
@@ -207,6 +209,8 @@ def test_lyapunov_matches_cli_and_sum_rule(cli):
     assert e["regime"] == j["regime"] == "chaotic"
     # lambda1 + lambda2 = -2 gamma (fraction of time in contact), per unit time.
     assert e["exponents_per_tau"].sum() == pytest.approx(-2 * 0.1 * e["contact_ratio"][0], abs=1e-12)
+    assert e["sum_rule_expected"] == -2 * 0.1 * e["contact_ratio"][0] == j["sum_rule_expected"]
+    assert e["sum_rule_error"] == j["sum_rule_error"] and e["model"] == j["model"]
 
 
 def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):

@@ -84,10 +84,18 @@ def test_orbit_matches_cli_and_log_det(grandstand, cli, scenario_path):
     j = cli(["orbit", "--scenario", scenario_path, "--json"], json_out=True)
     assert o["x"].tolist() == j["x"] and j["state_names"] == grandstand.state_names
     assert [(m.real, m.imag) for m in o["multipliers"]] == [(m["re"], m["im"]) for m in j["multipliers"]]
-    assert set(o) >= set(saltus.orbit(saltus.Params())) - {"sequence", "f_min", "z_max"}
-    # The product of the multipliers is det DP.
+    # One report for both models: the same keys (a scenario's file besides).
+    assert set(o) - {"scenario"} == set(saltus.orbit(saltus.Params()))
+    # The product of the multipliers is det DP; Liouville's closed form from the contact times.
     assert np.prod(o["multipliers"]).real == pytest.approx(np.exp(o["log_det"]), rel=1e-9)
     assert np.linalg.det(o["jacobian"]) == pytest.approx(np.exp(o["log_det"]), rel=1e-9)
+    assert o["log_det"] == pytest.approx(o["log_det_expected"], rel=1e-12)
+    # The CLI's report, value for value, with the sequence and each group's exact extremes.
+    for k in ["sequence", "warnings", "period_s", "log_det", "log_det_expected", "iterations"]:
+        assert o[k] == j[k], k
+    for k in ["contact_time", "f_min", "z_max", "x_si", "residuals"]:
+        assert o[k].tolist() == j[k], k
+    assert len(o["f_min"]) == 2 and o["sequence"][0].count("/") == 1
 
 
 def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path, tmp_path):
@@ -163,7 +171,24 @@ def test_assess_matches_cli(repo, cli, tmp_path):
 def test_lyapunov_sum_rule(grandstand):
     e = saltus.lyapunov(grandstand, periods=200, transient=100)
     assert e["exponents_per_period"].shape == (6,)
-    assert abs(e["sum_rule_error"]) < 1e-9
+    assert abs(e["sum_rule_error"]) < 1e-12
+    # Liouville per unit tau: the exponents' sum against the mean trace from the contact ratios.
+    assert e["exponents_per_tau"].sum() == pytest.approx(e["sum_rule_expected"], abs=1e-12)
+    assert e["exponents_per_s"] == pytest.approx(e["exponents_per_period"] / e["period_s"],
+                                                 rel=1e-15)
+    assert set(e) - {"scenario"} == set(saltus.lyapunov(saltus.Params(), periods=10,
+                                                        transient=0))
+
+
+def test_lyapunov_matches_cli(grandstand, cli, scenario_path):
+    e = saltus.lyapunov(grandstand, periods=50, transient=50)
+    j = cli(["lyapunov", "--scenario", scenario_path, "--periods", 50, "--transient", 50,
+             "--json"], json_out=True)
+    for k in ["exponents_per_tau", "exponents_per_period", "exponents_per_s", "contact_ratio",
+              "x_end"]:
+        assert e[k].tolist() == j[k], k
+    for k in ["sum_rule_error", "sum_rule_expected", "regime", "period_s", "lambda1_stderr"]:
+        assert e[k] == j[k], k
 
 
 def test_sweep_matches_cli(grandstand, cli, scenario_path):

@@ -199,8 +199,10 @@ def orbit(
     model: Model, period: int = 1, *, guess: Optional[Sequence[float]] = None, max_iter: int = 50
 ) -> Dict[str, Any]:
     """A period-``period`` orbit by Newton shooting: ``x`` at ``tau = 0``, ``multipliers``
-    (complex128), ``jacobian`` of ``P^period``, ``stable``, ``log_det`` (and for the paper's
-    model ``log_det_expected = -2 gamma t_contact``).
+    (complex128), ``jacobian`` of ``P^period``, ``stable``, the contact/flight ``sequence``,
+    each group's ``contact_time``, ``f_min``, ``z_max`` (exact), ``log_det`` against
+    Liouville's ``log_det_expected`` (``-2 gamma t_contact`` for the paper's model), and
+    ``period_s``, ``x_si`` for a scenario; the same keys for both models.
 
     >>> o = orbit(Params(eta=1.0))
     >>> abs(o["log_det"] - o["log_det_expected"]) < 1e-12
@@ -239,8 +241,9 @@ def lyapunov(
     transient: int = 1000,
     initial: Optional[Sequence[float]] = None,
 ) -> Dict[str, Any]:
-    """All Lyapunov exponents (``exponents_per_period``, ``exponents_per_tau``) with the sum
-    rule checked, and the regime.
+    """All Lyapunov exponents (``exponents_per_period``, ``exponents_per_tau``, and
+    ``exponents_per_s`` for a scenario) with the sum rule checked against Liouville's
+    ``sum_rule_expected``, and the regime; the same keys for both models.
 
     >>> lyapunov(Params(eta=2.2), periods=2000, transient=500)["regime"]
     'chaotic'
