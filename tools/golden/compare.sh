@@ -5,7 +5,7 @@
 # Usage: tools/golden/compare.sh BEFORE AFTER
 set -uo pipefail
 A="$1"; B="$2"; bad=0
-redact() { sed -E 's/(in|took) [0-9]+(\.[0-9]+)? s/\1 <t> s/g; s/Run time: [0-9.]+ s/Run time: <t> s/g; s/"(elapsed_s|seconds|wall_s)": ?[0-9.e+-]+/"\1":<t>/g' "$1"; }
+redact() { sed -E 's/(in|took) [0-9]+(\.[0-9]+)? s/\1 <t> s/g; s/Run time: [0-9.]+ s/Run time: <t> s/g; s/"(elapsed_s|seconds|wall_s|run_time_s)": ?[0-9.e+-]+/"\1":<t>/g' "$1"; }
 while IFS= read -r line; do
     case "$line" in
         Only\ in*) echo "$line"; bad=1 ;;

@@ -17,7 +17,9 @@ use std::io::Write;
 /// The command: builds the subject, continues, writes `--out` and `--plot`, prints the report
 /// (`--json`) or its summary.
 pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
-    let subject = Subject::of(args.scenario.as_deref(), &args.one_group, &args.base)?;
+    let subject = Subject::of(args.scenario.as_deref(), &args.one_group, || {
+        Ok(args.base.params())
+    })?;
     let out = crate::output::check_table(args.out.as_deref())?;
     if let Some(p) = &args.plot {
         crate::output::check_plot_target(p)?;

@@ -4,7 +4,6 @@
 
 use crate::cli::LyapunovArgs;
 use crate::output::CANCEL;
-use crate::scenario_analyses::load;
 use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::lyapunov::{Report, STDERR_MIN_PERIODS, spectrum};
@@ -16,15 +15,10 @@ use std::io::Write;
 /// The command: builds the subject, computes the spectrum from the subject's initial state (the
 /// paper's model at rest, a scenario's own), prints the report (`--json`) or its summary.
 pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
-    let subject = if args.scenario.is_some() || args.one_group.requested() {
-        Subject::Scenario(Box::new(load(args.scenario.as_deref(), &args.one_group)?))
-    } else {
-        Subject::Paper(Params::new(
-            args.model.gamma,
-            args.model.omega,
-            args.model.eta(),
-        )?)
-    };
+    let m = &args.model;
+    let subject = Subject::of(args.scenario.as_deref(), &args.one_group, || {
+        Params::new(m.gamma, m.omega, m.eta())
+    })?;
     match &subject {
         Subject::Paper(params) => {
             // The paper's run limits (as `simulate`'s).

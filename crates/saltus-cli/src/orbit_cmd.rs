@@ -3,7 +3,7 @@
 
 use crate::cli::{OrbitArgs, StateList};
 use crate::output::CANCEL;
-use crate::scenario_analyses::{check_state, load, settled_point};
+use crate::scenario_analyses::{check_state, settled_point};
 use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::orbit::{Context, Report, SiState, find_traced};
@@ -15,15 +15,10 @@ use std::io::Write;
 /// The command: builds the subject, finds the orbit from the subject's default start (or
 /// `--guess`), prints the report (`--json`) or its summary.
 pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
-    let subject = if args.scenario.is_some() || args.one_group.requested() {
-        Subject::Scenario(Box::new(load(args.scenario.as_deref(), &args.one_group)?))
-    } else {
-        Subject::Paper(Params::new(
-            args.model.gamma,
-            args.model.omega,
-            args.model.eta(),
-        )?)
-    };
+    let m = &args.model;
+    let subject = Subject::of(args.scenario.as_deref(), &args.one_group, || {
+        Params::new(m.gamma, m.omega, m.eta())
+    })?;
     if args.period == 0 {
         anyhow::bail!("period must be at least 1");
     }

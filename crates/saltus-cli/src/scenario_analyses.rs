@@ -1,8 +1,9 @@
 //! A scenario's coupled model for the analyses (`sweep`, `orbit`, `continuation`, `lyapunov`:
 //! their one command each is in its own module; `map` and `basins` here) with `--scenario
 //! FILE`. Parameters are taken by name, the model's own (`beta`, `mu`, `groups[2].r`,
-//! `shaker_1`, ...) or SI ones (`jump_hz`, `rate_hz`, `structure_hz`, `structure_damping`, [`Scenario::model_parameter`]); outputs give the SI
-//! value beside the non-dimensional one ([`Scenario::si_parameter`]).
+//! `shaker_1`, ...) or SI ones (`jump_hz`, `rate_hz`, `structure_hz`, `structure_damping`,
+//! [`Scenario::model_parameter`]); outputs give the SI value beside the non-dimensional one
+//! ([`Scenario::si_parameter`]).
 //!
 //! Each command starts where the scenario says: from its initial state (the file's `[initial]`
 //! table, else the static equilibrium; a map's rows start from the model's rest state, as the

@@ -3,7 +3,6 @@
 //! flags). Each command takes a [`Subject`] and calls the one library analysis for it; only the
 //! model's construction and its defaults (the Newton start, the metadata) differ by kind.
 
-use crate::cli::BaseArgs;
 use crate::scenario_analyses::{Loaded, load};
 use crate::scenario_cmds::OneGroupArgs;
 use anyhow::Result;
@@ -21,12 +20,17 @@ pub enum Subject {
 
 impl Subject {
     /// The subject of a command's flags: a scenario where `--scenario` or a one-group flag is
-    /// given, else the paper's model with `base`.
-    pub fn of(scenario: Option<&Path>, one_group: &OneGroupArgs, base: &BaseArgs) -> Result<Self> {
+    /// given, else the paper's model with the parameters `paper` gives (the validated
+    /// `--gamma`, `--omega`, `--eta`, or the base of a range whose varied one it replaces).
+    pub fn of(
+        scenario: Option<&Path>,
+        one_group: &OneGroupArgs,
+        paper: impl FnOnce() -> saltus::Result<Params>,
+    ) -> Result<Self> {
         if scenario.is_some() || one_group.requested() {
             Ok(Subject::Scenario(Box::new(load(scenario, one_group)?)))
         } else {
-            Ok(Subject::Paper(base.params()))
+            Ok(Subject::Paper(paper()?))
         }
     }
 }

@@ -18,7 +18,9 @@ use std::io::Write;
 /// The command: builds the subject, sweeps (the two directions of `--direction both` in
 /// parallel), writes `--out` and `--plot`, prints the report (`--json`) or its summary.
 pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
-    let subject = Subject::of(args.scenario.as_deref(), &args.one_group, &args.base)?;
+    let subject = Subject::of(args.scenario.as_deref(), &args.one_group, || {
+        Ok(args.base.params())
+    })?;
     let (transient, auto) = transient(args)?;
     let direction = match args.direction {
         DirectionArg::Up => Direction::Up,
