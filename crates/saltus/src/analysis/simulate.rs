@@ -466,6 +466,117 @@ pub fn run_with_jacobians<S: Hybrid>(
     run_observed(sys, tau0, x0, config, &mut (), true, watch)
 }
 
+/// One kept period's statistics as [`run_recorded`] hands them to its [`RunRecords`], borrowed
+/// from the run's accumulator (a record that keeps them copies what it needs).
+#[derive(Debug, Clone, Copy)]
+pub struct PeriodRecord<'a> {
+    /// Index `n` of the period `[tau0 + (n-1) T, tau0 + n T]`, counting the transient.
+    pub index: u64,
+    /// Each group's statistics.
+    pub groups: &'a [GroupPeriodStats],
+    /// The structure's, if the model has one.
+    pub structure: Option<StructurePeriodStats>,
+    /// Events (one per switching time).
+    pub events: u32,
+    /// `log det DP` over the period (the integral of `trace A_mode`).
+    pub log_det: f64,
+    /// The state at the period's end (the Poincare point).
+    pub x: &'a [f64],
+}
+
+/// Where a run ([`run_recorded`]) puts what it records of its kept periods, in time order:
+/// each dense sample, each group's take-off or touch-down, each period's statistics. The
+/// generic [`HybridRun`] is one such record ([`HybridRecords`]); a model may keep its own
+/// (the paper's [`crate::models::jumper_floor::run::Run`]) and so skip building the generic one
+/// and converting it.
+pub trait RunRecords<S: Hybrid> {
+    /// Room for the records of `config`'s kept periods: called once, after the run's checks
+    /// (so the sizes are within [`RunConfig::validate`]'s and [`MAX_RUN_BYTES`]), before the
+    /// first kept period.
+    fn reserve(&mut self, sys: &S, config: &RunConfig);
+    /// A dense sample at `tau` (`cycles = (tau - tau0) / T`) in mode `contact` with state `x`;
+    /// the model's extra quantities are [`Hybrid::extra_values`] there.
+    fn sample(&mut self, sys: &S, contact: &S::Contact, tau: f64, cycles: f64, x: &[f64]);
+    /// Group `group` took off or touched down at `tau`, the state there `x`.
+    fn event(&mut self, tau: f64, group: usize, kind: EventKind, x: &[f64]);
+    /// A kept period ended, with its Jacobian `DP` if the run computes them.
+    fn period(
+        &mut self,
+        sys: &S,
+        period: PeriodRecord<'_>,
+        jacobian: Option<&<S::Space as Space>::Matrix>,
+    );
+}
+
+/// The generic record of a run: what [`HybridRun`] keeps of its kept periods.
+#[derive(Debug, Clone, Default)]
+pub struct HybridRecords {
+    /// The state at the end of each kept period.
+    pub poincare: Vec<StateVec>,
+    /// The events, in time order.
+    pub events: Vec<GroupEvent>,
+    /// Each kept period's statistics.
+    pub periods: Vec<HybridPeriodStats>,
+    /// The dense samples.
+    pub samples: Vec<HybridSample>,
+    /// The number of [`Hybrid::extra_names`].
+    extra_count: usize,
+}
+
+impl<S: Hybrid> RunRecords<S> for HybridRecords {
+    fn reserve(&mut self, sys: &S, config: &RunConfig) {
+        let kept = config.periods as usize;
+        self.poincare.reserve(kept);
+        self.periods.reserve(kept);
+        self.samples
+            .reserve(kept * config.samples_per_period as usize);
+        self.extra_count = sys.extra_names().len();
+    }
+
+    fn sample(&mut self, sys: &S, contact: &S::Contact, tau: f64, cycles: f64, x: &[f64]) {
+        let mut extras = StateVec::from_elem(0.0, self.extra_count);
+        sys.extra_values(contact, tau, x, &mut extras);
+        self.samples.push(HybridSample {
+            tau,
+            cycles,
+            mode: contact.bits().unwrap_or(0),
+            x: StateVec::from_slice(x),
+            extras,
+        });
+    }
+
+    fn event(&mut self, tau: f64, group: usize, kind: EventKind, x: &[f64]) {
+        self.events.push(GroupEvent {
+            tau,
+            group,
+            kind,
+            x: StateVec::from_slice(x),
+        });
+    }
+
+    fn period(
+        &mut self,
+        sys: &S,
+        p: PeriodRecord<'_>,
+        jacobian: Option<&<S::Space as Space>::Matrix>,
+    ) {
+        self.poincare.push(StateVec::from_slice(p.x));
+        self.periods.push(HybridPeriodStats {
+            index: p.index,
+            groups: p.groups.to_vec(),
+            structure: p.structure,
+            events: p.events,
+            log_det: p.log_det,
+            jacobian: jacobian.map(|j| {
+                let j = sys.space().to_dmatrix(j);
+                j.transpose().iter().copied().collect()
+            }),
+            modes: Vec::new(),
+            points: Vec::new(),
+        });
+    }
+}
+
 fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
     sys: &S,
     tau0: f64,
@@ -475,6 +586,45 @@ fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
     jacobians: bool,
     watch: &dyn Watch,
 ) -> Result<HybridRun> {
+    let mut records = HybridRecords::default();
+    let period = run_recorded(sys, tau0, x0, config, extra, jacobians, &mut records, watch)?;
+    let periodic = sys.period().is_some();
+    let summary = summarize(&records.poincare, &records.periods, periodic, config);
+    Ok(HybridRun {
+        model: sys.name().to_string(),
+        state_names: sys.state_names(),
+        extra_names: sys.extra_names(),
+        groups: sys.surfaces(),
+        period,
+        periodic,
+        tau0,
+        initial: x0.to_vec(),
+        config: *config,
+        poincare: records.poincare,
+        events: records.events,
+        periods: records.periods,
+        samples: records.samples,
+        summary,
+    })
+}
+
+/// Runs `config.transient` discarded periods and then `config.periods` kept ones of `sys` from
+/// `(tau0, x0)` as [`run`] does, putting what it records of the kept periods into `records`
+/// (with each period's Jacobian `DP` if `jacobians`) and passing their segments and events to
+/// `extra` too; returns the period `T` (or the window [`WINDOW_WITHOUT_PERIOD`]). The one loop
+/// behind [`run`], [`run_with`], [`run_with_jacobians`] and the paper's
+/// [`crate::models::jumper_floor::run::simulate`].
+#[allow(clippy::too_many_arguments)]
+pub fn run_recorded<S: Hybrid, O: HybridObserver<S::Flow>, R: RunRecords<S>>(
+    sys: &S,
+    tau0: f64,
+    x0: &[f64],
+    config: &RunConfig,
+    extra: &mut O,
+    jacobians: bool,
+    records: &mut R,
+    watch: &dyn Watch,
+) -> Result<f64> {
     config.validate()?;
     if !tau0.is_finite() {
         return Err(Error::InvalidParameter {
@@ -511,7 +661,6 @@ fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
             limit: MAX_RUN_BYTES,
         });
     }
-    let periodic = sys.period().is_some();
     let period = sys.period().unwrap_or(WINDOW_WITHOUT_PERIOD);
     let at = |n: u64| tau0 + n as f64 * period;
     let mut prop = HybridPropagator::new(sys.clone(), tau0, x0)?;
@@ -521,22 +670,18 @@ fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
     }
     let kk = sys.surfaces();
     let structure = sys.has_structure();
-    let kept = config.periods as usize;
+    records.reserve(sys, config);
     let mut rec = Recorder {
         sys,
         tau0,
         period,
         samples_per_period: config.samples_per_period,
         next_sample: config.transient * u64::from(config.samples_per_period),
-        samples: Vec::with_capacity(kept * config.samples_per_period as usize),
-        events: Vec::new(),
+        records,
         acc: PeriodAcc::new(0, kk, structure),
         x: vec![0.0; sys.dim()],
         extremes: vec![Extremes::EMPTY; kk],
-        extra_count: sys.extra_names().len(),
     };
-    let mut poincare = Vec::with_capacity(kept);
-    let mut stats = Vec::with_capacity(kept);
     let space = sys.space();
     let mut jac = space.identity();
     for n in config.transient + 1..=config.transient + config.periods {
@@ -551,31 +696,18 @@ fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
                 prop.advance(at(n), &mut both, None)?
             }
         };
-        poincare.push(StateVec::from_slice(prop.x()));
-        let mut s = rec.acc.finish(step.events, step.log_det);
-        if jacobians {
-            let j = space.to_dmatrix(&jac);
-            s.jacobian = Some(j.transpose().iter().copied().collect());
-        }
-        stats.push(s);
+        let record = PeriodRecord {
+            index: rec.acc.index,
+            groups: &rec.acc.groups,
+            structure: rec.acc.structure,
+            events: step.events,
+            log_det: step.log_det,
+            x: prop.x(),
+        };
+        rec.records
+            .period(sys, record, if jacobians { Some(&jac) } else { None });
     }
-    let summary = summarize(&poincare, &stats, periodic, config);
-    Ok(HybridRun {
-        model: sys.name().to_string(),
-        state_names: sys.state_names(),
-        extra_names: sys.extra_names(),
-        groups: kk,
-        period,
-        periodic,
-        tau0,
-        initial: x0.to_vec(),
-        config: *config,
-        poincare,
-        events: rec.events,
-        periods: stats,
-        samples: rec.samples,
-        summary,
-    })
+    Ok(period)
 }
 
 fn summarize(
@@ -741,23 +873,21 @@ impl PeriodAcc {
     }
 }
 
-/// The observer of the kept periods.
-struct Recorder<'a, S: Hybrid> {
+/// The observer of the kept periods: their statistics into `acc`, their samples and events
+/// into `records`.
+struct Recorder<'a, S: Hybrid, R> {
     sys: &'a S,
     tau0: f64,
     period: f64,
     samples_per_period: u32,
     next_sample: u64,
-    samples: Vec<HybridSample>,
-    events: Vec<GroupEvent>,
+    records: &'a mut R,
     acc: PeriodAcc,
     x: Vec<f64>,
     extremes: Vec<Extremes>,
-    /// The number of [`Hybrid::extra_names`].
-    extra_count: usize,
 }
 
-impl<S: Hybrid> Recorder<'_, S> {
+impl<S: Hybrid, R> Recorder<'_, S, R> {
     fn sample_tau(&self, j: u64) -> f64 {
         let n = u64::from(self.samples_per_period);
         let (whole, part) = (j / n, j % n);
@@ -765,7 +895,7 @@ impl<S: Hybrid> Recorder<'_, S> {
     }
 }
 
-impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
+impl<S: Hybrid, R: RunRecords<S>> HybridObserver<S::Flow> for Recorder<'_, S, R> {
     fn segment(&mut self, flow: &S::Flow, a: f64, b: f64) {
         let mode = flow.contact();
         for k in 0..self.sys.surfaces() {
@@ -796,22 +926,14 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
             s.wddot_max_abs = s.wddot_max_abs.max(e.wddot_max_abs);
         }
         if self.samples_per_period > 0 {
-            let names = self.extra_count;
             loop {
                 let tau = self.sample_tau(self.next_sample);
                 if tau >= b {
                     break;
                 }
                 flow.state(tau, &mut self.x);
-                let mut extras = StateVec::from_elem(0.0, names);
-                self.sys.extra_values(mode, tau, &self.x, &mut extras);
-                self.samples.push(HybridSample {
-                    tau,
-                    cycles: (tau - self.tau0) / self.period,
-                    mode: mode.bits().unwrap_or(0),
-                    x: StateVec::from_slice(&self.x),
-                    extras,
-                });
+                let cycles = (tau - self.tau0) / self.period;
+                self.records.sample(self.sys, mode, tau, cycles, &self.x);
                 self.next_sample += 1;
             }
         }
@@ -828,12 +950,7 @@ impl<S: Hybrid> HybridObserver<S::Flow> for Recorder<'_, S> {
             } else {
                 continue;
             };
-            self.events.push(GroupEvent {
-                tau: e.tau,
-                group: k,
-                kind,
-                x: StateVec::from_slice(e.x),
-            });
+            self.records.event(e.tau, k, kind, e.x);
         }
     }
 }

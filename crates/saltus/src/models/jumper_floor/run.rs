@@ -2,10 +2,12 @@
 //! dense samples with the floor's and the body's displacement, the event log and the summary,
 //! taken from the generic run of [`crate::analysis::simulate`] (with each period's Jacobian).
 
-use crate::analysis::simulate::{AdmissibilityReport, HybridRun, RunConfig, run_with_jacobians};
+use crate::analysis::simulate::{
+    AdmissibilityReport, HybridRun, PeriodRecord, RunConfig, RunRecords, run_recorded,
+};
 use crate::engine::closed_form::{Mat2, PhaseFlow, det};
-use crate::engine::events::{Probe, sign_changes};
-use crate::engine::system::Extremes;
+use crate::engine::events::{EventKind, Probe, sign_changes};
+use crate::engine::system::{Extremes, Hybrid};
 use crate::error::Result;
 use crate::models::jumper_floor::Event;
 use crate::models::jumper_floor::JumperFloor;
@@ -218,8 +220,118 @@ pub fn simulate(
     let initial = State::new(initial.tau, initial.z, initial.zdot)?;
     config.validate()?;
     let sys = JumperFloor::new(params)?;
-    let run = run_with_jacobians(&sys, initial.tau, &initial.x(), config, watch)?;
-    Ok(Run::of_generic(params, initial, config, &run))
+    let mut records = Records {
+        tau0: initial.tau,
+        period: params.period(),
+        poincare: Vec::new(),
+        events: Vec::new(),
+        periods: Vec::new(),
+        samples: Vec::new(),
+    };
+    let x0 = initial.x();
+    run_recorded(
+        &sys,
+        initial.tau,
+        &x0,
+        config,
+        &mut (),
+        true,
+        &mut records,
+        watch,
+    )?;
+    let summary = summarize(
+        &records.poincare,
+        &records.periods,
+        records.events.len(),
+        config,
+    );
+    Ok(Run {
+        params,
+        initial,
+        config: *config,
+        poincare: records.poincare,
+        events: records.events,
+        periods: records.periods,
+        samples: records.samples,
+        summary,
+    })
+}
+
+/// The paper's record of a run, kept as the generic run ([`run_recorded`]) goes: the same
+/// values [`Run::of_generic`] takes from a [`HybridRun`] made with the periods' Jacobians
+/// (`tau = tau0 + n T` for the Poincare point of period `n`; `u0`, `u1`, `f` from
+/// [`Hybrid::extra_values`]), without building that run first (its samples are 2.5 times the
+/// size of a [`Sample`], and each period's statistics and Jacobian are on the heap).
+struct Records {
+    tau0: f64,
+    period: f64,
+    poincare: Vec<PoincarePoint>,
+    events: Vec<Event>,
+    periods: Vec<PeriodStats>,
+    samples: Vec<Sample>,
+}
+
+impl RunRecords<JumperFloor> for Records {
+    fn reserve(&mut self, _sys: &JumperFloor, config: &RunConfig) {
+        let kept = config.periods as usize;
+        self.samples
+            .reserve(kept * config.samples_per_period as usize);
+        self.poincare.reserve(kept);
+        self.periods.reserve(kept);
+    }
+
+    #[inline(always)]
+    fn sample(&mut self, sys: &JumperFloor, contact: &u64, tau: f64, cycles: f64, x: &[f64]) {
+        let mut extras = [0.0; 3];
+        sys.extra_values(contact, tau, x, &mut extras);
+        self.samples.push(Sample {
+            tau,
+            cycles,
+            z: x[0],
+            zdot: x[1],
+            u0: extras[0],
+            u1: extras[1],
+            f: extras[2],
+            phase: if contact & 1 != 0 {
+                Phase::Contact
+            } else {
+                Phase::Flight
+            },
+        });
+    }
+
+    #[inline(always)]
+    fn event(&mut self, tau: f64, _group: usize, kind: EventKind, x: &[f64]) {
+        self.events.push(Event {
+            kind,
+            tau,
+            z: x[0],
+            zdot: x[1],
+        });
+    }
+
+    #[inline(always)]
+    fn period(&mut self, _sys: &JumperFloor, p: PeriodRecord<'_>, jacobian: Option<&Mat2>) {
+        self.poincare.push(PoincarePoint {
+            tau: self.tau0 + p.index as f64 * self.period,
+            z: p.x[0],
+            zdot: p.x[1],
+        });
+        let g = &p.groups[0];
+        self.periods.push(PeriodStats {
+            index: p.index,
+            f_min: g.f_min,
+            f_max: g.f_max,
+            z_min: g.z_min,
+            z_max: g.z_max,
+            flight_time: g.flight_time,
+            contact_time: g.contact_time,
+            contacts: g.contacts,
+            take_offs: g.take_offs,
+            touch_downs: g.touch_downs,
+            jacobian: *jacobian.expect("a run with the periods' Jacobians"),
+        });
+    }
 }
 
 impl Run {
@@ -391,4 +503,41 @@ pub fn segment_extremes(flow: &PhaseFlow, a: f64, b: f64) -> Extremes {
         }
     }
     e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::simulate::run_with_jacobians;
+    use crate::engine::watch::Unwatched;
+
+    /// The paper's record kept as the run goes ([`Records`]) is, bit for bit, the record taken
+    /// from the generic run afterwards ([`Run::of_generic`]): bobbing, P1, P2 and chaos, with
+    /// samples, events and each period's Jacobian, from a start off the period grid.
+    #[test]
+    fn the_records_kept_as_the_run_goes_are_those_of_the_generic_run() {
+        for eta in [0.2, 1.0, 1.8, 2.5] {
+            let params = Params::new(0.1, 0.9, eta).unwrap();
+            let initial = State::new(0.3, -0.7, 0.2).unwrap();
+            let config = RunConfig {
+                transient: 37,
+                periods: 41,
+                samples_per_period: 13,
+                ..RunConfig::default()
+            };
+            let direct = simulate(params, initial, &config, &Unwatched).unwrap();
+            let sys = JumperFloor::new(params).unwrap();
+            let generic =
+                run_with_jacobians(&sys, initial.tau, &initial.x(), &config, &Unwatched).unwrap();
+            let converted = Run::of_generic(params, initial, &config, &generic);
+            assert!(!direct.samples.is_empty() && direct.periods.len() == 41);
+            if eta > 0.5 {
+                assert!(!direct.events.is_empty(), "eta = {eta}: jumping has events");
+            }
+            // Bits, not values: `==` would take -0.0 for 0.0.
+            let bits = |r: &Run| serde_json::to_string(r).unwrap();
+            assert_eq!(direct, converted, "eta = {eta}");
+            assert_eq!(bits(&direct), bits(&converted), "eta = {eta}");
+        }
+    }
 }
