@@ -7,7 +7,7 @@
 
 use crate::analysis::classify::GroupHistory;
 use crate::engine::propagate::{HybridEvent, HybridObserver, Propagator};
-use crate::engine::system::{Extremes, Hybrid, ModeFlow, Space, StateVec};
+use crate::engine::system::{Contact, Extremes, Hybrid, ModeFlow, Space, StateVec};
 use crate::engine::watch::Watch;
 use crate::error::{Result, check_count};
 use serde::{Deserialize, Serialize};
@@ -62,8 +62,32 @@ struct KeptLog<'a, S: Hybrid> {
 }
 
 impl<S: Hybrid> HybridObserver<S::Flow> for KeptLog<'_, S> {
+    #[inline(always)]
     fn segment(&mut self, flow: &S::Flow, a: f64, b: f64) {
-        self.history.segment(flow.contact(), a, b);
+        // GroupHistory::segment's sums, the same additions in the same order: for one surface
+        // (the paper's model, one group) without the loop, which cost about as much as the rest
+        // of the propagator's bookkeeping of a piece.
+        let dt = (b - a).max(0.0);
+        let contact = flow.contact();
+        let h = &mut self.history;
+        match (&mut h.contact_time[..], &mut h.flight_time[..]) {
+            ([c], [f]) => {
+                if contact.contains(0) {
+                    *c += dt;
+                } else {
+                    *f += dt;
+                }
+            }
+            (cs, fs) => {
+                for (k, (c, f)) in cs.iter_mut().zip(fs.iter_mut()).enumerate() {
+                    if contact.contains(k) {
+                        *c += dt;
+                    } else {
+                        *f += dt;
+                    }
+                }
+            }
+        }
         if let Some((all, part)) = &mut self.extremes {
             self.sys.segment_extremes(flow, a, b, part);
             for (e, p) in all.iter_mut().zip(part.iter()) {
@@ -71,8 +95,18 @@ impl<S: Hybrid> HybridObserver<S::Flow> for KeptLog<'_, S> {
             }
         }
     }
+    #[inline(always)]
     fn event(&mut self, e: &HybridEvent<'_, S::Contact>) {
-        self.history.event(e);
+        // GroupHistory::event, for one surface without the loop.
+        let h = &mut self.history;
+        if let [n] = &mut h.group_events[..] {
+            h.events += 1;
+            if e.switched.contains(0) {
+                *n += 1;
+            }
+        } else {
+            h.event(e);
+        }
     }
 }
 
@@ -85,6 +119,37 @@ pub fn spectrum_with<S: Hybrid>(
     transient: u64,
     periods: u64,
     extremes: bool,
+    watch: &dyn Watch,
+) -> Result<Spectrum> {
+    check_count("periods", periods, 1, "needs at least 1 period", 1 << 40)?;
+    let mut poincare = Vec::with_capacity(periods as usize);
+    let mut sp = spectrum_kept(
+        sys,
+        tau0,
+        x0,
+        transient,
+        periods,
+        extremes,
+        &mut |x: &[f64]| poincare.push(StateVec::from_slice(x)),
+        watch,
+    )?;
+    sp.poincare = poincare;
+    Ok(sp)
+}
+
+/// [`spectrum_with`] handing the state at the end of each kept period to `kept` (in order)
+/// instead of keeping it: [`Spectrum::poincare`] is empty. For a model that keeps its
+/// Poincare points in its own form (the paper's `[z, z']`,
+/// [`crate::models::jumper_floor::lyapunov`]).
+#[allow(clippy::too_many_arguments)]
+pub fn spectrum_kept<S: Hybrid>(
+    sys: &S,
+    tau0: f64,
+    x0: &[f64],
+    transient: u64,
+    periods: u64,
+    extremes: bool,
+    kept: &mut impl FnMut(&[f64]),
     watch: &dyn Watch,
 ) -> Result<Spectrum> {
     check_count("periods", periods, 1, "needs at least 1 period", 1 << 40)?;
@@ -101,8 +166,10 @@ pub fn spectrum_with<S: Hybrid>(
     let space = sys.space();
     let mut jac = space.identity();
     let mut q = space.identity();
-    let mut r = vec![0.0; n];
-    let mut sums = vec![0.0; n];
+    // The model's own vectors: for the paper's model `[f64; 2]`, so the loops over them unroll.
+    let zero = vec![0.0; n];
+    let mut r = space.vector(&zero);
+    let mut sums = space.vector(&zero);
     let mut log_det = 0.0;
     let mut blocks = BlockMeans::for_periods(periods);
     let mut log = KeptLog {
@@ -110,21 +177,20 @@ pub fn spectrum_with<S: Hybrid>(
         history: GroupHistory::new(kk, periods),
         extremes: extremes.then(|| (vec![Extremes::EMPTY; kk], vec![Extremes::EMPTY; kk])),
     };
-    let mut poincare = Vec::with_capacity(periods as usize);
     for _ in 0..periods {
         k += 1;
         watch.check()?;
         space.set_identity(&mut jac);
         let step = prop.advance(tau0 + k as f64 * t, &mut log, Some(&mut jac))?;
-        space.qr_step(&jac, &mut q, &mut r);
-        for (s, rc) in sums.iter_mut().zip(&r) {
+        space.qr_step(&jac, &mut q, r.as_mut());
+        for (s, rc) in sums.as_mut().iter_mut().zip(r.as_ref()) {
             *s += rc.ln();
         }
-        blocks.push(r[0].ln());
+        blocks.push(r.as_ref()[0].ln());
         log_det += step.log_det;
-        poincare.push(StateVec::from_slice(prop.x()));
+        kept(prop.x());
     }
-    let per_period: Vec<f64> = sums.iter().map(|s| s / periods as f64).collect();
+    let per_period: Vec<f64> = sums.as_ref().iter().map(|s| s / periods as f64).collect();
     let sum: f64 = per_period.iter().sum();
     let total = periods as f64 * t;
     Ok(Spectrum {
@@ -134,7 +200,7 @@ pub fn spectrum_with<S: Hybrid>(
         lambda1_stderr: blocks.stderr(),
         contact_fraction: log.history.contact_time.iter().map(|c| c / total).collect(),
         x_end: prop.x().to_vec(),
-        poincare,
+        poincare: Vec::new(),
         extremes: log.extremes.map(|(all, _)| all),
         history: log.history,
     })

@@ -139,6 +139,8 @@ pub struct Propagator<S: Hybrid> {
     on_surface: S::Contact,
     /// How far past the end of a call the search looks.
     lookahead: f64,
+    /// The storage [`Propagator::advance`] takes the Jacobian's product in, kept between calls.
+    spare: Option<<S::Space as Space>::Matrix>,
 }
 
 /// The propagator under its earlier name.
@@ -167,6 +169,7 @@ impl<S: Hybrid> Propagator<S> {
             next_switched: S::Contact::default(),
             on_surface: S::Contact::default(),
             lookahead,
+            spare: None,
         })
     }
 
@@ -205,6 +208,33 @@ impl<S: Hybrid> Propagator<S> {
     /// `jacobian` if given (`J <- Phi J`: pass the identity for the Jacobian of this call).
     #[inline(always)]
     pub fn advance(
+        &mut self,
+        tau_end: f64,
+        obs: &mut impl HybridObserver<S::Flow>,
+        jacobian: Option<&mut <S::Space as Space>::Matrix>,
+    ) -> Result<Step> {
+        match jacobian {
+            None => self.advance_pieces(tau_end, obs, None),
+            Some(j) => {
+                // The product is taken in a matrix of this call's own (moved in, not copied:
+                // `spare` holds the storage between calls, so an n-D model allocates nothing), so
+                // that a small one stays in registers across the pieces instead of being read
+                // and written through `j` at each.
+                let spare = match self.spare.take() {
+                    Some(m) => m,
+                    None => self.sys.space().identity(),
+                };
+                let mut acc = std::mem::replace(j, spare);
+                let step = self.advance_pieces(tau_end, obs, Some(&mut acc));
+                self.spare = Some(std::mem::replace(j, acc));
+                step
+            }
+        }
+    }
+
+    /// [`Propagator::advance`] with the Jacobian accumulated in `jacobian` directly.
+    #[inline(always)]
+    fn advance_pieces(
         &mut self,
         tau_end: f64,
         obs: &mut impl HybridObserver<S::Flow>,

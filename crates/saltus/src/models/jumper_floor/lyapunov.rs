@@ -268,13 +268,15 @@ fn run(
     config.validate()?;
     let t = params.period();
     let sys = crate::models::jumper_floor::JumperFloor::new(params)?;
-    let sp = crate::analysis::lyapunov::spectrum_with(
+    let mut poincare = Vec::with_capacity(config.periods as usize);
+    let sp = crate::analysis::lyapunov::spectrum_kept(
         &sys,
         initial.tau,
         &initial.x(),
         config.transient,
         config.periods,
         extremes,
+        &mut |x: &[f64]| poincare.push([x[0], x[1]]),
         watch,
     )?;
     let h = &sp.history;
@@ -297,7 +299,7 @@ fn run(
         lambda1_stderr_per_period: sp.lambda1_stderr,
         contact_fraction,
         sum_rule_error,
-        poincare: sp.poincare.iter().map(|p| [p[0], p[1]]).collect(),
+        poincare,
         events_per_period: history.events_per_period(),
         history,
         extremes: sp.extremes.map(|e| e[0]),
