@@ -122,7 +122,7 @@ pub fn spectrum_with<S: Hybrid>(
     watch: &dyn Watch,
 ) -> Result<Spectrum> {
     check_count("periods", periods, 1, "needs at least 1 period", 1 << 40)?;
-    let mut poincare = Vec::with_capacity(periods as usize);
+    let mut poincare = Vec::new();
     let mut sp = spectrum_kept(
         sys,
         tau0,
@@ -130,7 +130,13 @@ pub fn spectrum_with<S: Hybrid>(
         transient,
         periods,
         extremes,
-        &mut |x: &[f64]| poincare.push(StateVec::from_slice(x)),
+        &mut |x: &[f64]| {
+            // Room for all at the first (after every check of the run).
+            if poincare.capacity() == 0 {
+                poincare.reserve_exact(periods as usize);
+            }
+            poincare.push(StateVec::from_slice(x))
+        },
         watch,
     )?;
     sp.poincare = poincare;

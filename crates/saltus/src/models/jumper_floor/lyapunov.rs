@@ -268,7 +268,7 @@ fn run(
     config.validate()?;
     let t = params.period();
     let sys = crate::models::jumper_floor::JumperFloor::new(params)?;
-    let mut poincare = Vec::with_capacity(config.periods as usize);
+    let mut poincare = Vec::new();
     let sp = crate::analysis::lyapunov::spectrum_kept(
         &sys,
         initial.tau,
@@ -276,7 +276,13 @@ fn run(
         config.transient,
         config.periods,
         extremes,
-        &mut |x: &[f64]| poincare.push([x[0], x[1]]),
+        &mut |x: &[f64]| {
+            // Room for all at the first (after every check of the run).
+            if poincare.capacity() == 0 {
+                poincare.reserve_exact(config.periods as usize);
+            }
+            poincare.push([x[0], x[1]])
+        },
         watch,
     )?;
     let h = &sp.history;

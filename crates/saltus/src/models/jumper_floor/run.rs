@@ -260,8 +260,9 @@ pub fn simulate(
 /// The paper's record of a run, kept as the generic run ([`run_recorded`]) goes: the same
 /// values [`Run::of_generic`] takes from a [`HybridRun`] made with the periods' Jacobians
 /// (`tau = tau0 + n T` for the Poincare point of period `n`; `u0`, `u1`, `f` from
-/// [`Hybrid::extra_values`]), without building that run first (its samples are 2.5 times the
-/// size of a [`Sample`], and each period's statistics and Jacobian are on the heap).
+/// [`Hybrid::extra_values`]), without building that run first (its samples, with two
+/// `SmallVec`s, are 104 bytes against the 64 of a [`Sample`], and each period's statistics and
+/// Jacobian are on the heap).
 struct Records {
     tau0: f64,
     period: f64,
