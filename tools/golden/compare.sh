@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Compares two golden runs of tools/golden/run.sh: files must be byte-identical, except that
 # PNG figures are compared by their pixels (png_pixels.py) and
-# wall-clock durations ("in 3.5 s", "took 3.5 s", "seconds": 3.5) are redacted in text files.
+# wall-clock durations ("in 3.5 s", "took 3.5 s", "seconds": 3.5) and the repository's path (a run
+# from another worktree) are redacted in text files.
 # Usage: tools/golden/compare.sh BEFORE AFTER
 set -uo pipefail
 A="$1"; B="$2"; bad=0
-redact() { sed -E 's/(in|took) [0-9]+(\.[0-9]+)? s/\1 <t> s/g; s/Run time: [0-9.]+ s/Run time: <t> s/g; s/"(elapsed_s|seconds|wall_s|run_time_s)": ?[0-9.e+-]+/"\1":<t>/g' "$1"; }
+redact() { sed -E 's#/[^ ",:]*/examples/#<repo>/examples/#g; s/(in|took) [0-9]+(\.[0-9]+)? s/\1 <t> s/g; s/Run time: [0-9.]+ s/Run time: <t> s/g; s/"(elapsed_s|seconds|wall_s|run_time_s)": ?[0-9.e+-]+/"\1":<t>/g' "$1"; }
 while IFS= read -r line; do
     case "$line" in
         Only\ in*) echo "$line"; bad=1 ;;
