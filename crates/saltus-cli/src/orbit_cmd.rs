@@ -69,16 +69,7 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
 
 /// Prints the report: JSON (`--json`) or its summary.
 fn print<P: serde::Serialize>(json: bool, report: &Report<P>) -> Result<()> {
-    let stdout = std::io::stdout();
-    let mut o = stdout.lock();
-    if json {
-        serde_json::to_writer(&mut o, report)?;
-        writeln!(o)?;
-    } else {
-        write_text(&mut o, report)?;
-    }
-    o.flush()?;
-    Ok(())
+    crate::output::print_report(json, report, |o, r| write_text(o, r))
 }
 
 /// A scenario's SI view of time (s) and state (displacements, even components, in mm;
