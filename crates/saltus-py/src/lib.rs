@@ -2512,158 +2512,178 @@ fn regime_map<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     match model_of(base)? {
-        Model::Floor(p) => {
-            use saltus::models::jumper_floor::map::{Axis, MapConfig};
-            let axis = |a: &AxisSpec| -> PyResult<Axis> {
-                Ok(Axis {
-                    param: param_2d(&a.0)?,
-                    from: a.1,
-                    to: a.2,
-                    n: a.3,
-                })
-            };
-            let cfg = MapConfig {
-                x: axis(&x)?,
-                y: axis(&y)?,
-                base: p,
-                transient,
-                keep,
-                fresh,
-                admissibility: Admissibility::default(),
-                tolerance: 1e-6,
-            };
-            cfg.validate().py()?;
-            let rows = rows_of(shard, cfg.y.n, |k, n| {
-                saltus::models::jumper_floor::map::shard_rows(&cfg, k, n)
-            })?;
-            let total = (rows.len() * cfg.x.n) as u64;
-            let cells =
-                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
-                    saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), watch)
-                })?
-                .py()?;
-            let text = saltus::models::jumper_floor::map::to_text(&cfg, &cells);
-            use saltus::models::jumper_floor::map::Cell;
-            let flat: Vec<&Cell> = cells.iter().flatten().collect();
-            let (xn, yn) = (cfg.x.param.name(), cfg.y.param.name());
-            let xs: Vec<f64> = (0..cfg.x.n).map(|i| cfg.x.value(i)).collect();
-            let ys: Vec<f64> = rows.clone().map(|i| cfg.y.value(i)).collect();
-            let col = |f: &dyn Fn(&Cell) -> f64| flat.iter().map(|c| f(c)).collect::<Vec<f64>>();
-            let t = Tab::new(py);
-            t.n("ix", "count", flat.iter().map(|c| c.ix as u64).collect())?;
-            t.n("iy", "count", flat.iter().map(|c| c.iy as u64).collect())?;
-            t.f(xn, param_unit(xn), col(&|c| c.x))?;
-            t.f(yn, param_unit(yn), col(&|c| c.y))?;
-            t.s("regime", flat.iter().map(|c| c.regime.label()).collect())?;
-            t.n(
-                "code",
-                "count",
-                flat.iter().map(|c| u64::from(c.regime.code())).collect(),
-            )?;
-            t.f("lambda1", "1/T", col(&|c| c.lambda1))?;
-            t.f("f_min", "bw", col(&|c| c.f_min))?;
-            t.f("z_max", "y_s", col(&|c| c.z_max))?;
-            t.b("admissible", flat.iter().map(|c| c.admissible).collect())?;
-            t.meta("x_param", xn)?;
-            t.meta("y_param", yn)?;
-            t.meta(
-                "grid",
-                grid_meta(py, xn, yn, xs.clone(), ys.clone(), ["ix", "iy"])?,
-            )?;
-            items!(py;
-                "text" => text,
-                "x_param" => xn,
-                "y_param" => yn,
-                "x" => arr(py, xs),
-                "y" => arr(py, ys),
-                "rows" => (rows.start, rows.end),
-                "cells" => t.build()?,
-            )
-        }
-        Model::Crowd(s) => {
-            use saltus::analysis::map::{Axis, MapConfig};
-            let axis = |a: &AxisSpec| -> PyResult<Axis> {
-                let (name, v) = resolve(&s, &a.0, &[a.1, a.2])?;
-                Ok(Axis::new(&name, v[0], v[1], a.3))
-            };
-            let cfg = MapConfig {
-                x: axis(&x)?,
-                y: axis(&y)?,
-                run: RunSpec {
-                    transient,
-                    keep,
-                    tolerance: s.scenario.run.tolerance,
-                    samples_per_period: s.scenario.run.samples_per_period,
-                },
-                fresh,
-            };
-            cfg.validate(&s.model).py()?;
-            let rows = rows_of(shard, cfg.y.n, |k, n| {
-                saltus::analysis::map::shard_rows(&cfg, k, n)
-            })?;
-            let total = (rows.len() * cfg.x.n) as u64;
-            let cells =
-                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
-                    saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), watch)
-                })?
-                .py()?;
-            // The header identifies the whole run: the model and every input of the scenario.
-            let source = saltus::engineering::identity::scenario_source(&s.scenario);
-            let text = saltus::analysis::map::to_text_with(&s.model, &cfg, &source, &cells);
-            use saltus::analysis::map::Cell;
-            let flat: Vec<&Cell> = cells.iter().flatten().collect();
-            let (xn, yn) = (cfg.x.param.clone(), cfg.y.param.clone());
-            let xs: Vec<f64> = (0..cfg.x.n).map(|i| cfg.x.value(i)).collect();
-            let ys: Vec<f64> = rows.clone().map(|i| cfg.y.value(i)).collect();
-            let col = |f: &dyn Fn(&Cell) -> f64| flat.iter().map(|c| f(c)).collect::<Vec<f64>>();
-            let names = s.model.state_names();
-            let t = Tab::new(py);
-            t.n("ix", "count", flat.iter().map(|c| c.ix as u64).collect())?;
-            t.n("iy", "count", flat.iter().map(|c| c.iy as u64).collect())?;
-            t.f(&xn, param_unit(&xn), col(&|c| c.x))?;
-            t.f(&yn, param_unit(&yn), col(&|c| c.y))?;
-            t.s("regime", flat.iter().map(|c| c.regime.label()).collect())?;
-            t.n(
-                "code",
-                "count",
-                flat.iter().map(|c| u64::from(c.regime.code())).collect(),
-            )?;
-            t.n(
-                "period",
-                "T",
-                flat.iter().map(|c| c.period as u64).collect(),
-            )?;
-            t.f("lambda1", "1/T", col(&|c| c.lambda1))?;
-            t.f("events_per_period", "1/T", col(&|c| c.events_per_period))?;
-            for g in 0..s.model.surfaces() {
-                t.f(
-                    &format!("group{}_contact_ratio", g + 1),
-                    "1",
-                    flat.iter().map(|c| c.contact_fraction[g]).collect(),
-                )?;
-            }
-            absmax_cols(
-                &t,
-                &names,
-                flat.iter().map(|c| (&c.max_abs_state, &c.max_abs_rate)),
-            )?;
-            t.meta("x_param", xn.clone())?;
-            t.meta("y_param", yn.clone())?;
-            t.meta(
-                "grid",
-                grid_meta(py, &xn, &yn, xs.clone(), ys.clone(), ["ix", "iy"])?,
-            )?;
-            items!(py;
-                "text" => text,
-                "x_param" => xn,
-                "y_param" => yn,
-                "x" => arr(py, xs),
-                "y" => arr(py, ys),
-                "rows" => (rows.start, rows.end),
-                "cells" => t.build()?,
-            )
-        }
+        Model::Floor(p) => floor_map(py, (x, y), p, (transient, keep, fresh), shard, progress),
+        Model::Crowd(s) => crowd_map(py, (x, y), &s, (transient, keep, fresh), shard, progress),
     }
+}
+
+/// The paper's model's map ([`regime_map`]): its own text format and columns (`f_min`, `z_max`,
+/// `admissible` exact).
+fn floor_map<'py>(
+    py: Python<'py>,
+    (x, y): (AxisSpec, AxisSpec),
+    p: Params2,
+    (transient, keep, fresh): (u64, u64, bool),
+    shard: Option<(usize, usize)>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use saltus::models::jumper_floor::map::{Axis, MapConfig};
+    let axis = |a: &AxisSpec| -> PyResult<Axis> {
+        Ok(Axis {
+            param: param_2d(&a.0)?,
+            from: a.1,
+            to: a.2,
+            n: a.3,
+        })
+    };
+    let cfg = MapConfig {
+        x: axis(&x)?,
+        y: axis(&y)?,
+        base: p,
+        transient,
+        keep,
+        fresh,
+        admissibility: Admissibility::default(),
+        tolerance: 1e-6,
+    };
+    cfg.validate().py()?;
+    let rows = rows_of(shard, cfg.y.n, |k, n| {
+        saltus::models::jumper_floor::map::shard_rows(&cfg, k, n)
+    })?;
+    let total = (rows.len() * cfg.x.n) as u64;
+    let cells = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+        saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), watch)
+    })?
+    .py()?;
+    let text = saltus::models::jumper_floor::map::to_text(&cfg, &cells);
+    use saltus::models::jumper_floor::map::Cell;
+    let flat: Vec<&Cell> = cells.iter().flatten().collect();
+    let (xn, yn) = (cfg.x.param.name(), cfg.y.param.name());
+    let xs: Vec<f64> = (0..cfg.x.n).map(|i| cfg.x.value(i)).collect();
+    let ys: Vec<f64> = rows.clone().map(|i| cfg.y.value(i)).collect();
+    let col = |f: &dyn Fn(&Cell) -> f64| flat.iter().map(|c| f(c)).collect::<Vec<f64>>();
+    let t = Tab::new(py);
+    t.n("ix", "count", flat.iter().map(|c| c.ix as u64).collect())?;
+    t.n("iy", "count", flat.iter().map(|c| c.iy as u64).collect())?;
+    t.f(xn, param_unit(xn), col(&|c| c.x))?;
+    t.f(yn, param_unit(yn), col(&|c| c.y))?;
+    t.s("regime", flat.iter().map(|c| c.regime.label()).collect())?;
+    t.n(
+        "code",
+        "count",
+        flat.iter().map(|c| u64::from(c.regime.code())).collect(),
+    )?;
+    t.f("lambda1", "1/T", col(&|c| c.lambda1))?;
+    t.f("f_min", "bw", col(&|c| c.f_min))?;
+    t.f("z_max", "y_s", col(&|c| c.z_max))?;
+    t.b("admissible", flat.iter().map(|c| c.admissible).collect())?;
+    t.meta("x_param", xn)?;
+    t.meta("y_param", yn)?;
+    t.meta(
+        "grid",
+        grid_meta(py, xn, yn, xs.clone(), ys.clone(), ["ix", "iy"])?,
+    )?;
+    items!(py;
+        "text" => text,
+        "x_param" => xn,
+        "y_param" => yn,
+        "x" => arr(py, xs),
+        "y" => arr(py, ys),
+        "rows" => (rows.start, rows.end),
+        "cells" => t.build()?,
+    )
+}
+
+/// A scenario's map ([`regime_map`]): the hybrid-map text and each group's contact ratio and
+/// the sampled maxima of every component.
+fn crowd_map<'py>(
+    py: Python<'py>,
+    (x, y): (AxisSpec, AxisSpec),
+    s: &Loaded,
+    (transient, keep, fresh): (u64, u64, bool),
+    shard: Option<(usize, usize)>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use saltus::analysis::map::{Axis, MapConfig};
+    let axis = |a: &AxisSpec| -> PyResult<Axis> {
+        let (name, v) = resolve(s, &a.0, &[a.1, a.2])?;
+        Ok(Axis::new(&name, v[0], v[1], a.3))
+    };
+    let cfg = MapConfig {
+        x: axis(&x)?,
+        y: axis(&y)?,
+        run: RunSpec {
+            transient,
+            keep,
+            tolerance: s.scenario.run.tolerance,
+            samples_per_period: s.scenario.run.samples_per_period,
+        },
+        fresh,
+    };
+    cfg.validate(&s.model).py()?;
+    let rows = rows_of(shard, cfg.y.n, |k, n| {
+        saltus::analysis::map::shard_rows(&cfg, k, n)
+    })?;
+    let total = (rows.len() * cfg.x.n) as u64;
+    let cells = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+        saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), watch)
+    })?
+    .py()?;
+    // The header identifies the whole run: the model and every input of the scenario.
+    let source = saltus::engineering::identity::scenario_source(&s.scenario);
+    let text = saltus::analysis::map::to_text_with(&s.model, &cfg, &source, &cells);
+    use saltus::analysis::map::Cell;
+    let flat: Vec<&Cell> = cells.iter().flatten().collect();
+    let (xn, yn) = (cfg.x.param.clone(), cfg.y.param.clone());
+    let xs: Vec<f64> = (0..cfg.x.n).map(|i| cfg.x.value(i)).collect();
+    let ys: Vec<f64> = rows.clone().map(|i| cfg.y.value(i)).collect();
+    let col = |f: &dyn Fn(&Cell) -> f64| flat.iter().map(|c| f(c)).collect::<Vec<f64>>();
+    let names = s.model.state_names();
+    let t = Tab::new(py);
+    t.n("ix", "count", flat.iter().map(|c| c.ix as u64).collect())?;
+    t.n("iy", "count", flat.iter().map(|c| c.iy as u64).collect())?;
+    t.f(&xn, param_unit(&xn), col(&|c| c.x))?;
+    t.f(&yn, param_unit(&yn), col(&|c| c.y))?;
+    t.s("regime", flat.iter().map(|c| c.regime.label()).collect())?;
+    t.n(
+        "code",
+        "count",
+        flat.iter().map(|c| u64::from(c.regime.code())).collect(),
+    )?;
+    t.n(
+        "period",
+        "T",
+        flat.iter().map(|c| c.period as u64).collect(),
+    )?;
+    t.f("lambda1", "1/T", col(&|c| c.lambda1))?;
+    t.f("events_per_period", "1/T", col(&|c| c.events_per_period))?;
+    for g in 0..s.model.surfaces() {
+        t.f(
+            &format!("group{}_contact_ratio", g + 1),
+            "1",
+            flat.iter().map(|c| c.contact_fraction[g]).collect(),
+        )?;
+    }
+    absmax_cols(
+        &t,
+        &names,
+        flat.iter().map(|c| (&c.max_abs_state, &c.max_abs_rate)),
+    )?;
+    t.meta("x_param", xn.clone())?;
+    t.meta("y_param", yn.clone())?;
+    t.meta(
+        "grid",
+        grid_meta(py, &xn, &yn, xs.clone(), ys.clone(), ["ix", "iy"])?,
+    )?;
+    items!(py;
+        "text" => text,
+        "x_param" => xn,
+        "y_param" => yn,
+        "x" => arr(py, xs),
+        "y" => arr(py, ys),
+        "rows" => (rows.start, rows.end),
+        "cells" => t.build()?,
+    )
 }
 
 /// Joins the texts of a map's shards (from :func:`map` with ``shard``, or files of
