@@ -1140,6 +1140,10 @@ periods = 2
 /// solution about 1e8 times the forcing, and its event search, whose bound carries that size,
 /// did not end a forcing period. Now a harmonic within `MIN_RESONANCE` of a natural frequency
 /// is refused with the reason, and `Scenario::simulate` runs the crowd on the crowd engine.
+/// Since `engine::linear::MAX_DEFECT` weighs a cluster's defect by `|lambda| / |sigma|` (the
+/// census's fourth find, below), the contact set is refused before its harmonics are looked
+/// at: the four undamped eigenvalue pairs near `i` (the mode and three legs, two of them a
+/// relative `1e-12` apart and `1e-10` from the others) are taken as one and are not.
 #[test]
 fn a_leg_forced_at_its_own_frequency_with_almost_no_damping_is_solved() {
     let f = 3.1658984575047393;
@@ -1177,10 +1181,7 @@ samples_per_period = 0
     let s = Scenario::parse(&text, "resonant.toml").unwrap();
     let (r, notice) = s.simulate(&s.run.config(), &Unwatched).unwrap();
     let notice = notice.expect("the one-mode engine refuses the resonant contact set");
-    assert!(
-        notice.contains("forces an undamped natural frequency, or one damped by less"),
-        "{notice}"
-    );
+    assert!(notice.contains("are defective beyond a pair"), "{notice}");
     assert!(
         finite(&r) && !r.events.is_empty(),
         "{} events",
@@ -1195,11 +1196,39 @@ samples_per_period = 0
         &Unwatched,
     ) {
         Err(Error::UnsolvableMode { reason, .. }) => {
-            assert!(reason.contains("undamped natural frequency"), "{reason}")
+            assert!(reason.contains("are defective beyond a pair"), "{reason}")
         }
         other => panic!(
-            "expected the resonance refusal, got {:?}",
+            "expected the defect's refusal, got {:?}",
             other.map(|r| r.events.len())
         ),
     }
+}
+
+/// The census's fourth find, partly fixed (issue #22): the 11 of the 10^5 census's 2,000
+/// sampled invariants that disagreed, the one-mode engine against the crowd engine by `1.0e-8
+/// .. 9.8e-6` with the same events. The independent diffsol oracle
+/// (crates/saltus-crosscheck/tests/census_disagreements.rs) sided with the crowd engine in all
+/// 11 (within `8.3e-11`). In these four the one-mode engine accepted an undamped cluster of
+/// near-identical legs whose defect `|N^2 - delta^2 I|` (`7e-10 .. 5e-9`) makes its flow grow
+/// wrong (`engine/linear.rs`'s `MAX_DEFECT`, now weighted by `|lambda| / |sigma|`); now it
+/// refuses them, each scenario runs on the crowd engine and the invariant holds.
+#[test]
+fn the_census_undamped_disagreements_now_agree() {
+    let root = scratch("disagreements");
+    for i in [40300, 41850, 56300, 93500u64] {
+        assert_eq!(i % SAMPLE_EVERY, 0);
+        let r = run_case(i, &root);
+        assert!(
+            matches!(r.outcome, Outcome::FellBack(_)),
+            "scenario {i}: {:?}",
+            r.outcome
+        );
+        assert!(
+            matches!(r.check, Check::Agreed(..)),
+            "scenario {i}: {:?}",
+            r.check
+        );
+    }
+    let _ = std::fs::remove_dir_all(&root);
 }

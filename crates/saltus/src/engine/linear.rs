@@ -36,7 +36,9 @@
 //! solve exactly is refused with the reason ([`crate::Error::UnsolvableMode`]): a zero
 //! eigenvalue whose subspace is not nilpotent, forcing at an undamped natural frequency (or
 //! within [`MIN_RESONANCE`] of one: a particular solution too large to cancel to rounding),
-//! three or more eigenvalues too close to separate.
+//! three or more eigenvalues too close to separate, close eigenvalues taken as one that differ
+//! by more than [`MAX_DEFECT`] allows (near-identical undamped groups: the flow would not be
+//! exact), invariant subspaces accurate to less than [`MAX_RESIDUAL`].
 //!
 //! # Probes in O(number of clusters)
 //! On a cluster the contribution of the homogeneous solution to `h_k` is
@@ -99,6 +101,39 @@ const MAX_COND: f64 = 1e10;
 /// undamped legs and an undamped mode of that frequency) found the search of three forcing
 /// periods not ending for leg damping up to `1e-7`. (It was `1e-12`, exact resonance only.)
 pub const MIN_RESONANCE: f64 = 1e-6;
+
+/// Largest accepted `|N^2 - delta^2 I|_F / |N|_F^2 * |lambda| / |sigma|` of a cluster
+/// (`B = sigma I + N`, `|lambda| = sqrt(sigma^2 + |delta^2|)`). The flow takes `exp(N s) =
+/// C(s) I + S(s) N`, true only where `N^2 = delta^2 I`; a defect `E = N^2 - delta^2 I` puts an
+/// error of about `|E| / |N|^2 * |lambda| s e^{sigma s}` into the state after a time `s`, at
+/// most `|E| / |N|^2 * |lambda| / (e |sigma|)`: bounded on a damped cluster, growing without
+/// bound on an undamped one. Identical groups give a defect at rounding; near-identical ones
+/// (whose close eigenvalues [`same`] takes as one) give about their relative difference, and a
+/// repeated defective eigenvalue (identical critically damped legs) about `sqrt(eps)`. The bound
+/// was `1e-7` on the defect alone: the census of valid crowds (tests/census.rs, judged by the
+/// diffsol oracle of crates/saltus-crosscheck/tests/census_disagreements.rs) found undamped
+/// clusters of near-identical legs accepted with defects `7e-10 .. 5e-9` (and `|lambda| /
+/// |sigma|` of `2e8 .. 7e10`) and the stroboscopic points wrong by `2.5e-7 .. 9.8e-6` after 1 to
+/// 4 periods (scenarios 40300, 41850, 56300, 93500). Such a contact set is refused
+/// ([`crate::Error::UnsolvableMode`]) and the scenario runs on the crowd engine. Damped clusters
+/// keep the former bound: the census's damped defects of `2e-9 .. 1e-8` (scenarios 25850, 32600,
+/// 98800) still give errors of `5e-8 .. 2.2e-7` (open; a bound of `1e-12` would refuse them, and
+/// with them identical critically damped legs, whose defect is rounding's `sqrt(eps)`).
+pub const MAX_DEFECT: f64 = 1e-7;
+
+/// A cluster's defect `|N^2 - delta^2 I|_F / |N|_F^2` taken as rounding whatever its damping
+/// ([`MAX_DEFECT`]): identical groups give `1e-14` and below (the census of valid crowds), and
+/// such a defect moves an undamped cluster's flow by `1e-12` per radian at most.
+const DEFECT_ROUNDING: f64 = 1e-12;
+
+/// Largest accepted residual `|A W - W J|_F / (|A|_F |W|_F)` of the decomposition: a basis that
+/// spans its invariant subspace only to `rho` gives the flow of a matrix `rho |A|` away, an
+/// error of about `rho |A| s` after a time `s`. The census found residuals of `6e-11 .. 7e-10`
+/// (two eigenvalues a relative `1e-6` apart or a little more, kept in separate clusters: their
+/// subspaces accurate only to about `eps / 1e-6`) giving errors of `1e-8 .. 6e-6` (scenarios
+/// 18700, 33150, 38700, 49150; open: a bound of `1e-12` refuses them, and with them a fast
+/// structure, tests/trust.rs, whose residual is rounding on a large `|A|`).
+pub const MAX_RESIDUAL: f64 = 1e-9;
 
 #[derive(Debug, Clone)]
 struct Cluster {
@@ -403,7 +438,9 @@ impl Cluster {
     /// ([`annihilator`]), refined ([`refine_subspace`]); then `B = V^T A V = sigma I + N` with
     /// `sigma = tr(B) / size` and `delta^2 = tr(N^2) / size` (0 for a single eigenvalue).
     /// `Err` when the subspace is not found or `N^2 != delta^2 I`
-    /// (`|N^2 - delta^2 I|_F > 1e-7 |N|_F^2`: defective beyond a pair).
+    /// (`|N^2 - delta^2 I|_F |lambda| / |sigma| > MAX_DEFECT |N|_F^2`: defective beyond a pair,
+    /// or close eigenvalues taken as one that are not, of a cluster too lightly damped for the
+    /// difference to stay small, [`MAX_DEFECT`]).
     fn solve(
         a: &DMatrix<f64>,
         id: &DMatrix<f64>,
@@ -436,7 +473,12 @@ impl Cluster {
             n2.trace() / size as f64
         };
         let scale = frob(&nmat).powi(2).max(1e-300);
-        if frob(&(n2 - DMatrix::<f64>::identity(size, size) * delta2)) > 1e-7 * scale {
+        let defect = frob(&(n2 - DMatrix::<f64>::identity(size, size) * delta2)) / scale;
+        // The defect's error grows over a phase like `defect |lambda| s e^{sigma s}`, whose
+        // largest value is `defect |lambda| / (e |sigma|)`: bounded where the cluster is damped.
+        let lambda = (sigma * sigma + delta2.abs()).sqrt();
+        let growth = lambda / sigma.abs().max(1e-300);
+        if defect > DEFECT_ROUNDING && defect * growth > MAX_DEFECT {
             return Err(format!(
                 "the eigenvalue(s) near {:.6} are defective beyond a pair",
                 distinct[0]
@@ -550,7 +592,7 @@ fn eigenbasis(
 }
 
 /// Checks `A W = W J` with the block-diagonal `J = diag(N_F, sigma_1 I + N_1, ...)`: `Err` when
-/// the residual `|A W - W J|_F` exceeds `1e-9 |A|_F |W|_F`.
+/// the residual `|A W - W J|_F` exceeds [`MAX_RESIDUAL`] `|A|_F |W|_F`.
 fn check_invariance(
     a: &DMatrix<f64>,
     w: &DMatrix<f64>,
@@ -571,7 +613,7 @@ fn check_invariance(
             .copy_from(&blk);
     }
     let resid = frob(&(a * w - w * &j));
-    if resid > 1e-9 * anorm * frob(w) {
+    if resid > MAX_RESIDUAL * anorm * frob(w) {
         return Err(format!(
             "the invariant subspaces are inaccurate (residual {resid:.1e})"
         ));

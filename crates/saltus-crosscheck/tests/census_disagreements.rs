@@ -1,0 +1,267 @@
+//! The 11 disagreements of the census of valid crowds (issue #22, BENCHMARKS.md "The census of
+//! valid crowds"): scenarios where the one-mode engine (`JumperStructure` through
+//! `Scenario::simulate`) and the crowd engine (`Scenario::on_crowd_engine`) took the same
+//! events but gave stroboscopic points differing by 1e-8 .. 1e-5. Each is judged here against
+//! the independent diffsol oracle of `saltus_crosscheck::modes` (Tsit45 with its own event
+//! location, sharing no code with saltus), run at `rtol = atol = 1e-12` and at `1e-13`: their
+//! difference is the oracle's own error.
+//!
+//! The scenario files are `census show I DIR`'s (`crates/saltus/examples/census.rs`), under
+//! `tests/census/I/`.
+//!
+//! Run with `cargo test -p saltus-crosscheck --release --test census_disagreements -- --nocapture`.
+
+use saltus::analysis::simulate::HybridRun;
+use saltus::engine::watch::Unwatched;
+use saltus::engineering::scenario::Scenario;
+use saltus_crosscheck::Tolerances;
+use saltus_crosscheck::modes::{Mode, Modes, Person, Tone, stroboscopic};
+use std::path::Path;
+
+/// The census's disagreeing scenarios (BENCHMARKS.md).
+const SCENARIOS: [u64; 11] = [
+    18700, 25850, 32600, 33150, 38700, 40300, 41850, 49150, 56300, 93500, 98800,
+];
+
+fn load(i: u64) -> Scenario {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/census/{i}/scenario.toml"));
+    Scenario::load(&path).unwrap()
+}
+
+/// The oracle's model of a scenario's non-dimensional values as the crowd engine's form holds
+/// them (`m_k = mu_k1`, `rho_j = M_1 / M_j`), each tone copied as `|alpha| cos(nu tau + arg
+/// alpha)`. The one-mode engine's parameters are the same numbers ([`same_parameters`]).
+fn oracle_model(sc: &Scenario) -> Modes {
+    let sc = sc.on_crowd_engine();
+    let sys = sc.crowd_system();
+    let ms = sc.modes.as_ref().unwrap();
+    let m1 = ms.modes[0].modal_mass_kg;
+    let tones = |ts: &[saltus::series::Tone]| -> Vec<Tone> {
+        ts.iter()
+            .map(|t| Tone {
+                nu: t.nu,
+                amplitude: t.amplitude.norm(),
+                phase: t.amplitude.arg(),
+            })
+            .collect()
+    };
+    Modes {
+        people: sys
+            .people
+            .iter()
+            .map(|p| Person {
+                mass: p.mu[0],
+                r: p.r,
+                gamma: p.gamma,
+                phi: p.phi.clone(),
+                actuator: tones(&p.actuator),
+            })
+            .collect(),
+        modes: sys
+            .modes
+            .iter()
+            .zip(&ms.modes)
+            .map(|(md, si)| Mode {
+                beta: md.beta,
+                zeta: md.zeta,
+                rho: m1 / si.modal_mass_kg,
+                shaker: tones(&md.shaker),
+            })
+            .collect(),
+    }
+}
+
+/// The one-mode engine's model has the oracle's parameters (so a difference of the runs is the
+/// solvers', not the translation's).
+fn same_parameters(sc: &Scenario, o: &Modes) {
+    let p = sc.model().unwrap().params().clone();
+    assert_eq!(p.groups.len(), o.people.len());
+    for (g, q) in p.groups.iter().zip(&o.people) {
+        assert_eq!(
+            (g.mu, g.r, g.gamma, g.phi),
+            (q.mass, q.r, q.gamma, q.phi[0])
+        );
+    }
+    assert_eq!(
+        (p.structure.beta, p.structure.zeta),
+        (o.modes[0].beta, o.modes[0].zeta)
+    );
+}
+
+/// Worst relative difference of two lists of stroboscopic points, `|x - y| / max(|y|, 1)`
+/// (the census's measure).
+fn worst(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| x.iter().zip(y))
+        .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+        .fold(0.0, f64::max)
+}
+
+fn points(r: &HybridRun) -> Vec<Vec<f64>> {
+    r.poincare.iter().map(|x| x.to_vec()).collect()
+}
+
+/// How far the run a user gets may be from the oracle: the census's invariant asks `1e-8`
+/// (`AGREE` of crates/saltus/tests/census.rs) of two exact engines; the crowd engine is within `8.3e-11`
+/// of the oracle on all 11 (the oracle's own error below), the one-mode engine was off by
+/// `1.0e-8 .. 9.8e-6` before the fix.
+const BOUND: f64 = 1e-9;
+
+/// One scenario judged against the oracle at `1e-14` (the reference).
+struct Verdict {
+    index: u64,
+    /// Whether `Scenario::simulate` fell back to the crowd engine.
+    fell_back: bool,
+    /// `Scenario::simulate`'s run (the one-mode engine unless it fell back) against the oracle.
+    simulate: f64,
+    /// The one-mode engine alone (`analysis::simulate::run`) against the oracle, `None` where
+    /// it refuses the scenario (`Error::UnsolvableMode`).
+    one_mode: Option<f64>,
+    /// The crowd engine against the oracle.
+    crowd: f64,
+    /// The oracle's own error: its runs at `1e-12` and `1e-13` against the one at `1e-14`.
+    oracle: (f64, f64),
+    events: usize,
+}
+
+fn judge(i: u64) -> Verdict {
+    let sc = load(i);
+    assert!(
+        sc.modes.is_none(),
+        "scenario {i}: one mode, at most 16 groups"
+    );
+    let config = sc.run.config();
+    let (user, notice) = sc.simulate(&config, &Unwatched).unwrap();
+    let (crowd, _) = sc.on_crowd_engine().simulate(&config, &Unwatched).unwrap();
+    let one = match saltus::analysis::simulate::run(
+        &sc.model().unwrap(),
+        0.0,
+        &sc.initial,
+        &config,
+        &Unwatched,
+    ) {
+        Ok(r) => Some(r),
+        Err(saltus::Error::UnsolvableMode { .. }) => None,
+        Err(e) => panic!("scenario {i}: the one-mode engine: {e}"),
+    };
+    let model = oracle_model(&sc);
+    same_parameters(&sc, &model);
+    let total = (config.transient + config.periods) as usize;
+    let period = crowd.period;
+    let t0 = config.transient as f64 * period;
+    let kept = |tol: f64| -> (Vec<Vec<f64>>, usize) {
+        let o = stroboscopic(
+            &model,
+            &sc.initial,
+            0.0,
+            period,
+            total,
+            Tolerances {
+                rtol: tol,
+                atol: tol,
+            },
+        )
+        .unwrap();
+        let events = o.events.iter().filter(|e| e.0 > t0).count();
+        (o.points[config.transient as usize..].to_vec(), events)
+    };
+    let (o12, e12) = kept(1e-12);
+    let (o13, e13) = kept(1e-13);
+    let (o14, e14) = kept(1e-14);
+    assert!(
+        e12 == e14 && e13 == e14,
+        "scenario {i}: the oracle's events at three tolerances: {e12}, {e13}, {e14}"
+    );
+    assert_eq!(
+        user.events.len(),
+        e14,
+        "scenario {i}: events against the oracle's"
+    );
+    assert_eq!(
+        crowd.events.len(),
+        e14,
+        "scenario {i}: events against the oracle's"
+    );
+    if let Some(r) = &one {
+        assert_eq!(
+            r.events.len(),
+            e14,
+            "scenario {i}: events against the oracle's"
+        );
+    }
+    Verdict {
+        index: i,
+        fell_back: notice.is_some(),
+        simulate: worst(&points(&user), &o14),
+        one_mode: one.map(|r| worst(&points(&r), &o14)),
+        crowd: worst(&points(&crowd), &o14),
+        oracle: (worst(&o12, &o14), worst(&o13, &o14)),
+        events: e14,
+    }
+}
+
+/// The disagreements the one-mode engine now refuses (undamped clusters of near-identical legs,
+/// `engine/linear.rs`'s `MAX_DEFECT`): `Scenario::simulate` runs them on the crowd engine.
+const FIXED: [u64; 4] = [40300, 41850, 56300, 93500];
+
+fn report(v: &Verdict) {
+    eprintln!(
+        "scenario {}: {} events; against the oracle (1e-14): simulate{} {:.2e}, one-mode \
+         engine {}, crowd engine {:.2e}; the oracle at 1e-12 and 1e-13 {:.2e}, {:.2e}",
+        v.index,
+        v.events,
+        if v.fell_back { " (fell back)" } else { "" },
+        v.simulate,
+        v.one_mode
+            .map_or("refuses".to_string(), |d| format!("{d:.2e}")),
+        v.crowd,
+        v.oracle.0,
+        v.oracle.1
+    );
+}
+
+/// The 11 disagreements (issue #22): the oracle sides with the crowd engine in every one (within
+/// [`BOUND`], its own error at `1e-13` against `1e-14` at most `3.3e-9`, at `1e-12` `2.2e-9`);
+/// in the four of [`FIXED`] the one-mode engine now refuses the contact set and what a user
+/// gets is within [`BOUND`] of the oracle (it was `2.5e-7 .. 9.8e-6` off).
+#[test]
+fn the_census_disagreements_against_the_oracle() {
+    let mut bad = Vec::new();
+    for i in SCENARIOS {
+        let v = judge(i);
+        report(&v);
+        if v.crowd > BOUND {
+            bad.push((i, "crowd engine"));
+        }
+        if FIXED.contains(&i) && (v.simulate > BOUND || v.one_mode.is_some()) {
+            bad.push((i, "simulate"));
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "off the oracle by more than {BOUND:e}: {bad:?}"
+    );
+}
+
+/// Open (issue #22): the other seven, where the one-mode engine still accepts a contact set it
+/// does not solve to [`BOUND`]: a damped cluster with a defect of `2e-9 .. 1e-8` (25850, 32600,
+/// 98800), or an invariance residual of `6e-11 .. 7e-10` (18700, 33150, 38700, 49150); off the
+/// oracle by `1.0e-8 .. 5.7e-6`. Fails until they are refused or solved exactly.
+#[test]
+#[ignore = "open: the one-mode engine is off the oracle by 1e-8 .. 5.7e-6 (issue #22)"]
+fn the_open_census_disagreements_against_the_oracle() {
+    let mut bad = Vec::new();
+    for i in SCENARIOS.iter().filter(|i| !FIXED.contains(i)) {
+        let v = judge(*i);
+        report(&v);
+        if v.simulate > BOUND {
+            bad.push(*i);
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "off the oracle by more than {BOUND:e}: {bad:?}"
+    );
+}
