@@ -109,7 +109,8 @@ pub const MIN_RESONANCE: f64 = 1e-6;
 /// most `|E| / |N|^2 * |lambda| / (e |sigma|)`: bounded on a damped cluster, growing without
 /// bound on an undamped one. Identical groups give a defect at rounding; near-identical ones
 /// (whose close eigenvalues [`same`] takes as one) give about their relative difference, and a
-/// repeated defective eigenvalue (identical critically damped legs) about `sqrt(eps)`. The bound
+/// repeated defective eigenvalue (identical critically damped legs) more than rounding (its
+/// eigenvalues are computed to about `sqrt(eps)`). The bound
 /// was `1e-7` on the defect alone: the census of valid crowds (tests/census.rs, judged by the
 /// diffsol oracle of crates/saltus-crosscheck/tests/census_disagreements.rs) found undamped
 /// clusters of near-identical legs accepted with defects `7e-10 .. 5e-9` (and `|lambda| /
@@ -118,7 +119,8 @@ pub const MIN_RESONANCE: f64 = 1e-6;
 /// ([`crate::Error::UnsolvableMode`]) and the scenario runs on the crowd engine. Damped clusters
 /// keep the former bound: the census's damped defects of `2e-9 .. 1e-8` (scenarios 25850, 32600,
 /// 98800) still give errors of `5e-8 .. 2.2e-7` (open; a bound of `1e-12` would refuse them, and
-/// with them identical critically damped legs, whose defect is rounding's `sqrt(eps)`).
+/// with them two identical critically damped legs that tests/coupled_robustness.rs requires
+/// solved).
 pub const MAX_DEFECT: f64 = 1e-7;
 
 /// A cluster's defect `|N^2 - delta^2 I|_F / |N|_F^2` taken as rounding whatever its damping
@@ -131,8 +133,9 @@ const DEFECT_ROUNDING: f64 = 1e-12;
 /// error of about `rho |A| s` after a time `s`. The census found residuals of `6e-11 .. 7e-10`
 /// (two eigenvalues a relative `1e-6` apart or a little more, kept in separate clusters: their
 /// subspaces accurate only to about `eps / 1e-6`) giving errors of `1e-8 .. 6e-6` (scenarios
-/// 18700, 33150, 38700, 49150; open: a bound of `1e-12` refuses them, and with them a fast
-/// structure, tests/trust.rs, whose residual is rounding on a large `|A|`).
+/// 18700, 33150, 38700, 49150; open: a bound of `1e-12` refuses them, and with them the fast
+/// structure of tests/trust.rs, residual `7.6e-6` absolute on a large `|A|`, whose accuracy was
+/// not checked against an oracle).
 pub const MAX_RESIDUAL: f64 = 1e-9;
 
 #[derive(Debug, Clone)]
