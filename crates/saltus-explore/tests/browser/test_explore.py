@@ -304,7 +304,7 @@ def test_bifurcation_diagram_click_selects_eta(browser, model_server):
     # The located bifurcations are the CLI's `continue --json` values, digit for digit.
     cont = json.loads(cli("continue", "--param", "eta", "--from", "0", "--to", "2.5", "--json"))
     raw = cli("continue", "--param", "eta", "--from", "0", "--to", "2.5", "--json")
-    values = re.findall(r'"kind":"[a-z-]+","value":([^,]+),', raw)
+    values = re.findall(r'"kind":"[a-z-]+","branch":\d+,"value":([^,]+),', raw)
     rows = page.eval_on_selector_all("#bifurcations tbody tr td:nth-child(2)", "t => t.map(x => x.textContent)")
     assert rows == values[: len(cont["bifurcations"])]
     assert len(rows) > 3
