@@ -11,11 +11,14 @@
 //!
 //! Run with `cargo test -p saltus-crosscheck --release --test census_disagreements -- --nocapture`.
 
+mod common;
+
+use common::oracle_model;
 use saltus::analysis::simulate::HybridRun;
 use saltus::engine::watch::Unwatched;
 use saltus::engineering::scenario::Scenario;
 use saltus_crosscheck::Tolerances;
-use saltus_crosscheck::modes::{Mode, Modes, Person, Tone, stroboscopic};
+use saltus_crosscheck::modes::{Modes, stroboscopic};
 use std::path::Path;
 
 /// The census's disagreeing scenarios (BENCHMARKS.md).
@@ -27,49 +30,6 @@ fn load(i: u64) -> Scenario {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/census/{i}/scenario.toml"));
     Scenario::load(&path).unwrap()
-}
-
-/// The oracle's model of a scenario's non-dimensional values as the crowd engine's form holds
-/// them (`m_k = mu_k1`, `rho_j = M_1 / M_j`), each tone copied as `|alpha| cos(nu tau + arg
-/// alpha)`. The one-mode engine's parameters are the same numbers ([`same_parameters`]).
-fn oracle_model(sc: &Scenario) -> Modes {
-    let sc = sc.on_crowd_engine();
-    let sys = sc.crowd_system();
-    let ms = sc.modes.as_ref().unwrap();
-    let m1 = ms.modes[0].modal_mass_kg;
-    let tones = |ts: &[saltus::series::Tone]| -> Vec<Tone> {
-        ts.iter()
-            .map(|t| Tone {
-                nu: t.nu,
-                amplitude: t.amplitude.norm(),
-                phase: t.amplitude.arg(),
-            })
-            .collect()
-    };
-    Modes {
-        people: sys
-            .people
-            .iter()
-            .map(|p| Person {
-                mass: p.mu[0],
-                r: p.r,
-                gamma: p.gamma,
-                phi: p.phi.clone(),
-                actuator: tones(&p.actuator),
-            })
-            .collect(),
-        modes: sys
-            .modes
-            .iter()
-            .zip(&ms.modes)
-            .map(|(md, si)| Mode {
-                beta: md.beta,
-                zeta: md.zeta,
-                rho: m1 / si.modal_mass_kg,
-                shaker: tones(&md.shaker),
-            })
-            .collect(),
-    }
 }
 
 /// The one-mode engine's model has the oracle's parameters (so a difference of the runs is the
@@ -146,7 +106,9 @@ fn judge(i: u64) -> Verdict {
         Err(saltus::Error::UnsolvableMode { .. }) => None,
         Err(e) => panic!("scenario {i}: the one-mode engine: {e}"),
     };
-    let model = oracle_model(&sc);
+    // The crowd engine's form of the scenario holds the values the oracle takes; the one-mode
+    // engine's parameters are the same numbers ([`same_parameters`]).
+    let model = oracle_model(&sc.on_crowd_engine());
     same_parameters(&sc, &model);
     let total = (config.transient + config.periods) as usize;
     let period = crowd.period;

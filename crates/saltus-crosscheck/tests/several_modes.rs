@@ -6,56 +6,18 @@
 //!
 //! Run with `cargo test -p saltus-crosscheck --release --test several_modes`.
 
+mod common;
+
+use common::oracle_model;
 use saltus::engine::watch::Unwatched;
 use saltus::engineering::scenario::Scenario;
-use saltus_crosscheck::modes::{Mode, Modes, Person, TIGHT, Tone, sample, stroboscopic};
+use saltus_crosscheck::modes::{TIGHT, sample, stroboscopic};
 use std::path::Path;
 
 fn scenario() -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../examples/scenarios/two_mode_crosscheck.toml");
     Scenario::load(&path).unwrap()
-}
-
-/// The oracle's model of the scenario's non-dimensional values (`m_k = mu_k1`,
-/// `rho_j = M_1 / M_j`), each tone copied as a cosine `|alpha| cos(nu tau + arg alpha)`.
-fn oracle_model(sc: &Scenario) -> Modes {
-    let sys = sc.crowd_system();
-    let ms = sc.modes.as_ref().unwrap();
-    let m1 = ms.modes[0].modal_mass_kg;
-    let tones = |ts: &[saltus::series::Tone]| -> Vec<Tone> {
-        ts.iter()
-            .map(|t| Tone {
-                nu: t.nu,
-                amplitude: t.amplitude.norm(),
-                phase: t.amplitude.arg(),
-            })
-            .collect()
-    };
-    Modes {
-        people: sys
-            .people
-            .iter()
-            .map(|p| Person {
-                mass: p.mu[0],
-                r: p.r,
-                gamma: p.gamma,
-                phi: p.phi.clone(),
-                actuator: tones(&p.actuator),
-            })
-            .collect(),
-        modes: sys
-            .modes
-            .iter()
-            .zip(&ms.modes)
-            .map(|(md, si)| Mode {
-                beta: md.beta,
-                zeta: md.zeta,
-                rho: m1 / si.modal_mass_kg,
-                shaker: tones(&md.shaker),
-            })
-            .collect(),
-    }
 }
 
 #[test]
