@@ -134,9 +134,12 @@ impl Traced for Branch {
 pub struct ContinuationConfig {
     /// The parameter.
     pub param: SweepParam,
-    /// Range of the parameter (the branch stops when it leaves it).
+    /// Range of the parameter (the branch stops when it leaves it; `start` in every record, as
+    /// in docs/conventions.md, `from` read too).
+    #[serde(rename = "start", alias = "from")]
     pub from: f64,
-    /// Upper end.
+    /// Upper end (`stop` in every record, `to` read too).
+    #[serde(rename = "stop", alias = "to")]
     pub to: f64,
     /// The other parameters.
     pub base: Params,

@@ -32,9 +32,11 @@ pub type Regime = crate::analysis::classify::Classified;
 pub struct SweepConfig {
     /// The swept parameter.
     pub param: SweepParam,
-    /// First value.
+    /// First value (`start` in every record, as in docs/conventions.md; `from` read too).
+    #[serde(rename = "start", alias = "from")]
     pub from: f64,
-    /// Last value (`from < to`).
+    /// Last value (`from < to`; `stop` in every record, `to` read too).
+    #[serde(rename = "stop", alias = "to")]
     pub to: f64,
     /// Number of values, both ends included (at least 2).
     pub steps: usize,
@@ -44,7 +46,8 @@ pub struct SweepConfig {
     pub base: Params,
     /// Periods discarded at each value.
     pub transient: u64,
-    /// Periods kept at each value.
+    /// Periods kept at each value (`periods` in every record, `keep` read too).
+    #[serde(rename = "periods", alias = "keep")]
     pub keep: u64,
     /// Admissibility limits.
     pub admissibility: Admissibility,
@@ -306,13 +309,14 @@ pub fn metadata(config: &SweepConfig, auto: Option<AutoTransient>) -> Vec<(Strin
     struct Meta<'a> {
         #[serde(flatten)]
         config: &'a SweepConfig,
-        auto_transient: Option<AutoTransient>,
+        /// The automatic transient's cap (null: the fixed transient), as a scenario's sweep.
+        transient_cap: Option<u64>,
     }
     crate::table::run_metadata(
         "sweep",
         &Meta {
             config,
-            auto_transient: auto,
+            transient_cap: auto.map(|a| a.cap),
         },
     )
 }
