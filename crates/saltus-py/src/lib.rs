@@ -3174,7 +3174,7 @@ fn assessment_dict<'py>(
 /// dict
 ///     The keys of ``assessment.json`` (``modes``, ``vibration`` in m/s^2 with the Wb/Wk
 ///     weightings, ``groups``, ``regime``, ``checks``, ``admissible``...), ``report``
-///     (Markdown) and ``histories`` (:class:`saltus.Table`: ``t_s`` from the window's start,
+///     (Markdown) and ``histories`` (:class:`saltus.Table`: ``t_s`` from ``tau = 0``,
 ///     ``w_dyn_mm``, ``wddot_m_s2``, ``wddot_wb_rms1s_m_s2``, ``crowd_force_n``; one-mode
 ///     scenarios).
 ///

@@ -1076,11 +1076,13 @@ where
     let (plots, legend_area) = root.split_horizontally(SIZE.0 - SIDE_LEGEND_WIDTH);
     let panels = plots.split_evenly((4, 1));
     let panel_height = plots.dim_in_pixel().1 as i32 / 4;
-    let t1 = h.t_s.last().copied().unwrap_or(1.0);
+    // `t_s` counts from `tau = 0`: the window starts after the transient, at `t0`.
+    let t0 = h.t_s.first().copied().unwrap_or(0.0);
+    let t1 = h.t_s.last().copied().unwrap_or(t0 + 1.0);
     let bins = 1500;
     // Displacement.
     let (lo, hi) = range(h.displacement_mm.iter().copied());
-    let mut c = panel(&panels[0], None, 0.0..t1, lo..hi)?;
+    let mut c = panel(&panels[0], None, t0..t1, lo..hi)?;
     mesh(&mut c, "time (s)", "displacement (mm)", true)?;
     c.draw_series(LineSeries::new(
         envelope(&h.t_s, &h.displacement_mm, bins),
@@ -1105,7 +1107,7 @@ where
         lo = lo.min(-1.1 * l);
         hi = hi.max(1.1 * l);
     }
-    let mut c = panel(&panels[1], None, 0.0..t1, lo..hi)?;
+    let mut c = panel(&panels[1], None, t0..t1, lo..hi)?;
     mesh(&mut c, "time (s)", "acceleration (m/s²)", true)?;
     c.draw_series(LineSeries::new(
         envelope(&h.t_s, &h.acceleration, bins),
@@ -1126,7 +1128,7 @@ where
         ),
     ];
     if let Some(l) = limit {
-        c.draw_series(LineSeries::new([(0.0, l), (t1, l)], FORCE.stroke_width(2)))?;
+        c.draw_series(LineSeries::new([(t0, l), (t1, l)], FORCE.stroke_width(2)))?;
         entries.push((format!("RMS limit {l} m/s²"), Swatch::Line(FORCE)));
     }
     side_legend(&legend_area, panel_height + 20, &entries)?;
@@ -1140,11 +1142,11 @@ where
             if v.abs() > m { (i, v.abs()) } else { (k, m) }
         })
         .0;
-    let tp = h.t_s.get(peak).copied().unwrap_or(0.0);
-    let (za, zb) = if t1 <= ZOOM_S {
-        (0.0, t1)
+    let tp = h.t_s.get(peak).copied().unwrap_or(t0);
+    let (za, zb) = if t1 - t0 <= ZOOM_S {
+        (t0, t1)
     } else {
-        let a0 = (tp - ZOOM_S / 2.0).clamp(0.0, t1 - ZOOM_S);
+        let a0 = (tp - ZOOM_S / 2.0).clamp(t0, t1 - ZOOM_S);
         (a0, a0 + ZOOM_S)
     };
     let window: Vec<(f64, f64)> = h
@@ -1168,7 +1170,7 @@ where
     )?;
     // Crowd force.
     let (lo, hi) = range(h.crowd_force_kn.iter().copied());
-    let mut c = panel(&panels[3], None, 0.0..t1, lo.min(0.0)..hi)?;
+    let mut c = panel(&panels[3], None, t0..t1, lo.min(0.0)..hi)?;
     mesh(&mut c, "time (s)", "crowd force (kN)", true)?;
     c.draw_series(LineSeries::new(
         envelope(&h.t_s, &h.crowd_force_kn, bins),

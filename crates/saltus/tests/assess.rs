@@ -167,8 +167,16 @@ fn assess_steady_shaker_response_is_the_closed_form() {
     assert!(rel(v.peak_acceleration_percent_g, 100.0 * accel / sc.si.g) < 3e-5);
     // The histories span the window, with the running RMS settled at the same value.
     let h = &a.histories;
+    // `t_s` counts from `tau = 0` (docs/conventions.md): the window starts after the transient.
+    let t0 = a.transient_periods as f64 * a.period_s;
     assert_eq!(h.t_s.len(), (a.periods * 500) as usize);
-    assert!((h.t_s[h.t_s.len() - 1] - (60.0 - a.dt_s)).abs() < 1e-9);
+    assert!((h.t_s[0] - t0).abs() < 1e-9, "{} vs {t0}", h.t_s[0]);
+    assert!((h.t_s[h.t_s.len() - 1] - (t0 + 60.0 - a.dt_s)).abs() < 1e-9);
+    assert!(
+        (t0..=t0 + 60.0).contains(&v.max_rms_time_s),
+        "{}",
+        v.max_rms_time_s
+    );
     let last = h.rms_wb[h.rms_wb.len() - 1];
     assert!(rel(last, gain * accel / 2f64.sqrt()) < 1e-5);
     // The passive people never leave the floor: contact ratio 1, no DLF to drop out (the

@@ -649,7 +649,7 @@ pub struct Vibration {
     /// Largest running RMS, unweighted, m/s^2.
     #[serde(rename = "wddot_rms1s_max_m_s2")]
     pub max_rms: f64,
-    /// Time of it from the start of the window, s.
+    /// Time of it, s from `tau = 0` (as every `t_s`; the window starts at `transient` periods).
     #[serde(rename = "wddot_rms1s_max_t_s")]
     pub max_rms_time_s: f64,
     /// Largest running RMS, `Wb`-weighted, m/s^2.
@@ -719,7 +719,7 @@ pub struct RegimeReport {
 /// The time histories of the window (for the figures and `time_history.csv`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Histories {
-    /// Time from the start of the window, s.
+    /// Time `tau / omega` from `tau = 0`, s (the window starts at `transient` periods).
     pub t_s: Vec<f64>,
     /// Structure displacement from the crowd-standing static position, mm.
     pub displacement_mm: Vec<f64>,
@@ -1204,7 +1204,9 @@ pub(crate) fn structure_vibration(
     };
     let m = vibration::max_running_rms(window, dt, opts.rms_window_s)?;
     vib.max_rms = m.value;
-    vib.max_rms_time_s = m.time;
+    // `t_s` counts from `tau = 0` in every output (docs/conventions.md): the window starts at
+    // `tau_start`, the running RMS's time is from the window's first sample.
+    vib.max_rms_time_s = si.seconds(win.tau_start) + m.time;
     let wb = vibration::weight(Weighting::Wb, acc, dt)?;
     let wk = vibration::weight(Weighting::Wk, acc, dt)?;
     vib.max_rms_wb = vibration::max_running_rms(&wb[skip..], dt, opts.rms_window_s)?.value;
@@ -1412,7 +1414,7 @@ pub(crate) fn check_limits(
         .collect()
 }
 
-/// The window's time histories: time from its start (s), the structure's displacement from the
+/// The window's time histories: time from `tau = 0` (s), the structure's displacement from the
 /// crowd-standing static position (mm), its acceleration, the running RMS of the `Wb`-weighted
 /// acceleration `wb` over `rms_window_s`, and the crowd's force on the structure (kN).
 fn window_histories(
@@ -1427,10 +1429,7 @@ fn window_histories(
     let skip = win.skip;
     let rms = vibration::running_rms(wb, win.dt, rms_window_s)?;
     Ok(Histories {
-        t_s: sampler.tau[skip..]
-            .iter()
-            .map(|t| si.seconds(t - win.tau_start))
-            .collect(),
+        t_s: sampler.tau[skip..].iter().map(|t| si.seconds(*t)).collect(),
         displacement_mm: sampler.w[skip..]
             .iter()
             .map(|w| si.millimetres(w - w_static))
@@ -1754,8 +1753,8 @@ fn limits_note(out: &mut String) {
 }
 
 impl Assessment {
-    /// The assessment's time histories as a table (docs/conventions.md): `t_s` (from the window's
-    /// start), `w_dyn_mm = y_s (w - w_static)`, `wddot_m_s2 = g w''`, `wddot_wb_rms1s_m_s2` (the
+    /// The assessment's time histories as a table (docs/conventions.md): `t_s` (from `tau = 0`,
+    /// as every `t_s`), `w_dyn_mm = y_s (w - w_static)`, `wddot_m_s2 = g w''`, `wddot_wb_rms1s_m_s2` (the
     /// 1-s running RMS of the `Wb`-weighted acceleration) and `crowd_force_n`, the crowd's modal
     /// force on the structure in N with the model's sign (upward positive, so a crowd pressing on
     /// the floor gives a negative force: `-1e3` times the library's compression-positive kN, as the
