@@ -87,3 +87,26 @@ fn sweeps_use_the_lyapunov_classification() {
             .all(|p| p.lambda1 < 0.0 && p.regime == Regime::Periodic(2))
     );
 }
+
+#[test]
+fn the_sidecar_names_the_range_as_the_conventions_do() {
+    // docs/conventions.md: a range is `start`, `stop`; kept periods `periods`; the automatic
+    // transient's cap `transient_cap` (null: fixed), as a scenario's sweep records them.
+    let cfg = eta_sweep(0.0, 3.0, 4, Direction::Up);
+    let meta = saltus::models::jumper_floor::sweep::metadata(&cfg, None);
+    let config = &meta.iter().find(|(k, _)| k == "saltus.config").unwrap().1;
+    let v: serde_json::Value = serde_json::from_str(config).unwrap();
+    for key in ["start", "stop", "periods", "transient_cap"] {
+        assert!(v.get(key).is_some(), "{key} missing from {config}");
+    }
+    for key in ["from", "to", "keep", "auto_transient"] {
+        assert!(v.get(key).is_none(), "{key} still in {config}");
+    }
+    // A sidecar of an earlier version (`from`, `to`, `keep`) still reads as the same sweep.
+    let old = config
+        .replace("\"start\"", "\"from\"")
+        .replace("\"stop\"", "\"to\"")
+        .replace("\"periods\"", "\"keep\"");
+    let back: SweepConfig = serde_json::from_str(&old).unwrap();
+    assert_eq!(back, cfg);
+}
