@@ -265,13 +265,20 @@ pub struct SimulateArgs {
     /// The old spelling of --samples-per-period (deprecated; prints a warning).
     #[arg(long, value_name = "N", hide = true)]
     pub samples: Option<u32>,
-    /// Initial relative displacement z at tau = 0 (default: at rest, -1).
-    #[arg(long, requires = "zdot0")]
+    /// The initial state at tau = 0, every component, comma-separated: z,zdot for the paper's
+    /// model [default: at rest, -1,0]; with --scenario, the scenario's state names [default:
+    /// the file's [initial] state].
+    #[arg(long, value_name = "X1,...", value_parser = parse_list, allow_hyphen_values = true)]
+    pub initial: Option<StateList>,
+    /// The old spelling of --initial's z (deprecated; prints a warning).
+    #[arg(long, requires = "zdot0", hide = true, allow_hyphen_values = true)]
     pub z0: Option<f64>,
-    /// Initial relative velocity z' at tau = 0 (default: 0).
-    #[arg(long, requires = "z0")]
+    /// The old spelling of --initial's zdot (deprecated; prints a warning).
+    #[arg(long, requires = "z0", hide = true, allow_hyphen_values = true)]
     pub zdot0: Option<f64>,
-    /// Write the run (dense samples; with .json everything) to run.csv or run.json.
+    /// Write the run: its dense samples to run.csv or run.parquet, or everything to run.json
+    /// (the --json report under "summary", and the tables samples, events, periods and
+    /// poincare, one array per column).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Write the event log (tau, cycles, group, kind, z, zdot; with --si also t_s, z_mm,

@@ -11,6 +11,7 @@ mod orbit_cmd;
 mod output;
 mod scenario_analyses;
 mod scenario_cmds;
+mod simulate_cmd;
 mod study_cmd;
 mod subject;
 mod sweep_cmd;
@@ -110,7 +111,7 @@ const RENAMED_COMMANDS: [(&str, &str); 2] =
     [("continue", "continuation"), ("grazing", "grazing-eta")];
 
 /// Flags renamed by docs/conventions.md, by command: `(commands, old, new)`.
-const RENAMED_FLAGS: [(&[&str], &str, &str); 8] = [
+const RENAMED_FLAGS: [(&[&str], &str, &str); 9] = [
     (&["sweep", "continuation"], "from", "start"),
     (&["sweep", "continuation"], "to", "stop"),
     (&["sweep", "map", "basins"], "keep", "periods"),
@@ -119,6 +120,7 @@ const RENAMED_FLAGS: [(&[&str], &str, &str); 8] = [
     (&["map"], "y", "y-axis"),
     (&["calibrate"], "damping", "person-damping"),
     (&["calibrate", "simulate"], "g", "gravity-m-s2"),
+    (&["simulate"], "state", "initial"),
 ];
 
 /// The command line with the names docs/conventions.md replaced (old command names and flags,

@@ -1602,3 +1602,775 @@ fn observe_series(
         s.acc_max_abs = s.acc_max_abs.max(abs_max(&lin(c, 2), a, b));
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The report: one record of a run for every model (the CLI's `--json`, `--out` and text, and
+// the Python package's result)
+// ---------------------------------------------------------------------------------------------
+
+/// What an SI value converts, in docs/conventions.md's units (rule 4): a time `tau` to seconds,
+/// a displacement (`z_k`, `u_k`, `w`, in `y_s`) to mm, a velocity (in `y_s omega`) to m/s, an
+/// acceleration (in `g`) to m/s^2 or to % of `g`, the crowd's force on the structure (in `M g`)
+/// to N, a person's force of group `k` (0-based, in body weights) to N per person.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SiQuantity {
+    /// `t = tau / omega`, s.
+    Time,
+    /// `y = y_s x`, mm.
+    Displacement,
+    /// `y' = y_s omega x'`, m/s.
+    Velocity,
+    /// `y'' = g x''`, m/s^2.
+    Acceleration,
+    /// `100 x''`, % of `g`.
+    PercentG,
+    /// `F = M g p`, N.
+    StructureForce,
+    /// `F_k = m_k g f_k`, N per person of group `k` (0-based).
+    PersonForce(usize),
+}
+
+/// A model's SI scale as a run's report and tables use it: the conversion of each
+/// [`SiQuantity`] (the engineering layer's scale, passed in so that no analysis depends on
+/// it), the jumping rate in Hz where the model has one, and the names of its response points
+/// (several modes).
+pub struct SiInput<'a> {
+    /// The SI value of a model value of a quantity.
+    pub convert: &'a dyn Fn(SiQuantity, f64) -> f64,
+    /// The jumping rate (the forcing's base frequency), Hz.
+    pub rate_hz: Option<f64>,
+    /// The period of that rate, s, where it is not the run's period (a crowd without a common
+    /// period, whose run has windows of `2 pi`).
+    pub period_s: Option<f64>,
+    /// The response points' names, in the order of [`HybridSummary::points`].
+    pub point_names: Vec<String>,
+}
+
+/// One group's summary as a report gives it: its exact extremes over the kept periods, the
+/// fraction of the kept time it spent in contact, its take-offs per period and its
+/// admissibility (flat: `admissible`, `f_ok`, `z_ok`, `f_limit`, `z_limit`).
+#[derive(Debug, Clone, Serialize)]
+pub struct GroupRecord {
+    /// `min f_k` (the most compressive contact force, body weights).
+    pub f_min: f64,
+    /// `max f_k` (0 if any kept period holds a flight).
+    pub f_max: f64,
+    /// `min z_k` (the deepest compression).
+    pub z_min: f64,
+    /// `max z_k` (the highest jump).
+    pub z_max: f64,
+    /// The fraction of the kept time in contact.
+    pub contact_ratio: f64,
+    /// Take-offs per kept period.
+    pub take_offs_per_period: f64,
+    /// `f_min` and `z_min` against the limits.
+    #[serde(flatten)]
+    pub admissible: AdmissibilityReport,
+}
+
+/// One group's summary in SI units.
+#[derive(Debug, Clone, Serialize)]
+pub struct GroupSi {
+    /// `m_k g f_min`, N per person (negative: compression).
+    pub f_min_n: f64,
+    /// `y_s max z_k`, mm.
+    pub z_max_mm: f64,
+    /// `y_s min z_k`, mm.
+    pub z_min_mm: f64,
+}
+
+/// The structure's (or one mode's) summary in SI units.
+#[derive(Debug, Clone, Serialize)]
+pub struct StructureSi {
+    /// `y_s max |w|`, mm.
+    pub w_absmax_mm: f64,
+    /// `g max |w''|`, m/s^2.
+    pub wddot_absmax_m_s2: f64,
+    /// `100 max |w''|`, % of `g`.
+    pub wddot_absmax_pct_g: f64,
+}
+
+/// A response point's summary in SI units (several modes).
+#[derive(Debug, Clone, Serialize)]
+pub struct PointSi {
+    /// The point's name.
+    pub name: String,
+    /// `y_s max |sum_j psi_j w_j|`, mm.
+    pub disp_absmax_mm: f64,
+    /// `g max |sum_j psi_j w_j''|`, m/s^2.
+    pub acc_absmax_m_s2: f64,
+    /// The same in % of `g`.
+    pub acc_absmax_pct_g: f64,
+}
+
+/// A run's headline numbers in SI units (docs/conventions.md's names): the scale, the rate and
+/// the period, the largest `z` and the most compressive force over every group, for a
+/// prescribed floor its amplitude and acceleration, then each group's, the structure's, each
+/// mode's and each point's.
+#[derive(Debug, Clone, Serialize)]
+pub struct SiReport {
+    /// The static deflection `y_s`, mm.
+    pub y_s_mm: f64,
+    /// The jumping rate, Hz, where the model has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_hz: Option<f64>,
+    /// The forcing period `T / omega` (of the base rate, for a crowd without a common period), s.
+    pub period_s: f64,
+    /// `y_s max z` over every group, mm.
+    pub z_max_mm: f64,
+    /// The floor's amplitude `y_s eta`, mm (a prescribed floor: the paper's model).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eta_mm: Option<f64>,
+    /// The floor's peak acceleration `eta Omega^2 g`, m/s^2.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub u0ddot_absmax_m_s2: Option<f64>,
+    /// The same in % of `g`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub u0ddot_absmax_pct_g: Option<f64>,
+    /// The most compressive contact force per person over every group, N (negative).
+    pub f_min_n: f64,
+    /// Each group's, group 1 first.
+    pub groups: Vec<GroupSi>,
+    /// The structure's, for a model with one mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structure: Option<StructureSi>,
+    /// Each mode's, with several modes.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub modes: Vec<StructureSi>,
+    /// Each response point's, with several modes.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<PointSi>,
+}
+
+/// Everything a run found, as the CLI's `--json` and the Python package's `summary` report it
+/// for every model (docs/conventions.md, "simulate --json"): what was run, the kept Poincare
+/// points and their period, the regime (with `lambda1` from the periods' exact Jacobians where
+/// the run computed them), the exact extremes over every group with their admissibility, each
+/// group's, the structure's, and the SI view where the model has one.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report<P> {
+    /// The scenario file the model came from, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// The scenario's title, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub title: Option<String>,
+    /// The model's name ([`Hybrid::name`]).
+    pub model: String,
+    /// The model's parameters `P`, where given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub params: Option<P>,
+    /// The names of the state's components.
+    pub state_names: Vec<String>,
+    /// The initial state, at the start of the transient.
+    pub initial: Vec<f64>,
+    /// Periods discarded first.
+    pub transient: u64,
+    /// Periods kept.
+    pub periods: u64,
+    /// Dense samples per kept period.
+    pub samples_per_period: u32,
+    /// The kept Poincare points (the state at the end of each kept period).
+    pub poincare: Vec<StateVec>,
+    /// Their periodicity (smallest `n <= 64`, 0 for none or a model without a common period).
+    pub period: usize,
+    /// The regime label (docs/conventions.md, rule 7).
+    pub regime: String,
+    /// The regime's description for a text (`period-2 jumping`).
+    #[serde(skip)]
+    pub regime_description: String,
+    /// The largest Lyapunov exponent per period over the kept periods, from their Jacobians,
+    /// where the run computed them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lambda1: Option<f64>,
+    /// Its standard error (from blocks of `periods / 10` periods; none with fewer than two).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lambda1_stderr: Option<f64>,
+    /// Events per kept period (groups switching together count once).
+    pub events_per_period: f64,
+    /// `min f` over every group (exact).
+    pub f_min: f64,
+    /// `max f` over every group.
+    pub f_max: f64,
+    /// `min z` over every group.
+    pub z_min: f64,
+    /// `max z` over every group.
+    pub z_max: f64,
+    /// The fraction of the kept time in contact, for a model of one group (its group's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_ratio: Option<f64>,
+    /// `f_min` and `z_min` over every group against the limits (flat).
+    #[serde(flatten)]
+    pub admissible: AdmissibilityReport,
+    /// The grazing amplitude `eta_g(Omega, gamma)`, for the paper's model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grazing_eta: Option<f64>,
+    /// Each group's summary, group 1 first.
+    pub groups: Vec<GroupRecord>,
+    /// The structure's, for a model with one structural mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structure: Option<StructureSummary>,
+    /// Each mode's, with several modes.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub modes: Vec<ModePeriodStats>,
+    /// Each response point's, with several modes.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<PointPeriodStats>,
+    /// The SI view, where the model has an SI scale.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub si: Option<SiReport>,
+    /// The state at the end of the run.
+    pub x_end: Vec<f64>,
+    /// The forcing period `T` in `tau` (or the window [`WINDOW_WITHOUT_PERIOD`]).
+    #[serde(skip)]
+    pub forcing_period: f64,
+    /// Whether the model has a common period.
+    #[serde(skip)]
+    pub periodic: bool,
+    /// The model has no groups (one surface and a 2-D state: the paper's).
+    #[serde(skip)]
+    pub single: bool,
+}
+
+/// What a run's report says beside the run: the scenario file and title, the model's
+/// parameters and the SI scale, where there are any.
+pub struct Context<'a, P> {
+    /// The scenario file.
+    pub scenario: Option<&'a str>,
+    /// The scenario's title.
+    pub title: Option<&'a str>,
+    /// The model's parameters.
+    pub params: Option<P>,
+    /// The SI scale.
+    pub si: Option<&'a SiInput<'a>>,
+}
+
+/// The largest Lyapunov exponent per period and its standard error (NaN: none) from each
+/// kept period's Jacobian `DP` (row-major, `dim x dim`), by the QR iteration of
+/// [`crate::analysis::classify::Exponents`] (`lambda1 = (1/N) sum_k log R_k,11`); `None` where a
+/// period has no Jacobian.
+pub fn lambda1_of(periods: &[HybridPeriodStats], dim: usize) -> Option<(f64, f64)> {
+    use crate::analysis::classify::Exponents;
+    use crate::engine::system::Dynamic;
+    if periods.is_empty() || periods.iter().any(|p| p.jacobian.is_none()) {
+        return None;
+    }
+    let mut e = Exponents::for_periods(Dynamic(dim), periods.len() as u64);
+    for p in periods {
+        let j = p.jacobian.as_ref().expect("checked above");
+        e.push(&nalgebra::DMatrix::from_row_slice(dim, dim, j));
+    }
+    Some((e.lambda1(), e.stderr()))
+}
+
+impl<P> Report<P> {
+    /// The report of a run's summary and records, the one construction behind every model's:
+    /// `summary` over the kept periods, its regime `classified` (with `lambda` per period and
+    /// its standard error where the run computed the periods' Jacobians), the SI values of the
+    /// context's scale.
+    fn assemble(
+        run: RunFacts<'_>,
+        summary: &HybridSummary,
+        lambda: Option<(f64, f64)>,
+        classified: crate::analysis::classify::Classified,
+        context: Context<'_, P>,
+    ) -> Report<P> {
+        let g = &summary.groups;
+        let over = |f: fn(&GroupSummary) -> f64, pick: fn(f64, f64) -> f64, init: f64| {
+            g.iter().map(f).fold(init, pick)
+        };
+        let f_min = over(|x| x.f_min, f64::min, f64::INFINITY);
+        let z_min = over(|x| x.z_min, f64::min, f64::INFINITY);
+        let limits = run.config.admissibility;
+        let z_max = over(|x| x.z_max, f64::max, f64::NEG_INFINITY);
+        let si = context.si.map(|s| {
+            let c = s.convert;
+            let structure = |w: f64, a: f64| StructureSi {
+                w_absmax_mm: c(SiQuantity::Displacement, w),
+                wddot_absmax_m_s2: c(SiQuantity::Acceleration, a),
+                wddot_absmax_pct_g: c(SiQuantity::PercentG, a),
+            };
+            let groups: Vec<GroupSi> = g
+                .iter()
+                .enumerate()
+                .map(|(k, x)| GroupSi {
+                    f_min_n: c(SiQuantity::PersonForce(k), x.f_min),
+                    z_max_mm: c(SiQuantity::Displacement, x.z_max),
+                    z_min_mm: c(SiQuantity::Displacement, x.z_min),
+                })
+                .collect();
+            SiReport {
+                y_s_mm: c(SiQuantity::Displacement, 1.0),
+                rate_hz: s.rate_hz,
+                period_s: s
+                    .period_s
+                    .unwrap_or_else(|| c(SiQuantity::Time, run.period)),
+                z_max_mm: c(SiQuantity::Displacement, z_max),
+                eta_mm: None,
+                u0ddot_absmax_m_s2: None,
+                u0ddot_absmax_pct_g: None,
+                f_min_n: groups
+                    .iter()
+                    .map(|x| x.f_min_n)
+                    .fold(f64::INFINITY, f64::min),
+                groups,
+                structure: summary
+                    .structure
+                    .map(|st| structure(st.w_max_abs, st.wddot_max_abs)),
+                modes: summary
+                    .modes
+                    .iter()
+                    .map(|m| structure(m.w_max_abs, m.wddot_max_abs))
+                    .collect(),
+                points: summary
+                    .points
+                    .iter()
+                    .zip(&s.point_names)
+                    .map(|(p, name)| PointSi {
+                        name: name.clone(),
+                        disp_absmax_mm: c(SiQuantity::Displacement, p.disp_max_abs),
+                        acc_absmax_m_s2: c(SiQuantity::Acceleration, p.acc_max_abs),
+                        acc_absmax_pct_g: c(SiQuantity::PercentG, p.acc_max_abs),
+                    })
+                    .collect(),
+            }
+        });
+        Report {
+            scenario: context.scenario.map(str::to_string),
+            title: context.title.map(str::to_string),
+            model: run.model.to_string(),
+            params: context.params,
+            state_names: run.state_names,
+            initial: run.initial.to_vec(),
+            transient: run.config.transient,
+            periods: run.config.periods,
+            samples_per_period: run.config.samples_per_period,
+            poincare: run.poincare,
+            period: summary.period,
+            regime: classified.label(),
+            regime_description: classified.description(),
+            lambda1: lambda.map(|l| l.0),
+            lambda1_stderr: lambda.map(|l| l.1).filter(|s| s.is_finite()),
+            events_per_period: summary.events_per_period,
+            f_min,
+            f_max: over(|x| x.f_max, f64::max, f64::NEG_INFINITY),
+            z_min,
+            z_max,
+            contact_ratio: match &g[..] {
+                [one] => Some(1.0 - one.flight_fraction),
+                _ => None,
+            },
+            admissible: AdmissibilityReport::judge(limits, f_min, z_min),
+            grazing_eta: None,
+            groups: g
+                .iter()
+                .map(|x| GroupRecord {
+                    f_min: x.f_min,
+                    f_max: x.f_max,
+                    z_min: x.z_min,
+                    z_max: x.z_max,
+                    contact_ratio: 1.0 - x.flight_fraction,
+                    take_offs_per_period: x.take_offs_per_period,
+                    admissible: x.admissible,
+                })
+                .collect(),
+            structure: summary.structure,
+            modes: summary.modes.clone(),
+            points: summary.points.clone(),
+            si,
+            x_end: run.x_end,
+            forcing_period: run.period,
+            periodic: run.periodic,
+            single: run.single,
+        }
+    }
+}
+
+/// What [`Report::assemble`] takes of a run besides its summary.
+struct RunFacts<'a> {
+    model: &'a str,
+    state_names: Vec<String>,
+    initial: &'a [f64],
+    config: &'a RunConfig,
+    poincare: Vec<StateVec>,
+    x_end: Vec<f64>,
+    period: f64,
+    periodic: bool,
+    single: bool,
+}
+
+impl HybridRun {
+    /// The run's report ([`Report`]) with its `context`: `lambda1` from the periods' Jacobians
+    /// where the run computed them ([`run_with_jacobians`]), the regime so judged.
+    pub fn report<P>(&self, context: Context<'_, P>) -> Report<P> {
+        let facts = RunFacts {
+            model: &self.model,
+            state_names: self.state_names.clone(),
+            initial: &self.initial,
+            config: &self.config,
+            poincare: self.poincare.clone(),
+            x_end: self.poincare.last().map_or_else(Vec::new, |p| p.to_vec()),
+            period: self.period,
+            periodic: self.periodic,
+            single: self.groups == 1 && self.state_names.len() == 2,
+        };
+        let lambda = lambda1_of(&self.periods, self.state_names.len());
+        let s = &self.summary;
+        let classified = match lambda {
+            // bobbing, airborne, chaotic, P<n> or long-period (docs/conventions.md, rule 7).
+            Some((l1, stderr)) => crate::analysis::classify::regime_of(
+                s.regime == "bobbing",
+                s.regime == "airborne",
+                l1,
+                stderr,
+                s.period,
+            ),
+            // Without the Jacobians the summary's own label (no chaos without lambda1).
+            None => crate::analysis::classify::Classified::from_label(&s.regime)
+                .unwrap_or(crate::analysis::classify::Classified::LongPeriod),
+        };
+        Report::assemble(facts, s, lambda, classified, context)
+    }
+
+    /// The run's tables ([`RunTables`]) with `metadata` in each (its `saltus.output` set to
+    /// `samples`, `events`, `periods` and `poincare`), the SI columns of `si` after the model's
+    /// ([`RunTables::of`]).
+    pub fn tables(
+        &self,
+        si: Option<&SiInput<'_>>,
+        seconds_after_tau: bool,
+        metadata: &[(String, String)],
+    ) -> Result<RunTables> {
+        RunTables::of(self, si, seconds_after_tau, metadata)
+    }
+}
+
+/// The report of a record that is not a [`HybridRun`] (the paper's model keeps its own, whose
+/// report is built here from the same parts): the model's name, state names, initial state,
+/// configuration, kept Poincare points, forcing period `T`, summary (one [`GroupSummary`] per
+/// group), `lambda1` with its standard error, the regime and the context.
+#[allow(clippy::too_many_arguments)]
+pub fn report_of<P>(
+    model: &str,
+    state_names: Vec<String>,
+    initial: &[f64],
+    config: &RunConfig,
+    poincare: Vec<StateVec>,
+    period: f64,
+    summary: &HybridSummary,
+    lambda: Option<(f64, f64)>,
+    classified: crate::analysis::classify::Classified,
+    context: Context<'_, P>,
+) -> Report<P> {
+    let x_end = poincare.last().map_or_else(Vec::new, |p| p.to_vec());
+    let single = summary.groups.len() == 1 && state_names.len() == 2;
+    let facts = RunFacts {
+        model,
+        state_names,
+        initial,
+        config,
+        poincare,
+        x_end,
+        period,
+        periodic: true,
+        single,
+    };
+    Report::assemble(facts, summary, lambda, classified, context)
+}
+
+/// The SI columns of a model column named by docs/conventions.md: a state component by its
+/// position (even: a displacement in mm, odd: a velocity in m/s), an extra quantity by its name
+/// (`...ddot` and a point's `acc<i>`: an acceleration in m/s^2 and in % of `g`; `crowd_force`,
+/// `crowd_force<j>`: the structure's force in N; `f`, `f<k>`: a person's force of its group in N;
+/// anything else, `u0`, `u1`, `w<j>`: a displacement in mm). Returns `(name, quantity)` pairs.
+fn si_columns(name: &str, state_index: Option<usize>, groups: usize) -> Vec<(String, SiQuantity)> {
+    let one = |suffix: &str, q: SiQuantity| vec![(format!("{name}_{suffix}"), q)];
+    if let Some(i) = state_index {
+        return if i % 2 == 0 {
+            one("mm", SiQuantity::Displacement)
+        } else {
+            one("m_s", SiQuantity::Velocity)
+        };
+    }
+    let base = name.trim_end_matches(|c: char| c.is_ascii_digit());
+    if name.ends_with("ddot") || base == "acc" {
+        return vec![
+            (format!("{name}_m_s2"), SiQuantity::Acceleration),
+            (format!("{name}_pct_g"), SiQuantity::PercentG),
+        ];
+    }
+    if base == "crowd_force" {
+        return one("n", SiQuantity::StructureForce);
+    }
+    if base == "f" {
+        let k = match &name[1..] {
+            "" => Some(0),
+            d => d
+                .parse::<usize>()
+                .ok()
+                .filter(|k| (1..=groups).contains(k))
+                .map(|k| k - 1),
+        };
+        if let Some(k) = k {
+            return one("n", SiQuantity::PersonForce(k));
+        }
+    }
+    one("mm", SiQuantity::Displacement)
+}
+
+/// A run's records as tables, the same columns for every model (docs/conventions.md, "What
+/// each output holds").
+#[derive(Debug, Clone)]
+pub struct RunTables {
+    /// One row per dense sample: `tau` (with `seconds_after_tau` then `t_s`), `cycles`, the
+    /// state, the extras, `mode`; with an SI scale `t_s` (unless already there) and each
+    /// column's SI columns.
+    pub samples: crate::table::Table,
+    /// One row per take-off or touch-down: `tau`, (`t_s`), `cycles`, `group` (from 1), `kind`,
+    /// the state; with an SI scale `t_s` (unless already there) and the SI state.
+    pub events: crate::table::Table,
+    /// One row per kept period: `index`, each group's `f_min`, `f_max`, `z_min`, `z_max`,
+    /// `contact_time`, `flight_time`, `contacts`, `flights`, `take_offs`, `touch_downs`
+    /// (prefixed `group<k>_` with several groups), `events_per_period` (the period's switching
+    /// times), `log_det`, and the structure's `w_absmax`, `wddot_absmax` (each mode's
+    /// `w<j>_absmax`, `w<j>ddot_absmax` and each point's `acc<i>_absmax` with several modes).
+    pub periods: crate::table::Table,
+    /// One row per kept period: `index`, `tau` (`tau0 + index T`), the state there.
+    pub poincare: crate::table::Table,
+}
+
+/// `metadata` with its `saltus.output` set to `output`.
+fn with_output(metadata: &[(String, String)], output: &str) -> Vec<(String, String)> {
+    let mut m = metadata.to_vec();
+    match m.iter_mut().find(|(k, _)| k == "saltus.output") {
+        Some(kv) => kv.1 = output.to_string(),
+        None => m.insert(0, ("saltus.output".into(), output.into())),
+    }
+    m
+}
+
+impl RunTables {
+    /// The tables of `run` (see [`RunTables`]), `metadata` in each with its `saltus.output`
+    /// set to the table's name; the SI columns from `si` after the model's; with
+    /// `seconds_after_tau` the time in seconds `t_s` right after `tau` (a scenario's Python
+    /// tables) instead of in the SI columns.
+    pub fn of(
+        run: &HybridRun,
+        si: Option<&SiInput<'_>>,
+        seconds_after_tau: bool,
+        metadata: &[(String, String)],
+    ) -> Result<RunTables> {
+        Ok(RunTables {
+            samples: samples_table(run, si, seconds_after_tau, with_output(metadata, "samples"))?,
+            events: events_table(run, si, seconds_after_tau, with_output(metadata, "events"))?,
+            periods: periods_table(run, with_output(metadata, "periods"))?,
+            poincare: poincare_table(run, with_output(metadata, "poincare"))?,
+        })
+    }
+}
+
+/// The samples of [`RunTables`].
+pub fn samples_table(
+    run: &HybridRun,
+    si: Option<&SiInput<'_>>,
+    seconds_after_tau: bool,
+    metadata: Vec<(String, String)>,
+) -> Result<crate::table::Table> {
+    let s = &run.samples;
+    let seconds = si.map(|si| si.convert).filter(|_| seconds_after_tau);
+    let mut t = crate::table::Table::new(metadata);
+    t.push("tau", s.iter().map(|x| x.tau).collect::<Vec<f64>>())?;
+    if let Some(c) = seconds {
+        t.push(
+            "t_s",
+            s.iter()
+                .map(|x| c(SiQuantity::Time, x.tau))
+                .collect::<Vec<f64>>(),
+        )?;
+    }
+    t.push("cycles", s.iter().map(|x| x.cycles).collect::<Vec<f64>>())?;
+    let d = run.state_names.len();
+    for (i, n) in run.state_names.iter().enumerate() {
+        t.push(n, s.iter().map(|x| x.x[i]).collect::<Vec<f64>>())?;
+    }
+    for (i, n) in run.extra_names.iter().enumerate() {
+        t.push(n, s.iter().map(|x| x.extras[i]).collect::<Vec<f64>>())?;
+    }
+    t.push("mode", s.iter().map(|x| x.mode).collect::<Vec<u64>>())?;
+    if let Some(si) = si {
+        let c = si.convert;
+        if !seconds_after_tau {
+            t.push(
+                "t_s",
+                s.iter()
+                    .map(|x| c(SiQuantity::Time, x.tau))
+                    .collect::<Vec<f64>>(),
+            )?;
+        }
+        let names = run
+            .state_names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n, Some(i)));
+        let extras = run.extra_names.iter().map(|n| (n, None));
+        for (j, (name, index)) in names.chain(extras).enumerate() {
+            for (col, q) in si_columns(name, index, run.groups) {
+                let v: Vec<f64> = s
+                    .iter()
+                    .map(|x| {
+                        let value = if j < d { x.x[j] } else { x.extras[j - d] };
+                        c(q, value)
+                    })
+                    .collect();
+                t.push(&col, v)?;
+            }
+        }
+    }
+    Ok(t)
+}
+
+/// The events of [`RunTables`].
+pub fn events_table(
+    run: &HybridRun,
+    si: Option<&SiInput<'_>>,
+    seconds_after_tau: bool,
+    metadata: Vec<(String, String)>,
+) -> Result<crate::table::Table> {
+    let ev = &run.events;
+    let seconds = |c: &dyn Fn(SiQuantity, f64) -> f64| {
+        ev.iter()
+            .map(|e| c(SiQuantity::Time, e.tau))
+            .collect::<Vec<f64>>()
+    };
+    let mut t = crate::table::Table::new(metadata);
+    t.push("tau", ev.iter().map(|e| e.tau).collect::<Vec<f64>>())?;
+    if let Some(si) = si.filter(|_| seconds_after_tau) {
+        t.push("t_s", seconds(si.convert))?;
+    }
+    t.push(
+        "cycles",
+        ev.iter()
+            .map(|e| (e.tau - run.tau0) / run.period)
+            .collect::<Vec<f64>>(),
+    )?;
+    t.push(
+        "group",
+        ev.iter().map(|e| e.group as u64 + 1).collect::<Vec<u64>>(),
+    )?;
+    let mut kind = crate::table::Labels::default();
+    for e in ev {
+        kind.push(e.kind.name());
+    }
+    t.push("kind", kind)?;
+    for (i, n) in run.state_names.iter().enumerate() {
+        t.push(n, ev.iter().map(|e| e.x[i]).collect::<Vec<f64>>())?;
+    }
+    if let Some(si) = si {
+        if !seconds_after_tau {
+            t.push("t_s", seconds(si.convert))?;
+        }
+        for (i, n) in run.state_names.iter().enumerate() {
+            for (col, q) in si_columns(n, Some(i), run.groups) {
+                t.push(
+                    &col,
+                    ev.iter()
+                        .map(|e| (si.convert)(q, e.x[i]))
+                        .collect::<Vec<f64>>(),
+                )?;
+            }
+        }
+    }
+    Ok(t)
+}
+
+/// The periods of [`RunTables`].
+pub fn periods_table(
+    run: &HybridRun,
+    metadata: Vec<(String, String)>,
+) -> Result<crate::table::Table> {
+    let pp = &run.periods;
+    let mut t = crate::table::Table::new(metadata);
+    t.push("index", pp.iter().map(|p| p.index).collect::<Vec<u64>>())?;
+    for k in 0..run.groups {
+        let name = |n: &str| {
+            if run.groups == 1 {
+                n.to_string()
+            } else {
+                format!("group{}_{n}", k + 1)
+            }
+        };
+        let f = |g: fn(&GroupPeriodStats) -> f64| {
+            pp.iter().map(|p| g(&p.groups[k])).collect::<Vec<f64>>()
+        };
+        let n = |g: fn(&GroupPeriodStats) -> u32| {
+            pp.iter()
+                .map(|p| u64::from(g(&p.groups[k])))
+                .collect::<Vec<u64>>()
+        };
+        t.push(&name("f_min"), f(|g| g.f_min))?;
+        t.push(&name("f_max"), f(|g| g.f_max))?;
+        t.push(&name("z_min"), f(|g| g.z_min))?;
+        t.push(&name("z_max"), f(|g| g.z_max))?;
+        t.push(&name("contact_time"), f(|g| g.contact_time))?;
+        t.push(&name("flight_time"), f(|g| g.flight_time))?;
+        t.push(&name("contacts"), n(|g| g.contacts))?;
+        t.push(&name("flights"), n(|g| g.flights))?;
+        t.push(&name("take_offs"), n(|g| g.take_offs))?;
+        t.push(&name("touch_downs"), n(|g| g.touch_downs))?;
+    }
+    t.push(
+        "events_per_period",
+        pp.iter().map(|p| u64::from(p.events)).collect::<Vec<u64>>(),
+    )?;
+    t.push(
+        "log_det",
+        pp.iter().map(|p| p.log_det).collect::<Vec<f64>>(),
+    )?;
+    if !pp.is_empty() && pp.iter().all(|p| p.structure.is_some()) {
+        let s = |g: fn(&StructurePeriodStats) -> f64| {
+            pp.iter()
+                .filter_map(|p| p.structure.as_ref().map(g))
+                .collect::<Vec<f64>>()
+        };
+        t.push("w_absmax", s(|x| x.w_max_abs))?;
+        t.push("wddot_absmax", s(|x| x.wddot_max_abs))?;
+    }
+    let modes = pp.first().map_or(0, |p| p.modes.len());
+    for j in 0..modes {
+        let m = |g: fn(&ModePeriodStats) -> f64| {
+            pp.iter().map(|p| g(&p.modes[j])).collect::<Vec<f64>>()
+        };
+        t.push(&format!("w{}_absmax", j + 1), m(|x| x.w_max_abs))?;
+        t.push(&format!("w{}ddot_absmax", j + 1), m(|x| x.wddot_max_abs))?;
+    }
+    let points = pp.first().map_or(0, |p| p.points.len());
+    for i in 0..points {
+        t.push(
+            &format!("acc{}_absmax", i + 1),
+            pp.iter()
+                .map(|p| p.points[i].acc_max_abs)
+                .collect::<Vec<f64>>(),
+        )?;
+    }
+    Ok(t)
+}
+
+/// The Poincare points of [`RunTables`].
+pub fn poincare_table(
+    run: &HybridRun,
+    metadata: Vec<(String, String)>,
+) -> Result<crate::table::Table> {
+    let pp = &run.periods;
+    let mut t = crate::table::Table::new(metadata);
+    t.push("index", pp.iter().map(|p| p.index).collect::<Vec<u64>>())?;
+    t.push(
+        "tau",
+        pp.iter()
+            .map(|p| run.tau0 + p.index as f64 * run.period)
+            .collect::<Vec<f64>>(),
+    )?;
+    for (i, n) in run.state_names.iter().enumerate() {
+        t.push(n, run.poincare.iter().map(|x| x[i]).collect::<Vec<f64>>())?;
+    }
+    Ok(t)
+}

@@ -3,10 +3,13 @@
 //! taken from the generic run of [`crate::analysis::simulate`] (with each period's Jacobian).
 
 use crate::analysis::simulate::{
-    AdmissibilityReport, HybridRun, PeriodRecord, RunConfig, RunRecords, run_recorded,
+    AdmissibilityReport, Context, GroupEvent, GroupPeriodStats, GroupSi, GroupSummary,
+    HybridPeriodStats, HybridRun, HybridSample, HybridSummary, PeriodRecord, Report, RunConfig,
+    RunRecords, RunTables, SiInput, SiQuantity, SiReport, report_of, run_recorded,
 };
 use crate::engine::closed_form::{Mat2, PhaseFlow, det};
 use crate::engine::events::{EventKind, Probe, sign_changes};
+use crate::engine::system::StateVec;
 use crate::engine::system::{Extremes, Hybrid};
 use crate::error::Result;
 use crate::models::jumper_floor::Event;
@@ -34,6 +37,8 @@ pub struct PeriodStats {
     pub contact_time: f64,
     /// Number of distinct contact intervals that meet the period.
     pub contacts: u32,
+    /// Number of distinct flights that meet the period.
+    pub flights: u32,
     /// Take-offs in the period.
     pub take_offs: u32,
     /// Touch-downs in the period.
@@ -141,70 +146,227 @@ impl Run {
     /// The dense samples as a table (names of docs/conventions.md): `tau`, `cycles`
     /// (`(tau - tau0) / T`), `z`, `zdot`, `u0`, `u1`, `f` (`f = min(0, h)`, compression
     /// negative), `mode` (1 in contact, 0 in flight), and with `units` also `t_s = tau / omega`,
-    /// `z_mm = y_s z`, `zdot_m_s = y_s omega z'`, `u0_mm`, `u1_mm` and `f_n = m g f` (SI).
+    /// `z_mm = y_s z`, `zdot_m_s = y_s omega z'`, `u0_mm`, `u1_mm` and `f_n = m g f` (SI): the
+    /// samples of [`Run::tables`].
     pub fn samples_table(
         &self,
         units: Option<&crate::engineering::units::Units>,
     ) -> Result<crate::table::Table> {
-        use crate::table::Table;
-        let col = |f: &dyn Fn(&Sample) -> f64| self.samples.iter().map(f).collect::<Vec<f64>>();
-        let mode: Vec<u64> = self
-            .samples
-            .iter()
-            .map(|s| u64::from(s.phase == Phase::Contact))
-            .collect();
-        let mut t = Table::new(self.metadata("samples", units))
-            .with("tau", col(&|s| s.tau))?
-            .with("cycles", col(&|s| s.cycles))?
-            .with("z", col(&|s| s.z))?
-            .with("zdot", col(&|s| s.zdot))?
-            .with("u0", col(&|s| s.u0))?
-            .with("u1", col(&|s| s.u1))?
-            .with("f", col(&|s| s.f))?
-            .with("mode", mode)?;
-        if let Some(u) = units {
-            let u = u.scale();
-            t = t
-                .with("t_s", col(&|s| u.seconds(s.tau)))?
-                .with("z_mm", col(&|s| u.millimetres(s.z)))?
-                .with("zdot_m_s", col(&|s| u.metres_per_second(s.zdot)))?
-                .with("u0_mm", col(&|s| u.millimetres(s.u0)))?
-                .with("u1_mm", col(&|s| u.millimetres(s.u1)))?
-                .with("f_n", col(&|s| u.person_newtons(0, s.f)))?;
-        }
-        Ok(t)
+        Ok(self.tables(units)?.samples)
     }
 
     /// The events as a table (names of docs/conventions.md): `tau`, `cycles` (periods since
     /// the start, `(tau - tau0) / T`), `group` (1: the paper's model has one), `kind`
     /// ([`EventKind::name`]), `z`, `zdot`, and with `units` also `t_s = tau / omega`,
-    /// `z_mm = y_s z` and `zdot_m_s = y_s omega z'` (SI).
+    /// `z_mm = y_s z` and `zdot_m_s = y_s omega z'` (SI): the events of [`Run::tables`].
     pub fn events_table(
         &self,
         units: Option<&crate::engineering::units::Units>,
     ) -> Result<crate::table::Table> {
-        use crate::table::{Labels, Table};
-        let period = self.params.period();
-        let col = |f: &dyn Fn(&Event) -> f64| self.events.iter().map(f).collect::<Vec<f64>>();
-        let mut kind = Labels::default();
-        for e in &self.events {
-            kind.push(e.kind.name());
+        Ok(self.tables(units)?.events)
+    }
+
+    /// The run's samples, events, periods and Poincare points as tables, built by the one
+    /// builder of every model ([`RunTables::of`] on [`Run::generic`]), with the SI columns of
+    /// `units` after the model's and the run's metadata (its parameters, initial state,
+    /// configuration and units) in each.
+    pub fn tables(&self, units: Option<&crate::engineering::units::Units>) -> Result<RunTables> {
+        let scale = units.map(|u| u.scale());
+        let convert = scale.as_ref().map(si_convert);
+        let si = convert.as_ref().map(|c| SiInput {
+            convert: c,
+            rate_hz: None,
+            period_s: None,
+            point_names: Vec::new(),
+        });
+        RunTables::of(
+            &self.generic(),
+            si.as_ref(),
+            false,
+            &self.metadata("samples", units),
+        )
+    }
+
+    /// The run as the generic record of every model ([`HybridRun`]): the same samples,
+    /// events, Poincare points and per-period statistics (each period's `events` its take-offs
+    /// and touch-downs, one surface switching at a time; its `log_det` that of its Jacobian),
+    /// the inverse of [`Run::of_generic`].
+    pub fn generic(&self) -> HybridRun {
+        let sv = |x: &[f64]| StateVec::from_slice(x);
+        HybridRun {
+            model: "jumper-floor".into(),
+            state_names: vec!["z".into(), "zdot".into()],
+            extra_names: vec!["u0".into(), "u1".into(), "f".into()],
+            groups: 1,
+            period: self.params.period(),
+            periodic: true,
+            tau0: self.initial.tau,
+            initial: vec![self.initial.z, self.initial.zdot],
+            config: self.config,
+            poincare: self.poincare.iter().map(|p| sv(&p.xy())).collect(),
+            events: self
+                .events
+                .iter()
+                .map(|e| GroupEvent {
+                    tau: e.tau,
+                    group: 0,
+                    kind: e.kind,
+                    x: sv(&[e.z, e.zdot]),
+                })
+                .collect(),
+            periods: self
+                .periods
+                .iter()
+                .map(|p| HybridPeriodStats {
+                    index: p.index,
+                    groups: vec![GroupPeriodStats {
+                        contact_time: p.contact_time,
+                        flight_time: p.flight_time,
+                        flights: p.flights,
+                        take_offs: p.take_offs,
+                        touch_downs: p.touch_downs,
+                        contacts: p.contacts,
+                        f_min: p.f_min,
+                        f_max: p.f_max,
+                        z_min: p.z_min,
+                        z_max: p.z_max,
+                    }],
+                    structure: None,
+                    events: p.take_offs + p.touch_downs,
+                    log_det: p.det_jacobian().ln(),
+                    jacobian: Some(sv(&[
+                        p.jacobian[0][0],
+                        p.jacobian[0][1],
+                        p.jacobian[1][0],
+                        p.jacobian[1][1],
+                    ])),
+                    modes: Vec::new(),
+                    points: Vec::new(),
+                })
+                .collect(),
+            samples: self
+                .samples
+                .iter()
+                .map(|s| HybridSample {
+                    tau: s.tau,
+                    cycles: s.cycles,
+                    mode: u64::from(s.phase == Phase::Contact),
+                    x: sv(&[s.z, s.zdot]),
+                    extras: sv(&[s.u0, s.u1, s.f]),
+                })
+                .collect(),
+            summary: self.hybrid_summary(String::new()),
         }
-        let mut t = Table::new(self.metadata("events", units))
-            .with("tau", col(&|e| e.tau))?
-            .with("cycles", col(&|e| (e.tau - self.initial.tau) / period))?
-            .with("group", vec![1u64; self.events.len()])?
-            .with("kind", kind)?
-            .with("z", col(&|e| e.z))?
-            .with("zdot", col(&|e| e.zdot))?;
-        if let Some(u) = units {
-            let u = u.scale();
-            t = t
-                .with("t_s", col(&|e| u.seconds(e.tau)))?
-                .with("z_mm", col(&|e| u.millimetres(e.z)))?
-                .with("zdot_m_s", col(&|e| u.metres_per_second(e.zdot)))?;
+    }
+
+    /// The summary as the generic record's ([`HybridSummary`], one group), its regime `regime`.
+    fn hybrid_summary(&self, regime: String) -> HybridSummary {
+        let s = &self.summary;
+        let take_offs: u32 = self.periods.iter().map(|p| p.take_offs).sum();
+        HybridSummary {
+            period: s.period,
+            regime,
+            events_per_period: s.events_per_period,
+            groups: vec![GroupSummary {
+                f_min: s.f_min,
+                f_max: s.f_max,
+                z_min: s.z_min,
+                z_max: s.z_max,
+                flight_fraction: s.flight_fraction,
+                take_offs_per_period: f64::from(take_offs) / self.periods.len() as f64,
+                admissible: s.admissible,
+            }],
+            structure: None,
+            admissible: s.admissible.ok,
+            modes: Vec::new(),
+            points: Vec::new(),
         }
-        Ok(t)
+    }
+
+    /// The run's report, the one record of every model ([`crate::analysis::simulate::Report`]):
+    /// the regime by [`classify_run`]'s rule with `lambda1` from the periods' exact Jacobians,
+    /// the grazing amplitude `eta_g(Omega, gamma)`, and with `units` the SI view (the units
+    /// layer's [`crate::engineering::units::Units::si_summary`], the one group's `z_min_mm`
+    /// beside it).
+    pub fn report(
+        &self,
+        units: Option<&crate::engineering::units::Units>,
+    ) -> Result<Report<Params>> {
+        use crate::models::jumper_floor::lyapunov::{History, Lambda1, classify};
+        let mut lambda = Lambda1::for_periods(self.periods.len() as u64);
+        for s in &self.periods {
+            lambda.push(&s.jacobian);
+        }
+        let (l1, stderr) = (lambda.per_period(), lambda.stderr());
+        let classified = classify(&History::of_run(self), l1, stderr, self.summary.period);
+        let context = Context {
+            scenario: None,
+            title: None,
+            params: Some(self.params),
+            si: None,
+        };
+        let mut r = report_of(
+            "jumper-floor",
+            vec!["z".into(), "zdot".into()],
+            &[self.initial.z, self.initial.zdot],
+            &self.config,
+            self.poincare
+                .iter()
+                .map(|p| StateVec::from_slice(&p.xy()))
+                .collect(),
+            self.params.period(),
+            &self.hybrid_summary(classified.label()),
+            Some((l1, stderr)),
+            classified,
+            context,
+        );
+        r.grazing_eta = Some(crate::models::jumper_floor::bobbing::grazing_eta(
+            self.params.omega,
+            self.params.gamma,
+        )?);
+        r.si = units.map(|u| {
+            let s = &self.summary;
+            let si = u.si_summary(&self.params, s.z_max, s.f_min);
+            SiReport {
+                y_s_mm: si.y_s_mm,
+                rate_hz: Some(si.rate_hz),
+                period_s: si.period_s,
+                z_max_mm: si.z_max_mm,
+                eta_mm: Some(si.eta_mm),
+                u0ddot_absmax_m_s2: Some(si.u0ddot_absmax_m_s2),
+                u0ddot_absmax_pct_g: Some(si.u0ddot_absmax_pct_g),
+                f_min_n: si.f_min_n,
+                groups: vec![GroupSi {
+                    f_min_n: si.f_min_n,
+                    z_max_mm: si.z_max_mm,
+                    z_min_mm: 1000.0 * u.metres(s.z_min),
+                }],
+                structure: None,
+                modes: Vec::new(),
+                points: Vec::new(),
+            }
+        });
+        Ok(r)
+    }
+}
+
+/// The conversion of an SI scale ([`crate::engineering::units::SiScale`]: a scenario's, or the
+/// paper model's units layer's) as a run's report and tables take it
+/// ([`crate::analysis::simulate::SiInput::convert`]): `t = tau / omega`, `y = y_s x` in mm,
+/// `y' = y_s omega x'`, `y'' = g x''` (and `100 x''` % of `g`), `F = M g p`, `F_k = m_k g f_k`.
+/// (It belongs with the scale in `engineering::units`; here, the one place of the model layer
+/// allowed to use that layer, until it moves.)
+pub fn si_convert(
+    scale: &crate::engineering::units::SiScale,
+) -> impl Fn(SiQuantity, f64) -> f64 + '_ {
+    move |q, v| match q {
+        SiQuantity::Time => scale.seconds(v),
+        SiQuantity::Displacement => scale.millimetres(v),
+        SiQuantity::Velocity => scale.metres_per_second(v),
+        SiQuantity::Acceleration => scale.acceleration(v),
+        SiQuantity::PercentG => scale.percent_g(v),
+        SiQuantity::StructureForce => scale.structure_newtons(v),
+        SiQuantity::PersonForce(k) => scale.person_newtons(k, v),
     }
 }
 
@@ -328,6 +490,7 @@ impl RunRecords<JumperFloor> for Records {
             flight_time: g.flight_time,
             contact_time: g.contact_time,
             contacts: g.contacts,
+            flights: g.flights,
             take_offs: g.take_offs,
             touch_downs: g.touch_downs,
             jacobian: *jacobian.expect("a run with the periods' Jacobians"),
@@ -378,6 +541,7 @@ impl Run {
                     flight_time: g.flight_time,
                     contact_time: g.contact_time,
                     contacts: g.contacts,
+                    flights: g.flights,
                     take_offs: g.take_offs,
                     touch_downs: g.touch_downs,
                     jacobian: [[j[0], j[1]], [j[2], j[3]]],
