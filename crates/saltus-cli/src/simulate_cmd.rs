@@ -201,7 +201,7 @@ fn scenario(a: &SimulateArgs, initial: Option<Vec<f64>>, targets: &Targets) -> R
     };
     let table_si = a.si.then_some(&si);
     finish(a, targets, &report, &text, || {
-        Ok(run.tables(table_si, false, &run_metadata("samples", &sc))?)
+        Ok(run.tables(table_si, None, &run_metadata("samples", &sc))?)
     })
 }
 

@@ -27,8 +27,13 @@ fn simulate_json_has_the_documented_structure() {
         "f_min",
         "f_ok",
         "grazing_eta",
+        "groups",
         "initial",
+        "lambda1",
+        "lambda1_stderr",
+        "model",
         "params",
+        "samples_per_period",
         "state_names",
         "z_limit",
         "z_ok",
@@ -37,6 +42,7 @@ fn simulate_json_has_the_documented_structure() {
         "poincare",
         "regime",
         "transient",
+        "x_end",
         "z_max",
         "z_min",
     ];
@@ -196,8 +202,13 @@ fn outputs_are_written_and_the_same_input_gives_the_same_bytes() {
         .assert()
         .success();
     let v: Value = serde_json::from_slice(&std::fs::read(json).unwrap()).unwrap();
-    assert_eq!(v["events"].as_array().unwrap().len(), 6);
-    assert_eq!(v["samples"].as_array().unwrap().len(), 3 * 64);
+    // One record: the --json report under `summary`, the tables as columns.
+    assert_eq!(v["events"]["tau"].as_array().unwrap().len(), 6);
+    assert_eq!(v["samples"]["tau"].as_array().unwrap().len(), 3 * 64);
+    assert_eq!(v["periods"]["index"].as_array().unwrap().len(), 3);
+    assert_eq!(v["poincare"]["z"].as_array().unwrap().len(), 3);
+    assert_eq!(v["summary"]["periods"], 3);
+    assert_eq!(v["summary"]["poincare"].as_array().unwrap().len(), 3);
 }
 
 /// Each bad input: the arguments, the exact one-line message, the exit code.
@@ -950,10 +961,8 @@ fn a_run_without_contact_is_labelled_airborne_not_bobbing() {
         "simulate",
         "--eta",
         "1",
-        "--z0",
-        "0",
-        "--zdot0",
-        "100",
+        "--initial",
+        "0,100",
         "--transient",
         "0",
         "--periods",
@@ -1634,7 +1643,7 @@ const NEGATIVE_VALUES: &[(&[&str], &str)] = &[
         "saltus: invalid eta = -inf: must be a finite number\n",
     ),
     (
-        &["simulate", "--eta", "1", "--z0", "-inf", "--zdot0", "0"],
+        &["simulate", "--eta", "1", "--initial=-inf,0"],
         "saltus: invalid z0 = -inf: must be a finite number\n",
     ),
     (

@@ -79,8 +79,7 @@ fn regression_h1_motion_almost_at_rest() {
         "simulate",
         "--eta",
         "0",
-        "--z0=-1",
-        "--zdot0=1e-200",
+        "--initial=-1,1e-200",
         "--transient",
         "0",
         "--periods",
@@ -92,8 +91,7 @@ fn regression_h1_motion_almost_at_rest() {
         "0.05",
         "--eta",
         "0",
-        "--z0=-0.5",
-        "--zdot0=0",
+        "--initial=-0.5,0",
         "--transient",
         "1000",
         "--periods",
@@ -112,15 +110,12 @@ fn regression_h2_huge_states_are_refused() {
             "20",
             "--periods",
             "5",
-            "--z0=-1e300",
-            "--zdot0=-1e300",
+            "--initial=-1e300,-1e300",
         ],
         "z0",
     );
     refuses(
-        &[
-            "simulate", "--eta", "1", "--z0", "1e307", "--zdot0", "1e307",
-        ],
+        &["simulate", "--eta", "1", "--initial", "1e307,1e307"],
         "z0",
     );
     refuses(&["orbit", "--eta", "1", "--guess=-1e200,0"], "1e200");
@@ -160,8 +155,7 @@ fn regression_h2_the_largest_accepted_state_is_served() {
         "20",
         "--periods",
         "5",
-        "--z0=-1e100",
-        "--zdot0=-1e100",
+        "--initial=-1e100,-1e100",
     ]);
 }
 

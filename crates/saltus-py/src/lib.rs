@@ -1096,22 +1096,29 @@ fn real_vector(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<
 ///     Add the SI columns of ``saltus simulate --si`` after the model's: ``t_s``, ``z_mm``,
 ///     ``zdot_m_s``, ``u0_mm``, ``u1_mm``, ``f_n`` for the paper's model (a person of
 ///     ``person_hz`` and ``mass_kg`` under ``g``), ``z<k>_mm``, ``w_mm``,
-///     ``wddot_m_s2``, ``crowd_force_n``... for a scenario (its own SI scale).
+///     ``wddot_m_s2``, ``crowd_force_n``... for a scenario (its own SI scale), and for the
+///     paper's model the summary's ``si``.
 /// person_hz, mass_kg, g : float
 ///     The person of the paper's model's SI columns (Hz, kg, m/s^2); a scenario has its own.
 ///
 /// Returns
 /// -------
 /// dict
-///     The same keys for both models: ``model``, ``state_names``, ``extra_names``, ``period``
-///     (``T`` in ``tau``), ``initial``; the tables (:class:`saltus.Table`, one column per
-///     quantity, units in ``.units``) ``samples`` (``tau``, ``cycles``, the state, the extras,
-///     ``mode``; a scenario's also ``t_s``), ``events`` (``tau``, ``cycles``, ``group`` from 1,
-///     ``kind``, the state), ``periods`` (per kept period: ``index``, extremes, contact and
-///     flight times, counts; a scenario's per group ``group<k>_...``) and ``poincare``
-///     (``index``, ``tau``, the state at the end of each kept period); ``jacobians`` (the
-///     paper's model: each period's ``DP``, ``(periods, 2, 2)``; ``None`` for a scenario) and
-///     ``summary`` (the keys of ``saltus simulate --json``).
+///     The same keys for both models: ``model``, ``params``, ``state_names``, ``extra_names``,
+///     ``forcing_period`` (``T`` in ``tau``; a crowd without a common period: the window
+///     ``2 pi``), ``periodic``, ``initial``; the tables (:class:`saltus.Table`, one column per
+///     quantity, units in ``.units``; the CLI's ``--out run.json`` holds the same)
+///     ``samples`` (``tau``, ``cycles``, the state, the extras, ``mode``; a scenario's also
+///     ``t_s`` after ``tau``), ``events`` (``tau``, ``cycles``, ``group`` from 1, ``kind``, the
+///     state), ``periods`` (per kept period: ``index``, each group's extremes, contact and
+///     flight times and counts, prefixed ``group<k>_`` with several groups,
+///     ``events_per_period``, ``log_det``, the structure's ``w_absmax``, ``wddot_absmax``) and
+///     ``poincare`` (``index``, ``tau``, the state at the end of each kept period);
+///     ``jacobians`` (each period's ``DP``, ``(periods, n, n)``, where the run computed them:
+///     the paper's model and a scenario of one mode; else ``None``) and ``summary`` (the
+///     report of ``saltus simulate --json``: ``regime``, ``period`` (the Poincare points'
+///     periodicity), ``lambda1``, the extremes over every group, ``groups``, ``structure``,
+///     ``si``, ...).
 ///
 /// Example
 /// -------
@@ -1157,304 +1164,162 @@ fn simulate<'py>(
         Model::Floor(p) => {
             let x0 = state_2d(initial)?;
             let units = saltus::engineering::units::Units::new(person_hz, mass_kg, g).py()?;
+            let units = si.then_some(units);
             let run = interruptible(py, |watch| {
                 saltus::models::jumper_floor::run::simulate(p, x0, &config, watch)
             })?;
-            simulate_2d(py, &run, si.then_some(&units))
+            let report = run.report(units.as_ref()).py()?;
+            let tables = run.tables(units.as_ref()).py()?;
+            simulate_dict(py, &run.generic(), pyize(py, &report)?, &tables)
         }
         Model::Crowd(s) => {
-            let x0 = state_n(&s, initial, "initial state")?;
-            let run = match &s.scenario.modes {
-                None => interruptible(py, |watch| {
-                    saltus::analysis::simulate::run(&s.model, 0.0, &x0, &config, watch)
-                })?,
-                Some(_) => {
-                    let mut sc = s.scenario.clone();
-                    sc.initial = x0;
-                    interruptible(py, |watch| {
-                        saltus::engineering::modes::simulate(&sc, &config, watch)
-                    })?
+            let mut sc = s.scenario.clone();
+            sc.initial = state_n(&s, initial, "initial state")?;
+            // As `saltus simulate --scenario`: one mode with each period's Jacobian, several
+            // modes (or a crowd the one-mode engine cannot decompose) on the crowd engine.
+            let (run, notice) = interruptible(py, |watch| {
+                if sc.modes.is_some() {
+                    return sc.simulate(&config, watch);
                 }
+                let one = saltus::analysis::simulate::run_with_jacobians(
+                    &s.model,
+                    0.0,
+                    &sc.initial,
+                    &config,
+                    watch,
+                );
+                match one {
+                    Err(saltus::Error::UnsolvableMode { .. }) => sc.simulate(&config, watch),
+                    other => Ok((other?, None)),
+                }
+            })?;
+            if let Some(n) = notice {
+                let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+                let msg = std::ffi::CString::new(n).map_err(|e| bad(e.to_string()))?;
+                PyErr::warn(py, &category, &msg, 1)?;
+            }
+            let convert = saltus::models::jumper_floor::run::si_convert(&sc.si);
+            let scale = saltus::analysis::simulate::SiInput {
+                convert: &convert,
+                rate_hz: Some(sc.input.rate_hz),
+                period_s: Some(sc.si.seconds(sc.params.period())),
+                point_names: sc
+                    .modes
+                    .iter()
+                    .flat_map(|m| &m.points)
+                    .map(|p| p.name.clone())
+                    .collect(),
             };
-            simulate_n(py, &run, &s.scenario, si)
+            let report = run.report(saltus::analysis::simulate::Context {
+                scenario: Some(&sc.file),
+                title: sc.input.title.as_deref(),
+                params: Some(&sc.params),
+                si: Some(&scale),
+            });
+            // `t_s` after `tau` always (the scenario's scale), the SI columns with `si`.
+            let tables = run.tables(si.then_some(&scale), Some(&scale), &[]).py()?;
+            simulate_dict(py, &run, pyize(py, &report)?, &tables)
         }
     }
 }
 
-/// A run of the paper's model as the result of [`simulate`]; with `units`, the SI columns of
-/// `saltus simulate --si` (named by docs/conventions.md) and the summary's `si`.
-fn simulate_2d<'py>(
-    py: Python<'py>,
-    run: &saltus::models::jumper_floor::run::Run,
-    units: Option<&saltus::engineering::units::Units>,
-) -> PyResult<Bound<'py, PyDict>> {
-    use saltus::models::jumper_floor::run::Sample;
-    let names: Vec<String> = vec!["z".into(), "zdot".into()];
-    let period = run.params.period();
-    let s = &run.samples;
-    let col = |f: &dyn Fn(&Sample) -> f64| s.iter().map(f).collect::<Vec<f64>>();
-    let samples = Tab::new(py);
-    samples.f("tau", "tau", col(&|x| x.tau))?;
-    samples.f("cycles", "T", col(&|x| x.cycles))?;
-    samples.f("z", "y_s", col(&|x| x.z))?;
-    samples.f("zdot", "y_s omega", col(&|x| x.zdot))?;
-    samples.f("u0", "y_s", col(&|x| x.u0))?;
-    samples.f("u1", "y_s", col(&|x| x.u1))?;
-    samples.f("f", "bw", col(&|x| x.f))?;
-    samples.n(
-        "mode",
-        "bits",
-        s.iter()
-            .map(|x| u64::from(x.phase == saltus::models::jumper_floor::model::Phase::Contact))
-            .collect(),
-    )?;
-    let ev = &run.events;
-    let events = Tab::new(py);
-    events.f("tau", "tau", ev.iter().map(|e| e.tau).collect())?;
-    events.f(
-        "cycles",
-        "T",
-        ev.iter()
-            .map(|e| (e.tau - run.initial.tau) / period)
-            .collect(),
-    )?;
-    events.n("group", "count", vec![1; ev.len()])?;
-    events.s(
-        "kind",
-        ev.iter().map(|e| e.kind.name().to_string()).collect(),
-    )?;
-    events.f("z", "y_s", ev.iter().map(|e| e.z).collect())?;
-    events.f("zdot", "y_s omega", ev.iter().map(|e| e.zdot).collect())?;
-    if let Some(u) = units {
-        let sc = u.scale();
-        samples.f("t_s", "s", col(&|x| sc.seconds(x.tau)))?;
-        samples.f("z_mm", "mm", col(&|x| sc.millimetres(x.z)))?;
-        samples.f("zdot_m_s", "m/s", col(&|x| sc.metres_per_second(x.zdot)))?;
-        samples.f("u0_mm", "mm", col(&|x| sc.millimetres(x.u0)))?;
-        samples.f("u1_mm", "mm", col(&|x| sc.millimetres(x.u1)))?;
-        samples.f("f_n", "N", col(&|x| sc.person_newtons(0, x.f)))?;
-        events.f("t_s", "s", ev.iter().map(|e| sc.seconds(e.tau)).collect())?;
-        events.f(
-            "z_mm",
-            "mm",
-            ev.iter().map(|e| sc.millimetres(e.z)).collect(),
-        )?;
-        events.f(
-            "zdot_m_s",
-            "m/s",
-            ev.iter().map(|e| sc.metres_per_second(e.zdot)).collect(),
-        )?;
-    }
-    let pp = &run.periods;
-    let pcol = |f: fn(&saltus::models::jumper_floor::run::PeriodStats) -> f64| {
-        pp.iter().map(f).collect::<Vec<f64>>()
-    };
-    let pn = |f: fn(&saltus::models::jumper_floor::run::PeriodStats) -> u32| {
-        pp.iter().map(|p| u64::from(f(p))).collect::<Vec<u64>>()
-    };
-    let periods = Tab::new(py);
-    periods.n("index", "count", pp.iter().map(|p| p.index).collect())?;
-    periods.f("f_min", "bw", pcol(|p| p.f_min))?;
-    periods.f("f_max", "bw", pcol(|p| p.f_max))?;
-    periods.f("z_min", "y_s", pcol(|p| p.z_min))?;
-    periods.f("z_max", "y_s", pcol(|p| p.z_max))?;
-    periods.f("contact_time", "tau", pcol(|p| p.contact_time))?;
-    periods.f("flight_time", "tau", pcol(|p| p.flight_time))?;
-    periods.n("contacts", "count", pn(|p| p.contacts))?;
-    periods.n("take_offs", "count", pn(|p| p.take_offs))?;
-    periods.n("touch_downs", "count", pn(|p| p.touch_downs))?;
-    periods.f("log_det", "1", pcol(|p| p.det_jacobian().ln()))?;
-    let jac: Vec<f64> = pp
-        .iter()
-        .flat_map(|p| p.jacobian.iter().flatten().copied())
-        .collect();
-    let poincare = Tab::new(py);
-    poincare.n("index", "count", pp.iter().map(|p| p.index).collect())?;
-    poincare.f("tau", "tau", run.poincare.iter().map(|p| p.tau).collect())?;
-    poincare.rows(
-        &names,
-        &run.poincare.iter().map(|p| p.xy()).collect::<Vec<_>>(),
-    )?;
-    poincare.meta("state_names", names.clone())?;
-    let summary = pyize(py, &run.summary)?;
-    let summary = summary.cast_into::<PyDict>()?;
-    // The keys of `saltus simulate --json` (docs/conventions.md): `contact_ratio` for the
-    // flight fraction's complement, the admissibility flat, no `jump_height` (it is `z_max`).
-    summary.del_item("jump_height")?;
-    summary.del_item("flight_fraction")?;
-    summary.set_item("contact_ratio", 1.0 - run.summary.flight_fraction)?;
-    summary.del_item("admissible")?;
-    for (k, v) in pyize(py, &run.summary.admissible)?
-        .cast_into::<PyDict>()?
-        .iter()
+/// The unit of a column of a run's table (docs/conventions.md): times in `tau` (`t_s` in s),
+/// `cycles` in `T`, `mode` bits, counts, `kind` text, `events_per_period` per period, a
+/// group's quantity (`group<k>_<name>`) and a largest value (`<q>_absmax`) as the quantity's,
+/// anything else by [`model_unit`].
+fn run_column_unit(name: &str) -> &'static str {
+    if let Some(rest) = name.strip_prefix("group")
+        && let Some((k, inner)) = rest.split_once('_')
+        && !k.is_empty()
+        && k.bytes().all(|b| b.is_ascii_digit())
     {
-        summary.set_item(k, v)?;
+        return run_column_unit(inner);
     }
-    let regime = saltus::models::jumper_floor::lyapunov::classify_run(run);
-    summary.set_item("regime", regime.label())?;
-    summary.set_item(
-        "grazing_eta",
-        saltus::models::jumper_floor::bobbing::grazing_eta(run.params.omega, run.params.gamma)
-            .py()?,
-    )?;
-    if let Some(u) = units {
-        let s = &run.summary;
-        summary.set_item(
-            "si",
-            pyize(py, &u.si_summary(&run.params, s.z_max, s.f_min))?,
-        )?;
+    match name {
+        "tau" | "contact_time" | "flight_time" => "tau",
+        "cycles" => "T",
+        "mode" => "bits",
+        "index" | "group" | "contacts" | "flights" | "take_offs" | "touch_downs" => "count",
+        "kind" => "text",
+        "events_per_period" => "1/T",
+        "log_det" => "1",
+        "f_min" | "f_max" => "bw",
+        n => match n.strip_suffix("_absmax") {
+            Some(q) => model_unit(q),
+            None => model_unit(n),
+        },
     }
-    items!(py;
-        "model" => "jumper-floor",
-        "params" => pyize(py, &run.params)?,
-        "state_names" => names,
-        "extra_names" => vec!["u0", "u1", "f"],
-        "period" => period,
-        "periodic" => true,
-        "initial" => arr(py, vec![run.initial.z, run.initial.zdot]),
-        "poincare" => poincare.build()?,
-        "events" => events.build()?,
-        "periods" => periods.build()?,
-        "jacobians" => Array3::from_shape_vec((pp.len(), 2, 2), jac).expect("2x2").into_pyarray(py),
-        "samples" => samples.build()?,
-        "summary" => summary,
-    )
 }
 
-/// A run of a scenario as the result of [`simulate`]: the same keys as [`simulate_2d`]'s, the
-/// state and extras named by the model, a time column `t_s` in seconds (the scenario's SI
-/// scale), and with `si` the SI columns of `saltus simulate --scenario --si` after the model's.
-fn simulate_n<'py>(
+/// A run's table ([`saltus::table::Table`]) as a `saltus.Table`: one numpy array per column
+/// (a missing number NaN), each with its unit ([`run_column_unit`]).
+fn run_table<'py>(
+    py: Python<'py>,
+    table: &saltus::table::Table,
+    state_names: &[String],
+) -> PyResult<Bound<'py, PyAny>> {
+    use saltus::table::Values;
+    let t = Tab::new(py);
+    for c in table.columns() {
+        let unit = run_column_unit(&c.name);
+        match &c.values {
+            Values::F64(v) => t.f(&c.name, unit, v.clone())?,
+            Values::OptF64(v) => t.f(
+                &c.name,
+                unit,
+                v.iter().map(|x| x.unwrap_or(f64::NAN)).collect(),
+            )?,
+            Values::U64(v) => t.n(&c.name, unit, v.clone())?,
+            Values::Bool(v) => t.b(&c.name, v.clone())?,
+            Values::Str(l) => t.s(
+                &c.name,
+                (0..l.keys.len()).map(|i| l.get(i).to_string()).collect(),
+            )?,
+        }
+    }
+    t.meta("state_names", state_names.to_vec())?;
+    t.build()
+}
+
+/// A run as the result of [`simulate`], the same keys for every model: the run's facts, its
+/// tables (one conversion of [`saltus::analysis::simulate::RunTables`]), the periods'
+/// Jacobians where it has them, and `summary`, the report.
+fn simulate_dict<'py>(
     py: Python<'py>,
     run: &saltus::analysis::simulate::HybridRun,
-    scenario: &saltus::engineering::scenario::Scenario,
-    si: bool,
+    summary: Bound<'py, PyAny>,
+    tables: &saltus::analysis::simulate::RunTables,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let sc = &scenario.si;
-    let d = run.state_names.len();
-    let s = &run.samples;
-    let samples = Tab::new(py);
-    samples.f("tau", "tau", s.iter().map(|x| x.tau).collect())?;
-    samples.f("t_s", "s", s.iter().map(|x| sc.seconds(x.tau)).collect())?;
-    samples.f("cycles", "T", s.iter().map(|x| x.cycles).collect())?;
-    samples.rows(
-        &run.state_names,
-        &s.iter().map(|x| x.x.clone()).collect::<Vec<_>>(),
-    )?;
-    samples.rows(
-        &run.extra_names,
-        &s.iter().map(|x| x.extras.clone()).collect::<Vec<_>>(),
-    )?;
-    samples.n("mode", "bits", s.iter().map(|x| x.mode).collect())?;
-    let ev = &run.events;
-    let events = Tab::new(py);
-    events.f("tau", "tau", ev.iter().map(|e| e.tau).collect())?;
-    events.f("t_s", "s", ev.iter().map(|e| sc.seconds(e.tau)).collect())?;
-    events.f(
-        "cycles",
-        "T",
-        ev.iter().map(|e| (e.tau - run.tau0) / run.period).collect(),
-    )?;
-    events.n(
-        "group",
-        "count",
-        ev.iter().map(|e| e.group as u64 + 1).collect(),
-    )?;
-    events.s(
-        "kind",
-        ev.iter().map(|e| e.kind.name().to_string()).collect(),
-    )?;
-    events.rows(
-        &run.state_names,
-        &ev.iter().map(|e| e.x.clone()).collect::<Vec<_>>(),
-    )?;
-    if si {
-        // The SI columns after the time and cycles (which the model's columns already hold).
-        let names = saltus::engineering::units::si_header(run);
-        let rows: Vec<Vec<f64>> = s
-            .iter()
-            .map(|x| {
-                let values: Vec<f64> = x.x.iter().chain(&x.extras).copied().collect();
-                saltus::engineering::units::si_values(run, sc, x.tau, &values)
-            })
-            .collect();
-        samples.rows(
-            &names[2..],
-            &rows.iter().map(|r| &r[2..]).collect::<Vec<_>>(),
-        )?;
-        let rows: Vec<Vec<f64>> = ev
-            .iter()
-            .map(|e| saltus::engineering::units::si_values(run, sc, e.tau, &e.x))
-            .collect();
-        events.rows(
-            &names[2..2 + d],
-            &rows.iter().map(|r| &r[2..2 + d]).collect::<Vec<_>>(),
-        )?;
-    }
+    let names = &run.state_names;
+    let d = names.len();
     let pp = &run.periods;
-    let periods = Tab::new(py);
-    periods.n("index", "count", pp.iter().map(|p| p.index).collect())?;
-    // One period's events (groups switching together counted once): its events per period.
-    periods.n(
-        "events_per_period",
-        "1/T",
-        pp.iter().map(|p| u64::from(p.events)).collect(),
-    )?;
-    periods.f("log_det", "1", pp.iter().map(|p| p.log_det).collect())?;
-    use saltus::analysis::simulate::GroupPeriodStats as G;
-    for k in 0..run.groups {
-        let g = |f: fn(&G) -> f64| pp.iter().map(|p| f(&p.groups[k])).collect::<Vec<f64>>();
-        let n = |f: fn(&G) -> u32| {
-            pp.iter()
-                .map(|p| u64::from(f(&p.groups[k])))
-                .collect::<Vec<u64>>()
-        };
-        let c = |name: &str| format!("group{}_{name}", k + 1);
-        periods.f(&c("f_min"), "bw", g(|x| x.f_min))?;
-        periods.f(&c("f_max"), "bw", g(|x| x.f_max))?;
-        periods.f(&c("z_min"), "y_s", g(|x| x.z_min))?;
-        periods.f(&c("z_max"), "y_s", g(|x| x.z_max))?;
-        periods.f(&c("contact_time"), "tau", g(|x| x.contact_time))?;
-        periods.f(&c("flight_time"), "tau", g(|x| x.flight_time))?;
-        periods.n(&c("contacts"), "count", n(|x| x.contacts))?;
-        periods.n(&c("flights"), "count", n(|x| x.flights))?;
-        periods.n(&c("take_offs"), "count", n(|x| x.take_offs))?;
-        periods.n(&c("touch_downs"), "count", n(|x| x.touch_downs))?;
-    }
-    if pp.iter().all(|p| p.structure.is_some()) && !pp.is_empty() {
-        let st = |f: fn(&saltus::analysis::simulate::StructurePeriodStats) -> f64| {
-            pp.iter()
-                .filter_map(|p| p.structure.as_ref().map(f))
-                .collect::<Vec<f64>>()
-        };
-        periods.f("w_absmax", "y_s", st(|x| x.w_max_abs))?;
-        periods.f("wddot_absmax", "g", st(|x| x.wddot_max_abs))?;
-    }
-    let poincare = Tab::new(py);
-    poincare.n("index", "count", pp.iter().map(|p| p.index).collect())?;
-    poincare.f(
-        "tau",
-        "tau",
-        pp.iter()
-            .map(|p| run.tau0 + p.index as f64 * run.period)
-            .collect(),
-    )?;
-    poincare.rows(&run.state_names, &run.poincare)?;
-    poincare.meta("state_names", run.state_names.clone())?;
+    let jacobians = if !pp.is_empty() && pp.iter().all(|p| p.jacobian.is_some()) {
+        let flat: Vec<f64> = pp
+            .iter()
+            .flat_map(|p| p.jacobian.iter().flatten().copied())
+            .collect();
+        Array3::from_shape_vec((pp.len(), d, d), flat)
+            .expect("n x n per period")
+            .into_pyarray(py)
+            .into_any()
+    } else {
+        py.None().into_bound(py)
+    };
+    let params = summary.get_item("params").ok();
     items!(py;
         "model" => run.model.clone(),
-        "params" => pyize(py, &scenario.params)?,
-        "state_names" => run.state_names.clone(),
+        "params" => params,
+        "state_names" => names.clone(),
         "extra_names" => run.extra_names.clone(),
-        "period" => run.period,
+        "forcing_period" => run.period,
         "periodic" => run.periodic,
         "initial" => arr(py, run.initial.clone()),
-        "poincare" => poincare.build()?,
-        "events" => events.build()?,
-        "periods" => periods.build()?,
-        "jacobians" => py.None(),
-        "samples" => samples.build()?,
-        "summary" => pyize(py, &run.summary)?,
+        "poincare" => run_table(py, &tables.poincare, names)?,
+        "events" => run_table(py, &tables.events, names)?,
+        "periods" => run_table(py, &tables.periods, names)?,
+        "jacobians" => jacobians,
+        "samples" => run_table(py, &tables.samples, names)?,
+        "summary" => summary,
     )
 }
 

@@ -351,10 +351,6 @@ def test_the_cli_and_python_name_a_quantity_alike(cli_csvs, results):
 # JSON keys and Python result keys outside docs/conventions.md's table, each with its reason. A
 # key listed here that no output holds any more fails the test, so the list only shrinks.
 KNOWN_KEY_EXCEPTIONS = {
-    # Python `simulate` only: the run's forcing period T in tau (its `summary` has the table's
-    # `period`, the minimal period of the Poincare sequence). Two meanings of one name: to be
-    # renamed (docs/conventions.md, Appendix B, "Still open").
-    "period (simulate's T)": "T in tau, beside summary.period",
     # Python `map`'s axes' values (`x` is also the state's name, which the rule gives it):
     # to become `x_values`, `y_values` with the arguments `x_axis`, `y_axis` (Appendix B).
     "y": "the map's row values; x its column values",
@@ -474,10 +470,6 @@ def test_every_python_result_key_is_named_by_the_rule(python_dicts):
     seen = set()
     named = {}
     for call, value in python_dicts.items():
-        if call.startswith("simulate") and isinstance(value, dict):
-            # simulate's `period` is the run's T (the known exception above).
-            value = {("period (simulate's T)" if k == "period" else k): v
-                     for k, v in value.items()}
         named[call] = value
     wrong = _keys_outside(named, seen)
     assert not wrong, "Python result keys outside docs/conventions.md:\n" + "\n".join(wrong)

@@ -93,6 +93,10 @@ def test_simulate_dtypes_and_shapes():
     assert run["samples"]["mode"].dtype == np.uint64
     assert run["jacobians"].shape == (10, 2, 2)
     assert run["periods"]["take_offs"].dtype == np.uint64
+    # The run's forcing period T = 2 pi / Omega in tau; the summary's `period` is the Poincare
+    # points' periodicity (P1 here).
+    assert run["forcing_period"] == pytest.approx(2 * math.pi / 0.9, rel=1e-15)
+    assert run["summary"]["period"] == 1 and "period" not in run
     n = len(run["events"])
     assert run["events"]["z"].shape == (n,) and run["events"]["kind"].shape == (n,)
     assert set(run["events"]["kind"]) <= {"take-off", "touch-down"}

@@ -54,7 +54,9 @@ def test_simulate_matches_cli(grandstand, cli, scenario_path):
     r = saltus.simulate(grandstand, periods=20, transient=200, samples_per_period=16)
     j = cli(["simulate", "--scenario", scenario_path, "--periods", 20, "--samples-per-period", 16,
              "--json"], json_out=True)
-    assert r["summary"] == j["summary"]
+    # One report: the CLI's --json, key for key (the file's path as each was given it aside).
+    assert {k: v for k, v in r["summary"].items() if k != "scenario"} == \
+        {k: v for k, v in j.items() if k != "scenario"}
     assert len(r["poincare"]) == 20 and len(r["samples"]) == 320
     assert r["poincare"].to_numpy(grandstand.state_names).shape == (20, 6)
     assert r["samples"]["mode"].dtype == np.uint64
@@ -77,6 +79,26 @@ def test_simulate_has_the_paper_models_keys(grandstand):
     assert b["periods"]["index"].tolist() == a["periods"]["index"].tolist()
     pd = pytest.importorskip("pandas")
     assert pd.DataFrame(b["samples"]).shape == (16, len(b["samples"].columns))
+    # The summaries are one report: the same keys but for what one kind alone has.
+    assert set(a["summary"]) - {"grazing_eta", "contact_ratio"} == \
+        set(b["summary"]) - {"scenario", "title", "structure", "si"}
+
+
+def test_a_scenario_run_has_its_jacobians_and_liouville(grandstand):
+    """Issue #21, every feature to every model: a scenario of one mode has each kept period's
+    Jacobian DP (so lambda1 and a chaotic label), and det DP is Liouville's exp(log_det), the
+    trace of A integrated over the period's modes by the propagator: two computations."""
+    r = saltus.simulate(grandstand, periods=30, transient=20, samples_per_period=0)
+    jac = r["jacobians"]
+    assert jac.shape == (30, 6, 6)
+    det = np.linalg.det(jac)
+    assert np.allclose(np.log(det), r["periods"]["log_det"], rtol=0, atol=1e-9)
+    s = r["summary"]
+    assert s["lambda1"] < 0 and s["regime"] in ("bobbing", "P1")
+    # Each group's record, and the flat extremes over every group.
+    assert len(s["groups"]) == 2
+    assert s["f_min"] == min(g["f_min"] for g in s["groups"])
+    assert s["z_max"] == max(g["z_max"] for g in s["groups"])
 
 
 def test_orbit_matches_cli_and_log_det(grandstand, cli, scenario_path):
@@ -267,7 +289,7 @@ def test_one_group_is_the_cli_one_group(cli):
     s = saltus.Scenario.one_group()
     j = cli(["simulate", "--people", 100, "--periods", 10, "--json"], json_out=True)
     r = saltus.simulate(s, periods=10)
-    assert r["summary"] == j["summary"]
+    assert r["summary"] == j
     t = saltus.Scenario.one_group(people=150, structure_hz=4.5, rate_hz=2.25)
     j = cli(["orbit", "--people", 150, "--structure-hz", 4.5, "--rate-hz", 2.25, "--json"],
             json_out=True)

@@ -154,11 +154,16 @@ def simulate(
 ) -> Dict[str, Any]:
     """One run from ``initial`` (default: at rest, or the scenario's initial state).
 
-    The same keys for both models; ``samples``, ``events``, ``periods`` and ``poincare`` are
-    tables (the state one column per component: ``z``, ``zdot`` or ``z1``, ``z1dot``, ...,
-    ``w``, ``wdot``; a scenario's samples with ``t_s``). ``si=True`` adds the SI columns of
-    ``saltus simulate --si`` after the model's (``z_mm``, ``zdot_m_s``, ``f_n``... for a person
-    of ``person_hz``, ``mass_kg`` under ``g``; a scenario's in its own scale).
+    The same keys for both models (``model``, ``params``, ``state_names``, ``extra_names``,
+    ``forcing_period``: ``T`` in ``tau``, ``periodic``, ``initial``, ``jacobians``); ``samples``,
+    ``events``, ``periods`` and ``poincare`` are tables, built by the library's one builder
+    (the state one column per component: ``z``, ``zdot`` or ``z1``, ``z1dot``, ..., ``w``,
+    ``wdot``; a scenario's samples and events with ``t_s`` after ``tau``; the periods' per-group
+    columns ``group<k>_...`` with several groups); ``summary`` is the report of ``saltus
+    simulate --json`` (``regime``, ``period``: the Poincare points' periodicity, ``lambda1``,
+    the extremes over every group, ``groups``, ``structure``, ``si``, ...). ``si=True`` adds the
+    SI columns of ``saltus simulate --si`` after the model's (``z_mm``, ``zdot_m_s``, ``f_n``...
+    for a person of ``person_hz``, ``mass_kg`` under ``g``; a scenario's in its own scale).
 
     >>> r = simulate(Params(eta=1.8), periods=20)
     >>> r["summary"]["regime"], len(r["poincare"])

@@ -2033,15 +2033,15 @@ impl HybridRun {
     }
 
     /// The run's tables ([`RunTables`]) with `metadata` in each (its `saltus.output` set to
-    /// `samples`, `events`, `periods` and `poincare`), the SI columns of `si` after the model's
-    /// ([`RunTables::of`]).
+    /// `samples`, `events`, `periods` and `poincare`), the SI columns of `si` after the model's,
+    /// the time in seconds of `seconds` after `tau` ([`RunTables::of`]).
     pub fn tables(
         &self,
         si: Option<&SiInput<'_>>,
-        seconds_after_tau: bool,
+        seconds: Option<&SiInput<'_>>,
         metadata: &[(String, String)],
     ) -> Result<RunTables> {
-        RunTables::of(self, si, seconds_after_tau, metadata)
+        RunTables::of(self, si, seconds, metadata)
     }
 }
 
@@ -2122,7 +2122,7 @@ fn si_columns(name: &str, state_index: Option<usize>, groups: usize) -> Vec<(Str
 /// each output holds").
 #[derive(Debug, Clone)]
 pub struct RunTables {
-    /// One row per dense sample: `tau` (with `seconds_after_tau` then `t_s`), `cycles`, the
+    /// One row per dense sample: `tau` (then `t_s` with a scale for `seconds`), `cycles`, the
     /// state, the extras, `mode`; with an SI scale `t_s` (unless already there) and each
     /// column's SI columns.
     pub samples: crate::table::Table,
@@ -2151,18 +2151,18 @@ fn with_output(metadata: &[(String, String)], output: &str) -> Vec<(String, Stri
 
 impl RunTables {
     /// The tables of `run` (see [`RunTables`]), `metadata` in each with its `saltus.output`
-    /// set to the table's name; the SI columns from `si` after the model's; with
-    /// `seconds_after_tau` the time in seconds `t_s` right after `tau` (a scenario's Python
-    /// tables) instead of in the SI columns.
+    /// set to the table's name; the SI columns from `si` after the model's; with `seconds` the
+    /// time in seconds `t_s` of that scale right after `tau` (a scenario's Python tables),
+    /// and then not again among the SI columns.
     pub fn of(
         run: &HybridRun,
         si: Option<&SiInput<'_>>,
-        seconds_after_tau: bool,
+        seconds: Option<&SiInput<'_>>,
         metadata: &[(String, String)],
     ) -> Result<RunTables> {
         Ok(RunTables {
-            samples: samples_table(run, si, seconds_after_tau, with_output(metadata, "samples"))?,
-            events: events_table(run, si, seconds_after_tau, with_output(metadata, "events"))?,
+            samples: samples_table(run, si, seconds, with_output(metadata, "samples"))?,
+            events: events_table(run, si, seconds, with_output(metadata, "events"))?,
             periods: periods_table(run, with_output(metadata, "periods"))?,
             poincare: poincare_table(run, with_output(metadata, "poincare"))?,
         })
@@ -2173,11 +2173,12 @@ impl RunTables {
 pub fn samples_table(
     run: &HybridRun,
     si: Option<&SiInput<'_>>,
-    seconds_after_tau: bool,
+    seconds: Option<&SiInput<'_>>,
     metadata: Vec<(String, String)>,
 ) -> Result<crate::table::Table> {
     let s = &run.samples;
-    let seconds = si.map(|si| si.convert).filter(|_| seconds_after_tau);
+    let seconds_after_tau = seconds.is_some();
+    let seconds = seconds.map(|si| si.convert);
     let mut t = crate::table::Table::new(metadata);
     t.push("tau", s.iter().map(|x| x.tau).collect::<Vec<f64>>())?;
     if let Some(c) = seconds {
@@ -2233,19 +2234,20 @@ pub fn samples_table(
 pub fn events_table(
     run: &HybridRun,
     si: Option<&SiInput<'_>>,
-    seconds_after_tau: bool,
+    seconds: Option<&SiInput<'_>>,
     metadata: Vec<(String, String)>,
 ) -> Result<crate::table::Table> {
+    let seconds_after_tau = seconds.is_some();
     let ev = &run.events;
-    let seconds = |c: &dyn Fn(SiQuantity, f64) -> f64| {
+    let seconds_of = |c: &dyn Fn(SiQuantity, f64) -> f64| {
         ev.iter()
             .map(|e| c(SiQuantity::Time, e.tau))
             .collect::<Vec<f64>>()
     };
     let mut t = crate::table::Table::new(metadata);
     t.push("tau", ev.iter().map(|e| e.tau).collect::<Vec<f64>>())?;
-    if let Some(si) = si.filter(|_| seconds_after_tau) {
-        t.push("t_s", seconds(si.convert))?;
+    if let Some(s) = seconds {
+        t.push("t_s", seconds_of(s.convert))?;
     }
     t.push(
         "cycles",
@@ -2267,7 +2269,7 @@ pub fn events_table(
     }
     if let Some(si) = si {
         if !seconds_after_tau {
-            t.push("t_s", seconds(si.convert))?;
+            t.push("t_s", seconds_of(si.convert))?;
         }
         for (i, n) in run.state_names.iter().enumerate() {
             for (col, q) in si_columns(n, Some(i), run.groups) {

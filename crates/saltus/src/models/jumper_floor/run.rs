@@ -182,7 +182,7 @@ impl Run {
         RunTables::of(
             &self.generic(),
             si.as_ref(),
-            false,
+            None,
             &self.metadata("samples", units),
         )
     }
@@ -703,6 +703,133 @@ mod tests {
             let bits = |r: &Run| serde_json::to_string(r).unwrap();
             assert_eq!(direct, converted, "eta = {eta}");
             assert_eq!(bits(&direct), bits(&converted), "eta = {eta}");
+        }
+    }
+
+    /// The paper's report ([`Run::report`], its own record and `Lambda1`) is the generic
+    /// report of the same model run generically with the periods' Jacobians
+    /// ([`HybridRun::report`], `Exponents` over a dynamic space): the same regime and extremes,
+    /// bit for bit, and `lambda1` to rounding (two QR iterations), in the four regimes.
+    #[test]
+    fn the_paper_report_is_the_generic_report_of_the_same_run() {
+        for eta in [0.2, 1.0, 1.8, 2.5] {
+            let params = Params::new(0.1, 0.9, eta).unwrap();
+            let initial = State::at_rest(0.0);
+            let config = RunConfig {
+                transient: 50,
+                periods: 60,
+                samples_per_period: 5,
+                ..RunConfig::default()
+            };
+            let run = simulate(params, initial, &config, &Unwatched).unwrap();
+            let paper = run.report(None).unwrap();
+            let sys = JumperFloor::new(params).unwrap();
+            let generic = run_with_jacobians(&sys, 0.0, &initial.x(), &config, &Unwatched)
+                .unwrap()
+                .report::<Params>(Context {
+                    scenario: None,
+                    title: None,
+                    params: Some(params),
+                    si: None,
+                });
+            assert_eq!(paper.regime, generic.regime, "eta = {eta}");
+            for (a, b) in [
+                (paper.f_min, generic.f_min),
+                (paper.f_max, generic.f_max),
+                (paper.z_min, generic.z_min),
+                (paper.z_max, generic.z_max),
+                (paper.events_per_period, generic.events_per_period),
+            ] {
+                assert_eq!(a.to_bits(), b.to_bits(), "eta = {eta}");
+            }
+            assert_eq!(paper.contact_ratio, generic.contact_ratio, "eta = {eta}");
+            assert_eq!(paper.poincare, generic.poincare, "eta = {eta}");
+            let (a, b) = (paper.lambda1.unwrap(), generic.lambda1.unwrap());
+            assert!((a - b).abs() < 1e-12, "eta = {eta}: {a} vs {b}");
+            assert_eq!(
+                serde_json::to_value(&paper.groups).unwrap(),
+                serde_json::to_value(&generic.groups).unwrap()
+            );
+        }
+    }
+
+    /// The one table builder on the paper's record ([`Run::generic`]) gives the generic run's
+    /// samples, events and Poincare points bit for bit; each period's `log_det` (`ln det DP`
+    /// from the closed-form Jacobian) is the generic run's Liouville sum of the mode traces to
+    /// rounding; and the SI columns are the given scale's functions of the model's columns.
+    #[test]
+    fn the_one_table_builder_gives_both_records_the_same_tables() {
+        use crate::table::Values;
+        let params = Params::new(0.1, 0.9, 2.2).unwrap();
+        let initial = State::new(0.0, -0.5, 0.1).unwrap();
+        let config = RunConfig {
+            transient: 20,
+            periods: 15,
+            samples_per_period: 7,
+            ..RunConfig::default()
+        };
+        let run = simulate(params, initial, &config, &Unwatched).unwrap();
+        let sys = JumperFloor::new(params).unwrap();
+        let generic = run_with_jacobians(&sys, 0.0, &initial.x(), &config, &Unwatched).unwrap();
+        let convert = |q: SiQuantity, v: f64| match q {
+            SiQuantity::Time => v / 4.0,
+            SiQuantity::Displacement => 3.0 * v,
+            SiQuantity::Velocity => 5.0 * v,
+            SiQuantity::PersonForce(0) => -7.0 * v,
+            _ => f64::NAN,
+        };
+        let si = SiInput {
+            convert: &convert,
+            rate_hz: None,
+            period_s: None,
+            point_names: Vec::new(),
+        };
+        let a = RunTables::of(&run.generic(), Some(&si), None, &[]).unwrap();
+        let b = RunTables::of(&generic, Some(&si), None, &[]).unwrap();
+        let f64s = |t: &crate::table::Table, n: &str| match &t.column(n).unwrap().values {
+            Values::F64(v) => v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>(),
+            Values::U64(v) => v.clone(),
+            other => panic!("{n}: {other:?}"),
+        };
+        assert_eq!(a.samples.columns().len(), 14);
+        for (ta, tb) in [(&a.samples, &b.samples), (&a.poincare, &b.poincare)] {
+            for c in ta.columns() {
+                assert_eq!(f64s(ta, &c.name), f64s(tb, &c.name), "{}", c.name);
+            }
+        }
+        assert_eq!(a.events, b.events);
+        for c in a.periods.columns() {
+            if c.name != "log_det" {
+                assert_eq!(
+                    f64s(&a.periods, &c.name),
+                    f64s(&b.periods, &c.name),
+                    "{}",
+                    c.name
+                );
+            }
+        }
+        let ld = |t: &crate::table::Table| match &t.column("log_det").unwrap().values {
+            Values::F64(v) => v.clone(),
+            _ => unreachable!(),
+        };
+        for (x, y) in ld(&a.periods).iter().zip(ld(&b.periods)) {
+            assert!((x - y).abs() < 1e-12, "{x} vs {y}");
+        }
+        let col = |n: &str| match &a.samples.column(n).unwrap().values {
+            Values::F64(v) => v.clone(),
+            _ => unreachable!(),
+        };
+        for (si_name, name, k) in [
+            ("t_s", "tau", 0.25),
+            ("z_mm", "z", 3.0),
+            ("zdot_m_s", "zdot", 5.0),
+            ("u0_mm", "u0", 3.0),
+            ("u1_mm", "u1", 3.0),
+            ("f_n", "f", -7.0),
+        ] {
+            for (x, y) in col(si_name).iter().zip(col(name)) {
+                assert_eq!(*x, k * y, "{si_name}");
+            }
         }
     }
 }
