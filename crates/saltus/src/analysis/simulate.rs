@@ -1772,7 +1772,9 @@ pub struct Report<P> {
     pub samples_per_period: u32,
     /// The kept Poincare points (the state at the end of each kept period).
     pub poincare: Vec<StateVec>,
-    /// Their periodicity (smallest `n <= 64`, 0 for none or a model without a common period).
+    /// Their periodicity (smallest `n <= 64` with every point within the tolerance of the one
+    /// `n` later, [`crate::analysis::classify::periodicity`]; 0 for none or a model without a
+    /// common period).
     pub period: usize,
     /// The regime label (docs/conventions.md, rule 7).
     pub regime: String,
@@ -1872,7 +1874,7 @@ impl<P> Report<P> {
         run: RunFacts<'_>,
         summary: &HybridSummary,
         lambda: Option<(f64, f64)>,
-        classified: crate::analysis::classify::Classified,
+        (period, classified): (usize, crate::analysis::classify::Classified),
         context: Context<'_, P>,
     ) -> Report<P> {
         let g = &summary.groups;
@@ -1946,7 +1948,7 @@ impl<P> Report<P> {
             periods: run.config.periods,
             samples_per_period: run.config.samples_per_period,
             poincare: run.poincare,
-            period: summary.period,
+            period,
             regime: classified.label(),
             regime_description: classified.description(),
             lambda1: lambda.map(|l| l.0),
@@ -2016,20 +2018,25 @@ impl HybridRun {
         };
         let lambda = lambda1_of(&self.periods, self.state_names.len());
         let s = &self.summary;
-        let classified = match lambda {
-            // bobbing, airborne, chaotic, P<n> or long-period (docs/conventions.md, rule 7).
-            Some((l1, stderr)) => crate::analysis::classify::regime_of(
-                s.regime == "bobbing",
-                s.regime == "airborne",
-                l1,
-                stderr,
-                s.period,
-            ),
-            // Without the Jacobians the summary's own label (no chaos without lambda1).
-            None => crate::analysis::classify::Classified::from_label(&s.regime)
-                .unwrap_or(crate::analysis::classify::Classified::LongPeriod),
+        // The one classifier of every analysis (docs/conventions.md, rule 7): the periodicity
+        // of all the kept Poincare points within the tolerance (Euclidean,
+        // [`crate::analysis::classify::periodicity`], as sweeps, maps and the paper's runs
+        // judge it), then bobbing, airborne, chaotic (only with `lambda1`), P<n> or
+        // long-period.
+        let period = if self.periodic {
+            crate::analysis::classify::periodicity(&self.poincare, self.config.tolerance)
+        } else {
+            0
         };
-        Report::assemble(facts, s, lambda, classified, context)
+        let (l1, stderr) = lambda.unwrap_or((f64::NAN, f64::NAN));
+        let classified = crate::analysis::classify::regime_of(
+            s.regime == "bobbing",
+            s.regime == "airborne",
+            l1,
+            stderr,
+            period,
+        );
+        Report::assemble(facts, s, lambda, (period, classified), context)
     }
 
     /// The run's tables ([`RunTables`]) with `metadata` in each (its `saltus.output` set to
@@ -2075,7 +2082,13 @@ pub fn report_of<P>(
         periodic: true,
         single,
     };
-    Report::assemble(facts, summary, lambda, classified, context)
+    Report::assemble(
+        facts,
+        summary,
+        lambda,
+        (summary.period, classified),
+        context,
+    )
 }
 
 /// The SI columns of a model column named by docs/conventions.md: a state component by its
