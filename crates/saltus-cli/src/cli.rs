@@ -616,27 +616,22 @@ pub struct MergeArgs {
 pub struct BasinsArgs {
     #[command(flatten)]
     pub model: ModelOrScenarioArgs,
-    /// Basins of the coupled model of this scenario file, on a slice of its state (--slice,
-    /// --i-range, --j-range; the other components at the scenario's initial state).
-    #[arg(long, value_name = "FILE", requires_all = ["slice", "i_range", "j_range"])]
+    /// Basins of the coupled model of this scenario file, on a slice of its state (--slice; the
+    /// other components at the scenario's initial state).
+    #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     #[command(flatten)]
     pub one_group: crate::scenario_cmds::OneGroupArgs,
-    /// Initial z range, start:stop:n.
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present_any = ["scenario", "one_group"], conflicts_with_all = ["scenario", "one_group"])]
-    pub z: Option<(f64, f64, usize)>,
-    /// Initial z' range, start:stop:n.
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required_unless_present_any = ["scenario", "one_group"], conflicts_with_all = ["scenario", "one_group"])]
-    pub zdot: Option<(f64, f64, usize)>,
-    /// With --scenario: the two state components varied, I,J, by name (z1,w) or 0-based index.
+    /// The two state components varied, I,J, by name (z1,w) or 0-based index [default for the
+    /// paper's model: z,zdot; a scenario needs it].
     #[arg(long, value_name = "I,J")]
     pub slice: Option<String>,
-    /// With --scenario: the range of component I, start:stop:n (along a row).
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
-    pub i_range: Option<(f64, f64, usize)>,
-    /// With --scenario: the range of component J, start:stop:n (one row per value).
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
-    pub j_range: Option<(f64, f64, usize)>,
+    /// The range of component I, start:stop:n (along a row).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required = true)]
+    pub i_range: (f64, f64, usize),
+    /// The range of component J, start:stop:n (one row per value).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, required = true)]
+    pub j_range: (f64, f64, usize),
     /// Periods discarded.
     #[arg(long, default_value_t = 300)]
     pub transient: u64,
@@ -649,7 +644,7 @@ pub struct BasinsArgs {
     /// Write the attractor of every initial condition, one row each (.csv or .parquet).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Print JSON (attractors and the grid of ids).
+    /// Print JSON (the grid, the attractors and the attractor of every cell).
     #[arg(long)]
     pub json: bool,
 }

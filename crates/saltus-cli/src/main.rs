@@ -2,11 +2,13 @@
 //! validates them into library types, runs, and writes outputs atomically.
 
 mod assess_cmd;
+mod basins_cmd;
 mod calibrate_cmd;
 mod cli;
 mod commands;
 mod continuation_cmd;
 mod lyapunov_cmd;
+mod map_cmd;
 mod orbit_cmd;
 mod output;
 mod scenario_analyses;
@@ -110,13 +112,15 @@ const RENAMED_COMMANDS: [(&str, &str); 2] =
     [("continue", "continuation"), ("grazing", "grazing-eta")];
 
 /// Flags renamed by docs/conventions.md, by command: `(commands, old, new)`.
-const RENAMED_FLAGS: [(&[&str], &str, &str); 8] = [
+const RENAMED_FLAGS: [(&[&str], &str, &str); 10] = [
     (&["sweep", "continuation"], "from", "start"),
     (&["sweep", "continuation"], "to", "stop"),
     (&["sweep", "map", "basins"], "keep", "periods"),
     (&["orbit", "continuation"], "state", "guess"),
     (&["map"], "x", "x-axis"),
     (&["map"], "y", "y-axis"),
+    (&["basins"], "z", "i-range"),
+    (&["basins"], "zdot", "j-range"),
     (&["calibrate"], "damping", "person-damping"),
     (&["calibrate", "simulate"], "g", "gravity-m-s2"),
 ];

@@ -624,15 +624,73 @@ fn basins_json_lists_the_attractors() {
         "basins",
         "--eta",
         "1.0",
-        "--z",
+        "--i-range",
         "-3:1:5",
-        "--zdot",
+        "--j-range",
         "-2:2:5",
         "--transient",
         "300",
         "--periods",
         "50",
     ]);
+    // The scenario's form (docs/conventions.md, `basins`): the slice z,zdot by default, one
+    // [min, max] pair per component.
+    assert_eq!(v["slice"], serde_json::json!(["z", "zdot"]));
+    assert_eq!(v["state_names"], serde_json::json!(["z", "zdot"]));
+    assert_eq!(v["i_range"], serde_json::json!([-3.0, 1.0, 5]));
+    assert_eq!(v["j_range"], serde_json::json!([-2.0, 2.0, 5]));
+    assert_eq!(v["model"], "jumper-floor");
+    let bounds = v["attractors"][0]["bounds"].as_array().unwrap();
+    assert_eq!(bounds.len(), 2);
+    assert!(bounds.iter().all(|b| b.as_array().unwrap().len() == 2));
+    // The old flags are aliases: the same output, with a warning each.
+    let old = saltus()
+        .args([
+            "basins",
+            "--eta",
+            "1.0",
+            "--z",
+            "-3:1:5",
+            "--zdot",
+            "-2:2:5",
+            "--transient",
+            "300",
+            "--periods",
+            "50",
+            "--json",
+        ])
+        .assert()
+        .success();
+    let out = old.get_output();
+    assert_eq!(
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap(),
+        v
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "saltus: warning: --z is deprecated, use --i-range\n\
+         saltus: warning: --zdot is deprecated, use --j-range\n"
+    );
+    // Another slice of the paper's model is refused, saying which it has.
+    let out = saltus()
+        .args([
+            "basins",
+            "--eta",
+            "1.0",
+            "--slice",
+            "zdot,z",
+            "--i-range",
+            "-3:1:5",
+            "--j-range",
+            "-2:2:5",
+        ])
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(
+        err.contains("--slice z,zdot") && err.lines().count() == 1,
+        "{err}"
+    );
     assert_eq!(v["attractors"].as_array().unwrap().len(), 1);
     assert_eq!(v["ids"].as_array().unwrap().len(), 25);
 }
@@ -896,7 +954,15 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
         1,
     ),
     (
-        &["basins", "--eta", "1", "--z", "2:1:10", "--zdot", "-1:1:10"],
+        &[
+            "basins",
+            "--eta",
+            "1",
+            "--i-range",
+            "2:1:10",
+            "--j-range",
+            "-1:1:10",
+        ],
         "saltus: invalid z = 1: the end of the range must be greater than its start\n",
         1,
     ),
@@ -1157,7 +1223,7 @@ fn merge_refuses_corrupt_shards_naming_file_and_line() {
             |t| {
                 let mut lines: Vec<String> = t.lines().map(String::from).collect();
                 let mut f: Vec<&str> = lines[2].split(',').collect();
-                f[6] = "abc";
+                f[7] = "abc";
                 lines[2] = f.join(",");
                 lines.join("\n") + "\n"
             },
@@ -1599,7 +1665,7 @@ const ARGUMENT_ERRORS: &[(&[&str], &str)] = &[
     ),
     (
         &["basins", "--eta", "1"],
-        "saltus: missing required arguments: --z <Z>, --zdot <ZDOT>\n",
+        "saltus: missing required arguments: --i-range <I_RANGE>, --j-range <J_RANGE>\n",
     ),
     (
         &["grazing-eta"],
@@ -1652,7 +1718,15 @@ const NEGATIVE_VALUES: &[(&[&str], &str)] = &[
         "saltus: invalid z0 = -inf: must be a finite number\n",
     ),
     (
-        &["basins", "--eta", "1", "--z", "-inf:1:3", "--zdot", "0:1:3"],
+        &[
+            "basins",
+            "--eta",
+            "1",
+            "--i-range",
+            "-inf:1:3",
+            "--j-range",
+            "0:1:3",
+        ],
         "saltus: invalid z = -inf: must be a finite number\n",
     ),
     (

@@ -458,7 +458,7 @@ fn map_shards_merge_into_the_whole_map_byte_for_byte() {
     assert!(whole_text.starts_with("ix,iy,omega,beta,regime,"));
     assert_eq!(whole_text.lines().count(), 1 + 9);
     let side = std::fs::read_to_string(format!("{whole}.json")).unwrap();
-    assert!(side.contains("# saltus hybrid-map model=jumper-structure dim=6 surfaces=2"));
+    assert!(side.contains("# saltus map format=2 model=jumper-structure dim=6 surfaces=2"));
     // Without --out the map is on stdout.
     assert_eq!(stdout_of(&base), whole_text);
     let shards: Vec<String> = (1..=2).map(|k| p(&format!("part{k}.csv"))).collect();

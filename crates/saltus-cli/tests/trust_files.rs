@@ -87,14 +87,25 @@ fn a_csv_map_is_plain_with_its_metadata_in_a_sidecar() {
     let names: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
     assert_eq!(
         names.join(","),
-        "ix,iy,omega,eta,regime,code,lambda1,f_min,z_max,admissible"
+        "ix,iy,omega,eta,regime,code,period,lambda1,events_per_period,f_min,z_max,admissible,\
+         contact_ratio,z_absmax,zdot_absmax,zddot_absmax"
     );
     let mut rows = 0;
     let mut integral = 0;
     for rec in r.records() {
         let rec = rec.unwrap();
         for (name, field) in names.iter().zip(rec.iter()) {
-            if ["omega", "eta", "lambda1", "f_min", "z_max"].contains(&name.as_str()) {
+            if [
+                "omega",
+                "eta",
+                "lambda1",
+                "events_per_period",
+                "f_min",
+                "z_max",
+                "contact_ratio",
+            ]
+            .contains(&name.as_str())
+            {
                 assert!(field.contains('.'), "{name} = {field}");
                 let v: f64 = field.parse().unwrap();
                 integral += usize::from(v.fract() == 0.0);
@@ -109,7 +120,10 @@ fn a_csv_map_is_plain_with_its_metadata_in_a_sidecar() {
         serde_json::from_slice(&std::fs::read(d.join("map.csv.json")).unwrap()).unwrap();
     let header = side["saltus.map.header"].as_str().unwrap();
     assert!(
-        header.starts_with("# saltus map x=omega:0.5:1.5:5 "),
+        header.starts_with(
+            "# saltus map format=2 model=jumper-floor dim=2 surfaces=1 state=z,zdot \
+             x=omega:0.5:1.5:5 "
+        ),
         "{header}"
     );
     assert!(header.contains(" sha256="), "{header}");

@@ -492,9 +492,9 @@ impl MapJob {
                     "code": row.iter().map(|c| c.regime.code()).collect::<Vec<u32>>(),
                     "label": row.iter().map(|c| c.regime.label()).collect::<Vec<String>>(),
                     "lambda1": row.iter().map(|c| c.lambda1).collect::<Vec<f64>>(),
-                    "f_min": row.iter().map(|c| c.f_min).collect::<Vec<f64>>(),
-                    "z_max": row.iter().map(|c| c.z_max).collect::<Vec<f64>>(),
-                    "admissible": row.iter().map(|c| c.admissible).collect::<Vec<bool>>(),
+                    "f_min": row.iter().map(|c| c.f_min()).collect::<Vec<f64>>(),
+                    "z_max": row.iter().map(|c| c.z_max()).collect::<Vec<f64>>(),
+                    "admissible": row.iter().map(|c| c.is_admissible()).collect::<Vec<bool>>(),
                 })
             })
             .collect();
@@ -1080,7 +1080,7 @@ pub fn map_download(d: &MapDone, format: Format, tmp: &Path) -> Result<Option<Ve
         saltus_report::plot::regime_map(&d.cfg, &d.cells, &title, tmp)?;
         return Ok(None);
     }
-    let text = saltus::models::jumper_floor::map::to_text(&d.cfg, &d.cells);
+    let text = saltus::models::jumper_floor::map::to_text(&d.cfg, &d.cells)?;
     match format {
         // The plain CSV of `saltus map --out map.csv` (its sidecar's header is the Parquet
         // download's metadata).

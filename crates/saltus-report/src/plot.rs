@@ -886,9 +886,10 @@ where
     let grid: std::collections::HashMap<(usize, usize), &saltus::models::jumper_floor::map::Cell> =
         rows.iter().flatten().map(|c| ((c.ix, c.iy), c)).collect();
     let edge = rows.iter().flatten().filter(|c| {
-        [(c.ix + 1, c.iy), (c.ix, c.iy + 1)]
-            .iter()
-            .any(|k| grid.get(k).is_some_and(|o| o.admissible != c.admissible))
+        [(c.ix + 1, c.iy), (c.ix, c.iy + 1)].iter().any(|k| {
+            grid.get(k)
+                .is_some_and(|o| o.is_admissible() != c.is_admissible())
+        })
     });
     chart.draw_series(edge.map(|c| Circle::new((c.x, c.y), 1, BLACK.filled())))?;
     entries.push((

@@ -25,6 +25,7 @@ fn map(c: &mut Criterion) {
                 samples_per_period: 0,
             },
             fresh: false,
+            limits: Default::default(),
         };
         group.bench_function(format!("{n}x{n}_jump_rate_mass_ratio"), |b| {
             b.iter(|| black_box(compute(&sys, &cfg, &|| {}).unwrap().len()))

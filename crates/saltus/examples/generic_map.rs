@@ -37,6 +37,7 @@ fn main() {
             samples_per_period: 0,
         },
         fresh: false,
+        limits: Default::default(),
     };
     let t = std::time::Instant::now();
     let rows = map::compute(&sys, &cfg, &|| {}).expect("the map");

@@ -92,12 +92,12 @@ fn small_map() -> MapConfig {
 #[test]
 fn a_merge_of_shards_equals_the_single_run_byte_for_byte() {
     let cfg = small_map();
-    let whole = to_text(&cfg, &compute_rows(&cfg, 0..cfg.y.n, &|| {}).unwrap());
+    let whole = to_text(&cfg, &compute_rows(&cfg, 0..cfg.y.n, &|| {}).unwrap()).unwrap();
     let shards: Vec<String> = (1..=3)
         .rev()
         .map(|k| {
             let rows = shard_rows(&cfg, k, 3).unwrap();
-            to_text(&cfg, &compute_rows(&cfg, rows, &|| {}).unwrap())
+            to_text(&cfg, &compute_rows(&cfg, rows, &|| {}).unwrap()).unwrap()
         })
         .collect();
     assert_eq!(merge(&shards).unwrap(), whole);
@@ -106,7 +106,8 @@ fn a_merge_of_shards_equals_the_single_run_byte_for_byte() {
         .num_threads(1)
         .build()
         .unwrap();
-    let single = one.install(|| to_text(&cfg, &compute_rows(&cfg, 0..cfg.y.n, &|| {}).unwrap()));
+    let single =
+        one.install(|| to_text(&cfg, &compute_rows(&cfg, 0..cfg.y.n, &|| {}).unwrap()).unwrap());
     assert_eq!(single, whole);
     // A missing shard, or shards of another map, are refused.
     assert!(merge(&shards[..2]).is_err());
@@ -115,7 +116,8 @@ fn a_merge_of_shards_equals_the_single_run_byte_for_byte() {
     let foreign = to_text(
         &other,
         &compute_rows(&other, shard_rows(&other, 1, 3).unwrap(), &|| {}).unwrap(),
-    );
+    )
+    .unwrap();
     assert!(merge(&[shards[0].clone(), shards[1].clone(), foreign]).is_err());
     // The bottom row (eta = 0.1, below grazing at every Omega of the grid) bobs.
     assert!(whole.lines().nth(2).unwrap().contains(",bobbing,"));
@@ -211,7 +213,7 @@ fn shards_with_airborne_cells_merge() {
         transient: 200,
         ..small_map()
     };
-    let whole = to_text(&cfg, &compute_rows(&cfg, 0..cfg.y.n, &|| {}).unwrap());
+    let whole = to_text(&cfg, &compute_rows(&cfg, 0..cfg.y.n, &|| {}).unwrap()).unwrap();
     assert!(whole.contains(",airborne,"), "{whole}");
     let shards: Vec<String> = (1..=2)
         .map(|k| {
@@ -219,6 +221,7 @@ fn shards_with_airborne_cells_merge() {
                 &cfg,
                 &compute_rows(&cfg, shard_rows(&cfg, k, 2).unwrap(), &|| {}).unwrap(),
             )
+            .unwrap()
         })
         .collect();
     assert_eq!(merge(&shards).unwrap(), whole);

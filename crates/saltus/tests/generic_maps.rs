@@ -164,6 +164,7 @@ fn map_matches_the_lyapunov_runs() {
         y: Axis::new("eta", 0.3, 2.5, 4),
         run: spec(120, 40),
         fresh: false,
+        limits: Default::default(),
     };
     let new = map::compute(&sys, &cfg, &|| {}).unwrap();
     let run = RunConfig::poincare_only(120, 40, Admissibility::default(), 1e-6);
@@ -183,8 +184,8 @@ fn map_matches_the_lyapunov_runs() {
             let ex = e.extremes.unwrap();
             assert_eq!(a.regime, e.classify(1e-6), "cell ({}, {})", a.x, a.y);
             assert_eq!(a.lambda1.to_bits(), e.exponents_per_period[0].to_bits());
-            assert_eq!((a.f_min, a.z_max), (ex.f_min, ex.z_max));
-            assert_eq!(a.admissible, ex.f_min >= -5.0 && ex.z_min >= -12.8);
+            assert_eq!((a.f_min(), a.z_max()), (ex.f_min, ex.z_max));
+            assert_eq!(a.is_admissible(), ex.f_min >= -5.0 && ex.z_min >= -12.8);
             let last = e.poincare.last().unwrap();
             start = State::new(0.0, last[0], last[1]).unwrap();
             labels.insert(a.regime.label());
@@ -204,6 +205,7 @@ fn coupled_map_cfg() -> MapConfig {
             samples_per_period: 4,
         },
         fresh: false,
+        limits: Default::default(),
     }
 }
 
@@ -251,7 +253,12 @@ fn coupled_map_is_deterministic_and_shards_merge() {
     assert_eq!(map::merge_named(&named).unwrap(), one);
     // The map is not trivial: it holds jumping.
     assert!(one.contains(",P1,") || one.contains(",P2,"), "{one}");
-    assert!(one.lines().nth(2).unwrap().split(',').count() == 12);
+    let columns = map::columns("omega", "mu", &sys.state_names(), sys.surfaces());
+    assert_eq!(one.lines().nth(1).unwrap(), columns.join(","));
+    assert_eq!(
+        one.lines().nth(2).unwrap().split(',').count(),
+        columns.len()
+    );
 }
 
 /// (d) Merge rejects a corrupted shard, naming its file and line.
@@ -299,10 +306,28 @@ fn merge_rejects_corrupted_shards() {
     let mut f: Vec<String> = lines[2].split(',').map(String::from).collect();
     f[5] = "77".into();
     check(replace(2, &f.join(",")), 3, "code");
-    // A missing component of the state maxima.
+    // A missing field (the last state maximum).
     let mut f: Vec<String> = lines[3].split(',').map(String::from).collect();
-    f[10] = f[10].rsplit_once(';').unwrap().0.to_string();
-    check(replace(3, &f.join(",")), 4, "short list");
+    f.pop();
+    check(replace(3, &f.join(",")), 4, "short line");
+    // An admissibility that is not a flag.
+    let mut f: Vec<String> = lines[3].split(',').map(String::from).collect();
+    f[11] = "yes".into();
+    check(replace(3, &f.join(",")), 4, "admissible");
+    // A shard of the formats before this one (the paper's and the hybrid map's) is refused,
+    // saying so.
+    for old in [
+        "# saltus map x=omega:0.5:1.5:20 y=eta:0:3:20 gamma=0.1",
+        "# saltus hybrid-map model=jumper-structure dim=6",
+    ] {
+        let e = map::merge_named(&[("a.csv", texts[0].as_str()), ("b.csv", &replace(0, old))])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("b.csv:1:") && e.contains("earlier saltus"),
+            "{e}"
+        );
+    }
     // Another map's header.
     check(
         replace(0, &lines[0].replace("keep=20", "keep=21")),
@@ -512,26 +537,20 @@ fn coupled_automatic_transient_keeps_what_a_fixed_one_keeps() {
     }
 }
 
-/// (i) The map's cells record the exact extremes and admissibility on the coupled model
-/// without changing a label: the text is that of the map without them, and each cell's
-/// extremes bound its sampled `|z|`.
+/// (i) Every map's cells record the exact extremes and admissibility (on the coupled model
+/// here): each group's exact extremes bound its sampled `|z|` from above, the admissibility is
+/// the limits' judgement of them, the text's `f_min`, `z_max`, `admissible` are those over every
+/// group, and limits that are no limits are refused.
 #[test]
 fn coupled_map_records_the_extremes() {
-    use saltus::analysis::classify::Record;
     let sys = coupled();
     let cfg = coupled_map_cfg();
-    let plain = map::compute(&sys, &cfg, &|| {}).unwrap();
-    let record = Record {
-        max_abs: true,
-        extremes: true,
-        admissibility: Some(Admissibility::default()),
-    };
-    let rich = map::compute_rows_with(&sys, &cfg, &record, 0..cfg.y.n, &|| {}).unwrap();
-    assert_eq!(
-        map::to_text(&sys, &cfg, &rich),
-        map::to_text(&sys, &cfg, &plain)
-    );
-    for c in rich.iter().flatten() {
+    let cells = map::compute(&sys, &cfg, &|| {}).unwrap();
+    let text = map::to_text(&sys, &cfg, &cells);
+    let mut lines = text.lines().skip(1);
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    for (c, line) in cells.iter().flatten().zip(lines) {
         assert_eq!((c.extremes.len(), c.admissible.len()), (1, 1));
         let e = c.extremes[0];
         assert!(c.max_abs_state[0] <= e.z_min.abs().max(e.z_max.abs()) * (1.0 + 1e-12));
@@ -541,16 +560,19 @@ fn coupled_map_records_the_extremes() {
             "{c:?}"
         );
         assert!(c.structure.is_some());
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[col("f_min")].parse::<f64>().unwrap(), e.f_min);
+        assert_eq!(f[col("z_max")].parse::<f64>().unwrap(), e.z_max);
+        assert_eq!(f[col("admissible")], c.admissible[0].ok.to_string());
+        assert_eq!(
+            f[col("contact_ratio")].parse::<f64>().unwrap(),
+            c.contact_fraction[0]
+        );
     }
-    for c in plain.iter().flatten() {
-        assert!(c.extremes.is_empty() && c.admissible.is_empty() && c.structure.is_none());
-    }
-    // Limits without the extremes they are judged on are refused.
-    let bad = Record {
-        extremes: false,
-        ..record
-    };
-    assert!(map::compute_rows_with(&sys, &cfg, &bad, 0..1, &|| {}).is_err());
+    // Limits that are no limits (a positive force bound) are refused.
+    let mut bad = cfg.clone();
+    bad.limits.f_min = 1.0;
+    assert!(map::compute_rows(&sys, &bad, 0..1, &|| {}).is_err());
 }
 
 /// (j) The paper's sweeps keep their own rules: one kept period is allowed there (the label

@@ -50,6 +50,7 @@ fn tiny() -> MapConfig {
             samples_per_period: 0,
         },
         fresh: false,
+        limits: Default::default(),
     }
 }
 
@@ -175,7 +176,7 @@ fn paper_shards_of_another_model_name_the_field() {
     };
     let text = |gamma: f64, rows| {
         let c = cfg(gamma);
-        paper::to_text(&c, &paper::compute_rows(&c, rows, &|| {}).unwrap())
+        paper::to_text(&c, &paper::compute_rows(&c, rows, &|| {}).unwrap()).unwrap()
     };
     let (a, b) = (text(0.1, 0..1), text(0.1000001, 1..2));
     assert!(a.lines().next().unwrap().contains(" sha256="));
@@ -183,7 +184,7 @@ fn paper_shards_of_another_model_name_the_field() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("gamma is '0.1000001' here but '0.1' in a.csv"),
+        e.contains("params gamma is '0.1000001' here but '0.1' in a.csv"),
         "{e}"
     );
     paper::merge_named(&[("a.csv", &a), ("b.csv", &text(0.1, 1..2))]).unwrap();
@@ -244,7 +245,7 @@ fn bit_flips_in_csv_shards_and_their_metadata_never_change_a_merged_value() {
     };
     let paper_shards = [0..2, 2..4].map(|rows| {
         let cells = paper::compute_rows(&c, rows, &|| {}).unwrap();
-        paper::to_text(&c, &cells)
+        paper::to_text(&c, &cells).unwrap()
     });
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     let (errors, same) = (std::cell::Cell::new(0), std::cell::Cell::new(0));

@@ -166,7 +166,7 @@ fn sweep_and_map_label_the_same_point_the_same_way() {
             &|| {},
         )
         .unwrap();
-        let cell = compute_rows(&map_at(eta, keep), 0..1, &|| {}).unwrap()[0][0];
+        let cell = compute_rows(&map_at(eta, keep), 0..1, &|| {}).unwrap()[0][0].clone();
         let e = exponents(
             base,
             State::at_rest(0.0),

@@ -8,11 +8,12 @@
 //! order by one task and the rows are put in place by index, so the map (and its text) is the
 //! same whatever the number of threads. A map can be cut into shards of whole rows
 //! ([`shard_rows`]), whose texts [`merge_named`] joins into exactly the text of a single run,
-//! after checking every line (the one check of [`ShardFormat`] texts, which the paper's maps
-//! of [`crate::models::jumper_floor::map`] share). Besides the label, a cell records what a
-//! [`Record`] asks for ([`compute_rows_with`]): the sampled maxima of `|x_i|` and `|x_i'|`
-//! (the text's columns), and each group's exact extremes of `z_k` and `f_k` with their
-//! admissibility (the paper's columns).
+//! after checking every line. Every map of every model (the paper's, through
+//! [`crate::models::jumper_floor::map`], and a scenario's) has this one record and text
+//! ([`columns`]): besides the label, each cell records each group's contact ratio, each group's
+//! exact extremes of `z_k` and `f_k = min(0, h_k)` with their admissibility against
+//! [`MapConfig::limits`], and the sampled maxima of `|x_i|` and of each velocity's derivative
+//! (lower bounds: at the Poincare points, the events and the samples).
 //!
 //! Basins: for a grid of initial conditions on a 2-D slice of the state (two components
 //! varied, the others fixed) at `tau = 0`, the attractor each one goes to, identified by its
@@ -21,7 +22,7 @@
 
 use crate::analysis::classify::{Classified, Record, RunSpec, distance, run_validated};
 use crate::analysis::grid::{MAX_CELLS, check_range, grid_value};
-use crate::analysis::simulate::AdmissibilityReport;
+use crate::analysis::simulate::{Admissibility, AdmissibilityReport};
 use crate::engine::system::{
     Extremes, Hybrid, MAX_SURFACES, StateVec, StructureExtremes, unknown_parameter,
 };
@@ -119,6 +120,10 @@ pub struct MapConfig {
     pub run: RunSpec,
     /// Start every cell from the rest state instead of continuing along the row.
     pub fresh: bool,
+    /// The admissibility limits every cell's exact extremes are judged against (`f_min >=
+    /// f_limit`, `z_min >= z_limit`; the paper's -5 and -12.8 by default).
+    #[serde(default)]
+    pub limits: Admissibility,
 }
 
 impl MapConfig {
@@ -142,7 +147,18 @@ impl MapConfig {
         for (i, j) in corners(self.x.n, self.y.n) {
             self.model(sys, i, j)?;
         }
+        self.record().validate()?;
         self.run.validate()
+    }
+
+    /// What every cell records: everything ([`Record::max_abs`], [`Record::extremes`], the
+    /// admissibility against [`MapConfig::limits`]), so that every map has the same columns.
+    pub fn record(&self) -> Record {
+        Record {
+            max_abs: true,
+            extremes: true,
+            admissibility: Some(self.limits),
+        }
     }
 
     /// The model at cell `(ix, iy)`.
@@ -158,8 +174,9 @@ impl MapConfig {
     }
 
     /// The first line of a map's text, which identifies the whole run (shards of one map share
-    /// it, and shards of two runs that differ anywhere do not): the model's name, dimension and
-    /// number of groups, the axes, the run (transient, keep, tolerance, samples, fresh), every
+    /// it, and shards of two runs that differ anywhere do not): the format (`format=2`), the
+    /// model's name, dimension, number of groups and state names, the axes, the run
+    /// (transient, keep, tolerance, samples, fresh, the admissibility limits), every
     /// parameter of `sys` ([`Identified::identity`]: every forcing term with its amplitude,
     /// phase and rate), the `source` the model was built from (for a scenario its every input
     /// and its initial state, [`crate::engineering::identity`]), and `sha256`, the SHA-256 of the
@@ -176,6 +193,7 @@ impl MapConfig {
             model: sys.name().to_string(),
             dim: sys.dim(),
             surfaces: sys.surfaces(),
+            state: sys.state_names(),
             cfg: self.clone(),
             params,
             source,
@@ -295,6 +313,7 @@ struct Header {
     model: String,
     dim: usize,
     surfaces: usize,
+    state: Vec<String>,
     cfg: MapConfig,
     params: String,
     source: String,
@@ -305,10 +324,11 @@ impl Header {
     fn text(&self) -> String {
         let c = &self.cfg;
         format!(
-            "# saltus hybrid-map model={} dim={} surfaces={} x={}:{}:{}:{} y={}:{}:{}:{} transient={} keep={} tolerance={} samples={} fresh={} params={} source={} sha256={}",
+            "{HEADER_PREFIX}model={} dim={} surfaces={} state={} x={}:{}:{}:{} y={}:{}:{}:{} transient={} keep={} tolerance={} samples={} fresh={} f_limit={} z_limit={} params={} source={} sha256={}",
             self.model,
             self.dim,
             self.surfaces,
+            self.state.join(","),
             c.x.param,
             c.x.from,
             c.x.to,
@@ -322,6 +342,8 @@ impl Header {
             c.run.tolerance,
             c.run.samples_per_period,
             c.fresh,
+            c.limits.f_min,
+            c.limits.z_min,
             self.params,
             self.source,
             self.sha256
@@ -354,47 +376,60 @@ pub struct Cell {
     pub max_abs_state: Vec<f64>,
     /// Largest `|x_i'|` of each component over the kept periods.
     pub max_abs_rate: Vec<f64>,
-    /// Each group's extremes over the kept periods (empty unless [`Record::extremes`]).
+    /// Each group's extremes over the kept periods (exact: [`Hybrid::segment_extremes`]).
     pub extremes: Vec<Extremes>,
-    /// The structure's extremes, where the model has one and [`Record::extremes`].
+    /// The structure's extremes, where the model has one.
     pub structure: Option<StructureExtremes>,
-    /// Each group's admissibility (empty unless [`Record::admissibility`]).
+    /// Each group's admissibility against [`MapConfig::limits`].
     pub admissible: Vec<AdmissibilityReport>,
 }
 
+impl Cell {
+    /// `min f` over every group and the kept periods (exact): the smallest `f_min` of
+    /// [`Cell::extremes`].
+    pub fn f_min(&self) -> f64 {
+        self.extremes
+            .iter()
+            .map(|e| e.f_min)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// `max z` over every group and the kept periods (exact).
+    pub fn z_max(&self) -> f64 {
+        self.extremes
+            .iter()
+            .map(|e| e.z_max)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Every group admissible: `f_min >= f_limit` and `z_min >= z_limit` for each.
+    pub fn is_admissible(&self) -> bool {
+        self.admissible.iter().all(|a| a.ok)
+    }
+}
+
 /// Computes rows `rows` of the map of `sys` (in parallel over rows; each row in order),
-/// recording the sampled maxima ([`Record::SAMPLED`]). `watch` ticks after each cell and is checked before each cell and every period.
+/// recording everything ([`MapConfig::record`]). `watch` ticks after each cell and is checked
+/// before each cell and every period.
 pub fn compute_rows<S: Hybrid>(
     sys: &S,
     cfg: &MapConfig,
     rows: std::ops::Range<usize>,
     watch: &dyn Watch,
 ) -> Result<Vec<Vec<Cell>>> {
-    compute_rows_with(sys, cfg, &Record::SAMPLED, rows, watch)
-}
-
-/// [`compute_rows`], recording what `record` asks for.
-pub fn compute_rows_with<S: Hybrid>(
-    sys: &S,
-    cfg: &MapConfig,
-    record: &Record,
-    rows: std::ops::Range<usize>,
-    watch: &dyn Watch,
-) -> Result<Vec<Vec<Cell>>> {
     cfg.validate(sys)?;
-    record.validate()?;
-    rows_validated(sys, cfg, record, rows, watch)
+    rows_validated(sys, cfg, rows, watch)
 }
 
-/// [`compute_rows_with`] of a map and record the caller has validated (the paper's rules allow
-/// one kept period, [`RunSpec::validate`] two).
+/// [`compute_rows`] of a map the caller has validated (the paper's rules allow one kept
+/// period, [`RunSpec::validate`] two).
 pub(crate) fn rows_validated<S: Hybrid>(
     sys: &S,
     cfg: &MapConfig,
-    record: &Record,
     rows: std::ops::Range<usize>,
     watch: &dyn Watch,
 ) -> Result<Vec<Vec<Cell>>> {
+    let record = &cfg.record();
     if rows.end > cfg.y.n || rows.start > rows.end {
         return Err(Error::InvalidParameter {
             name: "shard",
@@ -463,25 +498,81 @@ pub(crate) fn shard_of(rows: usize, k: usize, n: usize) -> Result<std::ops::Rang
 }
 
 /// The column names of the text (and the file) of a map whose axes vary the parameters `x` and
-/// `y`, as docs/conventions.md names them: `ix`, `iy`, the axes' values in columns named by
-/// their parameters (`omega`, `mu`, ...), `regime`, `code`, `period`, `lambda1`,
-/// `events_per_period`, and three `;`-separated lists: `contact_ratios` (each group's contact
-/// ratio, group 1 first), `x_absmax` (each state component's largest `|x_i|`) and
-/// `xdot_absmax` (each component's largest `|x_i'|`), in the order of the model's state names.
-pub fn columns(x: &str, y: &str) -> String {
-    format!(
-        "ix,iy,{x},{y},regime,code,period,lambda1,events_per_period,contact_ratios,x_absmax,xdot_absmax"
-    )
+/// `y`, of a model with the state components `state` and `surfaces` groups, as
+/// docs/conventions.md names them: `ix`, `iy`, the axes' values in columns named by their
+/// parameters (`omega`, `mu`, ...), `regime`, `code`, `period`, `lambda1`,
+/// `events_per_period`, `f_min`, `z_max` (exact, over every group), `admissible` (every
+/// group), with several groups each group's `group<k>_f_min`, `group<k>_z_max`,
+/// `group<k>_admissible`, then each group's contact ratio (`contact_ratio` for one group,
+/// `group<k>_contact_ratio` for several), each component's sampled `<q>_absmax` and each
+/// velocity's derivative's (`zddot_absmax`, `wddot_absmax`; a position's derivative is its
+/// velocity, already a column).
+pub fn columns(x: &str, y: &str, state: &[String], surfaces: usize) -> Vec<String> {
+    let mut c: Vec<String> = [
+        "ix",
+        "iy",
+        x,
+        y,
+        "regime",
+        "code",
+        "period",
+        "lambda1",
+        "events_per_period",
+        "f_min",
+        "z_max",
+        "admissible",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    if surfaces > 1 {
+        for k in 1..=surfaces {
+            for q in ["f_min", "z_max", "admissible"] {
+                c.push(format!("group{k}_{q}"));
+            }
+        }
+        c.extend((1..=surfaces).map(|k| format!("group{k}_contact_ratio")));
+    } else {
+        c.push("contact_ratio".into());
+    }
+    c.extend(state.iter().map(|q| format!("{q}_absmax")));
+    c.extend(
+        state
+            .iter()
+            .filter_map(|q| q.strip_suffix("dot"))
+            .map(|stem| format!("{stem}ddot_absmax")),
+    );
+    c
 }
 
-/// Number of columns of a map's text ([`columns`]).
-const NCOLUMNS: usize = 12;
-
-fn list(v: &[f64]) -> String {
-    v.iter()
-        .map(|&x| float_text(x))
-        .collect::<Vec<_>>()
-        .join(";")
+/// The fields of a cell's line after its first six (`ix` ... `code`, which
+/// [`check_cell_start`] checks), in the order of [`columns`].
+fn cell_fields(c: &Cell, state: &[String]) -> Vec<String> {
+    let mut f = vec![
+        c.period.to_string(),
+        float_text(c.lambda1),
+        float_text(c.events_per_period),
+        float_text(c.f_min()),
+        float_text(c.z_max()),
+        c.is_admissible().to_string(),
+    ];
+    if c.extremes.len() > 1 {
+        for (e, a) in c.extremes.iter().zip(&c.admissible) {
+            f.push(float_text(e.f_min));
+            f.push(float_text(e.z_max));
+            f.push(a.ok.to_string());
+        }
+    }
+    f.extend(c.contact_fraction.iter().map(|&v| float_text(v)));
+    f.extend(c.max_abs_state.iter().map(|&v| float_text(v)));
+    f.extend(
+        state
+            .iter()
+            .zip(&c.max_abs_rate)
+            .filter(|(q, _)| q.ends_with("dot"))
+            .map(|(_, &v)| float_text(v)),
+    );
+    f
 }
 
 /// A map's (or shard's) text: [`to_text_with`] of no source.
@@ -490,8 +581,8 @@ pub fn to_text<S: Hybrid + Identified>(sys: &S, cfg: &MapConfig, rows: &[Vec<Cel
 }
 
 /// A map's (or shard's) text: the header line ([`MapConfig::header_with`] of `source`), the
-/// column names and one line per cell, in row-major order, reals as a CSV writes them
-/// ([`float_text`]: `0.0`, not `0`). A file keeps the header line apart from the CSV (a
+/// column names ([`columns`]) and one line per cell, in row-major order, reals as a CSV writes
+/// them ([`float_text`]: `0.0`, not `0`). A file keeps the header line apart from the CSV (a
 /// Parquet footer, a sidecar JSON: [`crate::models::jumper_floor::map::text_to_table`]).
 pub fn to_text_with<S: Hybrid + Identified>(
     sys: &S,
@@ -499,25 +590,25 @@ pub fn to_text_with<S: Hybrid + Identified>(
     source: &[(String, String)],
     rows: &[Vec<Cell>],
 ) -> String {
+    let state = sys.state_names();
     let mut s = String::new();
     let _ = writeln!(s, "{}", cfg.header_with(sys, source));
-    let _ = writeln!(s, "{}", columns(&cfg.x.param, &cfg.y.param));
+    let _ = writeln!(
+        s,
+        "{}",
+        columns(&cfg.x.param, &cfg.y.param, &state, sys.surfaces()).join(",")
+    );
     for c in rows.iter().flatten() {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{}",
             c.ix,
             c.iy,
             float_text(c.x),
             float_text(c.y),
             c.regime.label(),
             c.regime.code(),
-            c.period,
-            float_text(c.lambda1),
-            float_text(c.events_per_period),
-            list(&c.contact_fraction),
-            list(&c.max_abs_state),
-            list(&c.max_abs_rate)
+            cell_fields(c, &state).join(",")
         );
     }
     s
@@ -535,8 +626,14 @@ pub fn merge(texts: &[String]) -> Result<String> {
     merge_named(&shards)
 }
 
-/// The first line of the text of a map of any hybrid model ([`MapConfig::header`]).
-pub const HEADER_PREFIX: &str = "# saltus hybrid-map ";
+/// The start of the first line of the text of every map, of any model ([`MapConfig::header`]):
+/// the format's name and version.
+pub const HEADER_PREFIX: &str = "# saltus map format=2 ";
+
+/// The starts of the header lines of the two formats before [`HEADER_PREFIX`] (the paper's
+/// model's `# saltus map x=...` and a scenario's `# saltus hybrid-map ...`, whose cells had
+/// other columns), which [`merge`] refuses with an error that says so.
+const OLD_PREFIXES: [&str; 2] = ["# saltus map x=", "# saltus hybrid-map "];
 
 /// [`merge`] of `(name, text)` pairs. Every shard is checked in full before anything is joined:
 /// the header names a valid grid and is written as [`MapConfig::header`] writes it, all shards
@@ -612,7 +709,13 @@ pub(crate) fn merge_shards<F: ShardFormat>(shards: &[(&str, &str)]) -> Result<St
 
 impl ShardFormat for Header {
     fn columns(&self) -> String {
-        columns(&self.cfg.x.param, &self.cfg.y.param)
+        columns(
+            &self.cfg.x.param,
+            &self.cfg.y.param,
+            &self.state,
+            self.surfaces,
+        )
+        .join(",")
     }
     fn parse(file: &str, header: &str) -> Result<Self> {
         parse_header(file, header)
@@ -777,10 +880,11 @@ pub(crate) fn check_cell_start(
 /// The header a shard's first line names, checked: every field present, in order, of its type,
 /// a valid grid, and written exactly as [`MapConfig::header`] writes it.
 fn parse_header(file: &str, header: &str) -> Result<Header> {
-    const KEYS: [&str; 13] = [
+    const KEYS: [&str; 16] = [
         "model",
         "dim",
         "surfaces",
+        "state",
         "x",
         "y",
         "transient",
@@ -788,15 +892,25 @@ fn parse_header(file: &str, header: &str) -> Result<Header> {
         "tolerance",
         "samples",
         "fresh",
+        "f_limit",
+        "z_limit",
         "params",
         "source",
         "sha256",
     ];
+    if OLD_PREFIXES.iter().any(|p| header.starts_with(p)) {
+        return Err(shard_error(
+            file,
+            1,
+            "a map of an earlier saltus (format 1, other columns): this saltus merges format 2 \
+             only; recompute the shard with `saltus map`",
+        ));
+    }
     let h = Fields::read(
         file,
         header,
         HEADER_PREFIX,
-        "not a saltus hybrid map shard (no '# saltus hybrid-map' header)",
+        "not a saltus map shard (no '# saltus map format=2' header)",
         &KEYS,
     )?;
     let bad = |problem: String| h.bad(problem);
@@ -818,20 +932,28 @@ fn parse_header(file: &str, header: &str) -> Result<Header> {
             "surfaces = {surfaces} is not in 1..={MAX_SURFACES}"
         )));
     }
-    let (x, y) = (axis(3)?, axis(4)?);
+    let state: Vec<String> = v[3].split(',').map(str::to_string).collect();
+    if state.len() != dim || !state.iter().all(|q| is_token(q)) {
+        return Err(bad(format!("state = '{}' is not {dim} state names", v[3])));
+    }
+    let (x, y) = (axis(4)?, axis(5)?);
     let cfg = MapConfig {
         x,
         y,
         run: RunSpec {
-            transient: h.count(5)?,
-            keep: h.count(6)?,
-            tolerance: h.num(7)?,
+            transient: h.count(6)?,
+            keep: h.count(7)?,
+            tolerance: h.num(8)?,
             samples_per_period: h
-                .count(8)?
+                .count(9)?
                 .try_into()
-                .map_err(|_| bad(format!("samples = '{}' is too large", v[8])))?,
+                .map_err(|_| bad(format!("samples = '{}' is too large", v[9])))?,
         },
-        fresh: h.flag(9)?,
+        fresh: h.flag(10)?,
+        limits: Admissibility {
+            f_min: h.num(11)?,
+            z_min: h.num(12)?,
+        },
     };
     let grid = || -> Result<()> {
         cfg.x.validate("x")?;
@@ -843,18 +965,22 @@ fn parse_header(file: &str, header: &str) -> Result<Header> {
                 requirement: "the two axes must be different parameters",
             });
         }
-        let cells = cfg.x.n.checked_mul(cfg.y.n).filter(|&c| c <= MAX_CELLS);
-        if cells.is_none() {
-            return Err(Error::TooLarge {
-                what: "grid points",
-                requested: cfg.x.n.saturating_mul(cfg.y.n) as u64,
-                limit: MAX_CELLS as u64,
-            });
+        Admissibility::new(cfg.limits.f_min, cfg.limits.z_min)?;
+        // The paper's maps allow one kept period (its RunConfig), the generic RunSpec two.
+        RunSpec {
+            keep: cfg.run.keep.max(2),
+            ..cfg.run
         }
-        cfg.run.validate()
+        .validate()
     };
+    if cfg.x.n.checked_mul(cfg.y.n).is_none_or(|c| c > MAX_CELLS) {
+        return Err(bad(format!(
+            "a grid of {} x {} points is too large (limit {MAX_CELLS})",
+            cfg.x.n, cfg.y.n
+        )));
+    }
     grid().map_err(|e| bad(format!("the header names no valid map: {e}")))?;
-    for (i, key) in [(10, "params"), (11, "source")] {
+    for (i, key) in [(13, "params"), (14, "source")] {
         if v[i].is_empty() {
             continue;
         }
@@ -870,20 +996,21 @@ fn parse_header(file: &str, header: &str) -> Result<Header> {
             }
         }
     }
-    let sha256 = model_sha256(v[0], v[10], v[11]);
-    if v[12] != sha256 {
+    let sha256 = model_sha256(v[0], v[13], v[14]);
+    if v[15] != sha256 {
         return Err(bad(format!(
             "sha256 = '{}' is not the hash {sha256} of the model the header names",
-            v[12]
+            v[15]
         )));
     }
     let head = Header {
         model: v[0].to_string(),
         dim,
         surfaces,
+        state,
         cfg,
-        params: v[10].to_string(),
-        source: v[11].to_string(),
+        params: v[13].to_string(),
+        source: v[14].to_string(),
         sha256,
     };
     if head.text() != header {
@@ -1012,28 +1139,16 @@ pub(crate) fn canonical<T: std::str::FromStr + ToString>(
     }
 }
 
-fn check_list(name: &str, v: &str, len: usize) -> std::result::Result<(), String> {
-    let items: Vec<&str> = v.split(';').collect();
-    if items.len() != len {
-        return Err(format!(
-            "{name} = '{v}' has {} values, the map's has {len}",
-            items.len()
-        ));
-    }
-    for it in items {
-        real(name, it, "a list of numbers")?;
-    }
-    Ok(())
-}
-
 /// Checks one cell line against the grid: every field of its column's type and written as
-/// [`to_text`] writes it, `x` and `y` the grid's values at `ix` and `iy`, the code the
-/// regime's, a periodic regime's period its periodicity. Returns `(ix, iy)`.
+/// [`to_text`] writes it ([`columns`]: counts, reals, `true`/`false`), `x` and `y` the grid's
+/// values at `ix` and `iy`, the code the regime's, a periodic regime's period its
+/// periodicity, `admissible` that of every group. Returns `(ix, iy)`.
 fn check_cell(head: &Header, line: &str) -> std::result::Result<(usize, usize), String> {
     let cfg = &head.cfg;
+    let names = columns(&cfg.x.param, &cfg.y.param, &head.state, head.surfaces);
     let f: Vec<&str> = line.split(',').collect();
-    if f.len() != NCOLUMNS {
-        return Err(format!("{} fields, a cell has {NCOLUMNS}", f.len()));
+    if f.len() != names.len() {
+        return Err(format!("{} fields, a cell has {}", f.len(), names.len()));
     }
     let (ix, iy, regime) = check_cell_start(
         &f,
@@ -1050,11 +1165,23 @@ fn check_cell(head: &Header, line: &str) -> std::result::Result<(usize, usize), 
     {
         return Err(format!("period = {period} but the regime is {}", f[4]));
     }
-    real("lambda1", f[7], "a number")?;
-    real("events_per_period", f[8], "a number")?;
-    check_list("contact_ratios", f[9], head.surfaces)?;
-    check_list("x_absmax", f[10], head.dim)?;
-    check_list("xdot_absmax", f[11], head.dim)?;
+    let mut groups_ok = true;
+    for (name, v) in names.iter().zip(&f).skip(7) {
+        if name == "admissible" || name.ends_with("_admissible") {
+            let ok: bool = canonical(name, v, "true or false")?;
+            if name != "admissible" {
+                groups_ok &= ok;
+            }
+        } else {
+            real(name, v, "a number")?;
+        }
+    }
+    if head.surfaces > 1 && f[11] != groups_ok.to_string() {
+        return Err(format!(
+            "admissible = {} but the groups' admissibility is {groups_ok}",
+            f[11]
+        ));
+    }
     Ok((ix, iy))
 }
 
@@ -1417,6 +1544,7 @@ mod tests {
                 samples_per_period: 0,
             },
             fresh: false,
+            limits: Default::default(),
         };
         (sys, cfg)
     }

@@ -6,22 +6,22 @@
 //! long-period) with its largest Lyapunov exponent, its exact force extreme `min f`, its jump
 //! height `max z` and its admissibility. Rows (fixed `y`) are independent and run in parallel;
 //! along a row the initial condition is continued from the previous point, as in a sweep
-//! (unless `fresh`). A map can be cut into shards of whole rows, which [`merge`] joins into
-//! exactly the text a single run writes (the one check of
-//! [`crate::analysis::map::merge_named`], with this text's header and columns).
+//! (unless `fresh`). The map is the generic one of [`crate::analysis::map`] on
+//! [`JumperFloor`]: one record ([`Cell`]), one text and file format and one [`merge`] for
+//! every model; this module holds the paper's configuration (its axes by [`SweepParam`], its
+//! admissibility limits and its rules, which allow one kept period).
 //!
 //! Basins: for a grid of initial conditions `(z, z')` at `tau = 0`, the attractor each one goes
 //! to, identified by its Poincare set: periodic attractors by their points, chaotic ones by the
 //! bounding box and mean of their points.
 //!
-//! The functions that take the text of a map of either kind (this model's or any hybrid
-//! model's) live here too: [`merge_any_named`], [`text_to_table`], [`table_to_text`].
+//! The functions that move the text of a map of any model in and out of files live here too:
+//! [`text_to_table`], [`table_to_text`], [`csv_to_text`].
 
-use crate::analysis::classify::{Classified, Record, RunSpec};
+use crate::analysis::classify::{Classified, RunSpec};
 use crate::analysis::grid::{check_range, grid_value};
 use crate::analysis::map::{
-    BasinSignature, Fields, ShardFormat, canonical, check_cell_start, check_plane, corners,
-    merge_shards, number_validated, real, rows_validated, shard_error, shard_of,
+    BasinSignature, check_plane, corners, number_validated, rows_validated, shard_error, shard_of,
     signatures_validated,
 };
 use crate::analysis::simulate::Admissibility;
@@ -30,9 +30,7 @@ use crate::engine::watch::Watch;
 use crate::error::{Error, Result};
 use crate::models::jumper_floor::JumperFloor;
 use crate::models::jumper_floor::model::{Params, State, SweepParam};
-use crate::table::float_text;
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 
 pub use crate::analysis::grid::MAX_CELLS;
 
@@ -118,6 +116,7 @@ impl MapConfig {
                 samples_per_period: 0,
             },
             fresh: self.fresh,
+            limits: self.admissibility,
         };
         Ok((JumperFloor::new(self.params(0, 0)?)?, cfg))
     }
@@ -132,91 +131,24 @@ impl MapConfig {
     }
 
     /// The first line of a map's text, which identifies the whole run (shards of one map share
-    /// it): the axes, every parameter of the model (`gamma`, `omega`, `eta`; a map starts from
-    /// rest and the paper's jumper has no other forcing), the run (transient, keep, fresh, the
-    /// admissibility limits, the tolerance) and `sha256`, the SHA-256 of the model's canonical
-    /// text `gamma=G omega=O eta=E` ([`MapConfig::model_sha256`]).
-    pub fn header(&self) -> String {
-        format!(
-            "# saltus map x={}:{}:{}:{} y={}:{}:{}:{} gamma={} omega={} eta={} transient={} keep={} fresh={} f_limit={} z_limit={} tolerance={} sha256={}",
-            self.x.param.name(),
-            self.x.from,
-            self.x.to,
-            self.x.n,
-            self.y.param.name(),
-            self.y.from,
-            self.y.to,
-            self.y.n,
-            self.base.gamma,
-            self.base.omega,
-            self.base.eta,
-            self.transient,
-            self.keep,
-            self.fresh,
-            self.admissibility.f_min,
-            self.admissibility.z_min,
-            self.tolerance,
-            self.model_sha256()
-        )
-    }
-
-    /// The content hash of the base model: the SHA-256 (lower-case hex) of its canonical text
-    /// `gamma=G omega=O eta=E`, the values as `{}` writes them.
-    pub fn model_sha256(&self) -> String {
-        crate::analysis::map::sha256_hex(
-            format!(
-                "gamma={} omega={} eta={}",
-                self.base.gamma, self.base.omega, self.base.eta
-            )
-            .as_bytes(),
-        )
+    /// it): the generic header ([`crate::analysis::map::MapConfig::header`]) of
+    /// [`MapConfig::generic`]: the model at the first cell, every parameter of it, the axes,
+    /// the run and the admissibility limits.
+    pub fn header(&self) -> Result<String> {
+        let (sys, generic) = self.generic()?;
+        Ok(generic.header(&sys))
     }
 }
 
-/// One classified grid point.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Cell {
-    /// Column.
-    pub ix: usize,
-    /// Row.
-    pub iy: usize,
-    /// `x` value.
-    pub x: f64,
-    /// `y` value.
-    pub y: f64,
-    /// Regime.
-    pub regime: Classified,
-    /// Largest Lyapunov exponent per forcing period.
-    pub lambda1: f64,
-    /// `min f` over the kept periods.
-    pub f_min: f64,
-    /// `max z` over the kept periods.
-    pub z_max: f64,
-    /// `f_min >= f_limit` and `z_min >= z_limit`.
-    pub admissible: bool,
-}
-
-impl Cell {
-    /// The paper's record of a generic cell that recorded the extremes and their admissibility
-    /// ([`Record::exact`]).
-    pub fn of_generic(c: &crate::analysis::map::Cell) -> Cell {
-        Cell {
-            ix: c.ix,
-            iy: c.iy,
-            x: c.x,
-            y: c.y,
-            regime: c.regime,
-            lambda1: c.lambda1,
-            f_min: c.extremes[0].f_min,
-            z_max: c.extremes[0].z_max,
-            admissible: c.admissible[0].ok,
-        }
-    }
-}
+/// One classified grid point: the one record of every map ([`crate::analysis::map::Cell`]),
+/// with `min f`, `max z` and the admissibility as [`Cell::f_min`], [`Cell::z_max`],
+/// [`Cell::is_admissible`].
+pub use crate::analysis::map::Cell;
 
 /// Computes rows `rows` of the map (in parallel over rows; each row in order) through the
-/// generic map ([`MapConfig::generic`]) with the exact extremes judged against
-/// [`MapConfig::admissibility`]. `watch` ticks after each cell and is checked before each cell and every period.
+/// generic map ([`MapConfig::generic`]), recording everything (the exact extremes judged
+/// against [`MapConfig::admissibility`], the contact ratio, the sampled maxima). `watch` ticks
+/// after each cell and is checked before each cell and every period.
 pub fn compute_rows(
     cfg: &MapConfig,
     rows: std::ops::Range<usize>,
@@ -226,17 +158,7 @@ pub fn compute_rows(
     let (sys, generic) = cfg.generic()?;
     // The paper's runs allow one kept period (RunConfig::validate), the generic RunSpec two:
     // checked above by the paper's rules.
-    let rows = rows_validated(
-        &sys,
-        &generic,
-        &Record::exact(cfg.admissibility),
-        rows,
-        watch,
-    )?;
-    Ok(rows
-        .iter()
-        .map(|r| r.iter().map(Cell::of_generic).collect())
-        .collect())
+    rows_validated(&sys, &generic, rows, watch)
 }
 
 /// The rows of shard `k` of `n` (1-based): a contiguous block.
@@ -244,178 +166,28 @@ pub fn shard_rows(cfg: &MapConfig, k: usize, n: usize) -> Result<std::ops::Range
     shard_of(cfg.y.n, k, n)
 }
 
-/// The column names of the text (and the file) of a map whose axes vary `x` and `y`
-/// (docs/conventions.md): `ix`, `iy`, the axes' values in columns named by their parameters
-/// (`omega`, `eta`, ...), `regime`, `code`, `lambda1`, `f_min`, `z_max`, `admissible`.
-pub fn columns(x: SweepParam, y: SweepParam) -> String {
-    format!(
-        "ix,iy,{},{},regime,code,lambda1,f_min,z_max,admissible",
-        x.name(),
-        y.name()
-    )
-}
-
-/// Number of columns of a map's text ([`columns`]).
-const NCOLUMNS: usize = 10;
-
 /// The CSV file of a map's text (as [`to_text`] and the merges return it): the text without its
 /// header line, whose identity and checksum a CSV file keeps in its sidecar.
 pub fn csv_of_text(text: &str) -> &str {
     text.split_once('\n').map_or("", |(_, csv)| csv)
 }
 
-/// A map's (or shard's) text: the header line, the column names and one line per cell, in
-/// row-major order, reals as a CSV writes them ([`float_text`]: `0.0`, not `0`).
-pub fn to_text(cfg: &MapConfig, rows: &[Vec<Cell>]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "{}", cfg.header());
-    let _ = writeln!(s, "{}", columns(cfg.x.param, cfg.y.param));
-    for c in rows.iter().flatten() {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{}",
-            c.ix,
-            c.iy,
-            float_text(c.x),
-            float_text(c.y),
-            c.regime.label(),
-            c.regime.code(),
-            float_text(c.lambda1),
-            float_text(c.f_min),
-            float_text(c.z_max),
-            c.admissible
-        );
-    }
-    s
+/// A map's (or shard's) text: the one text of every map
+/// ([`crate::analysis::map::to_text`] of [`MapConfig::generic`]).
+pub fn to_text(cfg: &MapConfig, rows: &[Vec<Cell>]) -> Result<String> {
+    let (sys, generic) = cfg.generic()?;
+    Ok(crate::analysis::map::to_text(&sys, &generic, rows))
 }
 
-/// Joins the texts of the shards of one map into the text of the whole map, checking that they
-/// share a header and cover every cell exactly once. The shards are named "shard 1", "shard 2",
-/// ... in errors; [`merge_named`] takes their names.
+/// Joins the texts of the shards of one map (of any model) into the text of the whole map:
+/// [`crate::analysis::map::merge`].
 pub fn merge(texts: &[String]) -> Result<String> {
-    let names: Vec<String> = (1..=texts.len()).map(|k| format!("shard {k}")).collect();
-    let shards: Vec<(&str, &str)> = names
-        .iter()
-        .zip(texts)
-        .map(|(n, t)| (n.as_str(), t.as_str()))
-        .collect();
-    merge_named(&shards)
+    crate::analysis::map::merge(texts)
 }
 
-/// [`merge`] of `(name, text)` pairs. Every shard is checked in full before anything is joined:
-/// the header names a valid grid, the columns are the map's, every line has every field in the
-/// form [`to_text`] writes it, the cells are whole consecutive rows of that grid in row-major
-/// order with the grid's `x` and `y` values, the text ends with a newline, and no row is in two
-/// shards or in none. An error names the shard and the line at fault.
+/// [`merge`] of `(name, text)` pairs: [`crate::analysis::map::merge_named`].
 pub fn merge_named(shards: &[(&str, &str)]) -> Result<String> {
-    merge_shards::<MapConfig>(shards)
-}
-
-impl ShardFormat for MapConfig {
-    fn columns(&self) -> String {
-        columns(self.x.param, self.y.param)
-    }
-    fn parse(file: &str, header: &str) -> Result<Self> {
-        parse_shard_header(file, header)
-    }
-    fn grid(&self) -> (usize, usize) {
-        (self.x.n, self.y.n)
-    }
-    fn check_cell(&self, line: &str) -> std::result::Result<(usize, usize), String> {
-        check_cell(self, line)
-    }
-}
-
-/// The configuration a shard's header line names, checked: every field present, in order, of its
-/// type, a valid grid, and written exactly as [`MapConfig::header`] writes it.
-fn parse_shard_header(file: &str, header: &str) -> Result<MapConfig> {
-    const KEYS: [&str; 12] = [
-        "x",
-        "y",
-        "gamma",
-        "omega",
-        "eta",
-        "transient",
-        "keep",
-        "fresh",
-        "f_limit",
-        "z_limit",
-        "tolerance",
-        "sha256",
-    ];
-    let h = Fields::read(
-        file,
-        header,
-        "# saltus map ",
-        "not a saltus map shard (no '# saltus map' header)",
-        &KEYS,
-    )?;
-    let bad = |problem: String| h.bad(problem);
-    let axis = |i: usize| -> Result<Axis> {
-        let (param, from, to, n) = h.axis(i, |p| {
-            SweepParam::from_name(p).ok_or_else(|| format!("unknown parameter '{p}'"))
-        })?;
-        Ok(Axis { param, from, to, n })
-    };
-    let (x, y) = (axis(0)?, axis(1)?);
-    let cells = x.n.checked_mul(y.n).filter(|&c| c <= MAX_CELLS);
-    if cells.is_none() {
-        return Err(bad(format!(
-            "a grid of {} x {} points is too large (limit {MAX_CELLS})",
-            x.n, y.n
-        )));
-    }
-    let cfg = MapConfig {
-        x,
-        y,
-        base: Params {
-            gamma: h.num(2)?,
-            omega: h.num(3)?,
-            eta: h.num(4)?,
-        },
-        transient: h.count(5)?,
-        keep: h.count(6)?,
-        fresh: h.flag(7)?,
-        admissibility: Admissibility {
-            f_min: h.num(8)?,
-            z_min: h.num(9)?,
-        },
-        tolerance: h.num(10)?,
-    };
-    cfg.validate()
-        .map_err(|e| bad(format!("the header names no valid map: {e}")))?;
-    let sha256 = cfg.model_sha256();
-    if h.text(11) != sha256 {
-        return Err(bad(format!(
-            "sha256 = '{}' is not the hash {sha256} of the model the header names",
-            h.text(11)
-        )));
-    }
-    if cfg.header() != header {
-        return Err(bad("the header is not written as saltus writes it".into()));
-    }
-    Ok(cfg)
-}
-
-/// Checks one cell line against the grid: ten fields, each of its column's type and written as
-/// [`to_text`] writes it, `x` and `y` the grid's values at `ix` and `iy`, the code the regime's.
-/// Returns `(ix, iy)`.
-fn check_cell(cfg: &MapConfig, line: &str) -> std::result::Result<(usize, usize), String> {
-    let f: Vec<&str> = line.split(',').collect();
-    if f.len() != NCOLUMNS {
-        return Err(format!("{} fields, a cell has {NCOLUMNS}", f.len()));
-    }
-    let (ix, iy, _) = check_cell_start(
-        &f,
-        (cfg.x.n, cfg.y.n),
-        |i| cfg.x.value(i),
-        |i| cfg.y.value(i),
-    )?;
-    for (name, v) in [("lambda1", f[6]), ("f_min", f[7]), ("z_max", f[8])] {
-        real(name, v, "a number")?;
-    }
-    canonical::<bool>("admissible", f[9], "true or false")?;
-    Ok((ix, iy))
+    crate::analysis::map::merge_named(shards)
 }
 
 /// A basin grid's configuration: initial conditions `(z, z')` at `tau = 0`.
@@ -546,54 +318,10 @@ impl Basins {
                 .collect(),
         }
     }
-
-    /// The basins as a table, one row per initial condition (row-major: `z'` rows, `z`
-    /// columns): `i`, `j` (grid positions along `z` and `z'`, from 0; docs/conventions.md), the
-    /// initial `z`, `zdot`, the `attractor` reached
-    /// (numbered from 1, as the summary lists them) and its `regime`. Metadata: the configuration.
-    pub fn table(&self) -> Result<crate::table::Table> {
-        use crate::table::{Labels, Table, run_metadata};
-        let nz = self.config.z.2;
-        let cells = 0..self.ids.len();
-        let mut regime = Labels::default();
-        for &id in &self.ids {
-            regime.push(&self.attractors[id].regime.label());
-        }
-        Table::new(run_metadata("basins", &self.config))
-            .with(
-                "i",
-                cells.clone().map(|c| (c % nz) as u64).collect::<Vec<u64>>(),
-            )?
-            .with(
-                "j",
-                cells.clone().map(|c| (c / nz) as u64).collect::<Vec<u64>>(),
-            )?
-            .with(
-                "z",
-                cells
-                    .clone()
-                    .map(|c| grid_value(self.config.z, c % nz))
-                    .collect::<Vec<f64>>(),
-            )?
-            .with(
-                "zdot",
-                cells
-                    .map(|c| grid_value(self.config.zdot, c / nz))
-                    .collect::<Vec<f64>>(),
-            )?
-            .with(
-                "attractor",
-                self.ids
-                    .iter()
-                    .map(|&id| id as u64 + 1)
-                    .collect::<Vec<u64>>(),
-            )?
-            .with("regime", regime)
-    }
 }
 
-/// The metadata key of a map's header line ([`MapConfig::header`], or the hybrid map's), which
-/// [`merge`] checks shards by.
+/// The metadata key of a map's header line ([`crate::analysis::map::MapConfig::header`]),
+/// which [`merge`] checks shards by.
 pub const HEADER_KEY: &str = "saltus.map.header";
 
 /// The metadata key of the checksum of a map's (or shard's) data: [`data_sha256`] of its header
@@ -612,9 +340,9 @@ pub fn data_sha256(header: &str, csv: &str) -> String {
     crate::analysis::map::sha256_hex(&bytes)
 }
 
-/// The types of the columns `columns` (comma-separated: the second line of a map's text) of
-/// either kind of map: indices, regime codes and periods are counts, the regime and the `;`-separated
-/// lists of a hybrid map are text, `admissible` is a flag, the rest are numbers.
+/// The types of the columns `columns` (comma-separated: the second line of a map's text,
+/// [`crate::analysis::map::columns`]): indices, regime codes and periods are counts, the
+/// regime is text, `admissible` and `group<k>_admissible` are flags, the rest are numbers.
 fn schema(columns: &str) -> Vec<(&str, crate::table::Kind)> {
     use crate::table::Kind;
     columns
@@ -622,8 +350,8 @@ fn schema(columns: &str) -> Vec<(&str, crate::table::Kind)> {
         .map(|c| {
             let kind = match c {
                 "ix" | "iy" | "code" | "period" => Kind::U64,
-                "regime" | "contact_ratios" | "x_absmax" | "xdot_absmax" => Kind::Str,
-                "admissible" => Kind::Bool,
+                "regime" => Kind::Str,
+                c if c == "admissible" || c.ends_with("_admissible") => Kind::Bool,
                 _ => Kind::F64,
             };
             (c, kind)
@@ -742,20 +470,33 @@ pub fn basin_signatures(
 /// Numbers the signatures of a whole grid (row-major order, as [`basin_signatures`] of all
 /// rows gives them, or its blocks of rows concatenated in order) into attractors.
 pub fn basins_from_signatures(cfg: &BasinConfig, sigs: &[BasinSignature]) -> Result<Basins> {
-    let (_, generic) = cfg.checked()?;
-    Ok(Basins::of_generic(cfg, &number_validated(&generic, sigs)?))
+    let (_, b) = generic_basins(cfg, sigs)?;
+    Ok(Basins::of_generic(cfg, &b))
 }
 
-/// [`merge_named`] for shards of a map of either kind: of any hybrid model (their header
-/// starts with [`crate::analysis::map::HEADER_PREFIX`],
-/// [`crate::analysis::map::merge_named`]), or of the paper's model ([`merge_named`]).
+/// The basins of the signatures `sigs` of the whole grid as the one record of every model's
+/// basins ([`crate::analysis::map::Basins`]: each cell's own regime and period beside its
+/// attractor; the slice `z` (component 0) along a row, `z'` (1) from row to row), with the
+/// model: what the CLI and Python report for the paper's model and a scenario alike.
+pub fn generic_basins(
+    cfg: &BasinConfig,
+    sigs: &[BasinSignature],
+) -> Result<(JumperFloor, crate::analysis::map::Basins)> {
+    let (sys, generic) = cfg.checked()?;
+    let b = number_validated(&generic, sigs)?;
+    Ok((sys, b))
+}
+
+/// [`generic_basins`] of the whole grid, computed here (in parallel over rows).
+pub fn basins_generic(
+    cfg: &BasinConfig,
+    watch: &dyn Watch,
+) -> Result<(JumperFloor, crate::analysis::map::Basins)> {
+    let sigs = basin_signatures(cfg, 0..cfg.zdot.2, watch)?;
+    generic_basins(cfg, &sigs)
+}
+
+/// [`merge_named`] (its name when the paper's model and the hybrid models had two formats).
 pub fn merge_any_named(shards: &[(&str, &str)]) -> Result<String> {
-    let generic = shards
-        .first()
-        .is_some_and(|(_, t)| t.starts_with(crate::analysis::map::HEADER_PREFIX));
-    if generic {
-        crate::analysis::map::merge_named(shards)
-    } else {
-        merge_named(shards)
-    }
+    merge_named(shards)
 }
