@@ -2437,6 +2437,31 @@ fn rows_of(
     }
 }
 
+/// An argument given by its name or by its old name (docs/conventions.md), the old one
+/// accepted for one release with a `DeprecationWarning`; both is an error.
+fn renamed<T>(
+    py: Python<'_>,
+    new: Option<T>,
+    old: Option<T>,
+    (new_name, old_name): (&str, &str),
+) -> PyResult<Option<T>> {
+    match (new, old) {
+        (Some(_), Some(_)) => Err(bad(format!(
+            "give {new_name} or its old name {old_name}, not both"
+        ))),
+        (None, Some(v)) => {
+            deprecated(py, &format!("{old_name} is deprecated, use {new_name}"))?;
+            Ok(Some(v))
+        }
+        (v, None) => Ok(v),
+    }
+}
+
+/// A required argument given by its name or its old name ([`renamed`]).
+fn required<T>(py: Python<'_>, new: Option<T>, old: Option<T>, names: (&str, &str)) -> PyResult<T> {
+    renamed(py, new, old, names)?.ok_or_else(|| bad(format!("missing the argument {}", names.0)))
+}
+
 /// The grid metadata of a map's or basins' cell table (what `Table.to_xarray` reshapes by);
 /// the axes' values as lists of floats, which pickle to the same bytes in any process.
 fn grid_meta<'py>(
@@ -2456,20 +2481,21 @@ fn grid_meta<'py>(
     )
 }
 
-/// A two-parameter regime map (``saltus map``): each row of ``y`` in parallel, continued along
-/// ``x``, whole or as shard ``k`` of ``n`` (1-based, contiguous blocks of rows).
+/// A two-parameter regime map (``saltus map``): each row of ``y_axis`` in parallel, continued
+/// along ``x_axis``, whole or as shard ``k`` of ``n`` (1-based, contiguous blocks of rows).
 ///
 /// Parameters
 /// ----------
-/// x, y : (str, float, float, int)
+/// x_axis, y_axis : (str, float, float, int)
 ///     The axes ``(param, start, stop, n)``: a parameter of the model (as :func:`sweep`'s),
-///     its first and last values and its number of values.
+///     its first and last values and its number of values. (``x``, ``y``: their old names,
+///     deprecated.)
 /// base : Params or Scenario
 ///     The model whose other parameters stay fixed.
 /// transient : int
 ///     Forcing periods discarded at each cell.
-/// keep : int
-///     Forcing periods kept at each cell.
+/// periods : int
+///     Forcing periods kept at each cell (default 100; ``keep``: its old name, deprecated).
 /// fresh : bool
 ///     Start every cell from the model's initial state instead of the previous cell's end.
 /// shard : (int, int), optional
@@ -2480,14 +2506,17 @@ fn grid_meta<'py>(
 /// Returns
 /// -------
 /// dict
-///     ``text`` (the header line that identifies the run, then exactly the CSV ``saltus map``
-///     writes), ``x_param``, ``y_param`` (the model's names), ``x``, ``y`` (the axes' values;
-///     ``y`` only the shard's rows), ``rows`` (``(first, end)``) and ``cells``
-///     (:class:`saltus.Table`, one row per cell in row-major order, every column 1-D: ``ix``,
-///     ``iy``, the two parameters' columns, ``regime``, ``code``, ``lambda1``; the paper's
-///     model ``f_min``, ``z_max``, ``admissible``; a scenario ``period``,
-///     ``events_per_period``, ``group<k>_contact_ratio``, ``<q>_absmax``).
-///     ``m["cells"].to_xarray()`` is an ``xarray.Dataset`` over the two parameters.
+///     The same keys for both models: ``text`` (the header line that identifies the run, then
+///     exactly the CSV ``saltus map`` writes), ``x_param``, ``y_param`` (the model's names),
+///     ``x``, ``y`` (the axes' values; ``y`` only the shard's rows), ``rows`` (``(first, end)``) and ``cells``
+///     (:class:`saltus.Table`, one row per cell in row-major order, the columns of the CSV
+///     (docs/conventions.md, ``map``): ``ix``, ``iy``, the two parameters, ``regime``,
+///     ``code``, ``period``, ``lambda1``, ``events_per_period``, ``f_min``, ``z_max``,
+///     ``admissible`` (exact, over every group), a scenario's ``group<k>_f_min``,
+///     ``group<k>_z_max``, ``group<k>_admissible``, the contact ratio (``contact_ratio``, or
+///     ``group<k>_contact_ratio``), ``<q>_absmax`` per state component and per velocity's
+///     derivative). ``m["cells"].to_xarray()`` is an ``xarray.Dataset`` over the two
+///     parameters.
 ///
 /// Example
 /// -------
@@ -2495,150 +2524,118 @@ fn grid_meta<'py>(
 /// >>> len(m["cells"]), m["cells"]["code"].shape
 /// (400, (400,))
 #[pyfunction]
-#[pyo3(name = "map", signature = (x, y, *, base, transient = 200, keep = 100, fresh = false, shard = None,
-                    progress = None),
-       text_signature = "(x, y, *, base, transient=200, keep=100, fresh=False, shard=None, \
-                          progress=None)")]
+#[pyo3(name = "map", signature = (x_axis = None, y_axis = None, *, base, transient = 200,
+                    periods = None, fresh = false, shard = None, progress = None, x = None,
+                    y = None, keep = None),
+       text_signature = "(x_axis, y_axis, *, base, transient=200, periods=100, fresh=False, \
+                          shard=None, progress=None)")]
 #[allow(clippy::too_many_arguments)]
 fn regime_map<'py>(
     py: Python<'py>,
-    x: AxisSpec,
-    y: AxisSpec,
+    x_axis: Option<AxisSpec>,
+    y_axis: Option<AxisSpec>,
     base: &Bound<'py, PyAny>,
     transient: u64,
-    keep: u64,
+    periods: Option<u64>,
     fresh: bool,
     shard: Option<(usize, usize)>,
     progress: Option<Bound<'py, PyAny>>,
+    x: Option<AxisSpec>,
+    y: Option<AxisSpec>,
+    keep: Option<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let x = required(py, x_axis, x, ("x_axis", "x"))?;
+    let y = required(py, y_axis, y, ("y_axis", "y"))?;
+    let keep = renamed(py, periods, keep, ("periods", "keep"))?.unwrap_or(100);
+    let progress = progress.as_ref();
     match model_of(base)? {
-        Model::Floor(p) => floor_map(py, (x, y), p, (transient, keep, fresh), shard, progress),
-        Model::Crowd(s) => crowd_map(py, (x, y), &s, (transient, keep, fresh), shard, progress),
+        Model::Floor(p) => {
+            use saltus::models::jumper_floor::map as paper;
+            let axis = |a: &AxisSpec| -> PyResult<paper::Axis> {
+                Ok(paper::Axis {
+                    param: param_2d(&a.0)?,
+                    from: a.1,
+                    to: a.2,
+                    n: a.3,
+                })
+            };
+            let cfg = paper::MapConfig {
+                x: axis(&x)?,
+                y: axis(&y)?,
+                base: p,
+                transient,
+                keep,
+                fresh,
+                admissibility: Admissibility::default(),
+                tolerance: 1e-6,
+            };
+            // The paper's rules (one kept period allowed), then the one map of its model.
+            cfg.validate().py()?;
+            let (sys, generic) = cfg.generic().py()?;
+            let rows = rows_of(shard, generic.y.n, |k, n| {
+                saltus::analysis::map::shard_rows(&generic, k, n)
+            })?;
+            let total = (rows.len() * generic.x.n) as u64;
+            let cells = interruptible_progress(py, progress.map(|f| (f, total)), |watch| {
+                paper::compute_rows(&cfg, rows.clone(), watch)
+            })?
+            .py()?;
+            let text = saltus::analysis::map::to_text(&sys, &generic, &cells);
+            map_dict(py, &sys, &generic, rows, &cells, text)
+        }
+        Model::Crowd(s) => {
+            use saltus::analysis::map::{Axis, MapConfig};
+            let axis = |a: &AxisSpec| -> PyResult<Axis> {
+                let (name, v) = resolve(&s, &a.0, &[a.1, a.2])?;
+                Ok(Axis::new(&name, v[0], v[1], a.3))
+            };
+            let cfg = MapConfig {
+                x: axis(&x)?,
+                y: axis(&y)?,
+                run: RunSpec {
+                    transient,
+                    keep,
+                    tolerance: s.scenario.run.tolerance,
+                    samples_per_period: s.scenario.run.samples_per_period,
+                },
+                fresh,
+                limits: s.scenario.run.admissibility,
+            };
+            cfg.validate(&s.model).py()?;
+            let rows = rows_of(shard, cfg.y.n, |k, n| {
+                saltus::analysis::map::shard_rows(&cfg, k, n)
+            })?;
+            let total = (rows.len() * cfg.x.n) as u64;
+            let cells = interruptible_progress(py, progress.map(|f| (f, total)), |watch| {
+                saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), watch)
+            })?
+            .py()?;
+            // The header identifies the whole run: the model and every input of the scenario.
+            let source = saltus::engineering::identity::scenario_source(&s.scenario);
+            let text = saltus::analysis::map::to_text_with(&s.model, &cfg, &source, &cells);
+            map_dict(py, &s.model, &cfg, rows, &cells, text)
+        }
     }
 }
 
-/// The paper's model's map ([`regime_map`]): its own text format and columns (`f_min`, `z_max`,
-/// `admissible` exact).
-fn floor_map<'py>(
+/// The one conversion of a map of any model ([`regime_map`]): its text, and its cells as a
+/// table with the columns of the text ([`saltus::analysis::map::columns`]), each with its unit.
+fn map_dict<'py, S: Hybrid>(
     py: Python<'py>,
-    (x, y): (AxisSpec, AxisSpec),
-    p: Params2,
-    (transient, keep, fresh): (u64, u64, bool),
-    shard: Option<(usize, usize)>,
-    progress: Option<Bound<'py, PyAny>>,
+    sys: &S,
+    cfg: &saltus::analysis::map::MapConfig,
+    rows: std::ops::Range<usize>,
+    cells: &[Vec<saltus::analysis::map::Cell>],
+    text: String,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use saltus::models::jumper_floor::map::{Axis, MapConfig};
-    let axis = |a: &AxisSpec| -> PyResult<Axis> {
-        Ok(Axis {
-            param: param_2d(&a.0)?,
-            from: a.1,
-            to: a.2,
-            n: a.3,
-        })
-    };
-    let cfg = MapConfig {
-        x: axis(&x)?,
-        y: axis(&y)?,
-        base: p,
-        transient,
-        keep,
-        fresh,
-        admissibility: Admissibility::default(),
-        tolerance: 1e-6,
-    };
-    cfg.validate().py()?;
-    let rows = rows_of(shard, cfg.y.n, |k, n| {
-        saltus::models::jumper_floor::map::shard_rows(&cfg, k, n)
-    })?;
-    let total = (rows.len() * cfg.x.n) as u64;
-    let cells = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
-        saltus::models::jumper_floor::map::compute_rows(&cfg, rows.clone(), watch)
-    })?
-    .py()?;
-    let text = saltus::models::jumper_floor::map::to_text(&cfg, &cells);
-    use saltus::models::jumper_floor::map::Cell;
-    let flat: Vec<&Cell> = cells.iter().flatten().collect();
-    let (xn, yn) = (cfg.x.param.name(), cfg.y.param.name());
-    let xs: Vec<f64> = (0..cfg.x.n).map(|i| cfg.x.value(i)).collect();
-    let ys: Vec<f64> = rows.clone().map(|i| cfg.y.value(i)).collect();
-    let col = |f: &dyn Fn(&Cell) -> f64| flat.iter().map(|c| f(c)).collect::<Vec<f64>>();
-    let t = Tab::new(py);
-    t.n("ix", "count", flat.iter().map(|c| c.ix as u64).collect())?;
-    t.n("iy", "count", flat.iter().map(|c| c.iy as u64).collect())?;
-    t.f(xn, param_unit(xn), col(&|c| c.x))?;
-    t.f(yn, param_unit(yn), col(&|c| c.y))?;
-    t.s("regime", flat.iter().map(|c| c.regime.label()).collect())?;
-    t.n(
-        "code",
-        "count",
-        flat.iter().map(|c| u64::from(c.regime.code())).collect(),
-    )?;
-    t.f("lambda1", "1/T", col(&|c| c.lambda1))?;
-    t.f("f_min", "bw", col(&|c| c.f_min))?;
-    t.f("z_max", "y_s", col(&|c| c.z_max))?;
-    t.b("admissible", flat.iter().map(|c| c.admissible).collect())?;
-    t.meta("x_param", xn)?;
-    t.meta("y_param", yn)?;
-    t.meta(
-        "grid",
-        grid_meta(py, xn, yn, xs.clone(), ys.clone(), ["ix", "iy"])?,
-    )?;
-    items!(py;
-        "text" => text,
-        "x_param" => xn,
-        "y_param" => yn,
-        "x" => arr(py, xs),
-        "y" => arr(py, ys),
-        "rows" => (rows.start, rows.end),
-        "cells" => t.build()?,
-    )
-}
-
-/// A scenario's map ([`regime_map`]): the hybrid-map text and each group's contact ratio and
-/// the sampled maxima of every component.
-fn crowd_map<'py>(
-    py: Python<'py>,
-    (x, y): (AxisSpec, AxisSpec),
-    s: &Loaded,
-    (transient, keep, fresh): (u64, u64, bool),
-    shard: Option<(usize, usize)>,
-    progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    use saltus::analysis::map::{Axis, MapConfig};
-    let axis = |a: &AxisSpec| -> PyResult<Axis> {
-        let (name, v) = resolve(s, &a.0, &[a.1, a.2])?;
-        Ok(Axis::new(&name, v[0], v[1], a.3))
-    };
-    let cfg = MapConfig {
-        x: axis(&x)?,
-        y: axis(&y)?,
-        run: RunSpec {
-            transient,
-            keep,
-            tolerance: s.scenario.run.tolerance,
-            samples_per_period: s.scenario.run.samples_per_period,
-        },
-        fresh,
-    };
-    cfg.validate(&s.model).py()?;
-    let rows = rows_of(shard, cfg.y.n, |k, n| {
-        saltus::analysis::map::shard_rows(&cfg, k, n)
-    })?;
-    let total = (rows.len() * cfg.x.n) as u64;
-    let cells = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
-        saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), watch)
-    })?
-    .py()?;
-    // The header identifies the whole run: the model and every input of the scenario.
-    let source = saltus::engineering::identity::scenario_source(&s.scenario);
-    let text = saltus::analysis::map::to_text_with(&s.model, &cfg, &source, &cells);
     use saltus::analysis::map::Cell;
     let flat: Vec<&Cell> = cells.iter().flatten().collect();
     let (xn, yn) = (cfg.x.param.clone(), cfg.y.param.clone());
     let xs: Vec<f64> = (0..cfg.x.n).map(|i| cfg.x.value(i)).collect();
     let ys: Vec<f64> = rows.clone().map(|i| cfg.y.value(i)).collect();
     let col = |f: &dyn Fn(&Cell) -> f64| flat.iter().map(|c| f(c)).collect::<Vec<f64>>();
-    let names = s.model.state_names();
+    let names = sys.state_names();
+    let groups = sys.surfaces();
     let t = Tab::new(py);
     t.n("ix", "count", flat.iter().map(|c| c.ix as u64).collect())?;
     t.n("iy", "count", flat.iter().map(|c| c.iy as u64).collect())?;
@@ -2657,12 +2654,39 @@ fn crowd_map<'py>(
     )?;
     t.f("lambda1", "1/T", col(&|c| c.lambda1))?;
     t.f("events_per_period", "1/T", col(&|c| c.events_per_period))?;
-    for g in 0..s.model.surfaces() {
-        t.f(
-            &format!("group{}_contact_ratio", g + 1),
-            "1",
-            flat.iter().map(|c| c.contact_fraction[g]).collect(),
-        )?;
+    t.f("f_min", "bw", col(&|c| c.f_min()))?;
+    t.f("z_max", "y_s", col(&|c| c.z_max()))?;
+    t.b(
+        "admissible",
+        flat.iter().map(|c| c.is_admissible()).collect(),
+    )?;
+    if groups > 1 {
+        for g in 0..groups {
+            let k = g + 1;
+            t.f(
+                &format!("group{k}_f_min"),
+                "bw",
+                col(&|c| c.extremes[g].f_min),
+            )?;
+            t.f(
+                &format!("group{k}_z_max"),
+                "y_s",
+                col(&|c| c.extremes[g].z_max),
+            )?;
+            t.b(
+                &format!("group{k}_admissible"),
+                flat.iter().map(|c| c.admissible[g].ok).collect(),
+            )?;
+        }
+        for g in 0..groups {
+            t.f(
+                &format!("group{}_contact_ratio", g + 1),
+                "1",
+                col(&|c| c.contact_fraction[g]),
+            )?;
+        }
+    } else {
+        t.f("contact_ratio", "1", col(&|c| c.contact_fraction[0]))?;
     }
     absmax_cols(
         &t,
@@ -2688,7 +2712,8 @@ fn crowd_map<'py>(
 
 /// Joins the texts of a map's shards (from :func:`map` with ``shard``, or files of
 /// ``saltus map --shard``) into the text of the whole map, with ``saltus merge``'s validation
-/// (every cell once, the same run).
+/// (every cell once, the same run). Shards of the formats of earlier versions are refused,
+/// saying so.
 ///
 /// Parameters
 /// ----------
@@ -2705,8 +2730,8 @@ fn crowd_map<'py>(
 /// Example
 /// -------
 /// >>> x, y = ("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2)
-/// >>> parts = [map(x, y, base=Params(), transient=20, keep=10, shard=(k, 2))["text"] for k in (1, 2)]
-/// >>> merge(parts) == map(x, y, base=Params(), transient=20, keep=10)["text"]
+/// >>> parts = [map(x, y, base=Params(), transient=20, periods=10, shard=(k, 2))["text"] for k in (1, 2)]
+/// >>> merge(parts) == map(x, y, base=Params(), transient=20, periods=10)["text"]
 /// True
 #[pyfunction]
 #[pyo3(name = "merge", signature = (texts, names = None), text_signature = "(texts, names=None)")]
@@ -2724,7 +2749,7 @@ fn merge_maps(py: Python<'_>, texts: Vec<String>, names: Option<Vec<String>>) ->
             .zip(&texts)
             .map(|(n, t)| (n.as_str(), t.as_str()))
             .collect();
-        saltus::models::jumper_floor::map::merge_any_named(&shards)
+        saltus::analysis::map::merge_named(&shards)
     })
     .py()
 }
@@ -2742,25 +2767,47 @@ enum BasinGrid {
     Crowd(Arc<Loaded>, saltus::analysis::map::BasinConfig),
 }
 
+/// The arguments of a basins call, their old names resolved ([`renamed`]): the two ranges and
+/// the kept periods.
+#[allow(clippy::too_many_arguments)]
+fn basin_args(
+    py: Python<'_>,
+    i_range: Option<Range3>,
+    j_range: Option<Range3>,
+    periods: Option<u64>,
+    z: Option<Range3>,
+    zdot: Option<Range3>,
+    keep: Option<u64>,
+) -> PyResult<(Range3, Range3, u64)> {
+    Ok((
+        required(py, i_range, z, ("i_range", "z"))?,
+        required(py, j_range, zdot, ("j_range", "zdot"))?,
+        renamed(py, periods, keep, ("periods", "keep"))?.unwrap_or(200),
+    ))
+}
+
 fn basin_grid(
     model: &Bound<'_, PyAny>,
-    z: Range3,
-    zdot: Range3,
+    i_range: Range3,
+    j_range: Range3,
     transient: u64,
     keep: u64,
     slice: Option<(String, String)>,
 ) -> PyResult<BasinGrid> {
     match model_of(model)? {
         Model::Floor(params) => {
-            if slice.is_some() {
-                return Err(bad(
-                    "slice is for a scenario; the paper's model's grid is z x zdot",
-                ));
+            if let Some((a, b)) = &slice
+                && (a.as_str(), b.as_str()) != ("z", "zdot")
+            {
+                return Err(bad(format!(
+                    "slice=({a:?}, {b:?}): the paper's model's grid varies z along a row and \
+                     zdot from row to row (slice=(\"z\", \"zdot\"), the default)"
+                )));
             }
             let cfg = saltus::models::jumper_floor::map::BasinConfig {
                 params,
-                z,
-                zdot,
+                z: i_range,
+                zdot: j_range,
                 transient,
                 keep,
             };
@@ -2784,8 +2831,8 @@ fn basin_grid(
             };
             let cfg = saltus::analysis::map::BasinConfig {
                 base: Some(s.scenario.initial.clone()),
-                a: (idx(&a)?, z),
-                b: (idx(&b)?, zdot),
+                a: (idx(&a)?, i_range),
+                b: (idx(&b)?, j_range),
                 run: RunSpec {
                     transient,
                     keep,
@@ -2806,42 +2853,35 @@ fn json_err(e: serde_json::Error) -> PyErr {
 impl BasinGrid {
     /// The signatures of rows `rows` as JSON text.
     fn rows(&self, py: Python<'_>, rows: std::ops::Range<usize>) -> PyResult<String> {
-        match self {
-            BasinGrid::Floor(cfg) => {
-                let v = interruptible(py, |watch| {
-                    saltus::models::jumper_floor::map::basin_signatures(cfg, rows, watch)
-                })?;
-                serde_json::to_string(&v).map_err(json_err)
-            }
-            BasinGrid::Crowd(s, cfg) => {
-                let v = interruptible(py, |watch| {
-                    saltus::analysis::map::basin_signatures(&s.model, cfg, rows, watch)
-                })?;
-                serde_json::to_string(&v).map_err(json_err)
-            }
-        }
+        let v = match self {
+            BasinGrid::Floor(cfg) => interruptible(py, |watch| {
+                saltus::models::jumper_floor::map::basin_signatures(cfg, rows, watch)
+            })?,
+            BasinGrid::Crowd(s, cfg) => interruptible(py, |watch| {
+                saltus::analysis::map::basin_signatures(&s.model, cfg, rows, watch)
+            })?,
+        };
+        serde_json::to_string(&v).map_err(json_err)
     }
 
     /// The basins from the JSON texts of consecutive blocks of rows.
     fn join<'py>(&self, py: Python<'py>, parts: &[String]) -> PyResult<Bound<'py, PyDict>> {
-        fn all<T: serde::de::DeserializeOwned>(parts: &[String]) -> PyResult<Vec<T>> {
-            let mut v = Vec::new();
-            for p in parts {
-                v.extend(serde_json::from_str::<Vec<T>>(p).map_err(json_err)?);
-            }
-            Ok(v)
+        let mut sigs = Vec::new();
+        for p in parts {
+            sigs.extend(
+                serde_json::from_str::<Vec<saltus::analysis::map::BasinSignature>>(p)
+                    .map_err(json_err)?,
+            );
         }
         match self {
             BasinGrid::Floor(cfg) => {
-                let b =
-                    saltus::models::jumper_floor::map::basins_from_signatures(cfg, &all(parts)?)
-                        .py()?;
-                floor_basins(py, &b)
+                let (sys, b) =
+                    saltus::models::jumper_floor::map::generic_basins(cfg, &sigs).py()?;
+                basins_dict(py, &sys, &cfg.params, &b)
             }
             BasinGrid::Crowd(s, cfg) => {
-                let b = saltus::analysis::map::basins_from_signatures(&s.model, cfg, &all(parts)?)
-                    .py()?;
-                crowd_basins(py, s, cfg, &b)
+                let b = saltus::analysis::map::basins_from_signatures(&s.model, cfg, &sigs).py()?;
+                basins_dict(py, &s.model, &s.scenario.params, &b)
             }
         }
     }
@@ -2854,77 +2894,34 @@ impl BasinGrid {
     ) -> PyResult<Bound<'py, PyDict>> {
         match self {
             BasinGrid::Floor(cfg) => {
-                let b = interruptible_progress(py, progress, |watch| {
-                    saltus::models::jumper_floor::map::basins(cfg, watch)
+                let (sys, b) = interruptible_progress(py, progress, |watch| {
+                    saltus::models::jumper_floor::map::basins_generic(cfg, watch)
                 })?
                 .py()?;
-                floor_basins(py, &b)
+                basins_dict(py, &sys, &cfg.params, &b)
             }
             BasinGrid::Crowd(s, cfg) => {
                 let b = interruptible_progress(py, progress, |watch| {
                     saltus::analysis::map::basins(&s.model, cfg, watch)
                 })?
                 .py()?;
-                crowd_basins(py, s, cfg, &b)
+                basins_dict(py, &s.model, &s.scenario.params, &b)
             }
         }
     }
 }
 
-fn floor_basins<'py>(
+/// The one conversion of the basins of any model: the attractors and the cells' table (the
+/// columns of ``saltus basins --out``, [`saltus::analysis::map::Basins::table`]).
+fn basins_dict<'py, S: Hybrid, P: serde::Serialize>(
     py: Python<'py>,
-    b: &saltus::models::jumper_floor::map::Basins,
-) -> PyResult<Bound<'py, PyDict>> {
-    let nz = b.config.z.2;
-    let (zs, zdots) = b.config.grid();
-    let attractors = PyList::empty(py);
-    for a in &b.attractors {
-        attractors.append(items!(py;
-            "attractor" => a.id + 1,
-            "regime" => a.regime.label(),
-            "count" => a.count,
-            "bounds" => arr(py, a.bounds.to_vec()),
-            "mean" => arr(py, a.mean.to_vec()),
-            "points" => arr2(py, &a.points, 2),
-        )?)?;
-    }
-    let n = b.ids.len();
-    let t = Tab::new(py);
-    t.n("i", "count", (0..n).map(|c| (c % nz) as u64).collect())?;
-    t.n("j", "count", (0..n).map(|c| (c / nz) as u64).collect())?;
-    t.f("z", "y_s", (0..n).map(|c| zs[c % nz]).collect())?;
-    t.f("zdot", "y_s omega", (0..n).map(|c| zdots[c / nz]).collect())?;
-    t.n(
-        "attractor",
-        "count",
-        b.ids.iter().map(|&i| i as u64 + 1).collect(),
-    )?;
-    t.s(
-        "regime",
-        b.ids
-            .iter()
-            .map(|&i| b.attractors[i].regime.label())
-            .collect(),
-    )?;
-    t.meta("slice", ("z", "zdot"))?;
-    t.meta("grid", grid_meta(py, "z", "zdot", zs, zdots, ["i", "j"])?)?;
-    items!(py;
-        "params" => pyize(py, &b.config.params)?,
-        "state_names" => vec!["z", "zdot"],
-        "slice" => ("z", "zdot"),
-        "cells" => t.build()?,
-        "attractors" => attractors,
-    )
-}
-
-fn crowd_basins<'py>(
-    py: Python<'py>,
-    s: &Loaded,
-    cfg: &saltus::analysis::map::BasinConfig,
+    sys: &S,
+    params: &P,
     res: &saltus::analysis::map::Basins,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let names = s.model.state_names();
-    let d = s.model.dim();
+    let cfg = &res.config;
+    let names = sys.state_names();
+    let d = sys.dim();
     let attractors = PyList::empty(py);
     for at in &res.attractors {
         attractors.append(items!(py;
@@ -2965,42 +2962,48 @@ fn crowd_basins<'py>(
     t.meta("slice", (an.clone(), bn.clone()))?;
     t.meta("grid", grid_meta(py, &an, &bn, av, bv, ["i", "j"])?)?;
     items!(py;
-        "params" => pyize(py, &s.scenario.params)?,
+        "params" => pyize(py, params)?,
         "state_names" => names.clone(),
         "slice" => (an, bn),
+        "i_range" => ra,
+        "j_range" => rb,
         "cells" => t.build()?,
         "attractors" => attractors,
     )
 }
 
 /// Basins of attraction (``saltus basins``): which attractor each initial condition of a grid
-/// goes to.
+/// on a slice of the state goes to.
 ///
 /// Parameters
 /// ----------
 /// model : Params or Scenario
 ///     The model.
-/// z, zdot : (float, float, int)
-///     The grid's two ranges ``(start, stop, n)``: of ``z`` and ``zdot`` for the paper's model,
-///     of the two state components named by ``slice`` for a scenario.
+/// i_range, j_range : (float, float, int)
+///     The grid's two ranges ``(start, stop, n)``: of the slice's first component (along a
+///     row) and of its second (one row per value). (``z``, ``zdot``: their old names,
+///     deprecated.)
 /// transient : int
 ///     Forcing periods discarded from each initial condition.
-/// keep : int
-///     Forcing periods kept (whose Poincare points identify the attractor).
+/// periods : int
+///     Forcing periods kept (whose Poincare points identify the attractor; default 200;
+///     ``keep``: its old name, deprecated).
 /// slice : (str, str), optional
-///     A scenario's two state components (e.g. ``("z1", "w")``); the others at the scenario's
-///     initial state.
+///     The two state components varied: ``("z", "zdot")`` for the paper's model (the default,
+///     and its only slice); a scenario's two (e.g. ``("z1", "w")``, needed), the others at
+///     the scenario's initial state.
 /// progress : callable, optional
 ///     ``progress(done, total)`` in cells, from this thread, at most about 10 times a second.
 ///
 /// Returns
 /// -------
 /// dict
-///     ``state_names``, ``slice``, ``params``, ``cells`` (:class:`saltus.Table`, one row per
-///     initial condition in row-major order: ``i``, ``j``, the two components' columns,
-///     ``attractor`` (from 1), ``regime``; a scenario's also ``run_regime`` and ``period``;
-///     ``.to_xarray()`` gives the grid) and ``attractors`` (list of dicts: ``attractor``,
-///     ``regime``, ``count``, ``bounds``, ``mean``, ``points``).
+///     The same keys for both models: ``params``, ``state_names``, ``slice``, ``i_range``,
+///     ``j_range``, ``cells`` (:class:`saltus.Table`, one row per initial condition in
+///     row-major order: ``i``, ``j``, the two components' columns, ``attractor`` (from 1),
+///     ``regime``, ``run_regime``, ``period``; ``.to_xarray()`` gives the grid) and
+///     ``attractors`` (list of dicts: ``attractor``, ``regime``, ``period``, ``count``,
+///     ``bounds`` (one ``[min, max]`` row per component), ``mean``, ``points``).
 ///
 /// Example
 /// -------
@@ -3008,58 +3011,65 @@ fn crowd_basins<'py>(
 /// >>> len(b["cells"]), b["cells"].columns[:4]
 /// (35, ['i', 'j', 'z', 'zdot'])
 #[pyfunction]
-#[pyo3(signature = (model, z, zdot, *, transient = 300, keep = 200, slice = None,
-                    progress = None),
-       text_signature = "(model, z, zdot, *, transient=300, keep=200, slice=None, progress=None)")]
+#[pyo3(signature = (model, i_range = None, j_range = None, *, transient = 300, periods = None,
+                    slice = None, progress = None, z = None, zdot = None, keep = None),
+       text_signature = "(model, i_range, j_range, *, transient=300, periods=200, slice=None, \
+                          progress=None)")]
 #[allow(clippy::too_many_arguments)]
 fn basins<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
-    z: Range3,
-    zdot: Range3,
+    i_range: Option<Range3>,
+    j_range: Option<Range3>,
     transient: u64,
-    keep: u64,
+    periods: Option<u64>,
     slice: Option<(String, String)>,
     progress: Option<Bound<'py, PyAny>>,
+    z: Option<Range3>,
+    zdot: Option<Range3>,
+    keep: Option<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let total = (z.2 * zdot.2) as u64;
-    basin_grid(model, z, zdot, transient, keep, slice)?
+    let (ri, rj, keep) = basin_args(py, i_range, j_range, periods, z, zdot, keep)?;
+    let total = (ri.2 * rj.2) as u64;
+    basin_grid(model, ri, rj, transient, keep, slice)?
         .whole(py, progress.as_ref().map(|f| (f, total)))
 }
 
-/// The basin signatures of rows `rows` (values of `zdot`, or of the slice's second component)
-/// as JSON text: one task of a basin grid split across processes (`saltus.dask`).
+/// The basin signatures of rows `rows` (values of the slice's second component) as JSON text:
+/// one task of a basin grid split across processes (`saltus.dask`).
 #[pyfunction]
-#[pyo3(signature = (model, z, zdot, rows, *, transient = 300, keep = 200, slice = None))]
+#[pyo3(signature = (model, i_range, j_range, rows, *, transient = 300, periods = 200,
+                    slice = None))]
 #[allow(clippy::too_many_arguments)]
 fn _basin_rows(
     py: Python<'_>,
     model: &Bound<'_, PyAny>,
-    z: Range3,
-    zdot: Range3,
+    i_range: Range3,
+    j_range: Range3,
     rows: (usize, usize),
     transient: u64,
-    keep: u64,
+    periods: u64,
     slice: Option<(String, String)>,
 ) -> PyResult<String> {
-    basin_grid(model, z, zdot, transient, keep, slice)?.rows(py, rows.0..rows.1)
+    basin_grid(model, i_range, j_range, transient, periods, slice)?.rows(py, rows.0..rows.1)
 }
 
 /// The basins of a grid from the JSON texts of [`_basin_rows`] of consecutive blocks of rows.
 #[pyfunction]
-#[pyo3(signature = (model, z, zdot, parts, *, transient = 300, keep = 200, slice = None))]
+#[pyo3(signature = (model, i_range, j_range, parts, *, transient = 300, periods = 200,
+                    slice = None))]
 #[allow(clippy::too_many_arguments)]
 fn _basins_from_rows<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
-    z: Range3,
-    zdot: Range3,
+    i_range: Range3,
+    j_range: Range3,
     parts: Vec<String>,
     transient: u64,
-    keep: u64,
+    periods: u64,
     slice: Option<(String, String)>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    basin_grid(model, z, zdot, transient, keep, slice)?.join(py, &parts)
+    basin_grid(model, i_range, j_range, transient, periods, slice)?.join(py, &parts)
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -134,12 +134,12 @@ def results():
         "continuation(Params)": saltus.continuation("eta", 0.1, 2.1, base=p),
         "continuation(Scenario)": saltus.continuation("jump_hz", 1.8, 2.2, base=g),
         "map(Params)": saltus.map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2),
-                                                base=p, transient=20, keep=10),
+                                                base=p, transient=20, periods=10),
         "map(Scenario)": saltus.map(
             ("jump_hz", 1.8, 2.2, 2), ("structure_damping", 0.01, 0.04, 2), base=g,
-            transient=20, keep=10),
-        "basins(Params)": saltus.basins(p, (-1, 1, 2), (-1, 1, 2), transient=20, keep=10),
-        "basins(Scenario)": saltus.basins(g, (-4, 0, 2), (-0.6, 0, 2), transient=20, keep=10,
+            transient=20, periods=10),
+        "basins(Params)": saltus.basins(p, (-1, 1, 2), (-1, 1, 2), transient=20, periods=10),
+        "basins(Scenario)": saltus.basins(g, (-4, 0, 2), (-0.6, 0, 2), transient=20, periods=10,
                                           slice=("z1", "w")),
         "assess": saltus.assess(c, duration_s=4.0, lead_s=1.0),
         "assess_sweep": saltus.assess_sweep(c, "jump_hz", [1.9, 2.1], duration_s=3.0,
@@ -185,11 +185,8 @@ def test_both_models_give_the_same_keys(results):
 # hybrid map's file, which docs/conventions.md ("Maps: one column per list") argues for and
 # names (Python unpacks them into group<k>_contact_ratio and <q>_absmax). A name listed here
 # that the CLI no longer writes fails the test, so the list only shrinks.
-KNOWN_CLI_EXCEPTIONS = {
-    "contact_ratios": "group<k>_contact_ratio (Python)",
-    "x_absmax": "<q>_absmax (Python)",
-    "xdot_absmax": "<q>dot_absmax, <q>ddot_absmax (Python)",
-}
+# (None left: a map's ;-separated lists are its group<k>_contact_ratio and <q>_absmax columns.)
+KNOWN_CLI_EXCEPTIONS: dict[str, str] = {}
 # Patterns of the same (none left: continuation's multiplier<i>_re and assess sweep's
 # group<k>_dlf<n> follow the rule).
 KNOWN_CLI_PATTERNS: dict[str, str] = {}
@@ -236,7 +233,7 @@ def cli_files(cli, tmp_path_factory):
         "map(Scenario)": ["map", "--scenario", g, "--x-axis", "jump_hz:1.8:2.2:2", "--y-axis",
                           "structure_damping:0.01:0.04:2", "--transient", 10, "--periods", 10,
                           "--out", "{}"],
-        "basins(Params)": ["basins", "--eta", 2.2, "--z=-1:1:2", "--zdot=-1:1:2",
+        "basins(Params)": ["basins", "--eta", 2.2, "--i-range=-1:1:2", "--j-range=-1:1:2",
                            "--transient", 10, "--periods", 10, "--out", "{}"],
         "basins(Scenario)": ["basins", "--scenario", g, "--slice", "z1,w", "--i-range=-4:0:2",
                              "--j-range=-0.6:0:2", "--transient", 10, "--periods", 10,
@@ -407,7 +404,7 @@ def cli_json(cli, tmp_path_factory):
         "lyapunov": ["lyapunov", "--eta", 2.2, "--periods", 200, "--transient", 100],
         "lyapunov --scenario": ["lyapunov", "--scenario", g, "--periods", 50,
                                 "--transient", 50],
-        "basins": ["basins", "--eta", 2.2, "--z=-1:1:2", "--zdot=-1:1:2", "--transient", 10,
+        "basins": ["basins", "--eta", 2.2, "--i-range=-1:1:2", "--j-range=-1:1:2", "--transient", 10,
                    "--periods", 10],
         "basins --scenario": ["basins", "--scenario", g, "--slice", "z1,w", "--i-range=-4:0:2",
                               "--j-range=-0.6:0:2", "--transient", 10, "--periods", 10],

@@ -39,8 +39,8 @@ def test_two_worker_processes(client):
 def test_regime_map_is_the_single_process_map(client):
     base = saltus.Params(0.1, 0.9, 1.0)
     x, y = ("omega", 0.6, 1.4, 12), ("eta", 0.0, 3.0, 10)
-    local = saltus.map(x, y, base=base, transient=100, keep=40)
-    dist = sd.map(client, x, y, base=base, transient=100, keep=40, tasks=4)
+    local = saltus.map(x, y, base=base, transient=100, periods=40)
+    dist = sd.map(client, x, y, base=base, transient=100, periods=40, tasks=4)
     assert dist["text"] == local["text"]
     assert dist["cells"] == local["cells"] and dist["cells"].meta.keys() == local["cells"].meta.keys()
     assert same_bytes(dist, local)
@@ -49,8 +49,8 @@ def test_regime_map_is_the_single_process_map(client):
 def test_scenario_map(client, scenario_path):
     s = saltus.Scenario.load(scenario_path)
     x, y = ("jump_hz", 1.8, 2.2, 3), ("structure_damping", 0.01, 0.04, 4)
-    local = saltus.map(x, y, base=s, transient=30, keep=10)
-    dist = sd.map(client, x, y, base=s, transient=30, keep=10, tasks=3)
+    local = saltus.map(x, y, base=s, transient=30, periods=10)
+    dist = sd.map(client, x, y, base=s, transient=30, periods=10, tasks=3)
     assert same_bytes(dist, local)
 
 
@@ -63,8 +63,8 @@ def test_sweep_lines(client):
 
 def test_basins(client):
     p = saltus.Params(0.1, 0.9, 2.41)
-    local = saltus.basins(p, (-6, 6, 9), (-6, 6, 7), transient=100, keep=50)
-    dist = sd.basins(client, p, (-6, 6, 9), (-6, 6, 7), transient=100, keep=50, tasks=3)
+    local = saltus.basins(p, (-6, 6, 9), (-6, 6, 7), transient=100, periods=50)
+    dist = sd.basins(client, p, (-6, 6, 9), (-6, 6, 7), transient=100, periods=50, tasks=3)
     assert same_bytes(dist, local)
     assert len(local["attractors"]) >= 1
 
@@ -97,7 +97,7 @@ def test_blocks_cover_the_rows():
 
 def test_scenario_basins(client, scenario_path):
     s = saltus.Scenario.load(scenario_path)
-    kw = dict(transient=40, keep=20, slice=("z1", "w"))
+    kw = dict(transient=40, periods=20, slice=("z1", "w"))
     local = saltus.basins(s, (-4, 0, 4), (-0.6, 0, 5), **kw)
     dist = sd.basins(client, s, (-4, 0, 4), (-0.6, 0, 5), tasks=2, **kw)
     assert same_bytes(dist, local)
@@ -119,7 +119,7 @@ class _NoSubmit:
     "call",
     [
         lambda c: sd.map(c, ("Eta", 0, 3, 10), ("omega", 0.5, 1.5, 10), base=saltus.Params()),
-        lambda c: sd.map(c, ("eta", 0, 3, 10), ("omega", 0.5, 1.5, 10), base=saltus.Params(), keep=0),
+        lambda c: sd.map(c, ("eta", 0, 3, 10), ("omega", 0.5, 1.5, 10), base=saltus.Params(), periods=0),
         lambda c: sd.sweep_lines(c, "Eta", 0.0, 3.0, 10, bases=[saltus.Params()]),
         lambda c: sd.basins(c, saltus.Params(eta=1.8), (-3, 1e300, 5), (-3, 3, 5)),
     ],

@@ -216,7 +216,7 @@ def test_lyapunov_matches_cli_and_sum_rule(cli):
 def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
     base = saltus.Params(0.1, 0.9, 1.0)
     x, y = ("omega", 0.6, 1.4, 9), ("eta", 0.0, 3.0, 7)
-    m = saltus.map(x, y, base=base, transient=100, keep=40)
+    m = saltus.map(x, y, base=base, transient=100, periods=40)
     text = cli(["map", "--x-axis", "omega:0.6:1.4:9", "--y-axis", "eta:0:3:7", "--transient", 100,
                 "--periods", 40])
     # The text is the header line, then the CSV the CLI prints (a plain CSV, issue #24).
@@ -236,7 +236,7 @@ def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
         col = [r[header.index(name)] for r in rows]
         kind = type(got[0])
         assert got == [kind(c) if kind is not str else c for c in col], name
-    shards = [saltus.map(x, y, base=base, transient=100, keep=40, shard=(k, 3))["text"]
+    shards = [saltus.map(x, y, base=base, transient=100, periods=40, shard=(k, 3))["text"]
               for k in (1, 2, 3)]
     assert saltus.merge(shards) == text
     with pytest.raises(saltus.SaltusError) as e:
@@ -247,7 +247,7 @@ def test_regime_map_text_is_the_cli_csv_and_shards_merge(cli):
 def test_basins_match_cli(cli):
     p = saltus.Params(0.1, 0.9, 2.41)
     b = saltus.basins(p, (-6, 6, 7), (-6, 6, 5))
-    j = cli(["basins", "--eta", 2.41, "--z", "-6:6:7", "--zdot", "-6:6:5", "--json"],
+    j = cli(["basins", "--eta", 2.41, "--i-range", "-6:6:7", "--j-range", "-6:6:5", "--json"],
             json_out=True)
     cells = b["cells"]
     assert len(cells) == 35
@@ -258,6 +258,29 @@ def test_basins_match_cli(cli):
     assert cells["zdot"][::7].tolist() == [-6, -3, 0, 3, 6]
     assert cells["regime"].tolist() == [j["attractors"][i - 1]["regime"] for i in j["ids"]]
     assert [a["attractor"] for a in j["attractors"]] == list(range(1, len(j["attractors"]) + 1))
+    # The scenario's form for the paper's model too: the slice, its ranges, a [min, max] pair
+    # per component.
+    assert b["slice"] == ("z", "zdot") and j["slice"] == ["z", "zdot"]
+    assert tuple(b["i_range"]) == (-6, 6, 7) and j["j_range"] == [-6.0, 6.0, 5]
+    assert all(a["bounds"].shape == (2, 2) for a in b["attractors"])
+    assert cells.columns == ["i", "j", "z", "zdot", "attractor", "regime", "run_regime", "period"]
+
+
+def test_old_argument_names_of_map_and_basins_warn_and_do_the_same(cli):
+    p = saltus.Params(0.1, 0.9, 2.41)
+    new = saltus.basins(p, i_range=(-6, 6, 3), j_range=(-6, 6, 2), transient=50, periods=20)
+    with pytest.warns(DeprecationWarning, match="z is deprecated, use i_range"):
+        old = saltus.basins(p, z=(-6, 6, 3), zdot=(-6, 6, 2), transient=50, keep=20)
+    assert old["cells"]["attractor"].tolist() == new["cells"]["attractor"].tolist()
+    with pytest.raises(Exception, match="not both"):
+        saltus.basins(p, (-6, 6, 3), (-6, 6, 2), periods=20, keep=20)
+    with pytest.raises(Exception, match="the paper's model's grid varies z"):
+        saltus.basins(p, (-6, 6, 3), (-6, 6, 2), slice=("zdot", "z"))
+    x, y = ("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2)
+    m = saltus.map(x_axis=x, y_axis=y, base=saltus.Params(), transient=20, periods=10)
+    with pytest.warns(DeprecationWarning, match="keep is deprecated, use periods"):
+        o = saltus.map(x=x, y=y, base=saltus.Params(), transient=20, keep=10)
+    assert o["text"] == m["text"]
 
 
 def test_calibrate_matches_cli(cli):
@@ -292,7 +315,7 @@ def test_long_computations_release_the_gil():
 
     def work():
         result["m"] = saltus.map(("omega", 0.6, 1.4, 30), ("eta", 0, 3, 30),
-                                        base=saltus.Params(), transient=200, keep=100)
+                                        base=saltus.Params(), transient=200, periods=100)
         done.set()
 
     t = threading.Thread(target=work)
@@ -344,7 +367,7 @@ def test_ctrl_c_stops_a_long_map():
         timer.start()
         with pytest.raises(KeyboardInterrupt):
             saltus.map(("omega", 0.5, 1.5, 300), ("eta", 0, 3, 300),
-                              base=saltus.Params(), transient=200, keep=100)
+                              base=saltus.Params(), transient=200, periods=100)
         elapsed = time.perf_counter() - start
         timer.join()
     finally:

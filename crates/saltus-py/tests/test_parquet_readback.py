@@ -125,7 +125,8 @@ def test_map(tmp):
     with open(str(c) + ".json") as f:
         side = json.load(f)
     assert side == {k: v for k, v in meta.items() if k != "ARROW:schema"}
-    assert side["saltus.map.header"].startswith("# saltus map x=omega:0.5:1.5:5 ")
+    assert side["saltus.map.header"].startswith(
+        "# saltus map format=2 model=jumper-floor dim=2 surfaces=1 state=z,zdot x=omega:0.5:1.5:5 ")
 
 
 def test_a_csv_map_reads_as_typed_columns(tmp):
@@ -138,19 +139,22 @@ def test_a_csv_map_reads_as_typed_columns(tmp):
         "--periods", "20", "--out", str(out))
     t = pcsv.read_csv(out)
     assert t.num_rows == 20
-    assert t.column_names == ["ix", "iy", "omega", "eta", "regime", "code", "lambda1", "f_min",
-                              "z_max", "admissible"]
-    for name in ["omega", "eta", "lambda1", "f_min", "z_max"]:
+    assert t.column_names == ["ix", "iy", "omega", "eta", "regime", "code", "period", "lambda1",
+                              "events_per_period", "f_min", "z_max", "admissible",
+                              "contact_ratio", "z_absmax", "zdot_absmax", "zddot_absmax"]
+    for name in ["omega", "eta", "lambda1", "events_per_period", "f_min", "z_max",
+                 "contact_ratio", "z_absmax", "zdot_absmax", "zddot_absmax"]:
         assert pa.types.is_floating(t.schema.field(name).type), name
     assert 1.0 in t.column("omega").to_pylist() and 0.0 in t.column("eta").to_pylist()
 
 
 def test_basins(tmp):
-    c, q = both(tmp, "basins", ["basins", "--eta", "2.2", "--z=-1:1:4", "--zdot=-1:1:3",
+    c, q = both(tmp, "basins", ["basins", "--eta", "2.2", "--i-range=-1:1:4", "--j-range=-1:1:3",
                                 "--transient", "50", "--periods", "20", "--out", "{}"])
     meta = compare(c, q)
     check_meta(meta, "basins")
-    assert json.loads(meta["saltus.config"])["z"] == [-1.0, 1.0, 4]
+    config = json.loads(meta["saltus.config"])
+    assert config["i_range"] == [-1.0, 1.0, 4] and config["slice"] == ["z", "zdot"]
 
 
 def test_merged_parquet_shards_equal_the_whole_map(tmp):

@@ -60,7 +60,7 @@ def test_map_basins_and_assess_sweep_progress(repo):
                       shard=(2, 3), progress=r)
     r.check(8)
     r = Recorder()
-    saltus.basins(saltus.Params(eta=2.41), (-6, 6, 9), (-6, 6, 7), transient=100, keep=50,
+    saltus.basins(saltus.Params(eta=2.41), (-6, 6, 9), (-6, 6, 7), transient=100, periods=50,
                   progress=r)
     r.check(63)
     r = Recorder()
@@ -72,8 +72,8 @@ def test_map_basins_and_assess_sweep_progress(repo):
 def test_progress_from_a_worker_pool_is_deterministic():
     """The callback does not change the result (the same bytes with and without it)."""
     x, y = ("omega", 0.6, 1.4, 9), ("eta", 0, 3, 7)
-    a = saltus.map(x, y, base=saltus.Params(), transient=50, keep=20)
-    b = saltus.map(x, y, base=saltus.Params(), transient=50, keep=20,
+    a = saltus.map(x, y, base=saltus.Params(), transient=50, periods=20)
+    b = saltus.map(x, y, base=saltus.Params(), transient=50, periods=20,
                           progress=lambda d, t: None)
     assert a["text"] == b["text"] and a["cells"] == b["cells"]
 

@@ -100,7 +100,7 @@ def test_orbit_matches_cli_and_log_det(grandstand, cli, scenario_path):
 
 def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path, tmp_path):
     m = saltus.map(("jump_hz", 1.8, 2.2, 4), ("structure_damping", 0.01, 0.04, 3),
-                          base=grandstand, transient=50, keep=20)
+                          base=grandstand, transient=50, periods=20)
     args = ["map", "--scenario", scenario_path, "--x-axis", "jump_hz:1.8:2.2:4",
             "--y-axis", "structure_damping:0.01:0.04:3", "--transient", 50, "--periods", 20]
     text = cli(args)
@@ -115,19 +115,17 @@ def test_map_text_is_the_cli_csv(grandstand, cli, scenario_path, tmp_path):
     assert len(cells) == 12 and m["x_param"] == "omega" and m["y_param"] == "zeta"
     rows = [line.split(",") for line in csv.strip().splitlines()]
     header, rows = rows[0], rows[1:]
-    for name, mine in [("omega", "omega"), ("zeta", "zeta"), ("period", "period"),
-                       ("lambda1", "lambda1"), ("events_per_period", "events_per_period"),
-                       ("regime", "regime")]:
-        col = [r[header.index(name)] for r in rows]
-        got = cells[mine].tolist()
-        assert got == [type(got[0])(c) for c in col], name
-    # The CLI's `;` lists are one column per group and per quantity here.
-    cf = [list(map(float, r[header.index("contact_ratios")].split(";"))) for r in rows]
-    assert cells["group2_contact_ratio"].tolist() == [c[1] for c in cf]
-    ms = [list(map(float, r[header.index("x_absmax")].split(";"))) for r in rows]
-    assert cells["w_absmax"].tolist() == [c[4] for c in ms]
-    mr = [list(map(float, r[header.index("xdot_absmax")].split(";"))) for r in rows]
-    assert cells["wddot_absmax"].tolist() == [c[5] for c in mr]
+    # One record: every column of the CLI's CSV is a column of the same name here, with the
+    # same values (the CSV's text read back), and no other.
+    assert cells.columns == header
+    for j, name in enumerate(header):
+        col = [r[j] for r in rows]
+        got = cells[name].tolist()
+        if isinstance(got[0], bool):
+            assert got == [c == "true" for c in col], name
+        else:
+            assert got == [type(got[0])(c) for c in col], name
+    assert "group2_contact_ratio" in header and "wddot_absmax" in header
 
 
 def test_assess_matches_cli(repo, cli, tmp_path):
@@ -280,7 +278,7 @@ def test_one_group_is_the_cli_one_group(cli):
 
 
 def test_basins_match_cli(grandstand, cli, scenario_path):
-    b = saltus.basins(grandstand, (-4, 0, 5), (-0.6, 0, 4), transient=60, keep=30,
+    b = saltus.basins(grandstand, (-4, 0, 5), (-0.6, 0, 4), transient=60, periods=30,
                       slice=("z1", "w"))
     j = cli(["basins", "--scenario", scenario_path, "--slice", "z1,w", "--i-range", "-4:0:5",
              "--j-range=-0.6:0:4", "--transient", 60, "--periods", 30, "--json"], json_out=True)

@@ -62,7 +62,7 @@ def test_polars(run):
 def test_map_to_xarray(scenario_path):
     xr = pytest.importorskip("xarray")
     m = saltus.map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params(),
-                          transient=30, keep=20)
+                          transient=30, periods=20)
     cells = m["cells"]
     ds = cells.to_xarray()
     assert isinstance(ds, xr.Dataset)
@@ -77,23 +77,23 @@ def test_map_to_xarray(scenario_path):
         assert ds["regime"].values[iy, ix] == cells["regime"][i]
     s = saltus.Scenario.load(scenario_path)
     ms = saltus.map(("jump_hz", 1.8, 2.2, 3), ("structure_damping", 0.01, 0.04, 2),
-                           base=s, transient=20, keep=10)
+                           base=s, transient=20, periods=10)
     dss = ms["cells"].to_xarray()
     assert dss["wddot_absmax"].dims == ("zeta", "omega") and dss["wddot_absmax"].attrs["units"] == "g"
     shard = saltus.map(("omega", 0.6, 1.4, 5), ("eta", 0, 3, 4), base=saltus.Params(),
-                              transient=30, keep=20, shard=(2, 2))
+                              transient=30, periods=20, shard=(2, 2))
     assert shard["cells"].to_xarray()["code"].shape == (2, 5)
 
 
 def test_basins_to_xarray(scenario_path):
     pytest.importorskip("xarray")
-    b = saltus.basins(saltus.Params(eta=2.41), (-6, 6, 7), (-6, 6, 5), transient=100, keep=50)
+    b = saltus.basins(saltus.Params(eta=2.41), (-6, 6, 7), (-6, 6, 5), transient=100, periods=50)
     ds = b["cells"].to_xarray()
     assert ds["attractor"].dims == ("zdot", "z") and ds["attractor"].shape == (5, 7)
     assert ds["z"].values.tolist() == [-6, -4, -2, 0, 2, 4, 6]
     assert ds["z"].attrs["units"] == "y_s" and ds["zdot"].attrs["units"] == "y_s omega"
     s = saltus.Scenario.load(scenario_path)
-    bs = saltus.basins(s, (-4, 0, 3), (-0.6, 0, 2), transient=20, keep=10, slice=("z1", "w"))
+    bs = saltus.basins(s, (-4, 0, 3), (-0.6, 0, 2), transient=20, periods=10, slice=("z1", "w"))
     assert bs["cells"].to_xarray()["run_regime"].dims == ("w", "z1")
 
 
@@ -113,7 +113,7 @@ def test_a_missing_library_is_a_clear_import_error(run, monkeypatch, method, mod
 
 def test_missing_xarray_is_a_clear_import_error(monkeypatch):
     m = saltus.map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2), base=saltus.Params(),
-                          transient=20, keep=10)
+                          transient=20, periods=10)
     monkeypatch.setitem(sys.modules, "xarray", None)
     with pytest.raises(ImportError, match=r'pip install "saltus\[xarray\]"'):
         m["cells"].to_xarray()

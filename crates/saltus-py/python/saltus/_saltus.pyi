@@ -250,21 +250,25 @@ def lyapunov(
     """
 
 def map(
-    x: Axis,
-    y: Axis,
+    x_axis: Axis,
+    y_axis: Axis,
     *,
     base: Model,
     transient: int = 200,
-    keep: int = 100,
+    periods: int = 100,
     fresh: bool = False,
     shard: Optional[Tuple[int, int]] = None,
     progress: Optional[Progress] = None,
 ) -> Dict[str, Any]:
-    """A regime map over axes ``(param, from, to, n)``: ``text`` is the CSV ``saltus map``
-    writes (byte for byte, after its identity line); ``cells`` a table of one row per cell
-    (``ix``, ``iy``, the two parameters, ``regime``, ``code``, ``lambda1``...), whose
-    ``to_xarray()`` is the grid. ``shard=(k, n)`` computes the ``k``-th of ``n`` blocks of rows
-    (join with :func:`merge`). :func:`regime_map` is its old name (an alias, deprecated).
+    """A regime map over axes ``(param, start, stop, n)``, the same keys and columns for both
+    models: ``text`` is the CSV ``saltus map`` writes (byte for byte, after its identity line);
+    ``cells`` a table of one row per cell with the CSV's columns (``ix``, ``iy``, the two
+    parameters, ``regime``, ``code``, ``period``, ``lambda1``, ``events_per_period``,
+    ``f_min``, ``z_max``, ``admissible``, the contact ratios, ``<q>_absmax``), whose
+    ``to_xarray()`` is the grid; ``x``, ``y`` the axes' values. ``shard=(k, n)``
+    computes the ``k``-th of ``n`` blocks of rows (join with :func:`merge`). The old argument
+    names ``x``, ``y``, ``keep`` are accepted with a ``DeprecationWarning``;
+    :func:`regime_map` is its old name (an alias, deprecated).
 
     >>> m = map(("omega", 0.5, 1.5, 20), ("eta", 0, 3, 20), base=Params())
     >>> len(m["cells"]), m["cells"].columns[:4]
@@ -273,22 +277,26 @@ def map(
 
 def merge(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> str:
     """Joins shards' texts into the whole map's text, checking that they cover every cell once
-    (``saltus merge``). :func:`merge_maps` is its old name (an alias, deprecated)."""
+    (``saltus merge``); shards of earlier versions' formats are refused, saying so.
+    :func:`merge_maps` is its old name (an alias, deprecated)."""
 
 def basins(
     model: Model,
-    z: Range3,
-    zdot: Range3,
+    i_range: Range3,
+    j_range: Range3,
     *,
     transient: int = 300,
-    keep: int = 200,
+    periods: int = 200,
     slice: Optional[Tuple[str, str]] = None,
     progress: Optional[Progress] = None,
 ) -> Dict[str, Any]:
-    """Basins of attraction on a grid of initial conditions: ``cells`` (a table of one row per
-    initial condition: ``i``, ``j``, the two components, ``attractor`` from 1, ``regime``) and
-    ``attractors``. For a scenario, ``slice`` names the two state components varied (``z`` and
-    ``zdot`` are then their ranges).
+    """Basins of attraction on a grid of initial conditions on the state's ``slice`` (``("z",
+    "zdot")`` by default for the paper's model; two components of a scenario's, needed), the
+    same keys for both models: ``cells`` (a table of one row per initial condition: ``i``,
+    ``j``, the two components, ``attractor`` from 1, ``regime``, ``run_regime``, ``period``),
+    ``attractors`` (each ``bounds`` one ``[min, max]`` row per component), ``slice``,
+    ``i_range``, ``j_range``. The old argument names ``z``, ``zdot``, ``keep`` are accepted
+    with a ``DeprecationWarning``.
 
     >>> b = basins(Params(eta=2.41), (-6, 6, 7), (-6, 6, 5))
     >>> len(b["cells"]), sorted(set(b["cells"]["attractor"].tolist())) == list(range(1, len(b["attractors"]) + 1))
@@ -331,12 +339,12 @@ def assess_sweep(
 
 def version() -> str: ...
 def _basin_rows(
-    model: Model, z: Range3, zdot: Range3, rows: Tuple[int, int], *, transient: int = 300,
-    keep: int = 200, slice: Optional[Tuple[str, str]] = None
+    model: Model, i_range: Range3, j_range: Range3, rows: Tuple[int, int], *,
+    transient: int = 300, periods: int = 200, slice: Optional[Tuple[str, str]] = None
 ) -> str: ...
 def _basins_from_rows(
-    model: Model, z: Range3, zdot: Range3, parts: Sequence[str], *, transient: int = 300,
-    keep: int = 200, slice: Optional[Tuple[str, str]] = None
+    model: Model, i_range: Range3, j_range: Range3, parts: Sequence[str], *,
+    transient: int = 300, periods: int = 200, slice: Optional[Tuple[str, str]] = None
 ) -> Dict[str, Any]: ...
 def _assess_vibration(
     texts: Sequence[str], *, duration_s: float = 60.0, lead_s: float = 10.0,

@@ -75,36 +75,60 @@ def _small(axis, count_at: int):
     return a[:count_at] + (min(int(a[count_at]), 2),) + a[count_at + 1 :]
 
 
-def _map_shard(x, y, base, transient, keep, fresh, k, n):
+def _map_shard(x, y, base, transient, periods, fresh, k, n):
     return _saltus.map(
-        x, y, base=base, transient=transient, keep=keep, fresh=fresh, shard=(k, n)
+        x, y, base=base, transient=transient, periods=periods, fresh=fresh, shard=(k, n)
     )
+
+
+def _renamed(new, old, names, default=None):
+    """An argument given by its name or by its old name (docs/conventions.md): the old one
+    accepted for one release with a ``DeprecationWarning``, as :func:`saltus.map` does."""
+    import warnings
+
+    if new is not None and old is not None:
+        raise TypeError(f"give {names[0]} or its old name {names[1]}, not both")
+    if old is not None:
+        warnings.warn(f"{names[1]} is deprecated, use {names[0]}", DeprecationWarning,
+                      stacklevel=3)
+        return old
+    if new is None and default is None:
+        raise TypeError(f"missing the argument {names[0]}")
+    return new if new is not None else default
 
 
 def map(  # noqa: A001 (saltus.dask.map is saltus.map split into tasks)
     client,
-    x: Axis,
-    y: Axis,
+    x_axis: Optional[Axis] = None,
+    y_axis: Optional[Axis] = None,
     *,
     base,
     transient: int = 200,
-    keep: int = 100,
+    periods: Optional[int] = None,
     fresh: bool = False,
     tasks: Optional[int] = None,
+    x: Optional[Axis] = None,
+    y: Optional[Axis] = None,
+    keep: Optional[int] = None,
 ) -> Dict[str, Any]:
     """:func:`saltus.map` as ``tasks`` shards (default: 8 per worker, at most one per
     row), computed on the cluster and merged by :func:`saltus.merge` (which checks that
     they cover every cell once). The result equals the single-process map: ``text`` byte for
-    byte, every array element for element."""
+    byte, every array element for element. ``x``, ``y``, ``keep``: the old names of
+    ``x_axis``, ``y_axis``, ``periods`` (deprecated)."""
+    x = _renamed(x_axis, x, ("x_axis", "x"))
+    y = _renamed(y_axis, y, ("y_axis", "y"))
+    periods = _renamed(periods, keep, ("periods", "keep"), 100)
     # The same call on the axes' ends: raises any error of the inputs before a task is submitted.
     _saltus.map(
-        _small(x, 3), _small(y, 3), base=base, transient=transient, keep=keep, fresh=fresh
+        _small(x, 3), _small(y, 3), base=base, transient=transient, periods=periods,
+        fresh=fresh
     )
     n_rows = int(y[3])
     n = tasks or _default_tasks(client, n_rows)
     n = max(1, min(n, n_rows))
     futures = [
-        client.submit(_map_shard, x, y, base, transient, keep, fresh, k, n, pure=False)
+        client.submit(_map_shard, x, y, base, transient, periods, fresh, k, n, pure=False)
         for k in range(1, n + 1)
     ]
     parts = client.gather(futures)
@@ -161,38 +185,48 @@ def sweep_lines(
     return client.gather(futures)
 
 
-def _basin_rows(model, z, zdot, rows, transient, keep, slice):
+def _basin_rows(model, i_range, j_range, rows, transient, periods, slice):
     return _saltus._basin_rows(
-        model, z, zdot, rows, transient=transient, keep=keep, slice=slice
+        model, i_range, j_range, rows, transient=transient, periods=periods, slice=slice
     )
 
 
 def basins(
     client,
     model,
-    z: Tuple[float, float, int],
-    zdot: Tuple[float, float, int],
+    i_range: Optional[Tuple[float, float, int]] = None,
+    j_range: Optional[Tuple[float, float, int]] = None,
     *,
     transient: int = 300,
-    keep: int = 200,
+    periods: Optional[int] = None,
     slice: Optional[Tuple[str, str]] = None,
     tasks: Optional[int] = None,
+    z: Optional[Tuple[float, float, int]] = None,
+    zdot: Optional[Tuple[float, float, int]] = None,
+    keep: Optional[int] = None,
 ) -> Dict[str, Any]:
-    """:func:`saltus.basins` (of either model; ``slice`` for a scenario), its rows (values of
-    ``zdot``, or of the slice's second component) split into ``tasks`` blocks; the attractors
-    are numbered over the whole grid in row-major order, as one run numbers them."""
+    """:func:`saltus.basins` (of either model; ``slice`` ``("z", "zdot")`` by default for the
+    paper's model, needed for a scenario), its rows (values of the slice's second component)
+    split into ``tasks`` blocks; the attractors are numbered over the whole grid in row-major
+    order, as one run numbers them. ``z``, ``zdot``, ``keep``: the old names of ``i_range``,
+    ``j_range``, ``periods`` (deprecated)."""
+    i_range = _renamed(i_range, z, ("i_range", "z"))
+    j_range = _renamed(j_range, zdot, ("j_range", "zdot"))
+    periods = _renamed(periods, keep, ("periods", "keep"), 200)
     _saltus.basins(  # the same call on the grid's corners: the inputs' errors raised here
-        model, _small(z, 2), _small(zdot, 2), transient=transient, keep=keep, slice=slice
+        model, _small(i_range, 2), _small(j_range, 2), transient=transient, periods=periods,
+        slice=slice
     )
-    n_rows = int(zdot[2])
+    n_rows = int(j_range[2])
     n = tasks or _default_tasks(client, n_rows)
     futures = [
-        client.submit(_basin_rows, model, z, zdot, b, transient, keep, slice, pure=False)
+        client.submit(_basin_rows, model, i_range, j_range, b, transient, periods, slice,
+                      pure=False)
         for b in blocks(n_rows, n)
     ]
     parts = client.gather(futures)
     return _saltus._basins_from_rows(
-        model, z, zdot, parts, transient=transient, keep=keep, slice=slice
+        model, i_range, j_range, parts, transient=transient, periods=periods, slice=slice
     )
 
 
