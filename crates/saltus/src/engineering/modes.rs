@@ -447,13 +447,22 @@ pub fn modal_modes(
         });
     }
     let a = occupied_matrix(sys);
-    let eig = occupied_eigenvalues(&a).ok_or_else(|| crate::Error::UnsolvableMode {
-        model: crate::analysis::simulate::SERIES_MODEL,
-        mode: 0,
-        reason: "the eigenvalues of the occupied structure did not converge".into(),
-    })?;
-    let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
     let scale = a.norm().max(1.0);
+    let structured = if a.nrows() > DENSE_EIGENVALUES_MAX_DIM {
+        structured_eigenvalues(sys, scale).map(nalgebra::DVector::from_vec)
+    } else {
+        None
+    };
+    let eig = match structured {
+        Some(e) => e,
+        None => occupied_eigenvalues(&a).ok_or_else(|| crate::Error::UnsolvableMode {
+            model: crate::analysis::simulate::SERIES_MODEL,
+            mode: 0,
+            reason: "the eigenvalues of the occupied structure did not converge".into(),
+        })?,
+    };
+    // The complex matrix only where an eigenvector needs the dense way.
+    let mut ac: Option<DMatrix<Complex<f64>>> = None;
     let mut occupied = Vec::new();
     let mut shares: Vec<Vec<f64>> = Vec::new();
     let mut overdamped = Vec::new();
@@ -467,7 +476,10 @@ pub fn modal_modes(
         }
         let v = match structured_eigenvector(sys, *l) {
             Some(v) => v,
-            None => dense_eigenvector(&ac, *l)?,
+            None => dense_eigenvector(
+                ac.get_or_insert_with(|| a.map(|v| Complex::new(v, 0.0))),
+                *l,
+            )?,
         };
         // Kinetic energy in M_1 g y_s units: sum_k mu_k1 |u_k|^2 + sum_j |w_j|^2 / rho_j, with
         // u_k = z_k + sum_j phi_kj w_j.
@@ -530,6 +542,314 @@ pub(crate) fn occupied_eigenvalues(
     let sweeps = 1_000 * a.nrows().max(10);
     nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, sweeps)
         .map(|s| s.complex_eigenvalues())
+}
+
+/// The all-contact dimension `2K + 2M` up to which [`modal_modes`] takes the eigenvalues from
+/// the dense Schur form ([`occupied_eigenvalues`], `O(n^3)`: about 0.1 s at this size) and above
+/// which from the structured equation ([`structured_eigenvalues`], `O(K^2 M^2)`), falling back to
+/// the dense form where that declines. Small crowds keep the arithmetic (and so the bytes of
+/// their reports) they always had.
+pub const DENSE_EIGENVALUES_MAX_DIM: usize = 400;
+
+/// People with the same legs (`r_k`, `gamma_k` equal to the bit), who share the pole pair
+/// `lambda^2 + a(lambda) = 0`, `a = r^2 + 2 gamma r lambda`.
+struct LegGroup {
+    r: f64,
+    gamma: f64,
+    /// The people in it.
+    n: usize,
+    /// `min(n, M)` or less: the order to which `det D` may have the pole
+    /// (the numerical rank of `b`).
+    rho: usize,
+    /// `B_ji = sum_k mu_kj phi_kj phi_ki` over the group (row `j`, column `i`, `M x M`).
+    b: Vec<f64>,
+}
+
+/// The pole pair of `lambda^2 + 2 gamma r lambda + r^2`: `r (-gamma +- i sqrt(1 - gamma^2))`
+/// below critical damping, else the two real roots `-r (gamma + sqrt(gamma^2 - 1))` and
+/// `r^2` over it (the product of the roots, without cancellation).
+fn pole_pair(r: f64, gamma: f64) -> [nalgebra::Complex<f64>; 2] {
+    use nalgebra::Complex;
+    if gamma < 1.0 {
+        let im = r * (1.0 - gamma * gamma).sqrt();
+        [Complex::new(-gamma * r, im), Complex::new(-gamma * r, -im)]
+    } else {
+        let l1 = -r * (gamma + (gamma * gamma - 1.0).sqrt());
+        [Complex::new(l1, 0.0), Complex::new(r * r / l1, 0.0)]
+    }
+}
+
+/// The eigenvalues of the all-contact matrix ([`occupied_matrix`]) from the structure of the
+/// problem instead of a dense decomposition (as [`structured_eigenvector`] finds the
+/// eigenvectors): with `a_k = r_k^2 + 2 gamma_k r_k lambda` and `T_k = a_k / (lambda^2 + a_k)`,
+/// the characteristic polynomial is, up to a constant,
+///
+/// ```text
+/// chi(lambda) = det D(lambda) prod_k (lambda^2 + a_k),
+/// D_ji(lambda) = delta_ji (lambda^2 + 2 zeta_j beta_j lambda + beta_j^2) + lambda^2 sum_k T_k mu_kj phi_kj phi_ki
+/// ```
+///
+/// (the modes' equation with every person's response in closed form). People with the same
+/// legs (a group `G` of `n_G` people, `B_G = sum_{k in G} mu_kj phi_kj phi_ki` of rank `rho_G`)
+/// share one pole pair, at which `det D` has a pole of order at most `rho_G`: so `chi` has each
+/// of the pair as a root `n_G - rho_G` times *exactly* (the group's relative motions, which the
+/// structure does not feel), and the other roots are those of the polynomial
+///
+/// ```text
+/// g(lambda) = det D(lambda) prod_G (lambda^2 + a_G)^rho_G,   degree 2M + 2 sum_G rho_G, leading coefficient 1,
+/// g'/g = sum_G rho_G (2 lambda + 2 gamma_G r_G) / (lambda^2 + a_G) + trace(D^-1 D'),
+/// D' = diag(2 lambda + 2 zeta_j beta_j) + sum_G (2 lambda a_G^2 + lambda^4 a_G') / (lambda^2 + a_G)^2 B_G.
+/// ```
+///
+/// They are found together by the Aberth-Ehrlich iteration (each root's Newton step
+/// `N_i = g / g'` corrected by the others, `z_i -= N_i / (1 - N_i sum_{l != i} 1 / (z_i - z_l))`,
+/// cubically convergent to simple roots), started beside each group's poles (`rho_G` times) and
+/// each empty mode's eigenvalues, each root until its step is below `16` ulps of it or stops falling below `1e-11` of it (the
+/// noise floor of `g'/g`): the roots of
+/// `g` to rounding, as a dense QR iteration gives them, at `O((2M + 2 sum rho) (G M^2 + M^3 +
+/// 2M + 2 sum rho))` a sweep (`G` the groups) instead of `O((2K + 2M)^3)`.
+///
+/// `None` (the caller decomposes the whole matrix) where a root has not converged in
+/// [`ABERTH_SWEEPS`] sweeps, where a value is not finite, or where the roots off the real axis
+/// (`|Im| > 1e-12 scale`, `scale` the caller's) are not in conjugate pairs to `1e-9`: `chi` has
+/// real coefficients, so the roots must be. The returned roots off the real axis are the upper
+/// ones and their exact conjugates; those within `1e-12 scale` of the axis are returned real.
+pub(crate) fn structured_eigenvalues(
+    sys: &crate::series::CrowdSystem,
+    scale: f64,
+) -> Option<Vec<nalgebra::Complex<f64>>> {
+    use nalgebra::Complex;
+    let (kk, m) = (sys.people_count(), sys.mode_count());
+    // The groups of people with the same legs, in the order of their first member.
+    let mut order: Vec<usize> = (0..kk).collect();
+    let key = |k: usize| (sys.people[k].r.to_bits(), sys.people[k].gamma.to_bits());
+    order.sort_by_key(|&k| (key(k), k));
+    let mut groups: Vec<LegGroup> = Vec::new();
+    let mut first: Vec<usize> = Vec::new();
+    let mut i = 0;
+    while i < order.len() {
+        let k0 = order[i];
+        let mut b = vec![0.0; m * m];
+        let mut n = 0;
+        while i < order.len() && key(order[i]) == key(k0) {
+            let p = &sys.people[order[i]];
+            for j in 0..m {
+                let c = p.mu[j] * p.phi[j];
+                for l in 0..m {
+                    b[j * m + l] += c * p.phi[l];
+                }
+            }
+            n += 1;
+            i += 1;
+        }
+        let rank = numerical_rank(&b, m)?;
+        groups.push(LegGroup {
+            r: sys.people[k0].r,
+            gamma: sys.people[k0].gamma,
+            n,
+            rho: rank.min(n),
+            b,
+        });
+        first.push(k0);
+    }
+    let mut by_first: Vec<usize> = (0..groups.len()).collect();
+    by_first.sort_by_key(|&g| first[g]);
+    let groups: Vec<LegGroup> = {
+        let mut slots: Vec<Option<LegGroup>> = groups.into_iter().map(Some).collect();
+        by_first.iter().map(|&g| slots[g].take().unwrap()).collect()
+    };
+    let coupled: Vec<&LegGroup> = groups.iter().filter(|g| g.rho > 0).collect();
+    // The starting points: beside each empty mode's pair and each coupled group's pair
+    // (rho_G times), each moved by 1e-3 of its size in a direction of its own (the golden angle
+    // apart), so that no two coincide and none is on a pole of D.
+    let mut z: Vec<Complex<f64>> = Vec::new();
+    let push = |p: Complex<f64>, z: &mut Vec<Complex<f64>>| {
+        let theta = 2.399_963_229_728_653 * (z.len() as f64 + 1.0);
+        let size = p.norm().max(1e-3);
+        z.push(p + Complex::from_polar(1e-3 * size, theta));
+    };
+    for md in &sys.modes {
+        for p in pole_pair(md.beta, md.zeta) {
+            push(p, &mut z);
+        }
+    }
+    for g in &coupled {
+        for _ in 0..g.rho {
+            for p in pole_pair(g.r, g.gamma) {
+                push(p, &mut z);
+            }
+        }
+    }
+    let deg = z.len();
+    let mut done = vec![false; deg];
+    let mut left = deg;
+    let mut last = vec![f64::INFINITY; deg];
+    let tiny = 16.0 * f64::EPSILON;
+    for _ in 0..ABERTH_SWEEPS {
+        if left == 0 {
+            break;
+        }
+        for i in 0..deg {
+            if done[i] {
+                continue;
+            }
+            let zi = z[i];
+            let ld = log_derivative(sys, &coupled, zi)?;
+            let newton = Complex::new(1.0, 0.0) / ld;
+            // (At a root exactly, g' / g is infinite and the step 0.)
+            if !newton.re.is_finite() || !newton.im.is_finite() {
+                return None;
+            }
+            let mut pull = Complex::new(0.0, 0.0);
+            for (l, zl) in z.iter().enumerate() {
+                if l != i {
+                    pull += Complex::new(1.0, 0.0) / (zi - *zl);
+                }
+            }
+            let step = newton / (Complex::new(1.0, 0.0) - newton * pull);
+            if !step.re.is_finite() || !step.im.is_finite() {
+                return None;
+            }
+            z[i] = zi - step;
+            // Converged: the step below 16 ulps of the root, or at the noise floor of g'/g
+            // (below 1e-11 of the root and no longer halving: a simple root's Newton step falls
+            // quadratically until rounding stops it, and is then the size of its error).
+            let size = step.norm();
+            if size <= tiny * z[i].norm() || (size <= 1e-11 * z[i].norm() && size > 0.5 * last[i]) {
+                done[i] = true;
+                left -= 1;
+            }
+            last[i] = size;
+        }
+    }
+    if left > 0 {
+        return None;
+    }
+    // Conjugate pairs off the axis, real roots on it.
+    let thr = 1e-12 * scale;
+    let mut upper: Vec<Complex<f64>> = z.iter().filter(|l| l.im > thr).copied().collect();
+    let mut lower: Vec<Complex<f64>> = z.iter().filter(|l| l.im < -thr).map(|l| l.conj()).collect();
+    if upper.len() != lower.len() {
+        return None;
+    }
+    let by = |a: &Complex<f64>, b: &Complex<f64>| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im));
+    upper.sort_by(by);
+    lower.sort_by(by);
+    for (u, l) in upper.iter().zip(&lower) {
+        if (u - l).norm() > 1e-9 * u.norm().max(1.0) {
+            return None;
+        }
+    }
+    let mut out: Vec<Complex<f64>> = Vec::with_capacity(2 * kk + 2 * m);
+    for l in &z {
+        if l.im.abs() <= thr {
+            out.push(Complex::new(l.re, 0.0));
+        }
+    }
+    for u in &upper {
+        out.push(*u);
+        out.push(u.conj());
+    }
+    for g in &groups {
+        for _ in g.rho..g.n {
+            out.extend(pole_pair(g.r, g.gamma));
+        }
+    }
+    (out.len() == 2 * kk + 2 * m).then_some(out)
+}
+
+/// The most sweeps of the Aberth-Ehrlich iteration of [`structured_eigenvalues`].
+const ABERTH_SWEEPS: usize = 200;
+
+/// The numerical rank of the `m x m` matrix `b` (row-major): its singular values above
+/// `1e-12` of the largest (`None` if its SVD does not converge or is not finite).
+fn numerical_rank(b: &[f64], m: usize) -> Option<usize> {
+    let mat = nalgebra::DMatrix::<f64>::from_row_slice(m, m, b);
+    let sv = mat
+        .try_svd(false, false, f64::EPSILON, 10_000)?
+        .singular_values;
+    if sv.iter().any(|s| !s.is_finite()) {
+        return None;
+    }
+    let top = sv.max();
+    Some(sv.iter().filter(|&&s| s > 1e-12 * top && s > 0.0).count())
+}
+
+/// `g'(lambda) / g(lambda)` of [`structured_eigenvalues`]: `sum_G rho_G (2 lambda + 2 gamma_G
+/// r_G) / (lambda^2 + a_G) + trace(D^-1 D')`, `D^-1 D'` by Gaussian elimination with partial
+/// pivoting. An infinite value where `D` is singular (`lambda` a root); `None` where it is not
+/// finite otherwise.
+fn log_derivative(
+    sys: &crate::series::CrowdSystem,
+    groups: &[&LegGroup],
+    lambda: nalgebra::Complex<f64>,
+) -> Option<nalgebra::Complex<f64>> {
+    use nalgebra::Complex;
+    let m = sys.mode_count();
+    let l2 = lambda * lambda;
+    let mut d = vec![Complex::new(0.0, 0.0); m * m];
+    let mut dd = vec![Complex::new(0.0, 0.0); m * m];
+    for (j, md) in sys.modes.iter().enumerate() {
+        d[j * m + j] = l2 + lambda * (2.0 * md.zeta * md.beta) + md.beta * md.beta;
+        dd[j * m + j] = lambda * 2.0 + 2.0 * md.zeta * md.beta;
+    }
+    let mut sum = Complex::new(0.0, 0.0);
+    for g in groups {
+        let a = Complex::new(g.r * g.r, 0.0) + lambda * (2.0 * g.gamma * g.r);
+        let da = 2.0 * g.gamma * g.r;
+        let den = l2 + a;
+        sum += (lambda * 2.0 + da) / den * g.rho as f64;
+        let s = l2 * a / den;
+        let ds = (lambda * 2.0 * a * a + l2 * l2 * da) / (den * den);
+        for (e, (de, &bv)) in d.iter_mut().zip(dd.iter_mut().zip(&g.b)) {
+            *e += s * bv;
+            *de += ds * bv;
+        }
+    }
+    // trace(D^-1 D'): solve D X = D' in place.
+    for c in 0..m {
+        let p = (c..m).max_by(|&x, &y| d[x * m + c].norm().total_cmp(&d[y * m + c].norm()))?;
+        if d[p * m + c].norm() == 0.0 {
+            return Some(Complex::new(f64::INFINITY, 0.0));
+        }
+        if p != c {
+            for col in 0..m {
+                d.swap(p * m + col, c * m + col);
+                dd.swap(p * m + col, c * m + col);
+            }
+        }
+        let piv = d[c * m + c];
+        for row in c + 1..m {
+            let f = d[row * m + c] / piv;
+            if f.re == 0.0 && f.im == 0.0 {
+                continue;
+            }
+            for col in c..m {
+                let v = d[c * m + col];
+                d[row * m + col] -= f * v;
+            }
+            for col in 0..m {
+                let v = dd[c * m + col];
+                dd[row * m + col] -= f * v;
+            }
+        }
+    }
+    // Back substitution, column by column of D'; only the diagonal of X is needed, but each
+    // of its entries needs its whole column.
+    let mut trace = Complex::new(0.0, 0.0);
+    let mut x = vec![Complex::new(0.0, 0.0); m];
+    for col in 0..m {
+        for row in (0..m).rev() {
+            let mut v = dd[row * m + col];
+            for l in row + 1..m {
+                v -= d[row * m + l] * x[l];
+            }
+            x[row] = v / d[row * m + row];
+        }
+        trace += x[col];
+    }
+    let out = sum + trace;
+    (out.re.is_finite() && out.im.is_finite()).then_some(out)
 }
 
 /// The eigenvector of the all-contact system for its eigenvalue `lambda`, from the structure of
@@ -728,7 +1048,7 @@ pub fn assess(
     opts: &AssessOptions,
     watch: &dyn crate::engine::watch::Watch,
 ) -> crate::Result<ModalAssessment> {
-    use crate::analysis::simulate::{RunConfig, run_series};
+    use crate::analysis::simulate::RunConfig;
     opts.validate()?;
     watch.check()?;
     let Some(ms) = &sc.modes else {
@@ -789,12 +1109,12 @@ pub fn assess(
     };
     let psi: Vec<Vec<f64>> = ms.points.iter().map(|p| p.mode_shape.clone()).collect();
     watch.check()?;
-    let r = run_series(
+    let r = crowd_window(
         &sys,
         sc.common_period(),
-        0.0,
         &sc.initial,
         &config,
+        plan.lead,
         &psi,
         watch,
     )?;
@@ -812,19 +1132,15 @@ pub fn assess(
     for (i, pt) in ms.points.iter().enumerate() {
         let disp =
             |x: &[f64]| -> f64 { (0..m).map(|j| pt.mode_shape[j] * x[2 * kk + 2 * j]).sum() };
-        let acc: Vec<f64> = r
-            .samples
-            .iter()
-            .map(|s| si.acceleration(s.extras[m + i]))
-            .collect();
-        let w: Vec<f64> = r.samples.iter().map(|s| disp(&s.x)).collect();
+        let acc: Vec<f64> = r.acc[i].iter().map(|&a| si.acceleration(a)).collect();
+        let w = &r.disp[i];
         if acc.len() < win.skip + 2 {
             return Err(crate::Error::Zero {
                 what: "samples of the window",
             });
         }
         let (vib, _) =
-            crate::engineering::assess::structure_vibration(&acc, &w, disp(&rest), &win, si, opts)?;
+            crate::engineering::assess::structure_vibration(&acc, w, disp(&rest), &win, si, opts)?;
         let checks =
             crate::engineering::assess::check_limits(&opts.limits, &vib, empty_hz, peak_force);
         points.push(PointReport {
@@ -857,20 +1173,308 @@ pub fn assess(
     })
 }
 
+/// What [`assess`] reads of a run of the crowd: the stroboscopic points, per kept period the
+/// events and each person's contact and flight time and take-offs, each person's extremes over
+/// the window, and at each point the dense samples of `sum_j psi_j w_j''` and `sum_j psi_j w_j`.
+/// [`crate::analysis::simulate::run_series`] keeps every event's state and every sample's
+/// state and extras as well (for a 1,000-person crowd over 124 periods, 250,000 events of
+/// 2,006 numbers: 4 GB), and the extremes of every quantity; the assessment needs none of them.
+struct CrowdWindow {
+    /// The forcing has a common period (else windows of
+    /// [`crate::analysis::simulate::WINDOW_WITHOUT_PERIOD`]).
+    periodic: bool,
+    /// The state at the end of each kept period.
+    poincare: Vec<Vec<f64>>,
+    /// Per kept period: the events (switches; people switching together count once).
+    events: Vec<u32>,
+    /// Per kept period, per person: contact time, flight time, take-offs.
+    contact_time: Vec<Vec<f64>>,
+    flight_time: Vec<Vec<f64>>,
+    take_offs: Vec<Vec<u32>>,
+    /// Per person, over the periods after the lead-in: `min z_k`, `max z_k`, `min f_k`.
+    z_min: Vec<f64>,
+    z_max: Vec<f64>,
+    f_min: Vec<f64>,
+    /// Per point, per sample: `sum_j psi_j w_j''` (units of `g`) and `sum_j psi_j w_j`.
+    acc: Vec<Vec<f64>>,
+    disp: Vec<Vec<f64>>,
+}
+
+/// The run of [`assess`]: the series engine driven as [`crate::analysis::simulate::run_series`]
+/// drives it (the same breaks, so the same flow to the bit), observing only what the assessment
+/// reports (the same arithmetic for it, so the same numbers): `config.transient` discarded
+/// periods, then `config.periods` kept (of which the first `lead` are the filters' lead-in,
+/// without extremes), `samples_per_period` samples a kept period at the points `psi`.
+///
+/// The extremes are [`crate::analysis::simulate::run_series`]'s, exact (each stretch's ends and
+/// every zero of the derivative, [`range_of`]), over fewer stretches: a person's stretch whose
+/// computed values provably lie inside the extremes found so far
+/// ([`crate::series::SeriesFlow::value_bounds`]) cannot change them and is not searched. With
+/// `2K` events a period, that is nearly every person on nearly every stretch.
+fn crowd_window(
+    sys: &std::sync::Arc<crate::series::CrowdSystem>,
+    period: Option<f64>,
+    x0: &[f64],
+    config: &crate::analysis::simulate::RunConfig,
+    lead: u64,
+    psi: &[Vec<f64>],
+    watch: &dyn crate::engine::watch::Watch,
+) -> crate::Result<CrowdWindow> {
+    use crate::analysis::simulate::{MAX_RUN_BYTES, WINDOW_WITHOUT_PERIOD, series_err};
+    use crate::series::SeriesError;
+    config.validate()?;
+    sys.validate().map_err(series_err)?;
+    let (kk, m, np) = (sys.people_count(), sys.mode_count(), psi.len());
+    if let Some(p) = psi.iter().find(|p| p.len() != m) {
+        return Err(crate::Error::InvalidParameter {
+            name: "point mode shape",
+            value: p.len() as f64,
+            requirement: "must have one value per mode",
+        });
+    }
+    let spp = u64::from(config.samples_per_period);
+    let bytes = (config.periods.saturating_mul(spp))
+        .saturating_mul(2 * np as u64 * 8)
+        .saturating_add(
+            config
+                .periods
+                .saturating_mul((sys.dim() + 3 * kk + 1) as u64 * 8),
+        );
+    if bytes > MAX_RUN_BYTES {
+        return Err(crate::Error::TooLarge {
+            what: "bytes of memory the run's samples and periods would take (estimated)",
+            requested: bytes,
+            limit: MAX_RUN_BYTES,
+        });
+    }
+    let tau0 = 0.0;
+    let periodic = period.is_some();
+    let period = period.unwrap_or(WINDOW_WITHOUT_PERIOD);
+    let contact = sys.contact_of(tau0, x0);
+    let mut flow =
+        crate::series::SeriesFlow::new(sys.clone(), &contact, tau0, x0).map_err(series_err)?;
+    let at = |n: u64| tau0 + n as f64 * period;
+    let sample_tau = |j: u64| {
+        let (whole, part) = (j / spp, j % spp);
+        tau0 + (whole as f64 + part as f64 / spp as f64) * period
+    };
+    let kept_n = config.periods as usize;
+    let mut out = CrowdWindow {
+        periodic,
+        poincare: Vec::with_capacity(kept_n),
+        events: Vec::with_capacity(kept_n),
+        contact_time: Vec::with_capacity(kept_n),
+        flight_time: Vec::with_capacity(kept_n),
+        take_offs: Vec::with_capacity(kept_n),
+        z_min: vec![f64::INFINITY; kk],
+        z_max: vec![f64::NEG_INFINITY; kk],
+        f_min: vec![f64::INFINITY; kk],
+        acc: vec![Vec::with_capacity(kept_n * spp as usize); np],
+        disp: vec![Vec::with_capacity(kept_n * spp as usize); np],
+    };
+    let (mut contact_t, mut flight_t) = (vec![0.0f64; kk], vec![0.0f64; kk]);
+    let mut take_offs = vec![0u32; kk];
+    let mut events = 0u32;
+    let mut next_sample = config.transient * spp;
+    let mut x = vec![0.0; sys.dim()];
+    let mut f = vec![0.0; kk];
+    let mut wdd = vec![0.0; m];
+    let last = config.transient + config.periods;
+    let mut n = 1u64;
+    let mut from = tau0;
+    let mut seg = tau0;
+    let mut on: Vec<usize> = Vec::new();
+    let mut sw: Vec<usize> = Vec::new();
+    loop {
+        let target = at(n);
+        let kept = n > config.transient;
+        let extremes = n > config.transient + lead;
+        let (t, switched) = flow.next_break(from, target, &on);
+        sw.clear();
+        sw.extend_from_slice(switched);
+        // The stretch [seg, t] of the current flow.
+        if t > seg && kept {
+            for k in 0..kk {
+                if flow.contact().contains(k) {
+                    contact_t[k] += t - seg;
+                } else {
+                    flight_t[k] += t - seg;
+                }
+            }
+            if extremes {
+                observe_extremes(&flow, seg, t, &mut out);
+            }
+            loop {
+                let ts = sample_tau(next_sample);
+                if spp == 0 || ts >= t {
+                    break;
+                }
+                flow.state(ts, &mut x);
+                sample_points(&flow, sys, ts, &x, psi, &mut f, &mut wdd, &mut out);
+                next_sample += 1;
+            }
+        }
+        if !sw.is_empty() {
+            events += 1;
+            if kept {
+                for &k in &sw {
+                    if flow.contact().contains(k) {
+                        take_offs[k] += 1;
+                    }
+                }
+            }
+            flow.advance_to(t, &sw);
+            from = t;
+            seg = t;
+            std::mem::swap(&mut on, &mut sw);
+            continue;
+        }
+        seg = t;
+        if t >= target {
+            // The end of period n.
+            if kept {
+                flow.state(t, &mut x);
+                out.poincare.push(x.clone());
+                out.events.push(events);
+                out.contact_time.push(contact_t.clone());
+                out.flight_time.push(flight_t.clone());
+                out.take_offs.push(take_offs.clone());
+            }
+            n += 1;
+            watch.check()?;
+            events = 0;
+            contact_t.iter_mut().for_each(|v| *v = 0.0);
+            flight_t.iter_mut().for_each(|v| *v = 0.0);
+            take_offs.iter_mut().for_each(|v| *v = 0);
+            if n > last {
+                break;
+            }
+            if t < flow.window_end() {
+                from = t;
+                on.clear();
+                continue;
+            }
+        }
+        // The window's end: a piece end with no switch.
+        if !(t > from || t > flow.tau0()) {
+            return Err(series_err(SeriesError::Time { tau: t }));
+        }
+        flow.advance_to(t, &[]);
+        from = t;
+        on.clear();
+    }
+    Ok(out)
+}
+
+/// One stretch `[a, b]` of the flow into each person's extremes, as
+/// [`crate::analysis::simulate::run_series`] takes them (`z_k`'s range; in contact, `min(0,
+/// min h_k)`, in flight 0), skipping the people whose values on the stretch provably lie
+/// inside the extremes so far ([`crate::series::SeriesFlow::value_bounds`]).
+fn observe_extremes(flow: &crate::series::SeriesFlow, a: f64, b: f64, out: &mut CrowdWindow) {
+    let mut bounds: Option<(f64, crate::series::kernel::ErrorBounds)> = None;
+    for k in 0..out.z_min.len() {
+        let inside = |event: bool, lo_run: f64, hi_run: f64| {
+            flow.value_bounds(k, event, a, b)
+                .is_some_and(|(lo, hi)| lo > lo_run && hi < hi_run)
+        };
+        if !inside(false, out.z_min[k], out.z_max[k]) {
+            let (se, eb) = bounds.get_or_insert_with(|| flow.stretch_bounds(b));
+            let (lo, hi) = range_of(&flow.prepare_z_with(k, *se, eb), a, b);
+            out.z_min[k] = out.z_min[k].min(lo);
+            out.z_max[k] = out.z_max[k].max(hi);
+        }
+        if flow.contact().contains(k) {
+            if !inside(true, out.f_min[k], f64::INFINITY) {
+                let (se, eb) = bounds.get_or_insert_with(|| flow.stretch_bounds(b));
+                let (lo, _) = range_of(&flow.prepare_person_with(k, *se, eb), a, b);
+                out.f_min[k] = out.f_min[k].min(lo.min(0.0));
+            }
+        } else {
+            out.f_min[k] = out.f_min[k].min(0.0);
+        }
+    }
+}
+
+/// The samples at `tau` (state `x`) at each point: `sum_j psi_j w_j''` with `w_j'' = -2 zeta_j
+/// beta_j w_j' - beta_j^2 w_j + sum_k mu_kj phi_kj f_k + p_j`, `f_k = min(0, h_k)` in contact
+/// (0 in flight), and `sum_j psi_j w_j`; the arithmetic of
+/// [`crate::analysis::simulate::run_series`]'s extras, in its order.
+#[allow(clippy::too_many_arguments)]
+fn sample_points(
+    flow: &crate::series::SeriesFlow,
+    sys: &crate::series::CrowdSystem,
+    tau: f64,
+    x: &[f64],
+    psi: &[Vec<f64>],
+    f: &mut [f64],
+    wdd: &mut [f64],
+    out: &mut CrowdWindow,
+) {
+    let (kk, m) = (sys.people_count(), sys.mode_count());
+    for (k, fk) in f.iter_mut().enumerate() {
+        *fk = 0.0;
+        if flow.contact().contains(k) {
+            *fk = sys.h(k, tau, x).min(0.0);
+        }
+    }
+    for (j, wj) in wdd.iter_mut().enumerate() {
+        let md = &sys.modes[j];
+        let crowd: f64 = sys
+            .people
+            .iter()
+            .zip(f.iter())
+            .map(|(p, &fk)| p.mu[j] * p.phi[j] * fk)
+            .sum();
+        let (w, wd) = (x[2 * kk + 2 * j], x[2 * kk + 2 * j + 1]);
+        *wj = -2.0 * md.zeta * md.beta * wd - md.beta * md.beta * w + crowd + sys.shaker(j, tau);
+    }
+    for (i, ps) in psi.iter().enumerate() {
+        out.acc[i].push((0..m).map(|j| ps[j] * wdd[j]).sum());
+        out.disp[i].push((0..m).map(|j| ps[j] * x[2 * kk + 2 * j]).sum());
+    }
+}
+
+/// `(min q, max q)` over `[a, b]` of a probed scalar `q`: the ends and every zero of `q'` in
+/// between ([`crate::engine::events::derivative_zeros`], whose steps are proved free of zeros
+/// of `q'` by the probe's rigorous `K3`); a stretch on which the polynomial of `q` provably
+/// moves by less than `2^-50 max(1, |q(a)|, |q(b)|)` has its ends as extremes. The arithmetic
+/// of [`crate::analysis::simulate::run_series`]'s (a private function there; the same steps).
+fn range_of(probe: &crate::series::LinearProbe, a: f64, b: f64) -> (f64, f64) {
+    let (ga, gb) = (probe.at(a).g, probe.at(b).g);
+    let (mut lo, mut hi) = (ga.min(gb), ga.max(gb));
+    let (p, l) = (probe.at(a), b - a);
+    let k3 = (p.k3 - probe.allowance()).max(0.0);
+    let moves = p.g1.abs() * l + p.g2.abs() * l * l / 2.0 + k3 * l * l * l / 6.0;
+    let scale = 1.0f64.max(p.g.abs()).max(gb.abs());
+    if moves <= scale * (-50.0f64).exp2() {
+        return (lo, hi);
+    }
+    crate::engine::events::derivative_zeros(
+        |t| probe.at(t),
+        a,
+        b,
+        |t| {
+            let v = probe.at(t).g;
+            lo = lo.min(v);
+            hi = hi.max(v);
+        },
+    );
+    (lo, hi)
+}
+
 /// The regime over the window's periods (`r`'s periods after the `lead` of the lead-in).
 fn window_regime(
     sc: &crate::engineering::scenario::Scenario,
-    r: &crate::analysis::simulate::HybridRun,
+    r: &CrowdWindow,
     lead: usize,
 ) -> String {
-    let kept = &r.periods[lead..];
-    let events: u32 = kept.iter().map(|s| s.events).sum();
-    let flies = kept
+    let events: u32 = r.events[lead..].iter().sum();
+    let flies = r.flight_time[lead..]
         .iter()
-        .any(|s| s.groups.iter().any(|g| g.flight_time > 0.0));
-    let lands = kept
+        .any(|p| p.iter().any(|&t| t > 0.0));
+    let lands = r.contact_time[lead..]
         .iter()
-        .any(|s| s.groups.iter().any(|g| g.contact_time > 0.0));
+        .any(|p| p.iter().any(|&t| t > 0.0));
     if events == 0 && !flies {
         return "bobbing".into();
     }
@@ -889,24 +1493,25 @@ fn window_regime(
     }
 }
 
-/// Each group's motion over the window's periods.
+/// Each group's motion over the window's periods (`r`'s periods after the `lead`).
 fn group_reports(
     sc: &crate::engineering::scenario::Scenario,
-    r: &crate::analysis::simulate::HybridRun,
+    r: &CrowdWindow,
     lead: usize,
     config: &crate::analysis::simulate::RunConfig,
 ) -> Vec<ModalGroupReport> {
     let si = &sc.si;
-    let kept = &r.periods[lead..];
-    (0..r.groups)
+    let kept = r.events.len() - lead;
+    (0..r.z_min.len())
         .map(|k| {
-            let g = || kept.iter().map(|s| s.groups[k]);
-            let f_min = g().map(|s| s.f_min).fold(f64::INFINITY, f64::min);
-            let z_min = g().map(|s| s.z_min).fold(f64::INFINITY, f64::min);
-            let z_max = g().map(|s| s.z_max).fold(f64::NEG_INFINITY, f64::max);
-            let contact: f64 = g().map(|s| s.contact_time).sum();
-            let total: f64 = g().map(|s| s.contact_time + s.flight_time).sum();
-            let take_offs: u32 = g().map(|s| s.take_offs).sum();
+            let (f_min, z_min, z_max) = (r.f_min[k], r.z_min[k], r.z_max[k]);
+            let contact: f64 = r.contact_time[lead..].iter().map(|p| p[k]).sum();
+            let total: f64 = r.contact_time[lead..]
+                .iter()
+                .zip(&r.flight_time[lead..])
+                .map(|(c, f)| c[k] + f[k])
+                .sum();
+            let take_offs: u32 = r.take_offs[lead..].iter().map(|p| p[k]).sum();
             let sg = &sc.input.groups[k];
             let standing = -1.0 / (sc.params.groups[k].r * sc.params.groups[k].r);
             ModalGroupReport {
@@ -916,7 +1521,7 @@ fn group_reports(
                 },
                 people: sg.people,
                 contact_ratio: if total > 0.0 { contact / total } else { 1.0 },
-                take_offs_per_period: f64::from(take_offs) / kept.len().max(1) as f64,
+                take_offs_per_period: f64::from(take_offs) / kept.max(1) as f64,
                 jump_height_mm: si.millimetres(z_max - standing),
                 f_min_n: si.person_newtons(k, f_min),
                 f_min,
@@ -1082,6 +1687,121 @@ mod eigenvector_tests {
     use crate::series::{CrowdSystem, Person, StructuralMode};
     use nalgebra::{Complex, DMatrix};
 
+    /// A random crowd of `kk` people on `m` modes: legs undamped to overdamped, a fifth of the
+    /// people repeating the one before, some more with the same legs in another place.
+    fn random_crowd(kk: usize, m: usize, uni: &mut impl FnMut(f64, f64) -> f64) -> CrowdSystem {
+        let mut people: Vec<Person> = Vec::new();
+        for _ in 0..kk {
+            let roll = uni(0.0, 1.0);
+            if !people.is_empty() && roll < 0.2 {
+                let again = people[people.len() - 1].clone();
+                people.push(again);
+                continue;
+            }
+            if !people.is_empty() && roll < 0.35 {
+                // The same legs, another place: a common pole with independent shapes.
+                let mut same_legs = people[people.len() - 1].clone();
+                same_legs.mu = (0..m).map(|_| uni(0.001, 0.3) / kk as f64).collect();
+                same_legs.phi = (0..m).map(|_| uni(-1.0, 1.0)).collect();
+                people.push(same_legs);
+                continue;
+            }
+            people.push(Person {
+                r: uni(0.6, 1.6),
+                gamma: [0.0, 0.1, 1.0, 2.0][(uni(0.0, 4.0) as usize).min(3)],
+                mu: (0..m).map(|_| uni(0.001, 0.3) / kk as f64).collect(),
+                phi: (0..m).map(|_| uni(-1.0, 1.0)).collect(),
+                actuator: vec![],
+            });
+        }
+        CrowdSystem {
+            people,
+            modes: (0..m)
+                .map(|j| StructuralMode {
+                    beta: uni(0.8, 2.5) * (1.0 + 0.3 * j as f64),
+                    zeta: uni(0.0, 0.05),
+                    shaker: vec![],
+                })
+                .collect(),
+        }
+    }
+
+    /// The structured eigenvalues ([`structured_eigenvalues`]) are the dense Schur form's
+    /// ([`occupied_eigenvalues`], the oracle), over 80 random crowds of 1 - 40 people on 1 - 4
+    /// modes (undamped, light, critical and over-damped legs, a fifth of the people repeated and
+    /// more with the same legs elsewhere): the same number, each dense eigenvalue matched to its
+    /// own structured one within `1e-7 |A|` (a critically damped person's pair is nearly
+    /// defective, so the dense form has it only to about `sqrt(eps)`), and the two within
+    /// `1e-11 |A|` for the simple eigenvalues (apart from every other by `1e-3 |A|`); and each
+    /// structured eigenvalue an eigenvalue of `A`, the smallest singular value of `A - lambda I`
+    /// at most `1e-12 |A|` (a backward error at rounding).
+    #[test]
+    fn structured_eigenvalues_are_the_dense_ones() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uni = |a: f64, b: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            a + (b - a) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut simple, mut declined, mut worst_simple) = (0usize, 0usize, 0.0f64);
+        for case in 0..80 {
+            let sys = random_crowd(1 + case % 40, 1 + case % 4, &mut uni);
+            let a = occupied_matrix(&sys);
+            let n = a.nrows();
+            let anorm = a.norm().max(1.0);
+            let Some(dense) = occupied_eigenvalues(&a) else {
+                continue;
+            };
+            let Some(st) = structured_eigenvalues(&sys, anorm) else {
+                declined += 1;
+                continue;
+            };
+            assert_eq!(st.len(), n, "case {case}");
+            let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
+            for l in &st {
+                let mm = &ac - DMatrix::<Complex<f64>>::identity(n, n) * *l;
+                let smin = mm.singular_values().min();
+                assert!(
+                    smin <= 1e-12 * anorm,
+                    "case {case}: sigma_min(A - lambda I) = {smin:e} at {l}"
+                );
+            }
+            let mut used = vec![false; n];
+            for d in dense.iter() {
+                let (best, dist) = st
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| !used[*i])
+                    .map(|(i, l)| (i, (l - d).norm()))
+                    .min_by(|x, y| x.1.total_cmp(&y.1))
+                    .unwrap();
+                used[best] = true;
+                assert!(dist <= 1e-7 * anorm, "case {case}: {d} off by {dist:e}");
+                let apart = dense
+                    .iter()
+                    .map(|e| (e - d).norm())
+                    .filter(|&e| e > 0.0)
+                    .fold(f64::INFINITY, f64::min);
+                if apart > 1e-3 * anorm {
+                    assert!(
+                        dist <= 1e-11 * anorm,
+                        "case {case}: simple eigenvalue {d} off by {dist:e}"
+                    );
+                    simple += 1;
+                    worst_simple = worst_simple.max(dist / anorm);
+                }
+            }
+        }
+        eprintln!(
+            "{simple} simple eigenvalues compared (worst {worst_simple:e} |A|), {declined} crowds declined"
+        );
+        assert!(
+            simple > 500 && declined <= 4,
+            "{simple} compared, {declined} declined"
+        );
+    }
+
     /// The structured eigenvector is an eigenvector of the whole all-contact matrix (residual
     /// `|A v - lambda v| <= 1e-10 |A| |v|`) and the same line as the dense SVD's
     /// (`|v_s^H v_d| >= (1 - 1e-9) |v_s| |v_d|` where the eigenvalue is simple), over 60 random
@@ -1099,42 +1819,8 @@ mod eigenvector_tests {
         let (mut checked, mut declined, mut on_poles, mut pole_path) = (0, 0, 0, 0usize);
         let mut unconverged = 0usize;
         for case in 0..60 {
-            let kk = 1 + case % 24;
             let m = 1 + case % 4;
-            let mut people: Vec<Person> = Vec::new();
-            for _ in 0..kk {
-                let roll = uni(0.0, 1.0);
-                if !people.is_empty() && roll < 0.2 {
-                    let again = people[people.len() - 1].clone();
-                    people.push(again);
-                    continue;
-                }
-                if !people.is_empty() && roll < 0.35 {
-                    // The same legs, another place: a common pole with independent shapes.
-                    let mut same_legs = people[people.len() - 1].clone();
-                    same_legs.mu = (0..m).map(|_| uni(0.001, 0.3) / kk as f64).collect();
-                    same_legs.phi = (0..m).map(|_| uni(-1.0, 1.0)).collect();
-                    people.push(same_legs);
-                    continue;
-                }
-                people.push(Person {
-                    r: uni(0.6, 1.6),
-                    gamma: [0.0, 0.1, 1.0, 2.0][(uni(0.0, 4.0) as usize).min(3)],
-                    mu: (0..m).map(|_| uni(0.001, 0.3) / kk as f64).collect(),
-                    phi: (0..m).map(|_| uni(-1.0, 1.0)).collect(),
-                    actuator: vec![],
-                });
-            }
-            let sys = CrowdSystem {
-                people,
-                modes: (0..m)
-                    .map(|j| StructuralMode {
-                        beta: uni(0.8, 2.5) * (1.0 + 0.3 * j as f64),
-                        zeta: uni(0.0, 0.05),
-                        shaker: vec![],
-                    })
-                    .collect(),
-            };
+            let sys = random_crowd(1 + case % 24, m, &mut uni);
             let a = occupied_matrix(&sys);
             let n = a.nrows();
             let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));

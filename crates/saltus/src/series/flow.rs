@@ -736,6 +736,46 @@ impl SeriesFlow {
         }
     }
 
+    /// Bounds `(lo, hi)` on every value that a probe of [`SeriesFlow::prepare_z_with`] (`event =
+    /// false`: person `k`'s `z_k`) or of [`SeriesFlow::prepare_person_with`] (`event = true`: its
+    /// event function) computes at any `tau` of `[a, b]` (`tau0 <= a <= b`), in `O(N)` and
+    /// without preparing it: so that a caller taking the extremes of many people over a stretch
+    /// can skip those who provably cannot beat the extremes found so far, with the same result
+    /// to the bit. For `s` in `[s0, s1]`, `s0 = fl(a - tau0) >= 0` (a probe at `tau` evaluates at
+    /// `fl(tau - tau0)`, which rounding keeps in `[s0, s1]`), each term `P_i s^i` lies between
+    /// `P_i s0^i` and `P_i s1^i`; Horner's rounding is at most `2N u sum_i |P_i| s1^i (1 + O(u))`
+    /// (`u = 2^-53`) and that of these sums about as much, so `4 (N + 2) eps sum_i |P_i| s1^i` is
+    /// taken off `lo` and added to `hi`. `None` where `a < tau0` or a value is not finite.
+    pub(crate) fn value_bounds(&self, k: usize, event: bool, a: f64, b: f64) -> Option<(f64, f64)> {
+        let (s0, s1) = (a - self.tau0, b - self.tau0);
+        if !(s0 >= 0.0 && s1 >= s0) {
+            return None;
+        }
+        let n = self.n;
+        let slot = self.p.slot[k];
+        let mut c = [0.0; N_MAX + 2];
+        if event {
+            let mut g = [0.0; N_MAX + 1];
+            self.g_coeffs(slot, &mut g);
+            c[..=n].copy_from_slice(&g[..=n]);
+        } else {
+            self.z_coeffs(slot, &mut c);
+        }
+        let (mut lo, mut hi, mut abs) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut p0, mut p1) = (1.0f64, 1.0f64);
+        for &ci in &c[..=n] {
+            let (t0, t1) = (ci * p0, ci * p1);
+            lo += t0.min(t1);
+            hi += t0.max(t1);
+            abs += ci.abs() * p1;
+            p0 *= s0;
+            p1 *= s1;
+        }
+        let margin = 4.0 * (n + 2) as f64 * f64::EPSILON * abs;
+        let (lo, hi) = (lo - margin, hi + margin);
+        (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+    }
+
     /// Person `k`'s event function ([`SeriesFlow::probe`]) prepared once for a stretch ending
     /// at `tau_end` (cut to the window), as [`SeriesFlow::prepare_linear`].
     pub fn prepare_person(&self, k: usize, tau_end: f64) -> LinearProbe {

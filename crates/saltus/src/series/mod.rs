@@ -203,7 +203,7 @@
 
 mod drive;
 mod flow;
-mod kernel;
+pub(crate) mod kernel;
 mod search;
 mod simd;
 mod system;
