@@ -535,3 +535,59 @@ fn propagation_in_pieces_equals_one_propagation() {
         assert!((a.tau - b.tau).abs() <= 1e-12 * a.tau.abs().max(1.0));
     }
 }
+
+/// `SeriesFlow::value_bounds` holds every value that the prepared probes of `z_k` and of the
+/// event function compute on the stretch (checked at 41 points of sub-stretches starting at and
+/// after `tau0`, people in contact and in flight), and is tight on a short stretch (within
+/// `1e-4 (1 + |q(a)|)` over `1e-6`): a bound that never excluded anything would skip nothing.
+#[test]
+fn value_bounds_hold_the_computed_values() {
+    let mut rng = Rng(31);
+    let sys = Arc::new(crowd(&mut rng, 30, 3));
+    let x0 = sys.rest_state();
+    let mut f = SeriesFlow::new(sys.clone(), &sys.contact_of(0.0, &x0), 0.0, &x0).unwrap();
+    let (mut checked, mut contact) = (0usize, 0usize);
+    for stretch in 1..=25 {
+        let mut run = Run::default();
+        propagate(&mut f, 0.9 * stretch as f64, None, &mut run).unwrap();
+        let tau0 = f.tau0();
+        let h = f.window_end() - tau0;
+        for (fa, fb) in [(0.0, 1.0), (0.3, 0.6), (0.0, 1e-6 / h.max(1e-6))] {
+            let (a, b) = (tau0 + fa * h, tau0 + fb.min(1.0) * h);
+            let (se, eb) = f.stretch_bounds(b);
+            for k in 0..30 {
+                for event in [false, true] {
+                    let probe = if event {
+                        f.prepare_person_with(k, se, &eb)
+                    } else {
+                        f.prepare_z_with(k, se, &eb)
+                    };
+                    let (lo, hi) = f.value_bounds(k, event, a, b).unwrap();
+                    for i in 0..=40 {
+                        let t = a + (b - a) * i as f64 / 40.0;
+                        let v = probe.at(t.min(b)).g;
+                        assert!(
+                            lo <= v && v <= hi,
+                            "k {k} event {event}: {v} not in [{lo}, {hi}]"
+                        );
+                        checked += 1;
+                    }
+                    if b - a <= 1.01e-6 {
+                        let ga = probe.at(a).g;
+                        assert!(
+                            hi - lo <= 1e-4 * (1.0 + ga.abs()),
+                            "width {} at {ga}",
+                            hi - lo
+                        );
+                    }
+                }
+                contact += f.contact().contains(k) as usize;
+            }
+        }
+    }
+    assert!(
+        checked > 10_000 && contact > 0,
+        "{checked} values, {contact} in contact"
+    );
+    assert!(f.value_bounds(0, false, f.tau0() - 1.0, f.tau0()).is_none());
+}
