@@ -1372,19 +1372,33 @@ fn crowd_window(
 /// inside the extremes so far ([`crate::series::SeriesFlow::value_bounds`]).
 fn observe_extremes(flow: &crate::series::SeriesFlow, a: f64, b: f64, out: &mut CrowdWindow) {
     let mut bounds: Option<(f64, crate::series::kernel::ErrorBounds)> = None;
-    for k in 0..out.z_min.len() {
-        let inside = |event: bool, lo_run: f64, hi_run: f64| {
-            flow.value_bounds(k, event, a, b)
-                .is_some_and(|(lo, hi)| lo > lo_run && hi < hi_run)
+    let kk = out.z_min.len();
+    // The people in contact in two passes over the coefficient rows; those in flight one by
+    // one. NaN: no bound (never inside).
+    let (mut zb, mut hb) = (
+        (vec![f64::NAN; kk], vec![f64::NAN; kk]),
+        (vec![f64::NAN; kk], vec![f64::NAN; kk]),
+    );
+    flow.contact_value_bounds(false, a, b, &mut zb.0, &mut zb.1);
+    flow.contact_value_bounds(true, a, b, &mut hb.0, &mut hb.1);
+    for k in 0..kk {
+        let inc = flow.contact().contains(k);
+        let z_inside = if inc {
+            zb.0[k] > out.z_min[k] && zb.1[k] < out.z_max[k]
+        } else {
+            flow.value_bounds(k, false, a, b)
+                .is_some_and(|(lo, hi)| lo > out.z_min[k] && hi < out.z_max[k])
         };
-        if !inside(false, out.z_min[k], out.z_max[k]) {
+        if !z_inside {
             let (se, eb) = bounds.get_or_insert_with(|| flow.stretch_bounds(b));
             let (lo, hi) = range_of(&flow.prepare_z_with(k, *se, eb), a, b);
             out.z_min[k] = out.z_min[k].min(lo);
             out.z_max[k] = out.z_max[k].max(hi);
         }
-        if flow.contact().contains(k) {
-            if !inside(true, out.f_min[k], f64::INFINITY) {
+        if inc {
+            // (A NaN bound is not inside.)
+            let f_inside = hb.0[k] > out.f_min[k];
+            if !f_inside {
                 let (se, eb) = bounds.get_or_insert_with(|| flow.stretch_bounds(b));
                 let (lo, _) = range_of(&flow.prepare_person_with(k, *se, eb), a, b);
                 out.f_min[k] = out.f_min[k].min(lo.min(0.0));

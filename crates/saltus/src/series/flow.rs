@@ -776,6 +776,50 @@ impl SeriesFlow {
         (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
     }
 
+    /// [`SeriesFlow::value_bounds`] of every person in contact at once, into `lo[k]`, `hi[k]`
+    /// (indexed by person; the people in flight are left as they were): one pass over the
+    /// recursion's coefficient rows (`z` or `h`, each row contiguous over the people in
+    /// contact) instead of a strided read per person, with the same terms and margin. `false`
+    /// (nothing written) where `a < tau0`.
+    pub(crate) fn contact_value_bounds(
+        &self,
+        event: bool,
+        a: f64,
+        b: f64,
+        lo: &mut [f64],
+        hi: &mut [f64],
+    ) -> bool {
+        let (s0, s1) = (a - self.tau0, b - self.tau0);
+        if !(s0 >= 0.0 && s1 >= s0) {
+            return false;
+        }
+        let (kk, n, nc) = (self.p.k, self.n, self.nc);
+        let src = if event { &self.co.h } else { &self.co.z };
+        let mut l = vec![0.0f64; nc];
+        let mut h = vec![0.0f64; nc];
+        let mut abs = vec![0.0f64; nc];
+        let (mut p0, mut p1) = (1.0f64, 1.0f64);
+        for i in 0..=n {
+            let row = &src[i * kk..i * kk + nc];
+            for (((&c, li), hi), ai) in row.iter().zip(&mut l).zip(&mut h).zip(&mut abs) {
+                let (t0, t1) = (c * p0, c * p1);
+                *li += t0.min(t1);
+                *hi += t0.max(t1);
+                *ai += c.abs() * p1;
+            }
+            p0 *= s0;
+            p1 *= s1;
+        }
+        let scale = 4.0 * (n + 2) as f64 * f64::EPSILON;
+        for slot in 0..nc {
+            let k = self.p.perm[slot];
+            let margin = scale * abs[slot];
+            lo[k] = l[slot] - margin;
+            hi[k] = h[slot] + margin;
+        }
+        true
+    }
+
     /// Person `k`'s event function ([`SeriesFlow::probe`]) prepared once for a stretch ending
     /// at `tau_end` (cut to the window), as [`SeriesFlow::prepare_linear`].
     pub fn prepare_person(&self, k: usize, tau_end: f64) -> LinearProbe {
