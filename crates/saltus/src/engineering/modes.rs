@@ -1209,7 +1209,7 @@ struct CrowdWindow {
 /// The extremes are [`crate::analysis::simulate::run_series`]'s, exact (each stretch's ends and
 /// every zero of the derivative, [`range_of`]), over fewer stretches: a person's stretch whose
 /// computed values provably lie inside the extremes found so far
-/// ([`crate::series::SeriesFlow::value_bounds`]) cannot change them and is not searched. With
+/// (`SeriesFlow::contact_value_bounds`, `SeriesFlow::flight_value_bounds`) cannot change them and is not searched. With
 /// `2K` events a period, that is nearly every person on nearly every stretch.
 fn crowd_window(
     sys: &std::sync::Arc<crate::series::CrowdSystem>,
@@ -1304,14 +1304,16 @@ fn crowd_window(
             if extremes {
                 observe_extremes(&flow, seg, t, &mut out);
             }
-            loop {
-                let ts = sample_tau(next_sample);
-                if spp == 0 || ts >= t {
-                    break;
+            if spp > 0 {
+                loop {
+                    let ts = sample_tau(next_sample);
+                    if ts >= t {
+                        break;
+                    }
+                    flow.state(ts, &mut x);
+                    sample_points(&flow, sys, ts, &x, psi, &mut f, &mut wdd, &mut out);
+                    next_sample += 1;
                 }
-                flow.state(ts, &mut x);
-                sample_points(&flow, sys, ts, &x, psi, &mut f, &mut wdd, &mut out);
-                next_sample += 1;
             }
         }
         if !sw.is_empty() {
@@ -1369,26 +1371,22 @@ fn crowd_window(
 /// One stretch `[a, b]` of the flow into each person's extremes, as
 /// [`crate::analysis::simulate::run_series`] takes them (`z_k`'s range; in contact, `min(0,
 /// min h_k)`, in flight 0), skipping the people whose values on the stretch provably lie
-/// inside the extremes so far ([`crate::series::SeriesFlow::value_bounds`]).
+/// inside the extremes so far (`SeriesFlow::contact_value_bounds`, `SeriesFlow::flight_value_bounds`).
 fn observe_extremes(flow: &crate::series::SeriesFlow, a: f64, b: f64, out: &mut CrowdWindow) {
     let mut bounds: Option<(f64, crate::series::kernel::ErrorBounds)> = None;
     let kk = out.z_min.len();
-    // The people in contact in two passes over the coefficient rows; those in flight one by
-    // one. NaN: no bound (never inside).
+    // The people in contact in two passes over the coefficient rows, those in flight in one
+    // (`z` only: their `f` is 0). NaN: no bound (never inside).
     let (mut zb, mut hb) = (
         (vec![f64::NAN; kk], vec![f64::NAN; kk]),
         (vec![f64::NAN; kk], vec![f64::NAN; kk]),
     );
     flow.contact_value_bounds(false, a, b, &mut zb.0, &mut zb.1);
+    flow.flight_value_bounds(a, b, &mut zb.0, &mut zb.1);
     flow.contact_value_bounds(true, a, b, &mut hb.0, &mut hb.1);
     for k in 0..kk {
         let inc = flow.contact().contains(k);
-        let z_inside = if inc {
-            zb.0[k] > out.z_min[k] && zb.1[k] < out.z_max[k]
-        } else {
-            flow.value_bounds(k, false, a, b)
-                .is_some_and(|(lo, hi)| lo > out.z_min[k] && hi < out.z_max[k])
-        };
+        let z_inside = zb.0[k] > out.z_min[k] && zb.1[k] < out.z_max[k];
         if !z_inside {
             let (se, eb) = bounds.get_or_insert_with(|| flow.stretch_bounds(b));
             let (lo, hi) = range_of(&flow.prepare_z_with(k, *se, eb), a, b);
@@ -1901,5 +1899,110 @@ mod eigenvector_tests {
             checked > 0 && pole_path > 0,
             "{checked} compared, {pole_path} on poles"
         );
+    }
+}
+
+#[cfg(test)]
+mod window_tests {
+    use super::*;
+
+    /// `crowd_window` keeps what `run_series` keeps of the same run, to the bit: per kept
+    /// period the events, each person's contact and flight time and take-offs, the stroboscopic
+    /// points, each person's `z` and `f` extremes over the periods after the lead-in (the oracle
+    /// folds `run_series`'s per-period extremes, taken without skipping any stretch), and each
+    /// point's samples of `sum_j psi_j w_j''` and `sum_j psi_j w_j`: for the three people of
+    /// `two_mode_crosscheck.toml` (a common period, shakers on both modes) and a drawn crowd of
+    /// 24 individuals on three modes (rates of their own).
+    #[test]
+    fn the_window_is_run_series_bit_for_bit() {
+        let crowd = "rate_hz = 2.0\n[[structure.modes]]\nnatural_hz = 3.2\ndamping_ratio = 0.015\nmodal_mass_kg = 8000.0\n[[structure.modes]]\nnatural_hz = 5.1\ndamping_ratio = 0.02\nmodal_mass_kg = 12000.0\n[[structure.modes]]\nnatural_hz = 7.4\ndamping_ratio = 0.02\nmodal_mass_kg = 15000.0\n[[crowd]]\npeople = 24\nindividuals = 24\nactive_share = 0.8\nseed = 5\nmass_kg = { mean = 80.0, sd = 12.0, low = 45.0, high = 130.0 }\nnatural_hz = { mean = 3.0, sd = 0.3 }\ndamping_ratio = { mean = 0.1, sd = 0.02, low = 0.02 }\nrate_hz = { mean = 2.0, sd = 0.04 }\namplitude_bw = { mean = 1.5, sd = 0.2, low = 0.5 }\nphase_deg = { mean = 0.0, sd = 30.0 }\nmode_shape = [1.0, -0.4, 0.3]\n[[points]]\nname = \"tip\"\nmode_shape = [1.2, -0.5, 0.1]\n";
+        let cases = [
+            (
+                "two_mode_crosscheck.toml",
+                include_str!("../../../../examples/scenarios/two_mode_crosscheck.toml"),
+            ),
+            ("crowd.toml", crowd),
+        ];
+        for (name, text) in cases {
+            let sc = crate::engineering::scenario::Scenario::parse(text, name).unwrap();
+            let ms = sc.modes.as_ref().unwrap();
+            let sys = std::sync::Arc::new(sc.crowd_system());
+            let psi: Vec<Vec<f64>> = ms.points.iter().map(|p| p.mode_shape.clone()).collect();
+            let config = crate::analysis::simulate::RunConfig {
+                transient: 3,
+                periods: 6,
+                samples_per_period: 16,
+                ..sc.run.config()
+            };
+            let lead = 2u64;
+            let (kk, m) = (sys.people_count(), sys.mode_count());
+            let r = crate::analysis::simulate::run_series(
+                &sys,
+                sc.common_period(),
+                0.0,
+                &sc.initial,
+                &config,
+                &psi,
+                &crate::engine::watch::Unwatched,
+            )
+            .unwrap();
+            let w = crowd_window(
+                &sys,
+                sc.common_period(),
+                &sc.initial,
+                &config,
+                lead,
+                &psi,
+                &crate::engine::watch::Unwatched,
+            )
+            .unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(w.periodic, r.periodic, "{name}");
+            assert_eq!(w.events.len(), r.periods.len(), "{name}");
+            for (i, st) in r.periods.iter().enumerate() {
+                assert_eq!(w.events[i], st.events, "{name} period {i}");
+                for k in 0..kk {
+                    let g = &st.groups[k];
+                    assert_eq!(w.contact_time[i][k].to_bits(), g.contact_time.to_bits());
+                    assert_eq!(w.flight_time[i][k].to_bits(), g.flight_time.to_bits());
+                    assert_eq!(
+                        w.take_offs[i][k], g.take_offs,
+                        "{name} period {i} person {k}"
+                    );
+                }
+                assert_eq!(
+                    bits(&w.poincare[i]),
+                    bits(&r.poincare[i]),
+                    "{name} period {i}"
+                );
+            }
+            let kept = &r.periods[lead as usize..];
+            let mut jumps = 0;
+            for k in 0..kk {
+                let fold = |f: fn(&crate::analysis::simulate::GroupPeriodStats) -> f64,
+                            start: f64,
+                            pick: fn(f64, f64) -> f64| {
+                    kept.iter().map(|s| f(&s.groups[k])).fold(start, pick)
+                };
+                let z_min = fold(|g| g.z_min, f64::INFINITY, f64::min);
+                let z_max = fold(|g| g.z_max, f64::NEG_INFINITY, f64::max);
+                let f_min = fold(|g| g.f_min, f64::INFINITY, f64::min);
+                assert_eq!(w.z_min[k].to_bits(), z_min.to_bits(), "{name} person {k}");
+                assert_eq!(w.z_max[k].to_bits(), z_max.to_bits(), "{name} person {k}");
+                assert_eq!(w.f_min[k].to_bits(), f_min.to_bits(), "{name} person {k}");
+                jumps += kept.iter().map(|s| s.groups[k].take_offs).sum::<u32>();
+            }
+            assert!(jumps > 0, "{name}: nobody jumps");
+            for (i, ps) in psi.iter().enumerate() {
+                let acc: Vec<f64> = r.samples.iter().map(|s| s.extras[m + i]).collect();
+                let disp: Vec<f64> = r
+                    .samples
+                    .iter()
+                    .map(|s| (0..m).map(|j| ps[j] * s.x[2 * kk + 2 * j]).sum())
+                    .collect();
+                assert_eq!(bits(&w.acc[i]), bits(&acc), "{name} point {i}");
+                assert_eq!(bits(&w.disp[i]), bits(&disp), "{name} point {i}");
+            }
+        }
     }
 }

@@ -746,6 +746,11 @@ impl SeriesFlow {
     /// `P_i s0^i` and `P_i s1^i`; Horner's rounding is at most `2N u sum_i |P_i| s1^i (1 + O(u))`
     /// (`u = 2^-53`) and that of these sums about as much, so `4 (N + 2) eps sum_i |P_i| s1^i` is
     /// taken off `lo` and added to `hi`. `None` where `a < tau0` or a value is not finite.
+    ///
+    /// The one-person form of [`SeriesFlow::contact_value_bounds`] and
+    /// [`SeriesFlow::flight_value_bounds`], which the assessment uses; kept as their reference in
+    /// the tests.
+    #[cfg(test)]
     pub(crate) fn value_bounds(&self, k: usize, event: bool, a: f64, b: f64) -> Option<(f64, f64)> {
         let (s0, s1) = (a - self.tau0, b - self.tau0);
         if !(s0 >= 0.0 && s1 >= s0) {
@@ -776,7 +781,7 @@ impl SeriesFlow {
         (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
     }
 
-    /// [`SeriesFlow::value_bounds`] of every person in contact at once, into `lo[k]`, `hi[k]`
+    /// `SeriesFlow::value_bounds` of every person in contact at once, into `lo[k]`, `hi[k]`
     /// (indexed by person; the people in flight are left as they were): one pass over the
     /// recursion's coefficient rows (`z` or `h`, each row contiguous over the people in
     /// contact) instead of a strided read per person, with the same terms and margin. `false`
@@ -816,6 +821,66 @@ impl SeriesFlow {
             let margin = scale * abs[slot];
             lo[k] = l[slot] - margin;
             hi[k] = h[slot] + margin;
+        }
+        true
+    }
+
+    /// `SeriesFlow::value_bounds` of the `z_k` of every person in flight at once, into
+    /// `lo[k]`, `hi[k]` (the people in contact are left as they were): each coefficient
+    /// `U_n - sum_j phi_kj W_{j,n}` formed with [`SeriesFlow::z_coeffs`]'s arithmetic (so the
+    /// same computed polynomial), in one pass over the orders and the people in flight, with the
+    /// same terms and margin. `false` (nothing written) where `a < tau0`.
+    pub(crate) fn flight_value_bounds(
+        &self,
+        a: f64,
+        b: f64,
+        lo: &mut [f64],
+        hi: &mut [f64],
+    ) -> bool {
+        let (s0, s1) = (a - self.tau0, b - self.tau0);
+        if !(s0 >= 0.0 && s1 >= s0) {
+            return false;
+        }
+        let (kk, m, n, nc) = (self.p.k, self.p.m, self.n, self.nc);
+        let nf = kk - nc;
+        let (mut u0, mut v0) = (vec![0.0f64; nf], vec![0.0f64; nf]);
+        for (i, slot) in (nc..kk).enumerate() {
+            (u0[i], v0[i]) = self.flight_at_tau0(slot);
+        }
+        let mut l = vec![0.0f64; nf];
+        let mut h = vec![0.0f64; nf];
+        let mut abs = vec![0.0f64; nf];
+        let (mut p0, mut p1) = (1.0f64, 1.0f64);
+        for i in 0..=n {
+            let wrow = &self.co.w[i * m..i * m + m];
+            for (f, slot) in (nc..kk).enumerate() {
+                let mut c = 0.0f64;
+                for (j, &wj) in wrow.iter().enumerate() {
+                    let ph = self.p.phi[j * kk + slot];
+                    if ph != 0.0 {
+                        c -= ph * wj;
+                    }
+                }
+                match i {
+                    0 => c += u0[f],
+                    1 => c += v0[f],
+                    2 => c += -0.5,
+                    _ => {}
+                }
+                let (t0, t1) = (c * p0, c * p1);
+                l[f] += t0.min(t1);
+                h[f] += t0.max(t1);
+                abs[f] += c.abs() * p1;
+            }
+            p0 *= s0;
+            p1 *= s1;
+        }
+        let scale = 4.0 * (n + 2) as f64 * f64::EPSILON;
+        for (f, slot) in (nc..kk).enumerate() {
+            let k = self.p.perm[slot];
+            let margin = scale * abs[f];
+            lo[k] = l[f] - margin;
+            hi[k] = h[f] + margin;
         }
         true
     }

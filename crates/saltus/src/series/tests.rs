@@ -591,3 +591,64 @@ fn value_bounds_hold_the_computed_values() {
     );
     assert!(f.value_bounds(0, false, f.tau0() - 1.0, f.tau0()).is_none());
 }
+
+/// The batched bounds (`contact_value_bounds`, `flight_value_bounds`) hold every value the
+/// prepared probes of `z_k` and of the event function compute on a stretch, as
+/// `value_bounds` does, for people in contact and in flight.
+#[test]
+fn batched_value_bounds_hold_the_computed_values() {
+    let mut rng = Rng(37);
+    let sys = Arc::new(crowd(&mut rng, 30, 3));
+    let x0 = sys.rest_state();
+    let mut f = SeriesFlow::new(sys.clone(), &sys.contact_of(0.0, &x0), 0.0, &x0).unwrap();
+    let (mut flight, mut contact) = (0usize, 0usize);
+    for stretch in 1..=25 {
+        let mut run = Run::default();
+        propagate(&mut f, 0.9 * stretch as f64, None, &mut run).unwrap();
+        let tau0 = f.tau0();
+        let h = f.window_end() - tau0;
+        for (fa, fb) in [(0.0, 1.0), (0.3, 0.6)] {
+            let (a, b) = (tau0 + fa * h, tau0 + fb * h);
+            let (se, eb) = f.stretch_bounds(b);
+            let (mut zl, mut zh) = (vec![f64::NAN; 30], vec![f64::NAN; 30]);
+            let (mut hl, mut hh) = (vec![f64::NAN; 30], vec![f64::NAN; 30]);
+            assert!(f.contact_value_bounds(false, a, b, &mut zl, &mut zh));
+            assert!(f.flight_value_bounds(a, b, &mut zl, &mut zh));
+            assert!(f.contact_value_bounds(true, a, b, &mut hl, &mut hh));
+            for k in 0..30 {
+                let inc = f.contact().contains(k);
+                let z = f.prepare_z_with(k, se, &eb);
+                let g = f.prepare_person_with(k, se, &eb);
+                for i in 0..=40 {
+                    let t = (a + (b - a) * i as f64 / 40.0).min(b);
+                    let v = z.at(t).g;
+                    assert!(
+                        zl[k] <= v && v <= zh[k],
+                        "k {k}: z {v} not in [{}, {}]",
+                        zl[k],
+                        zh[k]
+                    );
+                    if inc {
+                        let v = g.at(t).g;
+                        assert!(
+                            hl[k] <= v && v <= hh[k],
+                            "k {k}: h {v} not in [{}, {}]",
+                            hl[k],
+                            hh[k]
+                        );
+                    }
+                }
+                if inc {
+                    contact += 1;
+                } else {
+                    assert!(hl[k].is_nan(), "a person in flight got an event bound");
+                    flight += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        contact > 0 && flight > 0,
+        "{contact} in contact, {flight} in flight"
+    );
+}
