@@ -3,8 +3,10 @@
 //! `Scenario::simulate`) and the crowd engine (`Scenario::on_crowd_engine`) took the same
 //! events but gave stroboscopic points differing by 1e-8 .. 1e-5. Each is judged here against
 //! the independent diffsol oracle of `saltus_crosscheck::modes` (Tsit45 with its own event
-//! location, sharing no code with saltus), run at `rtol = atol = 1e-12` and at `1e-13`: their
-//! difference is the oracle's own error.
+//! location, sharing no code with saltus), run at `rtol = atol = 1e-14` (the reference) and at
+//! `1e-12` and `1e-13`: their differences from it are the oracle's own error. So is the fast
+//! structure of `crates/saltus/tests/trust.rs`, whose decomposition's residual was the other
+//! test a tighter bound on it broke.
 //!
 //! The scenario files are `census show I DIR`'s (`crates/saltus/examples/census.rs`), under
 //! `tests/census/I/`.
@@ -64,9 +66,9 @@ fn points(r: &HybridRun) -> Vec<Vec<f64>> {
 }
 
 /// How far the run a user gets may be from the oracle: the census's invariant asks `1e-8`
-/// (`AGREE` of crates/saltus/tests/census.rs) of two exact engines; the crowd engine is within `8.3e-11`
-/// of the oracle on all 11 (the oracle's own error below), the one-mode engine was off by
-/// `1.0e-8 .. 9.8e-6` before the fix.
+/// (`AGREE` of crates/saltus/tests/census.rs) of two exact engines; the crowd engine is within
+/// `8.3e-11` of the oracle on all 11 (the oracle's own error below), the one-mode engine was off
+/// by `1.0e-8 .. 9.8e-6` before the fixes.
 const BOUND: f64 = 1e-9;
 
 /// One scenario judged against the oracle at `1e-14` (the reference).
@@ -87,7 +89,10 @@ struct Verdict {
 }
 
 fn judge(i: u64) -> Verdict {
-    let sc = load(i);
+    judge_scenario(i, &load(i))
+}
+
+fn judge_scenario(i: u64, sc: &Scenario) -> Verdict {
     assert!(
         sc.modes.is_none(),
         "scenario {i}: one mode, at most 16 groups"
@@ -109,7 +114,7 @@ fn judge(i: u64) -> Verdict {
     // The crowd engine's form of the scenario holds the values the oracle takes; the one-mode
     // engine's parameters are the same numbers ([`same_parameters`]).
     let model = oracle_model(&sc.on_crowd_engine());
-    same_parameters(&sc, &model);
+    same_parameters(sc, &model);
     let total = (config.transient + config.periods) as usize;
     let period = crowd.period;
     let t0 = config.transient as f64 * period;
@@ -164,9 +169,15 @@ fn judge(i: u64) -> Verdict {
     }
 }
 
-/// The disagreements the one-mode engine now refuses (undamped clusters of near-identical legs,
-/// `engine/linear.rs`'s `MAX_DEFECT`): `Scenario::simulate` runs them on the crowd engine.
-const FIXED: [u64; 4] = [40300, 41850, 56300, 93500];
+/// The disagreements the one-mode engine now refuses: undamped clusters of near-identical legs
+/// (`engine/linear.rs`'s `MAX_DEFECT`, defects `7e-10 .. 5e-9`) and damped ones (defects `2e-9
+/// .. 1.8e-8`): `Scenario::simulate` runs them on the crowd engine.
+const REFUSED: [u64; 7] = [25850, 32600, 40300, 41850, 56300, 93500, 98800];
+
+/// The disagreements the one-mode engine now solves: clusters whose bases the null space of the
+/// squared polynomial gave to a residual of `6e-11 .. 7e-10` of `|A|`, polished by Newton's
+/// method for the invariant subspace (`engine/linear.rs`'s `POLISH_AT`) to rounding.
+const SOLVED: [u64; 4] = [18700, 33150, 38700, 49150];
 
 fn report(v: &Verdict) {
     eprintln!(
@@ -184,12 +195,16 @@ fn report(v: &Verdict) {
     );
 }
 
-/// The 11 disagreements (issue #22): the oracle sides with the crowd engine in every one (within
-/// [`BOUND`], its own error at `1e-13` against `1e-14` at most `3.3e-9`, at `1e-12` `2.2e-9`);
-/// in the four of [`FIXED`] the one-mode engine now refuses the contact set and what a user
-/// gets is within [`BOUND`] of the oracle (it was `2.5e-7 .. 9.8e-6` off).
+/// The 11 disagreements (issue #22): the oracle sided with the crowd engine in every one (within
+/// `8.3e-11`; its own error at `1e-13` against `1e-14` at most `3.3e-9`, at `1e-12` `2.2e-9`),
+/// the one-mode engine off by `1.0e-8 .. 9.8e-6`. Now what a user gets is within [`BOUND`] of
+/// the oracle in all 11: in the seven of [`REFUSED`] the one-mode engine refuses the contact
+/// set (so `Scenario::simulate` falls back), in the four of [`SOLVED`] it solves it (within
+/// `1.1e-10`, as close as the crowd engine where the oracle can tell: 33150's oracle error is
+/// `3.3e-9`).
 #[test]
 fn the_census_disagreements_against_the_oracle() {
+    assert_eq!(REFUSED.len() + SOLVED.len(), SCENARIOS.len());
     let mut bad = Vec::new();
     for i in SCENARIOS {
         let v = judge(i);
@@ -197,33 +212,42 @@ fn the_census_disagreements_against_the_oracle() {
         if v.crowd > BOUND {
             bad.push((i, "crowd engine"));
         }
-        if FIXED.contains(&i) && (v.simulate > BOUND || v.one_mode.is_some()) {
+        if v.simulate > BOUND {
             bad.push((i, "simulate"));
+        }
+        if REFUSED.contains(&i) && (v.one_mode.is_some() || !v.fell_back) {
+            bad.push((i, "not refused"));
+        }
+        if SOLVED.contains(&i) && (v.one_mode.is_none() || v.fell_back) {
+            bad.push((i, "refused"));
         }
     }
     assert!(
         bad.is_empty(),
-        "off the oracle by more than {BOUND:e}: {bad:?}"
+        "off the oracle by more than {BOUND:e}, or not as listed: {bad:?}"
     );
 }
 
-/// Open (issue #22): the other seven, where the one-mode engine still accepts a contact set it
-/// does not solve to [`BOUND`]: a damped cluster with a defect of `2e-9 .. 1e-8` (25850, 32600,
-/// 98800), or an invariance residual of `6e-11 .. 7e-10` (18700, 33150, 38700, 49150); off the
-/// oracle by `1.0e-8 .. 5.7e-6`. Fails until they are refused or solved exactly.
+/// The fast structure of tests/trust.rs (`a_fast_structure_is_sampled_fast_enough`: a 1000 Hz
+/// mode under 100 people on 3 Hz legs, `|A|_F = 1.6e5`), whose structural cluster the null
+/// space of the squared polynomial gave to a residual of `7.6e-6` (`4.9e-11` of `|A|`; a bound
+/// of `1e-12` on it refused the contact set before the basis was polished). Judged by the
+/// oracle over two periods of jumping: the one-mode engine was within `6.6e-11` of it with that
+/// basis; polished (residual `7e-16` of `|A|`) it must be within [`BOUND`], on the one-mode
+/// engine (no fall-back).
 #[test]
-#[ignore = "open: the one-mode engine is off the oracle by 1e-8 .. 5.7e-6 (issue #22)"]
-fn the_open_census_disagreements_against_the_oracle() {
-    let mut bad = Vec::new();
-    for i in SCENARIOS.iter().filter(|i| !FIXED.contains(i)) {
-        let v = judge(*i);
-        report(&v);
-        if v.simulate > BOUND {
-            bad.push(*i);
-        }
-    }
-    assert!(
-        bad.is_empty(),
-        "off the oracle by more than {BOUND:e}: {bad:?}"
-    );
+fn the_fast_structure_of_trust_against_the_oracle() {
+    let sc = Scenario::parse(
+        "rate_hz = 2.0\n[structure]\nnatural_hz = 1000.0\ndamping_ratio = 0.02\n\
+         modal_mass_kg = 60000.0\n[[groups]]\npeople = 100\nmass_kg = 80.0\nnatural_hz = 3.0\n\
+         damping_ratio = 0.1\n[[groups.actuator]]\nn = 1\namplitude_bw = 1.5\n[run]\n\
+         transient = 0\nperiods = 2\nsamples_per_period = 0\n",
+        "fast.toml",
+    )
+    .unwrap();
+    let v = judge_scenario(0, &sc);
+    report(&v);
+    assert!(!v.fell_back && v.one_mode.is_some(), "refused");
+    assert!(v.simulate <= BOUND, "{:e}", v.simulate);
+    assert!(v.crowd <= BOUND, "{:e}", v.crowd);
 }

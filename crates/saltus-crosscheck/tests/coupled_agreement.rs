@@ -262,3 +262,43 @@ fn coupled_two_groups_with_a_passive_one_agree_with_diffsol() {
     assert!(dt <= 1e-9, "{dt:e}");
     let _ = sys.dim();
 }
+
+/// Critically damped legs whose eigenvalues repeat (issue #22): the minimal case
+/// `tests/coupled_robustness.rs` shrank to when the engine's invariance residual bound was
+/// tightened (two massless legs `r = 0.3, gamma = 1`, each a Jordan block at `-0.3` of the
+/// structure-free flow: one defective cluster of four), here with actuators and a shaker so
+/// that both jump, and two identical massive critically damped legs (their difference a Jordan
+/// block decoupled from the structure). The null space of the squared polynomial gave these
+/// clusters' bases to a residual of `4e-10` of `|A|` (accepted under the bound of `1e-9` then);
+/// the engine now refines such a basis by Newton's method for the invariant subspace
+/// (`engine/linear.rs`), so must solve them to the oracle's accuracy.
+#[test]
+fn coupled_repeated_critically_damped_legs_agree_with_diffsol() {
+    let massless = params(
+        0.2,
+        1.4894400180244822,
+        0.21051899269216112,
+        vec![
+            group(0.0, 0.3, 1.0, -0.23332289605860426, vec![harm(1, 1.5, 0.0)]),
+            group(0.0, 0.3, 1.0, 1.0013524043501592, vec![harm(1, 1.2, 0.4)]),
+        ],
+        vec![harm(1, 0.5, 0.0)],
+    );
+    let massive = params(
+        0.7,
+        2.0,
+        0.02,
+        vec![
+            group(0.1, 1.1, 1.0, 0.8, vec![harm(1, 1.5, 0.0)]),
+            group(0.1, 1.1, 1.0, 0.8, vec![harm(1, 1.5, 0.0)]),
+        ],
+        vec![harm(1, 0.2, 0.0)],
+    );
+    for (name, p) in [("massless", &massless), ("massive", &massive)] {
+        let x0 = JumperStructure::new(p.clone()).unwrap().rest_state();
+        let (dx, dt, events) = compare(name, p, &x0, 10);
+        assert!(events >= 10, "{name}: {events}");
+        assert!(dx <= 1e-9, "{name}: {dx:e}");
+        assert!(dt <= 1e-9, "{name}: {dt:e}");
+    }
+}

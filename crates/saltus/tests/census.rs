@@ -1140,10 +1140,10 @@ periods = 2
 /// solution about 1e8 times the forcing, and its event search, whose bound carries that size,
 /// did not end a forcing period. Now a harmonic within `MIN_RESONANCE` of a natural frequency
 /// is refused with the reason, and `Scenario::simulate` runs the crowd on the crowd engine.
-/// Since `engine::linear::MAX_DEFECT` weighs a cluster's defect by `|lambda| / |sigma|` (the
-/// census's fourth find, below), the contact set is refused before its harmonics are looked
-/// at: the four undamped eigenvalue pairs near `i` (the mode and three legs, two of them a
-/// relative `1e-12` apart and `1e-10` from the others) are taken as one and are not.
+/// Since `engine::linear::MAX_DEFECT` bounds a cluster's defect (the census's fourth find,
+/// below), the contact set is refused before its harmonics are looked at: the four undamped
+/// eigenvalue pairs near `i` (the mode and three legs, two of them a relative `1e-12` apart and
+/// `1e-10` from the others) are taken as one and are not.
 #[test]
 fn a_leg_forced_at_its_own_frequency_with_almost_no_damping_is_solved() {
     let f = 3.1658984575047393;
@@ -1205,25 +1205,38 @@ samples_per_period = 0
     }
 }
 
-/// The census's fourth find, partly fixed (issue #22): the 11 of the 10^5 census's 2,000
-/// sampled invariants that disagreed, the one-mode engine against the crowd engine by `1.0e-8
-/// .. 9.8e-6` with the same events. The independent diffsol oracle
+/// The census's fourth find, fixed (issue #22): the 11 of the 10^5 census's 2,000 sampled
+/// invariants that disagreed, the one-mode engine against the crowd engine by `1.0e-8 .. 9.8e-6`
+/// with the same events. The independent diffsol oracle
 /// (crates/saltus-crosscheck/tests/census_disagreements.rs) sided with the crowd engine in all
-/// 11 (within `8.3e-11`). In these four the one-mode engine accepted an undamped cluster of
-/// near-identical legs whose defect `|N^2 - delta^2 I|` (`7e-10 .. 5e-9`) makes its flow grow
-/// wrong (`engine/linear.rs`'s `MAX_DEFECT`, now weighted by `|lambda| / |sigma|`); now it
-/// refuses them, each scenario runs on the crowd engine and the invariant holds.
+/// 11 (within `8.3e-11`). Seven accepted a cluster of near-identical legs whose defect `|N^2 -
+/// delta^2 I|` (`7e-10 .. 1.8e-8`, four undamped, three damped) makes its flow wrong
+/// (`engine/linear.rs`'s `MAX_DEFECT`, now `1e-12`): the one-mode engine refuses them and each
+/// runs on the crowd engine. Four accepted bases with an invariance residual of `6e-11 ..
+/// 7e-10` of `|A|`: Newton's method for the invariant subspace now polishes them to rounding
+/// (`POLISH_AT`) and the one-mode engine solves them. The invariant holds in all 11.
 #[test]
-fn the_census_undamped_disagreements_now_agree() {
+fn the_census_disagreements_now_agree() {
     let root = scratch("disagreements");
-    for i in [40300, 41850, 56300, 93500u64] {
+    let refused = [25850, 32600, 40300, 41850, 56300, 93500, 98800u64];
+    for i in [
+        18700, 25850, 32600, 33150, 38700, 40300, 41850, 49150, 56300, 93500, 98800u64,
+    ] {
         assert_eq!(i % SAMPLE_EVERY, 0);
         let r = run_case(i, &root);
-        assert!(
-            matches!(r.outcome, Outcome::FellBack(_)),
-            "scenario {i}: {:?}",
-            r.outcome
-        );
+        if refused.contains(&i) {
+            assert!(
+                matches!(r.outcome, Outcome::FellBack(_)),
+                "scenario {i}: {:?}",
+                r.outcome
+            );
+        } else {
+            assert!(
+                matches!(r.outcome, Outcome::Solved),
+                "scenario {i}: {:?}",
+                r.outcome
+            );
+        }
         assert!(
             matches!(r.check, Check::Agreed(..)),
             "scenario {i}: {:?}",

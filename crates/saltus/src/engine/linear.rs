@@ -37,8 +37,9 @@
 //! eigenvalue whose subspace is not nilpotent, forcing at an undamped natural frequency (or
 //! within [`MIN_RESONANCE`] of one: a particular solution too large to cancel to rounding),
 //! three or more eigenvalues too close to separate, close eigenvalues taken as one that differ
-//! by more than [`MAX_DEFECT`] allows (near-identical undamped groups: the flow would not be
-//! exact), invariant subspaces accurate to less than [`MAX_RESIDUAL`].
+//! by more than rounding ([`MAX_DEFECT`]: near-identical groups, the flow would not be exact),
+//! invariant subspaces accurate to less than [`MAX_RESIDUAL`] (after Newton's method for the
+//! invariant subspace has polished each cluster's basis, [`POLISH_AT`]).
 //!
 //! # Probes in O(number of clusters)
 //! On a cluster the contribution of the homogeneous solution to `h_k` is
@@ -102,41 +103,45 @@ const MAX_COND: f64 = 1e10;
 /// periods not ending for leg damping up to `1e-7`. (It was `1e-12`, exact resonance only.)
 pub const MIN_RESONANCE: f64 = 1e-6;
 
-/// Largest accepted `|N^2 - delta^2 I|_F / |N|_F^2 * |lambda| / |sigma|` of a cluster
-/// (`B = sigma I + N`, `|lambda| = sqrt(sigma^2 + |delta^2|)`). The flow takes `exp(N s) =
-/// C(s) I + S(s) N`, true only where `N^2 = delta^2 I`; a defect `E = N^2 - delta^2 I` puts an
-/// error of about `|E| / |N|^2 * |lambda| s e^{sigma s}` into the state after a time `s`, at
-/// most `|E| / |N|^2 * |lambda| / (e |sigma|)`: bounded on a damped cluster, growing without
-/// bound on an undamped one. Identical groups give a defect at rounding; near-identical ones
-/// (whose close eigenvalues [`same`] takes as one) give about their relative difference, and a
-/// repeated defective eigenvalue (identical critically damped legs) more than rounding (its
-/// eigenvalues are computed to about `sqrt(eps)`). The bound
-/// was `1e-7` on the defect alone: the census of valid crowds (tests/census.rs, judged by the
-/// diffsol oracle of crates/saltus-crosscheck/tests/census_disagreements.rs) found undamped
-/// clusters of near-identical legs accepted with defects `7e-10 .. 5e-9` (and `|lambda| /
-/// |sigma|` of `2e8 .. 7e10`) and the stroboscopic points wrong by `2.5e-7 .. 9.8e-6` after 1 to
-/// 4 periods (scenarios 40300, 41850, 56300, 93500). Such a contact set is refused
-/// ([`crate::Error::UnsolvableMode`]) and the scenario runs on the crowd engine. Damped clusters
-/// keep the former bound: the census's damped defects of `2e-9 .. 1e-8` (scenarios 25850, 32600,
-/// 98800) still give errors of `5e-8 .. 2.2e-7` (open; a bound of `1e-12` would refuse them, and
-/// with them two identical critically damped legs that tests/coupled_robustness.rs requires
-/// solved).
-pub const MAX_DEFECT: f64 = 1e-7;
+/// Largest accepted defect `|N^2 - delta^2 I|_F / |N|_F^2` of a cluster (`B = sigma I + N`,
+/// `|lambda| = sqrt(sigma^2 + |delta^2|)`). The flow takes `exp(N s) = C(s) I + S(s) N`, true
+/// only where `N^2 = delta^2 I`; a defect `E = N^2 - delta^2 I` puts an error of about
+/// `|E| / |N|^2 * |lambda| s e^{sigma s}` into the state after a time `s`: at most
+/// `|E| / |N|^2 * |lambda| / (e |sigma|)` on a damped cluster, without bound on an undamped
+/// one. Identical groups give a defect at rounding (`1e-14` and below in the census of valid
+/// crowds, `3e-15` in tests/coupled_robustness.rs), which moves an undamped cluster's flow by
+/// `1e-12` per radian at most; near-identical ones (whose close eigenvalues [`same`] takes as
+/// one) give about their relative difference. The bound was `1e-7` on the defect times
+/// `|lambda| / |sigma|` (a product bounded by rounding only where undamped): the census
+/// (tests/census.rs, judged by the diffsol oracle of
+/// crates/saltus-crosscheck/tests/census_disagreements.rs) found accepted clusters of
+/// near-identical legs with defects `7e-10 .. 5e-9` undamped (scenarios 40300, 41850, 56300,
+/// 93500: the stroboscopic points `2.5e-7 .. 9.8e-6` off after 1 to 4 periods) and `2e-9 ..
+/// 1.8e-8` damped (25850, 32600, 98800, `|lambda| / |sigma|` of `1 .. 2.5`: `2.5e-9 .. 4.9e-7`
+/// off). Such a contact set is refused ([`crate::Error::UnsolvableMode`]) and the scenario runs
+/// on the crowd engine.
+pub const MAX_DEFECT: f64 = 1e-12;
 
-/// A cluster's defect `|N^2 - delta^2 I|_F / |N|_F^2` taken as rounding whatever its damping
-/// ([`MAX_DEFECT`]): identical groups give `1e-14` and below (the census of valid crowds), and
-/// such a defect moves an undamped cluster's flow by `1e-12` per radian at most.
-const DEFECT_ROUNDING: f64 = 1e-12;
+/// A cluster's basis whose residual `|A V - V B|_F` exceeds this times `|A|_F |V|_F` is
+/// polished by Newton's method for its invariant subspace ([`polish_subspace`]): rounding
+/// gives `1e-16 .. 1e-14` (the census of valid crowds), the null space of the squared
+/// polynomial up to `4e-9` on close or defective eigenvalues (many near-critical legs,
+/// critically damped legs, a structure far faster than the legs), which one to three steps take
+/// to `1e-16 .. 2e-15`.
+const POLISH_AT: f64 = 1e-13;
 
-/// Largest accepted residual `|A W - W J|_F / (|A|_F |W|_F)` of the decomposition: a basis that
-/// spans its invariant subspace only to `rho` gives the flow of a matrix `rho |A|` away, an
-/// error of about `rho |A| s` after a time `s`. The census found residuals of `6e-11 .. 7e-10`
-/// (two eigenvalues a relative `1e-6` apart or a little more, kept in separate clusters: their
-/// subspaces accurate only to about `eps / 1e-6`) giving errors of `1e-8 .. 6e-6` (scenarios
-/// 18700, 33150, 38700, 49150; open: a bound of `1e-12` refuses them, and with them the fast
-/// structure of tests/trust.rs, residual `7.6e-6` absolute on a large `|A|`, whose accuracy was
-/// not checked against an oracle).
-pub const MAX_RESIDUAL: f64 = 1e-9;
+/// The most Newton steps of [`polish_subspace`].
+const POLISH_STEPS: usize = 3;
+
+/// Largest accepted residual `|A W - W J|_F / (|A|_F |W|_F)` of the decomposition, after each
+/// cluster's basis is polished ([`POLISH_AT`]): a basis that spans its invariant subspace only
+/// to `rho` gives the flow of a matrix `rho |A|` away, an error of about `rho |A| s` after a
+/// time `s`. The bound was `1e-9` with no polishing: the census found residuals of `6e-11 ..
+/// 7e-10` (the null space of the squared polynomial of two eigenvalues close to others)
+/// giving errors of `1e-8 .. 5.7e-6` (scenarios 18700, 33150, 38700, 49150; polished, they are
+/// within `1.1e-10` of the oracle, whose own error there is up to `3.3e-9`). A residual still
+/// above this after polishing is refused ([`crate::Error::UnsolvableMode`]).
+pub const MAX_RESIDUAL: f64 = 1e-12;
 
 #[derive(Debug, Clone)]
 struct Cluster {
@@ -438,12 +443,12 @@ impl Free {
 impl Cluster {
     /// The cluster of the eigenvalues `g`, in columns `start .. start + g.len()` of `W`, and its
     /// basis `V`: the orthonormal null space of the polynomial `P(A)` that annihilates them
-    /// ([`annihilator`]), refined ([`refine_subspace`]); then `B = V^T A V = sigma I + N` with
-    /// `sigma = tr(B) / size` and `delta^2 = tr(N^2) / size` (0 for a single eigenvalue).
-    /// `Err` when the subspace is not found or `N^2 != delta^2 I`
-    /// (`|N^2 - delta^2 I|_F |lambda| / |sigma| > MAX_DEFECT |N|_F^2`: defective beyond a pair,
-    /// or close eigenvalues taken as one that are not, of a cluster too lightly damped for the
-    /// difference to stay small, [`MAX_DEFECT`]).
+    /// ([`annihilator`]), refined ([`refine_subspace`]) and polished where still inaccurate
+    /// ([`polish_subspace`]); then `B = V^T A V = sigma I + N` with `sigma = tr(B) / size` and
+    /// `delta^2 = tr(N^2) / size` (0 for a single eigenvalue). `Err` when the subspace is not
+    /// found or `N^2 != delta^2 I` beyond rounding (`|N^2 - delta^2 I|_F > MAX_DEFECT
+    /// |N|_F^2`: defective beyond a pair, or close eigenvalues taken as one that are not,
+    /// [`MAX_DEFECT`]).
     fn solve(
         a: &DMatrix<f64>,
         id: &DMatrix<f64>,
@@ -467,6 +472,7 @@ impl Cluster {
         let v = null_space(&p, size, 1e-6).ok_or_else(not_found)?;
         let b = v.transpose() * a * &v;
         let (v, b) = refine_subspace(a, id, v, b, size);
+        let (v, b) = polish_subspace(a, v, b);
         let sigma = b.trace() / size as f64;
         let nmat = &b - DMatrix::<f64>::identity(size, size) * sigma;
         let n2 = &nmat * &nmat;
@@ -477,11 +483,7 @@ impl Cluster {
         };
         let scale = frob(&nmat).powi(2).max(1e-300);
         let defect = frob(&(n2 - DMatrix::<f64>::identity(size, size) * delta2)) / scale;
-        // The defect's error grows over a phase like `defect |lambda| s e^{sigma s}`, whose
-        // largest value is `defect |lambda| / (e |sigma|)`: bounded where the cluster is damped.
-        let lambda = (sigma * sigma + delta2.abs()).sqrt();
-        let growth = lambda / sigma.abs().max(1e-300);
-        if defect > DEFECT_ROUNDING && defect * growth > MAX_DEFECT {
+        if defect > MAX_DEFECT {
             return Err(format!(
                 "the eigenvalue(s) near {:.6} are defective beyond a pair",
                 distinct[0]
@@ -566,6 +568,92 @@ fn refine_subspace(
         }
     }
     (v, b)
+}
+
+/// Polishes a cluster's basis `V` (`B = V^T A V`) whose residual `|A V - V B|_F` exceeds
+/// [`POLISH_AT`] `|A|_F |V|_F`, by at most [`POLISH_STEPS`] steps of [`newton_step`], each kept
+/// only where it lowers the residual. A basis already accurate is returned as it is, so the
+/// modes it solved before are solved with the same numbers.
+fn polish_subspace(
+    a: &DMatrix<f64>,
+    v: DMatrix<f64>,
+    b: DMatrix<f64>,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let floor = POLISH_AT * frob(a) * (v.ncols() as f64).sqrt();
+    let mut r = frob(&(a * &v - &v * &b));
+    let (mut v, mut b) = (v, b);
+    for _ in 0..POLISH_STEPS {
+        if r <= floor {
+            break;
+        }
+        match newton_step(a, &v) {
+            Some((v2, b2)) => {
+                let r2 = frob(&(a * &v2 - &v2 * &b2));
+                // (A NaN residual is no improvement.)
+                if r2.is_nan() || r2 >= r {
+                    break;
+                }
+                (v, b, r) = (v2, b2, r2);
+            }
+            None => break,
+        }
+    }
+    (v, b)
+}
+
+/// One Newton step for an invariant subspace (Stewart's iteration; Golub & Van Loan, "Matrix
+/// Computations", 7.2 and 7.6.3): with `Q = [V | V_perp]` orthogonal and
+/// `Q^T A Q = [[B, G], [E, C]]` (`E = V_perp^T A V`, the residual), `span(V + V_perp Y)` with
+///
+/// ```text
+/// C Y - Y B = -E
+/// ```
+///
+/// (the Riccati equation `C Y - Y B - Y G Y = -E` of an exact invariant subspace without its
+/// quadratic term), orthonormalised. The Sylvester equation is solved in Kronecker form,
+/// `(I (x) C - B^T (x) I) vec(Y) = -vec(E)`, by an LU with partial pivoting (at most
+/// `(n - k) k` unknowns: nalgebra has no Bartels-Stewart solver). Its accuracy is set by the
+/// separation of `B` from `C` alone, not by how close or defective the cluster's own eigenvalues
+/// are: the null space of the squared polynomial ([`annihilator`]) loses `eps |A|^2 / gap^2`,
+/// inverse iteration with shifts at the cluster's eigenvalues the weaker direction of a
+/// near-Jordan block. `None` where the solve fails or is not finite.
+fn newton_step(a: &DMatrix<f64>, v: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let n = a.nrows();
+    let k = v.ncols();
+    let m = n - k;
+    if m == 0 {
+        return None;
+    }
+    // Q = [V | V_perp]: the QR of [V | I] (its first k columns span V).
+    let mut vi = DMatrix::<f64>::zeros(n, n + k);
+    vi.columns_mut(0, k).copy_from(v);
+    vi.columns_mut(k, n)
+        .copy_from(&DMatrix::<f64>::identity(n, n));
+    let q = vi.qr().q();
+    let vp = q.columns(k, m).into_owned();
+    let b = v.transpose() * a * v;
+    let c = vp.transpose() * a * &vp;
+    let e = vp.transpose() * a * v;
+    // (I_k (x) C - B^T (x) I_m) vec(Y) = -vec(E), column-major vec.
+    let mut kr = DMatrix::<f64>::zeros(m * k, m * k);
+    for jb in 0..k {
+        kr.view_mut((jb * m, jb * m), (m, m)).copy_from(&c);
+        for ib in 0..k {
+            let bt = b[(jb, ib)]; // (B^T)[ib][jb] = B[jb][ib]
+            for r in 0..m {
+                kr[(ib * m + r, jb * m + r)] -= bt;
+            }
+        }
+    }
+    let rhs = DVector::<f64>::from_iterator(m * k, e.iter().map(|x| -x));
+    let y = kr.lu().solve(&rhs)?;
+    if !y.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let y = DMatrix::<f64>::from_column_slice(m, k, y.as_slice());
+    let w = (v + &vp * y).qr().q();
+    let bw = w.transpose() * a * &w;
+    Some((w, bw))
 }
 
 /// The eigenbasis `W = [V_F | V_1 | V_2 | ...]` from the blocks' bases (free block first) and
