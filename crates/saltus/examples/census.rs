@@ -8,8 +8,8 @@
 //! ```
 //!
 //! Prints the tally (outcomes, the invariant of every 50th scenario, the features the scenarios
-//! exercised), the failures' indices (each a reproducer: `census::case(i)` writes its file) and
-//! the wall time; the scenarios run in parallel (rayon), and the counts do not depend on the
+//! exercised), the failures' indices (each a reproducer: `census::case(i)` writes its file), the
+//! slowest scenarios, the five checked invariants nearest the bound and the wall time; the scenarios run in parallel (rayon), and the counts do not depend on the
 //! thread count. Exits 1 if any scenario failed or any invariant disagreed.
 
 #[path = "../tests/census.rs"]
@@ -107,6 +107,26 @@ fn main() {
         println!(
             "  slow: scenario {} ({:.2} s, K = {}, M = {}, {} events)",
             r.index, r.seconds, r.k, r.m, r.events
+        );
+    }
+    // The checked invariants nearest the bound (`AGREE`): where an engine's accuracy moved.
+    let mut agreed: Vec<(u64, &str, f64, bool)> = records
+        .iter()
+        .filter_map(|r| match r.check {
+            census::Check::Agreed(kind, w) => Some((
+                r.index,
+                kind,
+                w,
+                matches!(r.outcome, census::Outcome::FellBack(_)),
+            )),
+            _ => None,
+        })
+        .collect();
+    agreed.sort_by(|a, b| b.2.total_cmp(&a.2));
+    for (i, kind, w, fell_back) in agreed.iter().take(5) {
+        println!(
+            "  nearest the bound: scenario {i} ({kind}{}): {w:.2e}",
+            if *fell_back { ", fell back" } else { "" }
         );
     }
     println!(
