@@ -251,3 +251,17 @@ fn the_fast_structure_of_trust_against_the_oracle() {
     assert!(v.simulate <= BOUND, "{:e}", v.simulate);
     assert!(v.crowd <= BOUND, "{:e}", v.crowd);
 }
+
+/// Census scenario 750 (one of CI's sampled invariants: one mode, a crowd of near-identical
+/// individuals, clusters of reals a relative `2e-3` apart): the one-mode engine refused it
+/// before its bases were polished (residual `3.7e-6`; the scenario fell back to the crowd
+/// engine) and now solves it, `2.4e-10` from the oracle (the crowd engine `7e-15`): the least
+/// accurate of CI's 20 sampled invariants, within [`BOUND`].
+#[test]
+fn a_census_scenario_the_polishing_now_solves_against_the_oracle() {
+    let v = judge(750);
+    report(&v);
+    assert!(!v.fell_back && v.one_mode.is_some(), "refused");
+    assert!(v.simulate <= BOUND, "{:e}", v.simulate);
+    assert!(v.crowd <= BOUND, "{:e}", v.crowd);
+}
