@@ -122,6 +122,14 @@ pub const MIN_RESONANCE: f64 = 1e-6;
 /// on the crowd engine.
 pub const MAX_DEFECT: f64 = 1e-12;
 
+/// A cluster's `delta^2 = tr(N^2) / size` at most this times `|N|_F^2` is taken as 0 (the
+/// flow's `C = 1, S = s`): `N`'s entries carry rounding of `eps |N|`, so such a `delta^2` is
+/// rounding, and its sign with it. A negative one made the cluster a complex pair of frequency
+/// `w = sqrt(-delta^2)` near `1e-8`, and the event search's bound on it, `hypot(phi''',
+/// psi''' / w)`, about `1 / w` times too large: census scenario 44210 (a critically damped leg,
+/// whose polished Jordan block gave `delta^2 = -3.3e-17`) took 10.5 s instead of 0.03 s.
+const DELTA2_ROUNDING: f64 = 64.0 * f64::EPSILON;
+
 /// A cluster's basis whose residual `|A V - V B|_F` exceeds this times `|A|_F |V|_F` is
 /// polished by Newton's method for its invariant subspace ([`polish_subspace`]): rounding
 /// gives `1e-16 .. 1e-14` (the census of valid crowds), the null space of the squared
@@ -476,12 +484,19 @@ impl Cluster {
         let sigma = b.trace() / size as f64;
         let nmat = &b - DMatrix::<f64>::identity(size, size) * sigma;
         let n2 = &nmat * &nmat;
+        let scale = frob(&nmat).powi(2).max(1e-300);
         let delta2 = if size == 1 {
             0.0
         } else {
             n2.trace() / size as f64
         };
-        let scale = frob(&nmat).powi(2).max(1e-300);
+        // A repeated eigenvalue (a critically damped leg's Jordan block): `delta^2` at rounding,
+        // its sign rounding's, is 0 ([`DELTA2_ROUNDING`]).
+        let delta2 = if delta2.abs() <= DELTA2_ROUNDING * scale {
+            0.0
+        } else {
+            delta2
+        };
         let defect = frob(&(n2 - DMatrix::<f64>::identity(size, size) * delta2)) / scale;
         if defect > MAX_DEFECT {
             return Err(format!(
