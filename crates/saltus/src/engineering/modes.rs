@@ -1121,6 +1121,7 @@ pub fn assess(
     let kk = sys.people_count();
     let rest = sys.rest_state();
     let mut points = Vec::with_capacity(ms.points.len());
+    watch.check()?;
     let groups = group_reports(sc, &r, plan.lead as usize, &config);
     // The force limit bounds the largest compression, `-f_min`, body weights.
     let peak_force = groups.iter().map(|g| -g.f_min).fold(0.0, f64::max);
@@ -1130,6 +1131,9 @@ pub fn assess(
         .map(|e| e.natural_hz)
         .fold(f64::INFINITY, f64::min);
     for (i, pt) in ms.points.iter().enumerate() {
+        // Each point's filters and running RMS over the whole window are a stage of their own
+        // (a long window's record takes a noticeable time per point).
+        watch.check()?;
         let disp =
             |x: &[f64]| -> f64 { (0..m).map(|j| pt.mode_shape[j] * x[2 * kk + 2 * j]).sum() };
         let acc: Vec<f64> = r.acc[i].iter().map(|&a| si.acceleration(a)).collect();
