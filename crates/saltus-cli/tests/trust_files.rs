@@ -88,7 +88,7 @@ fn a_csv_map_is_plain_with_its_metadata_in_a_sidecar() {
     assert_eq!(
         names.join(","),
         "ix,iy,omega,eta,regime,code,period,lambda1,events_per_period,f_min,z_max,admissible,\
-         contact_ratio,z_absmax,zdot_absmax,zddot_absmax"
+         contact_ratio"
     );
     let mut rows = 0;
     let mut integral = 0;

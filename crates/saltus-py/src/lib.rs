@@ -2553,11 +2553,13 @@ fn map_dict<'py, S: Hybrid>(
     } else {
         t.f("contact_ratio", "1", col(&|c| c.contact_fraction[0]))?;
     }
-    absmax_cols(
-        &t,
-        &names,
-        flat.iter().map(|c| (&c.max_abs_state, &c.max_abs_rate)),
-    )?;
+    if cfg.sampled() {
+        absmax_cols(
+            &t,
+            &names,
+            flat.iter().map(|c| (&c.max_abs_state, &c.max_abs_rate)),
+        )?;
+    }
     t.meta("x_param", xn.clone())?;
     t.meta("y_param", yn.clone())?;
     t.meta(

@@ -141,9 +141,9 @@ def test_a_csv_map_reads_as_typed_columns(tmp):
     assert t.num_rows == 20
     assert t.column_names == ["ix", "iy", "omega", "eta", "regime", "code", "period", "lambda1",
                               "events_per_period", "f_min", "z_max", "admissible",
-                              "contact_ratio", "z_absmax", "zdot_absmax", "zddot_absmax"]
+                              "contact_ratio"]
     for name in ["omega", "eta", "lambda1", "events_per_period", "f_min", "z_max",
-                 "contact_ratio", "z_absmax", "zdot_absmax", "zddot_absmax"]:
+                 "contact_ratio"]:
         assert pa.types.is_floating(t.schema.field(name).type), name
     assert 1.0 in t.column("omega").to_pylist() and 0.0 in t.column("eta").to_pylist()
 

@@ -253,7 +253,7 @@ fn coupled_map_is_deterministic_and_shards_merge() {
     assert_eq!(map::merge_named(&named).unwrap(), one);
     // The map is not trivial: it holds jumping.
     assert!(one.contains(",P1,") || one.contains(",P2,"), "{one}");
-    let columns = map::columns("omega", "mu", &sys.state_names(), sys.surfaces());
+    let columns = map::columns("omega", "mu", &sys.state_names(), sys.surfaces(), true);
     assert_eq!(one.lines().nth(1).unwrap(), columns.join(","));
     assert_eq!(
         one.lines().nth(2).unwrap().split(',').count(),
@@ -573,6 +573,48 @@ fn coupled_map_records_the_extremes() {
     let mut bad = cfg.clone();
     bad.limits.f_min = 1.0;
     assert!(map::compute_rows(&sys, &bad, 0..1, &|| {}).is_err());
+}
+
+/// (i') A map without dense samples has no sampled maxima: its columns are a sampled map's
+/// without the `<q>_absmax` ones, and every other field is the same (the samples only read the
+/// flow, they do not change it).
+#[test]
+fn a_map_without_samples_has_no_sampled_maxima() {
+    let sys = coupled();
+    let mut cfg = coupled_map_cfg();
+    cfg.x.n = 3;
+    cfg.y.n = 2;
+    let sampled = map::to_text(&sys, &cfg, &map::compute(&sys, &cfg, &|| {}).unwrap());
+    cfg.run.samples_per_period = 0;
+    let cells = map::compute(&sys, &cfg, &|| {}).unwrap();
+    assert!(cells.iter().flatten().all(|c| c.max_abs_state.is_empty()));
+    let bare = map::to_text(&sys, &cfg, &cells);
+    let names = |t: &str| -> Vec<String> {
+        t.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(String::from)
+            .collect()
+    };
+    let (with, without) = (names(&sampled), names(&bare));
+    let absmax: Vec<&String> = with.iter().filter(|n| n.ends_with("_absmax")).collect();
+    // w, wdot, z, zdot and the two accelerations wddot, zddot.
+    assert_eq!(absmax.len(), sys.state_names().len() + 2, "{with:?}");
+    let kept: Vec<&String> = with.iter().filter(|n| !n.ends_with("_absmax")).collect();
+    assert_eq!(without.iter().collect::<Vec<_>>(), kept);
+    for (a, b) in sampled.lines().skip(2).zip(bare.lines().skip(2)) {
+        let a: Vec<&str> = a.split(',').take(without.len()).collect();
+        let b: Vec<&str> = b.split(',').collect();
+        assert_eq!(a, b);
+    }
+    // The header says which: merge checks the columns against it.
+    assert!(
+        bare.lines().next().unwrap().contains(" samples=0 "),
+        "{bare}"
+    );
+    let shard = [("m.csv", bare.as_str())];
+    assert_eq!(map::merge_named(&shard).unwrap(), bare);
 }
 
 /// (j) The paper's sweeps keep their own rules: one kept period is allowed there (the label

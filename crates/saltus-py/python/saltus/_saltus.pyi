@@ -269,7 +269,8 @@ def map(
     models: ``text`` is the CSV ``saltus map`` writes (byte for byte, after its identity line);
     ``cells`` a table of one row per cell with the CSV's columns (``ix``, ``iy``, the two
     parameters, ``regime``, ``code``, ``period``, ``lambda1``, ``events_per_period``,
-    ``f_min``, ``z_max``, ``admissible``, the contact ratios, ``<q>_absmax``), whose
+    ``f_min``, ``z_max``, ``admissible``, the contact ratios, and with dense samples, a
+    scenario's, the sampled ``<q>_absmax``), whose
     ``to_xarray()`` is the grid; ``x``, ``y`` the axes' values. ``shard=(k, n)``
     computes the ``k``-th of ``n`` blocks of rows (join with :func:`merge`). The old argument
     names ``x``, ``y``, ``keep`` are accepted with a ``DeprecationWarning``;

@@ -151,14 +151,23 @@ impl MapConfig {
         self.run.validate()
     }
 
-    /// What every cell records: everything ([`Record::max_abs`], [`Record::extremes`], the
-    /// admissibility against [`MapConfig::limits`]), so that every map has the same columns.
+    /// What every cell records: the exact extremes ([`Record::extremes`]), the admissibility
+    /// against [`MapConfig::limits`], and with dense samples (`samples_per_period > 0`) the
+    /// sampled maxima ([`Record::max_abs`], [`MapConfig::sampled`]). Without samples those
+    /// maxima would be taken at the events and the Poincare points only: bounds too weak to
+    /// print, and their vector-field evaluations cost a map of the paper's model 4 % of its
+    /// instructions (callgrind), so a map without samples has no `<q>_absmax` columns.
     pub fn record(&self) -> Record {
         Record {
-            max_abs: true,
+            max_abs: self.sampled(),
             extremes: true,
             admissibility: Some(self.limits),
         }
+    }
+
+    /// Whether the cells record the sampled maxima `<q>_absmax` (the run has dense samples).
+    pub fn sampled(&self) -> bool {
+        self.run.samples_per_period > 0
     }
 
     /// The model at cell `(ix, iy)`.
@@ -504,10 +513,11 @@ pub(crate) fn shard_of(rows: usize, k: usize, n: usize) -> Result<std::ops::Rang
 /// `events_per_period`, `f_min`, `z_max` (exact, over every group), `admissible` (every
 /// group), with several groups each group's `group<k>_f_min`, `group<k>_z_max`,
 /// `group<k>_admissible`, then each group's contact ratio (`contact_ratio` for one group,
-/// `group<k>_contact_ratio` for several), each component's sampled `<q>_absmax` and each
-/// velocity's derivative's (`zddot_absmax`, `wddot_absmax`; a position's derivative is its
-/// velocity, already a column).
-pub fn columns(x: &str, y: &str, state: &[String], surfaces: usize) -> Vec<String> {
+/// `group<k>_contact_ratio` for several), and where the map is `sampled`
+/// ([`MapConfig::sampled`]) each component's sampled `<q>_absmax` and each velocity's
+/// derivative's (`zddot_absmax`, `wddot_absmax`; a position's derivative is its velocity,
+/// already a column).
+pub fn columns(x: &str, y: &str, state: &[String], surfaces: usize, sampled: bool) -> Vec<String> {
     let mut c: Vec<String> = [
         "ix",
         "iy",
@@ -535,13 +545,15 @@ pub fn columns(x: &str, y: &str, state: &[String], surfaces: usize) -> Vec<Strin
     } else {
         c.push("contact_ratio".into());
     }
-    c.extend(state.iter().map(|q| format!("{q}_absmax")));
-    c.extend(
-        state
-            .iter()
-            .filter_map(|q| q.strip_suffix("dot"))
-            .map(|stem| format!("{stem}ddot_absmax")),
-    );
+    if sampled {
+        c.extend(state.iter().map(|q| format!("{q}_absmax")));
+        c.extend(
+            state
+                .iter()
+                .filter_map(|q| q.strip_suffix("dot"))
+                .map(|stem| format!("{stem}ddot_absmax")),
+        );
+    }
     c
 }
 
@@ -596,7 +608,14 @@ pub fn to_text_with<S: Hybrid + Identified>(
     let _ = writeln!(
         s,
         "{}",
-        columns(&cfg.x.param, &cfg.y.param, &state, sys.surfaces()).join(",")
+        columns(
+            &cfg.x.param,
+            &cfg.y.param,
+            &state,
+            sys.surfaces(),
+            cfg.sampled()
+        )
+        .join(",")
     );
     for c in rows.iter().flatten() {
         let _ = writeln!(
@@ -714,6 +733,7 @@ impl ShardFormat for Header {
             &self.cfg.y.param,
             &self.state,
             self.surfaces,
+            self.cfg.sampled(),
         )
         .join(",")
     }
@@ -1145,7 +1165,13 @@ pub(crate) fn canonical<T: std::str::FromStr + ToString>(
 /// periodicity, `admissible` that of every group. Returns `(ix, iy)`.
 fn check_cell(head: &Header, line: &str) -> std::result::Result<(usize, usize), String> {
     let cfg = &head.cfg;
-    let names = columns(&cfg.x.param, &cfg.y.param, &head.state, head.surfaces);
+    let names = columns(
+        &cfg.x.param,
+        &cfg.y.param,
+        &head.state,
+        head.surfaces,
+        cfg.sampled(),
+    );
     let f: Vec<&str> = line.split(',').collect();
     if f.len() != names.len() {
         return Err(format!("{} fields, a cell has {}", f.len(), names.len()));
