@@ -11,11 +11,9 @@
 //! The scenario files are `census show I DIR`'s (`crates/saltus/examples/census.rs`), under
 //! `tests/census/I/`.
 //!
-//! Run with `cargo test -p saltus-crosscheck --release --test census_disagreements -- --nocapture`.
+//! Run with `cargo test -p saltus-crosscheck --release --test tests census_disagreements -- --nocapture`.
 
-mod common;
-
-use common::oracle_model;
+use crate::common::oracle_model;
 use saltus::analysis::simulate::HybridRun;
 use saltus::engine::watch::Unwatched;
 use saltus::engineering::scenario::Scenario;

@@ -3,7 +3,7 @@
 //! response of the linear bobbing system (solved with nalgebra), closed-form free motion, the
 //! reductions of docs/model.md (a nodal mode, identical people) and the energy balance.
 //!
-//! Run with `cargo test -p saltus-crosscheck --release --test modes`.
+//! Run with `cargo test -p saltus-crosscheck --release --test tests modes::`.
 
 use diffsol::{DenseMatrix, MatrixCommon, NalgebraContext, NalgebraMat};
 use saltus_crosscheck::coupled::{self, Coupled};

@@ -4,11 +4,9 @@
 //! event sequence over 50 periods of a non-chaotic two-mode case, and the acceleration at each
 //! zone and point, `sum_j psi_j w_j''`, computed from the oracle's states.
 //!
-//! Run with `cargo test -p saltus-crosscheck --release --test several_modes`.
+//! Run with `cargo test -p saltus-crosscheck --release --test tests several_modes`.
 
-mod common;
-
-use common::oracle_model;
+use crate::common::oracle_model;
 use saltus::engine::watch::Unwatched;
 use saltus::engineering::scenario::Scenario;
 use saltus_crosscheck::modes::{TIGHT, sample, stroboscopic};
