@@ -7,17 +7,21 @@ starts with `saltus ` or `cargo run --release -- `; synopses (with `[`, `|`, `..
 upper-case placeholder such as FILE or N) are usage, not examples, and are skipped, as are
 `reproduce` (the main job, a minute) and `explore` (a server that runs until stopped).
 Each runs in a fresh temporary directory that links `examples/` of the repository, so outputs
-land there. Usage: check.py SALTUS_BINARY
+land there; the pages run side by side, and the five slowest examples are listed. Usage:
+check.py SALTUS_BINARY
 """
 
 from __future__ import annotations
 
+import concurrent.futures
+import os
 import pathlib
 import re
 import shlex
 import subprocess
 import sys
 import tempfile
+import time
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 PLACEHOLDER = re.compile(r"^[A-Z][A-Z0-9_]*([=:/.,][A-Z0-9_.:/,=]*)?$")
@@ -83,36 +87,55 @@ def runnable(cmd: str):
     return args[1:], None
 
 
+def run_page(binary: str, page: list[tuple[str, str]]):
+    """Runs one page's examples in order in one fresh directory: (ran, failures, skipped
+    reasons, (seconds, where, command) of each run)."""
+    ran, failed, skipped, times = 0, [], [], []
+    with tempfile.TemporaryDirectory() as d:
+        (pathlib.Path(d) / "examples").symlink_to(REPO / "examples")
+        for where, cmd in page:
+            args, why = runnable(cmd)
+            if args is None:
+                skipped.append(why)
+                continue
+            t = time.monotonic()
+            try:
+                p = subprocess.run(
+                    [binary, *args], cwd=d, capture_output=True, text=True, timeout=600
+                )
+                code, err = p.returncode, p.stderr.strip().splitlines()[-1:] or [""]
+            except subprocess.TimeoutExpired:
+                code, err = "timeout", ["over 600 s"]
+            times.append((time.monotonic() - t, where, cmd))
+            ran += 1
+            if code != 0:
+                failed.append(f"{where}: {cmd}\n    exit {code}: {err[0]}")
+    return ran, failed, skipped, times
+
+
 def main() -> int:
     binary = str(pathlib.Path(sys.argv[1]).resolve())
     sources = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
     sources += sorted(REPO.glob("crates/*/README.md"))
     found = [c for p in sources for c in commands_in_markdown(p)]
     found += list(commands_in_help(binary))
-    ran, failed, skipped = 0, [], {}
-    # The examples of one page run in order in one directory (a merge after its shards).
+    # The examples of one page run in order in one directory (a merge after its shards); the
+    # pages run side by side, one per core (many examples are short and single-threaded).
     pages: dict[str, list[tuple[str, str]]] = {}
     for where, cmd in found:
         pages.setdefault(where.split(":")[0], []).append((where, cmd))
-    for page in pages.values():
-        with tempfile.TemporaryDirectory() as d:
-            (pathlib.Path(d) / "examples").symlink_to(REPO / "examples")
-            for where, cmd in page:
-                args, why = runnable(cmd)
-                if args is None:
-                    skipped[why] = skipped.get(why, 0) + 1
-                    continue
-                try:
-                    p = subprocess.run(
-                        [binary, *args], cwd=d, capture_output=True, text=True, timeout=600
-                    )
-                    code, err = p.returncode, p.stderr.strip().splitlines()[-1:] or [""]
-                except subprocess.TimeoutExpired:
-                    code, err = "timeout", ["over 600 s"]
-                ran += 1
-                if code != 0:
-                    failed.append(f"{where}: {cmd}\n    exit {code}: {err[0]}")
+    with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        results = list(pool.map(lambda page: run_page(binary, page), pages.values()))
+    ran = sum(r[0] for r in results)
+    failed = [f for r in results for f in r[1]]
+    skipped: dict[str, int] = {}
+    for r in results:
+        for why in r[2]:
+            skipped[why] = skipped.get(why, 0) + 1
     print(f"doc examples: {ran} run, {len(failed)} failed; skipped {skipped}")
+    slow = sorted((t for r in results for t in r[3]), reverse=True)
+    for seconds, where, cmd in slow[:5]:
+        print(f"  {seconds:6.1f} s  {where}: {cmd}")
     for f in failed:
         print(f)
     return 1 if failed else 0

@@ -565,6 +565,11 @@ pub struct LyapunovArgs {
     /// Periods averaged over.
     #[arg(long, default_value_t = 10000)]
     pub periods: u64,
+    /// The initial state at tau = 0, every component, comma-separated: z,zdot for the paper's
+    /// model [default: at rest, -1,0]; with --scenario, the scenario's state names [default:
+    /// the file's [initial] state].
+    #[arg(long, value_name = "X1,...", value_parser = parse_list, allow_hyphen_values = true)]
+    pub initial: Option<StateList>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,

@@ -112,14 +112,27 @@ pub(crate) fn param_2d(name: &str) -> Result<saltus::models::jumper_floor::model
     }
 }
 
-/// A Newton start of the paper's model: `z,zdot` (two components), a valid state.
-pub(crate) fn pair(flag: &str, g: &crate::cli::StateList) -> Result<[f64; 2]> {
-    match g.0[..] {
+/// A state of the paper's model given by `flag` (a Newton start, an initial state): `z,zdot`
+/// (two components), a valid state.
+pub(crate) fn pair(flag: &str, g: &[f64]) -> Result<[f64; 2]> {
+    match g[..] {
         [z, zdot] => Ok(State::new(0.0, z, zdot).map(|s| [s.z, s.zdot])?),
         _ => Err(crate::output::Usage(format!(
             "invalid value for '{flag}': the paper's model has two state components z,zdot, not {}",
-            g.0.len()
+            g.len()
         ))
         .into()),
     }
+}
+
+/// A state of a scenario's model given by `flag`: every one of its `dim` components.
+pub(crate) fn full_state(flag: &str, g: &[f64], dim: usize) -> Result<Vec<f64>> {
+    if g.len() != dim {
+        return Err(crate::output::Usage(format!(
+            "invalid value for '{flag}': the scenario's model has {dim} state components, not {}",
+            g.len()
+        ))
+        .into());
+    }
+    Ok(g.to_vec())
 }

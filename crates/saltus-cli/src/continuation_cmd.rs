@@ -91,7 +91,7 @@ fn paper(
     cfg.validate()?;
     let start_params = param.apply(base, args.from)?;
     let guess = match &args.guess {
-        Some(g) => crate::commands::pair("--guess", g)?,
+        Some(g) => crate::commands::pair("--guess", &g.0)?,
         None => {
             let (x, warning) = saltus::models::jumper_floor::orbit::attractor_point(
                 start_params,

@@ -12,8 +12,9 @@ use saltus::analysis::simulate::RunConfig;
 use saltus::models::jumper_floor::model::{Params, State};
 use std::io::Write;
 
-/// The command: builds the subject, computes the spectrum from the subject's initial state (the
-/// paper's model at rest, a scenario's own), prints the report (`--json`) or its summary.
+/// The command: builds the subject, computes the spectrum from `--initial` or the subject's
+/// initial state (the paper's model at rest, a scenario's own), prints the report (`--json`)
+/// or its summary.
 pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
     let m = &args.model;
     let subject = Subject::of(args.scenario.as_deref(), &args.one_group, || {
@@ -29,15 +30,12 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
                 ..RunConfig::default()
             }
             .validate()?;
+            let x0 = match &args.initial {
+                Some(x) => crate::commands::pair("--initial", &x.0)?,
+                None => State::at_rest(0.0).x(),
+            };
             let sys = saltus::models::jumper_floor::JumperFloor::new(*params)?;
-            let sp = spectrum(
-                &sys,
-                0.0,
-                &State::at_rest(0.0).x(),
-                args.transient,
-                args.periods,
-                &CANCEL,
-            )?;
+            let sp = spectrum(&sys, 0.0, &x0, args.transient, args.periods, &CANCEL)?;
             let context = Context {
                 scenario: None,
                 params: Some(*params),
@@ -51,7 +49,11 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
         }
         Subject::Scenario(loaded) => {
             let (s, sys) = (&loaded.scenario, &loaded.model);
-            let sp = spectrum(sys, 0.0, &s.initial, args.transient, args.periods, &CANCEL)?;
+            let x0 = match &args.initial {
+                Some(x) => crate::commands::full_state("--initial", &x.0, s.initial.len())?,
+                None => s.initial.clone(),
+            };
+            let sp = spectrum(sys, 0.0, &x0, args.transient, args.periods, &CANCEL)?;
             let (seconds, state) = crate::orbit_cmd::si_of(s);
             let si = SiState {
                 seconds: &seconds,

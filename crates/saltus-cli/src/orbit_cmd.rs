@@ -26,7 +26,7 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         Subject::Paper(params) => {
             let sys = saltus::models::jumper_floor::JumperFloor::new(*params)?;
             let (guess, warning) = match &args.guess {
-                Some(g) => (crate::commands::pair("--guess", g)?.to_vec(), None),
+                Some(g) => (crate::commands::pair("--guess", &g.0)?.to_vec(), None),
                 None => {
                     let (x, w) = saltus::models::jumper_floor::orbit::attractor_point(
                         *params,

@@ -99,14 +99,9 @@ fn paper(a: &SimulateArgs, initial: Option<Vec<f64>>, targets: &Targets) -> Resu
     let params = Params::new(a.model.gamma, a.model.omega, eta)?;
     let initial = match initial.as_deref() {
         None => State::at_rest(0.0),
-        Some([z, zdot]) => State::new(0.0, *z, *zdot)?,
         Some(x) => {
-            return Err(crate::output::Usage(format!(
-                "invalid value for '--initial': the paper's model has two state components \
-                 z,zdot, not {}",
-                x.len()
-            ))
-            .into());
+            let [z, zdot] = crate::commands::pair("--initial", x)?;
+            State::new(0.0, z, zdot)?
         }
     };
     let config = RunConfig {
@@ -153,15 +148,7 @@ fn scenario(a: &SimulateArgs, initial: Option<Vec<f64>>, targets: &Targets) -> R
         None => Scenario::one_group(&a.coupled.one_group(a.person_hz, a.mass_kg()))?,
     });
     if let Some(x) = initial {
-        if x.len() != sc.initial.len() {
-            return Err(crate::output::Usage(format!(
-                "invalid value for '--initial': the scenario's model has {} state components, not {}",
-                sc.initial.len(),
-                x.len()
-            ))
-            .into());
-        }
-        sc.initial = x;
+        sc.initial = crate::commands::full_state("--initial", &x, sc.initial.len())?;
     }
     let mut config = sc.run.config();
     if let Some(t) = a.transient {

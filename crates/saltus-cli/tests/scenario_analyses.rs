@@ -430,6 +430,68 @@ fn lyapunov_gives_the_spectrum_and_the_sum_rule() {
     );
 }
 
+/// `lyapunov --initial`, for both model kinds: from the state a run of `T` periods ends at, the
+/// spectrum over `P` periods is that of a run with a transient of `T` (the forcing is periodic,
+/// so the two differ only by the rounding of `tau`), and not that of a run from the default
+/// start without a transient.
+#[test]
+fn lyapunov_starts_from_initial() {
+    let floats = |v: &serde_json::Value, key: &str| -> Vec<f64> {
+        v[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let worst = |a: &[f64], b: &[f64]| -> f64 {
+        assert_eq!(a.len(), b.len());
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    for model in [&["--eta", "1.8"][..], &["--scenario", SCENARIO][..]] {
+        let run = |extra: &[&str]| {
+            let mut args = vec!["lyapunov", "--json"];
+            args.extend_from_slice(model);
+            args.extend_from_slice(extra);
+            json_of(&args)
+        };
+        let start = run(&["--transient", "0", "--periods", "40"]);
+        let x: Vec<String> = floats(&start, "x_end")
+            .iter()
+            .map(|v| format!("{v:?}"))
+            .collect();
+        let x = x.join(",");
+        let from = run(&["--initial", &x, "--transient", "0", "--periods", "60"]);
+        let after = run(&["--transient", "40", "--periods", "60"]);
+        let cold = run(&["--transient", "0", "--periods", "60"]);
+        let (a, b) = (
+            floats(&from, "exponents_per_period"),
+            floats(&after, "exponents_per_period"),
+        );
+        assert!(worst(&a, &b) < 1e-9, "{model:?}: {a:?} against {b:?}");
+        assert!(worst(&floats(&from, "x_end"), &floats(&after, "x_end")) < 1e-9);
+        let c = floats(&cold, "exponents_per_period");
+        assert!(
+            worst(&a, &c) > 1e-6,
+            "{model:?}: --initial made no difference"
+        );
+    }
+    // Every component, and a valid state for the paper's model.
+    let e = stderr_of_failure(&["lyapunov", "--eta", "1", "--initial", "1,2,3"], 2);
+    assert_eq!(
+        e,
+        "saltus: invalid value for '--initial': the paper's model has two state components z,zdot, not 3\n"
+    );
+    let e = stderr_of_failure(&["lyapunov", "--scenario", SCENARIO, "--initial", "1,2"], 2);
+    assert!(
+        e.contains("state components, not 2") && e.lines().count() == 1,
+        "{e}"
+    );
+}
+
 #[test]
 fn map_shards_merge_into_the_whole_map_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();

@@ -1385,12 +1385,12 @@ fn sweep_transient(
 ///     Sweep up, down, or both (independently, in parallel).
 /// transient : int or "auto"
 ///     Forcing periods discarded at each value, or ``"auto"`` (as ``--transient auto``): 200,
-///     then on in windows of ``keep`` periods until the Poincare points repeat or the largest
+///     then on in windows of ``periods`` periods until the Poincare points repeat or the largest
 ///     Lyapunov estimate has settled, up to ``transient_cap``.
 /// transient_cap : int, optional
 ///     With ``transient="auto"``: most periods discarded at a value (default 20000).
-/// keep : int
-///     Forcing periods kept at each value.
+/// periods : int
+///     Forcing periods kept at each value (default 100; ``keep``: its old name, deprecated).
 /// f_limit, z_limit : float
 ///     Admissibility limits (body weights, ``y_s``; the paper's model).
 /// tolerance : float
@@ -1422,10 +1422,10 @@ fn sweep_transient(
 /// (['bobbing', 'bobbing'], ['eta', 'z', 'zdot'])
 #[pyfunction]
 #[pyo3(name = "sweep", signature = (param, start, stop, steps, *, base, direction = "up",
-                    transient = None, transient_cap = None, keep = 100, f_limit = -5.0,
-                    z_limit = -12.8, tolerance = 1e-6, progress = None),
+                    transient = None, transient_cap = None, periods = None, f_limit = -5.0,
+                    z_limit = -12.8, tolerance = 1e-6, progress = None, keep = None),
        text_signature = "(param, start, stop, steps, *, base, direction='up', transient=200, \
-                          transient_cap=None, keep=100, f_limit=-5.0, z_limit=-12.8, \
+                          transient_cap=None, periods=100, f_limit=-5.0, z_limit=-12.8, \
                           tolerance=1e-6, progress=None)")]
 #[allow(clippy::too_many_arguments)]
 fn sweep_fn<'py>(
@@ -1438,13 +1438,15 @@ fn sweep_fn<'py>(
     direction: &str,
     transient: Option<Bound<'py, PyAny>>,
     transient_cap: Option<u64>,
-    keep: u64,
+    periods: Option<u64>,
     f_limit: f64,
     z_limit: f64,
     tolerance: f64,
     progress: Option<Bound<'py, PyAny>>,
+    keep: Option<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use saltus::analysis::sweep::{Direction, StructureSi, SweepConfig};
+    let keep = renamed(py, periods, keep, ("periods", "keep"))?.unwrap_or(100);
     let dir = match direction {
         "up" => Direction::Up,
         "down" => Direction::Down,

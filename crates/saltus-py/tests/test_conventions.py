@@ -129,8 +129,8 @@ def results():
     r = {
         "simulate(Params)": saltus.simulate(p, periods=4, samples_per_period=8, si=True),
         "simulate(Scenario)": saltus.simulate(g, periods=3, samples_per_period=8, si=True),
-        "sweep(Params)": saltus.sweep("eta", 1.0, 2.0, 3, base=p, keep=4, direction="both"),
-        "sweep(Scenario)": saltus.sweep("jump_hz", 1.8, 2.2, 3, base=g, transient=30, keep=4),
+        "sweep(Params)": saltus.sweep("eta", 1.0, 2.0, 3, base=p, periods=4, direction="both"),
+        "sweep(Scenario)": saltus.sweep("jump_hz", 1.8, 2.2, 3, base=g, transient=30, periods=4),
         "continuation(Params)": saltus.continuation("eta", 0.1, 2.1, base=p),
         "continuation(Scenario)": saltus.continuation("jump_hz", 1.8, 2.2, base=g),
         "map(Params)": saltus.map(("omega", 0.6, 1.4, 3), ("eta", 0, 3, 2),

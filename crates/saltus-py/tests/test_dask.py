@@ -56,8 +56,8 @@ def test_scenario_map(client, scenario_path):
 
 def test_sweep_lines(client):
     bases = [saltus.Params(0.1, om, 1.0) for om in (0.8, 0.9, 1.0)]
-    local = [saltus.sweep("eta", 0.5, 2.5, 15, base=b, keep=10) for b in bases]
-    dist = sd.sweep_lines(client, "eta", 0.5, 2.5, 15, bases=bases, keep=10)
+    local = [saltus.sweep("eta", 0.5, 2.5, 15, base=b, periods=10) for b in bases]
+    dist = sd.sweep_lines(client, "eta", 0.5, 2.5, 15, bases=bases, periods=10)
     assert same_bytes(dist, local)
 
 

@@ -153,7 +153,7 @@ def test_orbit_jacobian_by_finite_differences():
 
 def test_sweep_matches_cli(cli):
     base = saltus.Params(0.1, 0.9, 1.0)
-    s = saltus.sweep("eta", 0.5, 2.5, 21, base=base, keep=8, direction="both")
+    s = saltus.sweep("eta", 0.5, 2.5, 21, base=base, periods=8, direction="both")
     j = cli(["sweep", "--param", "eta", "--start", 0.5, "--stop", 2.5, "--steps", 21, "--periods", 8,
              "--direction", "both", "--json"], json_out=True)
     for side in ["up", "down"]:
@@ -285,6 +285,14 @@ def test_old_argument_names_of_map_and_basins_warn_and_do_the_same(cli):
     with pytest.warns(DeprecationWarning, match="keep is deprecated, use periods"):
         o = saltus.map(x=x, y=y, base=saltus.Params(), transient=20, keep=10)
     assert o["text"] == m["text"]
+    s = saltus.sweep("eta", 1.0, 2.0, 3, base=saltus.Params(), transient=20, periods=10)
+    with pytest.warns(DeprecationWarning, match="keep is deprecated, use periods"):
+        k = saltus.sweep("eta", 1.0, 2.0, 3, base=saltus.Params(), transient=20, keep=10)
+    assert k["up"]["regime"].tolist() == s["up"]["regime"].tolist()
+    assert k["poincare"]["z"].tolist() == s["poincare"]["z"].tolist()
+    assert len(s["poincare"]["z"]) == 3 * 10
+    with pytest.raises(Exception, match="not both"):
+        saltus.sweep("eta", 1.0, 2.0, 3, base=saltus.Params(), periods=10, keep=10)
 
 
 def test_calibrate_matches_cli(cli):

@@ -39,11 +39,11 @@ class Recorder:
 
 def test_sweep_progress_both_models(scenario_path):
     r = Recorder()
-    saltus.sweep("eta", 0.5, 2.5, 40, base=saltus.Params(), keep=50, direction="both", progress=r)
+    saltus.sweep("eta", 0.5, 2.5, 40, base=saltus.Params(), periods=50, direction="both", progress=r)
     r.check(80)
     r = Recorder()
     s = saltus.Scenario.load(scenario_path)
-    saltus.sweep("jump_hz", 1.8, 2.2, 4, base=s, transient=30, keep=10, progress=r)
+    saltus.sweep("jump_hz", 1.8, 2.2, 4, base=s, transient=30, periods=10, progress=r)
     r.check(4)
 
 
@@ -97,7 +97,7 @@ def test_an_exception_in_the_callback_stops_the_call():
 
 def test_transient_auto_is_the_clis(cli):
     base = saltus.Params(0.1, 0.9, 1.0)
-    s = saltus.sweep("eta", 1.0, 2.4, 8, base=base, transient="auto", keep=50, direction="both")
+    s = saltus.sweep("eta", 1.0, 2.4, 8, base=base, transient="auto", periods=50, direction="both")
     j = cli(["sweep", "--param", "eta", "--start", 1.0, "--stop", 2.4, "--steps", 8, "--periods", 50,
              "--transient", "auto", "--direction", "both", "--json"], json_out=True)
     for side in ["up", "down"]:
@@ -115,11 +115,11 @@ def test_transient_auto_is_the_clis(cli):
 
 def test_transient_auto_for_a_scenario(scenario_path):
     s = saltus.Scenario.load(scenario_path)
-    a = saltus.sweep("jump_hz", 1.8, 2.2, 3, base=s, transient="auto", keep=20)
+    a = saltus.sweep("jump_hz", 1.8, 2.2, 3, base=s, transient="auto", periods=20)
     up = a["up"]
     assert all(200 <= t <= 20000 for t in up["transient_used"].tolist())
     assert set(up["transient_end"].tolist()) <= {"periodic", "lyapunov", "cap"}
-    fixed = saltus.sweep("jump_hz", 1.8, 2.2, 3, base=s, transient=150, keep=20)
+    fixed = saltus.sweep("jump_hz", 1.8, 2.2, 3, base=s, transient=150, periods=20)
     assert fixed["up"]["transient_used"].tolist() == [150, 150, 150]
     assert fixed["up"]["transient_end"].tolist() == ["fixed"] * 3
 

@@ -212,7 +212,7 @@ def test_lyapunov_matches_cli(grandstand, cli, scenario_path):
 
 
 def test_sweep_matches_cli(grandstand, cli, scenario_path):
-    s = saltus.sweep("jump_hz", 1.8, 2.2, 5, base=grandstand, transient=50, keep=4,
+    s = saltus.sweep("jump_hz", 1.8, 2.2, 5, base=grandstand, transient=50, periods=4,
                      direction="both")
     j = cli(["sweep", "--scenario", scenario_path, "--param", "jump_hz", "--start", 1.8,
              "--stop", 2.2, "--steps", 5, "--transient", 50, "--periods", 4, "--direction", "both",

@@ -43,7 +43,7 @@ def test_pandas(run):
         assert df.shape == t.shape and list(df.columns) == t.columns
         d2 = t.to_pandas()
         assert d2.equals(df) and d2.attrs["units"] == t.units
-    s = saltus.sweep("eta", 1.0, 2.0, 5, base=saltus.Params(), keep=4)
+    s = saltus.sweep("eta", 1.0, 2.0, 5, base=saltus.Params(), periods=4)
     df = s["up"].to_pandas()
     assert df["eta"].tolist() == s["up"]["eta"].tolist() and df.attrs["param"] == "eta"
     assert pd.DataFrame(s["up"]).shape == (5, len(s["up"].columns))

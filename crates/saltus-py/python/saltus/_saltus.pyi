@@ -180,7 +180,7 @@ def sweep(
     direction: Literal["up", "down", "both"] = "up",
     transient: Union[int, Literal["auto"]] = 200,
     transient_cap: Optional[int] = None,
-    keep: int = 100,
+    periods: int = 100,
     f_limit: float = -5.0,
     z_limit: float = -12.8,
     tolerance: float = 1e-6,
@@ -191,6 +191,8 @@ def sweep(
     by it, ``period``, ``regime``, ``lambda1``...), ``poincare`` one row per kept Poincare
     point (``direction``, ``value_index``, ``k``, the parameter, the state).
     ``transient="auto"`` runs each value on until it has settled (as ``--transient auto``).
+    ``periods`` are kept at each value (``keep``, its old name, is accepted with a
+    ``DeprecationWarning``).
 
     >>> s = sweep("eta", 0.0, 3.0, 301, base=Params())
     >>> s["poincare"].columns

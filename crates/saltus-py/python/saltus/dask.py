@@ -175,7 +175,7 @@ def sweep_lines(
     """:func:`saltus.sweep` of ``param`` along one line per model in ``bases`` (e.g. a
     bifurcation diagram in ``eta`` at each of several ``omega``), one task per line, in the
     order of ``bases``. ``kwargs`` are :func:`saltus.sweep`'s (``direction``, ``transient``,
-    ``keep``...)."""
+    ``periods``...)."""
     for b in bases[:1]:  # the same call at 2 values: the inputs' errors raised here
         _saltus.sweep(param, start, stop, min(int(steps), 2), base=b, **kwargs)
     futures = [
