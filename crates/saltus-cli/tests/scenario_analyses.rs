@@ -453,7 +453,7 @@ fn lyapunov_starts_from_initial() {
     };
     for model in [&["--eta", "1.8"][..], &["--scenario", SCENARIO][..]] {
         let run = |extra: &[&str]| {
-            let mut args = vec!["lyapunov", "--json"];
+            let mut args = vec!["lyapunov"];
             args.extend_from_slice(model);
             args.extend_from_slice(extra);
             json_of(&args)
