@@ -109,7 +109,7 @@ def test_transient_auto_is_the_clis(cli):
         assert d["regime"].tolist() == [p["regime"] for p in pts]
     assert min(s["up"]["transient_used"]) >= 200
     capped = saltus.sweep("eta", 1.0, 2.4, 8, base=base, transient="auto", transient_cap=300,
-                          keep=50)
+                          periods=50)
     assert max(capped["up"]["transient_used"]) <= 300
 
 
