@@ -622,8 +622,11 @@ pub fn print_report<R: serde::Serialize>(
     report: &R,
     text: impl FnOnce(&mut dyn Write, &R) -> Result<()>,
 ) -> Result<()> {
+    // Buffered: stdout is line-buffered, and serde_json writes a report in many small pieces,
+    // each of which the line buffer scans for a newline (2 % of a paper continuation's
+    // instructions, callgrind); the bytes are the same.
     let stdout = std::io::stdout();
-    let mut o = stdout.lock();
+    let mut o = std::io::BufWriter::with_capacity(1 << 16, stdout.lock());
     if json {
         serde_json::to_writer(&mut o, report)?;
         writeln!(o)?;
