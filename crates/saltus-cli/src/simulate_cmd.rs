@@ -329,8 +329,18 @@ fn write_text<P>(w: &mut dyn Write, text: &Text, r: &Report<P>) -> Result<()> {
         ad.z_limit,
         ad.compression_ok
     )?;
-    let si = r.si.as_ref();
     if !r.single {
+        write_groups(w, text, r)?;
+    }
+    write_response(w, r)?;
+    write_end(w, r)
+}
+
+/// Each group's contact ratio, take-offs, `f_min` and `z` range against its limits (in N and mm
+/// where the run has an SI view).
+fn write_groups<P>(w: &mut dyn Write, text: &Text, r: &Report<P>) -> Result<()> {
+    let si = r.si.as_ref();
+    {
         let ok = |b: bool| if b { "ok" } else { "exceeded" };
         for (k, g) in r.groups.iter().enumerate() {
             let name = match text.group_names.get(k).cloned().flatten() {
@@ -366,6 +376,12 @@ fn write_text<P>(w: &mut dyn Write, text: &Text, r: &Report<P>) -> Result<()> {
             )?;
         }
     }
+    Ok(())
+}
+
+/// The structure's, each mode's and each point's largest response.
+fn write_response<P>(w: &mut dyn Write, r: &Report<P>) -> Result<()> {
+    let si = r.si.as_ref();
     let response = |label: String,
                     wmax: f64,
                     amax: f64,
@@ -412,6 +428,12 @@ fn write_text<P>(w: &mut dyn Write, text: &Text, r: &Report<P>) -> Result<()> {
             p.name, p.disp_absmax_mm, p.acc_absmax_m_s2, p.acc_absmax_pct_g
         )?;
     }
+    Ok(())
+}
+
+/// The last Poincare point and the SI view.
+fn write_end<P>(w: &mut dyn Write, r: &Report<P>) -> Result<()> {
+    let si = r.si.as_ref();
     match (r.poincare.last(), &r.state_names[..]) {
         (Some(last), [_, _]) => writeln!(
             w,
