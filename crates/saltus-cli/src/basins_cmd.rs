@@ -90,7 +90,7 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
             let b =
                 saltus::analysis::map::basins(sys, &cfg, &Progress::new(&CANCEL, || bar.inc(1)))?;
             bar.finish_and_clear();
-            let (_, si_state) = crate::orbit_cmd::si_of(s);
+            let (_, si_state) = s.si_state();
             let state_si = |k: usize, v: f64| si_state(k, v).0;
             let mm = |v: f64| s.si.millimetres(v);
             let context = Model {

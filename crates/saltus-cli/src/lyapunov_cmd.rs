@@ -54,7 +54,7 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
                 None => s.initial.clone(),
             };
             let sp = spectrum(sys, 0.0, &x0, args.transient, args.periods, &CANCEL)?;
-            let (seconds, state) = crate::orbit_cmd::si_of(s);
+            let (seconds, state) = s.si_state();
             let si = SiState {
                 seconds: &seconds,
                 state: &state,

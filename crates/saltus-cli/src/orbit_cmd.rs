@@ -8,7 +8,6 @@ use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::orbit::{Context, Report, SiState, find_traced};
 use saltus::engine::system::Hybrid;
-use saltus::engineering::scenario::Scenario;
 use saltus::models::jumper_floor::model::Params;
 use std::io::Write;
 
@@ -52,7 +51,7 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
                 }
                 None => settled_point(loaded, sys)?,
             };
-            let (seconds, state) = si_of(s);
+            let (seconds, state) = s.si_state();
             let si = SiState {
                 seconds: &seconds,
                 state: &state,
@@ -70,26 +69,6 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
 /// Prints the report: JSON (`--json`) or its summary.
 fn print<P: serde::Serialize>(json: bool, report: &Report<P>) -> Result<()> {
     crate::output::print_report(json, report, |o, r| write_text(o, r))
-}
-
-/// A scenario's SI view of time (s) and state (displacements, even components, in mm;
-/// velocities, odd, in m/s).
-pub(crate) fn si_of(
-    s: &Scenario,
-) -> (
-    impl Fn(f64) -> f64 + '_,
-    impl Fn(usize, f64) -> (f64, &'static str) + '_,
-) {
-    (
-        |t| s.si.seconds(t),
-        |i, v| {
-            if i % 2 == 0 {
-                (s.si.millimetres(v), "mm")
-            } else {
-                (s.si.metres_per_second(v), "m/s")
-            }
-        },
-    )
 }
 
 /// Newton from `guess` (the failure with the start's `warning` beside it, which may explain

@@ -20,13 +20,11 @@
 use crate::cli::SimulateArgs;
 use crate::output::{CANCEL, Format, Pending, check_distinct, check_target};
 use anyhow::{Result, bail};
-use saltus::analysis::simulate::{
-    Admissibility, Context, HybridRun, Report, RunConfig, RunTables, SiInput, run_with_jacobians,
-};
+use saltus::analysis::simulate::{Admissibility, Context, Report, RunConfig, RunTables};
 use saltus::engineering::scenario::Scenario;
 use saltus::engineering::units::Units;
+use saltus::engineering::units::si_convert;
 use saltus::models::jumper_floor::model::{Params, State};
-use saltus::models::jumper_floor::run::si_convert;
 use saltus::table::{Table, Values, run_metadata};
 use serde::Serialize;
 use serde::ser::SerializeMap;
@@ -160,22 +158,12 @@ fn scenario(a: &SimulateArgs, initial: Option<Vec<f64>>, targets: &Targets) -> R
     if let Some(s) = a.samples_per_period() {
         config.samples_per_period = s;
     }
-    let (run, notice) = run_scenario(&sc, &config)?;
+    let (run, notice) = sc.simulate_with_jacobians(&config, &CANCEL)?;
     if let Some(n) = notice {
         eprintln!("saltus: warning: {n}");
     }
     let convert = si_convert(&sc.si);
-    let si = SiInput {
-        convert: &convert,
-        rate_hz: Some(sc.input.rate_hz),
-        period_s: Some(sc.si.seconds(sc.params.period())),
-        point_names: sc
-            .modes
-            .iter()
-            .flat_map(|m| &m.points)
-            .map(|p| p.name.clone())
-            .collect(),
-    };
+    let si = sc.si_input(&convert);
     let report = run.report(Context {
         scenario: Some(&sc.file),
         title: sc.input.title.as_deref(),
@@ -190,22 +178,6 @@ fn scenario(a: &SimulateArgs, initial: Option<Vec<f64>>, targets: &Targets) -> R
     finish(a, targets, &report, &text, || {
         Ok(run.tables(table_si, None, &run_metadata("samples", &sc))?)
     })
-}
-
-/// A scenario's run: one structural mode on the one-mode engine with each period's Jacobian
-/// ([`run_with_jacobians`]); several modes, or where the one-mode engine cannot decompose a
-/// contact set, as [`Scenario::simulate`] runs it (the crowd engine, with a notice).
-pub(crate) fn run_scenario(
-    sc: &Scenario,
-    config: &RunConfig,
-) -> saltus::Result<(HybridRun, Option<String>)> {
-    if sc.modes.is_some() {
-        return sc.simulate(config, &CANCEL);
-    }
-    match run_with_jacobians(&sc.model()?, 0.0, &sc.initial, config, &CANCEL) {
-        Err(saltus::Error::UnsolvableMode { .. }) => sc.simulate(config, &CANCEL),
-        other => Ok((other?, None)),
-    }
 }
 
 /// Writes the outputs (each in full, then all put in place; the tables built only for them)

@@ -1175,41 +1175,16 @@ fn simulate<'py>(
         Model::Crowd(s) => {
             let mut sc = s.scenario.clone();
             sc.initial = state_n(&s, initial, "initial state")?;
-            // As `saltus simulate --scenario`: one mode with each period's Jacobian, several
-            // modes (or a crowd the one-mode engine cannot decompose) on the crowd engine.
-            let (run, notice) = interruptible(py, |watch| {
-                if sc.modes.is_some() {
-                    return sc.simulate(&config, watch);
-                }
-                let one = saltus::analysis::simulate::run_with_jacobians(
-                    &s.model,
-                    0.0,
-                    &sc.initial,
-                    &config,
-                    watch,
-                );
-                match one {
-                    Err(saltus::Error::UnsolvableMode { .. }) => sc.simulate(&config, watch),
-                    other => Ok((other?, None)),
-                }
-            })?;
+            // As `saltus simulate --scenario` (`Scenario::simulate_with_jacobians`).
+            let (run, notice) =
+                interruptible(py, |watch| sc.simulate_with_jacobians(&config, watch))?;
             if let Some(n) = notice {
                 let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
                 let msg = std::ffi::CString::new(n).map_err(|e| bad(e.to_string()))?;
                 PyErr::warn(py, &category, &msg, 1)?;
             }
-            let convert = saltus::models::jumper_floor::run::si_convert(&sc.si);
-            let scale = saltus::analysis::simulate::SiInput {
-                convert: &convert,
-                rate_hz: Some(sc.input.rate_hz),
-                period_s: Some(sc.si.seconds(sc.params.period())),
-                point_names: sc
-                    .modes
-                    .iter()
-                    .flat_map(|m| &m.points)
-                    .map(|p| p.name.clone())
-                    .collect(),
-            };
+            let convert = saltus::engineering::units::si_convert(&sc.si);
+            let scale = sc.si_input(&convert);
             let report = run.report(saltus::analysis::simulate::Context {
                 scenario: Some(&sc.file),
                 title: sc.input.title.as_deref(),
@@ -1789,7 +1764,7 @@ fn orbit<'py>(
                 Some(g) => state_n(&s, Some(g), "guess")?,
                 None => settled_point(py, &s)?,
             };
-            let (seconds, state) = si_of(&s.scenario);
+            let (seconds, state) = s.scenario.si_state();
             let si = SiState {
                 seconds: &seconds,
                 state: &state,
@@ -1802,26 +1777,6 @@ fn orbit<'py>(
             orbit_dict(py, &s.model, &x0, period, max_iter, None, context)
         }
     }
-}
-
-/// A scenario's SI view of time (s) and state (displacements, even components, in mm;
-/// velocities, odd, in m/s), as the CLI's.
-fn si_of(
-    s: &saltus::engineering::scenario::Scenario,
-) -> (
-    impl Fn(f64) -> f64 + '_,
-    impl Fn(usize, f64) -> (f64, &'static str) + '_,
-) {
-    (
-        |t| s.si.seconds(t),
-        |i, v| {
-            if i % 2 == 0 {
-                (s.si.millimetres(v), "mm")
-            } else {
-                (s.si.metres_per_second(v), "m/s")
-            }
-        },
-    )
 }
 
 /// A per-group quantity: a float for the paper's model (no groups), else an array.
@@ -2237,7 +2192,7 @@ fn lyapunov<'py>(
             let sp = interruptible(py, |watch| {
                 saltus::analysis::lyapunov::spectrum(&s.model, 0.0, &x0, transient, periods, watch)
             })?;
-            let (seconds, state) = si_of(&s.scenario);
+            let (seconds, state) = s.scenario.si_state();
             let si = SiState {
                 seconds: &seconds,
                 state: &state,

@@ -1277,6 +1277,70 @@ impl Scenario {
         s
     }
 
+    /// The run `saltus simulate --scenario` and Python's `simulate` make: [`Scenario::simulate`],
+    /// except that with one mode each kept period's exact Jacobian is computed too
+    /// ([`crate::analysis::simulate::run_with_jacobians`]), so that the report has `lambda1` and
+    /// the regime can be chaotic. Several modes, or a crowd the one-mode engine cannot
+    /// decompose, run on the crowd engine as [`Scenario::simulate`] runs them (no Jacobians).
+    pub fn simulate_with_jacobians(
+        &self,
+        config: &crate::analysis::simulate::RunConfig,
+        watch: &dyn crate::engine::watch::Watch,
+    ) -> Result<(crate::analysis::simulate::HybridRun, Option<String>)> {
+        if self.modes.is_some() {
+            return self.simulate(config, watch);
+        }
+        let sys = self.model()?;
+        match crate::analysis::simulate::run_with_jacobians(&sys, 0.0, &self.initial, config, watch)
+        {
+            Err(Error::UnsolvableMode { .. }) => self.simulate(config, watch),
+            other => Ok((other?, None)),
+        }
+    }
+
+    /// The SI view of a run's report and tables ([`crate::analysis::simulate::SiInput`]) with
+    /// `convert`, the scenario's scale ([`crate::engineering::units::si_convert`] of
+    /// [`Scenario::si`]): its jumping rate, that rate's period, and its response points' names.
+    pub fn si_input<'a>(
+        &self,
+        convert: &'a dyn Fn(crate::analysis::simulate::SiQuantity, f64) -> f64,
+    ) -> crate::analysis::simulate::SiInput<'a> {
+        crate::analysis::simulate::SiInput {
+            convert,
+            rate_hz: Some(self.input.rate_hz),
+            period_s: Some(self.si.seconds(self.params.period())),
+            point_names: self
+                .modes
+                .iter()
+                .flat_map(|m| &m.points)
+                .map(|p| p.name.clone())
+                .collect(),
+        }
+    }
+
+    /// The SI view of time and state an orbit's or a spectrum's report takes
+    /// ([`crate::analysis::orbit::SiState`]): seconds of a time in `tau`, and each state
+    /// component's SI value and unit (displacements, the even components, in mm; velocities,
+    /// the odd ones, in m/s).
+    #[allow(clippy::type_complexity)]
+    pub fn si_state(
+        &self,
+    ) -> (
+        impl Fn(f64) -> f64 + '_,
+        impl Fn(usize, f64) -> (f64, &'static str) + '_,
+    ) {
+        (
+            |t| self.si.seconds(t),
+            |i, v| {
+                if i % 2 == 0 {
+                    (self.si.millimetres(v), "mm")
+                } else {
+                    (self.si.metres_per_second(v), "m/s")
+                }
+            },
+        )
+    }
+
     /// Simulates the scenario on the engine that solves it: the one-mode engine for one mode
     /// and at most 16 groups, else the crowd engine ([`crate::engineering::modes::simulate`]);
     /// where the one-mode engine cannot decompose a contact set ([`Error::UnsolvableMode`]:

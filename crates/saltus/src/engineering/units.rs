@@ -4,7 +4,7 @@
 //! `y_s = g / omega^2`, time is `t = tau / omega`, lengths are `y = y_s z` and forces `F = m g f`.
 //! A person with bent knees has `f_p ~ 3 Hz`, so `y_s ~ 2.76 cm`.
 
-use crate::analysis::simulate::HybridRun;
+use crate::analysis::simulate::{HybridRun, SiQuantity};
 use crate::error::{Result, check};
 use crate::models::jumper_floor::model::Params;
 use serde::{Deserialize, Serialize};
@@ -420,4 +420,20 @@ pub fn events_table(
     let state_rows: Vec<Vec<f64>> = rows.into_iter().map(|r| r[2..].to_vec()).collect();
     t.push_rows(&state, &state_rows)?;
     Ok(t)
+}
+
+/// The conversion of an SI scale ([`crate::engineering::units::SiScale`]: a scenario's, or the
+/// paper model's units layer's) as a run's report and tables take it
+/// ([`crate::analysis::simulate::SiInput::convert`]): `t = tau / omega`, `y = y_s x` in mm,
+/// `y' = y_s omega x'`, `y'' = g x''` (and `100 x''` % of `g`), `F = M g p`, `F_k = m_k g f_k`.
+pub fn si_convert(scale: &SiScale) -> impl Fn(SiQuantity, f64) -> f64 + '_ {
+    move |q, v| match q {
+        SiQuantity::Time => scale.seconds(v),
+        SiQuantity::Displacement => scale.millimetres(v),
+        SiQuantity::Velocity => scale.metres_per_second(v),
+        SiQuantity::Acceleration => scale.acceleration(v),
+        SiQuantity::PercentG => scale.percent_g(v),
+        SiQuantity::StructureForce => scale.structure_newtons(v),
+        SiQuantity::PersonForce(k) => scale.person_newtons(k, v),
+    }
 }

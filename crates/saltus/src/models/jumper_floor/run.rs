@@ -5,7 +5,7 @@
 use crate::analysis::simulate::{
     AdmissibilityReport, Context, GroupEvent, GroupPeriodStats, GroupSi, GroupSummary,
     HybridPeriodStats, HybridRun, HybridSample, HybridSummary, PeriodRecord, Report, RunConfig,
-    RunRecords, RunTables, SiInput, SiQuantity, SiReport, report_of, run_recorded,
+    RunRecords, RunTables, SiInput, SiReport, report_of, run_recorded,
 };
 use crate::engine::closed_form::{Mat2, PhaseFlow, det};
 use crate::engine::events::{EventKind, Probe, sign_changes};
@@ -350,25 +350,7 @@ impl Run {
     }
 }
 
-/// The conversion of an SI scale ([`crate::engineering::units::SiScale`]: a scenario's, or the
-/// paper model's units layer's) as a run's report and tables take it
-/// ([`crate::analysis::simulate::SiInput::convert`]): `t = tau / omega`, `y = y_s x` in mm,
-/// `y' = y_s omega x'`, `y'' = g x''` (and `100 x''` % of `g`), `F = M g p`, `F_k = m_k g f_k`.
-/// (It belongs with the scale in `engineering::units`; here, the one place of the model layer
-/// allowed to use that layer, until it moves.)
-pub fn si_convert(
-    scale: &crate::engineering::units::SiScale,
-) -> impl Fn(SiQuantity, f64) -> f64 + '_ {
-    move |q, v| match q {
-        SiQuantity::Time => scale.seconds(v),
-        SiQuantity::Displacement => scale.millimetres(v),
-        SiQuantity::Velocity => scale.metres_per_second(v),
-        SiQuantity::Acceleration => scale.acceleration(v),
-        SiQuantity::PercentG => scale.percent_g(v),
-        SiQuantity::StructureForce => scale.structure_newtons(v),
-        SiQuantity::PersonForce(k) => scale.person_newtons(k, v),
-    }
-}
+pub use crate::engineering::units::si_convert;
 
 /// Runs `config.transient` discarded periods and then `config.periods` kept ones from `initial`;
 /// `watch` is checked before every period ([`crate::Error::Cancelled`] once it asks to stop).
@@ -673,7 +655,7 @@ pub fn segment_extremes(flow: &PhaseFlow, a: f64, b: f64) -> Extremes {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::simulate::run_with_jacobians;
+    use crate::analysis::simulate::{SiQuantity, run_with_jacobians};
     use crate::engine::watch::Unwatched;
 
     /// The paper's record kept as the run goes ([`Records`]) is, bit for bit, the record taken
