@@ -5,7 +5,7 @@
 //! them with the others at the scenario's initial state.
 
 use crate::cli::BasinsArgs;
-use crate::output::{CANCEL, check_distinct, write_table};
+use crate::output::{CANCEL, write_table};
 use crate::subject::Subject;
 use anyhow::{Context, Result, bail};
 use saltus::analysis::classify::RunSpec;
@@ -110,14 +110,7 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
 
 /// Checks the output targets, before any work.
 fn check_outputs(args: &BasinsArgs) -> Result<()> {
-    crate::output::check_table(args.out.as_deref())?;
-    if let Some(p) = &args.plot {
-        crate::output::check_plot_target(p)?;
-    }
-    check_distinct(&[
-        ("--out", args.out.as_deref()),
-        ("--plot", args.plot.as_deref()),
-    ])
+    crate::output::check_table_and_plot(args.out.as_deref(), args.plot.as_deref())
 }
 
 /// The two components of `--slice I,J`, each by name (`w`, `z1dot`) or 0-based index.

@@ -5,7 +5,7 @@
 //! one: `rate_hz`, `structure_hz`, ...) with its `[run]` table's limits, tolerance and samples.
 
 use crate::cli::{MapArgs, MergeArgs};
-use crate::output::{CANCEL, TABLE, check_distinct, check_target};
+use crate::output::{CANCEL, TABLE, check_target};
 use crate::scenario_analyses::{Resolved, resolve};
 use crate::subject::Subject;
 use anyhow::Result;
@@ -127,14 +127,7 @@ fn rows(args: &MapArgs, cfg: &MapConfig) -> Result<Range<usize>> {
 
 /// Checks the output targets, before any work.
 fn check_outputs(args: &MapArgs) -> Result<()> {
-    crate::output::check_table(args.out.as_deref())?;
-    if let Some(p) = &args.plot {
-        crate::output::check_plot_target(p)?;
-    }
-    check_distinct(&[
-        ("--out", args.out.as_deref()),
-        ("--plot", args.plot.as_deref()),
-    ])
+    crate::output::check_table_and_plot(args.out.as_deref(), args.plot.as_deref())
 }
 
 /// Runs `compute` with a progress bar of the cells of `rows`.

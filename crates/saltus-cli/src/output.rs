@@ -615,6 +615,16 @@ mod symlinks {
     }
 }
 
+/// Checks `--out` (a table: CSV or Parquet) and `--plot` (a figure) before any work, and that
+/// they are not the same file.
+pub fn check_table_and_plot(out: Option<&Path>, plot: Option<&Path>) -> Result<()> {
+    check_table(out)?;
+    if let Some(p) = plot {
+        check_plot_target(p)?;
+    }
+    check_distinct(&[("--out", out), ("--plot", plot)])
+}
+
 /// Prints a command's report on stdout: as one line of JSON with `--json`, else its text
 /// summary by `text`.
 pub fn print_report<R: serde::Serialize>(

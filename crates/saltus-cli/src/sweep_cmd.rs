@@ -2,7 +2,7 @@
 //! ([`saltus::analysis::sweep`]), printed from the one report ([`Report`]) both produce.
 
 use crate::cli::{DirectionArg, SweepArgs, TransientArg};
-use crate::output::{CANCEL, check_distinct, write_table};
+use crate::output::{CANCEL, write_table};
 use crate::scenario_analyses::{resolve, si_column};
 use crate::subject::Subject;
 use anyhow::{Result, bail};
@@ -131,14 +131,7 @@ fn transient(args: &SweepArgs) -> Result<(u64, Option<AutoTransient>)> {
 
 /// Checks the output targets, before any work.
 fn check_outputs(args: &SweepArgs) -> Result<()> {
-    crate::output::check_table(args.out.as_deref())?;
-    if let Some(p) = &args.plot {
-        crate::output::check_plot_target(p)?;
-    }
-    check_distinct(&[
-        ("--out", args.out.as_deref()),
-        ("--plot", args.plot.as_deref()),
-    ])
+    crate::output::check_table_and_plot(args.out.as_deref(), args.plot.as_deref())
 }
 
 /// Runs `sweep` with a progress bar of the sweep's values (both directions).
