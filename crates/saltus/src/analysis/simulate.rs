@@ -1110,7 +1110,10 @@ struct SeriesAcc {
 /// Every extreme is exact in the sense of [`crate::engine::events`]: the ends of each stretch and each
 /// zero of the quantity's derivative, located with the series' rigorous `K3`
 /// ([`crate::series::SeriesFlow::prepare_linear`]). The peak contact force is the same search on
-/// `h_k`; `min z_k`, `max z_k` on `z_k`.
+/// `h_k`; `min z_k`, `max z_k` on `z_k`. A quantity whose computed values on a stretch provably
+/// lie strictly inside the period's extremes found so far (bounded term by term from the
+/// series' coefficients, in `O(N)`) is neither prepared nor searched there: the search could
+/// not change them, to the bit.
 pub fn run_series(
     sys: &std::sync::Arc<crate::series::CrowdSystem>,
     period: Option<f64>,
@@ -1561,7 +1564,6 @@ fn observe_series(
     let contact = flow.contact();
     // The remainder bounds of the stretch, shared by every probe of it.
     let (se, eb) = flow.stretch_bounds(b);
-    let lin = |c: &[f64], d: usize| flow.prepare_linear_with(c, 0.0, d, se, &eb);
     for k in 0..sys.people_count() {
         let inc = contact.contains(k);
         let st = &mut acc.acc.groups[k];
@@ -1577,15 +1579,26 @@ fn observe_series(
             }
         }
         acc.acc.last_in_contact[k] = Some(inc);
-        // z_k = x_{2k}: its probe in O(N), not as a dense functional (O(K N)).
-        let (lo, hi) = range_of(&flow.prepare_z_with(k, se, &eb), a, b);
-        st.z_min = st.z_min.min(lo);
-        st.z_max = st.z_max.max(hi);
+        // z_k = x_{2k}: its probe in O(N), not as a dense functional (O(K N)); not searched
+        // where its values provably lie strictly inside the period's extremes so far
+        // ([`inside`]).
+        if !(st.z_min < st.z_max && inside(flow.value_bounds(k, false, a, b), st.z_min, st.z_max)) {
+            let (lo, hi) = range_of(&flow.prepare_z_with(k, se, &eb), a, b);
+            st.z_min = st.z_min.min(lo);
+            st.z_max = st.z_max.max(hi);
+        }
         if inc {
-            // g = h_k in contact: f_k = min(0, h_k).
-            let (lo, hi) = range_of(&flow.prepare_person_with(k, se, &eb), a, b);
-            st.f_min = st.f_min.min(lo.min(0.0));
-            st.f_max = st.f_max.max(hi.min(0.0));
+            // g = h_k in contact: f_k = min(0, h_k). With `L <= h_k <= H`, the values merged
+            // lie in `[min(L, 0), min(H, 0)]`.
+            let hb = || {
+                flow.value_bounds(k, true, a, b)
+                    .map(|(l, h)| (l.min(0.0), h.min(0.0)))
+            };
+            if !(st.f_min < st.f_max && inside(hb(), st.f_min, st.f_max)) {
+                let (lo, hi) = range_of(&flow.prepare_person_with(k, se, &eb), a, b);
+                st.f_min = st.f_min.min(lo.min(0.0));
+                st.f_max = st.f_max.max(hi.min(0.0));
+            }
         } else {
             st.f_min = st.f_min.min(0.0);
             st.f_max = st.f_max.max(0.0);
@@ -1593,14 +1606,61 @@ fn observe_series(
     }
     for (j, c) in w_fun.iter().enumerate() {
         let s = &mut acc.modes[j];
-        s.w_max_abs = s.w_max_abs.max(abs_max(&lin(c, 0), a, b));
-        s.wddot_max_abs = s.wddot_max_abs.max(abs_max(&lin(c, 2), a, b));
+        let poly = flow.linear_poly(c);
+        s.w_max_abs = abs_max_over(flow, &poly, 0, (a, b), (se, &eb), s.w_max_abs);
+        s.wddot_max_abs = abs_max_over(flow, &poly, 2, (a, b), (se, &eb), s.wddot_max_abs);
     }
     for (i, c) in p_fun.iter().enumerate() {
         let s = &mut acc.points[i];
-        s.disp_max_abs = s.disp_max_abs.max(abs_max(&lin(c, 0), a, b));
-        s.acc_max_abs = s.acc_max_abs.max(abs_max(&lin(c, 2), a, b));
+        let poly = flow.linear_poly(c);
+        s.disp_max_abs = abs_max_over(flow, &poly, 0, (a, b), (se, &eb), s.disp_max_abs);
+        s.acc_max_abs = abs_max_over(flow, &poly, 2, (a, b), (se, &eb), s.acc_max_abs);
     }
+}
+
+/// Whether `bounds` (on every value a stretch's search could merge) lie strictly inside
+/// `(lo, hi)`, the extremes found so far: then the search cannot change them, to the bit
+/// (`lo.min(v) = lo` and `hi.max(v) = hi` for every `lo < v < hi`; strict, so that no tie and
+/// no signed zero could decide a merge). `None` (no bound) is never inside.
+#[inline]
+fn inside(bounds: Option<(f64, f64)>, lo: f64, hi: f64) -> bool {
+    skip_switch(bounds.is_some_and(|(l, h)| lo < l && h < hi))
+}
+
+/// The skips as they are: the tests' version switches them off to compare with searching every
+/// stretch, and counts them.
+#[cfg(not(test))]
+#[inline(always)]
+fn skip_switch(inside: bool) -> bool {
+    inside
+}
+#[cfg(test)]
+use tests::skip_switch;
+
+/// `running.max(abs_max(q))` over the stretch `[a, b]` for the `derivative`-th derivative `q`
+/// of the functional `poly` ([`crate::series::SeriesFlow::linear_poly`]), without preparing or
+/// searching it where its computed values provably lie strictly inside `(-running, running)`
+/// ([`inside`]): they cannot raise the running maximum.
+fn abs_max_over(
+    flow: &crate::series::SeriesFlow,
+    poly: &crate::series::LinearPoly,
+    derivative: usize,
+    (a, b): (f64, f64),
+    (se, eb): (f64, &crate::series::kernel::ErrorBounds),
+    running: f64,
+) -> f64 {
+    // The first stretch of a period (running = 0) is always searched: nothing is inside.
+    if running > 0.0
+        && inside(
+            flow.poly_value_bounds(poly, derivative, a, b),
+            -running,
+            running,
+        )
+    {
+        return running;
+    }
+    let probe = flow.prepare_poly(poly, 0.0, derivative, se, eb);
+    running.max(abs_max(&probe, a, b))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -2389,3 +2449,6 @@ pub fn poincare_table(
     }
     Ok(t)
 }
+
+#[cfg(test)]
+pub(crate) mod tests;

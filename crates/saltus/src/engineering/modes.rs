@@ -221,6 +221,34 @@ fn echo(s: &str) -> String {
 mod tests {
     use super::*;
 
+    /// `simulate` of the two several-mode example scenarios skips stretches whose extremes cannot
+    /// change (`analysis::simulate::run_series`) and gives the same bits as searching every
+    /// stretch: with and without dense samples, the runs shortened.
+    #[test]
+    fn skipping_stretches_changes_no_bit_of_the_scenarios_runs() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios");
+        for file in ["two_mode_tier.toml", "two_mode_crosscheck.toml"] {
+            let sc = crate::engineering::scenario::Scenario::load(&dir.join(file)).unwrap();
+            let ms = sc.modes.as_ref().unwrap();
+            let points: Vec<Vec<f64>> = ms.points.iter().map(|p| p.mode_shape.clone()).collect();
+            let sys = std::sync::Arc::new(sc.crowd_system());
+            for spp in [0, 16] {
+                let mut config = sc.run.config();
+                config.transient = config.transient.min(20);
+                config.periods = config.periods.min(60);
+                config.samples_per_period = spp;
+                let skipped = crate::analysis::simulate::tests::assert_same_bits(
+                    &sys,
+                    sc.common_period(),
+                    &sc.initial,
+                    &config,
+                    &points,
+                );
+                assert!(skipped > 100, "{file}: only {skipped} skipped");
+            }
+        }
+    }
+
     #[test]
     fn a_modes_file_and_its_errors() {
         let m = parse_modes_csv(

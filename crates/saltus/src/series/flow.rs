@@ -670,6 +670,17 @@ impl SeriesFlow {
         b: &super::kernel::ErrorBounds,
     ) -> LinearProbe {
         assert!(derivative <= MAX_DERIVATIVE, "derivative order above 3");
+        let poly = self.linear_poly(c);
+        self.prepare_poly(&poly, constant, derivative, se, b)
+    }
+
+    /// The series polynomial `sum_i Q_i s^i` of the linear functional `c . x(tau)` (length
+    /// `2K + 2M`) on the window and its dual norm: the part of
+    /// [`SeriesFlow::prepare_linear_with`] that depends on neither the derivative nor the
+    /// stretch, so that a caller probing `c` and its second derivative forms it once, and can
+    /// bound its values on a stretch ([`SeriesFlow::poly_value_bounds`]) before preparing it.
+    /// Costs `O(N)` per nonzero entry of `c`.
+    pub(crate) fn linear_poly(&self, c: &[f64]) -> LinearPoly {
         assert_eq!(c.len(), self.dim(), "functional of the wrong length");
         let (kk, m, n) = (self.p.k, self.p.m, self.n);
         let mut q = [0.0; N_MAX + 1];
@@ -698,13 +709,72 @@ impl SeriesFlow {
                 *qi += a * w[i * m + j] + b * (i + 1) as f64 * w[(i + 1) * m + j];
             }
         }
+        LinearPoly { q, cstar }
+    }
+
+    /// The probe of `d^derivative / d tau^derivative (c . x) + constant` prepared for a stretch
+    /// from `poly = linear_poly(c)` ([`SeriesFlow::prepare_linear_with`], the same bits).
+    pub(crate) fn prepare_poly(
+        &self,
+        poly: &LinearPoly,
+        constant: f64,
+        derivative: usize,
+        se: f64,
+        b: &super::kernel::ErrorBounds,
+    ) -> LinearProbe {
+        assert!(derivative <= MAX_DERIVATIVE, "derivative order above 3");
+        let n = self.n;
+        let mut q = poly.q;
         q[0] += if derivative == 0 { constant } else { 0.0 };
-        let pre = Prepared::new(&q[..=n], se, b, cstar, 0.0, derivative);
+        let pre = Prepared::new(&q[..=n], se, b, poly.cstar, 0.0, derivative);
         LinearProbe {
             pre,
             tau0: self.tau0,
             constant: if derivative > 0 { constant } else { 0.0 },
         }
+    }
+
+    /// Bounds `(lo, hi)` on every value that the probe [`SeriesFlow::prepare_poly`] of `poly`
+    /// with `derivative` and `constant = 0` computes at any `tau` of `[a, b]` (`tau0 <= a <=
+    /// b`), without preparing it: the `derivative`-th derivative's coefficients formed with
+    /// [`Prepared::new`]'s own arithmetic ([`derivative_coeff`], so the polynomial whose values
+    /// the probe computes), then bounded term by term as [`SeriesFlow::value_bounds`] does (each
+    /// `P_i s^i` between its values at `s0 = fl(a - tau0)` and `s1 = fl(b - tau0)`, Horner's
+    /// rounding within `4 (N + 2) eps sum_i |P_i| s1^i`). `None` where `a < tau0` or a value is
+    /// not finite.
+    pub(crate) fn poly_value_bounds(
+        &self,
+        poly: &LinearPoly,
+        derivative: usize,
+        a: f64,
+        b: f64,
+    ) -> Option<(f64, f64)> {
+        let (s0, s1) = (a - self.tau0, b - self.tau0);
+        if !(s0 >= 0.0 && s1 >= s0) {
+            return None;
+        }
+        let n = self.n;
+        let (mut lo, mut hi, mut abs) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut p0, mut p1) = (1.0f64, 1.0f64);
+        for i in 0..(n + 1).saturating_sub(derivative) {
+            let ci = derivative_coeff(&poly.q, i, derivative);
+            let (t0, t1) = (ci * p0, ci * p1);
+            // The smaller to lo and the larger to hi (a NaN reaches one of them, and so `None`).
+            if t0 < t1 {
+                lo += t0;
+                hi += t1;
+            } else {
+                lo += t1;
+                hi += t0;
+            }
+            abs += ci.abs() * p1;
+            p0 *= s0;
+            p1 *= s1;
+        }
+        // The margin of the series' order N, not of the derivative's lower degree: the larger.
+        let margin = 4.0 * (n + 2) as f64 * f64::EPSILON * abs;
+        let (lo, hi) = (lo - margin, hi + margin);
+        (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
     }
 
     /// Person `k`'s `z_k` (the state's component `2k`) prepared for a stretch, as
@@ -748,9 +818,8 @@ impl SeriesFlow {
     /// taken off `lo` and added to `hi`. `None` where `a < tau0` or a value is not finite.
     ///
     /// The one-person form of [`SeriesFlow::contact_value_bounds`] and
-    /// [`SeriesFlow::flight_value_bounds`], which the assessment uses; kept as their reference in
-    /// the tests.
-    #[cfg(test)]
+    /// [`SeriesFlow::flight_value_bounds`], which the assessment uses (and their reference in the
+    /// tests); `simulate`'s extremes use it ([`crate::analysis::simulate::run_series`]).
     pub(crate) fn value_bounds(&self, k: usize, event: bool, a: f64, b: f64) -> Option<(f64, f64)> {
         let (s0, s1) = (a - self.tau0, b - self.tau0);
         if !(s0 >= 0.0 && s1 >= s0) {
@@ -1044,6 +1113,43 @@ pub(crate) struct Prepared {
     extra: f64,
 }
 
+/// `cur[..deg]`, the coefficients of a polynomial, differentiated `d` times in place (`cur[i] =
+/// (i + 1) cur[i + 1]`); returns the number of coefficients left. The one arithmetic of
+/// [`Prepared::new`], which [`derivative_coeff`] repeats coefficient by coefficient for
+/// [`SeriesFlow::poly_value_bounds`], so that the bound is on the very polynomial the probe
+/// evaluates.
+#[inline]
+pub(super) fn differentiate(cur: &mut [f64; N_MAX + 1], mut deg: usize, d: usize) -> usize {
+    for _ in 0..d {
+        for i in 0..deg.saturating_sub(1) {
+            cur[i] = (i + 1) as f64 * cur[i + 1];
+        }
+        deg = deg.saturating_sub(1);
+    }
+    deg
+}
+
+/// Coefficient `i` of the `d`-th derivative of the polynomial `q` with [`differentiate`]'s
+/// roundings in its order, `(i + 1) (... ((i + d) q_{i+d}))` (its first pass multiplies
+/// `q_{i+d}` by `i + d`, its last by `i + 1`): the same bits without a copy of the polynomial
+/// per derivative (`tests.rs` checks it against [`differentiate`]).
+#[inline]
+pub(super) fn derivative_coeff(q: &[f64; N_MAX + 1], i: usize, d: usize) -> f64 {
+    let mut c = q[i + d];
+    for p in (1..=d).rev() {
+        c *= (i + p) as f64;
+    }
+    c
+}
+
+/// A linear functional's series polynomial on one window and its dual norm
+/// ([`SeriesFlow::linear_poly`]).
+#[derive(Debug, Clone)]
+pub(crate) struct LinearPoly {
+    q: [f64; N_MAX + 1],
+    cstar: f64,
+}
+
 /// A probe prepared for a stretch of one window ([`SeriesFlow::prepare_linear`],
 /// [`SeriesFlow::prepare_person`]): valid at any `tau` of that stretch.
 #[derive(Debug, Clone)]
@@ -1088,13 +1194,8 @@ impl Prepared {
         let mut len = [0usize; 4];
         let mut cur = [0.0f64; N_MAX + 1];
         cur[..=n].copy_from_slice(g);
-        let mut deg = n + 1; // number of coefficients of the current derivative
-        for _ in 0..d {
-            for i in 0..deg.saturating_sub(1) {
-                cur[i] = (i + 1) as f64 * cur[i + 1];
-            }
-            deg = deg.saturating_sub(1);
-        }
+        // The number of coefficients of the current derivative.
+        let mut deg = differentiate(&mut cur, n + 1, d);
         for o in 0..4 {
             c[o][..deg].copy_from_slice(&cur[..deg]);
             len[o] = deg;

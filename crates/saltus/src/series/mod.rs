@@ -211,6 +211,7 @@ mod system;
 mod tests;
 
 pub use drive::{CrowdEvent, Run, propagate};
+pub(crate) use flow::LinearPoly;
 pub use flow::{LinearProbe, MAX_DERIVATIVE, SeriesFlow, Stats, TOL};
 pub use kernel::{N_MAX, N_MIN, RATE_WINDOW};
 pub use search::TIE;

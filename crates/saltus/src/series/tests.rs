@@ -592,6 +592,109 @@ fn value_bounds_hold_the_computed_values() {
     assert!(f.value_bounds(0, false, f.tau0() - 1.0, f.tau0()).is_none());
 }
 
+/// `derivative_coeff` gives `differentiate`'s bits (the coefficients that `Prepared::new`
+/// evaluates) for every coefficient and derivative of random polynomials of every degree,
+/// with magnitudes from 1e-300 to 1e300 (so that every product rounds).
+#[test]
+fn derivative_coeff_is_differentiate_bit_for_bit() {
+    let mut rng = Rng(43);
+    for _ in 0..200 {
+        let n = (rng.uni(0.0, (N_MAX + 1) as f64) as usize).min(N_MAX);
+        let mut q = [0.0; N_MAX + 1];
+        for v in q.iter_mut().take(n + 1) {
+            *v = rng.uni(-1.0, 1.0) * 10f64.powf(rng.uni(-300.0, 300.0));
+        }
+        for d in 0..=MAX_DERIVATIVE {
+            let mut cur = q;
+            let deg = super::flow::differentiate(&mut cur, n + 1, d);
+            assert_eq!(deg, (n + 1).saturating_sub(d));
+            for (i, want) in cur.iter().enumerate().take(deg) {
+                let got = super::flow::derivative_coeff(&q, i, d);
+                assert_eq!(got.to_bits(), want.to_bits(), "n {n} d {d} i {i}");
+            }
+        }
+    }
+}
+
+/// `SeriesFlow::poly_value_bounds` holds every value that the prepared probe of the same
+/// functional and derivative computes on the stretch (checked at 41 points of sub-stretches
+/// starting at and after `tau0`): the unit functionals of the modes' `w_j`, random
+/// combinations of them (a point's `sum_j psi_j w_j`) and random functionals of the whole
+/// state (people in contact and in flight), for the derivatives 0 to 3; it is tight on a short
+/// stretch (within `1e-4 (1 + |q(a)|)` over `1e-6`). And `prepare_poly` of `linear_poly(c)` is
+/// `prepare_linear` of `c`, bit for bit, at every point.
+#[test]
+fn poly_value_bounds_hold_the_computed_values() {
+    let mut rng = Rng(41);
+    let (kk, m) = (8, 3);
+    let sys = Arc::new(crowd(&mut rng, kk, m));
+    let dim = sys.dim();
+    let mut funs: Vec<Vec<f64>> = (0..m)
+        .map(|j| {
+            (0..dim)
+                .map(|i| f64::from(u8::from(i == 2 * kk + 2 * j)))
+                .collect()
+        })
+        .collect();
+    for _ in 0..3 {
+        let mut c = vec![0.0; dim];
+        for j in 0..m {
+            c[2 * kk + 2 * j] = rng.uni(-1.0, 1.0);
+        }
+        funs.push(c);
+        funs.push((0..dim).map(|_| rng.uni(-1.0, 1.0)).collect());
+    }
+    let x0 = sys.rest_state();
+    let mut f = SeriesFlow::new(sys.clone(), &sys.contact_of(0.0, &x0), 0.0, &x0).unwrap();
+    let (mut checked, mut flight) = (0usize, 0usize);
+    for stretch in 1..=25 {
+        let mut run = Run::default();
+        propagate(&mut f, 0.9 * stretch as f64, None, &mut run).unwrap();
+        flight += (0..kk).filter(|&k| !f.contact().contains(k)).count();
+        let tau0 = f.tau0();
+        let h = f.window_end() - tau0;
+        for (fa, fb) in [(0.0, 1.0), (0.3, 0.6), (0.0, 1e-6 / h.max(1e-6))] {
+            let (a, b) = (tau0 + fa * h, tau0 + fb.min(1.0) * h);
+            let (se, eb) = f.stretch_bounds(b);
+            for c in &funs {
+                let poly = f.linear_poly(c);
+                for d in 0..=MAX_DERIVATIVE {
+                    let probe = f.prepare_poly(&poly, 0.0, d, se, &eb);
+                    let reference = f.prepare_linear(c, 0.0, d, b);
+                    let (lo, hi) = f.poly_value_bounds(&poly, d, a, b).unwrap();
+                    for i in 0..=40 {
+                        let t = (a + (b - a) * i as f64 / 40.0).min(b);
+                        let (p, r) = (probe.at(t), reference.at(t));
+                        assert_eq!(
+                            [p.g, p.g1, p.g2, p.k3].map(f64::to_bits),
+                            [r.g, r.g1, r.g2, r.k3].map(f64::to_bits)
+                        );
+                        assert!(lo <= p.g && p.g <= hi, "d {d}: {} not in [{lo}, {hi}]", p.g);
+                        checked += 1;
+                    }
+                    if b - a <= 1.01e-6 {
+                        let ga = probe.at(a).g;
+                        assert!(
+                            hi - lo <= 1e-4 * (1.0 + ga.abs()),
+                            "d {d}: width {} at {ga}",
+                            hi - lo
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        checked > 10_000 && flight > 0,
+        "{checked} values, {flight} people in flight"
+    );
+    let poly = f.linear_poly(&funs[0]);
+    assert!(
+        f.poly_value_bounds(&poly, 0, f.tau0() - 1.0, f.tau0())
+            .is_none()
+    );
+}
+
 /// The batched bounds (`contact_value_bounds`, `flight_value_bounds`) hold every value the
 /// prepared probes of `z_k` and of the event function compute on a stretch, as
 /// `value_bounds` does, for people in contact and in flight.
