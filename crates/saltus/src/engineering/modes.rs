@@ -1243,6 +1243,10 @@ struct CrowdWindow {
 /// computed values provably lie inside the extremes found so far
 /// (`SeriesFlow::contact_value_bounds`, `SeriesFlow::flight_value_bounds`) cannot change them and is not searched. With
 /// `2K` events a period, that is nearly every person on nearly every stretch.
+///
+/// About 150 lines, kept in one piece: it is one loop that must make the same engine calls in
+/// the same order as `run_series` (so that the flow is the same to the bit), and each part of
+/// its body reads and writes the same running state of the stretch.
 fn crowd_window(
     sys: &std::sync::Arc<crate::series::CrowdSystem>,
     period: Option<f64>,
