@@ -100,16 +100,9 @@ fn reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
 /// The 2-D model's `--param`: eta, omega or gamma, refused as clap refused the names it did not
 /// take before `--param` took any name with `--scenario` (the same line, exit status 2).
 pub(crate) fn param_2d(name: &str) -> Result<saltus::models::jumper_floor::model::SweepParam> {
-    use saltus::models::jumper_floor::model::SweepParam;
-    match name {
-        "eta" => Ok(SweepParam::Eta),
-        "omega" => Ok(SweepParam::Omega),
-        "gamma" => Ok(SweepParam::Gamma),
-        other => Err(crate::output::Usage(format!(
-            "invalid value '{other}' for '--param <PARAM>'"
-        ))
-        .into()),
-    }
+    saltus::models::jumper_floor::model::SweepParam::from_name(name).ok_or_else(|| {
+        crate::output::Usage(format!("invalid value '{name}' for '--param <PARAM>'")).into()
+    })
 }
 
 /// A state of the paper's model given by `flag` (a Newton start, an initial state): `z,zdot`

@@ -102,13 +102,8 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
 
 /// The paper's axis parameter: eta, omega or gamma.
 fn param_named(name: &str) -> Result<saltus::models::jumper_floor::model::SweepParam> {
-    use saltus::models::jumper_floor::model::SweepParam;
-    match name {
-        "eta" => Ok(SweepParam::Eta),
-        "omega" => Ok(SweepParam::Omega),
-        "gamma" => Ok(SweepParam::Gamma),
-        other => anyhow::bail!("unknown parameter '{other}' (use eta, omega or gamma)"),
-    }
+    saltus::models::jumper_floor::model::SweepParam::from_name(name)
+        .ok_or_else(|| anyhow::anyhow!("unknown parameter '{name}' (use eta, omega or gamma)"))
 }
 
 /// The rows of `--shard K/N`, all of them without it.
