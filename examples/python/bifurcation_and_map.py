@@ -63,14 +63,14 @@ print("doublings of the cascade:", ", ".join(f"{v:.10f}" for v in cont["cascade"
 # %%
 m = saltus.map(("omega", 0.5, 1.5, args.n), ("eta", 0.0, 3.0, args.n), base=base)
 cells = m["cells"]  # one row per cell, row-major (cells.to_xarray() gives the 2-D grid)
-code = cells["code"].reshape(len(m["y"]), len(m["x"]))
+code = cells["code"].reshape(len(m["y_values"]), len(m["x_values"]))
 codes = sorted(set(code.ravel().tolist()))
 index = {c: i for i, c in enumerate(codes)}
 img = np.vectorize(index.get)(code)
 fig, ax = plt.subplots(figsize=(7, 5.5), dpi=150)
 cmap = plt.get_cmap("tab20", len(codes))
 im = ax.imshow(img, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest",
-               extent=(m["x"][0], m["x"][-1], m["y"][0], m["y"][-1]),
+               extent=(m["x_values"][0], m["x_values"][-1], m["y_values"][0], m["y_values"][-1]),
                vmin=-0.5, vmax=len(codes) - 0.5)
 cb = fig.colorbar(im, ticks=range(len(codes)))
 name_of = {c: r for c, r in zip(cells["code"].tolist(), cells["regime"].tolist())}

@@ -2330,7 +2330,9 @@ fn grid_meta<'py>(
 /// dict
 ///     The same keys for both models: ``text`` (the header line that identifies the run, then
 ///     exactly the CSV ``saltus map`` writes), ``x_param``, ``y_param`` (the model's names),
-///     ``x``, ``y`` (the axes' values; ``y`` only the shard's rows), ``rows`` (``(first, end)``) and ``cells``
+///     ``x_values``, ``y_values`` (the axes' values; ``y_values`` only the shard's rows; ``x``,
+///     ``y``: their old names, read with a ``DeprecationWarning``), ``rows`` (``(first, end)``)
+///     and ``cells``
 ///     (:class:`saltus.Table`, one row per cell in row-major order, the columns of the CSV
 ///     (docs/conventions.md, ``map``): ``ix``, ``iy``, the two parameters, ``regime``,
 ///     ``code``, ``period``, ``lambda1``, ``events_per_period``, ``f_min``, ``z_max``,
@@ -2527,8 +2529,8 @@ fn map_dict<'py, S: Hybrid>(
         "text" => text,
         "x_param" => xn,
         "y_param" => yn,
-        "x" => arr(py, xs),
-        "y" => arr(py, ys),
+        "x_values" => arr(py, xs),
+        "y_values" => arr(py, ys),
         "rows" => (rows.start, rows.end),
         "cells" => t.build()?,
     )

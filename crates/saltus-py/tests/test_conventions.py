@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import csv
 import functools
+import pickle
 import re
 
+import numpy as np
 import pytest
 
 import saltus
@@ -348,9 +350,6 @@ def test_the_cli_and_python_name_a_quantity_alike(cli_csvs, results):
 # JSON keys and Python result keys outside docs/conventions.md's table, each with its reason. A
 # key listed here that no output holds any more fails the test, so the list only shrinks.
 KNOWN_KEY_EXCEPTIONS = {
-    # Python `map`'s axes' values (`x` is also the state's name, which the rule gives it):
-    # to become `x_values`, `y_values` with the arguments `x_axis`, `y_axis` (Appendix B).
-    "y": "the map's row values; x its column values",
     # saltus.crowd's draws (python/saltus/crowd.py, renamed with the crowd's own rewrite).
     "drawn": "saltus.crowd.monte_carlo's drawn parameters",
 }
@@ -507,3 +506,20 @@ def test_old_python_names_are_aliases_that_warn():
     m = saltus.map(("omega", 0.8, 1.0, 2), ("eta", 1, 2, 2), base=p, shard=(1, 1))["text"]
     with pytest.warns(DeprecationWarning, match="saltus.merge_maps is deprecated"):
         assert saltus.merge_maps([m]) == saltus.merge([m])
+
+
+def test_the_map_results_old_keys_read_with_a_warning():
+    m = saltus.map(("omega", 0.8, 1.0, 3), ("eta", 1, 2, 2), base=saltus.Params(), periods=5,
+                   transient=5)
+    # The axes' values: the parameters' values of the cells (column and row), from their ends.
+    assert np.allclose(m["x_values"], [0.8, 0.9, 1.0], rtol=0, atol=1e-15)
+    assert m["y_values"].tolist() == [1.0, 2.0]
+    assert m["cells"]["omega"][:3].tolist() == m["x_values"].tolist()
+    assert "x" not in m and "y" not in m and m.get("x") is None
+    for old, new in [("x", "x_values"), ("y", "y_values")]:
+        with pytest.warns(DeprecationWarning, match=f"the map result's '{old}' is deprecated"):
+            assert m[old] is m[new]
+    with pytest.raises(KeyError):
+        m["z"]
+    # The single-process result and its copies are the same kind of dict.
+    assert pickle.loads(pickle.dumps(m))["x_values"].tolist() == m["x_values"].tolist()

@@ -67,8 +67,8 @@ def test_map_to_xarray(scenario_path):
     ds = cells.to_xarray()
     assert isinstance(ds, xr.Dataset)
     assert ds["code"].dims == ("eta", "omega") and ds["code"].shape == (4, 5)
-    assert ds["omega"].values.tolist() == m["x"].tolist()
-    assert ds["eta"].values.tolist() == m["y"].tolist()
+    assert ds["omega"].values.tolist() == m["x_values"].tolist()
+    assert ds["eta"].values.tolist() == m["y_values"].tolist()
     assert ds["eta"].attrs["units"] == "y_s" and ds["lambda1"].attrs["units"] == "1/T"
     # Cell (iy, ix) of the grid is the row iy * nx + ix of the table.
     for i in range(len(cells)):

@@ -36,9 +36,12 @@ True
 
 from __future__ import annotations
 
+import functools as _functools
 import warnings as _warnings
 
 from ._errors import ParameterError, SaltusError
+from ._result import MapResult as _MapResult
+from ._saltus import map as _map
 from ._table import Table
 from ._saltus import (
     Params,
@@ -50,7 +53,6 @@ from ._saltus import (
     continuation,
     grazing_eta,
     lyapunov,
-    map,  # noqa: A004 (saltus.map is the CLI's `saltus map`, docs/conventions.md)
     merge,
     orbit,
     simulate,
@@ -73,6 +75,11 @@ def _alias(new, old):
                      f"deprecated, kept for one release).\n\n" + (new.__doc__ or ""))
     alias.__wrapped__ = new
     return alias
+
+
+@_functools.wraps(_map)
+def map(*args, **kwargs):  # noqa: A001 (saltus.map is the CLI's `saltus map`, docs/conventions.md)
+    return _MapResult(_map(*args, **kwargs))
 
 
 #: Alias of :func:`continuation` (deprecated).

@@ -273,7 +273,8 @@ def map(
     parameters, ``regime``, ``code``, ``period``, ``lambda1``, ``events_per_period``,
     ``f_min``, ``z_max``, ``admissible``, the contact ratios, and with dense samples, a
     scenario's, the sampled ``<q>_absmax``), whose
-    ``to_xarray()`` is the grid; ``x``, ``y`` the axes' values. ``shard=(k, n)``
+    ``to_xarray()`` is the grid; ``x_values``, ``y_values`` the axes' values (``x``, ``y``: their
+    old names, read with a ``DeprecationWarning``). ``shard=(k, n)``
     computes the ``k``-th of ``n`` blocks of rows (join with :func:`merge`). The old argument
     names ``x``, ``y``, ``keep`` are accepted with a ``DeprecationWarning``;
     :func:`regime_map` is its old name (an alias, deprecated).

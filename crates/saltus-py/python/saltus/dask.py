@@ -44,6 +44,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _saltus, crowd
+from ._result import MapResult
 from ._table import Table
 
 __all__ = ["map", "regime_map", "sweep_lines", "basins", "crowd_monte_carlo", "blocks"]
@@ -132,13 +133,13 @@ def map(  # noqa: A001 (saltus.dask.map is saltus.map split into tasks)
         for k in range(1, n + 1)
     ]
     parts = client.gather(futures)
-    out: Dict[str, Any] = dict(parts[0])
+    out: Dict[str, Any] = MapResult(parts[0])
     out["text"] = _saltus.merge([p["text"] for p in parts])
     out["rows"] = (0, n_rows)
     # Every array rebuilt here (an array unpickled from a worker has a dtype object of its own,
     # which would pickle to other bytes than the single-process result's).
-    out["x"] = np.concatenate([parts[0]["x"]])
-    out["y"] = np.concatenate([p["y"] for p in parts])
+    out["x_values"] = np.concatenate([parts[0]["x_values"]])
+    out["y_values"] = np.concatenate([p["y_values"] for p in parts])
     cells = Table.concat([p["cells"] for p in parts])
     meta = cells.meta
     grid = dict(meta["grid"])
