@@ -118,11 +118,15 @@ pub(crate) fn pair(flag: &str, g: &[f64]) -> Result<[f64; 2]> {
     }
 }
 
-/// A state of a scenario's model given by `flag`: every one of its `dim` components.
-pub(crate) fn full_state(flag: &str, g: &[f64], dim: usize) -> Result<Vec<f64>> {
-    if g.len() != dim {
+/// A state of a scenario's model given by `flag` (`--initial`, `--guess`): every one of its
+/// components, named by `names` in the message when the count is wrong (a usage error, as
+/// [`pair`]'s for the paper's model).
+pub(crate) fn full_state(flag: &str, g: &[f64], names: &[String]) -> Result<Vec<f64>> {
+    if g.len() != names.len() {
         return Err(crate::output::Usage(format!(
-            "invalid value for '{flag}': the scenario's model has {dim} state components, not {}",
+            "invalid value for '{flag}': the scenario's model has {} state components {}, not {}",
+            names.len(),
+            names.join(","),
             g.len()
         ))
         .into());

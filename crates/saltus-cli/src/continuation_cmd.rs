@@ -4,7 +4,7 @@
 
 use crate::cli::{ContinueArgs, StateList};
 use crate::output::{CANCEL, check_distinct, write_table};
-use crate::scenario_analyses::{check_state, resolve, settled_point, si_column};
+use crate::scenario_analyses::{resolve, settled_point, si_column};
 use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::SiView;
@@ -42,10 +42,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             cfg.validate()?;
             let start = sys.with(&range.model, from)?;
             let guess = match &args.guess {
-                Some(StateList(x)) => {
-                    check_state(sys, "--guess", x)?;
-                    x.clone()
-                }
+                Some(StateList(x)) => crate::commands::full_state("--guess", x, &s.state_names())?,
                 None => settled_point(loaded, &start)?,
             };
             let cont = continue_orbit(sys, &cfg, &guess, &CANCEL)?;

@@ -50,7 +50,7 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
         Subject::Scenario(loaded) => {
             let (s, sys) = (&loaded.scenario, &loaded.model);
             let x0 = match &args.initial {
-                Some(x) => crate::commands::full_state("--initial", &x.0, s.initial.len())?,
+                Some(x) => crate::commands::full_state("--initial", &x.0, &s.state_names())?,
                 None => s.initial.clone(),
             };
             let sp = spectrum(sys, 0.0, &x0, args.transient, args.periods, &CANCEL)?;

@@ -3,7 +3,7 @@
 
 use crate::cli::{OrbitArgs, StateList};
 use crate::output::CANCEL;
-use crate::scenario_analyses::{check_state, settled_point};
+use crate::scenario_analyses::settled_point;
 use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::orbit::{Context, Report, SiState, find_traced};
@@ -45,10 +45,7 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
         Subject::Scenario(loaded) => {
             let (s, sys) = (&loaded.scenario, &loaded.model);
             let guess = match &args.guess {
-                Some(StateList(x)) => {
-                    check_state(sys, "--guess", x)?;
-                    x.clone()
-                }
+                Some(StateList(x)) => crate::commands::full_state("--guess", x, &s.state_names())?,
                 None => settled_point(loaded, sys)?,
             };
             let (seconds, state) = s.si_state();

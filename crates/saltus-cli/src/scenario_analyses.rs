@@ -12,8 +12,7 @@
 //! `--plot` and the 2-D model's flags are refused with `--scenario`.
 
 use crate::output::CANCEL;
-use anyhow::{Result, bail};
-use saltus::engine::system::Hybrid;
+use anyhow::Result;
 use saltus::engineering::scenario::Scenario;
 use saltus::models::jumper_structure::JumperStructure;
 use std::path::Path;
@@ -100,15 +99,3 @@ pub(crate) fn settled_point(loaded: &Loaded, sys: &JumperStructure) -> Result<Ve
 // ---------------------------------------------------------------------------------------------
 // helpers of the commands of both model kinds
 // ---------------------------------------------------------------------------------------------
-
-pub(crate) fn check_state(sys: &JumperStructure, flag: &str, x: &[f64]) -> Result<()> {
-    if x.len() != sys.dim() {
-        bail!(
-            "{flag} has {} components, the state has {} ({})",
-            x.len(),
-            sys.dim(),
-            sys.state_names().join(", ")
-        );
-    }
-    Ok(())
-}

@@ -146,7 +146,7 @@ fn scenario(a: &SimulateArgs, initial: Option<Vec<f64>>, targets: &Targets) -> R
         None => Scenario::one_group(&a.coupled.one_group(a.person_hz, a.mass_kg()))?,
     });
     if let Some(x) = initial {
-        sc.initial = crate::commands::full_state("--initial", &x, sc.initial.len())?;
+        sc.initial = crate::commands::full_state("--initial", &x, &sc.state_names())?;
     }
     let mut config = sc.run.config();
     if let Some(t) = a.transient {

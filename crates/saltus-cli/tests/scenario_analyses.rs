@@ -307,10 +307,11 @@ fn orbit_gives_the_state_with_si_values_and_the_multipliers() {
         text.contains("sequence:") && text.contains("f_min:"),
         "{text}"
     );
-    let e = stderr_of_failure(&["orbit", "--scenario", SCENARIO, "--guess", "1,2"], 1);
+    let e = stderr_of_failure(&["orbit", "--scenario", SCENARIO, "--guess", "1,2"], 2);
     assert_eq!(
         e,
-        "saltus: --guess has 2 components, the state has 6 (z1, z1dot, z2, z2dot, w, wdot)\n"
+        "saltus: invalid value for '--guess': the scenario's model has 6 state components \
+         z1,z1dot,z2,z2dot,w,wdot, not 2\n"
     );
 }
 
@@ -487,7 +488,7 @@ fn lyapunov_starts_from_initial() {
     );
     let e = stderr_of_failure(&["lyapunov", "--scenario", SCENARIO, "--initial", "1,2"], 2);
     assert!(
-        e.contains("state components, not 2") && e.lines().count() == 1,
+        e.contains("6 state components z1,z1dot,z2,z2dot,w,wdot, not 2") && e.lines().count() == 1,
         "{e}"
     );
 }

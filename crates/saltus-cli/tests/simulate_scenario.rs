@@ -465,7 +465,10 @@ fn initial_takes_every_component_for_both_kinds() {
     assert_ne!(moved["poincare"], still["poincare"]);
     let err = crate::util::stderr_of_failure(&["simulate", "--scenario", g, "--initial", "1,2"], 2);
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("6 state components, not 2"), "{err}");
+    assert!(
+        err.contains("6 state components z1,z1dot,z2,z2dot,w,wdot, not 2"),
+        "{err}"
+    );
     let new = saltus()
         .args(["simulate", "--eta", "1.8", "--json", "--initial=-0.5,0.1"])
         .assert()

@@ -677,13 +677,7 @@ impl Scenario {
     /// The state components' names (`z1`, `z1'`, ..., `w`, `w'`).
     #[getter]
     fn state_names(&self) -> Vec<String> {
-        match &self.inner.scenario.modes {
-            None => self.inner.model.state_names(),
-            Some(ms) => saltus::analysis::simulate::series_state_names(
-                self.inner.scenario.params.groups.len(),
-                ms.mode_count(),
-            ),
-        }
+        self.inner.scenario.state_names()
     }
 
     /// The coupled model's parameter names (a sweep, map or continuation may vary any of them,

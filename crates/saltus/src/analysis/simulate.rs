@@ -1480,16 +1480,7 @@ fn contact_bits(c: &crate::series::ContactSet, kk: usize) -> Mode {
 /// The state's names of a series run ([`run_series`]): `z1`, `z1dot`, ... (`z`, `zdot` for one
 /// person), then `w1`, `w1dot`, ..., for `kk` people and `m` modes.
 pub fn series_state_names(kk: usize, m: usize) -> Vec<String> {
-    let mut v = Vec::with_capacity(2 * kk + 2 * m);
-    for k in 1..=kk {
-        if kk == 1 {
-            v.push("z".to_string());
-            v.push("zdot".to_string());
-        } else {
-            v.push(format!("z{k}"));
-            v.push(format!("z{k}dot"));
-        }
-    }
+    let mut v = crate::models::jumper_structure::people_state_names(kk);
     for j in 1..=m {
         v.push(format!("w{j}"));
         v.push(format!("w{j}dot"));

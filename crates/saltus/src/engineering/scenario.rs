@@ -757,6 +757,19 @@ fn key_at(text: &str, offset: usize, table_only: bool) -> String {
 // ---------------------------------------------------------------------------------------------
 
 impl Scenario {
+    /// The names of the state's components, in the order of [`Scenario::initial`]: the
+    /// people's (`z`, `zdot` for one group, `z1`, `z1dot`, ... for several), then the
+    /// structure's (`w`, `wdot` for one mode, `w1`, `w1dot`, ... for several).
+    pub fn state_names(&self) -> Vec<String> {
+        match &self.modes {
+            None => crate::models::jumper_structure::coupled_state_names(self.params.groups.len()),
+            Some(ms) => crate::analysis::simulate::series_state_names(
+                self.params.groups.len(),
+                ms.mode_count(),
+            ),
+        }
+    }
+
     /// Reads and parses a scenario file ([`Scenario::parse`]); the file's name in messages is
     /// the path as given.
     ///

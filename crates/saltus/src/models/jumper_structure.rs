@@ -919,20 +919,7 @@ impl Hybrid for JumperStructure {
     }
 
     fn state_names(&self) -> Vec<String> {
-        let kk = self.params.groups.len();
-        let mut v = Vec::new();
-        for k in 1..=kk {
-            if kk == 1 {
-                v.push("z".to_string());
-                v.push("zdot".to_string());
-            } else {
-                v.push(format!("z{k}"));
-                v.push(format!("z{k}dot"));
-            }
-        }
-        v.push("w".into());
-        v.push("wdot".into());
-        v
+        coupled_state_names(self.params.groups.len())
     }
 
     /// `wddot` (the structure's acceleration `w''`), `crowd_force` (`sum_k mu_k phi_k f_k`, in
@@ -1150,6 +1137,23 @@ pub fn demo_crowd(groups: usize, actuator: f64) -> CoupledParams {
     }
 }
 
+/// The state names of `kk` groups on one mode: [`people_state_names`], then `w`, `wdot`.
+pub fn coupled_state_names(kk: usize) -> Vec<String> {
+    let mut v = people_state_names(kk);
+    v.extend(["w".into(), "wdot".into()]);
+    v
+}
+
+/// The people's state names, in the order of the state: `z`, `zdot` for one group, `z1`,
+/// `z1dot`, ..., `zK`, `zKdot` for `kk` groups (every model with people and a structure).
+pub fn people_state_names(kk: usize) -> Vec<String> {
+    if kk == 1 {
+        return vec!["z".into(), "zdot".into()];
+    }
+    (1..=kk)
+        .flat_map(|k| [format!("z{k}"), format!("z{k}dot")])
+        .collect()
+}
 #[cfg(test)]
 mod tests {
     use super::*;
