@@ -7,7 +7,7 @@ use crate::output::CANCEL;
 use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::lyapunov::{Report, STDERR_MIN_PERIODS, spectrum};
-use saltus::analysis::orbit::{Context, SiState};
+use saltus::analysis::orbit::Context;
 use saltus::analysis::simulate::RunConfig;
 use saltus::models::jumper_floor::model::{Params, State};
 use std::io::Write;
@@ -54,20 +54,12 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
                 None => s.initial.clone(),
             };
             let sp = spectrum(sys, 0.0, &x0, args.transient, args.periods, &CANCEL)?;
-            let (seconds, state) = s.si_state();
-            let si = SiState {
-                seconds: &seconds,
-                state: &state,
-            };
-            let context = Context {
-                scenario: Some(&s.file),
-                params: Some(&s.params),
-                si: Some(&si),
-            };
-            print(
-                args.json,
-                &sp.report(sys, args.transient, s.run.tolerance, context)?,
-            )
+            s.with_report_context(|context| {
+                print(
+                    args.json,
+                    &sp.report(sys, args.transient, s.run.tolerance, context)?,
+                )
+            })
         }
     }
 }

@@ -6,7 +6,7 @@ use crate::output::CANCEL;
 use crate::scenario_analyses::settled_point;
 use crate::subject::Subject;
 use anyhow::Result;
-use saltus::analysis::orbit::{Context, Report, SiState, find_traced};
+use saltus::analysis::orbit::{Context, Report, find_traced};
 use saltus::engine::system::Hybrid;
 use saltus::models::jumper_floor::model::Params;
 use std::io::Write;
@@ -48,17 +48,9 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
                 Some(StateList(x)) => crate::commands::full_state("--guess", x, &s.state_names())?,
                 None => settled_point(loaded, sys)?,
             };
-            let (seconds, state) = s.si_state();
-            let si = SiState {
-                seconds: &seconds,
-                state: &state,
-            };
-            let context = Context {
-                scenario: Some(&s.file),
-                params: Some(&s.params),
-                si: Some(&si),
-            };
-            print(args.json, &report(sys, &guess, None, args, context)?)
+            s.with_report_context(|context| {
+                print(args.json, &report(sys, &guess, None, args, context)?)
+            })
         }
     }
 }

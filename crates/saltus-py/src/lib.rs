@@ -1741,7 +1741,7 @@ fn orbit<'py>(
         return Err(bad("period must be at least 1"));
     }
     saltus::analysis::orbit::check_newton(1e-12, max_iter).py()?;
-    use saltus::analysis::orbit::{Context, SiState};
+    use saltus::analysis::orbit::Context;
     match model_of(model)? {
         Model::Floor(p) => {
             let (x0, warning) = newton_start_2d(py, guess, p, period)?;
@@ -1758,17 +1758,9 @@ fn orbit<'py>(
                 Some(g) => state_n(&s, Some(g), "guess")?,
                 None => settled_point(py, &s)?,
             };
-            let (seconds, state) = s.scenario.si_state();
-            let si = SiState {
-                seconds: &seconds,
-                state: &state,
-            };
-            let context = Context {
-                scenario: Some(&s.scenario.file),
-                params: Some(&s.scenario.params),
-                si: Some(&si),
-            };
-            orbit_dict(py, &s.model, &x0, period, max_iter, None, context)
+            s.scenario.with_report_context(|context| {
+                orbit_dict(py, &s.model, &x0, period, max_iter, None, context)
+            })
         }
     }
 }
@@ -2150,7 +2142,7 @@ fn lyapunov<'py>(
     initial: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let initial = real_vector("initial", initial.as_ref())?;
-    use saltus::analysis::orbit::{Context, SiState};
+    use saltus::analysis::orbit::Context;
     match model_of(model)? {
         Model::Floor(p) => {
             RunConfig {
@@ -2186,21 +2178,13 @@ fn lyapunov<'py>(
             let sp = interruptible(py, |watch| {
                 saltus::analysis::lyapunov::spectrum(&s.model, 0.0, &x0, transient, periods, watch)
             })?;
-            let (seconds, state) = s.scenario.si_state();
-            let si = SiState {
-                seconds: &seconds,
-                state: &state,
-            };
-            let context = Context {
-                scenario: Some(&s.scenario.file),
-                params: Some(&s.scenario.params),
-                si: Some(&si),
-            };
             let tolerance = s.scenario.run.tolerance;
-            lyapunov_dict(
-                py,
-                &sp.report(&s.model, transient, tolerance, context).py()?,
-            )
+            s.scenario.with_report_context(|context| {
+                lyapunov_dict(
+                    py,
+                    &sp.report(&s.model, transient, tolerance, context).py()?,
+                )
+            })
         }
     }
 }

@@ -1331,6 +1331,24 @@ impl Scenario {
         }
     }
 
+    /// Calls `f` with the context an orbit's or a spectrum's report takes of this scenario: its
+    /// file, its parameters and its SI view ([`Scenario::si_state`]), which `f` borrows.
+    pub fn with_report_context<R>(
+        &self,
+        f: impl FnOnce(crate::analysis::orbit::Context<'_, &CoupledParams>) -> R,
+    ) -> R {
+        let (seconds, state) = self.si_state();
+        let si = crate::analysis::orbit::SiState {
+            seconds: &seconds,
+            state: &state,
+        };
+        f(crate::analysis::orbit::Context {
+            scenario: Some(&self.file),
+            params: Some(&self.params),
+            si: Some(&si),
+        })
+    }
+
     /// The SI view of time and state an orbit's or a spectrum's report takes
     /// ([`crate::analysis::orbit::SiState`]): seconds of a time in `tau`, and each state
     /// component's SI value and unit (displacements, the even components, in mm; velocities,
