@@ -11,7 +11,6 @@ use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::classify::RunSpec;
 use saltus::analysis::map::{Axis, Cell, MapConfig, shard_rows};
-use saltus::analysis::simulate::Admissibility;
 use saltus::engine::watch::Progress;
 use std::io::Write;
 use std::ops::Range;
@@ -25,26 +24,16 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
     match &subject {
         Subject::Paper(base) => {
             use saltus::models::jumper_floor::map as paper;
-            let axis = |a: &(String, f64, f64, usize)| -> Result<paper::Axis> {
-                Ok(paper::Axis {
-                    param: param_named(&a.0)?,
-                    from: a.1,
-                    to: a.2,
-                    n: a.3,
-                })
-            };
-            let cfg = paper::MapConfig {
-                x: axis(&args.x)?,
-                y: axis(&args.y)?,
-                base: *base,
-                transient: args.transient,
-                keep: args.keep,
-                fresh: args.fresh,
-                admissibility: Admissibility::default(),
-                tolerance: 1e-6,
-            };
+            let axis = |a: &(String, f64, f64, usize)| paper::Axis::named(&a.0, a.1, a.2, a.3);
             // The paper's rules (one kept period allowed), then the one map of its model.
-            cfg.validate()?;
+            let cfg = paper::MapConfig::new(
+                axis(&args.x)?,
+                axis(&args.y)?,
+                *base,
+                args.transient,
+                args.keep,
+                args.fresh,
+            )?;
             let (sys, generic) = cfg.generic()?;
             let rows = rows(args, &generic)?;
             check_outputs(args)?;
@@ -98,12 +87,6 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
             write(args, &text, &cfg, &rows, [Some(&xr), Some(&yr)])
         }
     }
-}
-
-/// The paper's axis parameter: eta, omega or gamma.
-fn param_named(name: &str) -> Result<saltus::models::jumper_floor::model::SweepParam> {
-    saltus::models::jumper_floor::model::SweepParam::from_name(name)
-        .ok_or_else(|| anyhow::anyhow!("unknown parameter '{name}' (use eta, omega or gamma)"))
 }
 
 /// The rows of `--shard K/N`, all of them without it.

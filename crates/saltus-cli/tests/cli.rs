@@ -932,7 +932,7 @@ const BAD_ANALYSIS_INPUT: &[(&[&str], &str, i32)] = &[
             "--y-axis",
             "eta:0:3:10",
         ],
-        "saltus: unknown parameter 'mass' (use eta, omega or gamma)\n",
+        "saltus: the jumper-floor model has no parameter \"mass\" (it has: gamma, omega, eta)\n",
         1,
     ),
     (

@@ -818,11 +818,7 @@ fn scenario_of(obj: &Bound<'_, PyAny>) -> PyResult<Arc<Loaded>> {
 }
 
 fn param_2d(name: &str) -> PyResult<saltus::models::jumper_floor::model::SweepParam> {
-    saltus::models::jumper_floor::model::SweepParam::from_name(name).ok_or_else(|| {
-        bad(format!(
-            "unknown parameter '{name}' of the paper's model (use eta, omega or gamma)"
-        ))
-    })
+    saltus::models::jumper_floor::model::SweepParam::named(name).py()
 }
 
 /// The coupled model's name and values of `asked` at `values` (SI names converted).
@@ -2353,26 +2349,10 @@ fn regime_map<'py>(
     match model_of(base)? {
         Model::Floor(p) => {
             use saltus::models::jumper_floor::map as paper;
-            let axis = |a: &AxisSpec| -> PyResult<paper::Axis> {
-                Ok(paper::Axis {
-                    param: param_2d(&a.0)?,
-                    from: a.1,
-                    to: a.2,
-                    n: a.3,
-                })
-            };
-            let cfg = paper::MapConfig {
-                x: axis(&x)?,
-                y: axis(&y)?,
-                base: p,
-                transient,
-                keep,
-                fresh,
-                admissibility: Admissibility::default(),
-                tolerance: 1e-6,
-            };
+            let axis = |a: &AxisSpec| paper::Axis::named(&a.0, a.1, a.2, a.3).py();
             // The paper's rules (one kept period allowed), then the one map of its model.
-            cfg.validate().py()?;
+            let cfg =
+                paper::MapConfig::new(axis(&x)?, axis(&y)?, p, transient, keep, fresh).py()?;
             let (sys, generic) = cfg.generic().py()?;
             let rows = rows_of(shard, generic.y.n, |k, n| {
                 saltus::analysis::map::shard_rows(&generic, k, n)

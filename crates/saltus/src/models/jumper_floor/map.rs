@@ -48,6 +48,17 @@ pub struct Axis {
 }
 
 impl Axis {
+    /// The axis of the parameter called `param` ([`SweepParam::named`]): `n` values from
+    /// `from` to `to`.
+    pub fn named(param: &str, from: f64, to: f64, n: usize) -> Result<Axis> {
+        Ok(Axis {
+            param: SweepParam::named(param)?,
+            from,
+            to,
+            n,
+        })
+    }
+
     /// The `i`-th value.
     pub fn value(&self, i: usize) -> f64 {
         grid_value((self.from, self.to, self.n), i)
@@ -80,6 +91,31 @@ pub struct MapConfig {
 }
 
 impl MapConfig {
+    /// The map of `x` by `y` over `base`, validated ([`MapConfig::validate`]), with the
+    /// paper's admissibility limits and the periodicity tolerance 1e-6 (`saltus map`'s and
+    /// Python `map`'s).
+    pub fn new(
+        x: Axis,
+        y: Axis,
+        base: Params,
+        transient: u64,
+        keep: u64,
+        fresh: bool,
+    ) -> Result<MapConfig> {
+        let cfg = MapConfig {
+            x,
+            y,
+            base,
+            transient,
+            keep,
+            fresh,
+            admissibility: Admissibility::default(),
+            tolerance: 1e-6,
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
     /// Checks the grid and sizes.
     pub fn validate(&self) -> Result<()> {
         self.x.validate("x")?;

@@ -53,6 +53,15 @@ impl SweepParam {
         SweepParam::ALL.into_iter().find(|p| p.name() == name)
     }
 
+    /// The parameter called `name`, or the error that names the three.
+    pub fn named(name: &str) -> Result<SweepParam> {
+        SweepParam::from_name(name).ok_or_else(|| crate::error::Error::UnknownParameter {
+            model: "jumper-floor",
+            name: name.to_string(),
+            known: SweepParam::ALL.map(SweepParam::name).join(", "),
+        })
+    }
+
     /// The closed domain `[lo, hi]` of the parameter ([`Params::new`]): `gamma` in `[0, 1e6]`,
     /// `Omega` in `[OMEGA_MIN, OMEGA_MAX] = [1e-3, 1e3]`, `eta` in `[0, 1e6]`.
     pub fn domain(self) -> (f64, f64) {
