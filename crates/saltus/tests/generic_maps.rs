@@ -126,7 +126,8 @@ fn sweep_hook_sees_the_kept_segments() {
     let e = &pts[0].extra;
     assert!((e[0] - 10.0 * t).abs() < 1e-9 && e[1] == 1.0, "{e:?}");
     assert!((e[2] - 30.0 * t).abs() < 1e-9);
-    assert_eq!(pts[0].max_abs_state.len(), 4);
+    // Without dense samples (spec's samples_per_period = 0) no sampled maxima are recorded.
+    assert!(pts[0].max_abs_state.is_empty() && pts[0].max_abs_rate.is_empty());
 }
 
 /// (b) The map on the paper's model over (omega, eta) (the generic map, and the paper's record

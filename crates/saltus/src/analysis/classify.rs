@@ -402,7 +402,10 @@ impl RunSpec {
 pub struct Record {
     /// The largest `|x_i|` and `|x_i'|` of every component at the Poincare points, the events
     /// and the samples of [`RunSpec::samples_per_period`] ([`Kept::max_abs_state`],
-    /// [`Kept::max_abs_rate`]): lower bounds of the maxima over the kept periods.
+    /// [`Kept::max_abs_rate`]): lower bounds of the maxima over the kept periods, recorded only
+    /// where the run has dense samples (`samples_per_period > 0`). Without samples they would
+    /// be taken at the events and the Poincare points alone, bounds too weak to report (and
+    /// their vector-field evaluations cost a map of the paper's model 4 % of its instructions).
     pub max_abs: bool,
     /// Each surface's extremes of `z_k` and `f_k = min(0, h_k)` over the kept periods, and the
     /// structure's `max |w|`, `max |w''|`, from [`Hybrid::segment_extremes`] of every stretch
@@ -485,10 +488,11 @@ pub struct Kept {
     /// The contact history.
     pub history: GroupHistory,
     /// Largest `|x_i|` of each component at the Poincare points, the events and the samples
-    /// (empty unless [`Record::max_abs`]).
+    /// (empty unless [`Record::max_abs`] and the run has samples).
     pub max_abs_state: Vec<f64>,
     /// Largest `|x_i'|` (the vector field) of each component at the same points: for the
-    /// coupled model the last component is `|w''|` (empty unless [`Record::max_abs`]).
+    /// coupled model the last component is `|w''|` (empty unless [`Record::max_abs`] and the
+    /// run has samples).
     pub max_abs_rate: Vec<f64>,
     /// Each surface's extremes over the kept periods (empty unless [`Record::extremes`]).
     pub extremes: Vec<Extremes>,
@@ -682,25 +686,19 @@ pub(crate) fn keep_periods<S: Hybrid>(
     let kk = sys.surfaces();
     let space = sys.space();
     let mut jac = space.identity();
+    // The sampled maxima only with samples ([`Record::max_abs`]).
+    let sampled = record.max_abs && spec.samples_per_period > 0;
     let mut obs = KeptObs {
         sys,
         history: GroupHistory::new(kk, spec.keep),
-        max_abs: record.max_abs,
+        max_abs: sampled,
         dt: if spec.samples_per_period > 0 {
             t / f64::from(spec.samples_per_period)
         } else {
             0.0
         },
-        max_state: if record.max_abs {
-            vec![0.0; n]
-        } else {
-            Vec::new()
-        },
-        max_rate: if record.max_abs {
-            vec![0.0; n]
-        } else {
-            Vec::new()
-        },
+        max_state: if sampled { vec![0.0; n] } else { Vec::new() },
+        max_rate: if sampled { vec![0.0; n] } else { Vec::new() },
         x: vec![0.0; n],
         rate: vec![0.0; n],
         // About one stretch per period and per switch of a jumping group: room for them all

@@ -152,20 +152,19 @@ impl MapConfig {
     }
 
     /// What every cell records: the exact extremes ([`Record::extremes`]), the admissibility
-    /// against [`MapConfig::limits`], and with dense samples (`samples_per_period > 0`) the
-    /// sampled maxima ([`Record::max_abs`], [`MapConfig::sampled`]). Without samples those
-    /// maxima would be taken at the events and the Poincare points only: bounds too weak to
-    /// print, and their vector-field evaluations cost a map of the paper's model 4 % of its
-    /// instructions (callgrind), so a map without samples has no `<q>_absmax` columns.
+    /// against [`MapConfig::limits`], and the sampled maxima ([`Record::max_abs`], which a run
+    /// records only with dense samples: a map without them has no `<q>_absmax` columns,
+    /// [`MapConfig::sampled`]).
     pub fn record(&self) -> Record {
         Record {
-            max_abs: self.sampled(),
+            max_abs: true,
             extremes: true,
             admissibility: Some(self.limits),
         }
     }
 
-    /// Whether the cells record the sampled maxima `<q>_absmax` (the run has dense samples).
+    /// Whether the cells record the sampled maxima `<q>_absmax` (the run has dense samples,
+    /// [`Record::max_abs`]).
     pub fn sampled(&self) -> bool {
         self.run.samples_per_period > 0
     }

@@ -777,7 +777,7 @@ pub struct PointRecord {
     /// Each group's values, group 1 first.
     pub groups: Vec<GroupRecord>,
     /// The largest `|x_i|` of each component at the Poincare points, events and samples (lower
-    /// bounds of the maxima), where recorded.
+    /// bounds of the maxima), where the run has dense samples ([`Record::max_abs`]).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub x_absmax: Vec<f64>,
     /// The largest `|x_i'|` at the same points, where recorded.
@@ -1107,6 +1107,28 @@ mod tests {
             assert!(p.max_abs_state[0] > 0.0);
         }
         assert_eq!(pts[1].regime, Classified::Periodic(1));
+    }
+
+    #[test]
+    fn the_sampled_maxima_only_with_samples() {
+        let sys = JumperFloor::new(Params::new(0.1, 0.9, 1.0).unwrap()).unwrap();
+        let v = values(0.5, 1.5, 3).unwrap();
+        let bare = RunSpec {
+            samples_per_period: 0,
+            ..spec()
+        };
+        let none = sweep(&sys, "eta", &v, &bare).unwrap();
+        let some = sweep(&sys, "eta", &v, &spec()).unwrap();
+        for (a, b) in none.iter().zip(&some) {
+            assert!(a.max_abs_state.is_empty() && a.max_abs_rate.is_empty());
+            // The same run otherwise, and the maxima bound every Poincare point's components.
+            assert_eq!(a.poincare, b.poincare);
+            for x in &b.poincare {
+                for (m, xi) in b.max_abs_state.iter().zip(x.iter()) {
+                    assert!(*m >= xi.abs(), "{m} < |{xi}|");
+                }
+            }
+        }
     }
 
     #[test]
