@@ -1477,10 +1477,21 @@ fn contact_bits(c: &crate::series::ContactSet, kk: usize) -> Mode {
         .fold(0, |b, k| b | (1 << k))
 }
 
+/// The people's state names, in the order of the state: `z`, `zdot` for one group, `z1`,
+/// `z1dot`, ..., `zK`, `zKdot` for `kk` groups (every model with people and a structure).
+pub fn people_state_names(kk: usize) -> Vec<String> {
+    if kk == 1 {
+        return vec!["z".into(), "zdot".into()];
+    }
+    (1..=kk)
+        .flat_map(|k| [format!("z{k}"), format!("z{k}dot")])
+        .collect()
+}
+
 /// The state's names of a series run ([`run_series`]): `z1`, `z1dot`, ... (`z`, `zdot` for one
 /// person), then `w1`, `w1dot`, ..., for `kk` people and `m` modes.
 pub fn series_state_names(kk: usize, m: usize) -> Vec<String> {
-    let mut v = crate::models::jumper_structure::people_state_names(kk);
+    let mut v = people_state_names(kk);
     for j in 1..=m {
         v.push(format!("w{j}"));
         v.push(format!("w{j}dot"));
@@ -2263,35 +2274,56 @@ pub fn samples_table(
     }
     t.push("mode", s.iter().map(|x| x.mode).collect::<Vec<u64>>())?;
     if let Some(si) = si {
-        let c = si.convert;
-        if !seconds_after_tau {
-            t.push(
-                "t_s",
-                s.iter()
-                    .map(|x| c(SiQuantity::Time, x.tau))
-                    .collect::<Vec<f64>>(),
-            )?;
-        }
-        let names = run
-            .state_names
-            .iter()
-            .enumerate()
-            .map(|(i, n)| (n, Some(i)));
         let extras = run.extra_names.iter().map(|n| (n, None));
-        for (j, (name, index)) in names.chain(extras).enumerate() {
-            for (col, q) in si_columns(name, index, run.groups) {
-                let v: Vec<f64> = s
-                    .iter()
-                    .map(|x| {
-                        let value = if j < d { x.x[j] } else { x.extras[j - d] };
-                        c(q, value)
-                    })
-                    .collect();
-                t.push(&col, v)?;
-            }
-        }
+        push_si_columns(
+            &mut t,
+            si,
+            seconds_after_tau,
+            run,
+            (s.len(), |r| s[r].tau),
+            extras,
+            |r, j| if j < d { s[r].x[j] } else { s[r].extras[j - d] },
+        )?;
     }
     Ok(t)
+}
+
+/// The SI columns of a table of `rows.0` rows at the times `rows.1(r)`: `t_s` (unless the table
+/// has it after `tau`), then the SI view ([`si_columns`]) of each state component and of each
+/// of `extras`, in that order, `value(r, j)` being the `j`-th of them at row `r`.
+fn push_si_columns<'n>(
+    t: &mut crate::table::Table,
+    si: &SiInput<'_>,
+    seconds_after_tau: bool,
+    run: &'n HybridRun,
+    rows: (usize, impl Fn(usize) -> f64),
+    extras: impl Iterator<Item = (&'n String, Option<usize>)>,
+    value: impl Fn(usize, usize) -> f64,
+) -> Result<()> {
+    let c = si.convert;
+    let (n, tau) = rows;
+    if !seconds_after_tau {
+        t.push(
+            "t_s",
+            (0..n)
+                .map(|r| c(SiQuantity::Time, tau(r)))
+                .collect::<Vec<f64>>(),
+        )?;
+    }
+    let names = run
+        .state_names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n, Some(i)));
+    for (j, (name, index)) in names.chain(extras).enumerate() {
+        for (col, q) in si_columns(name, index, run.groups) {
+            t.push(
+                &col,
+                (0..n).map(|r| c(q, value(r, j))).collect::<Vec<f64>>(),
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// The events of [`RunTables`].
@@ -2303,15 +2335,15 @@ pub fn events_table(
 ) -> Result<crate::table::Table> {
     let seconds_after_tau = seconds.is_some();
     let ev = &run.events;
-    let seconds_of = |c: &dyn Fn(SiQuantity, f64) -> f64| {
-        ev.iter()
-            .map(|e| c(SiQuantity::Time, e.tau))
-            .collect::<Vec<f64>>()
-    };
     let mut t = crate::table::Table::new(metadata);
     t.push("tau", ev.iter().map(|e| e.tau).collect::<Vec<f64>>())?;
     if let Some(s) = seconds {
-        t.push("t_s", seconds_of(s.convert))?;
+        t.push(
+            "t_s",
+            ev.iter()
+                .map(|e| (s.convert)(SiQuantity::Time, e.tau))
+                .collect::<Vec<f64>>(),
+        )?;
     }
     t.push(
         "cycles",
@@ -2332,19 +2364,15 @@ pub fn events_table(
         t.push(n, ev.iter().map(|e| e.x[i]).collect::<Vec<f64>>())?;
     }
     if let Some(si) = si {
-        if !seconds_after_tau {
-            t.push("t_s", seconds_of(si.convert))?;
-        }
-        for (i, n) in run.state_names.iter().enumerate() {
-            for (col, q) in si_columns(n, Some(i), run.groups) {
-                t.push(
-                    &col,
-                    ev.iter()
-                        .map(|e| (si.convert)(q, e.x[i]))
-                        .collect::<Vec<f64>>(),
-                )?;
-            }
-        }
+        push_si_columns(
+            &mut t,
+            si,
+            seconds_after_tau,
+            run,
+            (ev.len(), |r| ev[r].tau),
+            std::iter::empty(),
+            |r, j| ev[r].x[j],
+        )?;
     }
     Ok(t)
 }

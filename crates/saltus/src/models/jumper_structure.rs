@@ -1137,23 +1137,14 @@ pub fn demo_crowd(groups: usize, actuator: f64) -> CoupledParams {
     }
 }
 
-/// The state names of `kk` groups on one mode: [`people_state_names`], then `w`, `wdot`.
+/// The state names of `kk` groups on one mode:
+/// [`crate::analysis::simulate::people_state_names`], then `w`, `wdot`.
 pub fn coupled_state_names(kk: usize) -> Vec<String> {
-    let mut v = people_state_names(kk);
+    let mut v = crate::analysis::simulate::people_state_names(kk);
     v.extend(["w".into(), "wdot".into()]);
     v
 }
 
-/// The people's state names, in the order of the state: `z`, `zdot` for one group, `z1`,
-/// `z1dot`, ..., `zK`, `zKdot` for `kk` groups (every model with people and a structure).
-pub fn people_state_names(kk: usize) -> Vec<String> {
-    if kk == 1 {
-        return vec!["z".into(), "zdot".into()];
-    }
-    (1..=kk)
-        .flat_map(|k| [format!("z{k}"), format!("z{k}dot")])
-        .collect()
-}
 #[cfg(test)]
 mod tests {
     use super::*;

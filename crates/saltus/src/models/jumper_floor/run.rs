@@ -48,6 +48,25 @@ pub struct PeriodStats {
 }
 
 impl PeriodStats {
+    /// Period `index`'s statistics: its one group's, and its Jacobian.
+    #[inline(always)]
+    fn of(index: u64, g: &GroupPeriodStats, jacobian: Mat2) -> PeriodStats {
+        PeriodStats {
+            index,
+            f_min: g.f_min,
+            f_max: g.f_max,
+            z_min: g.z_min,
+            z_max: g.z_max,
+            flight_time: g.flight_time,
+            contact_time: g.contact_time,
+            contacts: g.contacts,
+            flights: g.flights,
+            take_offs: g.take_offs,
+            touch_downs: g.touch_downs,
+            jacobian,
+        }
+    }
+
     /// `det DP`, which equals `exp(-2 gamma contact_time)`.
     pub fn det_jacobian(&self) -> f64 {
         det(&self.jacobian)
@@ -462,21 +481,11 @@ impl RunRecords<JumperFloor> for Records {
             z: p.x[0],
             zdot: p.x[1],
         });
-        let g = &p.groups[0];
-        self.periods.push(PeriodStats {
-            index: p.index,
-            f_min: g.f_min,
-            f_max: g.f_max,
-            z_min: g.z_min,
-            z_max: g.z_max,
-            flight_time: g.flight_time,
-            contact_time: g.contact_time,
-            contacts: g.contacts,
-            flights: g.flights,
-            take_offs: g.take_offs,
-            touch_downs: g.touch_downs,
-            jacobian: *jacobian.expect("a run with the periods' Jacobians"),
-        });
+        self.periods.push(PeriodStats::of(
+            p.index,
+            &p.groups[0],
+            *jacobian.expect("a run with the periods' Jacobians"),
+        ));
     }
 }
 
@@ -509,25 +518,11 @@ impl Run {
             .periods
             .iter()
             .map(|p| {
-                let g = &p.groups[0];
                 let j = p
                     .jacobian
                     .as_ref()
                     .expect("a run with the periods' Jacobians");
-                PeriodStats {
-                    index: p.index,
-                    f_min: g.f_min,
-                    f_max: g.f_max,
-                    z_min: g.z_min,
-                    z_max: g.z_max,
-                    flight_time: g.flight_time,
-                    contact_time: g.contact_time,
-                    contacts: g.contacts,
-                    flights: g.flights,
-                    take_offs: g.take_offs,
-                    touch_downs: g.touch_downs,
-                    jacobian: [[j[0], j[1]], [j[2], j[3]]],
-                }
+                PeriodStats::of(p.index, &p.groups[0], [[j[0], j[1]], [j[2], j[3]]])
             })
             .collect();
         let samples: Vec<Sample> = run
