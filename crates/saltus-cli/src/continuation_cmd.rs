@@ -4,12 +4,13 @@
 
 use crate::cli::{ContinueArgs, StateList};
 use crate::output::{CANCEL, check_distinct, write_table};
-use crate::scenario_analyses::{resolve, settled_point, si_column};
+use crate::scenario_analyses::settled_point;
 use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::SiView;
 use saltus::analysis::continuation::{Config, Report, VERIFY_TOL, continue_orbit};
 use saltus::engine::system::Hybrid;
+use saltus::engineering::scenario::si_column;
 use saltus::models::jumper_floor::continuation::{ContinuationConfig, continue_generic};
 use saltus::table::run_metadata;
 use std::io::Write;
@@ -33,7 +34,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
         Subject::Scenario(loaded) => {
             let s = &loaded.scenario;
             let sys = &loaded.model;
-            let range = resolve(s, &args.param, &[args.from, args.to])?;
+            let range = s.resolve(&args.param, &[args.from, args.to])?;
             let (from, to) = (range.values[0], range.values[1]);
             let mut cfg = Config::new(&range.model, from, to);
             cfg.period = args.period;

@@ -6,12 +6,12 @@
 
 use crate::cli::{MapArgs, MergeArgs};
 use crate::output::{CANCEL, TABLE, check_target};
-use crate::scenario_analyses::{Resolved, resolve};
 use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::classify::RunSpec;
 use saltus::analysis::map::{Axis, Cell, MapConfig, shard_rows};
 use saltus::engine::watch::Progress;
+use saltus::engineering::scenario::Resolved;
 use std::io::Write;
 use std::ops::Range;
 
@@ -58,7 +58,7 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
         Subject::Scenario(loaded) => {
             let (s, sys) = (&loaded.scenario, &loaded.model);
             let axis = |a: &(String, f64, f64, usize)| -> Result<(Axis, Resolved)> {
-                let r = resolve(s, &a.0, &[a.1, a.2])?;
+                let r = s.resolve(&a.0, &[a.1, a.2])?;
                 Ok((Axis::new(&r.model, r.values[0], r.values[1], a.3), r))
             };
             let (x, xr) = axis(&args.x)?;

@@ -3,14 +3,10 @@
 
 use crate::cli::{DirectionArg, SweepArgs, TransientArg};
 use crate::output::{CANCEL, write_table};
-use crate::scenario_analyses::{resolve, si_column};
 use crate::subject::Subject;
 use anyhow::{Result, bail};
-use saltus::analysis::SiView;
-use saltus::analysis::classify::{Record, RunSpec};
-use saltus::analysis::sweep::{
-    AutoTransient, DEFAULT_AUTO_CAP, Direction, Report, StructureSi, SweepConfig, check_values,
-};
+use saltus::analysis::classify::RunSpec;
+use saltus::analysis::sweep::{AutoTransient, DEFAULT_AUTO_CAP, Direction, Report, SweepConfig};
 use saltus::engine::watch::Progress;
 use saltus::table::run_metadata;
 use std::io::Write;
@@ -33,59 +29,18 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
             let s = &loaded.scenario;
             let sys = &loaded.model;
             let values = saltus::analysis::sweep::values(args.from, args.to, args.steps)?;
-            let param = resolve(s, &args.param, &values)?;
+            let param = s.resolve(&args.param, &values)?;
             let run = RunSpec {
                 transient,
                 keep: args.keep,
                 tolerance: args.tolerance,
                 samples_per_period: s.run.samples_per_period,
             };
-            run.validate()?;
-            let cfg = SweepConfig {
-                param: param.model.clone(),
-                values: param.values.clone(),
-                direction,
-                run,
-                // The sampled maxima of every component, and the exact extremes of every
-                // group and of the structure, judged against the scenario's limits.
-                record: Record {
-                    max_abs: true,
-                    extremes: true,
-                    admissibility: Some(s.run.admissibility),
-                },
-                auto,
-                start: Some(s.initial.clone()),
-            };
-            cfg.validate(sys)?;
-            // Refused by its memory before any work; every value is checked (each model built
-            // and dropped) before any is run (and before the outputs).
-            saltus::analysis::sweep::check_sweep_bytes(sys, &cfg)?;
-            check_values(sys, &param.model, &param.values)?;
+            let cfg = s.sweep_config(sys, &param, direction, run, auto)?;
             check_outputs(args)?;
             let swept = run_sweep(&cfg, |w| {
                 saltus::analysis::sweep::sweep_with(sys, &cfg, None, w)
             })?;
-            // The SI value of a model value is the one `resolve` gave for it (the grid's own
-            // value where the SI parameter was asked for), found by position: the values are
-            // distinct.
-            let si_values = |v: f64| {
-                param
-                    .values
-                    .iter()
-                    .position(|x| *x == v)
-                    .and_then(|i| param.si_value(i))
-            };
-            let si_name = param.si_name().map(si_column);
-            let view = si_name.as_deref().map(|name| SiView {
-                name,
-                value: &si_values,
-            });
-            let mm = |x: f64| s.si.millimetres(x);
-            let acc = |x: f64| s.si.acceleration(x);
-            let structure = StructureSi {
-                millimetres: &mm,
-                acceleration: &acc,
-            };
             let metadata = run_metadata(
                 "sweep",
                 &serde_json::json!({
@@ -100,8 +55,7 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
                     "tolerance": args.tolerance,
                 }),
             );
-            let r = swept.report(sys, &cfg, view.as_ref(), Some(&structure), Some(&s.file));
-            (r, metadata)
+            (s.sweep_report(sys, &cfg, &param, &swept), metadata)
         }
     };
     if let Some((path, format)) = crate::output::check_table(args.out.as_deref())? {

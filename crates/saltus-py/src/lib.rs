@@ -823,14 +823,8 @@ fn param_2d(name: &str) -> PyResult<saltus::models::jumper_floor::model::SweepPa
 
 /// The coupled model's name and values of `asked` at `values` (SI names converted).
 fn resolve(s: &Loaded, asked: &str, values: &[f64]) -> PyResult<(String, Vec<f64>)> {
-    let probe = values.first().copied().unwrap_or(1.0);
-    let (name, _) = s.scenario.model_parameter(asked, probe).py()?;
-    let mapped = values
-        .iter()
-        .map(|&v| s.scenario.model_parameter(asked, v).map(|(_, x)| x))
-        .collect::<saltus::Result<Vec<f64>>>()
-        .py()?;
-    Ok((name, mapped))
+    let r = s.scenario.resolve(asked, values).py()?;
+    Ok((r.model, r.values))
 }
 
 /// A state of the paper's model at `tau = 0` from `[z, z']` (default: at rest).
@@ -1410,7 +1404,7 @@ fn sweep_fn<'py>(
     progress: Option<Bound<'py, PyAny>>,
     keep: Option<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use saltus::analysis::sweep::{Direction, StructureSi, SweepConfig};
+    use saltus::analysis::sweep::Direction;
     let keep = renamed(py, periods, keep, ("periods", "keep"))?.unwrap_or(100);
     let dir = match direction {
         "up" => Direction::Up,
@@ -1451,71 +1445,24 @@ fn sweep_fn<'py>(
         }
         Model::Crowd(s) => {
             let values = saltus::analysis::sweep::values(start, stop, steps).py()?;
-            let (name, mapped) = resolve(&s, param, &values)?;
+            // As `saltus sweep --scenario` (one configuration, one report).
+            let resolved = s.scenario.resolve(param, &values).py()?;
             let run = RunSpec {
                 transient,
                 keep,
                 tolerance,
                 samples_per_period: s.scenario.run.samples_per_period,
             };
-            run.validate().py()?;
-            // As `saltus sweep --scenario`: from the scenario's initial state, the sampled
-            // maxima and the exact extremes of every group and of the structure, judged against
-            // the scenario's limits.
-            let cfg = SweepConfig {
-                param: name.clone(),
-                values: mapped.clone(),
-                direction: dir,
-                run,
-                record: saltus::analysis::classify::Record {
-                    max_abs: true,
-                    extremes: true,
-                    admissibility: Some(s.scenario.run.admissibility),
-                },
-                auto,
-                start: Some(s.scenario.initial.clone()),
-            };
-            cfg.validate(&s.model).py()?;
+            let cfg = s
+                .scenario
+                .sweep_config(&s.model, &resolved, dir, run, auto)
+                .py()?;
             let swept =
                 interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
                     saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, watch)
                 })?
                 .py()?;
-            // The SI value of each model value: the asked value in the grid where an SI
-            // parameter was asked for, else the scenario's SI view of it.
-            let asked_si = name != param;
-            let si = |v: f64| -> Option<f64> {
-                if asked_si {
-                    mapped.iter().position(|&m| m == v).map(|i| values[i])
-                } else {
-                    s.scenario.si_parameter(&name, v).map(|(_, x)| x)
-                }
-            };
-            let si_name = if asked_si {
-                Some(column_name(param))
-            } else {
-                s.scenario
-                    .si_parameter(&name, mapped[0])
-                    .map(|(n, _)| column_name(&n))
-                    .filter(|n| n != &name)
-            };
-            let view = si_name.as_deref().map(|n| saltus::analysis::SiView {
-                name: n,
-                value: &si,
-            });
-            let mm = |x: f64| s.scenario.si.millimetres(x);
-            let acc = |x: f64| s.scenario.si.acceleration(x);
-            let structure = StructureSi {
-                millimetres: &mm,
-                acceleration: &acc,
-            };
-            swept.report(
-                &s.model,
-                &cfg,
-                view.as_ref(),
-                Some(&structure),
-                Some(&s.scenario.file),
-            )
+            s.scenario.sweep_report(&s.model, &cfg, &resolved, &swept)
         }
     };
     sweep_dict(py, &report)

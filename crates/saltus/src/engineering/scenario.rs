@@ -1437,6 +1437,107 @@ impl Scenario {
         JumperStructure::with_rates(self.params.clone(), rates)
     }
 
+    /// A parameter named on a command line or in Python (`rate_hz`, `structure_hz`, or a model
+    /// name, [`Scenario::model_parameter`]) at `values` in its own units, resolved: the model's
+    /// name and values, and the SI name and values where it has them.
+    pub fn resolve(&self, asked: &str, values: &[f64]) -> Result<Resolved> {
+        let probe = values.first().copied().unwrap_or(1.0);
+        let (model, _) = self.model_parameter(asked, probe)?;
+        let mapped = values
+            .iter()
+            .map(|&v| self.model_parameter(asked, v).map(|(_, x)| x))
+            .collect::<Result<Vec<f64>>>()?;
+        let si = if model != asked {
+            // An SI name: its values exactly as given.
+            Some((si_column(asked), values.to_vec()))
+        } else {
+            let si: Option<Vec<(String, f64)>> = mapped
+                .iter()
+                .map(|&v| self.si_parameter(&model, v))
+                .collect();
+            si.and_then(|v| {
+                let name = v.first().map(|(n, _)| n.clone())?;
+                Some((si_column(&name), v.into_iter().map(|(_, x)| x).collect()))
+            })
+        };
+        Ok(Resolved {
+            model,
+            values: mapped,
+            si,
+        })
+    }
+
+    /// The sweep of `model` (this scenario's, [`Scenario::model`]) over the resolved parameter
+    /// `param` from the scenario's initial state, as `saltus sweep --scenario` and Python's
+    /// `sweep` make it: the sampled maxima and the exact extremes of every group and of the
+    /// structure, judged against the scenario's limits. Validated, refused by its memory
+    /// ([`crate::analysis::sweep::check_sweep_bytes`]), and every value's model checked
+    /// ([`crate::analysis::sweep::check_values`]) before any is run.
+    pub fn sweep_config(
+        &self,
+        model: &JumperStructure,
+        param: &Resolved,
+        direction: crate::analysis::sweep::Direction,
+        run: crate::analysis::classify::RunSpec,
+        auto: Option<crate::analysis::sweep::AutoTransient>,
+    ) -> Result<crate::analysis::sweep::SweepConfig> {
+        use crate::analysis::sweep::{SweepConfig, check_sweep_bytes, check_values};
+        run.validate()?;
+        let cfg = SweepConfig {
+            param: param.model.clone(),
+            values: param.values.clone(),
+            direction,
+            run,
+            record: crate::analysis::classify::Record {
+                max_abs: true,
+                extremes: true,
+                admissibility: Some(self.run.admissibility),
+            },
+            auto,
+            start: Some(self.initial.clone()),
+        };
+        cfg.validate(model)?;
+        check_sweep_bytes(model, &cfg)?;
+        check_values(model, &param.model, &param.values)?;
+        Ok(cfg)
+    }
+
+    /// The report of a sweep made with [`Scenario::sweep_config`]: the parameter's SI view
+    /// (the value `param` resolved it to, found by position: the values are distinct), the
+    /// structure's response in mm and m/s^2, and the scenario's file.
+    pub fn sweep_report(
+        &self,
+        model: &JumperStructure,
+        cfg: &crate::analysis::sweep::SweepConfig,
+        param: &Resolved,
+        swept: &crate::analysis::sweep::Sweep,
+    ) -> crate::analysis::sweep::Report {
+        let si_values = |v: f64| {
+            param
+                .values
+                .iter()
+                .position(|x| *x == v)
+                .and_then(|i| param.si_value(i))
+        };
+        let view = param.si_name().map(|name| crate::analysis::SiView {
+            name,
+            value: &si_values,
+        });
+        let mm = |x: f64| self.si.millimetres(x);
+        let acc = |x: f64| self.si.acceleration(x);
+        let structure = crate::analysis::sweep::StructureSi {
+            millimetres: &mm,
+            acceleration: &acc,
+        };
+        swept.report(
+            model,
+            cfg,
+            view.as_ref(),
+            Some(&structure),
+            Some(&self.file),
+        )
+    }
+
     /// The model parameter and its non-dimensional value for a parameter named on a command
     /// line: the SI names `jump_hz` or `rate_hz` (Hz, `omega = v / f_1`), `structure_hz` (Hz,
     /// `beta = v / f_1`) and `structure_damping` (`zeta = v`), or any of the model's own names
@@ -3274,6 +3375,38 @@ fn run_settings(ctx: &Ctx<'_>, run: &FileRun, si: &SiScale) -> Result<RunSetting
     Ok(settings)
 }
 
+/// A parameter resolved by [`Scenario::resolve`]: the model's name and values, and the SI name
+/// and values where it has them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    /// The model's name of the parameter.
+    pub model: String,
+    /// Its model values.
+    pub values: Vec<f64>,
+    /// Its SI name ([`si_column`]) and values, where it has an SI view.
+    pub si: Option<(String, Vec<f64>)>,
+}
+
+impl Resolved {
+    /// The SI name, where there is one.
+    pub fn si_name(&self) -> Option<&str> {
+        self.si.as_ref().map(|(n, _)| n.as_str())
+    }
+
+    /// The SI value of the `i`-th value, where there is one.
+    pub fn si_value(&self, i: usize) -> Option<f64> {
+        self.si.as_ref().map(|(_, v)| v[i])
+    }
+}
+
+/// The column (and JSON) name of an SI parameter: `rate_hz` for its alias `jump_hz`
+/// (docs/conventions.md, rule 1: one quantity has one name), the name itself otherwise.
+pub fn si_column(name: &str) -> String {
+    match name {
+        "jump_hz" => "rate_hz".to_string(),
+        n => n.to_string(),
+    }
+}
 #[cfg(test)]
 mod parameter_tests {
     use super::*;
