@@ -170,19 +170,7 @@ fn assess_modes(
         eprintln!("saltus: warning: {w}");
     }
     if let Some(dir) = &args.out {
-        write_dir(dir, |stage| {
-            Ok(vec![
-                write_file(&stage.join("assessment.json"), |w| {
-                    serde_json::to_writer_pretty(&mut *w, &a)?;
-                    writeln!(w)?;
-                    Ok(())
-                })?,
-                write_file(&stage.join("report.md"), |w| {
-                    w.write_all(a.report_markdown().as_bytes())?;
-                    Ok(())
-                })?,
-            ])
-        })?;
+        write_dir(dir, |stage| write_modal_assessment(stage, &a, &args.figure))?;
     }
     if args.json {
         serde_json::to_writer(&mut *o, &a)?;
@@ -235,10 +223,24 @@ fn assess_modes(
             )?;
         }
         for g in &a.groups {
+            let join = |v: &[f64]| {
+                v.iter()
+                    .map(|x| format!("{x:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
             writeln!(
                 o,
-                "{}: contact ratio {:.4}, take-offs/period {:.3}, peak compression {:.1} N per person ({:.3} bw)",
-                g.name, g.contact_ratio, g.take_offs_per_period, -g.f_min_n, -g.f_min
+                "{}: contact ratio {:.4}, take-offs/period {:.3}, peak compression {:.1} N per person ({:.3} bw), {}",
+                g.name,
+                g.contact_ratio,
+                g.take_offs_per_period,
+                -g.f_min_n,
+                -g.f_min,
+                match (&g.dlfs, &g.drop_out) {
+                    (Some(d), Some(r)) => format!("DLFs {} (drop-out {})", join(d), join(r)),
+                    _ => "no DLFs (the rates share no common period)".to_string(),
+                }
             )?;
         }
     }
@@ -303,6 +305,33 @@ fn write_assessment(stage: &Path, a: &Assessment, ext: &str) -> Result<Vec<PathB
     )?);
     let figure = format!("time_history.{ext}");
     saltus_report::plot::assessment(a, &stage.join(&figure))?;
+    files.push(stage.join(&figure));
+    files.push(write_file(&stage.join("report.md"), |w| {
+        w.write_all(a.markdown(Some(&figure)).as_bytes())?;
+        Ok(())
+    })?);
+    Ok(files)
+}
+
+/// `assessment.json`, `time_history.csv` (+ its sidecar), the figure `time_history.<ext>` and
+/// `report.md` of an assessment of several modes, as [`write_assessment`] writes one mode's.
+fn write_modal_assessment(
+    stage: &Path,
+    a: &saltus::engineering::modes::ModalAssessment,
+    ext: &str,
+) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    files.push(write_file(&stage.join("assessment.json"), |w| {
+        serde_json::to_writer_pretty(&mut *w, a)?;
+        writeln!(w)?;
+        Ok(())
+    })?);
+    files.extend(write_csv_table(
+        &stage.join("time_history.csv"),
+        &a.history_table()?,
+    )?);
+    let figure = format!("time_history.{ext}");
+    saltus_report::plot::modal_assessment(a, &stage.join(&figure))?;
     files.push(stage.join(&figure));
     files.push(write_file(&stage.join("report.md"), |w| {
         w.write_all(a.markdown(Some(&figure)).as_bytes())?;

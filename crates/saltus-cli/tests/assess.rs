@@ -260,3 +260,125 @@ fn old_limit_keys_are_accepted_with_a_warning() {
     // margin = (observed - limit) / |limit| for a lower bound.
     assert!((c["margin"].as_f64().unwrap() - (f_min + 4.0) / 4.0).abs() < 1e-15);
 }
+
+/// Several modes: the files of one mode (report, JSON, time history with its sidecar, figure
+/// by `--figure`), the JSON's keys kept and the new ones added, the checks once with one
+/// verdict, the DLFs per group, and a time history whose points' accelerations are
+/// `sum_j psi_j w_j''` of its modes' columns; a bad setting is a one-line error.
+#[test]
+fn assess_of_several_modes_writes_what_one_mode_writes() {
+    let dir = tmp("modes");
+    let sc = example("two_mode_tier.toml");
+    let out = saltus()
+        .args([
+            "assess",
+            sc.to_str().unwrap(),
+            "--duration-s",
+            "6",
+            "--figure",
+            "png",
+        ])
+        .arg("--out")
+        .arg(&dir)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "report.md",
+        "assessment.json",
+        "time_history.csv",
+        "time_history.csv.json",
+        "time_history.png",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "modes",
+        "points",
+        "groups",
+        "regime",
+        "admissible",
+        "pass",
+        "checks",
+        "period",
+    ] {
+        assert!(v.get(key).is_some(), "{key}");
+    }
+    let points = v["points"].as_array().unwrap();
+    assert_eq!(points.len(), 3);
+    // The per-point checks stay as they were (every limit at every point).
+    assert_eq!(points[0]["checks"].as_array().unwrap().len(), 4);
+    // The checks once: two vibration limits at three points, structure_hz and f_min.
+    let checks = v["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), 3 * 2 + 2);
+    assert_eq!(
+        checks.iter().filter(|c| c.get("point").is_none()).count(),
+        2
+    );
+    for g in v["groups"].as_array().unwrap() {
+        assert_eq!(g["dlfs"].as_array().unwrap().len(), 3);
+        assert_eq!(g["rigid_dlfs"].as_array().unwrap().len(), 3);
+        assert!((g["f_mean"].as_f64().unwrap() + 1.0).abs() < 1e-9);
+    }
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert_eq!(report.matches("**Verdict:**").count(), 1);
+    assert_eq!(report.matches("## Checks").count(), 1);
+    assert!(report.contains("DLFs on a rigid floor") && report.contains("](time_history.png)"));
+    assert!(!report.contains("does not report DLFs"));
+    let csv = std::fs::read_to_string(dir.join("time_history.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        header,
+        [
+            "t_s",
+            "acc1_m_s2",
+            "acc1_wb_rms1s_m_s2",
+            "acc2_m_s2",
+            "acc2_wb_rms1s_m_s2",
+            "acc3_m_s2",
+            "acc3_wb_rms1s_m_s2",
+            "w1_dyn_mm",
+            "w1ddot_m_s2",
+            "crowd_force1_n",
+            "w2_dyn_mm",
+            "w2ddot_m_s2",
+            "crowd_force2_n"
+        ]
+    );
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let mut rows = 0;
+    for line in lines {
+        let x: Vec<f64> = line.split(',').map(|f| f.parse().unwrap()).collect();
+        for (i, p) in points.iter().enumerate() {
+            let psi: Vec<f64> = p["mode_shape"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let sum = psi[0] * x[col("w1ddot_m_s2")] + psi[1] * x[col("w2ddot_m_s2")];
+            let acc = x[col(&format!("acc{}_m_s2", i + 1))];
+            assert!(
+                (acc - sum).abs() <= 1e-12 * acc.abs().max(1.0),
+                "{acc} {sum}"
+            );
+        }
+        rows += 1;
+    }
+    assert_eq!(rows, 6000);
+    one_line_error(
+        &["assess", sc.to_str().unwrap(), "--duration-s", "0"],
+        "duration_s",
+    );
+    one_line_error(
+        &["assess", sc.to_str().unwrap(), "--limit", "structure_hz=-1"],
+        "structure_hz",
+    );
+}

@@ -3009,8 +3009,12 @@ fn assessment_dict<'py>(
 ///     The keys of ``assessment.json`` (``modes``, ``vibration`` in m/s^2 with the Wb/Wk
 ///     weightings, ``groups``, ``regime``, ``checks``, ``admissible``...), ``report``
 ///     (Markdown) and ``histories`` (:class:`saltus.Table`: ``t_s`` from ``tau = 0``,
-///     ``w_dyn_mm``, ``wddot_m_s2``, ``wddot_wb_rms1s_m_s2``, ``crowd_force_n``; one-mode
-///     scenarios).
+///     ``w_dyn_mm``, ``wddot_m_s2``, ``wddot_wb_rms1s_m_s2``, ``crowd_force_n``; with several
+///     modes ``t_s``, each point's ``acc<i>_m_s2`` and ``acc<i>_wb_rms1s_m_s2``, each mode's
+///     ``w<j>_dyn_mm``, ``w<j>ddot_m_s2`` and ``crowd_force<j>_n``, as time_history.csv).
+///     With several modes the keys of assessment.json add ``points`` (each point's vibration and
+///     checks) and ``checks`` holds each vibration limit at each point (its ``point`` named)
+///     and the structure's and the crowd's once.
 ///
 /// Example
 /// -------
@@ -3038,7 +3042,10 @@ fn assess<'py>(
             saltus::engineering::modes::assess(&s.scenario, &o, watch)
         })?;
         let d = pyize(py, &a)?.cast_into::<PyDict>()?;
-        d.set_item("report", a.report_markdown())?;
+        // The table of time_history.csv (each point's acceleration and its running RMS, each
+        // mode's displacement, acceleration and crowd force), each column's unit by its name.
+        d.set_item("histories", run_table(py, &a.history_table().py()?, &[])?)?;
+        d.set_item("report", a.markdown(None))?;
         return Ok(d);
     }
     let a = interruptible(py, |watch| {

@@ -150,6 +150,8 @@ def results():
     if TWO_MODES.exists():
         r["simulate(two modes)"] = saltus.simulate(saltus.Scenario.load(TWO_MODES), periods=2,
                                                    samples_per_period=4, si=True)
+        r["assess(two modes)"] = saltus.assess(saltus.Scenario.load(TWO_MODES), duration_s=4.0,
+                                               lead_s=1.0)
     return r
 
 
@@ -250,6 +252,8 @@ def cli_files(cli, tmp_path_factory):
         out[kind] = path
     cli(["assess", c, "--duration-s", 4, "--out", d / "assess"])
     out["histories"] = d / "assess" / "time_history.csv"
+    cli(["assess", TWO_MODES, "--duration-s", 4, "--out", d / "assess2"])
+    out["histories(two modes)"] = d / "assess2" / "time_history.csv"
     cli(["assess", c, "--duration-s", 3, "--sweep", "jump_hz:1.9:2.1:2", "--out", d / "sweep"])
     out["assess_sweep"] = d / "sweep" / "sweep.csv"
     return out
@@ -329,6 +333,7 @@ def python_columns(results, kind):
         "continuation(Params)": lambda: cols(r["continuation(Params)"]["points"]),
         "continuation(Scenario)": lambda: cols(r["continuation(Scenario)"]["points"]),
         "histories": lambda: cols(r["assess"]["histories"]),
+        "histories(two modes)": lambda: cols(r["assess(two modes)"]["histories"]),
         "assess_sweep": lambda: cols(r["assess_sweep"]["points"]),
     }[kind]()
 
@@ -407,6 +412,7 @@ def cli_json(cli, tmp_path_factory):
         "grazing-eta": ["grazing-eta", "--omega", 0.9],
         "calibrate": ["calibrate", "--rate-hz", 2, "--contact-ratio", 0.34],
         "assess": ["assess", c, "--duration-s", 3],
+        "assess (two modes)": ["assess", str(TWO_MODES), "--duration-s", 3],
     }
     out = {name: cli(args + ["--json"], json_out=True) for name, args in runs.items()}
     cli(["assess", c, "--duration-s", 3, "--sweep", "jump_hz:1.9:2.1:2", "--out", d / "sw"])

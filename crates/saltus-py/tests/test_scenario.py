@@ -338,3 +338,33 @@ def test_a_complex_initial_state_is_refused(grandstand):
         for bad in [x, list(x), [complex(1, 1)] + [0.0] * (n - 1)]:
             with pytest.raises(Exception, match="initial must be real numbers"):
                 saltus.simulate(model, periods=2, transient=0, initial=bad)
+
+
+def test_assess_of_several_modes_matches_cli(repo, cli, tmp_path):
+    """Several modes: the same library function as the CLI's, so the same DLFs, drop-out and
+    checks as assessment.json, and the same time histories as time_history.csv to the bit;
+    each point's acceleration is sum_j psi_j w_j'' of the modes' columns."""
+    path = repo / "examples" / "scenarios" / "two_mode_tier.toml"
+    a = saltus.assess(saltus.Scenario.load(path), duration_s=6.0, lead_s=2.0)
+    cli(["assess", path, "--duration-s", 6, "--lead-s", 2, "--out", tmp_path / "m"])
+    j = json.loads((tmp_path / "m" / "assessment.json").read_text())
+    for k in ["modes", "points", "groups", "regime", "period", "checks", "pass", "admissible"]:
+        assert json_like(a[k]) == j[k], k
+    jumpers = a["groups"][0]
+    assert len(jumpers["dlfs"]) == 3 and len(jumpers["rigid_dlfs"]) == 3
+    assert jumpers["f_mean"] == pytest.approx(-1.0, abs=1e-9)
+    # The checks once: a point's vibration checks name it, structure_hz and f_min do not.
+    once = [c["key"] for c in a["checks"] if "point" not in c]
+    assert sorted(once) == ["f_min", "structure_hz"]
+    assert "Verdict" in a["report"] and "does not report DLFs" not in a["report"]
+    h = a["histories"]
+    th = np.genfromtxt(tmp_path / "m" / "time_history.csv", delimiter=",", names=True)
+    assert list(th.dtype.names) == list(h.columns)
+    for k in h.columns:
+        assert np.array_equal(th[k], h[k]), k
+    assert h.units["acc1_m_s2"] == "m/s^2" and h.units["w1_dyn_mm"] == "mm"
+    m = len(a["modes"]["empty"])
+    for i, p in enumerate(a["points"], start=1):
+        total = sum(p["mode_shape"][j] * h[f"w{j + 1}ddot_m_s2"] for j in range(m))
+        scale = np.max(np.abs(h[f"acc{i}_m_s2"]))
+        assert np.max(np.abs(h[f"acc{i}_m_s2"] - total)) <= 1e-12 * scale, p["name"]

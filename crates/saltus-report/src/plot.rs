@@ -1049,142 +1049,293 @@ fn envelope(x: &[f64], y: &[f64], bins: usize) -> Vec<(f64, f64)> {
     out
 }
 
+/// What an assessment's time-history figure draws: one trace or several of each panel (a
+/// structure of one mode, or several modes and points).
+struct HistoryFigure<'a> {
+    title: &'a str,
+    subtitle: String,
+    /// Time from `tau = 0`, s.
+    t: &'a [f64],
+    /// Displacement traces (mm) and their legends.
+    displacement: Vec<(String, &'a [f64])>,
+    /// Acceleration traces (m/s^2), their running RMS (Wb), and the legends of both.
+    acceleration: Vec<(String, &'a [f64], String, &'a [f64])>,
+    /// The Wb running-RMS limit, m/s^2.
+    limit: Option<f64>,
+    /// The crowd's force traces (kN, compression positive) and their legends.
+    force: Vec<(String, Vec<f64>)>,
+}
+
+/// The colour of trace `i` of a panel whose first trace is `first`.
+fn trace_colour(first: RGBColor, i: usize) -> RGBColor {
+    const MORE: [RGBColor; 5] = [
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(23, 190, 207),
+        RGBColor(140, 86, 75),
+    ];
+    if i == 0 {
+        first
+    } else {
+        MORE[(i - 1) % MORE.len()]
+    }
+}
+
 /// The time histories of an assessment: structure displacement (mm), acceleration (m/s^2) with
 /// its 1-s running RMS (Wb) and the RMS limit, the acceleration's waveform over a few seconds
 /// about its peak, and the crowd's force on the structure (kN).
 pub fn assessment(a: &saltus::engineering::assess::Assessment, path: &Path) -> Result<()> {
+    use saltus::engineering::assess::Quantity;
+    use saltus::engineering::vibration::Weighting;
+    let h = &a.histories;
+    let fig = HistoryFigure {
+        title: a.title.as_deref().unwrap_or(&a.file),
+        subtitle: format!("structure response, jumping at {:.3} Hz", a.rate_hz),
+        t: &h.t_s,
+        displacement: vec![(
+            "structure displacement\nfrom the standing crowd".into(),
+            &h.displacement_mm,
+        )],
+        acceleration: vec![(
+            "structure acceleration".into(),
+            &h.acceleration,
+            format!(
+                "{:.0}-s running RMS, Wb\n(max {:.3} m/s²)",
+                a.options.rms_window_s, a.vibration.max_rms_wb
+            ),
+            &h.rms_wb,
+        )],
+        limit: a
+            .checks
+            .iter()
+            .find(|c| c.limit.quantity == Quantity::MaxRunningRms(Some(Weighting::Wb)))
+            .map(|c| c.limit.value),
+        force: vec![(
+            "the crowd's total contact\nforce on the structure".into(),
+            h.crowd_force_kn.clone(),
+        )],
+    };
     render(
         path,
-        |root| draw_assessment(root, a),
-        |root| draw_assessment(root, a),
+        |root| draw_histories(root, &fig),
+        |root| draw_histories(root, &fig),
     )
 }
 
-fn draw_assessment<DB: DrawingBackend>(
+/// The time histories of an assessment of several modes, as [`assessment`] draws one mode's:
+/// each mode's displacement, each point's acceleration with its 1-s running RMS (Wb) and the
+/// RMS limit, the waveform about the largest peak of any point, and the crowd's force on each
+/// mode (kN).
+pub fn modal_assessment(
+    a: &saltus::engineering::modes::ModalAssessment,
+    path: &Path,
+) -> Result<()> {
+    use saltus::engineering::assess::Quantity;
+    use saltus::engineering::vibration::Weighting;
+    let h = &a.histories;
+    let fig = HistoryFigure {
+        title: a.title.as_deref().unwrap_or(&a.file),
+        subtitle: format!(
+            "{} modes, {} points, jumping at {:.3} Hz",
+            h.displacement_mm.len(),
+            a.points.len(),
+            a.rate_hz
+        ),
+        t: &h.t_s,
+        displacement: h
+            .displacement_mm
+            .iter()
+            .enumerate()
+            .map(|(j, w)| (format!("mode {} displacement", j + 1), w.as_slice()))
+            .collect(),
+        acceleration: a
+            .points
+            .iter()
+            .zip(h.acceleration.iter().zip(&h.rms_wb))
+            .map(|(p, (acc, rms))| {
+                (
+                    format!("acceleration at {}", p.name),
+                    acc.as_slice(),
+                    format!(
+                        "{}: acceleration, its {:.0}-s\nRMS Wb (max {:.3} m/s²)",
+                        p.name, a.options.rms_window_s, p.vibration.max_rms_wb
+                    ),
+                    rms.as_slice(),
+                )
+            })
+            .collect(),
+        limit: a
+            .options
+            .limits
+            .iter()
+            .find(|l| l.quantity == Quantity::MaxRunningRms(Some(Weighting::Wb)))
+            .map(|l| l.value),
+        force: h
+            .crowd_force_n
+            .iter()
+            .enumerate()
+            .map(|(j, f)| {
+                (
+                    format!("the crowd's force\non mode {}", j + 1),
+                    f.iter().map(|x| -1e-3 * x).collect(),
+                )
+            })
+            .collect(),
+    };
+    render(
+        path,
+        |root| draw_histories(root, &fig),
+        |root| draw_histories(root, &fig),
+    )
+}
+
+fn draw_histories<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    a: &saltus::engineering::assess::Assessment,
+    fig: &HistoryFigure<'_>,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    use saltus::engineering::assess::Quantity;
-    use saltus::engineering::vibration::Weighting;
     root.fill(&WHITE)?;
-    let h = &a.histories;
-    let subtitle = format!("structure response, jumping at {:.3} Hz", a.rate_hz);
-    let root = headed(&root, a.title.as_deref().unwrap_or(&a.file), &subtitle)?;
+    let t = fig.t;
+    let root = headed(&root, fig.title, &fig.subtitle)?;
     // The legends stand beside the panels, not over the data.
     let (plots, legend_area) = root.split_horizontally(SIZE.0 - SIDE_LEGEND_WIDTH);
     let panels = plots.split_evenly((4, 1));
     let panel_height = plots.dim_in_pixel().1 as i32 / 4;
     // `t_s` counts from `tau = 0`: the window starts after the transient, at `t0`.
-    let t0 = h.t_s.first().copied().unwrap_or(0.0);
-    let t1 = h.t_s.last().copied().unwrap_or(t0 + 1.0);
+    let t0 = t.first().copied().unwrap_or(0.0);
+    let t1 = t.last().copied().unwrap_or(t0 + 1.0);
     let bins = 1500;
     // Displacement.
-    let (lo, hi) = range(h.displacement_mm.iter().copied());
+    let (lo, hi) = range(fig.displacement.iter().flat_map(|(_, v)| v.iter().copied()));
     let mut c = panel(&panels[0], None, t0..t1, lo..hi)?;
     mesh(&mut c, "time (s)", "displacement (mm)", true)?;
-    c.draw_series(LineSeries::new(
-        envelope(&h.t_s, &h.displacement_mm, bins),
-        FLOOR.stroke_width(1),
-    ))?;
-    side_legend(
-        &legend_area,
-        20,
-        &[(
-            "structure displacement\nfrom the standing crowd".into(),
-            Swatch::Line(FLOOR),
-        )],
-    )?;
+    let mut entries = Vec::new();
+    for (i, (label, v)) in fig.displacement.iter().enumerate() {
+        let colour = trace_colour(FLOOR, i);
+        c.draw_series(LineSeries::new(
+            envelope(t, v, bins),
+            colour.stroke_width(1),
+        ))?;
+        entries.push((label.clone(), Swatch::Line(colour)));
+    }
+    side_legend(&legend_area, 20, &entries)?;
     // Acceleration with the running RMS and the limit.
-    let limit = a
-        .checks
-        .iter()
-        .find(|c| c.limit.quantity == Quantity::MaxRunningRms(Some(Weighting::Wb)))
-        .map(|c| c.limit.value);
-    let (mut lo, mut hi) = range(h.acceleration.iter().copied());
+    let limit = fig.limit;
+    let (mut lo, mut hi) = range(
+        fig.acceleration
+            .iter()
+            .flat_map(|(_, v, _, _)| v.iter().copied()),
+    );
     if let Some(l) = limit {
         lo = lo.min(-1.1 * l);
         hi = hi.max(1.1 * l);
     }
     let mut c = panel(&panels[1], None, t0..t1, lo..hi)?;
     mesh(&mut c, "time (s)", "acceleration (m/s²)", true)?;
-    c.draw_series(LineSeries::new(
-        envelope(&h.t_s, &h.acceleration, bins),
-        BODY.mix(0.6).stroke_width(1),
-    ))?;
-    c.draw_series(LineSeries::new(
-        envelope(&h.t_s, &h.rms_wb, bins),
-        BLACK.stroke_width(2),
-    ))?;
-    let mut entries = vec![
-        ("structure acceleration".to_string(), Swatch::Line(BODY)),
-        (
-            format!(
-                "{:.0}-s running RMS, Wb\n(max {:.3} m/s²)",
-                a.options.rms_window_s, a.vibration.max_rms_wb
-            ),
-            Swatch::Line(BLACK),
-        ),
-    ];
+    // One trace: the acceleration and its RMS (black) in the legend; several: one entry a
+    // trace, its RMS drawn in its colour (the legend would not fit beside the panel).
+    let several = fig.acceleration.len() > 1;
+    let mut entries = Vec::new();
+    for (i, (label, v, _, _)) in fig.acceleration.iter().enumerate() {
+        let colour = trace_colour(BODY, i);
+        c.draw_series(LineSeries::new(
+            envelope(t, v, bins),
+            colour.mix(0.6).stroke_width(1),
+        ))?;
+        if !several {
+            entries.push((label.clone(), Swatch::Line(colour)));
+        }
+    }
+    for (i, (_, _, label, rms)) in fig.acceleration.iter().enumerate() {
+        let colour = if several {
+            trace_colour(BODY, i)
+        } else {
+            BLACK
+        };
+        c.draw_series(LineSeries::new(
+            envelope(t, rms, bins),
+            colour.stroke_width(2),
+        ))?;
+        entries.push((label.clone(), Swatch::Line(colour)));
+    }
     if let Some(l) = limit {
         c.draw_series(LineSeries::new([(t0, l), (t1, l)], FORCE.stroke_width(2)))?;
         entries.push((format!("RMS limit {l} m/s²"), Swatch::Line(FORCE)));
     }
     side_legend(&legend_area, panel_height + 20, &entries)?;
     // The acceleration's waveform, which the whole event squeezes into a band: a window of
-    // ZOOM_S seconds about its largest value.
-    let peak = h
+    // ZOOM_S seconds about the largest value of any trace.
+    let (peak_trace, peak, _) = fig
         .acceleration
         .iter()
         .enumerate()
-        .fold((0, 0.0_f64), |(k, m), (i, v)| {
-            if v.abs() > m { (i, v.abs()) } else { (k, m) }
-        })
-        .0;
-    let tp = h.t_s.get(peak).copied().unwrap_or(t0);
+        .flat_map(|(j, (_, v, _, _))| v.iter().enumerate().map(move |(i, x)| (j, i, x.abs())))
+        .fold(
+            (0, 0, 0.0_f64),
+            |(bj, bi, m), (j, i, v)| {
+                if v > m { (j, i, v) } else { (bj, bi, m) }
+            },
+        );
+    let tp = t.get(peak).copied().unwrap_or(t0);
     let (za, zb) = if t1 - t0 <= ZOOM_S {
         (t0, t1)
     } else {
         let a0 = (tp - ZOOM_S / 2.0).clamp(t0, t1 - ZOOM_S);
         (a0, a0 + ZOOM_S)
     };
-    let window: Vec<(f64, f64)> = h
-        .t_s
+    let in_zoom = |v: &[f64]| -> Vec<(f64, f64)> {
+        t.iter()
+            .zip(v)
+            .filter(|(t, _)| **t >= za && **t <= zb)
+            .map(|(t, v)| (*t, *v))
+            .collect()
+    };
+    let windows: Vec<Vec<(f64, f64)>> = fig
+        .acceleration
         .iter()
-        .zip(&h.acceleration)
-        .filter(|(t, _)| **t >= za && **t <= zb)
-        .map(|(t, v)| (*t, *v))
+        .map(|(_, v, _, _)| in_zoom(v))
         .collect();
-    let (lo, hi) = range(window.iter().map(|p| p.1));
+    let (lo, hi) = range(windows.iter().flat_map(|w| w.iter().map(|p| p.1)));
     let mut c = panel(&panels[2], None, za..zb, lo..hi)?;
     mesh(&mut c, "time (s)", "acceleration (m/s²)", true)?;
-    c.draw_series(LineSeries::new(window, BODY.stroke_width(1)))?;
+    for (i, window) in windows.into_iter().enumerate() {
+        c.draw_series(LineSeries::new(
+            window,
+            trace_colour(BODY, i).stroke_width(1),
+        ))?;
+    }
+    let zoom_label = if fig.acceleration.len() == 1 {
+        format!("acceleration, the {ZOOM_S:.0} s\nabout its peak")
+    } else {
+        format!(
+            "acceleration, the {ZOOM_S:.0} s\nabout the peak ({})",
+            fig.acceleration[peak_trace]
+                .0
+                .trim_start_matches("acceleration ")
+        )
+    };
     side_legend(
         &legend_area,
         2 * panel_height + 20,
-        &[(
-            format!("acceleration, the {ZOOM_S:.0} s\nabout its peak"),
-            Swatch::Line(BODY),
-        )],
+        &[(zoom_label, Swatch::Line(BODY))],
     )?;
     // Crowd force.
-    let (lo, hi) = range(h.crowd_force_kn.iter().copied());
+    let (lo, hi) = range(fig.force.iter().flat_map(|(_, v)| v.iter().copied()));
     let mut c = panel(&panels[3], None, t0..t1, lo.min(0.0)..hi)?;
     mesh(&mut c, "time (s)", "crowd force (kN)", true)?;
-    c.draw_series(LineSeries::new(
-        envelope(&h.t_s, &h.crowd_force_kn, bins),
-        FORCE.stroke_width(1),
-    ))?;
-    side_legend(
-        &legend_area,
-        3 * panel_height + 20,
-        &[(
-            "the crowd's total contact\nforce on the structure".into(),
-            Swatch::Line(FORCE),
-        )],
-    )?;
+    let mut entries = Vec::new();
+    for (i, (label, v)) in fig.force.iter().enumerate() {
+        let colour = trace_colour(FORCE, i);
+        c.draw_series(LineSeries::new(
+            envelope(t, v, bins),
+            colour.stroke_width(1),
+        ))?;
+        entries.push((label.clone(), Swatch::Line(colour)));
+    }
+    side_legend(&legend_area, 3 * panel_height + 20, &entries)?;
     root.present()?;
     Ok(())
 }

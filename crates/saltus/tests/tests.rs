@@ -24,6 +24,7 @@ mod jacobian;
 mod jumping;
 mod labels;
 mod layers;
+mod modal_assess;
 mod orbits;
 mod resonance_study;
 mod rk4_agreement;

@@ -167,6 +167,12 @@ impl Quantity {
         matches!(self, Quantity::EmptyFrequencyHz | Quantity::FMin)
     }
 
+    /// Whether the quantity is a point's (the vibration of the structure where people stand):
+    /// with several modes it is checked at every point, the others once.
+    pub fn point_wise(self) -> bool {
+        !matches!(self, Quantity::EmptyFrequencyHz | Quantity::FMin)
+    }
+
     /// The unit of the quantity.
     pub fn unit(self) -> &'static str {
         match self {
@@ -906,9 +912,10 @@ pub(crate) fn plan_for(
     })
 }
 
-/// The same jumper as group `k` of `sys` on a rigid floor: `mu = 0`, the structure decoupled.
-fn rigid_twin(sys: &JumperStructure, k: usize) -> Result<JumperStructure> {
-    let p = sys.params();
+/// The same jumper as group `k` of `params` (jumping at `rate` times the base rate) on a rigid
+/// floor: `mu = 0`, the structure decoupled.
+fn rigid_twin(params: &CoupledParams, k: usize, rate: f64) -> Result<JumperStructure> {
+    let p = params;
     let g = &p.groups[k];
     JumperStructure::with_rates(
         CoupledParams {
@@ -924,7 +931,7 @@ fn rigid_twin(sys: &JumperStructure, k: usize) -> Result<JumperStructure> {
             }],
             shaker: Vec::new(),
         },
-        vec![sys.rates()[k]],
+        vec![rate],
     )
 }
 
@@ -1258,7 +1265,8 @@ fn group_report(
     };
     let rigid = rigid_dlfs(
         sc,
-        sys,
+        sys.params(),
+        sys.rates()[k],
         k,
         win.tau_start,
         facts.periods,
@@ -1300,20 +1308,23 @@ fn group_report(
     })
 }
 
-/// The DLFs of group `k`'s jumper on a rigid floor ([`rigid_twin`]), started as the group starts
-/// (a calibrated jumper on its orbit) with the floor at rest and run to `tau_start`: of one
-/// period of its orbit where the rigid floor's motion is periodic (to 16), else of `periods`
-/// forcing periods.
-fn rigid_dlfs(
+/// The DLFs of the jumper of group `k` of `params` (at `rate` times the base rate) on a rigid
+/// floor ([`rigid_twin`]), started as the group starts (a calibrated jumper on its orbit) with
+/// the floor at rest and run to `tau_start`: of one period of its orbit where the rigid floor's
+/// motion is periodic (to 16), else of `periods` forcing periods. The one-mode and the
+/// several-mode assessments share it (a rigid floor has no modes).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rigid_dlfs(
     sc: &Scenario,
-    sys: &JumperStructure,
+    params: &CoupledParams,
+    rate: f64,
     k: usize,
     tau_start: f64,
     periods: u32,
     harmonics: u32,
     watch: &dyn Watch,
 ) -> Result<Dlfs> {
-    let twin = rigid_twin(sys, k)?;
+    let twin = rigid_twin(params, k, rate)?;
     let mut rest = twin.rest_state();
     rest[0] = sc.initial[2 * k];
     rest[1] = sc.initial[2 * k + 1];
@@ -1728,7 +1739,29 @@ pub fn sweep(
 // Reports.
 // ---------------------------------------------------------------------------------------------
 
-fn num(v: f64, digits: usize) -> String {
+/// A row of a report's table of the vibration: the quantity's label and its value.
+pub(crate) type VibrationRow = (&'static str, fn(&Vibration) -> f64);
+
+/// The rows of a report's table of the vibration, in order (one mode's and each point's of
+/// several modes).
+pub(crate) const VIBRATION_ROWS: [VibrationRow; 10] = [
+    ("peak displacement (mm)", |v| v.peak_displacement_mm),
+    ("peak acceleration (m/s²)", |v| v.peak_acceleration),
+    ("peak acceleration (%g)", |v| v.peak_acceleration_percent_g),
+    ("RMS acceleration (m/s²)", |v| v.rms),
+    ("largest 1-s running RMS, unweighted (m/s²)", |v| v.max_rms),
+    ("largest 1-s running RMS, Wb (BS 6841) (m/s²)", |v| {
+        v.max_rms_wb
+    }),
+    ("largest 1-s running RMS, Wk (ISO 2631-1) (m/s²)", |v| {
+        v.max_rms_wk
+    }),
+    ("VDV, unweighted (m/s^1.75)", |v| v.vdv),
+    ("VDV, Wb (m/s^1.75)", |v| v.vdv_wb),
+    ("VDV, Wk (m/s^1.75)", |v| v.vdv_wk),
+];
+
+pub(crate) fn num(v: f64, digits: usize) -> String {
     if v.is_finite() {
         format!("{v:.digits$}")
     } else {
@@ -1736,7 +1769,7 @@ fn num(v: f64, digits: usize) -> String {
     }
 }
 
-fn list(v: &[f64], digits: usize) -> String {
+pub(crate) fn list(v: &[f64], digits: usize) -> String {
     v.iter()
         .map(|x| num(*x, digits))
         .collect::<Vec<_>>()
@@ -1750,6 +1783,76 @@ fn limits_note(out: &mut String) {
          printed documents. Set each to the governing document's value with \
          `--limit KEY=VALUE`.\n",
     );
+}
+
+/// The verdict line of a report: the checks passed of `checks` (each with the point it was
+/// checked at, `None` for the structure's or the crowd's), the failed ones named (`key` or
+/// `key@point`), the regime and the admissibility.
+pub(crate) fn verdict(
+    o: &mut String,
+    checks: &[(Option<&str>, &Check)],
+    regime: &str,
+    admissible: bool,
+) {
+    use std::fmt::Write as _;
+    let fails: Vec<String> = checks
+        .iter()
+        .filter(|(_, c)| !c.pass)
+        .map(|(at, c)| match at {
+            None => format!("`{}`", c.limit.key),
+            Some(p) => format!("`{}@{p}`", c.limit.key),
+        })
+        .collect();
+    let _ = writeln!(
+        o,
+        "**Verdict:** {} of {} checks pass{}; the crowd is in regime **{}**; the motion is {}.\n",
+        checks.len() - fails.len(),
+        checks.len(),
+        if fails.is_empty() {
+            String::new()
+        } else {
+            format!(" (failed: {})", fails.join(", "))
+        },
+        regime,
+        if admissible {
+            "physically admissible"
+        } else {
+            "**not** physically admissible (see the groups)"
+        }
+    );
+}
+
+/// The table of the checks (value, limit, pass or fail, margin, source), each with the point it
+/// was checked at (`None`: the structure's or the crowd's), and the note on the default limits.
+pub(crate) fn checks_table(o: &mut String, checks: &[(Option<&str>, &Check)]) {
+    use std::fmt::Write as _;
+    let _ = writeln!(o, "## Checks\n");
+    let _ = writeln!(
+        o,
+        "| limit | value | limit | unit | result | margin | source |"
+    );
+    let _ = writeln!(o, "|---|---:|---:|---|---|---:|---|");
+    for (at, c) in checks {
+        let _ = writeln!(
+            o,
+            "| `{}`{}: {} | {} | {} {} | {} | {} | {:+.1} % | {} |",
+            c.limit.key,
+            at.map_or(String::new(), |p| format!(" at **{p}**")),
+            c.limit.meaning,
+            num(c.value, 3),
+            if c.limit.quantity.lower_bound() {
+                ">="
+            } else {
+                "<="
+            },
+            c.limit.value,
+            c.limit.quantity.unit(),
+            if c.pass { "pass" } else { "**FAIL**" },
+            100.0 * c.margin,
+            c.limit.source
+        );
+    }
+    limits_note(o);
 }
 
 impl Assessment {
@@ -1820,31 +1923,8 @@ impl Assessment {
             1e3 * self.dt_s,
             self.lead_periods as f64 * self.period_s,
         );
-        let fails: Vec<&Check> = self.checks.iter().filter(|c| !c.pass).collect();
-        let _ = writeln!(
-            o,
-            "**Verdict:** {} of {} checks pass{}; the crowd is in regime **{}**; the motion is {}.\n",
-            self.checks.len() - fails.len(),
-            self.checks.len(),
-            if fails.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    " (failed: {})",
-                    fails
-                        .iter()
-                        .map(|c| format!("`{}`", c.limit.key))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            },
-            self.regime.label,
-            if self.admissible {
-                "physically admissible"
-            } else {
-                "**not** physically admissible (see the groups)"
-            }
-        );
+        let rows: Vec<(Option<&str>, &Check)> = self.checks.iter().map(|c| (None, c)).collect();
+        verdict(o, &rows, &self.regime.label, self.admissible);
         for w in &self.warnings {
             let _ = writeln!(o, "> **Warning:** {w}.\n");
         }
@@ -1853,33 +1933,8 @@ impl Assessment {
     /// The table of the checks (value, limit, pass or fail, margin, source) and the note on the
     /// default limits.
     fn md_checks(&self, o: &mut String) {
-        use std::fmt::Write as _;
-        let _ = writeln!(o, "## Checks\n");
-        let _ = writeln!(
-            o,
-            "| limit | value | limit | unit | result | margin | source |"
-        );
-        let _ = writeln!(o, "|---|---:|---:|---|---|---:|---|");
-        for c in &self.checks {
-            let _ = writeln!(
-                o,
-                "| `{}`: {} | {} | {} {} | {} | {} | {:+.1} % | {} |",
-                c.limit.key,
-                c.limit.meaning,
-                num(c.value, 3),
-                if c.limit.quantity.lower_bound() {
-                    ">="
-                } else {
-                    "<="
-                },
-                c.limit.value,
-                c.limit.quantity.unit(),
-                if c.pass { "pass" } else { "**FAIL**" },
-                100.0 * c.margin,
-                c.limit.source
-            );
-        }
-        limits_note(o);
+        let rows: Vec<(Option<&str>, &Check)> = self.checks.iter().map(|c| (None, c)).collect();
+        checks_table(o, &rows);
     }
 
     /// The empty structure's mode, the occupied structure's modes (frequency, damping ratio,
@@ -1944,23 +1999,8 @@ impl Assessment {
         let _ = writeln!(o, "## The structure's vibration over the window\n");
         let _ = writeln!(o, "| quantity | value |");
         let _ = writeln!(o, "|---|---:|");
-        let rows = [
-            ("peak displacement (mm)", v.peak_displacement_mm),
-            ("peak acceleration (m/s²)", v.peak_acceleration),
-            ("peak acceleration (%g)", v.peak_acceleration_percent_g),
-            ("RMS acceleration (m/s²)", v.rms),
-            ("largest 1-s running RMS, unweighted (m/s²)", v.max_rms),
-            ("largest 1-s running RMS, Wb (BS 6841) (m/s²)", v.max_rms_wb),
-            (
-                "largest 1-s running RMS, Wk (ISO 2631-1) (m/s²)",
-                v.max_rms_wk,
-            ),
-            ("VDV, unweighted (m/s^1.75)", v.vdv),
-            ("VDV, Wb (m/s^1.75)", v.vdv_wb),
-            ("VDV, Wk (m/s^1.75)", v.vdv_wk),
-        ];
-        for (name, value) in rows {
-            let _ = writeln!(o, "| {name} | {} |", num(value, 4));
+        for (name, f) in VIBRATION_ROWS {
+            let _ = writeln!(o, "| {name} | {} |", num(f(v), 4));
         }
         if let Some(f) = figure {
             let _ = writeln!(

@@ -422,14 +422,7 @@ impl SegmentLog {
         let omega = p.omega * sys.rates()[k];
         let g = &p.groups[k];
         let nh = harmonics as usize;
-        // The pieces: at most 4 radians of the fastest of the forcing's top harmonic, the leg's
-        // natural frequency and the structure's (a 20-point rule's error on `e^{i theta}` over
-        // 4 radians is about 2^40 / 40!, far below rounding).
-        let rate = (nh as f64 * omega)
-            .max(g.r * (1.0 + g.gamma))
-            .max(p.structure.beta * (1.0 + p.structure.zeta))
-            .max(1.0);
-        let max_piece = 4.0 / rate;
+        let max_piece = max_piece(nh, omega, g, p.structure.beta * (1.0 + p.structure.zeta));
         let dim = sys.dim();
         let kk = p.groups.len();
         let rest = sys.rest_state();
@@ -479,12 +472,66 @@ impl SegmentLog {
                 u_max = u_max.max(u_at(a)).max(u_at(apex)).max(u_at(b));
             }
         }
+        let take_offs = self
+            .take_offs
+            .iter()
+            .filter(|(tau, j)| *j == k && *tau > tau0 && *tau <= tau_end)
+            .count();
+        Ok(Dlfs::from_integrals(
+            k,
+            periods,
+            t,
+            &FourierSums {
+                cos: c,
+                sin: s,
+                pieces: 0,
+            },
+            contact,
+            take_offs,
+            u_max - u_stand,
+            peak,
+        ))
+    }
+}
+
+/// The longest piece of the Gauss-Legendre rule of the DLF integrals of a person of `g` with
+/// `harmonics` harmonics of its rate `omega`: at most 4 radians of the fastest of the forcing's
+/// top harmonic, the leg's natural frequency and the structure's (`structure_rate`, the fastest
+/// mode's `beta (1 + zeta)`); a 20-point rule's error on `e^{i theta}` over 4 radians is about
+/// 2^40 / 40!, far below rounding.
+pub(crate) fn max_piece(harmonics: usize, omega: f64, g: &Group, structure_rate: f64) -> f64 {
+    let rate = (harmonics as f64 * omega)
+        .max(g.r * (1.0 + g.gamma))
+        .max(structure_rate)
+        .max(1.0);
+    4.0 / rate
+}
+
+impl Dlfs {
+    /// The DLFs of group `k` from the Fourier integrals `sums` of its push `-f_k` over
+    /// `periods` periods `t` (`cos[0]` the integral of the push itself; module docs), with
+    /// `contact` the time in contact, `take_offs` the take-offs, `jump_height` and `peak_force`
+    /// over the same periods: `r_0 = cos[0] / (P T)`, `a_n = 2 cos[n] / (P T)`,
+    /// `b_n = 2 sin[n] / (P T)`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn from_integrals(
+        k: usize,
+        periods: u32,
+        t: f64,
+        sums: &FourierSums,
+        contact: f64,
+        take_offs: usize,
+        jump_height: f64,
+        peak_force: f64,
+    ) -> Dlfs {
+        let (c, s) = (&sums.cos, &sums.sin);
+        let nh = c.len() - 1;
         let total = periods as f64 * t;
         let cos: Vec<f64> = (1..=nh).map(|n| 2.0 * c[n] / total).collect();
         let sin: Vec<f64> = (1..=nh).map(|n| 2.0 * s[n] / total).collect();
         let amplitudes = cos.iter().zip(&sin).map(|(a, b)| a.hypot(*b)).collect();
         let phases = cos.iter().zip(&sin).map(|(a, b)| (-b).atan2(*a)).collect();
-        Ok(Dlfs {
+        Dlfs {
             group: k,
             periods,
             period: t,
@@ -495,15 +542,10 @@ impl SegmentLog {
             phases,
             contact_ratio: contact / total,
             flight_time: (total - contact) / periods as f64,
-            take_offs: self
-                .take_offs
-                .iter()
-                .filter(|(tau, j)| *j == k && *tau > tau0 && *tau <= tau_end)
-                .count() as f64
-                / periods as f64,
-            jump_height: u_max - u_stand,
-            peak_force: peak,
-        })
+            take_offs: take_offs as f64 / periods as f64,
+            jump_height,
+            peak_force,
+        }
     }
 }
 

@@ -315,6 +315,7 @@ pub fn simulate(
 // ---------------------------------------------------------------------------------------------
 
 use crate::engineering::assess::{AssessOptions, Check, ModeInfo, Vibration};
+use crate::engineering::jumping::{Dlfs, FourierSums};
 
 /// The structure of several modes, empty and occupied (everybody in contact).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -373,6 +374,51 @@ pub struct ModalGroupReport {
     pub min_relative_mm: f64,
     /// Peak force and leg compression within the `[run]` limits.
     pub admissible: bool,
+    /// Flight time per jumping period, s.
+    pub flight_time_s: f64,
+    /// The DLFs on this structure, body weights (harmonics 1..; the definitions of
+    /// [`crate::engineering::jumping`]): of one period of the orbit (its last) where the window
+    /// is periodic, else of the whole window; `None` where the forcing has no common period.
+    pub dlfs: Option<Vec<f64>>,
+    /// The same jumper's DLFs on a rigid floor ([`crate::engineering::assess::rigid_dlfs`]).
+    pub rigid_dlfs: Option<Vec<f64>>,
+    /// `dlfs / rigid_dlfs` per harmonic (NaN, `null`, where the rigid DLF is 0).
+    pub drop_out: Option<Vec<f64>>,
+    /// The mean contact force over the DLFs' periods, body weights: `-r_0`, -1 on a periodic
+    /// orbit (the weight carried; the DLFs' sum rule).
+    pub f_mean: Option<f64>,
+}
+
+/// A check of a scenario of several modes: a vibration limit at a point (`point` its name),
+/// or the structure's (`structure_hz`) or the crowd's (`f_min`) once (`point` absent).
+/// Serialised flat as a [`Check`] with `point` before it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModalCheck {
+    /// The point checked, `None` for a limit of the structure or the crowd.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point: Option<String>,
+    /// The check.
+    #[serde(flatten)]
+    pub check: Check,
+}
+
+/// The time histories of the window of a scenario of several modes (for `time_history.csv` and
+/// the figure), every sample of the window.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ModalHistories {
+    /// Time `tau / omega` from `tau = 0`, s.
+    pub t_s: Vec<f64>,
+    /// Per point: `g sum_j psi_j w_j''`, m/s^2.
+    pub acceleration: Vec<Vec<f64>>,
+    /// Per point: the 1-s running RMS of the `Wb`-weighted acceleration (trailing), m/s^2.
+    pub rms_wb: Vec<Vec<f64>>,
+    /// Per mode: `y_s (w_j - w_j,static)`, mm (the crowd standing).
+    pub displacement_mm: Vec<Vec<f64>>,
+    /// Per mode: `g w_j''`, m/s^2.
+    pub mode_acceleration: Vec<Vec<f64>>,
+    /// Per mode: the crowd's modal force on mode `j`, `sum_k n_k m_k g phi_kj f_k`, N (upward
+    /// positive: a crowd pressing on the floor gives a negative force; static weight included).
+    pub crowd_force_n: Vec<Vec<f64>>,
 }
 
 /// The assessment of a scenario of several modes ([`assess`]).
@@ -409,12 +455,22 @@ pub struct ModalAssessment {
     pub admissible: bool,
     /// Every check at every point passed.
     pub pass: bool,
+    /// Periodicity of the window's Poincare points (0: none up to 64, or no common period).
+    pub period: usize,
+    /// Forcing periods of lead-in for the weighting filters (the end of the transient).
+    pub lead_periods: u64,
+    /// The checks once: each vibration limit at each point, then the structure's and the
+    /// crowd's limits (`structure_hz` of the lowest empty mode, `f_min` over every group).
+    pub checks: Vec<ModalCheck>,
     /// Warnings (the scenario's, then the assessment's), one line each.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
     /// The scenario's SI inputs ([`crate::engineering::scenario::Scenario::describe`]).
     #[serde(rename = "describe")]
     pub scenario: String,
+    /// The time histories (not serialised: `time_history.csv`).
+    #[serde(skip)]
+    pub histories: ModalHistories,
 }
 
 /// The all-contact matrix `A` of the `(2K + 2M)`-dimensional linear system in the state
@@ -1136,6 +1192,37 @@ pub fn assess(
         ..sc.run.config()
     };
     let psi: Vec<Vec<f64>> = ms.points.iter().map(|p| p.mode_shape.clone()).collect();
+    let kk = sys.people_count();
+    // Each group's rate as a multiple of the scenario's; the DLFs' harmonics are of it.
+    let rates: Vec<f64> = sc
+        .input
+        .groups
+        .iter()
+        .map(|g| g.rate_hz / sc.input.rate_hz)
+        .collect();
+    let nh = opts.harmonics as usize;
+    let fastest_mode = ms
+        .modes
+        .iter()
+        .map(|md| md.beta * (1.0 + md.damping_ratio))
+        .fold(0.0, f64::max);
+    let omega = sc.params.omega;
+    let spec = DlfSpec {
+        harmonics: nh,
+        omega: rates.iter().map(|r| omega * r).collect(),
+        max_piece: (0..kk)
+            .map(|k| {
+                crate::engineering::jumping::max_piece(
+                    nh,
+                    omega * rates[k],
+                    &sc.params.groups[k],
+                    fastest_mode,
+                )
+            })
+            .collect(),
+    };
+    // Without a common period there is no forcing period to take the harmonics over.
+    let periodic = sc.common_period().is_some();
     watch.check()?;
     let r = crowd_window(
         &sys,
@@ -1144,20 +1231,46 @@ pub fn assess(
         &config,
         plan.lead,
         &psi,
+        periodic.then_some(&spec),
         watch,
     )?;
-    let kk = sys.people_count();
     let rest = sys.rest_state();
+    let lead = plan.lead as usize;
+    let skip = win.skip;
     let mut points = Vec::with_capacity(ms.points.len());
     watch.check()?;
-    let groups = group_reports(sc, &r, plan.lead as usize, &config);
+    let period = if r.periodic {
+        crate::analysis::section::periodicity(&r.poincare[lead..], sc.run.tolerance)
+    } else {
+        0
+    };
+    let mut groups = group_reports(sc, &r, lead, &config);
+    if periodic {
+        dlf_reports(
+            sc,
+            &r,
+            &plan,
+            &win,
+            period,
+            &rates,
+            opts,
+            &mut groups,
+            watch,
+        )?;
+    }
     // The force limit bounds the largest compression, `-f_min`, body weights.
     let peak_force = groups.iter().map(|g| -g.f_min).fold(0.0, f64::max);
+    // `structure_hz` bounds the lowest empty mode: the fundamental, which any limit on the
+    // frequency of a structure under a dancing crowd is about.
     let empty_hz = modes
         .empty
         .iter()
         .map(|e| e.natural_hz)
         .fold(f64::INFINITY, f64::min);
+    let mut histories = ModalHistories {
+        t_s: r.tau[skip..].iter().map(|t| si.seconds(*t)).collect(),
+        ..ModalHistories::default()
+    };
     for (i, pt) in ms.points.iter().enumerate() {
         // Each point's filters and running RMS over the whole window are a stage of their own
         // (a long window's record takes a noticeable time per point).
@@ -1171,10 +1284,13 @@ pub fn assess(
                 what: "samples of the window",
             });
         }
-        let (vib, _) =
+        let (vib, wb) =
             crate::engineering::assess::structure_vibration(&acc, w, disp(&rest), &win, si, opts)?;
         let checks =
             crate::engineering::assess::check_limits(&opts.limits, &vib, empty_hz, peak_force);
+        let rms = crate::engineering::vibration::running_rms(&wb, win.dt, opts.rms_window_s)?;
+        histories.acceleration.push(acc[skip..].to_vec());
+        histories.rms_wb.push(rms[skip..].to_vec());
         points.push(PointReport {
             name: pt.name.clone(),
             mode_shape: pt.mode_shape.clone(),
@@ -1182,6 +1298,47 @@ pub fn assess(
             vibration: vib,
             checks,
         });
+    }
+    for j in 0..m {
+        let w_static = rest[2 * kk + 2 * j];
+        histories.displacement_mm.push(
+            r.mode_disp[j][skip..]
+                .iter()
+                .map(|w| si.millimetres(w - w_static))
+                .collect(),
+        );
+        histories.mode_acceleration.push(
+            r.mode_acc[j][skip..]
+                .iter()
+                .map(|a| si.acceleration(*a))
+                .collect(),
+        );
+        // In units of `M_j g`: `M_j = M_1 / rho_j`.
+        histories.crowd_force_n.push(
+            r.mode_force[j][skip..]
+                .iter()
+                .map(|f| si.structure_newtons(*f) / rho[j])
+                .collect(),
+        );
+    }
+    // The checks once: the vibration's at each point, the structure's and the crowd's (the
+    // same at every point) from the first.
+    let mut checks: Vec<ModalCheck> = Vec::new();
+    for p in &points {
+        for c in p.checks.iter().filter(|c| c.limit.quantity.point_wise()) {
+            checks.push(ModalCheck {
+                point: Some(p.name.clone()),
+                check: c.clone(),
+            });
+        }
+    }
+    if let Some(p) = points.first() {
+        for c in p.checks.iter().filter(|c| !c.limit.quantity.point_wise()) {
+            checks.push(ModalCheck {
+                point: None,
+                check: c.clone(),
+            });
+        }
     }
     let admissible = groups.iter().all(|g| g.admissible);
     let pass = points.iter().all(|p| p.checks.iter().all(|c| c.pass));
@@ -1197,12 +1354,89 @@ pub fn assess(
         modes,
         points,
         groups,
-        regime: window_regime(sc, &r, plan.lead as usize),
+        regime: window_regime(&r, lead, period),
         admissible,
         pass,
+        period,
+        lead_periods: plan.lead,
+        checks,
         warnings,
         scenario: sc.describe(),
+        histories,
     })
+}
+
+/// Each group's DLFs over the window ([`ModalGroupReport::dlfs`]) from the run's integrals
+/// (of one period of the orbit, its last, where the window is periodic, `period > 0`; else of
+/// the whole window), the same jumper's on a rigid floor
+/// ([`crate::engineering::assess::rigid_dlfs`]) and the drop-out ratio
+/// ([`crate::engineering::jumping::drop_out`]): the definitions and the functions of the
+/// one-mode assessment.
+#[allow(clippy::too_many_arguments)]
+fn dlf_reports(
+    sc: &crate::engineering::scenario::Scenario,
+    r: &CrowdWindow,
+    plan: &crate::engineering::assess::Plan,
+    win: &crate::engineering::assess::Window,
+    period: usize,
+    rates: &[f64],
+    opts: &AssessOptions,
+    groups: &mut [ModalGroupReport],
+    watch: &dyn crate::engine::watch::Watch,
+) -> crate::Result<()> {
+    let lead = plan.lead as usize;
+    let kept = r.sums.len();
+    let from = if period > 0 {
+        kept.saturating_sub(period).max(lead)
+    } else {
+        lead
+    };
+    let periods = (kept - from) as u32;
+    let nh = opts.harmonics as usize;
+    let width = 2 * (nh + 1);
+    let t = sc.params.period();
+    for (k, g) in groups.iter_mut().enumerate() {
+        watch.check()?;
+        let (mut cos, mut sin) = (vec![0.0; nh + 1], vec![0.0; nh + 1]);
+        for row in &r.sums[from..] {
+            let row = &row[k * width..(k + 1) * width];
+            for n in 0..=nh {
+                cos[n] += row[n];
+                sin[n] += row[nh + 1 + n];
+            }
+        }
+        let contact: f64 = r.contact_time[from..].iter().map(|p| p[k]).sum();
+        let take_offs: u32 = r.take_offs[from..].iter().map(|p| p[k]).sum();
+        let on = Dlfs::from_integrals(
+            k,
+            periods,
+            t,
+            &FourierSums {
+                cos,
+                sin,
+                pieces: 0,
+            },
+            contact,
+            take_offs as usize,
+            r.z_max[k] + 1.0 / (sc.params.groups[k].r * sc.params.groups[k].r),
+            -r.f_min[k],
+        );
+        let rigid = crate::engineering::assess::rigid_dlfs(
+            sc,
+            &sc.params,
+            rates[k],
+            k,
+            win.tau_start,
+            u32::try_from(plan.periods).unwrap_or(u32::MAX),
+            opts.harmonics,
+            watch,
+        )?;
+        g.drop_out = Some(crate::engineering::jumping::drop_out(&on, &rigid));
+        g.f_mean = Some(-on.mean);
+        g.dlfs = Some(on.amplitudes);
+        g.rigid_dlfs = Some(rigid.amplitudes);
+    }
+    Ok(())
 }
 
 /// What [`assess`] reads of a run of the crowd: the stroboscopic points, per kept period the
@@ -1230,6 +1464,64 @@ struct CrowdWindow {
     /// Per point, per sample: `sum_j psi_j w_j''` (units of `g`) and `sum_j psi_j w_j`.
     acc: Vec<Vec<f64>>,
     disp: Vec<Vec<f64>>,
+    /// Per sample its `tau`; per mode, per sample: `w_j''`, `w_j` and the crowd's force on the
+    /// mode `sum_k mu_kj phi_kj f_k` (units of `M_j g`).
+    tau: Vec<f64>,
+    mode_acc: Vec<Vec<f64>>,
+    mode_disp: Vec<Vec<f64>>,
+    mode_force: Vec<Vec<f64>>,
+    /// Per kept period (zeros in the lead-in), per person `k`: the Fourier integrals of the
+    /// push `-f_k` ([`crate::engineering::jumping::fourier_integrals`]), `cos[0..=nh]` then
+    /// `sin[0..=nh]` at `k * 2 (nh + 1)` ([`DlfSpec`]; empty without one).
+    sums: Vec<Vec<f64>>,
+}
+
+/// What [`crowd_window`] integrates for the DLFs: `harmonics` harmonics of each person's own
+/// rate `omega[k]` (in `tau`), on Gauss-Legendre pieces no longer than `max_piece[k]`
+/// ([`crate::engineering::jumping::max_piece`]).
+pub(crate) struct DlfSpec {
+    pub(crate) harmonics: usize,
+    pub(crate) omega: Vec<f64>,
+    pub(crate) max_piece: Vec<f64>,
+}
+
+/// One stretch `[a, b]` of the flow into the DLF integrals `sums` ([`CrowdWindow::sums`]):
+/// for each person in contact, the Fourier integrals of its push `-h_k` (its event function in
+/// contact, `SeriesFlow::prepare_person_with`, a polynomial on the stretch), as
+/// [`crate::engineering::jumping::SegmentLog::dlfs`] integrates a one-mode segment; in flight
+/// the push is 0.
+fn dlf_stretch(
+    flow: &crate::series::SeriesFlow,
+    a: f64,
+    b: f64,
+    d: &DlfSpec,
+    sums: &mut [f64],
+) -> crate::Result<()> {
+    let nh = d.harmonics;
+    let width = 2 * (nh + 1);
+    let kk = d.omega.len();
+    let mut bounds: Option<(f64, crate::series::kernel::ErrorBounds)> = None;
+    for k in 0..kk {
+        if !flow.contact().contains(k) {
+            continue;
+        }
+        let (se, eb) = bounds.get_or_insert_with(|| flow.stretch_bounds(b));
+        let probe = flow.prepare_person_with(k, *se, eb);
+        let f = crate::engineering::jumping::fourier_integrals(
+            |tau| -probe.at(tau).g,
+            a,
+            b,
+            d.omega[k],
+            nh,
+            d.max_piece[k],
+        )?;
+        let row = &mut sums[k * width..(k + 1) * width];
+        for n in 0..=nh {
+            row[n] += f.cos[n];
+            row[nh + 1 + n] += f.sin[n];
+        }
+    }
+    Ok(())
 }
 
 /// The run of [`assess`]: the series engine driven as [`crate::analysis::simulate::run_series`]
@@ -1247,6 +1539,7 @@ struct CrowdWindow {
 /// About 150 lines, kept in one piece: it is one loop that must make the same engine calls in
 /// the same order as `run_series` (so that the flow is the same to the bit), and each part of
 /// its body reads and writes the same running state of the stretch.
+#[allow(clippy::too_many_arguments)]
 fn crowd_window(
     sys: &std::sync::Arc<crate::series::CrowdSystem>,
     period: Option<f64>,
@@ -1254,6 +1547,7 @@ fn crowd_window(
     config: &crate::analysis::simulate::RunConfig,
     lead: u64,
     psi: &[Vec<f64>],
+    dlf: Option<&DlfSpec>,
     watch: &dyn crate::engine::watch::Watch,
 ) -> crate::Result<CrowdWindow> {
     use crate::analysis::simulate::{MAX_RUN_BYTES, WINDOW_WITHOUT_PERIOD, series_err};
@@ -1270,7 +1564,7 @@ fn crowd_window(
     }
     let spp = u64::from(config.samples_per_period);
     let bytes = (config.periods.saturating_mul(spp))
-        .saturating_mul(2 * np as u64 * 8)
+        .saturating_mul((2 * np + 3 * m + 1) as u64 * 8)
         .saturating_add(
             config
                 .periods
@@ -1307,7 +1601,14 @@ fn crowd_window(
         f_min: vec![f64::INFINITY; kk],
         acc: vec![Vec::with_capacity(kept_n * spp as usize); np],
         disp: vec![Vec::with_capacity(kept_n * spp as usize); np],
+        tau: Vec::with_capacity(kept_n * spp as usize),
+        mode_acc: vec![Vec::with_capacity(kept_n * spp as usize); m],
+        mode_disp: vec![Vec::with_capacity(kept_n * spp as usize); m],
+        mode_force: vec![Vec::with_capacity(kept_n * spp as usize); m],
+        sums: Vec::with_capacity(kept_n),
     };
+    let width = dlf.map_or(0, |d| 2 * (d.harmonics + 1));
+    let mut sums = vec![0.0f64; kk * width];
     let (mut contact_t, mut flight_t) = (vec![0.0f64; kk], vec![0.0f64; kk]);
     let mut take_offs = vec![0u32; kk];
     let mut events = 0u32;
@@ -1339,6 +1640,9 @@ fn crowd_window(
             }
             if extremes {
                 observe_extremes(&flow, seg, t, &mut out);
+                if let Some(d) = dlf {
+                    dlf_stretch(&flow, seg, t, d, &mut sums)?;
+                }
             }
             if spp > 0 {
                 loop {
@@ -1377,7 +1681,9 @@ fn crowd_window(
                 out.contact_time.push(contact_t.clone());
                 out.flight_time.push(flight_t.clone());
                 out.take_offs.push(take_offs.clone());
+                out.sums.push(sums.clone());
             }
+            sums.iter_mut().for_each(|v| *v = 0.0);
             n += 1;
             watch.check()?;
             events = 0;
@@ -1475,7 +1781,11 @@ fn sample_points(
             .sum();
         let (w, wd) = (x[2 * kk + 2 * j], x[2 * kk + 2 * j + 1]);
         *wj = -2.0 * md.zeta * md.beta * wd - md.beta * md.beta * w + crowd + sys.shaker(j, tau);
+        out.mode_acc[j].push(*wj);
+        out.mode_disp[j].push(w);
+        out.mode_force[j].push(crowd);
     }
+    out.tau.push(tau);
     for (i, ps) in psi.iter().enumerate() {
         out.acc[i].push((0..m).map(|j| ps[j] * wdd[j]).sum());
         out.disp[i].push((0..m).map(|j| ps[j] * x[2 * kk + 2 * j]).sum());
@@ -1510,12 +1820,9 @@ fn range_of(probe: &crate::series::LinearProbe, a: f64, b: f64) -> (f64, f64) {
     (lo, hi)
 }
 
-/// The regime over the window's periods (`r`'s periods after the `lead` of the lead-in).
-fn window_regime(
-    sc: &crate::engineering::scenario::Scenario,
-    r: &CrowdWindow,
-    lead: usize,
-) -> String {
+/// The regime over the window's periods (`r`'s periods after the `lead` of the lead-in), with
+/// `period` the periodicity of their Poincare points.
+fn window_regime(r: &CrowdWindow, lead: usize, period: usize) -> String {
     let events: u32 = r.events[lead..].iter().sum();
     let flies = r.flight_time[lead..]
         .iter()
@@ -1529,11 +1836,6 @@ fn window_regime(
     if events == 0 && !lands {
         return "airborne".into();
     }
-    let period = if r.periodic {
-        crate::analysis::section::periodicity(&r.poincare[lead..], sc.run.tolerance)
-    } else {
-        0
-    };
     if period > 0 {
         format!("P{period}")
     } else {
@@ -1576,15 +1878,75 @@ fn group_reports(
                 min_relative_mm: si.millimetres(z_min),
                 admissible: f_min >= config.admissibility.f_min
                     && z_min >= config.admissibility.z_min,
+                flight_time_s: if total > 0.0 && sg.rate_hz > 0.0 {
+                    (1.0 - contact / total).max(0.0) / sg.rate_hz
+                } else {
+                    0.0
+                },
+                dlfs: None,
+                rigid_dlfs: None,
+                drop_out: None,
+                f_mean: None,
             }
         })
         .collect()
 }
 
 impl ModalAssessment {
-    /// The assessment as a Markdown report: the modes, each point's vibration and checks, each
-    /// group's motion.
-    pub fn report_markdown(&self) -> String {
+    /// The checks with the point each was checked at, for [`crate::engineering::assess::verdict`]
+    /// and [`crate::engineering::assess::checks_table`].
+    fn check_rows(&self) -> Vec<(Option<&str>, &Check)> {
+        self.checks
+            .iter()
+            .map(|c| (c.point.as_deref(), &c.check))
+            .collect()
+    }
+
+    /// The assessment's time histories as a table (docs/conventions.md): `t_s` (from `tau = 0`),
+    /// for each point `i` (in the order of `points`) `acc<i>_m_s2 = g sum_j psi_j w_j''` and
+    /// `acc<i>_wb_rms1s_m_s2` (its 1-s running RMS, `Wb`-weighted), for each mode `j`
+    /// `w<j>_dyn_mm = y_s (w_j - w_j,static)`, `w<j>ddot_m_s2 = g w_j''` and `crowd_force<j>_n`
+    /// (the crowd's modal force on mode `j`, upward positive). Metadata: the scenario, the
+    /// assessment's options and the points' names and mode shapes.
+    pub fn history_table(&self) -> crate::Result<crate::table::Table> {
+        let h = &self.histories;
+        let meta = crate::table::run_metadata(
+            "time_history",
+            &serde_json::json!({
+                "scenario": self.file,
+                "title": self.title,
+                "options": self.options,
+                "rate_hz": self.rate_hz,
+                "transient": self.transient_periods,
+                "periods": self.periods,
+                "points": self.points.iter().map(|p| serde_json::json!({
+                    "name": p.name, "mode_shape": p.mode_shape})).collect::<Vec<_>>(),
+            }),
+        );
+        let mut t = crate::table::Table::new(meta).with("t_s", h.t_s.clone())?;
+        for (i, (a, rms)) in h.acceleration.iter().zip(&h.rms_wb).enumerate() {
+            t.push(&format!("acc{}_m_s2", i + 1), a.clone())?;
+            t.push(&format!("acc{}_wb_rms1s_m_s2", i + 1), rms.clone())?;
+        }
+        for (j, ((w, a), f)) in h
+            .displacement_mm
+            .iter()
+            .zip(&h.mode_acceleration)
+            .zip(&h.crowd_force_n)
+            .enumerate()
+        {
+            t.push(&format!("w{}_dyn_mm", j + 1), w.clone())?;
+            t.push(&format!("w{}ddot_m_s2", j + 1), a.clone())?;
+            t.push(&format!("crowd_force{}_n", j + 1), f.clone())?;
+        }
+        Ok(t)
+    }
+
+    /// The assessment as a Markdown report: the set-up and the verdict, the checks once, the
+    /// modes, each point's vibration, the figure (`figure`, its file name, if drawn), the crowd
+    /// with its DLFs, the scenario.
+    pub fn markdown(&self, figure: Option<&str>) -> String {
+        use crate::engineering::assess::{list, num};
         use std::fmt::Write as _;
         let mut o = String::new();
         let _ = writeln!(
@@ -1594,16 +1956,41 @@ impl ModalAssessment {
         );
         let _ = writeln!(
             o,
-            "Scenario `{}`, {} structural modes; {} forcing periods of {:.4} s assessed after a transient of {}, sampled every {:.6} s. Regime: {}; admissible: {}; every check passed: {}.\n",
+            "Scenario `{}`, {} structural modes, jumping rate {:.4} Hz. {} forcing periods of \
+             transient, then a window of {} periods ({:.2} s) sampled every {:.3} ms; the \
+             weighting filters run from {:.1} s before the window.\n",
             self.file,
             self.modes.empty.len(),
-            self.periods,
-            self.period_s,
+            self.rate_hz,
             self.transient_periods,
-            self.dt_s,
-            self.regime,
-            if self.admissible { "yes" } else { "no" },
-            if self.pass { "yes" } else { "no" }
+            self.periods,
+            self.periods as f64 * self.period_s,
+            1e3 * self.dt_s,
+            self.lead_periods as f64 * self.period_s,
+        );
+        let rows = self.check_rows();
+        crate::engineering::assess::verdict(&mut o, &rows, &self.regime, self.admissible);
+        for w in &self.warnings {
+            let _ = writeln!(o, "> **Warning:** {w}.\n");
+        }
+        crate::engineering::assess::checks_table(&mut o, &rows);
+        let lowest = self
+            .modes
+            .empty
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.natural_hz.total_cmp(&b.1.natural_hz));
+        let _ = writeln!(
+            o,
+            "\nEach vibration limit is checked at every point (the zones where people stand, then \
+             the listed points); `structure_hz` once, against the lowest mode of the empty \
+             structure{} (its fundamental: a crowd's beat and its harmonics reach the lowest \
+             modes first); `f_min` once, the most compressive force of any group.\n",
+            lowest.map_or(String::new(), |(j, e)| format!(
+                ", mode {} at {:.4} Hz",
+                j + 1,
+                e.natural_hz
+            ))
         );
         let _ = writeln!(o, "## The structure: empty and occupied\n");
         let _ = writeln!(
@@ -1647,85 +2034,121 @@ impl ModalAssessment {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
-        let _ = writeln!(o, "## Vibration at each point\n");
-        for p in &self.points {
-            let v = &p.vibration;
+        let _ = writeln!(o, "## The structure's vibration at each point\n");
+        for (i, p) in self.points.iter().enumerate() {
             let _ = writeln!(
                 o,
-                "### {} (mode shape {:?}{})\n",
+                "- **{}** (`acc{}` in time_history.csv): mode shape {:?}{}",
                 p.name,
+                i + 1,
                 p.mode_shape,
                 if p.groups.is_empty() {
                     String::new()
                 } else {
-                    format!(", groups {:?}", p.groups)
+                    format!(", groups {:?} stand there", p.groups)
                 }
             );
-            let _ = writeln!(
-                o,
-                "peak displacement {:.3} mm, peak acceleration {:.4} m/s^2 ({:.3} %g), RMS {:.4} m/s^2, max 1-s running RMS {:.4} (Wb {:.4}, Wk {:.4}) m/s^2, VDV {:.4} (Wb {:.4}, Wk {:.4}) m/s^1.75\n",
-                v.peak_displacement_mm,
-                v.peak_acceleration,
-                v.peak_acceleration_percent_g,
-                v.rms,
-                v.max_rms,
-                v.max_rms_wb,
-                v.max_rms_wk,
-                v.vdv,
-                v.vdv_wb,
-                v.vdv_wk
-            );
-            let _ = writeln!(
-                o,
-                "| limit | value | limit value | pass | margin |\n|---|---|---|---|---|"
-            );
-            for c in &p.checks {
-                let _ = writeln!(
-                    o,
-                    "| {} | {:.4} {} | {} | {} | {:+.1} % |",
-                    c.limit.key,
-                    c.value,
-                    c.limit.quantity.unit(),
-                    c.limit.value,
-                    if c.pass { "yes" } else { "no" },
-                    100.0 * c.margin
-                );
+        }
+        let _ = writeln!(o);
+        let mut head = String::from("| quantity |");
+        let mut rule = String::from("|---|");
+        for p in &self.points {
+            let _ = write!(head, " {} |", p.name);
+            rule.push_str("---:|");
+        }
+        let _ = writeln!(o, "{head}\n{rule}");
+        for (name, f) in crate::engineering::assess::VIBRATION_ROWS {
+            let _ = write!(o, "| {name} |");
+            for p in &self.points {
+                let _ = write!(o, " {} |", num(f(&p.vibration), 4));
             }
             let _ = writeln!(o);
         }
-        let _ = writeln!(o, "## The groups\n");
+        if let Some(f) = figure {
+            let _ = writeln!(
+                o,
+                "\n![each mode's displacement, each point's acceleration with its 1-s running RMS, \
+                 and the crowd's force on each mode]({f})"
+            );
+        }
+        let _ = writeln!(o, "\n## The crowd\n");
         let _ = writeln!(
             o,
-            "| group | people | contact ratio | take-offs/period | jump height mm | f_min per person N | f_min bw | min z mm | admissible |\n|---|---|---|---|---|---|---|---|---|"
+            "Regime: **{}** (Poincaré periodicity {}; with several modes saltus computes no \
+             Lyapunov exponent yet: the crowd engine has no Jacobians).\n",
+            self.regime, self.period
         );
+        let _ = writeln!(
+            o,
+            "| group | people | contact ratio | flight time (s) | take-offs/period | jump height (mm) | f_min per person (N) | f_min (body weights) | min z (mm) | DLFs on the structure | DLFs on a rigid floor | drop-out | admissible |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|---|"
+        );
+        let dl = |v: &Option<Vec<f64>>| v.as_deref().map_or("—".to_string(), |v| list(v, 3));
         for g in &self.groups {
             let _ = writeln!(
                 o,
-                "| {} | {} | {:.4} | {:.3} | {:.2} | {:.1} | {:.4} | {:.2} | {} |",
+                "| {} | {} | {:.4} | {:.4} | {:.3} | {:.1} | {:.0} | {:.3} | {:.2} | {} | {} | {} | {} |",
                 g.name,
                 g.people,
                 g.contact_ratio,
+                g.flight_time_s,
                 g.take_offs_per_period,
                 g.jump_height_mm,
                 g.f_min_n,
                 g.f_min,
                 g.min_relative_mm,
-                if g.admissible { "yes" } else { "no" }
+                dl(&g.dlfs),
+                dl(&g.rigid_dlfs),
+                dl(&g.drop_out),
+                if g.admissible { "yes" } else { "**no**" }
             );
         }
+        if self.groups.iter().any(|g| g.dlfs.is_some()) {
+            let over = if self.period > 0 {
+                format!(
+                    "one period of the orbit ({} forcing period{})",
+                    self.period,
+                    if self.period == 1 { "" } else { "s" }
+                )
+            } else {
+                format!("the whole window ({} forcing periods)", self.periods)
+            };
+            let _ = writeln!(
+                o,
+                "\nDLFs are the amplitudes of the harmonics of the group's contact force per \
+                 person, in body weights, over {over}; the drop-out ratio is each DLF over the \
+                 same jumper's on a rigid floor (the load an empty-structure analysis would \
+                 apply). The mean contact force over the same periods is {} body weights (1 on \
+                 a periodic orbit: the weight carried).\n",
+                self.groups
+                    .iter()
+                    .map(|g| format!("{} ({})", num(g.f_mean.map_or(f64::NAN, |f| -f), 6), g.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        } else {
+            let _ = writeln!(
+                o,
+                "\nNo DLFs or drop-out: the groups' rates share no common period, so the contact \
+                 force has no harmonics of one forcing period to take.\n"
+            );
+        }
+        let _ = writeln!(o, "## The scenario\n\n```text\n{}```\n", self.scenario);
+        let _ = writeln!(o, "## Limits of the model\n");
         let _ = writeln!(
             o,
-            "\nThe limits' values are those of the guidance named in each, as the literature quotes them, not checked against the printed documents. With several modes saltus does not report DLFs, drop-out or a Lyapunov exponent yet.\n"
+            "Linear structural modes, each a modal mass-spring-damper, summed at each point; each \
+             group moves in unison; a person is a mass-spring-damper whose actuator is a fixed \
+             sum of harmonics of the beat (it does not adapt to the structure's motion); contact \
+             is unilateral and the foot never slips. Every number above comes from the exact \
+             solution of that model (the crowd engine's series)."
         );
-        if !self.warnings.is_empty() {
-            let _ = writeln!(o, "## Warnings\n");
-            for w in &self.warnings {
-                let _ = writeln!(o, "- {w}");
-            }
-            let _ = writeln!(o);
-        }
-        let _ = writeln!(o, "## The scenario\n\n```text\n{}```", self.scenario);
         o
+    }
+
+    /// The report as [`ModalAssessment::markdown`] without a figure (its name before the
+    /// figure was drawn).
+    pub fn report_markdown(&self) -> String {
+        self.markdown(None)
     }
 }
 
@@ -1989,6 +2412,7 @@ mod window_tests {
                 &config,
                 lead,
                 &psi,
+                None,
                 &crate::engine::watch::Unwatched,
             )
             .unwrap();
