@@ -293,32 +293,41 @@ fn write_csv_table(path: &Path, table: &saltus::table::Table) -> Result<Vec<Path
 }
 
 fn write_assessment(stage: &Path, a: &Assessment, ext: &str) -> Result<Vec<PathBuf>> {
-    let mut files = Vec::new();
-    files.push(write_file(&stage.join("assessment.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, a)?;
-        writeln!(w)?;
-        Ok(())
-    })?);
-    files.extend(write_csv_table(
-        &stage.join("time_history.csv"),
+    write_assessment_files(
+        stage,
+        a,
         &a.history_table()?,
-    )?);
-    let figure = format!("time_history.{ext}");
-    saltus_report::plot::assessment(a, &stage.join(&figure))?;
-    files.push(stage.join(&figure));
-    files.push(write_file(&stage.join("report.md"), |w| {
-        w.write_all(a.markdown(Some(&figure)).as_bytes())?;
-        Ok(())
-    })?);
-    Ok(files)
+        ext,
+        |path| saltus_report::plot::assessment(a, path),
+        |figure| a.markdown(Some(figure)),
+    )
 }
 
-/// `assessment.json`, `time_history.csv` (+ its sidecar), the figure `time_history.<ext>` and
-/// `report.md` of an assessment of several modes, as [`write_assessment`] writes one mode's.
+/// [`write_assessment`] of an assessment of several modes: the same files.
 fn write_modal_assessment(
     stage: &Path,
     a: &saltus::engineering::modes::ModalAssessment,
     ext: &str,
+) -> Result<Vec<PathBuf>> {
+    write_assessment_files(
+        stage,
+        a,
+        &a.history_table()?,
+        ext,
+        |path| saltus_report::plot::modal_assessment(a, path),
+        |figure| a.markdown(Some(figure)),
+    )
+}
+
+/// `assessment.json` (`a`), `time_history.csv` (`table`, with its sidecar), the figure
+/// `time_history.<ext>` (`draw`) and `report.md` (`report` of the figure's name) into `stage`.
+fn write_assessment_files(
+    stage: &Path,
+    a: &impl serde::Serialize,
+    table: &saltus::table::Table,
+    ext: &str,
+    draw: impl FnOnce(&Path) -> saltus::Result<()>,
+    report: impl FnOnce(&str) -> String,
 ) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     files.push(write_file(&stage.join("assessment.json"), |w| {
@@ -326,15 +335,12 @@ fn write_modal_assessment(
         writeln!(w)?;
         Ok(())
     })?);
-    files.extend(write_csv_table(
-        &stage.join("time_history.csv"),
-        &a.history_table()?,
-    )?);
+    files.extend(write_csv_table(&stage.join("time_history.csv"), table)?);
     let figure = format!("time_history.{ext}");
-    saltus_report::plot::modal_assessment(a, &stage.join(&figure))?;
+    draw(&stage.join(&figure))?;
     files.push(stage.join(&figure));
     files.push(write_file(&stage.join("report.md"), |w| {
-        w.write_all(a.markdown(Some(&figure)).as_bytes())?;
+        w.write_all(report(&figure).as_bytes())?;
         Ok(())
     })?);
     Ok(files)
@@ -421,11 +427,7 @@ fn write_summary(o: &mut dyn Write, a: &Assessment) -> Result<()> {
             if c.pass { "pass" } else { "FAIL" },
             c.limit.key,
             c.value,
-            if c.limit.quantity.lower_bound() {
-                ">="
-            } else {
-                "<="
-            },
+            c.limit.quantity.relation(),
             c.limit.value,
             c.limit.quantity.unit(),
             100.0 * c.margin

@@ -1066,19 +1066,18 @@ struct HistoryFigure<'a> {
     force: Vec<(String, Vec<f64>)>,
 }
 
-/// The colour of trace `i` of a panel whose first trace is `first`.
+/// The colour of trace `i` of a panel whose first trace is `first`: then the series colours
+/// ([`crate::study::SERIES`]) other than `first`.
 fn trace_colour(first: RGBColor, i: usize) -> RGBColor {
-    const MORE: [RGBColor; 5] = [
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(23, 190, 207),
-        RGBColor(140, 86, 75),
-    ];
+    let more: Vec<RGBColor> = crate::study::SERIES
+        .iter()
+        .copied()
+        .filter(|c| *c != first)
+        .collect();
     if i == 0 {
         first
     } else {
-        MORE[(i - 1) % MORE.len()]
+        more[(i - 1) % more.len()]
     }
 }
 
@@ -1190,6 +1189,30 @@ pub fn modal_assessment(
     )
 }
 
+/// Each of `traces` (its legend and values against `t`) as its envelope in [`trace_colour`] of
+/// `first`, one pixel wide; the legend's entries.
+fn draw_traces<'a, 'b, DB: DrawingBackend + 'a>(
+    c: &mut Chart<'a, DB>,
+    t: &[f64],
+    traces: impl Iterator<Item = (&'b String, &'b [f64])>,
+    first: RGBColor,
+    bins: usize,
+) -> std::result::Result<Vec<(String, Swatch)>, Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let mut entries = Vec::new();
+    for (i, (label, v)) in traces.enumerate() {
+        let colour = trace_colour(first, i);
+        c.draw_series(LineSeries::new(
+            envelope(t, v, bins),
+            colour.stroke_width(1),
+        ))?;
+        entries.push((label.clone(), Swatch::Line(colour)));
+    }
+    Ok(entries)
+}
+
 fn draw_histories<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     fig: &HistoryFigure<'_>,
@@ -1212,15 +1235,8 @@ where
     let (lo, hi) = range(fig.displacement.iter().flat_map(|(_, v)| v.iter().copied()));
     let mut c = panel(&panels[0], None, t0..t1, lo..hi)?;
     mesh(&mut c, "time (s)", "displacement (mm)", true)?;
-    let mut entries = Vec::new();
-    for (i, (label, v)) in fig.displacement.iter().enumerate() {
-        let colour = trace_colour(FLOOR, i);
-        c.draw_series(LineSeries::new(
-            envelope(t, v, bins),
-            colour.stroke_width(1),
-        ))?;
-        entries.push((label.clone(), Swatch::Line(colour)));
-    }
+    let traces = fig.displacement.iter().map(|(l, v)| (l, *v));
+    let entries = draw_traces(&mut c, t, traces, FLOOR, bins)?;
     side_legend(&legend_area, 20, &entries)?;
     // Acceleration with the running RMS and the limit.
     let limit = fig.limit;
@@ -1326,15 +1342,8 @@ where
     let (lo, hi) = range(fig.force.iter().flat_map(|(_, v)| v.iter().copied()));
     let mut c = panel(&panels[3], None, t0..t1, lo.min(0.0)..hi)?;
     mesh(&mut c, "time (s)", "crowd force (kN)", true)?;
-    let mut entries = Vec::new();
-    for (i, (label, v)) in fig.force.iter().enumerate() {
-        let colour = trace_colour(FORCE, i);
-        c.draw_series(LineSeries::new(
-            envelope(t, v, bins),
-            colour.stroke_width(1),
-        ))?;
-        entries.push((label.clone(), Swatch::Line(colour)));
-    }
+    let traces = fig.force.iter().map(|(l, v)| (l, v.as_slice()));
+    let entries = draw_traces(&mut c, t, traces, FORCE, bins)?;
     side_legend(&legend_area, 3 * panel_height + 20, &entries)?;
     root.present()?;
     Ok(())

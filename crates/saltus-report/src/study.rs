@@ -621,7 +621,8 @@ const PN: RGBColor = RGBColor(44, 160, 44);
 const CHAOS: RGBColor = RGBColor(214, 39, 40);
 const LONG: RGBColor = RGBColor(247, 182, 210);
 const P1: RGBColor = RGBColor(158, 202, 225);
-const SERIES: [RGBColor; 6] = [
+/// The colours of a figure's series, in order.
+pub(crate) const SERIES: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),

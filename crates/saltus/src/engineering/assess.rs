@@ -173,6 +173,11 @@ impl Quantity {
         !matches!(self, Quantity::EmptyFrequencyHz | Quantity::FMin)
     }
 
+    /// `>=` for a lower bound, `<=` for an upper one: how a report writes the check.
+    pub fn relation(self) -> &'static str {
+        if self.lower_bound() { ">=" } else { "<=" }
+    }
+
     /// The unit of the quantity.
     pub fn unit(self) -> &'static str {
         match self {
@@ -1840,11 +1845,7 @@ pub(crate) fn checks_table(o: &mut String, checks: &[(Option<&str>, &Check)]) {
             at.map_or(String::new(), |p| format!(" at **{p}**")),
             c.limit.meaning,
             num(c.value, 3),
-            if c.limit.quantity.lower_bound() {
-                ">="
-            } else {
-                "<="
-            },
+            c.limit.quantity.relation(),
             c.limit.value,
             c.limit.quantity.unit(),
             if c.pass { "pass" } else { "**FAIL**" },
@@ -1853,6 +1854,32 @@ pub(crate) fn checks_table(o: &mut String, checks: &[(Option<&str>, &Check)]) {
         );
     }
     limits_note(o);
+}
+
+/// The metadata of an assessment's `time_history` table (and its CSV's sidecar): the scenario's
+/// file and title, the options, the rate, the transient and the window's periods, and with
+/// several modes the points (their names and mode shapes).
+pub(crate) fn history_metadata(
+    file: &str,
+    title: &Option<String>,
+    options: &AssessOptions,
+    rate_hz: f64,
+    transient: u64,
+    periods: u64,
+    points: Option<serde_json::Value>,
+) -> Vec<(String, String)> {
+    let mut config = serde_json::json!({
+        "scenario": file,
+        "title": title,
+        "options": options,
+        "rate_hz": rate_hz,
+        "transient": transient,
+        "periods": periods,
+    });
+    if let Some(p) = points {
+        config["points"] = p;
+    }
+    crate::table::run_metadata("time_history", &config)
 }
 
 impl Assessment {
@@ -1865,16 +1892,14 @@ impl Assessment {
     pub fn history_table(&self) -> Result<crate::table::Table> {
         let a = self;
         let h = &a.histories;
-        let meta = crate::table::run_metadata(
-            "time_history",
-            &serde_json::json!({
-                "scenario": a.file,
-                "title": a.title,
-                "options": a.options,
-                "rate_hz": a.rate_hz,
-                "transient": a.transient_periods,
-                "periods": a.periods,
-            }),
+        let meta = history_metadata(
+            &a.file,
+            &a.title,
+            &a.options,
+            a.rate_hz,
+            a.transient_periods,
+            a.periods,
+            None,
         );
         crate::table::Table::new(meta)
             .with("t_s", h.t_s.clone())?
@@ -2199,7 +2224,7 @@ impl Sweep {
                 o,
                 "- `{}` ({} {} {}): {}",
                 l.key,
-                if l.quantity.lower_bound() { ">=" } else { "<=" },
+                l.quantity.relation(),
                 l.value,
                 l.quantity.unit(),
                 if fails.is_empty() {

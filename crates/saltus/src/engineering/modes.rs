@@ -1910,18 +1910,19 @@ impl ModalAssessment {
     /// assessment's options and the points' names and mode shapes.
     pub fn history_table(&self) -> crate::Result<crate::table::Table> {
         let h = &self.histories;
-        let meta = crate::table::run_metadata(
-            "time_history",
-            &serde_json::json!({
-                "scenario": self.file,
-                "title": self.title,
-                "options": self.options,
-                "rate_hz": self.rate_hz,
-                "transient": self.transient_periods,
-                "periods": self.periods,
-                "points": self.points.iter().map(|p| serde_json::json!({
-                    "name": p.name, "mode_shape": p.mode_shape})).collect::<Vec<_>>(),
-            }),
+        let points = self
+            .points
+            .iter()
+            .map(|p| serde_json::json!({"name": p.name, "mode_shape": p.mode_shape}))
+            .collect::<Vec<_>>();
+        let meta = crate::engineering::assess::history_metadata(
+            &self.file,
+            &self.title,
+            &self.options,
+            self.rate_hz,
+            self.transient_periods,
+            self.periods,
+            Some(serde_json::Value::from(points)),
         );
         let mut t = crate::table::Table::new(meta).with("t_s", h.t_s.clone())?;
         for (i, (a, rms)) in h.acceleration.iter().zip(&h.rms_wb).enumerate() {
