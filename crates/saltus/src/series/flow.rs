@@ -508,8 +508,8 @@ impl SeriesFlow {
             for j in 0..m {
                 let ph = self.p.phi[j * kk + slot];
                 if ph != 0.0 {
-                    for (i, zi) in z.iter_mut().enumerate().take(n + 2) {
-                        *zi -= ph * self.co.w[i * m + j];
+                    for (zi, row) in z[..n + 2].iter_mut().zip(self.co.w.chunks_exact(m)) {
+                        *zi -= ph * row[j];
                     }
                 }
             }
@@ -1189,30 +1189,32 @@ impl Prepared {
         d: usize,
     ) -> Prepared {
         let n = g.len() - 1;
-        // The coefficients of P^(d), ..., P^(d+4) by successive differentiation.
+        // The coefficients of P^(d), ..., P^(d+3) by successive differentiation, each from the
+        // one before it (`differentiate`'s arithmetic), in place in `c`.
         let mut c = [[0.0; N_MAX + 1]; 4];
         let mut len = [0usize; 4];
-        let mut cur = [0.0f64; N_MAX + 1];
-        cur[..=n].copy_from_slice(g);
+        c[0][..=n].copy_from_slice(g);
         // The number of coefficients of the current derivative.
-        let mut deg = differentiate(&mut cur, n + 1, d);
-        for o in 0..4 {
-            c[o][..deg].copy_from_slice(&cur[..deg]);
-            len[o] = deg;
-            for i in 0..deg.saturating_sub(1) {
-                cur[i] = (i + 1) as f64 * cur[i + 1];
-            }
+        let mut deg = differentiate(&mut c[0], n + 1, d);
+        len[0] = deg;
+        for o in 1..4 {
+            let (done, rest) = c.split_at_mut(o);
+            let (src, dst) = (&done[o - 1], &mut rest[0]);
             deg = deg.saturating_sub(1);
+            for i in 0..deg {
+                dst[i] = (i + 1) as f64 * src[i + 1];
+            }
+            len[o] = deg;
         }
-        // Now `cur[..deg]` holds P^(d+4); M3 and M4 bound |P^(d+3)| and |P^(d+4)| on [0, se].
+        // M3 and M4 bound |P^(d+3)| and |P^(d+4)| on [0, se] (P^(d+4)'s coefficients
+        // `(i + 1) c[3][i + 1]` formed on the way).
         let m3 = c[3][..len[3]]
             .iter()
             .rev()
             .fold(0.0f64, |a, x| a * se + x.abs());
-        let m4 = cur[..deg]
-            .iter()
+        let m4 = (0..len[3].saturating_sub(1))
             .rev()
-            .fold(0.0f64, |a, x| a * se + x.abs());
+            .fold(0.0f64, |a, i| a * se + ((i + 1) as f64 * c[3][i + 1]).abs());
         let rem = cstar * b.e[d + 3] + alpha_abs * b.direct[d + 3];
         // Rounding of the coefficients and of Horner's sums: far below 1e-10 of the sum of the
         // absolute terms (module docs, "Rounding").

@@ -811,15 +811,24 @@ impl Coeffs {
         let h1 = &mut self.h[(n + 1) * kk..(n + 1) * kk + nc];
         let f = &mut self.f[..nc];
         let (r2, d) = (&p.r2[..nc], &p.d[..nc]);
+        // Every per-person row cut to the `nc` people first, so that the loop indexes slices of
+        // one length and carries no bounds check.
+        let phi: [&[f64]; MM] = std::array::from_fn(|j| &p.phi[j * kk..j * kk + nc]);
+        let mphi: [&[f64]; MM] = std::array::from_fn(|j| &p.mphi[j * kk..j * kk + nc]);
+        let (are, aim) = if T == 1 {
+            (&p.are[..nc], &p.aim[..nc])
+        } else {
+            (&r2[..0], &r2[..0])
+        };
         let mut acc = [0.0f64; MM];
         for k in 0..nc {
             let mut zz = grav - f[k] * inv;
             for j in 0..MM {
-                zz -= p.phi[j * kk + k] * wrow[j];
+                zz -= phi[j][k] * wrow[j];
             }
             z2[k] = zz;
             let act = if T == 1 {
-                p.are[k] * cr - p.aim[k] * ci
+                are[k] * cr - aim[k] * ci
             } else {
                 0.0
             };
@@ -827,7 +836,7 @@ impl Coeffs {
             h1[k] = hh;
             f[k] = hh;
             for j in 0..MM {
-                acc[j] += p.mphi[j * kk + k] * hh;
+                acc[j] += mphi[j][k] * hh;
             }
         }
         self.acc[..MM].copy_from_slice(&acc);

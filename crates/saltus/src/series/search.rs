@@ -218,7 +218,7 @@ impl SeriesFlow {
             };
             if best.is_finite() && !on {
                 let cleared = if slot < nc {
-                    poly_cleared(&mut (0..=n).map(|i| self.co.h[i * kk + slot]))
+                    poly_cleared(&mut self.co.h[slot..].iter().step_by(kk).take(n + 1).copied())
                 } else {
                     self.flight_cleared(slot, s0, se, dw)
                 };
@@ -267,15 +267,23 @@ impl SeriesFlow {
         dw.resize(2 * m, 0.0);
         let w = &self.co.w;
         let round = 1.0 + 4.0 * (n as f64 + 2.0) * TOL;
-        for j in 0..m {
-            let (mut a, mut c, mut pw) = (0.0, 0.0, s1);
-            for i in 2..=n {
+        // Row by row (each row's modes contiguous), each mode's sums in the order of `i`.
+        let (a, c) = dw.split_at_mut(m);
+        if m > 0 {
+            let rows = w[2 * m..].chunks_exact(m).zip(w[3 * m..].chunks_exact(m));
+            let mut pw = s1;
+            for (i, (row, next)) in (2..=n).zip(rows) {
                 pw *= s1;
-                a += w[i * m + j].abs() * pw;
-                c += (i + 1) as f64 * w[(i + 1) * m + j].abs() * pw;
+                let q = (i + 1) as f64;
+                for (((aj, cj), x), y) in a.iter_mut().zip(c.iter_mut()).zip(row).zip(next) {
+                    *aj += x.abs() * pw;
+                    *cj += q * y.abs() * pw;
+                }
             }
-            dw[j] = (a + e0) * round;
-            dw[m + j] = (c + e0 / self.p.inv_sig_mode[j]) * round;
+        }
+        for j in 0..m {
+            a[j] = (a[j] + e0) * round;
+            c[j] = (c[j] + e0 / self.p.inv_sig_mode[j]) * round;
         }
     }
 
@@ -420,10 +428,14 @@ fn quadratic_cleared(
     }
     let (mut tail, mut abs) = (0.0, g0.abs() + g1.abs() * s1 + g2.abs() * s1 * s1);
     let (mut p1, mut p0) = (s1 * s1, s0 * s0);
-    for o in 3..=n {
+    // Rows 3 ..= n of slot i (a strided walk: no index to check per row).
+    for &gi in rows[3 * kk + i..]
+        .iter()
+        .step_by(kk)
+        .take(n.saturating_sub(2))
+    {
         p1 *= s1;
         p0 *= s0;
-        let gi = rows[o * kk + i];
         let t = gi * if gi > 0.0 { p1 } else { p0 };
         tail += t;
         abs += t.abs();
