@@ -289,15 +289,24 @@ impl SeriesFlow {
                 },
             );
             let w = &self.co.w;
-            for j in 0..m {
-                let mut a = w[n * m + j];
-                let mut b = (n + 1) as f64 * w[(n + 1) * m + j];
-                for i in (0..n).rev() {
-                    a = a * s + w[i * m + j];
-                    b = b * s + (i + 1) as f64 * w[(i + 1) * m + j];
+            let (wa, wb) = self.scratch_w.split_at_mut(m);
+            match m {
+                1 => modes_horner::<1>(w, n, s, wa, wb),
+                2 => modes_horner::<2>(w, n, s, wa, wb),
+                3 => modes_horner::<3>(w, n, s, wa, wb),
+                4 => modes_horner::<4>(w, n, s, wa, wb),
+                _ => {
+                    for j in 0..m {
+                        let mut a = w[n * m + j];
+                        let mut b = (n + 1) as f64 * w[(n + 1) * m + j];
+                        for i in (0..n).rev() {
+                            a = a * s + w[i * m + j];
+                            b = b * s + (i + 1) as f64 * w[(i + 1) * m + j];
+                        }
+                        wa[j] = a;
+                        wb[j] = b;
+                    }
                 }
-                self.scratch_w[j] = a;
-                self.scratch_w[m + j] = b;
             }
         }
         self.note_piece(tau, !switched.is_empty());
@@ -1095,6 +1104,29 @@ impl SeriesFlow {
             e[col] = 0.0;
         }
     }
+}
+
+/// `w_j(s)` and `w_j'(s)` of every mode (`M = MM`) by Horner from the modes' coefficient rows
+/// `w` (`W_{j,i}` at `i * MM + j`) of degree `n` into `a`, `b`: each mode's sums in the order of
+/// [`SeriesFlow::state`]'s (so the same bits), the modes side by side in registers.
+#[inline(always)]
+fn modes_horner<const MM: usize>(w: &[f64], n: usize, s: f64, a: &mut [f64], b: &mut [f64]) {
+    let rows = &w[..(n + 2) * MM];
+    let row = |i: usize| -> &[f64; MM] { rows[i * MM..(i + 1) * MM].try_into().unwrap() };
+    let np1 = (n + 1) as f64;
+    let (rn, rn1) = (row(n), row(n + 1));
+    let mut x: [f64; MM] = *rn;
+    let mut y: [f64; MM] = std::array::from_fn(|j| np1 * rn1[j]);
+    for i in (0..n).rev() {
+        let (ri, ri1) = (row(i), row(i + 1));
+        let q = (i + 1) as f64;
+        for j in 0..MM {
+            x[j] = x[j] * s + ri[j];
+            y[j] = y[j] * s + q * ri1[j];
+        }
+    }
+    a[..MM].copy_from_slice(&x);
+    b[..MM].copy_from_slice(&y);
 }
 
 /// A polynomial prepared for probes over `[.., se]`: its differentiated coefficients and the
