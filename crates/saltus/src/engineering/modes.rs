@@ -1124,8 +1124,8 @@ fn dense_eigenvector(
 /// `g sum_j psi_j w_j''` at each point ([`ModalStructure::points`]) checked against every
 /// limit (peaks, running RMS and VDVs unweighted and `Wb`/`Wk`-weighted, the filters started
 /// `lead_s` before the window; the empty frequency limit against the lowest mode); each
-/// group's contact ratio, peak force and leg compression. No DLFs, drop-out or Lyapunov
-/// exponent with several modes yet. `watch` is checked before every period of the run and
+/// group's contact ratio, peak force and leg compression, and (where the rates share a period)
+/// its DLFs and drop-out; no Lyapunov exponent with several modes yet. `watch` is checked before every period of the run and
 /// between the stages ([`crate::Error::Cancelled`] once it asks to stop).
 pub fn assess(
     sc: &crate::engineering::scenario::Scenario,
@@ -1153,35 +1153,7 @@ pub fn assess(
         .collect();
     let modes = modal_modes(&sys, f1, &rho)?;
     let mut warnings = sc.warnings();
-    // The fastest motion present: the modes, empty and occupied, the forcing's harmonics.
-    let mut top = (0.0f64, String::new());
-    let mut consider = |hz: f64, what: String| {
-        if hz > top.0 {
-            top = (hz, what);
-        }
-    };
-    for (j, e) in modes.empty.iter().enumerate() {
-        consider(e.damped_hz, format!("the empty structure's mode {}", j + 1));
-    }
-    for (i, o) in modes.occupied.iter().enumerate() {
-        consider(o.damped_hz, format!("occupied mode {}", i + 1));
-    }
-    for (k, p) in sys.people.iter().enumerate() {
-        for t in &p.actuator {
-            consider(
-                t.nu * f1,
-                format!("a harmonic of group {}'s actuator", k + 1),
-            );
-        }
-    }
-    for (j, md) in sys.modes.iter().enumerate() {
-        for t in &md.shaker {
-            consider(
-                t.nu * f1,
-                format!("a harmonic of the shaker on mode {}", j + 1),
-            );
-        }
-    }
+    let top = fastest_motion(&modes, &sys, f1);
     let plan =
         crate::engineering::assess::plan_for(sc, sc.common_period(), opts, top, &mut warnings)?;
     let win = crate::engineering::assess::Window::of(&plan);
@@ -1193,34 +1165,7 @@ pub fn assess(
     };
     let psi: Vec<Vec<f64>> = ms.points.iter().map(|p| p.mode_shape.clone()).collect();
     let kk = sys.people_count();
-    // Each group's rate as a multiple of the scenario's; the DLFs' harmonics are of it.
-    let rates: Vec<f64> = sc
-        .input
-        .groups
-        .iter()
-        .map(|g| g.rate_hz / sc.input.rate_hz)
-        .collect();
-    let nh = opts.harmonics as usize;
-    let fastest_mode = ms
-        .modes
-        .iter()
-        .map(|md| md.beta * (1.0 + md.damping_ratio))
-        .fold(0.0, f64::max);
-    let omega = sc.params.omega;
-    let spec = DlfSpec {
-        harmonics: nh,
-        omega: rates.iter().map(|r| omega * r).collect(),
-        max_piece: (0..kk)
-            .map(|k| {
-                crate::engineering::jumping::max_piece(
-                    nh,
-                    omega * rates[k],
-                    &sc.params.groups[k],
-                    fastest_mode,
-                )
-            })
-            .collect(),
-    };
+    let (rates, spec) = dlf_spec(sc, ms, kk, opts);
     // Without a common period there is no forcing period to take the harmonics over.
     let periodic = sc.common_period().is_some();
     watch.check()?;
@@ -1299,47 +1244,8 @@ pub fn assess(
             checks,
         });
     }
-    for j in 0..m {
-        let w_static = rest[2 * kk + 2 * j];
-        histories.displacement_mm.push(
-            r.mode_disp[j][skip..]
-                .iter()
-                .map(|w| si.millimetres(w - w_static))
-                .collect(),
-        );
-        histories.mode_acceleration.push(
-            r.mode_acc[j][skip..]
-                .iter()
-                .map(|a| si.acceleration(*a))
-                .collect(),
-        );
-        // In units of `M_j g`: `M_j = M_1 / rho_j`.
-        histories.crowd_force_n.push(
-            r.mode_force[j][skip..]
-                .iter()
-                .map(|f| si.structure_newtons(*f) / rho[j])
-                .collect(),
-        );
-    }
-    // The checks once: the vibration's at each point, the structure's and the crowd's (the
-    // same at every point) from the first.
-    let mut checks: Vec<ModalCheck> = Vec::new();
-    for p in &points {
-        for c in p.checks.iter().filter(|c| c.limit.quantity.point_wise()) {
-            checks.push(ModalCheck {
-                point: Some(p.name.clone()),
-                check: c.clone(),
-            });
-        }
-    }
-    if let Some(p) = points.first() {
-        for c in p.checks.iter().filter(|c| !c.limit.quantity.point_wise()) {
-            checks.push(ModalCheck {
-                point: None,
-                check: c.clone(),
-            });
-        }
-    }
+    mode_histories(&mut histories, &r, si, &rest, kk, skip, &rho);
+    let checks = checks_once(&points);
     let admissible = groups.iter().all(|g| g.admissible);
     let pass = points.iter().all(|p| p.checks.iter().all(|c| c.pass));
     Ok(ModalAssessment {
@@ -1364,6 +1270,137 @@ pub fn assess(
         scenario: sc.describe(),
         histories,
     })
+}
+
+/// The fastest motion present, `(Hz, what)`: the modes, empty and occupied, and the forcing's
+/// harmonics (what the sampling of [`crate::engineering::assess::plan_for`] must resolve).
+fn fastest_motion(modes: &ModalModes, sys: &crate::series::CrowdSystem, f1: f64) -> (f64, String) {
+    let mut top = (0.0f64, String::new());
+    let mut consider = |hz: f64, what: String| {
+        if hz > top.0 {
+            top = (hz, what);
+        }
+    };
+    for (j, e) in modes.empty.iter().enumerate() {
+        consider(e.damped_hz, format!("the empty structure's mode {}", j + 1));
+    }
+    for (i, o) in modes.occupied.iter().enumerate() {
+        consider(o.damped_hz, format!("occupied mode {}", i + 1));
+    }
+    for (k, p) in sys.people.iter().enumerate() {
+        for t in &p.actuator {
+            consider(
+                t.nu * f1,
+                format!("a harmonic of group {}'s actuator", k + 1),
+            );
+        }
+    }
+    for (j, md) in sys.modes.iter().enumerate() {
+        for t in &md.shaker {
+            consider(
+                t.nu * f1,
+                format!("a harmonic of the shaker on mode {}", j + 1),
+            );
+        }
+    }
+    top
+}
+
+/// Each group's rate as a multiple of the scenario's (the DLFs' harmonics are of it), and what
+/// the window's DLFs integrate ([`DlfSpec`]: the harmonics, each group's `Omega`, the longest
+/// piece [`crate::engineering::jumping::max_piece`] allows).
+fn dlf_spec(
+    sc: &crate::engineering::scenario::Scenario,
+    ms: &ModalStructure,
+    kk: usize,
+    opts: &AssessOptions,
+) -> (Vec<f64>, DlfSpec) {
+    let rates: Vec<f64> = sc
+        .input
+        .groups
+        .iter()
+        .map(|g| g.rate_hz / sc.input.rate_hz)
+        .collect();
+    let nh = opts.harmonics as usize;
+    let fastest_mode = ms
+        .modes
+        .iter()
+        .map(|md| md.beta * (1.0 + md.damping_ratio))
+        .fold(0.0, f64::max);
+    let omega = sc.params.omega;
+    let spec = DlfSpec {
+        harmonics: nh,
+        omega: rates.iter().map(|r| omega * r).collect(),
+        max_piece: (0..kk)
+            .map(|k| {
+                crate::engineering::jumping::max_piece(
+                    nh,
+                    omega * rates[k],
+                    &sc.params.groups[k],
+                    fastest_mode,
+                )
+            })
+            .collect(),
+    };
+    (rates, spec)
+}
+
+/// Each mode's histories over the window (from sample `skip`), in SI: the displacement from
+/// its static value `rest`, the acceleration, and the crowd's force on it (in units of `M_j g`,
+/// `M_j = M_1 / rho_j`).
+fn mode_histories(
+    histories: &mut ModalHistories,
+    r: &CrowdWindow,
+    si: &crate::engineering::units::SiScale,
+    rest: &[f64],
+    kk: usize,
+    skip: usize,
+    rho: &[f64],
+) {
+    for j in 0..rho.len() {
+        let w_static = rest[2 * kk + 2 * j];
+        histories.displacement_mm.push(
+            r.mode_disp[j][skip..]
+                .iter()
+                .map(|w| si.millimetres(w - w_static))
+                .collect(),
+        );
+        histories.mode_acceleration.push(
+            r.mode_acc[j][skip..]
+                .iter()
+                .map(|a| si.acceleration(*a))
+                .collect(),
+        );
+        histories.crowd_force_n.push(
+            r.mode_force[j][skip..]
+                .iter()
+                .map(|f| si.structure_newtons(*f) / rho[j])
+                .collect(),
+        );
+    }
+}
+
+/// The checks once: the vibration's at each point, the structure's and the crowd's (the same
+/// at every point) from the first.
+fn checks_once(points: &[PointReport]) -> Vec<ModalCheck> {
+    let mut checks: Vec<ModalCheck> = Vec::new();
+    for p in points {
+        for c in p.checks.iter().filter(|c| c.limit.quantity.point_wise()) {
+            checks.push(ModalCheck {
+                point: Some(p.name.clone()),
+                check: c.clone(),
+            });
+        }
+    }
+    if let Some(p) = points.first() {
+        for c in p.checks.iter().filter(|c| !c.limit.quantity.point_wise()) {
+            checks.push(ModalCheck {
+                point: None,
+                check: c.clone(),
+            });
+        }
+    }
+    checks
 }
 
 /// Each group's DLFs over the window ([`ModalGroupReport::dlfs`]) from the run's integrals
@@ -1536,9 +1573,10 @@ fn dlf_stretch(
 /// (`SeriesFlow::contact_value_bounds`, `SeriesFlow::flight_value_bounds`) cannot change them and is not searched. With
 /// `2K` events a period, that is nearly every person on nearly every stretch.
 ///
-/// About 150 lines, kept in one piece: it is one loop that must make the same engine calls in
-/// the same order as `run_series` (so that the flow is the same to the bit), and each part of
-/// its body reads and writes the same running state of the stretch.
+/// About 170 lines (with the window's DLF integrals), kept in one piece: it is one loop that
+/// must make the same engine calls in the same order as `run_series` (so that the flow is the
+/// same to the bit), and each part of its body reads and writes the same running state of the
+/// stretch.
 #[allow(clippy::too_many_arguments)]
 fn crowd_window(
     sys: &std::sync::Arc<crate::series::CrowdSystem>,
@@ -1947,7 +1985,6 @@ impl ModalAssessment {
     /// modes, each point's vibration, the figure (`figure`, its file name, if drawn), the crowd
     /// with its DLFs, the scenario.
     pub fn markdown(&self, figure: Option<&str>) -> String {
-        use crate::engineering::assess::{list, num};
         use std::fmt::Write as _;
         let mut o = String::new();
         let _ = writeln!(
@@ -1993,6 +2030,25 @@ impl ModalAssessment {
                 e.natural_hz
             ))
         );
+        self.md_structure(&mut o);
+        self.md_vibration(&mut o, figure);
+        self.md_crowd(&mut o);
+        let _ = writeln!(o, "## The scenario\n\n```text\n{}```\n", self.scenario);
+        let _ = writeln!(o, "## Limits of the model\n");
+        let _ = writeln!(
+            o,
+            "Linear structural modes, each a modal mass-spring-damper, summed at each point; each \
+             group moves in unison; a person is a mass-spring-damper whose actuator is a fixed \
+             sum of harmonics of the beat (it does not adapt to the structure's motion); contact \
+             is unilateral and the foot never slips. Every number above comes from the exact \
+             solution of that model (the crowd engine's series)."
+        );
+        o
+    }
+
+    /// The report's modes, empty and occupied.
+    fn md_structure(&self, o: &mut String) {
+        use std::fmt::Write as _;
         let _ = writeln!(o, "## The structure: empty and occupied\n");
         let _ = writeln!(
             o,
@@ -2035,6 +2091,12 @@ impl ModalAssessment {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+    }
+
+    /// The report's vibration at each point, and the figure.
+    fn md_vibration(&self, o: &mut String, figure: Option<&str>) {
+        use crate::engineering::assess::num;
+        use std::fmt::Write as _;
         let _ = writeln!(o, "## The structure's vibration at each point\n");
         for (i, p) in self.points.iter().enumerate() {
             let _ = writeln!(
@@ -2072,6 +2134,12 @@ impl ModalAssessment {
                  and the crowd's force on each mode]({f})"
             );
         }
+    }
+
+    /// The report's crowd: the regime, the groups with their DLFs.
+    fn md_crowd(&self, o: &mut String) {
+        use crate::engineering::assess::{list, num};
+        use std::fmt::Write as _;
         let _ = writeln!(o, "\n## The crowd\n");
         let _ = writeln!(
             o,
@@ -2133,17 +2201,6 @@ impl ModalAssessment {
                  force has no harmonics of one forcing period to take.\n"
             );
         }
-        let _ = writeln!(o, "## The scenario\n\n```text\n{}```\n", self.scenario);
-        let _ = writeln!(o, "## Limits of the model\n");
-        let _ = writeln!(
-            o,
-            "Linear structural modes, each a modal mass-spring-damper, summed at each point; each \
-             group moves in unison; a person is a mass-spring-damper whose actuator is a fixed \
-             sum of harmonics of the beat (it does not adapt to the structure's motion); contact \
-             is unilateral and the foot never slips. Every number above comes from the exact \
-             solution of that model (the crowd engine's series)."
-        );
-        o
     }
 
     /// The report as [`ModalAssessment::markdown`] without a figure (its name before the
