@@ -763,27 +763,14 @@ impl SeriesFlow {
             return None;
         }
         let n = self.n;
-        let (mut lo, mut hi, mut abs) = (0.0f64, 0.0f64, 0.0f64);
-        let (mut p0, mut p1) = (1.0f64, 1.0f64);
-        for i in 0..(n + 1).saturating_sub(derivative) {
-            let ci = derivative_coeff(&poly.q, i, derivative);
-            let (t0, t1) = (ci * p0, ci * p1);
-            // The smaller to lo and the larger to hi (a NaN reaches one of them, and so `None`).
-            if t0 < t1 {
-                lo += t0;
-                hi += t1;
-            } else {
-                lo += t1;
-                hi += t0;
-            }
-            abs += ci.abs() * p1;
-            p0 *= s0;
-            p1 *= s1;
-        }
         // The margin of the series' order N, not of the derivative's lower degree: the larger.
-        let margin = 4.0 * (n + 2) as f64 * f64::EPSILON * abs;
-        let (lo, hi) = (lo - margin, hi + margin);
-        (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+        term_bounds(
+            (0..(n + 1).saturating_sub(derivative))
+                .map(|i| derivative_coeff(&poly.q, i, derivative)),
+            s0,
+            s1,
+            n,
+        )
     }
 
     /// Person `k`'s `z_k` (the state's component `2k`) prepared for a stretch, as
@@ -844,19 +831,7 @@ impl SeriesFlow {
         } else {
             self.z_coeffs(slot, &mut c);
         }
-        let (mut lo, mut hi, mut abs) = (0.0f64, 0.0f64, 0.0f64);
-        let (mut p0, mut p1) = (1.0f64, 1.0f64);
-        for &ci in &c[..=n] {
-            let (t0, t1) = (ci * p0, ci * p1);
-            lo += t0.min(t1);
-            hi += t0.max(t1);
-            abs += ci.abs() * p1;
-            p0 *= s0;
-            p1 *= s1;
-        }
-        let margin = 4.0 * (n + 2) as f64 * f64::EPSILON * abs;
-        let (lo, hi) = (lo - margin, hi + margin);
-        (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+        term_bounds(c[..=n].iter().copied(), s0, s1, n)
     }
 
     /// `SeriesFlow::value_bounds` of every person in contact at once, into `lo[k]`, `hi[k]`
@@ -1280,4 +1255,31 @@ impl Prepared {
             k3: k3p + self.extra,
         }
     }
+}
+
+/// Bounds `(lo, hi)` on the values Horner's scheme computes of `sum_i P_i s^i` (the
+/// coefficients `coeffs`) for `s` in `[s0, s1]`, `0 <= s0 <= s1`, of a series of order `n`
+/// ([`SeriesFlow::value_bounds`], [`SeriesFlow::poly_value_bounds`]): each term between
+/// `P_i s0^i` and `P_i s1^i`, widened by `4 (n + 2) eps sum_i |P_i| s1^i` for the rounding.
+/// `None` where a value is not finite (a NaN coefficient makes the margin NaN).
+#[inline]
+fn term_bounds(
+    coeffs: impl Iterator<Item = f64>,
+    s0: f64,
+    s1: f64,
+    n: usize,
+) -> Option<(f64, f64)> {
+    let (mut lo, mut hi, mut abs) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut p0, mut p1) = (1.0f64, 1.0f64);
+    for ci in coeffs {
+        let (t0, t1) = (ci * p0, ci * p1);
+        lo += t0.min(t1);
+        hi += t0.max(t1);
+        abs += ci.abs() * p1;
+        p0 *= s0;
+        p1 *= s1;
+    }
+    let margin = 4.0 * (n + 2) as f64 * f64::EPSILON * abs;
+    let (lo, hi) = (lo - margin, hi + margin);
+    (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
 }
