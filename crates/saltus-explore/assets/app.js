@@ -412,16 +412,27 @@ function drawMap() {
   ];
   if (selectedPoint) layers.push({ type: 'marker', x: selectedPoint[0], y: selectedPoint[1], color: '#e67e22', size: 5 });
   plots.map.set(extent([d.x], 0.01), extent([d.y], 0.01), layers);
-  const seen = new Map();
-  for (const row of d.labels) if (row) row.forEach((l, i) => seen.set(l, d.codes[d.labels.indexOf(row)][i]));
   $('map-legend').innerHTML = '';
-  for (const [label, code] of [...seen.entries()].sort((a, b) => a[1] - b[1])) {
+  for (const [label, code] of [...d.seen.entries()].sort((a, b) => a[1] - b[1])) {
     const s = document.createElement('span');
     s.className = 'swatch';
     s.style.background = regimeColour(code);
     $('map-legend').appendChild(s);
     $('map-legend').appendChild(document.createTextNode(label + ' '));
   }
+}
+
+// A streamed map is drawn at most once per frame: drawing it for every message of rows drew the
+// whole map again each time (and the legend's search was quadratic), which froze the page on a
+// map of a few thousand rows.
+let mapDrawQueued = false;
+function queueDrawMap() {
+  if (mapDrawQueued) return;
+  mapDrawQueued = true;
+  requestAnimationFrame(() => {
+    mapDrawQueued = false;
+    drawMap();
+  });
 }
 
 const runMap = jobRunner(
@@ -440,13 +451,15 @@ const runMap = jobRunner(
   'err-omega_from',
   (m, ms) => {
     if (m.frame) {
-      mapData = { ...m.frame, codes: [], labels: [], rowsIn: 0 };
-      drawMap();
+      mapData = { ...m.frame, codes: [], labels: [], rowsIn: 0, seen: new Map() };
+      document.body.dataset.mapRows = '0';
+      queueDrawMap();
     }
     if (m.rows && mapData) {
       for (const row of m.rows) {
         mapData.codes[row.iy] = row.code;
         mapData.labels[row.iy] = row.label;
+        row.label.forEach((l, i) => mapData.seen.set(l, row.code[i]));
         mapData.rowsIn += 1;
       }
       if (mapData.firstRowsMs === undefined) {
@@ -454,7 +467,7 @@ const runMap = jobRunner(
         window.saltusTimings.push({ what: 'map-first-rows', ms });
       }
       document.body.dataset.mapRows = String(mapData.rowsIn);
-      drawMap();
+      queueDrawMap();
     }
   },
 );

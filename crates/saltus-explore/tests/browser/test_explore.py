@@ -335,6 +335,15 @@ def test_map_streams_is_cancelled_and_the_server_stays_responsive(browser, model
     page.click("#map-run")
     page.wait_for_function("() => Number(document.body.dataset.mapRows || 0) >= 1", timeout=30_000)
     first = [t for t in page.evaluate(f"window.saltusTimings.slice({n})") if t["what"] == "map-first-rows"][0]["ms"]
+    # The page's 100 x 100 map takes about 2 s on two cores: it runs to its end, and a map of
+    # 100 x 2000 (about 40 s) is the one that is computing while the sliders move and that is
+    # cancelled (with the small map alone the cancel raced its end: CI, session 33).
+    page.wait_for_selector("body[data-map-state='done']", timeout=120_000)
+    assert int(page.get_attribute("body", "data-map-rows")) == 100
+    page.fill("#ny", "2000")
+    page.evaluate("delete document.body.dataset.mapRows")
+    page.click("#map-run")
+    page.wait_for_function("() => Number(document.body.dataset.mapRows || 0) >= 1", timeout=30_000)
     # While the map computes: a slider's request and a plain request are answered.
     slow = []
     for eta in ["1.1", "1.6"]:
@@ -351,7 +360,10 @@ def test_map_streams_is_cancelled_and_the_server_stays_responsive(browser, model
     page.click("#map-cancel")
     page.wait_for_selector("body[data-map-state='cancelled']", timeout=30_000)
     rows_at_cancel = int(page.get_attribute("body", "data-map-rows"))
-    assert rows_before >= 1 and rows_at_cancel < 100
+    assert rows_before >= 1 and rows_at_cancel < 2000
+    # Cancelled means stopped: no row arrives afterwards.
+    time.sleep(1.0)
+    assert int(page.get_attribute("body", "data-map-rows")) == rows_at_cancel
     LATENCY["map_100x100_first_rows_ms"] = {"value": first, "limit": 1000}
     LATENCY["slider_during_map_ms"] = slow
     LATENCY["info_during_map_ms"] = info_ms
