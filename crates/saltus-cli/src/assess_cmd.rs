@@ -90,7 +90,10 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
     let stdout = std::io::stdout();
     let mut o = stdout.lock();
     if sc.modes.is_some() {
-        return assess_modes(&sc, &opts, args, swept.is_some(), &mut o);
+        return match swept {
+            None => assess_modes(&sc, &opts, args, &mut o),
+            Some((name, values)) => assess_modes_sweep(&sc, &opts, args, &name, &values, &mut o),
+        };
     }
     match swept {
         None => {
@@ -101,7 +104,7 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
                     eprintln!(
                         "saltus: warning: the one-mode engine cannot solve a contact set of this crowd ({reason}); it was assessed on the crowd engine"
                     );
-                    return assess_modes(&sc.on_crowd_engine(), &opts, args, false, &mut o);
+                    return assess_modes(&sc.on_crowd_engine(), &opts, args, &mut o);
                 }
                 other => other?,
             };
@@ -148,23 +151,90 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
     Ok(())
 }
 
+/// `saltus assess --sweep` of a scenario of several modes
+/// ([`saltus::engineering::modal_sweep::sweep`]): `sweep.json`, `sweep.csv`, the figure and
+/// `report.md` in `--out`, the summary (or `--json`) on stdout.
+fn assess_modes_sweep(
+    sc: &Scenario,
+    opts: &AssessOptions,
+    args: &AssessArgs,
+    name: &str,
+    values: &[f64],
+    o: &mut dyn Write,
+) -> Result<()> {
+    let bar = progress(values.len() as u64, "assess sweep");
+    let s = saltus::engineering::modal_sweep::sweep(
+        sc,
+        name,
+        values,
+        opts,
+        &Progress::new(&CANCEL, || bar.inc(1)),
+    )?;
+    bar.finish_and_clear();
+    for w in &s.warnings {
+        eprintln!("saltus: warning: {w}");
+    }
+    if let Some(dir) = &args.out {
+        write_dir(dir, |stage| {
+            let mut files = Vec::new();
+            files.push(write_file(&stage.join("sweep.json"), |w| {
+                serde_json::to_writer_pretty(&mut *w, &s)?;
+                writeln!(w)?;
+                Ok(())
+            })?);
+            files.extend(write_csv_table(&stage.join("sweep.csv"), &s.table()?)?);
+            let figure = format!("sweep.{}", args.figure);
+            saltus_report::plot::modal_assessment_sweep(&s, &s.parameter, &stage.join(&figure))?;
+            files.push(stage.join(&figure));
+            files.push(write_file(&stage.join("report.md"), |w| {
+                w.write_all(s.markdown(Some(&figure)).as_bytes())?;
+                Ok(())
+            })?);
+            Ok(files)
+        })?;
+    }
+    if args.json {
+        serde_json::to_writer(&mut *o, &s)?;
+        writeln!(o)?;
+        return Ok(());
+    }
+    let heads: Vec<String> = s.points.iter().map(|p| format!("wb_rms1s@{p}")).collect();
+    let rate = s.parameter != "rate_hz";
+    write!(o, "{:>12}", s.parameter)?;
+    if rate {
+        write!(o, " {:>10}", "rate_hz")?;
+    }
+    for h in &heads {
+        write!(o, " {h:>16}")?;
+    }
+    writeln!(o, " {:>10}  regime", "dlf1")?;
+    for r in &s.rows {
+        write!(o, "{:>12.6}", r.value)?;
+        if rate {
+            write!(o, " {:>10.4}", r.rate_hz)?;
+        }
+        for v in &r.points {
+            write!(o, " {:>16.4}", v.max_rms_wb)?;
+        }
+        let dlf1 = r
+            .dlfs
+            .first()
+            .and_then(|d| d.as_ref())
+            .and_then(|d| d.first().copied())
+            .unwrap_or(f64::NAN);
+        writeln!(o, " {dlf1:>10.4}  {}", r.regime)?;
+    }
+    Ok(())
+}
+
 /// `saltus assess` of a scenario of several modes ([`saltus::engineering::modes::assess`]):
-/// `report.md` and `assessment.json` in `--out`, the summary (or `--json`) on stdout. A sweep
-/// does not take several modes yet.
+/// `report.md` and `assessment.json` in `--out`, the summary (or `--json`) on stdout.
 fn assess_modes(
     sc: &Scenario,
     opts: &AssessOptions,
     args: &AssessArgs,
-    swept: bool,
     o: &mut dyn Write,
 ) -> Result<()> {
-    if swept {
-        bail!(
-            "{}: assess --sweep runs on the one-mode engine and does not take several modes yet ({} structural modes; assess without --sweep does)",
-            sc.file,
-            sc.mode_count()
-        );
-    }
     let a = saltus::engineering::modes::assess(sc, opts, &CANCEL)?;
     for w in a.warnings.iter().skip(sc.warnings().len()) {
         eprintln!("saltus: warning: {w}");

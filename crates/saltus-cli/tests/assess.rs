@@ -382,3 +382,95 @@ fn assess_of_several_modes_writes_what_one_mode_writes() {
         "structure_hz",
     );
 }
+
+/// `assess --sweep` of several modes: the files a one-mode sweep writes, each response point's
+/// columns and checks, the JSON a row per value whose `si_value` is the value asked and whose
+/// points are the several-mode assessment's at that rate (run alone), and a parameter of the
+/// structure refused in one line.
+#[test]
+fn assess_sweep_of_several_modes_writes_a_row_per_value() {
+    let dir = tmp("modes-sweep");
+    let sc = example("two_mode_tier.toml");
+    let s = sc.to_str().unwrap();
+    let out = saltus()
+        .args([
+            "assess",
+            s,
+            "--duration-s",
+            "4",
+            "--sweep",
+            "rate_hz:1.9:2.1:3",
+            "--figure",
+            "png",
+            "--json",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "sweep.json",
+        "sweep.csv",
+        "sweep.csv.json",
+        "sweep.png",
+        "report.md",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 4);
+    let head: Vec<&str> = rows[0].split(',').collect();
+    for c in [
+        "rate_hz",
+        "omega",
+        "acc1_wb_rms1s_max_m_s2",
+        "acc3_absmax_pct_g",
+        "disp2_absmax_mm",
+        "regime",
+        "group1_dlf1",
+        "pass1_wddot_wb_rms1s_max_m_s2",
+        "pass3_wddot_absmax_pct_g",
+        "pass_structure_hz",
+        "pass_f_min",
+    ] {
+        assert!(head.contains(&c), "{c} not in {head:?}");
+    }
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["si_param"], "rate_hz");
+    assert_eq!(v["param"], "omega");
+    assert_eq!(
+        v["point_names"],
+        serde_json::json!(["front", "back", "tip"])
+    );
+    let points = v["points"].as_array().unwrap();
+    assert_eq!(points.len(), 3);
+    assert_eq!(points[1]["si_value"], 2.0);
+    // The middle value is the scenario's own rate: its row is `assess` run alone.
+    let alone = saltus()
+        .args(["assess", s, "--duration-s", "4", "--json"])
+        .output()
+        .unwrap();
+    let a: Value = serde_json::from_slice(&alone.stdout).unwrap();
+    for (i, p) in a["points"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(points[1]["points"][i], p["vibration"], "point {i}");
+    }
+    assert_eq!(points[1]["regime"], a["regime"]);
+    one_line_error(
+        &[
+            "assess",
+            s,
+            "--duration-s",
+            "4",
+            "--sweep",
+            "structure_hz:3:4:2",
+        ],
+        "structure_hz",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

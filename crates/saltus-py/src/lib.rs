@@ -1217,10 +1217,22 @@ fn run_table<'py>(
     table: &saltus::table::Table,
     state_names: &[String],
 ) -> PyResult<Bound<'py, PyAny>> {
+    let t = table_with_units(py, table, run_column_unit)?;
+    t.meta("state_names", state_names.to_vec())?;
+    t.build()
+}
+
+/// A library table as a `saltus.Table` under construction, each column with the unit `unit`
+/// gives its name.
+fn table_with_units<'py>(
+    py: Python<'py>,
+    table: &saltus::table::Table,
+    unit: impl Fn(&str) -> &'static str,
+) -> PyResult<Tab<'py>> {
     use saltus::table::Values;
     let t = Tab::new(py);
     for c in table.columns() {
-        let unit = run_column_unit(&c.name);
+        let unit = unit(&c.name);
         match &c.values {
             Values::F64(v) => t.f(&c.name, unit, v.clone())?,
             Values::OptF64(v) => t.f(
@@ -1236,8 +1248,7 @@ fn run_table<'py>(
             )?,
         }
     }
-    t.meta("state_names", state_names.to_vec())?;
-    t.build()
+    Ok(t)
 }
 
 /// A run as the result of [`simulate`], the same keys for every model: the run's facts, its
@@ -2984,7 +2995,13 @@ fn assess<'py>(
 ///     (:class:`saltus.Table`, one row per value: the parameter's column, the model
 ///     parameter's, ``rate_hz``, ``occupied_hz``, the vibration columns of docs/conventions.md
 ///     (``wddot_wb_rms1s_max_m_s2``...), ``regime``, ``period``, ``lambda1``, ``admissible``,
-///     ``group<k>_dlf<n>``, ``group<k>_drop_out<n>``, ``pass_<key>``).
+///     ``group<k>_dlf<n>``, ``group<k>_drop_out<n>``, ``pass_<key>``). A scenario of several
+///     modes (or a crowd on the crowd engine) takes the rate (``jump_hz``, ``rate_hz``,
+///     ``omega``) or the groups' ``r``, ``gamma``, ``actuator_<n>`` (all groups, or
+///     ``groups[k].``'s); its ``points`` has per response point ``i`` ``acc<i>_absmax_m_s2``,
+///     ``acc<i>_absmax_pct_g``, ``acc<i>_wb_rms1s_max_m_s2``, ``acc<i>_wb_vdv_m_s1_75``,
+///     ``disp<i>_absmax_mm`` and ``pass<i>_<key>``, and the dict adds ``point_names``,
+///     ``group_names`` and ``checks`` (sweep.json's).
 ///
 /// Example
 /// -------
@@ -3012,12 +3029,50 @@ fn assess_sweep<'py>(
     let s = scenario_of(scenario)?;
     let o = assess_options(py, duration_s, lead_s, sample_rate_hz, limits)?;
     let total = values.len() as u64;
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    if s.scenario.modes.is_some() {
+        // Several modes (or a crowd on the crowd engine): the library's sweep and its table.
+        let sw = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+            saltus::engineering::modal_sweep::sweep(&s.scenario, param, &values, &o, watch)
+        })?
+        .py()?;
+        for w in &sw.warnings {
+            let msg = std::ffi::CString::new(w.as_str()).map_err(|e| bad(e.to_string()))?;
+            PyErr::warn(py, &category, &msg, 1)?;
+        }
+        let d = pyize(py, &sw)?.cast_into::<PyDict>()?;
+        d.set_item(
+            "row_warnings",
+            sw.rows
+                .iter()
+                .map(|r| r.warnings.clone())
+                .collect::<Vec<_>>(),
+        )?;
+        // Units by the names of docs/conventions.md: the swept parameters' own, `period` in
+        // forcing periods, DLFs in body weights, drop-out ratios 1, the rest by their suffixes.
+        let unit = |name: &str| -> &'static str {
+            let inner = name
+                .strip_prefix("group")
+                .and_then(|r| r.split_once('_'))
+                .map_or(name, |(_, f)| f);
+            match name {
+                n if n == sw.parameter || n == sw.model_parameter => param_unit(n),
+                "period" => "T",
+                _ if inner.starts_with("dlf") => "bw",
+                _ if inner.starts_with("drop_out") => "1",
+                n => run_column_unit(n),
+            }
+        };
+        let t = table_with_units(py, &sw.table().py()?, unit)?;
+        t.meta("param", sw.parameter.clone())?;
+        d.set_item("points", t.build()?)?;
+        return Ok(d.into_any());
+    }
     let sw = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
         saltus::engineering::assess::sweep(&s.scenario, param, &values, &o, watch)
     })?
     .py()?;
     // Each value's warnings beyond the scenario's (given on load), once each.
-    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
     for w in &sw.warnings {
         let msg = std::ffi::CString::new(w.as_str()).map_err(|e| bad(e.to_string()))?;
         PyErr::warn(py, &category, &msg, 1)?;

@@ -154,6 +154,8 @@ def results():
                                                    samples_per_period=4, si=True)
         r["assess(two modes)"] = saltus.assess(saltus.Scenario.load(TWO_MODES), duration_s=4.0,
                                                lead_s=1.0)
+        r["assess_sweep(two modes)"] = saltus.assess_sweep(
+            saltus.Scenario.load(TWO_MODES), "jump_hz", [1.9, 2.1], duration_s=3.0, lead_s=1.0)
     return r
 
 
@@ -258,6 +260,9 @@ def cli_files(cli, tmp_path_factory):
     out["histories(two modes)"] = d / "assess2" / "time_history.csv"
     cli(["assess", c, "--duration-s", 3, "--sweep", "jump_hz:1.9:2.1:2", "--out", d / "sweep"])
     out["assess_sweep"] = d / "sweep" / "sweep.csv"
+    cli(["assess", TWO_MODES, "--duration-s", 3, "--sweep", "jump_hz:1.9:2.1:2", "--out",
+         d / "sweep2"])
+    out["assess_sweep(two modes)"] = d / "sweep2" / "sweep.csv"
     return out
 
 
@@ -337,6 +342,7 @@ def python_columns(results, kind):
         "histories": lambda: cols(r["assess"]["histories"]),
         "histories(two modes)": lambda: cols(r["assess(two modes)"]["histories"]),
         "assess_sweep": lambda: cols(r["assess_sweep"]["points"]),
+        "assess_sweep(two modes)": lambda: cols(r["assess_sweep(two modes)"]["points"]),
     }[kind]()
 
 
@@ -416,6 +422,10 @@ def cli_json(cli, tmp_path_factory):
     out = {name: cli(args + ["--json"], json_out=True) for name, args in runs.items()}
     cli(["assess", c, "--duration-s", 3, "--sweep", "jump_hz:1.9:2.1:2", "--out", d / "sw"])
     out["assess --sweep (sweep.json)"] = json.loads((d / "sw" / "sweep.json").read_text())
+    cli(["assess", str(TWO_MODES), "--duration-s", 3, "--sweep", "jump_hz:1.9:2.1:2", "--out",
+         d / "sw2"])
+    out["assess --sweep, two modes (sweep.json)"] = json.loads(
+        (d / "sw2" / "sweep.json").read_text())
     cli(["reproduce", "--study", "resonance", "--reduced", "--out", d / "study"])
     out["reproduce --study (study.json)"] = json.loads((d / "study" / "study.json").read_text())
     return out

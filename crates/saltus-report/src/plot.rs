@@ -1390,7 +1390,7 @@ where
 /// Returns whether any was drawn.
 fn resonance_lines<'a, DB: DrawingBackend + 'a>(
     c: &mut Chart<'a, DB>,
-    s: &saltus::engineering::assess::Sweep,
+    d: &SweepData,
     x0: f64,
     x1: f64,
     hi: f64,
@@ -1399,7 +1399,7 @@ where
     DB::ErrorType: 'static,
 {
     let mut any = false;
-    for &(_, hz) in s.resonances.iter().filter(|r| r.1 >= x0 && r.1 <= x1) {
+    for &hz in d.resonances.iter().filter(|&&hz| hz >= x0 && hz <= x1) {
         c.draw_series(DashedLineSeries::new(
             [(hz, 0.0), (hz, hi)],
             6,
@@ -1435,16 +1435,122 @@ pub fn assessment_sweep(
     x_label: &str,
     path: &Path,
 ) -> Result<()> {
+    let wb: Vec<f64> = s.rows.iter().map(|r| r.vibration.max_rms_wb).collect();
+    let un: Vec<f64> = s.rows.iter().map(|r| r.vibration.max_rms).collect();
+    let d = SweepData {
+        xs: s.rows.iter().map(|r| r.value).collect(),
+        regimes: s.rows.iter().map(|r| r.regime.label.clone()).collect(),
+        rms: vec![
+            ("RMS, unweighted".into(), un, FLOOR, 2),
+            ("RMS, Wb-weighted".into(), wb, BODY, 3),
+        ],
+        limit: wb_limit(&s.limits),
+        resonances: s.resonances.iter().map(|r| r.1).collect(),
+        resonance_label: "n × rate = occupied\nstructure mode (n = 1..4)",
+        dlfs: s.rows.iter().map(|r| r.dlfs[0].clone()).collect(),
+        drop_out: s
+            .rows
+            .iter()
+            .map(|r| r.drop_out[0].first().copied())
+            .collect(),
+    };
+    draw_sweep_data(&d, x_label, path)
+}
+
+/// The assessment sweep of a scenario of several modes
+/// ([`saltus::engineering::modal_sweep::sweep`]), as [`assessment_sweep`] draws one of one
+/// mode: the upper panel has the largest 1-s running RMS acceleration (Wb) at each response
+/// point, the resonance lines are each occupied mode's, the lower panel group 1's DLFs (none
+/// where the forcing has no common period).
+pub fn modal_assessment_sweep(
+    s: &saltus::engineering::modal_sweep::ModalSweep,
+    x_label: &str,
+    path: &Path,
+) -> Result<()> {
+    const POINTS: [RGBColor; 6] = [
+        BODY,
+        RGBColor(44, 160, 44),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(23, 190, 207),
+    ];
+    let rms = s
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            (
+                format!("RMS (Wb) at {p}"),
+                s.rows.iter().map(|r| r.points[i].max_rms_wb).collect(),
+                POINTS[i % POINTS.len()],
+                2,
+            )
+        })
+        .collect();
+    let first = |v: &Option<Vec<f64>>| v.as_ref().and_then(|d| d.first().copied());
+    let d = SweepData {
+        xs: s.rows.iter().map(|r| r.value).collect(),
+        regimes: s.rows.iter().map(|r| r.regime.clone()).collect(),
+        rms,
+        limit: wb_limit(&s.limits),
+        resonances: s.resonances.iter().map(|r| r.2).collect(),
+        resonance_label: "n × rate = an occupied\nstructural mode (n = 1..4)",
+        dlfs: s
+            .rows
+            .iter()
+            .map(|r| r.dlfs.first().cloned().flatten().unwrap_or_default())
+            .collect(),
+        drop_out: s
+            .rows
+            .iter()
+            .map(|r| r.drop_out.first().and_then(first))
+            .collect(),
+    };
+    draw_sweep_data(&d, x_label, path)
+}
+
+/// The Wb limit of the 1-s running RMS among `limits`, if one is set.
+fn wb_limit(limits: &[saltus::engineering::assess::Limit]) -> Option<f64> {
+    use saltus::engineering::assess::Quantity;
+    use saltus::engineering::vibration::Weighting;
+    limits
+        .iter()
+        .find(|l| l.quantity == Quantity::MaxRunningRms(Some(Weighting::Wb)))
+        .map(|l| l.value)
+}
+
+/// What an assessment sweep's figure draws, from a sweep of either kind.
+struct SweepData {
+    /// The swept values.
+    xs: Vec<f64>,
+    /// Each value's regime label.
+    regimes: Vec<String>,
+    /// The upper panel's curves: legend label, one value per swept value, colour, width.
+    rms: Vec<(String, Vec<f64>, RGBColor, u32)>,
+    /// The Wb limit, if set.
+    limit: Option<f64>,
+    /// The rates where a harmonic meets an occupied mode, Hz.
+    resonances: Vec<f64>,
+    /// Their legend entry.
+    resonance_label: &'static str,
+    /// Group 1's DLFs at each value (empty where there are none).
+    dlfs: Vec<Vec<f64>>,
+    /// Group 1's first drop-out ratio at each value.
+    drop_out: Vec<Option<f64>>,
+}
+
+fn draw_sweep_data(d: &SweepData, x_label: &str, path: &Path) -> Result<()> {
     render(
         path,
-        |root| draw_assessment_sweep(root, s, x_label),
-        |root| draw_assessment_sweep(root, s, x_label),
+        |root| draw_assessment_sweep(root, d, x_label),
+        |root| draw_assessment_sweep(root, d, x_label),
     )
 }
 
 fn draw_assessment_sweep<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    s: &saltus::engineering::assess::Sweep,
+    s: &SweepData,
     x_label: &str,
 ) -> DrawResult
 where
@@ -1489,8 +1595,8 @@ struct SweepAxis<'a> {
 }
 
 /// The [`SweepAxis`] of the sweep `s`: its values, their range and each value's regime band.
-fn sweep_axis<'a>(s: &saltus::engineering::assess::Sweep, label: &'a str) -> SweepAxis<'a> {
-    let xs: Vec<f64> = s.rows.iter().map(|r| r.value).collect();
+fn sweep_axis<'a>(s: &SweepData, label: &'a str) -> SweepAxis<'a> {
+    let xs: Vec<f64> = s.xs.clone();
     let (x0, x1) = (
         xs.iter().copied().fold(f64::INFINITY, f64::min),
         xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
@@ -1513,7 +1619,7 @@ fn sweep_axis<'a>(s: &saltus::engineering::assess::Sweep, label: &'a str) -> Swe
             } else {
                 0.5 * (xs[i] + xs[i + 1])
             };
-            let (c, l) = label_colour(&s.rows[i].regime.label);
+            let (c, l) = label_colour(&s.regimes[i]);
             (a, b, c, l)
         })
         .collect();
@@ -1562,14 +1668,12 @@ fn regime_entries(bands: &[Band]) -> Vec<(String, Swatch)> {
 /// and the resonance lines; returns its legend's entries.
 fn sweep_rms_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    s: &saltus::engineering::assess::Sweep,
+    s: &SweepData,
     axis: &SweepAxis<'_>,
 ) -> std::result::Result<Vec<(String, Swatch)>, Box<dyn std::error::Error>>
 where
     DB::ErrorType: 'static,
 {
-    use saltus::engineering::assess::Quantity;
-    use saltus::engineering::vibration::Weighting;
     let SweepAxis {
         label: x_label,
         ref xs,
@@ -1578,14 +1682,8 @@ where
         ref bands,
     } = *axis;
     let mut entries: Vec<(String, Swatch)> = Vec::new();
-    let limit = s
-        .limits
-        .iter()
-        .find(|l| l.quantity == Quantity::MaxRunningRms(Some(Weighting::Wb)))
-        .map(|l| l.value);
-    let wb: Vec<f64> = s.rows.iter().map(|r| r.vibration.max_rms_wb).collect();
-    let un: Vec<f64> = s.rows.iter().map(|r| r.vibration.max_rms).collect();
-    let (_, mut hi) = range(wb.iter().chain(&un).copied());
+    let limit = s.limit;
+    let (_, mut hi) = range(s.rms.iter().flat_map(|c| c.1.iter().copied()));
     if let Some(l) = limit {
         hi = hi.max(1.2 * l);
     }
@@ -1597,25 +1695,19 @@ where
         true,
     )?;
     shade_bands(&mut c, bands, 0.0, hi)?;
-    c.draw_series(LineSeries::new(
-        xs.iter().copied().zip(un.iter().copied()),
-        FLOOR.stroke_width(2),
-    ))?;
-    entries.push(("RMS, unweighted".into(), Swatch::Line(FLOOR)));
-    c.draw_series(LineSeries::new(
-        xs.iter().copied().zip(wb.iter().copied()),
-        BODY.stroke_width(3),
-    ))?;
-    entries.push(("RMS, Wb-weighted".into(), Swatch::Line(BODY)));
+    for (label, ys, colour, width) in &s.rms {
+        c.draw_series(LineSeries::new(
+            xs.iter().copied().zip(ys.iter().copied()),
+            colour.stroke_width(*width),
+        ))?;
+        entries.push((label.clone(), Swatch::Line(*colour)));
+    }
     if let Some(l) = limit {
         c.draw_series(LineSeries::new([(x0, l), (x1, l)], FORCE.stroke_width(2)))?;
         entries.push((format!("limit {l} m/s² (Wb)"), Swatch::Line(FORCE)));
     }
     if resonance_lines(&mut c, s, x0, x1, hi)? {
-        entries.push((
-            "n × rate = occupied\nstructure mode (n = 1..4)".into(),
-            Swatch::Line(RESONANCE),
-        ));
+        entries.push((s.resonance_label.into(), Swatch::Line(RESONANCE)));
     }
     Ok(entries)
 }
@@ -1625,7 +1717,7 @@ where
 /// floor) against the swept value, with the resonance lines; returns its legend's entries.
 fn sweep_dlf_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    s: &saltus::engineering::assess::Sweep,
+    s: &SweepData,
     axis: &SweepAxis<'_>,
 ) -> std::result::Result<Vec<(String, Swatch)>, Box<dyn std::error::Error>>
 where
@@ -1633,24 +1725,25 @@ where
 {
     let SweepAxis {
         label: x_label,
+        ref xs,
         x0,
         x1,
         ref bands,
-        ..
     } = *axis;
     let mut entries: Vec<(String, Swatch)> = Vec::new();
-    let nh = s.rows.first().map_or(0, |r| r.dlfs[0].len());
+    let nh = s.dlfs.iter().map(Vec::len).max().unwrap_or(0);
     let dl = |j: usize| -> Vec<(f64, f64)> {
-        s.rows
-            .iter()
-            .map(|r| (r.value, r.dlfs[0].get(j).copied().unwrap_or(f64::NAN)))
+        xs.iter()
+            .zip(&s.dlfs)
+            .map(|(&x, d)| (x, d.get(j).copied().unwrap_or(f64::NAN)))
             .filter(|p| p.1.is_finite())
             .collect()
     };
     let (_, hi) = range(
-        s.rows
+        s.dlfs
             .iter()
-            .flat_map(|r| r.dlfs[0].iter().chain(r.drop_out[0].first()).copied()),
+            .zip(&s.drop_out)
+            .flat_map(|(d, r)| d.iter().copied().chain(*r)),
     );
     let hi = hi.max(1.1);
     let mut c = panel(area, None, x0..x1, 0.0..hi)?;
@@ -1666,10 +1759,10 @@ where
         c.draw_series(LineSeries::new(dl(j), col.stroke_width(2)))?;
         entries.push((format!("DLF, harmonic {}", j + 1), Swatch::Line(col)));
     }
-    let ratio: Vec<(f64, f64)> = s
-        .rows
+    let ratio: Vec<(f64, f64)> = xs
         .iter()
-        .map(|r| (r.value, r.drop_out[0].first().copied().unwrap_or(f64::NAN)))
+        .zip(&s.drop_out)
+        .map(|(&x, r)| (x, r.unwrap_or(f64::NAN)))
         .filter(|p| p.1.is_finite())
         .collect();
     c.draw_series(DashedLineSeries::new(ratio, 8, 5, BLACK.stroke_width(2)))?;

@@ -25,6 +25,7 @@ mod jumping;
 mod labels;
 mod layers;
 mod modal_assess;
+mod modal_sweep;
 mod orbits;
 mod resonance_study;
 mod rk4_agreement;

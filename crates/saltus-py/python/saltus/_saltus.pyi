@@ -344,7 +344,11 @@ def assess_sweep(
     parallel: ``sweep.json`` of ``saltus assess --sweep`` with its rows as the table
     ``points``. Each value outside the typical range of its input gives a ``UserWarning``
     (once per distinct warning, naming the value), also in ``row_warnings`` (one list per value) and the
-    sweep's ``warnings``."""
+    sweep's ``warnings``. A scenario of several modes (or a crowd on the crowd engine) takes the
+    rate (``jump_hz``, ``rate_hz``, ``omega``) or the groups' ``r``, ``gamma``,
+    ``actuator_<n>``; its ``points`` has each response point's columns
+    (``acc<i>_wb_rms1s_max_m_s2``..., ``pass<i>_<key>``) and the dict ``point_names``,
+    ``group_names`` and ``checks``."""
 
 def version() -> str: ...
 def _basin_rows(

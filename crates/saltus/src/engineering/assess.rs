@@ -1636,12 +1636,21 @@ pub fn value_warnings(sc: &Scenario, name: &str, value: f64) -> Vec<String> {
 
 /// Each distinct warning of `rows`, once, with the values of `name` where it holds.
 fn sweep_warnings(name: &str, rows: &[SweepRow]) -> Vec<String> {
+    distinct_warnings(name, rows.iter().map(|r| (r.value, r.warnings.as_slice())))
+}
+
+/// Each distinct warning of `rows` (a value and its warnings), once, with the values of `name`
+/// where it holds: `at jump_hz = 12.6, 12.8: ...`.
+pub(crate) fn distinct_warnings<'a>(
+    name: &str,
+    rows: impl Iterator<Item = (f64, &'a [String])>,
+) -> Vec<String> {
     let mut distinct: Vec<(&str, Vec<String>)> = Vec::new();
-    for r in rows {
-        for w in &r.warnings {
+    for (value, warnings) in rows {
+        for w in warnings {
             match distinct.iter_mut().find(|(d, _)| *d == w.as_str()) {
-                Some((_, values)) => values.push(r.value.to_string()),
-                None => distinct.push((w, vec![r.value.to_string()])),
+                Some((_, values)) => values.push(value.to_string()),
+                None => distinct.push((w, vec![value.to_string()])),
             }
         }
     }
@@ -1781,7 +1790,7 @@ pub(crate) fn list(v: &[f64], digits: usize) -> String {
         .join(", ")
 }
 
-fn limits_note(out: &mut String) {
+pub(crate) fn limits_note(out: &mut String) {
     out.push_str(
         "\nThe default limits are the values of the guidance named, as the \
          vibration-serviceability literature quotes them; they were not checked against the \

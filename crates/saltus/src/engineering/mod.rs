@@ -11,6 +11,7 @@
 //! | [`vibration`] | serviceability: Wb/Wk weighting, running RMS, VDV, peaks |
 //! | [`modes`] | several structural modes: inline or from a CSV file, the points assessed |
 //! | [`assess`] | the assessment: occupied modes, vibration, DLFs, limit checks, sweeps |
+//! | [`modal_sweep`] | the assessment of several modes (or a crowd on the crowd engine) along a parameter |
 //! | [`study`] | the resonance study: stable jumping near the structure's frequency |
 //!
 //! It depends on the engine, the models and the analyses, never the other way round (the
@@ -20,6 +21,7 @@ pub mod assess;
 pub mod crowd;
 pub mod identity;
 pub mod jumping;
+pub mod modal_sweep;
 pub mod modes;
 pub mod scenario;
 pub mod study;

@@ -1033,53 +1033,63 @@ impl Hybrid for JumperStructure {
 
     fn with(&self, name: &str, value: f64) -> Result<Self> {
         let mut p = self.params.clone();
-        let unknown = || unknown_parameter(self.name(), name, &self.param_names());
-        match split_name(name) {
-            (None, "omega") => p.omega = value,
-            (None, "beta") => p.structure.beta = value,
-            (None, "zeta") => p.structure.zeta = value,
-            (None, "mu") => {
-                // The total mass ratio, shared in the groups' present proportions.
-                let total: f64 = p.groups.iter().map(|g| g.mu).sum();
-                let n = p.groups.len() as f64;
-                for g in &mut p.groups {
-                    g.mu = if total > 0.0 {
-                        value * g.mu / total
-                    } else {
-                        value / n
-                    };
-                }
-                if !value.is_finite() {
-                    p.groups[0].mu = value;
-                }
-            }
-            (None, f) if GROUP_FIELDS.contains(&f) => {
-                for g in &mut p.groups {
-                    set_group_field(g, f, value);
-                }
-            }
-            (Some(k), f) if k < p.groups.len() && GROUP_FIELDS.contains(&f) => {
-                set_group_field(&mut p.groups[k], f, value)
-            }
-            (None, f) if harmonic_name(f, "shaker").is_some() => set_amplitude(
-                &mut p.shaker,
-                harmonic_name(f, "shaker").unwrap_or(1),
-                value,
-            ),
-            (None, f) if harmonic_name(f, "actuator").is_some() => {
-                let n = harmonic_name(f, "actuator").unwrap_or(1);
-                for g in &mut p.groups {
-                    set_amplitude(&mut g.actuator, n, value);
-                }
-            }
-            (Some(k), f) if k < p.groups.len() && harmonic_name(f, "actuator").is_some() => {
-                let n = harmonic_name(f, "actuator").unwrap_or(1);
-                set_amplitude(&mut p.groups[k].actuator, n, value)
-            }
-            _ => return Err(unknown()),
+        if !set_parameter(&mut p, name, value) {
+            return Err(unknown_parameter(self.name(), name, &self.param_names()));
         }
         JumperStructure::with_rates(p, self.rates.to_vec())
     }
+}
+
+/// Sets the parameter `name` of `p` to `value`, by the names of [`JumperStructure::with`]
+/// (`omega`, `beta`, `zeta`, `mu`, a group field for every group or `groups[k].`'s, `shaker_n`,
+/// `actuator_n`); `false`, with `p` unchanged, for a name the model does not have. Nothing is
+/// validated here.
+pub(crate) fn set_parameter(p: &mut CoupledParams, name: &str, value: f64) -> bool {
+    match split_name(name) {
+        (None, "omega") => p.omega = value,
+        (None, "beta") => p.structure.beta = value,
+        (None, "zeta") => p.structure.zeta = value,
+        (None, "mu") => {
+            // The total mass ratio, shared in the groups' present proportions.
+            let total: f64 = p.groups.iter().map(|g| g.mu).sum();
+            let n = p.groups.len() as f64;
+            for g in &mut p.groups {
+                g.mu = if total > 0.0 {
+                    value * g.mu / total
+                } else {
+                    value / n
+                };
+            }
+            if !value.is_finite() {
+                p.groups[0].mu = value;
+            }
+        }
+        (None, f) if GROUP_FIELDS.contains(&f) => {
+            for g in &mut p.groups {
+                set_group_field(g, f, value);
+            }
+        }
+        (Some(k), f) if k < p.groups.len() && GROUP_FIELDS.contains(&f) => {
+            set_group_field(&mut p.groups[k], f, value)
+        }
+        (None, f) if harmonic_name(f, "shaker").is_some() => set_amplitude(
+            &mut p.shaker,
+            harmonic_name(f, "shaker").unwrap_or(1),
+            value,
+        ),
+        (None, f) if harmonic_name(f, "actuator").is_some() => {
+            let n = harmonic_name(f, "actuator").unwrap_or(1);
+            for g in &mut p.groups {
+                set_amplitude(&mut g.actuator, n, value);
+            }
+        }
+        (Some(k), f) if k < p.groups.len() && harmonic_name(f, "actuator").is_some() => {
+            let n = harmonic_name(f, "actuator").unwrap_or(1);
+            set_amplitude(&mut p.groups[k].actuator, n, value)
+        }
+        _ => return false,
+    }
+    true
 }
 
 fn group_field(g: &Group, f: &str) -> f64 {
