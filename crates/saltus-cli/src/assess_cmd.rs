@@ -123,19 +123,10 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
             }
         }
         Some((name, values)) => {
-            let bar = progress(values.len() as u64, "assess sweep");
-            let s = sweep(
-                &sc,
-                &name,
-                &values,
-                &opts,
-                &Progress::new(&CANCEL, || bar.inc(1)),
-            )?;
-            bar.finish_and_clear();
-            // The scenario's warnings are printed on load; each value's own here, once each.
-            for w in &s.warnings {
-                eprintln!("saltus: warning: {w}");
-            }
+            let s = with_progress(values.len(), |watch| {
+                sweep(&sc, &name, &values, &opts, watch)
+            })?;
+            warn_each(&s.warnings);
             if let Some(dir) = &args.out {
                 write_dir(dir, |stage| write_sweep(stage, &s, &args.figure))?;
             }
@@ -162,35 +153,20 @@ fn assess_modes_sweep(
     values: &[f64],
     o: &mut dyn Write,
 ) -> Result<()> {
-    let bar = progress(values.len() as u64, "assess sweep");
-    let s = saltus::engineering::modal_sweep::sweep(
-        sc,
-        name,
-        values,
-        opts,
-        &Progress::new(&CANCEL, || bar.inc(1)),
-    )?;
-    bar.finish_and_clear();
-    for w in &s.warnings {
-        eprintln!("saltus: warning: {w}");
-    }
+    let s = with_progress(values.len(), |watch| {
+        saltus::engineering::modal_sweep::sweep(sc, name, values, opts, watch)
+    })?;
+    warn_each(&s.warnings);
     if let Some(dir) = &args.out {
         write_dir(dir, |stage| {
-            let mut files = Vec::new();
-            files.push(write_file(&stage.join("sweep.json"), |w| {
-                serde_json::to_writer_pretty(&mut *w, &s)?;
-                writeln!(w)?;
-                Ok(())
-            })?);
-            files.extend(write_csv_table(&stage.join("sweep.csv"), &s.table()?)?);
-            let figure = format!("sweep.{}", args.figure);
-            saltus_report::plot::modal_assessment_sweep(&s, &s.parameter, &stage.join(&figure))?;
-            files.push(stage.join(&figure));
-            files.push(write_file(&stage.join("report.md"), |w| {
-                w.write_all(s.markdown(Some(&figure)).as_bytes())?;
-                Ok(())
-            })?);
-            Ok(files)
+            write_sweep_files(
+                stage,
+                &s,
+                &s.table()?,
+                &args.figure,
+                |path| saltus_report::plot::modal_assessment_sweep(&s, &s.parameter, path),
+                |figure| s.markdown(Some(figure)),
+            )
         })?;
     }
     if args.json {
@@ -417,21 +393,61 @@ fn write_assessment_files(
 }
 
 fn write_sweep(stage: &Path, s: &Sweep, ext: &str) -> Result<Vec<PathBuf>> {
+    write_sweep_files(
+        stage,
+        s,
+        &s.table()?,
+        ext,
+        |path| saltus_report::plot::assessment_sweep(s, &s.parameter, path),
+        |figure| s.markdown(Some(figure)),
+    )
+}
+
+/// The files of an assessment sweep (of one mode or several) in `stage`: `sweep.json` (`s`),
+/// `sweep.csv` (`table`, with its sidecar), the figure `sweep.<ext>` (`draw`) and `report.md`
+/// (`markdown` of the figure's file name).
+fn write_sweep_files<S: serde::Serialize>(
+    stage: &Path,
+    s: &S,
+    table: &saltus::table::Table,
+    ext: &str,
+    draw: impl FnOnce(&Path) -> saltus::Result<()>,
+    markdown: impl FnOnce(&str) -> String,
+) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     files.push(write_file(&stage.join("sweep.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, s)?;
         writeln!(w)?;
         Ok(())
     })?);
-    files.extend(write_csv_table(&stage.join("sweep.csv"), &s.table()?)?);
+    files.extend(write_csv_table(&stage.join("sweep.csv"), table)?);
     let figure = format!("sweep.{ext}");
-    saltus_report::plot::assessment_sweep(s, &s.parameter, &stage.join(&figure))?;
+    draw(&stage.join(&figure))?;
     files.push(stage.join(&figure));
     files.push(write_file(&stage.join("report.md"), |w| {
-        w.write_all(s.markdown(Some(&figure)).as_bytes())?;
+        w.write_all(markdown(&figure).as_bytes())?;
         Ok(())
     })?);
     Ok(files)
+}
+
+/// Runs an assessment sweep of `n` values with a progress bar, cancelled by Ctrl-C.
+fn with_progress<T>(
+    n: usize,
+    run: impl FnOnce(&dyn saltus::engine::watch::Watch) -> saltus::Result<T>,
+) -> Result<T> {
+    let bar = progress(n as u64, "assess sweep");
+    let r = run(&Progress::new(&CANCEL, || bar.inc(1)))?;
+    bar.finish_and_clear();
+    Ok(r)
+}
+
+/// Prints each of a sweep's warnings (each value's beyond the scenario's, printed on load),
+/// once each.
+fn warn_each(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("saltus: warning: {w}");
+    }
 }
 
 fn write_summary(o: &mut dyn Write, a: &Assessment) -> Result<()> {

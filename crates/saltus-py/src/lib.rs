@@ -522,11 +522,7 @@ impl Scenario {
     /// `self`, after raising each of its values outside the literature's typical ranges
     /// ([`saltus::engineering::scenario::Scenario::warnings`]) as a `UserWarning`.
     fn warned(self, py: Python<'_>) -> PyResult<Self> {
-        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-        for w in self.inner.scenario.warnings() {
-            let msg = std::ffi::CString::new(w).map_err(|e| bad(e.to_string()))?;
-            PyErr::warn(py, &category, &msg, 1)?;
-        }
+        warn_user(py, &self.inner.scenario.warnings())?;
         Ok(self)
     }
 
@@ -1163,9 +1159,7 @@ fn simulate<'py>(
             let (run, notice) =
                 interruptible(py, |watch| sc.simulate_with_jacobians(&config, watch))?;
             if let Some(n) = notice {
-                let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-                let msg = std::ffi::CString::new(n).map_err(|e| bad(e.to_string()))?;
-                PyErr::warn(py, &category, &msg, 1)?;
+                warn_user(py, &[n])?;
             }
             let convert = saltus::engineering::units::si_convert(&sc.si);
             let scale = sc.si_input(&convert);
@@ -2825,6 +2819,16 @@ fn deprecated(py: Python<'_>, message: &str) -> PyResult<()> {
     PyErr::warn(py, &category, &msg, 1)
 }
 
+/// Issues a `UserWarning` for each of `messages` (a value outside the typical range, ...).
+fn warn_user<S: AsRef<str>>(py: Python<'_>, messages: &[S]) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for m in messages {
+        let msg = std::ffi::CString::new(m.as_ref()).map_err(|e| bad(e.to_string()))?;
+        PyErr::warn(py, &category, &msg, 1)?;
+    }
+    Ok(())
+}
+
 /// Limit values by key (`wddot_wb_rms1s_max_m_s2`...), in key order.
 type Limits = std::collections::BTreeMap<String, f64>;
 
@@ -3029,17 +3033,13 @@ fn assess_sweep<'py>(
     let s = scenario_of(scenario)?;
     let o = assess_options(py, duration_s, lead_s, sample_rate_hz, limits)?;
     let total = values.len() as u64;
-    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
     if s.scenario.modes.is_some() {
         // Several modes (or a crowd on the crowd engine): the library's sweep and its table.
         let sw = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
             saltus::engineering::modal_sweep::sweep(&s.scenario, param, &values, &o, watch)
         })?
         .py()?;
-        for w in &sw.warnings {
-            let msg = std::ffi::CString::new(w.as_str()).map_err(|e| bad(e.to_string()))?;
-            PyErr::warn(py, &category, &msg, 1)?;
-        }
+        warn_user(py, &sw.warnings)?;
         let d = pyize(py, &sw)?.cast_into::<PyDict>()?;
         d.set_item(
             "row_warnings",
@@ -3073,10 +3073,7 @@ fn assess_sweep<'py>(
     })?
     .py()?;
     // Each value's warnings beyond the scenario's (given on load), once each.
-    for w in &sw.warnings {
-        let msg = std::ffi::CString::new(w.as_str()).map_err(|e| bad(e.to_string()))?;
-        PyErr::warn(py, &category, &msg, 1)?;
-    }
+    warn_user(py, &sw.warnings)?;
     // `param`, `si_param`, `limits`, `resonances`, `warnings`; `points` (the JSON's list) is
     // replaced by the table below.
     let d = pyize(py, &sw)?.cast_into::<PyDict>()?;

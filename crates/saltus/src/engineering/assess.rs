@@ -1660,18 +1660,9 @@ pub(crate) fn distinct_warnings<'a>(
         .collect()
 }
 
-/// Assesses `sc` at each of `values` of parameter `name` (SI `jump_hz`, `structure_hz`, ... or
-/// any model parameter, [`Scenario::model_parameter`]), in parallel; `watch` ticks once per
-/// finished value (from any thread) and is checked as [`assess`] checks it: once it asks to
-/// stop, the values not finished stop at their next check and the sweep returns
-/// [`Error::Cancelled`].
-pub fn sweep(
-    sc: &Scenario,
-    name: &str,
-    values: &[f64],
-    opts: &AssessOptions,
-    watch: &dyn Watch,
-) -> Result<Sweep> {
+/// The options and the number of values of an assessment sweep (of one mode or several):
+/// valid options, at least one value and at most [`MAX_SWEEP_VALUES`].
+pub(crate) fn check_sweep(opts: &AssessOptions, values: &[f64]) -> Result<()> {
     opts.validate()?;
     if values.is_empty() {
         return Err(Error::Zero {
@@ -1685,6 +1676,44 @@ pub fn sweep(
             limit: MAX_SWEEP_VALUES as u64,
         });
     }
+    Ok(())
+}
+
+/// A sweep report's line of one check: `passes at every value`, or `fails at n of N values
+/// (param from a to b)` (`fails`: the values where it fails, in order).
+pub(crate) fn fails_text(param: &str, fails: &[f64], total: usize) -> String {
+    match (fails.first(), fails.last()) {
+        (Some(a), Some(b)) => format!(
+            "fails at {} of {total} values ({param} from {a} to {b})",
+            fails.len()
+        ),
+        _ => "passes at every value".to_string(),
+    }
+}
+
+/// The notes every sweep report ends its checks with: the limits' provenance and that the
+/// actuators are those loaded.
+pub(crate) fn sweep_notes(o: &mut String) {
+    limits_note(o);
+    o.push_str(
+        "\nEach value is assessed with the scenario's actuators as loaded (a `jump = {...}` is \
+         calibrated once, at the scenario's rate, not again at each value).\n",
+    );
+}
+
+/// Assesses `sc` at each of `values` of parameter `name` (SI `jump_hz`, `structure_hz`, ... or
+/// any model parameter, [`Scenario::model_parameter`]), in parallel; `watch` ticks once per
+/// finished value (from any thread) and is checked as [`assess`] checks it: once it asks to
+/// stop, the values not finished stop at their next check and the sweep returns
+/// [`Error::Cancelled`].
+pub fn sweep(
+    sc: &Scenario,
+    name: &str,
+    values: &[f64],
+    opts: &AssessOptions,
+    watch: &dyn Watch,
+) -> Result<Sweep> {
+    check_sweep(opts, values)?;
     let base = sc.model()?;
     // Every value checked first, in order (the first bad one is the error); each model is then
     // built where it is assessed, so that memory does not grow with the number of values.
@@ -1790,7 +1819,7 @@ pub(crate) fn list(v: &[f64], digits: usize) -> String {
         .join(", ")
 }
 
-pub(crate) fn limits_note(out: &mut String) {
+fn limits_note(out: &mut String) {
     out.push_str(
         "\nThe default limits are the values of the guidance named, as the \
          vibration-serviceability literature quotes them; they were not checked against the \
@@ -2236,26 +2265,10 @@ impl Sweep {
                 l.quantity.relation(),
                 l.value,
                 l.quantity.unit(),
-                if fails.is_empty() {
-                    "passes at every value".to_string()
-                } else {
-                    format!(
-                        "fails at {} of {} values ({} from {} to {})",
-                        fails.len(),
-                        self.rows.len(),
-                        self.parameter,
-                        fails[0],
-                        fails[fails.len() - 1]
-                    )
-                }
+                fails_text(&self.parameter, &fails, self.rows.len())
             );
         }
-        limits_note(&mut o);
-        let _ = writeln!(
-            o,
-            "\nEach value is assessed with the scenario's actuators as loaded (a `jump = {{...}}` is \
-             calibrated once, at the scenario's rate, not again at each value)."
-        );
+        sweep_notes(&mut o);
         if !self.resonances.is_empty() {
             let r: Vec<String> = self
                 .resonances

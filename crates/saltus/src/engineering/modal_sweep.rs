@@ -17,7 +17,7 @@
 
 use crate::engine::watch::Watch;
 use crate::engineering::assess::{
-    AssessOptions, Limit, MAX_SWEEP_VALUES, Vibration, column_name, list, value_warnings,
+    AssessOptions, Limit, Vibration, column_name, fails_text, list, sweep_notes, value_warnings,
 };
 use crate::engineering::modes::ModalAssessment;
 use crate::engineering::scenario::Scenario;
@@ -179,19 +179,7 @@ pub fn sweep(
     opts: &AssessOptions,
     watch: &dyn Watch,
 ) -> Result<ModalSweep> {
-    opts.validate()?;
-    if values.is_empty() {
-        return Err(Error::Zero {
-            what: "sweep values",
-        });
-    }
-    if values.len() > MAX_SWEEP_VALUES {
-        return Err(Error::TooLarge {
-            what: "sweep values",
-            requested: values.len() as u64,
-            limit: MAX_SWEEP_VALUES as u64,
-        });
-    }
+    crate::engineering::assess::check_sweep(opts, values)?;
     let mut model_parameter = String::new();
     for &v in values {
         model_parameter = scenario_at(sc, name, v)?.0;
@@ -419,26 +407,10 @@ impl ModalSweep {
                 o,
                 "- `{}`: {}",
                 c.label(),
-                if fails.is_empty() {
-                    "passes at every value".to_string()
-                } else {
-                    format!(
-                        "fails at {} of {} values ({} from {} to {})",
-                        fails.len(),
-                        self.rows.len(),
-                        self.parameter,
-                        fails[0],
-                        fails[fails.len() - 1]
-                    )
-                }
+                fails_text(&self.parameter, &fails, self.rows.len())
             );
         }
-        crate::engineering::assess::limits_note(&mut o);
-        let _ = writeln!(
-            o,
-            "\nEach value is assessed with the scenario's actuators as loaded (a `jump = {{...}}` is \
-             calibrated once, at the scenario's rate, not again at each value)."
-        );
+        sweep_notes(&mut o);
         if !self.resonances.is_empty() {
             let r: Vec<String> = self
                 .resonances
