@@ -1680,8 +1680,16 @@ pub(crate) fn check_sweep(opts: &AssessOptions, values: &[f64]) -> Result<()> {
 }
 
 /// A sweep report's line of one check: `passes at every value`, or `fails at n of N values
-/// (param from a to b)` (`fails`: the values where it fails, in order).
-pub(crate) fn fails_text(param: &str, fails: &[f64], total: usize) -> String {
+/// (param from a to b)`, from each value and whether the check passed there, in order.
+pub(crate) fn fails_text(param: &str, rows: impl Iterator<Item = (f64, bool)>) -> String {
+    let mut total = 0;
+    let mut fails = Vec::new();
+    for (value, pass) in rows {
+        total += 1;
+        if !pass {
+            fails.push(value);
+        }
+    }
     match (fails.first(), fails.last()) {
         (Some(a), Some(b)) => format!(
             "fails at {} of {total} values ({param} from {a} to {b})",
@@ -2252,12 +2260,6 @@ impl Sweep {
             );
         }
         for (i, l) in self.limits.iter().enumerate() {
-            let fails: Vec<f64> = self
-                .rows
-                .iter()
-                .filter(|r| !r.pass[i])
-                .map(|r| r.value)
-                .collect();
             let _ = writeln!(
                 o,
                 "- `{}` ({} {} {}): {}",
@@ -2265,7 +2267,10 @@ impl Sweep {
                 l.quantity.relation(),
                 l.value,
                 l.quantity.unit(),
-                fails_text(&self.parameter, &fails, self.rows.len())
+                fails_text(
+                    &self.parameter,
+                    self.rows.iter().map(|r| (r.value, r.pass[i]))
+                )
             );
         }
         sweep_notes(&mut o);

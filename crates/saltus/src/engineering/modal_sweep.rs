@@ -397,17 +397,14 @@ impl ModalSweep {
         }
         let _ = writeln!(o);
         for (i, c) in self.checks.iter().enumerate() {
-            let fails: Vec<f64> = self
-                .rows
-                .iter()
-                .filter(|r| !r.pass[i])
-                .map(|r| r.value)
-                .collect();
             let _ = writeln!(
                 o,
                 "- `{}`: {}",
                 c.label(),
-                fails_text(&self.parameter, &fails, self.rows.len())
+                fails_text(
+                    &self.parameter,
+                    self.rows.iter().map(|r| (r.value, r.pass[i]))
+                )
             );
         }
         sweep_notes(&mut o);
