@@ -1,10 +1,10 @@
 //! `lyapunov`: the Lyapunov spectrum of the stroboscopic map, for the paper's model and a
-//! scenario alike ([`saltus::analysis::lyapunov`]), printed from the one report ([`Report`])
-//! that both produce.
+//! scenario alike ([`saltus::analysis::lyapunov`]; a scenario of either engine through
+//! [`saltus::engineering::scenario::Scenario::lyapunov`], several structural modes on the crowd
+//! engine), printed from the one report ([`Report`]) that all produce.
 
 use crate::cli::LyapunovArgs;
 use crate::output::CANCEL;
-use crate::subject::Subject;
 use anyhow::Result;
 use saltus::analysis::lyapunov::{Report, STDERR_MIN_PERIODS, spectrum};
 use saltus::analysis::orbit::Context;
@@ -17,51 +17,43 @@ use std::io::Write;
 /// or its summary.
 pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
     let m = &args.model;
-    let subject = Subject::of(args.scenario.as_deref(), &args.one_group, || {
-        Params::new(m.gamma, m.omega, m.eta())
-    })?;
-    match &subject {
-        Subject::Paper(params) => {
-            // The paper's run limits (as `simulate`'s).
-            RunConfig {
-                transient: args.transient,
-                periods: args.periods,
-                samples_per_period: 0,
-                ..RunConfig::default()
-            }
-            .validate()?;
-            let x0 = match &args.initial {
-                Some(x) => crate::commands::pair("--initial", &x.0)?,
-                None => State::at_rest(0.0).x(),
-            };
-            let sys = saltus::models::jumper_floor::JumperFloor::new(*params)?;
-            let sp = spectrum(&sys, 0.0, &x0, args.transient, args.periods, &CANCEL)?;
-            let context = Context {
-                scenario: None,
-                params: Some(*params),
-                si: None,
-            };
-            let tolerance = RunConfig::default().tolerance;
-            print(
-                args.json,
-                &sp.report(&sys, args.transient, tolerance, context)?,
-            )
-        }
-        Subject::Scenario(loaded) => {
-            let (s, sys) = (&loaded.scenario, &loaded.model);
-            let x0 = match &args.initial {
-                Some(x) => crate::commands::full_state("--initial", &x.0, &s.state_names())?,
-                None => s.initial.clone(),
-            };
-            let sp = spectrum(sys, 0.0, &x0, args.transient, args.periods, &CANCEL)?;
-            s.with_report_context(|context| {
-                print(
-                    args.json,
-                    &sp.report(sys, args.transient, s.run.tolerance, context)?,
-                )
-            })
-        }
+    if args.scenario.is_some() || args.one_group.requested() {
+        // A scenario of either engine: one library call ([`Scenario::lyapunov`]).
+        let s = crate::scenario_analyses::load_scenario(args.scenario.as_deref(), &args.one_group)?;
+        let x0 = match &args.initial {
+            Some(x) => crate::commands::full_state("--initial", &x.0, &s.state_names())?,
+            None => s.initial.clone(),
+        };
+        return print(
+            args.json,
+            &s.lyapunov(&x0, args.transient, args.periods, &CANCEL)?,
+        );
     }
+    // The paper's model, with the paper's run limits (as `simulate`'s).
+    let params = Params::new(m.gamma, m.omega, m.eta())?;
+    RunConfig {
+        transient: args.transient,
+        periods: args.periods,
+        samples_per_period: 0,
+        ..RunConfig::default()
+    }
+    .validate()?;
+    let x0 = match &args.initial {
+        Some(x) => crate::commands::pair("--initial", &x.0)?,
+        None => State::at_rest(0.0).x(),
+    };
+    let sys = saltus::models::jumper_floor::JumperFloor::new(params)?;
+    let sp = spectrum(&sys, 0.0, &x0, args.transient, args.periods, &CANCEL)?;
+    let context = Context {
+        scenario: None,
+        params: Some(params),
+        si: None,
+    };
+    let tolerance = RunConfig::default().tolerance;
+    print(
+        args.json,
+        &sp.report(&sys, args.transient, tolerance, context)?,
+    )
 }
 
 /// Prints the report: JSON (`--json`) or its summary.

@@ -28,12 +28,21 @@ pub(crate) fn load(
     path: Option<&Path>,
     one_group: &crate::scenario_cmds::OneGroupArgs,
 ) -> Result<Loaded> {
-    let scenario = crate::scenario_cmds::warned(match path {
-        Some(p) => Scenario::load(p)?,
-        None => one_group.scenario()?,
-    });
+    let scenario = load_scenario(path, one_group)?;
     let model = scenario.model()?;
     Ok(Loaded { scenario, model })
+}
+
+/// The scenario of `--scenario FILE`, or of the one-group flags, its warnings printed, of
+/// either engine (a command that takes several modes builds its model itself).
+pub(crate) fn load_scenario(
+    path: Option<&Path>,
+    one_group: &crate::scenario_cmds::OneGroupArgs,
+) -> Result<Scenario> {
+    Ok(crate::scenario_cmds::warned(match path {
+        Some(p) => Scenario::load(p)?,
+        None => one_group.scenario()?,
+    }))
 }
 
 /// The Poincare point (at `tau = 0`) after the scenario's transient from its initial state, at

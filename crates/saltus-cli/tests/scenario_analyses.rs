@@ -431,6 +431,127 @@ fn lyapunov_gives_the_spectrum_and_the_sum_rule() {
     );
 }
 
+/// Several structural modes: the spectrum on the crowd engine, all `2K + 2M` exponents, the
+/// sum rule against Liouville's mean trace computed here by hand from the scenario's SI inputs
+/// and the reported contact ratios, and the same report in text.
+#[test]
+fn lyapunov_of_two_modes_runs_on_the_crowd_engine() {
+    let tier = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenarios/two_mode_tier.toml"
+    );
+    let args = [
+        "lyapunov",
+        "--scenario",
+        tier,
+        "--transient",
+        "100",
+        "--periods",
+        "200",
+    ];
+    let v = json_of(&args);
+    assert_eq!(v["model"], "crowd-modes-series");
+    let names: Vec<&str> = v["state_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["z1", "z1dot", "z2", "z2dot", "w1", "w1dot", "w2", "w2dot"]
+    );
+    let per_tau: Vec<f64> = v["exponents_per_tau"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(per_tau.len(), 8);
+    assert!(
+        per_tau.iter().all(|x| x.is_finite() && *x < 0.0),
+        "{per_tau:?}"
+    );
+    // Liouville by hand: tau in units of the reference person's (group 1's) 3 Hz, so
+    // r = (1, 5/3), beta = (3.2, 5.1) / 3; mu_kj = n_k m_k / M_j; phi from the CSV's zones
+    // (front [1, -0.4], back [0.6, 0.9]); gamma_k and zeta_j the damping ratios.
+    // tr A = -sum_j 2 zeta_j beta_j - sum_k 2 gamma_k r_k (1 + sum_j mu_kj phi_kj^2) c_k.
+    let c: Vec<f64> = v["contact_ratio"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let flight = -2.0 * (0.015 * 3.2 / 3.0 + 0.02 * 5.1 / 3.0);
+    let front = -2.0 * 0.1 * 1.0 * (1.0 + 0.15 * 1.0 + 0.1 * 0.16);
+    let back = -2.0 * 0.4 * (5.0 / 3.0) * (1.0 + 0.1 * 0.36 + (8000.0 / 120000.0) * 0.81);
+    let by_hand = flight + front * c[0] + back * c[1];
+    let e = v["sum_rule_expected"].as_f64().unwrap();
+    assert!((e - by_hand).abs() < 1e-12, "{e} vs {by_hand}");
+    assert!(
+        (per_tau.iter().sum::<f64>() - by_hand).abs() < 1e-10,
+        "{per_tau:?}"
+    );
+    assert!(
+        (per_tau.iter().sum::<f64>() - e - v["sum_rule_error"].as_f64().unwrap()).abs() < 1e-15
+    );
+    assert!(v["sum_rule_error"].as_f64().unwrap().abs() < 1e-10, "{v}");
+    assert!(c.iter().all(|c| *c > 0.0 && *c < 1.0), "{c:?}");
+    // Per second: per period over T = 0.5 s.
+    let l0 = v["exponents_per_period"][0].as_f64().unwrap();
+    assert!((v["exponents_per_s"][0].as_f64().unwrap() - 2.0 * l0).abs() < 1e-12);
+    assert_eq!(v["x_end"].as_array().unwrap().len(), 8);
+    assert_ne!(v["regime"], "chaotic");
+    let text = stdout_of(&args);
+    assert!(
+        text.contains("lambda8 = ") && text.contains("sum rule") && text.contains("regime: "),
+        "{text}"
+    );
+}
+
+/// Several modes with rates that share no common period: no stroboscopic map, one line.
+#[test]
+fn lyapunov_of_two_modes_without_a_common_period_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("beats.toml");
+    std::fs::write(
+        &file,
+        "rate_hz = 2.0
+[[structure.modes]]
+natural_hz = 3.2
+damping_ratio = 0.015
+modal_mass_kg = 80000.0
+[[structure.modes]]
+natural_hz = 5.1
+damping_ratio = 0.02
+modal_mass_kg = 120000.0
+[[groups]]
+people = 150
+natural_hz = 3.0
+damping_ratio = 0.1
+mode_shape = [1.0, -0.4]
+[[groups.actuator]]
+n = 1
+amplitude_bw = 2.0
+[[groups]]
+people = 100
+natural_hz = 3.0
+damping_ratio = 0.1
+rate_hz = 2.13
+mode_shape = [0.6, 0.9]
+[[groups.actuator]]
+n = 1
+amplitude_bw = 2.0
+",
+    )
+    .unwrap();
+    let e = stderr_of_failure(&["lyapunov", "--scenario", file.to_str().unwrap()], 1);
+    assert!(
+        e.contains("Lyapunov exponents needs a common period") && e.trim().lines().count() == 1,
+        "{e}"
+    );
+}
+
 /// `lyapunov --initial`, for both model kinds: from the state a run of `T` periods ends at, the
 /// spectrum over `P` periods is that of a run with a transient of `T` (the forcing is periodic,
 /// so the two differ only by the rounding of `tau`), and not that of a run from the default

@@ -14,6 +14,7 @@ mod coupled_invariants;
 mod coupled_oracle_selftest;
 mod coupled_robustness;
 mod crisis;
+mod crowd_lyapunov;
 mod crowds;
 mod flow_closed_form;
 mod generic_maps;

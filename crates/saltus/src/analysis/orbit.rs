@@ -507,6 +507,30 @@ impl Liouville {
         Ok(Liouville { flight, contact })
     }
 
+    /// The traces of a crowd on several structural modes (docs/model.md, "Several structural
+    /// modes"), in closed form: all flight `tr A_0 = -sum_j 2 zeta_j beta_j` (the modes' own
+    /// damping), and person `k` in contact adds its leg's damping through the coupled
+    /// equations, `tr A_{k} - tr A_0 = -2 gamma_k r_k (1 + sum_j mu_kj phi_kj^2)` (the
+    /// `z_k'` row's own coefficient, `-2 gamma_k r_k`, and its part of each `w_j''`,
+    /// `-2 gamma_k r_k mu_kj phi_kj^2` through `z_k'' = ... - sum_j phi_kj w_j''`). People in
+    /// contact add up: `A`'s diagonal is a sum of the people's terms.
+    pub fn of_crowd(sys: &crate::series::CrowdSystem) -> Liouville {
+        let flight = -sys.modes.iter().map(|m| 2.0 * m.zeta * m.beta).sum::<f64>();
+        let contact = sys
+            .people
+            .iter()
+            .map(|p| {
+                let q: f64 =
+                    p.mu.iter()
+                        .zip(&p.phi)
+                        .map(|(mu, phi)| mu * phi * phi)
+                        .sum();
+                -2.0 * p.gamma * p.r * (1.0 + q)
+            })
+            .collect();
+        Liouville { flight, contact }
+    }
+
     /// `integral of tr A_mode = tr A_0 t + sum_k (tr A_{k} - tr A_0) t_k` over a time `t`
     /// with `contact[k] = t_k` in contact on surface `k` (as a rate where `t = 1` and the `t_k`
     /// are contact fractions).

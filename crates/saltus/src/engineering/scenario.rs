@@ -1404,6 +1404,54 @@ impl Scenario {
         }
     }
 
+    /// The Lyapunov spectrum's report of the scenario from `x0` (at `tau = 0`) after `transient`
+    /// periods over `periods` periods, on the engine that solves it: the one-mode engine
+    /// ([`crate::analysis::lyapunov::spectrum`] of [`Scenario::model`], closed-form Jacobians)
+    /// for one mode and at most 16 groups, else the crowd engine
+    /// ([`crate::analysis::lyapunov::spectrum_crowd`], the Jacobians products of the pieces'
+    /// series STMs); one report either way ([`crate::analysis::lyapunov::Report`]), its regime
+    /// from the Poincare points within the `[run]` tolerance. Rates that share no common period
+    /// have no stroboscopic map: [`Error::NoCommonPeriod`]. `watch` is checked before every
+    /// period.
+    pub fn lyapunov(
+        &self,
+        x0: &[f64],
+        transient: u64,
+        periods: u64,
+        watch: &dyn crate::engine::watch::Watch,
+    ) -> Result<crate::analysis::lyapunov::Report<&CoupledParams>> {
+        let (seconds, state) = self.si_state();
+        let si = crate::analysis::orbit::SiState {
+            seconds: &seconds,
+            state: &state,
+        };
+        let context = crate::analysis::orbit::Context {
+            scenario: Some(self.file.as_str()),
+            params: Some(&self.params),
+            si: Some(&si),
+        };
+        let tolerance = self.run.tolerance;
+        if self.modes.is_none() {
+            let sys = self.model()?;
+            let sp = crate::analysis::lyapunov::spectrum(&sys, 0.0, x0, transient, periods, watch)?;
+            return sp.report(&sys, transient, tolerance, context);
+        }
+        let period = self.common_period().ok_or(Error::NoCommonPeriod {
+            analysis: "Lyapunov exponents",
+        })?;
+        let sys = std::sync::Arc::new(self.crowd_system());
+        let sp = crate::analysis::lyapunov::spectrum_crowd(
+            &sys,
+            Some(period),
+            0.0,
+            x0,
+            transient,
+            periods,
+            watch,
+        )?;
+        Ok(sp.report_crowd(&sys, period, transient, tolerance, context))
+    }
+
     /// The coupled model of this scenario (one structural mode, at most 16 groups): `Err` for a
     /// scenario with several modes or more groups, which only the crowd engine solves
     /// ([`Scenario::crowd_system`]).
