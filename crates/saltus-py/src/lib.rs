@@ -535,7 +535,8 @@ impl Scenario {
         source: Source,
     ) -> PyResult<Self> {
         // Several modes: `model` holds mode 1 alone and is never used (model_of refuses such a
-        // scenario for every analysis but simulate and assess, which run the series engine).
+        // scenario for every analysis but simulate, assess and lyapunov, which run the series
+        // engine).
         let model = match &scenario.modes {
             None => scenario.model().py()?,
             Some(_) => JumperStructure::new(scenario.params.clone()).py()?,
@@ -771,7 +772,7 @@ enum Model {
 }
 
 /// The one-mode model of a scenario; a scenario of several modes is refused in one line (only
-/// `simulate` and `assess` take it, on the series engine).
+/// `simulate`, `assess` and `lyapunov` take it, on the series engine).
 fn one_mode(s: &Loaded) -> PyResult<&JumperStructure> {
     match &s.scenario.modes {
         None => Ok(&s.model),
@@ -784,8 +785,8 @@ fn one_mode(s: &Loaded) -> PyResult<&JumperStructure> {
     }
 }
 
-/// The model of an analysis that needs the one-mode engine (every one but `simulate` and
-/// `assess`): a scenario of several modes is refused ([`one_mode`]).
+/// The model of an analysis that needs the one-mode engine (every one but `simulate`,
+/// `assess` and `lyapunov`): a scenario of several modes is refused ([`one_mode`]).
 fn model_of(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
     let m = any_model_of(obj)?;
     if let Model::Crowd(s) = &m {
@@ -794,7 +795,7 @@ fn model_of(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
     Ok(m)
 }
 
-/// The model of `simulate` or `assess`, which take a scenario of several modes.
+/// The model of `simulate`, `assess` or `lyapunov`, which take a scenario of several modes.
 fn any_model_of(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
     if let Ok(p) = obj.extract::<PyRef<Params>>() {
         return Ok(Model::Floor(p.inner));
@@ -2047,7 +2048,9 @@ fn continuation_dict<'py>(
 /// Parameters
 /// ----------
 /// model : Params or Scenario
-///     The model.
+///     The model; a scenario of several structural modes runs on the crowd engine (the
+///     Jacobians products of the pieces' series STMs), one whose rates share no common period
+///     is refused.
 /// periods : int
 ///     Forcing periods over which the exponents are averaged.
 /// transient : int
@@ -2086,7 +2089,7 @@ fn lyapunov<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let initial = real_vector("initial", initial.as_ref())?;
     use saltus::analysis::orbit::Context;
-    match model_of(model)? {
+    match any_model_of(model)? {
         Model::Floor(p) => {
             RunConfig {
                 transient,
@@ -2117,17 +2120,12 @@ fn lyapunov<'py>(
             lyapunov_dict(py, &sp.report(&sys, transient, tolerance, context).py()?)
         }
         Model::Crowd(s) => {
+            // Either engine, as the CLI's `lyapunov --scenario` ([`Scenario::lyapunov`]).
             let x0 = state_n(&s, initial, "initial state")?;
-            let sp = interruptible(py, |watch| {
-                saltus::analysis::lyapunov::spectrum(&s.model, 0.0, &x0, transient, periods, watch)
+            let r = interruptible(py, |watch| {
+                s.scenario.lyapunov(&x0, transient, periods, watch)
             })?;
-            let tolerance = s.scenario.run.tolerance;
-            s.scenario.with_report_context(|context| {
-                lyapunov_dict(
-                    py,
-                    &sp.report(&s.model, transient, tolerance, context).py()?,
-                )
-            })
+            lyapunov_dict(py, &r)
         }
     }
 }

@@ -211,6 +211,29 @@ def test_lyapunov_matches_cli(grandstand, cli, scenario_path):
         assert e[k] == j[k], k
 
 
+def test_lyapunov_of_several_modes_matches_cli(repo, cli):
+    """Several modes run on the crowd engine through the CLI's library function: the same
+    exponents to the bit, all 2K + 2M of them, and the sum rule against the mean trace
+    computed here by hand (tau in units of group 1's 3 Hz; the tier's CSV modes)."""
+    path = repo / "examples" / "scenarios" / "two_mode_tier.toml"
+    e = saltus.lyapunov(saltus.Scenario.load(path), periods=100, transient=50)
+    j = cli(["lyapunov", "--scenario", path, "--periods", 100, "--transient", 50, "--json"],
+            json_out=True)
+    assert e["model"] == "crowd-modes-series" == j["model"]
+    assert e["exponents_per_period"].shape == (8,)
+    for k in ["exponents_per_tau", "exponents_per_period", "exponents_per_s", "contact_ratio",
+              "x_end"]:
+        assert e[k].tolist() == j[k], k
+    for k in ["sum_rule_error", "sum_rule_expected", "regime", "period_s", "lambda1_stderr"]:
+        assert e[k] == j[k], k
+    c = e["contact_ratio"]
+    flight = -2.0 * (0.015 * 3.2 / 3.0 + 0.02 * 5.1 / 3.0)
+    front = -2.0 * 0.1 * 1.0 * (1.0 + 0.15 * 1.0 + 0.1 * 0.16)
+    back = -2.0 * 0.4 * (5.0 / 3.0) * (1.0 + 0.1 * 0.36 + (8000.0 / 120000.0) * 0.81)
+    assert e["exponents_per_tau"].sum() == pytest.approx(flight + front * c[0] + back * c[1],
+                                                         abs=1e-10)
+
+
 def test_sweep_matches_cli(grandstand, cli, scenario_path):
     s = saltus.sweep("jump_hz", 1.8, 2.2, 5, base=grandstand, transient=50, periods=4,
                      direction="both")

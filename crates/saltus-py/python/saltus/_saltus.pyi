@@ -250,7 +250,8 @@ def lyapunov(
 ) -> Dict[str, Any]:
     """All Lyapunov exponents (``exponents_per_period``, ``exponents_per_tau``, and
     ``exponents_per_s`` for a scenario) with the sum rule checked against Liouville's
-    ``sum_rule_expected``, and the regime; the same keys for both models.
+    ``sum_rule_expected``, and the regime; the same keys for both models. A scenario of
+    several structural modes runs on the crowd engine.
 
     >>> lyapunov(Params(eta=2.2), periods=2000, transient=500)["regime"]
     'chaotic'
