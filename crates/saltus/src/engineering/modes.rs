@@ -448,8 +448,8 @@ pub struct ModalAssessment {
     pub points: Vec<PointReport>,
     /// Each group's motion.
     pub groups: Vec<ModalGroupReport>,
-    /// `bobbing`, `P<n>`, `long-period` or `airborne` (no Lyapunov exponent with several modes
-    /// yet).
+    /// `bobbing`, `P<n>`, `long-period` or `airborne` (the assessment's window computes no
+    /// Lyapunov exponent: [`crate::analysis::lyapunov::spectrum_crowd`] does).
     pub regime: String,
     /// Every group admissible.
     pub admissible: bool,
@@ -1125,7 +1125,9 @@ fn dense_eigenvector(
 /// limit (peaks, running RMS and VDVs unweighted and `Wb`/`Wk`-weighted, the filters started
 /// `lead_s` before the window; the empty frequency limit against the lowest mode); each
 /// group's contact ratio, peak force and leg compression, and (where the rates share a period)
-/// its DLFs and drop-out; no Lyapunov exponent with several modes yet. `watch` is checked before every period of the run and
+/// its DLFs and drop-out; no Lyapunov exponent (the window's run has no tangent:
+/// [`crate::analysis::lyapunov::spectrum_crowd`] gives the spectrum). `watch` is checked before
+/// every period of the run and
 /// between the stages ([`crate::Error::Cancelled`] once it asks to stop).
 pub fn assess(
     sc: &crate::engineering::scenario::Scenario,
@@ -2143,8 +2145,8 @@ impl ModalAssessment {
         let _ = writeln!(o, "\n## The crowd\n");
         let _ = writeln!(
             o,
-            "Regime: **{}** (Poincaré periodicity {}; with several modes saltus computes no \
-             Lyapunov exponent yet: the crowd engine has no Jacobians).\n",
+            "Regime: **{}** (Poincaré periodicity {}; the assessment of several modes computes \
+             no Lyapunov exponent: `saltus lyapunov --scenario` gives the spectrum).\n",
             self.regime, self.period
         );
         let _ = writeln!(
