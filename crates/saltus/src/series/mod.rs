@@ -165,6 +165,10 @@
 //! ([`SeriesFlow::stm_mul`], [`SeriesFlow::stm`]); the columns of people in flight are exact
 //! (`z_k(s) = z_k0 + s z_k0'`). `trace A = -sum_{k in C} 2 gamma_k r_k (1 + q_k) -
 //! sum_j 2 zeta_j beta_j` ([`SeriesFlow::trace`]), and `det STM = exp(trace s)` (Liouville).
+//! The vector field is continuous at every switch (`h_k = 0` there), so the saltation matrices
+//! are the identity and the Jacobian of a forcing period is the product of its pieces' STMs:
+//! the tangent of the Lyapunov exponents of several modes
+//! ([`crate::analysis::lyapunov::spectrum_crowd`]).
 //!
 //! # Rounding
 //! The recursion forms each coefficient from the two orders before it by sums of products: its
