@@ -73,11 +73,13 @@ pub enum Command {
         allow_negative_numbers = true
     )]
     Continuation(ContinueArgs),
-    /// Both Lyapunov exponents of the stroboscopic map, with the sum rule checked.
+    /// All Lyapunov exponents of the stroboscopic map, with the sum rule checked (several modes on
+    /// the crowd engine).
     #[command(
         after_help = "Examples:\n  \
             saltus lyapunov --eta 2.2 --periods 20000 --json\n  \
-            saltus lyapunov --scenario examples/scenarios/grandstand.toml --periods 2000 --json",
+            saltus lyapunov --scenario examples/scenarios/grandstand.toml --periods 2000 --json\n  \
+            saltus lyapunov --scenario examples/scenarios/two_mode_tier.toml --json",
         allow_negative_numbers = true
     )]
     Lyapunov(LyapunovArgs),
