@@ -46,17 +46,14 @@ pub fn scenario_at(sc: &Scenario, name: &str, value: f64) -> Result<(String, f64
         "jump_hz" | "rate_hz" => ("omega".to_string(), value / f1),
         _ => (name.to_string(), value),
     };
-    let field = match model_name.strip_prefix("groups[") {
-        Some(rest) => rest.split_once("].").map_or(rest, |(_, f)| f),
-        None => model_name.as_str(),
-    };
-    let is_actuator = field
-        .strip_prefix("actuator_")
-        .is_some_and(|n| n.parse::<u32>().is_ok());
-    let allowed = (model_name == "omega") || GROUP_FIELDS.contains(&field) || is_actuator;
+    // The model's own reading of `groups[k].field` and `actuator_<n>`.
+    use crate::models::jumper_structure::{harmonic_name, set_parameter, split_name};
+    let field = split_name(&model_name).1;
+    let allowed = model_name == "omega"
+        || GROUP_FIELDS.contains(&field)
+        || harmonic_name(field, "actuator").is_some();
     let mut out = sc.clone();
-    if !allowed || !crate::models::jumper_structure::set_parameter(&mut out.params, &model_name, x)
-    {
+    if !allowed || !set_parameter(&mut out.params, &model_name, x) {
         return Err(Error::Scenario {
             file: sc.file.clone(),
             message: format!(
@@ -185,18 +182,30 @@ pub fn sweep(
         model_parameter = scenario_at(sc, name, v)?.0;
     }
     let f1 = sc.si.reference_hz();
+    // Each value's assessment (its time histories among it) is dropped as soon as its row is
+    // taken, so that memory does not grow with the number of values; the first value's is
+    // kept whole for what every row shares (the points, groups, checks and modes).
     let assessed = values
         .par_iter()
-        .map(|&v| {
+        .enumerate()
+        .map(|(i, &v)| {
             watch.check()?;
             let (_, x, at) = scenario_at(sc, name, v)?;
-            let a = crate::engineering::modes::assess(&at, opts, watch)?;
+            let mut a = crate::engineering::modes::assess(&at, opts, watch)?;
             watch.tick();
             let rate_hz = at.params.omega * f1;
-            Ok((row(sc, name, v, x, rate_hz, &a), a))
+            let r = row(sc, name, v, x, rate_hz, &a);
+            a.histories = Default::default();
+            Ok((r, (i == 0).then_some(a)))
         })
         .collect::<Result<Vec<_>>>()?;
-    let first = &assessed[0].1;
+    let (rows, firsts): (Vec<ModalSweepRow>, Vec<Option<ModalAssessment>>) =
+        assessed.into_iter().unzip();
+    let first = firsts
+        .into_iter()
+        .flatten()
+        .next()
+        .expect("the first value's assessment is kept");
     let resonances = if name == "jump_hz" || name == "rate_hz" || name == "omega" {
         let m = &first.modes;
         m.structure_modes
@@ -211,7 +220,6 @@ pub fn sweep(
     } else {
         Vec::new()
     };
-    let rows: Vec<ModalSweepRow> = assessed.iter().map(|(r, _)| r.clone()).collect();
     Ok(ModalSweep {
         parameter: column_name(name).to_string(),
         model_parameter,

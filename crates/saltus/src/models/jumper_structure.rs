@@ -768,7 +768,7 @@ fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, sign: f64) -> f64 {
 
 /// Which group a by-name parameter refers to: `name` (every group) or `groups[k].name`
 /// (`k = 1..=K`); returns the 0-based index.
-fn split_name(name: &str) -> (Option<usize>, &str) {
+pub(crate) fn split_name(name: &str) -> (Option<usize>, &str) {
     if let Some(rest) = name.strip_prefix("groups[")
         && let Some((idx, field)) = rest.split_once("].")
         && let Ok(k) = idx.parse::<usize>()
@@ -783,7 +783,7 @@ fn split_name(name: &str) -> (Option<usize>, &str) {
 const GROUP_FIELDS: [&str; 4] = ["mu", "r", "gamma", "phi"];
 
 /// `prefix_n` -> `n`, the harmonic number of a by-name amplitude (`shaker_1`, `actuator_2`).
-fn harmonic_name(name: &str, prefix: &str) -> Option<u32> {
+pub(crate) fn harmonic_name(name: &str, prefix: &str) -> Option<u32> {
     let n = name
         .strip_prefix(prefix)?
         .strip_prefix('_')?
