@@ -66,8 +66,8 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
             }
             Ok(())
         }
-        Subject::Scenario(loaded) => {
-            let (s, sys) = (&loaded.scenario, &loaded.model);
+        Subject::Scenario(loaded) => crate::on_model!(loaded, |sys| {
+            let s = &loaded.scenario;
             let slice = args
                 .slice
                 .as_deref()
@@ -104,7 +104,7 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
                 }),
             };
             report(args, sys, &b, &context)
-        }
+        }),
     }
 }
 

@@ -31,9 +31,8 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
     ])?;
     let (report, metadata) = match &subject {
         Subject::Paper(base) => paper(args, *base)?,
-        Subject::Scenario(loaded) => {
+        Subject::Scenario(loaded) => crate::on_model!(loaded, |sys| {
             let s = &loaded.scenario;
-            let sys = &loaded.model;
             let range = s.resolve(&args.param, &[args.from, args.to])?;
             let (from, to) = (range.values[0], range.values[1]);
             let mut cfg = Config::new(&range.model, from, to);
@@ -43,7 +42,9 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
             cfg.validate()?;
             let start = sys.with(&range.model, from)?;
             let guess = match &args.guess {
-                Some(StateList(x)) => crate::commands::full_state("--guess", x, &s.state_names())?,
+                Some(StateList(x)) => {
+                    crate::commands::full_state("--guess", x, &sys.state_names())?
+                }
                 None => settled_point(loaded, &start)?,
             };
             let cont = continue_orbit(sys, &cfg, &guess, &CANCEL)?;
@@ -58,7 +59,7 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                 &serde_json::json!({"scenario": s, "param": args.param, "start": args.from, "stop": args.to, "period": args.period}),
             );
             (cont.report(sys, view.as_ref(), Some(&s.file)), metadata)
-        }
+        }),
     };
     if let Some((path, format)) = out {
         write_table(path, format, &report.table(metadata)?)?;

@@ -55,8 +55,8 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
             }
             Ok(())
         }
-        Subject::Scenario(loaded) => {
-            let (s, sys) = (&loaded.scenario, &loaded.model);
+        Subject::Scenario(loaded) => crate::on_model!(loaded, |sys| {
+            let s = &loaded.scenario;
             let axis = |a: &(String, f64, f64, usize)| -> Result<(Axis, Resolved)> {
                 let r = s.resolve(&a.0, &[a.1, a.2])?;
                 Ok((Axis::new(&r.model, r.values[0], r.values[1], a.3), r))
@@ -85,7 +85,7 @@ pub fn map_cmd(args: &MapArgs) -> Result<()> {
             let source = saltus::engineering::identity::scenario_source(s);
             let text = saltus::analysis::map::to_text_with(sys, &cfg, &source, &cells);
             write(args, &text, &cfg, &rows, [Some(&xr), Some(&yr)])
-        }
+        }),
     }
 }
 

@@ -42,16 +42,18 @@ pub fn orbit_cmd(args: &OrbitArgs) -> Result<()> {
             };
             print(args.json, &report(&sys, &guess, warning, args, context)?)
         }
-        Subject::Scenario(loaded) => {
-            let (s, sys) = (&loaded.scenario, &loaded.model);
+        Subject::Scenario(loaded) => crate::on_model!(loaded, |sys| {
+            let s = &loaded.scenario;
             let guess = match &args.guess {
-                Some(StateList(x)) => crate::commands::full_state("--guess", x, &s.state_names())?,
+                Some(StateList(x)) => {
+                    crate::commands::full_state("--guess", x, &sys.state_names())?
+                }
                 None => settled_point(loaded, sys)?,
             };
             s.with_report_context(|context| {
                 print(args.json, &report(sys, &guess, None, args, context)?)
             })
-        }
+        }),
     }
 }
 

@@ -13,14 +13,24 @@
 
 use crate::output::CANCEL;
 use anyhow::Result;
+use saltus::engine::system::Hybrid;
 use saltus::engineering::scenario::Scenario;
-use saltus::models::jumper_structure::JumperStructure;
+use saltus::models::ScenarioModel;
 use std::path::Path;
 
-/// A loaded scenario and its model.
+/// A loaded scenario and its model on either engine.
 pub struct Loaded {
     pub scenario: Scenario,
-    pub model: JumperStructure,
+    pub model: ScenarioModel,
+}
+
+/// `on_model!(loaded, |sys| body)`: `body` with `sys` the scenario's model of either engine
+/// ([`ScenarioModel`]), one source for both.
+#[macro_export]
+macro_rules! on_model {
+    ($loaded:expr, |$sys:ident| $body:expr) => {
+        saltus::with_model!(&$loaded.model, |$sys| $body)
+    };
 }
 
 /// The scenario of `--scenario FILE`, or of the one-group flags.
@@ -29,7 +39,7 @@ pub(crate) fn load(
     one_group: &crate::scenario_cmds::OneGroupArgs,
 ) -> Result<Loaded> {
     let scenario = load_scenario(path, one_group)?;
-    let model = scenario.model()?;
+    let model = scenario.analysis_model()?;
     Ok(Loaded { scenario, model })
 }
 
@@ -47,7 +57,7 @@ pub(crate) fn load_scenario(
 
 /// The Poincare point (at `tau = 0`) after the scenario's transient from its initial state, at
 /// `sys`: the default start of Newton.
-pub(crate) fn settled_point(loaded: &Loaded, sys: &JumperStructure) -> Result<Vec<f64>> {
+pub(crate) fn settled_point<S: Hybrid>(loaded: &Loaded, sys: &S) -> Result<Vec<f64>> {
     let n = u32::try_from(loaded.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
     Ok(saltus::analysis::section::map_n(sys, 0.0, &loaded.scenario.initial, n, false, &CANCEL)?.x)
 }

@@ -25,9 +25,8 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
     };
     let (report, metadata) = match &subject {
         Subject::Paper(base) => paper(args, *base, transient, auto, direction)?,
-        Subject::Scenario(loaded) => {
+        Subject::Scenario(loaded) => crate::on_model!(loaded, |sys| {
             let s = &loaded.scenario;
-            let sys = &loaded.model;
             let values = saltus::analysis::sweep::values(args.from, args.to, args.steps)?;
             let param = s.resolve(&args.param, &values)?;
             let run = RunSpec {
@@ -56,7 +55,7 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
                 }),
             );
             (s.sweep_report(sys, &cfg, &param, &swept), metadata)
-        }
+        }),
     };
     if let Some((path, format)) = crate::output::check_table(args.out.as_deref())? {
         write_table(path, format, &report.table(metadata)?)?;

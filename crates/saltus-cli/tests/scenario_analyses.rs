@@ -896,3 +896,159 @@ fn analyses_take_the_one_group_flags() {
         assert_eq!(err.lines().count(), 1, "{err}");
     }
 }
+
+const TWO_MODES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../examples/scenarios/two_mode_crosscheck.toml"
+);
+
+/// Several modes: `orbit` runs on the crowd engine. The orbit Newton finds is the attractor
+/// `basins` reaches by simulation from every start of its grid (two algorithms: 1e-9), its
+/// `det DP` Liouville's closed form (the integral of the trace over its contact times), and
+/// every multiplier inside the unit circle, as `stable` says.
+#[test]
+fn orbit_and_basins_of_two_modes_agree() {
+    let o = json_of(&["orbit", "--scenario", TWO_MODES]);
+    assert_eq!(o["model"], "crowd-modes-series");
+    assert_eq!(o["minimal_period"], 1);
+    assert_eq!(o["stable"], true);
+    let x: Vec<f64> = serde_json::from_value(o["x"].clone()).unwrap();
+    assert_eq!(x.len(), 10);
+    let ld = o["log_det"].as_f64().unwrap();
+    let want = o["log_det_expected"].as_f64().unwrap();
+    assert!((ld - want).abs() < 1e-10, "{ld} vs {want}");
+    let sum_log: f64 = o["multipliers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["abs"].as_f64().unwrap().ln())
+        .sum();
+    assert!((sum_log - want).abs() < 1e-6, "{sum_log} vs {want}");
+    assert!(
+        o["multipliers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|m| m["abs"].as_f64().unwrap() < 1.0)
+    );
+    let b = json_of(&[
+        "basins",
+        "--scenario",
+        TWO_MODES,
+        "--slice",
+        "w1,w2",
+        "--i-range=-0.1:0.1:2",
+        "--j-range=-0.1:0.1:2",
+    ]);
+    let a = b["attractors"].as_array().unwrap();
+    assert_eq!(a.len(), 1, "{a:?}");
+    assert_eq!(a[0]["regime"], "P1");
+    let mean: Vec<f64> = serde_json::from_value(a[0]["mean"].clone()).unwrap();
+    for (p, q) in mean.iter().zip(&x) {
+        assert!((p - q).abs() < 1e-9 * (1.0 + q.abs()), "{mean:?} vs {x:?}");
+    }
+}
+
+/// Several modes: a sweep of a mode's frequency by its SI name (`modes[1].natural_hz`, Hz,
+/// read as `modes[1].beta = f / f_1`), a map in the rate and a mode's damping, and a
+/// continuation in the rate. The continuation's branch through 2.1 Hz is the orbit found there
+/// alone (1e-9), and the sweep's and map's regimes there are its period.
+#[test]
+fn sweep_map_and_continuation_of_two_modes() {
+    let s = json_of(&[
+        "sweep",
+        "--scenario",
+        TWO_MODES,
+        "--param",
+        "modes[1].natural_hz",
+        "--start",
+        "6.6",
+        "--stop",
+        "7.2",
+        "--steps",
+        "3",
+        "--transient",
+        "100",
+        "--periods",
+        "8",
+    ]);
+    assert_eq!(s["si_param"], "modes[1].natural_hz");
+    assert_eq!(s["param"], "modes[1].beta");
+    let rows = s["points"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    // 6.9 Hz is the file's own (beta = 6.9 / 3): its row is the orbit's regime.
+    assert_eq!(rows[1]["si_value"].as_f64().unwrap(), 6.9);
+    assert!((rows[1]["value"].as_f64().unwrap() - 2.3).abs() < 1e-15);
+    assert_eq!(rows[1]["regime"], "P1", "{:?}", rows[1]);
+    let m = stdout_of(&[
+        "map",
+        "--scenario",
+        TWO_MODES,
+        "--x-axis",
+        "rate_hz:2.0:2.1:2",
+        "--y-axis",
+        "modes[2].damping_ratio:0.03:0.04:2",
+        "--transient",
+        "100",
+        "--periods",
+        "8",
+    ]);
+    let mut lines = m.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[2..5], &["omega", "modes[2].zeta", "regime"]);
+    let cell: Vec<&str> = lines.nth(1).unwrap().split(',').collect();
+    assert_eq!((cell[0], cell[1], cell[4]), ("1", "0", "P1"), "{cell:?}");
+    let c = json_of(&[
+        "continuation",
+        "--scenario",
+        TWO_MODES,
+        "--param",
+        "rate_hz",
+        "--start",
+        "2.1",
+        "--stop",
+        "2.2",
+    ]);
+    let first = &c["branches"][0]["points"][0];
+    assert_eq!(first["si_value"].as_f64().unwrap(), 2.1);
+    let o = json_of(&["orbit", "--scenario", TWO_MODES]);
+    let (a, b): (Vec<f64>, Vec<f64>) = (
+        serde_json::from_value(first["x"].clone()).unwrap(),
+        serde_json::from_value(o["x"].clone()).unwrap(),
+    );
+    for (p, q) in a.iter().zip(&b) {
+        assert!((p - q).abs() < 1e-9 * (1.0 + q.abs()), "{a:?} vs {b:?}");
+    }
+}
+
+/// Several modes, refused in one line where the analysis cannot run: rates without a common
+/// period (no stroboscopic map), a parameter the crowd model does not take (the message lists
+/// the SI names of the modes).
+#[test]
+fn two_mode_analyses_refuse_in_one_line() {
+    let crowd = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenarios/crowd_tier.toml"
+    );
+    let e = stderr_of_failure(&["orbit", "--scenario", crowd], 1);
+    assert!(e.contains("common period"), "{e}");
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    let e = stderr_of_failure(
+        &[
+            "sweep",
+            "--scenario",
+            TWO_MODES,
+            "--param",
+            "mu",
+            "--start",
+            "0.1",
+            "--stop",
+            "0.2",
+            "--steps",
+            "2",
+        ],
+        1,
+    );
+    assert!(e.contains("modes[j].natural_hz"), "{e}");
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+}

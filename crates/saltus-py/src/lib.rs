@@ -25,7 +25,6 @@ use saltus::analysis::simulate::RunConfig;
 use saltus::engine::system::Hybrid;
 use saltus::engine::watch::{Cancel, Watch};
 use saltus::models::jumper_floor::model::{Params as Params2, State};
-use saltus::models::jumper_structure::JumperStructure;
 use std::sync::Arc;
 
 // ---------------------------------------------------------------------------------------------
@@ -485,7 +484,9 @@ impl Params {
 
 struct Loaded {
     scenario: saltus::engineering::scenario::Scenario,
-    model: JumperStructure,
+    /// Its model on either engine ([`saltus::models::ScenarioModel`]: several modes or more
+    /// than 16 groups on the crowd engine).
+    model: saltus::models::ScenarioModel,
     source: Source,
 }
 
@@ -530,13 +531,7 @@ impl Scenario {
         scenario: saltus::engineering::scenario::Scenario,
         source: Source,
     ) -> PyResult<Self> {
-        // Several modes: `model` holds mode 1 alone and is never used (model_of refuses such a
-        // scenario for every analysis but simulate, assess and lyapunov, which run the series
-        // engine).
-        let model = match &scenario.modes {
-            None => scenario.model().py()?,
-            Some(_) => JumperStructure::new(scenario.params.clone()).py()?,
-        };
+        let model = scenario.analysis_model().py()?;
         Ok(Scenario {
             inner: Arc::new(Loaded {
                 scenario,
@@ -678,10 +673,12 @@ impl Scenario {
     }
 
     /// The coupled model's parameter names (a sweep, map or continuation may vary any of them,
-    /// or `jump_hz`, `rate_hz`, `structure_hz`, `structure_damping` in SI).
+    /// or `jump_hz`, `rate_hz`, `structure_hz`, `structure_damping` in SI; with several modes
+    /// each mode's `modes[j].beta`, `modes[j].zeta`, in SI `modes[j].natural_hz`,
+    /// `modes[j].damping_ratio`).
     #[getter]
     fn param_names(&self) -> PyResult<Vec<String>> {
-        Ok(one_mode(&self.inner)?.param_names())
+        Ok(saltus::with_model!(&self.inner.model, |sys| sys.param_names()))
     }
 
     /// The non-dimensional initial state.
@@ -698,7 +695,7 @@ impl Scenario {
     ///     A parameter of the coupled model (``beta``, ``mu``, ``groups[1].r``...).
     #[pyo3(text_signature = "($self, name)")]
     fn get(&self, name: &str) -> PyResult<f64> {
-        one_mode(&self.inner)?.get(name).py()
+        saltus::with_model!(&self.inner.model, |sys| sys.get(name)).py()
     }
 
     /// The model's name and value of ``name`` at ``value`` (an SI name such as ``jump_hz`` is
@@ -767,32 +764,8 @@ enum Model {
     Crowd(Arc<Loaded>),
 }
 
-/// The one-mode model of a scenario; a scenario of several modes is refused in one line (only
-/// `simulate`, `assess` and `lyapunov` take it, on the series engine).
-fn one_mode(s: &Loaded) -> PyResult<&JumperStructure> {
-    match &s.scenario.modes {
-        None => Ok(&s.model),
-        Some(_) => Err(s
-            .scenario
-            .model()
-            .py()
-            .err()
-            .unwrap_or_else(|| bad(String::new()))),
-    }
-}
-
-/// The model of an analysis that needs the one-mode engine (every one but `simulate`,
-/// `assess` and `lyapunov`): a scenario of several modes is refused ([`one_mode`]).
+/// The model of an analysis: the paper's or a scenario's (of either engine).
 fn model_of(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
-    let m = any_model_of(obj)?;
-    if let Model::Crowd(s) = &m {
-        one_mode(s)?;
-    }
-    Ok(m)
-}
-
-/// The model of `simulate`, `assess` or `lyapunov`, which take a scenario of several modes.
-fn any_model_of(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
     if let Ok(p) = obj.extract::<PyRef<Params>>() {
         return Ok(Model::Floor(p.inner));
     }
@@ -806,7 +779,7 @@ fn any_model_of(obj: &Bound<'_, PyAny>) -> PyResult<Model> {
 }
 
 fn scenario_of(obj: &Bound<'_, PyAny>) -> PyResult<Arc<Loaded>> {
-    match any_model_of(obj)? {
+    match model_of(obj)? {
         Model::Crowd(s) => Ok(s),
         Model::Floor(_) => Err(PyTypeError::new_err(
             "this analysis needs a saltus.Scenario (a crowd on a structure)",
@@ -1141,7 +1114,7 @@ fn simulate<'py>(
         tolerance,
     };
     config.validate().py()?;
-    match any_model_of(model)? {
+    match model_of(model)? {
         Model::Floor(p) => {
             let x0 = state_2d(initial)?;
             let units = saltus::engineering::units::Units::new(person_hz, mass_kg, g).py()?;
@@ -1459,16 +1432,18 @@ fn sweep_fn<'py>(
                 tolerance,
                 samples_per_period: s.scenario.run.samples_per_period,
             };
-            let cfg = s
-                .scenario
-                .sweep_config(&s.model, &resolved, dir, run, auto)
-                .py()?;
-            let swept =
-                interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
-                    saltus::analysis::sweep::sweep_with(&s.model, &cfg, None, watch)
-                })?
-                .py()?;
-            s.scenario.sweep_report(&s.model, &cfg, &resolved, &swept)
+            saltus::with_model!(&s.model, |sys| {
+                let cfg = s
+                    .scenario
+                    .sweep_config(sys, &resolved, dir, run, auto)
+                    .py()?;
+                let swept =
+                    interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+                        saltus::analysis::sweep::sweep_with(sys, &cfg, None, watch)
+                    })?
+                    .py()?;
+                s.scenario.sweep_report(sys, &cfg, &resolved, &swept)
+            })
         }
     };
     sweep_dict(py, &report)
@@ -1707,9 +1682,9 @@ fn orbit<'py>(
                 Some(g) => state_n(&s, Some(g), "guess")?,
                 None => settled_point(py, &s)?,
             };
-            s.scenario.with_report_context(|context| {
-                orbit_dict(py, &s.model, &x0, period, max_iter, None, context)
-            })
+            saltus::with_model!(&s.model, |sys| s.scenario.with_report_context(|context| {
+                orbit_dict(py, sys, &x0, period, max_iter, None, context)
+            }))
         }
     }
 }
@@ -1795,7 +1770,14 @@ fn orbit_dict<'py, S: Hybrid, P: serde::Serialize>(
 fn settled_point(py: Python<'_>, s: &Loaded) -> PyResult<Vec<f64>> {
     let n = u32::try_from(s.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
     interruptible_raw(py, |watch| {
-        saltus::analysis::section::map_n(&s.model, 0.0, &s.scenario.initial, n, false, watch)
+        saltus::with_model!(&s.model, |sys| saltus::analysis::section::map_n(
+            sys,
+            0.0,
+            &s.scenario.initial,
+            n,
+            false,
+            watch
+        ))
     })?
     .map(|m| m.x)
     .py()
@@ -1891,7 +1873,7 @@ fn continue_fn<'py>(
             })?;
             (cont.report(&sys, None, None), warning)
         }
-        Model::Crowd(s) => {
+        Model::Crowd(s) => saltus::with_model!(&s.model, |sys| {
             let (name, v) = resolve(&s, param, &[start, stop])?;
             let cfg = Config {
                 max_step,
@@ -1900,7 +1882,7 @@ fn continue_fn<'py>(
                 period,
                 ..Config::new(&name, v[0], v[1])
             };
-            let start_model = s.model.with(&name, v[0]).py()?;
+            let start_model = sys.with(&name, v[0]).py()?;
             let x0 = match guess {
                 Some(g) => state_n(&s, Some(g), "guess")?,
                 None => {
@@ -1918,7 +1900,7 @@ fn continue_fn<'py>(
                     .x
                 }
             };
-            let cont = interruptible(py, |watch| continue_orbit(&s.model, &cfg, &x0, watch))?;
+            let cont = interruptible(py, |watch| continue_orbit(sys, &cfg, &x0, watch))?;
             // The SI view `saltus continuation --scenario` gives: the parameter's SI name and
             // value where the scenario has one.
             let si = |x: f64| s.scenario.si_parameter(&name, x).map(|(_, y)| y);
@@ -1932,10 +1914,10 @@ fn continue_fn<'py>(
                 value: &si,
             });
             (
-                cont.report(&s.model, view.as_ref(), Some(&s.scenario.file)),
+                cont.report(sys, view.as_ref(), Some(&s.scenario.file)),
                 None,
             )
-        }
+        }),
     };
     continuation_dict(py, &report, warning)
 }
@@ -2094,7 +2076,7 @@ fn lyapunov<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let initial = real_vector("initial", initial.as_ref())?;
     use saltus::analysis::orbit::Context;
-    match any_model_of(model)? {
+    match model_of(model)? {
         Model::Floor(p) => {
             RunConfig {
                 transient,
@@ -2333,19 +2315,21 @@ fn regime_map<'py>(
                 fresh,
                 limits: s.scenario.run.admissibility,
             };
-            cfg.validate(&s.model).py()?;
-            let rows = rows_of(shard, cfg.y.n, |k, n| {
-                saltus::analysis::map::shard_rows(&cfg, k, n)
-            })?;
-            let total = (rows.len() * cfg.x.n) as u64;
-            let cells = interruptible_progress(py, progress.map(|f| (f, total)), |watch| {
-                saltus::analysis::map::compute_rows(&s.model, &cfg, rows.clone(), watch)
-            })?
-            .py()?;
-            // The header identifies the whole run: the model and every input of the scenario.
-            let source = saltus::engineering::identity::scenario_source(&s.scenario);
-            let text = saltus::analysis::map::to_text_with(&s.model, &cfg, &source, &cells);
-            map_dict(py, &s.model, &cfg, rows, &cells, text)
+            saltus::with_model!(&s.model, |sys| {
+                cfg.validate(sys).py()?;
+                let rows = rows_of(shard, cfg.y.n, |k, n| {
+                    saltus::analysis::map::shard_rows(&cfg, k, n)
+                })?;
+                let total = (rows.len() * cfg.x.n) as u64;
+                let cells = interruptible_progress(py, progress.map(|f| (f, total)), |watch| {
+                    saltus::analysis::map::compute_rows(sys, &cfg, rows.clone(), watch)
+                })?
+                .py()?;
+                // The header identifies the whole run: the model and every input of the scenario.
+                let source = saltus::engineering::identity::scenario_source(&s.scenario);
+                let text = saltus::analysis::map::to_text_with(sys, &cfg, &source, &cells);
+                map_dict(py, sys, &cfg, rows, &cells, text)
+            })
         }
     }
 }
@@ -2554,7 +2538,7 @@ fn basin_grid(
                     "a scenario's basins need slice=(I, J), two state components",
                 ));
             };
-            let names = s.model.state_names();
+            let names = s.scenario.state_names();
             let idx = |c: &str| -> PyResult<usize> {
                 names.iter().position(|n| n == c).ok_or_else(|| {
                     bad(format!(
@@ -2574,7 +2558,7 @@ fn basin_grid(
                     samples_per_period: 0,
                 },
             };
-            cfg.validate(&s.model).py()?;
+            saltus::with_model!(&s.model, |sys| cfg.validate(sys)).py()?;
             Ok(BasinGrid::Crowd(s, cfg))
         }
     }
@@ -2592,7 +2576,9 @@ impl BasinGrid {
                 saltus::models::jumper_floor::map::basin_signatures(cfg, rows, watch)
             })?,
             BasinGrid::Crowd(s, cfg) => interruptible(py, |watch| {
-                saltus::analysis::map::basin_signatures(&s.model, cfg, rows, watch)
+                saltus::with_model!(&s.model, |sys| saltus::analysis::map::basin_signatures(
+                    sys, cfg, rows, watch
+                ))
             })?,
         };
         serde_json::to_string(&v).map_err(json_err)
@@ -2613,10 +2599,10 @@ impl BasinGrid {
                     saltus::models::jumper_floor::map::generic_basins(cfg, &sigs).py()?;
                 basins_dict(py, &sys, &cfg.params, &b)
             }
-            BasinGrid::Crowd(s, cfg) => {
-                let b = saltus::analysis::map::basins_from_signatures(&s.model, cfg, &sigs).py()?;
-                basins_dict(py, &s.model, &s.scenario.params, &b)
-            }
+            BasinGrid::Crowd(s, cfg) => saltus::with_model!(&s.model, |sys| {
+                let b = saltus::analysis::map::basins_from_signatures(sys, cfg, &sigs).py()?;
+                basins_dict(py, sys, &s.scenario.params, &b)
+            }),
         }
     }
 
@@ -2634,13 +2620,13 @@ impl BasinGrid {
                 .py()?;
                 basins_dict(py, &sys, &cfg.params, &b)
             }
-            BasinGrid::Crowd(s, cfg) => {
+            BasinGrid::Crowd(s, cfg) => saltus::with_model!(&s.model, |sys| {
                 let b = interruptible_progress(py, progress, |watch| {
-                    saltus::analysis::map::basins(&s.model, cfg, watch)
+                    saltus::analysis::map::basins(sys, cfg, watch)
                 })?
                 .py()?;
-                basins_dict(py, &s.model, &s.scenario.params, &b)
-            }
+                basins_dict(py, sys, &s.scenario.params, &b)
+            }),
         }
     }
 }

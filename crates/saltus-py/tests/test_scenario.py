@@ -391,3 +391,28 @@ def test_assess_of_several_modes_matches_cli(repo, cli, tmp_path):
         total = sum(p["mode_shape"][j] * h[f"w{j + 1}ddot_m_s2"] for j in range(m))
         scale = np.max(np.abs(h[f"acc{i}_m_s2"]))
         assert np.max(np.abs(h[f"acc{i}_m_s2"] - total)) <= 1e-12 * scale, p["name"]
+
+
+def test_analyses_of_several_modes_match_cli(repo, cli):
+    """Several modes: orbit, sweep (by a mode's SI frequency), map and basins run on the crowd
+    engine through the CLI's library functions: the same numbers to the bit; the orbit's
+    det DP is Liouville's closed form and its point the attractor the basins reach."""
+    path = repo / "examples" / "scenarios" / "two_mode_crosscheck.toml"
+    s = saltus.Scenario.load(path)
+    assert "modes[2].beta" in s.param_names and s.get("modes[2].beta") == 3.6
+    o = saltus.orbit(s, period=1)
+    j = cli(["orbit", "--scenario", path, "--json"], json_out=True)
+    assert o["model"] == j["model"] == "crowd-modes-series"
+    assert o["x"].tolist() == j["x"] and o["stable"] and o["minimal_period"] == 1
+    assert np.linalg.det(o["jacobian"]) == pytest.approx(np.exp(o["log_det_expected"]), rel=1e-9)
+    sw = saltus.sweep("modes[1].natural_hz", 6.6, 7.2, 3, base=s, transient=100, periods=8)
+    js = cli(["sweep", "--scenario", path, "--param", "modes[1].natural_hz", "--start", 6.6,
+              "--stop", 7.2, "--steps", 3, "--transient", 100, "--periods", 8, "--json"],
+             json_out=True)
+    assert sw["param"] == js["param"] == "modes[1].beta"
+    assert sw["up"]["regime"].tolist() == [p["regime"] for p in js["points"]]
+    assert sw["up"]["lambda1"].tolist() == [p["lambda1"] for p in js["points"]]
+    b = saltus.basins(s, slice=("w1", "w2"), i_range=(-0.1, 0.1, 2), j_range=(-0.1, 0.1, 2))
+    (a,) = b["attractors"]
+    assert a["regime"] == "P1"
+    assert np.asarray(a["mean"]) == pytest.approx(o["x"], rel=1e-9, abs=1e-11)

@@ -101,9 +101,14 @@ fn two_modes_inline_give_the_hand_computed_model() {
     assert_eq!(sys.people[0].mu, ms.mu[0]);
     assert_eq!(sys.modes[1].zeta, 0.02);
     sys.validate().unwrap();
-    // The one-mode engine refuses, in one line naming why.
+    // The one-mode engine refuses, in one line naming why; the analyses' model is the crowd
+    // engine's.
     let e = s.model().unwrap_err().to_string();
-    assert!(e.contains("does not take several modes yet"), "{e}");
+    assert!(e.contains("one-mode engine only"), "{e}");
+    assert!(matches!(
+        s.analysis_model().unwrap(),
+        saltus::models::ScenarioModel::Crowd(_)
+    ));
     let d = s.describe();
     assert!(
         d.contains("mode 2 natural frequency") && d.contains("point tip"),

@@ -15,6 +15,7 @@ mod coupled_oracle_selftest;
 mod coupled_robustness;
 mod crisis;
 mod crowd_lyapunov;
+mod crowd_model;
 mod crowds;
 mod flow_closed_form;
 mod generic_maps;

@@ -1039,7 +1039,7 @@ pub const SERIES_MODEL: &str = "crowd-modes-series";
 /// part of `K3`): its excursions are below resolution (in the state's units, `y_s` and `g`),
 /// and a quantity that does not move at all (a mode no one excites, `q' = q'' = 0`) would
 /// otherwise be stepped through at the smallest step.
-fn abs_max(probe: &crate::series::LinearProbe, a: f64, b: f64) -> f64 {
+pub(crate) fn abs_max(probe: &crate::series::LinearProbe, a: f64, b: f64) -> f64 {
     let mut m = probe.at(a).g.abs().max(probe.at(b).g.abs());
     if flat(probe, a, b) {
         return m;
@@ -1054,7 +1054,7 @@ fn abs_max(probe: &crate::series::LinearProbe, a: f64, b: f64) -> f64 {
 }
 
 /// `(min q, max q)` over `[a, b]`, as [`abs_max`].
-fn range_of(probe: &crate::series::LinearProbe, a: f64, b: f64) -> (f64, f64) {
+pub(crate) fn range_of(probe: &crate::series::LinearProbe, a: f64, b: f64) -> (f64, f64) {
     let (ga, gb) = (probe.at(a).g, probe.at(b).g);
     let (mut lo, mut hi) = (ga.min(gb), ga.max(gb));
     if flat(probe, a, b) {
@@ -1527,7 +1527,7 @@ impl SeriesSampler {
             }
             flow.state(ts, x);
             let mut ex = StateVec::from_elem(0.0, self.extras);
-            extra_values_series(flow, sys, ts, x, p_fun, &mut ex);
+            extra_values_series(flow.contact().flags(), sys, ts, x, p_fun, &mut ex);
             samples.push(HybridSample {
                 tau: ts,
                 cycles: (ts - self.tau0) / self.period,
@@ -1635,7 +1635,7 @@ pub fn series_state_names(kk: usize, m: usize) -> Vec<String> {
 }
 
 /// The extras' names of a series run ([`run_series`]).
-fn extra_names_series(kk: usize, m: usize, points: usize) -> Vec<String> {
+pub(crate) fn extra_names_series(kk: usize, m: usize, points: usize) -> Vec<String> {
     let mut v: Vec<String> = (1..=m).map(|j| format!("w{j}ddot")).collect();
     v.extend((1..=points).map(|i| format!("acc{i}")));
     v.extend((1..=m).map(|j| format!("crowd_force{j}")));
@@ -1650,8 +1650,8 @@ fn extra_names_series(kk: usize, m: usize, points: usize) -> Vec<String> {
 /// The extras at `(tau, x)` in the flow's contact set: `w_j'' = -2 zeta_j beta_j w_j' -
 /// beta_j^2 w_j + sum_k mu_kj phi_kj f_k + p_j`, each point's `sum_j psi_j w_j''`, the crowd's
 /// force on each mode `sum_k mu_kj phi_kj f_k`, and each `f_k = min(0, h_k)` (0 in flight).
-fn extra_values_series(
-    flow: &crate::series::SeriesFlow,
+pub(crate) fn extra_values_series(
+    contact: &[bool],
     sys: &crate::series::CrowdSystem,
     tau: f64,
     x: &[f64],
@@ -1663,7 +1663,7 @@ fn extra_values_series(
     let np = p_fun.len();
     let mut f = vec![0.0; kk];
     for (k, fk) in f.iter_mut().enumerate() {
-        if flow.contact().contains(k) {
+        if contact[k] {
             *fk = sys.h(k, tau, x).min(0.0);
         }
     }

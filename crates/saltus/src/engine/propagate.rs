@@ -14,6 +14,10 @@
 //!   piece alone and never underflows on a long stretch of contact). The search result (no
 //!   event before `searched`, or the next event) carries over, so a search runs on across the
 //!   ends of `advance` calls (the forcing periods) instead of starting again at each.
+//! - A flow may be valid on a window only ([`ModeFlow::valid_until`], the crowd engine's
+//!   series): the model's search then ends at the window with no surface switched, a piece
+//!   end that restarts the flow in its mode and is no event, and no search result beyond a
+//!   restarted flow's window carries over.
 
 use crate::Result;
 use crate::engine::events::{Probe, first_up_crossing};
@@ -268,10 +272,13 @@ impl<S: Hybrid> Propagator<S> {
                     None => self.searched = horizon,
                 }
             }
-            let (end, is_event) = match self.next {
+            let (end, at_break) = match self.next {
                 Some(e) if e <= tau_end => (e, true),
                 _ => (tau_end, false),
             };
+            // A break with no surface switched is the end of the flow's validity (the crowd
+            // engine's series window): a piece end, not an event.
+            let is_event = at_break && !self.next_switched.is_empty();
             obs.segment(&self.flow, self.tau, end);
             step.log_det += self.flow.trace() * (end - self.tau);
             let switched = if is_event { &self.next_switched } else { &none };
@@ -295,6 +302,22 @@ impl<S: Hybrid> Propagator<S> {
                 std::mem::swap(&mut self.on_surface, &mut self.next_switched);
             } else {
                 self.on_surface.clear();
+                if at_break {
+                    // The flow was valid to here only: search again from its restart.
+                    self.searched = end;
+                    self.next = None;
+                } else {
+                    // A restart at the end of the call may leave a flow valid for less than
+                    // what the search covered: no result beyond its validity carries over.
+                    let until = self.flow.valid_until();
+                    if self.searched > until {
+                        self.searched = until.max(end);
+                    }
+                    if self.next.is_some_and(|e| e > until) {
+                        self.next = None;
+                        self.searched = until.max(end);
+                    }
+                }
             }
             self.tau = end;
         }

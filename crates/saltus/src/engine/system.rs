@@ -392,6 +392,14 @@ pub trait ModeFlow: Clone + Send {
     fn probe(&self, k: usize, tau: f64, tau_end: f64) -> Probe;
     /// The trace of `A_mode` (Liouville: `det stm(tau) = exp(trace (tau - tau0))`).
     fn trace(&self) -> f64;
+    /// The end of the stretch on which the flow is valid: every exact flow is valid for all
+    /// `tau >= tau0`; the crowd engine's series is valid on its window
+    /// ([`crate::series::SeriesFlow::window_end`]), and its model's search then ends there
+    /// ([`Hybrid::next_break`] returns the window's end with no surface switched).
+    #[inline(always)]
+    fn valid_until(&self) -> f64 {
+        f64::INFINITY
+    }
 }
 
 /// The extremes of one surface's quantities over a stretch of one mode: of `z_k` (the
@@ -485,7 +493,8 @@ pub trait Hybrid: Clone + Send + Sync {
     /// there written into `switched` (emptied first), and the number of probes the search made.
     /// `None` proves that no surface switches in `(from, horizon]`. `on_surface` are the
     /// surfaces that switched at `from`, where `from` is the flow's start (just after an
-    /// event).
+    /// event). A flow valid on a window only ([`ModeFlow::valid_until`]) returns its end with
+    /// `switched` empty where no surface switches before it: a piece end, no event.
     ///
     /// The default searches every surface `k` with [`crate::engine::events::first_up_crossing`] (which
     /// skips no crossing) for the first upward zero of its event function, over a horizon cut

@@ -13,6 +13,7 @@
 use crate::analysis::map::Identified;
 use crate::engine::system::Hybrid;
 use crate::engineering::scenario::Scenario;
+use crate::models::jumper_crowd::JumperCrowd;
 use crate::models::jumper_floor::JumperFloor;
 use crate::models::jumper_structure::{Harmonic, JumperStructure};
 
@@ -59,6 +60,40 @@ impl Identified for JumperStructure {
         }
         out.push(("shakers".to_string(), p.shaker.len().to_string()));
         harmonics(&mut out, "shaker", &p.shaker, None);
+        out
+    }
+}
+
+/// People on several structural modes (docs/model.md, "Several structural modes"): `omega`,
+/// each mode `j`'s `beta_j`, `zeta_j` and shaker harmonics, each person `k`'s `r_k`, `gamma_k`,
+/// rate, `mu_kj` and `phi_kj` of every mode, and actuator harmonics.
+impl Identified for JumperCrowd {
+    fn identity(&self) -> Vec<(String, String)> {
+        let (p, modal) = (self.params(), self.modal());
+        let mut out = vec![
+            ("omega".to_string(), p.omega.to_string()),
+            ("modes".to_string(), modal.beta.len().to_string()),
+            ("groups".to_string(), p.groups.len().to_string()),
+        ];
+        for j in 0..modal.beta.len() {
+            let key = |f: &str| format!("modes[{}].{f}", j + 1);
+            out.push((key("beta"), modal.beta[j].to_string()));
+            out.push((key("zeta"), modal.zeta[j].to_string()));
+            out.push((key("shakers"), modal.shaker[j].len().to_string()));
+            harmonics(&mut out, &key("shaker"), &modal.shaker[j], None);
+        }
+        for (k, (g, rate)) in p.groups.iter().zip(self.rates()).enumerate() {
+            let key = |f: &str| format!("groups[{}].{f}", k + 1);
+            for (f, v) in [("r", g.r), ("gamma", g.gamma), ("rate", *rate)] {
+                out.push((key(f), v.to_string()));
+            }
+            for j in 0..modal.beta.len() {
+                out.push((key(&format!("mu[{}]", j + 1)), modal.mu[k][j].to_string()));
+                out.push((key(&format!("phi[{}]", j + 1)), modal.phi[k][j].to_string()));
+            }
+            out.push((key("actuators"), g.actuator.len().to_string()));
+            harmonics(&mut out, &key("actuator"), &g.actuator, Some(*rate));
+        }
         out
     }
 }

@@ -1196,6 +1196,13 @@ fn describe_row(out: &mut String, label: &str, si_value: String, nd: String) {
     let _ = writeln!(out, "{}", line.trim_end());
 }
 
+/// `modes[j].natural_hz` or `modes[j].damping_ratio`: the mode `j` (from 1) and the field.
+fn mode_si_name(name: &str) -> Option<(usize, &str)> {
+    let (j, field) = name.strip_prefix("modes[")?.split_once("].")?;
+    let j = j.parse::<usize>().ok()?;
+    (j >= 1 && ["natural_hz", "damping_ratio"].contains(&field)).then_some((j, field))
+}
+
 /// The SI parameter names a command line may give for a scenario, besides the model's own
 /// ([`Scenario::model_parameter`]).
 pub const SI_PARAMETERS: [&str; 4] = ["jump_hz", "rate_hz", "structure_hz", "structure_damping"];
@@ -1213,50 +1220,63 @@ impl Scenario {
     /// `p_j = sum_n P_jn cos(n Omega tau + chi_n)`. For one mode, the model of `params` in the
     /// series engine's form.
     pub fn crowd_system(&self) -> crate::series::CrowdSystem {
-        use crate::series::{CrowdSystem, Person, StructuralMode, Tone};
-        let p = &self.params;
-        let tones = |hs: &[Harmonic], omega: f64| -> Vec<Tone> {
-            hs.iter()
-                .map(|h| Tone::cosine(f64::from(h.n) * omega, h.amplitude, h.phase))
-                .collect()
-        };
-        let people = p
+        crate::models::jumper_crowd::crowd_system(&self.params, &self.rates(), &self.modal())
+    }
+
+    /// Each group's rate as a multiple of the scenario's.
+    fn rates(&self) -> Vec<f64> {
+        self.input
             .groups
             .iter()
-            .enumerate()
-            .map(|(k, g)| {
-                let rate = self.input.groups[k].rate_hz / self.input.rate_hz;
-                let (mu, phi) = match &self.modes {
-                    Some(ms) => (ms.mu[k].clone(), ms.phi[k].clone()),
-                    None => (vec![g.mu], vec![g.phi]),
-                };
-                Person {
-                    r: g.r,
-                    gamma: g.gamma,
-                    mu,
-                    phi,
-                    actuator: tones(&g.actuator, p.omega * rate),
-                }
-            })
-            .collect();
-        let modes = match &self.modes {
-            Some(ms) => ms
-                .modes
-                .iter()
-                .zip(&ms.shaker)
-                .map(|(md, sh)| StructuralMode {
-                    beta: md.beta,
-                    zeta: md.damping_ratio,
-                    shaker: tones(sh, p.omega),
-                })
-                .collect(),
-            None => vec![StructuralMode {
-                beta: p.structure.beta,
-                zeta: p.structure.zeta,
-                shaker: tones(&p.shaker, p.omega),
-            }],
+            .map(|g| g.rate_hz / self.input.rate_hz)
+            .collect()
+    }
+
+    /// The structural modes as the crowd model takes them: the file's several modes, or the one
+    /// of `[structure]`.
+    fn modal(&self) -> crate::models::jumper_crowd::Modal {
+        match &self.modes {
+            Some(ms) => crate::models::jumper_crowd::Modal {
+                beta: ms.modes.iter().map(|m| m.beta).collect(),
+                zeta: ms.modes.iter().map(|m| m.damping_ratio).collect(),
+                shaker: ms.shaker.clone(),
+                mu: ms.mu.clone(),
+                phi: ms.phi.clone(),
+            },
+            None => crate::models::jumper_crowd::Modal::of_one_mode(&self.params),
+        }
+    }
+
+    /// The scenario's model as every analysis takes it: on the one-mode engine where it has one
+    /// mode and at most 16 groups ([`Scenario::model`]), else on the crowd engine
+    /// ([`Scenario::crowd_model`]).
+    pub fn analysis_model(&self) -> Result<crate::models::ScenarioModel> {
+        Ok(match &self.modes {
+            Some(_) => crate::models::ScenarioModel::Crowd(self.crowd_model()?),
+            None => crate::models::ScenarioModel::One(self.model()?),
+        })
+    }
+
+    /// The scenario's model on the crowd engine, as every analysis takes it
+    /// ([`crate::models::jumper_crowd::JumperCrowd`]): the model of several modes or of more
+    /// groups than the one-mode engine takes (one mode otherwise, the same equations). The
+    /// structure's response it reports beside each analysis is at the scenario's first response
+    /// point (the structure itself for one mode).
+    pub fn crowd_model(&self) -> Result<crate::models::jumper_crowd::JumperCrowd> {
+        let point = match &self.modes {
+            Some(ms) if !ms.points.is_empty() => ms.points[0].mode_shape.clone(),
+            _ => {
+                let mut e = vec![0.0; self.mode_count()];
+                e[0] = 1.0;
+                e
+            }
         };
-        CrowdSystem { people, modes }
+        crate::models::jumper_crowd::JumperCrowd::new(
+            self.params.clone(),
+            self.rates(),
+            self.modal(),
+            point,
+        )
     }
 
     /// The stroboscopic period `T = 2 pi / Omega` where every actuator harmonic is a whole
@@ -1459,19 +1479,21 @@ impl Scenario {
         if let Some(ms) = &self.modes {
             let what = if ms.mode_count() > 1 {
                 format!(
-                    "{} structural modes: this command runs on the one-mode engine and does not take several modes yet",
+                    "{} structural modes: this runs on the one-mode engine only, which takes one mode",
                     ms.mode_count()
                 )
             } else {
                 format!(
-                    "{} groups and crowd individuals: this command runs on the one-mode engine and does not take more than {} yet",
+                    "{} groups and crowd individuals: this runs on the one-mode engine only, which takes at most {}",
                     self.input.groups.len(),
                     crate::engine::system::MAX_SURFACES
                 )
             };
             return Err(Error::Scenario {
                 file: self.file.clone(),
-                message: format!("{what} (simulate and assess do)"),
+                message: format!(
+                    "{what} (every command runs such a scenario on the crowd engine: Scenario::analysis_model)"
+                ),
             });
         }
         // Each group's rate as a multiple of the scenario's: where some actuator harmonic is
@@ -1521,9 +1543,9 @@ impl Scenario {
     /// structure, judged against the scenario's limits. Validated, refused by its memory
     /// ([`crate::analysis::sweep::check_sweep_bytes`]), and every value's model checked
     /// ([`crate::analysis::sweep::check_values`]) before any is run.
-    pub fn sweep_config(
+    pub fn sweep_config<S: crate::engine::system::Hybrid>(
         &self,
-        model: &JumperStructure,
+        model: &S,
         param: &Resolved,
         direction: crate::analysis::sweep::Direction,
         run: crate::analysis::classify::RunSpec,
@@ -1553,9 +1575,9 @@ impl Scenario {
     /// The report of a sweep made with [`Scenario::sweep_config`]: the parameter's SI view
     /// (the value `param` resolved it to, found by position: the values are distinct), the
     /// structure's response in mm and m/s^2, and the scenario's file.
-    pub fn sweep_report(
+    pub fn sweep_report<S: crate::engine::system::Hybrid>(
         &self,
-        model: &JumperStructure,
+        model: &S,
         cfg: &crate::analysis::sweep::SweepConfig,
         param: &Resolved,
         swept: &crate::analysis::sweep::Sweep,
@@ -1602,16 +1624,35 @@ impl Scenario {
             });
         }
         let f1 = self.si.reference_hz();
+        if self.modes.is_some()
+            && let Some((j, field)) = mode_si_name(name)
+        {
+            return Ok(match field {
+                "natural_hz" => (format!("modes[{j}].beta"), value / f1),
+                _ => (format!("modes[{j}].zeta"), value),
+            });
+        }
+        let with = |name: &str, value: f64| -> Result<()> {
+            match &self.modes {
+                Some(_) => self.crowd_model()?.with(name, value).map(|_| ()),
+                None => self.model()?.with(name, value).map(|_| ()),
+            }
+        };
         match name {
             "jump_hz" | "rate_hz" => Ok(("omega".into(), value / f1)),
             "structure_hz" => Ok(("beta".into(), value / f1)),
             "structure_damping" => Ok(("zeta".into(), value)),
-            _ => match self.model()?.with(name, value) {
+            _ => match with(name, value) {
                 Err(Error::UnknownParameter { model, name, known }) => {
                     Err(Error::UnknownParameter {
                         model,
                         name,
-                        known: format!("{}, {known}", SI_PARAMETERS.join(", ")),
+                        known: match &self.modes {
+                            Some(_) => format!(
+                                "jump_hz, rate_hz, modes[j].natural_hz, modes[j].damping_ratio, {known}"
+                            ),
+                            None => format!("{}, {known}", SI_PARAMETERS.join(", ")),
+                        },
                     })
                 }
                 _ => Ok((name.to_string(), value)),
@@ -1642,6 +1683,18 @@ impl Scenario {
                 .and_then(|r| r.strip_prefix('_'))
                 .and_then(|n| n.parse::<u32>().ok())
         };
+        if let Some(j) = name
+            .strip_prefix("modes[")
+            .and_then(|r| r.strip_suffix("].beta"))
+        {
+            return Some((format!("modes[{j}].natural_hz"), value * f1));
+        }
+        if let Some(j) = name
+            .strip_prefix("modes[")
+            .and_then(|r| r.strip_suffix("].zeta"))
+        {
+            return Some((format!("modes[{j}].damping_ratio"), value));
+        }
         let (si_name, v) = match (field, group) {
             ("omega", None) => ("jump_hz".to_string(), value * f1),
             ("beta", None) => ("structure_hz".into(), value * f1),

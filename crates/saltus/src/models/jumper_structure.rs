@@ -982,53 +982,9 @@ impl Hybrid for JumperStructure {
     }
 
     fn get(&self, name: &str) -> Result<f64> {
-        let p = &self.params;
-        let unknown = || unknown_parameter(self.name(), name, &self.param_names());
-        match split_name(name) {
-            (None, "omega") => Ok(p.omega),
-            (None, "beta") => Ok(p.structure.beta),
-            (None, "zeta") => Ok(p.structure.zeta),
-            (None, "mu") => Ok(p.groups.iter().map(|g| g.mu).sum()),
-            (None, f) if GROUP_FIELDS.contains(&f) => {
-                let v = group_field(&p.groups[0], f);
-                if p.groups.iter().all(|g| group_field(g, f) == v) {
-                    Ok(v)
-                } else {
-                    Err(crate::Error::InvalidKey {
-                        key: name.to_string(),
-                        value: v,
-                        requirement: format!("differs between groups: name one, groups[k].{f}"),
-                    })
-                }
-            }
-            (Some(k), f) if k < p.groups.len() && GROUP_FIELDS.contains(&f) => {
-                Ok(group_field(&p.groups[k], f))
-            }
-            (None, f) if harmonic_name(f, "shaker").is_some() => Ok(amplitude_of(
-                &p.shaker,
-                harmonic_name(f, "shaker").unwrap_or(1),
-            )),
-            (None, f) if harmonic_name(f, "actuator").is_some() => {
-                let n = harmonic_name(f, "actuator").unwrap_or(1);
-                let v = amplitude_of(&p.groups[0].actuator, n);
-                if p.groups.iter().all(|g| amplitude_of(&g.actuator, n) == v) {
-                    Ok(v)
-                } else {
-                    Err(crate::Error::InvalidKey {
-                        key: name.to_string(),
-                        value: v,
-                        requirement: format!("differs between groups: name one, groups[k].{f}"),
-                    })
-                }
-            }
-            (Some(k), f) if k < p.groups.len() && harmonic_name(f, "actuator").is_some() => {
-                Ok(amplitude_of(
-                    &p.groups[k].actuator,
-                    harmonic_name(f, "actuator").unwrap_or(1),
-                ))
-            }
-            _ => Err(unknown()),
-        }
+        get_parameter(&self.params, name, || {
+            unknown_parameter(self.name(), name, &self.param_names())
+        })
     }
 
     fn with(&self, name: &str, value: f64) -> Result<Self> {
@@ -1037,6 +993,61 @@ impl Hybrid for JumperStructure {
             return Err(unknown_parameter(self.name(), name, &self.param_names()));
         }
         JumperStructure::with_rates(p, self.rates.to_vec())
+    }
+}
+
+/// The parameter `name` of `p`, by the names of [`JumperStructure::get`]; `unknown()` for a
+/// name it does not have. Shared with the crowd model's
+/// ([`crate::models::jumper_crowd::JumperCrowd`]).
+pub(crate) fn get_parameter(
+    p: &CoupledParams,
+    name: &str,
+    unknown: impl Fn() -> Error,
+) -> Result<f64> {
+    match split_name(name) {
+        (None, "omega") => Ok(p.omega),
+        (None, "beta") => Ok(p.structure.beta),
+        (None, "zeta") => Ok(p.structure.zeta),
+        (None, "mu") => Ok(p.groups.iter().map(|g| g.mu).sum()),
+        (None, f) if GROUP_FIELDS.contains(&f) => {
+            let v = group_field(&p.groups[0], f);
+            if p.groups.iter().all(|g| group_field(g, f) == v) {
+                Ok(v)
+            } else {
+                Err(crate::Error::InvalidKey {
+                    key: name.to_string(),
+                    value: v,
+                    requirement: format!("differs between groups: name one, groups[k].{f}"),
+                })
+            }
+        }
+        (Some(k), f) if k < p.groups.len() && GROUP_FIELDS.contains(&f) => {
+            Ok(group_field(&p.groups[k], f))
+        }
+        (None, f) if harmonic_name(f, "shaker").is_some() => Ok(amplitude_of(
+            &p.shaker,
+            harmonic_name(f, "shaker").unwrap_or(1),
+        )),
+        (None, f) if harmonic_name(f, "actuator").is_some() => {
+            let n = harmonic_name(f, "actuator").unwrap_or(1);
+            let v = amplitude_of(&p.groups[0].actuator, n);
+            if p.groups.iter().all(|g| amplitude_of(&g.actuator, n) == v) {
+                Ok(v)
+            } else {
+                Err(crate::Error::InvalidKey {
+                    key: name.to_string(),
+                    value: v,
+                    requirement: format!("differs between groups: name one, groups[k].{f}"),
+                })
+            }
+        }
+        (Some(k), f) if k < p.groups.len() && harmonic_name(f, "actuator").is_some() => {
+            Ok(amplitude_of(
+                &p.groups[k].actuator,
+                harmonic_name(f, "actuator").unwrap_or(1),
+            ))
+        }
+        _ => Err(unknown()),
     }
 }
 

@@ -4,6 +4,34 @@
 //! |---|---|---|
 //! | the paper's: a person on a floor moving as `eta cos(Omega tau)` | [`jumper_floor`] | `(z, z')` |
 //! | groups of (active) jumpers coupled two-way to a structural mode | [`jumper_structure`] | `(z_1, z_1', ..., z_K, z_K', w, w')` |
+//! | people on several structural modes, on the crowd engine | [`jumper_crowd`] | `(z_1, z_1', ..., z_K, z_K', w_1, w_1', ..., w_M, w_M')` |
 
+pub mod jumper_crowd;
 pub mod jumper_floor;
 pub mod jumper_structure;
+
+/// A scenario's coupled model on either engine, as every analysis takes it: one structural mode
+/// and at most [`crate::engine::system::MAX_SURFACES`] groups on the one-mode engine (each
+/// contact set's flow in closed form), else (several modes, more groups, a crowd of
+/// individuals) on the crowd engine ([`crate::engineering::scenario::Scenario::analysis_model`]).
+/// Both are [`crate::engine::system::Hybrid`] models: code over either is written once with
+/// [`with_model!`](crate::with_model).
+#[derive(Debug, Clone)]
+pub enum ScenarioModel {
+    /// The one-mode engine's.
+    One(jumper_structure::JumperStructure),
+    /// The crowd engine's.
+    Crowd(jumper_crowd::JumperCrowd),
+}
+
+/// `with_model!(model, |sys| body)`: `body` with `sys` the [`ScenarioModel`]'s model of either
+/// engine, one source for both.
+#[macro_export]
+macro_rules! with_model {
+    ($model:expr, |$sys:ident| $body:expr) => {
+        match $model {
+            $crate::models::ScenarioModel::One($sys) => $body,
+            $crate::models::ScenarioModel::Crowd($sys) => $body,
+        }
+    };
+}

@@ -1,0 +1,316 @@
+//! The crowd model as a `Hybrid` model (`saltus::models::jumper_crowd`): the engine's generic
+//! propagator and analyses on the crowd engine's series, against oracles outside that path:
+//! the crowd engine's own run (`run_series`, a separately written driving loop whose series
+//! the cross-check crate's integrator confirms), the one-mode engine (closed form of each
+//! contact set) on a one-mode scenario, Liouville's closed form of `det DP`, the Jacobian of
+//! `crowd_map_jacobian`, and the orbit's fixed point re-run by `run_series`.
+
+use saltus::analysis::orbit::{Liouville, extremes, find};
+use saltus::analysis::section::{map_n, points_after};
+use saltus::analysis::simulate::{RunConfig, run, run_series};
+use saltus::engine::system::Hybrid;
+use saltus::engine::watch::Unwatched;
+use saltus::engineering::scenario::Scenario;
+use std::path::Path;
+use std::sync::Arc;
+
+fn scenario(name: &str) -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/scenarios")
+        .join(name);
+    Scenario::load(&p).unwrap()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / (1.0 + a.abs().max(b.abs()))
+}
+
+fn max_rel(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| rel(*x, *y))
+        .fold(0.0, f64::max)
+}
+
+/// A settled state of the scenario: its initial state after `n` periods of the crowd engine's
+/// own run.
+fn settled(s: &Scenario, n: u64) -> Vec<f64> {
+    let sys = Arc::new(s.crowd_system());
+    let cfg = RunConfig {
+        transient: n,
+        periods: 1,
+        samples_per_period: 0,
+        ..RunConfig::default()
+    };
+    let r = run_series(
+        &sys,
+        s.common_period(),
+        0.0,
+        &s.initial,
+        &cfg,
+        &[],
+        &Unwatched,
+    )
+    .unwrap();
+    r.poincare[0].to_vec()
+}
+
+/// `x` moved by `1e-3 (1 + |x_i|)` in every component, alternating in sign.
+fn perturbed(x: &[f64]) -> Vec<f64> {
+    x.iter()
+        .enumerate()
+        .map(|(i, v)| v + if i % 2 == 0 { 1e-3 } else { -1e-3 } * (1.0 + v.abs()))
+        .collect()
+}
+
+/// Two modes: the generic propagator's stroboscopic points and events on the crowd model agree
+/// with the crowd engine's own run over 50 periods (1e-10), with the same event sequence (who
+/// switched, which way, in the same order) — two driving loops around one series.
+#[test]
+fn the_propagator_on_the_crowd_model_is_the_crowd_engines_run() {
+    let s = scenario("two_mode_crosscheck.toml");
+    let model = s.crowd_model().unwrap();
+    assert_eq!(model.mode_count(), 2);
+    let sys = Arc::new(s.crowd_system());
+    let cfg = RunConfig {
+        transient: 0,
+        periods: 50,
+        samples_per_period: 0,
+        ..RunConfig::default()
+    };
+    let oracle = run_series(
+        &sys,
+        s.common_period(),
+        0.0,
+        &s.initial,
+        &cfg,
+        &[],
+        &Unwatched,
+    )
+    .unwrap();
+    let ours = run(&model, 0.0, &s.initial, &cfg, &Unwatched).unwrap();
+    assert_eq!(ours.poincare.len(), 50);
+    let worst = ours
+        .poincare
+        .iter()
+        .zip(&oracle.poincare)
+        .map(|(a, b)| max_rel(a.as_slice(), b.as_slice()))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-10, "stroboscopic points differ by {worst:e}");
+    assert!(oracle.events.len() > 100, "{} events", oracle.events.len());
+    assert_eq!(ours.events.len(), oracle.events.len());
+    for (a, b) in ours.events.iter().zip(&oracle.events) {
+        assert_eq!((a.group, a.kind), (b.group, b.kind));
+        assert!(rel(a.tau, b.tau) < 1e-10, "{} vs {}", a.tau, b.tau);
+    }
+    // The exact extremes of each period against the crowd engine's.
+    for (a, b) in ours.periods.iter().zip(&oracle.periods) {
+        for (ga, gb) in a.groups.iter().zip(&b.groups) {
+            assert!(rel(ga.z_max, gb.z_max) < 1e-10 && rel(ga.z_min, gb.z_min) < 1e-10);
+            assert!(rel(ga.f_min, gb.f_min) < 1e-10);
+            assert_eq!(
+                (ga.take_offs, ga.touch_downs),
+                (gb.take_offs, gb.touch_downs)
+            );
+        }
+    }
+}
+
+/// A one-mode scenario on both engines: the period-1 orbit found by Newton on the crowd model
+/// is the one found on the one-mode model (closed-form flows of each contact set, an
+/// eigen-decomposition), point and multipliers; `det DP` is Liouville's closed form.
+#[test]
+fn a_one_mode_orbit_is_the_same_on_both_engines() {
+    let s = scenario("concert_jumping.toml");
+    let one = s.model().unwrap();
+    let crowd = s.on_crowd_engine().crowd_model().unwrap();
+    assert_eq!(crowd.mode_count(), 1);
+    // Off the attractor, so that each Newton makes its own iterations.
+    let guess = perturbed(
+        &map_n(&one, 0.0, &s.initial, 300, false, &Unwatched)
+            .unwrap()
+            .x,
+    );
+    let a = find(&one, 0.0, 1, &guess, 1e-12, 50, &Unwatched).unwrap();
+    let b = find(&crowd, 0.0, 1, &guess, 1e-12, 50, &Unwatched).unwrap();
+    assert!(
+        a.iterations >= 2 && b.iterations >= 2,
+        "{} {}",
+        a.iterations,
+        b.iterations
+    );
+    let d = max_rel(&a.x, &b.x);
+    assert!(d < 1e-10, "orbit points differ by {d:e}");
+    assert_eq!(a.multipliers.len(), b.multipliers.len());
+    for (ma, mb) in a.multipliers.iter().zip(&b.multipliers) {
+        assert!((ma - mb).norm() < 1e-8, "multiplier {ma} vs {mb}");
+    }
+    let l = Liouville::of_crowd(crowd.system());
+    let t = crowd.period().unwrap();
+    let expected = l.integral(t, &b.contact_time);
+    assert!(
+        (b.log_det - expected).abs() < 1e-10,
+        "{} vs {expected}",
+        b.log_det
+    );
+    let prod: f64 = b.multipliers.iter().map(|m| m.norm().ln()).sum();
+    assert!(
+        (prod - expected).abs() < 1e-7,
+        "sum log |mu| {prod} vs {expected}"
+    );
+}
+
+/// Two modes: Newton's period-1 orbit on the crowd model is a fixed point of the crowd
+/// engine's own run (1e-10), its `D(P)` is `crowd_map_jacobian`'s (1e-9), its multipliers'
+/// product is Liouville's, and its extremes are the crowd engine's of that period.
+#[test]
+fn a_two_mode_orbit_is_a_fixed_point_of_the_crowd_engine() {
+    let s = scenario("two_mode_crosscheck.toml");
+    let model = s.crowd_model().unwrap();
+    let guess = perturbed(&settled(&s, 200));
+    let orbit = find(&model, 0.0, 1, &guess, 1e-12, 50, &Unwatched).unwrap();
+    assert!(orbit.iterations >= 2, "{} iterations", orbit.iterations);
+    assert!(orbit.residual < 1e-11, "residual {:e}", orbit.residual);
+    assert!(orbit.stable());
+    let sys = Arc::new(s.crowd_system());
+    let cfg = RunConfig {
+        transient: 0,
+        periods: 3,
+        samples_per_period: 0,
+        ..RunConfig::default()
+    };
+    let again = run_series(
+        &sys,
+        s.common_period(),
+        0.0,
+        &orbit.x,
+        &cfg,
+        &[],
+        &Unwatched,
+    )
+    .unwrap();
+    for p in &again.poincare {
+        let d = max_rel(p.as_slice(), &orbit.x);
+        assert!(d < 1e-10, "P^i(x) differs from x by {d:e}");
+    }
+    let (_, jac) = saltus::analysis::lyapunov::crowd_map_jacobian(
+        &sys,
+        s.common_period(),
+        0.0,
+        &orbit.x,
+        &Unwatched,
+    )
+    .unwrap();
+    let scale = jac.abs().max().max(1.0);
+    let dj = (&jac - &orbit.jacobian).abs().max() / scale;
+    assert!(dj < 1e-9, "Jacobians differ by {dj:e}");
+    let expected = Liouville::of_crowd(&sys).integral(model.period().unwrap(), &orbit.contact_time);
+    assert!((orbit.log_det - expected).abs() < 1e-10);
+    let det = orbit.jacobian.determinant();
+    assert!(
+        rel(det.ln(), expected) < 1e-6,
+        "ln det {} vs {expected}",
+        det.ln()
+    );
+    // The orbit's exact extremes against the crowd engine's run of that period, at the
+    // scenario's first response point.
+    let tip = s.modes.as_ref().unwrap().points[0].mode_shape.clone();
+    let one = RunConfig { periods: 1, ..cfg };
+    let r = run_series(
+        &sys,
+        s.common_period(),
+        0.0,
+        &orbit.x,
+        &one,
+        &[tip],
+        &Unwatched,
+    )
+    .unwrap();
+    let (groups, structure) = extremes(&model, 0.0, &orbit.x, 1).unwrap();
+    let st = &r.periods[0];
+    for (g, o) in groups.iter().zip(&st.groups) {
+        assert!(rel(g.z_max, o.z_max) < 1e-10 && rel(g.f_min, o.f_min) < 1e-10);
+    }
+    let structure = structure.unwrap();
+    assert!(rel(structure.wddot_max_abs, st.points[0].acc_max_abs) < 1e-10);
+    assert!(rel(structure.w_max_abs, st.points[0].disp_max_abs) < 1e-10);
+}
+
+/// Parameters by name: the groups' (every group or one), the modes' `modes[j].beta` and
+/// `modes[j].zeta`; the rest refused, naming what is taken. A changed mode frequency moves the
+/// Poincare points, as the file with that frequency does.
+#[test]
+fn parameters_by_name() {
+    let s = scenario("two_mode_crosscheck.toml");
+    let m = s.crowd_model().unwrap();
+    assert_eq!(m.get("modes[2].beta").unwrap(), 3.6);
+    assert_eq!(m.get("groups[2].gamma").unwrap(), 0.3);
+    assert!(m.get("gamma").is_err(), "gamma differs between groups");
+    let e = m.get("beta").unwrap_err().to_string();
+    assert!(e.contains("modes[1].beta"), "{e}");
+    assert!(m.with("modes[3].beta", 1.0).is_err());
+    assert!(m.with("mu", 1.0).is_err());
+    assert!(m.with("modes[1].beta", -1.0).is_err());
+    let moved = m.with("modes[1].beta", 2.2).unwrap();
+    assert_eq!(moved.get("modes[1].beta").unwrap(), 2.2);
+    assert_eq!(moved.get("modes[2].beta").unwrap(), 3.6);
+    let a = points_after(&m, 0.0, &s.initial, 0, 3, &Unwatched).unwrap();
+    let b = points_after(&moved, 0.0, &s.initial, 0, 3, &Unwatched).unwrap();
+    assert!(max_rel(&a[2], &b[2]) > 1e-6);
+    // The oracle: the file's mode 1 at 2.2 x 3 Hz = 6.6 Hz, loaded afresh.
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/scenarios/two_mode_crosscheck.toml");
+    let text =
+        std::fs::read_to_string(p)
+            .unwrap()
+            .replacen("natural_hz = 6.9", "natural_hz = 6.6", 1);
+    let reloaded = Scenario::parse(&text, "reloaded.toml")
+        .unwrap()
+        .crowd_model()
+        .unwrap();
+    let c = points_after(&reloaded, 0.0, &s.initial, 0, 3, &Unwatched).unwrap();
+    assert!(max_rel(&b[2], &c[2]) < 1e-10, "{:e}", max_rel(&b[2], &c[2]));
+    let faster = m.with("omega", 0.75).unwrap();
+    assert_eq!(faster.get("omega").unwrap(), 0.75);
+}
+
+/// The Lyapunov spectrum of two modes by the engine's generic tangent (the propagator's
+/// Jacobian products on the crowd model) against the crowd engine's own tangent run
+/// (`spectrum_crowd`), over 300 periods of two tiers, every exponent (the first kept period's
+/// Jacobian starts at the period's start: a flow carried over from the transient would add its
+/// earlier stretch, and the sum rule would be off by that stretch's trace).
+#[test]
+fn the_generic_spectrum_on_the_crowd_model_is_the_crowd_engines() {
+    for name in ["two_mode_crosscheck.toml", "two_mode_tier.toml"] {
+        let s = scenario(name);
+        let model = s.crowd_model().unwrap();
+        let a = saltus::analysis::lyapunov::spectrum(&model, 0.0, &s.initial, 100, 300, &Unwatched)
+            .unwrap();
+        let b = saltus::analysis::lyapunov::spectrum_crowd(
+            model.system(),
+            s.common_period(),
+            0.0,
+            &s.initial,
+            100,
+            300,
+            &Unwatched,
+        )
+        .unwrap();
+        let d = a
+            .per_period
+            .iter()
+            .zip(&b.per_period)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        // Measured: 5e-14 (the propagator restarts the series at every period's end, the
+        // crowd engine's run where the tangent makes a piece end: the same pieces).
+        assert!(d < 1e-11, "{name}: exponents differ by {d:e}");
+        assert!(max_rel(&a.x_end, &b.x_end) < 1e-11);
+        assert!(
+            a.sum_rule_error.abs() < 1e-10,
+            "sum rule {:e}",
+            a.sum_rule_error
+        );
+    }
+}
