@@ -1,11 +1,11 @@
-//! The Lyapunov exponents of the crowd engine (several structural modes,
-//! `saltus::analysis::lyapunov::spectrum_crowd`) against independent oracles: the one-mode
+//! The Lyapunov exponents of the crowd engine (several structural modes: the engine's generic
+//! tangent on the crowd model, `saltus::models::jumper_crowd`) against independent oracles: the one-mode
 //! engine's closed-form Jacobians on the same one-mode scenario, Liouville's sum rule from the
 //! crowd's traces in closed form, and central finite differences of the crowd engine's own
 //! one-period map (run without a tangent).
 
 use saltus::Error;
-use saltus::analysis::lyapunov::crowd_map_jacobian;
+use saltus::analysis::section::map_n;
 use saltus::analysis::simulate::{RunConfig, run_series};
 use saltus::engine::watch::Unwatched;
 use saltus::engineering::scenario::Scenario;
@@ -124,9 +124,11 @@ fn the_jacobian_of_a_period_is_the_finite_differences_of_the_map() {
         .unwrap()
         .poincare[0]
         .to_vec();
-    let (x1, jac) = crowd_map_jacobian(&sys, period, 0.0, &x0, &Unwatched).unwrap();
+    let model = s.crowd_model().unwrap();
+    let image = map_n(&model, 0.0, &x0, 1, true, &Unwatched).unwrap();
+    let (x1, jac) = (image.x, image.jacobian.unwrap());
     let direct = map(&x0);
-    // The tangent run restarts at the period's end only, so its state is the run's.
+    // One period from the same state: the same pieces, so the same state to rounding.
     for (a, b) in x1.iter().zip(&direct) {
         assert!(
             (a - b).abs() <= 1e-13 * b.abs().max(1.0),

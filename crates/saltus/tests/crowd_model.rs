@@ -2,8 +2,9 @@
 //! propagator and analyses on the crowd engine's series, against oracles outside that path:
 //! the crowd engine's own run (`run_series`, a separately written driving loop whose series
 //! the cross-check crate's integrator confirms), the one-mode engine (closed form of each
-//! contact set) on a one-mode scenario, Liouville's closed form of `det DP`, the Jacobian of
-//! `crowd_map_jacobian`, and the orbit's fixed point re-run by `run_series`.
+//! contact set) on a one-mode scenario, Liouville's closed form of `det DP`, finite
+//! differences of the crowd engine's own map, and the orbit's fixed point re-run by
+//! `run_series`.
 
 use saltus::analysis::orbit::{Liouville, extremes, find};
 use saltus::analysis::section::{map_n, points_after};
@@ -162,8 +163,8 @@ fn a_one_mode_orbit_is_the_same_on_both_engines() {
 }
 
 /// Two modes: Newton's period-1 orbit on the crowd model is a fixed point of the crowd
-/// engine's own run (1e-10), its `D(P)` is `crowd_map_jacobian`'s (1e-9), its multipliers'
-/// product is Liouville's, and its extremes are the crowd engine's of that period.
+/// engine's own run (1e-10), its `D(P)` the central finite differences of that run's map
+/// (1e-6 of each column), its multipliers' product is Liouville's, and its extremes are the crowd engine's of that period.
 #[test]
 fn a_two_mode_orbit_is_a_fixed_point_of_the_crowd_engine() {
     let s = scenario("two_mode_crosscheck.toml");
@@ -194,17 +195,32 @@ fn a_two_mode_orbit_is_a_fixed_point_of_the_crowd_engine() {
         let d = max_rel(p.as_slice(), &orbit.x);
         assert!(d < 1e-10, "P^i(x) differs from x by {d:e}");
     }
-    let (_, jac) = saltus::analysis::lyapunov::crowd_map_jacobian(
-        &sys,
-        s.common_period(),
-        0.0,
-        &orbit.x,
-        &Unwatched,
-    )
-    .unwrap();
-    let scale = jac.abs().max().max(1.0);
-    let dj = (&jac - &orbit.jacobian).abs().max() / scale;
-    assert!(dj < 1e-9, "Jacobians differ by {dj:e}");
+    // D(P) against central finite differences of the crowd engine's own one-period map (a
+    // separate driving loop): every column, relative to its largest entry.
+    let map = |x: &[f64]| -> Vec<f64> {
+        let one = RunConfig { periods: 1, ..cfg };
+        run_series(&sys, s.common_period(), 0.0, x, &one, &[], &Unwatched)
+            .unwrap()
+            .poincare[0]
+            .to_vec()
+    };
+    for i in 0..orbit.x.len() {
+        let h = 1e-6 * orbit.x[i].abs().max(1.0);
+        let (mut xp, mut xm) = (orbit.x.clone(), orbit.x.clone());
+        xp[i] += h;
+        xm[i] -= h;
+        let (fp, fm) = (map(&xp), map(&xm));
+        let col = orbit.jacobian.column(i);
+        let scale = col.abs().max().max(1e-3);
+        for r in 0..orbit.x.len() {
+            let fd = (fp[r] - fm[r]) / (2.0 * h);
+            assert!(
+                (col[r] - fd).abs() < 1e-6 * scale,
+                "D(P)[{r},{i}] {} vs {fd}",
+                col[r]
+            );
+        }
+    }
     let expected = Liouville::of_crowd(&sys).integral(model.period().unwrap(), &orbit.contact_time);
     assert!((orbit.log_det - expected).abs() < 1e-10);
     let det = orbit.jacobian.determinant();
@@ -275,42 +291,36 @@ fn parameters_by_name() {
     assert_eq!(faster.get("omega").unwrap(), 0.75);
 }
 
-/// The Lyapunov spectrum of two modes by the engine's generic tangent (the propagator's
-/// Jacobian products on the crowd model) against the crowd engine's own tangent run
-/// (`spectrum_crowd`), over 300 periods of two tiers, every exponent (the first kept period's
-/// Jacobian starts at the period's start: a flow carried over from the transient would add its
-/// earlier stretch, and the sum rule would be off by that stretch's trace).
+/// The Lyapunov spectrum of two modes by the engine's generic tangent on the crowd model: its
+/// sum against Liouville's closed form of the crowd's traces (`Liouville::of_crowd`, from the
+/// parameters alone) at the contact fractions, to 1e-10 per period; and the spectrum of a
+/// stable period-1 orbit's neighbourhood against the orbit's multipliers (the largest
+/// exponent per period is `ln max |mu|`, 1e-3 over 3000 periods).
 #[test]
-fn the_generic_spectrum_on_the_crowd_model_is_the_crowd_engines() {
+fn the_crowd_spectrum_obeys_liouville_and_the_multipliers() {
     for name in ["two_mode_crosscheck.toml", "two_mode_tier.toml"] {
         let s = scenario(name);
         let model = s.crowd_model().unwrap();
-        let a = saltus::analysis::lyapunov::spectrum(&model, 0.0, &s.initial, 100, 300, &Unwatched)
-            .unwrap();
-        let b = saltus::analysis::lyapunov::spectrum_crowd(
-            model.system(),
-            s.common_period(),
-            0.0,
-            &s.initial,
-            100,
-            300,
-            &Unwatched,
-        )
-        .unwrap();
-        let d = a
-            .per_period
-            .iter()
-            .zip(&b.per_period)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max);
-        // Measured: 5e-14 (the propagator restarts the series at every period's end, the
-        // crowd engine's run where the tangent makes a piece end: the same pieces).
-        assert!(d < 1e-11, "{name}: exponents differ by {d:e}");
-        assert!(max_rel(&a.x_end, &b.x_end) < 1e-11);
+        let sp =
+            saltus::analysis::lyapunov::spectrum(&model, 0.0, &s.initial, 100, 300, &Unwatched)
+                .unwrap();
+        let sum: f64 = sp.per_period.iter().sum();
+        let t = model.period().unwrap();
+        let expected = t * Liouville::of_crowd(model.system()).integral(1.0, &sp.contact_fraction);
         assert!(
-            a.sum_rule_error.abs() < 1e-10,
-            "sum rule {:e}",
-            a.sum_rule_error
+            (sum - expected).abs() < 1e-10,
+            "{name}: {sum} vs {expected}"
         );
     }
+    let s = scenario("two_mode_crosscheck.toml");
+    let model = s.crowd_model().unwrap();
+    let orbit = find(&model, 0.0, 1, &settled(&s, 200), 1e-12, 50, &Unwatched).unwrap();
+    let sp =
+        saltus::analysis::lyapunov::spectrum(&model, 0.0, &orbit.x, 0, 3000, &Unwatched).unwrap();
+    let want = orbit.spectral_radius().ln();
+    assert!(
+        (sp.per_period[0] - want).abs() < 1e-3,
+        "{} vs {want}",
+        sp.per_period[0]
+    );
 }

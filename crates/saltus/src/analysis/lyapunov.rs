@@ -218,92 +218,6 @@ pub fn spectrum_kept<S: Hybrid>(
     })
 }
 
-/// The Lyapunov spectrum of a crowd on several structural modes `sys` on the crowd engine
-/// ([`crate::series`]), after `transient` periods, over `periods` periods, from `(tau0, x0)`:
-/// what [`spectrum`] gives for a [`Hybrid`] model (its [`Spectrum::report_crowd`] the same
-/// report). `period` is the forcing's common period, `None` where the rates share none
-/// ([`crate::Error::NoCommonPeriod`]: there is then no stroboscopic map). `watch` is checked
-/// before every period.
-///
-/// Each kept period's Jacobian `DP` is the product of the state-transition matrices of its
-/// pieces (between switches and window ends, each `exp(A_C s)` of its contact set `C` by the
-/// homogeneous series with its own degree from the remainder bound,
-/// [`crate::series::SeriesFlow::stm_mul_block`]); the saltation matrices are the identity
-/// since the vector field is continuous at every switch (the contact force is 0 there). With
-/// a tangent the run restarts the expansion at each period's end (a piece end with no switch),
-/// so its states differ from `simulate`'s by rounding only. The `DP` go through the same QR
-/// accumulation as [`spectrum`]'s ([`crate::analysis::classify::Exponents`]), and the sum rule
-/// is checked against the integral of `trace A_C` along the run.
-pub fn spectrum_crowd(
-    sys: &std::sync::Arc<crate::series::CrowdSystem>,
-    period: Option<f64>,
-    tau0: f64,
-    x0: &[f64],
-    transient: u64,
-    periods: u64,
-    watch: &dyn Watch,
-) -> Result<Spectrum> {
-    Ok(crowd_run(sys, period, tau0, x0, transient, periods, watch)?.0)
-}
-
-/// The crowd engine's one-period map from `(tau0, x0)` and its Jacobian `DP` (the product of
-/// the pieces' STMs, [`spectrum_crowd`]): `(P(x0), DP)`.
-pub fn crowd_map_jacobian(
-    sys: &std::sync::Arc<crate::series::CrowdSystem>,
-    period: Option<f64>,
-    tau0: f64,
-    x0: &[f64],
-    watch: &dyn Watch,
-) -> Result<(Vec<f64>, nalgebra::DMatrix<f64>)> {
-    let (sp, jac) = crowd_run(sys, period, tau0, x0, 0, 1, watch)?;
-    Ok((sp.x_end, jac))
-}
-
-/// [`spectrum_crowd`] with the last period's Jacobian.
-fn crowd_run(
-    sys: &std::sync::Arc<crate::series::CrowdSystem>,
-    period: Option<f64>,
-    tau0: f64,
-    x0: &[f64],
-    transient: u64,
-    periods: u64,
-    watch: &dyn Watch,
-) -> Result<(Spectrum, nalgebra::DMatrix<f64>)> {
-    check_count("periods", periods, 1, "needs at least 1 period", 1 << 40)?;
-    let t = period.ok_or(crate::Error::NoCommonPeriod {
-        analysis: "Lyapunov exponents",
-    })?;
-    let (poincare, stats, tangent) =
-        crate::analysis::simulate::run_series_tangent(sys, t, tau0, x0, transient, periods, watch)?;
-    let kk = sys.people_count();
-    let mut history = GroupHistory::new(kk, periods);
-    let mut log_det = 0.0;
-    for st in &stats {
-        history.events += u64::from(st.events);
-        for (k, g) in st.groups.iter().enumerate() {
-            history.group_events[k] += u64::from(g.take_offs + g.touch_downs);
-            history.contact_time[k] += g.contact_time;
-            history.flight_time[k] += g.flight_time;
-        }
-        log_det += st.log_det;
-    }
-    let per_period = tangent.exponents.per_period();
-    let sum: f64 = per_period.iter().sum();
-    let total = periods as f64 * t;
-    let sp = Spectrum {
-        periods,
-        sum_rule_error: sum - log_det / periods as f64,
-        per_period,
-        lambda1_stderr: tangent.exponents.stderr(),
-        contact_fraction: history.contact_time.iter().map(|c| c / total).collect(),
-        x_end: poincare.last().map(|x| x.to_vec()).unwrap_or_default(),
-        poincare,
-        history,
-        extremes: None,
-    };
-    Ok((sp, tangent.last))
-}
-
 /// The standard error of the mean of a series from the means of its `m` blocks,
 /// `sqrt(s^2 / m)` with `s^2` their sample variance (NaN with fewer than two blocks): the one
 /// formula behind the standard error of `lambda1` of [`crate::models::jumper_floor::lyapunov::Lambda1`],
@@ -453,30 +367,6 @@ impl Spectrum {
             single: sys.surfaces() == 1 && sys.dim() == 2,
         };
         Ok(self.report_of(model, transient, tolerance, context))
-    }
-
-    /// The report of a spectrum of the crowd engine ([`spectrum_crowd`]) of the crowd `sys`
-    /// with the common period `period`: [`Spectrum::report`]'s, with Liouville's traces of the
-    /// crowd ([`crate::analysis::orbit::Liouville::of_crowd`]).
-    pub fn report_crowd<P>(
-        &self,
-        sys: &crate::series::CrowdSystem,
-        period: f64,
-        transient: u64,
-        tolerance: f64,
-        context: crate::analysis::orbit::Context<P>,
-    ) -> Report<P> {
-        let model = ReportModel {
-            period,
-            liouville: crate::analysis::orbit::Liouville::of_crowd(sys),
-            name: crate::analysis::simulate::SERIES_MODEL,
-            state_names: crate::analysis::simulate::series_state_names(
-                sys.people_count(),
-                sys.mode_count(),
-            ),
-            single: false,
-        };
-        self.report_of(model, transient, tolerance, context)
     }
 
     /// The report, for either driver: what it needs of the model in `model`.

@@ -1141,7 +1141,6 @@ pub fn run_series(
         period,
         config,
         (&w_fun, &p_fun),
-        None,
         watch,
     )?;
     let summary = summarize(&poincare, &stats, periodic, config);
@@ -1275,7 +1274,6 @@ fn series_periods(
     period: f64,
     config: &RunConfig,
     (w_fun, p_fun): Functionals<'_>,
-    mut tangent: Option<&mut SeriesTangent>,
     watch: &dyn Watch,
 ) -> Result<SeriesRecord> {
     use crate::series::SeriesError;
@@ -1326,9 +1324,6 @@ fn series_periods(
         }
         if !sw.is_empty() {
             record_switches(flow, t, &sw, kept, &mut x, &mut acc, &mut events);
-            if kept && let Some(tg) = tangent.as_deref_mut() {
-                tg.piece_end(flow, t);
-            }
             flow.advance_to(t, &sw);
             from = t;
             seg = t;
@@ -1342,25 +1337,12 @@ fn series_periods(
                 flow.state(t, &mut x);
                 poincare.push(StateVec::from_slice(&x));
                 stats.push(finish_series_period(&acc));
-                if let Some(tg) = tangent.as_deref_mut() {
-                    tg.period_end(flow, t);
-                }
             }
             n += 1;
             watch.check()?;
             reset_series_acc(&mut acc, n);
             if n > last {
                 break;
-            }
-            if tangent.is_some() {
-                // The period's end is a piece end: the next period's Jacobian starts from the
-                // identity at the flow's start (nothing to restart where the piece is empty).
-                if t > flow.tau0() {
-                    flow.advance_to(t, &[]);
-                }
-                from = t;
-                on.clear();
-                continue;
             }
             if t < flow.window_end() {
                 from = t;
@@ -1372,121 +1354,11 @@ fn series_periods(
         if !(t > from || t > flow.tau0()) {
             return Err(series_err(SeriesError::Time { tau: t }));
         }
-        if kept && let Some(tg) = tangent.as_deref_mut() {
-            tg.piece_end(flow, t);
-        }
         flow.advance_to(t, &[]);
         from = t;
         on.clear();
     }
     Ok((poincare, stats, events, samples))
-}
-
-/// The tangent of a crowd-engine run ([`series_periods`]): each kept period's Jacobian `DP`,
-/// handed to the QR accumulation of the Lyapunov exponents
-/// ([`crate::analysis::classify::Exponents`]) as it ends.
-///
-/// # The Jacobian
-/// In a fixed contact set the flow is `x' = A x + b + F(tau)`, so `d x(tau) / d x(tau0)` is the
-/// state-transition matrix `exp(A (tau - tau0))` of the piece, computed by its homogeneous
-/// series with its own degree from the same remainder bound as the state
-/// ([`crate::series::SeriesFlow::stm_mul_block`]). At a switch the vector field is continuous
-/// (the contact force `h_k` is 0 on the switching surface, so `A x + b + F` is the same on
-/// both sides there), so the saltation matrix `I + (f+ - f-) grad g / (grad g . f-)` is the
-/// identity (as in [`crate::engine::propagate`] and [`crate::engine::section`]). The Jacobian of
-/// one period is therefore the product of its pieces' STMs, applied to the accumulated
-/// `2K + 2M` square matrix (column-major, in the state's order) as each piece ends: at a
-/// switch, at a window's end, and at the period's end (which the run with a tangent makes a
-/// piece end, so that the next period starts from the identity at the start of a piece).
-pub(crate) struct SeriesTangent {
-    dim: usize,
-    /// `d x(tau0 of the current piece) / d x(start of the period)`, column-major.
-    y: Vec<f64>,
-    scratch: Vec<f64>,
-    /// The QR accumulation of the kept periods' Jacobians.
-    pub(crate) exponents: crate::analysis::classify::Exponents<crate::engine::system::Dynamic>,
-    /// The last kept period's Jacobian.
-    pub(crate) last: nalgebra::DMatrix<f64>,
-}
-
-impl SeriesTangent {
-    /// The identity for a state of `dim` components, for a run of `periods` kept periods.
-    pub(crate) fn new(dim: usize, periods: u64) -> Self {
-        let mut y = vec![0.0; dim * dim];
-        for i in 0..dim {
-            y[i * dim + i] = 1.0;
-        }
-        SeriesTangent {
-            dim,
-            y,
-            scratch: vec![0.0; dim * dim],
-            exponents: crate::analysis::classify::Exponents::for_periods(
-                crate::engine::system::Dynamic(dim),
-                periods,
-            ),
-            last: nalgebra::DMatrix::identity(dim, dim),
-        }
-    }
-
-    /// The current piece ends at `t`: its STM applied to the accumulated matrix (an empty piece
-    /// is the identity).
-    #[inline]
-    fn piece_end(&mut self, flow: &mut crate::series::SeriesFlow, t: f64) {
-        if t > flow.tau0() {
-            flow.stm_mul_block(t, &self.y, self.dim, &mut self.scratch);
-            std::mem::swap(&mut self.y, &mut self.scratch);
-        }
-    }
-
-    /// A kept period ends at `t` (the current piece with it): its Jacobian into the
-    /// accumulation, and the identity again.
-    fn period_end(&mut self, flow: &mut crate::series::SeriesFlow, t: f64) {
-        self.piece_end(flow, t);
-        self.last.copy_from_slice(&self.y);
-        self.exponents.push(&self.last);
-        self.y.iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..self.dim {
-            self.y[i * self.dim + i] = 1.0;
-        }
-    }
-}
-
-/// `transient` discarded and `periods` kept periods of the crowd `sys` from `(tau0, x0)` with
-/// the stroboscopic period `period` on the series engine, with each kept period's Jacobian
-/// ([`SeriesTangent`]): the Poincare points, the periods' statistics (no samples, no points)
-/// and the tangent's accumulation.
-pub(crate) fn run_series_tangent(
-    sys: &std::sync::Arc<crate::series::CrowdSystem>,
-    period: f64,
-    tau0: f64,
-    x0: &[f64],
-    transient: u64,
-    periods: u64,
-    watch: &dyn Watch,
-) -> Result<(Vec<StateVec>, Vec<HybridPeriodStats>, SeriesTangent)> {
-    let config = RunConfig {
-        transient,
-        periods,
-        samples_per_period: 0,
-        ..RunConfig::default()
-    };
-    check_series_run(sys, tau0, x0, &config, &[])?;
-    let contact = sys.contact_of(tau0, x0);
-    let mut flow =
-        crate::series::SeriesFlow::new(sys.clone(), &contact, tau0, x0).map_err(series_err)?;
-    let (w_fun, p_fun) = series_functionals(sys, &[]);
-    let mut tangent = SeriesTangent::new(sys.dim(), periods);
-    let (poincare, stats, _, _) = series_periods(
-        &mut flow,
-        sys,
-        tau0,
-        period,
-        &config,
-        (&w_fun, &p_fun),
-        Some(&mut tangent),
-        watch,
-    )?;
-    Ok((poincare, stats, tangent))
 }
 
 /// The dense samples of [`series_periods`]: `spp` a period, sample `j` at

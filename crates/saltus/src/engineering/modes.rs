@@ -449,7 +449,7 @@ pub struct ModalAssessment {
     /// Each group's motion.
     pub groups: Vec<ModalGroupReport>,
     /// `bobbing`, `P<n>`, `long-period` or `airborne` (the assessment's window computes no
-    /// Lyapunov exponent: [`crate::analysis::lyapunov::spectrum_crowd`] does).
+    /// Lyapunov exponent: [`crate::engineering::scenario::Scenario::lyapunov`] does).
     pub regime: String,
     /// Every group admissible.
     pub admissible: bool,
@@ -1126,7 +1126,7 @@ fn dense_eigenvector(
 /// `lead_s` before the window; the empty frequency limit against the lowest mode); each
 /// group's contact ratio, peak force and leg compression, and (where the rates share a period)
 /// its DLFs and drop-out; no Lyapunov exponent (the window's run has no tangent:
-/// [`crate::analysis::lyapunov::spectrum_crowd`] gives the spectrum). `watch` is checked before
+/// [`crate::engineering::scenario::Scenario::lyapunov`] gives the spectrum). `watch` is checked before
 /// every period of the run and
 /// between the stages ([`crate::Error::Cancelled`] once it asks to stop).
 pub fn assess(

@@ -1427,9 +1427,9 @@ impl Scenario {
     /// The Lyapunov spectrum's report of the scenario from `x0` (at `tau = 0`) after `transient`
     /// periods over `periods` periods, on the engine that solves it: the one-mode engine
     /// ([`crate::analysis::lyapunov::spectrum`] of [`Scenario::model`], closed-form Jacobians)
-    /// for one mode and at most 16 groups, else the crowd engine
-    /// ([`crate::analysis::lyapunov::spectrum_crowd`], the Jacobians products of the pieces'
-    /// series STMs); one report either way ([`crate::analysis::lyapunov::Report`]), its regime
+    /// for one mode and at most 16 groups, else the crowd engine (the same
+    /// [`crate::analysis::lyapunov::spectrum`] of [`Scenario::crowd_model`], the Jacobians
+    /// products of the pieces' series STMs); one report either way ([`crate::analysis::lyapunov::Report`]), its regime
     /// from the Poincare points within the `[run]` tolerance. Rates that share no common period
     /// have no stroboscopic map: [`Error::NoCommonPeriod`]. `watch` is checked before every
     /// period.
@@ -1451,25 +1451,10 @@ impl Scenario {
             si: Some(&si),
         };
         let tolerance = self.run.tolerance;
-        if self.modes.is_none() {
-            let sys = self.model()?;
-            let sp = crate::analysis::lyapunov::spectrum(&sys, 0.0, x0, transient, periods, watch)?;
-            return sp.report(&sys, transient, tolerance, context);
-        }
-        let period = self.common_period().ok_or(Error::NoCommonPeriod {
-            analysis: "Lyapunov exponents",
-        })?;
-        let sys = std::sync::Arc::new(self.crowd_system());
-        let sp = crate::analysis::lyapunov::spectrum_crowd(
-            &sys,
-            Some(period),
-            0.0,
-            x0,
-            transient,
-            periods,
-            watch,
-        )?;
-        Ok(sp.report_crowd(&sys, period, transient, tolerance, context))
+        crate::with_model!(&self.analysis_model()?, |sys| {
+            let sp = crate::analysis::lyapunov::spectrum(sys, 0.0, x0, transient, periods, watch)?;
+            sp.report(sys, transient, tolerance, context)
+        })
     }
 
     /// The coupled model of this scenario (one structural mode, at most 16 groups): `Err` for a

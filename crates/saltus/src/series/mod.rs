@@ -167,8 +167,8 @@
 //! sum_j 2 zeta_j beta_j` ([`SeriesFlow::trace`]), and `det STM = exp(trace s)` (Liouville).
 //! The vector field is continuous at every switch (`h_k = 0` there), so the saltation matrices
 //! are the identity and the Jacobian of a forcing period is the product of its pieces' STMs:
-//! the tangent of the Lyapunov exponents of several modes
-//! ([`crate::analysis::lyapunov::spectrum_crowd`]).
+//! the tangent of every analysis of several modes (the crowd model's
+//! [`crate::engine::system::Hybrid::finish`], [`crate::models::jumper_crowd`]).
 //!
 //! # Rounding
 //! The recursion forms each coefficient from the two orders before it by sums of products: its
