@@ -1245,3 +1245,56 @@ fn the_census_disagreements_now_agree() {
     }
     let _ = std::fs::remove_dir_all(&root);
 }
+
+/// The census's scenarios through the crowd model every analysis of several modes uses
+/// (`Scenario::crowd_model`, the engine's generic propagator on the crowd engine's series):
+/// for each of the first 300 with a common period, three stroboscopic points by the generic
+/// propagator against the crowd engine's own run (two driving loops around one series; the
+/// propagator restarts the series at every period's end, the run does not: rounding only,
+/// [`AGREE`]), and one Newton attempt at a period-1 orbit, which may fail to converge in its
+/// few iterations (a chaotic or long-period motion) but with no other error and never a panic.
+#[test]
+fn the_census_runs_through_the_crowd_model() {
+    use rayon::prelude::*;
+    use saltus::analysis::section::points_after;
+    use saltus::engine::system::Hybrid;
+    let root = scratch("crowd-model");
+    let checked: Vec<Option<String>> = (0..300u64)
+        .into_par_iter()
+        .map(|i| {
+            let c = case(i);
+            let path = write_case(&c, &root.join(format!("case-{i}"))).unwrap();
+            let s = Scenario::load(&path).unwrap().on_crowd_engine();
+            let period = s.common_period()?;
+            let model = s.crowd_model().unwrap();
+            assert_eq!(model.period(), Some(period), "case {i}");
+            let ours = std::panic::catch_unwind(|| {
+                points_after(&model, 0.0, &s.initial, 0, 3, &Unwatched)
+            })
+            .unwrap_or_else(|_| panic!("case {i}: the propagator panicked"))
+            .unwrap_or_else(|e| panic!("case {i}: {e}"));
+            let cfg = saltus::analysis::simulate::RunConfig {
+                transient: 0,
+                periods: 3,
+                samples_per_period: 0,
+                ..Default::default()
+            };
+            let sys = Arc::new(s.crowd_system());
+            let theirs = run_series(&sys, Some(period), 0.0, &s.initial, &cfg, &[], &Unwatched)
+                .unwrap_or_else(|e| panic!("case {i}: {e}"));
+            let theirs: Vec<Vec<f64>> = theirs.poincare.iter().map(|p| p.to_vec()).collect();
+            let d = worst(&ours, &theirs);
+            assert!(d <= AGREE, "case {i}: the two loops differ by {d:e}");
+            match saltus::analysis::orbit::find(&model, 0.0, 1, &ours[2], 1e-10, 4, &Unwatched) {
+                Ok(o) => assert!(o.x.iter().all(|v| v.is_finite()), "case {i}"),
+                Err(Error::NoConvergence { .. } | Error::SingularNewton { .. }) => {}
+                Err(e) => panic!("case {i}: Newton failed with {e}"),
+            }
+            Some(format!("{i}"))
+        })
+        .collect();
+    let _ = std::fs::remove_dir_all(&root);
+    let n = checked.iter().flatten().count();
+    eprintln!("{n} of 300 census scenarios with a common period through the crowd model");
+    assert!(n >= 100, "only {n} scenarios had a common period");
+}
