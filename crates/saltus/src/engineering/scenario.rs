@@ -1282,13 +1282,7 @@ impl Scenario {
     /// The stroboscopic period `T = 2 pi / Omega` where every actuator harmonic is a whole
     /// multiple of `Omega` (as [`JumperStructure`]'s), else `None`.
     pub fn common_period(&self) -> Option<f64> {
-        let common = self.params.groups.iter().enumerate().all(|(k, g)| {
-            let r = self.input.groups[k].rate_hz / self.input.rate_hz;
-            g.actuator
-                .iter()
-                .all(|h| (f64::from(h.n) * r).fract() == 0.0)
-        });
-        common.then(|| self.params.period())
+        crate::models::jumper_structure::common_period(&self.params, &self.rates())
     }
 
     /// The values of the file outside the typical ranges of the literature

@@ -257,19 +257,7 @@ impl Hybrid for JumperCrowd {
     }
 
     fn period(&self) -> Option<f64> {
-        // As the one-mode model's: a common period 2 pi / Omega where every actuator harmonic
-        // is a whole multiple of Omega.
-        let common = self
-            .params
-            .groups
-            .iter()
-            .zip(self.rates.iter())
-            .all(|(g, &r)| {
-                g.actuator
-                    .iter()
-                    .all(|h| (f64::from(h.n) * r).fract() == 0.0)
-            });
-        common.then(|| self.params.period())
+        crate::models::jumper_structure::common_period(&self.params, &self.rates)
     }
 
     fn h(&self, k: usize, tau: f64, x: &[f64]) -> f64 {

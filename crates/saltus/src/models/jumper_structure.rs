@@ -827,15 +827,7 @@ impl Hybrid for JumperStructure {
     }
 
     fn period(&self) -> Option<f64> {
-        // A common period 2 pi / Omega where every actuator harmonic is an integer multiple of
-        // Omega (the shaker's always are).
-        let common = self
-            .params
-            .groups
-            .iter()
-            .zip(self.rates.iter())
-            .all(|(g, &r)| g.actuator.iter().all(|h| (h.n as f64 * r).fract() == 0.0));
-        common.then(|| self.params.period())
+        common_period(&self.params, &self.rates)
     }
 
     fn h(&self, k: usize, tau: f64, x: &[f64]) -> f64 {
@@ -1049,6 +1041,19 @@ pub(crate) fn get_parameter(
         }
         _ => Err(unknown()),
     }
+}
+
+/// The common period `2 pi / Omega` of the groups of `p` at `rates` (each a multiple of
+/// `Omega`): where every actuator harmonic is an integer multiple of `Omega` (the shaker's
+/// always are), else `None`. Every coupled model's ([`JumperStructure`],
+/// [`crate::models::jumper_crowd::JumperCrowd`]).
+pub(crate) fn common_period(p: &CoupledParams, rates: &[f64]) -> Option<f64> {
+    let common = p
+        .groups
+        .iter()
+        .zip(rates)
+        .all(|(g, &r)| g.actuator.iter().all(|h| (f64::from(h.n) * r).fract() == 0.0));
+    common.then(|| p.period())
 }
 
 /// Sets the parameter `name` of `p` to `value`, by the names of [`JumperStructure::with`]
