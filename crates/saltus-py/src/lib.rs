@@ -1318,7 +1318,8 @@ fn sweep_transient(
 /// steps : int
 ///     Number of values, both ends included.
 /// base : Params or Scenario
-///     The model whose other parameters stay fixed.
+///     The model whose other parameters stay fixed (a scenario of several structural modes
+///     runs on the crowd engine and takes ``modes[j].natural_hz``, ``modes[j].damping_ratio``).
 /// direction : {"up", "down", "both"}
 ///     Sweep up, down, or both (independently, in parallel).
 /// transient : int or "auto"
@@ -1623,7 +1624,7 @@ fn absmax_cols<'a>(
 /// Parameters
 /// ----------
 /// model : Params or Scenario
-///     The model.
+///     The model (a scenario of several structural modes runs on the crowd engine).
 /// period : int
 ///     The orbit's period in forcing periods (``n`` of ``P^n(x) = x``).
 /// guess : sequence of float, optional
@@ -1798,7 +1799,8 @@ fn settled_point(py: Python<'_>, s: &Loaded) -> PyResult<Vec<f64>> {
 /// start, stop : float
 ///     The range (in the parameter's unit).
 /// base : Params or Scenario
-///     The model whose other parameters stay fixed.
+///     The model whose other parameters stay fixed (a scenario of several structural modes
+///     runs on the crowd engine and takes ``modes[j].natural_hz``, ``modes[j].damping_ratio``).
 /// period : int
 ///     The orbit's period in forcing periods.
 /// guess : sequence of float, optional
@@ -2219,7 +2221,8 @@ fn grid_meta<'py>(
 ///     its first and last values and its number of values. (``x``, ``y``: their old names,
 ///     deprecated.)
 /// base : Params or Scenario
-///     The model whose other parameters stay fixed.
+///     The model whose other parameters stay fixed (a scenario of several structural modes
+///     runs on the crowd engine and takes ``modes[j].natural_hz``, ``modes[j].damping_ratio``).
 /// transient : int
 ///     Forcing periods discarded at each cell.
 /// periods : int
@@ -2698,7 +2701,7 @@ fn basins_dict<'py, S: Hybrid, P: serde::Serialize>(
 /// Parameters
 /// ----------
 /// model : Params or Scenario
-///     The model.
+///     The model (a scenario of several structural modes runs on the crowd engine).
 /// i_range, j_range : (float, float, int)
 ///     The grid's two ranges ``(start, stop, n)``: of the slice's first component (along a
 ///     row) and of its second (one row per value). (``z``, ``zdot``: their old names,

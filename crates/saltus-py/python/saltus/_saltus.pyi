@@ -251,7 +251,9 @@ def lyapunov(
     """All Lyapunov exponents (``exponents_per_period``, ``exponents_per_tau``, and
     ``exponents_per_s`` for a scenario) with the sum rule checked against Liouville's
     ``sum_rule_expected``, and the regime; the same keys for both models. A scenario of
-    several structural modes runs on the crowd engine.
+    several structural modes runs on the crowd engine (as do ``orbit``, ``sweep``,
+    ``continue_orbit``, ``regime_map`` and ``basins``, which take each mode's
+    ``modes[j].natural_hz`` and ``modes[j].damping_ratio`` by name).
 
     >>> lyapunov(Params(eta=2.2), periods=2000, transient=500)["regime"]
     'chaotic'
