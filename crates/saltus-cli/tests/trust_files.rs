@@ -390,8 +390,11 @@ fn an_assessment_sweep_warns_about_each_value_on_stderr_and_in_its_files() {
 
 /// Issue #23: a sweep built one model per value before it ran the first; for a crowd of 16
 /// groups (each model with its table of 2^16 modes) 3000 values took 4.9 GB within 4 s. The
-/// models are now built one value at a time: the process stays small while it runs. (The run
-/// is stopped by SIGINT after the measurement, through the error path.)
+/// models are now built one value at a time, and the values' deferred extremes (each holding
+/// its model) are at most a few per thread in flight: the process stays small while it runs
+/// (27 MB after 3 s; before the bound the queue of deferred extremes grew by about 115 MB a
+/// second, 455 MB at 3 s). (The run is stopped by SIGINT after the measurement, through the
+/// error path.)
 #[test]
 fn a_sweep_of_a_large_crowd_builds_one_model_at_a_time() {
     let dir = tempfile::tempdir().unwrap();
@@ -452,5 +455,5 @@ fn a_sweep_of_a_large_crowd_builds_one_model_at_a_time() {
         .unwrap();
     assert!(killed.success());
     assert_eq!(child.wait().unwrap().code(), Some(130));
-    assert!(peak_kb < 500_000, "peak resident memory {peak_kb} kB");
+    assert!(peak_kb < 150_000, "peak resident memory {peak_kb} kB");
 }

@@ -490,6 +490,14 @@ fn direction<S: Hybrid>(
         Vec::new()
     };
     let mut out = Vec::with_capacity(order.len());
+    // The deferred extremes in flight, each holding its value's model and kept segments: at
+    // most a few per thread, so that a sweep whose extremes cost more than its propagation
+    // (16 groups: exact extremes of every group on every stretch) does not queue one model per
+    // value (a 16-group model holds its table of 2^16 modes: the queue grew by about 115 MB a
+    // second). Beyond that the loop takes the value's extremes itself, which also paces it;
+    // the extremes are the same wherever they are taken.
+    let in_flight = std::sync::atomic::AtomicUsize::new(0);
+    let max_in_flight = 2 * rayon::current_num_threads().max(1);
     rayon::scope(|scope| -> Result<()> {
         let mut start: Option<Vec<f64>> = cfg.start.clone();
         for (j, &i) in order.iter().enumerate() {
@@ -512,11 +520,21 @@ fn direction<S: Hybrid>(
             )?;
             start = Some(prop.x().to_vec());
             if let (true, Some(segments)) = (defer, segments) {
+                use std::sync::atomic::Ordering;
                 let slot = &slots[j];
-                scope.spawn(move |_| {
+                if in_flight.load(Ordering::Acquire) >= max_in_flight {
                     let e = extremes_over(&model, &segments);
                     *slot.lock().expect("no panics while holding it") = Some(e);
-                });
+                } else {
+                    in_flight.fetch_add(1, Ordering::AcqRel);
+                    let in_flight = &in_flight;
+                    scope.spawn(move |_| {
+                        let e = extremes_over(&model, &segments);
+                        *slot.lock().expect("no panics while holding it") = Some(e);
+                        drop((model, segments));
+                        in_flight.fetch_sub(1, Ordering::AcqRel);
+                    });
+                }
             }
             out.push(SweepValue {
                 value: values[i],
