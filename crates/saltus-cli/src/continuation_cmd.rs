@@ -58,8 +58,8 @@ pub fn continue_cmd(args: &ContinueArgs) -> Result<()> {
                 "continuation",
                 &serde_json::json!({"scenario": s, "param": args.param, "start": args.from, "stop": args.to, "period": args.period}),
             );
-            (cont.report(sys, view.as_ref(), Some(&s.file)), metadata)
-        }),
+            Ok::<_, anyhow::Error>((cont.report(sys, view.as_ref(), Some(&s.file)), metadata))
+        })?,
     };
     if let Some((path, format)) = out {
         write_table(path, format, &report.table(metadata)?)?;

@@ -25,12 +25,32 @@ pub struct Loaded {
 }
 
 /// `on_model!(loaded, |sys| body)`: `body` with `sys` the scenario's model of either engine
-/// ([`ScenarioModel`]), one source for both.
+/// ([`ScenarioModel`]), one source for both; where the one-mode engine cannot solve a contact
+/// set, again on the crowd engine with a warning ([`saltus::with_model_solved!`], [`fell_back`]).
 #[macro_export]
 macro_rules! on_model {
     ($loaded:expr, |$sys:ident| $body:expr) => {
-        saltus::with_model!(&$loaded.model, |$sys| $body)
+        saltus::with_model_solved!(
+            &$loaded.scenario,
+            &$loaded.model,
+            $crate::scenario_analyses::fell_back,
+            |$sys| $body
+        )
     };
+}
+
+/// Whether `e` is a contact set the one-mode engine cannot decompose; if so, says (one
+/// warning line) that the analysis runs again on the crowd engine.
+pub fn fell_back(e: &anyhow::Error) -> bool {
+    match e.downcast_ref::<saltus::Error>() {
+        Some(saltus::Error::UnsolvableMode { reason, .. }) => {
+            eprintln!(
+                "saltus: warning: the one-mode engine cannot solve a contact set of this crowd ({reason}); it is analysed on the crowd engine"
+            );
+            true
+        }
+        _ => false,
+    }
 }
 
 /// The scenario of `--scenario FILE`, or of the one-group flags.

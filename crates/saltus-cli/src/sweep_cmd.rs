@@ -54,8 +54,8 @@ pub fn sweep_cmd(args: &SweepArgs) -> Result<()> {
                     "tolerance": args.tolerance,
                 }),
             );
-            (s.sweep_report(sys, &cfg, &param, &swept), metadata)
-        }),
+            Ok::<_, anyhow::Error>((s.sweep_report(sys, &cfg, &param, &swept), metadata))
+        })?,
     };
     if let Some((path, format)) = crate::output::check_table(args.out.as_deref())? {
         write_table(path, format, &report.table(metadata)?)?;

@@ -1052,3 +1052,67 @@ fn two_mode_analyses_refuse_in_one_line() {
     assert!(e.contains("modes[j].natural_hz"), "{e}");
     assert_eq!(e.trim().lines().count(), 1, "{e}");
 }
+
+/// A one-mode scenario the one-mode engine cannot solve (the undamped mode shaken at its own
+/// frequency: the flight contact set has no particular solution of its form): `orbit` and
+/// `sweep` say so in one warning line and run on the crowd engine, which solves it; the orbit
+/// is a fixed point there (residual below 1e-11) and `det DP` Liouville's closed form.
+#[test]
+fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("undamped.toml");
+    std::fs::write(
+        &path,
+        "rate_hz = 4.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.0\nmodal_mass_kg = 40000.0\n\
+         [[structure.shaker]]\nn = 1\namplitude_n = 2000.0\n[[groups]]\npeople = 50\nnatural_hz = 3.0\n\
+         damping_ratio = 0.1\n[[groups.actuator]]\nn = 1\namplitude_bw = 0.5\n",
+    )
+    .unwrap();
+    let p = path.to_str().unwrap();
+    let out = saltus()
+        .args(["orbit", "--scenario", p, "--json"])
+        .assert()
+        .success();
+    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    let fell: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.contains("it is analysed on the crowd engine"))
+        .collect();
+    assert_eq!(fell.len(), 1, "{stderr}");
+    assert!(fell[0].contains("undamped natural frequency"), "{stderr}");
+    let o: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(o["model"], "crowd-modes-series");
+    assert!(
+        o["residuals"]
+            .as_array()
+            .unwrap()
+            .last()
+            .unwrap()
+            .as_f64()
+            .unwrap()
+            < 1e-11
+    );
+    let (ld, want) = (
+        o["log_det"].as_f64().unwrap(),
+        o["log_det_expected"].as_f64().unwrap(),
+    );
+    assert!((ld - want).abs() < 1e-10, "{ld} vs {want}");
+    let s = json_of(&[
+        "sweep",
+        "--scenario",
+        p,
+        "--param",
+        "rate_hz",
+        "--start",
+        "3.9",
+        "--stop",
+        "4.0",
+        "--steps",
+        "2",
+        "--transient",
+        "50",
+        "--periods",
+        "4",
+    ]);
+    assert_eq!(s["points"].as_array().unwrap().len(), 2);
+}

@@ -53,11 +53,33 @@ fn py_err(e: saltus::Error) -> PyErr {
     raise(
         if bad_input {
             "ParameterError"
+        } else if e.is_unsolvable() {
+            "UnsolvableModeError"
         } else {
             "SaltusError"
         },
         e.to_string(),
     )
+}
+
+/// Whether `e` is a contact set the one-mode engine cannot decompose (`UnsolvableModeError`);
+/// if so, a `UserWarning` says that the analysis runs again on the crowd engine
+/// ([`saltus::with_model_solved!`]).
+fn fell_back(py: Python<'_>, e: &PyErr) -> bool {
+    let unsolvable = py
+        .import("saltus._errors")
+        .and_then(|m| m.getattr("UnsolvableModeError"))
+        .is_ok_and(|class| e.matches(py, class).unwrap_or(false));
+    if unsolvable {
+        let _ = warn_user(
+            py,
+            &[format!(
+                "the one-mode engine cannot solve a contact set of this crowd ({}); it is analysed on the crowd engine",
+                e.value(py)
+            )],
+        );
+    }
+    unsolvable
 }
 
 /// An exception of class `saltus._errors.<class>` with `message`.
@@ -1433,7 +1455,7 @@ fn sweep_fn<'py>(
                 tolerance,
                 samples_per_period: s.scenario.run.samples_per_period,
             };
-            saltus::with_model!(&s.model, |sys| {
+            saltus::with_model_solved!(&s.scenario, &s.model, |e| fell_back(py, e), |sys| {
                 let cfg = s
                     .scenario
                     .sweep_config(sys, &resolved, dir, run, auto)
@@ -1443,8 +1465,8 @@ fn sweep_fn<'py>(
                         saltus::analysis::sweep::sweep_with(sys, &cfg, None, watch)
                     })?
                     .py()?;
-                s.scenario.sweep_report(sys, &cfg, &resolved, &swept)
-            })
+                Ok::<_, PyErr>(s.scenario.sweep_report(sys, &cfg, &resolved, &swept))
+            })?
         }
     };
     sweep_dict(py, &report)
@@ -1679,13 +1701,15 @@ fn orbit<'py>(
             orbit_dict(py, &sys, &x0, period, max_iter, warning, context)
         }
         Model::Crowd(s) => {
-            let x0 = match guess {
-                Some(g) => state_n(&s, Some(g), "guess")?,
-                None => settled_point(py, &s)?,
-            };
-            saltus::with_model!(&s.model, |sys| s.scenario.with_report_context(|context| {
-                orbit_dict(py, sys, &x0, period, max_iter, None, context)
-            }))
+            saltus::with_model_solved!(&s.scenario, &s.model, |e| fell_back(py, e), |sys| {
+                let x0 = match guess.clone() {
+                    Some(g) => state_n(&s, Some(g), "guess")?,
+                    None => settled_point(py, &s, sys)?,
+                };
+                s.scenario.with_report_context(|context| {
+                    orbit_dict(py, sys, &x0, period, max_iter, None, context)
+                })
+            })
         }
     }
 }
@@ -1768,17 +1792,10 @@ fn orbit_dict<'py, S: Hybrid, P: serde::Serialize>(
 
 /// The Poincare point after the scenario's transient from its initial state: the default start
 /// of Newton with a scenario (as the CLI's).
-fn settled_point(py: Python<'_>, s: &Loaded) -> PyResult<Vec<f64>> {
+fn settled_point<S: Hybrid>(py: Python<'_>, s: &Loaded, sys: &S) -> PyResult<Vec<f64>> {
     let n = u32::try_from(s.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
     interruptible_raw(py, |watch| {
-        saltus::with_model!(&s.model, |sys| saltus::analysis::section::map_n(
-            sys,
-            0.0,
-            &s.scenario.initial,
-            n,
-            false,
-            watch
-        ))
+        saltus::analysis::section::map_n(sys, 0.0, &s.scenario.initial, n, false, watch)
     })?
     .map(|m| m.x)
     .py()
@@ -1875,51 +1892,53 @@ fn continue_fn<'py>(
             })?;
             (cont.report(&sys, None, None), warning)
         }
-        Model::Crowd(s) => saltus::with_model!(&s.model, |sys| {
-            let (name, v) = resolve(&s, param, &[start, stop])?;
-            let cfg = Config {
-                max_step,
-                max_points,
-                switch_depth,
-                period,
-                ..Config::new(&name, v[0], v[1])
-            };
-            let start_model = sys.with(&name, v[0]).py()?;
-            let x0 = match guess {
-                Some(g) => state_n(&s, Some(g), "guess")?,
-                None => {
-                    let n = u32::try_from(s.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
-                    interruptible(py, |watch| {
-                        saltus::analysis::section::map_n(
-                            &start_model,
-                            0.0,
-                            &s.scenario.initial,
-                            n,
-                            false,
-                            watch,
-                        )
-                    })?
-                    .x
-                }
-            };
-            let cont = interruptible(py, |watch| continue_orbit(sys, &cfg, &x0, watch))?;
-            // The SI view `saltus continuation --scenario` gives: the parameter's SI name and
-            // value where the scenario has one.
-            let si = |x: f64| s.scenario.si_parameter(&name, x).map(|(_, y)| y);
-            let si_name = s
-                .scenario
-                .si_parameter(&name, v[0])
-                .map(|(n, _)| column_name(&n))
-                .filter(|n| n != &name);
-            let view = si_name.as_deref().map(|n| saltus::analysis::SiView {
-                name: n,
-                value: &si,
-            });
-            (
-                cont.report(sys, view.as_ref(), Some(&s.scenario.file)),
-                None,
-            )
-        }),
+        Model::Crowd(s) => {
+            saltus::with_model_solved!(&s.scenario, &s.model, |e| fell_back(py, e), |sys| {
+                let (name, v) = resolve(&s, param, &[start, stop])?;
+                let cfg = Config {
+                    max_step,
+                    max_points,
+                    switch_depth,
+                    period,
+                    ..Config::new(&name, v[0], v[1])
+                };
+                let start_model = sys.with(&name, v[0]).py()?;
+                let x0 = match guess.clone() {
+                    Some(g) => state_n(&s, Some(g), "guess")?,
+                    None => {
+                        let n = u32::try_from(s.scenario.run.transient.max(1)).unwrap_or(u32::MAX);
+                        interruptible(py, |watch| {
+                            saltus::analysis::section::map_n(
+                                &start_model,
+                                0.0,
+                                &s.scenario.initial,
+                                n,
+                                false,
+                                watch,
+                            )
+                        })?
+                        .x
+                    }
+                };
+                let cont = interruptible(py, |watch| continue_orbit(sys, &cfg, &x0, watch))?;
+                // The SI view `saltus continuation --scenario` gives: the parameter's SI name and
+                // value where the scenario has one.
+                let si = |x: f64| s.scenario.si_parameter(&name, x).map(|(_, y)| y);
+                let si_name = s
+                    .scenario
+                    .si_parameter(&name, v[0])
+                    .map(|(n, _)| column_name(&n))
+                    .filter(|n| n != &name);
+                let view = si_name.as_deref().map(|n| saltus::analysis::SiView {
+                    name: n,
+                    value: &si,
+                });
+                Ok::<_, PyErr>((
+                    cont.report(sys, view.as_ref(), Some(&s.scenario.file)),
+                    None,
+                ))
+            })?
+        }
     };
     continuation_dict(py, &report, warning)
 }
@@ -2318,7 +2337,7 @@ fn regime_map<'py>(
                 fresh,
                 limits: s.scenario.run.admissibility,
             };
-            saltus::with_model!(&s.model, |sys| {
+            saltus::with_model_solved!(&s.scenario, &s.model, |e| fell_back(py, e), |sys| {
                 cfg.validate(sys).py()?;
                 let rows = rows_of(shard, cfg.y.n, |k, n| {
                     saltus::analysis::map::shard_rows(&cfg, k, n)
@@ -2623,13 +2642,15 @@ impl BasinGrid {
                 .py()?;
                 basins_dict(py, &sys, &cfg.params, &b)
             }
-            BasinGrid::Crowd(s, cfg) => saltus::with_model!(&s.model, |sys| {
-                let b = interruptible_progress(py, progress, |watch| {
-                    saltus::analysis::map::basins(sys, cfg, watch)
-                })?
-                .py()?;
-                basins_dict(py, sys, &s.scenario.params, &b)
-            }),
+            BasinGrid::Crowd(s, cfg) => {
+                saltus::with_model_solved!(&s.scenario, &s.model, |e| fell_back(py, e), |sys| {
+                    let b = interruptible_progress(py, progress, |watch| {
+                        saltus::analysis::map::basins(sys, cfg, watch)
+                    })?
+                    .py()?;
+                    basins_dict(py, sys, &s.scenario.params, &b)
+                })
+            }
         }
     }
 }

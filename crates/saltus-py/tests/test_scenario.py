@@ -416,3 +416,19 @@ def test_analyses_of_several_modes_match_cli(repo, cli):
     (a,) = b["attractors"]
     assert a["regime"] == "P1"
     assert np.asarray(a["mean"]) == pytest.approx(o["x"], rel=1e-9, abs=1e-11)
+
+
+def test_an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine():
+    """The one-mode engine cannot solve an undamped mode shaken at its own frequency: orbit
+    warns and runs on the crowd engine, as the CLI does; the orbit's det DP is Liouville's."""
+    text = ("rate_hz = 4.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.0\n"
+            "modal_mass_kg = 40000.0\n[[structure.shaker]]\nn = 1\namplitude_n = 2000.0\n"
+            "[[groups]]\npeople = 50\nnatural_hz = 3.0\ndamping_ratio = 0.1\n"
+            "[[groups.actuator]]\nn = 1\namplitude_bw = 0.5\n")
+    with pytest.warns(UserWarning):
+        s = saltus.Scenario.parse(text, "undamped.toml")
+    with pytest.warns(UserWarning, match="analysed on the crowd engine"):
+        o = saltus.orbit(s, period=1)
+    assert o["model"] == "crowd-modes-series"
+    assert o["log_det"] == pytest.approx(o["log_det_expected"], abs=1e-10)
+    assert issubclass(saltus.UnsolvableModeError, saltus.SaltusError)

@@ -236,6 +236,14 @@ impl std::fmt::Display for Shown {
 /// Result alias of the library.
 pub type Result<T> = std::result::Result<T, Error>;
 
+impl Error {
+    /// A contact set the one-mode engine cannot decompose ([`Error::UnsolvableMode`]): the crowd
+    /// engine solves it ([`crate::with_model_solved!`]).
+    pub fn is_unsolvable(&self) -> bool {
+        matches!(self, Error::UnsolvableMode { .. })
+    }
+}
+
 /// Checks a parameter range `[from, to]`: both finite and `to > from`.
 pub(crate) fn check_range(from: f64, to: f64) -> Result<()> {
     check("from", from, |_| true, "")?;

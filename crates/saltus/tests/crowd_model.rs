@@ -324,3 +324,22 @@ fn the_crowd_spectrum_obeys_liouville_and_the_multipliers() {
         sp.per_period[0]
     );
 }
+
+/// A one-mode scenario whose flight contact set the one-mode engine cannot decompose (an
+/// undamped mode shaken at its own frequency): `Scenario::lyapunov` runs it on the crowd engine
+/// instead, and its spectrum obeys Liouville's closed form.
+#[test]
+fn an_unsolvable_one_mode_scenario_has_its_spectrum_on_the_crowd_engine() {
+    let text = "rate_hz = 4.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.0\nmodal_mass_kg = 40000.0\n\
+        [[structure.shaker]]\nn = 1\namplitude_n = 2000.0\n[[groups]]\npeople = 50\nnatural_hz = 3.0\n\
+        damping_ratio = 0.1\n[[groups.actuator]]\nn = 1\namplitude_bw = 0.5\n";
+    let s = Scenario::parse(text, "undamped.toml").unwrap();
+    let one = s.model().unwrap();
+    // From a state in flight: the flight contact set is met at once.
+    let x0 = [0.2, 2.0, 0.0, 0.0];
+    let e = saltus::analysis::lyapunov::spectrum(&one, 0.0, &x0, 10, 50, &Unwatched).unwrap_err();
+    assert!(e.is_unsolvable(), "{e}");
+    let r = s.lyapunov(&x0, 10, 200, &Unwatched).unwrap();
+    assert_eq!(r.model, "crowd-modes-series");
+    assert!(r.sum_rule_error.abs() < 1e-10, "{:e}", r.sum_rule_error);
+}

@@ -39,7 +39,7 @@ from __future__ import annotations
 import functools as _functools
 import warnings as _warnings
 
-from ._errors import ParameterError, SaltusError
+from ._errors import ParameterError, SaltusError, UnsolvableModeError
 from ._result import MapResult as _MapResult
 from ._saltus import map as _map
 from ._table import Table
@@ -96,6 +96,7 @@ __version__ = version()
 __all__ = [
     "Params",
     "ParameterError",
+    "UnsolvableModeError",
     "SaltusError",
     "Scenario",
     "Table",

@@ -553,6 +553,7 @@ pub struct SiState<'a> {
 
 /// What a report says of its model beyond the model itself: the scenario file it came from,
 /// its parameters `P`, and its SI view, where there are any.
+#[derive(Clone, Copy)]
 pub struct Context<'a, P> {
     /// The scenario file.
     pub scenario: Option<&'a str>,

@@ -1445,7 +1445,7 @@ impl Scenario {
             si: Some(&si),
         };
         let tolerance = self.run.tolerance;
-        crate::with_model!(&self.analysis_model()?, |sys| {
+        crate::with_model_solved!(self, &self.analysis_model()?, Error::is_unsolvable, |sys| {
             let sp = crate::analysis::lyapunov::spectrum(sys, 0.0, x0, transient, periods, watch)?;
             sp.report(sys, transient, tolerance, context)
         })

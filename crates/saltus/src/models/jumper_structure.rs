@@ -1048,11 +1048,11 @@ pub(crate) fn get_parameter(
 /// always are), else `None`. Every coupled model's ([`JumperStructure`],
 /// [`crate::models::jumper_crowd::JumperCrowd`]).
 pub(crate) fn common_period(p: &CoupledParams, rates: &[f64]) -> Option<f64> {
-    let common = p
-        .groups
-        .iter()
-        .zip(rates)
-        .all(|(g, &r)| g.actuator.iter().all(|h| (f64::from(h.n) * r).fract() == 0.0));
+    let common = p.groups.iter().zip(rates).all(|(g, &r)| {
+        g.actuator
+            .iter()
+            .all(|h| (f64::from(h.n) * r).fract() == 0.0)
+    });
     common.then(|| p.period())
 }
 

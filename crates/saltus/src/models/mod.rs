@@ -24,6 +24,39 @@ pub enum ScenarioModel {
     Crowd(jumper_crowd::JumperCrowd),
 }
 
+/// `with_model_solved!(scenario, model, fell_back, |sys| body)`: [`with_model!`], except that
+/// where the one-mode engine cannot solve a contact set the body meets (its result an `Err`
+/// for which `fell_back(&err)` is true: [`crate::Error::UnsolvableMode`], in whatever error type
+/// the caller has; `fell_back` may warn) the body runs again on the crowd engine
+/// (`scenario.on_crowd_engine().crowd_model()`), which solves every valid crowd. The body is
+/// a closure's (its `?` ends the body, not the caller), so it must give a `Result`; what it
+/// prints or writes comes after its analysis, so it is done once, on the engine that solved
+/// it.
+#[macro_export]
+macro_rules! with_model_solved {
+    ($scenario:expr, $model:expr, $fell_back:expr, |$sys:ident| $body:expr) => {
+        match $model {
+            $crate::models::ScenarioModel::Crowd($sys) => (|| $body)(),
+            $crate::models::ScenarioModel::One(one) => {
+                let first = (|| {
+                    let $sys = one;
+                    $body
+                })();
+                match first {
+                    Err(e) if ($fell_back)(&e) => match $scenario.on_crowd_engine().crowd_model() {
+                        Ok(crowd) => (|| {
+                            let $sys = &crowd;
+                            $body
+                        })(),
+                        Err(_) => Err(e),
+                    },
+                    r => r,
+                }
+            }
+        }
+    };
+}
+
 /// `with_model!(model, |sys| body)`: `body` with `sys` the [`ScenarioModel`]'s model of either
 /// engine, one source for both.
 #[macro_export]
