@@ -34,9 +34,12 @@ pub enum ScenarioModel {
 /// it.
 #[macro_export]
 macro_rules! with_model_solved {
-    ($scenario:expr, $model:expr, $fell_back:expr, |$sys:ident| $body:expr) => {
+    ($scenario:expr, $model:expr, $fell_back:expr, |$sys:ident| $body:expr) => {{
+        // The crowd engine's body once, for the crowd model and for the retry alike: one
+        // instance of the analysis per engine.
+        let on_crowd = |$sys: &$crate::models::jumper_crowd::JumperCrowd| $body;
         match $model {
-            $crate::models::ScenarioModel::Crowd($sys) => (|| $body)(),
+            $crate::models::ScenarioModel::Crowd(crowd) => on_crowd(crowd),
             $crate::models::ScenarioModel::One(one) => {
                 let first = (|| {
                     let $sys = one;
@@ -44,17 +47,14 @@ macro_rules! with_model_solved {
                 })();
                 match first {
                     Err(e) if ($fell_back)(&e) => match $scenario.on_crowd_engine().crowd_model() {
-                        Ok(crowd) => (|| {
-                            let $sys = &crowd;
-                            $body
-                        })(),
+                        Ok(crowd) => on_crowd(&crowd),
                         Err(_) => Err(e),
                     },
                     r => r,
                 }
             }
         }
-    };
+    }};
 }
 
 /// `with_model!(model, |sys| body)`: `body` with `sys` the [`ScenarioModel`]'s model of either
