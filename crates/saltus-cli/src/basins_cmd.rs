@@ -29,7 +29,7 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
             use saltus::models::jumper_floor::map as paper;
             let slice = args.slice.as_deref().unwrap_or("z,zdot");
             let sys = saltus::models::jumper_floor::JumperFloor::new(*params)?;
-            if slice_of(&sys, slice)? != (0, 1) {
+            if slice_of(&sys.state_names(), slice)? != (0, 1) {
                 bail!(
                     "invalid --slice '{slice}': the paper's model's grid varies z along a row and \
                      zdot from row to row (--slice z,zdot)"
@@ -72,7 +72,9 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
                 .slice
                 .as_deref()
                 .context("--scenario needs --slice I,J")?;
-            let (i, j) = slice_of(sys, slice)?;
+            // By the scenario's names (`w`, `wdot` for one mode), which index the state of
+            // either engine alike.
+            let (i, j) = slice_of(&s.state_names(), slice)?;
             let cfg = BasinConfig {
                 base: Some(s.initial.clone()),
                 a: (i, ri),
@@ -88,8 +90,10 @@ pub fn basins_cmd(args: &BasinsArgs) -> Result<()> {
             check_outputs(args)?;
             let bar = crate::output::progress((ri.2 * rj.2) as u64, "basins");
             let b =
-                saltus::analysis::map::basins(sys, &cfg, &Progress::new(&CANCEL, || bar.inc(1)))?;
+                saltus::analysis::map::basins(sys, &cfg, &Progress::new(&CANCEL, || bar.inc(1)));
+            // Cleared on an error too (a retry on the crowd engine draws its own).
             bar.finish_and_clear();
+            let b = b?;
             let (_, si_state) = s.si_state();
             let state_si = |k: usize, v: f64| si_state(k, v).0;
             let mm = |v: f64| s.si.millimetres(v);
@@ -113,17 +117,17 @@ fn check_outputs(args: &BasinsArgs) -> Result<()> {
     crate::output::check_table_and_plot(args.out.as_deref(), args.plot.as_deref())
 }
 
-/// The two components of `--slice I,J`, each by name (`w`, `z1dot`) or 0-based index.
-fn slice_of<S: Hybrid>(sys: &S, slice: &str) -> Result<(usize, usize)> {
+/// The two components of `--slice I,J` of a state named `names`, each by name (`w`, `z1dot`)
+/// or 0-based index.
+fn slice_of(names: &[String], slice: &str) -> Result<(usize, usize)> {
     let (i, j) = slice
         .split_once(',')
         .ok_or_else(|| anyhow::anyhow!("invalid --slice '{slice}': use I,J"))?;
-    Ok((component(sys, i)?, component(sys, j)?))
+    Ok((component(names, i)?, component(names, j)?))
 }
 
 /// A state component by name or 0-based index.
-fn component<S: Hybrid>(sys: &S, c: &str) -> Result<usize> {
-    let names = sys.state_names();
+fn component(names: &[String], c: &str) -> Result<usize> {
     let c = c.trim();
     if let Some(i) = names.iter().position(|n| n == c) {
         return Ok(i);

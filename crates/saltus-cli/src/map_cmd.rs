@@ -115,9 +115,10 @@ fn compute(
     compute: impl FnOnce(&dyn saltus::engine::watch::Watch) -> saltus::Result<Vec<Vec<Cell>>>,
 ) -> Result<Vec<Vec<Cell>>> {
     let bar = crate::output::progress((rows.len() * cfg.x.n) as u64, "map");
-    let cells = compute(&Progress::new(&CANCEL, || bar.inc(1)))?;
+    let cells = compute(&Progress::new(&CANCEL, || bar.inc(1)));
+    // Cleared on an error too (a retry on the crowd engine draws its own).
     bar.finish_and_clear();
-    Ok(cells)
+    Ok(cells?)
 }
 
 /// Writes the map's text to `--out` with a line that says what was written (the SI ranges of

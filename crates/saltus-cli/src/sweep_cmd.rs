@@ -98,9 +98,10 @@ fn run_sweep<T>(
         1
     };
     let bar = crate::output::progress((cfg.values.len() * dirs) as u64, "sweep");
-    let r = sweep(&Progress::new(&CANCEL, || bar.inc(1)))?;
+    let r = sweep(&Progress::new(&CANCEL, || bar.inc(1)));
+    // Cleared on an error too (a retry on the crowd engine draws its own).
     bar.finish_and_clear();
-    Ok(r)
+    Ok(r?)
 }
 
 /// The paper's model: its configuration (checked with the paper's parameter domains and

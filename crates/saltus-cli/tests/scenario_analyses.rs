@@ -1115,4 +1115,73 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
         "4",
     ]);
     assert_eq!(s["points"].as_array().unwrap().len(), 2);
+    // The one-mode engine's parameter names and state names hold on the crowd engine: a sweep
+    // of the structure's damping from 0 (the unsolvable value), basins in z and w, of the
+    // same people jumping (2.5 body weights: they leave the floor, so the flight contact set,
+    // the unsolvable one, is met).
+    let jumping = dir.path().join("jumping.toml");
+    std::fs::write(
+        &jumping,
+        std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("amplitude_bw = 0.5", "amplitude_bw = 2.5"),
+    )
+    .unwrap();
+    let p = jumping.to_str().unwrap();
+    let out = saltus()
+        .args([
+            "sweep",
+            "--scenario",
+            p,
+            "--param",
+            "structure_damping",
+            "--start",
+            "0",
+            "--stop",
+            "0.01",
+            "--steps",
+            "2",
+            "--transient",
+            "20",
+            "--periods",
+            "4",
+            "--json",
+        ])
+        .assert()
+        .success();
+    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert_eq!(
+        stderr.matches("analysed on the crowd engine").count(),
+        1,
+        "{stderr}"
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(s["param"], "zeta");
+    assert_eq!(s["points"][0]["value"].as_f64().unwrap(), 0.0);
+    let b = saltus()
+        .args([
+            "basins",
+            "--scenario",
+            p,
+            "--slice",
+            "z,w",
+            "--i-range=-1.6:-1.4:2",
+            "--j-range=0.3:0.5:2",
+            "--transient",
+            "20",
+            "--periods",
+            "8",
+            "--json",
+        ])
+        .assert()
+        .success();
+    let stderr = String::from_utf8(b.get_output().stderr.clone()).unwrap();
+    assert_eq!(
+        stderr.matches("analysed on the crowd engine").count(),
+        1,
+        "{stderr}"
+    );
+    let b: serde_json::Value = serde_json::from_slice(&b.get_output().stdout).unwrap();
+    assert_eq!(b["model"], "crowd-modes-series");
+    assert!(!b["attractors"].as_array().unwrap().is_empty());
 }

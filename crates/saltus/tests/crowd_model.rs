@@ -141,11 +141,12 @@ fn a_one_mode_orbit_is_the_same_on_both_engines() {
         a.iterations,
         b.iterations
     );
+    // Measured: 1.3e-14 in the point, about 1e-13 in the multipliers.
     let d = max_rel(&a.x, &b.x);
-    assert!(d < 1e-10, "orbit points differ by {d:e}");
+    assert!(d < 1e-12, "orbit points differ by {d:e}");
     assert_eq!(a.multipliers.len(), b.multipliers.len());
     for (ma, mb) in a.multipliers.iter().zip(&b.multipliers) {
-        assert!((ma - mb).norm() < 1e-8, "multiplier {ma} vs {mb}");
+        assert!((ma - mb).norm() < 1e-11, "multiplier {ma} vs {mb}");
     }
     let l = Liouville::of_crowd(crowd.system());
     let t = crowd.period().unwrap();
@@ -342,4 +343,72 @@ fn an_unsolvable_one_mode_scenario_has_its_spectrum_on_the_crowd_engine() {
     let r = s.lyapunov(&x0, 10, 200, &Unwatched).unwrap();
     assert_eq!(r.model, "crowd-modes-series");
     assert!(r.sum_rule_error.abs() < 1e-10, "{:e}", r.sum_rule_error);
+}
+
+/// One mode on the crowd engine takes the one-mode model's own parameter names (`beta`,
+/// `zeta`, `mu`, `phi`, `shaker_<n>`, `groups[k].mu|phi`), as a one-mode scenario the one-mode
+/// engine cannot solve is analysed there: each changed model against the one-mode engine's
+/// model changed by the same name (two engines: Poincare points over 3 periods, 1e-10), and the
+/// crowd model's field against the one-mode model's at a state off any trajectory (a leg in
+/// contact stretched, `h_k > 0`: the linear field `c_k h_k`, not `min(0, h_k)`).
+#[test]
+fn one_mode_on_the_crowd_engine_takes_the_one_mode_names() {
+    use saltus::engine::system::{BitSet, Contact};
+    let s = scenario("grandstand.toml");
+    let one = s.model().unwrap();
+    let crowd = s.on_crowd_engine().crowd_model().unwrap();
+    for (name, v) in [
+        ("beta", 1.25),
+        ("zeta", 0.03),
+        ("mu", 0.05),
+        ("phi", 0.8),
+        ("groups[2].mu", 0.02),
+        ("groups[1].phi", 0.9),
+        ("shaker_1", 0.01),
+        ("modes[1].beta", 1.4),
+    ] {
+        let one_name = if name == "modes[1].beta" {
+            "beta"
+        } else {
+            name
+        };
+        let a = one.with(one_name, v).unwrap();
+        let b = crowd.with(name, v).unwrap();
+        assert_eq!(a.get(one_name).unwrap(), b.get(one_name).unwrap(), "{name}");
+        let pa = points_after(&a, 0.0, &s.initial, 0, 3, &Unwatched).unwrap();
+        let pb = points_after(&b, 0.0, &s.initial, 0, 3, &Unwatched).unwrap();
+        let d = max_rel(&pa[2], &pb[2]);
+        assert!(d < 1e-10, "{name}: the engines differ by {d:e}");
+    }
+    assert!(crowd.param_names().contains(&"groups[2].phi".to_string()));
+    // Two modes have no `beta` of their own.
+    assert!(
+        scenario("two_mode_crosscheck.toml")
+            .crowd_model()
+            .unwrap()
+            .with("beta", 1.0)
+            .is_err()
+    );
+    // The field of the contact set {1} at a stretched leg.
+    let x = [0.3, 0.5, -0.2, 0.1, 0.01, -0.02];
+    let mut c = BitSet::default();
+    c.insert(0);
+    let (mut fa, mut fb) = ([0.0; 6], [0.0; 6]);
+    one.field(&0b1, 0.7, &x, &mut fa);
+    crowd.field(&c, 0.7, &x, &mut fb);
+    assert!(one.h(0, 0.7, &x) > 0.0);
+    assert!(max_rel(&fa, &fb) < 1e-14, "{fa:?} vs {fb:?}");
+}
+
+/// A crowd beyond the analyses' state dimension is refused in one line naming the limit
+/// (their Jacobians are dense); `simulate` still takes it.
+#[test]
+fn a_crowd_too_large_for_the_analyses_is_refused_in_one_line() {
+    let text = "rate_hz = 2.0\n[structure]\nnatural_hz = 6.0\ndamping_ratio = 0.02\nmodal_mass_kg = 60000.0\n\
+        [[crowd]]\npeople = 600\nindividuals = 600\nmass_kg = 80.0\nnatural_hz = 3.0\ndamping_ratio = 0.1\n\
+        amplitude_bw = 2.0\nphase_deg = 0.0\n";
+    let s = Scenario::parse(text, "big.toml").unwrap();
+    assert_eq!(s.initial.len(), 1202);
+    let e = s.analysis_model().unwrap_err().to_string();
+    assert!(e.contains("at most 1024") && !e.contains('\n'), "{e}");
 }

@@ -1196,6 +1196,11 @@ fn describe_row(out: &mut String, label: &str, si_value: String, nd: String) {
     let _ = writeln!(out, "{}", line.trim_end());
 }
 
+/// The largest state dimension `2K + 2M` the analyses of a crowd take
+/// ([`Scenario::crowd_model`]): their Jacobians are dense, 8 MB each at this size, and a
+/// period's product costs about `2K D^2` series evaluations.
+pub const MAX_ANALYSIS_DIMENSION: usize = 1024;
+
 /// `modes[j].natural_hz` or `modes[j].damping_ratio`: the mode `j` (from 1) and the field.
 fn mode_si_name(name: &str) -> Option<(usize, &str)> {
     let (j, field) = name.strip_prefix("modes[")?.split_once("].")?;
@@ -1263,6 +1268,19 @@ impl Scenario {
     /// structure's response it reports beside each analysis is at the scenario's first response
     /// point (the structure itself for one mode).
     pub fn crowd_model(&self) -> Result<crate::models::jumper_crowd::JumperCrowd> {
+        // The analyses' Jacobians are dense (2K + 2M)^2 matrices, a product of one per piece
+        // (2K pieces a period): beyond this their memory and time are out of reach.
+        let dim = self.initial.len();
+        if dim > MAX_ANALYSIS_DIMENSION {
+            return Err(Error::Scenario {
+                file: self.file.clone(),
+                message: format!(
+                    "{} individuals on {} mode(s): the analyses of the stroboscopic map (orbit, sweep, continuation, lyapunov, map, basins) take a state of at most {MAX_ANALYSIS_DIMENSION} components (2K + 2M = {dim}; their Jacobians are dense); simulate and assess take it",
+                    self.params.groups.len(),
+                    self.mode_count()
+                ),
+            });
+        }
         let point = match &self.modes {
             Some(ms) if !ms.points.is_empty() => ms.points[0].mode_shape.clone(),
             _ => {
@@ -1605,6 +1623,7 @@ impl Scenario {
         let f1 = self.si.reference_hz();
         if self.modes.is_some()
             && let Some((j, field)) = mode_si_name(name)
+            && j <= self.mode_count()
         {
             return Ok(match field {
                 "natural_hz" => (format!("modes[{j}].beta"), value / f1),

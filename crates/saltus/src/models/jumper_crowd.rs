@@ -187,6 +187,23 @@ impl JumperCrowd {
             && (FIELDS.contains(&f) || harmonic_name(f, "actuator").is_some())
     }
 
+    /// With one mode, the one-mode model's own names of it and of the groups' coupling to it
+    /// (`beta`, `zeta`, `shaker_<n>`, `mu`, `phi`, `groups[k].mu|phi`), so that a one-mode
+    /// scenario analysed on the crowd engine (where the one-mode engine cannot solve it) takes
+    /// every parameter the one-mode engine takes.
+    fn one_mode_name(&self, name: &str) -> bool {
+        if self.mode_count() != 1 {
+            return false;
+        }
+        let (k, f) = split_name(name);
+        match k {
+            Some(k) => k < self.params.groups.len() && ["mu", "phi"].contains(&f),
+            None => {
+                ["beta", "zeta", "mu", "phi"].contains(&f) || harmonic_name(f, "shaker").is_some()
+            }
+        }
+    }
+
     fn unknown(&self, name: &str) -> Error {
         unknown_parameter(self.name(), name, &self.param_names())
     }
@@ -320,9 +337,10 @@ impl Hybrid for JumperCrowd {
         if let Some(j) = jacobian
             && tau > f.tau0()
         {
-            let n = f.dim();
-            flow.scratch.resize(n * n, 0.0);
-            f.stm_mul_block(tau, j.as_slice(), n, &mut flow.scratch);
+            // `J <- Phi J` column by column (any number of columns).
+            let cols = j.ncols();
+            flow.scratch.resize(f.dim() * cols, 0.0);
+            f.stm_mul_block(tau, j.as_slice(), cols, &mut flow.scratch);
             j.as_mut_slice().copy_from_slice(&flow.scratch);
         }
         let sw: smallvec::SmallVec<[usize; 4]> = switched.iter().collect();
@@ -331,8 +349,8 @@ impl Hybrid for JumperCrowd {
             flow.contact.toggle(switched);
         } else if tau > f.tau0() {
             f.advance_to(tau, &[]);
-        } else if tau >= f.window_end() {
-            // A window of no length: the series could not advance.
+        } else if tau >= f.window_end() || f.window_end().is_nan() {
+            // A window of no length (or not a number): the series could not advance.
             return Err(crate::analysis::simulate::series_err(
                 crate::series::SeriesError::Time { tau },
             ));
@@ -402,21 +420,32 @@ impl Hybrid for JumperCrowd {
         true
     }
 
+    /// The linear field of the contact set: `f_k = c_k h_k` (not clamped to `min(0, h_k)`: in
+    /// a contact set a person's leg force is `h_k` wherever the state is).
     fn field(&self, contact: &BitSet, tau: f64, x: &[f64], out: &mut [f64]) {
         let kk = self.surfaces();
-        let m = self.mode_count();
-        let flags: Vec<bool> = (0..kk).map(|k| contact.contains(k)).collect();
-        let mut extras = vec![0.0; 2 * m + kk];
-        crate::analysis::simulate::extra_values_series(&flags, &self.sys, tau, x, &[], &mut extras);
-        let (wdd, f) = (&extras[..m], &extras[2 * m..]);
-        for (k, p) in self.sys.people.iter().enumerate() {
-            out[2 * k] = x[2 * k + 1];
-            let coupling: f64 = p.phi.iter().zip(wdd).map(|(phi, a)| phi * a).sum();
-            out[2 * k + 1] = -1.0 - f[k] - coupling;
+        let sys = &self.sys;
+        for (j, md) in sys.modes.iter().enumerate() {
+            let crowd: f64 = (0..kk)
+                .filter(|&k| contact.contains(k))
+                .map(|k| sys.people[k].mu[j] * sys.people[k].phi[j] * sys.h(k, tau, x))
+                .sum();
+            let (w, wd) = (x[2 * kk + 2 * j], x[2 * kk + 2 * j + 1]);
+            out[2 * kk + 2 * j] = wd;
+            out[2 * kk + 2 * j + 1] =
+                -2.0 * md.zeta * md.beta * wd - md.beta * md.beta * w + crowd + sys.shaker(j, tau);
         }
-        for j in 0..m {
-            out[2 * kk + 2 * j] = x[2 * kk + 2 * j + 1];
-            out[2 * kk + 2 * j + 1] = wdd[j];
+        for (k, p) in sys.people.iter().enumerate() {
+            let f = if contact.contains(k) {
+                sys.h(k, tau, x)
+            } else {
+                0.0
+            };
+            let coupling: f64 = (0..sys.modes.len())
+                .map(|j| p.phi[j] * out[2 * kk + 2 * j + 1])
+                .sum();
+            out[2 * k] = x[2 * k + 1];
+            out[2 * k + 1] = -1.0 - f - coupling;
         }
     }
 
@@ -454,6 +483,13 @@ impl Hybrid for JumperCrowd {
             v.push(format!("modes[{j}].beta"));
             v.push(format!("modes[{j}].zeta"));
         }
+        if self.mode_count() == 1 {
+            v.extend(["beta", "zeta", "mu", "phi", "shaker_<n>"].map(String::from));
+            for k in 1..=self.params.groups.len() {
+                v.push(format!("groups[{k}].mu"));
+                v.push(format!("groups[{k}].phi"));
+            }
+        }
         v
     }
 
@@ -464,6 +500,10 @@ impl Hybrid for JumperCrowd {
             } else {
                 self.modal.zeta[j]
             });
+        }
+        if self.one_mode_name(name) {
+            // The one mode as the one-mode model holds it (`params` kept in step by `with`).
+            return get_parameter(&self.params, name, || self.unknown(name));
         }
         if !self.group_name(name) {
             return Err(self.unknown(name));
@@ -479,6 +519,16 @@ impl Hybrid for JumperCrowd {
             } else {
                 out.modal.zeta[j] = value;
             }
+            if self.mode_count() == 1 {
+                // The one-mode names read the one mode from `params`: kept in step.
+                out.params.structure.beta = out.modal.beta[0];
+                out.params.structure.zeta = out.modal.zeta[0];
+            }
+        } else if self.one_mode_name(name) {
+            if !set_parameter(&mut out.params, name, value) {
+                return Err(self.unknown(name));
+            }
+            out.modal = Modal::of_one_mode(&out.params);
         } else if !self.group_name(name) || !set_parameter(&mut out.params, name, value) {
             return Err(self.unknown(name));
         }
