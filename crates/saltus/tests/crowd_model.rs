@@ -412,3 +412,95 @@ fn a_crowd_too_large_for_the_analyses_is_refused_in_one_line() {
     let e = s.analysis_model().unwrap_err().to_string();
     assert!(e.contains("at most 1024") && !e.contains('\n'), "{e}");
 }
+
+/// The two-mode tier of examples/scenarios/two_mode_tier.toml with its first mode at 2.5 Hz and
+/// the crowd jumping at 1.9 Hz: chaotic (`lyapunov`, 5000 periods: lambda1 = 0.095 +- 0.005
+/// per period).
+const CHAOTIC_TIER: &str = r#"
+rate_hz = 1.9
+[[structure.modes]]
+natural_hz = 2.5
+damping_ratio = 0.015
+modal_mass_kg = 80000.0
+[[structure.modes]]
+natural_hz = 5.1
+damping_ratio = 0.02
+modal_mass_kg = 120000.0
+[[groups]]
+people = 150
+natural_hz = 3.0
+damping_ratio = 0.1
+mode_shape = [1.0, -0.4]
+[[groups.actuator]]
+n = 1
+amplitude_bw = 1.5
+[[groups]]
+people = 100
+natural_hz = 5.0
+damping_ratio = 0.4
+mode_shape = [0.6, 0.9]
+[[points]]
+name = "tip"
+mode_shape = [1.2, -0.5]
+[run]
+transient = 200
+samples_per_period = 64
+"#;
+
+/// `lambda1` by one tangent vector is the first column of the full spectrum's QR accumulation
+/// (the same propagation, the same pieces): the same exponent and standard error to rounding,
+/// on a chaotic and a periodic tier.
+#[test]
+fn lambda1_by_one_tangent_is_the_spectrums_first() {
+    let chaotic = Scenario::parse(CHAOTIC_TIER, "chaotic.toml").unwrap();
+    for s in [chaotic, scenario("two_mode_crosscheck.toml")] {
+        let model = s.crowd_model().unwrap();
+        let x0 = settled(&s, 200);
+        let t = model.period().unwrap();
+        let tau0 = 200.0 * t;
+        let sp =
+            saltus::analysis::lyapunov::spectrum(&model, tau0, &x0, 0, 300, &Unwatched).unwrap();
+        let (l1, se) =
+            saltus::analysis::lyapunov::lambda1(&model, tau0, &x0, 300, &Unwatched).unwrap();
+        assert!(
+            (l1 - sp.per_period[0]).abs() < 1e-10,
+            "{l1} vs {}",
+            sp.per_period[0]
+        );
+        assert!(
+            (se - sp.lambda1_stderr).abs() < 1e-10,
+            "{se} vs {}",
+            sp.lambda1_stderr
+        );
+    }
+}
+
+/// The assessment of several modes classifies a chaotic crowd `chaotic`, as the one-mode
+/// assessment does, from the largest exponent over its window: against a separate long run's
+/// full spectrum (`Scenario::lyapunov`, 5000 periods) within four combined standard errors.
+#[test]
+fn the_several_mode_assessment_finds_chaos() {
+    use saltus::engineering::assess::AssessOptions;
+    let s = Scenario::parse(CHAOTIC_TIER, "chaotic.toml").unwrap();
+    let opts = AssessOptions {
+        duration_s: 300.0,
+        ..AssessOptions::default()
+    };
+    let a = saltus::engineering::modes::assess(&s, &opts, &Unwatched).unwrap();
+    let long = s.lyapunov(&s.initial, 500, 5000, &Unwatched).unwrap();
+    assert_eq!(long.regime, "chaotic");
+    assert_eq!(
+        a.regime, "chaotic",
+        "lambda1 {} +- {}",
+        a.lambda1, a.lambda1_stderr
+    );
+    let l = long.exponents_per_period[0];
+    let se = long.lambda1_stderr.unwrap();
+    let d = (a.lambda1 - l).abs();
+    assert!(d < 4.0 * se.hypot(a.lambda1_stderr), "{} vs {l}", a.lambda1);
+    // Without a common period there is no exponent.
+    let crowd = scenario("crowd_tier.toml");
+    let a =
+        saltus::engineering::modes::assess(&crowd, &AssessOptions::default(), &Unwatched).unwrap();
+    assert!(a.lambda1.is_nan() && a.regime != "chaotic");
+}

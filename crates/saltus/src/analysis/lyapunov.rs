@@ -218,6 +218,40 @@ pub fn spectrum_kept<S: Hybrid>(
     })
 }
 
+/// The largest Lyapunov exponent per forcing period of `sys` from `(tau0, x0)` over `periods`
+/// periods, with its standard error (NaN with fewer than two blocks), by one tangent vector:
+/// `v <- DP v / |DP v|` each period from `v = e_1`, `lambda1` the mean of `log |DP v|`. This is
+/// the first column of [`spectrum`]'s QR accumulation (the same numbers to rounding) at the
+/// cost of one column instead of `n`: for a crowd of `K` people, `O(K)` a piece instead of
+/// `O(K^2)`. `sys`'s Jacobian products must take any number of columns (the models'
+/// `finish`). `watch` is checked before every period.
+pub fn lambda1<S: Hybrid<Space = crate::engine::system::Dynamic>>(
+    sys: &S,
+    tau0: f64,
+    x0: &[f64],
+    periods: u64,
+    watch: &dyn Watch,
+) -> Result<(f64, f64)> {
+    check_count("periods", periods, 1, "needs at least 1 period", 1 << 40)?;
+    let t = crate::analysis::section::period_of(sys, "Lyapunov exponents")?;
+    let n = sys.dim();
+    let mut prop = Propagator::new(sys.clone(), tau0, x0)?;
+    let mut v = nalgebra::DMatrix::<f64>::zeros(n, 1);
+    v[(0, 0)] = 1.0;
+    let mut sum = 0.0;
+    let mut blocks = BlockMeans::for_periods(periods);
+    for k in 1..=periods {
+        watch.check()?;
+        prop.advance(tau0 + k as f64 * t, &mut (), Some(&mut v))?;
+        let g = v.norm();
+        let l = g.ln();
+        v /= g;
+        sum += l;
+        blocks.push(l);
+    }
+    Ok((sum / periods as f64, blocks.stderr()))
+}
+
 /// The standard error of the mean of a series from the means of its `m` blocks,
 /// `sqrt(s^2 / m)` with `s^2` their sample variance (NaN with fewer than two blocks): the one
 /// formula behind the standard error of `lambda1` of [`crate::models::jumper_floor::lyapunov::Lambda1`],

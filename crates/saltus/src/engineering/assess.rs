@@ -1385,7 +1385,12 @@ fn regime_report(
 /// The regime's label: the run's own `bobbing` or `airborne`; else `chaotic` where `lambda1`
 /// exceeds `max(CHAOS_THRESHOLD, 3 stderr)`, `P<n>` for Poincare periodicity `n`, or
 /// `long-period`.
-fn regime_label(summary_label: &str, lambda1: f64, stderr: f64, period: usize) -> String {
+pub(crate) fn regime_label(
+    summary_label: &str,
+    lambda1: f64,
+    stderr: f64,
+    period: usize,
+) -> String {
     let bar = if stderr.is_finite() {
         CHAOS_THRESHOLD.max(3.0 * stderr)
     } else {

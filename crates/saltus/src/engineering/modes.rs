@@ -448,9 +448,16 @@ pub struct ModalAssessment {
     pub points: Vec<PointReport>,
     /// Each group's motion.
     pub groups: Vec<ModalGroupReport>,
-    /// `bobbing`, `P<n>`, `long-period` or `airborne` (the assessment's window computes no
-    /// Lyapunov exponent: [`crate::engineering::scenario::Scenario::lyapunov`] does).
+    /// `bobbing`, `P<n>`, `chaotic`, `long-period` or `airborne`: as the one-mode
+    /// assessment's ([`crate::engineering::assess::regime_label`]).
     pub regime: String,
+    /// The largest Lyapunov exponent per forcing period over the window
+    /// ([`crate::analysis::lyapunov::lambda1`] on the crowd model from the window's start),
+    /// NaN (`null`) without a common period or beyond the analyses' state dimension
+    /// ([`crate::engineering::scenario::MAX_ANALYSIS_DIMENSION`]).
+    pub lambda1: f64,
+    /// Its standard error (NaN with fewer than two blocks).
+    pub lambda1_stderr: f64,
     /// Every group admissible.
     pub admissible: bool,
     /// Every check at every point passed.
@@ -1125,8 +1132,10 @@ fn dense_eigenvector(
 /// limit (peaks, running RMS and VDVs unweighted and `Wb`/`Wk`-weighted, the filters started
 /// `lead_s` before the window; the empty frequency limit against the lowest mode); each
 /// group's contact ratio, peak force and leg compression, and (where the rates share a period)
-/// its DLFs and drop-out; no Lyapunov exponent (the window's run has no tangent:
-/// [`crate::engineering::scenario::Scenario::lyapunov`] gives the spectrum). `watch` is checked before
+/// its DLFs and drop-out; with a common period the largest Lyapunov exponent over the window
+/// (one tangent vector on the crowd model from the window's start, as the one-mode
+/// assessment's from its own, [`crate::analysis::lyapunov::lambda1`]) and so the regime
+/// `chaotic` where it exceeds the threshold. `watch` is checked before
 /// every period of the run and
 /// between the stages ([`crate::Error::Cancelled`] once it asks to stop).
 pub fn assess(
@@ -1191,6 +1200,7 @@ pub fn assess(
     } else {
         0
     };
+    let (lambda1, lambda1_stderr) = window_lambda1(sc, &r, &plan, &win, watch)?;
     let mut groups = group_reports(sc, &r, lead, &config);
     if periodic {
         dlf_reports(
@@ -1262,7 +1272,14 @@ pub fn assess(
         modes,
         points,
         groups,
-        regime: window_regime(&r, lead, period),
+        regime: crate::engineering::assess::regime_label(
+            &window_regime(&r, lead, period),
+            lambda1,
+            lambda1_stderr,
+            period,
+        ),
+        lambda1,
+        lambda1_stderr,
         admissible,
         pass,
         period,
@@ -1860,6 +1877,41 @@ fn range_of(probe: &crate::series::LinearProbe, a: f64, b: f64) -> (f64, f64) {
     (lo, hi)
 }
 
+/// The largest Lyapunov exponent per period over the window and its standard error: from the
+/// state at the window's start (`r`'s Poincare point before it, else the scenario's start
+/// advanced there) on the crowd model; NaN without a common period, or where the crowd's state
+/// exceeds [`crate::engineering::scenario::MAX_ANALYSIS_DIMENSION`].
+fn window_lambda1(
+    sc: &crate::engineering::scenario::Scenario,
+    r: &CrowdWindow,
+    plan: &crate::engineering::assess::Plan,
+    win: &crate::engineering::assess::Window,
+    watch: &dyn crate::engine::watch::Watch,
+) -> crate::Result<(f64, f64)> {
+    if sc.common_period().is_none()
+        || sc.initial.len() > crate::engineering::scenario::MAX_ANALYSIS_DIMENSION
+    {
+        return Ok((f64::NAN, f64::NAN));
+    }
+    let model = sc.crowd_model()?;
+    let x_start = if plan.lead > 0 {
+        r.poincare[plan.lead as usize - 1].clone()
+    } else if plan.transient > 0 {
+        crate::analysis::section::map_n(
+            &model,
+            0.0,
+            &sc.initial,
+            u32::try_from(plan.transient).unwrap_or(u32::MAX),
+            false,
+            watch,
+        )?
+        .x
+    } else {
+        sc.initial.clone()
+    };
+    crate::analysis::lyapunov::lambda1(&model, win.tau_start, &x_start, plan.periods, watch)
+}
+
 /// The regime over the window's periods (`r`'s periods after the `lead` of the lead-in), with
 /// `period` the periodicity of their Poincare points.
 fn window_regime(r: &CrowdWindow, lead: usize, period: usize) -> String {
@@ -2145,9 +2197,12 @@ impl ModalAssessment {
         let _ = writeln!(o, "\n## The crowd\n");
         let _ = writeln!(
             o,
-            "Regime: **{}** (Poincaré periodicity {}; the assessment of several modes computes \
-             no Lyapunov exponent: `saltus lyapunov --scenario` gives the spectrum).\n",
-            self.regime, self.period
+            "Regime: **{}** (Poincaré periodicity {}, largest Lyapunov exponent {} ± {} per \
+             forcing period).\n",
+            self.regime,
+            self.period,
+            num(self.lambda1, 4),
+            num(self.lambda1_stderr, 4)
         );
         let _ = writeln!(
             o,
