@@ -8,7 +8,7 @@
 
 use saltus::analysis::orbit::{Liouville, extremes, find};
 use saltus::analysis::section::{map_n, points_after};
-use saltus::analysis::simulate::{RunConfig, run, run_series};
+use saltus::analysis::simulate::{HybridRun, RunConfig, run, run_series};
 use saltus::engine::system::Hybrid;
 use saltus::engine::watch::Unwatched;
 use saltus::engineering::scenario::Scenario;
@@ -34,27 +34,30 @@ fn max_rel(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// A settled state of the scenario: its initial state after `n` periods of the crowd engine's
-/// own run.
-fn settled(s: &Scenario, n: u64) -> Vec<f64> {
-    let sys = Arc::new(s.crowd_system());
+/// The crowd engine's own run of the scenario (the oracle's driving loop) from `x0` at
+/// `tau = 0`: `transient` periods discarded, `periods` kept, no samples, the extremes at
+/// `points`.
+fn series_run(
+    s: &Scenario,
+    x0: &[f64],
+    transient: u64,
+    periods: u64,
+    points: &[Vec<f64>],
+) -> HybridRun {
     let cfg = RunConfig {
-        transient: n,
-        periods: 1,
+        transient,
+        periods,
         samples_per_period: 0,
         ..RunConfig::default()
     };
-    let r = run_series(
-        &sys,
-        s.common_period(),
-        0.0,
-        &s.initial,
-        &cfg,
-        &[],
-        &Unwatched,
-    )
-    .unwrap();
-    r.poincare[0].to_vec()
+    let sys = Arc::new(s.crowd_system());
+    run_series(&sys, s.common_period(), 0.0, x0, &cfg, points, &Unwatched).unwrap()
+}
+
+/// A settled state of the scenario: its initial state after `n` periods of the crowd engine's
+/// own run.
+fn settled(s: &Scenario, n: u64) -> Vec<f64> {
+    series_run(s, &s.initial, n, 1, &[]).poincare[0].to_vec()
 }
 
 /// `x` moved by `1e-3 (1 + |x_i|)` in every component, alternating in sign.
@@ -73,24 +76,8 @@ fn the_propagator_on_the_crowd_model_is_the_crowd_engines_run() {
     let s = scenario("two_mode_crosscheck.toml");
     let model = s.crowd_model().unwrap();
     assert_eq!(model.mode_count(), 2);
-    let sys = Arc::new(s.crowd_system());
-    let cfg = RunConfig {
-        transient: 0,
-        periods: 50,
-        samples_per_period: 0,
-        ..RunConfig::default()
-    };
-    let oracle = run_series(
-        &sys,
-        s.common_period(),
-        0.0,
-        &s.initial,
-        &cfg,
-        &[],
-        &Unwatched,
-    )
-    .unwrap();
-    let ours = run(&model, 0.0, &s.initial, &cfg, &Unwatched).unwrap();
+    let oracle = series_run(&s, &s.initial, 0, 50, &[]);
+    let ours = run(&model, 0.0, &s.initial, &oracle.config, &Unwatched).unwrap();
     assert_eq!(ours.poincare.len(), 50);
     let worst = ours
         .poincare
@@ -175,36 +162,15 @@ fn a_two_mode_orbit_is_a_fixed_point_of_the_crowd_engine() {
     assert!(orbit.iterations >= 2, "{} iterations", orbit.iterations);
     assert!(orbit.residual < 1e-11, "residual {:e}", orbit.residual);
     assert!(orbit.stable());
-    let sys = Arc::new(s.crowd_system());
-    let cfg = RunConfig {
-        transient: 0,
-        periods: 3,
-        samples_per_period: 0,
-        ..RunConfig::default()
-    };
-    let again = run_series(
-        &sys,
-        s.common_period(),
-        0.0,
-        &orbit.x,
-        &cfg,
-        &[],
-        &Unwatched,
-    )
-    .unwrap();
+    let sys = s.crowd_system();
+    let again = series_run(&s, &orbit.x, 0, 3, &[]);
     for p in &again.poincare {
         let d = max_rel(p.as_slice(), &orbit.x);
         assert!(d < 1e-10, "P^i(x) differs from x by {d:e}");
     }
     // D(P) against central finite differences of the crowd engine's own one-period map (a
     // separate driving loop): every column, relative to its largest entry.
-    let map = |x: &[f64]| -> Vec<f64> {
-        let one = RunConfig { periods: 1, ..cfg };
-        run_series(&sys, s.common_period(), 0.0, x, &one, &[], &Unwatched)
-            .unwrap()
-            .poincare[0]
-            .to_vec()
-    };
+    let map = |x: &[f64]| -> Vec<f64> { series_run(&s, x, 0, 1, &[]).poincare[0].to_vec() };
     for i in 0..orbit.x.len() {
         let h = 1e-6 * orbit.x[i].abs().max(1.0);
         let (mut xp, mut xm) = (orbit.x.clone(), orbit.x.clone());
@@ -233,17 +199,7 @@ fn a_two_mode_orbit_is_a_fixed_point_of_the_crowd_engine() {
     // The orbit's exact extremes against the crowd engine's run of that period, at the
     // scenario's first response point.
     let tip = s.modes.as_ref().unwrap().points[0].mode_shape.clone();
-    let one = RunConfig { periods: 1, ..cfg };
-    let r = run_series(
-        &sys,
-        s.common_period(),
-        0.0,
-        &orbit.x,
-        &one,
-        &[tip],
-        &Unwatched,
-    )
-    .unwrap();
+    let r = series_run(&s, &orbit.x, 0, 1, &[tip]);
     let (groups, structure) = extremes(&model, 0.0, &orbit.x, 1).unwrap();
     let st = &r.periods[0];
     for (g, o) in groups.iter().zip(&st.groups) {

@@ -1399,7 +1399,8 @@ impl SeriesSampler {
             }
             flow.state(ts, x);
             let mut ex = StateVec::from_elem(0.0, self.extras);
-            extra_values_series(flow.contact().flags(), sys, ts, x, p_fun, &mut ex);
+            let c = flow.contact();
+            extra_values_series(|k| c.contains(k), sys, ts, x, p_fun, &mut ex);
             samples.push(HybridSample {
                 tau: ts,
                 cycles: (ts - self.tau0) / self.period,
@@ -1523,7 +1524,7 @@ pub(crate) fn extra_names_series(kk: usize, m: usize, points: usize) -> Vec<Stri
 /// beta_j^2 w_j + sum_k mu_kj phi_kj f_k + p_j`, each point's `sum_j psi_j w_j''`, the crowd's
 /// force on each mode `sum_k mu_kj phi_kj f_k`, and each `f_k = min(0, h_k)` (0 in flight).
 pub(crate) fn extra_values_series(
-    contact: &[bool],
+    contact: impl Fn(usize) -> bool,
     sys: &crate::series::CrowdSystem,
     tau: f64,
     x: &[f64],
@@ -1535,7 +1536,7 @@ pub(crate) fn extra_values_series(
     let np = p_fun.len();
     let mut f = vec![0.0; kk];
     for (k, fk) in f.iter_mut().enumerate() {
-        if contact[k] {
+        if contact(k) {
             *fk = sys.h(k, tau, x).min(0.0);
         }
     }

@@ -460,8 +460,14 @@ impl Hybrid for JumperCrowd {
     }
 
     fn extra_values(&self, contact: &BitSet, tau: f64, x: &[f64], out: &mut [f64]) {
-        let flags: Vec<bool> = (0..self.surfaces()).map(|k| contact.contains(k)).collect();
-        crate::analysis::simulate::extra_values_series(&flags, &self.sys, tau, x, &[], out);
+        crate::analysis::simulate::extra_values_series(
+            |k| contact.contains(k),
+            &self.sys,
+            tau,
+            x,
+            &[],
+            out,
+        );
     }
 
     fn rest_state(&self) -> Vec<f64> {
