@@ -53,6 +53,9 @@
 //! `kappa = -(sigma + delta)` (or `L` when `kappa <= 0`) for real ones. The harmonic parts add
 //! `|H_j| nu_j^3`, the free block's polynomial (degree at most 3) its leading term. These are the
 //! rigorous bounds the event search of [`crate::engine::events`] needs; no crossing is skipped.
+//! Any other linear functional of the state (a component, a row of the field) is prepared and
+//! probed the same way ([`LinearMode::with_functionals`], [`LinearFlow::functional`]), which
+//! makes the extremes the models report exact ([`crate::engine::events::derivative_zeros_located`]).
 
 use crate::engine::events::Probe;
 use crate::engine::system::{Mode, ModeFlow};
@@ -202,6 +205,20 @@ pub struct LinearMode {
     h_harm: Vec<Vec<HHarmonic>>,
     /// Whether surface `k` is in contact (`g = h`) or not (`g = -h`).
     sign: Vec<f64>,
+    /// The extra linear functionals of the state the model asked for
+    /// ([`LinearMode::with_functionals`]), prepared as the surfaces are.
+    functionals: Vec<FunctionalData>,
+}
+
+/// The data of one linear functional `c . x + constant + sum Re(alpha e^{i m Omega tau})` along a
+/// mode, as of a surface: `W^T c`, its constant and harmonics along the particular solution, and
+/// the free block's forcing polynomial.
+#[derive(Debug, Clone)]
+struct FunctionalData {
+    chat: DVector<f64>,
+    constant: f64,
+    harm: Vec<HHarmonic>,
+    forcing_poly: [f64; 4],
 }
 
 /// One harmonic `Re(H e^{i nu tau})` of `h_k` along a mode's particular solution.
@@ -864,6 +881,19 @@ impl LinearMode {
     /// the particular solutions, and the data of each surface. `Err` gives the reason a mode
     /// cannot be solved exactly.
     pub fn new(spec: &ModeSpec, surfaces: &[Surface]) -> std::result::Result<Self, String> {
+        Self::with_functionals(spec, surfaces, &[])
+    }
+
+    /// [`LinearMode::new`], with extra linear functionals of the state (each given as a
+    /// [`Surface`]: `c . x + constant + sum Re(alpha e^{i m Omega tau})`) prepared as the
+    /// surfaces are, so that [`LinearFlow::functional`] probes any of them in O(number of
+    /// clusters), with the same rigorous bound on the third derivative: the exact extremes of a
+    /// state component or of the structure's acceleration. The event search never reads them.
+    pub fn with_functionals(
+        spec: &ModeSpec,
+        surfaces: &[Surface],
+        functionals: &[Surface],
+    ) -> std::result::Result<Self, String> {
         let a = &spec.a;
         let n = a.nrows();
         let anorm = frob(a).max(1e-300);
@@ -920,6 +950,18 @@ impl LinearMode {
             chat.push(ch);
             sign.push(if spec.mode & (1 << k) != 0 { 1.0 } else { -1.0 });
         }
+        let functionals = functionals
+            .iter()
+            .map(|s| {
+                let ch = w.transpose() * &s.c;
+                FunctionalData {
+                    forcing_poly: forcing_poly(&ch, free.as_ref(), &free_beta_powers),
+                    constant: ch.dot(&y_c) + s.constant,
+                    harm: h_harmonics(&ch, &y_h, s, spec.omega),
+                    chat: ch,
+                }
+            })
+            .collect();
         Ok(LinearMode {
             contact: spec.mode,
             dim: n,
@@ -939,6 +981,7 @@ impl LinearMode {
             h_const,
             h_harm,
             sign,
+            functionals,
         })
     }
 
@@ -987,6 +1030,23 @@ fn ecs(sigma: f64, delta2: f64, s: f64) -> (f64, f64, f64) {
     }
 }
 
+/// The time data of a flow's clusters at one time ([`LinearFlow::clock`]), shared by the
+/// probes of several functionals there.
+#[derive(Debug, Clone, Default)]
+pub struct Clock {
+    tau: f64,
+    clusters: Vec<[f64; 5]>,
+    phase: (f64, f64),
+}
+
+/// An extra functional of a mode prepared on one flow ([`LinearFlow::functional`]).
+#[derive(Debug, Clone, Default)]
+pub struct Functional {
+    j: usize,
+    pq: Vec<[f64; 8]>,
+    poly: [f64; 4],
+}
+
 /// The exact solution of a [`LinearMode`] from `(tau0, x0)`.
 #[derive(Debug, Clone)]
 pub struct LinearFlow {
@@ -1026,6 +1086,49 @@ fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The coefficients of the linear functional with `W^T c = ch` along a flow whose homogeneous
+/// part is `yh` (`ny`, `fy` as in [`LinearFlow`]): per cluster, `(p_d, q_d)` for `d = 0..=3`,
+/// appended to `pq`; returned, the free block's polynomial in `s` (degree <= 3), `forcing` (the
+/// constant forcing's part) plus the homogeneous part's.
+fn prepare(
+    md: &LinearMode,
+    yh: &[f64],
+    ny: &[f64],
+    fy: &[f64],
+    ch: &[f64],
+    forcing: [f64; 4],
+    pq: &mut Vec<[f64; 8]>,
+) -> [f64; 4] {
+    for c in &md.clusters {
+        let (a, b) = (c.start, c.start + c.size);
+        let (p, q) = if c.size == 2 {
+            // The common case (one complex pair or one close real pair), unrolled.
+            let (y, ny) = (&yh[a..b], &ny[a..b]);
+            let (c0, c1) = (ch[a], ch[a + 1]);
+            (c0 * y[0] + c1 * y[1], c0 * ny[0] + c1 * ny[1])
+        } else {
+            (dot(&ch[a..b], &yh[a..b]), dot(&ch[a..b], &ny[a..b]))
+        };
+        let (sg, d2) = (c.sigma, c.delta2);
+        let (p1, q1) = (sg * p + q, d2 * p + sg * q);
+        let (p2, q2) = (sg * p1 + q1, d2 * p1 + sg * q1);
+        let (p3, q3) = (sg * p2 + q2, d2 * p2 + sg * q2);
+        pq.push([p, q, p1, q1, p2, q2, p3, q3]);
+    }
+    let mut pc = forcing;
+    if let Some(f) = &md.free {
+        let m = f.size;
+        let mut fact = 1.0;
+        for (d, term) in pc.iter_mut().enumerate().take(f.powers.len()) {
+            if d > 0 {
+                fact *= d as f64;
+            }
+            *term += dot(&ch[..m], &fy[d * m..(d + 1) * m]) / fact;
+        }
+    }
+    pc
 }
 
 impl LinearFlow {
@@ -1089,37 +1192,15 @@ impl LinearFlow {
         self.pq.clear();
         self.poly.clear();
         for (k, ch) in md.chat.iter().enumerate() {
-            let ch = ch.as_slice();
-            for c in &md.clusters {
-                let (a, b) = (c.start, c.start + c.size);
-                let (p, q) = if c.size == 2 {
-                    // The common case (one complex pair or one close real pair), unrolled.
-                    let (y, ny) = (&self.yh[a..b], &self.ny[a..b]);
-                    let (c0, c1) = (ch[a], ch[a + 1]);
-                    (c0 * y[0] + c1 * y[1], c0 * ny[0] + c1 * ny[1])
-                } else {
-                    (
-                        dot(&ch[a..b], &self.yh[a..b]),
-                        dot(&ch[a..b], &self.ny[a..b]),
-                    )
-                };
-                let (sg, d2) = (c.sigma, c.delta2);
-                let (p1, q1) = (sg * p + q, d2 * p + sg * q);
-                let (p2, q2) = (sg * p1 + q1, d2 * p1 + sg * q1);
-                let (p3, q3) = (sg * p2 + q2, d2 * p2 + sg * q2);
-                self.pq.push([p, q, p1, q1, p2, q2, p3, q3]);
-            }
-            let mut pc = md.free_forcing_poly[k];
-            if let Some(f) = &md.free {
-                let m = f.size;
-                let mut fact = 1.0;
-                for (d, term) in pc.iter_mut().enumerate().take(f.powers.len()) {
-                    if d > 0 {
-                        fact *= d as f64;
-                    }
-                    *term += dot(&ch[..m], &self.fy[d * m..(d + 1) * m]) / fact;
-                }
-            }
+            let pc = prepare(
+                md,
+                &self.yh,
+                &self.ny,
+                &self.fy,
+                ch.as_slice(),
+                md.free_forcing_poly[k],
+                &mut self.pq,
+            );
             self.poly.push(pc);
         }
     }
@@ -1163,6 +1244,234 @@ impl LinearFlow {
                 *v = e * (cc * a + ss * b);
             }
         }
+    }
+
+    /// The time data of cluster `c` at `s = tau - tau0` for a probe whose bound reaches `len`
+    /// further: `[e^{sigma s}, C(s), S(s), grow, reach]`, where `grow` bounds the cluster's
+    /// growth over `len` and `reach` is the length its real part's bound takes (see the module's
+    /// documentation). What every functional's probe at that time shares.
+    #[inline(always)]
+    fn cluster_clock(c: &Cluster, s: f64, len: f64) -> [f64; 5] {
+        let (sg, d2) = (c.sigma, c.delta2);
+        let (e, cc, ss) = ecs(sg, d2, s);
+        let (grow, reach) = if d2 < 0.0 {
+            (if sg > 0.0 { (sg * len).exp() } else { 1.0 }, 0.0)
+        } else {
+            let rate = sg + c.root;
+            if rate < 0.0 {
+                (1.0, len.min(-1.0 / (rate * std::f64::consts::E)))
+            } else {
+                ((rate * len).exp(), len)
+            }
+        };
+        [e, cc, ss, grow, reach]
+    }
+
+    /// The probe of the linear functional whose coefficients along this flow are `pq` (per
+    /// cluster) and `pc` (the free block's polynomial), with constant `h_const` and harmonics
+    /// `h_harm` along the particular solution, times `sign`: its value and first two
+    /// derivatives at `tau` and the bound on its third derivative on `[tau, tau_end]` (see the
+    /// module's documentation). One body for the surfaces and the extra functionals, whether
+    /// the time data are computed here or shared ([`Clock`]).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn evaluate_with(
+        &self,
+        clock: impl Fn(usize, &Cluster) -> [f64; 5],
+        phase: impl Fn() -> (f64, f64),
+        pq: &[[f64; 8]],
+        pc: &[f64; 4],
+        h_const: f64,
+        h_harm: &[HHarmonic],
+        sign: f64,
+        tau: f64,
+    ) -> Probe {
+        let md = &*self.mode;
+        let s = tau - self.tau0;
+        let (mut g0, mut g1, mut g2, mut k3) = (h_const, 0.0, 0.0, 0.0);
+        for (i, (c, &[p, q, p1, q1, p2, q2, p3, q3])) in md.clusters.iter().zip(pq).enumerate() {
+            let d2 = c.delta2;
+            let [e, cc, ss, grow, reach] = clock(i, c);
+            g0 += e * (cc * p + ss * q);
+            g1 += e * (cc * p1 + ss * q1);
+            g2 += e * (cc * p2 + ss * q2);
+            let phi = e * (cc * p3 + ss * q3);
+            let psi = e * (d2 * ss * p3 + cc * q3);
+            k3 += if d2 < 0.0 {
+                let b = psi * c.inv_w;
+                let amp = if phi.abs() < 1e150 && b.abs() < 1e150 {
+                    (phi * phi + b * b).sqrt()
+                } else {
+                    phi.hypot(b)
+                };
+                grow * amp
+            } else {
+                grow * (phi.abs() + psi.abs() * reach)
+            };
+        }
+        if !h_harm.is_empty() {
+            let (s1, c1) = phase();
+            let base = Complex64::new(c1, s1);
+            let mut pw = Complex64::new(1.0, 0.0);
+            let mut n = 0.0;
+            for &HHarmonic {
+                m: nh,
+                nu,
+                h: hc,
+                k3: k3h,
+                by_power,
+            } in h_harm
+            {
+                // Integer multiples (sorted) by powers of the base phasor; others directly.
+                let (cs, sn) = if by_power {
+                    while n < nh {
+                        pw *= base;
+                        n += 1.0;
+                    }
+                    (pw.re, pw.im)
+                } else {
+                    let (sn, cs) = (nh * (md.omega * tau)).sin_cos();
+                    (cs, sn)
+                };
+                // Re(H e^{i nu tau}) and its derivatives: multiply H by (i nu)^d.
+                let (a, b) = (hc.re, hc.im);
+                g0 += a * cs - b * sn;
+                g1 += -nu * (a * sn + b * cs);
+                g2 += -nu * nu * (a * cs - b * sn);
+                k3 += k3h;
+            }
+        }
+        g0 += pc[0] + s * (pc[1] + s * (pc[2] + s * pc[3]));
+        g1 += pc[1] + s * (2.0 * pc[2] + s * 3.0 * pc[3]);
+        g2 += 2.0 * pc[2] + 6.0 * s * pc[3];
+        k3 += 6.0 * pc[3].abs();
+        Probe {
+            g: sign * g0,
+            g1: sign * g1,
+            g2: sign * g2,
+            k3,
+        }
+    }
+
+    /// `(sin, cos)(Omega tau)`, the base phasor of the harmonics (from the flow's start where
+    /// `tau` is its start).
+    #[inline(always)]
+    fn phase_at(&self, tau: f64) -> (f64, f64) {
+        if tau == self.tau0 {
+            self.phase0
+        } else {
+            (self.mode.omega * tau).sin_cos()
+        }
+    }
+
+    /// [`LinearFlow::evaluate_with`], the time data computed here (one probe at `tau`).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn evaluate(
+        &self,
+        pq: &[[f64; 8]],
+        pc: &[f64; 4],
+        h_const: f64,
+        h_harm: &[HHarmonic],
+        sign: f64,
+        tau: f64,
+        tau_end: f64,
+    ) -> Probe {
+        let s = tau - self.tau0;
+        let len = (tau_end - tau).max(0.0);
+        self.evaluate_with(
+            |_, c| Self::cluster_clock(c, s, len),
+            || self.phase_at(tau),
+            pq,
+            pc,
+            h_const,
+            h_harm,
+            sign,
+            tau,
+        )
+    }
+
+    /// The time data of every cluster at `tau` for probes bounded to `tau_end`, into `clock`:
+    /// computed once and shared by the probes of several functionals at the same time
+    /// ([`LinearFlow::probe_functional_on`], [`LinearFlow::probe_on`]); the same numbers as a
+    /// probe computes for itself.
+    pub fn clock(&self, tau: f64, tau_end: f64, clock: &mut Clock) {
+        let s = tau - self.tau0;
+        let len = (tau_end - tau).max(0.0);
+        clock.tau = tau;
+        clock.clusters.clear();
+        clock.clusters.extend(
+            self.mode
+                .clusters
+                .iter()
+                .map(|c| Self::cluster_clock(c, s, len)),
+        );
+        clock.phase = self.phase_at(tau);
+    }
+
+    /// [`LinearFlow::probe_functional`] at the time of `clock` ([`LinearFlow::clock`]).
+    pub fn probe_functional_on(&self, clock: &Clock, f: &Functional) -> Probe {
+        let d = &self.mode.functionals[f.j];
+        self.evaluate_with(
+            |i, _| clock.clusters[i],
+            || clock.phase,
+            &f.pq,
+            &f.poly,
+            d.constant,
+            &d.harm,
+            1.0,
+            clock.tau,
+        )
+    }
+
+    /// [`ModeFlow::probe`] of surface `k` at the time of `clock` ([`LinearFlow::clock`]).
+    pub fn probe_on(&self, clock: &Clock, k: usize) -> Probe {
+        let md = &*self.mode;
+        let nc = md.clusters.len();
+        self.evaluate_with(
+            |i, _| clock.clusters[i],
+            || clock.phase,
+            &self.pq[k * nc..(k + 1) * nc],
+            &self.poly[k],
+            md.h_const[k],
+            &md.h_harm[k],
+            md.sign[k],
+            clock.tau,
+        )
+    }
+
+    /// The `j`-th extra functional of the mode ([`LinearMode::with_functionals`]) prepared on
+    /// this flow: `O(n)` once, after which [`LinearFlow::probe_functional`] evaluates it and its
+    /// derivatives at any time of the piece in O(number of clusters). Panics if the mode has
+    /// no functional `j`.
+    pub fn functional(&self, j: usize) -> Functional {
+        let mut f = Functional::default();
+        self.prepare_functional(j, &mut f);
+        f
+    }
+
+    /// [`LinearFlow::functional`] into `f`, reusing its storage.
+    pub fn prepare_functional(&self, j: usize, f: &mut Functional) {
+        let md = &*self.mode;
+        let d = &md.functionals[j];
+        f.j = j;
+        f.pq.clear();
+        f.poly = prepare(
+            md,
+            &self.yh,
+            &self.ny,
+            &self.fy,
+            d.chat.as_slice(),
+            d.forcing_poly,
+            &mut f.pq,
+        );
+    }
+
+    /// The probe of a prepared functional at `tau`, with the rigorous bound on its third
+    /// derivative on `[tau, tau_end]`, as [`ModeFlow::probe`] gives a surface's (sign `+1`).
+    pub fn probe_functional(&self, f: &Functional, tau: f64, tau_end: f64) -> Probe {
+        let d = &self.mode.functionals[f.j];
+        self.evaluate(&f.pq, &f.poly, d.constant, &d.harm, 1.0, tau, tau_end)
     }
 }
 
@@ -1223,86 +1532,16 @@ impl ModeFlow for LinearFlow {
 
     fn probe(&self, k: usize, tau: f64, tau_end: f64) -> Probe {
         let md = &*self.mode;
-        let s = tau - self.tau0;
-        let len = (tau_end - tau).max(0.0);
         let nc = md.clusters.len();
-        let pq = &self.pq[k * nc..(k + 1) * nc];
-        let (mut g0, mut g1, mut g2, mut k3) = (md.h_const[k], 0.0, 0.0, 0.0);
-        for (c, &[p, q, p1, q1, p2, q2, p3, q3]) in md.clusters.iter().zip(pq) {
-            let (sg, d2) = (c.sigma, c.delta2);
-            let (e, cc, ss) = ecs(sg, d2, s);
-            g0 += e * (cc * p + ss * q);
-            g1 += e * (cc * p1 + ss * q1);
-            g2 += e * (cc * p2 + ss * q2);
-            let phi = e * (cc * p3 + ss * q3);
-            let psi = e * (d2 * ss * p3 + cc * q3);
-            k3 += if d2 < 0.0 {
-                let grow = if sg > 0.0 { (sg * len).exp() } else { 1.0 };
-                let b = psi * c.inv_w;
-                let amp = if phi.abs() < 1e150 && b.abs() < 1e150 {
-                    (phi * phi + b * b).sqrt()
-                } else {
-                    phi.hypot(b)
-                };
-                grow * amp
-            } else {
-                let rate = sg + c.root;
-                let (grow, reach) = if rate < 0.0 {
-                    (1.0, len.min(-1.0 / (rate * std::f64::consts::E)))
-                } else {
-                    ((rate * len).exp(), len)
-                };
-                grow * (phi.abs() + psi.abs() * reach)
-            };
-        }
-        if !md.h_harm[k].is_empty() {
-            let (s1, c1) = if tau == self.tau0 {
-                self.phase0
-            } else {
-                (md.omega * tau).sin_cos()
-            };
-            let base = Complex64::new(c1, s1);
-            let mut pw = Complex64::new(1.0, 0.0);
-            let mut n = 0.0;
-            for &HHarmonic {
-                m: nh,
-                nu,
-                h: hc,
-                k3: k3h,
-                by_power,
-            } in &md.h_harm[k]
-            {
-                // Integer multiples (sorted) by powers of the base phasor; others directly.
-                let (cs, sn) = if by_power {
-                    while n < nh {
-                        pw *= base;
-                        n += 1.0;
-                    }
-                    (pw.re, pw.im)
-                } else {
-                    let (sn, cs) = (nh * (md.omega * tau)).sin_cos();
-                    (cs, sn)
-                };
-                // Re(H e^{i nu tau}) and its derivatives: multiply H by (i nu)^d.
-                let (a, b) = (hc.re, hc.im);
-                g0 += a * cs - b * sn;
-                g1 += -nu * (a * sn + b * cs);
-                g2 += -nu * nu * (a * cs - b * sn);
-                k3 += k3h;
-            }
-        }
-        let pc = &self.poly[k];
-        g0 += pc[0] + s * (pc[1] + s * (pc[2] + s * pc[3]));
-        g1 += pc[1] + s * (2.0 * pc[2] + s * 3.0 * pc[3]);
-        g2 += 2.0 * pc[2] + 6.0 * s * pc[3];
-        k3 += 6.0 * pc[3].abs();
-        let sg = md.sign[k];
-        Probe {
-            g: sg * g0,
-            g1: sg * g1,
-            g2: sg * g2,
-            k3,
-        }
+        self.evaluate(
+            &self.pq[k * nc..(k + 1) * nc],
+            &self.poly[k],
+            md.h_const[k],
+            &md.h_harm[k],
+            md.sign[k],
+            tau,
+            tau_end,
+        )
     }
 
     fn trace(&self) -> f64 {
