@@ -560,10 +560,35 @@ pub fn sign_changes(
 /// a sign change at the end of a step is bisected to adjacent floating-point numbers. Zeros
 /// where `g'` touches 0 without changing sign are not extremes of `g` and are not reported.
 pub fn derivative_zeros(
-    mut probe: impl FnMut(f64) -> Probe,
+    probe: impl FnMut(f64) -> Probe,
     a: f64,
     b: f64,
     mut visit: impl FnMut(f64),
+) {
+    derivative_zeros_located(probe, a, b, |t, _| visit(t), Locate::Bisect)
+}
+
+/// How [`derivative_zeros_located`] locates a zero of `g'` bracketed by a sign change.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Locate {
+    /// Bisection to adjacent floating-point numbers (about 50 probes).
+    Bisect,
+    /// Steps also over windows where `g'` is proved strictly monotone (`|g''| > K u`), so a
+    /// sign change at the end brackets exactly one zero, located by Newton's method on `g'`
+    /// (with `g''`), safeguarded by bisection inside the bracket, to half an ulp of the zero by
+    /// its error bound: a few probes a zero instead of about 50.
+    Newton,
+}
+
+/// [`derivative_zeros`], searched and located as `locate` says; `visit(t, g)` gets with each
+/// zero `t` the value `g(t)` where the search has it without another probe
+/// ([`Locate::Newton`]), else `None`.
+pub fn derivative_zeros_located(
+    mut probe: impl FnMut(f64) -> Probe,
+    a: f64,
+    b: f64,
+    mut visit: impl FnMut(f64, Option<f64>),
+    locate: Locate,
 ) {
     if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
         return;
@@ -589,33 +614,151 @@ pub fn derivative_zeros(
         };
         let proved = if proved.is_nan() { 0.0 } else { proved };
         let s_min = s_min(t);
-        let s = (proved * (1.0 - 1e-9)).max(s_min);
+        let mut s = (proved * (1.0 - 1e-9)).max(s_min);
+        if locate == Locate::Newton && d > 0.0 {
+            // |g''(t + u)| >= |g''(t)| - K u > 0 for u < |g''| / K: g' is strictly monotone
+            // there, so it has at most one zero, which a sign change at the end brackets.
+            s = s.max(if k > 0.0 {
+                d / k * (1.0 - 1e-9)
+            } else {
+                f64::INFINITY
+            });
+        }
         let t1 = if s >= b - t { b } else { t + s };
         let p1 = probe(t1);
         if q != 0.0 && p1.g1 != 0.0 && (q < 0.0) != (p1.g1 < 0.0) {
-            // Bisect on the sign of g'.
-            let (mut lo, mut hi) = (t, t1);
             let neg_lo = q < 0.0;
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if mid <= lo || mid >= hi {
-                    break;
+            match locate {
+                Locate::Bisect => {
+                    // Bisect on the sign of g'.
+                    let (mut lo, mut hi) = (t, t1);
+                    for _ in 0..200 {
+                        let mid = 0.5 * (lo + hi);
+                        if mid <= lo || mid >= hi {
+                            break;
+                        }
+                        if (probe(mid).g1 < 0.0) == neg_lo {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    if hi < b {
+                        visit(0.5 * (lo + hi), None);
+                    }
                 }
-                if (probe(mid).g1 < 0.0) == neg_lo {
-                    lo = mid;
-                } else {
-                    hi = mid;
+                Locate::Newton => {
+                    let (r, g) = newton_zero(&mut probe, t, t1, p, p1, neg_lo);
+                    if r < b {
+                        visit(r, Some(g));
+                    }
                 }
-            }
-            if hi < b {
-                visit(0.5 * (lo + hi));
             }
         } else if p1.g1 == 0.0 && t1 < b {
-            visit(t1);
+            visit(t1, (locate == Locate::Newton).then_some(p1.g));
         }
         t = t1;
         p = p1;
     }
+}
+
+/// The zero in `(0, 1)` of the cubic Hermite polynomial with values `y0`, `y1` (of opposite
+/// signs) and slopes `m0`, `m1` (per unit of `u`) at `u = 0` and `1`: Newton's method on the
+/// polynomial, safeguarded by bisection on its sign, a dozen steps (no probe of `g`).
+fn hermite_zero(y0: f64, m0: f64, y1: f64, m1: f64) -> f64 {
+    let value = |u: f64| {
+        let (u2, u3) = (u * u, u * u * u);
+        (2.0 * u3 - 3.0 * u2 + 1.0) * y0
+            + (u3 - 2.0 * u2 + u) * m0
+            + (-2.0 * u3 + 3.0 * u2) * y1
+            + (u3 - u2) * m1
+    };
+    let slope = |u: f64| {
+        let u2 = u * u;
+        (6.0 * u2 - 6.0 * u) * (y0 - y1)
+            + (3.0 * u2 - 4.0 * u + 1.0) * m0
+            + (3.0 * u2 - 2.0 * u) * m1
+    };
+    let (mut a, mut b) = (0.0, 1.0);
+    let neg0 = y0 < 0.0;
+    let mut u = y0 / (y0 - y1);
+    for _ in 0..12 {
+        let v = value(u);
+        if (v < 0.0) == neg0 {
+            a = u;
+        } else {
+            b = u;
+        }
+        let un = u - v / slope(u);
+        u = if un > a && un < b { un } else { 0.5 * (a + b) };
+    }
+    u
+}
+
+/// The zero of `g'` in `[lo, hi]`, where `g'` changes sign (`neg_lo`: its sign at `lo`; `plo`,
+/// `phi` the probes at the ends), and `g` there: Newton's method on `g'` with `g''`, from the
+/// end where `|g'|` is smaller, each step kept inside the bracket (else a bisection) and the
+/// bracket narrowed by the sign of `g'`. It stops when the bracket is two ulps wide, or when the
+/// error bound of a Newton step `dx`, `K dx^2 / (2 (|g''| - K |dx|))` (the Taylor remainder of
+/// `g'` with `K >= |g'''|`), is below half an ulp of the zero: that last step is then taken
+/// without another probe, and `g` at its end is the last probe's Taylor polynomial
+/// `g + g' dx + g'' dx^2 / 2`, within `K |dx|^3 / 6 <= eps |t| |g'| / 6` of it (below the
+/// rounding of a probe).
+fn newton_zero(
+    probe: &mut impl FnMut(f64) -> Probe,
+    mut lo: f64,
+    mut hi: f64,
+    plo: Probe,
+    phi: Probe,
+    neg_lo: bool,
+) -> (f64, f64) {
+    // The first point: the zero of the cubic Hermite interpolant of g' on the bracket (from g'
+    // and g'' at its ends; no probe), whose error is O(h^4 |g'''''|), so that Newton's method
+    // starts near the zero. It only chooses where to look: the bracket and the stopping rule
+    // below decide.
+    let (mut x, mut p) = {
+        let u = hermite_zero(plo.g1, plo.g2 * (hi - lo), phi.g1, phi.g2 * (hi - lo));
+        let x = lo + u * (hi - lo);
+        if x > lo && x < hi {
+            (x, probe(x))
+        } else if plo.g1.abs() <= phi.g1.abs() {
+            (lo, plo)
+        } else {
+            (hi, phi)
+        }
+    };
+    let taylor = |x: f64, p: &Probe, t: f64| {
+        let dx = t - x;
+        p.g + dx * (p.g1 + 0.5 * dx * p.g2)
+    };
+    for _ in 0..100 {
+        if p.g1 == 0.0 {
+            return (x, p.g);
+        }
+        if (p.g1 < 0.0) == neg_lo {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        if hi - lo <= 2.0 * f64::EPSILON * hi.abs().max(lo.abs()) {
+            let m = 0.5 * (lo + hi);
+            return (m, taylor(x, &p, m));
+        }
+        let dx = -p.g1 / p.g2;
+        let xn = x + dx;
+        if dx.is_finite() && xn > lo && xn < hi {
+            let m2 = p.g2.abs() - p.k3 * dx.abs();
+            if m2 > 0.0 && p.k3 * dx * dx <= m2 * f64::EPSILON * xn.abs() {
+                return (xn, taylor(x, &p, xn));
+            }
+            x = xn;
+        } else {
+            x = 0.5 * (lo + hi);
+        }
+        p = probe(x);
+    }
+    let m = 0.5 * (lo + hi);
+    (m, taylor(x, &p, m))
 }
 
 #[cfg(test)]
@@ -633,6 +776,78 @@ mod tests {
 
     fn ulps(a: f64, b: f64) -> f64 {
         (a - b).abs() / (f64::EPSILON * b.abs())
+    }
+
+    /// The monotone windows and Newton's method find the zeros of `g'` that bisection with the
+    /// proved steps alone finds, to a few ulps, with the value `g` there to its rounding, in far
+    /// fewer probes: on `g = sin(3t) + 0.4 sin(7.3 t + 1) + 0.05 t^2` over `[0, 20]` (its
+    /// zeros of `g'` also located independently, by bisection of the analytic `g'` on a grid
+    /// of 20 000 intervals).
+    #[test]
+    fn newton_finds_the_zeros_bisection_finds() {
+        let g = |t: f64| {
+            [
+                (3.0 * t).sin() + 0.4 * (7.3 * t + 1.0).sin() + 0.05 * t * t,
+                3.0 * (3.0 * t).cos() + 0.4 * 7.3 * (7.3 * t + 1.0).cos() + 0.1 * t,
+                -9.0 * (3.0 * t).sin() - 0.4 * 7.3 * 7.3 * (7.3 * t + 1.0).sin() + 0.1,
+            ]
+        };
+        let k3 = 27.0 + 0.4 * 7.3f64.powi(3);
+        let run = |locate: Locate| {
+            let mut probes = 0usize;
+            let mut probe = analytic(g, k3);
+            let mut zeros = Vec::new();
+            derivative_zeros_located(
+                |t| {
+                    probes += 1;
+                    probe(t)
+                },
+                0.0,
+                20.0,
+                |t, v| zeros.push((t, v)),
+                locate,
+            );
+            (zeros, probes)
+        };
+        let (bisected, bisect_probes) = run(Locate::Bisect);
+        let (newton, newton_probes) = run(Locate::Newton);
+        // The independent zeros of g'.
+        let m = 20_000;
+        let mut oracle = Vec::new();
+        for i in 0..m {
+            let (mut a, mut b) = (20.0 * i as f64 / m as f64, 20.0 * (i + 1) as f64 / m as f64);
+            if (g(a)[1] < 0.0) == (g(b)[1] < 0.0) {
+                continue;
+            }
+            for _ in 0..100 {
+                let c = 0.5 * (a + b);
+                if (g(c)[1] < 0.0) == (g(a)[1] < 0.0) {
+                    a = c;
+                } else {
+                    b = c;
+                }
+            }
+            oracle.push(a);
+        }
+        assert!(oracle.len() > 30, "{} zeros", oracle.len());
+        assert_eq!(bisected.len(), oracle.len());
+        assert_eq!(newton.len(), oracle.len());
+        for ((&(tb, _), &(tn, vn)), &to) in bisected.iter().zip(&newton).zip(&oracle) {
+            assert!(ulps(tb, to) <= 4.0 && ulps(tn, to) <= 4.0, "{tb} {tn} {to}");
+            let v = vn.expect("Newton gives the value");
+            // Within the rounding of g itself (a few ulps of the sum of its terms' sizes).
+            let size = 1.4 + 0.05 * tn * tn;
+            assert!(
+                (v - g(tn)[0]).abs() <= 8.0 * f64::EPSILON * size,
+                "{v} vs {}",
+                g(tn)[0]
+            );
+        }
+        eprintln!("probes: bisection {bisect_probes}, Newton {newton_probes}");
+        assert!(
+            3 * newton_probes < bisect_probes,
+            "{newton_probes} vs {bisect_probes}"
+        );
     }
 
     #[test]
