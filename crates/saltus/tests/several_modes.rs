@@ -413,24 +413,30 @@ fn one_mode_through_the_series_path_is_the_one_mode_engine() {
         assert_eq!((x.group, x.kind), (y.group, y.kind));
         assert!((x.tau - y.tau).abs() < 1e-12 * y.tau.abs().max(1.0));
     }
-    // The same per-period statistics: contact time, take-offs, extremes. The series extremes
-    // are exact; the one-mode engine's z_k and w'' extremes are found on a grid of 64 points a
-    // period and refined, its peak force exactly.
+    // The same per-period statistics: contact time, take-offs, extremes. Both engines' extremes
+    // are exact, each by its own flow and search (the series' polynomials; the one-mode
+    // engine's closed-form functionals, located by Newton's method in proved monotone windows).
+    let mut worst_extreme = 0.0f64;
     for (x, y) in a.periods.iter().zip(&b.periods) {
         assert_eq!(x.events, y.events);
         assert!((x.log_det - y.log_det).abs() < 1e-10 * y.log_det.abs().max(1.0));
         for (g, h) in x.groups.iter().zip(&y.groups) {
             assert_eq!((g.take_offs, g.touch_downs), (h.take_offs, h.touch_downs));
             assert!((g.contact_time - h.contact_time).abs() < 1e-11);
-            assert!((g.f_min - h.f_min).abs() < 1e-10, "{} {}", g.f_min, h.f_min);
-            assert!((g.z_min - h.z_min).abs() < 1e-10 && (g.z_max - h.z_max).abs() < 1e-10);
+            for (u, v) in [(g.f_min, h.f_min), (g.z_min, h.z_min), (g.z_max, h.z_max)] {
+                worst_extreme = worst_extreme.max((u - v).abs());
+            }
         }
         let (st, sm) = (y.structure.unwrap(), x.modes[0]);
-        assert!((st.w_max_abs - sm.w_max_abs).abs() < 1e-10);
-        assert!((st.wddot_max_abs - sm.wddot_max_abs).abs() < 1e-9);
+        worst_extreme = worst_extreme
+            .max((st.w_max_abs - sm.w_max_abs).abs())
+            .max((st.wddot_max_abs - sm.wddot_max_abs).abs());
         // The point psi = 1 is the mode itself.
         assert_eq!(x.points[0].acc_max_abs, sm.wddot_max_abs);
     }
+    eprintln!("M = 1: worst difference of the per-period extremes {worst_extreme:.3e}");
+    // Measured 8.9e-13, the size of the two engines' difference of the state (5e-13).
+    assert!(worst_extreme < 5e-12, "{worst_extreme:e}");
     // Dense samples: the state and the extras (w'', crowd force, f_k) as the one-mode engine's.
     assert_eq!(a.samples.len(), b.samples.len());
     let ws = a

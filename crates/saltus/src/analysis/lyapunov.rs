@@ -5,11 +5,12 @@
 //! per period. Liouville gives the sum rule `sum_i lambda_i = (1/N) sum_k log det DP_k =
 //! (1/N) integral of trace A_mode`, which the result carries as a check.
 //!
-//! Two drivers feed the one QR accumulation and the one [`Report`]: [`spectrum`] for every
-//! [`Hybrid`] model (the one-mode engine's closed-form Jacobians), and [`spectrum_crowd`] for a
-//! crowd on several structural modes on the crowd engine ([`crate::series`]), whose Jacobian of
-//! a period is the product of its pieces' state-transition matrices (the saltation at every
-//! switch is the identity: [`crate::analysis::simulate::run_series`]'s tangent).
+//! One driver, [`spectrum`], feeds the QR accumulation and the [`Report`] for every [`Hybrid`]
+//! model: the one-mode engine's closed-form Jacobians, and for a crowd on several structural
+//! modes the crowd model ([`crate::models::jumper_crowd::JumperCrowd`]), whose Jacobian of a
+//! period is the product of its pieces' state-transition matrices (the saltation at every switch
+//! is the identity); [`lambda1`] carries one tangent vector where the largest exponent is
+//! enough.
 
 use crate::analysis::classify::GroupHistory;
 use crate::engine::propagate::{HybridEvent, HybridObserver, Propagator};

@@ -398,13 +398,17 @@ impl JumperStructure {
     /// The solved mode (cached).
     pub fn solved(&self, mode: Mode) -> Result<Arc<LinearMode>> {
         let slot = &self.cache[mode as usize];
-        slot.get_or_init(|| LinearMode::new(&self.mode_spec(mode), &self.surfaces).map(Arc::new))
-            .clone()
-            .map_err(|reason| crate::Error::UnsolvableMode {
-                model: "jumper-structure",
-                mode,
-                reason,
-            })
+        slot.get_or_init(|| {
+            let spec = self.mode_spec(mode);
+            let functionals = extreme_functionals(&spec, self.surfaces());
+            LinearMode::with_functionals(&spec, &self.surfaces, &functionals).map(Arc::new)
+        })
+        .clone()
+        .map_err(|reason| crate::Error::UnsolvableMode {
+            model: "jumper-structure",
+            mode,
+            reason,
+        })
     }
 
     /// `a_k(tau)`, the actuator of group `k`.
@@ -486,29 +490,48 @@ fn harmonic_rate(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
         .sum()
 }
 
-/// Least number of grid points per period for the extremes of `z_k`, `w` and `w''`.
-pub const GRID_PER_PERIOD: usize = 64;
+/// The linear functionals of the state whose extremes [`Hybrid::segment_extremes`] reports,
+/// in the mode of `spec`, in this order: each group's `z_k` (component `2k`), the structure's
+/// `w` (component `2K`) and its acceleration `w'' = A_(2K+1) . x + b_(2K+1) + sum Re(G_(2K+1)
+/// e^{i m Omega tau})`, the mode's own row of the field (so the acceleration of each contact set
+/// is its own functional).
+fn extreme_functionals(spec: &ModeSpec, kk: usize) -> Vec<Surface> {
+    let n = spec.a.nrows();
+    let unit = |i: usize| Surface {
+        c: DVector::from_fn(n, |r, _| if r == i { 1.0 } else { 0.0 }),
+        constant: 0.0,
+        harmonics: Vec::new(),
+    };
+    let iv = 2 * kk + 1;
+    let mut v: Vec<Surface> = (0..=kk).map(|k| unit(2 * k)).collect();
+    v.push(Surface {
+        c: spec.a.row(iv).transpose(),
+        constant: spec.b[iv],
+        harmonics: spec
+            .harmonics
+            .iter()
+            .filter(|(_, g)| g[iv] != Complex64::new(0.0, 0.0))
+            .map(|(m, g)| (*m, g[iv]))
+            .collect(),
+    });
+    v
+}
 
 pub use crate::engine::events::derivative_zeros;
+use crate::engine::events::{Locate, derivative_zeros_located};
+use crate::engine::linear::{Clock, Functional};
 
 impl JumperStructure {
-    /// [`Hybrid::segment_extremes`] of this model over a stretch of positive length:
-    ///
-    /// - **Peak contact force** `min f_k` of a contact stretch: the ends and every zero of
-    ///   `h_k'`. [`ModeFlow::probe`] gives `h_k'`, `h_k''` and a rigorous bound `K >= |h_k'''|`,
-    ///   so `|h_k'(t + s)| >= |h_k'| -+ |h_k''| s - K s^2 / 2` proves steps free of zeros of
-    ///   `h_k'` ([`derivative_zeros`]); a sign change is bisected to the ulp. No extremum is
-    ///   skipped but an excursion of `h_k'` shorter than the smallest step (`1e-10`), below
-    ///   resolution. Where `h_k' = h_k'' = 0` at the start and `K = 0`, `h_k` is constant on
-    ///   the stretch (the same bound) and its ends are its extremes.
-    /// - **`min z_k`, `max z_k`, `max |w|`**: the ends and the zeros of `z_k'` (`w'`), found as
-    ///   sign changes on a grid of at least [`GRID_PER_PERIOD`] points per period (and 8 per
-    ///   stretch of one mode) and bisected to the ulp. Not proved: two zeros of `z_k'` closer
-    ///   than the grid step can be missed (an extremum of a wiggle shorter than `T / 64`).
-    /// - **`max |w''|`**: the grid's local extremes of `w''`, each refined at the zero of `w'''`
-    ///   ([`JumperStructure::w_jerk`], exact from the state), bisected to the ulp in its two
-    ///   neighbouring grid intervals, or by golden-section search where `w'''` does not change
-    ///   sign across them (same caveat).
+    /// [`Hybrid::segment_extremes`] of this model over a stretch of positive length: of each
+    /// group's `z_k` and contact force `f_k = min(0, h_k)` (0 in flight), the structure's `w`
+    /// and its acceleration `w''`, each the extremes of a linear functional of the state (plus
+    /// forcing) over the stretch ([`probe_range`]): its ends and every zero of its derivative.
+    /// The functionals are the surfaces `h_k` and the mode's [`extreme_functionals`], probed in
+    /// O(number of clusters) with a rigorous bound `K` on their third derivative
+    /// ([`LinearFlow::probe_functional`]), so `|g'(t + s)| >= |g'| -+ |g''| s - K s^2 / 2` proves
+    /// steps free of zeros of `g'` ([`derivative_zeros`]) and a sign change is bisected to the
+    /// ulp. No extremum is skipped but an excursion of `g'` shorter than the smallest step
+    /// (`1e-10`), below resolution.
     fn stretch_extremes(
         &self,
         flow: &LinearFlow,
@@ -517,253 +540,73 @@ impl JumperStructure {
         groups: &mut [Extremes],
     ) -> StructureExtremes {
         let kk = self.surfaces();
-        let n = self.dim();
         let mode = *flow.contact();
-        let period = self
-            .period()
-            .unwrap_or(crate::analysis::simulate::WINDOW_WITHOUT_PERIOD);
-        let grid = stretch_grid(a, b, period);
-        let mut states = vec![0.0; grid.len() * n];
-        for (i, &t) in grid.iter().enumerate() {
-            flow.state(t, &mut states[i * n..(i + 1) * n]);
-        }
-        let mut x = vec![0.0; n];
+        // The probes at the ends share their time data.
+        let (mut ca, mut cb) = (Clock::default(), Clock::default());
+        flow.clock(a, b, &mut ca);
+        flow.clock(b, b, &mut cb);
+        let mut f = Functional::default();
+        let mut range = |j: usize| {
+            flow.prepare_functional(j, &mut f);
+            let ends = (
+                flow.probe_functional_on(&ca, &f),
+                flow.probe_functional_on(&cb, &f),
+            );
+            probe_range(|t| flow.probe_functional(&f, t, b), a, b, ends)
+        };
         for (k, g) in groups.iter_mut().enumerate().take(kk) {
-            let (lo, hi) = grid_range(flow, &grid, &states, 2 * k, &mut x);
-            g.z_min = lo;
-            g.z_max = hi;
+            (g.z_min, g.z_max) = range(k);
+            // min(0, .) is monotone, so the extremes of f_k are those of h_k cut at 0.
+            (g.f_min, g.f_max) = if mode & (1 << k) == 0 {
+                (0.0, 0.0)
+            } else {
+                let ends = (flow.probe_on(&ca, k), flow.probe_on(&cb, k));
+                let (lo, hi) = probe_range(|t| flow.probe(k, t, b), a, b, ends);
+                (lo.min(0.0), hi.min(0.0))
+            };
         }
-        let (lo, hi) = grid_range(flow, &grid, &states, 2 * kk, &mut x);
-        let peak = self.wddot_peak(flow, &mode, &grid, &states, &mut x);
-        self.force_extremes(flow, mode, a, b, groups);
+        let (w_lo, w_hi) = range(kk);
+        let (acc_lo, acc_hi) = range(kk + 1);
         StructureExtremes {
-            w_max_abs: lo.abs().max(hi.abs()),
-            wddot_max_abs: peak,
-        }
-    }
-
-    /// `max |w''|` over the stretch of `grid` (the flow's `states` on it): the largest `|w''|` of
-    /// the grid and, at each local extreme of `w''` on it, the extreme refined at the zero of
-    /// `w'''` ([`JumperStructure::w_jerk`]) bisected to the ulp in its two neighbouring grid
-    /// intervals, or by golden-section search where `w'''` does not change sign across them.
-    /// `x` is scratch for a state.
-    fn wddot_peak(
-        &self,
-        flow: &LinearFlow,
-        mode: &Mode,
-        grid: &[f64],
-        states: &[f64],
-        x: &mut [f64],
-    ) -> f64 {
-        let kk = self.surfaces();
-        let n = self.dim();
-        let m = grid.len() - 1;
-        let mut dx = vec![0.0; n];
-        let wddot = |x: &mut [f64], dx: &mut [f64], t: f64| {
-            flow.state(t, x);
-            self.field(mode, t, x, dx);
-            dx[2 * kk + 1]
-        };
-        // w'' on the grid; w''' only at the ends of the intervals about its local extremes.
-        let wdd: Vec<f64> = (0..=m)
-            .map(|j| {
-                let xs = &states[j * n..(j + 1) * n];
-                self.field(mode, grid[j], xs, &mut dx);
-                dx[2 * kk + 1]
-            })
-            .collect();
-        let mut gdx = vec![0.0; n];
-        let mut jerk_on_grid = |j: usize| {
-            let xs = &states[j * n..(j + 1) * n];
-            self.field(mode, grid[j], xs, &mut gdx);
-            self.w_jerk(mode, grid[j], xs, &gdx)
-        };
-        let mut jx = vec![0.0; n];
-        let mut jdx = vec![0.0; n];
-        let mut jerk_at = |t: f64| {
-            flow.state(t, &mut jx);
-            self.field(mode, t, &jx, &mut jdx);
-            self.w_jerk(mode, t, &jx, &jdx)
-        };
-        let mut peak = wdd.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-        for j in 1..m {
-            let (l, c, r) = (wdd[j - 1], wdd[j], wdd[j + 1]);
-            let sign = if c >= l && c >= r {
-                1.0
-            } else if c <= l && c <= r {
-                -1.0
-            } else {
-                continue;
-            };
-            let (j0, j1) = (jerk_on_grid(j - 1), jerk_on_grid(j + 1));
-            let v = if j0 != 0.0 && j1 != 0.0 && (j0 < 0.0) != (j1 < 0.0) {
-                let r = bisect_sign(&mut jerk_at, grid[j - 1], grid[j + 1]);
-                wddot(x, &mut dx, r)
-            } else {
-                golden(
-                    |t| {
-                        let mut x = vec![0.0; n];
-                        let mut dx = vec![0.0; n];
-                        wddot(&mut x, &mut dx, t)
-                    },
-                    grid[j - 1],
-                    grid[j + 1],
-                    sign,
-                )
-            };
-            peak = peak.max(v.abs());
-        }
-        peak
-    }
-
-    /// Contact forces `f_k = min(h_k, 0)` in contact (the probe's `g`; 0 in flight) over
-    /// `[a, b]`: their extremes at the ends and the zeros of `h_k'` ([`derivative_zeros`]) into
-    /// each group's `f_min`, `f_max`.
-    fn force_extremes(
-        &self,
-        flow: &LinearFlow,
-        mode: Mode,
-        a: f64,
-        b: f64,
-        groups: &mut [Extremes],
-    ) {
-        let kk = self.surfaces();
-        for (k, g) in groups.iter_mut().enumerate().take(kk) {
-            if mode & (1 << k) == 0 {
-                g.f_min = 0.0;
-                g.f_max = 0.0;
-                continue;
-            }
-            let (fa, fb) = (
-                flow.probe(k, a, b).g.min(0.0),
-                flow.probe(k, b, b).g.min(0.0),
-            );
-            let (mut f_min, mut f_max) = (fa.min(fb), fa.max(fb));
-            // `h_k' = h_k'' = 0` at `a` with the bound `K = 0` on `[a, b]`: by Taylor's
-            // theorem `|h_k'(a + s)| <= |h_k'(a)| + |h_k''(a)| s + K s^2 / 2 = 0`, so `h_k` is
-            // constant on the stretch (a passive group at rest on a node of the mode) and its
-            // ends are its extremes. The search below would instead take its forced smallest
-            // steps (`1e-10`) all the way, which never ends on a stretch of periods.
-            let p = flow.probe(k, a, b);
-            if p.g1 == 0.0 && p.g2 == 0.0 && p.k3 == 0.0 {
-                g.f_min = f_min;
-                g.f_max = f_max;
-                continue;
-            }
-            derivative_zeros(
-                |t| flow.probe(k, t, b),
-                a,
-                b,
-                |t| {
-                    let f = flow.probe(k, t, b).g.min(0.0);
-                    f_min = f_min.min(f);
-                    f_max = f_max.max(f);
-                },
-            );
-            g.f_min = f_min;
-            g.f_max = f_max;
+            w_max_abs: w_lo.abs().max(w_hi.abs()),
+            wddot_max_abs: acc_lo.abs().max(acc_hi.abs()),
         }
     }
 }
 
-/// The grid of a stretch `[a, b]` for [`JumperStructure::stretch_extremes`]: `m + 1` points
-/// `a + (b - a) i / m` (the last exactly `b`), `m = max(ceil(GRID_PER_PERIOD (b - a) / T), 8)`.
-fn stretch_grid(a: f64, b: f64, period: f64) -> Vec<f64> {
-    let m = ((GRID_PER_PERIOD as f64 * (b - a) / period).ceil() as usize).max(8);
-    (0..=m)
-        .map(|i| {
-            if i == m {
-                b
-            } else {
-                a + (b - a) * i as f64 / m as f64
-            }
-        })
-        .collect()
-}
-
-/// The extremes `(min, max)` of state component `i`, whose derivative is component `i + 1`,
-/// over the stretch of `grid` (`states`: the flow's state at each point, one after another):
-/// its values on the grid and at each sign change of the derivative between two grid points,
-/// bisected to the ulp. `x` is scratch for a state.
-#[inline]
-fn grid_range(
-    flow: &LinearFlow,
-    grid: &[f64],
-    states: &[f64],
-    i: usize,
-    x: &mut [f64],
+/// The extremes `(min, max)` over `[a, b]` of the function `probe` gives (with the rigorous
+/// bound `K` on its third derivative): its values at the ends and at every zero of its
+/// derivative ([`derivative_zeros`]). Where `g' = g'' = 0` at `a` and `K = 0`, `g` is constant
+/// on the stretch (by Taylor's theorem `|g'(a + s)| <= |g'(a)| + |g''(a)| s + K s^2 / 2 = 0`:
+/// a passive group at rest on a node of the mode) and its ends are its extremes; the search
+/// would instead take its smallest steps (`1e-10`) all the way.
+fn probe_range(
+    probe0: impl Fn(f64) -> crate::engine::events::Probe,
+    a: f64,
+    b: f64,
+    (pa, pb): (crate::engine::events::Probe, crate::engine::events::Probe),
 ) -> (f64, f64) {
-    let n = x.len();
-    let m = grid.len() - 1;
-    let mut component = |i: usize, t: f64| {
-        flow.state(t, x);
-        x[i]
+    // The search starts at `a` and ends at `b`, whose probes are given.
+    let probe = |t: f64| {
+        if t == a {
+            pa
+        } else if t == b {
+            pb
+        } else {
+            probe0(t)
+        }
     };
-    let mut lo = f64::INFINITY;
-    let mut hi = f64::NEG_INFINITY;
-    for j in 0..=m {
-        let v = states[j * n + i];
+    let (mut lo, mut hi) = (pa.g.min(pb.g), pa.g.max(pb.g));
+    if pa.g1 == 0.0 && pa.g2 == 0.0 && pa.k3 == 0.0 {
+        return (lo, hi);
+    }
+    let visit = |t: f64, g: Option<f64>| {
+        let v = g.unwrap_or_else(|| probe(t).g);
         lo = lo.min(v);
         hi = hi.max(v);
-    }
-    for j in 0..m {
-        let (d0, d1) = (states[j * n + i + 1], states[(j + 1) * n + i + 1]);
-        if d0 != 0.0 && d1 != 0.0 && (d0 < 0.0) != (d1 < 0.0) {
-            let r = bisect_sign(|t| component(i + 1, t), grid[j], grid[j + 1]);
-            let v = component(i, r);
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
+    };
+    derivative_zeros_located(probe, a, b, visit, Locate::Newton);
     (lo, hi)
-}
-
-/// The point of `[lo, hi]` where `derivative` changes sign (from its sign at `lo`), by bisection.
-fn bisect_sign(mut derivative: impl FnMut(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
-    let neg_lo = derivative(lo) < 0.0;
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        if (derivative(mid) < 0.0) == neg_lo {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
-/// The extreme of `f` on `[lo, hi]` (`sign = 1` for a maximum, `-1` for a minimum) by
-/// golden-section search, as its value.
-fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, sign: f64) -> f64 {
-    const R: f64 = 0.618_033_988_749_894_9;
-    let g = |t: f64| sign * f(t);
-    let mut c = hi - R * (hi - lo);
-    let mut d = lo + R * (hi - lo);
-    let (mut fc, mut fd) = (g(c), g(d));
-    let mut best = fc.max(fd);
-    for _ in 0..100 {
-        if hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(lo.abs()).max(1.0) {
-            break;
-        }
-        if fc > fd {
-            hi = d;
-            d = c;
-            fd = fc;
-            c = hi - R * (hi - lo);
-            fc = g(c);
-        } else {
-            lo = c;
-            c = d;
-            fc = fd;
-            d = lo + R * (hi - lo);
-            fd = g(d);
-        }
-        best = best.max(fc).max(fd);
-    }
-    sign * best
 }
 
 /// Which group a by-name parameter refers to: `name` (every group) or `groups[k].name`
@@ -1212,61 +1055,172 @@ mod tests {
         }
     }
 
-    /// The extremes of a stretch against a grid of 20 000 points on it (which they bound, and
-    /// which comes within its resolution, about 1e-7 of the scale, of every one).
+    /// The extremes `(min, max)` of `q` on `[a, b]` by an oracle that shares nothing with the
+    /// probes: `q` on a grid of `m` points, each local extreme of the grid refined by
+    /// golden-section search on its two neighbouring intervals.
+    fn dense_extremes(q: impl Fn(f64) -> f64, a: f64, b: f64, m: usize) -> (f64, f64) {
+        let t = |i: usize| a + (b - a) * i as f64 / m as f64;
+        let v: Vec<f64> = (0..=m).map(|i| q(t(i))).collect();
+        let (mut lo, mut hi) = (v[0].min(v[m]), v[0].max(v[m]));
+        let golden = |sign: f64, mut l: f64, mut r: f64| {
+            const G: f64 = 0.618_033_988_749_894_9;
+            for _ in 0..80 {
+                let (c, d) = (r - G * (r - l), l + G * (r - l));
+                if sign * q(c) > sign * q(d) {
+                    r = d;
+                } else {
+                    l = c;
+                }
+            }
+            q(0.5 * (l + r))
+        };
+        for i in 1..m {
+            if v[i] >= v[i - 1] && v[i] >= v[i + 1] {
+                hi = hi.max(v[i]).max(golden(1.0, t(i - 1), t(i + 1)));
+            }
+            if v[i] <= v[i - 1] && v[i] <= v[i + 1] {
+                lo = lo.min(v[i]).min(golden(-1.0, t(i - 1), t(i + 1)));
+            }
+        }
+        (lo, hi)
+    }
+
+    /// The exact extremes of a stretch (each the extremes of a functional by its probe and the
+    /// proved search) against [`dense_extremes`] of the state ([`ModeFlow::state`]) and the
+    /// field ([`Hybrid::field`]) on 4 000 points: equal to `1e-14` of each quantity's range
+    /// (measured: at most 5.4e-16), in
+    /// contact, in flight and mixed, and for a stiff passive group (`r = 25`: its `z` wiggles
+    /// with a period `T / 37`, shorter than the `T / 64` grid that searched for these extremes
+    /// before, whose interval can hold two zeros of `z'`).
     #[test]
-    fn stretch_extremes_bound_a_fine_grid_and_are_reached() {
-        let sys = JumperStructure::new(demo_crowd(2, 1.5)).unwrap();
+    fn stretch_extremes_are_those_of_the_state_and_the_field() {
+        let mut stiff = demo_crowd(2, 1.5);
+        stiff.groups[1].r = 25.0;
+        stiff.groups[1].gamma = 0.01;
+        stiff.groups[1].actuator.clear();
+        for (p, modes) in [
+            (demo_crowd(2, 1.5), vec![0b11, 0b10, 0b01, 0b00]),
+            (stiff, vec![0b11, 0b10]),
+        ] {
+            let sys = JumperStructure::new(p).unwrap();
+            let n = sys.dim();
+            let x0 = vec![-1.0, 0.2, -0.9, -0.1, 0.01, -0.02];
+            let (a, b) = (0.4, 0.4 + 2.0 * std::f64::consts::PI / sys.params.omega);
+            for mode in modes {
+                let flow = sys.flow(&mode, 0.1, &x0).unwrap();
+                let mut groups = vec![Extremes::EMPTY; 2];
+                let st = sys.stretch_extremes(&flow, a, b, &mut groups);
+                let at = |t: f64| {
+                    let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
+                    flow.state(t, &mut x);
+                    sys.field(&mode, t, &x, &mut dx);
+                    (x, dx)
+                };
+                let check = |what: &str, found: (f64, f64), q: &dyn Fn(f64) -> f64| {
+                    let oracle = dense_extremes(q, a, b, 4_000);
+                    let scale = (oracle.1 - oracle.0).max(oracle.1.abs()).max(1e-300);
+                    let err = (found.0 - oracle.0).abs().max((found.1 - oracle.1).abs()) / scale;
+                    assert!(
+                        err < 1e-14,
+                        "{mode:b} {what}: {found:?} vs {oracle:?} ({err:.1e})"
+                    );
+                };
+                for (k, g) in groups.iter().enumerate() {
+                    check("z", (g.z_min, g.z_max), &|t| at(t).0[2 * k]);
+                    let contact = mode & (1 << k) != 0;
+                    let f = |t: f64| {
+                        let (x, _) = at(t);
+                        if contact {
+                            sys.h(k, t, &x).min(0.0)
+                        } else {
+                            0.0
+                        }
+                    };
+                    check("f", (g.f_min, g.f_max), &f);
+                }
+                let w = dense_extremes(|t| at(t).0[4], a, b, 4_000);
+                let wdd = dense_extremes(|t| at(t).1[5], a, b, 4_000);
+                for (what, found, (lo, hi)) in
+                    [("|w|", st.w_max_abs, w), ("|w''|", st.wddot_max_abs, wdd)]
+                {
+                    let oracle = lo.abs().max(hi.abs());
+                    let err = (found - oracle).abs() / oracle;
+                    assert!(
+                        err < 1e-14,
+                        "{mode:b} {what}: {found} vs {oracle} ({err:.1e})"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The functionals of [`extreme_functionals`] probed on a flow are the state's components
+    /// and the field: `z_k, z_k', z_k''` and `w, w', w''` against [`ModeFlow::state`] and
+    /// [`Hybrid::field`], `w'', w'''` against [`JumperStructure::w_accel`] and
+    /// [`JumperStructure::w_jerk`] (all written apart from the probes), `w''''` against central
+    /// differences of `w_jerk`; and each probe's `K` bounds its third derivative (central
+    /// differences of the probe's `g''`) on the rest of the window. In contact and in flight,
+    /// with a shaker and actuators at their own rates.
+    #[test]
+    fn the_extreme_functionals_are_the_state_and_the_field() {
+        let mut p = demo_crowd(2, 1.5);
+        p.shaker = vec![Harmonic {
+            n: 2,
+            amplitude: 0.05,
+            phase: 0.3,
+        }];
+        let sys = JumperStructure::with_rates(p, vec![1.0, 1.5]).unwrap();
         let n = sys.dim();
         let x0 = vec![-1.0, 0.2, -0.9, -0.1, 0.01, -0.02];
-        let t1 = 2.0 * std::f64::consts::PI / sys.params.omega;
-        for mode in [0b11, 0b10] {
-            let flow = sys.flow(&mode, 0.0, &x0).unwrap();
-            let mut groups = vec![Extremes::EMPTY; 2];
-            let st = sys.stretch_extremes(&flow, 0.0, t1, &mut groups);
-            let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
-            let (mut zlo, mut zhi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-            let (mut wmax, mut wddmax) = (0.0f64, 0.0f64);
-            let m = 20_000;
-            for i in 0..=m {
-                let t = t1 * i as f64 / m as f64;
+        let (t0, t_end) = (0.3, 4.3);
+        let close = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol * (1.0 + b.abs());
+        for mode in [0b11, 0b10, 0b01, 0b00] {
+            let flow = sys.flow(&mode, t0, &x0).unwrap();
+            let jerk = |t: f64| {
+                let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
                 flow.state(t, &mut x);
                 sys.field(&mode, t, &x, &mut dx);
-                for k in 0..2 {
-                    zlo[k] = zlo[k].min(x[2 * k]);
-                    zhi[k] = zhi[k].max(x[2 * k]);
-                }
-                wmax = wmax.max(x[4].abs());
-                wddmax = wddmax.max(dx[5].abs());
-            }
-            // A maximum found is at least the grid's and within its resolution of it.
-            let above = |found: f64, grid: f64, scale: f64| {
-                found >= grid - 1e-15 * scale && found - grid <= 1e-6 * scale
+                sys.w_jerk(&mode, t, &x, &dx)
             };
-            for k in 0..2 {
-                let scale = zhi[k] - zlo[k];
-                let (lo, hi) = (groups[k].z_min, groups[k].z_max);
-                assert!(
-                    above(-lo, -zlo[k], scale),
-                    "{mode} z_min {k}: {lo} {}",
-                    zlo[k]
-                );
-                assert!(
-                    above(hi, zhi[k], scale),
-                    "{mode} z_max {k}: {hi} {}",
-                    zhi[k]
-                );
+            let fs: Vec<_> = (0..4).map(|j| flow.functional(j)).collect();
+            for i in 0..=20 {
+                let t = t0 + (t_end - t0) * i as f64 / 20.0;
+                let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
+                flow.state(t, &mut x);
+                sys.field(&mode, t, &x, &mut dx);
+                let h = 1e-4;
+                let expected = [
+                    [x[0], x[1], dx[1]],
+                    [x[2], x[3], dx[3]],
+                    [x[4], x[5], dx[5]],
+                    [
+                        sys.w_accel(&mode, t, &x),
+                        jerk(t),
+                        (jerk(t + h) - jerk(t - h)) / (2.0 * h),
+                    ],
+                ];
+                for (j, (f, e)) in fs.iter().zip(&expected).enumerate() {
+                    let pr = flow.probe_functional(f, t, t_end);
+                    let tol = [1e-12, 1e-12, if j == 3 { 1e-7 } else { 1e-12 }];
+                    for (d, (got, want)) in [pr.g, pr.g1, pr.g2].iter().zip(e).enumerate() {
+                        assert!(
+                            close(*got, *want, tol[d]),
+                            "{mode:b} functional {j} d{d} at {t}: {got} vs {want}"
+                        );
+                    }
+                    // K >= |g'''| on [t, t_end], by central differences of g''.
+                    let g2 = |u: f64| flow.probe_functional(f, u, t_end).g2;
+                    for l in 0..=40 {
+                        let u = t + (t_end - t) * l as f64 / 40.0;
+                        let g3 = (g2(u + h) - g2(u - h)) / (2.0 * h);
+                        assert!(
+                            g3.abs() <= pr.k3 * (1.0 + 1e-6) + 1e-7,
+                            "{mode:b} functional {j}: |g'''({u})| = {g3} > K = {}",
+                            pr.k3
+                        );
+                    }
+                }
             }
-            assert!(
-                above(st.w_max_abs, wmax, wmax),
-                "{mode} w {} {wmax}",
-                st.w_max_abs
-            );
-            assert!(
-                above(st.wddot_max_abs, wddmax, wddmax),
-                "{mode} w'' {} {wddmax}",
-                st.wddot_max_abs
-            );
         }
     }
 }
