@@ -314,6 +314,7 @@ pub fn simulate(
 // The assessment of several modes.
 // ---------------------------------------------------------------------------------------------
 
+use crate::analysis::simulate::range_of;
 use crate::engineering::assess::{AssessOptions, Check, ModeInfo, Vibration};
 use crate::engineering::jumping::{Dlfs, FourierSums};
 
@@ -1587,7 +1588,7 @@ fn dlf_stretch(
 /// without extremes), `samples_per_period` samples a kept period at the points `psi`.
 ///
 /// The extremes are [`crate::analysis::simulate::run_series`]'s, exact (each stretch's ends and
-/// every zero of the derivative, [`range_of`]), over fewer stretches: a person's stretch whose
+/// every zero of the derivative, [`crate::analysis::simulate::range_of`]), over fewer stretches: a person's stretch whose
 /// computed values provably lie inside the extremes found so far
 /// (`SeriesFlow::contact_value_bounds`, `SeriesFlow::flight_value_bounds`) cannot change them and is not searched. With
 /// `2K` events a period, that is nearly every person on nearly every stretch.
@@ -1847,34 +1848,6 @@ fn sample_points(
         out.acc[i].push((0..m).map(|j| ps[j] * wdd[j]).sum());
         out.disp[i].push((0..m).map(|j| ps[j] * x[2 * kk + 2 * j]).sum());
     }
-}
-
-/// `(min q, max q)` over `[a, b]` of a probed scalar `q`: the ends and every zero of `q'` in
-/// between ([`crate::engine::events::derivative_zeros`], whose steps are proved free of zeros
-/// of `q'` by the probe's rigorous `K3`); a stretch on which the polynomial of `q` provably
-/// moves by less than `2^-50 max(1, |q(a)|, |q(b)|)` has its ends as extremes. The arithmetic
-/// of [`crate::analysis::simulate::run_series`]'s (a private function there; the same steps).
-fn range_of(probe: &crate::series::LinearProbe, a: f64, b: f64) -> (f64, f64) {
-    let (ga, gb) = (probe.at(a).g, probe.at(b).g);
-    let (mut lo, mut hi) = (ga.min(gb), ga.max(gb));
-    let (p, l) = (probe.at(a), b - a);
-    let k3 = (p.k3 - probe.allowance()).max(0.0);
-    let moves = p.g1.abs() * l + p.g2.abs() * l * l / 2.0 + k3 * l * l * l / 6.0;
-    let scale = 1.0f64.max(p.g.abs()).max(gb.abs());
-    if moves <= scale * (-50.0f64).exp2() {
-        return (lo, hi);
-    }
-    crate::engine::events::derivative_zeros(
-        |t| probe.at(t),
-        a,
-        b,
-        |t| {
-            let v = probe.at(t).g;
-            lo = lo.min(v);
-            hi = hi.max(v);
-        },
-    );
-    (lo, hi)
 }
 
 /// The largest Lyapunov exponent per period over the window and its standard error: from the
