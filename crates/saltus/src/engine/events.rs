@@ -575,8 +575,10 @@ pub enum Locate {
     Bisect,
     /// Steps also over windows where `g'` is proved strictly monotone (`|g''| > K u`), so a
     /// sign change at the end brackets exactly one zero, located by Newton's method on `g'`
-    /// (with `g''`), safeguarded by bisection inside the bracket, to half an ulp of the zero by
-    /// its error bound: a few probes a zero instead of about 50.
+    /// (with `g''`), safeguarded by bisection inside the bracket, to about an ulp by its error
+    /// bound: a few probes a zero instead of about 50. Like the proved steps, the windows take
+    /// the computed `g''` as exact: where it is rounding noise (`|g''|` at the level of its
+    /// rounding), an excursion of `g'` of that size can go unseen, below resolution.
     Newton,
 }
 
@@ -596,7 +598,9 @@ pub fn derivative_zeros_located(
     let mut t = a;
     let mut p = probe(t);
     while t < b {
-        let (q, d, k) = (p.g1, p.g2.abs(), p.k3.max(0.0));
+        // A bound that is not a number proves nothing: the smallest steps then.
+        let k = if p.k3 >= 0.0 { p.k3 } else { f64::INFINITY };
+        let (q, d) = (p.g1, p.g2.abs());
         let aq = q.abs();
         let disc = (d * d + 2.0 * k * aq).sqrt();
         let toward = 2.0 * aq / (d + disc);
@@ -697,11 +701,13 @@ fn hermite_zero(y0: f64, m0: f64, y1: f64, m1: f64) -> f64 {
 
 /// The zero of `g'` in `[lo, hi]`, where `g'` changes sign (`neg_lo`: its sign at `lo`; `plo`,
 /// `phi` the probes at the ends), and `g` there: Newton's method on `g'` with `g''`, from the
-/// end where `|g'|` is smaller, each step kept inside the bracket (else a bisection) and the
-/// bracket narrowed by the sign of `g'`. It stops when the bracket is two ulps wide, or when the
-/// error bound of a Newton step `dx`, `K dx^2 / (2 (|g''| - K |dx|))` (the Taylor remainder of
-/// `g'` with `K >= |g'''|`), is below half an ulp of the zero: that last step is then taken
-/// without another probe, and `g` at its end is the last probe's Taylor polynomial
+/// zero of the cubic Hermite interpolant of `g'` on the bracket (or the end where `|g'|` is
+/// smaller), each step kept inside the bracket (else a bisection) and the bracket narrowed by
+/// the sign of `g'`. `K`, the bound on `|g'''|` from `lo` to the search's end (`plo.k3`), holds
+/// on the whole bracket. It stops when the bracket is two ulps wide, or when the error bound of
+/// a Newton step `dx`, `K dx^2 / (2 (|g''| - K |dx|))` (the Taylor remainder of `g'`), is below
+/// `eps |t| / 2`: the zero to about an ulp, within the rounding of `g'` itself. That last step
+/// is taken without another probe, and `g` at its end is the last probe's Taylor polynomial
 /// `g + g' dx + g'' dx^2 / 2`, within `K |dx|^3 / 6 <= eps |t| |g'| / 6` of it (below the
 /// rounding of a probe).
 fn newton_zero(
@@ -727,6 +733,7 @@ fn newton_zero(
             (hi, phi)
         }
     };
+    let kb = if plo.k3 >= 0.0 { plo.k3 } else { f64::INFINITY };
     let taylor = |x: f64, p: &Probe, t: f64| {
         let dx = t - x;
         p.g + dx * (p.g1 + 0.5 * dx * p.g2)
@@ -747,8 +754,8 @@ fn newton_zero(
         let dx = -p.g1 / p.g2;
         let xn = x + dx;
         if dx.is_finite() && xn > lo && xn < hi {
-            let m2 = p.g2.abs() - p.k3 * dx.abs();
-            if m2 > 0.0 && p.k3 * dx * dx <= m2 * f64::EPSILON * xn.abs() {
+            let m2 = p.g2.abs() - kb * dx.abs();
+            if m2 > 0.0 && kb * dx * dx <= m2 * f64::EPSILON * xn.abs() {
                 return (xn, taylor(x, &p, xn));
             }
             x = xn;
@@ -757,8 +764,9 @@ fn newton_zero(
         }
         p = probe(x);
     }
+    // Not reached with finite probes; the value where it stopped, probed.
     let m = 0.5 * (lo + hi);
-    (m, taylor(x, &p, m))
+    (m, probe(m).g)
 }
 
 #[cfg(test)]
@@ -848,6 +856,70 @@ mod tests {
             3 * newton_probes < bisect_probes,
             "{newton_probes} vs {bisect_probes}"
         );
+    }
+
+    /// Edge cases of [`Locate::Newton`], each against its analytic zeros: a parabola (`K = 0`,
+    /// one window to the end), a function whose `K` decays with `t` (a damped oscillation, the
+    /// bound from `t` on, so Newton's steps back within a bracket need the bound from its
+    /// start), a zero of `g'` exactly at a step's end, and a bound that is not a number (the
+    /// search then takes its smallest steps over a short stretch and still finds the zero).
+    #[test]
+    fn newton_edge_cases() {
+        let zeros = |probe: &mut dyn FnMut(f64) -> Probe, a: f64, b: f64| {
+            let mut z = Vec::new();
+            derivative_zeros_located(probe, a, b, |t, v| z.push((t, v)), Locate::Newton);
+            z
+        };
+        // A parabola: g' = -2 (t - 1.3), K = 0.
+        let mut parabola = analytic(|t| [-(t - 1.3) * (t - 1.3), -2.0 * (t - 1.3), -2.0], 0.0);
+        let z = zeros(&mut parabola, 0.0, 4.0);
+        assert_eq!(z.len(), 1);
+        assert!(
+            ulps(z[0].0, 1.3) <= 2.0 && z[0].1.unwrap().abs() <= 1e-30,
+            "{z:?}"
+        );
+        // e^{-t} sin(5 t): g' = e^{-t} (5 cos 5t - sin 5t), zeros where tan 5t = 5; |g'''| <=
+        // e^{-t} (1 + 5)^3, a bound that decays from each probe's time on.
+        let damped = |t: f64| {
+            let (e, s, c) = ((-t).exp(), (5.0 * t).sin(), (5.0 * t).cos());
+            [e * s, e * (5.0 * c - s), e * (-24.0 * s - 10.0 * c)]
+        };
+        let mut probe = |t: f64| {
+            let [g, g1, g2] = damped(t);
+            Probe {
+                g,
+                g1,
+                g2,
+                k3: (-t).exp() * 216.0,
+            }
+        };
+        let z = zeros(&mut probe, 0.0, 6.0);
+        let expected: Vec<f64> = (0..10)
+            .map(|n| (5.0f64.atan() + n as f64 * std::f64::consts::PI) / 5.0)
+            .filter(|&t| t < 6.0)
+            .collect();
+        assert_eq!(z.len(), expected.len(), "{z:?}");
+        for (&(t, v), &e) in z.iter().zip(&expected) {
+            assert!((t - e).abs() <= 1e-14, "{t} vs {e}");
+            assert!((v.unwrap() - damped(e)[0]).abs() <= 1e-15);
+        }
+        // g' = t - 1 on [0, 2] with the first step landing on its zero: g = (t - 1)^2 / 2, K = 0
+        // would step to the end at once, so give K > 0 and d = 1: the window 1 / K = 1 ends at 1.
+        let mut exact = analytic(|t| [(t - 1.0) * (t - 1.0) / 2.0, t - 1.0, 1.0], 1.0 - 1e-9);
+        let z = zeros(&mut exact, 0.0, 2.0);
+        assert_eq!(z.len(), 1, "{z:?}");
+        assert!(
+            (z[0].0 - 1.0).abs() <= 1e-8 && z[0].1.unwrap().abs() <= 1e-16,
+            "{z:?}"
+        );
+        // A bound that is not a number: smallest steps, the zero still found.
+        let mut nan = analytic(
+            |t| [-(t - 1e-9) * (t - 1e-9), -2.0 * (t - 1e-9), -2.0],
+            f64::NAN,
+        );
+        let z = zeros(&mut nan, 0.0, 3e-9);
+        assert_eq!(z.len(), 1, "{z:?}");
+        assert!((z[0].0 - 1e-9).abs() <= 1e-20, "{z:?}");
     }
 
     #[test]

@@ -1411,6 +1411,8 @@ impl LinearFlow {
 
     /// [`LinearFlow::probe_functional`] at the time of `clock` ([`LinearFlow::clock`]).
     pub fn probe_functional_on(&self, clock: &Clock, f: &Functional) -> Probe {
+        debug_assert_eq!(clock.clusters.len(), self.mode.clusters.len());
+        debug_assert_eq!(f.pq.len(), self.mode.clusters.len());
         let d = &self.mode.functionals[f.j];
         self.evaluate_with(
             |i, _| clock.clusters[i],
@@ -1426,6 +1428,7 @@ impl LinearFlow {
 
     /// [`ModeFlow::probe`] of surface `k` at the time of `clock` ([`LinearFlow::clock`]).
     pub fn probe_on(&self, clock: &Clock, k: usize) -> Probe {
+        debug_assert_eq!(clock.clusters.len(), self.mode.clusters.len());
         let md = &*self.mode;
         let nc = md.clusters.len();
         self.evaluate_with(
@@ -1470,6 +1473,7 @@ impl LinearFlow {
     /// The probe of a prepared functional at `tau`, with the rigorous bound on its third
     /// derivative on `[tau, tau_end]`, as [`ModeFlow::probe`] gives a surface's (sign `+1`).
     pub fn probe_functional(&self, f: &Functional, tau: f64, tau_end: f64) -> Probe {
+        debug_assert_eq!(f.pq.len(), self.mode.clusters.len());
         let d = &self.mode.functionals[f.j];
         self.evaluate(&f.pq, &f.poly, d.constant, &d.harm, 1.0, tau, tau_end)
     }

@@ -529,9 +529,11 @@ impl JumperStructure {
     /// The functionals are the surfaces `h_k` and the mode's [`extreme_functionals`], probed in
     /// O(number of clusters) with a rigorous bound `K` on their third derivative
     /// ([`LinearFlow::probe_functional`]), so `|g'(t + s)| >= |g'| -+ |g''| s - K s^2 / 2` proves
-    /// steps free of zeros of `g'` ([`derivative_zeros`]) and a sign change is bisected to the
-    /// ulp. No extremum is skipped but an excursion of `g'` shorter than the smallest step
-    /// (`1e-10`), below resolution.
+    /// steps free of zeros of `g'`, and `|g''(t + s)| >= |g''| - K s > 0` windows where `g'` is
+    /// strictly monotone (one zero at most, bracketed by a sign change and located by Newton's
+    /// method to about an ulp: [`derivative_zeros_located`] with [`Locate::Newton`]). No
+    /// extremum is skipped but an excursion of `g'` shorter than the smallest step (`1e-10`) or
+    /// at the level of its rounding, below resolution.
     fn stretch_extremes(
         &self,
         flow: &LinearFlow,
@@ -576,7 +578,7 @@ impl JumperStructure {
 
 /// The extremes `(min, max)` over `[a, b]` of the function `probe` gives (with the rigorous
 /// bound `K` on its third derivative): its values at the ends and at every zero of its
-/// derivative ([`derivative_zeros`]). Where `g' = g'' = 0` at `a` and `K = 0`, `g` is constant
+/// derivative ([`derivative_zeros_located`]). Where `g' = g'' = 0` at `a` and `K = 0`, `g` is constant
 /// on the stretch (by Taylor's theorem `|g'(a + s)| <= |g'(a)| + |g''(a)| s + K s^2 / 2 = 0`:
 /// a passive group at rest on a node of the mode) and its ends are its extremes; the search
 /// would instead take its smallest steps (`1e-10`) all the way.
@@ -1055,8 +1057,10 @@ mod tests {
         }
     }
 
-    /// The extremes `(min, max)` of `q` on `[a, b]` by an oracle that shares nothing with the
-    /// probes: `q` on a grid of `m` points, each local extreme of the grid refined by
+    /// The extremes `(min, max)` of `q` on `[a, b]` by an oracle independent of the probes'
+    /// arithmetic and of the search (it shares the mode's decomposition through
+    /// [`ModeFlow::state`]; `several_modes.rs` checks against the series engine, which shares
+    /// nothing): `q` on a grid of `m` points, each local extreme of the grid refined by
     /// golden-section search on its two neighbouring intervals.
     fn dense_extremes(q: impl Fn(f64) -> f64, a: f64, b: f64, m: usize) -> (f64, f64) {
         let t = |i: usize| a + (b - a) * i as f64 / m as f64;
