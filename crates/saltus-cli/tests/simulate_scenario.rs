@@ -391,14 +391,21 @@ fn the_paper_and_a_scenario_report_the_same_keys() {
     );
 }
 
-/// `lambda1` of `simulate` (the kept periods' Jacobians, QR in the run's record) is that of
-/// `lyapunov` over the same periods from the same start (its own propagation and QR), for the
-/// paper's model and a scenario: two paths that agree to rounding.
+/// `lambda1` of `simulate` (the kept periods' Jacobians, QR in the run's record; for several
+/// modes one tangent vector on the crowd model) is that of `lyapunov` over the same periods
+/// from the same start (its own propagation and the full spectrum's QR), for the paper's
+/// model, a scenario and a two-mode tier: two paths that agree to rounding.
 #[test]
 fn simulate_lambda1_is_lyapunov_lambda1_over_the_same_periods() {
     let g = grandstand();
     let g = g.to_str().unwrap();
-    for model in [vec!["--eta", "2.2"], vec!["--scenario", g]] {
+    let tier = grandstand().with_file_name("two_mode_tier.toml");
+    let tier = tier.to_str().unwrap();
+    for model in [
+        vec!["--eta", "2.2"],
+        vec!["--scenario", g],
+        vec!["--scenario", tier],
+    ] {
         let run = |cmd: &str| {
             let mut a = vec![cmd];
             a.extend(&model);

@@ -432,8 +432,9 @@ fn lambda1_by_one_tangent_is_the_spectrums_first() {
 }
 
 /// The assessment of several modes classifies a chaotic crowd `chaotic`, as the one-mode
-/// assessment does, from the largest exponent over its window: against a separate long run's
-/// full spectrum (`Scenario::lyapunov`, 5000 periods) within four combined standard errors.
+/// assessment does, from the largest exponent over its window, and `simulate` reports that
+/// exponent over its kept periods: against a separate long run's full spectrum
+/// (`Scenario::lyapunov`, 5000 periods) within four combined standard errors.
 #[test]
 fn the_several_mode_assessment_finds_chaos() {
     use saltus::engineering::assess::AssessOptions;
@@ -454,9 +455,30 @@ fn the_several_mode_assessment_finds_chaos() {
     let se = long.lambda1_stderr.unwrap();
     let d = (a.lambda1 - l).abs();
     assert!(d < 4.0 * se.hypot(a.lambda1_stderr), "{} vs {l}", a.lambda1);
+    // `simulate` reports the exponent over its kept periods too (one tangent vector on the
+    // crowd model), above the chaotic rule's bar and within four standard errors of the long
+    // run's.
+    let config = RunConfig {
+        transient: 500,
+        periods: 600,
+        samples_per_period: 0,
+        ..s.run.config()
+    };
+    let (run, _) = s.simulate_with_jacobians(&config, &Unwatched).unwrap();
+    let (l1, e1) = run.lambda1.expect("a common period: an exponent");
+    assert!(l1 > 0.01_f64.max(3.0 * e1), "lambda1 {l1} +- {e1}");
+    assert!((l1 - l).abs() < 4.0 * se.hypot(e1), "{l1} vs {l}");
     // Without a common period there is no exponent.
     let crowd = scenario("crowd_tier.toml");
     let a =
         saltus::engineering::modes::assess(&crowd, &AssessOptions::default(), &Unwatched).unwrap();
     assert!(a.lambda1.is_nan() && a.regime != "chaotic");
+    let short = RunConfig {
+        transient: 2,
+        periods: 5,
+        samples_per_period: 0,
+        ..crowd.run.config()
+    };
+    let (run, _) = crowd.simulate_with_jacobians(&short, &Unwatched).unwrap();
+    assert!(run.lambda1.is_none());
 }

@@ -426,6 +426,11 @@ pub struct HybridRun {
     pub samples: Vec<HybridSample>,
     /// Summary.
     pub summary: HybridSummary,
+    /// The largest Lyapunov exponent per period over the kept periods and its standard error,
+    /// where the run computed it apart from per-period Jacobians (a crowd on the crowd engine:
+    /// one tangent vector on the crowd model, [`crate::analysis::lyapunov::lambda1`]);
+    /// [`HybridRun::report`] takes the periods' Jacobians where they have them, else this.
+    pub lambda1: Option<(f64, f64)>,
 }
 
 /// Runs `config.transient` discarded periods and then `config.periods` kept ones of `sys` from
@@ -605,6 +610,7 @@ fn run_observed<S: Hybrid, O: HybridObserver<S::Flow>>(
         periods: records.periods,
         samples: records.samples,
         summary,
+        lambda1: None,
     })
 }
 
@@ -1159,6 +1165,7 @@ pub fn run_series(
         periods: stats,
         samples,
         summary,
+        lambda1: None,
     })
 }
 
@@ -2086,7 +2093,7 @@ impl HybridRun {
             periodic: self.periodic,
             single: self.groups == 1 && self.state_names.len() == 2,
         };
-        let lambda = lambda1_of(&self.periods, self.state_names.len());
+        let lambda = lambda1_of(&self.periods, self.state_names.len()).or(self.lambda1);
         let s = &self.summary;
         // The one classifier of every analysis (docs/conventions.md, rule 7): the periodicity
         // of all the kept Poincare points within the tolerance (Euclidean,

@@ -1852,8 +1852,9 @@ fn sample_points(
 
 /// The largest Lyapunov exponent per period over the window and its standard error: from the
 /// state at the window's start (`r`'s Poincare point before it, else the scenario's start
-/// advanced there) on the crowd model; NaN without a common period, or where the crowd's state
-/// exceeds [`crate::engineering::scenario::MAX_ANALYSIS_DIMENSION`].
+/// advanced there) on the crowd model ([`crate::engineering::scenario::Scenario::crowd_lambda1`]);
+/// NaN without a common period, or where the crowd's state exceeds
+/// [`crate::engineering::scenario::MAX_ANALYSIS_DIMENSION`].
 fn window_lambda1(
     sc: &crate::engineering::scenario::Scenario,
     r: &CrowdWindow,
@@ -1861,28 +1862,10 @@ fn window_lambda1(
     win: &crate::engineering::assess::Window,
     watch: &dyn crate::engine::watch::Watch,
 ) -> crate::Result<(f64, f64)> {
-    if sc.common_period().is_none()
-        || sc.initial.len() > crate::engineering::scenario::MAX_ANALYSIS_DIMENSION
-    {
-        return Ok((f64::NAN, f64::NAN));
-    }
-    let model = sc.crowd_model()?;
-    let x_start = if plan.lead > 0 {
-        r.poincare[plan.lead as usize - 1].clone()
-    } else if plan.transient > 0 {
-        crate::analysis::section::map_n(
-            &model,
-            0.0,
-            &sc.initial,
-            u32::try_from(plan.transient).unwrap_or(u32::MAX),
-            false,
-            watch,
-        )?
-        .x
-    } else {
-        sc.initial.clone()
-    };
-    crate::analysis::lyapunov::lambda1(&model, win.tau_start, &x_start, plan.periods, watch)
+    let x = (plan.lead > 0).then(|| r.poincare[plan.lead as usize - 1].as_slice());
+    Ok(sc
+        .crowd_lambda1(win.tau_start, x, plan.transient, plan.periods, watch)?
+        .unwrap_or((f64::NAN, f64::NAN)))
 }
 
 /// The regime over the window's periods (`r`'s periods after the `lead` of the lead-in), with

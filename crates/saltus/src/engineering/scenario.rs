@@ -1332,15 +1332,57 @@ impl Scenario {
         config: &crate::analysis::simulate::RunConfig,
         watch: &dyn crate::engine::watch::Watch,
     ) -> Result<(crate::analysis::simulate::HybridRun, Option<String>)> {
+        let on_crowd =
+            |sc: &Scenario| -> Result<(crate::analysis::simulate::HybridRun, Option<String>)> {
+                let (mut run, notice) = sc.simulate(config, watch)?;
+                let tau = config.transient as f64 * run.period;
+                run.lambda1 =
+                    sc.crowd_lambda1(tau, None, config.transient, config.periods, watch)?;
+                Ok((run, notice))
+            };
         if self.modes.is_some() {
-            return self.simulate(config, watch);
+            return on_crowd(self);
         }
         let sys = self.model()?;
         match crate::analysis::simulate::run_with_jacobians(&sys, 0.0, &self.initial, config, watch)
         {
-            Err(Error::UnsolvableMode { .. }) => self.simulate(config, watch),
+            Err(Error::UnsolvableMode { .. }) => on_crowd(self),
             other => Ok((other?, None)),
         }
+    }
+
+    /// The largest Lyapunov exponent per period and its standard error over `periods` periods
+    /// from `tau` on the crowd model ([`Scenario::crowd_model`]), by one tangent vector
+    /// ([`crate::analysis::lyapunov::lambda1`]): from `x` if given, else from the scenario's
+    /// start advanced `transient` periods (`tau` is then `transient` periods). `None` without a
+    /// common period (no stroboscopic map), beyond [`MAX_ANALYSIS_DIMENSION`] state components,
+    /// or without periods. What `simulate` and the several-mode assessment report for a crowd
+    /// on the crowd engine.
+    pub fn crowd_lambda1(
+        &self,
+        tau: f64,
+        x: Option<&[f64]>,
+        transient: u64,
+        periods: u64,
+        watch: &dyn crate::engine::watch::Watch,
+    ) -> Result<Option<(f64, f64)>> {
+        if self.common_period().is_none()
+            || self.initial.len() > MAX_ANALYSIS_DIMENSION
+            || periods == 0
+        {
+            return Ok(None);
+        }
+        let model = self.crowd_model()?;
+        let start = match x {
+            Some(x) => x.to_vec(),
+            None if transient > 0 => {
+                let n = u32::try_from(transient).unwrap_or(u32::MAX);
+                crate::analysis::section::map_n(&model, 0.0, &self.initial, n, false, watch)?.x
+            }
+            None => self.initial.clone(),
+        };
+        let (l, e) = crate::analysis::lyapunov::lambda1(&model, tau, &start, periods, watch)?;
+        Ok(l.is_finite().then_some((l, e)))
     }
 
     /// The SI view of a run's report and tables ([`crate::analysis::simulate::SiInput`]) with

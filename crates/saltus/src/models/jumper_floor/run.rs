@@ -275,6 +275,7 @@ impl Run {
                 })
                 .collect(),
             summary: self.hybrid_summary(String::new()),
+            lambda1: None,
         }
     }
 
