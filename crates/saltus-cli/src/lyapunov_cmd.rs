@@ -24,10 +24,11 @@ pub fn lyapunov_cmd(args: &LyapunovArgs) -> Result<()> {
             Some(x) => crate::commands::full_state("--initial", &x.0, &s.state_names())?,
             None => s.initial.clone(),
         };
-        return print(
-            args.json,
-            &s.lyapunov(&x0, args.transient, args.periods, &CANCEL)?,
-        );
+        let report = s.lyapunov(&x0, args.transient, args.periods, &CANCEL)?;
+        if let Some(notice) = &report.notice {
+            eprintln!("saltus: warning: {notice}");
+        }
+        return print(args.json, &report);
     }
     // The paper's model, with the paper's run limits (as `simulate`'s).
     let params = Params::new(m.gamma, m.omega, m.eta())?;

@@ -1054,8 +1054,8 @@ fn two_mode_analyses_refuse_in_one_line() {
 }
 
 /// A one-mode scenario the one-mode engine cannot solve (the undamped mode shaken at its own
-/// frequency: the flight contact set has no particular solution of its form): `orbit` and
-/// `sweep` say so in one warning line and run on the crowd engine, which solves it; the orbit
+/// frequency: the flight contact set has no particular solution of its form): `orbit`,
+/// `lyapunov` and `sweep` say so in one warning line and run on the crowd engine, which solves it; the orbit
 /// is a fixed point there (residual below 1e-11) and `det DP` Liouville's closed form.
 #[test]
 fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
@@ -1097,6 +1097,24 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
         o["log_det_expected"].as_f64().unwrap(),
     );
     assert!((ld - want).abs() < 1e-10, "{ld} vs {want}");
+    // `lyapunov` falls back the same way, and says so.
+    let out = saltus()
+        .args(["lyapunov", "--scenario", p, "--periods", "20", "--json"])
+        .assert()
+        .success();
+    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert_eq!(
+        stderr
+            .lines()
+            .filter(|l| l.starts_with("saltus: warning:")
+                && l.contains("it is analysed on the crowd engine")
+                && l.contains("undamped natural frequency"))
+            .count(),
+        1,
+        "{stderr}"
+    );
+    let l: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(l["model"], "crowd-modes-series");
     let s = json_of(&[
         "sweep",
         "--scenario",

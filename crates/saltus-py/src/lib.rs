@@ -2133,6 +2133,9 @@ fn lyapunov<'py>(
             let r = interruptible(py, |watch| {
                 s.scenario.lyapunov(&x0, transient, periods, watch)
             })?;
+            if let Some(notice) = &r.notice {
+                warn_user(py, std::slice::from_ref(notice))?;
+            }
             lyapunov_dict(py, &r)
         }
     }

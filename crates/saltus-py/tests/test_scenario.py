@@ -419,8 +419,9 @@ def test_analyses_of_several_modes_match_cli(repo, cli):
 
 
 def test_an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine():
-    """The one-mode engine cannot solve an undamped mode shaken at its own frequency: orbit
-    warns and runs on the crowd engine, as the CLI does; the orbit's det DP is Liouville's."""
+    """The one-mode engine cannot solve an undamped mode shaken at its own frequency: orbit and
+    lyapunov warn and run on the crowd engine, as the CLI does; the orbit's det DP is
+    Liouville's."""
     text = ("rate_hz = 4.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.0\n"
             "modal_mass_kg = 40000.0\n[[structure.shaker]]\nn = 1\namplitude_n = 2000.0\n"
             "[[groups]]\npeople = 50\nnatural_hz = 3.0\ndamping_ratio = 0.1\n"
@@ -431,4 +432,7 @@ def test_an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine():
         o = saltus.orbit(s, period=1)
     assert o["model"] == "crowd-modes-series"
     assert o["log_det"] == pytest.approx(o["log_det_expected"], abs=1e-10)
+    with pytest.warns(UserWarning, match="analysed on the crowd engine"):
+        e = saltus.lyapunov(s, periods=20)
+    assert e["model"] == "crowd-modes-series"
     assert issubclass(saltus.UnsolvableModeError, saltus.SaltusError)

@@ -380,6 +380,11 @@ pub struct Report<P> {
     /// The model has no groups (one surface, a 2-D state: the paper's).
     #[serde(skip)]
     pub single: bool,
+    /// A warning for the caller to show, not part of the report: a one-mode scenario analysed
+    /// on the crowd engine because the one-mode engine could not solve one of its contact sets
+    /// ([`crate::engineering::scenario::Scenario::lyapunov`]).
+    #[serde(skip)]
+    pub notice: Option<String>,
 }
 
 impl Spectrum {
@@ -440,6 +445,7 @@ impl Spectrum {
             chaos_threshold: CHAOS_THRESHOLD,
             x_end: self.x_end.clone(),
             single: model.single,
+            notice: None,
         }
     }
 }

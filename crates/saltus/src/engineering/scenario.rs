@@ -1486,7 +1486,8 @@ impl Scenario {
     /// products of the pieces' series STMs); one report either way ([`crate::analysis::lyapunov::Report`]), its regime
     /// from the Poincare points within the `[run]` tolerance. Rates that share no common period
     /// have no stroboscopic map: [`Error::NoCommonPeriod`]. `watch` is checked before every
-    /// period.
+    /// period. Where the one-mode engine could not solve a contact set and the crowd engine
+    /// ran instead, the report's `notice` says so (a warning for the caller to show).
     pub fn lyapunov(
         &self,
         x0: &[f64],
@@ -1505,10 +1506,24 @@ impl Scenario {
             si: Some(&si),
         };
         let tolerance = self.run.tolerance;
-        crate::with_model_solved!(self, &self.analysis_model()?, Error::is_unsolvable, |sys| {
-            let sp = crate::analysis::lyapunov::spectrum(sys, 0.0, x0, transient, periods, watch)?;
-            sp.report(sys, transient, tolerance, context)
-        })
+        // Why the one-mode engine gave up, for the report's notice.
+        let fell = std::cell::RefCell::new(None);
+        let fell_back = |e: &Error| {
+            if let Error::UnsolvableMode { reason, .. } = e {
+                *fell.borrow_mut() = Some(format!(
+                    "the one-mode engine cannot solve a contact set of this crowd ({reason}); it is analysed on the crowd engine"
+                ));
+            }
+            e.is_unsolvable()
+        };
+        let mut report =
+            crate::with_model_solved!(self, &self.analysis_model()?, fell_back, |sys| {
+                let sp =
+                    crate::analysis::lyapunov::spectrum(sys, 0.0, x0, transient, periods, watch)?;
+                sp.report(sys, transient, tolerance, context)
+            })?;
+        report.notice = fell.into_inner();
+        Ok(report)
     }
 
     /// The coupled model of this scenario (one structural mode, at most 16 groups): `Err` for a
