@@ -392,28 +392,30 @@ fn the_paper_and_a_scenario_report_the_same_keys() {
 }
 
 /// `lambda1` of `simulate` (the kept periods' Jacobians, QR in the run's record; for several
-/// modes one tangent vector on the crowd model) is that of `lyapunov` over the same periods
-/// from the same start (its own propagation and the full spectrum's QR), for the paper's
-/// model, a scenario and a two-mode tier: two paths that agree to rounding.
+/// modes one tangent vector on the crowd model over the kept periods after the first) is that
+/// of `lyapunov` over the same periods from the same start (its own propagation and the full
+/// spectrum's QR), for the paper's model, a scenario and a two-mode tier: two paths that agree
+/// to rounding.
 #[test]
 fn simulate_lambda1_is_lyapunov_lambda1_over_the_same_periods() {
     let g = grandstand();
     let g = g.to_str().unwrap();
     let tier = grandstand().with_file_name("two_mode_tier.toml");
     let tier = tier.to_str().unwrap();
-    for model in [
-        vec!["--eta", "2.2"],
-        vec!["--scenario", g],
-        vec!["--scenario", tier],
+    // (model, lyapunov's transient and periods for simulate's 50 and 200)
+    for (model, lyap) in [
+        (vec!["--eta", "2.2"], ["50", "200"]),
+        (vec!["--scenario", g], ["50", "200"]),
+        (vec!["--scenario", tier], ["51", "199"]),
     ] {
-        let run = |cmd: &str| {
+        let run = |cmd: &str, [t, p]: [&str; 2]| {
             let mut a = vec![cmd];
             a.extend(&model);
-            a.extend(["--transient", "50", "--periods", "200"]);
+            a.extend(["--transient", t, "--periods", p]);
             json_of(&a)
         };
-        let s = run("simulate");
-        let l = run("lyapunov");
+        let s = run("simulate", ["50", "200"]);
+        let l = run("lyapunov", lyap);
         let (a, b) = (
             s["lambda1"].as_f64().unwrap(),
             l["exponents_per_period"][0].as_f64().unwrap(),

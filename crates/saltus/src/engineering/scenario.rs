@@ -1326,18 +1326,24 @@ impl Scenario {
     /// except that with one mode each kept period's exact Jacobian is computed too
     /// ([`crate::analysis::simulate::run_with_jacobians`]), so that the report has `lambda1` and
     /// the regime can be chaotic. Several modes, or a crowd the one-mode engine cannot
-    /// decompose, run on the crowd engine as [`Scenario::simulate`] runs them (no Jacobians).
+    /// decompose, run on the crowd engine as [`Scenario::simulate`] runs them (no Jacobians),
+    /// and `lambda1` comes from one tangent vector on the crowd model over the kept periods
+    /// after the first, from its Poincare point ([`Scenario::crowd_lambda1`]; `None` without a
+    /// common period, beyond [`MAX_ANALYSIS_DIMENSION`] components or with one kept period).
     pub fn simulate_with_jacobians(
         &self,
         config: &crate::analysis::simulate::RunConfig,
         watch: &dyn crate::engine::watch::Watch,
     ) -> Result<(crate::analysis::simulate::HybridRun, Option<String>)> {
+        // On the crowd engine: lambda1 by one tangent vector over the kept periods after the
+        // first, from its Poincare point (the transient is not run again).
         let on_crowd =
             |sc: &Scenario| -> Result<(crate::analysis::simulate::HybridRun, Option<String>)> {
                 let (mut run, notice) = sc.simulate(config, watch)?;
-                let tau = config.transient as f64 * run.period;
-                run.lambda1 =
-                    sc.crowd_lambda1(tau, None, config.transient, config.periods, watch)?;
+                if let Some(x) = run.poincare.first().map(|p| p.to_vec()) {
+                    let tau = (config.transient + 1) as f64 * run.period;
+                    run.lambda1 = sc.crowd_lambda1(tau, Some(&x), 0, config.periods - 1, watch)?;
+                }
                 Ok((run, notice))
             };
         if self.modes.is_some() {
