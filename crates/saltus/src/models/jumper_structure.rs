@@ -1158,6 +1158,110 @@ mod tests {
         }
     }
 
+    /// [`stretch_extremes_are_those_of_the_state_and_the_field`] over 40 random crowds (a seeded
+    /// generator): one to four groups with undamped, lightly damped, critically damped and
+    /// overdamped legs (the clusters' complex, repeated and real branches of the bound), of
+    /// either sign of mode shape, two actuator harmonics each and a shaker, every contact set,
+    /// stretches of a third to one and a half periods. Each quantity against the dense oracle
+    /// to `1e-13` of its range (measured: 5.2e-15).
+    #[test]
+    fn stretch_extremes_of_random_crowds_are_those_of_the_state_and_the_field() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst = 0.0f64;
+        let mut cases = 0;
+        while cases < 40 {
+            let kk = 1 + (uniform() * 4.0) as usize;
+            let gammas = [0.0, 0.05, 0.3, 1.0, 2.5];
+            let harmonic = |n: u32, amp: f64, phase: f64| Harmonic {
+                n,
+                amplitude: amp,
+                phase,
+            };
+            let groups: Vec<Group> = (0..kk)
+                .map(|_| Group {
+                    mu: (0.02 + 0.4 * uniform()) / kk as f64,
+                    r: 0.5 + 2.5 * uniform(),
+                    gamma: gammas[(uniform() * 5.0) as usize % 5],
+                    phi: if uniform() < 0.2 {
+                        -0.5
+                    } else {
+                        0.3 + 0.7 * uniform()
+                    },
+                    actuator: vec![
+                        harmonic(1, 3.0 * uniform(), 6.0 * uniform()),
+                        harmonic(2, 0.5 * uniform(), 6.0 * uniform()),
+                    ],
+                })
+                .collect();
+            let p = CoupledParams {
+                omega: 0.4 + 0.6 * uniform(),
+                structure: Structure {
+                    beta: 0.6 + 2.0 * uniform(),
+                    zeta: [0.01, 0.05, 0.5, 1.0][(uniform() * 4.0) as usize % 4],
+                },
+                groups,
+                shaker: vec![harmonic(1, 0.05 * uniform(), 6.0 * uniform())],
+            };
+            let Ok(sys) = JumperStructure::new(p) else {
+                continue;
+            };
+            let n = sys.dim();
+            let mode = (uniform() * (1u64 << kk) as f64) as Mode;
+            let x0: Vec<f64> = (0..n).map(|_| 0.5 * (uniform() - 0.5)).collect();
+            let Ok(flow) = sys.flow(&mode, 0.1, &x0) else {
+                continue;
+            };
+            cases += 1;
+            let period = 2.0 * std::f64::consts::PI / sys.params.omega;
+            let (a, b) = (0.2, 0.2 + period * (0.3 + 1.2 * uniform()));
+            let mut groups = vec![Extremes::EMPTY; kk];
+            let st = sys.stretch_extremes(&flow, a, b, &mut groups);
+            let at = |t: f64| {
+                let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
+                flow.state(t, &mut x);
+                sys.field(&mode, t, &x, &mut dx);
+                (x, dx)
+            };
+            let mut check = |what: &str, found: (f64, f64), oracle: (f64, f64)| {
+                let scale = (oracle.1 - oracle.0).max(oracle.1.abs()).max(1e-300);
+                let err = (found.0 - oracle.0).abs().max((found.1 - oracle.1).abs()) / scale;
+                worst = worst.max(err);
+                assert!(
+                    err < 1e-13,
+                    "case {cases} {mode:b} {what}: {found:?} vs {oracle:?}"
+                );
+            };
+            for (k, g) in groups.iter().enumerate() {
+                check(
+                    "z",
+                    (g.z_min, g.z_max),
+                    dense_extremes(|t| at(t).0[2 * k], a, b, 3000),
+                );
+                let contact = mode & (1 << k) != 0;
+                let f = |t: f64| {
+                    if contact {
+                        sys.h(k, t, &at(t).0).min(0.0)
+                    } else {
+                        0.0
+                    }
+                };
+                check("f", (g.f_min, g.f_max), dense_extremes(f, a, b, 3000));
+            }
+            let abs_max = |(lo, hi): (f64, f64)| lo.abs().max(hi.abs());
+            let w = abs_max(dense_extremes(|t| at(t).0[2 * kk], a, b, 3000));
+            let wdd = abs_max(dense_extremes(|t| at(t).1[2 * kk + 1], a, b, 3000));
+            check("|w|", (0.0, st.w_max_abs), (0.0, w));
+            check("|w''|", (0.0, st.wddot_max_abs), (0.0, wdd));
+        }
+        eprintln!("random crowds: worst relative difference {worst:.2e}");
+    }
+
     /// The functionals of [`extreme_functionals`] probed on a flow are the state's components
     /// and the field: `z_k, z_k', z_k''` and `w, w', w''` against [`ModeFlow::state`] and
     /// [`Hybrid::field`], `w'', w'''` against [`JumperStructure::w_accel`] and
