@@ -1039,6 +1039,18 @@ pub struct Clock {
     phase: (f64, f64),
 }
 
+/// What a probe evaluates ([`LinearFlow::evaluate_with`]): a functional's coefficients along the
+/// flow (`pq` per cluster, `pc` the free block's polynomial), its constant and harmonics along
+/// the particular solution, and its sign (`-1` for a surface not in contact).
+#[derive(Clone, Copy)]
+struct Terms<'a> {
+    pq: &'a [[f64; 8]],
+    pc: &'a [f64; 4],
+    h_const: f64,
+    h_harm: &'a [HHarmonic],
+    sign: f64,
+}
+
 /// An extra functional of a mode prepared on one flow ([`LinearFlow::functional`]).
 #[derive(Debug, Clone, Default)]
 pub struct Functional {
@@ -1273,19 +1285,21 @@ impl LinearFlow {
     /// derivatives at `tau` and the bound on its third derivative on `[tau, tau_end]` (see the
     /// module's documentation). One body for the surfaces and the extra functionals, whether
     /// the time data are computed here or shared ([`Clock`]).
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn evaluate_with(
         &self,
         clock: impl Fn(usize, &Cluster) -> [f64; 5],
         phase: impl Fn() -> (f64, f64),
-        pq: &[[f64; 8]],
-        pc: &[f64; 4],
-        h_const: f64,
-        h_harm: &[HHarmonic],
-        sign: f64,
+        terms: Terms<'_>,
         tau: f64,
     ) -> Probe {
+        let Terms {
+            pq,
+            pc,
+            h_const,
+            h_harm,
+            sign,
+        } = terms;
         let md = &*self.mode;
         let s = tau - self.tau0;
         let (mut g0, mut g1, mut g2, mut k3) = (h_const, 0.0, 0.0, 0.0);
@@ -1365,28 +1379,14 @@ impl LinearFlow {
     }
 
     /// [`LinearFlow::evaluate_with`], the time data computed here (one probe at `tau`).
-    #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn evaluate(
-        &self,
-        pq: &[[f64; 8]],
-        pc: &[f64; 4],
-        h_const: f64,
-        h_harm: &[HHarmonic],
-        sign: f64,
-        tau: f64,
-        tau_end: f64,
-    ) -> Probe {
+    fn evaluate(&self, terms: Terms<'_>, tau: f64, tau_end: f64) -> Probe {
         let s = tau - self.tau0;
         let len = (tau_end - tau).max(0.0);
         self.evaluate_with(
             |_, c| Self::cluster_clock(c, s, len),
             || self.phase_at(tau),
-            pq,
-            pc,
-            h_const,
-            h_harm,
-            sign,
+            terms,
             tau,
         )
     }
@@ -1413,15 +1413,10 @@ impl LinearFlow {
     pub fn probe_functional_on(&self, clock: &Clock, f: &Functional) -> Probe {
         debug_assert_eq!(clock.clusters.len(), self.mode.clusters.len());
         debug_assert_eq!(f.pq.len(), self.mode.clusters.len());
-        let d = &self.mode.functionals[f.j];
         self.evaluate_with(
             |i, _| clock.clusters[i],
             || clock.phase,
-            &f.pq,
-            &f.poly,
-            d.constant,
-            &d.harm,
-            1.0,
+            self.functional_terms(f),
             clock.tau,
         )
     }
@@ -1429,18 +1424,39 @@ impl LinearFlow {
     /// [`ModeFlow::probe`] of surface `k` at the time of `clock` ([`LinearFlow::clock`]).
     pub fn probe_on(&self, clock: &Clock, k: usize) -> Probe {
         debug_assert_eq!(clock.clusters.len(), self.mode.clusters.len());
-        let md = &*self.mode;
-        let nc = md.clusters.len();
         self.evaluate_with(
             |i, _| clock.clusters[i],
             || clock.phase,
-            &self.pq[k * nc..(k + 1) * nc],
-            &self.poly[k],
-            md.h_const[k],
-            &md.h_harm[k],
-            md.sign[k],
+            self.surface_terms(k),
             clock.tau,
         )
+    }
+
+    /// Surface `k`'s [`Terms`] on this flow.
+    #[inline(always)]
+    fn surface_terms(&self, k: usize) -> Terms<'_> {
+        let md = &*self.mode;
+        let nc = md.clusters.len();
+        Terms {
+            pq: &self.pq[k * nc..(k + 1) * nc],
+            pc: &self.poly[k],
+            h_const: md.h_const[k],
+            h_harm: &md.h_harm[k],
+            sign: md.sign[k],
+        }
+    }
+
+    /// A prepared functional's [`Terms`] (sign `+1`).
+    #[inline(always)]
+    fn functional_terms<'a>(&'a self, f: &'a Functional) -> Terms<'a> {
+        let d = &self.mode.functionals[f.j];
+        Terms {
+            pq: &f.pq,
+            pc: &f.poly,
+            h_const: d.constant,
+            h_harm: &d.harm,
+            sign: 1.0,
+        }
     }
 
     /// The `j`-th extra functional of the mode ([`LinearMode::with_functionals`]) prepared on
@@ -1474,8 +1490,7 @@ impl LinearFlow {
     /// derivative on `[tau, tau_end]`, as [`ModeFlow::probe`] gives a surface's (sign `+1`).
     pub fn probe_functional(&self, f: &Functional, tau: f64, tau_end: f64) -> Probe {
         debug_assert_eq!(f.pq.len(), self.mode.clusters.len());
-        let d = &self.mode.functionals[f.j];
-        self.evaluate(&f.pq, &f.poly, d.constant, &d.harm, 1.0, tau, tau_end)
+        self.evaluate(self.functional_terms(f), tau, tau_end)
     }
 }
 
@@ -1535,17 +1550,7 @@ impl ModeFlow for LinearFlow {
     }
 
     fn probe(&self, k: usize, tau: f64, tau_end: f64) -> Probe {
-        let md = &*self.mode;
-        let nc = md.clusters.len();
-        self.evaluate(
-            &self.pq[k * nc..(k + 1) * nc],
-            &self.poly[k],
-            md.h_const[k],
-            &md.h_harm[k],
-            md.sign[k],
-            tau,
-            tau_end,
-        )
+        self.evaluate(self.surface_terms(k), tau, tau_end)
     }
 
     fn trace(&self) -> f64 {

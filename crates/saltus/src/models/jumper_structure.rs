@@ -1020,17 +1020,23 @@ pub fn coupled_state_names(kk: usize) -> Vec<String> {
 mod tests {
     use super::*;
 
-    /// `w'''` is the derivative of `w''` along the exact flow of a contact set: central
-    /// differences of `w_accel` (step 1e-4, error about 1e-8 of its scale) agree, in contact
-    /// and in flight, with a shaker and actuators of their own rates.
-    #[test]
-    fn w_jerk_is_the_derivative_of_w_accel() {
+    /// Two groups ([`demo_crowd`]) with a shaker at twice the base rate.
+    fn shaken_crowd() -> CoupledParams {
         let mut p = demo_crowd(2, 1.5);
         p.shaker = vec![Harmonic {
             n: 2,
             amplitude: 0.05,
             phase: 0.3,
         }];
+        p
+    }
+
+    /// `w'''` is the derivative of `w''` along the exact flow of a contact set: central
+    /// differences of `w_accel` (step 1e-4, error about 1e-8 of its scale) agree, in contact
+    /// and in flight, with a shaker and actuators of their own rates.
+    #[test]
+    fn w_jerk_is_the_derivative_of_w_accel() {
+        let p = shaken_crowd();
         let sys = JumperStructure::new(p).unwrap();
         let n = sys.dim();
         let x0 = vec![-1.0, 0.2, -0.9, -0.1, 0.01, -0.02];
@@ -1271,12 +1277,7 @@ mod tests {
     /// with a shaker and actuators at their own rates.
     #[test]
     fn the_extreme_functionals_are_the_state_and_the_field() {
-        let mut p = demo_crowd(2, 1.5);
-        p.shaker = vec![Harmonic {
-            n: 2,
-            amplitude: 0.05,
-            phase: 0.3,
-        }];
+        let p = shaken_crowd();
         let sys = JumperStructure::with_rates(p, vec![1.0, 1.5]).unwrap();
         let n = sys.dim();
         let x0 = vec![-1.0, 0.2, -0.9, -0.1, 0.01, -0.02];
