@@ -1095,13 +1095,54 @@ mod tests {
         (lo, hi)
     }
 
+    /// The largest difference, relative to each quantity's range, between
+    /// [`JumperStructure::stretch_extremes`] of `flow` over `[a, b]` and [`dense_extremes`] (on
+    /// `m` points) of the state ([`ModeFlow::state`]) and the field ([`Hybrid::field`]): every
+    /// group's `z_k` and `f_k`, the structure's `max |w|` and `max |w''|`.
+    fn stretch_error(sys: &JumperStructure, flow: &LinearFlow, a: f64, b: f64, m: usize) -> f64 {
+        let (n, kk, mode) = (sys.dim(), sys.surfaces(), *flow.contact());
+        let mut groups = vec![Extremes::EMPTY; kk];
+        let st = sys.stretch_extremes(flow, a, b, &mut groups);
+        let at = |t: f64| {
+            let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
+            flow.state(t, &mut x);
+            sys.field(&mode, t, &x, &mut dx);
+            (x, dx)
+        };
+        let error = |found: (f64, f64), oracle: (f64, f64)| {
+            let scale = (oracle.1 - oracle.0).max(oracle.1.abs()).max(1e-300);
+            (found.0 - oracle.0).abs().max((found.1 - oracle.1).abs()) / scale
+        };
+        let mut worst = 0.0f64;
+        for (k, g) in groups.iter().enumerate() {
+            let z = dense_extremes(|t| at(t).0[2 * k], a, b, m);
+            let contact = mode & (1 << k) != 0;
+            let f = |t: f64| {
+                if contact {
+                    sys.h(k, t, &at(t).0).min(0.0)
+                } else {
+                    0.0
+                }
+            };
+            let f = dense_extremes(f, a, b, m);
+            worst = worst
+                .max(error((g.z_min, g.z_max), z))
+                .max(error((g.f_min, g.f_max), f));
+        }
+        let abs_max = |(lo, hi): (f64, f64)| lo.abs().max(hi.abs());
+        let w = abs_max(dense_extremes(|t| at(t).0[2 * kk], a, b, m));
+        let wdd = abs_max(dense_extremes(|t| at(t).1[2 * kk + 1], a, b, m));
+        worst
+            .max(error((0.0, st.w_max_abs), (0.0, w)))
+            .max(error((0.0, st.wddot_max_abs), (0.0, wdd)))
+    }
+
     /// The exact extremes of a stretch (each the extremes of a functional by its probe and the
-    /// proved search) against [`dense_extremes`] of the state ([`ModeFlow::state`]) and the
-    /// field ([`Hybrid::field`]) on 4 000 points: equal to `1e-14` of each quantity's range
-    /// (measured: at most 5.4e-16), in
-    /// contact, in flight and mixed, and for a stiff passive group (`r = 25`: its `z` wiggles
-    /// with a period `T / 37`, shorter than the `T / 64` grid that searched for these extremes
-    /// before, whose interval can hold two zeros of `z'`).
+    /// proved search) against the dense oracle ([`stretch_error`], 4 000 points): equal to
+    /// `1e-14` of each quantity's range (measured: at most 5.4e-16), in contact, in flight and
+    /// mixed, and for a stiff passive group (`r = 25`: its `z` wiggles with a period `T / 37`,
+    /// shorter than the `T / 64` grid that searched for these extremes before, whose interval
+    /// can hold two zeros of `z'`).
     #[test]
     fn stretch_extremes_are_those_of_the_state_and_the_field() {
         let mut stiff = demo_crowd(2, 1.5);
@@ -1113,53 +1154,12 @@ mod tests {
             (stiff, vec![0b11, 0b10]),
         ] {
             let sys = JumperStructure::new(p).unwrap();
-            let n = sys.dim();
             let x0 = vec![-1.0, 0.2, -0.9, -0.1, 0.01, -0.02];
             let (a, b) = (0.4, 0.4 + 2.0 * std::f64::consts::PI / sys.params.omega);
             for mode in modes {
                 let flow = sys.flow(&mode, 0.1, &x0).unwrap();
-                let mut groups = vec![Extremes::EMPTY; 2];
-                let st = sys.stretch_extremes(&flow, a, b, &mut groups);
-                let at = |t: f64| {
-                    let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
-                    flow.state(t, &mut x);
-                    sys.field(&mode, t, &x, &mut dx);
-                    (x, dx)
-                };
-                let check = |what: &str, found: (f64, f64), q: &dyn Fn(f64) -> f64| {
-                    let oracle = dense_extremes(q, a, b, 4_000);
-                    let scale = (oracle.1 - oracle.0).max(oracle.1.abs()).max(1e-300);
-                    let err = (found.0 - oracle.0).abs().max((found.1 - oracle.1).abs()) / scale;
-                    assert!(
-                        err < 1e-14,
-                        "{mode:b} {what}: {found:?} vs {oracle:?} ({err:.1e})"
-                    );
-                };
-                for (k, g) in groups.iter().enumerate() {
-                    check("z", (g.z_min, g.z_max), &|t| at(t).0[2 * k]);
-                    let contact = mode & (1 << k) != 0;
-                    let f = |t: f64| {
-                        let (x, _) = at(t);
-                        if contact {
-                            sys.h(k, t, &x).min(0.0)
-                        } else {
-                            0.0
-                        }
-                    };
-                    check("f", (g.f_min, g.f_max), &f);
-                }
-                let w = dense_extremes(|t| at(t).0[4], a, b, 4_000);
-                let wdd = dense_extremes(|t| at(t).1[5], a, b, 4_000);
-                for (what, found, (lo, hi)) in
-                    [("|w|", st.w_max_abs, w), ("|w''|", st.wddot_max_abs, wdd)]
-                {
-                    let oracle = lo.abs().max(hi.abs());
-                    let err = (found - oracle).abs() / oracle;
-                    assert!(
-                        err < 1e-14,
-                        "{mode:b} {what}: {found} vs {oracle} ({err:.1e})"
-                    );
-                }
+                let err = stretch_error(&sys, &flow, a, b, 4_000);
+                assert!(err < 1e-14, "{mode:b}: {err:.1e}");
             }
         }
     }
@@ -1169,7 +1169,7 @@ mod tests {
     /// overdamped legs (the clusters' complex, repeated and real branches of the bound), of
     /// either sign of mode shape, two actuator harmonics each and a shaker, every contact set,
     /// stretches of a third to one and a half periods. Each quantity against the dense oracle
-    /// to `1e-13` of its range (measured: 5.2e-15).
+    /// ([`stretch_error`], 3 000 points) to `1e-13` of its range (measured: 5.2e-15).
     #[test]
     fn stretch_extremes_of_random_crowds_are_those_of_the_state_and_the_field() {
         let mut seed = 0x9e37_79b9_7f4a_7c15u64;
@@ -1226,44 +1226,9 @@ mod tests {
             cases += 1;
             let period = 2.0 * std::f64::consts::PI / sys.params.omega;
             let (a, b) = (0.2, 0.2 + period * (0.3 + 1.2 * uniform()));
-            let mut groups = vec![Extremes::EMPTY; kk];
-            let st = sys.stretch_extremes(&flow, a, b, &mut groups);
-            let at = |t: f64| {
-                let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
-                flow.state(t, &mut x);
-                sys.field(&mode, t, &x, &mut dx);
-                (x, dx)
-            };
-            let mut check = |what: &str, found: (f64, f64), oracle: (f64, f64)| {
-                let scale = (oracle.1 - oracle.0).max(oracle.1.abs()).max(1e-300);
-                let err = (found.0 - oracle.0).abs().max((found.1 - oracle.1).abs()) / scale;
-                worst = worst.max(err);
-                assert!(
-                    err < 1e-13,
-                    "case {cases} {mode:b} {what}: {found:?} vs {oracle:?}"
-                );
-            };
-            for (k, g) in groups.iter().enumerate() {
-                check(
-                    "z",
-                    (g.z_min, g.z_max),
-                    dense_extremes(|t| at(t).0[2 * k], a, b, 3000),
-                );
-                let contact = mode & (1 << k) != 0;
-                let f = |t: f64| {
-                    if contact {
-                        sys.h(k, t, &at(t).0).min(0.0)
-                    } else {
-                        0.0
-                    }
-                };
-                check("f", (g.f_min, g.f_max), dense_extremes(f, a, b, 3000));
-            }
-            let abs_max = |(lo, hi): (f64, f64)| lo.abs().max(hi.abs());
-            let w = abs_max(dense_extremes(|t| at(t).0[2 * kk], a, b, 3000));
-            let wdd = abs_max(dense_extremes(|t| at(t).1[2 * kk + 1], a, b, 3000));
-            check("|w|", (0.0, st.w_max_abs), (0.0, w));
-            check("|w''|", (0.0, st.wddot_max_abs), (0.0, wdd));
+            let err = stretch_error(&sys, &flow, a, b, 3000);
+            worst = worst.max(err);
+            assert!(err < 1e-13, "case {cases} {mode:b}: {err:.1e}");
         }
         eprintln!("random crowds: worst relative difference {worst:.2e}");
     }
