@@ -1069,19 +1069,22 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
     )
     .unwrap();
     let p = path.to_str().unwrap();
-    let out = saltus()
-        .args(["orbit", "--scenario", p, "--json"])
-        .assert()
-        .success();
-    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-    let fell: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.contains("it is analysed on the crowd engine"))
-        .collect();
-    assert_eq!(fell.len(), 1, "{stderr}");
-    assert!(fell[0].contains("undamped natural frequency"), "{stderr}");
-    let o: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
-    assert_eq!(o["model"], "crowd-modes-series");
+    // The JSON of a command that fell back, after its one warning line with the reason.
+    let fell_back = |args: &[&str]| -> serde_json::Value {
+        let out = saltus().args(args).assert().success();
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        let fell: Vec<&str> = stderr
+            .lines()
+            .filter(|l| l.contains("it is analysed on the crowd engine"))
+            .collect();
+        assert_eq!(fell.len(), 1, "{args:?}: {stderr}");
+        assert!(fell[0].starts_with("saltus: warning:"), "{stderr}");
+        assert!(fell[0].contains("undamped natural frequency"), "{stderr}");
+        let v: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+        assert_eq!(v["model"], "crowd-modes-series", "{args:?}");
+        v
+    };
+    let o = fell_back(&["orbit", "--scenario", p, "--json"]);
     assert!(
         o["residuals"]
             .as_array()
@@ -1098,23 +1101,7 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
     );
     assert!((ld - want).abs() < 1e-10, "{ld} vs {want}");
     // `lyapunov` falls back the same way, and says so.
-    let out = saltus()
-        .args(["lyapunov", "--scenario", p, "--periods", "20", "--json"])
-        .assert()
-        .success();
-    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-    assert_eq!(
-        stderr
-            .lines()
-            .filter(|l| l.starts_with("saltus: warning:")
-                && l.contains("it is analysed on the crowd engine")
-                && l.contains("undamped natural frequency"))
-            .count(),
-        1,
-        "{stderr}"
-    );
-    let l: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
-    assert_eq!(l["model"], "crowd-modes-series");
+    fell_back(&["lyapunov", "--scenario", p, "--periods", "20", "--json"]);
     let s = json_of(&[
         "sweep",
         "--scenario",

@@ -904,14 +904,11 @@ mod tests {
             assert!((v.unwrap() - damped(e)[0]).abs() <= 1e-15);
         }
         // g' = t - 1 on [0, 2] with the first step landing on its zero: g = (t - 1)^2 / 2, K = 0
-        // would step to the end at once, so give K > 0 and d = 1: the window 1 / K = 1 ends at 1.
+        // would step to the end at once, so give K = 1 - 1e-9 and d = 1: the window
+        // (d / K) (1 - 1e-9) is 1 exactly, where g' = 0 (the zero visited at the step's end).
         let mut exact = analytic(|t| [(t - 1.0) * (t - 1.0) / 2.0, t - 1.0, 1.0], 1.0 - 1e-9);
         let z = zeros(&mut exact, 0.0, 2.0);
-        assert_eq!(z.len(), 1, "{z:?}");
-        assert!(
-            (z[0].0 - 1.0).abs() <= 1e-8 && z[0].1.unwrap().abs() <= 1e-16,
-            "{z:?}"
-        );
+        assert_eq!(z, vec![(1.0, Some(0.0))]);
         // A bound that is not a number: smallest steps, the zero still found.
         let mut nan = analytic(
             |t| [-(t - 1e-9) * (t - 1e-9), -2.0 * (t - 1e-9), -2.0],

@@ -1862,9 +1862,10 @@ fn window_lambda1(
     win: &crate::engineering::assess::Window,
     watch: &dyn crate::engine::watch::Watch,
 ) -> crate::Result<(f64, f64)> {
-    let x = (plan.lead > 0).then(|| r.poincare[plan.lead as usize - 1].as_slice());
+    let from =
+        (plan.lead > 0).then(|| (win.tau_start, r.poincare[plan.lead as usize - 1].as_slice()));
     Ok(sc
-        .crowd_lambda1(win.tau_start, x, plan.transient, plan.periods, watch)?
+        .crowd_lambda1(from, plan.transient, plan.periods, watch)?
         .unwrap_or((f64::NAN, f64::NAN)))
 }
 

@@ -1342,7 +1342,8 @@ impl Scenario {
                 let (mut run, notice) = sc.simulate(config, watch)?;
                 if let Some(x) = run.poincare.first().map(|p| p.to_vec()) {
                     let tau = (config.transient + 1) as f64 * run.period;
-                    run.lambda1 = sc.crowd_lambda1(tau, Some(&x), 0, config.periods - 1, watch)?;
+                    run.lambda1 =
+                        sc.crowd_lambda1(Some((tau, &x)), 0, config.periods - 1, watch)?;
                 }
                 Ok((run, notice))
             };
@@ -1358,34 +1359,35 @@ impl Scenario {
     }
 
     /// The largest Lyapunov exponent per period and its standard error over `periods` periods
-    /// from `tau` on the crowd model ([`Scenario::crowd_model`]), by one tangent vector
-    /// ([`crate::analysis::lyapunov::lambda1`]): from `x` if given, else from the scenario's
-    /// start advanced `transient` periods (`tau` is then `transient` periods). `None` without a
-    /// common period (no stroboscopic map), beyond [`MAX_ANALYSIS_DIMENSION`] state components,
-    /// or without periods. What `simulate` and the several-mode assessment report for a crowd
-    /// on the crowd engine.
+    /// on the crowd model ([`Scenario::crowd_model`]), by one tangent vector
+    /// ([`crate::analysis::lyapunov::lambda1`]): from the state `x` at `tau` of `from` if given,
+    /// else from the scenario's start advanced `transient` periods. `None` without a common
+    /// period (no stroboscopic map), beyond [`MAX_ANALYSIS_DIMENSION`] state components, or
+    /// without periods. What `simulate` and the several-mode assessment report for a crowd on
+    /// the crowd engine.
     pub fn crowd_lambda1(
         &self,
-        tau: f64,
-        x: Option<&[f64]>,
+        from: Option<(f64, &[f64])>,
         transient: u64,
         periods: u64,
         watch: &dyn crate::engine::watch::Watch,
     ) -> Result<Option<(f64, f64)>> {
-        if self.common_period().is_none()
-            || self.initial.len() > MAX_ANALYSIS_DIMENSION
-            || periods == 0
-        {
+        let Some(period) = self.common_period() else {
+            return Ok(None);
+        };
+        if self.initial.len() > MAX_ANALYSIS_DIMENSION || periods == 0 {
             return Ok(None);
         }
         let model = self.crowd_model()?;
-        let start = match x {
-            Some(x) => x.to_vec(),
+        let (tau, start) = match from {
+            Some((tau, x)) => (tau, x.to_vec()),
             None if transient > 0 => {
                 let n = u32::try_from(transient).unwrap_or(u32::MAX);
-                crate::analysis::section::map_n(&model, 0.0, &self.initial, n, false, watch)?.x
+                let x =
+                    crate::analysis::section::map_n(&model, 0.0, &self.initial, n, false, watch)?.x;
+                (transient as f64 * period, x)
             }
-            None => self.initial.clone(),
+            None => (0.0, self.initial.clone()),
         };
         let (l, e) = crate::analysis::lyapunov::lambda1(&model, tau, &start, periods, watch)?;
         Ok(l.is_finite().then_some((l, e)))

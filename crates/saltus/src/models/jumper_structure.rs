@@ -441,28 +441,6 @@ impl JumperStructure {
         acc
     }
 
-    /// `w'''` at `(tau, x)` in `mode`, given `dx`, the field there ([`Hybrid::field`]): the
-    /// derivative of [`w_accel`](Self::w_accel),
-    /// `w''' = -2 zeta beta w'' - beta^2 w' + sum_(k in contact) mu_k phi_k h_k' + p'(tau)`, with
-    /// `h_k' = r_k^2 z_k' + 2 gamma_k r_k z_k'' + a_k'(tau)`.
-    pub fn w_jerk(&self, contact: &Mode, tau: f64, x: &[f64], dx: &[f64]) -> f64 {
-        let mode = *contact;
-        let p = &self.params;
-        let kk = p.groups.len();
-        let beta = p.structure.beta;
-        let mut acc = -2.0 * p.structure.zeta * beta * dx[2 * kk + 1] - beta * beta * x[2 * kk + 1]
-            + harmonic_rate(&p.shaker, p.omega, tau);
-        for (k, g) in p.groups.iter().enumerate() {
-            if mode & (1 << k) != 0 {
-                let hdot = g.r * g.r * x[2 * k + 1]
-                    + 2.0 * g.gamma * g.r * dx[2 * k + 1]
-                    + harmonic_rate(&g.actuator, p.omega * self.rates[k], tau);
-                acc += g.mu * g.phi * hdot;
-            }
-        }
-        acc
-    }
-
     /// The total force of the crowd on the structure, in units of `M g`: `sum mu_k phi_k f_k`.
     pub fn crowd_force(&self, tau: f64, x: &[f64]) -> f64 {
         self.params
@@ -477,16 +455,6 @@ impl JumperStructure {
 fn harmonic_sum(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
     hs.iter()
         .map(|h| h.amplitude * (h.n as f64 * omega * tau + h.phase).cos())
-        .sum()
-}
-
-/// The derivative in `tau` of [`harmonic_sum`]: `-sum A n Omega sin(n Omega tau + phase)`.
-fn harmonic_rate(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
-    hs.iter()
-        .map(|h| {
-            let nw = h.n as f64 * omega;
-            -h.amplitude * nw * (nw * tau + h.phase).sin()
-        })
         .sum()
 }
 
@@ -517,7 +485,6 @@ fn extreme_functionals(spec: &ModeSpec, kk: usize) -> Vec<Surface> {
     v
 }
 
-pub use crate::engine::events::derivative_zeros;
 use crate::engine::events::{Locate, derivative_zeros_located};
 use crate::engine::linear::{Clock, Functional};
 
@@ -1020,6 +987,39 @@ pub fn coupled_state_names(kk: usize) -> Vec<String> {
 mod tests {
     use super::*;
 
+    /// `w'''` at `(tau, x)` in `mode`, given `dx`, the field there ([`Hybrid::field`]), written
+    /// apart from the probes as an oracle for them: the derivative of
+    /// [`JumperStructure::w_accel`],
+    /// `w''' = -2 zeta beta w'' - beta^2 w' + sum_(k in contact) mu_k phi_k h_k' + p'(tau)`, with
+    /// `h_k' = r_k^2 z_k' + 2 gamma_k r_k z_k'' + a_k'(tau)`.
+    fn w_jerk(sys: &JumperStructure, contact: &Mode, tau: f64, x: &[f64], dx: &[f64]) -> f64 {
+        let mode = *contact;
+        let p = &sys.params;
+        let kk = p.groups.len();
+        let beta = p.structure.beta;
+        let mut acc = -2.0 * p.structure.zeta * beta * dx[2 * kk + 1] - beta * beta * x[2 * kk + 1]
+            + harmonic_rate(&p.shaker, p.omega, tau);
+        for (k, g) in p.groups.iter().enumerate() {
+            if mode & (1 << k) != 0 {
+                let hdot = g.r * g.r * x[2 * k + 1]
+                    + 2.0 * g.gamma * g.r * dx[2 * k + 1]
+                    + harmonic_rate(&g.actuator, p.omega * sys.rates[k], tau);
+                acc += g.mu * g.phi * hdot;
+            }
+        }
+        acc
+    }
+
+    /// The derivative in `tau` of [`harmonic_sum`]: `-sum A n Omega sin(n Omega tau + phase)`.
+    fn harmonic_rate(hs: &[Harmonic], omega: f64, tau: f64) -> f64 {
+        hs.iter()
+            .map(|h| {
+                let nw = h.n as f64 * omega;
+                -h.amplitude * nw * (nw * tau + h.phase).sin()
+            })
+            .sum()
+    }
+
     /// Two groups ([`demo_crowd`]) with a shaker at twice the base rate.
     fn shaken_crowd() -> CoupledParams {
         let mut p = demo_crowd(2, 1.5);
@@ -1054,7 +1054,7 @@ mod tests {
                 let fd = (wdd(t + h) - wdd(t - h)) / (2.0 * h);
                 flow.state(t, &mut x);
                 sys.field(&mode, t, &x, &mut dx);
-                let jerk = sys.w_jerk(&mode, t, &x, &dx);
+                let jerk = w_jerk(&sys, &mode, t, &x, &dx);
                 assert!(
                     (jerk - fd).abs() <= 1e-7 * (1.0 + fd.abs()),
                     "{mode} {t}: {jerk} {fd}"
@@ -1236,7 +1236,7 @@ mod tests {
     /// The functionals of [`extreme_functionals`] probed on a flow are the state's components
     /// and the field: `z_k, z_k', z_k''` and `w, w', w''` against [`ModeFlow::state`] and
     /// [`Hybrid::field`], `w'', w'''` against [`JumperStructure::w_accel`] and
-    /// [`JumperStructure::w_jerk`] (all written apart from the probes), `w''''` against central
+    /// [`w_jerk`] (all written apart from the probes), `w''''` against central
     /// differences of `w_jerk`; and each probe's `K` bounds its third derivative (central
     /// differences of the probe's `g''`) on the rest of the window. In contact and in flight,
     /// with a shaker and actuators at their own rates.
@@ -1254,7 +1254,7 @@ mod tests {
                 let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
                 flow.state(t, &mut x);
                 sys.field(&mode, t, &x, &mut dx);
-                sys.w_jerk(&mode, t, &x, &dx)
+                w_jerk(&sys, &mode, t, &x, &dx)
             };
             let fs: Vec<_> = (0..4).map(|j| flow.functional(j)).collect();
             for i in 0..=20 {
