@@ -7,7 +7,9 @@ use crate::output::CANCEL;
 use crate::output::{Staged, check_dir_target, progress};
 use anyhow::{Context, Result, bail};
 use saltus::engine::watch::Progress;
-use saltus::engineering::assess::{AssessOptions, Assessment, Limit, Sweep, assess, sweep};
+use saltus::engineering::assess::{
+    AssessOptions, Assessment, Limit, ScenarioAssessment, Sweep, assess_scenario, sweep,
+};
 use saltus::engineering::scenario::Scenario;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -89,24 +91,15 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
     let sc = crate::scenario_cmds::warned(Scenario::load(&args.scenario)?);
     let stdout = std::io::stdout();
     let mut o = stdout.lock();
-    if sc.modes.is_some() {
-        return match swept {
-            None => assess_modes(&sc, &opts, args, &mut o),
-            Some((name, values)) => assess_modes_sweep(&sc, &opts, args, &name, &values, &mut o),
-        };
-    }
     match swept {
         None => {
-            let a = match assess(&sc, &opts, &CANCEL) {
-                // Where the one-mode engine cannot decompose a contact set, the crowd engine
-                // (no decomposition, no such case) assesses the same scenario.
-                Err(saltus::Error::UnsolvableMode { reason, .. }) => {
-                    eprintln!(
-                        "saltus: warning: the one-mode engine cannot solve a contact set of this crowd ({reason}); it was assessed on the crowd engine"
-                    );
-                    return assess_modes(&sc.on_crowd_engine(), &opts, args, &mut o);
-                }
-                other => other?,
+            let (a, notice) = assess_scenario(&sc, &opts, &CANCEL)?;
+            if let Some(n) = notice {
+                eprintln!("saltus: warning: {n}");
+            }
+            let a = match a {
+                ScenarioAssessment::Modes(a) => return write_modes(&sc, &a, args, &mut o),
+                ScenarioAssessment::One(a) => a,
             };
             // The scenario's warnings are printed on load; the assessment's own here.
             for w in a.warnings.iter().skip(sc.warnings().len()) {
@@ -121,6 +114,9 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
             } else {
                 write_summary(&mut o, &a)?;
             }
+        }
+        Some((name, values)) if sc.modes.is_some() => {
+            return assess_modes_sweep(&sc, &opts, args, &name, &values, &mut o);
         }
         Some((name, values)) => {
             let s = with_progress(values.len(), |watch| {
@@ -203,23 +199,22 @@ fn assess_modes_sweep(
     Ok(())
 }
 
-/// `saltus assess` of a scenario of several modes ([`saltus::engineering::modes::assess`]):
+/// The output of `saltus assess` of a scenario of several modes ([`saltus::engineering::modes::assess`]):
 /// `report.md` and `assessment.json` in `--out`, the summary (or `--json`) on stdout.
-fn assess_modes(
+fn write_modes(
     sc: &Scenario,
-    opts: &AssessOptions,
+    a: &saltus::engineering::modes::ModalAssessment,
     args: &AssessArgs,
     o: &mut dyn Write,
 ) -> Result<()> {
-    let a = saltus::engineering::modes::assess(sc, opts, &CANCEL)?;
     for w in a.warnings.iter().skip(sc.warnings().len()) {
         eprintln!("saltus: warning: {w}");
     }
     if let Some(dir) = &args.out {
-        write_dir(dir, |stage| write_modal_assessment(stage, &a, &args.figure))?;
+        write_dir(dir, |stage| write_modal_assessment(stage, a, &args.figure))?;
     }
     if args.json {
-        serde_json::to_writer(&mut *o, &a)?;
+        serde_json::to_writer(&mut *o, a)?;
         writeln!(o)?;
     } else {
         writeln!(

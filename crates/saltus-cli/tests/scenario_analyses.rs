@@ -1102,6 +1102,45 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
     assert!((ld - want).abs() < 1e-10, "{ld} vs {want}");
     // `lyapunov` falls back the same way, and says so.
     fell_back(&["lyapunov", "--scenario", p, "--periods", "20", "--json"]);
+    // So does `assess` of the same people jumping (1.5 body weights: they leave the floor, and
+    // the bare undamped mode shaken at its frequency is a contact set of its run): the
+    // assessment of the crowd engine, its points and modes, after one warning line.
+    let jumping = dir.path().join("jumping.toml");
+    std::fs::write(
+        &jumping,
+        std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("amplitude_bw = 0.5", "amplitude_bw = 1.5"),
+    )
+    .unwrap();
+    let out = saltus()
+        .args([
+            "assess",
+            jumping.to_str().unwrap(),
+            "--duration-s",
+            "2",
+            "--lead-s",
+            "1",
+        ])
+        .arg("--json")
+        .assert()
+        .success();
+    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    let fell: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.contains("it was assessed on the crowd engine"))
+        .collect();
+    assert_eq!(fell.len(), 1, "{stderr}");
+    assert!(
+        fell[0].starts_with("saltus: warning:") && fell[0].contains("undamped natural frequency")
+    );
+    let a: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(
+        a["points"].as_array().unwrap().len(),
+        1,
+        "one point, the structure"
+    );
+    assert_eq!(a["modes"]["empty"].as_array().unwrap().len(), 1);
     let s = json_of(&[
         "sweep",
         "--scenario",

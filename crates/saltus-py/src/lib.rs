@@ -2969,22 +2969,26 @@ fn assess<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = scenario_of(scenario)?;
     let o = assess_options(py, duration_s, lead_s, sample_rate_hz, limits)?;
-    if s.scenario.modes.is_some() {
-        // Several modes: the series engine's assessment, with its report.
-        let a = interruptible(py, |watch| {
-            saltus::engineering::modes::assess(&s.scenario, &o, watch)
-        })?;
-        let d = pyize(py, &a)?.cast_into::<PyDict>()?;
-        // The table of time_history.csv (each point's acceleration and its running RMS, each
-        // mode's displacement, acceleration and crowd force), each column's unit by its name.
-        d.set_item("histories", run_table(py, &a.history_table().py()?, &[])?)?;
-        d.set_item("report", a.markdown(None))?;
-        return Ok(d);
-    }
-    let a = interruptible(py, |watch| {
-        saltus::engineering::assess::assess(&s.scenario, &o, watch)
+    // As `saltus assess`: the engine that solves it, and a warning where it fell back.
+    let (a, notice) = interruptible(py, |watch| {
+        saltus::engineering::assess::assess_scenario(&s.scenario, &o, watch)
     })?;
-    assessment_dict(py, &a)
+    if let Some(n) = notice {
+        warn_user(py, &[n])?;
+    }
+    match a {
+        saltus::engineering::assess::ScenarioAssessment::One(a) => assessment_dict(py, &a),
+        saltus::engineering::assess::ScenarioAssessment::Modes(a) => {
+            // Several modes: the series engine's assessment, with its report.
+            let d = pyize(py, &*a)?.cast_into::<PyDict>()?;
+            // The table of time_history.csv (each point's acceleration and its running RMS,
+            // each mode's displacement, acceleration and crowd force), each column's unit by
+            // its name.
+            d.set_item("histories", run_table(py, &a.history_table().py()?, &[])?)?;
+            d.set_item("report", a.markdown(None))?;
+            Ok(d)
+        }
+    }
 }
 
 /// The assessment along a parameter, each value in parallel (``saltus assess --sweep``).
@@ -3012,8 +3016,9 @@ fn assess<'py>(
 ///     (``wddot_wb_rms1s_max_m_s2``...), ``regime``, ``period``, ``lambda1``, ``admissible``,
 ///     ``group<k>_dlf<n>``, ``group<k>_drop_out<n>``, ``pass_<key>``). A scenario of several
 ///     modes (or a crowd on the crowd engine) takes the rate (``jump_hz``, ``rate_hz``,
-///     ``omega``) or the groups' ``r``, ``gamma``, ``actuator_<n>`` (all groups, or
-///     ``groups[k].``'s); its ``points`` has per response point ``i`` ``acc<i>_absmax_m_s2``,
+///     ``omega``), the groups' ``r``, ``gamma``, ``actuator_<n>`` (all groups, or
+///     ``groups[k].``'s) or a mode's ``modes[j].natural_hz`` (Hz) or
+///     ``modes[j].damping_ratio``; its ``points`` has per response point ``i`` ``acc<i>_absmax_m_s2``,
 ///     ``acc<i>_absmax_pct_g``, ``acc<i>_wb_rms1s_max_m_s2``, ``acc<i>_wb_vdv_m_s1_75``,
 ///     ``disp<i>_absmax_mm`` and ``pass<i>_<key>``, and the dict adds ``point_names``,
 ///     ``group_names`` and ``checks`` (sweep.json's).

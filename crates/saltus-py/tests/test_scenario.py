@@ -418,10 +418,10 @@ def test_analyses_of_several_modes_match_cli(repo, cli):
     assert np.asarray(a["mean"]) == pytest.approx(o["x"], rel=1e-9, abs=1e-11)
 
 
-def test_an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine():
-    """The one-mode engine cannot solve an undamped mode shaken at its own frequency: orbit and
-    lyapunov warn and run on the crowd engine, as the CLI does; the orbit's det DP is
-    Liouville's."""
+def test_an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine(cli, tmp_path):
+    """The one-mode engine cannot solve an undamped mode shaken at its own frequency: orbit,
+    lyapunov and assess warn and run on the crowd engine, as the CLI does; the orbit's det DP
+    is Liouville's, the assessment the CLI's."""
     text = ("rate_hz = 4.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.0\n"
             "modal_mass_kg = 40000.0\n[[structure.shaker]]\nn = 1\namplitude_n = 2000.0\n"
             "[[groups]]\npeople = 50\nnatural_hz = 3.0\ndamping_ratio = 0.1\n"
@@ -435,4 +435,17 @@ def test_an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine():
     with pytest.warns(UserWarning, match="analysed on the crowd engine"):
         e = saltus.lyapunov(s, periods=20)
     assert e["model"] == "crowd-modes-series"
+    # Jumping (1.5 body weights), the crowd leaves the floor and the bare undamped mode, shaken
+    # at its frequency, is a contact set of the assessment's run too.
+    text = text.replace("amplitude_bw = 0.5", "amplitude_bw = 1.5")
+    with pytest.warns(UserWarning):
+        s = saltus.Scenario.parse(text, "undamped.toml")
+    with pytest.warns(UserWarning, match="assessed on the crowd engine"):
+        a = saltus.assess(s, duration_s=2.0, lead_s=1.0)
+    path = tmp_path / "undamped.toml"
+    path.write_text(text)
+    ref = cli(["assess", path, "--duration-s", 2, "--lead-s", 1, "--json"], json_out=True)
+    assert [p["name"] for p in a["points"]] == [p["name"] for p in ref["points"]]
+    assert [p["vibration"] for p in a["points"]] == [p["vibration"] for p in ref["points"]]
+    assert a["regime"] == ref["regime"]
     assert issubclass(saltus.UnsolvableModeError, saltus.SaltusError)

@@ -995,6 +995,48 @@ pub fn assess(sc: &Scenario, opts: &AssessOptions, watch: &dyn Watch) -> Result<
     assess_model(sc, &sc.model()?, opts, true, watch)
 }
 
+/// The assessment of a scenario of either kind ([`assess_scenario`]): one mode on the one-mode
+/// engine ([`Assessment`]), or several modes, or a crowd the one-mode engine cannot decompose,
+/// on the crowd engine ([`crate::engineering::modes::ModalAssessment`]). Serialised as the
+/// assessment it holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum ScenarioAssessment {
+    /// One mode, the one-mode engine.
+    One(Box<Assessment>),
+    /// Several modes (or the one-mode engine's fall-back), the crowd engine.
+    Modes(Box<crate::engineering::modes::ModalAssessment>),
+}
+
+/// Assesses scenario `sc` on the engine that solves it, as `saltus assess`, Python's `assess`
+/// and `saltus explore` do: [`assess`] for one mode, [`crate::engineering::modes::assess`] for
+/// several; where the one-mode engine cannot decompose a contact set
+/// ([`Error::UnsolvableMode`]: repeated or defective structure, such as undamped legs), the
+/// crowd engine assesses the same scenario ([`Scenario::on_crowd_engine`]) and the second value
+/// says so, one line for the user.
+pub fn assess_scenario(
+    sc: &Scenario,
+    opts: &AssessOptions,
+    watch: &dyn Watch,
+) -> Result<(ScenarioAssessment, Option<String>)> {
+    let modes = |sc: &Scenario| {
+        crate::engineering::modes::assess(sc, opts, watch)
+            .map(|a| ScenarioAssessment::Modes(Box::new(a)))
+    };
+    if sc.modes.is_some() {
+        return Ok((modes(sc)?, None));
+    }
+    match assess(sc, opts, watch) {
+        Err(Error::UnsolvableMode { reason, .. }) => Ok((
+            modes(&sc.on_crowd_engine())?,
+            Some(format!(
+                "the one-mode engine cannot solve a contact set of this crowd ({reason}); it was assessed on the crowd engine"
+            )),
+        )),
+        other => Ok((ScenarioAssessment::One(Box::new(other?)), None)),
+    }
+}
+
 /// [`assess`] of `sc` with its model replaced by `sys` (same groups), with or without the time
 /// histories.
 pub fn assess_model(
