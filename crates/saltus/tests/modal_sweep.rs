@@ -250,3 +250,69 @@ fn a_structural_parameter_and_bad_values_are_refused_in_one_line() {
     assert!(e.contains("finite"), "{e}");
     assert!(sweep(&base, "rate_hz", &[], &short(), &Unwatched).is_err());
 }
+
+#[test]
+fn a_modes_frequency_and_damping_sweep_is_the_file_loaded_with_them() {
+    let base = two_modes(2.1, 5.0, 1.0);
+    let text = |from: &str, to: &str| {
+        let t = TWO_MODES
+            .replace("{RATE}", "2.1")
+            .replace("{F2}", "5.0")
+            .replace("{A1}", "1.0");
+        assert_eq!(t.matches(from).count(), 1, "{from}");
+        t.replace(from, to)
+    };
+    // Mode 1's natural frequency, Hz (`modes[1].beta = f / f_1`).
+    let f = [3.3, 3.6];
+    let s = sweep(&base, "modes[1].natural_hz", &f, &short(), &Unwatched).unwrap();
+    assert_eq!(s.parameter, "modes[1].natural_hz");
+    assert_eq!(s.model_parameter, "modes[1].beta");
+    for (i, &v) in f.iter().enumerate() {
+        assert_eq!(s.rows[i].model_value, v / base.si.reference_hz());
+        // Every value starts from the scenario's initial state as loaded (the static deflection
+        // of the base's modes, as the one-mode sweep of `structure_hz` starts); the reloaded
+        // file's default would be its own modes' deflection.
+        let mut reloaded = Scenario::parse(
+            &text("natural_hz = 3.4", &format!("natural_hz = {v:?}")),
+            "two.toml",
+        )
+        .unwrap();
+        reloaded.initial = base.initial.clone();
+        row_is_the_reloaded_assessment(&s, i, &reloaded, &format!("f1 {v}"));
+    }
+    assert_ne!(
+        s.rows[0].points[0].max_rms_wb,
+        s.rows[1].points[0].max_rms_wb
+    );
+    // Mode 2's damping ratio.
+    let zeta = [0.01, 0.04];
+    let s = sweep(&base, "modes[2].damping_ratio", &zeta, &short(), &Unwatched).unwrap();
+    assert_eq!(s.model_parameter, "modes[2].zeta");
+    for (i, &v) in zeta.iter().enumerate() {
+        let mut reloaded = Scenario::parse(
+            &text(
+                "damping_ratio = 0.02\nmodal_mass_kg = 90000.0",
+                &format!("damping_ratio = {v:?}\nmodal_mass_kg = 90000.0"),
+            ),
+            "two.toml",
+        )
+        .unwrap();
+        reloaded.initial = base.initial.clone();
+        row_is_the_reloaded_assessment(&s, i, &reloaded, &format!("zeta2 {v}"));
+    }
+    // A mode the scenario does not have, and values outside the domain: one line each, naming
+    // the parameter, before any value is assessed.
+    for (name, v, says) in [
+        ("modes[3].natural_hz", 3.0, "modes 1..=2"),
+        ("modes[1].natural_hz", -3.0, "> 0"),
+        ("modes[2].damping_ratio", -0.1, ">= 0"),
+    ] {
+        let e = sweep(&base, name, &[3.4, v], &short(), &Unwatched)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(name) && e.contains(says) && !e.contains('\n'),
+            "{name}: {e}"
+        );
+    }
+}

@@ -348,8 +348,9 @@ def assess_sweep(
     ``points``. Each value outside the typical range of its input gives a ``UserWarning``
     (once per distinct warning, naming the value), also in ``row_warnings`` (one list per value) and the
     sweep's ``warnings``. A scenario of several modes (or a crowd on the crowd engine) takes the
-    rate (``jump_hz``, ``rate_hz``, ``omega``) or the groups' ``r``, ``gamma``,
-    ``actuator_<n>``; its ``points`` has each response point's columns
+    rate (``jump_hz``, ``rate_hz``, ``omega``), the groups' ``r``, ``gamma``,
+    ``actuator_<n>`` or a mode's ``modes[j].natural_hz`` (Hz) or ``modes[j].damping_ratio``;
+    its ``points`` has each response point's columns
     (``acc<i>_wb_rms1s_max_m_s2``..., ``pass<i>_<key>``) and the dict ``point_names``,
     ``group_names`` and ``checks``."""
 

@@ -29,10 +29,20 @@ use serde::Serialize;
 /// group, or one with `groups[k].`), besides `actuator_<n>`.
 const GROUP_FIELDS: [&str; 2] = ["r", "gamma"];
 
+/// `modes[j].natural_hz` or `modes[j].damping_ratio`: `j` (from 1, unchecked) and the field.
+fn mode_field(name: &str) -> Option<(usize, &str)> {
+    let (j, field) = name.strip_prefix("modes[")?.split_once("].")?;
+    let j = j.parse::<usize>().ok()?;
+    ["natural_hz", "damping_ratio"]
+        .contains(&field)
+        .then_some((j, field))
+}
+
 /// The scenario `sc` of the crowd engine with the parameter `name` set to `value` (in the
-/// units asked: Hz for `jump_hz`/`rate_hz`), and the model parameter set with its
-/// non-dimensional value. Every group's rate keeps its ratio to the scenario's (the forcing of
-/// `crowd_system` is `omega` times each group's ratio, unchanged).
+/// units asked: Hz for `jump_hz`/`rate_hz` and `modes[j].natural_hz`), and the model parameter
+/// set with its non-dimensional value (`modes[j].beta = f_j / f_1`, `modes[j].zeta`). Every
+/// group's rate keeps its ratio to the scenario's (the forcing of `crowd_system` is `omega`
+/// times each group's ratio, unchanged).
 pub fn scenario_at(sc: &Scenario, name: &str, value: f64) -> Result<(String, f64, Scenario)> {
     if !value.is_finite() {
         return Err(Error::InvalidKey {
@@ -42,6 +52,45 @@ pub fn scenario_at(sc: &Scenario, name: &str, value: f64) -> Result<(String, f64
         });
     }
     let f1 = sc.si.reference_hz();
+    // A mode's natural frequency (Hz, `beta_j = f_j / f_1`) or damping ratio: the mode of the
+    // structure changed, everything else as the file gives it (the initial state too, as a
+    // one-mode sweep of `structure_hz` keeps it).
+    if let Some((j, field)) = mode_field(name)
+        && let Some(ms) = &sc.modes
+    {
+        let m = ms.mode_count();
+        let bad = |requirement: String| Error::InvalidKey {
+            key: name.into(),
+            value,
+            requirement,
+        };
+        if j == 0 || j > m {
+            return Err(bad(format!("the scenario has modes 1..={m}")));
+        }
+        let mut out = sc.clone();
+        let mode = &mut out.modes.as_mut().expect("several modes").modes[j - 1];
+        let (model_name, x) = match field {
+            "natural_hz" => {
+                if value <= 0.0 {
+                    return Err(bad("a natural frequency must be > 0".into()));
+                }
+                mode.natural_hz = value;
+                mode.beta = value / f1;
+                (format!("modes[{j}].beta"), mode.beta)
+            }
+            _ => {
+                if value < 0.0 {
+                    return Err(bad("a damping ratio must be >= 0".into()));
+                }
+                mode.damping_ratio = value;
+                (format!("modes[{j}].zeta"), value)
+            }
+        };
+        out.crowd_system()
+            .validate()
+            .map_err(|e| bad(e.to_string()))?;
+        return Ok((model_name, x, out));
+    }
     let (model_name, x) = match name {
         "jump_hz" | "rate_hz" => ("omega".to_string(), value / f1),
         _ => (name.to_string(), value),
@@ -57,7 +106,7 @@ pub fn scenario_at(sc: &Scenario, name: &str, value: f64) -> Result<(String, f64
         return Err(Error::Scenario {
             file: sc.file.clone(),
             message: format!(
-                "an assessment sweep of a crowd on the crowd engine ({} structural mode(s), {} group(s)) takes jump_hz, rate_hz, omega, r, gamma, actuator_<n> or groups[k].r, groups[k].gamma, groups[k].actuator_<n> (k = 1..{}), not \"{name}\"",
+                "an assessment sweep of a crowd on the crowd engine ({} structural mode(s), {} group(s)) takes jump_hz, rate_hz, omega, r, gamma, actuator_<n>, groups[k].r, groups[k].gamma, groups[k].actuator_<n> (k = 1..{}) or, with several modes, modes[j].natural_hz, modes[j].damping_ratio, not \"{name}\"",
                 sc.mode_count(),
                 sc.params.groups.len(),
                 sc.params.groups.len()
