@@ -547,14 +547,28 @@ function cell(tr, text, cls) {
   tr.appendChild(td);
 }
 
+// Each response point's colours: its running RMS (dark) and its acceleration's envelope (light).
+const POINT_DARK = ['#1f5fa8', '#27ae60', '#8e44ad', '#d35400', '#7f6000', '#c2185b'];
+const POINT_LIGHT = ['#aaa', '#a9dfbf', '#d7bde2', '#f5cba7', '#e0d39a', '#f4b6c9'];
+
 function drawAssessment(v) {
   const layers = [];
   const all = [];
-  for (const p of v.points) {
-    layers.push({ type: 'range', x: p.acceleration.t, lo: p.acceleration.lo, hi: p.acceleration.hi, color: '#aaa' });
-    layers.push({ type: 'range', x: p.rms_wb.t, lo: p.rms_wb.lo, hi: p.rms_wb.hi, color: '#1f5fa8', width: 2 });
+  const legend = $('accel-legend');
+  legend.innerHTML = '';
+  // The envelopes first, so that every point's RMS is drawn over them.
+  v.points.forEach((p, i) => {
+    layers.push({ type: 'range', x: p.acceleration.t, lo: p.acceleration.lo, hi: p.acceleration.hi, color: POINT_LIGHT[i % POINT_LIGHT.length] });
     all.push(p.acceleration.lo, p.acceleration.hi);
-  }
+  });
+  v.points.forEach((p, i) => {
+    layers.push({ type: 'range', x: p.rms_wb.t, lo: p.rms_wb.lo, hi: p.rms_wb.hi, color: POINT_DARK[i % POINT_DARK.length], width: 2 });
+    const s = document.createElement('span');
+    s.className = 'swatch';
+    s.style.background = POINT_DARK[i % POINT_DARK.length];
+    legend.appendChild(s);
+    legend.appendChild(document.createTextNode(p.name + ' '));
+  });
   if (v.rms_limit !== null) {
     layers.push({ type: 'hline', y: v.rms_limit, color: '#c0392b', width: 1.5, dash: [6, 4] });
     all.push([v.rms_limit]);
@@ -574,7 +588,8 @@ function drawAssessment(v) {
   for (const c of v.shown.checks) {
     const tr = document.createElement('tr');
     tr.dataset.key = c.key;
-    cell(tr, c.key);
+    if (c.point !== null) tr.dataset.point = c.point;
+    cell(tr, c.point === null ? c.key : `${c.key} at ${c.point}`);
     cell(tr, c.value);
     cell(tr, `${c.bound} ${c.limit} ${c.unit}`);
     cell(tr, c.pass ? 'pass' : 'FAIL', c.pass ? 'pass' : 'fail');
@@ -603,7 +618,9 @@ function drawAssessment(v) {
     ['max 1-s RMS (Wb), m/s^2', v.shown.max_rms_wb],
     ['peak acceleration, %g', v.shown.peak_acceleration_percent_g],
   ];
+  for (const m of v.empty_modes) rows.push([`empty mode ${m.index}`, `${m.natural_hz} Hz, damping ${m.damping_ratio}`]);
   for (const m of v.modes) rows.push([`occupied mode ${m.index}${m.structure ? ' (structure)' : ''}`, `${m.natural_hz} Hz, damping ${m.damping_ratio}`]);
+  if (v.notice !== null) rows.push(['note', v.notice]);
   for (const [k, x] of rows) {
     const tr = document.createElement('tr');
     tr.dataset.key = k;
@@ -661,6 +678,13 @@ function setupScenario(sc) {
   for (const k of ['rate_hz', 'structure_hz', 'structure_damping']) $(k).value = sc[k];
   $('rate_hz-slider').value = sc.rate_hz;
   $('structure_hz-slider').value = sc.structure_hz;
+  if (sc.modes) {
+    // Several modes: the structure is the file's (each mode shown); the page sets the rate and
+    // the people.
+    $('sc-structure').hidden = true;
+    $('sc-modes').hidden = false;
+    $('sc-modes').textContent = 'modes of the file: ' + sc.modes.map((m, j) => `${j + 1}: ${m.natural_hz} Hz, damping ${m.damping_ratio}`).join('; ');
+  }
   const people = $('sc-people');
   sc.groups.forEach((name, k) => {
     const id = 'people_' + (k + 1);

@@ -11,7 +11,8 @@
 use saltus::analysis::simulate::Admissibility;
 use saltus::analysis::simulate::RunConfig;
 use saltus::engine::watch::Unwatched;
-use saltus::engineering::assess::{AssessOptions, Assessment};
+use saltus::engineering::assess::{AssessOptions, Assessment, ScenarioAssessment};
+use saltus::engineering::modes::ModalAssessment;
 use saltus::engineering::scenario::Scenario;
 use saltus::models::jumper_floor::map::{Axis, Cell, MapConfig};
 use saltus::models::jumper_floor::model::{Params, State, SweepParam};
@@ -548,11 +549,20 @@ pub fn load_scenario(path: &Path) -> Result<ScenarioSource, Failure> {
 }
 
 impl ScenarioSource {
-    /// The controls' starting values: the file's rate, structure frequency and damping, and
-    /// each group's number of people, with the groups' names.
+    /// The controls' starting values: the file's rate, structure frequency and damping (one
+    /// mode), and each group's number of people, with the groups' names; with several modes
+    /// `modes`, each mode's frequency and damping ratio as the file gives them (shown, not
+    /// controls: the page sets the rate and the people).
     pub fn defaults(&self) -> Value {
         let i = &self.base.input;
+        let modes = self.base.modes.as_ref().map(|ms| {
+            ms.modes
+                .iter()
+                .map(|m| json!({"natural_hz": shown(m.natural_hz), "damping_ratio": shown(m.damping_ratio)}))
+                .collect::<Vec<Value>>()
+        });
         json!({
+            "modes": modes,
             "title": i.title,
             "file": self.name,
             "rate_hz": shown(i.rate_hz),
@@ -566,8 +576,9 @@ impl ScenarioSource {
     }
 
     /// The file's text with the page's values set (`rate_hz`, `structure.natural_hz`,
-    /// `structure.damping_ratio`, `groups[k].people`): what `saltus assess` reads when given
-    /// this text as a file. Values are checked by [`Scenario::parse`], which names the key.
+    /// `structure.damping_ratio`, `groups[k].people`; with several modes the structure as the
+    /// file gives it, `structure.modes_csv` by its absolute path): what `saltus assess` reads
+    /// when given this text as a file. Values are checked by [`Scenario::parse`], which names the key.
     pub fn text_with(&self, req: &Value) -> Result<String, Failure> {
         let mut doc: toml::Table = toml::from_str(&self.text)
             .map_err(|e| Failure::at("scenario", format!("{}: {e}", self.name)))?;
@@ -577,8 +588,24 @@ impl ScenarioSource {
         };
         set_f(&mut doc, "rate_hz", "rate_hz")?;
         if let Some(toml::Value::Table(st)) = doc.get_mut("structure") {
-            set_f(st, "natural_hz", "structure_hz")?;
-            set_f(st, "damping_ratio", "structure_damping")?;
+            match &self.base.modes {
+                None => {
+                    set_f(st, "natural_hz", "structure_hz")?;
+                    set_f(st, "damping_ratio", "structure_damping")?;
+                }
+                // The modes' file by the path it was read from, made absolute, so that the
+                // text reads the same file wherever it is saved.
+                Some(ms) => {
+                    if let Some(csv) = &ms.csv
+                        && let Ok(path) = std::fs::canonicalize(csv)
+                    {
+                        st.insert(
+                            "modes_csv".into(),
+                            toml::Value::String(path.display().to_string()),
+                        );
+                    }
+                }
+            }
         }
         if let (Some(Value::Array(people)), Some(toml::Value::Array(groups))) =
             (req.get("people"), doc.get_mut("groups"))
@@ -620,16 +647,21 @@ impl ScenarioSource {
     }
 
     /// The CLI's `saltus assess FILE --json` of the scenario with the page's values (default
-    /// options: 60 s at 1000 Hz, the default limits), and `saltus simulate --scenario FILE` for
-    /// each group's contact force. The page gets the assessment's JSON as the CLI writes it,
-    /// the histories reduced to at most [`ENVELOPE`] min/max pairs per curve, and each group's
-    /// force over the last [`FORCE_PERIODS`] periods, in N per person.
+    /// options: 60 s at 1000 Hz, the default limits; one mode or several, on the engine that
+    /// solves it: [`saltus::engineering::assess::assess_scenario`]), and `saltus simulate
+    /// --scenario FILE` for each group's contact force. The page gets the assessment's JSON as
+    /// the CLI writes it, the histories at each point reduced to at most [`ENVELOPE`] min/max
+    /// pairs per curve, the modes (occupied; with several modes the empty ones too), each
+    /// group's force over the last [`FORCE_PERIODS`] periods, in N per person, and the
+    /// fall-back notice where the crowd engine assessed a one-mode scenario.
     pub fn assess(&self, req: &Value) -> Result<(Value, AssessDone), Failure> {
         let sc = self.scenario_with(req)?;
-        let a = saltus::engineering::assess::assess(&sc, &AssessOptions::default(), &Unwatched)?;
-        let sys = sc.model()?;
-        let r =
-            saltus::analysis::simulate::run(&sys, 0.0, &sc.initial, &sc.run.config(), &Unwatched)?;
+        let (a, notice) = saltus::engineering::assess::assess_scenario(
+            &sc,
+            &AssessOptions::default(),
+            &Unwatched,
+        )?;
+        let (r, _) = sc.simulate(&sc.run.config(), &Unwatched)?;
         let per = (r.config.samples_per_period as usize).max(1);
         let keep = (FORCE_PERIODS as usize * per).min(r.samples.len());
         let tail = &r.samples[r.samples.len() - keep..];
@@ -643,95 +675,29 @@ impl ScenarioSource {
             r.extra_names.iter().position(|n| *n == name)
         };
         let t0 = tail.first().map_or(0.0, |s| s.tau);
+        let names: Vec<String> = match &a {
+            ScenarioAssessment::One(a) => a.groups.iter().map(|g| g.name.clone()).collect(),
+            ScenarioAssessment::Modes(a) => a.groups.iter().map(|g| g.name.clone()).collect(),
+        };
         let forces: Vec<Value> = (0..kk)
             .map(|k| {
                 let i = force_index(k);
                 json!({
-                    "name": a.groups[k].name,
+                    "name": names[k],
                     "t_s": tail.iter().map(|s| sc.si.seconds(s.tau - t0)).collect::<Vec<f64>>(),
                     "force_n": tail.iter().map(|s| i.map_or(f64::NAN, |i| sc.si.person_newtons(k, s.extras[i]))).collect::<Vec<f64>>(),
                 })
             })
             .collect();
-        let h = &a.histories;
-        let rms_limit = a
-            .checks
-            .iter()
-            .find(|c| c.limit.key == "wddot_wb_rms1s_max_m_s2")
-            .map(|c| c.limit.value);
-        // One point today (the structure where the mode shape is 1) and one mode; lists, so
-        // that several points and modes drop in.
-        let points = vec![json!({
-            "name": "mode shape 1 (mode 1)",
-            "acceleration": envelope(&h.t_s, &h.acceleration),
-            "rms_wb": envelope(&h.t_s, &h.rms_wb),
-        })];
-        let modes: Vec<Value> = a
-            .modes
-            .occupied
-            .iter()
-            .enumerate()
-            .map(|(j, m)| {
-                json!({
-                    "index": j + 1,
-                    "structure": j == a.modes.structure_mode,
-                    "natural_hz": shown(m.natural_hz),
-                    "damping_ratio": shown(m.damping_ratio),
-                })
-            })
-            .collect();
-        let assessment =
+        let mut v = match &a {
+            ScenarioAssessment::One(a) => one_mode_page(a),
+            ScenarioAssessment::Modes(a) => modes_page(a),
+        };
+        v["assessment"] =
             serde_json::to_value(&a).map_err(|e| Failure::at("scenario", e.to_string()))?;
-        let shown_checks: Vec<Value> = a
-            .checks
-            .iter()
-            .map(|c| {
-                json!({
-                    "key": c.limit.key,
-                    "value": shown(c.value),
-                    "limit": shown(c.limit.value),
-                    "unit": c.limit.quantity.unit(),
-                    "bound": if c.limit.quantity.lower_bound() { ">=" } else { "<=" },
-                    "pass": c.pass,
-                    "margin": shown(c.margin),
-                })
-            })
-            .collect();
-        let shown_groups: Vec<Value> = a
-            .groups
-            .iter()
-            .map(|g| {
-                json!({
-                    "name": g.name,
-                    "people": g.people,
-                    "contact_ratio": shown(g.contact_ratio),
-                    "jump_height_mm": shown(g.jump_height_mm),
-                    "f_min_n": shown(g.f_min_n),
-                    "f_min": shown(g.f_min),
-                    "dlf1": g.dlfs.first().map_or("null".into(), |d| shown(*d)),
-                    "admissible": g.admissible,
-                })
-            })
-            .collect();
-        Ok((
-            json!({
-                "assessment": assessment,
-                "points": points,
-                "modes": modes,
-                "forces": forces,
-                "rms_limit": rms_limit,
-                "shown": {
-                    "rate_hz": shown(a.rate_hz),
-                    "max_rms_wb": shown(a.vibration.max_rms_wb),
-                    "peak_acceleration_percent_g": shown(a.vibration.peak_acceleration_percent_g),
-                    "regime": a.regime.label,
-                    "lambda1": shown(a.regime.lambda1),
-                    "checks": shown_checks,
-                    "groups": shown_groups,
-                },
-            }),
-            AssessDone(Box::new(a)),
-        ))
+        v["forces"] = Value::Array(forces);
+        v["notice"] = json!(notice);
+        Ok((v, AssessDone(Box::new(a))))
     }
 
     /// The samples table of `saltus simulate --scenario FILE --out run.csv` (or `.parquet`) of
@@ -739,13 +705,7 @@ impl ScenarioSource {
     /// `w'`, `w''`, the crowd's force and each group's contact force `f_k`.
     pub fn run_download(&self, req: &Value, format: Format) -> Result<Vec<u8>, Failure> {
         let sc = self.scenario_with(req)?;
-        let r = saltus::analysis::simulate::run(
-            &sc.model()?,
-            0.0,
-            &sc.initial,
-            &sc.run.config(),
-            &Unwatched,
-        )?;
+        let (r, _) = sc.simulate(&sc.run.config(), &Unwatched)?;
         let t = saltus::engineering::units::samples_table(
             &r,
             None,
@@ -780,11 +740,170 @@ impl ScenarioSource {
             saltus::analysis::sweep::values(from, to, n).map_err(|e| relabel(e, "sweep_from"))?
         };
         // Checks the first value's model (a rate outside the model's domain) before any work.
-        sc.model_parameter("jump_hz", values[0])
-            .and_then(|(name, x)| saltus::engine::system::Hybrid::with(&sc.model()?, &name, x))
-            .map_err(|e| relabel(e, "sweep_from"))?;
+        match &sc.modes {
+            Some(_) => {
+                saltus::engineering::modal_sweep::scenario_at(&sc, "jump_hz", values[0]).map(|_| ())
+            }
+            None => sc
+                .model_parameter("jump_hz", values[0])
+                .and_then(|(name, x)| {
+                    saltus::engine::system::Hybrid::with(&sc.model()?, &name, x).map(|_| ())
+                }),
+        }
+        .map_err(|e| relabel(e, "sweep_from"))?;
         Ok(AssessSweepJob { sc, values })
     }
+}
+
+/// The limit on the largest 1-s running RMS (Wb) among `limits`, drawn on the figures.
+fn rms_limit<'a>(
+    mut limits: impl Iterator<Item = &'a saltus::engineering::assess::Limit>,
+) -> Option<f64> {
+    limits
+        .find(|l| l.key == "wddot_wb_rms1s_max_m_s2")
+        .map(|l| l.value)
+}
+
+/// A check as the page shows it (`point`: the response point of a scenario of several modes).
+fn shown_check(c: &saltus::engineering::assess::Check, point: Option<&str>) -> Value {
+    json!({
+        "key": c.limit.key,
+        "point": point,
+        "value": shown(c.value),
+        "limit": shown(c.limit.value),
+        "unit": c.limit.quantity.unit(),
+        "bound": if c.limit.quantity.lower_bound() { ">=" } else { "<=" },
+        "pass": c.pass,
+        "margin": shown(c.margin),
+    })
+}
+
+/// A mode as the page shows it.
+fn shown_mode(j: usize, m: &saltus::engineering::assess::ModeInfo, structure: bool) -> Value {
+    json!({
+        "index": j + 1,
+        "structure": structure,
+        "natural_hz": shown(m.natural_hz),
+        "damping_ratio": shown(m.damping_ratio),
+    })
+}
+
+/// The page's view of a one-mode assessment: one point (the structure, mode shape 1), its
+/// occupied modes, the checks, the groups and the summary.
+fn one_mode_page(a: &Assessment) -> Value {
+    let h = &a.histories;
+    let points = vec![json!({
+        "name": "mode shape 1 (mode 1)",
+        "acceleration": envelope(&h.t_s, &h.acceleration),
+        "rms_wb": envelope(&h.t_s, &h.rms_wb),
+    })];
+    let modes: Vec<Value> = a
+        .modes
+        .occupied
+        .iter()
+        .enumerate()
+        .map(|(j, m)| shown_mode(j, m, j == a.modes.structure_mode))
+        .collect();
+    let groups: Vec<Value> = a
+        .groups
+        .iter()
+        .map(|g| {
+            json!({
+                "name": g.name,
+                "people": g.people,
+                "contact_ratio": shown(g.contact_ratio),
+                "jump_height_mm": shown(g.jump_height_mm),
+                "f_min_n": shown(g.f_min_n),
+                "f_min": shown(g.f_min),
+                "dlf1": g.dlfs.first().map_or("null".into(), |d| shown(*d)),
+                "admissible": g.admissible,
+            })
+        })
+        .collect();
+    json!({
+        "points": points,
+        "modes": modes,
+        "empty_modes": [],
+        "rms_limit": rms_limit(a.checks.iter().map(|c| &c.limit)),
+        "shown": {
+            "rate_hz": shown(a.rate_hz),
+            "max_rms_wb": shown(a.vibration.max_rms_wb),
+            "peak_acceleration_percent_g": shown(a.vibration.peak_acceleration_percent_g),
+            "regime": a.regime.label,
+            "lambda1": shown(a.regime.lambda1),
+            "checks": a.checks.iter().map(|c| shown_check(c, None)).collect::<Vec<Value>>(),
+            "groups": groups,
+        },
+    })
+}
+
+/// The page's view of an assessment of several modes: every point (the zones where people
+/// stand, then `[[points]]`), the modes empty and occupied, the checks at each point and once,
+/// the groups, and the summary (the largest RMS and peak over the points).
+fn modes_page(a: &ModalAssessment) -> Value {
+    let h = &a.histories;
+    let points: Vec<Value> = a
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            json!({
+                "name": p.name,
+                "acceleration": envelope(&h.t_s, &h.acceleration[i]),
+                "rms_wb": envelope(&h.t_s, &h.rms_wb[i]),
+            })
+        })
+        .collect();
+    let m = &a.modes;
+    let modes: Vec<Value> = m
+        .occupied
+        .iter()
+        .enumerate()
+        .map(|(j, o)| shown_mode(j, o, m.structure_modes.contains(&j)))
+        .collect();
+    let empty: Vec<Value> = m
+        .empty
+        .iter()
+        .enumerate()
+        .map(|(j, e)| shown_mode(j, e, true))
+        .collect();
+    let groups: Vec<Value> = a
+        .groups
+        .iter()
+        .map(|g| {
+            json!({
+                "name": g.name,
+                "people": g.people,
+                "contact_ratio": shown(g.contact_ratio),
+                "jump_height_mm": shown(g.jump_height_mm),
+                "f_min_n": shown(g.f_min_n),
+                "f_min": shown(g.f_min),
+                "dlf1": g.dlfs.as_ref().and_then(|d| d.first()).map_or("null".into(), |d| shown(*d)),
+                "admissible": g.admissible,
+            })
+        })
+        .collect();
+    let largest = |f: fn(&saltus::engineering::assess::Vibration) -> f64| {
+        a.points
+            .iter()
+            .map(|p| f(&p.vibration))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    json!({
+        "points": points,
+        "modes": modes,
+        "empty_modes": empty,
+        "rms_limit": rms_limit(a.checks.iter().map(|c| &c.check.limit)),
+        "shown": {
+            "rate_hz": shown(a.rate_hz),
+            "max_rms_wb": shown(largest(|v| v.max_rms_wb)),
+            "peak_acceleration_percent_g": shown(largest(|v| v.peak_acceleration_percent_g)),
+            "regime": a.regime,
+            "lambda1": shown(a.lambda1),
+            "checks": a.checks.iter().map(|c| shown_check(&c.check, c.point.as_deref())).collect::<Vec<Value>>(),
+            "groups": groups,
+        },
+    })
 }
 
 /// Periods of each group's contact force the page draws.
@@ -813,12 +932,26 @@ fn envelope(t: &[f64], y: &[f64]) -> Value {
 }
 
 /// A finished assessment, kept for its downloads.
-pub struct AssessDone(Box<Assessment>);
+pub struct AssessDone(Box<ScenarioAssessment>);
 
 /// A validated sweep of the jumping rate.
 pub struct AssessSweepJob {
     sc: Scenario,
     values: Vec<f64>,
+}
+
+/// The danger band of one occupied mode (natural frequency `f`, damping ratio `zeta`): the rates
+/// `f / n` (`n = 1..4`), each with the half-power band `f (1 -+ zeta) / n`.
+fn danger_band(f: f64, zeta: f64, mode: Option<usize>) -> impl Iterator<Item = Value> {
+    (1..=4).map(move |n| {
+        let n_f = f64::from(n);
+        json!({
+            "n": n,
+            "mode": mode,
+            "rate_hz": f / n_f,
+            "band": [f * (1.0 - zeta) / n_f, f * (1.0 + zeta) / n_f],
+        })
+    })
 }
 
 impl AssessSweepJob {
@@ -828,36 +961,32 @@ impl AssessSweepJob {
     }
 
     /// The danger band: the rates `f_occupied / n` (`n = 1..4`) at which harmonic `n` of the
-    /// jumping meets the occupied structure's mode, as [`saltus::engineering::assess::Sweep::resonances`]
-    /// gives them, each with the mode's half-power band `f (1 -+ zeta) / n` (`zeta` the occupied
-    /// mode's damping ratio, from [`saltus::engineering::assess::modes`]).
+    /// jumping meets the occupied structure's mode (with several modes, the occupied mode
+    /// holding each structural mode: `mode` 1, 2, ...), as the sweeps' `resonances` give them
+    /// ([`saltus::engineering::assess::Sweep::resonances`],
+    /// [`saltus::engineering::modal_sweep::ModalSweep::resonances`]), each with the mode's
+    /// half-power band `f (1 -+ zeta) / n` (`zeta` the occupied mode's damping ratio).
     pub fn frame(&self) -> Result<Value, Failure> {
-        let m = saltus::engineering::assess::modes(
-            &self.sc.params,
-            self.sc.si.reference_hz(),
-            self.sc.si.modal_mass_kg,
-        )?;
-        let occupied = m.occupied.get(m.structure_mode);
-        let resonances: Vec<Value> = occupied
-            .map(|s| {
-                let (f, zeta) = (s.natural_hz, s.damping_ratio);
-                (1..=4)
-                    .map(|n| {
-                        let n_f = f64::from(n);
-                        json!({
-                            "n": n,
-                            "rate_hz": f / n_f,
-                            "band": [f * (1.0 - zeta) / n_f, f * (1.0 + zeta) / n_f],
-                        })
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
-        let rms_limit = AssessOptions::default()
-            .limits
-            .iter()
-            .find(|l| l.key == "wddot_wb_rms1s_max_m_s2")
-            .map(|l| l.value);
+        let resonances: Vec<Value> = if self.sc.modes.is_some() {
+            let m = saltus::engineering::modes::scenario_modes(&self.sc)?;
+            m.structure_modes
+                .iter()
+                .enumerate()
+                .filter_map(|(j, &o)| m.occupied.get(o).map(|s| (j, s)))
+                .flat_map(|(j, s)| danger_band(s.natural_hz, s.damping_ratio, Some(j + 1)))
+                .collect()
+        } else {
+            let m = saltus::engineering::assess::modes(
+                &self.sc.params,
+                self.sc.si.reference_hz(),
+                self.sc.si.modal_mass_kg,
+            )?;
+            m.occupied
+                .get(m.structure_mode)
+                .map(|s| danger_band(s.natural_hz, s.damping_ratio, None).collect())
+                .unwrap_or_default()
+        };
+        let rms_limit = rms_limit(AssessOptions::default().limits.iter());
         Ok(json!({
             "values": self.values,
             "resonances": resonances,
@@ -866,57 +995,92 @@ impl AssessSweepJob {
     }
 
     /// Assesses values `range` (in parallel): each row's rate, max 1-s RMS (Wb), peak
-    /// acceleration, regime and checks, as `saltus assess --sweep` computes them.
+    /// acceleration (with several modes the largest over the points), regime and checks, as
+    /// `saltus assess --sweep` computes them.
     pub fn compute(
         &self,
         range: std::ops::Range<usize>,
         tick: &(dyn Fn() + Sync),
     ) -> Result<(Value, AssessSweepRows), Failure> {
-        let s = saltus::engineering::assess::sweep(
-            &self.sc,
-            "jump_hz",
-            &self.values[range],
-            &AssessOptions::default(),
-            &tick,
-        )?;
-        let rows: Vec<Value> = s
+        let values = &self.values[range];
+        let opts = AssessOptions::default();
+        let row = |value: f64, rms: f64, peak: f64, regime: &str, pass: bool| {
+            json!({
+                "value": value,
+                "max_rms_wb": rms,
+                "peak_pct_g": peak,
+                "regime": regime,
+                "pass": pass,
+                "shown": shown(rms),
+            })
+        };
+        if self.sc.modes.is_some() {
+            let s =
+                saltus::engineering::modal_sweep::sweep(&self.sc, "jump_hz", values, &opts, &tick)?;
+            let largest =
+                |r: &saltus::engineering::modal_sweep::ModalSweepRow,
+                 f: fn(&saltus::engineering::assess::Vibration) -> f64| {
+                    r.points.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
+                };
+            let rows = s
+                .rows
+                .iter()
+                .map(|r| {
+                    row(
+                        r.value,
+                        largest(r, |v| v.max_rms_wb),
+                        largest(r, |v| v.peak_acceleration_percent_g),
+                        &r.regime,
+                        r.pass.iter().all(|p| *p),
+                    )
+                })
+                .collect();
+            return Ok((Value::Array(rows), AssessSweepRows::Modes(s)));
+        }
+        let s = saltus::engineering::assess::sweep(&self.sc, "jump_hz", values, &opts, &tick)?;
+        let rows = s
             .rows
             .iter()
             .map(|r| {
-                json!({
-                    "value": r.value,
-                    "max_rms_wb": r.vibration.max_rms_wb,
-                    "peak_pct_g": r.vibration.peak_acceleration_percent_g,
-                    "regime": r.regime.label,
-                    "pass": r.pass.iter().all(|p| *p),
-                    "shown": shown(r.vibration.max_rms_wb),
-                })
+                row(
+                    r.value,
+                    r.vibration.max_rms_wb,
+                    r.vibration.peak_acceleration_percent_g,
+                    &r.regime.label,
+                    r.pass.iter().all(|p| *p),
+                )
             })
             .collect();
-        Ok((Value::Array(rows), AssessSweepRows(s)))
+        Ok((Value::Array(rows), AssessSweepRows::One(s)))
     }
 
     /// The finished sweep from its chunks in order (for its downloads).
     pub fn done(&self, parts: Vec<AssessSweepRows>) -> AssessSweepDone {
         let mut parts = parts.into_iter();
-        let mut whole = match parts.next() {
-            Some(p) => p.0,
-            None => {
-                return AssessSweepDone(None);
-            }
+        let Some(mut whole) = parts.next() else {
+            return AssessSweepDone(None);
         };
         for p in parts {
-            whole.rows.extend(p.0.rows);
+            match (&mut whole, p) {
+                (AssessSweepRows::One(w), AssessSweepRows::One(p)) => w.rows.extend(p.rows),
+                (AssessSweepRows::Modes(w), AssessSweepRows::Modes(p)) => w.rows.extend(p.rows),
+                _ => unreachable!("one job computes one kind of sweep"),
+            }
         }
         AssessSweepDone(Some(Box::new(whole)))
     }
 }
 
-/// Rows of an assessment sweep, as computed.
-pub struct AssessSweepRows(saltus::engineering::assess::Sweep);
+/// Rows of an assessment sweep, as computed: of one mode or of several.
+pub enum AssessSweepRows {
+    /// One mode ([`saltus::engineering::assess::sweep`]).
+    One(saltus::engineering::assess::Sweep),
+    /// Several modes ([`saltus::engineering::modal_sweep::sweep`]).
+    Modes(saltus::engineering::modal_sweep::ModalSweep),
+}
 
 /// A finished assessment sweep, kept for its downloads.
-pub struct AssessSweepDone(Option<Box<saltus::engineering::assess::Sweep>>);
+pub struct AssessSweepDone(Option<Box<AssessSweepRows>>);
 
 // ---------------------------------------------------------------------------------------------
 // Downloads: the CLI's writers.
@@ -1105,22 +1269,28 @@ pub fn assess_download(
     format: Format,
     tmp: &Path,
 ) -> Result<Option<Vec<u8>>, Failure> {
-    let a = &d.0;
-    match format {
-        Format::Png | Format::Svg => {
+    let json = |v: serde_json::Result<Vec<u8>>| {
+        let mut v = v.map_err(|e| Failure::at("download", e.to_string()))?;
+        v.push(b'\n');
+        Ok(Some(v))
+    };
+    match (&*d.0, format) {
+        (ScenarioAssessment::One(a), Format::Png | Format::Svg) => {
             saltus_report::plot::assessment(a, tmp)?;
             Ok(None)
         }
-        Format::Json => {
-            let mut v = serde_json::to_vec_pretty(&**a)
-                .map_err(|e| Failure::at("download", e.to_string()))?;
-            v.push(b'\n');
-            Ok(Some(v))
+        (ScenarioAssessment::Modes(a), Format::Png | Format::Svg) => {
+            saltus_report::plot::modal_assessment(a, tmp)?;
+            Ok(None)
         }
-        Format::Csv | Format::Parquet => {
-            // The table of `saltus assess --out`'s time_history.csv.
-            let t = a.history_table()?;
-            Ok(Some(table_bytes(&t, format)?))
+        (ScenarioAssessment::One(a), Format::Json) => json(serde_json::to_vec_pretty(&**a)),
+        (ScenarioAssessment::Modes(a), Format::Json) => json(serde_json::to_vec_pretty(&**a)),
+        // The table of `saltus assess --out`'s time_history.csv.
+        (ScenarioAssessment::One(a), Format::Csv | Format::Parquet) => {
+            Ok(Some(table_bytes(&a.history_table()?, format)?))
+        }
+        (ScenarioAssessment::Modes(a), Format::Csv | Format::Parquet) => {
+            Ok(Some(table_bytes(&a.history_table()?, format)?))
         }
     }
 }
@@ -1135,17 +1305,22 @@ pub fn assess_sweep_download(
     let Some(s) = &d.0 else {
         return Err(Failure::at("download", "the sweep has no values"));
     };
-    match format {
-        Format::Png | Format::Svg => {
+    let json = |v: serde_json::Result<Vec<u8>>| {
+        let mut v = v.map_err(|e| Failure::at("download", e.to_string()))?;
+        v.push(b'\n');
+        Ok(Some(v))
+    };
+    match (&**s, format) {
+        (AssessSweepRows::One(s), Format::Png | Format::Svg) => {
             saltus_report::plot::assessment_sweep(s, &s.parameter, tmp)?;
             Ok(None)
         }
-        Format::Json => {
-            let mut v = serde_json::to_vec_pretty(&**s)
-                .map_err(|e| Failure::at("download", e.to_string()))?;
-            v.push(b'\n');
-            Ok(Some(v))
+        (AssessSweepRows::Modes(s), Format::Png | Format::Svg) => {
+            saltus_report::plot::modal_assessment_sweep(s, &s.parameter, tmp)?;
+            Ok(None)
         }
+        (AssessSweepRows::One(s), Format::Json) => json(serde_json::to_vec_pretty(s)),
+        (AssessSweepRows::Modes(s), Format::Json) => json(serde_json::to_vec_pretty(s)),
         _ => Err(unsupported("rate sweep", format)),
     }
 }

@@ -387,3 +387,123 @@ fn a_server_bound_to_all_interfaces_says_so_and_takes_ip_hosts() {
         403
     );
 }
+
+/// A server exploring the scenario at `path` (relative to this crate).
+fn start_scenario(path: &str) -> SocketAddr {
+    let out = std::env::temp_dir().join(format!(
+        "saltus-explore-test-{}-{}",
+        std::process::id(),
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos()
+    ));
+    let e = saltus_explore::start(&saltus_explore::Options {
+        out_dir: out,
+        open_browser: false,
+        scenario: Some(path.into()),
+        ..Default::default()
+    })
+    .expect("the server starts");
+    let addr = e.addr();
+    e.spawn();
+    addr
+}
+
+#[test]
+fn a_scenario_of_several_modes_is_assessed_as_the_library_assesses_it() {
+    let path = "../../examples/scenarios/two_mode_tier.toml";
+    let addr = start_scenario(path);
+    let (status, _, body) = request(addr, "GET", "/api/info", None, "", "");
+    assert_eq!(status, 200);
+    let info: Value = serde_json::from_slice(&body).unwrap();
+    let sc = &info["scenario"];
+    // The modes of the file (two_mode_tier.csv), shown as the JSON writes them.
+    assert_eq!(
+        sc["modes"],
+        json!([
+            {"natural_hz": "3.2", "damping_ratio": "0.015"},
+            {"natural_hz": "5.1", "damping_ratio": "0.02"}
+        ])
+    );
+    let req = json!({"rate_hz": sc["rate_hz"], "structure_hz": sc["structure_hz"],
+                     "structure_damping": sc["structure_damping"], "people": sc["people"]});
+    let (status, v) = post(addr, "/api/assess", &req);
+    assert_eq!(status, 200, "{v}");
+    // The library's assessment of the file (the page's text reads the same CSV by its absolute
+    // path: the inputs echoed in `describe` name it, nothing else differs).
+    let file = saltus::engineering::scenario::Scenario::load(std::path::Path::new(path)).unwrap();
+    let a = saltus::engineering::modes::assess(&file, &Default::default(), &Unwatched).unwrap();
+    let mut expected = serde_json::to_value(&a).unwrap();
+    let mut got = v["assessment"].clone();
+    for x in [&mut expected, &mut got] {
+        x.as_object_mut().unwrap().remove("describe");
+    }
+    assert_eq!(got, expected);
+    // Every point drawn (the zones where people stand, then the tip), with its envelope; the
+    // modes empty and occupied; each group's force.
+    let names: Vec<&str> = v["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        a.points.iter().map(|p| p.name.as_str()).collect::<Vec<_>>()
+    );
+    assert_eq!(names.len(), 3);
+    for (i, p) in v["points"].as_array().unwrap().iter().enumerate() {
+        let hi = p["rms_wb"]["hi"].as_array().unwrap();
+        let top = hi.iter().map(|x| x.as_f64().unwrap()).fold(0.0, f64::max);
+        let history = a.histories.rms_wb[i].iter().copied().fold(0.0, f64::max);
+        assert_eq!(top, history, "{}", names[i]);
+    }
+    assert_eq!(v["empty_modes"].as_array().unwrap().len(), 2);
+    assert_eq!(v["forces"].as_array().unwrap().len(), 2);
+    assert_eq!(v["notice"], Value::Null);
+    // The summary: the largest RMS and peak over the points; a check at each point.
+    let largest = a
+        .points
+        .iter()
+        .map(|p| p.vibration.max_rms_wb)
+        .fold(0.0, f64::max);
+    assert_eq!(
+        v["shown"]["max_rms_wb"],
+        json!(serde_json::to_string(&largest).unwrap())
+    );
+    let checks = v["shown"]["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), a.checks.len());
+    for (c, e) in checks.iter().zip(&a.checks) {
+        assert_eq!(c["key"], json!(e.check.limit.key));
+        assert_eq!(c["point"], json!(e.point));
+        assert_eq!(c["pass"], json!(e.check.pass));
+    }
+    // The structure's keys are the file's: the page's values of them are not read.
+    let (status, _) = post(
+        addr,
+        "/api/assess",
+        &json!({"rate_hz": "2.2", "structure_hz": "-1", "structure_damping": "x",
+                "people": ["150", "100"]}),
+    );
+    assert_eq!(status, 200);
+    // A rate sweep: the danger bands of each structural mode's occupied mode, then its rows.
+    let mut lines = stream(
+        addr,
+        "/api/rate-sweep",
+        &json!({"rate_hz": "2.0", "structure_hz": "", "structure_damping": "",
+                "people": ["150", "100"], "sweep_from": "1.8", "sweep_to": "2.2", "sweep_n": "3"}),
+    );
+    let frame = lines.next().unwrap();
+    let modes: Vec<i64> = frame["frame"]["resonances"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["mode"].as_i64().unwrap())
+        .collect();
+    assert_eq!(modes, [1, 1, 1, 1, 2, 2, 2, 2]);
+    let rows: usize = lines
+        .filter_map(|l| l.get("rows").map(|r| r.as_array().unwrap().len()))
+        .sum();
+    assert_eq!(rows, 3);
+}

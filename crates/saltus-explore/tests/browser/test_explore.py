@@ -29,6 +29,7 @@ CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 ARTEFACTS = Path(os.environ.get("ARTEFACTS", ROOT / "target" / "explore-browser"))
 SCREENSHOTS = ARTEFACTS / "screenshots"
 SCENARIO = ROOT / "examples" / "scenarios" / "grandstand.toml"
+TWO_MODES = ROOT / "examples" / "scenarios" / "two_mode_tier.toml"
 LATENCY = {}
 # The latency limits hold for a release build; another profile's figures are recorded only.
 RELEASE = os.environ.get("PROFILE", "release") == "release"
@@ -116,6 +117,13 @@ def model_server():
 @pytest.fixture(scope="module")
 def scenario_server():
     s = Server(str(SCENARIO))
+    yield s
+    s.stop()
+
+
+@pytest.fixture(scope="module")
+def modes_server():
+    s = Server(str(TWO_MODES))
     yield s
     s.stop()
 
@@ -463,6 +471,67 @@ def test_scenario_assessment_rate_slider_and_sweep(browser, scenario_server, tmp
     assert counts[-1] == 12
     assert len({c for c in counts if 0 < c < 12}) >= 1, counts
     screenshot(page, "scenario-rate-sweep")
+    assert page.errors == []
+    page.close()
+
+
+def test_a_scenario_of_several_modes_every_point_and_the_cli_files(browser, modes_server, tmp_path):
+    page = open_page(browser, modes_server)
+    page.click("button[data-view='scenario']")
+    page.wait_for_selector("body[data-assess-drawn]")
+    # The structure is the file's two modes (shown, not controls).
+    assert page.is_hidden("#sc-structure")
+    assert "1: 3.2 Hz, damping 0.015; 2: 5.1 Hz, damping 0.02" in page.text_content("#sc-modes")
+    ref_text = cli("assess", str(TWO_MODES), "--json", cwd=ROOT)
+    ref = json.loads(ref_text)
+    # Every point in the figure's legend, in the CLI's order: the zones, then the tip.
+    legend = page.text_content("#accel-legend").split()
+    assert legend == [p["name"] for p in ref["points"]] == ["front", "back", "tip"]
+    # Every check, at its point, with the CLI's value and verdict.
+    checks = page.eval_on_selector_all(
+        "#sc-checks tbody tr",
+        "rows => rows.map(r => [r.dataset.key, r.dataset.point || null, r.children[1].textContent, r.children[3].textContent])",
+    )
+    assert [(c[0], c[1]) for c in checks] == [(c["key"], c.get("point")) for c in ref["checks"]]
+    assert [c[3] for c in checks] == ["pass" if c["pass"] else "FAIL" for c in ref["checks"]]
+    # (The page's digits are serde_json's shortest round-trip text: the same double.)
+    assert [float(c[2]) for c in checks] == [c["observed"] for c in ref["checks"]]
+    summary = dict(page.eval_on_selector_all("#sc-summary tbody tr", "rows => rows.map(r => [r.dataset.key, r.children[1].textContent])"))
+    assert summary["regime"] == ref["regime"]
+    largest = max(p["vibration"]["wddot_wb_rms1s_max_m_s2"] for p in ref["points"])
+    assert float(summary["max 1-s RMS (Wb), m/s^2"]) == largest
+    assert "empty mode 2" in summary and "occupied mode 1" in summary
+    screenshot(page, "scenario-two-modes")
+    # The downloads are the CLI's files.
+    out = tmp_path / "assess"
+    cli("assess", str(TWO_MODES), "--out", str(out), cwd=ROOT)
+    cli("simulate", "--scenario", str(TWO_MODES), "--out", str(tmp_path / "run.csv"), cwd=ROOT)
+    for button, ref_file in [("assess.csv", out / "time_history.csv"), ("forces.csv", tmp_path / "run.csv")]:
+        with page.expect_download() as d:
+            page.click(f"button[data-download='{button}']")
+        got = tmp_path / ("page-" + button)
+        d.value.save_as(got)
+        assert got.read_bytes() == ref_file.read_bytes(), button
+    # Another rate: the page's scenario file, assessed by the CLI wherever it is saved (the modes'
+    # CSV by its absolute path), gives the page's numbers.
+    set_slider(page, "rate_hz-slider", "2.2")
+    page.wait_for_function(
+        "r => document.body.dataset.assessDrawn && JSON.parse(document.body.dataset.assessDrawn).rate_hz === r",
+        arg="2.2",
+    )
+    with page.expect_download() as d:
+        page.click("button[data-download='scenario.toml']")
+    sc = tmp_path / "two-modes-2.2.toml"
+    d.value.save_as(sc)
+    ref = json.loads(cli("assess", str(sc), "--json"))
+    summary = dict(page.eval_on_selector_all("#sc-summary tbody tr", "rows => rows.map(r => [r.dataset.key, r.children[1].textContent])"))
+    assert float(summary["max 1-s RMS (Wb), m/s^2"]) == max(p["vibration"]["wddot_wb_rms1s_max_m_s2"] for p in ref["points"])
+    assert summary["regime"] == ref["regime"]
+    # A rate sweep with each mode's danger bands.
+    page.fill("#sweep_n", "4")
+    page.click("#rate-run")
+    page.wait_for_function("() => document.body.dataset.rateState === 'done'", timeout=120000)
+    assert page.get_attribute("body", "data-rate-rows") == "4"
     assert page.errors == []
     page.close()
 

@@ -481,6 +481,28 @@ pub struct ModalAssessment {
     pub histories: ModalHistories,
 }
 
+/// `rho_j = M_1 / M_j`, each mode's mass ratio to mode 1's (the unit of mass of a scenario of
+/// several modes), as [`modal_modes`] takes them.
+fn mass_ratios(ms: &ModalStructure) -> Vec<f64> {
+    ms.modes
+        .iter()
+        .map(|md| ms.modes[0].modal_mass_kg / md.modal_mass_kg)
+        .collect()
+}
+
+/// The modes of scenario `sc` of several modes, empty and occupied, as its assessment reports
+/// them ([`assess`], [`modal_modes`]); `Err` for a one-mode scenario
+/// ([`crate::engineering::assess::modes`] gives its).
+pub fn scenario_modes(sc: &crate::engineering::scenario::Scenario) -> crate::Result<ModalModes> {
+    let Some(ms) = &sc.modes else {
+        return Err(crate::Error::Scenario {
+            file: sc.file.clone(),
+            message: "one structural mode: its modes are saltus::engineering::assess::modes".into(),
+        });
+    };
+    modal_modes(&sc.crowd_system(), sc.si.reference_hz(), &mass_ratios(ms))
+}
+
 /// The all-contact matrix `A` of the `(2K + 2M)`-dimensional linear system in the state
 /// `(z_1, z_1', ..., w_1, w_1', ...)`, from docs/model.md ("Several structural modes") with
 /// every `f_k = h_k = r_k^2 z_k + 2 gamma_k r_k z_k'` (no forcing):
@@ -1158,11 +1180,7 @@ pub fn assess(
     let f1 = si.reference_hz();
     let sys = std::sync::Arc::new(sc.crowd_system());
     let m = ms.mode_count();
-    let rho: Vec<f64> = ms
-        .modes
-        .iter()
-        .map(|md| ms.modes[0].modal_mass_kg / md.modal_mass_kg)
-        .collect();
+    let rho = mass_ratios(ms);
     let modes = modal_modes(&sys, f1, &rho)?;
     let mut warnings = sc.warnings();
     let top = fastest_motion(&modes, &sys, f1);
