@@ -788,53 +788,113 @@ fn shown_mode(j: usize, m: &saltus::engineering::assess::ModeInfo, structure: bo
     })
 }
 
+/// A group as the page shows it: its name, people, contact ratio, jump height (mm), peak force
+/// per person (N) and in body weights, DLF1 (`null` where there is none) and admissibility.
+fn shown_group(
+    name: &str,
+    people: u32,
+    [cr, jump, f_n, f]: [f64; 4],
+    dlf1: Option<f64>,
+    admissible: bool,
+) -> Value {
+    json!({
+        "name": name,
+        "people": people,
+        "contact_ratio": shown(cr),
+        "jump_height_mm": shown(jump),
+        "f_min_n": shown(f_n),
+        "f_min": shown(f),
+        "dlf1": dlf1.map_or("null".into(), shown),
+        "admissible": admissible,
+    })
+}
+
+/// What the page draws and lists of an assessment of either kind.
+struct Page<'a> {
+    points: Vec<Value>,
+    modes: Vec<Value>,
+    empty_modes: Vec<Value>,
+    rms_limit: Option<f64>,
+    rate_hz: f64,
+    max_rms_wb: f64,
+    peak_acceleration_percent_g: f64,
+    regime: &'a str,
+    lambda1: f64,
+    checks: Vec<Value>,
+    groups: Vec<Value>,
+}
+
+impl Page<'_> {
+    fn json(self) -> Value {
+        json!({
+            "points": self.points,
+            "modes": self.modes,
+            "empty_modes": self.empty_modes,
+            "rms_limit": self.rms_limit,
+            "shown": {
+                "rate_hz": shown(self.rate_hz),
+                "max_rms_wb": shown(self.max_rms_wb),
+                "peak_acceleration_percent_g": shown(self.peak_acceleration_percent_g),
+                "regime": self.regime,
+                "lambda1": shown(self.lambda1),
+                "checks": self.checks,
+                "groups": self.groups,
+            },
+        })
+    }
+}
+
+/// A point's curves: the envelope of its acceleration and of its running RMS (Wb).
+fn shown_point(name: &str, t: &[f64], acceleration: &[f64], rms_wb: &[f64]) -> Value {
+    json!({
+        "name": name,
+        "acceleration": envelope(t, acceleration),
+        "rms_wb": envelope(t, rms_wb),
+    })
+}
+
 /// The page's view of a one-mode assessment: one point (the structure, mode shape 1), its
 /// occupied modes, the checks, the groups and the summary.
 fn one_mode_page(a: &Assessment) -> Value {
     let h = &a.histories;
-    let points = vec![json!({
-        "name": "mode shape 1 (mode 1)",
-        "acceleration": envelope(&h.t_s, &h.acceleration),
-        "rms_wb": envelope(&h.t_s, &h.rms_wb),
-    })];
-    let modes: Vec<Value> = a
-        .modes
-        .occupied
-        .iter()
-        .enumerate()
-        .map(|(j, m)| shown_mode(j, m, j == a.modes.structure_mode))
-        .collect();
-    let groups: Vec<Value> = a
-        .groups
-        .iter()
-        .map(|g| {
-            json!({
-                "name": g.name,
-                "people": g.people,
-                "contact_ratio": shown(g.contact_ratio),
-                "jump_height_mm": shown(g.jump_height_mm),
-                "f_min_n": shown(g.f_min_n),
-                "f_min": shown(g.f_min),
-                "dlf1": g.dlfs.first().map_or("null".into(), |d| shown(*d)),
-                "admissible": g.admissible,
+    Page {
+        points: vec![shown_point(
+            "mode shape 1 (mode 1)",
+            &h.t_s,
+            &h.acceleration,
+            &h.rms_wb,
+        )],
+        modes: a
+            .modes
+            .occupied
+            .iter()
+            .enumerate()
+            .map(|(j, m)| shown_mode(j, m, j == a.modes.structure_mode))
+            .collect(),
+        empty_modes: Vec::new(),
+        rms_limit: rms_limit(a.checks.iter().map(|c| &c.limit)),
+        rate_hz: a.rate_hz,
+        max_rms_wb: a.vibration.max_rms_wb,
+        peak_acceleration_percent_g: a.vibration.peak_acceleration_percent_g,
+        regime: &a.regime.label,
+        lambda1: a.regime.lambda1,
+        checks: a.checks.iter().map(|c| shown_check(c, None)).collect(),
+        groups: a
+            .groups
+            .iter()
+            .map(|g| {
+                let values = [g.contact_ratio, g.jump_height_mm, g.f_min_n, g.f_min];
+                shown_group(
+                    &g.name,
+                    g.people,
+                    values,
+                    g.dlfs.first().copied(),
+                    g.admissible,
+                )
             })
-        })
-        .collect();
-    json!({
-        "points": points,
-        "modes": modes,
-        "empty_modes": [],
-        "rms_limit": rms_limit(a.checks.iter().map(|c| &c.limit)),
-        "shown": {
-            "rate_hz": shown(a.rate_hz),
-            "max_rms_wb": shown(a.vibration.max_rms_wb),
-            "peak_acceleration_percent_g": shown(a.vibration.peak_acceleration_percent_g),
-            "regime": a.regime.label,
-            "lambda1": shown(a.regime.lambda1),
-            "checks": a.checks.iter().map(|c| shown_check(c, None)).collect::<Vec<Value>>(),
-            "groups": groups,
-        },
-    })
+            .collect(),
+    }
+    .json()
 }
 
 /// The page's view of an assessment of several modes: every point (the zones where people
@@ -842,68 +902,54 @@ fn one_mode_page(a: &Assessment) -> Value {
 /// the groups, and the summary (the largest RMS and peak over the points).
 fn modes_page(a: &ModalAssessment) -> Value {
     let h = &a.histories;
-    let points: Vec<Value> = a
-        .points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            json!({
-                "name": p.name,
-                "acceleration": envelope(&h.t_s, &h.acceleration[i]),
-                "rms_wb": envelope(&h.t_s, &h.rms_wb[i]),
-            })
-        })
-        .collect();
     let m = &a.modes;
-    let modes: Vec<Value> = m
-        .occupied
-        .iter()
-        .enumerate()
-        .map(|(j, o)| shown_mode(j, o, m.structure_modes.contains(&j)))
-        .collect();
-    let empty: Vec<Value> = m
-        .empty
-        .iter()
-        .enumerate()
-        .map(|(j, e)| shown_mode(j, e, true))
-        .collect();
-    let groups: Vec<Value> = a
-        .groups
-        .iter()
-        .map(|g| {
-            json!({
-                "name": g.name,
-                "people": g.people,
-                "contact_ratio": shown(g.contact_ratio),
-                "jump_height_mm": shown(g.jump_height_mm),
-                "f_min_n": shown(g.f_min_n),
-                "f_min": shown(g.f_min),
-                "dlf1": g.dlfs.as_ref().and_then(|d| d.first()).map_or("null".into(), |d| shown(*d)),
-                "admissible": g.admissible,
-            })
-        })
-        .collect();
     let largest = |f: fn(&saltus::engineering::assess::Vibration) -> f64| {
         a.points
             .iter()
             .map(|p| f(&p.vibration))
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    json!({
-        "points": points,
-        "modes": modes,
-        "empty_modes": empty,
-        "rms_limit": rms_limit(a.checks.iter().map(|c| &c.check.limit)),
-        "shown": {
-            "rate_hz": shown(a.rate_hz),
-            "max_rms_wb": shown(largest(|v| v.max_rms_wb)),
-            "peak_acceleration_percent_g": shown(largest(|v| v.peak_acceleration_percent_g)),
-            "regime": a.regime,
-            "lambda1": shown(a.lambda1),
-            "checks": a.checks.iter().map(|c| shown_check(&c.check, c.point.as_deref())).collect::<Vec<Value>>(),
-            "groups": groups,
-        },
-    })
+    Page {
+        points: a
+            .points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| shown_point(&p.name, &h.t_s, &h.acceleration[i], &h.rms_wb[i]))
+            .collect(),
+        modes: m
+            .occupied
+            .iter()
+            .enumerate()
+            .map(|(j, o)| shown_mode(j, o, m.structure_modes.contains(&j)))
+            .collect(),
+        empty_modes: m
+            .empty
+            .iter()
+            .enumerate()
+            .map(|(j, e)| shown_mode(j, e, true))
+            .collect(),
+        rms_limit: rms_limit(a.checks.iter().map(|c| &c.check.limit)),
+        rate_hz: a.rate_hz,
+        max_rms_wb: largest(|v| v.max_rms_wb),
+        peak_acceleration_percent_g: largest(|v| v.peak_acceleration_percent_g),
+        regime: &a.regime,
+        lambda1: a.lambda1,
+        checks: a
+            .checks
+            .iter()
+            .map(|c| shown_check(&c.check, c.point.as_deref()))
+            .collect(),
+        groups: a
+            .groups
+            .iter()
+            .map(|g| {
+                let values = [g.contact_ratio, g.jump_height_mm, g.f_min_n, g.f_min];
+                let dlf1 = g.dlfs.as_ref().and_then(|d| d.first()).copied();
+                shown_group(&g.name, g.people, values, dlf1, g.admissible)
+            })
+            .collect(),
+    }
+    .json()
 }
 
 /// Periods of each group's contact force the page draws.
@@ -1004,36 +1050,28 @@ impl AssessSweepJob {
     ) -> Result<(Value, AssessSweepRows), Failure> {
         let values = &self.values[range];
         let opts = AssessOptions::default();
-        let row = |value: f64, rms: f64, peak: f64, regime: &str, pass: bool| {
+        // A row: the largest RMS and peak over the points (one point for one mode).
+        use saltus::engineering::assess::Vibration;
+        let row = |value: f64, points: &[Vibration], regime: &str, pass: &[bool]| {
+            let largest =
+                |f: fn(&Vibration) -> f64| points.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+            let rms = largest(|v| v.max_rms_wb);
             json!({
                 "value": value,
                 "max_rms_wb": rms,
-                "peak_pct_g": peak,
+                "peak_pct_g": largest(|v| v.peak_acceleration_percent_g),
                 "regime": regime,
-                "pass": pass,
+                "pass": pass.iter().all(|p| *p),
                 "shown": shown(rms),
             })
         };
         if self.sc.modes.is_some() {
             let s =
                 saltus::engineering::modal_sweep::sweep(&self.sc, "jump_hz", values, &opts, &tick)?;
-            let largest =
-                |r: &saltus::engineering::modal_sweep::ModalSweepRow,
-                 f: fn(&saltus::engineering::assess::Vibration) -> f64| {
-                    r.points.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
-                };
             let rows = s
                 .rows
                 .iter()
-                .map(|r| {
-                    row(
-                        r.value,
-                        largest(r, |v| v.max_rms_wb),
-                        largest(r, |v| v.peak_acceleration_percent_g),
-                        &r.regime,
-                        r.pass.iter().all(|p| *p),
-                    )
-                })
+                .map(|r| row(r.value, &r.points, &r.regime, &r.pass))
                 .collect();
             return Ok((Value::Array(rows), AssessSweepRows::Modes(s)));
         }
@@ -1044,10 +1082,9 @@ impl AssessSweepJob {
             .map(|r| {
                 row(
                     r.value,
-                    r.vibration.max_rms_wb,
-                    r.vibration.peak_acceleration_percent_g,
+                    std::slice::from_ref(&r.vibration),
                     &r.regime.label,
-                    r.pass.iter().all(|p| *p),
+                    &r.pass,
                 )
             })
             .collect();

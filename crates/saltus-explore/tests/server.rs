@@ -10,6 +10,13 @@ use std::net::{SocketAddr, TcpStream};
 use std::time::{Duration, Instant};
 
 fn start() -> (SocketAddr, std::path::PathBuf) {
+    let (addr, out) = start_with(None);
+    (addr, std::fs::canonicalize(out).unwrap())
+}
+
+/// A server on the paper's model and the scenario file at `scenario` (relative to this crate),
+/// if any, its output directory a fresh one.
+fn start_with(scenario: Option<&str>) -> (SocketAddr, std::path::PathBuf) {
     let out = std::env::temp_dir().join(format!(
         "saltus-explore-test-{}-{}",
         std::process::id(),
@@ -21,6 +28,7 @@ fn start() -> (SocketAddr, std::path::PathBuf) {
     let e = saltus_explore::start(&saltus_explore::Options {
         out_dir: out.clone(),
         open_browser: false,
+        scenario: scenario.map(Into::into),
         ..Default::default()
     })
     .expect("the server starts");
@@ -28,7 +36,7 @@ fn start() -> (SocketAddr, std::path::PathBuf) {
     assert!(addr.ip().is_loopback(), "binds to localhost by default");
     assert!(e.notice().contains("reachable from this machine alone"));
     e.spawn();
-    (addr, std::fs::canonicalize(out).unwrap())
+    (addr, out)
 }
 
 /// One request (`Connection: close`); the status, the headers (lower-case names) and the body,
@@ -388,32 +396,10 @@ fn a_server_bound_to_all_interfaces_says_so_and_takes_ip_hosts() {
     );
 }
 
-/// A server exploring the scenario at `path` (relative to this crate).
-fn start_scenario(path: &str) -> SocketAddr {
-    let out = std::env::temp_dir().join(format!(
-        "saltus-explore-test-{}-{}",
-        std::process::id(),
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos()
-    ));
-    let e = saltus_explore::start(&saltus_explore::Options {
-        out_dir: out,
-        open_browser: false,
-        scenario: Some(path.into()),
-        ..Default::default()
-    })
-    .expect("the server starts");
-    let addr = e.addr();
-    e.spawn();
-    addr
-}
-
 #[test]
 fn a_scenario_of_several_modes_is_assessed_as_the_library_assesses_it() {
     let path = "../../examples/scenarios/two_mode_tier.toml";
-    let addr = start_scenario(path);
+    let (addr, _) = start_with(Some(path));
     let (status, _, body) = request(addr, "GET", "/api/info", None, "", "");
     assert_eq!(status, 200);
     let info: Value = serde_json::from_slice(&body).unwrap();

@@ -403,6 +403,20 @@ def test_map_streams_is_cancelled_and_the_server_stays_responsive(browser, model
     page.close()
 
 
+def check_scenario_downloads(page, scenario, tmp_path):
+    """The page's time histories and run are the bytes of `assess --out`'s time_history.csv and
+    of `simulate --scenario --out run.csv` of the same file."""
+    out = tmp_path / "assess"
+    cli("assess", str(scenario), "--out", str(out), cwd=ROOT)
+    cli("simulate", "--scenario", str(scenario), "--out", str(tmp_path / "run.csv"), cwd=ROOT)
+    for button, ref_file in [("assess.csv", out / "time_history.csv"), ("forces.csv", tmp_path / "run.csv")]:
+        with page.expect_download() as d:
+            page.click(f"button[data-download='{button}']")
+        got = tmp_path / ("page-" + button)
+        d.value.save_as(got)
+        assert got.read_bytes() == ref_file.read_bytes(), button
+
+
 def test_scenario_assessment_rate_slider_and_sweep(browser, scenario_server, tmp_path):
     page = open_page(browser, scenario_server)
     page.click("button[data-view='scenario']")
@@ -420,15 +434,7 @@ def test_scenario_assessment_rate_slider_and_sweep(browser, scenario_server, tmp
     screenshot(page, "scenario")
     # The downloads are the CLI's files: the time histories of `assess --out`, the run of
     # `simulate --scenario --out`.
-    out = tmp_path / "assess"
-    cli("assess", str(SCENARIO), "--out", str(out), cwd=ROOT)
-    cli("simulate", "--scenario", str(SCENARIO), "--out", str(tmp_path / "run.csv"), cwd=ROOT)
-    for button, ref_file in [("assess.csv", out / "time_history.csv"), ("forces.csv", tmp_path / "run.csv")]:
-        with page.expect_download() as d:
-            page.click(f"button[data-download='{button}']")
-        got = tmp_path / ("page-" + button)
-        d.value.save_as(got)
-        assert got.read_bytes() == ref_file.read_bytes(), button
+    check_scenario_downloads(page, SCENARIO, tmp_path)
     # The rate slider: latency, and the CLI's assessment of the same scenario with that rate.
     times = []
     for rate in ["2.1", "2.2", "1.9", "2.4", "2.05", "2.3"]:
@@ -503,15 +509,7 @@ def test_a_scenario_of_several_modes_every_point_and_the_cli_files(browser, mode
     assert "empty mode 2" in summary and "occupied mode 1" in summary
     screenshot(page, "scenario-two-modes")
     # The downloads are the CLI's files.
-    out = tmp_path / "assess"
-    cli("assess", str(TWO_MODES), "--out", str(out), cwd=ROOT)
-    cli("simulate", "--scenario", str(TWO_MODES), "--out", str(tmp_path / "run.csv"), cwd=ROOT)
-    for button, ref_file in [("assess.csv", out / "time_history.csv"), ("forces.csv", tmp_path / "run.csv")]:
-        with page.expect_download() as d:
-            page.click(f"button[data-download='{button}']")
-        got = tmp_path / ("page-" + button)
-        d.value.save_as(got)
-        assert got.read_bytes() == ref_file.read_bytes(), button
+    check_scenario_downloads(page, TWO_MODES, tmp_path)
     # Another rate: the page's scenario file, assessed by the CLI wherever it is saved (the modes'
     # CSV by its absolute path), gives the page's numbers.
     set_slider(page, "rate_hz-slider", "2.2")
