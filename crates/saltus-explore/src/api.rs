@@ -587,9 +587,17 @@ impl ScenarioSource {
             Ok(())
         };
         set_f(&mut doc, "rate_hz", "rate_hz")?;
+        let mut one_mode_inline = false;
         if let Some(toml::Value::Table(st)) = doc.get_mut("structure") {
             match &self.base.modes {
                 None => {
+                    // One mode given as a modes file or a list of one: written as [structure]'s
+                    // own keys, so that the page's frequency and damping replace the file's.
+                    if st.remove("modes_csv").is_some() | st.remove("modes").is_some() {
+                        let mass = self.base.input.modal_mass_kg;
+                        st.insert("modal_mass_kg".into(), toml::Value::Float(mass));
+                        one_mode_inline = true;
+                    }
                     set_f(st, "natural_hz", "structure_hz")?;
                     set_f(st, "damping_ratio", "structure_damping")?;
                 }
@@ -606,6 +614,9 @@ impl ScenarioSource {
                     }
                 }
             }
+        }
+        if one_mode_inline {
+            self.inline_mode_shapes(&mut doc);
         }
         if let (Some(Value::Array(people)), Some(toml::Value::Array(groups))) =
             (req.get("people"), doc.get_mut("groups"))
@@ -628,6 +639,37 @@ impl ScenarioSource {
             }
         }
         toml::to_string(&doc).map_err(|e| Failure::at("scenario", e.to_string()))
+    }
+
+    /// The groups' and crowds' mode shapes of a one-mode file whose mode is written inline:
+    /// each `zone` (a column of the modes file) becomes its value there, and a list of one value
+    /// the value.
+    fn inline_mode_shapes(&self, doc: &mut toml::Table) {
+        let zones: std::collections::HashMap<&str, f64> = self
+            .base
+            .input
+            .groups
+            .iter()
+            .filter_map(|g| g.zone.as_deref().map(|z| (z, g.mode_shape)))
+            .collect();
+        for key in ["groups", "crowd"] {
+            let Some(toml::Value::Array(tables)) = doc.get_mut(key) else {
+                continue;
+            };
+            for t in tables.iter_mut().filter_map(|t| t.as_table_mut()) {
+                if let Some(toml::Value::String(z)) = t.remove("zone")
+                    && let Some(v) = zones.get(z.as_str())
+                {
+                    t.insert("mode_shape".into(), toml::Value::Float(*v));
+                }
+                if let Some(toml::Value::Array(one)) = t.get("mode_shape")
+                    && let [v] = one.as_slice()
+                {
+                    let v = v.clone();
+                    t.insert("mode_shape".into(), v);
+                }
+            }
+        }
     }
 
     fn scenario_with(&self, req: &Value) -> Result<Scenario, Failure> {

@@ -493,3 +493,63 @@ fn a_scenario_of_several_modes_is_assessed_as_the_library_assesses_it() {
         .sum();
     assert_eq!(rows, 3);
 }
+
+/// One mode given as a modes file (a zone per group) or as a list of one mode: the page's
+/// frequency and damping replace the file's (the mode written as [structure]'s own keys, each
+/// zone as its value), and at the file's values the assessment is the library's of the file.
+#[test]
+fn one_mode_from_a_modes_file_or_a_list_is_assessed_and_its_controls_apply() {
+    let dir = std::env::temp_dir().join(format!("saltus-explore-one-mode-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("modes.csv"),
+        "natural_hz,damping_ratio,modal_mass_kg,tip,back\n4.0,0.02,60000,1.0,0.6\n",
+    )
+    .unwrap();
+    let groups = "[[groups]]\nname = \"jumpers\"\npeople = 150\nnatural_hz = 3.0\n\
+                  damping_ratio = 0.1\nSHAPE1\n[[groups.actuator]]\nn = 1\namplitude_bw = 1.0\n\
+                  [[groups]]\nname = \"spectators\"\npeople = 100\nnatural_hz = 5.0\n\
+                  damping_ratio = 0.4\nSHAPE2\n";
+    let csv = format!(
+        "rate_hz = 2.0\n[structure]\nmodes_csv = \"modes.csv\"\n{}",
+        groups
+            .replace("SHAPE1", "zone = \"tip\"")
+            .replace("SHAPE2", "zone = \"back\"")
+    );
+    let list = format!(
+        "rate_hz = 2.0\n[[structure.modes]]\nnatural_hz = 4.0\ndamping_ratio = 0.02\n\
+         modal_mass_kg = 60000.0\n{}",
+        groups
+            .replace("SHAPE1", "mode_shape = [1.0]")
+            .replace("SHAPE2", "mode_shape = [0.6]")
+    );
+    for (name, text) in [("csv.toml", csv), ("list.toml", list)] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let (addr, _) = start_with(Some(path.to_str().unwrap()));
+        let req = |hz: &str| {
+            json!({"rate_hz": "2.0", "structure_hz": hz, "structure_damping": "0.02",
+                   "people": ["150", "100"]})
+        };
+        let (status, v) = post(addr, "/api/assess", &req("4.0"));
+        assert_eq!(status, 200, "{name}: {v}");
+        let file = saltus::engineering::scenario::Scenario::load(&path).unwrap();
+        let a =
+            saltus::engineering::assess::assess(&file, &Default::default(), &Unwatched).unwrap();
+        let mut expected = serde_json::to_value(&a).unwrap();
+        let mut got = v["assessment"].clone();
+        for x in [&mut expected, &mut got] {
+            x.as_object_mut().unwrap().remove("describe");
+        }
+        assert_eq!(got, expected, "{name}");
+        // Another structure frequency: another answer, the frequency the page gave.
+        let (status, w) = post(addr, "/api/assess", &req("4.4"));
+        assert_eq!(status, 200, "{name}: {w}");
+        assert_eq!(
+            w["assessment"]["modes"]["empty"]["natural_hz"],
+            json!(4.4),
+            "{name}"
+        );
+        assert_ne!(w["shown"]["max_rms_wb"], v["shown"]["max_rms_wb"], "{name}");
+    }
+}
