@@ -1229,3 +1229,84 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
     assert_eq!(b["model"], "crowd-modes-series");
     assert!(!b["attractors"].as_array().unwrap().is_empty());
 }
+
+/// The shards of a map whose one-mode engine cannot solve a contact set in some rows only:
+/// those shards fall back to the crowd engine, the others not, and `merge` refuses them, saying
+/// why and what to do (`engine = "crowd"` in `[run]`). With it every shard runs on the crowd
+/// engine and the merged shards are the bytes of the whole map (which, falling back as a whole,
+/// is the same map as without the key).
+#[test]
+fn shards_of_a_map_run_on_one_engine_with_run_engine_crowd() {
+    let dir = tempfile::tempdir().unwrap();
+    let undamped = "rate_hz = 4.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.0\n\
+         modal_mass_kg = 40000.0\n[[structure.shaker]]\nn = 1\namplitude_n = 2000.0\n\
+         [[groups]]\npeople = 50\nnatural_hz = 3.0\ndamping_ratio = 0.1\n\
+         [[groups.actuator]]\nn = 1\namplitude_bw = 0.5\n";
+    let map = |file: &str, shard: Option<&str>, out: &str| {
+        let mut c = saltus();
+        c.current_dir(dir.path()).args([
+            "map",
+            "--scenario",
+            file,
+            "--x-axis",
+            "structure_damping:0:0.02:3",
+            "--y-axis",
+            "mu:0.05:0.1:4",
+            "--out",
+            out,
+        ]);
+        if let Some(s) = shard {
+            c.args(["--shard", s]);
+        }
+        c.assert().success();
+    };
+    let read = |f: &str| std::fs::read(dir.path().join(f)).unwrap();
+    std::fs::write(dir.path().join("auto.toml"), undamped).unwrap();
+    map("auto.toml", Some("1/2"), "a1.csv");
+    map("auto.toml", Some("2/2"), "a2.csv");
+    map("auto.toml", None, "auto.csv");
+    let refused = saltus()
+        .current_dir(dir.path())
+        .args(["merge", "a1.csv", "a2.csv", "--out", "a.csv"])
+        .assert()
+        .failure();
+    let e = String::from_utf8(refused.get_output().stderr.clone()).unwrap();
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.contains("the shards ran on different engines") && e.contains("engine = \"crowd\""),
+        "{e}"
+    );
+    assert!(!dir.path().join("a.csv").exists());
+    std::fs::write(
+        dir.path().join("crowd.toml"),
+        format!("{undamped}[run]\nengine = \"crowd\"\n"),
+    )
+    .unwrap();
+    map("crowd.toml", Some("1/2"), "c1.csv");
+    map("crowd.toml", Some("2/2"), "c2.csv");
+    map("crowd.toml", None, "crowd.csv");
+    saltus()
+        .current_dir(dir.path())
+        .args(["merge", "c1.csv", "c2.csv", "--out", "merged.csv"])
+        .assert()
+        .success();
+    assert_eq!(read("merged.csv"), read("crowd.csv"));
+    assert_eq!(read("crowd.csv"), read("auto.csv"));
+    // Any other value: one line naming the key and its line.
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        format!("{undamped}[run]\nengine = \"fast\"\n"),
+    )
+    .unwrap();
+    let bad = saltus()
+        .current_dir(dir.path())
+        .args(["simulate", "--scenario", "bad.toml"])
+        .assert()
+        .failure();
+    let e = String::from_utf8(bad.get_output().stderr.clone()).unwrap();
+    let e: Vec<&str> = e.lines().filter(|l| !l.contains("warning")).collect();
+    assert_eq!(
+        e,
+        ["saltus: bad.toml: run.engine = \"fast\": must be \"auto\" or \"crowd\" (line 17)"]
+    );
+}

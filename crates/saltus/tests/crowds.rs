@@ -399,3 +399,42 @@ fn crowds_the_one_mode_engine_cannot_solve_are_solved() {
     eprintln!("sixteen undamped groups: one-mode against crowd engine {w:.3e}");
     assert!(w < 1e-9, "{w:e}");
 }
+
+/// `[run] engine = "crowd"`: a one-mode scenario the one-mode engine solves runs on the crowd
+/// engine instead, as `on_crowd_engine` of the same file without the key (to the bit), and
+/// agrees with the one-mode engine (the separately written flow) on the stroboscopic points;
+/// analyses of the stroboscopic map report the crowd model without a fall-back notice.
+#[test]
+fn run_engine_crowd_puts_a_one_mode_scenario_on_the_crowd_engine() {
+    let base = one_group(40);
+    let auto = Scenario::parse(&base, "auto.toml").unwrap();
+    let crowd =
+        Scenario::parse(&format!("{base}[run]\nengine = \"crowd\"\n"), "crowd.toml").unwrap();
+    assert!(auto.modes.is_none());
+    assert_eq!(crowd.modes.as_ref().map(|m| m.mode_count()), Some(1));
+    let config = RunConfig {
+        transient: 10,
+        periods: 20,
+        samples_per_period: 0,
+        ..auto.run.config()
+    };
+    let (a, _) = auto.simulate(&config, &Unwatched).unwrap();
+    let (c, notice) = crowd.simulate(&config, &Unwatched).unwrap();
+    assert!(notice.is_none());
+    let (o, _) = auto
+        .on_crowd_engine()
+        .simulate(&config, &Unwatched)
+        .unwrap();
+    assert_eq!(c.poincare, o.poincare);
+    assert_eq!(c.events.len(), a.events.len());
+    let w = a
+        .poincare
+        .iter()
+        .zip(&c.poincare)
+        .map(|(x, y)| worst(x, y))
+        .fold(0.0, f64::max);
+    assert!(w < 1e-10, "one-mode against crowd engine {w:e}");
+    let l = crowd.lyapunov(&crowd.initial, 10, 20, &Unwatched).unwrap();
+    assert_eq!(l.model, "crowd-modes-series");
+    assert!(l.notice.is_none());
+}

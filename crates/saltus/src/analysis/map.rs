@@ -1054,6 +1054,17 @@ fn check_shard<'t, F: ShardFormat>(
         // Say what is wrong with it if it is malformed, else where it differs from the first's.
         F::parse(file, h)?;
         let problem = match header_difference(header, h) {
+            // A scenario whose one-mode engine could not solve a contact set in some shards
+            // only: those ran on the crowd engine, the others not.
+            Some((field, a, b))
+                if field == "model"
+                    && [a.as_str(), b.as_str()].contains(&"jumper-structure")
+                    && [a.as_str(), b.as_str()].contains(&"crowd-modes-series") =>
+            {
+                format!(
+                    "model is '{b}' here but '{a}' in {first}: the shards ran on different engines (the one-mode engine could not solve a contact set of some shard's cells, which then ran on the crowd engine); set engine = \"crowd\" in the scenario's [run] table and compute every shard again"
+                )
+            }
             Some((field, a, b)) => format!(
                 "{field} is '{b}' here but '{a}' in {first}: the shards come from different runs"
             ),

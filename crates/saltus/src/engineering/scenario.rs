@@ -278,6 +278,8 @@ struct FileRun {
     compression_limit_m: Option<Spanned<f64>>,
     #[serde(default)]
     tolerance: Option<Spanned<f64>>,
+    #[serde(default)]
+    engine: Option<Spanned<String>>,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1884,7 +1886,9 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
         None => initial_state(ctx, &ini, &params, &si, groups.len(), &jumping)?,
         Some(ms) => initial_state_modes(ctx, &ini, &params, ms, &si, &jumping)?,
     };
-    let run = run_settings(ctx, &raw.run.unwrap_or_default(), &si)?;
+    let raw_run = raw.run.unwrap_or_default();
+    let run = run_settings(ctx, &raw_run, &si)?;
+    let on_crowd = on_crowd_engine(ctx, raw_run.engine.as_ref())?;
     let scenario = Scenario {
         file: ctx.file.to_string(),
         params,
@@ -1903,6 +1907,12 @@ fn build(ctx: &Ctx<'_>, mut raw: FileScenario) -> Result<Scenario> {
         },
         modes,
         crowd_form,
+    };
+    // `engine = "crowd"`: every analysis of the scenario on the crowd engine, one mode too.
+    let scenario = if on_crowd {
+        scenario.on_crowd_engine()
+    } else {
+        scenario
     };
     if scenario.modes.is_some() {
         // The series engine's own word on the whole model.
@@ -3469,6 +3479,22 @@ fn modal_initial(
 }
 
 /// The `[run]` table.
+/// `run.engine`: `"auto"` (the default: the one-mode engine where the scenario has one mode
+/// and at most 16 groups and it can decompose every contact set, else the crowd engine) or
+/// `"crowd"` (the crowd engine for every analysis). Whether it is the crowd engine.
+fn on_crowd_engine(ctx: &Ctx<'_>, engine: Option<&Spanned<String>>) -> Result<bool> {
+    match engine.map(|e| e.get_ref().as_str()) {
+        None | Some("auto") => Ok(false),
+        Some("crowd") => Ok(true),
+        Some(other) => Err(ctx.bad(
+            "run.engine",
+            format!("\"{other}\""),
+            &engine.map_or(0..0, |e| e.span()),
+            "must be \"auto\" or \"crowd\"",
+        )),
+    }
+}
+
 fn run_settings(ctx: &Ctx<'_>, run: &FileRun, si: &SiScale) -> Result<RunSettings> {
     let d = RunSettings::default();
     let int =
