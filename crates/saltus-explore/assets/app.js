@@ -492,12 +492,63 @@ let scenario = null;
 function scenarioValues() {
   const people = [];
   if (scenario) scenario.groups.forEach((_, k) => people.push($('people_' + (k + 1)).value));
-  return {
+  const values = {
     rate_hz: $('rate_hz').value,
     structure_hz: $('structure_hz').value,
     structure_damping: $('structure_damping').value,
     people,
   };
+  if (scenario && scenario.mode_controls) {
+    scenario.modes.forEach((_, j) => {
+      for (const f of ['mode_hz_', 'mode_damping_']) values[f + (j + 1)] = $(f + (j + 1)).value;
+    });
+  }
+  return values;
+}
+
+// Several modes the file lists: each mode's frequency (with a slider) and damping ratio.
+function setupModes(sc) {
+  const box = $('sc-modes');
+  box.textContent = '';
+  sc.modes.forEach((m, j) => {
+    const n = j + 1;
+    const add = (id, label, value, size) => {
+      const l = document.createElement('label');
+      l.textContent = label;
+      const i = document.createElement('input');
+      i.type = 'text';
+      i.id = id;
+      i.size = size;
+      i.value = value;
+      i.dataset.field = id;
+      l.appendChild(i);
+      const e = document.createElement('span');
+      e.className = 'error';
+      e.id = 'err-' + id;
+      box.append(l, e);
+      i.addEventListener('change', () => {
+        if ($(id + '-slider')) $(id + '-slider').value = i.value;
+        requestAssess(performance.now());
+      });
+      return l;
+    };
+    add('mode_hz_' + n, `mode ${n}, Hz `, m.natural_hz, 6);
+    const s = document.createElement('input');
+    s.type = 'range';
+    s.id = 'mode_hz_' + n + '-slider';
+    s.min = String(Math.max(0.1, 0.5 * Number(m.natural_hz)));
+    s.max = String(1.5 * Number(m.natural_hz));
+    s.step = '0.01';
+    s.value = m.natural_hz;
+    s.setAttribute('aria-label', `mode ${n} frequency slider`);
+    s.addEventListener('input', () => {
+      const t0 = performance.now();
+      $('mode_hz_' + n).value = s.value;
+      requestAssess(t0);
+    });
+    box.appendChild(s);
+    add('mode_damping_' + n, 'damping ', m.damping_ratio, 6);
+  });
 }
 
 let scBusy = false;
@@ -683,7 +734,8 @@ function setupScenario(sc) {
     // the people.
     $('sc-structure').hidden = true;
     $('sc-modes').hidden = false;
-    $('sc-modes').textContent = 'modes of the file: ' + sc.modes.map((m, j) => `${j + 1}: ${m.natural_hz} Hz, damping ${m.damping_ratio}`).join('; ');
+    if (sc.mode_controls) setupModes(sc);
+    else $('sc-modes').textContent = 'modes of the file: ' + sc.modes.map((m, j) => `${j + 1}: ${m.natural_hz} Hz, damping ${m.damping_ratio}`).join('; ');
   }
   const people = $('sc-people');
   sc.groups.forEach((name, k) => {

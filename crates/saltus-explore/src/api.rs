@@ -551,8 +551,9 @@ pub fn load_scenario(path: &Path) -> Result<ScenarioSource, Failure> {
 impl ScenarioSource {
     /// The controls' starting values: the file's rate, structure frequency and damping (one
     /// mode), and each group's number of people, with the groups' names; with several modes
-    /// `modes`, each mode's frequency and damping ratio as the file gives them (shown, not
-    /// controls: the page sets the rate and the people).
+    /// `modes`, each mode's frequency and damping ratio as the file gives them, controls
+    /// (`mode_hz_<j>`, `mode_damping_<j>`) where the file lists them (`mode_controls`), shown
+    /// only where they come from a modes file (the page cannot change the file).
     pub fn defaults(&self) -> Value {
         let i = &self.base.input;
         let modes = self.base.modes.as_ref().map(|ms| {
@@ -561,8 +562,10 @@ impl ScenarioSource {
                 .map(|m| json!({"natural_hz": shown(m.natural_hz), "damping_ratio": shown(m.damping_ratio)}))
                 .collect::<Vec<Value>>()
         });
+        let mode_controls = self.base.modes.as_ref().is_some_and(|ms| ms.csv.is_none());
         json!({
             "modes": modes,
+            "mode_controls": mode_controls,
             "title": i.title,
             "file": self.name,
             "rate_hz": shown(i.rate_hz),
@@ -600,6 +603,25 @@ impl ScenarioSource {
                     }
                     set_f(st, "natural_hz", "structure_hz")?;
                     set_f(st, "damping_ratio", "structure_damping")?;
+                }
+                // The modes the file lists: each mode's frequency and damping as the page
+                // gives them (`mode_hz_<j>`, `mode_damping_<j>`, where it sends them).
+                Some(ms) if ms.csv.is_none() => {
+                    if let Some(toml::Value::Array(modes)) = st.get_mut("modes") {
+                        for (j, mode) in modes.iter_mut().enumerate() {
+                            let Some(t) = mode.as_table_mut() else {
+                                continue;
+                            };
+                            for (key, field) in [
+                                ("natural_hz", format!("mode_hz_{}", j + 1)),
+                                ("damping_ratio", format!("mode_damping_{}", j + 1)),
+                            ] {
+                                if req.get(&field).is_some() {
+                                    set_f(t, key, &field)?;
+                                }
+                            }
+                        }
+                    }
                 }
                 // The modes' file by the path it was read from, made absolute, so that the
                 // text reads the same file wherever it is saved.
@@ -676,6 +698,14 @@ impl ScenarioSource {
         let text = self.text_with(req)?;
         Scenario::parse(&text, &self.name).map_err(|e| {
             let mut f = Failure::from(e);
+            // Name a mode's control.
+            for j in 1..=self.base.modes.as_ref().map_or(0, |m| m.mode_count()) {
+                for (key, field) in [("natural_hz", "mode_hz"), ("damping_ratio", "mode_damping")] {
+                    if f.message.contains(&format!("structure.modes[{j}].{key}")) {
+                        f.field = Some(format!("{field}_{j}"));
+                    }
+                }
+            }
             // Name the group's people control.
             if f.field.as_deref() == Some("people") {
                 for k in 1..=self.base.input.groups.len() {

@@ -553,3 +553,51 @@ fn one_mode_from_a_modes_file_or_a_list_is_assessed_and_its_controls_apply() {
         assert_ne!(w["shown"]["max_rms_wb"], v["shown"]["max_rms_wb"], "{name}");
     }
 }
+
+/// Several modes the file lists (`[[structure.modes]]`): each mode's frequency and damping are
+/// controls; the assessment at the page's values is the library's of the file written with
+/// them (loaded afresh: the parser's path), and a bad value names its control.
+#[test]
+fn the_modes_a_file_lists_are_controls() {
+    let path = "../../examples/scenarios/two_mode_crosscheck.toml";
+    let (addr, _) = start_with(Some(path));
+    let (_, _, body) = request(addr, "GET", "/api/info", None, "", "");
+    let info: Value = serde_json::from_slice(&body).unwrap();
+    let sc = &info["scenario"];
+    assert_eq!(sc["mode_controls"], json!(true));
+    let req = |f1: &str, z2: &str| {
+        json!({"rate_hz": sc["rate_hz"], "structure_hz": "", "structure_damping": "",
+               "people": sc["people"], "mode_hz_1": f1, "mode_damping_1": "0.02",
+               "mode_hz_2": "10.8", "mode_damping_2": z2})
+    };
+    let text = std::fs::read_to_string(path).unwrap();
+    for (f1, z2) in [("6.9", "0.03"), ("6.5", "0.05")] {
+        let (status, v) = post(addr, "/api/assess", &req(f1, z2));
+        assert_eq!(status, 200, "{v}");
+        let edited = text
+            .replacen("natural_hz = 6.9", &format!("natural_hz = {f1}"), 1)
+            .replacen("damping_ratio = 0.03", &format!("damping_ratio = {z2}"), 1);
+        let file = saltus::engineering::scenario::Scenario::parse(&edited, path).unwrap();
+        let a = saltus::engineering::modes::assess(&file, &Default::default(), &Unwatched).unwrap();
+        let mut expected = serde_json::to_value(&a).unwrap();
+        let mut got = v["assessment"].clone();
+        for x in [&mut expected, &mut got] {
+            x.as_object_mut().unwrap().remove("describe");
+        }
+        assert_eq!(got, expected, "{f1} Hz, {z2}");
+        assert_eq!(
+            v["assessment"]["modes"]["empty"][0]["natural_hz"],
+            json!(f1.parse::<f64>().unwrap())
+        );
+    }
+    let (status, v) = post(addr, "/api/assess", &req("6.9", "-0.1"));
+    assert_eq!(status, 400);
+    assert_eq!(v["field"], "mode_damping_2", "{v}");
+    assert!(
+        v["error"]
+            .as_str()
+            .unwrap()
+            .contains("structure.modes[2].damping_ratio"),
+        "{v}"
+    );
+}

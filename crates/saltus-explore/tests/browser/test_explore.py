@@ -30,6 +30,7 @@ ARTEFACTS = Path(os.environ.get("ARTEFACTS", ROOT / "target" / "explore-browser"
 SCREENSHOTS = ARTEFACTS / "screenshots"
 SCENARIO = ROOT / "examples" / "scenarios" / "grandstand.toml"
 TWO_MODES = ROOT / "examples" / "scenarios" / "two_mode_tier.toml"
+LISTED_MODES = ROOT / "examples" / "scenarios" / "two_mode_crosscheck.toml"
 LATENCY = {}
 # The latency limits hold for a release build; another profile's figures are recorded only.
 RELEASE = os.environ.get("PROFILE", "release") == "release"
@@ -124,6 +125,13 @@ def scenario_server():
 @pytest.fixture(scope="module")
 def modes_server():
     s = Server(str(TWO_MODES))
+    yield s
+    s.stop()
+
+
+@pytest.fixture(scope="module")
+def listed_modes_server():
+    s = Server(str(LISTED_MODES))
     yield s
     s.stop()
 
@@ -530,6 +538,36 @@ def test_a_scenario_of_several_modes_every_point_and_the_cli_files(browser, mode
     page.click("#rate-run")
     page.wait_for_function("() => document.body.dataset.rateState === 'done'", timeout=120000)
     assert page.get_attribute("body", "data-rate-rows") == "4"
+    assert page.errors == []
+    page.close()
+
+
+def test_the_modes_a_file_lists_are_controls(browser, listed_modes_server, tmp_path):
+    page = open_page(browser, listed_modes_server)
+    page.click("button[data-view='scenario']")
+    page.wait_for_selector("body[data-assess-drawn]")
+    assert page.input_value("#mode_hz_1") == "6.9" and page.input_value("#mode_damping_2") == "0.03"
+    # Mode 1's slider: the page's scenario file, assessed by the CLI, gives the page's numbers.
+    set_slider(page, "mode_hz_1-slider", "6.5")
+    page.wait_for_function(
+        "f => document.body.dataset.assessDrawn && JSON.parse(document.body.dataset.assessDrawn).mode_hz_1 === f",
+        arg="6.5",
+    )
+    with page.expect_download() as d:
+        page.click("button[data-download='scenario.toml']")
+    sc = tmp_path / "listed-6.5.toml"
+    d.value.save_as(sc)
+    ref = json.loads(cli("assess", str(sc), "--json"))
+    assert ref["modes"]["empty"][0]["natural_hz"] == 6.5
+    summary = dict(page.eval_on_selector_all("#sc-summary tbody tr", "rows => rows.map(r => [r.dataset.key, r.children[1].textContent])"))
+    assert float(summary["max 1-s RMS (Wb), m/s^2"]) == max(p["vibration"]["wddot_wb_rms1s_max_m_s2"] for p in ref["points"])
+    assert summary["regime"] == ref["regime"]
+    # A bad value: the library's message beside its field.
+    page.fill("#mode_damping_2", "-0.1")
+    page.dispatch_event("#mode_damping_2", "change")
+    page.wait_for_function("() => document.getElementById('err-mode_damping_2').textContent !== ''")
+    assert "structure.modes[2].damping_ratio = -0.1" in page.text_content("#err-mode_damping_2")
+    screenshot(page, "scenario-listed-modes")
     assert page.errors == []
     page.close()
 
