@@ -1253,6 +1253,78 @@ fn series_functionals(
     (w_fun, p_fun)
 }
 
+/// What [`drive_series_periods`] hands its caller at each step of a run of periods.
+pub(crate) enum SeriesStep<'a> {
+    /// The stretch `[a, b]` of the current flow (positive length, within one period).
+    Stretch { a: f64, b: f64 },
+    /// The persons `sw` switch at `t` (the flow still the piece before it).
+    Switch { t: f64, sw: &'a [usize] },
+    /// The period ends at `t` (the flow reaches it).
+    PeriodEnd { t: f64 },
+}
+
+/// The run of periods `1..=last` of `flow` on the series engine from `tau0` (period `n` ending
+/// at `tau0 + n period`), the one loop of the crowd engine's `simulate` ([`series_periods`])
+/// and of the several-mode assessment's window: each break of the flow (a switch, a period's
+/// end, the series window's end) found by [`crate::series::SeriesFlow::next_break`], the flow
+/// restarted in place there; `step` is called with the period's number for each stretch, each
+/// switch and each period's end, in order; `watch` is checked after each period.
+pub(crate) fn drive_series_periods(
+    flow: &mut crate::series::SeriesFlow,
+    tau0: f64,
+    period: f64,
+    last: u64,
+    watch: &dyn Watch,
+    mut step: impl FnMut(&crate::series::SeriesFlow, u64, SeriesStep<'_>) -> Result<()>,
+) -> Result<()> {
+    use crate::series::SeriesError;
+    let at = |n: u64| tau0 + n as f64 * period;
+    let mut n = 1u64;
+    let mut from = tau0;
+    let mut seg = tau0;
+    let mut on: Vec<usize> = Vec::new();
+    let mut sw: Vec<usize> = Vec::new();
+    loop {
+        let target = at(n);
+        let (t, switched) = flow.next_break(from, target, &on);
+        sw.clear();
+        sw.extend_from_slice(switched);
+        if t > seg {
+            step(flow, n, SeriesStep::Stretch { a: seg, b: t })?;
+        }
+        if !sw.is_empty() {
+            step(flow, n, SeriesStep::Switch { t, sw: &sw })?;
+            flow.advance_to(t, &sw);
+            from = t;
+            seg = t;
+            std::mem::swap(&mut on, &mut sw);
+            continue;
+        }
+        seg = t;
+        if t >= target {
+            step(flow, n, SeriesStep::PeriodEnd { t })?;
+            n += 1;
+            watch.check()?;
+            if n > last {
+                break;
+            }
+            if t < flow.window_end() {
+                from = t;
+                on.clear();
+                continue;
+            }
+        }
+        // The window's end: a piece end with no switch.
+        if !(t > from || t > flow.tau0()) {
+            return Err(series_err(SeriesError::Time { tau: t }));
+        }
+        flow.advance_to(t, &[]);
+        from = t;
+        on.clear();
+    }
+    Ok(())
+}
+
 /// What [`series_periods`] records: the Poincare points, the periods' statistics, the events and
 /// the dense samples of the kept periods.
 type SeriesRecord = (
@@ -1266,13 +1338,7 @@ type SeriesRecord = (
 /// `config.periods` kept, period `n` ending at `tau0 + n T`. Each stretch between breaks adds
 /// `trace(A) (t - seg)` to the period's `log det` and, in a kept period, its extremes
 /// ([`observe_series`]) and samples; each switch is an event; each period's end is a Poincare
-/// point and the period's statistics.
-///
-/// With a `tangent` ([`SeriesTangent`]), each kept period's Jacobian too: the STM of each piece
-/// is applied to it where the piece ends (before the flow restarts), and each period's end is
-/// a piece end (the flow restarts there, as at a window's end), so that a period is a product
-/// of whole pieces. Without one, the arithmetic is that of the run without tangents, to the
-/// bit.
+/// point and the period's statistics ([`drive_series_periods`], the loop).
 #[allow(clippy::too_many_arguments)]
 fn series_periods(
     flow: &mut crate::series::SeriesFlow,
@@ -1283,9 +1349,7 @@ fn series_periods(
     (w_fun, p_fun): Functionals<'_>,
     watch: &dyn Watch,
 ) -> Result<SeriesRecord> {
-    use crate::series::SeriesError;
     let kk = sys.people_count();
-    let at = |n: u64| tau0 + n as f64 * period;
     let mut acc = SeriesAcc {
         acc: PeriodAcc::new(1, kk, false),
         modes: vec![NO_MODE_STATS; sys.mode_count()],
@@ -1308,63 +1372,32 @@ fn series_periods(
     };
     let mut x = vec![0.0; sys.dim()];
     let last = config.transient + config.periods;
-    let mut n = 1u64;
-    let mut from = tau0;
-    let mut seg = tau0;
-    let mut on: Vec<usize> = Vec::new();
-    let mut sw: Vec<usize> = Vec::new();
-    loop {
-        let target = at(n);
+    drive_series_periods(flow, tau0, period, last, watch, |flow, n, step| {
         let kept = n > config.transient;
-        let (t, switched) = flow.next_break(from, target, &on);
-        sw.clear();
-        sw.extend_from_slice(switched);
-        // The stretch [seg, t] of the current flow.
-        if t > seg {
-            acc.log_det += flow.trace() * (t - seg);
-            if kept {
-                observe_series(flow, seg, t, (w_fun, p_fun), &mut acc, sys);
-                if spp > 0 {
-                    sampler.take(flow, sys, t, p_fun, &mut x, &mut samples);
+        match step {
+            SeriesStep::Stretch { a, b } => {
+                acc.log_det += flow.trace() * (b - a);
+                if kept {
+                    observe_series(flow, a, b, (w_fun, p_fun), &mut acc, sys);
+                    if spp > 0 {
+                        sampler.take(flow, sys, b, p_fun, &mut x, &mut samples);
+                    }
                 }
             }
-        }
-        if !sw.is_empty() {
-            record_switches(flow, t, &sw, kept, &mut x, &mut acc, &mut events);
-            flow.advance_to(t, &sw);
-            from = t;
-            seg = t;
-            std::mem::swap(&mut on, &mut sw);
-            continue;
-        }
-        seg = t;
-        if t >= target {
-            // The end of period n.
-            if kept {
-                flow.state(t, &mut x);
-                poincare.push(StateVec::from_slice(&x));
-                stats.push(finish_series_period(&acc));
+            SeriesStep::Switch { t, sw } => {
+                record_switches(flow, t, sw, kept, &mut x, &mut acc, &mut events);
             }
-            n += 1;
-            watch.check()?;
-            reset_series_acc(&mut acc, n);
-            if n > last {
-                break;
-            }
-            if t < flow.window_end() {
-                from = t;
-                on.clear();
-                continue;
+            SeriesStep::PeriodEnd { t } => {
+                if kept {
+                    flow.state(t, &mut x);
+                    poincare.push(StateVec::from_slice(&x));
+                    stats.push(finish_series_period(&acc));
+                }
+                reset_series_acc(&mut acc, n + 1);
             }
         }
-        // The window's end: a piece end with no switch.
-        if !(t > from || t > flow.tau0()) {
-            return Err(series_err(SeriesError::Time { tau: t }));
-        }
-        flow.advance_to(t, &[]);
-        from = t;
-        on.clear();
-    }
+        Ok(())
+    })?;
     Ok((poincare, stats, events, samples))
 }
 

@@ -1626,8 +1626,9 @@ fn crowd_window(
     dlf: Option<&DlfSpec>,
     watch: &dyn crate::engine::watch::Watch,
 ) -> crate::Result<CrowdWindow> {
-    use crate::analysis::simulate::{MAX_RUN_BYTES, WINDOW_WITHOUT_PERIOD, series_err};
-    use crate::series::SeriesError;
+    use crate::analysis::simulate::{
+        MAX_RUN_BYTES, SeriesStep, WINDOW_WITHOUT_PERIOD, drive_series_periods, series_err,
+    };
     config.validate()?;
     sys.validate().map_err(series_err)?;
     let (kk, m, np) = (sys.people_count(), sys.mode_count(), psi.len());
@@ -1659,7 +1660,6 @@ fn crowd_window(
     let contact = sys.contact_of(tau0, x0);
     let mut flow =
         crate::series::SeriesFlow::new(sys.clone(), &contact, tau0, x0).map_err(series_err)?;
-    let at = |n: u64| tau0 + n as f64 * period;
     let sample_tau = |j: u64| {
         let (whole, part) = (j / spp, j % spp);
         tau0 + (whole as f64 + part as f64 / spp as f64) * period
@@ -1693,96 +1693,66 @@ fn crowd_window(
     let mut f = vec![0.0; kk];
     let mut wdd = vec![0.0; m];
     let last = config.transient + config.periods;
-    let mut n = 1u64;
-    let mut from = tau0;
-    let mut seg = tau0;
-    let mut on: Vec<usize> = Vec::new();
-    let mut sw: Vec<usize> = Vec::new();
-    loop {
-        let target = at(n);
+    drive_series_periods(&mut flow, tau0, period, last, watch, |flow, n, step| {
         let kept = n > config.transient;
-        let extremes = n > config.transient + lead;
-        let (t, switched) = flow.next_break(from, target, &on);
-        sw.clear();
-        sw.extend_from_slice(switched);
-        // The stretch [seg, t] of the current flow.
-        if t > seg && kept {
-            for k in 0..kk {
-                if flow.contact().contains(k) {
-                    contact_t[k] += t - seg;
-                } else {
-                    flight_t[k] += t - seg;
-                }
-            }
-            if extremes {
-                observe_extremes(&flow, seg, t, &mut out);
-                if let Some(d) = dlf {
-                    dlf_stretch(&flow, seg, t, d, &mut sums)?;
-                }
-            }
-            if spp > 0 {
-                loop {
-                    let ts = sample_tau(next_sample);
-                    if ts >= t {
-                        break;
-                    }
-                    flow.state(ts, &mut x);
-                    sample_points(&flow, sys, ts, &x, psi, &mut f, &mut wdd, &mut out);
-                    next_sample += 1;
-                }
-            }
-        }
-        if !sw.is_empty() {
-            events += 1;
-            if kept {
-                for &k in &sw {
+        match step {
+            // The stretch [a, b] of the current flow.
+            SeriesStep::Stretch { a, b } if kept => {
+                for k in 0..kk {
                     if flow.contact().contains(k) {
-                        take_offs[k] += 1;
+                        contact_t[k] += b - a;
+                    } else {
+                        flight_t[k] += b - a;
+                    }
+                }
+                if n > config.transient + lead {
+                    observe_extremes(flow, a, b, &mut out);
+                    if let Some(d) = dlf {
+                        dlf_stretch(flow, a, b, d, &mut sums)?;
+                    }
+                }
+                if spp > 0 {
+                    loop {
+                        let ts = sample_tau(next_sample);
+                        if ts >= b {
+                            break;
+                        }
+                        flow.state(ts, &mut x);
+                        sample_points(flow, sys, ts, &x, psi, &mut f, &mut wdd, &mut out);
+                        next_sample += 1;
                     }
                 }
             }
-            flow.advance_to(t, &sw);
-            from = t;
-            seg = t;
-            std::mem::swap(&mut on, &mut sw);
-            continue;
-        }
-        seg = t;
-        if t >= target {
-            // The end of period n.
-            if kept {
-                flow.state(t, &mut x);
-                out.poincare.push(x.clone());
-                out.events.push(events);
-                out.contact_time.push(contact_t.clone());
-                out.flight_time.push(flight_t.clone());
-                out.take_offs.push(take_offs.clone());
-                out.sums.push(sums.clone());
+            SeriesStep::Stretch { .. } => {}
+            SeriesStep::Switch { sw, .. } => {
+                events += 1;
+                if kept {
+                    for &k in sw {
+                        if flow.contact().contains(k) {
+                            take_offs[k] += 1;
+                        }
+                    }
+                }
             }
-            sums.iter_mut().for_each(|v| *v = 0.0);
-            n += 1;
-            watch.check()?;
-            events = 0;
-            contact_t.iter_mut().for_each(|v| *v = 0.0);
-            flight_t.iter_mut().for_each(|v| *v = 0.0);
-            take_offs.iter_mut().for_each(|v| *v = 0);
-            if n > last {
-                break;
-            }
-            if t < flow.window_end() {
-                from = t;
-                on.clear();
-                continue;
+            SeriesStep::PeriodEnd { t } => {
+                if kept {
+                    flow.state(t, &mut x);
+                    out.poincare.push(x.clone());
+                    out.events.push(events);
+                    out.contact_time.push(contact_t.clone());
+                    out.flight_time.push(flight_t.clone());
+                    out.take_offs.push(take_offs.clone());
+                    out.sums.push(sums.clone());
+                }
+                sums.iter_mut().for_each(|v| *v = 0.0);
+                events = 0;
+                contact_t.iter_mut().for_each(|v| *v = 0.0);
+                flight_t.iter_mut().for_each(|v| *v = 0.0);
+                take_offs.iter_mut().for_each(|v| *v = 0);
             }
         }
-        // The window's end: a piece end with no switch.
-        if !(t > from || t > flow.tau0()) {
-            return Err(series_err(SeriesError::Time { tau: t }));
-        }
-        flow.advance_to(t, &[]);
-        from = t;
-        on.clear();
-    }
+        Ok(())
+    })?;
     Ok(out)
 }
 
