@@ -840,6 +840,24 @@ const NO_GROUP_STATS: GroupPeriodStats = GroupPeriodStats {
 };
 
 impl PeriodAcc {
+    /// A stretch of length `dt` with group `k` in contact or in flight: its time, and a new
+    /// contact or flight where the last stretch had the other.
+    fn count_stretch(&mut self, k: usize, contact: bool, dt: f64) {
+        let g = &mut self.groups[k];
+        if contact {
+            if self.last_in_contact[k] != Some(true) {
+                g.contacts += 1;
+            }
+            g.contact_time += dt;
+        } else {
+            g.flight_time += dt;
+            if self.last_in_contact[k] != Some(false) {
+                g.flights += 1;
+            }
+        }
+        self.last_in_contact[k] = Some(contact);
+    }
+
     fn new(index: u64, kk: usize, structure: bool) -> Self {
         PeriodAcc {
             index,
@@ -905,20 +923,7 @@ impl<S: Hybrid, R: RunRecords<S>> HybridObserver<S::Flow> for Recorder<'_, S, R>
     fn segment(&mut self, flow: &S::Flow, a: f64, b: f64) {
         let mode = flow.contact();
         for k in 0..self.sys.surfaces() {
-            let contact = mode.contains(k);
-            let g = &mut self.acc.groups[k];
-            if contact {
-                if self.acc.last_in_contact[k] != Some(true) {
-                    g.contacts += 1;
-                }
-                g.contact_time += b - a;
-            } else {
-                g.flight_time += b - a;
-                if self.acc.last_in_contact[k] != Some(false) {
-                    g.flights += 1;
-                }
-            }
-            self.acc.last_in_contact[k] = Some(contact);
+            self.acc.count_stretch(k, mode.contains(k), b - a);
         }
         let structure = self.sys.segment_extremes(flow, a, b, &mut self.extremes);
         for (g, e) in self.acc.groups.iter_mut().zip(&self.extremes) {
@@ -1616,19 +1621,8 @@ fn observe_series(
     let (se, eb) = flow.stretch_bounds(b);
     for k in 0..sys.people_count() {
         let inc = contact.contains(k);
+        acc.acc.count_stretch(k, inc, b - a);
         let st = &mut acc.acc.groups[k];
-        if inc {
-            if acc.acc.last_in_contact[k] != Some(true) {
-                st.contacts += 1;
-            }
-            st.contact_time += b - a;
-        } else {
-            st.flight_time += b - a;
-            if acc.acc.last_in_contact[k] != Some(false) {
-                st.flights += 1;
-            }
-        }
-        acc.acc.last_in_contact[k] = Some(inc);
         // z_k = x_{2k}: its probe in O(N), not as a dense functional (O(K N)); not searched
         // where its values provably lie strictly inside the period's extremes so far
         // ([`inside`]).
