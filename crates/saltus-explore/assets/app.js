@@ -730,8 +730,8 @@ function setupScenario(sc) {
   $('rate_hz-slider').value = sc.rate_hz;
   $('structure_hz-slider').value = sc.structure_hz;
   if (sc.modes) {
-    // Several modes: the structure is the file's (each mode shown); the page sets the rate and
-    // the people.
+    // Several modes (or one on the crowd engine): each mode's controls where the file lists
+    // the modes, else the modes shown (a modes file the page does not change).
     $('sc-structure').hidden = true;
     $('sc-modes').hidden = false;
     if (sc.mode_controls) setupModes(sc);

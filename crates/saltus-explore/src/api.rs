@@ -607,20 +607,28 @@ impl ScenarioSource {
                 // The modes the file lists: each mode's frequency and damping as the page
                 // gives them (`mode_hz_<j>`, `mode_damping_<j>`, where it sends them).
                 Some(ms) if ms.csv.is_none() => {
-                    if let Some(toml::Value::Array(modes)) = st.get_mut("modes") {
-                        for (j, mode) in modes.iter_mut().enumerate() {
-                            let Some(t) = mode.as_table_mut() else {
-                                continue;
-                            };
-                            for (key, field) in [
-                                ("natural_hz", format!("mode_hz_{}", j + 1)),
-                                ("damping_ratio", format!("mode_damping_{}", j + 1)),
-                            ] {
-                                if req.get(&field).is_some() {
-                                    set_f(t, key, &field)?;
+                    let set_mode = |t: &mut toml::Table, j: usize| -> Result<(), Failure> {
+                        for (key, field) in [
+                            ("natural_hz", format!("mode_hz_{}", j + 1)),
+                            ("damping_ratio", format!("mode_damping_{}", j + 1)),
+                        ] {
+                            if req.get(&field).is_some() {
+                                set_f(t, key, &field)?;
+                            }
+                        }
+                        Ok(())
+                    };
+                    match st.get_mut("modes") {
+                        Some(toml::Value::Array(modes)) => {
+                            for (j, mode) in modes.iter_mut().enumerate() {
+                                if let Some(t) = mode.as_table_mut() {
+                                    set_mode(t, j)?;
                                 }
                             }
                         }
+                        // One mode as [structure]'s own keys, on the crowd engine
+                        // (`engine = "crowd"`).
+                        _ => set_mode(st, 0)?,
                     }
                 }
                 // The modes' file by the path it was read from, made absolute, so that the

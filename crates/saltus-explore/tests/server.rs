@@ -601,3 +601,45 @@ fn the_modes_a_file_lists_are_controls() {
         "{v}"
     );
 }
+
+/// One mode on the crowd engine (`[run] engine = "crowd"`, the mode as [structure]'s own keys):
+/// its mode's controls (`mode_hz_1`, `mode_damping_1`) set [structure]'s frequency and damping,
+/// and at the file's values the assessment is the library's (the crowd engine's) of the file.
+#[test]
+fn one_mode_on_the_crowd_engine_takes_its_modes_controls() {
+    let dir = std::env::temp_dir().join(format!("saltus-explore-crowd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("crowd.toml");
+    std::fs::write(
+        &path,
+        "rate_hz = 2.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.02\n\
+         modal_mass_kg = 60000.0\n[[groups]]\npeople = 150\nnatural_hz = 3.0\n\
+         damping_ratio = 0.1\n[[groups.actuator]]\nn = 1\namplitude_bw = 1.0\n\
+         [run]\nengine = \"crowd\"\n",
+    )
+    .unwrap();
+    let (addr, _) = start_with(Some(path.to_str().unwrap()));
+    let (_, _, body) = request(addr, "GET", "/api/info", None, "", "");
+    let info: Value = serde_json::from_slice(&body).unwrap();
+    assert_eq!(info["scenario"]["mode_controls"], json!(true));
+    let req = |hz: &str| {
+        json!({"rate_hz": "2.0", "structure_hz": "", "structure_damping": "",
+               "people": ["150"], "mode_hz_1": hz, "mode_damping_1": "0.02"})
+    };
+    let (status, v) = post(addr, "/api/assess", &req("4.0"));
+    assert_eq!(status, 200, "{v}");
+    let file = saltus::engineering::scenario::Scenario::load(&path).unwrap();
+    let a = saltus::engineering::modes::assess(&file, &Default::default(), &Unwatched).unwrap();
+    let mut expected = serde_json::to_value(&a).unwrap();
+    let mut got = v["assessment"].clone();
+    for x in [&mut expected, &mut got] {
+        x.as_object_mut().unwrap().remove("describe");
+    }
+    assert_eq!(got, expected);
+    let (status, w) = post(addr, "/api/assess", &req("4.4"));
+    assert_eq!(status, 200, "{w}");
+    assert_eq!(
+        w["assessment"]["modes"]["empty"][0]["natural_hz"],
+        json!(4.4)
+    );
+}

@@ -2947,7 +2947,10 @@ fn assessment_dict<'py>(
 ///     ``w<j>_dyn_mm``, ``w<j>ddot_m_s2`` and ``crowd_force<j>_n``, as time_history.csv).
 ///     With several modes the keys of assessment.json add ``points`` (each point's vibration and
 ///     checks) and ``checks`` holds each vibration limit at each point (its ``point`` named)
-///     and the structure's and the crowd's once.
+///     and the structure's and the crowd's once. A one-mode scenario whose contact sets the
+///     one-mode engine cannot decompose is assessed on the crowd engine, as ``saltus assess``
+///     does, with a ``UserWarning`` that says so (the result then has the keys of several
+///     modes, with one point).
 ///
 /// Example
 /// -------

@@ -547,12 +547,20 @@ def test_the_modes_a_file_lists_are_controls(browser, listed_modes_server, tmp_p
     page.click("button[data-view='scenario']")
     page.wait_for_selector("body[data-assess-drawn]")
     assert page.input_value("#mode_hz_1") == "6.9" and page.input_value("#mode_damping_2") == "0.03"
-    # Mode 1's slider: the page's scenario file, assessed by the CLI, gives the page's numbers.
-    set_slider(page, "mode_hz_1-slider", "6.5")
-    page.wait_for_function(
-        "f => document.body.dataset.assessDrawn && JSON.parse(document.body.dataset.assessDrawn).mode_hz_1 === f",
-        arg="6.5",
-    )
+    # Mode 1's slider: its latency (slider to figure, the crowd engine's assessment of 60 s at
+    # 1 kHz and the run of the forces), then the page's scenario file, assessed by the CLI, gives
+    # the page's numbers.
+    times = []
+    for f in ["6.7", "7.1", "6.6", "7.3", "6.8", "6.5"]:
+        m = page.evaluate("window.saltusTimings.length")
+        set_slider(page, "mode_hz_1-slider", f)
+        page.wait_for_function(
+            "f => document.body.dataset.assessDrawn && JSON.parse(document.body.dataset.assessDrawn).mode_hz_1 === f",
+            arg=f,
+        )
+        times.append(page.evaluate(f"window.saltusTimings.slice({m})")[-1]["ms"])
+    LATENCY["modes_slider_ms"] = {"samples": times, "median": statistics.median(times), "max": max(times), "limit": 300}
+    assert not RELEASE or statistics.median(times) < 300, times
     with page.expect_download() as d:
         page.click("button[data-download='scenario.toml']")
     sc = tmp_path / "listed-6.5.toml"

@@ -330,7 +330,9 @@ def assess(
     name of the value each bounds (``wddot_wb_rms1s_max_m_s2``, ``wddot_absmax_pct_g``,
     ``structure_hz``, ``f_min`` = -5 body weights); the old keys ``rms_1s_wb``,
     ``peak_accel_pct_g``, ``empty_hz``, ``peak_force_bw`` (= ``-f_min``) are accepted with a
-    ``DeprecationWarning``."""
+    ``DeprecationWarning``. Several modes, or a one-mode scenario whose contact sets the
+    one-mode engine cannot decompose (then with a ``UserWarning``), are assessed on the crowd
+    engine: the keys of assessment.json of several modes (``points``, each check's ``point``)."""
 
 def assess_sweep(
     scenario: Scenario,
