@@ -571,11 +571,34 @@ impl ScenarioSource {
             "rate_hz": shown(i.rate_hz),
             "structure_hz": shown(i.structure_hz),
             "structure_damping": shown(i.structure_damping),
-            "people": i.groups.iter().map(|g| g.people.to_string()).collect::<Vec<String>>(),
-            "groups": i.groups.iter().enumerate()
-                .map(|(k, g)| g.name.clone().unwrap_or_else(|| format!("group {}", k + 1)))
-                .collect::<Vec<String>>(),
+            "people": self.headcounts().into_iter().map(|(_, n)| n).collect::<Vec<String>>(),
+            "groups": self.headcounts().into_iter().map(|(name, _)| name).collect::<Vec<String>>(),
         })
+    }
+
+    /// The page's people controls, `(name, people)`: each `[[groups]]` of the file, then each
+    /// `[[crowd]]` (its `people`, whatever its individuals; a crowd's individuals are not
+    /// controls of their own).
+    fn headcounts(&self) -> Vec<(String, String)> {
+        let file_groups = self.base.input.groups.iter().filter(|g| g.crowd.is_none());
+        let mut v: Vec<(String, String)> = file_groups
+            .enumerate()
+            .map(|(k, g)| {
+                let name = g.name.clone().unwrap_or_else(|| format!("group {}", k + 1));
+                (name, g.people.to_string())
+            })
+            .collect();
+        let doc: toml::Table = toml::from_str(&self.text).unwrap_or_default();
+        if let Some(toml::Value::Array(crowds)) = doc.get("crowd") {
+            for (c, t) in crowds.iter().enumerate() {
+                let name = t.get("name").and_then(|n| n.as_str());
+                let people = t.get("people").map_or(String::new(), |n| n.to_string());
+                let name =
+                    name.map_or_else(|| format!("crowd {}", c + 1), |n| format!("{n} (crowd)"));
+                v.push((name, people));
+            }
+        }
+        v
     }
 
     /// The file's text with the page's values set (`rate_hz`, `structure.natural_hz`,
@@ -648,23 +671,30 @@ impl ScenarioSource {
         if one_mode_inline {
             self.inline_mode_shapes(&mut doc);
         }
-        if let (Some(Value::Array(people)), Some(toml::Value::Array(groups))) =
-            (req.get("people"), doc.get_mut("groups"))
-        {
-            for (k, (p, g)) in people.iter().zip(groups.iter_mut()).enumerate() {
-                let field = format!("people_{}", k + 1);
-                let text = p.as_str().unwrap_or("").trim().to_string();
-                let n: i64 = text.parse().map_err(|_| {
-                    Failure::at(
-                        &field,
-                        format!(
-                            "invalid value '{text}' for groups[{}].people: not a whole number",
-                            k + 1
-                        ),
-                    )
-                })?;
-                if let toml::Value::Table(g) = g {
-                    g.insert("people".into(), toml::Value::Integer(n));
+        // The people controls: the file's groups, then its crowds ([`ScenarioSource::headcounts`]).
+        if let Some(Value::Array(people)) = req.get("people") {
+            let mut k = 0;
+            for key in ["groups", "crowd"] {
+                let Some(toml::Value::Array(tables)) = doc.get_mut(key) else {
+                    continue;
+                };
+                for (i, t) in tables.iter_mut().enumerate() {
+                    let Some(p) = people.get(k) else { break };
+                    k += 1;
+                    let field = format!("people_{k}");
+                    let text = p.as_str().unwrap_or("").trim().to_string();
+                    let n: i64 = text.parse().map_err(|_| {
+                        Failure::at(
+                            &field,
+                            format!(
+                                "invalid value '{text}' for {key}[{}].people: not a whole number",
+                                i + 1
+                            ),
+                        )
+                    })?;
+                    if let toml::Value::Table(t) = t {
+                        t.insert("people".into(), toml::Value::Integer(n));
+                    }
                 }
             }
         }
@@ -714,12 +744,22 @@ impl ScenarioSource {
                     }
                 }
             }
-            // Name the group's people control.
-            if f.field.as_deref() == Some("people") {
-                for k in 1..=self.base.input.groups.len() {
-                    if f.message.contains(&format!("groups[{k}].people")) {
-                        f.field = Some(format!("people_{k}"));
-                    }
+            // Name the group's or crowd's people control.
+            let groups = self
+                .base
+                .input
+                .groups
+                .iter()
+                .filter(|g| g.crowd.is_none())
+                .count();
+            for k in 1..=self.headcounts().len() {
+                let key = if k <= groups {
+                    format!("groups[{k}].people")
+                } else {
+                    format!("crowd[{}].people", k - groups)
+                };
+                if f.message.contains(&key) {
+                    f.field = Some(format!("people_{k}"));
                 }
             }
             f

@@ -643,3 +643,47 @@ fn one_mode_on_the_crowd_engine_takes_its_modes_controls() {
         json!(4.4)
     );
 }
+
+/// A scenario of crowds (`[[crowd]]`): one people control per crowd (its `people`, not one per
+/// individual, which set nothing), written into the crowd; at the file's values the library's
+/// assessment of the file, at others the crowd's people shared out among its individuals.
+#[test]
+fn a_crowds_people_are_one_control() {
+    let path = "../../examples/scenarios/crowd_tier.toml";
+    let (addr, _) = start_with(Some(path));
+    let (_, _, body) = request(addr, "GET", "/api/info", None, "", "");
+    let info: Value = serde_json::from_slice(&body).unwrap();
+    let sc = &info["scenario"];
+    assert_eq!(sc["people"], json!(["600", "300"]));
+    assert_eq!(sc["groups"], json!(["fans (crowd)", "spectators (crowd)"]));
+    let req = |people: [&str; 2]| {
+        json!({"rate_hz": sc["rate_hz"], "structure_hz": "", "structure_damping": "",
+               "people": people})
+    };
+    let (status, v) = post(addr, "/api/assess", &req(["600", "300"]));
+    assert_eq!(status, 200, "{v}");
+    let file = saltus::engineering::scenario::Scenario::load(std::path::Path::new(path)).unwrap();
+    let a = saltus::engineering::modes::assess(&file, &Default::default(), &Unwatched).unwrap();
+    let mut expected = serde_json::to_value(&a).unwrap();
+    let mut got = v["assessment"].clone();
+    for x in [&mut expected, &mut got] {
+        x.as_object_mut().unwrap().remove("describe");
+    }
+    assert_eq!(got, expected);
+    let (status, w) = post(addr, "/api/assess", &req(["300", "300"]));
+    assert_eq!(status, 200, "{w}");
+    let people: u64 = w["assessment"]["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["people"].as_u64().unwrap())
+        .sum();
+    assert_eq!(people, 600);
+    let (status, e) = post(addr, "/api/assess", &req(["many", "300"]));
+    assert_eq!(status, 400);
+    assert_eq!(e["field"], "people_1", "{e}");
+    assert!(
+        e["error"].as_str().unwrap().contains("crowd[1].people"),
+        "{e}"
+    );
+}
