@@ -717,10 +717,14 @@ impl ScenarioSource {
                 continue;
             };
             for t in tables.iter_mut().filter_map(|t| t.as_table_mut()) {
-                if let Some(toml::Value::String(z)) = t.remove("zone")
-                    && let Some(v) = zones.get(z.as_str())
-                {
-                    t.insert("mode_shape".into(), toml::Value::Float(*v));
+                // A zone the modes file does not have stays, for the parser to refuse.
+                let value = match t.get("zone") {
+                    Some(toml::Value::String(z)) => zones.get(z.as_str()).copied(),
+                    _ => None,
+                };
+                if let Some(v) = value {
+                    t.remove("zone");
+                    t.insert("mode_shape".into(), toml::Value::Float(v));
                 }
                 if let Some(toml::Value::Array(one)) = t.get("mode_shape")
                     && let [v] = one.as_slice()
@@ -736,6 +740,22 @@ impl ScenarioSource {
         let text = self.text_with(req)?;
         Scenario::parse(&text, &self.name).map_err(|e| {
             let mut f = Failure::from(e);
+            // One mode on the crowd engine written as [structure]'s own keys: their controls
+            // are the mode's.
+            let listed = toml::from_str::<toml::Table>(&self.text)
+                .ok()
+                .and_then(|d| d.get("structure")?.get("modes").cloned())
+                .is_some();
+            if self.base.modes.is_some() && !listed {
+                for (control, mode) in [
+                    ("structure_hz", "mode_hz_1"),
+                    ("structure_damping", "mode_damping_1"),
+                ] {
+                    if f.field.as_deref() == Some(control) {
+                        f.field = Some(mode.into());
+                    }
+                }
+            }
             // Name a mode's control.
             for j in 1..=self.base.modes.as_ref().map_or(0, |m| m.mode_count()) {
                 for (key, field) in [("natural_hz", "mode_hz"), ("damping_ratio", "mode_damping")] {

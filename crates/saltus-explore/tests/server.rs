@@ -642,6 +642,18 @@ fn one_mode_on_the_crowd_engine_takes_its_modes_controls() {
         w["assessment"]["modes"]["empty"][0]["natural_hz"],
         json!(4.4)
     );
+    // A bad value: the message names the file's key, the field is the mode's control (the
+    // structure's controls are hidden on this page).
+    let (status, e) = post(addr, "/api/assess", &req("-4"));
+    assert_eq!(status, 400);
+    assert_eq!(e["field"], "mode_hz_1", "{e}");
+    assert!(
+        e["error"]
+            .as_str()
+            .unwrap()
+            .contains("structure.natural_hz = -4"),
+        "{e}"
+    );
 }
 
 /// A scenario of crowds (`[[crowd]]`): one people control per crowd (its `people`, not one per

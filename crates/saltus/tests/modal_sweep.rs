@@ -196,6 +196,42 @@ fn one_mode_on_the_crowd_engine_sweeps_as_the_one_mode_engine() {
         }
         assert_eq!(rm.period, r1.regime.period, "{what}");
     }
+    // The one-mode names of the structure hold on the crowd engine: its one mode's frequency
+    // and damping, against the one-mode engine's sweep of the same names; `beta` and `zeta`
+    // (non-dimensional) are the same sweeps.
+    let f1 = sc.si.reference_hz();
+    for (name, values, model_name, alias, scale) in [
+        (
+            "structure_hz",
+            [5.6, 6.4],
+            "modes[1].beta",
+            "beta",
+            1.0 / f1,
+        ),
+        (
+            "structure_damping",
+            [0.015, 0.03],
+            "modes[1].zeta",
+            "zeta",
+            1.0,
+        ),
+    ] {
+        let one =
+            saltus::engineering::assess::sweep(&sc, name, &values, &short(), &Unwatched).unwrap();
+        let several = sweep(&crowd, name, &values, &short(), &Unwatched).unwrap();
+        assert_eq!(several.model_parameter, model_name);
+        for (r1, rm) in one.rows.iter().zip(&several.rows) {
+            let what = format!("{name} {}", r1.value);
+            assert_eq!(rm.model_value, r1.model_value, "{what}");
+            vibration_close(&what, &rm.points[point], &r1.vibration, 1e-8);
+            assert_eq!(rm.period, r1.regime.period, "{what}");
+        }
+        let scaled: Vec<f64> = values.iter().map(|v| v * scale).collect();
+        let by_alias = sweep(&crowd, alias, &scaled, &short(), &Unwatched).unwrap();
+        for (a, b) in by_alias.rows.iter().zip(&several.rows) {
+            vibration_close(alias, &a.points[point], &b.points[point], 1e-12);
+        }
+    }
 }
 
 #[test]

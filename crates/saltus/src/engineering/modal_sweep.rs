@@ -52,6 +52,15 @@ pub fn scenario_at(sc: &Scenario, name: &str, value: f64) -> Result<(String, f64
         });
     }
     let f1 = sc.si.reference_hz();
+    // One mode on the crowd engine (`engine = "crowd"`, or a fall-back): the one-mode names of
+    // the structure are its mode's (`beta` and `zeta` non-dimensional).
+    let one_mode = sc.mode_count() == 1;
+    let (name, value) = match name {
+        "structure_hz" if one_mode => ("modes[1].natural_hz", value),
+        "beta" if one_mode => ("modes[1].natural_hz", value * f1),
+        "structure_damping" | "zeta" if one_mode => ("modes[1].damping_ratio", value),
+        _ => (name, value),
+    };
     // A mode's natural frequency (Hz, `beta_j = f_j / f_1`) or damping ratio: the mode of the
     // structure changed, everything else as the file gives it (the initial state too, as a
     // one-mode sweep of `structure_hz` keeps it).
@@ -86,6 +95,15 @@ pub fn scenario_at(sc: &Scenario, name: &str, value: f64) -> Result<(String, f64
                 (format!("modes[{j}].zeta"), value)
             }
         };
+        if j == 1 {
+            // Mode 1 is also the one `params` and the SI inputs hold (Scenario::params).
+            let m1 = &out.modes.as_ref().expect("several modes").modes[0];
+            let (beta, zeta, hz) = (m1.beta, m1.damping_ratio, m1.natural_hz);
+            out.params.structure.beta = beta;
+            out.params.structure.zeta = zeta;
+            out.input.structure_hz = hz;
+            out.input.structure_damping = zeta;
+        }
         out.crowd_system()
             .validate()
             .map_err(|e| bad(e.to_string()))?;
@@ -106,7 +124,7 @@ pub fn scenario_at(sc: &Scenario, name: &str, value: f64) -> Result<(String, f64
         return Err(Error::Scenario {
             file: sc.file.clone(),
             message: format!(
-                "an assessment sweep of a crowd on the crowd engine ({} structural mode(s), {} group(s)) takes jump_hz, rate_hz, omega, r, gamma, actuator_<n>, groups[k].r, groups[k].gamma, groups[k].actuator_<n> (k = 1..{}) or, with several modes, modes[j].natural_hz, modes[j].damping_ratio, not \"{name}\"",
+                "an assessment sweep of a crowd on the crowd engine ({} structural mode(s), {} group(s)) takes jump_hz, rate_hz, omega, r, gamma, actuator_<n>, groups[k].r, groups[k].gamma, groups[k].actuator_<n> (k = 1..{}) or a mode's modes[j].natural_hz, modes[j].damping_ratio (with one mode also structure_hz, structure_damping, beta, zeta), not \"{name}\"",
                 sc.mode_count(),
                 sc.params.groups.len(),
                 sc.params.groups.len()

@@ -3478,7 +3478,6 @@ fn modal_initial(
     Ok(())
 }
 
-/// The `[run]` table.
 /// `run.engine`: `"auto"` (the default: the one-mode engine where the scenario has one mode
 /// and at most 16 groups and it can decompose every contact set, else the crowd engine) or
 /// `"crowd"` (the crowd engine for every analysis). Whether it is the crowd engine.
@@ -3495,6 +3494,7 @@ fn on_crowd_engine(ctx: &Ctx<'_>, engine: Option<&Spanned<String>>) -> Result<bo
     }
 }
 
+/// The `[run]` table.
 fn run_settings(ctx: &Ctx<'_>, run: &FileRun, si: &SiScale) -> Result<RunSettings> {
     let d = RunSettings::default();
     let int =
