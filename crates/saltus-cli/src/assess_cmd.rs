@@ -8,7 +8,8 @@ use crate::output::{Staged, check_dir_target, progress};
 use anyhow::{Context, Result, bail};
 use saltus::engine::watch::Progress;
 use saltus::engineering::assess::{
-    AssessOptions, Assessment, Limit, ScenarioAssessment, Sweep, assess_scenario, sweep,
+    AssessOptions, Assessment, Limit, ScenarioAssessment, ScenarioSweep, Sweep, assess_scenario,
+    sweep_scenario,
 };
 use saltus::engineering::scenario::Scenario;
 use std::io::Write;
@@ -115,13 +116,17 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
                 write_summary(&mut o, &a)?;
             }
         }
-        Some((name, values)) if sc.modes.is_some() => {
-            return assess_modes_sweep(&sc, &opts, args, &name, &values, &mut o);
-        }
         Some((name, values)) => {
-            let s = with_progress(values.len(), |watch| {
-                sweep(&sc, &name, &values, &opts, watch)
+            let (s, notice) = with_progress(values.len(), |watch| {
+                sweep_scenario(&sc, &name, &values, &opts, watch)
             })?;
+            if let Some(n) = notice {
+                eprintln!("saltus: warning: {n}");
+            }
+            let s = match s {
+                ScenarioSweep::Modes(s) => return write_modes_sweep(&s, args, &mut o),
+                ScenarioSweep::One(s) => s,
+            };
             warn_each(&s.warnings);
             if let Some(dir) = &args.out {
                 write_dir(dir, |stage| write_sweep(stage, &s, &args.figure))?;
@@ -141,32 +146,26 @@ pub fn assess_cmd(args: &AssessArgs) -> Result<()> {
 /// `saltus assess --sweep` of a scenario of several modes
 /// ([`saltus::engineering::modal_sweep::sweep`]): `sweep.json`, `sweep.csv`, the figure and
 /// `report.md` in `--out`, the summary (or `--json`) on stdout.
-fn assess_modes_sweep(
-    sc: &Scenario,
-    opts: &AssessOptions,
+fn write_modes_sweep(
+    s: &saltus::engineering::modal_sweep::ModalSweep,
     args: &AssessArgs,
-    name: &str,
-    values: &[f64],
     o: &mut dyn Write,
 ) -> Result<()> {
-    let s = with_progress(values.len(), |watch| {
-        saltus::engineering::modal_sweep::sweep(sc, name, values, opts, watch)
-    })?;
     warn_each(&s.warnings);
     if let Some(dir) = &args.out {
         write_dir(dir, |stage| {
             write_sweep_files(
                 stage,
-                &s,
+                s,
                 &s.table()?,
                 &args.figure,
-                |path| saltus_report::plot::modal_assessment_sweep(&s, &s.parameter, path),
+                |path| saltus_report::plot::modal_assessment_sweep(s, &s.parameter, path),
                 |figure| s.markdown(Some(figure)),
             )
         })?;
     }
     if args.json {
-        serde_json::to_writer(&mut *o, &s)?;
+        serde_json::to_writer(&mut *o, s)?;
         writeln!(o)?;
         return Ok(());
     }

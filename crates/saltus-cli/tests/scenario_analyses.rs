@@ -1141,6 +1141,32 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
         "one point, the structure"
     );
     assert_eq!(a["modes"]["empty"].as_array().unwrap().len(), 1);
+    // Its sweep over the rate: the whole sweep on the crowd engine, after one warning line,
+    // and at the file's rate the assessment above.
+    let out = saltus()
+        .args([
+            "assess",
+            jumping.to_str().unwrap(),
+            "--duration-s",
+            "2",
+            "--lead-s",
+            "1",
+        ])
+        .args(["--sweep", "rate_hz:3.9:4.0:2", "--json"])
+        .assert()
+        .success();
+    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert_eq!(
+        stderr
+            .matches("it was assessed on the crowd engine")
+            .count(),
+        1,
+        "{stderr}"
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    let rows = s["points"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[1]["points"][0], a["points"][0]["vibration"]);
     let s = json_of(&[
         "sweep",
         "--scenario",

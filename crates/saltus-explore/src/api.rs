@@ -891,7 +891,11 @@ impl ScenarioSource {
                 }),
         }
         .map_err(|e| relabel(e, "sweep_from"))?;
-        Ok(AssessSweepJob { sc, values })
+        Ok(AssessSweepJob {
+            sc,
+            values,
+            on_crowd: Default::default(),
+        })
     }
 }
 
@@ -1124,6 +1128,8 @@ pub struct AssessDone(Box<ScenarioAssessment>);
 pub struct AssessSweepJob {
     sc: Scenario,
     values: Vec<f64>,
+    /// Set where the first chunk fell back to the crowd engine: every chunk then runs there.
+    on_crowd: std::sync::atomic::AtomicBool,
 }
 
 /// The danger band of one occupied mode (natural frequency `f`, damping ratio `zeta`): the rates
@@ -1188,6 +1194,7 @@ impl AssessSweepJob {
         range: std::ops::Range<usize>,
         tick: &(dyn Fn() + Sync),
     ) -> Result<(Value, AssessSweepRows), Failure> {
+        let first = range.start == 0;
         let values = &self.values[range];
         let opts = AssessOptions::default();
         // A row: the largest RMS and peak over the points (one point for one mode).
@@ -1205,17 +1212,42 @@ impl AssessSweepJob {
                 "shown": shown(rms),
             })
         };
-        if self.sc.modes.is_some() {
-            let s =
-                saltus::engineering::modal_sweep::sweep(&self.sc, "jump_hz", values, &opts, &tick)?;
+        use std::sync::atomic::Ordering;
+        let modes = |sc: &Scenario| -> Result<(Value, AssessSweepRows), Failure> {
+            let s = saltus::engineering::modal_sweep::sweep(sc, "jump_hz", values, &opts, &tick)?;
             let rows = s
                 .rows
                 .iter()
                 .map(|r| row(r.value, &r.points, &r.regime, &r.pass))
                 .collect();
-            return Ok((Value::Array(rows), AssessSweepRows::Modes(s)));
+            Ok((Value::Array(rows), AssessSweepRows::Modes(s)))
+        };
+        if self.sc.modes.is_some() {
+            return modes(&self.sc);
         }
-        let s = saltus::engineering::assess::sweep(&self.sc, "jump_hz", values, &opts, &tick)?;
+        if self.on_crowd.load(Ordering::SeqCst) {
+            return modes(&self.sc.on_crowd_engine());
+        }
+        // As `saltus assess --sweep`, the crowd engine where the one-mode engine cannot solve a
+        // contact set: for the whole sweep where its first chunk fails (the chunks run in
+        // order); a later chunk's failure, after rows of the one-mode engine, is said in one
+        // line with what to do (one sweep is one engine's).
+        let s = match saltus::engineering::assess::sweep(&self.sc, "jump_hz", values, &opts, &tick)
+        {
+            Err(saltus::Error::UnsolvableMode { .. }) if first => {
+                self.on_crowd.store(true, Ordering::SeqCst);
+                return modes(&self.sc.on_crowd_engine());
+            }
+            Err(saltus::Error::UnsolvableMode { reason, .. }) => {
+                return Err(Failure::at(
+                    "sweep_from",
+                    format!(
+                        "the one-mode engine cannot solve a contact set at a rate of this sweep ({reason}) after others it solved: set engine = \"crowd\" in the scenario's [run] to sweep it on the crowd engine"
+                    ),
+                ));
+            }
+            other => other?,
+        };
         let rows = s
             .rows
             .iter()

@@ -699,3 +699,55 @@ fn a_crowds_people_are_one_control() {
         "{e}"
     );
 }
+
+/// A one-mode scenario the one-mode engine cannot solve (an undamped mode shaken at its
+/// frequency, the crowd leaving the floor): the page's assessment says it ran on the crowd
+/// engine; a rate sweep whose first rate fails runs wholly on the crowd engine; one whose later
+/// rate fails, after rates the one-mode engine solved, says so in one line with what to do.
+#[test]
+fn a_scenario_the_one_mode_engine_cannot_solve_falls_back_as_the_cli_does() {
+    let dir = std::env::temp_dir().join(format!("saltus-explore-undamped-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("undamped.toml");
+    std::fs::write(
+        &path,
+        "rate_hz = 4.0\n[structure]\nnatural_hz = 4.0\ndamping_ratio = 0.0\n\
+         modal_mass_kg = 40000.0\n[[structure.shaker]]\nn = 1\namplitude_n = 2000.0\n\
+         [[groups]]\npeople = 50\nnatural_hz = 3.0\ndamping_ratio = 0.1\n\
+         [[groups.actuator]]\nn = 1\namplitude_bw = 1.5\n",
+    )
+    .unwrap();
+    let (addr, _) = start_with(Some(path.to_str().unwrap()));
+    let base = json!({"rate_hz": "4.0", "structure_hz": "4.0", "structure_damping": "0.0",
+                      "people": ["50"]});
+    let (status, v) = post(addr, "/api/assess", &base);
+    assert_eq!(status, 200, "{v}");
+    assert!(
+        v["notice"]
+            .as_str()
+            .unwrap()
+            .contains("assessed on the crowd engine"),
+        "{v}"
+    );
+    let sweep = |from: &str, to: &str, n: &str| -> Vec<Value> {
+        let mut req = base.clone();
+        req["sweep_from"] = json!(from);
+        req["sweep_to"] = json!(to);
+        req["sweep_n"] = json!(n);
+        stream(addr, "/api/rate-sweep", &req).collect()
+    };
+    let lines = sweep("4.0", "4.2", "3");
+    let rows: usize = lines
+        .iter()
+        .filter_map(|l| l.get("rows").map(|r| r.as_array().unwrap().len()))
+        .sum();
+    assert_eq!(rows, 3, "{lines:?}");
+    assert!(lines.iter().all(|l| l.get("error").is_none()), "{lines:?}");
+    // The failing rate last of 11 (the chunks hold as many rates as the server has threads).
+    let lines = sweep("3.0", "4.0", "11");
+    let last = lines.last().unwrap();
+    assert!(
+        last.to_string().contains("engine = \\\"crowd\\\""),
+        "{lines:?}"
+    );
+}

@@ -3052,45 +3052,49 @@ fn assess_sweep<'py>(
     let s = scenario_of(scenario)?;
     let o = assess_options(py, duration_s, lead_s, sample_rate_hz, limits)?;
     let total = values.len() as u64;
-    if s.scenario.modes.is_some() {
-        // Several modes (or a crowd on the crowd engine): the library's sweep and its table.
-        let sw = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
-            saltus::engineering::modal_sweep::sweep(&s.scenario, param, &values, &o, watch)
+    // As `saltus assess --sweep`: the engine that solves it, and a warning where it fell back.
+    let (sw, notice) =
+        interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
+            saltus::engineering::assess::sweep_scenario(&s.scenario, param, &values, &o, watch)
         })?
         .py()?;
-        warn_user(py, &sw.warnings)?;
-        let d = pyize(py, &sw)?.cast_into::<PyDict>()?;
-        d.set_item(
-            "row_warnings",
-            sw.rows
-                .iter()
-                .map(|r| r.warnings.clone())
-                .collect::<Vec<_>>(),
-        )?;
-        // Units by the names of docs/conventions.md: the swept parameters' own, `period` in
-        // forcing periods, DLFs in body weights, drop-out ratios 1, the rest by their suffixes.
-        let unit = |name: &str| -> &'static str {
-            let inner = name
-                .strip_prefix("group")
-                .and_then(|r| r.split_once('_'))
-                .map_or(name, |(_, f)| f);
-            match name {
-                n if n == sw.parameter || n == sw.model_parameter => param_unit(n),
-                "period" => "T",
-                _ if inner.starts_with("dlf") => "bw",
-                _ if inner.starts_with("drop_out") => "1",
-                n => run_column_unit(n),
-            }
-        };
-        let t = table_with_units(py, &sw.table().py()?, unit)?;
-        t.meta("param", sw.parameter.clone())?;
-        d.set_item("points", t.build()?)?;
-        return Ok(d.into_any());
+    if let Some(n) = notice {
+        warn_user(py, &[n])?;
     }
-    let sw = interruptible_progress(py, progress.as_ref().map(|f| (f, total)), |watch| {
-        saltus::engineering::assess::sweep(&s.scenario, param, &values, &o, watch)
-    })?
-    .py()?;
+    let sw = match sw {
+        saltus::engineering::assess::ScenarioSweep::One(sw) => sw,
+        saltus::engineering::assess::ScenarioSweep::Modes(sw) => {
+            // Several modes (or a crowd on the crowd engine): the library's sweep and its table.
+            warn_user(py, &sw.warnings)?;
+            let d = pyize(py, &sw)?.cast_into::<PyDict>()?;
+            d.set_item(
+                "row_warnings",
+                sw.rows
+                    .iter()
+                    .map(|r| r.warnings.clone())
+                    .collect::<Vec<_>>(),
+            )?;
+            // Units by the names of docs/conventions.md: the swept parameters' own, `period` in
+            // forcing periods, DLFs in body weights, drop-out ratios 1, the rest by their suffixes.
+            let unit = |name: &str| -> &'static str {
+                let inner = name
+                    .strip_prefix("group")
+                    .and_then(|r| r.split_once('_'))
+                    .map_or(name, |(_, f)| f);
+                match name {
+                    n if n == sw.parameter || n == sw.model_parameter => param_unit(n),
+                    "period" => "T",
+                    _ if inner.starts_with("dlf") => "bw",
+                    _ if inner.starts_with("drop_out") => "1",
+                    n => run_column_unit(n),
+                }
+            };
+            let t = table_with_units(py, &sw.table().py()?, unit)?;
+            t.meta("param", sw.parameter.clone())?;
+            d.set_item("points", t.build()?)?;
+            return Ok(d.into_any());
+        }
+    };
     // Each value's warnings beyond the scenario's (given on load), once each.
     warn_user(py, &sw.warnings)?;
     // `param`, `si_param`, `limits`, `resonances`, `warnings`; `points` (the JSON's list) is

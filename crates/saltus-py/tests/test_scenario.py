@@ -448,4 +448,10 @@ def test_an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine(cli, tm
     assert [p["name"] for p in a["points"]] == [p["name"] for p in ref["points"]]
     assert [p["vibration"] for p in a["points"]] == [p["vibration"] for p in ref["points"]]
     assert a["regime"] == ref["regime"]
+    # Its sweep over the rate: the whole sweep on the crowd engine, with the warning, and at
+    # the file's rate the assessment above.
+    with pytest.warns(UserWarning, match="assessed on the crowd engine"):
+        sw = saltus.assess_sweep(s, "rate_hz", [3.9, 4.0], duration_s=2.0, lead_s=1.0)
+    assert sw["point_names"] == [p["name"] for p in a["points"]]
+    assert sw["points"]["acc1_wb_rms1s_max_m_s2"].tolist()[1] == a["points"][0]["vibration"]["wddot_wb_rms1s_max_m_s2"]
     assert issubclass(saltus.UnsolvableModeError, saltus.SaltusError)

@@ -1833,6 +1833,48 @@ pub fn sweep(
     })
 }
 
+/// An assessment sweep of a scenario of either kind ([`sweep_scenario`]): one mode on the
+/// one-mode engine ([`Sweep`]), or several modes, or a crowd the one-mode engine cannot
+/// decompose, on the crowd engine ([`crate::engineering::modal_sweep::ModalSweep`]).
+#[derive(Debug, Clone)]
+pub enum ScenarioSweep {
+    /// One mode, the one-mode engine.
+    One(Box<Sweep>),
+    /// Several modes (or the one-mode engine's fall-back), the crowd engine.
+    Modes(Box<crate::engineering::modal_sweep::ModalSweep>),
+}
+
+/// The assessment of `sc` at each of `values` of parameter `name`, on the engine that solves it,
+/// as `saltus assess --sweep` and Python's `assess_sweep` make it: [`sweep`] for one mode,
+/// [`crate::engineering::modal_sweep::sweep`] for several; where the one-mode engine cannot
+/// decompose a contact set at some value ([`Error::UnsolvableMode`]), the whole sweep again on
+/// the crowd engine ([`Scenario::on_crowd_engine`]), and the second value says so, one line
+/// for the user. `watch` as [`sweep`] takes it (a retry ticks again from the first value).
+pub fn sweep_scenario(
+    sc: &Scenario,
+    name: &str,
+    values: &[f64],
+    opts: &AssessOptions,
+    watch: &dyn Watch,
+) -> Result<(ScenarioSweep, Option<String>)> {
+    let modes = |sc: &Scenario| {
+        crate::engineering::modal_sweep::sweep(sc, name, values, opts, watch)
+            .map(|s| ScenarioSweep::Modes(Box::new(s)))
+    };
+    if sc.modes.is_some() {
+        return Ok((modes(sc)?, None));
+    }
+    match sweep(sc, name, values, opts, watch) {
+        Err(Error::UnsolvableMode { reason, .. }) => Ok((
+            modes(&sc.on_crowd_engine())?,
+            Some(format!(
+                "the one-mode engine cannot solve a contact set of this crowd ({reason}); it was assessed on the crowd engine"
+            )),
+        )),
+        other => Ok((ScenarioSweep::One(Box::new(other?)), None)),
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reports.
 // ---------------------------------------------------------------------------------------------
