@@ -1105,14 +1105,18 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
     // So does `assess` of the same people jumping (1.5 body weights: they leave the floor, and
     // the bare undamped mode shaken at its frequency is a contact set of its run): the
     // assessment of the crowd engine, its points and modes, after one warning line.
-    let jumping = dir.path().join("jumping.toml");
-    std::fs::write(
-        &jumping,
-        std::fs::read_to_string(&path)
-            .unwrap()
-            .replace("amplitude_bw = 0.5", "amplitude_bw = 1.5"),
-    )
-    .unwrap();
+    // The same crowd with its actuator at `bw` body weights, as a file.
+    let jumping_at = |bw: &str, file: &str| {
+        let f = dir.path().join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(
+            &f,
+            text.replace("amplitude_bw = 0.5", &format!("amplitude_bw = {bw}")),
+        )
+        .unwrap();
+        f
+    };
+    let jumping = jumping_at("1.5", "jumping.toml");
     let out = saltus()
         .args([
             "assess",
@@ -1189,14 +1193,7 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
     // of the structure's damping from 0 (the unsolvable value), basins in z and w, of the
     // same people jumping (2.5 body weights: they leave the floor, so the flight contact set,
     // the unsolvable one, is met).
-    let jumping = dir.path().join("jumping.toml");
-    std::fs::write(
-        &jumping,
-        std::fs::read_to_string(&path)
-            .unwrap()
-            .replace("amplitude_bw = 0.5", "amplitude_bw = 2.5"),
-    )
-    .unwrap();
+    let jumping = jumping_at("2.5", "jumping-high.toml");
     let p = jumping.to_str().unwrap();
     let out = saltus()
         .args([

@@ -39,6 +39,17 @@ fn start_with(scenario: Option<&str>) -> (SocketAddr, std::path::PathBuf) {
     (addr, out)
 }
 
+/// The page's assessment (`v["assessment"]`) is the library's `a`, as JSON: equal but for the
+/// echoed inputs (`describe`, which name the file as the page's text reads it).
+fn assert_is_the_library(v: &Value, a: &impl serde::Serialize, what: &str) {
+    let mut expected = serde_json::to_value(a).unwrap();
+    let mut got = v["assessment"].clone();
+    for x in [&mut expected, &mut got] {
+        x.as_object_mut().unwrap().remove("describe");
+    }
+    assert_eq!(got, expected, "{what}");
+}
+
 /// One request (`Connection: close`); the status, the headers (lower-case names) and the body,
 /// de-chunked.
 fn request(
@@ -420,12 +431,7 @@ fn a_scenario_of_several_modes_is_assessed_as_the_library_assesses_it() {
     // path: the inputs echoed in `describe` name it, nothing else differs).
     let file = saltus::engineering::scenario::Scenario::load(std::path::Path::new(path)).unwrap();
     let a = saltus::engineering::modes::assess(&file, &Default::default(), &Unwatched).unwrap();
-    let mut expected = serde_json::to_value(&a).unwrap();
-    let mut got = v["assessment"].clone();
-    for x in [&mut expected, &mut got] {
-        x.as_object_mut().unwrap().remove("describe");
-    }
-    assert_eq!(got, expected);
+    assert_is_the_library(&v, &a, "");
     // Every point drawn (the zones where people stand, then the tip), with its envelope; the
     // modes empty and occupied; each group's force.
     let names: Vec<&str> = v["points"]
@@ -536,12 +542,7 @@ fn one_mode_from_a_modes_file_or_a_list_is_assessed_and_its_controls_apply() {
         let file = saltus::engineering::scenario::Scenario::load(&path).unwrap();
         let a =
             saltus::engineering::assess::assess(&file, &Default::default(), &Unwatched).unwrap();
-        let mut expected = serde_json::to_value(&a).unwrap();
-        let mut got = v["assessment"].clone();
-        for x in [&mut expected, &mut got] {
-            x.as_object_mut().unwrap().remove("describe");
-        }
-        assert_eq!(got, expected, "{name}");
+        assert_is_the_library(&v, &a, name);
         // Another structure frequency: another answer, the frequency the page gave.
         let (status, w) = post(addr, "/api/assess", &req("4.4"));
         assert_eq!(status, 200, "{name}: {w}");
@@ -579,12 +580,7 @@ fn the_modes_a_file_lists_are_controls() {
             .replacen("damping_ratio = 0.03", &format!("damping_ratio = {z2}"), 1);
         let file = saltus::engineering::scenario::Scenario::parse(&edited, path).unwrap();
         let a = saltus::engineering::modes::assess(&file, &Default::default(), &Unwatched).unwrap();
-        let mut expected = serde_json::to_value(&a).unwrap();
-        let mut got = v["assessment"].clone();
-        for x in [&mut expected, &mut got] {
-            x.as_object_mut().unwrap().remove("describe");
-        }
-        assert_eq!(got, expected, "{f1} Hz, {z2}");
+        assert_is_the_library(&v, &a, &format!("{f1} Hz, {z2}"));
         assert_eq!(
             v["assessment"]["modes"]["empty"][0]["natural_hz"],
             json!(f1.parse::<f64>().unwrap())
@@ -630,12 +626,7 @@ fn one_mode_on_the_crowd_engine_takes_its_modes_controls() {
     assert_eq!(status, 200, "{v}");
     let file = saltus::engineering::scenario::Scenario::load(&path).unwrap();
     let a = saltus::engineering::modes::assess(&file, &Default::default(), &Unwatched).unwrap();
-    let mut expected = serde_json::to_value(&a).unwrap();
-    let mut got = v["assessment"].clone();
-    for x in [&mut expected, &mut got] {
-        x.as_object_mut().unwrap().remove("describe");
-    }
-    assert_eq!(got, expected);
+    assert_is_the_library(&v, &a, "");
     let (status, w) = post(addr, "/api/assess", &req("4.4"));
     assert_eq!(status, 200, "{w}");
     assert_eq!(
@@ -676,12 +667,7 @@ fn a_crowds_people_are_one_control() {
     assert_eq!(status, 200, "{v}");
     let file = saltus::engineering::scenario::Scenario::load(std::path::Path::new(path)).unwrap();
     let a = saltus::engineering::modes::assess(&file, &Default::default(), &Unwatched).unwrap();
-    let mut expected = serde_json::to_value(&a).unwrap();
-    let mut got = v["assessment"].clone();
-    for x in [&mut expected, &mut got] {
-        x.as_object_mut().unwrap().remove("describe");
-    }
-    assert_eq!(got, expected);
+    assert_is_the_library(&v, &a, "");
     let (status, w) = post(addr, "/api/assess", &req(["300", "300"]));
     assert_eq!(status, 200, "{w}");
     let people: u64 = w["assessment"]["groups"]

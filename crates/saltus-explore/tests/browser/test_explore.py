@@ -411,6 +411,22 @@ def test_map_streams_is_cancelled_and_the_server_stays_responsive(browser, model
     page.close()
 
 
+def assessment_latency(page, field, values, key):
+    """Moves the slider of `field` through `values`, each time until the assessment with that
+    value is drawn; the times from the slider's `input` to the redraw, recorded under `key`."""
+    times = []
+    for v in values:
+        m = page.evaluate("window.saltusTimings.length")
+        set_slider(page, field + "-slider", v)
+        page.wait_for_function(
+            "([f, v]) => document.body.dataset.assessDrawn && JSON.parse(document.body.dataset.assessDrawn)[f] === v",
+            arg=[field, v],
+        )
+        times.append(page.evaluate(f"window.saltusTimings.slice({m})")[-1]["ms"])
+    LATENCY[key] = {"samples": times, "median": statistics.median(times), "max": max(times), "limit": 300}
+    return times
+
+
 def check_scenario_downloads(page, scenario, tmp_path):
     """The page's time histories and run are the bytes of `assess --out`'s time_history.csv and
     of `simulate --scenario --out run.csv` of the same file."""
@@ -444,16 +460,7 @@ def test_scenario_assessment_rate_slider_and_sweep(browser, scenario_server, tmp
     # `simulate --scenario --out`.
     check_scenario_downloads(page, SCENARIO, tmp_path)
     # The rate slider: latency, and the CLI's assessment of the same scenario with that rate.
-    times = []
-    for rate in ["2.1", "2.2", "1.9", "2.4", "2.05", "2.3"]:
-        m = page.evaluate("window.saltusTimings.length")
-        set_slider(page, "rate_hz-slider", rate)
-        page.wait_for_function(
-            "r => document.body.dataset.assessDrawn && JSON.parse(document.body.dataset.assessDrawn).rate_hz === r",
-            arg=rate,
-        )
-        times.append(page.evaluate(f"window.saltusTimings.slice({m})")[-1]["ms"])
-    LATENCY["scenario_slider_ms"] = {"samples": times, "median": statistics.median(times), "max": max(times), "limit": 300}
+    times = assessment_latency(page, "rate_hz", ["2.1", "2.2", "1.9", "2.4", "2.05", "2.3"], "scenario_slider_ms")
     with page.expect_download() as d:
         page.click("button[data-download='scenario.toml']")
     sc = tmp_path / "grandstand-2.3.toml"
@@ -550,16 +557,7 @@ def test_the_modes_a_file_lists_are_controls(browser, listed_modes_server, tmp_p
     # Mode 1's slider: its latency (slider to figure, the crowd engine's assessment of 60 s at
     # 1 kHz and the run of the forces), then the page's scenario file, assessed by the CLI, gives
     # the page's numbers.
-    times = []
-    for f in ["6.7", "7.1", "6.6", "7.3", "6.8", "6.5"]:
-        m = page.evaluate("window.saltusTimings.length")
-        set_slider(page, "mode_hz_1-slider", f)
-        page.wait_for_function(
-            "f => document.body.dataset.assessDrawn && JSON.parse(document.body.dataset.assessDrawn).mode_hz_1 === f",
-            arg=f,
-        )
-        times.append(page.evaluate(f"window.saltusTimings.slice({m})")[-1]["ms"])
-    LATENCY["modes_slider_ms"] = {"samples": times, "median": statistics.median(times), "max": max(times), "limit": 300}
+    times = assessment_latency(page, "mode_hz_1", ["6.7", "7.1", "6.6", "7.3", "6.8", "6.5"], "modes_slider_ms")
     assert not RELEASE or statistics.median(times) < 300, times
     with page.expect_download() as d:
         page.click("button[data-download='scenario.toml']")
