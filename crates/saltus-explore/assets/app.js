@@ -629,9 +629,16 @@ function drawAssessment(v) {
   const fl = [];
   const fall = [];
   const colours = ['#1f5fa8', '#27ae60', '#8e44ad', '#d35400'];
+  const forceLegend = $('force-legend');
+  forceLegend.innerHTML = '';
   v.forces.forEach((g, k) => {
     fl.push({ type: 'line', x: g.t_s, y: g.force_n, color: colours[k % colours.length], width: 1.5 });
     fall.push(g.force_n);
+    const s = document.createElement('span');
+    s.className = 'swatch';
+    s.style.background = colours[k % colours.length];
+    forceLegend.appendChild(s);
+    forceLegend.appendChild(document.createTextNode(g.name + ' '));
   });
   plots.force.set(extent([v.forces[0].t_s], 0), extent(fall), fl);
   const checks = document.querySelector('#sc-checks tbody');

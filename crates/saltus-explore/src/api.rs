@@ -819,14 +819,53 @@ impl ScenarioSource {
             ScenarioAssessment::One(a) => a.groups.iter().map(|g| g.name.clone()).collect(),
             ScenarioAssessment::Modes(a) => a.groups.iter().map(|g| g.name.clone()).collect(),
         };
-        let forces: Vec<Value> = (0..kk)
-            .map(|k| {
-                let i = force_index(k);
-                json!({
-                    "name": names[k],
-                    "t_s": tail.iter().map(|s| sc.si.seconds(s.tau - t0)).collect::<Vec<f64>>(),
-                    "force_n": tail.iter().map(|s| i.map_or(f64::NAN, |i| sc.si.person_newtons(k, s.extras[i]))).collect::<Vec<f64>>(),
-                })
+        // One curve per group of the file, and one per crowd (`[[crowd]]`): the mean force per
+        // person of its individuals, each weighted by the people it stands for (the crowd's
+        // force on the structure over its people).
+        let t_s: Vec<f64> = tail.iter().map(|s| sc.si.seconds(s.tau - t0)).collect();
+        let person_force = |k: usize, s: &saltus::analysis::simulate::HybridSample| {
+            force_index(k).map_or(f64::NAN, |i| sc.si.person_newtons(k, s.extras[i]))
+        };
+        let mut curves: Vec<(String, Vec<usize>)> = Vec::new();
+        let mut crowd_curve: std::collections::HashMap<u32, usize> = Default::default();
+        for (k, g) in sc.input.groups.iter().enumerate() {
+            match g.crowd {
+                None => curves.push((names[k].clone(), vec![k])),
+                Some(c) => {
+                    let at = *crowd_curve.entry(c).or_insert_with(|| {
+                        curves.push((format!("crowd {c}"), Vec::new()));
+                        curves.len() - 1
+                    });
+                    curves[at].1.push(k);
+                }
+            }
+        }
+        let crowd_names = self.headcounts();
+        let file_groups = sc.input.groups.iter().filter(|g| g.crowd.is_none()).count();
+        let forces: Vec<Value> = curves
+            .iter()
+            .enumerate()
+            .map(|(n, (name, members))| {
+                let people = |k: usize| f64::from(sc.input.groups[k].people);
+                let total: f64 = members.iter().map(|&k| people(k)).sum();
+                let force_n: Vec<f64> = tail
+                    .iter()
+                    .map(|s| match members.as_slice() {
+                        [k] => person_force(*k, s),
+                        _ => {
+                            members
+                                .iter()
+                                .map(|&k| people(k) * person_force(k, s))
+                                .sum::<f64>()
+                                / total
+                        }
+                    })
+                    .collect();
+                let name = match crowd_names.get(n) {
+                    Some((shown, _)) if n >= file_groups => shown.clone(),
+                    _ => name.clone(),
+                };
+                json!({"name": name, "t_s": t_s, "force_n": force_n})
             })
             .collect();
         let mut v = match &a {

@@ -668,6 +668,42 @@ fn a_crowds_people_are_one_control() {
     let file = saltus::engineering::scenario::Scenario::load(std::path::Path::new(path)).unwrap();
     let a = saltus::engineering::modes::assess(&file, &Default::default(), &Unwatched).unwrap();
     assert_is_the_library(&v, &a, "");
+    // One force curve per crowd: the mean per person of its individuals' forces, each weighted
+    // by the people it stands for (the library's run of the file, the last 4 periods).
+    let forces = v["forces"].as_array().unwrap();
+    let names: Vec<&str> = forces.iter().map(|f| f["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["fans (crowd)", "spectators (crowd)"]);
+    let (run, _) = file.simulate(&file.run.config(), &Unwatched).unwrap();
+    let keep = 4 * file.run.samples_per_period as usize;
+    let tail = &run.samples[run.samples.len() - keep..];
+    for (c, f) in forces.iter().enumerate() {
+        let members: Vec<usize> = (0..file.input.groups.len())
+            .filter(|&k| file.input.groups[k].crowd == Some(c as u32 + 1))
+            .collect();
+        let people: f64 = members
+            .iter()
+            .map(|&k| f64::from(file.input.groups[k].people))
+            .sum();
+        for (s, got) in tail.iter().zip(f["force_n"].as_array().unwrap()) {
+            let sum: f64 = members
+                .iter()
+                .map(|&k| {
+                    let i = run
+                        .extra_names
+                        .iter()
+                        .position(|n| *n == format!("f{}", k + 1))
+                        .unwrap();
+                    f64::from(file.input.groups[k].people) * file.si.person_newtons(k, s.extras[i])
+                })
+                .sum();
+            let want = sum / people;
+            let got = got.as_f64().unwrap();
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "{got} vs {want}"
+            );
+        }
+    }
     let (status, w) = post(addr, "/api/assess", &req(["300", "300"]));
     assert_eq!(status, 200, "{w}");
     let people: u64 = w["assessment"]["groups"]
