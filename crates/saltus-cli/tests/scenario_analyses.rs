@@ -1117,28 +1117,35 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
         f
     };
     let jumping = jumping_at("1.5", "jumping.toml");
-    let out = saltus()
-        .args([
-            "assess",
-            jumping.to_str().unwrap(),
-            "--duration-s",
-            "2",
-            "--lead-s",
-            "1",
-        ])
-        .arg("--json")
-        .assert()
-        .success();
-    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-    let fell: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.contains("it was assessed on the crowd engine"))
-        .collect();
-    assert_eq!(fell.len(), 1, "{stderr}");
-    assert!(
-        fell[0].starts_with("saltus: warning:") && fell[0].contains("undamped natural frequency")
-    );
-    let a: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    // `assess` of it (2 s, `extra` flags): its JSON after one warning line with the reason.
+    let assessed = |extra: &[&str]| -> serde_json::Value {
+        let out = saltus()
+            .args([
+                "assess",
+                jumping.to_str().unwrap(),
+                "--duration-s",
+                "2",
+                "--lead-s",
+                "1",
+            ])
+            .args(extra)
+            .arg("--json")
+            .assert()
+            .success();
+        let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        let fell: Vec<&str> = stderr
+            .lines()
+            .filter(|l| l.contains("it was assessed on the crowd engine"))
+            .collect();
+        assert_eq!(fell.len(), 1, "{extra:?}: {stderr}");
+        assert!(
+            fell[0].starts_with("saltus: warning:")
+                && fell[0].contains("undamped natural frequency"),
+            "{stderr}"
+        );
+        serde_json::from_slice(&out.get_output().stdout).unwrap()
+    };
+    let a = assessed(&[]);
     assert_eq!(
         a["points"].as_array().unwrap().len(),
         1,
@@ -1147,27 +1154,7 @@ fn an_unsolvable_one_mode_scenario_is_analysed_on_the_crowd_engine() {
     assert_eq!(a["modes"]["empty"].as_array().unwrap().len(), 1);
     // Its sweep over the rate: the whole sweep on the crowd engine, after one warning line,
     // and at the file's rate the assessment above.
-    let out = saltus()
-        .args([
-            "assess",
-            jumping.to_str().unwrap(),
-            "--duration-s",
-            "2",
-            "--lead-s",
-            "1",
-        ])
-        .args(["--sweep", "rate_hz:3.9:4.0:2", "--json"])
-        .assert()
-        .success();
-    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-    assert_eq!(
-        stderr
-            .matches("it was assessed on the crowd engine")
-            .count(),
-        1,
-        "{stderr}"
-    );
-    let s: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    let s = assessed(&["--sweep", "rate_hz:3.9:4.0:2"]);
     let rows = s["points"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[1]["points"][0], a["points"][0]["vibration"]);

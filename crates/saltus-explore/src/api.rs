@@ -533,6 +533,8 @@ pub struct ScenarioSource {
     text: String,
     name: String,
     base: Scenario,
+    /// The page's people controls ([`headcounts`]).
+    controls: Vec<(String, String)>,
 }
 
 /// Loads and checks the scenario file at `path` ([`Scenario::load`]: the library's message on a
@@ -541,11 +543,37 @@ pub fn load_scenario(path: &Path) -> Result<ScenarioSource, Failure> {
     let base = Scenario::load(path)?;
     let text = std::fs::read_to_string(path)
         .map_err(|e| Failure::at("scenario", format!("cannot read {}: {e}", path.display())))?;
+    let controls = headcounts(&base, &text);
     Ok(ScenarioSource {
         text,
         name: path.display().to_string(),
         base,
+        controls,
     })
+}
+
+/// The page's people controls of `base` (its file's `text`), `(name, people)`: each
+/// `[[groups]]` of the file, then each `[[crowd]]` (its `people`, whatever its individuals; a
+/// crowd's individuals are not controls of their own).
+fn headcounts(base: &Scenario, text: &str) -> Vec<(String, String)> {
+    let file_groups = base.input.groups.iter().filter(|g| g.crowd.is_none());
+    let mut v: Vec<(String, String)> = file_groups
+        .enumerate()
+        .map(|(k, g)| {
+            let name = g.name.clone().unwrap_or_else(|| format!("group {}", k + 1));
+            (name, g.people.to_string())
+        })
+        .collect();
+    let doc: toml::Table = toml::from_str(text).unwrap_or_default();
+    if let Some(toml::Value::Array(crowds)) = doc.get("crowd") {
+        for (c, t) in crowds.iter().enumerate() {
+            let name = t.get("name").and_then(|n| n.as_str());
+            let people = t.get("people").map_or(String::new(), |n| n.to_string());
+            let name = name.map_or_else(|| format!("crowd {}", c + 1), |n| format!("{n} (crowd)"));
+            v.push((name, people));
+        }
+    }
+    v
 }
 
 impl ScenarioSource {
@@ -571,34 +599,9 @@ impl ScenarioSource {
             "rate_hz": shown(i.rate_hz),
             "structure_hz": shown(i.structure_hz),
             "structure_damping": shown(i.structure_damping),
-            "people": self.headcounts().into_iter().map(|(_, n)| n).collect::<Vec<String>>(),
-            "groups": self.headcounts().into_iter().map(|(name, _)| name).collect::<Vec<String>>(),
+            "people": self.controls.iter().map(|(_, n)| n).collect::<Vec<&String>>(),
+            "groups": self.controls.iter().map(|(name, _)| name).collect::<Vec<&String>>(),
         })
-    }
-
-    /// The page's people controls, `(name, people)`: each `[[groups]]` of the file, then each
-    /// `[[crowd]]` (its `people`, whatever its individuals; a crowd's individuals are not
-    /// controls of their own).
-    fn headcounts(&self) -> Vec<(String, String)> {
-        let file_groups = self.base.input.groups.iter().filter(|g| g.crowd.is_none());
-        let mut v: Vec<(String, String)> = file_groups
-            .enumerate()
-            .map(|(k, g)| {
-                let name = g.name.clone().unwrap_or_else(|| format!("group {}", k + 1));
-                (name, g.people.to_string())
-            })
-            .collect();
-        let doc: toml::Table = toml::from_str(&self.text).unwrap_or_default();
-        if let Some(toml::Value::Array(crowds)) = doc.get("crowd") {
-            for (c, t) in crowds.iter().enumerate() {
-                let name = t.get("name").and_then(|n| n.as_str());
-                let people = t.get("people").map_or(String::new(), |n| n.to_string());
-                let name =
-                    name.map_or_else(|| format!("crowd {}", c + 1), |n| format!("{n} (crowd)"));
-                v.push((name, people));
-            }
-        }
-        v
     }
 
     /// The file's text with the page's values set (`rate_hz`, `structure.natural_hz`,
@@ -772,7 +775,7 @@ impl ScenarioSource {
                 .iter()
                 .filter(|g| g.crowd.is_none())
                 .count();
-            for k in 1..=self.headcounts().len() {
+            for k in 1..=self.controls.len() {
                 let key = if k <= groups {
                     format!("groups[{k}].people")
                 } else {
@@ -815,56 +818,44 @@ impl ScenarioSource {
             r.extra_names.iter().position(|n| *n == name)
         };
         let t0 = tail.first().map_or(0.0, |s| s.tau);
-        let names: Vec<String> = match &a {
-            ScenarioAssessment::One(a) => a.groups.iter().map(|g| g.name.clone()).collect(),
-            ScenarioAssessment::Modes(a) => a.groups.iter().map(|g| g.name.clone()).collect(),
-        };
-        // One curve per group of the file, and one per crowd (`[[crowd]]`): the mean force per
-        // person of its individuals, each weighted by the people it stands for (the crowd's
-        // force on the structure over its people).
+        // One curve per people control (`controls`: each group of the file, then each crowd):
+        // a group's force per person, a crowd's the mean per person of its individuals, each
+        // weighted by the people it stands for (the crowd's force on the structure over its
+        // people).
         let t_s: Vec<f64> = tail.iter().map(|s| sc.si.seconds(s.tau - t0)).collect();
-        let person_force = |k: usize, s: &saltus::analysis::simulate::HybridSample| {
-            force_index(k).map_or(f64::NAN, |i| sc.si.person_newtons(k, s.extras[i]))
-        };
-        let mut curves: Vec<(String, Vec<usize>)> = Vec::new();
-        let mut crowd_curve: std::collections::HashMap<u32, usize> = Default::default();
-        for (k, g) in sc.input.groups.iter().enumerate() {
-            match g.crowd {
-                None => curves.push((names[k].clone(), vec![k])),
-                Some(c) => {
-                    let at = *crowd_curve.entry(c).or_insert_with(|| {
-                        curves.push((format!("crowd {c}"), Vec::new()));
-                        curves.len() - 1
-                    });
-                    curves[at].1.push(k);
-                }
-            }
-        }
-        let crowd_names = self.headcounts();
-        let file_groups = sc.input.groups.iter().filter(|g| g.crowd.is_none()).count();
-        let forces: Vec<Value> = curves
+        let groups = &sc.input.groups;
+        let file_groups = groups.iter().filter(|g| g.crowd.is_none()).count();
+        let forces: Vec<Value> = self
+            .controls
             .iter()
             .enumerate()
-            .map(|(n, (name, members))| {
-                let people = |k: usize| f64::from(sc.input.groups[k].people);
+            .map(|(n, (name, _))| {
+                let members: Vec<usize> = if n < file_groups {
+                    vec![n]
+                } else {
+                    let c = (n - file_groups + 1) as u32;
+                    (0..groups.len())
+                        .filter(|&k| groups[k].crowd == Some(c))
+                        .collect()
+                };
+                let people = |k: usize| f64::from(groups[k].people);
                 let total: f64 = members.iter().map(|&k| people(k)).sum();
+                let person_force = |k: usize, s: &saltus::analysis::simulate::HybridSample| {
+                    force_index(k).map_or(f64::NAN, |i| sc.si.person_newtons(k, s.extras[i]))
+                };
                 let force_n: Vec<f64> = tail
                     .iter()
                     .map(|s| match members.as_slice() {
                         [k] => person_force(*k, s),
                         _ => {
-                            members
+                            let sum: f64 = members
                                 .iter()
                                 .map(|&k| people(k) * person_force(k, s))
-                                .sum::<f64>()
-                                / total
+                                .sum();
+                            sum / total
                         }
                     })
                     .collect();
-                let name = match crowd_names.get(n) {
-                    Some((shown, _)) if n >= file_groups => shown.clone(),
-                    _ => name.clone(),
-                };
                 json!({"name": name, "t_s": t_s, "force_n": force_n})
             })
             .collect();

@@ -1019,22 +1019,14 @@ pub fn assess_scenario(
     opts: &AssessOptions,
     watch: &dyn Watch,
 ) -> Result<(ScenarioAssessment, Option<String>)> {
-    let modes = |sc: &Scenario| {
-        crate::engineering::modes::assess(sc, opts, watch)
-            .map(|a| ScenarioAssessment::Modes(Box::new(a)))
-    };
-    if sc.modes.is_some() {
-        return Ok((modes(sc)?, None));
-    }
-    match assess(sc, opts, watch) {
-        Err(Error::UnsolvableMode { reason, .. }) => Ok((
-            modes(&sc.on_crowd_engine())?,
-            Some(format!(
-                "the one-mode engine cannot solve a contact set of this crowd ({reason}); it was assessed on the crowd engine"
-            )),
-        )),
-        other => Ok((ScenarioAssessment::One(Box::new(other?)), None)),
-    }
+    sc.on_engine_that_solves(
+        "assessed",
+        |sc| assess(sc, opts, watch).map(|a| ScenarioAssessment::One(Box::new(a))),
+        |sc| {
+            crate::engineering::modes::assess(sc, opts, watch)
+                .map(|a| ScenarioAssessment::Modes(Box::new(a)))
+        },
+    )
 }
 
 /// [`assess`] of `sc` with its model replaced by `sys` (same groups), with or without the time
@@ -1857,22 +1849,14 @@ pub fn sweep_scenario(
     opts: &AssessOptions,
     watch: &dyn Watch,
 ) -> Result<(ScenarioSweep, Option<String>)> {
-    let modes = |sc: &Scenario| {
-        crate::engineering::modal_sweep::sweep(sc, name, values, opts, watch)
-            .map(|s| ScenarioSweep::Modes(Box::new(s)))
-    };
-    if sc.modes.is_some() {
-        return Ok((modes(sc)?, None));
-    }
-    match sweep(sc, name, values, opts, watch) {
-        Err(Error::UnsolvableMode { reason, .. }) => Ok((
-            modes(&sc.on_crowd_engine())?,
-            Some(format!(
-                "the one-mode engine cannot solve a contact set of this crowd ({reason}); it was assessed on the crowd engine"
-            )),
-        )),
-        other => Ok((ScenarioSweep::One(Box::new(other?)), None)),
-    }
+    sc.on_engine_that_solves(
+        "assessed",
+        |sc| sweep(sc, name, values, opts, watch).map(|s| ScenarioSweep::One(Box::new(s))),
+        |sc| {
+            crate::engineering::modal_sweep::sweep(sc, name, values, opts, watch)
+                .map(|s| ScenarioSweep::Modes(Box::new(s)))
+        },
+    )
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1467,23 +1467,35 @@ impl Scenario {
         config: &crate::analysis::simulate::RunConfig,
         watch: &dyn crate::engine::watch::Watch,
     ) -> Result<(crate::analysis::simulate::HybridRun, Option<String>)> {
+        self.on_engine_that_solves(
+            "simulated",
+            |sc| crate::analysis::simulate::run(&sc.model()?, 0.0, &sc.initial, config, watch),
+            |sc| crate::engineering::modes::simulate(sc, config, watch),
+        )
+    }
+
+    /// `one` of this scenario on the one-mode engine, or `crowd` on the crowd engine: `crowd`
+    /// where the scenario has several modes (or is on the crowd engine already), else `one`, and
+    /// where that cannot decompose a contact set ([`Error::UnsolvableMode`]) `crowd` of
+    /// [`Scenario::on_crowd_engine`], with the one-line notice that says so (`done`: how the
+    /// scenario was handled, "simulated", "assessed"). The choice of engine of `simulate`,
+    /// `assess` and the assessment's sweep ([`crate::engineering::assess::assess_scenario`]).
+    pub fn on_engine_that_solves<T>(
+        &self,
+        done: &str,
+        one: impl FnOnce(&Scenario) -> Result<T>,
+        crowd: impl FnOnce(&Scenario) -> Result<T>,
+    ) -> Result<(T, Option<String>)> {
         if self.modes.is_some() {
-            return Ok((
-                crate::engineering::modes::simulate(self, config, watch)?,
-                None,
-            ));
+            return Ok((crowd(self)?, None));
         }
-        match crate::analysis::simulate::run(&self.model()?, 0.0, &self.initial, config, watch) {
-            Err(Error::UnsolvableMode { reason, .. }) => {
-                let r =
-                    crate::engineering::modes::simulate(&self.on_crowd_engine(), config, watch)?;
-                Ok((
-                    r,
-                    Some(format!(
-                        "the one-mode engine cannot solve a contact set of this crowd ({reason}); it was simulated on the crowd engine"
-                    )),
-                ))
-            }
+        match one(self) {
+            Err(Error::UnsolvableMode { reason, .. }) => Ok((
+                crowd(&self.on_crowd_engine())?,
+                Some(format!(
+                    "the one-mode engine cannot solve a contact set of this crowd ({reason}); it was {done} on the crowd engine"
+                )),
+            )),
             other => Ok((other?, None)),
         }
     }
